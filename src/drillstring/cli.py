@@ -1,0 +1,205 @@
+"""Command-line interface: ``drillstring simulate``, ``drillstring params`` and the study commands.
+
+Exit status: 0 success, 1 a simulation failed (status other than ``ok``), 2 bad input (one line on
+stderr; ``--debug`` shows the traceback).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Optional
+
+import click
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from .errors import InputError
+from .parameters import Parameters, load_parameters, parameter_table, table1
+from .scenario import RPM, OperatingConditions
+from .simulation import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
+
+try:  # typer >= 0.22 ships its own copy of click
+    from typer._click import exceptions as _typer_click
+
+    CLICK_ERRORS: tuple[type[Exception], ...] = (click.ClickException,
+                                                  _typer_click.ClickException)
+    ABORTS: tuple[type[BaseException], ...] = (click.exceptions.Abort, typer.Abort)
+except ImportError:  # pragma: no cover - older typer uses click itself
+    CLICK_ERRORS = (click.ClickException,)
+    ABORTS = (click.exceptions.Abort,)
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).")
+console = Console()
+
+
+class ModelChoice(str, Enum):
+    benchmark = "benchmark"
+    ast = "ast"
+    both = "both"
+
+
+ParamsOption = Annotated[Optional[Path], typer.Option(
+    "--params", help="TOML file overriding any subset of the built-in 'wildemans2019' set "
+                     "(SI units, see `drillstring params`).")]
+
+
+def _load(params_file: Path | None) -> Parameters:
+    return load_parameters(params_file)
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def _results_table(results: list[SimulationResult]) -> Table:
+    table = Table(title="drillstring simulate: steady limit-cycle performance")
+    table.add_column("quantity")
+    for result in results:
+        table.add_column(result.model.name, justify="right")
+        table.add_column("paper", justify="right", style="dim")
+    rows: list[tuple[str, str, str | None]] = [
+        ("ROP [m/s]", "rop_m_per_s", ".3e"), ("ROP [m/h]", "rop_m_per_h", ".2f"),
+        ("drilling efficiency η (exact T^f)", "efficiency", ".3f"),
+        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f"),
+        ("stick fraction", "stick_fraction", ".3f"),
+        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f"),
+        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f"),
+        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e"),
+        ("cycles averaged", "cycles", "d"), ("torsional period [s]", "period_s", ".3f"),
+        ("simulated time [s]", "duration_s", ".0f"), ("step dt [s]", "dt_s", ".3g"),
+        ("status", "status", None),
+    ]
+    summaries = [r.summary() for r in results]
+    for label, key, spec in rows:
+        cells = [escape(label)]
+        for result, summary in zip(results, summaries):
+            value = summary[key]
+            cells.append(str(value) if spec is None else _fmt(value, spec))
+            paper = PAPER_HEADLINE.get(result.model.name, {})
+            c = result.model.conditions
+            headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
+                        and result.model.params.lead_angle == 45.0
+                        and result.model.params.K_b == 1522.5e3)
+            paper_value = None
+            if headline and key == "rop_m_per_s":
+                paper_value = f"{paper['rop']:.3e}"
+            elif headline and key == "rop_m_per_h":
+                paper_value = f"{paper['rop'] * 3600:.2f}"
+            elif headline and key in ("efficiency", "efficiency_paper"):
+                paper_value = f"{paper['efficiency']:.2f}"
+            cells.append(paper_value or "")
+        table.add_row(*cells)
+    return table
+
+
+@app.command()
+def simulate(
+    model: Annotated[ModelChoice, typer.Option(help="model to simulate")] = ModelChoice.both,
+    wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
+    rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
+    inclination: Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
+    = 0.0,
+    delta: Annotated[float, typer.Option(help="share Delta of stabilizer friction above the "
+                                              "AST, 0-1")] = 1.0,
+    lead_angle: Annotated[Optional[float], typer.Option(
+        help="AST lead angle beta [deg] (default: parameter set, 45)")] = None,
+    spring_stiffness: Annotated[Optional[float], typer.Option(
+        help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")] = None,
+    duration: Annotated[Optional[float], typer.Option(
+        help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
+    dt: Annotated[Optional[float], typer.Option(help="time step [s]; default: automatic")] = None,
+    params: ParamsOption = None,
+    plot: Annotated[Optional[Path], typer.Option(
+        help="write time responses (axial bit velocity, bit speed, WOB, TOB) to this PNG")] = None,
+    json_output: Annotated[bool, typer.Option("--json", help="print one JSON object per model "
+                                                              "instead of the table")] = False,
+) -> None:
+    """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
+
+    Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0).
+    """
+    parameters = _load(params)
+    OperatingConditions.from_field_units(wob, rpm, inclination, delta)  # validate, field units
+    names = ["benchmark", "ast"] if model == ModelChoice.both else [model.value]
+    kwargs = dict(W0=wob * 1e3, Omega0=rpm * RPM, inclination=inclination, Delta=delta,
+                  lead_angle=lead_angle,
+                  K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
+                  params=parameters, duration=duration, dt=dt)
+    results = [run_simulation(name, **kwargs) for name in names]
+    if json_output:
+        for result in results:
+            typer.echo(json.dumps(result.summary()))
+    else:
+        console.print(_results_table(results))
+    if plot is not None:
+        from .plots import save, time_response
+
+        save(time_response(results), plot)
+        if not json_output:
+            console.print(f"time responses written to {plot}")
+    failed = [r for r in results if not r.ok]
+    if failed:
+        for r in failed:
+            detail = f" at t = {r.diverged_at:.3f} s" if r.diverged_at is not None else ""
+            typer.echo(f"drillstring: {r.model.name} run failed: status {r.status}{detail} "
+                       f"({r.counters})", err=True)
+        raise typer.Exit(1)
+
+
+@app.command()
+def params(params: ParamsOption = None) -> None:
+    """Print the parameter set and the paper's Table 1 recomputed from it."""
+    parameters = _load(params)
+    table = Table(title=f"parameter set '{parameters.name}' (SI units)")
+    for column in ("symbol", "value", "unit", "meaning", "source"):
+        table.add_column(column, overflow="fold")
+    for row in parameter_table(parameters):
+        table.add_row(*row.values())
+    console.print(table)
+    groups = Table(title="Table 1 of the paper recomputed from this set")
+    for column in ("symbol", "definition", "computed", "rounded", "printed", "match"):
+        groups.add_column(column)
+    for row in table1(parameters):
+        groups.add_row(row["symbol"], row["definition"], row["value"], row["rounded"],
+                       row["printed"], "yes" if row["match"] else "NO")
+    console.print(groups)
+    console.print(f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
+                  f"mu_w F_N at 90 deg = {parameters.mu_w * parameters.normal_force(90) / 1e3:.4g} kN")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    args = [a for a in args if a != "--debug"]
+    try:
+        code = app(args=args, standalone_mode=False, prog_name="drillstring")
+        return int(code or 0)
+    except InputError as error:
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"drillstring: error: {error}", err=True)
+        return 2
+    except CLICK_ERRORS as error:
+        if type(error).__name__ == "NoArgsIsHelpError":  # bare `drillstring`: the help text
+            typer.echo(error.format_message())
+            return 0
+        if debug:
+            traceback.print_exc()
+        message = " ".join(error.format_message().split())
+        typer.echo(f"drillstring: error: {message}", err=True)
+        return 2
+    except ABORTS + (KeyboardInterrupt,):
+        typer.echo("drillstring: interrupted", err=True)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

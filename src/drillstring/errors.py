@@ -1,0 +1,26 @@
+"""Exceptions shared by every layer of drillstring.
+
+`InputError` is raised for bad user input *before* any work starts; its message names the
+parameter, the value given and the valid range, so that the CLI can print it as one line.
+"""
+
+from __future__ import annotations
+
+import difflib
+
+
+class InputError(ValueError):
+    """A parameter, scenario value or file given by the user is invalid."""
+
+
+def closest_key_hint(key: str, valid: list[str] | tuple[str, ...]) -> str:
+    """Return ``" (did you mean 'x'?)"`` for the closest valid key, or ``""`` if none is close."""
+    match = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
+    return f" (did you mean '{match[0]}'?)" if match else ""
+
+
+def require(condition: bool, name: str, value: object, unit: str, rule: str) -> None:
+    """Raise `InputError` naming ``name``, ``value``, ``unit`` and ``rule`` unless ``condition``."""
+    if not condition:
+        unit_text = f" {unit}" if unit and unit != "1" else ""
+        raise InputError(f"{name} = {value!r}{unit_text} is invalid: {rule}")

@@ -1,0 +1,151 @@
+"""Mechanical models as data: mass matrix, linear smooth forces and force-law directions.
+
+Every model in drillstring has the form of eq. (2) with a smooth part that is linear,
+
+    h(t, q, q') = f0 + K v_d t - K q - C q' - w_a W^c - w_t T^c,
+
+where v_d is the velocity pattern imposed by the top drive (the pipe spring is stretched by
+Omega0 t), and W^c, T^c are the delayed cutting laws acting along the first two columns of W
+(the same directions as the wearflat laws). The columns of W are, in this order: wearflat axial
+lambda_ba, wearflat torque lambda_bt, then (axial, tangential) pairs of isotropic Coulomb discs.
+Adding a model means writing one small builder like `benchmark` or `ast` below.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import Parameters
+from .scenario import OperatingConditions
+
+
+@dataclass(frozen=True)
+class Model:
+    """A linear drilling model with set-valued laws (all SI)."""
+
+    name: str
+    dof_names: tuple[str, ...]  #: generalized coordinates q
+    M: np.ndarray  #: mass matrix [kg, kg m, kg m^2]
+    K: np.ndarray  #: stiffness matrix
+    C: np.ndarray  #: viscous damping matrix
+    f0: np.ndarray  #: constant generalized force (weight minus hook-load) [N, N m]
+    drive_velocity: np.ndarray  #: v_d: velocity imposed through the pipe spring, K v_d t in h
+    axial_pattern: np.ndarray  #: rigid axial translation (K p = 0), unit bit displacement
+    W: np.ndarray  #: generalized force directions of the laws, shape (n_dof, n_laws)
+    law_names: tuple[str, ...]
+    disc_bounds: np.ndarray  #: radius of each Coulomb disc [N]
+    params: Parameters
+    conditions: OperatingConditions
+
+    @property
+    def n_dof(self) -> int:
+        return self.M.shape[0]
+
+    @property
+    def n_laws(self) -> int:
+        return self.W.shape[1]
+
+    @property
+    def f1(self) -> np.ndarray:
+        """Coefficient of t in h: the top drive winds the pipe spring at Omega0."""
+        return self.K @ self.drive_velocity
+
+    def bit_axial(self, q: np.ndarray) -> np.ndarray:
+        """U_b from coordinates (last axis)."""
+        return q @ self.W[:, 0]
+
+    def bit_angle(self, q: np.ndarray) -> np.ndarray:
+        """Phi_b from coordinates (last axis)."""
+        return q @ self.W[:, 1]
+
+    def elastic_energy(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Energy of the pipe spring (and AST spring) [J]: 1/2 (q - v_d t)^T K (q - v_d t)."""
+        x = q - np.multiply.outer(t, self.drive_velocity)
+        return 0.5 * np.einsum("...i,ij,...j->...", x, self.K, x)
+
+    def kinetic_energy(self, u: np.ndarray) -> np.ndarray:
+        return 0.5 * np.einsum("...i,ij,...j->...", u, self.M, u)
+
+    def drive_power(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Power of the top drive [W]: v_d . K (v_d t - q)."""
+        x = np.multiply.outer(t, self.drive_velocity) - q
+        return x @ (self.K @ self.drive_velocity)
+
+
+def _disc_bound(params: Parameters, conditions: OperatingConditions) -> float:
+    """mu_w F_N, the full stabilizer friction, eqs. (18)-(19)."""
+    return params.mu_w * params.normal_force(conditions.inclination)
+
+
+def benchmark(params: Parameters, conditions: OperatingConditions) -> Model:
+    """The 2-DOF benchmark model, q = [U_b, Phi_b], eq. (3)."""
+    M = np.diag([params.M_tot, params.I_tot])
+    K = np.diag([0.0, params.C_p])
+    C = np.diag([params.D, params.D_Phi])
+    W = np.array([[1.0, 0.0, 1.0, 0.0],
+                  [0.0, 1.0, 0.0, params.R]])
+    return Model(
+        name="benchmark", dof_names=("U_b", "Phi_b"), M=M, K=K, C=C,
+        f0=np.array([conditions.W0, 0.0]),
+        drive_velocity=np.array([0.0, conditions.Omega0]),
+        axial_pattern=np.array([1.0, 0.0]), W=W,
+        law_names=("lambda_ba", "lambda_bt", "lambda_Ta", "lambda_Tt"),
+        disc_bounds=np.array([_disc_bound(params, conditions)]),
+        params=params, conditions=conditions,
+    )
+
+
+def ast(params: Parameters, conditions: OperatingConditions) -> Model:
+    """The 3-DOF model with the anti-stall tool, q = [U, U_b, Phi_b], eq. (5).
+
+    The spline constraint (4) U - U_b = alpha (Phi - Phi_b) is eliminated (Appendix A): the angle
+    above the tool is Y = Phi = e . q with e = [1/alpha, -1/alpha, 1]. The submerged weight is
+    lumped above the tool (W_bs = 0): only W0 enters the dynamics, the split would only shift the
+    static spring deflection (SPEC section 1).
+    """
+    alpha = params.alpha
+    I_a, I_b, M_a, M_b = params.I_a, params.I_b, params.M_a, params.M_b
+    e = np.array([1.0 / alpha, -1.0 / alpha, 1.0])  # Y = Phi_b + (U - U_b) / alpha
+    s = np.array([1.0, -1.0, 0.0])  # spring stroke U - U_b
+    e_U = np.array([1.0, 0.0, 0.0])
+    e_Phib = np.array([0.0, 0.0, 1.0])
+    M = (np.diag([M_a, M_b, I_b]) + I_a * np.outer(e, e))  # = eq. (5)
+    K = params.K_b * np.outer(s, s) + params.C_p * np.outer(e, e)
+    C = (params.D_b * np.outer(s, s) + params.D_Phi * np.outer(e, e)
+         + params.D * np.outer(e_U, e_U) + params.D_Phib * np.outer(e_Phib, e_Phib))
+    R = params.R
+    W = np.array([[0.0, 0.0, 1.0, R / alpha, 0.0, 0.0],
+                  [1.0, 0.0, 0.0, -R / alpha, 1.0, 0.0],
+                  [0.0, 1.0, 0.0, R, 0.0, R]])
+    bound = _disc_bound(params, conditions)
+    return Model(
+        name="ast", dof_names=("U", "U_b", "Phi_b"), M=M, K=K, C=C,
+        f0=np.array([conditions.W0, 0.0, 0.0]),
+        drive_velocity=np.array([0.0, 0.0, conditions.Omega0]),
+        axial_pattern=np.array([1.0, 1.0, 0.0]), W=W,
+        law_names=("lambda_ba", "lambda_bt", "lambda_Ta", "lambda_Tt", "lambda_Tba",
+                   "lambda_Tbt"),
+        disc_bounds=np.array([conditions.Delta * bound, (1.0 - conditions.Delta) * bound]),
+        params=params, conditions=conditions,
+    )
+
+
+MODELS: dict[str, Callable[[Parameters, OperatingConditions], Model]] = {
+    "benchmark": benchmark,
+    "ast": ast,
+}
+
+
+def stiffest_frequency(model: Model) -> float:
+    """Highest undamped natural frequency [rad/s] of the model with the cutting stiffness
+    n a eps zeta on the bit axial coordinate (and its torque coupling) included."""
+    p = model.params
+    K = model.K.copy()
+    w_a, w_t = model.W[:, 0], model.W[:, 1]
+    K += p.n * p.a_eps_zeta * np.outer(w_a, w_a) + 0.5 * p.n * p.eps_a2 * np.outer(w_t, w_a)
+    eigenvalues = np.linalg.eigvals(np.linalg.solve(model.M, K))
+    return float(math.sqrt(np.max(np.abs(eigenvalues))))

@@ -1,0 +1,108 @@
+"""Nominal (steady drilling) solution, SPEC section 4 / eqs. (32)-(50), and the initial state.
+
+In steady drilling every axial coordinate moves at V0 and the bit turns at Omega0,
+q0(t) = q_off + (V0 p + v_d) t. The wearflat laws slide (lambda_ba = -W_f, lambda_bt = -c W_f)
+and each disc force opposes the sliding velocity [V0, R Omega0]. Projecting h + W lambda = 0 on
+the rigid axial translation p gives the corrected scalar eq. (32)
+
+    D V0 + (2 pi a eps zeta / Omega0) V0 + W_f + mu_w F_N x / sqrt(1 + x^2) = W0,  x = V0/(Omega0 R),
+
+and the remaining components give the static offsets q_off (wind-up, spring deflection).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import InputError
+from .models import Model
+
+#: the paper's initial perturbation in the dimensionless coordinates (28)
+PAPER_PERTURBATION = 1e-4
+
+
+@dataclass(frozen=True)
+class NominalSolution:
+    V0: float  #: nominal rate of penetration [m/s]
+    depth_of_cut: float  #: d0 = 2 pi V0 / (n Omega0) [m]
+    delay: float  #: t_n0 = 2 pi / (n Omega0) [s]
+    lam: np.ndarray  #: nominal law forces lambda0 [N, N m]
+    q_offset: np.ndarray  #: q0(0)
+    velocity: np.ndarray  #: q0'
+    W_c: float  #: nominal cutting force [N]
+    T_c: float  #: nominal cutting torque [N m]
+
+    def position(self, t: np.ndarray | float) -> np.ndarray:
+        return self.q_offset + np.multiply.outer(t, self.velocity)
+
+
+def _law_forces(model: Model, velocity: np.ndarray) -> np.ndarray:
+    """lambda0: wearflat sliding, each disc opposing its sliding velocity W^T q0'."""
+    p = model.params
+    lam = np.zeros(model.n_laws)
+    lam[0] = -p.W_f
+    lam[1] = -p.wearflat_arm * p.W_f
+    gamma = model.W.T @ velocity
+    for d, bound in enumerate(model.disc_bounds):
+        g = gamma[2 + 2 * d: 4 + 2 * d]
+        lam[2 + 2 * d: 4 + 2 * d] = -bound * g / np.linalg.norm(g)
+    return lam
+
+
+def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, float, np.ndarray]:
+    """Constant part of h + W lambda0 along the nominal motion (its K q_off part excluded)."""
+    p = model.params
+    velocity = V0 * model.axial_pattern + model.drive_velocity
+    depth = 2.0 * math.pi * V0 / (p.n * model.conditions.Omega0)
+    W_c = p.n * p.a_eps_zeta * depth
+    T_c = 0.5 * p.n * p.eps_a2 * depth
+    lam = _law_forces(model, velocity)
+    rhs = (model.f0 - model.C @ velocity - model.W[:, 0] * W_c - model.W[:, 1] * T_c
+           + model.W @ lam)
+    return rhs, velocity, W_c, T_c, lam
+
+
+def nominal_solution(model: Model) -> NominalSolution:
+    """Solve the corrected eq. (32) for V0 and the static offsets. Raises `InputError` when
+    W0 <= W_f (the bit does not drill)."""
+    p = model.params
+    W0 = model.conditions.W0
+    if W0 <= p.W_f:
+        raise InputError(
+            f"W0 = {W0 / 1e3:.6g} kN is at or below the full wearflat force W_f = "
+            f"{p.W_f / 1e3:.6g} kN: the bit does not drill; W0 must exceed {p.W_f / 1e3:.6g} kN")
+    axial = model.axial_pattern
+
+    def balance(V0: float) -> float:
+        return float(axial @ _residual(model, V0)[0])
+
+    upper = (W0 - p.W_f) / (axial @ model.C @ axial)
+    V0 = brentq(balance, upper * 1e-15, upper, xtol=1e-18, rtol=1e-15, maxiter=200)
+    rhs, velocity, W_c, T_c, lam = _residual(model, V0)
+    # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
+    q_offset = np.linalg.lstsq(model.K, rhs, rcond=None)[0]
+    q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
+    return NominalSolution(V0=V0, depth_of_cut=2 * math.pi * V0 / (p.n * model.conditions.Omega0),
+                           delay=2 * math.pi / (p.n * model.conditions.Omega0), lam=lam,
+                           q_offset=q_offset, velocity=velocity, W_c=W_c, T_c=T_c)
+
+
+def nominal_residual(model: Model, nominal: NominalSolution, t: float = 0.0) -> np.ndarray:
+    """h(t, q0, q0') + W lambda0 along the nominal motion; zero for a correct nominal solution."""
+    q = nominal.position(t)
+    cut = model.W[:, 0] * nominal.W_c + model.W[:, 1] * nominal.T_c
+    h = (model.f0 + model.f1 * t - model.K @ q - model.C @ nominal.velocity - cut)
+    return h + model.W @ nominal.lam
+
+
+def initial_state(model: Model, nominal: NominalSolution,
+                  perturbation: float = PAPER_PERTURBATION) -> tuple[np.ndarray, np.ndarray]:
+    """(q(0), q'(0)): nominal state plus the paper's perturbation u_b = phi_b (= u) = 1e-4 in the
+    dimensionless coordinates (28), i.e. 1e-4 L* on axial coordinates and 1e-4 rad on Phi_b."""
+    rotation = model.drive_velocity / model.conditions.Omega0
+    q0 = nominal.q_offset + perturbation * (model.params.L_star * model.axial_pattern + rotation)
+    return q0, nominal.velocity.copy()

@@ -1,0 +1,282 @@
+"""Physical parameter sets (data, with units and sources).
+
+A parameter set is a TOML file with one table per symbol (``value``, ``unit``, ``meaning``,
+``source``); the built-in set ``wildemans2019`` is SPEC section 5. `load_parameters` reads a set
+and optionally a user file that overrides any subset of its values. Only the combinations listed
+here enter the dynamics: a*eps*zeta, eps*a^2, W_f = n a sigma l_n and c = a mu xi / 2 replace the
+individual bit constants of the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError, closest_key_hint, require
+
+BUILTIN_SETS = ("wildemans2019",)
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Dimensional parameters of the drilling system, SI units (angles of the tool in degrees)."""
+
+    M_tot: float  #: lumped mass [kg]
+    I_tot: float  #: lumped inertia [kg m^2]
+    mass_ratio: float  #: m* = M_a / M_tot [-]
+    inertia_ratio: float  #: iota = I_a / I_tot [-]
+    C_p: float  #: torsional stiffness of the drill pipes [N m/rad]
+    D: float  #: axial damping [N s/m]
+    D_Phi: float  #: torsional damping above the tool [N m s/rad]
+    D_Phib: float  #: torsional damping below the tool [N m s/rad]
+    K_b: float  #: AST spring stiffness [N/m]
+    D_b: float  #: AST axial damping [N s/m]
+    r_spline: float  #: spline radius [m]
+    lead_angle: float  #: AST lead angle beta [deg]
+    a_eps_zeta: float  #: cutting force per unit depth and blade [N/m]
+    eps_a2: float  #: cutting torque coefficient eps a^2 [N]
+    W_f: float  #: full wearflat force [N]
+    wearflat_arm: float  #: c = a mu xi / 2 [m]
+    R: float  #: stabilizer radius [m]
+    n: int  #: number of blades [-]
+    mu_w: float  #: stabilizer-borehole friction coefficient [-]
+    M_BHA: float  #: BHA mass [kg]
+    rho: float  #: BHA density [kg/m^3]
+    rho_m: float  #: mud density [kg/m^3]
+    g: float  #: gravitational acceleration [m/s^2]
+    name: str = "wildemans2019"  #: name of the set (provenance)
+    units: tuple[tuple[str, str], ...] = ()  #: (symbol, unit) pairs as read from the file
+
+    def __post_init__(self) -> None:
+        for name in POSITIVE:
+            value = getattr(self, name)
+            require(
+                isinstance(value, (int, float)) and math.isfinite(value) and value > 0,
+                name, value, self.unit(name), "must be a finite number > 0",
+            )
+        for name in ("mass_ratio", "inertia_ratio"):
+            value = getattr(self, name)
+            require(0 < value < 1, name, value, "", "must lie strictly between 0 and 1")
+        for name in ("D", "D_Phi", "D_Phib", "D_b", "mu_w"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and value >= 0, name, value, self.unit(name),
+                    "must be a finite number >= 0")
+        require(isinstance(self.n, int) and not isinstance(self.n, bool) and self.n >= 1,
+                "n", self.n, "", "the blade count must be an integer >= 1")
+        require(0 < self.lead_angle < 90, "lead_angle", self.lead_angle, "deg",
+                "must lie strictly between 0 and 90 deg")
+        require(self.rho > self.rho_m, "rho_m", self.rho_m, "kg/m^3",
+                f"the mud must be lighter than the BHA (rho = {self.rho} kg/m^3)")
+
+    def unit(self, name: str) -> str:
+        return dict(self.units).get(name, "")
+
+    # Derived quantities -------------------------------------------------------------------
+    @property
+    def M_a(self) -> float:
+        """Mass above the tool [kg]."""
+        return self.mass_ratio * self.M_tot
+
+    @property
+    def M_b(self) -> float:
+        """Mass below the tool [kg]."""
+        return (1.0 - self.mass_ratio) * self.M_tot
+
+    @property
+    def I_a(self) -> float:
+        """Inertia above the tool [kg m^2]."""
+        return self.inertia_ratio * self.I_tot
+
+    @property
+    def I_b(self) -> float:
+        """Inertia below the tool [kg m^2]."""
+        return (1.0 - self.inertia_ratio) * self.I_tot
+
+    @property
+    def alpha(self) -> float:
+        """Spline lead per radian, alpha = p / 2 pi = r_spline tan(beta) [m/rad], eq. (4)."""
+        return self.r_spline * math.tan(math.radians(self.lead_angle))
+
+    @property
+    def buoyancy_factor(self) -> float:
+        """B_F = (rho - rho_m) / rho, eq. (20)."""
+        return (self.rho - self.rho_m) / self.rho
+
+    def normal_force(self, inclination_deg: float) -> float:
+        """F_N = B_F M_BHA g sin(Theta) [N], eq. (19)."""
+        return self.buoyancy_factor * self.M_BHA * self.g * math.sin(math.radians(inclination_deg))
+
+    @property
+    def t_star(self) -> float:
+        """Characteristic time t* = sqrt(I_tot / C_p) [s], eq. (27)."""
+        return math.sqrt(self.I_tot / self.C_p)
+
+    @property
+    def L_star(self) -> float:
+        """Characteristic length L* = 2 C_p / (eps a^2) [m], eq. (27)."""
+        return 2.0 * self.C_p / self.eps_a2
+
+    def with_values(self, **values: Any) -> "Parameters":
+        """Return a copy with some values replaced (validated like the original)."""
+        unknown = [k for k in values if k not in PARAMETER_NAMES]
+        if unknown:
+            raise InputError(f"unknown parameter '{unknown[0]}'"
+                             + closest_key_hint(unknown[0], PARAMETER_NAMES))
+        return dataclasses.replace(self, **values)
+
+
+PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Parameters)
+                                         if f.name not in ("name", "units"))
+POSITIVE = ("M_tot", "I_tot", "C_p", "K_b", "r_spline", "a_eps_zeta", "eps_a2", "W_f",
+            "wearflat_arm", "R", "M_BHA", "rho", "rho_m", "g")
+ENTRY_KEYS = ("value", "unit", "meaning", "source")
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise InputError(f"parameter file not found: tried '{path}'")
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except tomllib.TOMLDecodeError as error:  # message carries "(at line L, column C)"
+        raise InputError(f"malformed TOML in '{path}': {error}") from None
+
+
+def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]:
+    """Validate the structure of a parameter document and return its ``parameters`` table."""
+    unknown = [k for k in document if k not in ("meta", "parameters")]
+    if unknown:
+        raise InputError(f"{origin}: unknown top-level table '{unknown[0]}'"
+                         + closest_key_hint(unknown[0], ["meta", "parameters"]))
+    table = document.get("parameters", {})
+    if not isinstance(table, dict):
+        raise InputError(f"{origin}: 'parameters' must be a table of [parameters.SYMBOL] entries")
+    entries: dict[str, dict[str, Any]] = {}
+    for key, entry in table.items():
+        if key not in PARAMETER_NAMES:
+            raise InputError(f"{origin}: unknown parameter '{key}'"
+                             + closest_key_hint(key, PARAMETER_NAMES))
+        if not isinstance(entry, dict):  # shorthand ``K_b = 1.0e6`` is accepted
+            entry = {"value": entry}
+        bad = [k for k in entry if k not in ENTRY_KEYS]
+        if bad:
+            raise InputError(f"{origin}: parameter '{key}' has unknown field '{bad[0]}'"
+                             + closest_key_hint(bad[0], ENTRY_KEYS))
+        if "value" not in entry:
+            raise InputError(f"{origin}: parameter '{key}' has no 'value'")
+        value = entry["value"]
+        expected = int if key == "n" else float
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (
+                expected is int and not isinstance(value, int)):
+            kind = "an integer" if expected is int else "a number"
+            raise InputError(f"{origin}: parameter '{key}' must be {kind} in "
+                             f"{_BUILTIN_UNITS.get(key, 'SI units')}, got {value!r}")
+        builtin_unit = _BUILTIN_UNITS.get(key)
+        if "unit" in entry and builtin_unit is not None and entry["unit"] != builtin_unit:
+            raise InputError(f"{origin}: parameter '{key}' must be given in '{builtin_unit}', "
+                             f"got unit '{entry['unit']}'")
+        entries[key] = entry
+    return entries
+
+
+def _builtin_document(name: str) -> dict[str, Any]:
+    if name not in BUILTIN_SETS:
+        raise InputError(f"unknown parameter set '{name}'; built-in sets: {', '.join(BUILTIN_SETS)}")
+    text = resources.files("drillstring").joinpath(f"data/{name}.toml").read_text()
+    return tomllib.loads(text)
+
+
+_BUILTIN_UNITS: dict[str, str] = {
+    key: entry["unit"] for key, entry in _builtin_document("wildemans2019")["parameters"].items()
+}
+
+
+def load_parameters(path: str | Path | None = None, base: str = "wildemans2019",
+                    **overrides: Any) -> Parameters:
+    """Load the built-in set ``base``, then the values of the TOML file ``path`` (any subset),
+    then keyword ``overrides``; validate and return a `Parameters`.
+
+    Raises `InputError` for a missing or malformed file, an unknown key (with the closest valid
+    key suggested), a wrong type or unit, or a value outside its valid range.
+    """
+    base_entries = _entries(_builtin_document(base), f"built-in set '{base}'")
+    values = {k: e["value"] for k, e in base_entries.items()}
+    units = {k: e["unit"] for k, e in base_entries.items()}
+    name = base
+    if path is not None:
+        path = Path(path)
+        user = _entries(_read_toml(path), str(path))
+        values.update({k: e["value"] for k, e in user.items()})
+        name = f"{base}+{path.name}"
+    values.update(overrides)
+    missing = [k for k in PARAMETER_NAMES if k not in values]
+    if missing:
+        raise InputError(f"parameter set '{name}' lacks '{missing[0]}'")
+    values = {k: (v if k == "n" else float(v)) for k, v in values.items()}
+    return Parameters(**values, name=name, units=tuple(units.items()))
+
+
+def parameter_table(params: Parameters, path: str | Path | None = None) -> list[dict[str, str]]:
+    """Rows (symbol, value, unit, meaning, source) describing ``params`` for display."""
+    document = _builtin_document("wildemans2019")["parameters"]
+    return [
+        {"symbol": key, "value": f"{getattr(params, key):.6g}", "unit": document[key]["unit"],
+         "meaning": document[key]["meaning"], "source": document[key]["source"]}
+        for key in PARAMETER_NAMES
+    ]
+
+
+# Table 1 of the paper: dimensionless groups -------------------------------------------------
+#: (symbol, definition, printed value, function of the parameters)
+TABLE1: tuple[tuple[str, str, str, Any], ...] = (
+    ("L*", "2 C_p / (eps a^2) [m]", "7.13e-4", lambda p: p.L_star),
+    ("t*", "sqrt(I_tot / C_p) [s]", "0.45", lambda p: p.t_star),
+    ("m*", "M_a / M_tot", "0.92", lambda p: p.mass_ratio),
+    ("iota", "I_a / I_tot", "0.86", lambda p: p.inertia_ratio),
+    ("gamma", "D t* / M_tot", "6.43e-3", lambda p: p.D * p.t_star / p.M_tot),
+    ("gamma_phi1", "D_Phi / sqrt(I_tot C_p)", "2.05e-4",
+     lambda p: p.D_Phi / math.sqrt(p.I_tot * p.C_p)),
+    ("gamma_phi2", "D_Phib / sqrt(I_tot C_p)", "7.39e-6",
+     lambda p: p.D_Phib / math.sqrt(p.I_tot * p.C_p)),
+    ("psi", "I_tot a eps zeta / (M_tot C_p)", "37.5",
+     lambda p: p.I_tot * p.a_eps_zeta / (p.M_tot * p.C_p)),
+    ("chi", "2 zeta R / a", "0.96", lambda p: 2.0 * p.R * p.a_eps_zeta / p.eps_a2),
+    ("lambda", "a^2 sigma l / (2 zeta C_p) = W_f / F*", "16.15",
+     lambda p: p.W_f / (p.a_eps_zeta * p.L_star)),
+    ("beta_bit", "mu xi zeta", "0.81", lambda p: 2.0 * p.wearflat_arm * p.a_eps_zeta / p.eps_a2),
+    ("kappa", "I_tot / (alpha^2 M_tot)", "0.56", lambda p: p.I_tot / (p.alpha**2 * p.M_tot)),
+    ("nu", "alpha kappa / L*", "50.64",
+     lambda p: p.alpha * p.I_tot / (p.alpha**2 * p.M_tot) / p.L_star),
+    ("eta_b", "sqrt(K_b I_tot / (M_tot C_p))", "2.06",
+     lambda p: math.sqrt(p.K_b * p.I_tot / (p.M_tot * p.C_p))),
+    ("gamma_b", "D_b t* / M_tot", "0.45", lambda p: p.D_b * p.t_star / p.M_tot),
+)
+
+
+def round_like(value: float, printed: str) -> str:
+    """Format ``value`` with the same number of significant digits as the string ``printed``."""
+    mantissa = printed.lower().split("e")[0].replace("-", "").replace(".", "").lstrip("0")
+    digits = max(len(mantissa), 1)
+    text = f"{value:.{digits - 1}e}"
+    return f"{float(text):.{digits}g}" if "e" not in printed.lower() else text
+
+
+def table1(params: Parameters) -> list[dict[str, str]]:
+    """Table 1 recomputed from ``params``, next to the printed values, rounded alike."""
+    rows = []
+    for symbol, definition, printed, function in TABLE1:
+        value = function(params)
+        rows.append({"symbol": symbol, "definition": definition, "value": f"{value:.6g}",
+                     "rounded": round_like(value, printed), "printed": printed,
+                     "match": _same_printed(value, printed)})
+    return rows
+
+
+def _same_printed(value: float, printed: str) -> bool:
+    """True if ``value`` rounded to the printed number of significant digits equals ``printed``."""
+    return math.isclose(float(round_like(value, printed)), float(printed), rel_tol=1e-12)
