@@ -1,10 +1,19 @@
 """Limit-cycle detection and the performance measures of eq. (52).
 
-Measures are averaged over whole torsional limit cycles after the transient. Cycles are marked
-by the upward crossings (with hysteresis) of the detrended bit angle Phi_b - Omega0 t through its
-median: this angle is the integral of the bit speed, so the fast axial ripple does not create
-spurious crossings. Averages come from the kernel's running integrals, so they are exact over the
-marked window whatever the record spacing.
+Measures are averaged over whole torsional limit cycles after the transient. Cycle starts are
+the upward crossings (with hysteresis) of the detrended bit angle Phi_b - Omega0 t through its
+median, interpolated between records: this angle is the integral of the bit speed, so the fast
+axial ripple does not create spurious crossings. Averages come from the kernel's running
+integrals (interpolated at the cycle starts), so they are exact over the window up to the
+interpolation of the window ends, whatever the record spacing.
+
+Settling. The torsional limit cycle is often periodic only over several torsional cycles (the
+benchmark headline case repeats every 5 cycles). The per-cycle measures (period, ROP, efficiency)
+are therefore searched for a super-period p <= MAX_SUPER_PERIOD: when the last REPEATS periods of
+p cycles repeat within PERIODIC_RTOL, the motion is periodic and the window is a whole number of
+super-periods (at least MIN_CYCLES cycles). Otherwise the motion is taken as quasi-periodic or
+chaotic: the window is the last max(QUASI_PERIODIC_CYCLES, K/2) of the K cycles, and it counts as
+settled when the two halves of the window agree within TREND_RTOL.
 """
 
 from __future__ import annotations
@@ -17,10 +26,15 @@ import numpy as np
 from .models import Model
 from .stepper import Channels
 
-#: cycles per block in the settling test (the window averages two blocks)
-CYCLES_PER_BLOCK = 5
-#: relative change between the two blocks below which the limit cycle counts as settled
-SETTLE_RTOL = 2e-3
+#: fewest whole torsional cycles averaged
+MIN_CYCLES = 10
+#: longest super-period searched [cycles], repetitions required and their tolerance
+MAX_SUPER_PERIOD = 8
+REPEATS = 2
+PERIODIC_RTOL = 2e-3
+#: window of non-periodic motion [cycles] and the agreement required between its halves
+QUASI_PERIODIC_CYCLES = 40
+TREND_RTOL = 5e-3
 #: bit-speed range (relative to Omega0) below which the motion counts as steady drilling
 STEADY_RANGE = 1e-6
 
@@ -43,8 +57,8 @@ class Measures:
     period: float  #: mean torsional period [s] (nan without cycles)
     t_start: float  #: [s]
     t_end: float  #: [s]
-    settled: bool  #: cycle-to-cycle change below SETTLE_RTOL (or steady drilling)
-    change: float  #: relative change of the measures between the last two blocks [-]
+    settled: bool  #: per-cycle measures passed the settling test (or steady drilling)
+    change: float  #: max(trend, standard error) of the per-cycle measures [-]
 
     def as_dict(self) -> dict[str, float | int | bool]:
         return asdict(self)
@@ -56,26 +70,28 @@ class Measures:
         return cls(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, 0, nan, nan, nan, False, nan)
 
 
-def cycle_markers(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
-    """Indices of torsional-cycle starts: upward crossings of Phi_b - Omega0 t through the median
-    of its second half, each preceded by a dip below the median minus a hysteresis band."""
+def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
+    """Times [s] at which torsional cycles start: upward crossings of Phi_b - Omega0 t through
+    the median of its second half, each preceded by a dip below the median minus a hysteresis
+    band of 20 % of the range; linearly interpolated between records."""
     y = phi - Omega0 * t
     tail = y[len(y) // 2:]
     if tail.size < 3:
-        return np.empty(0, dtype=int)
+        return np.empty(0)
     level = float(np.median(tail))
     band = 0.2 * float(np.max(tail) - np.min(tail))
     if band <= 0.0:
-        return np.empty(0, dtype=int)
+        return np.empty(0)
     up = np.flatnonzero((y[:-1] < level) & (y[1:] >= level)) + 1
     below = np.where(y < level - band, np.arange(y.size), -1)
     last_below = np.maximum.accumulate(below)
-    markers: list[int] = []
+    kept: list[int] = []
     for index in up:
-        previous = markers[-1] if markers else -1
-        if last_below[index] > previous:
-            markers.append(int(index))
-    return np.asarray(markers, dtype=int)
+        if last_below[index] > (kept[-1] if kept else -1):
+            kept.append(int(index))
+    i = np.asarray(kept, dtype=int)
+    fraction = (level - y[i - 1]) / (y[i] - y[i - 1])
+    return t[i - 1] + fraction * (t[i] - t[i - 1])
 
 
 class Trajectory:
@@ -146,78 +162,96 @@ class Trajectory:
         """Torque on bit T = T^c + T^f [N m]."""
         return self.T_c - self.lam[:, 1]
 
-    def window_average(self, i: int, j: int, column: int) -> float:
-        """Exact time average of a running-integral column between records i and j."""
-        return float((self.records[j, column] - self.records[i, column])
-                     / (self.records[j, 0] - self.records[i, 0]))
+    def _at(self, times: np.ndarray, column: np.ndarray) -> np.ndarray:
+        return np.interp(times, self.t, column)
 
-    def window_measures(self, i: int, j: int, cycles: int, settled: bool,
+    def _averages(self, times: np.ndarray) -> dict[str, np.ndarray]:
+        """Exact averages over each interval between consecutive ``times``."""
+        c = self.channels
+        span = np.diff(times)
+
+        def mean(column: np.ndarray) -> np.ndarray:
+            return np.diff(self._at(times, column)) / span
+
+        T_c = mean(self.records[:, c.cum_T_c])
+        T_f = -mean(self.records[:, c.cum_lam + 1])
+        W_f = -mean(self.records[:, c.cum_lam])
+        return {"span": span, "rop": mean(self.bit_position), "T_c": T_c, "T_f": T_f,
+                "W_f": W_f, "W_c": mean(self.records[:, c.cum_W_c]),
+                "stick": mean(self.records[:, c.cum_stick]),
+                "efficiency": T_c / (T_c + T_f)}
+
+    def window_measures(self, t_start: float, t_end: float, cycles: int, settled: bool,
                         change: float) -> Measures:
-        c = self.channels
-        p = self.model.params
-        span = self.records[j, 0] - self.records[i, 0]
-        rop = float((self.bit_position[j] - self.bit_position[i]) / span)
-        T_c = self.window_average(i, j, c.cum_T_c)
-        W_c = self.window_average(i, j, c.cum_W_c)
-        T_f = -self.window_average(i, j, c.cum_lam + 1)
-        W_f = -self.window_average(i, j, c.cum_lam)
-        speed = self.bit_speed[i:j + 1]
-        axial = self.bit_axial_speed[i:j + 1]
+        """Measures averaged over [t_start, t_end]."""
+        a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
+        inside = (self.t >= t_start) & (self.t <= t_end)
+        speed = self.bit_speed[inside]
+        axial = self.bit_axial_speed[inside]
+        arm = self.model.params.wearflat_arm
         return Measures(
-            rop=rop, efficiency=T_c / (T_c + T_f),
-            efficiency_paper=T_c / (T_c + p.wearflat_arm * W_f),
-            stick_fraction=self.window_average(i, j, c.cum_stick),
-            bit_speed_min=float(speed.min()), bit_speed_max=float(speed.max()),
-            axial_speed_min=float(axial.min()), axial_speed_max=float(axial.max()),
-            mean_wob=W_c + W_f, mean_tob=T_c + T_f, cycles=cycles,
-            period=span / cycles if cycles else float("nan"),
-            t_start=float(self.records[i, 0]), t_end=float(self.records[j, 0]),
-            settled=settled, change=change)
+            rop=a["rop"], efficiency=a["efficiency"],
+            efficiency_paper=a["T_c"] / (a["T_c"] + arm * a["W_f"]),
+            stick_fraction=a["stick"], bit_speed_min=float(speed.min()),
+            bit_speed_max=float(speed.max()), axial_speed_min=float(axial.min()),
+            axial_speed_max=float(axial.max()), mean_wob=a["W_c"] + a["W_f"],
+            mean_tob=a["T_c"] + a["T_f"], cycles=cycles,
+            period=(t_end - t_start) / cycles if cycles else float("nan"),
+            t_start=t_start, t_end=t_end, settled=settled, change=change)
 
-    def _block_change(self, markers: np.ndarray) -> float:
-        """Relative change of ROP, efficiency and bit-speed range between the last two blocks
-        of CYCLES_PER_BLOCK cycles."""
-        n = CYCLES_PER_BLOCK
-        a, b, e = markers[-2 * n - 1], markers[-n - 1], markers[-1]
-        c = self.channels
-        speed = self.bit_speed
-
-        def block(i: int, j: int) -> np.ndarray:
-            rop = (self.bit_position[j] - self.bit_position[i]) / (self.t[j] - self.t[i])
-            T_c = self.window_average(i, j, c.cum_T_c)
-            T_f = -self.window_average(i, j, c.cum_lam + 1)
-            return np.array([rop, T_c / (T_c + T_f), np.ptp(speed[i:j + 1])])
-
-        first, second = block(a, b), block(b, e)
-        return float(np.max(np.abs(second - first) / np.abs(second)))
+    def per_cycle(self, starts: np.ndarray) -> np.ndarray:
+        """Per-cycle (period, ROP, efficiency), one row per interval between ``starts``."""
+        a = self._averages(starts)
+        return np.column_stack([a["span"], a["rop"], a["efficiency"]])
 
     def steady_measures(self, fixed_duration: bool = False) -> Measures:
-        """Measures over the steady window.
+        """Measures over the steady window of whole torsional cycles (see the module notes).
 
-        Settled when the last two blocks of CYCLES_PER_BLOCK whole cycles agree within
-        SETTLE_RTOL, or when the bit speed no longer varies (steady drilling). The window is the
-        last two blocks; for a fixed-duration run it is every whole cycle of the second half
-        of the run (at least two blocks).
-        """
+        For a fixed-duration run the window holds every cycle that starts in the second half of
+        the run (at least MIN_CYCLES; for periodic motion a whole number of super-periods)."""
         omega0 = self.model.conditions.Omega0
         t = self.t
-        half = int(np.searchsorted(t, 0.5 * t[-1]))
-        tail_speed = self.bit_speed[half:]
+        half_time = 0.5 * t[-1]
+        tail_speed = self.bit_speed[t >= half_time]
         if tail_speed.size > 1 and np.ptp(tail_speed) <= STEADY_RANGE * omega0:
-            return self.window_measures(half, len(t) - 1, cycles=0, settled=True, change=0.0)
-        markers = cycle_markers(t, self.bit_angle, omega0)
-        needed = 2 * CYCLES_PER_BLOCK + 1
-        if markers.size < needed:
-            i = min(half, len(t) - 2)
-            return self.window_measures(i, len(t) - 1, cycles=0, settled=False,
+            return self.window_measures(half_time, float(t[-1]), cycles=0, settled=True,
+                                        change=0.0)
+        starts = cycle_starts(t, self.bit_angle, omega0)
+        whole = starts.size - 1
+        if whole < MIN_CYCLES:
+            return self.window_measures(half_time, float(t[-1]), cycles=0, settled=False,
                                         change=float("inf"))
-        change = self._block_change(markers)
-        settled = change <= SETTLE_RTOL
-        if fixed_duration:
-            in_second_half = markers[markers >= half]
-            start_k = min(markers.size - needed, markers.size - in_second_half.size)
+        values = self.per_cycle(starts)
+        late = int(np.count_nonzero(starts[:-1] >= half_time))
+        period = super_period(values)
+        if period:
+            wanted = max(MIN_CYCLES, late) if fixed_duration else MIN_CYCLES
+            cycles = min(period * -(-wanted // period), period * (whole // period))
+            change = 0.0
+            settled = True
         else:
-            start_k = markers.size - needed
-        i, j = markers[start_k], markers[-1]
-        return self.window_measures(i, j, cycles=markers.size - 1 - start_k, settled=settled,
-                                    change=change)
+            wanted = late if fixed_duration else whole // 2
+            cycles = min(whole, max(QUASI_PERIODIC_CYCLES, wanted))
+            window = values[-cycles:]
+            half = cycles // 2
+            change = float(np.max(np.abs(window[half:, 1:].mean(axis=0)
+                                         - window[:half, 1:].mean(axis=0))
+                                  / np.abs(window[:, 1:].mean(axis=0))))
+            settled = cycles >= QUASI_PERIODIC_CYCLES and change <= TREND_RTOL
+        return self.window_measures(float(starts[-cycles - 1]), float(starts[-1]), cycles=cycles,
+                                    settled=settled, change=change)
+
+
+def super_period(values: np.ndarray) -> int:
+    """Smallest p <= MAX_SUPER_PERIOD such that the per-cycle rows of the last REPEATS * p
+    cycles equal those p cycles earlier within PERIODIC_RTOL (relative to their mean); 0 if
+    there is none (quasi-periodic, chaotic or still transient)."""
+    scale = np.abs(values.mean(axis=0))
+    for p in range(1, MAX_SUPER_PERIOD + 1):
+        n = REPEATS * p
+        if values.shape[0] < n + p:
+            break
+        difference = np.abs(values[-n:] - values[-n - p:-p]) / scale
+        if np.max(difference) <= PERIODIC_RTOL:
+            return p
+    return 0

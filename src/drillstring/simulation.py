@@ -21,8 +21,10 @@ from .parameters import Parameters, load_parameters
 from .scenario import RPM, OperatingConditions
 from .stepper import Integrator, SolverSettings, stability_limit
 
-#: defaults of the automatic stop: check every CHUNK seconds, give up after MAX_DURATION
+#: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
+#: after MAX_DURATION
 CHUNK = 20.0
+CHUNK_GROWTH = 0.1
 MAX_DURATION = 1500.0
 
 #: statuses in order of precedence; "ok" is the only valid one
@@ -192,7 +194,8 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
         trajectory, measures = _analyse(model, chunks, fixed_duration=True)
     else:
         while True:
-            step = min(CHUNK, max_duration - integrator.t)
+            # geometric chunks keep the repeated analysis linear in the simulated time
+            step = min(max(CHUNK, CHUNK_GROWTH * integrator.t), max_duration - integrator.t)
             chunks.append(integrator.advance(step))
             trajectory, measures = _analyse(model, chunks, fixed_duration=False)
             if (measures.settled or integrator.diverged_at is not None

@@ -39,7 +39,7 @@ class SolverSettings:
     dt: float | None = None
     tol: float = 1e-10
     max_iter: int = 200
-    record_interval: float = 2e-3
+    record_interval: float = 5e-3
     stick_speed: float = 1e-4
     backward_speed: float = 1e-4
 
