@@ -73,11 +73,9 @@ def prox_interval(x, lower, upper):
 @njit(cache=True)
 def prox_disc(x, y, bound):
     """Proximal point (projection) of (x, y) onto the disc of radius ``bound``."""
-    norm = math.sqrt(x * x + y * y)
+    norm = math.hypot(x, y)  # no underflow for tiny components
     if norm <= bound:
         return x, y
-    if norm == 0.0:
-        return 0.0, 0.0
     scale = bound / norm
     return x * scale, y * scale
 

@@ -128,6 +128,7 @@ class Integrator:
     def __init__(self, model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
                  settings: SolverSettings = SolverSettings()) -> None:
         self.model = model
+        self._nominal = nominal
         self.settings = settings
         self.dt = settings.dt if settings.dt is not None else default_dt(model)
         dt = self.dt
@@ -187,6 +188,13 @@ class Integrator:
         row[ch.u:ch.u + self.model.n_dof] = self.u
         row[ch.lam:ch.lam + self.model.n_laws] = self.lam
         row[ch.cum:] = self.acc
+        # cutting at t = 0 from the nominal history: the previous blade passed Phi_b(0) - 2 pi/n
+        p = self.model.params
+        past = (self.model.bit_angle(self.q) - 2.0 * math.pi / p.n
+                - self.model.bit_angle(self._nominal.q_offset)) / self.model.conditions.Omega0
+        depth = self.model.bit_axial(self.q) - self.model.bit_axial(self._nominal.position(past))
+        cut = max(depth, 0.0)
+        row[ch.W_c:ch.W_c + 3] = (p.n * p.a_eps_zeta * cut, 0.5 * p.n * p.eps_a2 * cut, depth)
         return row
 
     @property
@@ -208,14 +216,16 @@ class Integrator:
     def initial_record(self) -> np.ndarray:
         return self._initial_row[None, :]
 
-    def advance(self, duration: float) -> np.ndarray:
-        """Advance by ``duration`` seconds (rounded to whole steps); return the new records."""
+    def advance(self, duration: float, record_every: int | None = None) -> np.ndarray:
+        """Advance by ``duration`` seconds (rounded to whole steps); return the new records,
+        one every ``record_every`` steps (default: the settings' record interval)."""
+        every = self.record_every if record_every is None else record_every
         n_steps = int(round(duration / self.dt))
         if self.diverged_at is not None or n_steps <= 0:
             return np.empty((0, self.channels.width))
-        out = np.empty((n_steps // self.record_every + 1, self.channels.width))
+        out = np.empty((n_steps // every + 1, self.channels.width))
         status, n_records, _, self.hist_phi, self.hist_ub = kernel.advance(
-            n_steps, self.record_every, self.time, self.q, self.u, self.lam, self.int_state,
+            n_steps, every, self.time, self.q, self.u, self.lam, self.int_state,
             self.acc, self.hist_phi, self.hist_ub, self.A_u, self.A_f, self.AW, self.G, self.K,
             self.f0, self.f1, self.W, self.disc_bounds, self.values, out)
         if status == kernel.RUN_DIVERGED:

@@ -1,0 +1,79 @@
+"""Parameter set: Table 1 of the paper, loader validation and error messages."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import drillstring as ds
+from drillstring.parameters import TABLE1, load_parameters, round_like, table1
+
+
+def test_table1_reproduced_to_printed_digits() -> None:
+    rows = table1(load_parameters())
+    assert len(rows) == len(TABLE1) == 15
+    mismatched = [(r["symbol"], r["rounded"], r["printed"]) for r in rows if not r["match"]]
+    assert mismatched == []
+
+
+@pytest.mark.parametrize("value, printed, expected", [
+    (7.12932e-4, "7.13e-4", "7.13e-04"), (0.449963, "0.45", "0.45"), (50.641, "50.64", "50.64"),
+    (7.397e-6, "7.39e-6", "7.40e-06"),
+])
+def test_round_like_uses_printed_significant_digits(value: float, printed: str,
+                                                    expected: str) -> None:
+    assert round_like(value, printed) == expected
+
+
+def test_dimensional_values_match_spec_section5() -> None:
+    p = load_parameters()
+    assert p.M_a == pytest.approx(66_838, rel=1e-4)
+    assert p.I_a == pytest.approx(145.4, rel=1e-3)
+    assert p.alpha == pytest.approx(0.06447, rel=1e-4)  # r_spline tan 45 deg
+    assert p.mu_w * p.normal_force(90.0) == pytest.approx(49.1e3, rel=2e-3)
+    assert p.wearflat_arm * p.W_f == pytest.approx(10.93e3, rel=1e-3)
+    assert p.normal_force(0.0) == 0.0
+
+
+def test_user_file_overrides_a_subset(tmp_path) -> None:
+    path = tmp_path / "rig.toml"
+    path.write_text('[parameters.K_b]\nvalue = 2.0e6\nunit = "N/m"\n\n[parameters]\nn = 4\n')
+    p = load_parameters(path)
+    assert p.K_b == 2.0e6 and p.n == 4
+    assert p.C_p == load_parameters().C_p
+    assert "rig.toml" in p.name
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[parameters.K_bb]\nvalue = 1.0\n", "unknown parameter 'K_bb' (did you mean 'K_b'?)"),
+    ("[parameters.K_b]\nvalue = 'stiff'\n", "parameter 'K_b' must be a number in N/m, got 'stiff'"),
+    ("[parameters.K_b]\nvalue = 1.0\nunit = \"kN/m\"\n", "must be given in 'N/m', got unit 'kN/m'"),
+    ("[parameters.n]\nvalue = 4.5\n", "parameter 'n' must be an integer"),
+    ("[parameters.K_b]\nvalu = 1.0\n", "unknown field 'valu' (did you mean 'value'?)"),
+    ("[parametrs.K_b]\nvalue = 1.0\n", "unknown top-level table 'parametrs' (did you mean"),
+    ("[parameters.K_b]\nvalue = = 1\n", "at line 2"),
+    ("[parameters.C_p]\nvalue = -5.0\n", "C_p = -5.0 N m/rad is invalid: must be a finite number > 0"),
+    ("[parameters.mass_ratio]\nvalue = 1.5\n", "mass_ratio = 1.5 is invalid: must lie strictly between 0 and 1"),
+    ("[parameters.n]\nvalue = 0\n", "n = 0 is invalid: the blade count must be an integer >= 1"),
+])
+def test_bad_parameter_files_get_clear_errors(tmp_path, text: str, message: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ds.InputError) as error:
+        load_parameters(path)
+    assert message in str(error.value)
+
+
+def test_missing_file_names_the_path(tmp_path) -> None:
+    with pytest.raises(ds.InputError, match="not found: tried '.*nothere.toml'"):
+        load_parameters(tmp_path / "nothere.toml")
+
+
+def test_overrides_are_validated() -> None:
+    with pytest.raises(ds.InputError, match="lead_angle = 90.0 deg is invalid"):
+        load_parameters().with_values(lead_angle=90.0)
+    with pytest.raises(ds.InputError, match="did you mean 'K_b'"):
+        load_parameters().with_values(Kb=1.0)
+    assert math.isclose(load_parameters().with_values(lead_angle=30.0).alpha,
+                        0.06447 * math.tan(math.radians(30.0)), rel_tol=1e-4)

@@ -1,0 +1,223 @@
+"""End-to-end physics of the simulator: published numbers, energy, convergence, limits."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import drillstring as ds
+from drillstring import kernel
+from drillstring.analysis import Trajectory
+from drillstring.nominal import initial_state, nominal_solution
+from drillstring.simulation import status_of
+from drillstring.stepper import Integrator, default_dt
+
+
+# Published numbers (SPEC section 7, paper section 3.3) -----------------------------------------
+@pytest.mark.parametrize("name, rop, efficiency", [("benchmark", 3.94e-3, 0.28),
+                                                   ("ast", 6.08e-3, 0.37)])
+def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: float) -> None:
+    result = headline[name]
+    assert result.status == "ok"
+    assert result.measures.rop == pytest.approx(rop, rel=0.05)
+    assert abs(result.measures.efficiency_paper - efficiency) <= 0.02
+    assert abs(result.measures.efficiency - efficiency) <= 0.02
+    assert result.measures.cycles >= 5
+
+
+def test_ast_improves_rop_and_efficiency(headline) -> None:
+    """Paper: more than 50 % ROP and 30 % efficiency gain with the AST at the headline case."""
+    bench, ast = headline["benchmark"].measures, headline["ast"].measures
+    assert ast.rop / bench.rop > 1.5
+    assert ast.efficiency / bench.efficiency > 1.3
+
+
+def test_benchmark_limit_cycle_is_torsional_stick_slip(headline) -> None:
+    m = headline["benchmark"].measures
+    assert 0.0 < m.stick_fraction < 0.5
+    assert m.bit_speed_min == pytest.approx(0.0, abs=1e-3)
+    assert m.bit_speed_max > 1.5 * 80 * ds.RPM
+
+
+# Work-energy balance --------------------------------------------------------------------------
+def _energy_balance(model: ds.Model, warmup: float, window: float) -> tuple[float, float]:
+    """(work in by top drive and hook, dissipation + change of kinetic and elastic energy) over a
+    window recorded at every step, with continuous-time power integrals (midpoint rule)."""
+    nominal = nominal_solution(model)
+    q0, u0 = initial_state(model, nominal)
+    integrator = Integrator(model, nominal, q0, u0)
+    start = integrator.advance(warmup)[-1:]
+    records = np.concatenate([start, integrator.advance(window, record_every=1)])
+    tr = Trajectory(model, records)
+    dt = np.diff(tr.t)
+    u_mid = 0.5 * (tr.u[1:] + tr.u[:-1])
+    q_mid = 0.5 * (tr.q[1:] + tr.q[:-1])
+    t_mid = 0.5 * (tr.t[1:] + tr.t[:-1])
+    work_in = np.sum(dt * (u_mid @ model.f0 + model.drive_power(t_mid, q_mid)))
+    viscous = np.sum(dt * np.einsum("ki,ij,kj->k", u_mid, model.C, u_mid))
+    cutting = np.sum(dt * (tr.W_c[1:] * (u_mid @ model.W[:, 0])
+                           + tr.T_c[1:] * (u_mid @ model.W[:, 1])))
+    laws = -np.sum(dt * np.einsum("kj,kj->k", tr.lam[1:], tr.u[1:] @ model.W))
+    energy = model.kinetic_energy(tr.u) + model.elastic_energy(tr.t, tr.q)
+    return work_in, viscous + cutting + laws + energy[-1] - energy[0]
+
+
+@pytest.mark.parametrize("name, inclination, Delta, warmup", [
+    ("benchmark", 0.0, 1.0, 60.0), ("benchmark", 90.0, 1.0, 60.0), ("ast", 90.0, 0.5, 60.0),
+    ("ast", 0.0, 1.0, 150.0)])
+def test_work_energy_balance(name: str, inclination: float, Delta: float, warmup: float) -> None:
+    model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
+    work_in, spent = _energy_balance(model, warmup, 10.0)
+    assert work_in > 0
+    assert spent == pytest.approx(work_in, rel=5e-3)
+
+
+# Step size -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name, lead_angle", [("benchmark", None), ("ast", None), ("ast", 10.0),
+                                              ("ast", 70.0)])
+def test_halving_default_dt_changes_measures_below_half_percent(name, lead_angle) -> None:
+    coarse = ds.simulate(name, lead_angle=lead_angle)
+    fine = ds.simulate(name, lead_angle=lead_angle, dt=coarse.dt / 2)
+    assert coarse.status == fine.status == "ok"
+    for key in ("rop", "efficiency"):
+        a, b = getattr(coarse.measures, key), getattr(fine.measures, key)
+        assert abs(a - b) <= 5e-3 * abs(b), key
+
+
+def test_default_dt_resolves_the_stiffest_mode() -> None:
+    from drillstring.models import stiffest_frequency
+
+    for lead in (10.0, 45.0, 70.0):
+        model = ds.build_model("ast", lead_angle=lead, K_b=11133e3)
+        assert default_dt(model) * stiffest_frequency(model) <= 2 * math.pi / 100
+
+
+# Limits ----------------------------------------------------------------------------------------
+def test_rigid_tool_approaches_the_benchmark(headline) -> None:
+    """K_b -> infinity locks the spline (U = U_b, Phi = Phi_b): the AST model becomes the
+    benchmark (D_Phib = 0 so that the damping is the same)."""
+    params = ds.load_parameters(D_Phib=0.0)
+    bench = headline["benchmark"].measures
+    errors = []
+    for K_b in (1e10, 1e11):
+        result = ds.simulate("ast", K_b=K_b, params=params)
+        assert result.status == "ok"
+        errors.append(max(abs(result.measures.rop / bench.rop - 1),
+                          abs(result.measures.efficiency / bench.efficiency - 1)))
+        stroke = result.trajectory.q[:, 0] - result.trajectory.q[:, 1]
+        # the spring stroke oscillates less than 5 % of the depth of cut, shrinking like 1/K_b
+        assert np.ptp(stroke[len(stroke) // 2:]) < 0.05 * result.nominal.depth_of_cut * 1e10 / K_b
+    assert errors[1] < errors[0]
+    assert errors[1] < 5e-3
+
+
+def test_unperturbed_nominal_motion_stays_nominal() -> None:
+    """With zero perturbation the nominal motion is a fixed point of the discrete scheme (exact
+    delay lookup of the nominal history, sliding laws): only roundoff departs from it, and the
+    fast axial instability (growth ~10/s) needs seconds to amplify it."""
+    for name in ("benchmark", "ast"):
+        result = ds.simulate(name, perturbation=0.0, duration=0.5)
+        tr = result.trajectory
+        V0 = result.nominal.V0
+        assert np.max(np.abs(tr.bit_axial_speed - V0)) <= 1e-8 * V0
+        assert np.max(np.abs(tr.depth_of_cut / result.nominal.depth_of_cut - 1)) <= 1e-8
+
+
+def test_delay_lookup_is_second_order_exact() -> None:
+    """U_b at the instant Phi_b = target, from a stored non-uniform rotation, against brentq."""
+    Omega, dt = 8.0, 1e-3
+    phi = lambda s: Omega * s + 0.5 * np.sin(3.0 * s)  # noqa: E731 - monotone: phi' >= 6.5
+    ub = lambda s: 1e-3 * s + 1e-4 * np.cos(5.0 * s)  # noqa: E731
+    errors = []
+    for h in (dt, dt / 2):
+        times = np.arange(0.0, 3.0, h)
+        capacity = 1 << int(np.ceil(np.log2(times.size + 1)))
+        hist_phi = np.zeros(capacity)
+        hist_ub = np.zeros(capacity)
+        hist_phi[:times.size] = phi(times)
+        hist_ub[:times.size] = ub(times)
+        state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
+        state[kernel.I_HEAD] = times.size
+        worst = 0.0
+        for target in np.linspace(1.0, 20.0, 50):
+            value, found = kernel._delayed_bit_position(target, hist_phi, hist_ub, state)
+            assert found
+            s = brentq(lambda x: phi(x) - target, 0.0, 3.0, xtol=1e-14)
+            worst = max(worst, abs(value - ub(s)))
+        errors.append(worst)
+    assert errors[0] < 1e-8
+    assert errors[0] / errors[1] == pytest.approx(4.0, rel=0.3)  # O(h^2)
+
+
+# Outside the paper's model ---------------------------------------------------------------------
+def test_bit_bouncing_is_detected_and_physical() -> None:
+    """A bit lifted 5 L* above the nominal surface starts off bottom: no cutting and no wearflat
+    force while the depth of cut is negative, never a negative cutting force."""
+    result = ds.simulate("benchmark", perturbation=-5.0, duration=10.0)
+    tr = result.trajectory
+    assert result.status == "bit_bouncing"
+    assert result.counters["bouncing_steps"] > 0
+    assert np.all(np.isfinite(tr.records))
+    assert np.all(tr.W_c >= 0) and np.all(tr.T_c >= 0)
+    off = tr.depth_of_cut[1:] < 0  # step records (the first row is the initial state)
+    assert off.any()
+    assert np.all(tr.W_c[1:][off] == 0) and np.all(tr.lam[1:][off, 0] == 0)
+
+
+def test_backward_rotation_is_detected_and_cuts_nothing() -> None:
+    """A pipe spring unwound by 30 rad drives the bit backwards: counted, and no cutting while
+    the bit turns backwards."""
+    model = ds.build_model("benchmark")
+    nominal = nominal_solution(model)
+    unwound = dataclasses.replace(nominal, q_offset=nominal.q_offset + np.array([0.0, 30.0]))
+    q0, u0 = initial_state(model, unwound, 0.0)
+    integrator = Integrator(model, unwound, q0, u0)
+    tr = Trajectory(model, integrator.advance(10.0, record_every=1))
+    assert integrator.counters["backward_steps"] > 0
+    backward = (tr.bit_speed[1:] < -1e-4) & (tr.bit_speed[:-1] < -1e-4)
+    assert backward.sum() > 1000
+    assert np.all(tr.T_c[1:][backward] == 0) and np.all(tr.W_c[1:][backward] == 0)
+    assert status_of(integrator.counters, False, True) in ("bit_bouncing", "backward_rotation")
+
+
+def test_non_finite_state_stops_with_diverged_status() -> None:
+    model = ds.build_model("benchmark")
+    nominal = nominal_solution(model)
+    q0, u0 = initial_state(model, nominal)
+    u0[0] = np.inf
+    integrator = Integrator(model, nominal, q0, u0)
+    records = integrator.advance(1.0)
+    assert integrator.diverged_at == pytest.approx(integrator.dt)
+    assert records.shape[0] == 1 and integrator.counters["steps"] == 1
+
+
+def test_status_precedence() -> None:
+    clean = {"nonconverged_steps": 0, "bouncing_steps": 0, "backward_steps": 0}
+    assert status_of(clean, False, True) == "ok"
+    assert status_of(clean, False, False) == "unsettled"
+    assert status_of(clean, True, True) == "diverged"
+    assert status_of({**clean, "bouncing_steps": 3}, False, True) == "bit_bouncing"
+    assert status_of({**clean, "nonconverged_steps": 1, "bouncing_steps": 3}, False,
+                     True) == "nonconverged"
+
+
+def test_step_above_stability_limit_is_refused() -> None:
+    with pytest.raises(ds.InputError, match=r"dt = 0.1 s is invalid: must be below the explicit "
+                                            r"stability limit"):
+        ds.simulate("ast", dt=0.1)
+
+
+def test_repeated_runs_are_bit_identical(headline) -> None:
+    again = ds.simulate("ast")
+    assert again.measures == headline["ast"].measures
+    assert again.summary()["input_hash"] == headline["ast"].summary()["input_hash"]
+
+
+def test_fixed_duration_runs_exactly_that_long() -> None:
+    result = ds.simulate("benchmark", duration=12.34)
+    assert result.duration == pytest.approx(12.34, abs=result.dt)
+    assert result.status == "unsettled"  # too short for ten limit cycles, and it says so
