@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import settings
 
 import drillstring as ds
+
+# shared CI machines are noisy: hypothesis must not fail a test on wall time
+settings.register_profile("drillstring", deadline=None)
+settings.load_profile("drillstring")
 
 
 @pytest.fixture(scope="session")

@@ -7,8 +7,10 @@ stderr; ``--debug`` shows the traceback).
 from __future__ import annotations
 
 import json
+import math
 import sys
 import traceback
+import warnings
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
@@ -35,6 +37,7 @@ except ImportError:  # pragma: no cover - older typer uses click itself
     ABORTS = (click.exceptions.Abort,)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None,
                   help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).")
 console = Console()
 
@@ -48,6 +51,14 @@ class ModelChoice(str, Enum):
 ParamsOption = Annotated[Optional[Path], typer.Option(
     "--params", help="TOML file overriding any subset of the built-in 'wildemans2019' set "
                      "(SI units, see `drillstring params`).")]
+InclinationOption = Annotated[float, typer.Option(
+    help="borehole inclination Theta [deg], 0-90")]
+DeltaOption = Annotated[float, typer.Option(
+    help="share Delta of stabilizer friction above the AST, 0-1")]
+LeadAngleOption = Annotated[Optional[float], typer.Option(
+    help="AST lead angle beta [deg] (default: parameter set, 45)")]
+SpringStiffnessOption = Annotated[Optional[float], typer.Option(
+    help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")]
 
 
 def _load(params_file: Path | None) -> Parameters:
@@ -104,14 +115,10 @@ def simulate(
     model: Annotated[ModelChoice, typer.Option(help="model to simulate")] = ModelChoice.both,
     wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
     rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
-    inclination: Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
-    = 0.0,
-    delta: Annotated[float, typer.Option(help="share Delta of stabilizer friction above the "
-                                              "AST, 0-1")] = 1.0,
-    lead_angle: Annotated[Optional[float], typer.Option(
-        help="AST lead angle beta [deg] (default: parameter set, 45)")] = None,
-    spring_stiffness: Annotated[Optional[float], typer.Option(
-        help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")] = None,
+    inclination: InclinationOption = 0.0,
+    delta: DeltaOption = 1.0,
+    lead_angle: LeadAngleOption = None,
+    spring_stiffness: SpringStiffnessOption = None,
     duration: Annotated[Optional[float], typer.Option(
         help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
     dt: Annotated[Optional[float], typer.Option(help="time step [s]; default: automatic")] = None,
@@ -174,8 +181,82 @@ def params(params: ParamsOption = None) -> None:
                   f"mu_w F_N at 90 deg = {parameters.mu_w * parameters.normal_force(90) / 1e3:.4g} kN")
 
 
+@app.command()
+def stability(
+    model: Annotated[ModelChoice, typer.Option(help="model: benchmark or ast")]
+    = ModelChoice.benchmark,
+    wob: Annotated[str, typer.Option(help="W0 axis [kN]: START:STOP:POINTS or a comma list")]
+    = "160:225:30",
+    rpm: Annotated[str, typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or a comma "
+                                          "list")] = "30:150:30",
+    inclination: InclinationOption = 0.0,
+    delta: DeltaOption = 1.0,
+    lead_angle: LeadAngleOption = None,
+    spring_stiffness: SpringStiffnessOption = None,
+    nodes: Annotated[Optional[int], typer.Option(
+        help="Chebyshev collocation intervals N (default: automatic)")] = None,
+    params: ParamsOption = None,
+    output: Annotated[Path, typer.Option(help="NetCDF file of the map")] = Path("stability.nc"),
+    plot: Annotated[Optional[Path], typer.Option(
+        help="write the growth-rate map with its stability boundary to this PNG")] = None,
+    overlay: Annotated[Optional[Path], typer.Option(
+        help="sweep dataset (NetCDF of `drillstring sweep`) whose simulated measure is drawn "
+             "on the map")] = None,
+    overlay_variable: Annotated[str, typer.Option(
+        help="measure of the overlay: stick_fraction or rop")] = "stick_fraction",
+) -> None:
+    """Linear stability of steady drilling: growth rate of the rightmost characteristic root
+    over a (W0, Omega0) grid, its zero contour (stability boundary), NetCDF output."""
+    from .stability import StabilityCase, linearise, rightmost_roots, stability_map
+    from .studies import load, parse_axis, save
+
+    if model == ModelChoice.both:
+        raise InputError("model = 'both' is invalid for a stability map: choose benchmark or ast")
+    W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]
+    Omega0 = [r * RPM for r in parse_axis(rpm, "rpm", "RPM")]
+    for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
+        OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
+    case = StabilityCase(model=model.value, inclination=inclination, Delta=delta,
+                         lead_angle=lead_angle,
+                         K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
+                         params=_load(params), nodes=nodes)
+    sweep = load(overlay) if overlay is not None else None
+    dataset = stability_map(case, W0, Omega0)
+    save(dataset, output)
+    growth = dataset["growth_rate"].values
+    console.print(
+        f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
+        f"{dataset.attrs['wall_time_s']:.2f} s; growth rate {growth.min():.4g} to "
+        f"{growth.max():.4g} 1/s; steady drilling stable at {int((growth < 0).sum())} of "
+        f"{growth.size} points; written to {output}")
+    if growth.size == 1:
+        table = Table(title="rightmost characteristic roots s (Im s >= 0)")
+        for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton"):
+            table.add_column(column, justify="right")
+        for root in rightmost_roots(linearise(case.build(W0[0], Omega0[0])), nodes):
+            table.add_row(f"{root.growth_rate:.6g}", f"{root.frequency:.6g}",
+                          f"{root.frequency / (2 * math.pi):.4g}",
+                          "converged" if root.refined else "not converged")
+        console.print(table)
+    if plot is not None:
+        from .plots import save as save_figure
+        from .stability_plots import growth_rate_map
+
+        save_figure(growth_rate_map(dataset, sweep, overlay_variable), plot)
+        console.print(f"map written to {plot}")
+
+
+from .study_cli import register as _register_study_commands  # noqa: E402
+
+_register_study_commands(app)  # sweep, design, reproduce, plot
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    typer.echo(f"drillstring: warning: {message}", err=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    warnings.showwarning = _one_line_warning
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
     args = [a for a in args if a != "--debug"]
@@ -199,6 +280,12 @@ def main(argv: list[str] | None = None) -> int:
     except ABORTS + (KeyboardInterrupt,):
         typer.echo("drillstring: interrupted", err=True)
         return 130
+    except Exception as error:  # a bug, not bad input: say so in one line
+        if debug:
+            traceback.print_exc()
+        typer.echo(f"drillstring: internal error: {type(error).__name__}: {error} "
+                   "(run with --debug for the traceback)", err=True)
+        return 1
 
 
 if __name__ == "__main__":

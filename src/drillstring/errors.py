@@ -24,3 +24,9 @@ def require(condition: bool, name: str, value: object, unit: str, rule: str) -> 
     if not condition:
         unit_text = f" {unit}" if unit and unit != "1" else ""
         raise InputError(f"{name} = {value!r}{unit_text} is invalid: {rule}")
+
+
+def require_number(name: str, value: object, unit: str = "") -> None:
+    """Raise `InputError` unless ``value`` is a real number (bool and strings are refused)."""
+    is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    require(is_number, name, value, unit, "must be a number")

@@ -46,7 +46,7 @@ S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STI
 N_SETTINGS = 10
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def channel_offsets(n_dof, n_laws):
     """Column offsets of a record row: t, q, u, W^c, T^c, d_n, lambda, and the cumulative
     integrals of W^c, T^c, lambda, stick time and of the event counters (bounce, backward,
@@ -60,7 +60,7 @@ def channel_offsets(n_dof, n_laws):
     return q, u, wc, lam, cum, width
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def prox_interval(x, lower, upper):
     """Proximal point (projection) onto the interval [lower, upper]."""
     if x < lower:
@@ -70,7 +70,7 @@ def prox_interval(x, lower, upper):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def prox_disc(x, y, bound):
     """Proximal point (projection) of (x, y) onto the disc of radius ``bound``."""
     norm = math.hypot(x, y)  # no underflow for tiny components
@@ -80,7 +80,7 @@ def prox_disc(x, y, bound):
     return x * scale, y * scale
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def law_residual(lam, gamma, G, wearflat_bound, arm, disc_bounds):
     """Natural-map residual max_i |Lambda_i - prox_{C_i}(Lambda_i - r_i gamma_i)| with
     r_i = 1 / G_ii (eqs. 16, 17, 26). Zero exactly when every inclusion holds."""
@@ -100,7 +100,7 @@ def law_residual(lam, gamma, G, wearflat_bound, arm, disc_bounds):
     return res
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wearflat_candidate(state_a, state_t, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm):
     """Impulses (x, y) of the wearflat pair for one active state; feasibility is checked by the
     caller. Returns (x, y, ok) with ok False when the state's linear system is singular."""
@@ -131,7 +131,7 @@ def _wearflat_candidate(state_a, state_t, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm
     return x, y, True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wearflat_feasible(state_a, state_t, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, slack_v,
                        slack_f):
     va = ga + Gaa * x + Gat * y
@@ -151,7 +151,7 @@ def _wearflat_feasible(state_a, state_t, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound
     return abs(y) <= limit + slack_f
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_wearflat(ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, state_a, state_t, slack_v, slack_f):
     """Exact active-set solution of the coupled wearflat laws (9) and (12) for the local problem
     v_a = ga + Gaa x + Gat y, v_t = gt + Gta x + Gtt y (x = Lambda_ba, y = Lambda_bt).
@@ -173,45 +173,46 @@ def solve_wearflat(ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, state_a, state_t, sla
     return x, y, state_a, state_t, False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound):
     """Exact solution of an isotropic Coulomb disc (25) for v = g + G Lambda, |Lambda| <= bound.
 
     Stick if the sticking impulse fits in the disc; otherwise Lambda = -(G + s I)^-1 g on the
-    circle, with s > 0 found by Newton's method on 1/|Lambda(s)| - 1/bound (monotone, as for the
-    trust-region subproblem). Then v = -s Lambda, i.e. the force opposes the sliding velocity."""
+    circle, with s > 0 found by Newton's method on 1/|mu(s)| - 1 for mu = Lambda / bound
+    (monotone, as for the trust-region subproblem; scaled so that tiny or huge bounds neither
+    underflow nor overflow). Then v = -s Lambda: the force opposes the sliding velocity."""
     if bound <= 0.0:
         return 0.0, 0.0
     det = Gxx * Gyy - Gxy * Gyx
     lx = -(Gyy * gx - Gxy * gy) / det
     ly = -(-Gyx * gx + Gxx * gy) / det
-    if lx * lx + ly * ly <= bound * bound:
+    if math.hypot(lx, ly) <= bound:
         return lx, ly
+    hx0 = gx / bound
+    hy0 = gy / bound
     s = 0.0
     for _ in range(60):
         a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
         det = a * d - b * c
-        lx = -(d * gx - b * gy) / det
-        ly = -(-c * gx + a * gy) / det
-        norm = math.sqrt(lx * lx + ly * ly)
-        # H^-1 Lambda
-        hx = (d * lx - b * ly) / det
-        hy = (-c * lx + a * ly) / det
-        phi = 1.0 / norm - 1.0 / bound
-        dphi = (lx * hx + ly * hy) / norm**3
-        step = phi / dphi
+        mx = -(d * hx0 - b * hy0) / det
+        my = -(-c * hx0 + a * hy0) / det
+        norm = math.hypot(mx, my)
+        # H^-1 mu
+        hx = (d * mx - b * my) / det
+        hy = (-c * mx + a * my) / det
+        step = (1.0 / norm - 1.0) * norm**3 / (mx * hx + my * hy)
         s -= step
-        if abs(step) <= 1e-15 * s:
+        if not abs(step) > 1e-15 * s:  # also stops on a non-finite step
             break
     a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
     det = a * d - b * c
-    lx = -(d * gx - b * gy) / det
-    ly = -(-c * gx + a * gy) / det
-    scale = bound / math.sqrt(lx * lx + ly * ly)  # remove the last rounding off the circle
-    return lx * scale, ly * scale
+    mx = -(d * hx0 - b * hy0) / det
+    my = -(-c * hx0 + a * hy0) / det
+    scale = bound / math.hypot(mx, my)  # remove the last rounding off the circle
+    return mx * scale, my * scale
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol, max_iter,
                int_state):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
@@ -285,7 +286,7 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol,
     return False, max_iter
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _delayed_bit_position(target, hist_phi, hist_ub, int_state):
     """U_b at the (latest) past instant at which Phi_b equalled ``target`` (eq. 8), linearly
     interpolated between stored steps; the search pointer moves monotonically while the bit
@@ -308,7 +309,7 @@ def _delayed_bit_position(target, hist_phi, hist_ub, int_state):
     return u0 + frac * (hist_ub[(ptr + 1) & mask] - u0), True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _push_history(phi, ub, hist_phi, hist_ub, int_state):
     """Append (Phi_b, U_b); drop samples the delay no longer needs, grow the buffer if it is
     full of needed samples. Returns the (possibly new) buffers."""
@@ -336,7 +337,7 @@ def _push_history(phi, ub, hist_phi, hist_ub, int_state):
     return hist_phi, hist_ub
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hist_ub,
             A_u, A_f, AW, G, K, f0, f1, W, disc_bounds, settings, out):
     """Advance the state ``n_steps`` steps, writing one record row every ``record_every`` steps

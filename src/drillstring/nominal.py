@@ -81,7 +81,11 @@ def nominal_solution(model: Model) -> NominalSolution:
         return float(axial @ _residual(model, V0)[0])
 
     upper = (W0 - p.W_f) / (axial @ model.C @ axial)
-    V0 = brentq(balance, upper * 1e-15, upper, xtol=1e-18, rtol=1e-15, maxiter=200)
+    # balance(0) = W0 - W_f > 0 and balance(upper) < 0: a bracket for every valid input
+    if not math.isfinite(upper) or not math.isfinite(balance(upper)):
+        raise InputError(f"W0 = {W0:.6g} N with Omega0 = {model.conditions.Omega0:.6g} rad/s "
+                         "has no finite nominal solution (eq. 32); use realistic values")
+    V0 = brentq(balance, 0.0, upper, xtol=1e-18, rtol=1e-15, maxiter=500)
     rhs, velocity, W_c, T_c, lam = _residual(model, V0)
     # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
     q_offset = np.linalg.lstsq(model.K, rhs, rcond=None)[0]

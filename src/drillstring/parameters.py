@@ -12,14 +12,17 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError, closest_key_hint, require
+from .errors import InputError, closest_key_hint, require, require_number
 
 BUILTIN_SETS = ("wildemans2019",)
+#: lead angles of the paper's design study [deg]; outside them a warning is given
+STUDIED_LEAD_ANGLES = (10.0, 70.0)
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,8 @@ class Parameters:
     units: tuple[tuple[str, str], ...] = ()  #: (symbol, unit) pairs as read from the file
 
     def __post_init__(self) -> None:
+        for name in PARAMETER_NAMES:
+            require_number(name, getattr(self, name), self.unit(name))
         for name in POSITIVE:
             value = getattr(self, name)
             require(
@@ -72,6 +77,10 @@ class Parameters:
                 "must lie strictly between 0 and 90 deg")
         require(self.rho > self.rho_m, "rho_m", self.rho_m, "kg/m^3",
                 f"the mud must be lighter than the BHA (rho = {self.rho} kg/m^3)")
+        if not STUDIED_LEAD_ANGLES[0] <= self.lead_angle <= STUDIED_LEAD_ANGLES[1]:
+            warnings.warn(f"lead_angle = {self.lead_angle} deg lies outside the range studied in "
+                          f"the paper ({STUDIED_LEAD_ANGLES[0]:g}-{STUDIED_LEAD_ANGLES[1]:g} deg)",
+                          UserWarning, stacklevel=3)
 
     def unit(self, name: str) -> str:
         return dict(self.units).get(name, "")

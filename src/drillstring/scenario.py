@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import require
+from .errors import require, require_number
 
 RPM = 2.0 * math.pi / 60.0  #: rad/s per revolution per minute
 
@@ -30,6 +30,9 @@ class OperatingConditions:
     Delta: float = 1.0
 
     def __post_init__(self) -> None:
+        for name, unit in (("W0", "N"), ("Omega0", "rad/s"), ("inclination", "deg"),
+                           ("Delta", "")):
+            require_number(name, getattr(self, name), unit)
         require(math.isfinite(self.W0) and self.W0 > 0, "W0", self.W0, "N",
                 "the weight on bit must be a finite number > 0")
         require(math.isfinite(self.Omega0) and self.Omega0 > 0, "Omega0", self.Omega0, "rad/s",
@@ -42,6 +45,8 @@ class OperatingConditions:
     @classmethod
     def from_field_units(cls, wob_kN: float = 192.0, rpm: float = 80.0,
                          inclination_deg: float = 0.0, Delta: float = 1.0) -> "OperatingConditions":
+        require_number("wob", wob_kN, "kN")
+        require_number("rpm", rpm, "RPM")
         require(math.isfinite(wob_kN) and wob_kN > 0, "wob", wob_kN, "kN",
                 "the weight on bit must be a finite number > 0")
         require(math.isfinite(rpm) and rpm > 0, "rpm", rpm, "RPM",

@@ -14,18 +14,22 @@ import numpy as np
 
 from . import __version__
 from .analysis import Measures, Trajectory
-from .errors import InputError, require
+from .errors import InputError, require, require_number
 from .models import MODELS, Model
 from .nominal import PAPER_PERTURBATION, NominalSolution, initial_state, nominal_solution
 from .parameters import Parameters, load_parameters
 from .scenario import RPM, OperatingConditions
-from .stepper import Integrator, SolverSettings, stability_limit
+from .stepper import Integrator, SolverSettings, default_dt, stability_limit
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
 #: after MAX_DURATION
 CHUNK = 20.0
 CHUNK_GROWTH = 0.1
 MAX_DURATION = 1500.0
+#: refuse runs longer than this many steps (about an hour of kernel time), or storing more
+#: records or delay-history samples than this (about 1 GB)
+MAX_STEPS = 1e10
+MAX_RECORDS = 5e6
 
 #: statuses in order of precedence; "ok" is the only valid one
 STATUSES = ("diverged", "nonconverged", "bit_bouncing", "backward_rotation", "unsettled", "ok")
@@ -84,6 +88,7 @@ class SimulationResult:
             "delta": c.Delta, "lead_angle_deg": p.lead_angle, "spring_stiffness_kN_per_m":
                 p.K_b / 1e3,
             "counters": self.counters, "diverged_at_s": self.diverged_at,
+            "settings": asdict(self.settings),
             "parameters": p.name, "version": __version__, "input_hash": input_hash(
                 self.model, self.settings, self.duration_request),
             "wall_time_s": self.wall_time,
@@ -174,17 +179,36 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
         perturbation: float = PAPER_PERTURBATION) -> SimulationResult:
     """Simulate a built model (see `simulate`)."""
     if duration is not None:
+        require_number("duration", duration, "s")
         require(math.isfinite(duration) and duration > 0, "duration", duration, "s",
                 "must be a finite number > 0")
+    require_number("max_duration", max_duration, "s")
+    require_number("perturbation", perturbation)
     require(math.isfinite(max_duration) and max_duration > 0, "max_duration", max_duration, "s",
             "must be a finite number > 0")
     require(math.isfinite(perturbation), "perturbation", perturbation, "", "must be finite")
-    nominal = nominal_solution(model)
+    condition = np.linalg.cond(model.M)
+    require(condition < 1e12, "lead_angle", model.params.lead_angle, "deg",
+            f"the mass matrix of the '{model.name}' model is singular to working precision "
+            f"(condition number {condition:.2g}); use a realistic tool design")
     if settings.dt is not None:
         limit = stability_limit(model)
         require(settings.dt < limit, "dt", settings.dt, "s",
                 f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
                 f"'{model.name}' model")
+    dt = settings.dt if settings.dt is not None else default_dt(model)
+    longest = duration if duration is not None else max_duration
+    require(longest / dt <= MAX_STEPS, "duration", longest, "s",
+            f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} steps "
+            f"are allowed (shorten the run or enlarge dt)")
+    require(longest / settings.record_interval <= MAX_RECORDS, "duration", longest, "s",
+            f"would store {longest / settings.record_interval:.3g} records; at most "
+            f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)")
+    delay = 2.0 * math.pi / (model.params.n * model.conditions.Omega0)
+    require(delay / dt <= MAX_RECORDS, "Omega0", model.conditions.Omega0, "rad/s",
+            f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
+            f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed")
+    nominal = nominal_solution(model)
     start = wallclock.perf_counter()
     q0, u0 = initial_state(model, nominal, perturbation)
     integrator = Integrator(model, nominal, q0, u0, settings)

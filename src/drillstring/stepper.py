@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kernel
-from .errors import require
+from .errors import require, require_number
 from .models import Model, stiffest_frequency
 from .nominal import NominalSolution
 
@@ -44,15 +44,23 @@ class SolverSettings:
     backward_speed: float = 1e-4
 
     def __post_init__(self) -> None:
+        for name in ("tol", "record_interval", "stick_speed", "backward_speed"):
+            require_number(name, getattr(self, name))
         if self.dt is not None:
+            require_number("dt", self.dt, "s")
             require(math.isfinite(self.dt) and self.dt > 0, "dt", self.dt, "s",
                     "the step size must be a finite number > 0")
         require(math.isfinite(self.tol) and 0 < self.tol < 1, "tol", self.tol, "",
                 "must lie in (0, 1)")
-        require(isinstance(self.max_iter, int) and self.max_iter >= 1, "max_iter", self.max_iter,
+        require(isinstance(self.max_iter, int) and not isinstance(self.max_iter, bool)
+                and self.max_iter >= 1, "max_iter", self.max_iter,
                 "", "must be an integer >= 1")
         require(math.isfinite(self.record_interval) and self.record_interval > 0,
                 "record_interval", self.record_interval, "s", "must be a finite number > 0")
+        for name in ("stick_speed", "backward_speed"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and value > 0, name, value, "rad/s",
+                    "must be a finite number > 0")
 
 
 def default_dt(model: Model) -> float:

@@ -1,0 +1,459 @@
+"""Linear stability of steady drilling: linearisation, characteristic roots and stability maps.
+
+About the nominal motion q0(t) = q_off + q0' t (`drillstring.nominal`, SPEC section 4) the
+perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
+
+    M x''(t) + C_eff x'(t) + K_eff x(t) + B x(t - tau0) = 0,      tau0 = 2 pi / (n Omega0),
+
+with (derivation in docs/stability.md)
+
+    cutting (6)-(8), (36)-(37):  d^ = e^T (x(t) - x(t - tau0)),  e = w_a - (V0/Omega0) w_t,
+                                 K_eff = K + b e^T,  B = -b e^T,  b = n aez w_a + n ea2/2 w_t,
+    wearflat (9)-(17):           sliding, lambda_b = lambda_b0 constant: no perturbation term,
+    discs (18)-(26):             delta lambda = -(F/|gamma0|)(I - g g^T) W_d^T x',
+                                 C_eff = C + sum_d (F_d/|gamma0_d|) W_d (I - g_d g_d^T) W_d^T.
+
+The characteristic matrix is Delta(s) = s^2 M + s C_eff + K_eff + B exp(-s tau0). Its roots are
+computed by Chebyshev collocation of the infinitesimal generator (Breda, Maset & Vermiglio, SIAM
+J. Sci. Comput. 27 (2005) 482-495), which converges spectrally in the number of nodes, and each
+candidate is refined by Newton's method on det Delta(s) = 0. The rigid axial translation
+(x = axial pattern, K p = 0, e^T p cancels in the delay difference) is an exact root s = 0 of
+every model; it moves the whole string, not the steady motion, and is removed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as wallclock
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import xarray as xr
+from scipy.optimize import brentq, least_squares
+
+from . import __version__
+from .errors import require
+from .models import Model
+from .nominal import NominalSolution, nominal_solution
+from .parameters import Parameters, load_parameters
+from .scenario import OperatingConditions
+from .simulation import build_model, simulate
+from .stepper import SolverSettings
+
+#: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
+#: omega_max tau0 (omega_max: stiffest undamped frequency with the cutting stiffness), at least
+#: MIN_NODES. Roots converge spectrally in N (convergence test, docs/stability.md).
+NODES_PER_RADIAN = 0.8
+MIN_NODES = 16
+#: collocation candidates (rightmost first) refined by Newton's method
+CANDIDATES = 4
+#: Newton on det Delta: relative step tolerance and iteration cap
+NEWTON_RTOL = 1e-12
+NEWTON_MAX_ITER = 30
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """M x'' + C x' + K x + B x(t - delay) = 0 about the nominal motion (SI units), with the
+    rank-one delayed term B = -b e^T of the cutting law: only the scalar e^T x is delayed."""
+
+    M: np.ndarray  #: mass matrix
+    C: np.ndarray  #: C_eff = viscous damping + disc damping C_disc
+    K: np.ndarray  #: K_eff = stiffness + undelayed cutting stiffness b e^T
+    b: np.ndarray  #: generalized cutting force per unit depth of cut [N/m, N m/m]
+    e: np.ndarray  #: depth-of-cut perturbation d^ = e^T (x(t) - x(t - tau0)), eqs. (36)-(37)
+    delay: float  #: tau0 = 2 pi / (n Omega0) [s]
+    C_disc: np.ndarray  #: the viscous-like part of C due to the Coulomb discs
+
+    @property
+    def B(self) -> np.ndarray:
+        """Delayed cutting stiffness -b e^T."""
+        return -np.outer(self.b, self.e)
+
+    @property
+    def n_dof(self) -> int:
+        return self.M.shape[0]
+
+    @property
+    def stiffest_frequency(self) -> float:
+        """Highest undamped frequency sqrt(max |eig(M^-1 K_eff)|) [rad/s]."""
+        return float(np.sqrt(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(self.M, self.K))))))
+
+    def default_nodes(self) -> int:
+        """N resolving every mode up to the stiffest one over the delay interval."""
+        return max(MIN_NODES, math.ceil(NODES_PER_RADIAN * self.stiffest_frequency * self.delay))
+
+    def without_disc_damping(self) -> "LinearSystem":
+        """The same system with the disc linearisation dropped (discs kept only in the nominal
+        solution): isolates the damping effect of spatial friction."""
+        return replace(self, C=self.C - self.C_disc, C_disc=np.zeros_like(self.C_disc))
+
+    def force(self, x: np.ndarray, xdot: np.ndarray, x_delayed: np.ndarray) -> np.ndarray:
+        """Linear generalized force -(C x' + K x + B x(t - tau0)) = M x''."""
+        return -(self.C @ xdot + self.K @ x + self.B @ x_delayed)
+
+    def characteristic_matrix(self, s: complex) -> np.ndarray:
+        """Delta(s) = s^2 M + s C + K + B exp(-s tau0)."""
+        return s * s * self.M + s * self.C + self.K + self.B * np.exp(-s * self.delay)
+
+    def characteristic_derivative(self, s: complex) -> np.ndarray:
+        """d Delta / ds."""
+        return 2.0 * s * self.M + self.C - self.delay * self.B * np.exp(-s * self.delay)
+
+
+def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSystem:
+    """Linearisation of ``model`` about its nominal solution (module docstring, eqs. 36-37)."""
+    nominal = nominal if nominal is not None else nominal_solution(model)
+    p = model.params
+    Omega0 = model.conditions.Omega0
+    w_a, w_t = model.W[:, 0], model.W[:, 1]
+    b = p.n * p.a_eps_zeta * w_a + 0.5 * p.n * p.eps_a2 * w_t  # d(W^c w_a + T^c w_t)/d d_n
+    e = w_a - (nominal.V0 / Omega0) * w_t  # d^ = e^T (x - x_tau), eqs. (36)-(37)
+    C_disc = np.zeros_like(model.C)
+    gamma0 = model.W.T @ nominal.velocity
+    for d, bound in enumerate(model.disc_bounds):
+        if bound <= 0.0:
+            continue
+        Wd = model.W[:, 2 + 2 * d: 4 + 2 * d]
+        g0 = gamma0[2 + 2 * d: 4 + 2 * d]
+        norm = float(np.linalg.norm(g0))
+        g = g0 / norm
+        C_disc += (bound / norm) * Wd @ (np.eye(2) - np.outer(g, g)) @ Wd.T
+    return LinearSystem(M=model.M.copy(), C=model.C + C_disc, K=model.K + np.outer(b, e), b=b,
+                        e=e, delay=nominal.delay, C_disc=C_disc)
+
+
+def chebyshev_differentiation(N: int, delay: float) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes theta_j = delay/2 (cos(j pi/N) - 1), j = 0..N (theta_0 = 0, theta_N = -delay) and
+    the differentiation matrix on them (Trefethen, Spectral Methods in MATLAB, cheb.m)."""
+    x = np.cos(np.pi * np.arange(N + 1) / N)
+    c = np.ones(N + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** np.arange(N + 1)
+    dx = x[:, None] - x[None, :]
+    D = np.outer(c, 1.0 / c) / (dx + np.eye(N + 1))
+    D -= np.diag(D.sum(axis=1))
+    return 0.5 * delay * (x - 1.0), D * (2.0 / delay)
+
+
+def collocation_matrix(system: LinearSystem, N: int) -> np.ndarray:
+    """Chebyshev collocation A_N of the infinitesimal generator, size 2 n + N.
+
+    The generator acts on histories (x, x') on [-tau0, 0]. Only the scalar z = e^T x is
+    delayed, so the collocated history of x' and of the components of x other than z feeds no
+    other equation: the full collocation matrix is block triangular and those blocks (Dirichlet
+    differentiation matrices, spurious roots only) are dropped without changing the other
+    eigenvalues. The unknowns are x(0), v = x'(0) and z(theta_1..theta_N); the rows impose
+    x'(0) = v, M v' = -(K x(0) + C v - b z(-tau0)) and z'(theta_j) = lambda z(theta_j) with
+    z(theta_0) = e^T x(0)."""
+    n = system.n_dof
+    _, D = chebyshev_differentiation(N, system.delay)
+    Minv = np.linalg.inv(system.M)
+    x, v, z = slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + N)
+    A = np.zeros((2 * n + N, 2 * n + N))
+    A[x, v] = np.eye(n)
+    A[v, x] = -Minv @ system.K
+    A[v, v] = -Minv @ system.C
+    A[v, 2 * n + N - 1] = Minv @ system.b  # -B x(-tau0) = b z(theta_N)
+    A[z, x] = np.outer(D[1:, 0], system.e)
+    A[z, z] = D[1:, 1:]
+    return A
+
+
+def collocation_roots(system: LinearSystem, N: int | None = None) -> np.ndarray:
+    """Approximate characteristic roots (eigenvalues of A_N), rightmost first, with the trivial
+    root s = 0 of the rigid axial translation removed. N = None: `LinearSystem.default_nodes`."""
+    N = system.default_nodes() if N is None else N
+    require(isinstance(N, int) and N >= 2, "nodes", N, "", "must be an integer >= 2")
+    roots = np.linalg.eigvals(collocation_matrix(system, N))
+    trivial = int(np.argmin(np.abs(roots)))
+    if abs(roots[trivial]) < 1e-6 / system.delay:
+        roots = np.delete(roots, trivial)
+    return roots[np.argsort(-roots.real)]
+
+
+@dataclass(frozen=True)
+class Root:
+    """A characteristic root s = growth rate + i frequency [1/s, rad/s]."""
+
+    value: complex  #: Newton-refined root (the collocation estimate where Newton failed)
+    estimate: complex  #: eigenvalue of the collocation matrix
+    refined: bool  #: Newton converged next to the estimate (within 1e-3 relative)
+    iterations: int
+
+    @property
+    def growth_rate(self) -> float:
+        return float(self.value.real)
+
+    @property
+    def frequency(self) -> float:
+        return float(abs(self.value.imag))
+
+
+def newton_root(system: LinearSystem, guess: complex, rtol: float = NEWTON_RTOL,
+                max_iter: int = NEWTON_MAX_ITER) -> tuple[complex, bool, int]:
+    """Newton's method on f(s) = det Delta(s): s <- s - 1 / tr(Delta^-1 Delta').
+    Returns (root, converged, iterations)."""
+    s = complex(guess)
+    scale = max(abs(s), 1.0 / system.delay)
+    for iteration in range(1, max_iter + 1):
+        try:
+            ratio = np.trace(np.linalg.solve(system.characteristic_matrix(s),
+                                             system.characteristic_derivative(s)))
+        except np.linalg.LinAlgError:  # landed exactly on a root
+            return s, True, iteration
+        if ratio == 0 or not np.isfinite(ratio):
+            return s, False, iteration
+        step = 1.0 / ratio
+        s -= step
+        if abs(step) <= rtol * scale:
+            return s, True, iteration
+    return s, False, max_iter
+
+
+def rightmost_roots(system: LinearSystem, N: int | None = None,
+                    count: int = CANDIDATES) -> list[Root]:
+    """The ``count`` rightmost roots with Im >= 0, Newton-refined, rightmost first.
+    N = None: `LinearSystem.default_nodes`."""
+    estimates = collocation_roots(system, N)
+    estimates = estimates[estimates.imag >= -1e-9 * (1.0 + np.abs(estimates))]
+    roots: list[Root] = []
+    for estimate in estimates[:count]:
+        value, converged, iterations = newton_root(system, estimate)
+        # Newton must stay with the root it started from (else keep the estimate)
+        near = bool(converged and abs(value - estimate) <= 1e-3 * max(abs(estimate), 1.0))
+        value = complex(value.real, abs(value.imag)) if near else complex(estimate)
+        if any(abs(value - r.value) <= 1e-8 * max(abs(value), 1.0) for r in roots):
+            continue
+        roots.append(Root(value=value, estimate=complex(estimate), refined=near,
+                          iterations=iterations))
+    return sorted(roots, key=lambda r: -r.value.real)
+
+
+def rightmost_root(system: LinearSystem, N: int | None = None) -> Root:
+    """The root with the largest real part (the trivial s = 0 excluded)."""
+    return rightmost_roots(system, N)[0]
+
+
+# Stability of one operating point and maps -----------------------------------------------------
+
+@dataclass(frozen=True)
+class StabilityCase:
+    """Everything of a map except the (W0, Omega0) grid: model, inclination [deg], Delta [-],
+    AST lead angle [deg] and spring stiffness [N/m] (None: parameter set), parameters and
+    collocation intervals."""
+
+    model: str = "benchmark"
+    inclination: float = 0.0
+    Delta: float = 1.0
+    lead_angle: float | None = None
+    K_b: float | None = None
+    params: Parameters | None = None
+    nodes: int | None = None  #: collocation intervals N (None: automatic)
+
+    def __post_init__(self) -> None:
+        if self.nodes is not None:
+            require(isinstance(self.nodes, int) and self.nodes >= 2, "nodes", self.nodes, "",
+                    "the number of collocation intervals must be an integer >= 2")
+
+    def build(self, W0: float, Omega0: float) -> Model:
+        conditions = OperatingConditions(W0=W0, Omega0=Omega0, inclination=self.inclination,
+                                         Delta=self.Delta)
+        return build_model(self.model, conditions, self.params, self.lead_angle, self.K_b)
+
+
+#: per-point outputs of `stability_point`, with units and meaning (NetCDF attributes)
+POINT_FIELDS: dict[str, tuple[str, str]] = {
+    "growth_rate": ("1/s", "real part of the rightmost characteristic root"),
+    "frequency": ("rad/s", "imaginary part (>= 0) of the rightmost characteristic root"),
+    "second_growth_rate": ("1/s", "real part of the next root (Im >= 0)"),
+    "second_frequency": ("rad/s", "imaginary part of the next root (Im >= 0)"),
+    "nominal_rop": ("m/s", "nominal rate of penetration V0, eq. (32)"),
+    "delay": ("s", "nominal blade delay tau0 = 2 pi / (n Omega0)"),
+    "refined": ("1", "1 if Newton's method on det Delta = 0 converged"),
+}
+
+
+def stability_point(case: StabilityCase, W0: float, Omega0: float) -> dict[str, float]:
+    """Rightmost roots of steady drilling at (W0 [N], Omega0 [rad/s]): a pure function of its
+    inputs (the per-point function of a map or study)."""
+    model = case.build(W0, Omega0)
+    nominal = nominal_solution(model)
+    roots = rightmost_roots(linearise(model, nominal), case.nodes)
+    second = roots[1] if len(roots) > 1 else None
+    return {
+        "growth_rate": roots[0].growth_rate, "frequency": roots[0].frequency,
+        "second_growth_rate": second.growth_rate if second else math.nan,
+        "second_frequency": second.frequency if second else math.nan,
+        "nominal_rop": nominal.V0, "delay": nominal.delay,
+        "refined": float(roots[0].refined),
+    }
+
+
+def stability_map(case: StabilityCase, W0: Sequence[float],
+                  Omega0: Sequence[float]) -> xr.Dataset:
+    """Growth rate of the rightmost root on the grid W0 [N] x Omega0 [rad/s] as an
+    `xarray.Dataset` (dims W0, Omega0; variables `POINT_FIELDS`) with units and provenance
+    attributes. Write it with `drillstring.studies.save` (NetCDF, h5netcdf engine)."""
+    W0 = np.asarray(W0, dtype=float)
+    Omega0 = np.asarray(Omega0, dtype=float)
+    require(W0.ndim == 1 and W0.size >= 1 and bool(np.all(np.isfinite(W0))), "W0",
+            W0.tolist(), "N", "must be a non-empty 1-D grid of finite values")
+    require(Omega0.ndim == 1 and Omega0.size >= 1 and bool(np.all(np.isfinite(Omega0))),
+            "Omega0", Omega0.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
+    params = case.params if case.params is not None else load_parameters()
+    case = replace(case, params=params)
+    require(bool(np.all(W0 > params.W_f)), "W0", float(W0.min()), "N",
+            f"every W0 of a stability map must exceed the full wearflat force W_f = "
+            f"{params.W_f:.6g} N (below it the bit does not drill)")
+    model = case.build(float(W0[0]), float(Omega0[0]))  # validates the case before the loop
+    start = wallclock.perf_counter()
+    values = {name: np.empty((W0.size, Omega0.size)) for name in POINT_FIELDS}
+    for i, w in enumerate(W0):
+        for j, om in enumerate(Omega0):
+            for name, value in stability_point(case, float(w), float(om)).items():
+                values[name][i, j] = value
+    wall = wallclock.perf_counter() - start
+    data_vars = {name: (("W0", "Omega0"), values[name], {"units": unit, "long_name": text})
+                 for name, (unit, text) in POINT_FIELDS.items()}
+    coords = {"W0": ("W0", W0, {"units": "N", "long_name": "nominal weight on bit W0"}),
+              "Omega0": ("Omega0", Omega0, {"units": "rad/s",
+                                            "long_name": "top-drive rotary speed Omega0"})}
+    attrs = {"study": "stability",
+             "title": "linear stability of steady drilling: rightmost characteristic root",
+             "model": case.model, "inclination_deg": case.inclination, "Delta": case.Delta,
+             "lead_angle_deg": model.params.lead_angle,
+             "spring_stiffness_N_per_m": model.params.K_b,
+             "method": "Chebyshev collocation of the infinitesimal generator "
+                       "(Breda-Maset-Vermiglio 2005), Newton on det Delta(s) = 0",
+             "collocation_nodes": "automatic" if case.nodes is None else case.nodes,
+             "drillstring_version": __version__, "parameter_set": params.name,
+             "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
+                                      sort_keys=True),
+             "wall_time_s": wall, "created": wallclock.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+# Nonlinear reference and simulator comparison ---------------------------------------------------
+
+def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
+                    qdot: np.ndarray) -> np.ndarray:
+    """Generalized force h + W lambda = M q'' of the nonlinear model at time t for the motion
+    q(.) (a callable giving q at any past time) with velocity ``qdot`` at t, in steady drilling
+    (bit advancing and turning: wearflat laws sliding, discs sliding, cutting, eqs. 6-26).
+
+    The state-dependent delay t_n solves Phi_b(t) - Phi_b(t - t_n) = 2 pi / n (eq. 8) exactly;
+    this is the reference for testing `LinearSystem.force`."""
+    p = model.params
+    require(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0, "bit velocity",
+            qdot.tolist(), "", "the reference force needs a bit that advances and turns")
+    phi_now = model.bit_angle(q(t))
+    blade = 2.0 * math.pi / p.n
+    tau0 = blade / model.conditions.Omega0
+    t_n = brentq(lambda s: phi_now - model.bit_angle(q(t - s)) - blade, 0.5 * tau0, 2.0 * tau0,
+                 xtol=1e-15 * tau0, rtol=4 * np.finfo(float).eps)
+    depth = model.bit_axial(q(t)) - model.bit_axial(q(t - t_n))  # eq. (7)
+    lam = np.zeros(model.n_laws)
+    lam[0] = -p.W_f  # sliding wearflat, eqs. (9)-(12)
+    lam[1] = -p.wearflat_arm * p.W_f
+    gamma = model.W.T @ qdot
+    for d, bound in enumerate(model.disc_bounds):
+        g = gamma[2 + 2 * d: 4 + 2 * d]
+        lam[2 + 2 * d: 4 + 2 * d] = -bound * g / np.linalg.norm(g)  # eq. (25), sliding
+    h = (model.f0 + model.f1 * t - model.K @ q(t) - model.C @ qdot
+         - model.W[:, 0] * p.n * p.a_eps_zeta * depth - model.W[:, 1] * 0.5 * p.n * p.eps_a2
+         * depth)
+    return h + model.W @ lam
+
+
+@dataclass(frozen=True)
+class OscillationFit:
+    """y(t) ~ exp(sigma t) (a cos(omega t) + b sin(omega t)) + c fitted to a signal."""
+
+    growth_rate: float  #: sigma [1/s]
+    frequency: float  #: omega [rad/s]
+    amplitude_start: float
+    amplitude_end: float
+    residual: float  #: rms misfit relative to the rms signal
+
+
+def fit_oscillation(t: np.ndarray, y: np.ndarray) -> OscillationFit:
+    """Least-squares fit of a growing/decaying sinusoid, started from data only: frequency from
+    the mean spacing of zero crossings, growth rate from the log of the peak envelope."""
+    require(t.size >= 16 and t.size == y.size, "samples", t.size, "",
+            "need >= 16 samples of t and y of equal length")
+    t0 = t - t[0]
+    y0 = y - np.mean(y)
+    crossings = np.flatnonzero(np.signbit(y0[:-1]) != np.signbit(y0[1:]))
+    require(crossings.size >= 4, "zero crossings", int(crossings.size), "",
+            "the window must hold at least two oscillation periods")
+    omega = math.pi * (crossings.size - 1) / (t0[crossings[-1]] - t0[crossings[0]])
+    peaks = [np.max(np.abs(y0[i:j + 1])) for i, j in zip(crossings[:-1], crossings[1:])]
+    centres = 0.5 * (t0[crossings[:-1]] + t0[crossings[1:]])
+    sigma = float(np.polyfit(centres, np.log(peaks), 1)[0])
+    scale = float(np.max(np.abs(y0))) or 1.0
+
+    def model(x: np.ndarray) -> np.ndarray:
+        s, w, a, b, c = x
+        return np.exp(s * t0) * (a * np.cos(w * t0) + b * np.sin(w * t0)) + c
+
+    basis = np.exp(sigma * t0)[:, None] * np.column_stack([np.cos(omega * t0),
+                                                           np.sin(omega * t0)])
+    a, b = np.linalg.lstsq(basis, y0, rcond=None)[0]
+    fit = least_squares(lambda x: (model(x) - y) / scale,
+                        np.array([sigma, omega, a, b, float(np.mean(y))]), x_scale="jac",
+                        xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    s, w, a, b, _ = fit.x
+    amplitude = math.hypot(a, b)
+    rms = float(np.sqrt(np.mean((y - np.mean(y)) ** 2))) or 1.0
+    return OscillationFit(growth_rate=float(s), frequency=abs(float(w)),
+                          amplitude_start=amplitude,
+                          amplitude_end=amplitude * math.exp(s * t0[-1]),
+                          residual=float(np.sqrt(np.mean(fit.fun ** 2))) * scale / rms)
+
+
+@dataclass(frozen=True)
+class SimulationCheck:
+    """Rightmost root against the simulated growth of a tiny perturbation of steady drilling."""
+
+    root: Root
+    axial: OscillationFit  #: fit of U_b' - V0 over the window
+    torsional: OscillationFit  #: fit of Phi_b' - Omega0 over the window
+    window: tuple[float, float]  #: [s]
+    smooth: bool  #: up to the window's end: no bouncing, no backward rotation, U_b', Phi_b' > 0
+    max_deviation: float  #: max |U_b' - V0| / V0 in the window [-]
+
+    def relative_errors(self, fit: OscillationFit) -> tuple[float, float]:
+        """(growth-rate error, frequency error) of ``fit`` relative to the root."""
+        return (fit.growth_rate / self.root.growth_rate - 1.0,
+                fit.frequency / self.root.frequency - 1.0)
+
+
+def check_against_simulation(case: StabilityCase, W0: float, Omega0: float,
+                             window: tuple[float, float], perturbation: float = 1e-9,
+                             record_interval: float = 2.5e-4) -> SimulationCheck:
+    """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
+    perturbation, `drillstring.nominal.initial_state`) up to the end of ``window`` [s] and fit
+    a growing (or decaying) sinusoid to the bit velocities over ``window``."""
+    start, end = window
+    require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")
+    result = simulate(case.model, W0=W0, Omega0=Omega0, inclination=case.inclination,
+                      Delta=case.Delta, lead_angle=case.lead_angle, K_b=case.K_b,
+                      params=case.params, duration=end, perturbation=perturbation,
+                      settings=SolverSettings(record_interval=record_interval))
+    tr = result.trajectory
+    axial = tr.bit_axial_speed - result.nominal.V0
+    torsional = tr.bit_speed - Omega0
+    inside = (tr.t >= start) & (tr.t <= end)
+    c = result.counters
+    smooth = (result.status != "diverged" and c["bouncing_steps"] == 0
+              and c["backward_steps"] == 0 and bool(np.all(tr.bit_axial_speed > 0))
+              and bool(np.all(tr.bit_speed > 0)) and bool(np.all(tr.depth_of_cut[1:] > 0)))
+    return SimulationCheck(
+        root=rightmost_root(linearise(result.model, result.nominal), case.nodes),
+        axial=fit_oscillation(tr.t[inside], axial[inside]),
+        torsional=fit_oscillation(tr.t[inside], torsional[inside]),
+        window=(start, end), smooth=smooth,
+        max_deviation=float(np.max(np.abs(axial[inside])) / result.nominal.V0))
