@@ -103,7 +103,9 @@ def test_step_solver_satisfies_every_inclusion(seed, n_dof, n_discs, coupling, B
     gamma = np.empty(G.shape[0])
     state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
     tol = 1e-10
-    converged, _ = kernel.solve_laws(gamma_free, G, lam, gamma, B, arm, bounds, tol, 500, state)
+    shifts = np.zeros(bounds.shape[0])
+    converged, _ = kernel.solve_laws(gamma_free, G, lam, gamma, B, arm, bounds, tol, 500, state,
+                                     shifts)
     if not converged:
         # a non-associated wearflat pair can lack a solution (Painleve-like); then the solver
         # must say so rather than return a wrong answer
@@ -134,8 +136,11 @@ def test_step_solver_converges_across_the_ast_design_range() -> None:
 def test_disc_slip_force_opposes_velocity_exactly() -> None:
     G = np.array([[2.0, 0.3], [0.3, 1.0]])
     g = np.array([5.0, -2.0])
-    lx, ly = kernel.solve_disc(g[0], g[1], G[0, 0], G[0, 1], G[1, 0], G[1, 1], 0.5)
-    v = g + G @ np.array([lx, ly])
-    assert math.hypot(lx, ly) == pytest.approx(0.5, rel=1e-14)
-    s = -v[0] / lx
-    assert s > 0 and v[1] == pytest.approx(-s * ly, rel=1e-10)
+    for warm_start in (0.0, 0.1, 50.0):  # cold, from the left and from far right of the root
+        lx, ly, shift = kernel.solve_disc(g[0], g[1], G[0, 0], G[0, 1], G[1, 0], G[1, 1], 0.5,
+                                          warm_start)
+        v = g + G @ np.array([lx, ly])
+        assert math.hypot(lx, ly) == pytest.approx(0.5, rel=1e-14)
+        s = -v[0] / lx
+        assert s > 0 and v[1] == pytest.approx(-s * ly, rel=1e-10)
+        assert shift == pytest.approx(s, rel=1e-10)

@@ -14,6 +14,7 @@ from drillstring.nominal import nominal_solution
 from drillstring.parameters import load_parameters
 from drillstring.scenario import RPM
 from drillstring.stability import (
+    POINT_FIELDS,
     StabilityCase,
     check_against_simulation,
     collocation_roots,
@@ -24,6 +25,8 @@ from drillstring.stability import (
     rightmost_root,
     rightmost_roots,
     stability_map,
+    stability_point,
+    stability_study,
 )
 from drillstring.studies import load, save
 
@@ -227,3 +230,56 @@ def test_cli_single_point_lists_the_rightmost_roots(tmp_path, capsys):
     text = capsys.readouterr().out
     root = rightmost_root(linearise(StabilityCase("ast").build(*HEADLINE)))
     assert f"{root.growth_rate:.6g}" in text and math.isfinite(root.frequency)
+
+
+def test_stability_map_runs_through_the_study_store_and_reuses_every_point(tmp_path):
+    """A map through `run_studies` with a store equals the per-point function; a rerun
+    computes nothing; local worker processes (chunked tasks) give the same map."""
+    case = StabilityCase("ast", inclination=90.0, Delta=0.0)
+    W0, Omega0 = [175e3, 205e3], [50 * RPM, 90 * RPM, 130 * RPM]
+    store = tmp_path / "store.sqlite"
+    first = stability_map(case, W0, Omega0, store=store)
+    assert (first.attrs["computed"], first.attrs["reused"]) == (6, 0)
+    assert (first["status"] == "ok").all()
+    for w in W0:
+        for om in Omega0:
+            direct = stability_point(case, w, om)
+            for name, value in direct.items():
+                assert float(first[name].sel(W0=w, Omega0=om)) == value, name
+    again = stability_map(case, W0, Omega0, store=store)
+    assert (again.attrs["computed"], again.attrs["reused"]) == (0, 6)
+    pooled = stability_map(case, W0, Omega0, jobs=2)
+    for dataset in (again, pooled):
+        for name in POINT_FIELDS:
+            np.testing.assert_array_equal(dataset[name].values, first[name].values)
+    assert first["W0"].attrs["units"] == "N" and first["Omega0"].attrs["units"] == "rad/s"
+    assert first.attrs["point_function"] == "stability"
+
+
+def test_simulation_and_stability_results_share_one_store_without_colliding(tmp_path):
+    """The same operating point as a simulated study point and as a stability point: two keys,
+    two rows, each kind gets its own result back, and a rerun of both computes nothing."""
+    from drillstring import studies
+    from drillstring.store import Store
+
+    store = tmp_path / "store.sqlite"
+    simulation = studies.sweep_study(W0=(192e3,), Omega0=(80 * RPM,), W0_fixed=192e3,
+                                     Omega0_fixed=80 * RPM, inclinations=(0.0,),
+                                     cases=("benchmark",), max_duration=300.0)
+    stability = stability_study(StabilityCase("benchmark"), [192e3], [80 * RPM])
+    point = simulation.grids[0].points()[0]
+    assert point == stability.grids[0].points()[0]  # the same inputs ...
+    assert simulation.key(point) != stability.key(point)  # ... but different keys
+    outcome = studies.run_studies([simulation, stability], store=store, jobs=1)
+    assert (outcome.computed, outcome.reused) == (2, 0)
+    simulated, linear = outcome.datasets
+    assert str(simulated["status_vs_W0"].values.item()) == "ok"
+    assert float(simulated["rop_vs_W0"].values.item()) == pytest.approx(3.99e-3, rel=0.02)
+    assert float(linear["growth_rate"].values.item()) == stability_point(
+        StabilityCase("benchmark"), 192e3, 80 * RPM)["growth_rate"]
+    rows = Store(store).rows()
+    assert sorted(row["point"]["function"] for row in rows) == ["simulation", "stability"]
+    rerun = studies.run_studies([simulation, stability], store=store, jobs=1)
+    assert (rerun.computed, rerun.reused) == (0, 2)
+    assert float(rerun.datasets[0]["rop_vs_W0"].values.item()) == float(
+        simulated["rop_vs_W0"].values.item())

@@ -11,9 +11,11 @@ Settling. The torsional limit cycle is often periodic only over several torsiona
 benchmark headline case repeats every 5 cycles). The per-cycle measures (period, ROP, efficiency)
 are therefore searched for a super-period p <= MAX_SUPER_PERIOD: when the last REPEATS periods of
 p cycles repeat within PERIODIC_RTOL, the motion is periodic and the window is a whole number of
-super-periods (at least MIN_CYCLES cycles). Otherwise the motion is taken as quasi-periodic or
+super-periods (at least MIN_CYCLES cycles), settled if its first and last super-periods also agree
+within PERIODIC_RTOL (which catches slow growth). Otherwise the motion is taken as quasi-periodic or
 chaotic: the window is the last max(QUASI_PERIODIC_CYCLES, K/2) of the K cycles, and it counts as
-settled when the two halves of the window agree within TREND_RTOL.
+settled when the two halves of the window agree within TREND_RTOL (ROP, efficiency) and
+AMPLITUDE_TREND_RTOL (torsional amplitude).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ PERIODIC_RTOL = 2e-3
 #: window of non-periodic motion [cycles] and the agreement required between its halves
 QUASI_PERIODIC_CYCLES = 40
 TREND_RTOL = 5e-3
+#: and the agreement of the torsional amplitude between the halves (catches slow growth)
+AMPLITUDE_TREND_RTOL = 5e-2
 #: bit-speed range (relative to Omega0) below which the motion counts as steady drilling
 STEADY_RANGE = 1e-6
 
@@ -197,12 +201,17 @@ class Trajectory:
             axial_speed_max=float(axial.max()), mean_wob=a["W_c"] + a["W_f"],
             mean_tob=a["T_c"] + a["T_f"], cycles=cycles,
             period=(t_end - t_start) / cycles if cycles else float("nan"),
-            t_start=t_start, t_end=t_end, settled=settled, change=change)
+            t_start=t_start, t_end=t_end, settled=bool(settled), change=float(change))
 
     def per_cycle(self, starts: np.ndarray) -> np.ndarray:
-        """Per-cycle (period, ROP, efficiency), one row per interval between ``starts``."""
+        """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between
+        ``starts``; the amplitude is the range of Phi_b - Omega0 t over the cycle (smooth, so the
+        record spacing hardly affects it, unlike the range of the bit speed)."""
         a = self._averages(starts)
-        return np.column_stack([a["span"], a["rop"], a["efficiency"]])
+        y = self.bit_angle - self.model.conditions.Omega0 * self.t
+        edges = np.searchsorted(self.t, starts)
+        amplitude = (np.maximum.reduceat(y, edges[:-1]) - np.minimum.reduceat(y, edges[:-1]))
+        return np.column_stack([a["span"], a["rop"], a["efficiency"], amplitude])
 
     def steady_measures(self, fixed_duration: bool = False) -> Measures:
         """Measures over the steady window of whole torsional cycles (see the module notes).
@@ -227,17 +236,23 @@ class Trajectory:
         if period:
             wanted = max(MIN_CYCLES, late) if fixed_duration else MIN_CYCLES
             cycles = min(period * -(-wanted // period), period * (whole // period))
-            change = 0.0
-            settled = True
+            window = values[-cycles:]
+            # a slowly growing (or decaying) cycle repeats within the tolerance from one cycle to
+            # the next, but not from the first super-period of the window to the last
+            change = float(np.max(np.abs(window[-period:].mean(axis=0)
+                                         - window[:period].mean(axis=0))
+                                  / np.abs(window.mean(axis=0))))
+            settled = change <= PERIODIC_RTOL
         else:
             wanted = late if fixed_duration else whole // 2
             cycles = min(whole, max(QUASI_PERIODIC_CYCLES, wanted))
             window = values[-cycles:]
             half = cycles // 2
-            change = float(np.max(np.abs(window[half:, 1:].mean(axis=0)
-                                         - window[:half, 1:].mean(axis=0))
-                                  / np.abs(window[:, 1:].mean(axis=0))))
-            settled = cycles >= QUASI_PERIODIC_CYCLES and change <= TREND_RTOL
+            trend = (np.abs(window[half:].mean(axis=0) - window[:half].mean(axis=0))
+                     / np.abs(window.mean(axis=0)))
+            change = float(max(trend[1], trend[2]))  # ROP and efficiency
+            settled = (cycles >= QUASI_PERIODIC_CYCLES and change <= TREND_RTOL
+                       and trend[3] <= AMPLITUDE_TREND_RTOL)
         return self.window_measures(float(starts[-cycles - 1]), float(starts[-1]), cycles=cycles,
                                     settled=settled, change=change)
 

@@ -204,11 +204,26 @@ def stability(
              "on the map")] = None,
     overlay_variable: Annotated[str, typer.Option(
         help="measure of the overlay: stick_fraction or rop")] = "stick_fraction",
+    store: Annotated[Optional[Path], typer.Option(
+        help="SQLite results store (default: drillstring-store.sqlite beside the output)")]
+    = None,
+    jobs: Annotated[int, typer.Option(
+        "--jobs", "-j", help="local worker processes (default 1: in this process, the points "
+                             "take ~1-2 ms)")] = 1,
+    scheduler: Annotated[Optional[str], typer.Option(
+        help="address of a Dask distributed scheduler (e.g. tcp://host:8786) to run the "
+             "points on instead")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar or summary")]
+    = False,
 ) -> None:
     """Linear stability of steady drilling: growth rate of the rightmost characteristic root
-    over a (W0, Omega0) grid, its zero contour (stability boundary), NetCDF output."""
+    over a (W0, Omega0) grid, its zero contour (stability boundary), NetCDF output.
+
+    Finished points are kept in the store and reused on a rerun, like the study commands."""
     from .stability import StabilityCase, linearise, rightmost_roots, stability_map
+    from .store import default_store_path
     from .studies import load, parse_axis, save
+    from .study_cli import run_with_progress
 
     if model == ModelChoice.both:
         raise InputError("model = 'both' is invalid for a stability map: choose benchmark or ast")
@@ -221,15 +236,19 @@ def stability(
                          K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
                          params=_load(params), nodes=nodes)
     sweep = load(overlay) if overlay is not None else None
-    dataset = stability_map(case, W0, Omega0)
+    store = store if store is not None else default_store_path(output)
+    dataset = run_with_progress(stability_map, quiet, False, case=case, W0=W0, Omega0=Omega0,
+                                store=store, jobs=jobs, scheduler=scheduler)
     save(dataset, output)
     growth = dataset["growth_rate"].values
-    console.print(
-        f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
-        f"{dataset.attrs['wall_time_s']:.2f} s; growth rate {growth.min():.4g} to "
-        f"{growth.max():.4g} 1/s; steady drilling stable at {int((growth < 0).sum())} of "
-        f"{growth.size} points; written to {output}")
-    if growth.size == 1:
+    if not quiet:
+        console.print(
+            f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
+            f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
+            f"computed, {dataset.attrs['reused']} reused from {store}); growth rate "
+            f"{growth.min():.4g} to {growth.max():.4g} 1/s; steady drilling stable "
+            f"at {int((growth < 0).sum())} of {growth.size} points; written to {output}")
+    if growth.size == 1 and not quiet:
         table = Table(title="rightmost characteristic roots s (Im s >= 0)")
         for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton"):
             table.add_column(column, justify="right")

@@ -174,65 +174,80 @@ def solve_wearflat(ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, state_a, state_t, sla
 
 
 @njit(cache=True, error_model="numpy")
-def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound):
+def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
     """Exact solution of an isotropic Coulomb disc (25) for v = g + G Lambda, |Lambda| <= bound.
 
     Stick if the sticking impulse fits in the disc; otherwise Lambda = -(G + s I)^-1 g on the
-    circle, with s > 0 found by Newton's method on 1/|mu(s)| - 1 for mu = Lambda / bound
-    (monotone, as for the trust-region subproblem; scaled so that tiny or huge bounds neither
-    underflow nor overflow). Then v = -s Lambda: the force opposes the sliding velocity."""
+    circle, with s > 0 found by Newton's method on phi(s) = 1/|mu(s)| - 1, mu = Lambda / bound
+    (scaled so that tiny or huge bounds neither underflow nor overflow). phi is convex and
+    increasing, as in the trust-region subproblem, so Newton converges from any s >= 0: it steps
+    over the root at most once and then decreases monotonically. ``shift`` is the s of the
+    previous step (warm start; <= 0 for none). Returns (Lambda_x, Lambda_y, s), and then
+    v = -s Lambda: the force opposes the sliding velocity."""
     if bound <= 0.0:
-        return 0.0, 0.0
-    det = Gxx * Gyy - Gxy * Gyx
-    lx = -(Gyy * gx - Gxy * gy) / det
-    ly = -(-Gyx * gx + Gxx * gy) / det
-    if math.hypot(lx, ly) <= bound:
-        return lx, ly
+        return 0.0, 0.0, 0.0
+    # everything below is scaled by the bound (mu = Lambda / bound): no underflow or overflow
     hx0 = gx / bound
     hy0 = gy / bound
-    s = 0.0
+    det = Gxx * Gyy - Gxy * Gyx
+    mx = -(Gyy * hx0 - Gxy * hy0) / det
+    my = -(-Gyx * hx0 + Gxx * hy0) / det
+    if mx * mx + my * my <= 1.0:
+        return mx * bound, my * bound, 0.0
+    if shift > 0.0:
+        s = shift
+    else:  # left of the root: |mu(s)| >= |h| / (lambda_max(G) + s) >= 1 there
+        trace = Gxx + Gyy
+        lambda_max = 0.5 * (trace + math.sqrt(max(trace * trace - 4.0 * det, 0.0)))
+        s = max(0.0, math.sqrt(hx0 * hx0 + hy0 * hy0) - lambda_max)
     for _ in range(60):
         a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
         det = a * d - b * c
         mx = -(d * hx0 - b * hy0) / det
         my = -(-c * hx0 + a * hy0) / det
-        norm = math.hypot(mx, my)
+        norm2 = mx * mx + my * my
+        norm = math.sqrt(norm2)
         # H^-1 mu
         hx = (d * mx - b * my) / det
         hy = (-c * mx + a * my) / det
-        step = (1.0 / norm - 1.0) * norm**3 / (mx * hx + my * hy)
-        s -= step
-        if not abs(step) > 1e-15 * s:  # also stops on a non-finite step
-            break
+        step = (1.0 - norm) * norm2 / (mx * hx + my * hy)
+        s = max(s - step, 0.5 * s)  # H = G + s I stays positive definite
+        if not abs(step) > 1e-8 * s:  # quadratic convergence: s is now exact to ~1e-16
+            break  # (also stops on a non-finite step)
     a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
     det = a * d - b * c
     mx = -(d * hx0 - b * hy0) / det
     my = -(-c * hx0 + a * hy0) / det
-    scale = bound / math.hypot(mx, my)  # remove the last rounding off the circle
-    return mx * scale, my * scale
+    scale = bound / math.sqrt(mx * mx + my * my)  # remove the last rounding off the circle
+    return mx * scale, my * scale, s
 
 
 @njit(cache=True, error_model="numpy")
 def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol, max_iter,
-               int_state):
+               int_state, shifts):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc.
 
     Block Gauss-Seidel over blocks that are each solved exactly (the wearflat pair by active-set
     enumeration, each disc by its secular equation). The coupling that defeats a scalar
     fixed-point iteration (the torque bound depends on the axial impulse) lies inside the exact
-    wearflat block. ``lam`` holds the warm start on entry and the solution on exit; ``gamma``
-    receives the end-of-step local velocities. Returns (converged, iterations)."""
+    wearflat block. The iteration stops once every block has been solved, since the last
+    change larger than ``tol`` (relative to the wearflat bound), without changing: then every
+    block is exact for the current values of the others, and the natural-map residual
+    (`law_residual`, checked by the tests) is of the order of ``tol``. ``lam`` holds the warm
+    start on entry and the solution on exit; ``gamma``
+    receives the end-of-step local velocities; ``shifts`` carries each disc's Newton shift from
+    step to step (warm start). Returns (converged, iterations)."""
     m = lam.shape[0]
     scale = max(wearflat_bound, 1e-300)
     slack_f = 1e-12 * scale
     slack_v = 1e-12 * (abs(gamma_free[0]) + abs(gamma_free[1]) + 1e-3)
     n_discs = disc_bounds.shape[0]
-    any_disc = False
+    active_discs = 0
     for d in range(n_discs):
         if disc_bounds[d] > 0.0:
-            any_disc = True
-    if not any_disc:
+            active_discs += 1
+    if active_discs == 0:
         # no active disc: the exact wearflat block is the whole problem
         for k in range(2, m):
             lam[k] = 0.0
@@ -252,6 +267,9 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol,
         for j in range(m):
             acc += G[i, j] * lam[j]
         gamma[i] = acc
+    blocks = 1 + active_discs
+    step_tol = tol * scale
+    unchanged = 0  # consecutive block solves that left their impulses unchanged
     for iteration in range(1, max_iter + 1):
         # wearflat pair, exact
         ga = gamma[0] - G[0, 0] * lam[0] - G[0, 1] * lam[1]
@@ -269,20 +287,26 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol,
         lam[1] = y
         for i in range(m):
             gamma[i] += G[i, 0] * dx + G[i, 1] * dy
+        unchanged = unchanged + 1 if max(abs(dx), abs(dy)) <= step_tol else 1
+        if unchanged >= blocks:  # every block is exact for the current others
+            return True, iteration
         for d in range(n_discs):
+            if disc_bounds[d] <= 0.0:
+                continue
             i = 2 + 2 * d
             gx = gamma[i] - G[i, i] * lam[i] - G[i, i + 1] * lam[i + 1]
             gy = gamma[i + 1] - G[i + 1, i] * lam[i] - G[i + 1, i + 1] * lam[i + 1]
-            bx, by = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i], G[i + 1, i + 1],
-                                disc_bounds[d])
+            bx, by, shifts[d] = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i],
+                                           G[i + 1, i + 1], disc_bounds[d], shifts[d])
             dx = bx - lam[i]
             dy = by - lam[i + 1]
             lam[i] = bx
             lam[i + 1] = by
             for k in range(m):
                 gamma[k] += G[k, i] * dx + G[k, i + 1] * dy
-        if law_residual(lam, gamma, G, wearflat_bound, arm, disc_bounds) <= tol * scale:
-            return True, iteration
+            unchanged = unchanged + 1 if max(abs(dx), abs(dy)) <= step_tol else 1
+            if unchanged >= blocks:
+                return True, iteration
     return False, max_iter
 
 
@@ -371,6 +395,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
     gamma = np.empty(m)
     impulse = np.empty(m)
     bounds_dt = disc_bounds * dt
+    shifts = np.zeros(disc_bounds.shape[0])  # Newton warm starts of the discs
     n_records = 0
     t = time[0]
     for step in range(n_steps):
@@ -413,7 +438,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
             gamma_free[k] = acc_g
             impulse[k] = lam[k] * dt
         converged, iterations = solve_laws(gamma_free, G, impulse, gamma, w_f * dt * contact,
-                                           arm, bounds_dt, tol, max_iter, int_state)
+                                           arm, bounds_dt, tol, max_iter, int_state, shifts)
         if not converged:
             int_state[I_NONCONV] += 1
             acc[2 + m + 3] += 1.0
@@ -444,7 +469,14 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
         for i in range(n):
             ub_end += W[i, 0] * q[i]
             phi_end += W[i, 1] * q[i]
-        hist_phi, hist_ub = _push_history(phi_end, ub_end, hist_phi, hist_ub, int_state)
+        head = int_state[I_HEAD]
+        if head - int_state[I_TAIL] == hist_phi.shape[0]:  # full: trim or grow (rare)
+            hist_phi, hist_ub = _push_history(phi_end, ub_end, hist_phi, hist_ub, int_state)
+        else:
+            mask = hist_phi.shape[0] - 1
+            hist_phi[head & mask] = phi_end
+            hist_ub[head & mask] = ub_end
+            int_state[I_HEAD] = head + 1
         if (step + 1) % record_every == 0 or not finite:
             row = out[n_records]
             row[0] = t

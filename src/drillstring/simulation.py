@@ -31,7 +31,7 @@ MAX_DURATION = 1500.0
 MAX_STEPS = 1e10
 MAX_RECORDS = 5e6
 
-#: statuses in order of precedence; "ok" is the only valid one
+#: statuses in order of precedence (see `status_of`); "ok" is the only valid one
 STATUSES = ("diverged", "nonconverged", "bit_bouncing", "backward_rotation", "unsettled", "ok")
 
 #: values of the paper at its headline case (section 3.3), by model
@@ -54,7 +54,8 @@ class SimulationResult:
     diverged_at: float | None
     duration: float
     wall_time: float
-    history_capacity: int
+    history_capacity: int  #: delay-history samples held at the end [-]
+    duration_request: float | None  #: the requested fixed duration (None: stop when settled)
 
     @property
     def ok(self) -> bool:
@@ -95,8 +96,6 @@ class SimulationResult:
         }
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in values.items()}
-
-    duration_request: float | None = None
 
 
 def input_hash(model: Model, settings: SolverSettings, duration: float | None) -> str:
@@ -163,11 +162,35 @@ def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 
                perturbation=perturbation)
 
 
-def _analyse(model: Model, chunks: list[np.ndarray],
+class RecordBuffer:
+    """Records of one run in one growing array (no copies of earlier chunks per analysis)."""
+
+    def __init__(self, first: np.ndarray, capacity: int) -> None:
+        self.data = np.empty((max(capacity, 1), first.shape[1]))
+        self.data[:1] = first
+        self.size = 1
+
+    def room(self, rows: int) -> np.ndarray:
+        """A view of at least ``rows`` free rows at the end (grows by 25 % when needed)."""
+        if self.size + rows > self.data.shape[0]:
+            grown = np.empty((int(1.25 * (self.size + rows)), self.data.shape[1]))
+            grown[:self.size] = self.data[:self.size]
+            self.data = grown
+        return self.data[self.size:]
+
+    def commit(self, rows: int) -> None:
+        self.size += rows
+
+    @property
+    def records(self) -> np.ndarray:
+        return self.data[:self.size]
+
+
+def _analyse(model: Model, records: np.ndarray,
              fixed_duration: bool) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures."""
-    records = np.concatenate(chunks)
-    records = records[np.all(np.isfinite(records[:, 1:]), axis=1) | (np.arange(len(records)) == 0)]
+    if not np.isfinite(records[-1, 1:]).all():  # diverged: analyse what was finite
+        records = records[np.isfinite(records[:, 1:]).all(axis=1)]
     trajectory = Trajectory(model, records)
     if len(records) < 4:
         return trajectory, Measures.invalid()
@@ -212,19 +235,18 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
     start = wallclock.perf_counter()
     q0, u0 = initial_state(model, nominal, perturbation)
     integrator = Integrator(model, nominal, q0, u0, settings)
-    chunks = [integrator.initial_record()]
-    if duration is not None:
-        chunks.append(integrator.advance(duration))
-        trajectory, measures = _analyse(model, chunks, fixed_duration=True)
-    else:
-        while True:
-            # geometric chunks keep the repeated analysis linear in the simulated time
-            step = min(max(CHUNK, CHUNK_GROWTH * integrator.t), max_duration - integrator.t)
-            chunks.append(integrator.advance(step))
-            trajectory, measures = _analyse(model, chunks, fixed_duration=False)
-            if (measures.settled or integrator.diverged_at is not None
-                    or integrator.t >= max_duration - 0.5 * integrator.dt):
-                break
+    buffer = RecordBuffer(integrator.initial_record(),
+                          1 + integrator.records_needed(duration or CHUNK))
+    while True:
+        # geometric chunks keep the repeated analysis linear in the simulated time
+        step = (duration if duration is not None
+                else min(max(CHUNK, CHUNK_GROWTH * integrator.t), max_duration - integrator.t))
+        written = integrator.advance(step, out=buffer.room(integrator.records_needed(step)))
+        buffer.commit(len(written))
+        trajectory, measures = _analyse(model, buffer.records, duration is not None)
+        if (duration is not None or measures.settled or integrator.diverged_at is not None
+                or integrator.t >= max_duration - 0.5 * integrator.dt):
+            break
     counters = integrator.counters
     status = status_of(counters, integrator.diverged_at is not None, measures.settled)
     return SimulationResult(

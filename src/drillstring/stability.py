@@ -23,17 +23,18 @@ every model; it moves the whole string, not the steady motion, and is removed.
 
 from __future__ import annotations
 
-import json
 import math
 import time as wallclock
+import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 import xarray as xr
 from scipy.optimize import brentq, least_squares
 
-from . import __version__
 from .errors import require
 from .models import Model
 from .nominal import NominalSolution, nominal_solution
@@ -41,6 +42,8 @@ from .parameters import Parameters, load_parameters
 from .scenario import OperatingConditions
 from .simulation import build_model, simulate
 from .stepper import SolverSettings
+from .store import Store
+from .studies import PHYSICS_MODULES, Grid, OnPoint, Point, PointResult, Study, run_studies
 
 #: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
 #: omega_max tau0 (omega_max: stiffest undamped frequency with the cutting stiffness), at least
@@ -292,11 +295,40 @@ def stability_point(case: StabilityCase, W0: float, Omega0: float) -> dict[str, 
     }
 
 
-def stability_map(case: StabilityCase, W0: Sequence[float],
-                  Omega0: Sequence[float]) -> xr.Dataset:
-    """Growth rate of the rightmost root on the grid W0 [N] x Omega0 [rad/s] as an
-    `xarray.Dataset` (dims W0, Omega0; variables `POINT_FIELDS`) with units and provenance
-    attributes. Write it with `drillstring.studies.save` (NetCDF, h5netcdf engine)."""
+@dataclass(frozen=True)
+class Linearisation:
+    """The study point function of stability maps: `stability_point` with ``nodes``
+    collocation intervals (None: automatic). Status "ok", or "error" with the exception's
+    message."""
+
+    nodes: int | None = None
+
+    name: ClassVar[str] = "stability"
+    measures: ClassVar[dict[str, tuple[str, str]]] = POINT_FIELDS
+    statuses: ClassVar[tuple[str, ...]] = ("ok", "error")
+    modules: ClassVar[tuple[str, ...]] = PHYSICS_MODULES + ("stability",)
+    #: ~1.5 ms a point: tasks of 100 points keep the per-task overhead of workers below ~5 %
+    chunk: ClassVar[int] = 100
+
+    def __call__(self, point: Point, params: Parameters) -> PointResult:
+        case = StabilityCase(point.model, point.inclination, point.Delta, point.lead_angle,
+                             point.K_b, params, self.nodes)
+        try:
+            return PointResult("ok", stability_point(case, point.W0, point.Omega0))
+        except Exception as error:  # a failing point is data, never the end of a map
+            return PointResult("error", {name: math.nan for name in POINT_FIELDS}, message=(
+                "".join(traceback.format_exception_only(error)).strip()))
+
+    def provenance(self) -> dict[str, Any]:
+        return {"method": "Chebyshev collocation of the infinitesimal generator "
+                          "(Breda-Maset-Vermiglio 2005), Newton on det Delta(s) = 0",
+                "collocation_nodes": "automatic" if self.nodes is None else self.nodes}
+
+
+def stability_study(case: StabilityCase, W0: Sequence[float],
+                    Omega0: Sequence[float]) -> Study:
+    """The study of a map: `Linearisation` on the grid W0 [N] x Omega0 [rad/s]. Invalid input
+    raises `InputError` here, before any work."""
     W0 = np.asarray(W0, dtype=float)
     Omega0 = np.asarray(Omega0, dtype=float)
     require(W0.ndim == 1 and W0.size >= 1 and bool(np.all(np.isfinite(W0))), "W0",
@@ -304,36 +336,37 @@ def stability_map(case: StabilityCase, W0: Sequence[float],
     require(Omega0.ndim == 1 and Omega0.size >= 1 and bool(np.all(np.isfinite(Omega0))),
             "Omega0", Omega0.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
     params = case.params if case.params is not None else load_parameters()
-    case = replace(case, params=params)
     require(bool(np.all(W0 > params.W_f)), "W0", float(W0.min()), "N",
             f"every W0 of a stability map must exceed the full wearflat force W_f = "
             f"{params.W_f:.6g} N (below it the bit does not drill)")
-    model = case.build(float(W0[0]), float(Omega0[0]))  # validates the case before the loop
-    start = wallclock.perf_counter()
-    values = {name: np.empty((W0.size, Omega0.size)) for name in POINT_FIELDS}
-    for i, w in enumerate(W0):
-        for j, om in enumerate(Omega0):
-            for name, value in stability_point(case, float(w), float(om)).items():
-                values[name][i, j] = value
-    wall = wallclock.perf_counter() - start
-    data_vars = {name: (("W0", "Omega0"), values[name], {"units": unit, "long_name": text})
-                 for name, (unit, text) in POINT_FIELDS.items()}
-    coords = {"W0": ("W0", W0, {"units": "N", "long_name": "nominal weight on bit W0"}),
-              "Omega0": ("Omega0", Omega0, {"units": "rad/s",
-                                            "long_name": "top-drive rotary speed Omega0"})}
-    attrs = {"study": "stability",
-             "title": "linear stability of steady drilling: rightmost characteristic root",
+    model = replace(case, params=params).build(float(W0[0]), float(Omega0[0]))  # validates
+    grid = Grid((("W0", tuple(W0.tolist())), ("Omega0", tuple(Omega0.tolist()))),
+                Point(model=case.model, inclination=case.inclination, Delta=case.Delta,
+                      lead_angle=case.lead_angle, K_b=case.K_b))
+    attrs = {"title": "linear stability of steady drilling: rightmost characteristic root",
              "model": case.model, "inclination_deg": case.inclination, "Delta": case.Delta,
              "lead_angle_deg": model.params.lead_angle,
-             "spring_stiffness_N_per_m": model.params.K_b,
-             "method": "Chebyshev collocation of the infinitesimal generator "
-                       "(Breda-Maset-Vermiglio 2005), Newton on det Delta(s) = 0",
-             "collocation_nodes": "automatic" if case.nodes is None else case.nodes,
-             "drillstring_version": __version__, "parameter_set": params.name,
-             "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
-                                      sort_keys=True),
-             "wall_time_s": wall, "created": wallclock.strftime("%Y-%m-%dT%H:%M:%S%z")}
-    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+             "spring_stiffness_N_per_m": model.params.K_b}
+    return Study("stability", (grid,), params, Linearisation(case.nodes), tuple(attrs.items()))
+
+
+def stability_map(case: StabilityCase, W0: Sequence[float], Omega0: Sequence[float], *,
+                  store: Store | str | Path | None = None, jobs: int = 1,
+                  scheduler: str | None = None, on_point: OnPoint | None = None,
+                  on_start: Callable[[int, int], None] | None = None) -> xr.Dataset:
+    """Growth rate of the rightmost root on the grid W0 [N] x Omega0 [rad/s] as an
+    `xarray.Dataset` (dims W0, Omega0; variables `POINT_FIELDS` and status) with units and
+    provenance attributes. The points run through `drillstring.studies.run_studies`: in this
+    process by default (``jobs = 1``; the points are fast), or on ``jobs`` local processes or a
+    Dask ``scheduler``; with a ``store`` finished points are kept and reused on a rerun. Write
+    the map with `drillstring.studies.save` (NetCDF, h5netcdf engine)."""
+    outcome = run_studies([stability_study(case, W0, Omega0)], store=store, jobs=jobs,
+                          scheduler=scheduler, on_point=on_point, on_start=on_start)
+    dataset = outcome.datasets[0]
+    dataset.attrs.update(wall_time_s=outcome.wall_time, computed=outcome.computed,
+                         reused=outcome.reused,
+                         created=wallclock.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    return dataset
 
 
 # Nonlinear reference and simulator comparison ---------------------------------------------------

@@ -28,8 +28,10 @@ class SolverSettings:
     """Numerical settings of the time-stepper.
 
     dt: step size [s]; None chooses `default_dt` for the model.
-    tol: per-step tolerance on the natural-map residual of all laws, relative to W_f dt.
-    max_iter: block Gauss-Seidel sweeps per step before a step counts as not converged.
+    tol: per-step tolerance of the block solves, relative to W_f dt (see `kernel.solve_laws`).
+    max_iter: block Gauss-Seidel sweeps per step before a step counts as not converged (rare
+        degenerate steps, with a sticking force shared by a saturated wearflat and a saturated
+        disc, need a few hundred).
     record_interval: spacing of the stored time series [s] (averages use exact running integrals,
         so this only affects plots, the cycle markers and min/max speeds).
     stick_speed: |Phi_b'| below which the bit counts as stuck [rad/s].
@@ -38,7 +40,7 @@ class SolverSettings:
 
     dt: float | None = None
     tol: float = 1e-10
-    max_iter: int = 200
+    max_iter: int = 5000
     record_interval: float = 5e-3
     stick_speed: float = 1e-4
     backward_speed: float = 1e-4
@@ -224,14 +226,22 @@ class Integrator:
     def initial_record(self) -> np.ndarray:
         return self._initial_row[None, :]
 
-    def advance(self, duration: float, record_every: int | None = None) -> np.ndarray:
+    def records_needed(self, duration: float, record_every: int | None = None) -> int:
+        """Rows that `advance` may write for ``duration``."""
+        every = self.record_every if record_every is None else record_every
+        return int(round(duration / self.dt)) // every + 1
+
+    def advance(self, duration: float, record_every: int | None = None,
+                out: np.ndarray | None = None) -> np.ndarray:
         """Advance by ``duration`` seconds (rounded to whole steps); return the new records,
-        one every ``record_every`` steps (default: the settings' record interval)."""
+        one every ``record_every`` steps (default: the settings' record interval), written into
+        ``out`` (at least `records_needed` rows) when given."""
         every = self.record_every if record_every is None else record_every
         n_steps = int(round(duration / self.dt))
         if self.diverged_at is not None or n_steps <= 0:
             return np.empty((0, self.channels.width))
-        out = np.empty((n_steps // every + 1, self.channels.width))
+        if out is None:
+            out = np.empty((self.records_needed(duration, every), self.channels.width))
         status, n_records, _, self.hist_phi, self.hist_ub = kernel.advance(
             n_steps, every, self.time, self.q, self.u, self.lam, self.int_state,
             self.acc, self.hist_phi, self.hist_ub, self.A_u, self.A_f, self.AW, self.G, self.K,

@@ -1,0 +1,154 @@
+"""Where the kernel's time goes: the per-step solver, the delay lookup and history push, the
+record rows, and the rest of the step (midpoint update, matrix-vector products, running
+integrals), plus the Python analysis between chunks.
+
+The parts are timed by replaying a recorded trajectory through the kernel's own compiled
+sub-functions (`drillstring.kernel.solve_laws`, `_delayed_bit_position`, `_push_history`) in
+small compiled loops: calling a compiled function from a Python loop costs more than the part
+itself. The solver replay rebuilds every step's free velocities from the records exactly
+(gamma_free = W^T u_{k+1} - G Lambda_{k+1}) and warm-starts from the previous step's impulses,
+as the kernel does.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numba import njit
+
+from drillstring import kernel
+from drillstring.stepper import Integrator
+
+
+@njit(cache=True)
+def replay_solver(gamma_free, warm, bounds, G, arm, disc_bounds, tol, max_iter, int_state):
+    """Call kernel.solve_laws once per row; returns the total sweeps taken."""
+    m = G.shape[0]
+    lam = np.empty(m)
+    gamma = np.empty(m)
+    shifts = np.zeros(disc_bounds.shape[0])
+    sweeps = 0
+    for k in range(gamma_free.shape[0]):
+        for i in range(m):
+            lam[i] = warm[k, i]
+        _, iterations = kernel.solve_laws(gamma_free[k], G, lam, gamma, bounds[k], arm,
+                                          disc_bounds, tol, max_iter, int_state, shifts)
+        sweeps += iterations
+    return sweeps
+
+
+@njit(cache=True)
+def replay_delay(targets, hist_phi, hist_ub, int_state):
+    """Call kernel._delayed_bit_position once per target; returns the sum of the results."""
+    total = 0.0
+    for k in range(targets.shape[0]):
+        ub, _ = kernel._delayed_bit_position(targets[k], hist_phi, hist_ub, int_state)
+        total += ub
+    return total
+
+
+@njit(cache=True)
+def replay_push(phi, ub, hist_phi, hist_ub, int_state):
+    """Call kernel._push_history once per sample (the pointer follows one delay behind)."""
+    lag = int_state[kernel.I_HEAD]
+    for k in range(phi.shape[0]):
+        hist_phi, hist_ub = kernel._push_history(phi[k], ub[k], hist_phi, hist_ub, int_state)
+        int_state[kernel.I_PTR] = int_state[kernel.I_HEAD] - lag
+    return hist_phi.shape[0]
+
+
+def cpu_time(function) -> float:
+    """Processor time of ``function()`` [s]: unlike wall time it does not count the time this
+    process waits while others (the CPU is shared) run."""
+    start = time.process_time()
+    function()
+    return time.process_time() - start
+
+
+def _best(function, repeats: int) -> float:
+    """Shortest of ``repeats`` processor times of ``function()`` [s]."""
+    return min(cpu_time(function) for _ in range(repeats))
+
+
+def kernel_ns_per_step(integrator: Integrator, seconds: float, repeats: int = 5,
+                       record_every: tuple[int, ...] | None = None) -> list[float]:
+    """Processor time per step of `Integrator.advance` over chunks of ``seconds`` [ns], best
+    of ``repeats``, for each record spacing in ``record_every`` (interleaved; default: the
+    integrator's own)."""
+    spacings = record_every if record_every is not None else (integrator.record_every,)
+    own = integrator.record_every
+    steps = int(round(seconds / integrator.dt))
+    best = [math.inf] * len(spacings)
+    for _ in range(repeats):
+        for k, every in enumerate(spacings):
+            integrator.record_every = every
+            best[k] = min(best[k], cpu_time(lambda: integrator.advance(seconds)))
+    integrator.record_every = own
+    return [b / steps * 1e9 for b in best]
+
+
+def profile(integrator: Integrator, seconds: float, repeats: int = 5) -> dict[str, float]:
+    """Kernel time per step split into its parts [ns per step], measured on ``integrator``
+    from its current state (past the transient), chunks of ``seconds`` of simulated time."""
+    model = integrator.model
+    n, m = model.n_dof, model.n_laws
+    dt = integrator.dt
+    default_every = integrator.record_every
+    total, every_step = kernel_ns_per_step(integrator, seconds, repeats, (default_every, 1))
+    integrator.record_every = 1
+    records = integrator.advance(seconds)  # one row per step, for the replays
+    integrator.record_every = default_every
+    ch = integrator.channels
+    rows = records.shape[0]
+    W, G = integrator.W, integrator.G
+    u = records[:, ch.u:ch.u + n]
+    impulse = records[:, ch.lam:ch.lam + m] * dt
+    gamma_free = np.ascontiguousarray(u @ W - impulse @ G.T)
+    warm = np.ascontiguousarray(np.vstack((impulse[:1], impulse[:-1])))
+    v = integrator.values
+    bounds = np.where(records[:, ch.depth] < 0.0, 0.0, v[kernel.S_W_F] * dt)
+
+    def solver() -> None:
+        state = integrator.int_state.copy()
+        replay_solver(gamma_free[1:], warm[1:], bounds[1:], G, v[kernel.S_ARM],
+                      integrator.disc_bounds * dt, v[kernel.S_TOL], int(v[kernel.S_MAX_ITER]),
+                      state)
+
+    q = records[:, ch.q:ch.q + n]
+    phi_end, ub_end = q @ W[:, 1], q @ W[:, 0]
+    phi_mid = (q - 0.5 * dt * u) @ W[:, 1]
+    targets = phi_mid - v[kernel.S_BLADE_ANGLE]
+    start = int(np.argmax(targets >= phi_end[0])) + 1  # the first step with a recorded past
+    capacity = 1 << int(math.ceil(math.log2(rows + 1)))
+    hist_phi, hist_ub = np.zeros(capacity), np.zeros(capacity)
+    hist_phi[:rows], hist_ub[:rows] = phi_end, ub_end
+
+    def delay() -> None:
+        state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
+        state[kernel.I_HEAD] = rows
+        replay_delay(targets[start:], hist_phi, hist_ub, state)
+
+    delay_steps = rows - start
+    lag = rows - start  # history length of one delay, as in the kernel's ring buffer
+
+    def push() -> None:
+        size = 1 << int(math.ceil(math.log2(4 * max(lag, 1))))
+        state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
+        state[kernel.I_HEAD] = min(lag, size // 2)
+        replay_push(phi_end, ub_end, np.zeros(size), np.zeros(size), state)
+
+    solver()
+    delay()
+    push()  # compile or load the replays before timing
+    solver_ns = _best(solver, repeats) / (rows - 1) * 1e9
+    delay_ns = _best(delay, repeats) / max(delay_steps, 1) * 1e9
+    push_ns = _best(push, repeats) / rows * 1e9
+    record_ns = (every_step - total) * default_every / max(default_every - 1, 1)
+    record_share = record_ns / default_every
+    return {"kernel_ns_per_step": total, "kernel_ns_per_step_record_every_step": every_step,
+            "solver_ns": solver_ns, "delay_lookup_ns": delay_ns, "history_push_ns": push_ns,
+            "record_row_ns": record_ns, "records_ns_per_step": record_share,
+            "rest_ns": total - solver_ns - delay_ns - push_ns - record_share,
+            "record_every": default_every}

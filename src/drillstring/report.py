@@ -1,0 +1,307 @@
+"""`reproduce`: every figure of the paper's sections 3-4 (Figs. 7-13) as PNG plus its data, and a
+report (report.md, and report.html with the images embedded) that sets each figure beside the
+paper's statements about it, the trends measured here and the headline table."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import time as wallclock
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from .errors import require
+from .parameters import Parameters, load_parameters
+from .scenario import RPM
+from .simulation import PAPER_HEADLINE
+from .store import Store, default_store_path
+from .studies import (CASE_LABELS, STUDY_MAX_DURATION, OnPoint, best_designs, design_study,
+                      headline_study, robust_design, run_studies, save, sweep_study,
+                      time_responses)
+from .study_plots import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
+
+FIGURES = (7, 8, 9, 10, 11, 12, 13)
+
+#: what the paper says about each figure (section 3.3 and 4)
+PAPER_STATEMENTS: dict[int, tuple[str, ...]] = {
+    7: ("At W0 = 171 kN and 80 RPM both cases show unstable transient behaviour where the "
+        "oscillations grow until the bit experiences an axial (and a torsional) stick-slip limit "
+        "cycle.",
+        "The transient phase in the case with friction is longer: friction has a stabilizing "
+        "effect and reduces the growth rate of the vibrations."),
+    8: ("ROP increases with increasing nominal WOB and prescribed angular velocity.",
+        "An increase in the nominal WOB results in a higher drilling efficiency; an increasing "
+        "angular velocity results in a decreasing drilling efficiency.",
+        "Benchmark at W0 = 192 kN, 80 RPM: ROP = 3.94e-3 m/s, η = 0.28; with the AST "
+        "ROP = 6.08e-3 m/s, η = 0.37 (more than 50 % ROP and 30 % efficiency gained)."),
+    9: ("Same trends as Fig. 8; the spatial Coulomb friction has a small effect on the ROP.",),
+    10: ("Same trends; it makes a difference whether the friction acts below (Δ = 0) or above "
+         "(Δ = 1) the AST: with Δ = 0 ROP and efficiency are slightly lower; Δ = 1 performs "
+         "better.",),
+    11: ("Without spatial friction the axial vibrations have a larger amplitude than with it; "
+         "the axial bit velocity shows stick-slip transitions in every case.",
+         "With the AST the amplitude of the axial bit velocity is up to two times the "
+         "benchmark's."),
+    12: ("At 50 RPM the optimal lead angle is around 30° for every inclination; 2-7 % drilling "
+         "efficiency can be gained over the current 45°.",
+         "Lower spring stiffness gives a slightly higher efficiency; its influence is small "
+         "compared to the lead angle's."),
+    13: ("At 120 RPM the optimal lead angle is also around 30°; the dependence on K_b shows a "
+         "less clear trend and the efficiency is less sensitive to an increase in lead angle.",),
+}
+
+
+@dataclass
+class Section:
+    title: str
+    images: list[Path] = field(default_factory=list)
+    statements: Sequence[str] = ()
+    findings: list[str] = field(default_factory=list)
+    table: tuple[list[str], list[list[str]]] | None = None
+
+
+@dataclass
+class ReproduceOutcome:
+    files: list[Path]  #: figures, datasets and reports written
+    report_md: Path
+    report_html: Path
+    computed: int
+    reused: int
+    wall_time: float  #: [s]
+    sections: list[Section]
+
+
+def parse_figures(text: str) -> list[int]:
+    """``all`` or a comma list of figure numbers from `FIGURES`."""
+    if text.strip().lower() == "all":
+        return list(FIGURES)
+    try:
+        numbers = sorted({int(v) for v in text.split(",") if v.strip()})
+    except ValueError:
+        numbers = []
+    require(bool(numbers) and all(n in FIGURES for n in numbers), "figure", text, "",
+            f"choose 'all' or some of {', '.join(map(str, FIGURES))}")
+    return numbers
+
+
+def _monotone(values: np.ndarray, increasing: bool) -> bool:
+    diffs = np.diff(values[np.isfinite(values)])
+    return bool(diffs.size and np.all(diffs > 0 if increasing else diffs < 0))
+
+
+def _fmt(value: float, spec: str) -> str:
+    return "-" if value is None or not math.isfinite(value) else format(value, spec)
+
+
+def _sweep_findings(ds: xr.Dataset, inclination: float) -> list[str]:
+    one = ds.sel(inclination=inclination)
+    lines = []
+    for case in one["case"].values:
+        c = one.sel(case=case)
+        trends = []
+        for name, suffix, axis, increasing in (("ROP", "_vs_W0", "W0", True),
+                                               ("ROP", "_vs_Omega0", "Omega0", True),
+                                               ("η", "_vs_W0", "W0", True),
+                                               ("η", "_vs_Omega0", "Omega0", False)):
+            var = "rop" if name == "ROP" else "efficiency"
+            ok = c["status" + suffix].values == "ok"
+            values = np.where(ok, c[var + suffix].values, np.nan)
+            verdict = "yes" if _monotone(values, increasing) else "NO"
+            trends.append(f"{name} {'rises' if increasing else 'falls'} with "
+                          f"{'W0' if axis == 'W0' else 'Ω0'}: {verdict}")
+        failed = int((c["status_vs_W0"] != "ok").sum() + (c["status_vs_Omega0"] != "ok").sum())
+        lines.append(f"{CASE_LABELS.get(str(case), case)}: " + "; ".join(trends)
+                     + f" (over ok points; {failed} failed points ignored)")
+    if {"ast_delta0", "ast_delta1"} <= set(one["case"].values) and inclination > 0:
+        d = one.sel(case="ast_delta1")["efficiency_vs_W0"] - one.sel(case="ast_delta0")[
+            "efficiency_vs_W0"]
+        lines.append(f"η(Δ = 1) - η(Δ = 0) over the W0 sweep: mean {float(d.mean()):+.4f}, "
+                     f"range [{float(d.min()):+.4f}, {float(d.max()):+.4f}]")
+    return lines
+
+
+def _time_findings(ds: xr.Dataset) -> list[str]:
+    lines = []
+    t = ds["t"].values
+    for case in ds["case"].values:
+        c = ds.sel(case=case)
+        v = c["bit_axial_speed"].values
+        keep = np.isfinite(v)
+        stuck = np.flatnonzero(keep & (v <= 1e-9))
+        onset = f"{t[stuck[0]]:.1f} s" if stuck.size else "never"
+        tail = v[keep][len(v[keep]) // 2:]
+        # transient: first time the bit speed swings by 90 % of its limit-cycle range
+        w = c["bit_speed"].values[keep]
+        w_tail = w[len(w) // 2:]
+        swing = np.abs(w - np.median(w_tail))
+        reached = np.flatnonzero(swing >= 0.45 * np.ptp(w_tail))
+        grown = f"{t[keep][reached[0]]:.1f} s" if reached.size else "never"
+        lines.append(f"{c['label'].values}: status {c['status'].values}, first axial stick at "
+                     f"{onset}, torsional limit-cycle amplitude reached at {grown}, "
+                     f"axial bit velocity range in the second half "
+                     f"{tail.min() * 1e3:.2f} to {tail.max() * 1e3:.2f} mm/s, ROP "
+                     f"{float(c['rop']):.3e} m/s, η {float(c['efficiency']):.3f}")
+    return lines
+
+
+def _amplitude(ds: xr.Dataset, case: str) -> float:
+    v = ds.sel(case=case)["bit_axial_speed"].values
+    v = v[np.isfinite(v)]
+    tail = v[len(v) // 2:]
+    return float(tail.max() - tail.min())
+
+
+def _design_table(ds: xr.Dataset, Omega0: float) -> tuple[list[str], list[list[str]]]:
+    rows = []
+    for d in best_designs(ds):
+        if d.Omega0 != Omega0:
+            continue
+        rows.append([f"{d.inclination:g}", _fmt(d.lead_angle, "g"),
+                     _fmt(None if d.K_b is None else d.K_b / 1e3, ".4g"),
+                     _fmt(d.efficiency, ".4f"), _fmt(d.current_efficiency, ".4f"),
+                     _fmt(100 * d.gain, "+.2f"), str(d.ignored)])
+    header = ["Θ [deg]", "best β [deg]", "best K_b [kN/m]", "best η", "η current design",
+              "gain [%]", "failed points ignored"]
+    return header, rows
+
+
+def _headline_table(ds: xr.Dataset) -> tuple[list[str], list[list[str]]]:
+    rows = []
+    for case, model in (("benchmark", "benchmark"), ("ast_delta1", "ast")):
+        c = ds.sel(case=case)
+        paper = PAPER_HEADLINE[model]
+        for label, var, value_paper in (("ROP [m/s]", "rop", paper["rop"]),
+                                        ("η (exact T^f)", "efficiency", paper["efficiency"]),
+                                        ("η (paper's T^f = c W^f)", "efficiency_paper",
+                                         paper["efficiency"])):
+            value = float(c[var])
+            rows.append([model, label, f"{value:.4g}", f"{value_paper:.4g}",
+                         f"{100 * (value / value_paper - 1):+.1f}", str(c["status"].values)])
+    return ["model", "quantity", "simulated", "paper", "difference [%]", "status"], rows
+
+
+def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | Path | None = None,
+              jobs: int | None = None, scheduler: str | None = None,
+              params: Parameters | None = None, max_duration: float = STUDY_MAX_DURATION,
+              on_point: OnPoint | None = None,
+              on_start: Callable[[int, int], None] | None = None,
+              on_stage: Callable[[str], None] | None = None) -> ReproduceOutcome:
+    """Write the requested figures (PNG), their datasets (NetCDF) and report.md/report.html to
+    ``out``; study points go through the store (default: `drillstring.store.default_store_path`
+    of ``out``). Studies run at the default resolution of `drillstring.studies`."""
+    start = wallclock.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = store if store is not None else default_store_path(out)
+    params = params if params is not None else load_parameters()
+    common = dict(params=params, max_duration=max_duration)
+    inclinations = [i for i, n in SWEEP_FIGURES.items() if n in figures]
+    speeds = [rpm * RPM for rpm, n in DESIGN_FIGURES.items() if n in figures]
+    studies = [headline_study(**common)]
+    if inclinations:
+        studies.append(sweep_study(inclinations=inclinations, **common))
+    if speeds:
+        studies.append(design_study(Omega0s=speeds, **common))
+    stage = on_stage or (lambda text: None)
+    stage(f"studies: {', '.join(s.kind for s in studies)}")
+    outcome = run_studies(studies, store=store, jobs=jobs, scheduler=scheduler,
+                          on_point=on_point, on_start=on_start)
+    files: list[Path] = []
+    by_kind = dict(zip((s.kind for s in studies), outcome.datasets))
+    for kind, ds in by_kind.items():
+        files.append(save(ds, out / f"{kind}.nc"))
+    sections = [Section("Headline case (W0 = 192 kN, 80 RPM, Θ = 0)",
+                        statements=(PAPER_STATEMENTS[8][2],),
+                        table=_headline_table(by_kind["headline"]))]
+    responses: dict[int, xr.Dataset] = {}
+    for number in FIGURES:
+        if number not in figures:
+            continue
+        section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
+        if number in (7, 11):
+            stage(f"time responses of Fig. {number}")
+            ds = time_responses(number, params=params, max_duration=max_duration)
+            responses[number] = ds
+            files.append(save(ds, out / f"fig{number:02d}.nc"))
+            section.images = plot_dataset(ds, out)
+            section.findings = _time_findings(ds)
+            if number == 11 and 7 in responses:
+                ratio = _amplitude(ds, "ast_theta0") / _amplitude(responses[7], "benchmark_theta0")
+                section.findings.append(f"axial bit velocity amplitude AST / benchmark at Θ = 0: "
+                                        f"{ratio:.2f} (paper: up to about 2)")
+        elif number in SWEEP_FIGURES.values():
+            inclination = next(i for i, n in SWEEP_FIGURES.items() if n == number)
+            sweep_ds = by_kind["sweep"].sel(inclination=[inclination])
+            section.images = plot_dataset(sweep_ds, out)
+            section.findings = _sweep_findings(by_kind["sweep"], inclination)
+        else:
+            rpm = next(r for r, n in DESIGN_FIGURES.items() if n == number)
+            design_ds = by_kind["design"].sel(Omega0=[rpm * RPM])
+            section.images = plot_dataset(design_ds, out)
+            section.table = _design_table(by_kind["design"], rpm * RPM)
+        files.extend(section.images)
+        sections.append(section)
+    if "design" in by_kind:
+        robust = robust_design(by_kind["design"])
+        text = ("no design is ok in every panel" if robust.lead_angle is None else
+                f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
+                f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency")
+        sections.append(Section("Robust design across the design panels", findings=[
+            f"{text} ({robust.ignored} designs failing in some panel ignored)"]))
+    wall = wallclock.perf_counter() - start
+    resolution = "; ".join(f"{s.kind}: " + ", ".join(dict.fromkeys(
+        f"{len(v)} {name}" for g in s.grids for name, v in g.dims)) for s in studies[1:])
+    meta = (f"drillstring {__version__}, parameter set '{params.name}', figures "
+            f"{', '.join(map(str, figures))}; resolution (points per axis) {resolution or '-'};"
+            f" unsettled points stop at {max_duration:g} s simulated; "
+            f"{outcome.computed} points computed, "
+            f"{outcome.reused} reused from the store; wall time {wall:.0f} s")
+    md, page = _write_reports(out, sections, meta)
+    files += [md, page]
+    return ReproduceOutcome(files, md, page, outcome.computed, outcome.reused, wall, sections)
+
+
+def _write_reports(out: Path, sections: list[Section], meta: str) -> tuple[Path, Path]:
+    title = "Reproduction of Wildemans et al. (2019), sections 3-4"
+    md = [f"# {title}", "", meta, ""]
+    body = [f"<h1>{html.escape(title)}</h1>", f"<p>{html.escape(meta)}</p>"]
+    for s in sections:
+        md += [f"## {s.title}", ""]
+        body.append(f"<h2>{html.escape(s.title)}</h2>")
+        for image in s.images:
+            md += [f"![{s.title}]({image.name})", ""]
+            data = base64.b64encode(image.read_bytes()).decode()
+            body.append(f'<img alt="{html.escape(s.title)}" style="max-width:100%" '
+                        f'src="data:image/png;base64,{data}">')
+        if s.statements:
+            md.append("**The paper:**")
+            md += [f"> {text}" for text in s.statements] + [""]
+            body.append("<p><b>The paper:</b></p>" + "".join(
+                f"<blockquote>{html.escape(text)}</blockquote>" for text in s.statements))
+        if s.findings:
+            md.append("**This run:**")
+            md += [f"- {text}" for text in s.findings] + [""]
+            body.append("<p><b>This run:</b></p><ul>" + "".join(
+                f"<li>{html.escape(text)}</li>" for text in s.findings) + "</ul>")
+        if s.table is not None:
+            header, rows = s.table
+            md += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            md += ["| " + " | ".join(row) + " |" for row in rows] + [""]
+            body.append("<table border='1' cellspacing='0' cellpadding='4'><tr>"
+                        + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"
+                        + "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row)
+                                  + "</tr>" for row in rows) + "</table>")
+    md_path = out / "report.md"
+    md_path.write_text("\n".join(md) + "\n", encoding="utf-8")
+    html_path = out / "report.html"
+    html_path.write_text("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+                         f"{html.escape(title)}</title></head><body style='font-family:sans-serif;"
+                         "max-width:1100px;margin:auto'>" + "\n".join(body) + "</body></html>\n",
+                         encoding="utf-8")
+    return md_path, html_path

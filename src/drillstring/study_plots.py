@@ -1,0 +1,226 @@
+"""Plots of study datasets in the paper's layouts, axes in field units (kN, RPM, m/h, deg, kN/m).
+
+`sweep_figure` draws Figs. 8-10 (one inclination: ROP and efficiency against W0 and Omega0),
+`design_figure` Figs. 12-13 (one rotary speed: efficiency over lead angle x spring stiffness per
+inclination, the best design as a red dot, the current design marked), `time_response_figure`
+Figs. 7 and 11. Points whose status is not "ok" are drawn grey and hatched, with a legend entry.
+`plot_dataset` makes every figure of a saved dataset.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch, Rectangle  # noqa: E402
+from matplotlib.ticker import ScalarFormatter  # noqa: E402
+
+from .errors import InputError  # noqa: E402
+from .plots import MODEL_COLOURS, save  # noqa: E402
+from .scenario import RPM  # noqa: E402
+from .studies import CASE_LABELS, best_designs  # noqa: E402
+
+#: line style per study case
+CASE_STYLES = {"benchmark": dict(color=MODEL_COLOURS["benchmark"], marker="o", ls="-"),
+               "ast_delta0": dict(color="tab:orange", marker="s", ls="--"),
+               "ast_delta1": dict(color=MODEL_COLOURS["ast"], marker="^", ls="-")}
+FAILED_STYLE = dict(facecolor="0.85", edgecolor="0.45", hatch="///")
+FAILED_LABEL = "failed point (status ≠ ok)"
+
+#: figure numbers of the paper by inclination (sweeps) and rotary speed (design)
+SWEEP_FIGURES = {0.0: 8, 45.0: 9, 90.0: 10}
+DESIGN_FIGURES = {50.0: 12, 120.0: 13}
+
+
+def _failed_handle() -> Patch:
+    return Patch(label=FAILED_LABEL, **FAILED_STYLE)
+
+
+def _edges(values: np.ndarray, log: bool) -> np.ndarray:
+    """Cell edges around (possibly non-uniform) grid values."""
+    v = np.log(values) if log else np.asarray(values, dtype=float)
+    if v.size == 1:
+        edges = np.array([v[0] - 0.5, v[0] + 0.5])
+    else:
+        mid = 0.5 * (v[1:] + v[:-1])
+        edges = np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+    return np.exp(edges) if log else edges
+
+
+def _line_panel(ax: Axes, x: np.ndarray, data: xr.DataArray, status: xr.DataArray,
+                scale: float) -> bool:
+    """One panel of a sweep figure: a line per case over its ok points; a failed point is a grey
+    hatched marker (or, without a value, a grey hatched band). Returns whether any failed."""
+    failed_any = False
+    edges = _edges(x, log=False)
+    for case in data["case"].values:
+        y = data.sel(case=case).values * scale
+        ok = status.sel(case=case).values == "ok"
+        style = CASE_STYLES.get(str(case), dict(marker="o", ls="-"))
+        ax.plot(x, np.where(ok, y, np.nan), label=CASE_LABELS.get(str(case), str(case)),
+                ms=4, lw=1.2, **style)
+        bad = ~ok & np.isfinite(y)
+        if bad.any():  # failed but measured: grey hatched marker of the case
+            failed_any = True
+            ax.scatter(x[bad], y[bad], marker=style.get("marker", "o"), s=45, zorder=3,
+                       facecolor=FAILED_STYLE["facecolor"], hatch=FAILED_STYLE["hatch"],
+                       edgecolor=style.get("color", "k"), lw=0.8)
+        for i in np.flatnonzero(~ok & ~np.isfinite(y)):  # nothing measured: hatched band
+            failed_any = True
+            ax.axvspan(edges[i] + 0.15 * (edges[i + 1] - edges[i]),
+                       edges[i + 1] - 0.15 * (edges[i + 1] - edges[i]), alpha=0.5, lw=0.5,
+                       **FAILED_STYLE)
+    ax.grid(alpha=0.3)
+    return failed_any
+
+
+def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
+    """Figs. 8-10: ROP against (a) W0 and (b) Omega0, drilling efficiency against (c) W0 and
+    (d) Omega0, for one inclination [deg] of a sweep dataset."""
+    ds = dataset.sel(inclination=inclination)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
+    W0 = ds["W0"].values / 1e3
+    rpm = ds["Omega0"].values / RPM
+    failed = False
+    panels = [(axes[0, 0], W0, "rop", "_vs_W0", 3600.0), (axes[0, 1], rpm, "rop", "_vs_Omega0",
+                                                           3600.0),
+              (axes[1, 0], W0, "efficiency", "_vs_W0", 1.0),
+              (axes[1, 1], rpm, "efficiency", "_vs_Omega0", 1.0)]
+    for ax, x, name, suffix, scale in panels:
+        failed |= _line_panel(ax, x, ds[name + suffix], ds["status" + suffix], scale)
+    fixed_rpm = dataset.attrs["Omega0_fixed"] / RPM
+    fixed_wob = dataset.attrs["W0_fixed"] / 1e3
+    for ax, letter in zip(axes.flat, "abcd"):
+        ax.set_title(f"({letter})", loc="left", fontsize=10)
+    axes[0, 0].set_ylabel("ROP ⟨$\\dot U_b$⟩ [m/h]")
+    axes[1, 0].set_ylabel("drilling efficiency η [-]")
+    axes[1, 0].set_xlabel(f"nominal WOB $W_0$ [kN]   (Ω0 = {fixed_rpm:g} RPM)")
+    axes[1, 1].set_xlabel(f"rotary speed Ω0 [RPM]   ($W_0$ = {fixed_wob:g} kN)")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if failed:
+        handles.append(_failed_handle())
+        labels.append(FAILED_LABEL)
+    axes[0, 0].legend(handles, labels, fontsize=8, loc="best")
+    figure = SWEEP_FIGURES.get(float(inclination))
+    title = f"Θ = {inclination:g}°" + (f" (paper Fig. {figure})" if figure else "")
+    fig.suptitle(f"Drilling performance without and with AST, {title}")
+    return fig
+
+
+def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
+    """Figs. 12-13: drilling efficiency over lead angle x spring stiffness, one panel per
+    inclination, at one rotary speed [rad/s] of a design dataset; red dot: best ok design,
+    white star: current design, grey hatched cells: failed points."""
+    ds = dataset.sel(Omega0=Omega0)
+    inclinations = ds["inclination"].values
+    fig, axes = plt.subplots(1, len(inclinations), figsize=(max(7.0, 4.6 * len(inclinations)), 4.4),
+                             constrained_layout=True, squeeze=False)
+    lead = ds["lead_angle"].values
+    stiff = ds["K_b"].values / 1e3
+    x_edges, y_edges = _edges(lead, log=False), _edges(stiff, log=True)
+    best = {(d.Omega0, d.inclination): d for d in best_designs(dataset)}
+    ok_all = (ds["status"] == "ok").values
+    finite = ds["efficiency"].values[ok_all]
+    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    current = (dataset.attrs["current_lead_angle"], dataset.attrs["current_K_b"] / 1e3)
+    mesh = None
+    failed = False
+    for ax, letter, inclination in zip(axes[0], "abcdefgh", inclinations):
+        panel = ds.sel(inclination=inclination)
+        ok = (panel["status"] == "ok").values
+        eff = np.where(ok, panel["efficiency"].values, np.nan)
+        mesh = ax.pcolormesh(x_edges, y_edges, eff.T, cmap="viridis", vmin=vmin, vmax=vmax,
+                             shading="flat")
+        for i, j in zip(*np.nonzero(~ok)):
+            failed = True
+            ax.add_patch(Rectangle((x_edges[i], y_edges[j]), x_edges[i + 1] - x_edges[i],
+                                   y_edges[j + 1] - y_edges[j], lw=0.5, **FAILED_STYLE))
+        ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none")
+        d = best[(float(Omega0), float(inclination))]
+        if d.lead_angle is not None:
+            ax.plot(d.lead_angle, d.K_b / 1e3, "o", color="red", ms=9, mec="white")
+            gain = f", +{100 * d.gain:.1f} % vs current" if np.isfinite(d.gain) else ""
+            ax.text(0.02, 0.02, f"best: β = {d.lead_angle:g}°, K_b = {d.K_b / 1e3:.4g} kN/m\n"
+                                f"η = {d.efficiency:.3f}{gain}", transform=ax.transAxes,
+                    fontsize=7.5, color="white", va="bottom",
+                    bbox=dict(facecolor="black", alpha=0.45, lw=0))
+        ax.set_title(f"({letter}) Θ = {inclination:g}°", loc="left", fontsize=10)
+        ax.set_xlabel("lead angle β [deg]")
+    axes[0, 0].set_ylabel("spring stiffness $K_b$ [kN/m]")
+    if mesh is not None:
+        fig.colorbar(mesh, ax=list(axes[0]), label="drilling efficiency η [-]", shrink=0.9)
+    handles = [Line2D([], [], marker="o", color="red", ls="none", label="best design"),
+               Line2D([], [], marker="*", mfc="white", mec="black", ms=11, ls="none",
+                      label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)")]
+    if failed:
+        handles.append(_failed_handle())
+    axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
+    rpm = Omega0 / RPM
+    figure = DESIGN_FIGURES.get(round(float(rpm), 6))
+    fig.suptitle(f"AST design study: Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
+                 f"Δ = {dataset.attrs['Delta']:g}" + (f" (paper Fig. {figure})" if figure else ""))
+    return fig
+
+
+def time_response_figure(dataset: xr.Dataset) -> Figure:
+    """Figs. 7 and 11: axial bit velocity against time, one panel per case of a time-response
+    dataset (see `drillstring.studies.time_responses`); only the last ``plot_last_s`` seconds
+    of each case where that attribute is > 0 (Fig. 11's steady state)."""
+    cases = dataset["case"].values
+    last = float(dataset.attrs.get("plot_last_s", 0.0))
+    fig, axes = plt.subplots(len(cases), 1, figsize=(9, 2.3 * len(cases) + 0.6),
+                             sharex=last <= 0, constrained_layout=True, squeeze=False)
+    for ax, letter, case in zip(axes[:, 0], "abcdefgh", cases):
+        one = dataset.sel(case=case)
+        t = dataset["t"].values
+        keep = np.isfinite(one["bit_axial_speed"].values)
+        if last > 0:  # the steady state: the last ``last`` seconds of each case
+            keep &= t >= t[keep][-1] - last
+        ax.plot(t[keep], one["bit_axial_speed"].values[keep] * 1e3, lw=0.6,
+                color=MODEL_COLOURS.get(str(one["model"].values), "k"))
+        ax.set_title(f"({letter}) {one['label'].values}  [status {one['status'].values}]",
+                     loc="left", fontsize=9)
+        ax.set_ylabel("$\\dot U_b$ [mm/s]")
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time t [s]" + (f"  (last {last:g} s of each run)" if last > 0
+                                           else ""))
+    fig.suptitle(dataset.attrs.get("title", "axial bit velocity"))
+    return fig
+
+
+def plot_dataset(dataset: xr.Dataset, out_dir: str | Path, stem: str = "") -> list[Path]:
+    """Every figure of a saved study dataset as PNG files in ``out_dir``; returns their paths.
+    File names: ``<stem>fig08.png`` ... for the paper's cases, else by inclination/speed."""
+    out_dir = Path(out_dir)
+    kind = dataset.attrs.get("study")
+    paths = []
+    if kind == "sweep":
+        for inclination in dataset["inclination"].values:
+            number = SWEEP_FIGURES.get(float(inclination))
+            name = f"fig{number:02d}" if number else f"sweep_theta{inclination:g}"
+            paths.append(save(sweep_figure(dataset, float(inclination)),
+                              out_dir / f"{stem}{name}.png"))
+    elif kind == "design":
+        for Omega0 in dataset["Omega0"].values:
+            rpm = round(float(Omega0 / RPM), 6)
+            number = DESIGN_FIGURES.get(rpm)
+            name = f"fig{number:02d}" if number else f"design_{rpm:g}rpm"
+            paths.append(save(design_figure(dataset, float(Omega0)),
+                              out_dir / f"{stem}{name}.png"))
+    elif kind == "time_response":
+        name = dataset.attrs.get("figure", "time_response")
+        paths.append(save(time_response_figure(dataset), out_dir / f"{stem}{name}.png"))
+    else:
+        raise InputError(f"dataset study = {kind!r} is invalid: drillstring plots datasets of "
+                         "kind 'sweep', 'design' or 'time_response' (written by drillstring)")
+    return paths
