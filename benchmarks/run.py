@@ -150,10 +150,10 @@ def operating_points(sizes: Sizes) -> dict[str, Any]:
     advance = Integrator.advance
     in_kernel = [0.0]
 
-    def timed_advance(self: Integrator, duration: float) -> np.ndarray:
+    def timed_advance(self: Integrator, duration: float, *args: Any, **kwargs: Any) -> np.ndarray:
         start = time.perf_counter()
         try:
-            return advance(self, duration)
+            return advance(self, duration, *args, **kwargs)
         finally:
             in_kernel[0] += time.perf_counter() - start
 
@@ -233,12 +233,11 @@ def analysis_cost(sizes: Sizes) -> dict[str, Any]:
     while now < duration - 1e-9:
         now += min(max(simulation.CHUNK, growth * now), duration - now)
         ends.append(int(np.searchsorted(t, now - 1e-9)) + 1)
-    chunks = np.split(records, ends[:-1])
     start = time.perf_counter()
-    for k in range(1, len(chunks) + 1):
-        simulation._analyse(result.model, chunks[:k], fixed_duration=False)
+    for end in ends:
+        simulation._analyse(result.model, records[:end], fixed_duration=False)
     spent = time.perf_counter() - start
-    return {"duration_s": duration, "chunks": len(chunks), "analysis_s": spent,
+    return {"duration_s": duration, "chunks": len(ends), "analysis_s": spent,
             "fixed_run_wall_s": result.wall_time,
             "analysis_over_fixed_run": spent / result.wall_time}
 

@@ -14,8 +14,9 @@ p cycles repeat within PERIODIC_RTOL, the motion is periodic and the window is a
 super-periods (at least MIN_CYCLES cycles), settled if its first and last super-periods also agree
 within PERIODIC_RTOL (which catches slow growth). Otherwise the motion is taken as quasi-periodic or
 chaotic: the window is the last max(QUASI_PERIODIC_CYCLES, K/2) of the K cycles, and it counts as
-settled when the two halves of the window agree within TREND_RTOL (ROP, efficiency) and
-AMPLITUDE_TREND_RTOL (torsional amplitude).
+settled when the two halves of the window agree within TREND_RTOL in ROP and efficiency and
+within AMPLITUDE_TREND_RTOL in torsional amplitude (which catches slow growth; beating motion may
+need a long window to pass, and is reported `unsettled` until then).
 """
 
 from __future__ import annotations
@@ -251,6 +252,8 @@ class Trajectory:
             trend = (np.abs(window[half:].mean(axis=0) - window[:half].mean(axis=0))
                      / np.abs(window.mean(axis=0)))
             change = float(max(trend[1], trend[2]))  # ROP and efficiency
+            # a slowly growing oscillation keeps ROP and efficiency within TREND_RTOL over the
+            # window for a while: its amplitude gives it away (seen at 30 deg, 50 kN/m, 120 RPM)
             settled = (cycles >= QUASI_PERIODIC_CYCLES and change <= TREND_RTOL
                        and trend[3] <= AMPLITUDE_TREND_RTOL)
         return self.window_measures(float(starts[-cycles - 1]), float(starts[-1]), cycles=cycles,
