@@ -63,7 +63,7 @@ class Measures:
     t_start: float  #: [s]
     t_end: float  #: [s]
     settled: bool  #: per-cycle measures passed the settling test (or steady drilling)
-    change: float  #: max(trend, standard error) of the per-cycle measures [-]
+    change: float  #: measured deviation of the settling test (see the module notes) [-]
 
     def as_dict(self) -> dict[str, float | int | bool]:
         return asdict(self)
@@ -211,7 +211,8 @@ class Trajectory:
         a = self._averages(starts)
         y = self.bit_angle - self.model.conditions.Omega0 * self.t
         edges = np.searchsorted(self.t, starts)
-        amplitude = (np.maximum.reduceat(y, edges[:-1]) - np.minimum.reduceat(y, edges[:-1]))
+        # reduceat's last segment runs to the end of the array: drop it (after the last start)
+        amplitude = (np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1])
         return np.column_stack([a["span"], a["rop"], a["efficiency"], amplitude])
 
     def steady_measures(self, fixed_duration: bool = False) -> Measures:

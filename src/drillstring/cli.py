@@ -40,6 +40,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   rich_markup_mode=None,
                   help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).")
 console = Console()
+#: the paper's values are shown only next to results of the unchanged paper parameters
+PAPER_PARAMETERS = load_parameters()
 
 
 class ModelChoice(str, Enum):
@@ -96,8 +98,7 @@ def _results_table(results: list[SimulationResult]) -> Table:
             paper = PAPER_HEADLINE.get(result.model.name, {})
             c = result.model.conditions
             headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
-                        and result.model.params.lead_angle == 45.0
-                        and result.model.params.K_b == 1522.5e3)
+                        and result.model.params == PAPER_PARAMETERS)
             paper_value = None
             if headline and key == "rop_m_per_s":
                 paper_value = f"{paper['rop']:.3e}"
@@ -133,9 +134,10 @@ def simulate(
     Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0).
     """
     parameters = _load(params)
-    OperatingConditions.from_field_units(wob, rpm, inclination, delta)  # validate, field units
+    conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
     names = ["benchmark", "ast"] if model == ModelChoice.both else [model.value]
-    kwargs = dict(W0=wob * 1e3, Omega0=rpm * RPM, inclination=inclination, Delta=delta,
+    kwargs = dict(W0=conditions.W0, Omega0=conditions.Omega0, inclination=conditions.inclination,
+                  Delta=conditions.Delta,
                   lead_angle=lead_angle,
                   K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
                   params=parameters, duration=duration, dt=dt)

@@ -190,8 +190,9 @@ def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
     hx0 = gx / bound
     hy0 = gy / bound
     det = Gxx * Gyy - Gxy * Gyx
-    mx = -(Gyy * hx0 - Gxy * hy0) / det
-    my = -(-Gyx * hx0 + Gxx * hy0) / det
+    inv = 1.0 / det
+    mx = -(Gyy * hx0 - Gxy * hy0) * inv
+    my = -(-Gyx * hx0 + Gxx * hy0) * inv
     if mx * mx + my * my <= 1.0:
         return mx * bound, my * bound, 0.0
     if shift > 0.0:
@@ -202,22 +203,22 @@ def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
         s = max(0.0, math.sqrt(hx0 * hx0 + hy0 * hy0) - lambda_max)
     for _ in range(60):
         a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-        det = a * d - b * c
-        mx = -(d * hx0 - b * hy0) / det
-        my = -(-c * hx0 + a * hy0) / det
+        inv = 1.0 / (a * d - b * c)
+        mx = -(d * hx0 - b * hy0) * inv
+        my = -(-c * hx0 + a * hy0) * inv
         norm2 = mx * mx + my * my
         norm = math.sqrt(norm2)
         # H^-1 mu
-        hx = (d * mx - b * my) / det
-        hy = (-c * mx + a * my) / det
+        hx = (d * mx - b * my) * inv
+        hy = (-c * mx + a * my) * inv
         step = (1.0 - norm) * norm2 / (mx * hx + my * hy)
         s = max(s - step, 0.5 * s)  # H = G + s I stays positive definite
         if not abs(step) > 1e-8 * s:  # quadratic convergence: s is now exact to ~1e-16
             break  # (also stops on a non-finite step)
     a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-    det = a * d - b * c
-    mx = -(d * hx0 - b * hy0) / det
-    my = -(-c * hx0 + a * hy0) / det
+    inv = 1.0 / (a * d - b * c)
+    mx = -(d * hx0 - b * hy0) * inv
+    my = -(-c * hx0 + a * hy0) * inv
     scale = bound / math.sqrt(mx * mx + my * my)  # remove the last rounding off the circle
     return mx * scale, my * scale, s
 
@@ -239,7 +240,9 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol,
     receives the end-of-step local velocities; ``shifts`` carries each disc's Newton shift from
     step to step (warm start). Returns (converged, iterations)."""
     m = lam.shape[0]
-    scale = max(wearflat_bound, 1e-300)
+    scale = max(wearflat_bound, 1e-300)  # impulse scale of the tolerances
+    for d in range(disc_bounds.shape[0]):  # (the wearflat bound is 0 while the bit bounces)
+        scale = max(scale, disc_bounds[d])
     slack_f = 1e-12 * scale
     slack_v = 1e-12 * (abs(gamma_free[0]) + abs(gamma_free[1]) + 1e-3)
     n_discs = disc_bounds.shape[0]
@@ -262,59 +265,72 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol,
         for i in range(m):
             gamma[i] = gamma_free[i] + G[i, 0] * x + G[i, 1] * y
         return found, 1
-    for i in range(m):
-        acc = gamma_free[i]
-        for j in range(m):
-            acc += G[i, j] * lam[j]
-        gamma[i] = acc
+    for d in range(n_discs):
+        if disc_bounds[d] <= 0.0:
+            lam[2 + 2 * d] = 0.0
+            lam[3 + 2 * d] = 0.0
     blocks = 1 + active_discs
     step_tol = tol * scale
     unchanged = 0  # consecutive block solves that left their impulses unchanged
-    for iteration in range(1, max_iter + 1):
-        # wearflat pair, exact
-        ga = gamma[0] - G[0, 0] * lam[0] - G[0, 1] * lam[1]
-        gt = gamma[1] - G[1, 0] * lam[0] - G[1, 1] * lam[1]
+    converged = False
+    iteration = 0
+    while iteration < max_iter and not converged:
+        iteration += 1
+        # wearflat pair, exact, for the velocities the other blocks leave: g = gamma_free + sum
+        ga = gamma_free[0]
+        gt = gamma_free[1]
+        for j in range(2, m):
+            ga += G[0, j] * lam[j]
+            gt += G[1, j] * lam[j]
         x, y, sa, st, found = solve_wearflat(ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1],
                                              wearflat_bound, arm, int_state[I_AXIAL],
                                              int_state[I_TORQUE], slack_v, slack_f)
         if not found:
-            return False, iteration
+            break
         int_state[I_AXIAL] = sa
         int_state[I_TORQUE] = st
-        dx = x - lam[0]
-        dy = y - lam[1]
+        change = max(abs(x - lam[0]), abs(y - lam[1]))
         lam[0] = x
         lam[1] = y
-        for i in range(m):
-            gamma[i] += G[i, 0] * dx + G[i, 1] * dy
-        unchanged = unchanged + 1 if max(abs(dx), abs(dy)) <= step_tol else 1
+        unchanged = unchanged + 1 if change <= step_tol else 1
         if unchanged >= blocks:  # every block is exact for the current others
-            return True, iteration
+            converged = True
+            break
         for d in range(n_discs):
             if disc_bounds[d] <= 0.0:
                 continue
             i = 2 + 2 * d
-            gx = gamma[i] - G[i, i] * lam[i] - G[i, i + 1] * lam[i + 1]
-            gy = gamma[i + 1] - G[i + 1, i] * lam[i] - G[i + 1, i + 1] * lam[i + 1]
+            gx = gamma_free[i]
+            gy = gamma_free[i + 1]
+            for j in range(m):
+                if j != i and j != i + 1:
+                    gx += G[i, j] * lam[j]
+                    gy += G[i + 1, j] * lam[j]
             bx, by, shifts[d] = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i],
                                            G[i + 1, i + 1], disc_bounds[d], shifts[d])
-            dx = bx - lam[i]
-            dy = by - lam[i + 1]
+            change = max(abs(bx - lam[i]), abs(by - lam[i + 1]))
             lam[i] = bx
             lam[i + 1] = by
-            for k in range(m):
-                gamma[k] += G[k, i] * dx + G[k, i + 1] * dy
-            unchanged = unchanged + 1 if max(abs(dx), abs(dy)) <= step_tol else 1
+            unchanged = unchanged + 1 if change <= step_tol else 1
             if unchanged >= blocks:
-                return True, iteration
-    return False, max_iter
+                converged = True
+                break
+    for i in range(m):  # end-of-step local velocities
+        acc = gamma_free[i]
+        for j in range(m):
+            if lam[j] != 0.0:
+                acc += G[i, j] * lam[j]
+        gamma[i] = acc
+    return converged, iteration
 
 
 @njit(cache=True, error_model="numpy")
 def _delayed_bit_position(target, hist_phi, hist_ub, int_state):
-    """U_b at the (latest) past instant at which Phi_b equalled ``target`` (eq. 8), linearly
-    interpolated between stored steps; the search pointer moves monotonically while the bit
-    turns forward. Returns (U_b, found)."""
+    """U_b at the past instant at which Phi_b equalled ``target`` (eq. 8), linearly
+    interpolated between stored steps. The search pointer moves from its last position, so while
+    the bit turns forward it finds the one crossing; after backward rotation it finds the
+    crossing nearest to the previous one. Returns (U_b, found); found is False when the target
+    lies outside the kept history."""
     mask = hist_phi.shape[0] - 1
     tail = int_state[I_TAIL]
     last = int_state[I_HEAD] - 1
@@ -410,8 +426,12 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
             phi_mid += W[i, 1] * q_mid[i]
             bit_speed += W[i, 1] * u[i]
         # depth of cut from the previous blade, eqs. (7)-(8)
-        ub_past, _ = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub, int_state)
+        ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub,
+                                               int_state)
         depth = ub_mid - ub_past
+        if not found:  # only after a long backward rotation: flag it as such
+            int_state[I_BACKWARD] += 1
+            acc[2 + m + 2] += 1.0
         cutting = True
         contact = 1.0
         if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact

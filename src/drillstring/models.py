@@ -146,6 +146,6 @@ def stiffest_frequency(model: Model) -> float:
     p = model.params
     K = model.K.copy()
     w_a, w_t = model.W[:, 0], model.W[:, 1]
-    K += p.n * p.a_eps_zeta * np.outer(w_a, w_a) + 0.5 * p.n * p.eps_a2 * np.outer(w_t, w_a)
+    K += p.k_cut * np.outer(w_a, w_a) + p.k_torque * np.outer(w_t, w_a)
     eigenvalues = np.linalg.eigvals(np.linalg.solve(model.M, K))
     return float(math.sqrt(np.max(np.abs(eigenvalues))))

@@ -57,9 +57,9 @@ def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, f
     """Constant part of h + W lambda0 along the nominal motion (its K q_off part excluded)."""
     p = model.params
     velocity = V0 * model.axial_pattern + model.drive_velocity
-    depth = 2.0 * math.pi * V0 / (p.n * model.conditions.Omega0)
-    W_c = p.n * p.a_eps_zeta * depth
-    T_c = 0.5 * p.n * p.eps_a2 * depth
+    depth = V0 * p.blade_delay(model.conditions.Omega0)  # d0 = V0 t_n0, eq. (33)
+    W_c = p.k_cut * depth
+    T_c = p.k_torque * depth
     lam = _law_forces(model, velocity)
     rhs = (model.f0 - model.C @ velocity - model.W[:, 0] * W_c - model.W[:, 1] * T_c
            + model.W @ lam)
@@ -80,7 +80,9 @@ def nominal_solution(model: Model) -> NominalSolution:
     def balance(V0: float) -> float:
         return float(axial @ _residual(model, V0)[0])
 
-    upper = (W0 - p.W_f) / (axial @ model.C @ axial)
+    # viscous and cutting forces alone reach 2 (W0 - W_f) at this V0 (also with D = 0)
+    upper = 2.0 * (W0 - p.W_f) / (axial @ model.C @ axial
+                                  + 2.0 * math.pi * p.a_eps_zeta / model.conditions.Omega0)
     # balance(0) = W0 - W_f > 0 and balance(upper) < 0: a bracket for every valid input
     if not math.isfinite(upper) or not math.isfinite(balance(upper)):
         raise InputError(f"W0 = {W0:.6g} N with Omega0 = {model.conditions.Omega0:.6g} rad/s "
@@ -90,8 +92,8 @@ def nominal_solution(model: Model) -> NominalSolution:
     # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
     q_offset = np.linalg.lstsq(model.K, rhs, rcond=None)[0]
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
-    return NominalSolution(V0=V0, depth_of_cut=2 * math.pi * V0 / (p.n * model.conditions.Omega0),
-                           delay=2 * math.pi / (p.n * model.conditions.Omega0), lam=lam,
+    delay = p.blade_delay(model.conditions.Omega0)
+    return NominalSolution(V0=V0, depth_of_cut=V0 * delay, delay=delay, lam=lam,
                            q_offset=q_offset, velocity=velocity, W_c=W_c, T_c=T_c)
 
 

@@ -121,6 +121,20 @@ class Parameters:
         return self.buoyancy_factor * self.M_BHA * self.g * math.sin(math.radians(inclination_deg))
 
     @property
+    def k_cut(self) -> float:
+        """Cutting force per unit depth of cut of the whole bit, W^c = k_cut d_n [N/m], eq. (6)."""
+        return self.n * self.a_eps_zeta
+
+    @property
+    def k_torque(self) -> float:
+        """Cutting torque per unit depth of cut, T^c = k_torque d_n [N], eq. (6)."""
+        return 0.5 * self.n * self.eps_a2
+
+    def blade_delay(self, Omega0: float) -> float:
+        """Nominal time between two blades t_n0 = 2 pi / (n Omega0) [s], eq. (33)."""
+        return 2.0 * math.pi / (self.n * Omega0)
+
+    @property
     def t_star(self) -> float:
         """Characteristic time t* = sqrt(I_tot / C_p) [s], eq. (27)."""
         return math.sqrt(self.I_tot / self.C_p)

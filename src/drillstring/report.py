@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import __version__
 from .errors import require
 from .parameters import Parameters, load_parameters
 from .scenario import RPM

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from ._version import __version__
 from .analysis import Measures, Trajectory
 from .errors import InputError, require, require_number
 from .models import MODELS, Model
@@ -81,6 +81,8 @@ class SimulationResult:
             "stick_fraction": self.measures.stick_fraction,
             "bit_speed_min_rpm": self.measures.bit_speed_min / RPM,
             "bit_speed_max_rpm": self.measures.bit_speed_max / RPM,
+            "mean_wob_kN": self.measures.mean_wob / 1e3,
+            "mean_tob_kN_m": self.measures.mean_tob / 1e3,
             "nominal_rop_m_per_s": self.nominal.V0, "cycles": self.measures.cycles,
             "period_s": self.measures.period, "settled": self.measures.settled,
             "window_s": [self.measures.t_start, self.measures.t_end],
@@ -211,9 +213,9 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
             "must be a finite number > 0")
     require(math.isfinite(perturbation), "perturbation", perturbation, "", "must be finite")
     condition = np.linalg.cond(model.M)
-    require(condition < 1e12, "lead_angle", model.params.lead_angle, "deg",
-            f"the mass matrix of the '{model.name}' model is singular to working precision "
-            f"(condition number {condition:.2g}); use a realistic tool design")
+    require(condition < 1e12, "mass matrix", f"cond = {condition:.2g}", "",
+            f"the mass matrix of the '{model.name}' model is singular to working precision; "
+            f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)")
     if settings.dt is not None:
         limit = stability_limit(model)
         require(settings.dt < limit, "dt", settings.dt, "s",
@@ -227,7 +229,7 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
     require(longest / settings.record_interval <= MAX_RECORDS, "duration", longest, "s",
             f"would store {longest / settings.record_interval:.3g} records; at most "
             f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)")
-    delay = 2.0 * math.pi / (model.params.n * model.conditions.Omega0)
+    delay = model.params.blade_delay(model.conditions.Omega0)
     require(delay / dt <= MAX_RECORDS, "Omega0", model.conditions.Omega0, "rad/s",
             f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
             f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed")

@@ -112,7 +112,7 @@ def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSys
     p = model.params
     Omega0 = model.conditions.Omega0
     w_a, w_t = model.W[:, 0], model.W[:, 1]
-    b = p.n * p.a_eps_zeta * w_a + 0.5 * p.n * p.eps_a2 * w_t  # d(W^c w_a + T^c w_t)/d d_n
+    b = p.k_cut * w_a + p.k_torque * w_t  # d(W^c w_a + T^c w_t)/d d_n
     e = w_a - (nominal.V0 / Omega0) * w_t  # d^ = e^T (x - x_tau), eqs. (36)-(37)
     C_disc = np.zeros_like(model.C)
     gamma0 = model.W.T @ nominal.velocity
@@ -396,8 +396,7 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
         g = gamma[2 + 2 * d: 4 + 2 * d]
         lam[2 + 2 * d: 4 + 2 * d] = -bound * g / np.linalg.norm(g)  # eq. (25), sliding
     h = (model.f0 + model.f1 * t - model.K @ q(t) - model.C @ qdot
-         - model.W[:, 0] * p.n * p.a_eps_zeta * depth - model.W[:, 1] * 0.5 * p.n * p.eps_a2
-         * depth)
+         - (model.W[:, 0] * p.k_cut + model.W[:, 1] * p.k_torque) * depth)
     return h + model.W @ lam
 
 

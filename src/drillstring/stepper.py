@@ -122,14 +122,6 @@ class Channels:
     def cum_bounce(self) -> int:
         return self.cum_stick + 1
 
-    @property
-    def cum_backward(self) -> int:
-        return self.cum_stick + 2
-
-    @property
-    def cum_nonconverged(self) -> int:
-        return self.cum_stick + 3
-
 
 class Integrator:
     """Moreau midpoint time-stepping of ``model`` from the state (q0, u0) at t = 0, with the
@@ -158,8 +150,8 @@ class Integrator:
         values[kernel.S_DT] = dt
         values[kernel.S_W_F] = p.W_f
         values[kernel.S_ARM] = p.wearflat_arm
-        values[kernel.S_K_CUT] = p.n * p.a_eps_zeta
-        values[kernel.S_K_TORQUE] = 0.5 * p.n * p.eps_a2
+        values[kernel.S_K_CUT] = p.k_cut
+        values[kernel.S_K_TORQUE] = p.k_torque
         values[kernel.S_BLADE_ANGLE] = 2.0 * math.pi / p.n
         values[kernel.S_TOL] = settings.tol
         values[kernel.S_MAX_ITER] = settings.max_iter
@@ -204,7 +196,7 @@ class Integrator:
                 - self.model.bit_angle(self._nominal.q_offset)) / self.model.conditions.Omega0
         depth = self.model.bit_axial(self.q) - self.model.bit_axial(self._nominal.position(past))
         cut = max(depth, 0.0)
-        row[ch.W_c:ch.W_c + 3] = (p.n * p.a_eps_zeta * cut, 0.5 * p.n * p.eps_a2 * cut, depth)
+        row[ch.W_c:ch.W_c + 3] = (p.k_cut * cut, p.k_torque * cut, depth)
         return row
 
     @property

@@ -39,7 +39,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import __version__
 from .errors import InputError, closest_key_hint, require
 from .nominal import PAPER_PERTURBATION
 from .parameters import Parameters, load_parameters
