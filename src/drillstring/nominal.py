@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 
 from .errors import InputError
 from .models import Model
+from .parameters import Parameters
 
 #: the paper's initial perturbation in the dimensionless coordinates (28)
 PAPER_PERTURBATION = 1e-4
@@ -40,8 +41,18 @@ class NominalSolution:
         return self.q_offset + np.multiply.outer(t, self.velocity)
 
 
-def _law_forces(model: Model, velocity: np.ndarray) -> np.ndarray:
-    """lambda0: wearflat sliding, each disc opposing its sliding velocity W^T q0'."""
+def require_drilling(params: Parameters, W0: float) -> None:
+    """Raise `InputError` when W0 <= W_f: the bit does not drill (SPEC section 4)."""
+    if W0 <= params.W_f:
+        raise InputError(
+            f"W0 = {W0 / 1e3:.6g} kN is at or below the full wearflat force W_f = "
+            f"{params.W_f / 1e3:.6g} kN: the bit does not drill; W0 must exceed "
+            f"{params.W_f / 1e3:.6g} kN")
+
+
+def sliding_law_forces(model: Model, velocity: np.ndarray) -> np.ndarray:
+    """Forces of the laws while everything slides at ``velocity``: the wearflat laws at their
+    bounds (eqs. 9-12), each disc opposing its sliding velocity W^T q' (eq. 25)."""
     p = model.params
     lam = np.zeros(model.n_laws)
     lam[0] = -p.W_f
@@ -60,7 +71,7 @@ def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, f
     depth = V0 * p.blade_delay(model.conditions.Omega0)  # d0 = V0 t_n0, eq. (33)
     W_c = p.k_cut * depth
     T_c = p.k_torque * depth
-    lam = _law_forces(model, velocity)
+    lam = sliding_law_forces(model, velocity)
     rhs = (model.f0 - model.C @ velocity - model.W[:, 0] * W_c - model.W[:, 1] * T_c
            + model.W @ lam)
     return rhs, velocity, W_c, T_c, lam
@@ -71,10 +82,7 @@ def nominal_solution(model: Model) -> NominalSolution:
     W0 <= W_f (the bit does not drill)."""
     p = model.params
     W0 = model.conditions.W0
-    if W0 <= p.W_f:
-        raise InputError(
-            f"W0 = {W0 / 1e3:.6g} kN is at or below the full wearflat force W_f = "
-            f"{p.W_f / 1e3:.6g} kN: the bit does not drill; W0 must exceed {p.W_f / 1e3:.6g} kN")
+    require_drilling(p, W0)
     axial = model.axial_pattern
 
     def balance(V0: float) -> float:

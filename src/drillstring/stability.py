@@ -37,7 +37,7 @@ from scipy.optimize import brentq, least_squares
 
 from .errors import require
 from .models import Model
-from .nominal import NominalSolution, nominal_solution
+from .nominal import NominalSolution, nominal_solution, require_drilling, sliding_law_forces
 from .parameters import Parameters, load_parameters
 from .scenario import OperatingConditions
 from .simulation import build_model, simulate
@@ -336,9 +336,7 @@ def stability_study(case: StabilityCase, W0: Sequence[float],
     require(Omega0.ndim == 1 and Omega0.size >= 1 and bool(np.all(np.isfinite(Omega0))),
             "Omega0", Omega0.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
     params = case.params if case.params is not None else load_parameters()
-    require(bool(np.all(W0 > params.W_f)), "W0", float(W0.min()), "N",
-            f"every W0 of a stability map must exceed the full wearflat force W_f = "
-            f"{params.W_f:.6g} N (below it the bit does not drill)")
+    require_drilling(params, float(W0.min()))
     model = replace(case, params=params).build(float(W0[0]), float(Omega0[0]))  # validates
     grid = Grid((("W0", tuple(W0.tolist())), ("Omega0", tuple(Omega0.tolist()))),
                 Point(model=case.model, inclination=case.inclination, Delta=case.Delta,
@@ -388,13 +386,7 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
     t_n = brentq(lambda s: phi_now - model.bit_angle(q(t - s)) - blade, 0.5 * tau0, 2.0 * tau0,
                  xtol=1e-15 * tau0, rtol=4 * np.finfo(float).eps)
     depth = model.bit_axial(q(t)) - model.bit_axial(q(t - t_n))  # eq. (7)
-    lam = np.zeros(model.n_laws)
-    lam[0] = -p.W_f  # sliding wearflat, eqs. (9)-(12)
-    lam[1] = -p.wearflat_arm * p.W_f
-    gamma = model.W.T @ qdot
-    for d, bound in enumerate(model.disc_bounds):
-        g = gamma[2 + 2 * d: 4 + 2 * d]
-        lam[2 + 2 * d: 4 + 2 * d] = -bound * g / np.linalg.norm(g)  # eq. (25), sliding
+    lam = sliding_law_forces(model, qdot)
     h = (model.f0 + model.f1 * t - model.K @ q(t) - model.C @ qdot
          - (model.W[:, 0] * p.k_cut + model.W[:, 1] * p.k_torque) * depth)
     return h + model.W @ lam

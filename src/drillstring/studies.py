@@ -41,7 +41,7 @@ import xarray as xr
 
 from ._version import __version__
 from .errors import InputError, closest_key_hint, require
-from .nominal import PAPER_PERTURBATION
+from .nominal import PAPER_PERTURBATION, require_drilling
 from .parameters import Parameters, load_parameters
 from .scenario import RPM, OperatingConditions
 from .simulation import STATUSES, build_model, simulate
@@ -147,10 +147,10 @@ def run_point(point: Point, params: Parameters | None = None,
     ``max_duration`` [s]) and return its measures and status. It never raises for a failing
     point: W0 <= W_f gives status "no_drilling", an unexpected exception status "error"."""
     params = params if params is not None else load_parameters()
-    if point.W0 <= params.W_f:
-        return PointResult("no_drilling", _nan_measures(), message=(
-            f"W0 = {point.W0 / 1e3:.6g} kN is at or below the wearflat force W_f = "
-            f"{params.W_f / 1e3:.6g} kN"))
+    try:
+        require_drilling(params, point.W0)
+    except InputError as error:
+        return PointResult("no_drilling", _nan_measures(), message=str(error))
     start = wallclock.perf_counter()
     try:
         result = simulate(point.model, W0=point.W0, Omega0=point.Omega0,
