@@ -3,7 +3,7 @@ record rows, and the rest of the step (midpoint update, matrix-vector products, 
 integrals), plus the Python analysis between chunks.
 
 The parts are timed by replaying a recorded trajectory through the kernel's own compiled
-sub-functions (`drillstring.kernel.solve_laws`, `_delayed_bit_position`, `_push_history`) in
+sub-functions (`drillstring.kernel.solve_laws`, `_delayed_bit_position`, `_make_room`) in
 small compiled loops: calling a compiled function from a Python loop costs more than the part
 itself. The solver replay rebuilds every step's free velocities from the records exactly
 (gamma_free = W^T u_{k+1} - G Lambda_{k+1}) and warm-starts from the previous step's impulses,
@@ -51,10 +51,17 @@ def replay_delay(targets, hist_phi, hist_ub, int_state):
 
 @njit(cache=True)
 def replay_push(phi, ub, hist_phi, hist_ub, int_state):
-    """Call kernel._push_history once per sample (the pointer follows one delay behind)."""
+    """Append one sample per step as the kernel does, calling kernel._make_room whenever the
+    ring is full (the pointer follows one delay behind)."""
     lag = int_state[kernel.I_HEAD]
     for k in range(phi.shape[0]):
-        hist_phi, hist_ub = kernel._push_history(phi[k], ub[k], hist_phi, hist_ub, int_state)
+        head = int_state[kernel.I_HEAD]
+        if head - int_state[kernel.I_TAIL] == hist_phi.shape[0]:
+            hist_phi, hist_ub = kernel._make_room(hist_phi, hist_ub, int_state)
+        mask = hist_phi.shape[0] - 1
+        hist_phi[head & mask] = phi[k]
+        hist_ub[head & mask] = ub[k]
+        int_state[kernel.I_HEAD] = head + 1
         int_state[kernel.I_PTR] = int_state[kernel.I_HEAD] - lag
     return hist_phi.shape[0]
 

@@ -24,7 +24,9 @@ from rich.table import Table
 from .errors import InputError
 from .parameters import Parameters, load_parameters, parameter_table, table1
 from .scenario import RPM, OperatingConditions
+from .report import format_value
 from .simulation import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
+from .study_cli import Params, register as register_study_commands, run_with_progress
 
 try:  # typer >= 0.22 ships its own copy of click
     from typer._click import exceptions as _typer_click
@@ -50,9 +52,7 @@ class ModelChoice(str, Enum):
     both = "both"
 
 
-ParamsOption = Annotated[Optional[Path], typer.Option(
-    "--params", help="TOML file overriding any subset of the built-in 'wildemans2019' set "
-                     "(SI units, see `drillstring params`).")]
+ParamsOption = Params  # one --params option for every command
 InclinationOption = Annotated[float, typer.Option(
     help="borehole inclination Theta [deg], 0-90")]
 DeltaOption = Annotated[float, typer.Option(
@@ -65,10 +65,6 @@ SpringStiffnessOption = Annotated[Optional[float], typer.Option(
 
 def _load(params_file: Path | None) -> Parameters:
     return load_parameters(params_file)
-
-
-def _fmt(value: float | None, spec: str) -> str:
-    return "-" if value is None else format(value, spec)
 
 
 def _results_table(results: list[SimulationResult]) -> Table:
@@ -94,7 +90,7 @@ def _results_table(results: list[SimulationResult]) -> Table:
         cells = [escape(label)]
         for result, summary in zip(results, summaries):
             value = summary[key]
-            cells.append(str(value) if spec is None else _fmt(value, spec))
+            cells.append(str(value) if spec is None else format_value(value, spec))
             paper = PAPER_HEADLINE.get(result.model.name, {})
             c = result.model.conditions
             headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
@@ -225,7 +221,6 @@ def stability(
     from .stability import StabilityCase, linearise, rightmost_roots, stability_map
     from .store import default_store_path
     from .studies import load, parse_axis, save
-    from .study_cli import run_with_progress
 
     if model == ModelChoice.both:
         raise InputError("model = 'both' is invalid for a stability map: choose benchmark or ast")
@@ -267,9 +262,8 @@ def stability(
         console.print(f"map written to {plot}")
 
 
-from .study_cli import register as _register_study_commands  # noqa: E402
 
-_register_study_commands(app)  # sweep, design, reproduce, plot
+register_study_commands(app)  # sweep, design, reproduce, plot
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
     typer.echo(f"drillstring: warning: {message}", err=True)

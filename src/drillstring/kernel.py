@@ -350,31 +350,23 @@ def _delayed_bit_position(target, hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy")
-def _push_history(phi, ub, hist_phi, hist_ub, int_state):
-    """Append (Phi_b, U_b); drop samples the delay no longer needs, grow the buffer if it is
-    full of needed samples. Returns the (possibly new) buffers."""
+def _make_room(hist_phi, hist_ub, int_state):
+    """Free a slot of a full history ring: drop samples the delay no longer needs, or grow the
+    buffer if it is full of needed samples. Returns the (possibly new) buffers."""
     cap = hist_phi.shape[0]
     head = int_state[I_HEAD]
     tail = int_state[I_TAIL]
-    if head - tail == cap:
-        keep_from = int_state[I_PTR] - cap // 4  # margin for backward rotation
-        if keep_from - tail >= cap // 4:
-            int_state[I_TAIL] = keep_from
-        else:
-            new_phi = np.empty(2 * cap)
-            new_ub = np.empty(2 * cap)
-            new_mask = 2 * cap - 1
-            for k in range(tail, head):
-                new_phi[k & new_mask] = hist_phi[k & (cap - 1)]
-                new_ub[k & new_mask] = hist_ub[k & (cap - 1)]
-            hist_phi = new_phi
-            hist_ub = new_ub
-            cap = 2 * cap
-    mask = cap - 1
-    hist_phi[head & mask] = phi
-    hist_ub[head & mask] = ub
-    int_state[I_HEAD] = head + 1
-    return hist_phi, hist_ub
+    keep_from = int_state[I_PTR] - cap // 4  # margin for backward rotation
+    if keep_from - tail >= cap // 4:
+        int_state[I_TAIL] = keep_from
+        return hist_phi, hist_ub
+    new_phi = np.empty(2 * cap)
+    new_ub = np.empty(2 * cap)
+    new_mask = 2 * cap - 1
+    for k in range(tail, head):
+        new_phi[k & new_mask] = hist_phi[k & (cap - 1)]
+        new_ub[k & new_mask] = hist_ub[k & (cap - 1)]
+    return new_phi, new_ub
 
 
 @njit(cache=True, error_model="numpy")
@@ -491,12 +483,11 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
             phi_end += W[i, 1] * q[i]
         head = int_state[I_HEAD]
         if head - int_state[I_TAIL] == hist_phi.shape[0]:  # full: trim or grow (rare)
-            hist_phi, hist_ub = _push_history(phi_end, ub_end, hist_phi, hist_ub, int_state)
-        else:
-            mask = hist_phi.shape[0] - 1
-            hist_phi[head & mask] = phi_end
-            hist_ub[head & mask] = ub_end
-            int_state[I_HEAD] = head + 1
+            hist_phi, hist_ub = _make_room(hist_phi, hist_ub, int_state)
+        mask = hist_phi.shape[0] - 1
+        hist_phi[head & mask] = phi_end
+        hist_ub[head & mask] = ub_end
+        int_state[I_HEAD] = head + 1
         if (step + 1) % record_every == 0 or not finite:
             row = out[n_records]
             row[0] = t

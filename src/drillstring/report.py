@@ -95,7 +95,8 @@ def _monotone(values: np.ndarray, increasing: bool) -> bool:
     return bool(diffs.size and np.all(diffs > 0 if increasing else diffs < 0))
 
 
-def _fmt(value: float, spec: str) -> str:
+def format_value(value: float | None, spec: str) -> str:
+    """``value`` formatted with ``spec``; "-" for a missing or non-finite value."""
     return "-" if value is None or not math.isfinite(value) else format(value, spec)
 
 
@@ -162,10 +163,10 @@ def _design_table(ds: xr.Dataset, Omega0: float) -> tuple[list[str], list[list[s
     for d in best_designs(ds):
         if d.Omega0 != Omega0:
             continue
-        rows.append([f"{d.inclination:g}", _fmt(d.lead_angle, "g"),
-                     _fmt(None if d.K_b is None else d.K_b / 1e3, ".4g"),
-                     _fmt(d.efficiency, ".4f"), _fmt(d.current_efficiency, ".4f"),
-                     _fmt(100 * d.gain, "+.2f"), str(d.ignored)])
+        rows.append([f"{d.inclination:g}", format_value(d.lead_angle, "g"),
+                     format_value(None if d.K_b is None else d.K_b / 1e3, ".4g"),
+                     format_value(d.efficiency, ".4f"), format_value(d.current_efficiency, ".4f"),
+                     format_value(100 * d.gain, "+.2f"), str(d.ignored)])
     header = ["Θ [deg]", "best β [deg]", "best K_b [kN/m]", "best η", "η current design",
               "gain [%]", "failed points ignored"]
     return header, rows

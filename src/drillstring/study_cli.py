@@ -45,7 +45,8 @@ MaxDuration = Annotated[Optional[float], typer.Option(
     "--max-duration", help=f"simulated time after which an unsettled point stops [s] "
                            f"(default {STUDY_MAX_DURATION:g})")]
 Params = Annotated[Optional[Path], typer.Option(
-    "--params", help="TOML parameter file overriding the built-in set")]
+    "--params", help="TOML file overriding any subset of the built-in 'wildemans2019' set "
+                     "(SI units, see `drillstring params`).")]
 Inclinations = Annotated[Optional[str], typer.Option(
     "--inclinations", help="well inclinations Theta [deg], comma list (default 0,45,90)")]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="print nothing but errors")]
