@@ -1,9 +1,9 @@
 """Baseline 1: the kernel's Moreau midpoint scheme written as a plain Python/NumPy prototype.
 
 Same scheme, matrices, laws, exact wearflat active-set solve, disc secular equation, block
-Gauss-Seidel and delay lookup as `drillstring.kernel.advance`, but written the way a quick
+Gauss-Seidel and delay lookup as `drillstring.numerics.kernel.advance`, but written the way a quick
 prototype looks: NumPy matrix-vector products and Python control flow per step, the history kept
-in growing Python lists. It starts from the state of a `drillstring.stepper.Integrator` (matrices
+in growing Python lists. It starts from the state of a `drillstring.numerics.integrator.Integrator` (matrices
 A_u, A_f, AW, G, K, f0, f1, W, disc_bounds, values and the delay history), so both can be
 advanced from the same state and compared step by step.
 """
@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from drillstring import kernel
-from drillstring.stepper import Integrator
+from drillstring.numerics import kernel
+from drillstring.numerics.integrator import Integrator
 
 AXIAL_FULL, AXIAL_FREE = kernel.AXIAL_FULL, kernel.AXIAL_FREE
 SLIP_FORWARD, SLIP_BACKWARD = kernel.TORQUE_SLIP_FORWARD, kernel.TORQUE_SLIP_BACKWARD

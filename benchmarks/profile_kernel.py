@@ -3,7 +3,7 @@ record rows, and the rest of the step (midpoint update, matrix-vector products, 
 integrals), plus the Python analysis between chunks.
 
 The parts are timed by replaying a recorded trajectory through the kernel's own compiled
-sub-functions (`drillstring.kernel.solve_laws`, `_delayed_bit_position`, `_make_room`) in
+sub-functions (`drillstring.numerics.kernel.solve_laws`, `_delayed_bit_position`, `_make_room`) in
 small compiled loops: calling a compiled function from a Python loop costs more than the part
 itself. The solver replay rebuilds every step's free velocities from the records exactly
 (gamma_free = W^T u_{k+1} - G Lambda_{k+1}) and warm-starts from the previous step's impulses,
@@ -18,8 +18,8 @@ import time
 import numpy as np
 from numba import njit
 
-from drillstring import kernel
-from drillstring.stepper import Integrator
+from drillstring.numerics import kernel
+from drillstring.numerics.integrator import Integrator
 
 
 @njit(cache=True)

@@ -27,11 +27,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate
 
-from drillstring.analysis import Measures, Trajectory
-from drillstring.models import Model
-from drillstring.nominal import NominalSolution, initial_state, nominal_solution
-from drillstring.simulation import CHUNK
-from drillstring.stepper import Channels, SolverSettings
+from drillstring.simulation.analysis import Measures, Trajectory
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import NominalSolution, initial_state, nominal_solution
+from drillstring.simulation.runner import CHUNK
+from drillstring.numerics.integrator import Channels, SolverSettings
 
 SOLVERS = {"LSODA": integrate.LSODA, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
            "Radau": integrate.Radau, "BDF": integrate.BDF}

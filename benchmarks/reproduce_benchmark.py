@@ -34,7 +34,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         out = args.out if args.out is not None else Path(folder) / "reproduction"
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "drillstring.cli", "reproduce", "--figure",
+        subprocess.run([sys.executable, "-m", "drillstring.cli.main", "reproduce", "--figure",
                         args.figure, "--out", str(out), "--jobs", str(args.jobs), "--quiet"],
                        check=True)
         wall = time.perf_counter() - start

@@ -34,11 +34,12 @@ from benchmarks.plain_python import PlainIntegrator  # noqa: E402
 from benchmarks.profile_kernel import cpu_time, profile  # noqa: E402
 from benchmarks.regularised import (match_accuracy, relative_errors,  # noqa: E402
                                     simulate_regularised)
-from drillstring import __version__, simulate, simulation  # noqa: E402
-from drillstring.nominal import initial_state, nominal_solution  # noqa: E402
-from drillstring.scenario import RPM, OperatingConditions  # noqa: E402
-from drillstring.simulation import MAX_DURATION, build_model  # noqa: E402
-from drillstring.stepper import Integrator  # noqa: E402
+from drillstring import __version__, simulate  # noqa: E402
+from drillstring.simulation import runner as simulation  # noqa: E402
+from drillstring.physics.nominal import initial_state, nominal_solution  # noqa: E402
+from drillstring.physics.conditions import RPM, OperatingConditions  # noqa: E402
+from drillstring.simulation.runner import MAX_DURATION, build_model  # noqa: E402
+from drillstring.numerics.integrator import Integrator  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -301,7 +302,7 @@ def design_study(sizes: Sizes, sample: dict[str, Any]) -> dict[str, Any]:
     """The default AST design study (all cores, no store): wall time, statuses, and the
     simulated time against running every point for the study's maximum duration. With
     ``--quick`` only an estimate from the design sample's per-point wall time."""
-    from drillstring import studies
+    import drillstring.studies as studies
 
     study = studies.design_study()
     n_points = sum(math.prod(len(values) for _, values in grid.dims) for grid in study.grids)

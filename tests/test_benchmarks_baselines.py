@@ -15,10 +15,10 @@ from benchmarks.plain_python import PlainIntegrator  # noqa: E402
 from benchmarks.regularised import (DelayHistory, Regularisation, RegularisedModel,  # noqa: E402
                                     relative_errors, simulate_regularised)
 from drillstring import simulate  # noqa: E402
-from drillstring.nominal import initial_state, nominal_solution  # noqa: E402
-from drillstring.scenario import RPM, OperatingConditions  # noqa: E402
-from drillstring.simulation import build_model  # noqa: E402
-from drillstring.stepper import Integrator  # noqa: E402
+from drillstring.physics.nominal import initial_state, nominal_solution  # noqa: E402
+from drillstring.physics.conditions import RPM, OperatingConditions  # noqa: E402
+from drillstring.simulation.runner import build_model  # noqa: E402
+from drillstring.numerics.integrator import Integrator  # noqa: E402
 
 
 def _integrator(name: str, conditions: OperatingConditions, **design: float) -> Integrator:

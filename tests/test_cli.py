@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from drillstring.cli import main
+from drillstring.cli.main import main
 
 
 def run(capsys, *args: str) -> tuple[int, str, str]:

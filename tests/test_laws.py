@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from drillstring import kernel
+from drillstring.numerics import kernel
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 
@@ -119,8 +119,8 @@ def test_step_solver_converges_across_the_ast_design_range() -> None:
     """The per-step problems of the AST model at lead angles 10-70 deg and the stiffness range
     are solved to tolerance (a scalar fixed-point iteration fails below ~40 deg)."""
     import drillstring as ds
-    from drillstring.nominal import initial_state, nominal_solution
-    from drillstring.stepper import Integrator
+    from drillstring.physics.nominal import initial_state, nominal_solution
+    from drillstring.numerics.integrator import Integrator
 
     for lead in (10.0, 25.0, 45.0, 70.0):
         for K_b in (50e3, 11133e3):

@@ -7,7 +7,7 @@ import math
 import pytest
 
 import drillstring as ds
-from drillstring.parameters import TABLE1, load_parameters, round_like, table1
+from drillstring.physics.parameters import TABLE1, load_parameters, round_like, table1
 
 
 def test_table1_reproduced_to_printed_digits() -> None:

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import drillstring as ds
-from drillstring.cli import main
-from drillstring.parameters import PARAMETER_NAMES, load_parameters
+from drillstring.cli.main import main
+from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 
 weird_numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
@@ -98,7 +98,7 @@ def test_lead_angle_outside_studied_range_warns() -> None:
 
 def test_measures_are_bit_identical_in_another_process() -> None:
     here = ds.simulate("benchmark").summary()
-    out = subprocess.run([sys.executable, "-m", "drillstring.cli", "simulate", "--model",
+    out = subprocess.run([sys.executable, "-m", "drillstring.cli.main", "simulate", "--model",
                           "benchmark", "--json"], capture_output=True, text=True, check=True)
     there = json.loads(out.stdout)
     for key in ("rop_m_per_s", "efficiency", "efficiency_paper", "stick_fraction", "cycles",

@@ -10,11 +10,11 @@ import pytest
 from scipy.optimize import brentq
 
 import drillstring as ds
-from drillstring import kernel
-from drillstring.analysis import Trajectory
-from drillstring.nominal import initial_state, nominal_solution
-from drillstring.simulation import status_of
-from drillstring.stepper import Integrator, default_dt
+from drillstring.numerics import kernel
+from drillstring.simulation.analysis import Trajectory
+from drillstring.physics.nominal import initial_state, nominal_solution
+from drillstring.simulation.runner import status_of
+from drillstring.numerics.integrator import Integrator, default_dt
 
 
 # Published numbers (SPEC section 7, paper section 3.3) -----------------------------------------
@@ -89,7 +89,7 @@ def test_halving_default_dt_changes_measures_below_half_percent(name, lead_angle
 
 
 def test_default_dt_resolves_the_stiffest_mode() -> None:
-    from drillstring.models import stiffest_frequency
+    from drillstring.physics.models import stiffest_frequency
 
     for lead in (10.0, 45.0, 70.0):
         model = ds.build_model("ast", lead_angle=lead, K_b=11133e3)

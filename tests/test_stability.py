@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from drillstring.cli import main
+from drillstring.cli.main import main
 from drillstring.errors import InputError
-from drillstring.nominal import nominal_solution
-from drillstring.parameters import load_parameters
-from drillstring.scenario import RPM
-from drillstring.stability import (
+from drillstring.physics.nominal import nominal_solution
+from drillstring.physics.parameters import load_parameters
+from drillstring.physics.conditions import RPM
+from drillstring.stability.linear import (
     POINT_FIELDS,
     StabilityCase,
     check_against_simulation,
@@ -259,8 +259,8 @@ def test_stability_map_runs_through_the_study_store_and_reuses_every_point(tmp_p
 def test_simulation_and_stability_results_share_one_store_without_colliding(tmp_path):
     """The same operating point as a simulated study point and as a stability point: two keys,
     two rows, each kind gets its own result back, and a rerun of both computes nothing."""
-    from drillstring import studies
-    from drillstring.store import Store
+    import drillstring.studies as studies
+    from drillstring.studies.store import Store
 
     store = tmp_path / "store.sqlite"
     simulation = studies.sweep_study(W0=(192e3,), Omega0=(80 * RPM,), W0_fixed=192e3,

@@ -17,10 +17,11 @@ import pytest
 import xarray as xr
 
 import drillstring as ds
-from drillstring import RPM, studies
-from drillstring.cli import main
+from drillstring import RPM
+import drillstring.studies as studies
+from drillstring.cli.main import main
 from drillstring.errors import InputError
-from drillstring.store import Store
+from drillstring.studies.store import Store
 from drillstring.studies import Point, PointResult
 
 
@@ -136,7 +137,7 @@ def test_store_survives_sigkill(tmp_path):
     twice, and the dataset equals that of an uninterrupted run."""
     out = tmp_path / "killed" / "sweep.nc"
     store = out.parent / "drillstring-store.sqlite"
-    command = [sys.executable, "-m", "drillstring.cli"] + _sweep_args(out)
+    command = [sys.executable, "-m", "drillstring.cli.main"] + _sweep_args(out)
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:
@@ -192,7 +193,7 @@ def _fake_design() -> xr.Dataset:
         status = "ok"
         if point.lead_angle == 30.0 and point.K_b == 100e3 and point.inclination == 0.0:
             eff, status = 0.60, "bit_bouncing"
-        results[study.key(point)] = PointResult(status, studies._nan_measures(
+        results[study.key(point)] = PointResult(status, studies.points._nan_measures(
             efficiency=eff, rop=1e-3))
     return studies.assemble(study, results)
 
@@ -209,7 +210,7 @@ def test_optimum_search_ignores_failed_points_and_robust_design():
 
 
 def test_plots_mark_failed_points(tmp_path):
-    from drillstring.study_plots import FAILED_LABEL, design_figure, plot_dataset
+    from drillstring.plotting.studies import FAILED_LABEL, design_figure, plot_dataset
 
     dataset = _fake_design()
     fig = design_figure(dataset, 50 * RPM)
@@ -272,7 +273,7 @@ def test_dask_worker_process_reuses_the_compiled_kernel(tmp_path):
     ds.simulate("benchmark", max_duration=50.0)  # the kernel's on-disk cache is current
 
     def kernel_state() -> tuple[int, int, int]:
-        from drillstring.kernel import advance
+        from drillstring.numerics.kernel import advance
 
         return (len(advance.signatures), sum(advance.stats.cache_hits.values()),
                 sum(advance.stats.cache_misses.values()))

@@ -15,16 +15,17 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._version import __version__
-from .errors import require
-from .parameters import Parameters, load_parameters
-from .scenario import RPM
-from .simulation import PAPER_HEADLINE
-from .store import Store, default_store_path
-from .studies import (CASE_LABELS, STUDY_MAX_DURATION, OnPoint, best_designs, design_study,
-                      headline_study, robust_design, run_studies, save, sweep_study,
-                      time_responses)
-from .study_plots import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
+from drillstring._version import __version__
+from drillstring.errors import require
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.physics.conditions import RPM
+from drillstring.simulation.runner import PAPER_HEADLINE
+from drillstring.studies.store import Store, default_store_path
+from drillstring.studies import (CASE_LABELS, STUDY_MAX_DURATION, OnPoint, best_designs,
+                                 design_study, headline_study, robust_design, run_studies, save,
+                                 sweep_study)
+from drillstring.paper.figures import time_responses
+from drillstring.plotting.studies import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
 
 FIGURES = (7, 8, 9, 10, 11, 12, 13)
 
@@ -194,7 +195,7 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
               on_start: Callable[[int, int], None] | None = None,
               on_stage: Callable[[str], None] | None = None) -> ReproduceOutcome:
     """Write the requested figures (PNG), their datasets (NetCDF) and report.md/report.html to
-    ``out``; study points go through the store (default: `drillstring.store.default_store_path`
+    ``out``; study points go through the store (default: `drillstring.studies.store.default_store_path`
     of ``out``). Studies run at the default resolution of `drillstring.studies`."""
     start = wallclock.perf_counter()
     out = Path(out)

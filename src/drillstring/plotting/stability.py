@@ -8,10 +8,10 @@ import xarray as xr
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-from .errors import InputError
-from .plots import plt
-from .scenario import RPM
-from .studies import CASES
+from drillstring.errors import InputError
+from drillstring.plotting.responses import plt
+from drillstring.physics.conditions import RPM
+from drillstring.studies import CASES
 
 #: measures of a sweep dataset that can be drawn over a map
 OVERLAYS = ("stick_fraction", "rop")

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
+from drillstring.errors import InputError
 
 #: file name of the store beside a study's outputs
 DEFAULT_NAME = "drillstring-store.sqlite"

@@ -1,6 +1,6 @@
 """Time-stepper driver: prepares the kernel's matrices and state and runs it in chunks.
 
-This is plain Python around `drillstring.kernel.advance`. An `Integrator` can be advanced
+This is plain Python around `drillstring.numerics.kernel.advance`. An `Integrator` can be advanced
 repeatedly (the analysis layer uses that to stop once the limit cycle has settled); its memory is
 the delay history (grown only as far as the delay needs) plus the records asked for.
 """
@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernel
-from .errors import require, require_number
-from .models import Model, stiffest_frequency
-from .nominal import NominalSolution
+from drillstring.numerics import kernel
+from drillstring.errors import require, require_number
+from drillstring.physics.models import Model, stiffest_frequency
+from drillstring.physics.nominal import NominalSolution
 
 #: default step: this many steps per period of the stiffest mode (see `default_dt`)
 STEPS_PER_FASTEST_PERIOD = 400

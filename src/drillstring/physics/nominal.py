@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .errors import InputError
-from .models import Model
-from .parameters import Parameters
+from drillstring.errors import InputError
+from drillstring.physics.models import Model
+from drillstring.physics.parameters import Parameters
 
 #: the paper's initial perturbation in the dimensionless coordinates (28)
 PAPER_PERTURBATION = 1e-4

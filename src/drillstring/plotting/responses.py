@@ -11,8 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .scenario import RPM  # noqa: E402
-from .simulation import SimulationResult  # noqa: E402
+from drillstring.physics.conditions import RPM  # noqa: E402
+from drillstring.simulation.runner import SimulationResult  # noqa: E402
 
 #: colours per model, shared by every plot of the package
 MODEL_COLOURS = {"benchmark": "tab:blue", "ast": "tab:red"}

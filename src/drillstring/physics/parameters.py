@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError, closest_key_hint, require, require_number
+from drillstring.errors import InputError, closest_key_hint, require, require_number
 
 BUILTIN_SETS = ("wildemans2019",)
 #: lead angles of the paper's design study [deg]; outside them a warning is given
@@ -210,7 +210,7 @@ def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]
 def _builtin_document(name: str) -> dict[str, Any]:
     if name not in BUILTIN_SETS:
         raise InputError(f"unknown parameter set '{name}'; built-in sets: {', '.join(BUILTIN_SETS)}")
-    text = resources.files("drillstring").joinpath(f"data/{name}.toml").read_text()
+    text = resources.files("drillstring.physics").joinpath(f"data/{name}.toml").read_text()
     return tomllib.loads(text)
 
 

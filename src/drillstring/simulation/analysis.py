@@ -26,8 +26,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .models import Model
-from .stepper import Channels
+from drillstring.physics.models import Model
+from drillstring.numerics.integrator import Channels
 
 #: fewest whole torsional cycles averaged
 MIN_CYCLES = 10

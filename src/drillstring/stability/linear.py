@@ -1,6 +1,6 @@
 """Linear stability of steady drilling: linearisation, characteristic roots and stability maps.
 
-About the nominal motion q0(t) = q_off + q0' t (`drillstring.nominal`, SPEC section 4) the
+About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, SPEC section 4) the
 perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
 
     M x''(t) + C_eff x'(t) + K_eff x(t) + B x(t - tau0) = 0,      tau0 = 2 pi / (n Omega0),
@@ -35,15 +35,15 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import brentq, least_squares
 
-from .errors import require
-from .models import Model
-from .nominal import NominalSolution, nominal_solution, require_drilling, sliding_law_forces
-from .parameters import Parameters, load_parameters
-from .scenario import OperatingConditions
-from .simulation import build_model, simulate
-from .stepper import SolverSettings
-from .store import Store
-from .studies import PHYSICS_MODULES, Grid, OnPoint, Point, PointResult, Study, run_studies
+from drillstring.errors import require
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import NominalSolution, nominal_solution, require_drilling, sliding_law_forces
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.physics.conditions import OperatingConditions
+from drillstring.simulation.runner import build_model, simulate
+from drillstring.numerics.integrator import SolverSettings
+from drillstring.studies.store import Store
+from drillstring.studies import PHYSICS_MODULES, Grid, OnPoint, Point, PointResult, Study, run_studies
 
 #: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
 #: omega_max tau0 (omega_max: stiffest undamped frequency with the cutting stiffness), at least
@@ -306,7 +306,7 @@ class Linearisation:
     name: ClassVar[str] = "stability"
     measures: ClassVar[dict[str, tuple[str, str]]] = POINT_FIELDS
     statuses: ClassVar[tuple[str, ...]] = ("ok", "error")
-    modules: ClassVar[tuple[str, ...]] = PHYSICS_MODULES + ("stability",)
+    modules: ClassVar[tuple[str, ...]] = PHYSICS_MODULES + ("stability/linear",)
     #: ~1.5 ms a point: tasks of 100 points keep the per-task overhead of workers below ~5 %
     chunk: ClassVar[int] = 100
 
@@ -459,7 +459,7 @@ def check_against_simulation(case: StabilityCase, W0: float, Omega0: float,
                              window: tuple[float, float], perturbation: float = 1e-9,
                              record_interval: float = 2.5e-4) -> SimulationCheck:
     """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
-    perturbation, `drillstring.nominal.initial_state`) up to the end of ``window`` [s] and fit
+    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and fit
     a growing (or decaying) sinusoid to the bit velocities over ``window``."""
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")

@@ -12,14 +12,14 @@ from typing import Any
 
 import numpy as np
 
-from ._version import __version__
-from .analysis import Measures, Trajectory
-from .errors import InputError, require, require_number
-from .models import MODELS, Model
-from .nominal import PAPER_PERTURBATION, NominalSolution, initial_state, nominal_solution
-from .parameters import Parameters, load_parameters
-from .scenario import RPM, OperatingConditions
-from .stepper import Integrator, SolverSettings, default_dt, stability_limit
+from drillstring._version import __version__
+from drillstring.simulation.analysis import Measures, Trajectory
+from drillstring.errors import InputError, require, require_number
+from drillstring.physics.models import MODELS, Model
+from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state, nominal_solution
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.physics.conditions import RPM, OperatingConditions
+from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt, stability_limit
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
 #: after MAX_DURATION

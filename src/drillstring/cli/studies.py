@@ -1,8 +1,8 @@
 """Study commands of the command line: ``sweep``, ``design``, ``reproduce`` and ``plot``.
 
-`register` adds them to the ``drillstring`` typer app (see `drillstring.cli`). Points run through
+`register` adds them to the ``drillstring`` typer app (see `drillstring.cli.main`). Points run through
 `drillstring.studies`; every finished point is committed to the SQLite store beside the outputs
-(`drillstring.store.DEFAULT_NAME`), so an interrupted command picks up where it stopped.
+(`drillstring.studies.store.DEFAULT_NAME`), so an interrupted command picks up where it stopped.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                            TimeElapsedColumn, TimeRemainingColumn)
 from rich.table import Table
 
-from .errors import InputError
-from .parameters import load_parameters
-from .scenario import RPM
-from .store import default_store_path
-from .studies import (STUDY_MAX_DURATION, Point, PointResult, Study, StudyOutcome, best_designs,
+from drillstring.errors import InputError
+from drillstring.physics.parameters import load_parameters
+from drillstring.physics.conditions import RPM
+from drillstring.studies.store import default_store_path
+from drillstring.studies import (STUDY_MAX_DURATION, Point, PointResult, Study, StudyOutcome, best_designs,
                       load, load_study_file, robust_design, run_studies, save,
                       study_from_options)
 
@@ -103,7 +103,7 @@ def _run_study(study: Study, out: Path, store: Path | None, jobs: int | None,
     save(outcome.datasets[0], out)
     written = [out]
     if plot:
-        from .study_plots import plot_dataset
+        from drillstring.plotting.studies import plot_dataset
 
         written += plot_dataset(outcome.datasets[0], out.parent, stem=f"{out.stem}_")
     if not quiet:
@@ -225,7 +225,7 @@ def reproduce(
 
     Each figure is set beside the paper's statements, the trends measured here and the
     headline table (simulated vs paper)."""
-    from .report import parse_figures, reproduce as run_reproduce
+    from drillstring.paper.report import parse_figures, reproduce as run_reproduce
 
     figures = parse_figures(figure)
     parameters = load_parameters(params)
@@ -246,7 +246,7 @@ def plot(
         help="folder of the PNG files (default: beside the dataset)")] = None,
 ) -> None:
     """Draw every figure of a saved study dataset (sweep, design or time response)."""
-    from .study_plots import plot_dataset
+    from drillstring.plotting.studies import plot_dataset
 
     for path in plot_dataset(load(dataset), out if out is not None else dataset.parent,
                              stem=f"{dataset.stem}_"):

@@ -21,12 +21,12 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from .errors import InputError
-from .parameters import Parameters, load_parameters, parameter_table, table1
-from .scenario import RPM, OperatingConditions
-from .report import format_value
-from .simulation import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
-from .study_cli import Params, register as register_study_commands, run_with_progress
+from drillstring.errors import InputError
+from drillstring.physics.parameters import Parameters, load_parameters, parameter_table, table1
+from drillstring.physics.conditions import RPM, OperatingConditions
+from drillstring.paper.report import format_value
+from drillstring.simulation.runner import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
+from drillstring.cli.studies import Params, register as register_study_commands, run_with_progress
 
 try:  # typer >= 0.22 ships its own copy of click
     from typer._click import exceptions as _typer_click
@@ -144,7 +144,7 @@ def simulate(
     else:
         console.print(_results_table(results))
     if plot is not None:
-        from .plots import save, time_response
+        from drillstring.plotting.responses import save, time_response
 
         save(time_response(results), plot)
         if not json_output:
@@ -218,9 +218,9 @@ def stability(
     over a (W0, Omega0) grid, its zero contour (stability boundary), NetCDF output.
 
     Finished points are kept in the store and reused on a rerun, like the study commands."""
-    from .stability import StabilityCase, linearise, rightmost_roots, stability_map
-    from .store import default_store_path
-    from .studies import load, parse_axis, save
+    from drillstring.stability.linear import StabilityCase, linearise, rightmost_roots, stability_map
+    from drillstring.studies.store import default_store_path
+    from drillstring.studies import load, parse_axis, save
 
     if model == ModelChoice.both:
         raise InputError("model = 'both' is invalid for a stability map: choose benchmark or ast")
@@ -255,8 +255,8 @@ def stability(
                           "converged" if root.refined else "not converged")
         console.print(table)
     if plot is not None:
-        from .plots import save as save_figure
-        from .stability_plots import growth_rate_map
+        from drillstring.plotting.responses import save as save_figure
+        from drillstring.plotting.stability import growth_rate_map
 
         save_figure(growth_rate_map(dataset, sweep, overlay_variable), plot)
         console.print(f"map written to {plot}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import require, require_number
+from drillstring.errors import require, require_number
 
 RPM = 2.0 * math.pi / 60.0  #: rad/s per revolution per minute
 

@@ -23,10 +23,10 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.ticker import ScalarFormatter  # noqa: E402
 
-from .errors import InputError  # noqa: E402
-from .plots import MODEL_COLOURS, save  # noqa: E402
-from .scenario import RPM  # noqa: E402
-from .studies import CASE_LABELS, best_designs  # noqa: E402
+from drillstring.errors import InputError  # noqa: E402
+from drillstring.plotting.responses import MODEL_COLOURS, save  # noqa: E402
+from drillstring.physics.conditions import RPM  # noqa: E402
+from drillstring.studies import CASE_LABELS, best_designs  # noqa: E402
 
 #: line style per study case
 CASE_STYLES = {"benchmark": dict(color=MODEL_COLOURS["benchmark"], marker="o", ls="-"),
@@ -174,7 +174,7 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
 
 def time_response_figure(dataset: xr.Dataset) -> Figure:
     """Figs. 7 and 11: axial bit velocity against time, one panel per case of a time-response
-    dataset (see `drillstring.studies.time_responses`); only the last ``plot_last_s`` seconds
+    dataset (see `drillstring.paper.figures.time_responses`); only the last ``plot_last_s`` seconds
     of each case where that attribute is > 0 (Fig. 11's steady state)."""
     cases = dataset["case"].values
     last = float(dataset.attrs.get("plot_last_s", 0.0))

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import Parameters
-from .scenario import OperatingConditions
+from drillstring.physics.parameters import Parameters
+from drillstring.physics.conditions import OperatingConditions
 
 
 @dataclass(frozen=True)

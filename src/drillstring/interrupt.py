@@ -1,0 +1,74 @@
+"""Cooperative interruption by SIGINT and SIGTERM.
+
+A long computation (the compiled kernel, a study) must stop promptly on Ctrl-C or a termination
+signal without leaving anything half-done: `handle_signals` replaces the handlers with ones that
+only set a flag, and long loops call `check` between bounded pieces of work (the integrator runs
+the kernel in chunks of bounded length for that reason). `check` raises `Interrupted`, which
+carries the signal number so that the command line can exit with 128 + signal (130 for SIGINT,
+143 for SIGTERM). Without `handle_signals` active, `check` only reacts to a flag set by
+`request`.
+
+Base layer: imports nothing from drillstring.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
+
+_requested: list[int] = []  # signal numbers received while handling is active
+
+
+class Interrupted(Exception):
+    """A computation stopped by a signal; ``signum`` is the signal (SIGINT or SIGTERM)."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        self.signum = signum
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+def request(signum: int = signal.SIGINT) -> None:
+    """Ask the running computation to stop at its next `check`."""
+    _requested.append(signum)
+
+
+def clear() -> None:
+    _requested.clear()
+
+
+def requested() -> int | None:
+    """The first signal received since the last `clear`, or None."""
+    return _requested[0] if _requested else None
+
+
+def check() -> None:
+    """Raise `Interrupted` if a stop was requested."""
+    if _requested:
+        raise Interrupted(_requested[0])
+
+
+def _handler(signum: int, frame: FrameType | None) -> None:
+    request(signum)
+
+
+@contextmanager
+def handle_signals() -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM set the flag instead of raising at an arbitrary
+    point (in the main thread only; elsewhere the block changes nothing)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    clear()
+    previous = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)

@@ -1,0 +1,5 @@
+"""Stability: linearisation of the delay equations about steady drilling, rightmost roots of
+the characteristic equation and growth-rate maps (run on the study machinery).
+
+May import `drillstring.studies` and the layers below it.
+"""

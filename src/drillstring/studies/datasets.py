@@ -1,0 +1,80 @@
+"""Study datasets: assembling results into `xarray.Dataset`s with units and provenance, and
+reading and writing them as NetCDF."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from drillstring._version import __version__
+from drillstring.errors import InputError
+from drillstring.physics.parameters import Parameters
+
+from drillstring.studies.points import (AXES, PointFunction, PointResult)
+from drillstring.studies.definitions import (Study)
+
+
+def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
+    return {"drillstring_version": __version__, "parameter_set": params.name,
+            "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
+                                     sort_keys=True),
+            "point_function": function.name, **function.provenance()}
+
+
+
+# ------------------------------------------------------------------------------------------
+# Datasets
+
+
+def _coordinate(name: str, values: tuple[Any, ...]) -> xr.Variable:
+    unit, long_name = AXES[name]
+    data = np.array(values, dtype=str if name == "case" else float)
+    return xr.Variable((name,), data, {"units": unit, "long_name": long_name})
+
+
+def assemble(study: Study, results: dict[str, PointResult]) -> xr.Dataset:
+    """The dataset of ``study`` from results by key: per grid, every measure and the status as
+    variables over the grid's dimensions (units in attributes), provenance as attributes."""
+    variables: dict[str, xr.Variable] = {}
+    coords: dict[str, xr.Variable] = {}
+    for grid in study.grids:
+        names = [name for name, _ in grid.dims]
+        for name, values in grid.dims:
+            coords[name] = _coordinate(name, values)
+        points = grid.points()
+        found = [results[study.key(p)] for p in points]
+        for measure, (unit, long_name) in study.function.measures.items():
+            data = np.array([r.measures.get(measure, math.nan) for r in found],
+                            dtype=float).reshape(grid.shape)
+            variables[measure + grid.suffix] = xr.Variable(
+                names, data, {"units": unit, "long_name": long_name})
+        status = np.array([r.status for r in found], dtype=str).reshape(grid.shape)
+        variables["status" + grid.suffix] = xr.Variable(
+            names, status,
+            {"long_name": "status of the point: " + ", ".join(study.function.statuses)})
+    attrs = {"study": study.kind, **provenance(study.params, study.function),
+             **dict(study.attrs)}
+    return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+
+def save(dataset: xr.Dataset, path: str | Path) -> Path:
+    """Write ``dataset`` as NetCDF-4 (h5netcdf engine)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    dataset.to_netcdf(path, engine="h5netcdf")
+    return path
+
+
+def load(path: str | Path) -> xr.Dataset:
+    """Read a dataset written by `save` (fully into memory; the file is closed)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"dataset not found: tried '{path}'")
+    with xr.open_dataset(path, engine="h5netcdf") as dataset:
+        return dataset.load()
