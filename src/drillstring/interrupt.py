@@ -23,10 +23,16 @@ _requested: list[int] = []  # signal numbers received while handling is active
 
 
 class Interrupted(Exception):
-    """A computation stopped by a signal; ``signum`` is the signal (SIGINT or SIGTERM)."""
+    """A computation stopped by a signal; ``signum`` is the signal (SIGINT or SIGTERM).
 
-    def __init__(self, signum: int = signal.SIGINT) -> None:
+    A study that stops sets ``kept`` (points safely in its store) and ``store`` (the store's
+    path, None without a store), so that the command line can say how to continue."""
+
+    def __init__(self, signum: int = signal.SIGINT, kept: int | None = None,
+                 store: str | None = None) -> None:
         self.signum = signum
+        self.kept = kept
+        self.store = store
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
 
     @property
