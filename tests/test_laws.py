@@ -1,4 +1,4 @@
-"""Force laws in proximal form and the per-step solver (SPEC section 3)."""
+"""Force laws in proximal form and the per-step solver (docs/theory.md §2)."""
 
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ def _problem(seed: int, n_dof: int, n_discs: int, coupling: float):
 
 
 def _check_inclusions(lam, gamma, B, arm, bounds, tol) -> None:
-    """Every law of SPEC section 3 holds for impulses ``lam`` and velocities ``gamma``."""
+    """Every law of docs/theory.md §2 holds for impulses ``lam`` and velocities ``gamma``."""
     scale = max(B, 1.0)
     ftol = tol * scale
     assert -B - ftol <= lam[0] <= ftol  # C_a

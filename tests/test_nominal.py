@@ -1,4 +1,4 @@
-"""Nominal (steady drilling) solution, SPEC section 4."""
+"""Nominal (steady drilling) solution, docs/theory.md §3."""
 
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ from drillstring.simulation.runner import status_of
 from drillstring.numerics.integrator import Integrator, default_dt
 
 
-# Published numbers (SPEC section 7, paper section 3.3) -----------------------------------------
+# Published numbers (paper sections 3.3 and 4) -----------------------------------------
 @pytest.mark.parametrize("name, rop, efficiency", [("benchmark", 3.94e-3, 0.28),
                                                    ("ast", 6.08e-3, 0.37)])
 def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: float) -> None:

@@ -1,5 +1,5 @@
 """Studies: the point function, the crash-safe store, local and Dask execution, the design
-optimum (SPEC section 7), the paper's W0 trends, study files, plots and `reproduce`."""
+optimum (the paper, section 4), the paper's W0 trends, study files, plots and `reproduce`."""
 
 from __future__ import annotations
 
@@ -221,7 +221,7 @@ def test_plots_mark_failed_points(tmp_path):
 
 
 def test_design_study_best_lead_angle_near_30_degrees(tmp_path):
-    """SPEC section 7: at Omega0 = 50 RPM, Theta = 0 the best lead angle is about 30 deg."""
+    """the paper, section 4: at Omega0 = 50 RPM, Theta = 0 the best lead angle is about 30 deg."""
     dataset = studies.design(lead_angle=(10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0),
                              K_b=(300e3,), Omega0s=(50 * RPM,), inclinations=(0.0,), jobs=2,
                              store=tmp_path / "store.sqlite")

@@ -2,7 +2,7 @@
 
 The kernel advances a *linear* mechanical model with set-valued laws and delayed cutting,
 
-    M q'' = f0 + f1 t - K q - C q' - w_a W^c - w_t T^c + W lambda        (eq. 2, SPEC section 2)
+    M q'' = f0 + f1 t - K q - C q' - w_a W^c - w_t T^c + W lambda        (eq. 2, docs/theory.md §1)
 
 by a Moreau midpoint scheme with impulses Lambda = lambda dt:
 

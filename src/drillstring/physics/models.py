@@ -105,7 +105,7 @@ def ast(params: Parameters, conditions: OperatingConditions) -> Model:
     The spline constraint (4) U - U_b = alpha (Phi - Phi_b) is eliminated (Appendix A): the angle
     above the tool is Y = Phi = e . q with e = [1/alpha, -1/alpha, 1]. The submerged weight is
     lumped above the tool (W_bs = 0): only W0 enters the dynamics, the split would only shift the
-    static spring deflection (SPEC section 1).
+    static spring deflection (docs/theory.md §1).
     """
     alpha = params.alpha
     I_a, I_b, M_a, M_b = params.I_a, params.I_b, params.M_a, params.M_b

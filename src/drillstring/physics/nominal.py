@@ -1,4 +1,4 @@
-"""Nominal (steady drilling) solution, SPEC section 4 / eqs. (32)-(50), and the initial state.
+"""Nominal (steady drilling) solution, docs/theory.md §3 / eqs. (32)-(50), and the initial state.
 
 In steady drilling every axial coordinate moves at V0 and the bit turns at Omega0,
 q0(t) = q_off + (V0 p + v_d) t. The wearflat laws slide (lambda_ba = -W_f, lambda_bt = -c W_f)
@@ -42,7 +42,7 @@ class NominalSolution:
 
 
 def require_drilling(params: Parameters, W0: float) -> None:
-    """Raise `InputError` when W0 <= W_f: the bit does not drill (SPEC section 4)."""
+    """Raise `InputError` when W0 <= W_f: the bit does not drill (docs/theory.md §3)."""
     if W0 <= params.W_f:
         raise InputError(
             f"W0 = {W0 / 1e3:.6g} kN is at or below the full wearflat force W_f = "

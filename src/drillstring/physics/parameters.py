@@ -1,7 +1,7 @@
 """Physical parameter sets (data, with units and sources).
 
 A parameter set is a TOML file with one table per symbol (``value``, ``unit``, ``meaning``,
-``source``); the built-in set ``wildemans2019`` is SPEC section 5. `load_parameters` reads a set
+``source``); the built-in set ``wildemans2019`` is docs/theory.md §6. `load_parameters` reads a set
 and optionally a user file that overrides any subset of its values. Only the combinations listed
 here enter the dynamics: a*eps*zeta, eps*a^2, W_f = n a sigma l_n and c = a mu xi / 2 replace the
 individual bit constants of the paper.

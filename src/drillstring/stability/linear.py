@@ -1,6 +1,6 @@
 """Linear stability of steady drilling: linearisation, characteristic roots and stability maps.
 
-About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, SPEC section 4) the
+About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, docs/theory.md §3) the
 perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
 
     M x''(t) + C_eff x'(t) + K_eff x(t) + B x(t - tau0) = 0,      tau0 = 2 pi / (n Omega0),
