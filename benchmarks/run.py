@@ -1,12 +1,16 @@
-"""The benchmark suite: ``python benchmarks/run.py [--quick] [--out benchmarks/results.json]``.
+"""The benchmark suite: ``python benchmarks/run.py [--quick] [--out PATH]``.
 
-Measures, in one run on one machine: kernel time per step for each model; wall time per
-operating point; the speed-up over a plain Python/NumPy stepper of the same scheme (per step) and
-over the regularised model integrated by solve_ivp's LSODA at matched 1 % accuracy (per
-operating point); a profile of the kernel step; peak memory against simulated duration;
+Methods are compared through one door, `drillstring.solve(problem, method=...)`. Measures, in
+one run on one machine: kernel time per step for each model; wall time per operating point; the
+speed-up of the default method "moreau" over "moreau-python", the plain Python/NumPy
+transliteration of the same scheme (per step), and over "regularised", the regularised model
+integrated by solve_ivp's LSODA, at matched 1 % accuracy (per operating point); a profile of the kernel step; peak memory against simulated duration;
 stop-when-settled against long fixed-duration runs; the default AST design study; the cost of
 the first simulation in a fresh process with a warm and a cold compilation cache. Ratios are the
 result; absolute times are for context. ``--quick`` makes every measurement small (minutes).
+
+Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
+tracked benchmarks/results.json is written only when named, and never by ``--quick``.
 """
 
 from __future__ import annotations
@@ -30,33 +34,41 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.plain_python import PlainIntegrator  # noqa: E402
-from benchmarks.profile_kernel import cpu_time, profile  # noqa: E402
-from benchmarks.regularised import (match_accuracy, relative_errors,  # noqa: E402
-                                    simulate_regularised)
-from drillstring import __version__, simulate  # noqa: E402
-from drillstring.simulation import runner as simulation  # noqa: E402
-from drillstring.physics.nominal import initial_state, nominal_solution  # noqa: E402
-from drillstring.physics.conditions import RPM, OperatingConditions  # noqa: E402
-from drillstring.simulation.runner import MAX_DURATION, build_model  # noqa: E402
+from benchmarks.profile_kernel import profile  # noqa: E402
+from drillstring import (__version__, Problem, Scenario, SimulationResult,  # noqa: E402
+                         StoppingRule, simulate, solve)
 from drillstring.numerics.integrator import Integrator  # noqa: E402
+from drillstring.physics.conditions import RPM  # noqa: E402
+from drillstring.physics.nominal import initial_state, nominal_solution  # noqa: E402
+from drillstring.simulation import runner as simulation  # noqa: E402
+from drillstring.simulation.analysis import Measures  # noqa: E402
+from drillstring.simulation.problem import MAX_DURATION  # noqa: E402
+
+TRACKED_RESULTS = ROOT / "benchmarks" / "results.json"
+DEFAULT_OUT = ROOT / "benchmarks" / "out" / "results.json"
 
 
 @dataclass(frozen=True)
 class Case:
-    """An operating point: keyword arguments of `drillstring.simulate`."""
+    """An operating point: a model and its scenario (keyword arguments of `Scenario`)."""
 
     model: str
     inputs: dict[str, float] = field(default_factory=dict)
 
-    def simulate(self, **extra: Any):
-        return simulate(self.model, **self.inputs, **extra)
+    def problem(self, duration: float | None = None,
+                max_duration: float = MAX_DURATION) -> Problem:
+        return Problem(self.model, Scenario(**self.inputs),
+                       stop=StoppingRule(duration=duration, max_duration=max_duration))
+
+    def simulate(self, duration: float | None = None, method: str = "moreau",
+                 **options: Any) -> SimulationResult:
+        """`drillstring.solve` of this point with ``method`` (stop when settled, or after
+        ``duration`` [s])."""
+        return solve(self.problem(duration), method, **options)
 
     def integrator(self) -> Integrator:
-        conditions = {k: v for k, v in self.inputs.items()
-                      if k in ("W0", "Omega0", "inclination", "Delta")}
-        model = build_model(self.model, OperatingConditions(**conditions), None,
-                            self.inputs.get("lead_angle"), self.inputs.get("K_b"))
+        """The default method's stepper at t = 0 (for the kernel's per-step profile)."""
+        model = self.problem().build()
         nominal = nominal_solution(model)
         return Integrator(model, nominal, *initial_state(model, nominal))
 
@@ -117,30 +129,26 @@ def relative_difference(a: float, b: float) -> float:
 
 
 def kernel_and_plain(sizes: Sizes) -> dict[str, Any]:
-    """Kernel ns/step, its profile, and the plain Python stepper per step from the same state
-    (with the deviation of its trajectory from the kernel's over the timed window)."""
+    """Kernel ns/step and its profile (past the transient), and the "moreau-python" method per
+    step, both solved through `drillstring.solve` over the same ``plain_steps`` steps, with the
+    deviation of its trajectory from the default method's."""
     out = {}
     for name, case in CASES.items():
         log(f"kernel: {name}")
         integrator = case.integrator()
         integrator.advance(sizes.warmup)
         parts = profile(integrator, sizes.kernel_seconds, sizes.repeats)
-        plain = PlainIntegrator(integrator)
-        every = integrator.record_every
-        integrator.record_every = 1
-        reference = integrator.advance(sizes.plain_steps * integrator.dt)
-        integrator.record_every = every
-        rows = []
-        plain_ns = cpu_time(lambda: rows.append(plain.advance(sizes.plain_steps)))
-        plain_ns *= 1e9 / sizes.plain_steps
-        rows = rows[0]
-        width = rows.shape[1]
-        scale = np.max(np.abs(reference[:, :width]), axis=0)
-        error = np.abs(rows - reference[:, :width]) / np.where(scale > 0, scale, 1.0)
-        deviation = float(np.max(error))
+        duration = sizes.plain_steps * integrator.dt
+        reference = case.simulate(duration=duration)
+        plain = case.simulate(duration=duration, method="moreau-python")
+        plain_ns = plain.wall_time / plain.counters["steps"] * 1e9
+        rows, kernel_rows = plain.trajectory.records, reference.trajectory.records
+        scale = np.max(np.abs(kernel_rows), axis=0)
+        error = np.abs(rows - kernel_rows) / np.where(scale > 0, scale, 1.0)
         out[name] = {**parts, "dt_s": integrator.dt, "plain_ns_per_step": plain_ns,
+                     "plain_steps": plain.counters["steps"],
                      "plain_over_kernel": plain_ns / parts["kernel_ns_per_step"],
-                     "plain_max_relative_deviation": deviation}
+                     "plain_max_relative_deviation": float(np.nanmax(error))}
     return out
 
 
@@ -180,8 +188,46 @@ def operating_points(sizes: Sizes) -> dict[str, Any]:
     return out
 
 
+def relative_errors(measures: Measures, reference: Measures) -> dict[str, float]:
+    """|regularised / set-valued - 1| of ROP and drilling efficiency."""
+    return {"rop": relative_difference(measures.rop, reference.rop),
+            "efficiency": relative_difference(measures.efficiency, reference.efficiency)}
+
+
+#: the tightening ladder of the "regularised" method: (eps, rtol) tightened together
+LADDER = ((1e-1, 1e-4), (3e-2, 1e-5), (1e-2, 1e-6), (3e-3, 1e-7), (1e-3, 1e-8), (3e-4, 1e-9))
+
+
+def match_accuracy(case: Case, reference: Measures, duration: float, budget: float,
+                   target: float = 0.01) -> tuple[SimulationResult | None, list[dict]]:
+    """Tighten eps and rtol of the "regularised" method along `LADDER` until ROP and
+    efficiency over a fixed ``duration`` [s] agree with the default method's ``reference``
+    measures over the same duration within ``target``, within ``budget`` seconds of wall time
+    in all. Returns (the first matching run or None, a log of every attempt)."""
+    start = time.perf_counter()
+    attempts = []
+    for eps, rtol in LADDER:
+        left = budget - (time.perf_counter() - start)
+        if left <= 0.0:
+            break
+        result = case.simulate(duration=duration, method="regularised", eps=eps, rtol=rtol,
+                               wall_limit=left)
+        errors = relative_errors(result.measures, reference)
+        timed_out = result.status == "timed_out"
+        matched = not timed_out and max(errors.values()) <= target
+        attempts.append({"eps": eps, "rtol": rtol, "method": result.options.solver,
+                         "rop_error": errors["rop"], "efficiency_error": errors["efficiency"],
+                         "settled": result.measures.settled, "timed_out": timed_out,
+                         "duration_s": result.duration, "wall_s": result.wall_time,
+                         "steps": result.counters["steps"],
+                         "rhs_calls": result.counters["rhs_calls"], "matched": matched})
+        if matched:
+            return result, attempts
+    return None, attempts
+
+
 def regularised(sizes: Sizes) -> dict[str, Any]:
-    """Per operating point over the same fixed span: drillstring vs the regularised model at
+    """Per operating point over the same fixed span: the default method vs "regularised" at
     the first setting of the tightening ladder that agrees within 1 %."""
     out = {}
     for name in REGULARISED_CASES:
@@ -189,7 +235,7 @@ def regularised(sizes: Sizes) -> dict[str, Any]:
         log(f"regularised baseline: {name}")
         runs = [case.simulate(duration=sizes.regularised_duration) for _ in range(sizes.repeats)]
         reference = min(runs, key=lambda r: r.wall_time)
-        matched, attempts = match_accuracy(reference.model, reference.measures,
+        matched, attempts = match_accuracy(case, reference.measures,
                                            sizes.regularised_duration, sizes.regularised_budget)
         spent = sum(a["wall_s"] for a in attempts)
         entry = {"duration_s": sizes.regularised_duration, "budget_s": sizes.regularised_budget,
@@ -197,19 +243,21 @@ def regularised(sizes: Sizes) -> dict[str, Any]:
                  "drillstring_efficiency": reference.efficiency, "attempts": attempts,
                  "matched": matched is not None, "search_wall_s": spent}
         if matched is not None:
-            entry.update(eps=matched.setting.eps, rtol=matched.setting.rtol,
-                         method=matched.setting.method, regularised_wall_s=matched.wall_time,
+            options = matched.options
+            entry.update(eps=options.eps, rtol=options.rtol, method=options.solver,
+                         regularised_wall_s=matched.wall_time,
                          speedup=matched.wall_time / reference.wall_time)
             # as a user runs a point: both stop when settled (the same test)
             log(f"regularised baseline, stop when settled: {name}")
             default = min((case.simulate() for _ in range(sizes.repeats)),
                           key=lambda r: r.wall_time)
-            settled = simulate_regularised(reference.model, matched.setting, MAX_DURATION,
-                                           settle=True, wall_limit=0.5 * sizes.regularised_budget)
+            settled = case.simulate(method="regularised", eps=options.eps, rtol=options.rtol,
+                                    wall_limit=0.5 * sizes.regularised_budget)
             entry["stop_when_settled"] = {
                 "drillstring_wall_s": default.wall_time, "drillstring_duration_s": default.duration,
                 "regularised_wall_s": settled.wall_time, "regularised_duration_s": settled.duration,
-                "regularised_settled": settled.measures.settled, "timed_out": settled.timed_out,
+                "regularised_settled": settled.measures.settled,
+                "timed_out": settled.status == "timed_out",
                 **{f"{k}_error": v for k, v in
                    relative_errors(settled.measures, default.measures).items()},
                 "speedup": settled.wall_time / default.wall_time}
@@ -443,8 +491,13 @@ def table(results: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes (development)")
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results.json")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help="results file (default benchmarks/out/results.json; name "
+                             "benchmarks/results.json to update the tracked results)")
     args = parser.parse_args(argv)
+    if args.quick and args.out.resolve() == TRACKED_RESULTS.resolve():
+        parser.error("--quick never overwrites the tracked benchmarks/results.json: choose "
+                     "another --out")
     sizes = QUICK if args.quick else FULL
     start = time.perf_counter()
     results: dict[str, Any] = {

@@ -77,3 +77,38 @@ def test_overrides_are_validated() -> None:
         load_parameters().with_values(Kb=1.0)
     assert math.isclose(load_parameters().with_values(lead_angle=30.0).alpha,
                         0.06447 * math.tan(math.radians(30.0)), rel_tol=1e-4)
+
+
+@pytest.mark.parametrize("data, message", [
+    (bytes(range(256)), "is not UTF-8 text (byte 128, line 2): expected a TOML file"),
+    (b"[parameters]\nK_b = 1.0\n# caf\xe9\n", "is not UTF-8 text (byte 28, line 3)"),
+    (b"\x00\x01\x02binary", "malformed TOML in"),
+    (b"[parameters]\nK_b = 1.0\n[parameters]\n", "at line 3"),
+])
+def test_files_that_are_not_toml_name_the_path(tmp_path, data: bytes, message: str) -> None:
+    path = tmp_path / "rig.toml"
+    path.write_bytes(data)
+    with pytest.raises(ds.InputError) as error:
+        load_parameters(path)
+    assert str(path) in str(error.value) and message in str(error.value)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[parameters]\nK_b = true\n", "parameter 'K_b' must be a number in N/m, got True"),
+    ("[parameters]\nC_p = [1.0]\n", "parameter 'C_p' must be a number in N m/rad, got [1.0]"),
+    ("[parameters]\nn = \"4\"\n", "parameter 'n' must be an integer"),
+    ("[parameters.D]\nvalue = 1979-05-27\n", "parameter 'D' must be a number"),
+    ("[parameters.D]\nvalue = 1.0\nunit = 5\n", "parameter 'D' must be given in 'N s/m'"),
+    ("parameters = 5\n", "'parameters' must be a table"),
+])
+def test_entries_of_a_wrong_type_name_the_key(tmp_path, text: str, message: str) -> None:
+    path = tmp_path / "rig.toml"
+    path.write_text(text)
+    with pytest.raises(ds.InputError) as error:
+        load_parameters(path)
+    assert message in str(error.value) and str(path) in str(error.value)
+
+
+def test_unreadable_path_is_an_input_error(tmp_path) -> None:
+    with pytest.raises(ds.InputError, match="parameter file not found"):
+        load_parameters(tmp_path)  # a directory

@@ -6,7 +6,9 @@ Reference: Wildemans, Aribowo, Detournay & van de Wouw, Nonlinear Dynamics 98 (2
 Layers, each importing only the ones before it: `errors`, `interrupt` (base) -> `physics`
 (parameters, conditions, models, nominal solution) -> `numerics` (force laws, compiled kernel,
 integrator) -> `simulation` (problem, analysis, result) -> `studies` -> `stability` ->
-`plotting` -> `paper` -> `cli`. The public names below are imported lazily (PEP 562), so that
+`plotting` -> `paper` -> `cli`. A `Problem` is solved by ``solve(problem, method=...)`` with a
+method of `METHODS` ("moreau", the default, "moreau-python", "regularised"); `simulate` is the
+short path from keywords. The public names below are imported lazily (PEP 562), so that
 ``import drillstring`` and ``drillstring --help`` do not load numba, scipy or xarray.
 """
 
@@ -22,24 +24,36 @@ from drillstring.errors import InputError
 _PUBLIC = {
     "Parameters": "drillstring.physics.parameters",
     "load_parameters": "drillstring.physics.parameters",
+    "resolve_parameters": "drillstring.physics.parameters",
     "RPM": "drillstring.physics.conditions",
     "OperatingConditions": "drillstring.physics.conditions",
+    "Scenario": "drillstring.physics.conditions",
+    "SCENARIO_FIELDS": "drillstring.physics.conditions",
     "MODELS": "drillstring.physics.models",
     "Model": "drillstring.physics.models",
     "SolverSettings": "drillstring.numerics.integrator",
+    "Problem": "drillstring.simulation.problem",
+    "StoppingRule": "drillstring.simulation.problem",
+    "Status": "drillstring.simulation.status",
+    "METHODS": "drillstring.simulation.methods",
+    "Method": "drillstring.simulation.methods",
     "SimulationResult": "drillstring.simulation.runner",
     "build_model": "drillstring.simulation.runner",
     "simulate": "drillstring.simulation.runner",
+    "solve": "drillstring.simulation.runner",
 }
 
 __all__ = ["InputError", "__version__", *sorted(_PUBLIC)]
 
 if TYPE_CHECKING:
     from drillstring.numerics.integrator import SolverSettings
-    from drillstring.physics.conditions import RPM, OperatingConditions
+    from drillstring.physics.conditions import RPM, SCENARIO_FIELDS, OperatingConditions, Scenario
     from drillstring.physics.models import MODELS, Model
-    from drillstring.physics.parameters import Parameters, load_parameters
-    from drillstring.simulation.runner import SimulationResult, build_model, simulate
+    from drillstring.physics.parameters import Parameters, load_parameters, resolve_parameters
+    from drillstring.simulation.methods import METHODS, Method
+    from drillstring.simulation.problem import Problem, StoppingRule
+    from drillstring.simulation.runner import SimulationResult, build_model, simulate, solve
+    from drillstring.simulation.status import Status
 
 
 def __getattr__(name: str) -> Any:

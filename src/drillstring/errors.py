@@ -7,6 +7,7 @@ parameter, the value given and the valid range, so that the CLI can print it as 
 from __future__ import annotations
 
 import difflib
+import numbers
 
 
 class InputError(ValueError):
@@ -26,7 +27,19 @@ def require(condition: bool, name: str, value: object, unit: str, rule: str) -> 
         raise InputError(f"{name} = {value!r}{unit_text} is invalid: {rule}")
 
 
+def is_number(value: object) -> bool:
+    """True for a real number: Python int and float and the NumPy integer and floating scalars
+    (`numbers.Real`); bool (also NumPy's) and strings are not numbers here."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def require_number(name: str, value: object, unit: str = "") -> None:
-    """Raise `InputError` unless ``value`` is a real number (bool and strings are refused)."""
-    is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    require(is_number, name, value, unit, "must be a number")
+    """Raise `InputError` unless ``value`` is a real number (see `is_number`)."""
+    require(is_number(value), name, value, unit, "must be a number")
+
+
+def as_float(name: str, value: object, unit: str = "") -> float:
+    """``value`` as a Python float after `require_number` (NumPy scalars become floats, so that
+    they hash, print and serialise like the numbers they stand for)."""
+    require_number(name, value, unit)
+    return float(value)  # type: ignore[arg-type]

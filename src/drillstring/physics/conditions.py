@@ -1,22 +1,128 @@
-"""Operating conditions of a simulation: weight on bit, rotary speed, inclination, friction split.
+"""The scenario of a simulation, defined once: weight on bit, rotary speed, inclination,
+friction split and the two AST design inputs.
 
-SI units inside (N, rad/s, degrees for the inclination); `OperatingConditions.from_field_units`
-takes kN and RPM as typed at a rig.
+`SCENARIO_FIELDS` lists every scenario field with its SI unit, the unit typed at a rig, its CLI
+flag, its help text and its valid range; `Scenario` (all six fields) and `OperatingConditions`
+(the four that are not parameters of the tool) validate against it, and the study point, the
+stability case and the command line are checked against it by the tests
+(tests/test_problem.py). SI units inside (N, rad/s, N/m; angles in degrees).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any
 
-from drillstring.errors import require, require_number
+from drillstring.errors import InputError, as_float, closest_key_hint, require
 
 RPM = 2.0 * math.pi / 60.0  #: rad/s per revolution per minute
 
 
 @dataclass(frozen=True)
+class Field:
+    """One scenario field: its symbol of the paper, units, flag, help and valid range
+    ``low`` .. ``high`` (open or closed ends)."""
+
+    name: str  #: symbol of the paper (the keyword of `drillstring.simulate`)
+    unit: str  #: SI unit ("1": dimensionless)
+    field_unit: str  #: unit typed at a rig (the CLI's unit)
+    scale: float  #: SI value of one field unit
+    flag: str  #: command-line option
+    help: str  #: what it is, without units
+    default: float | None  #: SI default; None: the parameter set's value
+    low: float
+    high: float = math.inf
+    open_low: bool = False
+    open_high: bool = False
+    noun: str = ""  #: subject of the range rule in messages ("the weight on bit")
+
+    def rule(self, scale: float = 1.0, unit: str | None = None) -> str:
+        """The valid range as a sentence, in units of ``scale`` (default SI)."""
+        unit = self.unit if unit is None else unit
+        low, high = self.low / scale, self.high / scale
+        text = (f"must be a finite number {'>' if self.open_low else '>='} {low:g}"
+                if math.isinf(high) else
+                f"must lie strictly between {low:g} and {high:g}"
+                if self.open_low and self.open_high else f"must lie in [{low:g}, {high:g}]")
+        if not math.isinf(high) and unit not in ("", "1"):
+            text += f" {unit}"
+        return f"{self.noun} {text}" if self.noun else text
+
+    def contains(self, value: float) -> bool:
+        above = value > self.low if self.open_low else value >= self.low
+        below = value < self.high if self.open_high else value <= self.high
+        return math.isfinite(value) and above and below
+
+    def check(self, value: object) -> float:
+        """``value`` [SI] as a float, or `InputError` naming the field, value and range."""
+        number = as_float(self.name, value, self.unit)
+        require(self.contains(number), self.name, _shown(value, number), self.unit, self.rule())
+        return number
+
+    @property
+    def option(self) -> str:
+        """The flag without dashes, the name used in field-unit messages."""
+        return self.flag.lstrip("-")
+
+    def from_field_units(self, value: object) -> float:
+        """SI value of ``value`` given in `field_unit`; messages name the option when the units
+        differ (``wob = -5.0 kN``)."""
+        label = self.name if self.scale == 1.0 else self.option
+        number = as_float(label, value, self.field_unit)
+        require(self.contains(number * self.scale), label, _shown(value, number),
+                self.field_unit, self.rule(self.scale, self.field_unit))
+        return number * self.scale
+
+    def help_text(self) -> str:
+        """Help of the CLI option: meaning, field unit, range and default."""
+        default = ("parameter set" if self.default is None
+                   else f"{self.default / self.scale:g}")
+        unit = f" [{self.field_unit}]" if self.field_unit not in ("", "1") else ""
+        return f"{self.help}{unit}, {self.rule(self.scale, self.field_unit)} (default {default})"
+
+
+def _shown(value: object, number: float) -> object:
+    """The value as given for Python numbers, its float for NumPy scalars (whose repr differs)."""
+    return value if type(value) in (int, float) else number
+
+
+#: every scenario field, in the order of `Scenario`
+SCENARIO_FIELDS: tuple[Field, ...] = (
+    Field("W0", "N", "kN", 1e3, "--wob", "nominal weight on bit W0 (eq. 53)", 192e3,
+          0.0, open_low=True, noun="the weight on bit"),
+    Field("Omega0", "rad/s", "RPM", RPM, "--rpm", "top-drive rotary speed Omega0", 80 * RPM,
+          0.0, open_low=True, noun="the rotary speed"),
+    Field("inclination", "deg", "deg", 1.0, "--inclination", "borehole inclination Theta",
+          0.0, 0.0, 90.0),
+    Field("Delta", "1", "1", 1.0, "--delta",
+          "share Delta of stabilizer friction above the AST, eqs. (22)-(23)", 1.0, 0.0, 1.0,
+          noun="the friction distribution"),
+    Field("lead_angle", "deg", "deg", 1.0, "--lead-angle", "AST lead angle beta", None,
+          0.0, 90.0, open_low=True, open_high=True),
+    Field("K_b", "N/m", "kN/m", 1e3, "--spring-stiffness", "AST spring stiffness K_b", None,
+          0.0, open_low=True),
+)
+#: name -> field
+SCENARIO: dict[str, Field] = {f.name: f for f in SCENARIO_FIELDS}
+#: the fields that are parameters of the tool (None in a scenario: the parameter set's value)
+DESIGN_FIELDS = ("lead_angle", "K_b")
+
+
+def _validate(instance: Any) -> None:
+    """Validate and normalise (NumPy scalars -> float) every scenario field of a frozen
+    dataclass instance; None is kept for the design fields."""
+    for f in fields(instance):
+        spec = SCENARIO.get(f.name)
+        value = getattr(instance, f.name)
+        if spec is None or (value is None and spec.name in DESIGN_FIELDS):
+            continue
+        object.__setattr__(instance, f.name, spec.check(value))
+
+
+@dataclass(frozen=True)
 class OperatingConditions:
-    """Scenario inputs of both models.
+    """Scenario inputs of both models that are not parameters of the tool.
 
     W0: nominal weight on bit W0 = W_s (+ W_bs) - H0 [N] (eq. 53).
     Omega0: rotary speed imposed by the top drive [rad/s].
@@ -24,35 +130,57 @@ class OperatingConditions:
     Delta: share of the stabilizer normal force acting above the AST, eqs. (22)-(23) [-].
     """
 
-    W0: float = 192e3
-    Omega0: float = 80 * RPM
-    inclination: float = 0.0
-    Delta: float = 1.0
+    W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
+    Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
+    inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]
+    Delta: float = SCENARIO["Delta"].default  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        for name, unit in (("W0", "N"), ("Omega0", "rad/s"), ("inclination", "deg"),
-                           ("Delta", "")):
-            require_number(name, getattr(self, name), unit)
-        require(math.isfinite(self.W0) and self.W0 > 0, "W0", self.W0, "N",
-                "the weight on bit must be a finite number > 0")
-        require(math.isfinite(self.Omega0) and self.Omega0 > 0, "Omega0", self.Omega0, "rad/s",
-                "the rotary speed must be a finite number > 0")
-        require(math.isfinite(self.inclination) and 0.0 <= self.inclination <= 90.0,
-                "inclination", self.inclination, "deg", "must lie in [0, 90] deg")
-        require(math.isfinite(self.Delta) and 0.0 <= self.Delta <= 1.0, "Delta", self.Delta, "",
-                "the friction distribution must lie in [0, 1]")
+        _validate(self)
 
     @classmethod
     def from_field_units(cls, wob_kN: float = 192.0, rpm: float = 80.0,
                          inclination_deg: float = 0.0, Delta: float = 1.0) -> "OperatingConditions":
-        require_number("wob", wob_kN, "kN")
-        require_number("rpm", rpm, "RPM")
-        require(math.isfinite(wob_kN) and wob_kN > 0, "wob", wob_kN, "kN",
-                "the weight on bit must be a finite number > 0")
-        require(math.isfinite(rpm) and rpm > 0, "rpm", rpm, "RPM",
-                "the rotary speed must be a finite number > 0")
-        return cls(W0=wob_kN * 1e3, Omega0=rpm * RPM, inclination=inclination_deg, Delta=Delta)
+        return Scenario.from_field_units(W0=wob_kN, Omega0=rpm, inclination=inclination_deg,
+                                         Delta=Delta).conditions
 
     @property
     def rpm(self) -> float:
         return self.Omega0 / RPM
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Every scenario field (`SCENARIO_FIELDS`, SI units): the operating conditions and the AST
+    design inputs lead_angle [deg] and K_b [N/m] (None: the parameter set's value)."""
+
+    W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
+    Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
+    inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]
+    Delta: float = SCENARIO["Delta"].default  # type: ignore[assignment]
+    lead_angle: float | None = None
+    K_b: float | None = None
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @classmethod
+    def from_field_units(cls, **values: Any) -> "Scenario":
+        """A scenario from values in field units (kN, RPM, deg, kN/m), keyed by the field
+        names; None keeps the default."""
+        unknown = [k for k in values if k not in SCENARIO]
+        if unknown:
+            raise InputError(f"unknown scenario field '{unknown[0]}'"
+                             + closest_key_hint(unknown[0], list(SCENARIO)))
+        return cls(**{k: SCENARIO[k].from_field_units(v) for k, v in values.items()
+                      if v is not None})
+
+    @property
+    def conditions(self) -> OperatingConditions:
+        return OperatingConditions(W0=self.W0, Omega0=self.Omega0, inclination=self.inclination,
+                                   Delta=self.Delta)
+
+    @property
+    def design(self) -> dict[str, float]:
+        """The AST design inputs that override the parameter set."""
+        return {k: getattr(self, k) for k in DESIGN_FIELDS if getattr(self, k) is not None}

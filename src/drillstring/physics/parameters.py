@@ -11,14 +11,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from drillstring.errors import InputError, closest_key_hint, require, require_number
+from drillstring.errors import InputError, as_float, closest_key_hint, require
+from drillstring.physics.conditions import SCENARIO
 
 BUILTIN_SETS = ("wildemans2019",)
 #: lead angles of the paper's design study [deg]; outside them a warning is given
@@ -56,14 +59,20 @@ class Parameters:
     units: tuple[tuple[str, str], ...] = ()  #: (symbol, unit) pairs as read from the file
 
     def __post_init__(self) -> None:
-        for name in PARAMETER_NAMES:
-            require_number(name, getattr(self, name), self.unit(name))
+        for name in PARAMETER_NAMES:  # NumPy scalars become Python numbers
+            value = getattr(self, name)
+            if name == "n":
+                require(isinstance(value, numbers.Integral) and not isinstance(value, bool)
+                        and value >= 1, "n", value, "", "the blade count must be an integer >= 1")
+                object.__setattr__(self, name, int(value))
+            else:
+                object.__setattr__(self, name, as_float(name, value, self.unit(name)))
+        for name in ("lead_angle", "K_b"):  # the scenario's range of the design inputs
+            SCENARIO[name].check(getattr(self, name))
         for name in POSITIVE:
             value = getattr(self, name)
-            require(
-                isinstance(value, (int, float)) and math.isfinite(value) and value > 0,
-                name, value, self.unit(name), "must be a finite number > 0",
-            )
+            require(math.isfinite(value) and value > 0, name, value, self.unit(name),
+                    "must be a finite number > 0")
         for name in ("mass_ratio", "inertia_ratio"):
             value = getattr(self, name)
             require(0 < value < 1, name, value, "", "must lie strictly between 0 and 1")
@@ -71,10 +80,6 @@ class Parameters:
             value = getattr(self, name)
             require(math.isfinite(value) and value >= 0, name, value, self.unit(name),
                     "must be a finite number >= 0")
-        require(isinstance(self.n, int) and not isinstance(self.n, bool) and self.n >= 1,
-                "n", self.n, "", "the blade count must be an integer >= 1")
-        require(0 < self.lead_angle < 90, "lead_angle", self.lead_angle, "deg",
-                "must lie strictly between 0 and 90 deg")
         require(self.rho > self.rho_m, "rho_m", self.rho_m, "kg/m^3",
                 f"the mud must be lighter than the BHA (rho = {self.rho} kg/m^3)")
         if not STUDIED_LEAD_ANGLES[0] <= self.lead_angle <= STUDIED_LEAD_ANGLES[1]:
@@ -155,17 +160,28 @@ class Parameters:
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Parameters)
                                          if f.name not in ("name", "units"))
-POSITIVE = ("M_tot", "I_tot", "C_p", "K_b", "r_spline", "a_eps_zeta", "eps_a2", "W_f",
+POSITIVE = ("M_tot", "I_tot", "C_p", "r_spline", "a_eps_zeta", "eps_a2", "W_f",
             "wearflat_arm", "R", "M_BHA", "rho", "rho_m", "g")
 ENTRY_KEYS = ("value", "unit", "meaning", "source")
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
+    """The TOML document of ``path``; `InputError` naming the path for a missing or unreadable
+    file, bytes that are not UTF-8 text and malformed TOML (with its line and column)."""
     if not path.is_file():
         raise InputError(f"parameter file not found: tried '{path}'")
     try:
-        with path.open("rb") as handle:
-            return tomllib.load(handle)
+        data = path.read_bytes()
+    except OSError as error:
+        raise InputError(f"parameter file '{path}' cannot be read: {error.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b"\n") + 1
+        raise InputError(f"parameter file '{path}' is not UTF-8 text (byte {error.start}, "
+                         f"line {line}): expected a TOML file") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:  # message carries "(at line L, column C)"
         raise InputError(f"malformed TOML in '{path}': {error}") from None
 
@@ -236,12 +252,34 @@ def load_parameters(path: str | Path | None = None, base: str = "wildemans2019",
         user = _entries(_read_toml(path), str(path))
         values.update({k: e["value"] for k, e in user.items()})
         name = f"{base}+{path.name}"
+    unknown = [k for k in overrides if k not in PARAMETER_NAMES]
+    if unknown:
+        raise InputError(f"unknown parameter '{unknown[0]}'"
+                         + closest_key_hint(unknown[0], PARAMETER_NAMES))
     values.update(overrides)
     missing = [k for k in PARAMETER_NAMES if k not in values]
     if missing:
         raise InputError(f"parameter set '{name}' lacks '{missing[0]}'")
-    values = {k: (v if k == "n" else float(v)) for k, v in values.items()}
     return Parameters(**values, name=name, units=tuple(units.items()))
+
+
+def resolve_parameters(params: object) -> Parameters:
+    """The parameter set meant by ``params``: None (the built-in set), a `Parameters`, the path
+    (str or Path) of a TOML file overriding any subset of the built-in set, or a mapping of
+    overrides (symbol -> SI value). Anything else raises `InputError` naming ``params``."""
+    if params is None:
+        return load_parameters()
+    if isinstance(params, Parameters):
+        return params
+    if isinstance(params, (str, Path)):
+        return load_parameters(params)
+    if isinstance(params, Mapping):
+        bad = [k for k in params if not isinstance(k, str)]
+        if bad:
+            raise InputError(f"params key {bad[0]!r} is invalid: keys are parameter symbols")
+        return load_parameters(**params)
+    raise InputError(f"params = {params!r} is invalid: give a Parameters, the path of a TOML "
+                     f"parameter file or a mapping of overrides (symbol -> SI value)")
 
 
 def parameter_table(params: Parameters, path: str | Path | None = None) -> list[dict[str, str]]:

@@ -1,38 +1,42 @@
-"""One simulation: nominal solution, initial state, time-stepping until the limit cycle has
-settled (or for a fixed duration), measures and status. `simulate` is the public entry point."""
+"""One simulation: `solve` takes a `Problem` (model, scenario, parameters, initial state,
+stopping rule) and a method of `METHODS`, steps it until the limit cycle has settled (or for a
+fixed duration) and returns a `SimulationResult` (trajectory, measures, `Status`, counters).
+`simulate` is the short path: keywords in, `Problem` built, `solve` called."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
+import numbers
 import time as wallclock
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from drillstring._version import __version__
-from drillstring.simulation.analysis import Measures, Trajectory
-from drillstring.errors import InputError, require, require_number
+from drillstring.errors import InputError, closest_key_hint, require
+from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
+from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model
-from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state, nominal_solution
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM, OperatingConditions
-from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt, stability_limit
+from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
+from drillstring.physics.parameters import Parameters, resolve_parameters
+from drillstring.simulation.analysis import Measures, Trajectory
+from drillstring.simulation.methods import DEFAULT_METHOD, METHODS, get_method
+from drillstring.simulation.problem import (CHUNK, CHUNK_GROWTH, MAX_DURATION,  # noqa: F401
+                                            Problem, StoppingRule)
+from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of  # noqa: F401
 
-#: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
-#: after MAX_DURATION
-CHUNK = 20.0
-CHUNK_GROWTH = 0.1
-MAX_DURATION = 1500.0
 #: refuse runs longer than this many steps (about an hour of kernel time), or storing more
 #: records or delay-history samples than this (about 1 GB)
 MAX_STEPS = 1e10
 MAX_RECORDS = 5e6
 
-#: statuses in order of precedence (see `status_of`); "ok" is the only valid one
-STATUSES = ("diverged", "nonconverged", "bit_bouncing", "backward_rotation", "unsettled", "ok")
+#: statuses of a run in order of precedence (see `status_of`); "ok" is the only valid one
+STATUSES: tuple[str, ...] = tuple(s.value for s in SIMULATION_STATUSES)
 
 #: values of the paper at its headline case (section 3.3), by model
 PAPER_HEADLINE = {"benchmark": {"rop": 3.94e-3, "efficiency": 0.28},
@@ -49,17 +53,19 @@ class SimulationResult:
     dt: float
     trajectory: Trajectory
     measures: Measures
-    status: str
+    status: Status
     counters: dict[str, int]
     diverged_at: float | None
     duration: float
     wall_time: float
     history_capacity: int  #: delay-history samples held at the end [-]
     duration_request: float | None  #: the requested fixed duration (None: stop when settled)
+    method: str = DEFAULT_METHOD  #: name of the method in `METHODS`
+    options: Any = None  #: the method's options (None: it takes none)
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        return self.status == Status.OK
 
     @property
     def rop(self) -> float:
@@ -74,7 +80,8 @@ class SimulationResult:
         c = self.model.conditions
         p = self.model.params
         values = {
-            "model": self.model.name, "status": self.status,
+            "model": self.model.name, "status": str(self.status),
+            "status_message": Status(self.status).message, "method": self.method,
             "rop_m_per_s": self.measures.rop, "rop_m_per_h": self.measures.rop * 3600.0,
             "efficiency": self.measures.efficiency,
             "efficiency_paper": self.measures.efficiency_paper,
@@ -93,39 +100,28 @@ class SimulationResult:
             "counters": self.counters, "diverged_at_s": self.diverged_at,
             "settings": asdict(self.settings),
             "parameters": p.name, "version": __version__, "input_hash": input_hash(
-                self.model, self.settings, self.duration_request),
+                self.model, self.settings, self.duration_request, self.method, self.options),
             "wall_time_s": self.wall_time,
         }
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in values.items()}
 
 
-def input_hash(model: Model, settings: SolverSettings, duration: float | None) -> str:
+def input_hash(model: Model, settings: SolverSettings, duration: float | None,
+               method: str = DEFAULT_METHOD, options: Any = None) -> str:
     """SHA-256 of everything that determines a result: model, parameters, scenario, solver
-    settings, requested duration and package version."""
+    settings, requested duration, method with its options and package version."""
     p = model.params
     payload = {
         "model": model.name, "parameters": {k: v for k, v in asdict(p).items() if k != "units"},
         "conditions": asdict(model.conditions), "settings": asdict(settings),
         "duration": duration, "version": __version__,
     }
+    if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
+        payload["method"] = {"name": method,
+                             "options": asdict(options) if options is not None else None}
     text = json.dumps(payload, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-def status_of(counters: dict[str, int], diverged: bool, settled: bool) -> str:
-    """The one-word status of a run (first of STATUSES that applies)."""
-    if diverged:
-        return "diverged"
-    if counters["nonconverged_steps"]:
-        return "nonconverged"
-    if counters["bouncing_steps"]:
-        return "bit_bouncing"
-    if counters["backward_steps"]:
-        return "backward_rotation"
-    if not settled:
-        return "unsettled"
-    return "ok"
 
 
 def build_model(model: str = "benchmark", conditions: OperatingConditions | None = None,
@@ -133,35 +129,61 @@ def build_model(model: str = "benchmark", conditions: OperatingConditions | None
                 K_b: float | None = None) -> Model:
     """Model ``model`` ("benchmark" or "ast") for ``conditions`` and ``params`` with the AST
     design inputs (lead angle [deg], spring stiffness [N/m]) overridden where given."""
-    if model not in MODELS:
-        raise InputError(f"model = {model!r} is invalid: choose one of {', '.join(MODELS)}")
-    params = params if params is not None else load_parameters()
-    design = {k: v for k, v in (("lead_angle", lead_angle), ("K_b", K_b)) if v is not None}
-    if design:
-        params = params.with_values(**design)
-    return MODELS[model](params, conditions if conditions is not None else OperatingConditions())
+    conditions = conditions if conditions is not None else OperatingConditions()
+    scenario = Scenario(**asdict(conditions), lead_angle=lead_angle, K_b=K_b)
+    return Problem(model, scenario, params).build()
 
 
-def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 * RPM,
+def resolve_settings(settings: object, dt: object = None) -> SolverSettings:
+    """The solver settings meant by ``settings``: None (the defaults), a `SolverSettings` or a
+    mapping of its fields; ``dt`` [s] overrides the step. `InputError` names the argument."""
+    if settings is None:
+        settings = SolverSettings()
+    elif isinstance(settings, Mapping):
+        valid = [f.name for f in dataclasses.fields(SolverSettings)]
+        for key in settings:
+            if key not in valid:
+                raise InputError(f"settings key {key!r} is invalid: choose from "
+                                 f"{', '.join(valid)}" + closest_key_hint(str(key), valid))
+        settings = SolverSettings(**{k: _python_number(v) for k, v in settings.items()})
+    elif not isinstance(settings, SolverSettings):
+        raise InputError(f"settings = {settings!r} is invalid: give a SolverSettings or a "
+                         "mapping of its fields (dt, tol, max_iter, record_interval, ...)")
+    return replace(settings, dt=_python_number(dt)) if dt is not None else settings
+
+
+def _python_number(value: object) -> object:
+    """NumPy integer and floating scalars as Python int and float; anything else unchanged."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return value
+    return int(value) if isinstance(value, numbers.Integral) else float(value)
+
+
+def simulate(model: str | Model = "benchmark", *, W0: float = 192e3, Omega0: float = 80 * RPM,
              inclination: float = 0.0, Delta: float = 1.0, lead_angle: float | None = None,
-             K_b: float | None = None, params: Parameters | None = None,
+             K_b: float | None = None, params: Parameters | str | Mapping[str, Any] | None = None,
              duration: float | None = None, dt: float | None = None,
-             max_duration: float = MAX_DURATION, settings: SolverSettings | None = None,
-             perturbation: float = PAPER_PERTURBATION) -> SimulationResult:
+             max_duration: float = MAX_DURATION,
+             settings: SolverSettings | Mapping[str, Any] | None = None,
+             perturbation: float = PAPER_PERTURBATION, method: str = DEFAULT_METHOD,
+             **options: Any) -> SimulationResult:
     """Simulate ``model`` ("benchmark" or "ast") from the paper's initial condition.
 
-    W0 [N], Omega0 [rad/s], inclination [deg], Delta [-], lead_angle [deg], K_b [N/m].
-    With ``duration`` [s] the run lasts exactly that long; otherwise it stops as soon as the
-    torsional limit cycle has settled, after at most ``max_duration`` [s]. ``dt`` [s] overrides
-    the automatic step. Bad input raises `InputError` before any work starts.
+    Scenario (`drillstring.physics.conditions.SCENARIO_FIELDS`): W0 [N], Omega0 [rad/s],
+    inclination [deg], Delta [-], lead_angle [deg], K_b [N/m]. ``params``: a `Parameters`, the
+    path of a TOML parameter file or a mapping of overrides (symbol -> SI value). Stopping
+    rule: with ``duration`` [s] the run lasts exactly that long; otherwise it stops as soon as
+    the torsional limit cycle has settled, after at most ``max_duration`` [s]. Method:
+    ``method`` names an entry of `METHODS` with its ``options``; ``settings`` (a
+    `SolverSettings` or a mapping of its fields) and ``dt`` [s] set the step. This builds a
+    `Problem` and calls `solve`; bad input raises `InputError` before any work starts.
     """
-    conditions = OperatingConditions(W0=W0, Omega0=Omega0, inclination=inclination, Delta=Delta)
-    built = build_model(model, conditions, params, lead_angle, K_b)
-    settings = settings if settings is not None else SolverSettings()
-    if dt is not None:
-        settings = replace(settings, dt=dt)
-    return run(built, settings, duration=duration, max_duration=max_duration,
-               perturbation=perturbation)
+    problem = Problem(
+        model, Scenario(W0=W0, Omega0=Omega0, inclination=inclination, Delta=Delta,
+                        lead_angle=lead_angle, K_b=K_b),
+        params, perturbation=perturbation,
+        stop=StoppingRule(duration=duration, max_duration=max_duration))
+    return solve(problem, method, settings=resolve_settings(settings, dt), **options)
 
 
 class RecordBuffer:
@@ -191,69 +213,71 @@ class RecordBuffer:
 def _analyse(model: Model, records: np.ndarray,
              fixed_duration: bool) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures."""
-    if not np.isfinite(records[-1, 1:]).all():  # diverged: analyse what was finite
-        records = records[np.isfinite(records[:, 1:]).all(axis=1)]
+    state = slice(1, 1 + 2 * model.n_dof)  # t, q, u lead every record
+    if not np.isfinite(records[-1, state]).all():  # diverged: analyse what was finite
+        records = records[np.isfinite(records[:, state]).all(axis=1)]
     trajectory = Trajectory(model, records)
     if len(records) < 4:
         return trajectory, Measures.invalid()
     return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration)
 
 
-def run(model: Model, settings: SolverSettings, duration: float | None = None,
-        max_duration: float = MAX_DURATION,
-        perturbation: float = PAPER_PERTURBATION) -> SimulationResult:
-    """Simulate a built model (see `simulate`)."""
-    if duration is not None:
-        require_number("duration", duration, "s")
-        require(math.isfinite(duration) and duration > 0, "duration", duration, "s",
-                "must be a finite number > 0")
-    require_number("max_duration", max_duration, "s")
-    require_number("perturbation", perturbation)
-    require(math.isfinite(max_duration) and max_duration > 0, "max_duration", max_duration, "s",
-            "must be a finite number > 0")
-    require(math.isfinite(perturbation), "perturbation", perturbation, "", "must be finite")
+def solve(problem: Problem, method: str = DEFAULT_METHOD, *,
+          settings: SolverSettings | Mapping[str, Any] | None = None,
+          **options: Any) -> SimulationResult:
+    """Solve ``problem`` with the method called ``method`` (an entry of `METHODS`; its
+    ``options`` as keywords) and the solver ``settings``; every method returns the same
+    `SimulationResult`. Bad input raises `InputError` before any work starts."""
+    if not isinstance(problem, Problem):
+        raise InputError(f"problem = {problem!r} is invalid: give a drillstring.Problem")
+    entry = get_method(method)
+    chosen = entry.check_options(options)
+    settings = resolve_settings(settings)
+    model = problem.build()
+    stop = problem.stop
     condition = np.linalg.cond(model.M)
     require(condition < 1e12, "mass matrix", f"cond = {condition:.2g}", "",
             f"the mass matrix of the '{model.name}' model is singular to working precision; "
             f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)")
-    if settings.dt is not None:
-        limit = stability_limit(model)
-        require(settings.dt < limit, "dt", settings.dt, "s",
-                f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
-                f"'{model.name}' model")
-    dt = settings.dt if settings.dt is not None else default_dt(model)
-    longest = duration if duration is not None else max_duration
-    require(longest / dt <= MAX_STEPS, "duration", longest, "s",
-            f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} steps "
-            f"are allowed (shorten the run or enlarge dt)")
+    longest = stop.longest
+    if entry.fixed_step:
+        if settings.dt is not None:
+            limit = stability_limit(model)
+            require(settings.dt < limit, "dt", settings.dt, "s",
+                    f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of "
+                    f"the '{model.name}' model")
+        dt = settings.dt if settings.dt is not None else default_dt(model)
+        require(longest / dt <= MAX_STEPS, "duration", longest, "s",
+                f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} "
+                f"steps are allowed (shorten the run or enlarge dt)")
+        delay = model.params.blade_delay(model.conditions.Omega0)
+        require(delay / dt <= MAX_RECORDS, "Omega0", model.conditions.Omega0, "rad/s",
+                f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
+                f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed")
     require(longest / settings.record_interval <= MAX_RECORDS, "duration", longest, "s",
             f"would store {longest / settings.record_interval:.3g} records; at most "
             f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)")
-    delay = model.params.blade_delay(model.conditions.Omega0)
-    require(delay / dt <= MAX_RECORDS, "Omega0", model.conditions.Omega0, "rad/s",
-            f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
-            f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed")
     nominal = nominal_solution(model)
     start = wallclock.perf_counter()
-    q0, u0 = initial_state(model, nominal, perturbation)
-    integrator = Integrator(model, nominal, q0, u0, settings)
-    buffer = RecordBuffer(integrator.initial_record(),
-                          1 + integrator.records_needed(duration or CHUNK))
+    q0, u0 = problem.start(model, nominal)
+    stepper = entry.start(model, nominal, q0, u0, settings, stop, chosen)
+    buffer = RecordBuffer(stepper.initial_record(),
+                          1 + stepper.records_needed(stop.duration or CHUNK))
     while True:
-        # geometric chunks keep the repeated analysis linear in the simulated time
-        step = (duration if duration is not None
-                else min(max(CHUNK, CHUNK_GROWTH * integrator.t), max_duration - integrator.t))
-        written = integrator.advance(step, out=buffer.room(integrator.records_needed(step)))
+        before = stepper.t
+        step = stop.next_chunk(before)
+        written = stepper.advance(step, out=buffer.room(stepper.records_needed(step)))
         buffer.commit(len(written))
-        trajectory, measures = _analyse(model, buffer.records, duration is not None)
-        if (duration is not None or measures.settled or integrator.diverged_at is not None
-                or integrator.t >= max_duration - 0.5 * integrator.dt):
+        trajectory, measures = _analyse(model, buffer.records, stop.fixed)
+        if (stop.fixed or measures.settled or stepper.diverged_at is not None
+                or stepper.t >= stop.max_duration - 0.5 * stepper.dt or stepper.t <= before):
             break
-    counters = integrator.counters
-    status = status_of(counters, integrator.diverged_at is not None, measures.settled)
+    counters = stepper.counters
+    status = status_of(counters, stepper.diverged_at is not None, measures.settled)
     return SimulationResult(
-        model=model, nominal=nominal, settings=settings, dt=integrator.dt,
+        model=model, nominal=nominal, settings=settings, dt=stepper.dt,
         trajectory=trajectory, measures=measures, status=status, counters=counters,
-        diverged_at=integrator.diverged_at, duration=integrator.t,
+        diverged_at=stepper.diverged_at, duration=stepper.t,
         wall_time=wallclock.perf_counter() - start,
-        history_capacity=integrator.history_capacity, duration_request=duration)
+        history_capacity=stepper.history_capacity, duration_request=stop.duration,
+        method=entry.name, options=chosen)

@@ -39,7 +39,7 @@ from drillstring.errors import require
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import NominalSolution, nominal_solution, require_drilling, sliding_law_forces
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.conditions import SCENARIO, OperatingConditions
 from drillstring.simulation.runner import build_model, simulate
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.studies.store import Store
@@ -257,6 +257,9 @@ class StabilityCase:
     nodes: int | None = None  #: collocation intervals N (None: automatic)
 
     def __post_init__(self) -> None:
+        for name in ("inclination", "Delta", "lead_angle", "K_b"):  # the scenario's fields
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, SCENARIO[name].check(getattr(self, name)))
         if self.nodes is not None:
             require(isinstance(self.nodes, int) and self.nodes >= 2, "nodes", self.nodes, "",
                     "the number of collocation intervals must be an integer >= 2")

@@ -14,7 +14,7 @@ from typing import Any, ClassVar, Protocol
 from drillstring.errors import InputError
 from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
+from drillstring.physics.conditions import Scenario
 from drillstring.simulation.runner import STATUSES, simulate
 from drillstring.numerics.integrator import SolverSettings
 
@@ -68,16 +68,11 @@ AXES: dict[str, tuple[str, str]] = {
 
 
 @dataclass(frozen=True)
-class Point:
-    """Inputs of one study point (SI units, angles in degrees); None: the parameter set's value."""
+class Point(Scenario):
+    """Inputs of one study point: the model and its `Scenario` (SI units, angles in degrees,
+    validated on creation; None: the parameter set's value)."""
 
     model: str = "benchmark"
-    W0: float = 192e3
-    Omega0: float = 80 * RPM
-    inclination: float = 0.0
-    Delta: float = 1.0
-    lead_angle: float | None = None
-    K_b: float | None = None
 
 
 @dataclass(frozen=True)
@@ -135,6 +130,7 @@ def run_point(point: Point, params: Parameters | None = None,
 #: modules whose source determines a simulated point's result (their text enters its key)
 PHYSICS_MODULES = ("simulation/analysis", "numerics/kernel", "physics/models", "physics/nominal",
                    "physics/parameters", "physics/conditions", "simulation/runner",
+                   "simulation/problem", "simulation/methods", "simulation/status",
                    "numerics/integrator")
 
 

@@ -1,0 +1,283 @@
+"""The ``regularised`` method: what a researcher would otherwise write -- the model with
+regularised laws integrated by one of scipy's `solve_ivp` solvers, with a dense-output history
+for the state-dependent delay.
+
+The set-valued laws are smoothed with sgn(v) ~ v / sqrt(v^2 + eps^2 v_ref^2):
+
+    lambda_ba = -W_f (1 + sgn(U_b'))/2                     (eq. 9,  v_ref = V0)
+    lambda_bt = c lambda_ba sgn(Phi_b')                     (eq. 12, v_ref = Omega0)
+    lambda_T  = -bound gamma / sqrt(|gamma|^2 + eps^2 (R Omega0)^2)   (eq. 25, each disc)
+
+and the delayed cutting law (6)-(8) reads U_b at the past instant where Phi_b was 2 pi / n less,
+found on the dense output of the accepted steps (Newton's method on the step's interpolant).
+`solve_ivp` itself only hands out its dense output after the run, which a state-dependent delay
+needs during it, so `RegularisedIntegrator` drives solve_ivp's own `OdeSolver` step loop (what
+solve_ivp does inside) and keeps each accepted step's interpolant. Running integrals of W^c, T^c
+and lambda are extra ODE states, and the records come in the kernel's layout at the settings'
+record interval, so the measures and the stopping rule are drillstring's own, exactly as for the
+kernel. It offers the interface of `drillstring.numerics.integrator.Integrator`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import integrate
+
+from drillstring.errors import require
+from drillstring.numerics.integrator import Channels, SolverSettings
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import NominalSolution
+
+SOLVERS = {"LSODA": integrate.LSODA, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
+           "Radau": integrate.Radau, "BDF": integrate.BDF}
+
+
+@dataclass(frozen=True)
+class Regularisation:
+    """Options of the ``regularised`` method: smoothing ``eps`` relative to the velocity scales
+    (V0, Omega0, R Omega0); ``rtol`` of the solver (atol = rtol times each state's scale); the
+    scipy ``solver``; ``wall_limit`` [s] of wall time after which the run stops (status
+    "timed_out"). The defaults agree with the set-valued measures within 1 % (tested)."""
+
+    eps: float = 1e-2
+    rtol: float = 1e-6
+    solver: str = "LSODA"
+    wall_limit: float = math.inf
+
+    def __post_init__(self) -> None:
+        for name in ("eps", "rtol"):
+            value = getattr(self, name)
+            require(isinstance(value, (int, float)) and 0 < value < 1, name, value, "",
+                    "must lie in (0, 1)")
+        require(self.solver in SOLVERS, "solver", self.solver, "",
+                f"choose one of {', '.join(SOLVERS)}")
+        require(isinstance(self.wall_limit, (int, float)) and self.wall_limit > 0,
+                "wall_limit", self.wall_limit, "s", "must be a number > 0")
+
+
+class DelayHistory:
+    """Phi_b and U_b of the past: the nominal motion before t = 0, then the dense output of
+    every accepted step (steps the delay can no longer reach are dropped)."""
+
+    def __init__(self, model: Model, nominal: NominalSolution, y0: np.ndarray) -> None:
+        self.n = model.n_dof
+        self.w_a, self.w_t = model.W[:, 0], model.W[:, 1]
+        self.nominal = nominal
+        self.t_end = [0.0]
+        self.phi_end = [float(self.w_t @ y0[:self.n])]
+        self.ub_end = [float(self.w_a @ y0[:self.n])]
+        self.steps: list = [None]  # steps[k] interpolates (t_end[k-1], t_end[k])
+        self.ptr = 0
+
+    def append(self, t: float, y: np.ndarray, interpolant) -> None:
+        self.t_end.append(t)
+        self.phi_end.append(float(self.w_t @ y[:self.n]))
+        self.ub_end.append(float(self.w_a @ y[:self.n]))
+        self.steps.append(interpolant)
+        if self.ptr > 4096:  # drop what the delay cannot reach any more (keep a margin)
+            drop = self.ptr - 1024
+            for column in (self.t_end, self.phi_end, self.ub_end, self.steps):
+                del column[:drop]
+            self.ptr -= drop
+
+    def bit_position_at_angle(self, target: float) -> float:
+        """U_b at the latest past instant with Phi_b = target (eq. 8)."""
+        phi, last = self.phi_end, len(self.phi_end) - 1
+        ptr = self.ptr
+        while ptr + 1 <= last and phi[ptr + 1] <= target:
+            ptr += 1
+        while ptr > 0 and phi[ptr] > target:
+            ptr -= 1
+        self.ptr = ptr
+        if phi[ptr] > target:  # before t = 0: the nominal motion
+            nominal = self.nominal
+            q0 = nominal.q_offset
+            s = (target - self.w_t @ q0) / (self.w_t @ nominal.velocity)
+            return float(self.w_a @ nominal.position(s))
+        if ptr == last:  # delay shorter than the step being taken
+            return self.ub_end[ptr]
+        lo, hi = self.t_end[ptr], self.t_end[ptr + 1]
+        span = phi[ptr + 1] - phi[ptr]
+        s = lo + (hi - lo) * ((target - phi[ptr]) / span if span > 0.0 else 0.0)
+        sol = self.steps[ptr + 1]
+        n = self.n
+        for _ in range(8):  # safeguarded Newton on Phi_b(s) = target
+            y = sol(s)
+            error = self.w_t @ y[:n] - target
+            if abs(error) <= 1e-12 * (1.0 + abs(target)):
+                break
+            if error > 0.0:
+                hi = s
+            else:
+                lo = s
+            speed = self.w_t @ y[n:2 * n]
+            s_new = s - error / speed if speed > 0.0 else 0.5 * (lo + hi)
+            s = s_new if lo < s_new < hi else 0.5 * (lo + hi)
+        else:
+            y = sol(s)
+        return float(self.w_a @ y[:n])
+
+
+class RegularisedModel:
+    """First-order ODE y' = f(t, y) of ``model`` with regularised laws; y = [q, q', integrals of
+    W^c, T^c and lambda]."""
+
+    def __init__(self, model: Model, nominal: NominalSolution, eps: float,
+                 backward_speed: float = SolverSettings().backward_speed) -> None:
+        p = model.params
+        self.model = model
+        self.n, self.m = model.n_dof, model.n_laws
+        self.M_inv = np.linalg.inv(model.M)
+        self.K, self.C, self.W = model.K, model.C, model.W
+        self.f0, self.f1 = model.f0, model.f1
+        self.w_a, self.w_t = model.W[:, 0], model.W[:, 1]
+        self.W_f, self.arm = p.W_f, p.wearflat_arm
+        self.k_cut, self.k_torque = p.n * p.a_eps_zeta, 0.5 * p.n * p.eps_a2
+        self.blade_angle = 2.0 * math.pi / p.n
+        omega0 = model.conditions.Omega0
+        self.eps_axial = eps * nominal.V0
+        self.eps_torsion = eps * omega0
+        self.eps_disc = eps * p.R * omega0
+        self.disc_bounds = model.disc_bounds
+        self.backward_speed = backward_speed
+        self.history: DelayHistory | None = None
+        self.bouncing = 0  #: evaluations with the bit off bottom
+        self.backward = 0  #: evaluations with the bit turning backwards
+
+    def laws(self, t: float, y: np.ndarray) -> tuple[float, float, np.ndarray]:
+        """(W^c, T^c, lambda) at state y."""
+        n = self.n
+        q, u = y[:n], y[n:2 * n]
+        depth = self.w_a @ q - self.history.bit_position_at_angle(self.w_t @ q - self.blade_angle)
+        bit_speed = self.w_t @ u
+        contact = depth >= 0.0  # bouncing: no cutting, no wearflat contact
+        cutting = contact and bit_speed >= -self.backward_speed
+        self.bouncing += bool(not contact)
+        self.backward += bool(bit_speed < -self.backward_speed)
+        lam = np.zeros(self.m)
+        if contact:
+            axial = self.w_a @ u
+            lam[0] = -0.5 * self.W_f * (1.0 + axial / math.hypot(axial, self.eps_axial))
+            lam[1] = self.arm * lam[0] * bit_speed / math.hypot(bit_speed, self.eps_torsion)
+        for d, bound in enumerate(self.disc_bounds):
+            if bound > 0.0:
+                cols = slice(2 + 2 * d, 4 + 2 * d)
+                gamma = self.W[:, cols].T @ u
+                lam[cols] = -bound * gamma / math.sqrt(gamma @ gamma + self.eps_disc ** 2)
+        w_cut = self.k_cut * depth if cutting else 0.0
+        t_cut = self.k_torque * depth if cutting else 0.0
+        return w_cut, t_cut, lam
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        n = self.n
+        q, u = y[:n], y[n:2 * n]
+        w_cut, t_cut, lam = self.laws(t, y)
+        force = (self.f0 + self.f1 * t - self.K @ q - self.C @ u - self.w_a * w_cut
+                 - self.w_t * t_cut + self.W @ lam)
+        return np.concatenate((u, self.M_inv @ force, (w_cut, t_cut), lam))
+
+
+class RegularisedIntegrator:
+    """The regularised ``model`` from the state (q0, u0) at t = 0, stepped by scipy's solver
+    up to ``t_end`` [s], with the interface of `drillstring.numerics.integrator.Integrator`
+    (records in the kernel's layout every ``settings.record_interval``; columns the analysis
+    does not use are NaN)."""
+
+    def __init__(self, model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
+                 settings: SolverSettings, t_end: float,
+                 options: Regularisation = Regularisation()) -> None:
+        self.model, self.settings, self.options = model, settings, options
+        self.ode = RegularisedModel(model, nominal, options.eps, settings.backward_speed)
+        n, m = model.n_dof, model.n_laws
+        y0 = np.concatenate((q0, u0, np.zeros(2 + m)))
+        self.ode.history = DelayHistory(model, nominal, y0)
+        p = model.params
+        axial = model.axial_pattern > 0
+        scale = np.concatenate((np.where(axial, p.L_star, 1e-2),
+                                np.where(axial, nominal.V0, 1e-2 * model.conditions.Omega0),
+                                np.full(2 + m, p.W_f * 1e-3)))
+        self.rhs_calls = 0
+
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            self.rhs_calls += 1
+            return self.ode.rhs(t, y)
+
+        self.solver = SOLVERS[options.solver](fun, 0.0, y0, t_end, rtol=options.rtol,
+                                              atol=options.rtol * scale)
+        self.channels = Channels(n, m)
+        self.interval = settings.record_interval
+        self.steps = 0
+        self.records_written = 0  # rows after the initial one
+        self.diverged_at: float | None = None
+        self.timed_out = False
+        self.wall_time = 0.0
+        self._initial = self._row(0.0, y0)[None, :]
+
+    @property
+    def t(self) -> float:
+        return self.records_written * self.interval
+
+    @property
+    def dt(self) -> float:
+        """Mean accepted step [s] (the solver's steps vary)."""
+        return self.solver.t / self.steps if self.steps else math.nan
+
+    @property
+    def counters(self) -> dict[str, int]:
+        return {"steps": self.steps, "rhs_calls": self.rhs_calls, "nonconverged_steps": 0,
+                "bouncing_steps": self.ode.bouncing, "backward_steps": self.ode.backward,
+                "wall_limit_hit": int(self.timed_out)}
+
+    @property
+    def history_capacity(self) -> int:
+        return len(self.ode.history.t_end)
+
+    def initial_record(self) -> np.ndarray:
+        return self._initial
+
+    def records_needed(self, duration: float) -> int:
+        return int(math.floor(duration / self.interval + 1e-9)) + 1
+
+    def advance(self, duration: float, out: np.ndarray | None = None) -> np.ndarray:
+        """Step until ``duration`` more seconds of records are written (or the solver fails,
+        reaches t_end or the wall-time limit); return the new records."""
+        target = self.records_written + int(round(duration / self.interval))
+        rows: list[np.ndarray] = []
+        start = time.perf_counter()
+        solver = self.solver
+        while self.records_written < target and self.diverged_at is None and not self.timed_out:
+            if solver.status != "running":
+                break
+            solver.step()
+            if solver.status == "failed" or not np.all(np.isfinite(solver.y)):
+                self.diverged_at = solver.t
+                break
+            self.steps += 1
+            interpolant = solver.dense_output()
+            self.ode.history.append(solver.t, solver.y, interpolant)
+            while (self.records_written < target
+                   and (self.records_written + 1) * self.interval <= solver.t * (1 + 1e-12)):
+                self.records_written += 1
+                when = self.records_written * self.interval
+                rows.append(self._row(when, interpolant(min(when, solver.t))))
+            if self.wall_time + time.perf_counter() - start > self.options.wall_limit:
+                self.timed_out = True
+        self.wall_time += time.perf_counter() - start
+        records = np.array(rows).reshape(len(rows), self.channels.width)
+        if out is not None:
+            out[:len(records)] = records
+        return records
+
+    def _row(self, t: float, y: np.ndarray) -> np.ndarray:
+        ch, n, m = self.channels, self.model.n_dof, self.model.n_laws
+        row = np.full(ch.width, np.nan)
+        row[0] = t
+        row[ch.q:ch.q + n] = y[:n]
+        row[ch.u:ch.u + n] = y[n:2 * n]
+        row[ch.cum:ch.cum + 2 + m] = y[2 * n:]
+        row[ch.cum_bounce:] = 0.0
+        return row

@@ -1,0 +1,126 @@
+"""What is to be solved, apart from how: a `Problem` (model, scenario, parameters, initial
+state, `StoppingRule`), solved by `drillstring.simulation.runner.solve` with a method of
+`drillstring.simulation.methods.METHODS`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from drillstring.errors import InputError, as_float, require
+from drillstring.physics.conditions import OperatingConditions, Scenario
+from drillstring.physics.models import MODELS, Model
+from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
+from drillstring.physics.parameters import Parameters, resolve_parameters
+
+#: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
+#: after MAX_DURATION
+CHUNK = 20.0
+CHUNK_GROWTH = 0.1
+MAX_DURATION = 1500.0
+
+
+@dataclass(frozen=True)
+class StoppingRule:
+    """When a run ends: after exactly ``duration`` [s] when given; otherwise as soon as the
+    torsional limit cycle has settled (checked after `CHUNK` s and then at geometrically growing
+    intervals), after at most ``max_duration`` [s]."""
+
+    duration: float | None = None
+    max_duration: float = MAX_DURATION
+
+    def __post_init__(self) -> None:
+        for name in ("duration", "max_duration"):
+            value = getattr(self, name)
+            if value is None and name == "duration":
+                continue
+            number = as_float(name, value, "s")
+            require(math.isfinite(number) and number > 0, name, value, "s",
+                    "must be a finite number > 0")
+            object.__setattr__(self, name, number)
+
+    @property
+    def fixed(self) -> bool:
+        return self.duration is not None
+
+    @property
+    def longest(self) -> float:
+        """The longest simulated time the rule allows [s]."""
+        return self.duration if self.duration is not None else self.max_duration
+
+    def next_chunk(self, t: float) -> float:
+        """Simulated time to advance from ``t`` before the next check [s]: geometric chunks
+        keep the repeated analysis linear in the simulated time."""
+        if self.duration is not None:
+            return self.duration - t
+        return min(max(CHUNK, CHUNK_GROWTH * t), self.max_duration - t)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One simulation problem (SI units).
+
+    model: "benchmark" or "ast" (`drillstring.physics.models.MODELS`), or a built `Model`
+        (then ``scenario`` and ``params`` must be left out: the model holds them).
+    scenario: the operating conditions and AST design (`Scenario`, or `OperatingConditions`
+        for the four conditions alone).
+    params: the parameter set: a `Parameters`, the path of a TOML file or a mapping of overrides
+        (symbol -> SI value); None: the built-in set. Resolved to a `Parameters` on creation.
+    perturbation: initial axial offset of the bit in units of L* (section 2.4).
+    initial_state: (q0, u0) instead of the perturbed nominal state, or None.
+    stop: the `StoppingRule`.
+    """
+
+    model: str | Model = "benchmark"
+    scenario: Scenario | OperatingConditions | None = None
+    params: Parameters | str | Path | Mapping[str, Any] | None = None
+    perturbation: float = PAPER_PERTURBATION
+    initial_state: tuple[np.ndarray, np.ndarray] | None = None
+    stop: StoppingRule = field(default_factory=StoppingRule)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.model, Model):
+            if self.scenario is not None or self.params is not None:
+                raise InputError("model: a built Model carries its scenario and parameters; "
+                                 "give scenario and params only with a model name")
+        elif not isinstance(self.model, str) or self.model not in MODELS:
+            raise InputError(f"model = {self.model!r} is invalid: choose one of "
+                             f"{', '.join(MODELS)} or give a built Model")
+        scenario = self.scenario if self.scenario is not None else Scenario()
+        if isinstance(scenario, OperatingConditions):
+            scenario = Scenario(**scenario.__dict__)
+        if not isinstance(scenario, Scenario):
+            raise InputError(f"scenario = {scenario!r} is invalid: give a Scenario or "
+                             "OperatingConditions")
+        object.__setattr__(self, "scenario", scenario)
+        if not isinstance(self.model, Model):
+            object.__setattr__(self, "params", resolve_parameters(self.params))
+        number = as_float("perturbation", self.perturbation)
+        require(math.isfinite(number), "perturbation", self.perturbation, "", "must be finite")
+        object.__setattr__(self, "perturbation", number)
+        if not isinstance(self.stop, StoppingRule):
+            raise InputError(f"stop = {self.stop!r} is invalid: give a StoppingRule")
+
+    def build(self) -> Model:
+        """The model of this problem."""
+        if isinstance(self.model, Model):
+            return self.model
+        scenario = self.scenario
+        assert isinstance(scenario, Scenario) and isinstance(self.params, Parameters)
+        params = self.params.with_values(**scenario.design) if scenario.design else self.params
+        return MODELS[self.model](params, scenario.conditions)
+
+    def start(self, model: Model, nominal: NominalSolution) -> tuple[np.ndarray, np.ndarray]:
+        """The initial state (q0, u0) of ``model``."""
+        if self.initial_state is None:
+            return initial_state(model, nominal, self.perturbation)
+        q0, u0 = (np.array(x, dtype=float) for x in self.initial_state)
+        for name, x in (("q0", q0), ("u0", u0)):
+            require(x.shape == (model.n_dof,) and bool(np.all(np.isfinite(x))), name,
+                    x.tolist(), "", f"must be {model.n_dof} finite numbers "
+                                    f"({', '.join(model.dof_names)})")
+        return q0, u0
