@@ -56,6 +56,12 @@ def test_user_file_overrides_a_subset(tmp_path) -> None:
     ("[parameters.C_p]\nvalue = -5.0\n", "C_p = -5.0 N m/rad is invalid: must be a finite number > 0"),
     ("[parameters.mass_ratio]\nvalue = 1.5\n", "mass_ratio = 1.5 is invalid: must lie strictly between 0 and 1"),
     ("[parameters.n]\nvalue = 0\n", "n = 0 is invalid: the blade count must be an integer >= 1"),
+    ("[parameters]\nK_b = true\n", "parameter 'K_b' must be a number in N/m, got True"),
+    ("[parameters]\nC_p = [1.0]\n", "parameter 'C_p' must be a number in N m/rad, got [1.0]"),
+    ("[parameters]\nn = \"4\"\n", "parameter 'n' must be an integer"),
+    ("[parameters.D]\nvalue = 1979-05-27\n", "parameter 'D' must be a number"),
+    ("[parameters.D]\nvalue = 1.0\nunit = 5\n", "parameter 'D' must be given in 'N s/m'"),
+    ("parameters = 5\n", "'parameters' must be a table"),
 ])
 def test_bad_parameter_files_get_clear_errors(tmp_path, text: str, message: str) -> None:
     path = tmp_path / "bad.toml"
@@ -63,6 +69,8 @@ def test_bad_parameter_files_get_clear_errors(tmp_path, text: str, message: str)
     with pytest.raises(ds.InputError) as error:
         load_parameters(path)
     assert message in str(error.value)
+    if "is invalid" not in message:  # errors of the file's structure name the file
+        assert str(path) in str(error.value)
 
 
 def test_missing_file_names_the_path(tmp_path) -> None:
@@ -91,22 +99,6 @@ def test_files_that_are_not_toml_name_the_path(tmp_path, data: bytes, message: s
     with pytest.raises(ds.InputError) as error:
         load_parameters(path)
     assert str(path) in str(error.value) and message in str(error.value)
-
-
-@pytest.mark.parametrize("text, message", [
-    ("[parameters]\nK_b = true\n", "parameter 'K_b' must be a number in N/m, got True"),
-    ("[parameters]\nC_p = [1.0]\n", "parameter 'C_p' must be a number in N m/rad, got [1.0]"),
-    ("[parameters]\nn = \"4\"\n", "parameter 'n' must be an integer"),
-    ("[parameters.D]\nvalue = 1979-05-27\n", "parameter 'D' must be a number"),
-    ("[parameters.D]\nvalue = 1.0\nunit = 5\n", "parameter 'D' must be given in 'N s/m'"),
-    ("parameters = 5\n", "'parameters' must be a table"),
-])
-def test_entries_of_a_wrong_type_name_the_key(tmp_path, text: str, message: str) -> None:
-    path = tmp_path / "rig.toml"
-    path.write_text(text)
-    with pytest.raises(ds.InputError) as error:
-        load_parameters(path)
-    assert message in str(error.value) and str(path) in str(error.value)
 
 
 def test_unreadable_path_is_an_input_error(tmp_path) -> None:

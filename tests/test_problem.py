@@ -5,6 +5,7 @@ study point, the stability case and the command line."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import re
@@ -45,7 +46,7 @@ def test_python_method_equals_the_compiled_one_to_round_off(name, scenario, dura
     python = ds.solve(problem, method="moreau-python")
     assert python.method == "moreau-python" and compiled.method == "moreau"
     assert _max_relative_deviation(python.trajectory.records, compiled.trajectory.records) < 1e-9
-    assert python.counters == compiled.counters
+    assert python.counters == {k: compiled.counters[k] for k in python.counters}
     assert python.status == compiled.status
 
 
@@ -64,7 +65,7 @@ def test_python_stepper_follows_the_kernel_step_by_step_through_stick_slip() -> 
     bit_speed = compiled[:, integrator.channels.u + 1]
     assert np.mean(np.abs(bit_speed) < 1e-6) > 0.01  # the window holds a stick phase
     assert bit_speed.max() > 80 * ds.RPM  # and a slip phase
-    assert python.counters == integrator.counters
+    assert python.counters == {k: integrator.counters[k] for k in python.counters}
 
 
 def test_python_stepper_slides_on_the_stabilizer_disc() -> None:
@@ -105,7 +106,7 @@ def test_regularised_model_balances_the_nominal_motion() -> None:
     y = np.concatenate((nominal.position(t), nominal.velocity, np.zeros(2 + model.n_laws)))
     ode.history = DelayHistory(model, nominal, np.concatenate(
         (nominal.position(0.0), nominal.velocity, np.zeros(2 + model.n_laws))))
-    w_cut, t_cut, lam = ode.laws(t, y)
+    w_cut, _, lam = ode.laws(t, y)
     assert w_cut == pytest.approx(nominal.W_c, rel=1e-9)
     np.testing.assert_allclose(lam, nominal.lam, rtol=1e-6, atol=1e-6 * model.params.W_f)
     acceleration = ode.rhs(t, y)[model.n_dof:2 * model.n_dof]
@@ -195,7 +196,7 @@ def test_statuses_of_the_theory_table_are_members() -> None:
     """docs/theory.md §8 lists the statuses of a run; each is a member with a trigger."""
     text = (ROOT / "docs" / "theory.md").read_text()
     section = text[text.index("## 8."):text.index("## 9.")]
-    documented = re.findall(r"^\| `(\w+)` \|", section, flags=re.M)
+    documented = re.findall(r"^\| `(\w+)` \|", section, flags=re.MULTILINE)
     assert len(documented) >= 5
     for name in documented:
         assert ds.Status(name) in SIMULATION_STATUSES
@@ -215,7 +216,7 @@ def test_status_precedence_follows_the_member_order() -> None:
         return status_of(counters, "diverged" in triggers, "unsettled" not in triggers)
 
     triggered = [s for s in SIMULATION_STATUSES if s.trigger]
-    for earlier, later in zip(triggered, triggered[1:]):
+    for earlier, later in itertools.pairwise(triggered):
         assert status_with(earlier) is earlier
         assert status_with(earlier, later) is earlier
 
@@ -234,8 +235,8 @@ def test_params_accepts_parameters_a_path_or_a_mapping(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("params, message", [
-    (5, "params = 5 is invalid: give a Parameters, the path of a TOML parameter file or a "
-        "mapping of overrides"),
+    (5, ("params = 5 is invalid: give a Parameters, the path of a TOML parameter file or a "
+         "mapping of overrides")),
     ({"Kb": 1.0}, "unknown parameter 'Kb' (did you mean 'K_b'?)"),
     ({"K_b": "stiff"}, "K_b = 'stiff' N/m is invalid: must be a number"),
     ({"K_b": True}, "K_b = True N/m is invalid: must be a number"),

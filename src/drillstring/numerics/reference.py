@@ -173,25 +173,22 @@ class ReferenceIntegrator:
     def advance(self, duration: float, record_every: int | None = None,
                 out: np.ndarray | None = None) -> np.ndarray:
         """Take round(duration / dt) steps; return a record row (the kernel's layout) every
-        ``record_every`` steps, written into ``out`` when given."""
+        ``record_every`` steps, also written into ``out`` when given."""
         every = self.record_every if record_every is None else record_every
-        n_steps = int(round(duration / self.dt))
-        if self.diverged_at is not None or n_steps <= 0:
-            return np.empty((0, self.channels.width))
-        if out is None:
-            out = np.empty((self.records_needed(duration, every), self.channels.width))
-        rows = 0
-        for k in range(n_steps):
+        rows = []
+        for k in range(int(round(duration / self.dt)) if self.diverged_at is None else 0):
             cut = self.step()
             finite = bool(np.all(np.isfinite(self.u)) and np.all(np.isfinite(self.q)))
             if (k + 1) % every == 0 or not finite:
-                out[rows] = np.concatenate(([self.time], self.q, self.u, cut, self.lam,
-                                            self.acc))
-                rows += 1
+                rows.append(np.concatenate(([self.time], self.q, self.u, cut, self.lam,
+                                            self.acc)))
             if not finite:
                 self.diverged_at = self.time
                 break
-        return out[:rows]
+        records = np.array(rows).reshape(len(rows), self.channels.width)
+        if out is not None:
+            out[:len(records)] = records
+        return records
 
     # the scheme ----------------------------------------------------------------------------
     def delayed_bit_position(self, target: float) -> tuple[float, bool]:

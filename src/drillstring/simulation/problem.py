@@ -5,16 +5,21 @@ state, `StoppingRule`), solved by `drillstring.simulation.runner.solve` with a m
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from drillstring.errors import InputError, as_float, require
 from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model
-from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
+from drillstring.physics.nominal import (
+    PAPER_PERTURBATION,
+    NominalSolution,
+    initial_state,
+)
 from drillstring.physics.parameters import Parameters, resolve_parameters
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up

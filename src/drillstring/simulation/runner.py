@@ -1,7 +1,8 @@
 """One simulation: `solve` takes a `Problem` (model, scenario, parameters, initial state,
 stopping rule) and a method of `METHODS`, steps it until the limit cycle has settled (or for a
 fixed duration) and returns a `SimulationResult` (trajectory, measures, `Status`, counters).
-`simulate` is the short path: keywords in, `Problem` built, `solve` called."""
+`simulate` is the short path: keywords in, `Problem` built, `solve` called. The methods
+are listed in `drillstring.simulation.methods.METHODS`."""
 
 from __future__ import annotations
 
@@ -21,14 +22,23 @@ from drillstring._version import __version__
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
-from drillstring.physics.models import MODELS, Model
-from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
-from drillstring.physics.parameters import Parameters, resolve_parameters
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import (
+    PAPER_PERTURBATION,
+    NominalSolution,
+    nominal_solution,
+)
+from drillstring.physics.parameters import Parameters
 from drillstring.simulation.analysis import Measures, Trajectory
-from drillstring.simulation.methods import DEFAULT_METHOD, METHODS, get_method
-from drillstring.simulation.problem import (CHUNK, CHUNK_GROWTH, MAX_DURATION,  # noqa: F401
-                                            Problem, StoppingRule)
-from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of  # noqa: F401
+from drillstring.simulation.methods import DEFAULT_METHOD, get_method
+from drillstring.simulation.problem import (  # noqa: F401
+    CHUNK,
+    CHUNK_GROWTH,
+    MAX_DURATION,
+    Problem,
+    StoppingRule,
+)
+from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 
 #: refuse runs longer than this many steps (about an hour of kernel time), or storing more
 #: records or delay-history samples than this (about 1 GB)
@@ -159,7 +169,7 @@ def _python_number(value: object) -> object:
     return int(value) if isinstance(value, numbers.Integral) else float(value)
 
 
-def simulate(model: str | Model = "benchmark", *, W0: float = 192e3, Omega0: float = 80 * RPM,
+def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 * RPM,
              inclination: float = 0.0, Delta: float = 1.0, lead_angle: float | None = None,
              K_b: float | None = None, params: Parameters | str | Mapping[str, Any] | None = None,
              duration: float | None = None, dt: float | None = None,

@@ -41,13 +41,14 @@ class Status(StrEnum):
     TIMED_OUT = ("timed_out", "wall_limit_hit", "the method's wall-time limit ended the run",
                  "raise the method's wall_limit or choose a faster method")
     UNSETTLED = ("unsettled", "unsettled",
-                 "no settled limit cycle within the simulated time (averages of eq. 52 need "
-                 "whole cycles)", "run longer (duration, max_duration); quasi-periodic motion "
-                                  "needs >= 40 cycles")
+                 ("no settled limit cycle within the simulated time (averages of eq. 52 need "
+                  "whole cycles)"),
+                 "run longer (duration, max_duration); quasi-periodic motion needs >= 40 cycles")
     OK = ("ok", "", "a settled limit cycle; the measures are valid", "")
     # statuses of study points, set by the point functions
-    NO_DRILLING = ("no_drilling", "", "W0 is at or below the full wearflat force W_f: the bit "
-                                      "does not cut (eq. 32)", "raise W0 above W_f")
+    NO_DRILLING = ("no_drilling", "",
+                   "W0 is at or below the full wearflat force W_f: the bit does not cut (eq. 32)",
+                   "raise W0 above W_f")
     ERROR = ("error", "", "the point raised an exception (its message is stored with it)",
              "rerun the point alone with drillstring simulate to see the error")
 
