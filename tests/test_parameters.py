@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import drillstring as ds
 from drillstring.physics.parameters import TABLE1, load_parameters, round_like, table1
@@ -68,9 +69,7 @@ def test_bad_parameter_files_get_clear_errors(tmp_path, text: str, message: str)
     path.write_text(text)
     with pytest.raises(ds.InputError) as error:
         load_parameters(path)
-    assert message in str(error.value)
-    if "is invalid" not in message:  # errors of the file's structure name the file
-        assert str(path) in str(error.value)
+    assert message in str(error.value) and str(path) in str(error.value)
 
 
 def test_missing_file_names_the_path(tmp_path) -> None:
@@ -101,6 +100,22 @@ def test_files_that_are_not_toml_name_the_path(tmp_path, data: bytes, message: s
     assert str(path) in str(error.value) and message in str(error.value)
 
 
-def test_unreadable_path_is_an_input_error(tmp_path) -> None:
-    with pytest.raises(ds.InputError, match="parameter file not found"):
-        load_parameters(tmp_path)  # a directory
+def test_a_directory_is_not_a_parameter_file(tmp_path) -> None:
+    with pytest.raises(ds.InputError, match="is not a regular file: expected a TOML file"):
+        load_parameters(tmp_path)
+
+
+@settings(max_examples=150, deadline=None)
+@given(data=st.one_of(st.binary(max_size=200),
+                      st.text(max_size=80).map(lambda t: ("[parameters]\n" + t).encode(
+                          "utf-8", "surrogatepass"))))
+def test_any_bytes_give_parameters_or_an_input_error_naming_the_file(tmp_path_factory,
+                                                                     data: bytes) -> None:
+    path = tmp_path_factory.mktemp("bytes") / "p.toml"
+    path.write_bytes(data)
+    try:
+        params = load_parameters(path)
+    except ds.InputError as error:
+        assert str(path) in str(error)
+    else:
+        assert isinstance(params, ds.Parameters)

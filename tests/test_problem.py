@@ -165,11 +165,15 @@ def test_problem_with_a_built_model_and_an_explicit_initial_state() -> None:
     nominal = nominal_solution(model)
     q0, u0 = initial_state(model, nominal)
     stop = ds.StoppingRule(duration=1.0)
-    explicit = ds.solve(ds.Problem(model, initial_state=(q0, u0), stop=stop))
+    problem = ds.Problem(model, initial_state=(q0, u0), stop=stop)
+    assert problem == ds.Problem(model, initial_state=(list(q0), tuple(u0)), stop=stop)
+    explicit = ds.solve(problem)
     default = ds.solve(ds.Problem("benchmark", stop=stop))
     np.testing.assert_array_equal(explicit.trajectory.records, default.trajectory.records)
     with pytest.raises(ds.InputError, match="u0 = .* is invalid: must be 2 finite numbers"):
         ds.solve(ds.Problem(model, initial_state=(q0, [0.0, 1.0, 2.0]), stop=stop))
+    with pytest.raises(ds.InputError, match="initial_state = .* is invalid: give"):
+        ds.Problem(model, initial_state=("a", "b"))
     with pytest.raises(ds.InputError, match="a built Model carries its scenario"):
         ds.Problem(model, ds.Scenario(W0=200e3))
 

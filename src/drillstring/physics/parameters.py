@@ -168,8 +168,10 @@ ENTRY_KEYS = ("value", "unit", "meaning", "source")
 def _read_toml(path: Path) -> dict[str, Any]:
     """The TOML document of ``path``; `InputError` naming the path for a missing or unreadable
     file, bytes that are not UTF-8 text and malformed TOML (with its line and column)."""
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"parameter file not found: tried '{path}'")
+    if not path.is_file():
+        raise InputError(f"parameter file '{path}' is not a regular file: expected a TOML file")
     try:
         data = path.read_bytes()
     except OSError as error:
@@ -252,6 +254,12 @@ def load_parameters(path: str | Path | None = None, base: str = "wildemans2019",
         user = _entries(_read_toml(path), str(path))
         values.update({k: e["value"] for k, e in user.items()})
         name = f"{base}+{path.name}"
+        try:  # a value of the file outside its range: the message names the file
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                Parameters(**values, name=name, units=tuple(units.items()))
+        except InputError as error:
+            raise InputError(f"{path}: {error}") from None
     unknown = [k for k in overrides if k not in PARAMETER_NAMES]
     if unknown:
         raise InputError(f"unknown parameter '{unknown[0]}'"

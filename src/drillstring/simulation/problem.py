@@ -76,7 +76,8 @@ class Problem:
     params: the parameter set: a `Parameters`, the path of a TOML file or a mapping of overrides
         (symbol -> SI value); None: the built-in set. Resolved to a `Parameters` on creation.
     perturbation: initial axial offset of the bit in units of L* (section 2.4).
-    initial_state: (q0, u0) instead of the perturbed nominal state, or None.
+    initial_state: (q0, u0) instead of the perturbed nominal state, or None (kept as tuples of
+        floats, so that problems compare and hash by value).
     stop: the `StoppingRule`.
     """
 
@@ -84,7 +85,7 @@ class Problem:
     scenario: Scenario | OperatingConditions | None = None
     params: Parameters | str | Path | Mapping[str, Any] | None = None
     perturbation: float = PAPER_PERTURBATION
-    initial_state: tuple[np.ndarray, np.ndarray] | None = None
+    initial_state: tuple[Any, Any] | None = None
     stop: StoppingRule = field(default_factory=StoppingRule)
 
     def __post_init__(self) -> None:
@@ -107,6 +108,13 @@ class Problem:
         number = as_float("perturbation", self.perturbation)
         require(math.isfinite(number), "perturbation", self.perturbation, "", "must be finite")
         object.__setattr__(self, "perturbation", number)
+        if self.initial_state is not None:
+            try:
+                q0, u0 = (tuple(np.asarray(x, dtype=float).tolist()) for x in self.initial_state)
+            except (TypeError, ValueError):
+                raise InputError(f"initial_state = {self.initial_state!r} is invalid: give "
+                                 "(q0, u0), two sequences of numbers") from None
+            object.__setattr__(self, "initial_state", (q0, u0))
         if not isinstance(self.stop, StoppingRule):
             raise InputError(f"stop = {self.stop!r} is invalid: give a StoppingRule")
 
