@@ -15,11 +15,7 @@ import numpy as np
 from drillstring.errors import InputError, as_float, require
 from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model
-from drillstring.physics.nominal import (
-    PAPER_PERTURBATION,
-    NominalSolution,
-    initial_state,
-)
+from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
 from drillstring.physics.parameters import Parameters, resolve_parameters
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up

@@ -23,21 +23,12 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
 from drillstring.physics.models import Model
-from drillstring.physics.nominal import (
-    PAPER_PERTURBATION,
-    NominalSolution,
-    nominal_solution,
-)
+from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.analysis import Measures, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
-from drillstring.simulation.problem import (  # noqa: F401
-    CHUNK,
-    CHUNK_GROWTH,
-    MAX_DURATION,
-    Problem,
-    StoppingRule,
-)
+from drillstring.simulation.problem import (CHUNK, CHUNK_GROWTH,  # noqa: F401 (re-exported)
+                                            MAX_DURATION, Problem, StoppingRule)
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 
 #: refuse runs longer than this many steps (about an hour of kernel time), or storing more
