@@ -9,6 +9,8 @@ import itertools
 import json
 import math
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import click
@@ -138,6 +140,20 @@ def test_unknown_method_and_options_are_refused_naming_the_valid_ones() -> None:
         ds.simulate("benchmark", method="regularised", eps=2.0)
     with pytest.raises(ds.InputError, match="problem = 'ast' is invalid"):
         ds.solve("ast")  # type: ignore[arg-type]
+
+
+def test_quick_benchmark_never_overwrites_the_tracked_results(capsys) -> None:
+    """benchmarks/run.py writes to an ignored folder by default and refuses --quick onto the
+    tracked benchmarks/results.json before measuring anything."""
+    sys.path.insert(0, str(ROOT))
+    from benchmarks.run import DEFAULT_OUT, TRACKED_RESULTS, main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--quick", "--out", str(TRACKED_RESULTS)])
+    assert exit_info.value.code == 2
+    assert "never overwrites the tracked" in capsys.readouterr().err
+    ignored = subprocess.run(["git", "check-ignore", "-q", str(DEFAULT_OUT)], cwd=ROOT)
+    assert DEFAULT_OUT != TRACKED_RESULTS and ignored.returncode == 0
 
 
 def test_every_method_is_described() -> None:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate
 
-from drillstring.errors import require
+from drillstring.errors import as_float, require
 from drillstring.numerics.integrator import Channels, SolverSettings
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import NominalSolution
@@ -50,13 +50,14 @@ class Regularisation:
 
     def __post_init__(self) -> None:
         for name in ("eps", "rtol"):
-            value = getattr(self, name)
-            require(isinstance(value, (int, float)) and 0 < value < 1, name, value, "",
-                    "must lie in (0, 1)")
+            value = as_float(name, getattr(self, name))
+            require(0 < value < 1, name, value, "", "must lie in (0, 1)")
+            object.__setattr__(self, name, value)
         require(self.solver in SOLVERS, "solver", self.solver, "",
                 f"choose one of {', '.join(SOLVERS)}")
-        require(isinstance(self.wall_limit, (int, float)) and self.wall_limit > 0,
-                "wall_limit", self.wall_limit, "s", "must be a number > 0")
+        limit = as_float("wall_limit", self.wall_limit, "s")
+        require(limit > 0, "wall_limit", self.wall_limit, "s", "must be a number > 0")
+        object.__setattr__(self, "wall_limit", limit)
 
 
 class DelayHistory:
