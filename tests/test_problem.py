@@ -4,6 +4,7 @@ study point, the stability case and the command line."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import itertools
 import json
@@ -20,7 +21,8 @@ import typer
 
 import drillstring as ds
 from drillstring.numerics.integrator import Integrator
-from drillstring.numerics.reference import ReferenceIntegrator
+from drillstring.numerics import kernel
+from drillstring.numerics.reference import interpreted
 from drillstring.numerics.regularised import DelayHistory, RegularisedModel
 from drillstring.physics.conditions import DESIGN_FIELDS, SCENARIO, SCENARIO_FIELDS
 from drillstring.physics.nominal import initial_state, nominal_solution
@@ -47,9 +49,15 @@ def test_python_method_equals_the_compiled_one_to_round_off(name, scenario, dura
     compiled = ds.solve(problem)
     python = ds.solve(problem, method="moreau-python")
     assert python.method == "moreau-python" and compiled.method == "moreau"
-    assert _max_relative_deviation(python.trajectory.records, compiled.trajectory.records) < 1e-9
-    assert python.counters == {k: compiled.counters[k] for k in python.counters}
+    assert _max_relative_deviation(python.trajectory.records, compiled.trajectory.records) <= 1e-12
+    assert python.counters == compiled.counters
     assert python.status == compiled.status
+
+
+def test_python_method_is_the_kernel_source_uncompiled() -> None:
+    python = interpreted()
+    assert python.kernel.advance.__code__.co_code == kernel.advance.py_func.__code__.co_code
+    assert not hasattr(python.kernel.advance, "py_func")  # a plain function, not a dispatcher
 
 
 def test_python_stepper_follows_the_kernel_step_by_step_through_stick_slip() -> None:
@@ -57,17 +65,18 @@ def test_python_stepper_follows_the_kernel_step_by_step_through_stick_slip() -> 
     torsional period (2.8 s) recorded at every step, sticking included."""
     model = ds.build_model("benchmark")
     nominal = nominal_solution(model)
-    integrator = Integrator(model, nominal, *initial_state(model, nominal))
-    integrator.advance(60.0)
-    python = ReferenceIntegrator(integrator)
+    compiled = Integrator(model, nominal, *initial_state(model, nominal))
+    compiled.advance(60.0)
+    python = object.__new__(interpreted().Integrator)  # the same state, copied
+    python.__dict__.update(copy.deepcopy(vars(compiled)))
     steps = 15000
-    compiled = integrator.advance(steps * integrator.dt, record_every=1)
     rows = python.advance(steps * python.dt, record_every=1)
-    assert _max_relative_deviation(rows, compiled) < 1e-9
-    bit_speed = compiled[:, integrator.channels.u + 1]
+    reference = compiled.advance(steps * compiled.dt, record_every=1)
+    assert _max_relative_deviation(rows, reference) <= 1e-12
+    bit_speed = reference[:, compiled.channels.u + 1]
     assert np.mean(np.abs(bit_speed) < 1e-6) > 0.01  # the window holds a stick phase
     assert bit_speed.max() > 80 * ds.RPM  # and a slip phase
-    assert python.counters == {k: integrator.counters[k] for k in python.counters}
+    assert python.counters == compiled.counters
 
 
 def test_python_stepper_slides_on_the_stabilizer_disc() -> None:

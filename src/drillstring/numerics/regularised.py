@@ -279,6 +279,8 @@ class RegularisedIntegrator:
         row[0] = t
         row[ch.q:ch.q + n] = y[:n]
         row[ch.u:ch.u + n] = y[n:2 * n]
-        row[ch.cum:ch.cum + 2 + m] = y[2 * n:]
-        row[ch.cum_bounce:] = 0.0
+        row[ch.cum_W_c] = y[2 * n]
+        row[ch.cum_T_c] = y[2 * n + 1]
+        row[ch.cum_lam:ch.cum_lam + m] = y[2 * n + 2:]
+        row[ch.cum_bounce] = 0.0  # (no exact stick in smoothed laws: the stick time stays NaN)
         return row

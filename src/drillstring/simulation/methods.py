@@ -64,9 +64,9 @@ def _moreau(model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarr
 
 def _moreau_python(model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
                    settings: SolverSettings, stop: StoppingRule, options: None) -> Any:
-    from drillstring.numerics.reference import ReferenceIntegrator
+    from drillstring.numerics.reference import interpreted
 
-    return ReferenceIntegrator(Integrator(model, nominal, q0, u0, settings))
+    return interpreted().Integrator(model, nominal, q0, u0, settings)
 
 
 def _regularised(model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
@@ -81,9 +81,10 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("moreau", "Moreau midpoint time-stepping of the set-valued laws, compiled "
                      "(drillstring.numerics.kernel)",
            "the reference: converged in dt (docs/theory.md §4)", _moreau),
-    Method("moreau-python", "the same scheme as a plain Python/NumPy prototype "
-                            "(drillstring.numerics.reference), about 100 times slower",
-           "equal to 'moreau' to round-off, step by step", _moreau_python),
+    Method("moreau-python", "the kernel's own source run by the Python interpreter, uncompiled "
+                            "(drillstring.numerics.reference), several hundred times slower",
+           "equal to 'moreau' to round-off (bit for bit where the compiler keeps the order of "
+           "operations)", _moreau_python),
     Method("regularised", "smoothed laws integrated by a scipy solve_ivp solver "
                           "(drillstring.numerics.regularised)",
            "ROP and efficiency within 1-2 % of 'moreau' at the default eps = 1e-2, rtol = 1e-6",
