@@ -239,12 +239,14 @@ def test_status_precedence_follows_the_member_order() -> None:
                      False) is ds.Status.BIT_BOUNCING
     assert status_of({**clean, "nonconverged_steps": 1}, True, True) is ds.Status.DIVERGED
     assert status_of(clean, False, True, wall_limit_hit=True) is ds.Status.TIMED_OUT
+    assert status_of({**clean, "history_misses": 1}, False, True) is ds.Status.BACKWARD_ROTATION
+
     def status_with(*statuses: ds.Status) -> ds.Status:
-        triggers = {s.trigger for s in statuses}
+        triggers = {s.triggers[-1] for s in statuses}
         counters = {**clean, **{t: 1 for t in triggers - {"diverged", "unsettled"}}}
         return status_of(counters, "diverged" in triggers, "unsettled" not in triggers)
 
-    triggered = [s for s in SIMULATION_STATUSES if s.trigger]
+    triggered = [s for s in SIMULATION_STATUSES if s.triggers]
     for earlier, later in itertools.pairwise(triggered):
         assert status_with(earlier) is earlier
         assert status_with(earlier, later) is earlier

@@ -3,7 +3,8 @@ the condition that triggers it, its message and what to do about it.
 
 `Status` is a `str` enum, so ``result.status == "ok"``, JSON output and stored datasets see the
 plain word. The members are listed in order of precedence: `status_of` returns the first whose
-trigger applies. Adding a status is one line here (and setting its trigger where it is found).
+trigger applies. Adding a status is one line here (and setting its trigger where it is found,
+e.g. a new counter of the stepper or a flag passed to `status_of`).
 """
 
 from __future__ import annotations
@@ -12,44 +13,46 @@ from enum import StrEnum
 
 
 class Status(StrEnum):
-    """Outcome of a run; only `OK` results are valid. Each member carries ``trigger`` (the
-    counter or flag of `status_of` that selects it; "" for statuses set elsewhere),
+    """Outcome of a run; only `OK` results are valid. Each member carries ``triggers`` (the
+    counters or flags of `status_of` that select it; none for statuses set elsewhere),
     ``message`` (what happened) and ``hint`` (what to do)."""
 
-    trigger: str
+    triggers: tuple[str, ...]
     message: str
     hint: str
 
-    def __new__(cls, value: str, trigger: str, message: str, hint: str) -> "Status":
+    def __new__(cls, value: str, triggers: tuple[str, ...], message: str,
+                hint: str) -> "Status":
         member = str.__new__(cls, value)
         member._value_ = value
-        member.trigger = trigger
+        member.triggers = triggers
         member.message = message
         member.hint = hint
         return member
 
-    DIVERGED = ("diverged", "diverged", "the state became non-finite",
+    DIVERGED = ("diverged", ("diverged",), "the state became non-finite",
                 "use the default dt or a smaller one; check the parameters for absurd values")
-    NONCONVERGED = ("nonconverged", "nonconverged_steps",
+    NONCONVERGED = ("nonconverged", ("nonconverged_steps",),
                     "a per-step solve of the set-valued laws did not reach tol in max_iter sweeps",
                     "raise max_iter or reduce dt; report the case")
-    BIT_BOUNCING = ("bit_bouncing", "bouncing_steps", "the depth of cut was negative in some steps",
-                    "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b")
-    BACKWARD_ROTATION = ("backward_rotation", "backward_steps",
-                         "the bit turned backwards in some steps",
+    BIT_BOUNCING = ("bit_bouncing", ("bouncing_steps",),
+                    "the depth of cut was negative in some steps", "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b")
+    BACKWARD_ROTATION = ("backward_rotation", ("backward_steps", "history_misses"),
+                         "the bit turned backwards in some steps (a miss of the delay history "
+                         "only follows a long backward rotation)",
                          "a regime outside the paper's cutting law: raise W0 or Omega0")
-    TIMED_OUT = ("timed_out", "wall_limit_hit", "the method's wall-time limit ended the run",
+    TIMED_OUT = ("timed_out", ("wall_limit_hit",), "the method's wall-time limit ended the run",
                  "raise the method's wall_limit or choose a faster method")
-    UNSETTLED = ("unsettled", "unsettled",
+    UNSETTLED = ("unsettled", ("unsettled",),
                  ("no settled limit cycle within the simulated time (averages of eq. 52 need "
                   "whole cycles)"),
                  "run longer (duration, max_duration); quasi-periodic motion needs >= 40 cycles")
-    OK = ("ok", "", "a settled limit cycle; the measures are valid", "")
+    OK = ("ok", (), "a settled limit cycle; the measures are valid", "")
     # statuses of study points, set by the point functions
-    NO_DRILLING = ("no_drilling", "",
+    NO_DRILLING = ("no_drilling", (),
                    "W0 is at or below the full wearflat force W_f: the bit does not cut (eq. 32)",
                    "raise W0 above W_f")
-    ERROR = ("error", "", "the point raised an exception (its message is stored with it)",
+    ERROR = ("error", (), "the point raised an exception (its message is stored with it)",
              "rerun the point alone with drillstring simulate to see the error")
 
     @property
@@ -59,16 +62,17 @@ class Status(StrEnum):
 
 #: statuses of a simulation, in order of precedence (`status_of`)
 SIMULATION_STATUSES: tuple[Status, ...] = tuple(s for s in Status
-                                               if s.trigger or s is Status.OK)
+                                               if s.triggers or s is Status.OK)
 
 
 def status_of(counters: dict[str, int], diverged: bool, settled: bool,
               **flags: bool) -> Status:
-    """The status of a run: the first member of `Status` whose trigger is a non-zero counter or
-    a true flag (``diverged``, ``unsettled`` = not ``settled``, and any extra ``flags``)."""
+    """The status of a run: the first member of `Status` with a trigger that is a non-zero
+    counter or a true flag (``diverged``, ``unsettled`` = not ``settled``, and any extra
+    ``flags``)."""
     conditions: dict[str, object] = {**counters, "diverged": diverged, "unsettled": not settled,
                                      **flags}
     for status in SIMULATION_STATUSES:
-        if status.trigger and conditions.get(status.trigger):
+        if any(conditions.get(trigger) for trigger in status.triggers):
             return status
     return Status.OK
