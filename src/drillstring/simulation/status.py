@@ -36,7 +36,8 @@ class Status(StrEnum):
                     "a per-step solve of the set-valued laws did not reach tol in max_iter sweeps",
                     "raise max_iter or reduce dt; report the case")
     BIT_BOUNCING = ("bit_bouncing", ("bouncing_steps",),
-                    "the depth of cut was negative in some steps", "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b")
+                    "the depth of cut was negative in some steps",
+                    "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b")
     BACKWARD_ROTATION = ("backward_rotation", ("backward_steps", "history_misses"),
                          "the bit turned backwards in some steps (a miss of the delay history "
                          "only follows a long backward rotation)",
