@@ -5,9 +5,9 @@ one run on one machine: kernel time per step for each model; wall time per opera
 speed-up of the default method "moreau" over "moreau-python", the same kernel source run by the
 Python interpreter without compiling it (per step), and over "regularised", the regularised model
 integrated by solve_ivp's LSODA, at matched 1 % accuracy (per operating point); a profile of the
-kernel step; peak memory against simulated duration; stop-when-settled against long fixed-duration runs; the default AST design study; the cost of
-the first simulation in a fresh process with a warm and a cold compilation cache. Ratios are the
-result; absolute times are for context. ``--quick`` makes every measurement small (minutes).
+kernel step; peak memory against simulated duration; stop-when-settled against long
+fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
+process with a warm and a cold compilation cache. Ratios are the result; absolute times are for context. ``--quick`` makes every measurement small (minutes).
 
 Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
 tracked benchmarks/results.json is written only when named, and never by ``--quick``.
