@@ -7,7 +7,8 @@ Python interpreter without compiling it (per step), and over "regularised", the 
 integrated by solve_ivp's LSODA, at matched 1 % accuracy (per operating point); a profile of the
 kernel step; peak memory against simulated duration; stop-when-settled against long
 fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
-process with a warm and a cold compilation cache. Ratios are the result; absolute times are for context. ``--quick`` makes every measurement small (minutes).
+process with a warm and a cold compilation cache. Ratios are the result; absolute times are for
+context. ``--quick`` makes every measurement small (minutes).
 
 Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
 tracked benchmarks/results.json is written only when named, and never by ``--quick``.
