@@ -43,7 +43,7 @@ from drillstring.physics.conditions import OperatingConditions
 from drillstring.simulation.runner import build_model, simulate
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.studies.store import Store
-from drillstring.studies import PHYSICS_MODULES, Grid, OnPoint, Point, PointResult, Study, run_studies
+from drillstring.studies import Grid, OnPoint, Point, PointResult, Study, run_studies
 
 #: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
 #: omega_max tau0 (omega_max: stiffest undamped frequency with the cutting stiffness), at least
@@ -306,7 +306,6 @@ class Linearisation:
     name: ClassVar[str] = "stability"
     measures: ClassVar[dict[str, tuple[str, str]]] = POINT_FIELDS
     statuses: ClassVar[tuple[str, ...]] = ("ok", "error")
-    modules: ClassVar[tuple[str, ...]] = PHYSICS_MODULES + ("stability/linear",)
     #: ~1.5 ms a point: tasks of 100 points keep the per-task overhead of workers below ~5 %
     chunk: ClassVar[int] = 100
 

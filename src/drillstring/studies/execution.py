@@ -1,31 +1,53 @@
 """Execution of studies: points run in this process, on local worker processes or on a Dask
-cluster, every finished point committed to the store at once."""
+cluster, each claimed in the store before it runs and committed to it the moment it finishes.
+
+Interruption: a study stops at once on SIGINT or SIGTERM (with
+`drillstring.interrupt.handle_signals` active, checked between points and, by the integrator,
+between bounded pieces of the kernel) or on a KeyboardInterrupt: local workers are terminated
+without waiting for their points, Dask futures are cancelled, no interrupted point is stored,
+and `run_studies` raises `drillstring.interrupt.Interrupted` with the number of the study's
+points kept in the store. Local workers ignore SIGINT (the parent decides) and end when their
+parent dies, however it dies (``PR_SET_PDEATHSIG`` on Linux, and a thread that watches the
+parent process id everywhere).
+"""
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
+import signal
+import sys
+import threading
 import time as wallclock
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from collections.abc import Callable, Collection, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass
 from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import xarray as xr
 
-from drillstring.errors import require
+from drillstring import interrupt
+from drillstring.errors import InputError, require
+from drillstring.interrupt import Interrupted
 from drillstring.physics.parameters import Parameters
 
-from drillstring.studies.points import (Point, PointFunction, PointResult)
-from drillstring.studies.definitions import (Study, design_study, sweep_study)
+from drillstring.studies.points import Point, PointFunction, PointResult
+from drillstring.studies.definitions import Study, design_study, sweep_study
 from drillstring.studies.datasets import assemble
 from drillstring.studies.store import Store
 
-
-# ------------------------------------------------------------------------------------------
-# Execution
+#: seconds between checks for an interruption while points run, and between looks at points
+#: that another study has claimed
+POLL = 0.1
+#: seconds to wait for a Dask scheduler to answer before giving up
+SCHEDULER_TIMEOUT = 5.0
+#: prctl option: signal a process when its parent dies (Linux)
+PR_SET_PDEATHSIG = 1
 
 
 @dataclass
@@ -34,12 +56,16 @@ class StudyOutcome:
 
     datasets: list[xr.Dataset]
     computed: int  #: points computed by this run
-    reused: int  #: points found in the store
+    reused: int  #: points found in the store (also those another study finished meanwhile)
     wall_time: float  #: [s]
 
 
 #: called after each point with (point, result, reused) in the parent process
 OnPoint = Callable[[Point, PointResult, bool], None]
+
+#: a worker task: keys, point function, parameters and points
+Chunk = tuple[list[str], PointFunction, Parameters, list[Point]]
+Tasks = dict[str, tuple[Point, Study]]
 
 
 def default_jobs() -> int:
@@ -56,75 +82,247 @@ def _run_chunk(function: PointFunction, params: Parameters,
     return [function(point, params) for point in points]
 
 
-def _chunks(tasks: dict[str, tuple[Point, Study]], jobs: int
-            ) -> list[tuple[list[str], PointFunction, Parameters, list[Point]]]:
-    """Worker tasks: the points of each study in runs of at most its function's ``chunk``
-    points, and of no more than an even share of the study's points per worker."""
+def _chunks(keys: Sequence[str], tasks: Tasks, slots: int) -> list[Chunk]:
+    """Worker tasks for ``keys``: the points of each study in runs of at most its function's
+    ``chunk`` points, and of no more than an even share of the study's points per slot."""
     by_study: dict[int, list[str]] = {}
-    for key, (_, study) in tasks.items():
-        by_study.setdefault(id(study), []).append(key)
+    for key in keys:
+        by_study.setdefault(id(tasks[key][1]), []).append(key)
     chunks = []
-    for keys in by_study.values():
-        study = tasks[keys[0]][1]
-        size = max(1, min(study.function.chunk, math.ceil(len(keys) / jobs)))
-        for start in range(0, len(keys), size):
-            part = keys[start:start + size]
+    for part_keys in by_study.values():
+        study = tasks[part_keys[0]][1]
+        size = max(1, min(study.function.chunk, math.ceil(len(part_keys) / slots)))
+        for start in range(0, len(part_keys), size):
+            part = part_keys[start:start + size]
             chunks.append((part, study.function, study.params, [tasks[k][0] for k in part]))
     return chunks
 
 
-def _execute(tasks: dict[str, tuple[Point, Study]], jobs: int, scheduler: str | None
-             ) -> Iterable[list[tuple[str, PointResult]]]:
-    """Yield the (key, result) pairs of each task of `_chunks` as it finishes: in this process
-    (jobs = 1), on a local process pool, or on the Dask cluster at ``scheduler``. Workers load
-    the compiled kernel from numba's on-disk cache (kernel functions use cache=True), so no
-    point recompiles it."""
-    if not tasks:
-        return
-    if scheduler is not None:
-        from dask.distributed import Client
-        from dask.distributed import as_completed as dask_completed
+def _worker_init(parent: int) -> None:
+    """Initializer of a local worker process: SIGINT ignored (the parent decides), SIGTERM
+    ends it (a forked worker inherits the parent's handlers), and it dies with its parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    interrupt.clear()
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    threading.Thread(target=_exit_with_parent, args=(parent,), name="drillstring-parent-watch",
+                     daemon=True).start()
 
-        with Client(scheduler) as client:
-            workers = max(1, sum(client.nthreads().values()))
-            futures = {client.submit(_run_chunk, function, params, points,
-                                     key=f"drillstring-points-{keys[0]}"): keys
-                       for keys, function, params, points in _chunks(tasks, workers)}
-            for future in dask_completed(futures):
-                yield list(zip(futures[future], future.result()))
-        return
-    chunks = _chunks(tasks, jobs)
-    if jobs == 1 or len(chunks) == 1:
-        for keys, function, params, points in chunks:
-            yield list(zip(keys, _run_chunk(function, params, points)))
-        return
-    # fork: workers inherit the imported package and need no `if __name__ == "__main__"` guard
-    method = "fork" if "fork" in get_all_start_methods() else "spawn"
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(chunks)), mp_context=get_context(method))
+
+def _exit_with_parent(parent: int) -> None:
+    """End this worker as soon as its parent ``parent`` is gone (also if it died before
+    PR_SET_PDEATHSIG was set, and where that does not exist)."""
+    while os.getppid() == parent:
+        wallclock.sleep(0.5)
+    os._exit(1)
+
+
+class _Runner(Protocol):
+    slots: int  #: tasks run at once
+
+    def submit(self, chunk: Chunk) -> Any: ...
+
+    def wait(self, futures: Collection[Any], timeout: float) -> set[Any]: ...
+
+    def close(self, futures: Collection[Any], stop: bool) -> None: ...
+
+
+class _InProcess:
+    """Points in this process, one task at a time (an interruption raises from `submit`)."""
+
+    slots = 1
+
+    def submit(self, chunk: Chunk) -> Future[list[PointResult]]:
+        future: Future[list[PointResult]] = Future()
+        future.set_result(_run_chunk(*chunk[1:]))
+        return future
+
+    def wait(self, futures: Collection[Any], timeout: float) -> set[Any]:
+        return set(futures)
+
+    def close(self, futures: Collection[Any], stop: bool) -> None:
+        pass
+
+
+class _LocalPool:
+    """Points on ``jobs`` local worker processes (see `_worker_init`)."""
+
+    def __init__(self, jobs: int) -> None:
+        # fork: workers inherit the imported package and need no `if __name__ == "__main__"`
+        method = "fork" if "fork" in get_all_start_methods() else "spawn"
+        self.slots = jobs
+        self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context(method),
+                                        initializer=_worker_init, initargs=(os.getpid(),))
+        self.pool.submit(int).result()  # fork the workers now, before any thread of ours starts
+
+    def submit(self, chunk: Chunk) -> Future[list[PointResult]]:
+        return self.pool.submit(_run_chunk, *chunk[1:])
+
+    def wait(self, futures: Collection[Any], timeout: float) -> set[Any]:
+        return set(wait(futures, timeout, FIRST_COMPLETED).done)
+
+    def close(self, futures: Collection[Any], stop: bool) -> None:
+        """Shut the pool down; with ``stop`` terminate the workers first, not waiting for the
+        points they run."""
+        processes = list(self.pool._processes.values()) if stop else []  # no public API
+        for process in processes:
+            process.terminate()
+        self.pool.shutdown(wait=not stop, cancel_futures=True)
+        for process in processes:
+            process.join(5.0)
+
+
+def _check_scheduler(scheduler: str) -> None:
+    """`InputError` unless ``scheduler`` is a well-formed Dask address."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
     try:
-        pending = {pool.submit(_run_chunk, function, params, points): keys
-                   for keys, function, params, points in chunks}
-        for future in as_completed(pending):
-            yield list(zip(pending[future], future.result()))
-    finally:  # on Ctrl-C or an early stop, drop the points not started yet
-        pool.shutdown(wait=True, cancel_futures=True)
+        scheme, location = parse_address(scheduler)
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            parse_host_port(location)
+    except (TypeError, ValueError) as error:
+        raise InputError(f"scheduler = {scheduler!r} is invalid: write the address of a Dask "
+                         f"scheduler, e.g. tcp://host:8786 ({error})") from None
+
+
+class _Dask:
+    """Points on the Dask cluster at ``scheduler`` (connecting within ``timeout`` s)."""
+
+    def __init__(self, scheduler: str, timeout: float) -> None:
+        from dask.distributed import Client
+
+        try:
+            self.client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError) as error:
+            raise InputError(f"scheduler = {scheduler!r}: no Dask scheduler answered within "
+                             f"{timeout:g} s ({error}); check the address or start one with "
+                             f"`dask scheduler`") from None
+        self.slots = max(1, sum(self.client.nthreads().values()))
+
+    def submit(self, chunk: Chunk) -> Any:
+        return self.client.submit(_run_chunk, *chunk[1:], key=f"drillstring-points-{chunk[0][0]}")
+
+    def wait(self, futures: Collection[Any], timeout: float) -> set[Any]:
+        from dask.distributed import wait as dask_wait
+
+        try:
+            return set(dask_wait(list(futures), timeout=timeout, return_when=FIRST_COMPLETED).done)
+        except TimeoutError:
+            return set()
+
+    def close(self, futures: Collection[Any], stop: bool) -> None:
+        if stop and futures:
+            self.client.cancel(list(futures))
+        self.client.close()
+
+
+def _stored(db: Store, keys: list[str]) -> dict[str, PointResult]:
+    """Verified results of those ``keys`` that ``db`` holds."""
+    found = {}
+    for key, data in db.get_many(keys).items():
+        try:
+            found[key] = PointResult.from_dict(data)
+        except ValueError as error:
+            raise db.damaged(f"the row of key {key[:16]}... is {error}") from None
+    return found
+
+
+class _Run:
+    """The points of one `run_studies` call that are not stored yet: claimed chunk by chunk,
+    run on ``runner``, committed as they finish; points claimed by another study are taken
+    from the store when it has finished them, or claimed when its claim lapses."""
+
+    def __init__(self, tasks: Tasks, results: dict[str, PointResult], db: Store | None,
+                 on_point: OnPoint | None) -> None:
+        self.tasks, self.results, self.db, self.on_point = tasks, results, db, on_point
+        self.computed = 0
+
+    def _take(self, keys: list[str]) -> None:
+        """Results another study stored meanwhile."""
+        if self.db is None or not keys:
+            return
+        for key, result in _stored(self.db, keys).items():
+            self.results[key] = result
+            if self.on_point is not None:
+                self.on_point(self.tasks[key][0], result, True)
+
+    def _commit(self, batch: list[tuple[str, PointResult]]) -> None:
+        if interrupt.requested() is not None:
+            # a point function that swallowed the interruption returns "error": never store it
+            batch = [(key, result) for key, result in batch if result.status != "error"]
+        if self.db is not None:
+            self.db.put([(key, asdict(self.tasks[key][0])
+                          | {"function": self.tasks[key][1].function.name},
+                          result.status, result.as_json(), result.measures.get("wall_time"))
+                         for key, result in batch])
+        for key, result in batch:
+            self.results[key] = result
+            self.computed += 1
+            if self.on_point is not None:
+                self.on_point(self.tasks[key][0], result, False)
+
+    def _claim(self, keys: list[str]) -> tuple[list[str], list[str]]:
+        """(claimed, claimed by another study) of ``keys``; stored ones are taken."""
+        if self.db is None:
+            return list(keys), []
+        claimed, stored = self.db.claim(keys)
+        self._take(stored)
+        return claimed, [k for k in keys if k not in claimed and k not in stored]
+
+    def run(self, runner: _Runner, missing: list[str]) -> None:
+        queue = deque(_chunks(missing, self.tasks, runner.slots))
+        pending: dict[Any, list[str]] = {}
+        waiting: list[str] = []
+        stop = True
+        try:
+            with self.db.leases() if self.db is not None else nullcontext():
+                while queue or pending or waiting:
+                    interrupt.check()
+                    while queue and len(pending) < runner.slots:
+                        keys, function, params, _ = queue.popleft()
+                        claimed, others = self._claim(keys)
+                        waiting += others
+                        if claimed:
+                            chunk = (claimed, function, params, [self.tasks[k][0] for k in claimed])
+                            pending[runner.submit(chunk)] = claimed
+                    if pending:
+                        for future in runner.wait(pending, POLL):
+                            keys = pending.pop(future)
+                            self._commit(list(zip(keys, future.result())))
+                    elif waiting:
+                        wallclock.sleep(POLL)
+                        claimed, waiting = self._claim(waiting)
+                        queue.extend(_chunks(claimed, self.tasks, runner.slots))
+                stop = False
+        finally:
+            runner.close(pending, stop)
 
 
 def run_studies(studies: Sequence[Study], store: Store | str | Path | None = None,
                 jobs: int | None = None, scheduler: str | None = None,
                 on_point: OnPoint | None = None,
-                on_start: Callable[[int, int], None] | None = None) -> StudyOutcome:
+                on_start: Callable[[int, int], None] | None = None,
+                scheduler_timeout: float = SCHEDULER_TIMEOUT) -> StudyOutcome:
     """Run ``studies`` together (one pool for all their points) and assemble their datasets.
 
     ``store``: a `Store` or the path of its SQLite file (None: no store, nothing is kept).
     ``jobs``: local worker processes (default: all cores); ``scheduler``: address of a Dask
-    distributed scheduler to run on instead. ``on_start(total, reused)`` is called once the
-    work is known, ``on_point`` after every point. Invalid inputs raise `InputError` before any
-    point runs."""
+    distributed scheduler to run on instead, which must answer within ``scheduler_timeout``
+    [s]. ``on_start(total, reused)`` is called once the work is known, ``on_point`` after every
+    point. Invalid inputs (also a malformed or unreachable scheduler, a damaged store) raise
+    `InputError` before any point runs. An interruption raises
+    `drillstring.interrupt.Interrupted` (see the module docstring) with ``kept``, the study's
+    points in the store, and ``store``, its path."""
     jobs = default_jobs() if jobs is None else jobs
     require(isinstance(jobs, int) and jobs >= 1, "jobs", jobs, "", "must be an integer >= 1")
+    require(isinstance(scheduler_timeout, (int, float)) and math.isfinite(scheduler_timeout)
+            and scheduler_timeout > 0, "scheduler_timeout", scheduler_timeout, "s",
+            "must be a finite number > 0")
+    if scheduler is not None:
+        _check_scheduler(scheduler)
     start = wallclock.perf_counter()
-    wanted: dict[str, tuple[Point, Study]] = {}
+    wanted: Tasks = {}
     for study in studies:
         for grid in study.grids:
             for point in grid.points():
@@ -132,29 +330,39 @@ def run_studies(studies: Sequence[Study], store: Store | str | Path | None = Non
     own_store = store is not None and not isinstance(store, Store)
     db = Store(Path(store)) if own_store else store
     try:
-        results = {k: PointResult.from_json(text)
-                   for k, text in (db.get_many(list(wanted)) if db is not None else {}).items()}
-        reused = len(results)
+        results = _stored(db, list(wanted)) if db is not None else {}
         if on_start is not None:
-            on_start(len(wanted), reused)
+            on_start(len(wanted), len(results))
         if on_point is not None:
             for key, result in results.items():
                 on_point(wanted[key][0], result, True)
-        missing = {k: v for k, v in wanted.items() if k not in results}
-        for batch in _execute(missing, jobs, scheduler):
-            if db is not None:
-                db.put([(key, asdict(wanted[key][0]) | {"function": wanted[key][1].function.name},
-                         result.status, result.as_json(), result.measures.get("wall_time"))
-                        for key, result in batch])
-            for key, result in batch:
-                results[key] = result
-                if on_point is not None:
-                    on_point(wanted[key][0], result, False)
+        missing = [k for k in wanted if k not in results]
+        run = _Run(wanted, results, db, on_point)
+        if missing:
+            run.run(_runner(missing, wanted, jobs, scheduler, scheduler_timeout), missing)
+    except (Interrupted, KeyboardInterrupt) as stop:
+        signum = stop.signum if isinstance(stop, Interrupted) else signal.SIGINT
+        kept = db.count(list(wanted)) if db is not None else 0
+        raise Interrupted(signum, kept=kept, store=str(db.path) if db is not None else None) \
+            from None
     finally:
         if own_store and db is not None:
             db.close()
     datasets = [assemble(study, results) for study in studies]
-    return StudyOutcome(datasets, len(missing), reused, wallclock.perf_counter() - start)
+    return StudyOutcome(datasets, run.computed, len(wanted) - run.computed,
+                        wallclock.perf_counter() - start)
+
+
+def _runner(missing: list[str], tasks: Tasks, jobs: int, scheduler: str | None,
+            timeout: float) -> _Runner:
+    """The Dask cluster at ``scheduler``; else this process for one job or one task, else a
+    pool of at most ``jobs`` local workers."""
+    if scheduler is not None:
+        return _Dask(scheduler, timeout)
+    tasks_needed = len(_chunks(missing, tasks, jobs))
+    if jobs == 1 or tasks_needed == 1:
+        return _InProcess()
+    return _LocalPool(min(jobs, tasks_needed))
 
 
 def run_study(study: Study, **kwargs: Any) -> xr.Dataset:

@@ -1,31 +1,132 @@
 """Cache keys of study points: a point's inputs, its parameter set, its point function with
-its settings, the package version and the source of the code that computes it."""
+its settings and stored measures, the package version and the source of the code that computes
+it (found by walking the import graph from the point function's module)."""
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
+import importlib
+import importlib.util
 import json
+import sys
 from dataclasses import asdict
-from importlib import resources
+from pathlib import Path
 from typing import Any
-
 
 from drillstring._version import __version__
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.simulation.runner import build_model
 
-from drillstring.studies.points import (PHYSICS_MODULES, Point, PointFunction)
+from drillstring.studies.points import Point, PointFunction
+
+#: modules that define, run, key, store or assemble study points but compute no stored value:
+#: the import walk of `code_modules` does not enter them (a point function that imports them,
+#: like the stability map's, would otherwise have every change of the study machinery
+#: invalidate its stored points). Code that computes a point's value must never live here.
+ORCHESTRATION = frozenset(f"drillstring.{name}" for name in (
+    "interrupt", "studies.definitions", "studies.execution", "studies.store", "studies.keys",
+    "studies.datasets", "studies.files", "studies.design"))
+
+
+def _source_file(module: str) -> Path | None:
+    loaded = sys.modules.get(module)
+    origin = getattr(loaded, "__file__", None)
+    if origin is None:
+        spec = importlib.util.find_spec(module)
+        origin = spec.origin if spec is not None else None
+    return Path(origin) if origin and origin.endswith(".py") else None
+
+
+def _module_source(module: str) -> bytes:
+    """The source text of ``module`` (empty for a module without a .py file)."""
+    path = _source_file(module)
+    return path.read_bytes() if path is not None else b""
+
+
+def _is_module(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
 
 
 @functools.cache
-def code_fingerprint(modules: tuple[str, ...] = PHYSICS_MODULES) -> str:
-    """SHA-256 of the source of ``modules`` of this package: a store never serves a point
-    computed by other code, even at an unchanged package version."""
+def _defining_module(package: str, name: str) -> str:
+    """The module that defines ``name`` imported from ``package``: the submodule of that name,
+    the module a package's ``__init__`` re-exports it from, or ``package`` itself."""
+    if _is_module(f"{package}.{name}"):
+        return f"{package}.{name}"
+    path = _source_file(package)
+    if path is None or path.name != "__init__.py":
+        return package
+    for node in ast.parse(path.read_bytes()).body:
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 and \
+                any((alias.asname or alias.name) == name for alias in node.names):
+            original = next(a.name for a in node.names if (a.asname or a.name) == name)
+            return _defining_module(node.module, original) \
+                if node.module.startswith("drillstring") else package
+    return package
+
+
+def _imports(module: str) -> tuple[set[str], set[str]]:
+    """(drillstring modules, other top-level packages) that ``module`` imports anywhere in its
+    source, names imported from a package resolved to the module defining them."""
+    own: set[str] = set()
+    other: set[str] = set()
+    source = _module_source(module)
+    if not source:
+        return own, other
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+            own.update(n for n in names if n.split(".")[0] == "drillstring")
+            other.update(n.split(".")[0] for n in names if n.split(".")[0] != "drillstring")
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            if node.module.split(".")[0] == "drillstring":
+                own.update(_defining_module(node.module, alias.name) for alias in node.names)
+            else:
+                other.add(node.module.split(".")[0])
+    return own, other
+
+
+@functools.cache
+def code_modules(root: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(drillstring modules, other top-level packages) whose code can change the value of a
+    point computed by a function defined in module ``root``: ``root`` and every module it
+    imports, transitively, except `ORCHESTRATION`. Sorted."""
+    seen: set[str] = set()
+    other: set[str] = set()
+    todo = [root]
+    while todo:
+        module = todo.pop()
+        if module in seen or (module in ORCHESTRATION and module != root):
+            continue
+        seen.add(module)
+        own, packages = _imports(module)
+        other |= packages
+        todo.extend(own - seen)
+    third_party = {p for p in other if p not in sys.stdlib_module_names and p != "__future__"}
+    return tuple(sorted(seen)), tuple(sorted(third_party))
+
+
+def _package_versions(packages: tuple[str, ...]) -> dict[str, str]:
+    """``__version__`` of each top-level package (numpy, numba, ...; "" where it has none)."""
+    return {p: str(getattr(importlib.import_module(p), "__version__", "")) for p in packages}
+
+
+@functools.cache
+def code_fingerprint(root: str) -> str:
+    """SHA-256 of the source of every module of `code_modules` of ``root`` and of the versions
+    of the other packages they import: a store never serves a point computed by other code,
+    even at an unchanged package version."""
+    modules, packages = code_modules(root)
     digest = hashlib.sha256()
-    for name in modules:
-        digest.update(resources.files("drillstring").joinpath(f"{name}.py").read_bytes())
+    for module in modules:
+        digest.update(module.encode() + b"\0" + _module_source(module) + b"\0")
+    digest.update(json.dumps(_package_versions(packages), sort_keys=True).encode())
     return digest.hexdigest()
 
 
@@ -35,11 +136,12 @@ def _sha256(payload: dict[str, Any]) -> str:
 
 def context_key(params: Parameters, function: PointFunction) -> str:
     """SHA-256 of what the points of a study share: every parameter value, the point
-    function's name and settings, the package version and the source of the function's
-    modules."""
+    function's name, settings and stored measures, the package version and the source of the
+    code the function runs (`code_fingerprint` of its module)."""
     return _sha256({"parameters": {k: v for k, v in asdict(params).items() if k != "units"},
                     "function": function.name, "settings": asdict(function),
-                    "version": __version__, "code": code_fingerprint(function.modules)})
+                    "measures": function.measures, "version": __version__,
+                    "code": code_fingerprint(type(function).__module__)})
 
 
 def point_key(point: Point, params: Parameters, context: str) -> str:

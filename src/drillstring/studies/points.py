@@ -5,21 +5,19 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import time as wallclock
 import traceback
 from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar, Protocol
 
-
 from drillstring.errors import InputError
+from drillstring.interrupt import Interrupted, requested
 from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.conditions import RPM
 from drillstring.simulation.runner import STATUSES, simulate
 from drillstring.numerics.integrator import SolverSettings
-
-
-
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]
 STUDY_MAX_DURATION = 600.0
@@ -94,8 +92,32 @@ class PointResult:
         return json.dumps(asdict(self), sort_keys=True)
 
     @classmethod
-    def from_json(cls, text: str) -> "PointResult":
-        return cls(**json.loads(text))
+    def from_dict(cls, data: dict[str, Any]) -> "PointResult":
+        """The result of `as_json`'s object; ValueError unless it has exactly this shape."""
+        numbers = (int, float, type(None))
+        if set(data) != {"status", "measures", "counters", "message"} \
+                or not isinstance(data["status"], str) or not isinstance(data["message"], str) \
+                or not isinstance(data["measures"], dict) or not isinstance(data["counters"], dict) \
+                or not all(isinstance(v, numbers) for v in data["measures"].values()) \
+                or not all(isinstance(v, int) for v in data["counters"].values()):
+            raise ValueError("not a point result: " + json.dumps(data)[:80])
+        return cls(data["status"], data["measures"], data["counters"], data["message"])
+
+
+def interruption(error: BaseException) -> Interrupted | None:
+    """The interruption behind ``error``, if any: an `Interrupted`, a KeyboardInterrupt, or an
+    exception caused by one (the compiled kernel turns a KeyboardInterrupt into "SystemError:
+    CPUDispatcher(...) returned a result with an exception set")."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, Interrupted):
+            return cause
+        if isinstance(cause, KeyboardInterrupt):
+            return Interrupted(requested() or signal.SIGINT)
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None
 
 
 def _nan_measures(**known: float) -> dict[str, float]:
@@ -110,7 +132,8 @@ def run_point(point: Point, params: Parameters | None = None,
               perturbation: float = PAPER_PERTURBATION) -> PointResult:
     """The study point function: simulate ``point`` until its limit cycle has settled (at most
     ``max_duration`` [s]) and return its measures and status. It never raises for a failing
-    point: W0 <= W_f gives status "no_drilling", an unexpected exception status "error"."""
+    point: W0 <= W_f gives status "no_drilling", an unexpected exception status "error". An
+    interruption (see `interruption`) is no failure of the point: it raises `Interrupted`."""
     params = params if params is not None else load_parameters()
     try:
         require_drilling(params, point.W0)
@@ -124,6 +147,9 @@ def run_point(point: Point, params: Parameters | None = None,
                           max_duration=max_duration, settings=settings,
                           perturbation=perturbation)
     except Exception as error:  # a failing point is data, never the end of a study
+        stop = interruption(error)
+        if stop is not None:
+            raise stop from None
         return PointResult("error", _nan_measures(wall_time=wallclock.perf_counter() - start),
                            message="".join(traceback.format_exception_only(error)).strip())
     m = result.measures
@@ -132,21 +158,16 @@ def run_point(point: Point, params: Parameters | None = None,
     return PointResult(result.status, values, dict(result.counters))
 
 
-#: modules whose source determines a simulated point's result (their text enters its key)
-PHYSICS_MODULES = ("simulation/analysis", "numerics/kernel", "physics/models", "physics/nominal",
-                   "physics/parameters", "physics/conditions", "simulation/runner",
-                   "numerics/integrator")
-
-
 class PointFunction(Protocol):
     """A study's point function: a frozen dataclass whose fields are its settings (they enter
     every point's key), importable at module level (workers unpickle it by name). Calling it
-    maps (point, parameters) to a `PointResult` and never raises for a failing point."""
+    maps (point, parameters) to a `PointResult` and never raises for a failing point (but
+    lets an interruption through, see `interruption`). The source of its module and of every
+    module that one imports enters the key (`drillstring.studies.keys.code_modules`)."""
 
     name: ClassVar[str]  #: enters the key: results of different functions never collide
-    measures: ClassVar[dict[str, tuple[str, str]]]  #: name -> (unit, long name)
+    measures: ClassVar[dict[str, tuple[str, str]]]  #: name -> (unit, long name); in the key
     statuses: ClassVar[tuple[str, ...]]
-    modules: ClassVar[tuple[str, ...]]  #: modules whose source enters the key
     chunk: ClassVar[int]  #: points per worker task (> 1 for points much faster than a task)
 
     def __call__(self, point: Point, params: Parameters) -> PointResult: ...
@@ -168,7 +189,6 @@ class Simulation:
     name: ClassVar[str] = "simulation"
     measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES
     statuses: ClassVar[tuple[str, ...]] = POINT_STATUSES
-    modules: ClassVar[tuple[str, ...]] = PHYSICS_MODULES
     chunk: ClassVar[int] = 1  # 0.2-15 s a point: one task each balances the load
 
     def __call__(self, point: Point, params: Parameters) -> PointResult:
