@@ -27,7 +27,6 @@ def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
             "point_function": function.name, **function.provenance()}
 
 
-
 # ------------------------------------------------------------------------------------------
 # Datasets
 
@@ -72,9 +71,20 @@ def save(dataset: xr.Dataset, path: str | Path) -> Path:
 
 
 def load(path: str | Path) -> xr.Dataset:
-    """Read a dataset written by `save` (fully into memory; the file is closed)."""
+    """Read a dataset written by `save` (fully into memory; the file is closed). A file that
+    is not NetCDF, or not a drillstring dataset (no ``drillstring_version`` attribute), raises
+    `InputError` naming the path."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"dataset not found: tried '{path}'")
-    with xr.open_dataset(path, engine="h5netcdf") as dataset:
-        return dataset.load()
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as dataset:
+            loaded = dataset.load()
+    except Exception as error:  # h5py/h5netcdf raise OSError, ValueError, KeyError, ...
+        raise InputError(f"dataset '{path}' is not a readable NetCDF-4 file "
+                         f"({type(error).__name__}: {error})") from None
+    if "drillstring_version" not in loaded.attrs:
+        raise InputError(f"dataset '{path}' is NetCDF but not a drillstring dataset (no "
+                         f"'drillstring_version' attribute): give a file written by "
+                         f"`drillstring sweep`, `design`, `reproduce` or `stability`")
+    return loaded

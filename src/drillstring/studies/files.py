@@ -21,16 +21,36 @@ from drillstring.studies.definitions import (Study, axis_values, design_study, s
 # ------------------------------------------------------------------------------------------
 # Study files (TOML, field units like the command line)
 
-SWEEP_KEYS = ("wob", "rpm", "fixed_wob", "fixed_rpm", "inclinations", "cases")
-DESIGN_KEYS = ("lead_angle", "spring_stiffness", "rpms", "inclinations", "wob", "delta")
-COMMON_KEYS = ("kind", "max_duration", "params")
+#: options of each kind of study and what each takes: "axis" (``START:STOP:POINTS``, a comma
+#: list, a list of numbers or one number), "number", "cases" (comma list or list of names) or
+#: "path"
+SWEEP_OPTIONS = {"wob": "axis", "rpm": "axis", "fixed_wob": "number", "fixed_rpm": "number",
+                 "inclinations": "axis", "cases": "cases"}
+DESIGN_OPTIONS = {"lead_angle": "axis", "spring_stiffness": "axis", "rpms": "axis",
+                  "inclinations": "axis", "wob": "number", "delta": "number"}
+COMMON_OPTIONS = {"max_duration": "number", "params": "path"}
+KINDS = ("sweep", "design")
+EXPECTED = {"axis": "START:STOP:POINTS, a comma list or a list of numbers",
+            "number": "a number", "cases": "a comma list or a list of case names",
+            "path": "a file path"}
 
 
-def parse_axis(text: str | Sequence[float], name: str, unit: str,
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def parse_axis(text: str | Sequence[float] | float, name: str, unit: str,
                log: bool = False) -> tuple[float, ...]:
-    """An axis typed as ``START:STOP:POINTS`` or as a comma list ``A,B,C`` (or a list)."""
-    if not isinstance(text, str):
+    """An axis typed as ``START:STOP:POINTS``, as a comma list ``A,B,C``, or given as a list
+    of numbers or one number."""
+    if _is_number(text):
+        values: tuple[float, ...] = (float(text),)  # type: ignore[arg-type]
+    elif isinstance(text, (list, tuple)):
+        require(all(_is_number(v) for v in text), name, text, unit,
+                f"write {EXPECTED['axis']}")
         values = tuple(float(v) for v in text)
+    elif not isinstance(text, str):
+        raise InputError(f"{name} = {text!r} is invalid: write {EXPECTED['axis']} [{unit}]")
     elif ":" in text:
         parts = text.split(":")
         require(len(parts) == 3, name, text, unit, "write START:STOP:POINTS, e.g. 155:225:8")
@@ -51,23 +71,39 @@ def parse_axis(text: str | Sequence[float], name: str, unit: str,
     return values
 
 
+def _number(options: dict[str, Any], name: str, unit: str) -> float:
+    value = options[name]
+    require(_is_number(value) and math.isfinite(value), name, value, unit,
+            "must be a finite number")
+    return float(value)
+
+
+def _cases(value: object) -> tuple[str, ...]:
+    if isinstance(value, str):
+        return tuple(c.strip() for c in value.split(","))
+    require(isinstance(value, (list, tuple)) and all(isinstance(c, str) for c in value),
+            "cases", value, "", f"write {EXPECTED['cases']}")
+    return tuple(value)  # type: ignore[arg-type]
+
+
 def study_from_options(kind: str, options: dict[str, Any], params: Parameters | None = None,
                        settings: SolverSettings | None = None) -> Study:
     """A study from field-unit options (the command line's and a study file's keys): sweep
-    keys `SWEEP_KEYS`, design keys `DESIGN_KEYS`, both `COMMON_KEYS`; missing keys take the
-    paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list."""
-    require(kind in ("sweep", "design"), "kind", kind, "", "must be 'sweep' or 'design'")
-    valid = (SWEEP_KEYS if kind == "sweep" else DESIGN_KEYS) + COMMON_KEYS
+    options `SWEEP_OPTIONS`, design options `DESIGN_OPTIONS`, both `COMMON_OPTIONS`; missing
+    keys take the paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list."""
+    require(kind in KINDS, "kind", kind, "", "must be 'sweep' or 'design'")
+    valid = (SWEEP_OPTIONS if kind == "sweep" else DESIGN_OPTIONS) | COMMON_OPTIONS
     for key in options:
         if key not in valid:
-            raise InputError(f"unknown {kind} option '{key}'" + closest_key_hint(key, valid)
+            raise InputError(f"unknown {kind} option '{key}'" + closest_key_hint(key, tuple(valid))
                              + f"; valid: {', '.join(valid)}")
     o = {k: v for k, v in options.items() if v is not None}
     if "params" in o and params is None:
+        require(isinstance(o["params"], (str, Path)), "params", o["params"], "",
+                f"write {EXPECTED['path']}")
         params = load_parameters(Path(o["params"]))
-    max_duration = float(o.get("max_duration", STUDY_MAX_DURATION))
-    require(math.isfinite(max_duration) and max_duration > 0, "max_duration", max_duration, "s",
-            "must be a finite number > 0")
+    max_duration = _number(o, "max_duration", "s") if "max_duration" in o else STUDY_MAX_DURATION
+    require(max_duration > 0, "max_duration", max_duration, "s", "must be a finite number > 0")
     common = dict(params=params, settings=settings, max_duration=max_duration)
     inclinations = parse_axis(o["inclinations"], "inclinations", "deg") \
         if "inclinations" in o else None
@@ -78,15 +114,13 @@ def study_from_options(kind: str, options: dict[str, Any], params: Parameters | 
         if "rpm" in o:
             kw["Omega0"] = tuple(v * RPM for v in parse_axis(o["rpm"], "rpm", "RPM"))
         if "fixed_wob" in o:
-            kw["W0_fixed"] = float(o["fixed_wob"]) * 1e3
+            kw["W0_fixed"] = _number(o, "fixed_wob", "kN") * 1e3
         if "fixed_rpm" in o:
-            kw["Omega0_fixed"] = float(o["fixed_rpm"]) * RPM
+            kw["Omega0_fixed"] = _number(o, "fixed_rpm", "RPM") * RPM
         if inclinations is not None:
             kw["inclinations"] = inclinations
         if "cases" in o:
-            cases = o["cases"]
-            kw["cases"] = tuple(c.strip() for c in cases.split(",")) if isinstance(cases, str) \
-                else tuple(cases)
+            kw["cases"] = _cases(o["cases"])
         return sweep_study(**kw, **common)
     kw = {}
     if "lead_angle" in o:
@@ -99,26 +133,38 @@ def study_from_options(kind: str, options: dict[str, Any], params: Parameters | 
     if inclinations is not None:
         kw["inclinations"] = inclinations
     if "wob" in o:
-        kw["W0"] = float(o["wob"]) * 1e3
+        kw["W0"] = _number(o, "wob", "kN") * 1e3
     if "delta" in o:
-        kw["Delta"] = float(o["delta"])
+        kw["Delta"] = _number(o, "delta", "")
     return design_study(**kw, **common)
 
 
 def load_study_file(path: Path) -> tuple[str, dict[str, Any]]:
     """Read a TOML study file: top-level ``kind = "sweep" | "design"`` and the options of
-    `study_from_options`. Returns (kind, options)."""
+    `study_from_options`. Returns (kind, options). Anything wrong with the file (not UTF-8,
+    not TOML, a wrong key or value) raises `InputError` naming the path, the key, the value
+    and what is expected (for TOML syntax, the line)."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"study file not found: tried '{path}'")
     try:
-        with path.open("rb") as handle:
-            document = tomllib.load(handle)
+        text = path.read_bytes().decode("utf-8")
+    except OSError as error:
+        raise InputError(f"study file '{path}' cannot be read ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"study file '{path}' is not UTF-8 text (byte 0x"
+                         f"{error.object[error.start]:02x} at offset {error.start}): write it "
+                         f"as TOML") from None
+    try:
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"malformed TOML in '{path}': {error}") from None
     kind = document.pop("kind", None)
-    require(kind in ("sweep", "design"), "kind", kind, "", f"'{path}' must set kind = "
-            "\"sweep\" or \"design\"")
-    if "params" in document:
+    require(kind in KINDS, f"kind in '{path}'", kind, "", "must be \"sweep\" or \"design\"")
+    if isinstance(document.get("params"), str):
         document["params"] = str((path.parent / document["params"]).resolve())
+    try:
+        study_from_options(kind, dict(document))  # every key and value checked now
+    except InputError as error:
+        raise InputError(f"study file '{path}': {error}") from None
     return kind, document

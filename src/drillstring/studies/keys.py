@@ -8,6 +8,7 @@ import ast
 import functools
 import hashlib
 import importlib
+import importlib.metadata
 import importlib.util
 import json
 import sys
@@ -79,16 +80,21 @@ def _imports(module: str) -> tuple[set[str], set[str]]:
     source = _module_source(module)
     if not source:
         return own, other
+    path = _source_file(module)
+    package = module.split(".") if path is not None and path.name == "__init__.py" \
+        else module.split(".")[:-1]
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
             own.update(n for n in names if n.split(".")[0] == "drillstring")
             other.update(n.split(".")[0] for n in names if n.split(".")[0] != "drillstring")
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            if node.module.split(".")[0] == "drillstring":
-                own.update(_defining_module(node.module, alias.name) for alias in node.names)
-            else:
-                other.add(node.module.split(".")[0])
+        elif isinstance(node, ast.ImportFrom):
+            base = ".".join(package[:len(package) - node.level + 1] + [node.module or ""]) \
+                .strip(".") if node.level else node.module or ""
+            if base.split(".")[0] == "drillstring":
+                own.update(_defining_module(base, alias.name) for alias in node.names)
+            elif base:
+                other.add(base.split(".")[0])
     return own, other
 
 
@@ -113,8 +119,14 @@ def code_modules(root: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
 
 
 def _package_versions(packages: tuple[str, ...]) -> dict[str, str]:
-    """``__version__`` of each top-level package (numpy, numba, ...; "" where it has none)."""
-    return {p: str(getattr(importlib.import_module(p), "__version__", "")) for p in packages}
+    """Installed version of each top-level package (numpy, numba, ...; "" if unknown)."""
+    versions = {}
+    for package in packages:
+        try:
+            versions[package] = importlib.metadata.version(package)
+        except importlib.metadata.PackageNotFoundError:  # distribution named otherwise
+            versions[package] = str(getattr(importlib.import_module(package), "__version__", ""))
+    return versions
 
 
 @functools.cache
