@@ -17,8 +17,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
-import drillstring.studies as studies
-from drillstring import RPM
+from drillstring import RPM, studies
 from drillstring.interrupt import Interrupted
 
 OPTIONS = dict(W0=tuple(165e3 + 5e3 * i for i in range(8)), Omega0=(80 * RPM,),

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from drillstring._version import __version__
 from drillstring.cli.main import main
 from drillstring.errors import InputError
 from drillstring.physics.nominal import nominal_solution
@@ -209,7 +210,8 @@ def test_cli_stability_map_plot_and_overlay(tmp_path, capsys):
     sweep = xr.Dataset(
         {"stick_fraction_vs_W0": (("inclination", "case", "W0"), np.full((1, 1, 2), 0.3))},
         coords={"inclination": [0.0], "case": ["benchmark"], "W0": [170e3, 200e3]},
-        attrs={"Omega0_fixed": 80 * RPM, "W0_fixed": 184e3})
+        attrs={"Omega0_fixed": 80 * RPM, "W0_fixed": 184e3,
+               "drillstring_version": __version__})
     save(sweep, tmp_path / "sweep.nc")
     out, png = tmp_path / "map.nc", tmp_path / "map.png"
     code = main(["stability", "--wob", "170:200:3", "--rpm", "60:160:4", "--output", str(out),

@@ -20,8 +20,7 @@ from typing import Any, ClassVar
 
 import pytest
 
-import drillstring.studies as studies
-from drillstring import RPM
+from drillstring import RPM, studies
 from drillstring.cli.main import main
 from drillstring.errors import InputError
 from drillstring.physics.parameters import Parameters, load_parameters

@@ -17,12 +17,11 @@ import pytest
 import xarray as xr
 
 import drillstring as ds
-from drillstring import RPM
-import drillstring.studies as studies
+from drillstring import RPM, studies
 from drillstring.cli.main import main
 from drillstring.errors import InputError
-from drillstring.studies.store import Store
 from drillstring.studies import Point, PointResult
+from drillstring.studies.store import Store
 
 
 def _comparable(dataset: xr.Dataset) -> xr.Dataset:

@@ -15,9 +15,8 @@ import xarray as xr
 from drillstring._version import __version__
 from drillstring.errors import InputError
 from drillstring.physics.parameters import Parameters
-
-from drillstring.studies.points import (AXES, PointFunction, PointResult)
-from drillstring.studies.definitions import (Study)
+from drillstring.studies.definitions import Study
+from drillstring.studies.points import AXES, PointFunction, PointResult
 
 
 def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
@@ -80,7 +79,7 @@ def load(path: str | Path) -> xr.Dataset:
     try:
         with xr.open_dataset(path, engine="h5netcdf") as dataset:
             loaded = dataset.load()
-    except Exception as error:  # h5py/h5netcdf raise OSError, ValueError, KeyError, ...
+    except Exception as error:  # noqa: BLE001 - h5py/h5netcdf raise OSError, ValueError, ...
         raise InputError(f"dataset '{path}' is not a readable NetCDF-4 file "
                          f"({type(error).__name__}: {error})") from None
     if "drillstring_version" not in loaded.attrs:

@@ -35,10 +35,9 @@ from drillstring import interrupt
 from drillstring.errors import InputError, require
 from drillstring.interrupt import Interrupted
 from drillstring.physics.parameters import Parameters
-
-from drillstring.studies.points import Point, PointFunction, PointResult
-from drillstring.studies.definitions import Study, design_study, sweep_study
 from drillstring.studies.datasets import assemble
+from drillstring.studies.definitions import Study, design_study, sweep_study
+from drillstring.studies.points import Point, PointFunction, PointResult
 from drillstring.studies.store import Store
 
 #: seconds between checks for an interruption while points run, and between looks at points

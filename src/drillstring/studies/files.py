@@ -8,15 +8,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-
 from drillstring.errors import InputError, closest_key_hint, require
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
 from drillstring.numerics.integrator import SolverSettings
-
-from drillstring.studies.points import (STUDY_MAX_DURATION)
-from drillstring.studies.definitions import (Study, axis_values, design_study, sweep_study)
-
+from drillstring.physics.conditions import RPM
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.studies.definitions import (
+    Study,
+    axis_values,
+    design_study,
+    sweep_study,
+)
+from drillstring.studies.points import STUDY_MAX_DURATION
 
 # ------------------------------------------------------------------------------------------
 # Study files (TOML, field units like the command line)

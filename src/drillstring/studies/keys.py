@@ -17,10 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from drillstring._version import __version__
-from drillstring.physics.parameters import Parameters
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.parameters import Parameters
 from drillstring.simulation.runner import build_model
-
 from drillstring.studies.points import Point, PointFunction
 
 #: modules that define, run, key, store or assemble study points but compute no stored value:

@@ -13,11 +13,11 @@ from typing import Any, ClassVar, Protocol
 
 from drillstring.errors import InputError
 from drillstring.interrupt import Interrupted, requested
+from drillstring.numerics.integrator import SolverSettings
+from drillstring.physics.conditions import RPM
 from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
 from drillstring.simulation.runner import STATUSES, simulate
-from drillstring.numerics.integrator import SolverSettings
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]
 STUDY_MAX_DURATION = 600.0
@@ -92,13 +92,13 @@ class PointResult:
         return json.dumps(asdict(self), sort_keys=True)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "PointResult":
+    def from_dict(cls, data: dict[str, Any]) -> PointResult:
         """The result of `as_json`'s object; ValueError unless it has exactly this shape."""
         numbers = (int, float, type(None))
-        if set(data) != {"status", "measures", "counters", "message"} \
-                or not isinstance(data["status"], str) or not isinstance(data["message"], str) \
-                or not isinstance(data["measures"], dict) or not isinstance(data["counters"], dict) \
-                or not all(isinstance(v, numbers) for v in data["measures"].values()) \
+        shaped = set(data) == {"status", "measures", "counters", "message"} \
+            and isinstance(data["status"], str) and isinstance(data["message"], str) \
+            and isinstance(data["measures"], dict) and isinstance(data["counters"], dict)
+        if not shaped or not all(isinstance(v, numbers) for v in data["measures"].values()) \
                 or not all(isinstance(v, int) for v in data["counters"].values()):
             raise ValueError("not a point result: " + json.dumps(data)[:80])
         return cls(data["status"], data["measures"], data["counters"], data["message"])

@@ -184,7 +184,7 @@ class Store:
                     f"store of format {FORMAT}): move it away or delete it to recompute, or "
                     f"name another file with --store")
 
-    def __enter__(self) -> "Store":
+    def __enter__(self) -> Store:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -254,20 +254,26 @@ class Store:
         `LEASE` s. Returns (claimed, stored): the keys now ours and those found stored."""
         claimed, stored = [], []
         now = time.time()
-        with self._transaction() as db:
-            for key in keys:
-                if db.execute("SELECT 1 FROM points WHERE key = ?", (key,)).fetchone():
-                    stored.append(key)
-                    continue
-                row = db.execute("SELECT owner, host, pid, expires FROM claims WHERE key = ?",
-                                 (key,)).fetchone()
-                if row is not None and row[0] != self.owner and row[3] > now \
-                        and _alive(row[1], row[2]):
-                    continue
-                db.execute("INSERT OR REPLACE INTO claims (key, owner, host, pid, expires) "
-                           "VALUES (?, ?, ?, ?, ?)",
-                           (key, self.owner, self.host, self.pid, now + LEASE))
-                claimed.append(key)
+        with self._guard():  # a claim lost to a power failure costs nothing: no fsync for it
+            self._db.execute("PRAGMA synchronous=NORMAL")
+        try:
+            with self._transaction() as db:
+                for key in keys:
+                    if db.execute("SELECT 1 FROM points WHERE key = ?", (key,)).fetchone():
+                        stored.append(key)
+                        continue
+                    row = db.execute("SELECT owner, host, pid, expires FROM claims "
+                                     "WHERE key = ?", (key,)).fetchone()
+                    if row is not None and row[0] != self.owner and row[3] > now \
+                            and _alive(row[1], row[2]):
+                        continue
+                    db.execute("INSERT OR REPLACE INTO claims (key, owner, host, pid, expires) "
+                               "VALUES (?, ?, ?, ?, ?)",
+                               (key, self.owner, self.host, self.pid, now + LEASE))
+                    claimed.append(key)
+        finally:
+            with self._guard():
+                self._db.execute("PRAGMA synchronous=FULL")
         return claimed, stored
 
     def release(self) -> None:
