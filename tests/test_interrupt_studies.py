@@ -169,3 +169,27 @@ def test_workers_die_with_a_killed_parent(tmp_path, reference):
     assert (outcome.computed, outcome.reused) == (TOTAL - kept, kept)
     assert len(_rows(store)) == TOTAL and all(n == 1 for _, _, n in _rows(store))
     xr.testing.assert_identical(_comparable(outcome.datasets[0]), _comparable(reference))
+
+
+ORPHAN = textwrap.dedent("""
+    import os, threading, time
+    from drillstring.studies.execution import _exit_with_parent
+    child = os.fork()
+    if child == 0:  # a worker without PR_SET_PDEATHSIG: only the watching thread ends it
+        threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
+        time.sleep(60)
+        os._exit(0)
+    print(child, flush=True)
+""")
+
+
+@pytest.mark.skipif(not hasattr(os, "fork") or not Path("/proc/self/stat").exists(),
+                    reason="needs fork and /proc")
+def test_parent_watch_ends_an_orphaned_worker():
+    parent = subprocess.run([sys.executable, "-c", ORPHAN], capture_output=True, text=True,
+                            check=True)
+    child = int(parent.stdout)
+    deadline = time.monotonic() + 10.0
+    while _alive(child) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(child)

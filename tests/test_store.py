@@ -25,6 +25,7 @@ from drillstring.cli.main import main
 from drillstring.errors import InputError
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.studies import keys
+from drillstring.studies import store as store_module
 from drillstring.studies.store import LEASE, Store, checksum
 
 CALLS: list[float] = []  #: W0 of every point `Doubling` computed in this process
@@ -266,3 +267,31 @@ def test_scheduler_address_is_checked_and_an_absent_one_fails_fast(tmp_path):
     assert len(Store(tmp_path / "s.sqlite")) == 0
     with pytest.raises(InputError, match="scheduler_timeout"):
         studies.run_studies([study], scheduler=address, scheduler_timeout=0.0)
+
+
+@dataclass(frozen=True)
+class Contested(Doubling):
+    """Sleeps past the lease of its claim and records what another study could claim then."""
+
+    store: str = ""
+
+    name: ClassVar[str] = "contested"
+    seen: ClassVar[list[tuple[list[str], list[str]]]] = []
+
+    def __call__(self, point: studies.Point, params: Parameters) -> studies.PointResult:
+        time.sleep(3 * store_module.LEASE)
+        with Store(self.store) as other:  # another owner on this host, while we compute
+            Contested.seen.append(other.claim([key for key in _KEYS]))
+        return super().__call__(point, params)
+
+
+_KEYS: list[str] = []
+
+
+def test_a_running_point_keeps_its_claim_past_the_lease(tmp_path, monkeypatch):
+    monkeypatch.setattr(store_module, "LEASE", 0.2)  # renewed every 0.05 s
+    store = tmp_path / "s.sqlite"
+    study = _study(Contested(store=str(store)), points=1)
+    _KEYS[:] = [study.key(study.grids[0].points()[0])]
+    assert _run(store, study).computed == 1
+    assert Contested.seen == [([], [])]  # neither claimable nor stored while it ran

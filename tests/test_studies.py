@@ -81,6 +81,38 @@ def test_study_file_and_command_line_options(tmp_path):
     assert main(["design", "--study", str(path), "--out", str(tmp_path / "x.nc")]) == 2
 
 
+@pytest.mark.parametrize("content, message", [
+    (bytes(range(128, 256)), "is not UTF-8 text \\(byte 0x80 at offset 0\\)"),
+    (b'kind = "sweep"\nwob = = 3\n', "malformed TOML in .*at line 2"),
+    (b'kind = "sweep"\x00\n', "malformed TOML in .*at line 1"),
+    (b'kind = "sweep"\nwob = "abc"\n', "wob = 'abc' is invalid: write a comma list of numbers"),
+    (b'kind = "sweep"\ncases = 5\n', "cases = 5 is invalid: write a comma list or a list of"),
+    (b'kind = "sweep"\n[wob]\nstart = 1\n', "wob = {'start': 1} is invalid: write START:STOP"),
+    (b'kind = "sweep"\nwob = ["a", 2]\n', "wob = \\['a', 2\\] kN is invalid"),
+    (b'kind = "design"\nwob = true\n', "wob = True kN is invalid: must be a finite number"),
+    (b'kind = "sweep"\n[other]\nx = 1\n', "unknown sweep option 'other'"),
+    (b'kind = "sweep"\nparams = 3\n', "params = 3 is invalid: write a file path"),
+    (b'wob = 170\n', "kind in '.*' = None is invalid"),
+])
+def test_bad_study_files_name_the_path_key_and_value(tmp_path, content, message):
+    path = tmp_path / "study.toml"
+    path.write_bytes(content)
+    with pytest.raises(InputError, match=message) as error:
+        studies.load_study_file(path)
+    assert str(path) in str(error.value)
+
+
+def test_files_that_are_not_datasets_name_the_path(tmp_path):
+    noise = tmp_path / "noise.nc"
+    noise.write_bytes(b"not NetCDF at all")
+    with pytest.raises(InputError, match=f"dataset '{noise}' is not a readable NetCDF-4 file"):
+        studies.load(noise)
+    foreign = tmp_path / "foreign.nc"
+    xr.Dataset({"a": ("x", [1.0])}).to_netcdf(foreign, engine="h5netcdf")
+    with pytest.raises(InputError, match=f"dataset '{foreign}' is NetCDF but not a drillstring"):
+        studies.load(foreign)
+
+
 def test_equivalent_points_share_one_key():
     study = studies.sweep_study(W0=(190e3,), Omega0=(80 * RPM,), inclinations=(0.0, 90.0))
     keys = {(p.inclination, p.model, p.Delta): study.key(p)

@@ -132,8 +132,8 @@ class Store:
 
     def damaged(self, reason: str) -> InputError:
         """The error for a store that cannot be trusted: its path, why and what to do."""
-        return InputError(f"store '{self.path}' is damaged ({reason}): move it away or delete "
-                          f"it to recompute its points")
+        return InputError(f"store '{self.path}' is damaged ({' '.join(reason.split())}): move "
+                          f"it away or delete it to recompute its points")
 
     @contextmanager
     def _guard(self) -> Iterator[None]:
