@@ -137,16 +137,18 @@ class Store:
 
     @contextmanager
     def _guard(self) -> Iterator[None]:
-        """Turn SQLite's errors about the file into `damaged` (an `InputError`)."""
+        """Turn SQLite's errors into `InputError`: `damaged` for a file it cannot read as a
+        store, a plain one for a store it cannot lock, open or write."""
         try:
             yield
-        except sqlite3.OperationalError as error:
-            if "locked" in str(error) or "busy" in str(error):
-                raise InputError(f"store '{self.path}' stayed locked by another process for "
-                                 f"{BUSY_TIMEOUT:g} s ({error})") from None
-            raise self.damaged(str(error)) from None
         except sqlite3.DatabaseError as error:
-            raise self.damaged(str(error)) from None
+            text = " ".join(str(error).split())
+            if isinstance(error, sqlite3.OperationalError) and any(word in text for word in (
+                    "locked", "busy", "readonly", "unable to open", "disk I/O", "full")):
+                raise InputError(f"store '{self.path}' cannot be used ({text}): it must be a "
+                                 f"writable file that no other program holds locked for "
+                                 f"{BUSY_TIMEOUT:g} s") from None
+            raise self.damaged(text) from None
 
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
