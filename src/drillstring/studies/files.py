@@ -12,12 +12,7 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.studies.definitions import (
-    Study,
-    axis_values,
-    design_study,
-    sweep_study,
-)
+from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
 from drillstring.studies.points import STUDY_MAX_DURATION
 
 # ------------------------------------------------------------------------------------------
