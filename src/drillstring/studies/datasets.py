@@ -15,9 +15,8 @@ import xarray as xr
 from drillstring._version import __version__
 from drillstring.errors import InputError
 from drillstring.physics.parameters import Parameters
-
-from drillstring.studies.points import (AXES, PointFunction, PointResult)
-from drillstring.studies.definitions import (Study)
+from drillstring.studies.definitions import Study
+from drillstring.studies.points import AXES, PointFunction, PointResult
 
 
 def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
@@ -25,7 +24,6 @@ def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
             "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
                                      sort_keys=True),
             "point_function": function.name, **function.provenance()}
-
 
 
 # ------------------------------------------------------------------------------------------
@@ -72,9 +70,20 @@ def save(dataset: xr.Dataset, path: str | Path) -> Path:
 
 
 def load(path: str | Path) -> xr.Dataset:
-    """Read a dataset written by `save` (fully into memory; the file is closed)."""
+    """Read a dataset written by `save` (fully into memory; the file is closed). A file that
+    is not NetCDF, or not a drillstring dataset (no ``drillstring_version`` attribute), raises
+    `InputError` naming the path."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"dataset not found: tried '{path}'")
-    with xr.open_dataset(path, engine="h5netcdf") as dataset:
-        return dataset.load()
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as dataset:
+            loaded = dataset.load()
+    except Exception as error:  # noqa: BLE001 - h5py/h5netcdf raise OSError, ValueError, ...
+        raise InputError(f"dataset '{path}' is not a readable NetCDF-4 file "
+                         f"({type(error).__name__}: {error})") from None
+    if "drillstring_version" not in loaded.attrs:
+        raise InputError(f"dataset '{path}' is NetCDF but not a drillstring dataset (no "
+                         f"'drillstring_version' attribute): give a file written by "
+                         f"`drillstring sweep`, `design`, `reproduce` or `stability`")
+    return loaded
