@@ -46,6 +46,7 @@ def request(signum: int = signal.SIGINT) -> None:
 
 
 def clear() -> None:
+    """Forget a pending interruption request."""
     _requested.clear()
 
 

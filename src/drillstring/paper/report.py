@@ -60,6 +60,9 @@ PAPER_STATEMENTS: dict[int, tuple[str, ...]] = {
 
 @dataclass
 class Section:
+    """One section of the report: a figure, the paper's statements about it and the findings
+    of this run."""
+
     title: str
     images: list[Path] = field(default_factory=list)
     statements: Sequence[str] = ()
@@ -69,6 +72,8 @@ class Section:
 
 @dataclass
 class ReproduceOutcome:
+    """What `reproduce` wrote and did."""
+
     files: list[Path]  #: figures, datasets and reports written
     report_md: Path
     report_html: Path

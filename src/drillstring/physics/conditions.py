@@ -55,4 +55,5 @@ class OperatingConditions:
 
     @property
     def rpm(self) -> float:
+        """Rotary speed Omega0 in RPM."""
         return self.Omega0 / RPM

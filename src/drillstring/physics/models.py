@@ -43,10 +43,12 @@ class Model:
 
     @property
     def n_dof(self) -> int:
+        """Number of degrees of freedom (length of q)."""
         return self.M.shape[0]
 
     @property
     def n_laws(self) -> int:
+        """Number of set-valued law components (columns of W)."""
         return self.W.shape[1]
 
     @property
@@ -68,6 +70,7 @@ class Model:
         return 0.5 * np.einsum("...i,ij,...j->...", x, self.K, x)
 
     def kinetic_energy(self, u: np.ndarray) -> np.ndarray:
+        """Kinetic energy u^T M u / 2 [J] of velocities ``u`` (any leading shape)."""
         return 0.5 * np.einsum("...i,ij,...j->...", u, self.M, u)
 
     def drive_power(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:

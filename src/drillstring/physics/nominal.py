@@ -28,6 +28,8 @@ PAPER_PERTURBATION = 1e-4
 
 @dataclass(frozen=True)
 class NominalSolution:
+    """Steady drilling q0(t) = q_offset + velocity t (eqs. 32-50, docs/theory.md §3)."""
+
     V0: float  #: nominal rate of penetration [m/s]
     depth_of_cut: float  #: d0 = 2 pi V0 / (n Omega0) [m]
     delay: float  #: t_n0 = 2 pi / (n Omega0) [s]

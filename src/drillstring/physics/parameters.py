@@ -83,6 +83,7 @@ class Parameters:
                           UserWarning, stacklevel=3)
 
     def unit(self, name: str) -> str:
+        """Unit of the parameter ``name`` as given in its data file ("" if none)."""
         return dict(self.units).get(name, "")
 
     # Derived quantities -------------------------------------------------------------------

@@ -19,6 +19,7 @@ MODEL_COLOURS = {"benchmark": "tab:blue", "ast": "tab:red"}
 
 
 def label_of(result: SimulationResult) -> str:
+    """Legend label of a result: model, W0 [kN], RPM, inclination (and Delta for the AST)."""
     c = result.model.conditions
     text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {c.rpm:.0f} RPM, Θ = {c.inclination:g}°"
     if result.model.name == "ast":
@@ -58,6 +59,7 @@ def time_response(results: Sequence[SimulationResult], last: float | None = None
 
 
 def save(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as PNG to ``path`` (creating its folder), close it and return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)

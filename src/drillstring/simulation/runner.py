@@ -59,14 +59,17 @@ class SimulationResult:
 
     @property
     def ok(self) -> bool:
+        """True if the status is "ok" (a valid result, docs/theory.md §8)."""
         return self.status == "ok"
 
     @property
     def rop(self) -> float:
+        """Rate of penetration [m/s] (`measures.rop`)."""
         return self.measures.rop
 
     @property
     def efficiency(self) -> float:
+        """Drilling efficiency [-] with the exact wearflat torque (`measures.efficiency`)."""
         return self.measures.efficiency
 
     def summary(self) -> dict[str, Any]:

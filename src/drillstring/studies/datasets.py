@@ -21,6 +21,7 @@ from drillstring.studies.definitions import (Study)
 
 
 def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
+    """Dataset attributes that identify how it was made: version, parameters, point function."""
     return {"drillstring_version": __version__, "parameter_set": params.name,
             "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
                                      sort_keys=True),

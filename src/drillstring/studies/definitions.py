@@ -125,6 +125,7 @@ def _check_cases(cases: Sequence[str]) -> tuple[str, ...]:
 
 
 def solver_settings(settings: SolverSettings | None) -> SolverSettings:
+    """``settings``, or the default `SolverSettings` when None."""
     return settings if settings is not None else SolverSettings()
 
 

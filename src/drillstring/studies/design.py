@@ -58,6 +58,8 @@ def best_designs(dataset: xr.Dataset) -> list[Design]:
 
 @dataclass(frozen=True)
 class RobustDesign:
+    """The design that maximises the worst-case efficiency relative to each panel's best."""
+
     lead_angle: float | None  #: [deg]
     K_b: float | None  #: [N/m]
     worst_relative: float  #: min over panels of efficiency / panel's best efficiency
