@@ -17,8 +17,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 #: Markdown read by people: the README, the repository's own pages and the site's pages
-MARKDOWN = sorted([ROOT / "README.md", ROOT / "CONTRIBUTING.md", ROOT / "CHANGELOG.md",
-                   *DOCS.rglob("*.md")])
+MARKDOWN = sorted(
+    [ROOT / "README.md", ROOT / "CONTRIBUTING.md", ROOT / "CHANGELOG.md", *DOCS.rglob("*.md")]
+)
 #: executed pages: tutorials (jupytext percent format) and gallery scripts
 SCRIPTS = sorted([*DOCS.glob("tutorials/*.py"), *DOCS.glob("gallery/*.py")])
 TEXTS = MARKDOWN + SCRIPTS
@@ -41,8 +42,10 @@ def _hooks() -> ModuleType:
 def _generated() -> set[Path]:
     """Pages the site's hooks generate at build time: the gallery and the API reference."""
     hooks = _hooks()
-    return {DOCS / "gallery" / "index.md",
-            *(DOCS / hooks._api_page(module) for module in hooks.public_modules())}
+    return {
+        DOCS / "gallery" / "index.md",
+        *(DOCS / hooks._api_page(module) for module in hooks.public_modules()),
+    }
 
 
 def _slug(heading: str) -> str:
@@ -79,8 +82,9 @@ def _resolve(name: str) -> object:
 @pytest.mark.parametrize("path", TEXTS, ids=_relative)
 def test_paths_in_docs_exist(path: Path) -> None:
     text = path.read_text()
-    missing = [p for p in PATH.findall(text)
-               if "*" not in p and not (ROOT / p.rstrip(".")).exists()]
+    missing = [
+        p for p in PATH.findall(text) if "*" not in p and not (ROOT / p.rstrip(".")).exists()
+    ]
     assert not missing, f"{_relative(path)} names paths that do not exist: {missing}"
     bare = BARE_PATH.findall(text)
     assert not bare, f"{_relative(path)}: write paths from the repository root (src/...): {bare}"
@@ -97,9 +101,9 @@ def test_relative_links_and_anchors_exist(path: Path) -> None:
         linked = (path.parent / file).resolve() if file else path
         if linked in generated and not anchor:
             continue
-        if not linked.exists():
-            broken.append(target)
-        elif anchor and linked.suffix == ".md" and anchor not in _anchors(linked):
+        if not linked.exists() or (
+            anchor and linked.suffix == ".md" and anchor not in _anchors(linked)
+        ):
             broken.append(target)
     assert not broken, f"{_relative(path)} has broken links: {broken}"
 
@@ -115,8 +119,7 @@ def test_tutorial_links_point_to_site_pages(path: Path) -> None:
         page = (Path("/tutorials") / path.stem / url).resolve().relative_to("/")
         candidates = [DOCS / f"{page}.md", DOCS / page / "index.md", DOCS / f"{page}.py"]
         found = next((c for c in candidates if c.exists()), None)
-        if found is None or (anchor and found.suffix == ".md"
-                             and anchor not in _anchors(found)):
+        if found is None or (anchor and found.suffix == ".md" and anchor not in _anchors(found)):
             broken.append(target)
     assert not broken, f"{_relative(path)} has broken links: {broken}"
 

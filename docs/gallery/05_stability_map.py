@@ -4,6 +4,7 @@
 root of steady drilling over rotary speed and weight on bit, red unstable, blue stable, with the
 stability boundary Re s = 0 where the map crosses it. Here the benchmark model with a strongly
 damped string, so that the boundary lies inside the map."""
+
 from drillstring import RPM, load_parameters
 from drillstring.plotting.stability import growth_rate_map
 from drillstring.stability.linear import StabilityCase, stability_map

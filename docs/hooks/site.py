@@ -34,27 +34,37 @@ NOT_API = ("drillstring.cli", "drillstring.numerics.kernel")
 def public_modules() -> list[str]:
     """Every module of the package whose name has no part starting with "_", less `NOT_API`."""
     package = importlib.import_module("drillstring")
-    names = ["drillstring"] + sorted(
-        info.name for info in pkgutil.walk_packages(package.__path__, "drillstring."))
-    return [name for name in names
-            if not any(part.startswith("_") for part in name.split("."))
-            and not name.startswith(NOT_API)]
+    names = [
+        "drillstring",
+        *sorted(info.name for info in pkgutil.walk_packages(package.__path__, "drillstring.")),
+    ]
+    return [
+        name
+        for name in names
+        if not any(part.startswith("_") for part in name.split("."))
+        and not name.startswith(NOT_API)
+    ]
 
 
 def _public_names(module: Any) -> list[str]:
     """`__all__`, or else the functions and classes the module defines without a leading "_"."""
     if hasattr(module, "__all__"):
         return list(module.__all__)
-    return [name for name, value in vars(module).items()
-            if not name.startswith("_") and (inspect.isfunction(value) or inspect.isclass(value))
-            and getattr(value, "__module__", None) == module.__name__]
+    return [
+        name
+        for name, value in vars(module).items()
+        if not name.startswith("_")
+        and (inspect.isfunction(value) or inspect.isclass(value))
+        and getattr(value, "__module__", None) == module.__name__
+    ]
 
 
 def _has_doc(value: Any) -> bool:
     doc = inspect.getdoc(value) or ""
     # a dataclass without a docstring gets its signature as __doc__
-    return bool(doc.strip()) and not (inspect.isclass(value)
-                                      and doc.startswith(f"{value.__name__}("))
+    return bool(doc.strip()) and not (
+        inspect.isclass(value) and doc.startswith(f"{value.__name__}(")
+    )
 
 
 def undocumented() -> list[str]:
@@ -76,8 +86,11 @@ def undocumented() -> list[str]:
             continue
         for member, value in vars(cls).items():
             function = value.fget if isinstance(value, property) else value
-            if not member.startswith("_") and inspect.isfunction(function) \
-                    and not _has_doc(function):
+            if (
+                not member.startswith("_")
+                and inspect.isfunction(function)
+                and not _has_doc(function)
+            ):
                 missing.append(f"drillstring.{attr}.{member}")
     return sorted(set(missing))
 
@@ -90,8 +103,13 @@ def _assigns(module: str, name: str) -> bool:
     """True if the source of ``module`` assigns ``name`` at its top level."""
     source = inspect.getsource(importlib.import_module(module))
     for node in ast.parse(source).body:
-        targets = (node.targets if isinstance(node, ast.Assign)
-                   else [node.target] if isinstance(node, ast.AnnAssign) else [])
+        targets = (
+            node.targets
+            if isinstance(node, ast.Assign)
+            else [node.target]
+            if isinstance(node, ast.AnnAssign)
+            else []
+        )
         if any(isinstance(target, ast.Name) and target.id == name for target in targets):
             return True
     return False
@@ -102,8 +120,14 @@ def _defining_module(package: str, name: str, value: Any) -> str:
     functions and classes know it, constants are found where their name is assigned."""
     if inspect.isfunction(inspect.unwrap(value)) or inspect.isclass(value):
         return str(value.__module__)
-    return next((module for module in public_modules()
-                 if module.startswith(package + ".") and _assigns(module, name)), package)
+    return next(
+        (
+            module
+            for module in public_modules()
+            if module.startswith(package + ".") and _assigns(module, name)
+        ),
+        package,
+    )
 
 
 def api_page(module: str) -> str:
@@ -113,19 +137,31 @@ def api_page(module: str) -> str:
     value = importlib.import_module(module)
     if not hasattr(value, "__path__"):
         return f"# `{module}`\n\n::: {module}\n"
-    lines = [f"# `{module}`\n", f"::: {module}", "    options:", "      members: false",
-             "      show_root_heading: false\n"]
+    lines = [
+        f"# `{module}`\n",
+        f"::: {module}",
+        "    options:",
+        "      members: false",
+        "      show_root_heading: false\n",
+    ]
     names = list(getattr(value, "__all__", ()))
     if names:
         lines += ["| name | documented in |", "|---|---|"]
         for name in names:
             obj = getattr(value, name)
             where = _defining_module(module, name, obj)
-            target = f"{where}.{name}" if where != module and (
-                inspect.isfunction(inspect.unwrap(obj)) or inspect.isclass(obj)) else where
+            target = (
+                f"{where}.{name}"
+                if where != module
+                and (inspect.isfunction(inspect.unwrap(obj)) or inspect.isclass(obj))
+                else where
+            )
             lines.append(f"| [`{name}`][{target}] | `{where}` |")
-    children = [m for m in public_modules()
-                if m.startswith(module + ".") and "." not in m[len(module) + 1:]]
+    children = [
+        m
+        for m in public_modules()
+        if m.startswith(module + ".") and "." not in m[len(module) + 1 :]
+    ]
     if children:
         lines += ["", "Modules: " + ", ".join(f"[`{m}`][{m}]" for m in children) + "."]
     return "\n".join(lines) + "\n"
@@ -136,8 +172,10 @@ def on_config(config: Any) -> Any:
 
     missing = undocumented()
     if missing:
-        raise PluginError("public names without a docstring (the API reference would omit "
-                          "them): " + ", ".join(missing))
+        raise PluginError(
+            "public names without a docstring (the API reference would omit "
+            "them): " + ", ".join(missing)
+        )
     nav = config["nav"]
     api = [{name: _api_page(name)} for name in public_modules()]
     at = next(i for i, entry in enumerate(nav) if "Changelog" in entry)
@@ -165,11 +203,13 @@ def gallery() -> dict[str, str | bytes]:
     import matplotlib.pyplot as plt
 
     namespace: dict[str, Any] = {"__name__": "gallery"}
-    pages = ["# Gallery\n",
-             "Every kind of figure drillstring draws, with the code that made it, on reduced "
-             "sizes (small grids, short runs). The scripts run in order in one session, so a "
-             "later one may use the results of an earlier one. The figures are made when the "
-             "site is built, from the code shown.\n"]
+    pages = [
+        "# Gallery\n",
+        "Every kind of figure drillstring draws, with the code that made it, on reduced "
+        "sizes (small grids, short runs). The scripts run in order in one session, so a "
+        "later one may use the results of an earlier one. The figures are made when the "
+        "site is built, from the code shown.\n",
+    ]
     files: dict[str, str | bytes] = {}
     for path in sorted(GALLERY.glob("*.py")):
         title, description, code = _gallery_entry(path)
@@ -182,9 +222,11 @@ def gallery() -> dict[str, str | bytes]:
         fig.savefig(image, format="png", dpi=72)
         plt.close(fig)
         files[f"gallery/{path.stem}.png"] = image.getvalue()
-        pages.append(f"## {title}\n\n{description}\n\n![{title}]({path.stem}.png)\n\n"
-                     f"```python\n{code}\n```\n\n*Made in {time.perf_counter() - start:.1f} s "
-                     f"when the site was built (`docs/gallery/{path.name}`).*\n")
+        pages.append(
+            f"## {title}\n\n{description}\n\n![{title}]({path.stem}.png)\n\n"
+            f"```python\n{code}\n```\n\n*Made in {time.perf_counter() - start:.1f} s "
+            f"when the site was built (`docs/gallery/{path.name}`).*\n"
+        )
     files["gallery/index.md"] = "\n".join(pages)
     return files
 

@@ -36,27 +36,44 @@ out = tempfile.mkdtemp()
 # below it.
 
 # %%
-sweep = run_study(sweep_study(W0=W0_AXIS, Omega0=[r * ds.RPM for r in RPM_AXIS],
-                              W0_fixed=185e3, Omega0_fixed=80 * ds.RPM,
-                              inclinations=[INCLINATION], cases=["benchmark", "ast_delta1"],
-                              max_duration=300.0 if QUICK else 600.0), jobs=1)
+sweep = run_study(
+    sweep_study(
+        W0=W0_AXIS,
+        Omega0=[r * ds.RPM for r in RPM_AXIS],
+        W0_fixed=185e3,
+        Omega0_fixed=80 * ds.RPM,
+        inclinations=[INCLINATION],
+        cases=["benchmark", "ast_delta1"],
+    ),
+    jobs=1,
+)
 for path in plot_dataset(sweep, out, stem="sweep_"):
     display(Image(filename=str(path)))
 
 # %% [markdown]
 # The dataset holds every measure over (inclination, case, W0) and (inclination, case,
-# Omega0), with a status per point; only points whose status is `ok` count. The gain of the
-# tool at each weight on bit:
+# Omega0), with a status per point; only points whose status is `ok` are valid results (the
+# others are drawn hatched). The gain of the tool at each weight on bit, where both points are
+# valid:
 
 # %%
 at = sweep.sel(inclination=INCLINATION)
-ok = (at["status_vs_W0"] == "ok").all("case")
-gain = (at["efficiency_vs_W0"].sel(case="ast_delta1")
-        / at["efficiency_vs_W0"].sel(case="benchmark") - 1).where(ok)
-rop_gain = (at["rop_vs_W0"].sel(case="ast_delta1")
-            / at["rop_vs_W0"].sel(case="benchmark") - 1).where(ok)
-for W0, g, r in zip(at["W0"].values, gain.values, rop_gain.values):
-    print(f"W0 = {W0 / 1e3:5.0f} kN: efficiency {g:+.0%}, ROP {r:+.0%} with the AST")
+for W0 in at["W0"].values:
+    point = at.sel(W0=W0)
+    status = {
+        case: str(point["status_vs_W0"].sel(case=case).values)
+        for case in ("benchmark", "ast_delta1")
+    }
+    if set(status.values()) != {"ok"}:
+        print(f"W0 = {W0 / 1e3:5.0f} kN: no comparison, statuses {status}")
+        continue
+    eta = point["efficiency_vs_W0"]
+    rop = point["rop_vs_W0"]
+    print(
+        f"W0 = {W0 / 1e3:5.0f} kN: with the AST the efficiency changes by "
+        f"{float(eta.sel(case='ast_delta1') / eta.sel(case='benchmark')) - 1:+.0%}, "
+        f"the ROP by {float(rop.sel(case='ast_delta1') / rop.sel(case='benchmark')) - 1:+.0%}"
+    )
 
 # %% [markdown]
 # ## The design map: which tool?
@@ -65,10 +82,16 @@ for W0, g, r in zip(at["W0"].values, gain.values, rop_gain.values):
 # design, 45° and 1522.5 kN/m, is always added as a grid point) at the well's conditions.
 
 # %%
-design = run_study(design_study(lead_angle=[30.0, 60.0] if QUICK else [20.0, 30.0, 40.0, 60.0],
-                                K_b=[200e3, 5000e3] if QUICK else [100e3, 400e3, 3000e3],
-                                Omega0s=[80 * ds.RPM], inclinations=[INCLINATION], W0=185e3,
-                                max_duration=400.0 if QUICK else 600.0), jobs=1)
+design = run_study(
+    design_study(
+        lead_angle=[30.0, 60.0] if QUICK else [20.0, 30.0, 40.0, 60.0],
+        K_b=[200e3, 5000e3] if QUICK else [100e3, 400e3, 3000e3],
+        Omega0s=[80 * ds.RPM],
+        inclinations=[INCLINATION],
+        W0=185e3,
+    ),
+    jobs=1,
+)
 for path in plot_dataset(design, out, stem="design_"):
     display(Image(filename=str(path)))
 
@@ -80,9 +103,11 @@ eta = design["efficiency"].sel(Omega0=80 * ds.RPM, inclination=INCLINATION)
 valid = eta.where(design["status"].sel(Omega0=80 * ds.RPM, inclination=INCLINATION) == "ok")
 best = valid.where(valid == valid.max(), drop=True)
 beta, K_b = float(best["lead_angle"][0]), float(best["K_b"][0])
-current = float(eta.sel(lead_angle=45.0, K_b=1522.5e3))
-print(f"best: lead angle {beta:g} deg, K_b = {K_b / 1e3:g} kN/m, efficiency {float(valid.max()):.3f}"
-      f" ({float(valid.max()) / current - 1:+.1%} over the current design, {current:.3f})")
+current = float(valid.sel(lead_angle=45.0, K_b=1522.5e3))  # NaN if that point is not ok
+print(
+    f"best: lead angle {beta:g} deg, K_b = {K_b / 1e3:g} kN/m, efficiency {float(valid.max()):.3f}"
+    f" ({float(valid.max()) / current - 1:+.1%} over the current design, {current:.3f})"
+)
 print(f"{int(np.sum(np.isnan(valid.values)))} of {valid.size} points were not ok and are ignored")
 
 # %% [markdown]

@@ -16,8 +16,10 @@ import drillstring as ds
 benchmark = ds.simulate("benchmark", W0=192e3, Omega0=80 * ds.RPM)
 ast = ds.simulate("ast", W0=192e3, Omega0=80 * ds.RPM)
 for result in (benchmark, ast):
-    print(f"{result.model.name:9s}  status {result.status}  "
-          f"ROP {result.measures.rop:.3e} m/s  efficiency {result.measures.efficiency:.3f}")
+    print(
+        f"{result.model.name:9s}  status {result.status}  "
+        f"ROP {result.measures.rop:.3e} m/s  efficiency {result.measures.efficiency:.3f}"
+    )
 
 # %% [markdown]
 # `simulate` starts from the paper's initial condition (steady drilling plus a tiny
@@ -41,10 +43,14 @@ for result in (benchmark, ast):
 paper = {"benchmark": (3.94e-3, 0.28), "ast": (6.08e-3, 0.37)}
 for result in (benchmark, ast):
     rop, eta = paper[result.model.name]
-    print(f"{result.model.name:9s}  ROP {result.measures.rop / rop - 1:+.1%} against the paper, "
-          f"efficiency {result.measures.efficiency:.3f} (paper {eta})")
-print(f"the AST raises ROP by {ast.measures.rop / benchmark.measures.rop - 1:.0%} and the "
-      f"efficiency by {ast.measures.efficiency / benchmark.measures.efficiency - 1:.0%}")
+    print(
+        f"{result.model.name:9s}  ROP {result.measures.rop / rop - 1:+.1%} against the paper, "
+        f"efficiency {result.measures.efficiency:.3f} (paper {eta})"
+    )
+print(
+    f"the AST raises ROP by {ast.measures.rop / benchmark.measures.rop - 1:.0%} and the "
+    f"efficiency by {ast.measures.efficiency / benchmark.measures.efficiency - 1:.0%}"
+)
 
 # %% [markdown]
 # ## Time responses
@@ -75,8 +81,10 @@ for result in (benchmark, ast):
     tr = result.trajectory
     late = tr.t >= tr.t[-1] - 15.0
     stuck = np.mean(np.abs(tr.bit_speed[late]) < 1e-3)
-    print(f"{result.model.name:9s}  stuck {stuck:.0%} of the last 15 s, bit speed "
-          f"{tr.bit_speed[late].min() / ds.RPM:.0f} to {tr.bit_speed[late].max() / ds.RPM:.0f} RPM")
+    print(
+        f"{result.model.name:9s}  stuck {stuck:.0%} of the last 15 s, bit speed "
+        f"{tr.bit_speed[late].min() / ds.RPM:.0f} to {tr.bit_speed[late].max() / ds.RPM:.0f} RPM"
+    )
 
 # %% [markdown]
 # ## Your own well
@@ -86,8 +94,9 @@ for result in (benchmark, ast):
 # (lead_angle in degrees, K_b in N/m). A 60° well with a softer tool:
 
 # %%
-mine = ds.simulate("ast", W0=180e3, Omega0=60 * ds.RPM, inclination=60.0, Delta=1.0,
-                   lead_angle=30.0, K_b=800e3)
+mine = ds.simulate(
+    "ast", W0=180e3, Omega0=60 * ds.RPM, inclination=60.0, Delta=1.0, lead_angle=30.0, K_b=800e3
+)
 print(mine.status, f"ROP {mine.measures.rop:.3e} m/s", f"efficiency {mine.measures.efficiency:.3f}")
 
 # %% [markdown]

@@ -33,8 +33,10 @@ Omega0_grid = np.linspace(30, 150, size) * ds.RPM
 # %%
 case = StabilityCase(model="benchmark", inclination=0.0)
 growth = stability_map(case, W0_grid, Omega0_grid)
-print(f"growth rate from {float(growth['growth_rate'].min()):.2f} to "
-      f"{float(growth['growth_rate'].max()):.2f} 1/s")
+print(
+    f"growth rate from {float(growth['growth_rate'].min()):.2f} to "
+    f"{float(growth['growth_rate'].max()):.2f} 1/s"
+)
 fig = growth_rate_map(growth)
 fig
 
@@ -46,9 +48,16 @@ fig
 # %%
 W0_axis = [170e3, 200e3] if QUICK else [165e3, 185e3, 205e3, 225e3]
 rpm_axis = [60.0, 120.0] if QUICK else [40.0, 70.0, 100.0, 140.0]
-sweep = run_study(sweep_study(W0=W0_axis, Omega0=[r * ds.RPM for r in rpm_axis],
-                              inclinations=[0.0], cases=["benchmark"],
-                              max_duration=300.0 if QUICK else 600.0), jobs=1)
+sweep = run_study(
+    sweep_study(
+        W0=W0_axis,
+        Omega0=[r * ds.RPM for r in rpm_axis],
+        inclinations=[0.0],
+        cases=["benchmark"],
+        max_duration=300.0 if QUICK else 600.0,
+    ),
+    jobs=1,
+)
 fig = growth_rate_map(growth, sweep=sweep, overlay="stick_fraction")
 fig
 
@@ -60,8 +69,7 @@ fig
 
 # %%
 damped = ds.load_parameters().with_values(D=3e6, D_Phi=200.0)
-damped_growth = stability_map(StabilityCase(model="benchmark", params=damped), W0_grid,
-                              Omega0_grid)
+damped_growth = stability_map(StabilityCase(model="benchmark", params=damped), W0_grid, Omega0_grid)
 fig = growth_rate_map(damped_growth)
 fig
 
@@ -76,10 +84,13 @@ fig
 W0, Omega0 = 192e3, 80 * ds.RPM
 point = damped_growth.sel(W0=W0, Omega0=Omega0, method="nearest")
 sigma = float(point["growth_rate"])
-run = ds.simulate("benchmark", W0=float(point["W0"]), Omega0=float(point["Omega0"]),
-                  params=damped, duration=20.0)
+run = ds.simulate(
+    "benchmark", W0=float(point["W0"]), Omega0=float(point["Omega0"]), params=damped, duration=20.0
+)
 tr = run.trajectory
 deviation = np.abs(tr.bit_speed - float(point["Omega0"]))
 early, late = deviation[(tr.t > 9) & (tr.t < 11)].max(), deviation[tr.t > 18].max()
-print(f"predicted growth rate {sigma:.3f} 1/s: the deviation should shrink by about "
-      f"{np.exp(sigma * 8.5):.1e} from t = 10 s to t = 18.5 s; simulated {late / early:.1e}")
+print(
+    f"predicted growth rate {sigma:.3f} 1/s: the deviation should shrink by about "
+    f"{np.exp(sigma * 8.5):.1e} from t = 10 s to t = 18.5 s; simulated {late / early:.1e}"
+)
