@@ -171,3 +171,25 @@ def test_citation_names_this_version_and_the_paper() -> None:
     version = re.search(r"^version:\s*(\S+)", citation, re.MULTILINE)
     assert version is not None and version.group(1) == project["version"]
     assert "Nonlinear Dynamics" in citation and "volume: 98" in citation
+
+
+def test_gallery_shows_every_figure_type() -> None:
+    """Every plotting function that returns a figure is used by a gallery script."""
+    gallery = "\n".join(p.read_text() for p in DOCS.glob("gallery/*.py"))
+    hooks = _hooks()
+    drawers = []
+    for name in hooks.public_modules():
+        if not name.startswith("drillstring.plotting."):
+            continue
+        module = importlib.import_module(name)
+        for attr, value in vars(module).items():
+            if (
+                callable(value)
+                and getattr(value, "__module__", None) == name
+                and not attr.startswith("_")
+                and "Figure" in str(getattr(value, "__annotations__", {}).get("return"))
+            ):
+                drawers.append(attr)
+    assert "time_response" in drawers and "growth_rate_map" in drawers
+    missing = [d for d in drawers if d not in gallery]
+    assert not missing, f"figures without a gallery script in docs/gallery/: {missing}"
