@@ -193,3 +193,21 @@ def test_gallery_shows_every_figure_type() -> None:
     assert "time_response" in drawers and "growth_rate_map" in drawers
     missing = [d for d in drawers if d not in gallery]
     assert not missing, f"figures without a gallery script in docs/gallery/: {missing}"
+
+
+def test_sections_of_theory_cited_by_the_code_exist() -> None:
+    """The code cites docs/theory.md by section number (§N or §N.M); each must be a heading."""
+    headings = set(
+        re.findall(r"^#{2,3} (\d+(?:\.\d+)?)\.? ", (DOCS / "theory.md").read_text(), re.MULTILINE)
+    )
+    cited = {}
+    for file in [
+        *(ROOT / "src").rglob("*.py"),
+        *(ROOT / "src").rglob("*.toml"),
+        *(ROOT / "tests").glob("*.py"),
+    ]:
+        for section in re.findall(r"theory\.md,? §(\d+(?:\.\d+)?)", file.read_text()):
+            cited.setdefault(section, _relative(file))
+    assert cited, "the code cites docs/theory.md by section"
+    missing = {s: f for s, f in cited.items() if s not in headings}
+    assert not missing, f"sections cited but not in docs/theory.md: {missing}"
