@@ -211,3 +211,17 @@ def test_sections_of_theory_cited_by_the_code_exist() -> None:
     assert cited, "the code cites docs/theory.md by section"
     missing = {s: f for s, f in cited.items() if s not in headings}
     assert not missing, f"sections cited but not in docs/theory.md: {missing}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "path", [p for p in MARKDOWN if "```python" in p.read_text()], ids=_relative
+)
+def test_python_examples_in_docs_run(
+    path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every ```python block of a page runs, in order, in one namespace (minutes: slow)."""
+    monkeypatch.chdir(tmp_path)
+    namespace: dict[str, object] = {}
+    for block in re.findall(r"```python\n(.*?)```", path.read_text(), re.DOTALL):
+        exec(compile(block, f"{_relative(path)} example", "exec"), namespace)
