@@ -1,7 +1,8 @@
 # Documentation site: `mkdocs build --strict` (CI) or `mkdocs serve` (local preview).
 # The hooks generate the API reference (one page per public module), the gallery (executes
 # docs/gallery/*.py) and check that every public name has a docstring; mkdocs-jupyter executes
-# the tutorials (docs/tutorials/*.py, jupytext percent format). DRILLSTRING_DOCS_QUICK=1 selects
+# the tutorials (docs/tutorials/*.py, jupytext percent format; DRILLSTRING_DOCS_EXECUTE=false skips
+# running them, for a quick preview). DRILLSTRING_DOCS_QUICK=1 selects
 # the tutorials' reduced sizes (CI). The build needs no network; MathJax is loaded by the
 # reader's browser.
 site_name: drillstring
@@ -76,7 +77,7 @@ plugins:
   - search
   - mkdocs-jupyter:
       include: ["tutorials/*.py"]
-      execute: true
+      execute: !ENV [DRILLSTRING_DOCS_EXECUTE, true]  # false: a quick preview without running them
       allow_errors: false
       cache: false
       include_source: true
