@@ -146,6 +146,7 @@ class OperatingConditions:
 
     @property
     def rpm(self) -> float:
+        """Rotary speed Omega0 in RPM."""
         return self.Omega0 / RPM
 
 

@@ -20,6 +20,7 @@ from drillstring.studies.points import AXES, PointFunction, PointResult
 
 
 def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
+    """Dataset attributes that identify how it was made: version, parameters, point function."""
     return {"drillstring_version": __version__, "parameter_set": params.name,
             "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
                                      sort_keys=True),
