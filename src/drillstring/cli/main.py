@@ -1,32 +1,32 @@
-"""Command-line interface: ``drillstring simulate``, ``drillstring params`` and the study commands.
+"""The ``drillstring`` command: the typer app, its command groups and the exit statuses.
 
-Exit status: 0 success, 1 a simulation failed (status other than ``ok``), 2 bad input (one line on
-stderr; ``--debug`` shows the traceback).
+Command groups, one module each: `drillstring.cli.simulate` (simulate, params),
+`drillstring.cli.stability` (stability), `drillstring.cli.studies` (sweep, design, reproduce,
+plot); shared options in `drillstring.cli.options`, file checks in `drillstring.cli.files`.
+
+Exit status: 0 success, 1 a simulation failed (status other than ``ok``), 2 bad input (one line
+on stderr; with ``--json`` also a JSON object with ``"status": "input_error"`` on stdout),
+128 + signal when interrupted (130 SIGINT, 143 SIGTERM). ``--debug`` shows the traceback.
+Every command runs inside `drillstring.interrupt.handle_signals`, so Ctrl-C stops it at the next
+check and a study keeps its finished points. Only typer and the standard library are imported
+before a command runs, so ``--help`` is fast.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import sys
 import traceback
 import warnings
-from enum import Enum
-from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any
 
 import click
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
+from drillstring import interrupt
+from drillstring._version import __version__
+from drillstring.cli import simulate, stability, studies
+from drillstring.cli.files import json_text
 from drillstring.errors import InputError
-from drillstring.physics.parameters import Parameters, load_parameters, parameter_table, table1
-from drillstring.physics.conditions import RPM, OperatingConditions
-from drillstring.paper.report import format_value
-from drillstring.simulation.runner import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
-from drillstring.cli.studies import Params, register as register_study_commands, run_with_progress
 
 try:  # typer >= 0.22 ships its own copy of click
     from typer._click import exceptions as _typer_click
@@ -41,232 +41,46 @@ except ImportError:  # pragma: no cover - older typer uses click itself
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   rich_markup_mode=None,
                   help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).")
-console = Console()
-#: the paper's values are shown only next to results of the unchanged paper parameters
-PAPER_PARAMETERS = load_parameters()
 
 
-class ModelChoice(str, Enum):
-    benchmark = "benchmark"
-    ast = "ast"
-    both = "both"
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"drillstring {__version__}")
+        raise typer.Exit()
 
 
-ParamsOption = Params  # one --params option for every command
-InclinationOption = Annotated[float, typer.Option(
-    help="borehole inclination Theta [deg], 0-90")]
-DeltaOption = Annotated[float, typer.Option(
-    help="share Delta of stabilizer friction above the AST, 0-1")]
-LeadAngleOption = Annotated[Optional[float], typer.Option(
-    help="AST lead angle beta [deg] (default: parameter set, 45)")]
-SpringStiffnessOption = Annotated[Optional[float], typer.Option(
-    help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")]
-
-
-def _load(params_file: Path | None) -> Parameters:
-    return load_parameters(params_file)
-
-
-def _results_table(results: list[SimulationResult]) -> Table:
-    table = Table(title="drillstring simulate: steady limit-cycle performance")
-    table.add_column("quantity")
-    for result in results:
-        table.add_column(result.model.name, justify="right")
-        table.add_column("paper", justify="right", style="dim")
-    rows: list[tuple[str, str, str | None]] = [
-        ("ROP [m/s]", "rop_m_per_s", ".3e"), ("ROP [m/h]", "rop_m_per_h", ".2f"),
-        ("drilling efficiency η (exact T^f)", "efficiency", ".3f"),
-        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f"),
-        ("stick fraction", "stick_fraction", ".3f"),
-        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f"),
-        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f"),
-        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e"),
-        ("cycles averaged", "cycles", "d"), ("torsional period [s]", "period_s", ".3f"),
-        ("simulated time [s]", "duration_s", ".0f"), ("step dt [s]", "dt_s", ".3g"),
-        ("status", "status", None),
-    ]
-    summaries = [r.summary() for r in results]
-    for label, key, spec in rows:
-        cells = [escape(label)]
-        for result, summary in zip(results, summaries):
-            value = summary[key]
-            cells.append(str(value) if spec is None else format_value(value, spec))
-            paper = PAPER_HEADLINE.get(result.model.name, {})
-            c = result.model.conditions
-            headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
-                        and result.model.params == PAPER_PARAMETERS)
-            paper_value = None
-            if headline and key == "rop_m_per_s":
-                paper_value = f"{paper['rop']:.3e}"
-            elif headline and key == "rop_m_per_h":
-                paper_value = f"{paper['rop'] * 3600:.2f}"
-            elif headline and key in ("efficiency", "efficiency_paper"):
-                paper_value = f"{paper['efficiency']:.2f}"
-            cells.append(paper_value or "")
-        table.add_row(*cells)
-    return table
-
-
-@app.command()
-def simulate(
-    model: Annotated[ModelChoice, typer.Option(help="model to simulate")] = ModelChoice.both,
-    wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
-    rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
-    inclination: InclinationOption = 0.0,
-    delta: DeltaOption = 1.0,
-    lead_angle: LeadAngleOption = None,
-    spring_stiffness: SpringStiffnessOption = None,
-    duration: Annotated[Optional[float], typer.Option(
-        help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
-    dt: Annotated[Optional[float], typer.Option(help="time step [s]; default: automatic")] = None,
-    params: ParamsOption = None,
-    plot: Annotated[Optional[Path], typer.Option(
-        help="write time responses (axial bit velocity, bit speed, WOB, TOB) to this PNG")] = None,
-    json_output: Annotated[bool, typer.Option("--json", help="print one JSON object per model "
-                                                              "instead of the table")] = False,
-) -> None:
-    """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
-
-    Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0).
-    """
-    parameters = _load(params)
-    conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
-    names = ["benchmark", "ast"] if model == ModelChoice.both else [model.value]
-    kwargs = dict(W0=conditions.W0, Omega0=conditions.Omega0, inclination=conditions.inclination,
-                  Delta=conditions.Delta,
-                  lead_angle=lead_angle,
-                  K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
-                  params=parameters, duration=duration, dt=dt)
-    results = [run_simulation(name, **kwargs) for name in names]
-    if json_output:
-        for result in results:
-            typer.echo(json.dumps(result.summary()))
-    else:
-        console.print(_results_table(results))
-    if plot is not None:
-        from drillstring.plotting.responses import save, time_response
-
-        save(time_response(results), plot)
-        if not json_output:
-            console.print(f"time responses written to {plot}")
-    failed = [r for r in results if not r.ok]
-    if failed:
-        for r in failed:
-            detail = f" at t = {r.diverged_at:.3f} s" if r.diverged_at is not None else ""
-            typer.echo(f"drillstring: {r.model.name} run failed: status {r.status}{detail} "
-                       f"({r.counters})", err=True)
-        raise typer.Exit(1)
-
-
-@app.command()
-def params(params: ParamsOption = None) -> None:
-    """Print the parameter set and the paper's Table 1 recomputed from it."""
-    parameters = _load(params)
-    table = Table(title=f"parameter set '{parameters.name}' (SI units)")
-    for column in ("symbol", "value", "unit", "meaning", "source"):
-        table.add_column(column, overflow="fold")
-    for row in parameter_table(parameters):
-        table.add_row(*row.values())
-    console.print(table)
-    groups = Table(title="Table 1 of the paper recomputed from this set")
-    for column in ("symbol", "definition", "computed", "rounded", "printed", "match"):
-        groups.add_column(column)
-    for row in table1(parameters):
-        groups.add_row(row["symbol"], row["definition"], row["value"], row["rounded"],
-                       row["printed"], "yes" if row["match"] else "NO")
-    console.print(groups)
-    console.print(f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
-                  f"mu_w F_N at 90 deg = {parameters.mu_w * parameters.normal_force(90) / 1e3:.4g} kN")
-
-
-@app.command()
-def stability(
-    model: Annotated[ModelChoice, typer.Option(help="model: benchmark or ast")]
-    = ModelChoice.benchmark,
-    wob: Annotated[str, typer.Option(help="W0 axis [kN]: START:STOP:POINTS or a comma list")]
-    = "160:225:30",
-    rpm: Annotated[str, typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or a comma "
-                                          "list")] = "30:150:30",
-    inclination: InclinationOption = 0.0,
-    delta: DeltaOption = 1.0,
-    lead_angle: LeadAngleOption = None,
-    spring_stiffness: SpringStiffnessOption = None,
-    nodes: Annotated[Optional[int], typer.Option(
-        help="Chebyshev collocation intervals N (default: automatic)")] = None,
-    params: ParamsOption = None,
-    output: Annotated[Path, typer.Option(help="NetCDF file of the map")] = Path("stability.nc"),
-    plot: Annotated[Optional[Path], typer.Option(
-        help="write the growth-rate map with its stability boundary to this PNG")] = None,
-    overlay: Annotated[Optional[Path], typer.Option(
-        help="sweep dataset (NetCDF of `drillstring sweep`) whose simulated measure is drawn "
-             "on the map")] = None,
-    overlay_variable: Annotated[str, typer.Option(
-        help="measure of the overlay: stick_fraction or rop")] = "stick_fraction",
-    store: Annotated[Optional[Path], typer.Option(
-        help="SQLite results store (default: drillstring-store.sqlite beside the output)")]
-    = None,
-    jobs: Annotated[int, typer.Option(
-        "--jobs", "-j", help="local worker processes (default 1: in this process, the points "
-                             "take ~1-2 ms)")] = 1,
-    scheduler: Annotated[Optional[str], typer.Option(
-        help="address of a Dask distributed scheduler (e.g. tcp://host:8786) to run the "
-             "points on instead")] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar or summary")]
+@app.callback()
+def _root(
+    debug: Annotated[bool, typer.Option(
+        "--debug", help="show the traceback of an error (also accepted after the command)")]
+    = False,
+    version: Annotated[bool, typer.Option(
+        "--version", callback=_version, is_eager=True, help="print the version and exit")]
     = False,
 ) -> None:
-    """Linear stability of steady drilling: growth rate of the rightmost characteristic root
-    over a (W0, Omega0) grid, its zero contour (stability boundary), NetCDF output.
-
-    Finished points are kept in the store and reused on a rerun, like the study commands."""
-    from drillstring.stability.linear import StabilityCase, linearise, rightmost_roots, stability_map
-    from drillstring.studies.store import default_store_path
-    from drillstring.studies import load, parse_axis, save
-
-    if model == ModelChoice.both:
-        raise InputError("model = 'both' is invalid for a stability map: choose benchmark or ast")
-    W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]
-    Omega0 = [r * RPM for r in parse_axis(rpm, "rpm", "RPM")]
-    for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
-        OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
-    case = StabilityCase(model=model.value, inclination=inclination, Delta=delta,
-                         lead_angle=lead_angle,
-                         K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
-                         params=_load(params), nodes=nodes)
-    sweep = load(overlay) if overlay is not None else None
-    store = store if store is not None else default_store_path(output)
-    dataset = run_with_progress(stability_map, quiet, False, case=case, W0=W0, Omega0=Omega0,
-                                store=store, jobs=jobs, scheduler=scheduler)
-    save(dataset, output)
-    growth = dataset["growth_rate"].values
-    if not quiet:
-        console.print(
-            f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
-            f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
-            f"computed, {dataset.attrs['reused']} reused from {store}); growth rate "
-            f"{growth.min():.4g} to {growth.max():.4g} 1/s; steady drilling stable "
-            f"at {int((growth < 0).sum())} of {growth.size} points; written to {output}")
-    if growth.size == 1 and not quiet:
-        table = Table(title="rightmost characteristic roots s (Im s >= 0)")
-        for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton"):
-            table.add_column(column, justify="right")
-        for root in rightmost_roots(linearise(case.build(W0[0], Omega0[0])), nodes):
-            table.add_row(f"{root.growth_rate:.6g}", f"{root.frequency:.6g}",
-                          f"{root.frequency / (2 * math.pi):.4g}",
-                          "converged" if root.refined else "not converged")
-        console.print(table)
-    if plot is not None:
-        from drillstring.plotting.responses import save as save_figure
-        from drillstring.plotting.stability import growth_rate_map
-
-        save_figure(growth_rate_map(dataset, sweep, overlay_variable), plot)
-        console.print(f"map written to {plot}")
+    """Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019)."""
 
 
+for group in (simulate, stability, studies):
+    group.register(app)
 
-register_study_commands(app)  # sweep, design, reproduce, plot
 
-def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+def _one_line_warning(message: Any, category: Any, filename: Any, lineno: Any, file: Any = None,
+                      line: Any = None) -> None:
     typer.echo(f"drillstring: warning: {message}", err=True)
+
+
+def _report(status: str, message: str, as_json: bool, label: str = "error: ") -> None:
+    """One line on stderr; with ``--json`` also a JSON object on stdout."""
+    typer.echo(f"drillstring: {label}{message}", err=True)
+    if as_json:
+        typer.echo(json_text({"status": status, "message": message}))
+
+
+def _interrupted_message(error: interrupt.Interrupted) -> str:
+    if error.kept is not None and error.store is not None:
+        return f"interrupted: {error.kept} points kept in {error.store}, rerun to continue"
+    return "interrupted"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -274,14 +88,17 @@ def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _one_line_warning
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
+    as_json = "--json" in args
     args = [a for a in args if a != "--debug"]
     try:
-        code = app(args=args, standalone_mode=False, prog_name="drillstring")
+        with interrupt.handle_signals():
+            code = app(args=args, standalone_mode=False, prog_name="drillstring")
+            interrupt.check()  # a signal after the last check of the command
         return int(code or 0)
     except InputError as error:
         if debug:
             traceback.print_exc()
-        typer.echo(f"drillstring: error: {error}", err=True)
+        _report("input_error", " ".join(str(error).split()), as_json)
         return 2
     except CLICK_ERRORS as error:
         if type(error).__name__ == "NoArgsIsHelpError":  # bare `drillstring`: the help text
@@ -289,17 +106,19 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if debug:
             traceback.print_exc()
-        message = " ".join(error.format_message().split())
-        typer.echo(f"drillstring: error: {message}", err=True)
+        _report("input_error", " ".join(error.format_message().split()), as_json)
         return 2
-    except ABORTS + (KeyboardInterrupt,):
-        typer.echo("drillstring: interrupted", err=True)
+    except interrupt.Interrupted as error:
+        _report("interrupted", _interrupted_message(error), as_json, label="")
+        return error.exit_code
+    except ABORTS + (KeyboardInterrupt,):  # a signal before the handlers were installed
+        _report("interrupted", "interrupted", as_json, label="")
         return 130
     except Exception as error:  # a bug, not bad input: say so in one line
         if debug:
             traceback.print_exc()
-        typer.echo(f"drillstring: internal error: {type(error).__name__}: {error} "
-                   "(run with --debug for the traceback)", err=True)
+        _report("internal_error", f"{type(error).__name__}: {error} (run with --debug for the "
+                "traceback)", as_json, label="internal error: ")
         return 1
 
 

@@ -4,11 +4,14 @@
 `design_figure` Figs. 12-13 (one rotary speed: efficiency over lead angle x spring stiffness per
 inclination, the best design as a red dot, the current design marked), `time_response_figure`
 Figs. 7 and 11. Points whose status is not "ok" are drawn grey and hatched, with a legend entry.
-`plot_dataset` makes every figure of a saved dataset.
+`dataset_figures` lists every figure of a saved dataset (also a stability map), `plot_dataset`
+writes them.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import matplotlib
@@ -25,6 +28,7 @@ from matplotlib.ticker import ScalarFormatter  # noqa: E402
 
 from drillstring.errors import InputError  # noqa: E402
 from drillstring.plotting.responses import MODEL_COLOURS, save  # noqa: E402
+from drillstring.plotting.stability import growth_rate_map  # noqa: E402
 from drillstring.physics.conditions import RPM  # noqa: E402
 from drillstring.studies import CASE_LABELS, best_designs  # noqa: E402
 
@@ -198,29 +202,37 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
     return fig
 
 
-def plot_dataset(dataset: xr.Dataset, out_dir: str | Path, stem: str = "") -> list[Path]:
-    """Every figure of a saved study dataset as PNG files in ``out_dir``; returns their paths.
-    File names: ``<stem>fig08.png`` ... for the paper's cases, else by inclination/speed."""
-    out_dir = Path(out_dir)
+def dataset_figures(dataset: xr.Dataset) -> list[tuple[str, Callable[[], Figure]]]:
+    """The figures of a saved dataset as (name, function drawing it), dispatched on its
+    ``study`` attribute: ``fig08`` ... for the paper's cases, else by inclination/speed; a
+    stability map is `drillstring.plotting.stability.growth_rate_map`."""
     kind = dataset.attrs.get("study")
-    paths = []
+    figures: list[tuple[str, Callable[[], Figure]]] = []
     if kind == "sweep":
         for inclination in dataset["inclination"].values:
             number = SWEEP_FIGURES.get(float(inclination))
             name = f"fig{number:02d}" if number else f"sweep_theta{inclination:g}"
-            paths.append(save(sweep_figure(dataset, float(inclination)),
-                              out_dir / f"{stem}{name}.png"))
+            figures.append((name, partial(sweep_figure, dataset, float(inclination))))
     elif kind == "design":
         for Omega0 in dataset["Omega0"].values:
             rpm = round(float(Omega0 / RPM), 6)
             number = DESIGN_FIGURES.get(rpm)
             name = f"fig{number:02d}" if number else f"design_{rpm:g}rpm"
-            paths.append(save(design_figure(dataset, float(Omega0)),
-                              out_dir / f"{stem}{name}.png"))
+            figures.append((name, partial(design_figure, dataset, float(Omega0))))
     elif kind == "time_response":
-        name = dataset.attrs.get("figure", "time_response")
-        paths.append(save(time_response_figure(dataset), out_dir / f"{stem}{name}.png"))
+        figures.append((dataset.attrs.get("figure", "time_response"),
+                        partial(time_response_figure, dataset)))
+    elif kind == "stability":
+        figures.append(("stability", partial(growth_rate_map, dataset)))
     else:
         raise InputError(f"dataset study = {kind!r} is invalid: drillstring plots datasets of "
-                         "kind 'sweep', 'design' or 'time_response' (written by drillstring)")
-    return paths
+                         "kind 'sweep', 'design', 'time_response' or 'stability' (written by "
+                         "drillstring)")
+    return figures
+
+
+def plot_dataset(dataset: xr.Dataset, out_dir: str | Path, stem: str = "") -> list[Path]:
+    """Every figure of a saved study dataset as PNG files in ``out_dir``; returns their paths.
+    File names: ``<stem><name>.png`` with the names of `dataset_figures`."""
+    out_dir = Path(out_dir)
+    return [save(draw(), out_dir / f"{stem}{name}.png") for name, draw in dataset_figures(dataset)]

@@ -1,0 +1,262 @@
+"""Input files and output paths of the commands: checked before any work starts, written so that
+no partial file is ever left behind.
+
+Every check raises `drillstring.errors.InputError` with one line naming the option, the value
+and what is expected: an input must be a readable regular file (a TOML file must be UTF-8 and
+well-formed; the message gives the line); an output file must have an extension its writer
+supports, must not be a directory or a device, and must be creatable (the first existing folder
+above it is a folder in which a file can be made, tried with a probe file that is removed at
+once). `write_atomic` writes to a hidden temporary file in the target's folder and renames it
+into place only when the writer has finished. `json_text` is strict JSON (``null`` for NaN and
+infinities). `scheduler_address` checks a Dask scheduler address and that something answers.
+
+Standard library only at import time.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import socket
+import tempfile
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+from drillstring.errors import InputError, require
+
+#: figure formats written by matplotlib's Agg backend without extra programs (.pgf needs LaTeX)
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif",
+                   ".tiff", ".webp")
+#: NetCDF-4 datasets (h5netcdf engine)
+DATASET_SUFFIXES = (".nc",)
+#: largest TOML input read [bytes]
+MAX_TOML_BYTES = 1 << 20
+#: longest file name of a path component [bytes] (Linux NAME_MAX)
+NAME_MAX = 255
+
+T = TypeVar("T")
+
+
+def _path(value: str | None, option: str) -> Path:
+    require(isinstance(value, str) and value.strip() != "" and "\x00" not in value, option,
+            value, "", "expected a path (not empty, no NUL character)")
+    path = Path(value)
+    for part in path.parts:
+        require(len(os.fsencode(part)) <= NAME_MAX, option, value, "",
+                f"a name in the path is longer than {NAME_MAX} bytes")
+    return path
+
+
+def _first_existing(path: Path) -> Path:
+    """``path`` or the nearest folder above it that exists (``.`` for a relative path)."""
+    current = path
+    while not os.path.lexists(current):
+        parent = current.parent
+        if parent == current:
+            break
+        current = parent
+    return current
+
+
+def _require_creatable(path: Path, option: str, value: str) -> None:
+    """The nearest existing folder above ``path`` must be a folder in which files can be made."""
+    base = _first_existing(path.parent if path.parent != path else path)
+    require(base.is_dir(), option, value, "",
+            f"'{base}' is a file, not a folder: expected a path in a folder")
+    try:
+        handle, probe = tempfile.mkstemp(dir=base, prefix=".drillstring-probe-")
+    except OSError as error:
+        raise InputError(f"{option} = {value!r} is invalid: cannot create files in '{base}' "
+                         f"({error.strerror or error})") from None
+    os.close(handle)
+    os.unlink(probe)
+
+
+def output_file(value: str | None, option: str, suffixes: tuple[str, ...] | None) -> Path:
+    """Check an output file before any work: extension in ``suffixes`` (None: any), not a
+    directory or device, creatable and replaceable."""
+    path = _path(value, option)
+    if suffixes is not None:
+        expected = ", ".join(suffixes)
+        require(path.suffix != "", option, value, "",
+                f"the file name has no extension: expected one of {expected}")
+        require(path.suffix.lower() in suffixes, option, value, "",
+                f"extension '{path.suffix}' is not supported: expected one of {expected}")
+    if os.path.lexists(path):
+        require(not path.is_dir(), option, value, "",
+                "is an existing folder: expected a file name")
+        require(path.is_file(), option, value, "", "exists and is not a regular file")
+    _require_creatable(path, option, str(value))
+    return path
+
+
+def output_folder(value: str | None, option: str) -> Path:
+    """Check an output folder before any work: a folder or creatable as one."""
+    path = _path(value, option)
+    if os.path.lexists(path):
+        require(path.is_dir(), option, value, "", "exists and is not a folder")
+        _require_creatable(path / "x", option, str(value))
+    else:
+        _require_creatable(path, option, str(value))
+    return path
+
+
+def input_file(value: str | None, option: str) -> Path:
+    """Check that ``value`` names a readable regular file."""
+    path = _path(value, option)
+    require(os.path.lexists(path), option, value, "", "no such file")
+    require(path.is_file(), option, value, "", "is not a regular file")
+    try:
+        with path.open("rb") as handle:
+            handle.read(1)
+    except OSError as error:
+        raise InputError(f"{option} = {value!r} is invalid: cannot read it "
+                         f"({error.strerror or error})") from None
+    return path
+
+
+def toml_file(value: str | None, option: str) -> Path:
+    """Check that ``value`` is a readable, well-formed UTF-8 TOML file (the message of a bad
+    one gives the line)."""
+    path = input_file(value, option)
+    data = path.read_bytes()
+    require(len(data) <= MAX_TOML_BYTES, option, value, "",
+            f"is larger than {MAX_TOML_BYTES} bytes: expected a TOML file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b"\n") + 1
+        raise InputError(f"{option} = {value!r} is invalid: byte 0x{data[error.start]:02x} at "
+                         f"line {line} is not UTF-8 text: expected a TOML file") from None
+    try:
+        tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:  # the message ends "(at line L, column C)"
+        raise InputError(f"{option} = {value!r} is invalid: malformed TOML: {error}") from None
+    except RecursionError:
+        raise InputError(f"{option} = {value!r} is invalid: malformed TOML: nested too "
+                         "deeply") from None
+    return path
+
+
+def read_with(option: str, path: Path, read: Callable[..., T], *args: Any) -> T:
+    """``read(*args)`` for a user file, with a loader's non-`InputError` failure on the file's
+    content reported as bad input naming ``option`` and ``path`` (a fallback: the loaders are
+    meant to raise `InputError` themselves)."""
+    try:
+        return read(*args)
+    except InputError:
+        raise
+    except (ValueError, TypeError, KeyError, AttributeError, OverflowError, RecursionError,
+            OSError) as error:
+        raise InputError(f"{option} = '{path}' is invalid: {type(error).__name__}: "
+                         f"{' '.join(str(error).split())}") from error
+
+
+def key_line(path: Path, key: str) -> int | None:
+    """The line (from 1) at which the TOML file ``path`` sets ``key``, if it is found."""
+    pattern = re.compile(rf"\s*[\"']?{re.escape(key)}[\"']?\s*=")
+    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        if pattern.match(line):
+            return number
+    return None
+
+
+def write_atomic(path: Path, write: Callable[[Path], object]) -> Path:
+    """Call ``write(temporary)`` on a hidden file beside ``path`` (same extension) and rename
+    it to ``path`` once written; on any failure the temporary file is removed. A file system
+    error is reported as `InputError` naming the path."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
+                                        suffix=f".partial{path.suffix}")
+    except OSError as error:
+        raise InputError(f"cannot write '{path}': {error.strerror or error}") from None
+    os.close(handle)
+    temporary = Path(name)
+    try:
+        write(temporary)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(temporary, 0o666 & ~mask)  # as an ordinary new file, not mkstemp's 0600
+        os.replace(temporary, path)
+    except OSError as error:
+        temporary.unlink(missing_ok=True)
+        raise InputError(f"cannot write '{path}': {error.strerror or error}") from None
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def json_text(value: Any) -> str:
+    """``value`` as strict JSON on one line: NaN and infinities become ``null``."""
+    return json.dumps(_finite(value), allow_nan=False)
+
+
+_ADDRESS = re.compile(r"(?:(?P<scheme>tcp|tls|ws|wss|ucx)://)?"
+                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(?P<port>[0-9]{1,5})/?")
+
+
+def scheduler_address(value: str | None, timeout: float = 5.0) -> str | None:
+    """Check a Dask scheduler address (``[tcp://]HOST:PORT``) and, for TCP, that a server
+    answers at it within ``timeout`` [s]."""
+    if value is None:
+        return None
+    match = _ADDRESS.fullmatch(value.strip())
+    if match is None or not 1 <= int(match["port"]) <= 65535:
+        raise InputError(f"--scheduler = {value!r} is invalid: expected an address "
+                         "tcp://HOST:PORT (port 1-65535), e.g. tcp://127.0.0.1:8786")
+    if match["scheme"] in (None, "tcp", "tls"):
+        host, port = match["host"].strip("[]"), int(match["port"])
+        try:
+            socket.create_connection((host, port), timeout=timeout).close()
+        except (OSError, UnicodeError) as error:
+            raise InputError(f"--scheduler = {value!r} is invalid: no scheduler answers at "
+                             f"{host}:{port} ({getattr(error, 'strerror', None) or error}); "
+                             "start one with `dask scheduler` or leave --scheduler out") from None
+    return value.strip()
+
+
+def parameters(value: str | None, option: str = "--params") -> Any:
+    """The parameter set of ``--params``: the built-in set, overridden by the file if given."""
+    from drillstring.physics.parameters import load_parameters
+
+    if value is None:
+        return load_parameters()
+    path = toml_file(value, option)
+    return read_with(option, path, load_parameters, path)
+
+
+def dataset(value: str | None, option: str, kinds: tuple[str, ...] | None = None) -> Any:
+    """A dataset written by drillstring (NetCDF-4), with its ``study`` attribute in ``kinds``
+    (None: any)."""
+    from drillstring.studies import load
+
+    path = input_file(value, option)
+    try:
+        data = load(path)
+    except InputError:
+        raise
+    except Exception as error:  # any content: h5py and xarray raise many kinds of error
+        raise InputError(f"{option} = {value!r} is invalid: cannot read it as a NetCDF-4 "
+                         f"dataset written by drillstring ({type(error).__name__}: "
+                         f"{' '.join(str(error).split())})") from error
+    kind = data.attrs.get("study")
+    if kinds is not None:
+        require(kind in kinds, option, value, "",
+                f"holds a dataset of study = {kind!r}: expected {' or '.join(kinds)}")
+    return data

@@ -1,0 +1,87 @@
+"""Option definitions shared by the commands: one flag name and one help text per concept.
+
+Flags: ``--model``, ``--params``, ``--out``, ``--store``, ``--jobs``, ``--scheduler``,
+``--quiet``, ``--json`` mean the same in every command that has them. Paths are taken as text
+and checked by `drillstring.cli.files` before any work starts (an empty string is an error, not
+the current folder). Default outputs go into one folder per command under `OUTPUT_ROOT`.
+
+Imports only typer and the standard library, so that ``drillstring --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+#: folder of the default outputs, one subfolder per command (listed in .gitignore)
+OUTPUT_ROOT = Path("drillstring-output")
+
+#: `drillstring.studies.STUDY_MAX_DURATION` [s] (a test checks that they agree; importing the
+#: studies here would load numba and xarray for ``--help``)
+STUDY_MAX_DURATION_TEXT = "600"
+
+#: appended to every command's help
+EPILOG = ("Exit status: 0 success, 1 a run failed (its status is printed), 2 bad input (one "
+          "line naming the option, the value and what is expected), 130/143 interrupted by "
+          "SIGINT/SIGTERM. --debug shows the traceback of an error.")
+
+
+def default_output(command: str, name: str = "") -> Path:
+    """The default output of ``command``: ``drillstring-output/<command>/<name>``."""
+    folder = OUTPUT_ROOT / command
+    return folder / name if name else folder
+
+
+class Model(str, Enum):
+    """The models of `drillstring simulate`."""
+
+    benchmark = "benchmark"
+    ast = "ast"
+    both = "both"
+
+
+class MapModel(str, Enum):
+    """The models of a stability map (one model per map)."""
+
+    benchmark = "benchmark"
+    ast = "ast"
+
+
+Params = Annotated[Optional[str], typer.Option(
+    "--params", metavar="FILE", help="TOML file overriding any subset of the built-in "
+                                     "'wildemans2019' set (SI units, see `drillstring params`)")]
+Store = Annotated[Optional[str], typer.Option(
+    "--store", metavar="FILE", help="SQLite results store (default: drillstring-store.sqlite "
+                                    "beside the outputs)")]
+Jobs = Annotated[Optional[int], typer.Option(
+    "--jobs", "-j", min=1, help="local worker processes (default: all cores; 1 for a stability "
+                                "map, whose points take ~1-2 ms)")]
+Scheduler = Annotated[Optional[str], typer.Option(
+    "--scheduler", metavar="ADDRESS", help="address of a running Dask distributed scheduler "
+                                           "(tcp://HOST:PORT) to run the points on instead of "
+                                           "local processes")]
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="print nothing but errors")]
+Verbose = Annotated[bool, typer.Option("--verbose", "-v", help="print every finished point")]
+NoPlot = Annotated[bool, typer.Option("--no-plot", help="write the dataset only")]
+Json = Annotated[bool, typer.Option(
+    "--json", help="print one strict JSON object per model instead of the table (also for "
+                   "bad input: status \"input_error\")")]
+StudyFile = Annotated[Optional[str], typer.Option(
+    "--study", metavar="FILE", help="TOML study file (kind = \"sweep\" | \"design\" and the "
+                                    "options below in field units); command-line options "
+                                    "override it")]
+MaxDuration = Annotated[Optional[float], typer.Option(
+    "--max-duration", help="simulated time after which an unsettled point stops [s] (default "
+                           f"{STUDY_MAX_DURATION_TEXT})")]
+Inclination = Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
+Inclinations = Annotated[Optional[str], typer.Option(
+    "--inclinations", help="well inclinations Theta [deg], comma list (default 0,45,90)")]
+Delta = Annotated[float, typer.Option(
+    help="share Delta of stabilizer friction above the AST, 0-1")]
+LeadAngle = Annotated[Optional[float], typer.Option(
+    help="AST lead angle beta [deg] (default: parameter set, 45)")]
+SpringStiffness = Annotated[Optional[float], typer.Option(
+    help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")]

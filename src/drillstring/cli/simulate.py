@@ -1,0 +1,161 @@
+"""Commands of single runs: ``drillstring simulate`` and ``drillstring params``.
+
+Heavy modules (numba, numpy, matplotlib) are imported inside the commands, after the options
+are parsed, so that ``--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Optional
+
+import typer
+
+from drillstring import interrupt
+from drillstring.cli import files, options
+from drillstring.cli.options import EPILOG
+
+
+def _results_table(results: list[Any]) -> Any:
+    from rich.markup import escape
+    from rich.table import Table
+
+    from drillstring.paper.report import format_value
+    from drillstring.physics.parameters import load_parameters
+    from drillstring.simulation.runner import PAPER_HEADLINE
+
+    paper_parameters = load_parameters()  # the paper's values are shown only next to these
+    table = Table(title="drillstring simulate: steady limit-cycle performance")
+    table.add_column("quantity")
+    for result in results:
+        table.add_column(result.model.name, justify="right")
+        table.add_column("paper", justify="right", style="dim")
+    rows: list[tuple[str, str, str | None]] = [
+        ("ROP [m/s]", "rop_m_per_s", ".3e"), ("ROP [m/h]", "rop_m_per_h", ".2f"),
+        ("drilling efficiency η (exact T^f)", "efficiency", ".3f"),
+        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f"),
+        ("stick fraction", "stick_fraction", ".3f"),
+        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f"),
+        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f"),
+        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e"),
+        ("cycles averaged", "cycles", "d"), ("torsional period [s]", "period_s", ".3f"),
+        ("simulated time [s]", "duration_s", ".0f"), ("step dt [s]", "dt_s", ".3g"),
+        ("status", "status", None),
+    ]
+    summaries = [r.summary() for r in results]
+    for label, key, spec in rows:
+        cells = [escape(label)]
+        for result, summary in zip(results, summaries):
+            value = summary[key]
+            cells.append(str(value) if spec is None else format_value(value, spec))
+            paper = PAPER_HEADLINE.get(result.model.name, {})
+            c = result.model.conditions
+            headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
+                        and result.model.params == paper_parameters)
+            paper_value = None
+            if headline and key == "rop_m_per_s":
+                paper_value = f"{paper['rop']:.3e}"
+            elif headline and key == "rop_m_per_h":
+                paper_value = f"{paper['rop'] * 3600:.2f}"
+            elif headline and key in ("efficiency", "efficiency_paper"):
+                paper_value = f"{paper['efficiency']:.2f}"
+            cells.append(paper_value or "")
+        table.add_row(*cells)
+    return table
+
+
+def simulate(
+    model: Annotated[options.Model, typer.Option(help="model to simulate")] = options.Model.both,
+    wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
+    rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
+    inclination: options.Inclination = 0.0,
+    delta: options.Delta = 1.0,
+    lead_angle: options.LeadAngle = None,
+    spring_stiffness: options.SpringStiffness = None,
+    duration: Annotated[Optional[float], typer.Option(
+        help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
+    dt: Annotated[Optional[float], typer.Option(help="time step [s]; default: automatic")] = None,
+    params: options.Params = None,
+    plot: Annotated[Optional[str], typer.Option(
+        "--plot", metavar="FILE", help="figure of the time responses (axial bit velocity, bit "
+                                       "speed, WOB, TOB) to write: .png, .pdf, .svg, ...")]
+    = None,
+    json_output: options.Json = False,
+) -> None:
+    """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
+
+    Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0)."""
+    from drillstring.physics.conditions import OperatingConditions
+    from drillstring.simulation.runner import build_model, simulate as run_simulation
+
+    parameters = files.parameters(params)
+    conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
+        else None
+    names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
+    K_b = None if spring_stiffness is None else spring_stiffness * 1e3
+    for name in names:  # every model is valid before the first one runs
+        build_model(name, conditions, parameters, lead_angle, K_b)
+    from drillstring.cli.progress import compile_kernel
+
+    compile_kernel(quiet=json_output)
+    results = []
+    for name in names:
+        results.append(run_simulation(
+            name, W0=conditions.W0, Omega0=conditions.Omega0, inclination=conditions.inclination,
+            Delta=conditions.Delta, lead_angle=lead_angle, K_b=K_b, params=parameters,
+            duration=duration, dt=dt))
+        interrupt.check()
+    if json_output:
+        for result in results:
+            typer.echo(files.json_text(result.summary()))
+    else:
+        from rich.console import Console
+
+        Console().print(_results_table(results))
+    if figure is not None:
+        from drillstring.plotting.responses import save, time_response
+
+        files.write_atomic(figure, lambda path: save(time_response(results), path))
+        if not json_output:
+            typer.echo(f"time responses written to {figure}")
+    failed = [r for r in results if not r.ok]
+    for r in failed:
+        detail = f" at t = {r.diverged_at:.3f} s" if r.diverged_at is not None else ""
+        typer.echo(f"drillstring: {r.model.name} run failed: status {r.status}{detail} "
+                   f"({r.counters})", err=True)
+    if failed:
+        raise typer.Exit(1)
+
+
+def params(params: options.Params = None) -> None:
+    """Print the parameter set and the paper's Table 1 recomputed from it."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from drillstring.physics.parameters import parameter_table, table1
+
+    parameters = files.parameters(params)
+    console = Console()
+    table = Table(title=f"parameter set '{parameters.name}' (SI units)")
+    for column in ("symbol", "value", "unit", "meaning", "source"):
+        table.add_column(column, overflow="fold")
+    for row in parameter_table(parameters):
+        table.add_row(*row.values())
+    console.print(table)
+    groups = Table(title="Table 1 of the paper recomputed from this set")
+    for column in ("symbol", "definition", "computed", "rounded", "printed", "match"):
+        groups.add_column(column)
+    for row in table1(parameters):
+        groups.add_row(row["symbol"], row["definition"], row["value"], row["rounded"],
+                       row["printed"], "yes" if row["match"] else "NO")
+    console.print(groups)
+    console.print(f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
+                  f"mu_w F_N at 90 deg = {parameters.mu_w * parameters.normal_force(90) / 1e3:.4g} kN")
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``simulate`` and ``params`` to ``app``."""
+    app.command(short_help="Simulate the benchmark and/or AST model: ROP, efficiency, status.",
+                epilog=EPILOG)(simulate)
+    app.command(short_help="Print the parameter set and the paper's Table 1 recomputed from it.",
+                epilog=EPILOG)(params)
