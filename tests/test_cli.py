@@ -1,24 +1,26 @@
-"""The command-line interface: output, exit statuses and messages."""
+"""The command-line interface: output, exit statuses, messages, help, outputs and start-up."""
 
 from __future__ import annotations
 
-import json
+import os
+import signal
+import subprocess
+import sys
 
 import pytest
+from cli_support import run, strict_json
 
-from drillstring.cli.main import main
+from drillstring import interrupt
+from drillstring.cli import files, progress
+from drillstring.physics.conditions import RPM
 
-
-def run(capsys, *args: str) -> tuple[int, str, str]:
-    code = main(list(args))
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
+COMMANDS = ("simulate", "params", "stability", "sweep", "design", "reproduce", "plot")
 
 
 def test_simulate_json_has_the_documented_keys(capsys) -> None:
     code, out, err = run(capsys, "simulate", "--json")
     assert code == 0, err
-    objects = [json.loads(line) for line in out.splitlines()]
+    objects = [strict_json(line) for line in out.splitlines()]
     assert [o["model"] for o in objects] == ["benchmark", "ast"]
     for o in objects:
         for key in ("rop_m_per_s", "efficiency", "efficiency_paper", "stick_fraction", "status",
@@ -29,12 +31,35 @@ def test_simulate_json_has_the_documented_keys(capsys) -> None:
     assert objects[1]["rop_m_per_s"] == pytest.approx(6.08e-3, rel=0.05)
 
 
+def test_json_of_a_run_without_cycles_is_strict_with_null_for_missing_numbers(capsys) -> None:
+    code, out, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "0.001",
+                         "--json")
+    assert code == 1 and "status unsettled" in err
+    summary = strict_json(out)
+    assert summary["window_s"] == [None, None] and summary["rop_m_per_s"] is None
+    assert summary["cycles"] == 0 and summary["status"] == "unsettled"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["simulate", "--json", "--rpm", "-3"], "rpm = -3.0 RPM is invalid"),
+    (["simulate", "--json", "--wob", "heavy"], "Invalid value for '--wob'"),
+    (["simulate", "--json", "--plot", "out.txt"], "--plot = 'out.txt' is invalid"),
+])
+def test_json_bad_input_is_one_strict_object_and_exit_2(capsys, args, message) -> None:
+    code, out, err = run(capsys, *args)
+    assert code == 2
+    report = strict_json(out)
+    assert report["status"] == "input_error" and message in report["message"]
+    assert err == f"drillstring: error: {report['message']}\n"
+
+
 def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> None:
     png = tmp_path / "fig.png"
     code, out, _ = run(capsys, "simulate", "--model", "benchmark", "--plot", str(png))
     assert code == 0
     assert "ROP [m/s]" in out and "3.940e-03" in out and "status" in out
-    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert os.listdir(tmp_path) == ["fig.png"]  # no temporary file left beside it
 
 
 @pytest.mark.parametrize("args, message", [
@@ -46,13 +71,31 @@ def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> 
     (["simulate", "--model", "rigid"], "Invalid value for '--model'"),
     (["simulate", "--bogus"], "No such option: --bogus"),
     (["simulate", "--dt", "0.5"], "dt = 0.5 s is invalid: must be below the explicit stability"),
-    (["simulate", "--params", "/nonexistent/rig.toml"], "not found: tried '/nonexistent/rig.toml'"),
+    (["simulate", "--params", "/nonexistent/rig.toml"],
+     "--params = '/nonexistent/rig.toml' is invalid: no such file"),
+    (["stability", "--model", "both"], "Invalid value for '--model'"),
+    (["sweep", "--scheduler", "not a url"], "--scheduler = 'not a url' is invalid: expected an "
+                                            "address tcp://HOST:PORT"),
+    (["sweep", "--jobs", "0"], "Invalid value for '--jobs'"),
+    (["reproduce", "--figure", "14"], "figure = '14' is invalid"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, args, message) -> None:
     code, out, err = run(capsys, *args)
     assert code == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unreachable_scheduler_is_bad_input_before_any_point(capsys, tmp_path) -> None:
+    import socket
+
+    with socket.socket() as probe:  # a free port with nothing listening on it
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
+                       str(tmp_path / "s.nc"), "--scheduler", f"tcp://127.0.0.1:{port}")
+    assert code == 2 and f"no scheduler answers at 127.0.0.1:{port}" in err
+    assert os.listdir(tmp_path) == []
 
 
 def test_debug_flag_shows_the_traceback(capsys) -> None:
@@ -63,7 +106,7 @@ def test_debug_flag_shows_the_traceback(capsys) -> None:
 def test_failed_simulation_exits_1_and_says_why(capsys) -> None:
     code, out, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "5", "--json")
     assert code == 1
-    assert json.loads(out)["status"] == "unsettled"
+    assert strict_json(out)["status"] == "unsettled"
     assert "status unsettled" in err
 
 
@@ -71,3 +114,200 @@ def test_params_prints_table1_next_to_printed_values(capsys) -> None:
     code, out, _ = run(capsys, "params")
     assert code == 0
     assert "50.64" in out and "16.15" in out and "NO" not in out
+
+
+def test_bad_toml_names_the_file_and_the_line(capsys, tmp_path) -> None:
+    params = tmp_path / "rig.toml"
+    params.write_bytes(b"[parameters]\nn = 4\nK_b = \n")
+    code, _, err = run(capsys, "params", "--params", str(params))
+    assert code == 2 and f"--params = '{params}' is invalid: malformed TOML" in err
+    assert "line 3" in err
+    params.write_bytes(b"[parameters]\n# \xff\xfe\n")
+    code, _, err = run(capsys, "params", "--params", str(params))
+    assert code == 2 and "byte 0xff at line 2 is not UTF-8 text" in err
+    study = tmp_path / "study.toml"
+    study.write_text('kind = "sweep"\n\nwob = "abc"\n')
+    code, _, err = run(capsys, "sweep", "--study", str(study), "--out", str(tmp_path / "s.nc"))
+    assert code == 2 and f"--study = '{study}' is invalid at line 3: wob = 'abc'" in err
+
+
+# Help -----------------------------------------------------------------------------------------
+
+def test_top_level_help_lists_every_command_in_full_and_the_debug_flag(capsys) -> None:
+    code, out, _ = run(capsys, "--help")
+    assert code == 0
+    commands = out.split("Commands:")[1]
+    for command in COMMANDS:
+        line = next(line for line in commands.splitlines() if line.split()[:1] == [command])
+        assert "(Figs." not in line or "(Figs. 8-10)" in line or "(Figs. 12-13)" in line
+    assert "..." not in commands and "Figs. 8-10" in commands and "Figs. 12-13" in commands
+    assert "--debug" in out and "--version" in out
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_help_uses_the_shared_names(capsys, command) -> None:
+    code, out, _ = run(capsys, command, "--help")
+    assert code == 0
+    assert "--output" not in out and "--debug shows the traceback" in " ".join(out.split())
+    if command in ("stability", "sweep", "design", "reproduce"):
+        for flag in ("--out", "--store", "--jobs", "--params", "--scheduler"):
+            assert flag in out, flag
+    if command == "stability":
+        assert "both" not in out.split("--model")[1].split("\n")[0]
+
+
+def test_help_loads_no_numerical_library() -> None:
+    """``--help`` of every command imports neither numpy, numba, scipy, xarray, dask nor
+    matplotlib (they take seconds to load)."""
+    code = ("import sys\nfrom drillstring.cli.main import main\n"
+            f"for c in {COMMANDS!r} + ('',):\n"
+            "    main([c, '--help'] if c else ['--help'])\n"
+            "heavy = ('numpy', 'numba', 'scipy', 'xarray', 'dask', 'matplotlib', 'h5py')\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)))\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
+    assert result.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_help_default_of_max_duration_is_the_studies_constant() -> None:
+    from drillstring.cli.options import STUDY_MAX_DURATION_TEXT
+    from drillstring.studies import STUDY_MAX_DURATION
+
+    assert float(STUDY_MAX_DURATION_TEXT) == STUDY_MAX_DURATION
+
+
+# Outputs --------------------------------------------------------------------------------------
+
+def test_default_outputs_go_into_one_folder_per_command(capsys, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, "stability", "--wob", "180,200", "--rpm", "80", "--quiet")
+    assert code == 0, err
+    assert sorted(p.name for p in (tmp_path / "drillstring-output" / "stability").iterdir()) \
+        == ["drillstring-store.sqlite", "stability.nc"]
+    assert os.listdir(tmp_path) == ["drillstring-output"]
+    ignored = subprocess.run(["git", "check-ignore", "-q", "drillstring-output/sweep/sweep.nc"],
+                             cwd=os.path.dirname(os.path.dirname(__file__)))
+    assert ignored.returncode == 0  # .gitignore lists the default outputs
+
+
+@pytest.fixture(scope="module")
+def datasets(tmp_path_factory):
+    """One small dataset of every kind the package writes."""
+    from drillstring.paper.figures import time_responses
+    from drillstring.stability.linear import StabilityCase, stability_map
+    from drillstring.studies import design_study, run_studies, save, sweep_study
+
+    folder = tmp_path_factory.mktemp("datasets")
+    sweep = sweep_study(W0=(190e3,), Omega0=(80 * RPM,), inclinations=(0.0, 90.0),
+                        cases=("benchmark",), max_duration=2.0)
+    design = design_study(lead_angle=(30.0,), K_b=(1.0e6,), Omega0s=(50 * RPM,),
+                          inclinations=(0.0,), max_duration=2.0)
+    made = dict(zip(("sweep", "design"), run_studies([sweep, design], jobs=1).datasets))
+    made["fig07"] = time_responses(7, max_duration=2.0)
+    made["stability"] = stability_map(StabilityCase("ast"), [180e3, 200e3], [60 * RPM, 90 * RPM])
+    for name, data in made.items():
+        save(data, folder / f"{name}.nc")
+    return folder
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("sweep", ["sweep_fig08.png", "sweep_fig10.png"]),  # two inclinations: two figures
+    ("design", ["design.png"]), ("fig07", ["fig07.png"]), ("stability", ["stability.png"]),
+])
+def test_plot_redraws_every_dataset_kind_as_name_png(capsys, datasets, tmp_path, name,
+                                                     expected) -> None:
+    code, out, err = run(capsys, "plot", str(datasets / f"{name}.nc"), "--out", str(tmp_path))
+    assert code == 0, err
+    assert sorted(os.listdir(tmp_path)) == expected
+    assert out.splitlines() == [f"wrote {tmp_path / e}" for e in expected]
+    for e in expected:
+        assert (tmp_path / e).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_refuses_a_file_that_is_not_a_dataset(capsys, tmp_path) -> None:
+    junk = tmp_path / "junk.nc"
+    junk.write_bytes(os.urandom(256))
+    code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
+    assert code == 2 and f"DATASET = '{junk}' is invalid: cannot read it as a NetCDF-4" in err
+    assert os.listdir(tmp_path) == ["junk.nc"]
+
+
+def test_write_atomic_leaves_nothing_behind_a_failed_writer(tmp_path) -> None:
+    target = tmp_path / "sub" / "out.png"
+
+    def fails(path) -> None:
+        path.write_bytes(b"half")
+        raise RuntimeError("writer broke")
+
+    with pytest.raises(RuntimeError):
+        files.write_atomic(target, fails)
+    assert os.listdir(tmp_path / "sub") == []
+    with pytest.raises(files.InputError, match="cannot write"):
+        files.write_atomic(target, lambda path: (_ for _ in ()).throw(OSError(28, "No space")))
+    assert os.listdir(tmp_path / "sub") == []
+    target.write_bytes(b"old")
+    files.write_atomic(target, lambda path: path.write_bytes(b"new"))
+    assert target.read_bytes() == b"new" and os.listdir(tmp_path / "sub") == ["out.png"]
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+# Start-up and interruption ----------------------------------------------------------------------
+
+def test_kernel_cache_check_follows_the_index_files(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert not progress.kernel_cached()
+    index = tmp_path / "numerics_x" / (f"kernel.advance-123.py{sys.version_info.major}"
+                                       f"{sys.version_info.minor}.nbi")
+    index.parent.mkdir()
+    index.write_bytes(b"")
+    assert progress.kernel_cached()
+    os.utime(index, (0, 0))  # older than kernel.py: numba would recompile
+    assert not progress.kernel_cached()
+
+
+@pytest.mark.parametrize("cached", [False, True])
+def test_first_run_says_that_it_compiles(capsys, monkeypatch, cached) -> None:
+    monkeypatch.setattr(progress, "kernel_cached", lambda: cached)
+    code, _, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "0.05")
+    assert code == 1  # too short to settle
+    assert (progress.COMPILE_MESSAGE in err) is not cached
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, signum,
+                                            code) -> None:
+    import drillstring.studies as studies
+
+    def interrupted(**kwargs):
+        raise interrupt.Interrupted(signum, kept=3, store=str(kwargs["store"]))
+
+    monkeypatch.setattr(studies, "run_studies", interrupted)
+    store = tmp_path / "store.sqlite"
+    status, out, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
+                           str(tmp_path / "s.nc"), "--store", str(store))
+    assert status == code
+    assert err == f"drillstring: interrupted: 3 points kept in {store}, rerun to continue\n"
+    assert not (tmp_path / "s.nc").exists()
+
+
+def test_signal_between_checks_interrupts_simulate(capsys, monkeypatch) -> None:
+    """A signal that arrives while the kernel runs is acted on at the command's next check:
+    no output is printed and the exit status is 130."""
+    import drillstring.simulation.runner as runner
+
+    real = runner.simulate
+
+    def signalled(*args, **kwargs):
+        result = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)  # handled: sets the flag only
+        return result
+
+    monkeypatch.setattr(runner, "simulate", signalled)
+    before = signal.getsignal(signal.SIGINT)
+    code, out, err = run(capsys, "simulate", "--duration", "0.05", "--json")
+    assert code == 130
+    assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
+    assert err == "drillstring: interrupted\n"
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is restored

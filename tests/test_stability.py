@@ -212,20 +212,20 @@ def test_cli_stability_map_plot_and_overlay(tmp_path, capsys):
         attrs={"Omega0_fixed": 80 * RPM, "W0_fixed": 184e3})
     save(sweep, tmp_path / "sweep.nc")
     out, png = tmp_path / "map.nc", tmp_path / "map.png"
-    code = main(["stability", "--wob", "170:200:3", "--rpm", "60:160:4", "--output", str(out),
+    code = main(["stability", "--wob", "170:200:3", "--rpm", "60:160:4", "--out", str(out),
                  "--plot", str(png), "--overlay", str(tmp_path / "sweep.nc")])
     assert code == 0
     assert load(out)["growth_rate"].shape == (3, 4)
     assert png.stat().st_size > 10_000
     assert "stable at" in capsys.readouterr().out
-    assert main(["stability", "--wob", "150:200:3", "--output", str(out)]) == 2
-    assert main(["stability", "--model", "both", "--output", str(out)]) == 2
+    assert main(["stability", "--wob", "150:200:3", "--out", str(out)]) == 2
+    assert main(["stability", "--model", "both", "--out", str(out)]) == 2
     assert "wearflat" in capsys.readouterr().err
 
 
 def test_cli_single_point_lists_the_rightmost_roots(tmp_path, capsys):
     code = main(["stability", "--model", "ast", "--wob", "192", "--rpm", "80",
-                 "--output", str(tmp_path / "point.nc")])
+                 "--out", str(tmp_path / "point.nc")])
     assert code == 0
     text = capsys.readouterr().out
     root = rightmost_root(linearise(StabilityCase("ast").build(*HEADLINE)))

@@ -261,7 +261,7 @@ def test_reproduce_figure_7_writes_figures_data_and_report(tmp_path):
     # the paper: oscillations grow into axial stick-slip (the bit stops axially) in both cases
     assert np.all(np.nanmin(responses["bit_axial_speed"].values, axis=1) <= 1e-9)
     assert main(["plot", str(out / "fig07.nc"), "--out", str(tmp_path / "plots")]) == 0
-    assert (tmp_path / "plots" / "fig07_fig07.png").is_file()
+    assert (tmp_path / "plots" / "fig07.png").is_file()
     assert main(["reproduce", "--figure", "14", "--out", str(out)]) == 2
 
 
