@@ -252,9 +252,9 @@ def plot(
 ) -> None:
     """Redraw every figure of a saved dataset: NAME.png for one figure, NAME_fig08.png ... for
     several (a sweep over inclinations, a design study over speeds)."""
-    data = files.dataset(dataset, "DATASET")
     folder = files.output_folder(out, "--out") if out is not None \
         else options.default_output("plot")
+    data = files.dataset(dataset, "DATASET")
     for path in write_figures(data, folder, Path(dataset).stem):
         typer.echo(f"wrote {path}")
 
