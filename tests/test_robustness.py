@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from cli_support import strict_json
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import drillstring as ds
@@ -38,8 +39,10 @@ def test_cli_never_shows_a_traceback(capsys, option, value, model) -> None:
         lines = captured.err.strip().splitlines()
         assert lines[-1].startswith("drillstring: error: ")
         assert all(line.startswith("drillstring: warning: ") for line in lines[:-1])
+        assert strict_json(captured.out) == {"status": "input_error",
+                                             "message": lines[-1][len("drillstring: error: "):]}
     if code in (0, 1) and model != "xyz":
-        assert all("status" in json.loads(line) for line in captured.out.splitlines())
+        assert all("status" in strict_json(line) for line in captured.out.splitlines())
 
 
 @settings(max_examples=80, deadline=None)
@@ -100,7 +103,7 @@ def test_measures_are_bit_identical_in_another_process() -> None:
     here = ds.simulate("benchmark").summary()
     out = subprocess.run([sys.executable, "-m", "drillstring.cli.main", "simulate", "--model",
                           "benchmark", "--json"], capture_output=True, text=True, check=True)
-    there = json.loads(out.stdout)
+    there = strict_json(out.stdout)
     for key in ("rop_m_per_s", "efficiency", "efficiency_paper", "stick_fraction", "cycles",
                 "input_hash", "status"):
         assert there[key] == here[key], key

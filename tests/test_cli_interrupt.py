@@ -1,0 +1,65 @@
+"""Real signals: SIGINT and SIGTERM stop a running ``drillstring`` command promptly with exit
+status 128 + signal and say what was kept.
+
+A long simulation stops within seconds only because the integrator checks
+`drillstring.interrupt.check` between bounded kernel chunks, and a study says how many points it
+kept only because `drillstring.studies.run_studies` raises `Interrupted(kept=..., store=...)`:
+the command line's part is to run every command inside `drillstring.interrupt.handle_signals`
+and to turn `Interrupted` into the message and the exit status.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from cli_support import strict_json
+
+#: time given to the command to start and to be inside its work [s]
+RUNNING = 3.0
+#: time within which an interrupted command must have ended [s] (a bounded kernel chunk)
+PROMPT = 15.0
+
+
+def _interrupt(args: list[str], signum: int) -> tuple[int, str, str]:
+    process = subprocess.Popen([sys.executable, "-m", "drillstring.cli", *args],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(RUNNING)
+    assert process.poll() is None, "the command ended before the signal"
+    process.send_signal(signum)
+    try:
+        out, err = process.communicate(timeout=PROMPT)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.communicate()
+        pytest.fail(f"not stopped within {PROMPT:g} s of {signal.Signals(signum).name}")
+    return process.returncode, out, err
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_stops_a_long_simulation(signum, code) -> None:
+    status, out, err = _interrupt(["simulate", "--model", "benchmark", "--duration", "10000",
+                                   "--json"], signum)
+    assert status == code
+    assert err == "drillstring: interrupted\n"
+    assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> None:
+    store = tmp_path / "store.sqlite"
+    status, _, err = _interrupt(["sweep", "--wob", "160:225:14", "--rpm", "30:150:7",
+                                 "--inclinations", "0", "--cases", "benchmark", "--jobs", jobs,
+                                 "--out", str(tmp_path / "s.nc"), "--store", str(store),
+                                 "--quiet"], signal.SIGINT)
+    assert status == 130
+    match = re.fullmatch(rf"drillstring: interrupted: (\d+) points kept in {re.escape(str(store))}"
+                         r", rerun to continue\n", err)
+    assert match is not None, err
+    assert int(match[1]) < 14 + 7  # stopped before the end
+    assert not (tmp_path / "s.nc").exists()
