@@ -74,13 +74,13 @@ def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> 
     (["simulate", "--params", "/nonexistent/rig.toml"],
      "--params = '/nonexistent/rig.toml' is invalid: no such file"),
     (["stability", "--model", "both"], "Invalid value for '--model'"),
-    (["sweep", "--scheduler", "not a url"], "--scheduler = 'not a url' is invalid: expected an "
-                                            "address tcp://HOST:PORT"),
+    (["sweep", "--scheduler", "not a url"], ("--scheduler = 'not a url' is invalid: expected an "
+                                            "address tcp://HOST:PORT")),
     (["sweep", "--jobs", "0"], "Invalid value for '--jobs'"),
     (["reproduce", "--figure", "14"], "figure = '14' is invalid"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, args, message) -> None:
-    code, out, err = run(capsys, *args)
+    code, _out, err = run(capsys, *args)
     assert code == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
@@ -186,7 +186,7 @@ def test_default_outputs_go_into_one_folder_per_command(capsys, tmp_path, monkey
         == ["drillstring-store.sqlite", "stability.nc"]
     assert os.listdir(tmp_path) == ["drillstring-output"]
     ignored = subprocess.run(["git", "check-ignore", "-q", "drillstring-output/sweep/sweep.nc"],
-                             cwd=os.path.dirname(os.path.dirname(__file__)))
+                             cwd=os.path.dirname(os.path.dirname(__file__)), check=False)
     assert ignored.returncode == 0  # .gitignore lists the default outputs
 
 
@@ -278,14 +278,14 @@ def test_first_run_says_that_it_compiles(capsys, monkeypatch, cached) -> None:
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, signum,
                                             code) -> None:
-    import drillstring.studies as studies
+    from drillstring import studies
 
     def interrupted(**kwargs):
         raise interrupt.Interrupted(signum, kept=3, store=str(kwargs["store"]))
 
     monkeypatch.setattr(studies, "run_studies", interrupted)
     store = tmp_path / "store.sqlite"
-    status, out, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
+    status, _out, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
                            str(tmp_path / "s.nc"), "--store", str(store))
     assert status == code
     assert err == f"drillstring: interrupted: 3 points kept in {store}, rerun to continue\n"
@@ -295,7 +295,7 @@ def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, sign
 def test_signal_between_checks_interrupts_simulate(capsys, monkeypatch) -> None:
     """A signal that arrives while the kernel runs is acted on at the command's next check:
     no output is printed and the exit status is 130."""
-    import drillstring.simulation.runner as runner
+    from drillstring.simulation import runner
 
     real = runner.simulate
 

@@ -10,12 +10,14 @@ the fuzzers run in-process and fast.
 from __future__ import annotations
 
 import json
+import math
 import socket
 from pathlib import Path
 
 import pytest
 from cli_support import run, strict_json
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from drillstring.physics.parameters import PARAMETER_NAMES
 from drillstring.studies.files import COMMON_KEYS, DESIGN_KEYS, SWEEP_KEYS
@@ -108,7 +110,7 @@ def _toml_value(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return "nan" if value != value else ("inf" if value > 0 else "-inf") \
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf") \
             if abs(value) == float("inf") else repr(value)
     if isinstance(value, (int, str)):
         return json.dumps(value)

@@ -42,8 +42,9 @@ T = TypeVar("T")
 
 
 def _path(value: str | None, option: str) -> Path:
-    require(isinstance(value, str) and value.strip() != "" and "\x00" not in value, option,
-            value, "", "expected a path (not empty, no NUL character)")
+    if not isinstance(value, str) or value.strip() == "" or "\x00" in value:
+        raise InputError(f"{option} = {value!r} is invalid: expected a path (not empty, no NUL "
+                         "character)")
     path = Path(value)
     for part in path.parts:
         require(len(os.fsencode(part)) <= NAME_MAX, option, value, "",

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from enum import Enum
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -50,16 +50,16 @@ class MapModel(str, Enum):
     ast = "ast"
 
 
-Params = Annotated[Optional[str], typer.Option(
+Params = Annotated[str | None, typer.Option(
     "--params", metavar="FILE", help="TOML file overriding any subset of the built-in "
                                      "'wildemans2019' set (SI units, see `drillstring params`)")]
-Store = Annotated[Optional[str], typer.Option(
+Store = Annotated[str | None, typer.Option(
     "--store", metavar="FILE", help="SQLite results store (default: drillstring-store.sqlite "
                                     "beside the outputs)")]
-Jobs = Annotated[Optional[int], typer.Option(
+Jobs = Annotated[int | None, typer.Option(
     "--jobs", "-j", min=1, help="local worker processes (default: all cores; 1 for a stability "
                                 "map, whose points take ~1-2 ms)")]
-Scheduler = Annotated[Optional[str], typer.Option(
+Scheduler = Annotated[str | None, typer.Option(
     "--scheduler", metavar="ADDRESS", help="address of a running Dask distributed scheduler "
                                            "(tcp://HOST:PORT) to run the points on instead of "
                                            "local processes")]
@@ -69,19 +69,19 @@ NoPlot = Annotated[bool, typer.Option("--no-plot", help="write the dataset only"
 Json = Annotated[bool, typer.Option(
     "--json", help="print one strict JSON object per model instead of the table (also for "
                    "bad input: status \"input_error\")")]
-StudyFile = Annotated[Optional[str], typer.Option(
+StudyFile = Annotated[str | None, typer.Option(
     "--study", metavar="FILE", help="TOML study file (kind = \"sweep\" | \"design\" and the "
                                     "options below in field units); command-line options "
                                     "override it")]
-MaxDuration = Annotated[Optional[float], typer.Option(
+MaxDuration = Annotated[float | None, typer.Option(
     "--max-duration", help="simulated time after which an unsettled point stops [s] (default "
                            f"{STUDY_MAX_DURATION_TEXT})")]
 Inclination = Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
-Inclinations = Annotated[Optional[str], typer.Option(
+Inclinations = Annotated[str | None, typer.Option(
     "--inclinations", help="well inclinations Theta [deg], comma list (default 0,45,90)")]
 Delta = Annotated[float, typer.Option(
     help="share Delta of stabilizer friction above the AST, 0-1")]
-LeadAngle = Annotated[Optional[float], typer.Option(
+LeadAngle = Annotated[float | None, typer.Option(
     help="AST lead angle beta [deg] (default: parameter set, 45)")]
-SpringStiffness = Annotated[Optional[float], typer.Option(
+SpringStiffness = Annotated[float | None, typer.Option(
     help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")]

@@ -62,8 +62,14 @@ def run_with_progress(run: Any, quiet: bool, verbose: bool, **kwargs: Any) -> An
     """Call ``run(on_point=..., on_start=..., **kwargs)`` with a progress bar over points (rate
     and ETA) on a terminal; silent with ``quiet`` or when stderr is not a terminal."""
     from rich.markup import escape
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                               TimeElapsedColumn, TimeRemainingColumn)
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     console = stderr_console()
     progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),

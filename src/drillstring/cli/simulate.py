@@ -6,7 +6,7 @@ are parsed, so that ``--help`` stays fast.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import typer
 
@@ -71,11 +71,11 @@ def simulate(
     delta: options.Delta = 1.0,
     lead_angle: options.LeadAngle = None,
     spring_stiffness: options.SpringStiffness = None,
-    duration: Annotated[Optional[float], typer.Option(
+    duration: Annotated[float | None, typer.Option(
         help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
-    dt: Annotated[Optional[float], typer.Option(help="time step [s]; default: automatic")] = None,
+    dt: Annotated[float | None, typer.Option(help="time step [s]; default: automatic")] = None,
     params: options.Params = None,
-    plot: Annotated[Optional[str], typer.Option(
+    plot: Annotated[str | None, typer.Option(
         "--plot", metavar="FILE", help="figure of the time responses (axial bit velocity, bit "
                                        "speed, WOB, TOB) to write: .png, .pdf, .svg, ...")]
     = None,
@@ -85,7 +85,8 @@ def simulate(
 
     Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0)."""
     from drillstring.physics.conditions import OperatingConditions
-    from drillstring.simulation.runner import build_model, simulate as run_simulation
+    from drillstring.simulation.runner import build_model
+    from drillstring.simulation.runner import simulate as run_simulation
 
     parameters = files.parameters(params)
     conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)

@@ -7,7 +7,7 @@ Heavy modules are imported inside the command, after the options are parsed.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -27,16 +27,16 @@ def stability(
     delta: options.Delta = 1.0,
     lead_angle: options.LeadAngle = None,
     spring_stiffness: options.SpringStiffness = None,
-    nodes: Annotated[Optional[int], typer.Option(
+    nodes: Annotated[int | None, typer.Option(
         min=1, help="Chebyshev collocation intervals N (default: automatic)")] = None,
     params: options.Params = None,
-    out: Annotated[Optional[str], typer.Option(
+    out: Annotated[str | None, typer.Option(
         "--out", metavar="FILE", help="NetCDF file of the map (default: "
                                       "drillstring-output/stability/stability.nc)")] = None,
-    plot: Annotated[Optional[str], typer.Option(
+    plot: Annotated[str | None, typer.Option(
         "--plot", metavar="FILE", help="figure of the growth-rate map with its stability "
                                        "boundary to write: .png, .pdf, .svg, ...")] = None,
-    overlay: Annotated[Optional[str], typer.Option(
+    overlay: Annotated[str | None, typer.Option(
         metavar="FILE", help="sweep dataset (NetCDF of `drillstring sweep`) whose simulated "
                              "measure is drawn on the map")] = None,
     overlay_variable: Annotated[str, typer.Option(
@@ -54,8 +54,13 @@ def stability(
     from drillstring.cli.progress import run_with_progress
     from drillstring.errors import require
     from drillstring.physics.conditions import RPM, OperatingConditions
-    from drillstring.stability.linear import (StabilityCase, linearise, rightmost_roots,
-                                              stability_map, stability_study)
+    from drillstring.stability.linear import (
+        StabilityCase,
+        linearise,
+        rightmost_roots,
+        stability_map,
+        stability_study,
+    )
     from drillstring.studies import default_store_path, parse_axis, save
 
     W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]

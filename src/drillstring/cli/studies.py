@@ -8,8 +8,9 @@ inside the commands, after the options are parsed.
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import typer
 
@@ -18,7 +19,7 @@ from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
 from drillstring.errors import InputError
 
-Out = Annotated[Optional[str], typer.Option(
+Out = Annotated[str | None, typer.Option(
     "--out", metavar="FILE", help="NetCDF dataset to write (default: drillstring-output/"
                                   "<command>/<command>.nc); figures go beside it")]
 
@@ -34,9 +35,13 @@ def write_figures(dataset: Any, folder: Path, stem: str) -> list[Path]:
     paths = [files.output_file(str(folder / (f"{stem}.png" if len(figures) == 1
                                              else f"{stem}_{name}.png")),
                                "figure", files.FIGURE_SUFFIXES) for name, _ in figures]
-    for path, (_, draw) in zip(paths, figures):
-        files.write_atomic(path, lambda temporary: save(draw(), temporary))
+    for path, (_, draw) in zip(paths, figures, strict=True):
+        files.write_atomic(path, partial(_save_drawn, save, draw))
     return paths
+
+
+def _save_drawn(save: Any, draw: Any, path: Path) -> None:
+    save(draw(), path)
 
 
 def _study(kind: str, study_file: str | None, params: str | None,
@@ -110,16 +115,16 @@ def _run_study(study: Any, command: str, out: str | None, store: str | None, job
 
 def sweep(
     study_file: options.StudyFile = None,
-    wob: Annotated[Optional[str], typer.Option(
+    wob: Annotated[str | None, typer.Option(
         help="W0 axis [kN]: START:STOP:POINTS or comma list (default 155:225:8)")] = None,
-    rpm: Annotated[Optional[str], typer.Option(
+    rpm: Annotated[str | None, typer.Option(
         help="Omega0 axis [RPM]: START:STOP:POINTS or comma list (default 30:150:7)")] = None,
-    fixed_wob: Annotated[Optional[float], typer.Option(
+    fixed_wob: Annotated[float | None, typer.Option(
         help="W0 of the Omega0 sweep [kN] (default 184)")] = None,
-    fixed_rpm: Annotated[Optional[float], typer.Option(
+    fixed_rpm: Annotated[float | None, typer.Option(
         help="Omega0 of the W0 sweep [RPM] (default 80)")] = None,
     inclinations: options.Inclinations = None,
-    cases: Annotated[Optional[str], typer.Option(
+    cases: Annotated[str | None, typer.Option(
         help="comma list of benchmark, ast_delta0, ast_delta1 (default all)")] = None,
     max_duration: options.MaxDuration = None, params: options.Params = None, out: Out = None,
     store: options.Store = None, jobs: options.Jobs = None, scheduler: options.Scheduler = None,
@@ -130,27 +135,27 @@ def sweep(
 
     Per inclination, for the benchmark and the AST with Delta = 0 and 1. Writes the dataset
     (NetCDF) and its figures; finished points are kept in the store and reused on a rerun."""
-    study = _study("sweep", study_file, params, dict(
-        wob=wob, rpm=rpm, fixed_wob=fixed_wob, fixed_rpm=fixed_rpm, inclinations=inclinations,
-        cases=cases, max_duration=max_duration))
+    study = _study("sweep", study_file, params, {
+        "wob": wob, "rpm": rpm, "fixed_wob": fixed_wob, "fixed_rpm": fixed_rpm, "inclinations": inclinations,
+        "cases": cases, "max_duration": max_duration})
     _run_study(study, "sweep", out, store, jobs, scheduler, quiet, verbose, not no_plot)
 
 
 def design(
     study_file: options.StudyFile = None,
-    lead_angle: Annotated[Optional[str], typer.Option(
+    lead_angle: Annotated[str | None, typer.Option(
         help="lead-angle axis beta [deg]: START:STOP:POINTS or comma list (default 10:70:13)")]
     = None,
-    spring_stiffness: Annotated[Optional[str], typer.Option(
+    spring_stiffness: Annotated[str | None, typer.Option(
         help="spring-stiffness axis K_b [kN/m], log-spaced START:STOP:POINTS or comma list "
              "(default 50:11133:5)")] = None,
-    rpms: Annotated[Optional[str], typer.Option(
+    rpms: Annotated[str | None, typer.Option(
         help="rotary speeds Omega0 [RPM], comma list (default 50,120)")] = None,
     inclinations: options.Inclinations = None,
-    wob: Annotated[Optional[float], typer.Option(
+    wob: Annotated[float | None, typer.Option(
         help="nominal WOB W0 [kN] (default 201, the figure captions; the paper's text says "
              "171)")] = None,
-    delta: Annotated[Optional[float], typer.Option(
+    delta: Annotated[float | None, typer.Option(
         help="share Delta of stabilizer friction above the AST (default 1)")] = None,
     max_duration: options.MaxDuration = None, params: options.Params = None, out: Out = None,
     store: options.Store = None, jobs: options.Jobs = None, scheduler: options.Scheduler = None,
@@ -167,9 +172,9 @@ def design(
     from drillstring.physics.conditions import RPM
     from drillstring.studies import best_designs, robust_design
 
-    study = _study("design", study_file, params, dict(
-        lead_angle=lead_angle, spring_stiffness=spring_stiffness, rpms=rpms,
-        inclinations=inclinations, wob=wob, delta=delta, max_duration=max_duration))
+    study = _study("design", study_file, params, {
+        "lead_angle": lead_angle, "spring_stiffness": spring_stiffness, "rpms": rpms,
+        "inclinations": inclinations, "wob": wob, "delta": delta, "max_duration": max_duration})
     outcome = _run_study(study, "design", out, store, jobs, scheduler, quiet, verbose,
                          not no_plot)
     if quiet:
@@ -200,7 +205,7 @@ def design(
 def reproduce(
     figure: Annotated[str, typer.Option(
         help="figure of the paper: 7, 8, 9, 10, 11, 12, 13, a comma list, or all")] = "all",
-    out: Annotated[Optional[str], typer.Option(
+    out: Annotated[str | None, typer.Option(
         "--out", metavar="FOLDER", help="output folder (default: drillstring-output/"
                                         "reproduce)")] = None,
     max_duration: options.MaxDuration = None, params: options.Params = None,
@@ -215,7 +220,8 @@ def reproduce(
 
     from drillstring.cli.progress import compile_kernel, run_with_progress
     from drillstring.errors import require
-    from drillstring.paper.report import parse_figures, reproduce as run_reproduce
+    from drillstring.paper.report import parse_figures
+    from drillstring.paper.report import reproduce as run_reproduce
     from drillstring.studies import STUDY_MAX_DURATION, default_store_path
 
     figures = parse_figures(figure)
@@ -246,7 +252,7 @@ def plot(
     dataset: Annotated[str, typer.Argument(
         metavar="DATASET", help="NetCDF dataset written by drillstring (sweep, design, time "
                                 "response of reproduce, stability)")],
-    out: Annotated[Optional[str], typer.Option(
+    out: Annotated[str | None, typer.Option(
         "--out", metavar="FOLDER", help="folder of the figures (default: drillstring-output/"
                                         "plot)")] = None,
 ) -> None:
