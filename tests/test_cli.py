@@ -224,11 +224,16 @@ def test_plot_redraws_every_dataset_kind_as_name_png(capsys, datasets, tmp_path,
         assert (tmp_path / e).read_bytes()[:4] == b"\x89PNG"
 
 
-def test_plot_refuses_a_file_that_is_not_a_dataset(capsys, tmp_path) -> None:
+def test_plot_refuses_a_file_that_is_not_a_complete_dataset(capsys, tmp_path) -> None:
+    import xarray as xr
+
     junk = tmp_path / "junk.nc"
     junk.write_bytes(os.urandom(256))
     code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
     assert code == 2 and f"DATASET = '{junk}' is invalid: cannot read it as a NetCDF-4" in err
+    xr.Dataset(attrs={"study": "stability"}).to_netcdf(junk, engine="h5netcdf")
+    code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
+    assert code == 2 and f"DATASET = '{junk}' is invalid: KeyError" in err
     assert os.listdir(tmp_path) == ["junk.nc"]
 
 
@@ -241,10 +246,11 @@ def test_write_atomic_leaves_nothing_behind_a_failed_writer(tmp_path) -> None:
 
     with pytest.raises(RuntimeError):
         files.write_atomic(target, fails)
-    assert os.listdir(tmp_path / "sub") == []
+    assert os.listdir(tmp_path) == []  # neither the file nor the folder made for it
+    (tmp_path / "sub").mkdir()
     with pytest.raises(files.InputError, match="cannot write"):
         files.write_atomic(target, lambda path: (_ for _ in ()).throw(OSError(28, "No space")))
-    assert os.listdir(tmp_path / "sub") == []
+    assert os.listdir(tmp_path / "sub") == []  # a folder that was there stays
     target.write_bytes(b"old")
     files.write_atomic(target, lambda path: path.write_bytes(b"new"))
     assert target.read_bytes() == b"new" and os.listdir(tmp_path / "sub") == ["out.png"]

@@ -15,6 +15,7 @@ Standard library only at import time.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -168,27 +169,29 @@ def key_line(path: Path, key: str) -> int | None:
 
 def write_atomic(path: Path, write: Callable[[Path], object]) -> Path:
     """Call ``write(temporary)`` on a hidden file beside ``path`` (same extension) and rename
-    it to ``path`` once written; on any failure the temporary file is removed. A file system
-    error is reported as `InputError` naming the path."""
+    it to ``path`` once written; on any failure the temporary file and the folders made for it
+    are removed. A file system error is reported as `InputError` naming the path."""
+    made = [folder for folder in reversed(path.parents) if not os.path.lexists(folder)]
+    temporary: Path | None = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
                                         suffix=f".partial{path.suffix}")
-    except OSError as error:
-        raise InputError(f"cannot write '{path}': {error.strerror or error}") from None
-    os.close(handle)
-    temporary = Path(name)
-    try:
+        os.close(handle)
+        temporary = Path(name)
         write(temporary)
         mask = os.umask(0)
         os.umask(mask)
         os.chmod(temporary, 0o666 & ~mask)  # as an ordinary new file, not mkstemp's 0600
         os.replace(temporary, path)
-    except OSError as error:
-        temporary.unlink(missing_ok=True)
-        raise InputError(f"cannot write '{path}': {error.strerror or error}") from None
-    except BaseException:
-        temporary.unlink(missing_ok=True)
+    except BaseException as error:
+        if temporary is not None:
+            temporary.unlink(missing_ok=True)
+        for folder in reversed(made):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        if isinstance(error, OSError):
+            raise InputError(f"cannot write '{path}': {error.strerror or error}") from None
         raise
     return path
 
@@ -242,22 +245,16 @@ def parameters(value: str | None, option: str = "--params") -> Any:
     return read_with(option, path, load_parameters, path)
 
 
-def dataset(value: str | None, option: str, kinds: tuple[str, ...] | None = None) -> Any:
-    """A dataset written by drillstring (NetCDF-4), with its ``study`` attribute in ``kinds``
-    (None: any)."""
+def dataset(value: str | None, option: str) -> Any:
+    """A dataset written by drillstring (NetCDF-4, read fully into memory)."""
     from drillstring.studies import load
 
     path = input_file(value, option)
     try:
-        data = load(path)
+        return load(path)
     except InputError:
         raise
     except Exception as error:  # any content: h5py and xarray raise many kinds of error
         raise InputError(f"{option} = {value!r} is invalid: cannot read it as a NetCDF-4 "
                          f"dataset written by drillstring ({type(error).__name__}: "
                          f"{' '.join(str(error).split())})") from error
-    kind = data.attrs.get("study")
-    if kinds is not None:
-        require(kind in kinds, option, value, "",
-                f"holds a dataset of study = {kind!r}: expected {' or '.join(kinds)}")
-    return data

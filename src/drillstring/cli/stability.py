@@ -78,7 +78,7 @@ def stability(
         else None
     require(overlay_variable in ("stick_fraction", "rop"), "--overlay-variable",
             overlay_variable, "", "expected stick_fraction or rop")
-    sweep = files.dataset(overlay, "--overlay", kinds=("sweep",)) if overlay is not None \
+    sweep = files.dataset(overlay, "--overlay") if overlay is not None \
         else None
     store_path = files.output_file(store, "--store", None) if store is not None \
         else default_store_path(output)

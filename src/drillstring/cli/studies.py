@@ -261,7 +261,9 @@ def plot(
     folder = files.output_folder(out, "--out") if out is not None \
         else options.default_output("plot")
     data = files.dataset(dataset, "DATASET")
-    for path in write_figures(data, folder, Path(dataset).stem):
+    # a file that lacks what its kind holds is bad input, as is one that is no dataset at all
+    for path in files.read_with("DATASET", Path(dataset), write_figures, data, folder,
+                                Path(dataset).stem):
         typer.echo(f"wrote {path}")
 
 
