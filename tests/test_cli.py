@@ -128,7 +128,7 @@ def test_bad_toml_names_the_file_and_the_line(capsys, tmp_path) -> None:
     study = tmp_path / "study.toml"
     study.write_text('kind = "sweep"\n\nwob = "abc"\n')
     code, _, err = run(capsys, "sweep", "--study", str(study), "--out", str(tmp_path / "s.nc"))
-    assert code == 2 and f"--study = '{study}' is invalid at line 3: wob = 'abc'" in err
+    assert code == 2 and f"'{study}'" in err and "wob = 'abc'" in err and "line 3" in err
 
 
 # Help -----------------------------------------------------------------------------------------
@@ -230,10 +230,10 @@ def test_plot_refuses_a_file_that_is_not_a_complete_dataset(capsys, tmp_path) ->
     junk = tmp_path / "junk.nc"
     junk.write_bytes(os.urandom(256))
     code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
-    assert code == 2 and f"DATASET = '{junk}' is invalid: cannot read it as a NetCDF-4" in err
+    assert code == 2 and f"'{junk}'" in err and "NetCDF-4" in err
     xr.Dataset(attrs={"study": "stability"}).to_netcdf(junk, engine="h5netcdf")
     code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
-    assert code == 2 and f"DATASET = '{junk}' is invalid: KeyError" in err
+    assert code == 2 and f"'{junk}'" in err and "KeyError" in err
     assert os.listdir(tmp_path) == ["junk.nc"]
 
 

@@ -20,7 +20,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drillstring.physics.parameters import PARAMETER_NAMES
-from drillstring.studies.files import COMMON_KEYS, DESIGN_KEYS, SWEEP_KEYS
 
 FUZZ = settings(max_examples=30, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow,
@@ -136,10 +135,14 @@ def test_random_parameter_documents(capsys, place, entries, table) -> None:
     assert code in (0, 2)
 
 
+#: keys of sweep and design study files, a misspelt one and an unknown one
+STUDY_KEYS = ("wob", "rpm", "fixed_wob", "fixed_rpm", "inclinations", "cases", "lead_angle",
+              "spring_stiffness", "rpms", "delta", "max_duration", "params", "wobs", "x")
+
+
 @FUZZ
 @given(kind=st.sampled_from(["sweep", "design", "other", 5]),
-       entries=st.dictionaries(st.sampled_from(SWEEP_KEYS + DESIGN_KEYS + COMMON_KEYS[1:]
-                                               + ("wobs", "x")), toml_values, max_size=4))
+       entries=st.dictionaries(st.sampled_from(STUDY_KEYS), toml_values, max_size=4))
 def test_random_study_documents(capsys, place, kind, entries) -> None:
     path = place / "study.toml"
     path.write_text(f"kind = {_toml_value(kind)}\n" + "".join(

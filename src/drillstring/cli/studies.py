@@ -8,6 +8,7 @@ inside the commands, after the options are parsed.
 
 from __future__ import annotations
 
+import re
 from functools import partial
 from pathlib import Path
 from typing import Annotated, Any
@@ -73,9 +74,12 @@ def _from_file(path: Path, call: Any, *args: Any) -> Any:
         return files.read_with("--study", path, call, *args)
     except InputError as error:
         text = str(error)
-        if text.startswith("--study = "):
-            raise
-        line = files.key_line(path, text.split(" ", 1)[0])
+        key = re.search(r"(?:^|: )([A-Za-z_]\w*) = ", text)
+        line = files.key_line(path, key[1]) if key is not None and "line " not in text else None
+        if str(path) in text:  # the loader named the file
+            if line is None:
+                raise
+            raise InputError(f"{text} (line {line})") from error
         where = f" at line {line}" if line is not None else ""
         raise InputError(f"--study = '{path}' is invalid{where}: {text}") from error
 
