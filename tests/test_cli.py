@@ -231,7 +231,10 @@ def test_plot_refuses_a_file_that_is_not_a_complete_dataset(capsys, tmp_path) ->
     junk.write_bytes(os.urandom(256))
     code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
     assert code == 2 and f"'{junk}'" in err and "NetCDF-4" in err
-    xr.Dataset(attrs={"study": "stability"}).to_netcdf(junk, engine="h5netcdf")
+    from drillstring import __version__
+
+    xr.Dataset(attrs={"study": "stability", "drillstring_version": __version__}).to_netcdf(
+        junk, engine="h5netcdf")  # a stability map without its variables
     code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
     assert code == 2 and f"'{junk}'" in err and "KeyError" in err
     assert os.listdir(tmp_path) == ["junk.nc"]
