@@ -78,12 +78,32 @@ def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> 
                                             "address tcp://HOST:PORT")),
     (["sweep", "--jobs", "0"], "Invalid value for '--jobs'"),
     (["reproduce", "--figure", "14"], "figure = '14' is invalid"),
+    (["stability", "--wob", "160:225:999999999999"],
+     "wob points = 999999999999 is invalid: at most 100000 points per axis"),
+    (["stability", "--wob", "160:225:2000", "--rpm", "30:150:2000"],
+     "grid = '4000000 points' is invalid: at most 1000000 points per command"),
+    (["design", "--lead-angle", "10:70:2000", "--spring-stiffness", "50:11133:1000"],
+     "grid = '12018006 points' is invalid"),
+    (["stability", "--nodes", "100000"], "Invalid value for '--nodes'"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, args, message) -> None:
     code, _out, err = run(capsys, *args)
     assert code == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_request_too_large_for_the_memory_is_bad_input(capsys, monkeypatch) -> None:
+    from drillstring import studies
+
+    def huge(*args, **kwargs):
+        raise MemoryError("Unable to allocate 7.28 TiB")
+
+    monkeypatch.setattr(studies, "parse_axis", huge)
+    code, _, err = run(capsys, "stability", "--wob", "160:225:3")
+    assert code == 2
+    assert err == ("drillstring: error: out of memory (Unable to allocate 7.28 TiB): ask for "
+                   "fewer points or a coarser resolution\n")
 
 
 def test_unreachable_scheduler_is_bad_input_before_any_point(capsys, tmp_path) -> None:

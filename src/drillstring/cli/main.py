@@ -108,6 +108,12 @@ def main(argv: list[str] | None = None) -> int:
             traceback.print_exc()
         _report("input_error", " ".join(error.format_message().split()), as_json)
         return 2
+    except MemoryError as error:  # a request too large for this machine, e.g. a huge grid
+        if debug:
+            traceback.print_exc()
+        _report("input_error", f"out of memory ({error or 'MemoryError'}): ask for fewer "
+                "points or a coarser resolution", as_json)
+        return 2
     except interrupt.Interrupted as error:
         _report("interrupted", _interrupted_message(error), as_json, label="")
         return error.exit_code

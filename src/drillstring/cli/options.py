@@ -16,6 +16,8 @@ from typing import Annotated
 
 import typer
 
+from drillstring.errors import require
+
 #: folder of the default outputs, one subfolder per command (listed in .gitignore)
 OUTPUT_ROOT = Path("drillstring-output")
 
@@ -23,10 +25,19 @@ OUTPUT_ROOT = Path("drillstring-output")
 #: studies here would load numba and xarray for ``--help``)
 STUDY_MAX_DURATION_TEXT = "600"
 
+#: most points one command runs (a study point takes seconds, a stability point milliseconds)
+MAX_POINTS = 1_000_000
+
 #: appended to every command's help
 EPILOG = ("Exit status: 0 success, 1 a run failed (its status is printed), 2 bad input (one "
           "line naming the option, the value and what is expected), 130/143 interrupted by "
           "SIGINT/SIGTERM. --debug shows the traceback of an error.")
+
+
+def require_points(count: int) -> None:
+    """Refuse a grid of more than `MAX_POINTS` points before it is enumerated."""
+    require(count <= MAX_POINTS, "grid", f"{count} points", "",
+            f"at most {MAX_POINTS} points per command: use coarser axes")
 
 
 def default_output(command: str, name: str = "") -> Path:

@@ -28,7 +28,7 @@ def stability(
     lead_angle: options.LeadAngle = None,
     spring_stiffness: options.SpringStiffness = None,
     nodes: Annotated[int | None, typer.Option(
-        min=1, help="Chebyshev collocation intervals N (default: automatic)")] = None,
+        min=2, max=500, help="Chebyshev collocation intervals N (default: automatic)")] = None,
     params: options.Params = None,
     out: Annotated[str | None, typer.Option(
         "--out", metavar="FILE", help="NetCDF file of the map (default: "
@@ -65,6 +65,7 @@ def stability(
 
     W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]
     Omega0 = [r * RPM for r in parse_axis(rpm, "rpm", "RPM")]
+    options.require_points(len(W0) * len(Omega0))
     for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
         OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
     case = StabilityCase(model=model.value, inclination=inclination, Delta=delta,

@@ -8,6 +8,7 @@ inside the commands, after the options are parsed.
 
 from __future__ import annotations
 
+import math
 import re
 from functools import partial
 from pathlib import Path
@@ -91,6 +92,7 @@ def _run_study(study: Any, command: str, out: str | None, store: str | None, job
     from drillstring.cli.progress import compile_kernel, run_with_progress
     from drillstring.studies import default_store_path, run_studies, save
 
+    options.require_points(sum(math.prod(grid.shape) for grid in study.grids))
     output = files.output_file(out, "--out", files.DATASET_SUFFIXES) if out is not None \
         else options.default_output(command, f"{command}.nc")
     store_path = files.output_file(store, "--store", None) if store is not None \

@@ -93,11 +93,17 @@ class Study:
 
 
 
+#: most values of one axis (a bound that keeps a typo from exhausting the memory)
+MAX_AXIS_POINTS = 100_000
+
+
 def axis_values(start: float, stop: float, points: int, log: bool = False,
                 name: str = "axis", unit: str = "") -> tuple[float, ...]:
     """``points`` values from ``start`` to ``stop`` (log-spaced with ``log``)."""
     require(isinstance(points, int) and points >= 1, f"{name} points", points, "",
             "must be an integer >= 1")
+    require(points <= MAX_AXIS_POINTS, f"{name} points", points, "",
+            f"at most {MAX_AXIS_POINTS} points per axis")
     require(math.isfinite(start) and math.isfinite(stop) and stop >= start, f"{name} range",
             (start, stop), unit, "needs finite start <= stop")
     if log:
