@@ -114,8 +114,38 @@ def test_unreachable_scheduler_is_bad_input_before_any_point(capsys, tmp_path) -
         port = probe.getsockname()[1]
     code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
                        str(tmp_path / "s.nc"), "--scheduler", f"tcp://127.0.0.1:{port}")
-    assert code == 2 and f"no scheduler answers at 127.0.0.1:{port}" in err
+    assert code == 2 and f"no Dask scheduler at 127.0.0.1:{port}" in err
     assert os.listdir(tmp_path) == []
+
+
+def test_a_server_that_is_no_dask_scheduler_is_refused(capsys, tmp_path, monkeypatch) -> None:
+    import socket
+
+    monkeypatch.setattr(files, "SCHEDULER_TIMEOUT", 0.5)
+    with socket.socket() as server:  # accepts connections (backlog) and never answers
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        port = server.getsockname()[1]
+        code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
+                           str(tmp_path / "s.nc"), "--scheduler", f"tcp://127.0.0.1:{port}")
+    assert code == 2
+    assert f"no Dask scheduler at 127.0.0.1:{port} (nothing answers within 0.5 s)" in err
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_dask_scheduler_passes_the_address_check() -> None:
+    import asyncio
+
+    from distributed import Scheduler
+
+    async def check() -> tuple[str, str | None]:
+        async with Scheduler(host="127.0.0.1", port=0, dashboard_address=None) as scheduler:
+            checked = await asyncio.get_running_loop().run_in_executor(
+                None, files.scheduler_address, scheduler.address)
+            return scheduler.address, checked
+
+    address, checked = asyncio.run(check())
+    assert checked == address
 
 
 def test_debug_flag_shows_the_traceback(capsys) -> None:

@@ -125,9 +125,9 @@ def toml_file(value: str | None, option: str) -> Path:
     """Check that ``value`` is a readable, well-formed UTF-8 TOML file (the message of a bad
     one gives the line)."""
     path = input_file(value, option)
-    data = path.read_bytes()
-    require(len(data) <= MAX_TOML_BYTES, option, value, "",
+    require(path.stat().st_size <= MAX_TOML_BYTES, option, value, "",
             f"is larger than {MAX_TOML_BYTES} bytes: expected a TOML file")
+    data = path.read_bytes()
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -213,25 +213,45 @@ def json_text(value: Any) -> str:
 
 _ADDRESS = re.compile(r"(?:(?P<scheme>tcp|tls|ws|wss|ucx)://)?"
                       r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(?P<port>[0-9]{1,5})/?")
+#: seconds to wait for a scheduler to accept a connection and send its handshake
+SCHEDULER_TIMEOUT = 5.0
+#: a key of the handshake that a Dask scheduler sends as soon as a client connects
+DASK_HANDSHAKE = b"pickle-protocol"
 
 
-def scheduler_address(value: str | None, timeout: float = 5.0) -> str | None:
-    """Check a Dask scheduler address (``[tcp://]HOST:PORT``) and, for TCP, that a server
-    answers at it within ``timeout`` [s]."""
+def _dask_handshake(host: str, port: int) -> str | None:
+    """None if a Dask scheduler answers at host:port, else what went wrong."""
+    try:
+        with socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT) as connection:
+            received = b""
+            while DASK_HANDSHAKE not in received and len(received) < 4096:
+                chunk = connection.recv(4096)
+                if not chunk:
+                    break
+                received += chunk
+    except TimeoutError:
+        return f"nothing answers within {SCHEDULER_TIMEOUT:g} s"
+    except (OSError, UnicodeError) as error:
+        return str(getattr(error, "strerror", None) or error)
+    return None if DASK_HANDSHAKE in received else "a server answers, but not a Dask scheduler"
+
+
+def scheduler_address(value: str | None) -> str | None:
+    """Check a Dask scheduler address (``[tcp://]HOST:PORT``) and, for plain TCP, that a Dask
+    scheduler answers at it (its handshake arrives within `SCHEDULER_TIMEOUT`)."""
     if value is None:
         return None
     match = _ADDRESS.fullmatch(value.strip())
     if match is None or not 1 <= int(match["port"]) <= 65535:
         raise InputError(f"--scheduler = {value!r} is invalid: expected an address "
                          "tcp://HOST:PORT (port 1-65535), e.g. tcp://127.0.0.1:8786")
-    if match["scheme"] in (None, "tcp", "tls"):
+    if match["scheme"] in (None, "tcp"):
         host, port = match["host"].strip("[]"), int(match["port"])
-        try:
-            socket.create_connection((host, port), timeout=timeout).close()
-        except (OSError, UnicodeError) as error:
-            raise InputError(f"--scheduler = {value!r} is invalid: no scheduler answers at "
-                             f"{host}:{port} ({getattr(error, 'strerror', None) or error}); "
-                             "start one with `dask scheduler` or leave --scheduler out") from None
+        problem = _dask_handshake(host, port)
+        if problem is not None:
+            raise InputError(f"--scheduler = {value!r} is invalid: no Dask scheduler at "
+                             f"{host}:{port} ({problem}); start one with `dask scheduler` or "
+                             "leave --scheduler out")
     return value.strip()
 
 
