@@ -148,6 +148,22 @@ def test_a_dask_scheduler_passes_the_address_check() -> None:
     assert checked == address
 
 
+def test_sweep_runs_on_a_dask_scheduler(capsys, tmp_path) -> None:
+    from distributed import LocalCluster
+
+    from drillstring.studies import load
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                      host="127.0.0.1", dashboard_address=None) as cluster:
+        code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--inclinations",
+                           "0", "--cases", "benchmark", "--max-duration", "2", "--no-plot",
+                           "--out", str(tmp_path / "s.nc"), "--scheduler",
+                           cluster.scheduler_address)
+    assert code == 0, err
+    assert "2 points computed" in err
+    assert set(load(tmp_path / "s.nc")["status_vs_W0"].values.ravel()) <= {"ok", "unsettled"}
+
+
 def test_debug_flag_shows_the_traceback(capsys) -> None:
     code, _, err = run(capsys, "--debug", "simulate", "--rpm", "-3")
     assert code == 2 and "Traceback" in err
