@@ -38,14 +38,22 @@ except ImportError:  # pragma: no cover - older typer uses click itself
     CLICK_ERRORS = (click.ClickException,)
     ABORTS = (click.exceptions.Abort,)
 
+# the group's --help is declared below: typer's own one is coerced through pydantic whenever a
+# subcommand runs (its value is None then, not a bool), which costs ~0.1 s of every start
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  rich_markup_mode=None,
+                  rich_markup_mode=None, add_help_option=False,
                   help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).")
 
 
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"drillstring {__version__}")
+        raise typer.Exit()
+
+
+def _help(ctx: typer.Context, value: bool) -> None:
+    if value:
+        typer.echo(ctx.get_help())
         raise typer.Exit()
 
 
@@ -57,6 +65,8 @@ def _root(
     version: Annotated[bool, typer.Option(
         "--version", callback=_version, is_eager=True, help="print the version and exit")]
     = False,
+    show_help: Annotated[bool, typer.Option(
+        "--help", callback=_help, is_eager=True, help="Show this message and exit.")] = False,
 ) -> None:
     """Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019)."""
 
