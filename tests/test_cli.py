@@ -208,6 +208,9 @@ def test_top_level_help_lists_every_command_in_full_and_the_debug_flag(capsys) -
         assert "(Figs." not in line or "(Figs. 8-10)" in line or "(Figs. 12-13)" in line
     assert "..." not in commands and "Figs. 8-10" in commands and "Figs. 12-13" in commands
     assert "--debug" in out and "--version" in out
+    from drillstring import __version__
+
+    assert run(capsys, "--version") == (0, f"drillstring {__version__}\n", "")
 
 
 @pytest.mark.parametrize("command", COMMANDS)
