@@ -1,0 +1,473 @@
+"""A drilling rig as data: string sections, BHA components, bit, mud, top drive and well survey.
+
+A rig file is TOML (docs/rigs.md lists every key, its unit and default). Every quantity is SI
+unless given as a string ``"VALUE UNIT"`` with one of the units of its kind (`UNITS`), e.g.
+``od = "5 in"``, ``density = "10.8 ppg"``, ``wob = "192 kN"``, ``rpm = "80 rpm"``. Bad input raises
+`InputError` naming the key, the value and what is expected, before any work starts.
+
+The string is listed from the top (``[[string]]``, tubular sections) and continues with the BHA
+(``[[bha]]``): tubulars (``collar``, ``hwdp``, ``sub``) stacked in the listed order down to the bit,
+and point components (``stabilizer``, ``ast``) at a ``position`` measured upward from the bit.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drillstring.errors import InputError, closest_key_hint
+
+RPM = 2.0 * math.pi / 60.0
+#: unit -> factor to SI, by kind of quantity
+UNITS: dict[str, dict[str, float]] = {
+    "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "km": 1e3, "in": 0.0254, "ft": 0.3048},
+    "mass": {"kg": 1.0, "t": 1e3, "lb": 0.45359237},
+    "density": {"kg/m3": 1.0, "kg/m^3": 1.0, "g/cm3": 1e3, "sg": 1e3,
+                "ppg": 119.826427, "lb/gal": 119.826427},
+    "modulus": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "psi": 6894.757293168},
+    "force": {"N": 1.0, "kN": 1e3, "MN": 1e6, "lbf": 4.4482216152605, "klbf": 4448.2216152605},
+    "angle": {"deg": 1.0, "rad": 180.0 / math.pi},  # angles are kept in degrees
+    "speed": {"rad/s": 1.0, "rpm": RPM},
+    "stiffness": {"N/m": 1.0, "kN/m": 1e3, "MN/m": 1e6},
+    "inertia": {"kg m^2": 1.0, "kg m2": 1.0, "kg*m^2": 1.0},
+    "damping": {"N s/m": 1.0, "kN s/m": 1e3},
+    "torsional_damping": {"N m s/rad": 1.0},
+    "axial_damping_per_length": {"N s/m^2": 1.0, "N s/m2": 1.0},
+    "torsional_damping_per_length": {"N s": 1.0, "N m s/rad/m": 1.0},
+    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0},
+    "ratio": {"": 1.0},
+}
+STEEL = {"E": 207e9, "G": 79.3e9, "density": 7850.0}
+TUBULARS = ("drill_pipe", "hwdp", "collar", "sub")
+POINTS = ("stabilizer", "ast")
+
+
+def quantity(origin: str, key: str, value: Any, kind: str, *, minimum: float | None = 0.0,
+             strict: bool = True, maximum: float | None = None) -> float:
+    """``value`` (a number in SI or a ``"VALUE UNIT"`` string of ``kind``) in SI units; raises
+    `InputError` naming ``origin.key`` unless it is finite and above ``minimum`` (``strict``: >,
+    else >=) and at most ``maximum``."""
+    units = UNITS[kind]
+    si_unit = next(iter(units))
+    name = f"{origin}.{key}" if origin else key
+    if isinstance(value, str):
+        match = re.fullmatch(r"\s*([-+0-9.eE]+)\s*(.*?)\s*", value)
+        number = None
+        if match:
+            try:
+                number = float(match.group(1))
+            except ValueError:
+                number = None
+        if number is None or match is None or match.group(2) not in units:
+            raise InputError(f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
+                             f" or a string 'VALUE UNIT' with UNIT one of "
+                             f"{', '.join(u for u in units if u)}")
+        result = number * units[match.group(2)]
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        result = float(value)
+    else:
+        raise InputError(f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
+                         + (f" or 'VALUE UNIT' ({', '.join(u for u in units if u)})"
+                            if len(units) > 1 else ""))
+    shown = f"{name} = {value!r}"
+    if not math.isfinite(result):
+        raise InputError(f"{shown} is invalid: must be finite")
+    if minimum is not None and (result <= minimum if strict else result < minimum):
+        raise InputError(f"{shown} is invalid: must be {'>' if strict else '>='} {minimum:g} "
+                         f"{si_unit}".rstrip())
+    if maximum is not None and result > maximum:
+        raise InputError(f"{shown} is invalid: must be <= {maximum:g} {si_unit}".rstrip())
+    return result
+
+
+def _table(origin: str, value: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise InputError(f"{origin} = {value!r} is invalid: expected a table")
+    for key in value:
+        if key not in allowed:
+            raise InputError(f"{origin}: unknown key '{key}'" + closest_key_hint(key, allowed)
+                             + f"; valid keys: {', '.join(allowed)}")
+    return value
+
+
+def _need(origin: str, table: dict[str, Any], key: str) -> Any:
+    if key not in table:
+        raise InputError(f"{origin}: missing key '{key}'")
+    return table[key]
+
+
+@dataclass(frozen=True)
+class Section:
+    """A tubular of the string or BHA (SI units)."""
+
+    kind: str  #: drill_pipe, hwdp, collar or sub
+    length: float  #: [m]
+    od: float  #: outer diameter [m]
+    id: float  #: inner diameter [m]
+    E: float = STEEL["E"]  #: Young's modulus [Pa]
+    G: float = STEEL["G"]  #: shear modulus [Pa]
+    density: float = STEEL["density"]  #: steel density [kg/m^3]
+    tool_joint_od: float = 0.0  #: tool-joint outer diameter [m] (0: none, contact at od)
+    tool_joint_spacing: float = 0.0  #: [m] (documentation of the contact points; 0: none)
+    friction: float = 0.25  #: wall friction coefficient of this tubular [-]
+    rigid: bool = False  #: treat as one rigid body (no elements)
+    bha: bool = False  #: listed in [[bha]]
+
+    @property
+    def area(self) -> float:
+        """A = pi/4 (OD^2 - ID^2) [m^2]."""
+        return 0.25 * math.pi * (self.od ** 2 - self.id ** 2)
+
+    @property
+    def polar_moment(self) -> float:
+        """J = pi/32 (OD^4 - ID^4) [m^4]."""
+        return math.pi / 32.0 * (self.od ** 4 - self.id ** 4)
+
+    @property
+    def contact_radius(self) -> float:
+        """Radius at which the tubular touches the wall [m]."""
+        return 0.5 * max(self.od, self.tool_joint_od)
+
+
+@dataclass(frozen=True)
+class Stabilizer:
+    position: float  #: distance above the bit [m]
+    blade_diameter: float  #: [m]
+    friction: float = 0.3  #: mu_w [-]
+    mass: float = 0.0  #: extra lumped mass [kg]
+    inertia: float = 0.0  #: extra lumped inertia [kg m^2]
+
+
+@dataclass(frozen=True)
+class AntiStallTool:
+    """The AST (paper section 2.1.2): helical spline of lead angle beta and radius r_spline,
+    spring K_b and damper D_b between an upper and a lower body."""
+
+    position: float  #: distance above the bit [m]
+    lead_angle: float  #: beta [deg]
+    r_spline: float  #: [m]
+    K_b: float  #: [N/m]
+    D_b: float  #: [N s/m]
+    upper_mass: float  #: [kg]
+    lower_mass: float  #: [kg]
+    upper_inertia: float  #: [kg m^2]
+    lower_inertia: float  #: [kg m^2]
+    stroke_closed: float = math.inf  #: travel to the closed stop [m] (inf: unlimited)
+    stroke_open: float = math.inf  #: travel to the open stop [m] (inf: unlimited)
+    preload: float = 0.0  #: spring preload against the stop [N]
+    restitution: float = 0.0  #: Newton restitution coefficient at the stops [-]
+
+    @property
+    def alpha(self) -> float:
+        """alpha = r_spline tan(beta) [m/rad], eq. (4)."""
+        return self.r_spline * math.tan(math.radians(self.lead_angle))
+
+
+@dataclass(frozen=True)
+class Bit:
+    """PDC bit, rate-independent law of eqs. (6)-(13)."""
+
+    radius: float  #: a [m]
+    blades: int  #: n
+    epsilon: float  #: intrinsic specific energy [Pa]
+    zeta: float  #: cutting-face orientation [-]
+    sigma: float  #: wearflat contact stress sigma_bar [Pa]
+    l: float  #: wearflat length per blade l_n [m]
+    mu: float  #: wearflat friction [-]
+    xi: float  #: wearflat orientation [-]
+    mass: float = 0.0  #: [kg]
+    inertia: float = 0.0  #: [kg m^2]
+    axial_damping: float = 0.0  #: lumped bit damping [N s/m]
+    torsional_damping: float = 0.0  #: lumped bit damping D_Phib [N m s/rad]
+
+
+@dataclass(frozen=True)
+class Survey:
+    md: np.ndarray  #: measured depth [m]
+    inclination: np.ndarray  #: [deg]
+    azimuth: np.ndarray  #: [deg]
+
+
+@dataclass(frozen=True)
+class Rig:
+    name: str
+    sections: tuple[Section, ...]  #: string then BHA tubulars, from the top
+    stabilizers: tuple[Stabilizer, ...]
+    ast: AntiStallTool | None
+    bit: Bit
+    mud_density: float  #: [kg/m^3]
+    Omega0: float  #: top-drive rotary speed [rad/s]
+    W0: float | None  #: nominal weight on bit W0 = W_s - H0 [N] (eq. 53), or
+    hook_load: float | None  #: H0 [N]
+    survey: Survey
+    axial_damping: float  #: distributed mud damping [N s/m per m]
+    torsional_damping: float  #: distributed mud damping [N m s/rad per m]
+    g: float = 9.81
+    element_length: float | None = None  #: discretisation default (target length) [m]
+    elements_per_section: int | None = None
+    description: str = ""
+    source: str = field(default="", compare=False)
+
+    @property
+    def length(self) -> float:
+        """Measured depth of the bit [m]."""
+        return float(sum(s.length for s in self.sections))
+
+
+_SECTION_KEYS = ("type", "length", "od", "id", "E", "G", "density", "tool_joint_od",
+                 "tool_joint_spacing", "friction", "rigid", "name")
+_STAB_KEYS = ("type", "position", "blade_diameter", "friction", "mass", "inertia", "name")
+_AST_KEYS = ("type", "position", "lead_angle", "r_spline", "spring_stiffness", "damping",
+             "upper_mass", "lower_mass", "upper_inertia", "lower_inertia", "stroke_closed",
+             "stroke_open", "preload", "restitution", "name")
+_BIT_KEYS = ("radius", "diameter", "blades", "epsilon", "zeta", "sigma", "l", "mu", "xi", "mass",
+             "inertia", "axial_damping", "torsional_damping")
+_TOP = ("meta", "string", "bha", "bit", "mud", "top_drive", "survey", "damping", "well",
+        "discretisation")
+
+
+def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
+    kind = table.get("type", "collar" if bha else "drill_pipe")
+    if kind not in TUBULARS:
+        raise InputError(f"{origin}.type = {kind!r} is invalid: expected one of "
+                         f"{', '.join(TUBULARS + (POINTS if bha else ()))}")
+    od = quantity(origin, "od", _need(origin, table, "od"), "length")
+    id_ = quantity(origin, "id", table.get("id", 0.0), "length", strict=False)
+    if id_ >= od:
+        raise InputError(f"{origin}.id = {table.get('id')!r} is invalid: must be below "
+                         f"od = {od:g} m")
+    rigid = table.get("rigid", False)
+    if not isinstance(rigid, bool):
+        raise InputError(f"{origin}.rigid = {rigid!r} is invalid: expected true or false")
+    joint = quantity(origin, "tool_joint_od", table.get("tool_joint_od", 0.0), "length",
+                     strict=False)
+    if joint and joint < od:
+        raise InputError(f"{origin}.tool_joint_od = {table['tool_joint_od']!r} is invalid: "
+                         f"must be at least od = {od:g} m")
+    E = quantity(origin, "E", table.get("E", STEEL["E"]), "modulus")
+    G = quantity(origin, "G", table.get("G", STEEL["G"]), "modulus")
+    return Section(
+        kind=kind, length=quantity(origin, "length", _need(origin, table, "length"), "length"),
+        od=od, id=id_, E=E, G=G,
+        density=quantity(origin, "density", table.get("density", STEEL["density"]), "density"),
+        tool_joint_od=joint,
+        tool_joint_spacing=quantity(origin, "tool_joint_spacing",
+                                    table.get("tool_joint_spacing", 0.0), "length", strict=False),
+        friction=quantity(origin, "friction", table.get("friction", 0.25), "ratio",
+                          strict=False, maximum=2.0),
+        rigid=rigid, bha=bha)
+
+
+def _stabilizer(origin: str, t: dict[str, Any]) -> Stabilizer:
+    return Stabilizer(
+        position=quantity(origin, "position", _need(origin, t, "position"), "length",
+                          strict=False),
+        blade_diameter=quantity(origin, "blade_diameter", _need(origin, t, "blade_diameter"),
+                                "length"),
+        friction=quantity(origin, "friction", t.get("friction", 0.3), "ratio", strict=False,
+                          maximum=2.0),
+        mass=quantity(origin, "mass", t.get("mass", 0.0), "mass", strict=False),
+        inertia=quantity(origin, "inertia", t.get("inertia", 0.0), "inertia", strict=False))
+
+
+def _ast(origin: str, t: dict[str, Any]) -> AntiStallTool:
+    def q(key: str, kind: str, default: Any = None, **kw: Any) -> float:
+        if default is not None and key not in t:
+            return float(default)
+        return quantity(origin, key, _need(origin, t, key), kind, **kw)
+
+    tool = AntiStallTool(
+        position=q("position", "length", strict=False),
+        lead_angle=q("lead_angle", "angle", maximum=89.999),
+        r_spline=q("r_spline", "length"), K_b=q("spring_stiffness", "stiffness"),
+        D_b=q("damping", "damping", 0.0, strict=False),
+        upper_mass=q("upper_mass", "mass"), lower_mass=q("lower_mass", "mass"),
+        upper_inertia=q("upper_inertia", "inertia"), lower_inertia=q("lower_inertia", "inertia"),
+        stroke_closed=q("stroke_closed", "length", math.inf),
+        stroke_open=q("stroke_open", "length", math.inf),
+        preload=q("preload", "force", 0.0, strict=False),
+        restitution=q("restitution", "ratio", 0.0, strict=False, maximum=1.0))
+    for key, default in (("stroke_closed", math.inf), ("stroke_open", math.inf),
+                         ("preload", 0.0)):
+        if getattr(tool, key) != default:
+            raise InputError(f"{origin}.{key} = {t[key]!r} is invalid: stroke limits and preload "
+                             "are not simulated yet (leave the key out: unlimited stroke, zero "
+                             "preload, the paper's AST)")
+    return tool
+
+
+def _survey(origin: str, t: dict[str, Any]) -> Survey:
+    _table(origin, t, ("stations", "md_unit"))
+    unit = t.get("md_unit", "m")
+    if unit not in UNITS["length"]:
+        raise InputError(f"{origin}.md_unit = {unit!r} is invalid: expected one of "
+                         f"{', '.join(UNITS['length'])}")
+    stations = _need(origin, t, "stations")
+    if (not isinstance(stations, list) or len(stations) < 2 or not all(
+            isinstance(s, list) and len(s) == 3 for s in stations)):
+        raise InputError(f"{origin}.stations is invalid: expected a list of at least two "
+                         "[md, inclination_deg, azimuth_deg] triples")
+    rows = []
+    for k, station in enumerate(stations):
+        rows.append([quantity(f"{origin}.stations[{k}]", name, value, "ratio", minimum=None)
+                     for name, value in zip(("md", "inclination", "azimuth"), station)])
+    data = np.array(rows)
+    md = data[:, 0] * UNITS["length"][unit]
+    if md[0] != 0.0 or np.any(np.diff(md) <= 0):
+        raise InputError(f"{origin}.stations is invalid: measured depths must start at 0 and "
+                         f"increase strictly, got {data[:, 0].tolist()}")
+    if np.any(data[:, 1] < 0) or np.any(data[:, 1] > 180):
+        raise InputError(f"{origin}.stations is invalid: inclinations must lie in [0, 180] deg, "
+                         f"got {data[:, 1].tolist()}")
+    return Survey(md=md, inclination=data[:, 1], azimuth=np.mod(data[:, 2], 360.0))
+
+
+def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
+    """Validate a rig document (the parsed TOML) and return a `Rig`."""
+    _table(origin, document, _TOP)
+    meta = _table("meta", document.get("meta", {}), ("name", "description", "reference"))
+    strings = document.get("string", [])
+    if not isinstance(strings, list) or not strings:
+        raise InputError(f"{origin}: missing [[string]] sections (at least one drill-pipe "
+                         "section from the top)")
+    sections = [_section(f"string[{k}]", _table(f"string[{k}]", s, _SECTION_KEYS), False)
+                for k, s in enumerate(strings)]
+    if sections[0].rigid:
+        raise InputError("string[0].rigid = true is invalid: the top section must be elastic "
+                         "(it is the pipe spring of the top drive)")
+    stabilizers: list[Stabilizer] = []
+    tool: AntiStallTool | None = None
+    bha = document.get("bha", [])
+    if not isinstance(bha, list):
+        raise InputError(f"bha = {bha!r} is invalid: expected [[bha]] tables")
+    for k, item in enumerate(bha):
+        where = f"bha[{k}]"
+        if not isinstance(item, dict):
+            raise InputError(f"{where} = {item!r} is invalid: expected a table")
+        kind = item.get("type")
+        if kind == "stabilizer":
+            stabilizers.append(_stabilizer(where, _table(where, item, _STAB_KEYS)))
+        elif kind == "ast":
+            if tool is not None:
+                raise InputError(f"{where}.type = 'ast' is invalid: one AST per rig")
+            tool = _ast(where, _table(where, item, _AST_KEYS))
+        else:
+            sections.append(_section(where, _table(where, item, _SECTION_KEYS), True))
+    bit_t = _table("bit", _need(origin, document, "bit"), _BIT_KEYS)
+    if ("radius" in bit_t) == ("diameter" in bit_t):
+        raise InputError("bit: give exactly one of 'radius' and 'diameter'")
+    radius = (quantity("bit", "radius", bit_t["radius"], "length") if "radius" in bit_t
+              else 0.5 * quantity("bit", "diameter", bit_t["diameter"], "length"))
+    blades = _need("bit", bit_t, "blades")
+    if not isinstance(blades, int) or isinstance(blades, bool) or blades < 1:
+        raise InputError(f"bit.blades = {blades!r} is invalid: expected an integer >= 1")
+    bit = Bit(radius=radius, blades=blades,
+              epsilon=quantity("bit", "epsilon", _need("bit", bit_t, "epsilon"), "modulus"),
+              zeta=quantity("bit", "zeta", _need("bit", bit_t, "zeta"), "ratio"),
+              sigma=quantity("bit", "sigma", _need("bit", bit_t, "sigma"), "modulus"),
+              l=quantity("bit", "l", _need("bit", bit_t, "l"), "length"),
+              mu=quantity("bit", "mu", _need("bit", bit_t, "mu"), "ratio"),
+              xi=quantity("bit", "xi", _need("bit", bit_t, "xi"), "ratio"),
+              mass=quantity("bit", "mass", bit_t.get("mass", 0.0), "mass", strict=False),
+              inertia=quantity("bit", "inertia", bit_t.get("inertia", 0.0), "inertia",
+                               strict=False),
+              axial_damping=quantity("bit", "axial_damping", bit_t.get("axial_damping", 0.0),
+                                     "damping", strict=False),
+              torsional_damping=quantity("bit", "torsional_damping",
+                                         bit_t.get("torsional_damping", 0.0),
+                                         "torsional_damping", strict=False))
+    mud = _table("mud", _need(origin, document, "mud"), ("density",))
+    mud_density = quantity("mud", "density", _need("mud", mud, "density"), "density")
+    top = _table("top_drive", _need(origin, document, "top_drive"), ("rpm", "wob", "hook_load"))
+    Omega0 = quantity("top_drive", "rpm", _need("top_drive", top, "rpm"), "speed")
+    if isinstance(top["rpm"], (int, float)):
+        Omega0 *= RPM  # a bare number is in RPM, as typed at a rig
+    if ("wob" in top) == ("hook_load" in top):
+        raise InputError("top_drive: give exactly one of 'wob' (W0 [N]) and 'hook_load' (H0 [N])")
+    W0 = quantity("top_drive", "wob", top["wob"], "force") if "wob" in top else None
+    hook = quantity("top_drive", "hook_load", top["hook_load"], "force",
+                    strict=False) if "hook_load" in top else None
+    damping = _table("damping", document.get("damping", {}), ("axial", "torsional"))
+    well = _table("well", document.get("well", {}), ("g",))
+    disc = _table("discretisation", document.get("discretisation", {}),
+                  ("element_length", "elements_per_section"))
+    per_section = disc.get("elements_per_section")
+    if per_section is not None and (not isinstance(per_section, int) or per_section < 1
+                                    or isinstance(per_section, bool)):
+        raise InputError(f"discretisation.elements_per_section = {per_section!r} is invalid: "
+                         "expected an integer >= 1")
+    element_length = (quantity("discretisation", "element_length", disc["element_length"],
+                               "length") if "element_length" in disc else None)
+    name = meta.get("name", origin)
+    rig = Rig(
+        name=str(name), sections=tuple(sections), stabilizers=tuple(stabilizers), ast=tool,
+        bit=bit, mud_density=mud_density, Omega0=Omega0, W0=W0, hook_load=hook,
+        survey=_survey("survey", _need(origin, document, "survey")),
+        axial_damping=quantity("damping", "axial", damping.get("axial", 0.0),
+                               "axial_damping_per_length", strict=False),
+        torsional_damping=quantity("damping", "torsional", damping.get("torsional", 0.0),
+                                   "torsional_damping_per_length", strict=False),
+        g=quantity("well", "g", well.get("g", 9.81), "acceleration"),
+        element_length=element_length, elements_per_section=per_section,
+        description=str(meta.get("description", "")), source=origin)
+    _check_geometry(rig)
+    return rig
+
+
+def _check_geometry(rig: Rig) -> None:
+    bha_length = sum(s.length for s in rig.sections if s.bha)
+    points: list[tuple[float, str]] = [(s.position, f"stabilizer at {s.position:g} m")
+                                       for s in rig.stabilizers]
+    if rig.ast is not None:
+        points.append((rig.ast.position, f"ast at {rig.ast.position:g} m"))
+    for position, what in points:
+        if position > bha_length + 1e-9 and position > 0:
+            raise InputError(f"bha: {what} above the bit is invalid: the BHA tubulars are "
+                             f"{bha_length:g} m long; positions are measured up from the bit")
+    positions = sorted(p for p, _ in points)
+    if any(b - a < 1e-6 for a, b in zip(positions, positions[1:])):
+        raise InputError(f"bha: point components must sit at distinct positions, got "
+                         f"{positions} m above the bit")
+    for s in rig.stabilizers:
+        if s.blade_diameter > 2.0 * rig.bit.radius + 1e-12:
+            raise InputError(f"stabilizer at {s.position:g} m: blade_diameter = "
+                             f"{s.blade_diameter:g} m is invalid: must not exceed the bit "
+                             f"diameter {2 * rig.bit.radius:g} m")
+    for k, s in enumerate(rig.sections):
+        if s.density <= rig.mud_density:
+            raise InputError(f"section {k} ({s.kind}): density = {s.density:g} kg/m^3 is "
+                             f"invalid: must exceed the mud density {rig.mud_density:g} kg/m^3")
+    if rig.survey.md[-1] < rig.length - 1e-6:
+        raise InputError(f"survey: the last station at md = {rig.survey.md[-1]:g} m is "
+                         f"invalid: the survey must reach the bit at md = {rig.length:g} m")
+
+
+def load_rig(path: str | Path) -> Rig:
+    """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`)."""
+    text: str
+    origin = str(path)
+    if str(path) in EXAMPLES:
+        text = resources.files("drillstring.physics").joinpath(
+            f"data/rigs/{path}.toml").read_text()
+    else:
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"rig file not found: tried '{path}' (built-in examples: "
+                             f"{', '.join(EXAMPLES)})")
+        text = path.read_text()
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"malformed TOML in '{origin}': {error}") from None
+    return parse_rig(document, origin)
+
+
+#: built-in example rigs (src/drillstring/physics/data/rigs/NAME.toml)
+EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast")

@@ -1,0 +1,498 @@
+"""Multi-element axial-torsional string model built from a `Rig` (docs/rigs.md).
+
+Discretisation. The tubulars are cut at section ends and at point components (stabilizers, AST)
+and every piece into elements of about the target length (or N per section). Each elastic element
+of length h has axial stiffness E A / h and torsional stiffness G J / h between its end nodes and
+its steel mass rho A h, inertia rho J h, mud damping c_a h, c_t h and buoyed weight split half to
+each end node (lumped mass). A ``rigid`` tubular adds all of these to one node. Point bodies (bit,
+stabilizer, the AST's two bodies) add to their node. The top node is not a degree of freedom: the
+top drive holds its angle at Omega0 t (the top element is the pipe spring, K v_d t in eq. 2) and
+imposes the hook load H0 axially, so the top element's axial spring carries exactly H0 and drops
+out; the top node's half-element shares go to the node below. Both changes alter the energy only
+at O(h^3) (zero amplitude or zero slope at the top), so the frequencies still converge like 1/N^2,
+and with one element the model is exactly the paper's lumped model (total mass M_tot, total
+inertia I_tot, C_p = G J / L).
+
+The AST sits between an upper and a lower node at the same depth: spring K_b and damper D_b act
+on U_u - U_l and the helical spline (4), U_u - U_l = alpha (Phi_u - Phi_l), eliminates Phi_u as in
+Appendix A (x = T q). Every node where the soft-string normal force (`drillstring.physics.well`)
+is positive carries an isotropic Coulomb disc with bound mu F_N (eqs. 18, 25), sliding velocity
+[U', R Phi'] at the node.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drillstring.errors import InputError, require
+from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.models import Model
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.physics.rig import Rig, Section
+from drillstring.physics.well import SoftString, WellPath, soft_string
+
+#: default target element length [m]
+DEFAULT_ELEMENT_LENGTH = 30.0
+#: a contact is active when its normal force exceeds this share of the buoyed string weight
+ACTIVE_CONTACT = 1e-9
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """Element length target [m] or elements per section (one of the two; default: the rig
+    file's choice, else `DEFAULT_ELEMENT_LENGTH`)."""
+
+    element_length: float | None = None
+    elements_per_section: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.element_length is not None and self.elements_per_section is not None:
+            raise InputError("give either element_length or elements_per_section, not both")
+        if self.element_length is not None:
+            require(math.isfinite(self.element_length) and self.element_length > 0,
+                    "element_length", self.element_length, "m", "must be a finite number > 0")
+        if self.elements_per_section is not None:
+            require(isinstance(self.elements_per_section, int)
+                    and self.elements_per_section >= 1, "elements_per_section",
+                    self.elements_per_section, "", "must be an integer >= 1")
+
+    def resolved(self, rig: Rig) -> "Discretisation":
+        if self.element_length is not None or self.elements_per_section is not None:
+            return self
+        if rig.elements_per_section is not None:
+            return Discretisation(elements_per_section=rig.elements_per_section)
+        return Discretisation(element_length=rig.element_length or DEFAULT_ELEMENT_LENGTH)
+
+    def count(self, piece: float, section: float) -> int:
+        if self.elements_per_section is not None:
+            return max(1, int(round(self.elements_per_section * piece / section)))
+        return max(1, int(math.ceil(piece / self.element_length - 1e-9)))
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A tubular piece between two depths: one elastic element or one rigid body."""
+
+    section: Section
+    md_top: float
+    md_bottom: float
+    top: int  #: upper node
+    bottom: int  #: lower node (== top for a rigid piece)
+
+
+@dataclass
+class Structure:
+    """Nodes, pieces, point bodies and contacts of a discretised rig (physical coordinates)."""
+
+    rig: Rig
+    md: list[float]  #: node depths, node 0 = top drive
+    pieces: list[Piece]
+    mass: np.ndarray
+    inertia: np.ndarray
+    c_axial: np.ndarray
+    c_torsion: np.ndarray
+    weight: np.ndarray  #: axial buoyed weight component on each node [N]
+    ast: tuple[int, int] | None  #: (upper, lower) node of the AST link
+    stabilizer_nodes: list[int]
+    point_loads: list[tuple[int, float, float]]  #: (node, md, buoyed weight m g B_F) of bodies
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.md)
+
+    @property
+    def bit(self) -> int:
+        return self.n_nodes - 1
+
+
+def _buoyancy(rig: Rig, density: float) -> float:
+    """B_F = 1 - rho_m / rho, eq. (20)."""
+    return 1.0 - rig.mud_density / density
+
+
+def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True) -> Structure:
+    """Nodes and lumped properties of ``rig``; ``tool = False`` locks the AST (its bodies on one
+    node, no spring: the benchmark variant of a rig with a tool)."""
+    disc = disc.resolved(rig)
+    path = WellPath(rig.survey)
+    L = rig.length
+    points: list[tuple[float, str, object]] = [(L - s.position, "stabilizer", s)
+                                               for s in rig.stabilizers]
+    if rig.ast is not None:
+        points.append((L - rig.ast.position, "ast", rig.ast))
+    points.sort(key=lambda p: p[0])
+    md = [0.0]
+    props: dict[str, list[float]] = {k: [0.0] for k in ("m", "i", "ca", "ct", "w")}
+    pieces: list[Piece] = []
+    ast_link: tuple[int, int] | None = None
+    stabilizer_nodes: list[int] = []
+    point_loads: list[tuple[int, float, float]] = []
+    current = 0
+    pending = list(points)
+
+    def new_node(depth: float) -> int:
+        md.append(depth)
+        for values in props.values():
+            values.append(0.0)
+        return len(md) - 1
+
+    def add_body(node: int, depth: float, mass: float, inertia: float, density: float) -> None:
+        props["m"][node] += mass
+        props["i"][node] += inertia
+        weight = mass * rig.g * _buoyancy(rig, density)
+        props["w"][node] += weight * float(path.tangent_at(depth)[0, 2])
+        if weight:
+            point_loads.append((node, depth, weight))
+
+    def place(depth: float) -> None:
+        nonlocal current, ast_link
+        while pending and pending[0][0] <= depth + 1e-9:
+            at, kind, item = pending.pop(0)
+            if kind == "stabilizer":
+                stabilizer_nodes.append(current)
+                add_body(current, at, item.mass, item.inertia, 7850.0)
+                continue
+            add_body(current, at, item.upper_mass, item.upper_inertia, 7850.0)
+            if tool:
+                upper = current
+                current = new_node(at)
+                ast_link = (upper, current)
+            add_body(current, at, item.lower_mass, item.lower_inertia, 7850.0)
+
+    top = 0.0
+    for section in rig.sections:
+        bottom = top + section.length
+        cuts = [top] + [p[0] for p in points if top + 1e-9 < p[0] < bottom - 1e-9] + [bottom]
+        for a, b in zip(cuts, cuts[1:]):
+            n = 1 if section.rigid else disc.count(b - a, section.length)
+            edges = np.linspace(a, b, n + 1)
+            for e0, e1 in zip(edges, edges[1:]):
+                place(e0)
+                h = e1 - e0
+                tvd = float(path.position_at(np.array([e1]))[0, 2]
+                            - path.position_at(np.array([e0]))[0, 2])
+                w = section.density * rig.g * section.area * _buoyancy(rig, section.density)
+                share = {"m": section.density * section.area * h,
+                         "i": section.density * section.polar_moment * h,
+                         "ca": rig.axial_damping * h, "ct": rig.torsional_damping * h,
+                         "w": w * tvd}
+                if section.rigid:
+                    for key, value in share.items():
+                        props[key][current] += value
+                    pieces.append(Piece(section, e0, e1, current, current))
+                    continue
+                node = new_node(e1)
+                for key, value in share.items():
+                    props[key][current] += 0.5 * value
+                    props[key][node] += 0.5 * value
+                pieces.append(Piece(section, e0, e1, current, node))
+                current = node
+        top = bottom
+    place(L + 1.0)
+    bit = rig.bit
+    props["ca"][current] += bit.axial_damping
+    props["ct"][current] += bit.torsional_damping
+    add_body(current, L, bit.mass, bit.inertia, 7850.0)
+    arrays = {k: np.array(v) for k, v in props.items()}
+    return Structure(rig=rig, md=md, pieces=pieces, mass=arrays["m"], inertia=arrays["i"],
+                     c_axial=arrays["ca"], c_torsion=arrays["ct"], weight=arrays["w"],
+                     ast=ast_link, stabilizer_nodes=stabilizer_nodes, point_loads=point_loads)
+
+
+# Soft-string contacts ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Contacts:
+    """Soft-string state at the nominal drilling state and the contacts it activates."""
+
+    soft: SoftString  #: per piece, top to bottom
+    W0: float  #: nominal weight on bit [N]
+    buoyed_weight: float  #: W_s, axial buoyed weight of the whole string [N]
+    node: np.ndarray  #: contact node of each active contact (node 0 merged into node 1)
+    normal_force: np.ndarray  #: F_N [N]
+    friction: np.ndarray  #: effective mu [-]
+    radius: np.ndarray  #: effective contact radius [m]
+    md: np.ndarray  #: depth of each contact [m]
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """Disc radii mu F_N [N] (eq. 18)."""
+        return self.friction * self.normal_force
+
+
+def buoyed_weight(structure: Structure) -> float:
+    """W_s: the buoyed weight of the string along the well axis [N]."""
+    return float(structure.weight.sum())
+
+
+def nominal_wob(rig: Rig, W_s: float) -> float:
+    """W0 = W_s - H0 (eq. 53) from the top drive's wob or hook load [N]."""
+    return rig.W0 if rig.W0 is not None else W_s - float(rig.hook_load)
+
+
+def contacts(structure: Structure) -> Contacts:
+    """Soft-string normal forces at the nominal drilling state (tension -W0 at the bit, a
+    rotating string without axial drag) lumped onto the contacts: below the top stabilizer every
+    force goes to the nearest stabilizer, elsewhere half to each end node of an element (tool
+    joints or collar body), point bodies to their node; node 0 (top drive) counts as node 1."""
+    rig = structure.rig
+    path = WellPath(rig.survey)
+    W_s = buoyed_weight(structure)
+    W0 = nominal_wob(rig, W_s)
+    pieces = structure.pieces
+    top = np.array([p.md_top for p in pieces])
+    bottom = np.array([p.md_bottom for p in pieces])
+    w = np.array([p.section.density * rig.g * p.section.area * _buoyancy(rig, p.section.density)
+                  for p in pieces])
+    loads = np.zeros(len(pieces))
+    holder = {}  # piece whose lower end carries each point body
+    for k, (_, depth, weight) in enumerate(structure.point_loads):
+        holder[k] = min(int(np.searchsorted(bottom, depth - 1e-9)), len(pieces) - 1)
+        loads[holder[k]] += weight * float(path.tangent_at(depth)[0, 2])
+    soft = soft_string(path, top, bottom, w, -W0, loads)
+    n = structure.n_nodes
+    F = np.zeros(n)
+    muF = np.zeros(n)
+    muFr = np.zeros(n)
+    stab_md = np.array([structure.md[k] for k in structure.stabilizer_nodes])
+    stabs = {k: s for k, s in zip(structure.stabilizer_nodes, _stabilizers_by_node(structure))}
+
+    def add(node: int, force: float, mu: float, r: float) -> None:
+        F[node] += force
+        muF[node] += mu * force
+        muFr[node] += mu * force * r
+
+    def to_stabilizer(depth: float, force: float) -> None:
+        node = structure.stabilizer_nodes[int(np.argmin(np.abs(stab_md - depth)))]
+        add(node, force, stabs[node].friction, 0.5 * stabs[node].blade_diameter)
+
+    # below the top stabilizer the BHA rests on its stabilizers; above it, on its nodes
+    top_stabilizer = stab_md.min() if stab_md.size else math.inf
+    for piece, force in zip(pieces, soft.normal_force):
+        mid = 0.5 * (piece.md_top + piece.md_bottom)
+        if mid > top_stabilizer:
+            to_stabilizer(mid, force)
+        elif piece.top == piece.bottom:
+            add(piece.top, force, piece.section.friction, piece.section.contact_radius)
+        else:
+            for node in (piece.top, piece.bottom):
+                add(node, 0.5 * force, piece.section.friction, piece.section.contact_radius)
+    for k, (node, depth, weight) in enumerate(structure.point_loads):
+        force = weight * float(np.linalg.norm(path.tangent_at(depth)[0, :2]))  # m g B_F sin(theta)
+        if depth >= top_stabilizer:
+            to_stabilizer(depth, force)
+        else:
+            section = pieces[holder[k]].section
+            add(node, force, section.friction, section.contact_radius)
+    for a in (F, muF, muFr):  # the top drive's node counts as node 1
+        a[1] += a[0]
+        a[0] = 0.0
+    active = np.flatnonzero(F > ACTIVE_CONTACT * max(abs(W_s), 1.0))
+    mu = muF[active] / F[active]
+    radius = muFr[active] / np.where(muF[active] > 0, muF[active], 1.0)
+    return Contacts(soft=soft, W0=W0, buoyed_weight=W_s, node=active, normal_force=F[active],
+                    friction=mu, radius=radius, md=np.array(structure.md)[active])
+
+
+def _stabilizers_by_node(structure: Structure) -> list:
+    rig = structure.rig
+    ordered = sorted(rig.stabilizers, key=lambda s: -s.position)  # top to bottom
+    return ordered
+
+
+# Matrices ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Assembly:
+    """Physical-coordinate matrices (x = [U_1..U_n, Phi_1..Phi_n]) and the reduction x = T q."""
+
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    T: np.ndarray
+    q_names: tuple[str, ...]
+    n: int  #: physical nodes (node 1 .. n of the structure)
+
+
+def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
+    """Physical M, K, C and the spline reduction T; ``axial_top`` 'free' (imposed hook load, the
+    dynamic model) or 'held' (for natural frequencies with the top drive held)."""
+    n = structure.n_nodes - 1  # node 0 is merged into node 1
+    mass = structure.mass.copy()
+    inertia = structure.inertia.copy()
+    ca = structure.c_axial.copy()
+    ct = structure.c_torsion.copy()
+    for a in (mass, inertia, ca, ct):
+        a[1] += a[0]
+    ax = lambda k: k - 1  # noqa: E731 - index of U_k
+    tw = lambda k: n + k - 1  # noqa: E731 - index of Phi_k
+    M = np.diag(np.concatenate([mass[1:], inertia[1:]]))
+    C = np.diag(np.concatenate([ca[1:], ct[1:]]))
+    K = np.zeros((2 * n, 2 * n))
+
+    def spring(i: int | None, j: int, k: float) -> None:
+        K[j, j] += k
+        if i is not None:
+            K[i, i] += k
+            K[i, j] -= k
+            K[j, i] -= k
+
+    for piece in structure.pieces:
+        if piece.top == piece.bottom:
+            continue
+        h = piece.md_bottom - piece.md_top
+        s = piece.section
+        if piece.top == 0:
+            spring(None, tw(piece.bottom), s.G * s.polar_moment / h)
+            if axial_top == "held":
+                spring(None, ax(piece.bottom), s.E * s.area / h)
+            continue
+        spring(ax(piece.top), ax(piece.bottom), s.E * s.area / h)
+        spring(tw(piece.top), tw(piece.bottom), s.G * s.polar_moment / h)
+    T = np.eye(2 * n)
+    names = [f"U_{k}" for k in range(1, n + 1)] + [f"Phi_{k}" for k in range(1, n + 1)]
+    if structure.ast is not None:
+        u, l = structure.ast
+        tool = structure.rig.ast
+        spring(ax(u), ax(l), tool.K_b)
+        C[ax(u), ax(u)] += tool.D_b
+        C[ax(l), ax(l)] += tool.D_b
+        C[ax(u), ax(l)] -= tool.D_b
+        C[ax(l), ax(u)] -= tool.D_b
+        alpha = tool.alpha
+        T[tw(u), :] = 0.0  # Phi_u = Phi_l + (U_u - U_l) / alpha, eq. (4)
+        T[tw(u), tw(l)] = 1.0
+        T[tw(u), ax(u)] = 1.0 / alpha
+        T[tw(u), ax(l)] = -1.0 / alpha
+        keep = [k for k in range(2 * n) if k != tw(u)]
+        T = T[:, keep]
+        names = [names[k] for k in keep]
+    return Assembly(M=M, K=K, C=C, T=T, q_names=tuple(names), n=n)
+
+
+def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Parameters:
+    """The rig's lumped reduction as a paper `Parameters` set (docs/rigs.md): M_tot, I_tot the
+    total steel mass and inertia, C_p = 1 / sum(h / (G J)) the series pipe stiffness, D and D_Phi
+    the distributed mud damping of the whole string plus the bit's lumped axial damping, D_Phib the
+    bit's lumped torsional damping, m* and iota the shares above the AST; bit, AST, stabilizer (the
+    lowest: R, mu_w), mud and BHA mass as given. A rig without an AST gets the built-in set's AST
+    values (they do not enter its model)."""
+    structure = structure if structure is not None else discretise(
+        rig, Discretisation(elements_per_section=1))
+    base = load_parameters()
+    M_tot = float(structure.mass.sum())
+    I_tot = float(structure.inertia.sum())
+    compliance = sum((p.md_bottom - p.md_top) / (p.section.G * p.section.polar_moment)
+                     for p in structure.pieces if p.top != p.bottom)
+    values = dict(M_tot=M_tot, I_tot=I_tot, C_p=1.0 / compliance,
+                  D=float(structure.c_axial.sum()),
+                  D_Phi=float(structure.c_torsion.sum()) - rig.bit.torsional_damping,
+                  D_Phib=rig.bit.torsional_damping)
+    tool = rig.ast
+    if tool is not None and structure.ast is not None:
+        upper = structure.ast[0]
+        values.update(mass_ratio=float(structure.mass[:upper + 1].sum()) / M_tot,
+                      inertia_ratio=float(structure.inertia[:upper + 1].sum()) / I_tot,
+                      K_b=tool.K_b, D_b=tool.D_b, r_spline=tool.r_spline,
+                      lead_angle=tool.lead_angle)
+    else:
+        values.update(mass_ratio=base.mass_ratio, inertia_ratio=base.inertia_ratio, K_b=base.K_b,
+                      D_b=base.D_b, r_spline=base.r_spline, lead_angle=base.lead_angle)
+    bit = rig.bit
+    lowest = min(rig.stabilizers, key=lambda s: s.position) if rig.stabilizers else None
+    bha_mass = sum(s.density * s.area * s.length for s in rig.sections if s.bha)
+    bha_mass += sum(s.mass for s in rig.stabilizers) + bit.mass
+    if tool is not None:
+        bha_mass += tool.upper_mass + tool.lower_mass
+    bottom = rig.sections[-1]
+    values.update(
+        a_eps_zeta=bit.radius * bit.epsilon * bit.zeta, eps_a2=bit.epsilon * bit.radius ** 2,
+        W_f=bit.blades * bit.radius * bit.sigma * bit.l,
+        wearflat_arm=0.5 * bit.radius * bit.mu * bit.xi,
+        R=0.5 * lowest.blade_diameter if lowest else bit.radius, n=bit.blades,
+        mu_w=lowest.friction if lowest else base.mu_w, M_BHA=bha_mass if bha_mass > 0 else M_tot,
+        rho=bottom.density, rho_m=rig.mud_density, g=rig.g)
+    return Parameters(**values, name=f"rig:{rig.name}", units=base.units)
+
+
+# The dynamic model -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RigModel:
+    """A built rig: the `Model` for the kernel and what it was built from."""
+
+    model: Model
+    structure: Structure
+    assembly: Assembly
+    contacts: Contacts
+    discretisation: Discretisation
+
+
+def build(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
+          W0: float | None = None, Omega0: float | None = None) -> RigModel:
+    """The multi-element `Model` of ``rig`` (docs/rigs.md); ``W0`` [N] and ``Omega0`` [rad/s]
+    override the top drive; ``tool = False`` locks the AST."""
+    if W0 is not None or Omega0 is not None:
+        from dataclasses import replace
+
+        rig = replace(rig, W0=W0 if W0 is not None else rig.W0,
+                      hook_load=None if W0 is not None else rig.hook_load,
+                      Omega0=Omega0 if Omega0 is not None else rig.Omega0)
+    disc = disc.resolved(rig)
+    structure = discretise(rig, disc, tool)
+    assembly = assemble(structure)
+    found = contacts(structure)
+    params = equivalent_parameters(rig)
+    n = assembly.n
+    T = assembly.T
+    f_phys = np.zeros(2 * n)
+    weight = structure.weight.copy()
+    weight[1] += weight[0]
+    f_phys[:n] = weight[1:]
+    f_phys[0] -= found.buoyed_weight - found.W0  # hook load H0 = W_s - W0 on node 1
+    bit = structure.bit
+    columns = [np.eye(2 * n)[bit - 1], np.eye(2 * n)[n + bit - 1]]
+    names = ["lambda_ba", "lambda_bt"]
+    for k, (node, radius) in enumerate(zip(found.node, found.radius)):
+        columns.append(np.eye(2 * n)[node - 1])
+        columns.append(radius * np.eye(2 * n)[n + node - 1])
+        names += [f"lambda_T{k}a", f"lambda_T{k}t"]
+    W = T.T @ np.array(columns).T
+    n_q = T.shape[1]
+    is_angle = np.array([name.startswith("Phi") for name in assembly.q_names])
+    inclination = float(WellPath(rig.survey).inclination_at(np.array([rig.length]))[0])
+    conditions = OperatingConditions(W0=found.W0, Omega0=rig.Omega0,
+                                     inclination=min(max(inclination, 0.0), 90.0))
+    digest = hashlib.sha256(repr((rig, disc, tool)).encode()).hexdigest()[:12]
+    model = Model(
+        name=f"rig:{rig.name}:{'ast' if structure.ast else 'locked' if rig.ast else 'string'}"
+             f":{n_q}dof:{digest}",
+        dof_names=assembly.q_names, M=T.T @ assembly.M @ T, K=T.T @ assembly.K @ T,
+        C=T.T @ assembly.C @ T, f0=T.T @ f_phys,
+        drive_velocity=np.where(is_angle, rig.Omega0, 0.0),
+        axial_pattern=np.where(is_angle, 0.0, 1.0), W=W, law_names=tuple(names),
+        disc_bounds=found.bounds, params=params, conditions=conditions)
+    return RigModel(model=model, structure=structure, assembly=assembly, contacts=found,
+                    discretisation=disc)
+
+
+def natural_frequencies(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
+                        count: int = 3, axial_top: str = "held") -> dict[str, np.ndarray]:
+    """First ``count`` natural frequencies [rad/s] of the string off bottom, top drive held
+    (torsion always; axially ``axial_top`` 'held' or 'free'), split into axial and torsional
+    modes by their kinetic-energy share (the AST couples them)."""
+    structure = discretise(rig, disc.resolved(rig), tool)
+    a = assemble(structure, axial_top)
+    M = a.T.T @ a.M @ a.T
+    K = a.T.T @ a.K @ a.T
+    L = np.linalg.cholesky(M)
+    Li = np.linalg.inv(L)
+    values, vectors = np.linalg.eigh(Li @ K @ Li.T)
+    modes = a.T @ (Li.T @ vectors)
+    energy = np.einsum("ik,ij,jk->k", modes, a.M, modes)
+    axial_energy = np.einsum("ik,ij,jk->k", modes[:a.n], a.M[:a.n, :a.n], modes[:a.n])
+    omega = np.sqrt(np.clip(values, 0.0, None))
+    axial = axial_energy / energy > 0.5
+    keep = omega > 1e-6 * max(omega.max(), 1.0)  # drop the rigid axial mode of a free top
+    return {"axial": omega[axial & keep][:count], "torsional": omega[~axial & keep][:count]}
