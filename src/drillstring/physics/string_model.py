@@ -36,7 +36,7 @@ from drillstring.physics.rig import Rig, Section
 from drillstring.physics.well import SoftString, WellPath, soft_string
 
 #: default target element length [m]
-DEFAULT_ELEMENT_LENGTH = 30.0
+DEFAULT_ELEMENT_LENGTH = 50.0
 #: a contact is active when its normal force exceeds this share of the buoyed string weight
 ACTIVE_CONTACT = 1e-9
 

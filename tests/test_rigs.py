@@ -1,0 +1,276 @@
+"""Rigs: file format, well path, soft-string contacts and the multi-element string model
+(docs/rigs.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from drillstring.errors import InputError
+from drillstring.numerics.integrator import SolverSettings
+from drillstring.physics import string_model as sm
+from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.models import ast, benchmark
+from drillstring.physics.nominal import nominal_residual, nominal_solution
+from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
+from drillstring.physics.rig import EXAMPLES, load_rig, parse_rig, quantity
+from drillstring.physics.well import WellPath, johancsik_normal_force
+from drillstring.simulation.runner import run
+
+BIT = {"diameter": "12.25 in", "blades": 6, "epsilon": 2.96e8, "zeta": 0.51, "sigma": 6e7,
+       "l": 0.0025, "mu": 0.8, "xi": 1.98}
+
+
+def rig_document(stations, length=2000.0, bha=None, **extra):
+    """A one-pipe-section rig (5 in drill pipe) with ``bha`` tables and the survey ``stations``."""
+    document = {"string": [{"length": length, "od": "5 in", "id": "4.276 in", "friction": 0.25}],
+                "bha": bha or [], "bit": dict(BIT), "mud": {"density": "10.85 ppg"},
+                "top_drive": {"rpm": 80, "wob": "150 kN"}, "survey": {"stations": stations}}
+    document.update(extra)
+    return document
+
+
+# File format -------------------------------------------------------------------------------------
+def test_examples_load_and_units_convert() -> None:
+    for name in EXAMPLES:
+        assert load_rig(name).length > 0
+    vertical = load_rig("vertical_3000m")
+    pipe = vertical.sections[0]
+    assert pipe.od == pytest.approx(0.127, rel=1e-12)
+    assert pipe.tool_joint_spacing == pytest.approx(9.144, rel=1e-12)
+    assert vertical.mud_density == pytest.approx(10.85 * 119.826427, rel=1e-12)
+    assert vertical.W0 == 192e3
+    assert quantity("mud", "density", "1.3 sg", "density") == pytest.approx(1300.0)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["string"][0].update(od="5 inch"),
+     r"string\[0\]\.od = '5 inch' is invalid: expected a number in m or a string 'VALUE UNIT' "
+     r"with UNIT one of m, mm, cm, km, in, ft"),
+    (lambda d: d["string"][0].update(lenght=10.0), r"unknown key 'lenght' \(did you mean "
+                                                    r"'length'\?\)"),
+    (lambda d: d["string"][0].update(id="6 in"), r"string\[0\]\.id = '6 in' is invalid: must "
+                                                  r"be below od = 0.127 m"),
+    (lambda d: d["mud"].update(density=-1.0), r"mud\.density = -1\.0 is invalid: must be > 0"),
+    (lambda d: d["survey"].update(stations=[[0, 0, 0], [1000, 0, 0]]),
+     r"the survey must reach the bit at md = 2000 m"),
+    (lambda d: d["top_drive"].update(hook_load=1e5), r"give exactly one of 'wob'"),
+    (lambda d: d["bha"].append({"type": "ast", "position": 0.0, "lead_angle": 45.0,
+                                "r_spline": 0.0645, "spring_stiffness": 1.5e6,
+                                "upper_mass": 300.0, "lower_mass": 300.0, "upper_inertia": 1.0,
+                                "lower_inertia": 1.0, "preload": "20 kN"}),
+     r"bha\[0\]\.preload = '20 kN' is invalid: stroke limits and preload are not simulated yet"),
+    (lambda d: d["bha"].append({"type": "stabilizer", "position": 5.0,
+                                "blade_diameter": "12.125 in"}),
+     r"stabilizer at 5 m above the bit is invalid: the BHA tubulars are 0 m long"),
+])
+def test_bad_rig_input_names_key_value_and_rule(change, message) -> None:
+    document = rig_document([[0, 0, 0], [2000, 0, 0]])
+    change(document)
+    with pytest.raises(InputError, match=message):
+        parse_rig(document)
+
+
+# Well path and soft string -----------------------------------------------------------------------
+def test_minimum_curvature_follows_a_circular_arc() -> None:
+    kappa = math.radians(3.0) / 30.0
+    path = WellPath(parse_rig(rig_document([[0, 0, 0], [500, 0, 0], [950, 45, 0],
+                                            [2000, 45, 0]])).survey)
+    s = np.array([600.0, 777.0, 950.0])
+    theta = kappa * (s - 500.0)
+    expected = np.column_stack([(1 - np.cos(theta)) / kappa, 0 * s, 500 + np.sin(theta) / kappa])
+    assert np.allclose(path.position_at(s), expected, rtol=0, atol=1e-9)
+    assert np.allclose(path.inclination_at(s), np.degrees(theta), atol=1e-12)
+
+
+def _contacts(document, element_length):
+    rig = parse_rig(document)
+    structure = sm.discretise(rig, sm.Discretisation(element_length=element_length))
+    return rig, sm.contacts(structure)
+
+
+def test_soft_string_vertical_and_straight_inclined() -> None:
+    _, vertical = _contacts(rig_document([[0, 0, 0], [2000, 0, 0]]), 50.0)
+    assert vertical.node.size == 0 and np.all(vertical.soft.normal_force == 0.0)
+    theta = math.radians(35.0)
+    rig, inclined = _contacts(rig_document([[0, 35, 70], [2000, 35, 70]]), 50.0)
+    pipe = rig.sections[0]
+    w = pipe.density * rig.g * pipe.area * (1 - rig.mud_density / pipe.density)
+    assert np.allclose(inclined.soft.normal_force, w * 50.0 * math.sin(theta), rtol=1e-12)
+    assert inclined.normal_force.sum() == pytest.approx(w * 2000.0 * math.sin(theta), rel=1e-12)
+    assert inclined.buoyed_weight == pytest.approx(w * 2000.0 * math.cos(theta), rel=1e-12)
+
+
+def test_soft_string_constant_build_against_hand_calculation() -> None:
+    """Total side force of a 600 m build at 1.5 deg/30 m against the integral of
+    |kappa T(s) - w sin(theta(s))|, T(s) = T_b + (w / kappa)(sin theta_b - sin theta(s))."""
+    stations = [[0, 10, 0], [600, 40, 0]]
+    errors = []
+    for h in (20.0, 10.0):
+        rig, found = _contacts(rig_document(stations, length=600.0), h)
+        pipe = rig.sections[0]
+        w = pipe.density * rig.g * pipe.area * (1 - rig.mud_density / pipe.density)
+        kappa = math.radians(30.0) / 600.0
+        theta_b = math.radians(40.0)
+
+        def side(s: float) -> float:
+            theta = math.radians(10.0) + kappa * s
+            T = -found.W0 + w / kappa * (math.sin(theta_b) - math.sin(theta))
+            return abs(kappa * T - w * math.sin(theta))
+
+        exact = quad(side, 0.0, 600.0, limit=200, epsabs=0, epsrel=1e-13)[0]
+        errors.append(abs(found.soft.normal_force.sum() / exact - 1.0))
+        # one element against Johancsik's formula (small angles)
+        k = 7
+        T = 0.5 * (found.soft.tension_top[k] + found.soft.tension_bottom[k])
+        theta_k = math.radians(10.0) + kappa * h * np.array([k, k + 1])
+        assert found.soft.normal_force[k] == pytest.approx(
+            johancsik_normal_force(T, w, h, theta_k[0], theta_k[1]), rel=1e-3)
+    assert errors[1] < 1e-4
+    assert 3.5 < errors[0] / errors[1] < 4.5  # second order in the element length
+
+
+def test_nominal_surface_torque_and_hook_load_match_torque_and_drag() -> None:
+    """Straight inclined string: the dynamic model's steady top-drive torque and hook load equal
+    the torque-and-drag values TOB + mu r w L sin(theta) + viscous torque and w L cos(theta) - W0
+    (each contact's torque reduced by the axial share of its sliding, 1 / sqrt(1 + x^2))."""
+    theta = math.radians(60.0)
+    document = rig_document([[0, 60, 0], [2000, 60, 0]])
+    document["string"][0]["tool_joint_od"] = "6.625 in"
+    document["damping"] = {"axial": 0.9, "torsional": 1e-4}
+    rig = parse_rig(document)
+    built = sm.build(rig)
+    model = built.model
+    nominal = nominal_solution(model)
+    p = model.params
+    torque = float(model.drive_power(0.0, nominal.q_offset)) / rig.Omega0
+    pipe = rig.sections[0]
+    w = pipe.density * rig.g * pipe.area * (1 - rig.mud_density / pipe.density)
+    r = 0.5 * 0.0254 * 6.625
+    x = nominal.V0 / (rig.Omega0 * r)
+    expected = (nominal.T_c + p.wearflat_arm * p.W_f
+                + 0.25 * r * w * 2000.0 * math.sin(theta) / math.sqrt(1 + x * x)
+                + rig.torsional_damping * 2000.0 * rig.Omega0)
+    assert torque == pytest.approx(expected, rel=1e-9)
+    hook_load = built.contacts.buoyed_weight - built.contacts.W0
+    assert hook_load == pytest.approx(w * 2000.0 * math.cos(theta) - 150e3, rel=1e-12)
+    assert np.max(np.abs(nominal_residual(model, nominal, 3.0))) < 1e-9 * 150e3
+
+
+def test_stabilizers_carry_the_buoyed_bha_weight_of_a_straight_inclined_bha() -> None:
+    """Below the top stabilizer the BHA rests on its stabilizers only: their normal forces add up
+    to its buoyed weight component normal to the well, eq. (19), in the 45 deg tangent (plus
+    half of the collar element above the top stabilizer, whose lower node it is)."""
+    rig = load_rig("deviated_ast")
+    built = sm.build(rig)
+    c = built.contacts
+    collar = rig.sections[-1]
+    bf = 1 - rig.mud_density / collar.density
+    tool = rig.ast
+    above = (collar.length - 63.0) / math.ceil((collar.length - 63.0) / 50.0)
+    expected = (collar.density * collar.area * (63.0 + 0.5 * above) + tool.upper_mass
+                + tool.lower_mass) * rig.g * bf * math.sin(math.radians(45.0))
+    stabilizer_depths = rig.length - np.array([63.0, 36.0, 9.0])
+    on_stabilizers = np.isin(np.round(c.md, 6), np.round(stabilizer_depths, 6))
+    assert on_stabilizers.sum() == 3
+    assert c.normal_force[on_stabilizers].sum() == pytest.approx(expected, rel=1e-9)
+    radius = c.radius[on_stabilizers]
+    assert np.all(radius[1:] == pytest.approx(0.5 * 0.0254 * 12.125, rel=1e-12))
+    assert 0.5 * collar.od < radius[0] < 0.5 * 0.0254 * 12.125  # shared with the collar above
+    # the vertical part above the kick-off point has no contacts (but the upper node of the
+    # element across it)
+    structure = built.structure
+    last_vertical = max(m for m in structure.md if m <= 800.0)
+    assert c.md.min() == last_vertical
+    assert model_discs(built) == c.normal_force.size
+
+
+def model_discs(built: sm.RigModel) -> int:
+    return built.model.disc_bounds.size
+
+
+# Reduction to the paper's lumped models ----------------------------------------------------------
+def test_paper_rig_reduces_to_the_builtin_parameter_set() -> None:
+    derived = sm.equivalent_parameters(load_rig("paper_equivalent"))
+    base = load_parameters()
+    for name in PARAMETER_NAMES:
+        assert getattr(derived, name) == pytest.approx(getattr(base, name), rel=1e-14, abs=0), name
+
+
+@pytest.mark.parametrize("tool", [True, False])
+def test_one_element_rig_reproduces_the_lumped_model(tool) -> None:
+    """The paper rig with one element is the AST model (5); with the tool locked and without the
+    lower torsional damper D_Phib (which the paper's benchmark (3) lacks) the benchmark model:
+    same matrices, same trajectories (perturbations from the nominal motion, eq. 28) to
+    round-off."""
+    rig = load_rig("paper_equivalent")
+    if not tool:
+        rig = dataclasses.replace(rig, bit=dataclasses.replace(rig.bit, torsional_damping=0.0))
+    model = sm.build(rig, tool=tool).model
+    reference = (ast if tool else benchmark)(load_parameters(), OperatingConditions())
+    for name in ("M", "K", "C", "f1"):
+        assert np.allclose(getattr(model, name), getattr(reference, name), rtol=1e-13,
+                           atol=1e-13 * np.abs(getattr(reference, name)).max()), name
+    # vertical well: no contact, the reference's discs have zero bounds
+    assert model.disc_bounds.size == 0 and np.all(reference.disc_bounds == 0.0)
+    assert np.array_equal(model.W, reference.W[:, :2])
+    a = run(model, SolverSettings(), duration=20.0)
+    b = run(reference, SolverSettings(), duration=20.0)
+    da = a.trajectory.q - a.nominal.position(a.trajectory.t)
+    db = b.trajectory.q - b.nominal.position(b.trajectory.t)
+    scale = np.abs(db).max(axis=0)
+    assert np.all(np.abs(da - db).max(axis=0) <= 1e-7 * scale)
+    assert a.rop == pytest.approx(b.rop, rel=1e-9)
+    assert a.efficiency == pytest.approx(b.efficiency, rel=1e-9)
+    assert a.status == b.status
+
+
+# Natural frequencies -----------------------------------------------------------------------------
+def _roots(ratio: float, count: int = 3) -> np.ndarray:
+    """First roots of x tan x = ratio."""
+    return np.array([brentq(lambda x: x * math.tan(x) - ratio, j * math.pi + 1e-12,
+                            j * math.pi + 0.5 * math.pi - 1e-12) for j in range(count)])
+
+
+def test_natural_frequencies_of_pipe_with_lumped_bha_match_the_wave_equation() -> None:
+    document = rig_document([[0, 0, 0], [2150, 0, 0]], bha=[
+        {"type": "collar", "rigid": True, "length": 150.0, "od": "8 in", "id": "2.8125 in"}])
+    rig = parse_rig(document)
+    pipe, bha = rig.sections
+    L = pipe.length
+    exact = {
+        "torsional": _roots(pipe.polar_moment * L / (bha.polar_moment * bha.length))
+        * math.sqrt(pipe.G / pipe.density) / L,
+        "axial": _roots(pipe.area * L / (bha.area * bha.length))
+        * math.sqrt(pipe.E / pipe.density) / L}
+    default = sm.natural_frequencies(rig)
+    errors = {n: {k: np.abs(sm.natural_frequencies(
+        rig, sm.Discretisation(elements_per_section=n))[k] / exact[k] - 1) for k in exact}
+        for n in (20, 40, 80)}
+    for kind in exact:
+        assert np.all(np.abs(default[kind] / exact[kind] - 1) < 5e-3), kind
+        for coarse, fine in ((20, 40), (40, 80)):
+            ratio = errors[coarse][kind] / errors[fine][kind]
+            assert np.all((3.5 < ratio) & (ratio < 5.5)), (kind, ratio)
+
+
+# The N-DOF model in the existing machinery -------------------------------------------------------
+def test_deviated_rig_nominal_solution_and_short_run() -> None:
+    """The deviated example (AST, contacts along the build and tangent) runs through
+    nominal_solution, the integrator and the analysis without changes."""
+    rig = load_rig("deviated_ast")
+    built = sm.build(rig, sm.Discretisation(element_length=300.0))
+    model = built.model
+    nominal = nominal_solution(model)
+    assert np.max(np.abs(nominal_residual(model, nominal, 5.0))) < 1e-9 * rig.W0
+    result = run(model, SolverSettings(), duration=2.0)
+    assert result.counters["nonconverged_steps"] == 0
+    assert np.all(np.isfinite(result.trajectory.q))
+    # the discs slide at nominal: each carries exactly its bound mu F_N
+    discs = nominal.lam[2:].reshape(-1, 2)
+    assert np.allclose(np.linalg.norm(discs, axis=1), built.contacts.bounds, rtol=1e-12)
