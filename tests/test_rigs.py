@@ -274,3 +274,44 @@ def test_deviated_rig_nominal_solution_and_short_run() -> None:
     # the discs slide at nominal: each carries exactly its bound mu F_N
     discs = nominal.lam[2:].reshape(-1, 2)
     assert np.allclose(np.linalg.norm(discs, axis=1), built.contacts.bounds, rtol=1e-12)
+
+
+# Command line ------------------------------------------------------------------------------------
+def test_rig_show_json_is_strict_and_matches_the_model(capsys) -> None:
+    import json
+
+    from drillstring.cli.main import main
+
+    assert main(["rig", "show", "deviated_ast", "--json", "--element-length", "100"]) == 0
+    data = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(c))
+    built = sm.build(load_rig("deviated_ast"), sm.Discretisation(element_length=100.0))
+    assert data["discretisation"]["n_dof"] == built.model.n_dof
+    assert [c["normal_force_N"] for c in data["contacts"]] == pytest.approx(
+        built.contacts.normal_force.tolist(), rel=1e-12)
+    assert data["hook_load_N"] == pytest.approx(data["buoyed_weight_N"] - 192e3, rel=1e-12)
+    assert data["stability_limit_s"] > data["default_dt_s"]
+    assert {row["symbol"] for row in data["table1"]} >= {"t*", "L*", "psi", "eta_b"}
+
+
+def test_rig_simulate_paper_rig_matches_the_ast_model(capsys) -> None:
+    import json
+
+    from drillstring.cli.main import main
+
+    code = main(["rig", "simulate", "paper_equivalent", "--duration", "10", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    reference = run(ast(load_parameters(), OperatingConditions()), SolverSettings(), duration=10.0)
+    assert code == (0 if reference.ok else 1)
+    assert data["rop_m_per_s"] == pytest.approx(reference.rop, rel=1e-9)
+    assert data["status"] == reference.status
+    assert data["bit_speed_max_rpm"] >= data["bit_speed_min_rpm"]
+    assert "tool_stroke_rate_rms_m_per_s" in data
+
+
+def test_rig_command_rejects_bad_input_with_exit_status_2(tmp_path, capsys) -> None:
+    from drillstring.cli.main import main
+
+    assert main(["rig", "show", str(tmp_path / "missing.toml")]) == 2
+    assert "rig file not found" in capsys.readouterr().err
+    assert main(["rig", "simulate", "vertical_3000m", "--wob", "-5"]) == 2
+    assert "wob = -5.0 kN is invalid" in capsys.readouterr().err

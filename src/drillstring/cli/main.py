@@ -27,6 +27,7 @@ from drillstring.physics.conditions import RPM, OperatingConditions
 from drillstring.paper.report import format_value
 from drillstring.simulation.runner import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
 from drillstring.cli.studies import Params, register as register_study_commands, run_with_progress
+from drillstring.cli.rig import app as rig_commands
 
 try:  # typer >= 0.22 ships its own copy of click
     from typer._click import exceptions as _typer_click
@@ -264,6 +265,7 @@ def stability(
 
 
 register_study_commands(app)  # sweep, design, reproduce, plot
+app.add_typer(rig_commands, name="rig")  # rig show, rig simulate
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
     typer.echo(f"drillstring: warning: {message}", err=True)
