@@ -50,12 +50,12 @@ def test_examples_load_and_units_convert() -> None:
 
 @pytest.mark.parametrize("change, message", [
     (lambda d: d["string"][0].update(od="5 inch"),
-     r"string\[0\]\.od = '5 inch' is invalid: expected a number in m or a string 'VALUE UNIT' "
-     r"with UNIT one of m, mm, cm, km, in, ft"),
-    (lambda d: d["string"][0].update(lenght=10.0), r"unknown key 'lenght' \(did you mean "
-                                                    r"'length'\?\)"),
-    (lambda d: d["string"][0].update(id="6 in"), r"string\[0\]\.id = '6 in' is invalid: must "
-                                                  r"be below od = 0.127 m"),
+     (r"string\[0\]\.od = '5 inch' is invalid: expected a number in m or a string 'VALUE UNIT' "
+      r"with UNIT one of m, mm, cm, km, in, ft")),
+    (lambda d: d["string"][0].update(lenght=10.0),
+     r"unknown key 'lenght' \(did you mean 'length'\?\)"),
+    (lambda d: d["string"][0].update(id="6 in"),
+     r"string\[0\]\.id = '6 in' is invalid: must be below od = 0.127 m"),
     (lambda d: d["mud"].update(density=-1.0), r"mud\.density = -1\.0 is invalid: must be > 0"),
     (lambda d: d["survey"].update(stations=[[0, 0, 0], [1000, 0, 0]]),
      r"the survey must reach the bit at md = 2000 m"),
@@ -116,11 +116,10 @@ def test_soft_string_constant_build_against_hand_calculation() -> None:
         pipe = rig.sections[0]
         w = pipe.density * rig.g * pipe.area * (1 - rig.mud_density / pipe.density)
         kappa = math.radians(30.0) / 600.0
-        theta_b = math.radians(40.0)
 
-        def side(s: float) -> float:
+        def side(s: float, w: float = w, kappa: float = kappa, T_b: float = -found.W0) -> float:
             theta = math.radians(10.0) + kappa * s
-            T = -found.W0 + w / kappa * (math.sin(theta_b) - math.sin(theta))
+            T = T_b + w / kappa * (math.sin(math.radians(40.0)) - math.sin(theta))
             return abs(kappa * T - w * math.sin(theta))
 
         exact = quad(side, 0.0, 600.0, limit=200, epsabs=0, epsrel=1e-13)[0]
@@ -252,8 +251,8 @@ def test_natural_frequencies_of_pipe_with_lumped_bha_match_the_wave_equation() -
     errors = {n: {k: np.abs(sm.natural_frequencies(
         rig, sm.Discretisation(elements_per_section=n))[k] / exact[k] - 1) for k in exact}
         for n in (20, 40, 80)}
-    for kind in exact:
-        assert np.all(np.abs(default[kind] / exact[kind] - 1) < 5e-3), kind
+    for kind, values in exact.items():
+        assert np.all(np.abs(default[kind] / values - 1) < 5e-3), kind
         for coarse, fine in ((20, 40), (40, 80)):
             ratio = errors[coarse][kind] / errors[fine][kind]
             assert np.all((3.5 < ratio) & (ratio < 5.5)), (kind, ratio)

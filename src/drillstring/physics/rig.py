@@ -17,6 +17,7 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -432,7 +433,7 @@ def _check_geometry(rig: Rig) -> None:
             raise InputError(f"bha: {what} above the bit is invalid: the BHA tubulars are "
                              f"{bha_length:g} m long; positions are measured up from the bit")
     positions = sorted(p for p, _ in points)
-    if any(b - a < 1e-6 for a, b in zip(positions, positions[1:])):
+    if any(b - a < 1e-6 for a, b in pairwise(positions)):
         raise InputError(f"bha: point components must sit at distinct positions, got "
                          f"{positions} m above the bit")
     for s in rig.stabilizers:

@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from itertools import pairwise
 
 import numpy as np
 
@@ -60,7 +61,7 @@ class Discretisation:
                     and self.elements_per_section >= 1, "elements_per_section",
                     self.elements_per_section, "", "must be an integer >= 1")
 
-    def resolved(self, rig: Rig) -> "Discretisation":
+    def resolved(self, rig: Rig) -> Discretisation:
         if self.element_length is not None or self.elements_per_section is not None:
             return self
         if rig.elements_per_section is not None:
@@ -69,8 +70,8 @@ class Discretisation:
 
     def count(self, piece: float, section: float) -> int:
         if self.elements_per_section is not None:
-            return max(1, int(round(self.elements_per_section * piece / section)))
-        return max(1, int(math.ceil(piece / self.element_length - 1e-9)))
+            return max(1, round(self.elements_per_section * piece / section))
+        return max(1, math.ceil(piece / self.element_length - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -167,10 +168,10 @@ def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = T
     for section in rig.sections:
         bottom = top + section.length
         cuts = [top] + [p[0] for p in points if top + 1e-9 < p[0] < bottom - 1e-9] + [bottom]
-        for a, b in zip(cuts, cuts[1:]):
+        for a, b in pairwise(cuts):
             n = 1 if section.rigid else disc.count(b - a, section.length)
             edges = np.linspace(a, b, n + 1)
-            for e0, e1 in zip(edges, edges[1:]):
+            for e0, e1 in pairwise(edges):
                 place(e0)
                 h = e1 - e0
                 tvd = float(path.position_at(np.array([e1]))[0, 2]
@@ -326,8 +327,13 @@ def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
     ct = structure.c_torsion.copy()
     for a in (mass, inertia, ca, ct):
         a[1] += a[0]
-    ax = lambda k: k - 1  # noqa: E731 - index of U_k
-    tw = lambda k: n + k - 1  # noqa: E731 - index of Phi_k
+
+    def ax(k: int) -> int:  # index of U_k in x
+        return k - 1
+
+    def tw(k: int) -> int:  # index of Phi_k in x
+        return n + k - 1
+
     M = np.diag(np.concatenate([mass[1:], inertia[1:]]))
     C = np.diag(np.concatenate([ca[1:], ct[1:]]))
     K = np.zeros((2 * n, 2 * n))
@@ -386,10 +392,10 @@ def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Param
     I_tot = float(structure.inertia.sum())
     compliance = sum((p.md_bottom - p.md_top) / (p.section.G * p.section.polar_moment)
                      for p in structure.pieces if p.top != p.bottom)
-    values = dict(M_tot=M_tot, I_tot=I_tot, C_p=1.0 / compliance,
-                  D=float(structure.c_axial.sum()),
-                  D_Phi=float(structure.c_torsion.sum()) - rig.bit.torsional_damping,
-                  D_Phib=rig.bit.torsional_damping)
+    values: dict = {"M_tot": M_tot, "I_tot": I_tot, "C_p": 1.0 / compliance,
+              "D": float(structure.c_axial.sum()),
+              "D_Phi": float(structure.c_torsion.sum()) - rig.bit.torsional_damping,
+              "D_Phib": rig.bit.torsional_damping}
     tool = rig.ast
     if tool is not None and structure.ast is not None:
         upper = structure.ast[0]
@@ -434,8 +440,6 @@ def build(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
     """The multi-element `Model` of ``rig`` (docs/rigs.md); ``W0`` [N] and ``Omega0`` [rad/s]
     override the top drive; ``tool = False`` locks the AST."""
     if W0 is not None or Omega0 is not None:
-        from dataclasses import replace
-
         rig = replace(rig, W0=W0 if W0 is not None else rig.W0,
                       hook_load=None if W0 is not None else rig.hook_load,
                       Omega0=Omega0 if Omega0 is not None else rig.Omega0)
