@@ -314,3 +314,52 @@ def test_rig_command_rejects_bad_input_with_exit_status_2(tmp_path, capsys) -> N
     assert "rig file not found" in capsys.readouterr().err
     assert main(["rig", "simulate", "vertical_3000m", "--wob", "-5"]) == 2
     assert "wob = -5.0 kN is invalid" in capsys.readouterr().err
+
+
+# Slow: convergence in N and physics of the examples (fixed 40 s / 20 s runs; see docs/rigs.md) --
+def _fixed_run(rig, element_length: float, duration: float, tool: bool = True):
+    built = sm.build(rig, sm.Discretisation(element_length=element_length), tool=tool)
+    return run(built.model, SolverSettings(), duration=duration)
+
+
+@pytest.mark.slow
+def test_vertical_example_converges_in_the_element_length() -> None:
+    """ROP and efficiency of a fixed 40 s run of the vertical example at 100, 50 (default) and
+    25 m elements: the change from 50 to 25 m is under 1.5 % and under a quarter of the change
+    from 100 to 50 m (measured: 10.9 %, 8.5 % then 1.2 %, 0.9 %)."""
+    rig = load_rig("vertical_3000m")
+    results = [_fixed_run(rig, h, 40.0) for h in (100.0, 50.0, 25.0)]
+    for measure in ("rop", "efficiency"):
+        values = [getattr(r, measure) for r in results]
+        coarse = abs(values[1] / values[0] - 1)
+        fine = abs(values[2] / values[1] - 1)
+        assert fine < 0.015 and fine < 0.25 * coarse, (measure, values)
+
+
+@pytest.mark.slow
+def test_deviated_example_has_less_stick_slip_than_the_vertical_one() -> None:
+    """With the tool locked, the deviated example sticks less than the vertical one at equal W0
+    and Omega0: the spatial friction of its contacts adds an axial damping mu F_N / (R Omega0)
+    (eq. 25 linearised while rotating) far above the mud's, which damps the axial-torsional
+    coupling through the bit that drives the stick-slip."""
+    vertical = _fixed_run(load_rig("vertical_3000m"), 100.0, 20.0)
+    deviated = _fixed_run(load_rig("deviated_ast"), 100.0, 20.0, tool=False)
+    assert deviated.measures.stick_fraction < vertical.measures.stick_fraction
+    assert deviated.measures.bit_speed_max < vertical.measures.bit_speed_max
+
+
+@pytest.mark.slow
+def test_ast_design_for_the_deviated_example() -> None:
+    """The paper's current design (45 deg, 1522.5 kN/m) makes the bit bounce in the deviated
+    example; 10 deg and 11 133 kN/m (the stiff end of the paper's range) drills without bouncing
+    and faster than the locked tool."""
+    rig = load_rig("deviated_ast")
+    paper = _fixed_run(rig, 100.0, 20.0)
+    assert paper.status == "bit_bouncing"
+    stiff = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, lead_angle=10.0,
+                                                             K_b=11133e3))
+    designed = _fixed_run(stiff, 100.0, 20.0)
+    locked = _fixed_run(rig, 100.0, 20.0, tool=False)
+    assert designed.counters["bouncing_steps"] == 0
+    assert designed.rop > 1.2 * locked.rop
+    assert designed.efficiency > locked.efficiency
