@@ -342,23 +342,24 @@ def test_deviated_example_has_less_stick_slip_than_the_vertical_one() -> None:
     and Omega0: the spatial friction of its contacts adds an axial damping mu F_N / (R Omega0)
     (eq. 25 linearised while rotating) far above the mud's, which damps the axial-torsional
     coupling through the bit that drives the stick-slip."""
-    vertical = _fixed_run(load_rig("vertical_3000m"), 100.0, 20.0)
-    deviated = _fixed_run(load_rig("deviated_ast"), 100.0, 20.0, tool=False)
-    assert deviated.measures.stick_fraction < vertical.measures.stick_fraction
+    vertical = _fixed_run(load_rig("vertical_3000m"), 100.0, 40.0)
+    deviated = _fixed_run(load_rig("deviated_ast"), 100.0, 40.0, tool=False)
+    assert vertical.measures.stick_fraction > 0.01
+    assert deviated.measures.stick_fraction < 0.1 * vertical.measures.stick_fraction
     assert deviated.measures.bit_speed_max < vertical.measures.bit_speed_max
 
 
 @pytest.mark.slow
 def test_ast_design_for_the_deviated_example() -> None:
     """The paper's current design (45 deg, 1522.5 kN/m) makes the bit bounce in the deviated
-    example; 10 deg and 11 133 kN/m (the stiff end of the paper's range) drills without bouncing
-    and faster than the locked tool."""
+    example; the same spring with a 10 deg lead angle drills without bouncing and faster and more
+    efficiently than the locked tool (measured over 20 s: 5.47 against 2.94 mm/s, 0.570 against
+    0.32)."""
     rig = load_rig("deviated_ast")
     paper = _fixed_run(rig, 100.0, 20.0)
     assert paper.status == "bit_bouncing"
-    stiff = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, lead_angle=10.0,
-                                                             K_b=11133e3))
-    designed = _fixed_run(stiff, 100.0, 20.0)
+    small_lead = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, lead_angle=10.0))
+    designed = _fixed_run(small_lead, 100.0, 20.0)
     locked = _fixed_run(rig, 100.0, 20.0, tool=False)
     assert designed.counters["bouncing_steps"] == 0
     assert designed.rop > 1.2 * locked.rop
