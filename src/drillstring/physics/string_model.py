@@ -259,7 +259,8 @@ def contacts(structure: Structure) -> Contacts:
     muF = np.zeros(n)
     muFr = np.zeros(n)
     stab_md = np.array([structure.md[k] for k in structure.stabilizer_nodes])
-    stabs = {k: s for k, s in zip(structure.stabilizer_nodes, _stabilizers_by_node(structure))}
+    top_down = sorted(rig.stabilizers, key=lambda s: -s.position)  # the order they were placed
+    stabs = dict(zip(structure.stabilizer_nodes, top_down))
 
     def add(node: int, force: float, mu: float, r: float) -> None:
         F[node] += force
@@ -296,12 +297,6 @@ def contacts(structure: Structure) -> Contacts:
     radius = muFr[active] / np.where(muF[active] > 0, muF[active], 1.0)
     return Contacts(soft=soft, W0=W0, buoyed_weight=W_s, node=active, normal_force=F[active],
                     friction=mu, radius=radius, md=np.array(structure.md)[active])
-
-
-def _stabilizers_by_node(structure: Structure) -> list:
-    rig = structure.rig
-    ordered = sorted(rig.stabilizers, key=lambda s: -s.position)  # top to bottom
-    return ordered
 
 
 # Matrices ----------------------------------------------------------------------------------------
