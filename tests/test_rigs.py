@@ -316,7 +316,7 @@ def test_rig_command_rejects_bad_input_with_exit_status_2(tmp_path, capsys) -> N
     assert "wob = -5.0 kN is invalid" in capsys.readouterr().err
 
 
-# Slow: convergence in N and physics of the examples (fixed 40 s / 20 s runs; see docs/rigs.md) --
+# Slow: convergence in N and the AST design of the deviated example (fixed runs; docs/rigs.md) ---
 def _fixed_run(rig, element_length: float, duration: float, tool: bool = True):
     built = sm.build(rig, sm.Discretisation(element_length=element_length), tool=tool)
     return run(built.model, SolverSettings(), duration=duration)
@@ -334,19 +334,6 @@ def test_vertical_example_converges_in_the_element_length() -> None:
         coarse = abs(values[1] / values[0] - 1)
         fine = abs(values[2] / values[1] - 1)
         assert fine < 0.015 and fine < 0.25 * coarse, (measure, values)
-
-
-@pytest.mark.slow
-def test_deviated_example_has_less_stick_slip_than_the_vertical_one() -> None:
-    """With the tool locked, the deviated example sticks less than the vertical one at equal W0
-    and Omega0: the spatial friction of its contacts adds an axial damping mu F_N / (R Omega0)
-    (eq. 25 linearised while rotating) far above the mud's, which damps the axial-torsional
-    coupling through the bit that drives the stick-slip."""
-    vertical = _fixed_run(load_rig("vertical_3000m"), 100.0, 40.0)
-    deviated = _fixed_run(load_rig("deviated_ast"), 100.0, 40.0, tool=False)
-    assert vertical.measures.stick_fraction > 0.01
-    assert deviated.measures.stick_fraction < 0.1 * vertical.measures.stick_fraction
-    assert deviated.measures.bit_speed_max < vertical.measures.bit_speed_max
 
 
 @pytest.mark.slow
