@@ -161,6 +161,19 @@ def test_nominal_surface_torque_and_hook_load_match_torque_and_drag() -> None:
     assert np.max(np.abs(nominal_residual(model, nominal, 3.0))) < 1e-9 * 150e3
 
 
+def test_hook_load_sets_the_weight_on_bit() -> None:
+    """top_drive.hook_load H0 gives W0 = W_s - H0 (eq. 53), W_s along the well."""
+    document = rig_document([[0, 0, 0], [1000, 0, 0], [2000, 50, 0]])
+    with_wob = sm.build(parse_rig(document))
+    H0 = with_wob.contacts.buoyed_weight - 150e3
+    document["top_drive"] = {"rpm": "80 rpm", "hook_load": f"{H0 / 1e3!r} kN"}
+    with_hook = sm.build(parse_rig(document))
+    assert with_hook.contacts.W0 == pytest.approx(150e3, rel=1e-12)
+    assert np.allclose(with_hook.model.f0, with_wob.model.f0, rtol=0, atol=1e-9 * 150e3)
+    assert np.allclose(with_hook.contacts.normal_force, with_wob.contacts.normal_force,
+                       rtol=1e-12, atol=0)
+
+
 def test_stabilizers_carry_the_buoyed_bha_weight_of_a_straight_inclined_bha() -> None:
     """Below the top stabilizer the BHA rests on its stabilizers only: their normal forces add up
     to its buoyed weight component normal to the well, eq. (19), in the 45 deg tangent (plus
