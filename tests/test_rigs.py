@@ -364,3 +364,16 @@ def test_ast_design_for_the_deviated_example() -> None:
     assert designed.counters["bouncing_steps"] == 0
     assert designed.rop > 1.2 * locked.rop
     assert designed.efficiency > locked.efficiency
+
+
+def test_work_energy_balance_of_the_deviated_rig_model() -> None:
+    """Top-drive and hook work equal mud, cutting, wearflat and wall-contact dissipation plus the
+    change of kinetic and elastic energy (docs/theory.md §4), for the multi-element model with
+    the AST and a dozen contact discs (measured: -0.13 %, with the tool locked 1.4e-5)."""
+    from test_simulation import _energy_balance
+
+    model = sm.build(load_rig("deviated_ast"), sm.Discretisation(element_length=300.0)).model
+    assert model.disc_bounds.size > 10
+    work_in, spent = _energy_balance(model, 1.0, 0.5)
+    assert work_in > 0
+    assert spent == pytest.approx(work_in, rel=5e-3)
