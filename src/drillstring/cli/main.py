@@ -24,7 +24,7 @@ import typer
 
 from drillstring import interrupt
 from drillstring._version import __version__
-from drillstring.cli import simulate, stability, studies
+from drillstring.cli import rig, simulate, stability, studies
 from drillstring.cli.files import json_text
 from drillstring.errors import InputError
 
@@ -71,7 +71,7 @@ def _root(
     """Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019)."""
 
 
-for group in (simulate, stability, studies):
+for group in (simulate, stability, studies, rig):
     group.register(app)
 
 
