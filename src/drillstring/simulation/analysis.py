@@ -1,47 +1,66 @@
-"""Limit-cycle detection and the performance measures of eq. (52).
+"""Classification of the motion after the transient and the performance measures of eq. (52)
+with their 95 % confidence intervals (docs/theory.md §5).
 
-Measures are averaged over whole torsional limit cycles after the transient. Cycle starts are
-the upward crossings (with hysteresis) of the detrended bit angle Phi_b - Omega0 t through its
-median, interpolated between records: this angle is the integral of the bit speed, so the fast
-axial ripple does not create spurious crossings. Averages come from the kernel's running
-integrals (interpolated at the cycle starts), so they are exact over the window up to the
-interpolation of the window ends, whatever the record spacing.
+Torsional cycle starts are the upward crossings (with hysteresis) of the detrended bit angle
+Phi_b - Omega0 t through its median, interpolated between records: this angle is the integral of
+the bit speed, so the fast axial ripple does not create spurious crossings. Averages come from the
+kernel's running integrals (interpolated at the window ends), so they are exact over the window up
+to that interpolation, whatever the record spacing.
 
-Settling. The torsional limit cycle is often periodic only over several torsional cycles (the
-benchmark headline case repeats every 5 cycles). The per-cycle measures (period, ROP, efficiency)
-are therefore searched for a super-period p <= MAX_SUPER_PERIOD: when the last REPEATS periods of
-p cycles repeat within PERIODIC_RTOL, the motion is periodic and the window is a whole number of
-super-periods (at least MIN_CYCLES cycles), settled if its first and last super-periods also agree
-within PERIODIC_RTOL (which catches slow growth). Otherwise the motion is taken as quasi-periodic or
-chaotic: the window is the last max(QUASI_PERIODIC_CYCLES, K/2) of the K cycles, and it counts as
-settled when the two halves of the window agree within TREND_RTOL in ROP and efficiency and
-within AMPLITUDE_TREND_RTOL in torsional amplitude (which catches slow growth; beating motion may
-need a long window to pass, and is reported `unsettled` until then).
+Three kinds of motion (`MOTIONS`):
+
+- steady: the bit speed no longer varies over the second half of the run (the nominal solution
+  is stable, or the bit is stuck); settled.
+- periodic: the per-cycle (period, ROP, efficiency, torsional amplitude) repeat with a
+  super-period of p <= MAX_SUPER_PERIOD cycles (`statistics.super_period`). The window is a whole
+  number of super-periods (at least MIN_CYCLES cycles); its interval is the spread of the averages
+  of its successive super-periods, and it is settled when its first and last super-periods agree
+  within PERIODIC_RTOL (which catches slow growth) and the interval is within the tolerance.
+- irregular: anything else (quasi-periodic, beating, chaotic, slowly modulated). The run is cut
+  into batches: its torsional cycles (when there are more than MIN_IRREGULAR_CYCLES and they
+  last to the end of the run), else RUN_BATCHES equal batches. The transient ends at the MSER
+  truncation point of the batch series of ROP and efficiency (`statistics.mser_truncation`, no
+  periodicity needed), and the window is every batch after it. The interval comes from the batch
+  series with an autocorrelation-based effective sample size, widened by any drift between the
+  window's halves beyond their noise (`statistics.window_interval`). It is settled when the
+  truncation lies in the first half of the batches, the window holds at least
+  MIN_IRREGULAR_CYCLES cycles (when batched by cycles), the effective sample size is at least
+  MIN_EFFECTIVE_SAMPLES, both half-widths are below the relative tolerance, and the mean torsional
+  amplitude grows by at most AMPLITUDE_TREND_RTOL from the first half of the window to the second
+  (an oscillation growing out of the initial perturbation keeps ROP near nominal while it is
+  small, its amplitude gives it away). At the time cap the amplitude test is dropped: by then the
+  oscillation has long grown out of the perturbation, and a remaining slow saturation moves ROP
+  and efficiency only within the drift term of their intervals.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import math
+from dataclasses import asdict, dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
-from drillstring.physics.models import Model
 from drillstring.numerics.integrator import Channels
+from drillstring.physics.models import Model
+from drillstring.simulation.statistics import (MIN_EFFECTIVE_SAMPLES, PERIODIC_RTOL, RTOL,
+                                               block_half_width, mser_truncation, super_period,
+                                               window_interval)
 
-#: fewest whole torsional cycles averaged
+#: fewest whole torsional cycles averaged for periodic motion
 MIN_CYCLES = 10
-#: longest super-period searched [cycles], repetitions required and their tolerance
-MAX_SUPER_PERIOD = 8
-REPEATS = 2
-PERIODIC_RTOL = 2e-3
-#: window of non-periodic motion [cycles] and the agreement required between its halves
-QUASI_PERIODIC_CYCLES = 40
-TREND_RTOL = 5e-3
-#: and the agreement of the torsional amplitude between the halves (catches slow growth)
-AMPLITUDE_TREND_RTOL = 5e-2
-#: bit-speed range (relative to Omega0) below which the motion counts as steady drilling
+#: equal batches of the whole run for the transient rule and the interval of irregular motion
+RUN_BATCHES = 200
+#: largest growth of the mean torsional amplitude from the first half of an irregular window to
+#: the second: catches an oscillation still growing out of the initial perturbation (its ROP
+#: stays near nominal while it is small)
+AMPLITUDE_TREND_RTOL = 0.25
+#: fewest torsional cycles in an irregular window batched by cycles
+MIN_IRREGULAR_CYCLES = MIN_EFFECTIVE_SAMPLES
+#: bit-speed range (relative to Omega0) below which the motion counts as steady
 STEADY_RANGE = 1e-6
+#: kinds of motion; datasets store the index (``motion`` measure), -1 for none
+MOTIONS = ("steady", "periodic", "irregular")
 
 
 @dataclass(frozen=True)
@@ -58,21 +77,52 @@ class Measures:
     axial_speed_max: float  #: [m/s]
     mean_wob: float  #: <W^c + W^f> [N]
     mean_tob: float  #: <T^c + T^f> [N m]
-    cycles: int  #: whole torsional cycles averaged (0: steady drilling, no limit cycle)
-    period: float  #: mean torsional period [s] (nan without cycles)
+    cycles: int  #: whole oscillation cycles of the bit angle in the window (0: none)
+    period: float  #: mean cycle period [s] (nan without cycles), named by `period_kind`
     t_start: float  #: [s]
     t_end: float  #: [s]
-    settled: bool  #: per-cycle measures passed the settling test (or steady drilling)
+    settled: bool  #: the window passed the test of its kind of motion (see the module notes)
     change: float  #: measured deviation of the settling test (see the module notes) [-]
+    motion: str = "none"  #: one of MOTIONS, or "none" without a usable window
+    rop_ci: float = math.nan  #: 95 % half-width of rop [m/s]
+    efficiency_ci: float = math.nan  #: 95 % half-width of efficiency [-]
+    effective_samples: float = math.nan  #: behind the interval (periodic: super-periods)
+    super_period: int = 0  #: cycles per repetition of periodic motion (0: not periodic)
+    period_kind: str = ""  #: "torsional stick-slip", "torsional" or "axial" (see `period_kind`)
+    rotation: float = math.nan  #: net bit rotation over the window [rad]
+    window_bouncing_steps: int = 0  #: steps with the bit off bottom inside the window
+    window_backward_steps: int = 0  #: steps with backward rotation inside the window
 
-    def as_dict(self) -> dict[str, float | int | bool]:
+    def as_dict(self) -> dict[str, float | int | bool | str]:
         return asdict(self)
+
+    @property
+    def motion_index(self) -> float:
+        """Index of `motion` in MOTIONS (nan for "none"), as studies store it."""
+        return float(MOTIONS.index(self.motion)) if self.motion in MOTIONS else math.nan
+
+    @property
+    def super_period_time(self) -> float:
+        """Duration of one repetition of periodic motion [s] (nan if not periodic)."""
+        return self.super_period * self.period if self.super_period else math.nan
 
     @classmethod
     def invalid(cls) -> "Measures":
         """Measures of a run that produced no usable window (e.g. diverged at once)."""
-        nan = float("nan")
+        nan = math.nan
         return cls(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, 0, nan, nan, nan, False, nan)
+
+
+def period_kind(period: float, stick_fraction: float, torsional_period: float) -> str:
+    """Name of an oscillation of the bit angle with mean ``period`` [s]: "axial" when it is
+    shorter than half the torsional natural period ``torsional_period`` [s] (the fast axial
+    vibration and the cutting delay drive it), else "torsional stick-slip" when the bit sticks,
+    else "torsional"."""
+    if not math.isfinite(period):
+        return ""
+    if period < 0.5 * torsional_period:
+        return "axial"
+    return "torsional stick-slip" if stick_fraction > 0 else "torsional"
 
 
 def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
@@ -186,23 +236,40 @@ class Trajectory:
                 "stick": mean(self.records[:, c.cum_stick]),
                 "efficiency": T_c / (T_c + T_f)}
 
+    def _window_counts(self, t_start: float, t_end: float) -> tuple[int, int]:
+        """Steps with the bit off bottom and with backward rotation inside [t_start, t_end]
+        (from the kernel's cumulative counters)."""
+        c = self.channels
+        ends = np.array([t_start, t_end])
+        bouncing, backward = (int(round(float(np.diff(self._at(ends, self.records[:, k]))[0])))
+                              for k in (c.cum_bounce, c.cum_bounce + 1))
+        return bouncing, backward
+
     def window_measures(self, t_start: float, t_end: float, cycles: int, settled: bool,
-                        change: float) -> Measures:
-        """Measures averaged over [t_start, t_end]."""
+                        change: float, **statistics: float | int | str) -> Measures:
+        """Measures averaged over [t_start, t_end]; ``statistics``: the remaining fields of
+        `Measures` (motion, intervals, super-period)."""
         a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
         inside = (self.t >= t_start) & (self.t <= t_end)
         speed = self.bit_speed[inside]
         axial = self.bit_axial_speed[inside]
-        arm = self.model.params.wearflat_arm
+        p = self.model.params
+        period = float(statistics.pop("period", (t_end - t_start) / cycles if cycles
+                                      else math.nan))
+        bouncing, backward = self._window_counts(t_start, t_end)
+        angle = self._at(np.array([t_start, t_end]), self.bit_angle)
         return Measures(
             rop=a["rop"], efficiency=a["efficiency"],
-            efficiency_paper=a["T_c"] / (a["T_c"] + arm * a["W_f"]),
+            efficiency_paper=a["T_c"] / (a["T_c"] + p.wearflat_arm * a["W_f"]),
             stick_fraction=a["stick"], bit_speed_min=float(speed.min()),
             bit_speed_max=float(speed.max()), axial_speed_min=float(axial.min()),
             axial_speed_max=float(axial.max()), mean_wob=a["W_c"] + a["W_f"],
-            mean_tob=a["T_c"] + a["T_f"], cycles=cycles,
-            period=(t_end - t_start) / cycles if cycles else float("nan"),
-            t_start=t_start, t_end=t_end, settled=bool(settled), change=float(change))
+            mean_tob=a["T_c"] + a["T_f"], cycles=cycles, period=period,
+            t_start=t_start, t_end=t_end, settled=bool(settled), change=float(change),
+            period_kind=period_kind(period, a["stick"],
+                                    2.0 * math.pi * math.sqrt(p.I_tot / p.C_p)),
+            rotation=float(angle[1] - angle[0]), window_bouncing_steps=bouncing,
+            window_backward_steps=backward, **statistics)  # type: ignore[arg-type]
 
     def per_cycle(self, starts: np.ndarray) -> np.ndarray:
         """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between
@@ -215,62 +282,90 @@ class Trajectory:
         amplitude = (np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1])
         return np.column_stack([a["span"], a["rop"], a["efficiency"], amplitude])
 
-    def steady_measures(self, fixed_duration: bool = False) -> Measures:
-        """Measures over the steady window of whole torsional cycles (see the module notes).
+    def steady_measures(self, fixed_duration: bool = False, rtol: float = RTOL,
+                        growth_test: bool = True) -> Measures:
+        """Measures over the steady window with their intervals (see the module notes);
+        ``rtol``: relative 95 % half-width of ROP and efficiency required to settle;
+        ``growth_test``: apply the amplitude-growth test to irregular motion (dropped at the
+        time cap, see `runner.run`).
 
-        For a fixed-duration run the window holds every cycle that starts in the second half of
-        the run (at least MIN_CYCLES; for periodic motion a whole number of super-periods)."""
+        For a fixed-duration run of periodic motion the window holds every cycle that starts in
+        the second half of the run (at least MIN_CYCLES, a whole number of super-periods)."""
         omega0 = self.model.conditions.Omega0
         t = self.t
         half_time = 0.5 * t[-1]
         tail_speed = self.bit_speed[t >= half_time]
         if tail_speed.size > 1 and np.ptp(tail_speed) <= STEADY_RANGE * omega0:
             return self.window_measures(half_time, float(t[-1]), cycles=0, settled=True,
-                                        change=0.0)
+                                        change=0.0, motion="steady", rop_ci=0.0,
+                                        efficiency_ci=0.0, effective_samples=math.inf)
         starts = cycle_starts(t, self.bit_angle, omega0)
+        if starts.size > MIN_CYCLES:
+            values = self.per_cycle(starts)
+            period = super_period(values)
+            if period:
+                return self._periodic(starts, values, period, fixed_duration, rtol)
+        return self._irregular(starts, rtol, growth_test)
+
+    def _periodic(self, starts: np.ndarray, values: np.ndarray, period: int,
+                  fixed_duration: bool, rtol: float) -> Measures:
+        """Window of whole super-periods; interval from the spread of their averages."""
         whole = starts.size - 1
-        if whole < MIN_CYCLES:
-            return self.window_measures(half_time, float(t[-1]), cycles=0, settled=False,
-                                        change=float("inf"))
-        values = self.per_cycle(starts)
-        late = int(np.count_nonzero(starts[:-1] >= half_time))
-        period = super_period(values)
-        if period:
-            wanted = max(MIN_CYCLES, late) if fixed_duration else MIN_CYCLES
-            cycles = min(period * -(-wanted // period), period * (whole // period))
-            window = values[-cycles:]
-            # a slowly growing (or decaying) cycle repeats within the tolerance from one cycle to
-            # the next, but not from the first super-period of the window to the last
-            change = float(np.max(np.abs(window[-period:].mean(axis=0)
-                                         - window[:period].mean(axis=0))
-                                  / np.abs(window.mean(axis=0))))
-            settled = change <= PERIODIC_RTOL
-        else:
-            wanted = late if fixed_duration else whole // 2
-            cycles = min(whole, max(QUASI_PERIODIC_CYCLES, wanted))
-            window = values[-cycles:]
-            half = cycles // 2
-            trend = (np.abs(window[half:].mean(axis=0) - window[:half].mean(axis=0))
-                     / np.abs(window.mean(axis=0)))
-            change = float(max(trend[1], trend[2]))  # ROP and efficiency
-            # a slowly growing oscillation keeps ROP and efficiency within TREND_RTOL over the
-            # window for a while: its amplitude gives it away (seen at 30 deg, 50 kN/m, 120 RPM)
-            settled = (cycles >= QUASI_PERIODIC_CYCLES and change <= TREND_RTOL
-                       and trend[3] <= AMPLITUDE_TREND_RTOL)
-        return self.window_measures(float(starts[-cycles - 1]), float(starts[-1]), cycles=cycles,
-                                    settled=settled, change=change)
+        late = int(np.count_nonzero(starts[:-1] >= 0.5 * self.t[-1]))
+        wanted = max(MIN_CYCLES, late) if fixed_duration else MIN_CYCLES
+        cycles = min(period * -(-wanted // period), period * (whole // period))
+        window = values[-cycles:]
+        # a slowly growing (or decaying) cycle repeats within the tolerance from one cycle to
+        # the next, but not from the first super-period of the window to the last
+        change = float(np.max(np.abs(window[-period:].mean(axis=0)
+                                     - window[:period].mean(axis=0))
+                              / np.abs(window.mean(axis=0))))
+        blocks = self._averages(starts[-cycles - 1::period])
+        rop_ci = block_half_width(blocks["rop"])
+        efficiency_ci = block_half_width(blocks["efficiency"])
+        measures = self.window_measures(
+            float(starts[-cycles - 1]), float(starts[-1]), cycles=cycles, settled=False,
+            change=change, motion="periodic", rop_ci=rop_ci, efficiency_ci=efficiency_ci,
+            effective_samples=float(cycles // period), super_period=period)
+        settled = (change <= PERIODIC_RTOL and rop_ci <= rtol * abs(measures.rop)
+                   and efficiency_ci <= rtol * abs(measures.efficiency))
+        return replace(measures, settled=settled)
 
-
-def super_period(values: np.ndarray) -> int:
-    """Smallest p <= MAX_SUPER_PERIOD such that the per-cycle rows of the last REPEATS * p
-    cycles equal those p cycles earlier within PERIODIC_RTOL (relative to their mean); 0 if
-    there is none (quasi-periodic, chaotic or still transient)."""
-    scale = np.abs(values.mean(axis=0))
-    for p in range(1, MAX_SUPER_PERIOD + 1):
-        n = REPEATS * p
-        if values.shape[0] < n + p:
-            break
-        difference = np.abs(values[-n:] - values[-n - p:-p]) / scale
-        if np.max(difference) <= PERIODIC_RTOL:
-            return p
-    return 0
+    def _irregular(self, starts: np.ndarray, rtol: float, growth_test: bool) -> Measures:
+        """Window after the MSER truncation of a batch series: the torsional cycles when there
+        are at least 2 MIN_EFFECTIVE_SAMPLES of them (whole cycles keep the phase within a cycle
+        out of the batch-to-batch spread), else RUN_BATCHES equal batches of the run; interval
+        from the batch series with an effective sample size."""
+        t = self.t
+        by_cycles = (starts.size > MIN_IRREGULAR_CYCLES
+                     and t[-1] - starts[-1] <= 3.0 * np.mean(np.diff(starts[-10:])))
+        edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
+        batches = self._averages(edges)
+        amplitude = self.per_cycle(edges)[:, 3]
+        first = max(mser_truncation(batches["rop"]), mser_truncation(batches["efficiency"]))
+        span = batches["span"][first:]
+        T_c = span * batches["T_c"][first:]
+        rop = window_interval(span * batches["rop"][first:], span)
+        efficiency = window_interval(T_c, T_c + span * batches["T_f"][first:])
+        tail = amplitude[first:]
+        half = tail.size // 2
+        # growth only: a decaying oscillation moves ROP and efficiency (if at all) within the
+        # drift term of the interval
+        change = float((tail[half:].mean() - tail[:half].mean())
+                       / max(abs(tail[:half].mean()), np.finfo(float).tiny))
+        t_start, t_end = float(edges[first]), float(edges[-1])
+        inside = starts[(starts >= t_start) & (starts <= t_end)]
+        cycles = max(inside.size - 1, 0)
+        period = float((inside[-1] - inside[0]) / cycles) if cycles else math.nan
+        measures = self.window_measures(
+            t_start, t_end, cycles=cycles, settled=False, change=change,
+            motion="irregular", rop_ci=rop.half_width, efficiency_ci=efficiency.half_width,
+            effective_samples=min(rop.effective_samples, efficiency.effective_samples),
+            period=period)
+        enough = cycles >= MIN_IRREGULAR_CYCLES or not by_cycles
+        growing = growth_test and change > AMPLITUDE_TREND_RTOL
+        settled = (first < (edges.size - 1) // 2 and not growing and enough
+                   and measures.effective_samples >= MIN_EFFECTIVE_SAMPLES
+                   and measures.rop_ci <= rtol * abs(measures.rop)
+                   and measures.efficiency_ci <= rtol * abs(measures.efficiency))
+        return replace(measures, settled=settled)

@@ -14,12 +14,14 @@ import numpy as np
 
 from drillstring._version import __version__
 from drillstring.simulation.analysis import Measures, Trajectory
+from drillstring.simulation.statistics import Accuracy, accurate_dt
 from drillstring.errors import InputError, require, require_number
 from drillstring.physics.models import MODELS, Model
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state, nominal_solution
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.conditions import RPM, OperatingConditions
 from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt, stability_limit
+from drillstring.physics.models import stiffest_frequency
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
 #: after MAX_DURATION
@@ -32,7 +34,25 @@ MAX_STEPS = 1e10
 MAX_RECORDS = 5e6
 
 #: statuses in order of precedence (see `status_of`); "ok" is the only valid one
-STATUSES = ("diverged", "nonconverged", "bit_bouncing", "backward_rotation", "unsettled", "ok")
+STATUSES = ("diverged", "nonconverged", "coarse_step", "stalled", "bit_bouncing",
+            "backward_rotation", "unsettled", "ok")
+
+#: what each failed status means and what to try (shown by the command line)
+STATUS_HINTS = {
+    "diverged": "the state became non-finite; use the default step or a smaller one and check "
+                "the parameters",
+    "nonconverged": "a step's force-law solve did not converge; raise max_iter or reduce dt",
+    "coarse_step": "the step is too coarse to resolve the fastest mode or the time between two "
+                   "blades, so the averages are not accurate; use the default step",
+    "stalled": "the bit is stuck: it made less than one blade passage in the averaging window "
+               "(no drilling); raise Omega0, lower W0 or change the AST design",
+    "bit_bouncing": "the bit left the rock (depth of cut < 0) in the averaging window, outside "
+                    "the paper's cutting law; raise W0 or lower K_b",
+    "backward_rotation": "the bit turned backwards in the averaging window, outside the paper's "
+                         "cutting law; raise Omega0 or lower W0",
+    "unsettled": "the averages did not reach the tolerance before the time cap; raise "
+                 "max_duration (--duration for a fixed run) or the tolerance",
+}
 
 #: values of the paper at its headline case (section 3.3), by model
 PAPER_HEADLINE = {"benchmark": {"rop": 3.94e-3, "efficiency": 0.28},
@@ -56,6 +76,14 @@ class SimulationResult:
     wall_time: float
     history_capacity: int  #: delay-history samples held at the end [-]
     duration_request: float | None  #: the requested fixed duration (None: stop when settled)
+    accuracy: Accuracy = Accuracy()
+
+    @property
+    def window_counters(self) -> dict[str, int]:
+        """Bouncing and backward-rotation steps inside the averaging window (`counters`: the
+        whole run)."""
+        return {"bouncing_steps": self.measures.window_bouncing_steps,
+                "backward_steps": self.measures.window_backward_steps}
 
     @property
     def ok(self) -> bool:
@@ -84,41 +112,55 @@ class SimulationResult:
             "mean_wob_kN": self.measures.mean_wob / 1e3,
             "mean_tob_kN_m": self.measures.mean_tob / 1e3,
             "nominal_rop_m_per_s": self.nominal.V0, "cycles": self.measures.cycles,
-            "period_s": self.measures.period, "settled": self.measures.settled,
+            "period_s": self.measures.period, "period_kind": self.measures.period_kind,
+            "super_period_cycles": self.measures.super_period,
+            "super_period_s": self.measures.super_period_time,
+            "motion": self.measures.motion, "rop_ci_m_per_s": self.measures.rop_ci,
+            "efficiency_ci": self.measures.efficiency_ci,
+            "effective_samples": self.measures.effective_samples,
+            "settled": self.measures.settled, "rtol": self.accuracy.rtol,
             "window_s": [self.measures.t_start, self.measures.t_end],
             "dt_s": self.dt, "duration_s": self.duration,
             "wob_kN": c.W0 / 1e3, "rpm": c.rpm, "inclination_deg": c.inclination,
             "delta": c.Delta, "lead_angle_deg": p.lead_angle, "spring_stiffness_kN_per_m":
                 p.K_b / 1e3,
-            "counters": self.counters, "diverged_at_s": self.diverged_at,
+            "counters": self.counters, "window_counters": self.window_counters,
+            "diverged_at_s": self.diverged_at,
             "settings": asdict(self.settings),
             "parameters": p.name, "version": __version__, "input_hash": input_hash(
-                self.model, self.settings, self.duration_request),
+                self.model, self.settings, self.duration_request, self.accuracy),
             "wall_time_s": self.wall_time,
         }
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in values.items()}
 
 
-def input_hash(model: Model, settings: SolverSettings, duration: float | None) -> str:
+def input_hash(model: Model, settings: SolverSettings, duration: float | None,
+               accuracy: Accuracy = Accuracy()) -> str:
     """SHA-256 of everything that determines a result: model, parameters, scenario, solver
-    settings, requested duration and package version."""
+    settings, requested duration, accuracy rule and package version."""
     p = model.params
     payload = {
         "model": model.name, "parameters": {k: v for k, v in asdict(p).items() if k != "units"},
         "conditions": asdict(model.conditions), "settings": asdict(settings),
-        "duration": duration, "version": __version__,
+        "duration": duration, "accuracy": asdict(accuracy), "version": __version__,
     }
     text = json.dumps(payload, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def status_of(counters: dict[str, int], diverged: bool, settled: bool) -> str:
-    """The one-word status of a run (first of STATUSES that applies)."""
+def status_of(counters: dict[str, int], diverged: bool, settled: bool, *,
+              coarse_step: bool = False, stalled: bool = False) -> str:
+    """The one-word status of a run (first of STATUSES that applies); ``counters``: the
+    non-converged steps of the whole run, the bouncing and backward steps of the window."""
     if diverged:
         return "diverged"
     if counters["nonconverged_steps"]:
         return "nonconverged"
+    if coarse_step:
+        return "coarse_step"
+    if stalled:
+        return "stalled"
     if counters["bouncing_steps"]:
         return "bit_bouncing"
     if counters["backward_steps"]:
@@ -147,13 +189,16 @@ def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 
              K_b: float | None = None, params: Parameters | None = None,
              duration: float | None = None, dt: float | None = None,
              max_duration: float = MAX_DURATION, settings: SolverSettings | None = None,
-             perturbation: float = PAPER_PERTURBATION) -> SimulationResult:
+             perturbation: float = PAPER_PERTURBATION,
+             accuracy: Accuracy | None = None) -> SimulationResult:
     """Simulate ``model`` ("benchmark" or "ast") from the paper's initial condition.
 
     W0 [N], Omega0 [rad/s], inclination [deg], Delta [-], lead_angle [deg], K_b [N/m].
     With ``duration`` [s] the run lasts exactly that long; otherwise it stops as soon as the
     torsional limit cycle has settled, after at most ``max_duration`` [s]. ``dt`` [s] overrides
-    the automatic step. Bad input raises `InputError` before any work starts.
+    the automatic step; one coarser than `accurate_dt` is refused unless ``accuracy`` allows it
+    (`Accuracy`, which also sets the relative tolerance of the averages). Bad input raises
+    `InputError` before any work starts.
     """
     conditions = OperatingConditions(W0=W0, Omega0=Omega0, inclination=inclination, Delta=Delta)
     built = build_model(model, conditions, params, lead_angle, K_b)
@@ -161,7 +206,7 @@ def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 
     if dt is not None:
         settings = replace(settings, dt=dt)
     return run(built, settings, duration=duration, max_duration=max_duration,
-               perturbation=perturbation)
+               perturbation=perturbation, accuracy=accuracy)
 
 
 class RecordBuffer:
@@ -188,21 +233,49 @@ class RecordBuffer:
         return self.data[:self.size]
 
 
-def _analyse(model: Model, records: np.ndarray,
-             fixed_duration: bool) -> tuple[Trajectory, Measures]:
+def _analyse(model: Model, records: np.ndarray, fixed_duration: bool,
+             rtol: float) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures."""
     if not np.isfinite(records[-1, 1:]).all():  # diverged: analyse what was finite
         records = records[np.isfinite(records[:, 1:]).all(axis=1)]
     trajectory = Trajectory(model, records)
     if len(records) < 4:
         return trajectory, Measures.invalid()
-    return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration)
+    return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration, rtol=rtol)
+
+
+def is_stalled(model: Model, measures: Measures, V0: float) -> bool:
+    """The bit is stuck: less than one blade passage 2 pi/n of net rotation over the window, or
+    an ROP that is zero to round-off (|ROP| <= 1e-9 V0, V0 the nominal ROP)."""
+    return bool(measures.rotation < 2.0 * math.pi / model.params.n
+                or abs(measures.rop) <= 1e-9 * V0)
+
+
+def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
+    """Whether a user-given step ``dt`` [s] is coarser than `accurate_dt` (then refused unless
+    ``accuracy.allow_coarse_step``); it must lie below the stability limit in any case."""
+    limit = stability_limit(model)
+    require(dt < limit, "dt", dt, "s",
+            f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
+            f"'{model.name}' model")
+    shortest = 2.0 * math.pi / stiffest_frequency(model)
+    delay = model.params.blade_delay(model.conditions.Omega0)
+    largest = accurate_dt(shortest, delay)
+    coarse = dt > largest
+    require(not coarse or accuracy.allow_coarse_step, "dt", dt, "s",
+            f"is too coarse for accurate averages: the largest accurate step is {largest:.4g} s "
+            f"(20 steps per shortest natural period {shortest:.4g} s and per time between two "
+            f"blades {delay:.4g} s); use it or the default, or allow_coarse_step "
+            f"(--allow-coarse-step) to run with status 'coarse_step'")
+    return coarse
 
 
 def run(model: Model, settings: SolverSettings, duration: float | None = None,
         max_duration: float = MAX_DURATION,
-        perturbation: float = PAPER_PERTURBATION) -> SimulationResult:
+        perturbation: float = PAPER_PERTURBATION,
+        accuracy: Accuracy | None = None) -> SimulationResult:
     """Simulate a built model (see `simulate`)."""
+    accuracy = accuracy if accuracy is not None else Accuracy()
     if duration is not None:
         require_number("duration", duration, "s")
         require(math.isfinite(duration) and duration > 0, "duration", duration, "s",
@@ -216,11 +289,7 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
     require(condition < 1e12, "mass matrix", f"cond = {condition:.2g}", "",
             f"the mass matrix of the '{model.name}' model is singular to working precision; "
             f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)")
-    if settings.dt is not None:
-        limit = stability_limit(model)
-        require(settings.dt < limit, "dt", settings.dt, "s",
-                f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
-                f"'{model.name}' model")
+    coarse_step = settings.dt is not None and check_step(model, settings.dt, accuracy)
     dt = settings.dt if settings.dt is not None else default_dt(model)
     longest = duration if duration is not None else max_duration
     require(longest / dt <= MAX_STEPS, "duration", longest, "s",
@@ -245,15 +314,25 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
                 else min(max(CHUNK, CHUNK_GROWTH * integrator.t), max_duration - integrator.t))
         written = integrator.advance(step, out=buffer.room(integrator.records_needed(step)))
         buffer.commit(len(written))
-        trajectory, measures = _analyse(model, buffer.records, duration is not None)
+        trajectory, measures = _analyse(model, buffer.records, duration is not None,
+                                        accuracy.rtol)
         if (duration is not None or measures.settled or integrator.diverged_at is not None
                 or integrator.t >= max_duration - 0.5 * integrator.dt):
             break
+    if (duration is None and not measures.settled and integrator.diverged_at is None
+            and len(buffer.records) >= 4):
+        # at the time cap: judge the averages alone (see analysis, irregular motion)
+        measures = trajectory.steady_measures(rtol=accuracy.rtol, growth_test=False)
     counters = integrator.counters
-    status = status_of(counters, integrator.diverged_at is not None, measures.settled)
+    window = {"nonconverged_steps": counters["nonconverged_steps"],
+              "bouncing_steps": measures.window_bouncing_steps,
+              "backward_steps": measures.window_backward_steps}
+    status = status_of(window, integrator.diverged_at is not None, measures.settled,
+                       coarse_step=coarse_step, stalled=is_stalled(model, measures, nominal.V0))
     return SimulationResult(
         model=model, nominal=nominal, settings=settings, dt=integrator.dt,
         trajectory=trajectory, measures=measures, status=status, counters=counters,
         diverged_at=integrator.diverged_at, duration=integrator.t,
         wall_time=wallclock.perf_counter() - start,
-        history_capacity=integrator.history_capacity, duration_request=duration)
+        history_capacity=integrator.history_capacity, duration_request=duration,
+        accuracy=accuracy)

@@ -22,7 +22,8 @@ from drillstring.numerics.integrator import SolverSettings
 
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]
-STUDY_MAX_DURATION = 600.0
+#: (slow chaotic stick-slip of soft, low-lead designs needs ~20 cycles of ~30 s for its interval)
+STUDY_MAX_DURATION = 1500.0
 
 #: statuses of a study point: those of `simulate`, plus "no_drilling" (W0 <= W_f) and "error"
 POINT_STATUSES = STATUSES + ("no_drilling", "error")
@@ -31,13 +32,19 @@ POINT_STATUSES = STATUSES + ("no_drilling", "error")
 MEASURES: dict[str, tuple[str, str]] = {
     "rop": ("m/s", "rate of penetration <U_b'> (eq. 52)"),
     "efficiency": ("1", "drilling efficiency <T^c>/(<T^c>+<T^f>), exact T^f (eq. 52)"),
+    "rop_ci": ("m/s", "95 % half-width of rop (irregular motion: batch series with an effective "
+                      "sample size; periodic: spread between super-periods)"),
+    "efficiency_ci": ("1", "95 % half-width of efficiency"),
+    "motion": ("1", "kind of motion: 0 steady, 1 periodic, 2 irregular (nan: none)"),
+    "super_period": ("1", "torsional cycles per repetition of periodic motion (0: not periodic)"),
     "efficiency_paper": ("1", "drilling efficiency with the paper's T^f = c W^f"),
     "stick_fraction": ("1", "share of the averaging window with the bit stuck"),
     "bit_speed_min": ("rad/s", "minimum bit angular velocity"),
     "bit_speed_max": ("rad/s", "maximum bit angular velocity"),
     "axial_speed_min": ("m/s", "minimum axial bit velocity"),
     "axial_speed_max": ("m/s", "maximum axial bit velocity"),
-    "period": ("s", "mean torsional limit-cycle period"),
+    "period": ("s", "mean period of the bit-angle oscillation (torsional or axial, see period_kind "
+                    "in `simulate`)"),
     "cycles": ("1", "whole torsional cycles averaged"),
     "change": ("1", "relative change of the measures between the last two blocks of cycles"),
     "duration": ("s", "simulated time"),
@@ -127,13 +134,15 @@ def run_point(point: Point, params: Parameters | None = None,
         return PointResult("error", _nan_measures(wall_time=wallclock.perf_counter() - start),
                            message="".join(traceback.format_exception_only(error)).strip())
     m = result.measures
-    values = {name: float(getattr(m, name)) for name in MEASURES if hasattr(m, name)}
+    values = {name: float(getattr(m, name)) for name in MEASURES
+              if hasattr(m, name) and name != "motion"}
+    values["motion"] = m.motion_index
     values.update(duration=float(result.duration), wall_time=result.wall_time)
     return PointResult(result.status, values, dict(result.counters))
 
 
 #: modules whose source determines a simulated point's result (their text enters its key)
-PHYSICS_MODULES = ("simulation/analysis", "numerics/kernel", "physics/models", "physics/nominal",
+PHYSICS_MODULES = ("simulation/analysis", "simulation/statistics", "numerics/kernel", "physics/models", "physics/nominal",
                    "physics/parameters", "physics/conditions", "simulation/runner",
                    "numerics/integrator")
 

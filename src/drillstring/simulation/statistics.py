@@ -1,0 +1,166 @@
+"""Statistics of a simulated time series (docs/theory.md §5): classification of the motion
+(`super_period`), the end of the transient (`mser_truncation`), confidence intervals of time
+averages that account for correlation in time (`mean_half_width`, `ratio_half_width`) and the
+accuracy rule of a run (`Accuracy`, `accurate_dt`).
+
+Everything here works on plain arrays, so it is tested on synthetic signals with known answers
+(tests/test_statistics.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from drillstring.errors import require, require_number
+
+#: two-sided confidence level of every interval
+CONFIDENCE = 0.95
+#: default relative 95 % half-width of ROP and efficiency at which a run stops
+RTOL = 5e-3
+#: fewest effective samples for an interval (fewer: the interval is not trusted)
+MIN_EFFECTIVE_SAMPLES = 20
+#: longest super-period searched [cycles], repetitions required and their tolerance
+MAX_SUPER_PERIOD = 8
+REPEATS = 2
+PERIODIC_RTOL = 2e-3
+#: a user-given step must resolve the shortest natural period and the time between two blades
+#: with at least this many steps (docs/theory.md §4: at 20 steps ROP and efficiency are within
+#: 1 % of the converged values)
+MIN_STEPS_PER_PERIOD = 20
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """How accurate a run must be.
+
+    rtol: relative 95 % half-width of ROP and efficiency below which irregular motion counts as
+        settled (periodic motion: the spread between the averages of successive super-periods).
+    allow_coarse_step: accept a user-given dt coarser than `accurate_dt`; the run then has status
+        "coarse_step" (never "ok").
+    """
+
+    rtol: float = RTOL
+    allow_coarse_step: bool = False
+
+    def __post_init__(self) -> None:
+        require_number("rtol", self.rtol)
+        require(math.isfinite(self.rtol) and 1e-6 <= self.rtol <= 0.5, "rtol", self.rtol, "",
+                "the relative tolerance of the averages must lie in [1e-6, 0.5]")
+        require(isinstance(self.allow_coarse_step, bool), "allow_coarse_step",
+                self.allow_coarse_step, "", "must be True or False")
+
+
+def accurate_dt(shortest_period: float, blade_delay: float) -> float:
+    """Largest accurate step [s]: MIN_STEPS_PER_PERIOD steps per shortest natural period and
+    per time between two blades (both [s])."""
+    return min(shortest_period, blade_delay) / MIN_STEPS_PER_PERIOD
+
+
+def super_period(values: np.ndarray) -> int:
+    """Smallest p <= MAX_SUPER_PERIOD such that the per-cycle rows of the last REPEATS * p
+    cycles equal those p cycles earlier within PERIODIC_RTOL (relative to their mean); 0 if
+    there is none (quasi-periodic, chaotic or still transient)."""
+    scale = np.abs(values.mean(axis=0))
+    for p in range(1, MAX_SUPER_PERIOD + 1):
+        n = REPEATS * p
+        if values.shape[0] < n + p:
+            break
+        difference = np.abs(values[-n:] - values[-n - p:-p]) / scale
+        if np.max(difference) <= PERIODIC_RTOL:
+            return p
+    return 0
+
+
+def mser_truncation(series: np.ndarray) -> int:
+    """MSER truncation point of a batch series (White 1997): the d <= n/2 that minimises the
+    squared standard error of the mean of series[d:], sum (y - mean)^2 / (n - d)^2. The rule
+    needs no periodicity: a slow drift keeps the error of the early part large."""
+    y = np.asarray(series, dtype=float)
+    n = y.size
+    d = np.arange(n // 2 + 1)
+    tail_n = n - d
+    s1 = np.cumsum(y[::-1])[::-1]  # sum of y[d:]
+    s2 = np.cumsum((y * y)[::-1])[::-1]
+    sse = np.maximum(s2[d] - s1[d] ** 2 / tail_n, 0.0)
+    return int(np.argmin(sse / tail_n.astype(float) ** 2))
+
+
+def integrated_autocorrelation(x: np.ndarray) -> float:
+    """Integrated autocorrelation time tau >= 1 [samples] of a series by Geyer's initial
+    monotone sequence: Var(mean) = Var(x) tau / n."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    n = x.size
+    spectrum = np.fft.rfft(x, 2 * n)
+    acov = np.fft.irfft(spectrum * np.conj(spectrum))[:n] / n
+    if acov[0] <= 0.0:
+        return 1.0
+    rho = acov / acov[0]
+    pairs = rho[:2 * (n // 2)].reshape(-1, 2).sum(axis=1)
+    positive = np.flatnonzero(pairs <= 0.0)
+    pairs = pairs[:positive[0]] if positive.size else pairs
+    pairs = np.minimum.accumulate(pairs)
+    return max(1.0, -1.0 + 2.0 * float(pairs.sum()))
+
+
+@dataclass(frozen=True)
+class Interval:
+    """95 % half-width of a mean and the effective number of independent samples behind it."""
+
+    half_width: float
+    effective_samples: float
+
+
+def mean_half_width(x: np.ndarray) -> Interval:
+    """95 % half-width of the mean of a correlated stationary series: Student t with the
+    effective sample size n / tau (`integrated_autocorrelation`)."""
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    if n < 3:
+        return Interval(math.inf, float(n))
+    ess = n / integrated_autocorrelation(x)
+    quantile = stats.t.ppf(0.5 + 0.5 * CONFIDENCE, max(ess - 1.0, 1.0))
+    return Interval(float(quantile * np.std(x, ddof=1) / math.sqrt(ess)), float(ess))
+
+
+def ratio_half_width(numerator: np.ndarray, denominator: np.ndarray) -> Interval:
+    """95 % half-width of the ratio of sums R = sum(numerator) / sum(denominator) of batch
+    series (a time average over batches of unequal length, the drilling efficiency from T^c
+    and T^c + T^f), by linearisation: the mean of (numerator - R denominator) / mean(denominator)."""
+    numerator = np.asarray(numerator, dtype=float)
+    denominator = np.asarray(denominator, dtype=float)
+    ratio = float(numerator.sum() / denominator.sum())
+    interval = mean_half_width((numerator - ratio * denominator) / denominator.mean())
+    return interval
+
+
+def window_interval(numerator: np.ndarray, denominator: np.ndarray) -> Interval:
+    """`ratio_half_width` of a window's batch series plus the drift the comparison of its two
+    halves shows beyond their noise: the half-width grows by max(0, |R2 - R1| - h12), R1 and R2
+    the ratios of the halves and h12 the 95 % half-width of their difference. A stationary
+    window keeps its statistical interval; a slow drift (a slowly saturating amplitude) widens it
+    by about the distance of the window's end from its mean."""
+    whole = ratio_half_width(numerator, denominator)
+    half = len(numerator) // 2
+    if half < 3:
+        return whole
+    first = ratio_half_width(numerator[:half], denominator[:half])
+    second = ratio_half_width(numerator[half:], denominator[half:])
+    difference = abs(float(np.sum(numerator[half:]) / np.sum(denominator[half:])
+                           - np.sum(numerator[:half]) / np.sum(denominator[:half])))
+    noise = math.hypot(first.half_width, second.half_width)
+    return Interval(whole.half_width + max(0.0, difference - noise), whole.effective_samples)
+
+
+def block_half_width(x: np.ndarray) -> float:
+    """95 % half-width from the spread of the means ``x`` of successive whole super-periods of a
+    periodic motion (independent blocks: Student t, no correlation correction); 0 for a single
+    block."""
+    x = np.asarray(x, dtype=float)
+    if x.size < 2:
+        return 0.0
+    quantile = stats.t.ppf(0.5 + 0.5 * CONFIDENCE, x.size - 1)
+    return float(quantile * np.std(x, ddof=1) / math.sqrt(x.size))
