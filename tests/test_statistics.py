@@ -1,0 +1,179 @@
+"""Motion classification, transient rule and confidence intervals (docs/theory.md §5): on
+synthetic signals with known answers, and on the paper's operating points."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import drillstring as ds
+from drillstring.simulation.statistics import (Accuracy, block_half_width, mean_half_width,
+                                               mser_truncation, ratio_half_width, super_period,
+                                               window_interval)
+
+
+def _cycles(rows: int, pattern: np.ndarray) -> np.ndarray:
+    """Per-cycle rows (period, ROP, efficiency, amplitude) repeating ``pattern`` (one value per
+    cycle of the super-period, scaled into each column)."""
+    values = np.resize(pattern, rows)
+    return np.column_stack([2.8 + 0.1 * values, 4e-3 * (1 + 0.05 * values),
+                            0.28 * (1 + 0.1 * values), 1.0 + 0.2 * values])
+
+
+# Classification --------------------------------------------------------------------------------
+def test_pure_periodic_signal_has_its_super_period() -> None:
+    assert super_period(_cycles(40, np.array([0.0, 1.0, -0.5]))) == 3
+    assert super_period(_cycles(40, np.array([0.0, 1.0, -0.5, 0.3, 0.8]))) == 5
+    assert super_period(_cycles(40, np.array([0.7]))) == 1
+
+
+def test_quasi_periodic_two_tone_signal_is_not_periodic() -> None:
+    k = np.arange(200)
+    tones = np.sin(2 * np.pi * k / 3.0) + np.sin(2 * np.pi * math.sqrt(2.0) * k / 7.0)
+    assert super_period(_cycles(200, tones)) == 0
+
+
+def test_two_tone_interval_covers_the_mean_and_shrinks() -> None:
+    """A quasi-periodic signal: the interval of its mean covers the true mean and shrinks
+    (about like 1/n or faster: the deterministic signal averages out)."""
+    widths = []
+    for n in (400, 1600):
+        k = np.arange(n)
+        x = 3.0 + np.sin(2 * np.pi * k / 3.3) + 0.5 * np.sin(2 * np.pi * math.sqrt(2.0) * k / 17)
+        interval = mean_half_width(x)
+        assert abs(x.mean() - 3.0) <= interval.half_width
+        widths.append(interval.half_width)
+    assert widths[1] < 0.5 * widths[0]
+
+
+# Intervals -------------------------------------------------------------------------------------
+def _ar1(rng: np.random.Generator, n: int, phi: float) -> np.ndarray:
+    noise = rng.standard_normal(n)
+    x = np.empty(n)
+    x[0] = noise[0] / math.sqrt(1 - phi * phi)
+    for i in range(1, n):
+        x[i] = phi * x[i - 1] + noise[i]
+    return x
+
+
+def test_ar1_modulated_interval_covers_the_true_mean_95_percent() -> None:
+    """An AR(1)-modulated oscillation with known mean 5: over 400 seeds the 95 % interval covers
+    it in 90-99 % of the cases (without the correlation correction it would cover ~50 %)."""
+    rng = np.random.default_rng(1)
+    covered = naive = 0
+    seeds = 400
+    k = np.arange(600)
+    for _ in range(seeds):
+        x = 5.0 + 0.3 * _ar1(rng, k.size, 0.85) * (1.0 + 0.5 * np.sin(2 * np.pi * k / 6.0))
+        interval = mean_half_width(x)
+        covered += abs(x.mean() - 5.0) <= interval.half_width
+        naive += abs(x.mean() - 5.0) <= 1.96 * x.std(ddof=1) / math.sqrt(x.size)
+    assert 0.90 <= covered / seeds <= 0.99
+    assert naive / seeds < 0.75
+
+
+def test_ratio_interval_of_unequal_batches() -> None:
+    """The efficiency from batch integrals of T^c and T^f: the ratio of sums, its interval
+    covering the true ratio 0.4."""
+    rng = np.random.default_rng(2)
+    span = rng.uniform(2.0, 4.0, 300)
+    T_c = span * (4.0 + 0.2 * _ar1(rng, 300, 0.5))
+    total = T_c / 0.4 + span * 0.2 * rng.standard_normal(300)
+    interval = ratio_half_width(T_c, total)
+    assert abs(T_c.sum() / total.sum() - 0.4) <= interval.half_width < 0.01
+
+
+def test_drift_between_halves_widens_the_interval() -> None:
+    rng = np.random.default_rng(3)
+    ones = np.ones(400)
+    flat = 1.0 + 0.01 * rng.standard_normal(400)
+    drifting = flat + np.linspace(0.0, 0.02, 400)
+    assert window_interval(flat, ones).half_width == pytest.approx(
+        ratio_half_width(flat, ones).half_width)
+    widened = window_interval(drifting, ones).half_width
+    assert widened >= 0.005  # the halves differ by 0.01 against noise of about 0.001
+
+
+def test_periodic_blocks_have_zero_spread() -> None:
+    assert block_half_width(np.full(4, 0.277)) == pytest.approx(0.0, abs=1e-15)
+    assert block_half_width(np.array([1.0, 1.2, 0.8, 1.0])) == pytest.approx(
+        3.182446 * 0.163299 / 2, rel=1e-5)
+
+
+# Transient -------------------------------------------------------------------------------------
+def test_mser_cuts_a_slow_drift_not_a_stationary_series() -> None:
+    rng = np.random.default_rng(4)
+    stationary = rng.standard_normal(200)
+    assert mser_truncation(stationary) < 20
+    drift = np.concatenate([np.linspace(5.0, 0.0, 60), np.zeros(140)]) + 0.1 * rng.standard_normal(
+        200)
+    assert 50 <= mser_truncation(drift) <= 75
+
+
+def test_accuracy_options_are_validated() -> None:
+    with pytest.raises(ds.InputError, match=r"rtol = 0.0 is invalid: .* \[1e-6, 0.5\]"):
+        Accuracy(rtol=0.0)
+
+
+# The paper's operating points ------------------------------------------------------------------
+@pytest.mark.parametrize("inclination, Delta", [(0.0, 1.0), (90.0, 1.0), (90.0, 0.0)])
+def test_fig11_ast_point_is_ok_within_tolerance(inclination: float, Delta: float) -> None:
+    """Fig. 11 (AST, 171 kN, 80 RPM): ok with both half-widths below the default tolerance,
+    within the study time cap."""
+    result = ds.simulate("ast", W0=171e3, inclination=inclination, Delta=Delta,
+                         max_duration=600.0)
+    m = result.measures
+    assert result.status == "ok", (result.status, m)
+    assert m.motion in ("periodic", "irregular")
+    assert 0 <= m.rop_ci <= 5e-3 * m.rop and 0 <= m.efficiency_ci <= 5e-3 * m.efficiency
+
+
+def test_headline_intervals(headline) -> None:
+    bench, ast = headline["benchmark"].measures, headline["ast"].measures
+    assert bench.motion == "periodic" and bench.super_period == 5
+    assert bench.period_kind == "torsional stick-slip"
+    assert bench.rop_ci <= 1e-3 * bench.rop  # periodic: super-periods repeat within 0.1 %
+    assert ast.rop_ci <= 5e-3 * ast.rop
+    summary = headline["ast"].summary()
+    assert summary["motion"] == ast.motion and summary["rop_ci_m_per_s"] == ast.rop_ci
+
+
+def test_stuck_bit_is_stalled() -> None:
+    with pytest.warns(UserWarning, match="lead_angle"):
+        result = ds.simulate("ast", lead_angle=0.1)
+    assert result.status == "stalled"
+    assert result.measures.rotation < 2 * math.pi / result.model.params.n
+
+
+def test_coarse_step_is_refused_or_not_ok() -> None:
+    with pytest.raises(ds.InputError, match=r"dt = 0.059 s is invalid: is too coarse .* largest "
+                                            r"accurate step is 0.00625 s"):
+        ds.simulate("benchmark", dt=0.059)
+    result = ds.simulate("benchmark", dt=0.059, duration=30.0,
+                         accuracy=Accuracy(allow_coarse_step=True))
+    assert result.status == "coarse_step"
+
+
+def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
+    """Periodic motion (benchmark headline): the same averages to interpolation accuracy with
+    another record interval and when the run is advanced in other chunks."""
+    from drillstring.numerics.integrator import Integrator, SolverSettings
+    from drillstring.physics.nominal import initial_state, nominal_solution
+    from drillstring.simulation.analysis import Trajectory
+
+    base = ds.simulate("benchmark", duration=150.0)
+    other = ds.simulate("benchmark", duration=150.0,
+                        settings=SolverSettings(record_interval=2e-3))
+    assert base.measures.motion == other.measures.motion == "periodic"
+    assert other.measures.rop == pytest.approx(base.measures.rop, rel=1e-5)
+    assert other.measures.efficiency == pytest.approx(base.measures.efficiency, rel=1e-5)
+    model = base.model
+    nominal = nominal_solution(model)
+    integrator = Integrator(model, nominal, *initial_state(model, nominal))
+    rows = [integrator.initial_record()]
+    for chunk in (7.3, 50.0, 92.7):
+        rows.append(integrator.advance(chunk))
+    chunked = Trajectory(model, np.concatenate(rows)).steady_measures(fixed_duration=True)
+    assert chunked.rop == base.measures.rop and chunked.efficiency == base.measures.efficiency
