@@ -25,7 +25,9 @@ from drillstring.errors import InputError
 from drillstring.physics.parameters import Parameters, load_parameters, parameter_table, table1
 from drillstring.physics.conditions import RPM, OperatingConditions
 from drillstring.paper.report import format_value
-from drillstring.simulation.runner import PAPER_HEADLINE, SimulationResult, simulate as run_simulation
+from drillstring.simulation.runner import (PAPER_HEADLINE, STATUS_HINTS, SimulationResult,
+                                           simulate as run_simulation)
+from drillstring.simulation.statistics import RTOL, Accuracy
 from drillstring.cli.studies import Params, register as register_study_commands, run_with_progress
 
 try:  # typer >= 0.22 ships its own copy of click
@@ -67,42 +69,81 @@ def _load(params_file: Path | None) -> Parameters:
     return load_parameters(params_file)
 
 
+def _is_headline(result: SimulationResult) -> bool:
+    """The paper's headline case with its parameters: the only one the paper gives values for."""
+    c = result.model.conditions
+    return (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
+            and result.model.params == PAPER_PARAMETERS)
+
+
+def _with_interval(value: float | None, interval: float | None, spec: str) -> str:
+    text = format_value(value, spec)
+    return text if interval is None or text == "-" else f"{text} ± {format_value(interval, '.2g')}"
+
+
+def _failure(result: SimulationResult) -> str:
+    """A failed run's status in words, with what to try."""
+    detail = f" at t = {result.diverged_at:.3f} s" if result.diverged_at is not None else ""
+    window, run = result.window_counters, result.counters
+    counts = (f"; bouncing steps {window['bouncing_steps']} in the window "
+              f"({run['bouncing_steps']} in the run), backward steps "
+              f"{window['backward_steps']} ({run['backward_steps']})"
+              if result.status in ("bit_bouncing", "backward_rotation") else "")
+    return (f"{result.model.name} run failed: status {result.status}{detail}: "
+            f"{STATUS_HINTS.get(result.status, '')}{counts}")
+
+
 def _results_table(results: list[SimulationResult]) -> Table:
-    table = Table(title="drillstring simulate: steady limit-cycle performance")
+    table = Table(title="drillstring simulate: steady performance (± 95 % interval)")
     table.add_column("quantity")
-    for result in results:
+    headline = [_is_headline(r) for r in results]
+    for result, paper in zip(results, headline):
         table.add_column(result.model.name, justify="right")
-        table.add_column("paper", justify="right", style="dim")
-    rows: list[tuple[str, str, str | None]] = [
-        ("ROP [m/s]", "rop_m_per_s", ".3e"), ("ROP [m/h]", "rop_m_per_h", ".2f"),
-        ("drilling efficiency η (exact T^f)", "efficiency", ".3f"),
-        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f"),
-        ("stick fraction", "stick_fraction", ".3f"),
-        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f"),
-        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f"),
-        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e"),
-        ("cycles averaged", "cycles", "d"), ("torsional period [s]", "period_s", ".3f"),
-        ("simulated time [s]", "duration_s", ".0f"), ("step dt [s]", "dt_s", ".3g"),
-        ("status", "status", None),
-    ]
+        if paper:
+            table.add_column("paper", justify="right", style="dim")
     summaries = [r.summary() for r in results]
-    for label, key, spec in rows:
+    inputs = [("W0 [kN]", "wob_kN", ".4g"), ("Omega0 [RPM]", "rpm", ".4g"),
+              ("inclination Theta [deg]", "inclination_deg", "g"), ("Delta", "delta", "g"),
+              ("lead angle beta [deg]", "lead_angle_deg", "g"),
+              ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g")]
+    rows: list[tuple[str, str, str | None, str | None]] = [
+        ("ROP [m/s]", "rop_m_per_s", ".3e", "rop_ci_m_per_s"), ("ROP [m/h]", "rop_m_per_h", ".2f",
+                                                                None),
+        ("drilling efficiency η (exact T^f)", "efficiency", ".3f", "efficiency_ci"),
+        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f", None),
+        ("stick fraction", "stick_fraction", ".3f", None),
+        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f", None),
+        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f", None),
+        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e", None),
+        ("motion", "motion", None, None),
+        ("cycles averaged", "cycles", "d", None),
+        ("period kind", "period_kind", None, None),
+        ("period [s]", "period_s", ".3f", None),
+        ("super-period [s]", "super_period_s", ".3f", None),
+        ("simulated time [s]", "duration_s", ".0f", None), ("step dt [s]", "dt_s", ".3g", None),
+        ("status", "status", None, None),
+    ]
+    for label, key, spec in inputs:
         cells = [escape(label)]
-        for result, summary in zip(results, summaries):
+        for result, summary, paper in zip(results, summaries, headline):
+            unused = result.model.name == "benchmark" and key in (
+                "delta", "lead_angle_deg", "spring_stiffness_kN_per_m")  # no AST, no Delta
+            cells += ["-" if unused else format_value(summary[key], spec)] + (
+                [""] if paper else [])
+        table.add_row(*cells)
+    for label, key, spec, interval in rows:
+        cells = [escape(label)]
+        for result, summary, paper in zip(results, summaries, headline):
             value = summary[key]
-            cells.append(str(value) if spec is None else format_value(value, spec))
-            paper = PAPER_HEADLINE.get(result.model.name, {})
-            c = result.model.conditions
-            headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
-                        and result.model.params == PAPER_PARAMETERS)
-            paper_value = None
-            if headline and key == "rop_m_per_s":
-                paper_value = f"{paper['rop']:.3e}"
-            elif headline and key == "rop_m_per_h":
-                paper_value = f"{paper['rop'] * 3600:.2f}"
-            elif headline and key in ("efficiency", "efficiency_paper"):
-                paper_value = f"{paper['efficiency']:.2f}"
-            cells.append(paper_value or "")
+            cells.append(str(value) if spec is None else _with_interval(
+                value, summary[interval] if interval else None, spec))
+            if not paper:
+                continue
+            values = PAPER_HEADLINE[result.model.name]
+            cells.append({"rop_m_per_s": f"{values['rop']:.3e}",
+                          "rop_m_per_h": f"{values['rop'] * 3600:.2f}",
+                          "efficiency": f"{values['efficiency']:.2f}",
+                          "efficiency_paper": f"{values['efficiency']:.2f}"}.get(key, ""))
         table.add_row(*cells)
     return table
 
@@ -119,6 +160,11 @@ def simulate(
     duration: Annotated[Optional[float], typer.Option(
         help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
     dt: Annotated[Optional[float], typer.Option(help="time step [s]; default: automatic")] = None,
+    allow_coarse_step: Annotated[bool, typer.Option(
+        "--allow-coarse-step", help="run a --dt coarser than 20 steps per shortest period or "
+                                    "blade delay (status coarse_step, exit 1)")] = False,
+    tolerance: Annotated[float, typer.Option(
+        help="relative 95 % half-width of ROP and efficiency at which the run stops")] = RTOL,
     params: ParamsOption = None,
     plot: Annotated[Optional[Path], typer.Option(
         help="write time responses (axial bit velocity, bit speed, WOB, TOB) to this PNG")] = None,
@@ -136,7 +182,8 @@ def simulate(
                   Delta=conditions.Delta,
                   lead_angle=lead_angle,
                   K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
-                  params=parameters, duration=duration, dt=dt)
+                  params=parameters, duration=duration, dt=dt,
+                  accuracy=Accuracy(rtol=tolerance, allow_coarse_step=allow_coarse_step))
     results = [run_simulation(name, **kwargs) for name in names]
     if json_output:
         for result in results:
@@ -152,9 +199,7 @@ def simulate(
     failed = [r for r in results if not r.ok]
     if failed:
         for r in failed:
-            detail = f" at t = {r.diverged_at:.3f} s" if r.diverged_at is not None else ""
-            typer.echo(f"drillstring: {r.model.name} run failed: status {r.status}{detail} "
-                       f"({r.counters})", err=True)
+            typer.echo(f"drillstring: {_failure(r)}", err=True)
         raise typer.Exit(1)
 
 
