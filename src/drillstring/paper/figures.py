@@ -12,6 +12,7 @@ from drillstring.errors import require
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.conditions import RPM
 from drillstring.simulation.runner import simulate
+from drillstring.plotting.responses import limit_cycle_arrival
 from drillstring.numerics.integrator import SolverSettings
 
 from drillstring.studies.points import STUDY_MAX_DURATION, Simulation
@@ -22,15 +23,16 @@ from drillstring.studies.definitions import solver_settings
 # ------------------------------------------------------------------------------------------
 # Time responses (Figs. 7 and 11)
 
-#: figure -> (title, seconds at the end to plot (0: all, the transient of Fig. 7; Fig. 11 shows
-#: the steady state), cases (name, model, inclination [deg], Delta, label)); 171 kN, 80 RPM
-TIME_RESPONSES: dict[int, tuple[str, float, tuple[tuple[str, str, float, float, str], ...]]] = {
-    7: ("Benchmark model, W0 = 171 kN, 80 RPM: axial bit velocity (paper Fig. 7)", 0.0, (
+#: figure -> (title, cases (name, model, inclination [deg], Delta, label)); 171 kN, 80 RPM. Both
+#: figures show the whole run (Fig. 7's statement is about the transient) and a zoom on the last
+#: cycles (Fig. 11's statement is about the steady state)
+TIME_RESPONSES: dict[int, tuple[str, tuple[tuple[str, str, float, float, str], ...]]] = {
+    7: ("Benchmark model, W0 = 171 kN, 80 RPM: axial bit velocity (paper Fig. 7)", (
         ("benchmark_theta0", "benchmark", 0.0, 1.0,
          "benchmark, without spatial friction (Θ = 0°)"),
         ("benchmark_theta90", "benchmark", 90.0, 1.0,
          "benchmark, with spatial friction (Θ = 90°)"))),
-    11: ("AST model, W0 = 171 kN, 80 RPM: steady axial bit velocity (paper Fig. 11)", 10.0, (
+    11: ("AST model, W0 = 171 kN, 80 RPM: steady axial bit velocity (paper Fig. 11)", (
         ("ast_theta0", "ast", 0.0, 1.0, "AST, without spatial friction (Θ = 0°)"),
         ("ast_theta90_delta1", "ast", 90.0, 1.0,
          "AST, Θ = 90°, friction above the tool (Δ = 1)"),
@@ -50,7 +52,7 @@ def time_responses(figure: int, params: Parameters | None = None,
     status and measures. ``interval`` defaults to the solver's record interval."""
     require(figure in TIME_RESPONSES, "figure", figure, "",
             f"time responses exist for figures {', '.join(map(str, TIME_RESPONSES))}")
-    title, last, cases = TIME_RESPONSES[figure]
+    title, cases = TIME_RESPONSES[figure]
     params = params if params is not None else load_parameters()
     settings = solver_settings(settings)
     interval = interval if interval is not None else settings.record_interval
@@ -70,16 +72,24 @@ def time_responses(figure: int, params: Parameters | None = None,
         variables[name] = xr.Variable(("case", "t"), np.array(rows),
                                       {"units": unit, "long_name": long_name})
     per_case = {"model": [r.model.name for r in results], "status": [r.status for r in results],
+                "motion": [r.measures.motion for r in results],
                 "label": [c[4] for c in cases], "inclination": [c[2] for c in cases],
                 "Delta": [c[3] for c in cases], "rop": [r.rop for r in results],
-                "efficiency": [r.efficiency for r in results]}
+                "rop_ci": [r.measures.rop_ci for r in results],
+                "efficiency": [r.efficiency for r in results],
+                "efficiency_ci": [r.measures.efficiency_ci for r in results],
+                "period": [r.measures.period for r in results],
+                "window_start": [r.measures.t_start for r in results],
+                "window_end": [r.measures.t_end for r in results],
+                "arrival": [limit_cycle_arrival(r.trajectory.t, r.trajectory.bit_speed)
+                            for r in results]}
     for name, values in per_case.items():
-        unit = {"rop": "m/s", "inclination": "deg"}.get(name, "")
+        unit = {"rop": "m/s", "rop_ci": "m/s", "inclination": "deg", "period": "s",
+                "window_start": "s", "window_end": "s", "arrival": "s"}.get(name, "")
         variables[name] = xr.Variable(("case",), np.array(values), {"units": unit} if unit
                                       else {})
     coords = {"case": [c[0] for c in cases], "t": xr.Variable(("t",), t, {"units": "s"})}
     attrs = {"study": "time_response", "figure": f"fig{figure:02d}", "title": title,
-             "plot_last_s": last,
              "W0": TIME_RESPONSE_W0, "Omega0": TIME_RESPONSE_OMEGA0,
              **provenance(params, Simulation(settings, max_duration))}
     return xr.Dataset(variables, coords=coords, attrs=attrs)

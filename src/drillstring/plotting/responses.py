@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from drillstring.physics.conditions import RPM  # noqa: E402
@@ -16,44 +18,66 @@ from drillstring.simulation.runner import SimulationResult  # noqa: E402
 
 #: colours per model, shared by every plot of the package
 MODEL_COLOURS = {"benchmark": "tab:blue", "ast": "tab:red"}
+#: cycles shown in the zoomed column (and seconds when the motion has no cycles)
+ZOOM_CYCLES = 3
+ZOOM_SECONDS = 10.0
+#: label of the shaded averaging window
+WINDOW_LABEL = "averaging window"
 
 
 def label_of(result: SimulationResult) -> str:
+    """Legend text: model, operating point and, for the AST, the design (lead angle, K_b)."""
     c = result.model.conditions
     text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {c.rpm:.0f} RPM, Θ = {c.inclination:g}°"
     if result.model.name == "ast":
-        text += f", Δ = {c.Delta:g}"
-    return text
+        p = result.model.params
+        text += f", Δ = {c.Delta:g}, β = {p.lead_angle:g}°, K_b = {p.K_b / 1e3:.4g} kN/m"
+    return text + f" [{result.status}, {result.measures.motion}]"
 
 
-def time_response(results: Sequence[SimulationResult], last: float | None = None) -> Figure:
-    """Figure with axial bit velocity, bit angular velocity, weight and torque on bit against
-    time for each result (as in the paper's Figs. 7 and 11), the averaging window shaded.
+def zoom_span(t_end: float, period: float) -> float:
+    """Seconds shown in a zoom on the last cycles: ZOOM_CYCLES periods [s], or ZOOM_SECONDS."""
+    return ZOOM_CYCLES * period if math.isfinite(period) and period > 0 else ZOOM_SECONDS
 
-    ``last`` [s] limits the time axis to the end of the run."""
-    fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True, constrained_layout=True)
+
+#: the four channels: (trajectory attribute, scale, axis label)
+CHANNELS = (("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
+            ("bit_speed", 1.0 / RPM, "bit speed\n$\\dot\\Phi_b$ [RPM]"),
+            ("wob", 1e-3, "weight on bit\n$W^c + W^f$ [kN]"),
+            ("tob", 1e-3, "torque on bit\n$T^c + T^f$ [kN m]"))
+
+
+def time_response(results: Sequence[SimulationResult]) -> Figure:
+    """Axial bit velocity, bit angular velocity, weight and torque on bit against time for each
+    result (the paper's Figs. 7 and 11 channels): the whole run on the left with the averaging
+    window shaded, the last few cycles (`zoom_span`) on the right, where single cycles show
+    (time counted from the end of each run, so that runs of different length overlay)."""
+    fig, axes = plt.subplots(len(CHANNELS), 2, figsize=(12, 9), sharex="col",
+                             gridspec_kw={"width_ratios": (2.2, 1)}, constrained_layout=True)
+    zoom = max(zoom_span(float(r.trajectory.t[-1]), r.measures.period) for r in results)
     for result in results:
         tr = result.trajectory
         t = tr.t
-        keep = slice(None) if last is None else t >= t[-1] - last
+        last = t >= t[-1] - zoom
         colour = MODEL_COLOURS.get(result.model.name)
-        label = label_of(result)
-        axes[0].plot(t[keep], tr.bit_axial_speed[keep] * 1e3, lw=0.6, color=colour, label=label)
-        axes[1].plot(t[keep], tr.bit_speed[keep] / RPM, lw=0.6, color=colour)
-        axes[2].plot(t[keep], tr.wob[keep] / 1e3, lw=0.6, color=colour)
-        axes[3].plot(t[keep], tr.tob[keep] / 1e3, lw=0.6, color=colour)
         m = result.measures
-        if m.cycles:
-            for ax in axes:
-                ax.axvspan(m.t_start, m.t_end, color=colour, alpha=0.08, lw=0)
-    axes[0].set_ylabel("axial bit velocity\n$\\dot U_b$ [mm/s]")
-    axes[1].set_ylabel("bit speed\n$\\dot\\Phi_b$ [RPM]")
-    axes[2].set_ylabel("weight on bit\n$W^c + W^f$ [kN]")
-    axes[3].set_ylabel("torque on bit\n$T^c + T^f$ [kN m]")
-    axes[3].set_xlabel("time t [s]  (shaded: averaging window of whole limit cycles)")
-    axes[0].legend(loc="upper left", fontsize=8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
+        for row, (name, scale, _) in enumerate(CHANNELS):
+            y = getattr(tr, name) * scale
+            axes[row, 0].plot(t, y, lw=0.4, color=colour,
+                              label=label_of(result) if row == 0 else None)
+            axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
+            if math.isfinite(m.t_start):
+                axes[row, 0].axvspan(m.t_start, m.t_end, color=colour, alpha=0.08, lw=0,
+                                     label=WINDOW_LABEL if row == 0 else None)
+    for row, (_, _, label) in enumerate(CHANNELS):
+        axes[row, 0].set_ylabel(label)
+        for ax in axes[row]:
+            ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time t [s]  (whole run)")
+    axes[-1, 1].set_xlabel("time before the end of each run, t − t_end [s]")
+    axes[0, 0].set_title("whole run", loc="left", fontsize=10)
+    axes[0, 1].set_title("last cycles", loc="left", fontsize=10)
+    axes[0, 0].legend(loc="upper left", fontsize=7.5)
     return fig
 
 
@@ -63,3 +87,16 @@ def save(fig: Figure, path: str | Path) -> Path:
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def limit_cycle_arrival(t: np.ndarray, bit_speed: np.ndarray) -> float:
+    """Time [s] at which the bit speed first swings by 90 % of its limit-cycle half-range (the
+    range over the second half of the record) around its median there: the end of the growth
+    of the oscillation (the statement of Fig. 7); nan without an oscillation."""
+    keep = np.isfinite(bit_speed)
+    t, w = t[keep], bit_speed[keep]
+    tail = w[len(w) // 2:]
+    if tail.size < 2 or np.ptp(tail) <= 0:
+        return math.nan
+    reached = np.flatnonzero(np.abs(w - np.median(tail)) >= 0.45 * np.ptp(tail))
+    return float(t[reached[0]]) if reached.size else math.nan

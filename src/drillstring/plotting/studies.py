@@ -24,7 +24,8 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from matplotlib.ticker import ScalarFormatter  # noqa: E402
 
 from drillstring.errors import InputError  # noqa: E402
-from drillstring.plotting.responses import MODEL_COLOURS, save  # noqa: E402
+from drillstring.plotting.responses import (MODEL_COLOURS, WINDOW_LABEL, save,  # noqa: E402
+                                            zoom_span)
 from drillstring.physics.conditions import RPM  # noqa: E402
 from drillstring.studies import CASE_LABELS, best_designs  # noqa: E402
 
@@ -34,6 +35,10 @@ CASE_STYLES = {"benchmark": dict(color=MODEL_COLOURS["benchmark"], marker="o", l
                "ast_delta1": dict(color=MODEL_COLOURS["ast"], marker="^", ls="-")}
 FAILED_STYLE = dict(facecolor="0.85", edgecolor="0.45", hatch="///")
 FAILED_LABEL = "failed point (status ≠ ok)"
+#: hatch of a failed design cell by status (the legend names each status drawn)
+STATUS_HATCHES = {"stalled": "xx", "bit_bouncing": "///", "backward_rotation": "\\\\\\",
+                  "no_drilling": "...", "unsettled": "++", "coarse_step": "--"}
+PLATEAU_LABEL = "as good as the best within the 95 % intervals"
 
 #: figure numbers of the paper by inclination (sweeps) and rotary speed (design)
 SWEEP_FIGURES = {0.0: 8, 45.0: 9, 90.0: 10}
@@ -132,22 +137,27 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
     current = (dataset.attrs["current_lead_angle"], dataset.attrs["current_K_b"] / 1e3)
     mesh = None
-    failed = False
+    failed: set[str] = set()
     for ax, letter, inclination in zip(axes[0], "abcdefgh", inclinations):
         panel = ds.sel(inclination=inclination)
         ok = (panel["status"] == "ok").values
         eff = np.where(ok, panel["efficiency"].values, np.nan)
         mesh = ax.pcolormesh(x_edges, y_edges, eff.T, cmap="viridis", vmin=vmin, vmax=vmax,
                              shading="flat")
+        status = panel["status"].values
         for i, j in zip(*np.nonzero(~ok)):
-            failed = True
+            kind = str(status[i, j])
+            failed.add(kind)
+            style = {**FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])}
             ax.add_patch(Rectangle((x_edges[i], y_edges[j]), x_edges[i + 1] - x_edges[i],
-                                   y_edges[j + 1] - y_edges[j], lw=0.5, **FAILED_STYLE))
+                                   y_edges[j + 1] - y_edges[j], lw=0.5, **style))
         ax.set_yscale("log")
         ax.yaxis.set_major_formatter(ScalarFormatter())
         ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none")
         d = best[(float(Omega0), float(inclination))]
         if d.lead_angle is not None:
+            for lead_p, stiff_p in d.plateau:
+                ax.plot(lead_p, stiff_p / 1e3, "s", mfc="none", mec="red", ms=11, mew=1.0)
             ax.plot(d.lead_angle, d.K_b / 1e3, "o", color="red", ms=9, mec="white")
             gain = f", +{100 * d.gain:.1f} % vs current" if np.isfinite(d.gain) else ""
             ax.text(0.02, 0.02, f"best: β = {d.lead_angle:g}°, K_b = {d.K_b / 1e3:.4g} kN/m\n"
@@ -160,10 +170,12 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     if mesh is not None:
         fig.colorbar(mesh, ax=list(axes[0]), label="drilling efficiency η [-]", shrink=0.9)
     handles = [Line2D([], [], marker="o", color="red", ls="none", label="best design"),
+               Line2D([], [], marker="s", mfc="none", mec="red", ls="none", label=PLATEAU_LABEL),
                Line2D([], [], marker="*", mfc="white", mec="black", ms=11, ls="none",
                       label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)")]
-    if failed:
-        handles.append(_failed_handle())
+    for kind in sorted(failed):
+        handles.append(Patch(label=f"{FAILED_LABEL}: {kind}", **{
+            **FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])}))
     axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
     rpm = Omega0 / RPM
     figure = DESIGN_FIGURES.get(round(float(rpm), 6))
@@ -172,28 +184,48 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     return fig
 
 
+#: line style of the limit-cycle arrival and label prefix of the zoomed panels
+ARRIVAL_STYLE = dict(color="k", ls="--", lw=1.0)
+ARRIVAL_LABEL = "limit cycle reached"
+
+
 def time_response_figure(dataset: xr.Dataset) -> Figure:
-    """Figs. 7 and 11: axial bit velocity against time, one panel per case of a time-response
-    dataset (see `drillstring.paper.figures.time_responses`); only the last ``plot_last_s`` seconds
-    of each case where that attribute is > 0 (Fig. 11's steady state)."""
+    """Figs. 7 and 11: axial bit velocity against time, one row per case of a time-response
+    dataset (see `drillstring.paper.figures.time_responses`): the whole run on one time axis
+    shared by every case (left; averaging window shaded, limit-cycle arrival dashed) and the
+    last few cycles (right, `zoom_span`), each title with the case's status and kind of motion."""
     cases = dataset["case"].values
-    last = float(dataset.attrs.get("plot_last_s", 0.0))
-    fig, axes = plt.subplots(len(cases), 1, figsize=(9, 2.3 * len(cases) + 0.6),
-                             sharex=last <= 0, constrained_layout=True, squeeze=False)
-    for ax, letter, case in zip(axes[:, 0], "abcdefgh", cases):
+    t = dataset["t"].values
+    fig, axes = plt.subplots(len(cases), 2, figsize=(12, 2.4 * len(cases) + 0.8),
+                             gridspec_kw={"width_ratios": (2.4, 1)}, constrained_layout=True,
+                             squeeze=False)
+    for row, (letter, case) in enumerate(zip("abcdefgh", cases)):
         one = dataset.sel(case=case)
-        t = dataset["t"].values
-        keep = np.isfinite(one["bit_axial_speed"].values)
-        if last > 0:  # the steady state: the last ``last`` seconds of each case
-            keep &= t >= t[keep][-1] - last
-        ax.plot(t[keep], one["bit_axial_speed"].values[keep] * 1e3, lw=0.6,
-                color=MODEL_COLOURS.get(str(one["model"].values), "k"))
-        ax.set_title(f"({letter}) {one['label'].values}  [status {one['status'].values}]",
-                     loc="left", fontsize=9)
-        ax.set_ylabel("$\\dot U_b$ [mm/s]")
-        ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time t [s]" + (f"  (last {last:g} s of each run)" if last > 0
-                                           else ""))
+        v = one["bit_axial_speed"].values
+        keep = np.isfinite(v)
+        colour = MODEL_COLOURS.get(str(one["model"].values), "k")
+        full, zoom = axes[row]
+        full.plot(t[keep], v[keep] * 1e3, lw=0.4, color=colour)
+        start, end = float(one["window_start"]), float(one["window_end"])
+        if np.isfinite(start):
+            full.axvspan(start, end, color=colour, alpha=0.1, lw=0, label=WINDOW_LABEL)
+        arrival = float(one["arrival"])
+        if np.isfinite(arrival):
+            full.axvline(arrival, label=f"{ARRIVAL_LABEL} ({arrival:.0f} s)", **ARRIVAL_STYLE)
+        t_end = float(t[keep][-1])
+        span = zoom_span(t_end, float(one["period"]))
+        last = keep & (t >= t_end - span)
+        zoom.plot(t[last], v[last] * 1e3, lw=1.0, color=colour)
+        full.set_xlim(0.0, float(t[-1]))
+        full.set_title(f"({letter}) {one['label'].values}: status {one['status'].values}, "
+                       f"{one['motion'].values} motion", loc="left", fontsize=9)
+        zoom.set_title(f"last {span:.3g} s", loc="left", fontsize=9)
+        for ax in (full, zoom):
+            ax.set_ylabel("$\\dot U_b$ [mm/s]")
+            ax.grid(alpha=0.3)
+        full.legend(loc="upper right", fontsize=7)
+    axes[-1, 0].set_xlabel("time t [s]  (whole run, same axis for every case)")
+    axes[-1, 1].set_xlabel("time t [s]  (last cycles)")
     fig.suptitle(dataset.attrs.get("title", "axial bit velocity"))
     return fig
 
