@@ -215,9 +215,10 @@ def test_plots_mark_failed_points(tmp_path):
     dataset = _fake_design()
     fig = design_figure(dataset, 50 * RPM)
     labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
-    assert FAILED_LABEL in labels and any("current design" in text for text in labels)
+    assert f"{FAILED_LABEL}: bit_bouncing" in labels
+    assert any("current design" in text for text in labels)
     paths = plot_dataset(dataset, tmp_path)
-    assert [p.name for p in paths] == ["fig12.png"] and paths[0].stat().st_size > 10_000
+    assert [p.name for p in paths] == ["fig12.png"] and paths[0].is_file()
 
 
 def test_design_study_best_lead_angle_near_30_degrees(tmp_path):

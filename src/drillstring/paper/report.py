@@ -25,6 +25,7 @@ from drillstring.studies import (CASE_LABELS, STUDY_MAX_DURATION, OnPoint, best_
                                  design_study, headline_study, robust_design, run_studies, save,
                                  sweep_study)
 from drillstring.paper.figures import time_responses
+from drillstring.paper.sensitivity import LEAD_ANGLES, LEAD_K_B, SensitivityRow, sensitivity
 from drillstring.plotting.studies import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
 
 FIGURES = (7, 8, 9, 10, 11, 12, 13)
@@ -137,26 +138,151 @@ def _time_findings(ds: xr.Dataset) -> list[str]:
         keep = np.isfinite(v)
         stuck = np.flatnonzero(keep & (v <= 1e-9))
         onset = f"{t[stuck[0]]:.1f} s" if stuck.size else "never"
-        tail = v[keep][len(v[keep]) // 2:]
-        # transient: first time the bit speed swings by 90 % of its limit-cycle range
-        w = c["bit_speed"].values[keep]
-        w_tail = w[len(w) // 2:]
-        swing = np.abs(w - np.median(w_tail))
-        reached = np.flatnonzero(swing >= 0.45 * np.ptp(w_tail))
-        grown = f"{t[keep][reached[0]]:.1f} s" if reached.size else "never"
-        lines.append(f"{c['label'].values}: status {c['status'].values}, first axial stick at "
-                     f"{onset}, torsional limit-cycle amplitude reached at {grown}, "
-                     f"axial bit velocity range in the second half "
-                     f"{tail.min() * 1e3:.2f} to {tail.max() * 1e3:.2f} mm/s, ROP "
-                     f"{float(c['rop']):.3e} m/s, η {float(c['efficiency']):.3f}")
+        low, high = _window_range(ds, str(case))
+        lines.append(f"{c['label'].values}: status {c['status'].values}, {c['motion'].values} "
+                     f"motion, first axial stick at {onset}, limit cycle reached at "
+                     f"{format_value(float(c['arrival']), '.1f')} s, averaging window "
+                     f"{float(c['window_start']):.1f}-{float(c['window_end']):.1f} s, axial bit "
+                     f"velocity in the window {low * 1e3:.2f} to {high * 1e3:.2f} mm/s, ROP "
+                     f"{float(c['rop']):.4e} ± {float(c['rop_ci']):.1e} m/s, η "
+                     f"{float(c['efficiency']):.4f} ± {float(c['efficiency_ci']):.1e}")
     return lines
 
 
+def _window_range(ds: xr.Dataset, case: str) -> tuple[float, float]:
+    """Lowest and highest axial bit velocity [m/s] of ``case`` over its averaging window."""
+    c = ds.sel(case=case)
+    t = ds["t"].values
+    v = c["bit_axial_speed"].values
+    inside = np.isfinite(v) & (t >= float(c["window_start"])) & (t <= float(c["window_end"]))
+    return float(v[inside].min()), float(v[inside].max())
+
+
 def _amplitude(ds: xr.Dataset, case: str) -> float:
-    v = ds.sel(case=case)["bit_axial_speed"].values
-    v = v[np.isfinite(v)]
-    tail = v[len(v) // 2:]
-    return float(tail.max() - tail.min())
+    low, high = _window_range(ds, case)
+    return high - low
+
+
+#: verdicts of a statement, strongest first
+VERDICTS = ("reproduced", "within the error bar", "not reproduced")
+
+
+def verdict(value: float, interval: float, paper: float, tolerance: float) -> str:
+    """"reproduced" when ``value`` lies within ``tolerance`` of the paper's value, "within the
+    error bar" when only its 95 % ``interval`` reaches that band, else "not reproduced"."""
+    if not math.isfinite(value):
+        return "not reproduced"
+    distance = abs(value - paper)
+    if distance <= tolerance:
+        return "reproduced"
+    return "within the error bar" if distance <= tolerance + interval else "not reproduced"
+
+
+def _plus_minus(value: float, interval: float, spec: str) -> str:
+    return f"{format_value(value, spec)} ± {format_value(interval, '.2g')}"
+
+
+def _lead_claim(design: xr.Dataset, rpm: float) -> list[list[str]]:
+    """The best lead angle about 30 deg: reproduced when the best is within 25-35 deg, within
+    the error bar when the plateau (designs as good within the intervals) reaches that band."""
+    rows = []
+    figure = DESIGN_FIGURES[rpm]
+    for d in best_designs(design):
+        if round(d.Omega0 / RPM, 6) != rpm:
+            continue
+        span = d.plateau_lead_angles
+        if d.lead_angle is not None and 25.0 <= d.lead_angle <= 35.0:
+            word = "reproduced"
+        elif span is not None and span[0] <= 35.0 and span[1] >= 25.0:
+            word = "within the error bar"
+        else:
+            word = "not reproduced"
+        plateau = "" if span is None else f" (plateau {span[0]:g}-{span[1]:g}°)"
+        rows.append([f"Fig. {figure}", f"best lead angle at {rpm:g} RPM, Θ = "
+                     f"{d.inclination:g}°", "about 30°",
+                     f"{format_value(d.lead_angle, 'g')}°{plateau}, η = "
+                     f"{_plus_minus(d.efficiency, d.efficiency_ci, '.4f')}", word])
+        if rpm == 50.0:
+            gain = 100 * d.gain
+            rows.append([f"Fig. {figure}", f"efficiency gain over 45° at Θ = {d.inclination:g}°",
+                         "2-7 %", f"{format_value(gain, '+.1f')} %",
+                         "reproduced" if 2.0 <= gain <= 7.0 else "not reproduced"])
+    return rows
+
+
+def _claims(headline: xr.Dataset, responses: dict[int, xr.Dataset],
+            design: xr.Dataset | None) -> tuple[list[str], list[list[str]]]:
+    """Each quantitative statement of the paper beside the simulated value with its 95 %
+    interval and a verdict (`verdict`; tolerances: 5 % for ROP, 0.02 for η, as in the tests)."""
+    rows = []
+    for case, model in (("benchmark", "benchmark"), ("ast_delta1", "ast")):
+        c = headline.sel(case=case)
+        paper = PAPER_HEADLINE[model]
+        rop, rop_ci = float(c["rop"]), float(c["rop_ci"])
+        eta, eta_ci = float(c["efficiency"]), float(c["efficiency_ci"])
+        rows.append(["Sec. 3.3", f"{model} ROP at 192 kN, 80 RPM [m/s]", f"{paper['rop']:.3g}",
+                     _plus_minus(rop, rop_ci, ".4e"),
+                     verdict(rop, rop_ci, paper["rop"], 0.05 * paper["rop"])])
+        rows.append(["Sec. 3.3", f"{model} drilling efficiency η", f"{paper['efficiency']:.2f}",
+                     _plus_minus(eta, eta_ci, ".4f"),
+                     verdict(eta, eta_ci, paper["efficiency"], 0.02)])
+    bench, ast = headline.sel(case="benchmark"), headline.sel(case="ast_delta1")
+    for name, label, least in (("rop", "ROP", 0.5), ("efficiency", "η", 0.3)):
+        gain = float(ast[name] / bench[name]) - 1.0
+        spread = (gain + 1.0) * math.hypot(float(ast[name + "_ci"] / ast[name]),
+                                           float(bench[name + "_ci"] / bench[name]))
+        word = ("reproduced" if gain > least else "within the error bar"
+                if gain + spread > least else "not reproduced")
+        rows.append(["Sec. 3.3", f"{label} gained by the AST", f"more than {100 * least:.0f} %",
+                     f"{100 * gain:+.1f} ± {100 * spread:.1g} %", word])
+    if 7 in responses:
+        r = responses[7]
+        without, with_friction = (float(r.sel(case=c)["arrival"]) for c in
+                                  ("benchmark_theta0", "benchmark_theta90"))
+        rows.append(["Fig. 7", "transient longer with spatial friction (limit cycle reached)",
+                     "longer", f"{without:.1f} s without, {with_friction:.1f} s with",
+                     "reproduced" if with_friction > without else "not reproduced"])
+    if 11 in responses:
+        r = responses[11]
+        free, above = _amplitude(r, "ast_theta0"), _amplitude(r, "ast_theta90_delta1")
+        rows.append(["Fig. 11", "axial vibration amplitude larger without spatial friction",
+                     "larger", f"{free * 1e3:.2f} vs {above * 1e3:.2f} mm/s",
+                     "reproduced" if free > above else "not reproduced"])
+        if 7 in responses:
+            ratio = free / _amplitude(responses[7], "benchmark_theta0")
+            rows.append(["Fig. 11", "axial bit velocity amplitude AST / benchmark (Θ = 0)",
+                         "up to about 2", f"{ratio:.2f}",
+                         "reproduced" if ratio <= 2.5 else "not reproduced"])
+    if design is not None:
+        for rpm in DESIGN_FIGURES:
+            if np.isclose(design["Omega0"].values / RPM, rpm).any():
+                rows += _lead_claim(design, rpm)
+    return ["source", "statement", "paper", "simulated (± 95 % interval)", "verdict"], rows
+
+
+def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
+    table = [[row.parameter, format_value(row.value, "g"), f"{row.inclination:g}",
+              f"{row.amplitude_ratio:.2f}",
+              ", ".join(f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
+                        for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency)),
+              f"{row.best_lead_angle:g}°" + (" (overlap)" if row.within_error_bars else ""),
+              ", ".join(dict.fromkeys(row.statuses))] for row in rows]
+    back = [f"{r.parameter} = {r.value:g}" for r in rows
+            if r.parameter != "baseline" and r.amplitude_ratio <= 2.5]
+    lead = [f"{r.parameter} = {r.value:g}" for r in rows
+            if r.parameter != "baseline" and (r.best_lead_angle == 30.0 or r.within_error_bars)]
+    findings = [
+        "Fig. 11 ratio brought back to about 2 (≤ 2.5) by: " + (", ".join(back) or "none"),
+        "Fig. 13 best lead angle 30° (or 30° and 40° equal within the error bars) with: "
+        + (", ".join(lead) or "none")]
+    header = ["parameter", "value", "Θ [deg]", "Fig. 11 ratio AST/benchmark",
+              f"Fig. 13 η at 120 RPM, K_b = {LEAD_K_B / 1e3:g} kN/m", "better lead angle",
+              "statuses"]
+    return Section("Sensitivity of the two statements not reproduced", statements=(
+        "The paper does not print the blade count n (n a ε ζ, n ε a² and W_f kept, so that "
+        "Table 1 is unchanged), the wall friction μ_w and the BHA mass M_BHA (both act only "
+        "at Θ > 0, through the stabilizer friction).",), findings=findings,
+        table=(header, table))
 
 
 def _design_table(ds: xr.Dataset, Omega0: float) -> tuple[list[str], list[list[str]]]:
@@ -164,12 +290,16 @@ def _design_table(ds: xr.Dataset, Omega0: float) -> tuple[list[str], list[list[s
     for d in best_designs(ds):
         if d.Omega0 != Omega0:
             continue
+        span = d.plateau_lead_angles
         rows.append([f"{d.inclination:g}", format_value(d.lead_angle, "g"),
                      format_value(None if d.K_b is None else d.K_b / 1e3, ".4g"),
-                     format_value(d.efficiency, ".4f"), format_value(d.current_efficiency, ".4f"),
-                     format_value(100 * d.gain, "+.2f"), str(d.ignored)])
-    header = ["Θ [deg]", "best β [deg]", "best K_b [kN/m]", "best η", "η current design",
-              "gain [%]", "failed points ignored"]
+                     _plus_minus(d.efficiency, d.efficiency_ci, ".4f"),
+                     "-" if span is None else f"{span[0]:g}-{span[1]:g} ({len(d.plateau)})",
+                     format_value(d.current_efficiency, ".4f"),
+                     format_value(100 * d.gain, "+.2f"),
+                     ", ".join(f"{n} {status}" for status, n in d.failures) or "none"])
+    header = ["Θ [deg]", "best β [deg]", "best K_b [kN/m]", "best η (± 95 %)",
+              "plateau β [deg] (designs)", "η current design", "gain [%]", "failed points"]
     return header, rows
 
 
@@ -178,14 +308,16 @@ def _headline_table(ds: xr.Dataset) -> tuple[list[str], list[list[str]]]:
     for case, model in (("benchmark", "benchmark"), ("ast_delta1", "ast")):
         c = ds.sel(case=case)
         paper = PAPER_HEADLINE[model]
-        for label, var, value_paper in (("ROP [m/s]", "rop", paper["rop"]),
-                                        ("η (exact T^f)", "efficiency", paper["efficiency"]),
-                                        ("η (paper's T^f = c W^f)", "efficiency_paper",
-                                         paper["efficiency"])):
+        for label, var, interval, value_paper in (
+                ("ROP [m/s]", "rop", "rop_ci", paper["rop"]),
+                ("η (exact T^f)", "efficiency", "efficiency_ci", paper["efficiency"]),
+                ("η (paper's T^f = c W^f)", "efficiency_paper", None, paper["efficiency"])):
             value = float(c[var])
-            rows.append([model, label, f"{value:.4g}", f"{value_paper:.4g}",
+            shown = (f"{value:.4g}" if interval is None
+                     else f"{value:.4g} ± {float(c[interval]):.2g}")
+            rows.append([model, label, shown, f"{value_paper:.4g}",
                          f"{100 * (value / value_paper - 1):+.1f}", str(c["status"].values)])
-    return ["model", "quantity", "simulated", "paper", "difference [%]", "status"], rows
+    return ["model", "quantity", "simulated (± 95 %)", "paper", "difference [%]", "status"], rows
 
 
 def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | Path | None = None,
@@ -193,10 +325,12 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
               params: Parameters | None = None, max_duration: float = STUDY_MAX_DURATION,
               on_point: OnPoint | None = None,
               on_start: Callable[[int, int], None] | None = None,
-              on_stage: Callable[[str], None] | None = None) -> ReproduceOutcome:
+              on_stage: Callable[[str], None] | None = None,
+              with_sensitivity: bool = True) -> ReproduceOutcome:
     """Write the requested figures (PNG), their datasets (NetCDF) and report.md/report.html to
     ``out``; study points go through the store (default: `drillstring.studies.store.default_store_path`
-    of ``out``). Studies run at the default resolution of `drillstring.studies`."""
+    of ``out``). Studies run at the default resolution of `drillstring.studies`. With Fig. 11 or
+    13 and ``with_sensitivity`` the report adds `drillstring.paper.sensitivity` (about 40 runs)."""
     start = wallclock.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -233,10 +367,6 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
             files.append(save(ds, out / f"fig{number:02d}.nc"))
             section.images = plot_dataset(ds, out)
             section.findings = _time_findings(ds)
-            if number == 11 and 7 in responses:
-                ratio = _amplitude(ds, "ast_theta0") / _amplitude(responses[7], "benchmark_theta0")
-                section.findings.append(f"axial bit velocity amplitude AST / benchmark at Θ = 0: "
-                                        f"{ratio:.2f} (paper: up to about 2)")
         elif number in SWEEP_FIGURES.values():
             inclination = next(i for i, n in SWEEP_FIGURES.items() if n == number)
             sweep_ds = by_kind["sweep"].sel(inclination=[inclination])
@@ -254,8 +384,16 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
         text = ("no design is ok in every panel" if robust.lead_angle is None else
                 f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
                 f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency")
+        leads = sorted({lead for lead, _ in robust.plateau})
+        plateau = (f"; as robust within the 95 % intervals: {len(robust.plateau)} designs, "
+                   f"β = {', '.join(f'{v:g}' for v in leads)}°" if robust.plateau else "")
         sections.append(Section("Robust design across the design panels", findings=[
-            f"{text} ({robust.ignored} designs failing in some panel ignored)"]))
+            f"{text} ({robust.ignored} designs failing in some panel ignored){plateau}"]))
+    sections.insert(1, Section("The paper's statements against this run", table=_claims(
+        by_kind["headline"], responses, by_kind.get("design"))))
+    if with_sensitivity and ({11, 13} & set(figures)):
+        stage("sensitivity to the parameters the paper does not print")
+        sections.append(_sensitivity_section(sensitivity(params, max_duration)))
     wall = wallclock.perf_counter() - start
     resolution = "; ".join(f"{s.kind}: " + ", ".join(dict.fromkeys(
         f"{len(v)} {name}" for g in s.grids for name, v in g.dims)) for s in studies[1:])
