@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import drillstring as ds
-from drillstring.simulation.statistics import (Accuracy, block_half_width, mean_half_width,
+from drillstring.simulation.statistics import (Accuracy, batch_means_interval, block_half_width,
+                                               mean_half_width,
                                                mser_truncation, ratio_half_width, super_period,
                                                window_interval)
 
@@ -62,15 +63,17 @@ def test_ar1_modulated_interval_covers_the_true_mean_95_percent() -> None:
     """An AR(1)-modulated oscillation with known mean 5: over 400 seeds the 95 % interval covers
     it in 90-99 % of the cases (without the correlation correction it would cover ~50 %)."""
     rng = np.random.default_rng(1)
-    covered = naive = 0
+    covered = batched = naive = 0
     seeds = 400
     k = np.arange(600)
+    ones = np.ones(k.size)
     for _ in range(seeds):
         x = 5.0 + 0.3 * _ar1(rng, k.size, 0.85) * (1.0 + 0.5 * np.sin(2 * np.pi * k / 6.0))
-        interval = mean_half_width(x)
-        covered += abs(x.mean() - 5.0) <= interval.half_width
+        covered += abs(x.mean() - 5.0) <= mean_half_width(x).half_width
+        batched += abs(x.mean() - 5.0) <= batch_means_interval(x, ones).half_width
         naive += abs(x.mean() - 5.0) <= 1.96 * x.std(ddof=1) / math.sqrt(x.size)
     assert 0.90 <= covered / seeds <= 0.99
+    assert 0.90 <= batched / seeds <= 0.99
     assert naive / seeds < 0.75
 
 
@@ -177,3 +180,22 @@ def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
         rows.append(integrator.advance(chunk))
     chunked = Trajectory(model, np.concatenate(rows)).steady_measures(fixed_duration=True)
     assert chunked.rop == base.measures.rop and chunked.efficiency == base.measures.efficiency
+
+
+@pytest.mark.parametrize("lead_angles", [
+    (20.0, 30.0),
+    pytest.param((10.0, 30.0), marks=pytest.mark.slow),  # 10 deg, 50 kN/m: ~2200 s simulated
+])
+def test_soft_spring_corner_design_study_has_no_unsettled_point(tmp_path, lead_angles) -> None:
+    """The corner the design question is about (lead 10-30 deg, K_b 50-200 kN/m, 50 RPM, with
+    the slowest chaotic stick-slip of the default study): every point ok, with its interval."""
+    import drillstring.studies as studies
+
+    dataset = studies.design(lead_angle=lead_angles, K_b=(50e3, 200e3),
+                             Omega0s=(50 * ds.RPM,), inclinations=(0.0,), jobs=1,
+                             store=tmp_path / "store.sqlite")
+    assert set(dataset["status"].values.ravel()) == {"ok"}
+    ok = dataset["efficiency_ci"].values <= 5e-3 * dataset["efficiency"].values
+    assert ok.all()
+    (best,) = studies.best_designs(dataset)
+    assert best.plateau and (best.lead_angle, best.K_b) in best.plateau

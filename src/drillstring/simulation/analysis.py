@@ -20,9 +20,9 @@ Three kinds of motion (`MOTIONS`):
   into batches: its torsional cycles (when there are more than MIN_IRREGULAR_CYCLES and they
   last to the end of the run), else RUN_BATCHES equal batches. The transient ends at the MSER
   truncation point of the batch series of ROP and efficiency (`statistics.mser_truncation`, no
-  periodicity needed), and the window is every batch after it. The interval comes from the batch
-  series with an autocorrelation-based effective sample size, widened by any drift between the
-  window's halves beyond their noise (`statistics.window_interval`). It is settled when the
+  periodicity needed), and the window is every batch after it. The interval comes from BATCHES
+  batch means of the window with an autocorrelation-based effective sample size, widened by any
+  drift between the window's halves beyond their noise (`statistics.batch_means_interval`). It is settled when the
   truncation lies in the first half of the batches, the window holds at least
   MIN_IRREGULAR_CYCLES cycles (when batched by cycles), the effective sample size is at least
   MIN_EFFECTIVE_SAMPLES, both half-widths are below the relative tolerance, and the mean torsional
@@ -44,8 +44,8 @@ import numpy as np
 from drillstring.numerics.integrator import Channels
 from drillstring.physics.models import Model
 from drillstring.simulation.statistics import (MIN_EFFECTIVE_SAMPLES, PERIODIC_RTOL, RTOL,
-                                               block_half_width, mser_truncation, super_period,
-                                               window_interval)
+                                               batch_means_interval, block_half_width,
+                                               mser_truncation, super_period)
 
 #: fewest whole torsional cycles averaged for periodic motion
 MIN_CYCLES = 10
@@ -56,7 +56,7 @@ RUN_BATCHES = 200
 #: stays near nominal while it is small)
 AMPLITUDE_TREND_RTOL = 0.25
 #: fewest torsional cycles in an irregular window batched by cycles
-MIN_IRREGULAR_CYCLES = MIN_EFFECTIVE_SAMPLES
+MIN_IRREGULAR_CYCLES = 20
 #: bit-speed range (relative to Omega0) below which the motion counts as steady
 STEADY_RANGE = 1e-6
 #: kinds of motion; datasets store the index (``motion`` measure), -1 for none
@@ -333,7 +333,7 @@ class Trajectory:
 
     def _irregular(self, starts: np.ndarray, rtol: float, growth_test: bool) -> Measures:
         """Window after the MSER truncation of a batch series: the torsional cycles when there
-        are at least 2 MIN_EFFECTIVE_SAMPLES of them (whole cycles keep the phase within a cycle
+        are more than MIN_IRREGULAR_CYCLES of them (whole cycles keep the phase within a cycle
         out of the batch-to-batch spread), else RUN_BATCHES equal batches of the run; interval
         from the batch series with an effective sample size."""
         t = self.t
@@ -345,8 +345,8 @@ class Trajectory:
         first = max(mser_truncation(batches["rop"]), mser_truncation(batches["efficiency"]))
         span = batches["span"][first:]
         T_c = span * batches["T_c"][first:]
-        rop = window_interval(span * batches["rop"][first:], span)
-        efficiency = window_interval(T_c, T_c + span * batches["T_f"][first:])
+        rop = batch_means_interval(span * batches["rop"][first:], span)
+        efficiency = batch_means_interval(T_c, T_c + span * batches["T_f"][first:])
         tail = amplitude[first:]
         half = tail.size // 2
         # growth only: a decaying oscillation moves ROP and efficiency (if at all) within the

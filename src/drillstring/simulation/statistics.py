@@ -21,8 +21,11 @@ from drillstring.errors import require, require_number
 CONFIDENCE = 0.95
 #: default relative 95 % half-width of ROP and efficiency at which a run stops
 RTOL = 5e-3
-#: fewest effective samples for an interval (fewer: the interval is not trusted)
-MIN_EFFECTIVE_SAMPLES = 20
+#: batches of a window for its interval (batch means: a deterministic pattern within a few
+#: cycles, such as a near super-period, averages out inside each batch)
+BATCHES = 20
+#: fewest effective samples (of the BATCHES batch means) for an interval
+MIN_EFFECTIVE_SAMPLES = 10
 #: longest super-period searched [cycles], repetitions required and their tolerance
 MAX_SUPER_PERIOD = 8
 REPEATS = 2
@@ -153,6 +156,23 @@ def window_interval(numerator: np.ndarray, denominator: np.ndarray) -> Interval:
                            - np.sum(numerator[:half]) / np.sum(denominator[:half])))
     noise = math.hypot(first.half_width, second.half_width)
     return Interval(whole.half_width + max(0.0, difference - noise), whole.effective_samples)
+
+
+def batch_sums(x: np.ndarray, batches: int = BATCHES) -> np.ndarray:
+    """Sums of ``x`` over ``batches`` consecutive batches of (nearly) equal count (all of ``x``
+    when it is shorter)."""
+    x = np.asarray(x, dtype=float)
+    if x.size <= batches:
+        return x
+    return np.array([part.sum() for part in np.array_split(x, batches)])
+
+
+def batch_means_interval(numerator: np.ndarray, denominator: np.ndarray,
+                         batches: int = BATCHES) -> Interval:
+    """`window_interval` of the ratio sum(numerator) / sum(denominator) from ``batches`` batch
+    sums of the series (batch means with an effective-size correction for any correlation left
+    between the batches)."""
+    return window_interval(batch_sums(numerator, batches), batch_sums(denominator, batches))
 
 
 def block_half_width(x: np.ndarray) -> float:

@@ -22,8 +22,9 @@ from drillstring.numerics.integrator import SolverSettings
 
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]
-#: (slow chaotic stick-slip of soft, low-lead designs needs ~20 cycles of ~30 s for its interval)
-STUDY_MAX_DURATION = 1500.0
+#: (the chaotic stick-slip of soft, low-lead designs at 50 RPM, cycles of ~35 s, needs ~60 cycles
+#: for a 0.5 % interval)
+STUDY_MAX_DURATION = 3000.0
 
 #: statuses of a study point: those of `simulate`, plus "no_drilling" (W0 <= W_f) and "error"
 POINT_STATUSES = STATUSES + ("no_drilling", "error")
