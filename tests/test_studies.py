@@ -39,7 +39,8 @@ def test_point_function_equals_simulate():
     assert result.status == reference.status
     for name, value in reference.measures.as_dict().items():
         if name in result.measures:
-            np.testing.assert_equal(result.measures[name], float(value), err_msg=name)
+            expected = reference.measures.motion_index if name == "motion" else float(value)
+            np.testing.assert_equal(result.measures[name], expected, err_msg=name)
     assert result.measures["duration"] == reference.duration
 
 

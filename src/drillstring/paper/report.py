@@ -261,7 +261,8 @@ def _claims(headline: xr.Dataset, responses: dict[int, xr.Dataset],
 
 
 def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
-    table = [[row.parameter, format_value(row.value, "g"), f"{row.inclination:g}",
+    table = [[row.parameter, "-" if row.parameter == "baseline" else format_value(row.value, "g"),
+              f"{row.inclination:g}",
               f"{row.amplitude_ratio:.2f}",
               ", ".join(f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
                         for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency)),

@@ -31,8 +31,8 @@ MAX_SUPER_PERIOD = 8
 REPEATS = 2
 PERIODIC_RTOL = 2e-3
 #: a user-given step must resolve the shortest natural period and the time between two blades
-#: with at least this many steps (docs/theory.md §4: at 20 steps ROP and efficiency are within
-#: 1 % of the converged values)
+#: with at least this many steps (docs/theory.md §8: at 20 steps ROP and efficiency are within
+#: 0.3 % of the converged values at the headline case)
 MIN_STEPS_PER_PERIOD = 20
 
 
