@@ -199,3 +199,15 @@ def test_soft_spring_corner_design_study_has_no_unsettled_point(tmp_path, lead_a
     assert ok.all()
     (best,) = studies.best_designs(dataset)
     assert best.plateau and (best.lead_angle, best.K_b) in best.plateau
+
+
+def test_sensitivity_blade_count_keeps_table_1() -> None:
+    """Varying the unprinted blade count n keeps the cutting stiffness, torque coefficient and
+    wearflat force of Table 1; only the time between two blades changes."""
+    from drillstring.paper.sensitivity import varied
+
+    params = ds.load_parameters()
+    four = varied(params, "n", 4)
+    assert four.n == 4 and four.k_cut == pytest.approx(params.k_cut)
+    assert four.k_torque == pytest.approx(params.k_torque) and four.W_f == params.W_f
+    assert four.blade_delay(8.0) == pytest.approx(1.5 * params.blade_delay(8.0))

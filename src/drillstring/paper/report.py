@@ -267,6 +267,7 @@ def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
               ", ".join(f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
                         for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency)),
               f"{row.best_lead_angle:g}°" + (" (overlap)" if row.within_error_bars else ""),
+              " / ".join(f"{rop:.3e}" for rop in row.headline),
               ", ".join(dict.fromkeys(row.statuses))] for row in rows]
     back = [f"{r.parameter} = {r.value:g}" for r in rows
             if r.parameter != "baseline" and r.amplitude_ratio <= 2.5]
@@ -278,7 +279,7 @@ def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
         + (", ".join(lead) or "none")]
     header = ["parameter", "value", "Θ [deg]", "Fig. 11 ratio AST/benchmark",
               f"Fig. 13 η at 120 RPM, K_b = {LEAD_K_B / 1e3:g} kN/m", "better lead angle",
-              "statuses"]
+              "headline ROP benchmark / AST [m/s] (paper 3.94e-3 / 6.08e-3)", "statuses"]
     return Section("Sensitivity of the two statements not reproduced", statements=(
         "The paper does not print the blade count n (n a ε ζ, n ε a² and W_f kept, so that "
         "Table 1 is unchanged), the wall friction μ_w and the BHA mass M_BHA (both act only "

@@ -36,8 +36,9 @@ class SensitivityRow:
     value: float
     inclination: float  #: [deg]
     amplitude_ratio: float  #: axial bit velocity range AST / benchmark over the windows [-]
-    statuses: tuple[str, ...]  #: of the benchmark, AST, lead 30 deg and 40 deg runs
+    statuses: tuple[str, ...]  #: of the Fig. 11, Fig. 13 and headline runs
     efficiency: tuple[tuple[float, float], ...]  #: (eta, 95 % half-width) per LEAD_ANGLES
+    headline: tuple[float, float]  #: (benchmark, AST) ROP at 192 kN, 80 RPM, Theta [m/s]
 
     @property
     def best_lead_angle(self) -> float:
@@ -56,16 +57,19 @@ def _range(result: SimulationResult) -> float:
 
 def sensitivity_row(params: Parameters, parameter: str, value: float, inclination: float,
                     max_duration: float) -> SensitivityRow:
-    """Fig. 11 (171 kN, 80 RPM, Delta = 1) and Fig. 13 (192 kN, 120 RPM, K_b = LEAD_K_B)
-    measures for one parameter choice at one inclination [deg]."""
+    """Fig. 11 (171 kN, 80 RPM, Delta = 1), Fig. 13 (192 kN, 120 RPM, K_b = LEAD_K_B) and
+    headline (192 kN, 80 RPM) measures for one parameter choice at one inclination [deg]."""
     common = dict(inclination=inclination, Delta=1.0, params=params, max_duration=max_duration)
     bench = simulate("benchmark", W0=171e3, Omega0=80 * RPM, **common)
     ast = simulate("ast", W0=171e3, Omega0=80 * RPM, **common)
     leads = [simulate("ast", W0=192e3, Omega0=120 * RPM, lead_angle=lead, K_b=LEAD_K_B,
                       **common) for lead in LEAD_ANGLES]
+    headline = [simulate(model, W0=192e3, Omega0=80 * RPM, **common)
+                for model in ("benchmark", "ast")]
     return SensitivityRow(parameter, value, inclination, _range(ast) / _range(bench),
-                          tuple(r.status for r in (bench, ast, *leads)),
-                          tuple((r.efficiency, r.measures.efficiency_ci) for r in leads))
+                          tuple(r.status for r in (bench, ast, *leads, *headline)),
+                          tuple((r.efficiency, r.measures.efficiency_ci) for r in leads),
+                          (headline[0].rop, headline[1].rop))
 
 
 def sensitivity(params: Parameters | None = None,
