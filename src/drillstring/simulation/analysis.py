@@ -28,9 +28,11 @@ Three kinds of motion (`MOTIONS`):
   MIN_EFFECTIVE_SAMPLES, both half-widths are below the relative tolerance, and the mean torsional
   amplitude grows by at most AMPLITUDE_TREND_RTOL from the first half of the window to the second
   (an oscillation growing out of the initial perturbation keeps ROP near nominal while it is
-  small, its amplitude gives it away). At the time cap the amplitude test is dropped: by then the
+  small, its amplitude gives it away). At the time cap the amplitude test is dropped (by then the
   oscillation has long grown out of the perturbation, and a remaining slow saturation moves ROP
-  and efficiency only within the drift term of their intervals.
+  and efficiency only within the drift term of their intervals) and MIN_EFFECTIVE_SAMPLES_AT_CAP
+  effective samples suffice (a modulation over hundreds of cycles; the Student t quantile
+  widens the interval).
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ import numpy as np
 
 from drillstring.numerics.integrator import Channels
 from drillstring.physics.models import Model
-from drillstring.simulation.statistics import (MIN_EFFECTIVE_SAMPLES, PERIODIC_RTOL, RTOL,
+from drillstring.simulation.statistics import (MIN_EFFECTIVE_SAMPLES,
+                                               MIN_EFFECTIVE_SAMPLES_AT_CAP, PERIODIC_RTOL, RTOL,
                                                batch_means_interval, block_half_width,
                                                mser_truncation, super_period)
 
@@ -283,11 +286,11 @@ class Trajectory:
         return np.column_stack([a["span"], a["rop"], a["efficiency"], amplitude])
 
     def steady_measures(self, fixed_duration: bool = False, rtol: float = RTOL,
-                        growth_test: bool = True) -> Measures:
+                        at_cap: bool = False) -> Measures:
         """Measures over the steady window with their intervals (see the module notes);
         ``rtol``: relative 95 % half-width of ROP and efficiency required to settle;
-        ``growth_test``: apply the amplitude-growth test to irregular motion (dropped at the
-        time cap, see `runner.run`).
+        ``at_cap``: the run reached its time cap (see `runner.run`): irregular motion is then
+        judged without the amplitude-growth test and with MIN_EFFECTIVE_SAMPLES_AT_CAP.
 
         For a fixed-duration run of periodic motion the window holds every cycle that starts in
         the second half of the run (at least MIN_CYCLES, a whole number of super-periods)."""
@@ -305,7 +308,7 @@ class Trajectory:
             period = super_period(values)
             if period:
                 return self._periodic(starts, values, period, fixed_duration, rtol)
-        return self._irregular(starts, rtol, growth_test)
+        return self._irregular(starts, rtol, at_cap)
 
     def _periodic(self, starts: np.ndarray, values: np.ndarray, period: int,
                   fixed_duration: bool, rtol: float) -> Measures:
@@ -331,7 +334,7 @@ class Trajectory:
                    and efficiency_ci <= rtol * abs(measures.efficiency))
         return replace(measures, settled=settled)
 
-    def _irregular(self, starts: np.ndarray, rtol: float, growth_test: bool) -> Measures:
+    def _irregular(self, starts: np.ndarray, rtol: float, at_cap: bool) -> Measures:
         """Window after the MSER truncation of a batch series: the torsional cycles when there
         are more than MIN_IRREGULAR_CYCLES of them (whole cycles keep the phase within a cycle
         out of the batch-to-batch spread), else RUN_BATCHES equal batches of the run; interval
@@ -363,9 +366,10 @@ class Trajectory:
             effective_samples=min(rop.effective_samples, efficiency.effective_samples),
             period=period)
         enough = cycles >= MIN_IRREGULAR_CYCLES or not by_cycles
-        growing = growth_test and change > AMPLITUDE_TREND_RTOL
+        growing = not at_cap and change > AMPLITUDE_TREND_RTOL
+        fewest = MIN_EFFECTIVE_SAMPLES_AT_CAP if at_cap else MIN_EFFECTIVE_SAMPLES
         settled = (first < (edges.size - 1) // 2 and not growing and enough
-                   and measures.effective_samples >= MIN_EFFECTIVE_SAMPLES
+                   and measures.effective_samples >= fewest
                    and measures.rop_ci <= rtol * abs(measures.rop)
                    and measures.efficiency_ci <= rtol * abs(measures.efficiency))
         return replace(measures, settled=settled)

@@ -322,7 +322,7 @@ def run(model: Model, settings: SolverSettings, duration: float | None = None,
     if (duration is None and not measures.settled and integrator.diverged_at is None
             and len(buffer.records) >= 4):
         # at the time cap: judge the averages alone (see analysis, irregular motion)
-        measures = trajectory.steady_measures(rtol=accuracy.rtol, growth_test=False)
+        measures = trajectory.steady_measures(rtol=accuracy.rtol, at_cap=True)
     counters = integrator.counters
     window = {"nonconverged_steps": counters["nonconverged_steps"],
               "bouncing_steps": measures.window_bouncing_steps,

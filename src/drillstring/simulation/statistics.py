@@ -24,8 +24,12 @@ RTOL = 5e-3
 #: batches of a window for its interval (batch means: a deterministic pattern within a few
 #: cycles, such as a near super-period, averages out inside each batch)
 BATCHES = 20
-#: fewest effective samples (of the BATCHES batch means) for an interval
+#: fewest effective samples (of the BATCHES batch means) for an interval, and at the time cap
+#: (Student t with their number less one degrees of freedom widens a small one; a slow
+#: modulation over hundreds of cycles leaves 5-8 at the soft-spring corner even after 3000 s,
+#: and stopping early on so few misses slow drifts)
 MIN_EFFECTIVE_SAMPLES = 10
+MIN_EFFECTIVE_SAMPLES_AT_CAP = 5
 #: longest super-period searched [cycles], repetitions required and their tolerance
 MAX_SUPER_PERIOD = 8
 REPEATS = 2
