@@ -78,7 +78,9 @@ def _is_headline(result: SimulationResult) -> bool:
 
 def _with_interval(value: float | None, interval: float | None, spec: str) -> str:
     text = format_value(value, spec)
-    return text if interval is None or text == "-" else f"{text} ± {format_value(interval, '.2g')}"
+    if interval is None or text == "-":
+        return text
+    return f"{text} ± {format_value(interval, '.2g')}"
 
 
 def _failure(result: SimulationResult) -> str:

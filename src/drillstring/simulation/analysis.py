@@ -20,19 +20,19 @@ Three kinds of motion (`MOTIONS`):
   into batches: its torsional cycles (when there are more than MIN_IRREGULAR_CYCLES and they
   last to the end of the run), else RUN_BATCHES equal batches. The transient ends at the MSER
   truncation point of the batch series of ROP and efficiency (`statistics.mser_truncation`, no
-  periodicity needed), and the window is every batch after it. The interval comes from BATCHES
-  batch means of the window with an autocorrelation-based effective sample size, widened by any
-  drift between the window's halves beyond their noise (`statistics.batch_means_interval`). It is settled when the
-  truncation lies in the first half of the batches, the window holds at least
+  periodicity needed), and the window is every batch after it. The interval comes from BATCHES batch
+  means of the window with an autocorrelation-based effective sample size, widened by any drift
+  between the window's halves beyond their noise (`statistics.batch_means_interval`). It is settled
+  when the truncation lies in the first half of the batches, the window holds at least
   MIN_IRREGULAR_CYCLES cycles (when batched by cycles), the effective sample size is at least
   MIN_EFFECTIVE_SAMPLES, both half-widths are below the relative tolerance, and the mean torsional
   amplitude grows by at most AMPLITUDE_TREND_RTOL from the first half of the window to the second
-  (an oscillation growing out of the initial perturbation keeps ROP near nominal while it is
-  small, its amplitude gives it away). At the time cap the amplitude test is dropped (by then the
-  oscillation has long grown out of the perturbation, and a remaining slow saturation moves ROP
-  and efficiency only within the drift term of their intervals) and MIN_EFFECTIVE_SAMPLES_AT_CAP
-  effective samples suffice (a modulation over hundreds of cycles; the Student t quantile
-  widens the interval).
+  (an oscillation growing out of the initial perturbation keeps ROP near nominal while it is small,
+  its amplitude gives it away). At the time cap the amplitude test is dropped (by then the
+  oscillation has long grown out of the perturbation, and a remaining slow saturation moves ROP and
+  efficiency only within the drift term of their intervals) and MIN_EFFECTIVE_SAMPLES_AT_CAP
+  effective samples suffice (a modulation over hundreds of cycles; the Student t quantile widens the
+  interval).
 """
 
 from __future__ import annotations

@@ -136,7 +136,8 @@ def mean_half_width(x: np.ndarray) -> Interval:
 def ratio_half_width(numerator: np.ndarray, denominator: np.ndarray) -> Interval:
     """95 % half-width of the ratio of sums R = sum(numerator) / sum(denominator) of batch
     series (a time average over batches of unequal length, the drilling efficiency from T^c
-    and T^c + T^f), by linearisation: the mean of (numerator - R denominator) / mean(denominator)."""
+    and T^c + T^f), by linearisation: the mean of (numerator - R denominator) /
+    mean(denominator)."""
     numerator = np.asarray(numerator, dtype=float)
     denominator = np.asarray(denominator, dtype=float)
     ratio = float(numerator.sum() / denominator.sum())
