@@ -182,6 +182,17 @@ def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
     assert chunked.rop == base.measures.rop and chunked.efficiency == base.measures.efficiency
 
 
+def test_irregular_measures_agree_within_the_interval_across_record_intervals() -> None:
+    from drillstring.numerics.integrator import SolverSettings
+
+    base = ds.simulate("ast", duration=200.0)
+    other = ds.simulate("ast", duration=200.0, settings=SolverSettings(record_interval=2e-3))
+    assert base.measures.motion == other.measures.motion == "irregular"
+    for name in ("rop", "efficiency"):
+        a, b = getattr(base.measures, name), getattr(other.measures, name)
+        assert abs(a - b) <= getattr(base.measures, name + "_ci"), name
+
+
 @pytest.mark.parametrize("lead_angles", [
     (20.0, 30.0),
     pytest.param((10.0, 30.0), marks=pytest.mark.slow),  # 10 deg, 50 kN/m: ~2200 s simulated
