@@ -41,7 +41,8 @@ JsonOut = Annotated[bool, typer.Option("--json", help="print strict JSON instead
 
 def register(parent: typer.Typer) -> None:
     """Add the ``rig`` group to the ``drillstring`` app."""
-    parent.add_typer(app, name="rig")
+    parent.add_typer(app, name="rig", short_help="Real rigs: show or simulate a rig file's "
+                                                  "multi-element string.")
 
 
 def _build(file: str, element_length: float | None, per_section: int | None, locked: bool,

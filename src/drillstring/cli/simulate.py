@@ -15,6 +15,37 @@ from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
 
 
+def _is_headline(result: Any, paper_parameters: Any) -> bool:
+    """The paper's headline case with its parameters: the only one the paper gives values for."""
+    c = result.model.conditions
+    return bool(abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
+                and result.model.params == paper_parameters)
+
+
+def _with_interval(value: float | None, interval: float | None, spec: str) -> str:
+    from drillstring.paper.report import format_value
+
+    text = format_value(value, spec)
+    if interval is None or text == "-":
+        return text
+    return f"{text} ± {format_value(interval, '.2g')}"
+
+
+def _failure(result: Any) -> str:
+    """A failed run's status in words, with what to try."""
+    from drillstring.simulation.status import Status
+
+    status = Status(result.status)
+    detail = f" at t = {result.diverged_at:.3f} s" if result.diverged_at is not None else ""
+    window, run = result.window_counters, result.counters
+    counts = (f"; bouncing steps {window['bouncing_steps']} in the window "
+              f"({run['bouncing_steps']} in the run), backward steps "
+              f"{window['backward_steps']} ({run['backward_steps']})"
+              if status in (Status.BIT_BOUNCING, Status.BACKWARD_ROTATION) else "")
+    return (f"{result.model.name} run failed: status {status}{detail}: {status.message}; "
+            f"{status.hint}{counts}")
+
+
 def _results_table(results: list[Any]) -> Any:
     from rich.markup import escape
     from rich.table import Table
@@ -24,41 +55,56 @@ def _results_table(results: list[Any]) -> Any:
     from drillstring.simulation.runner import PAPER_HEADLINE
 
     paper_parameters = load_parameters()  # the paper's values are shown only next to these
-    table = Table(title="drillstring simulate: steady limit-cycle performance")
+    table = Table(title="drillstring simulate: steady performance (± 95 % interval)")
     table.add_column("quantity")
-    for result in results:
+    headline = [_is_headline(r, paper_parameters) for r in results]
+    for result, paper in zip(results, headline):
         table.add_column(result.model.name, justify="right")
-        table.add_column("paper", justify="right", style="dim")
-    rows: list[tuple[str, str, str | None]] = [
-        ("ROP [m/s]", "rop_m_per_s", ".3e"), ("ROP [m/h]", "rop_m_per_h", ".2f"),
-        ("drilling efficiency η (exact T^f)", "efficiency", ".3f"),
-        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f"),
-        ("stick fraction", "stick_fraction", ".3f"),
-        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f"),
-        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f"),
-        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e"),
-        ("cycles averaged", "cycles", "d"), ("torsional period [s]", "period_s", ".3f"),
-        ("simulated time [s]", "duration_s", ".0f"), ("step dt [s]", "dt_s", ".3g"),
-        ("status", "status", None),
-    ]
+        if paper:
+            table.add_column("paper", justify="right", style="dim")
     summaries = [r.summary() for r in results]
-    for label, key, spec in rows:
+    inputs = [("W0 [kN]", "wob_kN", ".4g"), ("Omega0 [RPM]", "rpm", ".4g"),
+              ("inclination Theta [deg]", "inclination_deg", "g"), ("Delta", "delta", "g"),
+              ("lead angle beta [deg]", "lead_angle_deg", "g"),
+              ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g")]
+    rows: list[tuple[str, str, str | None, str | None]] = [
+        ("ROP [m/s]", "rop_m_per_s", ".3e", "rop_ci_m_per_s"),
+        ("ROP [m/h]", "rop_m_per_h", ".2f", None),
+        ("drilling efficiency η (exact T^f)", "efficiency", ".3f", "efficiency_ci"),
+        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f", None),
+        ("stick fraction", "stick_fraction", ".3f", None),
+        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f", None),
+        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f", None),
+        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e", None),
+        ("motion", "motion", None, None),
+        ("cycles averaged", "cycles", "d", None),
+        ("period kind", "period_kind", None, None),
+        ("period [s]", "period_s", ".3f", None),
+        ("super-period [s]", "super_period_s", ".3f", None),
+        ("simulated time [s]", "duration_s", ".0f", None), ("step dt [s]", "dt_s", ".3g", None),
+        ("status", "status", None, None),
+    ]
+    for label, key, spec in inputs:
         cells = [escape(label)]
-        for result, summary in zip(results, summaries):
+        for result, summary, paper in zip(results, summaries, headline):
+            unused = result.model.name == "benchmark" and key in (
+                "delta", "lead_angle_deg", "spring_stiffness_kN_per_m")  # no AST, no Delta
+            cells += ["-" if unused else format_value(summary[key], spec)] + (
+                [""] if paper else [])
+        table.add_row(*cells)
+    for label, key, spec, interval in rows:
+        cells = [escape(label)]
+        for result, summary, paper in zip(results, summaries, headline):
             value = summary[key]
-            cells.append(str(value) if spec is None else format_value(value, spec))
-            paper = PAPER_HEADLINE.get(result.model.name, {})
-            c = result.model.conditions
-            headline = (abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
-                        and result.model.params == paper_parameters)
-            paper_value = None
-            if headline and key == "rop_m_per_s":
-                paper_value = f"{paper['rop']:.3e}"
-            elif headline and key == "rop_m_per_h":
-                paper_value = f"{paper['rop'] * 3600:.2f}"
-            elif headline and key in ("efficiency", "efficiency_paper"):
-                paper_value = f"{paper['efficiency']:.2f}"
-            cells.append(paper_value or "")
+            cells.append(str(value) if spec is None else _with_interval(
+                value, summary[interval] if interval else None, spec))
+            if not paper:
+                continue
+            values = PAPER_HEADLINE[result.model.name]
+            cells.append({"rop_m_per_s": f"{values['rop']:.3e}",
+                          "rop_m_per_h": f"{values['rop'] * 3600:.2f}",
+                          "efficiency": f"{values['efficiency']:.2f}",
+                          "efficiency_paper": f"{values['efficiency']:.2f}"}.get(key, ""))
         table.add_row(*cells)
     return table
 
@@ -74,6 +120,12 @@ def simulate(
     duration: Annotated[float | None, typer.Option(
         help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
     dt: Annotated[float | None, typer.Option(help="time step [s]; default: automatic")] = None,
+    allow_coarse_step: Annotated[bool, typer.Option(
+        "--allow-coarse-step", help="run a --dt coarser than 20 steps per shortest period or "
+                                    "blade delay (status coarse_step, exit 1)")] = False,
+    tolerance: Annotated[float | None, typer.Option(
+        help="relative 95 % half-width of ROP and efficiency at which the run stops "
+             "[default: 0.005]")] = None,
     params: options.Params = None,
     plot: Annotated[str | None, typer.Option(
         "--plot", metavar="FILE", help="figure of the time responses (axial bit velocity, bit "
@@ -87,6 +139,7 @@ def simulate(
     from drillstring.physics.conditions import OperatingConditions
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
+    from drillstring.simulation.statistics import RTOL, Accuracy
 
     parameters = files.parameters(params)
     conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
@@ -94,6 +147,8 @@ def simulate(
         else None
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
+    accuracy = Accuracy(rtol=RTOL if tolerance is None else tolerance,
+                        allow_coarse_step=allow_coarse_step)
     for name in names:  # every model is valid before the first one runs
         build_model(name, conditions, parameters, lead_angle, K_b)
     from drillstring.cli.progress import compile_kernel
@@ -104,7 +159,7 @@ def simulate(
         results.append(run_simulation(
             name, W0=conditions.W0, Omega0=conditions.Omega0, inclination=conditions.inclination,
             Delta=conditions.Delta, lead_angle=lead_angle, K_b=K_b, params=parameters,
-            duration=duration, dt=dt))
+            duration=duration, dt=dt, accuracy=accuracy))
         interrupt.check()
     if json_output:
         for result in results:
@@ -121,9 +176,7 @@ def simulate(
             typer.echo(f"time responses written to {figure}")
     failed = [r for r in results if not r.ok]
     for r in failed:
-        detail = f" at t = {r.diverged_at:.3f} s" if r.diverged_at is not None else ""
-        typer.echo(f"drillstring: {r.model.name} run failed: status {r.status}{detail} "
-                   f"({r.counters})", err=True)
+        typer.echo(f"drillstring: {_failure(r)}", err=True)
     if failed:
         raise typer.Exit(1)
 

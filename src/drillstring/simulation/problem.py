@@ -17,6 +17,7 @@ from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
 from drillstring.physics.parameters import Parameters, resolve_parameters
+from drillstring.simulation.statistics import Accuracy
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
 #: after MAX_DURATION
@@ -33,8 +34,12 @@ class StoppingRule:
 
     duration: float | None = None
     max_duration: float = MAX_DURATION
+    accuracy: Accuracy = Accuracy()  #: tolerance of the averages, rule for a user-given dt
 
     def __post_init__(self) -> None:
+        if not isinstance(self.accuracy, Accuracy):
+            raise InputError(f"accuracy = {self.accuracy!r} is invalid: give a "
+                             "drillstring.simulation.statistics.Accuracy")
         for name in ("duration", "max_duration"):
             value = getattr(self, name)
             if value is None and name == "duration":

@@ -22,13 +22,14 @@ from drillstring._version import __version__
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
-from drillstring.physics.models import Model
+from drillstring.physics.models import Model, stiffest_frequency
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.analysis import Measures, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
 from drillstring.simulation.problem import (CHUNK, CHUNK_GROWTH,  # noqa: F401 (re-exported)
                                             MAX_DURATION, Problem, StoppingRule)
+from drillstring.simulation.statistics import Accuracy, accurate_dt
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 
 #: refuse runs longer than this many steps (about an hour of kernel time), or storing more
@@ -38,6 +39,8 @@ MAX_RECORDS = 5e6
 
 #: statuses of a run in order of precedence (see `status_of`); "ok" is the only valid one
 STATUSES: tuple[str, ...] = tuple(s.value for s in SIMULATION_STATUSES)
+#: what each failed status means and what to try (shown by the command line)
+STATUS_HINTS: dict[str, str] = {s.value: s.hint for s in Status if s.hint}
 
 #: values of the paper at its headline case (section 3.3), by model
 PAPER_HEADLINE = {"benchmark": {"rop": 3.94e-3, "efficiency": 0.28},
@@ -63,6 +66,14 @@ class SimulationResult:
     duration_request: float | None  #: the requested fixed duration (None: stop when settled)
     method: str = DEFAULT_METHOD  #: name of the method in `METHODS`
     options: Any = None  #: the method's options (None: it takes none)
+    accuracy: Accuracy = Accuracy()  #: tolerance of the averages and the step rule used
+
+    @property
+    def window_counters(self) -> dict[str, int]:
+        """Bouncing and backward-rotation steps inside the averaging window (`counters`: the
+        whole run)."""
+        return {"bouncing_steps": self.measures.window_bouncing_steps,
+                "backward_steps": self.measures.window_backward_steps}
 
     @property
     def ok(self) -> bool:
@@ -95,16 +106,24 @@ class SimulationResult:
             "mean_wob_kN": self.measures.mean_wob / 1e3,
             "mean_tob_kN_m": self.measures.mean_tob / 1e3,
             "nominal_rop_m_per_s": self.nominal.V0, "cycles": self.measures.cycles,
-            "period_s": self.measures.period, "settled": self.measures.settled,
+            "period_s": self.measures.period, "period_kind": self.measures.period_kind,
+            "super_period_cycles": self.measures.super_period,
+            "super_period_s": self.measures.super_period_time,
+            "motion": self.measures.motion, "rop_ci_m_per_s": self.measures.rop_ci,
+            "efficiency_ci": self.measures.efficiency_ci,
+            "effective_samples": self.measures.effective_samples,
+            "settled": self.measures.settled, "rtol": self.accuracy.rtol,
             "window_s": [self.measures.t_start, self.measures.t_end],
             "dt_s": self.dt, "duration_s": self.duration,
             "wob_kN": c.W0 / 1e3, "rpm": c.rpm, "inclination_deg": c.inclination,
             "delta": c.Delta, "lead_angle_deg": p.lead_angle, "spring_stiffness_kN_per_m":
                 p.K_b / 1e3,
-            "counters": self.counters, "diverged_at_s": self.diverged_at,
+            "counters": self.counters, "window_counters": self.window_counters,
+            "diverged_at_s": self.diverged_at,
             "settings": asdict(self.settings),
             "parameters": p.name, "version": __version__, "input_hash": input_hash(
-                self.model, self.settings, self.duration_request, self.method, self.options),
+                self.model, self.settings, self.duration_request, self.method, self.options,
+                self.accuracy),
             "wall_time_s": self.wall_time,
         }
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
@@ -112,14 +131,16 @@ class SimulationResult:
 
 
 def input_hash(model: Model, settings: SolverSettings, duration: float | None,
-               method: str = DEFAULT_METHOD, options: Any = None) -> str:
+               method: str = DEFAULT_METHOD, options: Any = None,
+               accuracy: Accuracy = Accuracy()) -> str:
     """SHA-256 of everything that determines a result: model, parameters, scenario, solver
-    settings, requested duration, method with its options and package version."""
+    settings, requested duration, accuracy rule, method with its options and package
+    version."""
     p = model.params
     payload = {
         "model": model.name, "parameters": {k: v for k, v in asdict(p).items() if k != "units"},
         "conditions": asdict(model.conditions), "settings": asdict(settings),
-        "duration": duration, "version": __version__,
+        "duration": duration, "accuracy": asdict(accuracy), "version": __version__,
     }
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
         payload["method"] = {"name": method,
@@ -169,15 +190,17 @@ def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 
              duration: float | None = None, dt: float | None = None,
              max_duration: float = MAX_DURATION,
              settings: SolverSettings | Mapping[str, Any] | None = None,
-             perturbation: float = PAPER_PERTURBATION, method: str = DEFAULT_METHOD,
-             **options: Any) -> SimulationResult:
+             perturbation: float = PAPER_PERTURBATION, accuracy: Accuracy | None = None,
+             method: str = DEFAULT_METHOD, **options: Any) -> SimulationResult:
     """Simulate ``model`` ("benchmark" or "ast") from the paper's initial condition.
 
     Scenario (`drillstring.physics.conditions.SCENARIO_FIELDS`): W0 [N], Omega0 [rad/s],
     inclination [deg], Delta [-], lead_angle [deg], K_b [N/m]. ``params``: a `Parameters`, the
     path of a TOML parameter file or a mapping of overrides (symbol -> SI value). Stopping
     rule: with ``duration`` [s] the run lasts exactly that long; otherwise it stops as soon as
-    the torsional limit cycle has settled, after at most ``max_duration`` [s]. Method:
+    the averages have settled to the tolerance of ``accuracy`` (`Accuracy`: relative 95 %
+    half-width of ROP and efficiency; a ``dt`` coarser than `accurate_dt` is refused unless it
+    allows it), after at most ``max_duration`` [s]. Method:
     ``method`` names an entry of `METHODS` with its ``options``; ``settings`` (a
     `SolverSettings` or a mapping of its fields) and ``dt`` [s] set the step. This builds a
     `Problem` and calls `solve`; bad input raises `InputError` before any work starts.
@@ -186,8 +209,21 @@ def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 
         model, Scenario(W0=W0, Omega0=Omega0, inclination=inclination, Delta=Delta,
                         lead_angle=lead_angle, K_b=K_b),
         params, perturbation=perturbation,
-        stop=StoppingRule(duration=duration, max_duration=max_duration))
+        stop=StoppingRule(duration=duration, max_duration=max_duration,
+                          accuracy=accuracy if accuracy is not None else Accuracy()))
     return solve(problem, method, settings=resolve_settings(settings, dt), **options)
+
+
+def run(model: Model, settings: SolverSettings | Mapping[str, Any] | None = None,
+        duration: float | None = None, max_duration: float = MAX_DURATION,
+        perturbation: float = PAPER_PERTURBATION, accuracy: Accuracy | None = None,
+        method: str = DEFAULT_METHOD, **options: Any) -> SimulationResult:
+    """Simulate a built `Model` (e.g. a rig's multi-element model) from its perturbed nominal
+    state: `solve` of the `Problem` on it, with the stopping rule of `simulate`."""
+    problem = Problem(model, perturbation=perturbation,
+                      stop=StoppingRule(duration=duration, max_duration=max_duration,
+                                        accuracy=accuracy if accuracy is not None else Accuracy()))
+    return solve(problem, method, settings=settings, **options)
 
 
 class RecordBuffer:
@@ -214,8 +250,8 @@ class RecordBuffer:
         return self.data[:self.size]
 
 
-def _analyse(model: Model, records: np.ndarray,
-             fixed_duration: bool) -> tuple[Trajectory, Measures]:
+def _analyse(model: Model, records: np.ndarray, fixed_duration: bool,
+             rtol: float) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures."""
     state = slice(1, 1 + 2 * model.n_dof)  # t, q, u lead every record
     if not np.isfinite(records[-1, state]).all():  # diverged: analyse what was finite
@@ -223,7 +259,33 @@ def _analyse(model: Model, records: np.ndarray,
     trajectory = Trajectory(model, records)
     if len(records) < 4:
         return trajectory, Measures.invalid()
-    return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration)
+    return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration, rtol=rtol)
+
+
+def is_stalled(model: Model, measures: Measures, V0: float) -> bool:
+    """The bit is stuck: less than one blade passage 2 pi/n of net rotation over the window, or
+    an ROP that is zero to round-off (|ROP| <= 1e-9 V0, V0 the nominal ROP)."""
+    return bool(measures.rotation < 2.0 * math.pi / model.params.n
+                or abs(measures.rop) <= 1e-9 * V0)
+
+
+def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
+    """Whether a user-given step ``dt`` [s] is coarser than `accurate_dt` (then refused unless
+    ``accuracy.allow_coarse_step``); it must lie below the stability limit in any case."""
+    limit = stability_limit(model)
+    require(dt < limit, "dt", dt, "s",
+            f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
+            f"'{model.name}' model")
+    shortest = 2.0 * math.pi / stiffest_frequency(model)
+    delay = model.params.blade_delay(model.conditions.Omega0)
+    largest = accurate_dt(shortest, delay)
+    coarse = dt > largest
+    require(not coarse or accuracy.allow_coarse_step, "dt", dt, "s",
+            f"is too coarse for accurate averages: the largest accurate step is {largest:.4g} s "
+            f"(20 steps per shortest natural period {shortest:.4g} s and per time between two "
+            f"blades {delay:.4g} s); use it or the default, or allow_coarse_step "
+            f"(--allow-coarse-step) to run with status 'coarse_step'")
+    return coarse
 
 
 def solve(problem: Problem, method: str = DEFAULT_METHOD, *,
@@ -244,12 +306,10 @@ def solve(problem: Problem, method: str = DEFAULT_METHOD, *,
             f"the mass matrix of the '{model.name}' model is singular to working precision; "
             f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)")
     longest = stop.longest
+    accuracy = stop.accuracy
+    coarse_step = False
     if entry.fixed_step:
-        if settings.dt is not None:
-            limit = stability_limit(model)
-            require(settings.dt < limit, "dt", settings.dt, "s",
-                    f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of "
-                    f"the '{model.name}' model")
+        coarse_step = settings.dt is not None and check_step(model, settings.dt, accuracy)
         dt = settings.dt if settings.dt is not None else default_dt(model)
         require(longest / dt <= MAX_STEPS, "duration", longest, "s",
                 f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} "
@@ -272,16 +332,24 @@ def solve(problem: Problem, method: str = DEFAULT_METHOD, *,
         step = stop.next_chunk(before)
         written = stepper.advance(step, out=buffer.room(stepper.records_needed(step)))
         buffer.commit(len(written))
-        trajectory, measures = _analyse(model, buffer.records, stop.fixed)
+        trajectory, measures = _analyse(model, buffer.records, stop.fixed, accuracy.rtol)
         if (stop.fixed or measures.settled or stepper.diverged_at is not None
                 or stepper.t >= stop.max_duration - 0.5 * stepper.dt or stepper.t <= before):
             break
+    if (not stop.fixed and not measures.settled and stepper.diverged_at is None
+            and len(buffer.records) >= 4):
+        # at the time cap: judge the averages alone (docs/theory.md §5, irregular motion)
+        measures = trajectory.steady_measures(rtol=accuracy.rtol, at_cap=True)
     counters = stepper.counters
-    status = status_of(counters, stepper.diverged_at is not None, measures.settled)
+    # bouncing and backward rotation count inside the averaging window; the rest over the run
+    judged = {**counters, "bouncing_steps": measures.window_bouncing_steps,
+              "backward_steps": measures.window_backward_steps}
+    status = status_of(judged, stepper.diverged_at is not None, measures.settled,
+                       coarse_step=coarse_step, stalled=is_stalled(model, measures, nominal.V0))
     return SimulationResult(
         model=model, nominal=nominal, settings=settings, dt=stepper.dt,
         trajectory=trajectory, measures=measures, status=status, counters=counters,
         diverged_at=stepper.diverged_at, duration=stepper.t,
         wall_time=wallclock.perf_counter() - start,
         history_capacity=stepper.history_capacity, duration_request=stop.duration,
-        method=entry.name, options=chosen)
+        method=entry.name, options=chosen, accuracy=accuracy)

@@ -35,19 +35,25 @@ class Status(StrEnum):
     NONCONVERGED = ("nonconverged", ("nonconverged_steps",),
                     "a per-step solve of the set-valued laws did not reach tol in max_iter sweeps",
                     "raise max_iter or reduce dt; report the case")
+    COARSE_STEP = ("coarse_step", ("coarse_step",),
+                   "the step is too coarse to resolve the fastest mode or the time between two "
+                   "blades, so the averages are not accurate",
+                   "use the default step (or one below the largest accurate step)")
+    STALLED = ("stalled", ("stalled",),
+               "the bit is stuck: it made less than one blade passage in the averaging window",
+               "no drilling: raise Omega0, lower W0 or change the AST design")
     BIT_BOUNCING = ("bit_bouncing", ("bouncing_steps",),
-                    "the depth of cut was negative in some steps",
+                    "the bit left the rock (depth of cut < 0) in the averaging window",
                     "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b")
     BACKWARD_ROTATION = ("backward_rotation", ("backward_steps", "history_misses"),
-                         "the bit turned backwards in some steps (a miss of the delay history "
-                         "only follows a long backward rotation)",
+                         "the bit turned backwards in the averaging window (a miss of the delay "
+                         "history only follows a long backward rotation)",
                          "a regime outside the paper's cutting law: raise W0 or Omega0")
     TIMED_OUT = ("timed_out", ("wall_limit_hit",), "the method's wall-time limit ended the run",
                  "raise the method's wall_limit or choose a faster method")
     UNSETTLED = ("unsettled", ("unsettled",),
-                 ("no settled limit cycle within the simulated time (averages of eq. 52 need "
-                  "whole cycles)"),
-                 "run longer (duration, max_duration); quasi-periodic motion needs >= 40 cycles")
+                 "the averages of eq. (52) did not reach the tolerance before the time cap",
+                 "raise max_duration (--duration for a fixed run) or the tolerance")
     OK = ("ok", (), "a settled limit cycle; the measures are valid", "")
     # statuses of study points, set by the point functions
     NO_DRILLING = ("no_drilling", (),
