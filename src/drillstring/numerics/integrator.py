@@ -1,8 +1,13 @@
 """Time-stepper driver: prepares the kernel's matrices and state and runs it in chunks.
 
 This is plain Python around `drillstring.numerics.kernel.advance`. An `Integrator` can be advanced
-repeatedly (the analysis layer uses that to stop once the limit cycle has settled); its memory is
-the delay history (grown only as far as the delay needs) plus the records asked for.
+repeatedly (the analysis layer uses that to stop once the limit cycle has settled); all state the
+kernel carries from step to step (impulses, active set of the bit block, disc Newton shifts, delay
+history, counters) lives in the integrator, so a trajectory is bit-identical however it is cut
+into `advance` calls. Each call runs the kernel in pieces of at most `MAX_KERNEL_STEPS` steps and
+calls `drillstring.interrupt.check` between them, so that Ctrl-C or SIGTERM stops a run within a
+fraction of a second. Memory: the delay history (grown only as far as the delay needs) plus the
+records asked for.
 """
 
 from __future__ import annotations
@@ -12,8 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drillstring.numerics import kernel
+from drillstring import interrupt
 from drillstring.errors import require, require_number
+from drillstring.numerics import kernel
 from drillstring.physics.models import Model, stiffest_frequency
 from drillstring.physics.nominal import NominalSolution
 
@@ -21,6 +27,10 @@ from drillstring.physics.nominal import NominalSolution
 STEPS_PER_FASTEST_PERIOD = 400
 #: and never more than this [s]
 MAX_DEFAULT_DT = 2e-4
+#: longest piece of one kernel call [steps]: an interrupt is seen within about 0.1-0.3 s
+MAX_KERNEL_STEPS = 1 << 18
+#: smallest delay-history ring [samples] (it doubles whenever a long stick needs more)
+MIN_HISTORY = 1 << 10
 
 
 @dataclass(frozen=True)
@@ -28,10 +38,12 @@ class SolverSettings:
     """Numerical settings of the time-stepper.
 
     dt: step size [s]; None chooses `default_dt` for the model.
-    tol: per-step tolerance of the block solves, relative to W_f dt (see `kernel.solve_laws`).
-    max_iter: block Gauss-Seidel sweeps per step before a step counts as not converged (rare
-        degenerate steps, with a sticking force shared by a saturated wearflat and a saturated
-        disc, need a few hundred).
+    tol: stopping tolerance of the block Gauss-Seidel iteration between the exact blocks, in
+        each law's own units (`kernel.solve_laws`).
+    max_iter: most block Gauss-Seidel sweeps per step (counted when reached).
+    certificate_tol: a step is certified when the natural-map residual of every law, divided by
+        that law's own impulse scale, is at most this (`kernel.law_residual`); uncertified steps
+        give the status `nonconverged`.
     record_interval: spacing of the stored time series [s] (averages use exact running integrals,
         so this only affects plots, the cycle markers and min/max speeds).
     stick_speed: |Phi_b'| below which the bit counts as stuck [rad/s].
@@ -41,19 +53,22 @@ class SolverSettings:
     dt: float | None = None
     tol: float = 1e-10
     max_iter: int = 5000
+    certificate_tol: float = 1e-8
     record_interval: float = 5e-3
     stick_speed: float = 1e-4
     backward_speed: float = 1e-4
 
     def __post_init__(self) -> None:
-        for name in ("tol", "record_interval", "stick_speed", "backward_speed"):
+        for name in ("tol", "certificate_tol", "record_interval", "stick_speed",
+                     "backward_speed"):
             require_number(name, getattr(self, name))
         if self.dt is not None:
             require_number("dt", self.dt, "s")
             require(math.isfinite(self.dt) and self.dt > 0, "dt", self.dt, "s",
                     "the step size must be a finite number > 0")
-        require(math.isfinite(self.tol) and 0 < self.tol < 1, "tol", self.tol, "",
-                "must lie in (0, 1)")
+        for name in ("tol", "certificate_tol"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and 0 < value < 1, name, value, "", "must lie in (0, 1)")
         require(isinstance(self.max_iter, int) and not isinstance(self.max_iter, bool)
                 and self.max_iter >= 1, "max_iter", self.max_iter,
                 "", "must be an integer >= 1")
@@ -77,9 +92,29 @@ def stability_limit(model: Model) -> float:
     return 2.0 / stiffest_frequency(model)
 
 
+def bit_disc(model: Model) -> tuple[int, float, float]:
+    """The disc acting along the wearflat's directions, if any: (index, ratio_a, ratio_t) with the
+    disc's columns equal to ratio_a > 0 and ratio_t > 0 times the wearflat's, else (-1, 1, 1).
+
+    Such a disc makes the Delassus matrix singular while the bit sticks; the kernel solves it
+    together with the wearflat in one exact block (`kernel.solve_bit`)."""
+    W = model.W
+    for d in range(len(model.disc_bounds)):
+        ratios = []
+        for wearflat, column in ((W[:, 0], W[:, 2 + 2 * d]), (W[:, 1], W[:, 3 + 2 * d])):
+            ratio = float(column @ wearflat / (wearflat @ wearflat))
+            parallel = np.allclose(column, ratio * wearflat, rtol=0.0,
+                                   atol=1e-14 * float(np.max(np.abs(column))))
+            ratios.append(ratio if parallel and ratio > 0.0 else math.nan)
+        if all(math.isfinite(r) for r in ratios):
+            return d, ratios[0], ratios[1]
+    return -1, 1.0, 1.0
+
+
 @dataclass
 class Channels:
-    """Column layout of the record array (see `kernel.channel_offsets`)."""
+    """Column layout of the record array (defined by `kernel.channel_offsets` and the kernel's
+    A_* slots of the running integrals)."""
 
     n_dof: int
     n_laws: int
@@ -104,23 +139,30 @@ class Channels:
 
     @property
     def cum_W_c(self) -> int:
-        return self.cum
+        return self.cum + kernel.A_WC
 
     @property
     def cum_T_c(self) -> int:
-        return self.cum + 1
+        return self.cum + kernel.A_TC
 
     @property
     def cum_lam(self) -> int:
-        return self.cum + 2
+        return self.cum + kernel.A_LAM
 
     @property
     def cum_stick(self) -> int:
-        return self.cum + 2 + self.n_laws
+        return self.cum + kernel.A_STICK
 
     @property
     def cum_bounce(self) -> int:
-        return self.cum_stick + 1
+        return self.cum + kernel.A_BOUNCE
+
+    @property
+    def cum_work(self) -> dict[str, int]:
+        """Columns of the exact discrete work of each force term [J] (docs/theory.md §4.2)."""
+        return {"weight": self.cum + kernel.A_WORK_WEIGHT, "drive": self.cum + kernel.A_WORK_DRIVE,
+                "viscous": self.cum + kernel.A_WORK_VISCOUS,
+                "cutting": self.cum + kernel.A_WORK_CUTTING, "laws": self.cum + kernel.A_WORK_LAWS}
 
 
 class Integrator:
@@ -142,10 +184,13 @@ class Integrator:
         self.AW = M_plus_inv @ model.W
         self.G = model.W.T @ self.AW
         self.K = np.ascontiguousarray(model.K)
+        self.C = np.ascontiguousarray(model.C, dtype=float)
         self.f0 = model.f0.astype(float)
         self.f1 = model.f1.astype(float)
+        self.drive_velocity = model.drive_velocity.astype(float)
         self.W = np.ascontiguousarray(model.W)
         self.disc_bounds = model.disc_bounds.astype(float)
+        disc, ratio_a, ratio_t = bit_disc(model)
         values = np.zeros(kernel.N_SETTINGS)
         values[kernel.S_DT] = dt
         values[kernel.S_W_F] = p.W_f
@@ -157,6 +202,10 @@ class Integrator:
         values[kernel.S_MAX_ITER] = settings.max_iter
         values[kernel.S_STICK_SPEED] = settings.stick_speed
         values[kernel.S_BACKWARD_SPEED] = settings.backward_speed
+        values[kernel.S_CERTIFICATE_TOL] = settings.certificate_tol
+        values[kernel.S_BIT_DISC] = disc
+        values[kernel.S_RATIO_A] = ratio_a
+        values[kernel.S_RATIO_T] = ratio_t
         self.values = values
         self.channels = Channels(model.n_dof, model.n_laws)
         self.time = np.zeros(1)
@@ -166,10 +215,11 @@ class Integrator:
         self.int_state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
         self.int_state[kernel.I_AXIAL] = kernel.AXIAL_FULL
         self.int_state[kernel.I_TORQUE] = kernel.TORQUE_SLIP_FORWARD
+        self.real_state = np.zeros(kernel.R_SHIFTS + len(self.disc_bounds))
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = int(math.ceil(1.5 * nominal.delay / dt)) + 2
-        capacity = 1 << max(10, int(math.ceil(math.log2(4 * n_past))))
+        capacity = max(MIN_HISTORY, 1 << int(math.ceil(math.log2(4 * n_past))))
         self.hist_phi = np.empty(capacity)
         self.hist_ub = np.empty(capacity)
         past = nominal.position(-dt * np.arange(n_past, 0, -1))
@@ -204,12 +254,30 @@ class Integrator:
         return float(self.time[0])
 
     @property
-    def counters(self) -> dict[str, int]:
+    def counters(self) -> dict[str, int | float]:
+        """Event counters and solver statistics of the run so far.
+
+        uncertified_steps: steps whose certificate (`kernel.law_residual`) exceeded
+        ``certificate_tol``; nonconverged_steps is the same number under the name the status
+        uses. max_residual: the largest certificate residual [-]. solver_iterations_mean / _max:
+        block Gauss-Seidel sweeps per step (1 when the exact bit block is the whole problem).
+        sweep_cap_steps: steps that used all ``max_iter`` sweeps; newton_cap_hits: disc solves
+        that used all `kernel.DISC_NEWTON_CAP` Newton iterations. bouncing_steps,
+        backward_steps: steps with a negative depth of cut, with Phi_b' < -backward_speed.
+        history_misses: delay lookups whose target lay before the kept history (cutting then
+        uses the oldest kept sample)."""
         s = self.int_state
-        return {"steps": int(s[kernel.I_STEPS]), "nonconverged_steps": int(s[kernel.I_NONCONV]),
+        steps = int(s[kernel.I_STEPS])
+        return {"steps": steps, "nonconverged_steps": int(s[kernel.I_UNCERTIFIED]),
+                "uncertified_steps": int(s[kernel.I_UNCERTIFIED]),
+                "max_residual": float(self.real_state[kernel.R_MAX_RESIDUAL]),
+                "solver_iterations_mean": int(s[kernel.I_ITER_SUM]) / max(steps, 1),
+                "solver_iterations_max": int(s[kernel.I_ITER_MAX]),
+                "sweep_cap_steps": int(s[kernel.I_SWEEP_CAP]),
+                "newton_cap_hits": int(s[kernel.I_NEWTON_CAP]),
                 "bouncing_steps": int(s[kernel.I_BOUNCE]),
                 "backward_steps": int(s[kernel.I_BACKWARD]),
-                "max_solver_sweeps": int(s[kernel.I_ITER_MAX])}
+                "history_misses": int(s[kernel.I_HISTORY_MISS])}
 
     @property
     def history_capacity(self) -> int:
@@ -219,25 +287,38 @@ class Integrator:
         return self._initial_row[None, :]
 
     def records_needed(self, duration: float, record_every: int | None = None) -> int:
-        """Rows that `advance` may write for ``duration``."""
+        """Rows that `advance` may write for ``duration`` (records fall on global step numbers
+        that are multiples of the record spacing, plus one row for a diverging step)."""
         every = self.record_every if record_every is None else record_every
-        return int(round(duration / self.dt)) // every + 1
+        return int(round(duration / self.dt)) // every + 2
 
     def advance(self, duration: float, record_every: int | None = None,
                 out: np.ndarray | None = None) -> np.ndarray:
         """Advance by ``duration`` seconds (rounded to whole steps); return the new records,
-        one every ``record_every`` steps (default: the settings' record interval), written into
-        ``out`` (at least `records_needed` rows) when given."""
+        one after every step whose number is a multiple of ``record_every`` (default: the
+        settings' record interval), written into ``out`` (at least `records_needed` rows) when
+        given. Raises `drillstring.interrupt.Interrupted` between kernel pieces when a stop was
+        requested; the integrator then holds the state after the last piece."""
         every = self.record_every if record_every is None else record_every
         n_steps = int(round(duration / self.dt))
         if self.diverged_at is not None or n_steps <= 0:
             return np.empty((0, self.channels.width))
         if out is None:
             out = np.empty((self.records_needed(duration, every), self.channels.width))
-        status, n_records, _, self.hist_phi, self.hist_ub = kernel.advance(
-            n_steps, every, self.time, self.q, self.u, self.lam, self.int_state,
-            self.acc, self.hist_phi, self.hist_ub, self.A_u, self.A_f, self.AW, self.G, self.K,
-            self.f0, self.f1, self.W, self.disc_bounds, self.values, out)
-        if status == kernel.RUN_DIVERGED:
-            self.diverged_at = self.t
-        return out[:n_records]
+        written = 0
+        left = n_steps
+        while left > 0:
+            piece = min(left, MAX_KERNEL_STEPS)
+            status, n_records, taken, self.hist_phi, self.hist_ub = kernel.advance(
+                piece, every, self.time, self.q, self.u, self.lam, self.int_state,
+                self.real_state, self.acc, self.hist_phi, self.hist_ub, self.A_u, self.A_f,
+                self.AW, self.G, self.K, self.C, self.f0, self.f1, self.drive_velocity, self.W,
+                self.disc_bounds, self.values, out[written:])
+            written += n_records
+            left -= taken
+            if status == kernel.RUN_DIVERGED:
+                self.diverged_at = self.t
+                break
+            if left > 0:
+                interrupt.check()
+        return out[:written]

@@ -4,7 +4,7 @@ The kernel advances a *linear* mechanical model with set-valued laws and delayed
 
     M q'' = f0 + f1 t - K q - C q' - w_a W^c - w_t T^c + W lambda        (eq. 2, docs/theory.md §1)
 
-by a Moreau midpoint scheme with impulses Lambda = lambda dt:
+by a Moreau midpoint scheme with impulses Lambda = lambda dt (docs/theory.md §4):
 
     q_M   = q_k + dt/2 u_k,                      t_M = t_k + dt/2
     (M + dt/2 C) u_{k+1} = (M - dt/2 C) u_k + dt F(t_M, q_M) + W Lambda
@@ -12,13 +12,33 @@ by a Moreau midpoint scheme with impulses Lambda = lambda dt:
 
 Stiffness and cutting act explicitly at the midpoint, damping is trapezoidal (implicit), and all
 set-valued laws are imposed on the end-of-step velocities gamma = W^T u_{k+1} and solved together
-every step (see `solve_laws`). Columns of W: 0 = wearflat axial (also the direction of W^c, its
+every step (`solve_laws`). Columns of W: 0 = wearflat axial (also the direction of W^c, its
 transpose gives the bit axial position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b),
 then one pair of columns per isotropic Coulomb disc (axial, tangential).
 
-Speed notes: no allocation inside the step loop; the delay lookup walks a pointer through a ring
-buffer (amortised O(1)); the per-step solver tries the previous active set of the wearflat pair
-first and skips the block iteration when every disc has a zero bound.
+Per-step solver (docs/theory.md §4.1). The laws are grouped into blocks that are solved exactly:
+the *bit block* holds the wearflat pair and, where the model has one, the disc whose two columns
+are parallel to the wearflat's (the benchmark's stabilizer, the AST's friction below the tool);
+every other disc is a block of its own. The bit block is solved by enumerating its nine velocity
+states (each of U_b', Phi_b' positive, negative or zero); inside a state everything is a linear
+solve or, for a sliding disc, the disc's secular equation (`solve_disc`). The Delassus matrix of
+the bit block is singular when the bit sticks (wearflat and disc push along the same directions),
+and the split of the unique total impulse is then fixed by a stated rule, applied exactly: the
+wearflat carries all it can and the disc the least it must (`_stick_split`). Blocks acting on
+different directions are coupled by block Gauss-Seidel; each block is exact for the others'
+current impulses, so the iteration needs no non-singular matrix across blocks.
+
+Certificate: after every solve the kernel evaluates the natural-map residual of every law in
+that law's own units (`law_residual`); a step whose largest residual exceeds the certificate
+tolerance is counted as uncertified, whatever the iteration did. The largest residual, the
+iterations per step (sum and maximum), the steps that hit the sweep cap and the disc Newton
+iterations that hit their cap are counted as well.
+
+State named once: the integer slots I_*, the float slots R_*, the settings S_* and the running
+integrals A_* below are the only place their positions are defined; `channel_offsets` gives the
+columns of a record row. Speed notes: no allocation inside the step loop; the delay lookup walks a
+pointer through a ring buffer (amortised O(1)); the previous active state of the bit block is
+tried first, and with no disc off the bit the block solve is the whole step.
 """
 
 from __future__ import annotations
@@ -28,35 +48,50 @@ import math
 import numpy as np
 from numba import njit
 
-# Active states of the wearflat pair -------------------------------------------------------------
+# Active states of the wearflat pair (= velocity states of the bit block) -------------------------
 AXIAL_FULL, AXIAL_FREE, AXIAL_STICK = 0, 1, 2  # lambda_ba = -W_f | 0 | interior (U_b' = 0)
 TORQUE_SLIP_FORWARD, TORQUE_SLIP_BACKWARD, TORQUE_STICK = 0, 1, 2  # eq. (12)
 
 # Run status codes returned by `advance`.
 RUN_OK, RUN_DIVERGED = 0, 1
 
-# Integer state slots.
-I_HEAD, I_TAIL, I_PTR, I_AXIAL, I_TORQUE, I_STEPS, I_NONCONV, I_BOUNCE, I_BACKWARD, I_ITER_MAX = \
-    range(10)
-N_INT_STATE = 10
+# Integer state slots (``int_state``): history ring (head, tail, lookup pointer), the active state
+# of the bit block, and the counters.
+(I_HEAD, I_TAIL, I_PTR, I_AXIAL, I_TORQUE, I_STEPS, I_UNCERTIFIED, I_BOUNCE, I_BACKWARD,
+ I_HISTORY_MISS, I_ITER_SUM, I_ITER_MAX, I_SWEEP_CAP, I_NEWTON_CAP) = range(14)
+N_INT_STATE = 14
+
+# Float state slots (``real_state``): the largest certificate residual seen, then one Newton shift
+# per disc (warm starts carried from step to step and from call to call).
+R_MAX_RESIDUAL, R_SHIFTS = 0, 1
 
 # Scalar inputs (float array ``settings``).
-S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STICK_SPEED, \
-    S_BACKWARD_SPEED = range(10)
-N_SETTINGS = 10
+(S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STICK_SPEED,
+ S_BACKWARD_SPEED, S_CERTIFICATE_TOL, S_BIT_DISC, S_RATIO_A, S_RATIO_T) = range(14)
+N_SETTINGS = 14
+
+# Running integrals (``acc``), written into every record row: W^c dt, T^c dt, stick time, counts of
+# bouncing / backward / history-miss / uncertified steps, the exact discrete work of each force term
+# (weight f0, top drive, viscous damping, cutting, set-valued laws; docs/theory.md §4.2), then the
+# impulses Lambda of the n_laws laws.
+(A_WC, A_TC, A_STICK, A_BOUNCE, A_BACKWARD, A_HISTORY_MISS, A_UNCERTIFIED, A_WORK_WEIGHT,
+ A_WORK_DRIVE, A_WORK_VISCOUS, A_WORK_CUTTING, A_WORK_LAWS, A_LAM) = range(13)
+
+#: Newton iterations of one disc solve before it counts as capped (quadratic convergence needs < 10)
+DISC_NEWTON_CAP = 60
 
 
 @njit(cache=True, error_model="numpy")
 def channel_offsets(n_dof, n_laws):
-    """Column offsets of a record row: t, q, u, W^c, T^c, d_n, lambda, and the cumulative
-    integrals of W^c, T^c, lambda, stick time and of the event counters (bounce, backward,
-    non-converged steps)."""
+    """Column offsets of a record row: t, then q, u (n_dof each), W^c, T^c, d_n, lambda (n_laws),
+    then the running integrals (A_* slots, A_LAM + n_laws of them). Returns
+    (q, u, W^c, lambda, integrals, width)."""
     q = 1
     u = q + n_dof
     wc = u + n_dof
     lam = wc + 3
-    cum = lam + n_laws  # cum_Wc, cum_Tc, then cum_lambda (n_laws), then stick, bounce, ...
-    width = cum + 2 + n_laws + 4
+    cum = lam + n_laws
+    width = cum + A_LAM + n_laws
     return q, u, wc, lam, cum, width
 
 
@@ -81,23 +116,87 @@ def prox_disc(x, y, bound):
 
 
 @njit(cache=True, error_model="numpy")
-def law_residual(lam, gamma, G, wearflat_bound, arm, disc_bounds):
-    """Natural-map residual max_i |Lambda_i - prox_{C_i}(Lambda_i - r_i gamma_i)| with
-    r_i = 1 / G_ii (eqs. 16, 17, 26). Zero exactly when every inclusion holds."""
-    res = 0.0
+def law_residual(lam, gamma, G, wearflat_bound, wearflat_scale, arm, disc_bounds):
+    """Certificate of one step: the largest natural-map residual of the laws (eqs. 16, 17, 26),
+    each divided by that law's own impulse scale,
+
+        |Lambda_i - prox_{C_i}(Lambda_i - r_i gamma_i)| / s_i,     r_i = 1 / G_ii,
+
+    with s = W_f dt for the wearflat axial impulse [N s], arm W_f dt for the wearflat torque
+    impulse [N m s] and the bound for each disc [N s] (``wearflat_scale`` = W_f dt also while the
+    bit bounces and ``wearflat_bound`` is 0). r_i turns the law's velocity into the impulse that
+    would cancel it, so velocities are measured in the same units. Zero exactly when every
+    inclusion holds; dimensionless."""
     r = 1.0 / G[0, 0]
     pa = prox_interval(lam[0] - r * gamma[0], -wearflat_bound, 0.0)  # eq. (16)
-    res = max(res, abs(lam[0] - pa))
+    res = abs(lam[0] - pa) / wearflat_scale
     r = 1.0 / G[1, 1]
     bound_t = -arm * lam[0]  # C_t depends on lambda_ba, eq. (13)
     pt = prox_interval(lam[1] - r * gamma[1], -bound_t, bound_t)  # eq. (17)
-    res = max(res, abs(lam[1] - pt))
+    res = max(res, abs(lam[1] - pt) / (arm * wearflat_scale))
     for d in range(disc_bounds.shape[0]):
+        bound = disc_bounds[d]
         i = 2 + 2 * d
+        if bound <= 0.0:  # a disc of radius 0 holds Lambda = 0 for any velocity
+            res = max(res, math.hypot(lam[i], lam[i + 1]) / wearflat_scale)
+            continue
         r = 1.0 / max(G[i, i], G[i + 1, i + 1])
-        px, py = prox_disc(lam[i] - r * gamma[i], lam[i + 1] - r * gamma[i + 1], disc_bounds[d])
-        res = max(res, abs(lam[i] - px), abs(lam[i + 1] - py))  # eq. (26)
+        px, py = prox_disc(lam[i] - r * gamma[i], lam[i + 1] - r * gamma[i + 1], bound)
+        res = max(res, math.hypot(lam[i] - px, lam[i + 1] - py) / bound)  # eq. (26)
     return res
+
+
+@njit(cache=True, error_model="numpy")
+def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
+    """Exact solution of an isotropic Coulomb disc (25) for v = g + G Lambda, |Lambda| <= bound.
+
+    Stick if the sticking impulse fits in the disc; otherwise Lambda = -(G + s I)^-1 g on the
+    circle, with s > 0 found by Newton's method on phi(s) = 1/|mu(s)| - 1, mu = Lambda / bound
+    (scaled so that tiny or huge bounds neither underflow nor overflow). phi is convex and
+    increasing, as in the trust-region subproblem, so Newton converges from any s >= 0: it steps
+    over the root at most once and then decreases monotonically. ``shift`` is the s of the
+    previous solve (warm start; <= 0 for none). Returns (Lambda_x, Lambda_y, s, capped), and then
+    v = -s Lambda: the force opposes the sliding velocity; ``capped`` is True when Newton used all
+    DISC_NEWTON_CAP iterations (the certificate then judges the result)."""
+    if bound <= 0.0:
+        return 0.0, 0.0, 0.0, False
+    # everything below is scaled by the bound (mu = Lambda / bound): no underflow or overflow
+    hx0 = gx / bound
+    hy0 = gy / bound
+    det = Gxx * Gyy - Gxy * Gyx
+    inv = 1.0 / det
+    mx = -(Gyy * hx0 - Gxy * hy0) * inv
+    my = -(-Gyx * hx0 + Gxx * hy0) * inv
+    if mx * mx + my * my <= 1.0:
+        return mx * bound, my * bound, 0.0, False
+    if shift > 0.0:
+        s = shift
+    else:  # left of the root: |mu(s)| >= |h| / (lambda_max(G) + s) >= 1 there
+        trace = Gxx + Gyy
+        lambda_max = 0.5 * (trace + math.sqrt(max(trace * trace - 4.0 * det, 0.0)))
+        s = max(0.0, math.sqrt(hx0 * hx0 + hy0 * hy0) - lambda_max)
+    capped = True
+    for _ in range(DISC_NEWTON_CAP):
+        a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
+        inv = 1.0 / (a * d - b * c)
+        mx = -(d * hx0 - b * hy0) * inv
+        my = -(-c * hx0 + a * hy0) * inv
+        norm2 = mx * mx + my * my
+        norm = math.sqrt(norm2)
+        # H^-1 mu
+        hx = (d * mx - b * my) * inv
+        hy = (-c * mx + a * my) * inv
+        step = (1.0 - norm) * norm2 / (mx * hx + my * hy)
+        s = max(s - step, 0.5 * s)  # H = G + s I stays positive definite
+        if not abs(step) > 1e-8 * s:  # quadratic convergence: s is now exact to ~1e-16
+            capped = False  # (also stops on a non-finite step, which the certificate catches)
+            break
+    a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
+    inv = 1.0 / (a * d - b * c)
+    mx = -(d * hx0 - b * hy0) * inv
+    my = -(-c * hx0 + a * hy0) * inv
+    scale = bound / math.sqrt(mx * mx + my * my)  # remove the last rounding off the circle
+    return mx * scale, my * scale, s, capped
 
 
 @njit(cache=True, error_model="numpy")
@@ -174,130 +273,228 @@ def solve_wearflat(ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, state_a, state_t, sla
 
 
 @njit(cache=True, error_model="numpy")
-def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
-    """Exact solution of an isotropic Coulomb disc (25) for v = g + G Lambda, |Lambda| <= bound.
-
-    Stick if the sticking impulse fits in the disc; otherwise Lambda = -(G + s I)^-1 g on the
-    circle, with s > 0 found by Newton's method on phi(s) = 1/|mu(s)| - 1, mu = Lambda / bound
-    (scaled so that tiny or huge bounds neither underflow nor overflow). phi is convex and
-    increasing, as in the trust-region subproblem, so Newton converges from any s >= 0: it steps
-    over the root at most once and then decreases monotonically. ``shift`` is the s of the
-    previous step (warm start; <= 0 for none). Returns (Lambda_x, Lambda_y, s), and then
-    v = -s Lambda: the force opposes the sliding velocity."""
-    if bound <= 0.0:
-        return 0.0, 0.0, 0.0
-    # everything below is scaled by the bound (mu = Lambda / bound): no underflow or overflow
-    hx0 = gx / bound
-    hy0 = gy / bound
-    det = Gxx * Gyy - Gxy * Gyx
-    inv = 1.0 / det
-    mx = -(Gyy * hx0 - Gxy * hy0) * inv
-    my = -(-Gyx * hx0 + Gxx * hy0) * inv
-    if mx * mx + my * my <= 1.0:
-        return mx * bound, my * bound, 0.0
-    if shift > 0.0:
-        s = shift
-    else:  # left of the root: |mu(s)| >= |h| / (lambda_max(G) + s) >= 1 there
-        trace = Gxx + Gyy
-        lambda_max = 0.5 * (trace + math.sqrt(max(trace * trace - 4.0 * det, 0.0)))
-        s = max(0.0, math.sqrt(hx0 * hx0 + hy0 * hy0) - lambda_max)
-    for _ in range(60):
-        a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-        inv = 1.0 / (a * d - b * c)
-        mx = -(d * hx0 - b * hy0) * inv
-        my = -(-c * hx0 + a * hy0) * inv
-        norm2 = mx * mx + my * my
-        norm = math.sqrt(norm2)
-        # H^-1 mu
-        hx = (d * mx - b * my) * inv
-        hy = (-c * mx + a * my) * inv
-        step = (1.0 - norm) * norm2 / (mx * hx + my * hy)
-        s = max(s - step, 0.5 * s)  # H = G + s I stays positive definite
-        if not abs(step) > 1e-8 * s:  # quadratic convergence: s is now exact to ~1e-16
-            break  # (also stops on a non-finite step)
-    a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-    inv = 1.0 / (a * d - b * c)
-    mx = -(d * hx0 - b * hy0) * inv
-    my = -(-c * hx0 + a * hy0) * inv
-    scale = bound / math.sqrt(mx * mx + my * my)  # remove the last rounding off the circle
-    return mx * scale, my * scale, s
+def _nearest_on_segment(px, py, ax, ay, bx, by):
+    """Point of the segment [a, b] nearest to p, and its squared distance."""
+    ex = bx - ax
+    ey = by - ay
+    length2 = ex * ex + ey * ey
+    t = 0.0
+    if length2 > 0.0:
+        t = min(max(((px - ax) * ex + (py - ay) * ey) / length2, 0.0), 1.0)
+    zx = ax + t * ex
+    zy = ay + t * ey
+    return zx, zy, (px - zx) ** 2 + (py - zy) ** 2
 
 
 @njit(cache=True, error_model="numpy")
-def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol, max_iter,
-               int_state, shifts):
-    """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
-    G Lambda satisfying (9), (12) and (25) for every disc.
+def _stick_split(Pa, Pt, bound, arm, ratio_a, ratio_t):
+    """Tie-break of the bit block at rest: the wearflat impulse (x, y) that leaves the disc the
+    smallest impulse (xi, eta) = ((Pa - x) / ratio_a, (Pt - y) / ratio_t) for the total impulse
+    (Pa, Pt), i.e. the wearflat carries all it can ("wearflat first").
 
-    Block Gauss-Seidel over blocks that are each solved exactly (the wearflat pair by active-set
-    enumeration, each disc by its secular equation). The coupling that defeats a scalar
-    fixed-point iteration (the torque bound depends on the axial impulse) lies inside the exact
-    wearflat block. The iteration stops once every block has been solved, since the last
-    change larger than ``tol`` (relative to the wearflat bound), without changing: then every
-    block is exact for the current values of the others, and the natural-map residual
-    (`law_residual`, checked by the tests) is of the order of ``tol``. ``lam`` holds the warm
-    start on entry and the solution on exit; ``gamma``
-    receives the end-of-step local velocities; ``shifts`` carries each disc's Newton shift from
-    step to step (warm start). Returns (converged, iterations)."""
+    The wearflat set of eqs. (13), (16) is the triangle x in [-bound, 0], |y| <= -arm x; (x, y) is
+    the projection of P onto it in the metric diag(1/ratio_a^2, 1/ratio_t^2) (unique: the triangle
+    is convex and the metric strictly convex), computed exactly as P itself when P lies in the
+    triangle, else the nearest of the projections onto its three edges."""
+    if -bound <= Pa <= 0.0 and abs(Pt) <= -arm * Pa:
+        return Pa, Pt
+    px = Pa / ratio_a  # scaled coordinates: the metric becomes Euclidean
+    py = Pt / ratio_t
+    cx = -bound / ratio_a
+    cy = arm * bound / ratio_t
+    x1, y1, d1 = _nearest_on_segment(px, py, 0.0, 0.0, cx, cy)
+    x2, y2, d2 = _nearest_on_segment(px, py, 0.0, 0.0, cx, -cy)
+    x3, y3, d3 = _nearest_on_segment(px, py, cx, cy, cx, -cy)
+    if d2 < d1:
+        x1, y1, d1 = x2, y2, d2
+    if d3 < d1:
+        x1, y1 = x3, y3
+    return x1 * ratio_a, y1 * ratio_t
+
+
+@njit(cache=True, error_model="numpy")
+def _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a,
+               ratio_t, shift, slack_v, slack_f):
+    """Impulses of the bit block (wearflat x = Lambda_ba, y = Lambda_bt and the disc on the bit
+    (xi, eta)) in one velocity state, for v = g + H P with the total impulse
+    P = (x + ratio_a xi, y + ratio_t eta) along the wearflat's directions.
+
+    The velocity state fixes every impulse up to a linear solve or the disc's secular equation:
+    a sliding bit fixes the wearflat (eqs. 9, 12) and the disc's direction (eq. 25); a bit at rest
+    (both stick) gets P = -H^-1 g, split by `_stick_split`. Returns
+    (x, y, xi, eta, shift, capped, consistent): ``consistent`` says that the state's own
+    inequalities hold (to the slacks). A sliding state whose velocity comes out zero is not
+    consistent: a bit at rest is the stick state, with its split."""
+    capped = False
+    x = 0.0
+    y = 0.0
+    xi = 0.0
+    eta = 0.0
+    if state_a == AXIAL_STICK and state_t == TORQUE_STICK:  # at rest: v = 0
+        det = Haa * Htt - Hat * Hta
+        if det == 0.0:
+            return x, y, xi, eta, shift, capped, False
+        Pa = (-ga * Htt + gt * Hat) / det
+        Pt = (-gt * Haa + ga * Hta) / det
+        x, y = _stick_split(Pa, Pt, bound, arm, ratio_a, ratio_t)
+        xi = (Pa - x) / ratio_a
+        eta = (Pt - y) / ratio_t
+        return x, y, xi, eta, shift, capped, math.hypot(xi, eta) <= disc_bound + slack_f
+    if state_a == AXIAL_STICK:  # U_b' = 0, Phi_b' of sign s: disc slides tangentially
+        s = 1.0 if state_t == TORQUE_SLIP_FORWARD else -1.0
+        eta = -s * disc_bound
+        denominator = Haa + s * arm * Hat
+        if denominator == 0.0:
+            return x, y, xi, eta, shift, capped, False
+        x = (-ga + s * Hat * ratio_t * disc_bound) / denominator
+        y = s * arm * x
+        if x < -bound - slack_f or x > slack_f:
+            return x, y, xi, eta, shift, capped, False
+    elif state_t == TORQUE_STICK and state_a == AXIAL_FULL:  # Phi_b' = 0, U_b' > 0
+        x = -bound
+        xi = -disc_bound
+        Pa = x + ratio_a * xi
+        if Htt <= 0.0:
+            return x, y, xi, eta, shift, capped, False
+        y = -(gt + Hta * Pa) / Htt
+        if abs(y) > arm * bound + slack_f:
+            return x, y, xi, eta, shift, capped, False
+    else:  # sliding bit (or lifting off): wearflat fixed, disc from its secular equation
+        if state_a == AXIAL_FULL:
+            x = -bound
+            y = arm * x if state_t == TORQUE_SLIP_FORWARD else -arm * x
+        ha = ratio_a * (ga + Haa * x + Hat * y)
+        ht = ratio_t * (gt + Hta * x + Htt * y)
+        xi, eta, shift, capped = solve_disc(ha, ht, ratio_a * ratio_a * Haa,
+                                            ratio_a * ratio_t * Hat, ratio_t * ratio_a * Hta,
+                                            ratio_t * ratio_t * Htt, disc_bound, shift)
+    Pa = x + ratio_a * xi
+    Pt = y + ratio_t * eta
+    va = ga + Haa * Pa + Hat * Pt
+    vt = gt + Hta * Pa + Htt * Pt
+    if abs(va) <= slack_v and abs(vt) <= slack_v:
+        return x, y, xi, eta, shift, capped, False  # at rest: the stick state decides
+    if state_a == AXIAL_FULL:
+        ok = va >= -slack_v
+    elif state_a == AXIAL_FREE:
+        return x, y, xi, eta, shift, capped, va <= slack_v
+    else:
+        ok = True
+    if state_t == TORQUE_SLIP_FORWARD:
+        ok = ok and vt >= -slack_v
+    elif state_t == TORQUE_SLIP_BACKWARD:
+        ok = ok and vt <= slack_v
+    return x, y, xi, eta, shift, capped, ok
+
+
+@njit(cache=True, error_model="numpy")
+def solve_bit(ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a, ratio_t, state_a,
+              state_t, shift, slack_v, slack_f):
+    """Exact solution of the bit block: the wearflat laws (9), (12) and, with ``disc_bound`` > 0,
+    the disc (25) acting along the same directions (its columns are ratio_a, ratio_t times the
+    wearflat's), for v = g + H P (H = the wearflat pair's 2 x 2 Delassus block).
+
+    Without a disc this is `solve_wearflat`. With one, the nine velocity states of the bit
+    (`_bit_state`) are tried: the previous step's state first, then the fixed order
+    (FULL, FREE, STICK) x (FORWARD, BACKWARD, STICK). Where several states are consistent (the
+    non-associated wearflat law can admit more than one), the first one tried is taken.
+    Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
+    if disc_bound <= 0.0:
+        x, y, sa, st, found = solve_wearflat(ga, gt, Haa, Hat, Hta, Htt, bound, arm, state_a,
+                                             state_t, slack_v, slack_f)
+        return x, y, 0.0, 0.0, sa, st, shift, 0, found
+    caps = 0
+    x, y, xi, eta, shift, capped, ok = _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt,
+                                                  bound, arm, disc_bound, ratio_a, ratio_t,
+                                                  shift, slack_v, slack_f)
+    caps += capped
+    if ok:
+        return x, y, xi, eta, state_a, state_t, shift, caps, True
+    for sa in range(3):
+        for st in range(3):
+            if (sa == AXIAL_FREE and st > 0) or (sa == state_a and st == state_t):
+                continue
+            x, y, xi, eta, shift, capped, ok = _bit_state(sa, st, ga, gt, Haa, Hat, Hta, Htt,
+                                                          bound, arm, disc_bound, ratio_a,
+                                                          ratio_t, shift, slack_v, slack_f)
+            caps += capped
+            if ok:
+                return x, y, xi, eta, sa, st, shift, caps, True
+    return x, y, xi, eta, state_a, state_t, shift, caps, False
+
+
+@njit(cache=True, error_model="numpy")
+def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, disc_bounds,
+               bit_disc, ratio_a, ratio_t, tol, max_iter, int_state, shifts):
+    """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
+    G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
+
+    Blocks, each solved exactly: the bit block (`solve_bit`: the wearflat pair plus disc
+    ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none)
+    and every other disc with a positive bound (`solve_disc`). With no other disc the bit block is
+    the whole problem: one exact solve. Otherwise block Gauss-Seidel, warm-started from the
+    previous step: it stops once every block has been solved, since the last change larger than
+    ``tol`` in that block's own units (wearflat axial impulse / W_f dt, torque impulse /
+    (arm W_f dt), disc impulse / its bound), without changing, or after ``max_iter`` sweeps.
+    Whether the result solves the laws is judged afterwards by the certificate (`law_residual`),
+    not by this stopping rule. ``lam`` holds the warm start on entry and the solution on exit;
+    ``gamma`` receives the end-of-step local velocities; ``shifts`` carries each disc's Newton
+    shift (warm start); the active state of the bit block and the Newton-cap count are kept in
+    ``int_state``. Returns (sweeps, capped): capped is True when ``max_iter`` sweeps ended it."""
     m = lam.shape[0]
-    scale = max(wearflat_bound, 1e-300)  # impulse scale of the tolerances
-    for d in range(disc_bounds.shape[0]):  # (the wearflat bound is 0 while the bit bounces)
+    n_discs = disc_bounds.shape[0]
+    scale = max(wearflat_bound, 1e-300)  # slacks of the exact block solves' inequalities
+    for d in range(n_discs):
         scale = max(scale, disc_bounds[d])
     slack_f = 1e-12 * scale
     slack_v = 1e-12 * (abs(gamma_free[0]) + abs(gamma_free[1]) + 1e-3)
-    n_discs = disc_bounds.shape[0]
-    active_discs = 0
-    for d in range(n_discs):
-        if disc_bounds[d] > 0.0:
-            active_discs += 1
-    if active_discs == 0:
-        # no active disc: the exact wearflat block is the whole problem
-        for k in range(2, m):
-            lam[k] = 0.0
-        x, y, sa, st, found = solve_wearflat(gamma_free[0], gamma_free[1], G[0, 0], G[0, 1],
-                                             G[1, 0], G[1, 1], wearflat_bound, arm,
-                                             int_state[I_AXIAL], int_state[I_TORQUE], slack_v,
-                                             slack_f)
-        lam[0] = x
-        lam[1] = y
-        int_state[I_AXIAL] = sa
-        int_state[I_TORQUE] = st
-        for i in range(m):
-            gamma[i] = gamma_free[i] + G[i, 0] * x + G[i, 1] * y
-        return found, 1
+    bit_bound = disc_bounds[bit_disc] if bit_disc >= 0 else 0.0
+    bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
+    others = 0
     for d in range(n_discs):
         if disc_bounds[d] <= 0.0:
             lam[2 + 2 * d] = 0.0
             lam[3 + 2 * d] = 0.0
-    blocks = 1 + active_discs
-    step_tol = tol * scale
+        elif d != bit_disc:
+            others += 1
+    shift = shifts[bit_disc] if bit_disc >= 0 else 0.0
+    sweeps = 0
+    capped = False
     unchanged = 0  # consecutive block solves that left their impulses unchanged
-    converged = False
-    iteration = 0
-    while iteration < max_iter and not converged:
-        iteration += 1
-        # wearflat pair, exact, for the velocities the other blocks leave: g = gamma_free + sum
+    while True:
+        sweeps += 1
+        # bit block, exact, for the velocities the other blocks leave: g = gamma_free + sum
         ga = gamma_free[0]
         gt = gamma_free[1]
-        for j in range(2, m):
-            ga += G[0, j] * lam[j]
-            gt += G[1, j] * lam[j]
-        x, y, sa, st, found = solve_wearflat(ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1],
-                                             wearflat_bound, arm, int_state[I_AXIAL],
-                                             int_state[I_TORQUE], slack_v, slack_f)
+        if others > 0:
+            for j in range(2, m):
+                if bit_disc < 0 or (j != bi and j != bi + 1):
+                    ga += G[0, j] * lam[j]
+                    gt += G[1, j] * lam[j]
+        x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+            ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1], wearflat_bound, arm, bit_bound, ratio_a,
+            ratio_t, int_state[I_AXIAL], int_state[I_TORQUE], shift, slack_v, slack_f)
+        int_state[I_NEWTON_CAP] += caps
         if not found:
-            break
+            break  # no consistent state for the others' impulses: the certificate says so
         int_state[I_AXIAL] = sa
         int_state[I_TORQUE] = st
-        change = max(abs(x - lam[0]), abs(y - lam[1]))
+        change = max(abs(x - lam[0]) / wearflat_scale, abs(y - lam[1]) / (arm * wearflat_scale))
         lam[0] = x
         lam[1] = y
-        unchanged = unchanged + 1 if change <= step_tol else 1
-        if unchanged >= blocks:  # every block is exact for the current others
-            converged = True
+        if bit_bound > 0.0:
+            change = max(change, math.hypot(xi - lam[bi], eta - lam[bi + 1]) / bit_bound)
+            lam[bi] = xi
+            lam[bi + 1] = eta
+        if others == 0:
+            break  # the exact bit block was the whole problem
+        unchanged = unchanged + 1 if change <= tol else 1
+        if unchanged > others:  # every block is exact for the current others
             break
+        done = False
         for d in range(n_discs):
-            if disc_bounds[d] <= 0.0:
+            bound = disc_bounds[d]
+            if bound <= 0.0 or d == bit_disc:
                 continue
             i = 2 + 2 * d
             gx = gamma_free[i]
@@ -306,22 +503,30 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, tol,
                 if j != i and j != i + 1:
                     gx += G[i, j] * lam[j]
                     gy += G[i + 1, j] * lam[j]
-            bx, by, shifts[d] = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i],
-                                           G[i + 1, i + 1], disc_bounds[d], shifts[d])
-            change = max(abs(bx - lam[i]), abs(by - lam[i + 1]))
+            bx, by, shifts[d], cap = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i],
+                                                G[i + 1, i + 1], bound, shifts[d])
+            int_state[I_NEWTON_CAP] += cap
+            change = math.hypot(bx - lam[i], by - lam[i + 1]) / bound
             lam[i] = bx
             lam[i + 1] = by
-            unchanged = unchanged + 1 if change <= step_tol else 1
-            if unchanged >= blocks:
-                converged = True
+            unchanged = unchanged + 1 if change <= tol else 1
+            if unchanged > others:
+                done = True
                 break
+        if done:
+            break
+        if sweeps >= max_iter:
+            capped = True
+            break
+    if bit_disc >= 0:
+        shifts[bit_disc] = shift
     for i in range(m):  # end-of-step local velocities
         acc = gamma_free[i]
         for j in range(m):
             if lam[j] != 0.0:
                 acc += G[i, j] * lam[j]
         gamma[i] = acc
-    return converged, iteration
+    return sweeps, capped
 
 
 @njit(cache=True, error_model="numpy")
@@ -370,11 +575,14 @@ def _make_room(hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hist_ub,
-            A_u, A_f, AW, G, K, f0, f1, W, disc_bounds, settings, out):
-    """Advance the state ``n_steps`` steps, writing one record row every ``record_every`` steps
-    to ``out``. ``time`` (1 element), q, u, lam (forces lambda), int_state and acc (cumulative
-    integrals) are updated in place.
+def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, hist_phi,
+            hist_ub, A_u, A_f, AW, G, K, C, f0, f1, drive_velocity, W, disc_bounds, settings,
+            out):
+    """Advance the state ``n_steps`` steps, writing one record row to ``out`` after every step
+    whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
+    (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
+    warm starts) and acc (running integrals) are updated in place, so that a trajectory does not
+    depend on how it is cut into calls.
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""
@@ -390,6 +598,10 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
     max_iter = int(settings[S_MAX_ITER])
     stick_speed = settings[S_STICK_SPEED]
     backward_speed = settings[S_BACKWARD_SPEED]
+    certificate_tol = settings[S_CERTIFICATE_TOL]
+    bit_disc = int(settings[S_BIT_DISC])
+    ratio_a = settings[S_RATIO_A]
+    ratio_t = settings[S_RATIO_T]
     oq, ou, owc, olam, ocum, width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
@@ -399,17 +611,20 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
     free_wa = A_f @ np.ascontiguousarray(W[:, 0])
     free_wt = A_f @ np.ascontiguousarray(W[:, 1])
     u_free = np.empty(n)
+    u_prev = np.empty(n)
     gamma_free = np.empty(m)
     gamma = np.empty(m)
     impulse = np.empty(m)
     bounds_dt = disc_bounds * dt
-    shifts = np.zeros(disc_bounds.shape[0])  # Newton warm starts of the discs
+    shifts = real_state[R_SHIFTS:]
+    wearflat_scale = w_f * dt
     n_records = 0
     t = time[0]
     for step in range(n_steps):
         t_mid = t + 0.5 * dt
         for i in range(n):
             q_mid[i] = q[i] + 0.5 * dt * u[i]
+            u_prev[i] = u[i]
         phi_mid = 0.0
         ub_mid = 0.0
         bit_speed = 0.0
@@ -421,19 +636,19 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
         ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub,
                                                int_state)
         depth = ub_mid - ub_past
-        if not found:  # only after a long backward rotation: flag it as such
-            int_state[I_BACKWARD] += 1
-            acc[2 + m + 2] += 1.0
+        if not found:  # the target lies before the kept history (after backward rotation)
+            int_state[I_HISTORY_MISS] += 1
+            acc[A_HISTORY_MISS] += 1.0
         cutting = True
         contact = 1.0
         if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact
             int_state[I_BOUNCE] += 1
-            acc[2 + m + 1] += 1.0
+            acc[A_BOUNCE] += 1.0
             cutting = False
             contact = 0.0
         if bit_speed < -backward_speed:  # backward rotation: cutter faces leave the rock
             int_state[I_BACKWARD] += 1
-            acc[2 + m + 2] += 1.0
+            acc[A_BACKWARD] += 1.0
             cutting = False
         w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
         t_cut = k_torque * depth if cutting else 0.0
@@ -449,13 +664,22 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
                 acc_g += W[i, k] * u_free[i]
             gamma_free[k] = acc_g
             impulse[k] = lam[k] * dt
-        converged, iterations = solve_laws(gamma_free, G, impulse, gamma, w_f * dt * contact,
-                                           arm, bounds_dt, tol, max_iter, int_state, shifts)
-        if not converged:
-            int_state[I_NONCONV] += 1
-            acc[2 + m + 3] += 1.0
-        if iterations > int_state[I_ITER_MAX]:
-            int_state[I_ITER_MAX] = iterations
+        wearflat_bound = wearflat_scale * contact
+        sweeps, capped = solve_laws(gamma_free, G, impulse, gamma, wearflat_bound, wearflat_scale,
+                                    arm, bounds_dt, bit_disc, ratio_a, ratio_t, tol, max_iter,
+                                    int_state, shifts)
+        int_state[I_ITER_SUM] += sweeps
+        if sweeps > int_state[I_ITER_MAX]:
+            int_state[I_ITER_MAX] = sweeps
+        if capped:
+            int_state[I_SWEEP_CAP] += 1
+        residual = law_residual(impulse, gamma, G, wearflat_bound, wearflat_scale, arm,
+                                bounds_dt)
+        if residual > real_state[R_MAX_RESIDUAL]:
+            real_state[R_MAX_RESIDUAL] = residual
+        if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
+            int_state[I_UNCERTIFIED] += 1
+            acc[A_UNCERTIFIED] += 1.0
         finite = True
         for i in range(n):
             acc_u = u_free[i]
@@ -469,13 +693,39 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
             lam[k] = impulse[k] / dt
         t = t_mid + 0.5 * dt
         int_state[I_STEPS] += 1
-        # cumulative integrals (exact averages over any window of records)
-        acc[0] += w_cut * dt
-        acc[1] += t_cut * dt
+        # running integrals (exact averages over any window of records)
+        acc[A_WC] += w_cut * dt
+        acc[A_TC] += t_cut * dt
         for k in range(m):
-            acc[2 + k] += impulse[k]
+            acc[A_LAM + k] += impulse[k]
         if abs(gamma[1]) <= stick_speed:
-            acc[2 + m] += dt
+            acc[A_STICK] += dt
+        # exact discrete work of each force term over the step, with u_bar = (u_k + u_{k+1})/2 and
+        # q_bar = (q_k + q_{k+1})/2 (docs/theory.md §4.2)
+        work_weight = 0.0
+        work_drive = 0.0
+        work_viscous = 0.0
+        work_laws = 0.0
+        ua_bar = 0.0
+        ut_bar = 0.0
+        for i in range(n):
+            ui = 0.5 * (u_prev[i] + u[i])
+            work_weight += f0[i] * ui
+            work_drive -= f1[i] * (q_mid[i] + 0.25 * dt * (u[i] - u_prev[i])
+                                   - drive_velocity[i] * t_mid)
+            damping = 0.0
+            for j in range(n):
+                damping += C[i, j] * 0.5 * (u_prev[j] + u[j])
+            work_viscous -= ui * damping
+            for k in range(m):
+                work_laws += ui * W[i, k] * impulse[k]
+            ua_bar += W[i, 0] * ui
+            ut_bar += W[i, 1] * ui
+        acc[A_WORK_WEIGHT] += dt * work_weight
+        acc[A_WORK_DRIVE] += dt * work_drive
+        acc[A_WORK_VISCOUS] += dt * work_viscous
+        acc[A_WORK_CUTTING] -= dt * (ua_bar * w_cut + ut_bar * t_cut)
+        acc[A_WORK_LAWS] += work_laws
         phi_end = 0.0
         ub_end = 0.0
         for i in range(n):
@@ -488,7 +738,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, acc, hist_phi, hi
         hist_phi[head & mask] = phi_end
         hist_ub[head & mask] = ub_end
         int_state[I_HEAD] = head + 1
-        if (step + 1) % record_every == 0 or not finite:
+        if int_state[I_STEPS] % record_every == 0 or not finite:
             row = out[n_records]
             row[0] = t
             for i in range(n):

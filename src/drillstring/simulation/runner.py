@@ -50,7 +50,7 @@ class SimulationResult:
     trajectory: Trajectory
     measures: Measures
     status: str
-    counters: dict[str, int]
+    counters: dict[str, int | float]  #: see `Integrator.counters`
     diverged_at: float | None
     duration: float
     wall_time: float
@@ -113,15 +113,18 @@ def input_hash(model: Model, settings: SolverSettings, duration: float | None) -
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def status_of(counters: dict[str, int], diverged: bool, settled: bool) -> str:
-    """The one-word status of a run (first of STATUSES that applies)."""
+def status_of(counters: dict[str, int | float], diverged: bool, settled: bool) -> str:
+    """The one-word status of a run (first of STATUSES that applies). ``nonconverged`` means
+    uncertified steps (the per-step certificate failed, `Integrator.counters`); a delay-history
+    miss can only follow the bit turning back past the kept history, so it counts as
+    ``backward_rotation``."""
     if diverged:
         return "diverged"
     if counters["nonconverged_steps"]:
         return "nonconverged"
     if counters["bouncing_steps"]:
         return "bit_bouncing"
-    if counters["backward_steps"]:
+    if counters["backward_steps"] or counters.get("history_misses", 0):
         return "backward_rotation"
     if not settled:
         return "unsettled"
