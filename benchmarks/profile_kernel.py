@@ -23,8 +23,10 @@ from drillstring.numerics.integrator import Integrator
 
 
 @njit(cache=True)
-def replay_solver(gamma_free, warm, bounds, G, arm, disc_bounds, tol, max_iter, int_state):
-    """Call kernel.solve_laws once per row; returns the total sweeps taken."""
+def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc, ratio_a,
+                  ratio_t, tol, max_iter, int_state):
+    """Call kernel.solve_laws and the certificate kernel.law_residual once per row; returns
+    the total sweeps taken."""
     m = G.shape[0]
     lam = np.empty(m)
     gamma = np.empty(m)
@@ -33,8 +35,10 @@ def replay_solver(gamma_free, warm, bounds, G, arm, disc_bounds, tol, max_iter, 
     for k in range(gamma_free.shape[0]):
         for i in range(m):
             lam[i] = warm[k, i]
-        _, iterations = kernel.solve_laws(gamma_free[k], G, lam, gamma, bounds[k], arm,
-                                          disc_bounds, tol, max_iter, int_state, shifts)
+        iterations, _ = kernel.solve_laws(gamma_free[k], G, lam, gamma, bounds[k], scale, arm,
+                                          disc_bounds, bit_disc, ratio_a, ratio_t, tol,
+                                          max_iter, int_state, shifts)
+        kernel.law_residual(lam, gamma, G, bounds[k], scale, arm, disc_bounds)
         sweeps += iterations
     return sweeps
 
@@ -119,9 +123,10 @@ def profile(integrator: Integrator, seconds: float, repeats: int = 5) -> dict[st
 
     def solver() -> None:
         state = integrator.int_state.copy()
-        replay_solver(gamma_free[1:], warm[1:], bounds[1:], G, v[kernel.S_ARM],
-                      integrator.disc_bounds * dt, v[kernel.S_TOL], int(v[kernel.S_MAX_ITER]),
-                      state)
+        replay_solver(gamma_free[1:], warm[1:], bounds[1:], G, v[kernel.S_W_F] * dt,
+                      v[kernel.S_ARM], integrator.disc_bounds * dt, int(v[kernel.S_BIT_DISC]),
+                      v[kernel.S_RATIO_A], v[kernel.S_RATIO_T], v[kernel.S_TOL],
+                      int(v[kernel.S_MAX_ITER]), state)
 
     q = records[:, ch.q:ch.q + n]
     phi_end, ub_end = q @ W[:, 1], q @ W[:, 0]

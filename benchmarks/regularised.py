@@ -236,8 +236,10 @@ def _record(channels: Channels, t: float, y: np.ndarray, n: int, m: int) -> np.n
     row[0] = t
     row[channels.q:channels.q + n] = y[:n]
     row[channels.u:channels.u + n] = y[n:2 * n]
-    row[channels.cum:channels.cum + 2 + m] = y[2 * n:]
-    row[channels.cum_bounce:] = 0.0
+    row[channels.cum_W_c] = y[2 * n]
+    row[channels.cum_T_c] = y[2 * n + 1]
+    row[channels.cum_lam:channels.cum_lam + m] = y[2 * n + 2:]
+    row[channels.cum_bounce] = 0.0
     return row
 
 

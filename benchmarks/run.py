@@ -174,7 +174,10 @@ def operating_points(sizes: Sizes) -> dict[str, Any]:
                          "period_s": m.period, "rop": m.rop, "efficiency": m.efficiency,
                          "kernel_s": kernel_s, "kernel_ns_per_step_in_run":
                              kernel_s / best.counters["steps"] * 1e9,
-                         "outside_kernel_share": 1.0 - kernel_s / wall}
+                         "outside_kernel_share": 1.0 - kernel_s / wall,
+                         **{key: best.counters[key] for key in (
+                             "uncertified_steps", "max_residual", "solver_iterations_mean",
+                             "solver_iterations_max")}}
     finally:
         Integrator.advance = advance  # type: ignore[method-assign]
     return out

@@ -14,6 +14,7 @@ from drillstring.numerics import kernel
 from drillstring.simulation.analysis import Trajectory
 from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.simulation.runner import status_of
+from drillstring.numerics import integrator as integrator_module
 from drillstring.numerics.integrator import Integrator, default_dt
 
 
@@ -76,6 +77,62 @@ def test_work_energy_balance(name: str, inclination: float, Delta: float, warmup
     assert spent == pytest.approx(work_in, rel=5e-3)
 
 
+def _discrete_energy(model: ds.Model, dt: float, t: float, q: np.ndarray,
+                     u: np.ndarray) -> float:
+    """Energy the midpoint scheme balances exactly (docs/theory.md §4.2): kinetic plus elastic
+    energy minus dt^2/8 u^T K u."""
+    return float(model.kinetic_energy(u) - 0.125 * dt**2 * u @ model.K @ u
+                 + model.elastic_energy(np.asarray(t), q))
+
+
+@pytest.mark.parametrize("name, inclination, Delta, warmup", [
+    ("benchmark", 0.0, 1.0, 60.0), ("benchmark", 90.0, 1.0, 60.0), ("ast", 90.0, 0.5, 60.0),
+    ("ast", 0.0, 1.0, 150.0)])
+def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delta,
+                                                         warmup) -> None:
+    """The kernel's exact discrete work of weight, top drive, damping, cutting and the
+    set-valued laws equals the change of the scheme's discrete energy to 1e-9 of the work put
+    in (measured: below 1e-10), through stick-slip, bouncing-free contact and sliding discs."""
+    model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
+    nominal = nominal_solution(model)
+    integrator = Integrator(model, nominal, *initial_state(model, nominal))
+    integrator.advance(warmup)
+    before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
+    acc = integrator.acc.copy()
+    integrator.advance(10.0)
+    after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
+    ch = integrator.channels
+    work = {key: integrator.acc[col - ch.cum] - acc[col - ch.cum]
+            for key, col in ch.cum_work.items()}
+    work_in = work["weight"] + work["drive"]
+    assert work_in > 0 and work["viscous"] < 0 and work["cutting"] < 0 and work["laws"] < 0
+    assert abs(after - before - sum(work.values())) <= 1e-9 * work_in
+
+
+@pytest.mark.parametrize("name, rpm", [("benchmark", 80), ("benchmark", 50)])
+def test_delay_history_grows_through_sticks_without_changing_results(monkeypatch, name,
+                                                                     rpm) -> None:
+    """Stick phases keep old history samples alive (the bit turns less than one blade angle
+    for seconds): the ring buffer grows past its initial size, and a buffer large enough from
+    the start gives the same trajectory bit for bit."""
+
+    def run() -> tuple[Integrator, int, np.ndarray]:
+        model = ds.build_model(name)
+        nominal = nominal_solution(model)
+        integrator = Integrator(model, nominal, *initial_state(model, nominal))
+        initial = integrator.history_capacity
+        return integrator, initial, integrator.advance(60.0)
+
+    grown, initial, records = run()
+    assert grown.history_capacity > initial
+    assert np.mean(np.abs(Trajectory(grown.model, records).bit_speed) < 1e-4) > 0.02  # sticks
+    monkeypatch.setattr(integrator_module, "MIN_HISTORY", 4 * grown.history_capacity)
+    large, initial_large, records_large = run()
+    assert large.history_capacity == initial_large == 4 * grown.history_capacity
+    assert np.array_equal(records, records_large)
+    assert grown.counters == large.counters and grown.counters["history_misses"] == 0
+
+
 # Step size -------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name, lead_angle", [("benchmark", None), ("ast", None), ("ast", 10.0),
                                               ("ast", 70.0)])
@@ -88,12 +145,49 @@ def test_halving_default_dt_changes_measures_below_half_percent(name, lead_angle
         assert abs(a - b) <= 5e-3 * abs(b), key
 
 
-def test_default_dt_resolves_the_stiffest_mode() -> None:
+def _frequency_error(integrator: Integrator, dt: float) -> float:
+    """Largest error of the scheme's discrete eigenvalues log(mu)/dt against the continuous
+    ones s, for the linear part of the model (stiffness with the instantaneous cutting
+    stiffness on U_b, damping), relative to the stiffest frequency."""
     from drillstring.physics.models import stiffest_frequency
 
-    for lead in (10.0, 45.0, 70.0):
-        model = ds.build_model("ast", lead_angle=lead, K_b=11133e3)
-        assert default_dt(model) * stiffest_frequency(model) <= 2 * math.pi / 100
+    model = integrator.model
+    p = model.params
+    n = model.n_dof
+    w_a, w_t = model.W[:, 0], model.W[:, 1]
+    K = model.K + p.k_cut * np.outer(w_a, w_a) + p.k_torque * np.outer(w_t, w_a)
+    M_plus_inv = np.linalg.inv(model.M + 0.5 * dt * model.C)
+    A_u = M_plus_inv @ (model.M - 0.5 * dt * model.C)
+    A_f = dt * M_plus_inv
+    # one step of the kernel's scheme as a linear map of (q, u): q_M, u', q'
+    half = np.block([[np.eye(n), 0.5 * dt * np.eye(n)], [np.zeros((n, n)), np.eye(n)]])
+    kick = np.block([[np.eye(n), np.zeros((n, n))], [-A_f @ K, A_u]])
+    step = half @ kick @ half
+    discrete = np.log(np.linalg.eigvals(step).astype(complex)) / dt
+    Minv = np.linalg.inv(model.M)
+    continuous = np.linalg.eigvals(np.block([[np.zeros((n, n)), np.eye(n)],
+                                             [-Minv @ K, -Minv @ model.C]]))
+    error = max(np.min(np.abs(discrete - s)) for s in continuous)
+    return float(error / stiffest_frequency(model))
+
+
+@pytest.mark.parametrize("name, lead_angle, K_b", [("benchmark", None, None),
+                                                   ("ast", 10.0, 11133e3), ("ast", 45.0, None),
+                                                   ("ast", 70.0, 50e3)])
+def test_default_dt_resolves_the_stiffest_mode(name, lead_angle, K_b) -> None:
+    """At the default step the scheme's eigenvalues match the model's to 1.1e-5 of the stiffest
+    frequency, the phase error (2 pi / 400)^2 / 24 of 400 steps per period, and the error is the
+    midpoint rule's (omega dt)^2 / 24 (within 2 %), growing 16-fold for 4 dt (second order)."""
+    from drillstring.physics.models import stiffest_frequency
+
+    model = ds.build_model(name, lead_angle=lead_angle, K_b=K_b)
+    nominal = nominal_solution(model)
+    integrator = Integrator(model, nominal, *initial_state(model, nominal))
+    dt = default_dt(model)
+    error = _frequency_error(integrator, dt)
+    assert error <= 1.1e-5
+    assert error == pytest.approx((stiffest_frequency(model) * dt) ** 2 / 24, rel=0.02)
+    assert _frequency_error(integrator, 4 * dt) / error == pytest.approx(16.0, rel=0.02)
 
 
 # Limits ----------------------------------------------------------------------------------------
