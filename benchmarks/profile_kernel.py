@@ -31,14 +31,15 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc
     lam = np.empty(m)
     gamma = np.empty(m)
     shifts = np.zeros(disc_bounds.shape[0])
+    r, inv_scale = kernel.residual_factors(G, scale, arm, disc_bounds)
     sweeps = 0
     for k in range(gamma_free.shape[0]):
         for i in range(m):
             lam[i] = warm[k, i]
-        iterations, _ = kernel.solve_laws(gamma_free[k], G, lam, gamma, bounds[k], scale, arm,
-                                          disc_bounds, bit_disc, ratio_a, ratio_t, tol,
+        iterations, _ = kernel.solve_laws(gamma_free[k], G, lam, gamma, bounds[k], arm,
+                                          disc_bounds, bit_disc, ratio_a, ratio_t, inv_scale, tol,
                                           max_iter, int_state, shifts)
-        kernel.law_residual(lam, gamma, G, bounds[k], scale, arm, disc_bounds)
+        kernel.law_residual(lam, gamma, r, inv_scale, bounds[k], arm, disc_bounds)
         sweeps += iterations
     return sweeps
 

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from drillstring.numerics import kernel
 
@@ -108,10 +109,11 @@ def solve(G, gamma_free, B, scale, arm, bounds, bit_disc=-1, ratios=(1.0, 1.0), 
     gamma = np.empty(G.shape[0])
     state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
     shifts = np.zeros(bounds.shape[0])
-    sweeps, capped = kernel.solve_laws(gamma_free, G, lam, gamma, B, scale, arm, bounds,
-                                       bit_disc, ratios[0], ratios[1], 1e-10, max_iter, state,
+    r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
+    sweeps, capped = kernel.solve_laws(gamma_free, G, lam, gamma, B, arm, bounds, bit_disc,
+                                       ratios[0], ratios[1], inv_scale, 1e-10, max_iter, state,
                                        shifts)
-    residual = kernel.law_residual(lam, gamma, G, B, scale, arm, bounds)
+    residual = kernel.law_residual(lam, gamma, r, inv_scale, B, arm, bounds)
     return lam, gamma, sweeps, capped, residual, state
 
 
@@ -139,8 +141,8 @@ def test_step_solver_certificate_implies_every_inclusion(seed, n_dof, n_discs, c
 
 def test_step_solver_converges_on_most_random_problems() -> None:
     """The share of random problems (including strongly coupled, non-associated wearflat pairs
-    that may have no solution) that the solver certifies stays above 99 % (600 of 600 when written); every certified one
-    satisfies every inclusion."""
+    that may have no solution) that the solver certifies stays above 99 % (600 of 600 when
+    written); every certified one satisfies every inclusion."""
     rng = np.random.default_rng(7)
     certified = 0
     trials = 600

@@ -3,19 +3,18 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 import drillstring as ds
-from drillstring.numerics import kernel
-from drillstring.simulation.analysis import Trajectory
-from drillstring.physics.nominal import initial_state, nominal_solution
-from drillstring.simulation.runner import status_of
 from drillstring.numerics import integrator as integrator_module
+from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, default_dt
+from drillstring.physics.nominal import initial_state, nominal_solution
+from drillstring.simulation.analysis import Trajectory
+from drillstring.simulation.runner import status_of
 
 
 # Published numbers (paper sections 3.3 and 4) -----------------------------------------

@@ -8,7 +8,9 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_laws import CERTIFICATE_TOL, check_inclusions, solve
 
 import drillstring as ds
 from drillstring import interrupt
@@ -16,7 +18,6 @@ from drillstring.numerics import integrator as integrator_module
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings, bit_disc
 from drillstring.physics.nominal import initial_state, nominal_solution
-from test_laws import CERTIFICATE_TOL, check_inclusions, solve
 
 
 # Random singular problems ----------------------------------------------------------------------
@@ -67,7 +68,7 @@ def test_singular_problems_certified_solutions_satisfy_every_inclusion(seed: int
     assert np.linalg.matrix_rank(G) < G.shape[0]  # singular indeed
     lam, gamma, sweeps, capped, residual, state = solve(G, gamma_free, B, scale, arm, bounds,
                                                         disc, ratios, max_iter=MAX_ITER)
-    assert 1 <= sweeps <= MAX_ITER
+    assert 1 <= sweeps <= MAX_ITER and capped == (sweeps == MAX_ITER)
     np.testing.assert_allclose(gamma, gamma_free + G @ lam, rtol=1e-9,
                                atol=1e-9 * np.max(np.abs(gamma_free)))
     if residual <= CERTIFICATE_TOL:
@@ -89,7 +90,7 @@ def test_generic_singular_problems_are_mostly_certified() -> None:
         lam, gamma, sweeps, capped, residual, _ = solve(G, gamma_free, B, scale, arm, bounds,
                                                         disc, ratios, max_iter=MAX_ITER)
         if not np.any(bounds[1:] > 0):
-            assert sweeps == 1 and residual <= CERTIFICATE_TOL
+            assert sweeps == 1 and not capped and residual <= CERTIFICATE_TOL
         if residual <= CERTIFICATE_TOL:
             certified += 1
             check_inclusions(lam, gamma, G, B, scale, arm, bounds, 1e-7)
@@ -122,7 +123,7 @@ def test_model_delassus_problems_are_certified(name, lead_angle, K_b) -> None:
         lam, gamma, sweeps, capped, residual, _ = solve(G, gamma_free, B, scale, arm, bounds,
                                                         disc, (ratio_a, ratio_t),
                                                         max_iter=MAX_ITER)
-        assert residual <= CERTIFICATE_TOL and not capped
+        assert residual <= CERTIFICATE_TOL and not capped and sweeps < MAX_ITER
         check_inclusions(lam, gamma, G, B, scale, arm, bounds, 1e-7)
 
 
@@ -138,7 +139,8 @@ def test_stuck_bit_split_is_wearflat_first() -> None:
         gamma_free = -G[:, :2] @ np.asarray(P)
         lam, gamma, sweeps, _, residual, state = solve(G, gamma_free, B, B, arm,
                                                        np.array([bound]), 0, (1.0, R))
-        assert residual <= 1e-12 and sweeps == 1
+        assert sweeps == 1
+        assert residual <= 1e-12
         assert (state[kernel.I_AXIAL], state[kernel.I_TORQUE]) == (kernel.AXIAL_STICK,
                                                                    kernel.TORQUE_STICK)
         np.testing.assert_allclose(W @ lam, P, atol=1e-12)
@@ -189,7 +191,8 @@ def test_sweep_domain_is_certified_everywhere() -> None:
     """W0 155-225 kN (5 kN), Omega0 30-150 RPM (10 RPM), Theta 0, 45, 90 deg, the benchmark and
     the AST with Delta 0 and 1: 0 uncertified steps. Fixed 60 s runs (the transient and several
     stick-slip cycles) keep the 1935 runs feasible."""
-    cases = [dict(model=name, W0=W0 * 1e3, Omega0=rpm * ds.RPM, inclination=theta, Delta=Delta)
+    cases = [{"model": name, "W0": W0 * 1e3, "Omega0": rpm * ds.RPM, "inclination": theta,
+              "Delta": Delta}
              for name, Delta in (("benchmark", 1.0), ("ast", 0.0), ("ast", 1.0))
              for W0 in range(155, 230, 5) for rpm in range(30, 160, 10)
              for theta in (0.0, 45.0, 90.0)]
@@ -200,8 +203,8 @@ def test_sweep_domain_is_certified_everywhere() -> None:
 def test_design_domain_is_certified_everywhere() -> None:
     """Lead angle 10-70 deg, K_b 50-11133 kN/m, Delta 0, 0.5 and 1, 50 and 120 RPM, Theta 0 and
     90 deg (fixed 60 s runs): 0 uncertified steps."""
-    cases = [dict(model="ast", Omega0=rpm * ds.RPM, inclination=theta, Delta=Delta,
-                  lead_angle=lead, K_b=K_b)
+    cases = [{"model": "ast", "Omega0": rpm * ds.RPM, "inclination": theta, "Delta": Delta,
+              "lead_angle": lead, "K_b": K_b}
              for lead in (10.0, 25.0, 40.0, 55.0, 70.0) for K_b in (50e3, 500e3, 2e6, 11133e3)
              for Delta in (0.0, 0.5, 1.0) for rpm in (50, 120) for theta in (0.0, 90.0)]
     assert _scan(cases, 60.0) == []
@@ -211,7 +214,7 @@ def test_design_corners_with_friction_on_both_sides_are_certified() -> None:
     """Fast representative of the design scan: both discs active (Delta = 0.5, Theta = 90 deg)
     at the corners of the lead-angle and stiffness range; block Gauss-Seidel between the bit
     block and the disc above the tool converges in a few sweeps."""
-    cases = [dict(model="ast", inclination=90.0, Delta=0.5, lead_angle=lead, K_b=K_b)
+    cases = [{"model": "ast", "inclination": 90.0, "Delta": 0.5, "lead_angle": lead, "K_b": K_b}
              for lead in (10.0, 70.0) for K_b in (50e3, 11133e3)]
     assert _scan(cases, 20.0) == []
 

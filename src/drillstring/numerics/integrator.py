@@ -39,7 +39,8 @@ class SolverSettings:
 
     dt: step size [s]; None chooses `default_dt` for the model.
     tol: stopping tolerance of the block Gauss-Seidel iteration between the exact blocks, in
-        each law's own units (`kernel.solve_laws`).
+        each law's own units (`kernel.solve_laws`); the former 1e-10 of W_f dt was 1.4e-9 of the
+        torque impulse's own scale c W_f dt, which 1e-9 keeps for every law.
     max_iter: most block Gauss-Seidel sweeps per step (counted when reached).
     certificate_tol: a step is certified when the natural-map residual of every law, divided by
         that law's own impulse scale, is at most this (`kernel.law_residual`); uncertified steps
@@ -51,7 +52,7 @@ class SolverSettings:
     """
 
     dt: float | None = None
-    tol: float = 1e-10
+    tol: float = 1e-9
     max_iter: int = 5000
     certificate_tol: float = 1e-8
     record_interval: float = 5e-3
@@ -215,7 +216,9 @@ class Integrator:
         self.int_state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
         self.int_state[kernel.I_AXIAL] = kernel.AXIAL_FULL
         self.int_state[kernel.I_TORQUE] = kernel.TORQUE_SLIP_FORWARD
-        self.real_state = np.zeros(kernel.R_SHIFTS + len(self.disc_bounds))
+        self.real_state = np.zeros(kernel.real_state_size(len(self.disc_bounds), model.n_laws))
+        with np.errstate(invalid="ignore", over="ignore"):  # (a non-finite u0 diverges at once)
+            self.real_state[kernel.R_SHIFTS + len(self.disc_bounds):] = self.W.T @ self.u
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = int(math.ceil(1.5 * nominal.delay / dt)) + 2

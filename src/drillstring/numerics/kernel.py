@@ -62,8 +62,15 @@ RUN_OK, RUN_DIVERGED = 0, 1
 N_INT_STATE = 14
 
 # Float state slots (``real_state``): the largest certificate residual seen, then one Newton shift
-# per disc (warm starts carried from step to step and from call to call).
+# per disc (warm starts carried from step to step and from call to call), then the local
+# velocities gamma = W^T u of the last step (n_laws of them, for the discrete work of the laws).
 R_MAX_RESIDUAL, R_SHIFTS = 0, 1
+
+
+@njit(cache=True, error_model="numpy")
+def real_state_size(n_discs, n_laws):
+    """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs."""
+    return R_SHIFTS + n_discs + n_laws
 
 # Scalar inputs (float array ``settings``).
 (S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STICK_SPEED,
@@ -116,33 +123,52 @@ def prox_disc(x, y, bound):
 
 
 @njit(cache=True, error_model="numpy")
-def law_residual(lam, gamma, G, wearflat_bound, wearflat_scale, arm, disc_bounds):
+def residual_factors(G, wearflat_scale, arm, disc_bounds):
+    """Constant factors of `law_residual` for one Delassus matrix: r_i = 1 / G_ii per law
+    (1 / max of the two diagonal entries for a disc, in both of its slots) and the inverse
+    impulse scale of each law, 1 / (W_f dt), 1 / (arm W_f dt), 1 / bound per disc (0 for a disc
+    of radius 0, whose impulse the solver sets to 0). Returns (r, inverse scales)."""
+    m = G.shape[0]
+    r = np.empty(m)
+    inv_scale = np.empty(2 + disc_bounds.shape[0])
+    r[0] = 1.0 / G[0, 0]
+    r[1] = 1.0 / G[1, 1]
+    inv_scale[0] = 1.0 / wearflat_scale
+    inv_scale[1] = 1.0 / (arm * wearflat_scale)
+    for d in range(disc_bounds.shape[0]):
+        i = 2 + 2 * d
+        r[i] = r[i + 1] = 1.0 / max(G[i, i], G[i + 1, i + 1])
+        inv_scale[2 + d] = 1.0 / disc_bounds[d] if disc_bounds[d] > 0.0 else 0.0
+    return r, inv_scale
+
+
+@njit(cache=True, error_model="numpy")
+def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
     """Certificate of one step: the largest natural-map residual of the laws (eqs. 16, 17, 26),
-    each divided by that law's own impulse scale,
+    each divided by that law's own impulse scale s_i,
 
         |Lambda_i - prox_{C_i}(Lambda_i - r_i gamma_i)| / s_i,     r_i = 1 / G_ii,
 
     with s = W_f dt for the wearflat axial impulse [N s], arm W_f dt for the wearflat torque
-    impulse [N m s] and the bound for each disc [N s] (``wearflat_scale`` = W_f dt also while the
-    bit bounces and ``wearflat_bound`` is 0). r_i turns the law's velocity into the impulse that
-    would cancel it, so velocities are measured in the same units. Zero exactly when every
-    inclusion holds; dimensionless."""
-    r = 1.0 / G[0, 0]
-    pa = prox_interval(lam[0] - r * gamma[0], -wearflat_bound, 0.0)  # eq. (16)
-    res = abs(lam[0] - pa) / wearflat_scale
-    r = 1.0 / G[1, 1]
+    impulse [N m s] and the bound for each disc [N s] (W_f dt also while the bit bounces and
+    ``wearflat_bound`` is 0); r and 1/s come from `residual_factors`. r_i turns the law's
+    velocity into the impulse that would cancel it, so velocities are measured in the same
+    units. Zero exactly when every inclusion holds; dimensionless. Discs of radius 0 are skipped:
+    the solver sets their impulse to exactly 0, which satisfies their law for any velocity."""
+    pa = prox_interval(lam[0] - r[0] * gamma[0], -wearflat_bound, 0.0)  # eq. (16)
+    res = abs(lam[0] - pa) * inv_scale[0]
     bound_t = -arm * lam[0]  # C_t depends on lambda_ba, eq. (13)
-    pt = prox_interval(lam[1] - r * gamma[1], -bound_t, bound_t)  # eq. (17)
-    res = max(res, abs(lam[1] - pt) / (arm * wearflat_scale))
+    pt = prox_interval(lam[1] - r[1] * gamma[1], -bound_t, bound_t)  # eq. (17)
+    res = max(res, abs(lam[1] - pt) * inv_scale[1])
     for d in range(disc_bounds.shape[0]):
-        bound = disc_bounds[d]
-        i = 2 + 2 * d
-        if bound <= 0.0:  # a disc of radius 0 holds Lambda = 0 for any velocity
-            res = max(res, math.hypot(lam[i], lam[i + 1]) / wearflat_scale)
+        if disc_bounds[d] <= 0.0:
             continue
-        r = 1.0 / max(G[i, i], G[i + 1, i + 1])
-        px, py = prox_disc(lam[i] - r * gamma[i], lam[i + 1] - r * gamma[i + 1], bound)
-        res = max(res, math.hypot(lam[i] - px, lam[i + 1] - py) / bound)  # eq. (26)
+        i = 2 + 2 * d
+        px, py = prox_disc(lam[i] - r[i] * gamma[i], lam[i + 1] - r[i] * gamma[i + 1],
+                           disc_bounds[d])
+        dx = lam[i] - px
+        dy = lam[i + 1] - py
+        res = max(res, math.sqrt(dx * dx + dy * dy) * inv_scale[2 + d])  # eq. (26)
     return res
 
 
@@ -390,19 +416,15 @@ def _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bo
 @njit(cache=True, error_model="numpy")
 def solve_bit(ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a, ratio_t, state_a,
               state_t, shift, slack_v, slack_f):
-    """Exact solution of the bit block: the wearflat laws (9), (12) and, with ``disc_bound`` > 0,
-    the disc (25) acting along the same directions (its columns are ratio_a, ratio_t times the
+    """Exact solution of the bit block: the wearflat laws (9), (12) and the disc (25) of radius
+    ``disc_bound`` > 0 acting along the same directions (its columns are ratio_a, ratio_t times the
     wearflat's), for v = g + H P (H = the wearflat pair's 2 x 2 Delassus block).
 
-    Without a disc this is `solve_wearflat`. With one, the nine velocity states of the bit
-    (`_bit_state`) are tried: the previous step's state first, then the fixed order
-    (FULL, FREE, STICK) x (FORWARD, BACKWARD, STICK). Where several states are consistent (the
-    non-associated wearflat law can admit more than one), the first one tried is taken.
+    The nine velocity states of the bit (`_bit_state`) are tried: the previous step's state
+    first, then the fixed order (FULL, FREE, STICK) x (FORWARD, BACKWARD, STICK), the order of
+    `solve_wearflat`, which is this solver without a disc. Where several states are consistent
+    (the non-associated wearflat law can admit more than one), the first one tried is taken.
     Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
-    if disc_bound <= 0.0:
-        x, y, sa, st, found = solve_wearflat(ga, gt, Haa, Hat, Hta, Htt, bound, arm, state_a,
-                                             state_t, slack_v, slack_f)
-        return x, y, 0.0, 0.0, sa, st, shift, 0, found
     caps = 0
     x, y, xi, eta, shift, capped, ok = _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt,
                                                   bound, arm, disc_bound, ratio_a, ratio_t,
@@ -424,8 +446,20 @@ def solve_bit(ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a, ratio
 
 
 @njit(cache=True, error_model="numpy")
-def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, disc_bounds,
-               bit_disc, ratio_a, ratio_t, tol, max_iter, int_state, shifts):
+def _local_velocities(gamma_free, G, lam, gamma):
+    """gamma = gamma_free + G Lambda (zero impulses skipped)."""
+    m = lam.shape[0]
+    for i in range(m):
+        acc = gamma_free[i]
+        for j in range(m):
+            if lam[j] != 0.0:
+                acc += G[i, j] * lam[j]
+        gamma[i] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, bit_disc, ratio_a,
+               ratio_t, inv_scale, tol, max_iter, int_state, shifts):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
 
@@ -434,8 +468,9 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, d
     and every other disc with a positive bound (`solve_disc`). With no other disc the bit block is
     the whole problem: one exact solve. Otherwise block Gauss-Seidel, warm-started from the
     previous step: it stops once every block has been solved, since the last change larger than
-    ``tol`` in that block's own units (wearflat axial impulse / W_f dt, torque impulse /
-    (arm W_f dt), disc impulse / its bound), without changing, or after ``max_iter`` sweeps.
+    ``tol`` in that block's own units (``inv_scale`` from `residual_factors`: wearflat axial
+    impulse / W_f dt, torque impulse / (arm W_f dt), disc impulse / its bound), without changing
+    (every block is then exact for the others' current impulses), or after ``max_iter`` sweeps.
     Whether the result solves the laws is judged afterwards by the certificate (`law_residual`),
     not by this stopping rule. ``lam`` holds the warm start on entry and the solution on exit;
     ``gamma`` receives the end-of-step local velocities; ``shifts`` carries each disc's Newton
@@ -457,10 +492,23 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, d
             lam[3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
+    if others == 0 and bit_bound <= 0.0:  # the exact wearflat block is the whole problem
+        x, y, sa, st, found = solve_wearflat(gamma_free[0], gamma_free[1], G[0, 0], G[0, 1],
+                                             G[1, 0], G[1, 1], wearflat_bound, arm,
+                                             int_state[I_AXIAL], int_state[I_TORQUE], slack_v,
+                                             slack_f)
+        if found:
+            lam[0] = x
+            lam[1] = y
+            int_state[I_AXIAL] = sa
+            int_state[I_TORQUE] = st
+        for i in range(m):
+            gamma[i] = gamma_free[i] + G[i, 0] * lam[0] + G[i, 1] * lam[1]
+        return 1, False
     shift = shifts[bit_disc] if bit_disc >= 0 else 0.0
     sweeps = 0
     capped = False
-    unchanged = 0  # consecutive block solves that left their impulses unchanged
+    unchanged = 0  # consecutive block solves that changed their impulses by at most tol
     while True:
         sweeps += 1
         # bit block, exact, for the velocities the other blocks leave: g = gamma_free + sum
@@ -471,19 +519,27 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, d
                 if bit_disc < 0 or (j != bi and j != bi + 1):
                     ga += G[0, j] * lam[j]
                     gt += G[1, j] * lam[j]
-        x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
-            ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1], wearflat_bound, arm, bit_bound, ratio_a,
-            ratio_t, int_state[I_AXIAL], int_state[I_TORQUE], shift, slack_v, slack_f)
-        int_state[I_NEWTON_CAP] += caps
+        if bit_bound > 0.0:
+            x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+                ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1], wearflat_bound, arm, bit_bound,
+                ratio_a, ratio_t, int_state[I_AXIAL], int_state[I_TORQUE], shift, slack_v,
+                slack_f)
+            int_state[I_NEWTON_CAP] += caps
+        else:  # no disc on the bit: the wearflat pair alone
+            x, y, sa, st, found = solve_wearflat(ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1],
+                                                 wearflat_bound, arm, int_state[I_AXIAL],
+                                                 int_state[I_TORQUE], slack_v, slack_f)
+            xi = eta = 0.0
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
         int_state[I_AXIAL] = sa
         int_state[I_TORQUE] = st
-        change = max(abs(x - lam[0]) / wearflat_scale, abs(y - lam[1]) / (arm * wearflat_scale))
+        change = max(abs(x - lam[0]) * inv_scale[0], abs(y - lam[1]) * inv_scale[1])
         lam[0] = x
         lam[1] = y
         if bit_bound > 0.0:
-            change = max(change, math.hypot(xi - lam[bi], eta - lam[bi + 1]) / bit_bound)
+            change = max(change, abs(xi - lam[bi]) * inv_scale[2 + bit_disc],
+                         abs(eta - lam[bi + 1]) * inv_scale[2 + bit_disc])
             lam[bi] = xi
             lam[bi + 1] = eta
         if others == 0:
@@ -506,7 +562,7 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, d
             bx, by, shifts[d], cap = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i],
                                                 G[i + 1, i + 1], bound, shifts[d])
             int_state[I_NEWTON_CAP] += cap
-            change = math.hypot(bx - lam[i], by - lam[i + 1]) / bound
+            change = max(abs(bx - lam[i]), abs(by - lam[i + 1])) * inv_scale[2 + d]
             lam[i] = bx
             lam[i + 1] = by
             unchanged = unchanged + 1 if change <= tol else 1
@@ -520,12 +576,7 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, wearflat_scale, arm, d
             break
     if bit_disc >= 0:
         shifts[bit_disc] = shift
-    for i in range(m):  # end-of-step local velocities
-        acc = gamma_free[i]
-        for j in range(m):
-            if lam[j] != 0.0:
-                acc += G[i, j] * lam[j]
-        gamma[i] = acc
+    _local_velocities(gamma_free, G, lam, gamma)
     return sweeps, capped
 
 
@@ -616,9 +667,13 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
     gamma = np.empty(m)
     impulse = np.empty(m)
     bounds_dt = disc_bounds * dt
-    shifts = real_state[R_SHIFTS:]
+    shifts = real_state[R_SHIFTS:R_SHIFTS + disc_bounds.shape[0]]
+    gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0]:]  # W^T u_k
     wearflat_scale = w_f * dt
+    inv_dt = 1.0 / dt
+    r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
     n_records = 0
+    to_record = record_every - int_state[I_STEPS] % record_every  # steps to the next record
     t = time[0]
     for step in range(n_steps):
         t_mid = t + 0.5 * dt
@@ -665,16 +720,16 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
             gamma_free[k] = acc_g
             impulse[k] = lam[k] * dt
         wearflat_bound = wearflat_scale * contact
-        sweeps, capped = solve_laws(gamma_free, G, impulse, gamma, wearflat_bound, wearflat_scale,
-                                    arm, bounds_dt, bit_disc, ratio_a, ratio_t, tol, max_iter,
+        sweeps, capped = solve_laws(gamma_free, G, impulse, gamma, wearflat_bound, arm, bounds_dt,
+                                    bit_disc, ratio_a, ratio_t, inv_scale, tol, max_iter,
                                     int_state, shifts)
+        # the certificate, each law in its own units
+        residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds_dt)
         int_state[I_ITER_SUM] += sweeps
         if sweeps > int_state[I_ITER_MAX]:
             int_state[I_ITER_MAX] = sweeps
         if capped:
             int_state[I_SWEEP_CAP] += 1
-        residual = law_residual(impulse, gamma, G, wearflat_bound, wearflat_scale, arm,
-                                bounds_dt)
         if residual > real_state[R_MAX_RESIDUAL]:
             real_state[R_MAX_RESIDUAL] = residual
         if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
@@ -690,7 +745,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
             if not (math.isfinite(acc_u) and math.isfinite(q[i])):
                 finite = False
         for k in range(m):
-            lam[k] = impulse[k] / dt
+            lam[k] = impulse[k] * inv_dt
         t = t_mid + 0.5 * dt
         int_state[I_STEPS] += 1
         # running integrals (exact averages over any window of records)
@@ -700,14 +755,11 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
             acc[A_LAM + k] += impulse[k]
         if abs(gamma[1]) <= stick_speed:
             acc[A_STICK] += dt
-        # exact discrete work of each force term over the step, with u_bar = (u_k + u_{k+1})/2 and
-        # q_bar = (q_k + q_{k+1})/2 (docs/theory.md §4.2)
+        # exact discrete work of each force term over the step, with u_bar = (u_k + u_{k+1})/2,
+        # q_bar = (q_k + q_{k+1})/2 and W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2)
         work_weight = 0.0
         work_drive = 0.0
         work_viscous = 0.0
-        work_laws = 0.0
-        ua_bar = 0.0
-        ut_bar = 0.0
         for i in range(n):
             ui = 0.5 * (u_prev[i] + u[i])
             work_weight += f0[i] * ui
@@ -715,17 +767,19 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
                                    - drive_velocity[i] * t_mid)
             damping = 0.0
             for j in range(n):
-                damping += C[i, j] * 0.5 * (u_prev[j] + u[j])
+                damping += C[i, j] * (u_prev[j] + u[j])
             work_viscous -= ui * damping
-            for k in range(m):
-                work_laws += ui * W[i, k] * impulse[k]
-            ua_bar += W[i, 0] * ui
-            ut_bar += W[i, 1] * ui
+        work_laws = 0.0
+        for k in range(m):
+            work_laws += impulse[k] * (gamma_prev[k] + gamma[k])
         acc[A_WORK_WEIGHT] += dt * work_weight
         acc[A_WORK_DRIVE] += dt * work_drive
-        acc[A_WORK_VISCOUS] += dt * work_viscous
-        acc[A_WORK_CUTTING] -= dt * (ua_bar * w_cut + ut_bar * t_cut)
-        acc[A_WORK_LAWS] += work_laws
+        acc[A_WORK_VISCOUS] += 0.5 * dt * work_viscous
+        acc[A_WORK_CUTTING] -= 0.5 * dt * ((gamma_prev[0] + gamma[0]) * w_cut
+                                           + (gamma_prev[1] + gamma[1]) * t_cut)
+        acc[A_WORK_LAWS] += 0.5 * work_laws
+        for k in range(m):
+            gamma_prev[k] = gamma[k]
         phi_end = 0.0
         ub_end = 0.0
         for i in range(n):
@@ -738,7 +792,9 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
         hist_phi[head & mask] = phi_end
         hist_ub[head & mask] = ub_end
         int_state[I_HEAD] = head + 1
-        if int_state[I_STEPS] % record_every == 0 or not finite:
+        to_record -= 1
+        if to_record == 0 or not finite:
+            to_record = record_every
             row = out[n_records]
             row[0] = t
             for i in range(n):
