@@ -296,6 +296,7 @@ def test_status_precedence() -> None:
     assert status_of({**clean, "bouncing_steps": 3}, False, True) == "bit_bouncing"
     assert status_of({**clean, "nonconverged_steps": 1, "bouncing_steps": 3}, False,
                      True) == "nonconverged"
+    assert status_of({**clean, "history_misses": 2}, False, True) == "backward_rotation"
 
 
 def test_step_above_stability_limit_is_refused() -> None:

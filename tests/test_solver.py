@@ -276,3 +276,10 @@ def test_interrupt_stops_between_kernel_pieces_without_changing_results() -> Non
     rest = stopped.advance((steps - integrator_module.MAX_KERNEL_STEPS) * stopped.dt)
     assert np.array_equal(rest, expected[-rest.shape[0]:])
     assert np.array_equal(stopped.q, reference.q) and np.array_equal(stopped.u, reference.u)
+
+
+@pytest.mark.parametrize("value", [0.0, 1.0, math.nan, -1e-9])
+def test_certificate_tolerance_is_validated(value: float) -> None:
+    with pytest.raises(ds.InputError,
+                       match=r"certificate_tol = .* is invalid: must lie in \(0, 1\)"):
+        SolverSettings(certificate_tol=value)

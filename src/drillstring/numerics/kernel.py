@@ -26,13 +26,16 @@ the bit block is singular when the bit sticks (wearflat and disc push along the 
 and the split of the unique total impulse is then fixed by a stated rule, applied exactly: the
 wearflat carries all it can and the disc the least it must (`_stick_split`). Blocks acting on
 different directions are coupled by block Gauss-Seidel; each block is exact for the others'
-current impulses, so the iteration needs no non-singular matrix across blocks.
+current impulses and has a positive definite diagonal block, which is what the iteration needs
+(not a non-singular Delassus matrix); laws acting along the same directions belong in one block.
 
 Certificate: after every solve the kernel evaluates the natural-map residual of every law in
 that law's own units (`law_residual`); a step whose largest residual exceeds the certificate
 tolerance is counted as uncertified, whatever the iteration did. The largest residual, the
 iterations per step (sum and maximum), the steps that hit the sweep cap and the disc Newton
-iterations that hit their cap are counted as well.
+iterations that hit their cap are counted as well. The kernel also accumulates the exact discrete
+work of each force term (docs/theory.md §4.2), and everything it carries from step to step lives
+in the caller's arrays, so a trajectory does not depend on how it is cut into calls.
 
 State named once: the integer slots I_*, the float slots R_*, the settings S_* and the running
 integrals A_* below are the only place their positions are defined; `channel_offsets` gives the
