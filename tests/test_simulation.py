@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 import drillstring as ds
 from drillstring.numerics import integrator as integrator_module
 from drillstring.numerics import kernel
-from drillstring.numerics.integrator import Integrator, default_dt
+from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt
 from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.runner import status_of
@@ -94,7 +94,8 @@ def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delt
     in (measured: below 1e-10), through stick-slip, bouncing-free contact and sliding discs."""
     model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
     nominal = nominal_solution(model)
-    integrator = Integrator(model, nominal, *initial_state(model, nominal))
+    integrator = Integrator(model, nominal, *initial_state(model, nominal),
+                            SolverSettings(work_integrals=True))
     integrator.advance(warmup)
     before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     acc = integrator.acc.copy()

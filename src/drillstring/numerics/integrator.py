@@ -45,6 +45,8 @@ class SolverSettings:
     certificate_tol: a step is certified when the natural-map residual of every law, divided by
         that law's own impulse scale, is at most this (`kernel.law_residual`); uncertified steps
         give the status `nonconverged`.
+    work_integrals: accumulate the exact discrete work of each force term (docs/theory.md §4.2,
+        `Channels.cum_work`; zero when off, which saves a few ns per step).
     record_interval: spacing of the stored time series [s] (averages use exact running integrals,
         so this only affects plots, the cycle markers and min/max speeds).
     stick_speed: |Phi_b'| below which the bit counts as stuck [rad/s].
@@ -55,6 +57,7 @@ class SolverSettings:
     tol: float = 1e-9
     max_iter: int = 5000
     certificate_tol: float = 1e-8
+    work_integrals: bool = False
     record_interval: float = 5e-3
     stick_speed: float = 1e-4
     backward_speed: float = 1e-4
@@ -70,6 +73,8 @@ class SolverSettings:
         for name in ("tol", "certificate_tol"):
             value = getattr(self, name)
             require(math.isfinite(value) and 0 < value < 1, name, value, "", "must lie in (0, 1)")
+        require(isinstance(self.work_integrals, bool), "work_integrals", self.work_integrals, "",
+                "must be True or False")
         require(isinstance(self.max_iter, int) and not isinstance(self.max_iter, bool)
                 and self.max_iter >= 1, "max_iter", self.max_iter,
                 "", "must be an integer >= 1")
@@ -160,7 +165,8 @@ class Channels:
 
     @property
     def cum_work(self) -> dict[str, int]:
-        """Columns of the exact discrete work of each force term [J] (docs/theory.md §4.2)."""
+        """Columns of the exact discrete work of each force term [J] (docs/theory.md §4.2;
+        accumulated with `SolverSettings.work_integrals`)."""
         return {"weight": self.cum + kernel.A_WORK_WEIGHT, "drive": self.cum + kernel.A_WORK_DRIVE,
                 "viscous": self.cum + kernel.A_WORK_VISCOUS,
                 "cutting": self.cum + kernel.A_WORK_CUTTING, "laws": self.cum + kernel.A_WORK_LAWS}
@@ -207,6 +213,7 @@ class Integrator:
         values[kernel.S_BIT_DISC] = disc
         values[kernel.S_RATIO_A] = ratio_a
         values[kernel.S_RATIO_T] = ratio_t
+        values[kernel.S_WORK_INTEGRALS] = float(settings.work_integrals)
         self.values = values
         self.channels = Channels(model.n_dof, model.n_laws)
         self.time = np.zeros(1)

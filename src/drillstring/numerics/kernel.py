@@ -77,8 +77,8 @@ def real_state_size(n_discs, n_laws):
 
 # Scalar inputs (float array ``settings``).
 (S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STICK_SPEED,
- S_BACKWARD_SPEED, S_CERTIFICATE_TOL, S_BIT_DISC, S_RATIO_A, S_RATIO_T) = range(14)
-N_SETTINGS = 14
+ S_BACKWARD_SPEED, S_CERTIFICATE_TOL, S_BIT_DISC, S_RATIO_A, S_RATIO_T, S_WORK_INTEGRALS) = range(15)
+N_SETTINGS = 15
 
 # Running integrals (``acc``), written into every record row: W^c dt, T^c dt, stick time, counts of
 # bouncing / backward / history-miss / uncertified steps, the exact discrete work of each force term
@@ -629,6 +629,39 @@ def _make_room(hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy")
+def _add_work(acc, dt, t_mid, q_mid, u_prev, u, f0, f1, drive_velocity, C, impulse, gamma_prev,
+              gamma, w_cut, t_cut):
+    """Add the exact discrete work of each force term over one step to the running integrals,
+    with u_bar = (u_k + u_{k+1})/2, q_bar = (q_k + q_{k+1})/2 = q_M + dt/4 (u_{k+1} - u_k) and
+    W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2); then gamma_k <- gamma_{k+1}."""
+    n = u.shape[0]
+    m = impulse.shape[0]
+    work_weight = 0.0
+    work_drive = 0.0
+    work_viscous = 0.0
+    for i in range(n):
+        ui = 0.5 * (u_prev[i] + u[i])
+        work_weight += f0[i] * ui
+        work_drive -= f1[i] * (q_mid[i] + 0.25 * dt * (u[i] - u_prev[i])
+                               - drive_velocity[i] * t_mid)
+        damping = 0.0
+        for j in range(n):
+            damping += C[i, j] * (u_prev[j] + u[j])
+        work_viscous -= ui * damping
+    work_laws = 0.0
+    for k in range(m):
+        work_laws += impulse[k] * (gamma_prev[k] + gamma[k])
+    acc[A_WORK_WEIGHT] += dt * work_weight
+    acc[A_WORK_DRIVE] += dt * work_drive
+    acc[A_WORK_VISCOUS] += 0.5 * dt * work_viscous
+    acc[A_WORK_CUTTING] -= 0.5 * dt * ((gamma_prev[0] + gamma[0]) * w_cut
+                                       + (gamma_prev[1] + gamma[1]) * t_cut)
+    acc[A_WORK_LAWS] += 0.5 * work_laws
+    for k in range(m):
+        gamma_prev[k] = gamma[k]
+
+
+@njit(cache=True, error_model="numpy")
 def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, hist_phi,
             hist_ub, A_u, A_f, AW, G, K, C, f0, f1, drive_velocity, W, disc_bounds, settings,
             out):
@@ -654,6 +687,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
     backward_speed = settings[S_BACKWARD_SPEED]
     certificate_tol = settings[S_CERTIFICATE_TOL]
     bit_disc = int(settings[S_BIT_DISC])
+    work_integrals = settings[S_WORK_INTEGRALS] != 0.0
     ratio_a = settings[S_RATIO_A]
     ratio_t = settings[S_RATIO_T]
     oq, ou, owc, olam, ocum, width = channel_offsets(n, m)
@@ -758,31 +792,9 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
             acc[A_LAM + k] += impulse[k]
         if abs(gamma[1]) <= stick_speed:
             acc[A_STICK] += dt
-        # exact discrete work of each force term over the step, with u_bar = (u_k + u_{k+1})/2,
-        # q_bar = (q_k + q_{k+1})/2 and W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2)
-        work_weight = 0.0
-        work_drive = 0.0
-        work_viscous = 0.0
-        for i in range(n):
-            ui = 0.5 * (u_prev[i] + u[i])
-            work_weight += f0[i] * ui
-            work_drive -= f1[i] * (q_mid[i] + 0.25 * dt * (u[i] - u_prev[i])
-                                   - drive_velocity[i] * t_mid)
-            damping = 0.0
-            for j in range(n):
-                damping += C[i, j] * (u_prev[j] + u[j])
-            work_viscous -= ui * damping
-        work_laws = 0.0
-        for k in range(m):
-            work_laws += impulse[k] * (gamma_prev[k] + gamma[k])
-        acc[A_WORK_WEIGHT] += dt * work_weight
-        acc[A_WORK_DRIVE] += dt * work_drive
-        acc[A_WORK_VISCOUS] += 0.5 * dt * work_viscous
-        acc[A_WORK_CUTTING] -= 0.5 * dt * ((gamma_prev[0] + gamma[0]) * w_cut
-                                           + (gamma_prev[1] + gamma[1]) * t_cut)
-        acc[A_WORK_LAWS] += 0.5 * work_laws
-        for k in range(m):
-            gamma_prev[k] = gamma[k]
+        if work_integrals:
+            _add_work(acc, dt, t_mid, q_mid, u_prev, u, f0, f1, drive_velocity, C, impulse,
+                      gamma_prev, gamma, w_cut, t_cut)
         phi_end = 0.0
         ub_end = 0.0
         for i in range(n):
