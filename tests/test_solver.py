@@ -81,7 +81,7 @@ def test_singular_problems_certified_solutions_satisfy_every_inclusion(seed: int
 def test_generic_singular_problems_are_mostly_certified() -> None:
     """Generic singular problems, with discs off the bit coupled through a singular matrix (not
     grouped into exact blocks): block Gauss-Seidel between such blocks can creep, so only a
-    share is certified in MAX_ITER sweeps (measured when written: 86 %, about 90 % with 20000
+    share is certified in MAX_ITER sweeps (measured when written: 87 %, about 90 % with 20000
     sweeps); the exact bit block alone is always certified in one sweep, and every certified
     result satisfies every inclusion."""
     certified, trials = 0, 1000

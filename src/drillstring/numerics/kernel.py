@@ -77,7 +77,8 @@ def real_state_size(n_discs, n_laws):
 
 # Scalar inputs (float array ``settings``).
 (S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STICK_SPEED,
- S_BACKWARD_SPEED, S_CERTIFICATE_TOL, S_BIT_DISC, S_RATIO_A, S_RATIO_T, S_WORK_INTEGRALS) = range(15)
+ S_BACKWARD_SPEED, S_CERTIFICATE_TOL, S_BIT_DISC, S_RATIO_A, S_RATIO_T,
+ S_WORK_INTEGRALS) = range(15)
 N_SETTINGS = 15
 
 # Running integrals (``acc``), written into every record row: W^c dt, T^c dt, stick time, counts of
