@@ -282,5 +282,7 @@ class RegularisedIntegrator:
         row[ch.cum_W_c] = y[2 * n]
         row[ch.cum_T_c] = y[2 * n + 1]
         row[ch.cum_lam:ch.cum_lam + m] = y[2 * n + 2:]
-        row[ch.cum_bounce] = 0.0  # (no exact stick in smoothed laws: the stick time stays NaN)
+        # per-step event counters have no meaning for an adaptive ODE solver (its own counts
+        # are in `counters`); the stick time stays NaN: smoothed laws have no exact stick
+        row[ch.cum_bounce] = row[ch.cum_backward] = 0.0
         return row

@@ -245,7 +245,7 @@ class Trajectory:
         c = self.channels
         ends = np.array([t_start, t_end])
         bouncing, backward = (int(round(float(np.diff(self._at(ends, self.records[:, k]))[0])))
-                              for k in (c.cum_bounce, c.cum_bounce + 1))
+                              for k in (c.cum_bounce, c.cum_backward))
         return bouncing, backward
 
     def window_measures(self, t_start: float, t_end: float, cycles: int, settled: bool,

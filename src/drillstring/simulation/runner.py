@@ -58,7 +58,7 @@ class SimulationResult:
     trajectory: Trajectory
     measures: Measures
     status: Status
-    counters: dict[str, int]
+    counters: dict[str, int | float]  #: see `Integrator.counters`
     diverged_at: float | None
     duration: float
     wall_time: float

@@ -35,6 +35,8 @@ class Status(StrEnum):
     NONCONVERGED = ("nonconverged", ("nonconverged_steps",),
                     "a per-step solve of the set-valued laws did not reach tol in max_iter sweeps",
                     "raise max_iter or reduce dt; report the case")
+    TIMED_OUT = ("timed_out", ("wall_limit_hit",), "the method's wall-time limit ended the run",
+                 "raise the method's wall_limit or choose a faster method")
     COARSE_STEP = ("coarse_step", ("coarse_step",),
                    "the step is too coarse to resolve the fastest mode or the time between two "
                    "blades, so the averages are not accurate",
@@ -49,8 +51,6 @@ class Status(StrEnum):
                          "the bit turned backwards in the averaging window (a miss of the delay "
                          "history only follows a long backward rotation)",
                          "a regime outside the paper's cutting law: raise W0 or Omega0")
-    TIMED_OUT = ("timed_out", ("wall_limit_hit",), "the method's wall-time limit ended the run",
-                 "raise the method's wall_limit or choose a faster method")
     UNSETTLED = ("unsettled", ("unsettled",),
                  "the averages of eq. (52) did not reach the tolerance before the time cap",
                  "raise max_duration (--duration for a fixed run) or the tolerance")

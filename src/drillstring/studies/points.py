@@ -88,7 +88,7 @@ class PointResult:
 
     status: str
     measures: dict[str, float]
-    counters: dict[str, int] = field(default_factory=dict)
+    counters: dict[str, int | float] = field(default_factory=dict)
     message: str = ""
 
     def as_json(self) -> str:
@@ -102,7 +102,8 @@ class PointResult:
             and isinstance(data["status"], str) and isinstance(data["message"], str) \
             and isinstance(data["measures"], dict) and isinstance(data["counters"], dict)
         if not shaped or not all(isinstance(v, numbers) for v in data["measures"].values()) \
-                or not all(isinstance(v, int) for v in data["counters"].values()):
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           for v in data["counters"].values()):
             raise ValueError("not a point result: " + json.dumps(data)[:80])
         return cls(data["status"], data["measures"], data["counters"], data["message"])
 
