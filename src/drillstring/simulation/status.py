@@ -33,7 +33,8 @@ class Status(StrEnum):
     DIVERGED = ("diverged", ("diverged",), "the state became non-finite",
                 "use the default dt or a smaller one; check the parameters for absurd values")
     NONCONVERGED = ("nonconverged", ("nonconverged_steps",),
-                    "a per-step solve of the set-valued laws did not reach tol in max_iter sweeps",
+                    "the per-step certificate failed: in some steps a force law's natural-map "
+                    "residual exceeded certificate_tol (docs/theory.md §4.1)",
                     "raise max_iter or reduce dt; report the case")
     TIMED_OUT = ("timed_out", ("wall_limit_hit",), "the method's wall-time limit ended the run",
                  "raise the method's wall_limit or choose a faster method")
