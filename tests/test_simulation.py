@@ -29,6 +29,24 @@ def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: f
     assert result.measures.cycles >= 5
 
 
+#: drillstring's own headline numbers (default step and stopping rule), pinned so that any change of
+#: the scheme, the solver or the analysis that moves them is seen; a deliberate change updates
+#: them in the same commit and says why in CHANGELOG.md
+OWN_HEADLINE = {"benchmark": (3.9929024855603085e-3, 0.2774434034808078, "periodic"),
+                "ast": (6.173965223185001e-3, 0.37622583132622817, "irregular")}
+
+
+@pytest.mark.parametrize("name", sorted(OWN_HEADLINE))
+def test_own_headline_numbers_are_pinned(headline, name: str) -> None:
+    rop, efficiency, motion = OWN_HEADLINE[name]
+    m = headline[name].measures
+    assert m.rop == pytest.approx(rop, rel=1e-6)
+    assert m.efficiency == pytest.approx(efficiency, rel=1e-6)
+    assert m.motion == motion
+    # the pins lie inside the package's own 95 % interval of the paper comparison above
+    assert m.rop_ci < 5e-3 * m.rop and m.efficiency_ci < 5e-3 * m.efficiency
+
+
 def test_ast_improves_rop_and_efficiency(headline) -> None:
     """Paper: more than 50 % ROP and 30 % efficiency gain with the AST at the headline case."""
     bench, ast = headline["benchmark"].measures, headline["ast"].measures
