@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -14,7 +15,9 @@ from drillstring import interrupt
 from drillstring.cli import files, progress
 from drillstring.physics.conditions import RPM
 
-COMMANDS = ("simulate", "params", "stability", "sweep", "design", "reproduce", "plot")
+COMMANDS = ("simulate", "params", "stability", "sweep", "design", "reproduce", "plot", "rig")
+#: the subcommands of the command groups
+SUBCOMMANDS = ("rig show", "rig simulate")
 
 
 def test_simulate_json_has_the_documented_keys(capsys) -> None:
@@ -229,8 +232,8 @@ def test_help_loads_no_numerical_library() -> None:
     """``--help`` of every command imports neither numpy, numba, scipy, xarray, dask nor
     matplotlib (they take seconds to load)."""
     code = ("import sys\nfrom drillstring.cli.main import main\n"
-            f"for c in {COMMANDS!r} + ('',):\n"
-            "    main([c, '--help'] if c else ['--help'])\n"
+            f"for c in {COMMANDS + SUBCOMMANDS!r} + ('',):\n"
+            "    main([*c.split(), '--help'])\n"
             "heavy = ('numpy', 'numba', 'scipy', 'xarray', 'dask', 'matplotlib', 'h5py')\n"
             "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)))\n")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -243,6 +246,58 @@ def test_help_default_of_max_duration_is_the_studies_constant() -> None:
     from drillstring.studies import STUDY_MAX_DURATION
 
     assert float(STUDY_MAX_DURATION_TEXT) == STUDY_MAX_DURATION
+
+
+def test_help_defaults_of_the_rig_commands_are_the_package_constants() -> None:
+    from drillstring.cli import rig
+    from drillstring.physics.rig import EXAMPLES
+    from drillstring.physics.string_model import DEFAULT_ELEMENT_LENGTH
+    from drillstring.simulation.problem import MAX_DURATION
+
+    assert rig.EXAMPLES == EXAMPLES
+    assert float(rig.DEFAULT_ELEMENT_LENGTH_TEXT) == DEFAULT_ELEMENT_LENGTH
+    assert float(rig.MAX_DURATION_TEXT) == MAX_DURATION
+
+
+@pytest.mark.parametrize("command", SUBCOMMANDS)
+def test_rig_subcommand_help_is_complete(capsys, command) -> None:
+    code, out, _ = run(capsys, *command.split(), "--help")
+    text = " ".join(out.split())
+    assert code == 0 and "--debug shows the traceback" in text
+    assert "built-in example name (paper_equivalent, vertical_3000m, deviated_ast)" in text
+    for flag in ("--element-length", "--locked", "--plot", "--json"):
+        assert flag in text, flag
+
+
+def test_rig_show_json_gives_the_lumped_reduction_of_the_built_in_parameters(capsys) -> None:
+    """``rig show paper_equivalent``: the rig built to be the paper's string has the paper's
+    C_p = G J / L and M_tot of the built-in parameter set."""
+    from drillstring.physics.parameters import load_parameters
+
+    code, out, _ = run(capsys, "rig", "show", "paper_equivalent", "--json")
+    data = strict_json(out)
+    paper = load_parameters()
+    assert code == 0
+    assert data["C_p_N_m_per_rad"] == pytest.approx(paper.C_p, rel=1e-3)
+    assert data["M_tot_kg"] == pytest.approx(paper.M_tot, rel=1e-3)
+
+
+def test_simulate_rig_runs_both_variants_of_the_rig(capsys, tmp_path) -> None:
+    """``simulate --rig``: one strict JSON object per variant (AST locked, AST free) with a
+    finite ROP, and the same numbers as ``rig simulate`` of the same variant."""
+    code, out, err = run(capsys, "simulate", "--rig", "paper_equivalent", "--duration", "5",
+                         "--json")
+    locked, free = (strict_json(line) for line in out.splitlines())
+    assert code in (0, 1), err
+    assert (locked["variant"], free["variant"]) == ("locked", "ast")
+    assert all(math.isfinite(s["rop_m_per_s"]) and s["rop_m_per_s"] > 0 for s in (locked, free))
+    _, out, _ = run(capsys, "rig", "simulate", "paper_equivalent", "--duration", "5", "--json",
+                    "--locked")
+    assert strict_json(out)["rop_m_per_s"] == locked["rop_m_per_s"]
+    code, _, err = run(capsys, "simulate", "--rig", "paper_equivalent", "--inclination", "30")
+    assert code == 2 and "--inclination is invalid with --rig" in err
+    code, _, err = run(capsys, "simulate", "--rig", "vertical_3000m", "--model", "ast")
+    assert code == 2 and "the rig has no AST" in err
 
 
 # Outputs --------------------------------------------------------------------------------------

@@ -76,10 +76,13 @@ def _file_commands(folder: Path) -> list[tuple[str, str, list[str]]]:
         ("sweep", "--study", out), ("design", "--study", out),
         ("stability", "--overlay", ["--wob", "190", "--rpm", "80", *out]),
         ("plot", "", ["--out", str(folder / "new")]),
+        ("rig show", "", ["--json", "--plot", str(folder / "new" / "r.png")]),
+        ("rig simulate", "", ["--duration", "1"]),
+        ("simulate", "--rig", ["--json", "--duration", "1"]),
     ]
 
 
-@pytest.mark.parametrize("case", range(9))
+@pytest.mark.parametrize("case", range(12))
 @settings(FUZZ, max_examples=10)
 @given(data=st.binary(max_size=400))
 def test_files_of_random_bytes(capsys, place, case, data) -> None:
@@ -87,7 +90,8 @@ def test_files_of_random_bytes(capsys, place, case, data) -> None:
     path = place / "random.toml"
     path.write_bytes(data)
     before = _snapshot(place)
-    code, out, err = run(capsys, command, *([option] if option else []), str(path), *extra)
+    code, out, err = run(capsys, *command.split(), *([option] if option else []), str(path),
+                         *extra)
     _check(code, out, err)
     assert code in (0, 2)
     assert _snapshot(place) == before

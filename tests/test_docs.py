@@ -8,6 +8,7 @@ import importlib
 import importlib.util
 import re
 import tomllib
+import typing
 import unicodedata
 from pathlib import Path
 from types import ModuleType
@@ -174,7 +175,11 @@ def test_citation_names_this_version_and_the_paper() -> None:
 
 
 def test_gallery_shows_every_figure_type() -> None:
-    """Every plotting function that returns a figure is used by a gallery script."""
+    """Every plotting function that returns a figure is used by a gallery script (functions
+    returning something else, e.g. a list of drawers of figures drawn elsewhere, are not figure
+    types)."""
+    from matplotlib.figure import Figure
+
     gallery = "\n".join(p.read_text() for p in DOCS.glob("gallery/*.py"))
     hooks = _hooks()
     drawers = []
@@ -187,7 +192,7 @@ def test_gallery_shows_every_figure_type() -> None:
                 callable(value)
                 and getattr(value, "__module__", None) == name
                 and not attr.startswith("_")
-                and "Figure" in str(getattr(value, "__annotations__", {}).get("return"))
+                and typing.get_type_hints(value).get("return") is Figure
             ):
                 drawers.append(attr)
     assert "time_response" in drawers and "growth_rate_map" in drawers

@@ -324,7 +324,7 @@ def test_rig_command_rejects_bad_input_with_exit_status_2(tmp_path, capsys) -> N
     from drillstring.cli.main import main
 
     assert main(["rig", "show", str(tmp_path / "missing.toml")]) == 2
-    assert "rig file not found" in capsys.readouterr().err
+    assert "no such file and not a built-in example" in capsys.readouterr().err
     assert main(["rig", "simulate", "vertical_3000m", "--wob", "-5"]) == 2
     assert "wob = -5.0 kN is invalid" in capsys.readouterr().err
 

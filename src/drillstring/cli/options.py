@@ -23,7 +23,7 @@ OUTPUT_ROOT = Path("drillstring-output")
 
 #: `drillstring.studies.STUDY_MAX_DURATION` [s] (a test checks that they agree; importing the
 #: studies here would load numba and xarray for ``--help``)
-STUDY_MAX_DURATION_TEXT = "600"
+STUDY_MAX_DURATION_TEXT = "3000"
 
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)
 MAX_POINTS = 1_000_000
@@ -96,3 +96,12 @@ LeadAngle = Annotated[float | None, typer.Option(
     help="AST lead angle beta [deg] (default: parameter set, 45)")]
 SpringStiffness = Annotated[float | None, typer.Option(
     help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")]
+Duration = Annotated[float | None, typer.Option(
+    help="simulated time [s]; default: stop once the limit cycle has settled")]
+Dt = Annotated[float | None, typer.Option(help="time step [s]; default: automatic")]
+AllowCoarseStep = Annotated[bool, typer.Option(
+    "--allow-coarse-step", help="run a --dt coarser than 20 steps per shortest period or blade "
+                                "delay (status coarse_step, exit 1)")]
+Tolerance = Annotated[float | None, typer.Option(
+    help="relative 95 % half-width of ROP and efficiency at which the run stops "
+         "[default: 0.005]")]

@@ -1,103 +1,204 @@
-"""The ``drillstring rig`` command group: ``rig show`` and ``rig simulate`` (docs/rigs.md).
+"""The ``drillstring rig`` command group: ``rig show`` and ``rig simulate`` (docs/rigs.md), and
+the rig runs of ``drillstring simulate --rig`` (`simulate_rig`, the one code path of both).
 
 A FILE is a rig TOML file or the name of a built-in example (``paper_equivalent``,
-``vertical_3000m``, ``deviated_ast``).
+``vertical_3000m``, ``deviated_ast``). Heavy modules (numpy, numba, matplotlib) are imported
+inside the commands, after the options are parsed, so that ``--help`` stays fast.
 """
 
 from __future__ import annotations
 
-import json
-import math
+import os
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
-import numpy as np
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
+from drillstring import interrupt
+from drillstring.cli import files, options
+from drillstring.cli.options import EPILOG
 from drillstring.errors import InputError
-from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
-from drillstring.physics import string_model as sm
-from drillstring.physics.conditions import RPM
-from drillstring.physics.rig import load_rig
-from drillstring.simulation.runner import SimulationResult, run
 
-app = typer.Typer(no_args_is_help=True, help="Real rigs: multi-element strings built from a rig "
-                                              "file and a well survey (docs/rigs.md).")
-console = Console()
+#: the built-in example rigs (`drillstring.physics.rig.EXAMPLES`; a test checks that they agree,
+#: importing physics here would load numpy for ``--help``)
+EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast")
+#: target element length [m] without a rig file's or an option's
+#: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
+DEFAULT_ELEMENT_LENGTH_TEXT = "50"
+#: simulated time [s] after which an unsettled run stops
+#: (`drillstring.simulation.problem.MAX_DURATION`, checked by a test)
+MAX_DURATION_TEXT = "1500"
 
-RigFile = Annotated[str, typer.Argument(help="rig TOML file or built-in example name")]
-ElementLength = Annotated[Optional[float], typer.Option(
-    help=f"target element length [m] (default: the rig file's, else "
-         f"{sm.DEFAULT_ELEMENT_LENGTH:g})")]
-PerSection = Annotated[Optional[int], typer.Option(
-    help="elements per section instead of a target length")]
+app = typer.Typer(no_args_is_help=True, add_completion=False,
+                  help="Real rigs: multi-element strings built from a rig file and a well survey "
+                       "(docs/rigs.md).")
+
+RigFile = Annotated[str, typer.Argument(
+    help=f"rig TOML file or built-in example name ({', '.join(EXAMPLES)})",
+    show_default=False)]
+ElementLength = Annotated[float | None, typer.Option(
+    help="target element length [m] (default: the rig file's, else "
+         f"{DEFAULT_ELEMENT_LENGTH_TEXT})")]
+PerSection = Annotated[int | None, typer.Option(
+    help="elements per section instead of a target length (default: the rig file's)")]
 Locked = Annotated[bool, typer.Option(
-    "--locked", help="lock the AST (rigid tool: the benchmark variant of the rig)")]
-JsonOut = Annotated[bool, typer.Option("--json", help="print strict JSON instead of tables")]
+    "--locked", help="lock the AST (a rigid tool: the benchmark variant of the rig)")]
+Wob = Annotated[float | None, typer.Option(
+    help="nominal weight on bit W0 [kN] (default: the rig file's top drive)")]
+Rpm = Annotated[float | None, typer.Option(
+    help="top-drive rotary speed Omega0 [RPM] (default: the rig file's top drive)")]
+JsonOut = Annotated[bool, typer.Option(
+    "--json", help="print strict JSON instead of tables (also for bad input: status "
+                   "\"input_error\")")]
 
 
-def register(parent: typer.Typer) -> None:
-    """Add the ``rig`` group to the ``drillstring`` app."""
-    parent.add_typer(app, name="rig", short_help="Real rigs: show or simulate a rig file's "
-                                                  "multi-element string.")
+def load(value: str, option: str) -> Any:
+    """The `Rig` of a built-in example name or of a rig TOML file, checked with
+    `drillstring.cli.files` (readable, UTF-8, well-formed TOML); every message names ``option``
+    and the file."""
+    from drillstring.physics.rig import load_rig
+
+    if value in EXAMPLES:
+        return load_rig(value)
+    if isinstance(value, str) and value.strip() and "\x00" not in value \
+            and not os.path.lexists(value):
+        raise InputError(f"{option} = {value!r} is invalid: no such file and not a built-in "
+                         f"example ({', '.join(EXAMPLES)})")
+    path = files.toml_file(value, option)
+    try:
+        return files.read_with(option, path, load_rig, path)
+    except InputError as error:
+        message = " ".join(str(error).split())
+        if message.startswith(f"{option} = "):
+            raise
+        raise InputError(f"{option} = {value!r} is invalid: {message}") from None
 
 
-def _build(file: str, element_length: float | None, per_section: int | None, locked: bool,
-           wob: float | None = None, rpm: float | None = None) -> sm.RigModel:
-    rig = load_rig(file)
-    if wob is not None and not (math.isfinite(wob) and wob > 0):
-        raise InputError(f"wob = {wob!r} kN is invalid: must be a finite number > 0")
-    if rpm is not None and not (math.isfinite(rpm) and rpm > 0):
-        raise InputError(f"rpm = {rpm!r} RPM is invalid: must be a finite number > 0")
-    return sm.build(rig, sm.Discretisation(element_length, per_section), tool=not locked,
-                    W0=None if wob is None else wob * 1e3,
-                    Omega0=None if rpm is None else rpm * RPM)
+def build(rig: Any, element_length: float | None = None, per_section: int | None = None,
+          tool: bool = True, wob: float | None = None, rpm: float | None = None) -> Any:
+    """The `RigModel` of ``rig`` (`drillstring.physics.string_model.build`); ``wob`` [kN] and
+    ``rpm`` [RPM] override its top drive, ``tool = False`` locks the AST."""
+    from drillstring.physics import string_model as sm
+    from drillstring.physics.conditions import SCENARIO
+
+    return sm.build(rig, sm.Discretisation(element_length, per_section), tool=tool,
+                    W0=None if wob is None else SCENARIO["W0"].from_field_units(wob),
+                    Omega0=None if rpm is None else SCENARIO["Omega0"].from_field_units(rpm))
 
 
-def _strict(value: Any) -> Any:
-    """Non-finite floats to None, recursively (strict JSON)."""
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+#: rows of the table of a rig run (keys of `drillstring.simulation.rigs.rig_summary`)
+SIMULATE_ROWS = ("variant", "status", "rop_m_per_h", "efficiency", "stick_fraction",
+                 "bit_speed_min_rpm", "bit_speed_max_rpm", "bha_top_speed_min_rpm",
+                 "bha_top_speed_max_rpm", "tool_stroke_rate_rms_m_per_s",
+                 "tool_twist_rate_rms_rad_per_s", "mean_wob_kN", "mean_tob_kN_m", "motion",
+                 "cycles", "period_s", "duration_s", "dt_s", "n_dof", "contact_discs",
+                 "wall_time_s")
 
 
-def _echo_json(data: dict) -> None:
-    typer.echo(json.dumps(_strict(data), allow_nan=False))
+def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
+                 max_duration: float | None = None, allow_coarse_step: bool = False,
+                 tolerance: float | None = None, figure: Path | None = None,
+                 json_output: bool = False) -> None:
+    """Run every built variant of a rig (`drillstring.simulation.rigs.simulate_rig`) and print
+    one strict JSON object per variant (`rig_summary`) or one table; write the time responses
+    to ``figure`` (checked by the caller); exit 1 if a run failed. The code path of
+    ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
+    from drillstring.cli.progress import compile_kernel
+    from drillstring.simulation.rigs import rig_summary
+    from drillstring.simulation.rigs import simulate_rig as run_rig
+    from drillstring.simulation.statistics import RTOL, Accuracy
+
+    accuracy = Accuracy(rtol=RTOL if tolerance is None else tolerance,
+                        allow_coarse_step=allow_coarse_step)
+    compile_kernel(quiet=json_output)
+    extra = {} if max_duration is None else {"max_duration": max_duration}
+    results = []
+    for variant in built:
+        results.append(run_rig(variant, duration=duration, dt=dt, accuracy=accuracy, **extra))
+        interrupt.check()
+    summaries = [rig_summary(b, r) for b, r in zip(built, results)]
+    if json_output:
+        for summary in summaries:
+            typer.echo(files.json_text(summary))
+    else:
+        _print_simulate(summaries)
+    if figure is not None:
+        from drillstring.plotting.responses import save, time_response
+
+        files.write_atomic(figure, lambda path: save(time_response(results), path))
+        if not json_output:
+            typer.echo(f"time responses written to {figure}")
+    failed = [s for s in summaries if s["status"] != "ok"]
+    for s in failed:
+        typer.echo(f"drillstring: rig {s['rig']} ({s['variant']}) run failed: status "
+                   f"{s['status']}: {s['status_message']}", err=True)
+    if failed:
+        raise typer.Exit(1)
 
 
-@app.command()
-def show(file: RigFile, element_length: ElementLength = None, elements_per_section: PerSection
-         = None, locked: Locked = False,
-         plot: Annotated[Optional[Path], typer.Option(
-             help="write the well path, the string, the tension and normal-force profiles to "
-                  "this PNG")] = None,
+def _print_simulate(summaries: list[dict[str, Any]]) -> None:
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    first = summaries[0]
+    table = Table(title=escape(f"drillstring rig simulate: {first['rig']} ({first['n_dof']} DOF, "
+                               f"{first['contact_discs']} contact discs)"))
+    table.add_column("quantity")
+    for summary in summaries:
+        table.add_column(escape(summary["variant"]), justify="right")
+    for key in SIMULATE_ROWS:
+        if any(key in s for s in summaries):
+            cells = [s.get(key) for s in summaries]
+            table.add_row(key, *("-" if v is None else f"{v:.5g}" if isinstance(v, float)
+                                 else escape(str(v)) for v in cells))
+    Console().print(table)
+
+
+def show(file: RigFile, element_length: ElementLength = None,
+         elements_per_section: PerSection = None, locked: Locked = False,
+         plot: Annotated[str | None, typer.Option(
+             "--plot", metavar="FILE", help="figure of the well path with the nodes and "
+                                            "contacts, the tension and the normal-force profile "
+                                            "to write: .png, .pdf, .svg, ...")] = None,
          json_output: JsonOut = False) -> None:
-    """Weights, the lumped reduction (M_tot, I_tot, C_p, Table 1), natural frequencies with the
-    top drive held, and the soft-string normal force at every contact."""
-    built = _build(file, element_length, elements_per_section, locked)
+    """Weights, the lumped reduction (M_tot, I_tot, C_p, the paper's Table 1), natural
+    frequencies with the top drive held and the soft-string normal force at every contact.
+
+    All values in SI units in --json (keys end in the unit); the tables show kN and Hz."""
+    rig = load(file, "FILE")
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
+        else None
+    from drillstring.numerics.integrator import default_dt, stability_limit
+    from drillstring.physics import string_model as sm
+
+    built = build(rig, element_length, elements_per_section, not locked)
     data = sm.describe(built)
     data["default_dt_s"] = default_dt(built.model)
     data["stability_limit_s"] = stability_limit(built.model)
     if json_output:
-        _echo_json(data)
+        typer.echo(files.json_text(data))
     else:
         _print_show(data)
-    if plot is not None:
-        _save_figure(built, plot)
+    if figure is not None:
+        from drillstring.plotting.responses import save
+        from drillstring.plotting.rigs import rig_profile
+
+        files.write_atomic(figure, lambda path: save(rig_profile(built), path))
         if not json_output:
-            console.print(f"figure written to {plot}")
+            typer.echo(f"figure written to {figure}")
 
 
-def _print_show(data: dict) -> None:
-    console.print(f"rig '{data['name']}': {data['description']}")
-    table = Table(title="string and its lumped reduction (SI units)")
+def _print_show(data: dict[str, Any]) -> None:
+    import math
+
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    console = Console()
+    console.print(escape(f"rig '{data['name']}': {data['description']}"))
+    table = Table(title="string and its lumped reduction")
     table.add_column("quantity")
     table.add_column("value", justify="right")
     rows = [("measured depth [m]", data["measured_depth_m"]),
@@ -119,7 +220,7 @@ def _print_show(data: dict) -> None:
     for column in ("symbol", "definition", "value"):
         groups.add_column(column)
     for row in data["table1"]:
-        groups.add_row(row["symbol"], row["definition"], f"{row['value']:.4g}")
+        groups.add_row(escape(row["symbol"]), escape(row["definition"]), f"{row['value']:.4g}")
     console.print(groups)
     freq = Table(title="natural frequencies, top drive held, bit off bottom")
     for column in ("mode", "axial [Hz]", "torsional [Hz]"):
@@ -142,112 +243,38 @@ def _print_show(data: dict) -> None:
     console.print(contacts)
 
 
-def _save_figure(built: sm.RigModel, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from drillstring.physics.well import WellPath
-
-    rig = built.structure.rig
-    s = np.linspace(0.0, rig.length, 400)
-    xyz = WellPath(rig.survey).position_at(s)
-    horizontal = np.hypot(xyz[:, 0], xyz[:, 1])
-    c = built.contacts
-    pieces = built.structure.pieces
-    mid = np.array([0.5 * (p.md_top + p.md_bottom) for p in pieces])
-    fig, axes = plt.subplots(1, 3, figsize=(13, 6), constrained_layout=True)
-    axes[0].plot(horizontal, xyz[:, 2], color="0.6", lw=4, label="well")
-    node_md = np.array(built.structure.md)
-    nodes = WellPath(rig.survey).position_at(node_md)
-    axes[0].plot(np.hypot(nodes[:, 0], nodes[:, 1]), nodes[:, 2], "k.", ms=3, label="nodes")
-    if c.md.size:
-        points = WellPath(rig.survey).position_at(c.md)
-        axes[0].plot(np.hypot(points[:, 0], points[:, 1]), points[:, 2], "rv", ms=5,
-                     label="contacts")
-    axes[0].invert_yaxis()
-    axes[0].set(xlabel="horizontal displacement [m]", ylabel="TVD [m]", title=rig.name)
-    axes[0].set_aspect("equal", adjustable="datalim")
-    axes[0].legend(fontsize=8)
-    axes[1].plot(c.soft.tension_top / 1e3, [p.md_top for p in pieces], label="tension")
-    axes[1].axvline(0.0, color="0.7", lw=0.8)
-    axes[1].invert_yaxis()
-    axes[1].set(xlabel="axial tension [kN]", ylabel="MD [m]",
-                title="tension at the nominal state")
-    lengths = np.array([p.md_bottom - p.md_top for p in pieces])
-    axes[2].plot(c.soft.normal_force / lengths, mid, label="soft string, per length")
-    axes[2].invert_yaxis()
-    axes[2].set(xlabel="normal force [N/m]", ylabel="MD [m]", title="normal force")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _speed_ranges(built: sm.RigModel, result: SimulationResult) -> dict[str, float]:
-    """Stick-slip severity along the string and the tool's vibration over the steady window."""
-    tr = result.trajectory
-    m = result.measures
-    window = ((tr.t >= m.t_start) & (tr.t <= m.t_end)) if math.isfinite(m.t_start) else \
-        np.ones(tr.t.size, bool)
-    axial, angular = sm.node_velocities(built, tr.u[window])
-    top = sm.bha_top_node(built) - 1
-    values = {"bha_top_speed_min_rpm": float(angular[:, top].min()) / RPM,
-              "bha_top_speed_max_rpm": float(angular[:, top].max()) / RPM,
-              "bit_speed_min_rpm": float(angular[:, -1].min()) / RPM,
-              "bit_speed_max_rpm": float(angular[:, -1].max()) / RPM}
-    if built.structure.ast is not None:
-        u, l = built.structure.ast
-        stroke_rate = axial[:, u - 1] - axial[:, l - 1]
-        twist_rate = angular[:, u - 1] - angular[:, l - 1]
-        values.update(tool_stroke_rate_rms_m_per_s=float(np.sqrt(np.mean(stroke_rate ** 2))),
-                      tool_twist_rate_rms_rad_per_s=float(np.sqrt(np.mean(twist_rate ** 2))))
-    return values
-
-
-@app.command()
-def simulate(file: RigFile,
-             wob: Annotated[Optional[float], typer.Option(
-                 help="nominal weight on bit W0 [kN] (default: the rig file's top drive)")]
-             = None,
-             rpm: Annotated[Optional[float], typer.Option(
-                 help="rotary speed [RPM] (default: the rig file's)")] = None,
-             duration: Annotated[Optional[float], typer.Option(
-                 help="simulated time [s]; default: stop once the limit cycle has settled")]
-             = None,
-             max_duration: Annotated[float, typer.Option(
-                 help="longest simulated time without --duration [s]")] = 600.0,
-             dt: Annotated[Optional[float], typer.Option(
-                 help="time step [s]; default: automatic")] = None,
-             element_length: ElementLength = None, elements_per_section: PerSection = None,
-             locked: Locked = False, json_output: JsonOut = False) -> None:
+def simulate(file: RigFile, wob: Wob = None, rpm: Rpm = None,
+             duration: options.Duration = None,
+             max_duration: Annotated[float | None, typer.Option(
+                 help=f"longest simulated time without --duration [s] (default "
+                      f"{MAX_DURATION_TEXT})")] = None,
+             dt: options.Dt = None, allow_coarse_step: options.AllowCoarseStep = False,
+             tolerance: options.Tolerance = None, element_length: ElementLength = None,
+             elements_per_section: PerSection = None, locked: Locked = False,
+             plot: Annotated[str | None, typer.Option(
+                 "--plot", metavar="FILE", help="figure of the time responses at the bit to "
+                                                "write: .png, .pdf, .svg, ...")] = None,
+             json_output: JsonOut = False) -> None:
     """Simulate the rig's multi-element model from the paper's initial condition; report ROP,
-    efficiency, status and the stick-slip severity at the top of the BHA and at the bit."""
-    built = _build(file, element_length, elements_per_section, locked, wob, rpm)
-    result = run(built.model, SolverSettings(dt=dt), duration=duration, max_duration=max_duration)
-    summary = result.summary()
-    summary.update(_speed_ranges(built, result))
-    summary["rig"] = built.structure.rig.name
-    summary["n_dof"] = built.model.n_dof
-    summary["contact_discs"] = int(built.model.disc_bounds.size)
-    if json_output:
-        _echo_json(summary)
-    else:
-        table = Table(title=escape(f"drillstring rig simulate: {summary['rig']} "
-                                   f"({summary['n_dof']} DOF, {summary['contact_discs']} "
-                                   "contact discs)"))
-        table.add_column("quantity")
-        table.add_column("value", justify="right")
-        for key in ("status", "rop_m_per_h", "efficiency", "stick_fraction", "bit_speed_min_rpm",
-                    "bit_speed_max_rpm", "bha_top_speed_min_rpm", "bha_top_speed_max_rpm",
-                    "tool_stroke_rate_rms_m_per_s", "tool_twist_rate_rms_rad_per_s",
-                    "mean_wob_kN", "mean_tob_kN_m", "cycles", "period_s", "duration_s", "dt_s",
-                    "wall_time_s"):
-            if key in summary:
-                value = summary[key]
-                table.add_row(key, f"{value:.5g}" if isinstance(value, float) else str(value))
-        console.print(table)
-    if not result.ok:
-        typer.echo(f"drillstring: rig run failed: status {result.status} ({result.counters})",
-                   err=True)
-        raise typer.Exit(1)
+    efficiency, status and the stick-slip severity at the top of the BHA and at the bit.
 
+    `drillstring simulate --rig FILE` runs the same code with both variants (AST free and
+    locked)."""
+    rig = load(file, "FILE")
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
+        else None
+    built = build(rig, element_length, elements_per_section, not locked, wob, rpm)
+    simulate_rig([built], duration=duration, dt=dt, max_duration=max_duration,
+                 allow_coarse_step=allow_coarse_step, tolerance=tolerance, figure=figure,
+                 json_output=json_output)
+
+
+def register(parent: typer.Typer) -> None:
+    """Add the ``rig`` group (``rig show``, ``rig simulate``) to the ``drillstring`` app."""
+    app.command(short_help="Weights, lumped reduction, Table 1, natural frequencies and "
+                           "contacts of a rig.", epilog=EPILOG)(show)
+    app.command(short_help="Simulate a rig's multi-element string: ROP, efficiency, stick-slip "
+                           "along the string.", epilog=EPILOG)(simulate)
+    parent.add_typer(app, name="rig", short_help="Real rigs: show or simulate a rig file's "
+                                                  "multi-element string (docs/rigs.md).",
+                     epilog=EPILOG)

@@ -13,6 +13,7 @@ import typer
 from drillstring import interrupt
 from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
+from drillstring.errors import InputError
 
 
 def _is_headline(result: Any, paper_parameters: Any) -> bool:
@@ -109,33 +110,80 @@ def _results_table(results: list[Any]) -> Any:
     return table
 
 
+#: options of `simulate` that a rig file sets itself (its survey, its tool, its string)
+NOT_WITH_RIG = ("inclination", "delta", "lead_angle", "spring_stiffness", "params")
+
+
+def _given(ctx: typer.Context, name: str) -> bool:
+    """Whether the option ``name`` was typed (not left at its default)."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name != "DEFAULT"
+
+
+def _simulate_rig(ctx: typer.Context, value: str, model: options.Model, wob: float, rpm: float,
+                  figure: Any, **run: Any) -> None:
+    """``simulate --rig``: the rig's variants run by `drillstring.cli.rig.simulate_rig`."""
+    from drillstring.cli import rig
+
+    for name in NOT_WITH_RIG:
+        if _given(ctx, name):
+            flag = "--" + name.replace("_", "-")
+            raise InputError(f"{flag} is invalid with --rig: the rig file sets it (its survey, "
+                             "its AST, its string); edit the file or leave --rig out")
+    loaded = rig.load(value, "--rig")
+    tools = {options.Model.benchmark: [False], options.Model.ast: [True],
+             options.Model.both: [False, True]}[model]
+    if loaded.ast is None:
+        if model == options.Model.ast:
+            raise InputError(f"--model = 'ast' is invalid with --rig = {value!r}: the rig has "
+                             "no AST (expected benchmark or both)")
+        tools = [False]  # without an AST both variants are the same string
+    built = [rig.build(loaded, tool=tool, wob=wob if _given(ctx, "wob") else None,
+                       rpm=rpm if _given(ctx, "rpm") else None) for tool in tools]
+    rig.simulate_rig(built, figure=figure, **run)
+
+
 def simulate(
-    model: Annotated[options.Model, typer.Option(help="model to simulate")] = options.Model.both,
+    ctx: typer.Context,
+    model: Annotated[options.Model, typer.Option(
+        help="model to simulate; with --rig: ast = the rig's AST free, benchmark = the same "
+             "rig with the AST locked (rigid)")] = options.Model.both,
     wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
     rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
     inclination: options.Inclination = 0.0,
     delta: options.Delta = 1.0,
     lead_angle: options.LeadAngle = None,
     spring_stiffness: options.SpringStiffness = None,
-    duration: Annotated[float | None, typer.Option(
-        help="simulated time [s]; default: stop once the limit cycle has settled")] = None,
-    dt: Annotated[float | None, typer.Option(help="time step [s]; default: automatic")] = None,
-    allow_coarse_step: Annotated[bool, typer.Option(
-        "--allow-coarse-step", help="run a --dt coarser than 20 steps per shortest period or "
-                                    "blade delay (status coarse_step, exit 1)")] = False,
-    tolerance: Annotated[float | None, typer.Option(
-        help="relative 95 % half-width of ROP and efficiency at which the run stops "
-             "[default: 0.005]")] = None,
+    duration: options.Duration = None,
+    dt: options.Dt = None,
+    allow_coarse_step: options.AllowCoarseStep = False,
+    tolerance: options.Tolerance = None,
     params: options.Params = None,
     plot: Annotated[str | None, typer.Option(
         "--plot", metavar="FILE", help="figure of the time responses (axial bit velocity, bit "
                                        "speed, WOB, TOB) to write: .png, .pdf, .svg, ...")]
     = None,
+    rig: Annotated[str | None, typer.Option(
+        "--rig", metavar="FILE", help="simulate this rig file's (or built-in example's) "
+                                      "multi-element string instead of the paper's lumped "
+                                      "model, as `drillstring rig simulate` does; --wob and "
+                                      "--rpm default to its top drive, --inclination, --delta, "
+                                      "--lead-angle, --spring-stiffness and --params are "
+                                      "refused (the file sets them)")] = None,
     json_output: options.Json = False,
 ) -> None:
     """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
 
-    Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0)."""
+    Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0).
+    With --rig FILE: a rig's multi-element string (docs/rigs.md), the output of `drillstring
+    rig simulate` with one column (one JSON object) per variant."""
+    if rig is not None:
+        figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
+            else None
+        _simulate_rig(ctx, rig, model, wob, rpm, figure, duration=duration, dt=dt,
+                      allow_coarse_step=allow_coarse_step, tolerance=tolerance,
+                      json_output=json_output)
+        return
     from drillstring.physics.conditions import OperatingConditions
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation

@@ -32,6 +32,10 @@ def varied(params: Parameters, name: str, value: float) -> Parameters:
 
 @dataclass(frozen=True)
 class SensitivityRow:
+    """One row of the sensitivity study: the Fig. 11 amplitude ratio, the Fig. 13 efficiencies
+    per lead angle and the headline ROPs recomputed with one parameter the paper does not print
+    (n, mu_w or M_BHA, `VARIED`) set to ``value``, or the baseline, at one inclination Theta."""
+
     parameter: str  #: "baseline", "n", "mu_w" or "M_BHA"
     value: float
     inclination: float  #: [deg]

@@ -178,6 +178,8 @@ class Scenario:
 
     @property
     def conditions(self) -> OperatingConditions:
+        """The operating conditions of this scenario: W0 [N], Omega0 [rad/s], inclination
+        Theta [deg] and Delta [-] (the AST design fields left out)."""
         return OperatingConditions(W0=self.W0, Omega0=self.Omega0, inclination=self.inclination,
                                    Delta=self.Delta)
 

@@ -139,6 +139,9 @@ class Section:
 
 @dataclass(frozen=True)
 class Stabilizer:
+    """A stabilizer of the BHA: a wall contact with friction coefficient mu_w (eqs. 18, 25 of
+    the paper) at a fixed distance above the bit, and its extra lumped mass and inertia."""
+
     position: float  #: distance above the bit [m]
     blade_diameter: float  #: [m]
     friction: float = 0.3  #: mu_w [-]
@@ -191,6 +194,10 @@ class Bit:
 
 @dataclass(frozen=True)
 class Survey:
+    """The well survey: stations of measured depth [m], inclination [deg] and azimuth [deg]
+    from the surface down to (at least) the bit; `drillstring.physics.well.WellPath` runs the
+    minimum-curvature path through them."""
+
     md: np.ndarray  #: measured depth [m]
     inclination: np.ndarray  #: [deg]
     azimuth: np.ndarray  #: [deg]
@@ -198,6 +205,10 @@ class Survey:
 
 @dataclass(frozen=True)
 class Rig:
+    """A drilling rig as read from a rig file (`load_rig`, docs/rigs.md): the string and BHA
+    sections from the top, the stabilizers and the AST, the bit, the mud, the top drive (W0 or
+    the hook load H0, and Omega0) and the survey, in SI units."""
+
     name: str
     sections: tuple[Section, ...]  #: string then BHA tubulars, from the top
     stabilizers: tuple[Stabilizer, ...]

@@ -51,6 +51,8 @@ class StoppingRule:
 
     @property
     def fixed(self) -> bool:
+        """True when the run lasts exactly ``duration`` [s] instead of stopping once the
+        averages have settled."""
         return self.duration is not None
 
     @property

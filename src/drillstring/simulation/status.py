@@ -64,6 +64,8 @@ class Status(StrEnum):
 
     @property
     def valid(self) -> bool:
+        """True only for "ok": the one status whose measures are valid results
+        (docs/theory.md §8)."""
         return self is Status.OK
 
 
