@@ -58,12 +58,12 @@ print(
 # `result.trajectory` holds the recorded time series (time `t` in s, `bit_axial_speed` in m/s,
 # `bit_speed` in rad/s, weight `wob` in N and torque `tob` in N m on the bit, and more).
 # `drillstring.plotting.responses.time_response` draws them; the shaded band is the window of
-# whole limit cycles the measures were averaged over.
+# whole limit cycles the measures were averaged over, and the right column zooms on the last cycles.
 
 # %%
 from drillstring.plotting.responses import time_response
 
-fig = time_response([benchmark, ast], last=15.0)
+fig = time_response([benchmark, ast])
 fig
 
 # %% [markdown]

@@ -116,7 +116,7 @@ def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
     for variant in built:
         results.append(run_rig(variant, duration=duration, dt=dt, accuracy=accuracy, **extra))
         interrupt.check()
-    summaries = [rig_summary(b, r) for b, r in zip(built, results)]
+    summaries = [rig_summary(b, r) for b, r in zip(built, results, strict=True)]
     if json_output:
         for summary in summaries:
             typer.echo(files.json_text(summary))

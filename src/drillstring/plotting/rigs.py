@@ -5,12 +5,12 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-from drillstring.physics.string_model import RigModel  # noqa: E402
-from drillstring.physics.well import WellPath  # noqa: E402
+from drillstring.physics.string_model import RigModel
+from drillstring.physics.well import WellPath
 
 #: points along the well path drawn in the well panel
 PATH_POINTS = 400
