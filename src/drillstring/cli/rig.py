@@ -123,17 +123,25 @@ def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
     else:
         _print_simulate(summaries)
     if figure is not None:
-        from drillstring.plotting.responses import save, time_response
+        from drillstring.plotting.responses import time_response
 
-        files.write_atomic(figure, lambda path: save(time_response(results), path))
-        if not json_output:
-            typer.echo(f"time responses written to {figure}")
+        _write_figure(figure, lambda: time_response(results), "time responses", json_output)
     failed = [s for s in summaries if s["status"] != "ok"]
     for s in failed:
         typer.echo(f"drillstring: rig {s['rig']} ({s['variant']}) run failed: status "
                    f"{s['status']}: {s['status_message']}", err=True)
     if failed:
         raise typer.Exit(1)
+
+
+def _write_figure(path: Path, draw: Any, what: str, quiet: bool) -> None:
+    """Write the figure ``draw()`` to ``path`` (checked before the run) atomically; say so
+    unless ``quiet``."""
+    from drillstring.plotting.responses import save
+
+    files.write_atomic(path, lambda temporary: save(draw(), temporary))
+    if not quiet:
+        typer.echo(f"{what} written to {path}")
 
 
 def _print_simulate(summaries: list[dict[str, Any]]) -> None:
@@ -181,12 +189,9 @@ def show(file: RigFile, element_length: ElementLength = None,
     else:
         _print_show(data)
     if figure is not None:
-        from drillstring.plotting.responses import save
         from drillstring.plotting.rigs import rig_profile
 
-        files.write_atomic(figure, lambda path: save(rig_profile(built), path))
-        if not json_output:
-            typer.echo(f"figure written to {figure}")
+        _write_figure(figure, lambda: rig_profile(built), "rig profile", json_output)
 
 
 def _print_show(data: dict[str, Any]) -> None:
