@@ -106,15 +106,18 @@ def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
     from drillstring.cli.progress import compile_kernel
     from drillstring.simulation.rigs import rig_summary
     from drillstring.simulation.rigs import simulate_rig as run_rig
+    from drillstring.simulation.problem import MAX_DURATION, StoppingRule
     from drillstring.simulation.statistics import RTOL, Accuracy
 
     accuracy = Accuracy(rtol=RTOL if tolerance is None else tolerance,
                         allow_coarse_step=allow_coarse_step)
+    longest = MAX_DURATION if max_duration is None else max_duration
+    StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)  # checked now
     compile_kernel(quiet=json_output)
-    extra = {} if max_duration is None else {"max_duration": max_duration}
     results = []
     for variant in built:
-        results.append(run_rig(variant, duration=duration, dt=dt, accuracy=accuracy, **extra))
+        results.append(run_rig(variant, duration=duration, dt=dt, max_duration=longest,
+                               accuracy=accuracy))
         interrupt.check()
     summaries = [rig_summary(b, r) for b, r in zip(built, results, strict=True)]
     if json_output:
