@@ -288,7 +288,8 @@ def analysis_cost(sizes: Sizes) -> dict[str, Any]:
         ends.append(int(np.searchsorted(t, now - 1e-9)) + 1)
     start = time.perf_counter()
     for end in ends:
-        simulation._analyse(result.model, records[:end], fixed_duration=False)
+        simulation._analyse(result.model, records[:end], fixed_duration=False,
+                             rtol=result.accuracy.rtol)
     spent = time.perf_counter() - start
     return {"duration_s": duration, "chunks": len(ends), "analysis_s": spent,
             "fixed_run_wall_s": result.wall_time,
