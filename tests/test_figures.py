@@ -49,8 +49,12 @@ def test_plateau_holds_designs_equal_within_the_intervals():
 
 
 def test_design_figure_hatches_failures_by_reason_and_marks_the_plateau():
-    from drillstring.plotting.studies import (FAILED_LABEL, PLATEAU_LABEL, STATUS_HATCHES,
-                                              design_figure)
+    from drillstring.plotting.studies import (
+        FAILED_LABEL,
+        PLATEAU_LABEL,
+        STATUS_HATCHES,
+        design_figure,
+    )
 
     fig = design_figure(_design(2e-3), 50 * RPM)
     panel_0, panel_90 = fig.axes[:2]

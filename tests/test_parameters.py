@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import drillstring as ds
 from drillstring.physics.parameters import TABLE1, load_parameters, round_like, table1

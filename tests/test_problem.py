@@ -20,8 +20,8 @@ import pytest
 import typer
 
 import drillstring as ds
-from drillstring.numerics.integrator import Integrator
 from drillstring.numerics import kernel
+from drillstring.numerics.integrator import Integrator
 from drillstring.numerics.reference import interpreted
 from drillstring.numerics.regularised import DelayHistory, RegularisedModel
 from drillstring.physics.conditions import DESIGN_FIELDS, SCENARIO, SCENARIO_FIELDS

@@ -7,10 +7,11 @@ import subprocess
 import sys
 
 import pytest
-from cli_support import strict_json
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import drillstring as ds
+from cli_support import strict_json
 from drillstring.cli.main import main
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 

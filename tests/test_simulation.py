@@ -224,8 +224,13 @@ def test_unperturbed_nominal_motion_stays_nominal() -> None:
 def test_delay_lookup_is_second_order_exact() -> None:
     """U_b at the instant Phi_b = target, from a stored non-uniform rotation, against brentq."""
     Omega, dt = 8.0, 1e-3
-    phi = lambda s: Omega * s + 0.5 * np.sin(3.0 * s)  # noqa: E731 - monotone: phi' >= 6.5
-    ub = lambda s: 1e-3 * s + 1e-4 * np.cos(5.0 * s)  # noqa: E731
+
+    def phi(s: np.ndarray | float) -> np.ndarray | float:
+        return Omega * s + 0.5 * np.sin(3.0 * s)  # monotone: phi' >= 6.5
+
+    def ub(s: np.ndarray | float) -> np.ndarray | float:
+        return 1e-3 * s + 1e-4 * np.cos(5.0 * s)
+
     errors = []
     for h in (dt, dt / 2):
         times = np.arange(0.0, 3.0, h)
@@ -240,7 +245,7 @@ def test_delay_lookup_is_second_order_exact() -> None:
         for target in np.linspace(1.0, 20.0, 50):
             value, found = kernel._delayed_bit_position(target, hist_phi, hist_ub, state)
             assert found
-            s = brentq(lambda x: phi(x) - target, 0.0, 3.0, xtol=1e-14)
+            s = brentq(lambda x, target=target: phi(x) - target, 0.0, 3.0, xtol=1e-14)
             worst = max(worst, abs(value - ub(s)))
         errors.append(worst)
     assert errors[0] < 1e-8

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_laws import CERTIFICATE_TOL, check_inclusions, solve
 
 import drillstring as ds
 from drillstring import interrupt
@@ -18,6 +17,7 @@ from drillstring.numerics import integrator as integrator_module
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings, bit_disc
 from drillstring.physics.nominal import initial_state, nominal_solution
+from test_laws import CERTIFICATE_TOL, check_inclusions, solve
 
 
 # Random singular problems ----------------------------------------------------------------------

@@ -9,10 +9,16 @@ import numpy as np
 import pytest
 
 import drillstring as ds
-from drillstring.simulation.statistics import (Accuracy, batch_means_interval, block_half_width,
-                                               mean_half_width,
-                                               mser_truncation, ratio_half_width, super_period,
-                                               window_interval)
+from drillstring.simulation.statistics import (
+    Accuracy,
+    batch_means_interval,
+    block_half_width,
+    mean_half_width,
+    mser_truncation,
+    ratio_half_width,
+    super_period,
+    window_interval,
+)
 
 
 def _cycles(rows: int, pattern: np.ndarray) -> np.ndarray:

@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     except ABORTS + (KeyboardInterrupt,):  # a signal before the handlers were installed
         _report("interrupted", "interrupted", as_json, label="")
         return 130
-    except Exception as error:  # noqa: BLE001 - a bug, not bad input: say so in one line
+    except Exception as error:  # a bug, not bad input: say so in one line
         if debug:
             traceback.print_exc()
         _report("internal_error", f"{type(error).__name__}: {error} (run with --debug for the "

@@ -9,16 +9,14 @@ import numpy as np
 import xarray as xr
 
 from drillstring.errors import require
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
-from drillstring.simulation.runner import simulate
-from drillstring.plotting.responses import limit_cycle_arrival
 from drillstring.numerics.integrator import SolverSettings
-
-from drillstring.studies.points import STUDY_MAX_DURATION, Simulation
+from drillstring.physics.conditions import RPM
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.plotting.responses import limit_cycle_arrival
+from drillstring.simulation.runner import simulate
 from drillstring.studies.datasets import provenance
 from drillstring.studies.definitions import solver_settings
-
+from drillstring.studies.points import STUDY_MAX_DURATION, Simulation
 
 # ------------------------------------------------------------------------------------------
 # Time responses (Figs. 7 and 11)

@@ -17,16 +17,25 @@ import xarray as xr
 
 from drillstring._version import __version__
 from drillstring.errors import require
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
-from drillstring.simulation.runner import PAPER_HEADLINE
-from drillstring.studies.store import Store, default_store_path
-from drillstring.studies import (CASE_LABELS, STUDY_MAX_DURATION, OnPoint, best_designs,
-                                 design_study, headline_study, robust_design, run_studies, save,
-                                 sweep_study)
 from drillstring.paper.figures import time_responses
 from drillstring.paper.sensitivity import LEAD_ANGLES, LEAD_K_B, SensitivityRow, sensitivity
+from drillstring.physics.conditions import RPM
+from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.plotting.studies import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
+from drillstring.simulation.runner import PAPER_HEADLINE
+from drillstring.studies import (
+    CASE_LABELS,
+    STUDY_MAX_DURATION,
+    OnPoint,
+    best_designs,
+    design_study,
+    headline_study,
+    robust_design,
+    run_studies,
+    save,
+    sweep_study,
+)
+from drillstring.studies.store import Store, default_store_path
 
 FIGURES = (7, 8, 9, 10, 11, 12, 13)
 

@@ -140,7 +140,7 @@ class OperatingConditions:
 
     @classmethod
     def from_field_units(cls, wob_kN: float = 192.0, rpm: float = 80.0,
-                         inclination_deg: float = 0.0, Delta: float = 1.0) -> "OperatingConditions":
+                         inclination_deg: float = 0.0, Delta: float = 1.0) -> OperatingConditions:
         return Scenario.from_field_units(W0=wob_kN, Omega0=rpm, inclination=inclination_deg,
                                          Delta=Delta).conditions
 
@@ -166,7 +166,7 @@ class Scenario:
         _validate(self)
 
     @classmethod
-    def from_field_units(cls, **values: Any) -> "Scenario":
+    def from_field_units(cls, **values: Any) -> Scenario:
         """A scenario from values in field units (kN, RPM, deg, kN/m), keyed by the field
         names; None keeps the default."""
         unknown = [k for k in values if k not in SCENARIO]

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drillstring.physics.parameters import Parameters
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.parameters import Parameters
 
 
 @dataclass(frozen=True)

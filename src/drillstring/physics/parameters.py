@@ -150,7 +150,7 @@ class Parameters:
         """Characteristic length L* = 2 C_p / (eps a^2) [m], eq. (27)."""
         return 2.0 * self.C_p / self.eps_a2
 
-    def with_values(self, **values: Any) -> "Parameters":
+    def with_values(self, **values: Any) -> Parameters:
         """Return a copy with some values replaced (validated like the original)."""
         unknown = [k for k in values if k not in PARAMETER_NAMES]
         if unknown:

@@ -9,12 +9,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-from drillstring.physics.conditions import RPM  # noqa: E402
-from drillstring.simulation.runner import SimulationResult  # noqa: E402
+from drillstring.physics.conditions import RPM
+from drillstring.simulation.runner import SimulationResult
 
 #: colours per model, shared by every plot of the package
 MODEL_COLOURS = {"benchmark": "tab:blue", "ast": "tab:red"}

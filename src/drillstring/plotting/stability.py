@@ -9,8 +9,8 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
 from drillstring.errors import InputError
-from drillstring.plotting.responses import plt
 from drillstring.physics.conditions import RPM
+from drillstring.plotting.responses import plt
 from drillstring.studies import CASES
 
 #: measures of a sweep dataset that can be drawn over a map

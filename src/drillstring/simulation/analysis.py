@@ -45,10 +45,16 @@ import numpy as np
 
 from drillstring.numerics.integrator import Channels
 from drillstring.physics.models import Model
-from drillstring.simulation.statistics import (MIN_EFFECTIVE_SAMPLES,
-                                               MIN_EFFECTIVE_SAMPLES_AT_CAP, PERIODIC_RTOL, RTOL,
-                                               batch_means_interval, block_half_width,
-                                               mser_truncation, super_period)
+from drillstring.simulation.statistics import (
+    MIN_EFFECTIVE_SAMPLES,
+    MIN_EFFECTIVE_SAMPLES_AT_CAP,
+    PERIODIC_RTOL,
+    RTOL,
+    batch_means_interval,
+    block_half_width,
+    mser_truncation,
+    super_period,
+)
 
 #: fewest whole torsional cycles averaged for periodic motion
 MIN_CYCLES = 10
@@ -110,7 +116,7 @@ class Measures:
         return self.super_period * self.period if self.super_period else math.nan
 
     @classmethod
-    def invalid(cls) -> "Measures":
+    def invalid(cls) -> Measures:
         """Measures of a run that produced no usable window (e.g. diverged at once)."""
         nan = math.nan
         return cls(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, 0, nan, nan, nan, False, nan)

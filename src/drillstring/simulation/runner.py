@@ -27,8 +27,8 @@ from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nom
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.analysis import Measures, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
-from drillstring.simulation.problem import (CHUNK, CHUNK_GROWTH,  # noqa: F401 (re-exported)
-                                            MAX_DURATION, Problem, StoppingRule)
+from drillstring.simulation.problem import CHUNK, MAX_DURATION, Problem, StoppingRule
+from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
 from drillstring.simulation.statistics import Accuracy, accurate_dt
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 

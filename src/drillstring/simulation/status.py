@@ -22,7 +22,7 @@ class Status(StrEnum):
     hint: str
 
     def __new__(cls, value: str, triggers: tuple[str, ...], message: str,
-                hint: str) -> "Status":
+                hint: str) -> Status:
         member = str.__new__(cls, value)
         member._value_ = value
         member.triggers = triggers

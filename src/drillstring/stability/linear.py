@@ -36,14 +36,19 @@ import xarray as xr
 from scipy.optimize import brentq, least_squares
 
 from drillstring.errors import require
-from drillstring.physics.models import Model
-from drillstring.physics.nominal import NominalSolution, nominal_solution, require_drilling, sliding_law_forces
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import SCENARIO, OperatingConditions
-from drillstring.simulation.runner import build_model, simulate
 from drillstring.numerics.integrator import SolverSettings
-from drillstring.studies.store import Store
+from drillstring.physics.conditions import SCENARIO, OperatingConditions
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import (
+    NominalSolution,
+    nominal_solution,
+    require_drilling,
+    sliding_law_forces,
+)
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.simulation.runner import build_model, simulate
 from drillstring.studies import Grid, OnPoint, Point, PointResult, Study, run_studies
+from drillstring.studies.store import Store
 
 #: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
 #: omega_max tau0 (omega_max: stiffest undamped frequency with the cutting stiffness), at least
@@ -88,7 +93,7 @@ class LinearSystem:
         """N resolving every mode up to the stiffest one over the delay interval."""
         return max(MIN_NODES, math.ceil(NODES_PER_RADIAN * self.stiffest_frequency * self.delay))
 
-    def without_disc_damping(self) -> "LinearSystem":
+    def without_disc_damping(self) -> LinearSystem:
         """The same system with the disc linearisation dropped (discs kept only in the nominal
         solution): isolates the damping effect of spatial friction."""
         return replace(self, C=self.C - self.C_disc, C_disc=np.zeros_like(self.C_disc))

@@ -5,25 +5,86 @@ May import `drillstring.simulation` and the layers below it.
 """
 
 from drillstring.studies.datasets import assemble, load, save
-from drillstring.studies.definitions import (DESIGN_DEFAULTS, SWEEP_DEFAULTS, Grid, Study,
-                                             axis_values, design_study, headline_study,
-                                             sweep_study)
+from drillstring.studies.definitions import (
+    DESIGN_DEFAULTS,
+    SWEEP_DEFAULTS,
+    Grid,
+    Study,
+    axis_values,
+    design_study,
+    headline_study,
+    sweep_study,
+)
 from drillstring.studies.design import Design, RobustDesign, best_designs, robust_design
-from drillstring.studies.execution import (OnPoint, StudyOutcome, default_jobs, design,
-                                           run_studies, run_study, sweep)
+from drillstring.studies.execution import (
+    OnPoint,
+    StudyOutcome,
+    default_jobs,
+    design,
+    run_studies,
+    run_study,
+    sweep,
+)
 from drillstring.studies.files import load_study_file, parse_axis, study_from_options
 from drillstring.studies.keys import code_fingerprint, code_modules, context_key, point_key
-from drillstring.studies.points import (AXES, CASE_LABELS, CASES, MEASURES, POINT_STATUSES,
-                                        STUDY_MAX_DURATION, Point, PointFunction, PointResult,
-                                        Simulation, interruption, run_point)
+from drillstring.studies.points import (
+    AXES,
+    CASE_LABELS,
+    CASES,
+    MEASURES,
+    POINT_STATUSES,
+    STUDY_MAX_DURATION,
+    Point,
+    PointFunction,
+    PointResult,
+    Simulation,
+    interruption,
+    run_point,
+)
 from drillstring.studies.store import Store, default_store_path
 
-__all__ = ["AXES", "CASES", "CASE_LABELS", "DESIGN_DEFAULTS", "Design", "Grid", "MEASURES",
-           "OnPoint", "POINT_STATUSES", "PointFunction", "Point", "PointResult", "RobustDesign",
-           "STUDY_MAX_DURATION", "SWEEP_DEFAULTS", "Simulation", "Store", "Study",
-           "StudyOutcome", "assemble", "axis_values", "best_designs", "code_fingerprint",
-           "code_modules", "context_key", "default_jobs", "default_store_path", "design",
-           "design_study", "headline_study", "interruption", "load", "load_study_file",
-           "parse_axis",
-           "point_key", "robust_design", "run_point", "run_studies", "run_study", "save",
-           "study_from_options", "sweep", "sweep_study"]
+__all__ = [
+    "AXES",
+    "CASES",
+    "CASE_LABELS",
+    "DESIGN_DEFAULTS",
+    "MEASURES",
+    "POINT_STATUSES",
+    "STUDY_MAX_DURATION",
+    "SWEEP_DEFAULTS",
+    "Design",
+    "Grid",
+    "OnPoint",
+    "Point",
+    "PointFunction",
+    "PointResult",
+    "RobustDesign",
+    "Simulation",
+    "Store",
+    "Study",
+    "StudyOutcome",
+    "assemble",
+    "axis_values",
+    "best_designs",
+    "code_fingerprint",
+    "code_modules",
+    "context_key",
+    "default_jobs",
+    "default_store_path",
+    "design",
+    "design_study",
+    "headline_study",
+    "interruption",
+    "load",
+    "load_study_file",
+    "parse_axis",
+    "point_key",
+    "robust_design",
+    "run_point",
+    "run_studies",
+    "run_study",
+    "save",
+    "study_from_options",
+    "sweep",
+    "sweep_study",
+]

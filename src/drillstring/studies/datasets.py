@@ -80,7 +80,7 @@ def load(path: str | Path) -> xr.Dataset:
     try:
         with xr.open_dataset(path, engine="h5netcdf") as dataset:
             loaded = dataset.load()
-    except Exception as error:  # noqa: BLE001 - h5py/h5netcdf raise OSError, ValueError, ...
+    except Exception as error:  # h5py/h5netcdf raise OSError, ValueError, ...
         raise InputError(f"dataset '{path}' is not a readable NetCDF-4 file "
                          f"({type(error).__name__}: {error})") from None
     if "drillstring_version" not in loaded.attrs:

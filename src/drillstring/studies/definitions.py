@@ -13,13 +13,11 @@ from typing import Any
 import numpy as np
 
 from drillstring.errors import InputError, closest_key_hint, require
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
 from drillstring.numerics.integrator import SolverSettings
-
-from drillstring.studies.points import (CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation)
+from drillstring.physics.conditions import RPM
+from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.studies.keys import context_key, point_key
-
+from drillstring.studies.points import CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation
 
 #: defaults of the paper (section 3.3 and 4) at the default resolution (points per axis)
 SWEEP_DEFAULTS = {"W0": (155e3, 225e3, 8), "Omega0": (30 * RPM, 150 * RPM, 7),
