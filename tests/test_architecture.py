@@ -25,7 +25,7 @@ def _imports(path: pathlib.Path) -> list[str]:
     """Absolute names of the drillstring modules that ``path`` imports (relative ones
     resolved)."""
     relative = path.relative_to(PACKAGE.parent).with_suffix("")
-    package = list(relative.parts[:-1]) if relative.name != "__init__" else list(relative.parts[:-1])
+    package = list(relative.parts[:-1])  # the package holding the module, or the package itself
     names = []
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
@@ -69,3 +69,19 @@ def test_the_rule_catches_an_upward_import(tmp_path):
     finally:
         fake.unlink()
     assert found == ["drillstring.cli.main"]
+
+
+def test_the_package_root_declares_exactly_its_lazy_names():
+    """The root imports its public names lazily (PEP 562); its literal `__all__` and the
+    TYPE_CHECKING imports, which linters and type checkers read, name the same modules."""
+    lazy = drillstring._PUBLIC
+    assert sorted(drillstring.__all__) == sorted({"InputError", "__version__", *lazy})
+    tree = ast.parse((PACKAGE / "__init__.py").read_text())
+    checked = [node for node in tree.body if isinstance(node, ast.If)
+               and isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"]
+    assert len(checked) == 1
+    declared = {alias.name: node.module for node in checked[0].body
+                if isinstance(node, ast.ImportFrom) for alias in node.names
+                if alias.asname == alias.name}
+    assert declared == lazy
+    assert all(getattr(drillstring, name) is not None for name in lazy)

@@ -43,17 +43,51 @@ _PUBLIC = {
     "solve": "drillstring.simulation.runner",
 }
 
-__all__ = ["InputError", "__version__", *sorted(_PUBLIC)]
+__all__ = [
+    "METHODS",
+    "MODELS",
+    "RPM",
+    "SCENARIO_FIELDS",
+    "InputError",
+    "Method",
+    "Model",
+    "OperatingConditions",
+    "Parameters",
+    "Problem",
+    "Scenario",
+    "SimulationResult",
+    "SolverSettings",
+    "Status",
+    "StoppingRule",
+    "__version__",
+    "build_model",
+    "load_parameters",
+    "resolve_parameters",
+    "simulate",
+    "solve",
+]
 
+# the lazy names for type checkers; `X as X` marks them re-exported
 if TYPE_CHECKING:
-    from drillstring.numerics.integrator import SolverSettings
-    from drillstring.physics.conditions import RPM, SCENARIO_FIELDS, OperatingConditions, Scenario
-    from drillstring.physics.models import MODELS, Model
-    from drillstring.physics.parameters import Parameters, load_parameters, resolve_parameters
-    from drillstring.simulation.methods import METHODS, Method
-    from drillstring.simulation.problem import Problem, StoppingRule
-    from drillstring.simulation.runner import SimulationResult, build_model, simulate, solve
-    from drillstring.simulation.status import Status
+    from drillstring.numerics.integrator import SolverSettings as SolverSettings
+    from drillstring.physics.conditions import RPM as RPM
+    from drillstring.physics.conditions import SCENARIO_FIELDS as SCENARIO_FIELDS
+    from drillstring.physics.conditions import OperatingConditions as OperatingConditions
+    from drillstring.physics.conditions import Scenario as Scenario
+    from drillstring.physics.models import MODELS as MODELS
+    from drillstring.physics.models import Model as Model
+    from drillstring.physics.parameters import Parameters as Parameters
+    from drillstring.physics.parameters import load_parameters as load_parameters
+    from drillstring.physics.parameters import resolve_parameters as resolve_parameters
+    from drillstring.simulation.methods import METHODS as METHODS
+    from drillstring.simulation.methods import Method as Method
+    from drillstring.simulation.problem import Problem as Problem
+    from drillstring.simulation.problem import StoppingRule as StoppingRule
+    from drillstring.simulation.runner import SimulationResult as SimulationResult
+    from drillstring.simulation.runner import build_model as build_model
+    from drillstring.simulation.runner import simulate as simulate
+    from drillstring.simulation.runner import solve as solve
+    from drillstring.simulation.status import Status as Status
 
 
 def __getattr__(name: str) -> Any:
