@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     except interrupt.Interrupted as error:
         _report("interrupted", _interrupted_message(error), as_json, label="")
         return error.exit_code
-    except ABORTS + (KeyboardInterrupt,):  # a signal before the handlers were installed
+    except (*ABORTS, KeyboardInterrupt):  # a signal before the handlers were installed
         _report("interrupted", "interrupted", as_json, label="")
         return 130
     except Exception as error:  # a bug, not bad input: say so in one line

@@ -26,8 +26,8 @@ def stderr_console() -> Any:
 def kernel_cached() -> bool:
     """Whether numba's on-disk cache of the kernel is current, judged cheaply without importing
     numba: an index file (``kernel.advance-*.nbi``) of the time loop in the cache folder
-    (``$NUMBA_CACHE_DIR`` if set, else ``numerics/__pycache__``) no older than ``numerics/kernel.py``.
-    numba recompiles on a stale or missing index."""
+    (``$NUMBA_CACHE_DIR`` if set, else ``numerics/__pycache__``) no older than
+    ``numerics/kernel.py``. numba recompiles on a stale or missing index."""
     source = Path(__file__).resolve().parents[1] / "numerics" / "kernel.py"
     pattern = f"kernel.advance-*.py{sys.version_info.major}{sys.version_info.minor}.nbi"
     folder = os.environ.get("NUMBA_CACHE_DIR")

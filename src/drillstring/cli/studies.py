@@ -142,8 +142,8 @@ def sweep(
     Per inclination, for the benchmark and the AST with Delta = 0 and 1. Writes the dataset
     (NetCDF) and its figures; finished points are kept in the store and reused on a rerun."""
     study = _study("sweep", study_file, params, {
-        "wob": wob, "rpm": rpm, "fixed_wob": fixed_wob, "fixed_rpm": fixed_rpm, "inclinations": inclinations,
-        "cases": cases, "max_duration": max_duration})
+        "wob": wob, "rpm": rpm, "fixed_wob": fixed_wob, "fixed_rpm": fixed_rpm,
+        "inclinations": inclinations, "cases": cases, "max_duration": max_duration})
     _run_study(study, "sweep", out, store, jobs, scheduler, quiet, verbose, not no_plot)
 
 

@@ -232,8 +232,8 @@ class Integrator:
             self.real_state[kernel.R_SHIFTS + len(self.disc_bounds):] = self.W.T @ self.u
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
-        n_past = int(math.ceil(1.5 * nominal.delay / dt)) + 2
-        capacity = max(MIN_HISTORY, 1 << int(math.ceil(math.log2(4 * n_past))))
+        n_past = math.ceil(1.5 * nominal.delay / dt) + 2
+        capacity = max(MIN_HISTORY, 1 << math.ceil(math.log2(4 * n_past)))
         self.hist_phi = np.empty(capacity)
         self.hist_ub = np.empty(capacity)
         past = nominal.position(-dt * np.arange(n_past, 0, -1))
@@ -243,7 +243,7 @@ class Integrator:
         self.hist_ub[n_past] = model.bit_axial(self.q)
         self.int_state[kernel.I_HEAD] = n_past + 1
         self.diverged_at: float | None = None
-        self.record_every = max(1, int(round(settings.record_interval / dt)))
+        self.record_every = max(1, round(settings.record_interval / dt))
         self._initial_row = self._row_now()
 
     def _row_now(self) -> np.ndarray:
@@ -304,7 +304,7 @@ class Integrator:
         """Rows that `advance` may write for ``duration`` (records fall on global step numbers
         that are multiples of the record spacing, plus one row for a diverging step)."""
         every = self.record_every if record_every is None else record_every
-        return int(round(duration / self.dt)) // every + 2
+        return round(duration / self.dt) // every + 2
 
     def advance(self, duration: float, record_every: int | None = None,
                 out: np.ndarray | None = None) -> np.ndarray:
@@ -314,7 +314,7 @@ class Integrator:
         given. Raises `drillstring.interrupt.Interrupted` between kernel pieces when a stop was
         requested; the integrator then holds the state after the last piece."""
         every = self.record_every if record_every is None else record_every
-        n_steps = int(round(duration / self.dt))
+        n_steps = round(duration / self.dt)
         if self.diverged_at is not None or n_steps <= 0:
             return np.empty((0, self.channels.width))
         if out is None:

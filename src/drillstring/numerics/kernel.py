@@ -245,7 +245,7 @@ def _wearflat_candidate(state_a, state_t, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm
             return 0.0, 0.0, False
         return x, -(gt + Gta * x) / Gtt, True
     # axial stick: U_b' = 0
-    if state_t == TORQUE_SLIP_FORWARD or state_t == TORQUE_SLIP_BACKWARD:
+    if state_t in (TORQUE_SLIP_FORWARD, TORQUE_SLIP_BACKWARD):
         slope = arm if state_t == TORQUE_SLIP_FORWARD else -arm
         denominator = Gaa + Gat * slope
         if denominator == 0.0:
@@ -691,7 +691,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
     work_integrals = settings[S_WORK_INTEGRALS] != 0.0
     ratio_a = settings[S_RATIO_A]
     ratio_t = settings[S_RATIO_T]
-    oq, ou, owc, olam, ocum, width = channel_offsets(n, m)
+    oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
     free_K = A_f @ K

@@ -241,12 +241,12 @@ class RegularisedIntegrator:
         return self._initial
 
     def records_needed(self, duration: float) -> int:
-        return int(math.floor(duration / self.interval + 1e-9)) + 1
+        return math.floor(duration / self.interval + 1e-9) + 1
 
     def advance(self, duration: float, out: np.ndarray | None = None) -> np.ndarray:
         """Step until ``duration`` more seconds of records are written (or the solver fails,
         reaches t_end or the wall-time limit); return the new records."""
-        target = self.records_written + int(round(duration / self.interval))
+        target = self.records_written + round(duration / self.interval)
         rows: list[np.ndarray] = []
         start = time.perf_counter()
         solver = self.solver

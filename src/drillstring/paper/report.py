@@ -279,7 +279,7 @@ def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
               f"{row.inclination:g}",
               f"{row.amplitude_ratio:.2f}",
               ", ".join(f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
-                        for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency)),
+                        for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency, strict=True)),
               f"{row.best_lead_angle:g}°" + (" (overlap)" if row.within_error_bars else ""),
               " / ".join(f"{rop:.3e}" for rop in row.headline),
               ", ".join(dict.fromkeys(row.statuses))] for row in rows]
@@ -344,9 +344,10 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
               on_stage: Callable[[str], None] | None = None,
               with_sensitivity: bool = True) -> ReproduceOutcome:
     """Write the requested figures (PNG), their datasets (NetCDF) and report.md/report.html to
-    ``out``; study points go through the store (default: `drillstring.studies.store.default_store_path`
-    of ``out``). Studies run at the default resolution of `drillstring.studies`. With Fig. 11 or
-    13 and ``with_sensitivity`` the report adds `drillstring.paper.sensitivity` (about 40 runs)."""
+    ``out``; study points go through the store (default:
+    `drillstring.studies.store.default_store_path` of ``out``). Studies run at the default
+    resolution of `drillstring.studies`. With Fig. 11 or 13 and ``with_sensitivity`` the report
+    adds `drillstring.paper.sensitivity` (about 40 runs)."""
     start = wallclock.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -365,7 +366,7 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
     outcome = run_studies(studies, store=store, jobs=jobs, scheduler=scheduler,
                           on_point=on_point, on_start=on_start)
     files: list[Path] = []
-    by_kind = dict(zip((s.kind for s in studies), outcome.datasets))
+    by_kind = dict(zip((s.kind for s in studies), outcome.datasets, strict=True))
     for kind, ds in by_kind.items():
         files.append(save(ds, out / f"{kind}.nc"))
     sections = [Section("Headline case (W0 = 192 kN, 80 RPM, Θ = 0)",

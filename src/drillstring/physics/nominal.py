@@ -5,7 +5,7 @@ q0(t) = q_off + (V0 p + v_d) t. The wearflat laws slide (lambda_ba = -W_f, lambd
 and each disc force opposes the sliding velocity [V0, R Omega0]. Projecting h + W lambda = 0 on
 the rigid axial translation p gives the corrected scalar eq. (32)
 
-    D V0 + (2 pi a eps zeta / Omega0) V0 + W_f + mu_w F_N x / sqrt(1 + x^2) = W0,  x = V0/(Omega0 R),
+    D V0 + (2 pi a eps zeta / Omega0) V0 + W_f + mu_w F_N x / sqrt(1 + x^2) = W0, x = V0/(Omega0 R),
 
 and the remaining components give the static offsets q_off (wind-up, spring deflection).
 """

@@ -228,7 +228,8 @@ def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]
 
 def _builtin_document(name: str) -> dict[str, Any]:
     if name not in BUILTIN_SETS:
-        raise InputError(f"unknown parameter set '{name}'; built-in sets: {', '.join(BUILTIN_SETS)}")
+        raise InputError(f"unknown parameter set '{name}'; "
+                         f"built-in sets: {', '.join(BUILTIN_SETS)}")
     text = resources.files("drillstring.physics").joinpath(f"data/{name}.toml").read_text()
     return tomllib.loads(text)
 

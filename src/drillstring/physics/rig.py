@@ -180,7 +180,7 @@ class Bit:
     epsilon: float  #: intrinsic specific energy [Pa]
     zeta: float  #: cutting-face orientation [-]
     sigma: float  #: wearflat contact stress sigma_bar [Pa]
-    l: float  #: wearflat length per blade l_n [m]
+    l: float  #: wearflat length per blade l_n [m]  # noqa: E741 - the paper's symbol, eq. (9)
     mu: float  #: wearflat friction [-]
     xi: float  #: wearflat orientation [-]
     mass: float = 0.0  #: [kg]
@@ -318,7 +318,8 @@ def _survey(origin: str, t: dict[str, Any]) -> Survey:
     rows = []
     for k, station in enumerate(stations):
         rows.append([quantity(f"{origin}.stations[{k}]", name, value, "ratio", minimum=None)
-                     for name, value in zip(("md", "inclination", "azimuth"), station)])
+                     for name, value in zip(("md", "inclination", "azimuth"), station,
+                                            strict=True)])
     data = np.array(rows)
     md = data[:, 0] * UNITS["length"][unit]
     if md[0] != 0.0 or np.any(np.diff(md) <= 0):

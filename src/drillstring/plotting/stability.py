@@ -58,10 +58,10 @@ def overlay_points(sweep: xr.Dataset, variable: str, stability: xr.Dataset
         if "Omega0" not in data.dims:
             data = data.expand_dims(Omega0=[float(sweep.attrs["Omega0_fixed"])])
         data = data.transpose("W0", "Omega0")
-        W, O = np.meshgrid(data["W0"].values, data["Omega0"].values, indexing="ij")
+        W, Omega = np.meshgrid(data["W0"].values, data["Omega0"].values, indexing="ij")
         keep = np.isfinite(data.values)
         W0s.append(W[keep])
-        Omega0s.append(O[keep])
+        Omega0s.append(Omega[keep])
         values.append(data.values[keep])
     if not values:
         raise InputError(f"the overlay dataset has no '{variable}' over W0 or Omega0 at "

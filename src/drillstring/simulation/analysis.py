@@ -250,7 +250,7 @@ class Trajectory:
         (from the kernel's cumulative counters)."""
         c = self.channels
         ends = np.array([t_start, t_end])
-        bouncing, backward = (int(round(float(np.diff(self._at(ends, self.records[:, k]))[0])))
+        bouncing, backward = (round(float(np.diff(self._at(ends, self.records[:, k]))[0]))
                               for k in (c.cum_bounce, c.cum_backward))
         return bouncing, backward
 

@@ -34,7 +34,8 @@ class StoppingRule:
 
     duration: float | None = None
     max_duration: float = MAX_DURATION
-    accuracy: Accuracy = Accuracy()  #: tolerance of the averages, rule for a user-given dt
+    #: tolerance of the averages, rule for a user-given dt
+    accuracy: Accuracy = field(default_factory=Accuracy)
 
     def __post_init__(self) -> None:
         if not isinstance(self.accuracy, Accuracy):

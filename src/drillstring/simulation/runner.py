@@ -13,7 +13,7 @@ import math
 import numbers
 import time as wallclock
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -66,7 +66,8 @@ class SimulationResult:
     duration_request: float | None  #: the requested fixed duration (None: stop when settled)
     method: str = DEFAULT_METHOD  #: name of the method in `METHODS`
     options: Any = None  #: the method's options (None: it takes none)
-    accuracy: Accuracy = Accuracy()  #: tolerance of the averages and the step rule used
+    #: tolerance of the averages and the step rule used
+    accuracy: Accuracy = field(default_factory=Accuracy)
 
     @property
     def window_counters(self) -> dict[str, int]:
@@ -130,9 +131,8 @@ class SimulationResult:
                 for k, v in values.items()}
 
 
-def input_hash(model: Model, settings: SolverSettings, duration: float | None,
-               method: str = DEFAULT_METHOD, options: Any = None,
-               accuracy: Accuracy = Accuracy()) -> str:
+def input_hash(model: Model, settings: SolverSettings, duration: float | None, method: str,
+               options: Any, accuracy: Accuracy) -> str:
     """SHA-256 of everything that determines a result: model, parameters, scenario, solver
     settings, requested duration, accuracy rule, method with its options and package
     version."""

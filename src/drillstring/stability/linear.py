@@ -1,7 +1,7 @@
 """Linear stability of steady drilling: linearisation, characteristic roots and stability maps.
 
-About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, docs/theory.md §3) the
-perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
+About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, docs/theory.md §3)
+the perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
 
     M x''(t) + C_eff x'(t) + K_eff x(t) + B x(t - tau0) = 0,      tau0 = 2 pi / (n Omega0),
 
@@ -23,6 +23,7 @@ every model; it moves the whole string, not the steady motion, and is removed.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time as wallclock
 import traceback
@@ -421,7 +422,7 @@ def fit_oscillation(t: np.ndarray, y: np.ndarray) -> OscillationFit:
     require(crossings.size >= 4, "zero crossings", int(crossings.size), "",
             "the window must hold at least two oscillation periods")
     omega = math.pi * (crossings.size - 1) / (t0[crossings[-1]] - t0[crossings[0]])
-    peaks = [np.max(np.abs(y0[i:j + 1])) for i, j in zip(crossings[:-1], crossings[1:])]
+    peaks = [np.max(np.abs(y0[i:j + 1])) for i, j in itertools.pairwise(crossings)]
     centres = 0.5 * (t0[crossings[:-1]] + t0[crossings[1:]])
     sigma = float(np.polyfit(centres, np.log(peaks), 1)[0])
     scale = float(np.max(np.abs(y0))) or 1.0
@@ -466,8 +467,8 @@ def check_against_simulation(case: StabilityCase, W0: float, Omega0: float,
                              window: tuple[float, float], perturbation: float = 1e-9,
                              record_interval: float = 2.5e-4) -> SimulationCheck:
     """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
-    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and fit
-    a growing (or decaying) sinusoid to the bit velocities over ``window``."""
+    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and
+    fit a growing (or decaying) sinusoid to the bit velocities over ``window``."""
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")
     result = simulate(case.model, W0=W0, Omega0=Omega0, inclination=case.inclination,

@@ -7,7 +7,7 @@ import functools
 import itertools
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -47,7 +47,7 @@ class Grid:
 
     def point_at(self, values: Sequence[Any]) -> Point:
         changes: dict[str, Any] = {}
-        for (name, _), value in zip(self.dims, values):
+        for (name, _), value in zip(self.dims, values, strict=True):
             if name == "case":
                 changes["model"], changes["Delta"] = CASES[value]
             else:
@@ -66,7 +66,7 @@ class Study:
     kind: str  #: "sweep", "design", "headline" or "stability"
     grids: tuple[Grid, ...]
     params: Parameters
-    function: PointFunction = Simulation()
+    function: PointFunction = field(default_factory=Simulation)
     attrs: tuple[tuple[str, Any], ...] = ()  #: extra dataset attributes
 
     def canonical(self, point: Point) -> Point:
@@ -148,8 +148,8 @@ def sweep_study(*, W0: Sequence[float] | None = None, Omega0: Sequence[float] | 
     cases = _check_cases(cases)
     params = params if params is not None else load_parameters()
     head = (("inclination", tuple(float(i) for i in inclinations)), ("case", cases))
-    grids = (Grid(head + (("W0", W0),), Point(Omega0=Omega0_fixed), "_vs_W0"),
-             Grid(head + (("Omega0", Omega0),), Point(W0=W0_fixed), "_vs_Omega0"))
+    grids = (Grid((*head, ("W0", W0)), Point(Omega0=Omega0_fixed), "_vs_W0"),
+             Grid((*head, ("Omega0", Omega0)), Point(W0=W0_fixed), "_vs_Omega0"))
     return Study("sweep", grids, params, Simulation(solver_settings(settings), max_duration),
                  (("W0_fixed", W0_fixed), ("Omega0_fixed", Omega0_fixed)))
 

@@ -79,8 +79,9 @@ def best_designs(dataset: xr.Dataset) -> list[Design]:
             i, j = np.unravel_index(int(np.nanargmax(eff)), eff.shape)
             best = float(eff[i, j])
             lead, stiff = panel["lead_angle"].values, panel["K_b"].values
+            rows, columns = np.nonzero(plateau_mask(eff, ci, (i, j)))
             plateau = tuple((float(lead[a]), float(stiff[b]))
-                            for a, b in zip(*np.nonzero(plateau_mask(eff, ci, (i, j)))))
+                            for a, b in zip(rows, columns, strict=True))
             designs.append(Design(
                 float(Omega0), float(inclination), float(lead[i]), float(stiff[j]), best,
                 float(panel["rop"].values[i, j]), current_eff, best / current_eff - 1.0,
@@ -122,6 +123,6 @@ def robust_design(dataset: xr.Dataset) -> RobustDesign:
     worst_ci = np.take_along_axis(stacked_ci.values, worst_panel[..., None], axis=-1)[..., 0]
     i, j = np.unravel_index(int(np.nanargmax(worst)), worst.shape)
     lead, stiff = dataset["lead_angle"].values, dataset["K_b"].values
-    plateau = tuple((float(lead[a]), float(stiff[b]))
-                    for a, b in zip(*np.nonzero(plateau_mask(worst, worst_ci, (i, j)))))
+    rows, columns = np.nonzero(plateau_mask(worst, worst_ci, (i, j)))
+    plateau = tuple((float(lead[a]), float(stiff[b])) for a, b in zip(rows, columns, strict=True))
     return RobustDesign(float(lead[i]), float(stiff[j]), float(worst[i, j]), ignored, plateau)

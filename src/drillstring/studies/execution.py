@@ -288,7 +288,7 @@ class _Run:
                     if pending:
                         for future in runner.wait(pending, POLL):
                             keys = pending.pop(future)
-                            self._commit(list(zip(keys, future.result())))
+                            self._commit(list(zip(keys, future.result(), strict=True)))
                     elif waiting:
                         wallclock.sleep(POLL)
                         claimed, waiting = self._claim(waiting)

@@ -88,7 +88,7 @@ def _imports(module: str) -> tuple[set[str], set[str]]:
             own.update(n for n in names if n.split(".")[0] == "drillstring")
             other.update(n.split(".")[0] for n in names if n.split(".")[0] != "drillstring")
         elif isinstance(node, ast.ImportFrom):
-            base = ".".join(package[:len(package) - node.level + 1] + [node.module or ""]) \
+            base = ".".join([*package[:len(package) - node.level + 1], node.module or ""]) \
                 .strip(".") if node.level else node.module or ""
             if base.split(".")[0] == "drillstring":
                 own.update(_defining_module(base, alias.name) for alias in node.names)

@@ -25,7 +25,7 @@ from drillstring.simulation.runner import STATUSES, simulate
 STUDY_MAX_DURATION = 3000.0
 
 #: statuses of a study point: those of `simulate`, plus "no_drilling" (W0 <= W_f) and "error"
-POINT_STATUSES = STATUSES + ("no_drilling", "error")
+POINT_STATUSES = (*STATUSES, "no_drilling", "error")
 
 #: stored measures of a point: name -> (unit, long name)
 MEASURES: dict[str, tuple[str, str]] = {

@@ -315,7 +315,8 @@ class Store:
             cursor = self._db.execute("SELECT key, point, status, computations, finished, "
                                       "wall_time, worker FROM points ORDER BY finished")
             names = [c[0] for c in cursor.description]
-            return [dict(zip(names, row)) | {"point": json.loads(row[1])} for row in cursor]
+            return [dict(zip(names, row, strict=True)) | {"point": json.loads(row[1])}
+                    for row in cursor]
 
     def __len__(self) -> int:
         with self._guard():
