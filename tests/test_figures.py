@@ -95,7 +95,7 @@ def test_time_response_figure_shares_the_axis_and_marks_window_and_arrival():
     assert {ax.get_xlim() for ax in full} == {(0.0, float(_responses()["t"][-1]))}
     for ax, status, motion, arrival, window in zip(full, ("ok", "unsettled"),
                                                    ("periodic", "irregular"), (80, 101),
-                                                   ((100, 150), (120, 200))):
+                                                   ((100, 150), (120, 200)), strict=True):
         assert f"status {status}" in ax.get_title(loc="left") and motion in ax.get_title(
             loc="left")
         assert ax.get_ylabel() == "$\\dot U_b$ [mm/s]"
@@ -105,7 +105,7 @@ def test_time_response_figure_shares_the_axis_and_marks_window_and_arrival():
                    for text in ax.get_legend().get_texts())
         (span,) = ax.patches
         assert (span.get_x(), span.get_x() + span.get_width()) == window
-    for ax, end in zip(zoom, (150.0, 199.99)):
+    for ax, end in zip(zoom, (150.0, 199.99), strict=True):
         (line,) = ax.lines
         x = line.get_xdata()
         assert x.max() == pytest.approx(end, abs=0.01)

@@ -146,7 +146,7 @@ def test_step_solver_converges_on_most_random_problems() -> None:
     rng = np.random.default_rng(7)
     certified = 0
     trials = 600
-    for k in range(trials):
+    for _ in range(trials):
         G, gamma_free, bounds = _problem(int(rng.integers(2**32)), int(rng.integers(2, 4)),
                                          int(rng.integers(0, 3)),
                                          float(rng.choice([0.0, 1.0, 5.0, 30.0])))

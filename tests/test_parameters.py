@@ -55,8 +55,10 @@ def test_user_file_overrides_a_subset(tmp_path) -> None:
     ("[parameters.K_b]\nvalu = 1.0\n", "unknown field 'valu' (did you mean 'value'?)"),
     ("[parametrs.K_b]\nvalue = 1.0\n", "unknown top-level table 'parametrs' (did you mean"),
     ("[parameters.K_b]\nvalue = = 1\n", "at line 2"),
-    ("[parameters.C_p]\nvalue = -5.0\n", "C_p = -5.0 N m/rad is invalid: must be a finite number > 0"),
-    ("[parameters.mass_ratio]\nvalue = 1.5\n", "mass_ratio = 1.5 is invalid: must lie strictly between 0 and 1"),
+    ("[parameters.C_p]\nvalue = -5.0\n",
+     "C_p = -5.0 N m/rad is invalid: must be a finite number > 0"),
+    ("[parameters.mass_ratio]\nvalue = 1.5\n",
+     "mass_ratio = 1.5 is invalid: must lie strictly between 0 and 1"),
     ("[parameters.n]\nvalue = 0\n", "n = 0 is invalid: the blade count must be an integer >= 1"),
     ("[parameters]\nK_b = true\n", "parameter 'K_b' must be a number in N/m, got True"),
     ("[parameters]\nC_p = [1.0]\n", "parameter 'C_p' must be a number in N m/rad, got [1.0]"),
@@ -74,12 +76,12 @@ def test_bad_parameter_files_get_clear_errors(tmp_path, text: str, message: str)
 
 
 def test_missing_file_names_the_path(tmp_path) -> None:
-    with pytest.raises(ds.InputError, match="not found: tried '.*nothere.toml'"):
+    with pytest.raises(ds.InputError, match=r"not found: tried '.*nothere\.toml'"):
         load_parameters(tmp_path / "nothere.toml")
 
 
 def test_overrides_are_validated() -> None:
-    with pytest.raises(ds.InputError, match="lead_angle = 90.0 deg is invalid"):
+    with pytest.raises(ds.InputError, match=r"lead_angle = 90\.0 deg is invalid"):
         load_parameters().with_values(lead_angle=90.0)
     with pytest.raises(ds.InputError, match="did you mean 'K_b'"):
         load_parameters().with_values(Kb=1.0)

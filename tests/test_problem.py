@@ -145,7 +145,7 @@ def test_unknown_method_and_options_are_refused_naming_the_valid_ones() -> None:
     with pytest.raises(ds.InputError, match="option 'rtl' is invalid for method 'regularised': "
                                             "its options are eps, rtol, solver, wall_limit"):
         ds.simulate("benchmark", method="regularised", rtl=1e-6)
-    with pytest.raises(ds.InputError, match="eps = 2.0 is invalid: must lie in"):
+    with pytest.raises(ds.InputError, match=r"eps = 2\.0 is invalid: must lie in"):
         ds.simulate("benchmark", method="regularised", eps=2.0)
     with pytest.raises(ds.InputError, match="problem = 'ast' is invalid"):
         ds.solve("ast")  # type: ignore[arg-type]
@@ -166,7 +166,7 @@ def test_quick_benchmark_never_overwrites_the_tracked_results(capsys) -> None:
 
 
 def test_every_method_is_described() -> None:
-    assert list(ds.METHODS)[0] == "moreau"
+    assert next(iter(ds.METHODS)) == "moreau"
     for method in ds.METHODS.values():
         assert method.description and method.accuracy
 
@@ -195,16 +195,16 @@ def test_problem_with_a_built_model_and_an_explicit_initial_state() -> None:
     explicit = ds.solve(problem)
     default = ds.solve(ds.Problem("benchmark", stop=stop))
     np.testing.assert_array_equal(explicit.trajectory.records, default.trajectory.records)
-    with pytest.raises(ds.InputError, match="u0 = .* is invalid: must be 2 finite numbers"):
+    with pytest.raises(ds.InputError, match=r"u0 = .* is invalid: must be 2 finite numbers"):
         ds.solve(ds.Problem(model, initial_state=(q0, [0.0, 1.0, 2.0]), stop=stop))
-    with pytest.raises(ds.InputError, match="initial_state = .* is invalid: give"):
+    with pytest.raises(ds.InputError, match=r"initial_state = .* is invalid: give"):
         ds.Problem(model, initial_state=("a", "b"))
-    with pytest.raises(ds.InputError, match="a built Model carries its scenario"):
+    with pytest.raises(ds.InputError, match=r"a built Model carries its scenario"):
         ds.Problem(model, ds.Scenario(W0=200e3))
 
 
 def test_stopping_rule_is_validated() -> None:
-    with pytest.raises(ds.InputError, match="duration = 0.0 s is invalid"):
+    with pytest.raises(ds.InputError, match=r"duration = 0\.0 s is invalid"):
         ds.StoppingRule(duration=0.0)
     with pytest.raises(ds.InputError, match="max_duration = 'long' s is invalid: must be a "
                                             "number"):
@@ -357,9 +357,9 @@ def test_study_point_and_stability_case_are_scenarios() -> None:
     # a map's grid is (W0, Omega0); every other scenario field is a field of the case
     assert case_fields & set(SCENARIO) == set(SCENARIO) - {"W0", "Omega0"}
     assert case_fields - set(SCENARIO) == {"model", "params", "nodes"}
-    with pytest.raises(ds.InputError, match="Delta = 2.0 is invalid"):
+    with pytest.raises(ds.InputError, match=r"Delta = 2\.0 is invalid"):
         StabilityCase(Delta=2.0)
-    with pytest.raises(ds.InputError, match="inclination = -1.0 deg is invalid"):
+    with pytest.raises(ds.InputError, match=r"inclination = -1\.0 deg is invalid"):
         Point(inclination=-1.0)
 
 

@@ -65,7 +65,8 @@ def test_parameter_loader_fuzz(tmp_path_factory, key, value, garbage) -> None:
 
 @pytest.mark.parametrize("kwargs, message", [
     (dict(W0=-1.0), "W0 = -1.0 N is invalid: the weight on bit must be a finite number > 0"),
-    (dict(Omega0=0.0), "Omega0 = 0.0 rad/s is invalid: the rotary speed must be a finite number > 0"),
+    (dict(Omega0=0.0),
+     "Omega0 = 0.0 rad/s is invalid: the rotary speed must be a finite number > 0"),
     (dict(inclination=-1.0), "inclination = -1.0 deg is invalid: must lie in [0, 90] deg"),
     (dict(Delta=2.0), "Delta = 2.0 is invalid: the friction distribution must lie in [0, 1]"),
     (dict(lead_angle=95.0), "lead_angle = 95.0 deg is invalid: must lie strictly between 0 and 90"),

@@ -196,7 +196,7 @@ def test_stability_map_dataset_round_trips_through_netcdf(tmp_path):
 
 
 def test_stability_map_rejects_bad_input_before_work():
-    with pytest.raises(InputError, match="W0 .* wearflat"):
+    with pytest.raises(InputError, match=r"W0 .* wearflat"):
         stability_map(StabilityCase(), [150e3, 190e3], [80 * RPM])
     with pytest.raises(InputError, match="nodes"):
         StabilityCase(nodes=1)

@@ -255,7 +255,7 @@ def test_two_studies_on_one_store_compute_each_point_once(tmp_path):
 
 def test_scheduler_address_is_checked_and_an_absent_one_fails_fast(tmp_path):
     study = _study()
-    with pytest.raises(InputError, match="scheduler = 'not a url' is invalid.*tcp://host:8786"):
+    with pytest.raises(InputError, match=r"scheduler = 'not a url' is invalid.*tcp://host:8786"):
         studies.run_studies([study], scheduler="not a url")
     with socket.socket() as probe:  # a port nobody listens on
         probe.bind(("127.0.0.1", 0))

@@ -54,11 +54,11 @@ def test_failing_points_are_data_not_exceptions():
 
 
 def test_invalid_study_input_fails_before_any_work(tmp_path):
-    with pytest.raises(InputError, match="lead_angle = 95.0 deg"):
+    with pytest.raises(InputError, match=r"lead_angle = 95\.0 deg"):
         studies.run_study(studies.design_study(lead_angle=(30.0, 95.0)),
                           store=tmp_path / "s.sqlite")
     assert len(Store(tmp_path / "s.sqlite")) == 0
-    with pytest.raises(InputError, match="case = 'ast_delta2'.*did you mean 'ast_delta1'"):
+    with pytest.raises(InputError, match=r"case = 'ast_delta2'.*did you mean 'ast_delta1'"):
         studies.sweep_study(cases=("ast_delta2",))
     with pytest.raises(InputError, match="wob = '155:225'"):
         studies.parse_axis("155:225", "wob", "kN")
@@ -76,7 +76,7 @@ def test_study_file_and_command_line_options(tmp_path):
     assert dims["Omega0"] == (50 * RPM,) and dims["inclination"] == (0.0, 90.0)
     assert study.grids[0].fixed.W0 == 171e3 and study.function.max_duration == 200.0
     path.write_text('kind = "design"\nlead_angles = [30]\n')
-    with pytest.raises(InputError, match="unknown design option 'lead_angles'.*lead_angle"):
+    with pytest.raises(InputError, match=r"unknown design option 'lead_angles'.*lead_angle"):
         studies.study_from_options(*studies.load_study_file(path))
     assert main(["sweep", "--wob", "155:225:x", "--out", str(tmp_path / "x.nc")]) == 2
     assert main(["design", "--study", str(path), "--out", str(tmp_path / "x.nc")]) == 2
@@ -169,7 +169,7 @@ def test_store_survives_sigkill(tmp_path):
     twice, and the dataset equals that of an uninterrupted run."""
     out = tmp_path / "killed" / "sweep.nc"
     store = out.parent / "drillstring-store.sqlite"
-    command = [sys.executable, "-m", "drillstring.cli.main"] + _sweep_args(out)
+    command = [sys.executable, "-m", "drillstring.cli.main", *_sweep_args(out)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:
