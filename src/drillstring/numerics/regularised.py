@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,7 +75,7 @@ class DelayHistory:
         self.steps: list = [None]  # steps[k] interpolates (t_end[k-1], t_end[k])
         self.ptr = 0
 
-    def append(self, t: float, y: np.ndarray, interpolant) -> None:
+    def append(self, t: float, y: np.ndarray, interpolant: Callable[[float], np.ndarray]) -> None:
         self.t_end.append(t)
         self.phi_end.append(float(self.w_t @ y[:self.n]))
         self.ub_end.append(float(self.w_a @ y[:self.n]))
@@ -153,6 +154,7 @@ class RegularisedModel:
         """(W^c, T^c, lambda) at state y."""
         n = self.n
         q, u = y[:n], y[n:2 * n]
+        assert self.history is not None, "the integrator sets the history before the first step"
         depth = self.w_a @ q - self.history.bit_position_at_angle(self.w_t @ q - self.blade_angle)
         bit_speed = self.w_t @ u
         contact = depth >= 0.0  # bouncing: no cutting, no wearflat contact
@@ -195,7 +197,7 @@ class RegularisedIntegrator:
         self.ode = RegularisedModel(model, nominal, options.eps, settings.backward_speed)
         n, m = model.n_dof, model.n_laws
         y0 = np.concatenate((q0, u0, np.zeros(2 + m)))
-        self.ode.history = DelayHistory(model, nominal, y0)
+        self.history = self.ode.history = DelayHistory(model, nominal, y0)
         p = model.params
         axial = model.axial_pattern > 0
         scale = np.concatenate((np.where(axial, p.L_star, 1e-2),
@@ -235,7 +237,7 @@ class RegularisedIntegrator:
 
     @property
     def history_capacity(self) -> int:
-        return len(self.ode.history.t_end)
+        return len(self.history.t_end)
 
     def initial_record(self) -> np.ndarray:
         return self._initial
@@ -259,7 +261,7 @@ class RegularisedIntegrator:
                 break
             self.steps += 1
             interpolant = solver.dense_output()
-            self.ode.history.append(solver.t, solver.y, interpolant)
+            self.history.append(solver.t, solver.y, interpolant)
             while (self.records_written < target
                    and (self.records_written + 1) * self.interval <= solver.t * (1 + 1e-12)):
                 self.records_written += 1

@@ -63,7 +63,8 @@ class Parameters:
             value = getattr(self, name)
             if name == "n":
                 require(isinstance(value, numbers.Integral) and not isinstance(value, bool)
-                        and value >= 1, "n", value, "", "the blade count must be an integer >= 1")
+                        and int(value) >= 1, "n", value, "",
+                        "the blade count must be an integer >= 1")
                 object.__setattr__(self, name, int(value))
             else:
                 object.__setattr__(self, name, as_float(name, value, self.unit(name)))
@@ -337,9 +338,9 @@ def round_like(value: float, printed: str) -> str:
     return f"{float(text):.{digits}g}" if "e" not in printed.lower() else text
 
 
-def table1(params: Parameters) -> list[dict[str, str]]:
+def table1(params: Parameters) -> list[dict[str, str | bool]]:
     """Table 1 recomputed from ``params``, next to the printed values, rounded alike."""
-    rows = []
+    rows: list[dict[str, str | bool]] = []
     for symbol, definition, printed, function in TABLE1:
         value = function(params)
         rows.append({"symbol": symbol, "definition": definition, "value": f"{value:.6g}",

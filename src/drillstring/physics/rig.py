@@ -442,10 +442,11 @@ def _check_geometry(rig: Rig) -> None:
             raise InputError(f"stabilizer at {s.position:g} m: blade_diameter = "
                              f"{s.blade_diameter:g} m is invalid: must not exceed the bit "
                              f"diameter {2 * rig.bit.radius:g} m")
-    for k, s in enumerate(rig.sections):
-        if s.density <= rig.mud_density:
-            raise InputError(f"section {k} ({s.kind}): density = {s.density:g} kg/m^3 is "
-                             f"invalid: must exceed the mud density {rig.mud_density:g} kg/m^3")
+    for k, section in enumerate(rig.sections):
+        if section.density <= rig.mud_density:
+            raise InputError(f"section {k} ({section.kind}): density = {section.density:g} "
+                             f"kg/m^3 is invalid: must exceed the mud density "
+                             f"{rig.mud_density:g} kg/m^3")
     if rig.survey.md[-1] < rig.length - 1e-6:
         raise InputError(f"survey: the last station at md = {rig.survey.md[-1]:g} m is "
                          f"invalid: the survey must reach the bit at md = {rig.length:g} m")

@@ -97,7 +97,7 @@ class SimulationResult:
         p = self.model.params
         values = {
             "model": self.model.name, "status": str(self.status),
-            "status_message": Status(self.status).message, "method": self.method,
+            "status_message": self.status.message, "method": self.method,
             "rop_m_per_s": self.measures.rop, "rop_m_per_h": self.measures.rop * 3600.0,
             "efficiency": self.measures.efficiency,
             "efficiency_paper": self.measures.efficiency_paper,
@@ -177,7 +177,7 @@ def resolve_settings(settings: object, dt: object = None) -> SolverSettings:
     return replace(settings, dt=_python_number(dt)) if dt is not None else settings
 
 
-def _python_number(value: object) -> object:
+def _python_number(value: Any) -> Any:
     """NumPy integer and floating scalars as Python int and float; anything else unchanged."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return value
