@@ -31,12 +31,14 @@ from drillstring.errors import InputError
 try:  # typer >= 0.22 ships its own copy of click
     from typer._click import exceptions as _typer_click
 
-    CLICK_ERRORS: tuple[type[Exception], ...] = (click.ClickException,
-                                                  _typer_click.ClickException)
-    ABORTS: tuple[type[BaseException], ...] = (click.exceptions.Abort, typer.Abort)
+    CLICK_ERRORS: tuple[type[click.ClickException | _typer_click.ClickException], ...] = (
+        click.ClickException, _typer_click.ClickException)
+    #: a Ctrl-C before the signal handlers were installed: click's Abort or KeyboardInterrupt
+    ABORTS: tuple[type[BaseException], ...] = (click.exceptions.Abort, typer.Abort,
+                                               KeyboardInterrupt)
 except ImportError:  # pragma: no cover - older typer uses click itself
     CLICK_ERRORS = (click.ClickException,)
-    ABORTS = (click.exceptions.Abort,)
+    ABORTS = (click.exceptions.Abort, KeyboardInterrupt)
 
 # the group's --help is declared below: typer's own one is coerced through pydantic whenever a
 # subcommand runs (its value is None then, not a bool), which costs ~0.1 s of every start
@@ -127,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     except interrupt.Interrupted as error:
         _report("interrupted", _interrupted_message(error), as_json, label="")
         return error.exit_code
-    except (*ABORTS, KeyboardInterrupt):  # a signal before the handlers were installed
+    except ABORTS:  # a signal before the handlers were installed
         _report("interrupted", "interrupted", as_json, label="")
         return 130
     except Exception as error:  # a bug, not bad input: say so in one line

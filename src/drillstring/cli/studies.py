@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from typing import Annotated, Any
@@ -198,7 +199,7 @@ def design(
     robust = robust_design(ds)
     console = Console()
     console.print(table)
-    if robust.lead_angle is None:
+    if robust.lead_angle is None or robust.K_b is None:
         console.print(f"robust design: none is ok in every panel ({robust.ignored} designs "
                       "ignored)")
     else:
@@ -275,12 +276,11 @@ def plot(
 
 def register(app: typer.Typer) -> None:
     """Add the study commands to ``app``."""
-    short = {sweep: "Operating-condition study (Figs. 8-10): ROP and efficiency vs W0 and "
-                    "Omega0.",
-             design: "AST design study (Figs. 12-13): efficiency over lead angle x spring "
-                     "stiffness.",
-             reproduce: "Reproduce the paper's Figs. 7-13 with data and a report.",
-             plot: "Redraw every figure of a saved dataset (sweep, design, time response, "
-                   "stability)."}
+    short: dict[Callable[..., None], str] = {
+        sweep: "Operating-condition study (Figs. 8-10): ROP and efficiency vs W0 and Omega0.",
+        design: "AST design study (Figs. 12-13): efficiency over lead angle x spring stiffness.",
+        reproduce: "Reproduce the paper's Figs. 7-13 with data and a report.",
+        plot: "Redraw every figure of a saved dataset (sweep, design, time response, "
+              "stability)."}
     for command, text in short.items():
         app.command(short_help=text, epilog=EPILOG)(command)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
+from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
@@ -37,7 +38,8 @@ def overlay_points(sweep: xr.Dataset, variable: str, stability: xr.Dataset
     case = _case_name(stability.attrs["model"], float(stability.attrs["Delta"]))
     inclination = float(stability.attrs["inclination_deg"])
     W0s, Omega0s, values = [], [], []
-    for name, data in sweep.data_vars.items():
+    for key, data in sweep.data_vars.items():
+        name = str(key)
         if not (name == variable or name.startswith(variable + "_vs_")):
             continue
         status = "status" + name[len(variable):]
@@ -81,6 +83,7 @@ def growth_rate_map(stability: xr.Dataset, sweep: xr.Dataset | None = None,
     low, high = float(np.nanmin(growth)), float(np.nanmax(growth))
     limit = max(abs(low), abs(high)) or 1.0
     norm = Normalize(-limit, limit)  # white at Re s = 0, red unstable, blue stable
+    mesh: ScalarMappable  # a colour mesh over a grid, coloured markers otherwise
     if rpm.size > 1 and wob.size > 1:
         mesh = ax.pcolormesh(rpm, wob, growth, shading="nearest", cmap="RdBu_r", norm=norm)
         if low < 0.0 < high:
