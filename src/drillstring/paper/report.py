@@ -11,6 +11,7 @@ import time as wallclock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -353,7 +354,7 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
     out.mkdir(parents=True, exist_ok=True)
     store = store if store is not None else default_store_path(out)
     params = params if params is not None else load_parameters()
-    common = dict(params=params, max_duration=max_duration)
+    common: dict[str, Any] = dict(params=params, max_duration=max_duration)
     inclinations = [i for i, n in SWEEP_FIGURES.items() if n in figures]
     speeds = [rpm * RPM for rpm, n in DESIGN_FIGURES.items() if n in figures]
     studies = [headline_study(**common)]
@@ -398,7 +399,8 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
         sections.append(section)
     if "design" in by_kind:
         robust = robust_design(by_kind["design"])
-        text = ("no design is ok in every panel" if robust.lead_angle is None else
+        text = ("no design is ok in every panel"
+                if robust.lead_angle is None or robust.K_b is None else
                 f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
                 f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency")
         leads = sorted({lead for lead, _ in robust.plateau})

@@ -7,6 +7,7 @@ M_BHA (both enter only through the stabilizer friction, so only at Theta > 0).""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
@@ -59,7 +60,8 @@ def sensitivity_row(params: Parameters, parameter: str, value: float, inclinatio
                     max_duration: float) -> SensitivityRow:
     """Fig. 11 (171 kN, 80 RPM, Delta = 1), Fig. 13 (192 kN, 120 RPM, K_b = LEAD_K_B) and
     headline (192 kN, 80 RPM) measures for one parameter choice at one inclination [deg]."""
-    common = dict(inclination=inclination, Delta=1.0, params=params, max_duration=max_duration)
+    common: dict[str, Any] = dict(inclination=inclination, Delta=1.0, params=params,
+                                  max_duration=max_duration)
     bench = simulate("benchmark", W0=171e3, Omega0=80 * RPM, **common)
     ast = simulate("ast", W0=171e3, Omega0=80 * RPM, **common)
     leads = [simulate("ast", W0=192e3, Omega0=120 * RPM, lead_angle=lead, K_b=LEAD_K_B,

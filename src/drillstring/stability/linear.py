@@ -337,16 +337,16 @@ def stability_study(case: StabilityCase, W0: Sequence[float],
                     Omega0: Sequence[float]) -> Study:
     """The study of a map: `Linearisation` on the grid W0 [N] x Omega0 [rad/s]. Invalid input
     raises `InputError` here, before any work."""
-    W0 = np.asarray(W0, dtype=float)
-    Omega0 = np.asarray(Omega0, dtype=float)
-    require(W0.ndim == 1 and W0.size >= 1 and bool(np.all(np.isfinite(W0))), "W0",
-            W0.tolist(), "N", "must be a non-empty 1-D grid of finite values")
-    require(Omega0.ndim == 1 and Omega0.size >= 1 and bool(np.all(np.isfinite(Omega0))),
-            "Omega0", Omega0.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
+    W0s = np.asarray(W0, dtype=float)
+    Omega0s = np.asarray(Omega0, dtype=float)
+    require(W0s.ndim == 1 and W0s.size >= 1 and bool(np.all(np.isfinite(W0s))), "W0",
+            W0s.tolist(), "N", "must be a non-empty 1-D grid of finite values")
+    require(Omega0s.ndim == 1 and Omega0s.size >= 1 and bool(np.all(np.isfinite(Omega0s))),
+            "Omega0", Omega0s.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
     params = case.params if case.params is not None else load_parameters()
-    require_drilling(params, float(W0.min()))
-    model = replace(case, params=params).build(float(W0[0]), float(Omega0[0]))  # validates
-    grid = Grid((("W0", tuple(W0.tolist())), ("Omega0", tuple(Omega0.tolist()))),
+    require_drilling(params, float(W0s.min()))
+    model = replace(case, params=params).build(float(W0s[0]), float(Omega0s[0]))  # validates
+    grid = Grid((("W0", tuple(W0s.tolist())), ("Omega0", tuple(Omega0s.tolist()))),
                 Point(model=case.model, inclination=case.inclination, Delta=case.Delta,
                       lead_angle=case.lead_angle, K_b=case.K_b))
     attrs = {"title": "linear stability of steady drilling: rightmost characteristic root",
@@ -386,7 +386,7 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
     The state-dependent delay t_n solves Phi_b(t) - Phi_b(t - t_n) = 2 pi / n (eq. 8) exactly;
     this is the reference for testing `LinearSystem.force`."""
     p = model.params
-    require(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0, "bit velocity",
+    require(bool(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0), "bit velocity",
             qdot.tolist(), "", "the reference force needs a bit that advances and turns")
     phi_now = model.bit_angle(q(t))
     blade = 2.0 * math.pi / p.n

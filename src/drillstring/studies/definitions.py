@@ -20,12 +20,12 @@ from drillstring.studies.keys import context_key, point_key
 from drillstring.studies.points import CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation
 
 #: defaults of the paper (section 3.3 and 4) at the default resolution (points per axis)
-SWEEP_DEFAULTS = {"W0": (155e3, 225e3, 8), "Omega0": (30 * RPM, 150 * RPM, 7),
-                  "W0_fixed": 184e3, "Omega0_fixed": 80 * RPM,
-                  "inclinations": (0.0, 45.0, 90.0), "cases": tuple(CASES)}
-DESIGN_DEFAULTS = {"lead_angle": (10.0, 70.0, 13), "K_b": (50e3, 11133e3, 5),
-                   "Omega0s": (50 * RPM, 120 * RPM), "inclinations": (0.0, 45.0, 90.0),
-                   "W0": 201e3, "Delta": 1.0}
+SWEEP_DEFAULTS: dict[str, Any] = {"W0": (155e3, 225e3, 8), "Omega0": (30 * RPM, 150 * RPM, 7),
+                                  "W0_fixed": 184e3, "Omega0_fixed": 80 * RPM,
+                                  "inclinations": (0.0, 45.0, 90.0), "cases": tuple(CASES)}
+DESIGN_DEFAULTS: dict[str, Any] = {"lead_angle": (10.0, 70.0, 13), "K_b": (50e3, 11133e3, 5),
+                                   "Omega0s": (50 * RPM, 120 * RPM),
+                                   "inclinations": (0.0, 45.0, 90.0), "W0": 201e3, "Delta": 1.0}
 
 
 # ------------------------------------------------------------------------------------------
@@ -78,8 +78,8 @@ class Study:
         if self.params.mu_w * self.params.normal_force(point.inclination) == 0.0:
             point = replace(point, Delta=1.0)
         defaults = {"lead_angle": self.params.lead_angle, "K_b": self.params.K_b}
-        return replace(point, **{k: None for k, v in defaults.items()
-                                 if getattr(point, k) == v})
+        unset: dict[str, Any] = {k: None for k, v in defaults.items() if getattr(point, k) == v}
+        return replace(point, **unset)
 
     @functools.cached_property
     def context(self) -> str:
@@ -166,7 +166,8 @@ def design_study(*, lead_angle: Sequence[float] | None = None,
     set (45 deg, 1522.5 kN/m) is always added to the axes so that it is a grid point."""
     params = params if params is not None else load_parameters()
     lead = lead_angle if lead_angle is not None else axis_values(*DESIGN_DEFAULTS["lead_angle"])
-    stiff = K_b if K_b is not None else axis_values(*DESIGN_DEFAULTS["K_b"], log=True)
+    k_start, k_stop, k_points = DESIGN_DEFAULTS["K_b"]
+    stiff = K_b if K_b is not None else axis_values(k_start, k_stop, k_points, log=True)
     dims = (("Omega0", tuple(float(w) for w in Omega0s)),
             ("inclination", tuple(float(i) for i in inclinations)),
             ("lead_angle", _with(lead, params.lead_angle)), ("K_b", _with(stiff, params.K_b)))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -18,7 +19,8 @@ def _interval(dataset: xr.Dataset) -> xr.DataArray:
     return xr.zeros_like(dataset["efficiency"])
 
 
-def plateau_mask(efficiency: np.ndarray, interval: np.ndarray, best: tuple[int, ...]) -> np.ndarray:
+def plateau_mask(efficiency: np.ndarray, interval: np.ndarray,
+                 best: tuple[int | np.integer[Any], ...]) -> np.ndarray:
     """Designs as good as the best one ``best`` (an index) within the error bars: their 95 %
     interval overlaps the best's, eta + ci >= eta_best - ci_best (the combined interval), nan
     (failed) never."""

@@ -326,8 +326,8 @@ def run_studies(studies: Sequence[Study], store: Store | str | Path | None = Non
         for grid in study.grids:
             for point in grid.points():
                 wanted.setdefault(study.key(point), (study.canonical(point), study))
-    own_store = store is not None and not isinstance(store, Store)
-    db = Store(Path(store)) if own_store else store
+    db = store if store is None or isinstance(store, Store) else Store(Path(store))
+    own_store = db is not store
     try:
         results = _stored(db, list(wanted)) if db is not None else {}
         if on_start is not None:

@@ -101,7 +101,7 @@ def study_from_options(kind: str, options: dict[str, Any], params: Parameters | 
         params = load_parameters(Path(o["params"]))
     max_duration = _number(o, "max_duration", "s") if "max_duration" in o else STUDY_MAX_DURATION
     require(max_duration > 0, "max_duration", max_duration, "s", "must be a finite number > 0")
-    common = dict(params=params, settings=settings, max_duration=max_duration)
+    common: dict[str, Any] = dict(params=params, settings=settings, max_duration=max_duration)
     inclinations = parse_axis(o["inclinations"], "inclinations", "deg") \
         if "inclinations" in o else None
     if kind == "sweep":

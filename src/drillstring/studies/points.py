@@ -8,7 +8,7 @@ import math
 import signal
 import time as wallclock
 import traceback
-from dataclasses import asdict, dataclass, field
+from dataclasses import Field, asdict, dataclass, field
 from typing import Any, ClassVar, Protocol
 
 from drillstring.errors import InputError
@@ -175,6 +175,7 @@ class PointFunction(Protocol):
     measures: ClassVar[dict[str, tuple[str, str]]]  #: name -> (unit, long name); in the key
     statuses: ClassVar[tuple[str, ...]]
     chunk: ClassVar[int]  #: points per worker task (> 1 for points much faster than a task)
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  #: a dataclass (its fields: `asdict`)
 
     def __call__(self, point: Point, params: Parameters) -> PointResult: ...
 
