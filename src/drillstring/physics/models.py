@@ -44,39 +44,45 @@ class Model:
     @property
     def n_dof(self) -> int:
         """Number of degrees of freedom (length of q)."""
-        return self.M.shape[0]
+        return int(self.M.shape[0])
 
     @property
     def n_laws(self) -> int:
         """Number of set-valued law components (columns of W)."""
-        return self.W.shape[1]
+        return int(self.W.shape[1])
 
     @property
     def f1(self) -> np.ndarray:
         """Coefficient of t in h: the top drive winds the pipe spring at Omega0."""
-        return self.K @ self.drive_velocity
+        f1: np.ndarray = self.K @ self.drive_velocity
+        return f1
 
     def bit_axial(self, q: np.ndarray) -> np.ndarray:
         """U_b from coordinates (last axis)."""
-        return q @ self.W[:, 0]
+        U_b: np.ndarray = q @ self.W[:, 0]  # (a NumPy scalar for a single state)
+        return U_b
 
     def bit_angle(self, q: np.ndarray) -> np.ndarray:
         """Phi_b from coordinates (last axis)."""
-        return q @ self.W[:, 1]
+        Phi_b: np.ndarray = q @ self.W[:, 1]  # (a NumPy scalar for a single state)
+        return Phi_b
 
     def elastic_energy(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Energy of the pipe spring (and AST spring) [J]: 1/2 (q - v_d t)^T K (q - v_d t)."""
         x = q - np.multiply.outer(t, self.drive_velocity)
-        return 0.5 * np.einsum("...i,ij,...j->...", x, self.K, x)
+        energy: np.ndarray = 0.5 * np.einsum("...i,ij,...j->...", x, self.K, x)
+        return energy
 
     def kinetic_energy(self, u: np.ndarray) -> np.ndarray:
         """Kinetic energy u^T M u / 2 [J] of velocities ``u`` (any leading shape)."""
-        return 0.5 * np.einsum("...i,ij,...j->...", u, self.M, u)
+        energy: np.ndarray = 0.5 * np.einsum("...i,ij,...j->...", u, self.M, u)
+        return energy
 
     def drive_power(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Power of the top drive [W]: v_d . K (v_d t - q)."""
         x = np.multiply.outer(t, self.drive_velocity) - q
-        return x @ (self.K @ self.drive_velocity)
+        power: np.ndarray = x @ (self.K @ self.drive_velocity)
+        return power
 
 
 def _disc_bound(params: Parameters, conditions: OperatingConditions) -> float:

@@ -40,7 +40,8 @@ class NominalSolution:
     T_c: float  #: nominal cutting torque [N m]
 
     def position(self, t: np.ndarray | float) -> np.ndarray:
-        return self.q_offset + np.multiply.outer(t, self.velocity)
+        q0: np.ndarray = self.q_offset + np.multiply.outer(t, self.velocity)
+        return q0
 
 
 def require_drilling(params: Parameters, W0: float) -> None:
@@ -112,7 +113,8 @@ def nominal_residual(model: Model, nominal: NominalSolution, t: float = 0.0) -> 
     q = nominal.position(t)
     cut = model.W[:, 0] * nominal.W_c + model.W[:, 1] * nominal.T_c
     h = (model.f0 + model.f1 * t - model.K @ q - model.C @ nominal.velocity - cut)
-    return h + model.W @ nominal.lam
+    residual: np.ndarray = h + model.W @ nominal.lam
+    return residual
 
 
 def initial_state(model: Model, nominal: NominalSolution,

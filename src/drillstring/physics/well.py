@@ -40,7 +40,9 @@ def tangent(inclination_deg: np.ndarray, azimuth_deg: np.ndarray) -> np.ndarray:
 
 def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle between unit vectors, accurate for small angles."""
-    return 2.0 * np.arctan2(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
+    angle: np.ndarray = 2.0 * np.arctan2(np.linalg.norm(a - b, axis=-1),
+                                         np.linalg.norm(a + b, axis=-1))
+    return angle
 
 
 def _ratio_factor(beta: np.ndarray) -> np.ndarray:
@@ -74,7 +76,8 @@ class WellPath:
         w1 = np.where(straight, 1.0 - f[:, None], np.sin((1.0 - f[:, None]) * beta) / sb)
         w2 = np.where(straight, f[:, None], np.sin(f[:, None] * beta) / sb)
         out = w1 * t1 + w2 * t2
-        return out / np.linalg.norm(out, axis=-1, keepdims=True)
+        tangent: np.ndarray = out / np.linalg.norm(out, axis=-1, keepdims=True)
+        return tangent
 
     def position_at(self, md: np.ndarray) -> np.ndarray:
         """(north, east, TVD) [m] at measured depths ``md``: the minimum-curvature step from the
@@ -89,11 +92,15 @@ class WellPath:
         k = np.clip(np.searchsorted(s, md, side="right") - 1, 0, len(s) - 2)
         tp = self.tangent_at(md)
         sub = _angle(t[k], tp)
-        return stations[k] + 0.5 * (md - s[k])[:, None] * (t[k] + tp) * _ratio_factor(sub)[:, None]
+        position: np.ndarray = (stations[k] + 0.5 * (md - s[k])[:, None] * (t[k] + tp)
+                                * _ratio_factor(sub)[:, None])
+        return position
 
     def inclination_at(self, md: np.ndarray) -> np.ndarray:
         """Inclination [deg] at ``md``."""
-        return np.degrees(np.arccos(np.clip(self.tangent_at(md)[:, 2], -1.0, 1.0)))
+        inclination: np.ndarray = np.degrees(np.arccos(np.clip(self.tangent_at(md)[:, 2], -1.0,
+                                                               1.0)))
+        return inclination
 
 
 @dataclass(frozen=True)

@@ -155,7 +155,8 @@ def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
             kept.append(int(index))
     i = np.asarray(kept, dtype=int)
     fraction = (level - y[i - 1]) / (y[i] - y[i - 1])
-    return t[i - 1] + fraction * (t[i] - t[i - 1])
+    crossings: np.ndarray = t[i - 1] + fraction * (t[i] - t[i - 1])
+    return crossings
 
 
 class Trajectory:
@@ -219,15 +220,18 @@ class Trajectory:
     @property
     def wob(self) -> np.ndarray:
         """Weight on bit W = W^c + W^f [N]."""
-        return self.W_c - self.lam[:, 0]
+        W: np.ndarray = self.W_c - self.lam[:, 0]
+        return W
 
     @property
     def tob(self) -> np.ndarray:
         """Torque on bit T = T^c + T^f [N m]."""
-        return self.T_c - self.lam[:, 1]
+        T: np.ndarray = self.T_c - self.lam[:, 1]
+        return T
 
     def _at(self, times: np.ndarray, column: np.ndarray) -> np.ndarray:
-        return np.interp(times, self.t, column)
+        values: np.ndarray = np.interp(times, self.t, column)
+        return values
 
     def _averages(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """Exact averages over each interval between consecutive ``times``."""

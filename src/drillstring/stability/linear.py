@@ -83,7 +83,7 @@ class LinearSystem:
 
     @property
     def n_dof(self) -> int:
-        return self.M.shape[0]
+        return int(self.M.shape[0])
 
     @property
     def stiffest_frequency(self) -> float:
@@ -101,15 +101,19 @@ class LinearSystem:
 
     def force(self, x: np.ndarray, xdot: np.ndarray, x_delayed: np.ndarray) -> np.ndarray:
         """Linear generalized force -(C x' + K x + B x(t - tau0)) = M x''."""
-        return -(self.C @ xdot + self.K @ x + self.B @ x_delayed)
+        force: np.ndarray = -(self.C @ xdot + self.K @ x + self.B @ x_delayed)
+        return force
 
     def characteristic_matrix(self, s: complex) -> np.ndarray:
         """Delta(s) = s^2 M + s C + K + B exp(-s tau0)."""
-        return s * s * self.M + s * self.C + self.K + self.B * np.exp(-s * self.delay)
+        matrix: np.ndarray = s * s * self.M + s * self.C + self.K + self.B * np.exp(-s * self.delay)
+        return matrix
 
     def characteristic_derivative(self, s: complex) -> np.ndarray:
         """d Delta / ds."""
-        return 2.0 * s * self.M + self.C - self.delay * self.B * np.exp(-s * self.delay)
+        derivative: np.ndarray = 2.0 * s * self.M + self.C - self.delay * self.B * np.exp(
+            -s * self.delay)
+        return derivative
 
 
 def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSystem:
@@ -397,7 +401,8 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
     lam = sliding_law_forces(model, qdot)
     h = (model.f0 + model.f1 * t - model.K @ q(t) - model.C @ qdot
          - (model.W[:, 0] * p.k_cut + model.W[:, 1] * p.k_torque) * depth)
-    return h + model.W @ lam
+    force: np.ndarray = h + model.W @ lam
+    return force
 
 
 @dataclass(frozen=True)
@@ -429,7 +434,8 @@ def fit_oscillation(t: np.ndarray, y: np.ndarray) -> OscillationFit:
 
     def model(x: np.ndarray) -> np.ndarray:
         s, w, a, b, c = x
-        return np.exp(s * t0) * (a * np.cos(w * t0) + b * np.sin(w * t0)) + c
+        fitted: np.ndarray = np.exp(s * t0) * (a * np.cos(w * t0) + b * np.sin(w * t0)) + c
+        return fitted
 
     basis = np.exp(sigma * t0)[:, None] * np.column_stack([np.cos(omega * t0),
                                                            np.sin(omega * t0)])

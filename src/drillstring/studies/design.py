@@ -26,7 +26,8 @@ def plateau_mask(efficiency: np.ndarray, interval: np.ndarray,
     (failed) never."""
     threshold = efficiency[best] - interval[best]
     with np.errstate(invalid="ignore"):
-        return np.isfinite(efficiency) & (efficiency + interval >= threshold)
+        mask: np.ndarray = np.isfinite(efficiency) & (efficiency + interval >= threshold)
+    return mask
 
 
 @dataclass(frozen=True)
