@@ -50,8 +50,8 @@ def test_examples_load_and_units_convert() -> None:
 
 @pytest.mark.parametrize("change, message", [
     (lambda d: d["string"][0].update(od="5 inch"),
-     (r"string\[0\]\.od = '5 inch' is invalid: expected a number in m or a string 'VALUE UNIT' "
-      r"with UNIT one of m, mm, cm, km, in, ft")),
+     (r"string\[0\]\.od = '5 inch' is invalid: expected a number in m "
+      r"or a string 'VALUE UNIT' with UNIT one of m, mm, cm, km, in, ft")),
     (lambda d: d["string"][0].update(lenght=10.0),
      r"unknown key 'lenght' \(did you mean 'length'\?\)"),
     (lambda d: d["string"][0].update(id="6 in"),
@@ -64,7 +64,8 @@ def test_examples_load_and_units_convert() -> None:
                                 "r_spline": 0.0645, "spring_stiffness": 1.5e6,
                                 "upper_mass": 300.0, "lower_mass": 300.0, "upper_inertia": 1.0,
                                 "lower_inertia": 1.0, "preload": "20 kN"}),
-     r"bha\[0\]\.preload = '20 kN' is invalid: stroke limits and preload are not simulated yet"),
+     (r"bha\[0\]\.preload = '20 kN' is invalid: "
+      r"stroke limits and preload are not simulated yet")),
     (lambda d: d["bha"].append({"type": "stabilizer", "position": 5.0,
                                 "blade_diameter": "12.125 in"}),
      r"stabilizer at 5 m above the bit is invalid: the BHA tubulars are 0 m long"),

@@ -267,8 +267,9 @@ def test_design_study_best_lead_angle_near_30_degrees(tmp_path):
 @pytest.mark.parametrize("rpm", [
     50.0,
     pytest.param(120.0, marks=pytest.mark.xfail(strict=False, reason=(
-        "model finds 40 deg at 120 RPM at every inclination (reproduce, default resolution: "
-        "eta 0.4290/0.4266/0.4256 at 40 deg), the paper about 30 deg"))),
+        "model finds 40 deg at 120 RPM at every inclination "
+        "(reproduce, default resolution: eta 0.4290/0.4266/0.4256 at 40 deg), "
+        "the paper about 30 deg"))),
 ])
 def test_design_study_best_lead_angle_every_inclination(tmp_path, rpm):
     """Figs. 12-13: the best lead angle is about 30 deg at every inclination."""

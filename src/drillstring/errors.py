@@ -42,4 +42,4 @@ def as_float(name: str, value: object, unit: str = "") -> float:
     """``value`` as a Python float after `require_number` (NumPy scalars become floats, so that
     they hash, print and serialise like the numbers they stand for)."""
     require_number(name, value, unit)
-    return float(value)  # type: ignore[arg-type]
+    return float(value)  # type: ignore[arg-type]  # a real number: require_number checked it

@@ -35,7 +35,7 @@ def _copy(module: types.ModuleType, name: str, **bindings: Any) -> types.ModuleT
     copy = importlib.util.module_from_spec(spec)
     numba = sys.modules.get("numba")
     stub = types.ModuleType("numba")
-    stub.njit = _identity  # type: ignore[attr-defined]
+    stub.njit = _identity  # type: ignore[attr-defined]  # a bare module standing in for numba
     sys.modules["numba"], sys.modules[name] = stub, copy
     try:
         spec.loader.exec_module(copy)

@@ -130,6 +130,8 @@ class OperatingConditions:
     Delta: share of the stabilizer normal force acting above the AST, eqs. (22)-(23) [-].
     """
 
+    # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
+    # default of the design inputs, which take the parameter set's values)
     W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
     Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
     inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]
@@ -155,6 +157,8 @@ class Scenario:
     """Every scenario field (`SCENARIO_FIELDS`, SI units): the operating conditions and the AST
     design inputs lead_angle [deg] and K_b [N/m] (None: the parameter set's value)."""
 
+    # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
+    # default of the design inputs, which take the parameter set's values)
     W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
     Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
     inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]

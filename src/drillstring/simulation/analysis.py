@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -259,7 +260,7 @@ class Trajectory:
         return bouncing, backward
 
     def window_measures(self, t_start: float, t_end: float, cycles: int, settled: bool,
-                        change: float, **statistics: float | int | str) -> Measures:
+                        change: float, **statistics: Any) -> Measures:
         """Measures averaged over [t_start, t_end]; ``statistics``: the remaining fields of
         `Measures` (motion, intervals, super-period)."""
         a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
@@ -282,7 +283,7 @@ class Trajectory:
             period_kind=period_kind(period, a["stick"],
                                     2.0 * math.pi * math.sqrt(p.I_tot / p.C_p)),
             rotation=float(angle[1] - angle[0]), window_bouncing_steps=bouncing,
-            window_backward_steps=backward, **statistics)  # type: ignore[arg-type]
+            window_backward_steps=backward, **statistics)
 
     def per_cycle(self, starts: np.ndarray) -> np.ndarray:
         """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between

@@ -41,7 +41,7 @@ def parse_axis(text: str | Sequence[float] | float, name: str, unit: str,
     """An axis typed as ``START:STOP:POINTS``, as a comma list ``A,B,C``, or given as a list
     of numbers or one number."""
     if _is_number(text):
-        values: tuple[float, ...] = (float(text),)  # type: ignore[arg-type]
+        values: tuple[float, ...] = (float(text),)  # type: ignore[arg-type]  # a number here
     elif isinstance(text, (list, tuple)):
         require(all(_is_number(v) for v in text), name, text, unit,
                 f"write {EXPECTED['axis']}")
@@ -80,7 +80,7 @@ def _cases(value: object) -> tuple[str, ...]:
         return tuple(c.strip() for c in value.split(","))
     require(isinstance(value, (list, tuple)) and all(isinstance(c, str) for c in value),
             "cases", value, "", f"write {EXPECTED['cases']}")
-    return tuple(value)  # type: ignore[arg-type]
+    return tuple(value)  # type: ignore[arg-type]  # a list or tuple of str: required above
 
 
 def study_from_options(kind: str, options: dict[str, Any], params: Parameters | None = None,

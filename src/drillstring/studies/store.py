@@ -211,11 +211,12 @@ class Store:
 
     def _verified(self, key: object, point: object, status: object, text: object,
                   stored: object) -> dict[str, Any]:
-        if not all(isinstance(v, str) for v in (key, point, status, text, stored)) or \
-                checksum(key, point, status, text) != stored:  # type: ignore[arg-type]
+        if not (isinstance(key, str) and isinstance(point, str) and isinstance(status, str)
+                and isinstance(text, str) and isinstance(stored, str)) \
+                or checksum(key, point, status, text) != stored:
             raise self.damaged(f"the row of key {str(key)[:16]}... fails its checksum")
         try:
-            result = json.loads(text)  # type: ignore[arg-type]
+            result = json.loads(text)
         except ValueError as error:
             raise self.damaged(f"the row of key {str(key)[:16]}... holds bad JSON: "
                                f"{error}") from None
