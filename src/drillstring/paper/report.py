@@ -11,22 +11,32 @@ import time as wallclock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from drillstring._version import __version__
 from drillstring.errors import require
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
-from drillstring.simulation.runner import PAPER_HEADLINE
-from drillstring.studies.store import Store, default_store_path
-from drillstring.studies import (CASE_LABELS, STUDY_MAX_DURATION, OnPoint, best_designs,
-                                 design_study, headline_study, robust_design, run_studies, save,
-                                 sweep_study)
 from drillstring.paper.figures import time_responses
 from drillstring.paper.sensitivity import LEAD_ANGLES, LEAD_K_B, SensitivityRow, sensitivity
+from drillstring.physics.conditions import RPM
+from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.plotting.studies import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
+from drillstring.simulation.runner import PAPER_HEADLINE
+from drillstring.studies import (
+    CASE_LABELS,
+    STUDY_MAX_DURATION,
+    OnPoint,
+    best_designs,
+    design_study,
+    headline_study,
+    robust_design,
+    run_studies,
+    save,
+    sweep_study,
+)
+from drillstring.studies.store import Store, default_store_path
 
 FIGURES = (7, 8, 9, 10, 11, 12, 13)
 
@@ -270,7 +280,7 @@ def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
               f"{row.inclination:g}",
               f"{row.amplitude_ratio:.2f}",
               ", ".join(f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
-                        for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency)),
+                        for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency, strict=True)),
               f"{row.best_lead_angle:g}°" + (" (overlap)" if row.within_error_bars else ""),
               " / ".join(f"{rop:.3e}" for rop in row.headline),
               ", ".join(dict.fromkeys(row.statuses))] for row in rows]
@@ -335,15 +345,16 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
               on_stage: Callable[[str], None] | None = None,
               with_sensitivity: bool = True) -> ReproduceOutcome:
     """Write the requested figures (PNG), their datasets (NetCDF) and report.md/report.html to
-    ``out``; study points go through the store (default: `drillstring.studies.store.default_store_path`
-    of ``out``). Studies run at the default resolution of `drillstring.studies`. With Fig. 11 or
-    13 and ``with_sensitivity`` the report adds `drillstring.paper.sensitivity` (about 40 runs)."""
+    ``out``; study points go through the store (default:
+    `drillstring.studies.store.default_store_path` of ``out``). Studies run at the default
+    resolution of `drillstring.studies`. With Fig. 11 or 13 and ``with_sensitivity`` the report
+    adds `drillstring.paper.sensitivity` (about 40 runs)."""
     start = wallclock.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     store = store if store is not None else default_store_path(out)
     params = params if params is not None else load_parameters()
-    common = dict(params=params, max_duration=max_duration)
+    common: dict[str, Any] = dict(params=params, max_duration=max_duration)
     inclinations = [i for i, n in SWEEP_FIGURES.items() if n in figures]
     speeds = [rpm * RPM for rpm, n in DESIGN_FIGURES.items() if n in figures]
     studies = [headline_study(**common)]
@@ -356,7 +367,7 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
     outcome = run_studies(studies, store=store, jobs=jobs, scheduler=scheduler,
                           on_point=on_point, on_start=on_start)
     files: list[Path] = []
-    by_kind = dict(zip((s.kind for s in studies), outcome.datasets))
+    by_kind = dict(zip((s.kind for s in studies), outcome.datasets, strict=True))
     for kind, ds in by_kind.items():
         files.append(save(ds, out / f"{kind}.nc"))
     sections = [Section("Headline case (W0 = 192 kN, 80 RPM, Θ = 0)",
@@ -388,7 +399,8 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
         sections.append(section)
     if "design" in by_kind:
         robust = robust_design(by_kind["design"])
-        text = ("no design is ok in every panel" if robust.lead_angle is None else
+        text = ("no design is ok in every panel"
+                if robust.lead_angle is None or robust.K_b is None else
                 f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
                 f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency")
         leads = sorted({lead for lead, _ in robust.plateau})

@@ -130,6 +130,8 @@ class OperatingConditions:
     Delta: share of the stabilizer normal force acting above the AST, eqs. (22)-(23) [-].
     """
 
+    # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
+    # default of the design inputs, which take the parameter set's values)
     W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
     Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
     inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]
@@ -140,7 +142,7 @@ class OperatingConditions:
 
     @classmethod
     def from_field_units(cls, wob_kN: float = 192.0, rpm: float = 80.0,
-                         inclination_deg: float = 0.0, Delta: float = 1.0) -> "OperatingConditions":
+                         inclination_deg: float = 0.0, Delta: float = 1.0) -> OperatingConditions:
         return Scenario.from_field_units(W0=wob_kN, Omega0=rpm, inclination=inclination_deg,
                                          Delta=Delta).conditions
 
@@ -155,6 +157,8 @@ class Scenario:
     """Every scenario field (`SCENARIO_FIELDS`, SI units): the operating conditions and the AST
     design inputs lead_angle [deg] and K_b [N/m] (None: the parameter set's value)."""
 
+    # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
+    # default of the design inputs, which take the parameter set's values)
     W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
     Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
     inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]
@@ -166,7 +170,7 @@ class Scenario:
         _validate(self)
 
     @classmethod
-    def from_field_units(cls, **values: Any) -> "Scenario":
+    def from_field_units(cls, **values: Any) -> Scenario:
         """A scenario from values in field units (kN, RPM, deg, kN/m), keyed by the field
         names; None keeps the default."""
         unknown = [k for k in values if k not in SCENARIO]

@@ -63,7 +63,8 @@ class Parameters:
             value = getattr(self, name)
             if name == "n":
                 require(isinstance(value, numbers.Integral) and not isinstance(value, bool)
-                        and value >= 1, "n", value, "", "the blade count must be an integer >= 1")
+                        and int(value) >= 1, "n", value, "",
+                        "the blade count must be an integer >= 1")
                 object.__setattr__(self, name, int(value))
             else:
                 object.__setattr__(self, name, as_float(name, value, self.unit(name)))
@@ -150,7 +151,7 @@ class Parameters:
         """Characteristic length L* = 2 C_p / (eps a^2) [m], eq. (27)."""
         return 2.0 * self.C_p / self.eps_a2
 
-    def with_values(self, **values: Any) -> "Parameters":
+    def with_values(self, **values: Any) -> Parameters:
         """Return a copy with some values replaced (validated like the original)."""
         unknown = [k for k in values if k not in PARAMETER_NAMES]
         if unknown:
@@ -228,7 +229,8 @@ def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]
 
 def _builtin_document(name: str) -> dict[str, Any]:
     if name not in BUILTIN_SETS:
-        raise InputError(f"unknown parameter set '{name}'; built-in sets: {', '.join(BUILTIN_SETS)}")
+        raise InputError(f"unknown parameter set '{name}'; "
+                         f"built-in sets: {', '.join(BUILTIN_SETS)}")
     text = resources.files("drillstring.physics").joinpath(f"data/{name}.toml").read_text()
     return tomllib.loads(text)
 
@@ -336,9 +338,9 @@ def round_like(value: float, printed: str) -> str:
     return f"{float(text):.{digits}g}" if "e" not in printed.lower() else text
 
 
-def table1(params: Parameters) -> list[dict[str, str]]:
+def table1(params: Parameters) -> list[dict[str, str | bool]]:
     """Table 1 recomputed from ``params``, next to the printed values, rounded alike."""
-    rows = []
+    rows: list[dict[str, str | bool]] = []
     for symbol, definition, printed, function in TABLE1:
         value = function(params)
         rows.append({"symbol": symbol, "definition": definition, "value": f"{value:.6g}",

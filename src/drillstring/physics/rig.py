@@ -183,7 +183,7 @@ class Bit:
     epsilon: float  #: intrinsic specific energy [Pa]
     zeta: float  #: cutting-face orientation [-]
     sigma: float  #: wearflat contact stress sigma_bar [Pa]
-    l: float  #: wearflat length per blade l_n [m]
+    l: float  #: wearflat length per blade l_n [m]  # noqa: E741 - the paper's symbol, eq. (9)
     mu: float  #: wearflat friction [-]
     xi: float  #: wearflat orientation [-]
     mass: float = 0.0  #: [kg]
@@ -329,7 +329,8 @@ def _survey(origin: str, t: dict[str, Any]) -> Survey:
     rows = []
     for k, station in enumerate(stations):
         rows.append([quantity(f"{origin}.stations[{k}]", name, value, "ratio", minimum=None)
-                     for name, value in zip(("md", "inclination", "azimuth"), station)])
+                     for name, value in zip(("md", "inclination", "azimuth"), station,
+                                            strict=True)])
     data = np.array(rows)
     md = data[:, 0] * UNITS["length"][unit]
     if md[0] != 0.0 or np.any(np.diff(md) <= 0):
@@ -452,10 +453,11 @@ def _check_geometry(rig: Rig) -> None:
             raise InputError(f"stabilizer at {s.position:g} m: blade_diameter = "
                              f"{s.blade_diameter:g} m is invalid: must not exceed the bit "
                              f"diameter {2 * rig.bit.radius:g} m")
-    for k, s in enumerate(rig.sections):
-        if s.density <= rig.mud_density:
-            raise InputError(f"section {k} ({s.kind}): density = {s.density:g} kg/m^3 is "
-                             f"invalid: must exceed the mud density {rig.mud_density:g} kg/m^3")
+    for k, section in enumerate(rig.sections):
+        if section.density <= rig.mud_density:
+            raise InputError(f"section {k} ({section.kind}): density = {section.density:g} "
+                             f"kg/m^3 is invalid: must exceed the mud density "
+                             f"{rig.mud_density:g} kg/m^3")
     if rig.survey.md[-1] < rig.length - 1e-6:
         raise InputError(f"survey: the last station at md = {rig.survey.md[-1]:g} m is "
                          f"invalid: the survey must reach the bit at md = {rig.length:g} m")

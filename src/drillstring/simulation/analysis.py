@@ -40,15 +40,22 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
 from drillstring.numerics.integrator import Channels
 from drillstring.physics.models import Model
-from drillstring.simulation.statistics import (MIN_EFFECTIVE_SAMPLES,
-                                               MIN_EFFECTIVE_SAMPLES_AT_CAP, PERIODIC_RTOL, RTOL,
-                                               batch_means_interval, block_half_width,
-                                               mser_truncation, super_period)
+from drillstring.simulation.statistics import (
+    MIN_EFFECTIVE_SAMPLES,
+    MIN_EFFECTIVE_SAMPLES_AT_CAP,
+    PERIODIC_RTOL,
+    RTOL,
+    batch_means_interval,
+    block_half_width,
+    mser_truncation,
+    super_period,
+)
 
 #: fewest whole torsional cycles averaged for periodic motion
 MIN_CYCLES = 10
@@ -110,7 +117,7 @@ class Measures:
         return self.super_period * self.period if self.super_period else math.nan
 
     @classmethod
-    def invalid(cls) -> "Measures":
+    def invalid(cls) -> Measures:
         """Measures of a run that produced no usable window (e.g. diverged at once)."""
         nan = math.nan
         return cls(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, 0, nan, nan, nan, False, nan)
@@ -149,7 +156,8 @@ def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
             kept.append(int(index))
     i = np.asarray(kept, dtype=int)
     fraction = (level - y[i - 1]) / (y[i] - y[i - 1])
-    return t[i - 1] + fraction * (t[i] - t[i - 1])
+    crossings: np.ndarray = t[i - 1] + fraction * (t[i] - t[i - 1])
+    return crossings
 
 
 class Trajectory:
@@ -213,15 +221,18 @@ class Trajectory:
     @property
     def wob(self) -> np.ndarray:
         """Weight on bit W = W^c + W^f [N]."""
-        return self.W_c - self.lam[:, 0]
+        W: np.ndarray = self.W_c - self.lam[:, 0]
+        return W
 
     @property
     def tob(self) -> np.ndarray:
         """Torque on bit T = T^c + T^f [N m]."""
-        return self.T_c - self.lam[:, 1]
+        T: np.ndarray = self.T_c - self.lam[:, 1]
+        return T
 
     def _at(self, times: np.ndarray, column: np.ndarray) -> np.ndarray:
-        return np.interp(times, self.t, column)
+        values: np.ndarray = np.interp(times, self.t, column)
+        return values
 
     def _averages(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """Exact averages over each interval between consecutive ``times``."""
@@ -244,12 +255,12 @@ class Trajectory:
         (from the kernel's cumulative counters)."""
         c = self.channels
         ends = np.array([t_start, t_end])
-        bouncing, backward = (int(round(float(np.diff(self._at(ends, self.records[:, k]))[0])))
+        bouncing, backward = (round(float(np.diff(self._at(ends, self.records[:, k]))[0]))
                               for k in (c.cum_bounce, c.cum_backward))
         return bouncing, backward
 
     def window_measures(self, t_start: float, t_end: float, cycles: int, settled: bool,
-                        change: float, **statistics: float | int | str) -> Measures:
+                        change: float, **statistics: Any) -> Measures:
         """Measures averaged over [t_start, t_end]; ``statistics``: the remaining fields of
         `Measures` (motion, intervals, super-period)."""
         a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
@@ -272,7 +283,7 @@ class Trajectory:
             period_kind=period_kind(period, a["stick"],
                                     2.0 * math.pi * math.sqrt(p.I_tot / p.C_p)),
             rotation=float(angle[1] - angle[0]), window_bouncing_steps=bouncing,
-            window_backward_steps=backward, **statistics)  # type: ignore[arg-type]
+            window_backward_steps=backward, **statistics)
 
     def per_cycle(self, starts: np.ndarray) -> np.ndarray:
         """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between

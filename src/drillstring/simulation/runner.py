@@ -13,7 +13,7 @@ import math
 import numbers
 import time as wallclock
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -27,8 +27,8 @@ from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nom
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.analysis import Measures, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
-from drillstring.simulation.problem import (CHUNK, CHUNK_GROWTH,  # noqa: F401 (re-exported)
-                                            MAX_DURATION, Problem, StoppingRule)
+from drillstring.simulation.problem import CHUNK, MAX_DURATION, Problem, StoppingRule
+from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
 from drillstring.simulation.statistics import Accuracy, accurate_dt
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 
@@ -66,7 +66,8 @@ class SimulationResult:
     duration_request: float | None  #: the requested fixed duration (None: stop when settled)
     method: str = DEFAULT_METHOD  #: name of the method in `METHODS`
     options: Any = None  #: the method's options (None: it takes none)
-    accuracy: Accuracy = Accuracy()  #: tolerance of the averages and the step rule used
+    #: tolerance of the averages and the step rule used
+    accuracy: Accuracy = field(default_factory=Accuracy)
 
     @property
     def window_counters(self) -> dict[str, int]:
@@ -96,7 +97,7 @@ class SimulationResult:
         p = self.model.params
         values = {
             "model": self.model.name, "status": str(self.status),
-            "status_message": Status(self.status).message, "method": self.method,
+            "status_message": self.status.message, "method": self.method,
             "rop_m_per_s": self.measures.rop, "rop_m_per_h": self.measures.rop * 3600.0,
             "efficiency": self.measures.efficiency,
             "efficiency_paper": self.measures.efficiency_paper,
@@ -130,9 +131,8 @@ class SimulationResult:
                 for k, v in values.items()}
 
 
-def input_hash(model: Model, settings: SolverSettings, duration: float | None,
-               method: str = DEFAULT_METHOD, options: Any = None,
-               accuracy: Accuracy = Accuracy()) -> str:
+def input_hash(model: Model, settings: SolverSettings, duration: float | None, method: str,
+               options: Any, accuracy: Accuracy) -> str:
     """SHA-256 of everything that determines a result: model, parameters, scenario, solver
     settings, requested duration, accuracy rule, method with its options and package
     version."""
@@ -177,7 +177,7 @@ def resolve_settings(settings: object, dt: object = None) -> SolverSettings:
     return replace(settings, dt=_python_number(dt)) if dt is not None else settings
 
 
-def _python_number(value: object) -> object:
+def _python_number(value: Any) -> Any:
     """NumPy integer and floating scalars as Python int and float; anything else unchanged."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return value

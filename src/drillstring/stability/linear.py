@@ -1,7 +1,7 @@
 """Linear stability of steady drilling: linearisation, characteristic roots and stability maps.
 
-About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, docs/theory.md §3) the
-perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
+About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, docs/theory.md §3)
+the perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
 
     M x''(t) + C_eff x'(t) + K_eff x(t) + B x(t - tau0) = 0,      tau0 = 2 pi / (n Omega0),
 
@@ -23,6 +23,7 @@ every model; it moves the whole string, not the steady motion, and is removed.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time as wallclock
 import traceback
@@ -36,14 +37,19 @@ import xarray as xr
 from scipy.optimize import brentq, least_squares
 
 from drillstring.errors import require
-from drillstring.physics.models import Model
-from drillstring.physics.nominal import NominalSolution, nominal_solution, require_drilling, sliding_law_forces
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import SCENARIO, OperatingConditions
-from drillstring.simulation.runner import build_model, simulate
 from drillstring.numerics.integrator import SolverSettings
-from drillstring.studies.store import Store
+from drillstring.physics.conditions import SCENARIO, OperatingConditions
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import (
+    NominalSolution,
+    nominal_solution,
+    require_drilling,
+    sliding_law_forces,
+)
+from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.simulation.runner import build_model, simulate
 from drillstring.studies import Grid, OnPoint, Point, PointResult, Study, run_studies
+from drillstring.studies.store import Store
 
 #: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
 #: omega_max tau0 (omega_max: stiffest undamped frequency with the cutting stiffness), at least
@@ -77,7 +83,7 @@ class LinearSystem:
 
     @property
     def n_dof(self) -> int:
-        return self.M.shape[0]
+        return int(self.M.shape[0])
 
     @property
     def stiffest_frequency(self) -> float:
@@ -88,22 +94,26 @@ class LinearSystem:
         """N resolving every mode up to the stiffest one over the delay interval."""
         return max(MIN_NODES, math.ceil(NODES_PER_RADIAN * self.stiffest_frequency * self.delay))
 
-    def without_disc_damping(self) -> "LinearSystem":
+    def without_disc_damping(self) -> LinearSystem:
         """The same system with the disc linearisation dropped (discs kept only in the nominal
         solution): isolates the damping effect of spatial friction."""
         return replace(self, C=self.C - self.C_disc, C_disc=np.zeros_like(self.C_disc))
 
     def force(self, x: np.ndarray, xdot: np.ndarray, x_delayed: np.ndarray) -> np.ndarray:
         """Linear generalized force -(C x' + K x + B x(t - tau0)) = M x''."""
-        return -(self.C @ xdot + self.K @ x + self.B @ x_delayed)
+        force: np.ndarray = -(self.C @ xdot + self.K @ x + self.B @ x_delayed)
+        return force
 
     def characteristic_matrix(self, s: complex) -> np.ndarray:
         """Delta(s) = s^2 M + s C + K + B exp(-s tau0)."""
-        return s * s * self.M + s * self.C + self.K + self.B * np.exp(-s * self.delay)
+        matrix: np.ndarray = s * s * self.M + s * self.C + self.K + self.B * np.exp(-s * self.delay)
+        return matrix
 
     def characteristic_derivative(self, s: complex) -> np.ndarray:
         """d Delta / ds."""
-        return 2.0 * s * self.M + self.C - self.delay * self.B * np.exp(-s * self.delay)
+        derivative: np.ndarray = 2.0 * s * self.M + self.C - self.delay * self.B * np.exp(
+            -s * self.delay)
+        return derivative
 
 
 def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSystem:
@@ -331,16 +341,16 @@ def stability_study(case: StabilityCase, W0: Sequence[float],
                     Omega0: Sequence[float]) -> Study:
     """The study of a map: `Linearisation` on the grid W0 [N] x Omega0 [rad/s]. Invalid input
     raises `InputError` here, before any work."""
-    W0 = np.asarray(W0, dtype=float)
-    Omega0 = np.asarray(Omega0, dtype=float)
-    require(W0.ndim == 1 and W0.size >= 1 and bool(np.all(np.isfinite(W0))), "W0",
-            W0.tolist(), "N", "must be a non-empty 1-D grid of finite values")
-    require(Omega0.ndim == 1 and Omega0.size >= 1 and bool(np.all(np.isfinite(Omega0))),
-            "Omega0", Omega0.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
+    W0s = np.asarray(W0, dtype=float)
+    Omega0s = np.asarray(Omega0, dtype=float)
+    require(W0s.ndim == 1 and W0s.size >= 1 and bool(np.all(np.isfinite(W0s))), "W0",
+            W0s.tolist(), "N", "must be a non-empty 1-D grid of finite values")
+    require(Omega0s.ndim == 1 and Omega0s.size >= 1 and bool(np.all(np.isfinite(Omega0s))),
+            "Omega0", Omega0s.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
     params = case.params if case.params is not None else load_parameters()
-    require_drilling(params, float(W0.min()))
-    model = replace(case, params=params).build(float(W0[0]), float(Omega0[0]))  # validates
-    grid = Grid((("W0", tuple(W0.tolist())), ("Omega0", tuple(Omega0.tolist()))),
+    require_drilling(params, float(W0s.min()))
+    model = replace(case, params=params).build(float(W0s[0]), float(Omega0s[0]))  # validates
+    grid = Grid((("W0", tuple(W0s.tolist())), ("Omega0", tuple(Omega0s.tolist()))),
                 Point(model=case.model, inclination=case.inclination, Delta=case.Delta,
                       lead_angle=case.lead_angle, K_b=case.K_b))
     attrs = {"title": "linear stability of steady drilling: rightmost characteristic root",
@@ -380,7 +390,7 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
     The state-dependent delay t_n solves Phi_b(t) - Phi_b(t - t_n) = 2 pi / n (eq. 8) exactly;
     this is the reference for testing `LinearSystem.force`."""
     p = model.params
-    require(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0, "bit velocity",
+    require(bool(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0), "bit velocity",
             qdot.tolist(), "", "the reference force needs a bit that advances and turns")
     phi_now = model.bit_angle(q(t))
     blade = 2.0 * math.pi / p.n
@@ -391,7 +401,8 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
     lam = sliding_law_forces(model, qdot)
     h = (model.f0 + model.f1 * t - model.K @ q(t) - model.C @ qdot
          - (model.W[:, 0] * p.k_cut + model.W[:, 1] * p.k_torque) * depth)
-    return h + model.W @ lam
+    force: np.ndarray = h + model.W @ lam
+    return force
 
 
 @dataclass(frozen=True)
@@ -416,14 +427,15 @@ def fit_oscillation(t: np.ndarray, y: np.ndarray) -> OscillationFit:
     require(crossings.size >= 4, "zero crossings", int(crossings.size), "",
             "the window must hold at least two oscillation periods")
     omega = math.pi * (crossings.size - 1) / (t0[crossings[-1]] - t0[crossings[0]])
-    peaks = [np.max(np.abs(y0[i:j + 1])) for i, j in zip(crossings[:-1], crossings[1:])]
+    peaks = [np.max(np.abs(y0[i:j + 1])) for i, j in itertools.pairwise(crossings)]
     centres = 0.5 * (t0[crossings[:-1]] + t0[crossings[1:]])
     sigma = float(np.polyfit(centres, np.log(peaks), 1)[0])
     scale = float(np.max(np.abs(y0))) or 1.0
 
     def model(x: np.ndarray) -> np.ndarray:
         s, w, a, b, c = x
-        return np.exp(s * t0) * (a * np.cos(w * t0) + b * np.sin(w * t0)) + c
+        fitted: np.ndarray = np.exp(s * t0) * (a * np.cos(w * t0) + b * np.sin(w * t0)) + c
+        return fitted
 
     basis = np.exp(sigma * t0)[:, None] * np.column_stack([np.cos(omega * t0),
                                                            np.sin(omega * t0)])
@@ -461,8 +473,8 @@ def check_against_simulation(case: StabilityCase, W0: float, Omega0: float,
                              window: tuple[float, float], perturbation: float = 1e-9,
                              record_interval: float = 2.5e-4) -> SimulationCheck:
     """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
-    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and fit
-    a growing (or decaying) sinusoid to the bit velocities over ``window``."""
+    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and
+    fit a growing (or decaying) sinusoid to the bit velocities over ``window``."""
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")
     result = simulate(case.model, W0=W0, Omega0=Omega0, inclination=case.inclination,

@@ -7,27 +7,25 @@ import functools
 import itertools
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from drillstring.errors import InputError, closest_key_hint, require
-from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.conditions import RPM
 from drillstring.numerics.integrator import SolverSettings
-
-from drillstring.studies.points import (CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation)
+from drillstring.physics.conditions import RPM
+from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.studies.keys import context_key, point_key
-
+from drillstring.studies.points import CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation
 
 #: defaults of the paper (section 3.3 and 4) at the default resolution (points per axis)
-SWEEP_DEFAULTS = {"W0": (155e3, 225e3, 8), "Omega0": (30 * RPM, 150 * RPM, 7),
-                  "W0_fixed": 184e3, "Omega0_fixed": 80 * RPM,
-                  "inclinations": (0.0, 45.0, 90.0), "cases": tuple(CASES)}
-DESIGN_DEFAULTS = {"lead_angle": (10.0, 70.0, 13), "K_b": (50e3, 11133e3, 5),
-                   "Omega0s": (50 * RPM, 120 * RPM), "inclinations": (0.0, 45.0, 90.0),
-                   "W0": 201e3, "Delta": 1.0}
+SWEEP_DEFAULTS: dict[str, Any] = {"W0": (155e3, 225e3, 8), "Omega0": (30 * RPM, 150 * RPM, 7),
+                                  "W0_fixed": 184e3, "Omega0_fixed": 80 * RPM,
+                                  "inclinations": (0.0, 45.0, 90.0), "cases": tuple(CASES)}
+DESIGN_DEFAULTS: dict[str, Any] = {"lead_angle": (10.0, 70.0, 13), "K_b": (50e3, 11133e3, 5),
+                                   "Omega0s": (50 * RPM, 120 * RPM),
+                                   "inclinations": (0.0, 45.0, 90.0), "W0": 201e3, "Delta": 1.0}
 
 
 # ------------------------------------------------------------------------------------------
@@ -49,7 +47,7 @@ class Grid:
 
     def point_at(self, values: Sequence[Any]) -> Point:
         changes: dict[str, Any] = {}
-        for (name, _), value in zip(self.dims, values):
+        for (name, _), value in zip(self.dims, values, strict=True):
             if name == "case":
                 changes["model"], changes["Delta"] = CASES[value]
             else:
@@ -68,7 +66,7 @@ class Study:
     kind: str  #: "sweep", "design", "headline" or "stability"
     grids: tuple[Grid, ...]
     params: Parameters
-    function: PointFunction = Simulation()
+    function: PointFunction = field(default_factory=Simulation)
     attrs: tuple[tuple[str, Any], ...] = ()  #: extra dataset attributes
 
     def canonical(self, point: Point) -> Point:
@@ -80,8 +78,8 @@ class Study:
         if self.params.mu_w * self.params.normal_force(point.inclination) == 0.0:
             point = replace(point, Delta=1.0)
         defaults = {"lead_angle": self.params.lead_angle, "K_b": self.params.K_b}
-        return replace(point, **{k: None for k, v in defaults.items()
-                                 if getattr(point, k) == v})
+        unset: dict[str, Any] = {k: None for k, v in defaults.items() if getattr(point, k) == v}
+        return replace(point, **unset)
 
     @functools.cached_property
     def context(self) -> str:
@@ -150,8 +148,8 @@ def sweep_study(*, W0: Sequence[float] | None = None, Omega0: Sequence[float] | 
     cases = _check_cases(cases)
     params = params if params is not None else load_parameters()
     head = (("inclination", tuple(float(i) for i in inclinations)), ("case", cases))
-    grids = (Grid(head + (("W0", W0),), Point(Omega0=Omega0_fixed), "_vs_W0"),
-             Grid(head + (("Omega0", Omega0),), Point(W0=W0_fixed), "_vs_Omega0"))
+    grids = (Grid((*head, ("W0", W0)), Point(Omega0=Omega0_fixed), "_vs_W0"),
+             Grid((*head, ("Omega0", Omega0)), Point(W0=W0_fixed), "_vs_Omega0"))
     return Study("sweep", grids, params, Simulation(solver_settings(settings), max_duration),
                  (("W0_fixed", W0_fixed), ("Omega0_fixed", Omega0_fixed)))
 
@@ -168,7 +166,8 @@ def design_study(*, lead_angle: Sequence[float] | None = None,
     set (45 deg, 1522.5 kN/m) is always added to the axes so that it is a grid point."""
     params = params if params is not None else load_parameters()
     lead = lead_angle if lead_angle is not None else axis_values(*DESIGN_DEFAULTS["lead_angle"])
-    stiff = K_b if K_b is not None else axis_values(*DESIGN_DEFAULTS["K_b"], log=True)
+    k_start, k_stop, k_points = DESIGN_DEFAULTS["K_b"]
+    stiff = K_b if K_b is not None else axis_values(k_start, k_stop, k_points, log=True)
     dims = (("Omega0", tuple(float(w) for w in Omega0s)),
             ("inclination", tuple(float(i) for i in inclinations)),
             ("lead_angle", _with(lead, params.lead_angle)), ("K_b", _with(stiff, params.K_b)))

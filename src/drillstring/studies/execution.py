@@ -288,7 +288,7 @@ class _Run:
                     if pending:
                         for future in runner.wait(pending, POLL):
                             keys = pending.pop(future)
-                            self._commit(list(zip(keys, future.result())))
+                            self._commit(list(zip(keys, future.result(), strict=True)))
                     elif waiting:
                         wallclock.sleep(POLL)
                         claimed, waiting = self._claim(waiting)
@@ -326,8 +326,8 @@ def run_studies(studies: Sequence[Study], store: Store | str | Path | None = Non
         for grid in study.grids:
             for point in grid.points():
                 wanted.setdefault(study.key(point), (study.canonical(point), study))
-    own_store = store is not None and not isinstance(store, Store)
-    db = Store(Path(store)) if own_store else store
+    db = store if store is None or isinstance(store, Store) else Store(Path(store))
+    own_store = db is not store
     try:
         results = _stored(db, list(wanted)) if db is not None else {}
         if on_start is not None:

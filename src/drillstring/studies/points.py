@@ -8,7 +8,7 @@ import math
 import signal
 import time as wallclock
 import traceback
-from dataclasses import asdict, dataclass, field
+from dataclasses import Field, asdict, dataclass, field
 from typing import Any, ClassVar, Protocol
 
 from drillstring.errors import InputError
@@ -25,7 +25,7 @@ from drillstring.simulation.runner import STATUSES, simulate
 STUDY_MAX_DURATION = 3000.0
 
 #: statuses of a study point: those of `simulate`, plus "no_drilling" (W0 <= W_f) and "error"
-POINT_STATUSES = STATUSES + ("no_drilling", "error")
+POINT_STATUSES = (*STATUSES, "no_drilling", "error")
 
 #: stored measures of a point: name -> (unit, long name)
 MEASURES: dict[str, tuple[str, str]] = {
@@ -175,6 +175,7 @@ class PointFunction(Protocol):
     measures: ClassVar[dict[str, tuple[str, str]]]  #: name -> (unit, long name); in the key
     statuses: ClassVar[tuple[str, ...]]
     chunk: ClassVar[int]  #: points per worker task (> 1 for points much faster than a task)
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  #: a dataclass (its fields: `asdict`)
 
     def __call__(self, point: Point, params: Parameters) -> PointResult: ...
 
