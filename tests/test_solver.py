@@ -68,7 +68,8 @@ def test_singular_problems_certified_solutions_satisfy_every_inclusion(seed: int
     assert np.linalg.matrix_rank(G) < G.shape[0]  # singular indeed
     lam, gamma, sweeps, capped, residual, state = solve(G, gamma_free, B, scale, arm, bounds,
                                                         disc, ratios, max_iter=MAX_ITER)
-    assert 1 <= sweeps <= MAX_ITER and capped == (sweeps == MAX_ITER)
+    # a capped solve used every sweep; one may also converge on its last sweep (not capped)
+    assert 1 <= sweeps <= MAX_ITER and (not capped or sweeps == MAX_ITER)
     np.testing.assert_allclose(gamma, gamma_free + G @ lam, rtol=1e-9,
                                atol=1e-9 * np.max(np.abs(gamma_free)))
     if residual <= CERTIFICATE_TOL:
