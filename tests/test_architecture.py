@@ -11,7 +11,7 @@ import drillstring
 PACKAGE = pathlib.Path(drillstring.__file__).parent
 
 #: layer rank of each top-level part of the package; a module may import only ranks <= its own
-RANKS = {"_version": 0, "errors": 0, "interrupt": 0, "physics": 1, "numerics": 2,
+RANKS = {"_version": 0, "errors": 0, "interrupt": 0, "tomlfile": 0, "physics": 1, "numerics": 2,
          "simulation": 3, "studies": 4, "stability": 5, "plotting": 6, "paper": 7, "cli": 8,
          "__init__": 9}
 

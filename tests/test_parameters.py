@@ -90,9 +90,9 @@ def test_overrides_are_validated() -> None:
 
 
 @pytest.mark.parametrize("data, message", [
-    (bytes(range(256)), "is not UTF-8 text (byte 128, line 2): expected a TOML file"),
-    (b"[parameters]\nK_b = 1.0\n# caf\xe9\n", "is not UTF-8 text (byte 28, line 3)"),
-    (b"\x00\x01\x02binary", "malformed TOML in"),
+    (bytes(range(256)), "is invalid: byte 0x80 at line 2 is not UTF-8 text: expected a TOML file"),
+    (b"[parameters]\nK_b = 1.0\n# caf\xe9\n", "byte 0xe9 at line 3 is not UTF-8 text"),
+    (b"\x00\x01\x02binary", "is invalid: malformed TOML"),
     (b"[parameters]\nK_b = 1.0\n[parameters]\n", "at line 3"),
 ])
 def test_files_that_are_not_toml_name_the_path(tmp_path, data: bytes, message: str) -> None:

@@ -83,9 +83,9 @@ def test_study_file_and_command_line_options(tmp_path):
 
 
 @pytest.mark.parametrize("content, message", [
-    (bytes(range(128, 256)), "is not UTF-8 text \\(byte 0x80 at offset 0\\)"),
-    (b'kind = "sweep"\nwob = = 3\n', "malformed TOML in .*at line 2"),
-    (b'kind = "sweep"\x00\n', "malformed TOML in .*at line 1"),
+    (bytes(range(128, 256)), "byte 0x80 at line 1 is not UTF-8 text"),
+    (b'kind = "sweep"\nwob = = 3\n', "is invalid: malformed TOML.*at line 2"),
+    (b'kind = "sweep"\x00\n', "is invalid: malformed TOML.*at line 1"),
     (b'kind = "sweep"\nwob = "abc"\n', "wob = 'abc' is invalid: write a comma list of numbers"),
     (b'kind = "sweep"\ncases = 5\n', "cases = 5 is invalid: write a comma list or a list of"),
     (b'kind = "sweep"\n[wob]\nstart = 1\n', "wob = {'start': 1} is invalid: write START:STOP"),

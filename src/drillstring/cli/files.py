@@ -22,12 +22,12 @@ import os
 import re
 import socket
 import tempfile
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
 from drillstring.errors import InputError, require
+from drillstring.tomlfile import TomlError, parse_toml
 
 #: figure formats written by matplotlib's Agg backend without extra programs (.pgf needs LaTeX)
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif",
@@ -127,20 +127,11 @@ def toml_file(value: str | None, option: str) -> Path:
     path = input_file(value, option)
     require(path.stat().st_size <= MAX_TOML_BYTES, option, value, "",
             f"is larger than {MAX_TOML_BYTES} bytes: expected a TOML file")
-    data = path.read_bytes()
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = data[:error.start].count(b"\n") + 1
-        raise InputError(f"{option} = {value!r} is invalid: byte 0x{data[error.start]:02x} at "
-                         f"line {line} is not UTF-8 text: expected a TOML file") from None
-    try:
-        tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:  # the message ends "(at line L, column C)"
-        raise InputError(f"{option} = {value!r} is invalid: malformed TOML: {error}") from None
-    except RecursionError:
-        raise InputError(f"{option} = {value!r} is invalid: malformed TOML: nested too "
-                         "deeply") from None
+        parse_toml(path.read_bytes())
+    except TomlError as error:
+        raise InputError(f"{option} = {value!r} is invalid: {error}: expected a TOML "
+                         "file") from None
     return path
 
 

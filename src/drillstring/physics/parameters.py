@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import tomllib
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -22,6 +21,7 @@ from typing import Any
 
 from drillstring.errors import InputError, as_float, closest_key_hint, require
 from drillstring.physics.conditions import SCENARIO
+from drillstring.tomlfile import parse_toml, read_toml
 
 BUILTIN_SETS = ("wildemans2019",)
 #: lead angles of the paper's design study [deg]; outside them a warning is given
@@ -167,29 +167,6 @@ POSITIVE = ("M_tot", "I_tot", "C_p", "r_spline", "a_eps_zeta", "eps_a2", "W_f",
 ENTRY_KEYS = ("value", "unit", "meaning", "source")
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
-    """The TOML document of ``path``; `InputError` naming the path for a missing or unreadable
-    file, bytes that are not UTF-8 text and malformed TOML (with its line and column)."""
-    if not path.exists():
-        raise InputError(f"parameter file not found: tried '{path}'")
-    if not path.is_file():
-        raise InputError(f"parameter file '{path}' is not a regular file: expected a TOML file")
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise InputError(f"parameter file '{path}' cannot be read: {error.strerror}") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = data[:error.start].count(b"\n") + 1
-        raise InputError(f"parameter file '{path}' is not UTF-8 text (byte {error.start}, "
-                         f"line {line}): expected a TOML file") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:  # message carries "(at line L, column C)"
-        raise InputError(f"malformed TOML in '{path}': {error}") from None
-
-
 def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]:
     """Validate the structure of a parameter document and return its ``parameters`` table."""
     unknown = [k for k in document if k not in ("meta", "parameters")]
@@ -231,8 +208,8 @@ def _builtin_document(name: str) -> dict[str, Any]:
     if name not in BUILTIN_SETS:
         raise InputError(f"unknown parameter set '{name}'; "
                          f"built-in sets: {', '.join(BUILTIN_SETS)}")
-    text = resources.files("drillstring.physics").joinpath(f"data/{name}.toml").read_text()
-    return tomllib.loads(text)
+    return parse_toml(resources.files("drillstring.physics").joinpath(f"data/{name}.toml")
+                      .read_bytes())
 
 
 _BUILTIN_UNITS: dict[str, str] = {
@@ -254,7 +231,7 @@ def load_parameters(path: str | Path | None = None, base: str = "wildemans2019",
     name = base
     if path is not None:
         path = Path(path)
-        user = _entries(_read_toml(path), str(path))
+        user = _entries(read_toml(path, "parameter file"), str(path))
         values.update({k: e["value"] for k, e in user.items()})
         name = f"{base}+{path.name}"
         try:  # a value of the file outside its range: the message names the file

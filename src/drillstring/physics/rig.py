@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from itertools import pairwise
@@ -24,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from drillstring.errors import InputError, closest_key_hint
+from drillstring.tomlfile import parse_toml, read_toml
 
 RPM = 2.0 * math.pi / 60.0
 #: unit -> factor to SI, by kind of quantity
@@ -465,21 +465,16 @@ def _check_geometry(rig: Rig) -> None:
 
 def load_rig(path: str | Path) -> Rig:
     """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`)."""
-    text: str
     origin = str(path)
-    if str(path) in EXAMPLES:
-        text = resources.files("drillstring.physics").joinpath(
-            f"data/rigs/{path}.toml").read_text()
+    if origin in EXAMPLES:
+        document = parse_toml(resources.files("drillstring.physics").joinpath(
+            f"data/rigs/{origin}.toml").read_bytes())
     else:
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise InputError(f"rig file not found: tried '{path}' (built-in examples: "
                              f"{', '.join(EXAMPLES)})")
-        text = path.read_text()
-    try:
-        document = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"malformed TOML in '{origin}': {error}") from None
+        document = read_toml(path, "rig file")
     return parse_rig(document, origin)
 
 

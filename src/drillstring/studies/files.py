@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -14,6 +13,7 @@ from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
 from drillstring.studies.points import STUDY_MAX_DURATION
+from drillstring.tomlfile import read_toml
 
 # ------------------------------------------------------------------------------------------
 # Study files (TOML, field units like the command line)
@@ -142,20 +142,7 @@ def load_study_file(path: Path) -> tuple[str, dict[str, Any]]:
     not TOML, a wrong key or value) raises `InputError` naming the path, the key, the value
     and what is expected (for TOML syntax, the line)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"study file not found: tried '{path}'")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as error:
-        raise InputError(f"study file '{path}' cannot be read ({error.strerror})") from None
-    except UnicodeDecodeError as error:
-        raise InputError(f"study file '{path}' is not UTF-8 text (byte 0x"
-                         f"{error.object[error.start]:02x} at offset {error.start}): write it "
-                         f"as TOML") from None
-    try:
-        document = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"malformed TOML in '{path}': {error}") from None
+    document = read_toml(path, "study file")
     kind = document.pop("kind", None)
     require(kind in KINDS, f"kind in '{path}'", kind, "", "must be \"sweep\" or \"design\"")
     if isinstance(document.get("params"), str):
