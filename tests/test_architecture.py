@@ -11,9 +11,21 @@ import drillstring
 PACKAGE = pathlib.Path(drillstring.__file__).parent
 
 #: layer rank of each top-level part of the package; a module may import only ranks <= its own
-RANKS = {"_version": 0, "errors": 0, "interrupt": 0, "tomlfile": 0, "physics": 1, "numerics": 2,
-         "simulation": 3, "studies": 4, "stability": 5, "plotting": 6, "paper": 7, "cli": 8,
-         "__init__": 9}
+RANKS = {
+    "_version": 0,
+    "errors": 0,
+    "interrupt": 0,
+    "tomlfile": 0,
+    "physics": 1,
+    "numerics": 2,
+    "simulation": 3,
+    "studies": 4,
+    "stability": 5,
+    "plotting": 6,
+    "paper": 7,
+    "cli": 8,
+    "__init__": 9,
+}
 
 
 def _part(module: str) -> str:
@@ -32,7 +44,7 @@ def _imports(path: pathlib.Path) -> list[str]:
             names += [a.name for a in node.names if a.name.startswith("drillstring")]
         elif isinstance(node, ast.ImportFrom):
             if node.level:
-                base = package[:len(package) - node.level + 1]
+                base = package[: len(package) - node.level + 1]
                 names.append(".".join(base + ([node.module] if node.module else [])))
             elif node.module and node.module.startswith("drillstring"):
                 names.append(node.module)
@@ -77,11 +89,20 @@ def test_the_package_root_declares_exactly_its_lazy_names():
     lazy = drillstring._PUBLIC
     assert sorted(drillstring.__all__) == sorted({"InputError", "__version__", *lazy})
     tree = ast.parse((PACKAGE / "__init__.py").read_text())
-    checked = [node for node in tree.body if isinstance(node, ast.If)
-               and isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"]
+    checked = [
+        node
+        for node in tree.body
+        if isinstance(node, ast.If)
+        and isinstance(node.test, ast.Name)
+        and node.test.id == "TYPE_CHECKING"
+    ]
     assert len(checked) == 1
-    declared = {alias.name: node.module for node in checked[0].body
-                if isinstance(node, ast.ImportFrom) for alias in node.names
-                if alias.asname == alias.name}
+    declared = {
+        alias.name: node.module
+        for node in checked[0].body
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+        if alias.asname == alias.name
+    }
     assert declared == lazy
     assert all(getattr(drillstring, name) is not None for name in lazy)

@@ -20,8 +20,13 @@ import xarray as xr
 from drillstring import RPM, studies
 from drillstring.interrupt import Interrupted
 
-OPTIONS = dict(W0=tuple(165e3 + 5e3 * i for i in range(8)), Omega0=(80 * RPM,),
-               inclinations=(0.0,), cases=("benchmark",), max_duration=200.0)
+OPTIONS = dict(
+    W0=tuple(165e3 + 5e3 * i for i in range(8)),
+    Omega0=(80 * RPM,),
+    inclinations=(0.0,),
+    cases=("benchmark",),
+    max_duration=200.0,
+)
 
 #: a study in a subprocess: argv store, jobs, "handled" (cooperative handling of SIGINT and
 #: SIGTERM) or "default" (Python's own handlers: KeyboardInterrupt anywhere, also inside the
@@ -57,8 +62,12 @@ def _rows(store: Path) -> list[tuple[str, str, int]]:
 def _start(store: Path, jobs: int, mode: str) -> subprocess.Popen[str]:
     """The study in a subprocess, returned once it has stored two points (kernel loaded,
     points running)."""
-    process = subprocess.Popen([sys.executable, "-c", SCRIPT, str(store), str(jobs), mode],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(store), str(jobs), mode],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 240
     while len(_rows(store)) < 2 and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -79,15 +88,18 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> xr.Dataset:
 SLOW = pytest.mark.slow  # ~10 s each: the default run keeps one case of each feature
 
 
-@pytest.mark.parametrize("jobs, mode, signum", [
-    (1, "default", signal.SIGINT),  # Ctrl-C inside the kernel: issue 10's poisoned point
-    (2, "handled", signal.SIGTERM),
-    pytest.param(1, "handled", signal.SIGINT, marks=SLOW),
-    pytest.param(2, "handled", signal.SIGINT, marks=SLOW),
-    pytest.param(2, "default", signal.SIGINT, marks=SLOW),
-    pytest.param(1, "handled", signal.SIGTERM, marks=SLOW)])
-def test_signal_stops_a_study_and_the_rerun_completes_it(tmp_path, reference, jobs, mode,
-                                                         signum):
+@pytest.mark.parametrize(
+    "jobs, mode, signum",
+    [
+        (1, "default", signal.SIGINT),  # Ctrl-C inside the kernel: issue 10's poisoned point
+        (2, "handled", signal.SIGTERM),
+        pytest.param(1, "handled", signal.SIGINT, marks=SLOW),
+        pytest.param(2, "handled", signal.SIGINT, marks=SLOW),
+        pytest.param(2, "default", signal.SIGINT, marks=SLOW),
+        pytest.param(1, "handled", signal.SIGTERM, marks=SLOW),
+    ],
+)
+def test_signal_stops_a_study_and_the_rerun_completes_it(tmp_path, reference, jobs, mode, signum):
     store = tmp_path / "s.sqlite"
     process = _start(store, jobs, mode)
     time.sleep(0.05)  # well inside a point (~0.2 s each)
@@ -110,8 +122,9 @@ def test_interruption_inside_a_point_is_no_error_point(monkeypatch):
     """Python's KeyboardInterrupt inside the compiled kernel comes out of numba as a
     SystemError: the point function raises `Interrupted`, it returns no "error" result."""
     try:
-        raise SystemError("CPUDispatcher(<function advance>) returned a result with an "
-                          "exception set") from KeyboardInterrupt()
+        raise SystemError(
+            "CPUDispatcher(<function advance>) returned a result with an exception set"
+        ) from KeyboardInterrupt()
     except SystemError as error:
         wrapped = error
     assert isinstance(studies.interruption(wrapped), Interrupted)
@@ -183,11 +196,13 @@ ORPHAN = textwrap.dedent("""
 """)
 
 
-@pytest.mark.skipif(not hasattr(os, "fork") or not Path("/proc/self/stat").exists(),
-                    reason="needs fork and /proc")
+@pytest.mark.skipif(
+    not hasattr(os, "fork") or not Path("/proc/self/stat").exists(), reason="needs fork and /proc"
+)
 def test_parent_watch_ends_an_orphaned_worker():
-    parent = subprocess.run([sys.executable, "-c", ORPHAN], capture_output=True, text=True,
-                            check=True)
+    parent = subprocess.run(
+        [sys.executable, "-c", ORPHAN], capture_output=True, text=True, check=True
+    )
     child = int(parent.stdout)
     deadline = time.monotonic() + 10.0
     while _alive(child) and time.monotonic() < deadline:

@@ -24,10 +24,16 @@ def test_prox_interval_is_the_projection(x: float, a: float, width: float, y: fl
     assert (x - p) * (z - p) <= 1e-9 * (1 + abs(x) + abs(z)) ** 2
 
 
-@given(x=finite, y=finite, bound=st.floats(0, 1e6), angle=st.floats(0, 2 * math.pi),
-       radius=st.floats(0, 1))
-def test_prox_disc_is_the_projection(x: float, y: float, bound: float, angle: float,
-                                     radius: float) -> None:
+@given(
+    x=finite,
+    y=finite,
+    bound=st.floats(0, 1e6),
+    angle=st.floats(0, 2 * math.pi),
+    radius=st.floats(0, 1),
+)
+def test_prox_disc_is_the_projection(
+    x: float, y: float, bound: float, angle: float, radius: float
+) -> None:
     px, py = kernel.prox_disc(x, y, bound)
     assert math.hypot(px, py) <= bound * (1 + 1e-12) + 1e-300
     qx, qy = kernel.prox_disc(px, py, bound)
@@ -101,8 +107,9 @@ def check_inclusions(lam, gamma, G, B, scale, arm, bounds, tol) -> None:
             assert gx * lx + gy * ly <= fd * bound
 
 
-def solve(G, gamma_free, B, scale, arm, bounds, bit_disc=-1, ratios=(1.0, 1.0), lam=None,
-          max_iter=500):
+def solve(
+    G, gamma_free, B, scale, arm, bounds, bit_disc=-1, ratios=(1.0, 1.0), lam=None, max_iter=500
+):
     """One call of the kernel's per-step solver; returns (lam, gamma, sweeps, capped,
     certificate residual, int_state)."""
     lam = np.zeros(G.shape[0]) if lam is None else lam.copy()
@@ -110,9 +117,23 @@ def solve(G, gamma_free, B, scale, arm, bounds, bit_disc=-1, ratios=(1.0, 1.0), 
     state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
     shifts = np.zeros(bounds.shape[0])
     r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
-    sweeps, capped = kernel.solve_laws(gamma_free, G, lam, gamma, B, arm, bounds, bit_disc,
-                                       ratios[0], ratios[1], inv_scale, 1e-10, max_iter, state,
-                                       shifts)
+    sweeps, capped = kernel.solve_laws(
+        gamma_free,
+        G,
+        lam,
+        gamma,
+        B,
+        arm,
+        bounds,
+        bit_disc,
+        ratios[0],
+        ratios[1],
+        inv_scale,
+        1e-10,
+        max_iter,
+        state,
+        shifts,
+    )
     residual = kernel.law_residual(lam, gamma, r, inv_scale, B, arm, bounds)
     return lam, gamma, sweeps, capped, residual, state
 
@@ -121,11 +142,17 @@ CERTIFICATE_TOL = 1e-8
 
 
 @settings(max_examples=300, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n_dof=st.sampled_from([2, 3]), n_discs=st.integers(0, 2),
-       coupling=st.sampled_from([0.0, 1.0, 5.0, 30.0]), B=st.floats(0.0, 5.0),
-       arm=st.floats(0.01, 3.0))
-def test_step_solver_certificate_implies_every_inclusion(seed, n_dof, n_discs, coupling, B,
-                                                         arm) -> None:
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n_dof=st.sampled_from([2, 3]),
+    n_discs=st.integers(0, 2),
+    coupling=st.sampled_from([0.0, 1.0, 5.0, 30.0]),
+    B=st.floats(0.0, 5.0),
+    arm=st.floats(0.01, 3.0),
+)
+def test_step_solver_certificate_implies_every_inclusion(
+    seed, n_dof, n_discs, coupling, B, arm
+) -> None:
     """Whenever the certificate passes, every inclusion holds (checked independently), and
     gamma is the velocity of the returned impulses."""
     G, gamma_free, bounds = _problem(seed, n_dof, n_discs, coupling)
@@ -147,9 +174,12 @@ def test_step_solver_converges_on_most_random_problems() -> None:
     certified = 0
     trials = 600
     for _ in range(trials):
-        G, gamma_free, bounds = _problem(int(rng.integers(2**32)), int(rng.integers(2, 4)),
-                                         int(rng.integers(0, 3)),
-                                         float(rng.choice([0.0, 1.0, 5.0, 30.0])))
+        G, gamma_free, bounds = _problem(
+            int(rng.integers(2**32)),
+            int(rng.integers(2, 4)),
+            int(rng.integers(0, 3)),
+            float(rng.choice([0.0, 1.0, 5.0, 30.0])),
+        )
         B, arm = float(rng.uniform(0.0, 5.0)), float(rng.uniform(0.01, 3.0))
         lam, gamma, _, _, residual, _ = solve(G, gamma_free, B, max(B, 1.0), arm, bounds)
         if residual <= CERTIFICATE_TOL:
@@ -162,8 +192,9 @@ def test_disc_slip_force_opposes_velocity_exactly() -> None:
     G = np.array([[2.0, 0.3], [0.3, 1.0]])
     g = np.array([5.0, -2.0])
     for warm_start in (0.0, 0.1, 50.0):  # cold, from the left and from far right of the root
-        lx, ly, shift, capped = kernel.solve_disc(g[0], g[1], G[0, 0], G[0, 1], G[1, 0],
-                                                  G[1, 1], 0.5, warm_start)
+        lx, ly, shift, capped = kernel.solve_disc(
+            g[0], g[1], G[0, 0], G[0, 1], G[1, 0], G[1, 1], 0.5, warm_start
+        )
         assert not capped
         v = g + G @ np.array([lx, ly])
         assert math.hypot(lx, ly) == pytest.approx(0.5, rel=1e-14)

@@ -12,8 +12,9 @@ from drillstring.physics.nominal import initial_state, nominal_residual, nominal
 
 
 @pytest.mark.parametrize("name", ["benchmark", "ast"])
-@pytest.mark.parametrize("W0, rpm, inclination, Delta", [
-    (192e3, 80, 0, 1), (171e3, 50, 45, 0), (225e3, 150, 90, 0.3)])
+@pytest.mark.parametrize(
+    "W0, rpm, inclination, Delta", [(192e3, 80, 0, 1), (171e3, 50, 45, 0), (225e3, 150, 90, 0.3)]
+)
 def test_nominal_solution_has_zero_residual(name, W0, rpm, inclination, Delta) -> None:
     model = ds.build_model(name, ds.OperatingConditions(W0, rpm * ds.RPM, inclination, Delta))
     nominal = nominal_solution(model)
@@ -29,8 +30,12 @@ def test_corrected_eq32_for_V0(inclination) -> None:
     V0s = [nominal_solution(ds.build_model(name, conditions)).V0 for name in ("benchmark", "ast")]
     V0 = V0s[0]
     x = V0 / (conditions.Omega0 * p.R)
-    lhs = (p.D * V0 + 2 * math.pi * p.a_eps_zeta / conditions.Omega0 * V0 + p.W_f
-           + p.mu_w * p.normal_force(inclination) * x / math.sqrt(1 + x * x))
+    lhs = (
+        p.D * V0
+        + 2 * math.pi * p.a_eps_zeta / conditions.Omega0 * V0
+        + p.W_f
+        + p.mu_w * p.normal_force(inclination) * x / math.sqrt(1 + x * x)
+    )
     assert lhs == pytest.approx(conditions.W0, rel=1e-12)
     assert V0s[1] == pytest.approx(V0, rel=1e-12)  # both models share the same nominal ROP
 
@@ -49,8 +54,11 @@ def test_nominal_forces_and_offsets() -> None:
 
 
 def test_no_drilling_at_or_below_wearflat_force() -> None:
-    with pytest.raises(ds.InputError, match=r"W0 = 154.9 kN is at or below the full wearflat "
-                                            r"force W_f = 154.9 kN.*must exceed 154.9 kN"):
+    with pytest.raises(
+        ds.InputError,
+        match=r"W0 = 154.9 kN is at or below the full wearflat "
+        r"force W_f = 154.9 kN.*must exceed 154.9 kN",
+    ):
         ds.simulate("benchmark", W0=154.9e3)
 
 

@@ -40,10 +40,13 @@ def _max_relative_deviation(a: np.ndarray, b: np.ndarray) -> float:
 
 
 # Methods ---------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name, scenario, duration", [
-    ("benchmark", ds.Scenario(), 2.0),  # headline case: stick-slip from about 1.5 s
-    ("ast", DESIGN_POINT, 1.0),  # the stabilizer disc slides: block Gauss-Seidel path
-])
+@pytest.mark.parametrize(
+    "name, scenario, duration",
+    [
+        ("benchmark", ds.Scenario(), 2.0),  # headline case: stick-slip from about 1.5 s
+        ("ast", DESIGN_POINT, 1.0),  # the stabilizer disc slides: block Gauss-Seidel path
+    ],
+)
 def test_python_method_equals_the_compiled_one_to_round_off(name, scenario, duration) -> None:
     problem = ds.Problem(name, scenario, stop=ds.StoppingRule(duration=duration))
     compiled = ds.solve(problem)
@@ -83,8 +86,9 @@ def test_python_stepper_slides_on_the_stabilizer_disc() -> None:
     problem = ds.Problem("ast", DESIGN_POINT, stop=ds.StoppingRule(duration=1.0))
     result = ds.solve(problem, method="moreau-python")
     lam = result.trajectory.lam[1:]
-    np.testing.assert_allclose(np.hypot(lam[:, 2], lam[:, 3]), result.model.disc_bounds[0],
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        np.hypot(lam[:, 2], lam[:, 3]), result.model.disc_bounds[0], rtol=1e-9
+    )
 
 
 def test_regularised_method_agrees_with_the_set_valued_measures() -> None:
@@ -115,12 +119,15 @@ def test_regularised_model_balances_the_nominal_motion() -> None:
     ode = RegularisedModel(model, nominal, eps=1e-4)
     t = 0.5 * nominal.delay  # the delayed instant lies before t = 0: the nominal history
     y = np.concatenate((nominal.position(t), nominal.velocity, np.zeros(2 + model.n_laws)))
-    ode.history = DelayHistory(model, nominal, np.concatenate(
-        (nominal.position(0.0), nominal.velocity, np.zeros(2 + model.n_laws))))
+    ode.history = DelayHistory(
+        model,
+        nominal,
+        np.concatenate((nominal.position(0.0), nominal.velocity, np.zeros(2 + model.n_laws))),
+    )
     w_cut, _, lam = ode.laws(t, y)
     assert w_cut == pytest.approx(nominal.W_c, rel=1e-9)
     np.testing.assert_allclose(lam, nominal.lam, rtol=1e-6, atol=1e-6 * model.params.W_f)
-    acceleration = ode.rhs(t, y)[model.n_dof:2 * model.n_dof]
+    acceleration = ode.rhs(t, y)[model.n_dof : 2 * model.n_dof]
     assert np.max(np.abs(model.M @ acceleration)) < 1e-5 * model.params.W_f
 
 
@@ -130,20 +137,28 @@ def test_regularised_method_approaches_the_ast_headline() -> None:
     problem = ds.Problem("ast", stop=ds.StoppingRule(duration=40.0))
     reference, result = ds.solve(problem), ds.solve(problem, method="regularised")
     for key in ("rop", "efficiency"):
-        assert getattr(result.measures, key) == pytest.approx(getattr(reference.measures, key),
-                                                              rel=0.01)
+        assert getattr(result.measures, key) == pytest.approx(
+            getattr(reference.measures, key), rel=0.01
+        )
 
 
 def test_unknown_method_and_options_are_refused_naming_the_valid_ones() -> None:
-    with pytest.raises(ds.InputError, match=r"method = 'moreua' is invalid: choose one of "
-                                            r"moreau, moreau-python, regularised \(did you mean "
-                                            r"'moreau'\?\)"):
+    with pytest.raises(
+        ds.InputError,
+        match=r"method = 'moreua' is invalid: choose one of "
+        r"moreau, moreau-python, regularised \(did you mean "
+        r"'moreau'\?\)",
+    ):
         ds.solve(ds.Problem(), method="moreua")
-    with pytest.raises(ds.InputError, match="option 'eps' is invalid for method 'moreau': it "
-                                            "takes none"):
+    with pytest.raises(
+        ds.InputError, match="option 'eps' is invalid for method 'moreau': it takes none"
+    ):
         ds.simulate("benchmark", eps=0.1)
-    with pytest.raises(ds.InputError, match="option 'rtl' is invalid for method 'regularised': "
-                                            "its options are eps, rtol, solver, wall_limit"):
+    with pytest.raises(
+        ds.InputError,
+        match="option 'rtl' is invalid for method 'regularised': "
+        "its options are eps, rtol, solver, wall_limit",
+    ):
         ds.simulate("benchmark", method="regularised", rtl=1e-6)
     with pytest.raises(ds.InputError, match=r"eps = 2\.0 is invalid: must lie in"):
         ds.simulate("benchmark", method="regularised", eps=2.0)
@@ -174,14 +189,16 @@ def test_every_method_is_described() -> None:
 # Problem ---------------------------------------------------------------------------------------
 def test_simulate_is_solve_of_the_problem_it_builds() -> None:
     """The README's call and the Problem it stands for give the same run."""
-    kwargs = dict(W0=192e3, Omega0=80 * ds.RPM, inclination=45.0, Delta=1.0, lead_angle=30.0,
-                  K_b=1.0e6)
+    kwargs = dict(
+        W0=192e3, Omega0=80 * ds.RPM, inclination=45.0, Delta=1.0, lead_angle=30.0, K_b=1.0e6
+    )
     short = ds.simulate("ast", **kwargs, duration=3.0)
     problem = ds.Problem("ast", ds.Scenario(**kwargs), stop=ds.StoppingRule(duration=3.0))
     solved = ds.solve(problem)
     np.testing.assert_array_equal(solved.trajectory.records, short.trajectory.records)
-    assert ({k: v for k, v in solved.summary().items() if k != "wall_time_s"}
-            == {k: v for k, v in short.summary().items() if k != "wall_time_s"})
+    assert {k: v for k, v in solved.summary().items() if k != "wall_time_s"} == {
+        k: v for k, v in short.summary().items() if k != "wall_time_s"
+    }
     assert short.model.params.lead_angle == 30.0 and short.model.params.K_b == 1.0e6
 
 
@@ -206,8 +223,7 @@ def test_problem_with_a_built_model_and_an_explicit_initial_state() -> None:
 def test_stopping_rule_is_validated() -> None:
     with pytest.raises(ds.InputError, match=r"duration = 0\.0 s is invalid"):
         ds.StoppingRule(duration=0.0)
-    with pytest.raises(ds.InputError, match="max_duration = 'long' s is invalid: must be a "
-                                            "number"):
+    with pytest.raises(ds.InputError, match="max_duration = 'long' s is invalid: must be a number"):
         ds.StoppingRule(max_duration="long")  # type: ignore[arg-type]
 
 
@@ -224,7 +240,7 @@ def test_every_status_has_its_message_and_the_invalid_ones_a_hint() -> None:
 def test_statuses_of_the_theory_table_are_members() -> None:
     """docs/theory.md §8 lists the statuses of a run; each is a member with a trigger."""
     text = (ROOT / "docs" / "theory.md").read_text()
-    section = text[text.index("## 8."):text.index("## 9.")]
+    section = text[text.index("## 8.") : text.index("## 9.")]
     documented = re.findall(r"^\| `(\w+)` \|", section, flags=re.MULTILINE)
     assert len(documented) >= 5
     for name in documented:
@@ -235,8 +251,10 @@ def test_status_precedence_follows_the_member_order() -> None:
     clean = {"nonconverged_steps": 0, "bouncing_steps": 0, "backward_steps": 0}
     assert status_of(clean, False, True) is ds.Status.OK
     assert status_of(clean, False, False) is ds.Status.UNSETTLED
-    assert status_of({**clean, "bouncing_steps": 2, "backward_steps": 1}, False,
-                     False) is ds.Status.BIT_BOUNCING
+    assert (
+        status_of({**clean, "bouncing_steps": 2, "backward_steps": 1}, False, False)
+        is ds.Status.BIT_BOUNCING
+    )
     assert status_of({**clean, "nonconverged_steps": 1}, True, True) is ds.Status.DIVERGED
     assert status_of(clean, False, True, wall_limit_hit=True) is ds.Status.TIMED_OUT
     assert status_of({**clean, "history_misses": 1}, False, True) is ds.Status.BACKWARD_ROTATION
@@ -265,15 +283,23 @@ def test_params_accepts_parameters_a_path_or_a_mapping(tmp_path) -> None:
     assert result.model.params.K_b == 2.0e6
 
 
-@pytest.mark.parametrize("params, message", [
-    (5, ("params = 5 is invalid: give a Parameters, the path of a TOML parameter file or a "
-         "mapping of overrides")),
-    ({"Kb": 1.0}, "unknown parameter 'Kb' (did you mean 'K_b'?)"),
-    ({"K_b": "stiff"}, "K_b = 'stiff' N/m is invalid: must be a number"),
-    ({"K_b": True}, "K_b = True N/m is invalid: must be a number"),
-    ({1: 2.0}, "params key 1 is invalid"),
-    ("missing.toml", "parameter file not found: tried 'missing.toml'"),
-])
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        (
+            5,
+            (
+                "params = 5 is invalid: give a Parameters, the path of a TOML parameter file or a "
+                "mapping of overrides"
+            ),
+        ),
+        ({"Kb": 1.0}, "unknown parameter 'Kb' (did you mean 'K_b'?)"),
+        ({"K_b": "stiff"}, "K_b = 'stiff' N/m is invalid: must be a number"),
+        ({"K_b": True}, "K_b = True N/m is invalid: must be a number"),
+        ({1: 2.0}, "params key 1 is invalid"),
+        ("missing.toml", "parameter file not found: tried 'missing.toml'"),
+    ],
+)
 def test_bad_params_name_the_argument(params, message) -> None:
     with pytest.raises(ds.InputError) as error:
         ds.simulate("benchmark", params=params, duration=0.1)
@@ -283,19 +309,24 @@ def test_bad_params_name_the_argument(params, message) -> None:
 def test_settings_accepts_solver_settings_or_a_mapping() -> None:
     from drillstring.numerics.integrator import SolverSettings
 
-    as_mapping = ds.simulate("benchmark", duration=0.5, settings={"record_interval": 0.01,
-                                                                  "max_iter": np.int64(100)})
-    as_object = ds.simulate("benchmark", duration=0.5,
-                            settings=SolverSettings(record_interval=0.01, max_iter=100))
+    as_mapping = ds.simulate(
+        "benchmark", duration=0.5, settings={"record_interval": 0.01, "max_iter": np.int64(100)}
+    )
+    as_object = ds.simulate(
+        "benchmark", duration=0.5, settings=SolverSettings(record_interval=0.01, max_iter=100)
+    )
     np.testing.assert_array_equal(as_mapping.trajectory.records, as_object.trajectory.records)
     assert as_mapping.settings == as_object.settings
 
 
-@pytest.mark.parametrize("settings, message", [
-    ("fast", "settings = 'fast' is invalid: give a SolverSettings or a mapping"),
-    ({"tolerance": 1e-8}, "settings key 'tolerance' is invalid: choose from dt, tol"),
-    ({"tol": "small"}, "tol = 'small' is invalid: must be a number"),
-])
+@pytest.mark.parametrize(
+    "settings, message",
+    [
+        ("fast", "settings = 'fast' is invalid: give a SolverSettings or a mapping"),
+        ({"tolerance": 1e-8}, "settings key 'tolerance' is invalid: choose from dt, tol"),
+        ({"tol": "small"}, "tol = 'small' is invalid: must be a number"),
+    ],
+)
 def test_bad_settings_name_the_argument(settings, message) -> None:
     with pytest.raises(ds.InputError) as error:
         ds.simulate("benchmark", settings=settings, duration=0.1)
@@ -304,11 +335,26 @@ def test_bad_settings_name_the_argument(settings, message) -> None:
 
 def test_numpy_scalars_are_numbers() -> None:
     """numpy integer and floating scalars give the run of the equal Python numbers."""
-    plain = ds.simulate("ast", W0=200000, Omega0=8.0, inclination=45, lead_angle=30,
-                        K_b=1.0e6, duration=0.5, dt=1e-4)
-    numpy = ds.simulate("ast", W0=np.int64(200000), Omega0=np.float32(8.0),
-                        inclination=np.int32(45), lead_angle=np.float64(30), K_b=np.int64(10**6),
-                        duration=np.float64(0.5), dt=np.float64(1e-4))
+    plain = ds.simulate(
+        "ast",
+        W0=200000,
+        Omega0=8.0,
+        inclination=45,
+        lead_angle=30,
+        K_b=1.0e6,
+        duration=0.5,
+        dt=1e-4,
+    )
+    numpy = ds.simulate(
+        "ast",
+        W0=np.int64(200000),
+        Omega0=np.float32(8.0),
+        inclination=np.int32(45),
+        lead_angle=np.float64(30),
+        K_b=np.int64(10**6),
+        duration=np.float64(0.5),
+        dt=np.float64(1e-4),
+    )
     np.testing.assert_array_equal(numpy.trajectory.records, plain.trajectory.records)
     assert numpy.summary()["input_hash"] == plain.summary()["input_hash"]
     json.dumps(numpy.summary())  # plain Python numbers inside
@@ -323,16 +369,19 @@ def test_scenario_dataclass_holds_the_spec_fields_in_order() -> None:
     conditions = {f.name for f in dataclasses.fields(ds.OperatingConditions)}
     assert conditions == set(SCENARIO) - set(DESIGN_FIELDS)
     for spec in SCENARIO_FIELDS:
-        assert (getattr(ds.Scenario(), spec.name) == spec.default)
+        assert getattr(ds.Scenario(), spec.name) == spec.default
 
 
 def test_field_units_convert_to_si() -> None:
-    scenario = ds.Scenario.from_field_units(W0=201, Omega0=50, inclination=45, Delta=0.5,
-                                            lead_angle=10, K_b=1522.5)
-    assert scenario == ds.Scenario(W0=201e3, Omega0=50 * ds.RPM, inclination=45.0, Delta=0.5,
-                                   lead_angle=10.0, K_b=1522.5e3)
-    with pytest.raises(ds.InputError, match="wob = -5 kN is invalid: the weight on bit must be "
-                                            "a finite number > 0"):
+    scenario = ds.Scenario.from_field_units(
+        W0=201, Omega0=50, inclination=45, Delta=0.5, lead_angle=10, K_b=1522.5
+    )
+    assert scenario == ds.Scenario(
+        W0=201e3, Omega0=50 * ds.RPM, inclination=45.0, Delta=0.5, lead_angle=10.0, K_b=1522.5e3
+    )
+    with pytest.raises(
+        ds.InputError, match="wob = -5 kN is invalid: the weight on bit must be a finite number > 0"
+    ):
         ds.Scenario.from_field_units(W0=-5)
     with pytest.raises(ds.InputError, match=r"unknown scenario field 'K_B' \(did you mean"):
         ds.Scenario.from_field_units(K_B=1.0)
@@ -368,12 +417,30 @@ def test_study_point_and_stability_case_are_scenarios() -> None:
 #: "cases" (through --cases) or None (not offered: the parameter set's value)
 CLI_SCENARIO = {
     "simulate": {f.name: "value" for f in SCENARIO_FIELDS},
-    "stability": {"W0": "axis", "Omega0": "axis", "inclination": "value", "Delta": "value",
-                  "lead_angle": "value", "K_b": "value"},
-    "sweep": {"W0": "axis", "Omega0": "axis", "inclination": "list", "Delta": "cases",
-              "lead_angle": None, "K_b": None},
-    "design": {"W0": "value", "Omega0": "list", "inclination": "list", "Delta": "value",
-               "lead_angle": "axis", "K_b": "axis"},
+    "stability": {
+        "W0": "axis",
+        "Omega0": "axis",
+        "inclination": "value",
+        "Delta": "value",
+        "lead_angle": "value",
+        "K_b": "value",
+    },
+    "sweep": {
+        "W0": "axis",
+        "Omega0": "axis",
+        "inclination": "list",
+        "Delta": "cases",
+        "lead_angle": None,
+        "K_b": None,
+    },
+    "design": {
+        "W0": "value",
+        "Omega0": "list",
+        "inclination": "list",
+        "Delta": "value",
+        "lead_angle": "axis",
+        "K_b": "axis",
+    },
 }
 
 
@@ -381,8 +448,9 @@ def _cli_options(command: str) -> dict[str, click.Option]:
     from drillstring.cli.main import app
 
     group = typer.main.get_command(app)
-    return {opt: p for p in group.commands[command].params for opt in p.opts
-            if opt.startswith("--")}
+    return {
+        opt: p for p in group.commands[command].params for opt in p.opts if opt.startswith("--")
+    }
 
 
 @pytest.mark.parametrize("command", sorted(CLI_SCENARIO))
@@ -397,8 +465,9 @@ def test_cli_options_follow_the_scenario_spec(command) -> None:
         spec = SCENARIO[name]
         if way is None:
             continue
-        flag = {"value": spec.flag, "axis": spec.flag, "list": spec.flag + "s",
-                "cases": "--cases"}[way]
+        flag = {"value": spec.flag, "axis": spec.flag, "list": spec.flag + "s", "cases": "--cases"}[
+            way
+        ]
         assert flag in options, f"{command} lacks {flag} for {name}"
         help_text = options[flag].help or ""
         if way != "cases" and spec.field_unit not in ("", "1"):

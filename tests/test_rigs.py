@@ -22,15 +22,28 @@ from drillstring.physics.rig import EXAMPLES, load_rig, parse_rig, quantity
 from drillstring.physics.well import WellPath, johancsik_normal_force
 from drillstring.simulation.runner import run
 
-BIT = {"diameter": "12.25 in", "blades": 6, "epsilon": 2.96e8, "zeta": 0.51, "sigma": 6e7,
-       "l": 0.0025, "mu": 0.8, "xi": 1.98}
+BIT = {
+    "diameter": "12.25 in",
+    "blades": 6,
+    "epsilon": 2.96e8,
+    "zeta": 0.51,
+    "sigma": 6e7,
+    "l": 0.0025,
+    "mu": 0.8,
+    "xi": 1.98,
+}
 
 
 def rig_document(stations, length=2000.0, bha=None, **extra):
     """A one-pipe-section rig (5 in drill pipe) with ``bha`` tables and the survey ``stations``."""
-    document = {"string": [{"length": length, "od": "5 in", "id": "4.276 in", "friction": 0.25}],
-                "bha": bha or [], "bit": dict(BIT), "mud": {"density": "10.85 ppg"},
-                "top_drive": {"rpm": 80, "wob": "150 kN"}, "survey": {"stations": stations}}
+    document = {
+        "string": [{"length": length, "od": "5 in", "id": "4.276 in", "friction": 0.25}],
+        "bha": bha or [],
+        "bit": dict(BIT),
+        "mud": {"density": "10.85 ppg"},
+        "top_drive": {"rpm": 80, "wob": "150 kN"},
+        "survey": {"stations": stations},
+    }
     document.update(extra)
     return document
 
@@ -48,28 +61,58 @@ def test_examples_load_and_units_convert() -> None:
     assert quantity("mud", "density", "1.3 sg", "density") == pytest.approx(1300.0)
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda d: d["string"][0].update(od="5 inch"),
-     (r"string\[0\]\.od = '5 inch' is invalid: expected a number in m "
-      r"or a string 'VALUE UNIT' with UNIT one of m, mm, cm, km, in, ft")),
-    (lambda d: d["string"][0].update(lenght=10.0),
-     r"unknown key 'lenght' \(did you mean 'length'\?\)"),
-    (lambda d: d["string"][0].update(id="6 in"),
-     r"string\[0\]\.id = '6 in' is invalid: must be below od = 0.127 m"),
-    (lambda d: d["mud"].update(density=-1.0), r"mud\.density = -1\.0 is invalid: must be > 0"),
-    (lambda d: d["survey"].update(stations=[[0, 0, 0], [1000, 0, 0]]),
-     r"the survey must reach the bit at md = 2000 m"),
-    (lambda d: d["top_drive"].update(hook_load=1e5), r"give exactly one of 'wob'"),
-    (lambda d: d["bha"].append({"type": "ast", "position": 0.0, "lead_angle": 45.0,
-                                "r_spline": 0.0645, "spring_stiffness": 1.5e6,
-                                "upper_mass": 300.0, "lower_mass": 300.0, "upper_inertia": 1.0,
-                                "lower_inertia": 1.0, "preload": "20 kN"}),
-     (r"bha\[0\]\.preload = '20 kN' is invalid: "
-      r"stroke limits and preload are not simulated yet")),
-    (lambda d: d["bha"].append({"type": "stabilizer", "position": 5.0,
-                                "blade_diameter": "12.125 in"}),
-     r"stabilizer at 5 m above the bit is invalid: the BHA tubulars are 0 m long"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            lambda d: d["string"][0].update(od="5 inch"),
+            (
+                r"string\[0\]\.od = '5 inch' is invalid: expected a number in m "
+                r"or a string 'VALUE UNIT' with UNIT one of m, mm, cm, km, in, ft"
+            ),
+        ),
+        (
+            lambda d: d["string"][0].update(lenght=10.0),
+            r"unknown key 'lenght' \(did you mean 'length'\?\)",
+        ),
+        (
+            lambda d: d["string"][0].update(id="6 in"),
+            r"string\[0\]\.id = '6 in' is invalid: must be below od = 0.127 m",
+        ),
+        (lambda d: d["mud"].update(density=-1.0), r"mud\.density = -1\.0 is invalid: must be > 0"),
+        (
+            lambda d: d["survey"].update(stations=[[0, 0, 0], [1000, 0, 0]]),
+            r"the survey must reach the bit at md = 2000 m",
+        ),
+        (lambda d: d["top_drive"].update(hook_load=1e5), r"give exactly one of 'wob'"),
+        (
+            lambda d: d["bha"].append(
+                {
+                    "type": "ast",
+                    "position": 0.0,
+                    "lead_angle": 45.0,
+                    "r_spline": 0.0645,
+                    "spring_stiffness": 1.5e6,
+                    "upper_mass": 300.0,
+                    "lower_mass": 300.0,
+                    "upper_inertia": 1.0,
+                    "lower_inertia": 1.0,
+                    "preload": "20 kN",
+                }
+            ),
+            (
+                r"bha\[0\]\.preload = '20 kN' is invalid: "
+                r"stroke limits and preload are not simulated yet"
+            ),
+        ),
+        (
+            lambda d: d["bha"].append(
+                {"type": "stabilizer", "position": 5.0, "blade_diameter": "12.125 in"}
+            ),
+            r"stabilizer at 5 m above the bit is invalid: the BHA tubulars are 0 m long",
+        ),
+    ],
+)
 def test_bad_rig_input_names_key_value_and_rule(change, message) -> None:
     document = rig_document([[0, 0, 0], [2000, 0, 0]])
     change(document)
@@ -80,8 +123,9 @@ def test_bad_rig_input_names_key_value_and_rule(change, message) -> None:
 # Well path and soft string -----------------------------------------------------------------------
 def test_minimum_curvature_follows_a_circular_arc() -> None:
     kappa = math.radians(3.0) / 30.0
-    path = WellPath(parse_rig(rig_document([[0, 0, 0], [500, 0, 0], [950, 45, 0],
-                                            [2000, 45, 0]])).survey)
+    path = WellPath(
+        parse_rig(rig_document([[0, 0, 0], [500, 0, 0], [950, 45, 0], [2000, 45, 0]])).survey
+    )
     s = np.array([600.0, 777.0, 950.0])
     theta = kappa * (s - 500.0)
     expected = np.column_stack([(1 - np.cos(theta)) / kappa, 0 * s, 500 + np.sin(theta) / kappa])
@@ -130,7 +174,8 @@ def test_soft_string_constant_build_against_hand_calculation() -> None:
         T = 0.5 * (found.soft.tension_top[k] + found.soft.tension_bottom[k])
         theta_k = math.radians(10.0) + kappa * h * np.array([k, k + 1])
         assert found.soft.normal_force[k] == pytest.approx(
-            johancsik_normal_force(T, w, h, theta_k[0], theta_k[1]), rel=1e-3)
+            johancsik_normal_force(T, w, h, theta_k[0], theta_k[1]), rel=1e-3
+        )
     assert errors[1] < 1e-4
     assert 3.5 < errors[0] / errors[1] < 4.5  # second order in the element length
 
@@ -153,9 +198,12 @@ def test_nominal_surface_torque_and_hook_load_match_torque_and_drag() -> None:
     w = pipe.density * rig.g * pipe.area * (1 - rig.mud_density / pipe.density)
     r = 0.5 * 0.0254 * 6.625
     x = nominal.V0 / (rig.Omega0 * r)
-    expected = (nominal.T_c + p.wearflat_arm * p.W_f
-                + 0.25 * r * w * 2000.0 * math.sin(theta) / math.sqrt(1 + x * x)
-                + rig.torsional_damping * 2000.0 * rig.Omega0)
+    expected = (
+        nominal.T_c
+        + p.wearflat_arm * p.W_f
+        + 0.25 * r * w * 2000.0 * math.sin(theta) / math.sqrt(1 + x * x)
+        + rig.torsional_damping * 2000.0 * rig.Omega0
+    )
     assert torque == pytest.approx(expected, rel=1e-9)
     hook_load = built.contacts.buoyed_weight - built.contacts.W0
     assert hook_load == pytest.approx(w * 2000.0 * math.cos(theta) - 150e3, rel=1e-12)
@@ -171,8 +219,9 @@ def test_hook_load_sets_the_weight_on_bit() -> None:
     with_hook = sm.build(parse_rig(document))
     assert with_hook.contacts.W0 == pytest.approx(150e3, rel=1e-12)
     assert np.allclose(with_hook.model.f0, with_wob.model.f0, rtol=0, atol=1e-9 * 150e3)
-    assert np.allclose(with_hook.contacts.normal_force, with_wob.contacts.normal_force,
-                       rtol=1e-12, atol=0)
+    assert np.allclose(
+        with_hook.contacts.normal_force, with_wob.contacts.normal_force, rtol=1e-12, atol=0
+    )
 
 
 def test_stabilizers_carry_the_buoyed_bha_weight_of_a_straight_inclined_bha() -> None:
@@ -186,8 +235,12 @@ def test_stabilizers_carry_the_buoyed_bha_weight_of_a_straight_inclined_bha() ->
     bf = 1 - rig.mud_density / collar.density
     tool = rig.ast
     above = (collar.length - 63.0) / math.ceil((collar.length - 63.0) / 50.0)
-    expected = (collar.density * collar.area * (63.0 + 0.5 * above) + tool.upper_mass
-                + tool.lower_mass) * rig.g * bf * math.sin(math.radians(45.0))
+    expected = (
+        (collar.density * collar.area * (63.0 + 0.5 * above) + tool.upper_mass + tool.lower_mass)
+        * rig.g
+        * bf
+        * math.sin(math.radians(45.0))
+    )
     stabilizer_depths = rig.length - np.array([63.0, 36.0, 9.0])
     on_stabilizers = np.isin(np.round(c.md, 6), np.round(stabilizer_depths, 6))
     assert on_stabilizers.sum() == 3
@@ -227,8 +280,12 @@ def test_one_element_rig_reproduces_the_lumped_model(tool) -> None:
     model = sm.build(rig, tool=tool).model
     reference = (ast if tool else benchmark)(load_parameters(), OperatingConditions())
     for name in ("M", "K", "C", "f1"):
-        assert np.allclose(getattr(model, name), getattr(reference, name), rtol=1e-13,
-                           atol=1e-13 * np.abs(getattr(reference, name)).max()), name
+        assert np.allclose(
+            getattr(model, name),
+            getattr(reference, name),
+            rtol=1e-13,
+            atol=1e-13 * np.abs(getattr(reference, name)).max(),
+        ), name
     # vertical well: no contact, the reference's discs have zero bounds
     assert model.disc_bounds.size == 0 and np.all(reference.disc_bounds == 0.0)
     assert np.array_equal(model.W, reference.W[:, :2])
@@ -246,25 +303,45 @@ def test_one_element_rig_reproduces_the_lumped_model(tool) -> None:
 # Natural frequencies -----------------------------------------------------------------------------
 def _roots(ratio: float, count: int = 3) -> np.ndarray:
     """First roots of x tan x = ratio."""
-    return np.array([brentq(lambda x: x * math.tan(x) - ratio, j * math.pi + 1e-12,
-                            j * math.pi + 0.5 * math.pi - 1e-12) for j in range(count)])
+    return np.array(
+        [
+            brentq(
+                lambda x: x * math.tan(x) - ratio,
+                j * math.pi + 1e-12,
+                j * math.pi + 0.5 * math.pi - 1e-12,
+            )
+            for j in range(count)
+        ]
+    )
 
 
 def test_natural_frequencies_of_pipe_with_lumped_bha_match_the_wave_equation() -> None:
-    document = rig_document([[0, 0, 0], [2150, 0, 0]], bha=[
-        {"type": "collar", "rigid": True, "length": 150.0, "od": "8 in", "id": "2.8125 in"}])
+    document = rig_document(
+        [[0, 0, 0], [2150, 0, 0]],
+        bha=[{"type": "collar", "rigid": True, "length": 150.0, "od": "8 in", "id": "2.8125 in"}],
+    )
     rig = parse_rig(document)
     pipe, bha = rig.sections
     L = pipe.length
     exact = {
         "torsional": _roots(pipe.polar_moment * L / (bha.polar_moment * bha.length))
-        * math.sqrt(pipe.G / pipe.density) / L,
+        * math.sqrt(pipe.G / pipe.density)
+        / L,
         "axial": _roots(pipe.area * L / (bha.area * bha.length))
-        * math.sqrt(pipe.E / pipe.density) / L}
+        * math.sqrt(pipe.E / pipe.density)
+        / L,
+    }
     default = sm.natural_frequencies(rig)
-    errors = {n: {k: np.abs(sm.natural_frequencies(
-        rig, sm.Discretisation(elements_per_section=n))[k] / exact[k] - 1) for k in exact}
-        for n in (20, 40, 80)}
+    errors = {
+        n: {
+            k: np.abs(
+                sm.natural_frequencies(rig, sm.Discretisation(elements_per_section=n))[k] / exact[k]
+                - 1
+            )
+            for k in exact
+        }
+        for n in (20, 40, 80)
+    }
     for kind, values in exact.items():
         assert np.all(np.abs(default[kind] / values - 1) < 5e-3), kind
         for coarse, fine in ((20, 40), (40, 80)):
@@ -300,7 +377,8 @@ def test_rig_show_json_is_strict_and_matches_the_model(capsys) -> None:
     built = sm.build(load_rig("deviated_ast"), sm.Discretisation(element_length=100.0))
     assert data["discretisation"]["n_dof"] == built.model.n_dof
     assert [c["normal_force_N"] for c in data["contacts"]] == pytest.approx(
-        built.contacts.normal_force.tolist(), rel=1e-12)
+        built.contacts.normal_force.tolist(), rel=1e-12
+    )
     assert data["hook_load_N"] == pytest.approx(data["buoyed_weight_N"] - 192e3, rel=1e-12)
     assert data["stability_limit_s"] > data["default_dt_s"]
     assert {row["symbol"] for row in data["table1"]} >= {"t*", "L*", "psi", "eta_b"}

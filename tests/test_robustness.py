@@ -23,11 +23,27 @@ weird_numbers = st.one_of(
 
 
 # capsys is read (and so reset) inside every example
-@settings(max_examples=60, deadline=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-@given(option=st.sampled_from(["--wob", "--rpm", "--inclination", "--delta", "--lead-angle",
-                               "--spring-stiffness", "--dt", "--duration"]),
-       value=weird_numbers, model=st.sampled_from(["benchmark", "ast", "both", "xyz"]))
+@settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(
+    option=st.sampled_from(
+        [
+            "--wob",
+            "--rpm",
+            "--inclination",
+            "--delta",
+            "--lead-angle",
+            "--spring-stiffness",
+            "--dt",
+            "--duration",
+        ]
+    ),
+    value=weird_numbers,
+    model=st.sampled_from(["benchmark", "ast", "both", "xyz"]),
+)
 def test_cli_never_shows_a_traceback(capsys, option, value, model) -> None:
     args = ["simulate", "--model", model, "--json", option, str(value)]
     if option != "--duration":
@@ -40,17 +56,26 @@ def test_cli_never_shows_a_traceback(capsys, option, value, model) -> None:
         lines = captured.err.strip().splitlines()
         assert lines[-1].startswith("drillstring: error: ")
         assert all(line.startswith("drillstring: warning: ") for line in lines[:-1])
-        assert strict_json(captured.out) == {"status": "input_error",
-                                             "message": lines[-1][len("drillstring: error: "):]}
+        assert strict_json(captured.out) == {
+            "status": "input_error",
+            "message": lines[-1][len("drillstring: error: ") :],
+        }
     if code in (0, 1) and model != "xyz":
         assert all("status" in strict_json(line) for line in captured.out.splitlines())
 
 
 @settings(max_examples=80, deadline=None)
-@given(key=st.one_of(st.sampled_from(PARAMETER_NAMES), st.text(min_size=1, max_size=12)),
-       value=st.one_of(st.floats(allow_nan=True), st.integers(-10**6, 10**6), st.text(max_size=5),
-                       st.booleans(), st.lists(st.integers(), max_size=2)),
-       garbage=st.sampled_from(["", "[[", "=", "x = ", "[parameters.", "\x00"]))
+@given(
+    key=st.one_of(st.sampled_from(PARAMETER_NAMES), st.text(min_size=1, max_size=12)),
+    value=st.one_of(
+        st.floats(allow_nan=True),
+        st.integers(-(10**6), 10**6),
+        st.text(max_size=5),
+        st.booleans(),
+        st.lists(st.integers(), max_size=2),
+    ),
+    garbage=st.sampled_from(["", "[[", "=", "x = ", "[parameters.", "\x00"]),
+)
 def test_parameter_loader_fuzz(tmp_path_factory, key, value, garbage) -> None:
     path = tmp_path_factory.mktemp("fuzz") / "p.toml"
     body = f"[parameters]\n{json.dumps(key)} = {json.dumps(value)}\n{garbage}\n"
@@ -63,33 +88,50 @@ def test_parameter_loader_fuzz(tmp_path_factory, key, value, garbage) -> None:
         assert isinstance(params, ds.Parameters)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(W0=-1.0), "W0 = -1.0 N is invalid: the weight on bit must be a finite number > 0"),
-    (dict(Omega0=0.0),
-     "Omega0 = 0.0 rad/s is invalid: the rotary speed must be a finite number > 0"),
-    (dict(inclination=-1.0), "inclination = -1.0 deg is invalid: must lie in [0, 90] deg"),
-    (dict(Delta=2.0), "Delta = 2.0 is invalid: the friction distribution must lie in [0, 1]"),
-    (dict(lead_angle=95.0), "lead_angle = 95.0 deg is invalid: must lie strictly between 0 and 90"),
-    (dict(K_b=0.0), "K_b = 0.0 N/m is invalid: must be a finite number > 0"),
-    (dict(dt=-1e-4), "dt = -0.0001 s is invalid: the step size must be a finite number > 0"),
-    (dict(duration=0.0), "duration = 0.0 s is invalid: must be a finite number > 0"),
-    (dict(W0="heavy"), "W0 = 'heavy' N is invalid: must be a number"),
-    (dict(duration=1e9, dt=1e-5), "steps are allowed"),
-    (dict(W0=150e3), "W0 = 150 kN is at or below the full wearflat force W_f = 154.9 kN"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(W0=-1.0), "W0 = -1.0 N is invalid: the weight on bit must be a finite number > 0"),
+        (
+            dict(Omega0=0.0),
+            "Omega0 = 0.0 rad/s is invalid: the rotary speed must be a finite number > 0",
+        ),
+        (dict(inclination=-1.0), "inclination = -1.0 deg is invalid: must lie in [0, 90] deg"),
+        (dict(Delta=2.0), "Delta = 2.0 is invalid: the friction distribution must lie in [0, 1]"),
+        (
+            dict(lead_angle=95.0),
+            "lead_angle = 95.0 deg is invalid: must lie strictly between 0 and 90",
+        ),
+        (dict(K_b=0.0), "K_b = 0.0 N/m is invalid: must be a finite number > 0"),
+        (dict(dt=-1e-4), "dt = -0.0001 s is invalid: the step size must be a finite number > 0"),
+        (dict(duration=0.0), "duration = 0.0 s is invalid: must be a finite number > 0"),
+        (dict(W0="heavy"), "W0 = 'heavy' N is invalid: must be a number"),
+        (dict(duration=1e9, dt=1e-5), "steps are allowed"),
+        (dict(W0=150e3), "W0 = 150 kN is at or below the full wearflat force W_f = 154.9 kN"),
+    ],
+)
 def test_validation_messages(kwargs, message) -> None:
     with pytest.raises(ds.InputError) as error:
         ds.simulate("ast", **kwargs)
     assert message in str(error.value)
 
 
-@pytest.mark.parametrize("override, message", [
-    (dict(n=2.5), "n = 2.5 is invalid: the blade count must be an integer >= 1"),
-    (dict(M_tot=float("inf")), "M_tot = inf kg is invalid: must be a finite number > 0"),
-    (dict(D=-1.0), "D = -1.0 N s/m is invalid: must be a finite number >= 0"),
-    (dict(rho_m=9000.0), "rho_m = 9000.0 kg/m^3 is invalid: the mud must be lighter than the BHA"),
-    (dict(inertia_ratio=0.0), "inertia_ratio = 0.0 is invalid: must lie strictly between 0 and 1"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        (dict(n=2.5), "n = 2.5 is invalid: the blade count must be an integer >= 1"),
+        (dict(M_tot=float("inf")), "M_tot = inf kg is invalid: must be a finite number > 0"),
+        (dict(D=-1.0), "D = -1.0 N s/m is invalid: must be a finite number >= 0"),
+        (
+            dict(rho_m=9000.0),
+            "rho_m = 9000.0 kg/m^3 is invalid: the mud must be lighter than the BHA",
+        ),
+        (
+            dict(inertia_ratio=0.0),
+            "inertia_ratio = 0.0 is invalid: must lie strictly between 0 and 1",
+        ),
+    ],
+)
 def test_parameter_validation_messages(override, message) -> None:
     with pytest.raises(ds.InputError) as error:
         load_parameters(**override)
@@ -103,9 +145,28 @@ def test_lead_angle_outside_studied_range_warns() -> None:
 
 def test_measures_are_bit_identical_in_another_process() -> None:
     here = ds.simulate("benchmark").summary()
-    out = subprocess.run([sys.executable, "-m", "drillstring.cli.main", "simulate", "--model",
-                          "benchmark", "--json"], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "drillstring.cli.main",
+            "simulate",
+            "--model",
+            "benchmark",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     there = strict_json(out.stdout)
-    for key in ("rop_m_per_s", "efficiency", "efficiency_paper", "stick_fraction", "cycles",
-                "input_hash", "status"):
+    for key in (
+        "rop_m_per_s",
+        "efficiency",
+        "efficiency_paper",
+        "stick_fraction",
+        "cycles",
+        "input_hash",
+        "status",
+    ):
         assert there[key] == here[key], key

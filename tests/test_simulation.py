@@ -18,8 +18,9 @@ from drillstring.simulation.runner import status_of
 
 
 # Published numbers (paper sections 3.3 and 4) -----------------------------------------
-@pytest.mark.parametrize("name, rop, efficiency", [("benchmark", 3.94e-3, 0.28),
-                                                   ("ast", 6.08e-3, 0.37)])
+@pytest.mark.parametrize(
+    "name, rop, efficiency", [("benchmark", 3.94e-3, 0.28), ("ast", 6.08e-3, 0.37)]
+)
 def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: float) -> None:
     result = headline[name]
     assert result.status == "ok"
@@ -32,8 +33,10 @@ def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: f
 #: drillstring's own headline numbers (default step and stopping rule), pinned so that any change of
 #: the scheme, the solver or the analysis that moves them is seen; a deliberate change updates
 #: them in the same commit and says why in CHANGELOG.md
-OWN_HEADLINE = {"benchmark": (3.9929024855603085e-3, 0.2774434034808078, "periodic"),
-                "ast": (6.173965223185001e-3, 0.37622583132622817, "irregular")}
+OWN_HEADLINE = {
+    "benchmark": (3.9929024855603085e-3, 0.2774434034808078, "periodic"),
+    "ast": (6.173965223185001e-3, 0.37622583132622817, "irregular"),
+}
 
 
 @pytest.mark.parametrize("name", sorted(OWN_HEADLINE))
@@ -77,16 +80,23 @@ def _energy_balance(model: ds.Model, warmup: float, window: float) -> tuple[floa
     t_mid = 0.5 * (tr.t[1:] + tr.t[:-1])
     work_in = np.sum(dt * (u_mid @ model.f0 + model.drive_power(t_mid, q_mid)))
     viscous = np.sum(dt * np.einsum("ki,ij,kj->k", u_mid, model.C, u_mid))
-    cutting = np.sum(dt * (tr.W_c[1:] * (u_mid @ model.W[:, 0])
-                           + tr.T_c[1:] * (u_mid @ model.W[:, 1])))
+    cutting = np.sum(
+        dt * (tr.W_c[1:] * (u_mid @ model.W[:, 0]) + tr.T_c[1:] * (u_mid @ model.W[:, 1]))
+    )
     laws = -np.sum(dt * np.einsum("kj,kj->k", tr.lam[1:], tr.u[1:] @ model.W))
     energy = model.kinetic_energy(tr.u) + model.elastic_energy(tr.t, tr.q)
     return work_in, viscous + cutting + laws + energy[-1] - energy[0]
 
 
-@pytest.mark.parametrize("name, inclination, Delta, warmup", [
-    ("benchmark", 0.0, 1.0, 60.0), ("benchmark", 90.0, 1.0, 60.0), ("ast", 90.0, 0.5, 60.0),
-    ("ast", 0.0, 1.0, 150.0)])
+@pytest.mark.parametrize(
+    "name, inclination, Delta, warmup",
+    [
+        ("benchmark", 0.0, 1.0, 60.0),
+        ("benchmark", 90.0, 1.0, 60.0),
+        ("ast", 90.0, 0.5, 60.0),
+        ("ast", 0.0, 1.0, 150.0),
+    ],
+)
 def test_work_energy_balance(name: str, inclination: float, Delta: float, warmup: float) -> None:
     model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
     work_in, spent = _energy_balance(model, warmup, 10.0)
@@ -94,42 +104,52 @@ def test_work_energy_balance(name: str, inclination: float, Delta: float, warmup
     assert spent == pytest.approx(work_in, rel=5e-3)
 
 
-def _discrete_energy(model: ds.Model, dt: float, t: float, q: np.ndarray,
-                     u: np.ndarray) -> float:
+def _discrete_energy(model: ds.Model, dt: float, t: float, q: np.ndarray, u: np.ndarray) -> float:
     """Energy the midpoint scheme balances exactly (docs/theory.md §4.2): kinetic plus elastic
     energy minus dt^2/8 u^T K u."""
-    return float(model.kinetic_energy(u) - 0.125 * dt**2 * u @ model.K @ u
-                 + model.elastic_energy(np.asarray(t), q))
+    return float(
+        model.kinetic_energy(u)
+        - 0.125 * dt**2 * u @ model.K @ u
+        + model.elastic_energy(np.asarray(t), q)
+    )
 
 
-@pytest.mark.parametrize("name, inclination, Delta, warmup", [
-    ("benchmark", 0.0, 1.0, 60.0), ("benchmark", 90.0, 1.0, 60.0), ("ast", 90.0, 0.5, 60.0),
-    ("ast", 0.0, 1.0, 150.0)])
-def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delta,
-                                                         warmup) -> None:
+@pytest.mark.parametrize(
+    "name, inclination, Delta, warmup",
+    [
+        ("benchmark", 0.0, 1.0, 60.0),
+        ("benchmark", 90.0, 1.0, 60.0),
+        ("ast", 90.0, 0.5, 60.0),
+        ("ast", 0.0, 1.0, 150.0),
+    ],
+)
+def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delta, warmup) -> None:
     """The kernel's exact discrete work of weight, top drive, damping, cutting and the
     set-valued laws equals the change of the scheme's discrete energy to 1e-9 of the work put
     in (measured: below 1e-10), through stick-slip, bouncing-free contact and sliding discs."""
     model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
     nominal = nominal_solution(model)
-    integrator = Integrator(model, nominal, *initial_state(model, nominal),
-                            SolverSettings(work_integrals=True))
+    integrator = Integrator(
+        model, nominal, *initial_state(model, nominal), SolverSettings(work_integrals=True)
+    )
     integrator.advance(warmup)
     before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     acc = integrator.acc.copy()
     integrator.advance(10.0)
     after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     ch = integrator.channels
-    work = {key: integrator.acc[col - ch.cum] - acc[col - ch.cum]
-            for key, col in ch.cum_work.items()}
+    work = {
+        key: integrator.acc[col - ch.cum] - acc[col - ch.cum] for key, col in ch.cum_work.items()
+    }
     work_in = work["weight"] + work["drive"]
     assert work_in > 0 and work["viscous"] < 0 and work["cutting"] < 0 and work["laws"] < 0
     assert abs(after - before - sum(work.values())) <= 1e-9 * work_in
 
 
 @pytest.mark.parametrize("name, rpm", [("benchmark", 80), ("benchmark", 50)])
-def test_delay_history_grows_through_sticks_without_changing_results(monkeypatch, name,
-                                                                     rpm) -> None:
+def test_delay_history_grows_through_sticks_without_changing_results(
+    monkeypatch, name, rpm
+) -> None:
     """Stick phases keep old history samples alive (the bit turns less than one blade angle
     for seconds): the ring buffer grows past its initial size, and a buffer large enough from
     the start gives the same trajectory bit for bit."""
@@ -152,8 +172,9 @@ def test_delay_history_grows_through_sticks_without_changing_results(monkeypatch
 
 
 # Step size -------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name, lead_angle", [("benchmark", None), ("ast", None), ("ast", 10.0),
-                                              ("ast", 70.0)])
+@pytest.mark.parametrize(
+    "name, lead_angle", [("benchmark", None), ("ast", None), ("ast", 10.0), ("ast", 70.0)]
+)
 def test_halving_default_dt_changes_measures_below_half_percent(name, lead_angle) -> None:
     coarse = ds.simulate(name, lead_angle=lead_angle)
     fine = ds.simulate(name, lead_angle=lead_angle, dt=coarse.dt / 2)
@@ -183,15 +204,17 @@ def _frequency_error(integrator: Integrator, dt: float) -> float:
     step = half @ kick @ half
     discrete = np.log(np.linalg.eigvals(step).astype(complex)) / dt
     Minv = np.linalg.inv(model.M)
-    continuous = np.linalg.eigvals(np.block([[np.zeros((n, n)), np.eye(n)],
-                                             [-Minv @ K, -Minv @ model.C]]))
+    continuous = np.linalg.eigvals(
+        np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ model.C]])
+    )
     error = max(np.min(np.abs(discrete - s)) for s in continuous)
     return float(error / stiffest_frequency(model))
 
 
-@pytest.mark.parametrize("name, lead_angle, K_b", [("benchmark", None, None),
-                                                   ("ast", 10.0, 11133e3), ("ast", 45.0, None),
-                                                   ("ast", 70.0, 50e3)])
+@pytest.mark.parametrize(
+    "name, lead_angle, K_b",
+    [("benchmark", None, None), ("ast", 10.0, 11133e3), ("ast", 45.0, None), ("ast", 70.0, 50e3)],
+)
 def test_default_dt_resolves_the_stiffest_mode(name, lead_angle, K_b) -> None:
     """At the default step the scheme's eigenvalues match the model's to 1.1e-5 of the stiffest
     frequency, the phase error (2 pi / 400)^2 / 24 of 400 steps per period, and the error is the
@@ -218,11 +241,15 @@ def test_rigid_tool_approaches_the_benchmark(headline) -> None:
     for K_b in (1e10, 1e11):
         result = ds.simulate("ast", K_b=K_b, params=params)
         assert result.status == "ok"
-        errors.append(max(abs(result.measures.rop / bench.rop - 1),
-                          abs(result.measures.efficiency / bench.efficiency - 1)))
+        errors.append(
+            max(
+                abs(result.measures.rop / bench.rop - 1),
+                abs(result.measures.efficiency / bench.efficiency - 1),
+            )
+        )
         stroke = result.trajectory.q[:, 0] - result.trajectory.q[:, 1]
         # the spring stroke oscillates less than 5 % of the depth of cut, shrinking like 1/K_b
-        assert np.ptp(stroke[len(stroke) // 2:]) < 0.05 * result.nominal.depth_of_cut * 1e10 / K_b
+        assert np.ptp(stroke[len(stroke) // 2 :]) < 0.05 * result.nominal.depth_of_cut * 1e10 / K_b
     assert errors[1] < errors[0]
     assert errors[1] < 5e-3
 
@@ -255,8 +282,8 @@ def test_delay_lookup_is_second_order_exact() -> None:
         capacity = 1 << int(np.ceil(np.log2(times.size + 1)))
         hist_phi = np.zeros(capacity)
         hist_ub = np.zeros(capacity)
-        hist_phi[:times.size] = phi(times)
-        hist_ub[:times.size] = ub(times)
+        hist_phi[: times.size] = phi(times)
+        hist_ub[: times.size] = ub(times)
         state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
         state[kernel.I_HEAD] = times.size
         worst = 0.0
@@ -318,14 +345,19 @@ def test_status_precedence() -> None:
     assert status_of(clean, False, False) == "unsettled"
     assert status_of(clean, True, True) == "diverged"
     assert status_of({**clean, "bouncing_steps": 3}, False, True) == "bit_bouncing"
-    assert status_of({**clean, "nonconverged_steps": 1, "bouncing_steps": 3}, False,
-                     True) == "nonconverged"
+    assert (
+        status_of({**clean, "nonconverged_steps": 1, "bouncing_steps": 3}, False, True)
+        == "nonconverged"
+    )
     assert status_of({**clean, "history_misses": 2}, False, True) == "backward_rotation"
 
 
 def test_step_above_stability_limit_is_refused() -> None:
-    with pytest.raises(ds.InputError, match=r"dt = 0.1 s is invalid: must be below the explicit "
-                                            r"stability limit"):
+    with pytest.raises(
+        ds.InputError,
+        match=r"dt = 0.1 s is invalid: must be below the explicit "
+        r"stability limit",
+    ):
         ds.simulate("ast", dt=0.1)
 
 

@@ -43,11 +43,11 @@ def _singular_problem(seed: int, kinds: tuple[int, ...] = (0, 1, 2)):
         i = 2 + 2 * d
         kind = kinds[int(rng.integers(len(kinds)))]
         if kind == 0:  # parallel to another disc
-            W[:, i:i + 2] = W[:, i - 2:i] * rng.uniform(0.5, 2.0)
+            W[:, i : i + 2] = W[:, i - 2 : i] * rng.uniform(0.5, 2.0)
         elif kind == 1:  # axial column parallel to the wearflat's only
             W[:, i], W[:, i + 1] = W[:, 0], rng.normal(size=n)
         else:
-            W[:, i:i + 2] = rng.normal(size=(n, 2))
+            W[:, i : i + 2] = rng.normal(size=(n, 2))
     G = W.T @ np.linalg.solve(M, W)
     bounds = np.where(rng.random(n_discs) < 0.2, 0.0, 10.0 ** rng.uniform(-3, 3, n_discs))
     B = 0.0 if rng.random() < 0.2 else float(10.0 ** rng.uniform(-3, 3))
@@ -66,12 +66,14 @@ MAX_ITER = 500
 def test_singular_problems_certified_solutions_satisfy_every_inclusion(seed: int) -> None:
     G, gamma_free, B, scale, arm, bounds, disc, ratios = _singular_problem(seed)
     assert np.linalg.matrix_rank(G) < G.shape[0]  # singular indeed
-    lam, gamma, sweeps, capped, residual, state = solve(G, gamma_free, B, scale, arm, bounds,
-                                                        disc, ratios, max_iter=MAX_ITER)
+    lam, gamma, sweeps, capped, residual, state = solve(
+        G, gamma_free, B, scale, arm, bounds, disc, ratios, max_iter=MAX_ITER
+    )
     # a capped solve used every sweep; one may also converge on its last sweep (not capped)
     assert 1 <= sweeps <= MAX_ITER and (not capped or sweeps == MAX_ITER)
-    np.testing.assert_allclose(gamma, gamma_free + G @ lam, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(gamma_free)))
+    np.testing.assert_allclose(
+        gamma, gamma_free + G @ lam, rtol=1e-9, atol=1e-9 * np.max(np.abs(gamma_free))
+    )
     if residual <= CERTIFICATE_TOL:
         check_inclusions(lam, gamma, G, B, scale, arm, bounds, 1e-7)
     again = solve(G, gamma_free, B, scale, arm, bounds, disc, ratios, max_iter=MAX_ITER)
@@ -88,8 +90,9 @@ def test_generic_singular_problems_are_mostly_certified() -> None:
     certified, trials = 0, 1000
     for seed in range(trials):
         G, gamma_free, B, scale, arm, bounds, disc, ratios = _singular_problem(seed)
-        lam, gamma, sweeps, capped, residual, _ = solve(G, gamma_free, B, scale, arm, bounds,
-                                                        disc, ratios, max_iter=MAX_ITER)
+        lam, gamma, sweeps, capped, residual, _ = solve(
+            G, gamma_free, B, scale, arm, bounds, disc, ratios, max_iter=MAX_ITER
+        )
         if not np.any(bounds[1:] > 0):
             assert sweeps == 1 and not capped and residual <= CERTIFICATE_TOL
         if residual <= CERTIFICATE_TOL:
@@ -98,16 +101,24 @@ def test_generic_singular_problems_are_mostly_certified() -> None:
     assert certified >= 0.8 * trials
 
 
-@pytest.mark.parametrize("name, lead_angle, K_b", [("benchmark", None, None),
-                                                   ("ast", 10.0, 50e3), ("ast", 10.0, 11133e3),
-                                                   ("ast", 45.0, None), ("ast", 70.0, 11133e3)])
+@pytest.mark.parametrize(
+    "name, lead_angle, K_b",
+    [
+        ("benchmark", None, None),
+        ("ast", 10.0, 50e3),
+        ("ast", 10.0, 11133e3),
+        ("ast", 45.0, None),
+        ("ast", 70.0, 11133e3),
+    ],
+)
 def test_model_delassus_problems_are_certified(name, lead_angle, K_b) -> None:
     """The Delassus matrices the models produce (singular: the AST has four law directions on
     three coordinates, the benchmark's stabilizer is parallel to the wearflat), with random
     velocities, wearflat and disc bounds over decades, zero bounds included: every problem is
     certified within MAX_ITER sweeps (measured: at most about 200)."""
-    model = ds.build_model(name, ds.OperatingConditions(inclination=90.0, Delta=0.5),
-                           lead_angle=lead_angle, K_b=K_b)
+    model = ds.build_model(
+        name, ds.OperatingConditions(inclination=90.0, Delta=0.5), lead_angle=lead_angle, K_b=K_b
+    )
     nominal = nominal_solution(model)
     integ = Integrator(model, nominal, *initial_state(model, nominal))
     G, W, dt = integ.G, integ.W, integ.dt
@@ -119,11 +130,14 @@ def test_model_delassus_problems_are_certified(name, lead_angle, K_b) -> None:
     for _ in range(400):
         gamma_free = W.T @ (rng.normal(size=model.n_dof) * speeds * 10.0 ** rng.uniform(-4, 1))
         B = 0.0 if rng.random() < 0.2 else scale * 10.0 ** rng.uniform(-1, 0)
-        bounds = np.where(rng.random(len(model.disc_bounds)) < 0.2, 0.0,
-                          scale * 10.0 ** rng.uniform(-2, 0.5, len(model.disc_bounds)))
-        lam, gamma, sweeps, capped, residual, _ = solve(G, gamma_free, B, scale, arm, bounds,
-                                                        disc, (ratio_a, ratio_t),
-                                                        max_iter=MAX_ITER)
+        bounds = np.where(
+            rng.random(len(model.disc_bounds)) < 0.2,
+            0.0,
+            scale * 10.0 ** rng.uniform(-2, 0.5, len(model.disc_bounds)),
+        )
+        lam, gamma, sweeps, capped, residual, _ = solve(
+            G, gamma_free, B, scale, arm, bounds, disc, (ratio_a, ratio_t), max_iter=MAX_ITER
+        )
         assert residual <= CERTIFICATE_TOL and not capped and sweeps < MAX_ITER
         check_inclusions(lam, gamma, G, B, scale, arm, bounds, 1e-7)
 
@@ -138,12 +152,15 @@ def test_stuck_bit_split_is_wearflat_first() -> None:
     B, arm, bound = 1.0, 0.2, 0.8
     for P in ([-1.2, 0.1], [-0.5, 0.3], [0.2, -0.05], [-0.9, -0.35]):  # impulses that stop it
         gamma_free = -G[:, :2] @ np.asarray(P)
-        lam, gamma, sweeps, _, residual, state = solve(G, gamma_free, B, B, arm,
-                                                       np.array([bound]), 0, (1.0, R))
+        lam, gamma, sweeps, _, residual, state = solve(
+            G, gamma_free, B, B, arm, np.array([bound]), 0, (1.0, R)
+        )
         assert sweeps == 1
         assert residual <= 1e-12
-        assert (state[kernel.I_AXIAL], state[kernel.I_TORQUE]) == (kernel.AXIAL_STICK,
-                                                                   kernel.TORQUE_STICK)
+        assert (state[kernel.I_AXIAL], state[kernel.I_TORQUE]) == (
+            kernel.AXIAL_STICK,
+            kernel.TORQUE_STICK,
+        )
         np.testing.assert_allclose(W @ lam, P, atol=1e-12)
         np.testing.assert_allclose(gamma, 0.0, atol=1e-12)
         disc = math.hypot(lam[2], lam[3])
@@ -162,9 +179,14 @@ def test_bit_disc_is_found_where_it_acts_on_the_bit() -> None:
 
 # End to end ------------------------------------------------------------------------------------
 #: the points of issue 15 that reached the old solver's sweep cap
-ISSUE_15_POINTS = [("benchmark", 205e3, 80, 45.0, 1.0), ("benchmark", 210e3, 80, 45.0, 1.0),
-                   ("benchmark", 210e3, 60, 45.0, 1.0), ("benchmark", 210e3, 90, 45.0, 1.0),
-                   ("benchmark", 225e3, 80, 90.0, 1.0), ("ast", 210e3, 150, 90.0, 0.0)]
+ISSUE_15_POINTS = [
+    ("benchmark", 205e3, 80, 45.0, 1.0),
+    ("benchmark", 210e3, 80, 45.0, 1.0),
+    ("benchmark", 210e3, 60, 45.0, 1.0),
+    ("benchmark", 210e3, 90, 45.0, 1.0),
+    ("benchmark", 225e3, 80, 90.0, 1.0),
+    ("ast", 210e3, 150, 90.0, 0.0),
+]
 
 
 @pytest.mark.parametrize("name, W0, rpm, inclination, Delta", ISSUE_15_POINTS)
@@ -192,11 +214,19 @@ def test_sweep_domain_is_certified_everywhere() -> None:
     """W0 155-225 kN (5 kN), Omega0 30-150 RPM (10 RPM), Theta 0, 45, 90 deg, the benchmark and
     the AST with Delta 0 and 1: 0 uncertified steps. Fixed 60 s runs (the transient and several
     stick-slip cycles) keep the 1935 runs feasible."""
-    cases = [{"model": name, "W0": W0 * 1e3, "Omega0": rpm * ds.RPM, "inclination": theta,
-              "Delta": Delta}
-             for name, Delta in (("benchmark", 1.0), ("ast", 0.0), ("ast", 1.0))
-             for W0 in range(155, 230, 5) for rpm in range(30, 160, 10)
-             for theta in (0.0, 45.0, 90.0)]
+    cases = [
+        {
+            "model": name,
+            "W0": W0 * 1e3,
+            "Omega0": rpm * ds.RPM,
+            "inclination": theta,
+            "Delta": Delta,
+        }
+        for name, Delta in (("benchmark", 1.0), ("ast", 0.0), ("ast", 1.0))
+        for W0 in range(155, 230, 5)
+        for rpm in range(30, 160, 10)
+        for theta in (0.0, 45.0, 90.0)
+    ]
     assert _scan(cases, 60.0) == []
 
 
@@ -204,10 +234,21 @@ def test_sweep_domain_is_certified_everywhere() -> None:
 def test_design_domain_is_certified_everywhere() -> None:
     """Lead angle 10-70 deg, K_b 50-11133 kN/m, Delta 0, 0.5 and 1, 50 and 120 RPM, Theta 0 and
     90 deg (fixed 60 s runs): 0 uncertified steps."""
-    cases = [{"model": "ast", "Omega0": rpm * ds.RPM, "inclination": theta, "Delta": Delta,
-              "lead_angle": lead, "K_b": K_b}
-             for lead in (10.0, 25.0, 40.0, 55.0, 70.0) for K_b in (50e3, 500e3, 2e6, 11133e3)
-             for Delta in (0.0, 0.5, 1.0) for rpm in (50, 120) for theta in (0.0, 90.0)]
+    cases = [
+        {
+            "model": "ast",
+            "Omega0": rpm * ds.RPM,
+            "inclination": theta,
+            "Delta": Delta,
+            "lead_angle": lead,
+            "K_b": K_b,
+        }
+        for lead in (10.0, 25.0, 40.0, 55.0, 70.0)
+        for K_b in (50e3, 500e3, 2e6, 11133e3)
+        for Delta in (0.0, 0.5, 1.0)
+        for rpm in (50, 120)
+        for theta in (0.0, 90.0)
+    ]
     assert _scan(cases, 60.0) == []
 
 
@@ -215,16 +256,20 @@ def test_design_corners_with_friction_on_both_sides_are_certified() -> None:
     """Fast representative of the design scan: both discs active (Delta = 0.5, Theta = 90 deg)
     at the corners of the lead-angle and stiffness range; block Gauss-Seidel between the bit
     block and the disc above the tool converges in a few sweeps."""
-    cases = [{"model": "ast", "inclination": 90.0, "Delta": 0.5, "lead_angle": lead, "K_b": K_b}
-             for lead in (10.0, 70.0) for K_b in (50e3, 11133e3)]
+    cases = [
+        {"model": "ast", "inclination": 90.0, "Delta": 0.5, "lead_angle": lead, "K_b": K_b}
+        for lead in (10.0, 70.0)
+        for K_b in (50e3, 11133e3)
+    ]
     assert _scan(cases, 20.0) == []
 
 
 def test_iteration_cap_end_to_end_gives_nonconverged() -> None:
     """One sweep per step cannot converge the block Gauss-Seidel between the two discs: the cap
     is counted, the certificate fails on those steps, and the run says `nonconverged`."""
-    result = ds.simulate("ast", inclination=90.0, Delta=0.5, duration=20.0,
-                         settings=SolverSettings(max_iter=1))
+    result = ds.simulate(
+        "ast", inclination=90.0, Delta=0.5, duration=20.0, settings=SolverSettings(max_iter=1)
+    )
     c = result.counters
     assert result.status == "nonconverged"
     assert c["sweep_cap_steps"] > 0 and c["uncertified_steps"] > 0
@@ -275,12 +320,13 @@ def test_interrupt_stops_between_kernel_pieces_without_changing_results() -> Non
         interrupt.clear()
     assert stopped.counters["steps"] == integrator_module.MAX_KERNEL_STEPS
     rest = stopped.advance((steps - integrator_module.MAX_KERNEL_STEPS) * stopped.dt)
-    assert np.array_equal(rest, expected[-rest.shape[0]:])
+    assert np.array_equal(rest, expected[-rest.shape[0] :])
     assert np.array_equal(stopped.q, reference.q) and np.array_equal(stopped.u, reference.u)
 
 
 @pytest.mark.parametrize("value", [0.0, 1.0, math.nan, -1e-9])
 def test_certificate_tolerance_is_validated(value: float) -> None:
-    with pytest.raises(ds.InputError,
-                       match=r"certificate_tol = .* is invalid: must lie in \(0, 1\)"):
+    with pytest.raises(
+        ds.InputError, match=r"certificate_tol = .* is invalid: must lie in \(0, 1\)"
+    ):
         SolverSettings(certificate_tol=value)

@@ -35,16 +35,20 @@ HEADLINE = (192e3, 80 * RPM)
 
 
 def _system(model: str, inclination: float = 0.0, Delta: float = 1.0, **params: float):
-    case = StabilityCase(model, inclination=inclination, Delta=Delta,
-                         params=load_parameters(**params) if params else None)
+    case = StabilityCase(
+        model,
+        inclination=inclination,
+        Delta=Delta,
+        params=load_parameters(**params) if params else None,
+    )
     built = case.build(*HEADLINE)
     return built, nominal_solution(built), linearise(built)
 
 
-@pytest.mark.parametrize("model, inclination, Delta", [("benchmark", 90.0, 1.0),
-                                                       ("ast", 90.0, 0.5), ("ast", 45.0, 1.0)])
-def test_linear_operator_matches_finite_differences_of_nonlinear_forces(model, inclination,
-                                                                        Delta):
+@pytest.mark.parametrize(
+    "model, inclination, Delta", [("benchmark", 90.0, 1.0), ("ast", 90.0, 0.5), ("ast", 45.0, 1.0)]
+)
+def test_linear_operator_matches_finite_differences_of_nonlinear_forces(model, inclination, Delta):
     """Perturb the nominal motion by x(t) = eps (a cos wt + b sin wt) and evaluate the nonlinear
     generalized force (state-dependent delay solved exactly, sliding wearflat and discs): its
     change is the linear operator's force to O(eps^2), for every component."""
@@ -55,9 +59,10 @@ def test_linear_operator_matches_finite_differences_of_nonlinear_forces(model, i
     omega, t = 23.0, 1.3
 
     def motion(eps):
-        return (lambda s: nominal.position(s) + eps * (a * np.cos(omega * s)
-                                                       + b * np.sin(omega * s)),
-                nominal.velocity + eps * omega * (-a * np.sin(omega * t) + b * np.cos(omega * t)))
+        return (
+            lambda s: nominal.position(s) + eps * (a * np.cos(omega * s) + b * np.sin(omega * s)),
+            nominal.velocity + eps * omega * (-a * np.sin(omega * t) + b * np.cos(omega * t)),
+        )
 
     q_nom, v_nom = motion(0.0)
     base = nonlinear_force(built, t, q_nom, v_nom)
@@ -122,14 +127,21 @@ def test_fit_oscillation_recovers_a_known_growing_sinusoid():
         fit_oscillation(t, np.exp(t))
 
 
-@pytest.mark.parametrize("model, inclination, window", [
-    ("benchmark", 0.0, (1.0, 2.0)), ("benchmark", 90.0, (1.0, 2.0)),
-    ("ast", 0.0, (0.5, 1.25)), ("ast", 90.0, (0.5, 1.25))])
+@pytest.mark.parametrize(
+    "model, inclination, window",
+    [
+        ("benchmark", 0.0, (1.0, 2.0)),
+        ("benchmark", 90.0, (1.0, 2.0)),
+        ("ast", 0.0, (0.5, 1.25)),
+        ("ast", 90.0, (0.5, 1.25)),
+    ],
+)
 def test_rightmost_root_matches_simulated_growth(model, inclination, window):
     """Headline case, tiny perturbation: the simulated bit velocities grow like the rightmost
     root (Re and Im within 5 %) while the motion stays smooth (no stick, no lift-off)."""
-    check = check_against_simulation(StabilityCase(model, inclination=inclination),
-                                     *HEADLINE, window)
+    check = check_against_simulation(
+        StabilityCase(model, inclination=inclination), *HEADLINE, window
+    )
     assert check.smooth and check.max_deviation < 1e-2
     assert check.root.growth_rate > 0  # steady drilling is unstable here (paper, section 3.3)
     for fit in (check.axial, check.torsional):
@@ -164,11 +176,12 @@ def test_strongly_damped_ast_decays_to_steady_drilling():
 def test_spatial_friction_reduces_the_growth_rate():
     """Fig. 7 (benchmark, W0 = 171 kN, 80 RPM): with spatial friction the vibrations grow more
     slowly; the reduction comes from the viscous-like disc term of the linearisation."""
+
     def growth(inclination: float, disc_damping: bool = True) -> float:
-        system = linearise(StabilityCase("benchmark", inclination=inclination).build(
-            171e3, 80 * RPM))
-        return rightmost_root(system if disc_damping else system.without_disc_damping()
-                              ).growth_rate
+        system = linearise(
+            StabilityCase("benchmark", inclination=inclination).build(171e3, 80 * RPM)
+        )
+        return rightmost_root(system if disc_damping else system.without_disc_damping()).growth_rate
 
     vertical, inclined = growth(0.0), growth(90.0)
     assert 0 < inclined < vertical
@@ -186,9 +199,11 @@ def test_stability_map_dataset_round_trips_through_netcdf(tmp_path):
     assert dataset.attrs["model"] == "ast" and dataset.attrs["Delta"] == 0.0
     direct = rightmost_roots(linearise(case.build(192e3, 80 * RPM)))
     assert float(dataset["growth_rate"].sel(W0=192e3, Omega0=80 * RPM)) == pytest.approx(
-        direct[0].growth_rate, rel=1e-12)
+        direct[0].growth_rate, rel=1e-12
+    )
     assert float(dataset["second_growth_rate"].sel(W0=192e3, Omega0=80 * RPM)) == pytest.approx(
-        direct[1].growth_rate, rel=1e-12)
+        direct[1].growth_rate, rel=1e-12
+    )
     path = save(dataset, tmp_path / "map.nc")
     again = load(path)
     np.testing.assert_array_equal(again["growth_rate"].values, dataset["growth_rate"].values)
@@ -210,12 +225,25 @@ def test_cli_stability_map_plot_and_overlay(tmp_path, capsys):
     sweep = xr.Dataset(
         {"stick_fraction_vs_W0": (("inclination", "case", "W0"), np.full((1, 1, 2), 0.3))},
         coords={"inclination": [0.0], "case": ["benchmark"], "W0": [170e3, 200e3]},
-        attrs={"Omega0_fixed": 80 * RPM, "W0_fixed": 184e3,
-               "drillstring_version": __version__})
+        attrs={"Omega0_fixed": 80 * RPM, "W0_fixed": 184e3, "drillstring_version": __version__},
+    )
     save(sweep, tmp_path / "sweep.nc")
     out, png = tmp_path / "map.nc", tmp_path / "map.png"
-    code = main(["stability", "--wob", "170:200:3", "--rpm", "60:160:4", "--out", str(out),
-                 "--plot", str(png), "--overlay", str(tmp_path / "sweep.nc")])
+    code = main(
+        [
+            "stability",
+            "--wob",
+            "170:200:3",
+            "--rpm",
+            "60:160:4",
+            "--out",
+            str(out),
+            "--plot",
+            str(png),
+            "--overlay",
+            str(tmp_path / "sweep.nc"),
+        ]
+    )
     assert code == 0
     assert load(out)["growth_rate"].shape == (3, 4)
     assert png.stat().st_size > 10_000
@@ -226,8 +254,19 @@ def test_cli_stability_map_plot_and_overlay(tmp_path, capsys):
 
 
 def test_cli_single_point_lists_the_rightmost_roots(tmp_path, capsys):
-    code = main(["stability", "--model", "ast", "--wob", "192", "--rpm", "80",
-                 "--out", str(tmp_path / "point.nc")])
+    code = main(
+        [
+            "stability",
+            "--model",
+            "ast",
+            "--wob",
+            "192",
+            "--rpm",
+            "80",
+            "--out",
+            str(tmp_path / "point.nc"),
+        ]
+    )
     assert code == 0
     text = capsys.readouterr().out
     root = rightmost_root(linearise(StabilityCase("ast").build(*HEADLINE)))
@@ -265,9 +304,15 @@ def test_simulation_and_stability_results_share_one_store_without_colliding(tmp_
     from drillstring.studies.store import Store
 
     store = tmp_path / "store.sqlite"
-    simulation = studies.sweep_study(W0=(192e3,), Omega0=(80 * RPM,), W0_fixed=192e3,
-                                     Omega0_fixed=80 * RPM, inclinations=(0.0,),
-                                     cases=("benchmark",), max_duration=300.0)
+    simulation = studies.sweep_study(
+        W0=(192e3,),
+        Omega0=(80 * RPM,),
+        W0_fixed=192e3,
+        Omega0_fixed=80 * RPM,
+        inclinations=(0.0,),
+        cases=("benchmark",),
+        max_duration=300.0,
+    )
     stability = stability_study(StabilityCase("benchmark"), [192e3], [80 * RPM])
     point = simulation.grids[0].points()[0]
     assert point == stability.grids[0].points()[0]  # the same inputs ...
@@ -277,11 +322,14 @@ def test_simulation_and_stability_results_share_one_store_without_colliding(tmp_
     simulated, linear = outcome.datasets
     assert str(simulated["status_vs_W0"].values.item()) == "ok"
     assert float(simulated["rop_vs_W0"].values.item()) == pytest.approx(3.99e-3, rel=0.02)
-    assert float(linear["growth_rate"].values.item()) == stability_point(
-        StabilityCase("benchmark"), 192e3, 80 * RPM)["growth_rate"]
+    assert (
+        float(linear["growth_rate"].values.item())
+        == stability_point(StabilityCase("benchmark"), 192e3, 80 * RPM)["growth_rate"]
+    )
     rows = Store(store).rows()
     assert sorted(row["point"]["function"] for row in rows) == ["simulation", "stability"]
     rerun = studies.run_studies([simulation, stability], store=store, jobs=1)
     assert (rerun.computed, rerun.reused) == (0, 2)
     assert float(rerun.datasets[0]["rop_vs_W0"].values.item()) == float(
-        simulated["rop_vs_W0"].values.item())
+        simulated["rop_vs_W0"].values.item()
+    )

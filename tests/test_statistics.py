@@ -25,8 +25,14 @@ def _cycles(rows: int, pattern: np.ndarray) -> np.ndarray:
     """Per-cycle rows (period, ROP, efficiency, amplitude) repeating ``pattern`` (one value per
     cycle of the super-period, scaled into each column)."""
     values = np.resize(pattern, rows)
-    return np.column_stack([2.8 + 0.1 * values, 4e-3 * (1 + 0.05 * values),
-                            0.28 * (1 + 0.1 * values), 1.0 + 0.2 * values])
+    return np.column_stack(
+        [
+            2.8 + 0.1 * values,
+            4e-3 * (1 + 0.05 * values),
+            0.28 * (1 + 0.1 * values),
+            1.0 + 0.2 * values,
+        ]
+    )
 
 
 # Classification --------------------------------------------------------------------------------
@@ -100,7 +106,8 @@ def test_drift_between_halves_widens_the_interval() -> None:
     flat = 1.0 + 0.01 * rng.standard_normal(400)
     drifting = flat + np.linspace(0.0, 0.02, 400)
     assert window_interval(flat, ones).half_width == pytest.approx(
-        ratio_half_width(flat, ones).half_width)
+        ratio_half_width(flat, ones).half_width
+    )
     widened = window_interval(drifting, ones).half_width
     assert widened >= 0.005  # the halves differ by 0.01 against noise of about 0.001
 
@@ -108,7 +115,8 @@ def test_drift_between_halves_widens_the_interval() -> None:
 def test_periodic_blocks_have_zero_spread() -> None:
     assert block_half_width(np.full(4, 0.277)) == pytest.approx(0.0, abs=1e-15)
     assert block_half_width(np.array([1.0, 1.2, 0.8, 1.0])) == pytest.approx(
-        3.182446 * 0.163299 / 2, rel=1e-5)
+        3.182446 * 0.163299 / 2, rel=1e-5
+    )
 
 
 # Transient -------------------------------------------------------------------------------------
@@ -117,7 +125,8 @@ def test_mser_cuts_a_slow_drift_not_a_stationary_series() -> None:
     stationary = rng.standard_normal(200)
     assert mser_truncation(stationary) < 20
     drift = np.concatenate([np.linspace(5.0, 0.0, 60), np.zeros(140)]) + 0.1 * rng.standard_normal(
-        200)
+        200
+    )
     assert 50 <= mser_truncation(drift) <= 75
 
 
@@ -131,8 +140,7 @@ def test_accuracy_options_are_validated() -> None:
 def test_fig11_ast_point_is_ok_within_tolerance(inclination: float, Delta: float) -> None:
     """Fig. 11 (AST, 171 kN, 80 RPM): ok with both half-widths below the default tolerance,
     within the study time cap."""
-    result = ds.simulate("ast", W0=171e3, inclination=inclination, Delta=Delta,
-                         max_duration=600.0)
+    result = ds.simulate("ast", W0=171e3, inclination=inclination, Delta=Delta, max_duration=600.0)
     m = result.measures
     assert result.status == "ok", (result.status, m)
     assert m.motion in ("periodic", "irregular")
@@ -157,11 +165,15 @@ def test_stuck_bit_is_stalled() -> None:
 
 
 def test_coarse_step_is_refused_or_not_ok() -> None:
-    with pytest.raises(ds.InputError, match=r"dt = 0.059 s is invalid: is too coarse .* largest "
-                                            r"accurate step is 0.00625 s"):
+    with pytest.raises(
+        ds.InputError,
+        match=r"dt = 0.059 s is invalid: is too coarse .* largest "
+        r"accurate step is 0.00625 s",
+    ):
         ds.simulate("benchmark", dt=0.059)
-    result = ds.simulate("benchmark", dt=0.059, duration=30.0,
-                         accuracy=Accuracy(allow_coarse_step=True))
+    result = ds.simulate(
+        "benchmark", dt=0.059, duration=30.0, accuracy=Accuracy(allow_coarse_step=True)
+    )
     assert result.status == "coarse_step"
 
 
@@ -173,8 +185,7 @@ def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
     from drillstring.simulation.analysis import Trajectory
 
     base = ds.simulate("benchmark", duration=150.0)
-    other = ds.simulate("benchmark", duration=150.0,
-                        settings=SolverSettings(record_interval=2e-3))
+    other = ds.simulate("benchmark", duration=150.0, settings=SolverSettings(record_interval=2e-3))
     assert base.measures.motion == other.measures.motion == "periodic"
     assert other.measures.rop == pytest.approx(base.measures.rop, rel=1e-5)
     assert other.measures.efficiency == pytest.approx(base.measures.efficiency, rel=1e-5)
@@ -199,18 +210,26 @@ def test_irregular_measures_agree_within_the_interval_across_record_intervals() 
         assert abs(a - b) <= getattr(base.measures, name + "_ci"), name
 
 
-@pytest.mark.parametrize("lead_angles", [
-    (20.0, 30.0),
-    pytest.param((10.0, 30.0), marks=pytest.mark.slow),  # 10 deg, 50 kN/m: ~2200 s simulated
-])
+@pytest.mark.parametrize(
+    "lead_angles",
+    [
+        (20.0, 30.0),
+        pytest.param((10.0, 30.0), marks=pytest.mark.slow),  # 10 deg, 50 kN/m: ~2200 s simulated
+    ],
+)
 def test_soft_spring_corner_design_study_has_no_unsettled_point(tmp_path, lead_angles) -> None:
     """The corner the design question is about (lead 10-30 deg, K_b 50-200 kN/m, 50 RPM, with
     the slowest chaotic stick-slip of the default study): every point ok, with its interval."""
     import drillstring.studies as studies
 
-    dataset = studies.design(lead_angle=lead_angles, K_b=(50e3, 200e3),
-                             Omega0s=(50 * ds.RPM,), inclinations=(0.0,), jobs=1,
-                             store=tmp_path / "store.sqlite")
+    dataset = studies.design(
+        lead_angle=lead_angles,
+        K_b=(50e3, 200e3),
+        Omega0s=(50 * ds.RPM,),
+        inclinations=(0.0,),
+        jobs=1,
+        store=tmp_path / "store.sqlite",
+    )
     assert set(dataset["status"].values.ravel()) == {"ok"}
     ok = dataset["efficiency_ci"].values <= 5e-3 * dataset["efficiency"].values
     assert ok.all()

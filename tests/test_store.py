@@ -51,8 +51,7 @@ class Doubling:
 
 
 def _study(function: Any = Doubling(), points: int = 5) -> studies.Study:
-    grid = studies.Grid((("W0", tuple(170e3 + 1e3 * i for i in range(points))),),
-                        studies.Point())
+    grid = studies.Grid((("W0", tuple(170e3 + 1e3 * i for i in range(points))),), studies.Point())
     return studies.Study("test", (grid,), load_parameters(), function)
 
 
@@ -72,7 +71,8 @@ def test_rows_carry_checksums_and_reruns_reuse_them(tmp_path):
     assert (first.computed, first.reused, len(CALLS)) == (5, 0, 5)
     with closing(sqlite3.connect(store)) as db:
         for key, point, status, result, stored in db.execute(
-                "SELECT key, point, status, result, checksum FROM points"):
+            "SELECT key, point, status, result, checksum FROM points"
+        ):
             assert stored == checksum(key, point, status, result)
         assert db.execute("SELECT COUNT(*) FROM claims").fetchone()[0] == 0  # all released
     again = _run(store)
@@ -84,8 +84,9 @@ def test_edited_row_is_refused_not_reused(tmp_path):
     store = tmp_path / "s.sqlite"
     _run(store)
     _sql(store, "UPDATE points SET result = replace(result, '340000.0', '340001.0')")
-    with pytest.raises(InputError, match=f"store '{store}' is damaged.*fails its checksum.*"
-                                         "delete it to recompute"):
+    with pytest.raises(
+        InputError, match=f"store '{store}' is damaged.*fails its checksum.*delete it to recompute"
+    ):
         _run(store)
     assert CALLS == []  # refused before any work
 
@@ -96,11 +97,14 @@ def test_bad_json_with_a_matching_checksum_is_refused(tmp_path):
     with closing(sqlite3.connect(store)) as db, db:
         key, point, status = db.execute("SELECT key, point, status FROM points").fetchone()
         for text in ('{"status": "ok", "measures": ', json.dumps({"status": "ok"})):
-            db.execute("UPDATE points SET result = ?, checksum = ? WHERE key = ?",
-                       (text, checksum(key, point, status, text), key))
+            db.execute(
+                "UPDATE points SET result = ?, checksum = ? WHERE key = ?",
+                (text, checksum(key, point, status, text), key),
+            )
             db.commit()
-            with pytest.raises(InputError, match=f"store '{store}' is damaged.*(bad JSON|not a "
-                                                 "point result)"):
+            with pytest.raises(
+                InputError, match=f"store '{store}' is damaged.*(bad JSON|not a point result)"
+            ):
                 _run(store)
 
 
@@ -120,9 +124,28 @@ def test_damaged_page_is_reported_with_the_path(tmp_path):
     with pytest.raises(InputError, match=f"store '{store}' is damaged"):
         _run(store, _study(points=400))
     assert CALLS == []
-    assert main(["sweep", "--wob", "170", "--rpm", "80", "--inclinations", "0", "--cases",
-                 "benchmark", "--quiet", "--no-plot", "--store", str(store),
-                 "--out", str(tmp_path / "x.nc")]) == 2
+    assert (
+        main(
+            [
+                "sweep",
+                "--wob",
+                "170",
+                "--rpm",
+                "80",
+                "--inclinations",
+                "0",
+                "--cases",
+                "benchmark",
+                "--quiet",
+                "--no-plot",
+                "--store",
+                str(store),
+                "--out",
+                str(tmp_path / "x.nc"),
+            ]
+        )
+        == 2
+    )
     assert not (tmp_path / "x.nc").exists()
 
 
@@ -149,9 +172,18 @@ def test_key_covers_code_measures_and_settings(tmp_path, monkeypatch):
     assert Doubling.__module__ in keys.code_modules(Doubling.__module__)[0]
     simulation, packages = keys.code_modules("drillstring.studies.points")
     assert {"numpy", "numba", "scipy"} <= set(packages)
-    for module in ("studies.points", "errors", "numerics.kernel", "numerics.integrator",
-                   "simulation.runner", "simulation.analysis", "physics.models",
-                   "physics.nominal", "physics.parameters", "physics.conditions"):
+    for module in (
+        "studies.points",
+        "errors",
+        "numerics.kernel",
+        "numerics.integrator",
+        "simulation.runner",
+        "simulation.analysis",
+        "physics.models",
+        "physics.nominal",
+        "physics.parameters",
+        "physics.conditions",
+    ):
         assert f"drillstring.{module}" in simulation, module
     assert not set(simulation) & keys.ORCHESTRATION
     stability, _ = keys.code_modules("drillstring.stability.linear")
@@ -159,8 +191,11 @@ def test_key_covers_code_measures_and_settings(tmp_path, monkeypatch):
     assert not set(stability) & keys.ORCHESTRATION  # the study machinery is not in its key
     # the source of a module deep in the point function's import graph changes: recompute
     original = keys._module_source
-    monkeypatch.setattr(keys, "_module_source", lambda module: original(module) + (
-        b"# changed" if module == "drillstring.errors" else b""))
+    monkeypatch.setattr(
+        keys,
+        "_module_source",
+        lambda module: original(module) + (b"# changed" if module == "drillstring.errors" else b""),
+    )
     keys.code_fingerprint.cache_clear()
     try:
         changed = _run(store)
@@ -171,8 +206,10 @@ def test_key_covers_code_measures_and_settings(tmp_path, monkeypatch):
 
     @dataclass(frozen=True)
     class MoreMeasures(Doubling):
-        measures: ClassVar[dict[str, tuple[str, str]]] = {"value": ("N", "twice W0"),
-                                                          "other": ("1", "new")}
+        measures: ClassVar[dict[str, tuple[str, str]]] = {
+            "value": ("N", "twice W0"),
+            "other": ("1", "new"),
+        }
 
     assert _run(store, _study(MoreMeasures())).computed == 5  # new measure: no stale row
     assert _run(store, _study(Doubling(offset=1.0))).computed == 5  # other settings
@@ -185,14 +222,19 @@ def test_live_claim_of_another_study_is_waited_for_and_an_expired_one_taken(tmp_
     key = study.key(study.grids[0].points()[0])
     other_host = "elsewhere-" + socket.gethostname()
     Store(store).close()
-    _sql(store, "INSERT INTO claims VALUES (?, ?, ?, 1, ?)", key, f"{other_host}:1:x",
-         other_host, time.time() + LEASE)
+    _sql(
+        store,
+        "INSERT INTO claims VALUES (?, ?, ?, 1, ?)",
+        key,
+        f"{other_host}:1:x",
+        other_host,
+        time.time() + LEASE,
+    )
 
     def finish() -> None:  # the other study stores its point a little later
         time.sleep(0.5)
         with Store(store) as other:
-            other.put([(key, {}, "ok", studies.PointResult("ok", {"value": -1.0}).as_json(),
-                        None)])
+            other.put([(key, {}, "ok", studies.PointResult("ok", {"value": -1.0}).as_json(), None)])
 
     thread = threading.Thread(target=finish)
     thread.start()
@@ -203,14 +245,30 @@ def test_live_claim_of_another_study_is_waited_for_and_an_expired_one_taken(tmp_
     # an expired claim, and a claim of a process that no longer exists on this host
     fresh = tmp_path / "t.sqlite"
     Store(fresh).close()
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True).stdout.strip()
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     second = study.key(study.grids[0].points()[1])
-    _sql(fresh, "INSERT INTO claims VALUES (?, ?, ?, 1, ?)", key, f"{other_host}:1:x",
-         other_host, time.time() - 1.0)
-    _sql(fresh, "INSERT INTO claims VALUES (?, ?, ?, ?, ?)", second,
-         f"{socket.gethostname()}:{dead}:x", socket.gethostname(), int(dead),
-         time.time() + LEASE)
+    _sql(
+        fresh,
+        "INSERT INTO claims VALUES (?, ?, ?, 1, ?)",
+        key,
+        f"{other_host}:1:x",
+        other_host,
+        time.time() - 1.0,
+    )
+    _sql(
+        fresh,
+        "INSERT INTO claims VALUES (?, ?, ?, ?, ?)",
+        second,
+        f"{socket.gethostname()}:{dead}:x",
+        socket.gethostname(),
+        int(dead),
+        time.time() + LEASE,
+    )
     assert _run(fresh, study).computed == 5
 
 
@@ -233,8 +291,14 @@ TWO_STUDIES = textwrap.dedent("""
 
 def test_two_studies_on_one_store_compute_each_point_once(tmp_path):
     store, go = tmp_path / "s.sqlite", tmp_path / "go"
-    processes = [subprocess.Popen([sys.executable, "-c", TWO_STUDIES, str(store), str(go)],
-                                  stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    processes = [
+        subprocess.Popen(
+            [sys.executable, "-c", TWO_STUDIES, str(store), str(go)],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     for process in processes:
         assert process.stdout.readline().strip() == "ready"
     go.touch()
@@ -243,13 +307,24 @@ def test_two_studies_on_one_store_compute_each_point_once(tmp_path):
     total = 11  # 10 W0 points + 1 Omega0 point
     assert sum(computed) == total and min(computed) > 0, computed  # shared, none twice
     with closing(sqlite3.connect(store)) as db:
-        assert db.execute("SELECT COUNT(*), SUM(computations) FROM points").fetchone() == \
-            (total, total)
+        assert db.execute("SELECT COUNT(*), SUM(computations) FROM points").fetchone() == (
+            total,
+            total,
+        )
         assert db.execute("SELECT COUNT(DISTINCT worker) FROM points").fetchone()[0] == 2
         assert db.execute("SELECT COUNT(*) FROM claims").fetchone()[0] == 0
-    rerun = studies.run_studies([studies.sweep_study(
-        W0=tuple(166e3 + 4e3 * i for i in range(10)), Omega0=(80 * RPM,), inclinations=(0.0,),
-        cases=("benchmark",), max_duration=150.0)], store=store)
+    rerun = studies.run_studies(
+        [
+            studies.sweep_study(
+                W0=tuple(166e3 + 4e3 * i for i in range(10)),
+                Omega0=(80 * RPM,),
+                inclinations=(0.0,),
+                cases=("benchmark",),
+                max_duration=150.0,
+            )
+        ],
+        store=store,
+    )
     assert (rerun.computed, rerun.reused) == (0, total)
 
 
@@ -260,10 +335,12 @@ def test_scheduler_address_is_checked_and_an_absent_one_fails_fast(tmp_path):
     with socket.socket() as probe:  # a port nobody listens on
         probe.bind(("127.0.0.1", 0))
         address = f"tcp://127.0.0.1:{probe.getsockname()[1]}"
-    with pytest.raises(InputError, match=f"scheduler = '{address}': no Dask scheduler "
-                                         "answered within 1 s"):
-        studies.run_studies([study], scheduler=address, scheduler_timeout=1.0,
-                            store=tmp_path / "s.sqlite")
+    with pytest.raises(
+        InputError, match=f"scheduler = '{address}': no Dask scheduler answered within 1 s"
+    ):
+        studies.run_studies(
+            [study], scheduler=address, scheduler_timeout=1.0, store=tmp_path / "s.sqlite"
+        )
     assert len(Store(tmp_path / "s.sqlite")) == 0
     with pytest.raises(InputError, match="scheduler_timeout"):
         studies.run_studies([study], scheduler=address, scheduler_timeout=0.0)

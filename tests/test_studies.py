@@ -30,11 +30,26 @@ def _comparable(dataset: xr.Dataset) -> xr.Dataset:
 
 
 def test_point_function_equals_simulate():
-    point = Point(model="ast", W0=192e3, Omega0=80 * RPM, inclination=45.0, Delta=0.0,
-                  lead_angle=35.0, K_b=500e3)
+    point = Point(
+        model="ast",
+        W0=192e3,
+        Omega0=80 * RPM,
+        inclination=45.0,
+        Delta=0.0,
+        lead_angle=35.0,
+        K_b=500e3,
+    )
     result = studies.run_point(point, max_duration=300.0)
-    reference = ds.simulate("ast", W0=192e3, Omega0=80 * RPM, inclination=45.0, Delta=0.0,
-                            lead_angle=35.0, K_b=500e3, max_duration=300.0)
+    reference = ds.simulate(
+        "ast",
+        W0=192e3,
+        Omega0=80 * RPM,
+        inclination=45.0,
+        Delta=0.0,
+        lead_angle=35.0,
+        K_b=500e3,
+        max_duration=300.0,
+    )
     assert result.status == reference.status
     for name, value in reference.measures.as_dict().items():
         if name in result.measures:
@@ -55,8 +70,9 @@ def test_failing_points_are_data_not_exceptions():
 
 def test_invalid_study_input_fails_before_any_work(tmp_path):
     with pytest.raises(InputError, match=r"lead_angle = 95\.0 deg"):
-        studies.run_study(studies.design_study(lead_angle=(30.0, 95.0)),
-                          store=tmp_path / "s.sqlite")
+        studies.run_study(
+            studies.design_study(lead_angle=(30.0, 95.0)), store=tmp_path / "s.sqlite"
+        )
     assert len(Store(tmp_path / "s.sqlite")) == 0
     with pytest.raises(InputError, match=r"case = 'ast_delta2'.*did you mean 'ast_delta1'"):
         studies.sweep_study(cases=("ast_delta2",))
@@ -66,8 +82,10 @@ def test_invalid_study_input_fails_before_any_work(tmp_path):
 
 def test_study_file_and_command_line_options(tmp_path):
     path = tmp_path / "study.toml"
-    path.write_text('kind = "design"\nlead_angle = "20:40:3"\nspring_stiffness = [100, 1000]\n'
-                    'rpms = [50]\ninclinations = [0, 90]\nwob = 171\nmax_duration = 200\n')
+    path.write_text(
+        'kind = "design"\nlead_angle = "20:40:3"\nspring_stiffness = [100, 1000]\n'
+        "rpms = [50]\ninclinations = [0, 90]\nwob = 171\nmax_duration = 200\n"
+    )
     kind, options = studies.load_study_file(path)
     study = studies.study_from_options(kind, options)
     dims = dict(study.grids[0].dims)
@@ -82,19 +100,22 @@ def test_study_file_and_command_line_options(tmp_path):
     assert main(["design", "--study", str(path), "--out", str(tmp_path / "x.nc")]) == 2
 
 
-@pytest.mark.parametrize("content, message", [
-    (bytes(range(128, 256)), "byte 0x80 at line 1 is not UTF-8 text"),
-    (b'kind = "sweep"\nwob = = 3\n', "is invalid: malformed TOML.*at line 2"),
-    (b'kind = "sweep"\x00\n', "is invalid: malformed TOML.*at line 1"),
-    (b'kind = "sweep"\nwob = "abc"\n', "wob = 'abc' is invalid: write a comma list of numbers"),
-    (b'kind = "sweep"\ncases = 5\n', "cases = 5 is invalid: write a comma list or a list of"),
-    (b'kind = "sweep"\n[wob]\nstart = 1\n', "wob = {'start': 1} is invalid: write START:STOP"),
-    (b'kind = "sweep"\nwob = ["a", 2]\n', "wob = \\['a', 2\\] kN is invalid"),
-    (b'kind = "design"\nwob = true\n', "wob = True kN is invalid: must be a finite number"),
-    (b'kind = "sweep"\n[other]\nx = 1\n', "unknown sweep option 'other'"),
-    (b'kind = "sweep"\nparams = 3\n', "params = 3 is invalid: write a file path"),
-    (b'wob = 170\n', "kind in '.*' = None is invalid"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (bytes(range(128, 256)), "byte 0x80 at line 1 is not UTF-8 text"),
+        (b'kind = "sweep"\nwob = = 3\n', "is invalid: malformed TOML.*at line 2"),
+        (b'kind = "sweep"\x00\n', "is invalid: malformed TOML.*at line 1"),
+        (b'kind = "sweep"\nwob = "abc"\n', "wob = 'abc' is invalid: write a comma list of numbers"),
+        (b'kind = "sweep"\ncases = 5\n', "cases = 5 is invalid: write a comma list or a list of"),
+        (b'kind = "sweep"\n[wob]\nstart = 1\n', "wob = {'start': 1} is invalid: write START:STOP"),
+        (b'kind = "sweep"\nwob = ["a", 2]\n', "wob = \\['a', 2\\] kN is invalid"),
+        (b'kind = "design"\nwob = true\n', "wob = True kN is invalid: must be a finite number"),
+        (b'kind = "sweep"\n[other]\nx = 1\n', "unknown sweep option 'other'"),
+        (b'kind = "sweep"\nparams = 3\n', "params = 3 is invalid: write a file path"),
+        (b"wob = 170\n", "kind in '.*' = None is invalid"),
+    ],
+)
 def test_bad_study_files_name_the_path_key_and_value(tmp_path, content, message):
     path = tmp_path / "study.toml"
     path.write_bytes(content)
@@ -116,21 +137,30 @@ def test_files_that_are_not_datasets_name_the_path(tmp_path):
 
 def test_equivalent_points_share_one_key():
     study = studies.sweep_study(W0=(190e3,), Omega0=(80 * RPM,), inclinations=(0.0, 90.0))
-    keys = {(p.inclination, p.model, p.Delta): study.key(p)
-            for grid in study.grids for p in grid.points()}
+    keys = {
+        (p.inclination, p.model, p.Delta): study.key(p)
+        for grid in study.grids
+        for p in grid.points()
+    }
     # no stabilizer friction at Theta = 0: Delta cannot matter, so both AST cases share a key
     assert keys[(0.0, "ast", 0.0)] == keys[(0.0, "ast", 1.0)]
     assert keys[(90.0, "ast", 0.0)] != keys[(90.0, "ast", 1.0)]
-    changed = studies.sweep_study(W0=(190e3,), Omega0=(80 * RPM,), inclinations=(0.0,),
-                                  max_duration=100.0)
+    changed = studies.sweep_study(
+        W0=(190e3,), Omega0=(80 * RPM,), inclinations=(0.0,), max_duration=100.0
+    )
     assert changed.key(changed.grids[0].points()[0]) != keys[(0.0, "benchmark", 1.0)]
 
 
 def test_w0_trends_of_the_paper_and_netcdf(tmp_path):
     """Figs. 8a, c: ROP and drilling efficiency rise with W0 at 80 RPM for both models."""
-    dataset = studies.sweep(W0=(170e3, 185e3, 200e3, 215e3), Omega0=(80 * RPM,),
-                            inclinations=(0.0,), cases=("benchmark", "ast_delta1"), jobs=2,
-                            store=tmp_path / "store.sqlite")
+    dataset = studies.sweep(
+        W0=(170e3, 185e3, 200e3, 215e3),
+        Omega0=(80 * RPM,),
+        inclinations=(0.0,),
+        cases=("benchmark", "ast_delta1"),
+        jobs=2,
+        store=tmp_path / "store.sqlite",
+    )
     one = dataset.sel(inclination=0.0)
     assert (one["status_vs_W0"] == "ok").all()
     for case in ("benchmark", "ast_delta1"):
@@ -147,9 +177,25 @@ def test_w0_trends_of_the_paper_and_netcdf(tmp_path):
 
 
 def _sweep_args(out: Path) -> list[str]:
-    return ["sweep", "--wob", "165:215:6", "--rpm", "80", "--inclinations", "0", "--cases",
-            "benchmark", "--max-duration", "150", "--jobs", "1", "--quiet", "--no-plot",
-            "--out", str(out)]
+    return [
+        "sweep",
+        "--wob",
+        "165:215:6",
+        "--rpm",
+        "80",
+        "--inclinations",
+        "0",
+        "--cases",
+        "benchmark",
+        "--max-duration",
+        "150",
+        "--jobs",
+        "1",
+        "--quiet",
+        "--no-plot",
+        "--out",
+        str(out),
+    ]
 
 
 def _rows(store: Path) -> dict[str, tuple[int, float]]:
@@ -158,8 +204,10 @@ def _rows(store: Path) -> dict[str, tuple[int, float]]:
         return {}
     with closing(sqlite3.connect(f"file:{store}?mode=ro", uri=True)) as db:
         try:
-            return {k: (n, t) for k, n, t in db.execute("SELECT key, computations, finished "
-                                                          "FROM points")}
+            return {
+                k: (n, t)
+                for k, n, t in db.execute("SELECT key, computations, finished FROM points")
+            }
         except sqlite3.OperationalError:  # the table does not exist yet
             return {}
 
@@ -189,26 +237,42 @@ def test_store_survives_sigkill(tmp_path):
     assert all(after[key] == value for key, value in before.items())  # kept, not recomputed
     assert all(n == 1 for n, _ in after.values())  # nothing computed twice
     # a third run computes nothing
-    outcome = studies.run_studies([studies.study_from_options("sweep", dict(
-        wob="165:215:6", rpm="80", inclinations="0", cases="benchmark", max_duration=150))],
-        store=store)
+    outcome = studies.run_studies(
+        [
+            studies.study_from_options(
+                "sweep",
+                dict(
+                    wob="165:215:6", rpm="80", inclinations="0", cases="benchmark", max_duration=150
+                ),
+            )
+        ],
+        store=store,
+    )
     assert (outcome.computed, outcome.reused) == (0, total)
     reference = tmp_path / "uninterrupted" / "sweep.nc"
     assert main(_sweep_args(reference)) == 0
-    xr.testing.assert_identical(_comparable(studies.load(out)),
-                                _comparable(studies.load(reference)))
+    xr.testing.assert_identical(
+        _comparable(studies.load(out)), _comparable(studies.load(reference))
+    )
 
 
 def test_local_cluster_equals_local_run(tmp_path):
     from dask.distributed import LocalCluster
 
-    options = dict(W0=(180e3, 200e3), Omega0=(60 * RPM,), inclinations=(90.0,),
-                   cases=("ast_delta0",), max_duration=200.0)
+    options = dict(
+        W0=(180e3, 200e3),
+        Omega0=(60 * RPM,),
+        inclinations=(90.0,),
+        cases=("ast_delta0",),
+        max_duration=200.0,
+    )
     local = studies.sweep(jobs=1, **options)
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                      dashboard_address=None) as cluster:
-        distributed = studies.sweep(scheduler=cluster.scheduler_address,
-                                    store=tmp_path / "store.sqlite", **options)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        distributed = studies.sweep(
+            scheduler=cluster.scheduler_address, store=tmp_path / "store.sqlite", **options
+        )
     xr.testing.assert_identical(_comparable(distributed), _comparable(local))
     assert len(Store(tmp_path / "store.sqlite")) == 3
 
@@ -216,8 +280,9 @@ def test_local_cluster_equals_local_run(tmp_path):
 def _fake_design() -> xr.Dataset:
     """A design dataset with made-up efficiencies: the highest value belongs to a failed
     point, so the optimum search must skip it."""
-    study = studies.design_study(lead_angle=(20.0, 30.0), K_b=(100e3,), Omega0s=(50 * RPM,),
-                                 inclinations=(0.0, 90.0))
+    study = studies.design_study(
+        lead_angle=(20.0, 30.0), K_b=(100e3,), Omega0s=(50 * RPM,), inclinations=(0.0, 90.0)
+    )
     results = {}
     for point in study.grids[0].points():
         eff = {20.0: 0.40, 30.0: 0.45, 45.0: 0.42}[point.lead_angle]
@@ -225,8 +290,9 @@ def _fake_design() -> xr.Dataset:
         status = "ok"
         if point.lead_angle == 30.0 and point.K_b == 100e3 and point.inclination == 0.0:
             eff, status = 0.60, "bit_bouncing"
-        results[study.key(point)] = PointResult(status, studies.points._nan_measures(
-            efficiency=eff, rop=1e-3))
+        results[study.key(point)] = PointResult(
+            status, studies.points._nan_measures(efficiency=eff, rop=1e-3)
+        )
     return studies.assemble(study, results)
 
 
@@ -255,9 +321,14 @@ def test_plots_mark_failed_points(tmp_path):
 
 def test_design_study_best_lead_angle_near_30_degrees(tmp_path):
     """the paper, section 4: at Omega0 = 50 RPM, Theta = 0 the best lead angle is about 30 deg."""
-    dataset = studies.design(lead_angle=(10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0),
-                             K_b=(300e3,), Omega0s=(50 * RPM,), inclinations=(0.0,), jobs=2,
-                             store=tmp_path / "store.sqlite")
+    dataset = studies.design(
+        lead_angle=(10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0),
+        K_b=(300e3,),
+        Omega0s=(50 * RPM,),
+        inclinations=(0.0,),
+        jobs=2,
+        store=tmp_path / "store.sqlite",
+    )
     (best,) = studies.best_designs(dataset)
     assert best.lead_angle is not None and 25.0 <= best.lead_angle <= 35.0, best
     assert best.gain > 0  # better than the current 45 deg design
@@ -270,9 +341,12 @@ def test_design_study_best_lead_angle_every_inclination(tmp_path, rpm, lowest, h
     the paper. At 120 RPM the paper says about 30 deg too; this model finds 35-40 deg (not
     reproduced, see docs/studies.md and the report's sensitivity section): the test pins the
     model's own finding, so that a change of it is seen."""
-    dataset = studies.design(lead_angle=(15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0),
-                             K_b=(100e3, 500e3), Omega0s=(rpm * RPM,),
-                             store=tmp_path / "store.sqlite")
+    dataset = studies.design(
+        lead_angle=(15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 50.0, 60.0),
+        K_b=(100e3, 500e3),
+        Omega0s=(rpm * RPM,),
+        store=tmp_path / "store.sqlite",
+    )
     for best in studies.best_designs(dataset):
         assert best.lead_angle is not None and lowest <= best.lead_angle <= highest, best
 
@@ -280,8 +354,14 @@ def test_design_study_best_lead_angle_every_inclination(tmp_path, rpm, lowest, h
 def test_reproduce_figure_7_writes_figures_data_and_report(tmp_path):
     out = tmp_path / "repro"
     assert main(["reproduce", "--figure", "7", "--out", str(out), "--jobs", "1", "--quiet"]) == 0
-    for name in ("fig07.png", "fig07.nc", "headline.nc", "report.md", "report.html",
-                 "drillstring-store.sqlite"):
+    for name in (
+        "fig07.png",
+        "fig07.nc",
+        "headline.nc",
+        "report.md",
+        "report.html",
+        "drillstring-store.sqlite",
+    ):
         assert (out / name).is_file(), name
     report = (out / "report.md").read_text()
     assert "![Fig. 7](fig07.png)" in report and "3.94e-3" in report
@@ -306,12 +386,19 @@ def test_dask_worker_process_reuses_the_compiled_kernel(tmp_path):
     def kernel_state() -> tuple[int, int, int]:
         from drillstring.numerics.kernel import advance
 
-        return (len(advance.signatures), sum(advance.stats.cache_hits.values()),
-                sum(advance.stats.cache_misses.values()))
+        return (
+            len(advance.signatures),
+            sum(advance.stats.cache_hits.values()),
+            sum(advance.stats.cache_misses.values()),
+        )
 
     params = ds.load_parameters()
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         states = []
         for W0 in (180e3, 200e3):
             study = studies.Study("test", (studies.Grid((("W0", (W0,)),), Point()),), params)

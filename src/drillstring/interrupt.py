@@ -28,8 +28,9 @@ class Interrupted(Exception):
     A study that stops sets ``kept`` (points safely in its store) and ``store`` (the store's
     path, None without a store), so that the command line can say how to continue."""
 
-    def __init__(self, signum: int = signal.SIGINT, kept: int | None = None,
-                 store: str | None = None) -> None:
+    def __init__(
+        self, signum: int = signal.SIGINT, kept: int | None = None, store: str | None = None
+    ) -> None:
         self.signum = signum
         self.kept = kept
         self.store = store

@@ -24,9 +24,10 @@ def parse_toml(data: bytes) -> dict[str, Any]:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        line = data[:error.start].count(b"\n") + 1
-        raise TomlError(f"byte 0x{data[error.start]:02x} at line {line} is not UTF-8 "
-                        "text") from None
+        line = data[: error.start].count(b"\n") + 1
+        raise TomlError(
+            f"byte 0x{data[error.start]:02x} at line {line} is not UTF-8 text"
+        ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:  # the message ends "(at line L, column C)"

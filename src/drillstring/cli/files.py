@@ -30,8 +30,19 @@ from drillstring.errors import InputError, require
 from drillstring.tomlfile import TomlError, parse_toml
 
 #: figure formats written by matplotlib's Agg backend without extra programs (.pgf needs LaTeX)
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif",
-                   ".tiff", ".webp")
+FIGURE_SUFFIXES = (
+    ".png",
+    ".pdf",
+    ".svg",
+    ".svgz",
+    ".eps",
+    ".ps",
+    ".jpg",
+    ".jpeg",
+    ".tif",
+    ".tiff",
+    ".webp",
+)
 #: NetCDF-4 datasets (h5netcdf engine)
 DATASET_SUFFIXES = (".nc",)
 #: largest TOML input read [bytes]
@@ -44,12 +55,18 @@ T = TypeVar("T")
 
 def _path(value: str | None, option: str) -> Path:
     if not isinstance(value, str) or value.strip() == "" or "\x00" in value:
-        raise InputError(f"{option} = {value!r} is invalid: expected a path (not empty, no NUL "
-                         "character)")
+        raise InputError(
+            f"{option} = {value!r} is invalid: expected a path (not empty, no NUL character)"
+        )
     path = Path(value)
     for part in path.parts:
-        require(len(os.fsencode(part)) <= NAME_MAX, option, value, "",
-                f"a name in the path is longer than {NAME_MAX} bytes")
+        require(
+            len(os.fsencode(part)) <= NAME_MAX,
+            option,
+            value,
+            "",
+            f"a name in the path is longer than {NAME_MAX} bytes",
+        )
     return path
 
 
@@ -67,13 +84,20 @@ def _first_existing(path: Path) -> Path:
 def _require_creatable(path: Path, option: str, value: str) -> None:
     """The nearest existing folder above ``path`` must be a folder in which files can be made."""
     base = _first_existing(path.parent if path.parent != path else path)
-    require(base.is_dir(), option, value, "",
-            f"'{base}' is a file, not a folder: expected a path in a folder")
+    require(
+        base.is_dir(),
+        option,
+        value,
+        "",
+        f"'{base}' is a file, not a folder: expected a path in a folder",
+    )
     try:
         handle, probe = tempfile.mkstemp(dir=base, prefix=".drillstring-probe-")
     except OSError as error:
-        raise InputError(f"{option} = {value!r} is invalid: cannot create files in '{base}' "
-                         f"({error.strerror or error})") from None
+        raise InputError(
+            f"{option} = {value!r} is invalid: cannot create files in '{base}' "
+            f"({error.strerror or error})"
+        ) from None
     os.close(handle)
     os.unlink(probe)
 
@@ -84,13 +108,22 @@ def output_file(value: str | None, option: str, suffixes: tuple[str, ...] | None
     path = _path(value, option)
     if suffixes is not None:
         expected = ", ".join(suffixes)
-        require(path.suffix != "", option, value, "",
-                f"the file name has no extension: expected one of {expected}")
-        require(path.suffix.lower() in suffixes, option, value, "",
-                f"extension '{path.suffix}' is not supported: expected one of {expected}")
+        require(
+            path.suffix != "",
+            option,
+            value,
+            "",
+            f"the file name has no extension: expected one of {expected}",
+        )
+        require(
+            path.suffix.lower() in suffixes,
+            option,
+            value,
+            "",
+            f"extension '{path.suffix}' is not supported: expected one of {expected}",
+        )
     if os.path.lexists(path):
-        require(not path.is_dir(), option, value, "",
-                "is an existing folder: expected a file name")
+        require(not path.is_dir(), option, value, "", "is an existing folder: expected a file name")
         require(path.is_file(), option, value, "", "exists and is not a regular file")
     _require_creatable(path, option, str(value))
     return path
@@ -116,8 +149,9 @@ def input_file(value: str | None, option: str) -> Path:
         with path.open("rb") as handle:
             handle.read(1)
     except OSError as error:
-        raise InputError(f"{option} = {value!r} is invalid: cannot read it "
-                         f"({error.strerror or error})") from None
+        raise InputError(
+            f"{option} = {value!r} is invalid: cannot read it ({error.strerror or error})"
+        ) from None
     return path
 
 
@@ -125,13 +159,19 @@ def toml_file(value: str | None, option: str) -> Path:
     """Check that ``value`` is a readable, well-formed UTF-8 TOML file (the message of a bad
     one gives the line)."""
     path = input_file(value, option)
-    require(path.stat().st_size <= MAX_TOML_BYTES, option, value, "",
-            f"is larger than {MAX_TOML_BYTES} bytes: expected a TOML file")
+    require(
+        path.stat().st_size <= MAX_TOML_BYTES,
+        option,
+        value,
+        "",
+        f"is larger than {MAX_TOML_BYTES} bytes: expected a TOML file",
+    )
     try:
         parse_toml(path.read_bytes())
     except TomlError as error:
-        raise InputError(f"{option} = {value!r} is invalid: {error}: expected a TOML "
-                         "file") from None
+        raise InputError(
+            f"{option} = {value!r} is invalid: {error}: expected a TOML file"
+        ) from None
     return path
 
 
@@ -143,10 +183,19 @@ def read_with(option: str, path: Path, read: Callable[..., T], *args: Any) -> T:
         return read(*args)
     except InputError:
         raise
-    except (ValueError, TypeError, KeyError, AttributeError, OverflowError, RecursionError,
-            OSError) as error:
-        raise InputError(f"{option} = '{path}' is invalid: {type(error).__name__}: "
-                         f"{' '.join(str(error).split())}") from error
+    except (
+        ValueError,
+        TypeError,
+        KeyError,
+        AttributeError,
+        OverflowError,
+        RecursionError,
+        OSError,
+    ) as error:
+        raise InputError(
+            f"{option} = '{path}' is invalid: {type(error).__name__}: "
+            f"{' '.join(str(error).split())}"
+        ) from error
 
 
 def key_line(path: Path, key: str) -> int | None:
@@ -166,8 +215,9 @@ def write_atomic(path: Path, write: Callable[[Path], object]) -> Path:
     temporary: Path | None = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.",
-                                        suffix=f".partial{path.suffix}")
+        handle, name = tempfile.mkstemp(
+            dir=path.parent, prefix=f".{path.stem}.", suffix=f".partial{path.suffix}"
+        )
         os.close(handle)
         temporary = Path(name)
         write(temporary)
@@ -202,8 +252,10 @@ def json_text(value: Any) -> str:
     return json.dumps(_finite(value), allow_nan=False)
 
 
-_ADDRESS = re.compile(r"(?:(?P<scheme>tcp|tls|ws|wss|ucx)://)?"
-                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(?P<port>[0-9]{1,5})/?")
+_ADDRESS = re.compile(
+    r"(?:(?P<scheme>tcp|tls|ws|wss|ucx)://)?"
+    r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(?P<port>[0-9]{1,5})/?"
+)
 #: seconds to wait for a scheduler to accept a connection and send its handshake
 SCHEDULER_TIMEOUT = 5.0
 #: a key of the handshake that a Dask scheduler sends as soon as a client connects
@@ -234,15 +286,19 @@ def scheduler_address(value: str | None) -> str | None:
         return None
     match = _ADDRESS.fullmatch(value.strip())
     if match is None or not 1 <= int(match["port"]) <= 65535:
-        raise InputError(f"--scheduler = {value!r} is invalid: expected an address "
-                         "tcp://HOST:PORT (port 1-65535), e.g. tcp://127.0.0.1:8786")
+        raise InputError(
+            f"--scheduler = {value!r} is invalid: expected an address "
+            "tcp://HOST:PORT (port 1-65535), e.g. tcp://127.0.0.1:8786"
+        )
     if match["scheme"] in (None, "tcp"):
         host, port = match["host"].strip("[]"), int(match["port"])
         problem = _dask_handshake(host, port)
         if problem is not None:
-            raise InputError(f"--scheduler = {value!r} is invalid: no Dask scheduler at "
-                             f"{host}:{port} ({problem}); start one with `dask scheduler` or "
-                             "leave --scheduler out")
+            raise InputError(
+                f"--scheduler = {value!r} is invalid: no Dask scheduler at "
+                f"{host}:{port} ({problem}); start one with `dask scheduler` or "
+                "leave --scheduler out"
+            )
     return value.strip()
 
 
@@ -266,6 +322,8 @@ def dataset(value: str | None, option: str) -> Any:
     except InputError:
         raise
     except Exception as error:  # any content: h5py and xarray raise many kinds of error
-        raise InputError(f"{option} = {value!r} is invalid: cannot read it as a NetCDF-4 "
-                         f"dataset written by drillstring ({type(error).__name__}: "
-                         f"{' '.join(str(error).split())})") from error
+        raise InputError(
+            f"{option} = {value!r} is invalid: cannot read it as a NetCDF-4 "
+            f"dataset written by drillstring ({type(error).__name__}: "
+            f"{' '.join(str(error).split())})"
+        ) from error

@@ -32,19 +32,29 @@ try:  # typer >= 0.22 ships its own copy of click
     from typer._click import exceptions as _typer_click
 
     CLICK_ERRORS: tuple[type[click.ClickException | _typer_click.ClickException], ...] = (
-        click.ClickException, _typer_click.ClickException)
+        click.ClickException,
+        _typer_click.ClickException,
+    )
     #: a Ctrl-C before the signal handlers were installed: click's Abort or KeyboardInterrupt
-    ABORTS: tuple[type[BaseException], ...] = (click.exceptions.Abort, typer.Abort,
-                                               KeyboardInterrupt)
+    ABORTS: tuple[type[BaseException], ...] = (
+        click.exceptions.Abort,
+        typer.Abort,
+        KeyboardInterrupt,
+    )
 except ImportError:  # pragma: no cover - older typer uses click itself
     CLICK_ERRORS = (click.ClickException,)
     ABORTS = (click.exceptions.Abort, KeyboardInterrupt)
 
 # the group's --help is declared below: typer's own one is coerced through pydantic whenever a
 # subcommand runs (its value is None then, not a bool), which costs ~0.1 s of every start
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  rich_markup_mode=None, add_help_option=False,
-                  help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    add_help_option=False,
+    help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).",
+)
 
 
 def _version(value: bool) -> None:
@@ -61,14 +71,22 @@ def _help(ctx: typer.Context, value: bool) -> None:
 
 @app.callback()
 def _root(
-    debug: Annotated[bool, typer.Option(
-        "--debug", help="show the traceback of an error (also accepted after the command)")]
-    = False,
-    version: Annotated[bool, typer.Option(
-        "--version", callback=_version, is_eager=True, help="print the version and exit")]
-    = False,
-    show_help: Annotated[bool, typer.Option(
-        "--help", callback=_help, is_eager=True, help="Show this message and exit.")] = False,
+    debug: Annotated[
+        bool,
+        typer.Option(
+            "--debug", help="show the traceback of an error (also accepted after the command)"
+        ),
+    ] = False,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="print the version and exit"
+        ),
+    ] = False,
+    show_help: Annotated[
+        bool,
+        typer.Option("--help", callback=_help, is_eager=True, help="Show this message and exit."),
+    ] = False,
 ) -> None:
     """Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019)."""
 
@@ -77,8 +95,9 @@ for group in (simulate, stability, studies, rig):
     group.register(app)
 
 
-def _one_line_warning(message: Any, category: Any, filename: Any, lineno: Any, file: Any = None,
-                      line: Any = None) -> None:
+def _one_line_warning(
+    message: Any, category: Any, filename: Any, lineno: Any, file: Any = None, line: Any = None
+) -> None:
     typer.echo(f"drillstring: warning: {message}", err=True)
 
 
@@ -123,8 +142,12 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError as error:  # a request too large for this machine, e.g. a huge grid
         if debug:
             traceback.print_exc()
-        _report("input_error", f"out of memory ({error or 'MemoryError'}): ask for fewer "
-                "points or a coarser resolution", as_json)
+        _report(
+            "input_error",
+            f"out of memory ({error or 'MemoryError'}): ask for fewer "
+            "points or a coarser resolution",
+            as_json,
+        )
         return 2
     except interrupt.Interrupted as error:
         _report("interrupted", _interrupted_message(error), as_json, label="")
@@ -135,8 +158,12 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as error:  # a bug, not bad input: say so in one line
         if debug:
             traceback.print_exc()
-        _report("internal_error", f"{type(error).__name__}: {error} (run with --debug for the "
-                "traceback)", as_json, label="internal error: ")
+        _report(
+            "internal_error",
+            f"{type(error).__name__}: {error} (run with --debug for the traceback)",
+            as_json,
+            label="internal error: ",
+        )
         return 1
 
 

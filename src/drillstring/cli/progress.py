@@ -31,8 +31,9 @@ def kernel_cached() -> bool:
     source = Path(__file__).resolve().parents[1] / "numerics" / "kernel.py"
     pattern = f"kernel.advance-*.py{sys.version_info.major}{sys.version_info.minor}.nbi"
     folder = os.environ.get("NUMBA_CACHE_DIR")
-    indexes = Path(folder).rglob(pattern) if folder else \
-        (source.parent / "__pycache__").glob(pattern)
+    indexes = (
+        Path(folder).rglob(pattern) if folder else (source.parent / "__pycache__").glob(pattern)
+    )
     try:
         stamp = source.stat().st_mtime
         return any(index.stat().st_mtime >= stamp for index in indexes)
@@ -47,8 +48,7 @@ def compile_kernel(quiet: bool) -> None:
     if kernel_cached():
         return
     console = stderr_console()
-    status = console.status(COMPILE_MESSAGE) if console.is_terminal and not quiet \
-        else nullcontext()
+    status = console.status(COMPILE_MESSAGE) if console.is_terminal and not quiet else nullcontext()
     if not quiet and not console.is_terminal:
         console.print(COMPILE_MESSAGE)
     with status:
@@ -72,10 +72,18 @@ def run_with_progress(run: Any, quiet: bool, verbose: bool, **kwargs: Any) -> An
     )
 
     console = stderr_console()
-    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                        TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-                        TextColumn("ETA"), TimeRemainingColumn(), console=console,
-                        disable=quiet or not console.is_terminal, transient=False)
+    progress = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=console,
+        disable=quiet or not console.is_terminal,
+        transient=False,
+    )
     task = progress.add_task("points", total=None, rate="")
 
     def on_start(total: int, reused: int) -> None:
@@ -108,6 +116,8 @@ def point_text(point: Any, result: Any) -> str:
             design += f", K_b = {point.K_b / 1e3:.4g} kN/m"
     eff = result.measures.get("efficiency", float("nan"))
     wall = result.measures.get("wall_time", float("nan"))
-    return (f"{point.model}, W0 = {point.W0 / 1e3:g} kN, {point.Omega0 / RPM:.4g} RPM, "
-            f"Θ = {point.inclination:g}°{design}: {result.status}, η = {eff:.4f} "
-            f"({wall:.1f} s)" + (f" - {result.message}" if result.message else ""))
+    return (
+        f"{point.model}, W0 = {point.W0 / 1e3:g} kN, {point.Omega0 / RPM:.4g} RPM, "
+        f"Θ = {point.inclination:g}°{design}: {result.status}, η = {eff:.4f} "
+        f"({wall:.1f} s)" + (f" - {result.message}" if result.message else "")
+    )

@@ -17,31 +17,55 @@ from drillstring.cli.options import EPILOG
 
 
 def stability(
-    model: Annotated[options.MapModel, typer.Option(help="model of the map")]
-    = options.MapModel.benchmark,
-    wob: Annotated[str, typer.Option(help="W0 axis [kN]: START:STOP:POINTS or a comma list")]
-    = "160:225:30",
-    rpm: Annotated[str, typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or a comma "
-                                          "list")] = "30:150:30",
+    model: Annotated[
+        options.MapModel, typer.Option(help="model of the map")
+    ] = options.MapModel.benchmark,
+    wob: Annotated[
+        str, typer.Option(help="W0 axis [kN]: START:STOP:POINTS or a comma list")
+    ] = "160:225:30",
+    rpm: Annotated[
+        str, typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or a comma list")
+    ] = "30:150:30",
     inclination: options.Inclination = 0.0,
     delta: options.Delta = 1.0,
     lead_angle: options.LeadAngle = None,
     spring_stiffness: options.SpringStiffness = None,
-    nodes: Annotated[int | None, typer.Option(
-        min=2, max=500, help="Chebyshev collocation intervals N (default: automatic)")] = None,
+    nodes: Annotated[
+        int | None,
+        typer.Option(min=2, max=500, help="Chebyshev collocation intervals N (default: automatic)"),
+    ] = None,
     params: options.Params = None,
-    out: Annotated[str | None, typer.Option(
-        "--out", metavar="FILE", help="NetCDF file of the map (default: "
-                                      "drillstring-output/stability/stability.nc)")] = None,
-    plot: Annotated[str | None, typer.Option(
-        "--plot", metavar="FILE", help="figure of the growth-rate map with its stability "
-                                       "boundary to write: .png, .pdf, .svg, ...")] = None,
-    overlay: Annotated[str | None, typer.Option(
-        metavar="FILE", help="sweep dataset (NetCDF of `drillstring sweep`) whose simulated "
-                             "measure is drawn on the map")] = None,
-    overlay_variable: Annotated[str, typer.Option(
-        help="measure of the overlay: stick_fraction or rop")] = "stick_fraction",
-    store: options.Store = None, jobs: options.Jobs = None, scheduler: options.Scheduler = None,
+    out: Annotated[
+        str | None,
+        typer.Option(
+            "--out",
+            metavar="FILE",
+            help="NetCDF file of the map (default: drillstring-output/stability/stability.nc)",
+        ),
+    ] = None,
+    plot: Annotated[
+        str | None,
+        typer.Option(
+            "--plot",
+            metavar="FILE",
+            help="figure of the growth-rate map with its stability "
+            "boundary to write: .png, .pdf, .svg, ...",
+        ),
+    ] = None,
+    overlay: Annotated[
+        str | None,
+        typer.Option(
+            metavar="FILE",
+            help="sweep dataset (NetCDF of `drillstring sweep`) whose simulated "
+            "measure is drawn on the map",
+        ),
+    ] = None,
+    overlay_variable: Annotated[
+        str, typer.Option(help="measure of the overlay: stick_fraction or rop")
+    ] = "stick_fraction",
+    store: options.Store = None,
+    jobs: options.Jobs = None,
+    scheduler: options.Scheduler = None,
     quiet: options.Quiet = False,
 ) -> None:
     """Linear stability of steady drilling over a (W0, Omega0) grid: growth rate of the
@@ -68,24 +92,47 @@ def stability(
     options.require_points(len(W0) * len(Omega0))
     for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
         OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
-    case = StabilityCase(model=model.value, inclination=inclination, Delta=delta,
-                         lead_angle=lead_angle,
-                         K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
-                         params=files.parameters(params), nodes=nodes)
+    case = StabilityCase(
+        model=model.value,
+        inclination=inclination,
+        Delta=delta,
+        lead_angle=lead_angle,
+        K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
+        params=files.parameters(params),
+        nodes=nodes,
+    )
     stability_study(case, W0, Omega0)  # validates the case before any output check or point
-    output = files.output_file(out, "--out", files.DATASET_SUFFIXES) if out is not None \
+    output = (
+        files.output_file(out, "--out", files.DATASET_SUFFIXES)
+        if out is not None
         else options.default_output("stability", "stability.nc")
-    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
-        else None
-    require(overlay_variable in ("stick_fraction", "rop"), "--overlay-variable",
-            overlay_variable, "", "expected stick_fraction or rop")
-    sweep = files.dataset(overlay, "--overlay") if overlay is not None \
-        else None
-    store_path = files.output_file(store, "--store", None) if store is not None \
+    )
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
+    require(
+        overlay_variable in ("stick_fraction", "rop"),
+        "--overlay-variable",
+        overlay_variable,
+        "",
+        "expected stick_fraction or rop",
+    )
+    sweep = files.dataset(overlay, "--overlay") if overlay is not None else None
+    store_path = (
+        files.output_file(store, "--store", None)
+        if store is not None
         else default_store_path(output)
+    )
     address = files.scheduler_address(scheduler)
-    dataset = run_with_progress(stability_map, quiet, False, case=case, W0=W0, Omega0=Omega0,
-                                store=store_path, jobs=jobs or 1, scheduler=address)
+    dataset = run_with_progress(
+        stability_map,
+        quiet,
+        False,
+        case=case,
+        W0=W0,
+        Omega0=Omega0,
+        store=store_path,
+        jobs=jobs or 1,
+        scheduler=address,
+    )
     interrupt.check()
     files.write_atomic(output, lambda path: save(dataset, path))
     console = Console()
@@ -96,27 +143,35 @@ def stability(
             f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
             f"computed, {dataset.attrs['reused']} reused from {store_path}); growth rate "
             f"{growth.min():.4g} to {growth.max():.4g} 1/s; steady drilling stable "
-            f"at {int((growth < 0).sum())} of {growth.size} points; written to {output}")
+            f"at {int((growth < 0).sum())} of {growth.size} points; written to {output}"
+        )
     if growth.size == 1 and not quiet:
         table = Table(title="rightmost characteristic roots s (Im s >= 0)")
         for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton"):
             table.add_column(column, justify="right")
         for root in rightmost_roots(linearise(case.build(W0[0], Omega0[0])), nodes):
-            table.add_row(f"{root.growth_rate:.6g}", f"{root.frequency:.6g}",
-                          f"{root.frequency / (2 * math.pi):.4g}",
-                          "converged" if root.refined else "not converged")
+            table.add_row(
+                f"{root.growth_rate:.6g}",
+                f"{root.frequency:.6g}",
+                f"{root.frequency / (2 * math.pi):.4g}",
+                "converged" if root.refined else "not converged",
+            )
         console.print(table)
     if figure is not None:
         from drillstring.plotting.responses import save as save_figure
         from drillstring.plotting.stability import growth_rate_map
 
-        files.write_atomic(figure, lambda path: save_figure(
-            growth_rate_map(dataset, sweep, overlay_variable), path))
+        files.write_atomic(
+            figure,
+            lambda path: save_figure(growth_rate_map(dataset, sweep, overlay_variable), path),
+        )
         if not quiet:
             console.print(f"map written to {figure}")
 
 
 def register(app: typer.Typer) -> None:
     """Add ``stability`` to ``app``."""
-    app.command(short_help="Linear-stability map over (W0, Omega0) with its stability "
-                           "boundary.", epilog=EPILOG)(stability)
+    app.command(
+        short_help="Linear-stability map over (W0, Omega0) with its stability boundary.",
+        epilog=EPILOG,
+    )(stability)

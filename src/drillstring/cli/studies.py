@@ -22,9 +22,15 @@ from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
 from drillstring.errors import InputError
 
-Out = Annotated[str | None, typer.Option(
-    "--out", metavar="FILE", help="NetCDF dataset to write (default: drillstring-output/"
-                                  "<command>/<command>.nc); figures go beside it")]
+Out = Annotated[
+    str | None,
+    typer.Option(
+        "--out",
+        metavar="FILE",
+        help="NetCDF dataset to write (default: drillstring-output/"
+        "<command>/<command>.nc); figures go beside it",
+    ),
+]
 
 
 def write_figures(dataset: Any, folder: Path, stem: str) -> list[Path]:
@@ -35,9 +41,14 @@ def write_figures(dataset: Any, folder: Path, stem: str) -> list[Path]:
     from drillstring.plotting.studies import dataset_figures
 
     figures = dataset_figures(dataset)
-    paths = [files.output_file(str(folder / (f"{stem}.png" if len(figures) == 1
-                                             else f"{stem}_{name}.png")),
-                               "figure", files.FIGURE_SUFFIXES) for name, _ in figures]
+    paths = [
+        files.output_file(
+            str(folder / (f"{stem}.png" if len(figures) == 1 else f"{stem}_{name}.png")),
+            "figure",
+            files.FIGURE_SUFFIXES,
+        )
+        for name, _ in figures
+    ]
     for path, (_, draw) in zip(paths, figures, strict=True):
         files.write_atomic(path, partial(_save_drawn, save, draw))
     return paths
@@ -47,8 +58,7 @@ def _save_drawn(save: Any, draw: Any, path: Path) -> None:
     save(draw(), path)
 
 
-def _study(kind: str, study_file: str | None, params: str | None,
-           given: dict[str, Any]) -> Any:
+def _study(kind: str, study_file: str | None, params: str | None, given: dict[str, Any]) -> Any:
     """The study of ``kind`` from the study file, overridden by the command-line options."""
     from drillstring.studies import load_study_file, study_from_options
 
@@ -58,11 +68,18 @@ def _study(kind: str, study_file: str | None, params: str | None,
         path = files.toml_file(study_file, "--study")
         file_kind, document = _from_file(path, load_study_file, path)
         if file_kind != kind:
-            raise InputError(f"--study = {study_file!r} is invalid: it has kind = "
-                             f"'{file_kind}': use `drillstring {file_kind}`")
+            raise InputError(
+                f"--study = {study_file!r} is invalid: it has kind = "
+                f"'{file_kind}': use `drillstring {file_kind}`"
+            )
     file_params = document.pop("params", None)
-    parameters = files.parameters(params) if params is not None else \
-        files.parameters(file_params, f"params in '{path}'") if file_params is not None else None
+    parameters = (
+        files.parameters(params)
+        if params is not None
+        else files.parameters(file_params, f"params in '{path}'")
+        if file_params is not None
+        else None
+    )
     if path is not None:  # the file alone first, so that its errors name it and the line
         _from_file(path, study_from_options, kind, dict(document), parameters)
     document.update({k: v for k, v in given.items() if v is not None})
@@ -86,35 +103,54 @@ def _from_file(path: Path, call: Any, *args: Any) -> Any:
         raise InputError(f"--study = '{path}' is invalid{where}: {text}") from error
 
 
-def _run_study(study: Any, command: str, out: str | None, store: str | None, jobs: int | None,
-               scheduler: str | None, quiet: bool, verbose: bool, plot: bool) -> Any:
+def _run_study(
+    study: Any,
+    command: str,
+    out: str | None,
+    store: str | None,
+    jobs: int | None,
+    scheduler: str | None,
+    quiet: bool,
+    verbose: bool,
+    plot: bool,
+) -> Any:
     from rich.console import Console
 
     from drillstring.cli.progress import compile_kernel, run_with_progress
     from drillstring.studies import default_store_path, run_studies, save
 
     options.require_points(sum(math.prod(grid.shape) for grid in study.grids))
-    output = files.output_file(out, "--out", files.DATASET_SUFFIXES) if out is not None \
+    output = (
+        files.output_file(out, "--out", files.DATASET_SUFFIXES)
+        if out is not None
         else options.default_output(command, f"{command}.nc")
-    store_path = files.output_file(store, "--store", None) if store is not None \
+    )
+    store_path = (
+        files.output_file(store, "--store", None)
+        if store is not None
         else default_store_path(output)
+    )
     address = files.scheduler_address(scheduler)
     if address is None:
         compile_kernel(quiet)
-    outcome = run_with_progress(run_studies, quiet, verbose, studies=[study], store=store_path,
-                                jobs=jobs, scheduler=address)
+    outcome = run_with_progress(
+        run_studies, quiet, verbose, studies=[study], store=store_path, jobs=jobs, scheduler=address
+    )
     interrupt.check()
     dataset = outcome.datasets[0]
     written = [files.write_atomic(output, lambda path: save(dataset, path))]
     if plot:
         written += write_figures(dataset, output.parent, output.stem)
     if not quiet:
-        failed = int(sum((dataset[v] != "ok").sum()
-                         for v in dataset.data_vars if v.startswith("status")))
+        failed = int(
+            sum((dataset[v] != "ok").sum() for v in dataset.data_vars if v.startswith("status"))
+        )
         console = Console(stderr=True)
-        console.print(f"{outcome.computed} points computed, {outcome.reused} reused from "
-                      f"{store_path}; {failed} grid points failed (stored with their status); "
-                      f"{outcome.wall_time:.1f} s")
+        console.print(
+            f"{outcome.computed} points computed, {outcome.reused} reused from "
+            f"{store_path}; {failed} grid points failed (stored with their status); "
+            f"{outcome.wall_time:.1f} s"
+        )
         for path in written:
             console.print(f"wrote {path}")
     return outcome
@@ -122,51 +158,93 @@ def _run_study(study: Any, command: str, out: str | None, store: str | None, job
 
 def sweep(
     study_file: options.StudyFile = None,
-    wob: Annotated[str | None, typer.Option(
-        help="W0 axis [kN]: START:STOP:POINTS or comma list (default 155:225:8)")] = None,
-    rpm: Annotated[str | None, typer.Option(
-        help="Omega0 axis [RPM]: START:STOP:POINTS or comma list (default 30:150:7)")] = None,
-    fixed_wob: Annotated[float | None, typer.Option(
-        help="W0 of the Omega0 sweep [kN] (default 184)")] = None,
-    fixed_rpm: Annotated[float | None, typer.Option(
-        help="Omega0 of the W0 sweep [RPM] (default 80)")] = None,
+    wob: Annotated[
+        str | None,
+        typer.Option(help="W0 axis [kN]: START:STOP:POINTS or comma list (default 155:225:8)"),
+    ] = None,
+    rpm: Annotated[
+        str | None,
+        typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or comma list (default 30:150:7)"),
+    ] = None,
+    fixed_wob: Annotated[
+        float | None, typer.Option(help="W0 of the Omega0 sweep [kN] (default 184)")
+    ] = None,
+    fixed_rpm: Annotated[
+        float | None, typer.Option(help="Omega0 of the W0 sweep [RPM] (default 80)")
+    ] = None,
     inclinations: options.Inclinations = None,
-    cases: Annotated[str | None, typer.Option(
-        help="comma list of benchmark, ast_delta0, ast_delta1 (default all)")] = None,
-    max_duration: options.MaxDuration = None, params: options.Params = None, out: Out = None,
-    store: options.Store = None, jobs: options.Jobs = None, scheduler: options.Scheduler = None,
-    quiet: options.Quiet = False, verbose: options.Verbose = False,
+    cases: Annotated[
+        str | None,
+        typer.Option(help="comma list of benchmark, ast_delta0, ast_delta1 (default all)"),
+    ] = None,
+    max_duration: options.MaxDuration = None,
+    params: options.Params = None,
+    out: Out = None,
+    store: options.Store = None,
+    jobs: options.Jobs = None,
+    scheduler: options.Scheduler = None,
+    quiet: options.Quiet = False,
+    verbose: options.Verbose = False,
     no_plot: options.NoPlot = False,
 ) -> None:
     """Operating-condition study of Figs. 8-10: ROP and efficiency against W0 and Omega0.
 
     Per inclination, for the benchmark and the AST with Delta = 0 and 1. Writes the dataset
     (NetCDF) and its figures; finished points are kept in the store and reused on a rerun."""
-    study = _study("sweep", study_file, params, {
-        "wob": wob, "rpm": rpm, "fixed_wob": fixed_wob, "fixed_rpm": fixed_rpm,
-        "inclinations": inclinations, "cases": cases, "max_duration": max_duration})
+    study = _study(
+        "sweep",
+        study_file,
+        params,
+        {
+            "wob": wob,
+            "rpm": rpm,
+            "fixed_wob": fixed_wob,
+            "fixed_rpm": fixed_rpm,
+            "inclinations": inclinations,
+            "cases": cases,
+            "max_duration": max_duration,
+        },
+    )
     _run_study(study, "sweep", out, store, jobs, scheduler, quiet, verbose, not no_plot)
 
 
 def design(
     study_file: options.StudyFile = None,
-    lead_angle: Annotated[str | None, typer.Option(
-        help="lead-angle axis beta [deg]: START:STOP:POINTS or comma list (default 10:70:13)")]
-    = None,
-    spring_stiffness: Annotated[str | None, typer.Option(
-        help="spring-stiffness axis K_b [kN/m], log-spaced START:STOP:POINTS or comma list "
-             "(default 50:11133:5)")] = None,
-    rpms: Annotated[str | None, typer.Option(
-        help="rotary speeds Omega0 [RPM], comma list (default 50,120)")] = None,
+    lead_angle: Annotated[
+        str | None,
+        typer.Option(
+            help="lead-angle axis beta [deg]: START:STOP:POINTS or comma list (default 10:70:13)"
+        ),
+    ] = None,
+    spring_stiffness: Annotated[
+        str | None,
+        typer.Option(
+            help="spring-stiffness axis K_b [kN/m], log-spaced START:STOP:POINTS or comma list "
+            "(default 50:11133:5)"
+        ),
+    ] = None,
+    rpms: Annotated[
+        str | None, typer.Option(help="rotary speeds Omega0 [RPM], comma list (default 50,120)")
+    ] = None,
     inclinations: options.Inclinations = None,
-    wob: Annotated[float | None, typer.Option(
-        help="nominal WOB W0 [kN] (default 201, the figure captions; the paper's text says "
-             "171)")] = None,
-    delta: Annotated[float | None, typer.Option(
-        help="share Delta of stabilizer friction above the AST (default 1)")] = None,
-    max_duration: options.MaxDuration = None, params: options.Params = None, out: Out = None,
-    store: options.Store = None, jobs: options.Jobs = None, scheduler: options.Scheduler = None,
-    quiet: options.Quiet = False, verbose: options.Verbose = False,
+    wob: Annotated[
+        float | None,
+        typer.Option(
+            help="nominal WOB W0 [kN] (default 201, the figure captions; the paper's text says 171)"
+        ),
+    ] = None,
+    delta: Annotated[
+        float | None,
+        typer.Option(help="share Delta of stabilizer friction above the AST (default 1)"),
+    ] = None,
+    max_duration: options.MaxDuration = None,
+    params: options.Params = None,
+    out: Out = None,
+    store: options.Store = None,
+    jobs: options.Jobs = None,
+    scheduler: options.Scheduler = None,
+    quiet: options.Quiet = False,
+    verbose: options.Verbose = False,
     no_plot: options.NoPlot = False,
 ) -> None:
     """AST design study of Figs. 12-13: efficiency over lead angle x spring stiffness.
@@ -179,45 +257,80 @@ def design(
     from drillstring.physics.conditions import RPM
     from drillstring.studies import best_designs, robust_design
 
-    study = _study("design", study_file, params, {
-        "lead_angle": lead_angle, "spring_stiffness": spring_stiffness, "rpms": rpms,
-        "inclinations": inclinations, "wob": wob, "delta": delta, "max_duration": max_duration})
-    outcome = _run_study(study, "design", out, store, jobs, scheduler, quiet, verbose,
-                         not no_plot)
+    study = _study(
+        "design",
+        study_file,
+        params,
+        {
+            "lead_angle": lead_angle,
+            "spring_stiffness": spring_stiffness,
+            "rpms": rpms,
+            "inclinations": inclinations,
+            "wob": wob,
+            "delta": delta,
+            "max_duration": max_duration,
+        },
+    )
+    outcome = _run_study(study, "design", out, store, jobs, scheduler, quiet, verbose, not no_plot)
     if quiet:
         return
     ds = outcome.datasets[0]
     table = Table(title="best design per panel (failed points ignored)")
-    for column in ("Ω0 [RPM]", "Θ [deg]", "best β [deg]", "best K_b [kN/m]", "best η",
-                   "η current", "gain [%]", "ignored"):
+    for column in (
+        "Ω0 [RPM]",
+        "Θ [deg]",
+        "best β [deg]",
+        "best K_b [kN/m]",
+        "best η",
+        "η current",
+        "gain [%]",
+        "ignored",
+    ):
         table.add_column(column, justify="right")
     for d in best_designs(ds):
-        table.add_row(f"{d.Omega0 / RPM:g}", f"{d.inclination:g}",
-                      "-" if d.lead_angle is None else f"{d.lead_angle:g}",
-                      "-" if d.K_b is None else f"{d.K_b / 1e3:.4g}", f"{d.efficiency:.4f}",
-                      f"{d.current_efficiency:.4f}", f"{100 * d.gain:+.2f}", str(d.ignored))
+        table.add_row(
+            f"{d.Omega0 / RPM:g}",
+            f"{d.inclination:g}",
+            "-" if d.lead_angle is None else f"{d.lead_angle:g}",
+            "-" if d.K_b is None else f"{d.K_b / 1e3:.4g}",
+            f"{d.efficiency:.4f}",
+            f"{d.current_efficiency:.4f}",
+            f"{100 * d.gain:+.2f}",
+            str(d.ignored),
+        )
     robust = robust_design(ds)
     console = Console()
     console.print(table)
     if robust.lead_angle is None or robust.K_b is None:
-        console.print(f"robust design: none is ok in every panel ({robust.ignored} designs "
-                      "ignored)")
+        console.print(
+            f"robust design: none is ok in every panel ({robust.ignored} designs ignored)"
+        )
     else:
-        console.print(f"robust design: β = {robust.lead_angle:g}°, K_b = "
-                      f"{robust.K_b / 1e3:.4g} kN/m keeps ≥ {100 * robust.worst_relative:.2f}"
-                      f" % of every panel's best efficiency ({robust.ignored} designs failing "
-                      f"in some panel ignored)")
+        console.print(
+            f"robust design: β = {robust.lead_angle:g}°, K_b = "
+            f"{robust.K_b / 1e3:.4g} kN/m keeps ≥ {100 * robust.worst_relative:.2f}"
+            f" % of every panel's best efficiency ({robust.ignored} designs failing "
+            f"in some panel ignored)"
+        )
 
 
 def reproduce(
-    figure: Annotated[str, typer.Option(
-        help="figure of the paper: 7, 8, 9, 10, 11, 12, 13, a comma list, or all")] = "all",
-    out: Annotated[str | None, typer.Option(
-        "--out", metavar="FOLDER", help="output folder (default: drillstring-output/"
-                                        "reproduce)")] = None,
-    max_duration: options.MaxDuration = None, params: options.Params = None,
-    store: options.Store = None, jobs: options.Jobs = None, scheduler: options.Scheduler = None,
-    quiet: options.Quiet = False, verbose: options.Verbose = False,
+    figure: Annotated[
+        str, typer.Option(help="figure of the paper: 7, 8, 9, 10, 11, 12, 13, a comma list, or all")
+    ] = "all",
+    out: Annotated[
+        str | None,
+        typer.Option(
+            "--out", metavar="FOLDER", help="output folder (default: drillstring-output/reproduce)"
+        ),
+    ] = None,
+    max_duration: options.MaxDuration = None,
+    params: options.Params = None,
+    store: options.Store = None,
+    jobs: options.Jobs = None,
+    scheduler: options.Scheduler = None,
+    quiet: options.Quiet = False,
+    verbose: options.Verbose = False,
 ) -> None:
     """Reproduce the paper's Figs. 7-13 with data and a report (report.md, report.html).
 
@@ -234,43 +347,76 @@ def reproduce(
     figures = parse_figures(figure)
     parameters = files.parameters(params)
     if max_duration is not None:
-        require(max_duration > 0 and max_duration < float("inf"), "--max-duration",
-                max_duration, "s", "must be a finite number > 0")
-    folder = files.output_folder(out, "--out") if out is not None \
+        require(
+            max_duration > 0 and max_duration < float("inf"),
+            "--max-duration",
+            max_duration,
+            "s",
+            "must be a finite number > 0",
+        )
+    folder = (
+        files.output_folder(out, "--out")
+        if out is not None
         else options.default_output("reproduce")
-    store_path = files.output_file(store, "--store", None) if store is not None \
+    )
+    store_path = (
+        files.output_file(store, "--store", None)
+        if store is not None
         else default_store_path(folder)
+    )
     address = files.scheduler_address(scheduler)
     if address is None:
         compile_kernel(quiet)
     console = Console(stderr=True)
     outcome = run_with_progress(
-        run_reproduce, quiet, verbose, figures=figures, out=folder, params=parameters,
+        run_reproduce,
+        quiet,
+        verbose,
+        figures=figures,
+        out=folder,
+        params=parameters,
         max_duration=max_duration if max_duration is not None else STUDY_MAX_DURATION,
-        store=store_path, jobs=jobs, scheduler=address,
-        on_stage=None if quiet else (lambda text: console.print(text)))
+        store=store_path,
+        jobs=jobs,
+        scheduler=address,
+        on_stage=None if quiet else (lambda text: console.print(text)),
+    )
     if not quiet:
-        console.print(f"{outcome.computed} points computed, {outcome.reused} reused; "
-                      f"{outcome.wall_time:.1f} s; report: {outcome.report_md}, "
-                      f"{outcome.report_html}")
+        console.print(
+            f"{outcome.computed} points computed, {outcome.reused} reused; "
+            f"{outcome.wall_time:.1f} s; report: {outcome.report_md}, "
+            f"{outcome.report_html}"
+        )
 
 
 def plot(
-    dataset: Annotated[str, typer.Argument(
-        metavar="DATASET", help="NetCDF dataset written by drillstring (sweep, design, time "
-                                "response of reproduce, stability)")],
-    out: Annotated[str | None, typer.Option(
-        "--out", metavar="FOLDER", help="folder of the figures (default: drillstring-output/"
-                                        "plot)")] = None,
+    dataset: Annotated[
+        str,
+        typer.Argument(
+            metavar="DATASET",
+            help="NetCDF dataset written by drillstring (sweep, design, time "
+            "response of reproduce, stability)",
+        ),
+    ],
+    out: Annotated[
+        str | None,
+        typer.Option(
+            "--out",
+            metavar="FOLDER",
+            help="folder of the figures (default: drillstring-output/plot)",
+        ),
+    ] = None,
 ) -> None:
     """Redraw every figure of a saved dataset: NAME.png for one figure, NAME_fig08.png ... for
     several (a sweep over inclinations, a design study over speeds)."""
-    folder = files.output_folder(out, "--out") if out is not None \
-        else options.default_output("plot")
+    folder = (
+        files.output_folder(out, "--out") if out is not None else options.default_output("plot")
+    )
     data = files.dataset(dataset, "DATASET")
     # a file that lacks what its kind holds is bad input, as is one that is no dataset at all
-    for path in files.read_with("DATASET", Path(dataset), write_figures, data, folder,
-                                Path(dataset).stem):
+    for path in files.read_with(
+        "DATASET", Path(dataset), write_figures, data, folder, Path(dataset).stem
+    ):
         typer.echo(f"wrote {path}")
 
 
@@ -280,7 +426,7 @@ def register(app: typer.Typer) -> None:
         sweep: "Operating-condition study (Figs. 8-10): ROP and efficiency vs W0 and Omega0.",
         design: "AST design study (Figs. 12-13): efficiency over lead angle x spring stiffness.",
         reproduce: "Reproduce the paper's Figs. 7-13 with data and a report.",
-        plot: "Redraw every figure of a saved dataset (sweep, design, time response, "
-              "stability)."}
+        plot: "Redraw every figure of a saved dataset (sweep, design, time response, stability).",
+    }
     for command, text in short.items():
         app.command(short_help=text, epilog=EPILOG)(command)

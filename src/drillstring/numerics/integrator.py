@@ -63,27 +63,52 @@ class SolverSettings:
     backward_speed: float = 1e-4
 
     def __post_init__(self) -> None:
-        for name in ("tol", "certificate_tol", "record_interval", "stick_speed",
-                     "backward_speed"):
+        for name in ("tol", "certificate_tol", "record_interval", "stick_speed", "backward_speed"):
             require_number(name, getattr(self, name))
         if self.dt is not None:
             require_number("dt", self.dt, "s")
-            require(math.isfinite(self.dt) and self.dt > 0, "dt", self.dt, "s",
-                    "the step size must be a finite number > 0")
+            require(
+                math.isfinite(self.dt) and self.dt > 0,
+                "dt",
+                self.dt,
+                "s",
+                "the step size must be a finite number > 0",
+            )
         for name in ("tol", "certificate_tol"):
             value = getattr(self, name)
             require(math.isfinite(value) and 0 < value < 1, name, value, "", "must lie in (0, 1)")
-        require(isinstance(self.work_integrals, bool), "work_integrals", self.work_integrals, "",
-                "must be True or False")
-        require(isinstance(self.max_iter, int) and not isinstance(self.max_iter, bool)
-                and self.max_iter >= 1, "max_iter", self.max_iter,
-                "", "must be an integer >= 1")
-        require(math.isfinite(self.record_interval) and self.record_interval > 0,
-                "record_interval", self.record_interval, "s", "must be a finite number > 0")
+        require(
+            isinstance(self.work_integrals, bool),
+            "work_integrals",
+            self.work_integrals,
+            "",
+            "must be True or False",
+        )
+        require(
+            isinstance(self.max_iter, int)
+            and not isinstance(self.max_iter, bool)
+            and self.max_iter >= 1,
+            "max_iter",
+            self.max_iter,
+            "",
+            "must be an integer >= 1",
+        )
+        require(
+            math.isfinite(self.record_interval) and self.record_interval > 0,
+            "record_interval",
+            self.record_interval,
+            "s",
+            "must be a finite number > 0",
+        )
         for name in ("stick_speed", "backward_speed"):
             value = getattr(self, name)
-            require(math.isfinite(value) and value > 0, name, value, "rad/s",
-                    "must be a finite number > 0")
+            require(
+                math.isfinite(value) and value > 0,
+                name,
+                value,
+                "rad/s",
+                "must be a finite number > 0",
+            )
 
 
 def default_dt(model: Model) -> float:
@@ -109,8 +134,9 @@ def bit_disc(model: Model) -> tuple[int, float, float]:
         ratios = []
         for wearflat, column in ((W[:, 0], W[:, 2 + 2 * d]), (W[:, 1], W[:, 3 + 2 * d])):
             ratio = float(column @ wearflat / (wearflat @ wearflat))
-            parallel = np.allclose(column, ratio * wearflat, rtol=0.0,
-                                   atol=1e-14 * float(np.max(np.abs(column))))
+            parallel = np.allclose(
+                column, ratio * wearflat, rtol=0.0, atol=1e-14 * float(np.max(np.abs(column)))
+            )
             ratios.append(ratio if parallel and ratio > 0.0 else math.nan)
         if all(math.isfinite(r) for r in ratios):
             return d, ratios[0], ratios[1]
@@ -133,7 +159,8 @@ class Channels:
 
     def __post_init__(self) -> None:
         self.q, self.u, self.W_c, self.lam, self.cum, self.width = kernel.channel_offsets(
-            self.n_dof, self.n_laws)
+            self.n_dof, self.n_laws
+        )
 
     @property
     def T_c(self) -> int:
@@ -171,17 +198,27 @@ class Channels:
     def cum_work(self) -> dict[str, int]:
         """Columns of the exact discrete work of each force term [J] (docs/theory.md §4.2;
         accumulated with `SolverSettings.work_integrals`)."""
-        return {"weight": self.cum + kernel.A_WORK_WEIGHT, "drive": self.cum + kernel.A_WORK_DRIVE,
-                "viscous": self.cum + kernel.A_WORK_VISCOUS,
-                "cutting": self.cum + kernel.A_WORK_CUTTING, "laws": self.cum + kernel.A_WORK_LAWS}
+        return {
+            "weight": self.cum + kernel.A_WORK_WEIGHT,
+            "drive": self.cum + kernel.A_WORK_DRIVE,
+            "viscous": self.cum + kernel.A_WORK_VISCOUS,
+            "cutting": self.cum + kernel.A_WORK_CUTTING,
+            "laws": self.cum + kernel.A_WORK_LAWS,
+        }
 
 
 class Integrator:
     """Moreau midpoint time-stepping of ``model`` from the state (q0, u0) at t = 0, with the
     nominal motion as the history before t = 0 (eq. 8)."""
 
-    def __init__(self, model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
-                 settings: SolverSettings = SolverSettings()) -> None:
+    def __init__(
+        self,
+        model: Model,
+        nominal: NominalSolution,
+        q0: np.ndarray,
+        u0: np.ndarray,
+        settings: SolverSettings = SolverSettings(),
+    ) -> None:
         self.model = model
         self._nominal = nominal
         self.settings = settings
@@ -229,7 +266,7 @@ class Integrator:
         self.int_state[kernel.I_TORQUE] = kernel.TORQUE_SLIP_FORWARD
         self.real_state = np.zeros(kernel.real_state_size(len(self.disc_bounds), model.n_laws))
         with np.errstate(invalid="ignore", over="ignore"):  # (a non-finite u0 diverges at once)
-            self.real_state[kernel.R_SHIFTS + len(self.disc_bounds):] = self.W.T @ self.u
+            self.real_state[kernel.R_SHIFTS + len(self.disc_bounds) :] = self.W.T @ self.u
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = math.ceil(1.5 * nominal.delay / dt) + 2
@@ -250,17 +287,20 @@ class Integrator:
         ch = self.channels
         row = np.full(ch.width, np.nan)
         row[0] = self.time[0]
-        row[ch.q:ch.q + self.model.n_dof] = self.q
-        row[ch.u:ch.u + self.model.n_dof] = self.u
-        row[ch.lam:ch.lam + self.model.n_laws] = self.lam
-        row[ch.cum:] = self.acc
+        row[ch.q : ch.q + self.model.n_dof] = self.q
+        row[ch.u : ch.u + self.model.n_dof] = self.u
+        row[ch.lam : ch.lam + self.model.n_laws] = self.lam
+        row[ch.cum :] = self.acc
         # cutting at t = 0 from the nominal history: the previous blade passed Phi_b(0) - 2 pi/n
         p = self.model.params
-        past = (self.model.bit_angle(self.q) - 2.0 * math.pi / p.n
-                - self.model.bit_angle(self._nominal.q_offset)) / self.model.conditions.Omega0
+        past = (
+            self.model.bit_angle(self.q)
+            - 2.0 * math.pi / p.n
+            - self.model.bit_angle(self._nominal.q_offset)
+        ) / self.model.conditions.Omega0
         depth = self.model.bit_axial(self.q) - self.model.bit_axial(self._nominal.position(past))
         cut = max(depth, 0.0)
-        row[ch.W_c:ch.W_c + 3] = (p.k_cut * cut, p.k_torque * cut, depth)
+        row[ch.W_c : ch.W_c + 3] = (p.k_cut * cut, p.k_torque * cut, depth)
         return row
 
     @property
@@ -282,16 +322,19 @@ class Integrator:
         uses the oldest kept sample)."""
         s = self.int_state
         steps = int(s[kernel.I_STEPS])
-        return {"steps": steps, "nonconverged_steps": int(s[kernel.I_UNCERTIFIED]),
-                "uncertified_steps": int(s[kernel.I_UNCERTIFIED]),
-                "max_residual": float(self.real_state[kernel.R_MAX_RESIDUAL]),
-                "solver_iterations_mean": int(s[kernel.I_ITER_SUM]) / max(steps, 1),
-                "solver_iterations_max": int(s[kernel.I_ITER_MAX]),
-                "sweep_cap_steps": int(s[kernel.I_SWEEP_CAP]),
-                "newton_cap_hits": int(s[kernel.I_NEWTON_CAP]),
-                "bouncing_steps": int(s[kernel.I_BOUNCE]),
-                "backward_steps": int(s[kernel.I_BACKWARD]),
-                "history_misses": int(s[kernel.I_HISTORY_MISS])}
+        return {
+            "steps": steps,
+            "nonconverged_steps": int(s[kernel.I_UNCERTIFIED]),
+            "uncertified_steps": int(s[kernel.I_UNCERTIFIED]),
+            "max_residual": float(self.real_state[kernel.R_MAX_RESIDUAL]),
+            "solver_iterations_mean": int(s[kernel.I_ITER_SUM]) / max(steps, 1),
+            "solver_iterations_max": int(s[kernel.I_ITER_MAX]),
+            "sweep_cap_steps": int(s[kernel.I_SWEEP_CAP]),
+            "newton_cap_hits": int(s[kernel.I_NEWTON_CAP]),
+            "bouncing_steps": int(s[kernel.I_BOUNCE]),
+            "backward_steps": int(s[kernel.I_BACKWARD]),
+            "history_misses": int(s[kernel.I_HISTORY_MISS]),
+        }
 
     @property
     def history_capacity(self) -> int:
@@ -306,8 +349,9 @@ class Integrator:
         every = self.record_every if record_every is None else record_every
         return round(duration / self.dt) // every + 2
 
-    def advance(self, duration: float, record_every: int | None = None,
-                out: np.ndarray | None = None) -> np.ndarray:
+    def advance(
+        self, duration: float, record_every: int | None = None, out: np.ndarray | None = None
+    ) -> np.ndarray:
         """Advance by ``duration`` seconds (rounded to whole steps); return the new records,
         one after every step whose number is a multiple of ``record_every`` (default: the
         settings' record interval), written into ``out`` (at least `records_needed` rows) when
@@ -324,10 +368,31 @@ class Integrator:
         while left > 0:
             piece = min(left, MAX_KERNEL_STEPS)
             status, n_records, taken, self.hist_phi, self.hist_ub = kernel.advance(
-                piece, every, self.time, self.q, self.u, self.lam, self.int_state,
-                self.real_state, self.acc, self.hist_phi, self.hist_ub, self.A_u, self.A_f,
-                self.AW, self.G, self.K, self.C, self.f0, self.f1, self.drive_velocity, self.W,
-                self.disc_bounds, self.values, out[written:])
+                piece,
+                every,
+                self.time,
+                self.q,
+                self.u,
+                self.lam,
+                self.int_state,
+                self.real_state,
+                self.acc,
+                self.hist_phi,
+                self.hist_ub,
+                self.A_u,
+                self.A_f,
+                self.AW,
+                self.G,
+                self.K,
+                self.C,
+                self.f0,
+                self.f1,
+                self.drive_velocity,
+                self.W,
+                self.disc_bounds,
+                self.values,
+                out[written:],
+            )
             written += n_records
             left -= taken
             if status == kernel.RUN_DIVERGED:

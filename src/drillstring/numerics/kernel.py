@@ -60,8 +60,22 @@ RUN_OK, RUN_DIVERGED = 0, 1
 
 # Integer state slots (``int_state``): history ring (head, tail, lookup pointer), the active state
 # of the bit block, and the counters.
-(I_HEAD, I_TAIL, I_PTR, I_AXIAL, I_TORQUE, I_STEPS, I_UNCERTIFIED, I_BOUNCE, I_BACKWARD,
- I_HISTORY_MISS, I_ITER_SUM, I_ITER_MAX, I_SWEEP_CAP, I_NEWTON_CAP) = range(14)
+(
+    I_HEAD,
+    I_TAIL,
+    I_PTR,
+    I_AXIAL,
+    I_TORQUE,
+    I_STEPS,
+    I_UNCERTIFIED,
+    I_BOUNCE,
+    I_BACKWARD,
+    I_HISTORY_MISS,
+    I_ITER_SUM,
+    I_ITER_MAX,
+    I_SWEEP_CAP,
+    I_NEWTON_CAP,
+) = range(14)
 N_INT_STATE = 14
 
 # Float state slots (``real_state``): the largest certificate residual seen, then one Newton shift
@@ -75,18 +89,46 @@ def real_state_size(n_discs, n_laws):
     """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs."""
     return R_SHIFTS + n_discs + n_laws
 
+
 # Scalar inputs (float array ``settings``).
-(S_DT, S_W_F, S_ARM, S_K_CUT, S_K_TORQUE, S_BLADE_ANGLE, S_TOL, S_MAX_ITER, S_STICK_SPEED,
- S_BACKWARD_SPEED, S_CERTIFICATE_TOL, S_BIT_DISC, S_RATIO_A, S_RATIO_T,
- S_WORK_INTEGRALS) = range(15)
+(
+    S_DT,
+    S_W_F,
+    S_ARM,
+    S_K_CUT,
+    S_K_TORQUE,
+    S_BLADE_ANGLE,
+    S_TOL,
+    S_MAX_ITER,
+    S_STICK_SPEED,
+    S_BACKWARD_SPEED,
+    S_CERTIFICATE_TOL,
+    S_BIT_DISC,
+    S_RATIO_A,
+    S_RATIO_T,
+    S_WORK_INTEGRALS,
+) = range(15)
 N_SETTINGS = 15
 
 # Running integrals (``acc``), written into every record row: W^c dt, T^c dt, stick time, counts of
 # bouncing / backward / history-miss / uncertified steps, the exact discrete work of each force term
 # (weight f0, top drive, viscous damping, cutting, set-valued laws; docs/theory.md §4.2), then the
 # impulses Lambda of the n_laws laws.
-(A_WC, A_TC, A_STICK, A_BOUNCE, A_BACKWARD, A_HISTORY_MISS, A_UNCERTIFIED, A_WORK_WEIGHT,
- A_WORK_DRIVE, A_WORK_VISCOUS, A_WORK_CUTTING, A_WORK_LAWS, A_LAM) = range(13)
+(
+    A_WC,
+    A_TC,
+    A_STICK,
+    A_BOUNCE,
+    A_BACKWARD,
+    A_HISTORY_MISS,
+    A_UNCERTIFIED,
+    A_WORK_WEIGHT,
+    A_WORK_DRIVE,
+    A_WORK_VISCOUS,
+    A_WORK_CUTTING,
+    A_WORK_LAWS,
+    A_LAM,
+) = range(13)
 
 #: Newton iterations of one disc solve before it counts as capped (quadratic convergence needs < 10)
 DISC_NEWTON_CAP = 60
@@ -168,8 +210,9 @@ def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
         if disc_bounds[d] <= 0.0:
             continue
         i = 2 + 2 * d
-        px, py = prox_disc(lam[i] - r[i] * gamma[i], lam[i + 1] - r[i] * gamma[i + 1],
-                           disc_bounds[d])
+        px, py = prox_disc(
+            lam[i] - r[i] * gamma[i], lam[i + 1] - r[i] * gamma[i + 1], disc_bounds[d]
+        )
         dx = lam[i] - px
         dy = lam[i + 1] - py
         res = max(res, math.sqrt(dx * dx + dy * dy) * inv_scale[2 + d])  # eq. (26)
@@ -261,8 +304,9 @@ def _wearflat_candidate(state_a, state_t, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm
 
 
 @njit(cache=True, error_model="numpy")
-def _wearflat_feasible(state_a, state_t, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, slack_v,
-                       slack_f):
+def _wearflat_feasible(
+    state_a, state_t, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, slack_v, slack_f
+):
     va = ga + Gaa * x + Gat * y
     vt = gt + Gta * x + Gtt * y
     if state_a == AXIAL_FULL:
@@ -288,16 +332,18 @@ def solve_wearflat(ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, state_a, state_t, sla
     The previous active state is tried first, then all nine states. Returns
     (x, y, state_a, state_t, found)."""
     x, y, ok = _wearflat_candidate(state_a, state_t, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm)
-    if ok and _wearflat_feasible(state_a, state_t, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm,
-                                 slack_v, slack_f):
+    if ok and _wearflat_feasible(
+        state_a, state_t, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, slack_v, slack_f
+    ):
         return x, y, state_a, state_t, True
     for sa in range(3):
         for st in range(3):
             if sa == AXIAL_FREE and st > 0:
                 continue
             x, y, ok = _wearflat_candidate(sa, st, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm)
-            if ok and _wearflat_feasible(sa, st, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm,
-                                         slack_v, slack_f):
+            if ok and _wearflat_feasible(
+                sa, st, x, y, ga, gt, Gaa, Gat, Gta, Gtt, bound, arm, slack_v, slack_f
+            ):
                 return x, y, sa, st, True
     return x, y, state_a, state_t, False
 
@@ -343,8 +389,24 @@ def _stick_split(Pa, Pt, bound, arm, ratio_a, ratio_t):
 
 
 @njit(cache=True, error_model="numpy")
-def _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a,
-               ratio_t, shift, slack_v, slack_f):
+def _bit_state(
+    state_a,
+    state_t,
+    ga,
+    gt,
+    Haa,
+    Hat,
+    Hta,
+    Htt,
+    bound,
+    arm,
+    disc_bound,
+    ratio_a,
+    ratio_t,
+    shift,
+    slack_v,
+    slack_f,
+):
     """Impulses of the bit block (wearflat x = Lambda_ba, y = Lambda_bt and the disc on the bit
     (xi, eta)) in one velocity state, for v = g + H P with the total impulse
     P = (x + ratio_a xi, y + ratio_t eta) along the wearflat's directions.
@@ -395,9 +457,16 @@ def _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bo
             y = arm * x if state_t == TORQUE_SLIP_FORWARD else -arm * x
         ha = ratio_a * (ga + Haa * x + Hat * y)
         ht = ratio_t * (gt + Hta * x + Htt * y)
-        xi, eta, shift, capped = solve_disc(ha, ht, ratio_a * ratio_a * Haa,
-                                            ratio_a * ratio_t * Hat, ratio_t * ratio_a * Hta,
-                                            ratio_t * ratio_t * Htt, disc_bound, shift)
+        xi, eta, shift, capped = solve_disc(
+            ha,
+            ht,
+            ratio_a * ratio_a * Haa,
+            ratio_a * ratio_t * Hat,
+            ratio_t * ratio_a * Hta,
+            ratio_t * ratio_t * Htt,
+            disc_bound,
+            shift,
+        )
     Pa = x + ratio_a * xi
     Pt = y + ratio_t * eta
     va = ga + Haa * Pa + Hat * Pt
@@ -418,8 +487,24 @@ def _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bo
 
 
 @njit(cache=True, error_model="numpy")
-def solve_bit(ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a, ratio_t, state_a,
-              state_t, shift, slack_v, slack_f):
+def solve_bit(
+    ga,
+    gt,
+    Haa,
+    Hat,
+    Hta,
+    Htt,
+    bound,
+    arm,
+    disc_bound,
+    ratio_a,
+    ratio_t,
+    state_a,
+    state_t,
+    shift,
+    slack_v,
+    slack_f,
+):
     """Exact solution of the bit block: the wearflat laws (9), (12) and the disc (25) of radius
     ``disc_bound`` > 0 acting along the same directions (its columns are ratio_a, ratio_t times the
     wearflat's), for v = g + H P (H = the wearflat pair's 2 x 2 Delassus block).
@@ -430,9 +515,24 @@ def solve_bit(ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a, ratio
     (the non-associated wearflat law can admit more than one), the first one tried is taken.
     Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
     caps = 0
-    x, y, xi, eta, shift, capped, ok = _bit_state(state_a, state_t, ga, gt, Haa, Hat, Hta, Htt,
-                                                  bound, arm, disc_bound, ratio_a, ratio_t,
-                                                  shift, slack_v, slack_f)
+    x, y, xi, eta, shift, capped, ok = _bit_state(
+        state_a,
+        state_t,
+        ga,
+        gt,
+        Haa,
+        Hat,
+        Hta,
+        Htt,
+        bound,
+        arm,
+        disc_bound,
+        ratio_a,
+        ratio_t,
+        shift,
+        slack_v,
+        slack_f,
+    )
     caps += capped
     if ok:
         return x, y, xi, eta, state_a, state_t, shift, caps, True
@@ -440,9 +540,24 @@ def solve_bit(ga, gt, Haa, Hat, Hta, Htt, bound, arm, disc_bound, ratio_a, ratio
         for st in range(3):
             if (sa == AXIAL_FREE and st > 0) or (sa == state_a and st == state_t):
                 continue
-            x, y, xi, eta, shift, capped, ok = _bit_state(sa, st, ga, gt, Haa, Hat, Hta, Htt,
-                                                          bound, arm, disc_bound, ratio_a,
-                                                          ratio_t, shift, slack_v, slack_f)
+            x, y, xi, eta, shift, capped, ok = _bit_state(
+                sa,
+                st,
+                ga,
+                gt,
+                Haa,
+                Hat,
+                Hta,
+                Htt,
+                bound,
+                arm,
+                disc_bound,
+                ratio_a,
+                ratio_t,
+                shift,
+                slack_v,
+                slack_f,
+            )
             caps += capped
             if ok:
                 return x, y, xi, eta, sa, st, shift, caps, True
@@ -462,8 +577,23 @@ def _local_velocities(gamma_free, G, lam, gamma):
 
 
 @njit(cache=True, error_model="numpy")
-def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, bit_disc, ratio_a,
-               ratio_t, inv_scale, tol, max_iter, int_state, shifts):
+def solve_laws(
+    gamma_free,
+    G,
+    lam,
+    gamma,
+    wearflat_bound,
+    arm,
+    disc_bounds,
+    bit_disc,
+    ratio_a,
+    ratio_t,
+    inv_scale,
+    tol,
+    max_iter,
+    int_state,
+    shifts,
+):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
 
@@ -497,10 +627,20 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, bit_
         elif d != bit_disc:
             others += 1
     if others == 0 and bit_bound <= 0.0:  # the exact wearflat block is the whole problem
-        x, y, sa, st, found = solve_wearflat(gamma_free[0], gamma_free[1], G[0, 0], G[0, 1],
-                                             G[1, 0], G[1, 1], wearflat_bound, arm,
-                                             int_state[I_AXIAL], int_state[I_TORQUE], slack_v,
-                                             slack_f)
+        x, y, sa, st, found = solve_wearflat(
+            gamma_free[0],
+            gamma_free[1],
+            G[0, 0],
+            G[0, 1],
+            G[1, 0],
+            G[1, 1],
+            wearflat_bound,
+            arm,
+            int_state[I_AXIAL],
+            int_state[I_TORQUE],
+            slack_v,
+            slack_f,
+        )
         if found:
             lam[0] = x
             lam[1] = y
@@ -525,14 +665,39 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, bit_
                     gt += G[1, j] * lam[j]
         if bit_bound > 0.0:
             x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
-                ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1], wearflat_bound, arm, bit_bound,
-                ratio_a, ratio_t, int_state[I_AXIAL], int_state[I_TORQUE], shift, slack_v,
-                slack_f)
+                ga,
+                gt,
+                G[0, 0],
+                G[0, 1],
+                G[1, 0],
+                G[1, 1],
+                wearflat_bound,
+                arm,
+                bit_bound,
+                ratio_a,
+                ratio_t,
+                int_state[I_AXIAL],
+                int_state[I_TORQUE],
+                shift,
+                slack_v,
+                slack_f,
+            )
             int_state[I_NEWTON_CAP] += caps
         else:  # no disc on the bit: the wearflat pair alone
-            x, y, sa, st, found = solve_wearflat(ga, gt, G[0, 0], G[0, 1], G[1, 0], G[1, 1],
-                                                 wearflat_bound, arm, int_state[I_AXIAL],
-                                                 int_state[I_TORQUE], slack_v, slack_f)
+            x, y, sa, st, found = solve_wearflat(
+                ga,
+                gt,
+                G[0, 0],
+                G[0, 1],
+                G[1, 0],
+                G[1, 1],
+                wearflat_bound,
+                arm,
+                int_state[I_AXIAL],
+                int_state[I_TORQUE],
+                slack_v,
+                slack_f,
+            )
             xi = eta = 0.0
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
@@ -542,8 +707,11 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, bit_
         lam[0] = x
         lam[1] = y
         if bit_bound > 0.0:
-            change = max(change, abs(xi - lam[bi]) * inv_scale[2 + bit_disc],
-                         abs(eta - lam[bi + 1]) * inv_scale[2 + bit_disc])
+            change = max(
+                change,
+                abs(xi - lam[bi]) * inv_scale[2 + bit_disc],
+                abs(eta - lam[bi + 1]) * inv_scale[2 + bit_disc],
+            )
             lam[bi] = xi
             lam[bi + 1] = eta
         if others == 0:
@@ -563,8 +731,9 @@ def solve_laws(gamma_free, G, lam, gamma, wearflat_bound, arm, disc_bounds, bit_
                 if j != i and j != i + 1:
                     gx += G[i, j] * lam[j]
                     gy += G[i + 1, j] * lam[j]
-            bx, by, shifts[d], cap = solve_disc(gx, gy, G[i, i], G[i, i + 1], G[i + 1, i],
-                                                G[i + 1, i + 1], bound, shifts[d])
+            bx, by, shifts[d], cap = solve_disc(
+                gx, gy, G[i, i], G[i, i + 1], G[i + 1, i], G[i + 1, i + 1], bound, shifts[d]
+            )
             int_state[I_NEWTON_CAP] += cap
             change = max(abs(bx - lam[i]), abs(by - lam[i + 1])) * inv_scale[2 + d]
             lam[i] = bx
@@ -630,8 +799,23 @@ def _make_room(hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy")
-def _add_work(acc, dt, t_mid, q_mid, u_prev, u, f0, f1, drive_velocity, C, impulse, gamma_prev,
-              gamma, w_cut, t_cut):
+def _add_work(
+    acc,
+    dt,
+    t_mid,
+    q_mid,
+    u_prev,
+    u,
+    f0,
+    f1,
+    drive_velocity,
+    C,
+    impulse,
+    gamma_prev,
+    gamma,
+    w_cut,
+    t_cut,
+):
     """Add the exact discrete work of each force term over one step to the running integrals,
     with u_bar = (u_k + u_{k+1})/2, q_bar = (q_k + q_{k+1})/2 = q_M + dt/4 (u_{k+1} - u_k) and
     W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2); then gamma_k <- gamma_{k+1}."""
@@ -643,8 +827,9 @@ def _add_work(acc, dt, t_mid, q_mid, u_prev, u, f0, f1, drive_velocity, C, impul
     for i in range(n):
         ui = 0.5 * (u_prev[i] + u[i])
         work_weight += f0[i] * ui
-        work_drive -= f1[i] * (q_mid[i] + 0.25 * dt * (u[i] - u_prev[i])
-                               - drive_velocity[i] * t_mid)
+        work_drive -= f1[i] * (
+            q_mid[i] + 0.25 * dt * (u[i] - u_prev[i]) - drive_velocity[i] * t_mid
+        )
         damping = 0.0
         for j in range(n):
             damping += C[i, j] * (u_prev[j] + u[j])
@@ -655,17 +840,41 @@ def _add_work(acc, dt, t_mid, q_mid, u_prev, u, f0, f1, drive_velocity, C, impul
     acc[A_WORK_WEIGHT] += dt * work_weight
     acc[A_WORK_DRIVE] += dt * work_drive
     acc[A_WORK_VISCOUS] += 0.5 * dt * work_viscous
-    acc[A_WORK_CUTTING] -= 0.5 * dt * ((gamma_prev[0] + gamma[0]) * w_cut
-                                       + (gamma_prev[1] + gamma[1]) * t_cut)
+    acc[A_WORK_CUTTING] -= (
+        0.5 * dt * ((gamma_prev[0] + gamma[0]) * w_cut + (gamma_prev[1] + gamma[1]) * t_cut)
+    )
     acc[A_WORK_LAWS] += 0.5 * work_laws
     for k in range(m):
         gamma_prev[k] = gamma[k]
 
 
 @njit(cache=True, error_model="numpy")
-def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, hist_phi,
-            hist_ub, A_u, A_f, AW, G, K, C, f0, f1, drive_velocity, W, disc_bounds, settings,
-            out):
+def advance(
+    n_steps,
+    record_every,
+    time,
+    q,
+    u,
+    lam,
+    int_state,
+    real_state,
+    acc,
+    hist_phi,
+    hist_ub,
+    A_u,
+    A_f,
+    AW,
+    G,
+    K,
+    C,
+    f0,
+    f1,
+    drive_velocity,
+    W,
+    disc_bounds,
+    settings,
+    out,
+):
     """Advance the state ``n_steps`` steps, writing one record row to ``out`` after every step
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
     (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
@@ -705,8 +914,8 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
     gamma = np.empty(m)
     impulse = np.empty(m)
     bounds_dt = disc_bounds * dt
-    shifts = real_state[R_SHIFTS:R_SHIFTS + disc_bounds.shape[0]]
-    gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0]:]  # W^T u_k
+    shifts = real_state[R_SHIFTS : R_SHIFTS + disc_bounds.shape[0]]
+    gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] :]  # W^T u_k
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
@@ -726,8 +935,7 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
             phi_mid += W[i, 1] * q_mid[i]
             bit_speed += W[i, 1] * u[i]
         # depth of cut from the previous blade, eqs. (7)-(8)
-        ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub,
-                                               int_state)
+        ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub, int_state)
         depth = ub_mid - ub_past
         if not found:  # the target lies before the kept history (after backward rotation)
             int_state[I_HISTORY_MISS] += 1
@@ -758,9 +966,23 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
             gamma_free[k] = acc_g
             impulse[k] = lam[k] * dt
         wearflat_bound = wearflat_scale * contact
-        sweeps, capped = solve_laws(gamma_free, G, impulse, gamma, wearflat_bound, arm, bounds_dt,
-                                    bit_disc, ratio_a, ratio_t, inv_scale, tol, max_iter,
-                                    int_state, shifts)
+        sweeps, capped = solve_laws(
+            gamma_free,
+            G,
+            impulse,
+            gamma,
+            wearflat_bound,
+            arm,
+            bounds_dt,
+            bit_disc,
+            ratio_a,
+            ratio_t,
+            inv_scale,
+            tol,
+            max_iter,
+            int_state,
+            shifts,
+        )
         # the certificate, each law in its own units
         residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds_dt)
         int_state[I_ITER_SUM] += sweeps
@@ -794,8 +1016,23 @@ def advance(n_steps, record_every, time, q, u, lam, int_state, real_state, acc, 
         if abs(gamma[1]) <= stick_speed:
             acc[A_STICK] += dt
         if work_integrals:
-            _add_work(acc, dt, t_mid, q_mid, u_prev, u, f0, f1, drive_velocity, C, impulse,
-                      gamma_prev, gamma, w_cut, t_cut)
+            _add_work(
+                acc,
+                dt,
+                t_mid,
+                q_mid,
+                u_prev,
+                u,
+                f0,
+                f1,
+                drive_velocity,
+                C,
+                impulse,
+                gamma_prev,
+                gamma,
+                w_cut,
+                t_cut,
+            )
         phi_end = 0.0
         ub_end = 0.0
         for i in range(n):

@@ -33,8 +33,13 @@ from drillstring.numerics.integrator import Channels, SolverSettings
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import NominalSolution
 
-SOLVERS = {"LSODA": integrate.LSODA, "RK45": integrate.RK45, "DOP853": integrate.DOP853,
-           "Radau": integrate.Radau, "BDF": integrate.BDF}
+SOLVERS = {
+    "LSODA": integrate.LSODA,
+    "RK45": integrate.RK45,
+    "DOP853": integrate.DOP853,
+    "Radau": integrate.Radau,
+    "BDF": integrate.BDF,
+}
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,9 @@ class Regularisation:
             value = as_float(name, getattr(self, name))
             require(0 < value < 1, name, value, "", "must lie in (0, 1)")
             object.__setattr__(self, name, value)
-        require(self.solver in SOLVERS, "solver", self.solver, "",
-                f"choose one of {', '.join(SOLVERS)}")
+        require(
+            self.solver in SOLVERS, "solver", self.solver, "", f"choose one of {', '.join(SOLVERS)}"
+        )
         limit = as_float("wall_limit", self.wall_limit, "s")
         require(limit > 0, "wall_limit", self.wall_limit, "s", "must be a number > 0")
         object.__setattr__(self, "wall_limit", limit)
@@ -70,15 +76,15 @@ class DelayHistory:
         self.w_a, self.w_t = model.W[:, 0], model.W[:, 1]
         self.nominal = nominal
         self.t_end = [0.0]
-        self.phi_end = [float(self.w_t @ y0[:self.n])]
-        self.ub_end = [float(self.w_a @ y0[:self.n])]
+        self.phi_end = [float(self.w_t @ y0[: self.n])]
+        self.ub_end = [float(self.w_a @ y0[: self.n])]
         self.steps: list = [None]  # steps[k] interpolates (t_end[k-1], t_end[k])
         self.ptr = 0
 
     def append(self, t: float, y: np.ndarray, interpolant: Callable[[float], np.ndarray]) -> None:
         self.t_end.append(t)
-        self.phi_end.append(float(self.w_t @ y[:self.n]))
-        self.ub_end.append(float(self.w_a @ y[:self.n]))
+        self.phi_end.append(float(self.w_t @ y[: self.n]))
+        self.ub_end.append(float(self.w_a @ y[: self.n]))
         self.steps.append(interpolant)
         if self.ptr > 4096:  # drop what the delay cannot reach any more (keep a margin)
             drop = self.ptr - 1024
@@ -116,7 +122,7 @@ class DelayHistory:
                 hi = s
             else:
                 lo = s
-            speed = self.w_t @ y[n:2 * n]
+            speed = self.w_t @ y[n : 2 * n]
             s_new = s - error / speed if speed > 0.0 else 0.5 * (lo + hi)
             s = s_new if lo < s_new < hi else 0.5 * (lo + hi)
         else:
@@ -128,8 +134,13 @@ class RegularisedModel:
     """First-order ODE y' = f(t, y) of ``model`` with regularised laws; y = [q, q', integrals of
     W^c, T^c and lambda]."""
 
-    def __init__(self, model: Model, nominal: NominalSolution, eps: float,
-                 backward_speed: float = SolverSettings().backward_speed) -> None:
+    def __init__(
+        self,
+        model: Model,
+        nominal: NominalSolution,
+        eps: float,
+        backward_speed: float = SolverSettings().backward_speed,
+    ) -> None:
         p = model.params
         self.model = model
         self.n, self.m = model.n_dof, model.n_laws
@@ -153,7 +164,7 @@ class RegularisedModel:
     def laws(self, t: float, y: np.ndarray) -> tuple[float, float, np.ndarray]:
         """(W^c, T^c, lambda) at state y."""
         n = self.n
-        q, u = y[:n], y[n:2 * n]
+        q, u = y[:n], y[n : 2 * n]
         assert self.history is not None, "the integrator sets the history before the first step"
         depth = self.w_a @ q - self.history.bit_position_at_angle(self.w_t @ q - self.blade_angle)
         bit_speed = self.w_t @ u
@@ -170,17 +181,24 @@ class RegularisedModel:
             if bound > 0.0:
                 cols = slice(2 + 2 * d, 4 + 2 * d)
                 gamma = self.W[:, cols].T @ u
-                lam[cols] = -bound * gamma / math.sqrt(gamma @ gamma + self.eps_disc ** 2)
+                lam[cols] = -bound * gamma / math.sqrt(gamma @ gamma + self.eps_disc**2)
         w_cut = self.k_cut * depth if cutting else 0.0
         t_cut = self.k_torque * depth if cutting else 0.0
         return w_cut, t_cut, lam
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         n = self.n
-        q, u = y[:n], y[n:2 * n]
+        q, u = y[:n], y[n : 2 * n]
         w_cut, t_cut, lam = self.laws(t, y)
-        force = (self.f0 + self.f1 * t - self.K @ q - self.C @ u - self.w_a * w_cut
-                 - self.w_t * t_cut + self.W @ lam)
+        force = (
+            self.f0
+            + self.f1 * t
+            - self.K @ q
+            - self.C @ u
+            - self.w_a * w_cut
+            - self.w_t * t_cut
+            + self.W @ lam
+        )
         return np.concatenate((u, self.M_inv @ force, (w_cut, t_cut), lam))
 
 
@@ -190,9 +208,16 @@ class RegularisedIntegrator:
     (records in the kernel's layout every ``settings.record_interval``; columns the analysis
     does not use are NaN)."""
 
-    def __init__(self, model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
-                 settings: SolverSettings, t_end: float,
-                 options: Regularisation = Regularisation()) -> None:
+    def __init__(
+        self,
+        model: Model,
+        nominal: NominalSolution,
+        q0: np.ndarray,
+        u0: np.ndarray,
+        settings: SolverSettings,
+        t_end: float,
+        options: Regularisation = Regularisation(),
+    ) -> None:
         self.model, self.settings, self.options = model, settings, options
         self.ode = RegularisedModel(model, nominal, options.eps, settings.backward_speed)
         n, m = model.n_dof, model.n_laws
@@ -200,17 +225,22 @@ class RegularisedIntegrator:
         self.history = self.ode.history = DelayHistory(model, nominal, y0)
         p = model.params
         axial = model.axial_pattern > 0
-        scale = np.concatenate((np.where(axial, p.L_star, 1e-2),
-                                np.where(axial, nominal.V0, 1e-2 * model.conditions.Omega0),
-                                np.full(2 + m, p.W_f * 1e-3)))
+        scale = np.concatenate(
+            (
+                np.where(axial, p.L_star, 1e-2),
+                np.where(axial, nominal.V0, 1e-2 * model.conditions.Omega0),
+                np.full(2 + m, p.W_f * 1e-3),
+            )
+        )
         self.rhs_calls = 0
 
         def fun(t: float, y: np.ndarray) -> np.ndarray:
             self.rhs_calls += 1
             return self.ode.rhs(t, y)
 
-        self.solver = SOLVERS[options.solver](fun, 0.0, y0, t_end, rtol=options.rtol,
-                                              atol=options.rtol * scale)
+        self.solver = SOLVERS[options.solver](
+            fun, 0.0, y0, t_end, rtol=options.rtol, atol=options.rtol * scale
+        )
         self.channels = Channels(n, m)
         self.interval = settings.record_interval
         self.steps = 0
@@ -231,9 +261,14 @@ class RegularisedIntegrator:
 
     @property
     def counters(self) -> dict[str, int]:
-        return {"steps": self.steps, "rhs_calls": self.rhs_calls, "nonconverged_steps": 0,
-                "bouncing_steps": self.ode.bouncing, "backward_steps": self.ode.backward,
-                "wall_limit_hit": int(self.timed_out)}
+        return {
+            "steps": self.steps,
+            "rhs_calls": self.rhs_calls,
+            "nonconverged_steps": 0,
+            "bouncing_steps": self.ode.bouncing,
+            "backward_steps": self.ode.backward,
+            "wall_limit_hit": int(self.timed_out),
+        }
 
     @property
     def history_capacity(self) -> int:
@@ -262,8 +297,9 @@ class RegularisedIntegrator:
             self.steps += 1
             interpolant = solver.dense_output()
             self.history.append(solver.t, solver.y, interpolant)
-            while (self.records_written < target
-                   and (self.records_written + 1) * self.interval <= solver.t * (1 + 1e-12)):
+            while self.records_written < target and (
+                self.records_written + 1
+            ) * self.interval <= solver.t * (1 + 1e-12):
                 self.records_written += 1
                 when = self.records_written * self.interval
                 rows.append(self._row(when, interpolant(min(when, solver.t))))
@@ -272,18 +308,18 @@ class RegularisedIntegrator:
         self.wall_time += time.perf_counter() - start
         records = np.array(rows).reshape(len(rows), self.channels.width)
         if out is not None:
-            out[:len(records)] = records
+            out[: len(records)] = records
         return records
 
     def _row(self, t: float, y: np.ndarray) -> np.ndarray:
         ch, n, m = self.channels, self.model.n_dof, self.model.n_laws
         row = np.full(ch.width, np.nan)
         row[0] = t
-        row[ch.q:ch.q + n] = y[:n]
-        row[ch.u:ch.u + n] = y[n:2 * n]
+        row[ch.q : ch.q + n] = y[:n]
+        row[ch.u : ch.u + n] = y[n : 2 * n]
         row[ch.cum_W_c] = y[2 * n]
         row[ch.cum_T_c] = y[2 * n + 1]
-        row[ch.cum_lam:ch.cum_lam + m] = y[2 * n + 2:]
+        row[ch.cum_lam : ch.cum_lam + m] = y[2 * n + 2 :]
         # per-step event counters have no meaning for an adaptive ODE solver (its own counts
         # are in `counters`); the stick time stays NaN: smoothed laws have no exact stick
         row[ch.cum_bounce] = row[ch.cum_backward] = 0.0

@@ -25,69 +25,135 @@ from drillstring.studies.points import STUDY_MAX_DURATION, Simulation
 #: figures show the whole run (Fig. 7's statement is about the transient) and a zoom on the last
 #: cycles (Fig. 11's statement is about the steady state)
 TIME_RESPONSES: dict[int, tuple[str, tuple[tuple[str, str, float, float, str], ...]]] = {
-    7: ("Benchmark model, W0 = 171 kN, 80 RPM: axial bit velocity (paper Fig. 7)", (
-        ("benchmark_theta0", "benchmark", 0.0, 1.0,
-         "benchmark, without spatial friction (Θ = 0°)"),
-        ("benchmark_theta90", "benchmark", 90.0, 1.0,
-         "benchmark, with spatial friction (Θ = 90°)"))),
-    11: ("AST model, W0 = 171 kN, 80 RPM: steady axial bit velocity (paper Fig. 11)", (
-        ("ast_theta0", "ast", 0.0, 1.0, "AST, without spatial friction (Θ = 0°)"),
-        ("ast_theta90_delta1", "ast", 90.0, 1.0,
-         "AST, Θ = 90°, friction above the tool (Δ = 1)"),
-        ("ast_theta90_delta0", "ast", 90.0, 0.0,
-         "AST, Θ = 90°, friction below the tool (Δ = 0)"))),
+    7: (
+        "Benchmark model, W0 = 171 kN, 80 RPM: axial bit velocity (paper Fig. 7)",
+        (
+            (
+                "benchmark_theta0",
+                "benchmark",
+                0.0,
+                1.0,
+                "benchmark, without spatial friction (Θ = 0°)",
+            ),
+            (
+                "benchmark_theta90",
+                "benchmark",
+                90.0,
+                1.0,
+                "benchmark, with spatial friction (Θ = 90°)",
+            ),
+        ),
+    ),
+    11: (
+        "AST model, W0 = 171 kN, 80 RPM: steady axial bit velocity (paper Fig. 11)",
+        (
+            ("ast_theta0", "ast", 0.0, 1.0, "AST, without spatial friction (Θ = 0°)"),
+            (
+                "ast_theta90_delta1",
+                "ast",
+                90.0,
+                1.0,
+                "AST, Θ = 90°, friction above the tool (Δ = 1)",
+            ),
+            (
+                "ast_theta90_delta0",
+                "ast",
+                90.0,
+                0.0,
+                "AST, Θ = 90°, friction below the tool (Δ = 0)",
+            ),
+        ),
+    ),
 }
 TIME_RESPONSE_W0 = 171e3
 TIME_RESPONSE_OMEGA0 = 80 * RPM
 
 
-def time_responses(figure: int, params: Parameters | None = None,
-                   settings: SolverSettings | None = None, interval: float | None = None,
-                   max_duration: float = STUDY_MAX_DURATION) -> xr.Dataset:
+def time_responses(
+    figure: int,
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    interval: float | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+) -> xr.Dataset:
     """Time responses of Fig. 7 or 11 from the paper's initial condition until the limit cycle
     has settled: axial bit velocity [m/s], bit speed [rad/s], WOB [N] and TOB [N m] over
     (case, t), sampled every ``interval`` [s] (NaN after a case's end), with each case's
     status and measures. ``interval`` defaults to the solver's record interval."""
-    require(figure in TIME_RESPONSES, "figure", figure, "",
-            f"time responses exist for figures {', '.join(map(str, TIME_RESPONSES))}")
+    require(
+        figure in TIME_RESPONSES,
+        "figure",
+        figure,
+        "",
+        f"time responses exist for figures {', '.join(map(str, TIME_RESPONSES))}",
+    )
     title, cases = TIME_RESPONSES[figure]
     params = params if params is not None else load_parameters()
     settings = solver_settings(settings)
     interval = interval if interval is not None else settings.record_interval
-    results = [simulate(model, W0=TIME_RESPONSE_W0, Omega0=TIME_RESPONSE_OMEGA0,
-                        inclination=inclination, Delta=Delta, params=params, settings=settings,
-                        max_duration=max_duration)
-               for _, model, inclination, Delta, _ in cases]
+    results = [
+        simulate(
+            model,
+            W0=TIME_RESPONSE_W0,
+            Omega0=TIME_RESPONSE_OMEGA0,
+            inclination=inclination,
+            Delta=Delta,
+            params=params,
+            settings=settings,
+            max_duration=max_duration,
+        )
+        for _, model, inclination, Delta, _ in cases
+    ]
     end = max(r.trajectory.t[-1] for r in results)
     t = np.arange(0.0, end + 0.5 * interval, interval)
-    series = {"bit_axial_speed": ("m/s", "axial bit velocity U_b'"),
-              "bit_speed": ("rad/s", "bit angular velocity Phi_b'"),
-              "wob": ("N", "weight on bit W^c + W^f"), "tob": ("N m", "torque on bit T^c + T^f")}
+    series = {
+        "bit_axial_speed": ("m/s", "axial bit velocity U_b'"),
+        "bit_speed": ("rad/s", "bit angular velocity Phi_b'"),
+        "wob": ("N", "weight on bit W^c + W^f"),
+        "tob": ("N m", "torque on bit T^c + T^f"),
+    }
     variables: dict[str, Any] = {}
     for name, (unit, long_name) in series.items():
-        rows = [np.interp(t, r.trajectory.t, getattr(r.trajectory, name), right=np.nan)
-                for r in results]
-        variables[name] = xr.Variable(("case", "t"), np.array(rows),
-                                      {"units": unit, "long_name": long_name})
-    per_case = {"model": [r.model.name for r in results], "status": [r.status for r in results],
-                "motion": [r.measures.motion for r in results],
-                "label": [c[4] for c in cases], "inclination": [c[2] for c in cases],
-                "Delta": [c[3] for c in cases], "rop": [r.rop for r in results],
-                "rop_ci": [r.measures.rop_ci for r in results],
-                "efficiency": [r.efficiency for r in results],
-                "efficiency_ci": [r.measures.efficiency_ci for r in results],
-                "period": [r.measures.period for r in results],
-                "window_start": [r.measures.t_start for r in results],
-                "window_end": [r.measures.t_end for r in results],
-                "arrival": [limit_cycle_arrival(r.trajectory.t, r.trajectory.bit_speed)
-                            for r in results]}
+        rows = [
+            np.interp(t, r.trajectory.t, getattr(r.trajectory, name), right=np.nan) for r in results
+        ]
+        variables[name] = xr.Variable(
+            ("case", "t"), np.array(rows), {"units": unit, "long_name": long_name}
+        )
+    per_case = {
+        "model": [r.model.name for r in results],
+        "status": [r.status for r in results],
+        "motion": [r.measures.motion for r in results],
+        "label": [c[4] for c in cases],
+        "inclination": [c[2] for c in cases],
+        "Delta": [c[3] for c in cases],
+        "rop": [r.rop for r in results],
+        "rop_ci": [r.measures.rop_ci for r in results],
+        "efficiency": [r.efficiency for r in results],
+        "efficiency_ci": [r.measures.efficiency_ci for r in results],
+        "period": [r.measures.period for r in results],
+        "window_start": [r.measures.t_start for r in results],
+        "window_end": [r.measures.t_end for r in results],
+        "arrival": [limit_cycle_arrival(r.trajectory.t, r.trajectory.bit_speed) for r in results],
+    }
     for name, values in per_case.items():
-        unit = {"rop": "m/s", "rop_ci": "m/s", "inclination": "deg", "period": "s",
-                "window_start": "s", "window_end": "s", "arrival": "s"}.get(name, "")
-        variables[name] = xr.Variable(("case",), np.array(values), {"units": unit} if unit
-                                      else {})
+        unit = {
+            "rop": "m/s",
+            "rop_ci": "m/s",
+            "inclination": "deg",
+            "period": "s",
+            "window_start": "s",
+            "window_end": "s",
+            "arrival": "s",
+        }.get(name, "")
+        variables[name] = xr.Variable(("case",), np.array(values), {"units": unit} if unit else {})
     coords = {"case": [c[0] for c in cases], "t": xr.Variable(("t",), t, {"units": "s"})}
-    attrs = {"study": "time_response", "figure": f"fig{figure:02d}", "title": title,
-             "W0": TIME_RESPONSE_W0, "Omega0": TIME_RESPONSE_OMEGA0,
-             **provenance(params, Simulation(settings, max_duration))}
+    attrs = {
+        "study": "time_response",
+        "figure": f"fig{figure:02d}",
+        "title": title,
+        "W0": TIME_RESPONSE_W0,
+        "Omega0": TIME_RESPONSE_OMEGA0,
+        **provenance(params, Simulation(settings, max_duration)),
+    }
     return xr.Dataset(variables, coords=coords, attrs=attrs)

@@ -42,30 +42,41 @@ FIGURES = (7, 8, 9, 10, 11, 12, 13)
 
 #: what the paper says about each figure (section 3.3 and 4)
 PAPER_STATEMENTS: dict[int, tuple[str, ...]] = {
-    7: ("At W0 = 171 kN and 80 RPM both cases show unstable transient behaviour where the "
+    7: (
+        "At W0 = 171 kN and 80 RPM both cases show unstable transient behaviour where the "
         "oscillations grow until the bit experiences an axial (and a torsional) stick-slip limit "
         "cycle.",
         "The transient phase in the case with friction is longer: friction has a stabilizing "
-        "effect and reduces the growth rate of the vibrations."),
-    8: ("ROP increases with increasing nominal WOB and prescribed angular velocity.",
+        "effect and reduces the growth rate of the vibrations.",
+    ),
+    8: (
+        "ROP increases with increasing nominal WOB and prescribed angular velocity.",
         "An increase in the nominal WOB results in a higher drilling efficiency; an increasing "
         "angular velocity results in a decreasing drilling efficiency.",
         "Benchmark at W0 = 192 kN, 80 RPM: ROP = 3.94e-3 m/s, η = 0.28; with the AST "
-        "ROP = 6.08e-3 m/s, η = 0.37 (more than 50 % ROP and 30 % efficiency gained)."),
+        "ROP = 6.08e-3 m/s, η = 0.37 (more than 50 % ROP and 30 % efficiency gained).",
+    ),
     9: ("Same trends as Fig. 8; the spatial Coulomb friction has a small effect on the ROP.",),
-    10: ("Same trends; it makes a difference whether the friction acts below (Δ = 0) or above "
-         "(Δ = 1) the AST: with Δ = 0 ROP and efficiency are slightly lower; Δ = 1 performs "
-         "better.",),
-    11: ("Without spatial friction the axial vibrations have a larger amplitude than with it; "
-         "the axial bit velocity shows stick-slip transitions in every case.",
-         "With the AST the amplitude of the axial bit velocity is up to two times the "
-         "benchmark's."),
-    12: ("At 50 RPM the optimal lead angle is around 30° for every inclination; 2-7 % drilling "
-         "efficiency can be gained over the current 45°.",
-         "Lower spring stiffness gives a slightly higher efficiency; its influence is small "
-         "compared to the lead angle's."),
-    13: ("At 120 RPM the optimal lead angle is also around 30°; the dependence on K_b shows a "
-         "less clear trend and the efficiency is less sensitive to an increase in lead angle.",),
+    10: (
+        "Same trends; it makes a difference whether the friction acts below (Δ = 0) or above "
+        "(Δ = 1) the AST: with Δ = 0 ROP and efficiency are slightly lower; Δ = 1 performs "
+        "better.",
+    ),
+    11: (
+        "Without spatial friction the axial vibrations have a larger amplitude than with it; "
+        "the axial bit velocity shows stick-slip transitions in every case.",
+        "With the AST the amplitude of the axial bit velocity is up to two times the benchmark's.",
+    ),
+    12: (
+        "At 50 RPM the optimal lead angle is around 30° for every inclination; 2-7 % drilling "
+        "efficiency can be gained over the current 45°.",
+        "Lower spring stiffness gives a slightly higher efficiency; its influence is small "
+        "compared to the lead angle's.",
+    ),
+    13: (
+        "At 120 RPM the optimal lead angle is also around 30°; the dependence on K_b shows a "
+        "less clear trend and the efficiency is less sensitive to an increase in lead angle.",
+    ),
 }
 
 
@@ -102,8 +113,13 @@ def parse_figures(text: str) -> list[int]:
         numbers = sorted({int(v) for v in text.split(",") if v.strip()})
     except ValueError:
         numbers = []
-    require(bool(numbers) and all(n in FIGURES for n in numbers), "figure", text, "",
-            f"choose 'all' or some of {', '.join(map(str, FIGURES))}")
+    require(
+        bool(numbers) and all(n in FIGURES for n in numbers),
+        "figure",
+        text,
+        "",
+        f"choose 'all' or some of {', '.join(map(str, FIGURES))}",
+    )
     return numbers
 
 
@@ -123,24 +139,35 @@ def _sweep_findings(ds: xr.Dataset, inclination: float) -> list[str]:
     for case in one["case"].values:
         c = one.sel(case=case)
         trends = []
-        for name, suffix, axis, increasing in (("ROP", "_vs_W0", "W0", True),
-                                               ("ROP", "_vs_Omega0", "Omega0", True),
-                                               ("η", "_vs_W0", "W0", True),
-                                               ("η", "_vs_Omega0", "Omega0", False)):
+        for name, suffix, axis, increasing in (
+            ("ROP", "_vs_W0", "W0", True),
+            ("ROP", "_vs_Omega0", "Omega0", True),
+            ("η", "_vs_W0", "W0", True),
+            ("η", "_vs_Omega0", "Omega0", False),
+        ):
             var = "rop" if name == "ROP" else "efficiency"
             ok = c["status" + suffix].values == "ok"
             values = np.where(ok, c[var + suffix].values, np.nan)
             verdict = "yes" if _monotone(values, increasing) else "NO"
-            trends.append(f"{name} {'rises' if increasing else 'falls'} with "
-                          f"{'W0' if axis == 'W0' else 'Ω0'}: {verdict}")
+            trends.append(
+                f"{name} {'rises' if increasing else 'falls'} with "
+                f"{'W0' if axis == 'W0' else 'Ω0'}: {verdict}"
+            )
         failed = int((c["status_vs_W0"] != "ok").sum() + (c["status_vs_Omega0"] != "ok").sum())
-        lines.append(f"{CASE_LABELS.get(str(case), case)}: " + "; ".join(trends)
-                     + f" (over ok points; {failed} failed points ignored)")
+        lines.append(
+            f"{CASE_LABELS.get(str(case), case)}: "
+            + "; ".join(trends)
+            + f" (over ok points; {failed} failed points ignored)"
+        )
     if {"ast_delta0", "ast_delta1"} <= set(one["case"].values) and inclination > 0:
-        d = one.sel(case="ast_delta1")["efficiency_vs_W0"] - one.sel(case="ast_delta0")[
-            "efficiency_vs_W0"]
-        lines.append(f"η(Δ = 1) - η(Δ = 0) over the W0 sweep: mean {float(d.mean()):+.4f}, "
-                     f"range [{float(d.min()):+.4f}, {float(d.max()):+.4f}]")
+        d = (
+            one.sel(case="ast_delta1")["efficiency_vs_W0"]
+            - one.sel(case="ast_delta0")["efficiency_vs_W0"]
+        )
+        lines.append(
+            f"η(Δ = 1) - η(Δ = 0) over the W0 sweep: mean {float(d.mean()):+.4f}, "
+            f"range [{float(d.min()):+.4f}, {float(d.max()):+.4f}]"
+        )
     return lines
 
 
@@ -154,13 +181,15 @@ def _time_findings(ds: xr.Dataset) -> list[str]:
         stuck = np.flatnonzero(keep & (v <= 1e-9))
         onset = f"{t[stuck[0]]:.1f} s" if stuck.size else "never"
         low, high = _window_range(ds, str(case))
-        lines.append(f"{c['label'].values}: status {c['status'].values}, {c['motion'].values} "
-                     f"motion, first axial stick at {onset}, limit cycle reached at "
-                     f"{format_value(float(c['arrival']), '.1f')} s, averaging window "
-                     f"{float(c['window_start']):.1f}-{float(c['window_end']):.1f} s, axial bit "
-                     f"velocity in the window {low * 1e3:.2f} to {high * 1e3:.2f} mm/s, ROP "
-                     f"{float(c['rop']):.4e} ± {float(c['rop_ci']):.1e} m/s, η "
-                     f"{float(c['efficiency']):.4f} ± {float(c['efficiency_ci']):.1e}")
+        lines.append(
+            f"{c['label'].values}: status {c['status'].values}, {c['motion'].values} "
+            f"motion, first axial stick at {onset}, limit cycle reached at "
+            f"{format_value(float(c['arrival']), '.1f')} s, averaging window "
+            f"{float(c['window_start']):.1f}-{float(c['window_end']):.1f} s, axial bit "
+            f"velocity in the window {low * 1e3:.2f} to {high * 1e3:.2f} mm/s, ROP "
+            f"{float(c['rop']):.4e} ± {float(c['rop_ci']):.1e} m/s, η "
+            f"{float(c['efficiency']):.4f} ± {float(c['efficiency_ci']):.1e}"
+        )
     return lines
 
 
@@ -183,7 +212,7 @@ VERDICTS = ("reproduced", "within the error bar", "not reproduced")
 
 
 def verdict(value: float, interval: float, paper: float, tolerance: float) -> str:
-    """"reproduced" when ``value`` lies within ``tolerance`` of the paper's value, "within the
+    """ "reproduced" when ``value`` lies within ``tolerance`` of the paper's value, "within the
     error bar" when only its 95 % ``interval`` reaches that band, else "not reproduced"."""
     if not math.isfinite(value):
         return "not reproduced"
@@ -213,20 +242,33 @@ def _lead_claim(design: xr.Dataset, rpm: float) -> list[list[str]]:
         else:
             word = "not reproduced"
         plateau = "" if span is None else f" (plateau {span[0]:g}-{span[1]:g}°)"
-        rows.append([f"Fig. {figure}", f"best lead angle at {rpm:g} RPM, Θ = "
-                     f"{d.inclination:g}°", "about 30°",
-                     f"{format_value(d.lead_angle, 'g')}°{plateau}, η = "
-                     f"{_plus_minus(d.efficiency, d.efficiency_ci, '.4f')}", word])
+        rows.append(
+            [
+                f"Fig. {figure}",
+                f"best lead angle at {rpm:g} RPM, Θ = {d.inclination:g}°",
+                "about 30°",
+                f"{format_value(d.lead_angle, 'g')}°{plateau}, η = "
+                f"{_plus_minus(d.efficiency, d.efficiency_ci, '.4f')}",
+                word,
+            ]
+        )
         if rpm == 50.0:
             gain = 100 * d.gain
-            rows.append([f"Fig. {figure}", f"efficiency gain over 45° at Θ = {d.inclination:g}°",
-                         "2-7 %", f"{format_value(gain, '+.1f')} %",
-                         "reproduced" if 2.0 <= gain <= 7.0 else "not reproduced"])
+            rows.append(
+                [
+                    f"Fig. {figure}",
+                    f"efficiency gain over 45° at Θ = {d.inclination:g}°",
+                    "2-7 %",
+                    f"{format_value(gain, '+.1f')} %",
+                    "reproduced" if 2.0 <= gain <= 7.0 else "not reproduced",
+                ]
+            )
     return rows
 
 
-def _claims(headline: xr.Dataset, responses: dict[int, xr.Dataset],
-            design: xr.Dataset | None) -> tuple[list[str], list[list[str]]]:
+def _claims(
+    headline: xr.Dataset, responses: dict[int, xr.Dataset], design: xr.Dataset | None
+) -> tuple[list[str], list[list[str]]]:
     """Each quantitative statement of the paper beside the simulated value with its 95 %
     interval and a verdict (`verdict`; tolerances: 5 % for ROP, 0.02 for η, as in the tests)."""
     rows = []
@@ -235,39 +277,83 @@ def _claims(headline: xr.Dataset, responses: dict[int, xr.Dataset],
         paper = PAPER_HEADLINE[model]
         rop, rop_ci = float(c["rop"]), float(c["rop_ci"])
         eta, eta_ci = float(c["efficiency"]), float(c["efficiency_ci"])
-        rows.append(["Sec. 3.3", f"{model} ROP at 192 kN, 80 RPM [m/s]", f"{paper['rop']:.3g}",
-                     _plus_minus(rop, rop_ci, ".4e"),
-                     verdict(rop, rop_ci, paper["rop"], 0.05 * paper["rop"])])
-        rows.append(["Sec. 3.3", f"{model} drilling efficiency η", f"{paper['efficiency']:.2f}",
-                     _plus_minus(eta, eta_ci, ".4f"),
-                     verdict(eta, eta_ci, paper["efficiency"], 0.02)])
+        rows.append(
+            [
+                "Sec. 3.3",
+                f"{model} ROP at 192 kN, 80 RPM [m/s]",
+                f"{paper['rop']:.3g}",
+                _plus_minus(rop, rop_ci, ".4e"),
+                verdict(rop, rop_ci, paper["rop"], 0.05 * paper["rop"]),
+            ]
+        )
+        rows.append(
+            [
+                "Sec. 3.3",
+                f"{model} drilling efficiency η",
+                f"{paper['efficiency']:.2f}",
+                _plus_minus(eta, eta_ci, ".4f"),
+                verdict(eta, eta_ci, paper["efficiency"], 0.02),
+            ]
+        )
     bench, ast = headline.sel(case="benchmark"), headline.sel(case="ast_delta1")
     for name, label, least in (("rop", "ROP", 0.5), ("efficiency", "η", 0.3)):
         gain = float(ast[name] / bench[name]) - 1.0
-        spread = (gain + 1.0) * math.hypot(float(ast[name + "_ci"] / ast[name]),
-                                           float(bench[name + "_ci"] / bench[name]))
-        word = ("reproduced" if gain > least else "within the error bar"
-                if gain + spread > least else "not reproduced")
-        rows.append(["Sec. 3.3", f"{label} gained by the AST", f"more than {100 * least:.0f} %",
-                     f"{100 * gain:+.1f} ± {100 * spread:.1g} %", word])
+        spread = (gain + 1.0) * math.hypot(
+            float(ast[name + "_ci"] / ast[name]), float(bench[name + "_ci"] / bench[name])
+        )
+        word = (
+            "reproduced"
+            if gain > least
+            else "within the error bar"
+            if gain + spread > least
+            else "not reproduced"
+        )
+        rows.append(
+            [
+                "Sec. 3.3",
+                f"{label} gained by the AST",
+                f"more than {100 * least:.0f} %",
+                f"{100 * gain:+.1f} ± {100 * spread:.1g} %",
+                word,
+            ]
+        )
     if 7 in responses:
         r = responses[7]
-        without, with_friction = (float(r.sel(case=c)["arrival"]) for c in
-                                  ("benchmark_theta0", "benchmark_theta90"))
-        rows.append(["Fig. 7", "transient longer with spatial friction (limit cycle reached)",
-                     "longer", f"{without:.1f} s without, {with_friction:.1f} s with",
-                     "reproduced" if with_friction > without else "not reproduced"])
+        without, with_friction = (
+            float(r.sel(case=c)["arrival"]) for c in ("benchmark_theta0", "benchmark_theta90")
+        )
+        rows.append(
+            [
+                "Fig. 7",
+                "transient longer with spatial friction (limit cycle reached)",
+                "longer",
+                f"{without:.1f} s without, {with_friction:.1f} s with",
+                "reproduced" if with_friction > without else "not reproduced",
+            ]
+        )
     if 11 in responses:
         r = responses[11]
         free, above = _amplitude(r, "ast_theta0"), _amplitude(r, "ast_theta90_delta1")
-        rows.append(["Fig. 11", "axial vibration amplitude larger without spatial friction",
-                     "larger", f"{free * 1e3:.2f} vs {above * 1e3:.2f} mm/s",
-                     "reproduced" if free > above else "not reproduced"])
+        rows.append(
+            [
+                "Fig. 11",
+                "axial vibration amplitude larger without spatial friction",
+                "larger",
+                f"{free * 1e3:.2f} vs {above * 1e3:.2f} mm/s",
+                "reproduced" if free > above else "not reproduced",
+            ]
+        )
         if 7 in responses:
             ratio = free / _amplitude(responses[7], "benchmark_theta0")
-            rows.append(["Fig. 11", "axial bit velocity amplitude AST / benchmark (Θ = 0)",
-                         "up to about 2", f"{ratio:.2f}",
-                         "reproduced" if ratio <= 2.5 else "not reproduced"])
+            rows.append(
+                [
+                    "Fig. 11",
+                    "axial bit velocity amplitude AST / benchmark (Θ = 0)",
+                    "up to about 2",
+                    f"{ratio:.2f}",
+                    "reproduced" if ratio <= 2.5 else "not reproduced",
+                ]
+            )
     if design is not None:
         for rpm in DESIGN_FIGURES:
             if np.isclose(design["Omega0"].values / RPM, rpm).any():
@@ -276,30 +362,57 @@ def _claims(headline: xr.Dataset, responses: dict[int, xr.Dataset],
 
 
 def _sensitivity_section(rows: list[SensitivityRow]) -> Section:
-    table = [[row.parameter, "-" if row.parameter == "baseline" else format_value(row.value, "g"),
-              f"{row.inclination:g}",
-              f"{row.amplitude_ratio:.2f}",
-              ", ".join(f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
-                        for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency, strict=True)),
-              f"{row.best_lead_angle:g}°" + (" (overlap)" if row.within_error_bars else ""),
-              " / ".join(f"{rop:.3e}" for rop in row.headline),
-              ", ".join(dict.fromkeys(row.statuses))] for row in rows]
-    back = [f"{r.parameter} = {r.value:g}" for r in rows
-            if r.parameter != "baseline" and r.amplitude_ratio <= 2.5]
-    lead = [f"{r.parameter} = {r.value:g}" for r in rows
-            if r.parameter != "baseline" and (r.best_lead_angle == 30.0 or r.within_error_bars)]
+    table = [
+        [
+            row.parameter,
+            "-" if row.parameter == "baseline" else format_value(row.value, "g"),
+            f"{row.inclination:g}",
+            f"{row.amplitude_ratio:.2f}",
+            ", ".join(
+                f"{lead:g}°: {_plus_minus(eta, ci, '.4f')}"
+                for lead, (eta, ci) in zip(LEAD_ANGLES, row.efficiency, strict=True)
+            ),
+            f"{row.best_lead_angle:g}°" + (" (overlap)" if row.within_error_bars else ""),
+            " / ".join(f"{rop:.3e}" for rop in row.headline),
+            ", ".join(dict.fromkeys(row.statuses)),
+        ]
+        for row in rows
+    ]
+    back = [
+        f"{r.parameter} = {r.value:g}"
+        for r in rows
+        if r.parameter != "baseline" and r.amplitude_ratio <= 2.5
+    ]
+    lead = [
+        f"{r.parameter} = {r.value:g}"
+        for r in rows
+        if r.parameter != "baseline" and (r.best_lead_angle == 30.0 or r.within_error_bars)
+    ]
     findings = [
         "Fig. 11 ratio brought back to about 2 (≤ 2.5) by: " + (", ".join(back) or "none"),
         "Fig. 13 best lead angle 30° (or 30° and 40° equal within the error bars) with: "
-        + (", ".join(lead) or "none")]
-    header = ["parameter", "value", "Θ [deg]", "Fig. 11 ratio AST/benchmark",
-              f"Fig. 13 η at 120 RPM, K_b = {LEAD_K_B / 1e3:g} kN/m", "better lead angle",
-              "headline ROP benchmark / AST [m/s] (paper 3.94e-3 / 6.08e-3)", "statuses"]
-    return Section("Sensitivity of the two statements not reproduced", statements=(
-        "The paper does not print the blade count n (n a ε ζ, n ε a² and W_f kept, so that "
-        "Table 1 is unchanged), the wall friction μ_w and the BHA mass M_BHA (both act only "
-        "at Θ > 0, through the stabilizer friction).",), findings=findings,
-        table=(header, table))
+        + (", ".join(lead) or "none"),
+    ]
+    header = [
+        "parameter",
+        "value",
+        "Θ [deg]",
+        "Fig. 11 ratio AST/benchmark",
+        f"Fig. 13 η at 120 RPM, K_b = {LEAD_K_B / 1e3:g} kN/m",
+        "better lead angle",
+        "headline ROP benchmark / AST [m/s] (paper 3.94e-3 / 6.08e-3)",
+        "statuses",
+    ]
+    return Section(
+        "Sensitivity of the two statements not reproduced",
+        statements=(
+            "The paper does not print the blade count n (n a ε ζ, n ε a² and W_f kept, so that "
+            "Table 1 is unchanged), the wall friction μ_w and the BHA mass M_BHA (both act only "
+            "at Θ > 0, through the stabilizer friction).",
+        ),
+        findings=findings,
+        table=(header, table),
+    )
 
 
 def _design_table(ds: xr.Dataset, Omega0: float) -> tuple[list[str], list[list[str]]]:
@@ -308,15 +421,28 @@ def _design_table(ds: xr.Dataset, Omega0: float) -> tuple[list[str], list[list[s
         if d.Omega0 != Omega0:
             continue
         span = d.plateau_lead_angles
-        rows.append([f"{d.inclination:g}", format_value(d.lead_angle, "g"),
-                     format_value(None if d.K_b is None else d.K_b / 1e3, ".4g"),
-                     _plus_minus(d.efficiency, d.efficiency_ci, ".4f"),
-                     "-" if span is None else f"{span[0]:g}-{span[1]:g} ({len(d.plateau)})",
-                     format_value(d.current_efficiency, ".4f"),
-                     format_value(100 * d.gain, "+.2f"),
-                     ", ".join(f"{n} {status}" for status, n in d.failures) or "none"])
-    header = ["Θ [deg]", "best β [deg]", "best K_b [kN/m]", "best η (± 95 %)",
-              "plateau β [deg] (designs)", "η current design", "gain [%]", "failed points"]
+        rows.append(
+            [
+                f"{d.inclination:g}",
+                format_value(d.lead_angle, "g"),
+                format_value(None if d.K_b is None else d.K_b / 1e3, ".4g"),
+                _plus_minus(d.efficiency, d.efficiency_ci, ".4f"),
+                "-" if span is None else f"{span[0]:g}-{span[1]:g} ({len(d.plateau)})",
+                format_value(d.current_efficiency, ".4f"),
+                format_value(100 * d.gain, "+.2f"),
+                ", ".join(f"{n} {status}" for status, n in d.failures) or "none",
+            ]
+        )
+    header = [
+        "Θ [deg]",
+        "best β [deg]",
+        "best K_b [kN/m]",
+        "best η (± 95 %)",
+        "plateau β [deg] (designs)",
+        "η current design",
+        "gain [%]",
+        "failed points",
+    ]
     return header, rows
 
 
@@ -326,24 +452,41 @@ def _headline_table(ds: xr.Dataset) -> tuple[list[str], list[list[str]]]:
         c = ds.sel(case=case)
         paper = PAPER_HEADLINE[model]
         for label, var, interval, value_paper in (
-                ("ROP [m/s]", "rop", "rop_ci", paper["rop"]),
-                ("η (exact T^f)", "efficiency", "efficiency_ci", paper["efficiency"]),
-                ("η (paper's T^f = c W^f)", "efficiency_paper", None, paper["efficiency"])):
+            ("ROP [m/s]", "rop", "rop_ci", paper["rop"]),
+            ("η (exact T^f)", "efficiency", "efficiency_ci", paper["efficiency"]),
+            ("η (paper's T^f = c W^f)", "efficiency_paper", None, paper["efficiency"]),
+        ):
             value = float(c[var])
-            shown = (f"{value:.4g}" if interval is None
-                     else f"{value:.4g} ± {float(c[interval]):.2g}")
-            rows.append([model, label, shown, f"{value_paper:.4g}",
-                         f"{100 * (value / value_paper - 1):+.1f}", str(c["status"].values)])
+            shown = (
+                f"{value:.4g}" if interval is None else f"{value:.4g} ± {float(c[interval]):.2g}"
+            )
+            rows.append(
+                [
+                    model,
+                    label,
+                    shown,
+                    f"{value_paper:.4g}",
+                    f"{100 * (value / value_paper - 1):+.1f}",
+                    str(c["status"].values),
+                ]
+            )
     return ["model", "quantity", "simulated (± 95 %)", "paper", "difference [%]", "status"], rows
 
 
-def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | Path | None = None,
-              jobs: int | None = None, scheduler: str | None = None,
-              params: Parameters | None = None, max_duration: float = STUDY_MAX_DURATION,
-              on_point: OnPoint | None = None,
-              on_start: Callable[[int, int], None] | None = None,
-              on_stage: Callable[[str], None] | None = None,
-              with_sensitivity: bool = True) -> ReproduceOutcome:
+def reproduce(
+    figures: Sequence[int],
+    out: str | Path,
+    *,
+    store: Store | str | Path | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    params: Parameters | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+    on_point: OnPoint | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    on_stage: Callable[[str], None] | None = None,
+    with_sensitivity: bool = True,
+) -> ReproduceOutcome:
     """Write the requested figures (PNG), their datasets (NetCDF) and report.md/report.html to
     ``out``; study points go through the store (default:
     `drillstring.studies.store.default_store_path` of ``out``). Studies run at the default
@@ -364,15 +507,20 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
         studies.append(design_study(Omega0s=speeds, **common))
     stage = on_stage or (lambda text: None)
     stage(f"studies: {', '.join(s.kind for s in studies)}")
-    outcome = run_studies(studies, store=store, jobs=jobs, scheduler=scheduler,
-                          on_point=on_point, on_start=on_start)
+    outcome = run_studies(
+        studies, store=store, jobs=jobs, scheduler=scheduler, on_point=on_point, on_start=on_start
+    )
     files: list[Path] = []
     by_kind = dict(zip((s.kind for s in studies), outcome.datasets, strict=True))
     for kind, ds in by_kind.items():
         files.append(save(ds, out / f"{kind}.nc"))
-    sections = [Section("Headline case (W0 = 192 kN, 80 RPM, Θ = 0)",
-                        statements=(PAPER_STATEMENTS[8][2],),
-                        table=_headline_table(by_kind["headline"]))]
+    sections = [
+        Section(
+            "Headline case (W0 = 192 kN, 80 RPM, Θ = 0)",
+            statements=(PAPER_STATEMENTS[8][2],),
+            table=_headline_table(by_kind["headline"]),
+        )
+    ]
     responses: dict[int, xr.Dataset] = {}
     for number in FIGURES:
         if number not in figures:
@@ -399,28 +547,50 @@ def reproduce(figures: Sequence[int], out: str | Path, *, store: Store | str | P
         sections.append(section)
     if "design" in by_kind:
         robust = robust_design(by_kind["design"])
-        text = ("no design is ok in every panel"
-                if robust.lead_angle is None or robust.K_b is None else
-                f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
-                f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency")
+        text = (
+            "no design is ok in every panel"
+            if robust.lead_angle is None or robust.K_b is None
+            else f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
+            f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency"
+        )
         leads = sorted({lead for lead, _ in robust.plateau})
-        plateau = (f"; as robust within the 95 % intervals: {len(robust.plateau)} designs, "
-                   f"β = {', '.join(f'{v:g}' for v in leads)}°" if robust.plateau else "")
-        sections.append(Section("Robust design across the design panels", findings=[
-            f"{text} ({robust.ignored} designs failing in some panel ignored){plateau}"]))
-    sections.insert(1, Section("The paper's statements against this run", table=_claims(
-        by_kind["headline"], responses, by_kind.get("design"))))
+        plateau = (
+            f"; as robust within the 95 % intervals: {len(robust.plateau)} designs, "
+            f"β = {', '.join(f'{v:g}' for v in leads)}°"
+            if robust.plateau
+            else ""
+        )
+        sections.append(
+            Section(
+                "Robust design across the design panels",
+                findings=[
+                    f"{text} ({robust.ignored} designs failing in some panel ignored){plateau}"
+                ],
+            )
+        )
+    sections.insert(
+        1,
+        Section(
+            "The paper's statements against this run",
+            table=_claims(by_kind["headline"], responses, by_kind.get("design")),
+        ),
+    )
     if with_sensitivity and ({11, 13} & set(figures)):
         stage("sensitivity to the parameters the paper does not print")
         sections.append(_sensitivity_section(sensitivity(params, max_duration)))
     wall = wallclock.perf_counter() - start
-    resolution = "; ".join(f"{s.kind}: " + ", ".join(dict.fromkeys(
-        f"{len(v)} {name}" for g in s.grids for name, v in g.dims)) for s in studies[1:])
-    meta = (f"drillstring {__version__}, parameter set '{params.name}', figures "
-            f"{', '.join(map(str, figures))}; resolution (points per axis) {resolution or '-'};"
-            f" unsettled points stop at {max_duration:g} s simulated; "
-            f"{outcome.computed} points computed, "
-            f"{outcome.reused} reused from the store; wall time {wall:.0f} s")
+    resolution = "; ".join(
+        f"{s.kind}: "
+        + ", ".join(dict.fromkeys(f"{len(v)} {name}" for g in s.grids for name, v in g.dims))
+        for s in studies[1:]
+    )
+    meta = (
+        f"drillstring {__version__}, parameter set '{params.name}', figures "
+        f"{', '.join(map(str, figures))}; resolution (points per axis) {resolution or '-'};"
+        f" unsettled points stop at {max_duration:g} s simulated; "
+        f"{outcome.computed} points computed, "
+        f"{outcome.reused} reused from the store; wall time {wall:.0f} s"
+    )
     md, page = _write_reports(out, sections, meta)
     files += [md, page]
     return ReproduceOutcome(files, md, page, outcome.computed, outcome.reused, wall, sections)
@@ -436,31 +606,46 @@ def _write_reports(out: Path, sections: list[Section], meta: str) -> tuple[Path,
         for image in s.images:
             md += [f"![{s.title}]({image.name})", ""]
             data = base64.b64encode(image.read_bytes()).decode()
-            body.append(f'<img alt="{html.escape(s.title)}" style="max-width:100%" '
-                        f'src="data:image/png;base64,{data}">')
+            body.append(
+                f'<img alt="{html.escape(s.title)}" style="max-width:100%" '
+                f'src="data:image/png;base64,{data}">'
+            )
         if s.statements:
             md.append("**The paper:**")
             md += [f"> {text}" for text in s.statements] + [""]
-            body.append("<p><b>The paper:</b></p>" + "".join(
-                f"<blockquote>{html.escape(text)}</blockquote>" for text in s.statements))
+            body.append(
+                "<p><b>The paper:</b></p>"
+                + "".join(f"<blockquote>{html.escape(text)}</blockquote>" for text in s.statements)
+            )
         if s.findings:
             md.append("**This run:**")
             md += [f"- {text}" for text in s.findings] + [""]
-            body.append("<p><b>This run:</b></p><ul>" + "".join(
-                f"<li>{html.escape(text)}</li>" for text in s.findings) + "</ul>")
+            body.append(
+                "<p><b>This run:</b></p><ul>"
+                + "".join(f"<li>{html.escape(text)}</li>" for text in s.findings)
+                + "</ul>"
+            )
         if s.table is not None:
             header, rows = s.table
             md += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
             md += ["| " + " | ".join(row) + " |" for row in rows] + [""]
-            body.append("<table border='1' cellspacing='0' cellpadding='4'><tr>"
-                        + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"
-                        + "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row)
-                                  + "</tr>" for row in rows) + "</table>")
+            body.append(
+                "<table border='1' cellspacing='0' cellpadding='4'><tr>"
+                + "".join(f"<th>{html.escape(h)}</th>" for h in header)
+                + "</tr>"
+                + "".join(
+                    "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+                    for row in rows
+                )
+                + "</table>"
+            )
     md_path = out / "report.md"
     md_path.write_text("\n".join(md) + "\n", encoding="utf-8")
     html_path = out / "report.html"
-    html_path.write_text("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
-                         f"{html.escape(title)}</title></head><body style='font-family:sans-serif;"
-                         "max-width:1100px;margin:auto'>" + "\n".join(body) + "</body></html>\n",
-                         encoding="utf-8")
+    html_path.write_text(
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+        f"{html.escape(title)}</title></head><body style='font-family:sans-serif;"
+        "max-width:1100px;margin:auto'>" + "\n".join(body) + "</body></html>\n",
+        encoding="utf-8",
+    )
     return md_path, html_path

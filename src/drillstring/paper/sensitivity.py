@@ -14,8 +14,11 @@ from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.simulation.runner import SimulationResult, simulate
 
 #: parameter -> values tried (the paper's silence, docs/theory.md §6)
-VARIED: dict[str, tuple[float, ...]] = {"n": (4, 5, 7, 8), "mu_w": (0.2, 0.4),
-                                        "M_BHA": (10e3, 30e3)}
+VARIED: dict[str, tuple[float, ...]] = {
+    "n": (4, 5, 7, 8),
+    "mu_w": (0.2, 0.4),
+    "M_BHA": (10e3, 30e3),
+}
 #: lead angles compared at 120 RPM (the paper's ~30 deg against the model's 40 deg) [deg]
 LEAD_ANGLES = (30.0, 40.0)
 #: spring stiffness of the comparison [N/m] (in the design grid; the plateau holds it)
@@ -27,8 +30,9 @@ def varied(params: Parameters, name: str, value: float) -> Parameters:
     if name != "n":
         return params.with_values(**{name: value})
     scale = params.n / value
-    return params.with_values(n=int(value), a_eps_zeta=params.a_eps_zeta * scale,
-                              eps_a2=params.eps_a2 * scale)
+    return params.with_values(
+        n=int(value), a_eps_zeta=params.a_eps_zeta * scale, eps_a2=params.eps_a2 * scale
+    )
 
 
 @dataclass(frozen=True)
@@ -60,33 +64,48 @@ def _range(result: SimulationResult) -> float:
     return result.measures.axial_speed_max - result.measures.axial_speed_min
 
 
-def sensitivity_row(params: Parameters, parameter: str, value: float, inclination: float,
-                    max_duration: float) -> SensitivityRow:
+def sensitivity_row(
+    params: Parameters, parameter: str, value: float, inclination: float, max_duration: float
+) -> SensitivityRow:
     """Fig. 11 (171 kN, 80 RPM, Delta = 1), Fig. 13 (192 kN, 120 RPM, K_b = LEAD_K_B) and
     headline (192 kN, 80 RPM) measures for one parameter choice at one inclination [deg]."""
-    common: dict[str, Any] = dict(inclination=inclination, Delta=1.0, params=params,
-                                  max_duration=max_duration)
+    common: dict[str, Any] = dict(
+        inclination=inclination, Delta=1.0, params=params, max_duration=max_duration
+    )
     bench = simulate("benchmark", W0=171e3, Omega0=80 * RPM, **common)
     ast = simulate("ast", W0=171e3, Omega0=80 * RPM, **common)
-    leads = [simulate("ast", W0=192e3, Omega0=120 * RPM, lead_angle=lead, K_b=LEAD_K_B,
-                      **common) for lead in LEAD_ANGLES]
-    headline = [simulate(model, W0=192e3, Omega0=80 * RPM, **common)
-                for model in ("benchmark", "ast")]
-    return SensitivityRow(parameter, value, inclination, _range(ast) / _range(bench),
-                          tuple(r.status for r in (bench, ast, *leads, *headline)),
-                          tuple((r.efficiency, r.measures.efficiency_ci) for r in leads),
-                          (headline[0].rop, headline[1].rop))
+    leads = [
+        simulate("ast", W0=192e3, Omega0=120 * RPM, lead_angle=lead, K_b=LEAD_K_B, **common)
+        for lead in LEAD_ANGLES
+    ]
+    headline = [
+        simulate(model, W0=192e3, Omega0=80 * RPM, **common) for model in ("benchmark", "ast")
+    ]
+    return SensitivityRow(
+        parameter,
+        value,
+        inclination,
+        _range(ast) / _range(bench),
+        tuple(r.status for r in (bench, ast, *leads, *headline)),
+        tuple((r.efficiency, r.measures.efficiency_ci) for r in leads),
+        (headline[0].rop, headline[1].rop),
+    )
 
 
-def sensitivity(params: Parameters | None = None,
-                max_duration: float = 1500.0) -> list[SensitivityRow]:
+def sensitivity(
+    params: Parameters | None = None, max_duration: float = 1500.0
+) -> list[SensitivityRow]:
     """The baseline (Theta = 0 and 90 deg), each n at Theta = 0 and each mu_w and M_BHA at
     Theta = 90 deg (where the stabilizer friction acts)."""
     params = params if params is not None else load_parameters()
-    rows = [sensitivity_row(params, "baseline", 0.0, inclination, max_duration)
-            for inclination in (0.0, 90.0)]
+    rows = [
+        sensitivity_row(params, "baseline", 0.0, inclination, max_duration)
+        for inclination in (0.0, 90.0)
+    ]
     for name, values in VARIED.items():
         inclination = 0.0 if name == "n" else 90.0
-        rows += [sensitivity_row(varied(params, name, value), name, value, inclination,
-                                 max_duration) for value in values]
+        rows += [
+            sensitivity_row(varied(params, name, value), name, value, inclination, max_duration)
+            for value in values
+        ]
     return rows

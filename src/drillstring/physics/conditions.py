@@ -41,10 +41,13 @@ class Field:
         """The valid range as a sentence, in units of ``scale`` (default SI)."""
         unit = self.unit if unit is None else unit
         low, high = self.low / scale, self.high / scale
-        text = (f"must be a finite number {'>' if self.open_low else '>='} {low:g}"
-                if math.isinf(high) else
-                f"must lie strictly between {low:g} and {high:g}"
-                if self.open_low and self.open_high else f"must lie in [{low:g}, {high:g}]")
+        text = (
+            f"must be a finite number {'>' if self.open_low else '>='} {low:g}"
+            if math.isinf(high)
+            else f"must lie strictly between {low:g} and {high:g}"
+            if self.open_low and self.open_high
+            else f"must lie in [{low:g}, {high:g}]"
+        )
         if not math.isinf(high) and unit not in ("", "1"):
             text += f" {unit}"
         return f"{self.noun} {text}" if self.noun else text
@@ -70,14 +73,18 @@ class Field:
         differ (``wob = -5.0 kN``)."""
         label = self.name if self.scale == 1.0 else self.option
         number = as_float(label, value, self.field_unit)
-        require(self.contains(number * self.scale), label, _shown(value, number),
-                self.field_unit, self.rule(self.scale, self.field_unit))
+        require(
+            self.contains(number * self.scale),
+            label,
+            _shown(value, number),
+            self.field_unit,
+            self.rule(self.scale, self.field_unit),
+        )
         return number * self.scale
 
     def help_text(self) -> str:
         """Help of the CLI option: meaning, field unit, range and default."""
-        default = ("parameter set" if self.default is None
-                   else f"{self.default / self.scale:g}")
+        default = "parameter set" if self.default is None else f"{self.default / self.scale:g}"
         unit = f" [{self.field_unit}]" if self.field_unit not in ("", "1") else ""
         return f"{self.help}{unit}, {self.rule(self.scale, self.field_unit)} (default {default})"
 
@@ -89,19 +96,77 @@ def _shown(value: object, number: float) -> object:
 
 #: every scenario field, in the order of `Scenario`
 SCENARIO_FIELDS: tuple[Field, ...] = (
-    Field("W0", "N", "kN", 1e3, "--wob", "nominal weight on bit W0 (eq. 53)", 192e3,
-          0.0, open_low=True, noun="the weight on bit"),
-    Field("Omega0", "rad/s", "RPM", RPM, "--rpm", "top-drive rotary speed Omega0", 80 * RPM,
-          0.0, open_low=True, noun="the rotary speed"),
-    Field("inclination", "deg", "deg", 1.0, "--inclination", "borehole inclination Theta",
-          0.0, 0.0, 90.0),
-    Field("Delta", "1", "1", 1.0, "--delta",
-          "share Delta of stabilizer friction above the AST, eqs. (22)-(23)", 1.0, 0.0, 1.0,
-          noun="the friction distribution"),
-    Field("lead_angle", "deg", "deg", 1.0, "--lead-angle", "AST lead angle beta", None,
-          0.0, 90.0, open_low=True, open_high=True),
-    Field("K_b", "N/m", "kN/m", 1e3, "--spring-stiffness", "AST spring stiffness K_b", None,
-          0.0, open_low=True),
+    Field(
+        "W0",
+        "N",
+        "kN",
+        1e3,
+        "--wob",
+        "nominal weight on bit W0 (eq. 53)",
+        192e3,
+        0.0,
+        open_low=True,
+        noun="the weight on bit",
+    ),
+    Field(
+        "Omega0",
+        "rad/s",
+        "RPM",
+        RPM,
+        "--rpm",
+        "top-drive rotary speed Omega0",
+        80 * RPM,
+        0.0,
+        open_low=True,
+        noun="the rotary speed",
+    ),
+    Field(
+        "inclination",
+        "deg",
+        "deg",
+        1.0,
+        "--inclination",
+        "borehole inclination Theta",
+        0.0,
+        0.0,
+        90.0,
+    ),
+    Field(
+        "Delta",
+        "1",
+        "1",
+        1.0,
+        "--delta",
+        "share Delta of stabilizer friction above the AST, eqs. (22)-(23)",
+        1.0,
+        0.0,
+        1.0,
+        noun="the friction distribution",
+    ),
+    Field(
+        "lead_angle",
+        "deg",
+        "deg",
+        1.0,
+        "--lead-angle",
+        "AST lead angle beta",
+        None,
+        0.0,
+        90.0,
+        open_low=True,
+        open_high=True,
+    ),
+    Field(
+        "K_b",
+        "N/m",
+        "kN/m",
+        1e3,
+        "--spring-stiffness",
+        "AST spring stiffness K_b",
+        None,
+        0.0,
+        open_low=True,
+    ),
 )
 #: name -> field
 SCENARIO: dict[str, Field] = {f.name: f for f in SCENARIO_FIELDS}
@@ -141,10 +206,16 @@ class OperatingConditions:
         _validate(self)
 
     @classmethod
-    def from_field_units(cls, wob_kN: float = 192.0, rpm: float = 80.0,
-                         inclination_deg: float = 0.0, Delta: float = 1.0) -> OperatingConditions:
-        return Scenario.from_field_units(W0=wob_kN, Omega0=rpm, inclination=inclination_deg,
-                                         Delta=Delta).conditions
+    def from_field_units(
+        cls,
+        wob_kN: float = 192.0,
+        rpm: float = 80.0,
+        inclination_deg: float = 0.0,
+        Delta: float = 1.0,
+    ) -> OperatingConditions:
+        return Scenario.from_field_units(
+            W0=wob_kN, Omega0=rpm, inclination=inclination_deg, Delta=Delta
+        ).conditions
 
     @property
     def rpm(self) -> float:
@@ -175,17 +246,21 @@ class Scenario:
         names; None keeps the default."""
         unknown = [k for k in values if k not in SCENARIO]
         if unknown:
-            raise InputError(f"unknown scenario field '{unknown[0]}'"
-                             + closest_key_hint(unknown[0], list(SCENARIO)))
-        return cls(**{k: SCENARIO[k].from_field_units(v) for k, v in values.items()
-                      if v is not None})
+            raise InputError(
+                f"unknown scenario field '{unknown[0]}'"
+                + closest_key_hint(unknown[0], list(SCENARIO))
+            )
+        return cls(
+            **{k: SCENARIO[k].from_field_units(v) for k, v in values.items() if v is not None}
+        )
 
     @property
     def conditions(self) -> OperatingConditions:
         """The operating conditions of this scenario: W0 [N], Omega0 [rad/s], inclination
         Theta [deg] and Delta [-] (the AST design fields left out)."""
-        return OperatingConditions(W0=self.W0, Omega0=self.Omega0, inclination=self.inclination,
-                                   Delta=self.Delta)
+        return OperatingConditions(
+            W0=self.W0, Omega0=self.Omega0, inclination=self.inclination, Delta=self.Delta
+        )
 
     @property
     def design(self) -> dict[str, float]:

@@ -95,16 +95,21 @@ def benchmark(params: Parameters, conditions: OperatingConditions) -> Model:
     M = np.diag([params.M_tot, params.I_tot])
     K = np.diag([0.0, params.C_p])
     C = np.diag([params.D, params.D_Phi])
-    W = np.array([[1.0, 0.0, 1.0, 0.0],
-                  [0.0, 1.0, 0.0, params.R]])
+    W = np.array([[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, params.R]])
     return Model(
-        name="benchmark", dof_names=("U_b", "Phi_b"), M=M, K=K, C=C,
+        name="benchmark",
+        dof_names=("U_b", "Phi_b"),
+        M=M,
+        K=K,
+        C=C,
         f0=np.array([conditions.W0, 0.0]),
         drive_velocity=np.array([0.0, conditions.Omega0]),
-        axial_pattern=np.array([1.0, 0.0]), W=W,
+        axial_pattern=np.array([1.0, 0.0]),
+        W=W,
         law_names=("lambda_ba", "lambda_bt", "lambda_Ta", "lambda_Tt"),
         disc_bounds=np.array([_disc_bound(params, conditions)]),
-        params=params, conditions=conditions,
+        params=params,
+        conditions=conditions,
     )
 
 
@@ -122,24 +127,37 @@ def ast(params: Parameters, conditions: OperatingConditions) -> Model:
     s = np.array([1.0, -1.0, 0.0])  # spring stroke U - U_b
     e_U = np.array([1.0, 0.0, 0.0])
     e_Phib = np.array([0.0, 0.0, 1.0])
-    M = (np.diag([M_a, M_b, I_b]) + I_a * np.outer(e, e))  # = eq. (5)
+    M = np.diag([M_a, M_b, I_b]) + I_a * np.outer(e, e)  # = eq. (5)
     K = params.K_b * np.outer(s, s) + params.C_p * np.outer(e, e)
-    C = (params.D_b * np.outer(s, s) + params.D_Phi * np.outer(e, e)
-         + params.D * np.outer(e_U, e_U) + params.D_Phib * np.outer(e_Phib, e_Phib))
+    C = (
+        params.D_b * np.outer(s, s)
+        + params.D_Phi * np.outer(e, e)
+        + params.D * np.outer(e_U, e_U)
+        + params.D_Phib * np.outer(e_Phib, e_Phib)
+    )
     R = params.R
-    W = np.array([[0.0, 0.0, 1.0, R / alpha, 0.0, 0.0],
-                  [1.0, 0.0, 0.0, -R / alpha, 1.0, 0.0],
-                  [0.0, 1.0, 0.0, R, 0.0, R]])
+    W = np.array(
+        [
+            [0.0, 0.0, 1.0, R / alpha, 0.0, 0.0],
+            [1.0, 0.0, 0.0, -R / alpha, 1.0, 0.0],
+            [0.0, 1.0, 0.0, R, 0.0, R],
+        ]
+    )
     bound = _disc_bound(params, conditions)
     return Model(
-        name="ast", dof_names=("U", "U_b", "Phi_b"), M=M, K=K, C=C,
+        name="ast",
+        dof_names=("U", "U_b", "Phi_b"),
+        M=M,
+        K=K,
+        C=C,
         f0=np.array([conditions.W0, 0.0, 0.0]),
         drive_velocity=np.array([0.0, 0.0, conditions.Omega0]),
-        axial_pattern=np.array([1.0, 1.0, 0.0]), W=W,
-        law_names=("lambda_ba", "lambda_bt", "lambda_Ta", "lambda_Tt", "lambda_Tba",
-                   "lambda_Tbt"),
+        axial_pattern=np.array([1.0, 1.0, 0.0]),
+        W=W,
+        law_names=("lambda_ba", "lambda_bt", "lambda_Ta", "lambda_Tt", "lambda_Tba", "lambda_Tbt"),
         disc_bounds=np.array([conditions.Delta * bound, (1.0 - conditions.Delta) * bound]),
-        params=params, conditions=conditions,
+        params=params,
+        conditions=conditions,
     )
 
 

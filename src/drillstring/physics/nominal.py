@@ -50,7 +50,8 @@ def require_drilling(params: Parameters, W0: float) -> None:
         raise InputError(
             f"W0 = {W0 / 1e3:.6g} kN is at or below the full wearflat force W_f = "
             f"{params.W_f / 1e3:.6g} kN: the bit does not drill; W0 must exceed "
-            f"{params.W_f / 1e3:.6g} kN")
+            f"{params.W_f / 1e3:.6g} kN"
+        )
 
 
 def sliding_law_forces(model: Model, velocity: np.ndarray) -> np.ndarray:
@@ -62,8 +63,8 @@ def sliding_law_forces(model: Model, velocity: np.ndarray) -> np.ndarray:
     lam[1] = -p.wearflat_arm * p.W_f
     gamma = model.W.T @ velocity
     for d, bound in enumerate(model.disc_bounds):
-        g = gamma[2 + 2 * d: 4 + 2 * d]
-        lam[2 + 2 * d: 4 + 2 * d] = -bound * g / np.linalg.norm(g)
+        g = gamma[2 + 2 * d : 4 + 2 * d]
+        lam[2 + 2 * d : 4 + 2 * d] = -bound * g / np.linalg.norm(g)
     return lam
 
 
@@ -75,8 +76,7 @@ def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, f
     W_c = p.k_cut * depth
     T_c = p.k_torque * depth
     lam = sliding_law_forces(model, velocity)
-    rhs = (model.f0 - model.C @ velocity - model.W[:, 0] * W_c - model.W[:, 1] * T_c
-           + model.W @ lam)
+    rhs = model.f0 - model.C @ velocity - model.W[:, 0] * W_c - model.W[:, 1] * T_c + model.W @ lam
     return rhs, velocity, W_c, T_c, lam
 
 
@@ -92,33 +92,47 @@ def nominal_solution(model: Model) -> NominalSolution:
         return float(axial @ _residual(model, V0)[0])
 
     # viscous and cutting forces alone reach 2 (W0 - W_f) at this V0 (also with D = 0)
-    upper = 2.0 * (W0 - p.W_f) / (axial @ model.C @ axial
-                                  + 2.0 * math.pi * p.a_eps_zeta / model.conditions.Omega0)
+    upper = (
+        2.0
+        * (W0 - p.W_f)
+        / (axial @ model.C @ axial + 2.0 * math.pi * p.a_eps_zeta / model.conditions.Omega0)
+    )
     # balance(0) = W0 - W_f > 0 and balance(upper) < 0: a bracket for every valid input
     if not math.isfinite(upper) or not math.isfinite(balance(upper)):
-        raise InputError(f"W0 = {W0:.6g} N with Omega0 = {model.conditions.Omega0:.6g} rad/s "
-                         "has no finite nominal solution (eq. 32); use realistic values")
+        raise InputError(
+            f"W0 = {W0:.6g} N with Omega0 = {model.conditions.Omega0:.6g} rad/s "
+            "has no finite nominal solution (eq. 32); use realistic values"
+        )
     V0 = brentq(balance, 0.0, upper, xtol=1e-18, rtol=1e-15, maxiter=500)
     rhs, velocity, W_c, T_c, lam = _residual(model, V0)
     # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
     q_offset = np.linalg.lstsq(model.K, rhs, rcond=None)[0]
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
     delay = p.blade_delay(model.conditions.Omega0)
-    return NominalSolution(V0=V0, depth_of_cut=V0 * delay, delay=delay, lam=lam,
-                           q_offset=q_offset, velocity=velocity, W_c=W_c, T_c=T_c)
+    return NominalSolution(
+        V0=V0,
+        depth_of_cut=V0 * delay,
+        delay=delay,
+        lam=lam,
+        q_offset=q_offset,
+        velocity=velocity,
+        W_c=W_c,
+        T_c=T_c,
+    )
 
 
 def nominal_residual(model: Model, nominal: NominalSolution, t: float = 0.0) -> np.ndarray:
     """h(t, q0, q0') + W lambda0 along the nominal motion; zero for a correct nominal solution."""
     q = nominal.position(t)
     cut = model.W[:, 0] * nominal.W_c + model.W[:, 1] * nominal.T_c
-    h = (model.f0 + model.f1 * t - model.K @ q - model.C @ nominal.velocity - cut)
+    h = model.f0 + model.f1 * t - model.K @ q - model.C @ nominal.velocity - cut
     residual: np.ndarray = h + model.W @ nominal.lam
     return residual
 
 
-def initial_state(model: Model, nominal: NominalSolution,
-                  perturbation: float = PAPER_PERTURBATION) -> tuple[np.ndarray, np.ndarray]:
+def initial_state(
+    model: Model, nominal: NominalSolution, perturbation: float = PAPER_PERTURBATION
+) -> tuple[np.ndarray, np.ndarray]:
     """(q(0), q'(0)): nominal state plus the paper's perturbation u_b = phi_b (= u) = 1e-4 in the
     dimensionless coordinates (28), i.e. 1e-4 L* on axial coordinates and 1e-4 rad on Phi_b."""
     rotation = model.drive_velocity / model.conditions.Omega0

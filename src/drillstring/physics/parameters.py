@@ -62,9 +62,15 @@ class Parameters:
         for name in PARAMETER_NAMES:  # NumPy scalars become Python numbers
             value = getattr(self, name)
             if name == "n":
-                require(isinstance(value, numbers.Integral) and not isinstance(value, bool)
-                        and int(value) >= 1, "n", value, "",
-                        "the blade count must be an integer >= 1")
+                require(
+                    isinstance(value, numbers.Integral)
+                    and not isinstance(value, bool)
+                    and int(value) >= 1,
+                    "n",
+                    value,
+                    "",
+                    "the blade count must be an integer >= 1",
+                )
                 object.__setattr__(self, name, int(value))
             else:
                 object.__setattr__(self, name, as_float(name, value, self.unit(name)))
@@ -72,21 +78,39 @@ class Parameters:
             SCENARIO[name].check(getattr(self, name))
         for name in POSITIVE:
             value = getattr(self, name)
-            require(math.isfinite(value) and value > 0, name, value, self.unit(name),
-                    "must be a finite number > 0")
+            require(
+                math.isfinite(value) and value > 0,
+                name,
+                value,
+                self.unit(name),
+                "must be a finite number > 0",
+            )
         for name in ("mass_ratio", "inertia_ratio"):
             value = getattr(self, name)
             require(0 < value < 1, name, value, "", "must lie strictly between 0 and 1")
         for name in ("D", "D_Phi", "D_Phib", "D_b", "mu_w"):
             value = getattr(self, name)
-            require(math.isfinite(value) and value >= 0, name, value, self.unit(name),
-                    "must be a finite number >= 0")
-        require(self.rho > self.rho_m, "rho_m", self.rho_m, "kg/m^3",
-                f"the mud must be lighter than the BHA (rho = {self.rho} kg/m^3)")
+            require(
+                math.isfinite(value) and value >= 0,
+                name,
+                value,
+                self.unit(name),
+                "must be a finite number >= 0",
+            )
+        require(
+            self.rho > self.rho_m,
+            "rho_m",
+            self.rho_m,
+            "kg/m^3",
+            f"the mud must be lighter than the BHA (rho = {self.rho} kg/m^3)",
+        )
         if not STUDIED_LEAD_ANGLES[0] <= self.lead_angle <= STUDIED_LEAD_ANGLES[1]:
-            warnings.warn(f"lead_angle = {self.lead_angle} deg lies outside the range studied in "
-                          f"the paper ({STUDIED_LEAD_ANGLES[0]:g}-{STUDIED_LEAD_ANGLES[1]:g} deg)",
-                          UserWarning, stacklevel=3)
+            warnings.warn(
+                f"lead_angle = {self.lead_angle} deg lies outside the range studied in "
+                f"the paper ({STUDIED_LEAD_ANGLES[0]:g}-{STUDIED_LEAD_ANGLES[1]:g} deg)",
+                UserWarning,
+                stacklevel=3,
+            )
 
     def unit(self, name: str) -> str:
         """Unit of the parameter ``name`` as given in its data file ("" if none)."""
@@ -155,15 +179,30 @@ class Parameters:
         """Return a copy with some values replaced (validated like the original)."""
         unknown = [k for k in values if k not in PARAMETER_NAMES]
         if unknown:
-            raise InputError(f"unknown parameter '{unknown[0]}'"
-                             + closest_key_hint(unknown[0], PARAMETER_NAMES))
+            raise InputError(
+                f"unknown parameter '{unknown[0]}'" + closest_key_hint(unknown[0], PARAMETER_NAMES)
+            )
         return dataclasses.replace(self, **values)
 
 
-PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Parameters)
-                                         if f.name not in ("name", "units"))
-POSITIVE = ("M_tot", "I_tot", "C_p", "r_spline", "a_eps_zeta", "eps_a2", "W_f",
-            "wearflat_arm", "R", "M_BHA", "rho", "rho_m", "g")
+PARAMETER_NAMES: tuple[str, ...] = tuple(
+    f.name for f in fields(Parameters) if f.name not in ("name", "units")
+)
+POSITIVE = (
+    "M_tot",
+    "I_tot",
+    "C_p",
+    "r_spline",
+    "a_eps_zeta",
+    "eps_a2",
+    "W_f",
+    "wearflat_arm",
+    "R",
+    "M_BHA",
+    "rho",
+    "rho_m",
+    "g",
+)
 ENTRY_KEYS = ("value", "unit", "meaning", "source")
 
 
@@ -171,45 +210,59 @@ def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]
     """Validate the structure of a parameter document and return its ``parameters`` table."""
     unknown = [k for k in document if k not in ("meta", "parameters")]
     if unknown:
-        raise InputError(f"{origin}: unknown top-level table '{unknown[0]}'"
-                         + closest_key_hint(unknown[0], ["meta", "parameters"]))
+        raise InputError(
+            f"{origin}: unknown top-level table '{unknown[0]}'"
+            + closest_key_hint(unknown[0], ["meta", "parameters"])
+        )
     table = document.get("parameters", {})
     if not isinstance(table, dict):
         raise InputError(f"{origin}: 'parameters' must be a table of [parameters.SYMBOL] entries")
     entries: dict[str, dict[str, Any]] = {}
     for key, entry in table.items():
         if key not in PARAMETER_NAMES:
-            raise InputError(f"{origin}: unknown parameter '{key}'"
-                             + closest_key_hint(key, PARAMETER_NAMES))
+            raise InputError(
+                f"{origin}: unknown parameter '{key}'" + closest_key_hint(key, PARAMETER_NAMES)
+            )
         if not isinstance(entry, dict):  # shorthand ``K_b = 1.0e6`` is accepted
             entry = {"value": entry}
         bad = [k for k in entry if k not in ENTRY_KEYS]
         if bad:
-            raise InputError(f"{origin}: parameter '{key}' has unknown field '{bad[0]}'"
-                             + closest_key_hint(bad[0], ENTRY_KEYS))
+            raise InputError(
+                f"{origin}: parameter '{key}' has unknown field '{bad[0]}'"
+                + closest_key_hint(bad[0], ENTRY_KEYS)
+            )
         if "value" not in entry:
             raise InputError(f"{origin}: parameter '{key}' has no 'value'")
         value = entry["value"]
         expected = int if key == "n" else float
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or (
-                expected is int and not isinstance(value, int)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or (expected is int and not isinstance(value, int))
+        ):
             kind = "an integer" if expected is int else "a number"
-            raise InputError(f"{origin}: parameter '{key}' must be {kind} in "
-                             f"{_BUILTIN_UNITS.get(key, 'SI units')}, got {value!r}")
+            raise InputError(
+                f"{origin}: parameter '{key}' must be {kind} in "
+                f"{_BUILTIN_UNITS.get(key, 'SI units')}, got {value!r}"
+            )
         builtin_unit = _BUILTIN_UNITS.get(key)
         if "unit" in entry and builtin_unit is not None and entry["unit"] != builtin_unit:
-            raise InputError(f"{origin}: parameter '{key}' must be given in '{builtin_unit}', "
-                             f"got unit '{entry['unit']}'")
+            raise InputError(
+                f"{origin}: parameter '{key}' must be given in '{builtin_unit}', "
+                f"got unit '{entry['unit']}'"
+            )
         entries[key] = entry
     return entries
 
 
 def _builtin_document(name: str) -> dict[str, Any]:
     if name not in BUILTIN_SETS:
-        raise InputError(f"unknown parameter set '{name}'; "
-                         f"built-in sets: {', '.join(BUILTIN_SETS)}")
-    return parse_toml(resources.files("drillstring.physics").joinpath(f"data/{name}.toml")
-                      .read_bytes())
+        raise InputError(
+            f"unknown parameter set '{name}'; built-in sets: {', '.join(BUILTIN_SETS)}"
+        )
+    return parse_toml(
+        resources.files("drillstring.physics").joinpath(f"data/{name}.toml").read_bytes()
+    )
 
 
 _BUILTIN_UNITS: dict[str, str] = {
@@ -217,8 +270,9 @@ _BUILTIN_UNITS: dict[str, str] = {
 }
 
 
-def load_parameters(path: str | Path | None = None, base: str = "wildemans2019",
-                    **overrides: Any) -> Parameters:
+def load_parameters(
+    path: str | Path | None = None, base: str = "wildemans2019", **overrides: Any
+) -> Parameters:
     """Load the built-in set ``base``, then the values of the TOML file ``path`` (any subset),
     then keyword ``overrides``; validate and return a `Parameters`.
 
@@ -242,8 +296,9 @@ def load_parameters(path: str | Path | None = None, base: str = "wildemans2019",
             raise InputError(f"{path}: {error}") from None
     unknown = [k for k in overrides if k not in PARAMETER_NAMES]
     if unknown:
-        raise InputError(f"unknown parameter '{unknown[0]}'"
-                         + closest_key_hint(unknown[0], PARAMETER_NAMES))
+        raise InputError(
+            f"unknown parameter '{unknown[0]}'" + closest_key_hint(unknown[0], PARAMETER_NAMES)
+        )
     values.update(overrides)
     missing = [k for k in PARAMETER_NAMES if k not in values]
     if missing:
@@ -266,16 +321,23 @@ def resolve_parameters(params: object) -> Parameters:
         if bad:
             raise InputError(f"params key {bad[0]!r} is invalid: keys are parameter symbols")
         return load_parameters(**params)
-    raise InputError(f"params = {params!r} is invalid: give a Parameters, the path of a TOML "
-                     f"parameter file or a mapping of overrides (symbol -> SI value)")
+    raise InputError(
+        f"params = {params!r} is invalid: give a Parameters, the path of a TOML "
+        f"parameter file or a mapping of overrides (symbol -> SI value)"
+    )
 
 
 def parameter_table(params: Parameters, path: str | Path | None = None) -> list[dict[str, str]]:
     """Rows (symbol, value, unit, meaning, source) describing ``params`` for display."""
     document = _builtin_document("wildemans2019")["parameters"]
     return [
-        {"symbol": key, "value": f"{getattr(params, key):.6g}", "unit": document[key]["unit"],
-         "meaning": document[key]["meaning"], "source": document[key]["source"]}
+        {
+            "symbol": key,
+            "value": f"{getattr(params, key):.6g}",
+            "unit": document[key]["unit"],
+            "meaning": document[key]["meaning"],
+            "source": document[key]["source"],
+        }
         for key in PARAMETER_NAMES
     ]
 
@@ -288,21 +350,45 @@ TABLE1: tuple[tuple[str, str, str, Any], ...] = (
     ("m*", "M_a / M_tot", "0.92", lambda p: p.mass_ratio),
     ("iota", "I_a / I_tot", "0.86", lambda p: p.inertia_ratio),
     ("gamma", "D t* / M_tot", "6.43e-3", lambda p: p.D * p.t_star / p.M_tot),
-    ("gamma_phi1", "D_Phi / sqrt(I_tot C_p)", "2.05e-4",
-     lambda p: p.D_Phi / math.sqrt(p.I_tot * p.C_p)),
-    ("gamma_phi2", "D_Phib / sqrt(I_tot C_p)", "7.39e-6",
-     lambda p: p.D_Phib / math.sqrt(p.I_tot * p.C_p)),
-    ("psi", "I_tot a eps zeta / (M_tot C_p)", "37.5",
-     lambda p: p.I_tot * p.a_eps_zeta / (p.M_tot * p.C_p)),
+    (
+        "gamma_phi1",
+        "D_Phi / sqrt(I_tot C_p)",
+        "2.05e-4",
+        lambda p: p.D_Phi / math.sqrt(p.I_tot * p.C_p),
+    ),
+    (
+        "gamma_phi2",
+        "D_Phib / sqrt(I_tot C_p)",
+        "7.39e-6",
+        lambda p: p.D_Phib / math.sqrt(p.I_tot * p.C_p),
+    ),
+    (
+        "psi",
+        "I_tot a eps zeta / (M_tot C_p)",
+        "37.5",
+        lambda p: p.I_tot * p.a_eps_zeta / (p.M_tot * p.C_p),
+    ),
     ("chi", "2 zeta R / a", "0.96", lambda p: 2.0 * p.R * p.a_eps_zeta / p.eps_a2),
-    ("lambda", "a^2 sigma l / (2 zeta C_p) = W_f / F*", "16.15",
-     lambda p: p.W_f / (p.a_eps_zeta * p.L_star)),
+    (
+        "lambda",
+        "a^2 sigma l / (2 zeta C_p) = W_f / F*",
+        "16.15",
+        lambda p: p.W_f / (p.a_eps_zeta * p.L_star),
+    ),
     ("beta_bit", "mu xi zeta", "0.81", lambda p: 2.0 * p.wearflat_arm * p.a_eps_zeta / p.eps_a2),
     ("kappa", "I_tot / (alpha^2 M_tot)", "0.56", lambda p: p.I_tot / (p.alpha**2 * p.M_tot)),
-    ("nu", "alpha kappa / L*", "50.64",
-     lambda p: p.alpha * p.I_tot / (p.alpha**2 * p.M_tot) / p.L_star),
-    ("eta_b", "sqrt(K_b I_tot / (M_tot C_p))", "2.06",
-     lambda p: math.sqrt(p.K_b * p.I_tot / (p.M_tot * p.C_p))),
+    (
+        "nu",
+        "alpha kappa / L*",
+        "50.64",
+        lambda p: p.alpha * p.I_tot / (p.alpha**2 * p.M_tot) / p.L_star,
+    ),
+    (
+        "eta_b",
+        "sqrt(K_b I_tot / (M_tot C_p))",
+        "2.06",
+        lambda p: math.sqrt(p.K_b * p.I_tot / (p.M_tot * p.C_p)),
+    ),
     ("gamma_b", "D_b t* / M_tot", "0.45", lambda p: p.D_b * p.t_star / p.M_tot),
 )
 
@@ -320,9 +406,16 @@ def table1(params: Parameters) -> list[dict[str, str | bool]]:
     rows: list[dict[str, str | bool]] = []
     for symbol, definition, printed, function in TABLE1:
         value = function(params)
-        rows.append({"symbol": symbol, "definition": definition, "value": f"{value:.6g}",
-                     "rounded": round_like(value, printed), "printed": printed,
-                     "match": _same_printed(value, printed)})
+        rows.append(
+            {
+                "symbol": symbol,
+                "definition": definition,
+                "value": f"{value:.6g}",
+                "rounded": round_like(value, printed),
+                "printed": printed,
+                "match": _same_printed(value, printed),
+            }
+        )
     return rows
 
 

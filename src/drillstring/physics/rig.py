@@ -30,8 +30,14 @@ RPM = 2.0 * math.pi / 60.0
 UNITS: dict[str, dict[str, float]] = {
     "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "km": 1e3, "in": 0.0254, "ft": 0.3048},
     "mass": {"kg": 1.0, "t": 1e3, "lb": 0.45359237},
-    "density": {"kg/m3": 1.0, "kg/m^3": 1.0, "g/cm3": 1e3, "sg": 1e3,
-                "ppg": 119.826427, "lb/gal": 119.826427},
+    "density": {
+        "kg/m3": 1.0,
+        "kg/m^3": 1.0,
+        "g/cm3": 1e3,
+        "sg": 1e3,
+        "ppg": 119.826427,
+        "lb/gal": 119.826427,
+    },
     "modulus": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "psi": 6894.757293168},
     "force": {"N": 1.0, "kN": 1e3, "MN": 1e6, "lbf": 4.4482216152605, "klbf": 4448.2216152605},
     "angle": {"deg": 1.0, "rad": 180.0 / math.pi},  # angles are kept in degrees
@@ -50,8 +56,16 @@ TUBULARS = ("drill_pipe", "hwdp", "collar", "sub")
 POINTS = ("stabilizer", "ast")
 
 
-def quantity(origin: str, key: str, value: Any, kind: str, *, minimum: float | None = 0.0,
-             strict: bool = True, maximum: float | None = None) -> float:
+def quantity(
+    origin: str,
+    key: str,
+    value: Any,
+    kind: str,
+    *,
+    minimum: float | None = 0.0,
+    strict: bool = True,
+    maximum: float | None = None,
+) -> float:
     """``value`` (a number in SI or a ``"VALUE UNIT"`` string of ``kind``) in SI units; raises
     `InputError` naming ``origin.key`` unless it is finite and above ``minimum`` (``strict``: >,
     else >=) and at most ``maximum``."""
@@ -67,22 +81,26 @@ def quantity(origin: str, key: str, value: Any, kind: str, *, minimum: float | N
             except ValueError:
                 number = None
         if number is None or match is None or match.group(2) not in units:
-            raise InputError(f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
-                             f" or a string 'VALUE UNIT' with UNIT one of "
-                             f"{', '.join(u for u in units if u)}")
+            raise InputError(
+                f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
+                f" or a string 'VALUE UNIT' with UNIT one of "
+                f"{', '.join(u for u in units if u)}"
+            )
         result = number * units[match.group(2)]
     elif isinstance(value, (int, float)) and not isinstance(value, bool):
         result = float(value)
     else:
-        raise InputError(f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
-                         + (f" or 'VALUE UNIT' ({', '.join(u for u in units if u)})"
-                            if len(units) > 1 else ""))
+        raise InputError(
+            f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
+            + (f" or 'VALUE UNIT' ({', '.join(u for u in units if u)})" if len(units) > 1 else "")
+        )
     shown = f"{name} = {value!r}"
     if not math.isfinite(result):
         raise InputError(f"{shown} is invalid: must be finite")
     if minimum is not None and (result <= minimum if strict else result < minimum):
-        raise InputError(f"{shown} is invalid: must be {'>' if strict else '>='} {minimum:g} "
-                         f"{si_unit}".rstrip())
+        raise InputError(
+            f"{shown} is invalid: must be {'>' if strict else '>='} {minimum:g} {si_unit}".rstrip()
+        )
     if maximum is not None and result > maximum:
         raise InputError(f"{shown} is invalid: must be <= {maximum:g} {si_unit}".rstrip())
     return result
@@ -93,8 +111,11 @@ def _table(origin: str, value: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
         raise InputError(f"{origin} = {value!r} is invalid: expected a table")
     for key in value:
         if key not in allowed:
-            raise InputError(f"{origin}: unknown key '{key}'" + closest_key_hint(key, allowed)
-                             + f"; valid keys: {', '.join(allowed)}")
+            raise InputError(
+                f"{origin}: unknown key '{key}'"
+                + closest_key_hint(key, allowed)
+                + f"; valid keys: {', '.join(allowed)}"
+            )
     return value
 
 
@@ -124,12 +145,12 @@ class Section:
     @property
     def area(self) -> float:
         """A = pi/4 (OD^2 - ID^2) [m^2]."""
-        return 0.25 * math.pi * (self.od ** 2 - self.id ** 2)
+        return 0.25 * math.pi * (self.od**2 - self.id**2)
 
     @property
     def polar_moment(self) -> float:
         """J = pi/32 (OD^4 - ID^4) [m^4]."""
-        return math.pi / 32.0 * (self.od ** 4 - self.id ** 4)
+        return math.pi / 32.0 * (self.od**4 - self.id**4)
 
     @property
     def contact_radius(self) -> float:
@@ -233,60 +254,129 @@ class Rig:
         return float(sum(s.length for s in self.sections))
 
 
-_SECTION_KEYS = ("type", "length", "od", "id", "E", "G", "density", "tool_joint_od",
-                 "tool_joint_spacing", "friction", "rigid", "name")
+_SECTION_KEYS = (
+    "type",
+    "length",
+    "od",
+    "id",
+    "E",
+    "G",
+    "density",
+    "tool_joint_od",
+    "tool_joint_spacing",
+    "friction",
+    "rigid",
+    "name",
+)
 _STAB_KEYS = ("type", "position", "blade_diameter", "friction", "mass", "inertia", "name")
-_AST_KEYS = ("type", "position", "lead_angle", "r_spline", "spring_stiffness", "damping",
-             "upper_mass", "lower_mass", "upper_inertia", "lower_inertia", "stroke_closed",
-             "stroke_open", "preload", "restitution", "name")
-_BIT_KEYS = ("radius", "diameter", "blades", "epsilon", "zeta", "sigma", "l", "mu", "xi", "mass",
-             "inertia", "axial_damping", "torsional_damping")
-_TOP = ("meta", "string", "bha", "bit", "mud", "top_drive", "survey", "damping", "well",
-        "discretisation")
+_AST_KEYS = (
+    "type",
+    "position",
+    "lead_angle",
+    "r_spline",
+    "spring_stiffness",
+    "damping",
+    "upper_mass",
+    "lower_mass",
+    "upper_inertia",
+    "lower_inertia",
+    "stroke_closed",
+    "stroke_open",
+    "preload",
+    "restitution",
+    "name",
+)
+_BIT_KEYS = (
+    "radius",
+    "diameter",
+    "blades",
+    "epsilon",
+    "zeta",
+    "sigma",
+    "l",
+    "mu",
+    "xi",
+    "mass",
+    "inertia",
+    "axial_damping",
+    "torsional_damping",
+)
+_TOP = (
+    "meta",
+    "string",
+    "bha",
+    "bit",
+    "mud",
+    "top_drive",
+    "survey",
+    "damping",
+    "well",
+    "discretisation",
+)
 
 
 def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
     kind = table.get("type", "collar" if bha else "drill_pipe")
     if kind not in TUBULARS:
-        raise InputError(f"{origin}.type = {kind!r} is invalid: expected one of "
-                         f"{', '.join(TUBULARS + (POINTS if bha else ()))}")
+        raise InputError(
+            f"{origin}.type = {kind!r} is invalid: expected one of "
+            f"{', '.join(TUBULARS + (POINTS if bha else ()))}"
+        )
     od = quantity(origin, "od", _need(origin, table, "od"), "length")
     id_ = quantity(origin, "id", table.get("id", 0.0), "length", strict=False)
     if id_ >= od:
-        raise InputError(f"{origin}.id = {table.get('id')!r} is invalid: must be below "
-                         f"od = {od:g} m")
+        raise InputError(
+            f"{origin}.id = {table.get('id')!r} is invalid: must be below od = {od:g} m"
+        )
     rigid = table.get("rigid", False)
     if not isinstance(rigid, bool):
         raise InputError(f"{origin}.rigid = {rigid!r} is invalid: expected true or false")
-    joint = quantity(origin, "tool_joint_od", table.get("tool_joint_od", 0.0), "length",
-                     strict=False)
+    joint = quantity(
+        origin, "tool_joint_od", table.get("tool_joint_od", 0.0), "length", strict=False
+    )
     if joint and joint < od:
-        raise InputError(f"{origin}.tool_joint_od = {table['tool_joint_od']!r} is invalid: "
-                         f"must be at least od = {od:g} m")
+        raise InputError(
+            f"{origin}.tool_joint_od = {table['tool_joint_od']!r} is invalid: "
+            f"must be at least od = {od:g} m"
+        )
     E = quantity(origin, "E", table.get("E", STEEL["E"]), "modulus")
     G = quantity(origin, "G", table.get("G", STEEL["G"]), "modulus")
     return Section(
-        kind=kind, length=quantity(origin, "length", _need(origin, table, "length"), "length"),
-        od=od, id=id_, E=E, G=G,
+        kind=kind,
+        length=quantity(origin, "length", _need(origin, table, "length"), "length"),
+        od=od,
+        id=id_,
+        E=E,
+        G=G,
         density=quantity(origin, "density", table.get("density", STEEL["density"]), "density"),
         tool_joint_od=joint,
-        tool_joint_spacing=quantity(origin, "tool_joint_spacing",
-                                    table.get("tool_joint_spacing", 0.0), "length", strict=False),
-        friction=quantity(origin, "friction", table.get("friction", 0.25), "ratio",
-                          strict=False, maximum=2.0),
-        rigid=rigid, bha=bha)
+        tool_joint_spacing=quantity(
+            origin,
+            "tool_joint_spacing",
+            table.get("tool_joint_spacing", 0.0),
+            "length",
+            strict=False,
+        ),
+        friction=quantity(
+            origin, "friction", table.get("friction", 0.25), "ratio", strict=False, maximum=2.0
+        ),
+        rigid=rigid,
+        bha=bha,
+    )
 
 
 def _stabilizer(origin: str, t: dict[str, Any]) -> Stabilizer:
     return Stabilizer(
-        position=quantity(origin, "position", _need(origin, t, "position"), "length",
-                          strict=False),
-        blade_diameter=quantity(origin, "blade_diameter", _need(origin, t, "blade_diameter"),
-                                "length"),
-        friction=quantity(origin, "friction", t.get("friction", 0.3), "ratio", strict=False,
-                          maximum=2.0),
+        position=quantity(origin, "position", _need(origin, t, "position"), "length", strict=False),
+        blade_diameter=quantity(
+            origin, "blade_diameter", _need(origin, t, "blade_diameter"), "length"
+        ),
+        friction=quantity(
+            origin, "friction", t.get("friction", 0.3), "ratio", strict=False, maximum=2.0
+        ),
         mass=quantity(origin, "mass", t.get("mass", 0.0), "mass", strict=False),
-        inertia=quantity(origin, "inertia", t.get("inertia", 0.0), "inertia", strict=False))
+        inertia=quantity(origin, "inertia", t.get("inertia", 0.0), "inertia", strict=False),
+    )
 
 
 def _ast(origin: str, t: dict[str, Any]) -> AntiStallTool:
@@ -298,20 +388,25 @@ def _ast(origin: str, t: dict[str, Any]) -> AntiStallTool:
     tool = AntiStallTool(
         position=q("position", "length", strict=False),
         lead_angle=q("lead_angle", "angle", maximum=89.999),
-        r_spline=q("r_spline", "length"), K_b=q("spring_stiffness", "stiffness"),
+        r_spline=q("r_spline", "length"),
+        K_b=q("spring_stiffness", "stiffness"),
         D_b=q("damping", "damping", 0.0, strict=False),
-        upper_mass=q("upper_mass", "mass"), lower_mass=q("lower_mass", "mass"),
-        upper_inertia=q("upper_inertia", "inertia"), lower_inertia=q("lower_inertia", "inertia"),
+        upper_mass=q("upper_mass", "mass"),
+        lower_mass=q("lower_mass", "mass"),
+        upper_inertia=q("upper_inertia", "inertia"),
+        lower_inertia=q("lower_inertia", "inertia"),
         stroke_closed=q("stroke_closed", "length", math.inf),
         stroke_open=q("stroke_open", "length", math.inf),
         preload=q("preload", "force", 0.0, strict=False),
-        restitution=q("restitution", "ratio", 0.0, strict=False, maximum=1.0))
-    for key, default in (("stroke_closed", math.inf), ("stroke_open", math.inf),
-                         ("preload", 0.0)):
+        restitution=q("restitution", "ratio", 0.0, strict=False, maximum=1.0),
+    )
+    for key, default in (("stroke_closed", math.inf), ("stroke_open", math.inf), ("preload", 0.0)):
         if getattr(tool, key) != default:
-            raise InputError(f"{origin}.{key} = {t[key]!r} is invalid: stroke limits and preload "
-                             "are not simulated yet (leave the key out: unlimited stroke, zero "
-                             "preload, the paper's AST)")
+            raise InputError(
+                f"{origin}.{key} = {t[key]!r} is invalid: stroke limits and preload "
+                "are not simulated yet (leave the key out: unlimited stroke, zero "
+                "preload, the paper's AST)"
+            )
     return tool
 
 
@@ -319,26 +414,39 @@ def _survey(origin: str, t: dict[str, Any]) -> Survey:
     _table(origin, t, ("stations", "md_unit"))
     unit = t.get("md_unit", "m")
     if unit not in UNITS["length"]:
-        raise InputError(f"{origin}.md_unit = {unit!r} is invalid: expected one of "
-                         f"{', '.join(UNITS['length'])}")
+        raise InputError(
+            f"{origin}.md_unit = {unit!r} is invalid: expected one of {', '.join(UNITS['length'])}"
+        )
     stations = _need(origin, t, "stations")
-    if (not isinstance(stations, list) or len(stations) < 2 or not all(
-            isinstance(s, list) and len(s) == 3 for s in stations)):
-        raise InputError(f"{origin}.stations is invalid: expected a list of at least two "
-                         "[md, inclination_deg, azimuth_deg] triples")
+    if (
+        not isinstance(stations, list)
+        or len(stations) < 2
+        or not all(isinstance(s, list) and len(s) == 3 for s in stations)
+    ):
+        raise InputError(
+            f"{origin}.stations is invalid: expected a list of at least two "
+            "[md, inclination_deg, azimuth_deg] triples"
+        )
     rows = []
     for k, station in enumerate(stations):
-        rows.append([quantity(f"{origin}.stations[{k}]", name, value, "ratio", minimum=None)
-                     for name, value in zip(("md", "inclination", "azimuth"), station,
-                                            strict=True)])
+        rows.append(
+            [
+                quantity(f"{origin}.stations[{k}]", name, value, "ratio", minimum=None)
+                for name, value in zip(("md", "inclination", "azimuth"), station, strict=True)
+            ]
+        )
     data = np.array(rows)
     md = data[:, 0] * UNITS["length"][unit]
     if md[0] != 0.0 or np.any(np.diff(md) <= 0):
-        raise InputError(f"{origin}.stations is invalid: measured depths must start at 0 and "
-                         f"increase strictly, got {data[:, 0].tolist()}")
+        raise InputError(
+            f"{origin}.stations is invalid: measured depths must start at 0 and "
+            f"increase strictly, got {data[:, 0].tolist()}"
+        )
     if np.any(data[:, 1] < 0) or np.any(data[:, 1] > 180):
-        raise InputError(f"{origin}.stations is invalid: inclinations must lie in [0, 180] deg, "
-                         f"got {data[:, 1].tolist()}")
+        raise InputError(
+            f"{origin}.stations is invalid: inclinations must lie in [0, 180] deg, "
+            f"got {data[:, 1].tolist()}"
+        )
     return Survey(md=md, inclination=data[:, 1], azimuth=np.mod(data[:, 2], 360.0))
 
 
@@ -348,13 +456,18 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
     meta = _table("meta", document.get("meta", {}), ("name", "description", "reference"))
     strings = document.get("string", [])
     if not isinstance(strings, list) or not strings:
-        raise InputError(f"{origin}: missing [[string]] sections (at least one drill-pipe "
-                         "section from the top)")
-    sections = [_section(f"string[{k}]", _table(f"string[{k}]", s, _SECTION_KEYS), False)
-                for k, s in enumerate(strings)]
+        raise InputError(
+            f"{origin}: missing [[string]] sections (at least one drill-pipe section from the top)"
+        )
+    sections = [
+        _section(f"string[{k}]", _table(f"string[{k}]", s, _SECTION_KEYS), False)
+        for k, s in enumerate(strings)
+    ]
     if sections[0].rigid:
-        raise InputError("string[0].rigid = true is invalid: the top section must be elastic "
-                         "(it is the pipe spring of the top drive)")
+        raise InputError(
+            "string[0].rigid = true is invalid: the top section must be elastic "
+            "(it is the pipe spring of the top drive)"
+        )
     stabilizers: list[Stabilizer] = []
     tool: AntiStallTool | None = None
     bha = document.get("bha", [])
@@ -376,26 +489,36 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
     bit_t = _table("bit", _need(origin, document, "bit"), _BIT_KEYS)
     if ("radius" in bit_t) == ("diameter" in bit_t):
         raise InputError("bit: give exactly one of 'radius' and 'diameter'")
-    radius = (quantity("bit", "radius", bit_t["radius"], "length") if "radius" in bit_t
-              else 0.5 * quantity("bit", "diameter", bit_t["diameter"], "length"))
+    radius = (
+        quantity("bit", "radius", bit_t["radius"], "length")
+        if "radius" in bit_t
+        else 0.5 * quantity("bit", "diameter", bit_t["diameter"], "length")
+    )
     blades = _need("bit", bit_t, "blades")
     if not isinstance(blades, int) or isinstance(blades, bool) or blades < 1:
         raise InputError(f"bit.blades = {blades!r} is invalid: expected an integer >= 1")
-    bit = Bit(radius=radius, blades=blades,
-              epsilon=quantity("bit", "epsilon", _need("bit", bit_t, "epsilon"), "modulus"),
-              zeta=quantity("bit", "zeta", _need("bit", bit_t, "zeta"), "ratio"),
-              sigma=quantity("bit", "sigma", _need("bit", bit_t, "sigma"), "modulus"),
-              l=quantity("bit", "l", _need("bit", bit_t, "l"), "length"),
-              mu=quantity("bit", "mu", _need("bit", bit_t, "mu"), "ratio"),
-              xi=quantity("bit", "xi", _need("bit", bit_t, "xi"), "ratio"),
-              mass=quantity("bit", "mass", bit_t.get("mass", 0.0), "mass", strict=False),
-              inertia=quantity("bit", "inertia", bit_t.get("inertia", 0.0), "inertia",
-                               strict=False),
-              axial_damping=quantity("bit", "axial_damping", bit_t.get("axial_damping", 0.0),
-                                     "damping", strict=False),
-              torsional_damping=quantity("bit", "torsional_damping",
-                                         bit_t.get("torsional_damping", 0.0),
-                                         "torsional_damping", strict=False))
+    bit = Bit(
+        radius=radius,
+        blades=blades,
+        epsilon=quantity("bit", "epsilon", _need("bit", bit_t, "epsilon"), "modulus"),
+        zeta=quantity("bit", "zeta", _need("bit", bit_t, "zeta"), "ratio"),
+        sigma=quantity("bit", "sigma", _need("bit", bit_t, "sigma"), "modulus"),
+        l=quantity("bit", "l", _need("bit", bit_t, "l"), "length"),
+        mu=quantity("bit", "mu", _need("bit", bit_t, "mu"), "ratio"),
+        xi=quantity("bit", "xi", _need("bit", bit_t, "xi"), "ratio"),
+        mass=quantity("bit", "mass", bit_t.get("mass", 0.0), "mass", strict=False),
+        inertia=quantity("bit", "inertia", bit_t.get("inertia", 0.0), "inertia", strict=False),
+        axial_damping=quantity(
+            "bit", "axial_damping", bit_t.get("axial_damping", 0.0), "damping", strict=False
+        ),
+        torsional_damping=quantity(
+            "bit",
+            "torsional_damping",
+            bit_t.get("torsional_damping", 0.0),
+            "torsional_damping",
+            strict=False,
+        ),
+    )
     mud = _table("mud", _need(origin, document, "mud"), ("density",))
     mud_density = quantity("mud", "density", _need("mud", mud, "density"), "density")
     top = _table("top_drive", _need(origin, document, "top_drive"), ("rpm", "wob", "hook_load"))
@@ -405,75 +528,115 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
     if ("wob" in top) == ("hook_load" in top):
         raise InputError("top_drive: give exactly one of 'wob' (W0 [N]) and 'hook_load' (H0 [N])")
     W0 = quantity("top_drive", "wob", top["wob"], "force") if "wob" in top else None
-    hook = quantity("top_drive", "hook_load", top["hook_load"], "force",
-                    strict=False) if "hook_load" in top else None
+    hook = (
+        quantity("top_drive", "hook_load", top["hook_load"], "force", strict=False)
+        if "hook_load" in top
+        else None
+    )
     damping = _table("damping", document.get("damping", {}), ("axial", "torsional"))
     well = _table("well", document.get("well", {}), ("g",))
-    disc = _table("discretisation", document.get("discretisation", {}),
-                  ("element_length", "elements_per_section"))
+    disc = _table(
+        "discretisation",
+        document.get("discretisation", {}),
+        ("element_length", "elements_per_section"),
+    )
     per_section = disc.get("elements_per_section")
-    if per_section is not None and (not isinstance(per_section, int) or per_section < 1
-                                    or isinstance(per_section, bool)):
-        raise InputError(f"discretisation.elements_per_section = {per_section!r} is invalid: "
-                         "expected an integer >= 1")
-    element_length = (quantity("discretisation", "element_length", disc["element_length"],
-                               "length") if "element_length" in disc else None)
+    if per_section is not None and (
+        not isinstance(per_section, int) or per_section < 1 or isinstance(per_section, bool)
+    ):
+        raise InputError(
+            f"discretisation.elements_per_section = {per_section!r} is invalid: "
+            "expected an integer >= 1"
+        )
+    element_length = (
+        quantity("discretisation", "element_length", disc["element_length"], "length")
+        if "element_length" in disc
+        else None
+    )
     name = meta.get("name", origin)
     rig = Rig(
-        name=str(name), sections=tuple(sections), stabilizers=tuple(stabilizers), ast=tool,
-        bit=bit, mud_density=mud_density, Omega0=Omega0, W0=W0, hook_load=hook,
+        name=str(name),
+        sections=tuple(sections),
+        stabilizers=tuple(stabilizers),
+        ast=tool,
+        bit=bit,
+        mud_density=mud_density,
+        Omega0=Omega0,
+        W0=W0,
+        hook_load=hook,
         survey=_survey("survey", _need(origin, document, "survey")),
-        axial_damping=quantity("damping", "axial", damping.get("axial", 0.0),
-                               "axial_damping_per_length", strict=False),
-        torsional_damping=quantity("damping", "torsional", damping.get("torsional", 0.0),
-                                   "torsional_damping_per_length", strict=False),
+        axial_damping=quantity(
+            "damping", "axial", damping.get("axial", 0.0), "axial_damping_per_length", strict=False
+        ),
+        torsional_damping=quantity(
+            "damping",
+            "torsional",
+            damping.get("torsional", 0.0),
+            "torsional_damping_per_length",
+            strict=False,
+        ),
         g=quantity("well", "g", well.get("g", 9.81), "acceleration"),
-        element_length=element_length, elements_per_section=per_section,
-        description=str(meta.get("description", "")), source=origin)
+        element_length=element_length,
+        elements_per_section=per_section,
+        description=str(meta.get("description", "")),
+        source=origin,
+    )
     _check_geometry(rig)
     return rig
 
 
 def _check_geometry(rig: Rig) -> None:
     bha_length = sum(s.length for s in rig.sections if s.bha)
-    points: list[tuple[float, str]] = [(s.position, f"stabilizer at {s.position:g} m")
-                                       for s in rig.stabilizers]
+    points: list[tuple[float, str]] = [
+        (s.position, f"stabilizer at {s.position:g} m") for s in rig.stabilizers
+    ]
     if rig.ast is not None:
         points.append((rig.ast.position, f"ast at {rig.ast.position:g} m"))
     for position, what in points:
         if position > bha_length + 1e-9 and position > 0:
-            raise InputError(f"bha: {what} above the bit is invalid: the BHA tubulars are "
-                             f"{bha_length:g} m long; positions are measured up from the bit")
+            raise InputError(
+                f"bha: {what} above the bit is invalid: the BHA tubulars are "
+                f"{bha_length:g} m long; positions are measured up from the bit"
+            )
     positions = sorted(p for p, _ in points)
     if any(b - a < 1e-6 for a, b in pairwise(positions)):
-        raise InputError(f"bha: point components must sit at distinct positions, got "
-                         f"{positions} m above the bit")
+        raise InputError(
+            f"bha: point components must sit at distinct positions, got {positions} m above the bit"
+        )
     for s in rig.stabilizers:
         if s.blade_diameter > 2.0 * rig.bit.radius + 1e-12:
-            raise InputError(f"stabilizer at {s.position:g} m: blade_diameter = "
-                             f"{s.blade_diameter:g} m is invalid: must not exceed the bit "
-                             f"diameter {2 * rig.bit.radius:g} m")
+            raise InputError(
+                f"stabilizer at {s.position:g} m: blade_diameter = "
+                f"{s.blade_diameter:g} m is invalid: must not exceed the bit "
+                f"diameter {2 * rig.bit.radius:g} m"
+            )
     for k, section in enumerate(rig.sections):
         if section.density <= rig.mud_density:
-            raise InputError(f"section {k} ({section.kind}): density = {section.density:g} "
-                             f"kg/m^3 is invalid: must exceed the mud density "
-                             f"{rig.mud_density:g} kg/m^3")
+            raise InputError(
+                f"section {k} ({section.kind}): density = {section.density:g} "
+                f"kg/m^3 is invalid: must exceed the mud density "
+                f"{rig.mud_density:g} kg/m^3"
+            )
     if rig.survey.md[-1] < rig.length - 1e-6:
-        raise InputError(f"survey: the last station at md = {rig.survey.md[-1]:g} m is "
-                         f"invalid: the survey must reach the bit at md = {rig.length:g} m")
+        raise InputError(
+            f"survey: the last station at md = {rig.survey.md[-1]:g} m is "
+            f"invalid: the survey must reach the bit at md = {rig.length:g} m"
+        )
 
 
 def load_rig(path: str | Path) -> Rig:
     """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`)."""
     origin = str(path)
     if origin in EXAMPLES:
-        document = parse_toml(resources.files("drillstring.physics").joinpath(
-            f"data/rigs/{origin}.toml").read_bytes())
+        document = parse_toml(
+            resources.files("drillstring.physics").joinpath(f"data/rigs/{origin}.toml").read_bytes()
+        )
     else:
         path = Path(path)
         if not path.exists():
-            raise InputError(f"rig file not found: tried '{path}' (built-in examples: "
-                             f"{', '.join(EXAMPLES)})")
+            raise InputError(
+                f"rig file not found: tried '{path}' (built-in examples: {', '.join(EXAMPLES)})"
+            )
         document = read_toml(path, "rig file")
     return parse_rig(document, origin)
 

@@ -40,8 +40,9 @@ def tangent(inclination_deg: np.ndarray, azimuth_deg: np.ndarray) -> np.ndarray:
 
 def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle between unit vectors, accurate for small angles."""
-    angle: np.ndarray = 2.0 * np.arctan2(np.linalg.norm(a - b, axis=-1),
-                                         np.linalg.norm(a + b, axis=-1))
+    angle: np.ndarray = 2.0 * np.arctan2(
+        np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1)
+    )
     return angle
 
 
@@ -49,7 +50,7 @@ def _ratio_factor(beta: np.ndarray) -> np.ndarray:
     """RF = (2 / beta) tan(beta / 2), 1 for beta -> 0."""
     small = beta < 1e-8
     safe = np.where(small, 1.0, beta)
-    return np.where(small, 1.0 + beta ** 2 / 12.0, 2.0 / safe * np.tan(0.5 * safe))
+    return np.where(small, 1.0 + beta**2 / 12.0, 2.0 / safe * np.tan(0.5 * safe))
 
 
 @dataclass(frozen=True)
@@ -92,14 +93,16 @@ class WellPath:
         k = np.clip(np.searchsorted(s, md, side="right") - 1, 0, len(s) - 2)
         tp = self.tangent_at(md)
         sub = _angle(t[k], tp)
-        position: np.ndarray = (stations[k] + 0.5 * (md - s[k])[:, None] * (t[k] + tp)
-                                * _ratio_factor(sub)[:, None])
+        position: np.ndarray = (
+            stations[k] + 0.5 * (md - s[k])[:, None] * (t[k] + tp) * _ratio_factor(sub)[:, None]
+        )
         return position
 
     def inclination_at(self, md: np.ndarray) -> np.ndarray:
         """Inclination [deg] at ``md``."""
-        inclination: np.ndarray = np.degrees(np.arccos(np.clip(self.tangent_at(md)[:, 2], -1.0,
-                                                               1.0)))
+        inclination: np.ndarray = np.degrees(
+            np.arccos(np.clip(self.tangent_at(md)[:, 2], -1.0, 1.0))
+        )
         return inclination
 
 
@@ -118,8 +121,14 @@ class SoftString:
         return float(self.tension_top[0])
 
 
-def soft_string(path: WellPath, md_top: np.ndarray, md_bottom: np.ndarray, w: np.ndarray,
-                tension_bit: float, loads: np.ndarray | None = None) -> SoftString:
+def soft_string(
+    path: WellPath,
+    md_top: np.ndarray,
+    md_bottom: np.ndarray,
+    w: np.ndarray,
+    tension_bit: float,
+    loads: np.ndarray | None = None,
+) -> SoftString:
     """Tension and wall force of each element [md_top, md_bottom] with buoyed weight per length
     ``w`` [N/m], from the tension at the bit (``-WOB``, compression negative) upward; ``loads``
     [N] are axial weights of point bodies hanging at the lower end of each element."""
@@ -138,14 +147,20 @@ def soft_string(path: WellPath, md_top: np.ndarray, md_bottom: np.ndarray, w: np
     g_perp = down - t_mean[:, 2:3] * t_mean
     length = (md_bottom - md_top)[:, None]
     vector = mean[:, None] * (t_low - t_up) + (w[:, None] * length) * g_perp
-    return SoftString(tension_top=tension_top, tension_bottom=tension_bottom,
-                      normal_force=np.linalg.norm(vector, axis=-1), normal_vector=vector)
+    return SoftString(
+        tension_top=tension_top,
+        tension_bottom=tension_bottom,
+        normal_force=np.linalg.norm(vector, axis=-1),
+        normal_vector=vector,
+    )
 
 
-def johancsik_normal_force(T: float, w: float, ds: float, theta_upper: float, theta_lower: float,
-                           dphi: float = 0.0) -> float:
+def johancsik_normal_force(
+    T: float, w: float, ds: float, theta_upper: float, theta_lower: float, dphi: float = 0.0
+) -> float:
     """Johancsik et al. (1984) element side force [N] (angles in rad), Delta_theta =
     theta_lower - theta_upper; for hand checks."""
     bar = 0.5 * (theta_upper + theta_lower)
-    return math.hypot(T * dphi * math.sin(bar), T * (theta_lower - theta_upper)
-                      - w * ds * math.sin(bar))
+    return math.hypot(
+        T * dphi * math.sin(bar), T * (theta_lower - theta_upper) - w * ds * math.sin(bar)
+    )

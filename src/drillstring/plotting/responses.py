@@ -41,10 +41,12 @@ def zoom_span(t_end: float, period: float) -> float:
 
 
 #: the four channels: (trajectory attribute, scale, axis label)
-CHANNELS = (("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
-            ("bit_speed", 1.0 / RPM, "bit speed\n$\\dot\\Phi_b$ [RPM]"),
-            ("wob", 1e-3, "weight on bit\n$W^c + W^f$ [kN]"),
-            ("tob", 1e-3, "torque on bit\n$T^c + T^f$ [kN m]"))
+CHANNELS = (
+    ("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
+    ("bit_speed", 1.0 / RPM, "bit speed\n$\\dot\\Phi_b$ [RPM]"),
+    ("wob", 1e-3, "weight on bit\n$W^c + W^f$ [kN]"),
+    ("tob", 1e-3, "torque on bit\n$T^c + T^f$ [kN m]"),
+)
 
 
 def time_response(results: Sequence[SimulationResult]) -> Figure:
@@ -52,8 +54,14 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     result (the paper's Figs. 7 and 11 channels): the whole run on the left with the averaging
     window shaded, the last few cycles (`zoom_span`) on the right, where single cycles show
     (time counted from the end of each run, so that runs of different length overlay)."""
-    fig, axes = plt.subplots(len(CHANNELS), 2, figsize=(12, 9), sharex="col",
-                             gridspec_kw={"width_ratios": (2.2, 1)}, constrained_layout=True)
+    fig, axes = plt.subplots(
+        len(CHANNELS),
+        2,
+        figsize=(12, 9),
+        sharex="col",
+        gridspec_kw={"width_ratios": (2.2, 1)},
+        constrained_layout=True,
+    )
     zoom = max(zoom_span(float(r.trajectory.t[-1]), r.measures.period) for r in results)
     for result in results:
         tr = result.trajectory
@@ -63,12 +71,19 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         m = result.measures
         for row, (name, scale, _) in enumerate(CHANNELS):
             y = getattr(tr, name) * scale
-            axes[row, 0].plot(t, y, lw=0.4, color=colour,
-                              label=label_of(result) if row == 0 else None)
+            axes[row, 0].plot(
+                t, y, lw=0.4, color=colour, label=label_of(result) if row == 0 else None
+            )
             axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
             if math.isfinite(m.t_start):
-                axes[row, 0].axvspan(m.t_start, m.t_end, color=colour, alpha=0.08, lw=0,
-                                     label=WINDOW_LABEL if row == 0 else None)
+                axes[row, 0].axvspan(
+                    m.t_start,
+                    m.t_end,
+                    color=colour,
+                    alpha=0.08,
+                    lw=0,
+                    label=WINDOW_LABEL if row == 0 else None,
+                )
     for row, (_, _, label) in enumerate(CHANNELS):
         axes[row, 0].set_ylabel(label)
         for ax in axes[row]:
@@ -96,7 +111,7 @@ def limit_cycle_arrival(t: np.ndarray, bit_speed: np.ndarray) -> float:
     of the oscillation (the statement of Fig. 7); nan without an oscillation."""
     keep = np.isfinite(bit_speed)
     t, w = t[keep], bit_speed[keep]
-    tail = w[len(w) // 2:]
+    tail = w[len(w) // 2 :]
     if tail.size < 2 or np.ptp(tail) <= 0:
         return math.nan
     reached = np.flatnonzero(np.abs(w - np.median(tail)) >= 0.45 * np.ptp(tail))

@@ -33,8 +33,7 @@ def rig_profile(built: RigModel) -> Figure:
         return np.hypot(xyz[:, 0], xyz[:, 1]), xyz[:, 2]
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 6), constrained_layout=True)
-    axes[0].plot(*plan(np.linspace(0.0, rig.length, PATH_POINTS)), color="0.6", lw=4,
-                 label="well")
+    axes[0].plot(*plan(np.linspace(0.0, rig.length, PATH_POINTS)), color="0.6", lw=4, label="well")
     axes[0].plot(*plan(np.array(built.structure.md)), "k.", ms=3, label="nodes")
     if c.md.size:
         axes[0].plot(*plan(c.md), "rv", ms=5, label="contacts")
@@ -45,10 +44,10 @@ def rig_profile(built: RigModel) -> Figure:
     axes[1].plot(c.soft.tension_top / 1e3, md_top)
     axes[1].axvline(0.0, color="0.7", lw=0.8)
     axes[1].invert_yaxis()
-    axes[1].set(xlabel="axial tension [kN]", ylabel="MD [m]",
-                title="tension at the nominal state")
+    axes[1].set(xlabel="axial tension [kN]", ylabel="MD [m]", title="tension at the nominal state")
     axes[2].plot(c.soft.normal_force / (md_bottom - md_top), 0.5 * (md_top + md_bottom))
     axes[2].invert_yaxis()
-    axes[2].set(xlabel="normal force per length [N/m]", ylabel="MD [m]",
-                title="soft-string normal force")
+    axes[2].set(
+        xlabel="normal force per length [N/m]", ylabel="MD [m]", title="soft-string normal force"
+    )
     return fig

@@ -26,15 +26,17 @@ def _case_name(model: str, Delta: float) -> str | None:
     return None
 
 
-def overlay_points(sweep: xr.Dataset, variable: str, stability: xr.Dataset
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def overlay_points(
+    sweep: xr.Dataset, variable: str, stability: xr.Dataset
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(W0 [N], Omega0 [rad/s], value) of every finite, status "ok" ``variable`` point of a
     sweep dataset (`drillstring.studies.sweep`: variables ``<variable>_vs_W0`` / ``_vs_Omega0``
     at the fixed other coordinate, or any variable over both W0 and Omega0) at the map's
     inclination and model/Delta case."""
     if variable not in OVERLAYS:
-        raise InputError(f"overlay variable = {variable!r} is invalid: choose from "
-                         f"{', '.join(OVERLAYS)}")
+        raise InputError(
+            f"overlay variable = {variable!r} is invalid: choose from {', '.join(OVERLAYS)}"
+        )
     case = _case_name(stability.attrs["model"], float(stability.attrs["Delta"]))
     inclination = float(stability.attrs["inclination_deg"])
     W0s, Omega0s, values = [], [], []
@@ -42,7 +44,7 @@ def overlay_points(sweep: xr.Dataset, variable: str, stability: xr.Dataset
         name = str(key)
         if not (name == variable or name.startswith(variable + "_vs_")):
             continue
-        status = "status" + name[len(variable):]
+        status = "status" + name[len(variable) :]
         if status in sweep:  # only points whose simulation succeeded
             data = data.where(sweep[status] == "ok")
         if "inclination" in data.dims:
@@ -66,13 +68,16 @@ def overlay_points(sweep: xr.Dataset, variable: str, stability: xr.Dataset
         Omega0s.append(Omega[keep])
         values.append(data.values[keep])
     if not values:
-        raise InputError(f"the overlay dataset has no '{variable}' over W0 or Omega0 at "
-                         f"inclination {inclination:g} deg for case {case}")
+        raise InputError(
+            f"the overlay dataset has no '{variable}' over W0 or Omega0 at "
+            f"inclination {inclination:g} deg for case {case}"
+        )
     return np.concatenate(W0s), np.concatenate(Omega0s), np.concatenate(values)
 
 
-def growth_rate_map(stability: xr.Dataset, sweep: xr.Dataset | None = None,
-                    overlay: str = "stick_fraction") -> Figure:
+def growth_rate_map(
+    stability: xr.Dataset, sweep: xr.Dataset | None = None, overlay: str = "stick_fraction"
+) -> Figure:
     """Coloured map of the growth rate Re s [1/s] of the rightmost root over Omega0 [RPM] and
     W0 [kN] with the stability boundary Re s = 0; ``sweep`` adds the simulated ``overlay``
     measure (stick fraction or ROP) as coloured markers at its points."""
@@ -90,25 +95,48 @@ def growth_rate_map(stability: xr.Dataset, sweep: xr.Dataset | None = None,
             contour = ax.contour(rpm, wob, growth, levels=[0.0], colors="k", linewidths=1.6)
             ax.clabel(contour, fmt={0.0: "Re s = 0"}, fontsize=8)
         else:
-            ax.text(0.02, 0.02, "no stability boundary in this range: steady drilling is "
-                    + ("unstable" if low >= 0.0 else "stable") + " everywhere",
-                    transform=ax.transAxes, fontsize=8,
-                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+            ax.text(
+                0.02,
+                0.02,
+                "no stability boundary in this range: steady drilling is "
+                + ("unstable" if low >= 0.0 else "stable")
+                + " everywhere",
+                transform=ax.transAxes,
+                fontsize=8,
+                bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+            )
     else:
         mesh = ax.scatter(*np.meshgrid(rpm, wob), c=growth, cmap="RdBu_r", norm=norm, s=80)
     fig.colorbar(mesh, ax=ax, label="growth rate Re s of the rightmost root [1/s]")
     if sweep is not None:
         W0, Omega0, values = overlay_points(sweep, overlay, stability)
         scale = 1e3 if overlay == "rop" else 1.0
-        dots = ax.scatter(Omega0 / RPM, W0 / 1e3, c=values * scale, cmap="viridis", s=45,
-                          edgecolors="k", linewidths=0.6, zorder=3)
-        fig.colorbar(dots, ax=ax, label=("simulated stick fraction [-]" if overlay ==
-                                         "stick_fraction" else "simulated ROP [mm/s]"))
+        dots = ax.scatter(
+            Omega0 / RPM,
+            W0 / 1e3,
+            c=values * scale,
+            cmap="viridis",
+            s=45,
+            edgecolors="k",
+            linewidths=0.6,
+            zorder=3,
+        )
+        fig.colorbar(
+            dots,
+            ax=ax,
+            label=(
+                "simulated stick fraction [-]"
+                if overlay == "stick_fraction"
+                else "simulated ROP [mm/s]"
+            ),
+        )
     attrs = stability.attrs
     title = f"{attrs['model']}, Θ = {float(attrs['inclination_deg']):g}°"
     if attrs["model"] == "ast":
-        title += (f", Δ = {float(attrs['Delta']):g}, β = {float(attrs['lead_angle_deg']):g}°, "
-                  f"K_b = {float(attrs['spring_stiffness_N_per_m']) / 1e3:g} kN/m")
+        title += (
+            f", Δ = {float(attrs['Delta']):g}, β = {float(attrs['lead_angle_deg']):g}°, "
+            f"K_b = {float(attrs['spring_stiffness_N_per_m']) / 1e3:g} kN/m"
+        )
     ax.set_title("linear stability of steady drilling: " + title, fontsize=10)
     ax.set_xlabel("top-drive speed Ω0 [RPM]")
     ax.set_ylabel("weight on bit W0 [kN]")

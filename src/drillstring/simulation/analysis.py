@@ -140,7 +140,7 @@ def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
     the median of its second half, each preceded by a dip below the median minus a hysteresis
     band of 20 % of the range; linearly interpolated between records."""
     y = phi - Omega0 * t
-    tail = y[len(y) // 2:]
+    tail = y[len(y) // 2 :]
     if tail.size < 3:
         return np.empty(0)
     level = float(np.median(tail))
@@ -178,17 +178,17 @@ class Trajectory:
     @property
     def q(self) -> np.ndarray:
         c = self.channels
-        return self.records[:, c.q:c.q + self.model.n_dof]
+        return self.records[:, c.q : c.q + self.model.n_dof]
 
     @property
     def u(self) -> np.ndarray:
         c = self.channels
-        return self.records[:, c.u:c.u + self.model.n_dof]
+        return self.records[:, c.u : c.u + self.model.n_dof]
 
     @property
     def lam(self) -> np.ndarray:
         c = self.channels
-        return self.records[:, c.lam:c.lam + self.model.n_laws]
+        return self.records[:, c.lam : c.lam + self.model.n_laws]
 
     @cached_property
     def bit_position(self) -> np.ndarray:
@@ -245,22 +245,37 @@ class Trajectory:
         T_c = mean(self.records[:, c.cum_T_c])
         T_f = -mean(self.records[:, c.cum_lam + 1])
         W_f = -mean(self.records[:, c.cum_lam])
-        return {"span": span, "rop": mean(self.bit_position), "T_c": T_c, "T_f": T_f,
-                "W_f": W_f, "W_c": mean(self.records[:, c.cum_W_c]),
-                "stick": mean(self.records[:, c.cum_stick]),
-                "efficiency": T_c / (T_c + T_f)}
+        return {
+            "span": span,
+            "rop": mean(self.bit_position),
+            "T_c": T_c,
+            "T_f": T_f,
+            "W_f": W_f,
+            "W_c": mean(self.records[:, c.cum_W_c]),
+            "stick": mean(self.records[:, c.cum_stick]),
+            "efficiency": T_c / (T_c + T_f),
+        }
 
     def _window_counts(self, t_start: float, t_end: float) -> tuple[int, int]:
         """Steps with the bit off bottom and with backward rotation inside [t_start, t_end]
         (from the kernel's cumulative counters)."""
         c = self.channels
         ends = np.array([t_start, t_end])
-        bouncing, backward = (round(float(np.diff(self._at(ends, self.records[:, k]))[0]))
-                              for k in (c.cum_bounce, c.cum_backward))
+        bouncing, backward = (
+            round(float(np.diff(self._at(ends, self.records[:, k]))[0]))
+            for k in (c.cum_bounce, c.cum_backward)
+        )
         return bouncing, backward
 
-    def window_measures(self, t_start: float, t_end: float, cycles: int, settled: bool,
-                        change: float, **statistics: Any) -> Measures:
+    def window_measures(
+        self,
+        t_start: float,
+        t_end: float,
+        cycles: int,
+        settled: bool,
+        change: float,
+        **statistics: Any,
+    ) -> Measures:
         """Measures averaged over [t_start, t_end]; ``statistics``: the remaining fields of
         `Measures` (motion, intervals, super-period)."""
         a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
@@ -268,22 +283,32 @@ class Trajectory:
         speed = self.bit_speed[inside]
         axial = self.bit_axial_speed[inside]
         p = self.model.params
-        period = float(statistics.pop("period", (t_end - t_start) / cycles if cycles
-                                      else math.nan))
+        period = float(statistics.pop("period", (t_end - t_start) / cycles if cycles else math.nan))
         bouncing, backward = self._window_counts(t_start, t_end)
         angle = self._at(np.array([t_start, t_end]), self.bit_angle)
         return Measures(
-            rop=a["rop"], efficiency=a["efficiency"],
+            rop=a["rop"],
+            efficiency=a["efficiency"],
             efficiency_paper=a["T_c"] / (a["T_c"] + p.wearflat_arm * a["W_f"]),
-            stick_fraction=a["stick"], bit_speed_min=float(speed.min()),
-            bit_speed_max=float(speed.max()), axial_speed_min=float(axial.min()),
-            axial_speed_max=float(axial.max()), mean_wob=a["W_c"] + a["W_f"],
-            mean_tob=a["T_c"] + a["T_f"], cycles=cycles, period=period,
-            t_start=t_start, t_end=t_end, settled=bool(settled), change=float(change),
-            period_kind=period_kind(period, a["stick"],
-                                    2.0 * math.pi * math.sqrt(p.I_tot / p.C_p)),
-            rotation=float(angle[1] - angle[0]), window_bouncing_steps=bouncing,
-            window_backward_steps=backward, **statistics)
+            stick_fraction=a["stick"],
+            bit_speed_min=float(speed.min()),
+            bit_speed_max=float(speed.max()),
+            axial_speed_min=float(axial.min()),
+            axial_speed_max=float(axial.max()),
+            mean_wob=a["W_c"] + a["W_f"],
+            mean_tob=a["T_c"] + a["T_f"],
+            cycles=cycles,
+            period=period,
+            t_start=t_start,
+            t_end=t_end,
+            settled=bool(settled),
+            change=float(change),
+            period_kind=period_kind(period, a["stick"], 2.0 * math.pi * math.sqrt(p.I_tot / p.C_p)),
+            rotation=float(angle[1] - angle[0]),
+            window_bouncing_steps=bouncing,
+            window_backward_steps=backward,
+            **statistics,
+        )
 
     def per_cycle(self, starts: np.ndarray) -> np.ndarray:
         """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between
@@ -293,11 +318,12 @@ class Trajectory:
         y = self.bit_angle - self.model.conditions.Omega0 * self.t
         edges = np.searchsorted(self.t, starts)
         # reduceat's last segment runs to the end of the array: drop it (after the last start)
-        amplitude = (np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1])
+        amplitude = np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
         return np.column_stack([a["span"], a["rop"], a["efficiency"], amplitude])
 
-    def steady_measures(self, fixed_duration: bool = False, rtol: float = RTOL,
-                        at_cap: bool = False) -> Measures:
+    def steady_measures(
+        self, fixed_duration: bool = False, rtol: float = RTOL, at_cap: bool = False
+    ) -> Measures:
         """Measures over the steady window with their intervals (see the module notes);
         ``rtol``: relative 95 % half-width of ROP and efficiency required to settle;
         ``at_cap``: the run reached its time cap (see `runner.run`): irregular motion is then
@@ -310,9 +336,17 @@ class Trajectory:
         half_time = 0.5 * t[-1]
         tail_speed = self.bit_speed[t >= half_time]
         if tail_speed.size > 1 and np.ptp(tail_speed) <= STEADY_RANGE * omega0:
-            return self.window_measures(half_time, float(t[-1]), cycles=0, settled=True,
-                                        change=0.0, motion="steady", rop_ci=0.0,
-                                        efficiency_ci=0.0, effective_samples=math.inf)
+            return self.window_measures(
+                half_time,
+                float(t[-1]),
+                cycles=0,
+                settled=True,
+                change=0.0,
+                motion="steady",
+                rop_ci=0.0,
+                efficiency_ci=0.0,
+                effective_samples=math.inf,
+            )
         starts = cycle_starts(t, self.bit_angle, omega0)
         if starts.size > MIN_CYCLES:
             values = self.per_cycle(starts)
@@ -321,8 +355,9 @@ class Trajectory:
                 return self._periodic(starts, values, period, fixed_duration, rtol)
         return self._irregular(starts, rtol, at_cap)
 
-    def _periodic(self, starts: np.ndarray, values: np.ndarray, period: int,
-                  fixed_duration: bool, rtol: float) -> Measures:
+    def _periodic(
+        self, starts: np.ndarray, values: np.ndarray, period: int, fixed_duration: bool, rtol: float
+    ) -> Measures:
         """Window of whole super-periods; interval from the spread of their averages."""
         whole = starts.size - 1
         late = int(np.count_nonzero(starts[:-1] >= 0.5 * self.t[-1]))
@@ -331,18 +366,32 @@ class Trajectory:
         window = values[-cycles:]
         # a slowly growing (or decaying) cycle repeats within the tolerance from one cycle to
         # the next, but not from the first super-period of the window to the last
-        change = float(np.max(np.abs(window[-period:].mean(axis=0)
-                                     - window[:period].mean(axis=0))
-                              / np.abs(window.mean(axis=0))))
-        blocks = self._averages(starts[-cycles - 1::period])
+        change = float(
+            np.max(
+                np.abs(window[-period:].mean(axis=0) - window[:period].mean(axis=0))
+                / np.abs(window.mean(axis=0))
+            )
+        )
+        blocks = self._averages(starts[-cycles - 1 :: period])
         rop_ci = block_half_width(blocks["rop"])
         efficiency_ci = block_half_width(blocks["efficiency"])
         measures = self.window_measures(
-            float(starts[-cycles - 1]), float(starts[-1]), cycles=cycles, settled=False,
-            change=change, motion="periodic", rop_ci=rop_ci, efficiency_ci=efficiency_ci,
-            effective_samples=float(cycles // period), super_period=period)
-        settled = (change <= PERIODIC_RTOL and rop_ci <= rtol * abs(measures.rop)
-                   and efficiency_ci <= rtol * abs(measures.efficiency))
+            float(starts[-cycles - 1]),
+            float(starts[-1]),
+            cycles=cycles,
+            settled=False,
+            change=change,
+            motion="periodic",
+            rop_ci=rop_ci,
+            efficiency_ci=efficiency_ci,
+            effective_samples=float(cycles // period),
+            super_period=period,
+        )
+        settled = (
+            change <= PERIODIC_RTOL
+            and rop_ci <= rtol * abs(measures.rop)
+            and efficiency_ci <= rtol * abs(measures.efficiency)
+        )
         return replace(measures, settled=settled)
 
     def _irregular(self, starts: np.ndarray, rtol: float, at_cap: bool) -> Measures:
@@ -351,8 +400,9 @@ class Trajectory:
         out of the batch-to-batch spread), else RUN_BATCHES equal batches of the run; interval
         from the batch series with an effective sample size."""
         t = self.t
-        by_cycles = (starts.size > MIN_IRREGULAR_CYCLES
-                     and t[-1] - starts[-1] <= 3.0 * np.mean(np.diff(starts[-10:])))
+        by_cycles = starts.size > MIN_IRREGULAR_CYCLES and t[-1] - starts[-1] <= 3.0 * np.mean(
+            np.diff(starts[-10:])
+        )
         edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
         batches = self._averages(edges)
         amplitude = self.per_cycle(edges)[:, 3]
@@ -365,22 +415,35 @@ class Trajectory:
         half = tail.size // 2
         # growth only: a decaying oscillation moves ROP and efficiency (if at all) within the
         # drift term of the interval
-        change = float((tail[half:].mean() - tail[:half].mean())
-                       / max(abs(tail[:half].mean()), np.finfo(float).tiny))
+        change = float(
+            (tail[half:].mean() - tail[:half].mean())
+            / max(abs(tail[:half].mean()), np.finfo(float).tiny)
+        )
         t_start, t_end = float(edges[first]), float(edges[-1])
         inside = starts[(starts >= t_start) & (starts <= t_end)]
         cycles = max(inside.size - 1, 0)
         period = float((inside[-1] - inside[0]) / cycles) if cycles else math.nan
         measures = self.window_measures(
-            t_start, t_end, cycles=cycles, settled=False, change=change,
-            motion="irregular", rop_ci=rop.half_width, efficiency_ci=efficiency.half_width,
+            t_start,
+            t_end,
+            cycles=cycles,
+            settled=False,
+            change=change,
+            motion="irregular",
+            rop_ci=rop.half_width,
+            efficiency_ci=efficiency.half_width,
             effective_samples=min(rop.effective_samples, efficiency.effective_samples),
-            period=period)
+            period=period,
+        )
         enough = cycles >= MIN_IRREGULAR_CYCLES or not by_cycles
         growing = not at_cap and change > AMPLITUDE_TREND_RTOL
         fewest = MIN_EFFECTIVE_SAMPLES_AT_CAP if at_cap else MIN_EFFECTIVE_SAMPLES
-        settled = (first < (edges.size - 1) // 2 and not growing and enough
-                   and measures.effective_samples >= fewest
-                   and measures.rop_ci <= rtol * abs(measures.rop)
-                   and measures.efficiency_ci <= rtol * abs(measures.efficiency))
+        settled = (
+            first < (edges.size - 1) // 2
+            and not growing
+            and enough
+            and measures.effective_samples >= fewest
+            and measures.rop_ci <= rtol * abs(measures.rop)
+            and measures.efficiency_ci <= rtol * abs(measures.efficiency)
+        )
         return replace(measures, settled=settled)

@@ -24,8 +24,9 @@ from drillstring.physics.nominal import NominalSolution
 from drillstring.simulation.problem import StoppingRule
 
 #: (model, nominal, q0, u0, settings, stopping rule, options) -> stepper
-Start = Callable[[Model, NominalSolution, np.ndarray, np.ndarray, SolverSettings, StoppingRule,
-                  Any], Any]
+Start = Callable[
+    [Model, NominalSolution, np.ndarray, np.ndarray, SolverSettings, StoppingRule, Any], Any
+]
 
 
 @dataclass(frozen=True)
@@ -52,45 +53,83 @@ class Method:
         for key in options:
             if key not in valid:
                 accepted = f"its options are {', '.join(valid)}" if valid else "it takes none"
-                raise InputError(f"option '{key}' is invalid for method '{self.name}': "
-                                 f"{accepted}" + closest_key_hint(key, valid))
+                raise InputError(
+                    f"option '{key}' is invalid for method '{self.name}': "
+                    f"{accepted}" + closest_key_hint(key, valid)
+                )
         return kind(**options) if kind is not None else None
 
 
-def _moreau(model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
-            settings: SolverSettings, stop: StoppingRule, options: None) -> Integrator:
+def _moreau(
+    model: Model,
+    nominal: NominalSolution,
+    q0: np.ndarray,
+    u0: np.ndarray,
+    settings: SolverSettings,
+    stop: StoppingRule,
+    options: None,
+) -> Integrator:
     return Integrator(model, nominal, q0, u0, settings)
 
 
-def _moreau_python(model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
-                   settings: SolverSettings, stop: StoppingRule, options: None) -> Any:
+def _moreau_python(
+    model: Model,
+    nominal: NominalSolution,
+    q0: np.ndarray,
+    u0: np.ndarray,
+    settings: SolverSettings,
+    stop: StoppingRule,
+    options: None,
+) -> Any:
     from drillstring.numerics.reference import interpreted
 
     return interpreted().Integrator(model, nominal, q0, u0, settings)
 
 
-def _regularised(model: Model, nominal: NominalSolution, q0: np.ndarray, u0: np.ndarray,
-                 settings: SolverSettings, stop: StoppingRule, options: Any) -> Any:
+def _regularised(
+    model: Model,
+    nominal: NominalSolution,
+    q0: np.ndarray,
+    u0: np.ndarray,
+    settings: SolverSettings,
+    stop: StoppingRule,
+    options: Any,
+) -> Any:
     from drillstring.numerics.regularised import RegularisedIntegrator
 
     return RegularisedIntegrator(model, nominal, q0, u0, settings, stop.longest, options)
 
 
 #: name -> method; the first is the default
-METHODS: dict[str, Method] = {m.name: m for m in (
-    Method("moreau", "Moreau midpoint time-stepping of the set-valued laws, compiled "
-                     "(drillstring.numerics.kernel)",
-           "the reference: converged in dt (docs/theory.md §4)", _moreau),
-    Method("moreau-python", "the kernel's own source run by the Python interpreter, uncompiled "
-                            "(drillstring.numerics.reference), several hundred times slower",
-           "equal to 'moreau' to round-off (bit for bit where the compiler keeps the order of "
-           "operations)", _moreau_python),
-    Method("regularised", "smoothed laws integrated by a scipy solve_ivp solver "
-                          "(drillstring.numerics.regularised)",
-           "ROP and efficiency within 1-2 % of 'moreau' at the default eps = 1e-2, rtol = 1e-6",
-           _regularised, options="drillstring.numerics.regularised:Regularisation",
-           fixed_step=False),
-)}
+METHODS: dict[str, Method] = {
+    m.name: m
+    for m in (
+        Method(
+            "moreau",
+            "Moreau midpoint time-stepping of the set-valued laws, compiled "
+            "(drillstring.numerics.kernel)",
+            "the reference: converged in dt (docs/theory.md §4)",
+            _moreau,
+        ),
+        Method(
+            "moreau-python",
+            "the kernel's own source run by the Python interpreter, uncompiled "
+            "(drillstring.numerics.reference), several hundred times slower",
+            "equal to 'moreau' to round-off (bit for bit where the compiler keeps the order of "
+            "operations)",
+            _moreau_python,
+        ),
+        Method(
+            "regularised",
+            "smoothed laws integrated by a scipy solve_ivp solver "
+            "(drillstring.numerics.regularised)",
+            "ROP and efficiency within 1-2 % of 'moreau' at the default eps = 1e-2, rtol = 1e-6",
+            _regularised,
+            options="drillstring.numerics.regularised:Regularisation",
+            fixed_step=False,
+        ),
+    )
+}
 DEFAULT_METHOD = "moreau"
 
 
@@ -98,6 +137,5 @@ def get_method(name: object) -> Method:
     """The method called ``name`` (`InputError` naming the valid ones otherwise)."""
     if not isinstance(name, str) or name not in METHODS:
         hint = closest_key_hint(name, list(METHODS)) if isinstance(name, str) else ""
-        raise InputError(f"method = {name!r} is invalid: choose one of {', '.join(METHODS)}"
-                         + hint)
+        raise InputError(f"method = {name!r} is invalid: choose one of {', '.join(METHODS)}" + hint)
     return METHODS[name]

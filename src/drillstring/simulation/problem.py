@@ -39,15 +39,22 @@ class StoppingRule:
 
     def __post_init__(self) -> None:
         if not isinstance(self.accuracy, Accuracy):
-            raise InputError(f"accuracy = {self.accuracy!r} is invalid: give a "
-                             "drillstring.simulation.statistics.Accuracy")
+            raise InputError(
+                f"accuracy = {self.accuracy!r} is invalid: give a "
+                "drillstring.simulation.statistics.Accuracy"
+            )
         for name in ("duration", "max_duration"):
             value = getattr(self, name)
             if value is None and name == "duration":
                 continue
             number = as_float(name, value, "s")
-            require(math.isfinite(number) and number > 0, name, value, "s",
-                    "must be a finite number > 0")
+            require(
+                math.isfinite(number) and number > 0,
+                name,
+                value,
+                "s",
+                "must be a finite number > 0",
+            )
             object.__setattr__(self, name, number)
 
     @property
@@ -95,17 +102,22 @@ class Problem:
     def __post_init__(self) -> None:
         if isinstance(self.model, Model):
             if self.scenario is not None or self.params is not None:
-                raise InputError("model: a built Model carries its scenario and parameters; "
-                                 "give scenario and params only with a model name")
+                raise InputError(
+                    "model: a built Model carries its scenario and parameters; "
+                    "give scenario and params only with a model name"
+                )
         elif not isinstance(self.model, str) or self.model not in MODELS:
-            raise InputError(f"model = {self.model!r} is invalid: choose one of "
-                             f"{', '.join(MODELS)} or give a built Model")
+            raise InputError(
+                f"model = {self.model!r} is invalid: choose one of "
+                f"{', '.join(MODELS)} or give a built Model"
+            )
         scenario = self.scenario if self.scenario is not None else Scenario()
         if isinstance(scenario, OperatingConditions):
             scenario = Scenario(**scenario.__dict__)
         if not isinstance(scenario, Scenario):
-            raise InputError(f"scenario = {scenario!r} is invalid: give a Scenario or "
-                             "OperatingConditions")
+            raise InputError(
+                f"scenario = {scenario!r} is invalid: give a Scenario or OperatingConditions"
+            )
         object.__setattr__(self, "scenario", scenario)
         if not isinstance(self.model, Model):
             object.__setattr__(self, "params", resolve_parameters(self.params))
@@ -116,8 +128,10 @@ class Problem:
             try:
                 q0, u0 = (tuple(np.asarray(x, dtype=float).tolist()) for x in self.initial_state)
             except (TypeError, ValueError):
-                raise InputError(f"initial_state = {self.initial_state!r} is invalid: give "
-                                 "(q0, u0), two sequences of numbers") from None
+                raise InputError(
+                    f"initial_state = {self.initial_state!r} is invalid: give "
+                    "(q0, u0), two sequences of numbers"
+                ) from None
             object.__setattr__(self, "initial_state", (q0, u0))
         if not isinstance(self.stop, StoppingRule):
             raise InputError(f"stop = {self.stop!r} is invalid: give a StoppingRule")
@@ -137,7 +151,11 @@ class Problem:
             return initial_state(model, nominal, self.perturbation)
         q0, u0 = (np.array(x, dtype=float) for x in self.initial_state)
         for name, x in (("q0", q0), ("u0", u0)):
-            require(x.shape == (model.n_dof,) and bool(np.all(np.isfinite(x))), name,
-                    x.tolist(), "", f"must be {model.n_dof} finite numbers "
-                                    f"({', '.join(model.dof_names)})")
+            require(
+                x.shape == (model.n_dof,) and bool(np.all(np.isfinite(x))),
+                name,
+                x.tolist(),
+                "",
+                f"must be {model.n_dof} finite numbers ({', '.join(model.dof_names)})",
+            )
         return q0, u0

@@ -16,14 +16,24 @@ from drillstring.simulation.runner import SimulationResult, run
 from drillstring.simulation.statistics import Accuracy
 
 
-def simulate_rig(built: sm.RigModel, *, duration: float | None = None,
-                 max_duration: float = MAX_DURATION, dt: float | None = None,
-                 accuracy: Accuracy | None = None) -> SimulationResult:
+def simulate_rig(
+    built: sm.RigModel,
+    *,
+    duration: float | None = None,
+    max_duration: float = MAX_DURATION,
+    dt: float | None = None,
+    accuracy: Accuracy | None = None,
+) -> SimulationResult:
     """Simulate the built rig from the paper's perturbed nominal state (eq. 20): for
     ``duration`` [s], else until the averages have settled to ``accuracy`` (at most
     ``max_duration`` [s]), with the step ``dt`` [s] (None: automatic)."""
-    return run(built.model, SolverSettings(dt=dt), duration=duration, max_duration=max_duration,
-               accuracy=accuracy)
+    return run(
+        built.model,
+        SolverSettings(dt=dt),
+        duration=duration,
+        max_duration=max_duration,
+        accuracy=accuracy,
+    )
 
 
 def speed_ranges(built: sm.RigModel, result: SimulationResult) -> dict[str, float]:
@@ -33,20 +43,27 @@ def speed_ranges(built: sm.RigModel, result: SimulationResult) -> dict[str, floa
     (relative speed of its upper and lower body, eq. 4)."""
     tr = result.trajectory
     m = result.measures
-    window = ((tr.t >= m.t_start) & (tr.t <= m.t_end)) if math.isfinite(m.t_start) \
+    window = (
+        ((tr.t >= m.t_start) & (tr.t <= m.t_end))
+        if math.isfinite(m.t_start)
         else np.ones(tr.t.size, bool)
+    )
     axial, angular = sm.node_velocities(built, tr.u[window])
     top = sm.bha_top_node(built) - 1
-    values = {"bha_top_speed_min_rpm": float(angular[:, top].min()) / RPM,
-              "bha_top_speed_max_rpm": float(angular[:, top].max()) / RPM,
-              "bit_speed_min_rpm": float(angular[:, -1].min()) / RPM,
-              "bit_speed_max_rpm": float(angular[:, -1].max()) / RPM}
+    values = {
+        "bha_top_speed_min_rpm": float(angular[:, top].min()) / RPM,
+        "bha_top_speed_max_rpm": float(angular[:, top].max()) / RPM,
+        "bit_speed_min_rpm": float(angular[:, -1].min()) / RPM,
+        "bit_speed_max_rpm": float(angular[:, -1].max()) / RPM,
+    }
     if built.structure.ast is not None:
         upper, lower = built.structure.ast
         stroke_rate = axial[:, upper - 1] - axial[:, lower - 1]
         twist_rate = angular[:, upper - 1] - angular[:, lower - 1]
-        values.update(tool_stroke_rate_rms_m_per_s=float(np.sqrt(np.mean(stroke_rate ** 2))),
-                      tool_twist_rate_rms_rad_per_s=float(np.sqrt(np.mean(twist_rate ** 2))))
+        values.update(
+            tool_stroke_rate_rms_m_per_s=float(np.sqrt(np.mean(stroke_rate**2))),
+            tool_twist_rate_rms_rad_per_s=float(np.sqrt(np.mean(twist_rate**2))),
+        )
     return values
 
 

@@ -43,8 +43,10 @@ STATUSES: tuple[str, ...] = tuple(s.value for s in SIMULATION_STATUSES)
 STATUS_HINTS: dict[str, str] = {s.value: s.hint for s in Status if s.hint}
 
 #: values of the paper at its headline case (section 3.3), by model
-PAPER_HEADLINE = {"benchmark": {"rop": 3.94e-3, "efficiency": 0.28},
-                  "ast": {"rop": 6.08e-3, "efficiency": 0.37}}
+PAPER_HEADLINE = {
+    "benchmark": {"rop": 3.94e-3, "efficiency": 0.28},
+    "ast": {"rop": 6.08e-3, "efficiency": 0.37},
+}
 
 
 @dataclass
@@ -73,8 +75,10 @@ class SimulationResult:
     def window_counters(self) -> dict[str, int]:
         """Bouncing and backward-rotation steps inside the averaging window (`counters`: the
         whole run)."""
-        return {"bouncing_steps": self.measures.window_bouncing_steps,
-                "backward_steps": self.measures.window_backward_steps}
+        return {
+            "bouncing_steps": self.measures.window_bouncing_steps,
+            "backward_steps": self.measures.window_backward_steps,
+        }
 
     @property
     def ok(self) -> bool:
@@ -96,9 +100,12 @@ class SimulationResult:
         c = self.model.conditions
         p = self.model.params
         values = {
-            "model": self.model.name, "status": str(self.status),
-            "status_message": self.status.message, "method": self.method,
-            "rop_m_per_s": self.measures.rop, "rop_m_per_h": self.measures.rop * 3600.0,
+            "model": self.model.name,
+            "status": str(self.status),
+            "status_message": self.status.message,
+            "method": self.method,
+            "rop_m_per_s": self.measures.rop,
+            "rop_m_per_h": self.measures.rop * 3600.0,
             "efficiency": self.measures.efficiency,
             "efficiency_paper": self.measures.efficiency_paper,
             "stick_fraction": self.measures.stick_fraction,
@@ -106,52 +113,86 @@ class SimulationResult:
             "bit_speed_max_rpm": self.measures.bit_speed_max / RPM,
             "mean_wob_kN": self.measures.mean_wob / 1e3,
             "mean_tob_kN_m": self.measures.mean_tob / 1e3,
-            "nominal_rop_m_per_s": self.nominal.V0, "cycles": self.measures.cycles,
-            "period_s": self.measures.period, "period_kind": self.measures.period_kind,
+            "nominal_rop_m_per_s": self.nominal.V0,
+            "cycles": self.measures.cycles,
+            "period_s": self.measures.period,
+            "period_kind": self.measures.period_kind,
             "super_period_cycles": self.measures.super_period,
             "super_period_s": self.measures.super_period_time,
-            "motion": self.measures.motion, "rop_ci_m_per_s": self.measures.rop_ci,
+            "motion": self.measures.motion,
+            "rop_ci_m_per_s": self.measures.rop_ci,
             "efficiency_ci": self.measures.efficiency_ci,
             "effective_samples": self.measures.effective_samples,
-            "settled": self.measures.settled, "rtol": self.accuracy.rtol,
+            "settled": self.measures.settled,
+            "rtol": self.accuracy.rtol,
             "window_s": [self.measures.t_start, self.measures.t_end],
-            "dt_s": self.dt, "duration_s": self.duration,
-            "wob_kN": c.W0 / 1e3, "rpm": c.rpm, "inclination_deg": c.inclination,
-            "delta": c.Delta, "lead_angle_deg": p.lead_angle, "spring_stiffness_kN_per_m":
-                p.K_b / 1e3,
-            "counters": self.counters, "window_counters": self.window_counters,
+            "dt_s": self.dt,
+            "duration_s": self.duration,
+            "wob_kN": c.W0 / 1e3,
+            "rpm": c.rpm,
+            "inclination_deg": c.inclination,
+            "delta": c.Delta,
+            "lead_angle_deg": p.lead_angle,
+            "spring_stiffness_kN_per_m": p.K_b / 1e3,
+            "counters": self.counters,
+            "window_counters": self.window_counters,
             "diverged_at_s": self.diverged_at,
             "settings": asdict(self.settings),
-            "parameters": p.name, "version": __version__, "input_hash": input_hash(
-                self.model, self.settings, self.duration_request, self.method, self.options,
-                self.accuracy),
+            "parameters": p.name,
+            "version": __version__,
+            "input_hash": input_hash(
+                self.model,
+                self.settings,
+                self.duration_request,
+                self.method,
+                self.options,
+                self.accuracy,
+            ),
             "wall_time_s": self.wall_time,
         }
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in values.items()}
+        return {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in values.items()
+        }
 
 
-def input_hash(model: Model, settings: SolverSettings, duration: float | None, method: str,
-               options: Any, accuracy: Accuracy) -> str:
+def input_hash(
+    model: Model,
+    settings: SolverSettings,
+    duration: float | None,
+    method: str,
+    options: Any,
+    accuracy: Accuracy,
+) -> str:
     """SHA-256 of everything that determines a result: model, parameters, scenario, solver
     settings, requested duration, accuracy rule, method with its options and package
     version."""
     p = model.params
     payload = {
-        "model": model.name, "parameters": {k: v for k, v in asdict(p).items() if k != "units"},
-        "conditions": asdict(model.conditions), "settings": asdict(settings),
-        "duration": duration, "accuracy": asdict(accuracy), "version": __version__,
+        "model": model.name,
+        "parameters": {k: v for k, v in asdict(p).items() if k != "units"},
+        "conditions": asdict(model.conditions),
+        "settings": asdict(settings),
+        "duration": duration,
+        "accuracy": asdict(accuracy),
+        "version": __version__,
     }
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
-        payload["method"] = {"name": method,
-                             "options": asdict(options) if options is not None else None}
+        payload["method"] = {
+            "name": method,
+            "options": asdict(options) if options is not None else None,
+        }
     text = json.dumps(payload, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def build_model(model: str = "benchmark", conditions: OperatingConditions | None = None,
-                params: Parameters | None = None, lead_angle: float | None = None,
-                K_b: float | None = None) -> Model:
+def build_model(
+    model: str = "benchmark",
+    conditions: OperatingConditions | None = None,
+    params: Parameters | None = None,
+    lead_angle: float | None = None,
+    K_b: float | None = None,
+) -> Model:
     """Model ``model`` ("benchmark" or "ast") for ``conditions`` and ``params`` with the AST
     design inputs (lead angle [deg], spring stiffness [N/m]) overridden where given."""
     conditions = conditions if conditions is not None else OperatingConditions()
@@ -168,12 +209,16 @@ def resolve_settings(settings: object, dt: object = None) -> SolverSettings:
         valid = [f.name for f in dataclasses.fields(SolverSettings)]
         for key in settings:
             if key not in valid:
-                raise InputError(f"settings key {key!r} is invalid: choose from "
-                                 f"{', '.join(valid)}" + closest_key_hint(str(key), valid))
+                raise InputError(
+                    f"settings key {key!r} is invalid: choose from "
+                    f"{', '.join(valid)}" + closest_key_hint(str(key), valid)
+                )
         settings = SolverSettings(**{k: _python_number(v) for k, v in settings.items()})
     elif not isinstance(settings, SolverSettings):
-        raise InputError(f"settings = {settings!r} is invalid: give a SolverSettings or a "
-                         "mapping of its fields (dt, tol, max_iter, record_interval, ...)")
+        raise InputError(
+            f"settings = {settings!r} is invalid: give a SolverSettings or a "
+            "mapping of its fields (dt, tol, max_iter, record_interval, ...)"
+        )
     return replace(settings, dt=_python_number(dt)) if dt is not None else settings
 
 
@@ -184,14 +229,25 @@ def _python_number(value: Any) -> Any:
     return int(value) if isinstance(value, numbers.Integral) else float(value)
 
 
-def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 * RPM,
-             inclination: float = 0.0, Delta: float = 1.0, lead_angle: float | None = None,
-             K_b: float | None = None, params: Parameters | str | Mapping[str, Any] | None = None,
-             duration: float | None = None, dt: float | None = None,
-             max_duration: float = MAX_DURATION,
-             settings: SolverSettings | Mapping[str, Any] | None = None,
-             perturbation: float = PAPER_PERTURBATION, accuracy: Accuracy | None = None,
-             method: str = DEFAULT_METHOD, **options: Any) -> SimulationResult:
+def simulate(
+    model: str = "benchmark",
+    *,
+    W0: float = 192e3,
+    Omega0: float = 80 * RPM,
+    inclination: float = 0.0,
+    Delta: float = 1.0,
+    lead_angle: float | None = None,
+    K_b: float | None = None,
+    params: Parameters | str | Mapping[str, Any] | None = None,
+    duration: float | None = None,
+    dt: float | None = None,
+    max_duration: float = MAX_DURATION,
+    settings: SolverSettings | Mapping[str, Any] | None = None,
+    perturbation: float = PAPER_PERTURBATION,
+    accuracy: Accuracy | None = None,
+    method: str = DEFAULT_METHOD,
+    **options: Any,
+) -> SimulationResult:
     """Simulate ``model`` ("benchmark" or "ast") from the paper's initial condition.
 
     Scenario (`drillstring.physics.conditions.SCENARIO_FIELDS`): W0 [N], Omega0 [rad/s],
@@ -206,23 +262,47 @@ def simulate(model: str = "benchmark", *, W0: float = 192e3, Omega0: float = 80 
     `Problem` and calls `solve`; bad input raises `InputError` before any work starts.
     """
     problem = Problem(
-        model, Scenario(W0=W0, Omega0=Omega0, inclination=inclination, Delta=Delta,
-                        lead_angle=lead_angle, K_b=K_b),
-        params, perturbation=perturbation,
-        stop=StoppingRule(duration=duration, max_duration=max_duration,
-                          accuracy=accuracy if accuracy is not None else Accuracy()))
+        model,
+        Scenario(
+            W0=W0,
+            Omega0=Omega0,
+            inclination=inclination,
+            Delta=Delta,
+            lead_angle=lead_angle,
+            K_b=K_b,
+        ),
+        params,
+        perturbation=perturbation,
+        stop=StoppingRule(
+            duration=duration,
+            max_duration=max_duration,
+            accuracy=accuracy if accuracy is not None else Accuracy(),
+        ),
+    )
     return solve(problem, method, settings=resolve_settings(settings, dt), **options)
 
 
-def run(model: Model, settings: SolverSettings | Mapping[str, Any] | None = None,
-        duration: float | None = None, max_duration: float = MAX_DURATION,
-        perturbation: float = PAPER_PERTURBATION, accuracy: Accuracy | None = None,
-        method: str = DEFAULT_METHOD, **options: Any) -> SimulationResult:
+def run(
+    model: Model,
+    settings: SolverSettings | Mapping[str, Any] | None = None,
+    duration: float | None = None,
+    max_duration: float = MAX_DURATION,
+    perturbation: float = PAPER_PERTURBATION,
+    accuracy: Accuracy | None = None,
+    method: str = DEFAULT_METHOD,
+    **options: Any,
+) -> SimulationResult:
     """Simulate a built `Model` (e.g. a rig's multi-element model) from its perturbed nominal
     state: `solve` of the `Problem` on it, with the stopping rule of `simulate`."""
-    problem = Problem(model, perturbation=perturbation,
-                      stop=StoppingRule(duration=duration, max_duration=max_duration,
-                                        accuracy=accuracy if accuracy is not None else Accuracy()))
+    problem = Problem(
+        model,
+        perturbation=perturbation,
+        stop=StoppingRule(
+            duration=duration,
+            max_duration=max_duration,
+            accuracy=accuracy if accuracy is not None else Accuracy(),
+        ),
+    )
     return solve(problem, method, settings=settings, **options)
 
 
@@ -238,20 +318,21 @@ class RecordBuffer:
         """A view of at least ``rows`` free rows at the end (grows by 25 % when needed)."""
         if self.size + rows > self.data.shape[0]:
             grown = np.empty((int(1.25 * (self.size + rows)), self.data.shape[1]))
-            grown[:self.size] = self.data[:self.size]
+            grown[: self.size] = self.data[: self.size]
             self.data = grown
-        return self.data[self.size:]
+        return self.data[self.size :]
 
     def commit(self, rows: int) -> None:
         self.size += rows
 
     @property
     def records(self) -> np.ndarray:
-        return self.data[:self.size]
+        return self.data[: self.size]
 
 
-def _analyse(model: Model, records: np.ndarray, fixed_duration: bool,
-             rtol: float) -> tuple[Trajectory, Measures]:
+def _analyse(
+    model: Model, records: np.ndarray, fixed_duration: bool, rtol: float
+) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures."""
     state = slice(1, 1 + 2 * model.n_dof)  # t, q, u lead every record
     if not np.isfinite(records[-1, state]).all():  # diverged: analyse what was finite
@@ -265,32 +346,47 @@ def _analyse(model: Model, records: np.ndarray, fixed_duration: bool,
 def is_stalled(model: Model, measures: Measures, V0: float) -> bool:
     """The bit is stuck: less than one blade passage 2 pi/n of net rotation over the window, or
     an ROP that is zero to round-off (|ROP| <= 1e-9 V0, V0 the nominal ROP)."""
-    return bool(measures.rotation < 2.0 * math.pi / model.params.n
-                or abs(measures.rop) <= 1e-9 * V0)
+    return bool(
+        measures.rotation < 2.0 * math.pi / model.params.n or abs(measures.rop) <= 1e-9 * V0
+    )
 
 
 def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
     """Whether a user-given step ``dt`` [s] is coarser than `accurate_dt` (then refused unless
     ``accuracy.allow_coarse_step``); it must lie below the stability limit in any case."""
     limit = stability_limit(model)
-    require(dt < limit, "dt", dt, "s",
-            f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
-            f"'{model.name}' model")
+    require(
+        dt < limit,
+        "dt",
+        dt,
+        "s",
+        f"must be below the explicit stability limit 2/omega_max = {limit:.4g} s of the "
+        f"'{model.name}' model",
+    )
     shortest = 2.0 * math.pi / stiffest_frequency(model)
     delay = model.params.blade_delay(model.conditions.Omega0)
     largest = accurate_dt(shortest, delay)
     coarse = dt > largest
-    require(not coarse or accuracy.allow_coarse_step, "dt", dt, "s",
-            f"is too coarse for accurate averages: the largest accurate step is {largest:.4g} s "
-            f"(20 steps per shortest natural period {shortest:.4g} s and per time between two "
-            f"blades {delay:.4g} s); use it or the default, or allow_coarse_step "
-            f"(--allow-coarse-step) to run with status 'coarse_step'")
+    require(
+        not coarse or accuracy.allow_coarse_step,
+        "dt",
+        dt,
+        "s",
+        f"is too coarse for accurate averages: the largest accurate step is {largest:.4g} s "
+        f"(20 steps per shortest natural period {shortest:.4g} s and per time between two "
+        f"blades {delay:.4g} s); use it or the default, or allow_coarse_step "
+        f"(--allow-coarse-step) to run with status 'coarse_step'",
+    )
     return coarse
 
 
-def solve(problem: Problem, method: str = DEFAULT_METHOD, *,
-          settings: SolverSettings | Mapping[str, Any] | None = None,
-          **options: Any) -> SimulationResult:
+def solve(
+    problem: Problem,
+    method: str = DEFAULT_METHOD,
+    *,
+    settings: SolverSettings | Mapping[str, Any] | None = None,
+    **options: Any,
+) -> SimulationResult:
     """Solve ``problem`` with the method called ``method`` (an entry of `METHODS`; its
     ``options`` as keywords) and the solver ``settings``; every method returns the same
     `SimulationResult`. Bad input raises `InputError` before any work starts."""
@@ -302,54 +398,103 @@ def solve(problem: Problem, method: str = DEFAULT_METHOD, *,
     model = problem.build()
     stop = problem.stop
     condition = np.linalg.cond(model.M)
-    require(condition < 1e12, "mass matrix", f"cond = {condition:.2g}", "",
-            f"the mass matrix of the '{model.name}' model is singular to working precision; "
-            f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)")
+    require(
+        condition < 1e12,
+        "mass matrix",
+        f"cond = {condition:.2g}",
+        "",
+        f"the mass matrix of the '{model.name}' model is singular to working precision; "
+        f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)",
+    )
     longest = stop.longest
     accuracy = stop.accuracy
     coarse_step = False
     if entry.fixed_step:
         coarse_step = settings.dt is not None and check_step(model, settings.dt, accuracy)
         dt = settings.dt if settings.dt is not None else default_dt(model)
-        require(longest / dt <= MAX_STEPS, "duration", longest, "s",
-                f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} "
-                f"steps are allowed (shorten the run or enlarge dt)")
+        require(
+            longest / dt <= MAX_STEPS,
+            "duration",
+            longest,
+            "s",
+            f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} "
+            f"steps are allowed (shorten the run or enlarge dt)",
+        )
         delay = model.params.blade_delay(model.conditions.Omega0)
-        require(delay / dt <= MAX_RECORDS, "Omega0", model.conditions.Omega0, "rad/s",
-                f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
-                f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed")
-    require(longest / settings.record_interval <= MAX_RECORDS, "duration", longest, "s",
-            f"would store {longest / settings.record_interval:.3g} records; at most "
-            f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)")
+        require(
+            delay / dt <= MAX_RECORDS,
+            "Omega0",
+            model.conditions.Omega0,
+            "rad/s",
+            f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
+            f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed",
+        )
+    require(
+        longest / settings.record_interval <= MAX_RECORDS,
+        "duration",
+        longest,
+        "s",
+        f"would store {longest / settings.record_interval:.3g} records; at most "
+        f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)",
+    )
     nominal = nominal_solution(model)
     start = wallclock.perf_counter()
     q0, u0 = problem.start(model, nominal)
     stepper = entry.start(model, nominal, q0, u0, settings, stop, chosen)
-    buffer = RecordBuffer(stepper.initial_record(),
-                          1 + stepper.records_needed(stop.duration or CHUNK))
+    buffer = RecordBuffer(
+        stepper.initial_record(), 1 + stepper.records_needed(stop.duration or CHUNK)
+    )
     while True:
         before = stepper.t
         step = stop.next_chunk(before)
         written = stepper.advance(step, out=buffer.room(stepper.records_needed(step)))
         buffer.commit(len(written))
         trajectory, measures = _analyse(model, buffer.records, stop.fixed, accuracy.rtol)
-        if (stop.fixed or measures.settled or stepper.diverged_at is not None
-                or stepper.t >= stop.max_duration - 0.5 * stepper.dt or stepper.t <= before):
+        if (
+            stop.fixed
+            or measures.settled
+            or stepper.diverged_at is not None
+            or stepper.t >= stop.max_duration - 0.5 * stepper.dt
+            or stepper.t <= before
+        ):
             break
-    if (not stop.fixed and not measures.settled and stepper.diverged_at is None
-            and len(buffer.records) >= 4):
+    if (
+        not stop.fixed
+        and not measures.settled
+        and stepper.diverged_at is None
+        and len(buffer.records) >= 4
+    ):
         # at the time cap: judge the averages alone (docs/theory.md §5, irregular motion)
         measures = trajectory.steady_measures(rtol=accuracy.rtol, at_cap=True)
     counters = stepper.counters
     # bouncing and backward rotation count inside the averaging window; the rest over the run
-    judged = {**counters, "bouncing_steps": measures.window_bouncing_steps,
-              "backward_steps": measures.window_backward_steps}
-    status = status_of(judged, stepper.diverged_at is not None, measures.settled,
-                       coarse_step=coarse_step, stalled=is_stalled(model, measures, nominal.V0))
+    judged = {
+        **counters,
+        "bouncing_steps": measures.window_bouncing_steps,
+        "backward_steps": measures.window_backward_steps,
+    }
+    status = status_of(
+        judged,
+        stepper.diverged_at is not None,
+        measures.settled,
+        coarse_step=coarse_step,
+        stalled=is_stalled(model, measures, nominal.V0),
+    )
     return SimulationResult(
-        model=model, nominal=nominal, settings=settings, dt=stepper.dt,
-        trajectory=trajectory, measures=measures, status=status, counters=counters,
-        diverged_at=stepper.diverged_at, duration=stepper.t,
+        model=model,
+        nominal=nominal,
+        settings=settings,
+        dt=stepper.dt,
+        trajectory=trajectory,
+        measures=measures,
+        status=status,
+        counters=counters,
+        diverged_at=stepper.diverged_at,
+        duration=stepper.t,
         wall_time=wallclock.perf_counter() - start,
-        history_capacity=stepper.history_capacity, duration_request=stop.duration,
-        method=entry.name, options=chosen, accuracy=accuracy)
+        history_capacity=stepper.history_capacity,
+        duration_request=stop.duration,
+        method=entry.name,
+        options=chosen,
+        accuracy=accuracy,
+    )

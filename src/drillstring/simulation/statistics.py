@@ -55,10 +55,20 @@ class Accuracy:
 
     def __post_init__(self) -> None:
         require_number("rtol", self.rtol)
-        require(math.isfinite(self.rtol) and 1e-6 <= self.rtol <= 0.5, "rtol", self.rtol, "",
-                "the relative tolerance of the averages must lie in [1e-6, 0.5]")
-        require(isinstance(self.allow_coarse_step, bool), "allow_coarse_step",
-                self.allow_coarse_step, "", "must be True or False")
+        require(
+            math.isfinite(self.rtol) and 1e-6 <= self.rtol <= 0.5,
+            "rtol",
+            self.rtol,
+            "",
+            "the relative tolerance of the averages must lie in [1e-6, 0.5]",
+        )
+        require(
+            isinstance(self.allow_coarse_step, bool),
+            "allow_coarse_step",
+            self.allow_coarse_step,
+            "",
+            "must be True or False",
+        )
 
 
 def accurate_dt(shortest_period: float, blade_delay: float) -> float:
@@ -76,7 +86,7 @@ def super_period(values: np.ndarray) -> int:
         n = REPEATS * p
         if values.shape[0] < n + p:
             break
-        difference = np.abs(values[-n:] - values[-n - p:-p]) / scale
+        difference = np.abs(values[-n:] - values[-n - p : -p]) / scale
         if np.max(difference) <= PERIODIC_RTOL:
             return p
     return 0
@@ -106,9 +116,9 @@ def integrated_autocorrelation(x: np.ndarray) -> float:
     if acov[0] <= 0.0:
         return 1.0
     rho = acov / acov[0]
-    pairs = rho[:2 * (n // 2)].reshape(-1, 2).sum(axis=1)
+    pairs = rho[: 2 * (n // 2)].reshape(-1, 2).sum(axis=1)
     positive = np.flatnonzero(pairs <= 0.0)
-    pairs = pairs[:positive[0]] if positive.size else pairs
+    pairs = pairs[: positive[0]] if positive.size else pairs
     pairs = np.minimum.accumulate(pairs)
     return max(1.0, -1.0 + 2.0 * float(pairs.sum()))
 
@@ -157,8 +167,12 @@ def window_interval(numerator: np.ndarray, denominator: np.ndarray) -> Interval:
         return whole
     first = ratio_half_width(numerator[:half], denominator[:half])
     second = ratio_half_width(numerator[half:], denominator[half:])
-    difference = abs(float(np.sum(numerator[half:]) / np.sum(denominator[half:])
-                           - np.sum(numerator[:half]) / np.sum(denominator[:half])))
+    difference = abs(
+        float(
+            np.sum(numerator[half:]) / np.sum(denominator[half:])
+            - np.sum(numerator[:half]) / np.sum(denominator[:half])
+        )
+    )
     noise = math.hypot(first.half_width, second.half_width)
     return Interval(whole.half_width + max(0.0, difference - noise), whole.effective_samples)
 
@@ -172,8 +186,9 @@ def batch_sums(x: np.ndarray, batches: int = BATCHES) -> np.ndarray:
     return np.array([part.sum() for part in np.array_split(x, batches)])
 
 
-def batch_means_interval(numerator: np.ndarray, denominator: np.ndarray,
-                         batches: int = BATCHES) -> Interval:
+def batch_means_interval(
+    numerator: np.ndarray, denominator: np.ndarray, batches: int = BATCHES
+) -> Interval:
     """`window_interval` of the ratio sum(numerator) / sum(denominator) from ``batches`` batch
     sums of the series (batch means with an effective-size correction for any correlation left
     between the batches)."""

@@ -21,8 +21,7 @@ class Status(StrEnum):
     message: str
     hint: str
 
-    def __new__(cls, value: str, triggers: tuple[str, ...], message: str,
-                hint: str) -> Status:
+    def __new__(cls, value: str, triggers: tuple[str, ...], message: str, hint: str) -> Status:
         member = str.__new__(cls, value)
         member._value_ = value
         member.triggers = triggers
@@ -30,38 +29,71 @@ class Status(StrEnum):
         member.hint = hint
         return member
 
-    DIVERGED = ("diverged", ("diverged",), "the state became non-finite",
-                "use the default dt or a smaller one; check the parameters for absurd values")
-    NONCONVERGED = ("nonconverged", ("nonconverged_steps",),
-                    "the per-step certificate failed: in some steps a force law's natural-map "
-                    "residual exceeded certificate_tol (docs/theory.md §4.1)",
-                    "raise max_iter or reduce dt; report the case")
-    TIMED_OUT = ("timed_out", ("wall_limit_hit",), "the method's wall-time limit ended the run",
-                 "raise the method's wall_limit or choose a faster method")
-    COARSE_STEP = ("coarse_step", ("coarse_step",),
-                   "the step is too coarse to resolve the fastest mode or the time between two "
-                   "blades, so the averages are not accurate",
-                   "use the default step (or one below the largest accurate step)")
-    STALLED = ("stalled", ("stalled",),
-               "the bit is stuck: it made less than one blade passage in the averaging window",
-               "no drilling: raise Omega0, lower W0 or change the AST design")
-    BIT_BOUNCING = ("bit_bouncing", ("bouncing_steps",),
-                    "the bit left the rock (depth of cut < 0) in the averaging window",
-                    "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b")
-    BACKWARD_ROTATION = ("backward_rotation", ("backward_steps", "history_misses"),
-                         "the bit turned backwards in the averaging window (a miss of the delay "
-                         "history only follows a long backward rotation)",
-                         "a regime outside the paper's cutting law: raise W0 or Omega0")
-    UNSETTLED = ("unsettled", ("unsettled",),
-                 "the averages of eq. (52) did not reach the tolerance before the time cap",
-                 "raise max_duration (--duration for a fixed run) or the tolerance")
+    DIVERGED = (
+        "diverged",
+        ("diverged",),
+        "the state became non-finite",
+        "use the default dt or a smaller one; check the parameters for absurd values",
+    )
+    NONCONVERGED = (
+        "nonconverged",
+        ("nonconverged_steps",),
+        "the per-step certificate failed: in some steps a force law's natural-map "
+        "residual exceeded certificate_tol (docs/theory.md §4.1)",
+        "raise max_iter or reduce dt; report the case",
+    )
+    TIMED_OUT = (
+        "timed_out",
+        ("wall_limit_hit",),
+        "the method's wall-time limit ended the run",
+        "raise the method's wall_limit or choose a faster method",
+    )
+    COARSE_STEP = (
+        "coarse_step",
+        ("coarse_step",),
+        "the step is too coarse to resolve the fastest mode or the time between two "
+        "blades, so the averages are not accurate",
+        "use the default step (or one below the largest accurate step)",
+    )
+    STALLED = (
+        "stalled",
+        ("stalled",),
+        "the bit is stuck: it made less than one blade passage in the averaging window",
+        "no drilling: raise Omega0, lower W0 or change the AST design",
+    )
+    BIT_BOUNCING = (
+        "bit_bouncing",
+        ("bouncing_steps",),
+        "the bit left the rock (depth of cut < 0) in the averaging window",
+        "a regime the paper's model excludes (section 2.2): raise W0 or lower K_b",
+    )
+    BACKWARD_ROTATION = (
+        "backward_rotation",
+        ("backward_steps", "history_misses"),
+        "the bit turned backwards in the averaging window (a miss of the delay "
+        "history only follows a long backward rotation)",
+        "a regime outside the paper's cutting law: raise W0 or Omega0",
+    )
+    UNSETTLED = (
+        "unsettled",
+        ("unsettled",),
+        "the averages of eq. (52) did not reach the tolerance before the time cap",
+        "raise max_duration (--duration for a fixed run) or the tolerance",
+    )
     OK = ("ok", (), "a settled limit cycle; the measures are valid", "")
     # statuses of study points, set by the point functions
-    NO_DRILLING = ("no_drilling", (),
-                   "W0 is at or below the full wearflat force W_f: the bit does not cut (eq. 32)",
-                   "raise W0 above W_f")
-    ERROR = ("error", (), "the point raised an exception (its message is stored with it)",
-             "rerun the point alone with drillstring simulate to see the error")
+    NO_DRILLING = (
+        "no_drilling",
+        (),
+        "W0 is at or below the full wearflat force W_f: the bit does not cut (eq. 32)",
+        "raise W0 above W_f",
+    )
+    ERROR = (
+        "error",
+        (),
+        "the point raised an exception (its message is stored with it)",
+        "rerun the point alone with drillstring simulate to see the error",
+    )
 
     @property
     def valid(self) -> bool:
@@ -71,17 +103,19 @@ class Status(StrEnum):
 
 
 #: statuses of a simulation, in order of precedence (`status_of`)
-SIMULATION_STATUSES: tuple[Status, ...] = tuple(s for s in Status
-                                               if s.triggers or s is Status.OK)
+SIMULATION_STATUSES: tuple[Status, ...] = tuple(s for s in Status if s.triggers or s is Status.OK)
 
 
-def status_of(counters: dict[str, int], diverged: bool, settled: bool,
-              **flags: bool) -> Status:
+def status_of(counters: dict[str, int], diverged: bool, settled: bool, **flags: bool) -> Status:
     """The status of a run: the first member of `Status` with a trigger that is a non-zero
     counter or a true flag (``diverged``, ``unsettled`` = not ``settled``, and any extra
     ``flags``)."""
-    conditions: dict[str, object] = {**counters, "diverged": diverged, "unsettled": not settled,
-                                     **flags}
+    conditions: dict[str, object] = {
+        **counters,
+        "diverged": diverged,
+        "unsettled": not settled,
+        **flags,
+    }
     for status in SIMULATION_STATUSES:
         if any(conditions.get(trigger) for trigger in status.triggers):
             return status

@@ -111,8 +111,9 @@ class LinearSystem:
 
     def characteristic_derivative(self, s: complex) -> np.ndarray:
         """d Delta / ds."""
-        derivative: np.ndarray = 2.0 * s * self.M + self.C - self.delay * self.B * np.exp(
-            -s * self.delay)
+        derivative: np.ndarray = (
+            2.0 * s * self.M + self.C - self.delay * self.B * np.exp(-s * self.delay)
+        )
         return derivative
 
 
@@ -129,13 +130,20 @@ def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSys
     for d, bound in enumerate(model.disc_bounds):
         if bound <= 0.0:
             continue
-        Wd = model.W[:, 2 + 2 * d: 4 + 2 * d]
-        g0 = gamma0[2 + 2 * d: 4 + 2 * d]
+        Wd = model.W[:, 2 + 2 * d : 4 + 2 * d]
+        g0 = gamma0[2 + 2 * d : 4 + 2 * d]
         norm = float(np.linalg.norm(g0))
         g = g0 / norm
         C_disc += (bound / norm) * Wd @ (np.eye(2) - np.outer(g, g)) @ Wd.T
-    return LinearSystem(M=model.M.copy(), C=model.C + C_disc, K=model.K + np.outer(b, e), b=b,
-                        e=e, delay=nominal.delay, C_disc=C_disc)
+    return LinearSystem(
+        M=model.M.copy(),
+        C=model.C + C_disc,
+        K=model.K + np.outer(b, e),
+        b=b,
+        e=e,
+        delay=nominal.delay,
+        C_disc=C_disc,
+    )
 
 
 def chebyshev_differentiation(N: int, delay: float) -> tuple[np.ndarray, np.ndarray]:
@@ -205,16 +213,20 @@ class Root:
         return float(abs(self.value.imag))
 
 
-def newton_root(system: LinearSystem, guess: complex, rtol: float = NEWTON_RTOL,
-                max_iter: int = NEWTON_MAX_ITER) -> tuple[complex, bool, int]:
+def newton_root(
+    system: LinearSystem, guess: complex, rtol: float = NEWTON_RTOL, max_iter: int = NEWTON_MAX_ITER
+) -> tuple[complex, bool, int]:
     """Newton's method on f(s) = det Delta(s): s <- s - 1 / tr(Delta^-1 Delta').
     Returns (root, converged, iterations)."""
     s = complex(guess)
     scale = max(abs(s), 1.0 / system.delay)
     for iteration in range(1, max_iter + 1):
         try:
-            ratio = np.trace(np.linalg.solve(system.characteristic_matrix(s),
-                                             system.characteristic_derivative(s)))
+            ratio = np.trace(
+                np.linalg.solve(
+                    system.characteristic_matrix(s), system.characteristic_derivative(s)
+                )
+            )
         except np.linalg.LinAlgError:  # landed exactly on a root
             return s, True, iteration
         if ratio == 0 or not np.isfinite(ratio):
@@ -226,8 +238,9 @@ def newton_root(system: LinearSystem, guess: complex, rtol: float = NEWTON_RTOL,
     return s, False, max_iter
 
 
-def rightmost_roots(system: LinearSystem, N: int | None = None,
-                    count: int = CANDIDATES) -> list[Root]:
+def rightmost_roots(
+    system: LinearSystem, N: int | None = None, count: int = CANDIDATES
+) -> list[Root]:
     """The ``count`` rightmost roots with Im >= 0, Newton-refined, rightmost first.
     N = None: `LinearSystem.default_nodes`."""
     estimates = collocation_roots(system, N)
@@ -240,8 +253,9 @@ def rightmost_roots(system: LinearSystem, N: int | None = None,
         value = complex(value.real, abs(value.imag)) if near else complex(estimate)
         if any(abs(value - r.value) <= 1e-8 * max(abs(value), 1.0) for r in roots):
             continue
-        roots.append(Root(value=value, estimate=complex(estimate), refined=near,
-                          iterations=iterations))
+        roots.append(
+            Root(value=value, estimate=complex(estimate), refined=near, iterations=iterations)
+        )
     return sorted(roots, key=lambda r: -r.value.real)
 
 
@@ -251,6 +265,7 @@ def rightmost_root(system: LinearSystem, N: int | None = None) -> Root:
 
 
 # Stability of one operating point and maps -----------------------------------------------------
+
 
 @dataclass(frozen=True)
 class StabilityCase:
@@ -271,12 +286,18 @@ class StabilityCase:
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, SCENARIO[name].check(getattr(self, name)))
         if self.nodes is not None:
-            require(isinstance(self.nodes, int) and self.nodes >= 2, "nodes", self.nodes, "",
-                    "the number of collocation intervals must be an integer >= 2")
+            require(
+                isinstance(self.nodes, int) and self.nodes >= 2,
+                "nodes",
+                self.nodes,
+                "",
+                "the number of collocation intervals must be an integer >= 2",
+            )
 
     def build(self, W0: float, Omega0: float) -> Model:
-        conditions = OperatingConditions(W0=W0, Omega0=Omega0, inclination=self.inclination,
-                                         Delta=self.Delta)
+        conditions = OperatingConditions(
+            W0=W0, Omega0=Omega0, inclination=self.inclination, Delta=self.Delta
+        )
         return build_model(self.model, conditions, self.params, self.lead_angle, self.K_b)
 
 
@@ -300,10 +321,12 @@ def stability_point(case: StabilityCase, W0: float, Omega0: float) -> dict[str, 
     roots = rightmost_roots(linearise(model, nominal), case.nodes)
     second = roots[1] if len(roots) > 1 else None
     return {
-        "growth_rate": roots[0].growth_rate, "frequency": roots[0].frequency,
+        "growth_rate": roots[0].growth_rate,
+        "frequency": roots[0].frequency,
         "second_growth_rate": second.growth_rate if second else math.nan,
         "second_frequency": second.frequency if second else math.nan,
-        "nominal_rop": nominal.V0, "delay": nominal.delay,
+        "nominal_rop": nominal.V0,
+        "delay": nominal.delay,
         "refined": float(roots[0].refined),
     }
 
@@ -323,66 +346,116 @@ class Linearisation:
     chunk: ClassVar[int] = 100
 
     def __call__(self, point: Point, params: Parameters) -> PointResult:
-        case = StabilityCase(point.model, point.inclination, point.Delta, point.lead_angle,
-                             point.K_b, params, self.nodes)
+        case = StabilityCase(
+            point.model,
+            point.inclination,
+            point.Delta,
+            point.lead_angle,
+            point.K_b,
+            params,
+            self.nodes,
+        )
         try:
             return PointResult("ok", stability_point(case, point.W0, point.Omega0))
         except Exception as error:  # a failing point is data, never the end of a map
-            return PointResult("error", {name: math.nan for name in POINT_FIELDS}, message=(
-                "".join(traceback.format_exception_only(error)).strip()))
+            return PointResult(
+                "error",
+                {name: math.nan for name in POINT_FIELDS},
+                message=("".join(traceback.format_exception_only(error)).strip()),
+            )
 
     def provenance(self) -> dict[str, Any]:
-        return {"method": "Chebyshev collocation of the infinitesimal generator "
-                          "(Breda-Maset-Vermiglio 2005), Newton on det Delta(s) = 0",
-                "collocation_nodes": "automatic" if self.nodes is None else self.nodes}
+        return {
+            "method": "Chebyshev collocation of the infinitesimal generator "
+            "(Breda-Maset-Vermiglio 2005), Newton on det Delta(s) = 0",
+            "collocation_nodes": "automatic" if self.nodes is None else self.nodes,
+        }
 
 
-def stability_study(case: StabilityCase, W0: Sequence[float],
-                    Omega0: Sequence[float]) -> Study:
+def stability_study(case: StabilityCase, W0: Sequence[float], Omega0: Sequence[float]) -> Study:
     """The study of a map: `Linearisation` on the grid W0 [N] x Omega0 [rad/s]. Invalid input
     raises `InputError` here, before any work."""
     W0s = np.asarray(W0, dtype=float)
     Omega0s = np.asarray(Omega0, dtype=float)
-    require(W0s.ndim == 1 and W0s.size >= 1 and bool(np.all(np.isfinite(W0s))), "W0",
-            W0s.tolist(), "N", "must be a non-empty 1-D grid of finite values")
-    require(Omega0s.ndim == 1 and Omega0s.size >= 1 and bool(np.all(np.isfinite(Omega0s))),
-            "Omega0", Omega0s.tolist(), "rad/s", "must be a non-empty 1-D grid of finite values")
+    require(
+        W0s.ndim == 1 and W0s.size >= 1 and bool(np.all(np.isfinite(W0s))),
+        "W0",
+        W0s.tolist(),
+        "N",
+        "must be a non-empty 1-D grid of finite values",
+    )
+    require(
+        Omega0s.ndim == 1 and Omega0s.size >= 1 and bool(np.all(np.isfinite(Omega0s))),
+        "Omega0",
+        Omega0s.tolist(),
+        "rad/s",
+        "must be a non-empty 1-D grid of finite values",
+    )
     params = case.params if case.params is not None else load_parameters()
     require_drilling(params, float(W0s.min()))
     model = replace(case, params=params).build(float(W0s[0]), float(Omega0s[0]))  # validates
-    grid = Grid((("W0", tuple(W0s.tolist())), ("Omega0", tuple(Omega0s.tolist()))),
-                Point(model=case.model, inclination=case.inclination, Delta=case.Delta,
-                      lead_angle=case.lead_angle, K_b=case.K_b))
-    attrs = {"title": "linear stability of steady drilling: rightmost characteristic root",
-             "model": case.model, "inclination_deg": case.inclination, "Delta": case.Delta,
-             "lead_angle_deg": model.params.lead_angle,
-             "spring_stiffness_N_per_m": model.params.K_b}
+    grid = Grid(
+        (("W0", tuple(W0s.tolist())), ("Omega0", tuple(Omega0s.tolist()))),
+        Point(
+            model=case.model,
+            inclination=case.inclination,
+            Delta=case.Delta,
+            lead_angle=case.lead_angle,
+            K_b=case.K_b,
+        ),
+    )
+    attrs = {
+        "title": "linear stability of steady drilling: rightmost characteristic root",
+        "model": case.model,
+        "inclination_deg": case.inclination,
+        "Delta": case.Delta,
+        "lead_angle_deg": model.params.lead_angle,
+        "spring_stiffness_N_per_m": model.params.K_b,
+    }
     return Study("stability", (grid,), params, Linearisation(case.nodes), tuple(attrs.items()))
 
 
-def stability_map(case: StabilityCase, W0: Sequence[float], Omega0: Sequence[float], *,
-                  store: Store | str | Path | None = None, jobs: int = 1,
-                  scheduler: str | None = None, on_point: OnPoint | None = None,
-                  on_start: Callable[[int, int], None] | None = None) -> xr.Dataset:
+def stability_map(
+    case: StabilityCase,
+    W0: Sequence[float],
+    Omega0: Sequence[float],
+    *,
+    store: Store | str | Path | None = None,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    on_point: OnPoint | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+) -> xr.Dataset:
     """Growth rate of the rightmost root on the grid W0 [N] x Omega0 [rad/s] as an
     `xarray.Dataset` (dims W0, Omega0; variables `POINT_FIELDS` and status) with units and
     provenance attributes. The points run through `drillstring.studies.run_studies`: in this
     process by default (``jobs = 1``; the points are fast), or on ``jobs`` local processes or a
     Dask ``scheduler``; with a ``store`` finished points are kept and reused on a rerun. Write
     the map with `drillstring.studies.save` (NetCDF, h5netcdf engine)."""
-    outcome = run_studies([stability_study(case, W0, Omega0)], store=store, jobs=jobs,
-                          scheduler=scheduler, on_point=on_point, on_start=on_start)
+    outcome = run_studies(
+        [stability_study(case, W0, Omega0)],
+        store=store,
+        jobs=jobs,
+        scheduler=scheduler,
+        on_point=on_point,
+        on_start=on_start,
+    )
     dataset = outcome.datasets[0]
-    dataset.attrs.update(wall_time_s=outcome.wall_time, computed=outcome.computed,
-                         reused=outcome.reused,
-                         created=wallclock.strftime("%Y-%m-%dT%H:%M:%S%z"))
+    dataset.attrs.update(
+        wall_time_s=outcome.wall_time,
+        computed=outcome.computed,
+        reused=outcome.reused,
+        created=wallclock.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    )
     return dataset
 
 
 # Nonlinear reference and simulator comparison ---------------------------------------------------
 
-def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
-                    qdot: np.ndarray) -> np.ndarray:
+
+def nonlinear_force(
+    model: Model, t: float, q: Callable[[float], np.ndarray], qdot: np.ndarray
+) -> np.ndarray:
     """Generalized force h + W lambda = M q'' of the nonlinear model at time t for the motion
     q(.) (a callable giving q at any past time) with velocity ``qdot`` at t, in steady drilling
     (bit advancing and turning: wearflat laws sliding, discs sliding, cutting, eqs. 6-26).
@@ -390,17 +463,32 @@ def nonlinear_force(model: Model, t: float, q: Callable[[float], np.ndarray],
     The state-dependent delay t_n solves Phi_b(t) - Phi_b(t - t_n) = 2 pi / n (eq. 8) exactly;
     this is the reference for testing `LinearSystem.force`."""
     p = model.params
-    require(bool(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0), "bit velocity",
-            qdot.tolist(), "", "the reference force needs a bit that advances and turns")
+    require(
+        bool(model.bit_axial(qdot) > 0 and model.bit_angle(qdot) > 0),
+        "bit velocity",
+        qdot.tolist(),
+        "",
+        "the reference force needs a bit that advances and turns",
+    )
     phi_now = model.bit_angle(q(t))
     blade = 2.0 * math.pi / p.n
     tau0 = blade / model.conditions.Omega0
-    t_n = brentq(lambda s: phi_now - model.bit_angle(q(t - s)) - blade, 0.5 * tau0, 2.0 * tau0,
-                 xtol=1e-15 * tau0, rtol=4 * np.finfo(float).eps)
+    t_n = brentq(
+        lambda s: phi_now - model.bit_angle(q(t - s)) - blade,
+        0.5 * tau0,
+        2.0 * tau0,
+        xtol=1e-15 * tau0,
+        rtol=4 * np.finfo(float).eps,
+    )
     depth = model.bit_axial(q(t)) - model.bit_axial(q(t - t_n))  # eq. (7)
     lam = sliding_law_forces(model, qdot)
-    h = (model.f0 + model.f1 * t - model.K @ q(t) - model.C @ qdot
-         - (model.W[:, 0] * p.k_cut + model.W[:, 1] * p.k_torque) * depth)
+    h = (
+        model.f0
+        + model.f1 * t
+        - model.K @ q(t)
+        - model.C @ qdot
+        - (model.W[:, 0] * p.k_cut + model.W[:, 1] * p.k_torque) * depth
+    )
     force: np.ndarray = h + model.W @ lam
     return force
 
@@ -419,15 +507,25 @@ class OscillationFit:
 def fit_oscillation(t: np.ndarray, y: np.ndarray) -> OscillationFit:
     """Least-squares fit of a growing/decaying sinusoid, started from data only: frequency from
     the mean spacing of zero crossings, growth rate from the log of the peak envelope."""
-    require(t.size >= 16 and t.size == y.size, "samples", t.size, "",
-            "need >= 16 samples of t and y of equal length")
+    require(
+        t.size >= 16 and t.size == y.size,
+        "samples",
+        t.size,
+        "",
+        "need >= 16 samples of t and y of equal length",
+    )
     t0 = t - t[0]
     y0 = y - np.mean(y)
     crossings = np.flatnonzero(np.signbit(y0[:-1]) != np.signbit(y0[1:]))
-    require(crossings.size >= 4, "zero crossings", int(crossings.size), "",
-            "the window must hold at least two oscillation periods")
+    require(
+        crossings.size >= 4,
+        "zero crossings",
+        int(crossings.size),
+        "",
+        "the window must hold at least two oscillation periods",
+    )
     omega = math.pi * (crossings.size - 1) / (t0[crossings[-1]] - t0[crossings[0]])
-    peaks = [np.max(np.abs(y0[i:j + 1])) for i, j in itertools.pairwise(crossings)]
+    peaks = [np.max(np.abs(y0[i : j + 1])) for i, j in itertools.pairwise(crossings)]
     centres = 0.5 * (t0[crossings[:-1]] + t0[crossings[1:]])
     sigma = float(np.polyfit(centres, np.log(peaks), 1)[0])
     scale = float(np.max(np.abs(y0))) or 1.0
@@ -437,19 +535,26 @@ def fit_oscillation(t: np.ndarray, y: np.ndarray) -> OscillationFit:
         fitted: np.ndarray = np.exp(s * t0) * (a * np.cos(w * t0) + b * np.sin(w * t0)) + c
         return fitted
 
-    basis = np.exp(sigma * t0)[:, None] * np.column_stack([np.cos(omega * t0),
-                                                           np.sin(omega * t0)])
+    basis = np.exp(sigma * t0)[:, None] * np.column_stack([np.cos(omega * t0), np.sin(omega * t0)])
     a, b = np.linalg.lstsq(basis, y0, rcond=None)[0]
-    fit = least_squares(lambda x: (model(x) - y) / scale,
-                        np.array([sigma, omega, a, b, float(np.mean(y))]), x_scale="jac",
-                        xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    fit = least_squares(
+        lambda x: (model(x) - y) / scale,
+        np.array([sigma, omega, a, b, float(np.mean(y))]),
+        x_scale="jac",
+        xtol=1e-14,
+        ftol=1e-14,
+        gtol=1e-14,
+    )
     s, w, a, b, _ = fit.x
     amplitude = math.hypot(a, b)
     rms = float(np.sqrt(np.mean((y - np.mean(y)) ** 2))) or 1.0
-    return OscillationFit(growth_rate=float(s), frequency=abs(float(w)),
-                          amplitude_start=amplitude,
-                          amplitude_end=amplitude * math.exp(s * t0[-1]),
-                          residual=float(np.sqrt(np.mean(fit.fun ** 2))) * scale / rms)
+    return OscillationFit(
+        growth_rate=float(s),
+        frequency=abs(float(w)),
+        amplitude_start=amplitude,
+        amplitude_end=amplitude * math.exp(s * t0[-1]),
+        residual=float(np.sqrt(np.mean(fit.fun**2))) * scale / rms,
+    )
 
 
 @dataclass(frozen=True)
@@ -465,33 +570,56 @@ class SimulationCheck:
 
     def relative_errors(self, fit: OscillationFit) -> tuple[float, float]:
         """(growth-rate error, frequency error) of ``fit`` relative to the root."""
-        return (fit.growth_rate / self.root.growth_rate - 1.0,
-                fit.frequency / self.root.frequency - 1.0)
+        return (
+            fit.growth_rate / self.root.growth_rate - 1.0,
+            fit.frequency / self.root.frequency - 1.0,
+        )
 
 
-def check_against_simulation(case: StabilityCase, W0: float, Omega0: float,
-                             window: tuple[float, float], perturbation: float = 1e-9,
-                             record_interval: float = 2.5e-4) -> SimulationCheck:
+def check_against_simulation(
+    case: StabilityCase,
+    W0: float,
+    Omega0: float,
+    window: tuple[float, float],
+    perturbation: float = 1e-9,
+    record_interval: float = 2.5e-4,
+) -> SimulationCheck:
     """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
     perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and
     fit a growing (or decaying) sinusoid to the bit velocities over ``window``."""
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")
-    result = simulate(case.model, W0=W0, Omega0=Omega0, inclination=case.inclination,
-                      Delta=case.Delta, lead_angle=case.lead_angle, K_b=case.K_b,
-                      params=case.params, duration=end, perturbation=perturbation,
-                      settings=SolverSettings(record_interval=record_interval))
+    result = simulate(
+        case.model,
+        W0=W0,
+        Omega0=Omega0,
+        inclination=case.inclination,
+        Delta=case.Delta,
+        lead_angle=case.lead_angle,
+        K_b=case.K_b,
+        params=case.params,
+        duration=end,
+        perturbation=perturbation,
+        settings=SolverSettings(record_interval=record_interval),
+    )
     tr = result.trajectory
     axial = tr.bit_axial_speed - result.nominal.V0
     torsional = tr.bit_speed - Omega0
     inside = (tr.t >= start) & (tr.t <= end)
     c = result.counters
-    smooth = (result.status != "diverged" and c["bouncing_steps"] == 0
-              and c["backward_steps"] == 0 and bool(np.all(tr.bit_axial_speed > 0))
-              and bool(np.all(tr.bit_speed > 0)) and bool(np.all(tr.depth_of_cut[1:] > 0)))
+    smooth = (
+        result.status != "diverged"
+        and c["bouncing_steps"] == 0
+        and c["backward_steps"] == 0
+        and bool(np.all(tr.bit_axial_speed > 0))
+        and bool(np.all(tr.bit_speed > 0))
+        and bool(np.all(tr.depth_of_cut[1:] > 0))
+    )
     return SimulationCheck(
         root=rightmost_root(linearise(result.model, result.nominal), case.nodes),
         axial=fit_oscillation(tr.t[inside], axial[inside]),
         torsional=fit_oscillation(tr.t[inside], torsional[inside]),
-        window=(start, end), smooth=smooth,
-        max_deviation=float(np.max(np.abs(axial[inside])) / result.nominal.V0))
+        window=(start, end),
+        smooth=smooth,
+        max_deviation=float(np.max(np.abs(axial[inside])) / result.nominal.V0),
+    )

@@ -21,10 +21,15 @@ from drillstring.studies.points import AXES, PointFunction, PointResult
 
 def provenance(params: Parameters, function: PointFunction) -> dict[str, Any]:
     """Dataset attributes that identify how it was made: version, parameters, point function."""
-    return {"drillstring_version": __version__, "parameter_set": params.name,
-            "parameters": json.dumps({k: v for k, v in asdict(params).items() if k != "units"},
-                                     sort_keys=True),
-            "point_function": function.name, **function.provenance()}
+    return {
+        "drillstring_version": __version__,
+        "parameter_set": params.name,
+        "parameters": json.dumps(
+            {k: v for k, v in asdict(params).items() if k != "units"}, sort_keys=True
+        ),
+        "point_function": function.name,
+        **function.provenance(),
+    }
 
 
 # ------------------------------------------------------------------------------------------
@@ -49,16 +54,19 @@ def assemble(study: Study, results: dict[str, PointResult]) -> xr.Dataset:
         points = grid.points()
         found = [results[study.key(p)] for p in points]
         for measure, (unit, long_name) in study.function.measures.items():
-            data = np.array([r.measures.get(measure, math.nan) for r in found],
-                            dtype=float).reshape(grid.shape)
+            data = np.array(
+                [r.measures.get(measure, math.nan) for r in found], dtype=float
+            ).reshape(grid.shape)
             variables[measure + grid.suffix] = xr.Variable(
-                names, data, {"units": unit, "long_name": long_name})
+                names, data, {"units": unit, "long_name": long_name}
+            )
         status = np.array([r.status for r in found], dtype=str).reshape(grid.shape)
         variables["status" + grid.suffix] = xr.Variable(
-            names, status,
-            {"long_name": "status of the point: " + ", ".join(study.function.statuses)})
-    attrs = {"study": study.kind, **provenance(study.params, study.function),
-             **dict(study.attrs)}
+            names,
+            status,
+            {"long_name": "status of the point: " + ", ".join(study.function.statuses)},
+        )
+    attrs = {"study": study.kind, **provenance(study.params, study.function), **dict(study.attrs)}
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 
@@ -81,10 +89,13 @@ def load(path: str | Path) -> xr.Dataset:
         with xr.open_dataset(path, engine="h5netcdf") as dataset:
             loaded = dataset.load()
     except Exception as error:  # h5py/h5netcdf raise OSError, ValueError, ...
-        raise InputError(f"dataset '{path}' is not a readable NetCDF-4 file "
-                         f"({type(error).__name__}: {error})") from None
+        raise InputError(
+            f"dataset '{path}' is not a readable NetCDF-4 file ({type(error).__name__}: {error})"
+        ) from None
     if "drillstring_version" not in loaded.attrs:
-        raise InputError(f"dataset '{path}' is NetCDF but not a drillstring dataset (no "
-                         f"'drillstring_version' attribute): give a file written by "
-                         f"`drillstring sweep`, `design`, `reproduce` or `stability`")
+        raise InputError(
+            f"dataset '{path}' is NetCDF but not a drillstring dataset (no "
+            f"'drillstring_version' attribute): give a file written by "
+            f"`drillstring sweep`, `design`, `reproduce` or `stability`"
+        )
     return loaded

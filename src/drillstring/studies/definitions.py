@@ -20,12 +20,22 @@ from drillstring.studies.keys import context_key, point_key
 from drillstring.studies.points import CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation
 
 #: defaults of the paper (section 3.3 and 4) at the default resolution (points per axis)
-SWEEP_DEFAULTS: dict[str, Any] = {"W0": (155e3, 225e3, 8), "Omega0": (30 * RPM, 150 * RPM, 7),
-                                  "W0_fixed": 184e3, "Omega0_fixed": 80 * RPM,
-                                  "inclinations": (0.0, 45.0, 90.0), "cases": tuple(CASES)}
-DESIGN_DEFAULTS: dict[str, Any] = {"lead_angle": (10.0, 70.0, 13), "K_b": (50e3, 11133e3, 5),
-                                   "Omega0s": (50 * RPM, 120 * RPM),
-                                   "inclinations": (0.0, 45.0, 90.0), "W0": 201e3, "Delta": 1.0}
+SWEEP_DEFAULTS: dict[str, Any] = {
+    "W0": (155e3, 225e3, 8),
+    "Omega0": (30 * RPM, 150 * RPM, 7),
+    "W0_fixed": 184e3,
+    "Omega0_fixed": 80 * RPM,
+    "inclinations": (0.0, 45.0, 90.0),
+    "cases": tuple(CASES),
+}
+DESIGN_DEFAULTS: dict[str, Any] = {
+    "lead_angle": (10.0, 70.0, 13),
+    "K_b": (50e3, 11133e3, 5),
+    "Omega0s": (50 * RPM, 120 * RPM),
+    "inclinations": (0.0, 45.0, 90.0),
+    "W0": 201e3,
+    "Delta": 1.0,
+}
 
 
 # ------------------------------------------------------------------------------------------
@@ -90,20 +100,35 @@ class Study:
         return point_key(self.canonical(point), self.params, self.context)
 
 
-
 #: most values of one axis (a bound that keeps a typo from exhausting the memory)
 MAX_AXIS_POINTS = 100_000
 
 
-def axis_values(start: float, stop: float, points: int, log: bool = False,
-                name: str = "axis", unit: str = "") -> tuple[float, ...]:
+def axis_values(
+    start: float, stop: float, points: int, log: bool = False, name: str = "axis", unit: str = ""
+) -> tuple[float, ...]:
     """``points`` values from ``start`` to ``stop`` (log-spaced with ``log``)."""
-    require(isinstance(points, int) and points >= 1, f"{name} points", points, "",
-            "must be an integer >= 1")
-    require(points <= MAX_AXIS_POINTS, f"{name} points", points, "",
-            f"at most {MAX_AXIS_POINTS} points per axis")
-    require(math.isfinite(start) and math.isfinite(stop) and stop >= start, f"{name} range",
-            (start, stop), unit, "needs finite start <= stop")
+    require(
+        isinstance(points, int) and points >= 1,
+        f"{name} points",
+        points,
+        "",
+        "must be an integer >= 1",
+    )
+    require(
+        points <= MAX_AXIS_POINTS,
+        f"{name} points",
+        points,
+        "",
+        f"at most {MAX_AXIS_POINTS} points per axis",
+    )
+    require(
+        math.isfinite(start) and math.isfinite(stop) and stop >= start,
+        f"{name} range",
+        (start, stop),
+        unit,
+        "needs finite start <= stop",
+    )
     if log:
         require(start > 0, f"{name} range", (start, stop), unit, "a log axis must start > 0")
         values = np.geomspace(start, stop, points) if points > 1 else np.array([start])
@@ -121,11 +146,12 @@ def _with(values: Iterable[float], extra: float) -> tuple[float, ...]:
 def _check_cases(cases: Sequence[str]) -> tuple[str, ...]:
     for case in cases:
         if case not in CASES:
-            raise InputError(f"case = {case!r} is invalid: choose from {', '.join(CASES)}"
-                             + closest_key_hint(case, tuple(CASES)))
+            raise InputError(
+                f"case = {case!r} is invalid: choose from {', '.join(CASES)}"
+                + closest_key_hint(case, tuple(CASES))
+            )
     require(len(cases) > 0, "cases", list(cases), "", "needs at least one case")
     return tuple(cases)
-
 
 
 def solver_settings(settings: SolverSettings | None) -> SolverSettings:
@@ -133,13 +159,18 @@ def solver_settings(settings: SolverSettings | None) -> SolverSettings:
     return settings if settings is not None else SolverSettings()
 
 
-def sweep_study(*, W0: Sequence[float] | None = None, Omega0: Sequence[float] | None = None,
-                W0_fixed: float = SWEEP_DEFAULTS["W0_fixed"],
-                Omega0_fixed: float = SWEEP_DEFAULTS["Omega0_fixed"],
-                inclinations: Sequence[float] = SWEEP_DEFAULTS["inclinations"],
-                cases: Sequence[str] = SWEEP_DEFAULTS["cases"], params: Parameters | None = None,
-                settings: SolverSettings | None = None,
-                max_duration: float = STUDY_MAX_DURATION) -> Study:
+def sweep_study(
+    *,
+    W0: Sequence[float] | None = None,
+    Omega0: Sequence[float] | None = None,
+    W0_fixed: float = SWEEP_DEFAULTS["W0_fixed"],
+    Omega0_fixed: float = SWEEP_DEFAULTS["Omega0_fixed"],
+    inclinations: Sequence[float] = SWEEP_DEFAULTS["inclinations"],
+    cases: Sequence[str] = SWEEP_DEFAULTS["cases"],
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+) -> Study:
     """Operating-condition study (Figs. 8-10): ROP and efficiency against W0 [N] at
     ``Omega0_fixed`` [rad/s] and against Omega0 [rad/s] at ``W0_fixed`` [N], per inclination
     [deg] and case (see `CASES`). Defaults: the paper's ranges at `SWEEP_DEFAULTS` resolution."""
@@ -148,19 +179,31 @@ def sweep_study(*, W0: Sequence[float] | None = None, Omega0: Sequence[float] | 
     cases = _check_cases(cases)
     params = params if params is not None else load_parameters()
     head = (("inclination", tuple(float(i) for i in inclinations)), ("case", cases))
-    grids = (Grid((*head, ("W0", W0)), Point(Omega0=Omega0_fixed), "_vs_W0"),
-             Grid((*head, ("Omega0", Omega0)), Point(W0=W0_fixed), "_vs_Omega0"))
-    return Study("sweep", grids, params, Simulation(solver_settings(settings), max_duration),
-                 (("W0_fixed", W0_fixed), ("Omega0_fixed", Omega0_fixed)))
+    grids = (
+        Grid((*head, ("W0", W0)), Point(Omega0=Omega0_fixed), "_vs_W0"),
+        Grid((*head, ("Omega0", Omega0)), Point(W0=W0_fixed), "_vs_Omega0"),
+    )
+    return Study(
+        "sweep",
+        grids,
+        params,
+        Simulation(solver_settings(settings), max_duration),
+        (("W0_fixed", W0_fixed), ("Omega0_fixed", Omega0_fixed)),
+    )
 
 
-def design_study(*, lead_angle: Sequence[float] | None = None,
-                 K_b: Sequence[float] | None = None,
-                 Omega0s: Sequence[float] = DESIGN_DEFAULTS["Omega0s"],
-                 inclinations: Sequence[float] = DESIGN_DEFAULTS["inclinations"],
-                 W0: float = DESIGN_DEFAULTS["W0"], Delta: float = DESIGN_DEFAULTS["Delta"],
-                 params: Parameters | None = None, settings: SolverSettings | None = None,
-                 max_duration: float = STUDY_MAX_DURATION) -> Study:
+def design_study(
+    *,
+    lead_angle: Sequence[float] | None = None,
+    K_b: Sequence[float] | None = None,
+    Omega0s: Sequence[float] = DESIGN_DEFAULTS["Omega0s"],
+    inclinations: Sequence[float] = DESIGN_DEFAULTS["inclinations"],
+    W0: float = DESIGN_DEFAULTS["W0"],
+    Delta: float = DESIGN_DEFAULTS["Delta"],
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+) -> Study:
     """AST design study (Figs. 12-13): the AST model over lead angle [deg] x spring stiffness
     [N/m] per rotary speed [rad/s] and inclination [deg]. The current design of the parameter
     set (45 deg, 1522.5 kN/m) is always added to the axes so that it is a grid point."""
@@ -168,17 +211,32 @@ def design_study(*, lead_angle: Sequence[float] | None = None,
     lead = lead_angle if lead_angle is not None else axis_values(*DESIGN_DEFAULTS["lead_angle"])
     k_start, k_stop, k_points = DESIGN_DEFAULTS["K_b"]
     stiff = K_b if K_b is not None else axis_values(k_start, k_stop, k_points, log=True)
-    dims = (("Omega0", tuple(float(w) for w in Omega0s)),
-            ("inclination", tuple(float(i) for i in inclinations)),
-            ("lead_angle", _with(lead, params.lead_angle)), ("K_b", _with(stiff, params.K_b)))
+    dims = (
+        ("Omega0", tuple(float(w) for w in Omega0s)),
+        ("inclination", tuple(float(i) for i in inclinations)),
+        ("lead_angle", _with(lead, params.lead_angle)),
+        ("K_b", _with(stiff, params.K_b)),
+    )
     grid = Grid(dims, Point(model="ast", W0=W0, Delta=Delta))
-    return Study("design", (grid,), params, Simulation(solver_settings(settings), max_duration),
-                 (("W0", W0), ("Delta", Delta), ("current_lead_angle", params.lead_angle),
-                  ("current_K_b", params.K_b)))
+    return Study(
+        "design",
+        (grid,),
+        params,
+        Simulation(solver_settings(settings), max_duration),
+        (
+            ("W0", W0),
+            ("Delta", Delta),
+            ("current_lead_angle", params.lead_angle),
+            ("current_K_b", params.K_b),
+        ),
+    )
 
 
-def headline_study(params: Parameters | None = None, settings: SolverSettings | None = None,
-                   max_duration: float = STUDY_MAX_DURATION) -> Study:
+def headline_study(
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+) -> Study:
     """The paper's headline case (W0 = 192 kN, 80 RPM, Theta = 0) for both models."""
     params = params if params is not None else load_parameters()
     grid = Grid((("case", ("benchmark", "ast_delta1")),), Point(W0=192e3, Omega0=80 * RPM))

@@ -19,8 +19,9 @@ def _interval(dataset: xr.Dataset) -> xr.DataArray:
     return xr.zeros_like(dataset["efficiency"])
 
 
-def plateau_mask(efficiency: np.ndarray, interval: np.ndarray,
-                 best: tuple[int | np.integer[Any], ...]) -> np.ndarray:
+def plateau_mask(
+    efficiency: np.ndarray, interval: np.ndarray, best: tuple[int | np.integer[Any], ...]
+) -> np.ndarray:
     """Designs as good as the best one ``best`` (an index) within the error bars: their 95 %
     interval overlaps the best's, eta + ci >= eta_best - ci_best (the combined interval), nan
     (failed) never."""
@@ -69,26 +70,52 @@ def best_designs(dataset: xr.Dataset) -> list[Design]:
             ok = status == "ok"
             failures = tuple(sorted(Counter(str(s) for s in status[~ok]).items()))
             eff = np.where(ok, panel["efficiency"].values, np.nan)
-            ci = np.where(ok, interval_all.sel(Omega0=Omega0, inclination=inclination).values,
-                          np.nan)
+            ci = np.where(
+                ok, interval_all.sel(Omega0=Omega0, inclination=inclination).values, np.nan
+            )
             here = panel.sel(lead_angle=current[0], K_b=current[1])
-            current_eff = float(here["efficiency"]) if str(here["status"].values) == "ok" \
-                else math.nan
+            current_eff = (
+                float(here["efficiency"]) if str(here["status"].values) == "ok" else math.nan
+            )
             if not ok.any():
-                designs.append(Design(float(Omega0), float(inclination), None, None, math.nan,
-                                      math.nan, current_eff, math.nan, int(ok.size),
-                                      failures=failures))
+                designs.append(
+                    Design(
+                        float(Omega0),
+                        float(inclination),
+                        None,
+                        None,
+                        math.nan,
+                        math.nan,
+                        current_eff,
+                        math.nan,
+                        int(ok.size),
+                        failures=failures,
+                    )
+                )
                 continue
             i, j = np.unravel_index(int(np.nanargmax(eff)), eff.shape)
             best = float(eff[i, j])
             lead, stiff = panel["lead_angle"].values, panel["K_b"].values
             rows, columns = np.nonzero(plateau_mask(eff, ci, (i, j)))
-            plateau = tuple((float(lead[a]), float(stiff[b]))
-                            for a, b in zip(rows, columns, strict=True))
-            designs.append(Design(
-                float(Omega0), float(inclination), float(lead[i]), float(stiff[j]), best,
-                float(panel["rop"].values[i, j]), current_eff, best / current_eff - 1.0,
-                int(ok.size - ok.sum()), float(ci[i, j]), plateau, failures))
+            plateau = tuple(
+                (float(lead[a]), float(stiff[b])) for a, b in zip(rows, columns, strict=True)
+            )
+            designs.append(
+                Design(
+                    float(Omega0),
+                    float(inclination),
+                    float(lead[i]),
+                    float(stiff[j]),
+                    best,
+                    float(panel["rop"].values[i, j]),
+                    current_eff,
+                    best / current_eff - 1.0,
+                    int(ok.size - ok.sum()),
+                    float(ci[i, j]),
+                    plateau,
+                    failures,
+                )
+            )
     return designs
 
 
@@ -116,10 +143,12 @@ def robust_design(dataset: xr.Dataset) -> RobustDesign:
     ignored = int(everywhere.size - everywhere.sum())
     if not everywhere.any():
         return RobustDesign(None, None, math.nan, ignored)
-    stacked = relative.stack(panel=("Omega0", "inclination")).transpose("lead_angle", "K_b",
-                                                                         "panel")
+    stacked = relative.stack(panel=("Omega0", "inclination")).transpose(
+        "lead_angle", "K_b", "panel"
+    )
     stacked_ci = relative_ci.stack(panel=("Omega0", "inclination")).transpose(
-        "lead_angle", "K_b", "panel")
+        "lead_angle", "K_b", "panel"
+    )
     values = np.where(everywhere[..., None], stacked.values, np.nan)
     worst_panel = np.argmin(np.where(np.isfinite(values), values, np.inf), axis=-1)
     worst = np.take_along_axis(values, worst_panel[..., None], axis=-1)[..., 0]

@@ -75,8 +75,9 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
-def _run_chunk(function: PointFunction, params: Parameters,
-               points: Sequence[Point]) -> list[PointResult]:
+def _run_chunk(
+    function: PointFunction, params: Parameters, points: Sequence[Point]
+) -> list[PointResult]:
     """One worker task: ``function`` at each of ``points``."""
     return [function(point, params) for point in points]
 
@@ -92,7 +93,7 @@ def _chunks(keys: Sequence[str], tasks: Tasks, slots: int) -> list[Chunk]:
         study = tasks[part_keys[0]][1]
         size = max(1, min(study.function.chunk, math.ceil(len(part_keys) / slots)))
         for start in range(0, len(part_keys), size):
-            part = part_keys[start:start + size]
+            part = part_keys[start : start + size]
             chunks.append((part, study.function, study.params, [tasks[k][0] for k in part]))
     return chunks
 
@@ -105,8 +106,9 @@ def _worker_init(parent: int) -> None:
     interrupt.clear()
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    threading.Thread(target=_exit_with_parent, args=(parent,), name="drillstring-parent-watch",
-                     daemon=True).start()
+    threading.Thread(
+        target=_exit_with_parent, args=(parent,), name="drillstring-parent-watch", daemon=True
+    ).start()
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -151,8 +153,12 @@ class _LocalPool:
         # fork: workers inherit the imported package and need no `if __name__ == "__main__"`
         method = "fork" if "fork" in get_all_start_methods() else "spawn"
         self.slots = jobs
-        self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context(method),
-                                        initializer=_worker_init, initargs=(os.getpid(),))
+        self.pool = ProcessPoolExecutor(
+            max_workers=jobs,
+            mp_context=get_context(method),
+            initializer=_worker_init,
+            initargs=(os.getpid(),),
+        )
         self.pool.submit(int).result()  # fork the workers now, before any thread of ours starts
 
     def submit(self, chunk: Chunk) -> Future[list[PointResult]]:
@@ -181,8 +187,10 @@ def _check_scheduler(scheduler: str) -> None:
         if scheme in ("tcp", "tls", "ws", "wss"):
             parse_host_port(location)
     except (TypeError, ValueError) as error:
-        raise InputError(f"scheduler = {scheduler!r} is invalid: write the address of a Dask "
-                         f"scheduler, e.g. tcp://host:8786 ({error})") from None
+        raise InputError(
+            f"scheduler = {scheduler!r} is invalid: write the address of a Dask "
+            f"scheduler, e.g. tcp://host:8786 ({error})"
+        ) from None
 
 
 class _Dask:
@@ -194,9 +202,11 @@ class _Dask:
         try:
             self.client = Client(scheduler, timeout=timeout)
         except (OSError, TimeoutError) as error:
-            raise InputError(f"scheduler = {scheduler!r}: no Dask scheduler answered within "
-                             f"{timeout:g} s ({error}); check the address or start one with "
-                             f"`dask scheduler`") from None
+            raise InputError(
+                f"scheduler = {scheduler!r}: no Dask scheduler answered within "
+                f"{timeout:g} s ({error}); check the address or start one with "
+                f"`dask scheduler`"
+            ) from None
         self.slots = max(1, sum(self.client.nthreads().values()))
 
     def submit(self, chunk: Chunk) -> Any:
@@ -232,8 +242,13 @@ class _Run:
     run on ``runner``, committed as they finish; points claimed by another study are taken
     from the store when it has finished them, or claimed when its claim lapses."""
 
-    def __init__(self, tasks: Tasks, results: dict[str, PointResult], db: Store | None,
-                 on_point: OnPoint | None) -> None:
+    def __init__(
+        self,
+        tasks: Tasks,
+        results: dict[str, PointResult],
+        db: Store | None,
+        on_point: OnPoint | None,
+    ) -> None:
         self.tasks, self.results, self.db, self.on_point = tasks, results, db, on_point
         self.computed = 0
 
@@ -251,10 +266,18 @@ class _Run:
             # a point function that swallowed the interruption returns "error": never store it
             batch = [(key, result) for key, result in batch if result.status != "error"]
         if self.db is not None:
-            self.db.put([(key, asdict(self.tasks[key][0])
-                          | {"function": self.tasks[key][1].function.name},
-                          result.status, result.as_json(), result.measures.get("wall_time"))
-                         for key, result in batch])
+            self.db.put(
+                [
+                    (
+                        key,
+                        asdict(self.tasks[key][0]) | {"function": self.tasks[key][1].function.name},
+                        result.status,
+                        result.as_json(),
+                        result.measures.get("wall_time"),
+                    )
+                    for key, result in batch
+                ]
+            )
         for key, result in batch:
             self.results[key] = result
             self.computed += 1
@@ -298,11 +321,15 @@ class _Run:
             runner.close(pending, stop)
 
 
-def run_studies(studies: Sequence[Study], store: Store | str | Path | None = None,
-                jobs: int | None = None, scheduler: str | None = None,
-                on_point: OnPoint | None = None,
-                on_start: Callable[[int, int], None] | None = None,
-                scheduler_timeout: float = SCHEDULER_TIMEOUT) -> StudyOutcome:
+def run_studies(
+    studies: Sequence[Study],
+    store: Store | str | Path | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    on_point: OnPoint | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    scheduler_timeout: float = SCHEDULER_TIMEOUT,
+) -> StudyOutcome:
     """Run ``studies`` together (one pool for all their points) and assemble their datasets.
 
     ``store``: a `Store` or the path of its SQLite file (None: no store, nothing is kept).
@@ -315,9 +342,15 @@ def run_studies(studies: Sequence[Study], store: Store | str | Path | None = Non
     points in the store, and ``store``, its path."""
     jobs = default_jobs() if jobs is None else jobs
     require(isinstance(jobs, int) and jobs >= 1, "jobs", jobs, "", "must be an integer >= 1")
-    require(isinstance(scheduler_timeout, (int, float)) and math.isfinite(scheduler_timeout)
-            and scheduler_timeout > 0, "scheduler_timeout", scheduler_timeout, "s",
-            "must be a finite number > 0")
+    require(
+        isinstance(scheduler_timeout, (int, float))
+        and math.isfinite(scheduler_timeout)
+        and scheduler_timeout > 0,
+        "scheduler_timeout",
+        scheduler_timeout,
+        "s",
+        "must be a finite number > 0",
+    )
     if scheduler is not None:
         _check_scheduler(scheduler)
     start = wallclock.perf_counter()
@@ -342,18 +375,21 @@ def run_studies(studies: Sequence[Study], store: Store | str | Path | None = Non
     except (Interrupted, KeyboardInterrupt) as stop:
         signum = stop.signum if isinstance(stop, Interrupted) else signal.SIGINT
         kept = db.count(list(wanted)) if db is not None else 0
-        raise Interrupted(signum, kept=kept, store=str(db.path) if db is not None else None) \
-            from None
+        raise Interrupted(
+            signum, kept=kept, store=str(db.path) if db is not None else None
+        ) from None
     finally:
         if own_store and db is not None:
             db.close()
     datasets = [assemble(study, results) for study in studies]
-    return StudyOutcome(datasets, run.computed, len(wanted) - run.computed,
-                        wallclock.perf_counter() - start)
+    return StudyOutcome(
+        datasets, run.computed, len(wanted) - run.computed, wallclock.perf_counter() - start
+    )
 
 
-def _runner(missing: list[str], tasks: Tasks, jobs: int, scheduler: str | None,
-            timeout: float) -> _Runner:
+def _runner(
+    missing: list[str], tasks: Tasks, jobs: int, scheduler: str | None, timeout: float
+) -> _Runner:
     """The Dask cluster at ``scheduler``; else this process for one job or one task, else a
     pool of at most ``jobs`` local workers."""
     if scheduler is not None:
@@ -369,17 +405,29 @@ def run_study(study: Study, **kwargs: Any) -> xr.Dataset:
     return run_studies([study], **kwargs).datasets[0]
 
 
-def sweep(*, store: Store | str | Path | None = None, jobs: int | None = None,
-          scheduler: str | None = None, on_point: OnPoint | None = None,
-          **study: Any) -> xr.Dataset:
+def sweep(
+    *,
+    store: Store | str | Path | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    on_point: OnPoint | None = None,
+    **study: Any,
+) -> xr.Dataset:
     """Run an operating-condition study (keyword arguments of `sweep_study`)."""
-    return run_study(sweep_study(**study), store=store, jobs=jobs, scheduler=scheduler,
-                     on_point=on_point)
+    return run_study(
+        sweep_study(**study), store=store, jobs=jobs, scheduler=scheduler, on_point=on_point
+    )
 
 
-def design(*, store: Store | str | Path | None = None, jobs: int | None = None,
-           scheduler: str | None = None, on_point: OnPoint | None = None,
-           **study: Any) -> xr.Dataset:
+def design(
+    *,
+    store: Store | str | Path | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    on_point: OnPoint | None = None,
+    **study: Any,
+) -> xr.Dataset:
     """Run an AST design study (keyword arguments of `design_study`)."""
-    return run_study(design_study(**study), store=store, jobs=jobs, scheduler=scheduler,
-                     on_point=on_point)
+    return run_study(
+        design_study(**study), store=store, jobs=jobs, scheduler=scheduler, on_point=on_point
+    )

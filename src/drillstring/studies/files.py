@@ -21,30 +21,45 @@ from drillstring.tomlfile import read_toml
 #: options of each kind of study and what each takes: "axis" (``START:STOP:POINTS``, a comma
 #: list, a list of numbers or one number), "number", "cases" (comma list or list of names) or
 #: "path"
-SWEEP_OPTIONS = {"wob": "axis", "rpm": "axis", "fixed_wob": "number", "fixed_rpm": "number",
-                 "inclinations": "axis", "cases": "cases"}
-DESIGN_OPTIONS = {"lead_angle": "axis", "spring_stiffness": "axis", "rpms": "axis",
-                  "inclinations": "axis", "wob": "number", "delta": "number"}
+SWEEP_OPTIONS = {
+    "wob": "axis",
+    "rpm": "axis",
+    "fixed_wob": "number",
+    "fixed_rpm": "number",
+    "inclinations": "axis",
+    "cases": "cases",
+}
+DESIGN_OPTIONS = {
+    "lead_angle": "axis",
+    "spring_stiffness": "axis",
+    "rpms": "axis",
+    "inclinations": "axis",
+    "wob": "number",
+    "delta": "number",
+}
 COMMON_OPTIONS = {"max_duration": "number", "params": "path"}
 KINDS = ("sweep", "design")
-EXPECTED = {"axis": "START:STOP:POINTS, a comma list or a list of numbers",
-            "number": "a number", "cases": "a comma list or a list of case names",
-            "path": "a file path"}
+EXPECTED = {
+    "axis": "START:STOP:POINTS, a comma list or a list of numbers",
+    "number": "a number",
+    "cases": "a comma list or a list of case names",
+    "path": "a file path",
+}
 
 
 def _is_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def parse_axis(text: str | Sequence[float] | float, name: str, unit: str,
-               log: bool = False) -> tuple[float, ...]:
+def parse_axis(
+    text: str | Sequence[float] | float, name: str, unit: str, log: bool = False
+) -> tuple[float, ...]:
     """An axis typed as ``START:STOP:POINTS``, as a comma list ``A,B,C``, or given as a list
     of numbers or one number."""
     if _is_number(text):
         values: tuple[float, ...] = (float(text),)  # type: ignore[arg-type]  # a number here
     elif isinstance(text, (list, tuple)):
-        require(all(_is_number(v) for v in text), name, text, unit,
-                f"write {EXPECTED['axis']}")
+        require(all(_is_number(v) for v in text), name, text, unit, f"write {EXPECTED['axis']}")
         values = tuple(float(v) for v in text)
     elif not isinstance(text, str):
         raise InputError(f"{name} = {text!r} is invalid: write {EXPECTED['axis']} [{unit}]")
@@ -54,37 +69,56 @@ def parse_axis(text: str | Sequence[float] | float, name: str, unit: str,
         try:
             start, stop, points = float(parts[0]), float(parts[1]), int(parts[2])
         except ValueError:
-            raise InputError(f"{name} = {text!r} is invalid: write START:STOP:POINTS with "
-                             f"numbers, e.g. 155:225:8") from None
+            raise InputError(
+                f"{name} = {text!r} is invalid: write START:STOP:POINTS with "
+                f"numbers, e.g. 155:225:8"
+            ) from None
         return axis_values(start, stop, points, log=log, name=name, unit=unit)
     else:
         try:
             values = tuple(float(v) for v in text.split(",") if v.strip())
         except ValueError:
-            raise InputError(f"{name} = {text!r} is invalid: write a comma list of numbers "
-                             f"[{unit}] or START:STOP:POINTS") from None
-    require(len(values) > 0 and all(math.isfinite(v) for v in values), name, text, unit,
-            "needs at least one finite value")
+            raise InputError(
+                f"{name} = {text!r} is invalid: write a comma list of numbers "
+                f"[{unit}] or START:STOP:POINTS"
+            ) from None
+    require(
+        len(values) > 0 and all(math.isfinite(v) for v in values),
+        name,
+        text,
+        unit,
+        "needs at least one finite value",
+    )
     return values
 
 
 def _number(options: dict[str, Any], name: str, unit: str) -> float:
     value = options[name]
-    require(_is_number(value) and math.isfinite(value), name, value, unit,
-            "must be a finite number")
+    require(
+        _is_number(value) and math.isfinite(value), name, value, unit, "must be a finite number"
+    )
     return float(value)
 
 
 def _cases(value: object) -> tuple[str, ...]:
     if isinstance(value, str):
         return tuple(c.strip() for c in value.split(","))
-    require(isinstance(value, (list, tuple)) and all(isinstance(c, str) for c in value),
-            "cases", value, "", f"write {EXPECTED['cases']}")
+    require(
+        isinstance(value, (list, tuple)) and all(isinstance(c, str) for c in value),
+        "cases",
+        value,
+        "",
+        f"write {EXPECTED['cases']}",
+    )
     return tuple(value)  # type: ignore[arg-type]  # a list or tuple of str: required above
 
 
-def study_from_options(kind: str, options: dict[str, Any], params: Parameters | None = None,
-                       settings: SolverSettings | None = None) -> Study:
+def study_from_options(
+    kind: str,
+    options: dict[str, Any],
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+) -> Study:
     """A study from field-unit options (the command line's and a study file's keys): sweep
     options `SWEEP_OPTIONS`, design options `DESIGN_OPTIONS`, both `COMMON_OPTIONS`; missing
     keys take the paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list."""
@@ -92,18 +126,27 @@ def study_from_options(kind: str, options: dict[str, Any], params: Parameters | 
     valid = (SWEEP_OPTIONS if kind == "sweep" else DESIGN_OPTIONS) | COMMON_OPTIONS
     for key in options:
         if key not in valid:
-            raise InputError(f"unknown {kind} option '{key}'" + closest_key_hint(key, tuple(valid))
-                             + f"; valid: {', '.join(valid)}")
+            raise InputError(
+                f"unknown {kind} option '{key}'"
+                + closest_key_hint(key, tuple(valid))
+                + f"; valid: {', '.join(valid)}"
+            )
     o = {k: v for k, v in options.items() if v is not None}
     if "params" in o and params is None:
-        require(isinstance(o["params"], (str, Path)), "params", o["params"], "",
-                f"write {EXPECTED['path']}")
+        require(
+            isinstance(o["params"], (str, Path)),
+            "params",
+            o["params"],
+            "",
+            f"write {EXPECTED['path']}",
+        )
         params = load_parameters(Path(o["params"]))
     max_duration = _number(o, "max_duration", "s") if "max_duration" in o else STUDY_MAX_DURATION
     require(max_duration > 0, "max_duration", max_duration, "s", "must be a finite number > 0")
     common: dict[str, Any] = dict(params=params, settings=settings, max_duration=max_duration)
-    inclinations = parse_axis(o["inclinations"], "inclinations", "deg") \
-        if "inclinations" in o else None
+    inclinations = (
+        parse_axis(o["inclinations"], "inclinations", "deg") if "inclinations" in o else None
+    )
     if kind == "sweep":
         kw: dict[str, Any] = {}
         if "wob" in o:
@@ -123,8 +166,9 @@ def study_from_options(kind: str, options: dict[str, Any], params: Parameters | 
     if "lead_angle" in o:
         kw["lead_angle"] = parse_axis(o["lead_angle"], "lead_angle", "deg")
     if "spring_stiffness" in o:
-        kw["K_b"] = tuple(v * 1e3 for v in parse_axis(o["spring_stiffness"], "spring_stiffness",
-                                                      "kN/m", log=True))
+        kw["K_b"] = tuple(
+            v * 1e3 for v in parse_axis(o["spring_stiffness"], "spring_stiffness", "kN/m", log=True)
+        )
     if "rpms" in o:
         kw["Omega0s"] = tuple(v * RPM for v in parse_axis(o["rpms"], "rpms", "RPM"))
     if inclinations is not None:
@@ -144,7 +188,7 @@ def load_study_file(path: Path) -> tuple[str, dict[str, Any]]:
     path = Path(path)
     document = read_toml(path, "study file")
     kind = document.pop("kind", None)
-    require(kind in KINDS, f"kind in '{path}'", kind, "", "must be \"sweep\" or \"design\"")
+    require(kind in KINDS, f"kind in '{path}'", kind, "", 'must be "sweep" or "design"')
     if isinstance(document.get("params"), str):
         document["params"] = str((path.parent / document["params"]).resolve())
     try:

@@ -26,9 +26,19 @@ from drillstring.studies.points import Point, PointFunction
 #: the import walk of `code_modules` does not enter them (a point function that imports them,
 #: like the stability map's, would otherwise have every change of the study machinery
 #: invalidate its stored points). Code that computes a point's value must never live here.
-ORCHESTRATION = frozenset(f"drillstring.{name}" for name in (
-    "interrupt", "studies.definitions", "studies.execution", "studies.store", "studies.keys",
-    "studies.datasets", "studies.files", "studies.design"))
+ORCHESTRATION = frozenset(
+    f"drillstring.{name}"
+    for name in (
+        "interrupt",
+        "studies.definitions",
+        "studies.execution",
+        "studies.store",
+        "studies.keys",
+        "studies.datasets",
+        "studies.files",
+        "studies.design",
+    )
+)
 
 
 def _source_file(module: str) -> Path | None:
@@ -63,11 +73,18 @@ def _defining_module(package: str, name: str) -> str:
     if path is None or path.name != "__init__.py":
         return package
     for node in ast.parse(path.read_bytes()).body:
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 and \
-                any((alias.asname or alias.name) == name for alias in node.names):
+        if (
+            isinstance(node, ast.ImportFrom)
+            and node.module
+            and node.level == 0
+            and any((alias.asname or alias.name) == name for alias in node.names)
+        ):
             original = next(a.name for a in node.names if (a.asname or a.name) == name)
-            return _defining_module(node.module, original) \
-                if node.module.startswith("drillstring") else package
+            return (
+                _defining_module(node.module, original)
+                if node.module.startswith("drillstring")
+                else package
+            )
     return package
 
 
@@ -80,16 +97,22 @@ def _imports(module: str) -> tuple[set[str], set[str]]:
     if not source:
         return own, other
     path = _source_file(module)
-    package = module.split(".") if path is not None and path.name == "__init__.py" \
+    package = (
+        module.split(".")
+        if path is not None and path.name == "__init__.py"
         else module.split(".")[:-1]
+    )
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
             own.update(n for n in names if n.split(".")[0] == "drillstring")
             other.update(n.split(".")[0] for n in names if n.split(".")[0] != "drillstring")
         elif isinstance(node, ast.ImportFrom):
-            base = ".".join([*package[:len(package) - node.level + 1], node.module or ""]) \
-                .strip(".") if node.level else node.module or ""
+            base = (
+                ".".join([*package[: len(package) - node.level + 1], node.module or ""]).strip(".")
+                if node.level
+                else node.module or ""
+            )
             if base.split(".")[0] == "drillstring":
                 own.update(_defining_module(base, alias.name) for alias in node.names)
             elif base:
@@ -149,10 +172,16 @@ def context_key(params: Parameters, function: PointFunction) -> str:
     """SHA-256 of what the points of a study share: every parameter value, the point
     function's name, settings and stored measures, the package version and the source of the
     code the function runs (`code_fingerprint` of its module)."""
-    return _sha256({"parameters": {k: v for k, v in asdict(params).items() if k != "units"},
-                    "function": function.name, "settings": asdict(function),
-                    "measures": function.measures, "version": __version__,
-                    "code": code_fingerprint(type(function).__module__)})
+    return _sha256(
+        {
+            "parameters": {k: v for k, v in asdict(params).items() if k != "units"},
+            "function": function.name,
+            "settings": asdict(function),
+            "measures": function.measures,
+            "version": __version__,
+            "code": code_fingerprint(type(function).__module__),
+        }
+    )
 
 
 def point_key(point: Point, params: Parameters, context: str) -> str:
@@ -165,5 +194,6 @@ def point_key(point: Point, params: Parameters, context: str) -> str:
 
 
 def _conditions(point: Point) -> OperatingConditions:
-    return OperatingConditions(W0=point.W0, Omega0=point.Omega0, inclination=point.inclination,
-                               Delta=point.Delta)
+    return OperatingConditions(
+        W0=point.W0, Omega0=point.Omega0, inclination=point.inclination, Delta=point.Delta
+    )

@@ -31,8 +31,11 @@ POINT_STATUSES = (*STATUSES, "no_drilling", "error")
 MEASURES: dict[str, tuple[str, str]] = {
     "rop": ("m/s", "rate of penetration <U_b'> (eq. 52)"),
     "efficiency": ("1", "drilling efficiency <T^c>/(<T^c>+<T^f>), exact T^f (eq. 52)"),
-    "rop_ci": ("m/s", "95 % half-width of rop (irregular motion: batch series with an effective "
-                      "sample size; periodic: spread between super-periods)"),
+    "rop_ci": (
+        "m/s",
+        "95 % half-width of rop (irregular motion: batch series with an effective "
+        "sample size; periodic: spread between super-periods)",
+    ),
     "efficiency_ci": ("1", "95 % half-width of efficiency"),
     "motion": ("1", "kind of motion: 0 steady, 1 periodic, 2 irregular (nan: none)"),
     "super_period": ("1", "torsional cycles per repetition of periodic motion (0: not periodic)"),
@@ -42,8 +45,11 @@ MEASURES: dict[str, tuple[str, str]] = {
     "bit_speed_max": ("rad/s", "maximum bit angular velocity"),
     "axial_speed_min": ("m/s", "minimum axial bit velocity"),
     "axial_speed_max": ("m/s", "maximum axial bit velocity"),
-    "period": ("s", "mean period of the bit-angle oscillation (torsional or axial, see period_kind "
-                    "in `simulate`)"),
+    "period": (
+        "s",
+        "mean period of the bit-angle oscillation (torsional or axial, see period_kind "
+        "in `simulate`)",
+    ),
     "cycles": ("1", "whole torsional cycles averaged"),
     "change": ("1", "relative change of the measures between the last two blocks of cycles"),
     "duration": ("s", "simulated time"),
@@ -52,10 +58,15 @@ MEASURES: dict[str, tuple[str, str]] = {
 
 #: study cases: name -> (model, Delta); Delta is irrelevant for the benchmark model
 CASES: dict[str, tuple[str, float]] = {
-    "benchmark": ("benchmark", 1.0), "ast_delta0": ("ast", 0.0), "ast_delta1": ("ast", 1.0),
+    "benchmark": ("benchmark", 1.0),
+    "ast_delta0": ("ast", 0.0),
+    "ast_delta1": ("ast", 1.0),
 }
-CASE_LABELS = {"benchmark": "benchmark (no AST)", "ast_delta0": "AST, Δ = 0 (friction below)",
-               "ast_delta1": "AST, Δ = 1 (friction above)"}
+CASE_LABELS = {
+    "benchmark": "benchmark (no AST)",
+    "ast_delta0": "AST, Δ = 0 (friction below)",
+    "ast_delta1": "AST, Δ = 1 (friction above)",
+}
 
 #: swept variables: name -> (unit, long name)
 AXES: dict[str, tuple[str, str]] = {
@@ -98,12 +109,21 @@ class PointResult:
     def from_dict(cls, data: dict[str, Any]) -> PointResult:
         """The result of `as_json`'s object; ValueError unless it has exactly this shape."""
         numbers = (int, float, type(None))
-        shaped = set(data) == {"status", "measures", "counters", "message"} \
-            and isinstance(data["status"], str) and isinstance(data["message"], str) \
-            and isinstance(data["measures"], dict) and isinstance(data["counters"], dict)
-        if not shaped or not all(isinstance(v, numbers) for v in data["measures"].values()) \
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                           for v in data["counters"].values()):
+        shaped = (
+            set(data) == {"status", "measures", "counters", "message"}
+            and isinstance(data["status"], str)
+            and isinstance(data["message"], str)
+            and isinstance(data["measures"], dict)
+            and isinstance(data["counters"], dict)
+        )
+        if (
+            not shaped
+            or not all(isinstance(v, numbers) for v in data["measures"].values())
+            or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool)
+                for v in data["counters"].values()
+            )
+        ):
             raise ValueError("not a point result: " + json.dumps(data)[:80])
         return cls(data["status"], data["measures"], data["counters"], data["message"])
 
@@ -130,10 +150,13 @@ def _nan_measures(**known: float) -> dict[str, float]:
     return values
 
 
-def run_point(point: Point, params: Parameters | None = None,
-              settings: SolverSettings | None = None,
-              max_duration: float = STUDY_MAX_DURATION,
-              perturbation: float = PAPER_PERTURBATION) -> PointResult:
+def run_point(
+    point: Point,
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+    perturbation: float = PAPER_PERTURBATION,
+) -> PointResult:
     """The study point function: simulate ``point`` until its limit cycle has settled (at most
     ``max_duration`` [s]) and return its measures and status. It never raises for a failing
     point: W0 <= W_f gives status "no_drilling", an unexpected exception status "error". An
@@ -145,20 +168,32 @@ def run_point(point: Point, params: Parameters | None = None,
         return PointResult("no_drilling", _nan_measures(), message=str(error))
     start = wallclock.perf_counter()
     try:
-        result = simulate(point.model, W0=point.W0, Omega0=point.Omega0,
-                          inclination=point.inclination, Delta=point.Delta,
-                          lead_angle=point.lead_angle, K_b=point.K_b, params=params,
-                          max_duration=max_duration, settings=settings,
-                          perturbation=perturbation)
+        result = simulate(
+            point.model,
+            W0=point.W0,
+            Omega0=point.Omega0,
+            inclination=point.inclination,
+            Delta=point.Delta,
+            lead_angle=point.lead_angle,
+            K_b=point.K_b,
+            params=params,
+            max_duration=max_duration,
+            settings=settings,
+            perturbation=perturbation,
+        )
     except Exception as error:  # a failing point is data, never the end of a study
         stop = interruption(error)
         if stop is not None:
             raise stop from None
-        return PointResult("error", _nan_measures(wall_time=wallclock.perf_counter() - start),
-                           message="".join(traceback.format_exception_only(error)).strip())
+        return PointResult(
+            "error",
+            _nan_measures(wall_time=wallclock.perf_counter() - start),
+            message="".join(traceback.format_exception_only(error)).strip(),
+        )
     m = result.measures
-    values = {name: float(getattr(m, name)) for name in MEASURES
-              if hasattr(m, name) and name != "motion"}
+    values = {
+        name: float(getattr(m, name)) for name in MEASURES if hasattr(m, name) and name != "motion"
+    }
     values["motion"] = m.motion_index
     values.update(duration=float(result.duration), wall_time=result.wall_time)
     return PointResult(result.status, values, dict(result.counters))
@@ -202,5 +237,8 @@ class Simulation:
         return run_point(point, params, self.settings, self.max_duration, self.perturbation)
 
     def provenance(self) -> dict[str, Any]:
-        return {"solver_settings": json.dumps(asdict(self.settings), sort_keys=True),
-                "max_duration_s": self.max_duration, "perturbation": self.perturbation}
+        return {
+            "solver_settings": json.dumps(asdict(self.settings), sort_keys=True),
+            "max_duration_s": self.max_duration,
+            "perturbation": self.perturbation,
+        }

@@ -74,9 +74,20 @@ TABLES = {
         pid INTEGER NOT NULL,
         expires REAL NOT NULL)""",
 }
-COLUMNS = {"points": ("key", "point", "status", "result", "checksum", "computations",
-                      "finished", "wall_time", "worker"),
-           "claims": ("key", "owner", "host", "pid", "expires")}
+COLUMNS = {
+    "points": (
+        "key",
+        "point",
+        "status",
+        "result",
+        "checksum",
+        "computations",
+        "finished",
+        "wall_time",
+        "worker",
+    ),
+    "claims": ("key", "owner", "host", "pid", "expires"),
+}
 
 
 def default_store_path(output: str | Path) -> Path:
@@ -112,8 +123,9 @@ class Store:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as error:
-            raise InputError(f"store = '{self.path}' is invalid: cannot create its folder "
-                             f"({error})") from None
+            raise InputError(
+                f"store = '{self.path}' is invalid: cannot create its folder ({error})"
+            ) from None
         self.host, self.pid = socket.gethostname(), os.getpid()
         self.owner = f"{self.host}:{self.pid}:{uuid.uuid4().hex[:12]}"
         self._db = self._connect()
@@ -124,16 +136,20 @@ class Store:
 
     def _connect(self) -> sqlite3.Connection:
         try:
-            return sqlite3.connect(self.path, timeout=BUSY_TIMEOUT, isolation_level=None,
-                                   check_same_thread=False)
+            return sqlite3.connect(
+                self.path, timeout=BUSY_TIMEOUT, isolation_level=None, check_same_thread=False
+            )
         except (OSError, sqlite3.Error) as error:
-            raise InputError(f"store = '{self.path}' is invalid: cannot open it as an SQLite "
-                             f"file ({error})") from None
+            raise InputError(
+                f"store = '{self.path}' is invalid: cannot open it as an SQLite file ({error})"
+            ) from None
 
     def damaged(self, reason: str) -> InputError:
         """The error for a store that cannot be trusted: its path, why and what to do."""
-        return InputError(f"store '{self.path}' is damaged ({' '.join(reason.split())}): move "
-                          f"it away or delete it to recompute its points")
+        return InputError(
+            f"store '{self.path}' is damaged ({' '.join(reason.split())}): move "
+            f"it away or delete it to recompute its points"
+        )
 
     @contextmanager
     def _guard(self) -> Iterator[None]:
@@ -143,11 +159,15 @@ class Store:
             yield
         except sqlite3.DatabaseError as error:
             text = " ".join(str(error).split())
-            if isinstance(error, sqlite3.OperationalError) and any(word in text for word in (
-                    "locked", "busy", "readonly", "unable to open", "disk I/O", "full")):
-                raise InputError(f"store '{self.path}' cannot be used ({text}): it must be a "
-                                 f"writable file that no other program holds locked for "
-                                 f"{BUSY_TIMEOUT:g} s") from None
+            if isinstance(error, sqlite3.OperationalError) and any(
+                word in text
+                for word in ("locked", "busy", "readonly", "unable to open", "disk I/O", "full")
+            ):
+                raise InputError(
+                    f"store '{self.path}' cannot be used ({text}): it must be a "
+                    f"writable file that no other program holds locked for "
+                    f"{BUSY_TIMEOUT:g} s"
+                ) from None
             raise self.damaged(text) from None
 
     @contextmanager
@@ -167,24 +187,33 @@ class Store:
         if check != ["ok"]:
             raise self.damaged("; ".join(check[:3]))
         with self._transaction() as db:
-            tables = {name: sql for name, sql in db.execute(
-                "SELECT name, sql FROM sqlite_master WHERE type = 'table'")}
-            identity = (db.execute("PRAGMA application_id").fetchone()[0],
-                        db.execute("PRAGMA user_version").fetchone()[0])
+            tables = {
+                name: sql
+                for name, sql in db.execute(
+                    "SELECT name, sql FROM sqlite_master WHERE type = 'table'"
+                )
+            }
+            identity = (
+                db.execute("PRAGMA application_id").fetchone()[0],
+                db.execute("PRAGMA user_version").fetchone()[0],
+            )
             if not tables and identity == (0, 0):
                 for sql in TABLES.values():
                     db.execute(sql)
                 db.execute(f"PRAGMA application_id = {APPLICATION_ID}")
                 db.execute(f"PRAGMA user_version = {FORMAT}")
                 return
-            columns = {name: tuple(row[1] for row in db.execute(f"PRAGMA table_info({name})"))
-                       for name in tables}
+            columns = {
+                name: tuple(row[1] for row in db.execute(f"PRAGMA table_info({name})"))
+                for name in tables
+            }
             if identity != (APPLICATION_ID, FORMAT) or columns != COLUMNS:
                 raise InputError(
                     f"store '{self.path}' has a foreign schema (application id {identity[0]}, "
                     f"format {identity[1]}, tables {sorted(tables)}; expected a drillstring "
                     f"store of format {FORMAT}): move it away or delete it to recompute, or "
-                    f"name another file with --store")
+                    f"name another file with --store"
+                )
 
     def __enter__(self) -> Store:
         return self
@@ -201,25 +230,36 @@ class Store:
         found: dict[str, dict[str, Any]] = {}
         with self._guard():
             for start in range(0, len(keys), 500):
-                chunk = keys[start:start + 500]
+                chunk = keys[start : start + 500]
                 marks = ",".join("?" * len(chunk))
                 for key, point, status, text, stored in self._db.execute(
-                        f"SELECT key, point, status, result, checksum FROM points "
-                        f"WHERE key IN ({marks})", chunk):
+                    f"SELECT key, point, status, result, checksum FROM points "
+                    f"WHERE key IN ({marks})",
+                    chunk,
+                ):
                     found[key] = self._verified(key, point, status, text, stored)
         return found
 
-    def _verified(self, key: object, point: object, status: object, text: object,
-                  stored: object) -> dict[str, Any]:
-        if not (isinstance(key, str) and isinstance(point, str) and isinstance(status, str)
-                and isinstance(text, str) and isinstance(stored, str)) \
-                or checksum(key, point, status, text) != stored:
+    def _verified(
+        self, key: object, point: object, status: object, text: object, stored: object
+    ) -> dict[str, Any]:
+        if (
+            not (
+                isinstance(key, str)
+                and isinstance(point, str)
+                and isinstance(status, str)
+                and isinstance(text, str)
+                and isinstance(stored, str)
+            )
+            or checksum(key, point, status, text) != stored
+        ):
             raise self.damaged(f"the row of key {str(key)[:16]}... fails its checksum")
         try:
             result = json.loads(text)
         except ValueError as error:
-            raise self.damaged(f"the row of key {str(key)[:16]}... holds bad JSON: "
-                               f"{error}") from None
+            raise self.damaged(
+                f"the row of key {str(key)[:16]}... holds bad JSON: {error}"
+            ) from None
         if not isinstance(result, dict) or result.get("status") != status:
             raise self.damaged(f"the row of key {str(key)[:16]}... is not a point result")
         return result
@@ -229,10 +269,11 @@ class Store:
         total = 0
         with self._guard():
             for start in range(0, len(keys), 500):
-                chunk = keys[start:start + 500]
+                chunk = keys[start : start + 500]
                 marks = ",".join("?" * len(chunk))
-                total += self._db.execute(f"SELECT COUNT(*) FROM points WHERE key IN ({marks})",
-                                          chunk).fetchone()[0]
+                total += self._db.execute(
+                    f"SELECT COUNT(*) FROM points WHERE key IN ({marks})", chunk
+                ).fetchone()[0]
         return int(total)
 
     def put(self, rows: list[tuple[str, dict[str, Any], str, str, float | None]]) -> None:
@@ -243,13 +284,25 @@ class Store:
         values = []
         for key, point, status, result, wall_time in rows:
             text = json.dumps(point, sort_keys=True)
-            values.append((key, text, status, result, checksum(key, text, status, result), now,
-                           wall_time, worker))
+            values.append(
+                (
+                    key,
+                    text,
+                    status,
+                    result,
+                    checksum(key, text, status, result),
+                    now,
+                    wall_time,
+                    worker,
+                )
+            )
         with self._transaction() as db:
             db.executemany(
                 "INSERT INTO points (key, point, status, result, checksum, computations, "
                 "finished, wall_time, worker) VALUES (?, ?, ?, ?, ?, 1, ?, ?, ?) "
-                "ON CONFLICT(key) DO UPDATE SET computations = computations + 1", values)
+                "ON CONFLICT(key) DO UPDATE SET computations = computations + 1",
+                values,
+            )
             db.executemany("DELETE FROM claims WHERE key = ?", [(row[0],) for row in rows])
 
     def claim(self, keys: list[str]) -> tuple[list[str], list[str]]:
@@ -265,14 +318,21 @@ class Store:
                     if db.execute("SELECT 1 FROM points WHERE key = ?", (key,)).fetchone():
                         stored.append(key)
                         continue
-                    row = db.execute("SELECT owner, host, pid, expires FROM claims "
-                                     "WHERE key = ?", (key,)).fetchone()
-                    if row is not None and row[0] != self.owner and row[3] > now \
-                            and _alive(row[1], row[2]):
+                    row = db.execute(
+                        "SELECT owner, host, pid, expires FROM claims WHERE key = ?", (key,)
+                    ).fetchone()
+                    if (
+                        row is not None
+                        and row[0] != self.owner
+                        and row[3] > now
+                        and _alive(row[1], row[2])
+                    ):
                         continue
-                    db.execute("INSERT OR REPLACE INTO claims (key, owner, host, pid, expires) "
-                               "VALUES (?, ?, ?, ?, ?)",
-                               (key, self.owner, self.host, self.pid, now + LEASE))
+                    db.execute(
+                        "INSERT OR REPLACE INTO claims (key, owner, host, pid, expires) "
+                        "VALUES (?, ?, ?, ?, ?)",
+                        (key, self.owner, self.host, self.pid, now + LEASE),
+                    )
                     claimed.append(key)
         finally:
             with self._guard():
@@ -294,8 +354,10 @@ class Store:
             db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT, isolation_level=None)
             try:
                 while not stop.wait(LEASE / 4):
-                    db.execute("UPDATE claims SET expires = ? WHERE owner = ?",
-                               (time.time() + LEASE, self.owner))
+                    db.execute(
+                        "UPDATE claims SET expires = ? WHERE owner = ?",
+                        (time.time() + LEASE, self.owner),
+                    )
             except sqlite3.Error:  # the main thread reports a store that fails
                 pass
             finally:
@@ -313,11 +375,14 @@ class Store:
     def rows(self) -> list[dict[str, Any]]:
         """Every row (key, point, status, computations, finished, wall_time, worker)."""
         with self._guard():
-            cursor = self._db.execute("SELECT key, point, status, computations, finished, "
-                                      "wall_time, worker FROM points ORDER BY finished")
+            cursor = self._db.execute(
+                "SELECT key, point, status, computations, finished, "
+                "wall_time, worker FROM points ORDER BY finished"
+            )
             names = [c[0] for c in cursor.description]
-            return [dict(zip(names, row, strict=True)) | {"point": json.loads(row[1])}
-                    for row in cursor]
+            return [
+                dict(zip(names, row, strict=True)) | {"point": json.loads(row[1])} for row in cursor
+            ]
 
     def __len__(self) -> int:
         with self._guard():
