@@ -10,34 +10,38 @@ writes them.
 
 from __future__ import annotations
 
+import string
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch, Rectangle  # noqa: E402
-from matplotlib.ticker import ScalarFormatter  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
+from matplotlib.ticker import ScalarFormatter
 
-from drillstring.errors import InputError  # noqa: E402
-from drillstring.plotting.responses import (MODEL_COLOURS, WINDOW_LABEL, save,  # noqa: E402
-                                            zoom_span)
-from drillstring.plotting.stability import growth_rate_map  # noqa: E402
-from drillstring.physics.conditions import RPM  # noqa: E402
-from drillstring.studies import CASE_LABELS, best_designs  # noqa: E402
+from drillstring.errors import InputError
+from drillstring.physics.conditions import RPM
+from drillstring.plotting.responses import MODEL_COLOURS, WINDOW_LABEL, save, zoom_span
+from drillstring.plotting.stability import growth_rate_map
+from drillstring.studies import CASE_LABELS, best_designs
 
 #: line style per study case
-CASE_STYLES = {"benchmark": dict(color=MODEL_COLOURS["benchmark"], marker="o", ls="-"),
-               "ast_delta0": dict(color="tab:orange", marker="s", ls="--"),
-               "ast_delta1": dict(color=MODEL_COLOURS["ast"], marker="^", ls="-")}
-FAILED_STYLE = dict(facecolor="0.85", edgecolor="0.45", hatch="///")
+CASE_STYLES: dict[str, dict[str, Any]] = {
+    "benchmark": dict(color=MODEL_COLOURS["benchmark"], marker="o", ls="-"),
+    "ast_delta0": dict(color="tab:orange", marker="s", ls="--"),
+    "ast_delta1": dict(color=MODEL_COLOURS["ast"], marker="^", ls="-"),
+}
+FAILED_STYLE: dict[str, Any] = dict(facecolor="0.85", edgecolor="0.45", hatch="///")
 FAILED_LABEL = "failed point (status ≠ ok)"
 #: hatch of a failed design cell by status (the legend names each status drawn)
 STATUS_HATCHES = {"stalled": "xx", "bit_bouncing": "///", "backward_rotation": "\\\\\\",
@@ -107,7 +111,7 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
         failed |= _line_panel(ax, x, ds[name + suffix], ds["status" + suffix], scale)
     fixed_rpm = dataset.attrs["Omega0_fixed"] / RPM
     fixed_wob = dataset.attrs["W0_fixed"] / 1e3
-    for ax, letter in zip(axes.flat, "abcd"):
+    for ax, letter in zip(axes.flat, "abcd", strict=True):
         ax.set_title(f"({letter})", loc="left", fontsize=10)
     axes[0, 0].set_ylabel("ROP ⟨$\\dot U_b$⟩ [m/h]")
     axes[1, 0].set_ylabel("drilling efficiency η [-]")
@@ -142,14 +146,16 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     current = (dataset.attrs["current_lead_angle"], dataset.attrs["current_K_b"] / 1e3)
     mesh = None
     failed: set[str] = set()
-    for ax, letter, inclination in zip(axes[0], "abcdefgh", inclinations):
+    for k, (ax, inclination) in enumerate(zip(axes[0], inclinations, strict=True)):
+        letter = string.ascii_lowercase[k]
         panel = ds.sel(inclination=inclination)
         ok = (panel["status"] == "ok").values
         eff = np.where(ok, panel["efficiency"].values, np.nan)
         mesh = ax.pcolormesh(x_edges, y_edges, eff.T, cmap="viridis", vmin=vmin, vmax=vmax,
                              shading="flat")
         status = panel["status"].values
-        for i, j in zip(*np.nonzero(~ok)):
+        rows, columns = np.nonzero(~ok)
+        for i, j in zip(rows, columns, strict=True):
             kind = str(status[i, j])
             failed.add(kind)
             style = {**FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])}
@@ -159,7 +165,7 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
         ax.yaxis.set_major_formatter(ScalarFormatter())
         ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none")
         d = best[(float(Omega0), float(inclination))]
-        if d.lead_angle is not None:
+        if d.lead_angle is not None and d.K_b is not None:  # both None: no ok point
             for lead_p, stiff_p in d.plateau:
                 ax.plot(lead_p, stiff_p / 1e3, "s", mfc="none", mec="red", ms=11, mew=1.0)
             ax.plot(d.lead_angle, d.K_b / 1e3, "o", color="red", ms=9, mec="white")
@@ -173,10 +179,12 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     axes[0, 0].set_ylabel("spring stiffness $K_b$ [kN/m]")
     if mesh is not None:
         fig.colorbar(mesh, ax=list(axes[0]), label="drilling efficiency η [-]", shrink=0.9)
-    handles = [Line2D([], [], marker="o", color="red", ls="none", label="best design"),
-               Line2D([], [], marker="s", mfc="none", mec="red", ls="none", label=PLATEAU_LABEL),
-               Line2D([], [], marker="*", mfc="white", mec="black", ms=11, ls="none",
-                      label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)")]
+    handles: list[Artist] = [
+        Line2D([], [], marker="o", color="red", ls="none", label="best design"),
+        Line2D([], [], marker="s", mfc="none", mec="red", ls="none", label=PLATEAU_LABEL),
+        Line2D([], [], marker="*", mfc="white", mec="black", ms=11, ls="none",
+               label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)"),
+    ]
     for kind in sorted(failed):
         handles.append(Patch(label=f"{FAILED_LABEL}: {kind}", **{
             **FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])}))
@@ -189,7 +197,7 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
 
 
 #: line style of the limit-cycle arrival and label prefix of the zoomed panels
-ARRIVAL_STYLE = dict(color="k", ls="--", lw=1.0)
+ARRIVAL_STYLE: dict[str, Any] = dict(color="k", ls="--", lw=1.0)
 ARRIVAL_LABEL = "limit cycle reached"
 
 
@@ -203,7 +211,8 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
     fig, axes = plt.subplots(len(cases), 2, figsize=(12, 2.4 * len(cases) + 0.8),
                              gridspec_kw={"width_ratios": (2.4, 1)}, constrained_layout=True,
                              squeeze=False)
-    for row, (letter, case) in enumerate(zip("abcdefgh", cases)):
+    for row, case in enumerate(cases):
+        letter = string.ascii_lowercase[row]
         one = dataset.sel(case=case)
         v = one["bit_axial_speed"].values
         keep = np.isfinite(v)
