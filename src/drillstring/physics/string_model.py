@@ -33,7 +33,7 @@ from drillstring.errors import InputError, require
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.physics.models import Model
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import Rig, Section
+from drillstring.physics.rig import AntiStallTool, Rig, Section, Stabilizer
 from drillstring.physics.well import SoftString, WellPath, soft_string
 
 #: default target element length [m]
@@ -71,6 +71,7 @@ class Discretisation:
     def count(self, piece: float, section: float) -> int:
         if self.elements_per_section is not None:
             return max(1, round(self.elements_per_section * piece / section))
+        assert self.element_length is not None, "`resolved` sets one of the two"
         return max(1, math.ceil(piece / self.element_length - 1e-9))
 
 
@@ -121,10 +122,10 @@ def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = T
     disc = disc.resolved(rig)
     path = WellPath(rig.survey)
     L = rig.length
-    points: list[tuple[float, str, object]] = [(L - s.position, "stabilizer", s)
-                                               for s in rig.stabilizers]
+    points: list[tuple[float, Stabilizer | AntiStallTool]] = [(L - s.position, s)
+                                                              for s in rig.stabilizers]
     if rig.ast is not None:
-        points.append((L - rig.ast.position, "ast", rig.ast))
+        points.append((L - rig.ast.position, rig.ast))
     points.sort(key=lambda p: p[0])
     md = [0.0]
     props: dict[str, list[float]] = {k: [0.0] for k in ("m", "i", "ca", "ct", "w")}
@@ -145,15 +146,15 @@ def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = T
         props["m"][node] += mass
         props["i"][node] += inertia
         weight = mass * rig.g * _buoyancy(rig, density)
-        props["w"][node] += weight * float(path.tangent_at(depth)[0, 2])
+        props["w"][node] += weight * float(path.tangent_at(np.array([depth]))[0, 2])
         if weight:
             point_loads.append((node, depth, weight))
 
     def place(depth: float) -> None:
         nonlocal current, ast_link
         while pending and pending[0][0] <= depth + 1e-9:
-            at, kind, item = pending.pop(0)
-            if kind == "stabilizer":
+            at, item = pending.pop(0)
+            if isinstance(item, Stabilizer):
                 stabilizer_nodes.append(current)
                 add_body(current, at, item.mass, item.inertia, 7850.0)
                 continue
@@ -221,7 +222,8 @@ class Contacts:
     @property
     def bounds(self) -> np.ndarray:
         """Disc radii mu F_N [N] (eq. 18)."""
-        return self.friction * self.normal_force
+        bounds: np.ndarray = self.friction * self.normal_force
+        return bounds
 
 
 def buoyed_weight(structure: Structure) -> float:
@@ -231,7 +233,10 @@ def buoyed_weight(structure: Structure) -> float:
 
 def nominal_wob(rig: Rig, W_s: float) -> float:
     """W0 = W_s - H0 (eq. 53) from the top drive's wob or hook load [N]."""
-    return rig.W0 if rig.W0 is not None else W_s - float(rig.hook_load)
+    if rig.W0 is not None:
+        return rig.W0
+    assert rig.hook_load is not None, "a rig gives exactly one of W0 and the hook load"
+    return W_s - float(rig.hook_load)
 
 
 def contacts(structure: Structure) -> Contacts:
@@ -252,7 +257,7 @@ def contacts(structure: Structure) -> Contacts:
     holder = {}  # piece whose lower end carries each point body
     for k, (_, depth, weight) in enumerate(structure.point_loads):
         holder[k] = min(int(np.searchsorted(bottom, depth - 1e-9)), len(pieces) - 1)
-        loads[holder[k]] += weight * float(path.tangent_at(depth)[0, 2])
+        loads[holder[k]] += weight * float(path.tangent_at(np.array([depth]))[0, 2])
     soft = soft_string(path, top, bottom, w, -W0, loads)
     n = structure.n_nodes
     F = np.zeros(n)
@@ -260,7 +265,7 @@ def contacts(structure: Structure) -> Contacts:
     muFr = np.zeros(n)
     stab_md = np.array([structure.md[k] for k in structure.stabilizer_nodes])
     top_down = sorted(rig.stabilizers, key=lambda s: -s.position)  # the order they were placed
-    stabs = dict(zip(structure.stabilizer_nodes, top_down))
+    stabs = dict(zip(structure.stabilizer_nodes, top_down, strict=True))
 
     def add(node: int, force: float, mu: float, r: float) -> None:
         F[node] += force
@@ -273,7 +278,7 @@ def contacts(structure: Structure) -> Contacts:
 
     # below the top stabilizer the BHA rests on its stabilizers; above it, on its nodes
     top_stabilizer = stab_md.min() if stab_md.size else math.inf
-    for piece, force in zip(pieces, soft.normal_force):
+    for piece, force in zip(pieces, soft.normal_force, strict=True):
         mid = 0.5 * (piece.md_top + piece.md_bottom)
         if mid > top_stabilizer:
             to_stabilizer(mid, force)
@@ -283,7 +288,8 @@ def contacts(structure: Structure) -> Contacts:
             for node in (piece.top, piece.bottom):
                 add(node, 0.5 * force, piece.section.friction, piece.section.contact_radius)
     for k, (node, depth, weight) in enumerate(structure.point_loads):
-        force = weight * float(np.linalg.norm(path.tangent_at(depth)[0, :2]))  # m g B_F sin(theta)
+        tangent = path.tangent_at(np.array([depth]))[0]
+        force = weight * float(np.linalg.norm(tangent[:2]))  # m g B_F sin(theta)
         if depth >= top_stabilizer:
             to_stabilizer(depth, force)
         else:
@@ -354,20 +360,20 @@ def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
         spring(tw(piece.top), tw(piece.bottom), s.G * s.polar_moment / h)
     T = np.eye(2 * n)
     names = [f"U_{k}" for k in range(1, n + 1)] + [f"Phi_{k}" for k in range(1, n + 1)]
-    if structure.ast is not None:
-        u, l = structure.ast
-        tool = structure.rig.ast
-        spring(ax(u), ax(l), tool.K_b)
-        C[ax(u), ax(u)] += tool.D_b
-        C[ax(l), ax(l)] += tool.D_b
-        C[ax(u), ax(l)] -= tool.D_b
-        C[ax(l), ax(u)] -= tool.D_b
+    tool = structure.rig.ast
+    if structure.ast is not None and tool is not None:  # an AST link only with the rig's tool
+        upper, lower = structure.ast
+        spring(ax(upper), ax(lower), tool.K_b)
+        C[ax(upper), ax(upper)] += tool.D_b
+        C[ax(lower), ax(lower)] += tool.D_b
+        C[ax(upper), ax(lower)] -= tool.D_b
+        C[ax(lower), ax(upper)] -= tool.D_b
         alpha = tool.alpha
-        T[tw(u), :] = 0.0  # Phi_u = Phi_l + (U_u - U_l) / alpha, eq. (4)
-        T[tw(u), tw(l)] = 1.0
-        T[tw(u), ax(u)] = 1.0 / alpha
-        T[tw(u), ax(l)] = -1.0 / alpha
-        keep = [k for k in range(2 * n) if k != tw(u)]
+        T[tw(upper), :] = 0.0  # Phi_u = Phi_l + (U_u - U_l) / alpha, eq. (4)
+        T[tw(upper), tw(lower)] = 1.0
+        T[tw(upper), ax(upper)] = 1.0 / alpha
+        T[tw(upper), ax(lower)] = -1.0 / alpha
+        keep = [k for k in range(2 * n) if k != tw(upper)]
         T = T[:, keep]
         names = [names[k] for k in keep]
     return Assembly(M=M, K=K, C=C, T=T, q_names=tuple(names), n=n)
@@ -453,7 +459,7 @@ def build(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
     bit = structure.bit
     columns = [np.eye(2 * n)[bit - 1], np.eye(2 * n)[n + bit - 1]]
     names = ["lambda_ba", "lambda_bt"]
-    for k, (node, radius) in enumerate(zip(found.node, found.radius)):
+    for k, (node, radius) in enumerate(zip(found.node, found.radius, strict=True)):
         columns.append(np.eye(2 * n)[node - 1])
         columns.append(radius * np.eye(2 * n)[n + node - 1])
         names += [f"lambda_T{k}a", f"lambda_T{k}t"]
@@ -510,7 +516,7 @@ def bha_top_node(built: RigModel) -> int:
     rig = built.structure.rig
     depth = sum(s.length for s in rig.sections if not s.bha)
     md = np.array(built.structure.md)
-    return int(max(1, np.argmin(np.abs(md - depth))))
+    return max(1, int(np.argmin(np.abs(md - depth))))
 
 
 def describe(built: RigModel, count: int = 3) -> dict:
@@ -535,12 +541,16 @@ def describe(built: RigModel, count: int = 3) -> dict:
         "rpm": rig.Omega0 * 60.0 / (2.0 * math.pi),
         "M_tot_kg": p.M_tot, "I_tot_kg_m2": p.I_tot, "C_p_N_m_per_rad": p.C_p,
         "M_BHA_kg": p.M_BHA, "W_f_N": p.W_f,
-        "table1": [{"symbol": g["symbol"], "definition": g["definition"], "value": float(g["value"])}
-                   for g in groups],
+        "table1": [
+            {"symbol": g["symbol"], "definition": g["definition"], "value": float(g["value"])}
+            for g in groups
+        ],
         "natural_frequencies_rad_per_s": {k: v.tolist() for k, v in frequencies.items()},
-        "contacts": [{"md_m": float(m), "normal_force_N": float(f), "friction": float(mu),
-                      "radius_m": float(r), "bound_N": float(mu * f)}
-                     for m, f, mu, r in zip(c.md, c.normal_force, c.friction, c.radius)],
+        "contacts": [
+            {"md_m": float(m), "normal_force_N": float(f), "friction": float(mu),
+             "radius_m": float(r), "bound_N": float(mu * f)}
+            for m, f, mu, r in zip(c.md, c.normal_force, c.friction, c.radius, strict=True)
+        ],
         "profile": {"md_top_m": [pc.md_top for pc in built.structure.pieces],
                     "md_bottom_m": [pc.md_bottom for pc in built.structure.pieces],
                     "tension_top_N": c.soft.tension_top.tolist(),
