@@ -6,7 +6,7 @@ are parsed, so that ``--help`` stays fast.
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -14,6 +14,9 @@ from drillstring import interrupt
 from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
 from drillstring.errors import InputError
+
+if TYPE_CHECKING:
+    from drillstring.simulation.runner import SimulationResult
 
 
 def _is_headline(result: Any, paper_parameters: Any) -> bool:
@@ -32,11 +35,11 @@ def _with_interval(value: float | None, interval: float | None, spec: str) -> st
     return f"{text} ± {format_value(interval, '.2g')}"
 
 
-def _failure(result: Any) -> str:
+def _failure(result: SimulationResult) -> str:
     """A failed run's status in words, with what to try."""
     from drillstring.simulation.status import Status
 
-    status = Status(result.status)
+    status = result.status
     detail = f" at t = {result.diverged_at:.3f} s" if result.diverged_at is not None else ""
     window, run = result.window_counters, result.counters
     counts = (f"; bouncing steps {window['bouncing_steps']} in the window "
@@ -59,7 +62,7 @@ def _results_table(results: list[Any]) -> Any:
     table = Table(title="drillstring simulate: steady performance (± 95 % interval)")
     table.add_column("quantity")
     headline = [_is_headline(r, paper_parameters) for r in results]
-    for result, paper in zip(results, headline):
+    for result, paper in zip(results, headline, strict=True):
         table.add_column(result.model.name, justify="right")
         if paper:
             table.add_column("paper", justify="right", style="dim")
@@ -87,18 +90,18 @@ def _results_table(results: list[Any]) -> Any:
     ]
     for label, key, spec in inputs:
         cells = [escape(label)]
-        for result, summary, paper in zip(results, summaries, headline):
+        for result, summary, paper in zip(results, summaries, headline, strict=True):
             unused = result.model.name == "benchmark" and key in (
                 "delta", "lead_angle_deg", "spring_stiffness_kN_per_m")  # no AST, no Delta
             cells += ["-" if unused else format_value(summary[key], spec)] + (
                 [""] if paper else [])
         table.add_row(*cells)
-    for label, key, spec, interval in rows:
+    for label, key, value_spec, interval in rows:
         cells = [escape(label)]
-        for result, summary, paper in zip(results, summaries, headline):
+        for result, summary, paper in zip(results, summaries, headline, strict=True):
             value = summary[key]
-            cells.append(str(value) if spec is None else _with_interval(
-                value, summary[interval] if interval else None, spec))
+            cells.append(str(value) if value_spec is None else _with_interval(
+                value, summary[interval] if interval else None, value_spec))
             if not paper:
                 continue
             values = PAPER_HEADLINE[result.model.name]
@@ -247,12 +250,13 @@ def params(params: options.Params = None) -> None:
     groups = Table(title="Table 1 of the paper recomputed from this set")
     for column in ("symbol", "definition", "computed", "rounded", "printed", "match"):
         groups.add_column(column)
-    for row in table1(parameters):
-        groups.add_row(row["symbol"], row["definition"], row["value"], row["rounded"],
-                       row["printed"], "yes" if row["match"] else "NO")
+    for group in table1(parameters):  # text cells, and the match flag
+        cells = [str(group[key]) for key in ("symbol", "definition", "value", "rounded", "printed")]
+        groups.add_row(*cells, "yes" if group["match"] else "NO")
     console.print(groups)
+    wall_force = parameters.mu_w * parameters.normal_force(90)  # mu_w F_N [N] at 90 deg
     console.print(f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
-                  f"mu_w F_N at 90 deg = {parameters.mu_w * parameters.normal_force(90) / 1e3:.4g} kN")
+                  f"mu_w F_N at 90 deg = {wall_force / 1e3:.4g} kN")
 
 
 def register(app: typer.Typer) -> None:
