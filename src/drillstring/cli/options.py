@@ -10,7 +10,7 @@ Imports only typer and the standard library, so that ``drillstring --help`` stay
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -46,7 +46,7 @@ def default_output(command: str, name: str = "") -> Path:
     return folder / name if name else folder
 
 
-class Model(str, Enum):
+class Model(StrEnum):
     """The models of `drillstring simulate`."""
 
     benchmark = "benchmark"
@@ -54,7 +54,7 @@ class Model(str, Enum):
     both = "both"
 
 
-class MapModel(str, Enum):
+class MapModel(StrEnum):
     """The models of a stability map (one model per map)."""
 
     benchmark = "benchmark"
