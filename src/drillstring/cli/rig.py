@@ -104,9 +104,9 @@ def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
     to ``figure`` (checked by the caller); exit 1 if a run failed. The code path of
     ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
     from drillstring.cli.progress import compile_kernel
+    from drillstring.simulation.problem import MAX_DURATION, StoppingRule
     from drillstring.simulation.rigs import rig_summary
     from drillstring.simulation.rigs import simulate_rig as run_rig
-    from drillstring.simulation.problem import MAX_DURATION, StoppingRule
     from drillstring.simulation.statistics import RTOL, Accuracy
 
     accuracy = Accuracy(rtol=RTOL if tolerance is None else tolerance,
