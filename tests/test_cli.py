@@ -9,8 +9,8 @@ import subprocess
 import sys
 
 import pytest
-from cli_support import run, strict_json
 
+from cli_support import run, strict_json
 from drillstring import interrupt
 from drillstring.cli import files, progress
 from drillstring.physics.conditions import RPM
@@ -326,7 +326,8 @@ def datasets(tmp_path_factory):
                         cases=("benchmark",), max_duration=2.0)
     design = design_study(lead_angle=(30.0,), K_b=(1.0e6,), Omega0s=(50 * RPM,),
                           inclinations=(0.0,), max_duration=2.0)
-    made = dict(zip(("sweep", "design"), run_studies([sweep, design], jobs=1).datasets))
+    made = dict(zip(("sweep", "design"), run_studies([sweep, design], jobs=1).datasets,
+                    strict=True))
     made["fig07"] = time_responses(7, max_duration=2.0)
     made["stability"] = stability_map(StabilityCase("ast"), [180e3, 200e3], [60 * RPM, 90 * RPM])
     for name, data in made.items():

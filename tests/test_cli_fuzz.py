@@ -15,10 +15,10 @@ import socket
 from pathlib import Path
 
 import pytest
-from cli_support import run, strict_json
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from cli_support import run, strict_json
 from drillstring.physics.parameters import PARAMETER_NAMES
 
 FUZZ = settings(max_examples=30, deadline=None,
@@ -222,7 +222,7 @@ def test_random_output_paths(capsys, place, monkeypatch, output, name) -> None:
     _output_case(capsys, place, monkeypatch, output, name)
 
 
-# Random options of every command -------------------------------------------------------------------
+# Random options of every command -----------------------------------------------------------------
 
 OPTIONS = {
     "simulate": ["--model", "--wob", "--rpm", "--inclination", "--delta", "--lead-angle",

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
+
 from cli_support import strict_json
 
 #: time given to the command to start and to be inside its work [s]
