@@ -26,8 +26,16 @@ def test_simulate_json_has_the_documented_keys(capsys) -> None:
     objects = [strict_json(line) for line in out.splitlines()]
     assert [o["model"] for o in objects] == ["benchmark", "ast"]
     for o in objects:
-        for key in ("rop_m_per_s", "efficiency", "efficiency_paper", "stick_fraction", "status",
-                    "nominal_rop_m_per_s", "cycles", "dt_s"):
+        for key in (
+            "rop_m_per_s",
+            "efficiency",
+            "efficiency_paper",
+            "stick_fraction",
+            "status",
+            "nominal_rop_m_per_s",
+            "cycles",
+            "dt_s",
+        ):
             assert key in o
         assert o["status"] == "ok" and o["cycles"] >= 5
     assert objects[0]["rop_m_per_s"] == pytest.approx(3.94e-3, rel=0.05)
@@ -35,19 +43,23 @@ def test_simulate_json_has_the_documented_keys(capsys) -> None:
 
 
 def test_json_of_a_run_without_cycles_is_strict_with_null_for_missing_numbers(capsys) -> None:
-    code, out, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "0.001",
-                         "--json")
+    code, out, err = run(
+        capsys, "simulate", "--model", "benchmark", "--duration", "0.001", "--json"
+    )
     assert code == 1 and "status unsettled" in err
     summary = strict_json(out)
     assert summary["window_s"] == [None, None] and summary["rop_m_per_s"] is None
     assert summary["cycles"] == 0 and summary["status"] == "unsettled"
 
 
-@pytest.mark.parametrize("args, message", [
-    (["simulate", "--json", "--rpm", "-3"], "rpm = -3.0 RPM is invalid"),
-    (["simulate", "--json", "--wob", "heavy"], "Invalid value for '--wob'"),
-    (["simulate", "--json", "--plot", "out.txt"], "--plot = 'out.txt' is invalid"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["simulate", "--json", "--rpm", "-3"], "rpm = -3.0 RPM is invalid"),
+        (["simulate", "--json", "--wob", "heavy"], "Invalid value for '--wob'"),
+        (["simulate", "--json", "--plot", "out.txt"], "--plot = 'out.txt' is invalid"),
+    ],
+)
 def test_json_bad_input_is_one_strict_object_and_exit_2(capsys, args, message) -> None:
     code, out, err = run(capsys, *args)
     assert code == 2
@@ -65,30 +77,49 @@ def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> 
     assert os.listdir(tmp_path) == ["fig.png"]  # no temporary file left beside it
 
 
-@pytest.mark.parametrize("args, message", [
-    (["simulate", "--rpm", "-3"], "rpm = -3.0 RPM is invalid"),
-    (["simulate", "--wob", "150"], "W0 = 150 kN is at or below the full wearflat force"),
-    (["simulate", "--inclination", "95"], "inclination = 95.0 deg is invalid: must lie in [0, 90]"),
-    (["simulate", "--delta", "1.5"], "Delta = 1.5 is invalid"),
-    (["simulate", "--lead-angle", "0"], "lead_angle = 0.0 deg is invalid"),
-    (["simulate", "--model", "rigid"], "Invalid value for '--model'"),
-    (["simulate", "--bogus"], "No such option: --bogus"),
-    (["simulate", "--dt", "0.5"], "dt = 0.5 s is invalid: must be below the explicit stability"),
-    (["simulate", "--params", "/nonexistent/rig.toml"],
-     "--params = '/nonexistent/rig.toml' is invalid: no such file"),
-    (["stability", "--model", "both"], "Invalid value for '--model'"),
-    (["sweep", "--scheduler", "not a url"], ("--scheduler = 'not a url' is invalid: expected an "
-                                            "address tcp://HOST:PORT")),
-    (["sweep", "--jobs", "0"], "Invalid value for '--jobs'"),
-    (["reproduce", "--figure", "14"], "figure = '14' is invalid"),
-    (["stability", "--wob", "160:225:999999999999"],
-     "wob points = 999999999999 is invalid: at most 100000 points per axis"),
-    (["stability", "--wob", "160:225:2000", "--rpm", "30:150:2000"],
-     "grid = '4000000 points' is invalid: at most 1000000 points per command"),
-    (["design", "--lead-angle", "10:70:2000", "--spring-stiffness", "50:11133:1000"],
-     "grid = '12018006 points' is invalid"),
-    (["stability", "--nodes", "100000"], "Invalid value for '--nodes'"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["simulate", "--rpm", "-3"], "rpm = -3.0 RPM is invalid"),
+        (["simulate", "--wob", "150"], "W0 = 150 kN is at or below the full wearflat force"),
+        (
+            ["simulate", "--inclination", "95"],
+            "inclination = 95.0 deg is invalid: must lie in [0, 90]",
+        ),
+        (["simulate", "--delta", "1.5"], "Delta = 1.5 is invalid"),
+        (["simulate", "--lead-angle", "0"], "lead_angle = 0.0 deg is invalid"),
+        (["simulate", "--model", "rigid"], "Invalid value for '--model'"),
+        (["simulate", "--bogus"], "No such option: --bogus"),
+        (
+            ["simulate", "--dt", "0.5"],
+            "dt = 0.5 s is invalid: must be below the explicit stability",
+        ),
+        (
+            ["simulate", "--params", "/nonexistent/rig.toml"],
+            "--params = '/nonexistent/rig.toml' is invalid: no such file",
+        ),
+        (["stability", "--model", "both"], "Invalid value for '--model'"),
+        (
+            ["sweep", "--scheduler", "not a url"],
+            ("--scheduler = 'not a url' is invalid: expected an address tcp://HOST:PORT"),
+        ),
+        (["sweep", "--jobs", "0"], "Invalid value for '--jobs'"),
+        (["reproduce", "--figure", "14"], "figure = '14' is invalid"),
+        (
+            ["stability", "--wob", "160:225:999999999999"],
+            "wob points = 999999999999 is invalid: at most 100000 points per axis",
+        ),
+        (
+            ["stability", "--wob", "160:225:2000", "--rpm", "30:150:2000"],
+            "grid = '4000000 points' is invalid: at most 1000000 points per command",
+        ),
+        (
+            ["design", "--lead-angle", "10:70:2000", "--spring-stiffness", "50:11133:1000"],
+            "grid = '12018006 points' is invalid",
+        ),
+        (["stability", "--nodes", "100000"], "Invalid value for '--nodes'"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(capsys, args, message) -> None:
     code, _out, err = run(capsys, *args)
     assert code == 2
@@ -105,8 +136,10 @@ def test_a_request_too_large_for_the_memory_is_bad_input(capsys, monkeypatch) ->
     monkeypatch.setattr(studies, "parse_axis", huge)
     code, _, err = run(capsys, "stability", "--wob", "160:225:3")
     assert code == 2
-    assert err == ("drillstring: error: out of memory (Unable to allocate 7.28 TiB): ask for "
-                   "fewer points or a coarser resolution\n")
+    assert err == (
+        "drillstring: error: out of memory (Unable to allocate 7.28 TiB): ask for "
+        "fewer points or a coarser resolution\n"
+    )
 
 
 def test_unreachable_scheduler_is_bad_input_before_any_point(capsys, tmp_path) -> None:
@@ -115,8 +148,18 @@ def test_unreachable_scheduler_is_bad_input_before_any_point(capsys, tmp_path) -
     with socket.socket() as probe:  # a free port with nothing listening on it
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
-                       str(tmp_path / "s.nc"), "--scheduler", f"tcp://127.0.0.1:{port}")
+    code, _, err = run(
+        capsys,
+        "sweep",
+        "--wob",
+        "190",
+        "--rpm",
+        "80",
+        "--out",
+        str(tmp_path / "s.nc"),
+        "--scheduler",
+        f"tcp://127.0.0.1:{port}",
+    )
     assert code == 2 and f"no Dask scheduler at 127.0.0.1:{port}" in err
     assert os.listdir(tmp_path) == []
 
@@ -129,8 +172,18 @@ def test_a_server_that_is_no_dask_scheduler_is_refused(capsys, tmp_path, monkeyp
         server.bind(("127.0.0.1", 0))
         server.listen()
         port = server.getsockname()[1]
-        code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
-                           str(tmp_path / "s.nc"), "--scheduler", f"tcp://127.0.0.1:{port}")
+        code, _, err = run(
+            capsys,
+            "sweep",
+            "--wob",
+            "190",
+            "--rpm",
+            "80",
+            "--out",
+            str(tmp_path / "s.nc"),
+            "--scheduler",
+            f"tcp://127.0.0.1:{port}",
+        )
     assert code == 2
     assert f"no Dask scheduler at 127.0.0.1:{port} (nothing answers within 0.5 s)" in err
     assert os.listdir(tmp_path) == []
@@ -144,7 +197,8 @@ def test_a_dask_scheduler_passes_the_address_check() -> None:
     async def check() -> tuple[str, str | None]:
         async with Scheduler(host="127.0.0.1", port=0, dashboard_address=None) as scheduler:
             checked = await asyncio.get_running_loop().run_in_executor(
-                None, files.scheduler_address, scheduler.address)
+                None, files.scheduler_address, scheduler.address
+            )
             return scheduler.address, checked
 
     address, checked = asyncio.run(check())
@@ -156,12 +210,33 @@ def test_sweep_runs_on_a_dask_scheduler(capsys, tmp_path) -> None:
 
     from drillstring.studies import load
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
-                      host="127.0.0.1", dashboard_address=None) as cluster:
-        code, _, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--inclinations",
-                           "0", "--cases", "benchmark", "--max-duration", "2", "--no-plot",
-                           "--out", str(tmp_path / "s.nc"), "--scheduler",
-                           cluster.scheduler_address)
+    with LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        code, _, err = run(
+            capsys,
+            "sweep",
+            "--wob",
+            "190",
+            "--rpm",
+            "80",
+            "--inclinations",
+            "0",
+            "--cases",
+            "benchmark",
+            "--max-duration",
+            "2",
+            "--no-plot",
+            "--out",
+            str(tmp_path / "s.nc"),
+            "--scheduler",
+            cluster.scheduler_address,
+        )
     assert code == 0, err
     assert "2 points computed" in err
     assert set(load(tmp_path / "s.nc")["status_vs_W0"].values.ravel()) <= {"ok", "unsettled"}
@@ -202,6 +277,7 @@ def test_bad_toml_names_the_file_and_the_line(capsys, tmp_path) -> None:
 
 # Help -----------------------------------------------------------------------------------------
 
+
 def test_top_level_help_lists_every_command_in_full_and_the_debug_flag(capsys) -> None:
     code, out, _ = run(capsys, "--help")
     assert code == 0
@@ -231,13 +307,16 @@ def test_every_command_help_uses_the_shared_names(capsys, command) -> None:
 def test_help_loads_no_numerical_library() -> None:
     """``--help`` of every command imports neither numpy, numba, scipy, xarray, dask nor
     matplotlib (they take seconds to load)."""
-    code = ("import sys\nfrom drillstring.cli.main import main\n"
-            f"for c in {COMMANDS + SUBCOMMANDS!r} + ('',):\n"
-            "    main([*c.split(), '--help'])\n"
-            "heavy = ('numpy', 'numba', 'scipy', 'xarray', 'dask', 'matplotlib', 'h5py')\n"
-            "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)))\n")
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            check=True)
+    code = (
+        "import sys\nfrom drillstring.cli.main import main\n"
+        f"for c in {COMMANDS + SUBCOMMANDS!r} + ('',):\n"
+        "    main([*c.split(), '--help'])\n"
+        "heavy = ('numpy', 'numba', 'scipy', 'xarray', 'dask', 'matplotlib', 'h5py')\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
     assert result.stdout.strip().splitlines()[-1] == "[]"
 
 
@@ -285,14 +364,16 @@ def test_rig_show_json_gives_the_lumped_reduction_of_the_built_in_parameters(cap
 def test_simulate_rig_runs_both_variants_of_the_rig(capsys, tmp_path) -> None:
     """``simulate --rig``: one strict JSON object per variant (AST locked, AST free) with a
     finite ROP, and the same numbers as ``rig simulate`` of the same variant."""
-    code, out, err = run(capsys, "simulate", "--rig", "paper_equivalent", "--duration", "5",
-                         "--json")
+    code, out, err = run(
+        capsys, "simulate", "--rig", "paper_equivalent", "--duration", "5", "--json"
+    )
     locked, free = (strict_json(line) for line in out.splitlines())
     assert code in (0, 1), err
     assert (locked["variant"], free["variant"]) == ("locked", "ast")
     assert all(math.isfinite(s["rop_m_per_s"]) and s["rop_m_per_s"] > 0 for s in (locked, free))
-    _, out, _ = run(capsys, "rig", "simulate", "paper_equivalent", "--duration", "5", "--json",
-                    "--locked")
+    _, out, _ = run(
+        capsys, "rig", "simulate", "paper_equivalent", "--duration", "5", "--json", "--locked"
+    )
     assert strict_json(out)["rop_m_per_s"] == locked["rop_m_per_s"]
     code, _, err = run(capsys, "simulate", "--rig", "paper_equivalent", "--inclination", "30")
     assert code == 2 and "--inclination is invalid with --rig" in err
@@ -302,15 +383,21 @@ def test_simulate_rig_runs_both_variants_of_the_rig(capsys, tmp_path) -> None:
 
 # Outputs --------------------------------------------------------------------------------------
 
+
 def test_default_outputs_go_into_one_folder_per_command(capsys, tmp_path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     code, _, err = run(capsys, "stability", "--wob", "180,200", "--rpm", "80", "--quiet")
     assert code == 0, err
-    assert sorted(p.name for p in (tmp_path / "drillstring-output" / "stability").iterdir()) \
-        == ["drillstring-store.sqlite", "stability.nc"]
+    assert sorted(p.name for p in (tmp_path / "drillstring-output" / "stability").iterdir()) == [
+        "drillstring-store.sqlite",
+        "stability.nc",
+    ]
     assert os.listdir(tmp_path) == ["drillstring-output"]
-    ignored = subprocess.run(["git", "check-ignore", "-q", "drillstring-output/sweep/sweep.nc"],
-                             cwd=os.path.dirname(os.path.dirname(__file__)), check=False)
+    ignored = subprocess.run(
+        ["git", "check-ignore", "-q", "drillstring-output/sweep/sweep.nc"],
+        cwd=os.path.dirname(os.path.dirname(__file__)),
+        check=False,
+    )
     assert ignored.returncode == 0  # .gitignore lists the default outputs
 
 
@@ -322,12 +409,19 @@ def datasets(tmp_path_factory):
     from drillstring.studies import design_study, run_studies, save, sweep_study
 
     folder = tmp_path_factory.mktemp("datasets")
-    sweep = sweep_study(W0=(190e3,), Omega0=(80 * RPM,), inclinations=(0.0, 90.0),
-                        cases=("benchmark",), max_duration=2.0)
-    design = design_study(lead_angle=(30.0,), K_b=(1.0e6,), Omega0s=(50 * RPM,),
-                          inclinations=(0.0,), max_duration=2.0)
-    made = dict(zip(("sweep", "design"), run_studies([sweep, design], jobs=1).datasets,
-                    strict=True))
+    sweep = sweep_study(
+        W0=(190e3,),
+        Omega0=(80 * RPM,),
+        inclinations=(0.0, 90.0),
+        cases=("benchmark",),
+        max_duration=2.0,
+    )
+    design = design_study(
+        lead_angle=(30.0,), K_b=(1.0e6,), Omega0s=(50 * RPM,), inclinations=(0.0,), max_duration=2.0
+    )
+    made = dict(
+        zip(("sweep", "design"), run_studies([sweep, design], jobs=1).datasets, strict=True)
+    )
     made["fig07"] = time_responses(7, max_duration=2.0)
     made["stability"] = stability_map(StabilityCase("ast"), [180e3, 200e3], [60 * RPM, 90 * RPM])
     for name, data in made.items():
@@ -335,12 +429,18 @@ def datasets(tmp_path_factory):
     return folder
 
 
-@pytest.mark.parametrize("name, expected", [
-    ("sweep", ["sweep_fig08.png", "sweep_fig10.png"]),  # two inclinations: two figures
-    ("design", ["design.png"]), ("fig07", ["fig07.png"]), ("stability", ["stability.png"]),
-])
-def test_plot_redraws_every_dataset_kind_as_name_png(capsys, datasets, tmp_path, name,
-                                                     expected) -> None:
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        ("sweep", ["sweep_fig08.png", "sweep_fig10.png"]),  # two inclinations: two figures
+        ("design", ["design.png"]),
+        ("fig07", ["fig07.png"]),
+        ("stability", ["stability.png"]),
+    ],
+)
+def test_plot_redraws_every_dataset_kind_as_name_png(
+    capsys, datasets, tmp_path, name, expected
+) -> None:
     code, out, err = run(capsys, "plot", str(datasets / f"{name}.nc"), "--out", str(tmp_path))
     assert code == 0, err
     assert sorted(os.listdir(tmp_path)) == expected
@@ -359,7 +459,8 @@ def test_plot_refuses_a_file_that_is_not_a_complete_dataset(capsys, tmp_path) ->
     from drillstring import __version__
 
     xr.Dataset(attrs={"study": "stability", "drillstring_version": __version__}).to_netcdf(
-        junk, engine="h5netcdf")  # a stability map without its variables
+        junk, engine="h5netcdf"
+    )  # a stability map without its variables
     code, _, err = run(capsys, "plot", str(junk), "--out", str(tmp_path / "figs"))
     assert code == 2 and f"'{junk}'" in err and "KeyError" in err
     assert os.listdir(tmp_path) == ["junk.nc"]
@@ -389,11 +490,15 @@ def test_write_atomic_leaves_nothing_behind_a_failed_writer(tmp_path) -> None:
 
 # Start-up and interruption ----------------------------------------------------------------------
 
+
 def test_kernel_cache_check_follows_the_index_files(tmp_path, monkeypatch) -> None:
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     assert not progress.kernel_cached()
-    index = tmp_path / "numerics_x" / (f"kernel.advance-123.py{sys.version_info.major}"
-                                       f"{sys.version_info.minor}.nbi")
+    index = (
+        tmp_path
+        / "numerics_x"
+        / (f"kernel.advance-123.py{sys.version_info.major}{sys.version_info.minor}.nbi")
+    )
     index.parent.mkdir()
     index.write_bytes(b"")
     assert progress.kernel_cached()
@@ -410,8 +515,7 @@ def test_first_run_says_that_it_compiles(capsys, monkeypatch, cached) -> None:
 
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, signum,
-                                            code) -> None:
+def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, signum, code) -> None:
     from drillstring import studies
 
     def interrupted(**kwargs):
@@ -419,8 +523,18 @@ def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, sign
 
     monkeypatch.setattr(studies, "run_studies", interrupted)
     store = tmp_path / "store.sqlite"
-    status, _out, err = run(capsys, "sweep", "--wob", "190", "--rpm", "80", "--out",
-                           str(tmp_path / "s.nc"), "--store", str(store))
+    status, _out, err = run(
+        capsys,
+        "sweep",
+        "--wob",
+        "190",
+        "--rpm",
+        "80",
+        "--out",
+        str(tmp_path / "s.nc"),
+        "--store",
+        str(store),
+    )
     assert status == code
     assert err == f"drillstring: interrupted: 3 points kept in {store}, rerun to continue\n"
     assert not (tmp_path / "s.nc").exists()

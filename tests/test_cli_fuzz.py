@@ -21,9 +21,11 @@ from hypothesis import strategies as st
 from cli_support import run, strict_json
 from drillstring.physics.parameters import PARAMETER_NAMES
 
-FUZZ = settings(max_examples=30, deadline=None,
-                suppress_health_check=[HealthCheck.too_slow,
-                                       HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 
 
 def _closed_port() -> int:
@@ -63,6 +65,7 @@ def place(tmp_path_factory) -> Path:
 
 # Files of random bytes and random TOML documents -------------------------------------------------
 
+
 def _file_commands(folder: Path) -> list[tuple[str, str, list[str]]]:
     """(command, the option that takes the file, the other arguments)."""
     out = ["--out", str(folder / "new" / "o.nc"), "--scheduler", NOWHERE]
@@ -71,9 +74,13 @@ def _file_commands(folder: Path) -> list[tuple[str, str, list[str]]]:
         ("simulate", "--params", ["--json", "--lead-angle", "0"]),
         ("stability", "--params", ["--wob", "190", "--rpm", "80", *out]),
         ("sweep", "--params", ["--wob", "190", "--rpm", "80", *out]),
-        ("reproduce", "--params", ["--figure", "7", "--out", str(folder / "new"), "--scheduler",
-                                   NOWHERE]),
-        ("sweep", "--study", out), ("design", "--study", out),
+        (
+            "reproduce",
+            "--params",
+            ["--figure", "7", "--out", str(folder / "new"), "--scheduler", NOWHERE],
+        ),
+        ("sweep", "--study", out),
+        ("design", "--study", out),
         ("stability", "--overlay", ["--wob", "190", "--rpm", "80", *out]),
         ("plot", "", ["--out", str(folder / "new")]),
         ("rig show", "", ["--json", "--plot", str(folder / "new" / "r.png")]),
@@ -90,8 +97,7 @@ def test_files_of_random_bytes(capsys, place, case, data) -> None:
     path = place / "random.toml"
     path.write_bytes(data)
     before = _snapshot(place)
-    code, out, err = run(capsys, *command.split(), *([option] if option else []), str(path),
-                         *extra)
+    code, out, err = run(capsys, *command.split(), *([option] if option else []), str(path), *extra)
     _check(code, out, err)
     assert code in (0, 2)
     assert _snapshot(place) == before
@@ -100,12 +106,20 @@ def test_files_of_random_bytes(capsys, place, case, data) -> None:
 
 
 toml_scalars = st.one_of(
-    st.integers(-10**6, 10**6), st.floats(allow_nan=True, allow_infinity=True),
-    st.text(max_size=8), st.booleans(),
-    st.sampled_from(["155:225:3", "0,45,90", "benchmark,ast_delta1", "1e400", "nan", "x:y:z"]))
-toml_values = st.recursive(toml_scalars, lambda inner: st.one_of(
-    st.lists(inner, max_size=3), st.dictionaries(st.sampled_from(["value", "unit", "x"]), inner,
-                                                 max_size=2)), max_leaves=4)
+    st.integers(-(10**6), 10**6),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=8),
+    st.booleans(),
+    st.sampled_from(["155:225:3", "0,45,90", "benchmark,ast_delta1", "1e400", "nan", "x:y:z"]),
+)
+toml_values = st.recursive(
+    toml_scalars,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=3),
+        st.dictionaries(st.sampled_from(["value", "unit", "x"]), inner, max_size=2),
+    ),
+    max_leaves=4,
+)
 
 
 def _toml_value(value: object) -> str:
@@ -113,8 +127,13 @@ def _toml_value(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf") \
-            if abs(value) == float("inf") else repr(value)
+        return (
+            "nan"
+            if math.isnan(value)
+            else ("inf" if value > 0 else "-inf")
+            if abs(value) == float("inf")
+            else repr(value)
+        )
     if isinstance(value, (int, str)):
         return json.dumps(value)
     if isinstance(value, list):
@@ -124,38 +143,71 @@ def _toml_value(value: object) -> str:
 
 
 @FUZZ
-@given(entries=st.dictionaries(st.one_of(st.sampled_from(PARAMETER_NAMES),
-                                         st.text(min_size=1, max_size=6)), toml_values,
-                               max_size=4),
-       table=st.sampled_from(["parameters", "meta", "other", ""]))
+@given(
+    entries=st.dictionaries(
+        st.one_of(st.sampled_from(PARAMETER_NAMES), st.text(min_size=1, max_size=6)),
+        toml_values,
+        max_size=4,
+    ),
+    table=st.sampled_from(["parameters", "meta", "other", ""]),
+)
 def test_random_parameter_documents(capsys, place, entries, table) -> None:
     path = place / "rig.toml"
     header = f"[{table}]\n" if table else ""
-    path.write_text(header + "".join(f"{json.dumps(k)} = {_toml_value(v)}\n"
-                                     for k, v in entries.items()), encoding="utf-8",
-                    errors="surrogatepass")
+    path.write_text(
+        header + "".join(f"{json.dumps(k)} = {_toml_value(v)}\n" for k, v in entries.items()),
+        encoding="utf-8",
+        errors="surrogatepass",
+    )
     code, out, err = run(capsys, "params", "--params", str(path))
     _check(code, out, err)
     assert code in (0, 2)
 
 
 #: keys of sweep and design study files, a misspelt one and an unknown one
-STUDY_KEYS = ("wob", "rpm", "fixed_wob", "fixed_rpm", "inclinations", "cases", "lead_angle",
-              "spring_stiffness", "rpms", "delta", "max_duration", "params", "wobs", "x")
+STUDY_KEYS = (
+    "wob",
+    "rpm",
+    "fixed_wob",
+    "fixed_rpm",
+    "inclinations",
+    "cases",
+    "lead_angle",
+    "spring_stiffness",
+    "rpms",
+    "delta",
+    "max_duration",
+    "params",
+    "wobs",
+    "x",
+)
 
 
 @FUZZ
-@given(kind=st.sampled_from(["sweep", "design", "other", 5]),
-       entries=st.dictionaries(st.sampled_from(STUDY_KEYS), toml_values, max_size=4))
+@given(
+    kind=st.sampled_from(["sweep", "design", "other", 5]),
+    entries=st.dictionaries(st.sampled_from(STUDY_KEYS), toml_values, max_size=4),
+)
 def test_random_study_documents(capsys, place, kind, entries) -> None:
     path = place / "study.toml"
-    path.write_text(f"kind = {_toml_value(kind)}\n" + "".join(
-        f"{k} = {_toml_value(v)}\n" for k, v in entries.items()), encoding="utf-8",
-        errors="surrogatepass")
+    path.write_text(
+        f"kind = {_toml_value(kind)}\n"
+        + "".join(f"{k} = {_toml_value(v)}\n" for k, v in entries.items()),
+        encoding="utf-8",
+        errors="surrogatepass",
+    )
     before = _snapshot(place)
     command = kind if kind in ("sweep", "design") else "sweep"
-    code, out, err = run(capsys, command, "--study", str(path), "--out",
-                         str(place / "out" / "s.nc"), "--scheduler", NOWHERE)
+    code, out, err = run(
+        capsys,
+        command,
+        "--study",
+        str(path),
+        "--out",
+        str(place / "out" / "s.nc"),
+        "--scheduler",
+        NOWHERE,
+    )
     _check(code, out, err)
     assert code == 2  # a valid study stops at the scheduler where nothing listens
     assert _snapshot(place) == before
@@ -165,13 +217,20 @@ def test_random_study_documents(capsys, place, kind, entries) -> None:
 
 #: (path under the fuzz folder or absolute, valid as a figure/dataset file, as a store, as folder)
 PATHS = [
-    ("", False, False, False), ("adir", False, False, True), ("afile", False, True, False),
-    ("afile/x.png", False, False, False), ("afile/x.nc", False, False, False),
-    ("name", False, True, True), ("out.txt", False, True, True),
+    ("", False, False, False),
+    ("adir", False, False, True),
+    ("afile", False, True, False),
+    ("afile/x.png", False, False, False),
+    ("afile/x.nc", False, False, False),
+    ("name", False, True, True),
+    ("out.txt", False, True, True),
     ("/proc/drillstring-test.png", False, False, False),
-    ("/proc/drillstring-test.nc", False, False, False), ("/dev/full", False, False, False),
-    ("x" * 300 + ".png", False, False, False), ("new/sub/x.png", True, True, True),
-    ("new/sub/x.nc", True, True, True), ("adir/.png", False, True, True),
+    ("/proc/drillstring-test.nc", False, False, False),
+    ("/dev/full", False, False, False),
+    ("x" * 300 + ".png", False, False, False),
+    ("new/sub/x.png", True, True, True),
+    ("new/sub/x.nc", True, True, True),
+    ("adir/.png", False, True, True),
     ("/sys/drillstring-test.nc", False, False, False),
 ]
 
@@ -204,20 +263,25 @@ def _output_case(capsys, place: Path, monkeypatch, output: tuple, name: str) -> 
 
 
 @pytest.mark.parametrize("output", OUTPUTS, ids=[f"{c} {o}" for c, o, _, _ in OUTPUTS])
-@pytest.mark.parametrize("name, as_file, as_store, as_folder", PATHS,
-                         ids=[p[0][:20] or "empty" for p in PATHS])
-def test_output_paths_are_checked_before_any_work(capsys, place, monkeypatch, output, name,
-                                                  as_file, as_store, as_folder) -> None:
+@pytest.mark.parametrize(
+    "name, as_file, as_store, as_folder", PATHS, ids=[p[0][:20] or "empty" for p in PATHS]
+)
+def test_output_paths_are_checked_before_any_work(
+    capsys, place, monkeypatch, output, name, as_file, as_store, as_folder
+) -> None:
     kind = output[3]
-    valid = as_folder if kind == "/" else as_store if kind == "" else \
-        as_file and name.endswith(kind)
+    valid = (
+        as_folder if kind == "/" else as_store if kind == "" else as_file and name.endswith(kind)
+    )
     _, err = _output_case(capsys, place, monkeypatch, output, name)
     assert (f"{output[1]} = " in err) is not valid, err
 
 
 @FUZZ
-@given(output=st.sampled_from(OUTPUTS),
-       name=st.text(st.characters(blacklist_categories=("Cs",)), max_size=12))
+@given(
+    output=st.sampled_from(OUTPUTS),
+    name=st.text(st.characters(blacklist_categories=("Cs",)), max_size=12),
+)
 def test_random_output_paths(capsys, place, monkeypatch, output, name) -> None:
     _output_case(capsys, place, monkeypatch, output, name)
 
@@ -225,34 +289,111 @@ def test_random_output_paths(capsys, place, monkeypatch, output, name) -> None:
 # Random options of every command -----------------------------------------------------------------
 
 OPTIONS = {
-    "simulate": ["--model", "--wob", "--rpm", "--inclination", "--delta", "--lead-angle",
-                 "--spring-stiffness", "--dt", "--params", "--plot"],
+    "simulate": [
+        "--model",
+        "--wob",
+        "--rpm",
+        "--inclination",
+        "--delta",
+        "--lead-angle",
+        "--spring-stiffness",
+        "--dt",
+        "--params",
+        "--plot",
+    ],
     "params": ["--params"],
-    "stability": ["--model", "--wob", "--rpm", "--inclination", "--delta", "--lead-angle",
-                  "--spring-stiffness", "--nodes", "--params", "--out", "--plot", "--overlay",
-                  "--overlay-variable", "--store", "--jobs"],
-    "sweep": ["--study", "--wob", "--rpm", "--fixed-wob", "--fixed-rpm", "--inclinations",
-              "--cases", "--max-duration", "--params", "--out", "--store", "--jobs"],
-    "design": ["--study", "--lead-angle", "--spring-stiffness", "--rpms", "--inclinations",
-               "--wob", "--delta", "--max-duration", "--params", "--out", "--store", "--jobs"],
+    "stability": [
+        "--model",
+        "--wob",
+        "--rpm",
+        "--inclination",
+        "--delta",
+        "--lead-angle",
+        "--spring-stiffness",
+        "--nodes",
+        "--params",
+        "--out",
+        "--plot",
+        "--overlay",
+        "--overlay-variable",
+        "--store",
+        "--jobs",
+    ],
+    "sweep": [
+        "--study",
+        "--wob",
+        "--rpm",
+        "--fixed-wob",
+        "--fixed-rpm",
+        "--inclinations",
+        "--cases",
+        "--max-duration",
+        "--params",
+        "--out",
+        "--store",
+        "--jobs",
+    ],
+    "design": [
+        "--study",
+        "--lead-angle",
+        "--spring-stiffness",
+        "--rpms",
+        "--inclinations",
+        "--wob",
+        "--delta",
+        "--max-duration",
+        "--params",
+        "--out",
+        "--store",
+        "--jobs",
+    ],
     "reproduce": ["--figure", "--out", "--max-duration", "--params", "--store", "--jobs"],
     "plot": ["--out"],
 }
 #: what stops each command before its work whatever the fuzzed options are
-GUARD = {"simulate": ["--dt", "0.5"], "params": [], "plot": [],
-         **{c: ["--scheduler", NOWHERE] for c in ("stability", "sweep", "design", "reproduce")}}
-weird = st.one_of(st.sampled_from(["", "0", "-1", "1e400", "nan", "inf", "abc", "1,2", "::",
-                                   "1:2:0", "1:2:3", "190", "80", "ast", "both", "all", "7",
-                                   ".", "/", "/dev/null", "x.nc", "x.png", "-"]),
-                  st.text(max_size=6))
+GUARD = {
+    "simulate": ["--dt", "0.5"],
+    "params": [],
+    "plot": [],
+    **{c: ["--scheduler", NOWHERE] for c in ("stability", "sweep", "design", "reproduce")},
+}
+weird = st.one_of(
+    st.sampled_from(
+        [
+            "",
+            "0",
+            "-1",
+            "1e400",
+            "nan",
+            "inf",
+            "abc",
+            "1,2",
+            "::",
+            "1:2:0",
+            "1:2:3",
+            "190",
+            "80",
+            "ast",
+            "both",
+            "all",
+            "7",
+            ".",
+            "/",
+            "/dev/null",
+            "x.nc",
+            "x.png",
+            "-",
+        ]
+    ),
+    st.text(max_size=6),
+)
 
 
 @FUZZ
 @given(command=st.sampled_from(sorted(OPTIONS)), data=st.data())
 def test_random_options_of_every_command(capsys, place, monkeypatch, command, data) -> None:
     monkeypatch.chdir(place)
-    chosen = data.draw(st.lists(st.tuples(st.sampled_from(OPTIONS[command]), weird),
-                                max_size=4))
+    chosen = data.draw(st.lists(st.tuples(st.sampled_from(OPTIONS[command]), weird), max_size=4))
     argv = [command] + (["x.nc"] if command == "plot" else [])
     for option, value in chosen:
         argv += [option, value]

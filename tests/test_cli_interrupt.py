@@ -28,8 +28,12 @@ PROMPT = 15.0
 
 
 def _interrupt(args: list[str], signum: int) -> tuple[int, str, str]:
-    process = subprocess.Popen([sys.executable, "-m", "drillstring.cli", *args],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "drillstring.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(RUNNING)
     assert process.poll() is None, "the command ended before the signal"
     process.send_signal(signum)
@@ -44,8 +48,9 @@ def _interrupt(args: list[str], signum: int) -> tuple[int, str, str]:
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_stops_a_long_simulation(signum, code) -> None:
-    status, out, err = _interrupt(["simulate", "--model", "benchmark", "--duration", "10000",
-                                   "--json"], signum)
+    status, out, err = _interrupt(
+        ["simulate", "--model", "benchmark", "--duration", "10000", "--json"], signum
+    )
     assert status == code
     assert err == "drillstring: interrupted\n"
     assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
@@ -54,13 +59,33 @@ def test_signal_stops_a_long_simulation(signum, code) -> None:
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> None:
     store = tmp_path / "store.sqlite"
-    status, _, err = _interrupt(["sweep", "--wob", "160:225:14", "--rpm", "30:150:7",
-                                 "--inclinations", "0", "--cases", "benchmark", "--jobs", jobs,
-                                 "--out", str(tmp_path / "s.nc"), "--store", str(store),
-                                 "--quiet"], signal.SIGINT)
+    status, _, err = _interrupt(
+        [
+            "sweep",
+            "--wob",
+            "160:225:14",
+            "--rpm",
+            "30:150:7",
+            "--inclinations",
+            "0",
+            "--cases",
+            "benchmark",
+            "--jobs",
+            jobs,
+            "--out",
+            str(tmp_path / "s.nc"),
+            "--store",
+            str(store),
+            "--quiet",
+        ],
+        signal.SIGINT,
+    )
     assert status == 130
-    match = re.fullmatch(rf"drillstring: interrupted: (\d+) points kept in {re.escape(str(store))}"
-                         r", rerun to continue\n", err)
+    match = re.fullmatch(
+        rf"drillstring: interrupted: (\d+) points kept in {re.escape(str(store))}"
+        r", rerun to continue\n",
+        err,
+    )
     assert match is not None, err
     assert int(match[1]) < 14 + 7  # stopped before the end
     assert not (tmp_path / "s.nc").exists()

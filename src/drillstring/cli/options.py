@@ -29,15 +29,22 @@ STUDY_MAX_DURATION_TEXT = "3000"
 MAX_POINTS = 1_000_000
 
 #: appended to every command's help
-EPILOG = ("Exit status: 0 success, 1 a run failed (its status is printed), 2 bad input (one "
-          "line naming the option, the value and what is expected), 130/143 interrupted by "
-          "SIGINT/SIGTERM. --debug shows the traceback of an error.")
+EPILOG = (
+    "Exit status: 0 success, 1 a run failed (its status is printed), 2 bad input (one "
+    "line naming the option, the value and what is expected), 130/143 interrupted by "
+    "SIGINT/SIGTERM. --debug shows the traceback of an error."
+)
 
 
 def require_points(count: int) -> None:
     """Refuse a grid of more than `MAX_POINTS` points before it is enumerated."""
-    require(count <= MAX_POINTS, "grid", f"{count} points", "",
-            f"at most {MAX_POINTS} points per command: use coarser axes")
+    require(
+        count <= MAX_POINTS,
+        "grid",
+        f"{count} points",
+        "",
+        f"at most {MAX_POINTS} points per command: use coarser axes",
+    )
 
 
 def default_output(command: str, name: str = "") -> Path:
@@ -61,47 +68,104 @@ class MapModel(StrEnum):
     ast = "ast"
 
 
-Params = Annotated[str | None, typer.Option(
-    "--params", metavar="FILE", help="TOML file overriding any subset of the built-in "
-                                     "'wildemans2019' set (SI units, see `drillstring params`)")]
-Store = Annotated[str | None, typer.Option(
-    "--store", metavar="FILE", help="SQLite results store (default: drillstring-store.sqlite "
-                                    "beside the outputs)")]
-Jobs = Annotated[int | None, typer.Option(
-    "--jobs", "-j", min=1, help="local worker processes (default: all cores; 1 for a stability "
-                                "map, whose points take ~1-2 ms)")]
-Scheduler = Annotated[str | None, typer.Option(
-    "--scheduler", metavar="ADDRESS", help="address of a running Dask distributed scheduler "
-                                           "(tcp://HOST:PORT) to run the points on instead of "
-                                           "local processes")]
+Params = Annotated[
+    str | None,
+    typer.Option(
+        "--params",
+        metavar="FILE",
+        help="TOML file overriding any subset of the built-in "
+        "'wildemans2019' set (SI units, see `drillstring params`)",
+    ),
+]
+Store = Annotated[
+    str | None,
+    typer.Option(
+        "--store",
+        metavar="FILE",
+        help="SQLite results store (default: drillstring-store.sqlite beside the outputs)",
+    ),
+]
+Jobs = Annotated[
+    int | None,
+    typer.Option(
+        "--jobs",
+        "-j",
+        min=1,
+        help="local worker processes (default: all cores; 1 for a stability "
+        "map, whose points take ~1-2 ms)",
+    ),
+]
+Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of a running Dask distributed scheduler "
+        "(tcp://HOST:PORT) to run the points on instead of "
+        "local processes",
+    ),
+]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="print nothing but errors")]
 Verbose = Annotated[bool, typer.Option("--verbose", "-v", help="print every finished point")]
 NoPlot = Annotated[bool, typer.Option("--no-plot", help="write the dataset only")]
-Json = Annotated[bool, typer.Option(
-    "--json", help="print one strict JSON object per model instead of the table (also for "
-                   "bad input: status \"input_error\")")]
-StudyFile = Annotated[str | None, typer.Option(
-    "--study", metavar="FILE", help="TOML study file (kind = \"sweep\" | \"design\" and the "
-                                    "options below in field units); command-line options "
-                                    "override it")]
-MaxDuration = Annotated[float | None, typer.Option(
-    "--max-duration", help="simulated time after which an unsettled point stops [s] (default "
-                           f"{STUDY_MAX_DURATION_TEXT})")]
+Json = Annotated[
+    bool,
+    typer.Option(
+        "--json",
+        help="print one strict JSON object per model instead of the table (also for "
+        'bad input: status "input_error")',
+    ),
+]
+StudyFile = Annotated[
+    str | None,
+    typer.Option(
+        "--study",
+        metavar="FILE",
+        help='TOML study file (kind = "sweep" | "design" and the '
+        "options below in field units); command-line options "
+        "override it",
+    ),
+]
+MaxDuration = Annotated[
+    float | None,
+    typer.Option(
+        "--max-duration",
+        help="simulated time after which an unsettled point stops [s] (default "
+        f"{STUDY_MAX_DURATION_TEXT})",
+    ),
+]
 Inclination = Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
-Inclinations = Annotated[str | None, typer.Option(
-    "--inclinations", help="well inclinations Theta [deg], comma list (default 0,45,90)")]
-Delta = Annotated[float, typer.Option(
-    help="share Delta of stabilizer friction above the AST, 0-1")]
-LeadAngle = Annotated[float | None, typer.Option(
-    help="AST lead angle beta [deg] (default: parameter set, 45)")]
-SpringStiffness = Annotated[float | None, typer.Option(
-    help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)")]
-Duration = Annotated[float | None, typer.Option(
-    help="simulated time [s]; default: stop once the limit cycle has settled")]
+Inclinations = Annotated[
+    str | None,
+    typer.Option(
+        "--inclinations", help="well inclinations Theta [deg], comma list (default 0,45,90)"
+    ),
+]
+Delta = Annotated[float, typer.Option(help="share Delta of stabilizer friction above the AST, 0-1")]
+LeadAngle = Annotated[
+    float | None, typer.Option(help="AST lead angle beta [deg] (default: parameter set, 45)")
+]
+SpringStiffness = Annotated[
+    float | None,
+    typer.Option(help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)"),
+]
+Duration = Annotated[
+    float | None,
+    typer.Option(help="simulated time [s]; default: stop once the limit cycle has settled"),
+]
 Dt = Annotated[float | None, typer.Option(help="time step [s]; default: automatic")]
-AllowCoarseStep = Annotated[bool, typer.Option(
-    "--allow-coarse-step", help="run a --dt coarser than 20 steps per shortest period or blade "
-                                "delay (status coarse_step, exit 1)")]
-Tolerance = Annotated[float | None, typer.Option(
-    help="relative 95 % half-width of ROP and efficiency at which the run stops "
-         "[default: 0.005]")]
+AllowCoarseStep = Annotated[
+    bool,
+    typer.Option(
+        "--allow-coarse-step",
+        help="run a --dt coarser than 20 steps per shortest period or blade "
+        "delay (status coarse_step, exit 1)",
+    ),
+]
+Tolerance = Annotated[
+    float | None,
+    typer.Option(
+        help="relative 95 % half-width of ROP and efficiency at which the run stops "
+        "[default: 0.005]"
+    ),
+]

@@ -29,27 +29,48 @@ DEFAULT_ELEMENT_LENGTH_TEXT = "50"
 #: (`drillstring.simulation.problem.MAX_DURATION`, checked by a test)
 MAX_DURATION_TEXT = "1500"
 
-app = typer.Typer(no_args_is_help=True, add_completion=False,
-                  help="Real rigs: multi-element strings built from a rig file and a well survey "
-                       "(docs/rigs.md).")
+app = typer.Typer(
+    no_args_is_help=True,
+    add_completion=False,
+    help="Real rigs: multi-element strings built from a rig file and a well survey (docs/rigs.md).",
+)
 
-RigFile = Annotated[str, typer.Argument(
-    help=f"rig TOML file or built-in example name ({', '.join(EXAMPLES)})",
-    show_default=False)]
-ElementLength = Annotated[float | None, typer.Option(
-    help="target element length [m] (default: the rig file's, else "
-         f"{DEFAULT_ELEMENT_LENGTH_TEXT})")]
-PerSection = Annotated[int | None, typer.Option(
-    help="elements per section instead of a target length (default: the rig file's)")]
-Locked = Annotated[bool, typer.Option(
-    "--locked", help="lock the AST (a rigid tool: the benchmark variant of the rig)")]
-Wob = Annotated[float | None, typer.Option(
-    help="nominal weight on bit W0 [kN] (default: the rig file's top drive)")]
-Rpm = Annotated[float | None, typer.Option(
-    help="top-drive rotary speed Omega0 [RPM] (default: the rig file's top drive)")]
-JsonOut = Annotated[bool, typer.Option(
-    "--json", help="print strict JSON instead of tables (also for bad input: status "
-                   "\"input_error\")")]
+RigFile = Annotated[
+    str,
+    typer.Argument(
+        help=f"rig TOML file or built-in example name ({', '.join(EXAMPLES)})", show_default=False
+    ),
+]
+ElementLength = Annotated[
+    float | None,
+    typer.Option(
+        help="target element length [m] (default: the rig file's, else "
+        f"{DEFAULT_ELEMENT_LENGTH_TEXT})"
+    ),
+]
+PerSection = Annotated[
+    int | None,
+    typer.Option(help="elements per section instead of a target length (default: the rig file's)"),
+]
+Locked = Annotated[
+    bool,
+    typer.Option("--locked", help="lock the AST (a rigid tool: the benchmark variant of the rig)"),
+]
+Wob = Annotated[
+    float | None,
+    typer.Option(help="nominal weight on bit W0 [kN] (default: the rig file's top drive)"),
+]
+Rpm = Annotated[
+    float | None,
+    typer.Option(help="top-drive rotary speed Omega0 [RPM] (default: the rig file's top drive)"),
+]
+JsonOut = Annotated[
+    bool,
+    typer.Option(
+        "--json",
+        help='print strict JSON instead of tables (also for bad input: status "input_error")',
+    ),
+]
 
 
 def load(value: str, option: str) -> Any:
@@ -60,10 +81,16 @@ def load(value: str, option: str) -> Any:
 
     if value in EXAMPLES:
         return load_rig(value)
-    if isinstance(value, str) and value.strip() and "\x00" not in value \
-            and not os.path.lexists(value):
-        raise InputError(f"{option} = {value!r} is invalid: no such file and not a built-in "
-                         f"example ({', '.join(EXAMPLES)})")
+    if (
+        isinstance(value, str)
+        and value.strip()
+        and "\x00" not in value
+        and not os.path.lexists(value)
+    ):
+        raise InputError(
+            f"{option} = {value!r} is invalid: no such file and not a built-in "
+            f"example ({', '.join(EXAMPLES)})"
+        )
     path = files.toml_file(value, option)
     try:
         return files.read_with(option, path, load_rig, path)
@@ -74,31 +101,65 @@ def load(value: str, option: str) -> Any:
         raise InputError(f"{option} = {value!r} is invalid: {message}") from None
 
 
-def build(rig: Any, element_length: float | None = None, per_section: int | None = None,
-          tool: bool = True, wob: float | None = None, rpm: float | None = None) -> Any:
+def build(
+    rig: Any,
+    element_length: float | None = None,
+    per_section: int | None = None,
+    tool: bool = True,
+    wob: float | None = None,
+    rpm: float | None = None,
+) -> Any:
     """The `RigModel` of ``rig`` (`drillstring.physics.string_model.build`); ``wob`` [kN] and
     ``rpm`` [RPM] override its top drive, ``tool = False`` locks the AST."""
     from drillstring.physics import string_model as sm
     from drillstring.physics.conditions import SCENARIO
 
-    return sm.build(rig, sm.Discretisation(element_length, per_section), tool=tool,
-                    W0=None if wob is None else SCENARIO["W0"].from_field_units(wob),
-                    Omega0=None if rpm is None else SCENARIO["Omega0"].from_field_units(rpm))
+    return sm.build(
+        rig,
+        sm.Discretisation(element_length, per_section),
+        tool=tool,
+        W0=None if wob is None else SCENARIO["W0"].from_field_units(wob),
+        Omega0=None if rpm is None else SCENARIO["Omega0"].from_field_units(rpm),
+    )
 
 
 #: rows of the table of a rig run (keys of `drillstring.simulation.rigs.rig_summary`)
-SIMULATE_ROWS = ("variant", "status", "rop_m_per_h", "efficiency", "stick_fraction",
-                 "bit_speed_min_rpm", "bit_speed_max_rpm", "bha_top_speed_min_rpm",
-                 "bha_top_speed_max_rpm", "tool_stroke_rate_rms_m_per_s",
-                 "tool_twist_rate_rms_rad_per_s", "mean_wob_kN", "mean_tob_kN_m", "motion",
-                 "cycles", "period_s", "duration_s", "dt_s", "n_dof", "contact_discs",
-                 "wall_time_s")
+SIMULATE_ROWS = (
+    "variant",
+    "status",
+    "rop_m_per_h",
+    "efficiency",
+    "stick_fraction",
+    "bit_speed_min_rpm",
+    "bit_speed_max_rpm",
+    "bha_top_speed_min_rpm",
+    "bha_top_speed_max_rpm",
+    "tool_stroke_rate_rms_m_per_s",
+    "tool_twist_rate_rms_rad_per_s",
+    "mean_wob_kN",
+    "mean_tob_kN_m",
+    "motion",
+    "cycles",
+    "period_s",
+    "duration_s",
+    "dt_s",
+    "n_dof",
+    "contact_discs",
+    "wall_time_s",
+)
 
 
-def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
-                 max_duration: float | None = None, allow_coarse_step: bool = False,
-                 tolerance: float | None = None, figure: Path | None = None,
-                 json_output: bool = False) -> None:
+def simulate_rig(
+    built: list[Any],
+    *,
+    duration: float | None,
+    dt: float | None,
+    max_duration: float | None = None,
+    allow_coarse_step: bool = False,
+    tolerance: float | None = None,
+    figure: Path | None = None,
+    json_output: bool = False,
+) -> None:
     """Run every built variant of a rig (`drillstring.simulation.rigs.simulate_rig`) and print
     one strict JSON object per variant (`rig_summary`) or one table; write the time responses
     to ``figure`` (checked by the caller); exit 1 if a run failed. The code path of
@@ -109,15 +170,17 @@ def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
     from drillstring.simulation.rigs import simulate_rig as run_rig
     from drillstring.simulation.statistics import RTOL, Accuracy
 
-    accuracy = Accuracy(rtol=RTOL if tolerance is None else tolerance,
-                        allow_coarse_step=allow_coarse_step)
+    accuracy = Accuracy(
+        rtol=RTOL if tolerance is None else tolerance, allow_coarse_step=allow_coarse_step
+    )
     longest = MAX_DURATION if max_duration is None else max_duration
     StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)  # checked now
     compile_kernel(quiet=json_output)
     results = []
     for variant in built:
-        results.append(run_rig(variant, duration=duration, dt=dt, max_duration=longest,
-                               accuracy=accuracy))
+        results.append(
+            run_rig(variant, duration=duration, dt=dt, max_duration=longest, accuracy=accuracy)
+        )
         interrupt.check()
     summaries = [rig_summary(b, r) for b, r in zip(built, results, strict=True)]
     if json_output:
@@ -131,8 +194,11 @@ def simulate_rig(built: list[Any], *, duration: float | None, dt: float | None,
         _write_figure(figure, lambda: time_response(results), "time responses", json_output)
     failed = [s for s in summaries if s["status"] != "ok"]
     for s in failed:
-        typer.echo(f"drillstring: rig {s['rig']} ({s['variant']}) run failed: status "
-                   f"{s['status']}: {s['status_message']}", err=True)
+        typer.echo(
+            f"drillstring: rig {s['rig']} ({s['variant']}) run failed: status "
+            f"{s['status']}: {s['status_message']}",
+            err=True,
+        )
     if failed:
         raise typer.Exit(1)
 
@@ -153,33 +219,51 @@ def _print_simulate(summaries: list[dict[str, Any]]) -> None:
     from rich.table import Table
 
     first = summaries[0]
-    table = Table(title=escape(f"drillstring rig simulate: {first['rig']} ({first['n_dof']} DOF, "
-                               f"{first['contact_discs']} contact discs)"))
+    table = Table(
+        title=escape(
+            f"drillstring rig simulate: {first['rig']} ({first['n_dof']} DOF, "
+            f"{first['contact_discs']} contact discs)"
+        )
+    )
     table.add_column("quantity")
     for summary in summaries:
         table.add_column(escape(summary["variant"]), justify="right")
     for key in SIMULATE_ROWS:
         if any(key in s for s in summaries):
             cells = [s.get(key) for s in summaries]
-            table.add_row(key, *("-" if v is None else f"{v:.5g}" if isinstance(v, float)
-                                 else escape(str(v)) for v in cells))
+            table.add_row(
+                key,
+                *(
+                    "-" if v is None else f"{v:.5g}" if isinstance(v, float) else escape(str(v))
+                    for v in cells
+                ),
+            )
     Console().print(table)
 
 
-def show(file: RigFile, element_length: ElementLength = None,
-         elements_per_section: PerSection = None, locked: Locked = False,
-         plot: Annotated[str | None, typer.Option(
-             "--plot", metavar="FILE", help="figure of the well path with the nodes and "
-                                            "contacts, the tension and the normal-force profile "
-                                            "to write: .png, .pdf, .svg, ...")] = None,
-         json_output: JsonOut = False) -> None:
+def show(
+    file: RigFile,
+    element_length: ElementLength = None,
+    elements_per_section: PerSection = None,
+    locked: Locked = False,
+    plot: Annotated[
+        str | None,
+        typer.Option(
+            "--plot",
+            metavar="FILE",
+            help="figure of the well path with the nodes and "
+            "contacts, the tension and the normal-force profile "
+            "to write: .png, .pdf, .svg, ...",
+        ),
+    ] = None,
+    json_output: JsonOut = False,
+) -> None:
     """Weights, the lumped reduction (M_tot, I_tot, C_p, the paper's Table 1), natural
     frequencies with the top drive held and the soft-string normal force at every contact.
 
     All values in SI units in --json (keys end in the unit); the tables show kN and Hz."""
     rig = load(file, "FILE")
-    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
-        else None
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
     from drillstring.numerics.integrator import default_dt, stability_limit
     from drillstring.physics import string_model as sm
 
@@ -209,18 +293,27 @@ def _print_show(data: dict[str, Any]) -> None:
     table = Table(title="string and its lumped reduction")
     table.add_column("quantity")
     table.add_column("value", justify="right")
-    rows = [("measured depth [m]", data["measured_depth_m"]),
-            ("weight in air [kN]", data["weight_in_air_N"] / 1e3),
-            ("buoyed weight along the well W_s [kN]", data["buoyed_weight_N"] / 1e3),
-            ("nominal weight on bit W0 [kN]", data["W0_N"] / 1e3),
-            ("hook load H0 = W_s - W0 [kN]", data["hook_load_N"] / 1e3),
-            ("rotary speed [RPM]", data["rpm"]), ("M_tot [kg]", data["M_tot_kg"]),
-            ("I_tot [kg m^2]", data["I_tot_kg_m2"]), ("C_p [N m/rad]", data["C_p_N_m_per_rad"]),
-            ("M_BHA [kg]", data["M_BHA_kg"]), ("W_f [kN]", data["W_f_N"] / 1e3),
-            ("nodes / DOF / contact discs", "{nodes} / {n_dof} / {discs}".format(
-                **data["discretisation"])),
-            ("default step / stability limit [s]",
-             f"{data['default_dt_s']:.3g} / {data['stability_limit_s']:.3g}")]
+    rows = [
+        ("measured depth [m]", data["measured_depth_m"]),
+        ("weight in air [kN]", data["weight_in_air_N"] / 1e3),
+        ("buoyed weight along the well W_s [kN]", data["buoyed_weight_N"] / 1e3),
+        ("nominal weight on bit W0 [kN]", data["W0_N"] / 1e3),
+        ("hook load H0 = W_s - W0 [kN]", data["hook_load_N"] / 1e3),
+        ("rotary speed [RPM]", data["rpm"]),
+        ("M_tot [kg]", data["M_tot_kg"]),
+        ("I_tot [kg m^2]", data["I_tot_kg_m2"]),
+        ("C_p [N m/rad]", data["C_p_N_m_per_rad"]),
+        ("M_BHA [kg]", data["M_BHA_kg"]),
+        ("W_f [kN]", data["W_f_N"] / 1e3),
+        (
+            "nodes / DOF / contact discs",
+            "{nodes} / {n_dof} / {discs}".format(**data["discretisation"]),
+        ),
+        (
+            "default step / stability limit [s]",
+            f"{data['default_dt_s']:.3g} / {data['stability_limit_s']:.3g}",
+        ),
+    ]
     for label, value in rows:
         table.add_row(escape(label), value if isinstance(value, str) else f"{value:.6g}")
     console.print(table)
@@ -235,54 +328,89 @@ def _print_show(data: dict[str, Any]) -> None:
         freq.add_column(escape(column), justify="right")
     f = data["natural_frequencies_rad_per_s"]
     for k in range(max(len(f["axial"]), len(f["torsional"]))):
-        cells = [f"{v[k] / (2 * math.pi):.4g}" if k < len(v) else ""
-                 for v in (f["axial"], f["torsional"])]
+        cells = [
+            f"{v[k] / (2 * math.pi):.4g}" if k < len(v) else ""
+            for v in (f["axial"], f["torsional"])
+        ]
         freq.add_row(str(k + 1), *cells)
     console.print(freq)
     contacts = Table(title="contacts (soft string at the nominal drilling state)")
     for column in ("md [m]", "F_N [kN]", "mu", "radius [mm]", "mu F_N [kN]"):
         contacts.add_column(escape(column), justify="right")
     for c in data["contacts"]:
-        contacts.add_row(f"{c['md_m']:.1f}", f"{c['normal_force_N'] / 1e3:.3f}",
-                         f"{c['friction']:.3g}", f"{c['radius_m'] * 1e3:.1f}",
-                         f"{c['bound_N'] / 1e3:.3f}")
+        contacts.add_row(
+            f"{c['md_m']:.1f}",
+            f"{c['normal_force_N'] / 1e3:.3f}",
+            f"{c['friction']:.3g}",
+            f"{c['radius_m'] * 1e3:.1f}",
+            f"{c['bound_N'] / 1e3:.3f}",
+        )
     if not data["contacts"]:
         contacts.add_row("none", "", "", "", "")
     console.print(contacts)
 
 
-def simulate(file: RigFile, wob: Wob = None, rpm: Rpm = None,
-             duration: options.Duration = None,
-             max_duration: Annotated[float | None, typer.Option(
-                 help=f"longest simulated time without --duration [s] (default "
-                      f"{MAX_DURATION_TEXT})")] = None,
-             dt: options.Dt = None, allow_coarse_step: options.AllowCoarseStep = False,
-             tolerance: options.Tolerance = None, element_length: ElementLength = None,
-             elements_per_section: PerSection = None, locked: Locked = False,
-             plot: Annotated[str | None, typer.Option(
-                 "--plot", metavar="FILE", help="figure of the time responses at the bit to "
-                                                "write: .png, .pdf, .svg, ...")] = None,
-             json_output: JsonOut = False) -> None:
+def simulate(
+    file: RigFile,
+    wob: Wob = None,
+    rpm: Rpm = None,
+    duration: options.Duration = None,
+    max_duration: Annotated[
+        float | None,
+        typer.Option(
+            help=f"longest simulated time without --duration [s] (default {MAX_DURATION_TEXT})"
+        ),
+    ] = None,
+    dt: options.Dt = None,
+    allow_coarse_step: options.AllowCoarseStep = False,
+    tolerance: options.Tolerance = None,
+    element_length: ElementLength = None,
+    elements_per_section: PerSection = None,
+    locked: Locked = False,
+    plot: Annotated[
+        str | None,
+        typer.Option(
+            "--plot",
+            metavar="FILE",
+            help="figure of the time responses at the bit to write: .png, .pdf, .svg, ...",
+        ),
+    ] = None,
+    json_output: JsonOut = False,
+) -> None:
     """Simulate the rig's multi-element model from the paper's initial condition; report ROP,
     efficiency, status and the stick-slip severity at the top of the BHA and at the bit.
 
     `drillstring simulate --rig FILE` runs the same code with both variants (AST free and
     locked)."""
     rig = load(file, "FILE")
-    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
-        else None
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
     built = build(rig, element_length, elements_per_section, not locked, wob, rpm)
-    simulate_rig([built], duration=duration, dt=dt, max_duration=max_duration,
-                 allow_coarse_step=allow_coarse_step, tolerance=tolerance, figure=figure,
-                 json_output=json_output)
+    simulate_rig(
+        [built],
+        duration=duration,
+        dt=dt,
+        max_duration=max_duration,
+        allow_coarse_step=allow_coarse_step,
+        tolerance=tolerance,
+        figure=figure,
+        json_output=json_output,
+    )
 
 
 def register(parent: typer.Typer) -> None:
     """Add the ``rig`` group (``rig show``, ``rig simulate``) to the ``drillstring`` app."""
-    app.command(short_help="Weights, lumped reduction, Table 1, natural frequencies and "
-                           "contacts of a rig.", epilog=EPILOG)(show)
-    app.command(short_help="Simulate a rig's multi-element string: ROP, efficiency, stick-slip "
-                           "along the string.", epilog=EPILOG)(simulate)
-    parent.add_typer(app, name="rig", short_help="Real rigs: show or simulate a rig file's "
-                                                  "multi-element string (docs/rigs.md).",
-                     epilog=EPILOG)
+    app.command(
+        short_help="Weights, lumped reduction, Table 1, natural frequencies and contacts of a rig.",
+        epilog=EPILOG,
+    )(show)
+    app.command(
+        short_help="Simulate a rig's multi-element string: ROP, efficiency, stick-slip "
+        "along the string.",
+        epilog=EPILOG,
+    )(simulate)
+    parent.add_typer(
+        app,
+        name="rig",
+        short_help="Real rigs: show or simulate a rig file's multi-element string (docs/rigs.md).",
+        epilog=EPILOG,
+    )

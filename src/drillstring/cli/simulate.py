@@ -22,8 +22,12 @@ if TYPE_CHECKING:
 def _is_headline(result: Any, paper_parameters: Any) -> bool:
     """The paper's headline case with its parameters: the only one the paper gives values for."""
     c = result.model.conditions
-    return bool(abs(c.W0 - 192e3) < 1 and abs(c.rpm - 80) < 1e-9 and c.inclination == 0
-                and result.model.params == paper_parameters)
+    return bool(
+        abs(c.W0 - 192e3) < 1
+        and abs(c.rpm - 80) < 1e-9
+        and c.inclination == 0
+        and result.model.params == paper_parameters
+    )
 
 
 def _with_interval(value: float | None, interval: float | None, spec: str) -> str:
@@ -42,12 +46,17 @@ def _failure(result: SimulationResult) -> str:
     status = result.status
     detail = f" at t = {result.diverged_at:.3f} s" if result.diverged_at is not None else ""
     window, run = result.window_counters, result.counters
-    counts = (f"; bouncing steps {window['bouncing_steps']} in the window "
-              f"({run['bouncing_steps']} in the run), backward steps "
-              f"{window['backward_steps']} ({run['backward_steps']})"
-              if status in (Status.BIT_BOUNCING, Status.BACKWARD_ROTATION) else "")
-    return (f"{result.model.name} run failed: status {status}{detail}: {status.message}; "
-            f"{status.hint}{counts}")
+    counts = (
+        f"; bouncing steps {window['bouncing_steps']} in the window "
+        f"({run['bouncing_steps']} in the run), backward steps "
+        f"{window['backward_steps']} ({run['backward_steps']})"
+        if status in (Status.BIT_BOUNCING, Status.BACKWARD_ROTATION)
+        else ""
+    )
+    return (
+        f"{result.model.name} run failed: status {status}{detail}: {status.message}; "
+        f"{status.hint}{counts}"
+    )
 
 
 def _results_table(results: list[Any]) -> Any:
@@ -67,10 +76,14 @@ def _results_table(results: list[Any]) -> Any:
         if paper:
             table.add_column("paper", justify="right", style="dim")
     summaries = [r.summary() for r in results]
-    inputs = [("W0 [kN]", "wob_kN", ".4g"), ("Omega0 [RPM]", "rpm", ".4g"),
-              ("inclination Theta [deg]", "inclination_deg", "g"), ("Delta", "delta", "g"),
-              ("lead angle beta [deg]", "lead_angle_deg", "g"),
-              ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g")]
+    inputs = [
+        ("W0 [kN]", "wob_kN", ".4g"),
+        ("Omega0 [RPM]", "rpm", ".4g"),
+        ("inclination Theta [deg]", "inclination_deg", "g"),
+        ("Delta", "delta", "g"),
+        ("lead angle beta [deg]", "lead_angle_deg", "g"),
+        ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g"),
+    ]
     rows: list[tuple[str, str, str | None, str | None]] = [
         ("ROP [m/s]", "rop_m_per_s", ".3e", "rop_ci_m_per_s"),
         ("ROP [m/h]", "rop_m_per_h", ".2f", None),
@@ -85,30 +98,40 @@ def _results_table(results: list[Any]) -> Any:
         ("period kind", "period_kind", None, None),
         ("period [s]", "period_s", ".3f", None),
         ("super-period [s]", "super_period_s", ".3f", None),
-        ("simulated time [s]", "duration_s", ".0f", None), ("step dt [s]", "dt_s", ".3g", None),
+        ("simulated time [s]", "duration_s", ".0f", None),
+        ("step dt [s]", "dt_s", ".3g", None),
         ("status", "status", None, None),
     ]
     for label, key, spec in inputs:
         cells = [escape(label)]
         for result, summary, paper in zip(results, summaries, headline, strict=True):
             unused = result.model.name == "benchmark" and key in (
-                "delta", "lead_angle_deg", "spring_stiffness_kN_per_m")  # no AST, no Delta
-            cells += ["-" if unused else format_value(summary[key], spec)] + (
-                [""] if paper else [])
+                "delta",
+                "lead_angle_deg",
+                "spring_stiffness_kN_per_m",
+            )  # no AST, no Delta
+            cells += ["-" if unused else format_value(summary[key], spec)] + ([""] if paper else [])
         table.add_row(*cells)
     for label, key, value_spec, interval in rows:
         cells = [escape(label)]
         for result, summary, paper in zip(results, summaries, headline, strict=True):
             value = summary[key]
-            cells.append(str(value) if value_spec is None else _with_interval(
-                value, summary[interval] if interval else None, value_spec))
+            cells.append(
+                str(value)
+                if value_spec is None
+                else _with_interval(value, summary[interval] if interval else None, value_spec)
+            )
             if not paper:
                 continue
             values = PAPER_HEADLINE[result.model.name]
-            cells.append({"rop_m_per_s": f"{values['rop']:.3e}",
-                          "rop_m_per_h": f"{values['rop'] * 3600:.2f}",
-                          "efficiency": f"{values['efficiency']:.2f}",
-                          "efficiency_paper": f"{values['efficiency']:.2f}"}.get(key, ""))
+            cells.append(
+                {
+                    "rop_m_per_s": f"{values['rop']:.3e}",
+                    "rop_m_per_h": f"{values['rop'] * 3600:.2f}",
+                    "efficiency": f"{values['efficiency']:.2f}",
+                    "efficiency_paper": f"{values['efficiency']:.2f}",
+                }.get(key, "")
+            )
         table.add_row(*cells)
     return table
 
@@ -123,34 +146,59 @@ def _given(ctx: typer.Context, name: str) -> bool:
     return source is not None and source.name != "DEFAULT"
 
 
-def _simulate_rig(ctx: typer.Context, value: str, model: options.Model, wob: float, rpm: float,
-                  figure: Any, **run: Any) -> None:
+def _simulate_rig(
+    ctx: typer.Context,
+    value: str,
+    model: options.Model,
+    wob: float,
+    rpm: float,
+    figure: Any,
+    **run: Any,
+) -> None:
     """``simulate --rig``: the rig's variants run by `drillstring.cli.rig.simulate_rig`."""
     from drillstring.cli import rig
 
     for name in NOT_WITH_RIG:
         if _given(ctx, name):
             flag = "--" + name.replace("_", "-")
-            raise InputError(f"{flag} is invalid with --rig: the rig file sets it (its survey, "
-                             "its AST, its string); edit the file or leave --rig out")
+            raise InputError(
+                f"{flag} is invalid with --rig: the rig file sets it (its survey, "
+                "its AST, its string); edit the file or leave --rig out"
+            )
     loaded = rig.load(value, "--rig")
-    tools = {options.Model.benchmark: [False], options.Model.ast: [True],
-             options.Model.both: [False, True]}[model]
+    tools = {
+        options.Model.benchmark: [False],
+        options.Model.ast: [True],
+        options.Model.both: [False, True],
+    }[model]
     if loaded.ast is None:
         if model == options.Model.ast:
-            raise InputError(f"--model = 'ast' is invalid with --rig = {value!r}: the rig has "
-                             "no AST (expected benchmark or both)")
+            raise InputError(
+                f"--model = 'ast' is invalid with --rig = {value!r}: the rig has "
+                "no AST (expected benchmark or both)"
+            )
         tools = [False]  # without an AST both variants are the same string
-    built = [rig.build(loaded, tool=tool, wob=wob if _given(ctx, "wob") else None,
-                       rpm=rpm if _given(ctx, "rpm") else None) for tool in tools]
+    built = [
+        rig.build(
+            loaded,
+            tool=tool,
+            wob=wob if _given(ctx, "wob") else None,
+            rpm=rpm if _given(ctx, "rpm") else None,
+        )
+        for tool in tools
+    ]
     rig.simulate_rig(built, figure=figure, **run)
 
 
 def simulate(
     ctx: typer.Context,
-    model: Annotated[options.Model, typer.Option(
-        help="model to simulate; with --rig: ast = the rig's AST free, benchmark = the same "
-             "rig with the AST locked (rigid)")] = options.Model.both,
+    model: Annotated[
+        options.Model,
+        typer.Option(
+            help="model to simulate; with --rig: ast = the rig's AST free, benchmark = the same "
+            "rig with the AST locked (rigid)"
+        ),
+    ] = options.Model.both,
     wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
     rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
     inclination: options.Inclination = 0.0,
@@ -162,17 +210,28 @@ def simulate(
     allow_coarse_step: options.AllowCoarseStep = False,
     tolerance: options.Tolerance = None,
     params: options.Params = None,
-    plot: Annotated[str | None, typer.Option(
-        "--plot", metavar="FILE", help="figure of the time responses (axial bit velocity, bit "
-                                       "speed, WOB, TOB) to write: .png, .pdf, .svg, ...")]
-    = None,
-    rig: Annotated[str | None, typer.Option(
-        "--rig", metavar="FILE", help="simulate this rig file's (or built-in example's) "
-                                      "multi-element string instead of the paper's lumped "
-                                      "model, as `drillstring rig simulate` does; --wob and "
-                                      "--rpm default to its top drive, --inclination, --delta, "
-                                      "--lead-angle, --spring-stiffness and --params are "
-                                      "refused (the file sets them)")] = None,
+    plot: Annotated[
+        str | None,
+        typer.Option(
+            "--plot",
+            metavar="FILE",
+            help="figure of the time responses (axial bit velocity, bit "
+            "speed, WOB, TOB) to write: .png, .pdf, .svg, ...",
+        ),
+    ] = None,
+    rig: Annotated[
+        str | None,
+        typer.Option(
+            "--rig",
+            metavar="FILE",
+            help="simulate this rig file's (or built-in example's) "
+            "multi-element string instead of the paper's lumped "
+            "model, as `drillstring rig simulate` does; --wob and "
+            "--rpm default to its top drive, --inclination, --delta, "
+            "--lead-angle, --spring-stiffness and --params are "
+            "refused (the file sets them)",
+        ),
+    ] = None,
     json_output: options.Json = False,
 ) -> None:
     """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
@@ -181,11 +240,22 @@ def simulate(
     With --rig FILE: a rig's multi-element string (docs/rigs.md), the output of `drillstring
     rig simulate` with one column (one JSON object) per variant."""
     if rig is not None:
-        figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
-            else None
-        _simulate_rig(ctx, rig, model, wob, rpm, figure, duration=duration, dt=dt,
-                      allow_coarse_step=allow_coarse_step, tolerance=tolerance,
-                      json_output=json_output)
+        figure = (
+            files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
+        )
+        _simulate_rig(
+            ctx,
+            rig,
+            model,
+            wob,
+            rpm,
+            figure,
+            duration=duration,
+            dt=dt,
+            allow_coarse_step=allow_coarse_step,
+            tolerance=tolerance,
+            json_output=json_output,
+        )
         return
     from drillstring.physics.conditions import OperatingConditions
     from drillstring.simulation.runner import build_model
@@ -194,12 +264,12 @@ def simulate(
 
     parameters = files.parameters(params)
     conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
-    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None \
-        else None
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
-    accuracy = Accuracy(rtol=RTOL if tolerance is None else tolerance,
-                        allow_coarse_step=allow_coarse_step)
+    accuracy = Accuracy(
+        rtol=RTOL if tolerance is None else tolerance, allow_coarse_step=allow_coarse_step
+    )
     for name in names:  # every model is valid before the first one runs
         build_model(name, conditions, parameters, lead_angle, K_b)
     from drillstring.cli.progress import compile_kernel
@@ -207,10 +277,21 @@ def simulate(
     compile_kernel(quiet=json_output)
     results = []
     for name in names:
-        results.append(run_simulation(
-            name, W0=conditions.W0, Omega0=conditions.Omega0, inclination=conditions.inclination,
-            Delta=conditions.Delta, lead_angle=lead_angle, K_b=K_b, params=parameters,
-            duration=duration, dt=dt, accuracy=accuracy))
+        results.append(
+            run_simulation(
+                name,
+                W0=conditions.W0,
+                Omega0=conditions.Omega0,
+                inclination=conditions.inclination,
+                Delta=conditions.Delta,
+                lead_angle=lead_angle,
+                K_b=K_b,
+                params=parameters,
+                duration=duration,
+                dt=dt,
+                accuracy=accuracy,
+            )
+        )
         interrupt.check()
     if json_output:
         for result in results:
@@ -255,13 +336,19 @@ def params(params: options.Params = None) -> None:
         groups.add_row(*cells, "yes" if group["match"] else "NO")
     console.print(groups)
     wall_force = parameters.mu_w * parameters.normal_force(90)  # mu_w F_N [N] at 90 deg
-    console.print(f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
-                  f"mu_w F_N at 90 deg = {wall_force / 1e3:.4g} kN")
+    console.print(
+        f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
+        f"mu_w F_N at 90 deg = {wall_force / 1e3:.4g} kN"
+    )
 
 
 def register(app: typer.Typer) -> None:
     """Add ``simulate`` and ``params`` to ``app``."""
-    app.command(short_help="Simulate the benchmark and/or AST model: ROP, efficiency, status.",
-                epilog=EPILOG)(simulate)
-    app.command(short_help="Print the parameter set and the paper's Table 1 recomputed from it.",
-                epilog=EPILOG)(params)
+    app.command(
+        short_help="Simulate the benchmark and/or AST model: ROP, efficiency, status.",
+        epilog=EPILOG,
+    )(simulate)
+    app.command(
+        short_help="Print the parameter set and the paper's Table 1 recomputed from it.",
+        epilog=EPILOG,
+    )(params)

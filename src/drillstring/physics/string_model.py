@@ -54,12 +54,21 @@ class Discretisation:
         if self.element_length is not None and self.elements_per_section is not None:
             raise InputError("give either element_length or elements_per_section, not both")
         if self.element_length is not None:
-            require(math.isfinite(self.element_length) and self.element_length > 0,
-                    "element_length", self.element_length, "m", "must be a finite number > 0")
+            require(
+                math.isfinite(self.element_length) and self.element_length > 0,
+                "element_length",
+                self.element_length,
+                "m",
+                "must be a finite number > 0",
+            )
         if self.elements_per_section is not None:
-            require(isinstance(self.elements_per_section, int)
-                    and self.elements_per_section >= 1, "elements_per_section",
-                    self.elements_per_section, "", "must be an integer >= 1")
+            require(
+                isinstance(self.elements_per_section, int) and self.elements_per_section >= 1,
+                "elements_per_section",
+                self.elements_per_section,
+                "",
+                "must be an integer >= 1",
+            )
 
     def resolved(self, rig: Rig) -> Discretisation:
         if self.element_length is not None or self.elements_per_section is not None:
@@ -122,8 +131,9 @@ def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = T
     disc = disc.resolved(rig)
     path = WellPath(rig.survey)
     L = rig.length
-    points: list[tuple[float, Stabilizer | AntiStallTool]] = [(L - s.position, s)
-                                                              for s in rig.stabilizers]
+    points: list[tuple[float, Stabilizer | AntiStallTool]] = [
+        (L - s.position, s) for s in rig.stabilizers
+    ]
     if rig.ast is not None:
         points.append((L - rig.ast.position, rig.ast))
     points.sort(key=lambda p: p[0])
@@ -175,13 +185,17 @@ def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = T
             for e0, e1 in pairwise(edges):
                 place(e0)
                 h = e1 - e0
-                tvd = float(path.position_at(np.array([e1]))[0, 2]
-                            - path.position_at(np.array([e0]))[0, 2])
+                tvd = float(
+                    path.position_at(np.array([e1]))[0, 2] - path.position_at(np.array([e0]))[0, 2]
+                )
                 w = section.density * rig.g * section.area * _buoyancy(rig, section.density)
-                share = {"m": section.density * section.area * h,
-                         "i": section.density * section.polar_moment * h,
-                         "ca": rig.axial_damping * h, "ct": rig.torsional_damping * h,
-                         "w": w * tvd}
+                share = {
+                    "m": section.density * section.area * h,
+                    "i": section.density * section.polar_moment * h,
+                    "ca": rig.axial_damping * h,
+                    "ct": rig.torsional_damping * h,
+                    "w": w * tvd,
+                }
                 if section.rigid:
                     for key, value in share.items():
                         props[key][current] += value
@@ -200,9 +214,19 @@ def discretise(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = T
     props["ct"][current] += bit.torsional_damping
     add_body(current, L, bit.mass, bit.inertia, 7850.0)
     arrays = {k: np.array(v) for k, v in props.items()}
-    return Structure(rig=rig, md=md, pieces=pieces, mass=arrays["m"], inertia=arrays["i"],
-                     c_axial=arrays["ca"], c_torsion=arrays["ct"], weight=arrays["w"],
-                     ast=ast_link, stabilizer_nodes=stabilizer_nodes, point_loads=point_loads)
+    return Structure(
+        rig=rig,
+        md=md,
+        pieces=pieces,
+        mass=arrays["m"],
+        inertia=arrays["i"],
+        c_axial=arrays["ca"],
+        c_torsion=arrays["ct"],
+        weight=arrays["w"],
+        ast=ast_link,
+        stabilizer_nodes=stabilizer_nodes,
+        point_loads=point_loads,
+    )
 
 
 # Soft-string contacts ---------------------------------------------------------------------------
@@ -251,8 +275,12 @@ def contacts(structure: Structure) -> Contacts:
     pieces = structure.pieces
     top = np.array([p.md_top for p in pieces])
     bottom = np.array([p.md_bottom for p in pieces])
-    w = np.array([p.section.density * rig.g * p.section.area * _buoyancy(rig, p.section.density)
-                  for p in pieces])
+    w = np.array(
+        [
+            p.section.density * rig.g * p.section.area * _buoyancy(rig, p.section.density)
+            for p in pieces
+        ]
+    )
     loads = np.zeros(len(pieces))
     holder = {}  # piece whose lower end carries each point body
     for k, (_, depth, weight) in enumerate(structure.point_loads):
@@ -301,8 +329,16 @@ def contacts(structure: Structure) -> Contacts:
     active = np.flatnonzero(F > ACTIVE_CONTACT * max(abs(W_s), 1.0))
     mu = muF[active] / F[active]
     radius = muFr[active] / np.where(muF[active] > 0, muF[active], 1.0)
-    return Contacts(soft=soft, W0=W0, buoyed_weight=W_s, node=active, normal_force=F[active],
-                    friction=mu, radius=radius, md=np.array(structure.md)[active])
+    return Contacts(
+        soft=soft,
+        W0=W0,
+        buoyed_weight=W_s,
+        node=active,
+        normal_force=F[active],
+        friction=mu,
+        radius=radius,
+        md=np.array(structure.md)[active],
+    )
 
 
 # Matrices ----------------------------------------------------------------------------------------
@@ -386,27 +422,47 @@ def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Param
     bit's lumped torsional damping, m* and iota the shares above the AST; bit, AST, stabilizer (the
     lowest: R, mu_w), mud and BHA mass as given. A rig without an AST gets the built-in set's AST
     values (they do not enter its model)."""
-    structure = structure if structure is not None else discretise(
-        rig, Discretisation(elements_per_section=1))
+    structure = (
+        structure
+        if structure is not None
+        else discretise(rig, Discretisation(elements_per_section=1))
+    )
     base = load_parameters()
     M_tot = float(structure.mass.sum())
     I_tot = float(structure.inertia.sum())
-    compliance = sum((p.md_bottom - p.md_top) / (p.section.G * p.section.polar_moment)
-                     for p in structure.pieces if p.top != p.bottom)
-    values: dict = {"M_tot": M_tot, "I_tot": I_tot, "C_p": 1.0 / compliance,
-              "D": float(structure.c_axial.sum()),
-              "D_Phi": float(structure.c_torsion.sum()) - rig.bit.torsional_damping,
-              "D_Phib": rig.bit.torsional_damping}
+    compliance = sum(
+        (p.md_bottom - p.md_top) / (p.section.G * p.section.polar_moment)
+        for p in structure.pieces
+        if p.top != p.bottom
+    )
+    values: dict = {
+        "M_tot": M_tot,
+        "I_tot": I_tot,
+        "C_p": 1.0 / compliance,
+        "D": float(structure.c_axial.sum()),
+        "D_Phi": float(structure.c_torsion.sum()) - rig.bit.torsional_damping,
+        "D_Phib": rig.bit.torsional_damping,
+    }
     tool = rig.ast
     if tool is not None and structure.ast is not None:
         upper = structure.ast[0]
-        values.update(mass_ratio=float(structure.mass[:upper + 1].sum()) / M_tot,
-                      inertia_ratio=float(structure.inertia[:upper + 1].sum()) / I_tot,
-                      K_b=tool.K_b, D_b=tool.D_b, r_spline=tool.r_spline,
-                      lead_angle=tool.lead_angle)
+        values.update(
+            mass_ratio=float(structure.mass[: upper + 1].sum()) / M_tot,
+            inertia_ratio=float(structure.inertia[: upper + 1].sum()) / I_tot,
+            K_b=tool.K_b,
+            D_b=tool.D_b,
+            r_spline=tool.r_spline,
+            lead_angle=tool.lead_angle,
+        )
     else:
-        values.update(mass_ratio=base.mass_ratio, inertia_ratio=base.inertia_ratio, K_b=base.K_b,
-                      D_b=base.D_b, r_spline=base.r_spline, lead_angle=base.lead_angle)
+        values.update(
+            mass_ratio=base.mass_ratio,
+            inertia_ratio=base.inertia_ratio,
+            K_b=base.K_b,
+            D_b=base.D_b,
+            r_spline=base.r_spline,
+            lead_angle=base.lead_angle,
+        )
     bit = rig.bit
     lowest = min(rig.stabilizers, key=lambda s: s.position) if rig.stabilizers else None
     bha_mass = sum(s.density * s.area * s.length for s in rig.sections if s.bha)
@@ -415,12 +471,18 @@ def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Param
         bha_mass += tool.upper_mass + tool.lower_mass
     bottom = rig.sections[-1]
     values.update(
-        a_eps_zeta=bit.radius * bit.epsilon * bit.zeta, eps_a2=bit.epsilon * bit.radius ** 2,
+        a_eps_zeta=bit.radius * bit.epsilon * bit.zeta,
+        eps_a2=bit.epsilon * bit.radius**2,
         W_f=bit.blades * bit.radius * bit.sigma * bit.l,
         wearflat_arm=0.5 * bit.radius * bit.mu * bit.xi,
-        R=0.5 * lowest.blade_diameter if lowest else bit.radius, n=bit.blades,
-        mu_w=lowest.friction if lowest else base.mu_w, M_BHA=bha_mass if bha_mass > 0 else M_tot,
-        rho=bottom.density, rho_m=rig.mud_density, g=rig.g)
+        R=0.5 * lowest.blade_diameter if lowest else bit.radius,
+        n=bit.blades,
+        mu_w=lowest.friction if lowest else base.mu_w,
+        M_BHA=bha_mass if bha_mass > 0 else M_tot,
+        rho=bottom.density,
+        rho_m=rig.mud_density,
+        g=rig.g,
+    )
     return Parameters(**values, name=f"rig:{rig.name}", units=base.units)
 
 
@@ -436,14 +498,22 @@ class RigModel:
     discretisation: Discretisation
 
 
-def build(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
-          W0: float | None = None, Omega0: float | None = None) -> RigModel:
+def build(
+    rig: Rig,
+    disc: Discretisation = Discretisation(),
+    tool: bool = True,
+    W0: float | None = None,
+    Omega0: float | None = None,
+) -> RigModel:
     """The multi-element `Model` of ``rig`` (docs/rigs.md); ``W0`` [N] and ``Omega0`` [rad/s]
     override the top drive; ``tool = False`` locks the AST."""
     if W0 is not None or Omega0 is not None:
-        rig = replace(rig, W0=W0 if W0 is not None else rig.W0,
-                      hook_load=None if W0 is not None else rig.hook_load,
-                      Omega0=Omega0 if Omega0 is not None else rig.Omega0)
+        rig = replace(
+            rig,
+            W0=W0 if W0 is not None else rig.W0,
+            hook_load=None if W0 is not None else rig.hook_load,
+            Omega0=Omega0 if Omega0 is not None else rig.Omega0,
+        )
     disc = disc.resolved(rig)
     structure = discretise(rig, disc, tool)
     assembly = assemble(structure)
@@ -467,23 +537,38 @@ def build(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
     n_q = T.shape[1]
     is_angle = np.array([name.startswith("Phi") for name in assembly.q_names])
     inclination = float(WellPath(rig.survey).inclination_at(np.array([rig.length]))[0])
-    conditions = OperatingConditions(W0=found.W0, Omega0=rig.Omega0,
-                                     inclination=min(max(inclination, 0.0), 90.0))
+    conditions = OperatingConditions(
+        W0=found.W0, Omega0=rig.Omega0, inclination=min(max(inclination, 0.0), 90.0)
+    )
     digest = hashlib.sha256(repr((rig, disc, tool)).encode()).hexdigest()[:12]
     model = Model(
         name=f"rig:{rig.name}:{'ast' if structure.ast else 'locked' if rig.ast else 'string'}"
-             f":{n_q}dof:{digest}",
-        dof_names=assembly.q_names, M=T.T @ assembly.M @ T, K=T.T @ assembly.K @ T,
-        C=T.T @ assembly.C @ T, f0=T.T @ f_phys,
+        f":{n_q}dof:{digest}",
+        dof_names=assembly.q_names,
+        M=T.T @ assembly.M @ T,
+        K=T.T @ assembly.K @ T,
+        C=T.T @ assembly.C @ T,
+        f0=T.T @ f_phys,
         drive_velocity=np.where(is_angle, rig.Omega0, 0.0),
-        axial_pattern=np.where(is_angle, 0.0, 1.0), W=W, law_names=tuple(names),
-        disc_bounds=found.bounds, params=params, conditions=conditions)
-    return RigModel(model=model, structure=structure, assembly=assembly, contacts=found,
-                    discretisation=disc)
+        axial_pattern=np.where(is_angle, 0.0, 1.0),
+        W=W,
+        law_names=tuple(names),
+        disc_bounds=found.bounds,
+        params=params,
+        conditions=conditions,
+    )
+    return RigModel(
+        model=model, structure=structure, assembly=assembly, contacts=found, discretisation=disc
+    )
 
 
-def natural_frequencies(rig: Rig, disc: Discretisation = Discretisation(), tool: bool = True,
-                        count: int = 3, axial_top: str = "held") -> dict[str, np.ndarray]:
+def natural_frequencies(
+    rig: Rig,
+    disc: Discretisation = Discretisation(),
+    tool: bool = True,
+    count: int = 3,
+    axial_top: str = "held",
+) -> dict[str, np.ndarray]:
     """First ``count`` natural frequencies [rad/s] of the string off bottom, top drive held
     (torsion always; axially ``axial_top`` 'held' or 'free'), split into axial and torsional
     modes by their kinetic-energy share (the AST couples them)."""
@@ -496,7 +581,7 @@ def natural_frequencies(rig: Rig, disc: Discretisation = Discretisation(), tool:
     values, vectors = np.linalg.eigh(Li @ K @ Li.T)
     modes = a.T @ (Li.T @ vectors)
     energy = np.einsum("ik,ij,jk->k", modes, a.M, modes)
-    axial_energy = np.einsum("ik,ij,jk->k", modes[:a.n], a.M[:a.n, :a.n], modes[:a.n])
+    axial_energy = np.einsum("ik,ij,jk->k", modes[: a.n], a.M[: a.n, : a.n], modes[: a.n])
     omega = np.sqrt(np.clip(values, 0.0, None))
     axial = axial_energy / energy > 0.5
     keep = omega > 1e-6 * max(omega.max(), 1.0)  # drop the rigid axial mode of a free top
@@ -528,36 +613,57 @@ def describe(built: RigModel, count: int = 3) -> dict:
     model = built.model
     p = model.params
     c = built.contacts
-    frequencies = natural_frequencies(rig, built.discretisation, built.structure.ast is not None,
-                                      count)
+    frequencies = natural_frequencies(
+        rig, built.discretisation, built.structure.ast is not None, count
+    )
     groups = table1(p)
     if rig.ast is None:  # the AST groups describe the built-in tool, not this rig
-        groups = [g for g in groups if g["symbol"] not in ("m*", "iota", "kappa", "nu", "eta_b",
-                                                           "gamma_b")]
+        groups = [
+            g
+            for g in groups
+            if g["symbol"] not in ("m*", "iota", "kappa", "nu", "eta_b", "gamma_b")
+        ]
     return {
-        "name": rig.name, "description": rig.description, "measured_depth_m": rig.length,
+        "name": rig.name,
+        "description": rig.description,
+        "measured_depth_m": rig.length,
         "weight_in_air_N": float(built.structure.mass.sum() * rig.g),
-        "buoyed_weight_N": c.buoyed_weight, "W0_N": c.W0, "hook_load_N": c.buoyed_weight - c.W0,
+        "buoyed_weight_N": c.buoyed_weight,
+        "W0_N": c.W0,
+        "hook_load_N": c.buoyed_weight - c.W0,
         "rpm": rig.Omega0 * 60.0 / (2.0 * math.pi),
-        "M_tot_kg": p.M_tot, "I_tot_kg_m2": p.I_tot, "C_p_N_m_per_rad": p.C_p,
-        "M_BHA_kg": p.M_BHA, "W_f_N": p.W_f,
+        "M_tot_kg": p.M_tot,
+        "I_tot_kg_m2": p.I_tot,
+        "C_p_N_m_per_rad": p.C_p,
+        "M_BHA_kg": p.M_BHA,
+        "W_f_N": p.W_f,
         "table1": [
             {"symbol": g["symbol"], "definition": g["definition"], "value": float(g["value"])}
             for g in groups
         ],
         "natural_frequencies_rad_per_s": {k: v.tolist() for k, v in frequencies.items()},
         "contacts": [
-            {"md_m": float(m), "normal_force_N": float(f), "friction": float(mu),
-             "radius_m": float(r), "bound_N": float(mu * f)}
+            {
+                "md_m": float(m),
+                "normal_force_N": float(f),
+                "friction": float(mu),
+                "radius_m": float(r),
+                "bound_N": float(mu * f),
+            }
             for m, f, mu, r in zip(c.md, c.normal_force, c.friction, c.radius, strict=True)
         ],
-        "profile": {"md_top_m": [pc.md_top for pc in built.structure.pieces],
-                    "md_bottom_m": [pc.md_bottom for pc in built.structure.pieces],
-                    "tension_top_N": c.soft.tension_top.tolist(),
-                    "normal_force_N": c.soft.normal_force.tolist()},
-        "discretisation": {"element_length_m": built.discretisation.element_length,
-                           "elements_per_section": built.discretisation.elements_per_section,
-                           "nodes": built.assembly.n, "n_dof": model.n_dof,
-                           "discs": int(model.disc_bounds.size)},
+        "profile": {
+            "md_top_m": [pc.md_top for pc in built.structure.pieces],
+            "md_bottom_m": [pc.md_bottom for pc in built.structure.pieces],
+            "tension_top_N": c.soft.tension_top.tolist(),
+            "normal_force_N": c.soft.normal_force.tolist(),
+        },
+        "discretisation": {
+            "element_length_m": built.discretisation.element_length,
+            "elements_per_section": built.discretisation.elements_per_section,
+            "nodes": built.assembly.n,
+            "n_dof": model.n_dof,
+            "discs": int(model.disc_bounds.size),
+        },
         "model": model.name,
     }

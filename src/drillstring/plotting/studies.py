@@ -44,8 +44,14 @@ CASE_STYLES: dict[str, dict[str, Any]] = {
 FAILED_STYLE: dict[str, Any] = dict(facecolor="0.85", edgecolor="0.45", hatch="///")
 FAILED_LABEL = "failed point (status ≠ ok)"
 #: hatch of a failed design cell by status (the legend names each status drawn)
-STATUS_HATCHES = {"stalled": "xx", "bit_bouncing": "///", "backward_rotation": "\\\\\\",
-                  "no_drilling": "...", "unsettled": "++", "coarse_step": "--"}
+STATUS_HATCHES = {
+    "stalled": "xx",
+    "bit_bouncing": "///",
+    "backward_rotation": "\\\\\\",
+    "no_drilling": "...",
+    "unsettled": "++",
+    "coarse_step": "--",
+}
 PLATEAU_LABEL = "as good as the best within the 95 % intervals"
 
 #: figure numbers of the paper by inclination (sweeps) and rotary speed (design)
@@ -68,8 +74,9 @@ def _edges(values: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(edges) if log else edges
 
 
-def _line_panel(ax: Axes, x: np.ndarray, data: xr.DataArray, status: xr.DataArray,
-                scale: float) -> bool:
+def _line_panel(
+    ax: Axes, x: np.ndarray, data: xr.DataArray, status: xr.DataArray, scale: float
+) -> bool:
     """One panel of a sweep figure: a line per case over its ok points; a failed point is a grey
     hatched marker (or, without a value, a grey hatched band). Returns whether any failed."""
     failed_any = False
@@ -78,19 +85,37 @@ def _line_panel(ax: Axes, x: np.ndarray, data: xr.DataArray, status: xr.DataArra
         y = data.sel(case=case).values * scale
         ok = status.sel(case=case).values == "ok"
         style = CASE_STYLES.get(str(case), dict(marker="o", ls="-"))
-        ax.plot(x, np.where(ok, y, np.nan), label=CASE_LABELS.get(str(case), str(case)),
-                ms=4, lw=1.2, **style)
+        ax.plot(
+            x,
+            np.where(ok, y, np.nan),
+            label=CASE_LABELS.get(str(case), str(case)),
+            ms=4,
+            lw=1.2,
+            **style,
+        )
         bad = ~ok & np.isfinite(y)
         if bad.any():  # failed but measured: grey hatched marker of the case
             failed_any = True
-            ax.scatter(x[bad], y[bad], marker=style.get("marker", "o"), s=45, zorder=3,
-                       facecolor=FAILED_STYLE["facecolor"], hatch=FAILED_STYLE["hatch"],
-                       edgecolor=style.get("color", "k"), lw=0.8)
+            ax.scatter(
+                x[bad],
+                y[bad],
+                marker=style.get("marker", "o"),
+                s=45,
+                zorder=3,
+                facecolor=FAILED_STYLE["facecolor"],
+                hatch=FAILED_STYLE["hatch"],
+                edgecolor=style.get("color", "k"),
+                lw=0.8,
+            )
         for i in np.flatnonzero(~ok & ~np.isfinite(y)):  # nothing measured: hatched band
             failed_any = True
-            ax.axvspan(edges[i] + 0.15 * (edges[i + 1] - edges[i]),
-                       edges[i + 1] - 0.15 * (edges[i + 1] - edges[i]), alpha=0.5, lw=0.5,
-                       **FAILED_STYLE)
+            ax.axvspan(
+                edges[i] + 0.15 * (edges[i + 1] - edges[i]),
+                edges[i + 1] - 0.15 * (edges[i + 1] - edges[i]),
+                alpha=0.5,
+                lw=0.5,
+                **FAILED_STYLE,
+            )
     ax.grid(alpha=0.3)
     return failed_any
 
@@ -103,10 +128,12 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
     W0 = ds["W0"].values / 1e3
     rpm = ds["Omega0"].values / RPM
     failed = False
-    panels = [(axes[0, 0], W0, "rop", "_vs_W0", 3600.0), (axes[0, 1], rpm, "rop", "_vs_Omega0",
-                                                           3600.0),
-              (axes[1, 0], W0, "efficiency", "_vs_W0", 1.0),
-              (axes[1, 1], rpm, "efficiency", "_vs_Omega0", 1.0)]
+    panels = [
+        (axes[0, 0], W0, "rop", "_vs_W0", 3600.0),
+        (axes[0, 1], rpm, "rop", "_vs_Omega0", 3600.0),
+        (axes[1, 0], W0, "efficiency", "_vs_W0", 1.0),
+        (axes[1, 1], rpm, "efficiency", "_vs_Omega0", 1.0),
+    ]
     for ax, x, name, suffix, scale in panels:
         failed |= _line_panel(ax, x, ds[name + suffix], ds["status" + suffix], scale)
     fixed_rpm = dataset.attrs["Omega0_fixed"] / RPM
@@ -134,8 +161,13 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     white star: current design, grey hatched cells: failed points."""
     ds = dataset.sel(Omega0=Omega0)
     inclinations = ds["inclination"].values
-    fig, axes = plt.subplots(1, len(inclinations), figsize=(max(7.0, 4.6 * len(inclinations)), 4.4),
-                             constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1,
+        len(inclinations),
+        figsize=(max(7.0, 4.6 * len(inclinations)), 4.4),
+        constrained_layout=True,
+        squeeze=False,
+    )
     lead = ds["lead_angle"].values
     stiff = ds["K_b"].values / 1e3
     x_edges, y_edges = _edges(lead, log=False), _edges(stiff, log=True)
@@ -151,16 +183,24 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
         panel = ds.sel(inclination=inclination)
         ok = (panel["status"] == "ok").values
         eff = np.where(ok, panel["efficiency"].values, np.nan)
-        mesh = ax.pcolormesh(x_edges, y_edges, eff.T, cmap="viridis", vmin=vmin, vmax=vmax,
-                             shading="flat")
+        mesh = ax.pcolormesh(
+            x_edges, y_edges, eff.T, cmap="viridis", vmin=vmin, vmax=vmax, shading="flat"
+        )
         status = panel["status"].values
         rows, columns = np.nonzero(~ok)
         for i, j in zip(rows, columns, strict=True):
             kind = str(status[i, j])
             failed.add(kind)
             style = {**FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])}
-            ax.add_patch(Rectangle((x_edges[i], y_edges[j]), x_edges[i + 1] - x_edges[i],
-                                   y_edges[j + 1] - y_edges[j], lw=0.5, **style))
+            ax.add_patch(
+                Rectangle(
+                    (x_edges[i], y_edges[j]),
+                    x_edges[i + 1] - x_edges[i],
+                    y_edges[j + 1] - y_edges[j],
+                    lw=0.5,
+                    **style,
+                )
+            )
         ax.set_yscale("log")
         ax.yaxis.set_major_formatter(ScalarFormatter())
         ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none")
@@ -170,10 +210,17 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
                 ax.plot(lead_p, stiff_p / 1e3, "s", mfc="none", mec="red", ms=11, mew=1.0)
             ax.plot(d.lead_angle, d.K_b / 1e3, "o", color="red", ms=9, mec="white")
             gain = f", +{100 * d.gain:.1f} % vs current" if np.isfinite(d.gain) else ""
-            ax.text(0.02, 0.02, f"best: β = {d.lead_angle:g}°, K_b = {d.K_b / 1e3:.4g} kN/m\n"
-                                f"η = {d.efficiency:.3f}{gain}", transform=ax.transAxes,
-                    fontsize=7.5, color="white", va="bottom",
-                    bbox=dict(facecolor="black", alpha=0.45, lw=0))
+            ax.text(
+                0.02,
+                0.02,
+                f"best: β = {d.lead_angle:g}°, K_b = {d.K_b / 1e3:.4g} kN/m\n"
+                f"η = {d.efficiency:.3f}{gain}",
+                transform=ax.transAxes,
+                fontsize=7.5,
+                color="white",
+                va="bottom",
+                bbox=dict(facecolor="black", alpha=0.45, lw=0),
+            )
         ax.set_title(f"({letter}) Θ = {inclination:g}°", loc="left", fontsize=10)
         ax.set_xlabel("lead angle β [deg]")
     axes[0, 0].set_ylabel("spring stiffness $K_b$ [kN/m]")
@@ -182,17 +229,31 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     handles: list[Artist] = [
         Line2D([], [], marker="o", color="red", ls="none", label="best design"),
         Line2D([], [], marker="s", mfc="none", mec="red", ls="none", label=PLATEAU_LABEL),
-        Line2D([], [], marker="*", mfc="white", mec="black", ms=11, ls="none",
-               label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)"),
+        Line2D(
+            [],
+            [],
+            marker="*",
+            mfc="white",
+            mec="black",
+            ms=11,
+            ls="none",
+            label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)",
+        ),
     ]
     for kind in sorted(failed):
-        handles.append(Patch(label=f"{FAILED_LABEL}: {kind}", **{
-            **FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])}))
+        handles.append(
+            Patch(
+                label=f"{FAILED_LABEL}: {kind}",
+                **{**FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])},
+            )
+        )
     axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
     rpm = Omega0 / RPM
     figure = DESIGN_FIGURES.get(round(float(rpm), 6))
-    fig.suptitle(f"AST design study: Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
-                 f"Δ = {dataset.attrs['Delta']:g}" + (f" (paper Fig. {figure})" if figure else ""))
+    fig.suptitle(
+        f"AST design study: Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
+        f"Δ = {dataset.attrs['Delta']:g}" + (f" (paper Fig. {figure})" if figure else "")
+    )
     return fig
 
 
@@ -208,9 +269,14 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
     last few cycles (right, `zoom_span`), each title with the case's status and kind of motion."""
     cases = dataset["case"].values
     t = dataset["t"].values
-    fig, axes = plt.subplots(len(cases), 2, figsize=(12, 2.4 * len(cases) + 0.8),
-                             gridspec_kw={"width_ratios": (2.4, 1)}, constrained_layout=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        len(cases),
+        2,
+        figsize=(12, 2.4 * len(cases) + 0.8),
+        gridspec_kw={"width_ratios": (2.4, 1)},
+        constrained_layout=True,
+        squeeze=False,
+    )
     for row, case in enumerate(cases):
         letter = string.ascii_lowercase[row]
         one = dataset.sel(case=case)
@@ -230,8 +296,12 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
         last = keep & (t >= t_end - span)
         zoom.plot(t[last], v[last] * 1e3, lw=1.0, color=colour)
         full.set_xlim(0.0, float(t[-1]))
-        full.set_title(f"({letter}) {one['label'].values}: status {one['status'].values}, "
-                       f"{one['motion'].values} motion", loc="left", fontsize=9)
+        full.set_title(
+            f"({letter}) {one['label'].values}: status {one['status'].values}, "
+            f"{one['motion'].values} motion",
+            loc="left",
+            fontsize=9,
+        )
         zoom.set_title(f"last {span:.3g} s", loc="left", fontsize=9)
         for ax in (full, zoom):
             ax.set_ylabel("$\\dot U_b$ [mm/s]")
@@ -261,14 +331,17 @@ def dataset_figures(dataset: xr.Dataset) -> list[tuple[str, Callable[[], Figure]
             name = f"fig{number:02d}" if number else f"design_{rpm:g}rpm"
             figures.append((name, partial(design_figure, dataset, float(Omega0))))
     elif kind == "time_response":
-        figures.append((dataset.attrs.get("figure", "time_response"),
-                        partial(time_response_figure, dataset)))
+        figures.append(
+            (dataset.attrs.get("figure", "time_response"), partial(time_response_figure, dataset))
+        )
     elif kind == "stability":
         figures.append(("stability", partial(growth_rate_map, dataset)))
     else:
-        raise InputError(f"dataset study = {kind!r} is invalid: drillstring plots datasets of "
-                         "kind 'sweep', 'design', 'time_response' or 'stability' (written by "
-                         "drillstring)")
+        raise InputError(
+            f"dataset study = {kind!r} is invalid: drillstring plots datasets of "
+            "kind 'sweep', 'design', 'time_response' or 'stability' (written by "
+            "drillstring)"
+        )
     return figures
 
 
