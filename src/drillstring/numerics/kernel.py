@@ -515,52 +515,35 @@ def solve_bit(
     (the non-associated wearflat law can admit more than one), the first one tried is taken.
     Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
     caps = 0
-    x, y, xi, eta, shift, capped, ok = _bit_state(
-        state_a,
-        state_t,
-        ga,
-        gt,
-        Haa,
-        Hat,
-        Hta,
-        Htt,
-        bound,
-        arm,
-        disc_bound,
-        ratio_a,
-        ratio_t,
-        shift,
-        slack_v,
-        slack_f,
-    )
-    caps += capped
-    if ok:
-        return x, y, xi, eta, state_a, state_t, shift, caps, True
-    for sa in range(3):
-        for st in range(3):
+    x = y = xi = eta = 0.0
+    for k in range(10):  # k = 0: the previous state; then the nine states in a fixed order
+        if k == 0:
+            sa, st = state_a, state_t
+        else:
+            sa, st = (k - 1) // 3, (k - 1) % 3
             if (sa == AXIAL_FREE and st > 0) or (sa == state_a and st == state_t):
                 continue
-            x, y, xi, eta, shift, capped, ok = _bit_state(
-                sa,
-                st,
-                ga,
-                gt,
-                Haa,
-                Hat,
-                Hta,
-                Htt,
-                bound,
-                arm,
-                disc_bound,
-                ratio_a,
-                ratio_t,
-                shift,
-                slack_v,
-                slack_f,
-            )
-            caps += capped
-            if ok:
-                return x, y, xi, eta, sa, st, shift, caps, True
+        x, y, xi, eta, shift, capped, ok = _bit_state(
+            sa,
+            st,
+            ga,
+            gt,
+            Haa,
+            Hat,
+            Hta,
+            Htt,
+            bound,
+            arm,
+            disc_bound,
+            ratio_a,
+            ratio_t,
+            shift,
+            slack_v,
+            slack_f,
+        )
+        caps += capped
+        if ok:
+            return x, y, xi, eta, sa, st, shift, caps, True
     return x, y, xi, eta, state_a, state_t, shift, caps, False
 
 
