@@ -23,7 +23,7 @@ OUTPUT_ROOT = Path("drillstring-output")
 
 #: `drillstring.studies.STUDY_MAX_DURATION` [s] (a test checks that they agree; importing the
 #: studies here would load numba and xarray for ``--help``)
-STUDY_MAX_DURATION_TEXT = "3000"
+STUDY_MAX_DURATION_TEXT = "6000"
 
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)
 MAX_POINTS = 1_000_000

@@ -21,8 +21,9 @@ from drillstring.simulation.runner import STATUSES, simulate
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]
 #: (the chaotic stick-slip of soft, low-lead designs at 50 RPM, cycles of ~35 s, needs ~60 cycles
-#: for a 0.5 % interval)
-STUDY_MAX_DURATION = 3000.0
+#: for a 0.5 % interval; the slowest point of the default design study, 120 RPM, 10 deg,
+#: 50 kN/m, meets it at 3173 s: the cap leaves a factor of two)
+STUDY_MAX_DURATION = 6000.0
 
 #: statuses of a study point: those of `simulate`, plus "no_drilling" (W0 <= W_f) and "error"
 POINT_STATUSES = (*STATUSES, "no_drilling", "error")
