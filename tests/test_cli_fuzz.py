@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cli_support import run, strict_json
+from drillstring.physics.conditions import SCENARIO_FIELDS
 from drillstring.physics.parameters import PARAMETER_NAMES
 
 FUZZ = settings(
@@ -288,15 +289,12 @@ def test_random_output_paths(capsys, place, monkeypatch, output, name) -> None:
 
 # Random options of every command -----------------------------------------------------------------
 
+#: the scenario fields, which simulate and stability take as values (one definition)
+SCENARIO_FLAGS = [field.flag for field in SCENARIO_FIELDS]
 OPTIONS = {
     "simulate": [
         "--model",
-        "--wob",
-        "--rpm",
-        "--inclination",
-        "--delta",
-        "--lead-angle",
-        "--spring-stiffness",
+        *SCENARIO_FLAGS,
         "--dt",
         "--params",
         "--plot",
@@ -304,12 +302,7 @@ OPTIONS = {
     "params": ["--params"],
     "stability": [
         "--model",
-        "--wob",
-        "--rpm",
-        "--inclination",
-        "--delta",
-        "--lead-angle",
-        "--spring-stiffness",
+        *SCENARIO_FLAGS,
         "--nodes",
         "--params",
         "--out",
