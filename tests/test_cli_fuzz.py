@@ -296,6 +296,7 @@ OPTIONS = {
         "--model",
         *SCENARIO_FLAGS,
         "--dt",
+        "--step-rtol",
         "--params",
         "--plot",
     ],

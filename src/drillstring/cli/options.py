@@ -154,6 +154,14 @@ Duration = Annotated[
     typer.Option(help="simulated time [s]; default: stop once the limit cycle has settled"),
 ]
 Dt = Annotated[float | None, typer.Option(help="time step [s]; default: automatic")]
+StepRtol = Annotated[
+    float | None,
+    typer.Option(
+        "--step-rtol",
+        help="accuracy target of the automatic step: ROP and efficiency within this relative "
+        "error of the converged values, 1e-6 to 0.1 [default: 0.001]",
+    ),
+]
 AllowCoarseStep = Annotated[
     bool,
     typer.Option(

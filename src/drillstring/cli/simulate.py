@@ -207,6 +207,7 @@ def simulate(
     spring_stiffness: options.SpringStiffness = None,
     duration: options.Duration = None,
     dt: options.Dt = None,
+    step_rtol: options.StepRtol = None,
     allow_coarse_step: options.AllowCoarseStep = False,
     tolerance: options.Tolerance = None,
     params: options.Params = None,
@@ -240,6 +241,11 @@ def simulate(
     With --rig FILE: a rig's multi-element string (docs/rigs.md), the output of `drillstring
     rig simulate` with one column (one JSON object) per variant."""
     if rig is not None:
+        if step_rtol is not None:
+            raise InputError(
+                "--step-rtol is invalid with --rig: a rig's multi-element model runs at its "
+                "own default step; give --dt to choose the step"
+            )
         figure = (
             files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
         )
@@ -257,6 +263,7 @@ def simulate(
             json_output=json_output,
         )
         return
+    from drillstring.numerics.integrator import STEP_RTOL, SolverSettings
     from drillstring.physics.conditions import OperatingConditions
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
@@ -270,6 +277,7 @@ def simulate(
     accuracy = Accuracy(
         rtol=RTOL if tolerance is None else tolerance, allow_coarse_step=allow_coarse_step
     )
+    settings = SolverSettings(dt=dt, step_rtol=STEP_RTOL if step_rtol is None else step_rtol)
     for name in names:  # every model is valid before the first one runs
         build_model(name, conditions, parameters, lead_angle, K_b)
     from drillstring.cli.progress import compile_kernel
@@ -288,7 +296,7 @@ def simulate(
                 K_b=K_b,
                 params=parameters,
                 duration=duration,
-                dt=dt,
+                settings=settings,
                 accuracy=accuracy,
             )
         )

@@ -23,10 +23,24 @@ from drillstring.numerics import kernel
 from drillstring.physics.models import Model, stiffest_frequency
 from drillstring.physics.nominal import NominalSolution
 
-#: default step: this many steps per period of the stiffest mode (see `default_dt`)
-STEPS_PER_FASTEST_PERIOD = 400
-#: and never more than this [s]
-MAX_DEFAULT_DT = 2e-4
+#: a step must resolve the natural time scale (`natural_time_scale`: the shortest natural period
+#: and the time between two blades) with at least this many steps (`accurate_dt`, docs/theory.md
+#: §4: a coarser user step is refused unless allowed)
+MIN_STEPS_PER_PERIOD = 20
+#: default accuracy target of the step: ROP and efficiency within this relative error of their
+#: converged values (`default_dt`)
+STEP_RTOL = 1e-3
+#: order p of the step error of ROP and efficiency: the midpoint rule's 2, observed 1.5-2.6 at
+#: the periodic corners of the design range (benchmarks/step_accuracy.py, docs/theory.md §4)
+STEP_ORDER = 2
+#: error constant C of |m(dt)/m - 1| = C (dt/tau)^p, tau = `natural_time_scale`: the worst
+#: measured over the table of benchmarks/step_accuracy.py (2.30, efficiency at the AST corner
+#: 70 deg, 50 kN/m, Theta 0, 150 RPM) rounded up
+STEP_ERROR_CONSTANT = 2.5
+#: safety factor on the predicted error: the default step aims at step_rtol / STEP_SAFETY
+STEP_SAFETY = 2.0
+#: the default step stays below this fraction of the explicit stability limit
+STABILITY_MARGIN = 0.5
 #: longest piece of one kernel call [steps]: an interrupt is seen within about 0.1-0.3 s
 MAX_KERNEL_STEPS = 1 << 18
 #: smallest delay-history ring [samples] (it doubles whenever a long stick needs more)
@@ -37,7 +51,7 @@ MIN_HISTORY = 1 << 10
 class SolverSettings:
     """Numerical settings of the time-stepper.
 
-    dt: step size [s]; None chooses `default_dt` for the model.
+    dt: step size [s]; None chooses `default_dt` for the model and ``step_rtol``.
     tol: stopping tolerance of the block Gauss-Seidel iteration between the exact blocks, in
         each law's own units (`kernel.solve_laws`); the former 1e-10 of W_f dt was 1.4e-9 of the
         torque impulse's own scale c W_f dt, which 1e-9 keeps for every law.
@@ -51,6 +65,8 @@ class SolverSettings:
         so this only affects plots, the cycle markers and min/max speeds).
     stick_speed: |Phi_b'| below which the bit counts as stuck [rad/s].
     backward_speed: Phi_b' below minus this counts as backward rotation [rad/s].
+    step_rtol: accuracy target of the default step: ROP and efficiency within this relative
+        error of their converged values (`default_dt`; unused when ``dt`` is given).
     """
 
     dt: float | None = None
@@ -61,6 +77,7 @@ class SolverSettings:
     record_interval: float = 5e-3
     stick_speed: float = 1e-4
     backward_speed: float = 1e-4
+    step_rtol: float = STEP_RTOL
 
     def __post_init__(self) -> None:
         for name in ("tol", "certificate_tol", "record_interval", "stick_speed", "backward_speed"):
@@ -74,6 +91,14 @@ class SolverSettings:
                 "s",
                 "the step size must be a finite number > 0",
             )
+        require_number("step_rtol", self.step_rtol)
+        require(
+            math.isfinite(self.step_rtol) and 1e-6 <= self.step_rtol <= 0.1,
+            "step_rtol",
+            self.step_rtol,
+            "",
+            "the accuracy target of the default step must lie in [1e-6, 0.1]",
+        )
         for name in ("tol", "certificate_tol"):
             value = getattr(self, name)
             require(math.isfinite(value) and 0 < value < 1, name, value, "", "must lie in (0, 1)")
@@ -111,11 +136,33 @@ class SolverSettings:
             )
 
 
-def default_dt(model: Model) -> float:
-    """Step giving converged measures (dt convergence is tested): a fixed fraction of the
-    period of the stiffest mode, capped at `MAX_DEFAULT_DT`."""
+def natural_time_scale(model: Model) -> float:
+    """Natural time scale tau [s] of the step error: the smaller of the shortest natural period
+    2 pi/omega_max (`stiffest_frequency`) and the time between two blades 2 pi/(n Omega0), the
+    delay of the depth of cut, eq. (33), that the history lookup interpolates."""
     period = 2.0 * math.pi / stiffest_frequency(model)
-    return min(MAX_DEFAULT_DT, period / STEPS_PER_FASTEST_PERIOD)
+    return min(period, model.params.blade_delay(model.conditions.Omega0))
+
+
+def accurate_dt(model: Model) -> float:
+    """Largest accurate step [s]: MIN_STEPS_PER_PERIOD steps per shortest natural period and
+    per time between two blades (`natural_time_scale`)."""
+    return natural_time_scale(model) / MIN_STEPS_PER_PERIOD
+
+
+def default_dt(model: Model, step_rtol: float = STEP_RTOL) -> float:
+    """Default step [s] for the accuracy target ``step_rtol`` (docs/theory.md §4): the step
+    error of ROP and efficiency is C (dt/tau)^p with the measured order p = STEP_ORDER and the
+    worst constant C = STEP_ERROR_CONSTANT of the corners of the design range, tau =
+    `natural_time_scale`; the step aims at step_rtol / STEP_SAFETY,
+
+        dt = tau (step_rtol / (STEP_SAFETY C))^(1/p),
+
+    bounded by `accurate_dt` (MIN_STEPS_PER_PERIOD steps per tau) and by STABILITY_MARGIN
+    times the explicit stability limit (`stability_limit`)."""
+    tau = natural_time_scale(model)
+    target = tau * (step_rtol / (STEP_SAFETY * STEP_ERROR_CONSTANT)) ** (1.0 / STEP_ORDER)
+    return min(target, accurate_dt(model), STABILITY_MARGIN * stability_limit(model))
 
 
 def stability_limit(model: Model) -> float:
@@ -222,7 +269,7 @@ class Integrator:
         self.model = model
         self._nominal = nominal
         self.settings = settings
-        self.dt = settings.dt if settings.dt is not None else default_dt(model)
+        self.dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_rtol)
         dt = self.dt
         p = model.params
         M_plus = model.M + 0.5 * dt * model.C

@@ -20,7 +20,13 @@ import numpy as np
 
 from drillstring._version import __version__
 from drillstring.errors import InputError, closest_key_hint, require
-from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
+from drillstring.numerics.integrator import (
+    MIN_STEPS_PER_PERIOD,
+    SolverSettings,
+    accurate_dt,
+    default_dt,
+    stability_limit,
+)
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
 from drillstring.physics.models import Model, stiffest_frequency
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
@@ -29,7 +35,7 @@ from drillstring.simulation.analysis import Measures, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
 from drillstring.simulation.problem import CHUNK, MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
-from drillstring.simulation.statistics import Accuracy, accurate_dt
+from drillstring.simulation.statistics import Accuracy
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 
 #: refuse runs longer than this many steps (about an hour of kernel time), or storing more
@@ -365,7 +371,7 @@ def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
     )
     shortest = 2.0 * math.pi / stiffest_frequency(model)
     delay = model.params.blade_delay(model.conditions.Omega0)
-    largest = accurate_dt(shortest, delay)
+    largest = accurate_dt(model)
     coarse = dt > largest
     require(
         not coarse or accuracy.allow_coarse_step,
@@ -373,8 +379,8 @@ def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
         dt,
         "s",
         f"is too coarse for accurate averages: the largest accurate step is {largest:.4g} s "
-        f"(20 steps per shortest natural period {shortest:.4g} s and per time between two "
-        f"blades {delay:.4g} s); use it or the default, or allow_coarse_step "
+        f"({MIN_STEPS_PER_PERIOD} steps per shortest natural period {shortest:.4g} s and per "
+        f"time between two blades {delay:.4g} s); use it or the default, or allow_coarse_step "
         f"(--allow-coarse-step) to run with status 'coarse_step'",
     )
     return coarse
@@ -411,7 +417,7 @@ def solve(
     coarse_step = False
     if entry.fixed_step:
         coarse_step = settings.dt is not None and check_step(model, settings.dt, accuracy)
-        dt = settings.dt if settings.dt is not None else default_dt(model)
+        dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_rtol)
         require(
             longest / dt <= MAX_STEPS,
             "duration",

@@ -1,7 +1,8 @@
 """Statistics of a simulated time series (docs/theory.md §5): classification of the motion
 (`super_period`), the end of the transient (`mser_truncation`), confidence intervals of time
 averages that account for correlation in time (`mean_half_width`, `ratio_half_width`) and the
-accuracy rule of a run (`Accuracy`, `accurate_dt`).
+accuracy rule of a run (`Accuracy`; the step rule is
+`drillstring.numerics.integrator.accurate_dt`).
 
 Everything here works on plain arrays, so it is tested on synthetic signals with known answers
 (tests/test_statistics.py).
@@ -34,10 +35,6 @@ MIN_EFFECTIVE_SAMPLES_AT_CAP = 5
 MAX_SUPER_PERIOD = 8
 REPEATS = 2
 PERIODIC_RTOL = 2e-3
-#: a user-given step must resolve the shortest natural period and the time between two blades
-#: with at least this many steps (docs/theory.md §8: at 20 steps ROP and efficiency are within
-#: 0.3 % of the converged values at the headline case)
-MIN_STEPS_PER_PERIOD = 20
 
 
 @dataclass(frozen=True)
@@ -46,7 +43,8 @@ class Accuracy:
 
     rtol: relative 95 % half-width of ROP and efficiency below which irregular motion counts as
         settled (periodic motion: the spread between the averages of successive super-periods).
-    allow_coarse_step: accept a user-given dt coarser than `accurate_dt`; the run then has status
+    allow_coarse_step: accept a user-given dt coarser than
+        `drillstring.numerics.integrator.accurate_dt`; the run then has status
         "coarse_step" (never "ok").
     """
 
@@ -69,12 +67,6 @@ class Accuracy:
             "",
             "must be True or False",
         )
-
-
-def accurate_dt(shortest_period: float, blade_delay: float) -> float:
-    """Largest accurate step [s]: MIN_STEPS_PER_PERIOD steps per shortest natural period and
-    per time between two blades (both [s])."""
-    return min(shortest_period, blade_delay) / MIN_STEPS_PER_PERIOD
 
 
 def super_period(values: np.ndarray) -> int:
