@@ -36,6 +36,7 @@ sys.path.insert(0, str(ROOT))
 import drillstring as ds  # noqa: E402
 from drillstring.numerics.integrator import accurate_dt, natural_time_scale  # noqa: E402
 from drillstring.physics.conditions import RPM  # noqa: E402
+from drillstring.physics.models import stiffest_frequency  # noqa: E402
 
 #: fixed duration of every run [s] (identical settings at every step, so that the averages
 #: cover the same simulated time)
@@ -43,6 +44,11 @@ DURATION = 1000.0
 #: step levels h0 / 2^k
 LEVELS = (1, 2, 4, 8)
 MEASURES = ("rop", "efficiency")
+
+
+def old_default_dt(model: Any) -> float:
+    """The default step before this table: 1/400 of the shortest natural period, at most 2e-4 s."""
+    return min(2e-4, 2.0 * math.pi / stiffest_frequency(model) / 400)
 
 
 def points(quick: bool) -> list[dict[str, Any]]:
@@ -183,11 +189,63 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def headline_timing(repeats: int = 3) -> list[dict[str, Any]]:
+    """One settled headline point per model (default stopping rule), side by side in one
+    process: the old default step min(2e-4 s, 2 pi/omega_max / 400) (`old_default_dt`) given
+    explicitly, the new default step and a reference at 5e-5 s; steps, wall and process time
+    (fastest of ``repeats``) and ROP and efficiency against the reference (for the AST's
+    irregular motion with the 95 % intervals, which dominate there)."""
+    rows = []
+    for name in ("benchmark", "ast"):
+        problem = ds.Problem(model=name)
+        old_dt = old_default_dt(problem.build())
+        cases = {"old default": {"dt": old_dt}, "new default": {}, "reference 5e-5 s": {"dt": 5e-5}}
+        out: dict[str, Any] = {"model": name}
+        for label, settings in cases.items():
+            best = (math.inf, math.inf)
+            for _ in range(repeats if "reference" not in label else 1):
+                wall, cpu = time.perf_counter(), time.process_time()
+                result = ds.solve(problem, settings=settings)
+                best = min(best, (time.perf_counter() - wall, time.process_time() - cpu))
+            m = result.measures
+            out[label] = {
+                "dt_s": result.dt,
+                "steps": round(result.duration / result.dt),
+                "duration_s": result.duration,
+                "wall_s": best[0],
+                "process_s": best[1],
+                "rop": m.rop,
+                "efficiency": m.efficiency,
+                "rop_ci": m.rop_ci,
+                "efficiency_ci": m.efficiency_ci,
+                "status": result.status,
+                "motion": m.motion,
+            }
+        reference = out["reference 5e-5 s"]
+        for label in ("old default", "new default"):
+            for key in MEASURES:
+                out[label][f"{key}_rel_error"] = out[label][key] / reference[key] - 1.0
+        old, new = out["old default"], out["new default"]
+        out["step_ratio"] = old["steps"] / new["steps"]
+        out["wall_ratio"] = old["wall_s"] / new["wall_s"]
+        out["process_ratio"] = old["process_s"] / new["process_s"]
+        rows.append(out)
+        print(json.dumps(out, indent=1), flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the two headline cases only")
+    parser.add_argument(
+        "--timing", action="store_true", help="only the side-by-side headline timing"
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "step_accuracy.json")
     args = parser.parse_args(argv)
+    if args.timing:
+        timing = headline_timing()
+        args.out.with_name("step_timing.json").write_text(json.dumps(timing, indent=1) + "\n")
+        return 0
     rows = []
     for point in points(args.quick):
 

@@ -34,8 +34,8 @@ def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: f
 #: the scheme, the solver or the analysis that moves them is seen; a deliberate change updates
 #: them in the same commit and says why in CHANGELOG.md
 OWN_HEADLINE = {
-    "benchmark": (3.9929024855603085e-3, 0.2774434034808078, "periodic"),
-    "ast": (6.173965223185001e-3, 0.37622583132622817, "irregular"),
+    "benchmark": (3.992776089366759e-3, 0.27737622806280765, "periodic"),
+    "ast": (6.172699285725056e-3, 0.3762201585715156, "irregular"),
 }
 
 
@@ -216,9 +216,11 @@ def _frequency_error(integrator: Integrator, dt: float) -> float:
     [("benchmark", None, None), ("ast", 10.0, 11133e3), ("ast", 45.0, None), ("ast", 70.0, 50e3)],
 )
 def test_default_dt_resolves_the_stiffest_mode(name, lead_angle, K_b) -> None:
-    """At the default step the scheme's eigenvalues match the model's to 1.1e-5 of the stiffest
-    frequency, the phase error (2 pi / 400)^2 / 24 of 400 steps per period, and the error is the
-    midpoint rule's (omega dt)^2 / 24 (within 2 %), growing 16-fold for 4 dt (second order)."""
+    """At the default step the scheme's eigenvalues match the model's with the midpoint rule's
+    error (omega dt)^2 / 24 of the stiffest frequency (within 2 %), at most that of
+    2 pi / omega_max / dt = 1 / sqrt(step_rtol / (STEP_SAFETY C)) = 70.7 steps per shortest
+    period (`default_dt`, docs/theory.md §4), growing 16-fold for 4 dt (second order)."""
+    from drillstring.numerics.integrator import STEP_ERROR_CONSTANT, STEP_RTOL, STEP_SAFETY
     from drillstring.physics.models import stiffest_frequency
 
     model = ds.build_model(name, lead_angle=lead_angle, K_b=K_b)
@@ -226,7 +228,8 @@ def test_default_dt_resolves_the_stiffest_mode(name, lead_angle, K_b) -> None:
     integrator = Integrator(model, nominal, *initial_state(model, nominal))
     dt = default_dt(model)
     error = _frequency_error(integrator, dt)
-    assert error <= 1.1e-5
+    fewest = (STEP_SAFETY * STEP_ERROR_CONSTANT / STEP_RTOL) ** 0.5
+    assert error <= (2 * np.pi / fewest) ** 2 / 24 * 1.02
     assert error == pytest.approx((stiffest_frequency(model) * dt) ** 2 / 24, rel=0.02)
     assert _frequency_error(integrator, 4 * dt) / error == pytest.approx(16.0, rel=0.02)
 

@@ -31,7 +31,6 @@ from drillstring.simulation.statistics import Accuracy
 #: that the averages cover the same time and differ only by the step (and, for irregular
 #: motion, by the statistical error of the window)
 DURATION = 1000.0
-FAST_DURATION = 300.0
 
 
 #: design-range corners (design study inputs W0 = 201 kN, Delta = 1): AST lead angle [deg],
@@ -72,9 +71,10 @@ FAST_CORNERS = (
 
 
 def _default_and_quarter(
-    model: str, scenario: dict[str, float], duration: float
+    model: str, scenario: dict[str, float], duration: float | None
 ) -> tuple[ds.SimulationResult, ds.SimulationResult]:
-    """Runs at the default step and at a quarter of it, for the same fixed duration."""
+    """Runs at the default step and at a quarter of it, for the same fixed duration (None: the
+    default stopping rule)."""
     stop = ds.StoppingRule(duration=duration)
     problem = ds.Problem(model=model, scenario=ds.Scenario(**scenario), stop=stop)
     dt = default_dt(problem.build())
@@ -83,11 +83,11 @@ def _default_and_quarter(
 
 @pytest.mark.parametrize("model, scenario", FAST_CORNERS)
 def test_default_step_meets_the_target_at_periodic_corners(model, scenario) -> None:
-    """Periodic motion: the averages over whole super-periods have no statistical error (the
-    spread between successive super-periods is below 1e-4), so the default step's ROP and
-    efficiency lie within step_rtol of those at a quarter of the step, which are converged to
-    1/16 of the default step's error (second order)."""
-    default, fine = _default_and_quarter(model, scenario, FAST_DURATION)
+    """Periodic motion, the default stopping rule (averages over whole super-periods once they
+    repeat, no statistical error to speak of): the default step's ROP and efficiency lie within
+    step_rtol of those at a quarter of the step, which are converged to about 1/16 of the
+    default step's error (second order)."""
+    default, fine = _default_and_quarter(model, scenario, None)
     assert default.dt == pytest.approx(4 * fine.dt)
     for result in (default, fine):
         assert result.measures.motion == "periodic"

@@ -139,7 +139,7 @@ class SolverSettings:
 def natural_time_scale(model: Model) -> float:
     """Natural time scale tau [s] of the step error: the smaller of the shortest natural period
     2 pi/omega_max (`stiffest_frequency`) and the time between two blades 2 pi/(n Omega0), the
-    delay of the depth of cut, eq. (33), that the history lookup interpolates."""
+    nominal delay of the depth of cut, eq. (8), that the history lookup interpolates."""
     period = 2.0 * math.pi / stiffest_frequency(model)
     return min(period, model.params.blade_delay(model.conditions.Omega0))
 
@@ -161,7 +161,7 @@ def default_dt(model: Model, step_rtol: float = STEP_RTOL) -> float:
     bounded by `accurate_dt` (MIN_STEPS_PER_PERIOD steps per tau) and by STABILITY_MARGIN
     times the explicit stability limit (`stability_limit`)."""
     tau = natural_time_scale(model)
-    target = tau * (step_rtol / (STEP_SAFETY * STEP_ERROR_CONSTANT)) ** (1.0 / STEP_ORDER)
+    target = tau * math.pow(step_rtol / (STEP_SAFETY * STEP_ERROR_CONSTANT), 1.0 / STEP_ORDER)
     return min(target, accurate_dt(model), STABILITY_MARGIN * stability_limit(model))
 
 
