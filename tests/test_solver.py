@@ -115,7 +115,10 @@ def test_model_delassus_problems_are_certified(name, lead_angle, K_b) -> None:
     """The Delassus matrices the models produce (singular: the AST has four law directions on
     three coordinates, the benchmark's stabilizer is parallel to the wearflat), with random
     velocities, wearflat and disc bounds over decades, zero bounds included: every problem is
-    certified within MAX_ITER sweeps (measured: at most about 200)."""
+    certified within the solver's own cap `SolverSettings.max_iter` (measured at the
+    accuracy-driven default step: at most 90, 599 and 2726 sweeps for the three AST cases, at
+    the former 1/400-period step 377, 110 and 60; runs average 2-3 sweeps per step)."""
+    max_iter = SolverSettings().max_iter
     model = ds.build_model(
         name, ds.OperatingConditions(inclination=90.0, Delta=0.5), lead_angle=lead_angle, K_b=K_b
     )
@@ -136,9 +139,9 @@ def test_model_delassus_problems_are_certified(name, lead_angle, K_b) -> None:
             scale * 10.0 ** rng.uniform(-2, 0.5, len(model.disc_bounds)),
         )
         lam, gamma, sweeps, capped, residual, _ = solve(
-            G, gamma_free, B, scale, arm, bounds, disc, (ratio_a, ratio_t), max_iter=MAX_ITER
+            G, gamma_free, B, scale, arm, bounds, disc, (ratio_a, ratio_t), max_iter=max_iter
         )
-        assert residual <= CERTIFICATE_TOL and not capped and sweeps < MAX_ITER
+        assert residual <= CERTIFICATE_TOL and not capped and sweeps < max_iter
         check_inclusions(lam, gamma, G, B, scale, arm, bounds, 1e-7)
 
 
