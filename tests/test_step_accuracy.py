@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import drillstring as ds
+from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.numerics.integrator import (
     STABILITY_MARGIN,
@@ -158,3 +159,43 @@ def test_step_rtol_sets_the_default_step_of_a_run() -> None:
     assert loose.dt == default_dt(model, 1e-2)
     assert ds.solve(problem).dt == default_dt(model) < loose.dt
     assert ds.solve(problem, settings={"step_rtol": 1e-2, "dt": 1e-3}).dt == 1e-3
+
+
+def test_study_keys_cover_the_step_target() -> None:
+    """Stored study points computed for another step target are never served: step_rtol is part
+    of the solver settings that the context key hashes (the default step itself follows from the
+    point's inputs, which the point key hashes, and from the code, which the context key
+    fingerprints)."""
+    from drillstring.physics.parameters import load_parameters
+    from drillstring.studies.keys import context_key
+    from drillstring.studies.points import Simulation
+
+    params = load_parameters()
+    keys = {
+        context_key(params, Simulation(SolverSettings(step_rtol=value)))
+        for value in (STEP_RTOL, 1e-2, 1e-4)
+    }
+    assert len(keys) == 3
+
+
+def test_cli_step_rtol_sets_the_step_and_is_validated(capsys) -> None:
+    """``simulate --step-rtol`` runs at `default_dt` of that target; a value outside the range
+    exits 2 naming the option, the value and the range; with --rig it is refused."""
+    code, out, _ = run(
+        capsys,
+        "simulate",
+        "--model",
+        "benchmark",
+        "--duration",
+        "2",
+        "--step-rtol",
+        "0.01",
+        "--json",
+    )
+    assert code in (0, 1)
+    model = ds.Problem(model="benchmark").build()
+    assert strict_json(out)["dt_s"] == pytest.approx(default_dt(model, 0.01), rel=1e-12)
+    code, _, err = run(capsys, "simulate", "--step-rtol", "0.5")
+    assert code == 2 and "step_rtol" in err and "0.5" in err and "[1e-6, 0.1]" in err
+    code, _, err = run(capsys, "simulate", "--rig", "vertical_3000m", "--step-rtol", "0.01")
+    assert code == 2 and "--step-rtol" in err

@@ -25,7 +25,7 @@ from drillstring.physics.nominal import NominalSolution
 
 #: a step must resolve the natural time scale (`natural_time_scale`: the shortest natural period
 #: and the time between two blades) with at least this many steps (`accurate_dt`, docs/theory.md
-#: §4: a coarser user step is refused unless allowed)
+#: §8: a coarser user step is refused unless allowed)
 MIN_STEPS_PER_PERIOD = 20
 #: default accuracy target of the step: ROP and efficiency within this relative error of their
 #: converged values (`default_dt`)
