@@ -234,6 +234,17 @@ def headline_timing(repeats: int = 3) -> list[dict[str, Any]]:
     return rows
 
 
+def strict(value: Any) -> Any:
+    """``value`` with every NaN and infinity replaced by None (strict JSON)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the two headline cases only")
@@ -244,7 +255,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.timing:
         timing = headline_timing()
-        args.out.with_name("step_timing.json").write_text(json.dumps(timing, indent=1) + "\n")
+        args.out.with_name("step_timing.json").write_text(
+            json.dumps(strict(timing), indent=1) + "\n"
+        )
         return 0
     rows = []
     for point in points(args.quick):
@@ -268,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"levels": LEVELS, "points": rows}, indent=1) + "\n")
+    args.out.write_text(json.dumps(strict({"levels": LEVELS, "points": rows}), indent=1) + "\n")
     args.out.with_suffix(".md").write_text(markdown(rows))
     print(markdown(rows))
     return 0
