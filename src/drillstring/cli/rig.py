@@ -1,5 +1,6 @@
 """The ``drillstring rig`` command group: ``rig show`` and ``rig simulate`` (docs/rigs.md), and
-the rig runs of ``drillstring simulate --rig`` (`simulate_rig`, the one code path of both).
+the rig runs of ``drillstring simulate --rig`` (`simulate_rig`, the one code path of both: a
+`drillstring.Problem` on the rig solved by `drillstring.solve`).
 
 A FILE is a rig TOML file or the name of a built-in example (``paper_equivalent``,
 ``vertical_3000m``, ``deviated_ast``). Heavy modules (numpy, numba, matplotlib) are imported
@@ -101,29 +102,35 @@ def load(value: str, option: str) -> Any:
         raise InputError(f"{option} = {value!r} is invalid: {message}") from None
 
 
-def build(
+def setup(
     rig: Any,
     element_length: float | None = None,
     per_section: int | None = None,
     tool: bool = True,
-    wob: float | None = None,
-    rpm: float | None = None,
 ) -> Any:
-    """The `RigModel` of ``rig`` (`drillstring.physics.string_model.build`); ``wob`` [kN] and
-    ``rpm`` [RPM] override its top drive, ``tool = False`` locks the AST."""
+    """The `drillstring.simulation.rigs.RigSetup` of ``rig``: its discretisation (None: the
+    file's) and the AST free (``tool``) or locked."""
     from drillstring.physics import string_model as sm
+    from drillstring.simulation.rigs import RigSetup
+
+    return RigSetup(rig, sm.Discretisation(element_length, per_section), tool)
+
+
+def scenario(rig_setup: Any, wob: float | None, rpm: float | None) -> Any:
+    """The rig's top drive with ``wob`` [kN] and ``rpm`` [RPM] where given, as a `Scenario`."""
+    from dataclasses import replace
+
     from drillstring.physics.conditions import SCENARIO
 
-    return sm.build(
-        rig,
-        sm.Discretisation(element_length, per_section),
-        tool=tool,
-        W0=None if wob is None else SCENARIO["W0"].from_field_units(wob),
-        Omega0=None if rpm is None else SCENARIO["Omega0"].from_field_units(rpm),
-    )
+    changes = {
+        name: SCENARIO[name].from_field_units(value)
+        for name, value in (("W0", wob), ("Omega0", rpm))
+        if value is not None
+    }
+    return replace(rig_setup.scenario(), **changes)
 
 
-#: rows of the table of a rig run (keys of `drillstring.simulation.rigs.rig_summary`)
+#: rows of the table of a rig run (keys of `SimulationResult.summary` with a rig)
 SIMULATE_ROWS = (
     "variant",
     "status",
@@ -136,6 +143,7 @@ SIMULATE_ROWS = (
     "bha_top_speed_max_rpm",
     "tool_stroke_rate_rms_m_per_s",
     "tool_twist_rate_rms_rad_per_s",
+    "ast_position_m",
     "mean_wob_kN",
     "mean_tob_kN_m",
     "motion",
@@ -150,8 +158,10 @@ SIMULATE_ROWS = (
 
 
 def simulate_rig(
-    built: list[Any],
+    setups: list[Any],
     *,
+    wob: float | None,
+    rpm: float | None,
     duration: float | None,
     dt: float | None,
     max_duration: float | None = None,
@@ -160,29 +170,32 @@ def simulate_rig(
     figure: Path | None = None,
     json_output: bool = False,
 ) -> None:
-    """Run every built variant of a rig (`drillstring.simulation.rigs.simulate_rig`) and print
-    one strict JSON object per variant (`rig_summary`) or one table; write the time responses
-    to ``figure`` (checked by the caller); exit 1 if a run failed. The code path of
-    ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
+    """Solve the `drillstring.Problem` of every rig setup (`drillstring.simulation.rigs.
+    RigSetup`, the rig's variants) at ``wob`` [kN] and ``rpm`` [RPM] (None: its top drive) and
+    print one strict JSON object per variant (`SimulationResult.summary`, with the rig's
+    extras) or one table; write the time responses to ``figure`` (checked by the caller); exit
+    1 if a run failed. The code path of ``drillstring rig simulate`` and ``drillstring simulate
+    --rig``."""
     from drillstring.cli.progress import compile_kernel
-    from drillstring.simulation.problem import MAX_DURATION, StoppingRule
-    from drillstring.simulation.rigs import rig_summary
-    from drillstring.simulation.rigs import simulate_rig as run_rig
+    from drillstring.numerics.integrator import SolverSettings
+    from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
+    from drillstring.simulation.runner import solve
     from drillstring.simulation.statistics import RTOL, Accuracy
 
     accuracy = Accuracy(
         rtol=RTOL if tolerance is None else tolerance, allow_coarse_step=allow_coarse_step
     )
     longest = MAX_DURATION if max_duration is None else max_duration
-    StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)  # checked now
+    stop = StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)
+    problems = [Problem(s, scenario(s, wob, rpm), stop=stop) for s in setups]  # checked now
+    for problem in problems:
+        problem.build_rig()  # every variant builds before the first one runs
     compile_kernel(quiet=json_output)
     results = []
-    for variant in built:
-        results.append(
-            run_rig(variant, duration=duration, dt=dt, max_duration=longest, accuracy=accuracy)
-        )
+    for problem in problems:
+        results.append(solve(problem, settings=SolverSettings(dt=dt)))
         interrupt.check()
-    summaries = [rig_summary(b, r) for b, r in zip(built, results, strict=True)]
+    summaries = [r.summary() for r in results]
     if json_output:
         for summary in summaries:
             typer.echo(files.json_text(summary))
@@ -267,7 +280,8 @@ def show(
     from drillstring.numerics.integrator import default_dt, stability_limit
     from drillstring.physics import string_model as sm
 
-    built = build(rig, element_length, elements_per_section, not locked)
+    rig_setup = setup(rig, element_length, elements_per_section, not locked)
+    built = rig_setup.build(rig_setup.scenario())
     data = sm.describe(built)
     data["default_dt_s"] = default_dt(built.model)
     data["stability_limit_s"] = stability_limit(built.model)
@@ -384,9 +398,10 @@ def simulate(
     locked)."""
     rig = load(file, "FILE")
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
-    built = build(rig, element_length, elements_per_section, not locked, wob, rpm)
     simulate_rig(
-        [built],
+        [setup(rig, element_length, elements_per_section, not locked)],
+        wob=wob,
+        rpm=rpm,
         duration=duration,
         dt=dt,
         max_duration=max_duration,

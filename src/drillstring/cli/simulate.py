@@ -178,16 +178,13 @@ def _simulate_rig(
                 "no AST (expected benchmark or both)"
             )
         tools = [False]  # without an AST both variants are the same string
-    built = [
-        rig.build(
-            loaded,
-            tool=tool,
-            wob=wob if _given(ctx, "wob") else None,
-            rpm=rpm if _given(ctx, "rpm") else None,
-        )
-        for tool in tools
-    ]
-    rig.simulate_rig(built, figure=figure, **run)
+    rig.simulate_rig(
+        [rig.setup(loaded, tool=tool) for tool in tools],
+        wob=wob if _given(ctx, "wob") else None,
+        rpm=rpm if _given(ctx, "rpm") else None,
+        figure=figure,
+        **run,
+    )
 
 
 def simulate(

@@ -12,9 +12,11 @@ and point components (``stabilizer``, ``ast``) at a ``position`` measured upward
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from importlib import resources
 from itertools import pairwise
 from pathlib import Path
@@ -246,7 +248,7 @@ class Rig:
     element_length: float | None = None  #: discretisation default (target length) [m]
     elements_per_section: int | None = None
     description: str = ""
-    source: str = field(default="", compare=False)
+    source: str = field(default="", compare=False, repr=False)  #: the file (not content)
 
     @property
     def length(self) -> float:
@@ -622,6 +624,78 @@ def _check_geometry(rig: Rig) -> None:
             f"survey: the last station at md = {rig.survey.md[-1]:g} m is "
             f"invalid: the survey must reach the bit at md = {rig.length:g} m"
         )
+
+
+def rig_hash(rig: Rig) -> str:
+    """SHA-256 of the parsed, normalised rig (every value in SI units, the file's path left
+    out): two files that describe the same rig share it, a changed value changes it."""
+
+    def plain(value: Any) -> Any:
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        if isinstance(value, float) and not math.isfinite(value):
+            return repr(value)
+        return value
+
+    content = {k: v for k, v in asdict(rig).items() if k != "source"}
+    text = json.dumps(content, sort_keys=True, default=plain)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def bha_length(rig: Rig) -> float:
+    """Length of the BHA tubulars [m]: the range of positions above the bit."""
+    return float(sum(s.length for s in rig.sections if s.bha))
+
+
+def with_ast(
+    rig: Rig,
+    *,
+    lead_angle: float | None = None,
+    K_b: float | None = None,
+    position: float | None = None,
+) -> Rig:
+    """``rig`` with its AST's lead angle beta [deg], spring stiffness K_b [N/m] or position
+    [m above the bit] changed (None: as in the file). `InputError` names the parameter, the
+    value and the valid range: the rig must have an AST, beta in (0, 90) deg, K_b > 0, the
+    position within the BHA tubulars [0, BHA length] and not at a stabilizer."""
+    if lead_angle is None and K_b is None and position is None:
+        return rig
+    tool = rig.ast
+    if tool is None:
+        given = next(
+            name
+            for name, value in (("lead_angle", lead_angle), ("K_b", K_b), ("ast_position", position))
+            if value is not None
+        )
+        raise InputError(
+            f"{given} is invalid for rig '{rig.name}': the rig has no AST (add a [[bha]] table "
+            "with type = \"ast\")"
+        )
+    changes: dict[str, float] = {}
+    if lead_angle is not None:
+        changes["lead_angle"] = quantity("", "lead_angle", lead_angle, "angle", maximum=89.999)
+    if K_b is not None:
+        changes["K_b"] = quantity("", "K_b", K_b, "stiffness")
+    if position is not None:
+        length = bha_length(rig)
+        value = quantity("", "ast_position", position, "length", minimum=None)
+        stabilizers = sorted(s.position for s in rig.stabilizers)
+        valid = (
+            f"the AST sits in the BHA of rig '{rig.name}': [0, {length:g}] m above the bit"
+            + (
+                f", not at a stabilizer ({', '.join(f'{p:g}' for p in stabilizers)} m)"
+                if stabilizers
+                else ""
+            )
+        )
+        if not 0.0 <= value <= length + 1e-9:
+            raise InputError(f"ast_position = {position!r} m is invalid: {valid}")
+        if any(abs(value - p) < 1e-6 for p in stabilizers):
+            raise InputError(
+                f"ast_position = {position!r} m is invalid: a stabilizer sits there; {valid}"
+            )
+        changes["position"] = value
+    return replace(rig, ast=replace(tool, **changes))
 
 
 def load_rig(path: str | Path) -> Rig:

@@ -17,6 +17,9 @@ from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
 from drillstring.physics.parameters import Parameters, resolve_parameters
+from drillstring.physics.rig import Rig
+from drillstring.physics.string_model import RigModel
+from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.simulation.statistics import Accuracy
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
@@ -80,10 +83,16 @@ class StoppingRule:
 class Problem:
     """One simulation problem (SI units).
 
-    model: "benchmark" or "ast" (`drillstring.physics.models.MODELS`), or a built `Model`
-        (then ``scenario`` and ``params`` must be left out: the model holds them).
+    model: "benchmark" or "ast" (`drillstring.physics.models.MODELS`), a built `Model`
+        (then ``scenario`` and ``params`` must be left out: the model holds them), or a rig
+        (docs/rigs.md): a `Rig`, a `RigSetup` (discretisation, tool free or locked) or a rig
+        file's path (a `Path`, a str ending in .toml or naming a file, or a built-in example);
+        it is kept as a `RigSetup`, and ``params`` must be left out (the rig sets them).
     scenario: the operating conditions and AST design (`Scenario`, or `OperatingConditions`
-        for the four conditions alone).
+        for the four conditions alone). For a rig, None means its file's top drive; W0 and
+        Omega0 are the top drive's, lead_angle and K_b change its AST, and inclination and
+        Delta must keep their defaults (the survey and the contacts set them).
+    ast_position: a rig's AST position [m above the bit] (None: as in the rig file).
     params: the parameter set: a `Parameters`, the path of a TOML file or a mapping of overrides
         (symbol -> SI value); None: the built-in set. Resolved to a `Parameters` on creation.
     perturbation: initial axial offset of the bit in units of L* (section 2.4).
@@ -92,24 +101,45 @@ class Problem:
     stop: the `StoppingRule`.
     """
 
-    model: str | Model = "benchmark"
+    model: str | Model | Rig | RigSetup | Path = "benchmark"
     scenario: Scenario | OperatingConditions | None = None
     params: Parameters | str | Path | Mapping[str, Any] | None = None
     perturbation: float = PAPER_PERTURBATION
     initial_state: tuple[Any, Any] | None = None
     stop: StoppingRule = field(default_factory=StoppingRule)
+    ast_position: float | None = None
 
     def __post_init__(self) -> None:
+        rig = (
+            None
+            if isinstance(self.model, Model) or (isinstance(self.model, str) and self.model in MODELS)
+            else as_rig_setup(self.model)
+        )
+        if rig is not None:
+            if self.params is not None:
+                raise InputError(
+                    "params is invalid with a rig: the rig file sets the string, the bit and "
+                    "the tool (its lumped reduction is equivalent_parameters(rig))"
+                )
+            object.__setattr__(self, "model", rig)
+            if self.scenario is None:
+                object.__setattr__(self, "scenario", rig.scenario())
+        elif self.ast_position is not None:
+            raise InputError(
+                f"ast_position = {self.ast_position!r} is invalid: only a rig's AST has a "
+                "position (give a rig as the model)"
+            )
         if isinstance(self.model, Model):
             if self.scenario is not None or self.params is not None:
                 raise InputError(
                     "model: a built Model carries its scenario and parameters; "
                     "give scenario and params only with a model name"
                 )
-        elif not isinstance(self.model, str) or self.model not in MODELS:
+        elif rig is None and (not isinstance(self.model, str) or self.model not in MODELS):
             raise InputError(
                 f"model = {self.model!r} is invalid: choose one of "
-                f"{', '.join(MODELS)} or give a built Model"
+                f"{', '.join(MODELS)}, give a built Model, or a rig (a Rig, a RigSetup or "
+                "a rig file's path)"
             )
         scenario = self.scenario if self.scenario is not None else Scenario()
         if isinstance(scenario, OperatingConditions):
@@ -119,7 +149,9 @@ class Problem:
                 f"scenario = {scenario!r} is invalid: give a Scenario or OperatingConditions"
             )
         object.__setattr__(self, "scenario", scenario)
-        if not isinstance(self.model, Model):
+        if rig is not None:
+            rig.check(scenario, self.ast_position)  # every input checked now
+        elif not isinstance(self.model, Model):
             object.__setattr__(self, "params", resolve_parameters(self.params))
         number = as_float("perturbation", self.perturbation)
         require(math.isfinite(number), "perturbation", self.perturbation, "", "must be finite")
@@ -138,12 +170,22 @@ class Problem:
 
     def build(self) -> Model:
         """The model of this problem."""
+        if isinstance(self.model, RigSetup):
+            return self.build_rig().model
         if isinstance(self.model, Model):
             return self.model
         scenario = self.scenario
         assert isinstance(scenario, Scenario) and isinstance(self.params, Parameters)
         params = self.params.with_values(**scenario.design) if scenario.design else self.params
         return MODELS[self.model](params, scenario.conditions)
+
+    def build_rig(self) -> RigModel:
+        """The rig's built multi-element model (structure, assembly, contacts and `Model`);
+        `InputError` unless the model is a rig."""
+        if not isinstance(self.model, RigSetup):
+            raise InputError(f"model = {self.model!r} is invalid here: give a rig")
+        assert isinstance(self.scenario, Scenario), "normalised on creation"
+        return self.model.build(self.scenario, self.ast_position)
 
     def start(self, model: Model, nominal: NominalSolution) -> tuple[np.ndarray, np.ndarray]:
         """The initial state (q0, u0) of ``model``."""

@@ -14,6 +14,7 @@ import numbers
 import time as wallclock
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,10 @@ from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nom
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.analysis import Measures, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
+from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
+from drillstring.physics.models import MODELS
+from drillstring.physics.rig import Rig
+from drillstring.physics.string_model import RigModel
 from drillstring.simulation.problem import CHUNK, MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
 from drillstring.simulation.statistics import Accuracy, accurate_dt
@@ -70,6 +75,8 @@ class SimulationResult:
     options: Any = None  #: the method's options (None: it takes none)
     #: tolerance of the averages and the step rule used
     accuracy: Accuracy = field(default_factory=Accuracy)
+    #: the built rig when the problem's model is a rig (its extras enter `summary`)
+    rig: RigModel | None = None
 
     @property
     def window_counters(self) -> dict[str, int]:
@@ -150,6 +157,8 @@ class SimulationResult:
             ),
             "wall_time_s": self.wall_time,
         }
+        if self.rig is not None:  # docs/rigs.md: stick-slip along the string, the tool
+            values.update(rig_extras(self.rig, self))
         return {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in values.items()
@@ -230,10 +239,10 @@ def _python_number(value: Any) -> Any:
 
 
 def simulate(
-    model: str = "benchmark",
+    model: str | Rig | RigSetup | Path = "benchmark",
     *,
-    W0: float = 192e3,
-    Omega0: float = 80 * RPM,
+    W0: float | None = None,
+    Omega0: float | None = None,
     inclination: float = 0.0,
     Delta: float = 1.0,
     lead_angle: float | None = None,
@@ -248,10 +257,13 @@ def simulate(
     method: str = DEFAULT_METHOD,
     **options: Any,
 ) -> SimulationResult:
-    """Simulate ``model`` ("benchmark" or "ast") from the paper's initial condition.
+    """Simulate ``model`` ("benchmark" or "ast", or a rig: see `Problem`) from the paper's
+    initial condition.
 
-    Scenario (`drillstring.physics.conditions.SCENARIO_FIELDS`): W0 [N], Omega0 [rad/s],
-    inclination [deg], Delta [-], lead_angle [deg], K_b [N/m]. ``params``: a `Parameters`, the
+    Scenario (`drillstring.physics.conditions.SCENARIO_FIELDS`): W0 [N], Omega0 [rad/s]
+    (None: the paper's 192 kN and 80 RPM, for a rig its file's top drive), inclination [deg],
+    Delta [-], lead_angle [deg], K_b [N/m] (for a rig: its AST's design; inclination and Delta
+    are its survey's and contacts' and must keep their defaults). ``params``: a `Parameters`, the
     path of a TOML parameter file or a mapping of overrides (symbol -> SI value). Stopping
     rule: with ``duration`` [s] the run lasts exactly that long; otherwise it stops as soon as
     the averages have settled to the tolerance of ``accuracy`` (`Accuracy`: relative 95 %
@@ -261,11 +273,15 @@ def simulate(
     `SolverSettings` or a mapping of its fields) and ``dt`` [s] set the step. This builds a
     `Problem` and calls `solve`; bad input raises `InputError` before any work starts.
     """
+    rig = None if isinstance(model, str) and model in MODELS else as_rig_setup(model)
+    if rig is not None and (W0 is None or Omega0 is None):
+        top = rig.top_drive()
+        W0, Omega0 = top[0] if W0 is None else W0, top[1] if Omega0 is None else Omega0
+    point = {k: v for k, v in (("W0", W0), ("Omega0", Omega0)) if v is not None}
     problem = Problem(
-        model,
+        rig if rig is not None else model,
         Scenario(
-            W0=W0,
-            Omega0=Omega0,
+            **point,
             inclination=inclination,
             Delta=Delta,
             lead_angle=lead_angle,
@@ -395,7 +411,8 @@ def solve(
     entry = get_method(method)
     chosen = entry.check_options(options)
     settings = resolve_settings(settings)
-    model = problem.build()
+    rig = problem.build_rig() if isinstance(problem.model, RigSetup) else None
+    model = rig.model if rig is not None else problem.build()
     stop = problem.stop
     condition = np.linalg.cond(model.M)
     require(
@@ -497,4 +514,5 @@ def solve(
         method=entry.name,
         options=chosen,
         accuracy=accuracy,
+        rig=rig,
     )
