@@ -33,6 +33,36 @@ Out = Annotated[
 ]
 
 
+RigOption = Annotated[
+    str | None,
+    typer.Option(
+        "--rig",
+        metavar="FILE",
+        help="study this rig file's (or built-in example's) multi-element string instead of "
+        "the paper's lumped models (docs/rigs.md): its survey sets the inclination "
+        "(--inclinations refused), its lumped reduction the parameters (--params refused); "
+        "cases benchmark (AST locked) and ast",
+    ),
+]
+
+
+def _rig(value: str | None, inclinations: str | None, delta: float | None = None) -> Any:
+    """The `RigSetup` of ``--rig`` (None without it); `InputError` for the options that the rig
+    file sets itself."""
+    if value is None:
+        return None
+    for flag, given in (("--inclinations", inclinations), ("--delta", delta)):
+        if given is not None:
+            raise InputError(
+                f"{flag} is invalid with --rig: the rig file sets it (its survey, its "
+                "contacts along the well); edit the file or leave --rig out"
+            )
+    from drillstring.cli import rig
+    from drillstring.simulation.rigs import RigSetup
+
+    return RigSetup(rig.load(value, "--rig"))
+
+
 def write_figures(dataset: Any, folder: Path, stem: str) -> list[Path]:
     """Every figure of ``dataset`` as PNG in ``folder``: ``<stem>.png`` for a dataset with one
     figure, else ``<stem>_<name>.png`` (names of `drillstring.plotting.studies.dataset_figures`).
@@ -58,8 +88,15 @@ def _save_drawn(save: Any, draw: Any, path: Path) -> None:
     save(draw(), path)
 
 
-def _study(kind: str, study_file: str | None, params: str | None, given: dict[str, Any]) -> Any:
-    """The study of ``kind`` from the study file, overridden by the command-line options."""
+def _study(
+    kind: str,
+    study_file: str | None,
+    params: str | None,
+    given: dict[str, Any],
+    rig: Any = None,
+) -> Any:
+    """The study of ``kind`` from the study file, overridden by the command-line options
+    (``rig``: the `RigSetup` of ``--rig``)."""
     from drillstring.studies import load_study_file, study_from_options
 
     document: dict[str, Any] = {}
@@ -83,7 +120,9 @@ def _study(kind: str, study_file: str | None, params: str | None, given: dict[st
     if path is not None:  # the file alone first, so that its errors name it and the line
         _from_file(path, study_from_options, kind, dict(document), parameters)
     document.update({k: v for k, v in given.items() if v is not None})
-    return study_from_options(kind, document, params=parameters)
+    if rig is not None:
+        document.pop("rig", None)
+    return study_from_options(kind, document, params=parameters, rig=rig)
 
 
 def _from_file(path: Path, call: Any, *args: Any) -> Any:
@@ -179,6 +218,7 @@ def sweep(
     ] = None,
     max_duration: options.MaxDuration = None,
     params: options.Params = None,
+    rig: RigOption = None,
     out: Out = None,
     store: options.Store = None,
     jobs: options.Jobs = None,
@@ -190,7 +230,10 @@ def sweep(
     """Operating-condition study of Figs. 8-10: ROP and efficiency against W0 and Omega0.
 
     Per inclination, for the benchmark and the AST with Delta = 0 and 1. Writes the dataset
-    (NetCDF) and its figures; finished points are kept in the store and reused on a rerun."""
+    (NetCDF) and its figures; finished points are kept in the store and reused on a rerun.
+    With --rig FILE: the rig's string with its AST locked (benchmark) and free (ast), the fixed
+    W0 and Omega0 defaulting to its top drive."""
+    rig_setup = _rig(rig, inclinations)
     study = _study(
         "sweep",
         study_file,
@@ -204,6 +247,7 @@ def sweep(
             "cases": cases,
             "max_duration": max_duration,
         },
+        rig_setup,
     )
     _run_study(study, "sweep", out, store, jobs, scheduler, quiet, verbose, not no_plot)
 
@@ -237,8 +281,17 @@ def design(
         float | None,
         typer.Option(help="share Delta of stabilizer friction above the AST (default 1)"),
     ] = None,
+    ast_position: Annotated[
+        str | None,
+        typer.Option(
+            help="AST positions [m above the bit] with --rig: START:STOP:POINTS or comma list; "
+            "a design over position x lead angle (position x spring stiffness with "
+            "--spring-stiffness and no --lead-angle); each within the BHA, not at a stabilizer"
+        ),
+    ] = None,
     max_duration: options.MaxDuration = None,
     params: options.Params = None,
+    rig: RigOption = None,
     out: Out = None,
     store: options.Store = None,
     jobs: options.Jobs = None,
@@ -250,13 +303,16 @@ def design(
     """AST design study of Figs. 12-13: efficiency over lead angle x spring stiffness.
 
     Prints the best design per panel, its gain over the current design (45 deg, 1522.5 kN/m)
-    and a robust choice across all panels; failed points are ignored and counted."""
+    and a robust choice across all panels; failed points are ignored and counted. With --rig
+    FILE: the rig's AST in its string, W0 defaulting to its top drive; --ast-position makes the
+    tool's position a design variable."""
     from rich.console import Console
     from rich.table import Table
 
     from drillstring.physics.conditions import RPM
     from drillstring.studies import best_designs, robust_design
 
+    rig_setup = _rig(rig, inclinations, delta)
     study = _study(
         "design",
         study_file,
@@ -268,17 +324,24 @@ def design(
             "inclinations": inclinations,
             "wob": wob,
             "delta": delta,
+            "ast_position": ast_position,
             "max_duration": max_duration,
         },
+        rig_setup,
     )
     outcome = _run_study(study, "design", out, store, jobs, scheduler, quiet, verbose, not no_plot)
     if quiet:
         return
     ds = outcome.datasets[0]
-    table = Table(title="best design per panel (failed points ignored)")
+    with_position = "current_ast_position" in ds.attrs
+    table = Table(
+        title="best design per panel (failed points ignored)"
+        + (f", rig {ds.attrs['rig']}" if "rig" in ds.attrs else "")
+    )
     for column in (
         "Ω0 [RPM]",
         "Θ [deg]",
+        *(["best AST position [m]"] if with_position else []),
         "best β [deg]",
         "best K_b [kN/m]",
         "best η",
@@ -288,9 +351,11 @@ def design(
     ):
         table.add_column(column, justify="right")
     for d in best_designs(ds):
+        position = "-" if d.ast_position is None else f"{d.ast_position:g}"
         table.add_row(
             f"{d.Omega0 / RPM:g}",
             f"{d.inclination:g}",
+            *([position] if with_position else []),
             "-" if d.lead_angle is None else f"{d.lead_angle:g}",
             "-" if d.K_b is None else f"{d.K_b / 1e3:.4g}",
             f"{d.efficiency:.4f}",
@@ -306,8 +371,13 @@ def design(
             f"robust design: none is ok in every panel ({robust.ignored} designs ignored)"
         )
     else:
+        where = (
+            f"AST at {robust.ast_position:g} m above the bit, "
+            if robust.ast_position is not None
+            else ""
+        )
         console.print(
-            f"robust design: β = {robust.lead_angle:g}°, K_b = "
+            f"robust design: {where}β = {robust.lead_angle:g}°, K_b = "
             f"{robust.K_b / 1e3:.4g} kN/m keeps ≥ {100 * robust.worst_relative:.2f}"
             f" % of every panel's best efficiency ({robust.ignored} designs failing "
             f"in some panel ignored)"

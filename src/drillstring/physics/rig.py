@@ -664,12 +664,16 @@ def with_ast(
     if tool is None:
         given = next(
             name
-            for name, value in (("lead_angle", lead_angle), ("K_b", K_b), ("ast_position", position))
+            for name, value in (
+                ("lead_angle", lead_angle),
+                ("K_b", K_b),
+                ("ast_position", position),
+            )
             if value is not None
         )
         raise InputError(
             f"{given} is invalid for rig '{rig.name}': the rig has no AST (add a [[bha]] table "
-            "with type = \"ast\")"
+            'with type = "ast")'
         )
     changes: dict[str, float] = {}
     if lead_angle is not None:
@@ -680,13 +684,10 @@ def with_ast(
         length = bha_length(rig)
         value = quantity("", "ast_position", position, "length", minimum=None)
         stabilizers = sorted(s.position for s in rig.stabilizers)
-        valid = (
-            f"the AST sits in the BHA of rig '{rig.name}': [0, {length:g}] m above the bit"
-            + (
-                f", not at a stabilizer ({', '.join(f'{p:g}' for p in stabilizers)} m)"
-                if stabilizers
-                else ""
-            )
+        valid = f"the AST sits in the BHA of rig '{rig.name}': [0, {length:g}] m above the bit" + (
+            f", not at a stabilizer ({', '.join(f'{p:g}' for p in stabilizers)} m)"
+            if stabilizers
+            else ""
         )
         if not 0.0 <= value <= length + 1e-9:
             raise InputError(f"ast_position = {position!r} m is invalid: {valid}")

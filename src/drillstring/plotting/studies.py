@@ -34,6 +34,7 @@ from drillstring.physics.conditions import RPM
 from drillstring.plotting.responses import MODEL_COLOURS, WINDOW_LABEL, save, zoom_span
 from drillstring.plotting.stability import growth_rate_map
 from drillstring.studies import CASE_LABELS, best_designs
+from drillstring.studies.design import current_design, design_dims
 
 #: line style per study case
 CASE_STYLES: dict[str, dict[str, Any]] = {
@@ -53,6 +54,13 @@ STATUS_HATCHES = {
     "coarse_step": "--",
 }
 PLATEAU_LABEL = "as good as the best within the 95 % intervals"
+
+#: axis of each design variable: label, SI value of one axis unit, log axis, text of a value
+DESIGN_AXES: dict[str, tuple[str, float, bool, str]] = {
+    "lead_angle": ("lead angle β [deg]", 1.0, False, "β = {:g}°"),
+    "K_b": ("spring stiffness $K_b$ [kN/m]", 1e3, True, "K_b = {:.4g} kN/m"),
+    "ast_position": ("AST position above the bit [m]", 1.0, False, "AST at {:g} m"),
+}
 
 #: figure numbers of the paper by inclination (sweeps) and rotary speed (design)
 SWEEP_FIGURES = {0.0: 8, 45.0: 9, 90.0: 10}
@@ -156,9 +164,10 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
 
 
 def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
-    """Figs. 12-13: drilling efficiency over lead angle x spring stiffness, one panel per
-    inclination, at one rotary speed [rad/s] of a design dataset; red dot: best ok design,
-    white star: current design, grey hatched cells: failed points."""
+    """Figs. 12-13: drilling efficiency over the two design variables (lead angle x spring
+    stiffness; a rig's AST position x one of them), one panel per inclination, at one rotary
+    speed [rad/s] of a design dataset; red dot: best ok design, white star: current design, grey
+    hatched cells: failed points."""
     ds = dataset.sel(Omega0=Omega0)
     inclinations = ds["inclination"].values
     fig, axes = plt.subplots(
@@ -168,14 +177,18 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
         constrained_layout=True,
         squeeze=False,
     )
-    lead = ds["lead_angle"].values
-    stiff = ds["K_b"].values / 1e3
-    x_edges, y_edges = _edges(lead, log=False), _edges(stiff, log=True)
+    dims = design_dims(dataset)
+    ds = ds.transpose("inclination", *dims)
+    axes_of = [DESIGN_AXES[d] for d in dims]
+    x_edges, y_edges = (
+        _edges(ds[d].values / a[1], log=a[2]) for d, a in zip(dims, axes_of, strict=True)
+    )
     best = {(d.Omega0, d.inclination): d for d in best_designs(dataset)}
     ok_all = (ds["status"] == "ok").values
     finite = ds["efficiency"].values[ok_all]
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    current = (dataset.attrs["current_lead_angle"], dataset.attrs["current_K_b"] / 1e3)
+    now = current_design(dataset)
+    current = tuple(now[d] / a[1] for d, a in zip(dims, axes_of, strict=True))
     mesh = None
     failed: set[str] = set()
     for k, (ax, inclination) in enumerate(zip(axes[0], inclinations, strict=True)):
@@ -201,19 +214,35 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
                     **style,
                 )
             )
-        ax.set_yscale("log")
-        ax.yaxis.set_major_formatter(ScalarFormatter())
+        if axes_of[1][2]:
+            ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(ScalarFormatter())
         ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none")
         d = best[(float(Omega0), float(inclination))]
         if d.lead_angle is not None and d.K_b is not None:  # both None: no ok point
-            for lead_p, stiff_p in d.plateau:
-                ax.plot(lead_p, stiff_p / 1e3, "s", mfc="none", mec="red", ms=11, mew=1.0)
-            ax.plot(d.lead_angle, d.K_b / 1e3, "o", color="red", ms=9, mec="white")
+            for x_p, y_p in d.plateau:
+                x, y = x_p / axes_of[0][1], y_p / axes_of[1][1]
+                ax.plot(x, y, "s", mfc="none", mec="red", ms=11, mew=1.0)
+            chosen: dict[str, Any] = {
+                "lead_angle": d.lead_angle,
+                "K_b": d.K_b,
+                "ast_position": d.ast_position,
+            }
+            ax.plot(
+                *(chosen[v] / a[1] for v, a in zip(dims, axes_of, strict=True)),
+                "o",
+                color="red",
+                ms=9,
+                mec="white",
+            )
             gain = f", +{100 * d.gain:.1f} % vs current" if np.isfinite(d.gain) else ""
+            text = ", ".join(
+                a[3].format(chosen[v] / a[1]) for v, a in zip(dims, axes_of, strict=True)
+            )
             ax.text(
                 0.02,
                 0.02,
-                f"best: β = {d.lead_angle:g}°, K_b = {d.K_b / 1e3:.4g} kN/m\n"
+                f"best: {text}\n"
                 f"η = {d.efficiency:.3f}{gain}",
                 transform=ax.transAxes,
                 fontsize=7.5,
@@ -222,8 +251,8 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
                 bbox=dict(facecolor="black", alpha=0.45, lw=0),
             )
         ax.set_title(f"({letter}) Θ = {inclination:g}°", loc="left", fontsize=10)
-        ax.set_xlabel("lead angle β [deg]")
-    axes[0, 0].set_ylabel("spring stiffness $K_b$ [kN/m]")
+        ax.set_xlabel(axes_of[0][0])
+    axes[0, 0].set_ylabel(axes_of[1][0])
     if mesh is not None:
         fig.colorbar(mesh, ax=list(axes[0]), label="drilling efficiency η [-]", shrink=0.9)
     handles: list[Artist] = [
@@ -237,7 +266,9 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
             mec="black",
             ms=11,
             ls="none",
-            label=f"current design ({current[0]:g}°, {current[1]:g} kN/m)",
+            label="current design ("
+            + ", ".join(a[3].format(c) for a, c in zip(axes_of, current, strict=True))
+            + ")",
         ),
     ]
     for kind in sorted(failed):
@@ -250,8 +281,9 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
     rpm = Omega0 / RPM
     figure = DESIGN_FIGURES.get(round(float(rpm), 6))
+    rig = f"rig {dataset.attrs['rig']}: " if "rig" in dataset.attrs else ""
     fig.suptitle(
-        f"AST design study: Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
+        f"AST design study: {rig}Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
         f"Δ = {dataset.attrs['Delta']:g}" + (f" (paper Fig. {figure})" if figure else "")
     )
     return fig

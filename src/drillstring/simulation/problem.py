@@ -110,11 +110,8 @@ class Problem:
     ast_position: float | None = None
 
     def __post_init__(self) -> None:
-        rig = (
-            None
-            if isinstance(self.model, Model) or (isinstance(self.model, str) and self.model in MODELS)
-            else as_rig_setup(self.model)
-        )
+        named = isinstance(self.model, str) and self.model in MODELS
+        rig = None if named or isinstance(self.model, Model) else as_rig_setup(self.model)
         if rig is not None:
             if self.params is not None:
                 raise InputError(
@@ -176,6 +173,7 @@ class Problem:
             return self.model
         scenario = self.scenario
         assert isinstance(scenario, Scenario) and isinstance(self.params, Parameters)
+        assert isinstance(self.model, str), "a name of MODELS: checked on creation"
         params = self.params.with_values(**scenario.design) if scenario.design else self.params
         return MODELS[self.model](params, scenario.conditions)
 

@@ -23,17 +23,16 @@ from drillstring._version import __version__
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings, default_dt, stability_limit
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
-from drillstring.physics.models import Model, stiffest_frequency
+from drillstring.physics.models import MODELS, Model, stiffest_frequency
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
-from drillstring.simulation.analysis import Measures, Trajectory
-from drillstring.simulation.methods import DEFAULT_METHOD, get_method
-from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
-from drillstring.physics.models import MODELS
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
+from drillstring.simulation.analysis import Measures, Trajectory
+from drillstring.simulation.methods import DEFAULT_METHOD, get_method
 from drillstring.simulation.problem import CHUNK, MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
+from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
 from drillstring.simulation.statistics import Accuracy, accurate_dt
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
 

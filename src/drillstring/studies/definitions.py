@@ -16,8 +16,20 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.studies.keys import context_key, point_key
-from drillstring.studies.points import CASES, STUDY_MAX_DURATION, Point, PointFunction, Simulation
+from drillstring.physics.rig import rig_hash, with_ast
+from drillstring.physics.string_model import equivalent_parameters
+from drillstring.physics.well import WellPath
+from drillstring.simulation.rigs import RigSetup
+from drillstring.studies.keys import context_key, function_rig, point_key
+from drillstring.studies.points import (
+    CASES,
+    RIG_CASES,
+    STUDY_MAX_DURATION,
+    Point,
+    PointFunction,
+    RigSimulation,
+    Simulation,
+)
 
 #: defaults of the paper (section 3.3 and 4) at the default resolution (points per axis)
 SWEEP_DEFAULTS: dict[str, Any] = {
@@ -59,7 +71,7 @@ class Grid:
         changes: dict[str, Any] = {}
         for (name, _), value in zip(self.dims, values, strict=True):
             if name == "case":
-                changes["model"], changes["Delta"] = CASES[value]
+                changes["model"], changes["Delta"] = CASES.get(value) or RIG_CASES[value]
             else:
                 changes[name] = float(value)
         return replace(self.fixed, **changes)
@@ -79,15 +91,23 @@ class Study:
     function: PointFunction = field(default_factory=Simulation)
     attrs: tuple[tuple[str, Any], ...] = ()  #: extra dataset attributes
 
+    @property
+    def rig(self) -> RigSetup | None:
+        """The rig whose points the study computes (its point function's), or None."""
+        return function_rig(self.function)
+
     def canonical(self, point: Point) -> Point:
         """The point with inputs that cannot change its result normalised (Delta when there is
-        no stabilizer friction, the tool's design for the benchmark), so equal results share one
-        key and are computed once."""
-        if point.model == "benchmark":
+        no stabilizer friction, the tool's design for the benchmark, a rig's AST design and
+        position equal to its file's), so equal results share one key and are computed once."""
+        rig = self.rig
+        if point.model == "benchmark":  # a locked rig tool keeps its position (its bodies)
             return replace(point, Delta=1.0, lead_angle=None, K_b=None)
-        if self.params.mu_w * self.params.normal_force(point.inclination) == 0.0:
+        if rig is None and self.params.mu_w * self.params.normal_force(point.inclination) == 0.0:
             point = replace(point, Delta=1.0)
         defaults = {"lead_angle": self.params.lead_angle, "K_b": self.params.K_b}
+        if rig is not None and rig.rig.ast is not None:
+            defaults["ast_position"] = rig.rig.ast.position
         unset: dict[str, Any] = {k: None for k, v in defaults.items() if getattr(point, k) == v}
         return replace(point, **unset)
 
@@ -97,7 +117,7 @@ class Study:
         return context_key(self.params, self.function)
 
     def key(self, point: Point) -> str:
-        return point_key(self.canonical(point), self.params, self.context)
+        return point_key(self.canonical(point), self.params, self.context, self.rig)
 
 
 #: most values of one axis (a bound that keeps a typo from exhausting the memory)
@@ -143,12 +163,15 @@ def _with(values: Iterable[float], extra: float) -> tuple[float, ...]:
     return tuple(merged)
 
 
-def _check_cases(cases: Sequence[str]) -> tuple[str, ...]:
+def _check_cases(
+    cases: Sequence[str], valid: dict[str, tuple[str, float]] = CASES
+) -> tuple[str, ...]:
     for case in cases:
-        if case not in CASES:
+        if case not in valid:
             raise InputError(
-                f"case = {case!r} is invalid: choose from {', '.join(CASES)}"
-                + closest_key_hint(case, tuple(CASES))
+                f"case = {case!r} is invalid: choose from {', '.join(valid)}"
+                + (" (with a rig: its AST locked or free)" if valid is RIG_CASES else "")
+                + closest_key_hint(case, tuple(valid))
             )
     require(len(cases) > 0, "cases", list(cases), "", "needs at least one case")
     return tuple(cases)
@@ -159,25 +182,79 @@ def solver_settings(settings: SolverSettings | None) -> SolverSettings:
     return settings if settings is not None else SolverSettings()
 
 
+def rig_inclination(rig: RigSetup) -> float:
+    """The rig's well inclination at the bit [deg] (its survey, minimum curvature), clipped to
+    [0, 90] as the lumped models' Theta: the inclination coordinate of a rig study."""
+    path = WellPath(rig.rig.survey)
+    return min(max(float(path.inclination_at(np.array([rig.rig.length]))[0]), 0.0), 90.0)
+
+
+def _rig_inputs(
+    rig: RigSetup, params: Parameters | None, inclinations: Sequence[float] | None
+) -> Parameters:
+    """The parameters of a rig study (the rig's lumped reduction); `InputError` for the inputs
+    that the rig sets itself."""
+    if not isinstance(rig, RigSetup):
+        raise InputError(f"rig = {rig!r} is invalid: give a drillstring.simulation.rigs.RigSetup")
+    if params is not None:
+        raise InputError(
+            "params is invalid with a rig: the rig file sets the string, the bit and the tool"
+        )
+    if inclinations is not None:
+        raise InputError(
+            f"inclinations = {list(inclinations)!r} is invalid with a rig: its survey sets the "
+            "inclination; edit the rig file instead"
+        )
+    return equivalent_parameters(rig.rig)
+
+
+def _rig_attrs(rig: RigSetup) -> tuple[tuple[str, Any], ...]:
+    return (("rig", rig.rig.name), ("rig_hash", rig_hash(rig.rig)))
+
+
 def sweep_study(
     *,
     W0: Sequence[float] | None = None,
     Omega0: Sequence[float] | None = None,
-    W0_fixed: float = SWEEP_DEFAULTS["W0_fixed"],
-    Omega0_fixed: float = SWEEP_DEFAULTS["Omega0_fixed"],
-    inclinations: Sequence[float] = SWEEP_DEFAULTS["inclinations"],
-    cases: Sequence[str] = SWEEP_DEFAULTS["cases"],
+    W0_fixed: float | None = None,
+    Omega0_fixed: float | None = None,
+    inclinations: Sequence[float] | None = None,
+    cases: Sequence[str] | None = None,
     params: Parameters | None = None,
     settings: SolverSettings | None = None,
     max_duration: float = STUDY_MAX_DURATION,
+    rig: RigSetup | None = None,
 ) -> Study:
     """Operating-condition study (Figs. 8-10): ROP and efficiency against W0 [N] at
     ``Omega0_fixed`` [rad/s] and against Omega0 [rad/s] at ``W0_fixed`` [N], per inclination
-    [deg] and case (see `CASES`). Defaults: the paper's ranges at `SWEEP_DEFAULTS` resolution."""
+    [deg] and case (see `CASES`). Defaults: the paper's ranges at `SWEEP_DEFAULTS` resolution.
+
+    With a ``rig`` (docs/rigs.md) the points are the rig's multi-element model (`RigSimulation`):
+    the cases are `RIG_CASES` (default both, the AST locked and free; ``benchmark`` alone
+    without an AST), the fixed W0 and Omega0 default to its top drive, its survey sets the
+    inclination (``inclinations`` and ``params`` are refused)."""
     W0 = tuple(W0) if W0 is not None else axis_values(*SWEEP_DEFAULTS["W0"])
     Omega0 = tuple(Omega0) if Omega0 is not None else axis_values(*SWEEP_DEFAULTS["Omega0"])
-    cases = _check_cases(cases)
-    params = params if params is not None else load_parameters()
+    function: PointFunction
+    attrs: tuple[tuple[str, Any], ...] = ()
+    if rig is None:
+        cases = _check_cases(cases if cases is not None else SWEEP_DEFAULTS["cases"])
+        params = params if params is not None else load_parameters()
+        inclinations = inclinations if inclinations is not None else SWEEP_DEFAULTS["inclinations"]
+        W0_fixed = W0_fixed if W0_fixed is not None else SWEEP_DEFAULTS["W0_fixed"]
+        Omega0_fixed = Omega0_fixed if Omega0_fixed is not None else SWEEP_DEFAULTS["Omega0_fixed"]
+        function = Simulation(solver_settings(settings), max_duration)
+    else:
+        params = _rig_inputs(rig, params, inclinations)
+        inclinations = (rig_inclination(rig),)
+        cases = _check_cases(
+            cases if cases is not None else tuple(RIG_CASES)[: 2 if rig.rig.ast else 1], RIG_CASES
+        )
+        top = rig.top_drive()
+        W0_fixed = W0_fixed if W0_fixed is not None else top[0]
+        Omega0_fixed = Omega0_fixed if Omega0_fixed is not None else top[1]
+        function = RigSimulation(solver_settings(settings), max_duration, rig=rig)
+        attrs = _rig_attrs(rig)
     head = (("inclination", tuple(float(i) for i in inclinations)), ("case", cases))
     grids = (
         Grid((*head, ("W0", W0)), Point(Omega0=Omega0_fixed), "_vs_W0"),
@@ -187,8 +264,8 @@ def sweep_study(
         "sweep",
         grids,
         params,
-        Simulation(solver_settings(settings), max_duration),
-        (("W0_fixed", W0_fixed), ("Omega0_fixed", Omega0_fixed)),
+        function,
+        (("W0_fixed", W0_fixed), ("Omega0_fixed", Omega0_fixed), *attrs),
     )
 
 
@@ -197,37 +274,93 @@ def design_study(
     lead_angle: Sequence[float] | None = None,
     K_b: Sequence[float] | None = None,
     Omega0s: Sequence[float] = DESIGN_DEFAULTS["Omega0s"],
-    inclinations: Sequence[float] = DESIGN_DEFAULTS["inclinations"],
-    W0: float = DESIGN_DEFAULTS["W0"],
+    inclinations: Sequence[float] | None = None,
+    W0: float | None = None,
     Delta: float = DESIGN_DEFAULTS["Delta"],
     params: Parameters | None = None,
     settings: SolverSettings | None = None,
     max_duration: float = STUDY_MAX_DURATION,
+    rig: RigSetup | None = None,
+    ast_position: Sequence[float] | None = None,
 ) -> Study:
-    """AST design study (Figs. 12-13): the AST model over lead angle [deg] x spring stiffness
-    [N/m] per rotary speed [rad/s] and inclination [deg]. The current design of the parameter
-    set (45 deg, 1522.5 kN/m) is always added to the axes so that it is a grid point."""
-    params = params if params is not None else load_parameters()
+    """AST design study (Figs. 12-13): the AST model over two design variables per rotary
+    speed [rad/s] and inclination [deg], by default lead angle [deg] x spring stiffness [N/m]
+    (W0 [N] default `DESIGN_DEFAULTS`). The current design is always added to the axes so that
+    it is a grid point.
+
+    With a ``rig`` (docs/rigs.md): its AST in its multi-element model (`RigSimulation`), W0 by
+    default its top drive's, its survey the inclination (``inclinations``, ``params`` refused).
+    ``ast_position`` [m above the bit], a rig's only, makes the AST's position a design variable:
+    position x lead angle (the spring at its current stiffness), or position x spring stiffness
+    when ``K_b`` is given and ``lead_angle`` is not; every position must lie in the BHA, away
+    from the stabilizers (`drillstring.physics.rig.with_ast`)."""
+    function: PointFunction
+    attrs: tuple[tuple[str, Any], ...] = ()
+    if rig is None:
+        if ast_position is not None:
+            raise InputError(
+                f"ast_position = {list(ast_position)!r} is invalid: the AST's position is a "
+                "design variable of a rig only (give a rig file)"
+            )
+        params = params if params is not None else load_parameters()
+        inclinations = inclinations if inclinations is not None else DESIGN_DEFAULTS["inclinations"]
+        W0 = W0 if W0 is not None else DESIGN_DEFAULTS["W0"]
+        function = Simulation(solver_settings(settings), max_duration)
+    else:
+        params = _rig_inputs(rig, params, inclinations)
+        tool = rig.rig.ast
+        if tool is None:
+            raise InputError(
+                f"rig = {rig.rig.name!r} is invalid for a design study: it has no AST "
+                '(add a [[bha]] table with type = "ast")'
+            )
+        inclinations = (rig_inclination(rig),)
+        W0 = W0 if W0 is not None else rig.top_drive()[0]
+        require(
+            Delta == DESIGN_DEFAULTS["Delta"],
+            "Delta",
+            Delta,
+            "",
+            "must keep its default 1 with a rig (its contacts along the well replace it)",
+        )
+        function = RigSimulation(solver_settings(settings), max_duration, rig=rig)
+        attrs = (*_rig_attrs(rig), ("current_ast_position", tool.position))
     lead = lead_angle if lead_angle is not None else axis_values(*DESIGN_DEFAULTS["lead_angle"])
     k_start, k_stop, k_points = DESIGN_DEFAULTS["K_b"]
     stiff = K_b if K_b is not None else axis_values(k_start, k_stop, k_points, log=True)
+    design: tuple[tuple[str, tuple[Any, ...]], ...] = (
+        ("lead_angle", _with(lead, params.lead_angle)),
+        ("K_b", _with(stiff, params.K_b)),
+    )
+    if ast_position is not None:
+        assert rig is not None and rig.rig.ast is not None, "refused above"
+        if lead_angle is not None and K_b is not None:
+            raise InputError(
+                "ast_position with both lead_angle and K_b axes is invalid: a design study "
+                "has two design variables (position x lead angle, or position x K_b)"
+            )
+        positions = _with(ast_position, rig.rig.ast.position)
+        for value in positions:
+            with_ast(rig.rig, position=value)  # in the BHA, away from the stabilizers
+        kept = design[1] if K_b is not None else design[0]
+        design = (("ast_position", positions), kept)
     dims = (
         ("Omega0", tuple(float(w) for w in Omega0s)),
         ("inclination", tuple(float(i) for i in inclinations)),
-        ("lead_angle", _with(lead, params.lead_angle)),
-        ("K_b", _with(stiff, params.K_b)),
+        *design,
     )
     grid = Grid(dims, Point(model="ast", W0=W0, Delta=Delta))
     return Study(
         "design",
         (grid,),
         params,
-        Simulation(solver_settings(settings), max_duration),
+        function,
         (
             ("W0", W0),
             ("Delta", Delta),
             ("current_lead_angle", params.lead_angle),
             ("current_K_b", params.K_b),
+            *attrs,
         ),
     )
 

@@ -31,6 +31,28 @@ def plateau_mask(
     return mask
 
 
+#: the design variables a design dataset may have as dimensions (two of them)
+DESIGN_VARIABLES = ("ast_position", "lead_angle", "K_b")
+#: the panels of a design dataset
+PANELS = ("Omega0", "inclination")
+
+
+def design_dims(dataset: xr.Dataset) -> tuple[str, ...]:
+    """The design variables of ``dataset``: its dimensions other than the panels, in order
+    (lead_angle, K_b for the paper's study; ast_position and one of them for a rig's)."""
+    return tuple(str(d) for d in dataset["status"].dims if d not in PANELS)
+
+
+def current_design(dataset: xr.Dataset) -> dict[str, float]:
+    """The current design [SI] of ``dataset``: ``current_<variable>`` of every design variable
+    (those that are no dimension hold this value throughout)."""
+    return {
+        name: float(dataset.attrs[f"current_{name}"])
+        for name in DESIGN_VARIABLES
+        if f"current_{name}" in dataset.attrs
+    }
+
+
 @dataclass(frozen=True)
 class Design:
     """Best design of one panel (Omega0 [rad/s], inclination [deg]) of a design study."""
@@ -45,38 +67,45 @@ class Design:
     gain: float  #: efficiency gain over the current design, best / current - 1
     ignored: int  #: failed points left out of the search
     efficiency_ci: float = math.nan  #: 95 % half-width of the best efficiency
-    plateau: tuple[tuple[float, float], ...] = ()  #: (lead angle [deg], K_b [N/m]) as good
+    #: designs as good: values of the `dims`, e.g. (lead angle [deg], K_b [N/m])
+    plateau: tuple[tuple[float, ...], ...] = ()
     failures: tuple[tuple[str, int], ...] = ()  #: (status, count) of the failed points
+    ast_position: float | None = None  #: [m above the bit] (a rig's; None: no rig)
+    dims: tuple[str, ...] = ("lead_angle", "K_b")  #: the design variables of the study
 
     @property
     def plateau_lead_angles(self) -> tuple[float, float] | None:
-        """Range [deg] of the lead angles on the plateau."""
-        if not self.plateau:
+        """Range [deg] of the lead angles on the plateau (None: none, or no lead-angle axis)."""
+        if not self.plateau or "lead_angle" not in self.dims:
             return None
-        leads = [lead for lead, _ in self.plateau]
+        leads = [values[self.dims.index("lead_angle")] for values in self.plateau]
         return min(leads), max(leads)
 
 
 def best_designs(dataset: xr.Dataset) -> list[Design]:
     """Best design (highest efficiency among ok points) of every panel of a design dataset and
-    its plateau (`plateau_mask`)."""
-    current = (dataset.attrs["current_lead_angle"], dataset.attrs["current_K_b"])
+    its plateau (`plateau_mask`), over its two design variables (`design_dims`)."""
+    dims = design_dims(dataset)
+    current = current_design(dataset)
     interval_all = _interval(dataset)
     designs = []
     for Omega0 in dataset["Omega0"].values:
         for inclination in dataset["inclination"].values:
-            panel = dataset.sel(Omega0=Omega0, inclination=inclination)
+            panel = dataset.sel(Omega0=Omega0, inclination=inclination).transpose(*dims)
             status = panel["status"].values
             ok = status == "ok"
             failures = tuple(sorted(Counter(str(s) for s in status[~ok]).items()))
             eff = np.where(ok, panel["efficiency"].values, np.nan)
             ci = np.where(
-                ok, interval_all.sel(Omega0=Omega0, inclination=inclination).values, np.nan
+                ok,
+                interval_all.sel(Omega0=Omega0, inclination=inclination).transpose(*dims).values,
+                np.nan,
             )
-            here = panel.sel(lead_angle=current[0], K_b=current[1])
+            here = panel.sel({d: current[d] for d in dims})
             current_eff = (
                 float(here["efficiency"]) if str(here["status"].values) == "ok" else math.nan
             )
+            fixed = {k: v for k, v in current.items() if k not in dims}
             if not ok.any():
                 designs.append(
                     Design(
@@ -90,30 +119,34 @@ def best_designs(dataset: xr.Dataset) -> list[Design]:
                         math.nan,
                         int(ok.size),
                         failures=failures,
+                        dims=dims,
                     )
                 )
                 continue
-            i, j = np.unravel_index(int(np.nanargmax(eff)), eff.shape)
-            best = float(eff[i, j])
-            lead, stiff = panel["lead_angle"].values, panel["K_b"].values
-            rows, columns = np.nonzero(plateau_mask(eff, ci, (i, j)))
+            best_index = np.unravel_index(int(np.nanargmax(eff)), eff.shape)
+            best = float(eff[best_index])
+            axes = [panel[d].values for d in dims]
+            chosen = {d: float(axes[k][best_index[k]]) for k, d in enumerate(dims)} | fixed
             plateau = tuple(
-                (float(lead[a]), float(stiff[b])) for a, b in zip(rows, columns, strict=True)
+                tuple(float(axes[k][index[k]]) for k in range(len(dims)))
+                for index in zip(*np.nonzero(plateau_mask(eff, ci, best_index)), strict=True)
             )
             designs.append(
                 Design(
                     float(Omega0),
                     float(inclination),
-                    float(lead[i]),
-                    float(stiff[j]),
+                    chosen.get("lead_angle"),
+                    chosen.get("K_b"),
                     best,
-                    float(panel["rop"].values[i, j]),
+                    float(panel["rop"].values[best_index]),
                     current_eff,
                     best / current_eff - 1.0,
                     int(ok.size - ok.sum()),
-                    float(ci[i, j]),
+                    float(ci[best_index]),
                     plateau,
                     failures,
+                    chosen.get("ast_position"),
+                    dims,
                 )
             )
     return designs
@@ -127,34 +160,46 @@ class RobustDesign:
     K_b: float | None  #: [N/m]
     worst_relative: float  #: min over panels of efficiency / panel's best efficiency
     ignored: int  #: designs left out because they failed in at least one panel
-    plateau: tuple[tuple[float, float], ...] = ()  #: designs as robust within the error bars
+    #: designs as robust within the error bars: values of the `dims`
+    plateau: tuple[tuple[float, ...], ...] = ()
+    ast_position: float | None = None  #: [m above the bit] (a rig's; None: no rig)
+    dims: tuple[str, ...] = ("lead_angle", "K_b")  #: the design variables of the study
 
 
 def robust_design(dataset: xr.Dataset) -> RobustDesign:
     """The design that maximises the worst-case efficiency relative to each panel's best, among
     designs that are ok in every panel, and the designs as robust within the error bars (the
     same rule as `plateau_mask`, on the relative efficiency of each design's worst panel)."""
+    dims = design_dims(dataset)
+    fixed = {k: v for k, v in current_design(dataset).items() if k not in dims}
     ok = dataset["status"] == "ok"
     eff = dataset["efficiency"].where(ok)
-    best = eff.max(dim=("lead_angle", "K_b"))
+    best = eff.max(dim=dims)
     relative = eff / best
     relative_ci = _interval(dataset).where(ok) / best
-    everywhere = ok.all(dim=("Omega0", "inclination")).values
+    everywhere = ok.all(dim=PANELS).transpose(*dims).values
     ignored = int(everywhere.size - everywhere.sum())
     if not everywhere.any():
-        return RobustDesign(None, None, math.nan, ignored)
-    stacked = relative.stack(panel=("Omega0", "inclination")).transpose(
-        "lead_angle", "K_b", "panel"
-    )
-    stacked_ci = relative_ci.stack(panel=("Omega0", "inclination")).transpose(
-        "lead_angle", "K_b", "panel"
-    )
+        return RobustDesign(None, None, math.nan, ignored, dims=dims)
+    stacked = relative.stack(panel=PANELS).transpose(*dims, "panel")
+    stacked_ci = relative_ci.stack(panel=PANELS).transpose(*dims, "panel")
     values = np.where(everywhere[..., None], stacked.values, np.nan)
     worst_panel = np.argmin(np.where(np.isfinite(values), values, np.inf), axis=-1)
     worst = np.take_along_axis(values, worst_panel[..., None], axis=-1)[..., 0]
     worst_ci = np.take_along_axis(stacked_ci.values, worst_panel[..., None], axis=-1)[..., 0]
-    i, j = np.unravel_index(int(np.nanargmax(worst)), worst.shape)
-    lead, stiff = dataset["lead_angle"].values, dataset["K_b"].values
-    rows, columns = np.nonzero(plateau_mask(worst, worst_ci, (i, j)))
-    plateau = tuple((float(lead[a]), float(stiff[b])) for a, b in zip(rows, columns, strict=True))
-    return RobustDesign(float(lead[i]), float(stiff[j]), float(worst[i, j]), ignored, plateau)
+    best_index = np.unravel_index(int(np.nanargmax(worst)), worst.shape)
+    axes = [dataset[d].values for d in dims]
+    chosen = {d: float(axes[k][best_index[k]]) for k, d in enumerate(dims)} | fixed
+    plateau = tuple(
+        tuple(float(axes[k][index[k]]) for k in range(len(dims)))
+        for index in zip(*np.nonzero(plateau_mask(worst, worst_ci, best_index)), strict=True)
+    )
+    return RobustDesign(
+        chosen.get("lead_angle"),
+        chosen.get("K_b"),
+        float(worst[best_index]),
+        ignored,
+        plateau,
+        chosen.get("ast_position"),
+        dims,
+    )

@@ -11,6 +11,8 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.physics.rig import EXAMPLES
+from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
 from drillstring.studies.points import STUDY_MAX_DURATION
 from drillstring.tomlfile import read_toml
@@ -36,8 +38,9 @@ DESIGN_OPTIONS = {
     "inclinations": "axis",
     "wob": "number",
     "delta": "number",
+    "ast_position": "axis",
 }
-COMMON_OPTIONS = {"max_duration": "number", "params": "path"}
+COMMON_OPTIONS = {"max_duration": "number", "params": "path", "rig": "path"}
 KINDS = ("sweep", "design")
 EXPECTED = {
     "axis": "START:STOP:POINTS, a comma list or a list of numbers",
@@ -118,10 +121,12 @@ def study_from_options(
     options: dict[str, Any],
     params: Parameters | None = None,
     settings: SolverSettings | None = None,
+    rig: RigSetup | None = None,
 ) -> Study:
     """A study from field-unit options (the command line's and a study file's keys): sweep
     options `SWEEP_OPTIONS`, design options `DESIGN_OPTIONS`, both `COMMON_OPTIONS`; missing
-    keys take the paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list."""
+    keys take the paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list.
+    ``rig`` (or the ``rig`` option, a rig file's path): the study of a rig (docs/rigs.md)."""
     require(kind in KINDS, "kind", kind, "", "must be 'sweep' or 'design'")
     valid = (SWEEP_OPTIONS if kind == "sweep" else DESIGN_OPTIONS) | COMMON_OPTIONS
     for key in options:
@@ -141,9 +146,14 @@ def study_from_options(
             f"write {EXPECTED['path']}",
         )
         params = load_parameters(Path(o["params"]))
+    if "rig" in o and rig is None:
+        require(isinstance(o["rig"], (str, Path)), "rig", o["rig"], "", f"write {EXPECTED['path']}")
+        rig = as_rig_setup(Path(o["rig"]), "rig")
     max_duration = _number(o, "max_duration", "s") if "max_duration" in o else STUDY_MAX_DURATION
     require(max_duration > 0, "max_duration", max_duration, "s", "must be a finite number > 0")
-    common: dict[str, Any] = dict(params=params, settings=settings, max_duration=max_duration)
+    common: dict[str, Any] = dict(
+        params=params, settings=settings, max_duration=max_duration, rig=rig
+    )
     inclinations = (
         parse_axis(o["inclinations"], "inclinations", "deg") if "inclinations" in o else None
     )
@@ -177,6 +187,8 @@ def study_from_options(
         kw["W0"] = _number(o, "wob", "kN") * 1e3
     if "delta" in o:
         kw["Delta"] = _number(o, "delta", "")
+    if "ast_position" in o:
+        kw["ast_position"] = parse_axis(o["ast_position"], "ast_position", "m")
     return design_study(**kw, **common)
 
 
@@ -189,8 +201,9 @@ def load_study_file(path: Path) -> tuple[str, dict[str, Any]]:
     document = read_toml(path, "study file")
     kind = document.pop("kind", None)
     require(kind in KINDS, f"kind in '{path}'", kind, "", 'must be "sweep" or "design"')
-    if isinstance(document.get("params"), str):
-        document["params"] = str((path.parent / document["params"]).resolve())
+    for key in ("params", "rig"):  # paths relative to the study file (not a rig example)
+        if isinstance(document.get(key), str) and document[key] not in EXAMPLES:
+            document[key] = str((path.parent / document[key]).resolve())
     try:
         study_from_options(kind, dict(document))  # every key and value checked now
     except InputError as error:

@@ -12,15 +12,18 @@ import importlib.metadata
 import importlib.util
 import json
 import sys
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 from drillstring._version import __version__
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.errors import InputError
+from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.parameters import Parameters
+from drillstring.physics.rig import rig_hash
+from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import build_model
-from drillstring.studies.points import Point, PointFunction
+from drillstring.studies.points import RIG_CASES, Point, PointFunction
 
 #: modules that define, run, key, store or assemble study points but compute no stored value:
 #: the import walk of `code_modules` does not enter them (a point function that imports them,
@@ -168,10 +171,18 @@ def _sha256(payload: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=repr).encode()).hexdigest()
 
 
+def function_rig(function: PointFunction) -> RigSetup | None:
+    """The rig whose points ``function`` computes (its ``rig`` field), or None."""
+    rig = getattr(function, "rig", None)
+    return rig if isinstance(rig, RigSetup) else None
+
+
 def context_key(params: Parameters, function: PointFunction) -> str:
     """SHA-256 of what the points of a study share: every parameter value, the point
-    function's name, settings and stored measures, the package version and the source of the
-    code the function runs (`code_fingerprint` of its module)."""
+    function's name, settings and stored measures, the package version, the source of the
+    code the function runs (`code_fingerprint` of its module) and, for a rig's points, the hash
+    of the parsed rig (`drillstring.physics.rig.rig_hash`: its content, not its path)."""
+    rig = function_rig(function)
     return _sha256(
         {
             "parameters": {k: v for k, v in asdict(params).items() if k != "units"},
@@ -180,17 +191,45 @@ def context_key(params: Parameters, function: PointFunction) -> str:
             "measures": function.measures,
             "version": __version__,
             "code": code_fingerprint(type(function).__module__),
+            **({"rig": rig_hash(rig.rig)} if rig is not None else {}),
         }
     )
 
 
-def point_key(point: Point, params: Parameters, context: str) -> str:
+def check_point(point: Point, params: Parameters, rig: RigSetup | None = None) -> None:
+    """`InputError` unless ``point`` is valid: its model builds with ``params``, or, with a
+    ``rig``, the case is one of `RIG_CASES` that the rig has and its AST design and position
+    fit the rig (`drillstring.simulation.rigs.RigSetup.check`)."""
+    if rig is None:
+        if point.ast_position is not None:
+            raise InputError(
+                f"ast_position = {point.ast_position!r} m is invalid: only a rig's AST has a "
+                "position (give a rig)"
+            )
+        build_model(point.model, _conditions(point), params, point.lead_angle, point.K_b)
+        return
+    if point.model not in RIG_CASES or (point.model == "ast" and rig.rig.ast is None):
+        cases = [c for c in RIG_CASES if c != "ast" or rig.rig.ast is not None]
+        raise InputError(
+            f"case = {point.model!r} is invalid with rig '{rig.rig.name}': choose from "
+            f"{', '.join(cases)} (the rig's contacts replace Delta)"
+        )
+    scenario = Scenario(
+        W0=point.W0, Omega0=point.Omega0, lead_angle=point.lead_angle, K_b=point.K_b
+    )
+    replace(rig, tool=point.model == "ast").check(scenario, point.ast_position)
+
+
+def point_key(point: Point, params: Parameters, context: str, rig: RigSetup | None = None) -> str:
     """SHA-256 of everything that determines a point's result: its inputs (model, scenario,
-    AST design; `Study.canonical` normalises those that cannot matter) and the `context_key`
-    ``context`` of ``params`` and the point function. Invalid inputs raise `InputError` here,
-    before any work starts."""
-    build_model(point.model, _conditions(point), params, point.lead_angle, point.K_b)
-    return _sha256({"point": asdict(point), "context": context})
+    AST design and, for a rig, position; `Study.canonical` normalises those that cannot matter)
+    and the `context_key` ``context`` of ``params`` and the point function (with a rig: its
+    hash). Invalid inputs raise `InputError` here (`check_point`), before any work starts."""
+    check_point(point, params, rig)
+    inputs = asdict(point)
+    if inputs["ast_position"] is None:  # the keys of the lumped models' points stay as they were
+        del inputs["ast_position"]
+    return _sha256({"point": inputs, "context": context})
 
 
 def _conditions(point: Point) -> OperatingConditions:

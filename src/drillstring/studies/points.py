@@ -8,16 +8,19 @@ import math
 import signal
 import time as wallclock
 import traceback
-from dataclasses import Field, asdict, dataclass, field
+from dataclasses import Field, asdict, dataclass, field, replace
 from typing import Any, ClassVar, Protocol
 
-from drillstring.errors import InputError
+from drillstring.errors import InputError, as_float, require
 from drillstring.interrupt import Interrupted, requested
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.simulation.runner import STATUSES, simulate
+from drillstring.physics.rig import rig_hash
+from drillstring.simulation.problem import Problem, StoppingRule
+from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
+from drillstring.simulation.runner import STATUSES, solve
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]
 #: (the chaotic stick-slip of soft, low-lead designs at 50 RPM, cycles of ~35 s, needs ~60 cycles
@@ -63,10 +66,14 @@ CASES: dict[str, tuple[str, float]] = {
     "ast_delta0": ("ast", 0.0),
     "ast_delta1": ("ast", 1.0),
 }
+#: study cases of a rig (docs/rigs.md): its AST locked (the rig's benchmark; a rig without an
+#: AST is this case alone) or free; its contacts along the well replace Delta
+RIG_CASES: dict[str, tuple[str, float]] = {"benchmark": ("benchmark", 1.0), "ast": ("ast", 1.0)}
 CASE_LABELS = {
     "benchmark": "benchmark (no AST)",
     "ast_delta0": "AST, Δ = 0 (friction below)",
     "ast_delta1": "AST, Δ = 1 (friction above)",
+    "ast": "AST (the rig's tool)",
 }
 
 #: swept variables: name -> (unit, long name)
@@ -78,6 +85,7 @@ AXES: dict[str, tuple[str, str]] = {
     "Delta": ("1", "share Delta of stabilizer friction above the AST"),
     "lead_angle": ("deg", "AST lead angle beta"),
     "K_b": ("N/m", "AST spring stiffness K_b"),
+    "ast_position": ("m", "AST position above the bit (a rig's)"),
 }
 
 
@@ -88,9 +96,26 @@ AXES: dict[str, tuple[str, str]] = {
 @dataclass(frozen=True)
 class Point(Scenario):
     """Inputs of one study point: the model and its `Scenario` (SI units, angles in degrees,
-    validated on creation; None: the parameter set's value)."""
+    validated on creation; None: the parameter set's value) and, for a rig, the AST's position
+    [m above the bit] (None: the rig file's). In a rig study, ``model`` is the case of
+    `RIG_CASES` and ``inclination`` the rig's inclination at the bit (its survey's: informative,
+    it does not enter the rig's model)."""
 
     model: str = "benchmark"
+    ast_position: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.ast_position is not None:
+            number = as_float("ast_position", self.ast_position, "m")
+            require(
+                math.isfinite(number) and number >= 0,
+                "ast_position",
+                self.ast_position,
+                "m",
+                "must be a finite distance >= 0 above the bit",
+            )
+            object.__setattr__(self, "ast_position", number)
 
 
 @dataclass(frozen=True)
@@ -145,10 +170,46 @@ def interruption(error: BaseException) -> Interrupted | None:
     return None
 
 
-def _nan_measures(**known: float) -> dict[str, float]:
-    values = {name: math.nan for name in MEASURES}
+def _nan_measures(extra: dict[str, Any], **known: float) -> dict[str, float]:
+    values = {name: math.nan for name in (*MEASURES, *extra)}
     values.update(known)
     return values
+
+
+def point_problem(
+    point: Point,
+    params: Parameters,
+    max_duration: float = STUDY_MAX_DURATION,
+    perturbation: float = PAPER_PERTURBATION,
+    rig: RigSetup | None = None,
+) -> Problem:
+    """The `Problem` of ``point``: its model with ``params``, or with a ``rig`` the rig with its
+    AST free (case ``ast``) or locked at the point's W0, Omega0, AST design and position;
+    stopped once settled, after at most ``max_duration`` [s]."""
+    stop = StoppingRule(max_duration=max_duration)
+    if rig is None:
+        scenario = Scenario(
+            W0=point.W0,
+            Omega0=point.Omega0,
+            inclination=point.inclination,
+            Delta=point.Delta,
+            lead_angle=point.lead_angle,
+            K_b=point.K_b,
+        )
+        return Problem(
+            point.model,
+            scenario,
+            params,
+            perturbation=perturbation,
+            stop=stop,
+        )
+    return Problem(
+        replace(rig, tool=point.model == "ast"),
+        Scenario(W0=point.W0, Omega0=point.Omega0, lead_angle=point.lead_angle, K_b=point.K_b),
+        perturbation=perturbation,
+        stop=stop,
+        ast_position=point.ast_position,
+    )
 
 
 def run_point(
@@ -157,38 +218,31 @@ def run_point(
     settings: SolverSettings | None = None,
     max_duration: float = STUDY_MAX_DURATION,
     perturbation: float = PAPER_PERTURBATION,
+    rig: RigSetup | None = None,
 ) -> PointResult:
-    """The study point function: simulate ``point`` until its limit cycle has settled (at most
-    ``max_duration`` [s]) and return its measures and status. It never raises for a failing
-    point: W0 <= W_f gives status "no_drilling", an unexpected exception status "error". An
-    interruption (see `interruption`) is no failure of the point: it raises `Interrupted`."""
+    """The study point function: simulate ``point`` (`point_problem`: with a ``rig``, the rig's
+    model, ``params`` its lumped reduction) until its limit cycle has settled (at most
+    ``max_duration`` [s]) and return its measures and status (with a rig also `RIG_MEASURES`).
+    It never raises for a failing point: W0 <= W_f gives status "no_drilling", an unexpected
+    exception status "error". An interruption (see `interruption`) is no failure of the point:
+    it raises `Interrupted`."""
     params = params if params is not None else load_parameters()
+    extra = RIG_MEASURES if rig is not None else {}
     try:
         require_drilling(params, point.W0)
     except InputError as error:
-        return PointResult("no_drilling", _nan_measures(), message=str(error))
+        return PointResult("no_drilling", _nan_measures(extra), message=str(error))
     start = wallclock.perf_counter()
     try:
-        result = simulate(
-            point.model,
-            W0=point.W0,
-            Omega0=point.Omega0,
-            inclination=point.inclination,
-            Delta=point.Delta,
-            lead_angle=point.lead_angle,
-            K_b=point.K_b,
-            params=params,
-            max_duration=max_duration,
-            settings=settings,
-            perturbation=perturbation,
-        )
+        problem = point_problem(point, params, max_duration, perturbation, rig)
+        result = solve(problem, settings=settings)
     except Exception as error:  # a failing point is data, never the end of a study
         stop = interruption(error)
         if stop is not None:
             raise stop from None
         return PointResult(
             "error",
-            _nan_measures(wall_time=wallclock.perf_counter() - start),
+            _nan_measures(extra, wall_time=wallclock.perf_counter() - start),
             message="".join(traceback.format_exception_only(error)).strip(),
         )
     m = result.measures
@@ -197,6 +251,8 @@ def run_point(
     }
     values["motion"] = m.motion_index
     values.update(duration=float(result.duration), wall_time=result.wall_time)
+    if result.rig is not None:
+        values.update(speed_ranges(result.rig, result.trajectory, m))
     return PointResult(result.status, values, dict(result.counters))
 
 
@@ -242,4 +298,39 @@ class Simulation:
             "solver_settings": json.dumps(asdict(self.settings), sort_keys=True),
             "max_duration_s": self.max_duration,
             "perturbation": self.perturbation,
+        }
+
+
+@dataclass(frozen=True)
+class RigSimulation(Simulation):
+    """`Simulation` of a rig's points (docs/rigs.md): `run_point` on the multi-element model of
+    ``rig`` (a `RigSetup`: the rig file's content and discretisation; its ``tool`` is the
+    point's case), with the stick-slip severity along the string and the vibration at the tool
+    (`RIG_MEASURES`) stored beside the measures."""
+
+    rig: RigSetup | None = None
+
+    name: ClassVar[str] = "rig_simulation"
+    measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES | RIG_MEASURES
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.rig, RigSetup):
+            raise InputError(f"rig = {self.rig!r} is invalid: give a RigSetup")
+
+    def __call__(self, point: Point, params: Parameters) -> PointResult:
+        return run_point(
+            point, params, self.settings, self.max_duration, self.perturbation, self.rig
+        )
+
+    def provenance(self) -> dict[str, Any]:
+        assert self.rig is not None, "checked on creation"
+        disc = self.rig.discretisation
+        return {
+            **super().provenance(),
+            "rig": self.rig.rig.name,
+            "rig_hash": rig_hash(self.rig.rig),
+            "rig_element_length_m": "file" if disc.element_length is None else disc.element_length,
+            "rig_elements_per_section": (
+                "file" if disc.elements_per_section is None else disc.elements_per_section
+            ),
         }
