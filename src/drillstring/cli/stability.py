@@ -14,9 +14,11 @@ import typer
 from drillstring import interrupt
 from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
+from drillstring.errors import InputError
 
 
 def stability(
+    ctx: typer.Context,
     model: Annotated[
         options.MapModel, typer.Option(help="model of the map")
     ] = options.MapModel.benchmark,
@@ -35,6 +37,17 @@ def stability(
         typer.Option(min=2, max=500, help="Chebyshev collocation intervals N (default: automatic)"),
     ] = None,
     params: options.Params = None,
+    rig: Annotated[
+        str | None,
+        typer.Option(
+            "--rig",
+            metavar="FILE",
+            help="map this rig file's (or built-in example's) multi-element string "
+            "(docs/rigs.md): --model benchmark locks its AST, ast frees it; --lead-angle and "
+            "--spring-stiffness change its AST; --inclination, --delta and --params are "
+            "refused (its survey, its contacts and its lumped reduction set them)",
+        ),
+    ] = None,
     out: Annotated[
         str | None,
         typer.Option(
@@ -90,6 +103,20 @@ def stability(
     W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]
     Omega0 = [r * RPM for r in parse_axis(rpm, "rpm", "RPM")]
     options.require_points(len(W0) * len(Omega0))
+    rig_setup = None
+    if rig is not None:
+        from drillstring.cli import rig as rigs
+        from drillstring.cli.simulate import NOT_WITH_RIG, _given
+        from drillstring.simulation.rigs import RigSetup
+
+        for name in NOT_WITH_RIG:
+            if name in ("inclination", "delta", "params") and _given(ctx, name):
+                raise InputError(
+                    f"--{name} is invalid with --rig: the rig file sets it (its survey, its "
+                    "contacts along the well, its lumped reduction); edit the file or leave "
+                    "--rig out"
+                )
+        rig_setup = RigSetup(rigs.load(rig, "--rig"))
     for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
         OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
     case = StabilityCase(
@@ -98,8 +125,9 @@ def stability(
         Delta=delta,
         lead_angle=lead_angle,
         K_b=None if spring_stiffness is None else spring_stiffness * 1e3,
-        params=files.parameters(params),
+        params=files.parameters(params) if rig_setup is None else None,
         nodes=nodes,
+        rig=rig_setup,
     )
     stability_study(case, W0, Omega0)  # validates the case before any output check or point
     output = (

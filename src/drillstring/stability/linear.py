@@ -38,7 +38,7 @@ from scipy.optimize import brentq, least_squares
 
 from drillstring.errors import require
 from drillstring.numerics.integrator import SolverSettings
-from drillstring.physics.conditions import SCENARIO, OperatingConditions
+from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import (
     NominalSolution,
@@ -47,8 +47,12 @@ from drillstring.physics.nominal import (
     sliding_law_forces,
 )
 from drillstring.physics.parameters import Parameters, load_parameters
+from drillstring.physics.rig import rig_hash
+from drillstring.physics.string_model import equivalent_parameters
+from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import build_model, simulate
 from drillstring.studies import Grid, OnPoint, Point, PointResult, Study, run_studies
+from drillstring.studies.points import RIG_CASES
 from drillstring.studies.store import Store
 
 #: automatic number of Chebyshev intervals N of the collocation: NODES_PER_RADIAN per radian of
@@ -271,7 +275,9 @@ def rightmost_root(system: LinearSystem, N: int | None = None) -> Root:
 class StabilityCase:
     """Everything of a map except the (W0, Omega0) grid: model, inclination [deg], Delta [-],
     AST lead angle [deg] and spring stiffness [N/m] (None: parameter set), parameters and
-    collocation intervals."""
+    collocation intervals; with a ``rig`` (a `RigSetup`, docs/rigs.md) its multi-element model,
+    the AST locked (model "benchmark") or free ("ast"), the parameters its lumped reduction
+    (inclination and Delta keep their defaults: its survey and contacts set them)."""
 
     model: str = "benchmark"
     inclination: float = 0.0
@@ -280,6 +286,7 @@ class StabilityCase:
     K_b: float | None = None
     params: Parameters | None = None
     nodes: int | None = None  #: collocation intervals N (None: automatic)
+    rig: RigSetup | None = None
 
     def __post_init__(self) -> None:
         for name in ("inclination", "Delta", "lead_angle", "K_b"):  # the scenario's fields
@@ -295,6 +302,16 @@ class StabilityCase:
             )
 
     def build(self, W0: float, Omega0: float) -> Model:
+        if self.rig is not None:
+            scenario = Scenario(
+                W0=W0,
+                Omega0=Omega0,
+                inclination=self.inclination,
+                Delta=self.Delta,
+                lead_angle=self.lead_angle,
+                K_b=self.K_b,
+            )
+            return replace(self.rig, tool=self.model == "ast").build(scenario).model
         conditions = OperatingConditions(
             W0=W0, Omega0=Omega0, inclination=self.inclination, Delta=self.Delta
         )
@@ -338,6 +355,7 @@ class Linearisation:
     message."""
 
     nodes: int | None = None
+    rig: RigSetup | None = None  #: the rig of a rig's map (docs/rigs.md)
 
     name: ClassVar[str] = "stability"
     measures: ClassVar[dict[str, tuple[str, str]]] = POINT_FIELDS
@@ -354,6 +372,7 @@ class Linearisation:
             point.K_b,
             params,
             self.nodes,
+            self.rig,
         )
         try:
             return PointResult("ok", stability_point(case, point.W0, point.Omega0))
@@ -391,7 +410,19 @@ def stability_study(case: StabilityCase, W0: Sequence[float], Omega0: Sequence[f
         "rad/s",
         "must be a non-empty 1-D grid of finite values",
     )
-    params = case.params if case.params is not None else load_parameters()
+    if case.rig is not None:
+        require(case.params is None, "params", case.params, "", "must be None with a rig")
+        require(
+            case.model in RIG_CASES and (case.model == "benchmark" or case.rig.rig.ast is not None),
+            "model",
+            case.model,
+            "",
+            f"must be benchmark (AST locked) or, for a rig with an AST, ast (rig "
+            f"'{case.rig.rig.name}')",
+        )
+        params = equivalent_parameters(case.rig.rig)
+    else:
+        params = case.params if case.params is not None else load_parameters()
     require_drilling(params, float(W0s.min()))
     model = replace(case, params=params).build(float(W0s[0]), float(Omega0s[0]))  # validates
     grid = Grid(
@@ -412,7 +443,11 @@ def stability_study(case: StabilityCase, W0: Sequence[float], Omega0: Sequence[f
         "lead_angle_deg": model.params.lead_angle,
         "spring_stiffness_N_per_m": model.params.K_b,
     }
-    return Study("stability", (grid,), params, Linearisation(case.nodes), tuple(attrs.items()))
+    if case.rig is not None:
+        attrs.update(rig=case.rig.rig.name, rig_hash=rig_hash(case.rig.rig))
+    return Study(
+        "stability", (grid,), params, Linearisation(case.nodes, case.rig), tuple(attrs.items())
+    )
 
 
 def stability_map(
