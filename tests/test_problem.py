@@ -401,11 +401,12 @@ def test_study_point_and_stability_case_are_scenarios() -> None:
     from drillstring.studies import Point
 
     assert issubclass(Point, ds.Scenario)
-    assert {f.name for f in dataclasses.fields(Point)} == set(SCENARIO) | {"model"}
+    # a rig's AST position is a design variable of a rig only (docs/rigs.md)
+    assert {f.name for f in dataclasses.fields(Point)} == set(SCENARIO) | {"model", "ast_position"}
     case_fields = {f.name for f in dataclasses.fields(StabilityCase)}
     # a map's grid is (W0, Omega0); every other scenario field is a field of the case
     assert case_fields & set(SCENARIO) == set(SCENARIO) - {"W0", "Omega0"}
-    assert case_fields - set(SCENARIO) == {"model", "params", "nodes"}
+    assert case_fields - set(SCENARIO) == {"model", "params", "nodes", "rig"}
     with pytest.raises(ds.InputError, match=r"Delta = 2\.0 is invalid"):
         StabilityCase(Delta=2.0)
     with pytest.raises(ds.InputError, match=r"inclination = -1\.0 deg is invalid"):

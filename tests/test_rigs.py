@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -456,3 +457,358 @@ def test_work_energy_balance_of_the_deviated_rig_model() -> None:
     work_in, spent = _energy_balance(model, 1.0, 0.5)
     assert work_in > 0
     assert spent == pytest.approx(work_in, rel=5e-3)
+
+
+# Simulating and studying a rig (docs/rigs.md §7) -------------------------------------------------
+def _example_text(name: str) -> str:
+    from importlib import resources
+
+    return resources.files("drillstring.physics").joinpath(f"data/rigs/{name}.toml").read_text()
+
+
+@pytest.fixture
+def paper_rig(tmp_path):
+    """The paper's equivalent rig (one element, 3 DOF: the cheapest rig) as a file."""
+    path = tmp_path / "paper.toml"
+    path.write_text(_example_text("paper_equivalent"))
+    return path
+
+
+@pytest.fixture
+def coarse_deviated_rig(tmp_path):
+    """The deviated example at the coarsest discretisation a rig file allows (one element per
+    piece): stabilizers, contacts along the build, the AST between two BHA nodes."""
+    path = tmp_path / "deviated.toml"
+    path.write_text(
+        _example_text("deviated_ast") + "\n[discretisation]\nelements_per_section = 1\n"
+    )
+    return path
+
+
+def test_problem_with_a_rig_equals_simulate_rig(capsys, coarse_deviated_rig) -> None:
+    """`drillstring.Problem` on a rig file, `drillstring.simulate` on the parsed rig and
+    `drillstring simulate --rig` give the same run and the same rig extras."""
+    import drillstring as ds
+    from cli_support import run as cli
+    from cli_support import strict_json
+
+    code, out, _ = cli(
+        capsys,
+        "simulate",
+        "--rig",
+        str(coarse_deviated_rig),
+        "--model",
+        "ast",
+        "--duration",
+        "2",
+        "--wob",
+        "200",
+        "--json",
+    )
+    shown = strict_json(out)
+    problem = ds.Problem(
+        coarse_deviated_rig,
+        ds.Scenario(W0=200e3, Omega0=80 * 2 * math.pi / 60),
+        stop=ds.StoppingRule(duration=2.0),
+    )
+    result = ds.solve(problem)
+    direct = ds.simulate(load_rig(coarse_deviated_rig), W0=200e3, duration=2.0)
+    assert code == (0 if result.ok else 1)
+    for summary in (result.summary(), direct.summary()):
+        for key in (
+            "rop_m_per_s",
+            "efficiency",
+            "status",
+            "bit_speed_min_rpm",
+            "bha_top_speed_min_rpm",
+            "bha_top_speed_max_rpm",
+            "tool_stroke_rate_rms_m_per_s",
+            "tool_twist_rate_rms_rad_per_s",
+            "rig_hash",
+            "n_dof",
+            "input_hash",
+        ):
+            assert summary[key] == shown[key], key
+    assert shown["variant"] == "ast" and shown["contact_discs"] > 0
+    assert shown["ast_position_m"] == 18.0
+    # the rig's top drive is the default operating point
+    assert ds.simulate(coarse_deviated_rig, duration=0.01).summary()["wob_kN"] == 192.0
+
+
+def test_problem_refuses_what_a_rig_sets_itself(paper_rig, tmp_path) -> None:
+    import drillstring as ds
+
+    with pytest.raises(InputError, match=r"inclination = 30\.0 is invalid with a rig"):
+        ds.Problem(paper_rig, ds.Scenario(inclination=30.0))
+    with pytest.raises(InputError, match=r"params is invalid with a rig"):
+        ds.Problem(paper_rig, params={"mu_w": 0.2})
+    with pytest.raises(
+        InputError,
+        match=r"ast_position = 200\.0 m is invalid: the AST sits in "
+        r"the BHA of rig 'paper_equivalent': \[0, 101\.675\] m above the bit",
+    ):
+        ds.Problem(paper_rig, ast_position=200.0)
+    with pytest.raises(InputError, match=r"a directory, not a rig file"):
+        ds.Problem(tmp_path)
+    with pytest.raises(InputError, match=r"ast_position = 1\.0 is invalid: only a rig's AST"):
+        ds.Problem("ast", ast_position=1.0)
+
+
+def test_rig_hash_covers_content_not_path(paper_rig, tmp_path) -> None:
+    from drillstring.physics.rig import rig_hash
+
+    copy = tmp_path / "elsewhere.toml"
+    copy.write_text(paper_rig.read_text())
+    assert (
+        rig_hash(load_rig(copy))
+        == rig_hash(load_rig(paper_rig))
+        == rig_hash(load_rig("paper_equivalent"))
+    )
+    changed = tmp_path / "changed.toml"
+    changed.write_text(paper_rig.read_text().replace("mu = 0.8", "mu = 0.81"))
+    assert rig_hash(load_rig(changed)) != rig_hash(load_rig(paper_rig))
+
+
+def test_sweep_with_a_rig_end_to_end(capsys, paper_rig, tmp_path) -> None:
+    """`drillstring sweep --rig` on a tiny grid: exit 0, the rig's cases and measures, its name
+    and hash in the dataset, each point equal to the Problem API's; a rerun reuses every
+    point, the same rig under another path too, a changed rig file none."""
+    import xarray as xr
+
+    import drillstring as ds
+    from cli_support import run as cli
+    from drillstring.physics.rig import rig_hash
+
+    store = tmp_path / "store.sqlite"
+
+    def sweep(rig, name):
+        out = tmp_path / f"{name}.nc"
+        code, _, err = cli(
+            capsys,
+            "sweep",
+            "--rig",
+            str(rig),
+            "--wob",
+            "190",
+            "--rpm",
+            "80",
+            "--max-duration",
+            "20",
+            "--jobs",
+            "1",
+            "--store",
+            str(store),
+            "--out",
+            str(out),
+            "--no-plot",
+        )
+        assert code == 0, err
+        with xr.open_dataset(out, engine="h5netcdf") as dataset:
+            return dataset.load(), err
+
+    first, err = sweep(paper_rig, "first")
+    assert "4 points computed, 0 reused" in err
+    assert first.attrs["rig"] == "paper_equivalent"
+    assert first.attrs["rig_hash"] == rig_hash(load_rig(paper_rig))
+    assert first.attrs["point_function"] == "rig_simulation"
+    assert first["case"].values.tolist() == ["benchmark", "ast"]
+    assert first["inclination"].values.tolist() == [0.0]
+    assert np.all(first["bha_top_speed_max_vs_W0"].values > first["bha_top_speed_min_vs_W0"])
+    assert np.isnan(first["tool_stroke_rate_rms_vs_W0"].sel(case="benchmark")).all()
+    assert np.isfinite(first["tool_stroke_rate_rms_vs_W0"].sel(case="ast")).all()
+    result = ds.solve(
+        ds.Problem(
+            paper_rig,
+            ds.Scenario(W0=190e3, Omega0=80 * 2 * math.pi / 60),
+            stop=ds.StoppingRule(max_duration=20.0),
+        )
+    )
+    point = first.sel(case="ast", W0=190e3).squeeze()
+    assert float(point["rop_vs_W0"]) == result.rop
+    assert str(point["status_vs_W0"].values) == result.status
+    assert "0 points computed, 4 reused" in sweep(paper_rig, "again")[1]
+    moved = tmp_path / "moved.toml"
+    moved.write_text(paper_rig.read_text())
+    assert "0 points computed, 4 reused" in sweep(moved, "moved")[1]
+    changed = tmp_path / "changed.toml"
+    changed.write_text(paper_rig.read_text().replace("mu = 0.8", "mu = 0.81"))
+    changed_data, err = sweep(changed, "changed")
+    assert "4 points computed, 0 reused" in err
+    assert changed_data.attrs["rig_hash"] != first.attrs["rig_hash"]
+
+
+def test_design_over_the_ast_position(capsys, paper_rig, tmp_path) -> None:
+    """`drillstring design --rig --ast-position`: a design over position x lead angle with the
+    optimum rule of `best_designs` (the best ok efficiency), the table naming the best position,
+    and the figure; position x K_b with --spring-stiffness."""
+    import xarray as xr
+
+    import drillstring as ds
+    from cli_support import run as cli
+    from drillstring.simulation.rigs import RigSetup
+    from drillstring.studies import best_designs, design_study
+
+    out = tmp_path / "design.nc"
+    code, text, err = cli(
+        capsys,
+        "design",
+        "--rig",
+        str(paper_rig),
+        "--ast-position",
+        "25,75",
+        "--lead-angle",
+        "45",
+        "--rpms",
+        "80",
+        "--max-duration",
+        "300",
+        "--jobs",
+        "1",
+        "--out",
+        str(out),
+    )
+    assert code == 0, err
+    with xr.open_dataset(out, engine="h5netcdf") as loaded:
+        dataset = loaded.load()
+    assert dataset["status"].dims == ("Omega0", "inclination", "ast_position", "lead_angle")
+    assert dataset["ast_position"].values.tolist() == [0.0, 25.0, 75.0]  # with the current one
+    assert dataset.attrs["current_ast_position"] == 0.0
+    assert (tmp_path / "design.png").is_file()
+    efficiency = dataset["efficiency"].where(dataset["status"] == "ok").values.ravel()
+    assert np.isfinite(efficiency).any()
+    (best,) = best_designs(dataset)
+    positions = dataset["ast_position"].values
+    assert best.ast_position == positions[int(np.nanargmax(efficiency))]
+    assert best.efficiency == np.nanmax(efficiency)
+    assert best.lead_angle == 45.0 and best.K_b == 1522.5e3
+    assert "best AST position [m]" in text.replace("\n", " ") or "posit" in text
+    at_75 = ds.solve(
+        ds.Problem(paper_rig, ast_position=75.0, stop=ds.StoppingRule(max_duration=300.0))
+    )
+    assert float(dataset["efficiency"].sel(ast_position=75.0).squeeze()) == at_75.efficiency
+    rig = RigSetup(load_rig(paper_rig))
+    by_stiffness = design_study(rig=rig, ast_position=[25.0], K_b=[1e6])
+    assert [name for name, _ in by_stiffness.grids[0].dims][2:] == ["ast_position", "K_b"]
+    # the current position is the file's: one key with or without it
+    study = design_study(rig=rig, ast_position=[25.0], lead_angle=[45.0])
+    here = study.grids[0].points()[0]
+    assert here.ast_position == 0.0
+    assert study.key(here) == study.key(dataclasses.replace(here, ast_position=None))
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["design", "--ast-position", "50"],
+            r"ast_position = 50\.0 m is invalid: a stabilizer sits there; the AST sits in the "
+            r"BHA of rig 'paper_equivalent': \[0, 101\.675\] m above the bit, not at a "
+            r"stabilizer \(50 m\)",
+        ),
+        (
+            ["design", "--ast-position", "-5,10"],
+            r"ast_position = -5\.0 m is invalid: .*\[0, 101\.675\] m above the bit",
+        ),
+        (
+            ["design", "--ast-position", "10", "--lead-angle", "30", "--spring-stiffness", "100"],
+            r"two design variables",
+        ),
+        (["sweep", "--inclinations", "30"], r"--inclinations is invalid with --rig"),
+        (["design", "--delta", "0.5"], r"--delta is invalid with --rig"),
+        (["sweep", "--cases", "ast_delta0"], r"case = 'ast_delta0' is invalid: choose from "),
+        (["sweep", "--params", "x.toml"], r"--params is invalid with --rig"),
+        (
+            ["stability", "--inclination", "30", "--wob", "190", "--rpm", "80"],
+            r"--inclination is invalid with --rig",
+        ),
+    ],
+)
+def test_rig_studies_refuse_bad_input_with_exit_2(capsys, paper_rig, tmp_path, argv, message):
+    from cli_support import run as cli
+
+    (tmp_path / "x.toml").write_text("")
+    code, _, err = cli(
+        capsys,
+        *argv,
+        "--rig",
+        str(paper_rig),
+        "--out",
+        str(tmp_path / "o.nc"),
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+    )
+    assert code == 2
+    assert re.search(message, " ".join(err.split())), err
+    assert not (tmp_path / "o.nc").exists()
+
+
+def test_ast_position_without_a_rig_or_without_an_ast(capsys, tmp_path) -> None:
+    from cli_support import run as cli
+
+    out = ["--out", str(tmp_path / "o.nc"), "--scheduler", "tcp://127.0.0.1:1"]
+    code, _, err = cli(capsys, "design", "--ast-position", "10", *out)
+    assert code == 2 and "the AST's position is a design variable of a rig only" in err
+    code, _, err = cli(capsys, "design", "--rig", "vertical_3000m", *out)
+    assert code == 2 and "it has no AST" in err
+
+
+@pytest.mark.parametrize("command", ["simulate", "sweep", "design", "stability"])
+def test_hostile_rig_files_give_exit_2(capsys, tmp_path, command) -> None:
+    """Random bytes as the rig file and a directory as its path: a one-line error, exit 2."""
+    import random
+
+    from cli_support import run as cli
+
+    extra = {"simulate": ["--duration", "1"]}.get(
+        command, ["--out", str(tmp_path / "o.nc"), "--scheduler", "tcp://127.0.0.1:1"]
+    )
+    generator = random.Random(12)
+    hostile = [tmp_path]
+    for k in range(3):
+        path = tmp_path / f"random{k}.toml"
+        path.write_bytes(generator.randbytes(200))
+        hostile.append(path)
+    for path in hostile:
+        code, _, err = cli(capsys, command, "--rig", str(path), *extra)
+        assert code == 2, err
+        lines = err.strip().splitlines()
+        assert lines[-1].startswith("drillstring: error: --rig = ") and "Traceback" not in err
+
+
+def test_stability_of_the_one_element_rig_is_the_ast_model_s(capsys, tmp_path) -> None:
+    """The linearisation takes the rig's general model: the paper's equivalent rig with one
+    element has the AST model's characteristic roots; `stability --rig` maps it."""
+    import xarray as xr
+
+    from cli_support import run as cli
+    from drillstring.simulation.rigs import RigSetup
+    from drillstring.stability.linear import StabilityCase, stability_point
+
+    rig = RigSetup(load_rig("paper_equivalent"))
+    lumped = stability_point(StabilityCase(model="ast"), 190e3, 80 * 2 * math.pi / 60)
+    multi = stability_point(StabilityCase(model="ast", rig=rig), 190e3, 80 * 2 * math.pi / 60)
+    for key in ("growth_rate", "frequency", "nominal_rop"):
+        assert multi[key] == pytest.approx(lumped[key], rel=1e-9), key
+    out = tmp_path / "map.nc"
+    code, _, err = cli(
+        capsys,
+        "stability",
+        "--rig",
+        "paper_equivalent",
+        "--model",
+        "ast",
+        "--wob",
+        "190",
+        "--rpm",
+        "60,80",
+        "--out",
+        str(out),
+        "--store",
+        str(tmp_path / "s.sqlite"),
+    )
+    assert code == 0, err
+    with xr.open_dataset(out, engine="h5netcdf") as dataset:
+        assert dataset.attrs["rig"] == "paper_equivalent"
+        assert float(dataset["growth_rate"].isel(Omega0=1).squeeze()) == (
+            pytest.approx(lumped["growth_rate"], rel=1e-9)
+        )

@@ -46,16 +46,18 @@ RigOption = Annotated[
 ]
 
 
-def _rig(value: str | None, inclinations: str | None, delta: float | None = None) -> Any:
+def _rig(
+    value: str | None, params: str | None, inclinations: str | None, delta: float | None = None
+) -> Any:
     """The `RigSetup` of ``--rig`` (None without it); `InputError` for the options that the rig
     file sets itself."""
     if value is None:
         return None
-    for flag, given in (("--inclinations", inclinations), ("--delta", delta)):
+    for flag, given in (("--params", params), ("--inclinations", inclinations), ("--delta", delta)):
         if given is not None:
             raise InputError(
-                f"{flag} is invalid with --rig: the rig file sets it (its survey, its "
-                "contacts along the well); edit the file or leave --rig out"
+                f"{flag} is invalid with --rig: the rig file sets it (its string and bit, its "
+                "survey, its contacts along the well); edit the file or leave --rig out"
             )
     from drillstring.cli import rig
     from drillstring.simulation.rigs import RigSetup
@@ -233,7 +235,7 @@ def sweep(
     (NetCDF) and its figures; finished points are kept in the store and reused on a rerun.
     With --rig FILE: the rig's string with its AST locked (benchmark) and free (ast), the fixed
     W0 and Omega0 defaulting to its top drive."""
-    rig_setup = _rig(rig, inclinations)
+    rig_setup = _rig(rig, params, inclinations)
     study = _study(
         "sweep",
         study_file,
@@ -312,7 +314,7 @@ def design(
     from drillstring.physics.conditions import RPM
     from drillstring.studies import best_designs, robust_design
 
-    rig_setup = _rig(rig, inclinations, delta)
+    rig_setup = _rig(rig, params, inclinations, delta)
     study = _study(
         "design",
         study_file,

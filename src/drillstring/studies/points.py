@@ -170,7 +170,7 @@ def interruption(error: BaseException) -> Interrupted | None:
     return None
 
 
-def _nan_measures(extra: dict[str, Any], **known: float) -> dict[str, float]:
+def _nan_measures(extra: tuple[str, ...] = (), **known: float) -> dict[str, float]:
     values = {name: math.nan for name in (*MEASURES, *extra)}
     values.update(known)
     return values
@@ -227,7 +227,7 @@ def run_point(
     exception status "error". An interruption (see `interruption`) is no failure of the point:
     it raises `Interrupted`."""
     params = params if params is not None else load_parameters()
-    extra = RIG_MEASURES if rig is not None else {}
+    extra = tuple(RIG_MEASURES) if rig is not None else ()
     try:
         require_drilling(params, point.W0)
     except InputError as error:
