@@ -15,7 +15,14 @@ from drillstring.studies.definitions import (
     headline_study,
     sweep_study,
 )
-from drillstring.studies.design import Design, RobustDesign, best_designs, robust_design
+from drillstring.studies.design import (
+    Design,
+    RobustDesign,
+    best_designs,
+    current_design,
+    design_dims,
+    robust_design,
+)
 from drillstring.studies.execution import (
     OnPoint,
     StudyOutcome,
@@ -33,12 +40,15 @@ from drillstring.studies.points import (
     CASES,
     MEASURES,
     POINT_STATUSES,
+    RIG_CASES,
     STUDY_MAX_DURATION,
     Point,
     PointFunction,
     PointResult,
+    RigSimulation,
     Simulation,
     interruption,
+    point_problem,
     run_point,
 )
 from drillstring.studies.store import Store, default_store_path
@@ -50,6 +60,7 @@ __all__ = [
     "DESIGN_DEFAULTS",
     "MEASURES",
     "POINT_STATUSES",
+    "RIG_CASES",
     "STUDY_MAX_DURATION",
     "SWEEP_DEFAULTS",
     "Design",
@@ -58,6 +69,7 @@ __all__ = [
     "Point",
     "PointFunction",
     "PointResult",
+    "RigSimulation",
     "RobustDesign",
     "Simulation",
     "Store",
@@ -69,9 +81,11 @@ __all__ = [
     "code_fingerprint",
     "code_modules",
     "context_key",
+    "current_design",
     "default_jobs",
     "default_store_path",
     "design",
+    "design_dims",
     "design_study",
     "headline_study",
     "interruption",
@@ -79,6 +93,7 @@ __all__ = [
     "load_study_file",
     "parse_axis",
     "point_key",
+    "point_problem",
     "robust_design",
     "run_point",
     "run_studies",
