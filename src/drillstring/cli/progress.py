@@ -114,6 +114,8 @@ def point_text(point: Any, result: Any) -> str:
             design += f", β = {point.lead_angle:g}°"
         if point.K_b is not None:
             design += f", K_b = {point.K_b / 1e3:.4g} kN/m"
+    if getattr(point, "ast_position", None) is not None:  # a rig's (docs/rigs.md)
+        design += f", AST at {point.ast_position:g} m"
     eff = result.measures.get("efficiency", float("nan"))
     wall = result.measures.get("wall_time", float("nan"))
     return (

@@ -67,6 +67,12 @@ SWEEP_FIGURES = {0.0: 8, 45.0: 9, 90.0: 10}
 DESIGN_FIGURES = {50.0: 12, 120.0: 13}
 
 
+def _paper_figure(dataset: xr.Dataset, numbers: dict[float, int], value: float) -> int | None:
+    """The paper's figure number of a panel value (None for a rig's dataset: not the paper's
+    string)."""
+    return None if "rig" in dataset.attrs else numbers.get(value)
+
+
 def _failed_handle() -> Patch:
     return Patch(label=FAILED_LABEL, **FAILED_STYLE)
 
@@ -157,9 +163,10 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
         handles.append(_failed_handle())
         labels.append(FAILED_LABEL)
     axes[0, 0].legend(handles, labels, fontsize=8, loc="best")
-    figure = SWEEP_FIGURES.get(float(inclination))
+    figure = _paper_figure(dataset, SWEEP_FIGURES, float(inclination))
     title = f"Θ = {inclination:g}°" + (f" (paper Fig. {figure})" if figure else "")
-    fig.suptitle(f"Drilling performance without and with AST, {title}")
+    rig = f"rig {dataset.attrs['rig']} (AST locked and free), " if "rig" in dataset.attrs else ""
+    fig.suptitle(f"Drilling performance without and with AST, {rig}{title}")
     return fig
 
 
@@ -280,7 +287,7 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
         )
     axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
     rpm = Omega0 / RPM
-    figure = DESIGN_FIGURES.get(round(float(rpm), 6))
+    figure = _paper_figure(dataset, DESIGN_FIGURES, round(float(rpm), 6))
     rig = f"rig {dataset.attrs['rig']}: " if "rig" in dataset.attrs else ""
     fig.suptitle(
         f"AST design study: {rig}Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
@@ -353,13 +360,13 @@ def dataset_figures(dataset: xr.Dataset) -> list[tuple[str, Callable[[], Figure]
     figures: list[tuple[str, Callable[[], Figure]]] = []
     if kind == "sweep":
         for inclination in dataset["inclination"].values:
-            number = SWEEP_FIGURES.get(float(inclination))
+            number = _paper_figure(dataset, SWEEP_FIGURES, float(inclination))
             name = f"fig{number:02d}" if number else f"sweep_theta{inclination:g}"
             figures.append((name, partial(sweep_figure, dataset, float(inclination))))
     elif kind == "design":
         for Omega0 in dataset["Omega0"].values:
             rpm = round(float(Omega0 / RPM), 6)
-            number = DESIGN_FIGURES.get(rpm)
+            number = _paper_figure(dataset, DESIGN_FIGURES, rpm)
             name = f"fig{number:02d}" if number else f"design_{rpm:g}rpm"
             figures.append((name, partial(design_figure, dataset, float(Omega0))))
     elif kind == "time_response":
