@@ -812,3 +812,27 @@ def test_stability_of_the_one_element_rig_is_the_ast_model_s(capsys, tmp_path) -
         assert float(dataset["growth_rate"].isel(Omega0=1).squeeze()) == (
             pytest.approx(lumped["growth_rate"], rel=1e-9)
         )
+
+
+def test_study_file_names_the_rig(paper_rig, tmp_path) -> None:
+    """A study file's ``rig`` (relative to the file) and ``ast_position`` keys make the same
+    study as the options."""
+    from drillstring.physics.rig import rig_hash
+    from drillstring.studies import load_study_file, study_from_options
+
+    study_file = tmp_path / "study.toml"
+    study_file.write_text(
+        'kind = "design"\nrig = "paper.toml"\nast_position = [25.0]\nlead_angle = [30.0]\n'
+    )
+    kind, document = load_study_file(study_file)
+    study = study_from_options(kind, document)
+    assert study.rig is not None and study.rig.digest == rig_hash(load_rig(paper_rig))
+    assert [name for name, _ in study.grids[0].dims] == [
+        "Omega0",
+        "inclination",
+        "ast_position",
+        "lead_angle",
+    ]
+    study_file.write_text('kind = "design"\nrig = "paper.toml"\nast_position = [200.0]\n')
+    with pytest.raises(InputError, match=r"ast_position = 200\.0 m is invalid"):
+        load_study_file(study_file)
