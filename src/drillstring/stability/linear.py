@@ -625,7 +625,7 @@ def check_against_simulation(
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")
     result = simulate(
-        case.model,
+        case.model if case.rig is None else replace(case.rig, tool=case.model == "ast"),
         W0=W0,
         Omega0=Omega0,
         inclination=case.inclination,
