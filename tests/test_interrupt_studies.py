@@ -131,13 +131,13 @@ def test_interruption_inside_a_point_is_no_error_point(monkeypatch):
     assert studies.interruption(Interrupted(signal.SIGTERM)).signum == signal.SIGTERM
     assert studies.interruption(ValueError("a failing point")) is None
 
-    def simulate(*args: object, **kwargs: object) -> None:
+    def solve(*args: object, **kwargs: object) -> None:
         raise wrapped
 
-    monkeypatch.setattr(studies.points, "simulate", simulate)
+    monkeypatch.setattr(studies.points, "solve", solve)
     with pytest.raises(Interrupted):
         studies.run_point(studies.Point())
-    monkeypatch.setattr(studies.points, "simulate", lambda *a, **k: 1 / 0)
+    monkeypatch.setattr(studies.points, "solve", lambda *a, **k: 1 / 0)
     assert studies.run_point(studies.Point()).status == "error"  # a real failure is data
 
 

@@ -216,7 +216,10 @@ def sweep(
     inclinations: options.Inclinations = None,
     cases: Annotated[
         str | None,
-        typer.Option(help="comma list of benchmark, ast_delta0, ast_delta1 (default all)"),
+        typer.Option(
+            help="comma list of benchmark, ast_delta0, ast_delta1 (default all); with --rig: "
+            "benchmark (AST locked), ast (default both)"
+        ),
     ] = None,
     max_duration: options.MaxDuration = None,
     params: options.Params = None,

@@ -249,8 +249,7 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
             ax.text(
                 0.02,
                 0.02,
-                f"best: {text}\n"
-                f"η = {d.efficiency:.3f}{gain}",
+                f"best: {text}\nη = {d.efficiency:.3f}{gain}",
                 transform=ax.transAxes,
                 fontsize=7.5,
                 color="white",
@@ -288,10 +287,13 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
     rpm = Omega0 / RPM
     figure = _paper_figure(dataset, DESIGN_FIGURES, round(float(rpm), 6))
-    rig = f"rig {dataset.attrs['rig']}: " if "rig" in dataset.attrs else ""
+    rig = "rig" in dataset.attrs  # a rig's contacts replace Delta
     fig.suptitle(
-        f"AST design study: {rig}Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN, "
-        f"Δ = {dataset.attrs['Delta']:g}" + (f" (paper Fig. {figure})" if figure else "")
+        "AST design study: "
+        + (f"rig {dataset.attrs['rig']}: " if rig else "")
+        + f"Ω0 = {rpm:g} RPM, W0 = {dataset.attrs['W0'] / 1e3:g} kN"
+        + ("" if rig else f", Δ = {dataset.attrs['Delta']:g}")
+        + (f" (paper Fig. {figure})" if figure else "")
     )
     return fig
 

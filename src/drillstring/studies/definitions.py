@@ -16,7 +16,7 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import rig_hash, with_ast
+from drillstring.physics.rig import with_ast
 from drillstring.physics.string_model import equivalent_parameters
 from drillstring.physics.well import WellPath
 from drillstring.simulation.rigs import RigSetup
@@ -209,7 +209,7 @@ def _rig_inputs(
 
 
 def _rig_attrs(rig: RigSetup) -> tuple[tuple[str, Any], ...]:
-    return (("rig", rig.rig.name), ("rig_hash", rig_hash(rig.rig)))
+    return (("rig", rig.rig.name), ("rig_hash", rig.digest))
 
 
 def sweep_study(

@@ -20,7 +20,6 @@ from drillstring._version import __version__
 from drillstring.errors import InputError
 from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.parameters import Parameters
-from drillstring.physics.rig import rig_hash
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import build_model
 from drillstring.studies.points import RIG_CASES, Point, PointFunction
@@ -191,7 +190,7 @@ def context_key(params: Parameters, function: PointFunction) -> str:
             "measures": function.measures,
             "version": __version__,
             "code": code_fingerprint(type(function).__module__),
-            **({"rig": rig_hash(rig.rig)} if rig is not None else {}),
+            **({"rig": rig.digest} if rig is not None else {}),
         }
     )
 

@@ -17,7 +17,6 @@ from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import rig_hash
 from drillstring.simulation.problem import Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
 from drillstring.simulation.runner import STATUSES, solve
@@ -328,7 +327,7 @@ class RigSimulation(Simulation):
         return {
             **super().provenance(),
             "rig": self.rig.rig.name,
-            "rig_hash": rig_hash(self.rig.rig),
+            "rig_hash": self.rig.digest,
             "rig_element_length_m": "file" if disc.element_length is None else disc.element_length,
             "rig_elements_per_section": (
                 "file" if disc.elements_per_section is None else disc.elements_per_section
