@@ -189,6 +189,28 @@ def residual_factors(G, wearflat_scale, arm, disc_bounds):
 
 
 @njit(cache=True, error_model="numpy")
+def wearflat_residual(lam_a, lam_t, gamma_a, gamma_t, r_a, r_t, inv_a, inv_t, bound, arm):
+    """Natural-map residual of the wearflat pair (eqs. 16, 17) in its own units: the larger of
+    |Lambda_a - prox(Lambda_a - r_a gamma_a)| inv_a and the same for the torque impulse, whose
+    interval C_t depends on Lambda_a (eq. 13); see `law_residual`."""
+    pa = prox_interval(lam_a - r_a * gamma_a, -bound, 0.0)  # eq. (16)
+    res = abs(lam_a - pa) * inv_a
+    bound_t = -arm * lam_a  # C_t depends on lambda_ba, eq. (13)
+    pt = prox_interval(lam_t - r_t * gamma_t, -bound_t, bound_t)  # eq. (17)
+    return max(res, abs(lam_t - pt) * inv_t)
+
+
+@njit(cache=True, error_model="numpy")
+def disc_residual(lam_x, lam_y, gamma_x, gamma_y, r, inv, bound):
+    """Natural-map residual of one isotropic Coulomb disc (eq. 26) of radius ``bound`` > 0 in
+    its own units (``inv`` = 1 / bound); see `law_residual`."""
+    px, py = prox_disc(lam_x - r * gamma_x, lam_y - r * gamma_y, bound)
+    dx = lam_x - px
+    dy = lam_y - py
+    return math.sqrt(dx * dx + dy * dy) * inv
+
+
+@njit(cache=True, error_model="numpy")
 def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
     """Certificate of one step: the largest natural-map residual of the laws (eqs. 16, 17, 26),
     each divided by that law's own impulse scale s_i,
@@ -200,22 +222,22 @@ def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
     ``wearflat_bound`` is 0); r and 1/s come from `residual_factors`. r_i turns the law's
     velocity into the impulse that would cancel it, so velocities are measured in the same
     units. Zero exactly when every inclusion holds; dimensionless. Discs of radius 0 are skipped:
-    the solver sets their impulse to exactly 0, which satisfies their law for any velocity."""
-    pa = prox_interval(lam[0] - r[0] * gamma[0], -wearflat_bound, 0.0)  # eq. (16)
-    res = abs(lam[0] - pa) * inv_scale[0]
-    bound_t = -arm * lam[0]  # C_t depends on lambda_ba, eq. (13)
-    pt = prox_interval(lam[1] - r[1] * gamma[1], -bound_t, bound_t)  # eq. (17)
-    res = max(res, abs(lam[1] - pt) * inv_scale[1])
+    the solver sets their impulse to exactly 0, which satisfies their law for any velocity.
+    `advance` evaluates the same two parts (`wearflat_residual`, `disc_residual`) inline."""
+    res = wearflat_residual(
+        lam[0], lam[1], gamma[0], gamma[1], r[0], r[1], inv_scale[0], inv_scale[1],
+        wearflat_bound, arm,
+    )
     for d in range(disc_bounds.shape[0]):
-        if disc_bounds[d] <= 0.0:
-            continue
-        i = 2 + 2 * d
-        px, py = prox_disc(
-            lam[i] - r[i] * gamma[i], lam[i + 1] - r[i] * gamma[i + 1], disc_bounds[d]
-        )
-        dx = lam[i] - px
-        dy = lam[i + 1] - py
-        res = max(res, math.sqrt(dx * dx + dy * dy) * inv_scale[2 + d])  # eq. (26)
+        if disc_bounds[d] > 0.0:
+            i = 2 + 2 * d
+            res = max(
+                res,
+                disc_residual(
+                    lam[i], lam[i + 1], gamma[i], gamma[i + 1], r[i], inv_scale[2 + d],
+                    disc_bounds[d],
+                ),
+            )
     return res
 
 
@@ -548,6 +570,70 @@ def solve_bit(
 
 
 @njit(cache=True, error_model="numpy")
+def solve_bit_block(
+    ga,
+    gt,
+    Haa,
+    Hat,
+    Hta,
+    Htt,
+    bound,
+    arm,
+    disc_bound,
+    ratio_a,
+    ratio_t,
+    state_a,
+    state_t,
+    shift,
+    slack_v,
+    slack_f,
+):
+    """The bit block for v = g + H P: `solve_bit` when the disc on the bit has a positive
+    ``disc_bound``, else the wearflat pair alone (`solve_wearflat`; the disc's impulse is then 0).
+    Scalars only, so that the step loop calls it without touching array reference counts.
+    Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
+    if disc_bound > 0.0:
+        return solve_bit(
+            ga,
+            gt,
+            Haa,
+            Hat,
+            Hta,
+            Htt,
+            bound,
+            arm,
+            disc_bound,
+            ratio_a,
+            ratio_t,
+            state_a,
+            state_t,
+            shift,
+            slack_v,
+            slack_f,
+        )
+    x, y, sa, st, found = solve_wearflat(
+        ga, gt, Haa, Hat, Hta, Htt, bound, arm, state_a, state_t, slack_v, slack_f
+    )
+    return x, y, 0.0, 0.0, sa, st, shift, 0, found
+
+
+@njit(cache=True, error_model="numpy")
+def velocity_slack(gamma_a, gamma_t):
+    """Slack of the exact block solves' velocity inequalities: 1e-12 of the wearflat pair's free
+    local velocities (plus 1e-3)."""
+    return 1e-12 * (abs(gamma_a) + abs(gamma_t) + 1e-3)
+
+
+@njit(cache=True, error_model="numpy")
+def force_slack(wearflat_bound, disc_bounds):
+    """Slack of the exact block solves' impulse inequalities: 1e-12 of the largest bound."""
+    scale = max(wearflat_bound, 1e-300)
+    for d in range(disc_bounds.shape[0]):
+        scale = max(scale, disc_bounds[d])
+    return 1e-12 * scale
+
+
+@njit(cache=True, error_model="numpy")
 def _local_velocities(gamma_free, G, lam, gamma):
     """gamma = gamma_free + G Lambda (zero impulses skipped)."""
     m = lam.shape[0]
@@ -580,26 +666,24 @@ def solve_laws(
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
 
-    Blocks, each solved exactly: the bit block (`solve_bit`: the wearflat pair plus disc
+    Blocks, each solved exactly: the bit block (`solve_bit_block`: the wearflat pair plus disc
     ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none)
     and every other disc with a positive bound (`solve_disc`). With no other disc the bit block is
-    the whole problem: one exact solve. Otherwise block Gauss-Seidel, warm-started from the
-    previous step: it stops once every block has been solved, since the last change larger than
-    ``tol`` in that block's own units (``inv_scale`` from `residual_factors`: wearflat axial
-    impulse / W_f dt, torque impulse / (arm W_f dt), disc impulse / its bound), without changing
-    (every block is then exact for the others' current impulses), or after ``max_iter`` sweeps.
-    Whether the result solves the laws is judged afterwards by the certificate (`law_residual`),
-    not by this stopping rule. ``lam`` holds the warm start on entry and the solution on exit;
-    ``gamma`` receives the end-of-step local velocities; ``shifts`` carries each disc's Newton
-    shift (warm start); the active state of the bit block and the Newton-cap count are kept in
-    ``int_state``. Returns (sweeps, capped): capped is True when ``max_iter`` sweeps ended it."""
+    the whole problem: one exact solve (`advance` then calls `solve_bit_block` itself). Otherwise
+    block Gauss-Seidel, warm-started from the previous step: it stops once every block has been
+    solved, since the last change larger than ``tol`` in that block's own units (``inv_scale``
+    from `residual_factors`: wearflat axial impulse / W_f dt, torque impulse / (arm W_f dt), disc
+    impulse / its bound), without changing (every block is then exact for the others' current
+    impulses), or after ``max_iter`` sweeps. Whether the result solves the laws is judged
+    afterwards by the certificate (`law_residual`), not by this stopping rule. ``lam`` holds the
+    warm start on entry and the solution on exit; ``gamma`` receives the end-of-step local
+    velocities; ``shifts`` carries each disc's Newton shift (warm start); the active state of the
+    bit block and the Newton-cap count are kept in ``int_state``. Returns (sweeps, capped):
+    capped is True when ``max_iter`` sweeps ended it."""
     m = lam.shape[0]
     n_discs = disc_bounds.shape[0]
-    scale = max(wearflat_bound, 1e-300)  # slacks of the exact block solves' inequalities
-    for d in range(n_discs):
-        scale = max(scale, disc_bounds[d])
-    slack_f = 1e-12 * scale
-    slack_v = 1e-12 * (abs(gamma_free[0]) + abs(gamma_free[1]) + 1e-3)
+    slack_v = velocity_slack(gamma_free[0], gamma_free[1])
+    slack_f = force_slack(wearflat_bound, disc_bounds)
     bit_bound = disc_bounds[bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
     others = 0
@@ -609,29 +693,6 @@ def solve_laws(
             lam[3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
-    if others == 0 and bit_bound <= 0.0:  # the exact wearflat block is the whole problem
-        x, y, sa, st, found = solve_wearflat(
-            gamma_free[0],
-            gamma_free[1],
-            G[0, 0],
-            G[0, 1],
-            G[1, 0],
-            G[1, 1],
-            wearflat_bound,
-            arm,
-            int_state[I_AXIAL],
-            int_state[I_TORQUE],
-            slack_v,
-            slack_f,
-        )
-        if found:
-            lam[0] = x
-            lam[1] = y
-            int_state[I_AXIAL] = sa
-            int_state[I_TORQUE] = st
-        for i in range(m):
-            gamma[i] = gamma_free[i] + G[i, 0] * lam[0] + G[i, 1] * lam[1]
-        return 1, False
     shift = shifts[bit_disc] if bit_disc >= 0 else 0.0
     sweeps = 0
     capped = False
@@ -646,42 +707,25 @@ def solve_laws(
                 if bit_disc < 0 or (j != bi and j != bi + 1):
                     ga += G[0, j] * lam[j]
                     gt += G[1, j] * lam[j]
-        if bit_bound > 0.0:
-            x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
-                ga,
-                gt,
-                G[0, 0],
-                G[0, 1],
-                G[1, 0],
-                G[1, 1],
-                wearflat_bound,
-                arm,
-                bit_bound,
-                ratio_a,
-                ratio_t,
-                int_state[I_AXIAL],
-                int_state[I_TORQUE],
-                shift,
-                slack_v,
-                slack_f,
-            )
-            int_state[I_NEWTON_CAP] += caps
-        else:  # no disc on the bit: the wearflat pair alone
-            x, y, sa, st, found = solve_wearflat(
-                ga,
-                gt,
-                G[0, 0],
-                G[0, 1],
-                G[1, 0],
-                G[1, 1],
-                wearflat_bound,
-                arm,
-                int_state[I_AXIAL],
-                int_state[I_TORQUE],
-                slack_v,
-                slack_f,
-            )
-            xi = eta = 0.0
+        x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
+            ga,
+            gt,
+            G[0, 0],
+            G[0, 1],
+            G[1, 0],
+            G[1, 1],
+            wearflat_bound,
+            arm,
+            bit_bound,
+            ratio_a,
+            ratio_t,
+            int_state[I_AXIAL],
+            int_state[I_TORQUE],
+            shift,
+            slack_v,
+            slack_f,
+        )
+        int_state[I_NEWTON_CAP] += caps
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
         int_state[I_AXIAL] = sa
@@ -902,9 +946,27 @@ def advance(
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
+    # constant over the call: which blocks have work (discs of radius 0 carry no impulse), the
+    # bit block's Delassus entries and the impulse slacks in and out of contact
+    n_discs = bounds_dt.shape[0]
+    others = 0  # discs with a positive bound off the bit: block Gauss-Seidel (`solve_laws`)
+    for d in range(n_discs):
+        if bounds_dt[d] <= 0.0:
+            lam[2 + 2 * d] = 0.0
+            lam[3 + 2 * d] = 0.0
+        elif d != bit_disc:
+            others += 1
+    bit_bound = bounds_dt[bit_disc] if bit_disc >= 0 else 0.0
+    bi = 2 + 2 * bit_disc  # the bit disc's first column (when it has a positive bound)
+    Gaa, Gat, Gta, Gtt = G[0, 0], G[0, 1], G[1, 0], G[1, 1]
+    slack_f_contact = force_slack(wearflat_scale, bounds_dt)
+    slack_f_bounce = force_slack(0.0, bounds_dt)
+    shift = shifts[bit_disc] if bit_disc >= 0 else 0.0  # the bit disc's Newton warm start
     n_records = 0
     to_record = record_every - int_state[I_STEPS] % record_every  # steps to the next record
     t = time[0]
+    finite = True
+    taken = n_steps
     for step in range(n_steps):
         t_mid = t + 0.5 * dt
         for i in range(n):
@@ -949,25 +1011,91 @@ def advance(
             gamma_free[k] = acc_g
             impulse[k] = lam[k] * dt
         wearflat_bound = wearflat_scale * contact
-        sweeps, capped = solve_laws(
-            gamma_free,
-            G,
-            impulse,
-            gamma,
+        if others == 0:  # the exact bit block is the whole problem: scalars only
+            x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
+                gamma_free[0],
+                gamma_free[1],
+                Gaa,
+                Gat,
+                Gta,
+                Gtt,
+                wearflat_bound,
+                arm,
+                bit_bound,
+                ratio_a,
+                ratio_t,
+                int_state[I_AXIAL],
+                int_state[I_TORQUE],
+                shift,
+                velocity_slack(gamma_free[0], gamma_free[1]),
+                slack_f_contact if contact > 0.0 else slack_f_bounce,
+            )
+            int_state[I_NEWTON_CAP] += caps
+            if found:
+                impulse[0] = x
+                impulse[1] = y
+                int_state[I_AXIAL] = sa
+                int_state[I_TORQUE] = st
+                if bit_bound > 0.0:
+                    impulse[bi] = xi
+                    impulse[bi + 1] = eta
+            sweeps = 1
+            capped = False
+            for i in range(m):  # gamma = gamma_free + G Lambda over the bit block's columns
+                acc_g = gamma_free[i] + G[i, 0] * impulse[0] + G[i, 1] * impulse[1]
+                if bit_bound > 0.0:
+                    acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
+                gamma[i] = acc_g
+        else:
+            if bit_disc >= 0:
+                shifts[bit_disc] = shift
+            sweeps, capped = solve_laws(
+                gamma_free,
+                G,
+                impulse,
+                gamma,
+                wearflat_bound,
+                arm,
+                bounds_dt,
+                bit_disc,
+                ratio_a,
+                ratio_t,
+                inv_scale,
+                tol,
+                max_iter,
+                int_state,
+                shifts,
+            )
+            if bit_disc >= 0:
+                shift = shifts[bit_disc]
+        # the certificate, each law in its own units (`law_residual`, inline)
+        residual = wearflat_residual(
+            impulse[0],
+            impulse[1],
+            gamma[0],
+            gamma[1],
+            r[0],
+            r[1],
+            inv_scale[0],
+            inv_scale[1],
             wearflat_bound,
             arm,
-            bounds_dt,
-            bit_disc,
-            ratio_a,
-            ratio_t,
-            inv_scale,
-            tol,
-            max_iter,
-            int_state,
-            shifts,
         )
-        # the certificate, each law in its own units
-        residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds_dt)
+        for d in range(n_discs):
+            if bounds_dt[d] > 0.0:
+                i = 2 + 2 * d
+                residual = max(
+                    residual,
+                    disc_residual(
+                        impulse[i],
+                        impulse[i + 1],
+                        gamma[i],
+                        gamma[i + 1],
+                        r[i],
+                        inv_scale[2 + d],
+                        bounds_dt[d],
+                    ),
+                )
         int_state[I_ITER_SUM] += sweeps
         if sweeps > int_state[I_ITER_MAX]:
             int_state[I_ITER_MAX] = sweeps
@@ -1045,7 +1173,9 @@ def advance(
                 row[ocum + k] = acc[k]
             n_records += 1
         if not finite:
-            time[0] = t
-            return RUN_DIVERGED, n_records, step + 1, hist_phi, hist_ub
+            taken = step + 1
+            break
     time[0] = t
-    return RUN_OK, n_records, n_steps, hist_phi, hist_ub
+    if bit_disc >= 0:
+        shifts[bit_disc] = shift
+    return RUN_OK if finite else RUN_DIVERGED, n_records, taken, hist_phi, hist_ub
