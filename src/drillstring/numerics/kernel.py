@@ -634,18 +634,6 @@ def force_slack(wearflat_bound, disc_bounds):
 
 
 @njit(cache=True, error_model="numpy")
-def _local_velocities(gamma_free, G, lam, gamma):
-    """gamma = gamma_free + G Lambda (zero impulses skipped)."""
-    m = lam.shape[0]
-    for i in range(m):
-        acc = gamma_free[i]
-        for j in range(m):
-            if lam[j] != 0.0:
-                acc += G[i, j] * lam[j]
-        gamma[i] = acc
-
-
-@njit(cache=True, error_model="numpy")
 def solve_laws(
     gamma_free,
     G,
@@ -776,7 +764,12 @@ def solve_laws(
             break
     if bit_disc >= 0:
         shifts[bit_disc] = shift
-    _local_velocities(gamma_free, G, lam, gamma)
+    for i in range(m):  # gamma = gamma_free + G Lambda (zero impulses skipped)
+        acc = gamma_free[i]
+        for j in range(m):
+            if lam[j] != 0.0:
+                acc += G[i, j] * lam[j]
+        gamma[i] = acc
     return sweeps, capped
 
 
@@ -806,20 +799,26 @@ def _delayed_bit_position(target, hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy")
-def _make_room(hist_phi, hist_ub, int_state):
-    """Free a slot of a full history ring: drop samples the delay no longer needs, or grow the
-    buffer if it is full of needed samples. Returns the (possibly new) buffers."""
-    cap = hist_phi.shape[0]
-    head = int_state[I_HEAD]
-    tail = int_state[I_TAIL]
-    keep_from = int_state[I_PTR] - cap // 4  # margin for backward rotation
-    if keep_from - tail >= cap // 4:
+def _trim_history(int_state, capacity):
+    """Free slots of a full history ring by dropping the samples the delay no longer needs (all
+    older than a margin of capacity / 4 behind the lookup pointer, kept for backward rotation).
+    Returns False, dropping nothing, when fewer than capacity / 4 could go: the ring must then
+    grow (`_grow_history`)."""
+    keep_from = int_state[I_PTR] - capacity // 4
+    if keep_from - int_state[I_TAIL] >= capacity // 4:
         int_state[I_TAIL] = keep_from
-        return hist_phi, hist_ub
+        return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _grow_history(hist_phi, hist_ub, int_state):
+    """The history ring copied into buffers of twice its size (same global sample numbers)."""
+    cap = hist_phi.shape[0]
     new_phi = np.empty(2 * cap)
     new_ub = np.empty(2 * cap)
     new_mask = 2 * cap - 1
-    for k in range(tail, head):
+    for k in range(int_state[I_TAIL], int_state[I_HEAD]):
         new_phi[k & new_mask] = hist_phi[k & (cap - 1)]
         new_ub[k & new_mask] = hist_ub[k & (cap - 1)]
     return new_phi, new_ub
@@ -967,214 +966,224 @@ def advance(
     t = time[0]
     finite = True
     taken = n_steps
-    for step in range(n_steps):
-        t_mid = t + 0.5 * dt
-        for i in range(n):
-            q_mid[i] = q[i] + 0.5 * dt * u[i]
-            u_prev[i] = u[i]
-        phi_mid = 0.0
-        ub_mid = 0.0
-        bit_speed = 0.0
-        for i in range(n):
-            ub_mid += W[i, 0] * q_mid[i]
-            phi_mid += W[i, 1] * q_mid[i]
-            bit_speed += W[i, 1] * u[i]
-        # depth of cut from the previous blade, eqs. (7)-(8)
-        ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub, int_state)
-        depth = ub_mid - ub_past
-        if not found:  # the target lies before the kept history (after backward rotation)
-            int_state[I_HISTORY_MISS] += 1
-            acc[A_HISTORY_MISS] += 1.0
-        cutting = True
-        contact = 1.0
-        if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact
-            int_state[I_BOUNCE] += 1
-            acc[A_BOUNCE] += 1.0
-            cutting = False
-            contact = 0.0
-        if bit_speed < -backward_speed:  # backward rotation: cutter faces leave the rock
-            int_state[I_BACKWARD] += 1
-            acc[A_BACKWARD] += 1.0
-            cutting = False
-        w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
-        t_cut = k_torque * depth if cutting else 0.0
-        # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
-        for i in range(n):
-            acc_u = free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
-            for j in range(n):
-                acc_u += A_u[i, j] * u[j] - free_K[i, j] * q_mid[j]
-            u_free[i] = acc_u
-        for k in range(m):
-            acc_g = 0.0
+    # passes of the step loop: a pass ends early only when the delay-history ring must grow, so
+    # that the loop itself never rebinds an array (rebinding costs reference counting per step)
+    start = 0
+    while True:
+        grow = False
+        capacity = hist_phi.shape[0]
+        mask = capacity - 1
+        for step in range(start, n_steps):
+            t_mid = t + 0.5 * dt
             for i in range(n):
-                acc_g += W[i, k] * u_free[i]
-            gamma_free[k] = acc_g
-            impulse[k] = lam[k] * dt
-        wearflat_bound = wearflat_scale * contact
-        if others == 0:  # the exact bit block is the whole problem: scalars only
-            x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
-                gamma_free[0],
-                gamma_free[1],
-                Gaa,
-                Gat,
-                Gta,
-                Gtt,
-                wearflat_bound,
-                arm,
-                bit_bound,
-                ratio_a,
-                ratio_t,
-                int_state[I_AXIAL],
-                int_state[I_TORQUE],
-                shift,
-                velocity_slack(gamma_free[0], gamma_free[1]),
-                slack_f_contact if contact > 0.0 else slack_f_bounce,
-            )
-            int_state[I_NEWTON_CAP] += caps
-            if found:
-                impulse[0] = x
-                impulse[1] = y
-                int_state[I_AXIAL] = sa
-                int_state[I_TORQUE] = st
-                if bit_bound > 0.0:
-                    impulse[bi] = xi
-                    impulse[bi + 1] = eta
-            sweeps = 1
-            capped = False
-            for i in range(m):  # gamma = gamma_free + G Lambda over the bit block's columns
-                acc_g = gamma_free[i] + G[i, 0] * impulse[0] + G[i, 1] * impulse[1]
-                if bit_bound > 0.0:
-                    acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
-                gamma[i] = acc_g
-        else:
-            if bit_disc >= 0:
-                shifts[bit_disc] = shift
-            sweeps, capped = solve_laws(
-                gamma_free,
-                G,
-                impulse,
-                gamma,
-                wearflat_bound,
-                arm,
-                bounds_dt,
-                bit_disc,
-                ratio_a,
-                ratio_t,
-                inv_scale,
-                tol,
-                max_iter,
-                int_state,
-                shifts,
-            )
-            if bit_disc >= 0:
-                shift = shifts[bit_disc]
-        # the certificate, each law in its own units (`law_residual`, inline)
-        residual = wearflat_residual(
-            impulse[0],
-            impulse[1],
-            gamma[0],
-            gamma[1],
-            r[0],
-            r[1],
-            inv_scale[0],
-            inv_scale[1],
-            wearflat_bound,
-            arm,
-        )
-        for d in range(n_discs):
-            if bounds_dt[d] > 0.0:
-                i = 2 + 2 * d
-                residual = max(
-                    residual,
-                    disc_residual(
-                        impulse[i],
-                        impulse[i + 1],
-                        gamma[i],
-                        gamma[i + 1],
-                        r[i],
-                        inv_scale[2 + d],
-                        bounds_dt[d],
-                    ),
+                q_mid[i] = q[i] + 0.5 * dt * u[i]
+                u_prev[i] = u[i]
+            phi_mid = 0.0
+            ub_mid = 0.0
+            bit_speed = 0.0
+            for i in range(n):
+                ub_mid += W[i, 0] * q_mid[i]
+                phi_mid += W[i, 1] * q_mid[i]
+                bit_speed += W[i, 1] * u[i]
+            # depth of cut from the previous blade, eqs. (7)-(8)
+            ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub, int_state)
+            depth = ub_mid - ub_past
+            if not found:  # the target lies before the kept history (after backward rotation)
+                int_state[I_HISTORY_MISS] += 1
+                acc[A_HISTORY_MISS] += 1.0
+            cutting = True
+            contact = 1.0
+            if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact
+                int_state[I_BOUNCE] += 1
+                acc[A_BOUNCE] += 1.0
+                cutting = False
+                contact = 0.0
+            if bit_speed < -backward_speed:  # backward rotation: cutter faces leave the rock
+                int_state[I_BACKWARD] += 1
+                acc[A_BACKWARD] += 1.0
+                cutting = False
+            w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
+            t_cut = k_torque * depth if cutting else 0.0
+            # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
+            for i in range(n):
+                acc_u = free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
+                for j in range(n):
+                    acc_u += A_u[i, j] * u[j] - free_K[i, j] * q_mid[j]
+                u_free[i] = acc_u
+            for k in range(m):
+                acc_g = 0.0
+                for i in range(n):
+                    acc_g += W[i, k] * u_free[i]
+                gamma_free[k] = acc_g
+                impulse[k] = lam[k] * dt
+            wearflat_bound = wearflat_scale * contact
+            if others == 0:  # the exact bit block is the whole problem: scalars only
+                x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
+                    gamma_free[0],
+                    gamma_free[1],
+                    Gaa,
+                    Gat,
+                    Gta,
+                    Gtt,
+                    wearflat_bound,
+                    arm,
+                    bit_bound,
+                    ratio_a,
+                    ratio_t,
+                    int_state[I_AXIAL],
+                    int_state[I_TORQUE],
+                    shift,
+                    velocity_slack(gamma_free[0], gamma_free[1]),
+                    slack_f_contact if contact > 0.0 else slack_f_bounce,
                 )
-        int_state[I_ITER_SUM] += sweeps
-        if sweeps > int_state[I_ITER_MAX]:
-            int_state[I_ITER_MAX] = sweeps
-        if capped:
-            int_state[I_SWEEP_CAP] += 1
-        if residual > real_state[R_MAX_RESIDUAL]:
-            real_state[R_MAX_RESIDUAL] = residual
-        if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
-            int_state[I_UNCERTIFIED] += 1
-            acc[A_UNCERTIFIED] += 1.0
-        finite = True
-        for i in range(n):
-            acc_u = u_free[i]
-            for k in range(m):
-                acc_u += AW[i, k] * impulse[k]
-            u[i] = acc_u
-            q[i] = q_mid[i] + 0.5 * dt * acc_u
-            if not (math.isfinite(acc_u) and math.isfinite(q[i])):
-                finite = False
-        for k in range(m):
-            lam[k] = impulse[k] * inv_dt
-        t = t_mid + 0.5 * dt
-        int_state[I_STEPS] += 1
-        # running integrals (exact averages over any window of records)
-        acc[A_WC] += w_cut * dt
-        acc[A_TC] += t_cut * dt
-        for k in range(m):
-            acc[A_LAM + k] += impulse[k]
-        if abs(gamma[1]) <= stick_speed:
-            acc[A_STICK] += dt
-        if work_integrals:
-            _add_work(
-                acc,
-                dt,
-                t_mid,
-                q_mid,
-                u_prev,
-                u,
-                f0,
-                f1,
-                drive_velocity,
-                C,
-                impulse,
-                gamma_prev,
-                gamma,
-                w_cut,
-                t_cut,
+                int_state[I_NEWTON_CAP] += caps
+                if found:
+                    impulse[0] = x
+                    impulse[1] = y
+                    int_state[I_AXIAL] = sa
+                    int_state[I_TORQUE] = st
+                    if bit_bound > 0.0:
+                        impulse[bi] = xi
+                        impulse[bi + 1] = eta
+                sweeps = 1
+                capped = False
+                for i in range(m):  # gamma = gamma_free + G Lambda over the bit block's columns
+                    acc_g = gamma_free[i] + G[i, 0] * impulse[0] + G[i, 1] * impulse[1]
+                    if bit_bound > 0.0:
+                        acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
+                    gamma[i] = acc_g
+            else:
+                if bit_disc >= 0:
+                    shifts[bit_disc] = shift
+                sweeps, capped = solve_laws(
+                    gamma_free,
+                    G,
+                    impulse,
+                    gamma,
+                    wearflat_bound,
+                    arm,
+                    bounds_dt,
+                    bit_disc,
+                    ratio_a,
+                    ratio_t,
+                    inv_scale,
+                    tol,
+                    max_iter,
+                    int_state,
+                    shifts,
+                )
+                if bit_disc >= 0:
+                    shift = shifts[bit_disc]
+            # the certificate, each law in its own units (`law_residual`, inline)
+            residual = wearflat_residual(
+                impulse[0],
+                impulse[1],
+                gamma[0],
+                gamma[1],
+                r[0],
+                r[1],
+                inv_scale[0],
+                inv_scale[1],
+                wearflat_bound,
+                arm,
             )
-        phi_end = 0.0
-        ub_end = 0.0
-        for i in range(n):
-            ub_end += W[i, 0] * q[i]
-            phi_end += W[i, 1] * q[i]
-        head = int_state[I_HEAD]
-        if head - int_state[I_TAIL] == hist_phi.shape[0]:  # full: trim or grow (rare)
-            hist_phi, hist_ub = _make_room(hist_phi, hist_ub, int_state)
-        mask = hist_phi.shape[0] - 1
-        hist_phi[head & mask] = phi_end
-        hist_ub[head & mask] = ub_end
-        int_state[I_HEAD] = head + 1
-        to_record -= 1
-        if to_record == 0 or not finite:
-            to_record = record_every
-            row = out[n_records]
-            row[0] = t
+            for d in range(n_discs):
+                if bounds_dt[d] > 0.0:
+                    i = 2 + 2 * d
+                    residual = max(
+                        residual,
+                        disc_residual(
+                            impulse[i],
+                            impulse[i + 1],
+                            gamma[i],
+                            gamma[i + 1],
+                            r[i],
+                            inv_scale[2 + d],
+                            bounds_dt[d],
+                        ),
+                    )
+            int_state[I_ITER_SUM] += sweeps
+            if sweeps > int_state[I_ITER_MAX]:
+                int_state[I_ITER_MAX] = sweeps
+            if capped:
+                int_state[I_SWEEP_CAP] += 1
+            if residual > real_state[R_MAX_RESIDUAL]:
+                real_state[R_MAX_RESIDUAL] = residual
+            if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
+                int_state[I_UNCERTIFIED] += 1
+                acc[A_UNCERTIFIED] += 1.0
+            finite = True
             for i in range(n):
-                row[oq + i] = q[i]
-                row[ou + i] = u[i]
-            row[owc] = w_cut
-            row[owc + 1] = t_cut
-            row[owc + 2] = depth
+                acc_u = u_free[i]
+                for k in range(m):
+                    acc_u += AW[i, k] * impulse[k]
+                u[i] = acc_u
+                q[i] = q_mid[i] + 0.5 * dt * acc_u
+                if not (math.isfinite(acc_u) and math.isfinite(q[i])):
+                    finite = False
             for k in range(m):
-                row[olam + k] = lam[k]
-            for k in range(acc.shape[0]):
-                row[ocum + k] = acc[k]
-            n_records += 1
-        if not finite:
-            taken = step + 1
+                lam[k] = impulse[k] * inv_dt
+            t = t_mid + 0.5 * dt
+            int_state[I_STEPS] += 1
+            # running integrals (exact averages over any window of records)
+            acc[A_WC] += w_cut * dt
+            acc[A_TC] += t_cut * dt
+            for k in range(m):
+                acc[A_LAM + k] += impulse[k]
+            if abs(gamma[1]) <= stick_speed:
+                acc[A_STICK] += dt
+            if work_integrals:
+                _add_work(
+                    acc,
+                    dt,
+                    t_mid,
+                    q_mid,
+                    u_prev,
+                    u,
+                    f0,
+                    f1,
+                    drive_velocity,
+                    C,
+                    impulse,
+                    gamma_prev,
+                    gamma,
+                    w_cut,
+                    t_cut,
+                )
+            phi_end = 0.0
+            ub_end = 0.0
+            for i in range(n):
+                ub_end += W[i, 0] * q[i]
+                phi_end += W[i, 1] * q[i]
+            head = int_state[I_HEAD]  # the ring always has room here (made below)
+            hist_phi[head & mask] = phi_end
+            hist_ub[head & mask] = ub_end
+            int_state[I_HEAD] = head + 1
+            to_record -= 1
+            if to_record == 0 or not finite:
+                to_record = record_every
+                out[n_records, 0] = t
+                for i in range(n):
+                    out[n_records, oq + i] = q[i]
+                    out[n_records, ou + i] = u[i]
+                out[n_records, owc] = w_cut
+                out[n_records, owc + 1] = t_cut
+                out[n_records, owc + 2] = depth
+                for k in range(m):
+                    out[n_records, olam + k] = lam[k]
+                for k in range(acc.shape[0]):
+                    out[n_records, ocum + k] = acc[k]
+                n_records += 1
+            if not finite:
+                taken = step + 1
+                break
+            if head + 1 - int_state[I_TAIL] == capacity and not _trim_history(int_state, capacity):
+                grow = True  # full of needed samples: the ring grows between passes
+                break
+        if not grow:
             break
+        hist_phi, hist_ub = _grow_history(hist_phi, hist_ub, int_state)
+        start = step + 1
     time[0] = t
     if bit_disc >= 0:
         shifts[bit_disc] = shift
