@@ -110,30 +110,29 @@ def check_inclusions(lam, gamma, G, B, scale, arm, bounds, tol) -> None:
 def solve(
     G, gamma_free, B, scale, arm, bounds, bit_disc=-1, ratios=(1.0, 1.0), lam=None, max_iter=500
 ):
-    """One call of the kernel's per-step solver; returns (lam, gamma, sweeps, capped,
-    certificate residual, int_state)."""
-    lam = np.zeros(G.shape[0]) if lam is None else lam.copy()
-    gamma = np.empty(G.shape[0])
+    """One call of the kernel's per-step solver from a cold start of the bit block's state;
+    returns (lam, gamma, sweeps, capped, certificate residual, int_state with the bit block's
+    state and the Newton-cap count)."""
+    m = G.shape[0]
+    local = np.zeros((2, m))
+    local[0] = gamma_free
+    if lam is not None:
+        local[1] = lam
+    discs = np.zeros((2, bounds.shape[0]))
+    discs[0] = bounds
     state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
-    shifts = np.zeros(bounds.shape[0])
-    r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
-    sweeps, capped = kernel.solve_laws(
-        gamma_free,
-        G,
-        lam,
-        gamma,
-        B,
-        arm,
-        bounds,
-        bit_disc,
-        ratios[0],
-        ratios[1],
-        inv_scale,
-        1e-10,
-        max_iter,
-        state,
-        shifts,
+    sweeps, capped, state_a, state_t, caps = kernel.solve_laws(
+        local, G, discs, B, scale, arm, bit_disc, ratios[0], ratios[1], 1e-10, max_iter, 0, 0
     )
+    state[kernel.I_AXIAL], state[kernel.I_TORQUE], state[kernel.I_NEWTON_CAP] = (
+        state_a,
+        state_t,
+        caps,
+    )
+    lam = local[1].copy()
+    gamma = np.empty(m)
+    kernel.local_velocities(local[0], G, lam, gamma)
+    r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
     residual = kernel.law_residual(lam, gamma, r, inv_scale, B, arm, bounds)
     return lam, gamma, sweeps, capped, residual, state
 

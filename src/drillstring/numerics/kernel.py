@@ -225,8 +225,16 @@ def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
     the solver sets their impulse to exactly 0, which satisfies their law for any velocity.
     `advance` evaluates the same two parts (`wearflat_residual`, `disc_residual`) inline."""
     res = wearflat_residual(
-        lam[0], lam[1], gamma[0], gamma[1], r[0], r[1], inv_scale[0], inv_scale[1],
-        wearflat_bound, arm,
+        lam[0],
+        lam[1],
+        gamma[0],
+        gamma[1],
+        r[0],
+        r[1],
+        inv_scale[0],
+        inv_scale[1],
+        wearflat_bound,
+        arm,
     )
     for d in range(disc_bounds.shape[0]):
         if disc_bounds[d] > 0.0:
@@ -234,7 +242,12 @@ def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
             res = max(
                 res,
                 disc_residual(
-                    lam[i], lam[i + 1], gamma[i], gamma[i + 1], r[i], inv_scale[2 + d],
+                    lam[i],
+                    lam[i + 1],
+                    gamma[i],
+                    gamma[i + 1],
+                    r[i],
+                    inv_scale[2 + d],
                     disc_bounds[d],
                 ),
             )
@@ -270,28 +283,28 @@ def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
         trace = Gxx + Gyy
         lambda_max = 0.5 * (trace + math.sqrt(max(trace * trace - 4.0 * det, 0.0)))
         s = max(0.0, math.sqrt(hx0 * hx0 + hy0 * hy0) - lambda_max)
+    # Newton on phi with mu = n / det, n = -adj(H) h, det = det H > 0 (H = G + s I positive
+    # definite): |mu|^2 = N / det^2 (N = |n|^2) and mu . H^-1 mu = Q / det^3 (Q = n . adj(H) n),
+    # so the step (1 - |mu|) |mu|^2 / (mu . H^-1 mu) is (det - sqrt(N)) N / Q: one division
     capped = True
     for _ in range(DISC_NEWTON_CAP):
         a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-        inv = 1.0 / (a * d - b * c)
-        mx = -(d * hx0 - b * hy0) * inv
-        my = -(-c * hx0 + a * hy0) * inv
-        norm2 = mx * mx + my * my
-        norm = math.sqrt(norm2)
-        # H^-1 mu
-        hx = (d * mx - b * my) * inv
-        hy = (-c * mx + a * my) * inv
-        step = (1.0 - norm) * norm2 / (mx * hx + my * hy)
+        nx = b * hy0 - d * hx0
+        ny = c * hx0 - a * hy0
+        norm2 = nx * nx + ny * ny
+        step = (
+            (a * d - b * c - math.sqrt(norm2))
+            * norm2
+            / (nx * (d * nx - b * ny) + ny * (a * ny - c * nx))
+        )
         s = max(s - step, 0.5 * s)  # H = G + s I stays positive definite
         if not abs(step) > 1e-8 * s:  # quadratic convergence: s is now exact to ~1e-16
             capped = False  # (also stops on a non-finite step, which the certificate catches)
             break
-    a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-    inv = 1.0 / (a * d - b * c)
-    mx = -(d * hx0 - b * hy0) * inv
-    my = -(-c * hx0 + a * hy0) * inv
-    scale = bound / math.sqrt(mx * mx + my * my)  # remove the last rounding off the circle
-    return mx * scale, my * scale, s, capped
+    nx = Gxy * hy0 - (Gyy + s) * hx0
+    ny = Gyx * hx0 - (Gxx + s) * hy0
+    scale = bound / math.sqrt(nx * nx + ny * ny)  # on the circle: Lambda = bound n / |n|
+    return nx * scale, ny * scale, s, capped
 
 
 @njit(cache=True, error_model="numpy")
@@ -570,54 +583,6 @@ def solve_bit(
 
 
 @njit(cache=True, error_model="numpy")
-def solve_bit_block(
-    ga,
-    gt,
-    Haa,
-    Hat,
-    Hta,
-    Htt,
-    bound,
-    arm,
-    disc_bound,
-    ratio_a,
-    ratio_t,
-    state_a,
-    state_t,
-    shift,
-    slack_v,
-    slack_f,
-):
-    """The bit block for v = g + H P: `solve_bit` when the disc on the bit has a positive
-    ``disc_bound``, else the wearflat pair alone (`solve_wearflat`; the disc's impulse is then 0).
-    Scalars only, so that the step loop calls it without touching array reference counts.
-    Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
-    if disc_bound > 0.0:
-        return solve_bit(
-            ga,
-            gt,
-            Haa,
-            Hat,
-            Hta,
-            Htt,
-            bound,
-            arm,
-            disc_bound,
-            ratio_a,
-            ratio_t,
-            state_a,
-            state_t,
-            shift,
-            slack_v,
-            slack_f,
-        )
-    x, y, sa, st, found = solve_wearflat(
-        ga, gt, Haa, Hat, Hta, Htt, bound, arm, state_a, state_t, slack_v, slack_f
-    )
-    return x, y, 0.0, 0.0, sa, st, shift, 0, found
-
-
-@njit(cache=True, error_model="numpy")
 def velocity_slack(gamma_a, gamma_t):
     """Slack of the exact block solves' velocity inequalities: 1e-12 of the wearflat pair's free
     local velocities (plus 1e-3)."""
@@ -625,110 +590,144 @@ def velocity_slack(gamma_a, gamma_t):
 
 
 @njit(cache=True, error_model="numpy")
-def force_slack(wearflat_bound, disc_bounds):
-    """Slack of the exact block solves' impulse inequalities: 1e-12 of the largest bound."""
+def force_slack(wearflat_bound, discs):
+    """Slack of the exact block solves' impulse inequalities: 1e-12 of the largest bound (the
+    disc bounds are row 0 of ``discs``, see `solve_laws`)."""
     scale = max(wearflat_bound, 1e-300)
-    for d in range(disc_bounds.shape[0]):
-        scale = max(scale, disc_bounds[d])
+    for d in range(discs.shape[1]):
+        scale = max(scale, discs[0, d])
     return 1e-12 * scale
 
 
 @njit(cache=True, error_model="numpy")
+def local_velocities(gamma_free, G, lam, gamma):
+    """gamma = gamma_free + G Lambda, the end-of-step local velocities (zero impulses skipped:
+    no work for the laws that carry none)."""
+    m = lam.shape[0]
+    for i in range(m):
+        acc = gamma_free[i]
+        for j in range(m):
+            if lam[j] != 0.0:
+                acc += G[i, j] * lam[j]
+        gamma[i] = acc
+
+
+@njit(cache=True, error_model="numpy")
 def solve_laws(
-    gamma_free,
+    local,
     G,
-    lam,
-    gamma,
+    discs,
     wearflat_bound,
+    wearflat_scale,
     arm,
-    disc_bounds,
     bit_disc,
     ratio_a,
     ratio_t,
-    inv_scale,
     tol,
     max_iter,
-    int_state,
-    shifts,
+    state_a,
+    state_t,
 ):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
 
-    Blocks, each solved exactly: the bit block (`solve_bit_block`: the wearflat pair plus disc
-    ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none)
-    and every other disc with a positive bound (`solve_disc`). With no other disc the bit block is
-    the whole problem: one exact solve (`advance` then calls `solve_bit_block` itself). Otherwise
-    block Gauss-Seidel, warm-started from the previous step: it stops once every block has been
-    solved, since the last change larger than ``tol`` in that block's own units (``inv_scale``
-    from `residual_factors`: wearflat axial impulse / W_f dt, torque impulse / (arm W_f dt), disc
-    impulse / its bound), without changing (every block is then exact for the others' current
-    impulses), or after ``max_iter`` sweeps. Whether the result solves the laws is judged
-    afterwards by the certificate (`law_residual`), not by this stopping rule. ``lam`` holds the
-    warm start on entry and the solution on exit; ``gamma`` receives the end-of-step local
-    velocities; ``shifts`` carries each disc's Newton shift (warm start); the active state of the
-    bit block and the Newton-cap count are kept in ``int_state``. Returns (sweeps, capped):
-    capped is True when ``max_iter`` sweeps ended it."""
-    m = lam.shape[0]
-    n_discs = disc_bounds.shape[0]
-    slack_v = velocity_slack(gamma_free[0], gamma_free[1])
-    slack_f = force_slack(wearflat_bound, disc_bounds)
-    bit_bound = disc_bounds[bit_disc] if bit_disc >= 0 else 0.0
+    Blocks, each solved exactly: the bit block (`solve_bit`: the wearflat pair plus disc
+    ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none;
+    `solve_wearflat` while that disc has no bound) and every other disc with a positive bound
+    (`solve_disc`). With no other disc the bit block is the whole problem: one exact solve (the
+    step loop of `advance` then calls the block solve itself, with scalars only). Otherwise block
+    Gauss-Seidel, warm-started from the previous step: it stops once every block has been solved,
+    since the last change larger than ``tol`` in that block's own units (wearflat axial impulse /
+    W_f dt = ``wearflat_scale``, torque impulse / (arm W_f dt), disc impulse / its bound), without
+    changing (every block is then exact for the others' current impulses), or after ``max_iter``
+    sweeps. Whether the result solves the laws is judged afterwards by the certificate
+    (`law_residual`), not by this stopping rule. (state_a, state_t) is the bit block's previous
+    active state. Returns (sweeps, capped, state_a, state_t, newton caps): capped is True when ``max_iter``
+    sweeps ended it.
+
+    Arrays (few on purpose: each array argument costs reference counting on every call):
+    ``local`` (2 x m): row 0 the free local velocities gamma_free, row 1 the impulses Lambda
+    (warm start in, solution out; gamma then follows from `local_velocities`); ``discs``
+    (2 x n_discs): row 0 each disc's bound (impulse radius [N s]), row 1 its Newton shift of
+    `solve_disc` (warm start in, updated out)."""
+    m = local.shape[1]
+    n_discs = discs.shape[1]
+    slack_v = velocity_slack(local[0, 0], local[0, 1])
+    slack_f = force_slack(wearflat_bound, discs)
+    inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
+    inv_t = 1.0 / (arm * wearflat_scale)
+    bit_bound = discs[0, bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
     others = 0
     for d in range(n_discs):
-        if disc_bounds[d] <= 0.0:
-            lam[2 + 2 * d] = 0.0
-            lam[3 + 2 * d] = 0.0
+        if discs[0, d] <= 0.0:
+            local[1, 2 + 2 * d] = 0.0
+            local[1, 3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
-    shift = shifts[bit_disc] if bit_disc >= 0 else 0.0
+    shift = discs[1, bit_disc] if bit_disc >= 0 else 0.0
+    newton_caps = 0
     sweeps = 0
     capped = False
     unchanged = 0  # consecutive block solves that changed their impulses by at most tol
     while True:
         sweeps += 1
         # bit block, exact, for the velocities the other blocks leave: g = gamma_free + sum
-        ga = gamma_free[0]
-        gt = gamma_free[1]
+        ga = local[0, 0]
+        gt = local[0, 1]
         if others > 0:
             for j in range(2, m):
                 if bit_disc < 0 or (j != bi and j != bi + 1):
-                    ga += G[0, j] * lam[j]
-                    gt += G[1, j] * lam[j]
-        x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
-            ga,
-            gt,
-            G[0, 0],
-            G[0, 1],
-            G[1, 0],
-            G[1, 1],
-            wearflat_bound,
-            arm,
-            bit_bound,
-            ratio_a,
-            ratio_t,
-            int_state[I_AXIAL],
-            int_state[I_TORQUE],
-            shift,
-            slack_v,
-            slack_f,
-        )
-        int_state[I_NEWTON_CAP] += caps
+                    ga += G[0, j] * local[1, j]
+                    gt += G[1, j] * local[1, j]
+        if bit_bound > 0.0:
+            x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+                ga,
+                gt,
+                G[0, 0],
+                G[0, 1],
+                G[1, 0],
+                G[1, 1],
+                wearflat_bound,
+                arm,
+                bit_bound,
+                ratio_a,
+                ratio_t,
+                state_a,
+                state_t,
+                shift,
+                slack_v,
+                slack_f,
+            )
+            newton_caps += caps
+        else:  # no disc on the bit: the wearflat pair alone
+            x, y, sa, st, found = solve_wearflat(
+                ga,
+                gt,
+                G[0, 0],
+                G[0, 1],
+                G[1, 0],
+                G[1, 1],
+                wearflat_bound,
+                arm,
+                state_a,
+                state_t,
+                slack_v,
+                slack_f,
+            )
+            xi = eta = 0.0
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
-        int_state[I_AXIAL] = sa
-        int_state[I_TORQUE] = st
-        change = max(abs(x - lam[0]) * inv_scale[0], abs(y - lam[1]) * inv_scale[1])
-        lam[0] = x
-        lam[1] = y
+        state_a = sa
+        state_t = st
+        change = max(abs(x - local[1, 0]) * inv_a, abs(y - local[1, 1]) * inv_t)
+        local[1, 0] = x
+        local[1, 1] = y
         if bit_bound > 0.0:
-            change = max(
-                change,
-                abs(xi - lam[bi]) * inv_scale[2 + bit_disc],
-                abs(eta - lam[bi + 1]) * inv_scale[2 + bit_disc],
-            )
-            lam[bi] = xi
-            lam[bi + 1] = eta
+            inv = 1.0 / bit_bound
+            change = max(change, abs(xi - local[1, bi]) * inv, abs(eta - local[1, bi + 1]) * inv)
+            local[1, bi] = xi
+            local[1, bi + 1] = eta
         if others == 0:
             break  # the exact bit block was the whole problem
         unchanged = unchanged + 1 if change <= tol else 1
@@ -736,23 +735,23 @@ def solve_laws(
             break
         done = False
         for d in range(n_discs):
-            bound = disc_bounds[d]
+            bound = discs[0, d]
             if bound <= 0.0 or d == bit_disc:
                 continue
             i = 2 + 2 * d
-            gx = gamma_free[i]
-            gy = gamma_free[i + 1]
+            gx = local[0, i]
+            gy = local[0, i + 1]
             for j in range(m):
                 if j != i and j != i + 1:
-                    gx += G[i, j] * lam[j]
-                    gy += G[i + 1, j] * lam[j]
-            bx, by, shifts[d], cap = solve_disc(
-                gx, gy, G[i, i], G[i, i + 1], G[i + 1, i], G[i + 1, i + 1], bound, shifts[d]
+                    gx += G[i, j] * local[1, j]
+                    gy += G[i + 1, j] * local[1, j]
+            bx, by, discs[1, d], cap = solve_disc(
+                gx, gy, G[i, i], G[i, i + 1], G[i + 1, i], G[i + 1, i + 1], bound, discs[1, d]
             )
-            int_state[I_NEWTON_CAP] += cap
-            change = max(abs(bx - lam[i]), abs(by - lam[i + 1])) * inv_scale[2 + d]
-            lam[i] = bx
-            lam[i + 1] = by
+            newton_caps += cap
+            change = max(abs(bx - local[1, i]), abs(by - local[1, i + 1])) * (1.0 / bound)
+            local[1, i] = bx
+            local[1, i + 1] = by
             unchanged = unchanged + 1 if change <= tol else 1
             if unchanged > others:
                 done = True
@@ -763,14 +762,8 @@ def solve_laws(
             capped = True
             break
     if bit_disc >= 0:
-        shifts[bit_disc] = shift
-    for i in range(m):  # gamma = gamma_free + G Lambda (zero impulses skipped)
-        acc = gamma_free[i]
-        for j in range(m):
-            if lam[j] != 0.0:
-                acc += G[i, j] * lam[j]
-        gamma[i] = acc
-    return sweeps, capped
+        discs[1, bit_disc] = shift
+    return sweeps, capped, state_a, state_t, newton_caps
 
 
 @njit(cache=True, error_model="numpy")
@@ -936,11 +929,15 @@ def advance(
     free_wt = A_f @ np.ascontiguousarray(W[:, 1])
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    gamma_free = np.empty(m)
+    local = np.empty((2, m))  # the per-step local problem of `solve_laws`
+    gamma_free = local[0]
     gamma = np.empty(m)
-    impulse = np.empty(m)
-    bounds_dt = disc_bounds * dt
+    impulse = local[1]
     shifts = real_state[R_SHIFTS : R_SHIFTS + disc_bounds.shape[0]]
+    discs = np.empty((2, disc_bounds.shape[0]))  # bounds [N s] and Newton shifts, `solve_laws`
+    discs[0] = disc_bounds * dt
+    discs[1] = shifts
+    bounds_dt = discs[0]
     gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] :]  # W^T u_k
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
@@ -958,9 +955,9 @@ def advance(
     bit_bound = bounds_dt[bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc  # the bit disc's first column (when it has a positive bound)
     Gaa, Gat, Gta, Gtt = G[0, 0], G[0, 1], G[1, 0], G[1, 1]
-    slack_f_contact = force_slack(wearflat_scale, bounds_dt)
-    slack_f_bounce = force_slack(0.0, bounds_dt)
-    shift = shifts[bit_disc] if bit_disc >= 0 else 0.0  # the bit disc's Newton warm start
+    slack_f_contact = force_slack(wearflat_scale, discs)
+    slack_f_bounce = force_slack(0.0, discs)
+    shift = discs[1, bit_disc] if bit_disc >= 0 else 0.0  # the bit disc's Newton warm start
     n_records = 0
     to_record = record_every - int_state[I_STEPS] % record_every  # steps to the next record
     t = time[0]
@@ -986,9 +983,10 @@ def advance(
                 phi_mid += W[i, 1] * q_mid[i]
                 bit_speed += W[i, 1] * u[i]
             # depth of cut from the previous blade, eqs. (7)-(8)
-            ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub, int_state)
+            target = phi_mid - blade_angle
+            ub_past, in_history = _delayed_bit_position(target, hist_phi, hist_ub, int_state)
             depth = ub_mid - ub_past
-            if not found:  # the target lies before the kept history (after backward rotation)
+            if not in_history:  # the target lies before the kept history (after backward rotation)
                 int_state[I_HISTORY_MISS] += 1
                 acc[A_HISTORY_MISS] += 1.0
             cutting = True
@@ -1018,62 +1016,86 @@ def advance(
                 impulse[k] = lam[k] * dt
             wearflat_bound = wearflat_scale * contact
             if others == 0:  # the exact bit block is the whole problem: scalars only
-                x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
-                    gamma_free[0],
-                    gamma_free[1],
-                    Gaa,
-                    Gat,
-                    Gta,
-                    Gtt,
-                    wearflat_bound,
-                    arm,
-                    bit_bound,
-                    ratio_a,
-                    ratio_t,
-                    int_state[I_AXIAL],
-                    int_state[I_TORQUE],
-                    shift,
-                    velocity_slack(gamma_free[0], gamma_free[1]),
-                    slack_f_contact if contact > 0.0 else slack_f_bounce,
-                )
-                int_state[I_NEWTON_CAP] += caps
+                slack_v = velocity_slack(gamma_free[0], gamma_free[1])
+                slack_f = slack_f_contact if contact > 0.0 else slack_f_bounce
+                if bit_bound > 0.0:
+                    x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+                        gamma_free[0],
+                        gamma_free[1],
+                        Gaa,
+                        Gat,
+                        Gta,
+                        Gtt,
+                        wearflat_bound,
+                        arm,
+                        bit_bound,
+                        ratio_a,
+                        ratio_t,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        shift,
+                        slack_v,
+                        slack_f,
+                    )
+                else:
+                    x, y, sa, st, found = solve_wearflat(
+                        gamma_free[0],
+                        gamma_free[1],
+                        Gaa,
+                        Gat,
+                        Gta,
+                        Gtt,
+                        wearflat_bound,
+                        arm,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        slack_v,
+                        slack_f,
+                    )
+                    xi = eta = 0.0
+                    caps = 0
                 if found:
                     impulse[0] = x
                     impulse[1] = y
-                    int_state[I_AXIAL] = sa
-                    int_state[I_TORQUE] = st
                     if bit_bound > 0.0:
                         impulse[bi] = xi
                         impulse[bi + 1] = eta
                 sweeps = 1
                 capped = False
-                for i in range(m):  # gamma = gamma_free + G Lambda over the bit block's columns
+                for i in range(m):  # gamma = gamma_free + G Lambda: the bit block's columns
                     acc_g = gamma_free[i] + G[i, 0] * impulse[0] + G[i, 1] * impulse[1]
                     if bit_bound > 0.0:
                         acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
                     gamma[i] = acc_g
             else:
-                if bit_disc >= 0:
-                    shifts[bit_disc] = shift
-                sweeps, capped = solve_laws(
-                    gamma_free,
+                sweeps, capped, sa, st, caps = solve_laws(
+                    local,
                     G,
-                    impulse,
-                    gamma,
+                    discs,
                     wearflat_bound,
+                    wearflat_scale,
                     arm,
-                    bounds_dt,
                     bit_disc,
                     ratio_a,
                     ratio_t,
-                    inv_scale,
                     tol,
                     max_iter,
-                    int_state,
-                    shifts,
+                    int_state[I_AXIAL],
+                    int_state[I_TORQUE],
                 )
+                found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
-                    shift = shifts[bit_disc]
+                    shift = discs[1, bit_disc]
+                local_velocities(gamma_free, G, impulse, gamma)
+            if found:
+                int_state[I_AXIAL] = sa
+                int_state[I_TORQUE] = st
+            int_state[I_NEWTON_CAP] += caps
+            int_state[I_ITER_SUM] += sweeps
+            if sweeps > int_state[I_ITER_MAX]:
+                int_state[I_ITER_MAX] = sweeps
+            if capped:
+                int_state[I_SWEEP_CAP] += 1
             # the certificate, each law in its own units (`law_residual`, inline)
             residual = wearflat_residual(
                 impulse[0],
@@ -1102,11 +1124,6 @@ def advance(
                             bounds_dt[d],
                         ),
                     )
-            int_state[I_ITER_SUM] += sweeps
-            if sweeps > int_state[I_ITER_MAX]:
-                int_state[I_ITER_MAX] = sweeps
-            if capped:
-                int_state[I_SWEEP_CAP] += 1
             if residual > real_state[R_MAX_RESIDUAL]:
                 real_state[R_MAX_RESIDUAL] = residual
             if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
@@ -1185,6 +1202,8 @@ def advance(
         hist_phi, hist_ub = _grow_history(hist_phi, hist_ub, int_state)
         start = step + 1
     time[0] = t
+    for d in range(n_discs):
+        shifts[d] = discs[1, d]
     if bit_disc >= 0:
         shifts[bit_disc] = shift
     return RUN_OK if finite else RUN_DIVERGED, n_records, taken, hist_phi, hist_ub
