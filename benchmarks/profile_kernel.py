@@ -3,11 +3,15 @@ record rows, and the rest of the step (midpoint update, matrix-vector products, 
 integrals), plus the Python analysis between chunks.
 
 The parts are timed by replaying a recorded trajectory through the kernel's own compiled
-sub-functions (`drillstring.numerics.kernel.solve_laws`, `_delayed_bit_position`, `_make_room`) in
-small compiled loops: calling a compiled function from a Python loop costs more than the part
-itself. The solver replay rebuilds every step's free velocities from the records exactly
-(gamma_free = W^T u_{k+1} - G Lambda_{k+1}) and warm-starts from the previous step's impulses,
-as the kernel does.
+sub-functions in small compiled loops, the way `drillstring.numerics.kernel.advance` calls them
+(calling a compiled function from a Python loop costs more than the part itself): the solver
+replay takes the step loop's own path, the bit block's scalar solve (`kernel.solve_bit`, or
+`kernel.solve_wearflat` while the disc on the bit has no bound) when no disc off the bit has a
+bound, else `kernel.solve_laws`, then the end-of-step local velocities and the certificate
+(`kernel.wearflat_residual`, `kernel.disc_residual`). It rebuilds every step's free velocities
+from the records exactly (gamma_free = W^T u_{k+1} - G Lambda_{k+1}) and warm-starts from the
+previous step's impulses, as the kernel does. The history push replays the ring's append with
+`kernel._trim_history` / `kernel._grow_history`, the lookup `kernel._delayed_bit_position`.
 """
 
 from __future__ import annotations
@@ -23,25 +27,67 @@ from drillstring.numerics.integrator import Integrator
 
 
 @njit(cache=True)
-def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc, ratio_a,
-                  ratio_t, tol, max_iter, int_state):
-    """Call kernel.solve_laws and the certificate kernel.law_residual once per row; returns
-    the total sweeps taken."""
+def replay_solver(gamma_free, warm, bounds, G, scale, arm, discs, bit_disc, ratio_a, ratio_t,
+                  tol, max_iter):
+    """Solve each row's laws and certify them as `kernel.advance` does; returns the total
+    sweeps taken."""
     m = G.shape[0]
-    lam = np.empty(m)
+    n_discs = discs.shape[1]
+    local = np.empty((2, m))
     gamma = np.empty(m)
-    shifts = np.zeros(disc_bounds.shape[0])
-    r, inv_scale = kernel.residual_factors(G, scale, arm, disc_bounds)
+    r, inv_scale = kernel.residual_factors(G, scale, arm, discs[0])
+    others = 0
+    for d in range(n_discs):
+        if discs[0, d] > 0.0 and d != bit_disc:
+            others += 1
+    bit_bound = discs[0, bit_disc] if bit_disc >= 0 else 0.0
+    bi = 2 + 2 * bit_disc
+    shift = 0.0
+    state_a, state_t = kernel.AXIAL_FULL, kernel.TORQUE_SLIP_FORWARD
     sweeps = 0
+    residual = 0.0
     for k in range(gamma_free.shape[0]):
         for i in range(m):
-            lam[i] = warm[k, i]
-        iterations, _ = kernel.solve_laws(gamma_free[k], G, lam, gamma, bounds[k], arm,
-                                          disc_bounds, bit_disc, ratio_a, ratio_t, inv_scale, tol,
-                                          max_iter, int_state, shifts)
-        kernel.law_residual(lam, gamma, r, inv_scale, bounds[k], arm, disc_bounds)
+            local[0, i] = gamma_free[k, i]
+            local[1, i] = warm[k, i]
+        g0, g1 = local[0, 0], local[0, 1]
+        if others == 0:
+            slack_v = kernel.velocity_slack(g0, g1)
+            slack_f = kernel.force_slack(bounds[k], discs)
+            if bit_bound > 0.0:
+                x, y, xi, eta, state_a, state_t, shift, _, _ = kernel.solve_bit(
+                    g0, g1, G[0, 0], G[0, 1], G[1, 0], G[1, 1], bounds[k], arm, bit_bound,
+                    ratio_a, ratio_t, state_a, state_t, shift, slack_v, slack_f)
+                local[1, bi] = xi
+                local[1, bi + 1] = eta
+            else:
+                x, y, state_a, state_t, _ = kernel.solve_wearflat(
+                    g0, g1, G[0, 0], G[0, 1], G[1, 0], G[1, 1], bounds[k], arm, state_a,
+                    state_t, slack_v, slack_f)
+            local[1, 0] = x
+            local[1, 1] = y
+            for i in range(m):
+                acc_g = local[0, i] + G[i, 0] * local[1, 0] + G[i, 1] * local[1, 1]
+                if bit_bound > 0.0:
+                    acc_g += G[i, bi] * local[1, bi] + G[i, bi + 1] * local[1, bi + 1]
+                gamma[i] = acc_g
+            iterations = 1
+        else:
+            iterations, _, state_a, state_t, _ = kernel.solve_laws(
+                local, G, discs, bounds[k], scale, arm, bit_disc, ratio_a, ratio_t, tol,
+                max_iter, state_a, state_t)
+            kernel.local_velocities(local[0], G, local[1], gamma)
+        res = kernel.wearflat_residual(local[1, 0], local[1, 1], gamma[0], gamma[1], r[0], r[1],
+                                       inv_scale[0], inv_scale[1], bounds[k], arm)
+        for d in range(n_discs):
+            if discs[0, d] > 0.0:
+                i = 2 + 2 * d
+                res = max(res, kernel.disc_residual(local[1, i], local[1, i + 1], gamma[i],
+                                                    gamma[i + 1], r[i], inv_scale[2 + d],
+                                                    discs[0, d]))
+        residual = max(residual, res)
         sweeps += iterations
-    return sweeps
+    return sweeps, residual
 
 
 @njit(cache=True)
@@ -56,18 +102,29 @@ def replay_delay(targets, hist_phi, hist_ub, int_state):
 
 @njit(cache=True)
 def replay_push(phi, ub, hist_phi, hist_ub, int_state):
-    """Append one sample per step as the kernel does, calling kernel._make_room whenever the
-    ring is full (the pointer follows one delay behind)."""
+    """Append one sample per step as the kernel does (the pointer follows one delay behind),
+    making room right after a push that filled the ring: `kernel._trim_history`, else
+    `kernel._grow_history` between passes of the loop."""
     lag = int_state[kernel.I_HEAD]
-    for k in range(phi.shape[0]):
-        head = int_state[kernel.I_HEAD]
-        if head - int_state[kernel.I_TAIL] == hist_phi.shape[0]:
-            hist_phi, hist_ub = kernel._make_room(hist_phi, hist_ub, int_state)
-        mask = hist_phi.shape[0] - 1
-        hist_phi[head & mask] = phi[k]
-        hist_ub[head & mask] = ub[k]
-        int_state[kernel.I_HEAD] = head + 1
-        int_state[kernel.I_PTR] = int_state[kernel.I_HEAD] - lag
+    start = 0
+    while start < phi.shape[0]:
+        capacity = hist_phi.shape[0]
+        mask = capacity - 1
+        grow = False
+        for k in range(start, phi.shape[0]):
+            head = int_state[kernel.I_HEAD]
+            hist_phi[head & mask] = phi[k]
+            hist_ub[head & mask] = ub[k]
+            int_state[kernel.I_HEAD] = head + 1
+            int_state[kernel.I_PTR] = int_state[kernel.I_HEAD] - lag
+            if (head + 1 - int_state[kernel.I_TAIL] == capacity
+                    and not kernel._trim_history(int_state, capacity)):
+                grow = True
+                start = k + 1
+                break
+        if not grow:
+            break
+        hist_phi, hist_ub = kernel._grow_history(hist_phi, hist_ub, int_state)
     return hist_phi.shape[0]
 
 
@@ -122,12 +179,14 @@ def profile(integrator: Integrator, seconds: float, repeats: int = 5) -> dict[st
     v = integrator.values
     bounds = np.where(records[:, ch.depth] < 0.0, 0.0, v[kernel.S_W_F] * dt)
 
+    discs = np.zeros((2, len(integrator.disc_bounds)))
+    discs[0] = integrator.disc_bounds * dt
+
     def solver() -> None:
-        state = integrator.int_state.copy()
         replay_solver(gamma_free[1:], warm[1:], bounds[1:], G, v[kernel.S_W_F] * dt,
-                      v[kernel.S_ARM], integrator.disc_bounds * dt, int(v[kernel.S_BIT_DISC]),
+                      v[kernel.S_ARM], discs.copy(), int(v[kernel.S_BIT_DISC]),
                       v[kernel.S_RATIO_A], v[kernel.S_RATIO_T], v[kernel.S_TOL],
-                      int(v[kernel.S_MAX_ITER]), state)
+                      int(v[kernel.S_MAX_ITER]))
 
     q = records[:, ch.q:ch.q + n]
     phi_end, ub_end = q @ W[:, 1], q @ W[:, 0]

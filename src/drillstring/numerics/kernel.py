@@ -25,23 +25,36 @@ solve or, for a sliding disc, the disc's secular equation (`solve_disc`). The De
 the bit block is singular when the bit sticks (wearflat and disc push along the same directions),
 and the split of the unique total impulse is then fixed by a stated rule, applied exactly: the
 wearflat carries all it can and the disc the least it must (`_stick_split`). Blocks acting on
-different directions are coupled by block Gauss-Seidel; each block is exact for the others'
-current impulses and has a positive definite diagonal block, which is what the iteration needs
-(not a non-singular Delassus matrix); laws acting along the same directions belong in one block.
+different directions are coupled by block Gauss-Seidel (`solve_laws`); each block is exact for
+the others' current impulses and has a positive definite diagonal block, which is what the
+iteration needs (not a non-singular Delassus matrix); laws acting along the same directions belong
+in one block. Discs of radius 0 carry no impulse and get no work; with no disc off the bit that
+has a bound (the headline cases), the step loop solves the bit block itself (`solve_bit`, or
+`solve_wearflat` while the disc on the bit has no bound) and computes only the bit block's
+columns of gamma = gamma_free + G Lambda.
 
 Certificate: after every solve the kernel evaluates the natural-map residual of every law in
-that law's own units (`law_residual`); a step whose largest residual exceeds the certificate
-tolerance is counted as uncertified, whatever the iteration did. The largest residual, the
-iterations per step (sum and maximum), the steps that hit the sweep cap and the disc Newton
-iterations that hit their cap are counted as well. The kernel also accumulates the exact discrete
-work of each force term (docs/theory.md §4.2), and everything it carries from step to step lives
-in the caller's arrays, so a trajectory does not depend on how it is cut into calls.
+that law's own units (`law_residual`; inline in the step loop as `wearflat_residual` and
+`disc_residual`, skipping discs of radius 0, whose impulse is exactly 0); a step whose largest
+residual exceeds the certificate tolerance is counted as uncertified, whatever the iteration
+did. The largest residual, the iterations per step (sum and maximum), the steps that hit the
+sweep cap and the disc Newton iterations that hit their cap are counted as well. The kernel also
+accumulates the exact discrete work of each force term (docs/theory.md §4.2), and everything it
+carries from step to step lives in the caller's arrays, so a trajectory does not depend on how
+it is cut into calls.
 
 State named once: the integer slots I_*, the float slots R_*, the settings S_* and the running
 integrals A_* below are the only place their positions are defined; `channel_offsets` gives the
-columns of a record row. Speed notes: no allocation inside the step loop; the delay lookup walks a
-pointer through a ring buffer (amortised O(1)); the previous active state of the bit block is
-tried first, and with no disc off the bit the block solve is the whole step.
+columns of a record row. Speed notes: no allocation inside the step loop, and no per-step call of
+a compiled function with array arguments that the compiler does not inline (numba counts a
+reference to every array argument on every such call, two atomic updates each: that was most of
+the step's cost), so the step loop calls only scalar functions except `solve_laws`, which takes
+its per-step problem in two arrays, and `_add_work` (only with the work integrals on); nor does
+the loop rebind an array (the delay-history ring grows between passes of the loop,
+`_grow_history`). Constants of a call (which blocks have work, the bit block's Delassus entries,
+the slacks in and out of contact) are computed once per `advance`. The delay lookup walks a
+pointer through the ring buffer (amortised O(1)); the previous active state of the bit block is
+tried first.
 """
 
 from __future__ import annotations
@@ -642,8 +655,8 @@ def solve_laws(
     changing (every block is then exact for the others' current impulses), or after ``max_iter``
     sweeps. Whether the result solves the laws is judged afterwards by the certificate
     (`law_residual`), not by this stopping rule. (state_a, state_t) is the bit block's previous
-    active state. Returns (sweeps, capped, state_a, state_t, newton caps): capped is True when ``max_iter``
-    sweeps ended it.
+    active state. Returns (sweeps, capped, state_a, state_t, newton caps): capped is True when
+    ``max_iter`` sweeps ended it.
 
     Arrays (few on purpose: each array argument costs reference counting on every call):
     ``local`` (2 x m): row 0 the free local velocities gamma_free, row 1 the impulses Lambda

@@ -6,7 +6,7 @@
 the kernel's, line for line, whatever the kernel becomes: this is the plain-Python
 transliteration that the compiled kernel is measured against (benchmarks/run.py), and it agrees
 with the kernel to round-off (tests/test_problem.py). Nothing of it is compiled: a step takes
-about 50-300 us instead of 150-300 ns.
+about 50-300 us instead of 50-250 ns.
 """
 
 from __future__ import annotations
