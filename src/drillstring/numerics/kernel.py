@@ -935,7 +935,10 @@ def advance(
     oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
-    free_K = A_f @ K
+    # transposed, so that the step's n x n products run down contiguous columns (each row's sum
+    # keeps its order over j; the rows vectorise)
+    A_u_T = np.ascontiguousarray(A_u.T)
+    free_K_T = np.ascontiguousarray((A_f @ K).T)
     free_f0 = A_f @ f0
     free_f1 = A_f @ f1
     free_wa = A_f @ np.ascontiguousarray(W[:, 0])
@@ -1017,10 +1020,14 @@ def advance(
             t_cut = k_torque * depth if cutting else 0.0
             # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
             for i in range(n):
-                acc_u = free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
-                for j in range(n):
-                    acc_u += A_u[i, j] * u[j] - free_K[i, j] * q_mid[j]
-                u_free[i] = acc_u
+                u_free[i] = (
+                    free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
+                )
+            for j in range(n):
+                u_j = u[j]
+                q_j = q_mid[j]
+                for i in range(n):
+                    u_free[i] += A_u_T[j, i] * u_j - free_K_T[j, i] * q_j
             for k in range(m):
                 acc_g = 0.0
                 for i in range(n):
