@@ -177,6 +177,60 @@ def test_bit_disc_is_found_where_it_acts_on_the_bit() -> None:
     assert index == 1 and ratio_a == 1.0 and ratio_t == pytest.approx(ds.load_parameters().R)
 
 
+@pytest.mark.parametrize(
+    "name, inclination, Delta, disc_on_bit",
+    [("benchmark", 45.0, 1.0, True), ("ast", 90.0, 0.0, True), ("ast", 0.0, 1.0, False)],
+)
+def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, disc_on_bit) -> None:
+    """With no disc off the bit that has a bound, `kernel.advance` solves the bit block itself
+    (scalar calls, only the bit block's columns of gamma): on recorded steps of a sliding
+    stabilizer (benchmark, 45 deg), of friction below the tool (AST, Delta = 0) and of a bare
+    wearflat (AST headline), `kernel.solve_laws` given the same free velocities, warm start and
+    active state returns the same impulses and velocities (to round-off of the rebuilt gamma_free)
+    in one sweep."""
+    model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
+    nominal = nominal_solution(model)
+    integ = Integrator(model, nominal, *initial_state(model, nominal))
+    integ.advance(3.0)
+    state = integ.int_state.copy()
+    shifts = integ.real_state[kernel.R_SHIFTS : kernel.R_SHIFTS + len(model.disc_bounds)].copy()
+    warm = integ.lam * integ.dt
+    records = integ.advance(0.5, record_every=1)
+    ch, dt, G, W = integ.channels, integ.dt, integ.G, integ.W
+    impulses = records[:, ch.lam : ch.lam + model.n_laws] * dt
+    gammas = records[:, ch.u : ch.u + model.n_dof] @ W
+    disc, ratio_a, ratio_t = bit_disc(model)
+    discs = np.vstack((model.disc_bounds * dt, shifts))
+    assert not any(b > 0 for d, b in enumerate(model.disc_bounds) if d != disc)
+    assert (disc >= 0 and model.disc_bounds[disc] > 0) == disc_on_bit
+    scale = model.params.W_f * dt
+    for k in range(records.shape[0]):
+        bound = 0.0 if records[k, ch.depth] < 0.0 else scale
+        local = np.vstack((gammas[k] - G @ impulses[k], warm))
+        sweeps, capped, sa, st, _ = kernel.solve_laws(
+            local,
+            G,
+            discs,
+            bound,
+            scale,
+            model.params.wearflat_arm,
+            disc,
+            ratio_a,
+            ratio_t,
+            1e-9,
+            5000,
+            state[kernel.I_AXIAL],
+            state[kernel.I_TORQUE],
+        )
+        state[kernel.I_AXIAL], state[kernel.I_TORQUE] = sa, st
+        assert sweeps == 1 and not capped
+        np.testing.assert_allclose(local[1], impulses[k], rtol=0.0, atol=1e-9 * scale)
+        gamma = np.empty(model.n_laws)
+        kernel.local_velocities(local[0], G, local[1], gamma)
+        np.testing.assert_allclose(gamma, gammas[k], rtol=1e-9, atol=1e-12)
+        warm = local[1].copy()
+
+
 # End to end ------------------------------------------------------------------------------------
 #: the points of issue 15 that reached the old solver's sweep cap
 ISSUE_15_POINTS = [
