@@ -27,20 +27,24 @@ from drillstring.numerics.integrator import Integrator
 
 
 @njit(cache=True)
-def replay_solver(gamma_free, warm, bounds, G, scale, arm, discs, bit_disc, ratio_a, ratio_t,
-                  tol, max_iter):
+def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc, ratio_a,
+                  ratio_t, tol, max_iter):
     """Solve each row's laws and certify them as `kernel.advance` does; returns the total
-    sweeps taken."""
+    sweeps taken and the largest residual."""
     m = G.shape[0]
-    n_discs = discs.shape[1]
-    local = np.empty((2, m))
+    n_discs = disc_bounds.shape[0]
+    problem = np.zeros((kernel.P_G + m, m))
+    problem[kernel.P_G:] = G
+    for d in range(n_discs):
+        problem[kernel.P_DISCS, 2 + 2 * d] = disc_bounds[d]
+    local = problem[kernel.P_FREE:kernel.P_DISCS]  # gamma_free and Lambda
     gamma = np.empty(m)
-    r, inv_scale = kernel.residual_factors(G, scale, arm, discs[0])
+    r, inv_scale = kernel.residual_factors(G, scale, arm, disc_bounds)
     others = 0
     for d in range(n_discs):
-        if discs[0, d] > 0.0 and d != bit_disc:
+        if disc_bounds[d] > 0.0 and d != bit_disc:
             others += 1
-    bit_bound = discs[0, bit_disc] if bit_disc >= 0 else 0.0
+    bit_bound = disc_bounds[bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc
     shift = 0.0
     state_a, state_t = kernel.AXIAL_FULL, kernel.TORQUE_SLIP_FORWARD
@@ -53,7 +57,7 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, discs, bit_disc, rati
         g0, g1 = local[0, 0], local[0, 1]
         if others == 0:
             slack_v = kernel.velocity_slack(g0, g1)
-            slack_f = kernel.force_slack(bounds[k], discs)
+            slack_f = kernel.force_slack(bounds[k], problem)
             if bit_bound > 0.0:
                 x, y, xi, eta, state_a, state_t, shift, _, _ = kernel.solve_bit(
                     g0, g1, G[0, 0], G[0, 1], G[1, 0], G[1, 1], bounds[k], arm, bit_bound,
@@ -74,17 +78,17 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, discs, bit_disc, rati
             iterations = 1
         else:
             iterations, _, state_a, state_t, _ = kernel.solve_laws(
-                local, G, discs, bounds[k], scale, arm, bit_disc, ratio_a, ratio_t, tol,
-                max_iter, state_a, state_t)
+                problem, bounds[k], scale, arm, bit_disc, ratio_a, ratio_t, tol, max_iter,
+                state_a, state_t)
             kernel.local_velocities(local[0], G, local[1], gamma)
         res = kernel.wearflat_residual(local[1, 0], local[1, 1], gamma[0], gamma[1], r[0], r[1],
                                        inv_scale[0], inv_scale[1], bounds[k], arm)
         for d in range(n_discs):
-            if discs[0, d] > 0.0:
+            if disc_bounds[d] > 0.0:
                 i = 2 + 2 * d
                 res = max(res, kernel.disc_residual(local[1, i], local[1, i + 1], gamma[i],
                                                     gamma[i + 1], r[i], inv_scale[2 + d],
-                                                    discs[0, d]))
+                                                    disc_bounds[d]))
         residual = max(residual, res)
         sweeps += iterations
     return sweeps, residual
@@ -179,12 +183,9 @@ def profile(integrator: Integrator, seconds: float, repeats: int = 5) -> dict[st
     v = integrator.values
     bounds = np.where(records[:, ch.depth] < 0.0, 0.0, v[kernel.S_W_F] * dt)
 
-    discs = np.zeros((2, len(integrator.disc_bounds)))
-    discs[0] = integrator.disc_bounds * dt
-
     def solver() -> None:
         replay_solver(gamma_free[1:], warm[1:], bounds[1:], G, v[kernel.S_W_F] * dt,
-                      v[kernel.S_ARM], discs.copy(), int(v[kernel.S_BIT_DISC]),
+                      v[kernel.S_ARM], integrator.disc_bounds * dt, int(v[kernel.S_BIT_DISC]),
                       v[kernel.S_RATIO_A], v[kernel.S_RATIO_T], v[kernel.S_TOL],
                       int(v[kernel.S_MAX_ITER]))
 

@@ -114,24 +114,24 @@ def solve(
     returns (lam, gamma, sweeps, capped, certificate residual, int_state with the bit block's
     state and the Newton-cap count)."""
     m = G.shape[0]
-    local = np.zeros((2, m))
-    local[0] = gamma_free
+    problem = np.zeros((kernel.P_G + m, m))
+    problem[kernel.P_FREE] = gamma_free
     if lam is not None:
-        local[1] = lam
-    discs = np.zeros((2, bounds.shape[0]))
-    discs[0] = bounds
+        problem[kernel.P_LAMBDA] = lam
+    problem[kernel.P_DISCS, 2::2] = bounds
+    problem[kernel.P_G :] = G
     state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
     sweeps, capped, state_a, state_t, caps = kernel.solve_laws(
-        local, G, discs, B, scale, arm, bit_disc, ratios[0], ratios[1], 1e-10, max_iter, 0, 0
+        problem, B, scale, arm, bit_disc, ratios[0], ratios[1], 1e-10, max_iter, 0, 0
     )
     state[kernel.I_AXIAL], state[kernel.I_TORQUE], state[kernel.I_NEWTON_CAP] = (
         state_a,
         state_t,
         caps,
     )
-    lam = local[1].copy()
+    lam = problem[kernel.P_LAMBDA].copy()
     gamma = np.empty(m)
-    kernel.local_velocities(local[0], G, lam, gamma)
+    kernel.local_velocities(gamma_free, G, lam, gamma)
     r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
     residual = kernel.law_residual(lam, gamma, r, inv_scale, B, arm, bounds)
     return lam, gamma, sweeps, capped, residual, state

@@ -200,17 +200,19 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
     impulses = records[:, ch.lam : ch.lam + model.n_laws] * dt
     gammas = records[:, ch.u : ch.u + model.n_dof] @ W
     disc, ratio_a, ratio_t = bit_disc(model)
-    discs = np.vstack((model.disc_bounds * dt, shifts))
+    problem = np.zeros((kernel.P_G + model.n_laws, model.n_laws))
+    problem[kernel.P_DISCS, 2::2] = model.disc_bounds * dt
+    problem[kernel.P_DISCS, 3::2] = shifts
+    problem[kernel.P_G :] = G
     assert not any(b > 0 for d, b in enumerate(model.disc_bounds) if d != disc)
     assert (disc >= 0 and model.disc_bounds[disc] > 0) == disc_on_bit
     scale = model.params.W_f * dt
     for k in range(records.shape[0]):
         bound = 0.0 if records[k, ch.depth] < 0.0 else scale
-        local = np.vstack((gammas[k] - G @ impulses[k], warm))
+        problem[kernel.P_FREE] = gammas[k] - G @ impulses[k]
+        problem[kernel.P_LAMBDA] = warm
         sweeps, capped, sa, st, _ = kernel.solve_laws(
-            local,
-            G,
-            discs,
+            problem,
             bound,
             scale,
             model.params.wearflat_arm,
@@ -224,11 +226,12 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
         )
         state[kernel.I_AXIAL], state[kernel.I_TORQUE] = sa, st
         assert sweeps == 1 and not capped
-        np.testing.assert_allclose(local[1], impulses[k], rtol=0.0, atol=1e-9 * scale)
+        lam = problem[kernel.P_LAMBDA]
+        np.testing.assert_allclose(lam, impulses[k], rtol=0.0, atol=1e-9 * scale)
         gamma = np.empty(model.n_laws)
-        kernel.local_velocities(local[0], G, local[1], gamma)
+        kernel.local_velocities(problem[kernel.P_FREE], G, lam, gamma)
         np.testing.assert_allclose(gamma, gammas[k], rtol=1e-9, atol=1e-12)
-        warm = local[1].copy()
+        warm = lam.copy()
 
 
 # End to end ------------------------------------------------------------------------------------

@@ -43,18 +43,18 @@ accumulates the exact discrete work of each force term (docs/theory.md §4.2), a
 carries from step to step lives in the caller's arrays, so a trajectory does not depend on how
 it is cut into calls.
 
-State named once: the integer slots I_*, the float slots R_*, the settings S_* and the running
-integrals A_* below are the only place their positions are defined; `channel_offsets` gives the
-columns of a record row. Speed notes: no allocation inside the step loop, and no per-step call of
-a compiled function with array arguments that the compiler does not inline (numba counts a
-reference to every array argument on every such call, two atomic updates each: that was most of
-the step's cost), so the step loop calls only scalar functions except `solve_laws`, which takes
-its per-step problem in two arrays, and `_add_work` (only with the work integrals on); nor does
-the loop rebind an array (the delay-history ring grows between passes of the loop,
-`_grow_history`). Constants of a call (which blocks have work, the bit block's Delassus entries,
-the slacks in and out of contact) are computed once per `advance`. The delay lookup walks a
-pointer through the ring buffer (amortised O(1)); the previous active state of the bit block is
-tried first.
+State named once: the integer slots I_*, the float slots R_*, the settings S_*, the running
+integrals A_* and the rows P_* of the per-step problem below are the only place their positions
+are defined; `channel_offsets` gives the columns of a record row. Speed notes: no allocation
+inside the step loop, and no per-step call of a compiled function with array arguments that the
+compiler does not inline (numba counts a reference to every array argument on every such call,
+two atomic updates each: that was most of the step's cost), so the step loop calls only scalar
+functions except `solve_laws`, which takes its per-step problem in one array, and `_add_work`
+(only with the work integrals on); nor does the loop rebind an array (the delay-history ring
+grows between passes of the loop, `_grow_history`). Constants of a call (which blocks have work,
+the bit block's Delassus entries, the slacks in and out of contact) are computed once per
+`advance`. The delay lookup walks a pointer through the ring buffer (amortised O(1)); the
+previous active state of the bit block is tried first.
 """
 
 from __future__ import annotations
@@ -142,6 +142,13 @@ N_SETTINGS = 15
     A_WORK_LAWS,
     A_LAM,
 ) = range(13)
+
+# Rows of the per-step problem of `solve_laws` (``problem``, (P_G + m) x m): the free local
+# velocities, the impulses Lambda (warm start in, solution out), the disc data (disc d's bound
+# [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; columns 0, 1
+# unused), then the m rows of the Delassus matrix G. One array, because every array argument of
+# a compiled call costs reference counting on every call.
+P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
 
 #: Newton iterations of one disc solve before it counts as capped (quadratic convergence needs < 10)
 DISC_NEWTON_CAP = 60
@@ -603,12 +610,12 @@ def velocity_slack(gamma_a, gamma_t):
 
 
 @njit(cache=True, error_model="numpy")
-def force_slack(wearflat_bound, discs):
+def force_slack(wearflat_bound, problem):
     """Slack of the exact block solves' impulse inequalities: 1e-12 of the largest bound (the
-    disc bounds are row 0 of ``discs``, see `solve_laws`)."""
+    disc bounds are in row P_DISCS of ``problem``, see `solve_laws`)."""
     scale = max(wearflat_bound, 1e-300)
-    for d in range(discs.shape[1]):
-        scale = max(scale, discs[0, d])
+    for i in range(2, problem.shape[1], 2):
+        scale = max(scale, problem[P_DISCS, i])
     return 1e-12 * scale
 
 
@@ -627,9 +634,7 @@ def local_velocities(gamma_free, G, lam, gamma):
 
 @njit(cache=True, error_model="numpy")
 def solve_laws(
-    local,
-    G,
-    discs,
+    problem,
     wearflat_bound,
     wearflat_scale,
     arm,
@@ -658,27 +663,25 @@ def solve_laws(
     active state. Returns (sweeps, capped, state_a, state_t, newton caps): capped is True when
     ``max_iter`` sweeps ended it.
 
-    Arrays (few on purpose: each array argument costs reference counting on every call):
-    ``local`` (2 x m): row 0 the free local velocities gamma_free, row 1 the impulses Lambda
-    (warm start in, solution out; gamma then follows from `local_velocities`); ``discs``
-    (2 x n_discs): row 0 each disc's bound (impulse radius [N s]), row 1 its Newton shift of
-    `solve_disc` (warm start in, updated out)."""
-    m = local.shape[1]
-    n_discs = discs.shape[1]
-    slack_v = velocity_slack(local[0, 0], local[0, 1])
-    slack_f = force_slack(wearflat_bound, discs)
+    The problem comes in one array, ``problem`` (rows P_*): gamma_free, Lambda (warm start in,
+    solution out; gamma then follows from `local_velocities`), each disc's bound and Newton
+    shift (warm start in, updated out), and G."""
+    m = problem.shape[1]
+    n_discs = (m - 2) // 2
+    slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
+    slack_f = force_slack(wearflat_bound, problem)
     inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
     inv_t = 1.0 / (arm * wearflat_scale)
-    bit_bound = discs[0, bit_disc] if bit_disc >= 0 else 0.0
+    bit_bound = problem[P_DISCS, 2 + 2 * bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
     others = 0
     for d in range(n_discs):
-        if discs[0, d] <= 0.0:
-            local[1, 2 + 2 * d] = 0.0
-            local[1, 3 + 2 * d] = 0.0
+        if problem[P_DISCS, 2 + 2 * d] <= 0.0:
+            problem[P_LAMBDA, 2 + 2 * d] = 0.0
+            problem[P_LAMBDA, 3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
-    shift = discs[1, bit_disc] if bit_disc >= 0 else 0.0
+    shift = problem[P_DISCS, 3 + 2 * bit_disc] if bit_disc >= 0 else 0.0
     newton_caps = 0
     sweeps = 0
     capped = False
@@ -686,21 +689,21 @@ def solve_laws(
     while True:
         sweeps += 1
         # bit block, exact, for the velocities the other blocks leave: g = gamma_free + sum
-        ga = local[0, 0]
-        gt = local[0, 1]
+        ga = problem[P_FREE, 0]
+        gt = problem[P_FREE, 1]
         if others > 0:
             for j in range(2, m):
                 if bit_disc < 0 or (j != bi and j != bi + 1):
-                    ga += G[0, j] * local[1, j]
-                    gt += G[1, j] * local[1, j]
+                    ga += problem[P_G, j] * problem[P_LAMBDA, j]
+                    gt += problem[P_G + 1, j] * problem[P_LAMBDA, j]
         if bit_bound > 0.0:
             x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
                 ga,
                 gt,
-                G[0, 0],
-                G[0, 1],
-                G[1, 0],
-                G[1, 1],
+                problem[P_G, 0],
+                problem[P_G, 1],
+                problem[P_G + 1, 0],
+                problem[P_G + 1, 1],
                 wearflat_bound,
                 arm,
                 bit_bound,
@@ -717,10 +720,10 @@ def solve_laws(
             x, y, sa, st, found = solve_wearflat(
                 ga,
                 gt,
-                G[0, 0],
-                G[0, 1],
-                G[1, 0],
-                G[1, 1],
+                problem[P_G, 0],
+                problem[P_G, 1],
+                problem[P_G + 1, 0],
+                problem[P_G + 1, 1],
                 wearflat_bound,
                 arm,
                 state_a,
@@ -733,14 +736,18 @@ def solve_laws(
             break  # no consistent state for the others' impulses: the certificate says so
         state_a = sa
         state_t = st
-        change = max(abs(x - local[1, 0]) * inv_a, abs(y - local[1, 1]) * inv_t)
-        local[1, 0] = x
-        local[1, 1] = y
+        change = max(abs(x - problem[P_LAMBDA, 0]) * inv_a, abs(y - problem[P_LAMBDA, 1]) * inv_t)
+        problem[P_LAMBDA, 0] = x
+        problem[P_LAMBDA, 1] = y
         if bit_bound > 0.0:
             inv = 1.0 / bit_bound
-            change = max(change, abs(xi - local[1, bi]) * inv, abs(eta - local[1, bi + 1]) * inv)
-            local[1, bi] = xi
-            local[1, bi + 1] = eta
+            change = max(
+                change,
+                abs(xi - problem[P_LAMBDA, bi]) * inv,
+                abs(eta - problem[P_LAMBDA, bi + 1]) * inv,
+            )
+            problem[P_LAMBDA, bi] = xi
+            problem[P_LAMBDA, bi + 1] = eta
         if others == 0:
             break  # the exact bit block was the whole problem
         unchanged = unchanged + 1 if change <= tol else 1
@@ -748,23 +755,32 @@ def solve_laws(
             break
         done = False
         for d in range(n_discs):
-            bound = discs[0, d]
+            bound = problem[P_DISCS, 2 + 2 * d]
             if bound <= 0.0 or d == bit_disc:
                 continue
             i = 2 + 2 * d
-            gx = local[0, i]
-            gy = local[0, i + 1]
+            gx = problem[P_FREE, i]
+            gy = problem[P_FREE, i + 1]
             for j in range(m):
                 if j != i and j != i + 1:
-                    gx += G[i, j] * local[1, j]
-                    gy += G[i + 1, j] * local[1, j]
-            bx, by, discs[1, d], cap = solve_disc(
-                gx, gy, G[i, i], G[i, i + 1], G[i + 1, i], G[i + 1, i + 1], bound, discs[1, d]
+                    gx += problem[P_G + i, j] * problem[P_LAMBDA, j]
+                    gy += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
+            bx, by, problem[P_DISCS, 3 + 2 * d], cap = solve_disc(
+                gx,
+                gy,
+                problem[P_G + i, i],
+                problem[P_G + i, i + 1],
+                problem[P_G + i + 1, i],
+                problem[P_G + i + 1, i + 1],
+                bound,
+                problem[P_DISCS, 3 + 2 * d],
             )
             newton_caps += cap
-            change = max(abs(bx - local[1, i]), abs(by - local[1, i + 1])) * (1.0 / bound)
-            local[1, i] = bx
-            local[1, i + 1] = by
+            change = max(abs(bx - problem[P_LAMBDA, i]), abs(by - problem[P_LAMBDA, i + 1])) * (
+                1.0 / bound
+            )
+            problem[P_LAMBDA, i] = bx
+            problem[P_LAMBDA, i + 1] = by
             unchanged = unchanged + 1 if change <= tol else 1
             if unchanged > others:
                 done = True
@@ -775,7 +791,7 @@ def solve_laws(
             capped = True
             break
     if bit_disc >= 0:
-        discs[1, bit_disc] = shift
+        problem[P_DISCS, 3 + 2 * bit_disc] = shift
     return sweeps, capped, state_a, state_t, newton_caps
 
 
@@ -945,15 +961,16 @@ def advance(
     free_wt = A_f @ np.ascontiguousarray(W[:, 1])
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    local = np.empty((2, m))  # the per-step local problem of `solve_laws`
-    gamma_free = local[0]
+    problem = np.zeros((P_G + m, m))  # the per-step problem of `solve_laws`
+    problem[P_G:] = G
+    gamma_free = problem[P_FREE]
     gamma = np.empty(m)
-    impulse = local[1]
+    impulse = problem[P_LAMBDA]
     shifts = real_state[R_SHIFTS : R_SHIFTS + disc_bounds.shape[0]]
-    discs = np.empty((2, disc_bounds.shape[0]))  # bounds [N s] and Newton shifts, `solve_laws`
-    discs[0] = disc_bounds * dt
-    discs[1] = shifts
-    bounds_dt = discs[0]
+    bounds_dt = disc_bounds * dt
+    for d in range(disc_bounds.shape[0]):
+        problem[P_DISCS, 2 + 2 * d] = bounds_dt[d]
+        problem[P_DISCS, 3 + 2 * d] = shifts[d]
     gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] :]  # W^T u_k
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
@@ -971,9 +988,10 @@ def advance(
     bit_bound = bounds_dt[bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc  # the bit disc's first column (when it has a positive bound)
     Gaa, Gat, Gta, Gtt = G[0, 0], G[0, 1], G[1, 0], G[1, 1]
-    slack_f_contact = force_slack(wearflat_scale, discs)
-    slack_f_bounce = force_slack(0.0, discs)
-    shift = discs[1, bit_disc] if bit_disc >= 0 else 0.0  # the bit disc's Newton warm start
+    slack_f_contact = force_slack(wearflat_scale, problem)
+    slack_f_bounce = force_slack(0.0, problem)
+    bs = 3 + 2 * bit_disc  # the bit disc's Newton shift in row P_DISCS
+    shift = problem[P_DISCS, bs] if bit_disc >= 0 else 0.0  # its warm start
     n_records = 0
     to_record = record_every - int_state[I_STEPS] % record_every  # steps to the next record
     t = time[0]
@@ -1089,9 +1107,7 @@ def advance(
                     gamma[i] = acc_g
             else:
                 sweeps, capped, sa, st, caps = solve_laws(
-                    local,
-                    G,
-                    discs,
+                    problem,
                     wearflat_bound,
                     wearflat_scale,
                     arm,
@@ -1105,7 +1121,7 @@ def advance(
                 )
                 found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
-                    shift = discs[1, bit_disc]
+                    shift = problem[P_DISCS, bs]
                 local_velocities(gamma_free, G, impulse, gamma)
             if found:
                 int_state[I_AXIAL] = sa
@@ -1223,7 +1239,7 @@ def advance(
         start = step + 1
     time[0] = t
     for d in range(n_discs):
-        shifts[d] = discs[1, d]
+        shifts[d] = problem[P_DISCS, 3 + 2 * d]
     if bit_disc >= 0:
         shifts[bit_disc] = shift
     return RUN_OK if finite else RUN_DIVERGED, n_records, taken, hist_phi, hist_ub
