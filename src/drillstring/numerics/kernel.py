@@ -179,9 +179,19 @@ def prox_interval(x, lower, upper):
 
 
 @njit(cache=True, error_model="numpy")
+def vector_norm(x, y):
+    """|(x, y)|: sqrt(x^2 + y^2) where the squares neither overflow nor underflow, else
+    math.hypot (which is safe everywhere but about twice as slow)."""
+    norm2 = x * x + y * y
+    if 1e-290 < norm2 < 1e290:
+        return math.sqrt(norm2)
+    return math.hypot(x, y)
+
+
+@njit(cache=True, error_model="numpy")
 def prox_disc(x, y, bound):
     """Proximal point (projection) of (x, y) onto the disc of radius ``bound``."""
-    norm = math.hypot(x, y)  # no underflow for tiny components
+    norm = vector_norm(x, y)
     if norm <= bound:
         return x, y
     scale = bound / norm
@@ -486,7 +496,7 @@ def _bit_state(
         x, y = _stick_split(Pa, Pt, bound, arm, ratio_a, ratio_t)
         xi = (Pa - x) / ratio_a
         eta = (Pt - y) / ratio_t
-        return x, y, xi, eta, shift, capped, math.hypot(xi, eta) <= disc_bound + slack_f
+        return x, y, xi, eta, shift, capped, vector_norm(xi, eta) <= disc_bound + slack_f
     if state_a == AXIAL_STICK:  # U_b' = 0, Phi_b' of sign s: disc slides tangentially
         s = 1.0 if state_t == TORQUE_SLIP_FORWARD else -1.0
         eta = -s * disc_bound
