@@ -46,12 +46,13 @@ it is cut into calls.
 State named once: the integer slots I_*, the float slots R_*, the settings S_*, the running
 integrals A_* and the rows P_* of the per-step problem below are the only place their positions
 are defined; `channel_offsets` gives the columns of a record row. Speed notes: no allocation
-inside the step loop, and no per-step call of a compiled function with array arguments that the
-compiler does not inline (numba counts a reference to every array argument on every such call,
-two atomic updates each: that was most of the step's cost), so the step loop calls only scalar
-functions except `solve_laws`, which takes its per-step problem in one array, and `_add_work`
-(only with the work integrals on); nor does the loop rebind an array (the delay-history ring
-grows between passes of the loop, `_grow_history`). Constants of a call (which blocks have work,
+inside the step loop, and few per-step calls with array arguments (numba counts a reference to
+every array argument of a call that the compiler does not inline, two atomic updates each: that
+was most of the step's cost): the step loop calls scalar functions, small array functions that
+get inlined (`_delayed_bit_position`, `local_velocities`, `_trim_history`), `solve_laws`, which
+takes its per-step problem in one array, and `_add_work` (only with the work integrals on); nor
+does the loop rebind an array (the delay-history ring grows between passes of the loop,
+`_grow_history`). Constants of a call (which blocks have work,
 the bit block's Delassus entries, the slacks in and out of contact) are computed once per
 `advance`. The delay lookup walks a pointer through the ring buffer (amortised O(1)); the
 previous active state of the bit block is tried first.
