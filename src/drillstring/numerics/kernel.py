@@ -25,23 +25,37 @@ solve or, for a sliding disc, the disc's secular equation (`solve_disc`). The De
 the bit block is singular when the bit sticks (wearflat and disc push along the same directions),
 and the split of the unique total impulse is then fixed by a stated rule, applied exactly: the
 wearflat carries all it can and the disc the least it must (`_stick_split`). Blocks acting on
-different directions are coupled by block Gauss-Seidel; each block is exact for the others'
-current impulses and has a positive definite diagonal block, which is what the iteration needs
-(not a non-singular Delassus matrix); laws acting along the same directions belong in one block.
+different directions are coupled by block Gauss-Seidel (`solve_laws`); each block is exact for
+the others' current impulses and has a positive definite diagonal block, which is what the
+iteration needs (not a non-singular Delassus matrix); laws acting along the same directions belong
+in one block. Discs of radius 0 carry no impulse and get no work; with no disc off the bit that
+has a bound (the headline cases), the step loop solves the bit block itself (`solve_bit`, or
+`solve_wearflat` while the disc on the bit has no bound) and computes only the bit block's
+columns of gamma = gamma_free + G Lambda.
 
 Certificate: after every solve the kernel evaluates the natural-map residual of every law in
-that law's own units (`law_residual`); a step whose largest residual exceeds the certificate
-tolerance is counted as uncertified, whatever the iteration did. The largest residual, the
-iterations per step (sum and maximum), the steps that hit the sweep cap and the disc Newton
-iterations that hit their cap are counted as well. The kernel also accumulates the exact discrete
-work of each force term (docs/theory.md §4.2), and everything it carries from step to step lives
-in the caller's arrays, so a trajectory does not depend on how it is cut into calls.
+that law's own units (`law_residual`; inline in the step loop as `wearflat_residual` and
+`disc_residual`, skipping discs of radius 0, whose impulse is exactly 0); a step whose largest
+residual exceeds the certificate tolerance is counted as uncertified, whatever the iteration
+did. The largest residual, the iterations per step (sum and maximum), the steps that hit the
+sweep cap and the disc Newton iterations that hit their cap are counted as well. The kernel also
+accumulates the exact discrete work of each force term (docs/theory.md §4.2), and everything it
+carries from step to step lives in the caller's arrays, so a trajectory does not depend on how
+it is cut into calls.
 
-State named once: the integer slots I_*, the float slots R_*, the settings S_* and the running
-integrals A_* below are the only place their positions are defined; `channel_offsets` gives the
-columns of a record row. Speed notes: no allocation inside the step loop; the delay lookup walks a
-pointer through a ring buffer (amortised O(1)); the previous active state of the bit block is
-tried first, and with no disc off the bit the block solve is the whole step.
+State named once: the integer slots I_*, the float slots R_*, the settings S_*, the running
+integrals A_* and the rows P_* of the per-step problem below are the only place their positions
+are defined; `channel_offsets` gives the columns of a record row. Speed notes: no allocation
+inside the step loop, and few per-step calls with array arguments (numba counts a reference to
+every array argument of a call that the compiler does not inline, two atomic updates each: that
+was most of the step's cost): the step loop calls scalar functions, small array functions that
+get inlined (`_delayed_bit_position`, `local_velocities`, `_trim_history`), `solve_laws`, which
+takes its per-step problem in one array, and `_add_work` (only with the work integrals on); nor
+does the loop rebind an array (the delay-history ring grows between passes of the loop,
+`_grow_history`). Constants of a call (which blocks have work,
+the bit block's Delassus entries, the slacks in and out of contact) are computed once per
+`advance`. The delay lookup walks a pointer through the ring buffer (amortised O(1)); the
+previous active state of the bit block is tried first.
 """
 
 from __future__ import annotations
@@ -130,6 +144,13 @@ N_SETTINGS = 15
     A_LAM,
 ) = range(13)
 
+# Rows of the per-step problem of `solve_laws` (``problem``, (P_G + m) x m): the free local
+# velocities, the impulses Lambda (warm start in, solution out), the disc data (disc d's bound
+# [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; columns 0, 1
+# unused), then the m rows of the Delassus matrix G. One array, because every array argument of
+# a compiled call costs reference counting on every call.
+P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
+
 #: Newton iterations of one disc solve before it counts as capped (quadratic convergence needs < 10)
 DISC_NEWTON_CAP = 60
 
@@ -159,9 +180,19 @@ def prox_interval(x, lower, upper):
 
 
 @njit(cache=True, error_model="numpy")
+def vector_norm(x, y):
+    """|(x, y)|: sqrt(x^2 + y^2) where the squares neither overflow nor underflow, else
+    math.hypot (which is safe everywhere but about twice as slow)."""
+    norm2 = x * x + y * y
+    if 1e-290 < norm2 < 1e290:
+        return math.sqrt(norm2)
+    return math.hypot(x, y)
+
+
+@njit(cache=True, error_model="numpy")
 def prox_disc(x, y, bound):
     """Proximal point (projection) of (x, y) onto the disc of radius ``bound``."""
-    norm = math.hypot(x, y)  # no underflow for tiny components
+    norm = vector_norm(x, y)
     if norm <= bound:
         return x, y
     scale = bound / norm
@@ -189,6 +220,28 @@ def residual_factors(G, wearflat_scale, arm, disc_bounds):
 
 
 @njit(cache=True, error_model="numpy")
+def wearflat_residual(lam_a, lam_t, gamma_a, gamma_t, r_a, r_t, inv_a, inv_t, bound, arm):
+    """Natural-map residual of the wearflat pair (eqs. 16, 17) in its own units: the larger of
+    |Lambda_a - prox(Lambda_a - r_a gamma_a)| inv_a and the same for the torque impulse, whose
+    interval C_t depends on Lambda_a (eq. 13); see `law_residual`."""
+    pa = prox_interval(lam_a - r_a * gamma_a, -bound, 0.0)  # eq. (16)
+    res = abs(lam_a - pa) * inv_a
+    bound_t = -arm * lam_a  # C_t depends on lambda_ba, eq. (13)
+    pt = prox_interval(lam_t - r_t * gamma_t, -bound_t, bound_t)  # eq. (17)
+    return max(res, abs(lam_t - pt) * inv_t)
+
+
+@njit(cache=True, error_model="numpy")
+def disc_residual(lam_x, lam_y, gamma_x, gamma_y, r, inv, bound):
+    """Natural-map residual of one isotropic Coulomb disc (eq. 26) of radius ``bound`` > 0 in
+    its own units (``inv`` = 1 / bound); see `law_residual`."""
+    px, py = prox_disc(lam_x - r * gamma_x, lam_y - r * gamma_y, bound)
+    dx = lam_x - px
+    dy = lam_y - py
+    return math.sqrt(dx * dx + dy * dy) * inv
+
+
+@njit(cache=True, error_model="numpy")
 def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
     """Certificate of one step: the largest natural-map residual of the laws (eqs. 16, 17, 26),
     each divided by that law's own impulse scale s_i,
@@ -200,22 +253,35 @@ def law_residual(lam, gamma, r, inv_scale, wearflat_bound, arm, disc_bounds):
     ``wearflat_bound`` is 0); r and 1/s come from `residual_factors`. r_i turns the law's
     velocity into the impulse that would cancel it, so velocities are measured in the same
     units. Zero exactly when every inclusion holds; dimensionless. Discs of radius 0 are skipped:
-    the solver sets their impulse to exactly 0, which satisfies their law for any velocity."""
-    pa = prox_interval(lam[0] - r[0] * gamma[0], -wearflat_bound, 0.0)  # eq. (16)
-    res = abs(lam[0] - pa) * inv_scale[0]
-    bound_t = -arm * lam[0]  # C_t depends on lambda_ba, eq. (13)
-    pt = prox_interval(lam[1] - r[1] * gamma[1], -bound_t, bound_t)  # eq. (17)
-    res = max(res, abs(lam[1] - pt) * inv_scale[1])
+    the solver sets their impulse to exactly 0, which satisfies their law for any velocity.
+    `advance` evaluates the same two parts (`wearflat_residual`, `disc_residual`) inline."""
+    res = wearflat_residual(
+        lam[0],
+        lam[1],
+        gamma[0],
+        gamma[1],
+        r[0],
+        r[1],
+        inv_scale[0],
+        inv_scale[1],
+        wearflat_bound,
+        arm,
+    )
     for d in range(disc_bounds.shape[0]):
-        if disc_bounds[d] <= 0.0:
-            continue
-        i = 2 + 2 * d
-        px, py = prox_disc(
-            lam[i] - r[i] * gamma[i], lam[i + 1] - r[i] * gamma[i + 1], disc_bounds[d]
-        )
-        dx = lam[i] - px
-        dy = lam[i + 1] - py
-        res = max(res, math.sqrt(dx * dx + dy * dy) * inv_scale[2 + d])  # eq. (26)
+        if disc_bounds[d] > 0.0:
+            i = 2 + 2 * d
+            res = max(
+                res,
+                disc_residual(
+                    lam[i],
+                    lam[i + 1],
+                    gamma[i],
+                    gamma[i + 1],
+                    r[i],
+                    inv_scale[2 + d],
+                    disc_bounds[d],
+                ),
+            )
     return res
 
 
@@ -248,28 +314,28 @@ def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
         trace = Gxx + Gyy
         lambda_max = 0.5 * (trace + math.sqrt(max(trace * trace - 4.0 * det, 0.0)))
         s = max(0.0, math.sqrt(hx0 * hx0 + hy0 * hy0) - lambda_max)
+    # Newton on phi with mu = n / det, n = -adj(H) h, det = det H > 0 (H = G + s I positive
+    # definite): |mu|^2 = N / det^2 (N = |n|^2) and mu . H^-1 mu = Q / det^3 (Q = n . adj(H) n),
+    # so the step (1 - |mu|) |mu|^2 / (mu . H^-1 mu) is (det - sqrt(N)) N / Q: one division
     capped = True
     for _ in range(DISC_NEWTON_CAP):
         a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-        inv = 1.0 / (a * d - b * c)
-        mx = -(d * hx0 - b * hy0) * inv
-        my = -(-c * hx0 + a * hy0) * inv
-        norm2 = mx * mx + my * my
-        norm = math.sqrt(norm2)
-        # H^-1 mu
-        hx = (d * mx - b * my) * inv
-        hy = (-c * mx + a * my) * inv
-        step = (1.0 - norm) * norm2 / (mx * hx + my * hy)
+        nx = b * hy0 - d * hx0
+        ny = c * hx0 - a * hy0
+        norm2 = nx * nx + ny * ny
+        step = (
+            (a * d - b * c - math.sqrt(norm2))
+            * norm2
+            / (nx * (d * nx - b * ny) + ny * (a * ny - c * nx))
+        )
         s = max(s - step, 0.5 * s)  # H = G + s I stays positive definite
         if not abs(step) > 1e-8 * s:  # quadratic convergence: s is now exact to ~1e-16
             capped = False  # (also stops on a non-finite step, which the certificate catches)
             break
-    a, b, c, d = Gxx + s, Gxy, Gyx, Gyy + s
-    inv = 1.0 / (a * d - b * c)
-    mx = -(d * hx0 - b * hy0) * inv
-    my = -(-c * hx0 + a * hy0) * inv
-    scale = bound / math.sqrt(mx * mx + my * my)  # remove the last rounding off the circle
-    return mx * scale, my * scale, s, capped
+    nx = Gxy * hy0 - (Gyy + s) * hx0
+    ny = Gyx * hx0 - (Gxx + s) * hy0
+    scale = bound / math.sqrt(nx * nx + ny * ny)  # on the circle: Lambda = bound n / |n|
+    return nx * scale, ny * scale, s, capped
 
 
 @njit(cache=True, error_model="numpy")
@@ -431,7 +497,7 @@ def _bit_state(
         x, y = _stick_split(Pa, Pt, bound, arm, ratio_a, ratio_t)
         xi = (Pa - x) / ratio_a
         eta = (Pt - y) / ratio_t
-        return x, y, xi, eta, shift, capped, math.hypot(xi, eta) <= disc_bound + slack_f
+        return x, y, xi, eta, shift, capped, vector_norm(xi, eta) <= disc_bound + slack_f
     if state_a == AXIAL_STICK:  # U_b' = 0, Phi_b' of sign s: disc slides tangentially
         s = 1.0 if state_t == TORQUE_SLIP_FORWARD else -1.0
         eta = -s * disc_bound
@@ -548,8 +614,26 @@ def solve_bit(
 
 
 @njit(cache=True, error_model="numpy")
-def _local_velocities(gamma_free, G, lam, gamma):
-    """gamma = gamma_free + G Lambda (zero impulses skipped)."""
+def velocity_slack(gamma_a, gamma_t):
+    """Slack of the exact block solves' velocity inequalities: 1e-12 of the wearflat pair's free
+    local velocities (plus 1e-3)."""
+    return 1e-12 * (abs(gamma_a) + abs(gamma_t) + 1e-3)
+
+
+@njit(cache=True, error_model="numpy")
+def force_slack(wearflat_bound, problem):
+    """Slack of the exact block solves' impulse inequalities: 1e-12 of the largest bound (the
+    disc bounds are in row P_DISCS of ``problem``, see `solve_laws`)."""
+    scale = max(wearflat_bound, 1e-300)
+    for i in range(2, problem.shape[1], 2):
+        scale = max(scale, problem[P_DISCS, i])
+    return 1e-12 * scale
+
+
+@njit(cache=True, error_model="numpy")
+def local_velocities(gamma_free, G, lam, gamma):
+    """gamma = gamma_free + G Lambda, the end-of-step local velocities (zero impulses skipped:
+    no work for the laws that carry none)."""
     m = lam.shape[0]
     for i in range(m):
         acc = gamma_free[i]
@@ -561,142 +645,120 @@ def _local_velocities(gamma_free, G, lam, gamma):
 
 @njit(cache=True, error_model="numpy")
 def solve_laws(
-    gamma_free,
-    G,
-    lam,
-    gamma,
+    problem,
     wearflat_bound,
+    wearflat_scale,
     arm,
-    disc_bounds,
     bit_disc,
     ratio_a,
     ratio_t,
-    inv_scale,
     tol,
     max_iter,
-    int_state,
-    shifts,
+    state_a,
+    state_t,
 ):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
 
     Blocks, each solved exactly: the bit block (`solve_bit`: the wearflat pair plus disc
-    ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none)
-    and every other disc with a positive bound (`solve_disc`). With no other disc the bit block is
-    the whole problem: one exact solve. Otherwise block Gauss-Seidel, warm-started from the
-    previous step: it stops once every block has been solved, since the last change larger than
-    ``tol`` in that block's own units (``inv_scale`` from `residual_factors`: wearflat axial
-    impulse / W_f dt, torque impulse / (arm W_f dt), disc impulse / its bound), without changing
-    (every block is then exact for the others' current impulses), or after ``max_iter`` sweeps.
-    Whether the result solves the laws is judged afterwards by the certificate (`law_residual`),
-    not by this stopping rule. ``lam`` holds the warm start on entry and the solution on exit;
-    ``gamma`` receives the end-of-step local velocities; ``shifts`` carries each disc's Newton
-    shift (warm start); the active state of the bit block and the Newton-cap count are kept in
-    ``int_state``. Returns (sweeps, capped): capped is True when ``max_iter`` sweeps ended it."""
-    m = lam.shape[0]
-    n_discs = disc_bounds.shape[0]
-    scale = max(wearflat_bound, 1e-300)  # slacks of the exact block solves' inequalities
-    for d in range(n_discs):
-        scale = max(scale, disc_bounds[d])
-    slack_f = 1e-12 * scale
-    slack_v = 1e-12 * (abs(gamma_free[0]) + abs(gamma_free[1]) + 1e-3)
-    bit_bound = disc_bounds[bit_disc] if bit_disc >= 0 else 0.0
+    ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none;
+    `solve_wearflat` while that disc has no bound) and every other disc with a positive bound
+    (`solve_disc`). With no other disc the bit block is the whole problem: one exact solve (the
+    step loop of `advance` then calls the block solve itself, with scalars only). Otherwise block
+    Gauss-Seidel, warm-started from the previous step: it stops once every block has been solved,
+    since the last change larger than ``tol`` in that block's own units (wearflat axial impulse /
+    W_f dt = ``wearflat_scale``, torque impulse / (arm W_f dt), disc impulse / its bound), without
+    changing (every block is then exact for the others' current impulses), or after ``max_iter``
+    sweeps. Whether the result solves the laws is judged afterwards by the certificate
+    (`law_residual`), not by this stopping rule. (state_a, state_t) is the bit block's previous
+    active state. Returns (sweeps, capped, state_a, state_t, newton caps): capped is True when
+    ``max_iter`` sweeps ended it.
+
+    The problem comes in one array, ``problem`` (rows P_*): gamma_free, Lambda (warm start in,
+    solution out; gamma then follows from `local_velocities`), each disc's bound and Newton
+    shift (warm start in, updated out), and G."""
+    m = problem.shape[1]
+    n_discs = (m - 2) // 2
+    slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
+    slack_f = force_slack(wearflat_bound, problem)
+    inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
+    inv_t = 1.0 / (arm * wearflat_scale)
+    bit_bound = problem[P_DISCS, 2 + 2 * bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
     others = 0
     for d in range(n_discs):
-        if disc_bounds[d] <= 0.0:
-            lam[2 + 2 * d] = 0.0
-            lam[3 + 2 * d] = 0.0
+        if problem[P_DISCS, 2 + 2 * d] <= 0.0:
+            problem[P_LAMBDA, 2 + 2 * d] = 0.0
+            problem[P_LAMBDA, 3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
-    if others == 0 and bit_bound <= 0.0:  # the exact wearflat block is the whole problem
-        x, y, sa, st, found = solve_wearflat(
-            gamma_free[0],
-            gamma_free[1],
-            G[0, 0],
-            G[0, 1],
-            G[1, 0],
-            G[1, 1],
-            wearflat_bound,
-            arm,
-            int_state[I_AXIAL],
-            int_state[I_TORQUE],
-            slack_v,
-            slack_f,
-        )
-        if found:
-            lam[0] = x
-            lam[1] = y
-            int_state[I_AXIAL] = sa
-            int_state[I_TORQUE] = st
-        for i in range(m):
-            gamma[i] = gamma_free[i] + G[i, 0] * lam[0] + G[i, 1] * lam[1]
-        return 1, False
-    shift = shifts[bit_disc] if bit_disc >= 0 else 0.0
+    shift = problem[P_DISCS, 3 + 2 * bit_disc] if bit_disc >= 0 else 0.0
+    newton_caps = 0
     sweeps = 0
     capped = False
     unchanged = 0  # consecutive block solves that changed their impulses by at most tol
     while True:
         sweeps += 1
         # bit block, exact, for the velocities the other blocks leave: g = gamma_free + sum
-        ga = gamma_free[0]
-        gt = gamma_free[1]
+        ga = problem[P_FREE, 0]
+        gt = problem[P_FREE, 1]
         if others > 0:
             for j in range(2, m):
                 if bit_disc < 0 or (j != bi and j != bi + 1):
-                    ga += G[0, j] * lam[j]
-                    gt += G[1, j] * lam[j]
+                    ga += problem[P_G, j] * problem[P_LAMBDA, j]
+                    gt += problem[P_G + 1, j] * problem[P_LAMBDA, j]
         if bit_bound > 0.0:
             x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
                 ga,
                 gt,
-                G[0, 0],
-                G[0, 1],
-                G[1, 0],
-                G[1, 1],
+                problem[P_G, 0],
+                problem[P_G, 1],
+                problem[P_G + 1, 0],
+                problem[P_G + 1, 1],
                 wearflat_bound,
                 arm,
                 bit_bound,
                 ratio_a,
                 ratio_t,
-                int_state[I_AXIAL],
-                int_state[I_TORQUE],
+                state_a,
+                state_t,
                 shift,
                 slack_v,
                 slack_f,
             )
-            int_state[I_NEWTON_CAP] += caps
+            newton_caps += caps
         else:  # no disc on the bit: the wearflat pair alone
             x, y, sa, st, found = solve_wearflat(
                 ga,
                 gt,
-                G[0, 0],
-                G[0, 1],
-                G[1, 0],
-                G[1, 1],
+                problem[P_G, 0],
+                problem[P_G, 1],
+                problem[P_G + 1, 0],
+                problem[P_G + 1, 1],
                 wearflat_bound,
                 arm,
-                int_state[I_AXIAL],
-                int_state[I_TORQUE],
+                state_a,
+                state_t,
                 slack_v,
                 slack_f,
             )
             xi = eta = 0.0
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
-        int_state[I_AXIAL] = sa
-        int_state[I_TORQUE] = st
-        change = max(abs(x - lam[0]) * inv_scale[0], abs(y - lam[1]) * inv_scale[1])
-        lam[0] = x
-        lam[1] = y
+        state_a = sa
+        state_t = st
+        change = max(abs(x - problem[P_LAMBDA, 0]) * inv_a, abs(y - problem[P_LAMBDA, 1]) * inv_t)
+        problem[P_LAMBDA, 0] = x
+        problem[P_LAMBDA, 1] = y
         if bit_bound > 0.0:
+            inv = 1.0 / bit_bound
             change = max(
                 change,
-                abs(xi - lam[bi]) * inv_scale[2 + bit_disc],
-                abs(eta - lam[bi + 1]) * inv_scale[2 + bit_disc],
+                abs(xi - problem[P_LAMBDA, bi]) * inv,
+                abs(eta - problem[P_LAMBDA, bi + 1]) * inv,
             )
-            lam[bi] = xi
-            lam[bi + 1] = eta
+            problem[P_LAMBDA, bi] = xi
+            problem[P_LAMBDA, bi + 1] = eta
         if others == 0:
             break  # the exact bit block was the whole problem
         unchanged = unchanged + 1 if change <= tol else 1
@@ -704,23 +766,32 @@ def solve_laws(
             break
         done = False
         for d in range(n_discs):
-            bound = disc_bounds[d]
+            bound = problem[P_DISCS, 2 + 2 * d]
             if bound <= 0.0 or d == bit_disc:
                 continue
             i = 2 + 2 * d
-            gx = gamma_free[i]
-            gy = gamma_free[i + 1]
+            gx = problem[P_FREE, i]
+            gy = problem[P_FREE, i + 1]
             for j in range(m):
                 if j != i and j != i + 1:
-                    gx += G[i, j] * lam[j]
-                    gy += G[i + 1, j] * lam[j]
-            bx, by, shifts[d], cap = solve_disc(
-                gx, gy, G[i, i], G[i, i + 1], G[i + 1, i], G[i + 1, i + 1], bound, shifts[d]
+                    gx += problem[P_G + i, j] * problem[P_LAMBDA, j]
+                    gy += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
+            bx, by, problem[P_DISCS, 3 + 2 * d], cap = solve_disc(
+                gx,
+                gy,
+                problem[P_G + i, i],
+                problem[P_G + i, i + 1],
+                problem[P_G + i + 1, i],
+                problem[P_G + i + 1, i + 1],
+                bound,
+                problem[P_DISCS, 3 + 2 * d],
             )
-            int_state[I_NEWTON_CAP] += cap
-            change = max(abs(bx - lam[i]), abs(by - lam[i + 1])) * inv_scale[2 + d]
-            lam[i] = bx
-            lam[i + 1] = by
+            newton_caps += cap
+            change = max(abs(bx - problem[P_LAMBDA, i]), abs(by - problem[P_LAMBDA, i + 1])) * (
+                1.0 / bound
+            )
+            problem[P_LAMBDA, i] = bx
+            problem[P_LAMBDA, i + 1] = by
             unchanged = unchanged + 1 if change <= tol else 1
             if unchanged > others:
                 done = True
@@ -731,9 +802,8 @@ def solve_laws(
             capped = True
             break
     if bit_disc >= 0:
-        shifts[bit_disc] = shift
-    _local_velocities(gamma_free, G, lam, gamma)
-    return sweeps, capped
+        problem[P_DISCS, 3 + 2 * bit_disc] = shift
+    return sweeps, capped, state_a, state_t, newton_caps
 
 
 @njit(cache=True, error_model="numpy")
@@ -762,20 +832,26 @@ def _delayed_bit_position(target, hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy")
-def _make_room(hist_phi, hist_ub, int_state):
-    """Free a slot of a full history ring: drop samples the delay no longer needs, or grow the
-    buffer if it is full of needed samples. Returns the (possibly new) buffers."""
-    cap = hist_phi.shape[0]
-    head = int_state[I_HEAD]
-    tail = int_state[I_TAIL]
-    keep_from = int_state[I_PTR] - cap // 4  # margin for backward rotation
-    if keep_from - tail >= cap // 4:
+def _trim_history(int_state, capacity):
+    """Free slots of a full history ring by dropping the samples the delay no longer needs (all
+    older than a margin of capacity / 4 behind the lookup pointer, kept for backward rotation).
+    Returns False, dropping nothing, when fewer than capacity / 4 could go: the ring must then
+    grow (`_grow_history`)."""
+    keep_from = int_state[I_PTR] - capacity // 4
+    if keep_from - int_state[I_TAIL] >= capacity // 4:
         int_state[I_TAIL] = keep_from
-        return hist_phi, hist_ub
+        return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _grow_history(hist_phi, hist_ub, int_state):
+    """The history ring copied into buffers of twice its size (same global sample numbers)."""
+    cap = hist_phi.shape[0]
     new_phi = np.empty(2 * cap)
     new_ub = np.empty(2 * cap)
     new_mask = 2 * cap - 1
-    for k in range(tail, head):
+    for k in range(int_state[I_TAIL], int_state[I_HEAD]):
         new_phi[k & new_mask] = hist_phi[k & (cap - 1)]
         new_ub[k & new_mask] = hist_ub[k & (cap - 1)]
     return new_phi, new_ub
@@ -886,166 +962,295 @@ def advance(
     oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
-    free_K = A_f @ K
+    # transposed, so that the step's n x n products run down contiguous columns (each row's sum
+    # keeps its order over j; the rows vectorise)
+    A_u_T = np.ascontiguousarray(A_u.T)
+    free_K_T = np.ascontiguousarray((A_f @ K).T)
     free_f0 = A_f @ f0
     free_f1 = A_f @ f1
     free_wa = A_f @ np.ascontiguousarray(W[:, 0])
     free_wt = A_f @ np.ascontiguousarray(W[:, 1])
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    gamma_free = np.empty(m)
+    problem = np.zeros((P_G + m, m))  # the per-step problem of `solve_laws`
+    problem[P_G:] = G
+    gamma_free = problem[P_FREE]
     gamma = np.empty(m)
-    impulse = np.empty(m)
-    bounds_dt = disc_bounds * dt
+    impulse = problem[P_LAMBDA]
     shifts = real_state[R_SHIFTS : R_SHIFTS + disc_bounds.shape[0]]
+    bounds_dt = disc_bounds * dt
+    for d in range(disc_bounds.shape[0]):
+        problem[P_DISCS, 2 + 2 * d] = bounds_dt[d]
+        problem[P_DISCS, 3 + 2 * d] = shifts[d]
     gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] :]  # W^T u_k
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
+    # constant over the call: which blocks have work (discs of radius 0 carry no impulse), the
+    # bit block's Delassus entries and the impulse slacks in and out of contact
+    n_discs = bounds_dt.shape[0]
+    others = 0  # discs with a positive bound off the bit: block Gauss-Seidel (`solve_laws`)
+    for d in range(n_discs):
+        if bounds_dt[d] <= 0.0:
+            lam[2 + 2 * d] = 0.0
+            lam[3 + 2 * d] = 0.0
+        elif d != bit_disc:
+            others += 1
+    bit_bound = bounds_dt[bit_disc] if bit_disc >= 0 else 0.0
+    bi = 2 + 2 * bit_disc  # the bit disc's first column (when it has a positive bound)
+    Gaa, Gat, Gta, Gtt = G[0, 0], G[0, 1], G[1, 0], G[1, 1]
+    slack_f_contact = force_slack(wearflat_scale, problem)
+    slack_f_bounce = force_slack(0.0, problem)
+    bs = 3 + 2 * bit_disc  # the bit disc's Newton shift in row P_DISCS
+    shift = problem[P_DISCS, bs] if bit_disc >= 0 else 0.0  # its warm start
     n_records = 0
     to_record = record_every - int_state[I_STEPS] % record_every  # steps to the next record
     t = time[0]
-    for step in range(n_steps):
-        t_mid = t + 0.5 * dt
-        for i in range(n):
-            q_mid[i] = q[i] + 0.5 * dt * u[i]
-            u_prev[i] = u[i]
-        phi_mid = 0.0
-        ub_mid = 0.0
-        bit_speed = 0.0
-        for i in range(n):
-            ub_mid += W[i, 0] * q_mid[i]
-            phi_mid += W[i, 1] * q_mid[i]
-            bit_speed += W[i, 1] * u[i]
-        # depth of cut from the previous blade, eqs. (7)-(8)
-        ub_past, found = _delayed_bit_position(phi_mid - blade_angle, hist_phi, hist_ub, int_state)
-        depth = ub_mid - ub_past
-        if not found:  # the target lies before the kept history (after backward rotation)
-            int_state[I_HISTORY_MISS] += 1
-            acc[A_HISTORY_MISS] += 1.0
-        cutting = True
-        contact = 1.0
-        if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact
-            int_state[I_BOUNCE] += 1
-            acc[A_BOUNCE] += 1.0
-            cutting = False
-            contact = 0.0
-        if bit_speed < -backward_speed:  # backward rotation: cutter faces leave the rock
-            int_state[I_BACKWARD] += 1
-            acc[A_BACKWARD] += 1.0
-            cutting = False
-        w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
-        t_cut = k_torque * depth if cutting else 0.0
-        # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
-        for i in range(n):
-            acc_u = free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
+    finite = True
+    taken = n_steps
+    # passes of the step loop: a pass ends early only when the delay-history ring must grow, so
+    # that the loop itself never rebinds an array (rebinding costs reference counting per step)
+    start = 0
+    while True:
+        grow = False
+        capacity = hist_phi.shape[0]
+        mask = capacity - 1
+        for step in range(start, n_steps):
+            t_mid = t + 0.5 * dt
+            for i in range(n):
+                q_mid[i] = q[i] + 0.5 * dt * u[i]
+                u_prev[i] = u[i]
+            phi_mid = 0.0
+            ub_mid = 0.0
+            bit_speed = 0.0
+            for i in range(n):
+                ub_mid += W[i, 0] * q_mid[i]
+                phi_mid += W[i, 1] * q_mid[i]
+                bit_speed += W[i, 1] * u[i]
+            # depth of cut from the previous blade, eqs. (7)-(8)
+            target = phi_mid - blade_angle
+            ub_past, in_history = _delayed_bit_position(target, hist_phi, hist_ub, int_state)
+            depth = ub_mid - ub_past
+            if not in_history:  # the target lies before the kept history (after backward rotation)
+                int_state[I_HISTORY_MISS] += 1
+                acc[A_HISTORY_MISS] += 1.0
+            cutting = True
+            contact = 1.0
+            if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact
+                int_state[I_BOUNCE] += 1
+                acc[A_BOUNCE] += 1.0
+                cutting = False
+                contact = 0.0
+            if bit_speed < -backward_speed:  # backward rotation: cutter faces leave the rock
+                int_state[I_BACKWARD] += 1
+                acc[A_BACKWARD] += 1.0
+                cutting = False
+            w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
+            t_cut = k_torque * depth if cutting else 0.0
+            # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
+            for i in range(n):
+                u_free[i] = (
+                    free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
+                )
             for j in range(n):
-                acc_u += A_u[i, j] * u[j] - free_K[i, j] * q_mid[j]
-            u_free[i] = acc_u
-        for k in range(m):
-            acc_g = 0.0
-            for i in range(n):
-                acc_g += W[i, k] * u_free[i]
-            gamma_free[k] = acc_g
-            impulse[k] = lam[k] * dt
-        wearflat_bound = wearflat_scale * contact
-        sweeps, capped = solve_laws(
-            gamma_free,
-            G,
-            impulse,
-            gamma,
-            wearflat_bound,
-            arm,
-            bounds_dt,
-            bit_disc,
-            ratio_a,
-            ratio_t,
-            inv_scale,
-            tol,
-            max_iter,
-            int_state,
-            shifts,
-        )
-        # the certificate, each law in its own units
-        residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds_dt)
-        int_state[I_ITER_SUM] += sweeps
-        if sweeps > int_state[I_ITER_MAX]:
-            int_state[I_ITER_MAX] = sweeps
-        if capped:
-            int_state[I_SWEEP_CAP] += 1
-        if residual > real_state[R_MAX_RESIDUAL]:
-            real_state[R_MAX_RESIDUAL] = residual
-        if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
-            int_state[I_UNCERTIFIED] += 1
-            acc[A_UNCERTIFIED] += 1.0
-        finite = True
-        for i in range(n):
-            acc_u = u_free[i]
+                u_j = u[j]
+                q_j = q_mid[j]
+                for i in range(n):
+                    u_free[i] += A_u_T[j, i] * u_j - free_K_T[j, i] * q_j
             for k in range(m):
-                acc_u += AW[i, k] * impulse[k]
-            u[i] = acc_u
-            q[i] = q_mid[i] + 0.5 * dt * acc_u
-            if not (math.isfinite(acc_u) and math.isfinite(q[i])):
-                finite = False
-        for k in range(m):
-            lam[k] = impulse[k] * inv_dt
-        t = t_mid + 0.5 * dt
-        int_state[I_STEPS] += 1
-        # running integrals (exact averages over any window of records)
-        acc[A_WC] += w_cut * dt
-        acc[A_TC] += t_cut * dt
-        for k in range(m):
-            acc[A_LAM + k] += impulse[k]
-        if abs(gamma[1]) <= stick_speed:
-            acc[A_STICK] += dt
-        if work_integrals:
-            _add_work(
-                acc,
-                dt,
-                t_mid,
-                q_mid,
-                u_prev,
-                u,
-                f0,
-                f1,
-                drive_velocity,
-                C,
-                impulse,
-                gamma_prev,
-                gamma,
-                w_cut,
-                t_cut,
+                acc_g = 0.0
+                for i in range(n):
+                    acc_g += W[i, k] * u_free[i]
+                gamma_free[k] = acc_g
+                impulse[k] = lam[k] * dt
+            wearflat_bound = wearflat_scale * contact
+            if others == 0:  # the exact bit block is the whole problem: scalars only
+                slack_v = velocity_slack(gamma_free[0], gamma_free[1])
+                slack_f = slack_f_contact if contact > 0.0 else slack_f_bounce
+                if bit_bound > 0.0:
+                    x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+                        gamma_free[0],
+                        gamma_free[1],
+                        Gaa,
+                        Gat,
+                        Gta,
+                        Gtt,
+                        wearflat_bound,
+                        arm,
+                        bit_bound,
+                        ratio_a,
+                        ratio_t,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        shift,
+                        slack_v,
+                        slack_f,
+                    )
+                else:
+                    x, y, sa, st, found = solve_wearflat(
+                        gamma_free[0],
+                        gamma_free[1],
+                        Gaa,
+                        Gat,
+                        Gta,
+                        Gtt,
+                        wearflat_bound,
+                        arm,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        slack_v,
+                        slack_f,
+                    )
+                    xi = eta = 0.0
+                    caps = 0
+                if found:
+                    impulse[0] = x
+                    impulse[1] = y
+                    if bit_bound > 0.0:
+                        impulse[bi] = xi
+                        impulse[bi + 1] = eta
+                sweeps = 1
+                capped = False
+                for i in range(m):  # gamma = gamma_free + G Lambda: the bit block's columns
+                    acc_g = gamma_free[i] + G[i, 0] * impulse[0] + G[i, 1] * impulse[1]
+                    if bit_bound > 0.0:
+                        acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
+                    gamma[i] = acc_g
+            else:
+                sweeps, capped, sa, st, caps = solve_laws(
+                    problem,
+                    wearflat_bound,
+                    wearflat_scale,
+                    arm,
+                    bit_disc,
+                    ratio_a,
+                    ratio_t,
+                    tol,
+                    max_iter,
+                    int_state[I_AXIAL],
+                    int_state[I_TORQUE],
+                )
+                found = True  # (the last consistent state of the bit block)
+                if bit_disc >= 0:
+                    shift = problem[P_DISCS, bs]
+                local_velocities(gamma_free, G, impulse, gamma)
+            if found:
+                int_state[I_AXIAL] = sa
+                int_state[I_TORQUE] = st
+            int_state[I_NEWTON_CAP] += caps
+            int_state[I_ITER_SUM] += sweeps
+            if sweeps > int_state[I_ITER_MAX]:
+                int_state[I_ITER_MAX] = sweeps
+            if capped:
+                int_state[I_SWEEP_CAP] += 1
+            # the certificate, each law in its own units (`law_residual`, inline)
+            residual = wearflat_residual(
+                impulse[0],
+                impulse[1],
+                gamma[0],
+                gamma[1],
+                r[0],
+                r[1],
+                inv_scale[0],
+                inv_scale[1],
+                wearflat_bound,
+                arm,
             )
-        phi_end = 0.0
-        ub_end = 0.0
-        for i in range(n):
-            ub_end += W[i, 0] * q[i]
-            phi_end += W[i, 1] * q[i]
-        head = int_state[I_HEAD]
-        if head - int_state[I_TAIL] == hist_phi.shape[0]:  # full: trim or grow (rare)
-            hist_phi, hist_ub = _make_room(hist_phi, hist_ub, int_state)
-        mask = hist_phi.shape[0] - 1
-        hist_phi[head & mask] = phi_end
-        hist_ub[head & mask] = ub_end
-        int_state[I_HEAD] = head + 1
-        to_record -= 1
-        if to_record == 0 or not finite:
-            to_record = record_every
-            row = out[n_records]
-            row[0] = t
+            for d in range(n_discs):
+                if bounds_dt[d] > 0.0:
+                    i = 2 + 2 * d
+                    residual = max(
+                        residual,
+                        disc_residual(
+                            impulse[i],
+                            impulse[i + 1],
+                            gamma[i],
+                            gamma[i + 1],
+                            r[i],
+                            inv_scale[2 + d],
+                            bounds_dt[d],
+                        ),
+                    )
+            if residual > real_state[R_MAX_RESIDUAL]:
+                real_state[R_MAX_RESIDUAL] = residual
+            if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
+                int_state[I_UNCERTIFIED] += 1
+                acc[A_UNCERTIFIED] += 1.0
+            finite = True
             for i in range(n):
-                row[oq + i] = q[i]
-                row[ou + i] = u[i]
-            row[owc] = w_cut
-            row[owc + 1] = t_cut
-            row[owc + 2] = depth
+                acc_u = u_free[i]
+                for k in range(m):
+                    acc_u += AW[i, k] * impulse[k]
+                u[i] = acc_u
+                q[i] = q_mid[i] + 0.5 * dt * acc_u
+                if not (math.isfinite(acc_u) and math.isfinite(q[i])):
+                    finite = False
             for k in range(m):
-                row[olam + k] = lam[k]
-            for k in range(acc.shape[0]):
-                row[ocum + k] = acc[k]
-            n_records += 1
-        if not finite:
-            time[0] = t
-            return RUN_DIVERGED, n_records, step + 1, hist_phi, hist_ub
+                lam[k] = impulse[k] * inv_dt
+            t = t_mid + 0.5 * dt
+            int_state[I_STEPS] += 1
+            # running integrals (exact averages over any window of records)
+            acc[A_WC] += w_cut * dt
+            acc[A_TC] += t_cut * dt
+            for k in range(m):
+                acc[A_LAM + k] += impulse[k]
+            if abs(gamma[1]) <= stick_speed:
+                acc[A_STICK] += dt
+            if work_integrals:
+                _add_work(
+                    acc,
+                    dt,
+                    t_mid,
+                    q_mid,
+                    u_prev,
+                    u,
+                    f0,
+                    f1,
+                    drive_velocity,
+                    C,
+                    impulse,
+                    gamma_prev,
+                    gamma,
+                    w_cut,
+                    t_cut,
+                )
+            phi_end = 0.0
+            ub_end = 0.0
+            for i in range(n):
+                ub_end += W[i, 0] * q[i]
+                phi_end += W[i, 1] * q[i]
+            head = int_state[I_HEAD]  # the ring always has room here (made below)
+            hist_phi[head & mask] = phi_end
+            hist_ub[head & mask] = ub_end
+            int_state[I_HEAD] = head + 1
+            to_record -= 1
+            if to_record == 0 or not finite:
+                to_record = record_every
+                out[n_records, 0] = t
+                for i in range(n):
+                    out[n_records, oq + i] = q[i]
+                    out[n_records, ou + i] = u[i]
+                out[n_records, owc] = w_cut
+                out[n_records, owc + 1] = t_cut
+                out[n_records, owc + 2] = depth
+                for k in range(m):
+                    out[n_records, olam + k] = lam[k]
+                for k in range(acc.shape[0]):
+                    out[n_records, ocum + k] = acc[k]
+                n_records += 1
+            if not finite:
+                taken = step + 1
+                break
+            if head + 1 - int_state[I_TAIL] == capacity and not _trim_history(int_state, capacity):
+                grow = True  # full of needed samples: the ring grows between passes
+                break
+        if not grow:
+            break
+        hist_phi, hist_ub = _grow_history(hist_phi, hist_ub, int_state)
+        start = step + 1
     time[0] = t
-    return RUN_OK, n_records, n_steps, hist_phi, hist_ub
+    for d in range(n_discs):
+        shifts[d] = problem[P_DISCS, 3 + 2 * d]
+    if bit_disc >= 0:
+        shifts[bit_disc] = shift
+    return RUN_OK if finite else RUN_DIVERGED, n_records, taken, hist_phi, hist_ub
