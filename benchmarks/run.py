@@ -1,4 +1,4 @@
-"""The benchmark suite: ``python benchmarks/run.py [--quick] [--out PATH]``.
+"""The benchmark suite: ``python benchmarks/run.py [--quick] [--against REV] [--out PATH]``.
 
 Methods are compared through one door, `drillstring.solve(problem, method=...)`. Measures, in
 one run on one machine: kernel time per step for each model; wall time per operating point; the
@@ -9,6 +9,21 @@ kernel step; peak memory against simulated duration; stop-when-settled against l
 fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
 process with a warm and a cold compilation cache. Ratios are the result; absolute times are for
 context. ``--quick`` makes every measurement small (minutes).
+
+Machine-independent figures: every run measures the fixed calibration workload of
+`benchmarks.workloads` (a compiled reference loop and its source run by the interpreter) and
+the "moreau-python" stepper over a fixed number of steps, and gives the side-by-side timings
+also as multiples of them; the machine (CPU model, cores, load average before and after, the
+threads that ran) is described in the JSON.
+
+Side by side (``--against REV``): the workloads of `benchmarks.workloads` (one settled
+operating point per case with its accuracy, the kernel per step, the per-step solver sweeps)
+and the command-line studies (the default design study, ``reproduce --figure all``; with
+``--quick`` small stand-ins, labelled so) run in fresh processes for the current code and for
+a temporary ``git worktree`` of REV (PYTHONPATH pointing at its ``src``), interleaved, so that
+both see the same machine state; the report gives current / REV ratios with both sides'
+accuracy. Without ``--against`` the same workloads run for the current code alone. The
+worktree is removed at the end, also on Ctrl-C or SIGTERM.
 
 Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
 tracked benchmarks/results.json is written only when named, and never by ``--quick``.
@@ -21,6 +36,7 @@ import json
 import math
 import os
 import platform
+import signal
 import subprocess
 import sys
 import tempfile
@@ -35,9 +51,29 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks import workloads  # noqa: E402
 from benchmarks.profile_kernel import profile  # noqa: E402
-from drillstring import (__version__, Problem, Scenario, SimulationResult,  # noqa: E402
-                         StoppingRule, simulate, solve)
+from benchmarks.side_by_side import (  # noqa: E402
+    BenchmarkError,
+    Side,
+    batch,
+    calibrated,
+    ratio,
+    ratios,
+    resolve_revision,
+    revision_worktree,
+    study,
+    workload,
+)
+from drillstring import (  # noqa: E402
+    Problem,
+    Scenario,
+    SimulationResult,
+    StoppingRule,
+    __version__,
+    simulate,
+    solve,
+)
 from drillstring.numerics.integrator import Integrator  # noqa: E402
 from drillstring.physics.conditions import RPM  # noqa: E402
 from drillstring.physics.nominal import initial_state, nominal_solution  # noqa: E402
@@ -80,6 +116,21 @@ CASES = {
     "AST headline": Case("ast"),
     "AST lead 10 deg": Case("ast", {**DESIGN_POINT, "lead_angle": 10.0}),
 }
+#: side by side: one settled point per case (the Fig. 11 AST point is irregular), and the
+#: kernel per step also with both AST friction discs active
+SIDE_POINTS = {**CASES, "Fig. 11 AST (171 kN, 80 RPM, vertical)": Case(
+    "ast", {"W0": 171e3, "Omega0": 80 * RPM})}
+KERNEL_CASES = {**CASES, "AST lead 10 deg, both discs (Delta 0.5, 90 deg)": Case(
+    "ast", {**DESIGN_POINT, "lead_angle": 10.0, "Delta": 0.5, "inclination": 90.0})}
+#: worker processes of the side-by-side studies
+JOBS = 2
+#: the default design study and the reproduction, and their --quick stand-ins
+DESIGN_STUDY = ("design", "--jobs", str(JOBS), "--no-plot", "--quiet")
+REPRODUCE_ALL = ("reproduce", "--figure", "all", "--jobs", str(JOBS), "--quiet")
+DESIGN_STAND_IN = ("design", "--lead-angle", "30,45,70", "--spring-stiffness", "1522.5,11133",
+                   "--rpms", "50", "--inclinations", "0", "--jobs", str(JOBS), "--no-plot",
+                   "--quiet")
+REPRODUCE_STAND_IN = ("reproduce", "--figure", "7", "--jobs", str(JOBS), "--quiet")
 #: cases of the regularised baseline (the issue's headline case and design-study point)
 REGULARISED_CASES = ("benchmark headline", "AST lead 10 deg")
 #: design-study sample for stop-when-settled vs fixed duration: (lead angle, K_b, RPM)
@@ -102,19 +153,23 @@ class Sizes:
     fixed_duration: float  #: the long fixed-duration run of the settling check [s]
     unsettled_duration: float  #: run length of the analysis-cost check [s]
     design_sample: tuple[tuple[float, float, float], ...]
-    full_design_study: bool
+    point_repeats: int  #: side by side: best of this many settled runs of a point
+    design: tuple[str, ...]  #: side by side: the design study's command line
+    reproduce: tuple[str, ...]  #: side by side: the reproduction's command line
 
 
 FULL = Sizes(warmup=30.0, kernel_seconds=2.0, repeats=10, plain_steps=20000,
              regularised_duration=100.0, regularised_budget=600.0,
              memory_durations=(100.0, 300.0, 1000.0), fixed_duration=1000.0,
              unsettled_duration=600.0,
-             design_sample=DESIGN_SAMPLE, full_design_study=True)
+             design_sample=DESIGN_SAMPLE, point_repeats=3, design=DESIGN_STUDY,
+             reproduce=REPRODUCE_ALL)
 QUICK = Sizes(warmup=10.0, kernel_seconds=1.0, repeats=3, plain_steps=2000,
               regularised_duration=30.0, regularised_budget=60.0,
               memory_durations=(50.0, 100.0, 200.0), fixed_duration=300.0,
               unsettled_duration=100.0,
-              design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], full_design_study=False)
+              design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], point_repeats=1,
+              design=DESIGN_STAND_IN, reproduce=REPRODUCE_STAND_IN)
 
 
 def log(text: str) -> None:
@@ -351,35 +406,112 @@ def settled_vs_fixed(sizes: Sizes) -> dict[str, Any]:
             / sum(r["settled_wall_s"] for r in rows.values())}
 
 
-def design_study(sizes: Sizes, sample: dict[str, Any]) -> dict[str, Any]:
-    """The default AST design study (all cores, no store): wall time, statuses, and the
-    simulated time against running every point for the study's maximum duration. With
-    ``--quick`` only an estimate from the design sample's per-point wall time."""
-    import drillstring.studies as studies
+def machine() -> dict[str, Any]:
+    """A short description of the machine: CPU model, cores, memory, Python, numba threads."""
+    import numba
 
-    study = studies.design_study()
-    n_points = sum(math.prod(len(values) for _, values in grid.dims) for grid in study.grids)
-    jobs = studies.default_jobs()
-    design_rows = [r for k, r in sample["points"].items() if k.startswith("design")]
-    per_point = float(np.mean([r["settled_wall_s"] for r in design_rows]))
-    out = {"points": n_points, "jobs": jobs, "max_duration_s": study.function.max_duration,
-           "estimated_wall_s_from_sample": per_point * n_points / jobs}
-    if not sizes.full_design_study:
-        return out
-    log(f"design study: {n_points} points on {jobs} processes")
-    outcome = studies.run_studies([study], jobs=jobs)
-    data = outcome.datasets[0]
-    duration = data["duration"].values.ravel()
-    wall = data["wall_time"].values.ravel()
-    status = data["status"].values.ravel()
-    statuses, counts = np.unique(status, return_counts=True)
-    fixed_cost = np.nansum(wall * study.function.max_duration / duration)
-    out.update(wall_s=outcome.wall_time, point_wall_s_sum=float(np.nansum(wall)),
-               simulated_s_sum=float(np.nansum(duration)),
-               statuses={str(s): int(c) for s, c in zip(statuses, counts)},
-               fixed_max_duration_estimate_s=float(fixed_cost),
-               settling_speedup_estimate=float(fixed_cost / np.nansum(wall)),
-               simulated_time_ratio=float(study.function.max_duration * duration.size / np.nansum(duration)))
+    cpu = "?"
+    try:
+        with open("/proc/cpuinfo") as info:
+            cpu = next((line.split(":", 1)[1].strip() for line in info
+                        if line.startswith("model name")), cpu)
+    except OSError:
+        cpu = platform.processor() or cpu
+    memory_gb = math.nan
+    try:
+        with open("/proc/meminfo") as info:
+            memory_gb = int(next(line.split()[1] for line in info
+                                 if line.startswith("MemTotal"))) / 1e6
+    except (OSError, StopIteration):
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cpu": cpu, "cpus": os.cpu_count(), "cores_available": cores,
+            "memory_GB": memory_gb, "platform": platform.platform(),
+            "python": platform.python_version(), "numba": numba.__version__,
+            "numba_threads": numba.get_num_threads(), "drillstring": __version__,
+            "load_average": os.getloadavg()}
+
+
+def calibration_section(sizes: Sizes) -> dict[str, Any]:
+    """The calibration workload in this process: the compiled and interpreted reference loop
+    and "moreau-python" over ``plain_steps`` steps of the benchmark headline."""
+    log("calibration")
+    out: dict[str, Any] = workloads.calibration()
+    out["moreau_python_benchmark_headline"] = workloads.plain(
+        "benchmark", {}, sizes.plain_steps)
+    out["threads"] = workloads.threads()
+    return out
+
+
+def _interleaved(sides: list[Side], index: int, run: Any) -> dict[str, Any]:
+    """``run(side)`` for every side, the order alternating with ``index`` (so that neither
+    side always runs first); {label: result}."""
+    order = sides if index % 2 == 0 else sides[::-1]
+    done = {side.label: run(side) for side in order}
+    return {side.label: done[side.label] for side in sides}
+
+
+def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> dict[str, Any]:
+    """Current / revision ratios of the timings (and of the calibrated timings) of two runs."""
+    current, revision = (r if fields is None else r[fields] for r in runs.values())
+    out: dict[str, Any] = {"ratio": ratios(current, revision)}
+    if fields is not None:
+        cal = [r["calibration"]["compiled"]["ns_per_iteration"] for r in runs.values()]
+        key = "ns_per_step" if "ns_per_step" in current else "wall_s"
+        out["calibrated_ratio"] = ratio(current.get(key, math.nan) / cal[0],
+                                        revision.get(key, math.nan) / cal[1])
+    for name in ("rop", "efficiency"):
+        if name in current:
+            out[f"{name}_relative_difference"] = ratio(current[name], revision[name]) - 1.0
+    return out
+
+
+def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
+    """The workloads of `benchmarks.workloads` and the command-line studies for each of
+    ``sides`` (fresh processes, interleaved), with current / revision ratios where there are
+    two sides, the calibration of this process before and after, and the batch figures of
+    the design study (points per second per core, busy share, lock-step bound)."""
+    out: dict[str, Any] = {"sides": [side.label for side in sides],
+                           "calibration_before": workloads.calibration()}
+    log("side by side: load or compile the kernel of every side")
+    out["warmup"] = {side.label: workload(side, "warmup") for side in sides}
+    index = 0
+    groups: list[tuple[str, dict[str, Case], str, dict[str, Any]]] = [
+        ("points", SIDE_POINTS, "point", {"repeats": sizes.point_repeats}),
+        ("kernel", KERNEL_CASES, "kernel", {"warmup": sizes.warmup,
+                                            "seconds": sizes.kernel_seconds,
+                                            "repeats": sizes.repeats}),
+        ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
+         {"steps": sizes.plain_steps})]
+    for group, cases, name, arguments in groups:
+        out[group] = {}
+        for label, case in cases.items():
+            log(f"side by side: {name} {label}")
+            runs = _interleaved(sides, index, lambda side, c=case, w=name, a=arguments: workload(
+                side, w, model=c.model, inputs=c.inputs, **a))
+            index += 1
+            for run in runs.values():
+                r = run["result"]
+                seconds = r["wall_s"] if "wall_s" in r else r["ns_per_step"] * 1e-9
+                run["calibrated"] = calibrated(seconds, run["calibration"])
+            out[group][label] = {"runs": runs, **(_compare(runs) if len(sides) == 2 else {})}
+    out["studies"] = {}
+    for label, arguments in (("design", sizes.design), ("reproduce", sizes.reproduce)):
+        log(f"side by side: {' '.join(arguments)}")
+        runs = _interleaved(sides, index, lambda side, a=arguments: study(side, a))
+        index += 1
+        entry: dict[str, Any] = {"command": "drillstring " + " ".join(arguments),
+                                 "stand_in": arguments not in (DESIGN_STUDY, REPRODUCE_ALL),
+                                 "runs": runs}
+        if len(sides) == 2:
+            entry.update(_compare(runs, fields=None))
+        if label == "design":
+            entry["batch"] = {side: batch(run, JOBS) for side, run in runs.items()}
+        for run in runs.values():
+            del run["per_point"]
+            run["calibrated"] = calibrated(run["wall_s"], out["calibration_before"])
+        out["studies"][label] = entry
+    out["calibration_after"] = workloads.calibration()
     return out
 
 
@@ -422,30 +554,40 @@ def table(results: dict[str, Any]) -> str:
     def add(label: str, value: str) -> None:
         lines.append(f"  {label:<58} {value}")
 
-    k, ops = results["kernel"], results["operating_points"]
-    lines.append("Kernel and plain-Python stepper (per step)")
+    if "calibration" in results:
+        side_by_side_table(results, add, lines)
+    k = results.get("kernel", {})
+    if k:
+        lines.append("Kernel and plain-Python stepper (per step)")
     for name, r in k.items():
         add(f"{name}: kernel ns/step (target <= 300)", f"{r['kernel_ns_per_step']:.0f}")
         add(f"{name}: plain Python us/step", f"{r['plain_ns_per_step'] / 1e3:.1f}")
         add(f"{name}: speed-up over plain Python (target >= 50)",
             f"{r['plain_over_kernel']:.0f}x  (trajectory deviation "
             f"{r['plain_max_relative_deviation']:.1e})")
-    lines.append("Profile (ns per step): solver / delay lookup / history push / records / rest")
+    if k:
+        lines.append("Profile (ns per step): solver / delay lookup / history push / records / rest")
     for name, r in k.items():
         add(name, f"{r['solver_ns']:.0f} / {r['delay_lookup_ns']:.0f} / "
                   f"{r['history_push_ns']:.0f} / {r['records_ns_per_step']:.0f} / "
                   f"{r['rest_ns']:.0f}  (record row {r['record_row_ns']:.0f} ns)")
-    lines.append("Operating point (simulate, stop when settled; target < 0.5 s)")
+    ops = results.get("operating_points", {})
+    if ops:
+        lines.append("Operating point (simulate, stop when settled; target < 0.5 s)")
     for name, r in ops.items():
         add(name, f"{r['wall_s']:.3f} s, {r['status']}, {r['simulated_s']:.0f} s simulated, "
                   f"{r['cycles']} cycles, {r['kernel_ns_per_step_in_run']:.0f} ns/step, "
                   f"{100 * r['outside_kernel_share']:.0f} % outside kernel")
-    a = results["analysis_cost"]
-    add(f"analysis between chunks, unsettled {a['duration_s']:g} s point ({a['chunks']} chunks)",
-        f"{a['analysis_s']:.2f} s = {100 * a['analysis_over_fixed_run']:.0f} % of the "
-        f"fixed run ({a['fixed_run_wall_s']:.2f} s)")
-    lines.append("Regularised solve_ivp baseline at matched 1 % accuracy (per operating point)")
-    for name, r in results["regularised"].items():
+    if "analysis_cost" in results:
+        a = results["analysis_cost"]
+        add(f"analysis between chunks, unsettled {a['duration_s']:g} s point "
+            f"({a['chunks']} chunks)",
+            f"{a['analysis_s']:.2f} s = {100 * a['analysis_over_fixed_run']:.0f} % of the "
+            f"fixed run ({a['fixed_run_wall_s']:.2f} s)")
+    if "regularised" in results:
+        lines.append("Regularised solve_ivp baseline at matched 1 % accuracy (per operating "
+                     "point)")
+    for name, r in results.get("regularised", {}).items():
         if r["matched"]:
             add(f"{name} ({r['duration_s']:g} s)",
                 f"{r['speedup']:.0f}x  (eps {r['eps']:g}, rtol {r['rtol']:g}, {r['method']}: "
@@ -462,40 +604,129 @@ def table(results: dict[str, Any]) -> str:
             add(f"{name} ({r['duration_s']:g} s)",
                 f">= {r['speedup_lower_bound']:.0f}x  (no setting reached 1 % within "
                 f"{r['budget_s']:g} s)")
-    mem = results["memory"]
-    lines.append("Memory (AST, tracemalloc peak)")
+    mem = results.get("memory", {"runs": []})
+    if mem["runs"]:
+        lines.append("Memory (AST, tracemalloc peak)")
     for r in mem["runs"]:
         label = f"{r['duration_s']:.0f} s " + ("fixed" if r["requested"] else "settled")
         add(label, f"peak {r['peak_MB']:.1f} MB = {r['peak_over_output']:.2f} x output "
                    f"({r['output_MB']:.1f} MB), history {r['history_MB']:.3f} MB")
-    add("growth: peak vs output [MB per simulated s]",
-        f"{mem['peak_MB_per_simulated_s']:.3f} vs {mem['output_MB_per_simulated_s']:.3f}")
-    sf = results["settled_vs_fixed"]
-    lines.append(f"Stop when settled vs fixed {sf['fixed_duration_s']:g} s "
-                 "(relative differences; target < 0.5 %)")
+    if mem["runs"]:
+        add("growth: peak vs output [MB per simulated s]",
+            f"{mem['peak_MB_per_simulated_s']:.3f} vs {mem['output_MB_per_simulated_s']:.3f}")
+    sf = results.get("settled_vs_fixed", {"points": {}})
+    if sf["points"]:
+        lines.append(f"Stop when settled vs fixed {sf['fixed_duration_s']:g} s "
+                     "(relative differences; target < 0.5 %)")
     for name, r in sf["points"].items():
         add(name, f"ROP {100 * r['rop_difference']:.2f} %, eta "
                   f"{100 * r['efficiency_difference']:.2f} %, {r['status']} at "
                   f"{r['settled_duration_s']:.0f} s, {r['speedup']:.1f}x faster")
-    add("total speed-up of the sample", f"{sf['total_speedup']:.1f}x")
-    ds = results["design_study"]
-    lines.append(f"Default AST design study ({ds['points']} points, {ds['jobs']} processes)")
-    if "wall_s" in ds:
-        add("wall time", f"{ds['wall_s']:.0f} s; statuses {ds['statuses']}")
-        add("speed-up of stopping when settled (est. vs fixed max_duration)",
-            f"{ds['settling_speedup_estimate']:.1f}x")
-    add("estimate from the sample's per-point time", f"{ds['estimated_wall_s_from_sample']:.0f} s")
-    cache = results["compile_cache"]
-    lines.append("First simulate in a fresh process")
-    add("warm cache / cold cache [s]", f"{cache['warm']['first_simulate_s']:.2f} / "
-                                       f"{cache['cold']['first_simulate_s']:.2f} "
-                                       f"({cache['cold_over_warm']:.0f}x)")
+    if sf["points"]:
+        add("total speed-up of the sample", f"{sf['total_speedup']:.1f}x")
+    if "compile_cache" in results:
+        cache = results["compile_cache"]
+        lines.append("First simulate in a fresh process")
+        add("warm cache / cold cache [s]", f"{cache['warm']['first_simulate_s']:.2f} / "
+                                           f"{cache['cold']['first_simulate_s']:.2f} "
+                                           f"({cache['cold_over_warm']:.0f}x)")
     return "\n".join(lines)
+
+
+def _measure(r: dict[str, Any]) -> str:
+    """ROP and efficiency with their 95 % half-widths."""
+    return (f"ROP {r['rop']:.4e} ± {r['rop_ci']:.1e}, eta {r['efficiency']:.4f} ± "
+            f"{r['efficiency_ci']:.4f}")
+
+
+def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> None:
+    """The machine, the calibration and the side-by-side section of the table."""
+    m, cal = results["machine"], results["calibration"]
+    lines.append(f"Machine: {m['cpu']}, {m['cores_available']} cores, load average "
+                 f"{m['load_average'][0]:.2f} before, {results['load_average_after'][0]:.2f} "
+                 f"after; numba threads {cal['threads']['numba']}, OS threads "
+                 f"{cal['threads']['os']}")
+    plain = cal["moreau_python_benchmark_headline"]
+    add("calibration: compiled reference loop [ns/iteration]",
+        f"{cal['compiled']['ns_per_iteration']:.2f} (process "
+        f"{cal['compiled']['process_ns_per_iteration']:.2f})")
+    add("calibration: interpreted reference loop [ns/iteration]",
+        f"{cal['python']['ns_per_iteration']:.0f} (process "
+        f"{cal['python']['process_ns_per_iteration']:.0f})")
+    add(f"calibration: moreau-python, benchmark headline, {plain['steps']} steps [us/step]",
+        f"{plain['ns_per_step'] / 1e3:.1f} (process {plain['process_ns_per_step'] / 1e3:.1f})")
+    sbs = results.get("side_by_side")
+    if sbs is None:
+        return
+    sides = sbs["sides"]
+    two = len(sides) == 2
+    lines.append("Side by side, fresh processes: " + (f"{sides[0]} vs {sides[1]} (ratio "
+                 "current / revision; c.r.: calibrated ratio)" if two else sides[0]))
+    for label, e in sbs["points"].items():
+        r = [e["runs"][side]["result"] for side in sides]
+        text = "; ".join(f"{x['wall_s']:.3f} s wall, {x['process_s']:.3f} s process, "
+                         f"{x['steps']:.3g} steps, {x['simulated_s']:.0f} s simulated, "
+                         f"{x['status']}, {_measure(x)}" for x in r)
+        add(f"point {label}", text)
+        if two:
+            add("  ratio wall / steps / c.r.", f"{e['ratio']['wall_s']:.2f} / "
+                f"{e['ratio']['steps']:.2f} / {e['calibrated_ratio']:.2f}; ROP and eta differ by "
+                f"{100 * e['rop_relative_difference']:+.3f} / "
+                f"{100 * e['efficiency_relative_difference']:+.3f} %")
+        for x in r:
+            solver = x["solver"]
+            add("  solver sweeps per step mean / max",
+                f"{solver.get('solver_iterations_mean', math.nan):.3f} / "
+                f"{solver.get('solver_iterations_max', math.nan)}, uncertified steps "
+                f"{solver.get('uncertified_steps', '?')}")
+    for label, e in sbs["kernel"].items():
+        r = [e["runs"][side] for side in sides]
+        text = "; ".join(f"{x['result']['ns_per_step']:.0f} ns/step (process "
+                         f"{x['result']['process_ns_per_step']:.0f}) = "
+                         f"{x['calibrated']['over_compiled_iteration']:.1f} ref. iterations, "
+                         f"dt {x['result']['dt_s']:.3g} s" for x in r)
+        add(f"kernel {label}", text + (f"; ratio {e['ratio']['ns_per_step']:.2f}, c.r. "
+                                       f"{e['calibrated_ratio']:.2f}" if two else ""))
+    for label, e in sbs["plain"].items():
+        r = [e["runs"][side]["result"] for side in sides]
+        add(f"moreau-python {label} [us/step]", " vs ".join(
+            f"{x['ns_per_step'] / 1e3:.1f}" for x in r))
+    for label, e in sbs["studies"].items():
+        tag = " (STAND-IN, not the full study)" if e["stand_in"] else ""
+        add(f"{label}{tag}", e["command"])
+        for side in sides:
+            r = e["runs"][side]
+            add(f"  {side}", f"{r['wall_s']:.1f} s wall, {r['process_s']:.1f} s process, "
+                             f"{r['points']} points, {r['statuses']}")
+        if two:
+            add("  ratio wall / process", f"{e['ratio']['wall_s']:.2f} / "
+                                          f"{e['ratio']['process_s']:.2f}")
+        for side, b in e.get("batch", {}).items():
+            add(f"  batch {side}", f"{b['points_per_s_per_core']:.3f} points/s/core "
+                f"({b['points_per_process_s']:.3f} per process s), workers "
+                f"busy {100 * b['busy_share']:.0f} %, lock-step of points sharing a model "
+                f"would use {100 * b['lockstep_efficiency_same_model']:.0f} % of its steps")
+
+
+#: the sections of a run, in order; "side_by_side" runs against ``--against`` when given
+SECTIONS = ("calibration", "compile_cache", "side_by_side", "kernel", "operating_points",
+            "analysis_cost", "memory", "settled_vs_fixed", "regularised")
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    """SIGTERM ends the run like Ctrl-C (the temporary worktree is removed on the way out)."""
+    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes (development)")
+    parser.add_argument("--against", metavar="REV", default=None,
+                        help="git revision to run side by side with the current code "
+                             "(a temporary worktree; default: the current code alone)")
+    parser.add_argument("--only", default=",".join(SECTIONS),
+                        help="comma list of sections to run (default: all): "
+                             + ", ".join(SECTIONS))
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="results file (default benchmarks/out/results.json; name "
                              "benchmarks/results.json to update the tracked results)")
@@ -503,26 +734,50 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick and args.out.resolve() == TRACKED_RESULTS.resolve():
         parser.error("--quick never overwrites the tracked benchmarks/results.json: choose "
                      "another --out")
+    chosen = [name.strip() for name in args.only.split(",") if name.strip()]
+    unknown = sorted(set(chosen) - set(SECTIONS))
+    if unknown or not chosen:
+        parser.error(f"--only {args.only!r}: unknown section(s) {', '.join(unknown)}; choose "
+                     f"from {', '.join(SECTIONS)}")
+    if args.against is not None:
+        try:
+            resolve_revision(args.against)
+        except BenchmarkError as error:
+            parser.error(str(error))
     sizes = QUICK if args.quick else FULL
+    signal.signal(signal.SIGTERM, _terminate)
     start = time.perf_counter()
-    results: dict[str, Any] = {
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "cpus": os.cpu_count(), "drillstring": __version__,
-                    "load_average": os.getloadavg()},
-        "quick": args.quick, "sizes": sizes.__dict__,
-        "compile_cache": compile_cache()}
+    results: dict[str, Any] = {"machine": machine(), "quick": args.quick, "sizes": sizes.__dict__,
+                               "against": args.against, "command": sys.argv}
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    sections = (("kernel", lambda: kernel_and_plain(sizes)),
-                ("operating_points", lambda: operating_points(sizes)),
-                ("analysis_cost", lambda: analysis_cost(sizes)),
-                ("memory", lambda: memory(sizes)),
-                ("settled_vs_fixed", lambda: settled_vs_fixed(sizes)),
-                ("regularised", lambda: regularised(sizes)),
-                ("design_study", lambda: design_study(sizes, results["settled_vs_fixed"])))
-    for name, measure in sections:
-        results[name] = measure()
-        results["wall_s"] = time.perf_counter() - start
-        args.out.write_text(json.dumps(results, indent=1, default=float))  # partial results
+    current = Side("current", ROOT / "src")
+
+    def compare() -> dict[str, Any]:
+        if args.against is None:
+            return side_by_side(sizes, [current])
+        with revision_worktree(args.against) as revision:
+            return side_by_side(sizes, [current, revision])
+
+    measures = {"calibration": lambda: calibration_section(sizes),
+                "compile_cache": compile_cache, "side_by_side": compare,
+                "kernel": lambda: kernel_and_plain(sizes),
+                "operating_points": lambda: operating_points(sizes),
+                "analysis_cost": lambda: analysis_cost(sizes), "memory": lambda: memory(sizes),
+                "settled_vs_fixed": lambda: settled_vs_fixed(sizes),
+                "regularised": lambda: regularised(sizes)}
+    try:
+        for name in SECTIONS:
+            if name in chosen or name == "calibration":
+                results[name] = measures[name]()
+                results["wall_s"] = time.perf_counter() - start
+                results["load_average_after"] = os.getloadavg()
+                args.out.write_text(json.dumps(results, indent=1, default=float))  # partial
+    except BenchmarkError as error:
+        log(f"error: {error}")
+        return 1
+    except KeyboardInterrupt:
+        log(f"interrupted; partial results in {args.out}")
+        return 1
     print(table(results))
     print(f"results written to {args.out} ({results['wall_s']:.0f} s)")
     return 0

@@ -1,0 +1,263 @@
+"""Workloads of the benchmark suite that run in a fresh process against any code version, and
+the fixed calibration workload that makes their timings machine-independent.
+
+``python -m benchmarks.workloads WORKLOAD JSON-ARGUMENTS`` (in the repository root) runs one workload with whatever
+`drillstring` the interpreter imports (``benchmarks/run.py --against REV`` points PYTHONPATH at
+the ``src`` of a worktree of REV) and prints one JSON object. The workloads use only calls that
+the package has had since 0.2.0 (commit cca30db): `drillstring.solve` of a `Problem`, the
+result's measures and counters, and `Integrator.advance`; newer counters are read where they
+exist. Every timing comes with wall time and process time, the threads that ran and the
+calibration measured in the same process.
+
+Calibration: `reference_loop` is a fixed piece of floating-point arithmetic (a semi-implicit
+Euler step of a damped oscillator with a velocity clamp, 13 operations in one dependency chain
+per iteration) that does not change between code versions. Compiled by numba it measures the
+machine's speed for compiled code (ns per iteration); its own source run by the interpreter
+(``reference_loop.py_func``) measures the speed of interpreted Python. Ratios of a timing to
+these are what another machine reproduces.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+from numba import njit
+
+#: iterations of the compiled calibration loop (about 0.05-0.1 s)
+COMPILED_ITERATIONS = 20_000_000
+#: iterations of the interpreted calibration loop (about 0.1-0.2 s)
+PYTHON_ITERATIONS = 200_000
+#: repeats of each calibration loop (the shortest counts)
+CALIBRATION_REPEATS = 3
+
+
+@njit(cache=True)
+def reference_loop(n: int) -> float:
+    """The calibration arithmetic: ``n`` semi-implicit Euler steps of x'' = -x - 0.1 x' with
+    step 1e-3 and |x'| clamped at 2 (returns the final x + x', so nothing is optimised away)."""
+    x, v = 1.0, 0.0
+    h = 1e-3
+    for _ in range(n):
+        v = v + h * (-x - 0.1 * v)
+        v = min(max(v, -2.0), 2.0)
+        x = x + h * v
+        x = x * 0.9999999 + 1e-9
+    return x + v
+
+
+def threads() -> dict[str, int]:
+    """Threads of this process: numba's thread pool size, Python threads, OS threads."""
+    import numba
+
+    with open("/proc/self/status") as status:
+        os_threads = next(
+            (int(line.split()[1]) for line in status if line.startswith("Threads:")), -1
+        )
+    return {
+        "numba": int(numba.get_num_threads()),
+        "python": threading.active_count(),
+        "os": os_threads,
+    }
+
+
+def timed(function: Callable[[], Any]) -> tuple[dict[str, float], Any]:
+    """({"wall_s", "process_s"}, result) of one call of ``function``."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = function()
+    return {"wall_s": time.perf_counter() - wall, "process_s": time.process_time() - cpu}, result
+
+
+def best(function: Callable[[], Any], repeats: int) -> tuple[dict[str, float], Any]:
+    """The shortest wall time of ``repeats`` calls (with its process time), and its result."""
+    runs = [timed(function) for _ in range(max(1, repeats))]
+    return min(runs, key=lambda run: run[0]["wall_s"])
+
+
+def calibration() -> dict[str, Any]:
+    """ns per iteration of `reference_loop`, compiled and interpreted (best of
+    `CALIBRATION_REPEATS`, wall and process time)."""
+    reference_loop(10)  # compile or load from the cache before timing
+    out = {}
+    for name, function, n in (
+        ("compiled", reference_loop, COMPILED_ITERATIONS),
+        ("python", reference_loop.py_func, PYTHON_ITERATIONS),
+    ):
+        times, _ = best(lambda f=function, n=n: f(n), CALIBRATION_REPEATS)
+        out[name] = {
+            "iterations": n,
+            **times,
+            "ns_per_iteration": times["wall_s"] / n * 1e9,
+            "process_ns_per_iteration": times["process_s"] / n * 1e9,
+        }
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# workloads (each returns a JSON-ready dict)
+
+
+def _problem(model: str, inputs: dict[str, float], duration: float | None = None) -> Any:
+    from drillstring import Problem, Scenario, StoppingRule
+
+    return Problem(model, Scenario(**inputs), stop=StoppingRule(duration=duration))
+
+
+def _iterations(counters: dict[str, Any]) -> dict[str, Any]:
+    """Per-step solver work from the result's counters (mean and max sweeps per step, and the
+    certificate), under whatever names this code version has."""
+    keys = [k for k in counters if "iteration" in k or "sweep" in k or "residual" in k]
+    keys += [k for k in ("steps", "uncertified_steps", "nonconverged_steps") if k in counters]
+    return {k: counters[k] for k in keys}
+
+
+def point(model: str, inputs: dict[str, float], repeats: int = 1) -> dict[str, Any]:
+    """One operating point, stop when settled (the default tolerance), after a warm-up: the
+    best of ``repeats`` (wall and process time of `drillstring.solve`, model build included),
+    steps taken, simulated time, and the measures with their 95 % intervals."""
+    from drillstring import solve
+
+    solve(_problem(model, inputs, duration=1.0))  # load the compiled kernel
+    times, result = best(lambda: solve(_problem(model, inputs)), repeats)
+    m = result.measures
+    steps = result.counters.get("steps", result.duration / result.dt)
+    return {
+        **times,
+        "status": str(result.status),
+        "simulated_s": float(result.duration),
+        "dt_s": float(result.dt),
+        "steps": int(steps),
+        "ns_per_step_in_run": times["wall_s"] / steps * 1e9,
+        "rop": float(m.rop),
+        "rop_ci": float(getattr(m, "rop_ci", math.nan)),
+        "efficiency": float(m.efficiency),
+        "efficiency_ci": float(getattr(m, "efficiency_ci", math.nan)),
+        "motion": str(getattr(m, "motion", "")),
+        "solver": _iterations(dict(result.counters)),
+    }
+
+
+def kernel(
+    model: str, inputs: dict[str, float], warmup: float, seconds: float, repeats: int
+) -> dict[str, Any]:
+    """Kernel time per step at the operating point, past a ``warmup`` [s] transient: the best
+    of ``repeats`` chunks of ``seconds`` of `Integrator.advance` (wall and process time). Where
+    the integrator cannot be built as at 0.2.0, the time of a fixed-duration solve per step
+    (``"via": "solve"``, which includes the analysis)."""
+    try:
+        from drillstring.numerics.integrator import Integrator
+        from drillstring.physics.nominal import initial_state, nominal_solution
+
+        built = _problem(model, inputs).build()
+        nominal = nominal_solution(built)
+        integrator = Integrator(built, nominal, *initial_state(built, nominal))
+    except (ImportError, TypeError, AttributeError) as error:
+        return _kernel_via_solve(model, inputs, warmup, seconds, repeats, repr(error))
+    integrator.advance(warmup)
+    steps = round(seconds / integrator.dt)
+    runs = []
+    for _ in range(max(1, repeats)):
+        before = integrator.counters.get("steps", 0)
+        times, _ = timed(lambda: integrator.advance(seconds))
+        taken = integrator.counters.get("steps", 0) - before or steps
+        runs.append((times, taken))
+    times, taken = min(runs, key=lambda run: run[0]["wall_s"] / run[1])
+    counters = dict(integrator.counters)
+    return {
+        "via": "integrator",
+        "dt_s": float(integrator.dt),
+        "steps_timed": int(taken),
+        "ns_per_step": times["wall_s"] / taken * 1e9,
+        "process_ns_per_step": times["process_s"] / taken * 1e9,
+        "solver": _iterations(counters),
+    }
+
+
+def _kernel_via_solve(
+    model: str, inputs: dict[str, float], warmup: float, seconds: float, repeats: int, why: str
+) -> dict[str, Any]:
+    from drillstring import solve
+
+    solve(_problem(model, inputs, duration=1.0))
+    times, result = best(lambda: solve(_problem(model, inputs, duration=warmup + seconds)), repeats)
+    steps = result.counters["steps"]
+    return {
+        "via": "solve",
+        "why": why,
+        "dt_s": float(result.dt),
+        "steps_timed": int(steps),
+        "ns_per_step": times["wall_s"] / steps * 1e9,
+        "process_ns_per_step": times["process_s"] / steps * 1e9,
+        "solver": _iterations(dict(result.counters)),
+    }
+
+
+def plain(model: str, inputs: dict[str, float], steps: int) -> dict[str, Any]:
+    """The "moreau-python" method (the kernel's source run by the interpreter) over a fixed
+    number of ``steps`` of the operating point: ns per step, wall and process time."""
+    from drillstring import solve
+
+    probe = solve(_problem(model, inputs, duration=1e-3))
+    problem = _problem(model, inputs, duration=steps * probe.dt)
+    times, result = timed(lambda: solve(problem, "moreau-python"))
+    taken = result.counters.get("steps", steps)
+    return {
+        **times,
+        "steps": int(taken),
+        "ns_per_step": times["wall_s"] / taken * 1e9,
+        "process_ns_per_step": times["process_s"] / taken * 1e9,
+    }
+
+
+def warmup() -> dict[str, Any]:
+    """Load (or compile) the kernel for both models; the time this takes."""
+    from drillstring import solve
+
+    times, _ = timed(
+        lambda: [solve(_problem(model, {}, duration=0.1)) for model in ("benchmark", "ast")]
+    )
+    return times
+
+
+WORKLOADS: dict[str, Callable[..., dict[str, Any]]] = {
+    "point": point,
+    "kernel": kernel,
+    "plain": plain,
+    "warmup": warmup,
+}
+
+
+def main(argv: list[str]) -> int:
+    """Run the workload ``argv[0]`` with the keyword arguments of the JSON object ``argv[1]``
+    and print its result, the calibration and the threads as one JSON object."""
+    import drillstring
+
+    name, arguments = argv[0], json.loads(argv[1]) if len(argv) > 1 else {}
+    load_before = os.getloadavg()
+    result = WORKLOADS[name](**arguments)
+    print(
+        json.dumps(
+            {
+                "workload": name,
+                "result": result,
+                "threads": threads(),
+                "calibration": calibration(),
+                "load_average": [load_before, os.getloadavg()],
+                "drillstring": {
+                    "version": getattr(drillstring, "__version__", "?"),
+                    "file": drillstring.__file__,
+                },
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
