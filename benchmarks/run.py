@@ -168,7 +168,7 @@ QUICK = Sizes(warmup=10.0, kernel_seconds=1.0, repeats=3, plain_steps=2000,
               regularised_duration=30.0, regularised_budget=60.0,
               memory_durations=(50.0, 100.0, 200.0), fixed_duration=300.0,
               unsettled_duration=100.0,
-              design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], point_repeats=1,
+              design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], point_repeats=3,
               design=DESIGN_STAND_IN, reproduce=REPRODUCE_STAND_IN)
 
 
@@ -456,10 +456,15 @@ def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> 
     current, revision = (r if fields is None else r[fields] for r in runs.values())
     out: dict[str, Any] = {"ratio": ratios(current, revision)}
     if fields is not None:
-        cal = [r["calibration"]["compiled"]["ns_per_iteration"] for r in runs.values()]
-        key = "ns_per_step" if "ns_per_step" in current else "wall_s"
-        out["calibrated_ratio"] = ratio(current.get(key, math.nan) / cal[0],
-                                        revision.get(key, math.nan) / cal[1])
+        for name, key, unit in (("calibrated_ratio", "wall_s", "ns_per_iteration"),
+                                ("calibrated_process_ratio", "process_s",
+                                 "process_ns_per_iteration")):
+            if "ns_per_step" in current:  # a per-step figure
+                key = key.replace("wall_s", "ns_per_step").replace("process_s",
+                                                                   "process_ns_per_step")
+            cal = [r["calibration"]["compiled"][unit] for r in runs.values()]
+            out[name] = ratio(current.get(key, math.nan) / cal[0],
+                              revision.get(key, math.nan) / cal[1])
     for name in ("rop", "efficiency"):
         if name in current:
             out[f"{name}_relative_difference"] = ratio(current[name], revision[name]) - 1.0
@@ -636,7 +641,7 @@ def table(results: dict[str, Any]) -> str:
 def _measure(r: dict[str, Any]) -> str:
     """ROP and efficiency with their 95 % half-widths."""
     return (f"ROP {r['rop']:.4e} ± {r['rop_ci']:.1e}, eta {r['efficiency']:.4f} ± "
-            f"{r['efficiency_ci']:.4f}")
+            f"{r['efficiency_ci']:.1e}")
 
 
 def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> None:
@@ -663,22 +668,23 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
     lines.append("Side by side, fresh processes: " + (f"{sides[0]} vs {sides[1]} (ratio "
                  "current / revision; c.r.: calibrated ratio)" if two else sides[0]))
     for label, e in sbs["points"].items():
-        r = [e["runs"][side]["result"] for side in sides]
-        text = "; ".join(f"{x['wall_s']:.3f} s wall, {x['process_s']:.3f} s process, "
-                         f"{x['steps']:.3g} steps, {x['simulated_s']:.0f} s simulated, "
-                         f"{x['status']}, {_measure(x)}" for x in r)
-        add(f"point {label}", text)
-        if two:
-            add("  ratio wall / steps / c.r.", f"{e['ratio']['wall_s']:.2f} / "
-                f"{e['ratio']['steps']:.2f} / {e['calibrated_ratio']:.2f}; ROP and eta differ by "
-                f"{100 * e['rop_relative_difference']:+.3f} / "
-                f"{100 * e['efficiency_relative_difference']:+.3f} %")
-        for x in r:
+        add(f"point {label}", "")
+        for side in sides:
+            x = e["runs"][side]["result"]
             solver = x["solver"]
-            add("  solver sweeps per step mean / max",
-                f"{solver.get('solver_iterations_mean', math.nan):.3f} / "
-                f"{solver.get('solver_iterations_max', math.nan)}, uncertified steps "
-                f"{solver.get('uncertified_steps', '?')}")
+            add(f"  {side}", f"{x['wall_s']:.3f} s wall, {x['process_s']:.3f} s process, "
+                f"{x['steps']:.3g} steps, {x['simulated_s']:.0f} s simulated, {x['status']}")
+            add("", f"{_measure(x)}; sweeps per step mean / max "
+                    f"{solver.get('solver_iterations_mean', math.nan):.3f} / "
+                    f"{solver.get('solver_iterations_max', math.nan)}, uncertified "
+                    f"{solver.get('uncertified_steps', '?')}")
+        if two:
+            add("  ratio wall / process / steps / c.r. wall / c.r. process",
+                f"{e['ratio']['wall_s']:.2f} / {e['ratio']['process_s']:.2f} / "
+                f"{e['ratio']['steps']:.2f} / {e['calibrated_ratio']:.2f} / "
+                f"{e['calibrated_process_ratio']:.2f}")
+            add("  ROP and eta, current vs revision", f"{100 * e['rop_relative_difference']:+.3f}"
+                f" / {100 * e['efficiency_relative_difference']:+.3f} %")
     for label, e in sbs["kernel"].items():
         r = [e["runs"][side] for side in sides]
         text = "; ".join(f"{x['result']['ns_per_step']:.0f} ns/step (process "
@@ -686,7 +692,8 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
                          f"{x['calibrated']['over_compiled_iteration']:.1f} ref. iterations, "
                          f"dt {x['result']['dt_s']:.3g} s" for x in r)
         add(f"kernel {label}", text + (f"; ratio {e['ratio']['ns_per_step']:.2f}, c.r. "
-                                       f"{e['calibrated_ratio']:.2f}" if two else ""))
+                                       f"{e['calibrated_ratio']:.2f} (process "
+                                       f"{e['calibrated_process_ratio']:.2f})" if two else ""))
     for label, e in sbs["plain"].items():
         r = [e["runs"][side]["result"] for side in sides]
         add(f"moreau-python {label} [us/step]", " vs ".join(

@@ -1,13 +1,13 @@
 """Workloads of the benchmark suite that run in a fresh process against any code version, and
 the fixed calibration workload that makes their timings machine-independent.
 
-``python -m benchmarks.workloads WORKLOAD JSON-ARGUMENTS`` (in the repository root) runs one workload with whatever
-`drillstring` the interpreter imports (``benchmarks/run.py --against REV`` points PYTHONPATH at
-the ``src`` of a worktree of REV) and prints one JSON object. The workloads use only calls that
-the package has had since 0.2.0 (commit cca30db): `drillstring.solve` of a `Problem`, the
-result's measures and counters, and `Integrator.advance`; newer counters are read where they
-exist. Every timing comes with wall time and process time, the threads that ran and the
-calibration measured in the same process.
+``python -m benchmarks.workloads WORKLOAD JSON-ARGUMENTS`` (in the repository root) runs one
+workload with whatever `drillstring` the interpreter imports (``benchmarks/run.py --against
+REV`` points PYTHONPATH at the ``src`` of a worktree of REV) and prints one JSON object. The
+workloads use only calls that the package has had since 0.2.0 (commit cca30db):
+`drillstring.solve` of a `Problem`, the result's measures and counters, and
+`Integrator.advance`; newer counters are read where they exist. Every timing comes with wall
+time and process time, the threads that ran and the calibration measured in the same process.
 
 Calibration: `reference_loop` is a fixed piece of floating-point arithmetic (a semi-implicit
 Euler step of a damped oscillator with a velocity clamp, 13 operations in one dependency chain

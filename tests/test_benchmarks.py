@@ -27,10 +27,17 @@ from benchmarks.side_by_side import (  # noqa: E402
 )
 
 
-def worktrees() -> str:
-    return subprocess.run(
+def worktrees() -> set[str]:
+    """Folders of this repository's temporary benchmark worktrees (other worktrees may come
+    and go meanwhile)."""
+    listed = subprocess.run(
         ["git", "worktree", "list", "--porcelain"], cwd=ROOT, capture_output=True, text=True
     ).stdout
+    return {
+        line.split(" ", 1)[1]
+        for line in listed.splitlines()
+        if line.startswith("worktree ") and "drillstring-against-" in line
+    }
 
 
 def test_ratio_is_current_over_revision_and_nan_where_undefined() -> None:
@@ -74,7 +81,7 @@ def test_a_bad_revision_is_refused_before_anything_runs(tmp_path, capsys) -> Non
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert "--against 'no-such-revision-e7f' is not a git revision" in err
-    assert not out.exists() and worktrees() == before
+    assert not out.exists() and worktrees() <= before
     with pytest.raises(BenchmarkError, match="is not a git revision"):
         resolve_revision("--help")  # an option is no revision
     with pytest.raises(SystemExit) as exit_info:
@@ -88,6 +95,6 @@ def test_the_revision_worktree_is_removed_also_on_interruption() -> None:
     with pytest.raises(KeyboardInterrupt), revision_worktree("HEAD") as side:
         folder = side.src.parent
         assert (side.src / "drillstring" / "__init__.py").is_file()
-        assert str(folder) in worktrees()
+        assert str(folder) in worktrees() - before
         raise KeyboardInterrupt
-    assert not folder.exists() and worktrees() == before
+    assert not folder.exists() and str(folder) not in worktrees()
