@@ -80,6 +80,7 @@ from drillstring.physics.nominal import initial_state, nominal_solution  # noqa:
 from drillstring.simulation import runner as simulation  # noqa: E402
 from drillstring.simulation.analysis import Measures  # noqa: E402
 from drillstring.simulation.problem import MAX_DURATION  # noqa: E402
+from drillstring.studies.points import STUDY_MAX_DURATION  # noqa: E402
 
 TRACKED_RESULTS = ROOT / "benchmarks" / "results.json"
 DEFAULT_OUT = ROOT / "benchmarks" / "out" / "results.json"
@@ -120,6 +121,11 @@ CASES = {
 #: kernel per step also with both AST friction discs active
 SIDE_POINTS = {**CASES, "Fig. 11 AST (171 kN, 80 RPM, vertical)": Case(
     "ast", {"W0": 171e3, "Omega0": 80 * RPM})}
+#: the slowest point of the default design study (irregular, ~5000 s simulated to meet the
+#: 0.5 % tolerance at 0.2.0, within the study's cap): full mode only, one run per side
+SLOWEST_DESIGN_POINT = {"slowest design point (60 deg, 193 kN/m, 50 RPM, 90 deg)": Case(
+    "ast", {**DESIGN_POINT, "inclination": 90.0, "lead_angle": 60.0,
+            "K_b": 50e3 * (11133e3 / 50e3) ** 0.25})}
 KERNEL_CASES = {**CASES, "AST lead 10 deg, both discs (Delta 0.5, 90 deg)": Case(
     "ast", {**DESIGN_POINT, "lead_angle": 10.0, "Delta": 0.5, "inclination": 90.0})}
 #: worker processes of the side-by-side studies
@@ -154,6 +160,7 @@ class Sizes:
     unsettled_duration: float  #: run length of the analysis-cost check [s]
     design_sample: tuple[tuple[float, float, float], ...]
     point_repeats: int  #: side by side: best of this many settled runs of a point
+    slowest_point: bool  #: side by side: also the slowest design point (once per side)
     design: tuple[str, ...]  #: side by side: the design study's command line
     reproduce: tuple[str, ...]  #: side by side: the reproduction's command line
 
@@ -162,13 +169,15 @@ FULL = Sizes(warmup=30.0, kernel_seconds=2.0, repeats=10, plain_steps=20000,
              regularised_duration=100.0, regularised_budget=600.0,
              memory_durations=(100.0, 300.0, 1000.0), fixed_duration=1000.0,
              unsettled_duration=600.0,
-             design_sample=DESIGN_SAMPLE, point_repeats=3, design=DESIGN_STUDY,
+             design_sample=DESIGN_SAMPLE, point_repeats=3, slowest_point=True,
+             design=DESIGN_STUDY,
              reproduce=REPRODUCE_ALL)
 QUICK = Sizes(warmup=10.0, kernel_seconds=1.0, repeats=3, plain_steps=2000,
               regularised_duration=30.0, regularised_budget=60.0,
               memory_durations=(50.0, 100.0, 200.0), fixed_duration=300.0,
               unsettled_duration=100.0,
               design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], point_repeats=3,
+              slowest_point=False,
               design=DESIGN_STAND_IN, reproduce=REPRODUCE_STAND_IN)
 
 
@@ -483,13 +492,15 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     index = 0
     groups: list[tuple[str, dict[str, Case], str, dict[str, Any]]] = [
         ("points", SIDE_POINTS, "point", {"repeats": sizes.point_repeats}),
+        ("points", SLOWEST_DESIGN_POINT if sizes.slowest_point else {}, "point",
+         {"repeats": 1, "max_duration": STUDY_MAX_DURATION}),
         ("kernel", KERNEL_CASES, "kernel", {"warmup": sizes.warmup,
                                             "seconds": sizes.kernel_seconds,
                                             "repeats": sizes.repeats}),
         ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
          {"steps": sizes.plain_steps})]
     for group, cases, name, arguments in groups:
-        out[group] = {}
+        out.setdefault(group, {})
         for label, case in cases.items():
             log(f"side by side: {name} {label}")
             runs = _interleaved(sides, index, lambda side, c=case, w=name, a=arguments: workload(
@@ -497,8 +508,12 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
             index += 1
             for run in runs.values():
                 r = run["result"]
-                seconds = r["wall_s"] if "wall_s" in r else r["ns_per_step"] * 1e-9
-                run["calibrated"] = calibrated(seconds, run["calibration"])
+                per_step = "wall_s" not in r
+                wall = r["ns_per_step"] * 1e-9 if per_step else r["wall_s"]
+                cpu = r["process_ns_per_step"] * 1e-9 if per_step else r["process_s"]
+                run["calibrated"] = calibrated(wall, run["calibration"])
+                run["calibrated_process"] = calibrated(cpu, run["calibration"],
+                                                       "process_ns_per_iteration")
             out[group][label] = {"runs": runs, **(_compare(runs) if len(sides) == 2 else {})}
     out["studies"] = {}
     for label, arguments in (("design", sizes.design), ("reproduce", sizes.reproduce)):
@@ -515,6 +530,8 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
         for run in runs.values():
             del run["per_point"]
             run["calibrated"] = calibrated(run["wall_s"], out["calibration_before"])
+            run["calibrated_process"] = calibrated(run["process_s"], out["calibration_before"],
+                                                   "process_ns_per_iteration")
         out["studies"][label] = entry
     out["calibration_after"] = workloads.calibration()
     return out
@@ -689,7 +706,8 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
         r = [e["runs"][side] for side in sides]
         text = "; ".join(f"{x['result']['ns_per_step']:.0f} ns/step (process "
                          f"{x['result']['process_ns_per_step']:.0f}) = "
-                         f"{x['calibrated']['over_compiled_iteration']:.1f} ref. iterations, "
+                         f"{x['calibrated']['over_compiled_iteration']:.1f} ref. iterations "
+                         f"(process {x['calibrated_process']['over_compiled_iteration']:.1f}), "
                          f"dt {x['result']['dt_s']:.3g} s" for x in r)
         add(f"kernel {label}", text + (f"; ratio {e['ratio']['ns_per_step']:.2f}, c.r. "
                                        f"{e['calibrated_ratio']:.2f} (process "

@@ -201,11 +201,14 @@ def ratios(
     }
 
 
-def calibrated(seconds: float, calibration: dict[str, Any]) -> dict[str, float]:
+def calibrated(
+    seconds: float, calibration: dict[str, Any], unit: str = "ns_per_iteration"
+) -> dict[str, float]:
     """``seconds`` as multiples of the calibration measured in the same process: of one
-    iteration of the compiled and of the interpreted reference loop."""
+    iteration of the compiled and of the interpreted reference loop (``unit``:
+    "ns_per_iteration" for wall times, "process_ns_per_iteration" for process times)."""
     return {
-        f"over_{name}_iteration": seconds / (calibration[name]["ns_per_iteration"] * 1e-9)
+        f"over_{name}_iteration": seconds / (calibration[name][unit] * 1e-9)
         for name in ("compiled", "python")
     }
 

@@ -30,12 +30,13 @@ from typing import Any
 
 from numba import njit
 
-#: iterations of the compiled calibration loop (about 0.05-0.1 s)
-COMPILED_ITERATIONS = 20_000_000
-#: iterations of the interpreted calibration loop (about 0.1-0.2 s)
-PYTHON_ITERATIONS = 200_000
-#: repeats of each calibration loop (the shortest counts)
-CALIBRATION_REPEATS = 3
+#: iterations of the compiled calibration loop (about 20 ms)
+COMPILED_ITERATIONS = 2_000_000
+#: iterations of the interpreted calibration loop (about 10 ms)
+PYTHON_ITERATIONS = 20_000
+#: repeats of each calibration loop (the shortest counts: short repeats find a slice of time
+#: in which a shared core was not taken by another process)
+CALIBRATION_REPEATS = 10
 
 
 @njit(cache=True)
@@ -81,20 +82,23 @@ def best(function: Callable[[], Any], repeats: int) -> tuple[dict[str, float], A
 
 
 def calibration() -> dict[str, Any]:
-    """ns per iteration of `reference_loop`, compiled and interpreted (best of
-    `CALIBRATION_REPEATS`, wall and process time)."""
+    """ns per iteration of `reference_loop`, compiled and interpreted: the shortest wall time
+    and, separately, the shortest process time of `CALIBRATION_REPEATS` runs."""
     reference_loop(10)  # compile or load from the cache before timing
     out = {}
     for name, function, n in (
         ("compiled", reference_loop, COMPILED_ITERATIONS),
         ("python", reference_loop.py_func, PYTHON_ITERATIONS),
     ):
-        times, _ = best(lambda f=function, n=n: f(n), CALIBRATION_REPEATS)
+        runs = [timed(lambda f=function, n=n: f(n))[0] for _ in range(CALIBRATION_REPEATS)]
+        wall = min(run["wall_s"] for run in runs)
+        cpu = min(run["process_s"] for run in runs)
         out[name] = {
             "iterations": n,
-            **times,
-            "ns_per_iteration": times["wall_s"] / n * 1e9,
-            "process_ns_per_iteration": times["process_s"] / n * 1e9,
+            "wall_s": wall,
+            "process_s": cpu,
+            "ns_per_iteration": wall / n * 1e9,
+            "process_ns_per_iteration": cpu / n * 1e9,
         }
     return out
 
@@ -103,10 +107,18 @@ def calibration() -> dict[str, Any]:
 # workloads (each returns a JSON-ready dict)
 
 
-def _problem(model: str, inputs: dict[str, float], duration: float | None = None) -> Any:
+def _problem(
+    model: str,
+    inputs: dict[str, float],
+    duration: float | None = None,
+    max_duration: float | None = None,
+) -> Any:
+    """The operating point as a `Problem`: a fixed ``duration`` [s], or stop when settled (at
+    most ``max_duration`` [s]; None: the package's default)."""
     from drillstring import Problem, Scenario, StoppingRule
 
-    return Problem(model, Scenario(**inputs), stop=StoppingRule(duration=duration))
+    cap = {} if max_duration is None else {"max_duration": max_duration}
+    return Problem(model, Scenario(**inputs), stop=StoppingRule(duration=duration, **cap))
 
 
 def _iterations(counters: dict[str, Any]) -> dict[str, Any]:
@@ -117,14 +129,17 @@ def _iterations(counters: dict[str, Any]) -> dict[str, Any]:
     return {k: counters[k] for k in keys}
 
 
-def point(model: str, inputs: dict[str, float], repeats: int = 1) -> dict[str, Any]:
-    """One operating point, stop when settled (the default tolerance), after a warm-up: the
-    best of ``repeats`` (wall and process time of `drillstring.solve`, model build included),
-    steps taken, simulated time, and the measures with their 95 % intervals."""
+def point(
+    model: str, inputs: dict[str, float], repeats: int = 1, max_duration: float | None = None
+) -> dict[str, Any]:
+    """One operating point, stop when settled (the default tolerance, at most
+    ``max_duration`` [s]), after a warm-up: the best of ``repeats`` (wall and process time of
+    `drillstring.solve`, model build included), steps taken, simulated time, and the measures
+    with their 95 % intervals."""
     from drillstring import solve
 
     solve(_problem(model, inputs, duration=1.0))  # load the compiled kernel
-    times, result = best(lambda: solve(_problem(model, inputs)), repeats)
+    times, result = best(lambda: solve(_problem(model, inputs, None, max_duration)), repeats)
     m = result.measures
     steps = result.counters.get("steps", result.duration / result.dt)
     return {
