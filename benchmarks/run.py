@@ -238,11 +238,13 @@ def operating_points(sizes: Sizes) -> dict[str, Any]:
             runs = []
             for _ in range(sizes.repeats):
                 in_kernel[0] = 0.0
+                cpu = time.process_time()
                 result = case.simulate()
-                runs.append((result.wall_time, in_kernel[0], result))
-            wall, kernel_s, best = min(runs, key=lambda r: r[0])
+                runs.append((result.wall_time, in_kernel[0], result, time.process_time() - cpu))
+            wall, kernel_s, best, process = min(runs, key=lambda r: r[0])
             m = best.measures
-            out[name] = {"wall_s": wall, "status": best.status, "simulated_s": best.duration,
+            out[name] = {"wall_s": wall, "process_s_with_setup": process,
+                         "status": best.status, "simulated_s": best.duration,
                          "steps": best.counters["steps"], "cycles": m.cycles,
                          "period_s": m.period, "rop": m.rop, "efficiency": m.efficiency,
                          "kernel_s": kernel_s, "kernel_ns_per_step_in_run":
