@@ -159,7 +159,9 @@ class Sizes:
     fixed_duration: float  #: the long fixed-duration run of the settling check [s]
     unsettled_duration: float  #: run length of the analysis-cost check [s]
     design_sample: tuple[tuple[float, float, float], ...]
+    rounds: int  #: side by side: fresh processes per workload and side (the fastest counts)
     point_repeats: int  #: side by side: best of this many settled runs of a point
+    kernel_repeats: int  #: side by side: best of this many kernel chunks (short: ~1-3 ms each)
     slowest_point: bool  #: side by side: also the slowest design point (once per side)
     design: tuple[str, ...]  #: side by side: the design study's command line
     reproduce: tuple[str, ...]  #: side by side: the reproduction's command line
@@ -169,14 +171,16 @@ FULL = Sizes(warmup=30.0, kernel_seconds=2.0, repeats=10, plain_steps=20000,
              regularised_duration=100.0, regularised_budget=600.0,
              memory_durations=(100.0, 300.0, 1000.0), fixed_duration=1000.0,
              unsettled_duration=600.0,
-             design_sample=DESIGN_SAMPLE, point_repeats=3, slowest_point=True,
+             design_sample=DESIGN_SAMPLE, rounds=3, point_repeats=5, kernel_repeats=50,
+             slowest_point=True,
              design=DESIGN_STUDY,
              reproduce=REPRODUCE_ALL)
 QUICK = Sizes(warmup=10.0, kernel_seconds=1.0, repeats=3, plain_steps=2000,
               regularised_duration=30.0, regularised_budget=60.0,
               memory_durations=(50.0, 100.0, 200.0), fixed_duration=300.0,
               unsettled_duration=100.0,
-              design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], point_repeats=3,
+              design_sample=DESIGN_SAMPLE[:1] + DESIGN_SAMPLE[4:5], rounds=2, point_repeats=5,
+              kernel_repeats=30,
               slowest_point=False,
               design=DESIGN_STAND_IN, reproduce=REPRODUCE_STAND_IN)
 
@@ -462,6 +466,22 @@ def _interleaved(sides: list[Side], index: int, run: Any) -> dict[str, Any]:
     return {side.label: done[side.label] for side in sides}
 
 
+def _timing(result: dict[str, Any]) -> float:
+    """The figure a workload is judged by: ns per step, else wall time [s]."""
+    return result["ns_per_step"] if "ns_per_step" in result else result["wall_s"]
+
+
+def _best_round(rounds: list[dict[str, dict[str, Any]]]) -> dict[str, dict[str, Any]]:
+    """Per side, the fastest of the rounds' runs (each round a fresh process: the speed of a
+    process varies more than that of chunks within one), with every round's figure."""
+    best = {}
+    for label in rounds[0]:
+        runs = [r[label] for r in rounds]
+        best[label] = {**min(runs, key=lambda run: _timing(run["result"])),
+                       "rounds": [_timing(run["result"]) for run in runs]}
+    return best
+
+
 def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> dict[str, Any]:
     """Current / revision ratios of the timings (and of the calibrated timings) of two runs."""
     current, revision = (r if fields is None else r[fields] for r in runs.values())
@@ -498,16 +518,18 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
          {"repeats": 1, "max_duration": STUDY_MAX_DURATION}),
         ("kernel", KERNEL_CASES, "kernel", {"warmup": sizes.warmup,
                                             "seconds": sizes.kernel_seconds,
-                                            "repeats": sizes.repeats}),
+                                            "repeats": sizes.kernel_repeats}),
         ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
          {"steps": sizes.plain_steps})]
     for group, cases, name, arguments in groups:
         out.setdefault(group, {})
         for label, case in cases.items():
             log(f"side by side: {name} {label}")
-            runs = _interleaved(sides, index, lambda side, c=case, w=name, a=arguments: workload(
-                side, w, model=c.model, inputs=c.inputs, **a))
-            index += 1
+            rounds = [_interleaved(sides, index + k, lambda side, c=case, w=name, a=arguments:
+                                   workload(side, w, model=c.model, inputs=c.inputs, **a))
+                      for k in range(sizes.rounds)]
+            index += sizes.rounds
+            runs = _best_round(rounds)
             for run in runs.values():
                 r = run["result"]
                 per_step = "wall_s" not in r
