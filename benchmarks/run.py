@@ -512,23 +512,24 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     log("side by side: load or compile the kernel of every side")
     out["warmup"] = {side.label: workload(side, "warmup") for side in sides}
     index = 0
-    groups: list[tuple[str, dict[str, Case], str, dict[str, Any]]] = [
-        ("points", SIDE_POINTS, "point", {"repeats": sizes.point_repeats}),
+    # (section, cases, workload, its arguments, rounds)
+    groups: list[tuple[str, dict[str, Case], str, dict[str, Any], int]] = [
+        ("points", SIDE_POINTS, "point", {"repeats": sizes.point_repeats}, sizes.rounds),
         ("points", SLOWEST_DESIGN_POINT if sizes.slowest_point else {}, "point",
-         {"repeats": 1, "max_duration": STUDY_MAX_DURATION}),
+         {"repeats": 1, "max_duration": STUDY_MAX_DURATION}, 1),
         ("kernel", KERNEL_CASES, "kernel", {"warmup": sizes.warmup,
                                             "seconds": sizes.kernel_seconds,
-                                            "repeats": sizes.kernel_repeats}),
+                                            "repeats": sizes.kernel_repeats}, sizes.rounds),
         ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
-         {"steps": sizes.plain_steps})]
-    for group, cases, name, arguments in groups:
+         {"steps": sizes.plain_steps}, sizes.rounds)]
+    for group, cases, name, arguments, n_rounds in groups:
         out.setdefault(group, {})
         for label, case in cases.items():
             log(f"side by side: {name} {label}")
             rounds = [_interleaved(sides, index + k, lambda side, c=case, w=name, a=arguments:
                                    workload(side, w, model=c.model, inputs=c.inputs, **a))
-                      for k in range(sizes.rounds)]
-            index += sizes.rounds
+                      for k in range(n_rounds)]
+            index += n_rounds
             runs = _best_round(rounds)
             for run in runs.values():
                 r = run["result"]
