@@ -42,8 +42,13 @@ def worktrees() -> set[str]:
 
 def test_ratio_is_current_over_revision_and_nan_where_undefined() -> None:
     assert ratio(2.0, 8.0) == 0.25
-    for current, revision in ((1.0, 0.0), (None, 1.0), (1.0, None), (math.inf, 1.0),
-                              (1.0, math.nan)):
+    for current, revision in (
+        (1.0, 0.0),
+        (None, 1.0),
+        (1.0, None),
+        (math.inf, 1.0),
+        (1.0, math.nan),
+    ):
         assert math.isnan(ratio(current, revision))
     both = ratios({"wall_s": 3.0, "steps": 10}, {"wall_s": 6.0, "steps": 40, "other": 1.0})
     assert both == {"wall_s": 0.5, "steps": 0.25}  # only the timing fields
@@ -61,11 +66,18 @@ def test_calibrated_times_count_reference_iterations() -> None:
 
 def test_batch_figures_of_a_study() -> None:
     def p(lead: float, rpm: float, duration: float | None, wall: float) -> dict:
-        return {"point": {"lead_angle": lead, "Omega0": rpm}, "duration": duration,
-                "wall_time": wall}
+        return {
+            "point": {"lead_angle": lead, "Omega0": rpm},
+            "duration": duration,
+            "wall_time": wall,
+        }
 
-    points = [p(10, 50, 10.0, 1.0), p(10, 120, 30.0, 3.0), p(45, 50, 20.0, 2.0),
-              p(45, 120, None, 0.0)]
+    points = [
+        p(10, 50, 10.0, 1.0),
+        p(10, 120, 30.0, 3.0),
+        p(45, 50, 20.0, 2.0),
+        p(45, 120, None, 0.0),
+    ]
     # two workers for 4 s: 6 s of solving in 8 s available
     assert busy_share(points, wall=4.0, jobs=2) == pytest.approx(0.75)
     # lead 10: 40 s useful in 2 x 30 s of lock-step; lead 45: 20 in 20 (the missing one skipped)
