@@ -123,6 +123,55 @@ class Measures:
         return cls(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, 0, nan, nan, nan, False, nan)
 
 
+class RunRecords:
+    """Records of one run as it grows chunk by chunk: one row-major array with room for the
+    longest run (rows not yet written cost no memory) that the kernel writes into in place,
+    and the channels the analysis reads (`Trajectory.analysed`) as contiguous arrays extended
+    by each chunk's rows only, so an analysis between chunks copies and derives nothing of the
+    earlier chunks."""
+
+    def __init__(self, model: Model, first: np.ndarray, capacity: int) -> None:
+        self.model = model
+        self.data = np.empty((max(capacity, 1), first.shape[1]))
+        self.size = 0
+        self.analysed: dict[str | int, np.ndarray] = {}
+        self.room(1)[:1] = first
+        self.commit(1)
+
+    def room(self, rows: int) -> np.ndarray:
+        """A view of at least ``rows`` free rows at the end (grows by half when needed)."""
+        if self.size + rows > self.data.shape[0]:
+            capacity = int(1.5 * (self.size + rows))
+            grown = np.empty((capacity, self.data.shape[1]))
+            grown[: self.size] = self.data[: self.size]
+            self.data = grown
+            for key, values in self.analysed.items():
+                self.analysed[key] = np.empty(capacity)
+                self.analysed[key][: self.size] = values[: self.size]
+        return self.data[self.size :]
+
+    def commit(self, rows: int) -> None:
+        """Take the next ``rows`` rows of `room` as written."""
+        new = Trajectory(self.model, self.data[self.size : self.size + rows]).analysed()
+        for key, values in new.items():
+            if key not in self.analysed:
+                self.analysed[key] = np.empty(self.data.shape[0])
+            self.analysed[key][self.size : self.size + rows] = values
+        self.size += rows
+
+    @property
+    def records(self) -> np.ndarray:
+        return self.data[: self.size]
+
+    def trajectory(self) -> Trajectory:
+        """The records so far, with their analysed channels."""
+        return Trajectory(
+            self.model,
+            self.records,
+            {key: values[: self.size] for key, values in self.analysed.items()},
+        )
+
+
 def period_kind(period: float, stick_fraction: float, torsional_period: float) -> str:
     """Name of an oscillation of the bit angle with mean ``period`` [s]: "axial" when it is
     shorter than half the torsional natural period ``torsional_period`` [s] (the fast axial
@@ -139,7 +188,11 @@ def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
     """Times [s] at which torsional cycles start: upward crossings of Phi_b - Omega0 t through
     the median of its second half, each preceded by a dip below the median minus a hysteresis
     band of 20 % of the range; linearly interpolated between records."""
-    y = phi - Omega0 * t
+    return detrended_cycle_starts(t, phi - Omega0 * t)
+
+
+def detrended_cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """`cycle_starts` of the detrended bit angle ``y`` = Phi_b - Omega0 t [rad] at times ``t``."""
     tail = y[len(y) // 2 :]
     if tail.size < 3:
         return np.empty(0)
@@ -149,31 +202,73 @@ def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
         return np.empty(0)
     up = np.flatnonzero((y[:-1] < level) & (y[1:] >= level)) + 1
     below = np.where(y < level - band, np.arange(y.size), -1)
-    last_below = np.maximum.accumulate(below)
-    kept: list[int] = []
-    for index in up:
-        if last_below[index] > (kept[-1] if kept else -1):
-            kept.append(int(index))
-    i = np.asarray(kept, dtype=int)
+    dip = np.maximum.accumulate(below)[up]  # the last record below the band before each crossing
+    # a crossing starts a cycle when a dip lies between it and the previous start: the first
+    # crossing after each new dip (a kept crossing lies after its dip, so a later crossing with
+    # the same dip is never kept)
+    i = up[(dip >= 0) & (dip != np.concatenate(([-1], dip[:-1])))]
     fraction = (level - y[i - 1]) / (y[i] - y[i - 1])
     crossings: np.ndarray = t[i - 1] + fraction * (t[i] - t[i - 1])
     return crossings
 
 
 class Trajectory:
-    """Named views on a record array of ``model`` (time series of one run)."""
+    """Named views on a record array of ``model`` (time series of one run).
 
-    def __init__(self, model: Model, records: np.ndarray) -> None:
+    The channels the analysis reads (`ANALYSED`, `ANALYSED_COLUMNS`) are contiguous arrays,
+    made once per trajectory, or handed in as ``analysed`` by `RunRecords`, which keeps them
+    for a run as it grows (equal to those made from ``records``: they are elementwise)."""
+
+    #: derived channels the analysis reads
+    ANALYSED = ("t", "bit_position", "bit_angle", "bit_speed", "bit_axial_speed", "detrended_angle")
+
+    def __init__(
+        self,
+        model: Model,
+        records: np.ndarray,
+        analysed: dict[str | int, np.ndarray] | None = None,
+    ) -> None:
         self.model = model
         self.records = records
         self.channels = Channels(model.n_dof, model.n_laws)
+        self._columns: dict[int, np.ndarray] = {}
+        for key, values in (analysed or {}).items():
+            if isinstance(key, str):
+                self.__dict__[key] = values  # the cached_property's value
+            else:
+                self._columns[key] = values
+
+    @property
+    def analysed_columns(self) -> tuple[int, ...]:
+        """Record columns the analysis reads: the running integrals (eq. (52)) and counters."""
+        c = self.channels
+        return (
+            c.cum_T_c,
+            c.cum_lam,
+            c.cum_lam + 1,
+            c.cum_W_c,
+            c.cum_stick,
+            c.cum_bounce,
+            c.cum_backward,
+        )
+
+    def analysed(self) -> dict[str | int, np.ndarray]:
+        """The channels the analysis reads (`ANALYSED` by name, `analysed_columns` by index)."""
+        named: dict[str | int, np.ndarray] = {name: getattr(self, name) for name in self.ANALYSED}
+        return named | {k: self._cumulative(k) for k in self.analysed_columns}
 
     def _column(self, index: int) -> np.ndarray:
         return self.records[:, index]
 
-    @property
+    def _cumulative(self, index: int) -> np.ndarray:
+        """Record column ``index`` as a contiguous array (interpolated without copies)."""
+        if index not in self._columns:
+            self._columns[index] = np.ascontiguousarray(self.records[:, index])
+        return self._columns[index]
+
+    @cached_property
     def t(self) -> np.ndarray:
-        return self._column(0)
+        return np.ascontiguousarray(self._column(0))
 
     @property
     def q(self) -> np.ndarray:
@@ -205,6 +300,19 @@ class Trajectory:
     @cached_property
     def bit_speed(self) -> np.ndarray:
         return self.model.bit_angle(self.u)
+
+    @cached_property
+    def detrended_angle(self) -> np.ndarray:
+        """Phi_b - Omega0 t [rad]: the bit angle behind the nominal rotation."""
+        y: np.ndarray = self.bit_angle - self.model.conditions.Omega0 * self.t
+        return y
+
+    def _span(self, t_start: float, t_end: float) -> slice:
+        """The records with t_start <= t <= t_end (times increase)."""
+        t = self.t
+        return slice(
+            int(np.searchsorted(t, t_start, "left")), int(np.searchsorted(t, t_end, "right"))
+        )
 
     @property
     def W_c(self) -> np.ndarray:
@@ -242,17 +350,17 @@ class Trajectory:
         def mean(column: np.ndarray) -> np.ndarray:
             return np.diff(self._at(times, column)) / span
 
-        T_c = mean(self.records[:, c.cum_T_c])
-        T_f = -mean(self.records[:, c.cum_lam + 1])
-        W_f = -mean(self.records[:, c.cum_lam])
+        T_c = mean(self._cumulative(c.cum_T_c))
+        T_f = -mean(self._cumulative(c.cum_lam + 1))
+        W_f = -mean(self._cumulative(c.cum_lam))
         return {
             "span": span,
             "rop": mean(self.bit_position),
             "T_c": T_c,
             "T_f": T_f,
             "W_f": W_f,
-            "W_c": mean(self.records[:, c.cum_W_c]),
-            "stick": mean(self.records[:, c.cum_stick]),
+            "W_c": mean(self._cumulative(c.cum_W_c)),
+            "stick": mean(self._cumulative(c.cum_stick)),
             "efficiency": T_c / (T_c + T_f),
         }
 
@@ -262,7 +370,7 @@ class Trajectory:
         c = self.channels
         ends = np.array([t_start, t_end])
         bouncing, backward = (
-            round(float(np.diff(self._at(ends, self.records[:, k]))[0]))
+            round(float(np.diff(self._at(ends, self._cumulative(k)))[0]))
             for k in (c.cum_bounce, c.cum_backward)
         )
         return bouncing, backward
@@ -279,7 +387,7 @@ class Trajectory:
         """Measures averaged over [t_start, t_end]; ``statistics``: the remaining fields of
         `Measures` (motion, intervals, super-period)."""
         a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
-        inside = (self.t >= t_start) & (self.t <= t_end)
+        inside = self._span(t_start, t_end)
         speed = self.bit_speed[inside]
         axial = self.bit_axial_speed[inside]
         p = self.model.params
@@ -315,11 +423,17 @@ class Trajectory:
         ``starts``; the amplitude is the range of Phi_b - Omega0 t over the cycle (smooth, so the
         record spacing hardly affects it, unlike the range of the bit speed)."""
         a = self._averages(starts)
-        y = self.bit_angle - self.model.conditions.Omega0 * self.t
+        return np.column_stack([a["span"], a["rop"], a["efficiency"], self._amplitude(starts)])
+
+    def _amplitude(self, starts: np.ndarray) -> np.ndarray:
+        """Range of Phi_b - Omega0 t over each interval between ``starts`` [rad]."""
+        y = self.detrended_angle
         edges = np.searchsorted(self.t, starts)
         # reduceat's last segment runs to the end of the array: drop it (after the last start)
-        amplitude = np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
-        return np.column_stack([a["span"], a["rop"], a["efficiency"], amplitude])
+        amplitude: np.ndarray = (
+            np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
+        )
+        return amplitude
 
     def steady_measures(
         self, fixed_duration: bool = False, rtol: float = RTOL, at_cap: bool = False
@@ -334,7 +448,7 @@ class Trajectory:
         omega0 = self.model.conditions.Omega0
         t = self.t
         half_time = 0.5 * t[-1]
-        tail_speed = self.bit_speed[t >= half_time]
+        tail_speed = self.bit_speed[int(np.searchsorted(t, half_time, "left")) :]
         if tail_speed.size > 1 and np.ptp(tail_speed) <= STEADY_RANGE * omega0:
             return self.window_measures(
                 half_time,
@@ -347,7 +461,7 @@ class Trajectory:
                 efficiency_ci=0.0,
                 effective_samples=math.inf,
             )
-        starts = cycle_starts(t, self.bit_angle, omega0)
+        starts = detrended_cycle_starts(t, self.detrended_angle)
         if starts.size > MIN_CYCLES:
             values = self.per_cycle(starts)
             period = super_period(values)
@@ -405,7 +519,7 @@ class Trajectory:
         )
         edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
         batches = self._averages(edges)
-        amplitude = self.per_cycle(edges)[:, 3]
+        amplitude = self._amplitude(edges)
         first = max(mser_truncation(batches["rop"]), mser_truncation(batches["efficiency"]))
         span = batches["span"][first:]
         T_c = span * batches["T_c"][first:]

@@ -34,10 +34,10 @@ from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nom
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
-from drillstring.simulation.analysis import Measures, Trajectory
+from drillstring.simulation.analysis import Measures, RunRecords, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
-from drillstring.simulation.problem import CHUNK, MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
+from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
 from drillstring.simulation.statistics import Accuracy
 from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
@@ -327,39 +327,17 @@ def run(
     return solve(problem, method, settings=settings, **options)
 
 
-class RecordBuffer:
-    """Records of one run in one growing array (no copies of earlier chunks per analysis)."""
-
-    def __init__(self, first: np.ndarray, capacity: int) -> None:
-        self.data = np.empty((max(capacity, 1), first.shape[1]))
-        self.data[:1] = first
-        self.size = 1
-
-    def room(self, rows: int) -> np.ndarray:
-        """A view of at least ``rows`` free rows at the end (grows by 25 % when needed)."""
-        if self.size + rows > self.data.shape[0]:
-            grown = np.empty((int(1.25 * (self.size + rows)), self.data.shape[1]))
-            grown[: self.size] = self.data[: self.size]
-            self.data = grown
-        return self.data[self.size :]
-
-    def commit(self, rows: int) -> None:
-        self.size += rows
-
-    @property
-    def records(self) -> np.ndarray:
-        return self.data[: self.size]
-
-
 def _analyse(
-    model: Model, records: np.ndarray, fixed_duration: bool, rtol: float
+    model: Model, records: RunRecords, fixed_duration: bool, rtol: float
 ) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures."""
     state = slice(1, 1 + 2 * model.n_dof)  # t, q, u lead every record
-    if not np.isfinite(records[-1, state]).all():  # diverged: analyse what was finite
-        records = records[np.isfinite(records[:, state]).all(axis=1)]
-    trajectory = Trajectory(model, records)
-    if len(records) < 4:
+    if np.isfinite(records.records[-1, state]).all():
+        trajectory = records.trajectory()
+    else:  # diverged: analyse what was finite
+        finite = records.records[np.isfinite(records.records[:, state]).all(axis=1)]
+        trajectory = Trajectory(model, finite)
+    if len(trajectory.records) < 4:
         return trajectory, Measures.invalid()
     return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration, rtol=rtol)
 
@@ -463,15 +441,13 @@ def solve(
     start = wallclock.perf_counter()
     q0, u0 = problem.start(model, nominal)
     stepper = entry.start(model, nominal, q0, u0, settings, stop, chosen)
-    buffer = RecordBuffer(
-        stepper.initial_record(), 1 + stepper.records_needed(stop.duration or CHUNK)
-    )
+    buffer = RunRecords(model, stepper.initial_record(), 1 + stepper.records_needed(longest))
     while True:
         before = stepper.t
         step = stop.next_chunk(before)
         written = stepper.advance(step, out=buffer.room(stepper.records_needed(step)))
         buffer.commit(len(written))
-        trajectory, measures = _analyse(model, buffer.records, stop.fixed, accuracy.rtol)
+        trajectory, measures = _analyse(model, buffer, stop.fixed, accuracy.rtol)
         if (
             stop.fixed
             or measures.settled

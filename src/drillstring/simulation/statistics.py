@@ -10,11 +10,12 @@ Everything here works on plain arrays, so it is tested on synthetic signals with
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy import special
 
 from drillstring.errors import require, require_number
 
@@ -115,6 +116,12 @@ def integrated_autocorrelation(x: np.ndarray) -> float:
     return max(1.0, -1.0 + 2.0 * float(pairs.sum()))
 
 
+def t_quantile(degrees: float) -> float:
+    """Two-sided CONFIDENCE quantile of Student's t with ``degrees`` of freedom (the function
+    behind scipy.stats.t.ppf, without its argument handling)."""
+    return float(special.stdtrit(degrees, 0.5 + 0.5 * CONFIDENCE))
+
+
 @dataclass(frozen=True)
 class Interval:
     """95 % half-width of a mean and the effective number of independent samples behind it."""
@@ -131,7 +138,7 @@ def mean_half_width(x: np.ndarray) -> Interval:
     if n < 3:
         return Interval(math.inf, float(n))
     ess = n / integrated_autocorrelation(x)
-    quantile = stats.t.ppf(0.5 + 0.5 * CONFIDENCE, max(ess - 1.0, 1.0))
+    quantile = t_quantile(max(ess - 1.0, 1.0))
     return Interval(float(quantile * np.std(x, ddof=1) / math.sqrt(ess)), float(ess))
 
 
@@ -175,7 +182,10 @@ def batch_sums(x: np.ndarray, batches: int = BATCHES) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.size <= batches:
         return x
-    return np.array([part.sum() for part in np.array_split(x, batches)])
+    # the batches of np.array_split: the first size % batches one longer
+    size, longer = divmod(x.size, batches)
+    bounds = np.cumsum([0] + [size + 1] * longer + [size] * (batches - longer))
+    return np.array([x[a:b].sum() for a, b in itertools.pairwise(bounds)])
 
 
 def batch_means_interval(
@@ -194,5 +204,5 @@ def block_half_width(x: np.ndarray) -> float:
     x = np.asarray(x, dtype=float)
     if x.size < 2:
         return 0.0
-    quantile = stats.t.ppf(0.5 + 0.5 * CONFIDENCE, x.size - 1)
+    quantile = t_quantile(x.size - 1)
     return float(quantile * np.std(x, ddof=1) / math.sqrt(x.size))
