@@ -199,6 +199,28 @@ def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
     assert chunked.rop == base.measures.rop and chunked.efficiency == base.measures.efficiency
 
 
+def test_incremental_analysis_equals_analysis_from_scratch() -> None:
+    """The channels `RunRecords` keeps chunk by chunk (the stopping analysis between chunks)
+    equal those derived from the whole record array whatever the chunks, and the measures of
+    an automatic-stop run of irregular motion (AST headline) are exactly those of its finished
+    record array analysed from scratch."""
+    from drillstring.simulation.analysis import RunRecords, Trajectory
+
+    result = ds.simulate("ast")
+    records = np.array(result.trajectory.records)  # a plain row-major copy
+    plain = Trajectory(result.model, records)
+    assert result.measures.motion == "irregular" and result.measures.settled
+    assert plain.steady_measures(rtol=result.accuracy.rtol) == result.measures
+    grown = RunRecords(result.model, records[:1], 100)  # too small: it must grow
+    for piece in np.array_split(records[1:], [7, 500, 4321, 4322]):
+        grown.room(len(piece))[: len(piece)] = piece
+        grown.commit(len(piece))
+    np.testing.assert_array_equal(grown.records, records)
+    incremental = grown.trajectory().analysed()
+    for key, values in plain.analysed().items():
+        np.testing.assert_array_equal(incremental[key], values, err_msg=str(key))
+
+
 def test_irregular_measures_agree_within_the_interval_across_record_intervals() -> None:
     from drillstring.numerics.integrator import SolverSettings
 

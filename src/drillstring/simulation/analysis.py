@@ -200,9 +200,13 @@ def detrended_cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     band = 0.2 * float(np.max(tail) - np.min(tail))
     if band <= 0.0:
         return np.empty(0)
+    below = np.flatnonzero(y < level - band)
+    if below.size == 0:
+        return np.empty(0)
     up = np.flatnonzero((y[:-1] < level) & (y[1:] >= level)) + 1
-    below = np.where(y < level - band, np.arange(y.size), -1)
-    dip = np.maximum.accumulate(below)[up]  # the last record below the band before each crossing
+    # the last record below the band before each crossing (-1: none)
+    before = np.searchsorted(below, up) - 1
+    dip = np.where(before >= 0, below[np.maximum(before, 0)], -1)
     # a crossing starts a cycle when a dip lies between it and the previous start: the first
     # crossing after each new dip (a kept crossing lies after its dip, so a later crossing with
     # the same dip is never kept)
