@@ -5,7 +5,10 @@ Torsional cycle starts are the upward crossings (with hysteresis) of the detrend
 Phi_b - Omega0 t through its median, interpolated between records: this angle is the integral of
 the bit speed, so the fast axial ripple does not create spurious crossings. Averages come from the
 kernel's running integrals (interpolated at the window ends), so they are exact over the window up
-to that interpolation, whatever the record spacing.
+to that interpolation, whatever the record spacing. A run is analysed after each of its chunks
+(`runner.solve`); `RunRecords` keeps the channels the analysis reads as contiguous arrays extended
+by each chunk, so an analysis costs a few vectorised passes over them and no copies or Python
+loops over the records, and gives exactly the measures of the finished records analysed anew.
 
 Three kinds of motion (`MOTIONS`):
 
@@ -184,15 +187,11 @@ def period_kind(period: float, stick_fraction: float, torsional_period: float) -
     return "torsional stick-slip" if stick_fraction > 0 else "torsional"
 
 
-def cycle_starts(t: np.ndarray, phi: np.ndarray, Omega0: float) -> np.ndarray:
-    """Times [s] at which torsional cycles start: upward crossings of Phi_b - Omega0 t through
-    the median of its second half, each preceded by a dip below the median minus a hysteresis
-    band of 20 % of the range; linearly interpolated between records."""
-    return detrended_cycle_starts(t, phi - Omega0 * t)
-
-
-def detrended_cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """`cycle_starts` of the detrended bit angle ``y`` = Phi_b - Omega0 t [rad] at times ``t``."""
+def cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Times [s] at which torsional cycles start: upward crossings of the detrended bit angle
+    ``y`` = Phi_b - Omega0 t [rad] (at times ``t``) through the median of its second half, each
+    preceded by a dip below the median minus a hysteresis band of 20 % of the range; linearly
+    interpolated between records."""
     tail = y[len(y) // 2 :]
     if tail.size < 3:
         return np.empty(0)
@@ -219,9 +218,10 @@ def detrended_cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 class Trajectory:
     """Named views on a record array of ``model`` (time series of one run).
 
-    The channels the analysis reads (`ANALYSED`, `ANALYSED_COLUMNS`) are contiguous arrays,
-    made once per trajectory, or handed in as ``analysed`` by `RunRecords`, which keeps them
-    for a run as it grows (equal to those made from ``records``: they are elementwise)."""
+    The channels the analysis reads (`analysed`: the derived channels `ANALYSED` by name, the
+    record columns `analysed_columns` by index) are contiguous arrays, made once per trajectory
+    or handed in as ``analysed`` by `RunRecords`, which keeps them for a run as it grows (equal
+    to those made from ``records``: each value depends on its own record only)."""
 
     #: derived channels the analysis reads
     ANALYSED = ("t", "bit_position", "bit_angle", "bit_speed", "bit_axial_speed", "detrended_angle")
@@ -465,7 +465,7 @@ class Trajectory:
                 efficiency_ci=0.0,
                 effective_samples=math.inf,
             )
-        starts = detrended_cycle_starts(t, self.detrended_angle)
+        starts = cycle_starts(t, self.detrended_angle)
         if starts.size > MIN_CYCLES:
             values = self.per_cycle(starts)
             period = super_period(values)
