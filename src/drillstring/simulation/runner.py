@@ -36,6 +36,7 @@ from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
 from drillstring.simulation.analysis import Measures, RunRecords, Trajectory
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
+from drillstring.simulation.problem import CHUNK as CHUNK  # read by benchmarks/run.py
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
@@ -328,15 +329,18 @@ def run(
 
 
 def _analyse(
-    model: Model, records: RunRecords, fixed_duration: bool, rtol: float
+    model: Model, records: RunRecords | np.ndarray, fixed_duration: bool, rtol: float
 ) -> tuple[Trajectory, Measures]:
-    """Trajectory of the finite records so far and its steady measures."""
+    """Trajectory of the finite records so far and its steady measures; ``records``: the run's
+    `RunRecords` (analysed channels kept as it grows) or a record array (analysed anew)."""
+    array = records.records if isinstance(records, RunRecords) else records
     state = slice(1, 1 + 2 * model.n_dof)  # t, q, u lead every record
-    if np.isfinite(records.records[-1, state]).all():
+    if not np.isfinite(array[-1, state]).all():  # diverged: analyse what was finite
+        trajectory = Trajectory(model, array[np.isfinite(array[:, state]).all(axis=1)])
+    elif isinstance(records, RunRecords):
         trajectory = records.trajectory()
-    else:  # diverged: analyse what was finite
-        finite = records.records[np.isfinite(records.records[:, state]).all(axis=1)]
-        trajectory = Trajectory(model, finite)
+    else:
+        trajectory = Trajectory(model, records)
     if len(trajectory.records) < 4:
         return trajectory, Measures.invalid()
     return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration, rtol=rtol)
