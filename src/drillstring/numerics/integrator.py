@@ -302,6 +302,14 @@ class Integrator:
         values[kernel.S_RATIO_A] = ratio_a
         values[kernel.S_RATIO_T] = ratio_t
         values[kernel.S_WORK_INTEGRALS] = float(settings.work_integrals)
+        values[kernel.S_STOP] = -1
+        if model.stop is not None:  # the stop law is the last column of W
+            values[kernel.S_STOP] = model.n_laws - 1
+            values[kernel.S_STOP_LOWER] = model.stop.closed
+            values[kernel.S_STOP_UPPER] = model.stop.open
+            values[kernel.S_RESTITUTION] = model.stop.restitution
+            # its own impulse scale: the larger of the preload and the wearflat force, per step
+            values[kernel.S_STOP_SCALE] = max(model.stop.preload, p.W_f) * dt
         self.values = values
         self.channels = Channels(model.n_dof, model.n_laws)
         self.time = np.zeros(1)

@@ -14,7 +14,18 @@ Stiffness and cutting act explicitly at the midpoint, damping is trapezoidal (im
 set-valued laws are imposed on the end-of-step velocities gamma = W^T u_{k+1} and solved together
 every step (`solve_laws`). Columns of W: 0 = wearflat axial (also the direction of W^c, its
 transpose gives the bit axial position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b),
-then one pair of columns per isotropic Coulomb disc (axial, tangential).
+then one pair of columns per isotropic Coulomb disc (axial, tangential), and last, where the model
+has one, the AST's stop law (column S_STOP of the settings; its transpose gives the tool's travel
+x = w_s^T q, docs/theory.md §4, docs/rigs.md).
+
+Stop law (Moreau's sweeping process with Newton's impact law; Moreau 1988, Glocker 2001, Acary &
+Brogliato 2008): the travel has the stops x >= x_closed (S_STOP_LOWER) and x <= x_open
+(S_STOP_UPPER). A stop is active in a step when its gap at the midpoint, x_M - x_closed or
+x_open - x_M, is <= 0; then gamma_{k+1} + e gamma_k >= 0 ⊥ Lambda >= 0 on the closed side (the
+mirror image on the open side, e = S_RESTITUTION) is imposed on the end-of-step travel velocity
+(`solve_stop`), as one more exact 1-D block of the block Gauss-Seidel, with its certificate
+(`stop_residual`, in units of S_STOP_SCALE [N s]); its work enters the law work like every law's.
+Without a stop (S_STOP = -1, the built-in models) the step loop does nothing for it.
 
 Per-step solver (docs/theory.md §4.1). The laws are grouped into blocks that are solved exactly:
 the *bit block* holds the wearflat pair and, where the model has one, the disc whose two columns
@@ -121,8 +132,13 @@ def real_state_size(n_discs, n_laws):
     S_RATIO_A,
     S_RATIO_T,
     S_WORK_INTEGRALS,
-) = range(15)
-N_SETTINGS = 15
+    S_STOP,
+    S_STOP_LOWER,
+    S_STOP_UPPER,
+    S_RESTITUTION,
+    S_STOP_SCALE,
+) = range(20)
+N_SETTINGS = 20
 
 # Running integrals (``acc``), written into every record row: W^c dt, T^c dt, stick time, counts of
 # bouncing / backward / history-miss / uncertified steps, the exact discrete work of each force term
@@ -145,11 +161,13 @@ N_SETTINGS = 15
 ) = range(13)
 
 # Rows of the per-step problem of `solve_laws` (``problem``, (P_G + m) x m): the free local
-# velocities, the impulses Lambda (warm start in, solution out), the disc data (disc d's bound
-# [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; columns 0, 1
-# unused), then the m rows of the Delassus matrix G. One array, because every array argument of
+# velocities, the impulses Lambda (warm start in, solution out), the law data (disc d's bound
+# [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; the stop's side
+# sigma of this step in column P_STOP_SIDE and its impact target e gamma_k in column
+# P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G. One array, because every array argument of
 # a compiled call costs reference counting on every call.
 P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
+P_STOP_SIDE, P_STOP_TARGET = 0, 1  # columns of row P_DISCS that the wearflat pair leaves unused
 
 #: Newton iterations of one disc solve before it counts as capped (quadratic convergence needs < 10)
 DISC_NEWTON_CAP = 60
@@ -239,6 +257,25 @@ def disc_residual(lam_x, lam_y, gamma_x, gamma_y, r, inv, bound):
     dx = lam_x - px
     dy = lam_y - py
     return math.sqrt(dx * dx + dy * dy) * inv
+
+
+@njit(cache=True, error_model="numpy")
+def solve_stop(g, G_ss, side, target):
+    """Exact solution of an active stop (Newton's impact law, docs/theory.md §4) for the end-of-step
+    travel velocity gamma = g + G_ss Lambda: on the closed side (``side`` = +1, gap x - x_closed
+    <= 0 at the midpoint) gamma + e gamma_k >= 0 ⊥ Lambda >= 0, on the open side (``side`` = -1)
+    the mirror image gamma + e gamma_k <= 0 ⊥ Lambda <= 0; ``target`` = e gamma_k. Returns
+    Lambda = side max(0, -side (g + e gamma_k) / G_ss)."""
+    return side * max(0.0, -side * (g + target) / G_ss)
+
+
+@njit(cache=True, error_model="numpy")
+def stop_residual(lam, gamma, r, inv, side, target):
+    """Natural-map residual of an active stop in its own units (``inv`` = 1 / its impulse scale):
+    |Lambda - side max(0, side (Lambda - r (gamma + e gamma_k)))| inv with r = 1 / G_ss, zero
+    exactly when the impact law of `solve_stop` holds (an inactive stop carries Lambda = 0 and
+    is not evaluated)."""
+    return abs(lam - side * max(0.0, side * (lam - r * (gamma + target)))) * inv
 
 
 @njit(cache=True, error_model="numpy")
@@ -656,9 +693,12 @@ def solve_laws(
     max_iter,
     state_a,
     state_t,
+    stop=-1,
+    stop_scale=1.0,
 ):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
-    G Lambda satisfying (9), (12) and (25) for every disc (docs/theory.md §4.1).
+    G Lambda satisfying (9), (12) and (25) for every disc and the impact law of the stop
+    (docs/theory.md §4.1).
 
     Blocks, each solved exactly: the bit block (`solve_bit`: the wearflat pair plus disc
     ``bit_disc``, the disc whose columns are ratio_a, ratio_t times the wearflat's; -1 for none;
@@ -676,9 +716,12 @@ def solve_laws(
 
     The problem comes in one array, ``problem`` (rows P_*): gamma_free, Lambda (warm start in,
     solution out; gamma then follows from `local_velocities`), each disc's bound and Newton
-    shift (warm start in, updated out), and G."""
+    shift (warm start in, updated out), and G. ``stop`` is the column of the AST's stop law
+    (-1: none); while it is active this step (row P_DISCS, column P_STOP_SIDE nonzero) it is a
+    1-D block of its own (`solve_stop`), whose changes count in units of ``stop_scale`` [N s];
+    an inactive stop's impulse is 0."""
     m = problem.shape[1]
-    n_discs = (m - 2) // 2
+    n_discs = (m - 2) // 2  # (a stop column, the last, does not change this count)
     slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
     slack_f = force_slack(wearflat_bound, problem)
     inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
@@ -692,6 +735,11 @@ def solve_laws(
             problem[P_LAMBDA, 3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
+    side = problem[P_DISCS, P_STOP_SIDE] if stop >= 0 else 0.0
+    if side != 0.0:
+        others += 1
+    elif stop >= 0:
+        problem[P_LAMBDA, stop] = 0.0
     shift = problem[P_DISCS, 3 + 2 * bit_disc] if bit_disc >= 0 else 0.0
     newton_caps = 0
     sweeps = 0
@@ -798,6 +846,19 @@ def solve_laws(
                 break
         if done:
             break
+        if side != 0.0:  # the stop block, exact for the others' current impulses
+            g = problem[P_FREE, stop]
+            for j in range(m):
+                if j != stop:
+                    g += problem[P_G + stop, j] * problem[P_LAMBDA, j]
+            value = solve_stop(
+                g, problem[P_G + stop, stop], side, problem[P_DISCS, P_STOP_TARGET]
+            )
+            change = abs(value - problem[P_LAMBDA, stop]) / stop_scale
+            problem[P_LAMBDA, stop] = value
+            unchanged = unchanged + 1 if change <= tol else 1
+            if unchanged > others:
+                break
         if sweeps >= max_iter:
             capped = True
             break
@@ -959,6 +1020,11 @@ def advance(
     work_integrals = settings[S_WORK_INTEGRALS] != 0.0
     ratio_a = settings[S_RATIO_A]
     ratio_t = settings[S_RATIO_T]
+    stop = int(settings[S_STOP])  # the stop law's column, -1 for none (no work per step then)
+    stop_lower = settings[S_STOP_LOWER]
+    stop_upper = settings[S_STOP_UPPER]
+    restitution = settings[S_RESTITUTION]
+    stop_scale = settings[S_STOP_SCALE]
     oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
@@ -986,6 +1052,8 @@ def advance(
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
+    r_stop = 1.0 / G[stop, stop] if stop >= 0 else 0.0
+    inv_stop = 1.0 / stop_scale if stop >= 0 else 0.0
     # constant over the call: which blocks have work (discs of radius 0 carry no impulse), the
     # bit block's Delassus entries and the impulse slacks in and out of contact
     n_discs = bounds_dt.shape[0]
@@ -1064,7 +1132,22 @@ def advance(
                 gamma_free[k] = acc_g
                 impulse[k] = lam[k] * dt
             wearflat_bound = wearflat_scale * contact
-            if others == 0:  # the exact bit block is the whole problem: scalars only
+            side = 0.0  # the stop's side: active when its gap at the midpoint is <= 0
+            if stop >= 0:
+                travel = 0.0  # x_M = w_s^T q_M and gamma_k = w_s^T u_k
+                travel_rate = 0.0
+                for i in range(n):
+                    travel += W[i, stop] * q_mid[i]
+                    travel_rate += W[i, stop] * u_prev[i]
+                if travel <= stop_lower:
+                    side = 1.0
+                elif travel >= stop_upper:
+                    side = -1.0
+                else:
+                    impulse[stop] = 0.0
+                problem[P_DISCS, P_STOP_SIDE] = side
+                problem[P_DISCS, P_STOP_TARGET] = restitution * travel_rate
+            if others == 0 and side == 0.0:  # the exact bit block is the whole problem
                 slack_v = velocity_slack(gamma_free[0], gamma_free[1])
                 slack_f = slack_f_contact if contact > 0.0 else slack_f_bounce
                 if bit_bound > 0.0:
@@ -1129,6 +1212,8 @@ def advance(
                     max_iter,
                     int_state[I_AXIAL],
                     int_state[I_TORQUE],
+                    stop,
+                    stop_scale,
                 )
                 found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
@@ -1171,6 +1256,18 @@ def advance(
                             bounds_dt[d],
                         ),
                     )
+            if side != 0.0:
+                residual = max(
+                    residual,
+                    stop_residual(
+                        impulse[stop],
+                        gamma[stop],
+                        r_stop,
+                        inv_stop,
+                        side,
+                        problem[P_DISCS, P_STOP_TARGET],
+                    ),
+                )
             if residual > real_state[R_MAX_RESIDUAL]:
                 real_state[R_MAX_RESIDUAL] = residual
             if not residual <= certificate_tol:  # (a NaN residual is uncertified too)

@@ -7,7 +7,9 @@ Every model in drillstring has the form of eq. (2) with a smooth part that is li
 where v_d is the velocity pattern imposed by the top drive (the pipe spring is stretched by
 Omega0 t), and W^c, T^c are the delayed cutting laws acting along the first two columns of W
 (the same directions as the wearflat laws). The columns of W are, in this order: wearflat axial
-lambda_ba, wearflat torque lambda_bt, then (axial, tangential) pairs of isotropic Coulomb discs.
+lambda_ba, wearflat torque lambda_bt, then (axial, tangential) pairs of isotropic Coulomb discs,
+and last, where the model has one (`StopLaw`, only rigs whose AST has a finite stroke), the AST's
+stop law lambda_s along the tool's travel.
 Adding a model means writing one small builder like `benchmark` or `ast` below.
 """
 
@@ -21,6 +23,20 @@ import numpy as np
 
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.physics.parameters import Parameters
+
+
+@dataclass(frozen=True)
+class StopLaw:
+    """The AST's stroke limits (docs/rigs.md, docs/theory.md §4): the travel x = w_s^T q (the
+    last column of W; x = U_u - U_l, positive when the load compresses the spring) is bounded by
+    the closed stop x >= ``closed`` and the open stop x <= ``open`` [m] (-inf, inf: none), with
+    Newton's impact law of ``restitution`` e in [0, 1]. ``preload`` [N] is the spring force at
+    x = 0 (it is in the model's f0), kept here for the nominal solution and the solver's scale."""
+
+    closed: float  #: x at the closed stop, -stroke_closed [m]
+    open: float  #: x at the open stop, stroke_open [m]
+    restitution: float  #: Newton's coefficient e [-]
+    preload: float  #: spring preload F_p [N]
 
 
 @dataclass(frozen=True)
@@ -40,6 +56,7 @@ class Model:
     disc_bounds: np.ndarray  #: radius of each Coulomb disc [N]
     params: Parameters
     conditions: OperatingConditions
+    stop: StopLaw | None = None  #: the AST's stop law (last column of W), None for none
 
     @property
     def n_dof(self) -> int:

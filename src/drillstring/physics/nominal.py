@@ -8,6 +8,13 @@ the rigid axial translation p gives the corrected scalar eq. (32)
     D V0 + (2 pi a eps zeta / Omega0) V0 + W_f + mu_w F_N x / sqrt(1 + x^2) = W0, x = V0/(Omega0 R),
 
 and the remaining components give the static offsets q_off (wind-up, spring deflection).
+
+With the AST's stop law (`drillstring.physics.models.StopLaw`) the tool's travel x = w_s^T q_off
+is checked against the stops (`_stop_offset`): a tool whose free equilibrium travel lies beyond a
+stop rests on it (x at the stop, the stop force lambda_s carrying the difference between the load
+across the tool and the spring force F_p + K_b x there), otherwise it is open at its free
+equilibrium with lambda_s = 0; at exactly the stop both descriptions coincide (lambda_s = 0).
+The travel is constant along the nominal motion (all axial coordinates move at V0).
 """
 
 from __future__ import annotations
@@ -108,6 +115,8 @@ def nominal_solution(model: Model) -> NominalSolution:
     # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
     q_offset = np.linalg.lstsq(model.K, rhs, rcond=None)[0]
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
+    if model.stop is not None:
+        q_offset, lam[-1] = _stop_offset(model, q_offset)
     delay = p.blade_delay(model.conditions.Omega0)
     return NominalSolution(
         V0=V0,
@@ -119,6 +128,24 @@ def nominal_solution(model: Model) -> NominalSolution:
         W_c=W_c,
         T_c=T_c,
     )
+
+
+def _stop_offset(model: Model, q_offset: np.ndarray) -> tuple[np.ndarray, float]:
+    """The static offsets with the AST's stops: (q_off, lambda_s). A free travel beyond a stop
+    is moved onto it by the stop force lambda_s along w_s (K q = w_s lambda_s changes the travel by
+    lambda_s w_s^T K^+ w_s, w_s being internal to the string, orthogonal to the axial translation)."""
+    assert model.stop is not None
+    w_s = model.W[:, -1]
+    travel = float(w_s @ q_offset)
+    limit = min(max(travel, model.stop.closed), model.stop.open)
+    if limit == travel:
+        return q_offset, 0.0
+    response = np.linalg.lstsq(model.K, w_s, rcond=None)[0]
+    force = (limit - travel) / float(w_s @ response)
+    shifted = q_offset + force * response
+    axial = model.axial_pattern
+    shifted -= (model.W[:, 0] @ shifted) / (model.W[:, 0] @ axial) * axial
+    return shifted, force
 
 
 def nominal_residual(model: Model, nominal: NominalSolution, t: float = 0.0) -> np.ndarray:

@@ -175,7 +175,10 @@ class Stabilizer:
 @dataclass(frozen=True)
 class AntiStallTool:
     """The AST (paper section 2.1.2): helical spline of lead angle beta and radius r_spline,
-    spring K_b and damper D_b between an upper and a lower body."""
+    spring K_b and damper D_b between an upper and a lower body; optionally stroke limits on the
+    travel x = U_u - U_l (positive when the load compresses the spring), -stroke_closed <= x <=
+    stroke_open, with Newton's impact law, and a spring preload: the spring force towards the
+    closed stop is F_p + K_b x (docs/rigs.md)."""
 
     position: float  #: distance above the bit [m]
     lead_angle: float  #: beta [deg]
@@ -186,10 +189,10 @@ class AntiStallTool:
     lower_mass: float  #: [kg]
     upper_inertia: float  #: [kg m^2]
     lower_inertia: float  #: [kg m^2]
-    stroke_closed: float = math.inf  #: travel to the closed stop [m] (inf: unlimited)
-    stroke_open: float = math.inf  #: travel to the open stop [m] (inf: unlimited)
-    preload: float = 0.0  #: spring preload against the stop [N]
-    restitution: float = 0.0  #: Newton restitution coefficient at the stops [-]
+    stroke_closed: float = math.inf  #: travel x from 0 to the closed stop [m] (inf: unlimited)
+    stroke_open: float = math.inf  #: travel x from 0 to the open stop [m] (inf: unlimited)
+    preload: float = 0.0  #: spring force F_p at x = 0 towards the closed stop [N]
+    restitution: float = 0.0  #: Newton restitution coefficient e at the stops [-]
 
     @property
     def alpha(self) -> float:
@@ -402,13 +405,11 @@ def _ast(origin: str, t: dict[str, Any]) -> AntiStallTool:
         preload=q("preload", "force", 0.0, strict=False),
         restitution=q("restitution", "ratio", 0.0, strict=False, maximum=1.0),
     )
-    for key, default in (("stroke_closed", math.inf), ("stroke_open", math.inf), ("preload", 0.0)):
-        if getattr(tool, key) != default:
-            raise InputError(
-                f"{origin}.{key} = {t[key]!r} is invalid: stroke limits and preload "
-                "are not simulated yet (leave the key out: unlimited stroke, zero "
-                "preload, the paper's AST)"
-            )
+    if tool.preload > 0.0 and not math.isfinite(tool.stroke_closed):
+        raise InputError(
+            f"{origin}.preload = {t['preload']!r} is invalid: a preload needs the closed stop "
+            "it pushes the tool against; give stroke_closed (a finite travel > 0 m)"
+        )
     return tool
 
 

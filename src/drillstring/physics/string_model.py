@@ -31,7 +31,7 @@ import numpy as np
 
 from drillstring.errors import InputError, require
 from drillstring.physics.conditions import OperatingConditions
-from drillstring.physics.models import Model
+from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig import AntiStallTool, Rig, Section, Stabilizer
 from drillstring.physics.well import SoftString, WellPath, soft_string
@@ -533,6 +533,22 @@ def build(
         columns.append(np.eye(2 * n)[node - 1])
         columns.append(radius * np.eye(2 * n)[n + node - 1])
         names += [f"lambda_T{k}a", f"lambda_T{k}t"]
+    stop = None
+    if structure.ast is not None and rig.ast is not None:
+        tool_law = rig.ast
+        upper, lower = structure.ast
+        travel = np.eye(2 * n)[upper - 1] - np.eye(2 * n)[lower - 1]  # x = U_u - U_l
+        if tool_law.preload > 0.0:  # spring force F_p + K_b x, towards the closed stop
+            f_phys -= tool_law.preload * travel
+        if math.isfinite(tool_law.stroke_closed) or math.isfinite(tool_law.stroke_open):
+            columns.append(travel)  # the stop law, last column: Lambda_s > 0 opens x
+            names.append("lambda_s")
+            stop = StopLaw(
+                closed=-tool_law.stroke_closed,
+                open=tool_law.stroke_open,
+                restitution=tool_law.restitution,
+                preload=tool_law.preload,
+            )
     W = T.T @ np.array(columns).T
     n_q = T.shape[1]
     is_angle = np.array([name.startswith("Phi") for name in assembly.q_names])
@@ -556,6 +572,7 @@ def build(
         disc_bounds=found.bounds,
         params=params,
         conditions=conditions,
+        stop=stop,
     )
     return RigModel(
         model=model, structure=structure, assembly=assembly, contacts=found, discretisation=disc
