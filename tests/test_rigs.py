@@ -102,8 +102,8 @@ def test_examples_load_and_units_convert() -> None:
                 }
             ),
             (
-                r"bha\[0\]\.preload = '20 kN' is invalid: "
-                r"stroke limits and preload are not simulated yet"
+                r"bha\[0\]\.preload = '20 kN' is invalid: a preload needs the closed stop "
+                r"it pushes the tool against; give stroke_closed"
             ),
         ),
         (

@@ -45,6 +45,10 @@ STABILITY_MARGIN = 0.5
 MAX_KERNEL_STEPS = 1 << 18
 #: smallest delay-history ring [samples] (it doubles whenever a long stick needs more)
 MIN_HISTORY = 1 << 10
+#: a stop is active when its gap at the step's midpoint is at most this [m]: far above the
+#: round-off of the travel (1e-16 of the positions), so that a tool resting on its stop does not
+#: leave it on round-off and fall back in by a step's worth of travel; far below any stroke
+STOP_GAP_SLACK = 1e-12
 
 
 @dataclass(frozen=True)
@@ -305,8 +309,8 @@ class Integrator:
         values[kernel.S_STOP] = -1
         if model.stop is not None:  # the stop law is the last column of W
             values[kernel.S_STOP] = model.n_laws - 1
-            values[kernel.S_STOP_LOWER] = model.stop.closed
-            values[kernel.S_STOP_UPPER] = model.stop.open
+            values[kernel.S_STOP_LOWER] = model.stop.closed + STOP_GAP_SLACK
+            values[kernel.S_STOP_UPPER] = model.stop.open - STOP_GAP_SLACK
             values[kernel.S_RESTITUTION] = model.stop.restitution
             # its own impulse scale: the larger of the preload and the wearflat force, per step
             values[kernel.S_STOP_SCALE] = max(model.stop.preload, p.W_f) * dt

@@ -20,8 +20,9 @@ x = w_s^T q, docs/theory.md §4, docs/rigs.md).
 
 Stop law (Moreau's sweeping process with Newton's impact law; Moreau 1988, Glocker 2001, Acary &
 Brogliato 2008): the travel has the stops x >= x_closed (S_STOP_LOWER) and x <= x_open
-(S_STOP_UPPER). A stop is active in a step when its gap at the midpoint, x_M - x_closed or
-x_open - x_M, is <= 0; then gamma_{k+1} + e gamma_k >= 0 ⊥ Lambda >= 0 on the closed side (the
+(S_STOP_UPPER; the caller shifts both inwards by a round-off slack, `integrator.STOP_GAP_SLACK`).
+A stop is active in a step when its gap at the midpoint, x_M - x_closed or x_open - x_M, is <= 0;
+then gamma_{k+1} + e gamma_k >= 0 ⊥ Lambda >= 0 on the closed side (the
 mirror image on the open side, e = S_RESTITUTION) is imposed on the end-of-step travel velocity
 (`solve_stop`), as one more exact 1-D block of the block Gauss-Seidel, with its certificate
 (`stop_residual`, in units of S_STOP_SCALE [N s]); its work enters the law work like every law's.
