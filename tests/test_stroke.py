@@ -283,3 +283,11 @@ def test_bad_stroke_preload_restitution_give_input_error_and_exit_2(
     assert main(["rig", "show", str(path)]) == 2
     assert re.search(message, capsys.readouterr().err)
 
+
+
+def test_regularised_method_refuses_stroke_limits() -> None:
+    from drillstring.simulation.runner import run
+
+    model = _rig_model(elements=1, stroke_closed=CLOSED)
+    with pytest.raises(InputError, match="the regularised method has no impact law"):
+        run(model, SolverSettings(), duration=0.01, method="regularised")

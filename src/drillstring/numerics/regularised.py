@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate
 
-from drillstring.errors import as_float, require
+from drillstring.errors import InputError, as_float, require
 from drillstring.numerics.integrator import Channels, SolverSettings
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import NominalSolution
@@ -142,6 +142,11 @@ class RegularisedModel:
         backward_speed: float = SolverSettings().backward_speed,
     ) -> None:
         p = model.params
+        if model.stop is not None:
+            raise InputError(
+                f"model {model.name!r} has the AST's stroke limits: the regularised method has "
+                "no impact law; use the method 'moreau'"
+            )
         self.model = model
         self.n, self.m = model.n_dof, model.n_laws
         self.M_inv = np.linalg.inv(model.M)
