@@ -40,9 +40,9 @@ def _rig_model(elements: int = 2, **tool: float) -> Model:
     return sm.build(rig, sm.Discretisation(elements_per_section=elements)).model
 
 
-def _integrator(model: Model, settings: SolverSettings = SolverSettings()) -> Integrator:
+def _integrator(model: Model, settings: SolverSettings | None = None) -> Integrator:
     nominal = nominal_solution(model)
-    return Integrator(model, nominal, *initial_state(model, nominal), settings)
+    return Integrator(model, nominal, *initial_state(model, nominal), settings or SolverSettings())
 
 
 def _travel(model: Model, integrator: Integrator, records: np.ndarray) -> np.ndarray:
@@ -110,8 +110,10 @@ def test_impact_loses_one_minus_e_squared_of_the_relative_kinetic_energy(restitu
     relative = 0.5 * closing**2 / G_ss  # kinetic energy of the relative (impact normal) motion
     assert lost == pytest.approx((1.0 - restitution**2) * relative, rel=1e-12, abs=1e-12)
     # the law's exact discrete work is that loss; nothing else did work
-    work = {key: integrator.acc[col - integrator.channels.cum] for key, col in
-            integrator.channels.cum_work.items()}
+    work = {
+        key: integrator.acc[col - integrator.channels.cum]
+        for key, col in integrator.channels.cum_work.items()
+    }
     assert work["laws"] == pytest.approx(-lost, rel=1e-12, abs=1e-12)
     assert all(value == 0.0 for key, value in work.items() if key != "laws")
     assert integrator.counters["uncertified_steps"] == 0
@@ -133,11 +135,9 @@ def test_preloaded_tool_stays_closed_and_its_stop_carries_the_load_difference() 
     for model in held:
         nominal = nominal_solution(model)
         assert np.abs(nominal_residual(model, nominal)).max() <= 1e-9 * 3e6
-        load = K_b * float(model.W[:, -1] @ free.q_offset)  # across the tool: K_b x of the free tool
+        load = K_b * float(model.W[:, -1] @ free.q_offset)  # across the tool: K_b x, free
         assert model.stop is not None
-        assert nominal.lam[-1] == pytest.approx(
-            model.stop.preload - K_b * CLOSED - load, rel=1e-9
-        )
+        assert nominal.lam[-1] == pytest.approx(model.stop.preload - K_b * CLOSED - load, rel=1e-9)
         integrator = _integrator(model)
         records = integrator.advance(8.0, record_every=2)
         travel = _travel(model, integrator, records)
@@ -192,8 +192,9 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     records = integrator.advance(6.0, record_every=1)
     after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     ch = integrator.channels
-    work = {key: integrator.acc[col - ch.cum] - acc[col - ch.cum] for key, col in
-            ch.cum_work.items()}
+    work = {
+        key: integrator.acc[col - ch.cum] - acc[col - ch.cum] for key, col in ch.cum_work.items()
+    }
     work_in = work["weight"] + work["drive"]
     assert work_in > 0 and work["laws"] < 0
     assert abs(after - before - sum(work.values())) <= 1e-9 * work_in
@@ -282,7 +283,6 @@ def test_bad_stroke_preload_restitution_give_input_error_and_exit_2(
         load_rig(path)
     assert main(["rig", "show", str(path)]) == 2
     assert re.search(message, capsys.readouterr().err)
-
 
 
 def test_regularised_method_refuses_stroke_limits() -> None:

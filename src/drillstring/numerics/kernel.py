@@ -165,8 +165,8 @@ N_SETTINGS = 20
 # velocities, the impulses Lambda (warm start in, solution out), the law data (disc d's bound
 # [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; the stop's side
 # sigma of this step in column P_STOP_SIDE and its impact target e gamma_k in column
-# P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G. One array, because every array argument of
-# a compiled call costs reference counting on every call.
+# P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G. One array, because
+# every array argument of a compiled call costs reference counting on every call.
 P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
 P_STOP_SIDE, P_STOP_TARGET = 0, 1  # columns of row P_DISCS that the wearflat pair leaves unused
 
@@ -852,9 +852,7 @@ def solve_laws(
             for j in range(m):
                 if j != stop:
                     g += problem[P_G + stop, j] * problem[P_LAMBDA, j]
-            value = solve_stop(
-                g, problem[P_G + stop, stop], side, problem[P_DISCS, P_STOP_TARGET]
-            )
+            value = solve_stop(g, problem[P_G + stop, stop], side, problem[P_DISCS, P_STOP_TARGET])
             change = abs(value - problem[P_LAMBDA, stop]) / stop_scale
             problem[P_LAMBDA, stop] = value
             unchanged = unchanged + 1 if change <= tol else 1

@@ -132,8 +132,9 @@ def nominal_solution(model: Model) -> NominalSolution:
 
 def _stop_offset(model: Model, q_offset: np.ndarray) -> tuple[np.ndarray, float]:
     """The static offsets with the AST's stops: (q_off, lambda_s). A free travel beyond a stop
-    is moved onto it by the stop force lambda_s along w_s (K q = w_s lambda_s changes the travel by
-    lambda_s w_s^T K^+ w_s, w_s being internal to the string, orthogonal to the axial translation)."""
+    is moved onto it by the stop force lambda_s along w_s (K q = w_s lambda_s changes the travel
+    by lambda_s w_s^T K^+ w_s; w_s is internal to the string, orthogonal to the axial
+    translation)."""
     assert model.stop is not None
     w_s = model.W[:, -1]
     travel = float(w_s @ q_offset)
