@@ -180,10 +180,10 @@ def _discrete_energy(model: Model, dt: float, t: float, q: np.ndarray, u: np.nda
 
 
 def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> None:
-    """Stops on both sides (the open one just inside the free travel, e = 0.5) with a preload:
-    the exact discrete work of every term, the stop's impacts included, closes the scheme's
-    energy balance to 1e-9 of the work put in (the tolerance of the models without stops), with
-    0 uncertified steps through stick-slip."""
+    """Stops on both sides (the open one below the nominal travel of 0.18 m, e = 0.5) and a
+    preload: the exact discrete work of every term, the stop's impacts included, closes the
+    scheme's energy balance to 1e-9 of the work put in (the tolerance of the models without
+    stops), with 0 uncertified steps through stick-slip."""
     model = _rig_model(stroke_closed=CLOSED, stroke_open=0.1, preload=300e3, restitution=0.5)
     integrator = _integrator(model, SolverSettings(work_integrals=True))
     integrator.advance(2.0)
