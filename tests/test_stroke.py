@@ -239,22 +239,6 @@ def test_python_method_follows_the_kernel_with_stops_active() -> None:
         assert python.counters == compiled.counters
 
 
-def _tool(**values: object) -> dict[str, object]:
-    table: dict[str, object] = {
-        "type": "ast",
-        "position": 18.0,
-        "lead_angle": 45.0,
-        "r_spline": 0.0645,
-        "spring_stiffness": 1.5e6,
-        "upper_mass": 300.0,
-        "lower_mass": 300.0,
-        "upper_inertia": 1.0,
-        "lower_inertia": 1.0,
-    }
-    table.update(values)
-    return table
-
-
 @pytest.mark.parametrize(
     "values, message",
     [
