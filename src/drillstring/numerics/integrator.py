@@ -306,15 +306,17 @@ class Integrator:
         values[kernel.S_RATIO_A] = ratio_a
         values[kernel.S_RATIO_T] = ratio_t
         values[kernel.S_WORK_INTEGRALS] = float(settings.work_integrals)
-        values[kernel.S_STOP] = -1
-        if model.stop is not None:  # the stop law is the last column of W
-            values[kernel.S_STOP] = model.n_laws - 1
-            values[kernel.S_STOP_LOWER] = model.stop.closed + STOP_GAP_SLACK
-            values[kernel.S_STOP_UPPER] = model.stop.open - STOP_GAP_SLACK
-            values[kernel.S_RESTITUTION] = model.stop.restitution
-            # its own impulse scale: the larger of the preload and the wearflat force, per step
-            values[kernel.S_STOP_SCALE] = max(model.stop.preload, p.W_f) * dt
         self.values = values
+        self.stop_data: np.ndarray | None = None  # no stop law: the kernel prunes its branches
+        if model.stop is not None:  # the stop law is the last column of W
+            stop_data = np.zeros(kernel.N_STOP_DATA)
+            stop_data[kernel.STOP_COLUMN] = model.n_laws - 1
+            stop_data[kernel.STOP_LOWER] = model.stop.closed + STOP_GAP_SLACK
+            stop_data[kernel.STOP_UPPER] = model.stop.open - STOP_GAP_SLACK
+            stop_data[kernel.STOP_RESTITUTION] = model.stop.restitution
+            # its own impulse scale: the larger of the preload and the wearflat force, per step
+            stop_data[kernel.STOP_SCALE] = max(model.stop.preload, p.W_f) * dt
+            self.stop_data = stop_data
         self.channels = Channels(model.n_dof, model.n_laws)
         self.time = np.zeros(1)
         self.q = np.array(q0, dtype=float)
@@ -451,6 +453,7 @@ class Integrator:
                 self.disc_bounds,
                 self.values,
                 out[written:],
+                self.stop_data,
             )
             written += n_records
             left -= taken

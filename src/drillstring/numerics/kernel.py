@@ -15,18 +15,20 @@ set-valued laws are imposed on the end-of-step velocities gamma = W^T u_{k+1} an
 every step (`solve_laws`). Columns of W: 0 = wearflat axial (also the direction of W^c, its
 transpose gives the bit axial position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b),
 then one pair of columns per isotropic Coulomb disc (axial, tangential), and last, where the model
-has one, the AST's stop law (column S_STOP of the settings; its transpose gives the tool's travel
-x = w_s^T q, docs/theory.md §4, docs/rigs.md).
+has one, the AST's stop law (column STOP_COLUMN of ``stop_data``; its transpose gives the tool's
+travel x = w_s^T q, docs/theory.md §4, docs/rigs.md).
 
 Stop law (Moreau's sweeping process with Newton's impact law; Moreau 1988, Glocker 2001, Acary &
-Brogliato 2008): the travel has the stops x >= x_closed (S_STOP_LOWER) and x <= x_open
-(S_STOP_UPPER; the caller shifts both inwards by a round-off slack, `integrator.STOP_GAP_SLACK`).
+Brogliato 2008): the travel has the stops x >= x_closed (STOP_LOWER) and x <= x_open
+(STOP_UPPER; the caller shifts both inwards by a round-off slack, `integrator.STOP_GAP_SLACK`).
 A stop is active in a step when its gap at the midpoint, x_M - x_closed or x_open - x_M, is <= 0;
-then gamma_{k+1} + e gamma_k >= 0 ⊥ Lambda >= 0 on the closed side (the
-mirror image on the open side, e = S_RESTITUTION) is imposed on the end-of-step travel velocity
-(`solve_stop`), as one more exact 1-D block of the block Gauss-Seidel, with its certificate
-(`stop_residual`, in units of S_STOP_SCALE [N s]); its work enters the law work like every law's.
-Without a stop (S_STOP = -1, the built-in models) the step loop does nothing for it.
+then gamma_{k+1} + e gamma_k >= 0 ⊥ Lambda >= 0 on the closed side (the mirror image on the
+open side, e = STOP_RESTITUTION) is imposed on the end-of-step travel velocity (`solve_stop`), as
+one more exact 1-D block of the block Gauss-Seidel, with its certificate (`stop_residual`, in
+units of STOP_SCALE [N s]); its work enters the law work like every law's. Without a stop (the
+built-in models, rigs with unlimited stroke) ``stop_data`` is None: numba prunes every
+``stop_data is not None`` branch (and `solve_laws`'s ``stop is not None`` ones) at compile time, so
+those models run the step loop they ran before the stop law existed.
 
 Per-step solver (docs/theory.md §4.1). The laws are grouped into blocks that are solved exactly:
 the *bit block* holds the wearflat pair and, where the model has one, the disc whose two columns
@@ -133,13 +135,14 @@ def real_state_size(n_discs, n_laws):
     S_RATIO_A,
     S_RATIO_T,
     S_WORK_INTEGRALS,
-    S_STOP,
-    S_STOP_LOWER,
-    S_STOP_UPPER,
-    S_RESTITUTION,
-    S_STOP_SCALE,
-) = range(20)
-N_SETTINGS = 20
+) = range(15)
+N_SETTINGS = 15
+
+# The stop law's data (float array ``stop_data`` of `advance`, None for a model without a stop): its
+# column of W, the travel limits [m] (x >= lower, x <= upper; +-inf for none), Newton's
+# restitution coefficient e and the stop's impulse scale [N s] (certificate and iteration units).
+STOP_COLUMN, STOP_LOWER, STOP_UPPER, STOP_RESTITUTION, STOP_SCALE = range(5)
+N_STOP_DATA = 5
 
 # Running integrals (``acc``), written into every record row: W^c dt, T^c dt, stick time, counts of
 # bouncing / backward / history-miss / uncertified steps, the exact discrete work of each force term
@@ -694,7 +697,7 @@ def solve_laws(
     max_iter,
     state_a,
     state_t,
-    stop=-1,
+    stop=None,
     stop_scale=1.0,
 ):
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
@@ -718,9 +721,9 @@ def solve_laws(
     The problem comes in one array, ``problem`` (rows P_*): gamma_free, Lambda (warm start in,
     solution out; gamma then follows from `local_velocities`), each disc's bound and Newton
     shift (warm start in, updated out), and G. ``stop`` is the column of the AST's stop law
-    (-1: none); while it is active this step (row P_DISCS, column P_STOP_SIDE nonzero) it is a
-    1-D block of its own (`solve_stop`), whose changes count in units of ``stop_scale`` [N s];
-    an inactive stop's impulse is 0."""
+    (None: no stop; numba prunes its branches at compile time); while it is active this step
+    (row P_DISCS, column P_STOP_SIDE nonzero) it is a 1-D block of its own (`solve_stop`), whose
+    changes count in units of ``stop_scale`` [N s]; an inactive stop's impulse is 0."""
     m = problem.shape[1]
     n_discs = (m - 2) // 2  # (a stop column, the last, does not change this count)
     slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
@@ -736,11 +739,13 @@ def solve_laws(
             problem[P_LAMBDA, 3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
-    side = problem[P_DISCS, P_STOP_SIDE] if stop >= 0 else 0.0
-    if side != 0.0:
-        others += 1
-    elif stop >= 0:
-        problem[P_LAMBDA, stop] = 0.0
+    side = 0.0
+    if stop is not None:
+        side = problem[P_DISCS, P_STOP_SIDE]
+        if side != 0.0:
+            others += 1
+        else:
+            problem[P_LAMBDA, stop] = 0.0
     shift = problem[P_DISCS, 3 + 2 * bit_disc] if bit_disc >= 0 else 0.0
     newton_caps = 0
     sweeps = 0
@@ -847,17 +852,20 @@ def solve_laws(
                 break
         if done:
             break
-        if side != 0.0:  # the stop block, exact for the others' current impulses
-            g = problem[P_FREE, stop]
-            for j in range(m):
-                if j != stop:
-                    g += problem[P_G + stop, j] * problem[P_LAMBDA, j]
-            value = solve_stop(g, problem[P_G + stop, stop], side, problem[P_DISCS, P_STOP_TARGET])
-            change = abs(value - problem[P_LAMBDA, stop]) / stop_scale
-            problem[P_LAMBDA, stop] = value
-            unchanged = unchanged + 1 if change <= tol else 1
-            if unchanged > others:
-                break
+        if stop is not None:  # noqa: SIM102 (a branch of its own: numba prunes it without a stop)
+            if side != 0.0:  # the stop block, exact for the others' current impulses
+                g = problem[P_FREE, stop]
+                for j in range(m):
+                    if j != stop:
+                        g += problem[P_G + stop, j] * problem[P_LAMBDA, j]
+                value = solve_stop(
+                    g, problem[P_G + stop, stop], side, problem[P_DISCS, P_STOP_TARGET]
+                )
+                change = abs(value - problem[P_LAMBDA, stop]) / stop_scale
+                problem[P_LAMBDA, stop] = value
+                unchanged = unchanged + 1 if change <= tol else 1
+                if unchanged > others:
+                    break
         if sweeps >= max_iter:
             capped = True
             break
@@ -993,6 +1001,7 @@ def advance(
     disc_bounds,
     settings,
     out,
+    stop_data=None,
 ):
     """Advance the state ``n_steps`` steps, writing one record row to ``out`` after every step
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
@@ -1019,11 +1028,13 @@ def advance(
     work_integrals = settings[S_WORK_INTEGRALS] != 0.0
     ratio_a = settings[S_RATIO_A]
     ratio_t = settings[S_RATIO_T]
-    stop = int(settings[S_STOP])  # the stop law's column, -1 for none (no work per step then)
-    stop_lower = settings[S_STOP_LOWER]
-    stop_upper = settings[S_STOP_UPPER]
-    restitution = settings[S_RESTITUTION]
-    stop_scale = settings[S_STOP_SCALE]
+    stop = -1  # the stop law's column (STOP_* of ``stop_data``; None: no stop, pruned branches)
+    r_stop = 0.0
+    inv_stop = 0.0
+    if stop_data is not None:
+        stop = int(stop_data[STOP_COLUMN])
+        r_stop = 1.0 / G[stop, stop]
+        inv_stop = 1.0 / stop_data[STOP_SCALE]
     oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
@@ -1051,8 +1062,6 @@ def advance(
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
-    r_stop = 1.0 / G[stop, stop] if stop >= 0 else 0.0
-    inv_stop = 1.0 / stop_scale if stop >= 0 else 0.0
     # constant over the call: which blocks have work (discs of radius 0 carry no impulse), the
     # bit block's Delassus entries and the impulse slacks in and out of contact
     n_discs = bounds_dt.shape[0]
@@ -1132,20 +1141,20 @@ def advance(
                 impulse[k] = lam[k] * dt
             wearflat_bound = wearflat_scale * contact
             side = 0.0  # the stop's side: active when its gap at the midpoint is <= 0
-            if stop >= 0:
+            if stop_data is not None:
                 travel = 0.0  # x_M = w_s^T q_M and gamma_k = w_s^T u_k
                 travel_rate = 0.0
                 for i in range(n):
                     travel += W[i, stop] * q_mid[i]
                     travel_rate += W[i, stop] * u_prev[i]
-                if travel <= stop_lower:
+                if travel <= stop_data[STOP_LOWER]:
                     side = 1.0
-                elif travel >= stop_upper:
+                elif travel >= stop_data[STOP_UPPER]:
                     side = -1.0
                 else:
                     impulse[stop] = 0.0
                 problem[P_DISCS, P_STOP_SIDE] = side
-                problem[P_DISCS, P_STOP_TARGET] = restitution * travel_rate
+                problem[P_DISCS, P_STOP_TARGET] = stop_data[STOP_RESTITUTION] * travel_rate
             if others == 0 and side == 0.0:  # the exact bit block is the whole problem
                 slack_v = velocity_slack(gamma_free[0], gamma_free[1])
                 slack_f = slack_f_contact if contact > 0.0 else slack_f_bounce
@@ -1199,21 +1208,36 @@ def advance(
                         acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
                     gamma[i] = acc_g
             else:
-                sweeps, capped, sa, st, caps = solve_laws(
-                    problem,
-                    wearflat_bound,
-                    wearflat_scale,
-                    arm,
-                    bit_disc,
-                    ratio_a,
-                    ratio_t,
-                    tol,
-                    max_iter,
-                    int_state[I_AXIAL],
-                    int_state[I_TORQUE],
-                    stop,
-                    stop_scale,
-                )
+                if stop_data is None:
+                    sweeps, capped, sa, st, caps = solve_laws(
+                        problem,
+                        wearflat_bound,
+                        wearflat_scale,
+                        arm,
+                        bit_disc,
+                        ratio_a,
+                        ratio_t,
+                        tol,
+                        max_iter,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                    )
+                else:
+                    sweeps, capped, sa, st, caps = solve_laws(
+                        problem,
+                        wearflat_bound,
+                        wearflat_scale,
+                        arm,
+                        bit_disc,
+                        ratio_a,
+                        ratio_t,
+                        tol,
+                        max_iter,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        stop,
+                        stop_data[STOP_SCALE],
+                    )
                 found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
                     shift = problem[P_DISCS, bs]
@@ -1255,18 +1279,19 @@ def advance(
                             bounds_dt[d],
                         ),
                     )
-            if side != 0.0:
-                residual = max(
-                    residual,
-                    stop_residual(
-                        impulse[stop],
-                        gamma[stop],
-                        r_stop,
-                        inv_stop,
-                        side,
-                        problem[P_DISCS, P_STOP_TARGET],
-                    ),
-                )
+            if stop_data is not None:  # noqa: SIM102 (pruned by numba without a stop)
+                if side != 0.0:
+                    residual = max(
+                        residual,
+                        stop_residual(
+                            impulse[stop],
+                            gamma[stop],
+                            r_stop,
+                            inv_stop,
+                            side,
+                            problem[P_DISCS, P_STOP_TARGET],
+                        ),
+                    )
             if residual > real_state[R_MAX_RESIDUAL]:
                 real_state[R_MAX_RESIDUAL] = residual
             if not residual <= certificate_tol:  # (a NaN residual is uncertified too)
