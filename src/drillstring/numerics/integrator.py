@@ -45,6 +45,10 @@ STABILITY_MARGIN = 0.5
 MAX_KERNEL_STEPS = 1 << 18
 #: smallest delay-history ring [samples] (it doubles whenever a long stick needs more)
 MIN_HISTORY = 1 << 10
+#: a stop is active when its gap at the step's midpoint is at most this [m]: far above the
+#: round-off of the travel (1e-16 of the positions), so that a tool resting on its stop does not
+#: leave it on round-off and fall back in by a step's worth of travel; far below any stroke
+STOP_GAP_SLACK = 1e-12
 
 
 @dataclass(frozen=True)
@@ -303,6 +307,16 @@ class Integrator:
         values[kernel.S_RATIO_T] = ratio_t
         values[kernel.S_WORK_INTEGRALS] = float(settings.work_integrals)
         self.values = values
+        self.stop_data: np.ndarray | None = None  # no stop law: the kernel prunes its branches
+        if model.stop is not None:  # the stop law is the last column of W
+            stop_data = np.zeros(kernel.N_STOP_DATA)
+            stop_data[kernel.STOP_COLUMN] = model.n_laws - 1
+            stop_data[kernel.STOP_LOWER] = model.stop.closed + STOP_GAP_SLACK
+            stop_data[kernel.STOP_UPPER] = model.stop.open - STOP_GAP_SLACK
+            stop_data[kernel.STOP_RESTITUTION] = model.stop.restitution
+            # its own impulse scale: the larger of the preload and the wearflat force, per step
+            stop_data[kernel.STOP_SCALE] = max(model.stop.preload, p.W_f) * dt
+            self.stop_data = stop_data
         self.channels = Channels(model.n_dof, model.n_laws)
         self.time = np.zeros(1)
         self.q = np.array(q0, dtype=float)
@@ -439,6 +453,7 @@ class Integrator:
                 self.disc_bounds,
                 self.values,
                 out[written:],
+                self.stop_data,
             )
             written += n_records
             left -= taken
