@@ -49,7 +49,9 @@ def _interrupt(args: list[str], signum: int) -> tuple[int, str, str]:
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_stops_a_long_simulation(signum, code) -> None:
     status, out, err = _interrupt(
-        ["simulate", "--model", "benchmark", "--duration", "10000", "--json"], signum
+        # a fine step keeps the run going for tens of seconds however fast the kernel is
+        ["simulate", "--model", "benchmark", "--duration", "2000", "--dt", "1e-5", "--json"],
+        signum,
     )
     assert status == code
     assert err == "drillstring: interrupted\n"
@@ -63,9 +65,9 @@ def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> Non
         [
             "sweep",
             "--wob",
-            "160:225:14",
+            "160:225:27",
             "--rpm",
-            "30:150:7",
+            "30:150:25",
             "--inclinations",
             "0",
             "--cases",
@@ -87,5 +89,5 @@ def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> Non
         err,
     )
     assert match is not None, err
-    assert int(match[1]) < 14 + 7  # stopped before the end
+    assert int(match[1]) < 27 * 25  # stopped before the end
     assert not (tmp_path / "s.nc").exists()

@@ -35,7 +35,7 @@ def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: f
 #: them in the same commit and says why in CHANGELOG.md
 OWN_HEADLINE = {
     "benchmark": (3.992776089366759e-3, 0.27737622806280765, "periodic"),
-    "ast": (6.172699285725056e-3, 0.3762201585715156, "irregular"),
+    "ast": (6.176887210337591e-3, 0.3760601756720208, "irregular"),
 }
 
 

@@ -139,8 +139,9 @@ def test_accuracy_options_are_validated() -> None:
 @pytest.mark.parametrize("inclination, Delta", [(0.0, 1.0), (90.0, 1.0), (90.0, 0.0)])
 def test_fig11_ast_point_is_ok_within_tolerance(inclination: float, Delta: float) -> None:
     """Fig. 11 (AST, 171 kN, 80 RPM): ok with both half-widths below the default tolerance,
-    within the study time cap."""
-    result = ds.simulate("ast", W0=171e3, inclination=inclination, Delta=Delta, max_duration=600.0)
+    within the default time cap (at Theta = 0 the torsional amplitude grows for about 2000 s
+    and the point settles at 4645 s)."""
+    result = ds.simulate("ast", W0=171e3, inclination=inclination, Delta=Delta)
     m = result.measures
     assert result.status == "ok", (result.status, m)
     assert m.motion in ("periodic", "irregular")
@@ -269,3 +270,21 @@ def test_sensitivity_blade_count_keeps_table_1() -> None:
     assert four.n == 4 and four.k_cut == pytest.approx(params.k_cut)
     assert four.k_torque == pytest.approx(params.k_torque) and four.W_f == params.W_f
     assert four.blade_delay(8.0) == pytest.approx(1.5 * params.blade_delay(8.0))
+
+
+def test_a_slowly_growing_oscillation_is_not_taken_for_steady_motion() -> None:
+    """AST, lead 30 deg, K_b 50 kN/m, Theta 45 deg, 120 RPM: the torsional amplitude grows out of
+    an unstable state for about 1000 s while ROP falls by 3 %. A rule on ROP and efficiency alone
+    stopped at 60 s on the early value with an interval of 0.5 %; the amplitude's transient rule
+    must carry the run into the final motion, whose ROP a long fixed run gives independently."""
+    scenario = ds.Scenario(
+        W0=201e3, Omega0=120 * ds.RPM, inclination=45.0, lead_angle=30.0, K_b=50e3
+    )
+    settled = ds.solve(ds.Problem("ast", scenario))
+    assert settled.status == "ok"
+    trajectory = ds.solve(ds.Problem("ast", scenario, stop=ds.StoppingRule(duration=3000.0)))
+    t, x = trajectory.trajectory.t, trajectory.trajectory.bit_position
+    late = (np.interp(t[-1], t, x) - np.interp(2000.0, t, x)) / (t[-1] - 2000.0)
+    m = settled.measures
+    assert m.t_start > 500.0
+    assert abs(m.rop - late) <= m.rop_ci + 2e-3 * late, (m.rop, late)

@@ -28,7 +28,7 @@ EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast")
 DEFAULT_ELEMENT_LENGTH_TEXT = "50"
 #: simulated time [s] after which an unsettled run stops
 #: (`drillstring.simulation.problem.MAX_DURATION`, checked by a test)
-MAX_DURATION_TEXT = "1500"
+MAX_DURATION_TEXT = "6000"
 
 app = typer.Typer(
     no_args_is_help=True,

@@ -21,21 +21,23 @@ Three kinds of motion (`MOTIONS`):
   within PERIODIC_RTOL (which catches slow growth) and the interval is within the tolerance.
 - irregular: anything else (quasi-periodic, beating, chaotic, slowly modulated). The run is cut
   into batches: its torsional cycles (when there are more than MIN_IRREGULAR_CYCLES and they
-  last to the end of the run), else RUN_BATCHES equal batches. The transient ends at the MSER
-  truncation point of the batch series of ROP and efficiency (`statistics.mser_truncation`, no
-  periodicity needed), and the window is every batch after it. The interval comes from BATCHES batch
-  means of the window with an autocorrelation-based effective sample size, widened by any drift
-  between the window's halves beyond their noise (`statistics.batch_means_interval`). It is settled
-  when the truncation lies in the first half of the batches, the window holds at least
-  MIN_IRREGULAR_CYCLES cycles (when batched by cycles), the effective sample size is at least
-  MIN_EFFECTIVE_SAMPLES, both half-widths are below the relative tolerance, and the mean torsional
-  amplitude grows by at most AMPLITUDE_TREND_RTOL from the first half of the window to the second
-  (an oscillation growing out of the initial perturbation keeps ROP near nominal while it is small,
-  its amplitude gives it away). At the time cap the amplitude test is dropped (by then the
-  oscillation has long grown out of the perturbation, and a remaining slow saturation moves ROP and
+  last to the end of the run), else RUN_BATCHES equal batches. The transient ends at the latest
+  MSER truncation point (`statistics.mser_truncation`, no periodicity needed) of the batch series
+  of ROP, efficiency and torsional amplitude, and the window is every batch after it. The interval
+  comes from BATCHES batch means of the window with an autocorrelation-based effective sample
+  size, widened by any drift between the window's halves beyond their noise
+  (`statistics.batch_means_interval`). It is settled when the truncation lies in the first half
+  of the batches, the window holds at least MIN_IRREGULAR_CYCLES cycles (when batched by cycles),
+  the effective sample size is at least MIN_EFFECTIVE_SAMPLES, both half-widths are below the
+  relative tolerance, and the mean torsional amplitude grows by at most AMPLITUDE_TREND_RTOL from
+  the first half of the window to the second and does not rise steadily through
+  AMPLITUDE_SEGMENTS equal segments of it (by more than AMPLITUDE_STEADY_RTOL in all): an
+  oscillation growing out of the initial perturbation or out of an unstable state moves ROP
+  slowly while it grows, and its amplitude gives it away. At the time cap the amplitude tests are
+  dropped (the truncation uses ROP and efficiency alone; a remaining slow saturation moves ROP and
   efficiency only within the drift term of their intervals) and MIN_EFFECTIVE_SAMPLES_AT_CAP
-  effective samples suffice (a modulation over hundreds of cycles; the Student t quantile widens the
-  interval).
+  effective samples suffice (a modulation over hundreds of cycles; the Student t quantile widens
+  the interval).
 """
 
 from __future__ import annotations
@@ -68,6 +70,13 @@ RUN_BATCHES = 200
 #: the second: catches an oscillation still growing out of the initial perturbation (its ROP
 #: stays near nominal while it is small)
 AMPLITUDE_TREND_RTOL = 0.25
+#: the irregular window is also cut into this many equal segments: a torsional amplitude (range
+#: of Phi_b - Omega0 t) that grows from each segment to the next by AMPLITUDE_STEADY_RTOL in all
+#: is still growing, however slowly (an oscillation growing out of an unstable state: AST, lead
+#: 30 deg, K_b 50 kN/m, Theta 45 deg, 120 RPM grows for 1000 s while its ROP falls by 3 %)
+AMPLITUDE_SEGMENTS = 4
+#: growth of the segment amplitudes, first to last, above which a steady rise counts as growth
+AMPLITUDE_STEADY_RTOL = 0.01
 #: fewest torsional cycles in an irregular window batched by cycles
 MIN_IRREGULAR_CYCLES = 20
 #: bit-speed range (relative to Omega0) below which the motion counts as steady
@@ -357,6 +366,9 @@ class Trajectory:
         T_c = mean(self._cumulative(c.cum_T_c))
         T_f = -mean(self._cumulative(c.cum_lam + 1))
         W_f = -mean(self._cumulative(c.cum_lam))
+        # an interval with no torque on the bit at all (off bottom throughout) has no efficiency
+        with np.errstate(invalid="ignore", divide="ignore"):
+            efficiency = T_c / (T_c + T_f)
         return {
             "span": span,
             "rop": mean(self.bit_position),
@@ -365,7 +377,7 @@ class Trajectory:
             "W_f": W_f,
             "W_c": mean(self._cumulative(c.cum_W_c)),
             "stick": mean(self._cumulative(c.cum_stick)),
-            "efficiency": T_c / (T_c + T_f),
+            "efficiency": efficiency,
         }
 
     def _window_counts(self, t_start: float, t_end: float) -> tuple[int, int]:
@@ -524,7 +536,14 @@ class Trajectory:
         edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
         batches = self._averages(edges)
         amplitude = self._amplitude(edges)
-        first = max(mser_truncation(batches["rop"]), mser_truncation(batches["efficiency"]))
+        # the transient ends where ROP, efficiency and (before the cap) the torsional amplitude
+        # stop drifting: an oscillation still growing keeps ROP near its early value for a while
+        series = (
+            (batches["rop"], batches["efficiency"])
+            if at_cap
+            else (batches["rop"], batches["efficiency"], amplitude)
+        )
+        first = max(mser_truncation(x) for x in series)
         span = batches["span"][first:]
         T_c = span * batches["T_c"][first:]
         rop = batch_means_interval(span * batches["rop"][first:], span)
@@ -538,6 +557,11 @@ class Trajectory:
             / max(abs(tail[:half].mean()), np.finfo(float).tiny)
         )
         t_start, t_end = float(edges[first]), float(edges[-1])
+        segments = self._amplitude(np.linspace(t_start, t_end, AMPLITUDE_SEGMENTS + 1))
+        rising = bool(
+            np.all(np.diff(segments) > 0.0)
+            and segments[-1] > (1.0 + AMPLITUDE_STEADY_RTOL) * segments[0]
+        )
         inside = starts[(starts >= t_start) & (starts <= t_end)]
         cycles = max(inside.size - 1, 0)
         period = float((inside[-1] - inside[0]) / cycles) if cycles else math.nan
@@ -554,7 +578,7 @@ class Trajectory:
             period=period,
         )
         enough = cycles >= MIN_IRREGULAR_CYCLES or not by_cycles
-        growing = not at_cap and change > AMPLITUDE_TREND_RTOL
+        growing = not at_cap and (change > AMPLITUDE_TREND_RTOL or rising)
         fewest = MIN_EFFECTIVE_SAMPLES_AT_CAP if at_cap else MIN_EFFECTIVE_SAMPLES
         settled = (
             first < (edges.size - 1) // 2

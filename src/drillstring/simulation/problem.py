@@ -23,10 +23,12 @@ from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.simulation.statistics import Accuracy
 
 #: automatic stop: check after CHUNK seconds and then every max(CHUNK, CHUNK_GROWTH t), give up
-#: after MAX_DURATION
+#: after MAX_DURATION [s] (the Fig. 11 AST point at Theta = 0 settles at 4645 s: its torsional
+#: amplitude grows out of the perturbation for about 2000 s; the chaotic stick-slip of soft,
+#: low-lead designs at 50 RPM has ~35 s cycles and needs ~60 of them for a 0.5 % interval)
 CHUNK = 20.0
 CHUNK_GROWTH = 0.1
-MAX_DURATION = 1500.0
+MAX_DURATION = 6000.0
 
 
 @dataclass(frozen=True)

@@ -17,15 +17,13 @@ from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.simulation.problem import Problem, StoppingRule
+from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
 from drillstring.simulation.runner import STATUSES, solve
 
-#: simulated time after which a study point that has not settled stops as "unsettled" [s]
-#: (the chaotic stick-slip of soft, low-lead designs at 50 RPM, cycles of ~35 s, needs ~60 cycles
-#: for a 0.5 % interval; the slowest point of the default design study, 120 RPM, 10 deg,
-#: 50 kN/m, meets it at 3173 s: the cap leaves a factor of two)
-STUDY_MAX_DURATION = 6000.0
+#: simulated time after which a study point that has not settled stops as "unsettled" [s]: that
+#: of a single run (`drillstring.simulation.problem.MAX_DURATION`)
+STUDY_MAX_DURATION = MAX_DURATION
 
 #: statuses of a study point: those of `simulate`, plus "no_drilling" (W0 <= W_f) and "error"
 POINT_STATUSES = (*STATUSES, "no_drilling", "error")
