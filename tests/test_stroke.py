@@ -275,3 +275,16 @@ def test_regularised_method_refuses_stroke_limits() -> None:
     model = _rig_model(elements=1, stroke_closed=CLOSED)
     with pytest.raises(InputError, match="the regularised method has no impact law"):
         run(model, SolverSettings(), duration=0.01, method="regularised")
+
+
+def test_linear_stability_refuses_a_tool_resting_on_its_stop_and_takes_an_open_one() -> None:
+    """On its stop at the nominal state the AST is a unilateral constraint the linearisation does
+    not cover (refused, naming the stop force); open at the nominal state, away from its stops,
+    it linearises like the tool without stops."""
+    from drillstring.stability.linear import linearise
+
+    with pytest.raises(InputError, match=r"rests on a stop at the nominal state"):
+        linearise(_rig_model(stroke_closed=CLOSED, preload=1.5e6))
+    free = linearise(_rig_model())
+    wide = linearise(_rig_model(stroke_closed=10.0, stroke_open=10.0))
+    assert np.array_equal(wide.K, free.K) and np.array_equal(wide.C, free.C)

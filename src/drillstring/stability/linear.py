@@ -36,7 +36,7 @@ import numpy as np
 import xarray as xr
 from scipy.optimize import brentq, least_squares
 
-from drillstring.errors import require
+from drillstring.errors import InputError, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
 from drillstring.physics.models import Model
@@ -122,8 +122,19 @@ class LinearSystem:
 
 
 def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSystem:
-    """Linearisation of ``model`` about its nominal solution (module docstring, eqs. 36-37)."""
+    """Linearisation of ``model`` about its nominal solution (module docstring, eqs. 36-37).
+
+    An AST stop law (docs/rigs.md) is inactive for small perturbations of a nominal state away
+    from the stops, and the linearisation ignores it then; a tool resting on a stop at the
+    nominal state is a unilateral constraint that this linearisation does not cover, and is
+    refused."""
     nominal = nominal if nominal is not None else nominal_solution(model)
+    if model.stop is not None and nominal.lam[-1] != 0.0:
+        raise InputError(
+            f"model '{model.name}' is invalid for the linear stability analysis: its AST rests "
+            f"on a stop at the nominal state (stop force {nominal.lam[-1]:.4g} N), a unilateral "
+            "constraint the linearisation does not cover; simulate it instead"
+        )
     p = model.params
     Omega0 = model.conditions.Omega0
     w_a, w_t = model.W[:, 0], model.W[:, 1]
