@@ -327,7 +327,9 @@ class Integrator:
         self.int_state[kernel.I_TORQUE] = kernel.TORQUE_SLIP_FORWARD
         self.real_state = np.zeros(kernel.real_state_size(len(self.disc_bounds), model.n_laws))
         with np.errstate(invalid="ignore", over="ignore"):  # (a non-finite u0 diverges at once)
-            self.real_state[kernel.R_SHIFTS + len(self.disc_bounds) :] = self.W.T @ self.u
+            gamma = kernel.R_SHIFTS + len(self.disc_bounds)
+            self.real_state[gamma : gamma + model.n_laws] = self.W.T @ self.u
+        self.real_state[gamma + model.n_laws : gamma + 2 * model.n_laws] = self.lam * dt  # Lambda_k-1
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = math.ceil(1.5 * nominal.delay / dt) + 2

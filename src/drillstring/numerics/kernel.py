@@ -108,14 +108,19 @@ N_INT_STATE = 14
 
 # Float state slots (``real_state``): the largest certificate residual seen, then one Newton shift
 # per disc (warm starts carried from step to step and from call to call), then the local
-# velocities gamma = W^T u of the last step (n_laws of them, for the discrete work of the laws).
+# velocities gamma = W^T u of the last step (n_laws of them, for the discrete work of the laws),
+# then the impulses Lambda and the Newton shifts of the step before the last (n_laws and n_discs of
+# them; the block Gauss-Seidel warm-starts from the extrapolations 2 Lambda_k - Lambda_{k-1} of the
+# discs off the bit and 2 s_k - s_{k-1} of every sliding disc).
 R_MAX_RESIDUAL, R_SHIFTS = 0, 1
 
 
 @njit(cache=True, error_model="numpy")
 def real_state_size(n_discs, n_laws):
-    """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs."""
-    return R_SHIFTS + n_discs + n_laws
+    """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs, the previous
+    impulses at R_SHIFTS + n_discs + n_laws, the previous shifts at R_SHIFTS + n_discs +
+    2 n_laws."""
+    return R_SHIFTS + 2 * n_discs + 2 * n_laws
 
 
 # Scalar inputs (float array ``settings``).
@@ -1058,7 +1063,9 @@ def advance(
     for d in range(disc_bounds.shape[0]):
         problem[P_DISCS, 2 + 2 * d] = bounds_dt[d]
         problem[P_DISCS, 3 + 2 * d] = shifts[d]
-    gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] :]  # W^T u_k
+    gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] : R_SHIFTS + disc_bounds.shape[0] + m]
+    impulse_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + m : R_SHIFTS + disc_bounds.shape[0] + 2 * m]
+    shifts_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + 2 * m :]  # s_{k-1}
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
@@ -1208,6 +1215,23 @@ def advance(
                         acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
                     gamma[i] = acc_g
             else:
+                # warm starts extrapolated from the last two steps: 2 Lambda_k - Lambda_{k-1} for
+                # the discs off the bit and 2 s_k - s_{k-1} for the shift of a disc that slid in
+                # both (impulses and shifts change smoothly while a disc slides, so the sweeps and
+                # the Newton iterations start O(dt^2) off, not O(dt))
+                for d in range(n_discs):
+                    if bounds_dt[d] > 0.0:
+                        if d != bit_disc:
+                            for i in range(2 + 2 * d, 4 + 2 * d):
+                                current = impulse[i]
+                                impulse[i] = 2.0 * current - impulse_prev[i]
+                                impulse_prev[i] = current
+                        current = shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
+                        warm = current
+                        if current > 0.0 and shifts_prev[d] > 0.0:  # (s stays > 0, as in Newton)
+                            warm = max(2.0 * current - shifts_prev[d], 0.5 * current)
+                        problem[P_DISCS, 3 + 2 * d] = warm
+                        shifts_prev[d] = current
                 if stop_data is None:
                     sweeps, capped, sa, st, caps = solve_laws(
                         problem,
