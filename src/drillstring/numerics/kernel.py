@@ -666,7 +666,7 @@ def velocity_slack(gamma_a, gamma_t):
     return 1e-12 * (abs(gamma_a) + abs(gamma_t) + 1e-3)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def force_slack(wearflat_bound, problem):
     """Slack of the exact block solves' impulse inequalities: 1e-12 of the largest bound (the
     disc bounds are in row P_DISCS of ``problem``, see `solve_laws`)."""
@@ -689,7 +689,7 @@ def local_velocities(gamma_free, G, lam, gamma):
         gamma[i] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve_laws(
     problem,
     wearflat_bound,
