@@ -330,6 +330,7 @@ class Integrator:
             gamma = kernel.R_SHIFTS + len(self.disc_bounds)
             self.real_state[gamma : gamma + model.n_laws] = self.W.T @ self.u
         self.real_state[gamma + model.n_laws : gamma + 2 * model.n_laws] = self.lam * dt  # Lambda_k-1
+        self.real_state[gamma + 2 * model.n_laws : gamma + 3 * model.n_laws] = self.lam * dt
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = math.ceil(1.5 * nominal.delay / dt) + 2

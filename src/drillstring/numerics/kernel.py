@@ -120,7 +120,7 @@ def real_state_size(n_discs, n_laws):
     """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs, the previous
     impulses at R_SHIFTS + n_discs + n_laws, the previous shifts at R_SHIFTS + n_discs +
     2 n_laws."""
-    return R_SHIFTS + 2 * n_discs + 2 * n_laws
+    return R_SHIFTS + 2 * n_discs + 3 * n_laws
 
 
 # Scalar inputs (float array ``settings``).
@@ -1064,8 +1064,8 @@ def advance(
         problem[P_DISCS, 2 + 2 * d] = bounds_dt[d]
         problem[P_DISCS, 3 + 2 * d] = shifts[d]
     gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] : R_SHIFTS + disc_bounds.shape[0] + m]
-    impulse_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + m : R_SHIFTS + disc_bounds.shape[0] + 2 * m]
-    shifts_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + 2 * m :]  # s_{k-1}
+    impulse_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + m : R_SHIFTS + disc_bounds.shape[0] + 3 * m]
+    shifts_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + 3 * m :]  # s_{k-1}
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
@@ -1224,7 +1224,8 @@ def advance(
                         if d != bit_disc:
                             for i in range(2 + 2 * d, 4 + 2 * d):
                                 current = impulse[i]
-                                impulse[i] = 2.0 * current - impulse_prev[i]
+                                impulse[i] = 3.0 * (current - impulse_prev[i]) + impulse_prev[m + i]
+                                impulse_prev[m + i] = impulse_prev[i]
                                 impulse_prev[i] = current
                         current = shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
                         warm = current
