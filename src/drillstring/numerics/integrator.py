@@ -326,11 +326,11 @@ class Integrator:
         self.int_state[kernel.I_AXIAL] = kernel.AXIAL_FULL
         self.int_state[kernel.I_TORQUE] = kernel.TORQUE_SLIP_FORWARD
         self.real_state = np.zeros(kernel.real_state_size(len(self.disc_bounds), model.n_laws))
+        gamma = kernel.R_SHIFTS + len(self.disc_bounds)  # the slots of W^T u_k
         with np.errstate(invalid="ignore", over="ignore"):  # (a non-finite u0 diverges at once)
-            gamma = kernel.R_SHIFTS + len(self.disc_bounds)
             self.real_state[gamma : gamma + model.n_laws] = self.W.T @ self.u
-        self.real_state[gamma + model.n_laws : gamma + 2 * model.n_laws] = self.lam * dt  # Lambda_k-1
-        self.real_state[gamma + 2 * model.n_laws : gamma + 3 * model.n_laws] = self.lam * dt
+        # Lambda_{k-1}, Lambda_{k-2} of the kernel's extrapolated warm start: the initial impulses
+        self.real_state[gamma + model.n_laws : gamma + 3 * model.n_laws] = np.tile(self.lam * dt, 2)
         self.acc = np.zeros(self.channels.width - self.channels.cum)
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = math.ceil(1.5 * nominal.delay / dt) + 2

@@ -109,9 +109,10 @@ N_INT_STATE = 14
 # Float state slots (``real_state``): the largest certificate residual seen, then one Newton shift
 # per disc (warm starts carried from step to step and from call to call), then the local
 # velocities gamma = W^T u of the last step (n_laws of them, for the discrete work of the laws),
-# then the impulses Lambda and the Newton shifts of the step before the last (n_laws and n_discs of
-# them; the block Gauss-Seidel warm-starts from the extrapolations 2 Lambda_k - Lambda_{k-1} of the
-# discs off the bit and 2 s_k - s_{k-1} of every sliding disc).
+# then the impulses Lambda_{k-1}, Lambda_{k-2} of the two steps before the last (2 n_laws) and the
+# Newton shifts s_{k-1} (n_discs): with discs off the bit, the block Gauss-Seidel warm-starts from
+# the extrapolations 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} of their impulses and
+# 2 s_k - s_{k-1} of the shift of every disc that slid in both steps.
 R_MAX_RESIDUAL, R_SHIFTS = 0, 1
 
 
@@ -1063,9 +1064,10 @@ def advance(
     for d in range(disc_bounds.shape[0]):
         problem[P_DISCS, 2 + 2 * d] = bounds_dt[d]
         problem[P_DISCS, 3 + 2 * d] = shifts[d]
-    gamma_prev = real_state[R_SHIFTS + disc_bounds.shape[0] : R_SHIFTS + disc_bounds.shape[0] + m]
-    impulse_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + m : R_SHIFTS + disc_bounds.shape[0] + 3 * m]
-    shifts_prev = real_state[R_SHIFTS + disc_bounds.shape[0] + 3 * m :]  # s_{k-1}
+    slot = R_SHIFTS + disc_bounds.shape[0]
+    gamma_prev = real_state[slot : slot + m]  # W^T u_k
+    impulse_prev = real_state[slot + m : slot + 3 * m]  # Lambda_{k-1}, then Lambda_{k-2}
+    shifts_prev = real_state[slot + 3 * m :]  # s_{k-1}
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
@@ -1215,10 +1217,13 @@ def advance(
                         acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
                     gamma[i] = acc_g
             else:
-                # warm starts extrapolated from the last two steps: 2 Lambda_k - Lambda_{k-1} for
-                # the discs off the bit and 2 s_k - s_{k-1} for the shift of a disc that slid in
-                # both (impulses and shifts change smoothly while a disc slides, so the sweeps and
-                # the Newton iterations start O(dt^2) off, not O(dt))
+                # warm starts extrapolated from the last steps: 3 (Lambda_k - Lambda_{k-1}) +
+                # Lambda_{k-2} for the impulses of the discs off the bit (the bit block's own
+                # warm start does not enter its exact solve) and 2 s_k - s_{k-1} for the shift of
+                # a disc that slid in both steps. Impulses and shifts change smoothly while the
+                # contacts keep their states, so the sweeps start O(dt^3) and the Newton
+                # iterations O(dt^2) off, not O(dt); the fixed point, the stopping rule and the
+                # certificate are those of any warm start
                 for d in range(n_discs):
                     if bounds_dt[d] > 0.0:
                         if d != bit_disc:
