@@ -112,7 +112,7 @@ N_INT_STATE = 14
 # then the impulses Lambda_{k-1}, Lambda_{k-2} of the two steps before the last (2 n_laws) and the
 # Newton shifts s_{k-1} (n_discs): with discs off the bit, the block Gauss-Seidel warm-starts from
 # the extrapolations 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} of their impulses and
-# 2 s_k - s_{k-1} of the shift of every disc that slid in both steps.
+# 3 (s_k - s_{k-1}) + s_{k-2} of the shift of every disc that slid in all three steps.
 R_MAX_RESIDUAL, R_SHIFTS = 0, 1
 
 
@@ -121,7 +121,7 @@ def real_state_size(n_discs, n_laws):
     """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs, the previous
     impulses at R_SHIFTS + n_discs + n_laws, the previous shifts at R_SHIFTS + n_discs +
     2 n_laws."""
-    return R_SHIFTS + 2 * n_discs + 3 * n_laws
+    return R_SHIFTS + 3 * n_discs + 3 * n_laws
 
 
 # Scalar inputs (float array ``settings``).
@@ -1067,7 +1067,7 @@ def advance(
     slot = R_SHIFTS + disc_bounds.shape[0]
     gamma_prev = real_state[slot : slot + m]  # W^T u_k
     impulse_prev = real_state[slot + m : slot + 3 * m]  # Lambda_{k-1}, then Lambda_{k-2}
-    shifts_prev = real_state[slot + 3 * m :]  # s_{k-1}
+    shifts_prev = real_state[slot + 3 * m :]  # s_{k-1}, then s_{k-2}
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
@@ -1219,10 +1219,10 @@ def advance(
             else:
                 # warm starts extrapolated from the last steps: 3 (Lambda_k - Lambda_{k-1}) +
                 # Lambda_{k-2} for the impulses of the discs off the bit (the bit block's own
-                # warm start does not enter its exact solve) and 2 s_k - s_{k-1} for the shift of
-                # a disc that slid in both steps. Impulses and shifts change smoothly while the
-                # contacts keep their states, so the sweeps start O(dt^3) and the Newton
-                # iterations O(dt^2) off, not O(dt); the fixed point, the stopping rule and the
+                # warm start does not enter its exact solve) and 3 (s_k - s_{k-1}) + s_{k-2} for
+                # the shift of a disc that slid in all three. Both change smoothly while the
+                # contacts keep their states, so the sweeps and the Newton iterations start
+                # O(dt^3) off, not O(dt); the fixed point, the stopping rule and the
                 # certificate are those of any warm start
                 for d in range(n_discs):
                     if bounds_dt[d] > 0.0:
@@ -1234,9 +1234,11 @@ def advance(
                                 impulse_prev[i] = current
                         current = shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
                         warm = current
-                        if current > 0.0 and shifts_prev[d] > 0.0:  # (s stays > 0, as in Newton)
-                            warm = max(2.0 * current - shifts_prev[d], 0.5 * current)
+                        before = shifts_prev[n_discs + d]
+                        if current > 0.0 and shifts_prev[d] > 0.0 and before > 0.0:
+                            warm = max(3.0 * (current - shifts_prev[d]) + before, 0.5 * current)
                         problem[P_DISCS, 3 + 2 * d] = warm
+                        shifts_prev[n_discs + d] = shifts_prev[d]
                         shifts_prev[d] = current
                 if stop_data is None:
                     sweeps, capped, sa, st, caps = solve_laws(
