@@ -690,7 +690,7 @@ def local_velocities(gamma_free, G, lam, gamma):
         gamma[i] = acc
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def solve_laws(
     problem,
     wearflat_bound,
