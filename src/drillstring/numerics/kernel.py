@@ -110,17 +110,18 @@ N_INT_STATE = 14
 # per disc (warm starts carried from step to step and from call to call), then the local
 # velocities gamma = W^T u of the last step (n_laws of them, for the discrete work of the laws),
 # then the impulses Lambda_{k-1}, Lambda_{k-2} of the two steps before the last (2 n_laws) and the
-# Newton shifts s_{k-1} (n_discs): with discs off the bit, the block Gauss-Seidel warm-starts from
-# the extrapolations 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} of their impulses and
-# 3 (s_k - s_{k-1}) + s_{k-2} of the shift of every disc that slid in all three steps.
+# Newton shifts s_{k-1}, s_{k-2} (2 n_discs): with discs off the bit, the block Gauss-Seidel
+# warm-starts every disc that slid in the last three steps from the extrapolations
+# 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} of its impulses (off the bit) and
+# 3 (s_k - s_{k-1}) + s_{k-2} of its shift.
 R_MAX_RESIDUAL, R_SHIFTS = 0, 1
 
 
 @njit(cache=True, error_model="numpy")
 def real_state_size(n_discs, n_laws):
     """Length of ``real_state``; the gamma slots start at R_SHIFTS + n_discs, the previous
-    impulses at R_SHIFTS + n_discs + n_laws, the previous shifts at R_SHIFTS + n_discs +
-    2 n_laws."""
+    impulses (Lambda_{k-1}, then Lambda_{k-2}) at R_SHIFTS + n_discs + n_laws, the previous
+    shifts (s_{k-1}, then s_{k-2}) at R_SHIFTS + n_discs + 3 n_laws."""
     return R_SHIFTS + 3 * n_discs + 3 * n_laws
 
 
@@ -1217,25 +1218,29 @@ def advance(
                         acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
                     gamma[i] = acc_g
             else:
-                # warm starts extrapolated from the last steps: 3 (Lambda_k - Lambda_{k-1}) +
-                # Lambda_{k-2} for the impulses of the discs off the bit (the bit block's own
-                # warm start does not enter its exact solve) and 3 (s_k - s_{k-1}) + s_{k-2} for
-                # the shift of a disc that slid in all three. Both change smoothly while the
-                # contacts keep their states, so the sweeps and the Newton iterations start
-                # O(dt^3) off, not O(dt); the fixed point, the stopping rule and the
-                # certificate are those of any warm start
+                # warm starts extrapolated from the last three steps where a disc slid in all
+                # three (its shift s > 0): 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} for the
+                # impulses of a disc off the bit (the bit block's own warm start does not enter
+                # its exact solve) and 3 (s_k - s_{k-1}) + s_{k-2} for the shift of every disc.
+                # Both change smoothly while a disc slides, so the sweeps and the Newton iterations
+                # start O(dt^3) off, not O(dt); across a stick-slip transition the extrapolation
+                # would be worse than none (far off, the sweeps can wander), so it is not used.
+                # The fixed point, the stopping rule and the certificate are those of any warm start
                 for d in range(n_discs):
                     if bounds_dt[d] > 0.0:
+                        current = shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
+                        before = shifts_prev[n_discs + d]
+                        sliding = current > 0.0 and shifts_prev[d] > 0.0 and before > 0.0
                         if d != bit_disc:
                             for i in range(2 + 2 * d, 4 + 2 * d):
-                                current = impulse[i]
-                                impulse[i] = 3.0 * (current - impulse_prev[i]) + impulse_prev[m + i]
-                                impulse_prev[m + i] = impulse_prev[i]
-                                impulse_prev[i] = current
-                        current = shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
+                                value = impulse[i]
+                                last = impulse_prev[i]
+                                if sliding:
+                                    impulse[i] = 3.0 * (value - last) + impulse_prev[m + i]
+                                impulse_prev[m + i] = last
+                                impulse_prev[i] = value
                         warm = current
-                        before = shifts_prev[n_discs + d]
-                        if current > 0.0 and shifts_prev[d] > 0.0 and before > 0.0:
+                        if sliding:
                             warm = max(3.0 * (current - shifts_prev[d]) + before, 0.5 * current)
                         problem[P_DISCS, 3 + 2 * d] = warm
                         shifts_prev[n_discs + d] = shifts_prev[d]
