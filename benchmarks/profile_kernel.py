@@ -10,7 +10,8 @@ replay takes the step loop's own path, the bit block's scalar solve (`kernel.sol
 bound, else `kernel.solve_laws`, then the end-of-step local velocities and the certificate
 (`kernel.wearflat_residual`, `kernel.disc_residual`). It rebuilds every step's free velocities
 from the records exactly (gamma_free = W^T u_{k+1} - G Lambda_{k+1}) and warm-starts from the
-previous step's impulses, as the kernel does. The history push replays the ring's append with
+previous step's impulses, extrapolated as the kernel does
+(`kernel.extrapolate_warm_start`). The history push replays the ring's append with
 `kernel._trim_history` / `kernel._grow_history`, the lookup `kernel._delayed_bit_position`.
 """
 
@@ -47,6 +48,9 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc
     bit_bound = disc_bounds[bit_disc] if bit_disc >= 0 else 0.0
     bi = 2 + 2 * bit_disc
     shift = 0.0
+    history = np.zeros(2 * m + 2 * n_discs)  # of the extrapolated warm start, as in the kernel
+    for i in range(m):
+        history[i] = history[m + i] = warm[0, i]
     state_a, state_t = kernel.AXIAL_FULL, kernel.TORQUE_SLIP_FORWARD
     sweeps = 0
     residual = 0.0
@@ -77,6 +81,8 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc
                 gamma[i] = acc_g
             iterations = 1
         else:
+            kernel.extrapolate_warm_start(problem, history, disc_bounds, bit_disc,
+                                          problem[kernel.P_DISCS, 3 + 2 * bit_disc])
             iterations, _, state_a, state_t, _ = kernel.solve_laws(
                 problem, bounds[k], scale, arm, bit_disc, ratio_a, ratio_t, tol, max_iter,
                 state_a, state_t)

@@ -42,7 +42,9 @@ wearflat carries all it can and the disc the least it must (`_stick_split`). Blo
 different directions are coupled by block Gauss-Seidel (`solve_laws`); each block is exact for
 the others' current impulses and has a positive definite diagonal block, which is what the
 iteration needs (not a non-singular Delassus matrix); laws acting along the same directions belong
-in one block. Discs of radius 0 carry no impulse and get no work; with no disc off the bit that
+in one block. The sweeps start from the last step's impulses and Newton shifts, extrapolated
+from the last three steps where the discs slide (`extrapolate_warm_start`). Discs of radius 0
+carry no impulse and get no work; with no disc off the bit that
 has a bound (the headline cases), the step loop solves the bit block itself (`solve_bit`, or
 `solve_wearflat` while the disc on the bit has no bound) and computes only the bit block's
 columns of gamma = gamma_free + G Lambda.
@@ -63,7 +65,8 @@ are defined; `channel_offsets` gives the columns of a record row. Speed notes: n
 inside the step loop, and few per-step calls with array arguments (numba counts a reference to
 every array argument of a call that the compiler does not inline, two atomic updates each: that
 was most of the step's cost): the step loop calls scalar functions, small array functions that
-get inlined (`_delayed_bit_position`, `local_velocities`, `_trim_history`), `solve_laws`, which
+get inlined (`_delayed_bit_position`, `local_velocities`, `_trim_history`,
+`extrapolate_warm_start`), `solve_laws`, which
 takes its per-step problem in one array, and `_add_work` (only with the work integrals on); nor
 does the loop rebind an array (the delay-history ring grows between passes of the loop,
 `_grow_history`). Constants of a call (which blocks have work,
@@ -110,10 +113,8 @@ N_INT_STATE = 14
 # per disc (warm starts carried from step to step and from call to call), then the local
 # velocities gamma = W^T u of the last step (n_laws of them, for the discrete work of the laws),
 # then the impulses Lambda_{k-1}, Lambda_{k-2} of the two steps before the last (2 n_laws) and the
-# Newton shifts s_{k-1}, s_{k-2} (2 n_discs): with discs off the bit, the block Gauss-Seidel
-# warm-starts every disc that slid in the last three steps from the extrapolations
-# 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} of its impulses (off the bit) and
-# 3 (s_k - s_{k-1}) + s_{k-2} of its shift.
+# Newton shifts s_{k-1}, s_{k-2} (2 n_discs), from which the block Gauss-Seidel's warm start is
+# extrapolated (`extrapolate_warm_start`).
 R_MAX_RESIDUAL, R_SHIFTS = 0, 1
 
 
@@ -691,6 +692,42 @@ def local_velocities(gamma_free, G, lam, gamma):
         gamma[i] = acc
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def extrapolate_warm_start(problem, history, bounds, bit_disc, bit_shift):
+    """Warm start of the block Gauss-Seidel (`solve_laws`) extrapolated from the last three
+    steps, for every disc that slid in all three (its Newton shift s > 0):
+    3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} for the impulses of a disc off the bit (row
+    P_LAMBDA of ``problem`` holds Lambda_k; the bit block's own warm start does not enter its
+    exact solve) and 3 (s_k - s_{k-1}) + s_{k-2} for the shift of every disc (row P_DISCS; the
+    bit disc's s_k is ``bit_shift``). Both change smoothly while a disc slides, so the sweeps and
+    the Newton iterations start O(dt^3) off, not O(dt); across a stick-slip transition the
+    extrapolation would be worse than none (far off, the sweeps can wander), so it is not used
+    there. The fixed point, the stopping rule and the certificate are those of any warm start.
+    ``history`` (Lambda_{k-1}, Lambda_{k-2} of the m laws, then s_{k-1}, s_{k-2} of the discs)
+    is shifted by one step; ``bounds`` are the discs' bounds [N s]."""
+    m = problem.shape[1]
+    n_discs = bounds.shape[0]
+    for d in range(n_discs):
+        if bounds[d] > 0.0:
+            s_k = bit_shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
+            s_1 = history[2 * m + d]
+            s_2 = history[2 * m + n_discs + d]
+            sliding = s_k > 0.0 and s_1 > 0.0 and s_2 > 0.0
+            if d != bit_disc:
+                for i in range(2 + 2 * d, 4 + 2 * d):
+                    value = problem[P_LAMBDA, i]
+                    last = history[i]
+                    if sliding:
+                        problem[P_LAMBDA, i] = 3.0 * (value - last) + history[m + i]
+                    history[m + i] = last
+                    history[i] = value
+            problem[P_DISCS, 3 + 2 * d] = (
+                max(3.0 * (s_k - s_1) + s_2, 0.5 * s_k) if sliding else s_k
+            )  # (s stays > 0, as in Newton)
+            history[2 * m + n_discs + d] = s_1
+            history[2 * m + d] = s_k
+
+
 @njit(cache=True, error_model="numpy")
 def solve_laws(
     problem,
@@ -716,7 +753,8 @@ def solve_laws(
     `solve_wearflat` while that disc has no bound) and every other disc with a positive bound
     (`solve_disc`). With no other disc the bit block is the whole problem: one exact solve (the
     step loop of `advance` then calls the block solve itself, with scalars only). Otherwise block
-    Gauss-Seidel, warm-started from the previous step: it stops once every block has been solved,
+    Gauss-Seidel, warm-started from the previous step (extrapolated by the caller,
+    `extrapolate_warm_start`): it stops once every block has been solved,
     since the last change larger than ``tol`` in that block's own units (wearflat axial impulse /
     W_f dt = ``wearflat_scale``, torque impulse / (arm W_f dt), disc impulse / its bound), without
     changing (every block is then exact for the others' current impulses), or after ``max_iter``
@@ -1067,8 +1105,7 @@ def advance(
         problem[P_DISCS, 3 + 2 * d] = shifts[d]
     slot = R_SHIFTS + disc_bounds.shape[0]
     gamma_prev = real_state[slot : slot + m]  # W^T u_k
-    impulse_prev = real_state[slot + m : slot + 3 * m]  # Lambda_{k-1}, then Lambda_{k-2}
-    shifts_prev = real_state[slot + 3 * m :]  # s_{k-1}, then s_{k-2}
+    history = real_state[slot + m :]  # Lambda_{k-1}, Lambda_{k-2}, s_{k-1}, s_{k-2}
     wearflat_scale = w_f * dt
     inv_dt = 1.0 / dt
     r, inv_scale = residual_factors(G, wearflat_scale, arm, bounds_dt)
@@ -1218,33 +1255,7 @@ def advance(
                         acc_g += G[i, bi] * impulse[bi] + G[i, bi + 1] * impulse[bi + 1]
                     gamma[i] = acc_g
             else:
-                # warm starts extrapolated from the last three steps where a disc slid in all
-                # three (its shift s > 0): 3 (Lambda_k - Lambda_{k-1}) + Lambda_{k-2} for the
-                # impulses of a disc off the bit (the bit block's own warm start does not enter
-                # its exact solve) and 3 (s_k - s_{k-1}) + s_{k-2} for the shift of every disc.
-                # Both change smoothly while a disc slides, so the sweeps and the Newton iterations
-                # start O(dt^3) off, not O(dt); across a stick-slip transition the extrapolation
-                # would be worse than none (far off, the sweeps can wander), so it is not used.
-                # The fixed point, the stopping rule and the certificate are those of any warm start
-                for d in range(n_discs):
-                    if bounds_dt[d] > 0.0:
-                        current = shift if d == bit_disc else problem[P_DISCS, 3 + 2 * d]
-                        before = shifts_prev[n_discs + d]
-                        sliding = current > 0.0 and shifts_prev[d] > 0.0 and before > 0.0
-                        if d != bit_disc:
-                            for i in range(2 + 2 * d, 4 + 2 * d):
-                                value = impulse[i]
-                                last = impulse_prev[i]
-                                if sliding:
-                                    impulse[i] = 3.0 * (value - last) + impulse_prev[m + i]
-                                impulse_prev[m + i] = last
-                                impulse_prev[i] = value
-                        warm = current
-                        if sliding:
-                            warm = max(3.0 * (current - shifts_prev[d]) + before, 0.5 * current)
-                        problem[P_DISCS, 3 + 2 * d] = warm
-                        shifts_prev[n_discs + d] = shifts_prev[d]
-                        shifts_prev[d] = current
+                extrapolate_warm_start(problem, history, bounds_dt, bit_disc, shift)
                 if stop_data is None:
                     sweeps, capped, sa, st, caps = solve_laws(
                         problem,
