@@ -628,13 +628,7 @@ def solve_bit(
     first, then the fixed order (FULL, FREE, STICK) x (FORWARD, BACKWARD, STICK), the order of
     `solve_wearflat`, which is this solver without a disc. Where several states are consistent
     (the non-associated wearflat law can admit more than one), the first one tried is taken.
-    Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found). With ``disc_bound``
-    <= 0 the block is the wearflat pair alone (`solve_wearflat`; xi = eta = 0)."""
-    if disc_bound <= 0.0:
-        x, y, sa, st, found = solve_wearflat(
-            ga, gt, Haa, Hat, Hta, Htt, bound, arm, state_a, state_t, slack_v, slack_f
-        )
-        return x, y, 0.0, 0.0, sa, st, shift, 0, found
+    Returns (x, y, xi, eta, state_a, state_t, shift, newton caps, found)."""
     caps = 0
     x = y = xi = eta = 0.0
     for k in range(10):  # k = 0: the previous state; then the nine states in a fixed order
@@ -812,25 +806,42 @@ def solve_laws(
                 if bit_disc < 0 or (j != bi and j != bi + 1):
                     ga += problem[P_G, j] * problem[P_LAMBDA, j]
                     gt += problem[P_G + 1, j] * problem[P_LAMBDA, j]
-        x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
-            ga,
-            gt,
-            problem[P_G, 0],
-            problem[P_G, 1],
-            problem[P_G + 1, 0],
-            problem[P_G + 1, 1],
-            wearflat_bound,
-            arm,
-            bit_bound,
-            ratio_a,
-            ratio_t,
-            state_a,
-            state_t,
-            shift,
-            slack_v,
-            slack_f,
-        )
-        newton_caps += caps
+        if bit_bound > 0.0:
+            x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+                ga,
+                gt,
+                problem[P_G, 0],
+                problem[P_G, 1],
+                problem[P_G + 1, 0],
+                problem[P_G + 1, 1],
+                wearflat_bound,
+                arm,
+                bit_bound,
+                ratio_a,
+                ratio_t,
+                state_a,
+                state_t,
+                shift,
+                slack_v,
+                slack_f,
+            )
+            newton_caps += caps
+        else:  # no disc on the bit: the wearflat pair alone
+            x, y, sa, st, found = solve_wearflat(
+                ga,
+                gt,
+                problem[P_G, 0],
+                problem[P_G, 1],
+                problem[P_G + 1, 0],
+                problem[P_G + 1, 1],
+                wearflat_bound,
+                arm,
+                state_a,
+                state_t,
+                slack_v,
+                slack_f,
+            )
+            xi = eta = 0.0
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
         state_a = sa
@@ -1192,26 +1203,46 @@ def advance(
                 problem[P_DISCS, P_STOP_SIDE] = side
                 problem[P_DISCS, P_STOP_TARGET] = stop_data[STOP_RESTITUTION] * travel_rate
             if others == 0 and side == 0.0:  # the exact bit block is the whole problem
+                # the same dispatch as in `solve_laws`, written out here on purpose: routed
+                # through one shared (even inlined) helper the headline steps cost 3-8 ns more
                 slack_v = velocity_slack(gamma_free[0], gamma_free[1])
                 slack_f = slack_f_contact if contact > 0.0 else slack_f_bounce
-                x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
-                    gamma_free[0],
-                    gamma_free[1],
-                    Gaa,
-                    Gat,
-                    Gta,
-                    Gtt,
-                    wearflat_bound,
-                    arm,
-                    bit_bound,
-                    ratio_a,
-                    ratio_t,
-                    int_state[I_AXIAL],
-                    int_state[I_TORQUE],
-                    shift,
-                    slack_v,
-                    slack_f,
-                )
+                if bit_bound > 0.0:
+                    x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
+                        gamma_free[0],
+                        gamma_free[1],
+                        Gaa,
+                        Gat,
+                        Gta,
+                        Gtt,
+                        wearflat_bound,
+                        arm,
+                        bit_bound,
+                        ratio_a,
+                        ratio_t,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        shift,
+                        slack_v,
+                        slack_f,
+                    )
+                else:
+                    x, y, sa, st, found = solve_wearflat(
+                        gamma_free[0],
+                        gamma_free[1],
+                        Gaa,
+                        Gat,
+                        Gta,
+                        Gtt,
+                        wearflat_bound,
+                        arm,
+                        int_state[I_AXIAL],
+                        int_state[I_TORQUE],
+                        slack_v,
+                        slack_f,
+                    )
+                    xi = eta = 0.0
+                    caps = 0
                 if found:
                     impulse[0] = x
                     impulse[1] = y
