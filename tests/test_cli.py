@@ -320,22 +320,21 @@ def test_help_loads_no_numerical_library() -> None:
     assert result.stdout.strip().splitlines()[-1] == "[]"
 
 
-def test_help_default_of_max_duration_is_the_studies_constant() -> None:
-    from drillstring.cli.options import STUDY_MAX_DURATION_TEXT
+def test_help_default_of_max_duration_is_the_package_constant() -> None:
+    from drillstring.cli.options import MAX_DURATION_TEXT
+    from drillstring.simulation.problem import MAX_DURATION
     from drillstring.studies import STUDY_MAX_DURATION
 
-    assert float(STUDY_MAX_DURATION_TEXT) == STUDY_MAX_DURATION
+    assert float(MAX_DURATION_TEXT) == MAX_DURATION == STUDY_MAX_DURATION
 
 
 def test_help_defaults_of_the_rig_commands_are_the_package_constants() -> None:
     from drillstring.cli import rig
     from drillstring.physics.rig import EXAMPLES
     from drillstring.physics.string_model import DEFAULT_ELEMENT_LENGTH
-    from drillstring.simulation.problem import MAX_DURATION
 
     assert rig.EXAMPLES == EXAMPLES
     assert float(rig.DEFAULT_ELEMENT_LENGTH_TEXT) == DEFAULT_ELEMENT_LENGTH
-    assert float(rig.MAX_DURATION_TEXT) == MAX_DURATION
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)

@@ -21,9 +21,10 @@ from drillstring.errors import require
 #: folder of the default outputs, one subfolder per command (listed in .gitignore)
 OUTPUT_ROOT = Path("drillstring-output")
 
-#: `drillstring.studies.STUDY_MAX_DURATION` [s] (a test checks that they agree; importing the
-#: studies here would load numba and xarray for ``--help``)
-STUDY_MAX_DURATION_TEXT = "6000"
+#: simulated time [s] after which an unsettled run or study point stops:
+#: `drillstring.simulation.problem.MAX_DURATION` = `drillstring.studies.STUDY_MAX_DURATION` (a
+#: test checks that they agree; importing them here would load numba and xarray for ``--help``)
+MAX_DURATION_TEXT = "6000"
 
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)
 MAX_POINTS = 1_000_000
@@ -131,7 +132,7 @@ MaxDuration = Annotated[
     typer.Option(
         "--max-duration",
         help="simulated time after which an unsettled point stops [s] (default "
-        f"{STUDY_MAX_DURATION_TEXT})",
+        f"{MAX_DURATION_TEXT})",
     ),
 ]
 Inclination = Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]

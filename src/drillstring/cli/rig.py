@@ -26,9 +26,6 @@ EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast")
 #: target element length [m] without a rig file's or an option's
 #: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
 DEFAULT_ELEMENT_LENGTH_TEXT = "50"
-#: simulated time [s] after which an unsettled run stops
-#: (`drillstring.simulation.problem.MAX_DURATION`, checked by a test)
-MAX_DURATION_TEXT = "6000"
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -372,7 +369,8 @@ def simulate(
     max_duration: Annotated[
         float | None,
         typer.Option(
-            help=f"longest simulated time without --duration [s] (default {MAX_DURATION_TEXT})"
+            help="longest simulated time without --duration [s] "
+            f"(default {options.MAX_DURATION_TEXT})"
         ),
     ] = None,
     dt: options.Dt = None,
