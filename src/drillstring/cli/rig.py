@@ -3,8 +3,9 @@ the rig runs of ``drillstring simulate --rig`` (`simulate_rig`, the one code pat
 `drillstring.Problem` on the rig solved by `drillstring.solve`).
 
 A FILE is a rig TOML file or the name of a built-in example (``paper_equivalent``,
-``vertical_3000m``, ``deviated_ast``). Heavy modules (numpy, numba, matplotlib) are imported
-inside the commands, after the options are parsed, so that ``--help`` stays fast.
+``vertical_3000m``, ``deviated_ast``, ``deviated_stroke``). Heavy modules (numpy, numba,
+matplotlib) are imported inside the commands, after the options are parsed, so that ``--help``
+stays fast.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from drillstring.errors import InputError
 
 #: the built-in example rigs (`drillstring.physics.rig.EXAMPLES`; a test checks that they agree,
 #: importing physics here would load numpy for ``--help``)
-EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast")
+EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast", "deviated_stroke")
 #: target element length [m] without a rig file's or an option's
 #: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
 DEFAULT_ELEMENT_LENGTH_TEXT = "50"

@@ -718,4 +718,4 @@ def load_rig(path: str | Path) -> Rig:
 
 
 #: built-in example rigs (src/drillstring/physics/data/rigs/NAME.toml)
-EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast")
+EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast", "deviated_stroke")
