@@ -10,13 +10,14 @@ Imports only typer and the standard library, so that ``drillstring --help`` stay
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from drillstring.errors import require
+from drillstring.errors import InputError, require
 
 #: folder of the default outputs, one subfolder per command (listed in .gitignore)
 OUTPUT_ROOT = Path("drillstring-output")
@@ -25,6 +26,15 @@ OUTPUT_ROOT = Path("drillstring-output")
 #: `drillstring.simulation.problem.MAX_DURATION` = `drillstring.studies.STUDY_MAX_DURATION` (a
 #: test checks that they agree; importing them here would load numba and xarray for ``--help``)
 MAX_DURATION_TEXT = "6000"
+
+#: target element length [m] of a rig without a rig file's or an option's
+#: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
+DEFAULT_ELEMENT_LENGTH_TEXT = "50"
+
+#: most elements of a rig's string that the element options may ask for
+#: (`drillstring.cli.rig.discretisation`): the model data are dense matrices, and `rig show`
+#: of 1000 elements (2000 DOF) took 2.6 minutes on the shared 2-core machine
+MAX_ELEMENTS = 1000
 
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)
 MAX_POINTS = 1_000_000
@@ -46,6 +56,57 @@ def require_points(count: int) -> None:
         "",
         f"at most {MAX_POINTS} points per command: use coarser axes",
     )
+
+
+#: options that a rig file sets itself (`refuse_with_rig`): name -> why
+NOT_WITH_RIG = {
+    "inclination": "the rig's well survey sets the inclination along the whole well",
+    "inclinations": "the rig's well survey sets the inclination along the whole well",
+    "delta": "the rig's contacts along the well replace the paper's split Delta of the "
+    "stabilizer friction",
+    "params": "the rig file sets the string, the bit and the tool (its lumped reduction is its "
+    "parameter set)",
+}
+#: options for a rig only (`refuse_without_rig`): its discretisation
+RIG_ONLY = ("element_length", "elements_per_section")
+
+
+def given(ctx: typer.Context, name: str) -> bool:
+    """Whether the option ``name`` was typed (not left at its default)."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name != "DEFAULT"
+
+
+def typed(ctx: typer.Context) -> dict[str, object]:
+    """The options of the command that were typed (not left at their default): name -> value."""
+    return {name: value for name, value in ctx.params.items() if given(ctx, name)}
+
+
+def flag(name: str) -> str:
+    """The command-line flag of the parameter ``name``."""
+    return "--" + name.replace("_", "-")
+
+
+def refuse_with_rig(given: Mapping[str, object]) -> None:
+    """`InputError` for an option among the typed ones, ``given`` (name -> value), that a rig
+    file sets itself (`NOT_WITH_RIG`): the flag, the value and why, before any work."""
+    for name, why in NOT_WITH_RIG.items():
+        if name in given:
+            raise InputError(
+                f"{flag(name)} = {given[name]!r} is invalid with --rig: {why}; edit the rig "
+                "file or leave --rig out"
+            )
+
+
+def refuse_without_rig(given: Mapping[str, object]) -> None:
+    """`InputError` for a rig-only option (`RIG_ONLY`) among the typed ones, ``given``, without
+    ``--rig``."""
+    for name in RIG_ONLY:
+        if name in given:
+            raise InputError(
+                f"{flag(name)} = {given[name]!r} is invalid without --rig: the paper's lumped "
+                "models have no elements (give a rig file with --rig)"
+            )
 
 
 def default_output(command: str, name: str = "") -> Path:
@@ -144,11 +205,34 @@ Inclinations = Annotated[
 ]
 Delta = Annotated[float, typer.Option(help="share Delta of stabilizer friction above the AST, 0-1")]
 LeadAngle = Annotated[
-    float | None, typer.Option(help="AST lead angle beta [deg] (default: parameter set, 45)")
+    float | None,
+    typer.Option(
+        help="AST lead angle beta [deg], 0-90 (default: parameter set, 45; with --rig: its AST's)"
+    ),
 ]
 SpringStiffness = Annotated[
     float | None,
-    typer.Option(help="AST spring stiffness K_b [kN/m] (default: parameter set, 1522.5)"),
+    typer.Option(
+        help="AST spring stiffness K_b [kN/m], > 0 (default: parameter set, 1522.5; with --rig: "
+        "its AST's)"
+    ),
+]
+ElementLength = Annotated[
+    float | None,
+    typer.Option(
+        "--element-length",
+        help="target element length of a rig's string [m], > 0, at most "
+        f"{MAX_ELEMENTS} elements in all (default: the rig file's, else "
+        f"{DEFAULT_ELEMENT_LENGTH_TEXT}; rigs only)",
+    ),
+]
+ElementsPerSection = Annotated[
+    int | None,
+    typer.Option(
+        "--elements-per-section",
+        help="elements per tubular section of a rig's string instead of a target length, "
+        ">= 1 (default: the rig file's; rigs only)",
+    ),
 ]
 Duration = Annotated[
     float | None,

@@ -10,6 +10,7 @@ stays fast.
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Annotated, Any
@@ -24,10 +25,6 @@ from drillstring.errors import InputError
 #: the built-in example rigs (`drillstring.physics.rig.EXAMPLES`; a test checks that they agree,
 #: importing physics here would load numpy for ``--help``)
 EXAMPLES = ("paper_equivalent", "vertical_3000m", "deviated_ast", "deviated_stroke")
-#: target element length [m] without a rig file's or an option's
-#: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
-DEFAULT_ELEMENT_LENGTH_TEXT = "50"
-
 app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
@@ -39,17 +36,6 @@ RigFile = Annotated[
     typer.Argument(
         help=f"rig TOML file or built-in example name ({', '.join(EXAMPLES)})", show_default=False
     ),
-]
-ElementLength = Annotated[
-    float | None,
-    typer.Option(
-        help="target element length [m] (default: the rig file's, else "
-        f"{DEFAULT_ELEMENT_LENGTH_TEXT})"
-    ),
-]
-PerSection = Annotated[
-    int | None,
-    typer.Option(help="elements per section instead of a target length (default: the rig file's)"),
 ]
 Locked = Annotated[
     bool,
@@ -100,22 +86,90 @@ def load(value: str, option: str) -> Any:
         raise InputError(f"{option} = {value!r} is invalid: {message}") from None
 
 
+def _elastic_lengths(rig: Any) -> list[float]:
+    return [s.length for s in rig.sections if not s.rigid]
+
+
+def discretisation(rig: Any, element_length: float | None, per_section: int | None) -> Any:
+    """The `drillstring.physics.string_model.Discretisation` of ``--element-length`` [m] or
+    ``--elements-per-section`` for ``rig`` (None, None: the file's); `InputError` naming the
+    option, the value and the valid range before any work: both given, a length that is not a
+    finite number > 0 m, a count that is not an integer >= 1, or more than
+    `options.MAX_ELEMENTS` elements in all (each point component may cut one more)."""
+    from drillstring.physics import string_model as sm
+
+    if element_length is not None and per_section is not None:
+        raise InputError(
+            f"--element-length = {element_length!r} m is invalid with --elements-per-section = "
+            f"{per_section!r}: give one of the two"
+        )
+    lengths = _elastic_lengths(rig)
+    cuts = len(rig.stabilizers) + (rig.ast is not None)
+    room = options.MAX_ELEMENTS - cuts - len(lengths)  # ceil adds at most one per section
+    if element_length is not None:
+        shortest = sum(lengths) / room
+        if not (math.isfinite(element_length) and element_length > 0):
+            raise InputError(
+                f"--element-length = {element_length!r} m is invalid: the target element length "
+                f"must be a finite number > 0 m (at least {shortest:.4g} m for rig "
+                f"'{rig.name}': at most {options.MAX_ELEMENTS} elements)"
+            )
+        if element_length < shortest:
+            raise InputError(
+                f"--element-length = {element_length!r} m is invalid for rig '{rig.name}': it "
+                f"cuts its {sum(lengths):g} m of elastic string into "
+                f"{sum(lengths) / element_length:.3g} elements; at "
+                f"most {options.MAX_ELEMENTS} are allowed: give at least {shortest:.4g} m"
+            )
+    if per_section is not None:
+        most = max(1, (options.MAX_ELEMENTS - cuts) // max(1, len(lengths)))
+        if not 1 <= per_section <= most:
+            raise InputError(
+                f"--elements-per-section = {per_section!r} is invalid for rig '{rig.name}': "
+                f"give an integer from 1 to {most} (its {len(lengths)} elastic sections, at "
+                f"most {options.MAX_ELEMENTS} elements in all)"
+            )
+    return sm.Discretisation(element_length, per_section)
+
+
 def setup(
     rig: Any,
     element_length: float | None = None,
     per_section: int | None = None,
     tool: bool = True,
 ) -> Any:
-    """The `drillstring.simulation.rigs.RigSetup` of ``rig``: its discretisation (None: the
-    file's) and the AST free (``tool``) or locked."""
-    from drillstring.physics import string_model as sm
+    """The `drillstring.simulation.rigs.RigSetup` of ``rig``: its discretisation
+    (`discretisation`; None: the file's) and the AST free (``tool``) or locked."""
     from drillstring.simulation.rigs import RigSetup
 
-    return RigSetup(rig, sm.Discretisation(element_length, per_section), tool)
+    return RigSetup(rig, discretisation(rig, element_length, per_section), tool)
 
 
-def scenario(rig_setup: Any, wob: float | None, rpm: float | None) -> Any:
-    """The rig's top drive with ``wob`` [kN] and ``rpm`` [RPM] where given, as a `Scenario`."""
+def design(rig: Any, lead_angle: float | None, spring_stiffness: float | None) -> dict[str, float]:
+    """The AST design of ``--lead-angle`` [deg] and ``--spring-stiffness`` [kN/m] for ``rig`` as
+    `Scenario` fields in SI units (only those given; each checked as for the lumped models);
+    `InputError` naming the option if the rig has no AST."""
+    from drillstring.physics.conditions import SCENARIO
+
+    given = {"lead_angle": lead_angle, "K_b": spring_stiffness}
+    for name, value in given.items():
+        if value is not None and rig.ast is None:
+            raise InputError(
+                f"{SCENARIO[name].flag} = {value!r} is invalid with rig '{rig.name}': it has no "
+                'AST to change (add a [[bha]] table with type = "ast", or leave the option out)'
+            )
+    return {
+        name: SCENARIO[name].from_field_units(value)
+        for name, value in given.items()
+        if value is not None
+    }
+
+
+def scenario(
+    rig_setup: Any, wob: float | None, rpm: float | None, tool: dict[str, float] | None = None
+) -> Any:
+    """The rig's top drive with ``wob`` [kN] and ``rpm`` [RPM] where given and the AST design
+    ``tool`` (`design`), as a `Scenario` (validated)."""
     from dataclasses import replace
 
     from drillstring.physics.conditions import SCENARIO
@@ -125,7 +179,7 @@ def scenario(rig_setup: Any, wob: float | None, rpm: float | None) -> Any:
         for name, value in (("W0", wob), ("Omega0", rpm))
         if value is not None
     }
-    return replace(rig_setup.scenario(), **changes)
+    return replace(rig_setup.scenario(), **changes, **(tool or {}))
 
 
 #: rows of the table of a rig run (keys of `SimulationResult.summary` with a rig)
@@ -162,6 +216,8 @@ def simulate_rig(
     rpm: float | None,
     duration: float | None,
     dt: float | None,
+    tool: dict[str, float] | None = None,
+    step_rtol: float | None = None,
     max_duration: float | None = None,
     allow_coarse_step: bool = False,
     tolerance: float | None = None,
@@ -169,13 +225,14 @@ def simulate_rig(
     json_output: bool = False,
 ) -> None:
     """Solve the `drillstring.Problem` of every rig setup (`drillstring.simulation.rigs.
-    RigSetup`, the rig's variants) at ``wob`` [kN] and ``rpm`` [RPM] (None: its top drive) and
-    print one strict JSON object per variant (`SimulationResult.summary`, with the rig's
-    extras) or one table; write the time responses to ``figure`` (checked by the caller); exit
-    1 if a run failed. The code path of ``drillstring rig simulate`` and ``drillstring simulate
-    --rig``."""
+    RigSetup`, the rig's variants) at ``wob`` [kN] and ``rpm`` [RPM] (None: its top drive) with
+    the AST design ``tool`` (`design`; ignored by a locked tool), the step ``dt`` [s] or the
+    default step for the accuracy target ``step_rtol`` (`SolverSettings`), and print one strict
+    JSON object per variant (`SimulationResult.summary`, with the rig's extras) or one table;
+    write the time responses to ``figure`` (checked by the caller); exit 1 if a run failed. The
+    code path of ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
     from drillstring.cli.progress import compile_kernel
-    from drillstring.numerics.integrator import SolverSettings
+    from drillstring.numerics.integrator import STEP_RTOL, SolverSettings
     from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
     from drillstring.simulation.runner import solve
     from drillstring.simulation.statistics import RTOL, Accuracy
@@ -185,13 +242,14 @@ def simulate_rig(
     )
     longest = MAX_DURATION if max_duration is None else max_duration
     stop = StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)
-    problems = [Problem(s, scenario(s, wob, rpm), stop=stop) for s in setups]  # checked now
+    settings = SolverSettings(dt=dt, step_rtol=STEP_RTOL if step_rtol is None else step_rtol)
+    problems = [Problem(s, scenario(s, wob, rpm, tool), stop=stop) for s in setups]  # checked
     for problem in problems:
         problem.build_rig()  # every variant builds before the first one runs
     compile_kernel(quiet=json_output)
     results = []
     for problem in problems:
-        results.append(solve(problem, settings=SolverSettings(dt=dt)))
+        results.append(solve(problem, settings=settings))
         interrupt.check()
     summaries = [r.summary() for r in results]
     if json_output:
@@ -254,8 +312,8 @@ def _print_simulate(summaries: list[dict[str, Any]]) -> None:
 
 def show(
     file: RigFile,
-    element_length: ElementLength = None,
-    elements_per_section: PerSection = None,
+    element_length: options.ElementLength = None,
+    elements_per_section: options.ElementsPerSection = None,
     locked: Locked = False,
     plot: Annotated[
         str | None,
@@ -375,10 +433,13 @@ def simulate(
         ),
     ] = None,
     dt: options.Dt = None,
+    step_rtol: options.StepRtol = None,
     allow_coarse_step: options.AllowCoarseStep = False,
     tolerance: options.Tolerance = None,
-    element_length: ElementLength = None,
-    elements_per_section: PerSection = None,
+    lead_angle: options.LeadAngle = None,
+    spring_stiffness: options.SpringStiffness = None,
+    element_length: options.ElementLength = None,
+    elements_per_section: options.ElementsPerSection = None,
     locked: Locked = False,
     plot: Annotated[
         str | None,
@@ -393,16 +454,20 @@ def simulate(
     """Simulate the rig's multi-element model from the paper's initial condition; report ROP,
     efficiency, status and the stick-slip severity at the top of the BHA and at the bit.
 
-    `drillstring simulate --rig FILE` runs the same code with both variants (AST free and
-    locked)."""
+    --lead-angle and --spring-stiffness change the rig's AST (ignored with --locked). `drillstring
+    simulate --rig FILE` runs the same code with both variants (AST free and locked)."""
     rig = load(file, "FILE")
+    tool = design(rig, lead_angle, spring_stiffness)
+    rig_setup = setup(rig, element_length, elements_per_section, not locked)
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
     simulate_rig(
-        [setup(rig, element_length, elements_per_section, not locked)],
+        [rig_setup],
         wob=wob,
         rpm=rpm,
         duration=duration,
         dt=dt,
+        tool=tool,
+        step_rtol=step_rtol,
         max_duration=max_duration,
         allow_coarse_step=allow_coarse_step,
         tolerance=tolerance,

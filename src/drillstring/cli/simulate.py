@@ -136,16 +136,6 @@ def _results_table(results: list[Any]) -> Any:
     return table
 
 
-#: options of `simulate` that a rig file sets itself (its survey, its tool, its string)
-NOT_WITH_RIG = ("inclination", "delta", "lead_angle", "spring_stiffness", "params")
-
-
-def _given(ctx: typer.Context, name: str) -> bool:
-    """Whether the option ``name`` was typed (not left at its default)."""
-    source = ctx.get_parameter_source(name)
-    return source is not None and source.name != "DEFAULT"
-
-
 def _simulate_rig(
     ctx: typer.Context,
     value: str,
@@ -153,19 +143,16 @@ def _simulate_rig(
     wob: float,
     rpm: float,
     figure: Any,
+    discretisation: tuple[float | None, int | None],
+    design: tuple[float | None, float | None],
     **run: Any,
 ) -> None:
     """``simulate --rig``: the rig's variants run by `drillstring.cli.rig.simulate_rig`."""
     from drillstring.cli import rig
 
-    for name in NOT_WITH_RIG:
-        if _given(ctx, name):
-            flag = "--" + name.replace("_", "-")
-            raise InputError(
-                f"{flag} is invalid with --rig: the rig file sets it (its survey, "
-                "its AST, its string); edit the file or leave --rig out"
-            )
+    options.refuse_with_rig(options.typed(ctx))
     loaded = rig.load(value, "--rig")
+    tool = rig.design(loaded, *design)
     tools = {
         options.Model.benchmark: [False],
         options.Model.ast: [True],
@@ -179,10 +166,11 @@ def _simulate_rig(
             )
         tools = [False]  # without an AST both variants are the same string
     rig.simulate_rig(
-        [rig.setup(loaded, tool=tool) for tool in tools],
-        wob=wob if _given(ctx, "wob") else None,
-        rpm=rpm if _given(ctx, "rpm") else None,
+        [rig.setup(loaded, *discretisation, tool=free) for free in tools],
+        wob=wob if options.given(ctx, "wob") else None,
+        rpm=rpm if options.given(ctx, "rpm") else None,
         figure=figure,
+        tool=tool,
         **run,
     )
 
@@ -208,6 +196,8 @@ def simulate(
     allow_coarse_step: options.AllowCoarseStep = False,
     tolerance: options.Tolerance = None,
     params: options.Params = None,
+    element_length: options.ElementLength = None,
+    elements_per_section: options.ElementsPerSection = None,
     plot: Annotated[
         str | None,
         typer.Option(
@@ -225,9 +215,10 @@ def simulate(
             help="simulate this rig file's (or built-in example's) "
             "multi-element string instead of the paper's lumped "
             "model, as `drillstring rig simulate` does; --wob and "
-            "--rpm default to its top drive, --inclination, --delta, "
-            "--lead-angle, --spring-stiffness and --params are "
-            "refused (the file sets them)",
+            "--rpm default to its top drive, --lead-angle and "
+            "--spring-stiffness change its AST, --element-length or "
+            "--elements-per-section its discretisation; --inclination, "
+            "--delta and --params are refused (the file sets them)",
         ),
     ] = None,
     json_output: options.Json = False,
@@ -238,11 +229,6 @@ def simulate(
     With --rig FILE: a rig's multi-element string (docs/rigs.md), the output of `drillstring
     rig simulate` with one column (one JSON object) per variant."""
     if rig is not None:
-        if step_rtol is not None:
-            raise InputError(
-                "--step-rtol is invalid with --rig: a rig's multi-element model runs at its "
-                "own default step; give --dt to choose the step"
-            )
         figure = (
             files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
         )
@@ -253,13 +239,17 @@ def simulate(
             wob,
             rpm,
             figure,
+            (element_length, elements_per_section),
+            (lead_angle, spring_stiffness),
             duration=duration,
             dt=dt,
+            step_rtol=step_rtol,
             allow_coarse_step=allow_coarse_step,
             tolerance=tolerance,
             json_output=json_output,
         )
         return
+    options.refuse_without_rig(options.typed(ctx))
     from drillstring.numerics.integrator import STEP_RTOL, SolverSettings
     from drillstring.physics.conditions import OperatingConditions
     from drillstring.simulation.runner import build_model

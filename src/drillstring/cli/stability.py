@@ -14,7 +14,6 @@ import typer
 from drillstring import interrupt
 from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
-from drillstring.errors import InputError
 
 
 def stability(
@@ -37,6 +36,8 @@ def stability(
         typer.Option(min=2, max=500, help="Chebyshev collocation intervals N (default: automatic)"),
     ] = None,
     params: options.Params = None,
+    element_length: options.ElementLength = None,
+    elements_per_section: options.ElementsPerSection = None,
     rig: Annotated[
         str | None,
         typer.Option(
@@ -44,8 +45,9 @@ def stability(
             metavar="FILE",
             help="map this rig file's (or built-in example's) multi-element string "
             "(docs/rigs.md): --model benchmark locks its AST, ast frees it; --lead-angle and "
-            "--spring-stiffness change its AST; --inclination, --delta and --params are "
-            "refused (its survey, its contacts and its lumped reduction set them)",
+            "--spring-stiffness change its AST, --element-length or --elements-per-section "
+            "its discretisation; --inclination, --delta and --params are refused (its survey, "
+            "its contacts and its lumped reduction set them)",
         ),
     ] = None,
     out: Annotated[
@@ -103,20 +105,17 @@ def stability(
     W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]
     Omega0 = [r * RPM for r in parse_axis(rpm, "rpm", "RPM")]
     options.require_points(len(W0) * len(Omega0))
+    given = options.typed(ctx)
     rig_setup = None
     if rig is not None:
         from drillstring.cli import rig as rigs
-        from drillstring.cli.simulate import NOT_WITH_RIG, _given
-        from drillstring.simulation.rigs import RigSetup
 
-        for name in NOT_WITH_RIG:
-            if name in ("inclination", "delta", "params") and _given(ctx, name):
-                raise InputError(
-                    f"--{name} is invalid with --rig: the rig file sets it (its survey, its "
-                    "contacts along the well, its lumped reduction); edit the file or leave "
-                    "--rig out"
-                )
-        rig_setup = RigSetup(rigs.load(rig, "--rig"))
+        options.refuse_with_rig(given)
+        loaded = rigs.load(rig, "--rig")
+        rigs.design(loaded, lead_angle, spring_stiffness)
+        rig_setup = rigs.setup(loaded, element_length, elements_per_section)
+    else:
+        options.refuse_without_rig(given)
     for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
         OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
     case = StabilityCase(

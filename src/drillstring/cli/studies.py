@@ -41,28 +41,27 @@ RigOption = Annotated[
         help="study this rig file's (or built-in example's) multi-element string instead of "
         "the paper's lumped models (docs/rigs.md): its survey sets the inclination "
         "(--inclinations refused), its lumped reduction the parameters (--params refused); "
-        "cases benchmark (AST locked) and ast",
+        "cases benchmark (AST locked) and ast; --element-length or --elements-per-section "
+        "choose its discretisation",
     ),
 ]
 
 
-def _rig(
-    value: str | None, params: str | None, inclinations: str | None, delta: float | None = None
-) -> Any:
-    """The `RigSetup` of ``--rig`` (None without it); `InputError` for the options that the rig
-    file sets itself."""
+def _rig(value: str | None, **given: Any) -> Any:
+    """The `RigSetup` of ``--rig`` (None without it) with the discretisation of
+    ``element_length`` and ``elements_per_section``; `InputError` for a typed option in
+    ``given`` (None: not typed) that the rig file sets itself, or a rig-only one without a
+    rig."""
+    typed = {name: v for name, v in given.items() if v is not None}
     if value is None:
+        options.refuse_without_rig(typed)
         return None
-    for flag, given in (("--params", params), ("--inclinations", inclinations), ("--delta", delta)):
-        if given is not None:
-            raise InputError(
-                f"{flag} is invalid with --rig: the rig file sets it (its string and bit, its "
-                "survey, its contacts along the well); edit the file or leave --rig out"
-            )
+    options.refuse_with_rig(typed)
     from drillstring.cli import rig
-    from drillstring.simulation.rigs import RigSetup
 
-    return RigSetup(rig.load(value, "--rig"))
+    return rig.setup(
+        rig.load(value, "--rig"), typed.get("element_length"), typed.get("elements_per_section")
+    )
 
 
 def write_figures(dataset: Any, folder: Path, stem: str) -> list[Path]:
@@ -224,6 +223,8 @@ def sweep(
     max_duration: options.MaxDuration = None,
     params: options.Params = None,
     rig: RigOption = None,
+    element_length: options.ElementLength = None,
+    elements_per_section: options.ElementsPerSection = None,
     out: Out = None,
     store: options.Store = None,
     jobs: options.Jobs = None,
@@ -238,7 +239,13 @@ def sweep(
     (NetCDF) and its figures; finished points are kept in the store and reused on a rerun.
     With --rig FILE: the rig's string with its AST locked (benchmark) and free (ast), the fixed
     W0 and Omega0 defaulting to its top drive."""
-    rig_setup = _rig(rig, params, inclinations)
+    rig_setup = _rig(
+        rig,
+        params=params,
+        inclinations=inclinations,
+        element_length=element_length,
+        elements_per_section=elements_per_section,
+    )
     study = _study(
         "sweep",
         study_file,
@@ -297,6 +304,8 @@ def design(
     max_duration: options.MaxDuration = None,
     params: options.Params = None,
     rig: RigOption = None,
+    element_length: options.ElementLength = None,
+    elements_per_section: options.ElementsPerSection = None,
     out: Out = None,
     store: options.Store = None,
     jobs: options.Jobs = None,
@@ -317,7 +326,14 @@ def design(
     from drillstring.physics.conditions import RPM
     from drillstring.studies import best_designs, robust_design
 
-    rig_setup = _rig(rig, params, inclinations, delta)
+    rig_setup = _rig(
+        rig,
+        params=params,
+        inclinations=inclinations,
+        delta=delta,
+        element_length=element_length,
+        elements_per_section=elements_per_section,
+    )
     study = _study(
         "design",
         study_file,

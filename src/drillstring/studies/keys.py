@@ -180,17 +180,27 @@ def context_key(params: Parameters, function: PointFunction) -> str:
     """SHA-256 of what the points of a study share: every parameter value, the point
     function's name, settings and stored measures, the package version, the source of the
     code the function runs (`code_fingerprint` of its module) and, for a rig's points, the hash
-    of the parsed rig (`drillstring.physics.rig.rig_hash`: its content, not its path)."""
+    of the parsed rig (`drillstring.physics.rig.rig_hash`: its content, not its path) and its
+    discretisation as resolved for it (`Discretisation.resolved`: the element length or count
+    that builds the model, whether the rig file or an option chose it)."""
     rig = function_rig(function)
+    settings = asdict(function)
+    identity = {}
+    if rig is not None:  # the rig by its content and the discretisation that builds it
+        del settings["rig"]
+        identity = {
+            "rig": rig.digest,
+            "discretisation": asdict(rig.discretisation.resolved(rig.rig)),
+        }
     return _sha256(
         {
             "parameters": {k: v for k, v in asdict(params).items() if k != "units"},
             "function": function.name,
-            "settings": asdict(function),
+            "settings": settings,
             "measures": function.measures,
             "version": __version__,
             "code": code_fingerprint(type(function).__module__),
-            **({"rig": rig.digest} if rig is not None else {}),
+            **identity,
         }
     )
 
