@@ -329,12 +329,12 @@ def test_help_default_of_max_duration_is_the_package_constant() -> None:
 
 
 def test_help_defaults_of_the_rig_commands_are_the_package_constants() -> None:
-    from drillstring.cli import rig
+    from drillstring.cli import options, rig
     from drillstring.physics.rig import EXAMPLES
     from drillstring.physics.string_model import DEFAULT_ELEMENT_LENGTH
 
     assert rig.EXAMPLES == EXAMPLES
-    assert float(rig.DEFAULT_ELEMENT_LENGTH_TEXT) == DEFAULT_ELEMENT_LENGTH
+    assert float(options.DEFAULT_ELEMENT_LENGTH_TEXT) == DEFAULT_ELEMENT_LENGTH
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)
@@ -342,8 +342,11 @@ def test_rig_subcommand_help_is_complete(capsys, command) -> None:
     code, out, _ = run(capsys, *command.split(), "--help")
     text = " ".join(out.split())
     assert code == 0 and "--debug shows the traceback" in text
-    assert "built-in example name (paper_equivalent, vertical_3000m, deviated_ast)" in text
-    for flag in ("--element-length", "--locked", "--plot", "--json"):
+    assert (
+        "built-in example name (paper_equivalent, vertical_3000m, deviated_ast, "
+        "deviated_stroke)" in text
+    )
+    for flag in ("--element-length", "--elements-per-section", "--locked", "--plot", "--json"):
         assert flag in text, flag
 
 
@@ -375,7 +378,7 @@ def test_simulate_rig_runs_both_variants_of_the_rig(capsys, tmp_path) -> None:
     )
     assert strict_json(out)["rop_m_per_s"] == locked["rop_m_per_s"]
     code, _, err = run(capsys, "simulate", "--rig", "paper_equivalent", "--inclination", "30")
-    assert code == 2 and "--inclination is invalid with --rig" in err
+    assert code == 2 and "--inclination = 30.0 is invalid with --rig: the rig's well survey" in err
     code, _, err = run(capsys, "simulate", "--rig", "vertical_3000m", "--model", "ast")
     assert code == 2 and "the rig has no AST" in err
 

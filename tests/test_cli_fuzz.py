@@ -87,10 +87,12 @@ def _file_commands(folder: Path) -> list[tuple[str, str, list[str]]]:
         ("rig show", "", ["--json", "--plot", str(folder / "new" / "r.png")]),
         ("rig simulate", "", ["--duration", "1"]),
         ("simulate", "--rig", ["--json", "--duration", "1"]),
+        ("sweep", "--rig", ["--element-length", "100", "--wob", "190", "--rpm", "80", *out]),
+        ("stability", "--rig", ["--elements-per-section", "1", "--wob", "190", *out]),
     ]
 
 
-@pytest.mark.parametrize("case", range(12))
+@pytest.mark.parametrize("case", range(14))
 @settings(FUZZ, max_examples=10)
 @given(data=st.binary(max_size=400))
 def test_files_of_random_bytes(capsys, place, case, data) -> None:
@@ -298,6 +300,9 @@ OPTIONS = {
         "--dt",
         "--step-rtol",
         "--params",
+        "--rig",
+        "--element-length",
+        "--elements-per-section",
         "--plot",
     ],
     "params": ["--params"],
@@ -307,6 +312,8 @@ OPTIONS = {
         "--nodes",
         "--params",
         "--rig",
+        "--element-length",
+        "--elements-per-section",
         "--out",
         "--plot",
         "--overlay",
@@ -325,6 +332,8 @@ OPTIONS = {
         "--max-duration",
         "--params",
         "--rig",
+        "--element-length",
+        "--elements-per-section",
         "--out",
         "--store",
         "--jobs",
@@ -341,6 +350,8 @@ OPTIONS = {
         "--max-duration",
         "--params",
         "--rig",
+        "--element-length",
+        "--elements-per-section",
         "--out",
         "--store",
         "--jobs",

@@ -453,6 +453,37 @@ def test_ast_design_for_the_deviated_example() -> None:
     assert designed.efficiency > locked.efficiency
 
 
+def test_deviated_stroke_example_hits_its_stops_in_stick_slip() -> None:
+    """The example with stroke limits and preload (deviated_stroke): at the nominal state the
+    tool is open, centimetres from both stops (no stop force: the linear stability analysis
+    takes it), and in the stick-slip of a 6 s run from the paper's initial condition its travel
+    reaches the open stop, whose impulses act (running stop impulse < 0, the stop force non-zero
+    in some records). One element per section: the coarse string of a fast test."""
+    import drillstring as ds
+    from drillstring.numerics.integrator import Channels
+    from drillstring.simulation.rigs import RigSetup
+    from drillstring.stability.linear import linearise, rightmost_root
+
+    rig = load_rig("deviated_stroke")
+    tool = rig.ast
+    assert tool is not None and tool.preload > 0 and math.isfinite(tool.stroke_open)
+    setup = RigSetup(rig, sm.Discretisation(elements_per_section=1))
+    model = setup.build(setup.scenario()).model
+    assert model.stop is not None
+    nominal = nominal_solution(model)
+    travel = float(model.W[:, -1] @ nominal.q_offset)
+    assert model.stop.closed + 0.02 < travel < model.stop.open - 0.02 and nominal.lam[-1] == 0.0
+    assert math.isfinite(rightmost_root(linearise(model, nominal)).growth_rate)
+    result = ds.solve(ds.Problem(setup, stop=ds.StoppingRule(duration=6.0)))
+    records = result.trajectory.records
+    channels = Channels(model.n_dof, model.n_laws)
+    x = records[:, channels.q : channels.q + model.n_dof] @ model.W[:, -1]
+    assert x.max() == pytest.approx(model.stop.open, abs=1e-6)
+    assert records[-1, channels.cum_lam + model.n_laws - 1] < 0.0  # the open stop pushed
+    assert np.count_nonzero(records[:, channels.lam + model.n_laws - 1]) > 0
+    assert result.counters["bouncing_steps"] == 0
+
+
 def test_work_energy_balance_of_the_deviated_rig_model() -> None:
     """Top-drive and hook work equal mud, cutting, wearflat and wall-contact dissipation plus the
     change of kinetic and elastic energy (docs/theory.md §4), for the multi-element model with
@@ -720,13 +751,35 @@ def test_design_over_the_ast_position(capsys, paper_rig, tmp_path) -> None:
             ["design", "--ast-position", "10", "--lead-angle", "30", "--spring-stiffness", "100"],
             r"two design variables",
         ),
-        (["sweep", "--inclinations", "30"], r"--inclinations is invalid with --rig"),
-        (["design", "--delta", "0.5"], r"--delta is invalid with --rig"),
+        (
+            ["sweep", "--inclinations", "30"],
+            r"--inclinations = '30' is invalid with --rig: the rig's well survey sets the "
+            r"inclination",
+        ),
+        (
+            ["design", "--delta", "0.5"],
+            r"--delta = 0\.5 is invalid with --rig: the rig's contacts along the well replace",
+        ),
         (["sweep", "--cases", "ast_delta0"], r"case = 'ast_delta0' is invalid: choose from "),
-        (["sweep", "--params", "x.toml"], r"--params is invalid with --rig"),
+        (["sweep", "--params", "x.toml"], r"--params = 'x\.toml' is invalid with --rig"),
         (
             ["stability", "--inclination", "30", "--wob", "190", "--rpm", "80"],
-            r"--inclination is invalid with --rig",
+            r"--inclination = 30\.0 is invalid with --rig",
+        ),
+        (["sweep", "--element-length", "0"], r"--element-length = 0\.0 m is invalid"),
+        (
+            ["design", "--elements-per-section", "-1"],
+            r"--elements-per-section = -1 is invalid for rig 'paper_equivalent': give an "
+            r"integer from 1 to \d+",
+        ),
+        (
+            ["stability", "--element-length", "nan", "--wob", "190", "--rpm", "80"],
+            r"--element-length = nan m is invalid: the target element length must be a finite "
+            r"number > 0 m",
+        ),
+        (
+            ["stability", "--lead-angle", "90", "--wob", "190", "--rpm", "80"],
+            r"lead_angle = 90\.0 deg is invalid: must lie strictly between 0 and 90 deg",
         ),
     ],
 )

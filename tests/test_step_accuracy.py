@@ -180,7 +180,8 @@ def test_study_keys_cover_the_step_target() -> None:
 
 def test_cli_step_rtol_sets_the_step_and_is_validated(capsys) -> None:
     """``simulate --step-rtol`` runs at `default_dt` of that target; a value outside the range
-    exits 2 naming the option, the value and the range; with --rig it is refused."""
+    exits 2 naming the option, the value and the range, with --rig too (where it sets the rig's
+    step: tests/test_cli_rig.py)."""
     code, out, _ = run(
         capsys,
         "simulate",
@@ -197,5 +198,5 @@ def test_cli_step_rtol_sets_the_step_and_is_validated(capsys) -> None:
     assert strict_json(out)["dt_s"] == pytest.approx(default_dt(model, 0.01), rel=1e-12)
     code, _, err = run(capsys, "simulate", "--step-rtol", "0.5")
     assert code == 2 and "step_rtol" in err and "0.5" in err and "[1e-6, 0.1]" in err
-    code, _, err = run(capsys, "simulate", "--rig", "vertical_3000m", "--step-rtol", "0.01")
-    assert code == 2 and "--step-rtol" in err
+    code, _, err = run(capsys, "simulate", "--rig", "vertical_3000m", "--step-rtol", "0.5")
+    assert code == 2 and "step_rtol = 0.5 is invalid" in err and "[1e-6, 0.1]" in err
