@@ -60,6 +60,11 @@ def test_simulate_rig_takes_the_ast_design_and_the_step_target(capsys) -> None:
     (file_design,) = _runs(out)
     assert file_design["lead_angle_deg"] == 45.0
     assert file_design["rop_m_per_s"] != free["rop_m_per_s"]
+    _, table, _ = run(capsys, "simulate", "--rig", "paper_equivalent", *design, "--duration", "1")
+    cells = [line.split("│") for line in table.splitlines() if line.count("│") == 4]
+    rows = {row[1].strip(): row[2:4] for row in cells}
+    assert [cell.strip() for cell in rows["lead_angle_deg"]] == ["-", "30"]  # locked: unused
+    assert [cell.strip() for cell in rows["spring_stiffness_kN_per_m"]] == ["-", "1000"]
 
 
 @pytest.mark.parametrize(

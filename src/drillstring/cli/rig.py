@@ -196,6 +196,8 @@ SIMULATE_ROWS = (
     "tool_stroke_rate_rms_m_per_s",
     "tool_twist_rate_rms_rad_per_s",
     "ast_position_m",
+    "lead_angle_deg",
+    "spring_stiffness_kN_per_m",
     "mean_wob_kN",
     "mean_tob_kN_m",
     "motion",
@@ -207,6 +209,10 @@ SIMULATE_ROWS = (
     "contact_discs",
     "wall_time_s",
 )
+
+
+#: rows of the AST's design, shown for the free tool only (a locked tool has no spring or spline)
+TOOL_ROWS = ("lead_angle_deg", "spring_stiffness_kN_per_m")
 
 
 def simulate_rig(
@@ -299,7 +305,10 @@ def _print_simulate(summaries: list[dict[str, Any]]) -> None:
         table.add_column(escape(summary["variant"]), justify="right")
     for key in SIMULATE_ROWS:
         if any(key in s for s in summaries):
-            cells = [s.get(key) for s in summaries]
+            cells = [
+                None if key in TOOL_ROWS and s["variant"] != "ast" else s.get(key)
+                for s in summaries
+            ]
             table.add_row(
                 key,
                 *(
