@@ -330,11 +330,12 @@ def test_help_default_of_max_duration_is_the_package_constant() -> None:
 
 def test_help_defaults_of_the_rig_commands_are_the_package_constants() -> None:
     from drillstring.cli import options, rig
-    from drillstring.physics.rig import EXAMPLES
+    from drillstring.physics.rig import EXAMPLES, MAX_ELEMENTS
     from drillstring.physics.string_model import DEFAULT_ELEMENT_LENGTH
 
     assert rig.EXAMPLES == EXAMPLES
     assert float(options.DEFAULT_ELEMENT_LENGTH_TEXT) == DEFAULT_ELEMENT_LENGTH
+    assert int(options.MAX_ELEMENTS_TEXT) == MAX_ELEMENTS
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)

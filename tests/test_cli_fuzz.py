@@ -181,6 +181,8 @@ STUDY_KEYS = (
     "delta",
     "max_duration",
     "params",
+    "element_length",
+    "elements_per_section",
     "wobs",
     "x",
 )

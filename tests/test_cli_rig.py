@@ -269,6 +269,42 @@ def test_store_keys_follow_the_discretisation(capsys, tmp_path) -> None:
     assert "0 points computed, 2 reused" in sweep("--elements-per-section", "2")
 
 
+def test_study_files_take_the_discretisation_and_the_command_line_overrides_it(
+    capsys, tmp_path
+) -> None:
+    """A study file's ``element_length`` / ``elements_per_section`` discretise its rig (the
+    dataset records it); the command line's option replaces the file's; without a rig, or out
+    of range, exit 2 naming the key."""
+    import xarray as xr
+
+    from drillstring.studies import load_study_file
+
+    study = tmp_path / "study.toml"
+    lines = 'kind = "sweep"\nrig = "paper_equivalent"\ncases = "benchmark"\nwob = [190]\n'
+    study.write_text(lines + "rpm = [80]\nmax_duration = 1\nelement_length = 500\n")
+
+    def sweep(*option: str) -> dict:
+        out = tmp_path / "sweep.nc"
+        code, _, err = run(
+            capsys, "sweep", "--study", str(study), *option, "--out", str(out), "--no-plot"
+        )
+        assert code == 0, err
+        with xr.open_dataset(out, engine="h5netcdf") as dataset:
+            return dict(dataset.attrs)
+
+    attrs = sweep("--store", str(tmp_path / "a.sqlite"))
+    assert (attrs["rig_element_length_m"], attrs["rig_elements_per_section"]) == (500.0, "file")
+    attrs = sweep("--elements-per-section", "2", "--store", str(tmp_path / "b.sqlite"))
+    assert (attrs["rig_element_length_m"], attrs["rig_elements_per_section"]) == ("file", 2)
+    study.write_text('kind = "sweep"\nelement_length = 500\n')
+    with pytest.raises(InputError, match=r"element_length = 500 is invalid without a rig"):
+        load_study_file(study)
+    study.write_text(lines + "elements_per_section = 0\n")
+    code, _, err = run(capsys, "sweep", "--study", str(study), "--scheduler", NOWHERE)
+    assert code == 2
+    assert "elements_per_section = 0 is invalid for rig 'paper_equivalent': give an integer" in err
+
+
 # Hostile input -----------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "argv",

@@ -31,10 +31,8 @@ MAX_DURATION_TEXT = "6000"
 #: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
 DEFAULT_ELEMENT_LENGTH_TEXT = "50"
 
-#: most elements of a rig's string that the element options may ask for
-#: (`drillstring.cli.rig.discretisation`): the model data are dense matrices, and `rig show`
-#: of 1000 elements (2000 DOF) took 2.6 minutes on the shared 2-core machine
-MAX_ELEMENTS = 1000
+#: most elements of a rig's string (`drillstring.physics.rig.MAX_ELEMENTS`, checked by a test)
+MAX_ELEMENTS_TEXT = "1000"
 
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)
 MAX_POINTS = 1_000_000
@@ -222,7 +220,7 @@ ElementLength = Annotated[
     typer.Option(
         "--element-length",
         help="target element length of a rig's string [m], > 0, at most "
-        f"{MAX_ELEMENTS} elements in all (default: the rig file's, else "
+        f"{MAX_ELEMENTS_TEXT} elements in all (default: the rig file's, else "
         f"{DEFAULT_ELEMENT_LENGTH_TEXT}; rigs only)",
     ),
 ]

@@ -10,7 +10,6 @@ stays fast.
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import Annotated, Any
@@ -86,49 +85,16 @@ def load(value: str, option: str) -> Any:
         raise InputError(f"{option} = {value!r} is invalid: {message}") from None
 
 
-def _elastic_lengths(rig: Any) -> list[float]:
-    return [s.length for s in rig.sections if not s.rigid]
-
-
 def discretisation(rig: Any, element_length: float | None, per_section: int | None) -> Any:
     """The `drillstring.physics.string_model.Discretisation` of ``--element-length`` [m] or
-    ``--elements-per-section`` for ``rig`` (None, None: the file's); `InputError` naming the
-    option, the value and the valid range before any work: both given, a length that is not a
-    finite number > 0 m, a count that is not an integer >= 1, or more than
-    `options.MAX_ELEMENTS` elements in all (each point component may cut one more)."""
+    ``--elements-per-section`` for ``rig`` (None, None: the file's), checked before any work by
+    `drillstring.physics.rig.check_discretisation` (messages name the options)."""
     from drillstring.physics import string_model as sm
+    from drillstring.physics.rig import check_discretisation
 
-    if element_length is not None and per_section is not None:
-        raise InputError(
-            f"--element-length = {element_length!r} m is invalid with --elements-per-section = "
-            f"{per_section!r}: give one of the two"
-        )
-    lengths = _elastic_lengths(rig)
-    cuts = len(rig.stabilizers) + (rig.ast is not None)
-    room = options.MAX_ELEMENTS - cuts - len(lengths)  # ceil adds at most one per section
-    if element_length is not None:
-        shortest = sum(lengths) / room
-        if not (math.isfinite(element_length) and element_length > 0):
-            raise InputError(
-                f"--element-length = {element_length!r} m is invalid: the target element length "
-                f"must be a finite number > 0 m (at least {shortest:.4g} m for rig "
-                f"'{rig.name}': at most {options.MAX_ELEMENTS} elements)"
-            )
-        if element_length < shortest:
-            raise InputError(
-                f"--element-length = {element_length!r} m is invalid for rig '{rig.name}': it "
-                f"cuts its {sum(lengths):g} m of elastic string into "
-                f"{sum(lengths) / element_length:.3g} elements; at "
-                f"most {options.MAX_ELEMENTS} are allowed: give at least {shortest:.4g} m"
-            )
-    if per_section is not None:
-        most = max(1, (options.MAX_ELEMENTS - cuts) // max(1, len(lengths)))
-        if not 1 <= per_section <= most:
-            raise InputError(
-                f"--elements-per-section = {per_section!r} is invalid for rig '{rig.name}': "
-                f"give an integer from 1 to {most} (its {len(lengths)} elastic sections, at "
-                f"most {options.MAX_ELEMENTS} elements in all)"
-            )
+    check_discretisation(
+        rig, element_length, per_section, ("--element-length", "--elements-per-section")
+    )
     return sm.Discretisation(element_length, per_section)
 
 

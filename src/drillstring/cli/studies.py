@@ -47,21 +47,23 @@ RigOption = Annotated[
 ]
 
 
-def _rig(value: str | None, **given: Any) -> Any:
-    """The `RigSetup` of ``--rig`` (None without it) with the discretisation of
-    ``element_length`` and ``elements_per_section``; `InputError` for a typed option in
-    ``given`` (None: not typed) that the rig file sets itself, or a rig-only one without a
-    rig."""
+def _rig(value: str | None, study_file: str | None, **given: Any) -> Any:
+    """The `RigSetup` of ``--rig`` (None without it; its discretisation is the study's option,
+    `_study`); `InputError` for a typed option in ``given`` (None: not typed) that the rig file
+    sets itself, a discretisation option that does not fit the rig, or one without a rig (on
+    the command line or in the study file)."""
     typed = {name: v for name, v in given.items() if v is not None}
     if value is None:
-        options.refuse_without_rig(typed)
+        if study_file is None:
+            options.refuse_without_rig(typed)
         return None
     options.refuse_with_rig(typed)
     from drillstring.cli import rig
+    from drillstring.simulation.rigs import RigSetup
 
-    return rig.setup(
-        rig.load(value, "--rig"), typed.get("element_length"), typed.get("elements_per_section")
-    )
+    loaded = rig.load(value, "--rig")
+    rig.discretisation(loaded, typed.get("element_length"), typed.get("elements_per_section"))
+    return RigSetup(loaded)
 
 
 def write_figures(dataset: Any, folder: Path, stem: str) -> list[Path]:
@@ -99,6 +101,7 @@ def _study(
     """The study of ``kind`` from the study file, overridden by the command-line options
     (``rig``: the `RigSetup` of ``--rig``)."""
     from drillstring.studies import load_study_file, study_from_options
+    from drillstring.studies.files import DISCRETISATION_OPTIONS
 
     document: dict[str, Any] = {}
     path = None
@@ -120,6 +123,9 @@ def _study(
     )
     if path is not None:  # the file alone first, so that its errors name it and the line
         _from_file(path, study_from_options, kind, dict(document), parameters)
+    if any(given.get(k) is not None for k in DISCRETISATION_OPTIONS):  # the command line's
+        for key in DISCRETISATION_OPTIONS:
+            document.pop(key, None)
     document.update({k: v for k, v in given.items() if v is not None})
     if rig is not None:
         document.pop("rig", None)
@@ -241,6 +247,7 @@ def sweep(
     W0 and Omega0 defaulting to its top drive."""
     rig_setup = _rig(
         rig,
+        study_file,
         params=params,
         inclinations=inclinations,
         element_length=element_length,
@@ -258,6 +265,8 @@ def sweep(
             "inclinations": inclinations,
             "cases": cases,
             "max_duration": max_duration,
+            "element_length": element_length,
+            "elements_per_section": elements_per_section,
         },
         rig_setup,
     )
@@ -328,6 +337,7 @@ def design(
 
     rig_setup = _rig(
         rig,
+        study_file,
         params=params,
         inclinations=inclinations,
         delta=delta,
@@ -347,6 +357,8 @@ def design(
             "delta": delta,
             "ast_position": ast_position,
             "max_duration": max_duration,
+            "element_length": element_length,
+            "elements_per_section": elements_per_section,
         },
         rig_setup,
     )

@@ -700,6 +700,61 @@ def with_ast(
     return replace(rig, ast=replace(tool, **changes))
 
 
+#: most elements of a rig's string that a chosen discretisation may ask for
+#: (`check_discretisation`): the model data are dense matrices, and `drillstring rig show` of
+#: 1000 elements (2000 DOF) took 2.6 minutes on a shared 2-core machine
+MAX_ELEMENTS = 1000
+
+
+def check_discretisation(
+    rig: Rig,
+    element_length: object = None,
+    elements_per_section: object = None,
+    names: tuple[str, str] = ("element_length", "elements_per_section"),
+) -> None:
+    """`InputError` naming the option (``names``: of the target element length [m] and of the
+    elements per section), the value and the valid range, unless at most one of the two is given
+    (None: not given), the length is a finite number > 0 m, the count an integer >= 1, and the
+    string of ``rig`` gets at most `MAX_ELEMENTS` elements (each elastic section may get one
+    element more than its length asks for, each point component cut one more)."""
+    length_name, count_name = names
+    if element_length is not None and elements_per_section is not None:
+        raise InputError(
+            f"{length_name} = {element_length!r} m is invalid with {count_name} = "
+            f"{elements_per_section!r}: give one of the two"
+        )
+    lengths = [s.length for s in rig.sections if not s.rigid]
+    cuts = len(rig.stabilizers) + (rig.ast is not None)
+    if element_length is not None:
+        shortest = sum(lengths) / (MAX_ELEMENTS - cuts - len(lengths))
+        length = (
+            float(element_length)
+            if isinstance(element_length, (int, float)) and not isinstance(element_length, bool)
+            else math.nan
+        )
+        if not (math.isfinite(length) and length > 0):
+            raise InputError(
+                f"{length_name} = {element_length!r} m is invalid: the target element length "
+                f"must be a finite number > 0 m (at least {shortest:.4g} m for rig "
+                f"'{rig.name}': at most {MAX_ELEMENTS} elements)"
+            )
+        if length < shortest:
+            raise InputError(
+                f"{length_name} = {element_length!r} m is invalid for rig '{rig.name}': it cuts "
+                f"its {sum(lengths):g} m of elastic string into {sum(lengths) / length:.3g} "
+                f"elements; at most {MAX_ELEMENTS} are allowed: give at least {shortest:.4g} m"
+            )
+    if elements_per_section is not None:
+        most = max(1, (MAX_ELEMENTS - cuts) // max(1, len(lengths)))
+        count = elements_per_section if isinstance(elements_per_section, int) else 0
+        if isinstance(elements_per_section, bool) or not 1 <= count <= most:
+            raise InputError(
+                f"{count_name} = {elements_per_section!r} is invalid for rig '{rig.name}': give "
+                f"an integer from 1 to {most} (its {len(lengths)} elastic sections, at most "
+                f"{MAX_ELEMENTS} elements in all)"
+            )
+
+
 def load_rig(path: str | Path) -> Rig:
     """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`)."""
     origin = str(path)

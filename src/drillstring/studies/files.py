@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +12,8 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import EXAMPLES
+from drillstring.physics.rig import EXAMPLES, check_discretisation
+from drillstring.physics.string_model import Discretisation
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
 from drillstring.studies.points import STUDY_MAX_DURATION
@@ -40,13 +42,22 @@ DESIGN_OPTIONS = {
     "delta": "number",
     "ast_position": "axis",
 }
-COMMON_OPTIONS = {"max_duration": "number", "params": "path", "rig": "path"}
+COMMON_OPTIONS = {
+    "max_duration": "number",
+    "params": "path",
+    "rig": "path",
+    "element_length": "number",
+    "elements_per_section": "integer",
+}
+#: the options of a rig's discretisation (`drillstring.physics.string_model.Discretisation`)
+DISCRETISATION_OPTIONS = ("element_length", "elements_per_section")
 KINDS = ("sweep", "design")
 EXPECTED = {
     "axis": "START:STOP:POINTS, a comma list or a list of numbers",
     "number": "a number",
     "cases": "a comma list or a list of case names",
     "path": "a file path",
+    "integer": "an integer",
 }
 
 
@@ -103,6 +114,26 @@ def _number(options: dict[str, Any], name: str, unit: str) -> float:
     return float(value)
 
 
+def _discretised(rig: RigSetup | None, options: dict[str, Any]) -> RigSetup | None:
+    """``rig`` with the discretisation of the options ``element_length`` [m] or
+    ``elements_per_section`` where given; `InputError` for them without a rig."""
+    given = {k: options[k] for k in DISCRETISATION_OPTIONS if k in options}
+    if not given:
+        return rig
+    if rig is None:
+        name, value = next(iter(given.items()))
+        raise InputError(
+            f"{name} = {value!r} is invalid without a rig: the paper's lumped models have no "
+            "elements (give a rig)"
+        )
+    length, count = given.get("element_length"), given.get("elements_per_section")
+    check_discretisation(rig.rig, length, count)
+    return replace(
+        rig,
+        discretisation=Discretisation(None if length is None else float(length), count),
+    )
+
+
 def _cases(value: object) -> tuple[str, ...]:
     if isinstance(value, str):
         return tuple(c.strip() for c in value.split(","))
@@ -126,7 +157,9 @@ def study_from_options(
     """A study from field-unit options (the command line's and a study file's keys): sweep
     options `SWEEP_OPTIONS`, design options `DESIGN_OPTIONS`, both `COMMON_OPTIONS`; missing
     keys take the paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list.
-    ``rig`` (or the ``rig`` option, a rig file's path): the study of a rig (docs/rigs.md)."""
+    ``rig`` (or the ``rig`` option, a rig file's path): the study of a rig (docs/rigs.md), with
+    the options ``element_length`` [m] or ``elements_per_section`` its discretisation (checked by
+    `drillstring.physics.rig.check_discretisation`; without them the rig's own)."""
     require(kind in KINDS, "kind", kind, "", "must be 'sweep' or 'design'")
     valid = (SWEEP_OPTIONS if kind == "sweep" else DESIGN_OPTIONS) | COMMON_OPTIONS
     for key in options:
@@ -149,6 +182,7 @@ def study_from_options(
     if "rig" in o and rig is None:
         require(isinstance(o["rig"], (str, Path)), "rig", o["rig"], "", f"write {EXPECTED['path']}")
         rig = as_rig_setup(Path(o["rig"]), "rig")
+    rig = _discretised(rig, o)
     max_duration = _number(o, "max_duration", "s") if "max_duration" in o else STUDY_MAX_DURATION
     require(max_duration > 0, "max_duration", max_duration, "s", "must be a finite number > 0")
     common: dict[str, Any] = dict(
