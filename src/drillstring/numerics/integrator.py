@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from drillstring import interrupt
 from drillstring.errors import require, require_number
@@ -194,6 +196,118 @@ def bit_disc(model: Model) -> tuple[int, float, float]:
     return -1, 1.0, 1.0
 
 
+@dataclass(frozen=True)
+class SparseRows:
+    """A matrix (or several of one shape and one pattern) in compressed sparse row form, as the
+    kernel takes it: row i holds the entries p = start[i] .. start[i+1] - 1 in the columns
+    index[p], ascending, with the values values[p] (values[p, c] of matrix c of several). The
+    columns of a matrix are the rows of its transpose."""
+
+    start: np.ndarray  #: int64, rows + 1
+    index: np.ndarray  #: int64, one per entry
+    values: np.ndarray  #: float, one (or one row of several) per entry
+
+    @classmethod
+    def of(cls, *matrices: np.ndarray, keep_zeros: bool = False) -> SparseRows:
+        """The union of the nonzero patterns of ``matrices`` (one shape); ``keep_zeros`` keeps
+        every entry (the dense pattern: the kernel's sums then run over every column, as a
+        dense product does)."""
+        shape = matrices[0].shape
+        pattern = np.full(shape, keep_zeros)
+        for matrix in matrices:
+            pattern |= matrix != 0.0
+        rows, columns = np.nonzero(pattern)  # row by row, columns ascending
+        start = np.zeros(shape[0] + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows, minlength=shape[0]), out=start[1:])
+        values = [np.ascontiguousarray(matrix[rows, columns], dtype=float) for matrix in matrices]
+        return cls(
+            start,
+            columns.astype(np.int64),
+            values[0] if len(values) == 1 else np.ascontiguousarray(np.stack(values, axis=1)),
+        )
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.start, self.index, self.values
+
+
+@dataclass(frozen=True)
+class StepOperators:
+    """The matrices of one step of the scheme (docs/theory.md §4) with B = M + dt/2 C:
+
+    step: A_u = B^-1 (M - dt/2 C) and A_f K (A_f = dt B^-1) on their union pattern, the values
+        (A_u, A_f K) per entry, for u_free = A_u u_k + A_f (... - K q_M) (`kernel.advance`);
+    free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a, w_t = W's columns 0
+        and 1, the directions of W^c and T^c);
+    W_columns: W by columns; AW_rows: B^-1 W by rows; G = W^T B^-1 W (dense, m x m, the
+        Delassus matrix of `kernel.solve_laws`); C_rows: C by rows (work of the damping).
+
+    Sparse because the models are: M and C are diagonal in a rig's physical coordinates but for
+    the AST's D_b and its spline reduction x = T q, which couple only U_u, U_l and Phi_l; K is
+    tridiagonal per chain. B is therefore block diagonal after a permutation: its diagonal
+    blocks are the connected components of its pattern (a 3 x 3 block and single entries for a
+    rig with an AST; the built-in models: 2 single entries for the benchmark, one 3 x 3 block for
+    the AST). Each block is inverted on its own, and the rows of every product with B^-1 are
+    those of the block times the same rows of the other factor, so that the preparation costs
+    O(n) products of block size (n rows of n-vectors in all, no n x n x n product), and a model
+    of one block (the AST) gets the very products of a dense computation."""
+
+    step: SparseRows
+    free_forces: np.ndarray
+    W_columns: SparseRows
+    AW_rows: SparseRows
+    G: np.ndarray
+    C_rows: SparseRows
+
+    def kernel_arguments(self) -> tuple:
+        """The arguments of `kernel.advance` from ``step`` to ``C_rows`` (in this order)."""
+        return (
+            self.step.arrays,
+            self.free_forces,
+            self.W_columns.arrays,
+            self.AW_rows.arrays,
+            self.G,
+            self.C_rows.arrays,
+        )
+
+
+def step_operators(model: Model, dt: float, keep_zeros: bool = False) -> StepOperators:
+    """`StepOperators` of ``model`` at the step ``dt`` [s]; ``keep_zeros`` stores every entry
+    (the dense pattern: the kernel then computes what its dense products did, the check of the
+    sparse one in tests/test_solver.py)."""
+    M, C, K, W = model.M, model.C, np.ascontiguousarray(model.K), np.ascontiguousarray(model.W)
+    n, m = W.shape
+    B = M + 0.5 * dt * C
+    X = M - 0.5 * dt * C
+    n_blocks, block = connected_components(csr_matrix(B != 0.0), directed=False)
+    A_u = np.zeros((n, n))
+    A_fK = np.zeros((n, n))
+    AW = np.zeros((n, m))
+    free_forces = np.zeros((n, 4))
+    forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
+    order = np.argsort(block, kind="stable")
+    bounds = np.searchsorted(block[order], np.arange(n_blocks + 1))
+    for b in range(n_blocks):
+        rows = order[bounds[b] : bounds[b + 1]]  # ascending
+        B_inv = np.linalg.inv(B[np.ix_(rows, rows)])
+        A_f = dt * B_inv
+        A_u[rows] = B_inv @ X[rows]
+        A_fK[rows] = A_f @ K[rows]
+        AW[rows] = B_inv @ W[rows]
+        for c, force in enumerate(forces):
+            free_forces[rows, c] = A_f @ force[rows]
+    touched = np.flatnonzero(np.any(W != 0.0, axis=1))  # G = W^T B^-1 W over the rows of W
+    G = np.ascontiguousarray(W[touched].T @ AW[touched])
+    return StepOperators(
+        step=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
+        free_forces=free_forces,
+        W_columns=SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros),
+        AW_rows=SparseRows.of(AW, keep_zeros=keep_zeros),
+        G=G,
+        C_rows=SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros),
+    )
+
+
 @dataclass
 class Channels:
     """Column layout of the record array (defined by `kernel.channel_offsets` and the kernel's
@@ -276,14 +390,8 @@ class Integrator:
         self.dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_rtol)
         dt = self.dt
         p = model.params
-        M_plus = model.M + 0.5 * dt * model.C
-        M_plus_inv = np.linalg.inv(M_plus)
-        self.A_u = M_plus_inv @ (model.M - 0.5 * dt * model.C)
-        self.A_f = dt * M_plus_inv
-        self.AW = M_plus_inv @ model.W
-        self.G = model.W.T @ self.AW
-        self.K = np.ascontiguousarray(model.K)
-        self.C = np.ascontiguousarray(model.C, dtype=float)
+        self.operators = step_operators(model, dt)
+        self.G = self.operators.G
         self.f0 = model.f0.astype(float)
         self.f1 = model.f1.astype(float)
         self.drive_velocity = model.drive_velocity.astype(float)
@@ -443,16 +551,10 @@ class Integrator:
                 self.acc,
                 self.hist_phi,
                 self.hist_ub,
-                self.A_u,
-                self.A_f,
-                self.AW,
-                self.G,
-                self.K,
-                self.C,
+                *self.operators.kernel_arguments(),
                 self.f0,
                 self.f1,
                 self.drive_velocity,
-                self.W,
                 self.disc_bounds,
                 self.values,
                 out[written:],

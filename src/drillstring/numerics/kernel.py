@@ -981,7 +981,7 @@ def _add_work(
     f0,
     f1,
     drive_velocity,
-    C,
+    C_rows,
     impulse,
     gamma_prev,
     gamma,
@@ -990,7 +990,9 @@ def _add_work(
 ):
     """Add the exact discrete work of each force term over one step to the running integrals,
     with u_bar = (u_k + u_{k+1})/2, q_bar = (q_k + q_{k+1})/2 = q_M + dt/4 (u_{k+1} - u_k) and
-    W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2); then gamma_k <- gamma_{k+1}."""
+    W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2); then gamma_k <- gamma_{k+1}.
+    ``C_rows``: the damping matrix C in compressed sparse rows (`advance`)."""
+    c_start, c_index, c_values = C_rows
     n = u.shape[0]
     m = impulse.shape[0]
     work_weight = 0.0
@@ -1003,8 +1005,9 @@ def _add_work(
             q_mid[i] + 0.25 * dt * (u[i] - u_prev[i]) - drive_velocity[i] * t_mid
         )
         damping = 0.0
-        for j in range(n):
-            damping += C[i, j] * (u_prev[j] + u[j])
+        for p in range(c_start[i], c_start[i + 1]):
+            j = c_index[p]
+            damping += c_values[p] * (u_prev[j] + u[j])
         work_viscous -= ui * damping
     work_laws = 0.0
     for k in range(m):
@@ -1033,16 +1036,15 @@ def advance(
     acc,
     hist_phi,
     hist_ub,
-    A_u,
-    A_f,
-    AW,
+    step_rows,
+    free_forces,
+    W_columns,
+    AW_rows,
     G,
-    K,
-    C,
+    C_rows,
     f0,
     f1,
     drive_velocity,
-    W,
     disc_bounds,
     settings,
     out,
@@ -1083,14 +1085,11 @@ def advance(
     oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
-    # transposed, so that the step's n x n products run down contiguous columns (each row's sum
-    # keeps its order over j; the rows vectorise)
-    A_u_T = np.ascontiguousarray(A_u.T)
-    free_K_T = np.ascontiguousarray((A_f @ K).T)
-    free_f0 = A_f @ f0
-    free_f1 = A_f @ f1
-    free_wa = A_f @ np.ascontiguousarray(W[:, 0])
-    free_wt = A_f @ np.ascontiguousarray(W[:, 1])
+    # the step's matrices in compressed sparse rows (`integrator.StepOperators`): each sum runs
+    # over the stored entries of its row in ascending column order, the order of a dense product
+    step_start, step_index, step_values = step_rows  # (A_u, A_f K) per entry
+    w_start, w_index, w_values = W_columns  # W by columns: w_index are rows
+    aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
     problem = np.zeros((P_G + m, m))  # the per-step problem of `solve_laws`
@@ -1143,13 +1142,14 @@ def advance(
             for i in range(n):
                 q_mid[i] = q[i] + 0.5 * dt * u[i]
                 u_prev[i] = u[i]
-            phi_mid = 0.0
             ub_mid = 0.0
+            for p in range(w_start[0], w_start[1]):
+                ub_mid += w_values[p] * q_mid[w_index[p]]
+            phi_mid = 0.0
             bit_speed = 0.0
-            for i in range(n):
-                ub_mid += W[i, 0] * q_mid[i]
-                phi_mid += W[i, 1] * q_mid[i]
-                bit_speed += W[i, 1] * u[i]
+            for p in range(w_start[1], w_start[2]):
+                phi_mid += w_values[p] * q_mid[w_index[p]]
+                bit_speed += w_values[p] * u[w_index[p]]
             # depth of cut from the previous blade, eqs. (7)-(8)
             target = phi_mid - blade_angle
             ub_past, in_history = _delayed_bit_position(target, hist_phi, hist_ub, int_state)
@@ -1172,18 +1172,20 @@ def advance(
             t_cut = k_torque * depth if cutting else 0.0
             # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
             for i in range(n):
-                u_free[i] = (
-                    free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
+                acc_u = (
+                    free_forces[i, 0]
+                    + free_forces[i, 1] * t_mid
+                    - free_forces[i, 2] * w_cut
+                    - free_forces[i, 3] * t_cut
                 )
-            for j in range(n):
-                u_j = u[j]
-                q_j = q_mid[j]
-                for i in range(n):
-                    u_free[i] += A_u_T[j, i] * u_j - free_K_T[j, i] * q_j
+                for p in range(step_start[i], step_start[i + 1]):
+                    j = step_index[p]
+                    acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
+                u_free[i] = acc_u
             for k in range(m):
                 acc_g = 0.0
-                for i in range(n):
-                    acc_g += W[i, k] * u_free[i]
+                for p in range(w_start[k], w_start[k + 1]):
+                    acc_g += w_values[p] * u_free[w_index[p]]
                 gamma_free[k] = acc_g
                 impulse[k] = lam[k] * dt
             wearflat_bound = wearflat_scale * contact
@@ -1191,9 +1193,9 @@ def advance(
             if stop_data is not None:
                 travel = 0.0  # x_M = w_s^T q_M and gamma_k = w_s^T u_k
                 travel_rate = 0.0
-                for i in range(n):
-                    travel += W[i, stop] * q_mid[i]
-                    travel_rate += W[i, stop] * u_prev[i]
+                for p in range(w_start[stop], w_start[stop + 1]):
+                    travel += w_values[p] * q_mid[w_index[p]]
+                    travel_rate += w_values[p] * u_prev[w_index[p]]
                 if travel <= stop_data[STOP_LOWER]:
                     side = 1.0
                 elif travel >= stop_data[STOP_UPPER]:
@@ -1350,8 +1352,8 @@ def advance(
             finite = True
             for i in range(n):
                 acc_u = u_free[i]
-                for k in range(m):
-                    acc_u += AW[i, k] * impulse[k]
+                for p in range(aw_start[i], aw_start[i + 1]):
+                    acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
                 q[i] = q_mid[i] + 0.5 * dt * acc_u
                 if not (math.isfinite(acc_u) and math.isfinite(q[i])):
@@ -1378,18 +1380,19 @@ def advance(
                     f0,
                     f1,
                     drive_velocity,
-                    C,
+                    C_rows,
                     impulse,
                     gamma_prev,
                     gamma,
                     w_cut,
                     t_cut,
                 )
-            phi_end = 0.0
             ub_end = 0.0
-            for i in range(n):
-                ub_end += W[i, 0] * q[i]
-                phi_end += W[i, 1] * q[i]
+            for p in range(w_start[0], w_start[1]):
+                ub_end += w_values[p] * q[w_index[p]]
+            phi_end = 0.0
+            for p in range(w_start[1], w_start[2]):
+                phi_end += w_values[p] * q[w_index[p]]
             head = int_state[I_HEAD]  # the ring always has room here (made below)
             hist_phi[head & mask] = phi_end
             hist_ub[head & mask] = ub_end
