@@ -194,6 +194,58 @@ def kernel(
     }
 
 
+def rig_cost(
+    rig: str, elements: list[int], warmup: float, steps: int, repeats: int
+) -> dict[str, Any]:
+    """Kernel time per step of the built-in example ``rig`` against the elements per section N
+    (each of ``elements``), at the rig file's operating point with the default step: past a
+    ``warmup`` [s] transient, the best of ``repeats`` chunks of ``steps`` steps of
+    `Integrator.advance` (wall and process time), with the model's size (n_dof, n_laws), the
+    time to build the model, to make the integrator (default step included) and, where the code
+    has them, to prepare the step's matrices (`step_operators`). Needs a code version with rigs
+    (`drillstring.simulation.rigs`)."""
+    from drillstring import Problem
+    from drillstring.numerics import integrator as integrator_module
+    from drillstring.numerics.integrator import Integrator
+    from drillstring.physics.nominal import initial_state, nominal_solution
+    from drillstring.physics.rig import load_rig
+    from drillstring.physics.string_model import Discretisation
+    from drillstring.simulation.rigs import RigSetup
+
+    rows = []
+    for n_elements in elements:
+        setup = RigSetup(load_rig(rig), Discretisation(elements_per_section=n_elements))
+        built, model = timed(lambda s=setup: Problem(s).build())
+        nominal = nominal_solution(model)
+        start = initial_state(model, nominal)
+        prepared, integrator = timed(lambda m=model, n=nominal, s=start: Integrator(m, n, *s))
+        operators = getattr(integrator_module, "step_operators", None)  # the step's matrices
+        operators_s = (
+            timed(lambda m=model, dt=integrator.dt: operators(m, dt))[0]["wall_s"]
+            if operators is not None
+            else math.nan
+        )
+        integrator.advance(warmup)
+        runs = [timed(lambda: integrator.advance(steps * integrator.dt)) for _ in range(repeats)]
+        times = min((run[0] for run in runs), key=lambda t: t["wall_s"])
+        rows.append(
+            {
+                "elements_per_section": n_elements,
+                "n_dof": int(model.n_dof),
+                "n_laws": int(model.n_laws),
+                "dt_s": float(integrator.dt),
+                "build_s": built["wall_s"],
+                "integrator_s": prepared["wall_s"],
+                "step_operators_s": operators_s,
+                "steps_timed": steps,
+                "ns_per_step": times["wall_s"] / steps * 1e9,
+                "process_ns_per_step": times["process_s"] / steps * 1e9,
+                "solver": _iterations(dict(integrator.counters)),
+            }
+        )
+    return {"rig": rig, "rows": rows}
+
+
 def _kernel_via_solve(
     model: str, inputs: dict[str, float], warmup: float, seconds: float, repeats: int, why: str
 ) -> dict[str, Any]:
@@ -244,6 +296,7 @@ WORKLOADS: dict[str, Callable[..., dict[str, Any]]] = {
     "point": point,
     "kernel": kernel,
     "plain": plain,
+    "rig_cost": rig_cost,
     "warmup": warmup,
 }
 

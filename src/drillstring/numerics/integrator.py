@@ -203,8 +203,9 @@ class SparseRows:
     index[p], ascending, with the values values[p] (values[p, c] of matrix c of several). The
     columns of a matrix are the rows of its transpose."""
 
-    start: np.ndarray  #: int64, rows + 1
-    index: np.ndarray  #: int64, one per entry
+    start: np.ndarray  #: uint64, rows + 1 (unsigned: the kernel's indexing then skips numba's
+    #: wraparound test for negative indices, a third of a small product's time)
+    index: np.ndarray  #: uint64, one per entry
     values: np.ndarray  #: float, one (or one row of several) per entry
 
     @classmethod
@@ -217,12 +218,12 @@ class SparseRows:
         for matrix in matrices:
             pattern |= matrix != 0.0
         rows, columns = np.nonzero(pattern)  # row by row, columns ascending
-        start = np.zeros(shape[0] + 1, dtype=np.int64)
-        np.cumsum(np.bincount(rows, minlength=shape[0]), out=start[1:])
+        start = np.zeros(shape[0] + 1, dtype=np.uint64)
+        start[1:] = np.cumsum(np.bincount(rows, minlength=shape[0]))
         values = [np.ascontiguousarray(matrix[rows, columns], dtype=float) for matrix in matrices]
         return cls(
             start,
-            columns.astype(np.int64),
+            columns.astype(np.uint64),
             values[0] if len(values) == 1 else np.ascontiguousarray(np.stack(values, axis=1)),
         )
 
@@ -235,7 +236,7 @@ class SparseRows:
 class StepOperators:
     """The matrices of one step of the scheme (docs/theory.md §4) with B = M + dt/2 C:
 
-    step: A_u = B^-1 (M - dt/2 C) and A_f K (A_f = dt B^-1) on their union pattern, the values
+    step_rows: A_u = B^-1 (M - dt/2 C) and A_f K (A_f = dt B^-1) on their union pattern, the values
         (A_u, A_f K) per entry, for u_free = A_u u_k + A_f (... - K q_M) (`kernel.advance`);
     free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a, w_t = W's columns 0
         and 1, the directions of W^c and T^c);
@@ -252,7 +253,7 @@ class StepOperators:
     O(n) products of block size (n rows of n-vectors in all, no n x n x n product), and a model
     of one block (the AST) gets the very products of a dense computation."""
 
-    step: SparseRows
+    step_rows: SparseRows
     free_forces: np.ndarray
     W_columns: SparseRows
     AW_rows: SparseRows
@@ -260,9 +261,9 @@ class StepOperators:
     C_rows: SparseRows
 
     def kernel_arguments(self) -> tuple:
-        """The arguments of `kernel.advance` from ``step`` to ``C_rows`` (in this order)."""
+        """The arguments of `kernel.advance` from ``step_rows`` to ``C_rows``, in this order."""
         return (
-            self.step.arrays,
+            self.step_rows.arrays,
             self.free_forces,
             self.W_columns.arrays,
             self.AW_rows.arrays,
@@ -299,7 +300,7 @@ def step_operators(model: Model, dt: float, keep_zeros: bool = False) -> StepOpe
     touched = np.flatnonzero(np.any(W != 0.0, axis=1))  # G = W^T B^-1 W over the rows of W
     G = np.ascontiguousarray(W[touched].T @ AW[touched])
     return StepOperators(
-        step=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
+        step_rows=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
         free_forces=free_forces,
         W_columns=SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros),
         AW_rows=SparseRows.of(AW, keep_zeros=keep_zeros),
