@@ -221,12 +221,13 @@ def rig_cost(
         prepared, integrator = timed(lambda m=model, n=nominal, s=start: Integrator(m, n, *s))
         operators = getattr(integrator_module, "step_operators", None)  # the step's matrices
         operators_s = (
-            timed(lambda m=model, dt=integrator.dt: operators(m, dt))[0]["wall_s"]
+            timed(lambda f=operators, m=model, dt=integrator.dt: f(m, dt))[0]["wall_s"]
             if operators is not None
             else math.nan
         )
         integrator.advance(warmup)
-        runs = [timed(lambda: integrator.advance(steps * integrator.dt)) for _ in range(repeats)]
+        chunk = steps * integrator.dt
+        runs = [timed(lambda i=integrator, d=chunk: i.advance(d)) for _ in range(repeats)]
         times = min((run[0] for run in runs), key=lambda t: t["wall_s"])
         rows.append(
             {

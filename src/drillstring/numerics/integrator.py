@@ -260,17 +260,6 @@ class StepOperators:
     G: np.ndarray
     C_rows: SparseRows
 
-    def kernel_arguments(self) -> tuple:
-        """The arguments of `kernel.advance` from ``step_rows`` to ``C_rows``, in this order."""
-        return (
-            self.step_rows.arrays,
-            self.free_forces,
-            self.W_columns.arrays,
-            self.AW_rows.arrays,
-            self.G,
-            self.C_rows.arrays,
-        )
-
 
 def step_operators(model: Model, dt: float, keep_zeros: bool = False) -> StepOperators:
     """`StepOperators` of ``model`` at the step ``dt`` [s]; ``keep_zeros`` stores every entry
@@ -538,6 +527,7 @@ class Integrator:
             out = np.empty((self.records_needed(duration, every), self.channels.width))
         written = 0
         left = n_steps
+        ops = self.operators
         while left > 0:
             piece = min(left, MAX_KERNEL_STEPS)
             status, n_records, taken, self.hist_phi, self.hist_ub = kernel.advance(
@@ -552,7 +542,12 @@ class Integrator:
                 self.acc,
                 self.hist_phi,
                 self.hist_ub,
-                *self.operators.kernel_arguments(),
+                ops.step_rows.arrays,
+                ops.free_forces,
+                ops.W_columns.arrays,
+                ops.AW_rows.arrays,
+                ops.G,
+                ops.C_rows.arrays,
                 self.f0,
                 self.f1,
                 self.drive_velocity,

@@ -12,11 +12,28 @@ by a Moreau midpoint scheme with impulses Lambda = lambda dt (docs/theory.md §4
 
 Stiffness and cutting act explicitly at the midpoint, damping is trapezoidal (implicit), and all
 set-valued laws are imposed on the end-of-step velocities gamma = W^T u_{k+1} and solved together
-every step (`solve_laws`). Columns of W: 0 = wearflat axial (also the direction of W^c, its
-transpose gives the bit axial position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b),
-then one pair of columns per isotropic Coulomb disc (axial, tangential), and last, where the model
-has one, the AST's stop law (column STOP_COLUMN of ``stop_data``; its transpose gives the tool's
-travel x = w_s^T q, docs/theory.md §4, docs/rigs.md).
+every step (`solve_laws`).
+
+Sparse step (docs/theory.md §4). With B = M + dt/2 C the step is u_free = A_u u_k + A_f (f0 + f1
+t_M - K q_M - w_a W^c - w_t T^c), gamma_free = W^T u_free, u_{k+1} = u_free + B^-1 W Lambda, with
+A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per step size
+(`integrator.step_operators`) in compressed sparse form: A_u and A_f K on the union of their
+patterns (``step_rows``), A_f f0, A_f f1, A_f w_a, A_f w_t as the columns of ``free_forces``, W by
+columns (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel),
+B^-1 W by rows (``AW_rows``) and C by rows (``C_rows``, the work of the damping); each is a tuple
+(start, index, values) of `integrator.SparseRows` with unsigned indices. A rig's matrices have
+O(n) entries (diagonal M and C in physical coordinates but for the AST's 3 x 3 block, K
+tridiagonal per chain), so a step costs O(n) for n degrees of freedom, the laws aside. Every sum
+runs over the stored entries of its row in ascending column order, the order of the dense products
+this replaced, and a skipped entry is an exact zero, so the records are those of the dense
+computation (tests/test_kernel_sparse.py; the built-in 2- and 3-DOF models store every nonzero of
+their small dense matrices and run as fast as with the dense loops).
+
+Columns of W: 0 = wearflat axial (also the direction of W^c, its transpose gives the bit axial
+position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b), then one pair of columns per
+isotropic Coulomb disc (axial, tangential), and last, where the model has one, the AST's stop
+law (column STOP_COLUMN of ``stop_data``; its transpose gives the tool's travel x = w_s^T q,
+docs/theory.md §4, docs/rigs.md).
 
 Stop law (Moreau's sweeping process with Newton's impact law; Moreau 1988, Glocker 2001, Acary &
 Brogliato 2008): the travel has the stops x >= x_closed (STOP_LOWER) and x <= x_open
@@ -62,17 +79,19 @@ it is cut into calls.
 State named once: the integer slots I_*, the float slots R_*, the settings S_*, the running
 integrals A_* and the rows P_* of the per-step problem below are the only place their positions
 are defined; `channel_offsets` gives the columns of a record row. Speed notes: no allocation
-inside the step loop, and few per-step calls with array arguments (numba counts a reference to
-every array argument of a call that the compiler does not inline, two atomic updates each: that
-was most of the step's cost): the step loop calls scalar functions, small array functions that
-get inlined (`_delayed_bit_position`, `local_velocities`, `_trim_history`,
-`extrapolate_warm_start`), `solve_laws`, which
-takes its per-step problem in one array, and `_add_work` (only with the work integrals on); nor
-does the loop rebind an array (the delay-history ring grows between passes of the loop,
-`_grow_history`). Constants of a call (which blocks have work,
-the bit block's Delassus entries, the slacks in and out of contact) are computed once per
-`advance`. The delay lookup walks a pointer through the ring buffer (amortised O(1)); the
-previous active state of the bit block is tried first.
+inside the step loop, unsigned indices in the sparse products (a signed index costs numba's
+wraparound test for negative indices on every access, a third of a small product's time), the
+product with B^-1 W by rows in the loop that updates q (by columns, in a loop of its own, the
+headline steps cost 5-10 ns more), and few per-step calls with array arguments (numba counts a
+reference to every array argument of a call that the compiler does not inline, two atomic
+updates each: that was most of the step's cost): the step
+loop calls scalar functions, small array functions that get inlined (`_delayed_bit_position`,
+`local_velocities`, `_trim_history`, `extrapolate_warm_start`), `solve_laws`, which takes its
+per-step problem in one array, and `_add_work` (only with the work integrals on); nor does the
+loop rebind an array (the delay-history ring grows between passes of the loop, `_grow_history`).
+Constants of a call (which blocks have work, the bit block's Delassus entries, the slacks in and
+out of contact) are computed once per `advance`. The delay lookup walks a pointer through the
+ring buffer (amortised O(1)); the previous active state of the bit block is tried first.
 """
 
 from __future__ import annotations
@@ -1054,7 +1073,9 @@ def advance(
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
     (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
     warm starts) and acc (running integrals) are updated in place, so that a trajectory does not
-    depend on how it is cut into calls.
+    depend on how it is cut into calls. ``step_rows`` .. ``C_rows``: the step's matrices
+    (`integrator.StepOperators`, see "Sparse step" above); G = W^T B^-1 W, the
+    dense m x m Delassus matrix of the laws.
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""

@@ -1,0 +1,123 @@
+"""The kernel's sparse step (`drillstring.numerics.integrator.StepOperators`, docs/theory.md §4):
+the step's products run over the stored entries only, in the order of a dense product, so the
+records equal those of the dense computation, and the stored entries grow linearly with the
+string's elements."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import drillstring as ds
+from drillstring.numerics.integrator import (
+    Integrator,
+    SolverSettings,
+    SparseRows,
+    default_dt,
+    step_operators,
+)
+from drillstring.physics import string_model as sm
+from drillstring.physics.conditions import RPM
+from drillstring.physics.models import Model
+from drillstring.physics.nominal import initial_state, nominal_solution
+from drillstring.physics.rig import load_rig
+
+
+def _rig_model(name: str, elements: int, **tool: float) -> Model:
+    rig = load_rig(name)
+    if tool:
+        assert rig.ast is not None
+        rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool))
+    return sm.build(rig, sm.Discretisation(elements_per_section=elements)).model
+
+
+def _dense(rows: SparseRows, columns: int) -> np.ndarray:
+    """The matrix (or matrices, last axis) that ``rows`` stores."""
+    n = rows.start.size - 1
+    values = rows.values.reshape(rows.index.size, -1)
+    out = np.zeros((n, columns, values.shape[1]))
+    row = np.repeat(np.arange(n), np.diff(rows.start.astype(np.int64)))
+    out[row, rows.index.astype(np.int64)] = values
+    return out
+
+
+#: models whose steps take every path of the kernel: the benchmark (bit block alone), the AST
+#: with both friction discs sliding (block Gauss-Seidel), and the deviated rig with its AST's
+#: stops and preload (impacts, the tool resting on its stop, contact discs along the well)
+MODELS = {
+    "benchmark": lambda: ds.build_model("benchmark"),
+    "ast, both discs": lambda: ds.Problem(
+        "ast",
+        ds.Scenario(W0=201e3, Omega0=50 * RPM, inclination=90.0, Delta=0.5, lead_angle=10.0),
+    ).build(),
+    "deviated rig, stops": lambda: _rig_model(
+        "deviated_ast", 2, stroke_closed=0.01, stroke_open=0.1, preload=300e3, restitution=0.5
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_sparse_step_gives_the_records_of_the_dense_step(name: str) -> None:
+    """The stored pattern against every entry stored (``keep_zeros``: the kernel's sums then
+    run over every column, the dense products it replaced): the same records, bit for bit,
+    work integrals and counters included."""
+    model = MODELS[name]()
+    nominal = nominal_solution(model)
+    settings = SolverSettings(work_integrals=True)
+    sparse, dense = (
+        Integrator(model, nominal, *initial_state(model, nominal), settings) for _ in range(2)
+    )
+    dense.operators = step_operators(model, dense.dt, keep_zeros=True)
+    n, m = model.n_dof, model.n_laws
+    assert dense.operators.step_rows.index.size == n * n
+    assert sparse.operators.step_rows.index.size < n * n or n <= 3
+    steps = round(1.0 / sparse.dt)
+    records = sparse.advance(steps * sparse.dt, record_every=1)
+    assert np.array_equal(records, dense.advance(steps * dense.dt, record_every=1))
+    assert sparse.counters == dense.counters
+    assert records.shape[0] == steps and np.all(np.isfinite(records))
+    if model.stop is not None:  # the stop acted
+        assert np.count_nonzero(records[:, sparse.channels.lam + m - 1]) > 0
+
+
+def test_block_preparation_equals_the_dense_products() -> None:
+    """B = M + dt/2 C inverted block by block (its connected components) gives the products of
+    the dense inverse to round-off, on a rig with an AST (its 3 x 3 block) and contact discs."""
+    model = _rig_model("deviated_ast", 3)
+    dt = default_dt(model)
+    ops = step_operators(model, dt)
+    M, C, K, W = model.M, model.C, model.K, model.W
+    B_inv = np.linalg.inv(M + 0.5 * dt * C)
+    n, m = W.shape
+    step = _dense(ops.step_rows, n)
+    expected = {
+        "A_u": (step[:, :, 0], B_inv @ (M - 0.5 * dt * C)),
+        "A_f K": (step[:, :, 1], dt * B_inv @ K),
+        "B^-1 W": (_dense(ops.AW_rows, m)[:, :, 0], B_inv @ W),
+        "W": (_dense(ops.W_columns, n)[:, :, 0].T, W),
+        "C": (_dense(ops.C_rows, n)[:, :, 0], C),
+        "G": (ops.G, W.T @ B_inv @ W),
+        "A_f forces": (
+            ops.free_forces,
+            dt * B_inv @ np.column_stack((model.f0, model.f1, W[:, 0], W[:, 1])),
+        ),
+    }
+    for name, (got, want) in expected.items():
+        scale = np.max(np.abs(want), axis=0, keepdims=True)
+        assert np.all(np.abs(got - want) <= 1e-12 * np.where(scale > 0, scale, 1.0)), name
+
+
+@pytest.mark.parametrize("name", ["vertical_3000m", "deviated_ast"])
+def test_stored_entries_grow_linearly_with_the_elements(name: str) -> None:
+    """What a step costs: at most 3 entries per degree of freedom in the step's matrix (a
+    tridiagonal chain per axis) plus a fixed number for the AST's block, and B^-1 W at most 3
+    entries per law, whatever N."""
+    for elements in (2, 8, 32):
+        model = _rig_model(name, elements)
+        ops = step_operators(model, default_dt(model))
+        n, m = model.n_dof, model.n_laws
+        assert ops.step_rows.index.size <= 3 * n + 12, elements
+        assert ops.W_columns.index.size <= 3 * m  # unit-like columns (the AST couples 3)
+        assert ops.AW_rows.index.size <= 3 * m
