@@ -34,8 +34,7 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc
     sweeps taken and the largest residual."""
     m = G.shape[0]
     n_discs = disc_bounds.shape[0]
-    problem = np.zeros((kernel.P_G + m, m))
-    problem[kernel.P_G:] = G
+    problem = kernel.laws_problem(G)
     for d in range(n_discs):
         problem[kernel.P_DISCS, 2 + 2 * d] = disc_bounds[d]
     local = problem[kernel.P_FREE:kernel.P_DISCS]  # gamma_free and Lambda
@@ -86,7 +85,7 @@ def replay_solver(gamma_free, warm, bounds, G, scale, arm, disc_bounds, bit_disc
             iterations, _, state_a, state_t, _ = kernel.solve_laws(
                 problem, bounds[k], scale, arm, bit_disc, ratio_a, ratio_t, tol, max_iter,
                 state_a, state_t)
-            kernel.local_velocities(local[0], G, local[1], gamma)
+            kernel.local_velocities(problem, gamma)
         res = kernel.wearflat_residual(local[1, 0], local[1, 1], gamma[0], gamma[1], r[0], r[1],
                                        inv_scale[0], inv_scale[1], bounds[k], arm)
         for d in range(n_discs):

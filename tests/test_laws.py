@@ -114,12 +114,11 @@ def solve(
     returns (lam, gamma, sweeps, capped, certificate residual, int_state with the bit block's
     state and the Newton-cap count)."""
     m = G.shape[0]
-    problem = np.zeros((kernel.P_G + m, m))
+    problem = kernel.laws_problem(G)
     problem[kernel.P_FREE] = gamma_free
     if lam is not None:
         problem[kernel.P_LAMBDA] = lam
     problem[kernel.P_DISCS, 2::2] = bounds
-    problem[kernel.P_G :] = G
     state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
     sweeps, capped, state_a, state_t, caps = kernel.solve_laws(
         problem, B, scale, arm, bit_disc, ratios[0], ratios[1], 1e-10, max_iter, 0, 0
@@ -131,7 +130,7 @@ def solve(
     )
     lam = problem[kernel.P_LAMBDA].copy()
     gamma = np.empty(m)
-    kernel.local_velocities(gamma_free, G, lam, gamma)
+    kernel.local_velocities(problem, gamma)
     r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
     residual = kernel.law_residual(lam, gamma, r, inv_scale, B, arm, bounds)
     return lam, gamma, sweeps, capped, residual, state

@@ -203,10 +203,9 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
     impulses = records[:, ch.lam : ch.lam + model.n_laws] * dt
     gammas = records[:, ch.u : ch.u + model.n_dof] @ W
     disc, ratio_a, ratio_t = bit_disc(model)
-    problem = np.zeros((kernel.P_G + model.n_laws, model.n_laws))
+    problem = kernel.laws_problem(G)
     problem[kernel.P_DISCS, 2::2] = model.disc_bounds * dt
     problem[kernel.P_DISCS, 3::2] = shifts
-    problem[kernel.P_G :] = G
     assert not any(b > 0 for d, b in enumerate(model.disc_bounds) if d != disc)
     assert (disc >= 0 and model.disc_bounds[disc] > 0) == disc_on_bit
     scale = model.params.W_f * dt
@@ -232,7 +231,7 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
         lam = problem[kernel.P_LAMBDA]
         np.testing.assert_allclose(lam, impulses[k], rtol=0.0, atol=1e-9 * scale)
         gamma = np.empty(model.n_laws)
-        kernel.local_velocities(problem[kernel.P_FREE], G, lam, gamma)
+        kernel.local_velocities(problem, gamma)
         np.testing.assert_allclose(gamma, gammas[k], rtol=1e-9, atol=1e-12)
         warm = lam.copy()
 

@@ -191,12 +191,14 @@ N_STOP_DATA = 5
     A_LAM,
 ) = range(13)
 
-# Rows of the per-step problem of `solve_laws` (``problem``, (P_G + m) x m): the free local
-# velocities, the impulses Lambda (warm start in, solution out), the law data (disc d's bound
-# [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; the stop's side
-# sigma of this step in column P_STOP_SIDE and its impact target e gamma_k in column
-# P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G. One array, because
-# every array argument of a compiled call costs reference counting on every call.
+# Rows of the per-step problem of `solve_laws` (``problem``, (P_G + 2 m + 1) x m, made by
+# `laws_problem`): the free local velocities, the impulses Lambda (warm start in, solution out),
+# the law data (disc d's bound [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in
+# column 3 + 2 d; the stop's side sigma of this step in column P_STOP_SIDE and its impact target
+# e gamma_k in column P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G,
+# then G's pattern: in row P_G + m + i the columns of the nonzero entries of G's row i (ascending,
+# as floats, exact), in row P_G + 2 m their count per row. One array, because every array
+# argument of a compiled call costs reference counting on every call.
 P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
 P_STOP_SIDE, P_STOP_TARGET = 0, 1  # columns of row P_DISCS that the wearflat pair leaves unused
 
@@ -699,15 +701,37 @@ def force_slack(wearflat_bound, problem):
 
 
 @njit(cache=True, error_model="numpy")
-def local_velocities(gamma_free, G, lam, gamma):
-    """gamma = gamma_free + G Lambda, the end-of-step local velocities (zero impulses skipped:
-    no work for the laws that carry none)."""
-    m = lam.shape[0]
+def laws_problem(G):
+    """The per-step problem array of `solve_laws` for the Delassus matrix G (rows P_*): zero but
+    for G and its pattern, the columns of each row's nonzero entries in ascending order. The sums
+    of G's entries times impulses run over these only, in the order of the dense sums: a law
+    couples only to the laws at its own nodes (the wearflat pair and the disc on the bit, a
+    contact disc and the AST's block), so that a sweep costs O(m) for m laws along a well."""
+    m = G.shape[0]
+    problem = np.zeros((P_G + 2 * m + 1, m))
     for i in range(m):
-        acc = gamma_free[i]
+        count = 0
         for j in range(m):
-            if lam[j] != 0.0:
-                acc += G[i, j] * lam[j]
+            problem[P_G + i, j] = G[i, j]
+            if G[i, j] != 0.0:
+                problem[P_G + m + i, count] = j
+                count += 1
+        problem[P_G + 2 * m, i] = count
+    return problem
+
+
+@njit(cache=True, error_model="numpy")
+def local_velocities(problem, gamma):
+    """gamma = gamma_free + G Lambda from the per-step problem (`laws_problem`), the end-of-step
+    local velocities (zero impulses skipped: no work for the laws that carry none)."""
+    m = gamma.shape[0]
+    for i in range(m):
+        acc = problem[P_FREE, i]
+        count = int(problem[P_G + 2 * m, i])
+        for p in range(count):
+            j = p if count == m else int(problem[P_G + m + i, p])
+            if problem[P_LAMBDA, j] != 0.0:
+                acc += problem[P_G + i, j] * problem[P_LAMBDA, j]
         gamma[i] = acc
 
 
@@ -784,12 +808,16 @@ def solve_laws(
 
     The problem comes in one array, ``problem`` (rows P_*): gamma_free, Lambda (warm start in,
     solution out; gamma then follows from `local_velocities`), each disc's bound and Newton
-    shift (warm start in, updated out), and G. ``stop`` is the column of the AST's stop law
-    (None: no stop; numba prunes its branches at compile time); while it is active this step
-    (row P_DISCS, column P_STOP_SIDE nonzero) it is a 1-D block of its own (`solve_stop`), whose
-    changes count in units of ``stop_scale`` [N s]; an inactive stop's impulse is 0."""
+    shift (warm start in, updated out), G and its pattern (`laws_problem`: the sums over the
+    other blocks' impulses run over the nonzero entries only, O(m) per sweep along a well).
+    ``stop`` is the column of the AST's stop law (None: no stop; numba prunes its branches at
+    compile time); while it is active this step (row P_DISCS, column P_STOP_SIDE nonzero) it is
+    a 1-D block of its own (`solve_stop`), whose changes count in units of ``stop_scale`` [N s];
+    an inactive stop's impulse is 0."""
     m = problem.shape[1]
     n_discs = (m - 2) // 2  # (a stop column, the last, does not change this count)
+    columns = P_G + m  # row of law i's nonzero columns of G: columns + i
+    counts = P_G + 2 * m  # their number, column i
     slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
     slack_f = force_slack(wearflat_bound, problem)
     inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
@@ -821,9 +849,15 @@ def solve_laws(
         ga = problem[P_FREE, 0]
         gt = problem[P_FREE, 1]
         if others > 0:
-            for j in range(2, m):
-                if bit_disc < 0 or (j != bi and j != bi + 1):
+            count = int(problem[counts, 0])
+            for p in range(count):
+                j = p if count == m else int(problem[columns, p])
+                if j >= 2 and (bit_disc < 0 or (j != bi and j != bi + 1)):
                     ga += problem[P_G, j] * problem[P_LAMBDA, j]
+            count = int(problem[counts, 1])
+            for p in range(count):
+                j = p if count == m else int(problem[columns + 1, p])
+                if j >= 2 and (bit_disc < 0 or (j != bi and j != bi + 1)):
                     gt += problem[P_G + 1, j] * problem[P_LAMBDA, j]
         if bit_bound > 0.0:
             x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
@@ -889,10 +923,16 @@ def solve_laws(
                 continue
             i = 2 + 2 * d
             gx = problem[P_FREE, i]
-            gy = problem[P_FREE, i + 1]
-            for j in range(m):
+            count = int(problem[counts, i])
+            for p in range(count):
+                j = p if count == m else int(problem[columns + i, p])
                 if j != i and j != i + 1:
                     gx += problem[P_G + i, j] * problem[P_LAMBDA, j]
+            gy = problem[P_FREE, i + 1]
+            count = int(problem[counts, i + 1])
+            for p in range(count):
+                j = p if count == m else int(problem[columns + i + 1, p])
+                if j != i and j != i + 1:
                     gy += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
             bx, by, problem[P_DISCS, 3 + 2 * d], cap = solve_disc(
                 gx,
@@ -919,7 +959,9 @@ def solve_laws(
         if stop is not None:  # noqa: SIM102 (a branch of its own: numba prunes it without a stop)
             if side != 0.0:  # the stop block, exact for the others' current impulses
                 g = problem[P_FREE, stop]
-                for j in range(m):
+                count = int(problem[counts, stop])
+                for p in range(count):
+                    j = p if count == m else int(problem[columns + stop, p])
                     if j != stop:
                         g += problem[P_G + stop, j] * problem[P_LAMBDA, j]
                 value = solve_stop(
@@ -1113,8 +1155,7 @@ def advance(
     aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    problem = np.zeros((P_G + m, m))  # the per-step problem of `solve_laws`
-    problem[P_G:] = G
+    problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
     impulse = problem[P_LAMBDA]
@@ -1314,7 +1355,7 @@ def advance(
                 found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
                     shift = problem[P_DISCS, bs]
-                local_velocities(gamma_free, G, impulse, gamma)
+                local_velocities(problem, gamma)
             if found:
                 int_state[I_AXIAL] = sa
                 int_state[I_TORQUE] = st
