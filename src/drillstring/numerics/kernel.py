@@ -196,9 +196,9 @@ N_STOP_DATA = 5
 # the law data (disc d's bound [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in
 # column 3 + 2 d; the stop's side sigma of this step in column P_STOP_SIDE and its impact target
 # e gamma_k in column P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G,
-# then G's pattern: in row P_G + m + i the columns of the nonzero entries of G's row i (ascending,
-# as floats, exact), in row P_G + 2 m their count per row. One array, because every array
-# argument of a compiled call costs reference counting on every call.
+# then G's pattern: in row P_G + m + i the columns where G's row i or the other row of its pair
+# is nonzero (ascending, as floats, exact), in row P_G + 2 m their count per row. One array,
+# because every array argument of a compiled call costs reference counting on every call.
 P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
 P_STOP_SIDE, P_STOP_TARGET = 0, 1  # columns of row P_DISCS that the wearflat pair leaves unused
 
@@ -703,20 +703,26 @@ def force_slack(wearflat_bound, problem):
 @njit(cache=True, error_model="numpy")
 def laws_problem(G):
     """The per-step problem array of `solve_laws` for the Delassus matrix G (rows P_*): zero but
-    for G and its pattern, the columns of each row's nonzero entries in ascending order. The sums
-    of G's entries times impulses run over these only, in the order of the dense sums: a law
-    couples only to the laws at its own nodes (the wearflat pair and the disc on the bit, a
-    contact disc and the AST's block), so that a sweep costs O(m) for m laws along a well."""
+    for G and its pattern: for each row, the columns in ascending order where G is nonzero in
+    that row's pair of rows (the wearflat pair 0, 1, disc d's 2 + 2 d, 3 + 2 d; the stop's row
+    alone), which the block solves and `local_velocities` sum over for both rows of the pair at
+    once, in the order of the dense sums (the other row's zero entries there add exact zeros).
+    A law couples only to the laws at its own nodes (the wearflat pair and the disc on the bit,
+    a contact disc, the AST's block), so that a sweep costs O(m) for m laws along a well; a full
+    row (count m, the built-in models) is summed without looking its columns up."""
     m = G.shape[0]
     problem = np.zeros((P_G + 2 * m + 1, m))
-    for i in range(m):
+    problem[P_G : P_G + m] = G
+    for i in range(0, m, 2):
+        last = min(i + 1, m - 1)  # the pair's second row (the stop's row has none)
         count = 0
         for j in range(m):
-            problem[P_G + i, j] = G[i, j]
-            if G[i, j] != 0.0:
+            if G[i, j] != 0.0 or G[last, j] != 0.0:
                 problem[P_G + m + i, count] = j
+                problem[P_G + m + last, count] = j
                 count += 1
         problem[P_G + 2 * m, i] = count
+        problem[P_G + 2 * m, last] = count
     return problem
 
 
@@ -725,14 +731,20 @@ def local_velocities(problem, gamma):
     """gamma = gamma_free + G Lambda from the per-step problem (`laws_problem`), the end-of-step
     local velocities (zero impulses skipped: no work for the laws that carry none)."""
     m = gamma.shape[0]
-    for i in range(m):
+    for i in range(0, m, 2):  # a pair of rows at a time, over their pattern (`laws_problem`)
+        pair = i + 1 < m
         acc = problem[P_FREE, i]
+        acc_pair = problem[P_FREE, i + 1] if pair else 0.0
         count = int(problem[P_G + 2 * m, i])
         for p in range(count):
             j = p if count == m else int(problem[P_G + m + i, p])
             if problem[P_LAMBDA, j] != 0.0:
                 acc += problem[P_G + i, j] * problem[P_LAMBDA, j]
+                if pair:
+                    acc_pair += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
         gamma[i] = acc
+        if pair:
+            gamma[i + 1] = acc_pair
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -816,7 +828,7 @@ def solve_laws(
     an inactive stop's impulse is 0."""
     m = problem.shape[1]
     n_discs = (m - 2) // 2  # (a stop column, the last, does not change this count)
-    columns = P_G + m  # row of law i's nonzero columns of G: columns + i
+    columns = P_G + m  # row of the nonzero columns of G's rows i and its pair: columns + i
     counts = P_G + 2 * m  # their number, column i
     slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
     slack_f = force_slack(wearflat_bound, problem)
@@ -854,10 +866,6 @@ def solve_laws(
                 j = p if count == m else int(problem[columns, p])
                 if j >= 2 and (bit_disc < 0 or (j != bi and j != bi + 1)):
                     ga += problem[P_G, j] * problem[P_LAMBDA, j]
-            count = int(problem[counts, 1])
-            for p in range(count):
-                j = p if count == m else int(problem[columns + 1, p])
-                if j >= 2 and (bit_disc < 0 or (j != bi and j != bi + 1)):
                     gt += problem[P_G + 1, j] * problem[P_LAMBDA, j]
         if bit_bound > 0.0:
             x, y, xi, eta, sa, st, shift, caps, found = solve_bit(
@@ -923,16 +931,12 @@ def solve_laws(
                 continue
             i = 2 + 2 * d
             gx = problem[P_FREE, i]
+            gy = problem[P_FREE, i + 1]
             count = int(problem[counts, i])
             for p in range(count):
                 j = p if count == m else int(problem[columns + i, p])
                 if j != i and j != i + 1:
                     gx += problem[P_G + i, j] * problem[P_LAMBDA, j]
-            gy = problem[P_FREE, i + 1]
-            count = int(problem[counts, i + 1])
-            for p in range(count):
-                j = p if count == m else int(problem[columns + i + 1, p])
-                if j != i and j != i + 1:
                     gy += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
             bx, by, problem[P_DISCS, 3 + 2 * d], cap = solve_disc(
                 gx,
