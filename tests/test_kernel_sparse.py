@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 
 import drillstring as ds
+from drillstring.numerics import kernel
 from drillstring.numerics.integrator import (
     Integrator,
     SolverSettings,
     SparseRows,
+    bit_disc,
     default_dt,
     step_operators,
 )
@@ -116,8 +118,59 @@ def test_stored_entries_grow_linearly_with_the_elements(name: str) -> None:
     entries per law, whatever N."""
     for elements in (2, 8, 32):
         model = _rig_model(name, elements)
-        ops = step_operators(model, default_dt(model))
+        ops = step_operators(model, 1e-5)  # (the pattern does not depend on the step)
         n, m = model.n_dof, model.n_laws
         assert ops.step_rows.index.size <= 3 * n + 12, elements
         assert ops.W_columns.index.size <= 3 * m  # unit-like columns (the AST couples 3)
         assert ops.AW_rows.index.size <= 3 * m
+
+
+def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
+    """The block Gauss-Seidel and the end-of-step local velocities sum over G's nonzero entries
+    (`kernel.laws_problem`); with the pattern made full (every column of every row: the dense
+    sums) they give the same impulses and velocities, bit for bit, on the steps of the deviated
+    rig, whose contact discs along the well slide (a G with few nonzeros per row)."""
+    model = _rig_model("deviated_ast", 3)
+    nominal = nominal_solution(model)
+    integrator = Integrator(model, nominal, *initial_state(model, nominal))
+    integrator.advance(0.2)
+    dt, m = integrator.dt, model.n_laws
+    records = integrator.advance(0.05, record_every=1)
+    ch, G = integrator.channels, integrator.G
+    impulses = records[:, ch.lam : ch.lam + m] * dt
+    gamma_free = records[:, ch.u : ch.u + model.n_dof] @ model.W - impulses @ G.T
+    sparse = kernel.laws_problem(G)
+    assert np.count_nonzero(G) < m * m / 4
+    dense = sparse.copy()
+    dense[kernel.P_G + m : kernel.P_G + 2 * m] = np.arange(m)  # every column, ascending
+    dense[kernel.P_G + 2 * m] = m
+    disc, ratio_a, ratio_t = bit_disc(model)
+    scale = model.params.W_f * dt
+    sliding = 0
+    for k in range(1, records.shape[0]):
+        out = []
+        for problem in (sparse, dense):
+            problem[kernel.P_FREE] = gamma_free[k]
+            problem[kernel.P_LAMBDA] = impulses[k - 1]
+            problem[kernel.P_DISCS, 2 : 2 + 2 * model.disc_bounds.size : 2] = model.disc_bounds * dt
+            result = kernel.solve_laws(
+                problem,
+                scale,
+                scale,
+                model.params.wearflat_arm,
+                disc,
+                ratio_a,
+                ratio_t,
+                1e-9,
+                5000,
+                kernel.AXIAL_FULL,
+                kernel.TORQUE_SLIP_FORWARD,
+            )
+            gamma = np.empty(m)
+            kernel.local_velocities(problem, gamma)
+            out.append((result, problem[kernel.P_LAMBDA].copy(), gamma))
+        (result_s, lam_s, gamma_s), (result_d, lam_d, gamma_d) = out
+        assert result_s == result_d
+        assert np.array_equal(lam_s, lam_d) and np.array_equal(gamma_s, gamma_d)
+        sliding += result_s[0] > 1
+    assert sliding > 0  # block Gauss-Seidel sweeps with the other discs' impulses
