@@ -146,6 +146,8 @@ def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
     dense[kernel.P_G + 2 * m] = m
     disc, ratio_a, ratio_t = bit_disc(model)
     scale = model.params.W_f * dt
+    # the rest of `kernel.solve_laws`'s arguments: in contact, from a forward-slipping bit
+    laws = (scale, scale, model.params.wearflat_arm, disc, ratio_a, ratio_t, 1e-9, 5000, 0, 0)
     sliding = 0
     for k in range(1, records.shape[0]):
         out = []
@@ -153,19 +155,7 @@ def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
             problem[kernel.P_FREE] = gamma_free[k]
             problem[kernel.P_LAMBDA] = impulses[k - 1]
             problem[kernel.P_DISCS, 2 : 2 + 2 * model.disc_bounds.size : 2] = model.disc_bounds * dt
-            result = kernel.solve_laws(
-                problem,
-                scale,
-                scale,
-                model.params.wearflat_arm,
-                disc,
-                ratio_a,
-                ratio_t,
-                1e-9,
-                5000,
-                kernel.AXIAL_FULL,
-                kernel.TORQUE_SLIP_FORWARD,
-            )
+            result = kernel.solve_laws(problem, *laws)
             gamma = np.empty(m)
             kernel.local_velocities(problem, gamma)
             out.append((result, problem[kernel.P_LAMBDA].copy(), gamma))
