@@ -12,11 +12,28 @@ by a Moreau midpoint scheme with impulses Lambda = lambda dt (docs/theory.md §4
 
 Stiffness and cutting act explicitly at the midpoint, damping is trapezoidal (implicit), and all
 set-valued laws are imposed on the end-of-step velocities gamma = W^T u_{k+1} and solved together
-every step (`solve_laws`). Columns of W: 0 = wearflat axial (also the direction of W^c, its
-transpose gives the bit axial position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b),
-then one pair of columns per isotropic Coulomb disc (axial, tangential), and last, where the model
-has one, the AST's stop law (column STOP_COLUMN of ``stop_data``; its transpose gives the tool's
-travel x = w_s^T q, docs/theory.md §4, docs/rigs.md).
+every step (`solve_laws`).
+
+Sparse step (docs/theory.md §4). With B = M + dt/2 C the step is u_free = A_u u_k + A_f (f0 + f1
+t_M - K q_M - w_a W^c - w_t T^c), gamma_free = W^T u_free, u_{k+1} = u_free + B^-1 W Lambda, with
+A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per step size
+(`integrator.step_operators`) in compressed sparse form: A_u and A_f K on the union of their
+patterns (``step_rows``), A_f f0, A_f f1, A_f w_a, A_f w_t as the columns of ``free_forces``, W by
+columns (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel),
+B^-1 W by rows (``AW_rows``) and C by rows (``C_rows``, the work of the damping); each is a tuple
+(start, index, values) of `integrator.SparseRows` with unsigned indices. A rig's matrices have
+O(n) entries (diagonal M and C in physical coordinates but for the AST's 3 x 3 block, K
+tridiagonal per chain), so a step costs O(n) for n degrees of freedom, the laws aside. Every sum
+runs over the stored entries of its row in ascending column order, the order of the dense products
+this replaced, and a skipped entry is an exact zero, so the records are those of the dense
+computation (tests/test_kernel_sparse.py; the built-in 2- and 3-DOF models store every nonzero of
+their small dense matrices and run as fast as with the dense loops).
+
+Columns of W: 0 = wearflat axial (also the direction of W^c, its transpose gives the bit axial
+position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b), then one pair of columns per
+isotropic Coulomb disc (axial, tangential), and last, where the model has one, the AST's stop
+law (column STOP_COLUMN of ``stop_data``; its transpose gives the tool's travel x = w_s^T q,
+docs/theory.md §4, docs/rigs.md).
 
 Stop law (Moreau's sweeping process with Newton's impact law; Moreau 1988, Glocker 2001, Acary &
 Brogliato 2008): the travel has the stops x >= x_closed (STOP_LOWER) and x <= x_open
@@ -62,17 +79,19 @@ it is cut into calls.
 State named once: the integer slots I_*, the float slots R_*, the settings S_*, the running
 integrals A_* and the rows P_* of the per-step problem below are the only place their positions
 are defined; `channel_offsets` gives the columns of a record row. Speed notes: no allocation
-inside the step loop, and few per-step calls with array arguments (numba counts a reference to
-every array argument of a call that the compiler does not inline, two atomic updates each: that
-was most of the step's cost): the step loop calls scalar functions, small array functions that
-get inlined (`_delayed_bit_position`, `local_velocities`, `_trim_history`,
-`extrapolate_warm_start`), `solve_laws`, which
-takes its per-step problem in one array, and `_add_work` (only with the work integrals on); nor
-does the loop rebind an array (the delay-history ring grows between passes of the loop,
-`_grow_history`). Constants of a call (which blocks have work,
-the bit block's Delassus entries, the slacks in and out of contact) are computed once per
-`advance`. The delay lookup walks a pointer through the ring buffer (amortised O(1)); the
-previous active state of the bit block is tried first.
+inside the step loop, unsigned indices in the sparse products (a signed index costs numba's
+wraparound test for negative indices on every access, a third of a small product's time), the
+product with B^-1 W by rows in the loop that updates q (by columns, in a loop of its own, the
+headline steps cost 5-10 ns more), and few per-step calls with array arguments (numba counts a
+reference to every array argument of a call that the compiler does not inline, two atomic
+updates each: that was most of the step's cost): the step
+loop calls scalar functions, small array functions that get inlined (`_delayed_bit_position`,
+`local_velocities`, `_trim_history`, `extrapolate_warm_start`), `solve_laws`, which takes its
+per-step problem in one array, and `_add_work` (only with the work integrals on); nor does the
+loop rebind an array (the delay-history ring grows between passes of the loop, `_grow_history`).
+Constants of a call (which blocks have work, the bit block's Delassus entries, the slacks in and
+out of contact) are computed once per `advance`. The delay lookup walks a pointer through the
+ring buffer (amortised O(1)); the previous active state of the bit block is tried first.
 """
 
 from __future__ import annotations
@@ -172,12 +191,14 @@ N_STOP_DATA = 5
     A_LAM,
 ) = range(13)
 
-# Rows of the per-step problem of `solve_laws` (``problem``, (P_G + m) x m): the free local
-# velocities, the impulses Lambda (warm start in, solution out), the law data (disc d's bound
-# [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in column 3 + 2 d; the stop's side
-# sigma of this step in column P_STOP_SIDE and its impact target e gamma_k in column
-# P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G. One array, because
-# every array argument of a compiled call costs reference counting on every call.
+# Rows of the per-step problem of `solve_laws` (``problem``, (P_G + 2 m + 1) x m, made by
+# `laws_problem`): the free local velocities, the impulses Lambda (warm start in, solution out),
+# the law data (disc d's bound [N s] in column 2 + 2 d, its Newton shift of `solve_disc` in
+# column 3 + 2 d; the stop's side sigma of this step in column P_STOP_SIDE and its impact target
+# e gamma_k in column P_STOP_TARGET, see `solve_stop`), then the m rows of the Delassus matrix G,
+# then G's pattern: in row P_G + m + i the columns where G's row i or the other row of its pair
+# is nonzero (ascending, as floats, exact), in row P_G + 2 m their count per row. One array,
+# because every array argument of a compiled call costs reference counting on every call.
 P_FREE, P_LAMBDA, P_DISCS, P_G = range(4)
 P_STOP_SIDE, P_STOP_TARGET = 0, 1  # columns of row P_DISCS that the wearflat pair leaves unused
 
@@ -680,16 +701,50 @@ def force_slack(wearflat_bound, problem):
 
 
 @njit(cache=True, error_model="numpy")
-def local_velocities(gamma_free, G, lam, gamma):
-    """gamma = gamma_free + G Lambda, the end-of-step local velocities (zero impulses skipped:
-    no work for the laws that carry none)."""
-    m = lam.shape[0]
-    for i in range(m):
-        acc = gamma_free[i]
+def laws_problem(G):
+    """The per-step problem array of `solve_laws` for the Delassus matrix G (rows P_*): zero but
+    for G and its pattern: for each row, the columns in ascending order where G is nonzero in
+    that row's pair of rows (the wearflat pair 0, 1, disc d's 2 + 2 d, 3 + 2 d; the stop's row
+    alone), which the block solves and `local_velocities` sum over for both rows of the pair at
+    once, in the order of the dense sums (the other row's zero entries there add exact zeros).
+    A law couples only to the laws at its own nodes (the wearflat pair and the disc on the bit,
+    a contact disc, the AST's block), so that a sweep costs O(m) for m laws along a well; a full
+    row (count m, the built-in models) is summed without looking its columns up."""
+    m = G.shape[0]
+    problem = np.zeros((P_G + 2 * m + 1, m))
+    problem[P_G : P_G + m] = G
+    for i in range(0, m, 2):
+        last = min(i + 1, m - 1)  # the pair's second row (the stop's row has none)
+        count = 0
         for j in range(m):
-            if lam[j] != 0.0:
-                acc += G[i, j] * lam[j]
+            if G[i, j] != 0.0 or G[last, j] != 0.0:
+                problem[P_G + m + i, count] = j
+                problem[P_G + m + last, count] = j
+                count += 1
+        problem[P_G + 2 * m, i] = count
+        problem[P_G + 2 * m, last] = count
+    return problem
+
+
+@njit(cache=True, error_model="numpy")
+def local_velocities(problem, gamma):
+    """gamma = gamma_free + G Lambda from the per-step problem (`laws_problem`), the end-of-step
+    local velocities (zero impulses skipped: no work for the laws that carry none)."""
+    m = gamma.shape[0]
+    for i in range(0, m, 2):  # a pair of rows at a time, over their pattern (`laws_problem`)
+        pair = i + 1 < m
+        acc = problem[P_FREE, i]
+        acc_pair = problem[P_FREE, i + 1] if pair else 0.0
+        count = int(problem[P_G + 2 * m, i])
+        for p in range(count):
+            j = p if count == m else int(problem[P_G + m + i, p])
+            if problem[P_LAMBDA, j] != 0.0:
+                acc += problem[P_G + i, j] * problem[P_LAMBDA, j]
+                if pair:
+                    acc_pair += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
         gamma[i] = acc
+        if pair:
+            gamma[i + 1] = acc_pair
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -765,12 +820,16 @@ def solve_laws(
 
     The problem comes in one array, ``problem`` (rows P_*): gamma_free, Lambda (warm start in,
     solution out; gamma then follows from `local_velocities`), each disc's bound and Newton
-    shift (warm start in, updated out), and G. ``stop`` is the column of the AST's stop law
-    (None: no stop; numba prunes its branches at compile time); while it is active this step
-    (row P_DISCS, column P_STOP_SIDE nonzero) it is a 1-D block of its own (`solve_stop`), whose
-    changes count in units of ``stop_scale`` [N s]; an inactive stop's impulse is 0."""
+    shift (warm start in, updated out), G and its pattern (`laws_problem`: the sums over the
+    other blocks' impulses run over the nonzero entries only, O(m) per sweep along a well).
+    ``stop`` is the column of the AST's stop law (None: no stop; numba prunes its branches at
+    compile time); while it is active this step (row P_DISCS, column P_STOP_SIDE nonzero) it is
+    a 1-D block of its own (`solve_stop`), whose changes count in units of ``stop_scale`` [N s];
+    an inactive stop's impulse is 0."""
     m = problem.shape[1]
     n_discs = (m - 2) // 2  # (a stop column, the last, does not change this count)
+    columns = P_G + m  # row of the nonzero columns of G's rows i and its pair: columns + i
+    counts = P_G + 2 * m  # their number, column i
     slack_v = velocity_slack(problem[P_FREE, 0], problem[P_FREE, 1])
     slack_f = force_slack(wearflat_bound, problem)
     inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
@@ -802,8 +861,10 @@ def solve_laws(
         ga = problem[P_FREE, 0]
         gt = problem[P_FREE, 1]
         if others > 0:
-            for j in range(2, m):
-                if bit_disc < 0 or (j != bi and j != bi + 1):
+            count = int(problem[counts, 0])
+            for p in range(count):
+                j = p if count == m else int(problem[columns, p])
+                if j >= 2 and (bit_disc < 0 or (j != bi and j != bi + 1)):
                     ga += problem[P_G, j] * problem[P_LAMBDA, j]
                     gt += problem[P_G + 1, j] * problem[P_LAMBDA, j]
         if bit_bound > 0.0:
@@ -871,7 +932,9 @@ def solve_laws(
             i = 2 + 2 * d
             gx = problem[P_FREE, i]
             gy = problem[P_FREE, i + 1]
-            for j in range(m):
+            count = int(problem[counts, i])
+            for p in range(count):
+                j = p if count == m else int(problem[columns + i, p])
                 if j != i and j != i + 1:
                     gx += problem[P_G + i, j] * problem[P_LAMBDA, j]
                     gy += problem[P_G + i + 1, j] * problem[P_LAMBDA, j]
@@ -900,7 +963,9 @@ def solve_laws(
         if stop is not None:  # noqa: SIM102 (a branch of its own: numba prunes it without a stop)
             if side != 0.0:  # the stop block, exact for the others' current impulses
                 g = problem[P_FREE, stop]
-                for j in range(m):
+                count = int(problem[counts, stop])
+                for p in range(count):
+                    j = p if count == m else int(problem[columns + stop, p])
                     if j != stop:
                         g += problem[P_G + stop, j] * problem[P_LAMBDA, j]
                 value = solve_stop(
@@ -981,7 +1046,7 @@ def _add_work(
     f0,
     f1,
     drive_velocity,
-    C,
+    C_rows,
     impulse,
     gamma_prev,
     gamma,
@@ -990,7 +1055,9 @@ def _add_work(
 ):
     """Add the exact discrete work of each force term over one step to the running integrals,
     with u_bar = (u_k + u_{k+1})/2, q_bar = (q_k + q_{k+1})/2 = q_M + dt/4 (u_{k+1} - u_k) and
-    W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2); then gamma_k <- gamma_{k+1}."""
+    W^T u_bar = (gamma_k + gamma_{k+1})/2 (docs/theory.md §4.2); then gamma_k <- gamma_{k+1}.
+    ``C_rows``: the damping matrix C in compressed sparse rows (`advance`)."""
+    c_start, c_index, c_values = C_rows
     n = u.shape[0]
     m = impulse.shape[0]
     work_weight = 0.0
@@ -1003,8 +1070,9 @@ def _add_work(
             q_mid[i] + 0.25 * dt * (u[i] - u_prev[i]) - drive_velocity[i] * t_mid
         )
         damping = 0.0
-        for j in range(n):
-            damping += C[i, j] * (u_prev[j] + u[j])
+        for p in range(c_start[i], c_start[i + 1]):
+            j = c_index[p]
+            damping += c_values[p] * (u_prev[j] + u[j])
         work_viscous -= ui * damping
     work_laws = 0.0
     for k in range(m):
@@ -1033,16 +1101,15 @@ def advance(
     acc,
     hist_phi,
     hist_ub,
-    A_u,
-    A_f,
-    AW,
+    step_rows,
+    free_forces,
+    W_columns,
+    AW_rows,
     G,
-    K,
-    C,
+    C_rows,
     f0,
     f1,
     drive_velocity,
-    W,
     disc_bounds,
     settings,
     out,
@@ -1052,7 +1119,9 @@ def advance(
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
     (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
     warm starts) and acc (running integrals) are updated in place, so that a trajectory does not
-    depend on how it is cut into calls.
+    depend on how it is cut into calls. ``step_rows`` .. ``C_rows``: the step's matrices
+    (`integrator.StepOperators`, see "Sparse step" above); G = W^T B^-1 W, the
+    dense m x m Delassus matrix of the laws.
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""
@@ -1083,18 +1152,14 @@ def advance(
     oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
 
     q_mid = np.empty(n)
-    # transposed, so that the step's n x n products run down contiguous columns (each row's sum
-    # keeps its order over j; the rows vectorise)
-    A_u_T = np.ascontiguousarray(A_u.T)
-    free_K_T = np.ascontiguousarray((A_f @ K).T)
-    free_f0 = A_f @ f0
-    free_f1 = A_f @ f1
-    free_wa = A_f @ np.ascontiguousarray(W[:, 0])
-    free_wt = A_f @ np.ascontiguousarray(W[:, 1])
+    # the step's matrices in compressed sparse rows (`integrator.StepOperators`): each sum runs
+    # over the stored entries of its row in ascending column order, the order of a dense product
+    step_start, step_index, step_values = step_rows  # (A_u, A_f K) per entry
+    w_start, w_index, w_values = W_columns  # W by columns: w_index are rows
+    aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    problem = np.zeros((P_G + m, m))  # the per-step problem of `solve_laws`
-    problem[P_G:] = G
+    problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
     impulse = problem[P_LAMBDA]
@@ -1143,13 +1208,14 @@ def advance(
             for i in range(n):
                 q_mid[i] = q[i] + 0.5 * dt * u[i]
                 u_prev[i] = u[i]
-            phi_mid = 0.0
             ub_mid = 0.0
+            for p in range(w_start[0], w_start[1]):
+                ub_mid += w_values[p] * q_mid[w_index[p]]
+            phi_mid = 0.0
             bit_speed = 0.0
-            for i in range(n):
-                ub_mid += W[i, 0] * q_mid[i]
-                phi_mid += W[i, 1] * q_mid[i]
-                bit_speed += W[i, 1] * u[i]
+            for p in range(w_start[1], w_start[2]):
+                phi_mid += w_values[p] * q_mid[w_index[p]]
+                bit_speed += w_values[p] * u[w_index[p]]
             # depth of cut from the previous blade, eqs. (7)-(8)
             target = phi_mid - blade_angle
             ub_past, in_history = _delayed_bit_position(target, hist_phi, hist_ub, int_state)
@@ -1172,18 +1238,20 @@ def advance(
             t_cut = k_torque * depth if cutting else 0.0
             # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
             for i in range(n):
-                u_free[i] = (
-                    free_f0[i] + free_f1[i] * t_mid - free_wa[i] * w_cut - free_wt[i] * t_cut
+                acc_u = (
+                    free_forces[i, 0]
+                    + free_forces[i, 1] * t_mid
+                    - free_forces[i, 2] * w_cut
+                    - free_forces[i, 3] * t_cut
                 )
-            for j in range(n):
-                u_j = u[j]
-                q_j = q_mid[j]
-                for i in range(n):
-                    u_free[i] += A_u_T[j, i] * u_j - free_K_T[j, i] * q_j
+                for p in range(step_start[i], step_start[i + 1]):
+                    j = step_index[p]
+                    acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
+                u_free[i] = acc_u
             for k in range(m):
                 acc_g = 0.0
-                for i in range(n):
-                    acc_g += W[i, k] * u_free[i]
+                for p in range(w_start[k], w_start[k + 1]):
+                    acc_g += w_values[p] * u_free[w_index[p]]
                 gamma_free[k] = acc_g
                 impulse[k] = lam[k] * dt
             wearflat_bound = wearflat_scale * contact
@@ -1191,9 +1259,9 @@ def advance(
             if stop_data is not None:
                 travel = 0.0  # x_M = w_s^T q_M and gamma_k = w_s^T u_k
                 travel_rate = 0.0
-                for i in range(n):
-                    travel += W[i, stop] * q_mid[i]
-                    travel_rate += W[i, stop] * u_prev[i]
+                for p in range(w_start[stop], w_start[stop + 1]):
+                    travel += w_values[p] * q_mid[w_index[p]]
+                    travel_rate += w_values[p] * u_prev[w_index[p]]
                 if travel <= stop_data[STOP_LOWER]:
                     side = 1.0
                 elif travel >= stop_data[STOP_UPPER]:
@@ -1291,7 +1359,7 @@ def advance(
                 found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
                     shift = problem[P_DISCS, bs]
-                local_velocities(gamma_free, G, impulse, gamma)
+                local_velocities(problem, gamma)
             if found:
                 int_state[I_AXIAL] = sa
                 int_state[I_TORQUE] = st
@@ -1350,8 +1418,8 @@ def advance(
             finite = True
             for i in range(n):
                 acc_u = u_free[i]
-                for k in range(m):
-                    acc_u += AW[i, k] * impulse[k]
+                for p in range(aw_start[i], aw_start[i + 1]):
+                    acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
                 q[i] = q_mid[i] + 0.5 * dt * acc_u
                 if not (math.isfinite(acc_u) and math.isfinite(q[i])):
@@ -1378,18 +1446,19 @@ def advance(
                     f0,
                     f1,
                     drive_velocity,
-                    C,
+                    C_rows,
                     impulse,
                     gamma_prev,
                     gamma,
                     w_cut,
                     t_cut,
                 )
-            phi_end = 0.0
             ub_end = 0.0
-            for i in range(n):
-                ub_end += W[i, 0] * q[i]
-                phi_end += W[i, 1] * q[i]
+            for p in range(w_start[0], w_start[1]):
+                ub_end += w_values[p] * q[w_index[p]]
+            phi_end = 0.0
+            for p in range(w_start[1], w_start[2]):
+                phi_end += w_values[p] * q[w_index[p]]
             head = int_state[I_HEAD]  # the ring always has room here (made below)
             hist_phi[head & mask] = phi_end
             hist_ub[head & mask] = ub_end
