@@ -21,7 +21,8 @@ from drillstring.physics.nominal import nominal_residual, nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 from drillstring.physics.rig import EXAMPLES, load_rig, parse_rig, quantity
 from drillstring.physics.well import WellPath, johancsik_normal_force
-from drillstring.simulation.runner import run
+from drillstring.simulation.rigs import RigSetup
+from drillstring.simulation.runner import run, simulate
 
 BIT = {
     "diameter": "12.25 in",
@@ -415,25 +416,66 @@ def _fixed_run(rig, element_length: float, duration: float, tool: bool = True):
     return run(built.model, SolverSettings(), duration=duration)
 
 
+def test_kelvin_voigt_damping_grows_with_the_frequency() -> None:
+    """With the mud and bit damping removed, C = beta K_e: every mode of the string is damped
+    with the ratio beta omega / 2 (docs/rigs.md §2), Re(s) = -beta |s|^2 / 2 for each root s of
+    det(s^2 M + s C + K) = 0; the damper acts on deformation rates only, so the nominal state
+    (rigid rotation at Omega0, rigid axial translation at V0) and its static twist do not
+    change with beta."""
+    rig = dataclasses.replace(
+        load_rig("vertical_3000m"), axial_damping=0.0, torsional_damping=0.0
+    )
+    assert rig.stiffness_damping == pytest.approx(1e-3)
+    model = sm.build(rig, sm.Discretisation(element_length=300.0)).model
+    n = model.n_dof
+    state = np.block(
+        [
+            [np.zeros((n, n)), np.eye(n)],
+            [-np.linalg.solve(model.M, model.K), -np.linalg.solve(model.M, model.C)],
+        ]
+    )
+    roots = np.linalg.eigvals(state)
+    roots = roots[np.abs(roots) > 1e-6]  # the rigid axial translation (free top)
+    assert roots.size == 2 * n - 2
+    beta = rig.stiffness_damping
+    assert roots.real == pytest.approx(-0.5 * beta * np.abs(roots) ** 2, rel=1e-9, abs=1e-12)
+    undamped = sm.build(
+        dataclasses.replace(rig, stiffness_damping=0.0), sm.Discretisation(element_length=300.0)
+    ).model
+    assert np.abs(undamped.C).max() == 0.0
+    offset, reference = nominal_solution(model).q_offset, nominal_solution(undamped).q_offset
+    assert offset == pytest.approx(reference, rel=1e-12, abs=1e-12 * np.abs(reference).max())
+
+
+def _settled(element_length: float):
+    """The vertical example at its file's operating point, stopped once settled."""
+    setup = RigSetup(load_rig("vertical_3000m"), sm.Discretisation(element_length=element_length))
+    return simulate(setup)
+
+
+def test_vertical_example_settles_at_its_default_discretisation() -> None:
+    """The vertical example at its defaults (50 m elements, 192 kN, 80 RPM) settles to a status
+    ok with 95 % intervals of ROP and efficiency within the 0.5 % tolerance (docs/rigs.md §9:
+    a first-mode torsional oscillation without stick phases, settled after about 390 s)."""
+    result = _settled(sm.DEFAULT_ELEMENT_LENGTH)
+    m = result.measures
+    assert result.status == "ok"
+    assert m.rop_ci <= 5e-3 * m.rop and m.efficiency_ci <= 5e-3 * m.efficiency
+    assert m.bit_speed_max > 1.5 * load_rig("vertical_3000m").Omega0  # it does oscillate
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="not converged in N yet (the multi-element rig's averages of a fixed 40 s run still "
-    "move by 4 % from 50 to 25 m elements; its points do not settle, docs/rigs.md)",
-    strict=False,
-)
 def test_vertical_example_converges_in_the_element_length() -> None:
-    """ROP and efficiency of a fixed 40 s run of the vertical example at 100, 50 (default) and
-    25 m elements: the change from 50 to 25 m is under 1.5 % and under a quarter of the change
-    from 100 to 50 m. Measured (default step): efficiency 0.3877, 0.3659, 0.3509 (5.6 % then
-    4.1 %), ROP 3.658, 3.269, 3.250 mm/s; with the former step of 1/400 of the shortest period
-    the same: 0.3886, 0.3638, 0.3524 — the step is not the cause."""
-    rig = load_rig("vertical_3000m")
-    results = [_fixed_run(rig, h, 40.0) for h in (100.0, 50.0, 25.0)]
+    """Settled ROP and efficiency of the vertical example change by less than 1 % from the
+    default 50 m elements (N) to 25 m (2N), by more than their 95 % intervals allow for
+    statistics alone only if discretisation moves them (docs/rigs.md §9; measured: ROP
+    2.9703 / 2.9519 mm/s, efficiency 0.31705 / 0.31521, -0.62 % and -0.58 %)."""
+    default, fine = (_settled(h) for h in (sm.DEFAULT_ELEMENT_LENGTH, 25.0))
+    for result in (default, fine):
+        assert result.status == "ok"
     for measure in ("rop", "efficiency"):
-        values = [getattr(r, measure) for r in results]
-        coarse = abs(values[1] / values[0] - 1)
-        fine = abs(values[2] / values[1] - 1)
-        assert fine < 0.015 and fine < 0.25 * coarse, (measure, values)
+        a, b = (getattr(r.measures, measure) for r in (default, fine))
+        assert abs(b / a - 1.0) < 0.01, (measure, a, b)
 
 
 @pytest.mark.slow

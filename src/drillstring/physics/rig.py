@@ -51,6 +51,7 @@ UNITS: dict[str, dict[str, float]] = {
     "axial_damping_per_length": {"N s/m^2": 1.0, "N s/m2": 1.0},
     "torsional_damping_per_length": {"N s": 1.0, "N m s/rad/m": 1.0},
     "acceleration": {"m/s^2": 1.0, "m/s2": 1.0},
+    "time": {"s": 1.0, "ms": 1e-3},
     "ratio": {"": 1.0},
 }
 STEEL = {"E": 207e9, "G": 79.3e9, "density": 7850.0}
@@ -248,6 +249,9 @@ class Rig:
     axial_damping: float  #: distributed mud damping [N s/m per m]
     torsional_damping: float  #: distributed mud damping [N m s/rad per m]
     g: float = 9.81
+    #: Kelvin-Voigt retardation time beta of the tubulars: damping beta K_e on each element's
+    #: deformation rate (docs/rigs.md §2) [s]
+    stiffness_damping: float = 0.0
     element_length: float | None = None  #: discretisation default (target length) [m]
     elements_per_section: int | None = None
     description: str = ""
@@ -536,7 +540,9 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         if "hook_load" in top
         else None
     )
-    damping = _table("damping", document.get("damping", {}), ("axial", "torsional"))
+    damping = _table(
+        "damping", document.get("damping", {}), ("axial", "torsional", "stiffness_proportional")
+    )
     well = _table("well", document.get("well", {}), ("g",))
     disc = _table(
         "discretisation",
@@ -579,6 +585,13 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
             strict=False,
         ),
         g=quantity("well", "g", well.get("g", 9.81), "acceleration"),
+        stiffness_damping=quantity(
+            "damping",
+            "stiffness_proportional",
+            damping.get("stiffness_proportional", 0.0),
+            "time",
+            strict=False,
+        ),
         element_length=element_length,
         elements_per_section=per_section,
         description=str(meta.get("description", "")),

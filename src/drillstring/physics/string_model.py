@@ -348,7 +348,7 @@ class Assembly:
 
     M: np.ndarray
     K: np.ndarray
-    C: np.ndarray
+    C: np.ndarray  #: mud, bit and AST damping plus beta K_e (`stiffness_damping`)
     T: np.ndarray
     q_names: tuple[str, ...]
     n: int  #: physical nodes (node 1 .. n of the structure)
@@ -394,6 +394,7 @@ def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
             continue
         spring(ax(piece.top), ax(piece.bottom), s.E * s.area / h)
         spring(tw(piece.top), tw(piece.bottom), s.G * s.polar_moment / h)
+    C += stiffness_damping(structure.rig, K)  # the tubulars' springs only: before the AST's
     T = np.eye(2 * n)
     names = [f"U_{k}" for k in range(1, n + 1)] + [f"Phi_{k}" for k in range(1, n + 1)]
     tool = structure.rig.ast
@@ -413,6 +414,17 @@ def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
         T = T[:, keep]
         names = [names[k] for k in keep]
     return Assembly(M=M, K=K, C=C, T=T, q_names=tuple(names), n=n)
+
+
+def stiffness_damping(rig: Rig, K_e: np.ndarray) -> np.ndarray:
+    """Kelvin-Voigt damping beta K_e of the tubulars (docs/rigs.md §2): each element's axial
+    force E A/h (Delta U + beta Delta U') and torque G J/h (Delta Phi + beta Delta Phi'), beta =
+    ``rig.stiffness_damping`` [s], K_e the elements' stiffness in physical coordinates. Its
+    modal damping ratio beta omega/2 grows with the frequency: the string's slow modes keep the
+    mud's light damping, the element-scale ones (omega ~ 2 c/h) are damped. Zero for beta = 0
+    (the paper's lumped models have none)."""
+    damping: np.ndarray = rig.stiffness_damping * K_e
+    return damping
 
 
 def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Parameters:
@@ -526,6 +538,9 @@ def build(
     weight[1] += weight[0]
     f_phys[:n] = weight[1:]
     f_phys[0] -= found.buoyed_weight - found.W0  # hook load H0 = W_s - W0 on node 1
+    # the top element's Kelvin-Voigt damper acts on Phi_1' - Omega0: its drive part is constant
+    rotation = np.concatenate([np.zeros(n), np.full(n, rig.Omega0)])
+    f_phys += stiffness_damping(rig, assembly.K) @ rotation
     bit = structure.bit
     columns = [np.eye(2 * n)[bit - 1], np.eye(2 * n)[n + bit - 1]]
     names = ["lambda_ba", "lambda_bt"]
