@@ -422,9 +422,7 @@ def test_kelvin_voigt_damping_grows_with_the_frequency() -> None:
     det(s^2 M + s C + K) = 0; the damper acts on deformation rates only, so the nominal state
     (rigid rotation at Omega0, rigid axial translation at V0) and its static twist do not
     change with beta."""
-    rig = dataclasses.replace(
-        load_rig("vertical_3000m"), axial_damping=0.0, torsional_damping=0.0
-    )
+    rig = dataclasses.replace(load_rig("vertical_3000m"), axial_damping=0.0, torsional_damping=0.0)
     assert rig.stiffness_damping == pytest.approx(1e-3)
     model = sm.build(rig, sm.Discretisation(element_length=300.0)).model
     n = model.n_dof
@@ -466,10 +464,10 @@ def test_vertical_example_settles_at_its_default_discretisation() -> None:
 
 @pytest.mark.slow
 def test_vertical_example_converges_in_the_element_length() -> None:
-    """Settled ROP and efficiency of the vertical example change by less than 1 % from the
-    default 50 m elements (N) to 25 m (2N), by more than their 95 % intervals allow for
-    statistics alone only if discretisation moves them (docs/rigs.md §9; measured: ROP
-    2.9703 / 2.9519 mm/s, efficiency 0.31705 / 0.31521, -0.62 % and -0.58 %)."""
+    """Settled ROP and efficiency of the vertical example (both status ok, 95 % intervals within
+    0.5 %) change by less than 1 % from the default 50 m elements (N) to 25 m (2N)
+    (docs/rigs.md §9; measured: ROP 2.9703 / 2.9519 mm/s, efficiency 0.31705 / 0.31521,
+    -0.62 % and -0.58 %; without the Kelvin-Voigt damping -16 % in efficiency)."""
     default, fine = (_settled(h) for h in (sm.DEFAULT_ELEMENT_LENGTH, 25.0))
     for result in (default, fine):
         assert result.status == "ok"

@@ -38,9 +38,7 @@ def _rig_model(elements: int = 2, **tool: float) -> Model:
     stick-slips, which these tests run the stops through."""
     rig = load_rig("deviated_ast")
     assert rig.ast is not None
-    rig = dataclasses.replace(
-        rig, ast=dataclasses.replace(rig.ast, **tool), stiffness_damping=0.0
-    )
+    rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool), stiffness_damping=0.0)
     return sm.build(rig, sm.Discretisation(elements_per_section=elements)).model
 
 
