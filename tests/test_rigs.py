@@ -478,19 +478,19 @@ def test_vertical_example_converges_in_the_element_length() -> None:
 
 @pytest.mark.slow
 def test_ast_design_for_the_deviated_example() -> None:
-    """The paper's current design (45 deg, 1522.5 kN/m) drills the deviated example without
-    bouncing, faster and more efficiently than the locked tool and more efficiently than a
-    10 deg lead angle (docs/rigs.md §8.2; measured over 20 s at 100 m elements: 5.17 against
-    2.95 mm/s, efficiency 0.576 against 0.316 locked and 0.386 at 10 deg). Without the
-    tubulars' Kelvin-Voigt damping the same runs bounced at 45 deg (§9)."""
-    rig = load_rig("deviated_ast")
+    """The paper's current design (45 deg, 1522.5 kN/m) makes the bit bounce in the deviated
+    example; the same spring with a 10 deg lead angle drills without bouncing and faster and more
+    efficiently than the locked tool (measured over 20 s: 5.47 against 2.94 mm/s, 0.570 against
+    0.32), as docs/rigs.md §8.2 measured it: without the tubulars' Kelvin-Voigt damping."""
+    rig = dataclasses.replace(load_rig("deviated_ast"), stiffness_damping=0.0)
     paper = _fixed_run(rig, 100.0, 20.0)
+    assert paper.status == "bit_bouncing"
     small_lead = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, lead_angle=10.0))
     designed = _fixed_run(small_lead, 100.0, 20.0)
     locked = _fixed_run(rig, 100.0, 20.0, tool=False)
-    assert paper.counters["bouncing_steps"] == 0
-    assert paper.rop > 1.2 * locked.rop
-    assert paper.efficiency > designed.efficiency > locked.efficiency
+    assert designed.counters["bouncing_steps"] == 0
+    assert designed.rop > 1.2 * locked.rop
+    assert designed.efficiency > locked.efficiency
 
 
 def test_work_energy_balance_of_the_deviated_rig_model() -> None:
