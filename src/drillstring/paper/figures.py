@@ -16,6 +16,7 @@ from drillstring.plotting.responses import limit_cycle_arrival
 from drillstring.simulation.runner import simulate
 from drillstring.studies.datasets import provenance
 from drillstring.studies.definitions import solver_settings
+from drillstring.studies.execution import parallel_map
 from drillstring.studies.points import STUDY_MAX_DURATION, Simulation
 
 # ------------------------------------------------------------------------------------------
@@ -69,17 +70,84 @@ TIME_RESPONSE_W0 = 171e3
 TIME_RESPONSE_OMEGA0 = 80 * RPM
 
 
+#: the time series of a time response: name -> (unit, long name)
+SERIES = {
+    "bit_axial_speed": ("m/s", "axial bit velocity U_b'"),
+    "bit_speed": ("rad/s", "bit angular velocity Phi_b'"),
+    "wob": ("N", "weight on bit W^c + W^f"),
+    "tob": ("N m", "torque on bit T^c + T^f"),
+}
+
+
+#: measures of each case of a time response, in the dataset's order after its inputs
+MEASURED = (
+    "rop",
+    "rop_ci",
+    "efficiency",
+    "efficiency_ci",
+    "period",
+    "window_start",
+    "window_end",
+    "arrival",
+)
+
+
+def time_response(
+    model: str,
+    inclination: float,
+    Delta: float,
+    params: Parameters,
+    settings: SolverSettings,
+    max_duration: float,
+    interval: float,
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """One case of `time_responses` at 171 kN and 80 RPM: its `SERIES` and their times "t",
+    sampled every ``interval`` [s] from t = 0 to its end (NaN past its last record), and its
+    model, status, motion and `MEASURED`."""
+    r = simulate(
+        model,
+        W0=TIME_RESPONSE_W0,
+        Omega0=TIME_RESPONSE_OMEGA0,
+        inclination=inclination,
+        Delta=Delta,
+        params=params,
+        settings=settings,
+        max_duration=max_duration,
+    )
+    trajectory = r.trajectory
+    t = np.arange(0.0, trajectory.t[-1] + 0.5 * interval, interval)
+    series = {
+        name: np.interp(t, trajectory.t, getattr(trajectory, name), right=np.nan) for name in SERIES
+    }
+    return series | {"t": t}, {
+        "model": r.model.name,
+        "status": r.status,
+        "motion": r.measures.motion,
+        "rop": r.rop,
+        "rop_ci": r.measures.rop_ci,
+        "efficiency": r.efficiency,
+        "efficiency_ci": r.measures.efficiency_ci,
+        "period": r.measures.period,
+        "window_start": r.measures.t_start,
+        "window_end": r.measures.t_end,
+        "arrival": limit_cycle_arrival(trajectory.t, trajectory.bit_speed),
+    }
+
+
 def time_responses(
     figure: int,
     params: Parameters | None = None,
     settings: SolverSettings | None = None,
     interval: float | None = None,
     max_duration: float = STUDY_MAX_DURATION,
+    jobs: int | None = None,
 ) -> xr.Dataset:
     """Time responses of Fig. 7 or 11 from the paper's initial condition until the limit cycle
     has settled: axial bit velocity [m/s], bit speed [rad/s], WOB [N] and TOB [N m] over
     (case, t), sampled every ``interval`` [s] (NaN after a case's end), with each case's
-    status and measures. ``interval`` defaults to the solver's record interval."""
+    status and measures. ``interval`` defaults to the solver's record interval. The cases run
+    on ``jobs`` local worker processes (`drillstring.studies.execution.parallel_map`; default:
+    all cores)."""
     require(
         figure in TIME_RESPONSES,
         "figure",
@@ -91,51 +159,28 @@ def time_responses(
     params = params if params is not None else load_parameters()
     settings = solver_settings(settings)
     interval = interval if interval is not None else settings.record_interval
-    results = [
-        simulate(
-            model,
-            W0=TIME_RESPONSE_W0,
-            Omega0=TIME_RESPONSE_OMEGA0,
-            inclination=inclination,
-            Delta=Delta,
-            params=params,
-            settings=settings,
-            max_duration=max_duration,
-        )
-        for _, model, inclination, Delta, _ in cases
-    ]
-    end = max(r.trajectory.t[-1] for r in results)
-    t = np.arange(0.0, end + 0.5 * interval, interval)
-    series = {
-        "bit_axial_speed": ("m/s", "axial bit velocity U_b'"),
-        "bit_speed": ("rad/s", "bit angular velocity Phi_b'"),
-        "wob": ("N", "weight on bit W^c + W^f"),
-        "tob": ("N m", "torque on bit T^c + T^f"),
-    }
+    responses = parallel_map(
+        time_response,
+        [
+            (model, inclination, Delta, params, settings, max_duration, interval)
+            for _, model, inclination, Delta, _ in cases
+        ],
+        jobs,
+    )
+    # a case's samples are the first of the longest case's (np.arange fills i * interval)
+    t = max((series["t"] for series, _ in responses), key=len)
     variables: dict[str, Any] = {}
-    for name, (unit, long_name) in series.items():
-        rows = [
-            np.interp(t, r.trajectory.t, getattr(r.trajectory, name), right=np.nan) for r in results
-        ]
-        variables[name] = xr.Variable(
-            ("case", "t"), np.array(rows), {"units": unit, "long_name": long_name}
-        )
-    per_case = {
-        "model": [r.model.name for r in results],
-        "status": [r.status for r in results],
-        "motion": [r.measures.motion for r in results],
-        "label": [c[4] for c in cases],
-        "inclination": [c[2] for c in cases],
-        "Delta": [c[3] for c in cases],
-        "rop": [r.rop for r in results],
-        "rop_ci": [r.measures.rop_ci for r in results],
-        "efficiency": [r.efficiency for r in results],
-        "efficiency_ci": [r.measures.efficiency_ci for r in results],
-        "period": [r.measures.period for r in results],
-        "window_start": [r.measures.t_start for r in results],
-        "window_end": [r.measures.t_end for r in results],
-        "arrival": [limit_cycle_arrival(r.trajectory.t, r.trajectory.bit_speed) for r in results],
+    for name, (unit, long_name) in SERIES.items():
+        rows = np.full((len(responses), len(t)), np.nan)
+        for row, (series, _) in zip(rows, responses, strict=True):
+            row[: len(series[name])] = series[name]
+        variables[name] = xr.Variable(("case", "t"), rows, {"units": unit, "long_name": long_name})
+    per_case: dict[str, list[Any]] = {
+        name: [case[name] for _, case in responses] for name in ("model", "status", "motion")
     }
+    per_case |= {"label": [c[4] for c in cases], "inclination": [c[2] for c in cases]}
+    per_case |= {"Delta": [c[3] for c in cases]}
+    per_case |= {name: [case[name] for _, case in responses] for name in MEASURED}
     for name, values in per_case.items():
         unit = {
             "rop": "m/s",

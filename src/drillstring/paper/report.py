@@ -528,7 +528,7 @@ def reproduce(
         section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
         if number in (7, 11):
             stage(f"time responses of Fig. {number}")
-            ds = time_responses(number, params=params, max_duration=max_duration)
+            ds = time_responses(number, params=params, max_duration=max_duration, jobs=jobs)
             responses[number] = ds
             files.append(save(ds, out / f"fig{number:02d}.nc"))
             section.images = plot_dataset(ds, out)
@@ -577,7 +577,7 @@ def reproduce(
     )
     if with_sensitivity and ({11, 13} & set(figures)):
         stage("sensitivity to the parameters the paper does not print")
-        sections.append(_sensitivity_section(sensitivity(params, max_duration)))
+        sections.append(_sensitivity_section(sensitivity(params, max_duration, jobs)))
     wall = wallclock.perf_counter() - start
     resolution = "; ".join(
         f"{s.kind}: "

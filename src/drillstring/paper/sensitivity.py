@@ -12,6 +12,7 @@ from typing import Any
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.simulation.runner import SimulationResult, simulate
+from drillstring.studies.execution import parallel_map
 
 #: parameter -> values tried (the paper's silence, docs/theory.md §6)
 VARIED: dict[str, tuple[float, ...]] = {
@@ -93,19 +94,19 @@ def sensitivity_row(
 
 
 def sensitivity(
-    params: Parameters | None = None, max_duration: float = 1500.0
+    params: Parameters | None = None, max_duration: float = 1500.0, jobs: int | None = None
 ) -> list[SensitivityRow]:
     """The baseline (Theta = 0 and 90 deg), each n at Theta = 0 and each mu_w and M_BHA at
-    Theta = 90 deg (where the stabilizer friction acts)."""
+    Theta = 90 deg (where the stabilizer friction acts); the rows run on ``jobs`` local worker
+    processes (`drillstring.studies.execution.parallel_map`; default: all cores)."""
     params = params if params is not None else load_parameters()
-    rows = [
-        sensitivity_row(params, "baseline", 0.0, inclination, max_duration)
-        for inclination in (0.0, 90.0)
+    rows: list[tuple[Any, ...]] = [
+        (params, "baseline", 0.0, inclination, max_duration) for inclination in (0.0, 90.0)
     ]
     for name, values in VARIED.items():
         inclination = 0.0 if name == "n" else 90.0
         rows += [
-            sensitivity_row(varied(params, name, value), name, value, inclination, max_duration)
+            (varied(params, name, value), name, value, inclination, max_duration)
             for value in values
         ]
-    return rows
+    return parallel_map(sensitivity_row, rows, jobs)

@@ -164,11 +164,13 @@ class RunRecords:
 
     def commit(self, rows: int) -> None:
         """Take the next ``rows`` rows of `room` as written."""
-        new = Trajectory(self.model, self.data[self.size : self.size + rows]).analysed()
-        for key, values in new.items():
-            if key not in self.analysed:
-                self.analysed[key] = np.empty(self.data.shape[0])
-            self.analysed[key][self.size : self.size + rows] = values
+        written = slice(self.size, self.size + rows)
+        new = Trajectory(self.model, self.data[written])
+        if not self.analysed:
+            self.analysed = {key: np.empty(self.data.shape[0]) for key in new.analysed_keys}
+        for key, values in self.analysed.items():
+            # a record column straight from the rows, a derived channel from its own records
+            values[written] = new.records[:, key] if isinstance(key, int) else getattr(new, key)
         self.size += rows
 
     @property
@@ -265,10 +267,17 @@ class Trajectory:
             c.cum_backward,
         )
 
+    @property
+    def analysed_keys(self) -> tuple[str | int, ...]:
+        """The channels the analysis reads: `ANALYSED` by name, `analysed_columns` by index."""
+        return (*self.ANALYSED, *self.analysed_columns)
+
     def analysed(self) -> dict[str | int, np.ndarray]:
-        """The channels the analysis reads (`ANALYSED` by name, `analysed_columns` by index)."""
-        named: dict[str | int, np.ndarray] = {name: getattr(self, name) for name in self.ANALYSED}
-        return named | {k: self._cumulative(k) for k in self.analysed_columns}
+        """The channels the analysis reads (`analysed_keys`), as contiguous arrays."""
+        return {
+            key: self._cumulative(key) if isinstance(key, int) else getattr(self, key)
+            for key in self.analysed_keys
+        }
 
     def _column(self, index: int) -> np.ndarray:
         return self.records[:, index]

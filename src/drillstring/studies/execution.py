@@ -14,6 +14,8 @@ parent process id everywhere).
 from __future__ import annotations
 
 import ctypes
+import functools
+import gc
 import math
 import os
 import signal
@@ -27,7 +29,7 @@ from contextlib import nullcontext
 from dataclasses import asdict, dataclass
 from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import xarray as xr
 
@@ -35,6 +37,7 @@ from drillstring import interrupt
 from drillstring.errors import InputError, require
 from drillstring.interrupt import Interrupted
 from drillstring.physics.parameters import Parameters
+from drillstring.simulation.runner import simulate
 from drillstring.studies.datasets import assemble
 from drillstring.studies.definitions import Study, design_study, sweep_study
 from drillstring.studies.points import Point, PointFunction, PointResult
@@ -47,6 +50,13 @@ POLL = 0.1
 SCHEDULER_TIMEOUT = 5.0
 #: prctl option: signal a process when its parent dies (Linux)
 PR_SET_PDEATHSIG = 1
+#: mallopt options of glibc (malloc.h): the free memory kept at the top of the heap, and the
+#: most allocations served by mmap of their own
+M_TRIM_THRESHOLD = -1
+M_MMAP_MAX = -4
+#: tasks handed to each slot of a runner beyond the one it runs, so that a worker starts its
+#: next point at once instead of waiting for the parent to commit the last one and claim more
+PREFETCH = 1
 
 
 @dataclass
@@ -58,6 +68,9 @@ class StudyOutcome:
     reused: int  #: points found in the store (also those another study finished meanwhile)
     wall_time: float  #: [s]
 
+
+#: what the function of `parallel_map` returns
+Result = TypeVar("Result")
 
 #: called after each point with (point, result, reused) in the parent process
 OnPoint = Callable[[Point, PointResult, bool], None]
@@ -104,11 +117,38 @@ def _worker_init(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     interrupt.clear()
+    # the imported package, numba, SciPy and xarray are permanent: the cyclic garbage collector
+    # no longer walks their objects (a full collection took 0.1 s of a worker)
+    gc.freeze()
+    _reuse_freed_memory()
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
     threading.Thread(
         target=_exit_with_parent, args=(parent,), name="drillstring-parent-watch", daemon=True
     ).start()
+
+
+@functools.cache
+def _load_kernel() -> None:
+    """Load the compiled kernel into this process once, before workers fork from it: they
+    inherit it instead of each loading it from numba's cache at its first point (0.3-0.6 s of
+    every worker of every pool). A run of a few steps of the benchmark model."""
+    simulate("benchmark", duration=0.01)
+
+
+def _reuse_freed_memory() -> None:
+    """Let this worker's C heap keep the memory it frees and serve later allocations from it
+    (glibc; elsewhere nothing changes). Every point allocates its records anew (up to a few
+    hundred MB for a long one) and each analysis between its chunks allocates temporaries of
+    the records' length: from mmap of their own (the default for large blocks), each block is
+    returned on release and its pages are faulted in and zeroed by the operating system again
+    for the next."""
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        return
+    mallopt(M_MMAP_MAX, 0)
+    mallopt(M_TRIM_THRESHOLD, 2**31 - 1)
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -121,6 +161,7 @@ def _exit_with_parent(parent: int) -> None:
 
 class _Runner(Protocol):
     slots: int  #: tasks run at once
+    prefetch: int  #: tasks handed out beyond those (queued where they will run)
 
     def submit(self, chunk: Chunk) -> Any: ...
 
@@ -133,6 +174,7 @@ class _InProcess:
     """Points in this process, one task at a time (an interruption raises from `submit`)."""
 
     slots = 1
+    prefetch = 0  # a task runs when submitted
 
     def submit(self, chunk: Chunk) -> Future[list[PointResult]]:
         future: Future[list[PointResult]] = Future()
@@ -152,7 +194,10 @@ class _LocalPool:
     def __init__(self, jobs: int) -> None:
         # fork: workers inherit the imported package and need no `if __name__ == "__main__"`
         method = "fork" if "fork" in get_all_start_methods() else "spawn"
+        if method == "fork":
+            _load_kernel()
         self.slots = jobs
+        self.prefetch = PREFETCH * jobs
         self.pool = ProcessPoolExecutor(
             max_workers=jobs,
             mp_context=get_context(method),
@@ -208,6 +253,7 @@ class _Dask:
                 f"`dask scheduler`"
             ) from None
         self.slots = max(1, sum(self.client.nthreads().values()))
+        self.prefetch = PREFETCH * self.slots
 
     def submit(self, chunk: Chunk) -> Any:
         return self.client.submit(_run_chunk, *chunk[1:], key=f"drillstring-points-{chunk[0][0]}")
@@ -301,7 +347,7 @@ class _Run:
             with self.db.leases() if self.db is not None else nullcontext():
                 while queue or pending or waiting:
                     interrupt.check()
-                    while queue and len(pending) < runner.slots:
+                    while queue and len(pending) < runner.slots + runner.prefetch:
                         keys, function, params, _ = queue.popleft()
                         claimed, others = self._claim(keys)
                         waiting += others
@@ -398,6 +444,33 @@ def _runner(
     if jobs == 1 or tasks_needed == 1:
         return _InProcess()
     return _LocalPool(min(jobs, tasks_needed))
+
+
+def parallel_map(
+    function: Callable[..., Result], arguments: Sequence[tuple[Any, ...]], jobs: int | None = None
+) -> list[Result]:
+    """``[function(*a) for a in arguments]``, on at most ``jobs`` local worker processes
+    (default: all cores; those of `run_studies`, started for this call and ended with it) unless
+    one job or one task needs none. ``function`` must be importable at module level and its
+    results picklable. An interruption (see the module docstring) terminates the workers and
+    raises `drillstring.interrupt.Interrupted`."""
+    jobs = default_jobs() if jobs is None else jobs
+    require(isinstance(jobs, int) and jobs >= 1, "jobs", jobs, "", "must be an integer >= 1")
+    if jobs == 1 or len(arguments) <= 1:
+        return [function(*a) for a in arguments]
+    runner = _LocalPool(min(jobs, len(arguments)))
+    futures = [runner.pool.submit(function, *a) for a in arguments]
+    stop = True
+    try:
+        running = set(futures)
+        while running:
+            interrupt.check()
+            running = wait(running, POLL, FIRST_COMPLETED).not_done
+        results = [future.result() for future in futures]
+        stop = False
+    finally:
+        runner.close(futures, stop)
+    return results
 
 
 def run_study(study: Study, **kwargs: Any) -> xr.Dataset:
