@@ -23,7 +23,8 @@ and the command-line studies (the default design study, ``reproduce --figure all
 a temporary ``git worktree`` of REV (PYTHONPATH pointing at its ``src``), interleaved, so that
 both see the same machine state; the report gives current / REV ratios with both sides'
 accuracy. Without ``--against`` the same workloads run for the current code alone. The
-worktree is removed at the end, also on Ctrl-C or SIGTERM.
+worktree is removed at the end, also on Ctrl-C or SIGTERM. ``--only studies`` runs the two
+studies side by side without the workloads.
 
 Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
 tracked benchmarks/results.json is written only when named, and never by ``--quick``.
@@ -502,11 +503,12 @@ def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> 
     return out
 
 
-def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
-    """The workloads of `benchmarks.workloads` and the command-line studies for each of
-    ``sides`` (fresh processes, interleaved), with current / revision ratios where there are
-    two sides, the calibration of this process before and after, and the batch figures of
-    the design study (points per second per core, busy share, lock-step bound)."""
+def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True) -> dict[str, Any]:
+    """The workloads of `benchmarks.workloads` (unless not ``workloads_too``: the studies
+    alone) and the command-line studies for each of ``sides`` (fresh processes, interleaved),
+    with current / revision ratios where there are two sides, the calibration of this process
+    before and after, and the batch figures of the design study (points per second per core,
+    busy share, lock-step bound)."""
     out: dict[str, Any] = {"sides": [side.label for side in sides],
                            "calibration_before": workloads.calibration()}
     log("side by side: load or compile the kernel of every side")
@@ -523,6 +525,9 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
         ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
          {"steps": sizes.plain_steps}, sizes.rounds)]
     for group, cases, name, arguments, n_rounds in groups:
+        if not workloads_too:
+            out.setdefault(group, {})
+            continue
         out.setdefault(group, {})
         for label, case in cases.items():
             log(f"side by side: {name} {label}")
@@ -702,7 +707,7 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
         f"{cal['python']['process_ns_per_iteration']:.0f})")
     add(f"calibration: moreau-python, benchmark headline, {plain['steps']} steps [us/step]",
         f"{plain['ns_per_step'] / 1e3:.1f} (process {plain['process_ns_per_step'] / 1e3:.1f})")
-    sbs = results.get("side_by_side")
+    sbs = results.get("side_by_side", results.get("studies"))
     if sbs is None:
         return
     sides = sbs["sides"]
@@ -759,8 +764,10 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
 
 
 #: the sections of a run, in order; "side_by_side" runs against ``--against`` when given
-SECTIONS = ("calibration", "compile_cache", "side_by_side", "kernel", "operating_points",
-            "analysis_cost", "memory", "settled_vs_fixed", "regularised")
+SECTIONS = ("calibration", "compile_cache", "side_by_side", "studies", "kernel",
+            "operating_points", "analysis_cost", "memory", "settled_vs_fixed", "regularised")
+#: "studies" is the studies of "side_by_side" alone (their rows without the workloads)
+DEFAULT_SECTIONS = tuple(name for name in SECTIONS if name != "studies")
 
 
 def _terminate(signum: int, frame: Any) -> None:
@@ -774,9 +781,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--against", metavar="REV", default=None,
                         help="git revision to run side by side with the current code "
                              "(a temporary worktree; default: the current code alone)")
-    parser.add_argument("--only", default=",".join(SECTIONS),
-                        help="comma list of sections to run (default: all): "
-                             + ", ".join(SECTIONS))
+    parser.add_argument("--only", default=",".join(DEFAULT_SECTIONS),
+                        help="comma list of sections to run (default: all but studies, which "
+                             "side_by_side includes): " + ", ".join(SECTIONS))
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="results file (default benchmarks/out/results.json; name "
                              "benchmarks/results.json to update the tracked results)")
@@ -802,14 +809,15 @@ def main(argv: list[str] | None = None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     current = Side("current", ROOT / "src")
 
-    def compare() -> dict[str, Any]:
+    def compare(workloads_too: bool = True) -> dict[str, Any]:
         if args.against is None:
-            return side_by_side(sizes, [current])
+            return side_by_side(sizes, [current], workloads_too)
         with revision_worktree(args.against) as revision:
-            return side_by_side(sizes, [current, revision])
+            return side_by_side(sizes, [current, revision], workloads_too)
 
     measures = {"calibration": lambda: calibration_section(sizes),
                 "compile_cache": compile_cache, "side_by_side": compare,
+                "studies": lambda: compare(workloads_too=False),
                 "kernel": lambda: kernel_and_plain(sizes),
                 "operating_points": lambda: operating_points(sizes),
                 "analysis_cost": lambda: analysis_cost(sizes), "memory": lambda: memory(sizes),
