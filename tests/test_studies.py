@@ -408,3 +408,50 @@ def test_dask_worker_process_reuses_the_compiled_kernel(tmp_path):
             states.append(state)
     # one signature, loaded from the cache (a hit, no miss), and unchanged by the second point
     assert states[0] == states[1] == (1, 1, 0), states
+
+
+def _pid_and_power(base: float, exponent: float) -> tuple[int, float]:
+    if base < 0:
+        raise ValueError(f"base = {base} is negative")
+    return os.getpid(), base**exponent
+
+
+def test_parallel_map_keeps_order_and_runs_on_workers():
+    """`parallel_map`: the results of the serial map in order, from worker processes for more
+    than one job and task; a failing call raises in the parent; bad jobs are refused."""
+    from drillstring.studies.execution import parallel_map
+
+    arguments = [(float(b), 0.5) for b in range(7)]
+    parallel = parallel_map(_pid_and_power, arguments, jobs=2)
+    assert [r[1] for r in parallel] == [b**0.5 for b, _ in arguments]
+    assert os.getpid() not in {pid for pid, _ in parallel}
+    assert {pid for pid, _ in parallel_map(_pid_and_power, arguments, jobs=1)} == {os.getpid()}
+    with pytest.raises(ValueError, match=r"base = -1\.0 is negative"):
+        parallel_map(_pid_and_power, [(2.0, 1.0), (-1.0, 1.0)], jobs=2)
+    with pytest.raises(InputError, match="jobs = 0 is invalid"):
+        parallel_map(_pid_and_power, arguments, jobs=0)
+
+
+def test_parallel_time_responses_are_those_of_each_simulation():
+    """Fig. 7's cases on two workers: each case's series is its own run's record interpolated
+    on the common time grid (NaN past its end: the two cases end at different times)."""
+    from drillstring.paper.figures import TIME_RESPONSE_OMEGA0, TIME_RESPONSE_W0, time_responses
+
+    responses = time_responses(7, jobs=2)
+    t = responses["t"].values
+    ends = []
+    cases = zip(responses["case"].values, responses["inclination"].values, strict=True)
+    for case, inclination in cases:
+        run = ds.simulate(
+            "benchmark",
+            W0=TIME_RESPONSE_W0,
+            Omega0=TIME_RESPONSE_OMEGA0,
+            inclination=float(inclination),
+        )
+        ends.append(run.trajectory.t[-1])
+        for name in ("bit_axial_speed", "bit_speed", "wob", "tob"):
+            expected = np.interp(t, run.trajectory.t, getattr(run.trajectory, name), right=np.nan)
+            np.testing.assert_array_equal(responses[name].sel(case=case).values, expected)
+        assert responses["rop"].sel(case=case) == run.rop
+    padded = np.isnan(responses["bit_speed"].values).sum(axis=1)
+    assert len(set(ends)) == 2 and abs(padded[0] - padded[1]) > 1000
