@@ -81,6 +81,9 @@ AMPLITUDE_STEADY_RTOL = 0.01
 MIN_IRREGULAR_CYCLES = 20
 #: bit-speed range (relative to Omega0) below which the motion counts as steady
 STEADY_RANGE = 1e-6
+#: the averages of `Trajectory._averages`: ROP, cutting and frictional torque, frictional and
+#: cutting weight, stick share, efficiency
+AVERAGES = ("rop", "T_c", "T_f", "W_f", "W_c", "stick", "efficiency")
 #: kinds of motion; datasets store the index (``motion`` measure), -1 for none
 MOTIONS = ("steady", "periodic", "irregular")
 
@@ -364,30 +367,32 @@ class Trajectory:
         values: np.ndarray = np.interp(times, self.t, column)
         return values
 
-    def _averages(self, times: np.ndarray) -> dict[str, np.ndarray]:
-        """Exact averages over each interval between consecutive ``times``."""
+    def _averages(
+        self, times: np.ndarray, names: tuple[str, ...] = AVERAGES
+    ) -> dict[str, np.ndarray]:
+        """Exact averages of ``names`` (of `AVERAGES`) over each interval between consecutive
+        ``times``, and the intervals' lengths "span"."""
         c = self.channels
         span = np.diff(times)
 
         def mean(column: np.ndarray) -> np.ndarray:
             return np.diff(self._at(times, column)) / span
 
-        T_c = mean(self._cumulative(c.cum_T_c))
-        T_f = -mean(self._cumulative(c.cum_lam + 1))
-        W_f = -mean(self._cumulative(c.cum_lam))
-        # an interval with no torque on the bit at all (off bottom throughout) has no efficiency
-        with np.errstate(invalid="ignore", divide="ignore"):
-            efficiency = T_c / (T_c + T_f)
-        return {
-            "span": span,
-            "rop": mean(self.bit_position),
-            "T_c": T_c,
-            "T_f": T_f,
-            "W_f": W_f,
-            "W_c": mean(self._cumulative(c.cum_W_c)),
-            "stick": mean(self._cumulative(c.cum_stick)),
-            "efficiency": efficiency,
+        means = {
+            "rop": lambda: mean(self.bit_position),
+            "T_c": lambda: mean(self._cumulative(c.cum_T_c)),
+            "T_f": lambda: -mean(self._cumulative(c.cum_lam + 1)),
+            "W_f": lambda: -mean(self._cumulative(c.cum_lam)),
+            "W_c": lambda: mean(self._cumulative(c.cum_W_c)),
+            "stick": lambda: mean(self._cumulative(c.cum_stick)),
         }
+        wanted = set(names) | ({"T_c", "T_f"} if "efficiency" in names else set())
+        averages = {"span": span} | {k: f() for k, f in means.items() if k in wanted}
+        if "efficiency" in names:
+            # an interval with no torque on the bit at all (off bottom throughout) has none
+            with np.errstate(invalid="ignore", divide="ignore"):
+                averages["efficiency"] = averages["T_c"] / (averages["T_c"] + averages["T_f"])
+        return averages
 
     def _window_counts(self, t_start: float, t_end: float) -> tuple[int, int]:
         """Steps with the bit off bottom and with backward rotation inside [t_start, t_end]
@@ -447,7 +452,7 @@ class Trajectory:
         """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between
         ``starts``; the amplitude is the range of Phi_b - Omega0 t over the cycle (smooth, so the
         record spacing hardly affects it, unlike the range of the bit speed)."""
-        a = self._averages(starts)
+        a = self._averages(starts, ("rop", "efficiency"))
         return np.column_stack([a["span"], a["rop"], a["efficiency"], self._amplitude(starts)])
 
     def _amplitude(self, starts: np.ndarray) -> np.ndarray:
@@ -511,7 +516,7 @@ class Trajectory:
                 / np.abs(window.mean(axis=0))
             )
         )
-        blocks = self._averages(starts[-cycles - 1 :: period])
+        blocks = self._averages(starts[-cycles - 1 :: period], ("rop", "efficiency"))
         rop_ci = block_half_width(blocks["rop"])
         efficiency_ci = block_half_width(blocks["efficiency"])
         measures = self.window_measures(
@@ -543,7 +548,7 @@ class Trajectory:
             np.diff(starts[-10:])
         )
         edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
-        batches = self._averages(edges)
+        batches = self._averages(edges, ("rop", "efficiency", "T_c", "T_f"))
         amplitude = self._amplitude(edges)
         # the transient ends where ROP, efficiency and (before the cap) the torsional amplitude
         # stop drifting: an oscillation still growing keeps ROP near its early value for a while

@@ -10,7 +10,6 @@ Everything here works on plain arrays, so it is tested on synthetic signals with
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -182,10 +181,16 @@ def batch_sums(x: np.ndarray, batches: int = BATCHES) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.size <= batches:
         return x
-    # the batches of np.array_split: the first size % batches one longer
+    # the batches of np.array_split: the first size % batches one longer; each row of a
+    # reshaped block is summed as its slice would be (pairwise), so the sums are x[a:b].sum()
     size, longer = divmod(x.size, batches)
-    bounds = np.cumsum([0] + [size + 1] * longer + [size] * (batches - longer))
-    return np.array([x[a:b].sum() for a, b in itertools.pairwise(bounds)])
+    head = longer * (size + 1)
+    return np.concatenate(
+        (
+            x[:head].reshape(longer, size + 1).sum(axis=1),
+            x[head:].reshape(batches - longer, size).sum(axis=1),
+        )
+    )
 
 
 def batch_means_interval(
