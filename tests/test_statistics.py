@@ -12,6 +12,7 @@ import drillstring as ds
 from drillstring.simulation.statistics import (
     Accuracy,
     batch_means_interval,
+    batch_sums,
     block_half_width,
     mean_half_width,
     mser_truncation,
@@ -288,3 +289,15 @@ def test_a_slowly_growing_oscillation_is_not_taken_for_steady_motion() -> None:
     m = settled.measures
     assert m.t_start > 500.0
     assert abs(m.rop - late) <= m.rop_ci + 2e-3 * late, (m.rop, late)
+
+
+def test_batch_sums_are_the_sums_of_the_array_split_batches():
+    """`batch_sums` gives exactly (bitwise) the sums of np.array_split's batches, whatever the
+    length (the stored intervals of a study depend on it), and short series unchanged."""
+    rng = np.random.default_rng(7)
+    for n in (*range(21, 400), 4321, 54321):
+        x = 1e3 + rng.standard_normal(n) * 10.0 ** rng.integers(-3, 6)
+        expected = np.array([batch.sum() for batch in np.array_split(x, 20)])
+        np.testing.assert_array_equal(batch_sums(x), expected, err_msg=str(n))
+    short = rng.standard_normal(20)
+    np.testing.assert_array_equal(batch_sums(short), short)
