@@ -24,7 +24,7 @@ a temporary ``git worktree`` of REV (PYTHONPATH pointing at its ``src``), interl
 both see the same machine state; the report gives current / REV ratios with both sides'
 accuracy. Without ``--against`` the same workloads run for the current code alone. The
 worktree is removed at the end, also on Ctrl-C or SIGTERM. ``--only studies`` runs the two
-studies side by side without the workloads.
+studies side by side without the workloads, ``--studies design`` (or ``reproduce``) one of them.
 
 Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
 tracked benchmarks/results.json is written only when named, and never by ``--quick``.
@@ -133,6 +133,8 @@ KERNEL_CASES = {**CASES, "AST lead 10 deg, both discs (Delta 0.5, 90 deg)": Case
 JOBS = 2
 #: the default design study and the reproduction, and their --quick stand-ins
 DESIGN_STUDY = ("design", "--jobs", str(JOBS), "--no-plot", "--quiet")
+#: the command-line studies of the side-by-side sections (``--studies`` picks some)
+STUDIES = ("design", "reproduce")
 REPRODUCE_ALL = ("reproduce", "--figure", "all", "--jobs", str(JOBS), "--quiet")
 DESIGN_STAND_IN = ("design", "--lead-angle", "30,45,70", "--spring-stiffness", "1522.5,11133",
                    "--rpms", "50", "--inclinations", "0", "--jobs", str(JOBS), "--no-plot",
@@ -503,12 +505,13 @@ def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> 
     return out
 
 
-def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True) -> dict[str, Any]:
+def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True,
+                 studies: tuple[str, ...] = STUDIES) -> dict[str, Any]:
     """The workloads of `benchmarks.workloads` (unless not ``workloads_too``: the studies
-    alone) and the command-line studies for each of ``sides`` (fresh processes, interleaved),
-    with current / revision ratios where there are two sides, the calibration of this process
-    before and after, and the batch figures of the design study (points per second per core,
-    busy share, lock-step bound)."""
+    alone) and the command-line ``studies`` for each of ``sides`` (fresh processes,
+    interleaved), with current / revision ratios where there are two sides, the calibration
+    of this process before and after, and the batch figures of the design study (points per
+    second per core, busy share, lock-step bound)."""
     out: dict[str, Any] = {"sides": [side.label for side in sides],
                            "calibration_before": workloads.calibration()}
     log("side by side: load or compile the kernel of every side")
@@ -547,6 +550,8 @@ def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True) ->
             out[group][label] = {"runs": runs, **(_compare(runs) if len(sides) == 2 else {})}
     out["studies"] = {}
     for label, arguments in (("design", sizes.design), ("reproduce", sizes.reproduce)):
+        if label not in studies:
+            continue
         log(f"side by side: {' '.join(arguments)}")
         runs = _interleaved(sides, index, lambda side, a=arguments: study(side, a))
         index += 1
@@ -784,6 +789,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", default=",".join(DEFAULT_SECTIONS),
                         help="comma list of sections to run (default: all but studies, which "
                              "side_by_side includes): " + ", ".join(SECTIONS))
+    parser.add_argument("--studies", default=",".join(STUDIES),
+                        help="comma list of the studies that side_by_side and studies run "
+                             "(default: " + ", ".join(STUDIES) + ")")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="results file (default benchmarks/out/results.json; name "
                              "benchmarks/results.json to update the tracked results)")
@@ -796,6 +804,9 @@ def main(argv: list[str] | None = None) -> int:
     if unknown or not chosen:
         parser.error(f"--only {args.only!r}: unknown section(s) {', '.join(unknown)}; choose "
                      f"from {', '.join(SECTIONS)}")
+    studies = tuple(name.strip() for name in args.studies.split(",") if name.strip())
+    if not studies or set(studies) - set(STUDIES):
+        parser.error(f"--studies {args.studies!r}: choose from {', '.join(STUDIES)}")
     if args.against is not None:
         try:
             resolve_revision(args.against)
@@ -811,9 +822,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def compare(workloads_too: bool = True) -> dict[str, Any]:
         if args.against is None:
-            return side_by_side(sizes, [current], workloads_too)
+            return side_by_side(sizes, [current], workloads_too, studies)
         with revision_worktree(args.against) as revision:
-            return side_by_side(sizes, [current, revision], workloads_too)
+            return side_by_side(sizes, [current, revision], workloads_too, studies)
 
     measures = {"calibration": lambda: calibration_section(sizes),
                 "compile_cache": compile_cache, "side_by_side": compare,
