@@ -24,7 +24,8 @@ and the command-line studies (the default design study, ``reproduce --figure all
 a temporary ``git worktree`` of REV (PYTHONPATH pointing at its ``src``), interleaved, so that
 both see the same machine state; the report gives current / REV ratios with both sides'
 accuracy. Without ``--against`` the same workloads run for the current code alone. The
-worktree is removed at the end, also on Ctrl-C or SIGTERM.
+worktree is removed at the end, also on Ctrl-C or SIGTERM. ``--only studies`` runs the two
+studies side by side without the workloads, ``--studies design`` (or ``reproduce``) one of them.
 
 Results go to benchmarks/out/results.json (ignored by git) unless ``--out`` says otherwise; the
 tracked benchmarks/results.json is written only when named, and never by ``--quick``.
@@ -133,6 +134,8 @@ KERNEL_CASES = {**CASES, "AST lead 10 deg, both discs (Delta 0.5, 90 deg)": Case
 JOBS = 2
 #: the default design study and the reproduction, and their --quick stand-ins
 DESIGN_STUDY = ("design", "--jobs", str(JOBS), "--no-plot", "--quiet")
+#: the command-line studies of the side-by-side sections (``--studies`` picks some)
+STUDIES = ("design", "reproduce")
 REPRODUCE_ALL = ("reproduce", "--figure", "all", "--jobs", str(JOBS), "--quiet")
 DESIGN_STAND_IN = ("design", "--lead-angle", "30,45,70", "--spring-stiffness", "1522.5,11133",
                    "--rpms", "50", "--inclinations", "0", "--jobs", str(JOBS), "--no-plot",
@@ -533,11 +536,13 @@ def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> 
     return out
 
 
-def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
-    """The workloads of `benchmarks.workloads` and the command-line studies for each of
-    ``sides`` (fresh processes, interleaved), with current / revision ratios where there are
-    two sides, the calibration of this process before and after, and the batch figures of
-    the design study (points per second per core, busy share, lock-step bound)."""
+def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True,
+                 studies: tuple[str, ...] = STUDIES) -> dict[str, Any]:
+    """The workloads of `benchmarks.workloads` (unless not ``workloads_too``: the studies
+    alone) and the command-line ``studies`` for each of ``sides`` (fresh processes,
+    interleaved), with current / revision ratios where there are two sides, the calibration
+    of this process before and after, and the batch figures of the design study (points per
+    second per core, busy share, lock-step bound)."""
     out: dict[str, Any] = {"sides": [side.label for side in sides],
                            "calibration_before": workloads.calibration()}
     log("side by side: load or compile the kernel of every side")
@@ -554,6 +559,9 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
         ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
          {"steps": sizes.plain_steps}, sizes.rounds)]
     for group, cases, name, arguments, n_rounds in groups:
+        if not workloads_too:
+            out.setdefault(group, {})
+            continue
         out.setdefault(group, {})
         for label, case in cases.items():
             log(f"side by side: {name} {label}")
@@ -573,6 +581,8 @@ def side_by_side(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
             out[group][label] = {"runs": runs, **(_compare(runs) if len(sides) == 2 else {})}
     out["studies"] = {}
     for label, arguments in (("design", sizes.design), ("reproduce", sizes.reproduce)):
+        if label not in studies:
+            continue
         log(f"side by side: {' '.join(arguments)}")
         runs = _interleaved(sides, index, lambda side, a=arguments: study(side, a))
         index += 1
@@ -746,7 +756,7 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
         f"{cal['python']['process_ns_per_iteration']:.0f})")
     add(f"calibration: moreau-python, benchmark headline, {plain['steps']} steps [us/step]",
         f"{plain['ns_per_step'] / 1e3:.1f} (process {plain['process_ns_per_step'] / 1e3:.1f})")
-    sbs = results.get("side_by_side")
+    sbs = results.get("side_by_side", results.get("studies"))
     if sbs is None:
         return
     sides = sbs["sides"]
@@ -803,8 +813,11 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
 
 
 #: the sections of a run, in order; "side_by_side" runs against ``--against`` when given
-SECTIONS = ("calibration", "compile_cache", "side_by_side", "kernel", "operating_points",
-            "analysis_cost", "memory", "settled_vs_fixed", "regularised", "rig_cost")
+SECTIONS = ("calibration", "compile_cache", "side_by_side", "studies", "kernel",
+            "operating_points", "analysis_cost", "memory", "settled_vs_fixed", "regularised",
+            "rig_cost")
+#: "studies" is the studies of "side_by_side" alone (their rows without the workloads)
+DEFAULT_SECTIONS = tuple(name for name in SECTIONS if name != "studies")
 
 
 def _terminate(signum: int, frame: Any) -> None:
@@ -818,9 +831,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--against", metavar="REV", default=None,
                         help="git revision to run side by side with the current code "
                              "(a temporary worktree; default: the current code alone)")
-    parser.add_argument("--only", default=",".join(SECTIONS),
-                        help="comma list of sections to run (default: all): "
-                             + ", ".join(SECTIONS))
+    parser.add_argument("--only", default=",".join(DEFAULT_SECTIONS),
+                        help="comma list of sections to run (default: all but studies, which "
+                             "side_by_side includes): " + ", ".join(SECTIONS))
+    parser.add_argument("--studies", default=",".join(STUDIES),
+                        help="comma list of the studies that side_by_side and studies run "
+                             "(default: " + ", ".join(STUDIES) + ")")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="results file (default benchmarks/out/results.json; name "
                              "benchmarks/results.json to update the tracked results)")
@@ -833,6 +849,9 @@ def main(argv: list[str] | None = None) -> int:
     if unknown or not chosen:
         parser.error(f"--only {args.only!r}: unknown section(s) {', '.join(unknown)}; choose "
                      f"from {', '.join(SECTIONS)}")
+    studies = tuple(name.strip() for name in args.studies.split(",") if name.strip())
+    if not studies or set(studies) - set(STUDIES):
+        parser.error(f"--studies {args.studies!r}: choose from {', '.join(STUDIES)}")
     if args.against is not None:
         try:
             resolve_revision(args.against)
@@ -846,14 +865,15 @@ def main(argv: list[str] | None = None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     current = Side("current", ROOT / "src")
 
-    def compare() -> dict[str, Any]:
+    def compare(workloads_too: bool = True) -> dict[str, Any]:
         if args.against is None:
-            return side_by_side(sizes, [current])
+            return side_by_side(sizes, [current], workloads_too, studies)
         with revision_worktree(args.against) as revision:
-            return side_by_side(sizes, [current, revision])
+            return side_by_side(sizes, [current, revision], workloads_too, studies)
 
     measures = {"calibration": lambda: calibration_section(sizes),
                 "compile_cache": compile_cache, "side_by_side": compare,
+                "studies": lambda: compare(workloads_too=False),
                 "kernel": lambda: kernel_and_plain(sizes),
                 "operating_points": lambda: operating_points(sizes),
                 "analysis_cost": lambda: analysis_cost(sizes), "memory": lambda: memory(sizes),
