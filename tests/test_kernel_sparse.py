@@ -13,6 +13,7 @@ import pytest
 import drillstring as ds
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import (
+    G_DROP,
     Integrator,
     SolverSettings,
     SparseRows,
@@ -27,8 +28,12 @@ from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.physics.rig import load_rig
 
 
-def _rig_model(name: str, elements: int, **tool: float) -> Model:
+def _rig_model(name: str, elements: int, beta: float | None = None, **tool: float) -> Model:
+    """The example ``name`` at ``elements`` per section; ``beta``: its Kelvin-Voigt time [s]
+    instead of the file's (0: a B of small blocks, the block path)."""
     rig = load_rig(name)
+    if beta is not None:
+        rig = dataclasses.replace(rig, stiffness_damping=beta)
     if tool:
         assert rig.ast is not None
         rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool))
@@ -50,12 +55,13 @@ def _dense(rows: SparseRows, columns: int) -> np.ndarray:
 #: stops and preload (impacts, the tool resting on its stop, contact discs along the well)
 MODELS = {
     "benchmark": lambda: ds.build_model("benchmark"),
+    "vertical rig, factorised": lambda: _rig_model("vertical_3000m", 4),
     "ast, both discs": lambda: ds.Problem(
         "ast",
         ds.Scenario(W0=201e3, Omega0=50 * RPM, inclination=90.0, Delta=0.5, lead_angle=10.0),
     ).build(),
     "deviated rig, stops": lambda: _rig_model(
-        "deviated_ast", 2, stroke_closed=0.01, stroke_open=0.1, preload=300e3, restitution=0.5
+        "deviated_ast", 2, 0.0, stroke_closed=0.01, stroke_open=0.1, preload=300e3, restitution=0.5
     ),
 }
 
@@ -87,9 +93,10 @@ def test_sparse_step_gives_the_records_of_the_dense_step(name: str) -> None:
 def test_block_preparation_equals_the_dense_products() -> None:
     """B = M + dt/2 C inverted block by block (its connected components) gives the products of
     the dense inverse to round-off, on a rig with an AST (its 3 x 3 block) and contact discs."""
-    model = _rig_model("deviated_ast", 3)
+    model = _rig_model("deviated_ast", 3, 0.0)
     dt = default_dt(model)
     ops = step_operators(model, dt)
+    assert ops.factor is None
     M, C, K, W = model.M, model.C, model.K, model.W
     B_inv = np.linalg.inv(M + 0.5 * dt * C)
     n, m = W.shape
@@ -117,9 +124,10 @@ def test_stored_entries_grow_linearly_with_the_elements(name: str) -> None:
     tridiagonal chain per axis) plus a fixed number for the AST's block, and B^-1 W at most 3
     entries per law, whatever N."""
     for elements in (2, 8, 32):
-        model = _rig_model(name, elements)
+        model = _rig_model(name, elements, 0.0)
         ops = step_operators(model, 1e-5)  # (the pattern does not depend on the step)
         n, m = model.n_dof, model.n_laws
+        assert ops.factor is None
         assert ops.step_rows.index.size <= 3 * n + 12, elements
         assert ops.W_columns.index.size <= 3 * m  # unit-like columns (the AST couples 3)
         assert ops.AW_rows.index.size <= 3 * m
@@ -130,7 +138,7 @@ def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
     (`kernel.laws_problem`); with the pattern made full (every column of every row: the dense
     sums) they give the same impulses and velocities, bit for bit, on the steps of the deviated
     rig, whose contact discs along the well slide (a G with few nonzeros per row)."""
-    model = _rig_model("deviated_ast", 3)
+    model = _rig_model("deviated_ast", 3, 0.0)
     nominal = nominal_solution(model)
     integrator = Integrator(model, nominal, *initial_state(model, nominal))
     integrator.advance(0.2)
@@ -164,3 +172,93 @@ def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
         assert np.array_equal(lam_s, lam_d) and np.array_equal(gamma_s, gamma_d)
         sliding += result_s[0] > 1
     assert sliding > 0  # block Gauss-Seidel sweeps with the other discs' impulses
+
+
+def test_the_path_follows_the_largest_block_of_B() -> None:
+    """The structural rule: the paper's models and rigs without Kelvin-Voigt damping (B of
+    blocks of at most 3 DOFs) take the block path, the examples with it (B one chain per axis,
+    joined at the AST) the factorised one."""
+    for model in (ds.build_model("benchmark"), ds.build_model("ast")):
+        assert step_operators(model, 1e-4).factor is None
+    for name in ("vertical_3000m", "deviated_ast"):
+        assert step_operators(_rig_model(name, 4, 0.0), 1e-5).factor is None
+        assert step_operators(_rig_model(name, 4), 1e-5).factor is not None
+
+
+def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
+    """The factor's substitutions (`Factor.solve`, the kernel's `substitute`) give B^-1 b to
+    round-off; the factorised path's G equals W^T B^-1 W of the dense inverse to round-off of
+    its own bound sqrt(G_ii G_jj) and drops only entries below G_DROP of it, far fewer than it
+    keeps at most a few per law; its right-hand side sums are X and dt K."""
+    model = _rig_model("deviated_ast", 8)
+    dt = default_dt(model)
+    ops = step_operators(model, dt)
+    assert ops.factor is not None
+    M, C, K, W = model.M, model.C, model.K, model.W
+    B = M + 0.5 * dt * C
+    b = np.random.default_rng(1).standard_normal((model.n_dof, 3))
+    x = ops.factor.solve(b)
+    assert np.max(np.abs(B @ x - b)) <= 1e-14 * np.max(np.abs(b))
+    for column in range(b.shape[1]):
+        y = b[:, column].copy()
+        kernel.substitute(ops.factor.arrays, y, np.empty_like(y))
+        assert np.max(np.abs(y - x[:, column])) <= 1e-14 * np.max(np.abs(x))
+    G = W.T @ np.linalg.solve(B, W)
+    bound = np.sqrt(np.outer(np.diag(G), np.diag(G)))
+    assert np.all(np.abs(ops.G - G) <= 1e-13 * bound)
+    dropped = (ops.G == 0.0) & (G != 0.0)
+    assert np.all(np.abs(G[dropped]) <= 2 * G_DROP * bound[dropped])
+    n = model.n_dof
+    step = _dense(ops.step_rows, n)
+    assert np.array_equal(step[:, :, 0], M - 0.5 * dt * C)
+    assert np.array_equal(step[:, :, 1], dt * K)
+    assert ops.AW_rows.index.size == 0
+
+
+@pytest.mark.parametrize("name", ["vertical_3000m", "deviated_ast"])
+def test_factorised_step_costs_grow_linearly(name: str) -> None:
+    """With Kelvin-Voigt damping B^-1 is dense, but what a step reads grows linearly: the
+    right-hand side's X and dt K at most 3 entries per DOF plus the AST's block, the factor's L
+    and U (the two substitutions' length) at most 6 per DOF, and G at most 40 entries per law
+    after dropping those below round-off, whatever N."""
+    for elements in (4, 16, 64):
+        model = _rig_model(name, elements)
+        ops = step_operators(model, 1e-5)
+        n, m = model.n_dof, model.n_laws
+        assert ops.factor is not None
+        assert ops.step_rows.index.size <= 3 * n + 12, elements
+        assert ops.factor.entries <= 6 * n, elements
+        assert np.count_nonzero(ops.G) <= 40 * m, elements
+
+
+def test_factorised_step_gives_the_trajectory_of_the_block_inverse() -> None:
+    """The vertical example with its Kelvin-Voigt damping (one chain per axis: B^-1 dense) on
+    the factorised path against the block path (B inverted as one block, the products of a dense
+    computation): the same positions, velocities, impulses and running integrals (work
+    included) to round-off, 1e-12 of each quantity's largest value, over a short run; the
+    counters equal."""
+    model = _rig_model("vertical_3000m", 10)
+    nominal = nominal_solution(model)
+    settings = SolverSettings(work_integrals=True)
+    factorised, block = (
+        Integrator(model, nominal, *initial_state(model, nominal), settings) for _ in range(2)
+    )
+    block.operators = step_operators(model, block.dt, factorise=False)
+    assert factorised.operators.factor is not None and block.operators.factor is None
+    ch, n, m = factorised.channels, model.n_dof, model.n_laws
+    steps = 20
+    got = factorised.advance(steps * factorised.dt, record_every=1)
+    want = block.advance(steps * block.dt, record_every=1)
+    assert got.shape == want.shape == (steps, ch.width)
+    for part in (
+        slice(ch.q, ch.q + n),
+        slice(ch.u, ch.u + n),
+        slice(ch.lam, ch.lam + m),
+        slice(ch.cum, ch.width),
+    ):
+        scale = np.max(np.abs(want[:, part]))
+        assert np.max(np.abs(got[:, part] - want[:, part])) <= 1e-12 * scale
+    assert factorised.counters["uncertified_steps"] == 0
+    assert factorised.counters == block.counters | {
+        "max_residual": factorised.counters["max_residual"]
+    }

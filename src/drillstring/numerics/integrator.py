@@ -16,8 +16,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse import csc_matrix, csr_matrix, diags, identity, tril, triu
+from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
+from scipy.sparse.linalg import splu, spsolve_triangular
 
 from drillstring import interrupt
 from drillstring.errors import require, require_number
@@ -45,6 +46,13 @@ STEP_SAFETY = 2.0
 STABILITY_MARGIN = 0.5
 #: longest piece of one kernel call [steps]: an interrupt is seen within about 0.1-0.3 s
 MAX_KERNEL_STEPS = 1 << 18
+#: B = M + dt/2 C is factorised (`Factor`) instead of inverted block by block when its largest
+#: connected component has more DOFs than this: a block of b DOFs costs b entries per row of the
+#: step's products, a banded factor a few per row whatever the block (`step_operators`)
+FACTOR_MIN_BLOCK = 8
+#: on the factorised path G's entries with |G_ij| <= G_DROP sqrt(G_ii G_jj) are dropped (below
+#: the round-off of the coupling's own bound, docs/theory.md §4 "sparse step")
+G_DROP = 2.0**-53
 #: smallest delay-history ring [samples] (it doubles whenever a long stick needs more)
 MIN_HISTORY = 1 << 10
 #: a stop is active when its gap at the step's midpoint is at most this [m]: far above the
@@ -233,25 +241,149 @@ class SparseRows:
 
 
 @dataclass(frozen=True)
-class StepOperators:
-    """The matrices of one step of the scheme (docs/theory.md §4) with B = M + dt/2 C:
+class Factor:
+    """A sparse factorisation of B = M + dt/2 C for forward and back substitution in the kernel
+    (`kernel.substitute`): Pr P B P^T Pc = L D U with P the ordering of `elimination_order` (few
+    fill-in entries, and rows that do not depend on each other next to each other) and Pr, Pc
+    SuperLU's permutations (the identity for the positive definite B with the given column order
+    and no pivoting), L and U with unit diagonals. x = B^-1 b is then work[k] = b[rows[k]], L's
+    substitution, D^-1 and U's, x[columns[k]] = work[k], in O(nnz(L) + nnz(U)) = O(n)."""
 
-    step_rows: A_u = B^-1 (M - dt/2 C) and A_f K (A_f = dt B^-1) on their union pattern, the values
-        (A_u, A_f K) per entry, for u_free = A_u u_k + A_f (... - K q_M) (`kernel.advance`);
-    free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a, w_t = W's columns 0
-        and 1, the directions of W^c and T^c);
-    W_columns: W by columns; AW_rows: B^-1 W by rows; G = W^T B^-1 W (dense, m x m, the
-        Delassus matrix of `kernel.solve_laws`); C_rows: C by rows (work of the damping).
+    rows: np.ndarray  #: uint64, the gather of b into the factor's order
+    lower: SparseRows  #: L below its unit diagonal, by rows
+    upper: SparseRows  #: U above its unit diagonal, by rows
+    inverse_diagonal: np.ndarray  #: D^-1
+    columns: np.ndarray  #: uint64, the scatter of the solution back into the DOF order
+
+    @classmethod
+    def of(cls, B: np.ndarray) -> Factor:
+        """The factor of the symmetric positive definite ``B`` (dense array, sparse pattern)."""
+        n = B.shape[0]
+        order = elimination_order(B)
+        lu = splu(
+            csc_matrix(B[np.ix_(order, order)]),
+            permc_spec="NATURAL",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+        rows = np.empty(n, dtype=np.uint64)
+        rows[lu.perm_r] = order  # work[perm_r[j]] = b[order[j]]
+        columns = np.empty(n, dtype=np.uint64)
+        columns[lu.perm_c] = order  # x[order[i]] = z[perm_c[i]]
+        U = lu.U.tocsr()
+        inverse_diagonal = 1.0 / U.diagonal()
+        return cls(
+            rows,
+            _rows_of(tril(lu.L, k=-1).tocsr()),
+            _rows_of(diags(inverse_diagonal) @ triu(U, k=1).tocsr()),
+            np.ascontiguousarray(inverse_diagonal, dtype=float),
+            columns,
+        )
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """B^-1 b for the columns of ``b`` (n or n x k), by the same substitutions."""
+        L, U = (_matrix_of(rows) for rows in (self.lower, self.upper))
+        work = np.asarray(b, dtype=float)[self.rows.astype(np.int64)]
+        work = spsolve_triangular(
+            (L + identity(self.rows.size)).tocsr(), work, lower=True, unit_diagonal=True
+        )
+        work = spsolve_triangular(
+            (U + identity(self.rows.size)).tocsr(),
+            (self.inverse_diagonal * work.T).T,
+            lower=False,
+            unit_diagonal=True,
+        )
+        out: np.ndarray = np.empty_like(work)
+        out[self.columns.astype(np.int64)] = work
+        return out
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        return (
+            self.rows,
+            *self.lower.arrays,
+            *self.upper.arrays,
+            self.inverse_diagonal,
+            self.columns,
+        )
+
+    @property
+    def entries(self) -> int:
+        """Stored entries of L and U: the substitutions' length (2 per stored entry per solve)."""
+        return int(self.lower.index.size + self.upper.index.size + self.inverse_diagonal.size)
+
+
+def elimination_order(B: np.ndarray) -> np.ndarray:
+    """The DOF order of B's factor: the reverse Cuthill-McKee order of its pattern (a band of
+    half-width b: b = 1 for a chain), cut into consecutive groups of b rows, which couple only
+    to the groups before and after; then the groups in the order of cyclic reduction (odd-even
+    elimination): the odd ones first (they do not couple to each other), then those at 2 mod 4,
+    at 4 mod 8, ... Eliminating a group couples its two neighbours, so the fill stays O(n b^2),
+    and a substitution runs down log2(n/b) levels of rows that do not depend on each other,
+    which the processor overlaps, instead of one chain of n dependent rows."""
+    pattern = csr_matrix(B != 0.0)
+    band = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
+    position = np.empty_like(band)
+    position[band] = np.arange(band.size)
+    rows, columns = pattern.nonzero()
+    width = max(int(np.max(np.abs(position[rows] - position[columns]))), 1)
+    group = np.arange(band.size) // width + 1  # of each position
+    level = np.zeros_like(group)  # the 2-adic valuation of the group number
+    rest = group.copy()
+    while np.any(rest % 2 == 0):
+        even = rest % 2 == 0
+        level[even] += 1
+        rest[even] //= 2
+    order: np.ndarray = band[np.lexsort((np.arange(band.size), level))]
+    return order
+
+
+def _rows_of(matrix: csr_matrix) -> SparseRows:
+    """``matrix`` (CSR, its explicit zeros kept: SuperLU's fill) as `SparseRows`."""
+    matrix.sort_indices()
+    return SparseRows(
+        matrix.indptr.astype(np.uint64),
+        matrix.indices.astype(np.uint64),
+        np.ascontiguousarray(matrix.data, dtype=float),
+    )
+
+
+def _matrix_of(rows: SparseRows) -> csr_matrix:
+    n = rows.start.size - 1
+    return csr_matrix(
+        (rows.values, rows.index.astype(np.int64), rows.start.astype(np.int64)), shape=(n, n)
+    )
+
+
+@dataclass(frozen=True)
+class StepOperators:
+    """The matrices of one step of the scheme (docs/theory.md §4) with B = M + dt/2 C and
+    X = M - dt/2 C, on one of two paths (`step_operators`).
+
+    Block path (``factor`` None): step_rows: A_u = B^-1 X and A_f K (A_f = dt B^-1) on their
+    union pattern, the values (A_u, A_f K) per entry, for u_free = A_u u_k + A_f (... - K q_M)
+    (`kernel.advance`); free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a,
+    w_t = W's columns 0 and 1, the directions of W^c and T^c); AW_rows: B^-1 W by rows.
+
+    Factorised path (``factor`` a `Factor` of B): step_rows: X and dt K, free_forces: dt f0,
+    dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side, which the kernel
+    substitutes through the factor (u_free = B^-1 rhs); AW_rows is empty: B^-1 W Lambda is a
+    second substitution of W Lambda.
+
+    Both: W_columns: W by columns; G = W^T B^-1 W (dense, m x m, the Delassus matrix of
+    `kernel.solve_laws`; on the factorised path without its entries below G_DROP sqrt(G_ii
+    G_jj)); C_rows: C by rows (work of the damping).
 
     Sparse because the models are: M and C are diagonal in a rig's physical coordinates but for
-    the AST's D_b and its spline reduction x = T q, which couple only U_u, U_l and Phi_l; K is
-    tridiagonal per chain. B is therefore block diagonal after a permutation: its diagonal
-    blocks are the connected components of its pattern (a 3 x 3 block and single entries for a
-    rig with an AST; the built-in models: 2 single entries for the benchmark, one 3 x 3 block for
-    the AST). Each block is inverted on its own, and the rows of every product with B^-1 are
-    those of the block times the same rows of the other factor, so that the preparation costs
-    O(n) products of block size (n rows of n-vectors in all, no n x n x n product), and a model
-    of one block (the AST) gets the very products of a dense computation."""
+    the AST's D_b and its spline reduction x = T q, which couple only U_u, U_l and Phi_l, and the
+    Kelvin-Voigt damping beta K (`string_model`), tridiagonal per chain like K. Without the
+    latter B is block diagonal after a permutation: its diagonal blocks are the connected
+    components of its pattern (a 3 x 3 block and single entries for a rig with an AST; the
+    built-in models: 2 single entries for the benchmark, one 3 x 3 block for the AST). Each block
+    is inverted on its own, and the rows of every product with B^-1 are those of the block times
+    the same rows of the other factor, so that the preparation costs O(n) products of block size,
+    and a model of one block (the AST) gets the very products of a dense computation. With it, B
+    is one banded block whose inverse is dense, and B is factorised instead."""
 
     step_rows: SparseRows
     free_forces: np.ndarray
@@ -259,22 +391,51 @@ class StepOperators:
     AW_rows: SparseRows
     G: np.ndarray
     C_rows: SparseRows
+    factor: Factor | None = None
+
+    @property
+    def factor_arrays(self) -> tuple[np.ndarray, ...] | None:
+        """The factor as `kernel.advance` takes it (None on the block path)."""
+        return None if self.factor is None else self.factor.arrays
 
 
-def step_operators(model: Model, dt: float, keep_zeros: bool = False) -> StepOperators:
+def step_operators(
+    model: Model, dt: float, keep_zeros: bool = False, factorise: bool | None = None
+) -> StepOperators:
     """`StepOperators` of ``model`` at the step ``dt`` [s]; ``keep_zeros`` stores every entry
     (the dense pattern: the kernel then computes what its dense products did, the check of the
-    sparse one in tests/test_solver.py)."""
+    sparse one in tests/test_solver.py). ``factorise``: the path, by default the structural rule:
+    factorised when B's largest connected component has more than FACTOR_MIN_BLOCK DOFs."""
     M, C, K, W = model.M, model.C, np.ascontiguousarray(model.K), np.ascontiguousarray(model.W)
     n, m = W.shape
     B = M + 0.5 * dt * C
     X = M - 0.5 * dt * C
     n_blocks, block = connected_components(csr_matrix(B != 0.0), directed=False)
+    if factorise is None:
+        factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
+    forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
+    touched = np.flatnonzero(np.any(W != 0.0, axis=1))  # G = W^T B^-1 W over the rows of W
+    W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
+    C_rows = SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros)
+    if factorise:
+        factor = Factor.of(B)
+        AW = factor.solve(W)
+        G = np.ascontiguousarray(W[touched].T @ AW[touched])
+        scale = np.sqrt(np.abs(np.diag(G)))
+        G[np.abs(G) <= G_DROP * np.outer(scale, scale)] = 0.0
+        return StepOperators(
+            step_rows=SparseRows.of(X, dt * K, keep_zeros=keep_zeros),
+            free_forces=np.ascontiguousarray(dt * np.column_stack(forces)),
+            W_columns=W_columns,
+            AW_rows=SparseRows.of(np.zeros((n, m))),
+            G=G,
+            C_rows=C_rows,
+            factor=factor,
+        )
     A_u = np.zeros((n, n))
     A_fK = np.zeros((n, n))
     AW = np.zeros((n, m))
     free_forces = np.zeros((n, 4))
-    forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
     order = np.argsort(block, kind="stable")
     bounds = np.searchsorted(block[order], np.arange(n_blocks + 1))
     for b in range(n_blocks):
@@ -286,15 +447,14 @@ def step_operators(model: Model, dt: float, keep_zeros: bool = False) -> StepOpe
         AW[rows] = B_inv @ W[rows]
         for c, force in enumerate(forces):
             free_forces[rows, c] = A_f @ force[rows]
-    touched = np.flatnonzero(np.any(W != 0.0, axis=1))  # G = W^T B^-1 W over the rows of W
     G = np.ascontiguousarray(W[touched].T @ AW[touched])
     return StepOperators(
         step_rows=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
         free_forces=free_forces,
-        W_columns=SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros),
+        W_columns=W_columns,
         AW_rows=SparseRows.of(AW, keep_zeros=keep_zeros),
         G=G,
-        C_rows=SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros),
+        C_rows=C_rows,
     )
 
 
@@ -555,6 +715,7 @@ class Integrator:
                 self.values,
                 out[written:],
                 self.stop_data,
+                ops.factor_arrays,
             )
             written += n_records
             left -= taken

@@ -1035,6 +1035,27 @@ def _grow_history(hist_phi, hist_ub, int_state):
     return new_phi, new_ub
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def substitute(factor, x, work):
+    """x <- B^-1 x by forward and back substitution through the factor L D U of B
+    (`integrator.Factor`: the gather ``rows``, L and U below and above their unit diagonals by
+    rows, D^-1, the scatter ``columns``), in O(nnz(L) + nnz(U)); ``work`` is scratch of length n.
+    D^-1 scales each row before its sum, out of the chain of dependent rows."""
+    rows, l_start, l_index, l_values, u_start, u_index, u_values, inverse_d, columns = factor
+    n = x.shape[0]
+    for k in range(n):
+        acc = x[rows[k]]
+        for p in range(l_start[k], l_start[k + 1]):
+            acc -= l_values[p] * work[l_index[p]]
+        work[k] = acc
+    for k in range(n - 1, -1, -1):
+        acc = work[k] * inverse_d[k]
+        for p in range(u_start[k], u_start[k + 1]):
+            acc -= u_values[p] * work[u_index[p]]
+        work[k] = acc
+        x[columns[k]] = acc
+
+
 @njit(cache=True, error_model="numpy")
 def _add_work(
     acc,
@@ -1114,6 +1135,7 @@ def advance(
     settings,
     out,
     stop_data=None,
+    factor=None,
 ):
     """Advance the state ``n_steps`` steps, writing one record row to ``out`` after every step
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
@@ -1159,6 +1181,8 @@ def advance(
     aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
+    correction = np.empty(n)  # B^-1 W Lambda on the factorised path
+    work = np.empty(n)  # the substitutions' scratch
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1248,6 +1272,8 @@ def advance(
                     j = step_index[p]
                     acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
                 u_free[i] = acc_u
+            if factor is not None:  # the sums gave the right-hand side: u_free = B^-1 rhs
+                substitute(factor, u_free, work)
             for k in range(m):
                 acc_g = 0.0
                 for p in range(w_start[k], w_start[k + 1]):
@@ -1416,10 +1442,21 @@ def advance(
                 int_state[I_UNCERTIFIED] += 1
                 acc[A_UNCERTIFIED] += 1.0
             finite = True
+            if factor is not None:  # B^-1 W Lambda: W Lambda by W's columns, substituted
+                for i in range(n):
+                    correction[i] = 0.0
+                for k in range(m):
+                    if impulse[k] != 0.0:
+                        for p in range(w_start[k], w_start[k + 1]):
+                            correction[w_index[p]] += w_values[p] * impulse[k]
+                substitute(factor, correction, work)
             for i in range(n):
                 acc_u = u_free[i]
-                for p in range(aw_start[i], aw_start[i + 1]):
-                    acc_u += aw_values[p] * impulse[aw_index[p]]
+                if factor is not None:
+                    acc_u += correction[i]
+                else:
+                    for p in range(aw_start[i], aw_start[i + 1]):
+                        acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
                 q[i] = q_mid[i] + 0.5 * dt * acc_u
                 if not (math.isfinite(acc_u) and math.isfinite(q[i])):
