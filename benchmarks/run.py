@@ -7,8 +7,8 @@ Python interpreter without compiling it (per step), and over "regularised", the 
 integrated by solve_ivp's LSODA, at matched 1 % accuracy (per operating point); a profile of the
 kernel step; peak memory against simulated duration; stop-when-settled against long
 fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
-process with a warm and a cold compilation cache; the kernel's cost per step of the vertical rig
-example against its elements per section N (``--only rig_cost``). Ratios are the result;
+process with a warm and a cold compilation cache; the kernel's cost per step of the vertical and the
+deviated rig examples against their elements per section N (``--only rig_cost``). Ratios are the result;
 absolute times are for context. ``--quick`` makes every measurement small (minutes).
 
 Machine-independent figures: every run measures the fixed calibration workload of
@@ -422,34 +422,37 @@ def settled_vs_fixed(sizes: Sizes) -> dict[str, Any]:
             / sum(r["settled_wall_s"] for r in rows.values())}
 
 
-#: rig cost per step against N: the vertical example at these elements per section
-RIG_COST_RIG = "vertical_3000m"
+#: rig cost per step against N: the vertical and the deviated example at these elements per section
+RIG_COST_RIGS = ("vertical_3000m", "deviated_ast")
 RIG_COST_ELEMENTS = (1, 10, 50, 200)
 
 
 def rig_cost(sizes: Sizes) -> dict[str, Any]:
-    """Kernel cost per step of the vertical example against the elements per section N
-    (`workloads.rig_cost` in a fresh process: best of 3 x ``repeats`` chunks of a few thousand
-    steps, past a 0.2 s transient), each row also as multiples of the calibration loop measured
-    in that process, per degree of freedom, and its growth over the row before against the
-    growth of n (1: linear in N)."""
-    log(f"rig cost per step against N ({RIG_COST_RIG})")
-    run = workload(Side("current", ROOT / "src"), "rig_cost", rig=RIG_COST_RIG,
-                   elements=list(RIG_COST_ELEMENTS), warmup=0.2,
-                   steps=5000 if sizes is FULL else 2000, repeats=3 * sizes.repeats)
-    rows, previous = run["result"]["rows"], None
-    for row in rows:
-        row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
-        row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
-                                               run["calibration"], "process_ns_per_iteration")
-        row["ns_per_step_per_dof"] = row["ns_per_step"] / row["n_dof"]
-        if previous is not None:
-            row["growth_over_dof_growth"] = ((row["process_ns_per_step"]
-                                              / previous["process_ns_per_step"])
-                                             / (row["n_dof"] / previous["n_dof"]))
-        previous = row
-    return {"rig": RIG_COST_RIG, "rows": rows, "calibration": run["calibration"],
-            "load_average": run["load_average"], "threads": run["threads"]}
+    """Kernel cost per step of the examples against the elements per section N
+    (`workloads.rig_cost` in a fresh process per example: best of 3 x ``repeats`` chunks of a few
+    thousand steps, past a 0.2 s transient), each row also as multiples of the calibration loop
+    measured in that process, per degree of freedom, and its growth over the row before against
+    the growth of n (1: linear in N)."""
+    out: dict[str, Any] = {"rigs": {}}
+    for rig in RIG_COST_RIGS:
+        log(f"rig cost per step against N ({rig})")
+        run = workload(Side("current", ROOT / "src"), "rig_cost", rig=rig,
+                       elements=list(RIG_COST_ELEMENTS), warmup=0.2,
+                       steps=5000 if sizes is FULL else 2000, repeats=3 * sizes.repeats)
+        rows, previous = run["result"]["rows"], None
+        for row in rows:
+            row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
+            row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
+                                                   run["calibration"], "process_ns_per_iteration")
+            row["ns_per_step_per_dof"] = row["ns_per_step"] / row["n_dof"]
+            if previous is not None:
+                row["growth_over_dof_growth"] = ((row["process_ns_per_step"]
+                                                  / previous["process_ns_per_step"])
+                                                 / (row["n_dof"] / previous["n_dof"]))
+            previous = row
+        out["rigs"][rig] = {"rows": rows, "calibration": run["calibration"],
+                            "load_average": run["load_average"], "threads": run["threads"]}
+    return out
 
 
 def machine() -> dict[str, Any]:
@@ -692,19 +695,19 @@ def table(results: dict[str, Any]) -> str:
     if mem["runs"]:
         add("growth: peak vs output [MB per simulated s]",
             f"{mem['peak_MB_per_simulated_s']:.3f} vs {mem['output_MB_per_simulated_s']:.3f}")
-    rc = results.get("rig_cost")
-    if rc:
-        lines.append(f"Rig cost per step against N ({rc['rig']}, kernel, fresh process; target "
+    for rig, rc in results.get("rig_cost", {}).get("rigs", {}).items():
+        lines.append(f"Rig cost per step against N ({rig}, kernel, fresh process; target "
                      "<= 2 us at N = 50, linear in N)")
-    for r in (rc or {}).get("rows", []):
-        growth = r.get("growth_over_dof_growth")
-        add(f"N = {r['elements_per_section']} (n {r['n_dof']}, m {r['n_laws']}, dt "
-            f"{r['dt_s']:.3g} s)",
-            f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process = "
-            f"{r['calibrated']['over_compiled_iteration']:.0f} / "
-            f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations, "
-            f"{r['ns_per_step_per_dof']:.1f} ns per DOF"
-            + ("" if growth is None else f", growth / n growth {growth:.2f}"))
+        for r in rc["rows"]:
+            growth = r.get("growth_over_dof_growth")
+            add(f"N = {r['elements_per_section']} (n {r['n_dof']}, m {r['n_laws']}, dt "
+                f"{r['dt_s']:.3g} s, {r.get('path', '?')})",
+                f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process = "
+                f"{r['calibrated']['over_compiled_iteration']:.0f} / "
+                f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations, "
+                f"{r['ns_per_step_per_dof']:.1f} ns per DOF, set-up "
+                f"{r['integrator_s']:.2f} s"
+                + ("" if growth is None else f", growth / n growth {growth:.2f}"))
     sf = results.get("settled_vs_fixed", {"points": {}})
     if sf["points"]:
         lines.append(f"Stop when settled vs fixed {sf['fixed_duration_s']:g} s "

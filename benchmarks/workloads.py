@@ -238,6 +238,16 @@ def rig_cost(
                 "build_s": built["wall_s"],
                 "integrator_s": prepared["wall_s"],
                 "step_operators_s": operators_s,
+                # the step's linear algebra (`StepOperators`: block path or factorised path)
+                "path": (
+                    "factorised" if getattr(integrator.operators, "factor", None) else "block"
+                ),
+                "factor_entries": (
+                    integrator.operators.factor.entries
+                    if getattr(integrator.operators, "factor", None)
+                    else 0
+                ),
+                "G_entries": int((integrator.G != 0.0).sum()),
                 "steps_timed": steps,
                 "ns_per_step": times["wall_s"] / steps * 1e9,
                 "process_ns_per_step": times["process_s"] / steps * 1e9,

@@ -17,17 +17,25 @@ every step (`solve_laws`).
 Sparse step (docs/theory.md §4). With B = M + dt/2 C the step is u_free = A_u u_k + A_f (f0 + f1
 t_M - K q_M - w_a W^c - w_t T^c), gamma_free = W^T u_free, u_{k+1} = u_free + B^-1 W Lambda, with
 A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per step size
-(`integrator.step_operators`) in compressed sparse form: A_u and A_f K on the union of their
-patterns (``step_rows``), A_f f0, A_f f1, A_f w_a, A_f w_t as the columns of ``free_forces``, W by
-columns (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel),
-B^-1 W by rows (``AW_rows``) and C by rows (``C_rows``, the work of the damping); each is a tuple
-(start, index, values) of `integrator.SparseRows` with unsigned indices. A rig's matrices have
-O(n) entries (diagonal M and C in physical coordinates but for the AST's 3 x 3 block, K
-tridiagonal per chain), so a step costs O(n) for n degrees of freedom, the laws aside. Every sum
-runs over the stored entries of its row in ascending column order, the order of the dense products
-this replaced, and a skipped entry is an exact zero, so the records are those of the dense
-computation (tests/test_kernel_sparse.py; the built-in 2- and 3-DOF models store every nonzero of
-their small dense matrices and run as fast as with the dense loops).
+(`integrator.step_operators`) in compressed sparse form, on one of two paths. Block path
+(``factor`` None: B splits into small blocks, the built-in models and rigs without Kelvin-Voigt
+damping): A_u and A_f K on the union of their patterns (``step_rows``), A_f f0, A_f f1, A_f w_a,
+A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factorised path
+(``factor`` the arrays of `integrator.Factor`, P B P^T = L D U: B couples many DOFs, rigs with
+Kelvin-Voigt damping, whose B^-1 is dense): ``step_rows`` holds X = M - dt/2 C and dt K,
+``free_forces`` dt f0, dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side,
+which `substitute` turns into u_free; B^-1 W Lambda is a second substitution of W Lambda, and
+``AW_rows`` is empty. Both: W by columns (``W_columns``; they also give U_b = w_a^T q, Phi_b =
+w_t^T q and the stop's travel) and C by rows (``C_rows``, the work of the damping); each is a
+tuple (start, index, values) of `integrator.SparseRows` with unsigned indices. A rig's matrices
+have O(n) entries (diagonal M in physical coordinates but for the AST's 3 x 3 block, K and the
+Kelvin-Voigt part of C tridiagonal per chain, L and U about 5 entries per row), so a step costs
+O(n) for n degrees of freedom, the laws aside. On the block path every sum runs over the stored
+entries of its row in ascending column order, the order of the dense products this replaced, and
+a skipped entry is an exact zero, so the records are those of the dense computation
+(tests/test_kernel_sparse.py; the built-in 2- and 3-DOF models store every nonzero of their small
+dense matrices and run as fast as with the dense loops); the factorised path agrees with it to
+round-off. Like ``stop_data``, ``factor`` None prunes the factorised branches at compile time.
 
 Columns of W: 0 = wearflat axial (also the direction of W^c, its transpose gives the bit axial
 position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b), then one pair of columns per
@@ -1141,9 +1149,9 @@ def advance(
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
     (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
     warm starts) and acc (running integrals) are updated in place, so that a trajectory does not
-    depend on how it is cut into calls. ``step_rows`` .. ``C_rows``: the step's matrices
-    (`integrator.StepOperators`, see "Sparse step" above); G = W^T B^-1 W, the
-    dense m x m Delassus matrix of the laws.
+    depend on how it is cut into calls. ``step_rows`` .. ``C_rows`` and ``factor``: the step's
+    matrices (`integrator.StepOperators`, see "Sparse step" above; ``factor`` None: the block
+    path); G = W^T B^-1 W, the dense m x m Delassus matrix of the laws.
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""
