@@ -150,18 +150,19 @@ class SolverSettings:
             )
 
 
-def natural_time_scale(model: Model) -> float:
+def natural_time_scale(model: Model, omega_max: float | None = None) -> float:
     """Natural time scale tau [s] of the step error: the smaller of the shortest natural period
-    2 pi/omega_max (`stiffest_frequency`) and the time between two blades 2 pi/(n Omega0), the
-    nominal delay of the depth of cut, eq. (8), that the history lookup interpolates."""
-    period = 2.0 * math.pi / stiffest_frequency(model)
+    2 pi/omega_max (`stiffest_frequency`, or ``omega_max`` [rad/s] where the caller has it) and
+    the time between two blades 2 pi/(n Omega0), the nominal delay of the depth of cut, eq. (8),
+    that the history lookup interpolates."""
+    period = 2.0 * math.pi / (stiffest_frequency(model) if omega_max is None else omega_max)
     return min(period, model.params.blade_delay(model.conditions.Omega0))
 
 
-def accurate_dt(model: Model) -> float:
+def accurate_dt(model: Model, omega_max: float | None = None) -> float:
     """Largest accurate step [s]: MIN_STEPS_PER_PERIOD steps per shortest natural period and
     per time between two blades (`natural_time_scale`)."""
-    return natural_time_scale(model) / MIN_STEPS_PER_PERIOD
+    return natural_time_scale(model, omega_max) / MIN_STEPS_PER_PERIOD
 
 
 def default_dt(model: Model, step_rtol: float = STEP_RTOL) -> float:
@@ -173,15 +174,22 @@ def default_dt(model: Model, step_rtol: float = STEP_RTOL) -> float:
         dt = tau (step_rtol / (STEP_SAFETY C))^(1/p),
 
     bounded by `accurate_dt` (MIN_STEPS_PER_PERIOD steps per tau) and by STABILITY_MARGIN
-    times the explicit stability limit (`stability_limit`)."""
-    tau = natural_time_scale(model)
+    times the explicit stability limit (`stability_limit`). The model's `stiffest_frequency`
+    (an n x n eigenvalue problem) is computed once for all three."""
+    omega_max = stiffest_frequency(model)
+    tau = natural_time_scale(model, omega_max)
     target = tau * math.pow(step_rtol / (STEP_SAFETY * STEP_ERROR_CONSTANT), 1.0 / STEP_ORDER)
-    return min(target, accurate_dt(model), STABILITY_MARGIN * stability_limit(model))
+    return min(
+        target,
+        accurate_dt(model, omega_max),
+        STABILITY_MARGIN * stability_limit(model, omega_max),
+    )
 
 
-def stability_limit(model: Model) -> float:
-    """Explicit stability limit 2 / omega_max of the midpoint scheme [s]."""
-    return 2.0 / stiffest_frequency(model)
+def stability_limit(model: Model, omega_max: float | None = None) -> float:
+    """Explicit stability limit 2 / omega_max of the midpoint scheme [s] (``omega_max``: the
+    model's `stiffest_frequency` [rad/s] where the caller has it)."""
+    return 2.0 / (stiffest_frequency(model) if omega_max is None else omega_max)
 
 
 def bit_disc(model: Model) -> tuple[int, float, float]:
