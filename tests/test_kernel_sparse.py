@@ -219,8 +219,9 @@ def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
 def test_factorised_step_costs_grow_linearly(name: str) -> None:
     """With Kelvin-Voigt damping B^-1 is dense, but what a step reads grows linearly: the
     right-hand side's X and dt K at most 3 entries per DOF plus the AST's block, the factor's L
-    and U (the two substitutions' length) at most 6 per DOF, and G at most 40 entries per law
-    after dropping those below round-off, whatever N."""
+    and U (the two substitutions' length) at most 6 per DOF, whatever N, and G at most 40
+    entries per law after dropping those below round-off (its width grows only like the log of
+    B's off-diagonal ratio, docs/theory.md §4)."""
     for elements in (4, 16, 64):
         model = _rig_model(name, elements)
         ops = step_operators(model, 1e-5)
