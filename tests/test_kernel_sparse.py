@@ -232,13 +232,16 @@ def test_factorised_step_costs_grow_linearly(name: str) -> None:
         assert np.count_nonzero(ops.G) <= 40 * m, elements
 
 
-def test_factorised_step_gives_the_trajectory_of_the_block_inverse() -> None:
-    """The vertical example with its Kelvin-Voigt damping (one chain per axis: B^-1 dense) on
-    the factorised path against the block path (B inverted as one block, the products of a dense
+@pytest.mark.parametrize(("name", "tail"), [("vertical_3000m", 2), ("deviated_ast", 0)])
+def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, tail: int) -> None:
+    """The examples with their Kelvin-Voigt damping (one chain per axis: B^-1 dense) on the
+    factorised path against the block path (B inverted as one block, the products of a dense
     computation): the same positions, velocities, impulses and running integrals (work
     included) to round-off, 1e-12 of each quantity's largest value, over a short run; the
-    counters equal."""
-    model = _rig_model("vertical_3000m", 10)
+    counters equal. The vertical example's W acts on the bit's 2 DOFs only, which the factor
+    orders last (`Factor.tail`: one forward and one back substitution per step), the deviated
+    one's on every contact node (two of each)."""
+    model = _rig_model(name, 10 if tail else 4)
     nominal = nominal_solution(model)
     settings = SolverSettings(work_integrals=True)
     factorised, block = (
@@ -246,6 +249,7 @@ def test_factorised_step_gives_the_trajectory_of_the_block_inverse() -> None:
     )
     block.operators = step_operators(model, block.dt, factorise=False)
     assert factorised.operators.factor is not None and block.operators.factor is None
+    assert factorised.operators.factor.tail == tail
     ch, n, m = factorised.channels, model.n_dof, model.n_laws
     steps = 20
     got = factorised.advance(steps * factorised.dt, record_every=1)

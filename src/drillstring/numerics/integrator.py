@@ -50,6 +50,8 @@ MAX_KERNEL_STEPS = 1 << 18
 #: connected component has more DOFs than this: a block of b DOFs costs b entries per row of the
 #: step's products, a banded factor a few per row whatever the block (`step_operators`)
 FACTOR_MIN_BLOCK = 8
+#: the factor orders W's DOFs last when they are at most this many (`Factor.tail`)
+FACTOR_TAIL = 8
 #: on the factorised path G's entries with |G_ij| <= G_DROP sqrt(G_ii G_jj) are dropped (below
 #: the round-off of the coupling's own bound, docs/theory.md §4 "sparse step")
 G_DROP = 2.0**-53
@@ -263,11 +265,20 @@ class Factor:
     inverse_diagonal: np.ndarray  #: D^-1
     columns: np.ndarray  #: uint64, the scatter of the solution back into the DOF order
 
+    #: the last rows of the factor hold every DOF that W acts on (0: not so, W acts on more
+    #: than FACTOR_TAIL DOFs); then the kernel substitutes back only these rows for gamma_free,
+    #: and L^-1 P W Lambda is nonzero only there, so a step needs one forward and one back
+    #: substitution instead of two of each
+    tail: int = 0
+
     @classmethod
-    def of(cls, B: np.ndarray) -> Factor:
-        """The factor of the symmetric positive definite ``B`` (dense array, sparse pattern)."""
+    def of(cls, B: np.ndarray, last: np.ndarray | None = None) -> Factor:
+        """The factor of the symmetric positive definite ``B`` (dense array, sparse pattern);
+        ``last``: DOFs to order last (the `tail`), None for none."""
         n = B.shape[0]
         order = elimination_order(B)
+        if last is not None:
+            order = np.concatenate((order[~np.isin(order, last)], np.sort(last)))
         lu = splu(
             csc_matrix(B[np.ix_(order, order)]),
             permc_spec="NATURAL",
@@ -280,12 +291,14 @@ class Factor:
         columns[lu.perm_c] = order  # x[order[i]] = z[perm_c[i]]
         U = lu.U.tocsr()
         inverse_diagonal = 1.0 / U.diagonal()
+        in_order = np.array_equal(rows, columns)  # (SuperLU did not permute)
         return cls(
             rows,
             _rows_of(tril(lu.L, k=-1).tocsr()),
             _rows_of(diags(inverse_diagonal) @ triu(U, k=1).tocsr()),
             np.ascontiguousarray(inverse_diagonal, dtype=float),
             columns,
+            last.size if last is not None and in_order else 0,
         )
 
     def solve(self, b: np.ndarray) -> np.ndarray:
@@ -306,13 +319,14 @@ class Factor:
         return out
 
     @property
-    def arrays(self) -> tuple[np.ndarray, ...]:
+    def arrays(self) -> tuple[np.ndarray | int, ...]:
         return (
             self.rows,
             *self.lower.arrays,
             *self.upper.arrays,
             self.inverse_diagonal,
             self.columns,
+            self.tail,
         )
 
     @property
@@ -402,7 +416,7 @@ class StepOperators:
     factor: Factor | None = None
 
     @property
-    def factor_arrays(self) -> tuple[np.ndarray, ...] | None:
+    def factor_arrays(self) -> tuple[np.ndarray | int, ...] | None:
         """The factor as `kernel.advance` takes it (None on the block path)."""
         return None if self.factor is None else self.factor.arrays
 
@@ -426,7 +440,7 @@ def step_operators(
     W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
     C_rows = SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros)
     if factorise:
-        factor = Factor.of(B)
+        factor = Factor.of(B, touched if touched.size <= FACTOR_TAIL else None)
         AW = factor.solve(W)
         G = np.ascontiguousarray(W[touched].T @ AW[touched])
         scale = np.sqrt(np.abs(np.diag(G)))
