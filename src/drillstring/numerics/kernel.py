@@ -25,9 +25,13 @@ A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factori
 Kelvin-Voigt damping, whose B^-1 is dense): ``step_rows`` holds X = M - dt/2 C and dt K,
 ``free_forces`` dt f0, dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side,
 which `substitute` turns into u_free; B^-1 W Lambda is a second substitution of W Lambda, and
-``AW_rows`` is empty. Both: W by columns (``W_columns``; they also give U_b = w_a^T q, Phi_b =
-w_t^T q and the stop's travel) and C by rows (``C_rows``, the work of the damping); each is a
-tuple (start, index, values) of `integrator.SparseRows` with unsigned indices. A rig's matrices
+``AW_rows`` is empty. Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0:
+the vertical rig's bit), only those rows of u_free are substituted back before the laws, L^-1 P
+W Lambda (nonzero only in the tail) is added to the forward result, and one back substitution
+gives u_{k+1}: one forward and one back substitution per step. Both: W by columns
+(``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel) and C by
+rows (``C_rows``, the work of the damping); each is a tuple (start, index, values) of
+`integrator.SparseRows` with unsigned indices. A rig's matrices
 have O(n) entries (diagonal M in physical coordinates but for the AST's 3 x 3 block, K and the
 Kelvin-Voigt part of C tridiagonal per chain, L and U about 5 entries per row), so a step costs
 O(n) for n degrees of freedom, the laws aside. On the block path every sum runs over the stored
