@@ -1048,11 +1048,9 @@ def _grow_history(hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forward(factor, b, work):
+def _forward(rows, l_start, l_index, l_values, b, work):
     """work <- L^-1 P b, the forward substitution through the factor L D U of B
-    (`integrator.Factor`: the gather ``rows``, L and U below and above their unit diagonals by
-    rows, D^-1, the scatter ``columns``, the tail)."""
-    rows, l_start, l_index, l_values = factor[0], factor[1], factor[2], factor[3]
+    (`integrator.Factor`: the gather ``rows``, L below its unit diagonal by rows)."""
     for k in range(b.shape[0]):
         acc = b[rows[k]]
         for p in range(l_start[k], l_start[k + 1]):
@@ -1061,18 +1059,12 @@ def _forward(factor, b, work):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _backward(factor, work, solution, x, last):
+def _backward(u_start, u_index, u_values, inverse_d, columns, work, solution, x, last):
     """The back substitution of ``work`` (= L^-1 P b) from the factor's last row down to row
-    ``last``: solution[k] = D^-1 work[k] - sum_j U_kj solution[j], scattered into x (DOF order);
+    ``last`` (U above its unit diagonal by rows, D^-1, the scatter ``columns``):
+    solution[k] = D^-1 work[k] - sum_j U_kj solution[j], scattered into x (DOF order);
     ``solution`` may be ``work`` itself. D^-1 scales each row before its sum, out of the chain
     of dependent rows."""
-    u_start, u_index, u_values, inverse_d, columns = (
-        factor[4],
-        factor[5],
-        factor[6],
-        factor[7],
-        factor[8],
-    )
     for k in range(work.shape[0] - 1, last - 1, -1):
         acc = work[k] * inverse_d[k]
         for p in range(u_start[k], u_start[k + 1]):
@@ -1084,9 +1076,11 @@ def _backward(factor, work, solution, x, last):
 @njit(cache=True, error_model="numpy", inline="always")
 def substitute(factor, x, work):
     """x <- B^-1 x by forward and back substitution through the factor of B (`_forward`,
-    `_backward`), in O(nnz(L) + nnz(U)); ``work`` is scratch of length n."""
-    _forward(factor, x, work)
-    _backward(factor, work, work, x, 0)
+    `_backward`; ``factor``: the arrays of `integrator.Factor`), in O(nnz(L) + nnz(U));
+    ``work`` is scratch of length n."""
+    rows, l_start, l_index, l_values, u_start, u_index, u_values, inverse_d, columns, _ = factor
+    _forward(rows, l_start, l_index, l_values, x, work)
+    _backward(u_start, u_index, u_values, inverse_d, columns, work, work, x, 0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1214,12 +1208,23 @@ def advance(
     aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    correction = np.empty(n)  # B^-1 W Lambda (or u_{k+1}) on the factorised path
+    correction = np.zeros(n)  # B^-1 W Lambda on the factorised path (stays 0 with a tail)
     work = np.empty(n)  # the substitutions' scratch
     solution = np.empty(n)  # the tail's partial back substitution (factor order)
     tail = 0  # the factor's last rows, which hold every row of W (0: none such)
-    if factor is not None:
-        tail = factor[9]
+    if factor is not None:  # (unpacked once: each unpacking counts references)
+        (
+            f_rows,
+            l_start,
+            l_index,
+            l_values,
+            u_start,
+            u_index,
+            u_values,
+            inverse_d,
+            f_columns,
+            tail,
+        ) = factor
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1310,11 +1315,19 @@ def advance(
                     acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
                 u_free[i] = acc_u
             if factor is not None:  # the sums gave the right-hand side: u_free = B^-1 rhs
-                if tail > 0:  # only W's rows (the factor's last ones) of u_free are needed
-                    _forward(factor, u_free, work)
-                    _backward(factor, work, solution, u_free, n - tail)
-                else:
-                    substitute(factor, u_free, work)
+                _forward(f_rows, l_start, l_index, l_values, u_free, work)
+                # with a tail only W's rows (the factor's last ones) of u_free are needed
+                _backward(
+                    u_start,
+                    u_index,
+                    u_values,
+                    inverse_d,
+                    f_columns,
+                    work,
+                    solution if tail > 0 else work,
+                    u_free,
+                    n - tail if tail > 0 else 0,
+                )
             for k in range(m):
                 acc_g = 0.0
                 for p in range(w_start[k], w_start[k + 1]):
@@ -1484,10 +1497,7 @@ def advance(
                 acc[A_UNCERTIFIED] += 1.0
             finite = True
             if factor is not None:  # W Lambda by W's columns
-                if tail > 0:
-                    for k in range(n - tail, n):
-                        correction[factor[0][k]] = 0.0
-                else:
+                if tail == 0:  # (with a tail, correction is 0 here: W's rows are reset below)
                     for i in range(n):
                         correction[i] = 0.0
                 for k in range(m):
@@ -1495,25 +1505,27 @@ def advance(
                         for p in range(w_start[k], w_start[k + 1]):
                             correction[w_index[p]] += w_values[p] * impulse[k]
                 if tail > 0:  # L^-1 P W Lambda lives in the tail: add it, substitute back
-                    l_start, l_index, l_values = factor[1], factor[2], factor[3]
                     for k in range(n - tail, n):
-                        acc_y = correction[factor[0][k]]
+                        acc_y = correction[f_rows[k]]
                         for p in range(l_start[k], l_start[k + 1]):
                             if l_index[p] >= n - tail:
                                 acc_y -= l_values[p] * solution[l_index[p]]
                         solution[k] = acc_y
                     for k in range(n - tail, n):
                         work[k] += solution[k]
-                    _backward(factor, work, work, correction, 0)  # u_{k+1} itself
-                else:
-                    substitute(factor, correction, work)  # B^-1 W Lambda
+                        correction[f_rows[k]] = 0.0  # (u_free becomes u_{k+1} itself)
+                    _backward(
+                        u_start, u_index, u_values, inverse_d, f_columns, work, work, u_free, 0
+                    )
+                else:  # B^-1 W Lambda
+                    _forward(f_rows, l_start, l_index, l_values, correction, work)
+                    _backward(
+                        u_start, u_index, u_values, inverse_d, f_columns, work, work, correction, 0
+                    )
             for i in range(n):
                 acc_u = u_free[i]
                 if factor is not None:
-                    if tail > 0:
-                        acc_u = correction[i]
-                    else:
-                        acc_u += correction[i]
+                    acc_u += correction[i]
                 else:
                     for p in range(aw_start[i], aw_start[i + 1]):
                         acc_u += aw_values[p] * impulse[aw_index[p]]
