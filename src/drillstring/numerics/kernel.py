@@ -17,17 +17,29 @@ every step (`solve_laws`).
 Sparse step (docs/theory.md §4). With B = M + dt/2 C the step is u_free = A_u u_k + A_f (f0 + f1
 t_M - K q_M - w_a W^c - w_t T^c), gamma_free = W^T u_free, u_{k+1} = u_free + B^-1 W Lambda, with
 A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per step size
-(`integrator.step_operators`) in compressed sparse form: A_u and A_f K on the union of their
-patterns (``step_rows``), A_f f0, A_f f1, A_f w_a, A_f w_t as the columns of ``free_forces``, W by
-columns (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel),
-B^-1 W by rows (``AW_rows``) and C by rows (``C_rows``, the work of the damping); each is a tuple
-(start, index, values) of `integrator.SparseRows` with unsigned indices. A rig's matrices have
-O(n) entries (diagonal M and C in physical coordinates but for the AST's 3 x 3 block, K
-tridiagonal per chain), so a step costs O(n) for n degrees of freedom, the laws aside. Every sum
-runs over the stored entries of its row in ascending column order, the order of the dense products
-this replaced, and a skipped entry is an exact zero, so the records are those of the dense
-computation (tests/test_kernel_sparse.py; the built-in 2- and 3-DOF models store every nonzero of
-their small dense matrices and run as fast as with the dense loops).
+(`integrator.step_operators`) in compressed sparse form, on one of two paths. Block path
+(``factor`` None: B splits into small blocks, the built-in models and rigs without Kelvin-Voigt
+damping): A_u and A_f K on the union of their patterns (``step_rows``), A_f f0, A_f f1, A_f w_a,
+A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factorised path
+(``factor`` the arrays of `integrator.Factor`, P B P^T = L D U: B couples many DOFs, rigs with
+Kelvin-Voigt damping, whose B^-1 is dense): ``step_rows`` holds X = M - dt/2 C and dt K,
+``free_forces`` dt f0, dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side,
+which `substitute` turns into u_free; B^-1 W Lambda is a second substitution of W Lambda, and
+``AW_rows`` is empty. Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0:
+the vertical rig's bit), only those rows of u_free are substituted back before the laws, L^-1 P
+W Lambda (nonzero only in the tail) is added to the forward result, and one back substitution
+gives u_{k+1}: one forward and one back substitution per step. Both: W by columns
+(``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel) and C by
+rows (``C_rows``, the work of the damping); each is a tuple (start, index, values) of
+`integrator.SparseRows` with unsigned indices. A rig's matrices
+have O(n) entries (diagonal M in physical coordinates but for the AST's 3 x 3 block, K and the
+Kelvin-Voigt part of C tridiagonal per chain, L and U about 5 entries per row), so a step costs
+O(n) for n degrees of freedom, the laws aside. On the block path every sum runs over the stored
+entries of its row in ascending column order, the order of the dense products this replaced, and
+a skipped entry is an exact zero, so the records are those of the dense computation
+(tests/test_kernel_sparse.py; the built-in 2- and 3-DOF models store every nonzero of their small
+dense matrices and run as fast as with the dense loops); the factorised path agrees with it to
+round-off. Like ``stop_data``, ``factor`` None prunes the factorised branches at compile time.
 
 Columns of W: 0 = wearflat axial (also the direction of W^c, its transpose gives the bit axial
 position U_b), 1 = wearflat torque (direction of T^c, gives Phi_b), then one pair of columns per
@@ -1035,6 +1047,42 @@ def _grow_history(hist_phi, hist_ub, int_state):
     return new_phi, new_ub
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _forward(rows, l_start, l_index, l_values, b, work):
+    """work <- L^-1 P b, the forward substitution through the factor L D U of B
+    (`integrator.Factor`: the gather ``rows``, L below its unit diagonal by rows)."""
+    for k in range(b.shape[0]):
+        acc = b[rows[k]]
+        for p in range(l_start[k], l_start[k + 1]):
+            acc -= l_values[p] * work[l_index[p]]
+        work[k] = acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _backward(u_start, u_index, u_values, inverse_d, columns, work, solution, x, last):
+    """The back substitution of ``work`` (= L^-1 P b) from the factor's last row down to row
+    ``last`` (U above its unit diagonal by rows, D^-1, the scatter ``columns``):
+    solution[k] = D^-1 work[k] - sum_j U_kj solution[j], scattered into x (DOF order);
+    ``solution`` may be ``work`` itself. D^-1 scales each row before its sum, out of the chain
+    of dependent rows."""
+    for k in range(work.shape[0] - 1, last - 1, -1):
+        acc = work[k] * inverse_d[k]
+        for p in range(u_start[k], u_start[k + 1]):
+            acc -= u_values[p] * solution[u_index[p]]
+        solution[k] = acc
+        x[columns[k]] = acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def substitute(factor, x, work):
+    """x <- B^-1 x by forward and back substitution through the factor of B (`_forward`,
+    `_backward`; ``factor``: the arrays of `integrator.Factor`), in O(nnz(L) + nnz(U));
+    ``work`` is scratch of length n."""
+    rows, l_start, l_index, l_values, u_start, u_index, u_values, inverse_d, columns, _ = factor
+    _forward(rows, l_start, l_index, l_values, x, work)
+    _backward(u_start, u_index, u_values, inverse_d, columns, work, work, x, 0)
+
+
 @njit(cache=True, error_model="numpy")
 def _add_work(
     acc,
@@ -1114,14 +1162,15 @@ def advance(
     settings,
     out,
     stop_data=None,
+    factor=None,
 ):
     """Advance the state ``n_steps`` steps, writing one record row to ``out`` after every step
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
     (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
     warm starts) and acc (running integrals) are updated in place, so that a trajectory does not
-    depend on how it is cut into calls. ``step_rows`` .. ``C_rows``: the step's matrices
-    (`integrator.StepOperators`, see "Sparse step" above); G = W^T B^-1 W, the
-    dense m x m Delassus matrix of the laws.
+    depend on how it is cut into calls. ``step_rows`` .. ``C_rows`` and ``factor``: the step's
+    matrices (`integrator.StepOperators`, see "Sparse step" above; ``factor`` None: the block
+    path); G = W^T B^-1 W, the dense m x m Delassus matrix of the laws.
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""
@@ -1159,6 +1208,23 @@ def advance(
     aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
+    correction = np.zeros(n)  # B^-1 W Lambda on the factorised path (stays 0 with a tail)
+    work = np.empty(n)  # the substitutions' scratch
+    solution = np.empty(n)  # the tail's partial back substitution (factor order)
+    tail = 0  # the factor's last rows, which hold every row of W (0: none such)
+    if factor is not None:  # (unpacked once: each unpacking counts references)
+        (
+            f_rows,
+            l_start,
+            l_index,
+            l_values,
+            u_start,
+            u_index,
+            u_values,
+            inverse_d,
+            f_columns,
+            tail,
+        ) = factor
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1248,6 +1314,20 @@ def advance(
                     j = step_index[p]
                     acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
                 u_free[i] = acc_u
+            if factor is not None:  # the sums gave the right-hand side: u_free = B^-1 rhs
+                _forward(f_rows, l_start, l_index, l_values, u_free, work)
+                # with a tail only W's rows (the factor's last ones) of u_free are needed
+                _backward(
+                    u_start,
+                    u_index,
+                    u_values,
+                    inverse_d,
+                    f_columns,
+                    work,
+                    solution if tail > 0 else work,
+                    u_free,
+                    n - tail if tail > 0 else 0,
+                )
             for k in range(m):
                 acc_g = 0.0
                 for p in range(w_start[k], w_start[k + 1]):
@@ -1416,10 +1496,39 @@ def advance(
                 int_state[I_UNCERTIFIED] += 1
                 acc[A_UNCERTIFIED] += 1.0
             finite = True
+            if factor is not None:  # W Lambda by W's columns
+                if tail == 0:  # (with a tail, correction is 0 here: W's rows are reset below)
+                    for i in range(n):
+                        correction[i] = 0.0
+                for k in range(m):
+                    if impulse[k] != 0.0:
+                        for p in range(w_start[k], w_start[k + 1]):
+                            correction[w_index[p]] += w_values[p] * impulse[k]
+                if tail > 0:  # L^-1 P W Lambda lives in the tail: add it, substitute back
+                    for k in range(n - tail, n):
+                        acc_y = correction[f_rows[k]]
+                        for p in range(l_start[k], l_start[k + 1]):
+                            if l_index[p] >= n - tail:
+                                acc_y -= l_values[p] * solution[l_index[p]]
+                        solution[k] = acc_y
+                    for k in range(n - tail, n):
+                        work[k] += solution[k]
+                        correction[f_rows[k]] = 0.0  # (u_free becomes u_{k+1} itself)
+                    _backward(
+                        u_start, u_index, u_values, inverse_d, f_columns, work, work, u_free, 0
+                    )
+                else:  # B^-1 W Lambda
+                    _forward(f_rows, l_start, l_index, l_values, correction, work)
+                    _backward(
+                        u_start, u_index, u_values, inverse_d, f_columns, work, work, correction, 0
+                    )
             for i in range(n):
                 acc_u = u_free[i]
-                for p in range(aw_start[i], aw_start[i + 1]):
-                    acc_u += aw_values[p] * impulse[aw_index[p]]
+                if factor is not None:
+                    acc_u += correction[i]
+                else:
+                    for p in range(aw_start[i], aw_start[i + 1]):
+                        acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
                 q[i] = q_mid[i] + 0.5 * dt * acc_u
                 if not (math.isfinite(acc_u) and math.isfinite(q[i])):
