@@ -301,3 +301,22 @@ def test_batch_sums_are_the_sums_of_the_array_split_batches():
         np.testing.assert_array_equal(batch_sums(x), expected, err_msg=str(n))
     short = rng.standard_normal(20)
     np.testing.assert_array_equal(batch_sums(short), short)
+
+
+def test_a_few_slow_cycles_are_not_taken_for_a_settled_window() -> None:
+    """AST, lead 45 deg, K_b 50 kN/m, Theta 90 deg, 120 RPM: a slow torsional oscillation (period
+    about 7 s) grows while the bit chatters. Cut into equal batches, a window of 3 such cycles
+    passed the interval test at 20 s with ROP 5.3 % above the final motion's; an irregular window
+    with cycles must hold MIN_IRREGULAR_CYCLES of them, and the settled ROP then agrees with the
+    late average of a long fixed run."""
+    from drillstring.simulation.analysis import MIN_IRREGULAR_CYCLES
+
+    scenario = ds.Scenario(W0=201e3, Omega0=120 * ds.RPM, inclination=90.0, K_b=50e3)
+    settled = ds.solve(ds.Problem("ast", scenario))
+    m = settled.measures
+    assert settled.status == "ok"
+    assert m.cycles == 0 or m.cycles >= MIN_IRREGULAR_CYCLES
+    trajectory = ds.solve(ds.Problem("ast", scenario, stop=ds.StoppingRule(duration=2000.0)))
+    t, x = trajectory.trajectory.t, trajectory.trajectory.bit_position
+    late = (np.interp(t[-1], t, x) - np.interp(1000.0, t, x)) / (t[-1] - 1000.0)
+    assert abs(m.rop - late) <= m.rop_ci + 2e-3 * late, (m.rop, late)

@@ -27,7 +27,9 @@ Three kinds of motion (`MOTIONS`):
   comes from BATCHES batch means of the window with an autocorrelation-based effective sample
   size, widened by any drift between the window's halves beyond their noise
   (`statistics.batch_means_interval`). It is settled when the truncation lies in the first half
-  of the batches, the window holds at least MIN_IRREGULAR_CYCLES cycles (when batched by cycles),
+  of the batches, the window holds no torsional cycle or at least MIN_IRREGULAR_CYCLES of them
+  (however it is batched: a few slow cycles cut into equal batches give strongly correlated
+  batches and can hide an oscillation that still grows),
   the effective sample size is at least MIN_EFFECTIVE_SAMPLES, both half-widths are below the
   relative tolerance, and the mean torsional amplitude grows by at most AMPLITUDE_TREND_RTOL from
   the first half of the window to the second and does not rise steadily through
@@ -77,7 +79,9 @@ AMPLITUDE_TREND_RTOL = 0.25
 AMPLITUDE_SEGMENTS = 4
 #: growth of the segment amplitudes, first to last, above which a steady rise counts as growth
 AMPLITUDE_STEADY_RTOL = 0.01
-#: fewest torsional cycles in an irregular window batched by cycles
+#: fewest torsional cycles in an irregular window that has any (a window of a few slow cycles
+#: settled early: AST, 45 deg, K_b 50 kN/m, Theta 90 deg, 120 RPM stopped at 20 s after 3 cycles
+#: with its ROP 5.3 % above the final motion's, outside its 0.17 % interval)
 MIN_IRREGULAR_CYCLES = 20
 #: bit-speed range (relative to Omega0) below which the motion counts as steady
 STEADY_RANGE = 1e-6
@@ -591,7 +595,7 @@ class Trajectory:
             effective_samples=min(rop.effective_samples, efficiency.effective_samples),
             period=period,
         )
-        enough = cycles >= MIN_IRREGULAR_CYCLES or not by_cycles
+        enough = cycles >= MIN_IRREGULAR_CYCLES or cycles == 0
         growing = not at_cap and (change > AMPLITUDE_TREND_RTOL or rising)
         fewest = MIN_EFFECTIVE_SAMPLES_AT_CAP if at_cap else MIN_EFFECTIVE_SAMPLES
         settled = (
