@@ -493,12 +493,13 @@ def test_ast_design_for_the_deviated_example() -> None:
     assert designed.efficiency > locked.efficiency
 
 
-def test_deviated_stroke_example_hits_its_stops_in_stick_slip() -> None:
-    """The example with stroke limits and preload (deviated_stroke): at the nominal state the
-    tool is open, centimetres from both stops (no stop force: the linear stability analysis
-    takes it), and in the stick-slip of a 6 s run from the paper's initial condition its travel
-    reaches the open stop, whose impulses act (running stop impulse < 0, the stop force non-zero
-    in some records). One element per section: the coarse string of a fast test."""
+def test_deviated_stroke_example_hits_its_open_stop_in_operation() -> None:
+    """The example with stroke limits and preload (deviated_stroke, with the tubulars'
+    Kelvin-Voigt damping): at the nominal state the tool is open, centimetres from both stops (no
+    stop force: the linear stability analysis takes it), and once the torsional oscillation has
+    grown out of the paper's initial condition (first on the stop after 8.7 s, docs/rigs.md §2)
+    its travel reaches the open stop, whose impulses act (running stop impulse < 0, the stop
+    force non-zero in some records). One element per section: the coarse string of a fast test."""
     import drillstring as ds
     from drillstring.numerics.integrator import Channels
     from drillstring.simulation.rigs import RigSetup
@@ -514,7 +515,7 @@ def test_deviated_stroke_example_hits_its_stops_in_stick_slip() -> None:
     travel = float(model.W[:, -1] @ nominal.q_offset)
     assert model.stop.closed + 0.02 < travel < model.stop.open - 0.02 and nominal.lam[-1] == 0.0
     assert math.isfinite(rightmost_root(linearise(model, nominal)).growth_rate)
-    result = ds.solve(ds.Problem(setup, stop=ds.StoppingRule(duration=6.0)))
+    result = ds.solve(ds.Problem(setup, stop=ds.StoppingRule(duration=12.0)))
     records = result.trajectory.records
     channels = Channels(model.n_dof, model.n_laws)
     x = records[:, channels.q : channels.q + model.n_dof] @ model.W[:, -1]
