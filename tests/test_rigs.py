@@ -478,19 +478,24 @@ def test_vertical_example_converges_in_the_element_length() -> None:
 
 @pytest.mark.slow
 def test_ast_design_for_the_deviated_example() -> None:
-    """The paper's current design (45 deg, 1522.5 kN/m) makes the bit bounce in the deviated
-    example; the same spring with a 10 deg lead angle drills without bouncing and faster and more
-    efficiently than the locked tool (measured over 20 s: 5.47 against 2.94 mm/s, 0.570 against
-    0.32), as docs/rigs.md §8.2 measured it: without the tubulars' Kelvin-Voigt damping."""
-    rig = dataclasses.replace(load_rig("deviated_ast"), stiffness_damping=0.0)
-    paper = _fixed_run(rig, 100.0, 20.0)
-    assert paper.status == "bit_bouncing"
-    small_lead = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, lead_angle=10.0))
-    designed = _fixed_run(small_lead, 100.0, 20.0)
-    locked = _fixed_run(rig, 100.0, 20.0, tool=False)
+    """The deviated example as shipped (tubulars' Kelvin-Voigt beta = 1 ms) at its default lead
+    angle, the design of docs/rigs.md §8.2 (20 deg, 1522.5 kN/m), settles to a status ok and drills
+    faster and more efficiently than the locked tool (measured at 100 m elements, automatic stop:
+    4.65 against 2.945 mm/s, 0.487 against 0.315), while 30 deg, past the design study's best
+    25 deg, makes the bit bounce (docs/rigs.md §8.2: the window ends there)."""
+    rig = load_rig("deviated_ast")
+    assert rig.ast is not None and rig.ast.lead_angle == 20.0 and rig.stiffness_damping == 1e-3
+    coarse = sm.Discretisation(element_length=100.0)
+
+    def settled(lead_angle: float | None, tool: bool = True):
+        return simulate(RigSetup(rig, coarse, tool=tool), lead_angle=lead_angle, max_duration=600.0)
+
+    designed, locked = settled(None), settled(None, tool=False)
+    assert designed.status == locked.status == "ok"
     assert designed.counters["bouncing_steps"] == 0
-    assert designed.rop > 1.2 * locked.rop
-    assert designed.efficiency > locked.efficiency
+    assert designed.rop > 1.4 * locked.rop
+    assert designed.efficiency > 1.4 * locked.efficiency
+    assert settled(30.0).status == "bit_bouncing"
 
 
 def test_deviated_stroke_example_hits_its_open_stop_in_operation() -> None:

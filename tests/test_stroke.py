@@ -33,11 +33,13 @@ CLOSED = 0.01
 
 
 def _rig_model(elements: int = 2, **tool: float) -> Model:
-    """The deviated example with the AST's stroke and preload ``tool`` (coarse: fast tests),
-    without the tubulars' Kelvin-Voigt damping (docs/rigs.md §2): its coarse string then
-    stick-slips, which these tests run the stops through."""
+    """The deviated example with the paper's lead angle (45 deg, whatever the example's default)
+    and the AST's stroke and preload ``tool`` (coarse: fast tests), without the tubulars'
+    Kelvin-Voigt damping (docs/rigs.md §2): its coarse string then stick-slips, which these tests
+    run the stops through."""
     rig = load_rig("deviated_ast")
     assert rig.ast is not None
+    tool = {"lead_angle": 45.0, **tool}
     rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool), stiffness_damping=0.0)
     return sm.build(rig, sm.Discretisation(elements_per_section=elements)).model
 
