@@ -410,12 +410,7 @@ def test_rig_command_rejects_bad_input_with_exit_status_2(tmp_path, capsys) -> N
     assert "wob = -5.0 kN is invalid" in capsys.readouterr().err
 
 
-# Slow: convergence in N and the AST design of the deviated example (fixed runs; docs/rigs.md) ---
-def _fixed_run(rig, element_length: float, duration: float, tool: bool = True):
-    built = sm.build(rig, sm.Discretisation(element_length=element_length), tool=tool)
-    return run(built.model, SolverSettings(), duration=duration)
-
-
+# Damping, settling, convergence in N and the AST design of the deviated example (docs/rigs.md) --
 def test_kelvin_voigt_damping_grows_with_the_frequency() -> None:
     """With the mud and bit damping removed, C = beta K_e: every mode of the string is damped
     with the ratio beta omega / 2 (docs/rigs.md §2), Re(s) = -beta |s|^2 / 2 for each root s of
