@@ -79,8 +79,9 @@ def test_sparse_step_gives_the_records_of_the_dense_step(name: str) -> None:
     )
     dense.operators = step_operators(model, dense.dt, keep_zeros=True)
     n, m = model.n_dof, model.n_laws
-    assert dense.operators.step_rows.index.size == n * n
-    assert sparse.operators.step_rows.index.size < n * n or n <= 3
+    if sparse.operators.factor is None:  # (the factorised path's band is dense either way)
+        assert dense.operators.step_rows.index.size == n * n
+        assert sparse.operators.step_rows.index.size < n * n or n <= 3
     steps = round(1.0 / sparse.dt)
     records = sparse.advance(steps * sparse.dt, record_every=1)
     assert np.array_equal(records, dense.advance(steps * dense.dt, record_every=1))
@@ -189,7 +190,9 @@ def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
     """The factor's substitutions (`Factor.solve`, the kernel's `substitute`) give B^-1 b to
     round-off; the factorised path's G equals W^T B^-1 W of the dense inverse to round-off of
     its own bound sqrt(G_ii G_jj) and drops only entries below G_DROP of it, far fewer than it
-    keeps at most a few per law; its right-hand side sums are X and dt K."""
+    keeps at most a few per law; its right-hand side sums are X, dt K and dt times the forces,
+    in the band order (`Band`: the diagonals hold every entry and nothing else), whose
+    positions the factor's rows gather."""
     model = _rig_model("deviated_ast", 8)
     dt = default_dt(model)
     ops = step_operators(model, dt)
@@ -208,26 +211,35 @@ def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
     assert np.all(np.abs(ops.G - G) <= 1e-13 * bound)
     dropped = (ops.G == 0.0) & (G != 0.0)
     assert np.all(np.abs(G[dropped]) <= 2 * G_DROP * bound[dropped])
-    n = model.n_dof
-    step = _dense(ops.step_rows, n)
-    assert np.array_equal(step[:, :, 0], M - 0.5 * dt * C)
-    assert np.array_equal(step[:, :, 1], dt * K)
+    assert ops.band is not None
+    n, w = model.n_dof, ops.band.width
+    order = ops.band.order.astype(np.int64)
+    band = np.zeros((n, n + 2 * w, 2))  # row i, column i + d - w + w = i + d
+    for d in range(2 * w + 1):
+        band[np.arange(n), np.arange(n) + d] = ops.band.diagonals[d].T
+    for part, matrix in enumerate((M - 0.5 * dt * C, dt * K)):
+        assert np.array_equal(band[:, w : n + w, part], matrix[np.ix_(order, order)])
+        assert not np.any(band[:, :w, part]) and not np.any(band[:, n + w :, part])
+    forces = np.column_stack((model.f0, model.f1, W[:, 0], W[:, 1]))
+    assert np.array_equal(ops.band.forces, dt * forces[order].T)
+    assert np.array_equal(order[ops.band.gather.astype(np.int64)], ops.factor.rows)
     assert ops.AW_rows.index.size == 0
 
 
 @pytest.mark.parametrize("name", ["vertical_3000m", "deviated_ast"])
 def test_factorised_step_costs_grow_linearly(name: str) -> None:
     """With Kelvin-Voigt damping B^-1 is dense, but what a step reads grows linearly: the
-    right-hand side's X and dt K at most 3 entries per DOF plus the AST's block, the factor's L
-    and U (the two substitutions' length) at most 6 per DOF, whatever N, and G at most 40
+    right-hand side's band of X and dt K at most 7 diagonals (half-width 1 for the vertical
+    example's chains, 3 with the deviated one's AST), the factor's L and U (the two
+    substitutions' length) at most 6 per DOF, whatever N, and G at most 40
     entries per law after dropping those below round-off (its width grows only like the log of
     B's off-diagonal ratio, docs/theory.md §4)."""
     for elements in (4, 16, 64):
         model = _rig_model(name, elements)
         ops = step_operators(model, 1e-5)
         n, m = model.n_dof, model.n_laws
-        assert ops.factor is not None
-        assert ops.step_rows.index.size <= 3 * n + 12, elements
+        assert ops.factor is not None and ops.band is not None
+        assert ops.band.width <= (1 if name == "vertical_3000m" else 3), elements
         assert ops.factor.entries <= 6 * n, elements
         assert np.count_nonzero(ops.G) <= 40 * m, elements
 

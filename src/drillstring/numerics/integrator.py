@@ -335,6 +335,53 @@ class Factor:
         return int(self.lower.index.size + self.upper.index.size + self.inverse_diagonal.size)
 
 
+@dataclass(frozen=True)
+class Band:
+    """The right-hand side of the factorised step, dt f0 + dt f1 t_M - dt w_a W^c - dt w_t T^c +
+    X u_k - dt K q_M, as dense diagonals in a band order (the reverse Cuthill-McKee order of the
+    pattern of X and K: half-width w = 1 for a chain, 3 for the deviated example's AST): band
+    position i holds DOF order[i], and the sum over the 2 w + 1 diagonals runs down contiguous
+    arrays without index loads (`kernel.advance` gathers u_k and q_M into the band order once
+    per step); the factor's row k takes band position gather[k]."""
+
+    order: np.ndarray  #: uint64, the DOF at each band position
+    forces: np.ndarray  #: 4 x n: dt f0, dt f1, dt w_a, dt w_t in the band order
+    diagonals: np.ndarray  #: (2w+1) x 2 x n: [d, 0, i] = X_{i, i+d-w}, [d, 1, i] = dt K_{i, i+d-w}
+    gather: np.ndarray  #: uint64, the band position of the factor's row k (its b[rows[k]])
+
+    @classmethod
+    def of(cls, X: np.ndarray, dtK: np.ndarray, forces: np.ndarray, factor: Factor) -> Band:
+        """The band of X and dt K (dense arrays, sparse pattern), ``forces`` n x 4 (dt f0, dt
+        f1, dt w_a, dt w_t), for the rows of ``factor``."""
+        n = X.shape[0]
+        pattern = csr_matrix((X != 0.0) | (dtK != 0.0))
+        order = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
+        position = np.empty_like(order)
+        position[order] = np.arange(n)
+        rows, columns = pattern.nonzero()
+        offsets = position[columns] - position[rows]
+        w = int(np.max(np.abs(offsets))) if offsets.size else 0
+        diagonals = np.zeros((2 * w + 1, 2, n))
+        at = position[rows]
+        diagonals[offsets + w, 0, at] = X[rows, columns]
+        diagonals[offsets + w, 1, at] = dtK[rows, columns]
+        return cls(
+            order.astype(np.uint64),
+            np.ascontiguousarray(forces[order].T, dtype=float),
+            diagonals,
+            position[factor.rows.astype(np.int64)].astype(np.uint64),
+        )
+
+    @property
+    def width(self) -> int:
+        """The half-width w of the band."""
+        return (self.diagonals.shape[0] - 1) // 2
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        return self.order, self.forces, self.diagonals, self.gather
+
+
 def elimination_order(B: np.ndarray) -> np.ndarray:
     """The DOF order of B's factor: the reverse Cuthill-McKee order of its pattern (a band of
     half-width b: b = 1 for a chain), cut into consecutive groups of b rows, which couple only
@@ -387,10 +434,10 @@ class StepOperators:
     (`kernel.advance`); free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a,
     w_t = W's columns 0 and 1, the directions of W^c and T^c); AW_rows: B^-1 W by rows.
 
-    Factorised path (``factor`` a `Factor` of B): step_rows: X and dt K, free_forces: dt f0,
-    dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side, which the kernel
-    substitutes through the factor (u_free = B^-1 rhs); AW_rows is empty: B^-1 W Lambda is a
-    second substitution of W Lambda.
+    Factorised path (``factor`` a `Factor` of B): the right-hand side from ``band`` (X and dt
+    K as dense diagonals, dt f0, dt f1, dt w_a, dt w_t, all in a band order, `Band`), which the
+    kernel substitutes through the factor (u_free = B^-1 rhs); step_rows, free_forces and
+    AW_rows are empty (zero): B^-1 W Lambda is a second substitution of W Lambda.
 
     Both: W_columns: W by columns; G = W^T B^-1 W (dense, m x m, the Delassus matrix of
     `kernel.solve_laws`; on the factorised path without its entries below G_DROP sqrt(G_ii
@@ -414,11 +461,14 @@ class StepOperators:
     G: np.ndarray
     C_rows: SparseRows
     factor: Factor | None = None
+    band: Band | None = None
 
     @property
     def factor_arrays(self) -> tuple[np.ndarray | int, ...] | None:
-        """The factor as `kernel.advance` takes it (None on the block path)."""
-        return None if self.factor is None else self.factor.arrays
+        """The factor and the band as `kernel.advance` takes them (None on the block path)."""
+        if self.factor is None or self.band is None:
+            return None
+        return (*self.factor.arrays, *self.band.arrays)
 
 
 def step_operators(
@@ -446,13 +496,14 @@ def step_operators(
         scale = np.sqrt(np.abs(np.diag(G)))
         G[np.abs(G) <= G_DROP * np.outer(scale, scale)] = 0.0
         return StepOperators(
-            step_rows=SparseRows.of(X, dt * K, keep_zeros=keep_zeros),
-            free_forces=np.ascontiguousarray(dt * np.column_stack(forces)),
+            step_rows=SparseRows.of(np.zeros((n, n)), np.zeros((n, n))),
+            free_forces=np.zeros((n, 4)),
             W_columns=W_columns,
             AW_rows=SparseRows.of(np.zeros((n, m))),
             G=G,
             C_rows=C_rows,
             factor=factor,
+            band=Band.of(X, dt * K, dt * np.column_stack(forces), factor),
         )
     A_u = np.zeros((n, n))
     A_fK = np.zeros((n, n))

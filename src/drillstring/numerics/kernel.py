@@ -1224,7 +1224,15 @@ def advance(
             inverse_d,
             f_columns,
             tail,
+            band_order,
+            band_forces,
+            diagonals,
+            band_gather,
         ) = factor
+        half = (diagonals.shape[0] - 1) // 2  # the band's half-width w
+        u_band = np.zeros(n + 2 * half)  # u_k and q_M in the band order, w zeros either side
+        q_band = np.zeros(n + 2 * half)
+        rhs = np.empty(n)  # the right-hand side in the band order
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1302,20 +1310,36 @@ def advance(
                 cutting = False
             w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
             t_cut = k_torque * depth if cutting else 0.0
-            # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
-            for i in range(n):
-                acc_u = (
-                    free_forces[i, 0]
-                    + free_forces[i, 1] * t_mid
-                    - free_forces[i, 2] * w_cut
-                    - free_forces[i, 3] * t_cut
-                )
-                for p in range(step_start[i], step_start[i + 1]):
-                    j = step_index[p]
-                    acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
-                u_free[i] = acc_u
-            if factor is not None:  # the sums gave the right-hand side: u_free = B^-1 rhs
-                _forward(f_rows, l_start, l_index, l_values, u_free, work)
+            if factor is None:  # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c)
+                for i in range(n):
+                    acc_u = (
+                        free_forces[i, 0]
+                        + free_forces[i, 1] * t_mid
+                        - free_forces[i, 2] * w_cut
+                        - free_forces[i, 3] * t_cut
+                    )
+                    for p in range(step_start[i], step_start[i + 1]):
+                        j = step_index[p]
+                        acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
+                    u_free[i] = acc_u
+            else:  # the right-hand side by the band's diagonals, then u_free = B^-1 rhs
+                for i in range(n):
+                    j = band_order[i]
+                    u_band[half + i] = u[j]
+                    q_band[half + i] = q_mid[j]
+                for i in range(n):
+                    rhs[i] = (
+                        band_forces[0, i]
+                        + band_forces[1, i] * t_mid
+                        - band_forces[2, i] * w_cut
+                        - band_forces[3, i] * t_cut
+                    )
+                for d in range(diagonals.shape[0]):  # X u_k - dt K q_M, one diagonal at a time
+                    for i in range(n):
+                        rhs[i] += diagonals[d, 0, i] * u_band[i + d] - diagonals[d, 1, i] * q_band[
+                            i + d
+                        ]
+                _forward(band_gather, l_start, l_index, l_values, rhs, work)
                 # with a tail only W's rows (the factor's last ones) of u_free are needed
                 _backward(
                     u_start,
