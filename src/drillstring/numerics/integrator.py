@@ -375,7 +375,7 @@ class Band:
     @property
     def width(self) -> int:
         """The half-width w of the band."""
-        return (self.diagonals.shape[0] - 1) // 2
+        return int(self.diagonals.shape[0] - 1) // 2
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:

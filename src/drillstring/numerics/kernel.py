@@ -22,11 +22,15 @@ A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per st
 damping): A_u and A_f K on the union of their patterns (``step_rows``), A_f f0, A_f f1, A_f w_a,
 A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factorised path
 (``factor`` the arrays of `integrator.Factor`, P B P^T = L D U: B couples many DOFs, rigs with
-Kelvin-Voigt damping, whose B^-1 is dense): ``step_rows`` holds X = M - dt/2 C and dt K,
-``free_forces`` dt f0, dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side,
-which `substitute` turns into u_free; B^-1 W Lambda is a second substitution of W Lambda, and
-``AW_rows`` is empty. Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0:
-the vertical rig's bit), only those rows of u_free are substituted back before the laws, L^-1 P
+Kelvin-Voigt damping, whose B^-1 is dense, followed in the tuple by the arrays of
+`integrator.Band`): the right-hand side X u_k - dt K q_M + dt (f0 + f1 t_M - w_a W^c - w_t T^c),
+X = M - dt/2 C, is summed diagonal by diagonal in a band order (X and dt K as dense diagonals,
+u_k and q_M gathered into that order once per step: contiguous loops without index loads,
+about half the cost of sums over compressed rows, the gather included), and the forward
+substitution gathers it into the factor's order; B^-1 W Lambda is a second substitution of W
+Lambda; ``step_rows`` and ``AW_rows`` (no entries) and ``free_forces`` (zeros) are unused.
+Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0: the vertical rig's
+bit), only those rows of u_free are substituted back before the laws, L^-1 P
 W Lambda (nonzero only in the tail) is added to the forward result, and one back substitution
 gives u_{k+1}: one forward and one back substitution per step. Both: W by columns
 (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel) and C by
@@ -1336,9 +1340,9 @@ def advance(
                     )
                 for d in range(diagonals.shape[0]):  # X u_k - dt K q_M, one diagonal at a time
                     for i in range(n):
-                        rhs[i] += diagonals[d, 0, i] * u_band[i + d] - diagonals[d, 1, i] * q_band[
-                            i + d
-                        ]
+                        rhs[i] += (
+                            diagonals[d, 0, i] * u_band[i + d] - diagonals[d, 1, i] * q_band[i + d]
+                        )
                 _forward(band_gather, l_start, l_index, l_values, rhs, work)
                 # with a tail only W's rows (the factor's last ones) of u_free are needed
                 _backward(
