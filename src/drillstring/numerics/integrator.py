@@ -341,10 +341,12 @@ class Band:
     X u_k - dt K q_M, as dense diagonals in a band order (the reverse Cuthill-McKee order of the
     pattern of X and K: half-width w = 1 for a chain, 3 for the deviated example's AST): band
     position i holds DOF order[i], and the sum over the 2 w + 1 diagonals runs down contiguous
-    arrays without index loads (`kernel.advance` gathers u_k and q_M into the band order once
-    per step); the factor's row k takes band position gather[k]."""
+    arrays without index loads (`kernel.advance` keeps u_k and q_M in the band order as well,
+    written to band position position[i] where a step updates DOF i); the factor's row k takes
+    band position gather[k]."""
 
     order: np.ndarray  #: uint64, the DOF at each band position
+    position: np.ndarray  #: uint64, the band position of each DOF
     forces: np.ndarray  #: 4 x n: dt f0, dt f1, dt w_a, dt w_t in the band order
     diagonals: np.ndarray  #: (2w+1) x 2 x n: [d, 0, i] = X_{i, i+d-w}, [d, 1, i] = dt K_{i, i+d-w}
     gather: np.ndarray  #: uint64, the band position of the factor's row k (its b[rows[k]])
@@ -367,6 +369,7 @@ class Band:
         diagonals[offsets + w, 1, at] = dtK[rows, columns]
         return cls(
             order.astype(np.uint64),
+            position.astype(np.uint64),
             np.ascontiguousarray(forces[order].T, dtype=float),
             diagonals,
             position[factor.rows.astype(np.int64)].astype(np.uint64),
@@ -379,7 +382,7 @@ class Band:
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
-        return self.order, self.forces, self.diagonals, self.gather
+        return self.position, self.forces, self.diagonals, self.gather
 
 
 def elimination_order(B: np.ndarray) -> np.ndarray:

@@ -25,8 +25,8 @@ A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factori
 Kelvin-Voigt damping, whose B^-1 is dense, followed in the tuple by the arrays of
 `integrator.Band`): the right-hand side X u_k - dt K q_M + dt (f0 + f1 t_M - w_a W^c - w_t T^c),
 X = M - dt/2 C, is summed diagonal by diagonal in a band order (X and dt K as dense diagonals,
-u_k and q_M gathered into that order once per step: contiguous loops without index loads,
-about half the cost of sums over compressed rows, the gather included), and the forward
+u_k and q_M also kept in that order, written where a step updates u and q: contiguous loops
+without index loads, about half the cost of sums over compressed rows), and the forward
 substitution gathers it into the factor's order; B^-1 W Lambda is a second substitution of W
 Lambda; ``step_rows`` and ``AW_rows`` (no entries) and ``free_forces`` (zeros) are unused.
 Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0: the vertical rig's
@@ -1228,7 +1228,7 @@ def advance(
             inverse_d,
             f_columns,
             tail,
-            band_order,
+            band_position,
             band_forces,
             diagonals,
             band_gather,
@@ -1237,6 +1237,10 @@ def advance(
         u_band = np.zeros(n + 2 * half)  # u_k and q_M in the band order, w zeros either side
         q_band = np.zeros(n + 2 * half)
         rhs = np.empty(n)  # the right-hand side in the band order
+        for i in range(n):  # (then kept up to date where each step updates u and q)
+            j = half + band_position[i]
+            u_band[j] = u[i]
+            q_band[j] = q[i] + 0.5 * dt * u[i]
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1327,10 +1331,6 @@ def advance(
                         acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
                     u_free[i] = acc_u
             else:  # the right-hand side by the band's diagonals, then u_free = B^-1 rhs
-                for i in range(n):
-                    j = band_order[i]
-                    u_band[half + i] = u[j]
-                    q_band[half + i] = q_mid[j]
                 for i in range(n):
                     rhs[i] = (
                         band_forces[0, i]
@@ -1559,6 +1559,10 @@ def advance(
                         acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
                 q[i] = q_mid[i] + 0.5 * dt * acc_u
+                if factor is not None:  # u_{k+1} and the next step's q_M in the band order
+                    j = half + band_position[i]
+                    u_band[j] = acc_u
+                    q_band[j] = q[i] + 0.5 * dt * acc_u
                 if not (math.isfinite(acc_u) and math.isfinite(q[i])):
                     finite = False
             for k in range(m):
