@@ -22,11 +22,15 @@ A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per st
 damping): A_u and A_f K on the union of their patterns (``step_rows``), A_f f0, A_f f1, A_f w_a,
 A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factorised path
 (``factor`` the arrays of `integrator.Factor`, P B P^T = L D U: B couples many DOFs, rigs with
-Kelvin-Voigt damping, whose B^-1 is dense): ``step_rows`` holds X = M - dt/2 C and dt K,
-``free_forces`` dt f0, dt f1, dt w_a, dt w_t, so that the same sums give the right-hand side,
-which `substitute` turns into u_free; B^-1 W Lambda is a second substitution of W Lambda, and
-``AW_rows`` is empty. Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0:
-the vertical rig's bit), only those rows of u_free are substituted back before the laws, L^-1 P
+Kelvin-Voigt damping, whose B^-1 is dense, followed in the tuple by the arrays of
+`integrator.Band`): the right-hand side X u_k - dt K q_M + dt (f0 + f1 t_M - w_a W^c - w_t T^c),
+X = M - dt/2 C, is summed diagonal by diagonal in a band order (X and dt K as dense diagonals,
+u_k and q_M also kept in that order, written where a step updates u and q: contiguous loops
+without index loads, about half the cost of sums over compressed rows), and the forward
+substitution gathers it into the factor's order; B^-1 W Lambda is a second substitution of W
+Lambda; ``step_rows`` and ``AW_rows`` (no entries) and ``free_forces`` (zeros) are unused.
+Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0: the vertical rig's
+bit), only those rows of u_free are substituted back before the laws, L^-1 P
 W Lambda (nonzero only in the tail) is added to the forward result, and one back substitution
 gives u_{k+1}: one forward and one back substitution per step. Both: W by columns
 (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel) and C by
@@ -1224,7 +1228,19 @@ def advance(
             inverse_d,
             f_columns,
             tail,
+            band_position,
+            band_forces,
+            diagonals,
+            band_gather,
         ) = factor
+        half = (diagonals.shape[0] - 1) // 2  # the band's half-width w
+        u_band = np.zeros(n + 2 * half)  # u_k and q_M in the band order, w zeros either side
+        q_band = np.zeros(n + 2 * half)
+        rhs = np.empty(n)  # the right-hand side in the band order
+        for i in range(n):  # (then kept up to date where each step updates u and q)
+            j = half + band_position[i]
+            u_band[j] = u[i]
+            q_band[j] = q[i] + 0.5 * dt * u[i]
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1302,20 +1318,32 @@ def advance(
                 cutting = False
             w_cut = k_cut * depth if cutting else 0.0  # eq. (6)
             t_cut = k_torque * depth if cutting else 0.0
-            # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c), with A_f folded in
-            for i in range(n):
-                acc_u = (
-                    free_forces[i, 0]
-                    + free_forces[i, 1] * t_mid
-                    - free_forces[i, 2] * w_cut
-                    - free_forces[i, 3] * t_cut
-                )
-                for p in range(step_start[i], step_start[i + 1]):
-                    j = step_index[p]
-                    acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
-                u_free[i] = acc_u
-            if factor is not None:  # the sums gave the right-hand side: u_free = B^-1 rhs
-                _forward(f_rows, l_start, l_index, l_values, u_free, work)
+            if factor is None:  # u_free = A_u u + A_f (f0 + f1 t_M - K q_M - w_a W^c - w_t T^c)
+                for i in range(n):
+                    acc_u = (
+                        free_forces[i, 0]
+                        + free_forces[i, 1] * t_mid
+                        - free_forces[i, 2] * w_cut
+                        - free_forces[i, 3] * t_cut
+                    )
+                    for p in range(step_start[i], step_start[i + 1]):
+                        j = step_index[p]
+                        acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
+                    u_free[i] = acc_u
+            else:  # the right-hand side by the band's diagonals, then u_free = B^-1 rhs
+                for i in range(n):
+                    rhs[i] = (
+                        band_forces[0, i]
+                        + band_forces[1, i] * t_mid
+                        - band_forces[2, i] * w_cut
+                        - band_forces[3, i] * t_cut
+                    )
+                for d in range(diagonals.shape[0]):  # X u_k - dt K q_M, one diagonal at a time
+                    for i in range(n):
+                        rhs[i] += (
+                            diagonals[d, 0, i] * u_band[i + d] - diagonals[d, 1, i] * q_band[i + d]
+                        )
+                _forward(band_gather, l_start, l_index, l_values, rhs, work)
                 # with a tail only W's rows (the factor's last ones) of u_free are needed
                 _backward(
                     u_start,
@@ -1531,6 +1559,10 @@ def advance(
                         acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
                 q[i] = q_mid[i] + 0.5 * dt * acc_u
+                if factor is not None:  # u_{k+1} and the next step's q_M in the band order
+                    j = half + band_position[i]
+                    u_band[j] = acc_u
+                    q_band[j] = q[i] + 0.5 * dt * acc_u
                 if not (math.isfinite(acc_u) and math.isfinite(q[i])):
                     finite = False
             for k in range(m):
