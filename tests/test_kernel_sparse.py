@@ -204,7 +204,7 @@ def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
     assert np.max(np.abs(B @ x - b)) <= 1e-14 * np.max(np.abs(b))
     for column in range(b.shape[1]):
         y = b[:, column].copy()
-        kernel.substitute(ops.factor.arrays, y, np.zeros(y.size + 2 * ops.factor.width))
+        kernel.substitute(ops.factor.arrays, y, np.empty_like(y))
         assert np.max(np.abs(y - x[:, column])) <= 1e-14 * np.max(np.abs(x))
     G = W.T @ np.linalg.solve(B, W)
     bound = np.sqrt(np.outer(np.diag(G), np.diag(G)))
@@ -222,7 +222,7 @@ def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
         assert not np.any(band[:, :w, part]) and not np.any(band[:, n + w :, part])
     forces = np.column_stack((model.f0, model.f1, W[:, 0], W[:, 1]))
     assert np.array_equal(ops.band.forces, dt * forces[order].T)
-    assert np.array_equal(ops.band.order, ops.factor.order)
+    assert np.array_equal(order[ops.band.gather.astype(np.int64)], ops.factor.rows)
     assert ops.AW_rows.index.size == 0
 
 
@@ -239,7 +239,7 @@ def test_factorised_step_costs_grow_linearly(name: str) -> None:
         ops = step_operators(model, 1e-5)
         n, m = model.n_dof, model.n_laws
         assert ops.factor is not None and ops.band is not None
-        assert ops.band.width <= (2 if name == "vertical_3000m" else 3), elements
+        assert ops.band.width <= (1 if name == "vertical_3000m" else 3), elements
         assert ops.factor.entries <= 6 * n, elements
         assert np.count_nonzero(ops.G) <= 40 * m, elements
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse import csc_matrix, csr_matrix, diags, identity, tril, triu
-from scipy.sparse.csgraph import breadth_first_order, connected_components, reverse_cuthill_mckee
+from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 from scipy.sparse.linalg import splu, spsolve_triangular
 
 from drillstring import interrupt
@@ -50,7 +50,7 @@ MAX_KERNEL_STEPS = 1 << 18
 #: connected component has more DOFs than this: a block of b DOFs costs b entries per row of the
 #: step's products, a banded factor a few per row whatever the block (`step_operators`)
 FACTOR_MIN_BLOCK = 8
-#: the factor orders W's DOFs last when they are at most this many (`band_order`, `Factor.tail`)
+#: the factor orders W's DOFs last when they are at most this many (`Factor.tail`)
 FACTOR_TAIL = 8
 #: on the factorised path G's entries with |G_ij| <= G_DROP sqrt(G_ii G_jj) are dropped (below
 #: the round-off of the coupling's own bound, docs/theory.md §4 "sparse step")
@@ -252,119 +252,115 @@ class SparseRows:
 
 @dataclass(frozen=True)
 class Factor:
-    """The banded factorisation P B P^T = L D U of B = M + dt/2 C (symmetric positive definite:
-    U = L^T, no pivoting, so the fill stays inside the band) in a band order P (`band_order`,
-    half-width w), for forward and back substitution in the kernel (`kernel.substitute`): L
-    below and D^-1 U above their unit diagonals as w dense diagonals each, so that both
-    substitutions run down contiguous arrays without index loads, in the band order in which
-    the kernel keeps the right-hand side (`Band`), in O(n w)."""
+    """A sparse factorisation of B = M + dt/2 C for forward and back substitution in the kernel
+    (`kernel.substitute`): Pr P B P^T Pc = L D U with P the ordering of `elimination_order` (few
+    fill-in entries, and rows that do not depend on each other next to each other) and Pr, Pc
+    SuperLU's permutations (the identity for the positive definite B with the given column order
+    and no pivoting), L and U with unit diagonals. x = B^-1 b is then work[k] = b[rows[k]], L's
+    substitution, D^-1 and U's, x[columns[k]] = work[k], in O(nnz(L) + nnz(U)) = O(n)."""
 
-    order: np.ndarray  #: uint64, the DOF at each band position
-    position: np.ndarray  #: uint64, the band position of each DOF
-    offsets: np.ndarray  #: int64, ascending: the offsets d of L's and U's nonzero diagonals
-    lower: np.ndarray  #: offsets x n: lower[j, i] = L_{i, i-d}, d = offsets[j] (0 for i < d)
-    upper: np.ndarray  #: offsets x n: upper[j, i] = (D^-1 U)_{i, i+d} (0 for i + d >= n)
+    rows: np.ndarray  #: uint64, the gather of b into the factor's order
+    lower: SparseRows  #: L below its unit diagonal, by rows
+    upper: SparseRows  #: U above its unit diagonal, by rows
     inverse_diagonal: np.ndarray  #: D^-1
+    columns: np.ndarray  #: uint64, the scatter of the solution back into the DOF order
 
-    #: the factor's last rows hold every DOF that W acts on: the kernel substitutes back only
-    #: these rows for gamma_free, and L^-1 P W Lambda is nonzero only there, so that a step
-    #: needs one full forward and one full back substitution and two of this length
-    #: (`band_order` puts W's DOFs last where they are at most FACTOR_TAIL)
-    tail: int
+    #: the last rows of the factor hold every DOF that W acts on (0: not so, W acts on more
+    #: than FACTOR_TAIL DOFs); then the kernel substitutes back only these rows for gamma_free,
+    #: and L^-1 P W Lambda is nonzero only there, so a step needs one forward and one back
+    #: substitution instead of two of each
+    tail: int = 0
 
     @classmethod
-    def of(cls, B: np.ndarray, order: np.ndarray, last: np.ndarray) -> Factor:
-        """The factor of the symmetric positive definite ``B`` (dense array, sparse pattern)
-        in the band order ``order``; ``last``: the DOFs W acts on (they set `tail`)."""
+    def of(cls, B: np.ndarray, last: np.ndarray | None = None) -> Factor:
+        """The factor of the symmetric positive definite ``B`` (dense array, sparse pattern);
+        ``last``: DOFs to order last (the `tail`), None for none."""
         n = B.shape[0]
-        position = np.empty_like(order)
-        position[order] = np.arange(n)
+        order = elimination_order(B)
+        if last is not None:
+            order = np.concatenate((order[~np.isin(order, last)], np.sort(last)))
         lu = splu(
             csc_matrix(B[np.ix_(order, order)]),
             permc_spec="NATURAL",
             diag_pivot_thresh=0.0,
             options={"SymmetricMode": True},
         )
-        if not (np.array_equal(lu.perm_r, np.arange(n)) and np.array_equal(lu.perm_c, lu.perm_r)):
-            raise ValueError("B = M + dt/2 C is not positive definite: the factor pivoted")
-        L = tril(lu.L, k=-1).tocoo()
+        rows = np.empty(n, dtype=np.uint64)
+        rows[lu.perm_r] = order  # work[perm_r[j]] = b[order[j]]
+        columns = np.empty(n, dtype=np.uint64)
+        columns[lu.perm_c] = order  # x[order[i]] = z[perm_c[i]]
         U = lu.U.tocsr()
         inverse_diagonal = 1.0 / U.diagonal()
-        U = (diags(inverse_diagonal) @ triu(U, k=1)).tocoo()
-        offsets = np.union1d(L.row - L.col, U.col - U.row).astype(np.int64)
-        if offsets.size == 0:
-            offsets = np.ones(1, dtype=np.int64)
-        lower = np.zeros((offsets.size, n))
-        lower[np.searchsorted(offsets, L.row - L.col), L.row] = L.data
-        upper = np.zeros((offsets.size, n))
-        upper[np.searchsorted(offsets, U.col - U.row), U.row] = U.data
+        in_order = np.array_equal(rows, columns)  # (SuperLU did not permute)
         return cls(
-            order.astype(np.uint64),
-            position.astype(np.uint64),
-            offsets,
-            lower,
-            upper,
+            rows,
+            _rows_of(tril(lu.L, k=-1).tocsr()),
+            _rows_of(diags(inverse_diagonal) @ triu(U, k=1).tocsr()),
             np.ascontiguousarray(inverse_diagonal, dtype=float),
-            int(n - np.min(position[last], initial=n)) if last.size else 0,
+            columns,
+            last.size if last is not None and in_order else 0,
         )
-
-    @property
-    def width(self) -> int:
-        """The half-width w of the factor's band."""
-        return int(self.offsets[-1])
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """B^-1 b for the columns of ``b`` (n or n x k), by the same substitutions."""
-        n, offsets = self.inverse_diagonal.size, [int(d) for d in self.offsets]
-        L = diags([self.lower[j, d:] for j, d in enumerate(offsets)], [-d for d in offsets], (n, n))
-        U = diags([self.upper[j, : n - d] for j, d in enumerate(offsets)], offsets, (n, n))
-        work = np.asarray(b, dtype=float)[self.order.astype(np.int64)]
+        L, U = (_matrix_of(rows) for rows in (self.lower, self.upper))
+        work = np.asarray(b, dtype=float)[self.rows.astype(np.int64)]
         work = spsolve_triangular(
-            (L + identity(n)).tocsr(), work, lower=True, unit_diagonal=True
+            (L + identity(self.rows.size)).tocsr(), work, lower=True, unit_diagonal=True
         )
         work = spsolve_triangular(
-            (U + identity(n)).tocsr(),
+            (U + identity(self.rows.size)).tocsr(),
             (self.inverse_diagonal * work.T).T,
             lower=False,
             unit_diagonal=True,
         )
         out: np.ndarray = np.empty_like(work)
-        out[self.order.astype(np.int64)] = work
+        out[self.columns.astype(np.int64)] = work
         return out
 
     @property
     def arrays(self) -> tuple[np.ndarray | int, ...]:
-        return self.order, self.offsets, self.lower, self.upper, self.inverse_diagonal, self.tail
+        return (
+            self.rows,
+            *self.lower.arrays,
+            *self.upper.arrays,
+            self.inverse_diagonal,
+            self.columns,
+            self.tail,
+        )
 
     @property
     def entries(self) -> int:
         """Stored entries of L and U: the substitutions' length (2 per stored entry per solve)."""
-        return int(self.lower.size + self.upper.size + self.inverse_diagonal.size)
+        return int(self.lower.index.size + self.upper.index.size + self.inverse_diagonal.size)
 
 
 @dataclass(frozen=True)
 class Band:
     """The right-hand side of the factorised step, dt f0 + dt f1 t_M - dt w_a W^c - dt w_t T^c +
-    X u_k - dt K q_M, as dense diagonals in the factor's band order (`band_order`: half-width
-    w = 2 for the vertical example's two chains, 3 for the deviated one's AST): band position i
-    holds DOF order[i], and the sum over the 2 w + 1 diagonals runs down contiguous arrays
-    without index loads (`kernel.advance` keeps u_k and q_M in the band order as well, written
-    to band position position[i] where a step updates DOF i), straight into the forward
-    substitution."""
+    X u_k - dt K q_M, as dense diagonals in a band order (the reverse Cuthill-McKee order of the
+    pattern of X and K: half-width w = 1 for a chain, 3 for the deviated example's AST): band
+    position i holds DOF order[i], and the sum over the 2 w + 1 diagonals runs down contiguous
+    arrays without index loads (`kernel.advance` keeps u_k and q_M in the band order as well,
+    written to band position position[i] where a step updates DOF i); the factor's row k takes
+    band position gather[k]."""
 
     order: np.ndarray  #: uint64, the DOF at each band position
     position: np.ndarray  #: uint64, the band position of each DOF
     forces: np.ndarray  #: 4 x n: dt f0, dt f1, dt w_a, dt w_t in the band order
     diagonals: np.ndarray  #: (2w+1) x 2 x n: [d, 0, i] = X_{i, i+d-w}, [d, 1, i] = dt K_{i, i+d-w}
+    gather: np.ndarray  #: uint64, the band position of the factor's row k (its b[rows[k]])
 
     @classmethod
     def of(cls, X: np.ndarray, dtK: np.ndarray, forces: np.ndarray, factor: Factor) -> Band:
         """The band of X and dt K (dense arrays, sparse pattern), ``forces`` n x 4 (dt f0, dt
-        f1, dt w_a, dt w_t), in the order of ``factor``."""
+        f1, dt w_a, dt w_t), for the rows of ``factor``."""
         n = X.shape[0]
-        order = factor.order.astype(np.int64)
-        position = factor.position.astype(np.int64)
-        rows, columns = np.nonzero((X != 0.0) | (dtK != 0.0))
+        pattern = csr_matrix((X != 0.0) | (dtK != 0.0))
+        order = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
+        position = np.empty_like(order)
+        position[order] = np.arange(n)
+        rows, columns = pattern.nonzero()
         offsets = position[columns] - position[rows]
         w = int(np.max(np.abs(offsets))) if offsets.size else 0
         diagonals = np.zeros((2 * w + 1, 2, n))
@@ -372,10 +368,11 @@ class Band:
         diagonals[offsets + w, 0, at] = X[rows, columns]
         diagonals[offsets + w, 1, at] = dtK[rows, columns]
         return cls(
-            factor.order,
-            factor.position,
+            order.astype(np.uint64),
+            position.astype(np.uint64),
             np.ascontiguousarray(forces[order].T, dtype=float),
             diagonals,
+            position[factor.rows.astype(np.int64)].astype(np.uint64),
         )
 
     @property
@@ -385,31 +382,49 @@ class Band:
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
-        return self.position, self.forces, self.diagonals
+        return self.position, self.forces, self.diagonals, self.gather
 
 
-def band_order(B: np.ndarray, last: np.ndarray) -> np.ndarray:
-    """The DOF order of B's banded factor. Where ``last`` (the DOFs W acts on) are at most
-    FACTOR_TAIL: a breadth-first search from all of them at once, reversed, so that they are
-    the last rows (the factor's `Factor.tail`) and every chain of B runs from its far end down
-    to them, the chains' rows interleaved (half-width 2 for two chains); a component of B
-    without such a DOF goes first, in its reverse Cuthill-McKee order. Otherwise the reverse
-    Cuthill-McKee order of B's pattern, or its reverse where that orders ``last`` later."""
-    n = B.shape[0]
+def elimination_order(B: np.ndarray) -> np.ndarray:
+    """The DOF order of B's factor: the reverse Cuthill-McKee order of its pattern (a band of
+    half-width b: b = 1 for a chain), cut into consecutive groups of b rows, which couple only
+    to the groups before and after; then the groups in the order of cyclic reduction (odd-even
+    elimination): the odd ones first (they do not couple to each other), then those at 2 mod 4,
+    at 4 mod 8, ... Eliminating a group couples its two neighbours, so the fill stays O(n b^2),
+    and a substitution runs down log2(n/b) levels of rows that do not depend on each other,
+    which the processor overlaps, instead of one chain of n dependent rows."""
     pattern = csr_matrix(B != 0.0)
-    rcm = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
-    if last.size > FACTOR_TAIL or last.size == 0:
-        position = np.empty_like(rcm)
-        position[rcm] = np.arange(n)
-        flip = np.min(n - 1 - position[last], initial=n) > np.min(position[last], initial=n)
-        return rcm[::-1].copy() if flip else rcm
-    source = np.zeros((1, n), dtype=bool)
-    source[0, last] = True
-    augmented = csr_matrix(np.block([[B != 0.0, source.T], [source, np.zeros((1, 1), bool)]]))
-    reached = breadth_first_order(augmented, n, directed=False, return_predecessors=False)[1:]
-    rest = rcm[~np.isin(rcm, reached)]
-    order: np.ndarray = np.concatenate((rest, reached[::-1])).astype(np.int64)
+    band = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
+    position = np.empty_like(band)
+    position[band] = np.arange(band.size)
+    rows, columns = pattern.nonzero()
+    width = max(int(np.max(np.abs(position[rows] - position[columns]))), 1)
+    group = np.arange(band.size) // width + 1  # of each position
+    level = np.zeros_like(group)  # the 2-adic valuation of the group number
+    rest = group.copy()
+    while np.any(rest % 2 == 0):
+        even = rest % 2 == 0
+        level[even] += 1
+        rest[even] //= 2
+    order: np.ndarray = band[np.lexsort((np.arange(band.size), level))]
     return order
+
+
+def _rows_of(matrix: csr_matrix) -> SparseRows:
+    """``matrix`` (CSR, its explicit zeros kept: SuperLU's fill) as `SparseRows`."""
+    matrix.sort_indices()
+    return SparseRows(
+        matrix.indptr.astype(np.uint64),
+        matrix.indices.astype(np.uint64),
+        np.ascontiguousarray(matrix.data, dtype=float),
+    )
+
+
+def _matrix_of(rows: SparseRows) -> csr_matrix:
+    n = rows.start.size - 1
+    return csr_matrix(
+        (rows.values, rows.index.astype(np.int64), rows.start.astype(np.int64)), shape=(n, n)
+    )
 
 
 @dataclass(frozen=True)
@@ -478,7 +493,7 @@ def step_operators(
     W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
     C_rows = SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros)
     if factorise:
-        factor = Factor.of(B, band_order(B, touched), touched)
+        factor = Factor.of(B, touched if touched.size <= FACTOR_TAIL else None)
         AW = factor.solve(W)
         G = np.ascontiguousarray(W[touched].T @ AW[touched])
         scale = np.sqrt(np.abs(np.diag(G)))

@@ -1052,47 +1052,39 @@ def _grow_history(hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forward(offsets, lower, b, y, first):
-    """y[w + k] <- (L^-1 b)[k] for the rows k >= ``first`` of the banded factor's L
-    (`integrator.Factor`: w dense diagonals below its unit diagonal), b in the band order;
-    y has w leading entries that stay 0 (and rows before ``first`` hold what L^-1 b has
-    there). The nearest row is subtracted last: one multiply-add per row on the chain of
-    dependent rows."""
-    w = offsets[offsets.shape[0] - 1]
-    for k in range(first, b.shape[0]):
-        acc = b[k]
-        for j in range(offsets.shape[0] - 1, -1, -1):
-            acc -= lower[j, k] * y[w + k - offsets[j]]
-        y[w + k] = acc
+def _forward(rows, l_start, l_index, l_values, b, work):
+    """work <- L^-1 P b, the forward substitution through the factor L D U of B
+    (`integrator.Factor`: the gather ``rows``, L below its unit diagonal by rows)."""
+    for k in range(b.shape[0]):
+        acc = b[rows[k]]
+        for p in range(l_start[k], l_start[k + 1]):
+            acc -= l_values[p] * work[l_index[p]]
+        work[k] = acc
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _backward(offsets, upper, inverse_d, order, y, solution, x, last):
-    """The back substitution of y (= L^-1 P b, offset w as in `_forward`) from the factor's
-    last row down to row ``last`` (D^-1 U above its unit diagonal as w dense diagonals):
-    solution[w + k] = D^-1 y[w + k] - sum_d U_{k,k+d} solution[w + k + d], scattered into x
-    (DOF order, x[order[k]]); ``solution`` may be ``y`` itself; its w trailing entries stay
-    0. D^-1 scales each row before its sum, out of the chain of dependent rows."""
-    w = offsets[offsets.shape[0] - 1]
-    for k in range(inverse_d.shape[0] - 1, last - 1, -1):
-        acc = y[w + k] * inverse_d[k]
-        for j in range(offsets.shape[0] - 1, -1, -1):
-            acc -= upper[j, k] * solution[w + k + offsets[j]]
-        solution[w + k] = acc
-        x[order[k]] = acc
+def _backward(u_start, u_index, u_values, inverse_d, columns, work, solution, x, last):
+    """The back substitution of ``work`` (= L^-1 P b) from the factor's last row down to row
+    ``last`` (U above its unit diagonal by rows, D^-1, the scatter ``columns``):
+    solution[k] = D^-1 work[k] - sum_j U_kj solution[j], scattered into x (DOF order);
+    ``solution`` may be ``work`` itself. D^-1 scales each row before its sum, out of the chain
+    of dependent rows."""
+    for k in range(work.shape[0] - 1, last - 1, -1):
+        acc = work[k] * inverse_d[k]
+        for p in range(u_start[k], u_start[k + 1]):
+            acc -= u_values[p] * solution[u_index[p]]
+        solution[k] = acc
+        x[columns[k]] = acc
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def substitute(factor, x, work):
-    """x <- B^-1 x by forward and back substitution through the banded factor of B
-    (`_forward`, `_backward`; ``factor``: the arrays of `integrator.Factor`), in O(n w);
-    ``work`` is scratch of length n + 2 w, 0 outside its middle n entries."""
-    order, offsets, lower, upper, inverse_d, _ = factor
-    b = np.empty(x.shape[0])
-    for k in range(x.shape[0]):
-        b[k] = x[order[k]]
-    _forward(offsets, lower, b, work, 0)
-    _backward(offsets, upper, inverse_d, order, work, work, x, 0)
+    """x <- B^-1 x by forward and back substitution through the factor of B (`_forward`,
+    `_backward`; ``factor``: the arrays of `integrator.Factor`), in O(nnz(L) + nnz(U));
+    ``work`` is scratch of length n."""
+    rows, l_start, l_index, l_values, u_start, u_index, u_values, inverse_d, columns, _ = factor
+    _forward(rows, l_start, l_index, l_values, x, work)
+    _backward(u_start, u_index, u_values, inverse_d, columns, work, work, x, 0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1220,28 +1212,31 @@ def advance(
     aw_start, aw_index, aw_values = AW_rows
     u_free = np.empty(n)
     u_prev = np.empty(n)
-    correction = np.zeros(n)  # W Lambda on the factorised path (0 off the factor's tail)
-    tail = 0  # the factor's last rows, which hold every row of W
+    correction = np.zeros(n)  # B^-1 W Lambda on the factorised path (stays 0 with a tail)
+    work = np.empty(n)  # the substitutions' scratch
+    solution = np.empty(n)  # the tail's partial back substitution (factor order)
+    tail = 0  # the factor's last rows, which hold every row of W (0: none such)
     if factor is not None:  # (unpacked once: each unpacking counts references)
         (
-            f_order,
-            offsets,
-            lower,
-            upper,
+            f_rows,
+            l_start,
+            l_index,
+            l_values,
+            u_start,
+            u_index,
+            u_values,
             inverse_d,
+            f_columns,
             tail,
             band_position,
             band_forces,
             diagonals,
+            band_gather,
         ) = factor
-        half = (diagonals.shape[0] - 1) // 2  # the right-hand side band's half-width
-        u_band = np.zeros(n + 2 * half)  # u_k and q_M in the band order, zeros either side
+        half = (diagonals.shape[0] - 1) // 2  # the band's half-width w
+        u_band = np.zeros(n + 2 * half)  # u_k and q_M in the band order, w zeros either side
         q_band = np.zeros(n + 2 * half)
         rhs = np.empty(n)  # the right-hand side in the band order
-        width = offsets[offsets.shape[0] - 1]  # the factor's half-width w: the scratch has w zeros each side
-        work = np.zeros(n + 2 * width)  # L^-1 rhs, then (+ L^-1 W Lambda) u_{k+1}
-        partial = np.zeros(n + 2 * width)  # the tail's back substitution for gamma_free
-        lifted = np.zeros(n + 2 * width)  # L^-1 W Lambda (0 before the tail)
         for i in range(n):  # (then kept up to date where each step updates u and q)
             j = half + band_position[i]
             u_band[j] = u[i]
@@ -1348,9 +1343,19 @@ def advance(
                         rhs[i] += (
                             diagonals[d, 0, i] * u_band[i + d] - diagonals[d, 1, i] * q_band[i + d]
                         )
-                _forward(offsets, lower, rhs, work, 0)
-                # only the tail's rows (every row of W) of u_free are needed for the laws
-                _backward(offsets, upper, inverse_d, f_order, work, partial, u_free, n - tail)
+                _forward(band_gather, l_start, l_index, l_values, rhs, work)
+                # with a tail only W's rows (the factor's last ones) of u_free are needed
+                _backward(
+                    u_start,
+                    u_index,
+                    u_values,
+                    inverse_d,
+                    f_columns,
+                    work,
+                    solution if tail > 0 else work,
+                    u_free,
+                    n - tail if tail > 0 else 0,
+                )
             for k in range(m):
                 acc_g = 0.0
                 for p in range(w_start[k], w_start[k + 1]):
@@ -1519,22 +1524,37 @@ def advance(
                 int_state[I_UNCERTIFIED] += 1
                 acc[A_UNCERTIFIED] += 1.0
             finite = True
-            if factor is not None:  # W Lambda by W's columns, then u_{k+1} = B^-1 (rhs + W Lambda)
+            if factor is not None:  # W Lambda by W's columns
+                if tail == 0:  # (with a tail, correction is 0 here: W's rows are reset below)
+                    for i in range(n):
+                        correction[i] = 0.0
                 for k in range(m):
                     if impulse[k] != 0.0:
                         for p in range(w_start[k], w_start[k + 1]):
                             correction[w_index[p]] += w_values[p] * impulse[k]
-                for k in range(n - tail, n):  # L^-1 P W Lambda lives in the tail: add it
-                    acc_y = correction[f_order[k]]
-                    correction[f_order[k]] = 0.0
-                    for j in range(offsets.shape[0] - 1, -1, -1):
-                        acc_y -= lower[j, k] * lifted[width + k - offsets[j]]
-                    lifted[width + k] = acc_y
-                    work[width + k] += acc_y
-                _backward(offsets, upper, inverse_d, f_order, work, work, u_free, 0)
+                if tail > 0:  # L^-1 P W Lambda lives in the tail: add it, substitute back
+                    for k in range(n - tail, n):
+                        acc_y = correction[f_rows[k]]
+                        for p in range(l_start[k], l_start[k + 1]):
+                            if l_index[p] >= n - tail:
+                                acc_y -= l_values[p] * solution[l_index[p]]
+                        solution[k] = acc_y
+                    for k in range(n - tail, n):
+                        work[k] += solution[k]
+                        correction[f_rows[k]] = 0.0  # (u_free becomes u_{k+1} itself)
+                    _backward(
+                        u_start, u_index, u_values, inverse_d, f_columns, work, work, u_free, 0
+                    )
+                else:  # B^-1 W Lambda
+                    _forward(f_rows, l_start, l_index, l_values, correction, work)
+                    _backward(
+                        u_start, u_index, u_values, inverse_d, f_columns, work, work, correction, 0
+                    )
             for i in range(n):
                 acc_u = u_free[i]
-                if factor is None:
+                if factor is not None:
+                    acc_u += correction[i]
+                else:
                     for p in range(aw_start[i], aw_start[i + 1]):
                         acc_u += aw_values[p] * impulse[aw_index[p]]
                 u[i] = acc_u
