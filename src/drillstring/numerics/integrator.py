@@ -392,7 +392,10 @@ def elimination_order(B: np.ndarray) -> np.ndarray:
     elimination): the odd ones first (they do not couple to each other), then those at 2 mod 4,
     at 4 mod 8, ... Eliminating a group couples its two neighbours, so the fill stays O(n b^2),
     and a substitution runs down log2(n/b) levels of rows that do not depend on each other,
-    which the processor overlaps, instead of one chain of n dependent rows."""
+    which the processor overlaps, instead of one chain of n dependent rows. (Measured: a band
+    order with L and U as dense diagonals, no index loads, is faster only where L has no
+    diagonal at offset 1, slower where the AST couples the chains: the latency of dependent
+    rows, not the index loads, bounds a substitution; docs/performance.md.)"""
     pattern = csr_matrix(B != 0.0)
     band = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
     position = np.empty_like(band)
