@@ -372,3 +372,17 @@ def test_a_running_point_keeps_its_claim_past_the_lease(tmp_path, monkeypatch):
     _KEYS[:] = [study.key(study.grids[0].points()[0])]
     assert _run(store, study).computed == 1
     assert Contested.seen == [([], [])]  # neither claimable nor stored while it ran
+
+
+def test_a_transaction_left_open_by_a_signal_does_not_damage_the_store(tmp_path):
+    """A KeyboardInterrupt between BEGIN and the block of a write transaction leaves the
+    connection inside it; the next write (the claims' release at the end of an interrupted
+    study) rolls it back instead of reporting the store as damaged, and nothing committed is
+    lost."""
+    store = Store(tmp_path / "s.sqlite")
+    before = store.rows()
+    store._db.execute("BEGIN IMMEDIATE")  # the state a signal after BEGIN leaves behind
+    store._db.execute("DELETE FROM claims")
+    store.release()
+    assert not store._db.in_transaction
+    assert store.rows() == before

@@ -172,8 +172,13 @@ class Store:
 
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
-        """One write transaction, taken at once (BEGIN IMMEDIATE: no lock upgrade deadlock)."""
+        """One write transaction, taken at once (BEGIN IMMEDIATE: no lock upgrade deadlock). A
+        transaction that a signal left open (a KeyboardInterrupt between BEGIN and the block, or
+        before its COMMIT) is rolled back first: its rows were never committed, so nothing
+        finished is lost, and the store stays usable for the claims' release and the rerun."""
         with self._guard():
+            if self._db.in_transaction:
+                self._db.execute("ROLLBACK")
             self._db.execute("BEGIN IMMEDIATE")
             try:
                 yield self._db
