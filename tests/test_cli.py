@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -503,9 +505,13 @@ def test_kernel_cache_check_follows_the_index_files(tmp_path, monkeypatch) -> No
         / (f"kernel.advance-123.py{sys.version_info.major}{sys.version_info.minor}.nbi")
     )
     index.parent.mkdir()
-    index.write_bytes(b"")
+    source = Path(progress.__file__).resolve().parents[1] / "numerics" / "kernel.py"
+    stamp = hashlib.sha256(source.read_bytes()).digest()
+    index.write_bytes(b"0.68.1" + stamp + b"overloads")  # (numba pickles the stamp as bytes)
     assert progress.kernel_cached()
-    os.utime(index, (0, 0))  # older than kernel.py: numba would recompile
+    os.utime(index, (0, 0))  # an old file with the current stamp: numba loads it
+    assert progress.kernel_cached()
+    index.write_bytes(b"0.68.1" + hashlib.sha256(b"other source").digest())  # stale
     assert not progress.kernel_cached()
 
 
@@ -562,3 +568,4 @@ def test_signal_between_checks_interrupts_simulate(capsys, monkeypatch) -> None:
     assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
     assert err == "drillstring: interrupted\n"
     assert signal.getsignal(signal.SIGINT) is before  # the handler is restored
+    assert interrupt.requested() is None  # and the request is not left pending for later calls

@@ -69,7 +69,9 @@ def _handler(signum: int, frame: FrameType | None) -> None:
 @contextmanager
 def handle_signals() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM set the flag instead of raising at an arbitrary
-    point (in the main thread only; elsewhere the block changes nothing)."""
+    point (in the main thread only; elsewhere the block changes nothing). The flag is cleared on
+    entry and on exit: a request belongs to the block it arrived in (which acted on it), and a
+    library call after it, e.g. in the same notebook, must not find it pending."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -80,3 +82,4 @@ def handle_signals() -> Iterator[None]:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+        clear()

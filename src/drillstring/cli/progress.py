@@ -6,6 +6,7 @@ Imports rich only when called (``--help`` stays fast).
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 from contextlib import nullcontext
@@ -26,8 +27,10 @@ def stderr_console() -> Any:
 def kernel_cached() -> bool:
     """Whether numba's on-disk cache of the kernel is current, judged cheaply without importing
     numba: an index file (``kernel.advance-*.nbi``) of the time loop in the cache folder
-    (``$NUMBA_CACHE_DIR`` if set, else ``numerics/__pycache__``) no older than
-    ``numerics/kernel.py``. numba recompiles on a stale or missing index."""
+    (``$NUMBA_CACHE_DIR`` if set, else ``numerics/__pycache__``) that holds the source stamp
+    numba compares, the SHA-256 digest of ``numerics/kernel.py`` (numba >= 0.60: the content,
+    not the modification time, so that a checkout that rewrites the file unchanged keeps the
+    cache). numba recompiles on a stale or missing index."""
     source = Path(__file__).resolve().parents[1] / "numerics" / "kernel.py"
     pattern = f"kernel.advance-*.py{sys.version_info.major}{sys.version_info.minor}.nbi"
     folder = os.environ.get("NUMBA_CACHE_DIR")
@@ -35,8 +38,8 @@ def kernel_cached() -> bool:
         Path(folder).rglob(pattern) if folder else (source.parent / "__pycache__").glob(pattern)
     )
     try:
-        stamp = source.stat().st_mtime
-        return any(index.stat().st_mtime >= stamp for index in indexes)
+        digest = hashlib.sha256(source.read_bytes()).digest()
+        return any(digest in index.read_bytes() for index in indexes)
     except OSError:
         return False
 

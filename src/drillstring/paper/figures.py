@@ -3,6 +3,7 @@ paper's initial condition until the limit cycle has settled."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -134,6 +135,11 @@ def time_response(
     }
 
 
+#: one case of `time_response`: its arguments, and what it returns
+TimeResponseCase = tuple[str, float, float, Parameters, SolverSettings, float, float]
+TimeResponse = tuple[dict[str, np.ndarray], dict[str, Any]]
+
+
 def time_responses(
     figure: int,
     params: Parameters | None = None,
@@ -147,7 +153,20 @@ def time_responses(
     (case, t), sampled every ``interval`` [s] (NaN after a case's end), with each case's
     status and measures. ``interval`` defaults to the solver's record interval. The cases run
     on ``jobs`` local worker processes (`drillstring.studies.execution.parallel_map`; default:
-    all cores)."""
+    all cores); `time_response_cases` and `time_response_dataset` are the two halves, for a
+    caller that runs the cases itself."""
+    cases = time_response_cases(figure, params, settings, interval, max_duration)
+    return time_response_dataset(figure, cases, parallel_map(time_response, cases, jobs))
+
+
+def time_response_cases(
+    figure: int,
+    params: Parameters | None = None,
+    settings: SolverSettings | None = None,
+    interval: float | None = None,
+    max_duration: float = STUDY_MAX_DURATION,
+) -> list[TimeResponseCase]:
+    """The arguments of `time_response` for each case of Fig. 7 or 11 (`time_responses`)."""
     require(
         figure in TIME_RESPONSES,
         "figure",
@@ -155,18 +174,22 @@ def time_responses(
         "",
         f"time responses exist for figures {', '.join(map(str, TIME_RESPONSES))}",
     )
-    title, cases = TIME_RESPONSES[figure]
     params = params if params is not None else load_parameters()
     settings = solver_settings(settings)
     interval = interval if interval is not None else settings.record_interval
-    responses = parallel_map(
-        time_response,
-        [
-            (model, inclination, Delta, params, settings, max_duration, interval)
-            for _, model, inclination, Delta, _ in cases
-        ],
-        jobs,
-    )
+    return [
+        (model, inclination, Delta, params, settings, max_duration, interval)
+        for _, model, inclination, Delta, _ in TIME_RESPONSES[figure][1]
+    ]
+
+
+def time_response_dataset(
+    figure: int, cases: Sequence[TimeResponseCase], responses: Sequence[TimeResponse]
+) -> xr.Dataset:
+    """The dataset of `time_responses` from ``responses``, the results of `time_response` for
+    ``cases`` (`time_response_cases` of ``figure``)."""
+    title, labels = TIME_RESPONSES[figure]  # (name, model, inclination, Delta, label) per case
+    params, settings, max_duration = cases[0][3], cases[0][4], cases[0][5]
     # a case's samples are the first of the longest case's (np.arange fills i * interval)
     t = max((series["t"] for series, _ in responses), key=len)
     variables: dict[str, Any] = {}
@@ -178,8 +201,8 @@ def time_responses(
     per_case: dict[str, list[Any]] = {
         name: [case[name] for _, case in responses] for name in ("model", "status", "motion")
     }
-    per_case |= {"label": [c[4] for c in cases], "inclination": [c[2] for c in cases]}
-    per_case |= {"Delta": [c[3] for c in cases]}
+    per_case |= {"label": [c[4] for c in labels], "inclination": [c[2] for c in labels]}
+    per_case |= {"Delta": [c[3] for c in labels]}
     per_case |= {name: [case[name] for _, case in responses] for name in MEASURED}
     for name, values in per_case.items():
         unit = {
@@ -192,7 +215,7 @@ def time_responses(
             "arrival": "s",
         }.get(name, "")
         variables[name] = xr.Variable(("case",), np.array(values), {"units": unit} if unit else {})
-    coords = {"case": [c[0] for c in cases], "t": xr.Variable(("t",), t, {"units": "s"})}
+    coords = {"case": [c[0] for c in labels], "t": xr.Variable(("t",), t, {"units": "s"})}
     attrs = {
         "study": "time_response",
         "figure": f"fig{figure:02d}",

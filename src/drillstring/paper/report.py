@@ -16,10 +16,23 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from drillstring import interrupt
 from drillstring._version import __version__
 from drillstring.errors import require
-from drillstring.paper.figures import time_responses
-from drillstring.paper.sensitivity import LEAD_ANGLES, LEAD_K_B, SensitivityRow, sensitivity
+from drillstring.paper.figures import (
+    TIME_RESPONSES,
+    time_response,
+    time_response_cases,
+    time_response_dataset,
+)
+from drillstring.paper.sensitivity import (
+    LEAD_ANGLES,
+    LEAD_K_B,
+    SensitivityRow,
+    sensitivity_cases,
+    sensitivity_rows,
+    sensitivity_run,
+)
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.plotting.studies import DESIGN_FIGURES, SWEEP_FIGURES, plot_dataset
@@ -36,6 +49,7 @@ from drillstring.studies import (
     save,
     sweep_study,
 )
+from drillstring.studies.execution import background_map
 from drillstring.studies.store import Store, default_store_path
 
 FIGURES = (7, 8, 9, 10, 11, 12, 13)
@@ -473,6 +487,11 @@ def _headline_table(ds: xr.Dataset) -> tuple[list[str], list[list[str]]]:
     return ["model", "quantity", "simulated (± 95 %)", "paper", "difference [%]", "status"], rows
 
 
+def _apply(function: Callable[..., Any], *arguments: Any) -> Any:
+    """``function(*arguments)``: one task of `background_map` whose tasks differ in function."""
+    return function(*arguments)
+
+
 def reproduce(
     figures: Sequence[int],
     out: str | Path,
@@ -521,30 +540,56 @@ def reproduce(
             table=_headline_table(by_kind["headline"]),
         )
     ]
+    # the time responses and the sensitivity runs go to worker processes, longest first (Fig.
+    # 11's AST case), while this process draws the study figures
+    responding = [n for n in (11, 7) if n in figures]
+    cases = {
+        n: time_response_cases(n, params=params, max_duration=max_duration) for n in responding
+    }
+    sensitive = with_sensitivity and bool({11, 13} & set(figures))
+    sensitivity_runs = sensitivity_cases(params, max_duration) if sensitive else []
+    tasks: list[tuple[Any, ...]] = [(time_response, *case) for n in responding for case in cases[n]]
+    tasks += [(sensitivity_run, *case) for case in sensitivity_runs]
+    if tasks:
+        stage(
+            "on the workers: "
+            + ", ".join(
+                [f"time responses of Fig. {n}" for n in responding]
+                + ["sensitivity to the parameters the paper does not print"] * sensitive
+            )
+        )
+    by_number: dict[int, Section] = {}
+    with background_map(_apply, tasks, jobs) as results:
+        for number in FIGURES:
+            if number not in figures or number in TIME_RESPONSES:
+                continue
+            interrupt.check()  # (the workers' tasks are waited for only after the figures)
+            section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
+            if number in SWEEP_FIGURES.values():
+                inclination = next(i for i, n in SWEEP_FIGURES.items() if n == number)
+                sweep_ds = by_kind["sweep"].sel(inclination=[inclination])
+                section.images = plot_dataset(sweep_ds, out)
+                section.findings = _sweep_findings(by_kind["sweep"], inclination)
+            else:
+                rpm = next(r for r, n in DESIGN_FIGURES.items() if n == number)
+                design_ds = by_kind["design"].sel(Omega0=[rpm * RPM])
+                section.images = plot_dataset(design_ds, out)
+                section.table = _design_table(by_kind["design"], rpm * RPM)
+            by_number[number] = section
+        done = results()
     responses: dict[int, xr.Dataset] = {}
-    for number in FIGURES:
-        if number not in figures:
-            continue
+    for number in responding:
+        ds = time_response_dataset(number, cases[number], done[: len(cases[number])])
+        done = done[len(cases[number]) :]
+        responses[number] = ds
+        files.append(save(ds, out / f"fig{number:02d}.nc"))
         section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
-        if number in (7, 11):
-            stage(f"time responses of Fig. {number}")
-            ds = time_responses(number, params=params, max_duration=max_duration, jobs=jobs)
-            responses[number] = ds
-            files.append(save(ds, out / f"fig{number:02d}.nc"))
-            section.images = plot_dataset(ds, out)
-            section.findings = _time_findings(ds)
-        elif number in SWEEP_FIGURES.values():
-            inclination = next(i for i, n in SWEEP_FIGURES.items() if n == number)
-            sweep_ds = by_kind["sweep"].sel(inclination=[inclination])
-            section.images = plot_dataset(sweep_ds, out)
-            section.findings = _sweep_findings(by_kind["sweep"], inclination)
-        else:
-            rpm = next(r for r, n in DESIGN_FIGURES.items() if n == number)
-            design_ds = by_kind["design"].sel(Omega0=[rpm * RPM])
-            section.images = plot_dataset(design_ds, out)
-            section.table = _design_table(by_kind["design"], rpm * RPM)
-        files.extend(section.images)
-        sections.append(section)
+        section.images = plot_dataset(ds, out)
+        section.findings = _time_findings(ds)
+        by_number[number] = section
+    for number in sorted(by_number):
+        files.extend(by_number[number].images)
+        sections.append(by_number[number])
     if "design" in by_kind:
         robust = robust_design(by_kind["design"])
         text = (
@@ -575,9 +620,8 @@ def reproduce(
             table=_claims(by_kind["headline"], responses, by_kind.get("design")),
         ),
     )
-    if with_sensitivity and ({11, 13} & set(figures)):
-        stage("sensitivity to the parameters the paper does not print")
-        sections.append(_sensitivity_section(sensitivity(params, max_duration, jobs)))
+    if sensitive:
+        sections.append(_sensitivity_section(sensitivity_rows(sensitivity_runs, done)))
     wall = wallclock.perf_counter() - start
     resolution = "; ".join(
         f"{s.kind}: "

@@ -6,12 +6,12 @@ M_BHA (both enter only through the stabilizer friction, so only at Theta > 0).""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.simulation.runner import SimulationResult, simulate
+from drillstring.simulation.runner import simulate
 from drillstring.studies.execution import parallel_map
 
 #: parameter -> values tried (the paper's silence, docs/theory.md §6)
@@ -61,52 +61,116 @@ class SensitivityRow:
         return abs(a - b) <= ha + hb
 
 
-def _range(result: SimulationResult) -> float:
-    return result.measures.axial_speed_max - result.measures.axial_speed_min
+#: one run of the sensitivity study: the arguments of `sensitivity_run` (parameters, parameter
+#: name, value, inclination [deg], max_duration [s], model, W0 [N], Omega0 [rad/s], lead angle
+#: [deg] and K_b [N/m], the last two None for the model's own)
+SensitivityCase = tuple[
+    Parameters, str, float, float, float, str, float, float, float | None, float | None
+]
 
 
-def sensitivity_row(
+@dataclass(frozen=True)
+class SensitivityRun:
+    """What a row needs of one run (`sensitivity_run`): a few numbers, not the trajectory."""
+
+    status: str
+    rop: float  #: [m/s]
+    efficiency: float  #: [-]
+    efficiency_ci: float  #: its 95 % half-width [-]
+    axial_range: float  #: axial bit velocity max - min over the window [m/s]
+
+
+def sensitivity_run(
+    params: Parameters,
+    parameter: str,
+    value: float,
+    inclination: float,
+    max_duration: float,
+    model: str,
+    W0: float,
+    Omega0: float,
+    lead_angle: float | None,
+    K_b: float | None,
+) -> SensitivityRun:
+    """One run of a row (`sensitivity_cases`; ``parameter`` and ``value`` only label it)."""
+    r = simulate(
+        model,
+        W0=W0,
+        Omega0=Omega0,
+        inclination=inclination,
+        Delta=1.0,
+        lead_angle=lead_angle,
+        K_b=K_b,
+        params=params,
+        max_duration=max_duration,
+    )
+    m = r.measures
+    return SensitivityRun(
+        r.status, r.rop, r.efficiency, m.efficiency_ci, m.axial_speed_max - m.axial_speed_min
+    )
+
+
+def _row_cases(
     params: Parameters, parameter: str, value: float, inclination: float, max_duration: float
-) -> SensitivityRow:
-    """Fig. 11 (171 kN, 80 RPM, Delta = 1), Fig. 13 (192 kN, 120 RPM, K_b = LEAD_K_B) and
-    headline (192 kN, 80 RPM) measures for one parameter choice at one inclination [deg]."""
-    common: dict[str, Any] = dict(
-        inclination=inclination, Delta=1.0, params=params, max_duration=max_duration
-    )
-    bench = simulate("benchmark", W0=171e3, Omega0=80 * RPM, **common)
-    ast = simulate("ast", W0=171e3, Omega0=80 * RPM, **common)
-    leads = [
-        simulate("ast", W0=192e3, Omega0=120 * RPM, lead_angle=lead, K_b=LEAD_K_B, **common)
-        for lead in LEAD_ANGLES
+) -> list[SensitivityCase]:
+    """The runs of one row: Fig. 11 (171 kN, 80 RPM, Delta = 1; benchmark and AST), Fig. 13
+    (192 kN, 120 RPM, K_b = LEAD_K_B, each of LEAD_ANGLES) and the headline (192 kN, 80 RPM;
+    benchmark and AST) at one inclination [deg]."""
+    row = (params, parameter, value, inclination, max_duration)
+    return [
+        (*row, "benchmark", 171e3, 80 * RPM, None, None),
+        (*row, "ast", 171e3, 80 * RPM, None, None),
+        *[(*row, "ast", 192e3, 120 * RPM, lead, LEAD_K_B) for lead in LEAD_ANGLES],
+        *[(*row, model, 192e3, 80 * RPM, None, None) for model in ("benchmark", "ast")],
     ]
-    headline = [
-        simulate(model, W0=192e3, Omega0=80 * RPM, **common) for model in ("benchmark", "ast")
+
+
+def sensitivity_cases(
+    params: Parameters | None = None, max_duration: float = 1500.0
+) -> list[SensitivityCase]:
+    """The runs of every row, row by row: the baseline (Theta = 0 and 90 deg), each n at
+    Theta = 0 and each mu_w and M_BHA at Theta = 90 deg (where the stabilizer friction acts)."""
+    params = params if params is not None else load_parameters()
+    cases = [
+        case
+        for inclination in (0.0, 90.0)
+        for case in _row_cases(params, "baseline", 0.0, inclination, max_duration)
     ]
-    return SensitivityRow(
-        parameter,
-        value,
-        inclination,
-        _range(ast) / _range(bench),
-        tuple(r.status for r in (bench, ast, *leads, *headline)),
-        tuple((r.efficiency, r.measures.efficiency_ci) for r in leads),
-        (headline[0].rop, headline[1].rop),
-    )
+    for name, values in VARIED.items():
+        inclination = 0.0 if name == "n" else 90.0
+        for value in values:
+            cases += _row_cases(varied(params, name, value), name, value, inclination, max_duration)
+    return cases
+
+
+def sensitivity_rows(
+    cases: Sequence[SensitivityCase], runs: Sequence[SensitivityRun]
+) -> list[SensitivityRow]:
+    """The rows of the sensitivity study from ``runs``, the results of `sensitivity_run` for
+    ``cases`` (`sensitivity_cases`)."""
+    size = 4 + len(LEAD_ANGLES)  # runs per row (`_row_cases`)
+    rows = []
+    for start in range(0, len(cases), size):
+        bench, ast, *leads, headline_bench, headline_ast = runs[start : start + size]
+        _, parameter, value, inclination, *_ = cases[start]
+        rows.append(
+            SensitivityRow(
+                parameter,
+                value,
+                inclination,
+                ast.axial_range / bench.axial_range,
+                tuple(r.status for r in runs[start : start + size]),
+                tuple((r.efficiency, r.efficiency_ci) for r in leads),
+                (headline_bench.rop, headline_ast.rop),
+            )
+        )
+    return rows
 
 
 def sensitivity(
     params: Parameters | None = None, max_duration: float = 1500.0, jobs: int | None = None
 ) -> list[SensitivityRow]:
-    """The baseline (Theta = 0 and 90 deg), each n at Theta = 0 and each mu_w and M_BHA at
-    Theta = 90 deg (where the stabilizer friction acts); the rows run on ``jobs`` local worker
+    """The rows of `sensitivity_cases`; the runs go one by one to ``jobs`` local worker
     processes (`drillstring.studies.execution.parallel_map`; default: all cores)."""
-    params = params if params is not None else load_parameters()
-    rows: list[tuple[Any, ...]] = [
-        (params, "baseline", 0.0, inclination, max_duration) for inclination in (0.0, 90.0)
-    ]
-    for name, values in VARIED.items():
-        inclination = 0.0 if name == "n" else 90.0
-        rows += [
-            (varied(params, name, value), name, value, inclination, max_duration)
-            for value in values
-        ]
-    return parallel_map(sensitivity_row, rows, jobs)
+    cases = sensitivity_cases(params, max_duration)
+    return sensitivity_rows(cases, parallel_map(sensitivity_run, cases, jobs))

@@ -23,9 +23,9 @@ import sys
 import threading
 import time as wallclock
 from collections import deque
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from contextlib import nullcontext
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass
 from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
@@ -446,31 +446,51 @@ def _runner(
     return _LocalPool(min(jobs, tasks_needed))
 
 
-def parallel_map(
+@contextmanager
+def background_map(
     function: Callable[..., Result], arguments: Sequence[tuple[Any, ...]], jobs: int | None = None
-) -> list[Result]:
-    """``[function(*a) for a in arguments]``, on at most ``jobs`` local worker processes
-    (default: all cores; those of `run_studies`, started for this call and ended with it) unless
-    one job or one task needs none. ``function`` must be importable at module level and its
-    results picklable. An interruption (see the module docstring) terminates the workers and
-    raises `drillstring.interrupt.Interrupted`."""
+) -> Iterator[Callable[[], list[Result]]]:
+    """Start ``[function(*a) for a in arguments]`` on at most ``jobs`` local worker processes
+    (default: all cores; those of `run_studies`, started here and ended when the context is
+    left), in the order given, and yield a function that waits for the results and returns them
+    in that order: this process can do other work while the workers compute. With one job or
+    at most one task no worker starts and the yielded function computes the results itself.
+    ``function`` must be importable at module level and its results picklable. An interruption
+    while waiting (see the module docstring) or any error leaving the context terminates the
+    workers without waiting for their tasks; waiting raises
+    `drillstring.interrupt.Interrupted` on an interruption."""
     jobs = default_jobs() if jobs is None else jobs
     require(isinstance(jobs, int) and jobs >= 1, "jobs", jobs, "", "must be an integer >= 1")
     if jobs == 1 or len(arguments) <= 1:
-        return [function(*a) for a in arguments]
+        yield lambda: [function(*a) for a in arguments]
+        return
     runner = _LocalPool(min(jobs, len(arguments)))
     futures = [runner.pool.submit(function, *a) for a in arguments]
-    stop = True
-    try:
+
+    def results() -> list[Result]:
         running = set(futures)
         while running:
             interrupt.check()
             running = wait(running, POLL, FIRST_COMPLETED).not_done
-        results = [future.result() for future in futures]
+        return [future.result() for future in futures]
+
+    stop = True
+    try:
+        yield results
         stop = False
     finally:
         runner.close(futures, stop)
-    return results
+
+
+def parallel_map(
+    function: Callable[..., Result], arguments: Sequence[tuple[Any, ...]], jobs: int | None = None
+) -> list[Result]:
+    """``[function(*a) for a in arguments]``, on at most ``jobs`` local worker processes
+    (default: all cores) unless one job or one task needs none (`background_map`, waited for at
+    once). An interruption (see the module docstring) terminates the workers and raises
+    `drillstring.interrupt.Interrupted`."""
+    with background_map(function, arguments, jobs) as results:
+        return results()
 
 
 def run_study(study: Study, **kwargs: Any) -> xr.Dataset:
