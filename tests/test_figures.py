@@ -161,3 +161,22 @@ def test_simulate_plot_names_the_design_and_zooms_on_the_last_cycles(headline):
         "[kN]" in units[2],
         "[kN m]" in units[3],
     ] == [True] * 4
+
+
+def test_envelope_keeps_each_runs_extremes_in_time_order() -> None:
+    """The min-max decimation of the whole-run panels: each run's minimum and maximum, in time
+    order, the leftover samples as they are; a short series unchanged."""
+    from drillstring.plotting.responses import envelope
+
+    rng = np.random.default_rng(1)
+    t = np.arange(100_003) * 1e-3
+    y = rng.standard_normal(t.size).cumsum()
+    t_kept, y_kept = envelope(t, y, bins=100)
+    assert t_kept.size == 2 * 100 + 3 and np.all(np.diff(t_kept) > 0)
+    runs = y[:100_000].reshape(100, 1000)
+    pairs = np.sort(y_kept[:200].reshape(100, 2), axis=1)
+    assert np.array_equal(pairs, np.column_stack((runs.min(axis=1), runs.max(axis=1))))
+    assert np.array_equal(y_kept[200:], y[100_000:])
+    assert np.array_equal(np.interp(t_kept, t, y), y_kept)  # samples of the series itself
+    short_t, short_y = envelope(t[:400], y[:400], bins=100)
+    assert np.array_equal(short_t, t[:400]) and np.array_equal(short_y, y[:400])

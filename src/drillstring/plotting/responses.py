@@ -40,6 +40,32 @@ def zoom_span(t_end: float, period: float) -> float:
     return ZOOM_CYCLES * period if math.isfinite(period) and period > 0 else ZOOM_SECONDS
 
 
+#: samples of a whole-run panel: the runs of a long series kept as their minimum and maximum
+ENVELOPE_BINS = 4000
+
+
+def envelope(t: np.ndarray, y: np.ndarray, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, ...]:
+    """(t, y) with y cut into ``bins`` equal runs of samples, each kept as its minimum and its
+    maximum in time order (and the few samples left over as they are): a line through them
+    covers the pixels of the line through every sample on an axis up to ``bins`` pixels wide
+    (min-max decimation; a whole run of 4645 s is 9.3e5 samples, which matplotlib would draw one
+    by one). A series of at most 4 ``bins`` samples is returned as it is."""
+    n = y.shape[0]
+    if n <= 4 * bins:
+        return t, y
+    size = n // bins
+    runs = y[: size * bins].reshape(bins, size)
+    low, high = np.argmin(runs, axis=1), np.argmax(runs, axis=1)
+    start = np.arange(bins) * size
+    index = np.concatenate(
+        (
+            np.column_stack((start + np.minimum(low, high), start + np.maximum(low, high))).ravel(),
+            np.arange(size * bins, n),
+        )
+    )
+    return t[index], y[index]
+
+
 #: the four channels: (trajectory attribute, scale, axis label)
 CHANNELS = (
     ("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
@@ -72,7 +98,7 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         for row, (name, scale, _) in enumerate(CHANNELS):
             y = getattr(tr, name) * scale
             axes[row, 0].plot(
-                t, y, lw=0.4, color=colour, label=label_of(result) if row == 0 else None
+                *envelope(t, y), lw=0.4, color=colour, label=label_of(result) if row == 0 else None
             )
             axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
             if math.isfinite(m.t_start):
