@@ -432,6 +432,37 @@ def test_parallel_map_keeps_order_and_runs_on_workers():
         parallel_map(_pid_and_power, arguments, jobs=0)
 
 
+def test_background_map_returns_slices_in_order_while_the_parent_works():
+    """`background_map`: any slice of the results, in the order of the tasks, waited for
+    when asked (from workers for two jobs; computed in this process, each task once and only up
+    to the slice asked for, for one job); an error in a task raises when its slice is asked for
+    and ends the workers."""
+    from drillstring.studies.execution import background_map
+
+    arguments = [(float(b), 0.5) for b in range(7)]
+    expected = [b**0.5 for b, _ in arguments]
+    with background_map(_pid_and_power, arguments, jobs=2) as results:
+        local = sum(range(1000))  # the parent's own work meanwhile
+        head = results(0, 3)
+        rest = results(3)
+    assert local == 499500 and [r[1] for r in head + rest] == expected
+    assert os.getpid() not in {pid for pid, _ in head + rest}
+    calls: list[float] = []
+
+    def counted(base: float, exponent: float) -> float:
+        calls.append(base)
+        return base**exponent
+
+    with background_map(counted, arguments, jobs=1) as results:
+        assert results(0, 2) == expected[:2] and calls == [0.0, 1.0]
+        assert results(1) == expected[1:] and calls == [b for b, _ in arguments]
+    with (
+        pytest.raises(ValueError, match=r"base = -1\.0 is negative"),
+        background_map(_pid_and_power, [(2.0, 1.0), (-1.0, 1.0)], jobs=2) as results,
+    ):
+        results(1)
+
+
 def test_parallel_time_responses_are_those_of_each_simulation():
     """Fig. 7's cases on two workers: each case's series is its own run's record interpolated
     on the common time grid (NaN past its end: the two cases end at different times)."""

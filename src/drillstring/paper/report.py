@@ -576,17 +576,20 @@ def reproduce(
                 section.images = plot_dataset(design_ds, out)
                 section.table = _design_table(by_kind["design"], rpm * RPM)
             by_number[number] = section
-        done = results()
-    responses: dict[int, xr.Dataset] = {}
-    for number in responding:
-        ds = time_response_dataset(number, cases[number], done[: len(cases[number])])
-        done = done[len(cases[number]) :]
-        responses[number] = ds
-        files.append(save(ds, out / f"fig{number:02d}.nc"))
-        section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
-        section.images = plot_dataset(ds, out)
-        section.findings = _time_findings(ds)
-        by_number[number] = section
+        # the time responses (the first tasks) while the sensitivity runs go on
+        responses: dict[int, xr.Dataset] = {}
+        first = 0
+        for number in responding:
+            count = len(cases[number])
+            ds = time_response_dataset(number, cases[number], results(first, first + count))
+            first += count
+            responses[number] = ds
+            files.append(save(ds, out / f"fig{number:02d}.nc"))
+            section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
+            section.images = plot_dataset(ds, out)
+            section.findings = _time_findings(ds)
+            by_number[number] = section
+        done = results(first)
     for number in sorted(by_number):
         files.extend(by_number[number].images)
         sections.append(by_number[number])

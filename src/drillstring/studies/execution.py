@@ -449,30 +449,40 @@ def _runner(
 @contextmanager
 def background_map(
     function: Callable[..., Result], arguments: Sequence[tuple[Any, ...]], jobs: int | None = None
-) -> Iterator[Callable[[], list[Result]]]:
+) -> Iterator[Callable[..., list[Result]]]:
     """Start ``[function(*a) for a in arguments]`` on at most ``jobs`` local worker processes
     (default: all cores; those of `run_studies`, started here and ended when the context is
-    left), in the order given, and yield a function that waits for the results and returns them
-    in that order: this process can do other work while the workers compute. With one job or
-    at most one task no worker starts and the yielded function computes the results itself.
-    ``function`` must be importable at module level and its results picklable. An interruption
-    while waiting (see the module docstring) or any error leaving the context terminates the
-    workers without waiting for their tasks; waiting raises
-    `drillstring.interrupt.Interrupted` on an interruption."""
+    left), in the order given, and yield ``results(start=0, stop=None)``, which waits for the
+    results of tasks ``start`` to ``stop`` (a slice of ``arguments``) and returns them in order:
+    this process can do other work while the workers compute, and use the first tasks' results
+    while the others still run. With one job or at most one task no worker starts, and
+    ``results`` computes the tasks up to ``stop`` itself (each once). ``function`` must be
+    importable at module level and its results picklable. An interruption while waiting (see
+    the module docstring) or any error leaving the context terminates the workers without
+    waiting for their tasks; waiting raises `drillstring.interrupt.Interrupted` on an
+    interruption."""
     jobs = default_jobs() if jobs is None else jobs
     require(isinstance(jobs, int) and jobs >= 1, "jobs", jobs, "", "must be an integer >= 1")
     if jobs == 1 or len(arguments) <= 1:
-        yield lambda: [function(*a) for a in arguments]
+        done: list[Result] = []
+
+        def computed(start: int = 0, stop: int | None = None) -> list[Result]:
+            for a in arguments[len(done) : stop]:
+                done.append(function(*a))
+            return done[start:stop]
+
+        yield computed
         return
     runner = _LocalPool(min(jobs, len(arguments)))
     futures = [runner.pool.submit(function, *a) for a in arguments]
 
-    def results() -> list[Result]:
-        running = set(futures)
+    def results(start: int = 0, stop: int | None = None) -> list[Result]:
+        chosen = futures[start:stop]
+        running = set(chosen)
         while running:
             interrupt.check()
             running = wait(running, POLL, FIRST_COMPLETED).not_done
-        return [future.result() for future in futures]
+        return [future.result() for future in chosen]
 
     stop = True
     try:
