@@ -45,6 +45,7 @@ Three kinds of motion (`MOTIONS`):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from functools import cached_property
 from typing import Any
@@ -90,6 +91,9 @@ STEADY_RANGE = 1e-6
 AVERAGES = ("rop", "T_c", "T_f", "W_f", "W_c", "stick", "efficiency")
 #: kinds of motion; datasets store the index (``motion`` measure), -1 for none
 MOTIONS = ("steady", "periodic", "irregular")
+#: records per block of `Extremes`, and the most ranges it takes from its blocks in one call
+EXTREMES_BLOCK = 256
+FEW_RANGES = 16
 
 
 @dataclass(frozen=True)
@@ -142,18 +146,81 @@ class Measures:
         return cls(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, 0, nan, nan, nan, False, nan)
 
 
+class Extremes:
+    """Exact minimum and maximum of a channel ``values`` over any range of its records: the
+    extremes ``low``, ``high`` of the whole blocks of EXTREMES_BLOCK records inside the range
+    (made once per block: by `RunRecords` as the run grows, else here from ``values``) and those
+    of the few records at its ends. Minimum and maximum are exact, so the results equal
+    values[lo:hi].min() and .max(), at a cost of about 2 EXTREMES_BLOCK + (hi - lo) /
+    EXTREMES_BLOCK instead of hi - lo: the analysis after each chunk reads the extremes of the
+    whole run (the bit-speed range of its second half, the range of the detrended angle, the
+    speed ranges of the window) without passing over the records again."""
+
+    def __init__(
+        self,
+        values: np.ndarray,
+        low: np.ndarray | None = None,
+        high: np.ndarray | None = None,
+    ) -> None:
+        if low is None or high is None:
+            whole = values.size // EXTREMES_BLOCK
+            blocks = values[: whole * EXTREMES_BLOCK].reshape(whole, EXTREMES_BLOCK)
+            low, high = blocks.min(axis=1), blocks.max(axis=1)
+        self.values = values
+        self.low = low  #: minimum of each whole block (at least values.size // EXTREMES_BLOCK)
+        self.high = high  #: maximum of each whole block
+
+    def range(self, lo: int, hi: int) -> tuple[float, float]:
+        """(min, max) of values[lo:hi] (ValueError for an empty range, as NumPy's)."""
+        first, last = -(-lo // EXTREMES_BLOCK), hi // EXTREMES_BLOCK
+        if last <= first:  # within at most two blocks: the records themselves
+            piece = self.values[lo:hi]
+            return float(piece.min()), float(piece.max())
+        ends = [
+            piece
+            for piece in (
+                self.values[lo : first * EXTREMES_BLOCK],
+                self.values[last * EXTREMES_BLOCK : hi],
+            )
+            if piece.size
+        ]
+        return (
+            min(float(self.low[first:last].min()), *(float(piece.min()) for piece in ends)),
+            max(float(self.high[first:last].max()), *(float(piece.max()) for piece in ends)),
+        )
+
+    def ranges(self, edges: np.ndarray) -> np.ndarray:
+        """max - min of the values between each pair of consecutive record indices ``edges``
+        (increasing; as np.maximum.reduceat: a pair with no record between them gives the
+        record at the first, range 0). One reduceat pass over the records from edges[0] when
+        there are many pairs, else the block extremes."""
+        if edges.size > FEW_RANGES + 1:
+            y = self.values
+            # reduceat's last segment runs to the end of the array: drop it (after the last edge)
+            amplitude: np.ndarray = (
+                np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
+            )
+            return amplitude
+        pairs = [self.range(int(a), max(int(b), int(a) + 1)) for a, b in zip(edges, edges[1:])]
+        return np.array([high - low for low, high in pairs])
+
+
 class RunRecords:
     """Records of one run as it grows chunk by chunk: one row-major array with room for the
     longest run (rows not yet written cost no memory) that the kernel writes into in place,
-    and the channels the analysis reads (`Trajectory.analysed`) as contiguous arrays extended
-    by each chunk's rows only, so an analysis between chunks copies and derives nothing of the
-    earlier chunks."""
+    the channels the analysis passes over (`Trajectory.ANALYSED`) as contiguous arrays extended
+    by each chunk's rows only, and the block extremes of those it takes ranges of
+    (`Trajectory.EXTREMES`) extended by each new whole block; so an analysis between chunks
+    copies and derives nothing of the earlier chunks. The running integrals are read from the
+    record array at the few records the analysis interpolates between (`Trajectory._at`)."""
 
     def __init__(self, model: Model, first: np.ndarray, capacity: int) -> None:
         self.model = model
         self.data = np.empty((max(capacity, 1), first.shape[1]))
         self.size = 0
-        self.analysed: dict[str | int, np.ndarray] = {}
+        self.analysed: dict[str, np.ndarray] = {}
+        self.extremes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.blocks = 0  #: whole blocks of EXTREMES_BLOCK records in `extremes`
         self.room(1)[:1] = first
         self.commit(1)
 
@@ -167,30 +234,56 @@ class RunRecords:
             for key, values in self.analysed.items():
                 self.analysed[key] = np.empty(capacity)
                 self.analysed[key][: self.size] = values[: self.size]
+            for key, pair in self.extremes.items():
+                self.extremes[key] = tuple(  # type: ignore[assignment]
+                    np.concatenate((block[: self.blocks], np.empty(_blocks(capacity))))
+                    for block in pair
+                )
         return self.data[self.size :]
 
     def commit(self, rows: int) -> None:
         """Take the next ``rows`` rows of `room` as written."""
         written = slice(self.size, self.size + rows)
         new = Trajectory(self.model, self.data[written])
+        capacity = self.data.shape[0]
         if not self.analysed:
-            self.analysed = {key: np.empty(self.data.shape[0]) for key in new.analysed_keys}
+            self.analysed = {key: np.empty(capacity) for key in Trajectory.ANALYSED}
+            self.extremes = {
+                key: (np.empty(_blocks(capacity)), np.empty(_blocks(capacity)))
+                for key in Trajectory.EXTREMES
+            }
         for key, values in self.analysed.items():
-            # a record column straight from the rows, a derived channel from its own records
-            values[written] = new.records[:, key] if isinstance(key, int) else getattr(new, key)
+            values[written] = getattr(new, key)  # each value depends on its own record only
         self.size += rows
+        whole = self.size // EXTREMES_BLOCK
+        done = slice(self.blocks * EXTREMES_BLOCK, whole * EXTREMES_BLOCK)
+        for key, (low, high) in self.extremes.items():
+            blocks = self.analysed[key][done].reshape(-1, EXTREMES_BLOCK)
+            low[self.blocks : whole] = blocks.min(axis=1)
+            high[self.blocks : whole] = blocks.max(axis=1)
+        self.blocks = whole
 
     @property
     def records(self) -> np.ndarray:
         return self.data[: self.size]
 
     def trajectory(self) -> Trajectory:
-        """The records so far, with their analysed channels."""
+        """The records so far, with their analysed channels and block extremes."""
+        analysed = {key: values[: self.size] for key, values in self.analysed.items()}
         return Trajectory(
             self.model,
             self.records,
-            {key: values[: self.size] for key, values in self.analysed.items()},
+            analysed,
+            {
+                key: Extremes(analysed[key], low[: self.blocks], high[: self.blocks])
+                for key, (low, high) in self.extremes.items()
+            },
         )
+
+
+def _blocks(records: int) -> int:
+    """Whole blocks of EXTREMES_BLOCK records in ``records`` records."""
+    return records // EXTREMES_BLOCK
 
 
 def period_kind(period: float, stick_fraction: float, torsional_period: float) -> str:
@@ -205,29 +298,31 @@ def period_kind(period: float, stick_fraction: float, torsional_period: float) -
     return "torsional stick-slip" if stick_fraction > 0 else "torsional"
 
 
-def cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+def cycle_starts(t: np.ndarray, y: np.ndarray, extremes: Extremes | None = None) -> np.ndarray:
     """Times [s] at which torsional cycles start: upward crossings of the detrended bit angle
     ``y`` = Phi_b - Omega0 t [rad] (at times ``t``) through the median of its second half, each
-    preceded by a dip below the median minus a hysteresis band of 20 % of the range; linearly
-    interpolated between records."""
+    preceded by a dip below the median minus a hysteresis band of 20 % of the range of the
+    second half (from ``extremes`` of ``y`` when given); linearly interpolated between
+    records."""
     tail = y[len(y) // 2 :]
     if tail.size < 3:
         return np.empty(0)
     level = float(np.median(tail))
-    band = 0.2 * float(np.max(tail) - np.min(tail))
+    low, high = (
+        extremes.range(len(y) // 2, len(y))
+        if extremes is not None
+        else (float(np.min(tail)), float(np.max(tail)))
+    )
+    band = 0.2 * (high - low)
     if band <= 0.0:
         return np.empty(0)
-    below = np.flatnonzero(y < level - band)
-    if below.size == 0:
-        return np.empty(0)
     up = np.flatnonzero((y[:-1] < level) & (y[1:] >= level)) + 1
-    # the last record below the band before each crossing (-1: none)
-    before = np.searchsorted(below, up) - 1
-    dip = np.where(before >= 0, below[np.maximum(before, 0)], -1)
-    # a crossing starts a cycle when a dip lies between it and the previous start: the first
-    # crossing after each new dip (a kept crossing lies after its dip, so a later crossing with
-    # the same dip is never kept)
-    i = up[(dip >= 0) & (dip != np.concatenate(([-1], dip[:-1])))]
+    # a crossing starts a cycle when the angle dipped below the band since the previous
+    # crossing (since the first record for the first one): the first crossing after each dip.
+    # The lowest record of each stretch between crossings (reduceat's last segment runs to the
+    # end of the array: dropped)
+    lowest = np.minimum.reduceat(y, np.concatenate(([0], up)))[:-1]
+    i = up[lowest < level - band]
     fraction = (level - y[i - 1]) / (y[i] - y[i - 1])
     crossings: np.ndarray = t[i - 1] + fraction * (t[i] - t[i - 1])
     return crossings
@@ -236,64 +331,44 @@ def cycle_starts(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 class Trajectory:
     """Named views on a record array of ``model`` (time series of one run).
 
-    The channels the analysis reads (`analysed`: the derived channels `ANALYSED` by name, the
-    record columns `analysed_columns` by index) are contiguous arrays, made once per trajectory
-    or handed in as ``analysed`` by `RunRecords`, which keeps them for a run as it grows (equal
-    to those made from ``records``: each value depends on its own record only)."""
+    The channels the analysis passes over (`ANALYSED`) are contiguous arrays, made once per
+    trajectory or handed in as ``analysed`` by `RunRecords`, which keeps them for a run as it
+    grows (equal to those made from ``records``: each value depends on its own record only),
+    and so are the block extremes (`Extremes`) of those it takes ranges of (`EXTREMES`,
+    ``extremes``). The running integrals (eq. (52)), the bit position and the bit angle are
+    only interpolated at a few times: `_at` reads them at the records around those times."""
 
-    #: derived channels the analysis reads
-    ANALYSED = ("t", "bit_position", "bit_angle", "bit_speed", "bit_axial_speed", "detrended_angle")
+    #: derived channels the analysis passes over, and those of them it takes ranges of
+    ANALYSED = ("t", "bit_speed", "bit_axial_speed", "detrended_angle")
+    EXTREMES = ("bit_speed", "bit_axial_speed", "detrended_angle")
 
     def __init__(
         self,
         model: Model,
         records: np.ndarray,
-        analysed: dict[str | int, np.ndarray] | None = None,
+        analysed: dict[str, np.ndarray] | None = None,
+        extremes: dict[str, Extremes] | None = None,
     ) -> None:
         self.model = model
         self.records = records
         self.channels = Channels(model.n_dof, model.n_laws)
-        self._columns: dict[int, np.ndarray] = {}
         for key, values in (analysed or {}).items():
-            if isinstance(key, str):
-                self.__dict__[key] = values  # the cached_property's value
-            else:
-                self._columns[key] = values
+            self.__dict__[key] = values  # the cached_property's value
+        self._extremes = dict(extremes or {})
 
-    @property
-    def analysed_columns(self) -> tuple[int, ...]:
-        """Record columns the analysis reads: the running integrals (eq. (52)) and counters."""
-        c = self.channels
-        return (
-            c.cum_T_c,
-            c.cum_lam,
-            c.cum_lam + 1,
-            c.cum_W_c,
-            c.cum_stick,
-            c.cum_bounce,
-            c.cum_backward,
-        )
+    def analysed(self) -> dict[str, np.ndarray]:
+        """The channels the analysis passes over (`ANALYSED`), as contiguous arrays."""
+        return {key: getattr(self, key) for key in self.ANALYSED}
 
-    @property
-    def analysed_keys(self) -> tuple[str | int, ...]:
-        """The channels the analysis reads: `ANALYSED` by name, `analysed_columns` by index."""
-        return (*self.ANALYSED, *self.analysed_columns)
-
-    def analysed(self) -> dict[str | int, np.ndarray]:
-        """The channels the analysis reads (`analysed_keys`), as contiguous arrays."""
-        return {
-            key: self._cumulative(key) if isinstance(key, int) else getattr(self, key)
-            for key in self.analysed_keys
-        }
+    def extremes(self, key: str) -> Extremes:
+        """`Extremes` of channel ``key`` (one of `EXTREMES`), made once per trajectory unless
+        `RunRecords` handed them in."""
+        if key not in self._extremes:
+            self._extremes[key] = Extremes(getattr(self, key))
+        return self._extremes[key]
 
     def _column(self, index: int) -> np.ndarray:
         return self.records[:, index]
-
-    def _cumulative(self, index: int) -> np.ndarray:
-        """Record column ``index`` as a contiguous array (interpolated without copies)."""
-        if index not in self._columns:
-            self._columns[index] = np.ascontiguousarray(self.records[:, index])
-        return self._columns[index]
 
     @cached_property
     def t(self) -> np.ndarray:
@@ -367,9 +442,22 @@ class Trajectory:
         T: np.ndarray = self.T_c - self.lam[:, 1]
         return T
 
-    def _at(self, times: np.ndarray, column: np.ndarray) -> np.ndarray:
-        values: np.ndarray = np.interp(times, self.t, column)
-        return values
+    def _at(
+        self, times: np.ndarray, *channels: Callable[[np.ndarray], np.ndarray]
+    ) -> list[np.ndarray]:
+        """np.interp(times, t, values) of each channel, given as ``channel(rows)``: its values
+        at the record indices ``rows``, read at the records on either side of each time only.
+        np.interp finds the same pair of records among them and interpolates the same two
+        values, so the result is that of the whole channel without making it."""
+        t = self.t
+        after = np.searchsorted(t, times, "right")
+        rows = np.sort(np.concatenate((after - 1, after)).clip(0, t.size - 1))
+        rows = rows[np.concatenate(([True], rows[1:] != rows[:-1]))]  # each record once
+        return [np.interp(times, t[rows], channel(rows)) for channel in channels]
+
+    def _record_column(self, index: int) -> Callable[[np.ndarray], np.ndarray]:
+        """Record column ``index`` at given record indices (for `_at`)."""
+        return lambda rows: self.records[rows, index]
 
     def _averages(
         self, times: np.ndarray, names: tuple[str, ...] = AVERAGES
@@ -379,19 +467,24 @@ class Trajectory:
         c = self.channels
         span = np.diff(times)
 
-        def mean(column: np.ndarray) -> np.ndarray:
-            return np.diff(self._at(times, column)) / span
-
-        means = {
-            "rop": lambda: mean(self.bit_position),
-            "T_c": lambda: mean(self._cumulative(c.cum_T_c)),
-            "T_f": lambda: -mean(self._cumulative(c.cum_lam + 1)),
-            "W_f": lambda: -mean(self._cumulative(c.cum_lam)),
-            "W_c": lambda: mean(self._cumulative(c.cum_W_c)),
-            "stick": lambda: mean(self._cumulative(c.cum_stick)),
+        column = self._record_column
+        # each average is the mean slope of a running integral (signed: W^f = -lambda_ba,
+        # T^f = -lambda_bt)
+        integrals = {
+            "rop": (1.0, lambda rows: self.model.bit_axial(self.q[rows])),
+            "T_c": (1.0, column(c.cum_T_c)),
+            "T_f": (-1.0, column(c.cum_lam + 1)),
+            "W_f": (-1.0, column(c.cum_lam)),
+            "W_c": (1.0, column(c.cum_W_c)),
+            "stick": (1.0, column(c.cum_stick)),
         }
         wanted = set(names) | ({"T_c", "T_f"} if "efficiency" in names else set())
-        averages = {"span": span} | {k: f() for k, f in means.items() if k in wanted}
+        chosen = [k for k in integrals if k in wanted]
+        values = self._at(times, *(integrals[k][1] for k in chosen))
+        averages = {"span": span} | {
+            k: mean if integrals[k][0] > 0 else -mean
+            for k, mean in zip(chosen, (np.diff(v) / span for v in values))
+        }
         if "efficiency" in names:
             # an interval with no torque on the bit at all (off bottom throughout) has none
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -404,8 +497,10 @@ class Trajectory:
         c = self.channels
         ends = np.array([t_start, t_end])
         bouncing, backward = (
-            round(float(np.diff(self._at(ends, self._cumulative(k)))[0]))
-            for k in (c.cum_bounce, c.cum_backward)
+            round(float(np.diff(values)[0]))
+            for values in self._at(
+                ends, *(self._record_column(k) for k in (c.cum_bounce, c.cum_backward))
+            )
         )
         return bouncing, backward
 
@@ -422,21 +517,23 @@ class Trajectory:
         `Measures` (motion, intervals, super-period)."""
         a = {k: float(v[0]) for k, v in self._averages(np.array([t_start, t_end])).items()}
         inside = self._span(t_start, t_end)
-        speed = self.bit_speed[inside]
-        axial = self.bit_axial_speed[inside]
+        speed = self.extremes("bit_speed").range(inside.start, inside.stop)
+        axial = self.extremes("bit_axial_speed").range(inside.start, inside.stop)
         p = self.model.params
         period = float(statistics.pop("period", (t_end - t_start) / cycles if cycles else math.nan))
         bouncing, backward = self._window_counts(t_start, t_end)
-        angle = self._at(np.array([t_start, t_end]), self.bit_angle)
+        (angle,) = self._at(
+            np.array([t_start, t_end]), lambda rows: self.model.bit_angle(self.q[rows])
+        )
         return Measures(
             rop=a["rop"],
             efficiency=a["efficiency"],
             efficiency_paper=a["T_c"] / (a["T_c"] + p.wearflat_arm * a["W_f"]),
             stick_fraction=a["stick"],
-            bit_speed_min=float(speed.min()),
-            bit_speed_max=float(speed.max()),
-            axial_speed_min=float(axial.min()),
-            axial_speed_max=float(axial.max()),
+            bit_speed_min=speed[0],
+            bit_speed_max=speed[1],
+            axial_speed_min=axial[0],
+            axial_speed_max=axial[1],
             mean_wob=a["W_c"] + a["W_f"],
             mean_tob=a["T_c"] + a["T_f"],
             cycles=cycles,
@@ -460,14 +557,9 @@ class Trajectory:
         return np.column_stack([a["span"], a["rop"], a["efficiency"], self._amplitude(starts)])
 
     def _amplitude(self, starts: np.ndarray) -> np.ndarray:
-        """Range of Phi_b - Omega0 t over each interval between ``starts`` [rad]."""
-        y = self.detrended_angle
-        edges = np.searchsorted(self.t, starts)
-        # reduceat's last segment runs to the end of the array: drop it (after the last start)
-        amplitude: np.ndarray = (
-            np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
-        )
-        return amplitude
+        """Range of Phi_b - Omega0 t over each interval between ``starts`` [rad] (from the
+        first record at or after each start to the last before the next)."""
+        return self.extremes("detrended_angle").ranges(np.searchsorted(self.t, starts))
 
     def steady_measures(
         self, fixed_duration: bool = False, rtol: float = RTOL, at_cap: bool = False
@@ -482,8 +574,11 @@ class Trajectory:
         omega0 = self.model.conditions.Omega0
         t = self.t
         half_time = 0.5 * t[-1]
-        tail_speed = self.bit_speed[int(np.searchsorted(t, half_time, "left")) :]
-        if tail_speed.size > 1 and np.ptp(tail_speed) <= STEADY_RANGE * omega0:
+        tail = int(np.searchsorted(t, half_time, "left"))
+        low, high = (
+            self.extremes("bit_speed").range(tail, t.size) if t.size - tail > 1 else (0, math.inf)
+        )
+        if high - low <= STEADY_RANGE * omega0:
             return self.window_measures(
                 half_time,
                 float(t[-1]),
@@ -495,13 +590,15 @@ class Trajectory:
                 efficiency_ci=0.0,
                 effective_samples=math.inf,
             )
-        starts = cycle_starts(t, self.detrended_angle)
+        starts = cycle_starts(t, self.detrended_angle, self.extremes("detrended_angle"))
+        cycle_amplitude = None
         if starts.size > MIN_CYCLES:
             values = self.per_cycle(starts)
             period = super_period(values)
             if period:
                 return self._periodic(starts, values, period, fixed_duration, rtol)
-        return self._irregular(starts, rtol, at_cap)
+            cycle_amplitude = values[:, 3]
+        return self._irregular(starts, rtol, at_cap, cycle_amplitude)
 
     def _periodic(
         self, starts: np.ndarray, values: np.ndarray, period: int, fixed_duration: bool, rtol: float
@@ -542,18 +639,27 @@ class Trajectory:
         )
         return replace(measures, settled=settled)
 
-    def _irregular(self, starts: np.ndarray, rtol: float, at_cap: bool) -> Measures:
+    def _irregular(
+        self,
+        starts: np.ndarray,
+        rtol: float,
+        at_cap: bool,
+        cycle_amplitude: np.ndarray | None = None,
+    ) -> Measures:
         """Window after the MSER truncation of a batch series: the torsional cycles when there
         are more than MIN_IRREGULAR_CYCLES of them (whole cycles keep the phase within a cycle
         out of the batch-to-batch spread), else RUN_BATCHES equal batches of the run; interval
-        from the batch series with an effective sample size."""
+        from the batch series with an effective sample size. ``cycle_amplitude``: the
+        torsional amplitude of each cycle between ``starts`` when `per_cycle` made it."""
         t = self.t
         by_cycles = starts.size > MIN_IRREGULAR_CYCLES and t[-1] - starts[-1] <= 3.0 * np.mean(
             np.diff(starts[-10:])
         )
         edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
         batches = self._averages(edges, ("rop", "efficiency", "T_c", "T_f"))
-        amplitude = self._amplitude(edges)
+        amplitude = (
+            cycle_amplitude if by_cycles and cycle_amplitude is not None else self._amplitude(edges)
+        )
         # the transient ends where ROP, efficiency and (before the cap) the torsional amplitude
         # stop drifting: an oscillation still growing keeps ROP near its early value for a while
         series = (
