@@ -320,3 +320,50 @@ def test_a_few_slow_cycles_are_not_taken_for_a_settled_window() -> None:
     t, x = trajectory.trajectory.t, trajectory.trajectory.bit_position
     late = (np.interp(t[-1], t, x) - np.interp(1000.0, t, x)) / (t[-1] - 1000.0)
     assert abs(m.rop - late) <= m.rop_ci + 2e-3 * late, (m.rop, late)
+
+
+def test_extremes_of_ranges_are_those_of_the_slices() -> None:
+    """`Extremes` (block extremes kept once, records only at the ends of a range) gives exactly
+    the min and max of any slice, and `Extremes.ranges` exactly the reduceat ranges between
+    edges (with its rule for a pair of equal edges), by blocks or in one pass."""
+    from drillstring.simulation.analysis import EXTREMES_BLOCK, FEW_RANGES, Extremes
+
+    rng = np.random.default_rng(3)
+    y = np.cumsum(rng.standard_normal(20 * EXTREMES_BLOCK + 37))
+    extremes = Extremes(y)
+    bounds = [(0, y.size), (0, 1), (EXTREMES_BLOCK, 2 * EXTREMES_BLOCK), (y.size - 1, y.size)]
+    bounds += [tuple(sorted(rng.integers(0, y.size + 1, 2))) for _ in range(2000)]
+    for lo, hi in bounds:
+        if hi > lo:
+            assert extremes.range(lo, hi) == (y[lo:hi].min(), y[lo:hi].max()), (lo, hi)
+    for count in (2, FEW_RANGES + 1, FEW_RANGES + 2, 200):
+        edges = np.sort(rng.integers(0, y.size, count))
+        edges[count // 2] = edges[count // 2 - 1]  # a pair of equal edges
+        expected = np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
+        np.testing.assert_array_equal(extremes.ranges(edges), expected, err_msg=str(count))
+
+
+def test_cycle_starts_follow_the_hysteresis_rule() -> None:
+    """`cycle_starts` on a stick-slip-like sawtooth with a fast ripple: exactly the upward
+    crossings of the median of the second half that follow a dip below the median minus 20 % of
+    the range since the previous crossing (the rule written as a plain loop), with and without
+    the block extremes."""
+    from drillstring.simulation.analysis import Extremes, cycle_starts
+
+    t = np.linspace(0.0, 400.0, 80001)
+    y = -np.mod(t, 7.3) + 0.05 * np.sin(2.0 * np.pi * 9.0 * t) - 1e-3 * t
+    tail = y[y.size // 2 :]
+    level, band = np.median(tail), 0.2 * (tail.max() - tail.min())
+    expected, dipped = [], False
+    for i in range(1, y.size):
+        dipped = dipped or y[i - 1] < level - band
+        if y[i - 1] < level <= y[i]:
+            if dipped:
+                expected.append(
+                    t[i - 1] + (level - y[i - 1]) / (y[i] - y[i - 1]) * (t[i] - t[i - 1])
+                )
+            dipped = False
+    plain = cycle_starts(t, y)
+    assert plain.size == len(expected) > 50
+    np.testing.assert_array_equal(plain, expected)
+    np.testing.assert_array_equal(cycle_starts(t, y, Extremes(y)), plain)

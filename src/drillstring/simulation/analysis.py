@@ -176,18 +176,13 @@ class Extremes:
         if last <= first:  # within at most two blocks: the records themselves
             piece = self.values[lo:hi]
             return float(piece.min()), float(piece.max())
-        ends = [
-            piece
-            for piece in (
-                self.values[lo : first * EXTREMES_BLOCK],
-                self.values[last * EXTREMES_BLOCK : hi],
-            )
-            if piece.size
-        ]
-        return (
-            min(float(self.low[first:last].min()), *(float(piece.min()) for piece in ends)),
-            max(float(self.high[first:last].max()), *(float(piece.max()) for piece in ends)),
+        ends = (
+            self.values[lo : first * EXTREMES_BLOCK],
+            self.values[last * EXTREMES_BLOCK : hi],
         )
+        lows = [float(self.low[first:last].min())] + [float(p.min()) for p in ends if p.size]
+        highs = [float(self.high[first:last].max())] + [float(p.max()) for p in ends if p.size]
+        return min(lows), max(highs)
 
     def ranges(self, edges: np.ndarray) -> np.ndarray:
         """max - min of the values between each pair of consecutive record indices ``edges``
