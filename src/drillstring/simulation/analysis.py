@@ -44,6 +44,7 @@ Three kinds of motion (`MOTIONS`):
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
@@ -196,7 +197,7 @@ class Extremes:
                 np.maximum.reduceat(y, edges)[:-1] - np.minimum.reduceat(y, edges)[:-1]
             )
             return amplitude
-        pairs = [self.range(int(a), max(int(b), int(a) + 1)) for a, b in zip(edges, edges[1:])]
+        pairs = [self.range(int(a), max(int(b), int(a) + 1)) for a, b in itertools.pairwise(edges)]
         return np.array([high - low for low, high in pairs])
 
 
@@ -478,7 +479,7 @@ class Trajectory:
         values = self._at(times, *(integrals[k][1] for k in chosen))
         averages = {"span": span} | {
             k: mean if integrals[k][0] > 0 else -mean
-            for k, mean in zip(chosen, (np.diff(v) / span for v in values))
+            for k, mean in zip(chosen, (np.diff(v) / span for v in values), strict=True)
         }
         if "efficiency" in names:
             # an interval with no torque on the bit at all (off bottom throughout) has none
