@@ -92,8 +92,10 @@ STEADY_RANGE = 1e-6
 AVERAGES = ("rop", "T_c", "T_f", "W_f", "W_c", "stick", "efficiency")
 #: kinds of motion; datasets store the index (``motion`` measure), -1 for none
 MOTIONS = ("steady", "periodic", "irregular")
-#: records per block of `Extremes`, and the most ranges it takes from its blocks in one call
+#: records per block of `Extremes`, the most whole blocks of a range it reads record by record
+#: and the most ranges it takes from its blocks in one call
 EXTREMES_BLOCK = 256
+FEW_BLOCKS = 8
 FEW_RANGES = 16
 
 
@@ -174,7 +176,7 @@ class Extremes:
     def range(self, lo: int, hi: int) -> tuple[float, float]:
         """(min, max) of values[lo:hi] (ValueError for an empty range, as NumPy's)."""
         first, last = -(-lo // EXTREMES_BLOCK), hi // EXTREMES_BLOCK
-        if last <= first:  # within at most two blocks: the records themselves
+        if last - first <= FEW_BLOCKS:  # a short range: the records themselves
             piece = self.values[lo:hi]
             return float(piece.min()), float(piece.max())
         ends = (
@@ -549,8 +551,19 @@ class Trajectory:
         """Per-cycle (period, ROP, efficiency, torsional amplitude), one row per interval between
         ``starts``; the amplitude is the range of Phi_b - Omega0 t over the cycle (smooth, so the
         record spacing hardly affects it, unlike the range of the bit speed)."""
-        a = self._averages(starts, ("rop", "efficiency"))
-        return np.column_stack([a["span"], a["rop"], a["efficiency"], self._amplitude(starts)])
+        return self._per_cycle_rows(self._cycles(starts))
+
+    def _cycles(self, starts: np.ndarray) -> dict[str, np.ndarray]:
+        """`_averages` of ROP and efficiency (with T_c and T_f) over each interval between
+        ``starts`` and its torsional amplitude ("amplitude"): the rows of `per_cycle`, and the
+        batches of an irregular window cut into cycles."""
+        return self._averages(starts, ("rop", "efficiency")) | {
+            "amplitude": self._amplitude(starts)
+        }
+
+    @staticmethod
+    def _per_cycle_rows(cycles: dict[str, np.ndarray]) -> np.ndarray:
+        return np.column_stack([cycles[k] for k in ("span", "rop", "efficiency", "amplitude")])
 
     def _amplitude(self, starts: np.ndarray) -> np.ndarray:
         """Range of Phi_b - Omega0 t over each interval between ``starts`` [rad] (from the
@@ -558,12 +571,21 @@ class Trajectory:
         return self.extremes("detrended_angle").ranges(np.searchsorted(self.t, starts))
 
     def steady_measures(
-        self, fixed_duration: bool = False, rtol: float = RTOL, at_cap: bool = False
+        self,
+        fixed_duration: bool = False,
+        rtol: float = RTOL,
+        at_cap: bool = False,
+        decision_only: bool = False,
     ) -> Measures:
         """Measures over the steady window with their intervals (see the module notes);
         ``rtol``: relative 95 % half-width of ROP and efficiency required to settle;
         ``at_cap``: the run reached its time cap (see `runner.run`): irregular motion is then
-        judged without the amplitude-growth test and with MIN_EFFECTIVE_SAMPLES_AT_CAP.
+        judged without the amplitude-growth test and with MIN_EFFECTIVE_SAMPLES_AT_CAP;
+        ``decision_only``: only whether the window settled is wanted (the check after a chunk
+        that is not the run's last): an irregular window that fails a test needing no interval
+        (transient, growth, too few cycles) gives `Measures.invalid()` (not settled) without
+        its intervals, the costliest part of the analysis. Settled windows, and every window
+        without ``decision_only``, get their measures in full.
 
         For a fixed-duration run of periodic motion the window holds every cycle that starts in
         the second half of the run (at least MIN_CYCLES, a whole number of super-periods)."""
@@ -587,14 +609,14 @@ class Trajectory:
                 effective_samples=math.inf,
             )
         starts = cycle_starts(t, self.detrended_angle, self.extremes("detrended_angle"))
-        cycle_amplitude = None
+        cycles = None
         if starts.size > MIN_CYCLES:
-            values = self.per_cycle(starts)
+            cycles = self._cycles(starts)
+            values = self._per_cycle_rows(cycles)
             period = super_period(values)
             if period:
                 return self._periodic(starts, values, period, fixed_duration, rtol)
-            cycle_amplitude = values[:, 3]
-        return self._irregular(starts, rtol, at_cap, cycle_amplitude)
+        return self._irregular(starts, rtol, at_cap, cycles, decision_only)
 
     def _periodic(
         self, starts: np.ndarray, values: np.ndarray, period: int, fixed_duration: bool, rtol: float
@@ -640,22 +662,26 @@ class Trajectory:
         starts: np.ndarray,
         rtol: float,
         at_cap: bool,
-        cycle_amplitude: np.ndarray | None = None,
+        cycle_batches: dict[str, np.ndarray] | None = None,
+        decision_only: bool = False,
     ) -> Measures:
         """Window after the MSER truncation of a batch series: the torsional cycles when there
         are more than MIN_IRREGULAR_CYCLES of them (whole cycles keep the phase within a cycle
         out of the batch-to-batch spread), else RUN_BATCHES equal batches of the run; interval
-        from the batch series with an effective sample size. ``cycle_amplitude``: the
-        torsional amplitude of each cycle between ``starts`` when `per_cycle` made it."""
+        from the batch series with an effective sample size. ``cycle_batches``: the `_cycles`
+        of ``starts`` when they were made; ``decision_only``: see `steady_measures`."""
         t = self.t
         by_cycles = starts.size > MIN_IRREGULAR_CYCLES and t[-1] - starts[-1] <= 3.0 * np.mean(
             np.diff(starts[-10:])
         )
         edges = starts if by_cycles else np.linspace(float(t[0]), float(t[-1]), RUN_BATCHES + 1)
-        batches = self._averages(edges, ("rop", "efficiency", "T_c", "T_f"))
-        amplitude = (
-            cycle_amplitude if by_cycles and cycle_amplitude is not None else self._amplitude(edges)
+        batches = (
+            cycle_batches
+            if by_cycles and cycle_batches is not None
+            else self._averages(edges, ("rop", "efficiency", "T_c", "T_f"))
+            | {"amplitude": self._amplitude(edges)}
         )
+        amplitude = batches["amplitude"]
         # the transient ends where ROP, efficiency and (before the cap) the torsional amplitude
         # stop drifting: an oscillation still growing keeps ROP near its early value for a while
         series = (
@@ -664,10 +690,6 @@ class Trajectory:
             else (batches["rop"], batches["efficiency"], amplitude)
         )
         first = max(mser_truncation(x) for x in series)
-        span = batches["span"][first:]
-        T_c = span * batches["T_c"][first:]
-        rop = batch_means_interval(span * batches["rop"][first:], span)
-        efficiency = batch_means_interval(T_c, T_c + span * batches["T_f"][first:])
         tail = amplitude[first:]
         half = tail.size // 2
         # growth only: a decaying oscillation moves ROP and efficiency (if at all) within the
@@ -685,6 +707,16 @@ class Trajectory:
         inside = starts[(starts >= t_start) & (starts <= t_end)]
         cycles = max(inside.size - 1, 0)
         period = float((inside[-1] - inside[0]) / cycles) if cycles else math.nan
+        enough = cycles >= MIN_IRREGULAR_CYCLES or cycles == 0
+        growing = not at_cap and (change > AMPLITUDE_TREND_RTOL or rising)
+        # the tests that need no interval
+        passing = first < (edges.size - 1) // 2 and not growing and enough
+        if decision_only and not passing:
+            return Measures.invalid()
+        span = batches["span"][first:]
+        T_c = span * batches["T_c"][first:]
+        rop = batch_means_interval(span * batches["rop"][first:], span)
+        efficiency = batch_means_interval(T_c, T_c + span * batches["T_f"][first:])
         measures = self.window_measures(
             t_start,
             t_end,
@@ -697,13 +729,9 @@ class Trajectory:
             effective_samples=min(rop.effective_samples, efficiency.effective_samples),
             period=period,
         )
-        enough = cycles >= MIN_IRREGULAR_CYCLES or cycles == 0
-        growing = not at_cap and (change > AMPLITUDE_TREND_RTOL or rising)
         fewest = MIN_EFFECTIVE_SAMPLES_AT_CAP if at_cap else MIN_EFFECTIVE_SAMPLES
         settled = (
-            first < (edges.size - 1) // 2
-            and not growing
-            and enough
+            passing
             and measures.effective_samples >= fewest
             and measures.rop_ci <= rtol * abs(measures.rop)
             and measures.efficiency_ci <= rtol * abs(measures.efficiency)

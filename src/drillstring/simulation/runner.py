@@ -329,10 +329,15 @@ def run(
 
 
 def _analyse(
-    model: Model, records: RunRecords | np.ndarray, fixed_duration: bool, rtol: float
+    model: Model,
+    records: RunRecords | np.ndarray,
+    fixed_duration: bool,
+    rtol: float,
+    decision_only: bool = False,
 ) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures; ``records``: the run's
-    `RunRecords` (analysed channels kept as it grows) or a record array (analysed anew)."""
+    `RunRecords` (analysed channels kept as it grows) or a record array (analysed anew);
+    ``decision_only``: only whether they settled is wanted (`Trajectory.steady_measures`)."""
     array = records.records if isinstance(records, RunRecords) else records
     state = slice(1, 1 + 2 * model.n_dof)  # t, q, u lead every record
     if not np.isfinite(array[-1, state]).all():  # diverged: analyse what was finite
@@ -343,7 +348,9 @@ def _analyse(
         trajectory = Trajectory(model, records)
     if len(trajectory.records) < 4:
         return trajectory, Measures.invalid()
-    return trajectory, trajectory.steady_measures(fixed_duration=fixed_duration, rtol=rtol)
+    return trajectory, trajectory.steady_measures(
+        fixed_duration=fixed_duration, rtol=rtol, decision_only=decision_only
+    )
 
 
 def is_stalled(model: Model, measures: Measures, V0: float) -> bool:
@@ -451,14 +458,17 @@ def solve(
         step = stop.next_chunk(before)
         written = stepper.advance(step, out=buffer.room(stepper.records_needed(step)))
         buffer.commit(len(written))
-        trajectory, measures = _analyse(model, buffer, stop.fixed, accuracy.rtol)
-        if (
+        last = (
             stop.fixed
-            or measures.settled
             or stepper.diverged_at is not None
             or stepper.t >= stop.max_duration - 0.5 * stepper.dt
             or stepper.t <= before
-        ):
+        )
+        # before the last chunk only a settled window ends the run: its measures are kept
+        trajectory, measures = _analyse(
+            model, buffer, stop.fixed, accuracy.rtol, decision_only=not last
+        )
+        if last or measures.settled:
             break
     if (
         not stop.fixed
