@@ -97,6 +97,8 @@ MOTIONS = ("steady", "periodic", "irregular")
 EXTREMES_BLOCK = 256
 FEW_BLOCKS = 8
 FEW_RANGES = 16
+#: rows of the record array that `RunRecords.commit` derives the analysed channels of at once
+COMMIT_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -240,9 +242,9 @@ class RunRecords:
         return self.data[self.size :]
 
     def commit(self, rows: int) -> None:
-        """Take the next ``rows`` rows of `room` as written."""
-        written = slice(self.size, self.size + rows)
-        new = Trajectory(self.model, self.data[written])
+        """Take the next ``rows`` rows of `room` as written. The channels are derived in pieces
+        of COMMIT_ROWS rows (about 1 MB): each piece's rows are read from memory once for all
+        channels, not once per channel (a chunk's rows are far larger than the caches)."""
         capacity = self.data.shape[0]
         if not self.analysed:
             self.analysed = {key: np.empty(capacity) for key in Trajectory.ANALYSED}
@@ -250,8 +252,11 @@ class RunRecords:
                 key: (np.empty(_blocks(capacity)), np.empty(_blocks(capacity)))
                 for key in Trajectory.EXTREMES
             }
-        for key, values in self.analysed.items():
-            values[written] = getattr(new, key)  # each value depends on its own record only
+        for start in range(self.size, self.size + rows, COMMIT_ROWS):
+            piece = slice(start, min(start + COMMIT_ROWS, self.size + rows))
+            new = Trajectory(self.model, self.data[piece])
+            for key, values in self.analysed.items():
+                values[piece] = getattr(new, key)  # each value depends on its own record only
         self.size += rows
         whole = self.size // EXTREMES_BLOCK
         done = slice(self.blocks * EXTREMES_BLOCK, whole * EXTREMES_BLOCK)
