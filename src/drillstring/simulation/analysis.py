@@ -454,7 +454,8 @@ class Trajectory:
         values, so the result is that of the whole channel without making it."""
         t = self.t
         after = np.searchsorted(t, times, "right")
-        rows = np.sort(np.concatenate((after - 1, after)).clip(0, t.size - 1))
+        rows = np.concatenate((after - 1, after))
+        rows = np.sort(rows[(rows >= 0) & (rows < t.size)])
         rows = rows[np.concatenate(([True], rows[1:] != rows[:-1]))]  # each record once
         return [np.interp(times, t[rows], channel(rows)) for channel in channels]
 
@@ -494,18 +495,21 @@ class Trajectory:
                 averages["efficiency"] = averages["T_c"] / (averages["T_c"] + averages["T_f"])
         return averages
 
-    def _window_counts(self, t_start: float, t_end: float) -> tuple[int, int]:
+    def _window_changes(self, t_start: float, t_end: float) -> tuple[int, int, float]:
         """Steps with the bit off bottom and with backward rotation inside [t_start, t_end]
-        (from the kernel's cumulative counters)."""
+        (from the kernel's cumulative counters) and the net bit rotation over it [rad]."""
         c = self.channels
-        ends = np.array([t_start, t_end])
-        bouncing, backward = (
-            round(float(np.diff(values)[0]))
-            for values in self._at(
-                ends, *(self._record_column(k) for k in (c.cum_bounce, c.cum_backward))
-            )
+        bouncing, backward, angle = self._at(
+            np.array([t_start, t_end]),
+            self._record_column(c.cum_bounce),
+            self._record_column(c.cum_backward),
+            lambda rows: self.model.bit_angle(self.q[rows]),
         )
-        return bouncing, backward
+        return (
+            round(float(bouncing[1] - bouncing[0])),
+            round(float(backward[1] - backward[0])),
+            float(angle[1] - angle[0]),
+        )
 
     def window_measures(
         self,
@@ -524,10 +528,7 @@ class Trajectory:
         axial = self.extremes("bit_axial_speed").range(inside.start, inside.stop)
         p = self.model.params
         period = float(statistics.pop("period", (t_end - t_start) / cycles if cycles else math.nan))
-        bouncing, backward = self._window_counts(t_start, t_end)
-        (angle,) = self._at(
-            np.array([t_start, t_end]), lambda rows: self.model.bit_angle(self.q[rows])
-        )
+        bouncing, backward, rotation = self._window_changes(t_start, t_end)
         return Measures(
             rop=a["rop"],
             efficiency=a["efficiency"],
@@ -546,7 +547,7 @@ class Trajectory:
             settled=bool(settled),
             change=float(change),
             period_kind=period_kind(period, a["stick"], 2.0 * math.pi * math.sqrt(p.I_tot / p.C_p)),
-            rotation=float(angle[1] - angle[0]),
+            rotation=rotation,
             window_bouncing_steps=bouncing,
             window_backward_steps=backward,
             **statistics,
