@@ -306,7 +306,7 @@ def cycle_starts(t: np.ndarray, y: np.ndarray, extremes: Extremes | None = None)
     ``y`` = Phi_b - Omega0 t [rad] (at times ``t``) through the median of its second half, each
     preceded by a dip below the median minus a hysteresis band of 20 % of the range of the
     second half (from ``extremes`` of ``y`` when given); linearly interpolated between
-    records."""
+    records. ``y`` is finite (the analysis reads the finite records only)."""
     tail = y[len(y) // 2 :]
     if tail.size < 3:
         return np.empty(0)
@@ -319,7 +319,8 @@ def cycle_starts(t: np.ndarray, y: np.ndarray, extremes: Extremes | None = None)
     band = 0.2 * (high - low)
     if band <= 0.0:
         return np.empty(0)
-    up = np.flatnonzero((y[:-1] < level) & (y[1:] >= level)) + 1
+    below = y < level
+    up = np.flatnonzero(below[:-1] > below[1:]) + 1  # y[i - 1] < level <= y[i]
     # a crossing starts a cycle when the angle dipped below the band since the previous
     # crossing (since the first record for the first one): the first crossing after each dip.
     # The lowest record of each stretch between crossings (reduceat's last segment runs to the
