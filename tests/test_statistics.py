@@ -367,3 +367,15 @@ def test_cycle_starts_follow_the_hysteresis_rule() -> None:
     assert plain.size == len(expected) > 50
     np.testing.assert_array_equal(plain, expected)
     np.testing.assert_array_equal(cycle_starts(t, y, Extremes(y)), plain)
+
+
+def test_median_is_numpys() -> None:
+    """`analysis.median` (one selection) is bitwise np.median for odd and even sizes, with
+    ties and with the middle pair equal."""
+    from drillstring.simulation.analysis import median
+
+    rng = np.random.default_rng(5)
+    for size in (*range(1, 60), 1000, 1001, 54321):
+        for decimals in (0, 1, 12):
+            x = np.round(rng.standard_normal(size) * 3.0, decimals)
+            assert median(x) == np.median(x), (size, decimals)

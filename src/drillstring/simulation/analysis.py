@@ -301,6 +301,18 @@ def period_kind(period: float, stick_fraction: float, torsional_period: float) -
     return "torsional stick-slip" if stick_fraction > 0 else "torsional"
 
 
+def median(x: np.ndarray) -> float:
+    """np.median of a finite array, bitwise, from one selection: the middle element, or for an
+    even size the mean (np.mean, as np.median takes it) of the middle pair, the lower one being
+    the largest of the lower half. np.median also selects the largest element to look for NaN
+    and selects both middle elements, which takes about twice as long."""
+    k = x.size // 2
+    part = np.partition(x, k)
+    if x.size % 2:
+        return float(part[k])
+    return float(np.mean(np.array([part[:k].max(), part[k]])))
+
+
 def cycle_starts(t: np.ndarray, y: np.ndarray, extremes: Extremes | None = None) -> np.ndarray:
     """Times [s] at which torsional cycles start: upward crossings of the detrended bit angle
     ``y`` = Phi_b - Omega0 t [rad] (at times ``t``) through the median of its second half, each
@@ -310,7 +322,7 @@ def cycle_starts(t: np.ndarray, y: np.ndarray, extremes: Extremes | None = None)
     tail = y[len(y) // 2 :]
     if tail.size < 3:
         return np.empty(0)
-    level = float(np.median(tail))
+    level = median(tail)
     low, high = (
         extremes.range(len(y) // 2, len(y))
         if extremes is not None
