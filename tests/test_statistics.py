@@ -221,6 +221,10 @@ def test_incremental_analysis_equals_analysis_from_scratch() -> None:
     incremental = grown.trajectory().analysed()
     for key, values in plain.analysed().items():
         np.testing.assert_array_equal(incremental[key], values, err_msg=str(key))
+    for key in Trajectory.EXTREMES:  # the block extremes kept as the blocks filled
+        kept, made = grown.trajectory().extremes(key), plain.extremes(key)
+        np.testing.assert_array_equal(kept.low, made.low, err_msg=key)
+        np.testing.assert_array_equal(kept.high, made.high, err_msg=key)
 
 
 def test_irregular_measures_agree_within_the_interval_across_record_intervals() -> None:

@@ -6,9 +6,14 @@ Phi_b - Omega0 t through its median, interpolated between records: this angle is
 the bit speed, so the fast axial ripple does not create spurious crossings. Averages come from the
 kernel's running integrals (interpolated at the window ends), so they are exact over the window up
 to that interpolation, whatever the record spacing. A run is analysed after each of its chunks
-(`runner.solve`); `RunRecords` keeps the channels the analysis reads as contiguous arrays extended
-by each chunk, so an analysis costs a few vectorised passes over them and no copies or Python
+(`runner.solve`); `RunRecords` keeps the channels the analysis passes over as contiguous arrays
+extended by each chunk, with the extremes of their whole blocks of records (`Extremes`: the ranges
+the analysis takes read a few blocks and records), and the running integrals are read at the
+records around the times they are interpolated at only. So an analysis costs a few vectorised
+passes over the detrended angle (its median, crossings, per-cycle ranges) and no copies or Python
 loops over the records, and gives exactly the measures of the finished records analysed anew.
+Before a run's last chunk only the decision is wanted: an irregular window that fails a test
+needing no interval is not given its intervals (`Trajectory.steady_measures`, ``decision_only``).
 
 Three kinds of motion (`MOTIONS`):
 
@@ -236,7 +241,7 @@ class RunRecords:
                 self.analysed[key][: self.size] = values[: self.size]
             for key, pair in self.extremes.items():
                 self.extremes[key] = tuple(  # type: ignore[assignment]
-                    np.concatenate((block[: self.blocks], np.empty(_blocks(capacity))))
+                    np.concatenate((block[: self.blocks], np.empty(capacity // EXTREMES_BLOCK)))
                     for block in pair
                 )
         return self.data[self.size :]
@@ -249,7 +254,7 @@ class RunRecords:
         if not self.analysed:
             self.analysed = {key: np.empty(capacity) for key in Trajectory.ANALYSED}
             self.extremes = {
-                key: (np.empty(_blocks(capacity)), np.empty(_blocks(capacity)))
+                key: (np.empty(capacity // EXTREMES_BLOCK), np.empty(capacity // EXTREMES_BLOCK))
                 for key in Trajectory.EXTREMES
             }
         for start in range(self.size, self.size + rows, COMMIT_ROWS):
@@ -282,11 +287,6 @@ class RunRecords:
                 for key, (low, high) in self.extremes.items()
             },
         )
-
-
-def _blocks(records: int) -> int:
-    """Whole blocks of EXTREMES_BLOCK records in ``records`` records."""
-    return records // EXTREMES_BLOCK
 
 
 def period_kind(period: float, stick_fraction: float, torsional_period: float) -> str:
