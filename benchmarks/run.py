@@ -540,10 +540,11 @@ def _compare(runs: dict[str, dict[str, Any]], fields: str | None = "result") -> 
 
 
 def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True,
-                 studies: tuple[str, ...] = STUDIES) -> dict[str, Any]:
+                 studies: tuple[str, ...] = STUDIES, study_rounds: int = 1) -> dict[str, Any]:
     """The workloads of `benchmarks.workloads` (unless not ``workloads_too``: the studies
     alone) and the command-line ``studies`` for each of ``sides`` (fresh processes,
-    interleaved), with current / revision ratios where there are two sides, the calibration
+    interleaved; ``study_rounds`` rounds of each study, the fastest per side counts), with
+    current / revision ratios where there are two sides, the calibration
     of this process before and after, and the batch figures of the design study (points per
     second per core, busy share, lock-step bound)."""
     out: dict[str, Any] = {"sides": [side.label for side in sides],
@@ -587,8 +588,15 @@ def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True,
         if label not in studies:
             continue
         log(f"side by side: {' '.join(arguments)}")
-        runs = _interleaved(sides, index, lambda side, a=arguments: study(side, a))
-        index += 1
+        rounds = [_interleaved(sides, index + k, lambda side, a=arguments: study(side, a))
+                  for k in range(study_rounds)]
+        index += study_rounds
+        # per side the fastest round (interference only slows a run down), with every round's
+        # wall and process time
+        runs = {label: {**min((r[label] for r in rounds), key=lambda run: run["wall_s"]),
+                        "rounds": [{"wall_s": r[label]["wall_s"],
+                                    "process_s": r[label]["process_s"]} for r in rounds]}
+                for label in rounds[0]}
         entry: dict[str, Any] = {"command": "drillstring " + " ".join(arguments),
                                  "stand_in": arguments not in (DESIGN_STUDY, REPRODUCE_ALL),
                                  "runs": runs}
@@ -803,8 +811,12 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
         add(f"{label}{tag}", e["command"])
         for side in sides:
             r = e["runs"][side]
+            rounds = r.get("rounds", [])
+            best = (f" (fastest of {len(rounds)} rounds: " + ", ".join(
+                f"{x['wall_s']:.1f} / {x['process_s']:.1f} s" for x in rounds) + ")"
+                if len(rounds) > 1 else "")
             add(f"  {side}", f"{r['wall_s']:.1f} s wall, {r['process_s']:.1f} s process, "
-                             f"{r['points']} points, {r['statuses']}")
+                             f"{r['points']} points, {r['statuses']}{best}")
         if two:
             add("  ratio wall / process", f"{e['ratio']['wall_s']:.2f} / "
                                           f"{e['ratio']['process_s']:.2f}")
@@ -840,6 +852,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--studies", default=",".join(STUDIES),
                         help="comma list of the studies that side_by_side and studies run "
                              "(default: " + ", ".join(STUDIES) + ")")
+    parser.add_argument("--study-rounds", type=int, default=1, metavar="N",
+                        help="rounds of each study per side, interleaved; the fastest per side "
+                             "counts (default 1; the studies of 0.2.0 take about 10 minutes "
+                             "per round)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="results file (default benchmarks/out/results.json; name "
                              "benchmarks/results.json to update the tracked results)")
@@ -852,6 +868,8 @@ def main(argv: list[str] | None = None) -> int:
     if unknown or not chosen:
         parser.error(f"--only {args.only!r}: unknown section(s) {', '.join(unknown)}; choose "
                      f"from {', '.join(SECTIONS)}")
+    if args.study_rounds < 1:
+        parser.error(f"--study-rounds {args.study_rounds}: must be an integer >= 1")
     studies = tuple(name.strip() for name in args.studies.split(",") if name.strip())
     if not studies or set(studies) - set(STUDIES):
         parser.error(f"--studies {args.studies!r}: choose from {', '.join(STUDIES)}")
@@ -870,9 +888,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def compare(workloads_too: bool = True) -> dict[str, Any]:
         if args.against is None:
-            return side_by_side(sizes, [current], workloads_too, studies)
+            return side_by_side(sizes, [current], workloads_too, studies, args.study_rounds)
         with revision_worktree(args.against) as revision:
-            return side_by_side(sizes, [current, revision], workloads_too, studies)
+            return side_by_side(sizes, [current, revision], workloads_too, studies,
+                                args.study_rounds)
 
     measures = {"calibration": lambda: calibration_section(sizes),
                 "compile_cache": compile_cache, "side_by_side": compare,
