@@ -550,14 +550,11 @@ def reproduce(
     sensitivity_runs = sensitivity_cases(params, max_duration) if sensitive else []
     tasks: list[tuple[Any, ...]] = [(time_response, *case) for n in responding for case in cases[n]]
     tasks += [(sensitivity_run, *case) for case in sensitivity_runs]
-    if tasks:
-        stage(
-            "on the workers: "
-            + ", ".join(
-                [f"time responses of Fig. {n}" for n in responding]
-                + ["sensitivity to the parameters the paper does not print"] * sensitive
-            )
-        )
+    work = [f"time responses of Fig. {n}" for n in responding]
+    if sensitive:
+        work.append("sensitivity to the parameters the paper does not print")
+    if work:
+        stage("on the workers: " + ", ".join(work))
     by_number: dict[int, Section] = {}
     with background_map(_apply, tasks, jobs) as results:
         for number in FIGURES:
