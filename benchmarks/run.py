@@ -8,8 +8,8 @@ integrated by solve_ivp's LSODA, at matched 1 % accuracy (per operating point); 
 kernel step; peak memory against simulated duration; stop-when-settled against long
 fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
 process with a warm and a cold compilation cache; the kernel's cost per step of the vertical and the
-deviated rig examples against their elements per section N (``--only rig_cost``). Ratios are the result;
-absolute times are for context. ``--quick`` makes every measurement small (minutes).
+deviated rig examples against their elements per section N (``--only rig_cost``; side by side
+with ``--against``). Ratios are the result; absolute times are for context. ``--quick`` makes every measurement small (minutes).
 
 Machine-independent figures: every run measures the fixed calibration workload of
 `benchmarks.workloads` (a compiled reference loop and its source run by the interpreter) and
@@ -430,31 +430,68 @@ RIG_COST_RIGS = ("vertical_3000m", "deviated_ast")
 RIG_COST_ELEMENTS = (1, 10, 50, 200)
 
 
-def rig_cost(sizes: Sizes) -> dict[str, Any]:
+#: fresh processes per side and example for the rig cost side by side (``--against``)
+RIG_COST_ROUNDS = 3
+
+
+def _rig_cost_rows(run: dict[str, Any]) -> list[dict[str, Any]]:
+    """The rows of one `workloads.rig_cost` process, each also as multiples of the calibration
+    loop measured in that process, per degree of freedom, and its growth over the row before
+    against the growth of n (1: linear in N)."""
+    rows, previous = run["result"]["rows"], None
+    for row in rows:
+        row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
+        row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
+                                               run["calibration"], "process_ns_per_iteration")
+        row["ns_per_step_per_dof"] = row["ns_per_step"] / row["n_dof"]
+        if previous is not None:
+            row["growth_over_dof_growth"] = ((row["process_ns_per_step"]
+                                              / previous["process_ns_per_step"])
+                                             / (row["n_dof"] / previous["n_dof"]))
+        previous = row
+    return rows
+
+
+def rig_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     """Kernel cost per step of the examples against the elements per section N
-    (`workloads.rig_cost` in a fresh process per example: best of 3 x ``repeats`` chunks of a few
-    thousand steps, past a 0.2 s transient), each row also as multiples of the calibration loop
-    measured in that process, per degree of freedom, and its growth over the row before against
-    the growth of n (1: linear in N)."""
+    (`workloads.rig_cost` in a fresh process per example and side: best of 3 x ``repeats``
+    chunks of a few thousand steps, past a 0.2 s transient; `_rig_cost_rows`). With a second
+    side (``--against``) each example runs RIG_COST_ROUNDS times per side, the sides
+    alternating; the fastest process per N (wall time) counts, as interference only slows a
+    run down; every run is kept, and the ratios current / revision are of these fastest rows.
+    (Process time can exceed wall time in a row: BLAS threads left spinning by the set-up's
+    eigenvalue problem count as the process's.)"""
     out: dict[str, Any] = {"rigs": {}}
+    rounds = RIG_COST_ROUNDS if len(sides) > 1 else 1
     for rig in RIG_COST_RIGS:
-        log(f"rig cost per step against N ({rig})")
-        run = workload(Side("current", ROOT / "src"), "rig_cost", rig=rig,
-                       elements=list(RIG_COST_ELEMENTS), warmup=0.2,
-                       steps=5000 if sizes is FULL else 2000, repeats=3 * sizes.repeats)
-        rows, previous = run["result"]["rows"], None
-        for row in rows:
-            row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
-            row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
-                                                   run["calibration"], "process_ns_per_iteration")
-            row["ns_per_step_per_dof"] = row["ns_per_step"] / row["n_dof"]
-            if previous is not None:
-                row["growth_over_dof_growth"] = ((row["process_ns_per_step"]
-                                                  / previous["process_ns_per_step"])
-                                                 / (row["n_dof"] / previous["n_dof"]))
-            previous = row
-        out["rigs"][rig] = {"rows": rows, "calibration": run["calibration"],
-                            "load_average": run["load_average"], "threads": run["threads"]}
+        runs: dict[str, list[dict[str, Any]]] = {side.label: [] for side in sides}
+        for turn in range(rounds):
+            for side in sides:
+                log(f"rig cost per step against N ({rig}, {side.label}, round {turn + 1})")
+                run = workload(side, "rig_cost", rig=rig, elements=list(RIG_COST_ELEMENTS),
+                               warmup=0.2, steps=5000 if sizes is FULL else 2000,
+                               repeats=3 * sizes.repeats)
+                runs[side.label].append({**run, "rows": _rig_cost_rows(run)})
+        best = {name: [min((r["rows"][k] for r in side_runs), key=lambda row: row["ns_per_step"])
+                       for k in range(len(RIG_COST_ELEMENTS))]
+                for name, side_runs in runs.items()}
+        first = runs[sides[0].label][0]
+        entry: dict[str, Any] = {"rows": best[sides[0].label], "calibration": first["calibration"],
+                                 "load_average": first["load_average"],
+                                 "threads": first["threads"]}
+        if len(sides) > 1:
+            revision = best[sides[1].label]
+            entry["against"] = {"side": sides[1].label, "rows": revision, "ratios": [
+                {"elements_per_section": mine["elements_per_section"],
+                 "wall": mine["ns_per_step"] / theirs["ns_per_step"],
+                 "process": mine["process_ns_per_step"] / theirs["process_ns_per_step"]}
+                for mine, theirs in zip(best[sides[0].label], revision, strict=True)]}
+            entry["runs"] = {name: [[{"elements_per_section": row["elements_per_section"],
+                                      "ns_per_step": row["ns_per_step"],
+                                      "process_ns_per_step": row["process_ns_per_step"]}
+                                     for row in r["rows"]] for r in side_runs]
+                             for name, side_runs in runs.items()}
+        out["rigs"][rig] = entry
     return out
 
 
@@ -726,6 +763,13 @@ def table(results: dict[str, Any]) -> str:
                 f"{r['ns_per_step_per_dof']:.1f} ns per DOF, set-up "
                 f"{r['integrator_s']:.2f} s"
                 + ("" if growth is None else f", growth / n growth {growth:.2f}"))
+        if "against" in rc:
+            against = rc["against"]
+            for r, rc_ratio in zip(against["rows"], against["ratios"], strict=True):
+                add(f"  {against['side']}, N = {r['elements_per_section']}",
+                    f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
+                    f"ratio current / it {rc_ratio['wall']:.3f} wall, "
+                    f"{rc_ratio['process']:.3f} process")
     sf = results.get("settled_vs_fixed", {"points": {}})
     if sf["points"]:
         lines.append(f"Stop when settled vs fixed {sf['fixed_duration_s']:g} s "
@@ -886,12 +930,18 @@ def main(argv: list[str] | None = None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     current = Side("current", ROOT / "src")
 
-    def compare(workloads_too: bool = True) -> dict[str, Any]:
+    def with_revision(measure: Any) -> dict[str, Any]:
+        """``measure(sides)`` for the current code, and REV beside it with ``--against``."""
         if args.against is None:
-            return side_by_side(sizes, [current], workloads_too, studies, args.study_rounds)
+            result: dict[str, Any] = measure([current])
+            return result
         with revision_worktree(args.against) as revision:
-            return side_by_side(sizes, [current, revision], workloads_too, studies,
-                                args.study_rounds)
+            result = measure([current, revision])
+            return result
+
+    def compare(workloads_too: bool = True) -> dict[str, Any]:
+        return with_revision(lambda sides: side_by_side(sizes, sides, workloads_too, studies,
+                                                        args.study_rounds))
 
     measures = {"calibration": lambda: calibration_section(sizes),
                 "compile_cache": compile_cache, "side_by_side": compare,
@@ -901,7 +951,7 @@ def main(argv: list[str] | None = None) -> int:
                 "analysis_cost": lambda: analysis_cost(sizes), "memory": lambda: memory(sizes),
                 "settled_vs_fixed": lambda: settled_vs_fixed(sizes),
                 "regularised": lambda: regularised(sizes),
-                "rig_cost": lambda: rig_cost(sizes)}
+                "rig_cost": lambda: with_revision(lambda sides: rig_cost(sizes, sides))}
     try:
         for name in SECTIONS:
             if name in chosen or name == "calibration":

@@ -15,6 +15,7 @@ from drillstring.numerics import kernel
 from drillstring.numerics.integrator import (
     G_DROP,
     Integrator,
+    LaneFactor,
     SolverSettings,
     SparseRows,
     bit_disc,
@@ -187,61 +188,75 @@ def test_the_path_follows_the_largest_block_of_B() -> None:
 
 
 def test_factor_solves_B_and_G_keeps_every_entry_above_round_off() -> None:
-    """The factor's substitutions (`Factor.solve`, the kernel's `substitute`) give B^-1 b to
-    round-off; the factorised path's G equals W^T B^-1 W of the dense inverse to round-off of
-    its own bound sqrt(G_ii G_jj) and drops only entries below G_DROP of it, far fewer than it
-    keeps at most a few per law; its right-hand side sums are X, dt K and dt times the forces,
-    in the band order (`Band`: the diagonals hold every entry and nothing else), whose
-    positions the factor's rows gather."""
+    """The factor's substitutions (`LaneFactor.solve`, the kernel's `substitute`) give B^-1 b to
+    round-off on the deviated rig (its AST joins the chains: separators and spikes); its lane
+    rows hold L and U only next to them in their lane; the factorised path's G equals W^T B^-1
+    W of the dense inverse to round-off of its own bound sqrt(G_ii G_jj) and drops only
+    entries below G_DROP of it; its right-hand side, the stencil down the lanes and the
+    couplings at the separators, holds every entry of X and dt K in the kernel's order and
+    nothing else, and its forces are dt times the model's."""
     model = _rig_model("deviated_ast", 8)
     dt = default_dt(model)
     ops = step_operators(model, dt)
-    assert ops.factor is not None
+    factor = ops.factor
+    assert factor is not None
     M, C, K, W = model.M, model.C, model.K, model.W
     B = M + 0.5 * dt * C
     b = np.random.default_rng(1).standard_normal((model.n_dof, 3))
-    x = ops.factor.solve(b)
+    x = factor.solve(b)
     assert np.max(np.abs(B @ x - b)) <= 1e-14 * np.max(np.abs(b))
-    for column in range(b.shape[1]):
-        y = b[:, column].copy()
-        kernel.substitute(ops.factor.arrays, y, np.empty_like(y))
-        assert np.max(np.abs(y - x[:, column])) <= 1e-14 * np.max(np.abs(x))
+    index = factor.index.astype(np.int64)
+    assert np.array_equal(np.sort(index), np.unique(index))  # one slot per DOF
+    assert np.all((index >= 2) & (index < factor.size - 2))
+    lanes = index[index < factor.lanes_end]
+    assert lanes.size >= model.n_dof - 8  # all but the AST's joints run in the lanes
+    padding = np.setdiff1d(np.arange(factor.size), index)
+    for part in (factor.lower, factor.upper, factor.inverse_diagonal):
+        assert not np.any(part[padding])
     G = W.T @ np.linalg.solve(B, W)
     bound = np.sqrt(np.outer(np.diag(G), np.diag(G)))
     assert np.all(np.abs(ops.G - G) <= 1e-13 * bound)
     dropped = (ops.G == 0.0) & (G != 0.0)
     assert np.all(np.abs(G[dropped]) <= 2 * G_DROP * bound[dropped])
-    assert ops.band is not None
-    n, w = model.n_dof, ops.band.width
-    order = ops.band.order.astype(np.int64)
-    band = np.zeros((n, n + 2 * w, 2))  # row i, column i + d - w + w = i + d
-    for d in range(2 * w + 1):
-        band[np.arange(n), np.arange(n) + d] = ops.band.diagonals[d].T
+    size = factor.size
+    got = np.zeros((size, size, 2))  # the right-hand side's matrices back from their parts
+    rows = np.arange(2, size - 2)
+    for s, offset in enumerate((-2, 0, 2)):
+        got[rows, rows + offset] += factor.stencil[s, :, rows]
+    row, column, values = factor.couplings
+    np.add.at(got, (row.astype(np.int64), column.astype(np.int64)), values)
     for part, matrix in enumerate((M - 0.5 * dt * C, dt * K)):
-        assert np.array_equal(band[:, w : n + w, part], matrix[np.ix_(order, order)])
-        assert not np.any(band[:, :w, part]) and not np.any(band[:, n + w :, part])
+        want = np.zeros((size, size))
+        want[np.ix_(index, index)] = matrix
+        assert np.array_equal(got[:, :, part], want)
     forces = np.column_stack((model.f0, model.f1, W[:, 0], W[:, 1]))
-    assert np.array_equal(ops.band.forces, dt * forces[order].T)
-    assert np.array_equal(order[ops.band.gather.astype(np.int64)], ops.factor.rows)
+    assert np.array_equal(factor.forces[:, index], dt * forces.T)
+    assert not np.any(factor.forces[:, padding])
+    assert np.array_equal(ops.from_kernel(ops.to_kernel(b[:, 0])), b[:, 0])
     assert ops.AW_rows.index.size == 0
 
 
 @pytest.mark.parametrize("name", ["vertical_3000m", "deviated_ast"])
 def test_factorised_step_costs_grow_linearly(name: str) -> None:
     """With Kelvin-Voigt damping B^-1 is dense, but what a step reads grows linearly: the
-    right-hand side's band of X and dt K at most 7 diagonals (half-width 1 for the vertical
-    example's chains, 3 with the deviated one's AST), the factor's L and U (the two
-    substitutions' length) at most 6 per DOF, whatever N, and G at most 40
-    entries per law after dropping those below round-off (its width grows only like the log of
-    B's off-diagonal ratio, docs/theory.md §4)."""
+    factor's entries (the two substitutions' length) at most 3 per DOF plus a fixed number for
+    the separators, the couplings of the right-hand side at the separators and the spikes of
+    the lanes a fixed number whatever N (the bit's 2 DOFs for the vertical example, the AST's
+    4 joints for the deviated one), and G at most 40 entries per law after dropping those below
+    round-off (its width grows only like the log of B's off-diagonal ratio, docs/theory.md
+    §4)."""
+    counts = []
     for elements in (4, 16, 64):
         model = _rig_model(name, elements)
         ops = step_operators(model, 1e-5)
         n, m = model.n_dof, model.n_laws
-        assert ops.factor is not None and ops.band is not None
-        assert ops.band.width <= (1 if name == "vertical_3000m" else 3), elements
-        assert ops.factor.entries <= 6 * n, elements
+        factor = ops.factor
+        assert factor is not None
+        assert factor.entries <= 3 * n + 30, elements
+        assert factor.size <= n + 6, elements  # (the lanes are padded by at most a few rows)
         assert np.count_nonzero(ops.G) <= 40 * m, elements
+        counts.append((factor.couplings[0].size, factor.spikes[0].size))
+    assert counts[0] == counts[1] == counts[2]
 
 
 @pytest.mark.parametrize(("name", "tail"), [("vertical_3000m", 2), ("deviated_ast", 0)])
@@ -251,7 +266,7 @@ def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, ta
     computation): the same positions, velocities, impulses and running integrals (work
     included) to round-off, 1e-12 of each quantity's largest value, over a short run; the
     counters equal. The vertical example's W acts on the bit's 2 DOFs only, which the factor
-    orders last (`Factor.tail`: one forward and one back substitution per step), the deviated
+    orders last (`LaneFactor.tail`: one forward and one back substitution per step), the deviated
     one's on every contact node (two of each)."""
     model = _rig_model(name, 10 if tail else 4)
     nominal = nominal_solution(model)
@@ -279,3 +294,52 @@ def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, ta
     assert factorised.counters == block.counters | {
         "max_residual": factorised.counters["max_residual"]
     }
+
+
+def _spd_of_pattern(n: int, edges: list[tuple[int, int]], seed: int) -> np.ndarray:
+    """A symmetric positive definite matrix with the given off-diagonal pattern (random values,
+    diagonally dominant)."""
+    rng = np.random.default_rng(seed)
+    A = np.zeros((n, n))
+    for i, j in edges:
+        A[i, j] = A[j, i] = rng.uniform(-1.0, 1.0)
+    A[np.arange(n), np.arange(n)] = np.abs(A).sum(axis=1) + rng.uniform(0.1, 1.0, n)
+    return A
+
+
+@pytest.mark.parametrize("tail", [False, True])
+def test_lane_factor_solves_any_pattern(tail: bool) -> None:
+    """`LaneFactor` is not bound to a rig's two chains: on a pattern with a long chain, a
+    chain with a branch (a DOF of three neighbours: a separator), a cycle (one of its DOFs
+    becomes a separator), a chain whose both ends touch separators (spikes along it), single
+    DOFs and, optionally, a tail of DOFs spread over all of them, its substitutions give
+    B^-1 b to round-off and its stencil and couplings hold X and dt K."""
+    edges = [(i, i + 1) for i in range(0, 11)]  # chain 0..11
+    edges += [(12, 13), (13, 14), (14, 15), (15, 16), (14, 17), (17, 18)]  # branch at 14
+    edges += [(19, 20), (20, 21), (21, 22), (22, 19)]  # cycle
+    edges += [(5, 23), (23, 24), (24, 25), (25, 14)]  # a chain between two separators
+    n = 28  # 26, 27: single DOFs
+    B = _spd_of_pattern(n, edges, 1)
+    X, dtK = _spd_of_pattern(n, edges, 2), 1e-3 * _spd_of_pattern(n, edges, 3)
+    forces = np.random.default_rng(4).standard_normal((n, 4))
+    last = np.array([0, 11, 16, 20, 27]) if tail else None
+    factor = LaneFactor.of(B, X, dtK, forces, last)
+    assert factor.tail == (5 if tail else 0)
+    separators = factor.size - 2 - factor.lanes_end
+    assert separators >= 2 + factor.tail  # the branch and the cycle at least
+    b = np.random.default_rng(5).standard_normal((n, 4))
+    assert np.max(np.abs(B @ factor.solve(b) - b)) <= 1e-13 * np.max(np.abs(b))
+    if tail:  # W's DOFs are the last rows
+        assert np.array_equal(
+            np.sort(factor.index[last].astype(np.int64)),
+            np.arange(factor.size - 2 - factor.tail, factor.size - 2),
+        )
+    index = factor.index.astype(np.int64)
+    got = np.zeros((factor.size, factor.size, 2))
+    rows = np.arange(2, factor.size - 2)
+    for s, offset in enumerate((-2, 0, 2)):
+        got[rows, rows + offset] += factor.stencil[s, :, rows]
+    row, column, values = factor.couplings
+    np.add.at(got, (row.astype(np.int64), column.astype(np.int64)), values)
+    for part, matrix in enumerate((X, dtK)):
+        assert np.array_equal(got[np.ix_(index, index)][:, :, part], matrix)

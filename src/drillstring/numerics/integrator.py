@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
-from scipy.sparse import csc_matrix, csr_matrix, diags, identity, tril, triu
-from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
-from scipy.sparse.linalg import splu, spsolve_triangular
+from scipy.sparse import csc_matrix, csr_matrix, diags, tril, triu
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.sparse.linalg import splu
 
 from drillstring import interrupt
 from drillstring.errors import require, require_number
@@ -46,11 +47,11 @@ STEP_SAFETY = 2.0
 STABILITY_MARGIN = 0.5
 #: longest piece of one kernel call [steps]: an interrupt is seen within about 0.1-0.3 s
 MAX_KERNEL_STEPS = 1 << 18
-#: B = M + dt/2 C is factorised (`Factor`) instead of inverted block by block when its largest
+#: B = M + dt/2 C is factorised (`LaneFactor`) instead of inverted block by block when its largest
 #: connected component has more DOFs than this: a block of b DOFs costs b entries per row of the
-#: step's products, a banded factor a few per row whatever the block (`step_operators`)
+#: step's products, the factor about 3 per row whatever the block (`step_operators`)
 FACTOR_MIN_BLOCK = 8
-#: the factor orders W's DOFs last when they are at most this many (`Factor.tail`)
+#: the factor orders W's DOFs last when they are at most this many (`LaneFactor.tail`)
 FACTOR_TAIL = 8
 #: on the factorised path G's entries with |G_ij| <= G_DROP sqrt(G_ii G_jj) are dropped (below
 #: the round-off of the coupling's own bound, docs/theory.md §4 "sparse step")
@@ -251,182 +252,255 @@ class SparseRows:
 
 
 @dataclass(frozen=True)
-class Factor:
-    """A sparse factorisation of B = M + dt/2 C for forward and back substitution in the kernel
-    (`kernel.substitute`): Pr P B P^T Pc = L D U with P the ordering of `elimination_order` (few
-    fill-in entries, and rows that do not depend on each other next to each other) and Pr, Pc
-    SuperLU's permutations (the identity for the positive definite B with the given column order
-    and no pivoting), L and U with unit diagonals. x = B^-1 b is then work[k] = b[rows[k]], L's
-    substitution, D^-1 and U's, x[columns[k]] = work[k], in O(nnz(L) + nnz(U)) = O(n)."""
+class LaneFactor:
+    """B = M + dt/2 C of a rig factorised for the kernel's substitutions (`kernel.substitute`),
+    with the right-hand side of the step, both in the kernel's own order of the DOFs.
 
-    rows: np.ndarray  #: uint64, the gather of b into the factor's order
-    lower: SparseRows  #: L below its unit diagonal, by rows
-    upper: SparseRows  #: U above its unit diagonal, by rows
-    inverse_diagonal: np.ndarray  #: D^-1
-    columns: np.ndarray  #: uint64, the scatter of the solution back into the DOF order
+    Structure (docs/theory.md §4 "sparse step"): a string's B is one tridiagonal chain per axis,
+    joined where the AST couples them. The *separators* are the DOFs with more than two
+    neighbours in B's pattern (the AST's joints) and, ordered last, the DOFs that W acts on when
+    they are at most FACTOR_TAIL (the `tail`: the vertical example's bit); without them the
+    pattern is a set of disjoint chains (a cycle loses one DOF to the separators). The chains are
+    packed end to end into two *lanes* of equal length (padded), and the kernel's order
+    interleaves them: index 2 + 2 i + c holds row i of lane c, then come the separators, with two
+    zero slots at either end. Eliminated in this order without pivoting (SuperLU, natural order),
+    a lane row's L holds only the row before it in its lane (index - 2), its U the row after it
+    and, where the row's chain runs into a separator, the fill towards that separator (the
+    *spikes*); the separators' rows hold the rest. So a substitution is two first-order
+    recursions, one per lane, which the processor runs side by side with their carries in
+    registers, plus the separators' few rows: no index loads in the recursions, 2 entries per row.
+    The right-hand side X u_k - dt K q_M of the same order is a 3-point stencil down the lanes
+    (offsets -2, 0, +2) plus the entries that touch a separator (``couplings``), and the kernel
+    keeps q, u in this order too (`to_kernel`, `from_kernel`), so no step gathers or scatters."""
 
-    #: the last rows of the factor hold every DOF that W acts on (0: not so, W acts on more
-    #: than FACTOR_TAIL DOFs); then the kernel substitutes back only these rows for gamma_free,
-    #: and L^-1 P W Lambda is nonzero only there, so a step needs one forward and one back
-    #: substitution instead of two of each
-    tail: int = 0
+    index: np.ndarray  #: uint64, the kernel index of each DOF
+    lanes_end: int  #: first separator index (2 + 2 x lane length)
+    tail: int  #: separators (the last ones) that hold every DOF of W, 0: W has more DOFs
+    lower: np.ndarray  #: L of each lane row to the row before it in its lane (index - 2)
+    upper: np.ndarray  #: D^-1 U of each lane row to the row after it in its lane (index + 2)
+    inverse_diagonal: np.ndarray  #: D^-1 at every index (0 in the padding)
+    spikes: tuple[np.ndarray, np.ndarray, np.ndarray]  #: (lane index, separator index, D^-1 U)
+    separator_lower: SparseRows  #: L of the separators' rows (columns: any index before)
+    separator_upper: SparseRows  #: D^-1 U of the separators' rows (separator columns after)
+    forces: np.ndarray  #: 4 x size: dt f0, dt f1, dt w_a, dt w_t
+    stencil: np.ndarray  #: 3 x 2 x size: [s, 0, i] = X_{i, i + 2 s - 2}, [s, 1, i] dt K likewise
+    couplings: tuple[np.ndarray, np.ndarray, np.ndarray]  #: (row, column, [X, dt K]) off it
+
+    @property
+    def size(self) -> int:
+        """The kernel's vectors' length: the lanes, the separators and 4 zero slots."""
+        return int(self.inverse_diagonal.size)
 
     @classmethod
-    def of(cls, B: np.ndarray, last: np.ndarray | None = None) -> Factor:
-        """The factor of the symmetric positive definite ``B`` (dense array, sparse pattern);
-        ``last``: DOFs to order last (the `tail`), None for none."""
+    def of(
+        cls,
+        B: np.ndarray,
+        X: np.ndarray,
+        dtK: np.ndarray,
+        forces: np.ndarray,
+        last: np.ndarray | None = None,
+    ) -> LaneFactor:
+        """The factor of the symmetric positive definite ``B`` and the stencil of X and dt K
+        (dense arrays, sparse pattern: dt K's within B's), ``forces`` n x 4 (dt f0, dt f1,
+        dt w_a, dt w_t); ``last``: DOFs to order last (the `tail`), None for none."""
         n = B.shape[0]
-        order = elimination_order(B)
-        if last is not None:
-            order = np.concatenate((order[~np.isin(order, last)], np.sort(last)))
+        pattern = csr_matrix(B != 0.0)
+        tail = np.sort(last) if last is not None else np.zeros(0, dtype=np.int64)
+        separators, chains = _chains(pattern, tail)
+        lanes: list[list[int]] = [[], []]
+        for chain in sorted(chains, key=len, reverse=True):  # longest first, to the shorter
+            min(lanes, key=len).extend(chain)
+        length = max(len(lane) for lane in lanes)
+        lanes_end = 2 + 2 * length
+        size = lanes_end + separators.size + 2
+        index = np.empty(n, dtype=np.int64)
+        for c, lane in enumerate(lanes):
+            index[lane] = 2 + 2 * np.arange(len(lane)) + c
+        index[separators] = lanes_end + np.arange(separators.size)
+        order = np.argsort(index)  # the DOFs in the kernel's order (the elimination order)
         lu = splu(
             csc_matrix(B[np.ix_(order, order)]),
             permc_spec="NATURAL",
             diag_pivot_thresh=0.0,
             options={"SymmetricMode": True},
         )
-        rows = np.empty(n, dtype=np.uint64)
-        rows[lu.perm_r] = order  # work[perm_r[j]] = b[order[j]]
-        columns = np.empty(n, dtype=np.uint64)
-        columns[lu.perm_c] = order  # x[order[i]] = z[perm_c[i]]
+        identity_order = np.arange(n)
+        if not (
+            np.array_equal(lu.perm_r, identity_order) and np.array_equal(lu.perm_c, identity_order)
+        ):
+            raise ArithmeticError("B = M + dt/2 C needed pivoting: it is not positive definite")
+        at = index[order]  # kernel index of factor row k
         U = lu.U.tocsr()
-        inverse_diagonal = 1.0 / U.diagonal()
-        in_order = np.array_equal(rows, columns)  # (SuperLU did not permute)
+        inverse_diagonal = np.zeros(size)
+        inverse_diagonal[at] = 1.0 / U.diagonal()
+        L = tril(lu.L, k=-1).tocoo()
+        scaled_U = (diags(1.0 / U.diagonal()) @ triu(U, k=1)).tocoo()
+        lower, upper = np.zeros(size), np.zeros(size)
+        rows, columns = at[L.row], at[L.col]
+        in_lanes = rows < lanes_end
+        if np.any(columns[in_lanes] != rows[in_lanes] - 2):  # (the chains eliminated in order)
+            raise ArithmeticError("a lane row of L couples to more than the row before it")
+        lower[rows[in_lanes]] = L.data[in_lanes]
+        separator_lower = _separator_rows(
+            rows[~in_lanes], columns[~in_lanes], L.data[~in_lanes], lanes_end, separators.size
+        )
+        rows, columns = at[scaled_U.row], at[scaled_U.col]
+        in_lanes = rows < lanes_end
+        chain = in_lanes & (columns < lanes_end)
+        if np.any(columns[chain] != rows[chain] + 2):
+            raise ArithmeticError("a lane row of U couples to more than the row after it")
+        upper[rows[chain]] = scaled_U.data[chain]
+        spike = in_lanes & ~chain
+        spikes = (
+            rows[spike].astype(np.uint64),
+            columns[spike].astype(np.uint64),
+            np.ascontiguousarray(scaled_U.data[spike]),
+        )
+        separator_upper = _separator_rows(
+            rows[~in_lanes],
+            columns[~in_lanes],
+            scaled_U.data[~in_lanes],
+            lanes_end,
+            separators.size,
+        )
+        # the right-hand side's stencil and couplings
+        entries = csr_matrix((X != 0.0) | (dtK != 0.0)).tocoo()
+        rows, columns = index[entries.row], index[entries.col]
+        values = np.stack((X[entries.row, entries.col], dtK[entries.row, entries.col]), axis=1)
+        offset = columns - rows
+        lane_entry = (rows < lanes_end) & (columns < lanes_end)
+        if np.any(~np.isin(offset[lane_entry], (-2, 0, 2))):
+            raise ArithmeticError("X or K couple lane rows beyond their neighbours")
+        stencil = np.zeros((3, 2, size))
+        stencil[offset[lane_entry] // 2 + 1, :, rows[lane_entry]] = values[lane_entry]
+        off = ~lane_entry
+        couplings = (
+            rows[off].astype(np.uint64),
+            columns[off].astype(np.uint64),
+            np.ascontiguousarray(values[off]),
+        )
+        kernel_forces = np.zeros((4, size))
+        kernel_forces[:, index] = forces.T
         return cls(
-            rows,
-            _rows_of(tril(lu.L, k=-1).tocsr()),
-            _rows_of(diags(inverse_diagonal) @ triu(U, k=1).tocsr()),
-            np.ascontiguousarray(inverse_diagonal, dtype=float),
-            columns,
-            last.size if last is not None and in_order else 0,
+            index.astype(np.uint64),
+            lanes_end,
+            tail.size,
+            lower,
+            upper,
+            inverse_diagonal,
+            spikes,
+            separator_lower,
+            separator_upper,
+            kernel_forces,
+            stencil,
+            couplings,
         )
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        """B^-1 b for the columns of ``b`` (n or n x k), by the same substitutions."""
-        L, U = (_matrix_of(rows) for rows in (self.lower, self.upper))
-        work = np.asarray(b, dtype=float)[self.rows.astype(np.int64)]
-        work = spsolve_triangular(
-            (L + identity(self.rows.size)).tocsr(), work, lower=True, unit_diagonal=True
-        )
-        work = spsolve_triangular(
-            (U + identity(self.rows.size)).tocsr(),
-            (self.inverse_diagonal * work.T).T,
-            lower=False,
-            unit_diagonal=True,
-        )
-        out: np.ndarray = np.empty_like(work)
-        out[self.columns.astype(np.int64)] = work
+    def to_kernel(self, vector: np.ndarray) -> np.ndarray:
+        """``vector`` (per DOF, or per DOF x columns) in the kernel's order, zero padding."""
+        out = np.zeros((self.size, *vector.shape[1:]))
+        out[self.index.astype(np.int64)] = vector
         return out
 
+    def from_kernel(self, vector: np.ndarray) -> np.ndarray:
+        """The per-DOF values of a vector in the kernel's order."""
+        out: np.ndarray = vector[self.index.astype(np.int64)]
+        return out
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """B^-1 b for the columns of ``b`` (n or n x k) by the kernel's substitutions."""
+        columns = np.asarray(b, dtype=float).reshape(b.shape[0], -1)
+        out = np.empty_like(columns)
+        work = np.empty(self.size)
+        for c in range(columns.shape[1]):
+            x = self.to_kernel(columns[:, c])
+            kernel.substitute(self.arrays, x, work)
+            out[:, c] = self.from_kernel(x)
+        return out.reshape(b.shape)
+
     @property
-    def arrays(self) -> tuple[np.ndarray | int, ...]:
+    def lower_arrays(self) -> tuple[np.ndarray, ...]:
+        """L: the lanes' entries, the separators' rows (`kernel._forward`)."""
+        return (self.lower, *self.separator_lower.arrays)
+
+    @property
+    def upper_arrays(self) -> tuple[np.ndarray, ...]:
+        """D^-1 and D^-1 U: the lanes' entries, the spikes, the separators' rows
+        (`kernel._backward`)."""
+        return (self.upper, self.inverse_diagonal, *self.spikes, *self.separator_upper.arrays)
+
+    @property
+    def arrays(self) -> tuple[Any, ...]:
+        """The factor as `kernel.advance` and `kernel.substitute` take it: the DOFs' indices,
+        the lanes' end, the tail, `lower_arrays`, `upper_arrays` and the right-hand side's
+        forces, stencil and couplings."""
         return (
-            self.rows,
-            *self.lower.arrays,
-            *self.upper.arrays,
-            self.inverse_diagonal,
-            self.columns,
+            self.index,
+            self.lanes_end,
             self.tail,
+            self.lower_arrays,
+            self.upper_arrays,
+            (self.forces, self.stencil, *self.couplings),
         )
 
     @property
     def entries(self) -> int:
         """Stored entries of L and U: the substitutions' length (2 per stored entry per solve)."""
-        return int(self.lower.index.size + self.upper.index.size + self.inverse_diagonal.size)
-
-
-@dataclass(frozen=True)
-class Band:
-    """The right-hand side of the factorised step, dt f0 + dt f1 t_M - dt w_a W^c - dt w_t T^c +
-    X u_k - dt K q_M, as dense diagonals in a band order (the reverse Cuthill-McKee order of the
-    pattern of X and K: half-width w = 1 for a chain, 3 for the deviated example's AST): band
-    position i holds DOF order[i], and the sum over the 2 w + 1 diagonals runs down contiguous
-    arrays without index loads (`kernel.advance` keeps u_k and q_M in the band order as well,
-    written to band position position[i] where a step updates DOF i); the factor's row k takes
-    band position gather[k]."""
-
-    order: np.ndarray  #: uint64, the DOF at each band position
-    position: np.ndarray  #: uint64, the band position of each DOF
-    forces: np.ndarray  #: 4 x n: dt f0, dt f1, dt w_a, dt w_t in the band order
-    diagonals: np.ndarray  #: (2w+1) x 2 x n: [d, 0, i] = X_{i, i+d-w}, [d, 1, i] = dt K_{i, i+d-w}
-    gather: np.ndarray  #: uint64, the band position of the factor's row k (its b[rows[k]])
-
-    @classmethod
-    def of(cls, X: np.ndarray, dtK: np.ndarray, forces: np.ndarray, factor: Factor) -> Band:
-        """The band of X and dt K (dense arrays, sparse pattern), ``forces`` n x 4 (dt f0, dt
-        f1, dt w_a, dt w_t), for the rows of ``factor``."""
-        n = X.shape[0]
-        pattern = csr_matrix((X != 0.0) | (dtK != 0.0))
-        order = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
-        position = np.empty_like(order)
-        position[order] = np.arange(n)
-        rows, columns = pattern.nonzero()
-        offsets = position[columns] - position[rows]
-        w = int(np.max(np.abs(offsets))) if offsets.size else 0
-        diagonals = np.zeros((2 * w + 1, 2, n))
-        at = position[rows]
-        diagonals[offsets + w, 0, at] = X[rows, columns]
-        diagonals[offsets + w, 1, at] = dtK[rows, columns]
-        return cls(
-            order.astype(np.uint64),
-            position.astype(np.uint64),
-            np.ascontiguousarray(forces[order].T, dtype=float),
-            diagonals,
-            position[factor.rows.astype(np.int64)].astype(np.uint64),
+        lanes = int(np.count_nonzero(self.lower) + np.count_nonzero(self.upper))
+        return (
+            lanes
+            + self.spikes[0].size
+            + self.separator_lower.index.size
+            + self.separator_upper.index.size
+            + int(np.count_nonzero(self.inverse_diagonal))
         )
 
-    @property
-    def width(self) -> int:
-        """The half-width w of the band."""
-        return int(self.diagonals.shape[0] - 1) // 2
 
-    @property
-    def arrays(self) -> tuple[np.ndarray, ...]:
-        return self.position, self.forces, self.diagonals, self.gather
-
-
-def elimination_order(B: np.ndarray) -> np.ndarray:
-    """The DOF order of B's factor: the reverse Cuthill-McKee order of its pattern (a band of
-    half-width b: b = 1 for a chain), cut into consecutive groups of b rows, which couple only
-    to the groups before and after; then the groups in the order of cyclic reduction (odd-even
-    elimination): the odd ones first (they do not couple to each other), then those at 2 mod 4,
-    at 4 mod 8, ... Eliminating a group couples its two neighbours, so the fill stays O(n b^2),
-    and a substitution runs down log2(n/b) levels of rows that do not depend on each other,
-    which the processor overlaps, instead of one chain of n dependent rows. (Measured: a band
-    order with L and U as dense diagonals, no index loads, is faster only where L has no
-    diagonal at offset 1, slower where the AST couples the chains: the latency of dependent
-    rows, not the index loads, bounds a substitution; docs/performance.md.)"""
-    pattern = csr_matrix(B != 0.0)
-    band = reverse_cuthill_mckee(pattern, symmetric_mode=True).astype(np.int64)
-    position = np.empty_like(band)
-    position[band] = np.arange(band.size)
-    rows, columns = pattern.nonzero()
-    width = max(int(np.max(np.abs(position[rows] - position[columns]))), 1)
-    group = np.arange(band.size) // width + 1  # of each position
-    level = np.zeros_like(group)  # the 2-adic valuation of the group number
-    rest = group.copy()
-    while np.any(rest % 2 == 0):
-        even = rest % 2 == 0
-        level[even] += 1
-        rest[even] //= 2
-    order: np.ndarray = band[np.lexsort((np.arange(band.size), level))]
-    return order
+def _chains(pattern: csr_matrix, tail: np.ndarray) -> tuple[np.ndarray, list[list[int]]]:
+    """The separators of `LaneFactor` (DOFs of more than two neighbours, one DOF of each cycle,
+    then ``tail``) and the chains that are left, each as its DOFs from one end to the other,
+    starting at an end that no separator touches where there is one (then the chain's fill
+    towards a separator stays in its last row)."""
+    n = pattern.shape[0]
+    degree = np.diff(pattern.indptr) - 1  # (B's diagonal is positive)
+    junctions = set(np.flatnonzero(degree > 2).tolist()) - set(tail.tolist())
+    while True:
+        separated = np.zeros(n, dtype=bool)
+        separated[list(junctions)] = True
+        separated[tail] = True
+        keep = np.flatnonzero(~separated)
+        rest = pattern[keep][:, keep]
+        count, label = connected_components(rest, directed=False)
+        sizes = np.bincount(label, minlength=count)
+        diagonal_and_edges = np.bincount(label[rest.tocoo().row], minlength=count)
+        cycles = np.flatnonzero((diagonal_and_edges - sizes) // 2 >= sizes)  # edges >= DOFs
+        if cycles.size == 0:
+            break
+        junctions |= {int(keep[np.flatnonzero(label == c)[0]]) for c in cycles}  # (cut open)
+    touches = np.asarray(pattern[:, separated].sum(axis=1)).ravel() > 0
+    rest_degree = np.diff(rest.indptr) - 1
+    chains = []
+    for c in range(count):
+        members = np.flatnonzero(label == c)
+        ends = members[rest_degree[members] <= 1]
+        free = [e for e in ends if not touches[keep[e]]]
+        start = free[0] if free else ends[0]
+        chain = breadth_first_order(rest, start, directed=False, return_predecessors=False)
+        chains.append(keep[chain].tolist())
+    separators = np.concatenate((np.array(sorted(junctions), dtype=np.int64), tail))
+    return separators, chains
 
 
-def _rows_of(matrix: csr_matrix) -> SparseRows:
-    """``matrix`` (CSR, its explicit zeros kept: SuperLU's fill) as `SparseRows`."""
+def _separator_rows(
+    rows: np.ndarray, columns: np.ndarray, values: np.ndarray, lanes_end: int, count: int
+) -> SparseRows:
+    """The entries (kernel indices) of the separators' rows as `SparseRows` of ``count`` rows."""
+    matrix = csr_matrix((values, (rows - lanes_end, columns)), shape=(count, lanes_end + count))
     matrix.sort_indices()
     return SparseRows(
         matrix.indptr.astype(np.uint64),
         matrix.indices.astype(np.uint64),
         np.ascontiguousarray(matrix.data, dtype=float),
-    )
-
-
-def _matrix_of(rows: SparseRows) -> csr_matrix:
-    n = rows.start.size - 1
-    return csr_matrix(
-        (rows.values, rows.index.astype(np.int64), rows.start.astype(np.int64)), shape=(n, n)
     )
 
 
@@ -440,10 +514,12 @@ class StepOperators:
     (`kernel.advance`); free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a,
     w_t = W's columns 0 and 1, the directions of W^c and T^c); AW_rows: B^-1 W by rows.
 
-    Factorised path (``factor`` a `Factor` of B): the right-hand side from ``band`` (X and dt
-    K as dense diagonals, dt f0, dt f1, dt w_a, dt w_t, all in a band order, `Band`), which the
-    kernel substitutes through the factor (u_free = B^-1 rhs); step_rows, free_forces and
-    AW_rows are empty (zero): B^-1 W Lambda is a second substitution of W Lambda.
+    Factorised path (``factor`` a `LaneFactor` of B): the kernel works in the factor's order
+    of the DOFs (`to_kernel`, `from_kernel`; W_columns, C_rows and the force vectors given to
+    the kernel are in that order too): the right-hand side from the factor's stencil of X and
+    dt K and its forces dt f0, dt f1, dt w_a, dt w_t, substituted through the factor (u_free =
+    B^-1 rhs); step_rows, free_forces and AW_rows are empty (zero): B^-1 W Lambda is a second
+    substitution of W Lambda, or with the factor's tail only its tail's.
 
     Both: W_columns: W by columns; G = W^T B^-1 W (dense, m x m, the Delassus matrix of
     `kernel.solve_laws`; on the factorised path without its entries below G_DROP sqrt(G_ii
@@ -466,15 +542,22 @@ class StepOperators:
     AW_rows: SparseRows
     G: np.ndarray
     C_rows: SparseRows
-    factor: Factor | None = None
-    band: Band | None = None
+    factor: LaneFactor | None = None
 
     @property
-    def factor_arrays(self) -> tuple[np.ndarray | int, ...] | None:
-        """The factor and the band as `kernel.advance` takes them (None on the block path)."""
-        if self.factor is None or self.band is None:
-            return None
-        return (*self.factor.arrays, *self.band.arrays)
+    def factor_arrays(self) -> tuple[Any, ...] | None:
+        """The factor as `kernel.advance` takes it (None on the block path)."""
+        return None if self.factor is None else self.factor.arrays
+
+    def to_kernel(self, vector: np.ndarray) -> np.ndarray:
+        """A per-DOF vector in the kernel's order (a copy; the DOF order on the block path)."""
+        if self.factor is None:
+            return np.array(vector, dtype=float)
+        return self.factor.to_kernel(np.asarray(vector, dtype=float))
+
+    def from_kernel(self, vector: np.ndarray) -> np.ndarray:
+        """The per-DOF values of a vector in the kernel's order."""
+        return vector.copy() if self.factor is None else self.factor.from_kernel(vector)
 
 
 def step_operators(
@@ -493,24 +576,29 @@ def step_operators(
         factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
     forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
     touched = np.flatnonzero(np.any(W != 0.0, axis=1))  # G = W^T B^-1 W over the rows of W
-    W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
-    C_rows = SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros)
     if factorise:
-        factor = Factor.of(B, touched if touched.size <= FACTOR_TAIL else None)
-        AW = factor.solve(W)
+        factor = LaneFactor.of(
+            B,
+            X,
+            dt * K,
+            dt * np.column_stack(forces),
+            touched if touched.size <= FACTOR_TAIL else None,
+        )
+        AW = splu(csc_matrix(B)).solve(np.asarray(W, dtype=float))
         G = np.ascontiguousarray(W[touched].T @ AW[touched])
         scale = np.sqrt(np.abs(np.diag(G)))
         G[np.abs(G) <= G_DROP * np.outer(scale, scale)] = 0.0
         return StepOperators(
             step_rows=SparseRows.of(np.zeros((n, n)), np.zeros((n, n))),
             free_forces=np.zeros((n, 4)),
-            W_columns=W_columns,
+            W_columns=SparseRows.of(np.ascontiguousarray(factor.to_kernel(W).T)),
             AW_rows=SparseRows.of(np.zeros((n, m))),
             G=G,
-            C_rows=C_rows,
+            C_rows=SparseRows.of(factor.to_kernel(factor.to_kernel(np.asarray(C, float)).T).T),
             factor=factor,
-            band=Band.of(X, dt * K, dt * np.column_stack(forces), factor),
         )
+    W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
+    C_rows = SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros)
     A_u = np.zeros((n, n))
     A_fK = np.zeros((n, n))
     AW = np.zeros((n, m))
@@ -767,14 +855,18 @@ class Integrator:
         written = 0
         left = n_steps
         ops = self.operators
+        # the state and the force vectors in the kernel's order (`StepOperators.to_kernel`)
+        q, u, f0, f1, drive_velocity = (
+            ops.to_kernel(v) for v in (self.q, self.u, self.f0, self.f1, self.drive_velocity)
+        )
         while left > 0:
             piece = min(left, MAX_KERNEL_STEPS)
             status, n_records, taken, self.hist_phi, self.hist_ub = kernel.advance(
                 piece,
                 every,
                 self.time,
-                self.q,
-                self.u,
+                q,
+                u,
                 self.lam,
                 self.int_state,
                 self.real_state,
@@ -787,9 +879,9 @@ class Integrator:
                 ops.AW_rows.arrays,
                 ops.G,
                 ops.C_rows.arrays,
-                self.f0,
-                self.f1,
-                self.drive_velocity,
+                f0,
+                f1,
+                drive_velocity,
                 self.disc_bounds,
                 self.values,
                 out[written:],
@@ -798,6 +890,8 @@ class Integrator:
             )
             written += n_records
             left -= taken
+            self.q[:] = ops.from_kernel(q)
+            self.u[:] = ops.from_kernel(u)
             if status == kernel.RUN_DIVERGED:
                 self.diverged_at = self.t
                 break

@@ -21,23 +21,24 @@ A_u = B^-1 (M - dt/2 C) and A_f = dt B^-1. The caller prepares these once per st
 (``factor`` None: B splits into small blocks, the built-in models and rigs without Kelvin-Voigt
 damping): A_u and A_f K on the union of their patterns (``step_rows``), A_f f0, A_f f1, A_f w_a,
 A_f w_t as the columns of ``free_forces``, B^-1 W by rows (``AW_rows``). Factorised path
-(``factor`` the arrays of `integrator.Factor`, P B P^T = L D U: B couples many DOFs, rigs with
-Kelvin-Voigt damping, whose B^-1 is dense, followed in the tuple by the arrays of
-`integrator.Band`): the right-hand side X u_k - dt K q_M + dt (f0 + f1 t_M - w_a W^c - w_t T^c),
-X = M - dt/2 C, is summed diagonal by diagonal in a band order (X and dt K as dense diagonals,
-u_k and q_M also kept in that order, written where a step updates u and q: contiguous loops
-without index loads, about half the cost of sums over compressed rows), and the forward
-substitution gathers it into the factor's order; B^-1 W Lambda is a second substitution of W
+(``factor`` the arrays of `integrator.LaneFactor`, P B P^T = L D U: B couples many DOFs, rigs
+with Kelvin-Voigt damping, whose B^-1 is dense): the kernel's vectors are in the factor's order
+P (two interleaved lanes of chains, then the separators, zero padding; factor[0] gives each
+DOF's index for the records), and the caller gives W's columns, C and the force vectors in it
+too; the right-hand side X u_k - dt K q_M + dt (f0 + f1 t_M - w_a W^c - w_t T^c), X = M - dt/2
+C, is a 3-point stencil down the lanes plus the few entries at the separators (contiguous
+loops, no gathers), substituted through the factor (`_forward`, `_backward`: the two lanes'
+recursions side by side, carries in registers); B^-1 W Lambda is a second substitution of W
 Lambda; ``step_rows`` and ``AW_rows`` (no entries) and ``free_forces`` (zeros) are unused.
-Where the factor orders all of W's DOFs last (its tail, factor[9] rows > 0: the vertical rig's
-bit), only those rows of u_free are substituted back before the laws, L^-1 P
-W Lambda (nonzero only in the tail) is added to the forward result, and one back substitution
-gives u_{k+1}: one forward and one back substitution per step. Both: W by columns
+Where the factor orders all of W's DOFs last (its tail, factor[2] rows > 0: the vertical rig's
+bit), only those rows of u_free are substituted back before the laws, L^-1 W Lambda (nonzero
+only in the tail) is added to the forward result, and one back substitution gives u_{k+1}: one
+forward and one back substitution per step. Both: W by columns
 (``W_columns``; they also give U_b = w_a^T q, Phi_b = w_t^T q and the stop's travel) and C by
 rows (``C_rows``, the work of the damping); each is a tuple (start, index, values) of
 `integrator.SparseRows` with unsigned indices. A rig's matrices
 have O(n) entries (diagonal M in physical coordinates but for the AST's 3 x 3 block, K and the
-Kelvin-Voigt part of C tridiagonal per chain, L and U about 5 entries per row), so a step costs
+Kelvin-Voigt part of C tridiagonal per chain, L, D and U about 3 entries per row), so a step costs
 O(n) for n degrees of freedom, the laws aside. On the block path every sum runs over the stored
 entries of its row in ascending column order, the order of the dense products this replaced, and
 a skipped entry is an exact zero, so the records are those of the dense computation
@@ -1052,39 +1053,89 @@ def _grow_history(hist_phi, hist_ub, int_state):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forward(rows, l_start, l_index, l_values, b, work):
-    """work <- L^-1 P b, the forward substitution through the factor L D U of B
-    (`integrator.Factor`: the gather ``rows``, L below its unit diagonal by rows)."""
-    for k in range(b.shape[0]):
-        acc = b[rows[k]]
-        for p in range(l_start[k], l_start[k + 1]):
-            acc -= l_values[p] * work[l_index[p]]
+def _forward(lanes_end, lower_part, b, work):
+    """work <- L^-1 b, the forward substitution through `integrator.LaneFactor` (the kernel's
+    order; ``work`` may be ``b``; ``lower_part``: `LaneFactor.lower_arrays`): the two lanes'
+    first-order recursions side by side, each row minus L times the row before it in its lane,
+    with the carries in registers, then the separators' rows by their stored entries."""
+    lower, sep_start, sep_index, sep_values = lower_part
+    carry_0 = 0.0
+    carry_1 = 0.0
+    for k in range(2, lanes_end, 2):
+        carry_0 = b[k] - lower[k] * carry_0
+        carry_1 = b[k + 1] - lower[k + 1] * carry_1
+        work[k] = carry_0
+        work[k + 1] = carry_1
+    for r in range(sep_start.shape[0] - 1):
+        k = lanes_end + r
+        acc = b[k]
+        for p in range(sep_start[r], sep_start[r + 1]):
+            acc -= sep_values[p] * work[sep_index[p]]
         work[k] = acc
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _backward(u_start, u_index, u_values, inverse_d, columns, work, solution, x, last):
-    """The back substitution of ``work`` (= L^-1 P b) from the factor's last row down to row
-    ``last`` (U above its unit diagonal by rows, D^-1, the scatter ``columns``):
-    solution[k] = D^-1 work[k] - sum_j U_kj solution[j], scattered into x (DOF order);
-    ``solution`` may be ``work`` itself. D^-1 scales each row before its sum, out of the chain
-    of dependent rows."""
-    for k in range(work.shape[0] - 1, last - 1, -1):
-        acc = work[k] * inverse_d[k]
-        for p in range(u_start[k], u_start[k + 1]):
-            acc -= u_values[p] * solution[u_index[p]]
-        solution[k] = acc
-        x[columns[k]] = acc
+def _tail_forward(lanes_end, tail_start, lower_part, x):
+    """x <- L^-1 x for an x that is zero before index ``tail_start`` (W Lambda where W acts on
+    the factor's tail only): the tail's rows, their entries in the tail's columns."""
+    _, sep_start, sep_index, sep_values = lower_part
+    for r in range(tail_start - lanes_end, sep_start.shape[0] - 1):
+        k = lanes_end + r
+        acc = x[k]
+        for p in range(sep_start[r], sep_start[r + 1]):
+            j = sep_index[p]
+            if j >= tail_start:
+                acc -= sep_values[p] * x[j]
+        x[k] = acc
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _backward(lanes_end, upper_part, work, x, last):
+    """x <- U^-1 D^-1 work, the back substitution through `integrator.LaneFactor` from its last
+    row down to index ``last`` (``x`` may be ``work``; ``upper_part``:
+    `LaneFactor.upper_arrays`): the separators' rows by their stored entries; then, where
+    ``last`` lies in the lanes, D^-1 work minus the spikes (the lane rows' fill towards the
+    separators, out of the recursions) and the two lanes' recursions side by side, each row
+    minus D^-1 U times the row after it in its lane."""
+    (
+        upper,
+        inverse_d,
+        spike_row,
+        spike_column,
+        spike_values,
+        sep_start,
+        sep_index,
+        sep_values,
+    ) = upper_part
+    for r in range(sep_start.shape[0] - 2, -1, -1):
+        k = lanes_end + r
+        if k >= last:
+            acc = work[k] * inverse_d[k]
+            for p in range(sep_start[r], sep_start[r + 1]):
+                acc -= sep_values[p] * x[sep_index[p]]
+            x[k] = acc
+    if last < lanes_end:
+        for k in range(2, lanes_end):
+            x[k] = work[k] * inverse_d[k]
+        for p in range(spike_values.shape[0]):
+            x[spike_row[p]] -= spike_values[p] * x[spike_column[p]]
+        carry_0 = 0.0
+        carry_1 = 0.0
+        for k in range(lanes_end - 2, 1, -2):
+            carry_0 = x[k] - upper[k] * carry_0
+            carry_1 = x[k + 1] - upper[k + 1] * carry_1
+            x[k] = carry_0
+            x[k + 1] = carry_1
+
+
+@njit(cache=True, error_model="numpy")
 def substitute(factor, x, work):
-    """x <- B^-1 x by forward and back substitution through the factor of B (`_forward`,
-    `_backward`; ``factor``: the arrays of `integrator.Factor`), in O(nnz(L) + nnz(U));
-    ``work`` is scratch of length n."""
-    rows, l_start, l_index, l_values, u_start, u_index, u_values, inverse_d, columns, _ = factor
-    _forward(rows, l_start, l_index, l_values, x, work)
-    _backward(u_start, u_index, u_values, inverse_d, columns, work, work, x, 0)
+    """x <- B^-1 x (the kernel's order) by forward and back substitution through the factor of
+    B (`_forward`, `_backward`; ``factor``: the arrays of `integrator.LaneFactor`), in O(n);
+    ``work`` is scratch of x's length."""
+    _, lanes_end, _, lower_part, upper_part, _ = factor
+    _forward(lanes_end, lower_part, x, work)
+    _backward(lanes_end, upper_part, work, x, 0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1170,7 +1221,9 @@ def advance(
 ):
     """Advance the state ``n_steps`` steps, writing one record row to ``out`` after every step
     whose global number (int_state[I_STEPS]) is a multiple of ``record_every``. ``time``
-    (1 element), q, u, lam (forces lambda), int_state, real_state (certificate maximum, Newton
+    (1 element), q, u (with a factor in its order, `integrator.StepOperators.to_kernel`, as
+    are f0, f1, drive_velocity, W_columns and C_rows; the records are per DOF), lam (forces
+    lambda), int_state, real_state (certificate maximum, Newton
     warm starts) and acc (running integrals) are updated in place, so that a trajectory does not
     depend on how it is cut into calls. ``step_rows`` .. ``C_rows`` and ``factor``: the step's
     matrices (`integrator.StepOperators`, see "Sparse step" above; ``factor`` None: the block
@@ -1178,7 +1231,8 @@ def advance(
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""
-    n = q.shape[0]
+    n = q.shape[0]  # the kernel's vectors (with the factor: its order, padding included)
+    n_dof = n
     m = lam.shape[0]
     dt = settings[S_DT]
     w_f = settings[S_W_F]
@@ -1202,7 +1256,9 @@ def advance(
         stop = int(stop_data[STOP_COLUMN])
         r_stop = 1.0 / G[stop, stop]
         inv_stop = 1.0 / stop_data[STOP_SCALE]
-    oq, ou, owc, olam, ocum, _width = channel_offsets(n, m)
+    if factor is not None:
+        n_dof = factor[0].shape[0]
+    oq, ou, owc, olam, ocum, _width = channel_offsets(n_dof, m)
 
     q_mid = np.empty(n)
     # the step's matrices in compressed sparse rows (`integrator.StepOperators`): each sum runs
@@ -1210,37 +1266,16 @@ def advance(
     step_start, step_index, step_values = step_rows  # (A_u, A_f K) per entry
     w_start, w_index, w_values = W_columns  # W by columns: w_index are rows
     aw_start, aw_index, aw_values = AW_rows
-    u_free = np.empty(n)
+    u_free = np.zeros(n)  # (zero in the factor's padding, which no step writes)
     u_prev = np.empty(n)
     correction = np.zeros(n)  # B^-1 W Lambda on the factorised path (stays 0 with a tail)
     work = np.empty(n)  # the substitutions' scratch
-    solution = np.empty(n)  # the tail's partial back substitution (factor order)
     tail = 0  # the factor's last rows, which hold every row of W (0: none such)
     if factor is not None:  # (unpacked once: each unpacking counts references)
-        (
-            f_rows,
-            l_start,
-            l_index,
-            l_values,
-            u_start,
-            u_index,
-            u_values,
-            inverse_d,
-            f_columns,
-            tail,
-            band_position,
-            band_forces,
-            diagonals,
-            band_gather,
-        ) = factor
-        half = (diagonals.shape[0] - 1) // 2  # the band's half-width w
-        u_band = np.zeros(n + 2 * half)  # u_k and q_M in the band order, w zeros either side
-        q_band = np.zeros(n + 2 * half)
-        rhs = np.empty(n)  # the right-hand side in the band order
-        for i in range(n):  # (then kept up to date where each step updates u and q)
-            j = half + band_position[i]
-            u_band[j] = u[i]
-            q_band[j] = q[i] + 0.5 * dt * u[i]
+        dof_index, lanes_end, tail, lower_part, upper_part, rhs_part = factor
+        step_forces, stencil, coupling_row, coupling_column, coupling_values = rhs_part
+        tail_start = n - 2 - tail  # the tail's first index
+        rhs = np.zeros(n)  # the right-hand side
     problem = laws_problem(G)  # the per-step problem of `solve_laws`
     gamma_free = problem[P_FREE]
     gamma = np.empty(m)
@@ -1330,32 +1365,28 @@ def advance(
                         j = step_index[p]
                         acc_u += step_values[p, 0] * u[j] - step_values[p, 1] * q_mid[j]
                     u_free[i] = acc_u
-            else:  # the right-hand side by the band's diagonals, then u_free = B^-1 rhs
-                for i in range(n):
+            else:  # the right-hand side by the factor's stencil, then u_free = B^-1 rhs
+                for i in range(2, n - 2):  # dt F + X u_k - dt K q_M down the lanes
                     rhs[i] = (
-                        band_forces[0, i]
-                        + band_forces[1, i] * t_mid
-                        - band_forces[2, i] * w_cut
-                        - band_forces[3, i] * t_cut
+                        step_forces[0, i]
+                        + step_forces[1, i] * t_mid
+                        - step_forces[2, i] * w_cut
+                        - step_forces[3, i] * t_cut
+                        + stencil[0, 0, i] * u[i - 2]
+                        + stencil[1, 0, i] * u[i]
+                        + stencil[2, 0, i] * u[i + 2]
+                        - stencil[0, 1, i] * q_mid[i - 2]
+                        - stencil[1, 1, i] * q_mid[i]
+                        - stencil[2, 1, i] * q_mid[i + 2]
                     )
-                for d in range(diagonals.shape[0]):  # X u_k - dt K q_M, one diagonal at a time
-                    for i in range(n):
-                        rhs[i] += (
-                            diagonals[d, 0, i] * u_band[i + d] - diagonals[d, 1, i] * q_band[i + d]
-                        )
-                _forward(band_gather, l_start, l_index, l_values, rhs, work)
+                for p in range(coupling_values.shape[0]):  # the entries at the separators
+                    j = coupling_column[p]
+                    rhs[coupling_row[p]] += (
+                        coupling_values[p, 0] * u[j] - coupling_values[p, 1] * q_mid[j]
+                    )
+                _forward(lanes_end, lower_part, rhs, work)
                 # with a tail only W's rows (the factor's last ones) of u_free are needed
-                _backward(
-                    u_start,
-                    u_index,
-                    u_values,
-                    inverse_d,
-                    f_columns,
-                    work,
-                    solution if tail > 0 else work,
-                    u_free,
-                    n - tail if tail > 0 else 0,
-                )
+                _backward(lanes_end, upper_part, work, u_free, tail_start if tail > 0 else 0)
             for k in range(m):
                 acc_g = 0.0
                 for p in range(w_start[k], w_start[k + 1]):
@@ -1532,24 +1563,15 @@ def advance(
                     if impulse[k] != 0.0:
                         for p in range(w_start[k], w_start[k + 1]):
                             correction[w_index[p]] += w_values[p] * impulse[k]
-                if tail > 0:  # L^-1 P W Lambda lives in the tail: add it, substitute back
-                    for k in range(n - tail, n):
-                        acc_y = correction[f_rows[k]]
-                        for p in range(l_start[k], l_start[k + 1]):
-                            if l_index[p] >= n - tail:
-                                acc_y -= l_values[p] * solution[l_index[p]]
-                        solution[k] = acc_y
-                    for k in range(n - tail, n):
-                        work[k] += solution[k]
-                        correction[f_rows[k]] = 0.0  # (u_free becomes u_{k+1} itself)
-                    _backward(
-                        u_start, u_index, u_values, inverse_d, f_columns, work, work, u_free, 0
-                    )
+                if tail > 0:  # L^-1 W Lambda lives in the tail: add it, substitute back
+                    _tail_forward(lanes_end, tail_start, lower_part, correction)
+                    for k in range(tail_start, n - 2):
+                        work[k] += correction[k]
+                        correction[k] = 0.0  # (u_free becomes u_{k+1} itself)
+                    _backward(lanes_end, upper_part, work, u_free, 0)
                 else:  # B^-1 W Lambda
-                    _forward(f_rows, l_start, l_index, l_values, correction, work)
-                    _backward(
-                        u_start, u_index, u_values, inverse_d, f_columns, work, work, correction, 0
-                    )
+                    _forward(lanes_end, lower_part, correction, work)
+                    _backward(lanes_end, upper_part, work, correction, 0)
             for i in range(n):
                 acc_u = u_free[i]
                 if factor is not None:
@@ -1557,14 +1579,11 @@ def advance(
                 else:
                     for p in range(aw_start[i], aw_start[i + 1]):
                         acc_u += aw_values[p] * impulse[aw_index[p]]
+                q_end = q_mid[i] + 0.5 * dt * acc_u
                 u[i] = acc_u
-                q[i] = q_mid[i] + 0.5 * dt * acc_u
-                if factor is not None:  # u_{k+1} and the next step's q_M in the band order
-                    j = half + band_position[i]
-                    u_band[j] = acc_u
-                    q_band[j] = q[i] + 0.5 * dt * acc_u
-                if not (math.isfinite(acc_u) and math.isfinite(q[i])):
-                    finite = False
+                q[i] = q_end
+                # (a flag and-ed without a branch: the loop then vectorises, 4x faster at n = 300)
+                finite &= math.isfinite(acc_u) & math.isfinite(q_end)
             for k in range(m):
                 lam[k] = impulse[k] * inv_dt
             t = t_mid + 0.5 * dt
@@ -1608,9 +1627,13 @@ def advance(
             if to_record == 0 or not finite:
                 to_record = record_every
                 out[n_records, 0] = t
-                for i in range(n):
-                    out[n_records, oq + i] = q[i]
-                    out[n_records, ou + i] = u[i]
+                for i in range(n_dof):  # (per DOF: from the factor's order where it has one)
+                    if factor is None:
+                        out[n_records, oq + i] = q[i]
+                        out[n_records, ou + i] = u[i]
+                    else:
+                        out[n_records, oq + i] = q[dof_index[i]]
+                        out[n_records, ou + i] = u[dof_index[i]]
                 out[n_records, owc] = w_cut
                 out[n_records, owc + 1] = t_cut
                 out[n_records, owc + 2] = depth
