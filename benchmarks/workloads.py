@@ -37,6 +37,10 @@ PYTHON_ITERATIONS = 20_000
 #: repeats of each calibration loop (the shortest counts: short repeats find a slice of time
 #: in which a shared core was not taken by another process)
 CALIBRATION_REPEATS = 10
+#: pause before a rig's timed chunks [s]: the BLAS threads of its set-up (the eigenvalue problem
+#: of the default step) spin for a while after their last call, and their process time would
+#: count as the kernel's (process time above wall time at N = 50)
+BLAS_REST_S = 0.5
 
 
 @njit(cache=True)
@@ -226,6 +230,7 @@ def rig_cost(
             else math.nan
         )
         integrator.advance(warmup)
+        time.sleep(BLAS_REST_S)  # (the set-up's BLAS threads stop spinning: process time)
         chunk = steps * integrator.dt
         runs = [timed(lambda i=integrator, d=chunk: i.advance(d)) for _ in range(repeats)]
         times = min((run[0] for run in runs), key=lambda t: t["wall_s"])

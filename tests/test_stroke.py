@@ -187,12 +187,15 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     """Stops on both sides (the open one below the nominal travel of 0.18 m, e = 0.5) and a
     preload: the exact discrete work of every term, the stop's impacts included, closes the
     scheme's energy balance to 1e-9 of the work put in (the tolerance of the models without
-    stops), with 0 uncertified steps through stick-slip."""
+    stops), with 0 uncertified steps through stick-slip; the kernel's stop counters
+    (`Integrator.counters`: contacts, steps on a stop) equal what the records show."""
     model = _rig_model(stroke_closed=CLOSED, stroke_open=0.1, preload=300e3, restitution=0.5)
     integrator = _integrator(model, SolverSettings(work_integrals=True))
     integrator.advance(2.0)
     before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     acc = integrator.acc.copy()
+    counters = {key: integrator.counters[key] for key in ("stop_contacts", "stop_steps")}
+    before_stop = integrator.lam[-1]
     records = integrator.advance(6.0, record_every=1)
     after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     ch = integrator.channels
@@ -205,6 +208,10 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     stop = _stop_force(model, integrator, records)
     impacts = np.count_nonzero((stop[1:] != 0.0) & (stop[:-1] == 0.0))
     assert impacts >= 3  # the tool hits its open stop again and again
+    # the kernel's stop counters over these steps: the records' contacts and steps on a stop
+    counted = {key: integrator.counters[key] - counters[key] for key in counters}
+    first = int(stop[0] != 0.0 and before_stop == 0.0)
+    assert counted == {"stop_contacts": impacts + first, "stop_steps": np.count_nonzero(stop)}
     travel = _travel(model, integrator, records)
     assert travel.max() <= 0.1 + 1e-3  # Moreau's velocity-level law: a drift of O(dt)
     assert integrator.counters["uncertified_steps"] == 0

@@ -808,7 +808,11 @@ class Integrator:
         that used all `kernel.DISC_NEWTON_CAP` Newton iterations. bouncing_steps,
         backward_steps: steps with a negative depth of cut, with Phi_b' < -backward_speed.
         history_misses: delay lookups whose target lay before the kept history (cutting then
-        uses the oldest kept sample)."""
+        uses the oldest kept sample). stop_steps: steps with a nonzero impulse of the AST's
+        stop (the tool on its closed or open stop, docs/rigs.md §2); stop_contacts: the
+        contacts with a stop, each counted in its first step (an impact, or the tool coming to
+        rest on the stop; one already on when the run starts is not counted), 0 without
+        stops."""
         s = self.int_state
         steps = int(s[kernel.I_STEPS])
         return {
@@ -823,6 +827,8 @@ class Integrator:
             "bouncing_steps": int(s[kernel.I_BOUNCE]),
             "backward_steps": int(s[kernel.I_BACKWARD]),
             "history_misses": int(s[kernel.I_HISTORY_MISS]),
+            "stop_steps": int(s[kernel.I_STOP_STEPS]),
+            "stop_contacts": int(s[kernel.I_STOP_CONTACTS]),
         }
 
     @property

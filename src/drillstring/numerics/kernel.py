@@ -142,8 +142,10 @@ RUN_OK, RUN_DIVERGED = 0, 1
     I_ITER_MAX,
     I_SWEEP_CAP,
     I_NEWTON_CAP,
-) = range(14)
-N_INT_STATE = 14
+    I_STOP_STEPS,
+    I_STOP_CONTACTS,
+) = range(16)
+N_INT_STATE = 16
 
 # Float state slots (``real_state``): the largest certificate residual seen, then one Newton shift
 # per disc (warm starts carried from step to step and from call to call), then the local
@@ -1584,6 +1586,11 @@ def advance(
                 q[i] = q_end
                 # (a flag and-ed without a branch: the loop then vectorises, 4x faster at n = 300)
                 finite &= math.isfinite(acc_u) & math.isfinite(q_end)
+            if stop_data is not None:  # noqa: SIM102 (pruned by numba without a stop)
+                if impulse[stop] != 0.0:  # on a stop; a contact begins where the last step was off
+                    int_state[I_STOP_STEPS] += 1
+                    if lam[stop] == 0.0:
+                        int_state[I_STOP_CONTACTS] += 1
             for k in range(m):
                 lam[k] = impulse[k] * inv_dt
             t = t_mid + 0.5 * dt
