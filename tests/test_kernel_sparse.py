@@ -313,14 +313,16 @@ def test_lane_factor_solves_any_pattern(tail: bool) -> None:
     chain with a branch (a DOF of three neighbours: a separator), a cycle (one of its DOFs
     becomes a separator), a chain whose both ends touch separators (spikes along it), single
     DOFs and, optionally, a tail of DOFs spread over all of them, its substitutions give
-    B^-1 b to round-off and its stencil and couplings hold X and dt K."""
+    B^-1 b to round-off and its stencil and couplings hold X and dt K (also where they couple
+    DOFs that B does not)."""
     edges = [(i, i + 1) for i in range(0, 11)]  # chain 0..11
     edges += [(12, 13), (13, 14), (14, 15), (15, 16), (14, 17), (17, 18)]  # branch at 14
     edges += [(19, 20), (20, 21), (21, 22), (22, 19)]  # cycle
     edges += [(5, 23), (23, 24), (24, 25), (25, 14)]  # a chain between two separators
     n = 28  # 26, 27: single DOFs
     B = _spd_of_pattern(n, edges, 1)
-    X, dtK = _spd_of_pattern(n, edges, 2), 1e-3 * _spd_of_pattern(n, edges, 3)
+    X = _spd_of_pattern(n, edges, 2)
+    dtK = 1e-3 * _spd_of_pattern(n, [*edges, (0, 9), (3, 20)], 3)  # two entries outside B's
     forces = np.random.default_rng(4).standard_normal((n, 4))
     last = np.array([0, 11, 16, 20, 27]) if tail else None
     factor = LaneFactor.of(B, X, dtK, forces, last)

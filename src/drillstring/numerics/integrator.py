@@ -284,7 +284,7 @@ class LaneFactor:
     separator_upper: SparseRows  #: D^-1 U of the separators' rows (separator columns after)
     forces: np.ndarray  #: 4 x size: dt f0, dt f1, dt w_a, dt w_t
     stencil: np.ndarray  #: 3 x 2 x size: [s, 0, i] = X_{i, i + 2 s - 2}, [s, 1, i] dt K likewise
-    couplings: tuple[np.ndarray, np.ndarray, np.ndarray]  #: (row, column, [X, dt K]) off it
+    couplings: tuple[np.ndarray, np.ndarray, np.ndarray]  #: (row, column, [X, dt K]) the rest
 
     @property
     def size(self) -> int:
@@ -301,8 +301,9 @@ class LaneFactor:
         last: np.ndarray | None = None,
     ) -> LaneFactor:
         """The factor of the symmetric positive definite ``B`` and the stencil of X and dt K
-        (dense arrays, sparse pattern: dt K's within B's), ``forces`` n x 4 (dt f0, dt f1,
-        dt w_a, dt w_t); ``last``: DOFs to order last (the `tail`), None for none."""
+        (dense arrays, sparse pattern: entries outside B's go with the couplings), ``forces``
+        n x 4 (dt f0, dt f1, dt w_a, dt w_t); ``last``: DOFs to order last (the `tail`), None
+        for none."""
         n = B.shape[0]
         pattern = csr_matrix(B != 0.0)
         tail = np.sort(last) if last is not None else np.zeros(0, dtype=np.int64)
@@ -368,9 +369,8 @@ class LaneFactor:
         rows, columns = index[entries.row], index[entries.col]
         values = np.stack((X[entries.row, entries.col], dtK[entries.row, entries.col]), axis=1)
         offset = columns - rows
-        lane_entry = (rows < lanes_end) & (columns < lanes_end)
-        if np.any(~np.isin(offset[lane_entry], (-2, 0, 2))):
-            raise ArithmeticError("X or K couple lane rows beyond their neighbours")
+        # down the lanes (B's pattern; an entry of X or dt K elsewhere goes with the couplings)
+        lane_entry = (rows < lanes_end) & (columns < lanes_end) & np.isin(offset, (-2, 0, 2))
         stencil = np.zeros((3, 2, size))
         stencil[offset[lane_entry] // 2 + 1, :, rows[lane_entry]] = values[lane_entry]
         off = ~lane_entry
