@@ -591,10 +591,15 @@ def step_operators(
         return StepOperators(
             step_rows=SparseRows.of(np.zeros((n, n)), np.zeros((n, n))),
             free_forces=np.zeros((n, 4)),
-            W_columns=SparseRows.of(np.ascontiguousarray(factor.to_kernel(W).T)),
+            W_columns=SparseRows.of(
+                np.ascontiguousarray(factor.to_kernel(W).T), keep_zeros=keep_zeros
+            ),
             AW_rows=SparseRows.of(np.zeros((n, m))),
             G=G,
-            C_rows=SparseRows.of(factor.to_kernel(factor.to_kernel(np.asarray(C, float)).T).T),
+            C_rows=SparseRows.of(
+                factor.to_kernel(factor.to_kernel(np.asarray(C, float)).T).T,
+                keep_zeros=keep_zeros,
+            ),
             factor=factor,
         )
     W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
@@ -810,9 +815,10 @@ class Integrator:
         history_misses: delay lookups whose target lay before the kept history (cutting then
         uses the oldest kept sample). stop_steps: steps with a nonzero impulse of the AST's
         stop (the tool on its closed or open stop, docs/rigs.md §2); stop_contacts: the
-        contacts with a stop, each counted in its first step (an impact, or the tool coming to
-        rest on the stop; one already on when the run starts is not counted), 0 without
-        stops."""
+        contacts with a stop, i.e. the runs of consecutive steps with a nonzero stop impulse,
+        each counted in its first step (an impact, or the tool coming to rest on the stop); a
+        run that continues from the impulse the integrator starts with (the nominal state's,
+        nonzero where the tool rests on a stop) is not counted; 0 without stops."""
         s = self.int_state
         steps = int(s[kernel.I_STEPS])
         return {

@@ -1094,11 +1094,11 @@ def _tail_forward(lanes_end, tail_start, lower_part, x):
 @njit(cache=True, error_model="numpy", inline="always")
 def _backward(lanes_end, upper_part, work, x, last):
     """x <- U^-1 D^-1 work, the back substitution through `integrator.LaneFactor` from its last
-    row down to index ``last`` (``x`` may be ``work``; ``upper_part``:
-    `LaneFactor.upper_arrays`): the separators' rows by their stored entries; then, where
-    ``last`` lies in the lanes, D^-1 work minus the spikes (the lane rows' fill towards the
-    separators, out of the recursions) and the two lanes' recursions side by side, each row
-    minus D^-1 U times the row after it in its lane."""
+    row down to index ``last`` among the separators, or through all rows for a ``last`` before
+    them (0) (``x`` may be ``work``; ``upper_part``: `LaneFactor.upper_arrays`): the
+    separators' rows by their stored entries; then, for the lanes, D^-1 work minus the spikes
+    (the lane rows' fill towards the separators, out of the recursions) and the two lanes'
+    recursions side by side, each row minus D^-1 U times the row after it in its lane."""
     (
         upper,
         inverse_d,
