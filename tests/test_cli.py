@@ -523,8 +523,8 @@ def test_first_run_says_that_it_compiles(capsys, monkeypatch, cached) -> None:
     assert (progress.COMPILE_MESSAGE in err) is not cached
 
 
-@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, signum, code) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, signum) -> None:
     from drillstring import studies
 
     def interrupted(**kwargs):
@@ -544,14 +544,14 @@ def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, sign
         "--store",
         str(store),
     )
-    assert status == code
+    assert status == 1  # (0, 1 or 2 only: an interrupted run did not complete)
     assert err == f"drillstring: interrupted: 3 points kept in {store}, rerun to continue\n"
     assert not (tmp_path / "s.nc").exists()
 
 
 def test_signal_between_checks_interrupts_simulate(capsys, monkeypatch) -> None:
     """A signal that arrives while the kernel runs is acted on at the command's next check:
-    no output is printed and the exit status is 130."""
+    no output is printed and the exit status is 1."""
     from drillstring.simulation import runner
 
     real = runner.simulate
@@ -564,7 +564,7 @@ def test_signal_between_checks_interrupts_simulate(capsys, monkeypatch) -> None:
     monkeypatch.setattr(runner, "simulate", signalled)
     before = signal.getsignal(signal.SIGINT)
     code, out, err = run(capsys, "simulate", "--duration", "0.05", "--json")
-    assert code == 130
+    assert code == 1
     assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
     assert err == "drillstring: interrupted\n"
     assert signal.getsignal(signal.SIGINT) is before  # the handler is restored

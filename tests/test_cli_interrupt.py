@@ -1,5 +1,5 @@
 """Real signals: SIGINT and SIGTERM stop a running ``drillstring`` command promptly with exit
-status 128 + signal and say what was kept.
+status 1 and say what was kept.
 
 A long simulation stops within seconds only because the integrator checks
 `drillstring.interrupt.check` between bounded kernel chunks, and a study says how many points it
@@ -46,14 +46,14 @@ def _interrupt(args: list[str], signum: int) -> tuple[int, str, str]:
     return process.returncode, out, err
 
 
-@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_signal_stops_a_long_simulation(signum, code) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_a_long_simulation(signum) -> None:
     status, out, err = _interrupt(
         # a fine step keeps the run going for tens of seconds however fast the kernel is
         ["simulate", "--model", "benchmark", "--duration", "2000", "--dt", "1e-5", "--json"],
         signum,
     )
-    assert status == code
+    assert status == 1  # (0, 1 or 2 only)
     assert err == "drillstring: interrupted\n"
     assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
 
@@ -82,7 +82,7 @@ def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> Non
         ],
         signal.SIGINT,
     )
-    assert status == 130
+    assert status == 1
     match = re.fullmatch(
         rf"drillstring: interrupted: (\d+) points kept in {re.escape(str(store))}"
         r", rerun to continue\n",

@@ -1,5 +1,5 @@
 """Interrupting a study (issue 10, item 2): SIGINT and SIGTERM stop it promptly with exit
-128 + signal, no interrupted point is stored, a rerun completes it with the results of an
+status 1, no interrupted point is stored, a rerun completes it with the results of an
 uninterrupted run, and no worker process outlives its parent, however that dies."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ OPTIONS = dict(
 
 #: a study in a subprocess: argv store, jobs, "handled" (cooperative handling of SIGINT and
 #: SIGTERM) or "default" (Python's own handlers: KeyboardInterrupt anywhere, also inside the
-#: compiled kernel); exits 128 + signal on `Interrupted`
+#: compiled kernel); on `Interrupted` prints the signal and what was kept, exits with its status
 SCRIPT = textwrap.dedent(f"""
     import sys
     from drillstring import RPM, interrupt
@@ -44,7 +44,8 @@ SCRIPT = textwrap.dedent(f"""
         else:
             studies.run_studies([study], store=store, jobs=jobs)
     except interrupt.Interrupted as stop:
-        print(f"interrupted: {{stop.kept}} points kept in {{stop.store}}", flush=True)
+        print(f"interrupted by {{stop.signum}}: {{stop.kept}} points kept in {{stop.store}}",
+              flush=True)
         sys.exit(stop.exit_code)
 """)
 TOTAL = 9  # 8 W0 points + 1 Omega0 point
@@ -105,9 +106,9 @@ def test_signal_stops_a_study_and_the_rerun_completes_it(tmp_path, reference, jo
     time.sleep(0.05)  # well inside a point (~0.2 s each)
     process.send_signal(signum)
     out, err = process.communicate(timeout=120)
-    assert process.returncode == 128 + signum, err
+    assert process.returncode == 1, err
     kept = _rows(store)
-    assert out.strip() == f"interrupted: {len(kept)} points kept in {store}", err
+    assert out.strip() == f"interrupted by {int(signum)}: {len(kept)} points kept in {store}", err
     assert 2 <= len(kept) < TOTAL  # stopped before the end
     assert all(status != "error" for _, status, _ in kept), kept  # no poisoned point
     with closing(sqlite3.connect(store)) as db:

@@ -4,8 +4,9 @@ A long computation (the compiled kernel, a study) must stop promptly on Ctrl-C o
 signal without leaving anything half-done: `handle_signals` replaces the handlers with ones that
 only set a flag, and long loops call `check` between bounded pieces of work (the integrator runs
 the kernel in chunks of bounded length for that reason). `check` raises `Interrupted`, which
-carries the signal number so that the command line can exit with 128 + signal (130 for SIGINT,
-143 for SIGTERM). Without `handle_signals` active, `check` only reacts to a flag set by
+carries the signal number (its message names the signal) and what a study kept; the command line
+exits with status 1 (`Interrupted.exit_code`: a run that did not complete; every command ends
+with 0, 1 or 2). Without `handle_signals` active, `check` only reacts to a flag set by
 `request`.
 
 Base layer: imports nothing from drillstring.
@@ -38,7 +39,9 @@ class Interrupted(Exception):
 
     @property
     def exit_code(self) -> int:
-        return 128 + self.signum
+        """The command line's exit status: 1, a run that did not complete (the message names
+        the signal's effect and what was kept; statuses are 0, 1 or 2 only)."""
+        return 1
 
 
 def request(signum: int = signal.SIGINT) -> None:

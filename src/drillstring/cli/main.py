@@ -4,9 +4,10 @@ Command groups, one module each: `drillstring.cli.simulate` (simulate, params),
 `drillstring.cli.stability` (stability), `drillstring.cli.studies` (sweep, design, reproduce,
 plot); shared options in `drillstring.cli.options`, file checks in `drillstring.cli.files`.
 
-Exit status: 0 success, 1 a simulation failed (status other than ``ok``), 2 bad input (one line
-on stderr; with ``--json`` also a JSON object with ``"status": "input_error"`` on stdout),
-128 + signal when interrupted (130 SIGINT, 143 SIGTERM). ``--debug`` shows the traceback.
+Exit status: 0 success, 1 a simulation failed (status other than ``ok``) or the command was
+interrupted (SIGINT, SIGTERM: "interrupted" and what was kept on stderr; with ``--json`` a JSON
+object with ``"status": "interrupted"``), 2 bad input (one line on stderr; with ``--json`` also
+a JSON object with ``"status": "input_error"`` on stdout). ``--debug`` shows the traceback.
 Every command runs inside `drillstring.interrupt.handle_signals`, so Ctrl-C stops it at the next
 check and a study keeps its finished points. Only typer and the standard library are imported
 before a command runs, so ``--help`` is fast.
@@ -154,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
         return error.exit_code
     except ABORTS:  # a signal before the handlers were installed
         _report("interrupted", "interrupted", as_json, label="")
-        return 130
+        return 1
     except Exception as error:  # a bug, not bad input: say so in one line
         if debug:
             traceback.print_exc()

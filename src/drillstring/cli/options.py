@@ -39,9 +39,9 @@ MAX_POINTS = 1_000_000
 
 #: appended to every command's help
 EPILOG = (
-    "Exit status: 0 success, 1 a run failed (its status is printed), 2 bad input (one "
-    "line naming the option, the value and what is expected), 130/143 interrupted by "
-    "SIGINT/SIGTERM. --debug shows the traceback of an error."
+    "Exit status: 0 success, 1 a run failed (its status is printed) or was interrupted by "
+    "SIGINT/SIGTERM (what was kept is printed), 2 bad input (one line naming the option, the "
+    "value and what is expected). --debug shows the traceback of an error."
 )
 
 
