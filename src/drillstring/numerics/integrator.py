@@ -584,7 +584,7 @@ def step_operators(
             dt * np.column_stack(forces),
             touched if touched.size <= FACTOR_TAIL else None,
         )
-        AW = splu(csc_matrix(B)).solve(np.asarray(W, dtype=float))
+        AW = factor.solve(W)  # (by the kernel's own substitutions)
         G = np.ascontiguousarray(W[touched].T @ AW[touched])
         scale = np.sqrt(np.abs(np.diag(G)))
         G[np.abs(G) <= G_DROP * np.outer(scale, scale)] = 0.0
