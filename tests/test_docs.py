@@ -174,6 +174,24 @@ def test_citation_names_this_version_and_the_paper() -> None:
     assert "Nonlinear Dynamics" in citation and "volume: 98" in citation
 
 
+def test_package_pyproject_and_changelog_name_one_version() -> None:
+    """`drillstring.__version__`, pyproject.toml and the CHANGELOG's newest heading agree: a
+    development version X.Y.Z.devN heads the CHANGELOG as "X.Y.Z (unreleased)", a release
+    X.Y.Z as "X.Y.Z" (the version a user's `drillstring --version` prints is the one the
+    changes are listed under)."""
+    from drillstring import __version__
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert __version__ == project["version"]
+    heading = re.search(r"^## (\S+)(.*)$", (ROOT / "CHANGELOG.md").read_text(), re.MULTILINE)
+    assert heading is not None
+    version = re.fullmatch(r"(\d+\.\d+\.\d+)(\.dev\d+)?", __version__)
+    assert version is not None
+    release, dev = version.groups()
+    assert heading.group(1) == release
+    assert (heading.group(2).strip() == "(unreleased)") == (dev is not None)
+
+
 def test_gallery_shows_every_figure_type() -> None:
     """Every plotting function that returns a figure is used by a gallery script (functions
     returning something else, e.g. a list of drawers of figures drawn elsewhere, are not figure

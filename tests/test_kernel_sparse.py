@@ -259,15 +259,57 @@ def test_factorised_step_costs_grow_linearly(name: str) -> None:
     assert counts[0] == counts[1] == counts[2]
 
 
+#: operations a step's records pass through, each with a forward error of at most eps kappa(G)
+#: of its quantity's scale: the free velocity (B^-1 of the right-hand side), the law solve with
+#: G = W^T B^-1 W (one exact block per law, or the Gauss-Seidel sweeps over them), the update of
+#: u by B^-1 W lambda and of q by u; a generous count of them, as a round-off bound's constant
+ROUNDOFF_OPERATIONS = 10
+
+
+def _quantities(model: Model, channels: object) -> dict[str, tuple[str, np.ndarray]]:
+    """The record's columns grouped by physical quantity, each with its unit: the axial
+    positions [m] and velocities [m/s] (DOFs ``U_*``), the angles [rad] and angular velocities
+    [rad/s] (``Phi_*``), each kind of law's impulses (the bit's, the contacts' axial and
+    torsional, the stop's; [N s] or [N m s]) and each running integral (its own unit)."""
+    ch = channels
+    n, m = model.n_dof, model.n_laws
+    axial = np.array([i for i, name in enumerate(model.dof_names) if name.startswith("U")])
+    angle = np.array([i for i, name in enumerate(model.dof_names) if name.startswith("Phi")])
+    assert axial.size + angle.size == n  # (every DOF is one of the two)
+    groups: dict[str, tuple[str, np.ndarray]] = {
+        "axial position": ("m", ch.q + axial),
+        "angle": ("rad", ch.q + angle),
+        "axial velocity": ("m/s", ch.u + axial),
+        "angular velocity": ("rad/s", ch.u + angle),
+    }
+    for j, name in enumerate(model.law_names):
+        kind = "law " + "".join(c for c in name if not c.isdigit())  # lambda_T12a -> lambda_Ta
+        unit, columns = groups.get(kind, ("N s or N m s", np.array([], dtype=int)))
+        groups[kind] = (unit, np.append(columns, ch.lam + j))
+    for k in range(ch.width - ch.cum):
+        groups[f"running integral {k}"] = ("its own", np.array([ch.cum + k]))
+    assert sorted(np.concatenate([c for _, c in groups.values()])) == list(
+        range(ch.q, ch.q + 2 * n)
+    ) + list(range(ch.lam, ch.lam + m)) + list(range(ch.cum, ch.width))
+    return groups
+
+
 @pytest.mark.parametrize(("name", "tail"), [("vertical_3000m", 2), ("deviated_ast", 0)])
 def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, tail: int) -> None:
     """The examples with their Kelvin-Voigt damping (one chain per axis: B^-1 dense) on the
     factorised path against the block path (B inverted as one block, the products of a dense
     computation): the same positions, velocities, impulses and running integrals (work
-    included) to round-off, 1e-12 of each quantity's largest value, over a short run; the
-    counters equal. The vertical example's W acts on the bit's 2 DOFs only, which the factor
-    orders last (`LaneFactor.tail`: one forward and one back substitution per step), the deviated
-    one's on every contact node (two of each)."""
+    included) to round-off over a short run, and the same counters. The vertical example's W
+    acts on the bit's 2 DOFs only, which the factor orders last (`LaneFactor.tail`: one forward
+    and one back substitution per step), the deviated one's on every contact node (two of each).
+
+    Round-off is bounded per physical quantity, in its own units: each quantity's difference is
+    at most ``ROUNDOFF_OPERATIONS`` x steps x eps x kappa(G) of that quantity's largest value
+    over the run (kappa(G): the condition number of the Delassus matrix, which amplifies the
+    round-off of the free velocities in the law solve: 173 for the vertical example, 4.7e3 for
+    the deviated one). One scale for quantities of different units (m/s beside rad/s) would
+    let the small ones differ by any amount, and a bound below eps kappa(G) depends on the
+    round-off of the installed BLAS."""
     model = _rig_model(name, 10 if tail else 4)
     nominal = nominal_solution(model)
     settings = SolverSettings(work_integrals=True)
@@ -277,19 +319,18 @@ def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, ta
     block.operators = step_operators(model, block.dt, factorise=False)
     assert factorised.operators.factor is not None and block.operators.factor is None
     assert factorised.operators.factor.tail == tail
-    ch, n, m = factorised.channels, model.n_dof, model.n_laws
+    ch = factorised.channels
     steps = 20
     got = factorised.advance(steps * factorised.dt, record_every=1)
     want = block.advance(steps * block.dt, record_every=1)
     assert got.shape == want.shape == (steps, ch.width)
-    for part in (
-        slice(ch.q, ch.q + n),
-        slice(ch.u, ch.u + n),
-        slice(ch.lam, ch.lam + m),
-        slice(ch.cum, ch.width),
-    ):
-        scale = np.max(np.abs(want[:, part]))
-        assert np.max(np.abs(got[:, part] - want[:, part])) <= 1e-12 * scale
+    B = model.M + 0.5 * block.dt * model.C
+    kappa_G = np.linalg.cond(model.W.T @ np.linalg.solve(B, model.W))
+    bound = ROUNDOFF_OPERATIONS * steps * np.finfo(float).eps * kappa_G
+    for quantity, (unit, columns) in _quantities(model, ch).items():
+        scale = np.max(np.abs(want[:, columns]))
+        difference = np.max(np.abs(got[:, columns] - want[:, columns]))
+        assert difference <= bound * scale, f"{quantity}: {difference:.3g} {unit}"
     assert factorised.counters["uncertified_steps"] == 0
     assert factorised.counters == block.counters | {
         "max_residual": factorised.counters["max_residual"]
