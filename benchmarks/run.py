@@ -38,6 +38,7 @@ import json
 import math
 import os
 import platform
+import resource
 import signal
 import subprocess
 import sys
@@ -679,6 +680,43 @@ def compile_cache() -> dict[str, Any]:
             "cold_over_warm": cold["first_simulate_s"] / warm["first_simulate_s"]}
 
 
+#: what a newcomer runs (README.md, docs/getting-started.md, CONTRIBUTING.md), each in a fresh
+#: process from the repository folder: name -> (arguments, an empty numba cache)
+NEWCOMER_COMMANDS = {
+    "first drillstring simulate (empty numba cache: compiles the kernel)":
+        (["-m", "drillstring.cli", "simulate"], True),
+    "drillstring simulate (kernel cached)": (["-m", "drillstring.cli", "simulate"], False),
+    "drillstring stability (30 x 30 map)": (["-m", "drillstring.cli", "stability"], False),
+    "python -m pytest -q (the default suite, kernel cached)": (["-m", "pytest", "-q"], False),
+}
+
+
+def newcomer(sizes: Sizes) -> dict[str, Any]:
+    """Wall and process time (the child's user + system time) of each of `NEWCOMER_COMMANDS`
+    in a fresh process, the figures that README.md, docs/getting-started.md and CONTRIBUTING.md
+    quote; ``--quick`` leaves the test suite out. Outputs go to a temporary folder."""
+    rows = {}
+    for name, (arguments, cold) in NEWCOMER_COMMANDS.items():
+        if sizes is QUICK and "pytest" in arguments:
+            continue
+        log(f"newcomer: {name}")
+        with tempfile.TemporaryDirectory() as folder:
+            env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+            if cold:
+                env["NUMBA_CACHE_DIR"] = str(Path(folder) / "numba-cache")
+            cwd = ROOT if "pytest" in arguments else Path(folder)
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            start = time.perf_counter()
+            done = subprocess.run([sys.executable, *arguments], env=env, cwd=cwd,
+                                  capture_output=True, text=True)
+            wall = time.perf_counter() - start
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        rows[name] = {"wall_s": wall, "process_s": (after.ru_utime - before.ru_utime)
+                      + (after.ru_stime - before.ru_stime), "exit_status": done.returncode,
+                      "last_line": (done.stdout.strip().splitlines() or [""])[-1]}
+    return {"commands": rows, "load_average_after": os.getloadavg()}
+
+
 # ------------------------------------------------------------------------------------------
 # report
 
@@ -692,6 +730,10 @@ def table(results: dict[str, Any]) -> str:
 
     if "calibration" in results:
         side_by_side_table(results, add, lines)
+    if "newcomer" in results:
+        lines.append("A newcomer's commands (fresh processes; wall / process time)")
+        for name, r in results["newcomer"]["commands"].items():
+            add(name, f"{r['wall_s']:.1f} / {r['process_s']:.1f} s, exit {r['exit_status']}")
     k = results.get("kernel", {})
     if k:
         lines.append("Kernel and plain-Python stepper (per step)")
@@ -874,7 +916,7 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
 #: the sections of a run, in order; "side_by_side" runs against ``--against`` when given
 SECTIONS = ("calibration", "compile_cache", "side_by_side", "studies", "kernel",
             "operating_points", "analysis_cost", "memory", "settled_vs_fixed", "regularised",
-            "rig_cost")
+            "rig_cost", "newcomer")
 #: "studies" is the studies of "side_by_side" alone (their rows without the workloads)
 DEFAULT_SECTIONS = tuple(name for name in SECTIONS if name != "studies")
 
@@ -951,7 +993,8 @@ def main(argv: list[str] | None = None) -> int:
                 "analysis_cost": lambda: analysis_cost(sizes), "memory": lambda: memory(sizes),
                 "settled_vs_fixed": lambda: settled_vs_fixed(sizes),
                 "regularised": lambda: regularised(sizes),
-                "rig_cost": lambda: with_revision(lambda sides: rig_cost(sizes, sides))}
+                "rig_cost": lambda: with_revision(lambda sides: rig_cost(sizes, sides)),
+                "newcomer": lambda: newcomer(sizes)}
     try:
         for name in SECTIONS:
             if name in chosen or name == "calibration":

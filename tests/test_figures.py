@@ -144,8 +144,10 @@ def test_simulate_plot_names_the_design_and_zooms_on_the_last_cycles(headline):
     fig = time_response(results)
     assert len(fig.axes) == 2 * len(CHANNELS)
     full, zoom = fig.axes[0], fig.axes[1]
-    legend = [t.get_text() for t in full.get_legend().get_texts()]
-    assert any("β = 45°, K_b = 1522 kN/m" in text and "[ok, irregular]" in text for text in legend)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any(
+        "β = 45°, K_b = 1522.5 kN/m" in text and "[ok, irregular]" in text for text in legend
+    )
     assert legend.count(WINDOW_LABEL) == 2
     assert len(full.patches) == 2  # one averaging window per run
     assert len([line for line in zoom.lines if isinstance(line, Line2D)]) == 2
@@ -163,20 +165,84 @@ def test_simulate_plot_names_the_design_and_zooms_on_the_last_cycles(headline):
     ] == [True] * 4
 
 
-def test_envelope_keeps_each_runs_extremes_in_time_order() -> None:
-    """The min-max decimation of the whole-run panels: each run's minimum and maximum, in time
-    order, the leftover samples as they are; a short series unchanged."""
-    from drillstring.plotting.responses import envelope
+def test_band_holds_each_runs_range_and_mean() -> None:
+    """The envelope of the whole-run panels: every sample lies inside the band of its run, the
+    band's extremes are the series' own, its mean line lies inside the band and holds the runs'
+    means (their sample-weighted average is the series' mean); a short series is its own band."""
+    from drillstring.plotting.responses import band
 
     rng = np.random.default_rng(1)
     t = np.arange(100_003) * 1e-3
     y = rng.standard_normal(t.size).cumsum()
-    t_kept, y_kept = envelope(t, y, bins=100)
-    assert t_kept.size == 2 * 100 + 3 and np.all(np.diff(t_kept) > 0)
-    runs = y[:100_000].reshape(100, 1000)
-    pairs = np.sort(y_kept[:200].reshape(100, 2), axis=1)
-    assert np.array_equal(pairs, np.column_stack((runs.min(axis=1), runs.max(axis=1))))
-    assert np.array_equal(y_kept[200:], y[100_000:])
-    assert np.array_equal(np.interp(t_kept, t, y), y_kept)  # samples of the series itself
-    short_t, short_y = envelope(t[:400], y[:400], bins=100)
-    assert np.array_equal(short_t, t[:400]) and np.array_equal(short_y, y[:400])
+    t_mid, low, high, mean = band(t, y, bands=100)
+    assert t_mid.size == low.size == high.size == mean.size == 100
+    assert np.all(np.diff(t_mid) > 0) and t[0] <= t_mid[0] and t_mid[-1] <= t[-1]
+    assert low.min() == y.min() and high.max() == y.max()
+    assert np.all((low <= mean) & (mean <= high))
+    edges = np.linspace(0, t.size, 101).astype(np.int64)[:-1]
+    run = np.searchsorted(edges, np.arange(t.size), "right") - 1
+    assert np.all((low[run] <= y) & (y <= high[run]))
+    counts = np.bincount(run, minlength=100)
+    assert np.sum(mean * counts) / t.size == pytest.approx(y.mean(), rel=1e-9)
+    short = band(t[:150], y[:150], bands=100)
+    assert all(
+        np.array_equal(part, ref)
+        for part, ref in zip(short, (t[:150], y[:150], y[:150], y[:150]), strict=True)
+    )
+
+
+def test_whole_run_panel_is_an_envelope_whose_band_covers_the_extremes(headline) -> None:
+    """The time-response figure's whole-run panels: a shaded band whose vertices reach each
+    channel's minimum and maximum over the run, a mean line inside it (the runs' means, not the
+    samples themselves), and the legend outside every panel (one figure legend, none on the
+    axes)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    from drillstring.plotting.responses import CHANNELS, band, time_response
+
+    result = headline["ast"]
+    fig = time_response([result])
+    for row, (name, scale, _) in enumerate(CHANNELS):
+        ax = fig.axes[2 * row]
+        y = getattr(result.trajectory, name) * scale
+        bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
+        vertices = np.concatenate([p.vertices for b in bands for p in b.get_paths()])
+        assert vertices[:, 1].min() == pytest.approx(np.nanmin(y), rel=1e-12, abs=1e-12), name
+        assert vertices[:, 1].max() == pytest.approx(np.nanmax(y), rel=1e-12, abs=1e-12), name
+        mean_line = ax.lines[0].get_ydata()
+        assert np.nanmin(y) <= mean_line.min() and mean_line.max() <= np.nanmax(y)
+        assert np.array_equal(mean_line, band(result.trajectory.t, y)[3])  # the runs' means
+        assert mean_line.size < y.size / 10  # (not the samples themselves)
+        assert ax.get_legend() is None
+    assert len(fig.legends) == 1
+    plt.close(fig)
+
+
+def test_rig_profile_marks_the_stabilizers_the_ast_and_the_contact_nodes() -> None:
+    """Every panel of the rig profile marks each stabilizer and the AST at its measured depth
+    (given in the rig file as a distance above the bit); the contact nodes are counted as
+    such, apart from the string's other nodes; the legend lies outside the panels."""
+    import matplotlib.pyplot as plt
+
+    from drillstring.physics import string_model as sm
+    from drillstring.physics.rig import load_rig
+    from drillstring.plotting.rigs import AST_LABEL, STABILIZER_LABEL, rig_profile
+
+    rig = load_rig("deviated_ast")
+    built = sm.build(rig, sm.Discretisation())
+    fig = rig_profile(built)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert f"{STABILIZER_LABEL} ({len(rig.stabilizers)})" in labels and AST_LABEL in labels
+    assert f"contact nodes ({built.contacts.md.size})" in labels
+    assert f"nodes ({len(built.structure.md)})" in labels
+    stabilizers = sorted(rig.length - s.position for s in rig.stabilizers)
+    assert rig.ast is not None
+    for ax in fig.axes[1:]:  # the panels against measured depth
+        marked = {
+            line.get_marker(): sorted(line.get_ydata()) for line in ax.lines if line.get_marker()
+        }
+        assert marked["s"] == pytest.approx(stabilizers)
+        assert marked["*"] == pytest.approx([rig.length - rig.ast.position])
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    plt.close(fig)

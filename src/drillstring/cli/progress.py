@@ -1,5 +1,9 @@
-"""What the commands show while they work: the one-time kernel compilation and the progress bar
-over study points. Messages go to stderr so that stdout stays clean for pipes and ``--json``.
+"""What the commands show while they work: the one-time kernel compilation and the progress over
+study points. Messages go to stderr so that stdout stays clean for pipes and ``--json``.
+
+On a terminal, a spinner (compilation) and a progress bar (points); elsewhere (a log file, CI,
+a notebook cell, a pipe) plain lines, at most one every `PLAIN_INTERVAL` seconds, so that a
+person reading a log sees the work advance. ``quiet`` silences both.
 
 Imports rich only when called (``--help`` stays fast).
 """
@@ -9,13 +13,94 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
-from contextlib import nullcontext
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
 from drillstring import interrupt
 
-COMPILE_MESSAGE = "compiling the kernel once, about 20 s; later runs start at once"
+COMPILE_MESSAGE = "compiling the kernel once (20-60 s); later runs start at once"
+
+#: seconds between two plain progress lines (stderr not a terminal)
+PLAIN_INTERVAL = 5.0
+
+
+def _duration_text(seconds: float) -> str:
+    """``seconds`` as "12 s", "3.4 min" or "2.1 h"."""
+    if seconds < 100:
+        return f"{seconds:.0f} s"
+    if seconds < 6000:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+class PlainProgress:
+    """Plain progress lines for a reader of a log: ``LABEL: DONE/TOTAL points (F failed),
+    RATE points/s, about T left``, at most one every ``interval`` seconds (and the last one
+    always), written by ``write``."""
+
+    def __init__(
+        self,
+        write: Callable[[str], None],
+        label: str = "points",
+        interval: float = PLAIN_INTERVAL,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.write, self.label, self.interval, self.clock = write, label, interval, clock
+        self.start = clock()
+        self.last = self.start
+        self.total: int | None = None
+        self.done = 0
+        self.failed = 0
+
+    def line(self) -> str:
+        """The current progress as one line."""
+        elapsed = self.clock() - self.start
+        total = "?" if self.total is None else str(self.total)
+        text = f"{self.label}: {self.done}/{total} points ({self.failed} failed)"
+        if self.done > 0 and elapsed > 0:
+            rate = self.done / elapsed
+            text += f", {rate:.3g} points/s"
+            if self.total is not None and self.total >= self.done:
+                text += f", about {_duration_text((self.total - self.done) / rate)} left"
+        return text + f", {_duration_text(elapsed)} elapsed"
+
+    def advance(self, failed: bool = False) -> None:
+        """One more point done (``failed``: with a status other than ok); a line if the last
+        one is ``interval`` seconds old or this was the last point."""
+        self.done += 1
+        self.failed += failed
+        now = self.clock()
+        if now - self.last >= self.interval or self.done == self.total:
+            self.last = now
+            self.write(self.line())
+
+
+@contextmanager
+def ticking(
+    write: Callable[[str], None], message: str, interval: float = PLAIN_INTERVAL
+) -> Iterator[None]:
+    """Within the block, ``message`` at once and then "... still working (T)" every
+    ``interval`` seconds from a daemon thread (a blocking call such as numba's compilation
+    gives no progress of its own)."""
+    write(message)
+    stop = threading.Event()
+    start = time.monotonic()
+
+    def tick() -> None:
+        while not stop.wait(interval):
+            write(f"... still working ({_duration_text(time.monotonic() - start)})")
+
+    thread = threading.Thread(target=tick, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
 
 
 def stderr_console() -> Any:
@@ -51,9 +136,12 @@ def compile_kernel(quiet: bool) -> None:
     if kernel_cached():
         return
     console = stderr_console()
-    status = console.status(COMPILE_MESSAGE) if console.is_terminal and not quiet else nullcontext()
-    if not quiet and not console.is_terminal:
-        console.print(COMPILE_MESSAGE)
+    if quiet:
+        status: Any = nullcontext()
+    elif console.is_terminal:
+        status = console.status(COMPILE_MESSAGE)
+    else:
+        status = ticking(_plain_writer(console), COMPILE_MESSAGE)
     with status:
         from drillstring.simulation.runner import simulate
 
@@ -61,9 +149,26 @@ def compile_kernel(quiet: bool) -> None:
     interrupt.check()
 
 
+def _plain_writer(console: Any) -> Callable[[str], None]:
+    """Write a plain line to ``console`` (no markup, no wrapping, no highlighting)."""
+
+    def write(text: str) -> None:
+        console.print(text, markup=False, highlight=False, soft_wrap=True)
+
+    return write
+
+
+def _failed(result: Any) -> bool:
+    """Whether a point's result has a status other than ok (results without a status, e.g. a
+    stability point's, never fail)."""
+    status = getattr(result, "status", "ok")
+    return str(getattr(status, "value", status)) != "ok"
+
+
 def run_with_progress(run: Any, quiet: bool, verbose: bool, **kwargs: Any) -> Any:
-    """Call ``run(on_point=..., on_start=..., **kwargs)`` with a progress bar over points (rate
-    and ETA) on a terminal; silent with ``quiet`` or when stderr is not a terminal."""
+    """Call ``run(on_point=..., on_start=..., **kwargs)`` with the progress over points: a
+    progress bar (rate and ETA) on a terminal, `PlainProgress` lines elsewhere; silent with
+    ``quiet``."""
     from rich.markup import escape
     from rich.progress import (
         BarColumn,
@@ -88,14 +193,19 @@ def run_with_progress(run: Any, quiet: bool, verbose: bool, **kwargs: Any) -> An
         transient=False,
     )
     task = progress.add_task("points", total=None, rate="")
+    plain = None if quiet or console.is_terminal else PlainProgress(_plain_writer(console))
 
     def on_start(total: int, reused: int) -> None:
         progress.update(task, total=total)
+        if plain is not None:
+            plain.total = total
         if verbose:
             console.print(f"{total} points, {reused} already in the store")
 
     def on_point(point: Any, result: Any, reused: bool) -> None:
         progress.advance(task)
+        if plain is not None:
+            plain.advance(_failed(result))
         elapsed = progress.tasks[0].elapsed or 0.0
         done = progress.tasks[0].completed
         progress.update(task, rate=f"{done / elapsed:.2f} pt/s" if elapsed > 0 else "")

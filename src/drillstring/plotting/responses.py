@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from drillstring.physics.conditions import RPM
@@ -31,7 +32,7 @@ def label_of(result: SimulationResult) -> str:
     text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {c.rpm:.0f} RPM, Θ = {c.inclination:g}°"
     if result.model.name == "ast":
         p = result.model.params
-        text += f", Δ = {c.Delta:g}, β = {p.lead_angle:g}°, K_b = {p.K_b / 1e3:.4g} kN/m"
+        text += f", Δ = {c.Delta:g}, β = {p.lead_angle:g}°, K_b = {p.K_b / 1e3:.6g} kN/m"
     return text + f" [{result.status}, {result.measures.motion}]"
 
 
@@ -40,30 +41,42 @@ def zoom_span(t_end: float, period: float) -> float:
     return ZOOM_CYCLES * period if math.isfinite(period) and period > 0 else ZOOM_SECONDS
 
 
-#: samples of a whole-run panel: the runs of a long series kept as their minimum and maximum
-ENVELOPE_BINS = 4000
+#: bands of a whole-run panel: its samples cut into this many runs, each drawn as its range
+ENVELOPE_BANDS = 400
+#: opacity of the band between a run's minimum and maximum
+BAND_ALPHA = 0.25
 
 
-def envelope(t: np.ndarray, y: np.ndarray, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, ...]:
-    """(t, y) with y cut into ``bins`` equal runs of samples, each kept as its minimum and its
-    maximum in time order (and the few samples left over as they are): a line through them
-    covers the pixels of the line through every sample on an axis up to ``bins`` pixels wide
-    (min-max decimation; a whole run of 4645 s is 9.3e5 samples, which matplotlib would draw one
-    by one). A series of at most 4 ``bins`` samples is returned as it is."""
+def band(
+    t: np.ndarray, y: np.ndarray, bands: int = ENVELOPE_BANDS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t, low, high, mean) of ``y`` cut into ``bands`` runs of equal length (the last one
+    longer by the leftover samples): each run's mean time, minimum, maximum and mean. The
+    whole run of a long simulation (4645 s: 9.3e5 samples) holds many cycles per pixel, so that
+    a line through every sample is a solid block; the band between the minima and the maxima
+    shows the growth of the oscillation and its irregularity, the mean line the drift. A series
+    of at most 2 ``bands`` samples is its own band (low = high = mean = y)."""
     n = y.shape[0]
-    if n <= 4 * bins:
-        return t, y
-    size = n // bins
-    runs = y[: size * bins].reshape(bins, size)
-    low, high = np.argmin(runs, axis=1), np.argmax(runs, axis=1)
-    start = np.arange(bins) * size
-    index = np.concatenate(
-        (
-            np.column_stack((start + np.minimum(low, high), start + np.maximum(low, high))).ravel(),
-            np.arange(size * bins, n),
-        )
+    if n <= 2 * bands:
+        return t, y, y, y
+    edges = np.linspace(0, n, bands + 1).astype(np.int64)[:-1]
+    count = np.diff(np.append(edges, n))
+    return (
+        np.add.reduceat(t, edges) / count,
+        np.minimum.reduceat(y, edges),
+        np.maximum.reduceat(y, edges),
+        np.add.reduceat(y, edges) / count,
     )
-    return t[index], y[index]
+
+
+def draw_envelope(
+    ax: Axes, t: np.ndarray, y: np.ndarray, colour: str | None, label: str | None
+) -> None:
+    """A whole-run panel's series on ``ax``: the `band` between the minima and maxima, shaded,
+    and the mean line over it (``label``: the legend entry of the mean line)."""
+    t_mid, low, high, mean = band(t, y)
+    ax.fill_between(t_mid, low, high, color=colour, alpha=BAND_ALPHA, lw=0)
+    ax.plot(t_mid, mean, lw=0.8, color=colour, label=label, zorder=3)
 
 
 #: the four channels: (trajectory attribute, scale, axis label)
@@ -77,9 +90,11 @@ CHANNELS = (
 
 def time_response(results: Sequence[SimulationResult]) -> Figure:
     """Axial bit velocity, bit angular velocity, weight and torque on bit against time for each
-    result (the paper's Figs. 7 and 11 channels): the whole run on the left with the averaging
-    window shaded, the last few cycles (`zoom_span`) on the right, where single cycles show
-    (time counted from the end of each run, so that runs of different length overlay)."""
+    result (the paper's Figs. 7 and 11 channels): the whole run on the left as an envelope
+    (`draw_envelope`: the range of each short run of samples shaded, its mean as a line) with
+    the averaging window shaded, the last few cycles (`zoom_span`) on the right, where single
+    cycles show (time counted from the end of each run, so that runs of different length
+    overlay). The legend sits above the panels, outside the data."""
     fig, axes = plt.subplots(
         len(CHANNELS),
         2,
@@ -97,9 +112,7 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         m = result.measures
         for row, (name, scale, _) in enumerate(CHANNELS):
             y = getattr(tr, name) * scale
-            axes[row, 0].plot(
-                *envelope(t, y), lw=0.4, color=colour, label=label_of(result) if row == 0 else None
-            )
+            draw_envelope(axes[row, 0], t, y, colour, label_of(result) if row == 0 else None)
             axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
             if math.isfinite(m.t_start):
                 axes[row, 0].axvspan(
@@ -118,7 +131,9 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     axes[-1, 1].set_xlabel("time before the end of each run, t − t_end [s]")
     axes[0, 0].set_title("whole run", loc="left", fontsize=10)
     axes[0, 1].set_title("last cycles", loc="left", fontsize=10)
-    axes[0, 0].legend(loc="upper left", fontsize=7.5)
+    fig.legend(
+        *axes[0, 0].get_legend_handles_labels(), loc="outside upper left", fontsize=7.5, ncols=2
+    )
     return fig
 
 

@@ -106,7 +106,8 @@ def growth_rate_map(
                 bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
             )
     else:
-        mesh = ax.scatter(*np.meshgrid(rpm, wob), c=growth, cmap="RdBu_r", norm=norm, s=80)
+        rpm_points, wob_points = np.meshgrid(rpm, wob)
+        mesh = ax.scatter(rpm_points, wob_points, c=growth, cmap="RdBu_r", norm=norm, s=80)
     fig.colorbar(mesh, ax=ax, label="growth rate Re s of the rightmost root [1/s]")
     if sweep is not None:
         W0, Omega0, values = overlay_points(sweep, overlay, stability)

@@ -31,7 +31,13 @@ from matplotlib.ticker import ScalarFormatter
 
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
-from drillstring.plotting.responses import MODEL_COLOURS, WINDOW_LABEL, envelope, save, zoom_span
+from drillstring.plotting.responses import (
+    MODEL_COLOURS,
+    WINDOW_LABEL,
+    draw_envelope,
+    save,
+    zoom_span,
+)
 from drillstring.plotting.stability import growth_rate_map
 from drillstring.studies import CASE_LABELS, best_designs
 from drillstring.studies.design import current_design, design_dims
@@ -325,7 +331,7 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
         keep = np.isfinite(v)
         colour = MODEL_COLOURS.get(str(one["model"].values), "k")
         full, zoom = axes[row]
-        full.plot(*envelope(t[keep], v[keep] * 1e3), lw=0.4, color=colour)
+        draw_envelope(full, t[keep], v[keep] * 1e3, colour, None)
         start, end = float(one["window_start"]), float(one["window_end"])
         if np.isfinite(start):
             full.axvspan(start, end, color=colour, alpha=0.1, lw=0, label=WINDOW_LABEL)
