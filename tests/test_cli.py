@@ -48,10 +48,10 @@ def test_json_of_a_run_without_cycles_is_strict_with_null_for_missing_numbers(ca
     code, out, err = run(
         capsys, "simulate", "--model", "benchmark", "--duration", "0.001", "--json"
     )
-    assert code == 1 and "status unsettled" in err
+    assert code == 1 and "status too_short" in err and "give a longer duration" in err
     summary = strict_json(out)
     assert summary["window_s"] == [None, None] and summary["rop_m_per_s"] is None
-    assert summary["cycles"] == 0 and summary["status"] == "unsettled"
+    assert summary["cycles"] == 0 and summary["status"] == "too_short"
 
 
 @pytest.mark.parametrize(
@@ -250,10 +250,30 @@ def test_debug_flag_shows_the_traceback(capsys) -> None:
 
 
 def test_failed_simulation_exits_1_and_says_why(capsys) -> None:
-    code, out, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "5", "--json")
+    """The automatic stop's own cap (--max-duration, no --duration) is a failure, with what
+    to do and without a bare equation number."""
+    code, out, err = run(
+        capsys, "simulate", "--model", "benchmark", "--max-duration", "5", "--json"
+    )
     assert code == 1
     assert strict_json(out)["status"] == "unsettled"
-    assert "status unsettled" in err
+    assert "status unsettled" in err and "running averages of ROP and efficiency" in err
+    assert "raise max_duration (--max-duration)" in err
+    assert "the averages of eq. (52)" not in err
+
+
+def test_fixed_duration_is_a_complete_run_with_its_averages(capsys) -> None:
+    """A fixed --duration that ends before the averages settle exits 0 with its averages, says
+    so as information, and shows the intervals or n/a."""
+    code, out, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "5", "--json")
+    assert code == 0, err
+    summary = strict_json(out)
+    assert summary["status"] == "ok" and summary["settled"] is False
+    assert summary["note"].startswith("not settled within the requested duration")
+    assert summary["rop_m_per_s"] > 0 and summary["duration_s"] == pytest.approx(5.0, abs=1e-3)
+    code, out, err = run(capsys, "simulate", "--model", "benchmark", "--duration", "5")
+    assert code == 0 and "not settled within the requested duration" in err
+    assert "run failed" not in err and "ROP [m/s]" in out and "±" in out
 
 
 def test_params_prints_table1_next_to_printed_values(capsys) -> None:

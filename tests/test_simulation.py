@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from drillstring.numerics.integrator import Integrator, SolverSettings, default_
 from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.runner import status_of
+from drillstring.simulation.statistics import MIN_INTERVAL_SAMPLES
 
 
 # Published numbers (paper sections 3.3 and 4) -----------------------------------------
@@ -46,8 +48,12 @@ def test_own_headline_numbers_are_pinned(headline, name: str) -> None:
     assert m.rop == pytest.approx(rop, rel=1e-6)
     assert m.efficiency == pytest.approx(efficiency, rel=1e-6)
     assert m.motion == motion
-    # the pins lie inside the package's own 95 % interval of the paper comparison above
-    assert m.rop_ci < 5e-3 * m.rop and m.efficiency_ci < 5e-3 * m.efficiency
+    # the pins lie inside the package's own 95 % interval of the paper comparison above; the
+    # benchmark's periodic window holds 2 super-periods, too few for an interval (n/a)
+    if m.effective_samples >= MIN_INTERVAL_SAMPLES:
+        assert m.rop_ci < 5e-3 * m.rop and m.efficiency_ci < 5e-3 * m.efficiency
+    else:
+        assert name == "benchmark" and math.isnan(m.rop_ci) and math.isnan(m.efficiency_ci)
 
 
 def test_ast_improves_rop_and_efficiency(headline) -> None:
@@ -373,4 +379,6 @@ def test_repeated_runs_are_bit_identical(headline) -> None:
 def test_fixed_duration_runs_exactly_that_long() -> None:
     result = ds.simulate("benchmark", duration=12.34)
     assert result.duration == pytest.approx(12.34, abs=result.dt)
-    assert result.status == "unsettled"  # too short for ten limit cycles, and it says so
+    # too short for ten limit cycles: complete as asked, and it says that it did not settle
+    assert result.status == "ok" and not result.measures.settled
+    assert result.note is not None and result.note.startswith("not settled within the requested")

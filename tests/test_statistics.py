@@ -153,7 +153,8 @@ def test_headline_intervals(headline) -> None:
     bench, ast = headline["benchmark"].measures, headline["ast"].measures
     assert bench.motion == "periodic" and bench.super_period == 5
     assert bench.period_kind == "torsional stick-slip"
-    assert bench.rop_ci <= 1e-3 * bench.rop  # periodic: super-periods repeat within 0.1 %
+    # periodic: 2 super-periods in the window, too few for an interval (not available)
+    assert bench.effective_samples == 2 and math.isnan(bench.rop_ci)
     assert ast.rop_ci <= 5e-3 * ast.rop
     summary = headline["ast"].summary()
     assert summary["motion"] == ast.motion and summary["rop_ci_m_per_s"] == ast.rop_ci
@@ -292,7 +293,8 @@ def test_a_slowly_growing_oscillation_is_not_taken_for_steady_motion() -> None:
     late = (np.interp(t[-1], t, x) - np.interp(2000.0, t, x)) / (t[-1] - 2000.0)
     m = settled.measures
     assert m.t_start > 500.0
-    assert abs(m.rop - late) <= m.rop_ci + 2e-3 * late, (m.rop, late)
+    # a missing interval (a periodic window of too few super-periods) counts as zero width
+    assert abs(m.rop - late) <= np.nan_to_num(m.rop_ci) + 2e-3 * late, (m.rop, late)
 
 
 def test_batch_sums_are_the_sums_of_the_array_split_batches():
@@ -323,7 +325,8 @@ def test_a_few_slow_cycles_are_not_taken_for_a_settled_window() -> None:
     trajectory = ds.solve(ds.Problem("ast", scenario, stop=ds.StoppingRule(duration=2000.0)))
     t, x = trajectory.trajectory.t, trajectory.trajectory.bit_position
     late = (np.interp(t[-1], t, x) - np.interp(1000.0, t, x)) / (t[-1] - 1000.0)
-    assert abs(m.rop - late) <= m.rop_ci + 2e-3 * late, (m.rop, late)
+    # a missing interval (a periodic window of too few super-periods) counts as zero width
+    assert abs(m.rop - late) <= np.nan_to_num(m.rop_ci) + 2e-3 * late, (m.rop, late)
 
 
 def test_extremes_of_ranges_are_those_of_the_slices() -> None:

@@ -194,6 +194,14 @@ MaxDuration = Annotated[
         f"{MAX_DURATION_TEXT})",
     ),
 ]
+RunMaxDuration = Annotated[
+    float | None,
+    typer.Option(
+        "--max-duration",
+        help="longest simulated time of the automatic stop, without --duration [s] (default "
+        f"{MAX_DURATION_TEXT}); a run that has not settled by then fails with status unsettled",
+    ),
+]
 Inclination = Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
 Inclinations = Annotated[
     str | None,

@@ -167,6 +167,7 @@ SIMULATE_ROWS = (
     "mean_wob_kN",
     "mean_tob_kN_m",
     "motion",
+    "settled",
     "cycles",
     "period_s",
     "duration_s",
@@ -179,6 +180,9 @@ SIMULATE_ROWS = (
 
 #: rows of the AST's design, shown for the free tool only (a locked tool has no spring or spline)
 TOOL_ROWS = ("lead_angle_deg", "spring_stiffness_kN_per_m")
+#: rows shown with their 95 % half-width: row -> (key of the half-width, its factor to the row's
+#: unit); "± n/a" where the interval is not available (too few effective samples)
+INTERVAL_ROWS = {"rop_m_per_h": ("rop_ci_m_per_s", 3600.0), "efficiency": ("efficiency_ci", 1.0)}
 
 
 def simulate_rig(
@@ -233,11 +237,17 @@ def simulate_rig(
         from drillstring.plotting.responses import time_response
 
         _write_figure(figure, lambda: time_response(results), "time responses", json_output)
+    from drillstring.simulation.runner import STATUS_HINTS
+
+    for s in summaries:
+        if s["note"] is not None and not json_output:
+            typer.echo(f"drillstring: rig {s['rig']} ({s['variant']}): {s['note']}", err=True)
     failed = [s for s in summaries if s["status"] != "ok"]
     for s in failed:
+        hint = STATUS_HINTS.get(s["status"])
         typer.echo(
             f"drillstring: rig {s['rig']} ({s['variant']}) run failed: status "
-            f"{s['status']}: {s['status_message']}",
+            f"{s['status']}: {s['status_message']}" + (f"; {hint}" if hint else ""),
             err=True,
         )
     if failed:
@@ -275,14 +285,24 @@ def _print_simulate(summaries: list[dict[str, Any]]) -> None:
                 None if key in TOOL_ROWS and s["variant"] != "ast" else s.get(key)
                 for s in summaries
             ]
-            table.add_row(
-                key,
-                *(
-                    "-" if v is None else f"{v:.5g}" if isinstance(v, float) else escape(str(v))
-                    for v in cells
-                ),
-            )
+            texts = [
+                "-" if v is None else f"{v:.5g}" if isinstance(v, float) else escape(str(v))
+                for v in cells
+            ]
+            if key in INTERVAL_ROWS:
+                ci, factor = INTERVAL_ROWS[key]
+                texts = [
+                    text if text == "-" else _plus_minus(text, s.get(ci), factor)
+                    for text, s in zip(texts, summaries, strict=True)
+                ]
+            table.add_row(key, *texts)
     Console().print(table)
+
+
+def _plus_minus(text: str, half_width: float | None, factor: float) -> str:
+    """``text`` (a value) with its 95 % half-width ``half_width`` times ``factor``, or
+    "± n/a" where it is not available (None)."""
+    return f"{text} ± " + ("n/a" if half_width is None else f"{half_width * factor:.2g}")
 
 
 def show(
@@ -400,13 +420,7 @@ def simulate(
     wob: Wob = None,
     rpm: Rpm = None,
     duration: options.Duration = None,
-    max_duration: Annotated[
-        float | None,
-        typer.Option(
-            help="longest simulated time without --duration [s] "
-            f"(default {options.MAX_DURATION_TEXT})"
-        ),
-    ] = None,
+    max_duration: options.RunMaxDuration = None,
     dt: options.Dt = None,
     step_rtol: options.StepRtol = None,
     allow_coarse_step: options.AllowCoarseStep = False,

@@ -31,11 +31,15 @@ def _is_headline(result: Any, paper_parameters: Any) -> bool:
 
 
 def _with_interval(value: float | None, interval: float | None, spec: str) -> str:
+    """``value`` with its 95 % half-width ``interval``, "± n/a" where that is not available
+    (None: too few effective samples, `drillstring.simulation.statistics.available`)."""
     from drillstring.paper.report import format_value
 
     text = format_value(value, spec)
-    if interval is None or text == "-":
+    if text == "-":
         return text
+    if interval is None:
+        return f"{text} ± n/a"
     return f"{text} ± {format_value(interval, '.2g')}"
 
 
@@ -96,6 +100,7 @@ def _results_table(results: list[Any]) -> Any:
         ("motion", "motion", None, None),
         ("cycles averaged", "cycles", "d", None),
         ("period kind", "period_kind", None, None),
+        ("settled", "settled", None, None),
         ("period [s]", "period_s", ".3f", None),
         ("super-period [s]", "super_period_s", ".3f", None),
         ("simulated time [s]", "duration_s", ".0f", None),
@@ -119,7 +124,9 @@ def _results_table(results: list[Any]) -> Any:
             cells.append(
                 str(value)
                 if value_spec is None
-                else _with_interval(value, summary[interval] if interval else None, value_spec)
+                else _with_interval(value, summary[interval], value_spec)
+                if interval
+                else format_value(value, value_spec)
             )
             if not paper:
                 continue
@@ -191,6 +198,7 @@ def simulate(
     lead_angle: options.LeadAngle = None,
     spring_stiffness: options.SpringStiffness = None,
     duration: options.Duration = None,
+    max_duration: options.RunMaxDuration = None,
     dt: options.Dt = None,
     step_rtol: options.StepRtol = None,
     allow_coarse_step: options.AllowCoarseStep = False,
@@ -242,6 +250,7 @@ def simulate(
             (element_length, elements_per_section),
             (lead_angle, spring_stiffness),
             duration=duration,
+            max_duration=max_duration,
             dt=dt,
             step_rtol=step_rtol,
             allow_coarse_step=allow_coarse_step,
@@ -252,6 +261,7 @@ def simulate(
     options.refuse_without_rig(options.typed(ctx))
     from drillstring.numerics.integrator import STEP_RTOL, SolverSettings
     from drillstring.physics.conditions import OperatingConditions
+    from drillstring.simulation.problem import MAX_DURATION, StoppingRule
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
     from drillstring.simulation.statistics import RTOL, Accuracy
@@ -265,6 +275,8 @@ def simulate(
         rtol=RTOL if tolerance is None else tolerance, allow_coarse_step=allow_coarse_step
     )
     settings = SolverSettings(dt=dt, step_rtol=STEP_RTOL if step_rtol is None else step_rtol)
+    longest = MAX_DURATION if max_duration is None else max_duration
+    StoppingRule(duration=duration, max_duration=longest)  # checked before any work
     for name in names:  # every model is valid before the first one runs
         build_model(name, conditions, parameters, lead_angle, K_b)
     from drillstring.cli.progress import compile_kernel
@@ -283,6 +295,7 @@ def simulate(
                 K_b=K_b,
                 params=parameters,
                 duration=duration,
+                max_duration=longest,
                 settings=settings,
                 accuracy=accuracy,
             )
@@ -301,6 +314,9 @@ def simulate(
         files.write_atomic(figure, lambda path: save(time_response(results), path))
         if not json_output:
             typer.echo(f"time responses written to {figure}")
+    for r in results:
+        if r.note is not None and not json_output:
+            typer.echo(f"drillstring: {r.model.name}: {r.note}", err=True)
     failed = [r for r in results if not r.ok]
     for r in failed:
         typer.echo(f"drillstring: {_failure(r)}", err=True)

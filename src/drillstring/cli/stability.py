@@ -94,8 +94,11 @@ def stability(
     from drillstring.errors import require
     from drillstring.physics.conditions import RPM, OperatingConditions
     from drillstring.stability.linear import (
+        MARGINAL_RTOL,
         StabilityCase,
+        class_counts,
         linearise,
+        map_classes,
         rightmost_roots,
         stability_map,
         stability_study,
@@ -164,17 +167,20 @@ def stability(
     files.write_atomic(output, lambda path: save(dataset, path))
     console = Console()
     growth = dataset["growth_rate"].values
+    counts = class_counts(map_classes(dataset))
     if not quiet:
         console.print(
             f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
             f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
             f"computed, {dataset.attrs['reused']} reused from {store_path}); growth rate "
-            f"{growth.min():.4g} to {growth.max():.4g} 1/s; steady drilling stable "
-            f"at {int((growth < 0).sum())} of {growth.size} points; written to {output}"
+            f"{growth.min():.4g} to {growth.max():.4g} 1/s; steady drilling stable at "
+            f"{counts['stable']}, marginal at {counts['marginal']} (|Re s| <= "
+            f"{MARGINAL_RTOL:g} |s|) and unstable at {counts['unstable']} of {growth.size} "
+            f"points; written to {output}"
         )
     if growth.size == 1 and not quiet:
         table = Table(title="rightmost characteristic roots s (Im s >= 0)")
-        for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton"):
+        for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton", "class"):
             table.add_column(column, justify="right")
         for root in rightmost_roots(linearise(case.build(W0[0], Omega0[0])), nodes):
             table.add_row(
@@ -182,6 +188,7 @@ def stability(
                 f"{root.frequency:.6g}",
                 f"{root.frequency / (2 * math.pi):.4g}",
                 "converged" if root.refined else "not converged",
+                root.stability,
             )
         console.print(table)
     if figure is not None:

@@ -201,8 +201,8 @@ def _time_findings(ds: xr.Dataset) -> list[str]:
             f"{format_value(float(c['arrival']), '.1f')} s, averaging window "
             f"{float(c['window_start']):.1f}-{float(c['window_end']):.1f} s, axial bit "
             f"velocity in the window {low * 1e3:.2f} to {high * 1e3:.2f} mm/s, ROP "
-            f"{float(c['rop']):.4e} ± {float(c['rop_ci']):.1e} m/s, η "
-            f"{float(c['efficiency']):.4f} ± {float(c['efficiency_ci']):.1e}"
+            f"{_plus_minus(float(c['rop']), float(c['rop_ci']), '.4e')} m/s, η "
+            f"{_plus_minus(float(c['efficiency']), float(c['efficiency_ci']), '.4f')}"
         )
     return lines
 
@@ -237,7 +237,10 @@ def verdict(value: float, interval: float, paper: float, tolerance: float) -> st
 
 
 def _plus_minus(value: float, interval: float, spec: str) -> str:
-    return f"{format_value(value, spec)} ± {format_value(interval, '.2g')}"
+    """``value`` ± its 95 % half-width ``interval``; "n/a" where that is not available (NaN:
+    too few effective samples, `drillstring.simulation.statistics.available`)."""
+    width = format_value(interval, ".2g")
+    return f"{format_value(value, spec)} ± {'n/a' if width == '-' else width}"
 
 
 def _lead_claim(design: xr.Dataset, rpm: float) -> list[list[str]]:

@@ -12,6 +12,7 @@ from matplotlib.figure import Figure
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
 from drillstring.plotting.responses import plt
+from drillstring.stability.linear import STABILITY_CLASSES, class_counts, map_classes
 from drillstring.studies import CASES
 
 #: measures of a sweep dataset that can be drawn over a map
@@ -91,15 +92,27 @@ def growth_rate_map(
     mesh: ScalarMappable  # a colour mesh over a grid, coloured markers otherwise
     if rpm.size > 1 and wob.size > 1:
         mesh = ax.pcolormesh(rpm, wob, growth, shading="nearest", cmap="RdBu_r", norm=norm)
+        classes = map_classes(stability)
+        counts = class_counts(classes)
+        if counts["marginal"]:  # hatched: within the growth rate's tolerance of zero
+            ax.contourf(
+                rpm,
+                wob,
+                (classes == "marginal").astype(float),
+                levels=[0.5, 1.5],
+                colors="none",
+                hatches=["...."],
+            )
         if low < 0.0 < high:
             contour = ax.contour(rpm, wob, growth, levels=[0.0], colors="k", linewidths=1.6)
             ax.clabel(contour, fmt={0.0: "Re s = 0"}, fontsize=8)
         else:
+            everywhere = [name for name in STABILITY_CLASSES if counts[name]]
             ax.text(
                 0.02,
                 0.02,
                 "no stability boundary in this range: steady drilling is "
-                + ("unstable" if low >= 0.0 else "stable")
+                + " or ".join(everywhere)
                 + " everywhere",
                 transform=ax.transAxes,
                 fontsize=8,

@@ -18,7 +18,11 @@ needing no interval is not given its intervals (`Trajectory.steady_measures`, ``
 Three kinds of motion (`MOTIONS`):
 
 - steady: the bit speed no longer varies over the second half of the run (the nominal solution
-  is stable, or the bit is stuck); settled.
+  is stable, or the bit is stuck: a range below STEADY_RANGE Omega0), or it varies by less than
+  STEADY_FRACTION of its mean there and by less than over the first half (a residual
+  oscillation dying out); settled. The window is the
+  second half of the run; the half-widths are the drift of the averages between its halves (0
+  for a motion that no longer varies).
 - periodic: the per-cycle (period, ROP, efficiency, torsional amplitude) repeat with a
   super-period of p <= MAX_SUPER_PERIOD cycles (`statistics.super_period`). The window is a whole
   number of super-periods (at least MIN_CYCLES cycles); its interval is the spread of the averages
@@ -45,6 +49,10 @@ Three kinds of motion (`MOTIONS`):
   efficiency only within the drift term of their intervals) and MIN_EFFECTIVE_SAMPLES_AT_CAP
   effective samples suffice (a modulation over hundreds of cycles; the Student t quantile widens
   the interval).
+
+An interval that rests on fewer than MIN_INTERVAL_SAMPLES effective samples (periodic motion: the
+window's super-periods) is reported as not available (nan, `statistics.available`); whether a
+window settled is decided before that, on the half-widths as computed.
 """
 
 from __future__ import annotations
@@ -65,6 +73,7 @@ from drillstring.simulation.statistics import (
     MIN_EFFECTIVE_SAMPLES_AT_CAP,
     PERIODIC_RTOL,
     RTOL,
+    available,
     batch_means_interval,
     block_half_width,
     mser_truncation,
@@ -90,8 +99,17 @@ AMPLITUDE_STEADY_RTOL = 0.01
 #: settled early: AST, 45 deg, K_b 50 kN/m, Theta 90 deg, 120 RPM stopped at 20 s after 3 cycles
 #: with its ROP 5.3 % above the final motion's, outside its 0.17 % interval)
 MIN_IRREGULAR_CYCLES = 20
-#: bit-speed range (relative to Omega0) below which the motion counts as steady
+#: bit-speed range (relative to Omega0) below which the motion counts as steady whatever its
+#: trend (a bit that no longer varies, or a stuck bit: its mean speed is zero)
 STEADY_RANGE = 1e-6
+#: largest bit-speed range over the second half of the run, relative to its mean there, of a
+#: steady motion whose range does not grow, (max - min) / mean < STEADY_FRACTION [-]: such a
+#: residual oscillation changes the averages of ROP and efficiency by far less than the default
+#: 0.5 % tolerance (the locked `deviated_ast` rig turns at 79.998-80.002 RPM, a range of 5e-5 of
+#: its mean, and was called irregular with 5 cycles of 6.18 s). The perturbation of the paper's
+#: initial state gives ranges of 0.1-0.5 of the mean in the first 20 s (the headline cases, the
+#: slowly growing soft-spring AST points), so a growing oscillation is not taken for steady
+STEADY_FRACTION = 1e-3
 #: the averages of `Trajectory._averages`: ROP, cutting and frictional torque, frictional and
 #: cutting weight, stick share, efficiency
 AVERAGES = ("rop", "T_c", "T_f", "W_f", "W_c", "stick", "efficiency")
@@ -127,8 +145,10 @@ class Measures:
     settled: bool  #: the window passed the test of its kind of motion (see the module notes)
     change: float  #: measured deviation of the settling test (see the module notes) [-]
     motion: str = "none"  #: one of MOTIONS, or "none" without a usable window
-    rop_ci: float = math.nan  #: 95 % half-width of rop [m/s]
-    efficiency_ci: float = math.nan  #: 95 % half-width of efficiency [-]
+    #: 95 % half-width of rop [m/s]; nan: not available (fewer than MIN_INTERVAL_SAMPLES
+    #: effective samples, `statistics.available`)
+    rop_ci: float = math.nan
+    efficiency_ci: float = math.nan  #: 95 % half-width of efficiency [-] (nan: not available)
     effective_samples: float = math.nan  #: behind the interval (periodic: super-periods)
     super_period: int = 0  #: cycles per repetition of periodic motion (0: not periodic)
     period_kind: str = ""  #: "torsional stick-slip", "torsional" or "axial" (see `period_kind`)
@@ -287,6 +307,17 @@ class RunRecords:
                 for key, (low, high) in self.extremes.items()
             },
         )
+
+
+def _reported(measures: Measures) -> Measures:
+    """``measures`` with each 95 % half-width that rests on fewer than MIN_INTERVAL_SAMPLES
+    effective samples replaced by nan (not available, `statistics.available`)."""
+    samples = measures.effective_samples
+    return replace(
+        measures,
+        rop_ci=available(measures.rop_ci, samples),
+        efficiency_ci=available(measures.efficiency_ci, samples),
+    )
 
 
 def period_kind(period: float, stick_fraction: float, torsional_period: float) -> str:
@@ -615,18 +646,8 @@ class Trajectory:
         low, high = (
             self.extremes("bit_speed").range(tail, t.size) if t.size - tail > 1 else (0, math.inf)
         )
-        if high - low <= STEADY_RANGE * omega0:
-            return self.window_measures(
-                half_time,
-                float(t[-1]),
-                cycles=0,
-                settled=True,
-                change=0.0,
-                motion="steady",
-                rop_ci=0.0,
-                efficiency_ci=0.0,
-                effective_samples=math.inf,
-            )
+        if high - low <= STEADY_RANGE * omega0 or self._nearly_steady(tail, high - low):
+            return self._steady(half_time)
         starts = cycle_starts(t, self.detrended_angle, self.extremes("detrended_angle"))
         cycles = None
         if starts.size > MIN_CYCLES:
@@ -634,8 +655,44 @@ class Trajectory:
             values = self._per_cycle_rows(cycles)
             period = super_period(values)
             if period:
-                return self._periodic(starts, values, period, fixed_duration, rtol)
-        return self._irregular(starts, rtol, at_cap, cycles, decision_only)
+                return _reported(self._periodic(starts, values, period, fixed_duration, rtol))
+        return _reported(self._irregular(starts, rtol, at_cap, cycles, decision_only))
+
+    def _nearly_steady(self, tail: int, speed_range: float) -> bool:
+        """The bit speed over the records from ``tail`` (the second half of the run) varies by
+        less than STEADY_FRACTION of its mean there (range ``speed_range`` [rad/s]) and by less
+        than over the first half (a residual oscillation that has decayed since the perturbed
+        start; halves, not shorter pieces: a piece shorter than the oscillation's period can
+        miss its extremes)."""
+        t = self.t
+        if tail < 2 or t.size - tail < 2:
+            return False
+        y = self.detrended_angle
+        mean = self.model.conditions.Omega0 + (y[-1] - y[tail]) / (t[-1] - t[tail])
+        if not speed_range < STEADY_FRACTION * mean:
+            return False
+        low, high = self.extremes("bit_speed").range(0, tail)
+        return bool(speed_range < high - low)
+
+    def _steady(self, t_start: float) -> Measures:
+        """Measures of steady motion over [t_start, end of the run]; the half-width of ROP and
+        efficiency is the difference of their averages over the window's two halves (a bound on
+        the drift of a motion without cycles to average over; 0 when it no longer varies)."""
+        t_end = float(self.t[-1])
+        halves = self._averages(
+            np.array([t_start, 0.5 * (t_start + t_end), t_end]), ("rop", "efficiency")
+        )
+        return self.window_measures(
+            t_start,
+            t_end,
+            cycles=0,
+            settled=True,
+            change=0.0,
+            motion="steady",
+            rop_ci=float(abs(halves["rop"][1] - halves["rop"][0])),
+            efficiency_ci=float(abs(halves["efficiency"][1] - halves["efficiency"][0])),
+            effective_samples=math.inf,
+        )
 
     def _periodic(
         self, starts: np.ndarray, values: np.ndarray, period: int, fixed_duration: bool, rtol: float

@@ -41,7 +41,12 @@ from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read 
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
 from drillstring.simulation.statistics import Accuracy
-from drillstring.simulation.status import SIMULATION_STATUSES, Status, status_of
+from drillstring.simulation.status import (
+    NOT_SETTLED_NOTE,
+    SIMULATION_STATUSES,
+    Status,
+    status_of,
+)
 
 #: refuse runs longer than this many steps (about an hour of kernel time), or storing more
 #: records or delay-history samples than this (about 1 GB)
@@ -99,6 +104,14 @@ class SimulationResult:
         return self.status == Status.OK
 
     @property
+    def note(self) -> str | None:
+        """Information about a valid result: `NOT_SETTLED_NOTE` for a fixed-duration run whose
+        averages did not settle to the tolerance within it, else None."""
+        if self.ok and self.duration_request is not None and not self.measures.settled:
+            return NOT_SETTLED_NOTE
+        return None
+
+    @property
     def rop(self) -> float:
         """Rate of penetration [m/s] (`measures.rop`)."""
         return self.measures.rop
@@ -116,6 +129,7 @@ class SimulationResult:
             "model": self.model.name,
             "status": str(self.status),
             "status_message": self.status.message,
+            "note": self.note,
             "method": self.method,
             "rop_m_per_s": self.measures.rop,
             "rop_m_per_h": self.measures.rop * 3600.0,
@@ -130,7 +144,7 @@ class SimulationResult:
             "cycles": self.measures.cycles,
             "period_s": self.measures.period,
             "period_kind": self.measures.period_kind,
-            "super_period_cycles": self.measures.super_period,
+            "super_period_cycles": self.measures.super_period or None,  # as super_period_s
             "super_period_s": self.measures.super_period_time,
             "motion": self.measures.motion,
             "rop_ci_m_per_s": self.measures.rop_ci,
@@ -485,12 +499,15 @@ def solve(
         "bouncing_steps": measures.window_bouncing_steps,
         "backward_steps": measures.window_backward_steps,
     }
+    # a fixed duration is a complete request: its averages are the result, settled or not
+    # (`SimulationResult.note` says so); only the automatic rule fails at its cap
     status = status_of(
         judged,
         stepper.diverged_at is not None,
-        measures.settled,
+        measures.settled or stop.fixed,
         coarse_step=coarse_step,
         stalled=is_stalled(model, measures, nominal.V0),
+        too_short=stop.fixed and not math.isfinite(measures.rop),
     )
     return SimulationResult(
         model=model,

@@ -31,6 +31,15 @@ BATCHES = 20
 #: and stopping early on so few misses slow drifts)
 MIN_EFFECTIVE_SAMPLES = 10
 MIN_EFFECTIVE_SAMPLES_AT_CAP = 5
+#: fewest effective samples behind a reported 95 % interval [-]; below it the interval is not
+#: available (NaN in `Measures`, null in JSON, "n/a" in tables), never a number. With fewer
+#: samples the interval says nothing: with 2 (the periodic headline benchmark's two
+#: super-periods) Student's t with 1 degree of freedom multiplies a spread of two nearly equal
+#: numbers by 12.7, and the autocorrelation time of BATCHES batch means cannot be estimated
+#: below about BATCHES / 4. It is the smallest sample the settling rule ever accepts
+#: (MIN_EFFECTIVE_SAMPLES_AT_CAP), so every settled irregular window keeps its interval; the
+#: settling decisions themselves are unchanged (they use the half-widths before this rule).
+MIN_INTERVAL_SAMPLES = MIN_EFFECTIVE_SAMPLES_AT_CAP
 #: longest super-period searched [cycles], repetitions required and their tolerance
 MAX_SUPER_PERIOD = 8
 REPEATS = 2
@@ -211,3 +220,11 @@ def block_half_width(x: np.ndarray) -> float:
         return 0.0
     quantile = t_quantile(x.size - 1)
     return float(quantile * np.std(x, ddof=1) / math.sqrt(x.size))
+
+
+def available(half_width: float, effective_samples: float) -> float:
+    """``half_width`` when at least MIN_INTERVAL_SAMPLES effective samples stand behind it (an
+    infinite count: a steady motion), else NaN (the interval is not available)."""
+    if not effective_samples >= MIN_INTERVAL_SAMPLES:  # NaN counts as too few
+        return math.nan
+    return half_width

@@ -74,13 +74,27 @@ class Status(StrEnum):
         "history only follows a long backward rotation)",
         "a regime outside the paper's cutting law: raise W0 or Omega0",
     )
+    TOO_SHORT = (
+        "too_short",
+        ("too_short",),
+        "the requested duration ended before there was a window to average over",
+        "give a longer duration (--duration), or leave it out to stop when settled",
+    )
     UNSETTLED = (
         "unsettled",
         ("unsettled",),
-        "the averages of eq. (52) did not reach the tolerance before the time cap",
-        "raise max_duration (--duration for a fixed run) or the tolerance",
+        "the running averages of ROP and efficiency did not settle to the tolerance before "
+        "the longest simulated time of the automatic stop (max_duration; docs/theory.md §5, "
+        "eq. (52))",
+        "raise max_duration (--max-duration) or loosen the tolerance (--tolerance); a fixed "
+        "duration (--duration) reports the averages over it instead",
     )
-    OK = ("ok", (), "a settled limit cycle; the measures are valid", "")
+    OK = (
+        "ok",
+        (),
+        "a settled limit cycle, or the requested fixed duration reached; the measures are valid",
+        "",
+    )
     # statuses of study points, set by the point functions
     NO_DRILLING = (
         "no_drilling",
@@ -106,10 +120,18 @@ class Status(StrEnum):
 SIMULATION_STATUSES: tuple[Status, ...] = tuple(s for s in Status if s.triggers or s is Status.OK)
 
 
+#: said of a fixed-duration run whose averages did not settle: information, not a failure
+NOT_SETTLED_NOTE = (
+    "not settled within the requested duration: the measures are the averages over the "
+    "analysed window, with their 95 % intervals where they are available"
+)
+
+
 def status_of(counters: dict[str, int], diverged: bool, settled: bool, **flags: bool) -> Status:
     """The status of a run: the first member of `Status` with a trigger that is a non-zero
     counter or a true flag (``diverged``, ``unsettled`` = not ``settled``, and any extra
-    ``flags``)."""
+    ``flags``, e.g. ``too_short``). A fixed-duration run passes ``settled=True``: it is complete
+    when its duration is reached (`drillstring.simulation.runner.solve`)."""
     conditions: dict[str, object] = {
         **counters,
         "diverged": diverged,

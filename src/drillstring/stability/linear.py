@@ -65,6 +65,19 @@ CANDIDATES = 4
 #: Newton on det Delta: relative step tolerance and iteration cap
 NEWTON_RTOL = 1e-12
 NEWTON_MAX_ITER = 30
+#: a growth rate within MARGINAL_RTOL |s| of zero (a damping ratio |Re s| / |s| below 1e-4) is
+#: marginal, neither stable nor unstable: the amplitude changes by less than 2 pi 1e-4 = 0.06 %
+#: per oscillation cycle, an e-folding time of at least 4500 s at the benchmark's torsional
+#: root (|s| = 2.2 rad/s), near the 6000 s a simulation runs at most, and its sign rests on the
+#: damping coefficients' fourth digit (the benchmark map at 150 RPM, 160-167 kN: Re s = -1.5e-5
+#: to -1.4e-4 1/s beside unstable rates of order 1 1/s). The collocation and Newton resolve these
+#: rates far better (to about 1e-13 1/s): the tolerance is one of meaning, not of round-off
+MARGINAL_RTOL = 1e-4
+#: relative accuracy of a root that Newton's method could not refine (the collocation estimate,
+#: accepted by Newton only within this distance): its growth tolerance is at least this times |s|
+UNREFINED_RTOL = 1e-3
+#: classes of steady drilling by the rightmost root (`stability_classes`)
+STABILITY_CLASSES = ("stable", "marginal", "unstable")
 
 
 @dataclass(frozen=True)
@@ -227,6 +240,12 @@ class Root:
     def frequency(self) -> float:
         return float(abs(self.value.imag))
 
+    @property
+    def stability(self) -> str:
+        """One of STABILITY_CLASSES (`stability_classes`: marginal within the growth rate's
+        tolerance of zero)."""
+        return str(stability_classes(self.growth_rate, self.frequency, self.refined))
+
 
 def newton_root(
     system: LinearSystem, guess: complex, rtol: float = NEWTON_RTOL, max_iter: int = NEWTON_MAX_ITER
@@ -357,6 +376,43 @@ def stability_point(case: StabilityCase, W0: float, Omega0: float) -> dict[str, 
         "delay": nominal.delay,
         "refined": float(roots[0].refined),
     }
+
+
+def growth_tolerance(growth_rate: Any, frequency: Any, refined: Any = True) -> np.ndarray:
+    """Tolerance [1/s] within which a growth rate Re s [1/s] of a root with imaginary part
+    ``frequency`` [rad/s] counts as zero: MARGINAL_RTOL |s|, or UNREFINED_RTOL |s| for a root
+    Newton's method did not refine (``refined`` false; NaN counts as refined)."""
+    modulus = np.hypot(np.asarray(growth_rate, dtype=float), np.asarray(frequency, dtype=float))
+    unrefined = np.asarray(refined, dtype=float) == 0.0
+    tolerance: np.ndarray = np.where(unrefined, UNREFINED_RTOL, MARGINAL_RTOL) * modulus
+    return tolerance
+
+
+def stability_classes(growth_rate: Any, frequency: Any, refined: Any = True) -> np.ndarray:
+    """Class of steady drilling by its rightmost root, per point: "unstable" for a growth rate
+    above `growth_tolerance`, "stable" below minus it, "marginal" within it, "" for a missing
+    (NaN) rate. Arguments as for `growth_tolerance`, broadcast."""
+    growth = np.asarray(growth_rate, dtype=float)
+    tolerance = growth_tolerance(growth, frequency, refined)
+    with np.errstate(invalid="ignore"):
+        classes: np.ndarray = np.select(
+            [growth > tolerance, growth < -tolerance, np.isfinite(growth)],
+            ["unstable", "stable", "marginal"],
+            "",
+        )
+    return classes
+
+
+def map_classes(dataset: xr.Dataset) -> np.ndarray:
+    """`stability_classes` of a stability map's points (variables growth_rate, frequency and
+    refined of `stability_map`)."""
+    refined = dataset["refined"].values if "refined" in dataset else True
+    return stability_classes(dataset["growth_rate"].values, dataset["frequency"].values, refined)
+
+
+def class_counts(classes: np.ndarray) -> dict[str, int]:
+    """Points of each of STABILITY_CLASSES among ``classes`` (`stability_classes`)."""
+    return {name: int(np.count_nonzero(classes == name)) for name in STABILITY_CLASSES}
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,9 @@ import xarray as xr
 
 
 def _interval(dataset: xr.Dataset) -> xr.DataArray:
-    """95 % half-width of the efficiency (zero for datasets written without intervals)."""
+    """95 % half-width of the efficiency: zero for datasets written without intervals and for a
+    point whose interval is not available (too few effective samples): such a point does not
+    widen a plateau."""
     if "efficiency_ci" in dataset:
         return dataset["efficiency_ci"].fillna(0.0)
     return xr.zeros_like(dataset["efficiency"])

@@ -35,9 +35,10 @@ MEASURES: dict[str, tuple[str, str]] = {
     "rop_ci": (
         "m/s",
         "95 % half-width of rop (irregular motion: batch series with an effective "
-        "sample size; periodic: spread between super-periods)",
+        "sample size; periodic: spread between super-periods; nan: not available, fewer "
+        "than 5 effective samples)",
     ),
-    "efficiency_ci": ("1", "95 % half-width of efficiency"),
+    "efficiency_ci": ("1", "95 % half-width of efficiency (nan: not available)"),
     "motion": ("1", "kind of motion: 0 steady, 1 periodic, 2 irregular (nan: none)"),
     "super_period": ("1", "torsional cycles per repetition of periodic motion (0: not periodic)"),
     "efficiency_paper": ("1", "drilling efficiency with the paper's T^f = c W^f"),
