@@ -64,14 +64,70 @@ def test_design_figure_hatches_failures_by_reason_and_marks_the_plateau():
 
     fig = design_figure(_design(2e-3), 50 * RPM)
     panel_0, panel_90 = fig.axes[:2]
-    labels = [t.get_text() for t in panel_90.get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert f"{FAILED_LABEL}: stalled" in labels and PLATEAU_LABEL in labels
+    assert panel_0.get_legend() is None and panel_90.get_legend() is None  # outside the data
     assert [p.get_hatch() for p in panel_90.patches] == [STATUS_HATCHES["stalled"]]
     assert not panel_0.patches
     plateau = [line for line in panel_0.lines if line.get_marker() == "s"]
     assert len(plateau) == 6
     assert panel_0.get_xlabel() == "lead angle β [deg]"
     assert panel_0.get_ylabel() == "spring stiffness $K_b$ [kN/m]"
+
+
+def test_design_figure_draws_exactly_the_requested_cells_and_plain_log_ticks():
+    """The grid holds the requested cells only (3 lead angles x 2 stiffnesses, equal widths
+    around 20/30/40 deg), the points the study added for the current design (45 deg and
+    1522.5 kN/m) are dots on the same colour scale beside them, and the log axis is labelled
+    at the requested stiffnesses in plain numbers."""
+    from matplotlib.collections import PathCollection, QuadMesh
+
+    from drillstring.plotting.studies import EXTRA_POINT_LABEL, design_figure
+
+    fig = design_figure(_design(2e-3), 50 * RPM)
+    panel = fig.axes[0]
+    (mesh,) = [c for c in panel.collections if isinstance(c, QuadMesh)]
+    assert mesh.get_array().shape == (2, 3)  # K_b rows x lead-angle columns
+    corners = mesh.get_coordinates()
+    assert np.allclose(corners[0, :, 0], [15.0, 25.0, 35.0, 45.0])  # equal cells
+    dots = np.concatenate(
+        [c.get_offsets() for c in panel.collections if isinstance(c, PathCollection)]
+    )
+    # the current design's column (45 deg at 100, 500, 1522.5 kN/m) and row (20-40 deg)
+    expected = {(45.0, 100.0), (45.0, 500.0), (45.0, 1522.5), (20.0, 1522.5), (30.0, 1522.5)}
+    assert {(float(x), float(y)) for x, y in dots} == expected | {(40.0, 1522.5)}
+    assert [t.get_text() for t in panel.get_yticklabels()] == ["100", "500"]
+    assert EXTRA_POINT_LABEL in [t.get_text() for t in fig.legends[0].get_texts()]
+
+
+def test_sweep_figure_draws_each_points_interval_as_an_error_bar():
+    """Every ok point of a sweep figure carries its 95 % half-width as an error bar (in the
+    panel's units), and a point without an interval none."""
+    from matplotlib.collections import LineCollection
+
+    from drillstring.plotting.studies import sweep_figure
+
+    study = studies.sweep_study(
+        W0=[180e3, 200e3], Omega0=[60 * RPM, 90 * RPM], inclinations=[0.0], cases=["benchmark"]
+    )
+    results = {}
+    for grid in study.grids:
+        for point in grid.points():
+            ci = math.nan if point.W0 == 200e3 and point.Omega0 == 80 * RPM else 1e-4
+            results[study.key(point)] = PointResult(
+                "ok",
+                studies.points._nan_measures(
+                    efficiency=0.3, efficiency_ci=0.01, rop=1e-2, rop_ci=ci
+                ),
+            )
+    fig = sweep_figure(studies.assemble(study, results), 0.0)
+    rop_vs_W0 = fig.axes[0]
+    (bars,) = [c for c in rop_vs_W0.collections if isinstance(c, LineCollection)]
+    lengths = sorted(float(np.ptp(segment[:, 1])) for segment in bars.get_segments())
+    assert lengths == pytest.approx([0.0, 2 * 1e-4 * 3600.0])  # [m/h]: none, and 2 x 0.36
+    efficiency_vs_Omega0 = fig.axes[3]
+    (bars,) = [c for c in efficiency_vs_Omega0.collections if isinstance(c, LineCollection)]
+    assert [float(np.ptp(s[:, 1])) for s in bars.get_segments()] == pytest.approx([0.02, 0.02])
 
 
 def _responses() -> xr.Dataset:

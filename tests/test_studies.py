@@ -312,7 +312,7 @@ def test_plots_mark_failed_points(tmp_path):
 
     dataset = _fake_design()
     fig = design_figure(dataset, 50 * RPM)
-    labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert f"{FAILED_LABEL}: bit_bouncing" in labels
     assert any("current design" in text for text in labels)
     paths = plot_dataset(dataset, tmp_path)

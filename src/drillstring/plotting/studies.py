@@ -27,7 +27,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
-from matplotlib.ticker import ScalarFormatter
+from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
@@ -64,7 +64,7 @@ PLATEAU_LABEL = "as good as the best within the 95 % intervals"
 #: axis of each design variable: label, SI value of one axis unit, log axis, text of a value
 DESIGN_AXES: dict[str, tuple[str, float, bool, str]] = {
     "lead_angle": ("lead angle β [deg]", 1.0, False, "β = {:g}°"),
-    "K_b": ("spring stiffness $K_b$ [kN/m]", 1e3, True, "K_b = {:.4g} kN/m"),
+    "K_b": ("spring stiffness $K_b$ [kN/m]", 1e3, True, "K_b = {:.6g} kN/m"),
     "ast_position": ("AST position above the bit [m]", 1.0, False, "AST at {:g} m"),
 }
 
@@ -95,22 +95,33 @@ def _edges(values: np.ndarray, log: bool) -> np.ndarray:
 
 
 def _line_panel(
-    ax: Axes, x: np.ndarray, data: xr.DataArray, status: xr.DataArray, scale: float
+    ax: Axes,
+    x: np.ndarray,
+    data: xr.DataArray,
+    status: xr.DataArray,
+    scale: float,
+    half_width: xr.DataArray | None = None,
 ) -> bool:
-    """One panel of a sweep figure: a line per case over its ok points; a failed point is a grey
-    hatched marker (or, without a value, a grey hatched band). Returns whether any failed."""
+    """One panel of a sweep figure: a line per case over its ok points with the 95 % interval
+    of each point as an error bar (``half_width``; none where it is not available); a failed
+    point is a grey hatched marker (or, without a value, a grey hatched band). Returns whether
+    any failed."""
     failed_any = False
     edges = _edges(x, log=False)
     for case in data["case"].values:
         y = data.sel(case=case).values * scale
         ok = status.sel(case=case).values == "ok"
         style = CASE_STYLES.get(str(case), dict(marker="o", ls="-"))
-        ax.plot(
+        error = None if half_width is None else np.abs(half_width.sel(case=case).values) * scale
+        ax.errorbar(
             x,
             np.where(ok, y, np.nan),
+            yerr=None if error is None else np.where(ok & np.isfinite(error), error, 0.0),
             label=CASE_LABELS.get(str(case), str(case)),
             ms=4,
             lw=1.2,
+            capsize=2.5,
+            elinewidth=0.9,
             **style,
         )
         bad = ~ok & np.isfinite(y)
@@ -142,7 +153,8 @@ def _line_panel(
 
 def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
     """Figs. 8-10: ROP against (a) W0 and (b) Omega0, drilling efficiency against (c) W0 and
-    (d) Omega0, for one inclination [deg] of a sweep dataset."""
+    (d) Omega0, for one inclination [deg] of a sweep dataset, each point with its 95 % interval
+    as an error bar (where one is available)."""
     ds = dataset.sel(inclination=inclination)
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
     W0 = ds["W0"].values / 1e3
@@ -155,7 +167,8 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
         (axes[1, 1], rpm, "efficiency", "_vs_Omega0", 1.0),
     ]
     for ax, x, name, suffix, scale in panels:
-        failed |= _line_panel(ax, x, ds[name + suffix], ds["status" + suffix], scale)
+        interval = ds.get(f"{name}_ci{suffix}")
+        failed |= _line_panel(ax, x, ds[name + suffix], ds["status" + suffix], scale, interval)
     fixed_rpm = dataset.attrs["Omega0_fixed"] / RPM
     fixed_wob = dataset.attrs["W0_fixed"] / 1e3
     for ax, letter in zip(axes.flat, "abcd", strict=True):
@@ -168,7 +181,9 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
     if failed:
         handles.append(_failed_handle())
         labels.append(FAILED_LABEL)
-    axes[0, 0].legend(handles, labels, fontsize=8, loc="best")
+    axes[0, 0].legend(
+        handles, labels, fontsize=8, loc="best", title="bars: 95 % intervals", title_fontsize=7.5
+    )
     figure = _paper_figure(dataset, SWEEP_FIGURES, float(inclination))
     title = f"Θ = {inclination:g}°" + (f" (paper Fig. {figure})" if figure else "")
     rig = f"rig {dataset.attrs['rig']} (AST locked and free), " if "rig" in dataset.attrs else ""
@@ -176,25 +191,54 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
     return fig
 
 
+#: style of a design point outside the requested grid (the current design's row and column)
+EXTRA_POINT_STYLE: dict[str, Any] = dict(marker="o", s=36, edgecolors="k", linewidths=0.6)
+EXTRA_POINT_LABEL = "point added for the current design"
+
+
+def requested_values(dataset: xr.Dataset, dim: str) -> np.ndarray:
+    """The values of design axis ``dim`` that the study asked for (attribute
+    ``requested_<dim>``; the axis itself, which also holds the current design, for a dataset
+    without it)."""
+    name = f"requested_{dim}"
+    values = dataset[dim].values
+    return (
+        np.atleast_1d(np.asarray(dataset.attrs[name], dtype=float))
+        if name in dataset.attrs
+        else values
+    )
+
+
+def _log_ticks(axis: Any, values: np.ndarray) -> None:
+    """Ticks of a log axis at the grid ``values``, labelled in plain numbers (no 2x10^3 beside
+    1000), no minor tick labels."""
+    axis.set_major_locator(FixedLocator([float(v) for v in values]))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.4g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     """Figs. 12-13: drilling efficiency over the two design variables (lead angle x spring
     stiffness; a rig's AST position x one of them), one panel per inclination, at one rotary
-    speed [rad/s] of a design dataset; red dot: best ok design, white star: current design, grey
-    hatched cells: failed points."""
+    speed [rad/s] of a design dataset: one cell per requested grid point (`requested_values`),
+    the points added for the current design as coloured dots on the same colour scale, red dot:
+    best ok design, white star: current design, grey hatched cells: failed points; the legend
+    below the panels."""
     ds = dataset.sel(Omega0=Omega0)
     inclinations = ds["inclination"].values
     fig, axes = plt.subplots(
         1,
         len(inclinations),
-        figsize=(max(7.0, 4.6 * len(inclinations)), 4.4),
+        figsize=(max(7.0, 4.6 * len(inclinations)), 4.9),
         constrained_layout=True,
         squeeze=False,
     )
     dims = design_dims(dataset)
     ds = ds.transpose("inclination", *dims)
     axes_of = [DESIGN_AXES[d] for d in dims]
+    requested = [requested_values(dataset, d) for d in dims]
     x_edges, y_edges = (
-        _edges(ds[d].values / a[1], log=a[2]) for d, a in zip(dims, axes_of, strict=True)
+        _edges(values / a[1], log=a[2]) for values, a in zip(requested, axes_of, strict=True)
     )
     best = {(d.Omega0, d.inclination): d for d in best_designs(dataset)}
     ok_all = (ds["status"] == "ok").values
@@ -204,9 +248,11 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     current = tuple(now[d] / a[1] for d, a in zip(dims, axes_of, strict=True))
     mesh = None
     failed: set[str] = set()
+    extra_drawn = False
     for k, (ax, inclination) in enumerate(zip(axes[0], inclinations, strict=True)):
         letter = string.ascii_lowercase[k]
-        panel = ds.sel(inclination=inclination)
+        whole = ds.sel(inclination=inclination)
+        panel = whole.sel({d: v for d, v in zip(dims, requested, strict=True)})
         ok = (panel["status"] == "ok").values
         eff = np.where(ok, panel["efficiency"].values, np.nan)
         mesh = ax.pcolormesh(
@@ -227,15 +273,45 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
                     **style,
                 )
             )
+        x_all, y_all = (whole[d].values / a[1] for d, a in zip(dims, axes_of, strict=True))
+        in_grid = (
+            np.isin(whole[dims[0]].values, requested[0])[:, None]
+            & np.isin(whole[dims[1]].values, requested[1])[None, :]
+        )
+        extra_i, extra_j = np.nonzero(~in_grid)
+        if extra_i.size:
+            extra_drawn = True
+            extra_ok = (whole["status"].values == "ok")[extra_i, extra_j]
+            ax.scatter(
+                x_all[extra_i][extra_ok],
+                y_all[extra_j][extra_ok],
+                c=whole["efficiency"].values[extra_i, extra_j][extra_ok],
+                cmap="viridis",
+                vmin=vmin,
+                vmax=vmax,
+                zorder=3,
+                **EXTRA_POINT_STYLE,
+            )
+            ax.scatter(
+                x_all[extra_i][~extra_ok],
+                y_all[extra_j][~extra_ok],
+                facecolor=FAILED_STYLE["facecolor"],
+                hatch=FAILED_STYLE["hatch"],
+                zorder=3,
+                **EXTRA_POINT_STYLE,
+            )
+        if axes_of[0][2]:
+            ax.set_xscale("log")
+            _log_ticks(ax.xaxis, requested[0] / axes_of[0][1])
         if axes_of[1][2]:
             ax.set_yscale("log")
-            ax.yaxis.set_major_formatter(ScalarFormatter())
-        ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none")
+            _log_ticks(ax.yaxis, requested[1] / axes_of[1][1])
+        ax.plot(*current, marker="*", ms=13, mfc="white", mec="black", ls="none", zorder=4)
         d = best[(float(Omega0), float(inclination))]
         if d.lead_angle is not None and d.K_b is not None:  # both None: no ok point
             for x_p, y_p in d.plateau:
                 x, y = x_p / axes_of[0][1], y_p / axes_of[1][1]
-                ax.plot(x, y, "s", mfc="none", mec="red", ms=11, mew=1.0)
+                ax.plot(x, y, "s", mfc="none", mec="red", ms=11, mew=1.0, zorder=4)
             chosen: dict[str, Any] = {
                 "lead_angle": d.lead_angle,
                 "K_b": d.K_b,
@@ -247,22 +323,19 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
                 color="red",
                 ms=9,
                 mec="white",
+                zorder=5,
             )
             gain = f", +{100 * d.gain:.1f} % vs current" if np.isfinite(d.gain) else ""
             text = ", ".join(
                 a[3].format(chosen[v] / a[1]) for v, a in zip(dims, axes_of, strict=True)
             )
-            ax.text(
-                0.02,
-                0.02,
-                f"best: {text}\nη = {d.efficiency:.3f}{gain}",
-                transform=ax.transAxes,
-                fontsize=7.5,
-                color="white",
-                va="bottom",
-                bbox=dict(facecolor="black", alpha=0.45, lw=0),
+            ax.set_title(
+                f"({letter}) Θ = {inclination:g}°\nbest: {text}, η = {d.efficiency:.3f}{gain}",
+                loc="left",
+                fontsize=9,
             )
-        ax.set_title(f"({letter}) Θ = {inclination:g}°", loc="left", fontsize=10)
+        else:
+            ax.set_title(f"({letter}) Θ = {inclination:g}°", loc="left", fontsize=10)
         ax.set_xlabel(axes_of[0][0])
     axes[0, 0].set_ylabel(axes_of[1][0])
     if mesh is not None:
@@ -283,6 +356,10 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
             + ")",
         ),
     ]
+    if extra_drawn:
+        handles.append(
+            Line2D([], [], marker="o", mfc="0.6", mec="k", ls="none", label=EXTRA_POINT_LABEL)
+        )
     for kind in sorted(failed):
         handles.append(
             Patch(
@@ -290,7 +367,7 @@ def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
                 **{**FAILED_STYLE, "hatch": STATUS_HATCHES.get(kind, FAILED_STYLE["hatch"])},
             )
         )
-    axes[0, -1].legend(handles=handles, fontsize=7.5, loc="upper right")
+    fig.legend(handles=handles, fontsize=7.5, loc="outside lower center", ncols=3)
     rpm = Omega0 / RPM
     figure = _paper_figure(dataset, DESIGN_FIGURES, round(float(rpm), 6))
     rig = "rig" in dataset.attrs  # a rig's contacts replace Delta

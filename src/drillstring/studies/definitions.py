@@ -157,10 +157,14 @@ def axis_values(
     return tuple(float(v) for v in values)
 
 
+def _sorted(values: Iterable[float]) -> tuple[float, ...]:
+    """The distinct values, sorted."""
+    return tuple(sorted({float(v) for v in values}))
+
+
 def _with(values: Iterable[float], extra: float) -> tuple[float, ...]:
     """Sorted values with ``extra`` included (the current design on the design axes)."""
-    merged = sorted(set(float(v) for v in values) | {float(extra)})
-    return tuple(merged)
+    return _sorted([*values, extra])
 
 
 def _check_cases(
@@ -286,7 +290,9 @@ def design_study(
     """AST design study (Figs. 12-13): the AST model over two design variables per rotary
     speed [rad/s] and inclination [deg], by default lead angle [deg] x spring stiffness [N/m]
     (W0 [N] default `DESIGN_DEFAULTS`). The current design is always added to the axes so that
-    it is a grid point.
+    it is a point of the study (the gain of the best design is measured against it); the
+    requested values of each design axis are kept in the attribute ``requested_<variable>``, so
+    that a figure draws the requested cells and the current design apart from them.
 
     With a ``rig`` (docs/rigs.md): its AST in its multi-element model (`RigSimulation`), W0 by
     default its top drive's, its survey the inclination (``inclinations``, ``params`` refused).
@@ -332,6 +338,7 @@ def design_study(
         ("lead_angle", _with(lead, params.lead_angle)),
         ("K_b", _with(stiff, params.K_b)),
     )
+    requested = {"lead_angle": _sorted(lead), "K_b": _sorted(stiff)}
     if ast_position is not None:
         assert rig is not None and rig.rig.ast is not None, "refused above"
         if lead_angle is not None and K_b is not None:
@@ -340,6 +347,7 @@ def design_study(
                 "has two design variables (position x lead angle, or position x K_b)"
             )
         positions = _with(ast_position, rig.rig.ast.position)
+        requested["ast_position"] = _sorted(ast_position)
         for value in positions:
             with_ast(rig.rig, position=value)  # in the BHA, away from the stabilizers
         kept = design[1] if K_b is not None else design[0]
@@ -361,6 +369,7 @@ def design_study(
             ("current_lead_angle", params.lead_angle),
             ("current_K_b", params.K_b),
             *attrs,
+            *((f"requested_{name}", requested[name]) for name, _ in design),
         ),
     )
 
