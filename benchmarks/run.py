@@ -9,7 +9,9 @@ kernel step; peak memory against simulated duration; stop-when-settled against l
 fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
 process with a warm and a cold compilation cache; the kernel's cost per step of the vertical and the
 deviated rig examples against their elements per section N (``--only rig_cost``; side by side
-with ``--against``). Ratios are the result; absolute times are for context. ``--quick`` makes every measurement small (minutes).
+with ``--against``); the memory and set-up time of building the deviated rig's model at about
+10, 100 and 1000 elements (``--only rig_setup``). Ratios are the result; absolute times are for
+context. ``--quick`` makes every measurement small (minutes).
 
 Machine-independent figures: every run measures the fixed calibration workload of
 `benchmarks.workloads` (a compiled reference loop and its source run by the interpreter) and
@@ -495,6 +497,34 @@ def rig_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     return out
 
 
+#: rig set-up cost: deviated_ast at these elements per section (12, 99 and 997 elements)
+RIG_SETUP_RIG = "deviated_ast"
+RIG_SETUP_ELEMENTS = (3, 33, 332)
+
+
+def rig_setup(sizes: Sizes) -> dict[str, Any]:
+    """Memory and set-up time of the rig model at about 10, 100 and 1000 elements
+    (`workloads.rig_setup`, a fresh process per size: the build, then the integrator's set-up;
+    wall and process time, traced and resident peaks), with the traced peak's growth over the
+    row before against the growth of the elements (1: linear; the dense model's matrices make
+    it grow towards the elements' growth itself, a square)."""
+    rows: list[dict[str, Any]] = []
+    for per_section in RIG_SETUP_ELEMENTS:
+        log(f"rig set-up ({RIG_SETUP_RIG}, {per_section} elements per section)")
+        run = workload(Side("current", ROOT / "src"), "rig_setup", rig=RIG_SETUP_RIG,
+                       elements_per_section=per_section)
+        row = dict(run["result"])
+        traced = max(row["build_traced_peak_MB"], row["integrator_setup_traced_peak_MB"])
+        row["traced_peak_MB"] = traced
+        row["traced_MB_per_element"] = traced / row["elements"]
+        if rows:
+            growth = row["elements"] / rows[-1]["elements"]
+            row["traced_growth_over_element_growth"] = traced / rows[-1]["traced_peak_MB"] / growth
+        row["load_average"] = run["load_average"]
+        rows.append(row)
+    return {"rig": RIG_SETUP_RIG, "rows": rows}
+
+
 def machine() -> dict[str, Any]:
     """A short description of the machine: CPU model, cores, memory, Python, numba threads."""
     import numba
@@ -770,6 +800,18 @@ def table(results: dict[str, Any]) -> str:
                     f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
                     f"ratio current / it {rc_ratio['wall']:.3f} wall, "
                     f"{rc_ratio['process']:.3f} process")
+    setup_rows = results.get("rig_setup", {}).get("rows", [])
+    if setup_rows:
+        lines.append(f"Rig set-up ({results['rig_setup']['rig']}, fresh process per size: "
+                     "build, then integrator set-up; traced and resident peaks)")
+    for r in setup_rows:
+        add(f"{r['elements']} elements (N = {r['elements_per_section']}, n {r['n_dof']}, "
+            f"m {r['n_laws']})",
+            f"build {r['build_wall_s']:.2f} s wall / {r['build_process_s']:.2f} s process, "
+            f"integrator {r['integrator_setup_wall_s']:.2f} / "
+            f"{r['integrator_setup_process_s']:.2f} s; traced peak {r['traced_peak_MB']:.1f} MB "
+            f"({1e3 * r['traced_MB_per_element']:.0f} kB per element), RSS {r['peak_rss_MB']:.0f}"
+            f" MB (+{r['peak_rss_above_base_MB']:.0f}), model {r['model_matrices_MB']:.1f} MB")
     sf = results.get("settled_vs_fixed", {"points": {}})
     if sf["points"]:
         lines.append(f"Stop when settled vs fixed {sf['fixed_duration_s']:g} s "
@@ -874,7 +916,7 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
 #: the sections of a run, in order; "side_by_side" runs against ``--against`` when given
 SECTIONS = ("calibration", "compile_cache", "side_by_side", "studies", "kernel",
             "operating_points", "analysis_cost", "memory", "settled_vs_fixed", "regularised",
-            "rig_cost")
+            "rig_cost", "rig_setup")
 #: "studies" is the studies of "side_by_side" alone (their rows without the workloads)
 DEFAULT_SECTIONS = tuple(name for name in SECTIONS if name != "studies")
 
@@ -951,7 +993,8 @@ def main(argv: list[str] | None = None) -> int:
                 "analysis_cost": lambda: analysis_cost(sizes), "memory": lambda: memory(sizes),
                 "settled_vs_fixed": lambda: settled_vs_fixed(sizes),
                 "regularised": lambda: regularised(sizes),
-                "rig_cost": lambda: with_revision(lambda sides: rig_cost(sizes, sides))}
+                "rig_cost": lambda: with_revision(lambda sides: rig_cost(sizes, sides)),
+                "rig_setup": lambda: rig_setup(sizes)}
     try:
         for name in SECTIONS:
             if name in chosen or name == "calibration":

@@ -262,6 +262,66 @@ def rig_cost(
     return {"rig": rig, "rows": rows}
 
 
+def _resident_bytes() -> int:
+    """This process's resident memory now [B] (/proc/self/statm)."""
+    with open("/proc/self/statm") as statm:
+        return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def rig_setup(rig: str, elements_per_section: int) -> dict[str, Any]:
+    """Memory and time of setting up the built-in example ``rig`` at ``elements_per_section``,
+    in this (fresh) process: building the model (`RigSetup.build` at the file's operating point:
+    discretisation, assembly, contacts, the `Model`), then the integrator's set-up (the default
+    step, an eigenvalue problem of the model, and `step_operators`). Wall and process time of
+    each, the traced peak (tracemalloc: numpy's arrays) of each, and the process's peak resident
+    memory (``ru_maxrss``) above its peak before the build (the base: imports, and the kernel
+    loaded by a one-element-per-section set-up first; 0 where the set-up stays below it)."""
+    import resource
+    import tracemalloc
+
+    from drillstring.numerics.integrator import default_dt, step_operators
+    from drillstring.physics.rig import load_rig
+    from drillstring.physics.string_model import Discretisation
+    from drillstring.simulation.rigs import RigSetup
+
+    setup = RigSetup(load_rig(rig), Discretisation(elements_per_section=elements_per_section))
+    scenario = setup.scenario()
+    small = RigSetup(load_rig(rig), Discretisation(elements_per_section=1)).build(scenario).model
+    step_operators(small, default_dt(small))  # (the kernel loaded: not part of the set-up)
+    resident = _resident_bytes()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # the peak so far
+    tracemalloc.start()
+    build_times, built = timed(lambda: setup.build(scenario))
+    build_traced = tracemalloc.get_traced_memory()[1]
+    build_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    tracemalloc.reset_peak()
+    model = built.model
+    step_times, _ = timed(lambda: step_operators(model, default_dt(model)))
+    step_traced = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    step_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    elements = sum(piece.top != piece.bottom for piece in built.structure.pieces)
+    return {
+        "rig": rig,
+        "elements_per_section": elements_per_section,
+        "elements": int(elements),
+        "n_dof": int(model.n_dof),
+        "n_laws": int(model.n_laws),
+        "resident_before_MB": resident / 1e6,
+        "base_peak_rss_MB": before / 1e6,
+        "build_wall_s": build_times["wall_s"],
+        "build_process_s": build_times["process_s"],
+        "build_traced_peak_MB": build_traced / 1e6,
+        "build_peak_rss_above_base_MB": (build_rss - before) / 1e6,
+        "peak_rss_MB": step_rss / 1e6,
+        "integrator_setup_wall_s": step_times["wall_s"],
+        "integrator_setup_process_s": step_times["process_s"],
+        "integrator_setup_traced_peak_MB": step_traced / 1e6,
+        "peak_rss_above_base_MB": (step_rss - before) / 1e6,
+        "model_matrices_MB": sum(a.nbytes for a in (model.M, model.K, model.C, model.W)) / 1e6,
+    }
+
+
 def _kernel_via_solve(
     model: str, inputs: dict[str, float], warmup: float, seconds: float, repeats: int, why: str
 ) -> dict[str, Any]:
@@ -313,6 +373,7 @@ WORKLOADS: dict[str, Callable[..., dict[str, Any]]] = {
     "kernel": kernel,
     "plain": plain,
     "rig_cost": rig_cost,
+    "rig_setup": rig_setup,
     "warmup": warmup,
 }
 

@@ -337,3 +337,154 @@ def test_the_python_api_takes_the_same_rig_overrides() -> None:
         ds.Problem("vertical_3000m", ds.Scenario(K_b=1e6))
     built = ds.Problem("deviated_ast", ds.Scenario(lead_angle=10.0)).build_rig()
     assert built.structure.rig.ast is not None and built.structure.rig.ast.lead_angle == 10.0
+
+
+# The element cap from every source of a discretisation ------------------------------------------
+def _rig_file(tmp_path, name: str, table: str = "", length: float | None = None) -> str:
+    """deviated_ast as a rig file ``name`` with the [discretisation] ``table`` appended; ``length``
+    [m] stretches its drill pipe (and the survey's tangent to reach the bit)."""
+    from importlib import resources
+
+    text = (
+        resources.files("drillstring.physics").joinpath("data/rigs/deviated_ast.toml").read_text()
+    )
+    if length is not None:
+        text = text.replace("length = 2730.0", f"length = {length!r}")
+        text = text.replace("[3000.0, 45.0, 30.0]]", f"[{length + 270.0!r}, 45.0, 30.0]]")
+    path = tmp_path / name
+    path.write_text(text + ("\n[discretisation]\n" + table if table else ""))
+    return str(path)
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Any discretisation of a rig fails the test: a refusal must come before any work."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the rig was discretised before the refusal")
+
+    monkeypatch.setattr(sm, "discretise", refuse)
+    monkeypatch.setattr(sm, "build", refuse)
+
+
+#: rig files whose own discretisation exceeds the cap, and what the refusal says
+CAPPED_RIGS = [
+    (
+        "elements_per_section = 1000000\n",
+        None,
+        r"discretisation\.elements_per_section = 1000000 is invalid for rig 'deviated_ast': give "
+        r"an integer from 1 to 332 \(its 3 elastic sections, at most 1000 elements in all\)",
+    ),
+    (
+        "element_length = 0.001\n",
+        None,
+        r"discretisation\.element_length = 0\.001 m is invalid for rig 'deviated_ast': it cuts its "
+        r"3000 m of elastic string into 3e\+06 elements; at most 1000 are allowed: give at least "
+        r"3\.02\d* m",
+    ),
+    (
+        'element_length = "20 m"\nelements_per_section = 10\n',
+        None,
+        r"discretisation\.element_length = 20\.0 m is invalid with "
+        r"discretisation\.elements_per_section = 10: give one of the two",
+    ),
+    (
+        "",
+        1e6,
+        r"the default element length \(no \[discretisation\] in '[^']*capped\.toml'\) = 50\.0 m is "
+        r"invalid for rig 'deviated_ast': it cuts its 1\.00027e\+06 m of elastic string into "
+        r"2e\+04 elements; at most 1000 are allowed: give at least 1007 m",
+    ),
+]
+
+
+@pytest.mark.parametrize("command", [["rig", "show"], ["sweep"], ["stability"]])
+@pytest.mark.parametrize("table, length, message", CAPPED_RIGS)
+def test_a_rig_file_s_own_discretisation_is_capped_before_any_work(
+    capsys, tmp_path, monkeypatch, no_work, command, table, length, message
+) -> None:
+    """The rig file's [discretisation] table (one key out of range, or both keys) and the
+    default element length on a 1000 km string are refused with exit 2, naming the file and the
+    key (or the default), the value and the range, before any discretisation, no file written."""
+    rig = _rig_file(tmp_path, "capped.toml", table, length)
+    out = tmp_path / "out"
+    out.mkdir()
+    monkeypatch.chdir(out)
+    if command == ["rig", "show"]:
+        argv = [*command, rig, "--json", "--plot", str(out / "rig.png")]
+    else:
+        argv = [*command, "--rig", rig, "--out", str(out / "a.nc"), "--scheduler", NOWHERE]
+    code, stdout, err = run(capsys, *argv)
+    assert code == 2, err
+    text = " ".join((stdout + err).split())
+    assert re.search(message, text), text
+    assert "capped.toml" in text  # the file is named (by the option or in the message)
+    if command == ["rig", "show"]:
+        assert strict_json(stdout)["status"] == "input_error"
+    assert list(out.iterdir()) == []
+    # an option in range replaces the file's own discretisation (its table still checked)
+    if table == "":
+        code, stdout, err = run(capsys, "rig", "show", rig, "--element-length", "2000", "--json")
+        assert code == 1 and "discretised before the refusal" in err  # got to the work
+
+
+@pytest.mark.parametrize(
+    "lines, message",
+    [
+        (
+            'rig = "deviated_ast"\nelements_per_section = 5000\n',
+            r"study file '[^']*study\.toml': elements_per_section = 5000 is invalid for rig "
+            r"'deviated_ast': give an integer from 1 to 332",
+        ),
+        (
+            'rig = "deviated_ast"\nelement_length = 1e-3\n',
+            r"study file '[^']*study\.toml': element_length = 0\.001 m is invalid for rig "
+            r"'deviated_ast': it cuts its 3000 m of elastic string into 3e\+06 elements",
+        ),
+        (
+            'rig = "capped.toml"\n',
+            r"study file '[^']*study\.toml': rig = '[^']*capped\.toml' is invalid: "
+            r"discretisation\.elements_per_section = 1000000 is invalid for rig 'deviated_ast': "
+            r"give an integer from 1 to 332",
+        ),
+        (
+            'rig = "long.toml"\n',
+            r"study file '[^']*study\.toml': rig = '[^']*long\.toml' is invalid: the default "
+            r"element length \(no \[discretisation\]\) = 50\.0 m is invalid for rig "
+            r"'deviated_ast': it cuts its 1\.00027e\+06 m of elastic string into 2e\+04 elements",
+        ),
+    ],
+)
+def test_a_study_file_s_discretisation_is_capped_before_any_work(
+    capsys, tmp_path, no_work, lines, message
+) -> None:
+    """A study file's own options, and the rig file it names, go through the same cap: exit 2
+    naming the study file, the key (and the rig file), the value and the range; nothing made."""
+    _rig_file(tmp_path, "capped.toml", "elements_per_section = 1000000\n")
+    _rig_file(tmp_path, "long.toml", length=1e6)
+    study = tmp_path / "study.toml"
+    study.write_text('kind = "sweep"\nwob = [190]\nrpm = [80]\n' + lines)
+    out = tmp_path / "out"
+    argv = ["sweep", "--study", str(study), "--out", str(out / "a.nc"), "--scheduler", NOWHERE]
+    code, _, err = run(capsys, *argv)
+    assert code == 2, err
+    assert re.search(message, " ".join(err.split())), err
+    assert not out.exists()
+
+
+def test_the_python_api_caps_every_discretisation() -> None:
+    """`build` and `natural_frequencies` check an explicit `Discretisation` and a rig's own one
+    against the cap before discretising (fast: no 1e6-element string is built)."""
+    rig = load_rig("deviated_ast")
+    for call in (sm.build, sm.natural_frequencies, sm.discretise):
+        with pytest.raises(InputError, match=r"^elements_per_section = 1000000 is invalid for"):
+            call(rig, sm.Discretisation(elements_per_section=1_000_000))
+    import dataclasses
+
+    long = dataclasses.replace(rig, element_length=1e-3)
+    with pytest.raises(
+        InputError, match=r"^discretisation\.element_length in 'deviated_ast' = 0\.001 m is"
+    ):
+        sm.build(long)
+    with pytest.raises(InputError, match=r"give one of the two"):
+        sm.build(dataclasses.replace(rig, element_length=20.0, elements_per_section=2))

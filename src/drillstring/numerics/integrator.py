@@ -246,6 +246,13 @@ class SparseRows:
             values[0] if len(values) == 1 else np.ascontiguousarray(np.stack(values, axis=1)),
         )
 
+    @classmethod
+    def empty(cls, rows: int, matrices: int = 1) -> SparseRows:
+        """``matrices`` matrices of ``rows`` rows without an entry (what `of` gives for zero
+        matrices, without building them: no memory of rows x columns)."""
+        values = np.zeros(0) if matrices == 1 else np.zeros((0, matrices))
+        return cls(np.zeros(rows + 1, dtype=np.uint64), np.zeros(0, dtype=np.uint64), values)
+
     @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.start, self.index, self.values
@@ -589,12 +596,12 @@ def step_operators(
         scale = np.sqrt(np.abs(np.diag(G)))
         G[np.abs(G) <= G_DROP * np.outer(scale, scale)] = 0.0
         return StepOperators(
-            step_rows=SparseRows.of(np.zeros((n, n)), np.zeros((n, n))),
+            step_rows=SparseRows.empty(n, 2),
             free_forces=np.zeros((n, 4)),
             W_columns=SparseRows.of(
                 np.ascontiguousarray(factor.to_kernel(W).T), keep_zeros=keep_zeros
             ),
-            AW_rows=SparseRows.of(np.zeros((n, m))),
+            AW_rows=SparseRows.empty(n),
             G=G,
             C_rows=SparseRows.of(
                 factor.to_kernel(factor.to_kernel(np.asarray(C, float)).T).T,

@@ -598,6 +598,8 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         source=origin,
     )
     _check_geometry(rig)
+    if element_length is not None or per_section is not None:  # the table's own values
+        check_discretisation(rig, element_length, per_section, FILE_DISCRETISATION)
     return rig
 
 
@@ -713,10 +715,14 @@ def with_ast(
     return replace(rig, ast=replace(tool, **changes))
 
 
-#: most elements of a rig's string that a chosen discretisation may ask for
-#: (`check_discretisation`): the model data are dense matrices, and `drillstring rig show` of
-#: 1000 elements (2000 DOF) took 2.6 minutes on a shared 2-core machine
+#: most elements of a rig's string that a discretisation may ask for, from any source: the
+#: options, the rig file's [discretisation] table or the default element length
+#: (`check_discretisation`): the model data are dense matrices (docs/rigs.md, "Memory and time")
 MAX_ELEMENTS = 1000
+#: default target element length [m] of a rig whose file has no [discretisation] table
+DEFAULT_ELEMENT_LENGTH = 50.0
+#: how `check_discretisation` names the keys of a rig file's [discretisation] table
+FILE_DISCRETISATION = ("discretisation.element_length", "discretisation.elements_per_section")
 
 
 def check_discretisation(
@@ -729,7 +735,17 @@ def check_discretisation(
     elements per section), the value and the valid range, unless at most one of the two is given
     (None: not given), the length is a finite number > 0 m, the count an integer >= 1, and the
     string of ``rig`` gets at most `MAX_ELEMENTS` elements (each elastic section may get one
-    element more than its length asks for, each point component cut one more)."""
+    element more than its length asks for, each point component cut one more). Neither given:
+    the rig's own discretisation is checked, its file's [discretisation] table (named by its keys
+    and the file) or else the default `DEFAULT_ELEMENT_LENGTH` (named as the default)."""
+    if element_length is None and elements_per_section is None:
+        where = f" in '{rig.source}'" if rig.source else ""
+        if rig.element_length is None and rig.elements_per_section is None:
+            element_length = DEFAULT_ELEMENT_LENGTH
+            names = (f"the default element length (no [discretisation]{where})", "")
+        else:
+            element_length, elements_per_section = rig.element_length, rig.elements_per_section
+            names = (f"{FILE_DISCRETISATION[0]}{where}", f"{FILE_DISCRETISATION[1]}{where}")
     length_name, count_name = names
     if element_length is not None and elements_per_section is not None:
         raise InputError(

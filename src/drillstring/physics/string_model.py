@@ -33,11 +33,16 @@ from drillstring.errors import InputError, require
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import AntiStallTool, Rig, Section, Stabilizer
+from drillstring.physics.rig import (
+    DEFAULT_ELEMENT_LENGTH,
+    AntiStallTool,
+    Rig,
+    Section,
+    Stabilizer,
+    check_discretisation,
+)
 from drillstring.physics.well import SoftString, WellPath, soft_string
 
-#: default target element length [m]
-DEFAULT_ELEMENT_LENGTH = 50.0
 #: a contact is active when its normal force exceeds this share of the buoyed string weight
 ACTIVE_CONTACT = 1e-9
 
@@ -71,6 +76,10 @@ class Discretisation:
             )
 
     def resolved(self, rig: Rig) -> Discretisation:
+        """This discretisation, or where it gives neither value the rig file's, else the
+        default; checked against `drillstring.physics.rig.MAX_ELEMENTS` for ``rig`` first
+        (`InputError` naming the source, before any work)."""
+        check_discretisation(rig, self.element_length, self.elements_per_section)
         if self.element_length is not None or self.elements_per_section is not None:
             return self
         if rig.elements_per_section is not None:
@@ -510,6 +519,14 @@ class RigModel:
     discretisation: Discretisation
 
 
+def _unit(size: int, index: int, value: float = 1.0) -> np.ndarray:
+    """The vector of ``size`` zeros with ``value`` at ``index`` (``value`` times a row of the
+    identity, without the identity)."""
+    vector = np.zeros(size)
+    vector[index] = value
+    return vector
+
+
 def build(
     rig: Rig,
     disc: Discretisation = Discretisation(),
@@ -542,17 +559,19 @@ def build(
     rotation = np.concatenate([np.zeros(n), np.full(n, rig.Omega0)])
     f_phys += stiffness_damping(rig, assembly.K) @ rotation
     bit = structure.bit
-    columns = [np.eye(2 * n)[bit - 1], np.eye(2 * n)[n + bit - 1]]
+    # the laws' columns in physical coordinates, each a vector of 2n entries (memory 16 n bytes a
+    # column; a row of np.eye(2 n) would keep the whole 2n x 2n identity alive)
+    columns = [_unit(2 * n, bit - 1), _unit(2 * n, n + bit - 1)]
     names = ["lambda_ba", "lambda_bt"]
     for k, (node, radius) in enumerate(zip(found.node, found.radius, strict=True)):
-        columns.append(np.eye(2 * n)[node - 1])
-        columns.append(radius * np.eye(2 * n)[n + node - 1])
+        columns.append(_unit(2 * n, node - 1))
+        columns.append(_unit(2 * n, n + node - 1, radius))
         names += [f"lambda_T{k}a", f"lambda_T{k}t"]
     stop = None
     if structure.ast is not None and rig.ast is not None:
         tool_law = rig.ast
         upper, lower = structure.ast
-        travel = np.eye(2 * n)[upper - 1] - np.eye(2 * n)[lower - 1]  # x = U_u - U_l
+        travel = _unit(2 * n, upper - 1) - _unit(2 * n, lower - 1)  # x = U_u - U_l
         if tool_law.preload > 0.0:  # spring force F_p + K_b x, towards the closed stop
             f_phys -= tool_law.preload * travel
         if math.isfinite(tool_law.stroke_closed) or math.isfinite(tool_law.stroke_open):

@@ -118,7 +118,12 @@ def as_rig_setup(value: object, option: str = "model") -> RigSetup | None:
         path = value if str(value) in EXAMPLES else Path(value)
         if isinstance(path, Path) and path.is_dir():
             raise InputError(f"{option} = '{path}' is invalid: a directory, not a rig file")
-        return RigSetup(load_rig(path))
+        try:
+            return RigSetup(load_rig(path))
+        except InputError as error:  # a rig file's own messages name its key, not the file
+            if str(path) in EXAMPLES or str(error).startswith(("rig file", f"{option} = ")):
+                raise
+            raise InputError(f"{option} = '{path}' is invalid: {error}") from None
     return None
 
 

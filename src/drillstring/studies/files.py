@@ -116,9 +116,17 @@ def _number(options: dict[str, Any], name: str, unit: str) -> float:
 
 def _discretised(rig: RigSetup | None, options: dict[str, Any]) -> RigSetup | None:
     """``rig`` with the discretisation of the options ``element_length`` [m] or
-    ``elements_per_section`` where given; `InputError` for them without a rig."""
+    ``elements_per_section`` where given (else its own), checked against the element cap
+    (`drillstring.physics.rig.check_discretisation`); `InputError` for them without a rig."""
     given = {k: options[k] for k in DISCRETISATION_OPTIONS if k in options}
     if not given:
+        if rig is not None:  # the rig's own discretisation (its file's, else the default)
+            try:
+                check_discretisation(rig.rig)
+            except InputError as error:
+                if "rig" not in options:
+                    raise
+                raise InputError(f"rig = '{options['rig']}' is invalid: {error}") from None
         return rig
     if rig is None:
         name, value = next(iter(given.items()))
