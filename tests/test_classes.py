@@ -175,3 +175,32 @@ def test_a_stability_map_figure_hatches_marginal_points(tmp_path) -> None:
         list(getattr(c, "hatches", [])) for c in growth_rate_map(dataset).axes[0].collections
     ]
     assert ["...."] not in hatches
+
+
+def test_a_stability_map_figure_labels_its_boundary_and_marginal_class() -> None:
+    """The boundary of the unstable class is drawn as a contour and named in the figure's
+    legend, beside the marginal class with its tolerance; a map with no unstable point has no
+    boundary (and says so on the panel)."""
+    import xarray as xr
+
+    from drillstring.plotting.stability import MARGINAL_TEXT, growth_rate_map
+
+    growth = np.array([[-1.0, -1e-5, 0.5], [-1.0, 1e-5, 2.0], [-1.0, -0.5, 1.0]])
+    dataset = xr.Dataset(
+        {
+            "growth_rate": (("W0", "Omega0"), growth),
+            "frequency": (("W0", "Omega0"), np.full((3, 3), 2.0)),
+            "refined": (("W0", "Omega0"), np.ones((3, 3))),
+        },
+        coords={"W0": [160e3, 170e3, 180e3], "Omega0": [10.0, 12.0, 14.0]},
+        attrs={"model": "benchmark", "inclination_deg": 0.0},
+    )
+    figure = growth_rate_map(dataset)
+    labels = [t.get_text() for t in figure.legends[0].get_texts()]
+    assert labels == [f"marginal: {MARGINAL_TEXT}", "stability boundary (Re s = 0)"]
+    lines = [c for c in figure.axes[0].collections if getattr(c, "filled", True) is False]
+    assert len(lines) == 1 and lines[0].get_paths()[0].vertices.shape[0] >= 2  # the boundary
+    growth[:] = -1.0  # stable everywhere: no boundary
+    figure = growth_rate_map(dataset)
+    assert not figure.legends
+    assert any("no stability boundary" in t.get_text() for t in figure.axes[0].texts)

@@ -5,15 +5,26 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
+from matplotlib.artist import Artist
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
 from drillstring.plotting.responses import plt
-from drillstring.stability.linear import STABILITY_CLASSES, class_counts, map_classes
+from drillstring.stability.linear import (
+    MARGINAL_RTOL,
+    STABILITY_CLASSES,
+    class_counts,
+    map_classes,
+)
 from drillstring.studies import CASES
+
+#: legend text of the marginal class
+MARGINAL_TEXT = f"|Re s| ≤ {MARGINAL_RTOL:g} |s|"
 
 #: measures of a sweep dataset that can be drawn over a map
 OVERLAYS = ("stick_fraction", "rop")
@@ -103,10 +114,25 @@ def growth_rate_map(
                 colors="none",
                 hatches=["...."],
             )
-        if low < 0.0 < high:
-            contour = ax.contour(rpm, wob, growth, levels=[0.0], colors="k", linewidths=1.6)
-            ax.clabel(contour, fmt={0.0: "Re s = 0"}, fontsize=8)
-        else:
+        handles: list[Artist] = []
+        if counts["marginal"]:
+            handles.append(
+                Patch(facecolor="none", hatch="....", label=f"marginal: {MARGINAL_TEXT}")
+            )
+        if counts["unstable"] and counts["unstable"] < classes.size:
+            # the boundary of the unstable class (its roots beyond the marginal tolerance)
+            ax.contour(
+                rpm,
+                wob,
+                (classes == "unstable").astype(float),
+                levels=[0.5],
+                colors="k",
+                linewidths=1.6,
+            )
+            handles.append(Line2D([], [], color="k", lw=1.6, label="stability boundary (Re s = 0)"))
+        if handles:
+            fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+        if not (counts["unstable"] and counts["unstable"] < classes.size):
             everywhere = [name for name in STABILITY_CLASSES if counts[name]]
             ax.text(
                 0.02,
