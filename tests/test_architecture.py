@@ -15,6 +15,7 @@ RANKS = {
     "_version": 0,
     "errors": 0,
     "interrupt": 0,
+    "reporting": 0,
     "tomlfile": 0,
     "physics": 1,
     "numerics": 2,

@@ -72,3 +72,41 @@ def test_a_study_in_a_log_shows_its_points_and_is_silent_with_quiet(
     code, out, err = run(capsys, *args, "--out", str(tmp_path / "b.nc"), "-q")
     assert code == 0, err
     assert "points:" not in err
+
+
+def test_live_line_starts_after_a_few_seconds_and_shows_time_and_interval() -> None:
+    from drillstring.cli.progress import LIVE_AFTER, LiveLine
+
+    lines: list[str] = []
+    clock = Clock()
+    line = LiveLine(lines.append, "benchmark run", 6000.0, interval=5.0, clock=clock)
+    clock.now += LIVE_AFTER - 1.0
+    line(10.0, float("nan"))
+    assert lines == []  # a short run stays silent
+    clock.now += 1.0
+    line(20.0, 0.012)
+    clock.now += 1.0
+    line(25.0, float("nan"))  # within the interval: no line; the last interval is kept
+    clock.now += 5.0
+    line(40.0, float("nan"))
+    assert lines == [
+        "benchmark run: t = 20.0 s simulated (of at most 6000 s), ROP and η known to ±1.2 %, "
+        "3 s elapsed",
+        "benchmark run: t = 40.0 s simulated (of at most 6000 s), ROP and η known to ±1.2 %, "
+        "9 s elapsed",
+    ]
+
+
+def test_a_single_run_reports_its_simulated_time_between_kernel_pieces() -> None:
+    """`drillstring.reporting`: a run reports a rising simulated time up to its end from the
+    integrator's pieces and the runner's chunks, and nothing once the reporter is removed."""
+    import drillstring as ds
+    from drillstring import reporting
+
+    seen: list[float] = []
+    with reporting.reporting(lambda t, interval: seen.append(t)):
+        result = ds.simulate("ast", duration=1000.0)  # 1.4e6 steps: 5 kernel pieces
+    assert len(seen) >= 3 and seen == sorted(seen) and 0 < seen[-1] <= result.duration
+    count = len(seen)
+    ds.simulate("benchmark", duration=1.0)
+    assert len(seen) == count

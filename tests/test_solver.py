@@ -389,3 +389,16 @@ def test_certificate_tolerance_is_validated(value: float) -> None:
         ds.InputError, match=r"certificate_tol = .* is invalid: must lie in \(0, 1\)"
     ):
         SolverSettings(certificate_tol=value)
+
+
+def test_kernel_pieces_bound_the_work_between_two_interrupt_checks() -> None:
+    """The paper's models run in the longest pieces; a large rig's pieces are shorter in
+    proportion to its DOFs and laws (so that a check comes about as often in wall time), and
+    never shorter than `MIN_KERNEL_STEPS`."""
+    piece = integrator_module.kernel_piece
+    for name in ("benchmark", "ast"):
+        model = ds.build_model(name)
+        assert piece(model.n_dof, model.n_laws) == integrator_module.MAX_KERNEL_STEPS
+    deviated = piece(128, 96)
+    assert deviated * 224 <= integrator_module.KERNEL_PIECE_WORK < (deviated + 1) * 224
+    assert piece(10**6, 10**6) == integrator_module.MIN_KERNEL_STEPS

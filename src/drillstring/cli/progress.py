@@ -11,6 +11,7 @@ Imports rich only when called (``--help`` stays fast).
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import sys
 import threading
@@ -147,6 +148,55 @@ def compile_kernel(quiet: bool) -> None:
 
         simulate("benchmark", duration=0.01)
     interrupt.check()
+
+
+#: a single run shows its live line once it has lasted this long [s]
+LIVE_AFTER = 3.0
+
+
+class LiveLine:
+    """The live line of a single run (`drillstring.reporting` reporter): "LABEL: t = T s
+    simulated (of at most M s), ROP and η known to X %, E s elapsed", once the run has lasted
+    `LIVE_AFTER` seconds and then at most every ``interval`` seconds."""
+
+    def __init__(
+        self,
+        write: Callable[[str], None],
+        label: str,
+        longest: float,
+        interval: float = PLAIN_INTERVAL,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.write, self.label, self.longest = write, label, longest
+        self.interval, self.clock = interval, clock
+        self.start = clock()
+        self.last = self.start + LIVE_AFTER - interval  # the first line at LIVE_AFTER
+        self.interval_reached = math.nan
+
+    def __call__(self, t: float, interval: float) -> None:
+        if math.isfinite(interval):
+            self.interval_reached = interval
+        now = self.clock()
+        if now - self.last < self.interval:
+            return
+        self.last = now
+        text = f"{self.label}: t = {t:.1f} s simulated (of at most {self.longest:g} s)"
+        if math.isfinite(self.interval_reached):
+            text += f", ROP and η known to ±{100 * self.interval_reached:.2g} %"
+        self.write(text + f", {_duration_text(now - self.start)} elapsed")
+
+
+@contextmanager
+def live_line(label: str, longest: float, quiet: bool) -> Iterator[None]:
+    """Within the block, a `LiveLine` on stderr for the single run ``label`` of at most
+    ``longest`` simulated seconds (nothing with ``quiet``)."""
+    if quiet:
+        yield
+        return
+    from drillstring import reporting
+
+    with reporting.reporting(LiveLine(_plain_writer(stderr_console()), label, longest)):
+        yield
 
 
 def _plain_writer(console: Any) -> Callable[[str], None]:

@@ -207,7 +207,7 @@ def simulate_rig(
     JSON object per variant (`SimulationResult.summary`, with the rig's extras) or one table;
     write the time responses to ``figure`` (checked by the caller); exit 1 if a run failed. The
     code path of ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
-    from drillstring.cli.progress import compile_kernel
+    from drillstring.cli.progress import compile_kernel, live_line
     from drillstring.numerics.integrator import STEP_RTOL, SolverSettings
     from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
     from drillstring.simulation.runner import solve
@@ -224,8 +224,10 @@ def simulate_rig(
         problem.build_rig()  # every variant builds before the first one runs
     compile_kernel(quiet=json_output)
     results = []
-    for problem in problems:
-        results.append(solve(problem, settings=settings))
+    for problem, setup in zip(problems, setups, strict=True):
+        label = f"rig {setup.rig.name} ({setup.variant}) run"
+        with live_line(label, stop.longest, quiet=json_output):
+            results.append(solve(problem, settings=settings))
         interrupt.check()
     summaries = [r.summary() for r in results]
     if json_output:

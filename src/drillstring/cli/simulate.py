@@ -279,13 +279,13 @@ def simulate(
     StoppingRule(duration=duration, max_duration=longest)  # checked before any work
     for name in names:  # every model is valid before the first one runs
         build_model(name, conditions, parameters, lead_angle, K_b)
-    from drillstring.cli.progress import compile_kernel
+    from drillstring.cli.progress import compile_kernel, live_line
 
     compile_kernel(quiet=json_output)
     results = []
     for name in names:
-        results.append(
-            run_simulation(
+        with live_line(f"{name} run", duration or longest, quiet=json_output):
+            result = run_simulation(
                 name,
                 W0=conditions.W0,
                 Omega0=conditions.Omega0,
@@ -299,7 +299,7 @@ def simulate(
                 settings=settings,
                 accuracy=accuracy,
             )
-        )
+        results.append(result)
         interrupt.check()
     if json_output:
         for result in results:

@@ -4,10 +4,10 @@ This is plain Python around `drillstring.numerics.kernel.advance`. An `Integrato
 repeatedly (the analysis layer uses that to stop once the limit cycle has settled); all state the
 kernel carries from step to step (impulses, active set of the bit block, disc Newton shifts, delay
 history, counters) lives in the integrator, so a trajectory is bit-identical however it is cut
-into `advance` calls. Each call runs the kernel in pieces of at most `MAX_KERNEL_STEPS` steps and
-calls `drillstring.interrupt.check` between them, so that Ctrl-C or SIGTERM stops a run within a
-fraction of a second. Memory: the delay history (grown only as far as the delay needs) plus the
-records asked for.
+into `advance` calls. Each call runs the kernel in pieces of bounded work (`kernel_piece`) and
+calls `drillstring.interrupt.check` and `drillstring.reporting.report` between them, so that
+Ctrl-C or SIGTERM stops a run within a fraction of a second and a long run shows its progress.
+Memory: the delay history (grown only as far as the delay needs) plus the records asked for.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from scipy.sparse import csc_matrix, csr_matrix, diags, tril, triu
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.sparse.linalg import splu
 
-from drillstring import interrupt
+from drillstring import interrupt, reporting
 from drillstring.errors import require, require_number
 from drillstring.numerics import kernel
 from drillstring.physics.models import Model, stiffest_frequency
@@ -47,6 +47,21 @@ STEP_SAFETY = 2.0
 STABILITY_MARGIN = 0.5
 #: longest piece of one kernel call [steps]: an interrupt is seen within about 0.1-0.3 s
 MAX_KERNEL_STEPS = 1 << 18
+#: work of one kernel piece [steps x (DOFs + laws)]: a large rig's pieces are shorter (deviated
+#: example: 1.9e4 steps of 224 DOFs and laws, about 0.2 s), so that interrupts and progress
+#: reports come about as often as for the paper's models (at most 16 DOFs and laws: their
+#: pieces stay `MAX_KERNEL_STEPS`)
+KERNEL_PIECE_WORK = 16 * MAX_KERNEL_STEPS
+#: shortest piece of one kernel call [steps]
+MIN_KERNEL_STEPS = 1 << 10
+
+
+def kernel_piece(n_dof: int, n_laws: int) -> int:
+    """Steps of one kernel piece of a model of ``n_dof`` DOFs and ``n_laws`` law components:
+    `KERNEL_PIECE_WORK` / (n_dof + n_laws), within [`MIN_KERNEL_STEPS`, `MAX_KERNEL_STEPS`]."""
+    return max(MIN_KERNEL_STEPS, min(MAX_KERNEL_STEPS, KERNEL_PIECE_WORK // (n_dof + n_laws)))
+
+
 #: B = M + dt/2 C is factorised (`LaneFactor`) instead of inverted block by block when its largest
 #: connected component has more DOFs than this: a block of b DOFs costs b entries per row of the
 #: step's products, the factor about 3 per row whatever the block (`step_operators`)
@@ -878,8 +893,9 @@ class Integrator:
         q, u, f0, f1, drive_velocity = (
             ops.to_kernel(v) for v in (self.q, self.u, self.f0, self.f1, self.drive_velocity)
         )
+        longest = kernel_piece(self.model.n_dof, self.model.n_laws)
         while left > 0:
-            piece = min(left, MAX_KERNEL_STEPS)
+            piece = min(left, longest)
             status, n_records, taken, self.hist_phi, self.hist_ub = kernel.advance(
                 piece,
                 every,
@@ -916,4 +932,5 @@ class Integrator:
                 break
             if left > 0:
                 interrupt.check()
+                reporting.report(self.t)
         return out[:written]

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from drillstring import reporting
 from drillstring._version import __version__
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import (
@@ -367,6 +368,18 @@ def _analyse(
     )
 
 
+def _relative_half_width(measures: Measures) -> float:
+    """The larger relative 95 % half-width of ROP and efficiency (nan where none is known)."""
+    widths = [
+        abs(half / value) if math.isfinite(half) and value else math.nan
+        for half, value in (
+            (measures.rop_ci, measures.rop),
+            (measures.efficiency_ci, measures.efficiency),
+        )
+    ]
+    return max(widths) if all(math.isfinite(w) for w in widths) else math.nan
+
+
 def is_stalled(model: Model, measures: Measures, V0: float) -> bool:
     """The bit is stuck: less than one blade passage 2 pi/n of net rotation over the window, or
     an ROP that is zero to round-off (|ROP| <= 1e-9 V0, V0 the nominal ROP)."""
@@ -484,6 +497,7 @@ def solve(
         )
         if last or measures.settled:
             break
+        reporting.report(stepper.t, _relative_half_width(measures))
     if (
         not stop.fixed
         and not measures.settled
