@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -207,13 +208,13 @@ def test_a_dask_scheduler_passes_the_address_check() -> None:
     assert checked == address
 
 
-def test_sweep_runs_on_a_dask_scheduler(capsys, tmp_path) -> None:
+def _sweep_on(capsys, tmp_path: Path, workers: int) -> tuple[int, str, str]:
+    """(status, scheduler address, stderr) of a two-point sweep on a local Dask cluster with
+    ``workers`` workers."""
     from distributed import LocalCluster
 
-    from drillstring.studies import load
-
     with LocalCluster(
-        n_workers=1,
+        n_workers=workers,
         threads_per_worker=1,
         processes=False,
         protocol="tcp",
@@ -222,26 +223,38 @@ def test_sweep_runs_on_a_dask_scheduler(capsys, tmp_path) -> None:
     ) as cluster:
         code, _, err = run(
             capsys,
-            "sweep",
-            "--wob",
-            "190",
-            "--rpm",
-            "80",
-            "--inclinations",
-            "0",
-            "--cases",
-            "benchmark",
-            "--max-duration",
-            "2",
-            "--no-plot",
-            "--out",
-            str(tmp_path / "s.nc"),
-            "--scheduler",
-            cluster.scheduler_address,
+            *("sweep", "--wob", "190", "--rpm", "80", "--inclinations", "0"),
+            *("--cases", "benchmark", "--max-duration", "2", "--no-plot"),
+            *("--out", str(tmp_path / "s.nc"), "--scheduler", cluster.scheduler_address),
         )
+        return code, cluster.scheduler_address, err
+
+
+def test_sweep_runs_on_a_dask_scheduler(capsys, tmp_path) -> None:
+    from drillstring.studies import load
+
+    code, _, err = _sweep_on(capsys, tmp_path, 1)
     assert code == 0, err
     assert "2 points computed" in err
     assert set(load(tmp_path / "s.nc")["status_vs_W0"].values.ravel()) <= {"ok", "unsettled"}
+
+
+def test_a_scheduler_without_workers_is_reported_after_the_stated_wait(
+    capsys, tmp_path, monkeypatch
+) -> None:
+    """A Dask scheduler that answers but has no worker would run nothing: the study says so
+    once `WORKER_TIMEOUT` has passed, as bad input, instead of waiting for ever."""
+    from drillstring.studies import execution
+
+    monkeypatch.setattr(execution, "WORKER_TIMEOUT", 1.0)
+    start = time.monotonic()
+    code, address, err = _sweep_on(capsys, tmp_path, 0)
+    waited = time.monotonic() - start
+    assert code == 2, err
+    assert "has no workers (none joined within 1 s)" in err
+    assert f"`dask worker {address}`" in err
+    assert len(err.splitlines()) == 1 and waited < 60
+    assert not (tmp_path / "s.nc").exists()
 
 
 def test_debug_flag_shows_the_traceback(capsys) -> None:
@@ -565,7 +578,7 @@ def test_signal_between_checks_interrupts_simulate(capsys, monkeypatch) -> None:
     before = signal.getsignal(signal.SIGINT)
     code, out, err = run(capsys, "simulate", "--duration", "0.05", "--json")
     assert code == 1
-    assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
-    assert err == "drillstring: interrupted\n"
+    assert strict_json(out) == {"status": "interrupted", "message": "interrupted: nothing kept"}
+    assert err == "drillstring: interrupted: nothing kept\n"
     assert signal.getsignal(signal.SIGINT) is before  # the handler is restored
     assert interrupt.requested() is None  # and the request is not left pending for later calls

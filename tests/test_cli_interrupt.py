@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import re
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from contextlib import closing
 from pathlib import Path
 
 import pytest
@@ -27,14 +30,24 @@ RUNNING = 3.0
 PROMPT = 15.0
 
 
-def _interrupt(args: list[str], signum: int) -> tuple[int, str, str]:
+def _interrupt(
+    args: list[str], signum: int, ready: Callable[[], bool] | None = None
+) -> tuple[int, str, str]:
+    """Status, stdout and stderr of ``drillstring ARGS`` sent ``signum`` after `RUNNING` s or,
+    with ``ready``, once ``ready()`` (a loaded machine may take seconds to import and set up a
+    study, and a signal then stops it before it has a store: "nothing kept")."""
     process = subprocess.Popen(
         [sys.executable, "-m", "drillstring.cli", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(RUNNING)
+    if ready is None:
+        time.sleep(RUNNING)
+    else:
+        deadline = time.monotonic() + 240
+        while not ready() and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
     assert process.poll() is None, "the command ended before the signal"
     process.send_signal(signum)
     try:
@@ -54,8 +67,17 @@ def test_signal_stops_a_long_simulation(signum) -> None:
         signum,
     )
     assert status == 1  # (0, 1 or 2 only)
-    assert err == "drillstring: interrupted\n"
-    assert strict_json(out) == {"status": "interrupted", "message": "interrupted"}
+    assert err == "drillstring: interrupted: nothing kept\n"
+    assert strict_json(out) == {"status": "interrupted", "message": "interrupted: nothing kept"}
+
+
+def _stored(store: Path) -> int:
+    """Points in the study store ``store`` (0 while it is created)."""
+    try:
+        with closing(sqlite3.connect(f"file:{store}?mode=ro", uri=True)) as db:
+            return int(db.execute("SELECT COUNT(*) FROM points").fetchone()[0])
+    except sqlite3.Error:
+        return 0
 
 
 @pytest.mark.parametrize("jobs", ["1", "2"])
@@ -81,6 +103,7 @@ def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> Non
             "--quiet",
         ],
         signal.SIGINT,
+        ready=lambda: _stored(store) > 0,
     )
     assert status == 1
     match = re.fullmatch(
@@ -89,5 +112,5 @@ def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> Non
         err,
     )
     assert match is not None, err
-    assert int(match[1]) < 27 * 25  # stopped before the end
+    assert 1 <= int(match[1]) < 27 * 25  # stopped before the end
     assert not (tmp_path / "s.nc").exists()

@@ -15,10 +15,13 @@ short path from keywords. The public names below are imported lazily (PEP 562), 
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING, Any
 
 from drillstring._version import __version__
 from drillstring.errors import InputError
+
+# not typing's: the console entry point imports this package before it installs its signal
+# handlers (drillstring.interrupt), and typing would add tens of milliseconds to that window
+TYPE_CHECKING = False
 
 #: public name -> module that defines it
 _PUBLIC = {
@@ -69,6 +72,8 @@ __all__ = [
 
 # the lazy names for type checkers; `X as X` marks them re-exported
 if TYPE_CHECKING:
+    from typing import Any
+
     from drillstring.numerics.integrator import SolverSettings as SolverSettings
     from drillstring.physics.conditions import RPM as RPM
     from drillstring.physics.conditions import SCENARIO_FIELDS as SCENARIO_FIELDS

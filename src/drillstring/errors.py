@@ -6,7 +6,6 @@ parameter, the value given and the valid range, so that the CLI can print it as 
 
 from __future__ import annotations
 
-import difflib
 import numbers
 
 
@@ -16,6 +15,8 @@ class InputError(ValueError):
 
 def closest_key_hint(key: str, valid: list[str] | tuple[str, ...]) -> str:
     """Return ``" (did you mean 'x'?)"`` for the closest valid key, or ``""`` if none is close."""
+    import difflib  # (on use: the console entry point imports this module before its handlers)
+
     match = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
     return f" (did you mean '{match[0]}'?)" if match else ""
 

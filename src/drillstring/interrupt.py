@@ -9,18 +9,79 @@ exits with status 1 (`Interrupted.exit_code`: a run that did not complete; every
 with 0, 1 or 2). Without `handle_signals` active, `check` only reacts to a flag set by
 `request`.
 
+**The command line** (`drillstring.cli.main.main`, the console entry point) calls `install` as
+its first act, before typer, numpy or numba are imported, and never restores the handlers. Its
+rule for a signal at any moment of a command:
+
+- *The result is withheld until the work is done.* A command computes, writes its files, and only
+  then prints its result (stdout, also ``--json``'s documents). `complete` marks that point: a
+  signal that arrived before it raises `Interrupted` there and nothing of the result is printed;
+  the command exits with status 1 and one line on stderr saying what was kept (points in the
+  store, files already written; with ``--json`` the only JSON document on stdout is
+  ``{"status": "interrupted", ...}``).
+- *Once complete, the command has succeeded.* A signal while or after the result is printed is
+  ignored: the command ends with its own status (0, or 1 for a failed run) and no interruption
+  message. A result and an interruption never appear together.
+- *Nothing waits for a signal long.* A guard thread (woken by the signal itself through
+  `signal.set_wakeup_fd`, even while the main thread is inside a long computation that no
+  `check` reaches: imports, the assembly of a huge rig, drawing a figure) ends the process if the
+  command has not acted on the signal within `GRACE` seconds (or has not finished its clean-up,
+  e.g. terminating workers, within `UNWIND` seconds of acting on it): it prints the same one line
+  (what `note_points` and `note_written` recorded as kept), removes the temporary files of
+  writes in progress (`temporary`), and exits with status 1. It waits for a `critical` section
+  (a commit to the store, the rename that puts a written file in place) to end first.
+- *Shutdown.* `exit_process` flushes stdout and stderr and ends the process with `os._exit`: the
+  interpreter's finalisation, in which CPython restores the default handlers, never runs, so a
+  signal after the handlers are installed never ends the process by its default action.
+
+The remaining window is the interpreter's own start-up before `install` (about 0.05-0.1 s on an
+idle machine: the interpreter, `site` and the environment's ``.pth`` files, and the import of
+`drillstring.cli.main`, which loads only the standard library and this module): a SIGINT there
+is Python's KeyboardInterrupt (a traceback, status 1 or 130), a SIGTERM its default action
+(status -15). Nothing in Python code can close it.
+
 Base layer: imports nothing from drillstring.
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
-from types import FrameType
+import time
+from contextlib import contextmanager, suppress
+
+TYPE_CHECKING = False  # (typing itself is not imported: this module loads first, see above)
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator
+    from pathlib import Path
+    from types import FrameType
+
+#: seconds a signal may wait for the command to act on it (a `check` that raises) before the
+#: guard of `install` ends the process itself
+GRACE = 1.0
+#: seconds the command may take to clean up after acting on a signal (workers terminated and
+#: joined, the store closed) before the guard ends the process itself
+UNWIND = 10.0
+#: seconds between the guard's looks at the command while a signal is pending
+GUARD_POLL = 0.02
+#: written files named one by one in the message of an interruption (more: their number)
+MAX_NAMED = 3
+#: the signals handled
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _requested: list[int] = []  # signal numbers received while handling is active
+_lock = threading.RLock()  # the outcome of the command: guards _state
+_state = "running"  # "running", then "complete" (result printed) or "ending" (being reported)
+_acted: list[float] = []  # monotonic time at which the command first acted on a signal
+_critical = threading.Condition()
+_critical_depth = [0]
+_temporaries: set[Path] = set()  # files of writes in progress, removed by the guard
+_points: list[tuple[int, str]] = []  # (points kept, store) of the last study
+_written: list[str] = []  # files this command has written
+_finders: list[Callable[[], list[str]]] = []  # more written files, found when reported
+_installed: list[bool] = []
 
 
 class Interrupted(Exception):
@@ -52,6 +113,7 @@ def request(signum: int = signal.SIGINT) -> None:
 def clear() -> None:
     """Forget a pending interruption request."""
     _requested.clear()
+    _acted.clear()
 
 
 def requested() -> int | None:
@@ -62,7 +124,122 @@ def requested() -> int | None:
 def check() -> None:
     """Raise `Interrupted` if a stop was requested."""
     if _requested:
+        if not _acted:
+            _acted.append(time.monotonic())
         raise Interrupted(_requested[0])
+
+
+def complete() -> None:
+    """The command's work is done and its result is about to be printed: raise `Interrupted`
+    if a signal arrived before (the result is withheld), else mark the command complete, after
+    which signals are ignored (it has succeeded). Idempotent."""
+    global _state
+    with _lock:
+        if _state == "complete":
+            return
+        check()
+        _state = "complete"
+
+
+def completed() -> bool:
+    """Whether `complete` has marked the command complete."""
+    return _state == "complete"
+
+
+def reset() -> None:
+    """Start a new command: running, nothing requested, nothing noted as kept (`note_points`,
+    `note_written`)."""
+    global _state
+    with _lock:
+        _state = "running"
+        clear()
+        _points.clear()
+        _written.clear()
+        _finders.clear()
+        _temporaries.clear()
+
+
+def note_points(kept: int, store: str | Path | None) -> None:
+    """Record that ``kept`` points of the running study are in the store ``store`` (for the
+    message of an interruption; None: no store, nothing is recorded)."""
+    if store is not None:
+        _points[:] = [(kept, str(store))]
+
+
+def note_written(path: str | Path) -> None:
+    """Record that the command has written the file ``path`` (for the message of an
+    interruption)."""
+    if str(path) not in _written:
+        _written.append(str(path))
+
+
+def note_written_later(find: Callable[[], list[str]]) -> None:
+    """Record a way to find files the command has written (e.g. those a library call writes
+    into an output folder): ``find()`` is called when an interruption is reported."""
+    _finders.append(find)
+
+
+def kept() -> tuple[tuple[int, str] | None, list[str]]:
+    """What was noted as kept: (points, store) of the last study or None, and written files."""
+    written = list(_written)
+    for find in _finders:
+        with suppress(OSError):
+            written += [path for path in find() if path not in written]
+    return (_points[0] if _points else None), written
+
+
+def message(error: Interrupted) -> str:
+    """What an interruption kept, in words: the study's points in its store (those of
+    ``error``, else those `note_points` recorded) and the files written (`note_written`);
+    "nothing kept" without either."""
+    points, written = kept()
+    if error.kept is not None and error.store is not None:
+        points = (error.kept, error.store)
+    parts = []
+    if points is not None:
+        parts.append(f"{points[0]} points kept in {points[1]}, rerun to continue")
+    if len(written) > MAX_NAMED:
+        folder = os.path.commonpath([os.path.dirname(os.path.abspath(w)) for w in written])
+        parts.append(f"wrote {len(written)} files in {folder}")
+    elif written:
+        parts.append(f"wrote {', '.join(written)}")
+    return "interrupted: " + ("; ".join(parts) if parts else "nothing kept")
+
+
+@contextmanager
+def temporary(path: Path) -> Iterator[None]:
+    """Within the block ``path`` is a file being written: if the guard ends the process, it
+    removes it first."""
+    _temporaries.add(path)
+    try:
+        yield
+    finally:
+        _temporaries.discard(path)
+
+
+@contextmanager
+def critical() -> Iterator[None]:
+    """A short piece of work that must not be cut (a commit, a rename): the guard waits for it
+    to end before it ends the process. Nestable; any thread."""
+    with _critical:
+        _critical_depth[0] += 1
+    try:
+        yield
+    finally:
+        with _critical:
+            _critical_depth[0] -= 1
+            _critical.notify_all()
+
+
+def claim() -> bool:
+    """Take the right to report how the command ended (the main thread's error or interruption
+    message): False if the guard is already ending the process (the caller then only waits)."""
+    global _state
+    with _lock:
+        if _state == "ending":
+            return False
+        _state = "ending"
+        return True
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
@@ -79,10 +256,97 @@ def handle_signals() -> Iterator[None]:
         yield
         return
     clear()
-    previous = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, _handler) for s in SIGNALS}
     try:
         yield
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
         clear()
+
+
+def install(report: Callable[[Interrupted], None]) -> None:
+    """Make this process a command: SIGINT and SIGTERM set the flag from now on (never
+    restored), and a guard thread ends the process with ``report(Interrupted(...))`` and status
+    1 if the command does not act on a signal in time (see the module docstring). Main thread
+    only; a second call changes nothing."""
+    if _installed:
+        return
+    _installed.append(True)
+    reset()
+    for s in SIGNALS:
+        signal.signal(s, _handler)
+    read, write = os.pipe()
+    os.set_blocking(write, False)
+    signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+    os.register_at_fork(after_in_child=_forked)
+    threading.Thread(
+        target=_guard, args=(read, report), name="drillstring-signal-guard", daemon=True
+    ).start()
+
+
+def _forked() -> None:
+    """In a forked child (a study worker): no guard, and its signals wake no one."""
+    with suppress(ValueError):  # (a fork from another thread than the main one)
+        signal.set_wakeup_fd(-1)
+    _installed.clear()
+
+
+def _guard(read: int, report: Callable[[Interrupted], None]) -> None:
+    """The guard thread of `install`: wait for a signal, then for the command to act on it."""
+    while True:
+        try:
+            data = os.read(read, 64)
+        except OSError:  # pragma: no cover - the pipe is gone
+            return
+        if not data:  # pragma: no cover
+            return
+        signums = [s for s in data if s in SIGNALS]
+        if not signums:
+            continue
+        if not _requested:  # the main thread has not run the handler yet (a long C call)
+            request(signums[0])
+        if _wait_for_the_command(time.monotonic()):
+            _end(report)
+
+
+def _wait_for_the_command(received: float) -> bool:
+    """False once the command has finished or is reporting; True once it has not acted on the
+    signal within `GRACE` s of ``received`` or not cleaned up within `UNWIND` s of acting."""
+    while _state == "running":
+        now = time.monotonic()
+        limit = _acted[0] + UNWIND if _acted else received + GRACE
+        if now >= limit:
+            return True
+        time.sleep(GUARD_POLL)
+    return False
+
+
+def _end(report: Callable[[Interrupted], None]) -> None:
+    """End the process from the guard: after any critical section, if the command is still
+    running, report the interruption, remove temporary files and exit with status 1."""
+    global _state
+    with _critical:
+        while _critical_depth[0]:
+            _critical.wait()
+        with _lock:
+            if _state != "running":
+                return
+            _state = "ending"
+        for path in list(_temporaries):
+            with suppress(OSError):
+                path.unlink(missing_ok=True)
+        points = _points[0] if _points else (None, None)
+        try:
+            report(Interrupted(requested() or signal.SIGINT, kept=points[0], store=points[1]))
+        finally:
+            exit_process(1)
+
+
+def exit_process(code: int) -> None:
+    """Flush stdout and stderr and end the process with ``code`` at once (no interpreter
+    finalisation: see the module docstring)."""
+    for stream in (sys.stdout, sys.stderr):
+        with suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)

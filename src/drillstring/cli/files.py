@@ -26,6 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
+from drillstring import interrupt
 from drillstring.errors import InputError, require
 from drillstring.tomlfile import TomlError, parse_toml
 
@@ -209,8 +210,10 @@ def key_line(path: Path, key: str) -> int | None:
 
 def write_atomic(path: Path, write: Callable[[Path], object]) -> Path:
     """Call ``write(temporary)`` on a hidden file beside ``path`` (same extension) and rename
-    it to ``path`` once written; on any failure the temporary file and the folders made for it
-    are removed. A file system error is reported as `InputError` naming the path."""
+    it to ``path`` once written; on any failure, and on a signal that arrived meanwhile
+    (`drillstring.interrupt.Interrupted`), the temporary file and the folders made for it are
+    removed. A file system error is reported as `InputError` naming the path; the written path
+    is noted for the message of a later interruption (`drillstring.interrupt.note_written`)."""
     made = [folder for folder in reversed(path.parents) if not os.path.lexists(folder)]
     temporary: Path | None = None
     try:
@@ -220,11 +223,15 @@ def write_atomic(path: Path, write: Callable[[Path], object]) -> Path:
         )
         os.close(handle)
         temporary = Path(name)
-        write(temporary)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(temporary, 0o666 & ~mask)  # as an ordinary new file, not mkstemp's 0600
-        os.replace(temporary, path)
+        with interrupt.temporary(temporary):
+            write(temporary)
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(temporary, 0o666 & ~mask)  # as an ordinary new file, not mkstemp's 0600
+            with interrupt.critical():
+                interrupt.check()  # a signal while it was written: the file is not kept
+                os.replace(temporary, path)
+                interrupt.note_written(path)
     except BaseException as error:
         if temporary is not None:
             temporary.unlink(missing_ok=True)

@@ -1,171 +1,78 @@
-"""The ``drillstring`` command: the typer app, its command groups and the exit statuses.
+"""The console entry point of ``drillstring``: signal handling first, then the command.
 
-Command groups, one module each: `drillstring.cli.simulate` (simulate, params),
-`drillstring.cli.stability` (stability), `drillstring.cli.studies` (sweep, design, reproduce,
-plot); shared options in `drillstring.cli.options`, file checks in `drillstring.cli.files`.
-
-Exit status: 0 success, 1 a simulation failed (status other than ``ok``) or the command was
-interrupted (SIGINT, SIGTERM: "interrupted" and what was kept on stderr; with ``--json`` a JSON
-object with ``"status": "interrupted"``), 2 bad input (one line on stderr; with ``--json`` also
-a JSON object with ``"status": "input_error"`` on stdout). ``--debug`` shows the traceback.
-Every command runs inside `drillstring.interrupt.handle_signals`, so Ctrl-C stops it at the next
-check and a study keeps its finished points. Only typer and the standard library are imported
-before a command runs, so ``--help`` is fast.
+`main` installs the signal handling of `drillstring.interrupt` (`drillstring.interrupt.install`)
+before anything else is imported: this module loads only the standard library and
+`drillstring.interrupt`, typer and the commands (`drillstring.cli.commands`) come after. Exit
+status: 0 success, 1 a simulation failed or the command was interrupted (SIGINT, SIGTERM: one
+line saying what was kept, no result), 2 bad input; see `drillstring.cli.commands`.
 """
 
 from __future__ import annotations
 
 import sys
-import traceback
-import warnings
-from typing import Annotated, Any
-
-import click
-import typer
 
 from drillstring import interrupt
-from drillstring._version import __version__
-from drillstring.cli import rig, simulate, stability, studies
-from drillstring.cli.files import json_text
-from drillstring.errors import InputError
 
-try:  # typer >= 0.22 ships its own copy of click
-    from typer._click import exceptions as _typer_click
-
-    CLICK_ERRORS: tuple[type[click.ClickException | _typer_click.ClickException], ...] = (
-        click.ClickException,
-        _typer_click.ClickException,
-    )
-    #: a Ctrl-C before the signal handlers were installed: click's Abort or KeyboardInterrupt
-    ABORTS: tuple[type[BaseException], ...] = (
-        click.exceptions.Abort,
-        typer.Abort,
-        KeyboardInterrupt,
-    )
-except ImportError:  # pragma: no cover - older typer uses click itself
-    CLICK_ERRORS = (click.ClickException,)
-    ABORTS = (click.exceptions.Abort, KeyboardInterrupt)
-
-# the group's --help is declared below: typer's own one is coerced through pydantic whenever a
-# subcommand runs (its value is None then, not a bool), which costs ~0.1 s of every start
-app = typer.Typer(
-    add_completion=False,
-    no_args_is_help=True,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    add_help_option=False,
-    help="Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019).",
-)
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"drillstring {__version__}")
-        raise typer.Exit()
-
-
-def _help(ctx: typer.Context, value: bool) -> None:
-    if value:
-        typer.echo(ctx.get_help())
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(
-    debug: Annotated[
-        bool,
-        typer.Option(
-            "--debug", help="show the traceback of an error (also accepted after the command)"
-        ),
-    ] = False,
-    version: Annotated[
-        bool,
-        typer.Option(
-            "--version", callback=_version, is_eager=True, help="print the version and exit"
-        ),
-    ] = False,
-    show_help: Annotated[
-        bool,
-        typer.Option("--help", callback=_help, is_eager=True, help="Show this message and exit."),
-    ] = False,
-) -> None:
-    """Drill-string dynamics with an anti-stall tool (Wildemans et al. 2019)."""
-
-
-for group in (simulate, stability, studies, rig):
-    group.register(app)
+TYPE_CHECKING = False  # not typing's, which takes tens of milliseconds to import
+if TYPE_CHECKING:
+    from typing import Any
 
 
 def _one_line_warning(
     message: Any, category: Any, filename: Any, lineno: Any, file: Any = None, line: Any = None
 ) -> None:
-    typer.echo(f"drillstring: warning: {message}", err=True)
-
-
-def _report(status: str, message: str, as_json: bool, label: str = "error: ") -> None:
-    """One line on stderr; with ``--json`` also a JSON object on stdout."""
-    typer.echo(f"drillstring: {label}{message}", err=True)
-    if as_json:
-        typer.echo(json_text({"status": status, "message": message}))
-
-
-def _interrupted_message(error: interrupt.Interrupted) -> str:
-    if error.kept is not None and error.store is not None:
-        return f"interrupted: {error.kept} points kept in {error.store}, rerun to continue"
-    return "interrupted"
+    sys.stderr.write(f"drillstring: warning: {message}\n")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit status."""
-    warnings.showwarning = _one_line_warning
+    """Entry point of the console script (``argv`` None: ``sys.argv``; the process is the
+    command, signals are handled from the first line and the process ends here with
+    `drillstring.interrupt.exit_process`), or a call with ``argv`` from Python, which returns
+    the exit status and restores the signal handlers (`drillstring.interrupt.handle_signals`)."""
+    console = argv is None
     args = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in args
     as_json = "--json" in args
+    if console:
+        interrupt.install(lambda error: report_interrupted(error, as_json))
+    import warnings
+
+    warnings.showwarning = _one_line_warning
+    debug = "--debug" in args
     args = [a for a in args if a != "--debug"]
-    try:
-        with interrupt.handle_signals():
-            code = app(args=args, standalone_mode=False, prog_name="drillstring")
-            interrupt.check()  # a signal after the last check of the command
-        return int(code or 0)
-    except InputError as error:
-        if debug:
-            traceback.print_exc()
-        _report("input_error", " ".join(str(error).split()), as_json)
-        return 2
-    except CLICK_ERRORS as error:
-        if type(error).__name__ == "NoArgsIsHelpError":  # bare `drillstring`: the help text
-            typer.echo(error.format_message())
-            return 0
-        if debug:
-            traceback.print_exc()
-        _report("input_error", " ".join(error.format_message().split()), as_json)
-        return 2
-    except MemoryError as error:  # a request too large for this machine, e.g. a huge grid
-        if debug:
-            traceback.print_exc()
-        _report(
-            "input_error",
-            f"out of memory ({error or 'MemoryError'}): ask for fewer "
-            "points or a coarser resolution",
-            as_json,
-        )
-        return 2
-    except interrupt.Interrupted as error:
-        _report("interrupted", _interrupted_message(error), as_json, label="")
-        return error.exit_code
-    except ABORTS:  # a signal before the handlers were installed
-        _report("interrupted", "interrupted", as_json, label="")
-        return 1
-    except Exception as error:  # a bug, not bad input: say so in one line
-        if debug:
-            traceback.print_exc()
-        _report(
-            "internal_error",
-            f"{type(error).__name__}: {error} (run with --debug for the traceback)",
-            as_json,
-            label="internal error: ",
-        )
-        return 1
+    if console:
+        interrupt.exit_process(_run(args, as_json, debug))
+    interrupt.reset()
+    with interrupt.handle_signals():
+        return _run(args, as_json, debug)
+
+
+def _run(args: list[str], as_json: bool, debug: bool) -> int:
+    from drillstring.cli import commands
+
+    return commands.run(args, as_json, debug)
+
+
+def report_interrupted(error: interrupt.Interrupted, as_json: bool) -> None:
+    """The one line on stderr of an interrupted command (`drillstring.interrupt.message`) and,
+    with ``--json``, the one JSON document on stdout; standard library only (the signal guard
+    calls it while the main thread may be importing anything)."""
+    import json
+
+    text = interrupt.message(error)
+    sys.stderr.write(f"drillstring: {text}\n")
+    sys.stderr.flush()
+    if as_json:
+        sys.stdout.write(json.dumps({"status": "interrupted", "message": text}) + "\n")
+        sys.stdout.flush()
+
+
+def __getattr__(name: str) -> Any:
+    """``app`` (the typer app) of `drillstring.cli.commands`, imported on first use."""
+    if name == "app":
+        from drillstring.cli.commands import app
+
+        return app
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 if __name__ == "__main__":

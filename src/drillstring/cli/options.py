@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -260,3 +260,15 @@ Tolerance = Annotated[
         "[default: 0.005]"
     ),
 ]
+
+
+def rendered(*renderables: Any) -> str:
+    """``renderables`` as rich prints them on stdout (its width and colours), as one text to
+    print after `drillstring.interrupt.complete` (without its final newline)."""
+    from rich.console import Console
+
+    console = Console()
+    with console.capture() as captured:
+        for renderable in renderables:
+            console.print(renderable)
+    return captured.get().removesuffix("\n")

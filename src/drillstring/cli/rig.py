@@ -18,7 +18,7 @@ import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG
+from drillstring.cli.options import EPILOG, rendered
 from drillstring.errors import InputError
 
 #: the built-in example rigs (`drillstring.physics.rig.EXAMPLES`; a test checks that they agree,
@@ -224,15 +224,19 @@ def simulate_rig(
         results.append(solve(problem, settings=settings))
         interrupt.check()
     summaries = [r.summary() for r in results]
-    if json_output:
-        for summary in summaries:
-            typer.echo(files.json_text(summary))
-    else:
-        _print_simulate(summaries)
-    if figure is not None:
+    if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.responses import time_response
 
-        _write_figure(figure, lambda: time_response(results), "time responses", json_output)
+        _write_figure(figure, lambda: time_response(results))
+    text = (
+        "\n".join(files.json_text(summary) for summary in summaries)
+        if json_output
+        else _simulate_table(summaries)
+    )
+    interrupt.complete()
+    typer.echo(text)
+    if figure is not None and not json_output:
+        typer.echo(f"time responses written to {figure}")
     failed = [s for s in summaries if s["status"] != "ok"]
     for s in failed:
         typer.echo(
@@ -244,18 +248,15 @@ def simulate_rig(
         raise typer.Exit(1)
 
 
-def _write_figure(path: Path, draw: Any, what: str, quiet: bool) -> None:
-    """Write the figure ``draw()`` to ``path`` (checked before the run) atomically; say so
-    unless ``quiet``."""
+def _write_figure(path: Path, draw: Any) -> None:
+    """Write the figure ``draw()`` to ``path`` (checked before the run) atomically."""
     from drillstring.plotting.responses import save
 
     files.write_atomic(path, lambda temporary: save(draw(), temporary))
-    if not quiet:
-        typer.echo(f"{what} written to {path}")
 
 
-def _print_simulate(summaries: list[dict[str, Any]]) -> None:
-    from rich.console import Console
+def _simulate_table(summaries: list[dict[str, Any]]) -> str:
+    """The table of a rig run, rendered."""
     from rich.markup import escape
     from rich.table import Table
 
@@ -282,7 +283,7 @@ def _print_simulate(summaries: list[dict[str, Any]]) -> None:
                     for v in cells
                 ),
             )
-    Console().print(table)
+    return rendered(table)
 
 
 def show(
@@ -316,25 +317,25 @@ def show(
     data = sm.describe(built)
     data["default_dt_s"] = default_dt(built.model)
     data["stability_limit_s"] = stability_limit(built.model)
-    if json_output:
-        typer.echo(files.json_text(data))
-    else:
-        _print_show(data)
-    if figure is not None:
+    if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.rigs import rig_profile
 
-        _write_figure(figure, lambda: rig_profile(built), "rig profile", json_output)
+        _write_figure(figure, lambda: rig_profile(built))
+    text = files.json_text(data) if json_output else _show_tables(data)
+    interrupt.complete()
+    typer.echo(text)
+    if figure is not None and not json_output:
+        typer.echo(f"rig profile written to {figure}")
 
 
-def _print_show(data: dict[str, Any]) -> None:
+def _show_tables(data: dict[str, Any]) -> str:
+    """The tables of ``rig show``, rendered."""
     import math
 
-    from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
 
-    console = Console()
-    console.print(escape(f"rig '{data['name']}': {data['description']}"))
+    shown: list[Any] = [escape(f"rig '{data['name']}': {data['description']}")]
     table = Table(title="string and its lumped reduction")
     table.add_column("quantity")
     table.add_column("value", justify="right")
@@ -361,13 +362,13 @@ def _print_show(data: dict[str, Any]) -> None:
     ]
     for label, value in rows:
         table.add_row(escape(label), value if isinstance(value, str) else f"{value:.6g}")
-    console.print(table)
+    shown.append(table)
     groups = Table(title="Table 1 of the paper for the equivalent lumped model")
     for column in ("symbol", "definition", "value"):
         groups.add_column(column)
     for row in data["table1"]:
         groups.add_row(escape(row["symbol"]), escape(row["definition"]), f"{row['value']:.4g}")
-    console.print(groups)
+    shown.append(groups)
     freq = Table(title="natural frequencies, top drive held, bit off bottom")
     for column in ("mode", "axial [Hz]", "torsional [Hz]"):
         freq.add_column(escape(column), justify="right")
@@ -378,7 +379,7 @@ def _print_show(data: dict[str, Any]) -> None:
             for v in (f["axial"], f["torsional"])
         ]
         freq.add_row(str(k + 1), *cells)
-    console.print(freq)
+    shown.append(freq)
     contacts = Table(title="contacts (soft string at the nominal drilling state)")
     for column in ("md [m]", "F_N [kN]", "mu", "radius [mm]", "mu F_N [kN]"):
         contacts.add_column(escape(column), justify="right")
@@ -392,7 +393,8 @@ def _print_show(data: dict[str, Any]) -> None:
         )
     if not data["contacts"]:
         contacts.add_row("none", "", "", "", "")
-    console.print(contacts)
+    shown.append(contacts)
+    return rendered(*shown)
 
 
 def simulate(

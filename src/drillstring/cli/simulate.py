@@ -12,7 +12,7 @@ import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG
+from drillstring.cli.options import EPILOG, rendered
 from drillstring.errors import InputError
 
 if TYPE_CHECKING:
@@ -288,19 +288,19 @@ def simulate(
             )
         )
         interrupt.check()
-    if json_output:
-        for result in results:
-            typer.echo(files.json_text(result.summary()))
-    else:
-        from rich.console import Console
-
-        Console().print(_results_table(results))
-    if figure is not None:
+    if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.responses import save, time_response
 
         files.write_atomic(figure, lambda path: save(time_response(results), path))
-        if not json_output:
-            typer.echo(f"time responses written to {figure}")
+    text = (
+        "\n".join(files.json_text(result.summary()) for result in results)
+        if json_output
+        else rendered(_results_table(results))
+    )
+    interrupt.complete()
+    typer.echo(text)
+    if figure is not None and not json_output:
+        typer.echo(f"time responses written to {figure}")
     failed = [r for r in results if not r.ok]
     for r in failed:
         typer.echo(f"drillstring: {_failure(r)}", err=True)
@@ -310,31 +310,31 @@ def simulate(
 
 def params(params: options.Params = None) -> None:
     """Print the parameter set and the paper's Table 1 recomputed from it."""
-    from rich.console import Console
     from rich.table import Table
 
     from drillstring.physics.parameters import parameter_table, table1
 
     parameters = files.parameters(params)
-    console = Console()
     table = Table(title=f"parameter set '{parameters.name}' (SI units)")
     for column in ("symbol", "value", "unit", "meaning", "source"):
         table.add_column(column, overflow="fold")
     for row in parameter_table(parameters):
         table.add_row(*row.values())
-    console.print(table)
     groups = Table(title="Table 1 of the paper recomputed from this set")
     for column in ("symbol", "definition", "computed", "rounded", "printed", "match"):
         groups.add_column(column)
     for group in table1(parameters):  # text cells, and the match flag
         cells = [str(group[key]) for key in ("symbol", "definition", "value", "rounded", "printed")]
         groups.add_row(*cells, "yes" if group["match"] else "NO")
-    console.print(groups)
     wall_force = parameters.mu_w * parameters.normal_force(90)  # mu_w F_N [N] at 90 deg
-    console.print(
+    text = rendered(
+        table,
+        groups,
         f"alpha = r_spline tan(beta) = {parameters.alpha:.5g} m/rad; "
-        f"mu_w F_N at 90 deg = {wall_force / 1e3:.4g} kN"
+        f"mu_w F_N at 90 deg = {wall_force / 1e3:.4g} kN",
     )
+    interrupt.complete()
+    typer.echo(text)
 
 
 def register(app: typer.Typer) -> None:

@@ -7,13 +7,13 @@ Heavy modules are imported inside the command, after the options are parsed.
 from __future__ import annotations
 
 import math
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG
+from drillstring.cli.options import EPILOG, rendered
 
 
 def stability(
@@ -87,7 +87,6 @@ def stability(
     rightmost characteristic root, its zero contour (the stability boundary), NetCDF output.
 
     Finished points are kept in the store and reused on a rerun, like the study commands."""
-    from rich.console import Console
     from rich.table import Table
 
     from drillstring.cli.progress import run_with_progress
@@ -162,10 +161,10 @@ def stability(
     )
     interrupt.check()
     files.write_atomic(output, lambda path: save(dataset, path))
-    console = Console()
     growth = dataset["growth_rate"].values
+    shown: list[Any] = []
     if not quiet:
-        console.print(
+        shown.append(
             f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
             f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
             f"computed, {dataset.attrs['reused']} reused from {store_path}); growth rate "
@@ -183,8 +182,8 @@ def stability(
                 f"{root.frequency / (2 * math.pi):.4g}",
                 "converged" if root.refined else "not converged",
             )
-        console.print(table)
-    if figure is not None:
+        shown.append(table)
+    if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.responses import save as save_figure
         from drillstring.plotting.stability import growth_rate_map
 
@@ -193,7 +192,11 @@ def stability(
             lambda path: save_figure(growth_rate_map(dataset, sweep, overlay_variable), path),
         )
         if not quiet:
-            console.print(f"map written to {figure}")
+            shown.append(f"map written to {figure}")
+    text = rendered(*shown) if shown else None
+    interrupt.complete()
+    if text is not None:
+        typer.echo(text)
 
 
 def register(app: typer.Typer) -> None:

@@ -159,7 +159,11 @@ def _run_study(
     quiet: bool,
     verbose: bool,
     plot: bool,
+    result: Callable[[Any], str] | None = None,
 ) -> Any:
+    """Run ``study`` with the options of ``command``, write its dataset and figures, then
+    print the summary on stderr and ``result(outcome)`` (a text, computed before the command
+    is complete: `drillstring.interrupt.complete`) on stdout unless ``quiet``."""
     from rich.console import Console
 
     from drillstring.cli.progress import compile_kernel, run_with_progress
@@ -187,6 +191,8 @@ def _run_study(
     written = [files.write_atomic(output, lambda path: save(dataset, path))]
     if plot:
         written += write_figures(dataset, output.parent, output.stem)
+    text = result(outcome) if result is not None and not quiet else None
+    interrupt.complete()
     if not quiet:
         failed = int(
             sum((dataset[v] != "ok").sum() for v in dataset.data_vars if v.startswith("status"))
@@ -199,6 +205,8 @@ def _run_study(
         )
         for path in written:
             console.print(f"wrote {path}")
+    if text is not None:
+        typer.echo(text)
     return outcome
 
 
@@ -329,12 +337,6 @@ def design(
     and a robust choice across all panels; failed points are ignored and counted. With --rig
     FILE: the rig's AST in its string, W0 defaulting to its top drive; --ast-position makes the
     tool's position a design variable."""
-    from rich.console import Console
-    from rich.table import Table
-
-    from drillstring.physics.conditions import RPM
-    from drillstring.studies import best_designs, robust_design
-
     rig_setup = _rig(
         rig,
         study_file,
@@ -362,9 +364,18 @@ def design(
         },
         rig_setup,
     )
-    outcome = _run_study(study, "design", out, store, jobs, scheduler, quiet, verbose, not no_plot)
-    if quiet:
-        return
+    _run_study(
+        study, "design", out, store, jobs, scheduler, quiet, verbose, not no_plot, _best_designs
+    )
+
+
+def _best_designs(outcome: Any) -> str:
+    """The best design per panel and the robust design of a design study, rendered."""
+    from rich.table import Table
+
+    from drillstring.physics.conditions import RPM
+    from drillstring.studies import best_designs, robust_design
+
     ds = outcome.datasets[0]
     with_position = "current_ast_position" in ds.attrs
     table = Table(
@@ -397,24 +408,21 @@ def design(
             str(d.ignored),
         )
     robust = robust_design(ds)
-    console = Console()
-    console.print(table)
     if robust.lead_angle is None or robust.K_b is None:
-        console.print(
-            f"robust design: none is ok in every panel ({robust.ignored} designs ignored)"
-        )
+        line = f"robust design: none is ok in every panel ({robust.ignored} designs ignored)"
     else:
         where = (
             f"AST at {robust.ast_position:g} m above the bit, "
             if robust.ast_position is not None
             else ""
         )
-        console.print(
+        line = (
             f"robust design: {where}β = {robust.lead_angle:g}°, K_b = "
             f"{robust.K_b / 1e3:.4g} kN/m keeps ≥ {100 * robust.worst_relative:.2f}"
             f" % of every panel's best efficiency ({robust.ignored} designs failing "
             f"in some panel ignored)"
         )
+    return options.rendered(table, line)
 
 
 def reproduce(
@@ -471,6 +479,7 @@ def reproduce(
     if address is None:
         compile_kernel(quiet)
     console = Console(stderr=True)
+    interrupt.note_written_later(partial(_changed_files, folder, _files_in(folder), store_path))
     outcome = run_with_progress(
         run_reproduce,
         quiet,
@@ -484,12 +493,37 @@ def reproduce(
         scheduler=address,
         on_stage=None if quiet else (lambda text: console.print(text)),
     )
+    interrupt.complete()
     if not quiet:
         console.print(
             f"{outcome.computed} points computed, {outcome.reused} reused; "
             f"{outcome.wall_time:.1f} s; report: {outcome.report_md}, "
             f"{outcome.report_html}"
         )
+
+
+def _files_in(folder: Path) -> dict[str, tuple[int, int, int]]:
+    """(modification time, size, inode) of every file in ``folder`` and below but hidden ones."""
+    found = {}
+    if folder.is_dir():
+        for path in sorted(folder.rglob("*")):
+            if path.is_file() and not any(
+                p.startswith(".") for p in path.relative_to(folder).parts
+            ):
+                stat = path.stat()
+                found[str(path)] = (stat.st_mtime_ns, stat.st_size, stat.st_ino)
+    return found
+
+
+def _changed_files(folder: Path, before: dict[str, tuple[int, int, int]], store: Path) -> list[str]:
+    """The files of ``folder`` new or changed since ``before`` (`_files_in`), the store and
+    its SQLite companions left out: what an interrupted ``reproduce`` wrote."""
+    skipped = {str(store) + suffix for suffix in ("", "-journal", "-wal", "-shm")}
+    return [
+        path
+        for path, stamp in _files_in(folder).items()
+        if path not in skipped and before.get(path) != stamp
+    ]
 
 
 def plot(
@@ -517,10 +551,12 @@ def plot(
     )
     data = files.dataset(dataset, "DATASET")
     # a file that lacks what its kind holds is bad input, as is one that is no dataset at all
-    for path in files.read_with(
+    written = files.read_with(
         "DATASET", Path(dataset), write_figures, data, folder, Path(dataset).stem
-    ):
-        typer.echo(f"wrote {path}")
+    )
+    interrupt.complete()
+    if written:
+        typer.echo("\n".join(f"wrote {path}" for path in written))
 
 
 def register(app: typer.Typer) -> None:

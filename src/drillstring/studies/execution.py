@@ -6,9 +6,14 @@ Interruption: a study stops at once on SIGINT or SIGTERM (with
 between bounded pieces of the kernel) or on a KeyboardInterrupt: local workers are terminated
 without waiting for their points, Dask futures are cancelled, no interrupted point is stored,
 and `run_studies` raises `drillstring.interrupt.Interrupted` with the number of the study's
-points kept in the store. Local workers ignore SIGINT (the parent decides) and end when their
-parent dies, however it dies (``PR_SET_PDEATHSIG`` on Linux, and a thread that watches the
-parent process id everywhere).
+points kept in the store. Local workers ignore SIGINT and SIGTERM (the parent decides: a SIGTERM
+to the whole process group, as a container stop sends, stops the study as one to the parent
+does), are killed by the parent when it stops, and end when their parent dies, however it dies
+(``PR_SET_PDEATHSIG`` on Linux, and a thread that watches the parent process id everywhere). An
+error after a signal (a pool broken because its workers were killed by someone else's signal)
+is the interruption, with the same count of kept points. Every commit to the store is noted
+(`drillstring.interrupt.note_points`) so that the command line can say what was kept however it
+ends.
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ from drillstring.studies.store import Store
 POLL = 0.1
 #: seconds to wait for a Dask scheduler to answer before giving up
 SCHEDULER_TIMEOUT = 5.0
+#: seconds to wait for a Dask scheduler that answers to have a worker before giving up
+WORKER_TIMEOUT = 30.0
 #: prctl option: signal a process when its parent dies (Linux)
 PR_SET_PDEATHSIG = 1
 #: mallopt options of glibc (malloc.h): the free memory kept at the top of the heap, and the
@@ -112,10 +119,11 @@ def _chunks(keys: Sequence[str], tasks: Tasks, slots: int) -> list[Chunk]:
 
 
 def _worker_init(parent: int) -> None:
-    """Initializer of a local worker process: SIGINT ignored (the parent decides), SIGTERM
-    ends it (a forked worker inherits the parent's handlers), and it dies with its parent."""
+    """Initializer of a local worker process: SIGINT and SIGTERM ignored (the parent decides
+    and kills its workers when it stops; a forked worker inherits the parent's handlers), and
+    it dies with its parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     interrupt.clear()
     # the imported package, numba, SciPy and xarray are permanent: the cyclic garbage collector
     # no longer walks their objects (a full collection took 0.1 s of a worker)
@@ -213,11 +221,11 @@ class _LocalPool:
         return set(wait(futures, timeout, FIRST_COMPLETED).done)
 
     def close(self, futures: Collection[Any], stop: bool) -> None:
-        """Shut the pool down; with ``stop`` terminate the workers first, not waiting for the
-        points they run."""
+        """Shut the pool down; with ``stop`` kill the workers first (they ignore SIGTERM), not
+        waiting for the points they run."""
         processes = list(self.pool._processes.values()) if stop else []  # no public API
         for process in processes:
-            process.terminate()
+            process.kill()
         self.pool.shutdown(wait=not stop, cancel_futures=True)
         for process in processes:
             process.join(5.0)
@@ -252,8 +260,28 @@ class _Dask:
                 f"{timeout:g} s ({error}); check the address or start one with "
                 f"`dask scheduler`"
             ) from None
-        self.slots = max(1, sum(self.client.nthreads().values()))
+        self.slots = self._workers(scheduler)
         self.prefetch = PREFETCH * self.slots
+
+    def _workers(self, scheduler: str) -> int:
+        """The threads of the cluster's workers, once it has one; `InputError` if none joins
+        within `WORKER_TIMEOUT` s (interruptible meanwhile)."""
+        deadline = wallclock.monotonic() + WORKER_TIMEOUT
+        while not (threads := int(sum(self.client.nthreads().values()))):
+            if wallclock.monotonic() >= deadline:
+                self.client.close()
+                raise InputError(
+                    f"scheduler = {scheduler!r}: the Dask scheduler answers but has no "
+                    f"workers (none joined within {WORKER_TIMEOUT:g} s); start one with "
+                    f"`dask worker {scheduler}`"
+                )
+            try:
+                interrupt.check()
+            except Interrupted:
+                self.client.close()
+                raise
+            wallclock.sleep(POLL)
+        return threads
 
     def submit(self, chunk: Chunk) -> Any:
         return self.client.submit(_run_chunk, *chunk[1:], key=f"drillstring-points-{chunk[0][0]}")
@@ -302,8 +330,10 @@ class _Run:
         """Results another study stored meanwhile."""
         if self.db is None or not keys:
             return
-        for key, result in _stored(self.db, keys).items():
-            self.results[key] = result
+        taken = _stored(self.db, keys)
+        self.results.update(taken)
+        self._note()
+        for key, result in taken.items():
             if self.on_point is not None:
                 self.on_point(self.tasks[key][0], result, True)
 
@@ -311,24 +341,31 @@ class _Run:
         if interrupt.requested() is not None:
             # a point function that swallowed the interruption returns "error": never store it
             batch = [(key, result) for key, result in batch if result.status != "error"]
-        if self.db is not None:
-            self.db.put(
-                [
-                    (
-                        key,
-                        asdict(self.tasks[key][0]) | {"function": self.tasks[key][1].function.name},
-                        result.status,
-                        result.as_json(),
-                        result.measures.get("wall_time"),
-                    )
-                    for key, result in batch
-                ]
+        rows = [
+            (
+                key,
+                asdict(self.tasks[key][0]) | {"function": self.tasks[key][1].function.name},
+                result.status,
+                result.as_json(),
+                result.measures.get("wall_time"),
             )
+            for key, result in batch
+        ]
+        with interrupt.critical():  # the commit and its count go together
+            if self.db is not None:
+                self.db.put(rows)
+            for key, result in batch:
+                self.results[key] = result
+                self.computed += 1
+            self._note()
         for key, result in batch:
-            self.results[key] = result
-            self.computed += 1
             if self.on_point is not None:
                 self.on_point(self.tasks[key][0], result, False)
+
+    def _note(self) -> None:
+        """Note the study's points in the store (`drillstring.interrupt.note_points`)."""
+        if self.db is not None:
+            interrupt.note_points(len(self.results), self.db.path)
 
     def _claim(self, keys: list[str]) -> tuple[list[str], list[str]]:
         """(claimed, claimed by another study) of ``keys``; stored ones are taken."""
@@ -416,11 +453,16 @@ def run_studies(
                 on_point(wanted[key][0], result, True)
         missing = [k for k in wanted if k not in results]
         run = _Run(wanted, results, db, on_point)
+        run._note()
         if missing:
             run.run(_runner(missing, wanted, jobs, scheduler, scheduler_timeout), missing)
-    except (Interrupted, KeyboardInterrupt) as stop:
-        signum = stop.signum if isinstance(stop, Interrupted) else signal.SIGINT
+    except BaseException as stop:
+        signum = _signal_of(stop)
+        if signum is None:
+            raise
         kept = db.count(list(wanted)) if db is not None else 0
+        if db is not None:
+            interrupt.note_points(kept, db.path)
         raise Interrupted(
             signum, kept=kept, store=str(db.path) if db is not None else None
         ) from None
@@ -431,6 +473,19 @@ def run_studies(
     return StudyOutcome(
         datasets, run.computed, len(wanted) - run.computed, wallclock.perf_counter() - start
     )
+
+
+def _signal_of(error: BaseException) -> int | None:
+    """The signal behind ``error``: an `Interrupted`'s, SIGINT for a KeyboardInterrupt, the
+    signal received before any other error (e.g. `BrokenProcessPool`: the workers got the
+    process group's SIGTERM); None for an error without a signal."""
+    if isinstance(error, Interrupted):
+        return error.signum
+    if isinstance(error, KeyboardInterrupt):
+        return signal.SIGINT
+    if isinstance(error, Exception):
+        return interrupt.requested()
+    return None
 
 
 def _runner(
@@ -482,7 +537,13 @@ def background_map(
         while running:
             interrupt.check()
             running = wait(running, POLL, FIRST_COMPLETED).not_done
-        return [future.result() for future in chosen]
+        try:
+            return [future.result() for future in chosen]
+        except Exception as error:
+            signum = _signal_of(error)
+            if signum is None:
+                raise
+            raise Interrupted(signum) from None
 
     stop = True
     try:
