@@ -28,6 +28,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+from drillstring.cli.progress import is_progress_line
 from drillstring.interrupt import GRACE
 
 pytestmark = pytest.mark.skipif(
@@ -174,7 +175,7 @@ def _check(outcome: Outcome) -> str:
         assert _complete(outcome), outcome
         return "complete"
     assert outcome.status == 1, outcome
-    lines = outcome.err.splitlines()
+    lines = [line for line in outcome.err.splitlines() if not is_progress_line(line)]
     assert len(lines) == 1 and lines[0].startswith("drillstring: interrupted: "), outcome
     if "--json" in COMMANDS[outcome.command][0]:
         documents = _json_documents(outcome.out)

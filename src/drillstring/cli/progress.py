@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import struct
 import sys
 import threading
 import time
@@ -114,9 +115,10 @@ def kernel_cached() -> bool:
     """Whether numba's on-disk cache of the kernel is current, judged cheaply without importing
     numba: an index file (``kernel.advance-*.nbi``) of the time loop in the cache folder
     (``$NUMBA_CACHE_DIR`` if set, else ``numerics/__pycache__``) that holds the source stamp
-    numba compares, the SHA-256 digest of ``numerics/kernel.py`` (numba >= 0.60: the content,
-    not the modification time, so that a checkout that rewrites the file unchanged keeps the
-    cache). numba recompiles on a stale or missing index."""
+    numba compares: from numba 0.68 the SHA-256 digest of ``numerics/kernel.py`` (the content,
+    so that a checkout that rewrites the file unchanged keeps the cache), before it the file's
+    modification time (a pickled float, searched as its 8 bytes). numba recompiles on a stale
+    or missing index."""
     source = Path(__file__).resolve().parents[1] / "numerics" / "kernel.py"
     pattern = f"kernel.advance-*.py{sys.version_info.major}{sys.version_info.minor}.nbi"
     folder = os.environ.get("NUMBA_CACHE_DIR")
@@ -124,8 +126,14 @@ def kernel_cached() -> bool:
         Path(folder).rglob(pattern) if folder else (source.parent / "__pycache__").glob(pattern)
     )
     try:
-        digest = hashlib.sha256(source.read_bytes()).digest()
-        return any(digest in index.read_bytes() for index in indexes)
+        stamps = (
+            hashlib.sha256(source.read_bytes()).digest(),
+            struct.pack(">d", source.stat().st_mtime),
+        )
+        return any(
+            any(stamp in content for stamp in stamps)
+            for content in (index.read_bytes() for index in indexes)
+        )
     except OSError:
         return False
 
@@ -148,6 +156,16 @@ def compile_kernel(quiet: bool) -> None:
 
         simulate("benchmark", duration=0.01)
     interrupt.check()
+
+
+def is_progress_line(line: str) -> bool:
+    """Whether ``line`` of stderr is one of the progress lines of this module (`PlainProgress`,
+    `LiveLine`, the compilation's message and ticks), which a reader of a log or a test tells
+    apart from the one-line messages of a command's outcome."""
+    return (
+        line.startswith(("points: ", "... still working (", COMPILE_MESSAGE))
+        or " s simulated (of at most " in line
+    )
 
 
 #: a single run shows its live line once it has lasted this long [s]
