@@ -253,9 +253,14 @@ def json_text(value: Any) -> str:
 
 
 _ADDRESS = re.compile(
-    r"(?:(?P<scheme>tcp|tls|ws|wss|ucx)://)?"
+    r"(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.\-]*)://)?"
     r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(?P<port>[0-9]{1,5})/?"
 )
+#: the address schemes of `scheduler_address`: plain TCP only, the one whose scheduler the
+#: check can reach and the commands' clients use without extra set-up (tls:// needs the
+#: cluster's certificates, ws:// and wss:// the websocket extra, ucx:// UCX-Py; inproc://
+#: names a scheduler inside this same process, which a command never has)
+SCHEDULER_SCHEMES = ("tcp",)
 #: seconds to wait for a scheduler to accept a connection and send its handshake
 SCHEDULER_TIMEOUT = 5.0
 #: a key of the handshake that a Dask scheduler sends as soon as a client connects
@@ -280,8 +285,9 @@ def _dask_handshake(host: str, port: int) -> str | None:
 
 
 def scheduler_address(value: str | None) -> str | None:
-    """Check a Dask scheduler address (``[tcp://]HOST:PORT``) and, for plain TCP, that a Dask
-    scheduler answers at it (its handshake arrives within `SCHEDULER_TIMEOUT`)."""
+    """Check a Dask scheduler address (``[tcp://]HOST:PORT``, `SCHEDULER_SCHEMES`) and that a
+    Dask scheduler answers at it (its handshake arrives within `SCHEDULER_TIMEOUT`), before any
+    file is made."""
     if value is None:
         return None
     match = _ADDRESS.fullmatch(value.strip())
@@ -290,15 +296,20 @@ def scheduler_address(value: str | None) -> str | None:
             f"--scheduler = {value!r} is invalid: expected an address "
             "tcp://HOST:PORT (port 1-65535), e.g. tcp://127.0.0.1:8786"
         )
-    if match["scheme"] in (None, "tcp"):
-        host, port = match["host"].strip("[]"), int(match["port"])
-        problem = _dask_handshake(host, port)
-        if problem is not None:
-            raise InputError(
-                f"--scheduler = {value!r} is invalid: no Dask scheduler at "
-                f"{host}:{port} ({problem}); start one with `dask scheduler` or "
-                "leave --scheduler out"
-            )
+    if match["scheme"] is not None and match["scheme"].lower() not in SCHEDULER_SCHEMES:
+        raise InputError(
+            f"--scheduler = {value!r} is invalid: the protocol '{match['scheme']}://' is not "
+            "supported: expected a plain TCP address tcp://HOST:PORT or HOST:PORT (tls://, "
+            "ws://, wss://, ucx:// and inproc:// need set-up that the commands do not make)"
+        )
+    host, port = match["host"].strip("[]"), int(match["port"])
+    problem = _dask_handshake(host, port)
+    if problem is not None:
+        raise InputError(
+            f"--scheduler = {value!r} is invalid: no Dask scheduler at "
+            f"{host}:{port} ({problem}); start one with `dask scheduler` or "
+            "leave --scheduler out"
+        )
     return value.strip()
 
 

@@ -61,9 +61,9 @@ def load(value: str, option: str) -> Any:
     """The `Rig` of a built-in example name or of a rig TOML file, checked with
     `drillstring.cli.files` (readable, UTF-8, well-formed TOML); every message names ``option``
     and the file."""
-    from drillstring.physics.rig import load_rig
+    from drillstring.physics.rig import example_name, load_rig
 
-    if value in EXAMPLES:
+    if example_name(value, option) is not None:
         return load_rig(value)
     if (
         isinstance(value, str)

@@ -91,7 +91,7 @@ def stability(
     from rich.table import Table
 
     from drillstring.cli.progress import run_with_progress
-    from drillstring.errors import require
+    from drillstring.errors import InputError, require
     from drillstring.physics.conditions import RPM, OperatingConditions
     from drillstring.stability.linear import (
         StabilityCase,
@@ -143,6 +143,15 @@ def stability(
         "expected stick_fraction or rop",
     )
     sweep = files.dataset(overlay, "--overlay") if overlay is not None else None
+    if sweep is not None:
+        from drillstring.plotting.stability import overlay_values
+
+        try:  # before any work: the map's model, Delta and inclination are known now
+            overlay_values(sweep, overlay_variable, case.model, case.Delta, case.inclination)
+        except (InputError, KeyError, ValueError, TypeError) as error:
+            raise InputError(
+                f"--overlay = {overlay!r} is invalid: {' '.join(str(error).split())}"
+            ) from None
     store_path = (
         files.output_file(store, "--store", None)
         if store is not None

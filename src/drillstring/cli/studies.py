@@ -20,7 +20,7 @@ import typer
 from drillstring import interrupt
 from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
-from drillstring.errors import InputError
+from drillstring.errors import InputError, require
 
 Out = Annotated[
     str | None,
@@ -516,6 +516,14 @@ def plot(
         files.output_folder(out, "--out") if out is not None else options.default_output("plot")
     )
     data = files.dataset(dataset, "DATASET")
+    empty = [str(name) for name, size in data.sizes.items() if size == 0]
+    require(
+        not empty,
+        "DATASET",
+        dataset,
+        "",
+        f"its axis '{empty[0] if empty else ''}' has no points: nothing to draw",
+    )
     # a file that lacks what its kind holds is bad input, as is one that is no dataset at all
     for path in files.read_with(
         "DATASET", Path(dataset), write_figures, data, folder, Path(dataset).stem

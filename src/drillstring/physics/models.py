@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drillstring.errors import require
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.physics.parameters import Parameters
 
@@ -57,6 +58,11 @@ class Model:
     params: Parameters
     conditions: OperatingConditions
     stop: StopLaw | None = None  #: the AST's stop law (last column of W), None for none
+
+    def __post_init__(self) -> None:
+        """Drop negligible Coulomb discs (`negligible_bounds`)."""
+        bounds = np.asarray(self.disc_bounds, dtype=float)
+        object.__setattr__(self, "disc_bounds", negligible_bounds(bounds, self.f0))
 
     @property
     def n_dof(self) -> int:
@@ -100,6 +106,21 @@ class Model:
         x = np.multiply.outer(t, self.drive_velocity) - q
         power: np.ndarray = x @ (self.K @ self.drive_velocity)
         return power
+
+
+#: a Coulomb disc whose bound is below this fraction of the model's largest constant force is
+#: dropped (bound 0): the machine epsilon, below which it changes no force sum by more than
+#: round-off, while the solver's scaling by 1 / bound would overflow for bounds near the
+#: smallest floats (a 1e-300 deg inclination)
+NEGLIGIBLE_BOUND = float(np.finfo(float).eps)
+
+
+def negligible_bounds(bounds: np.ndarray, f0: np.ndarray) -> np.ndarray:
+    """``bounds`` [N] with those below `NEGLIGIBLE_BOUND` times the largest of |f0| [N] and the
+    bounds set to 0 (the disc then transmits no force, as in a vertical well)."""
+    scale = max(float(np.max(np.abs(f0), initial=0.0)), float(np.max(bounds, initial=0.0)))
+    kept: np.ndarray = np.where(bounds < NEGLIGIBLE_BOUND * scale, 0.0, bounds)
+    return kept
 
 
 def _disc_bound(params: Parameters, conditions: OperatingConditions) -> float:
@@ -175,6 +196,27 @@ def ast(params: Parameters, conditions: OperatingConditions) -> Model:
         disc_bounds=np.array([conditions.Delta * bound, (1.0 - conditions.Delta) * bound]),
         params=params,
         conditions=conditions,
+    )
+
+
+#: largest condition number of a model's mass matrix: beyond it the matrix is singular to working
+#: precision (a lead angle near 0 makes the AST's coupling I_a / alpha^2 overwhelm the masses)
+MAX_MASS_CONDITION = 1e12
+
+
+def require_regular_mass(model: Model) -> None:
+    """`InputError` unless the mass matrix of ``model`` is finite and its condition number below
+    `MAX_MASS_CONDITION` (the one check of the simulations and the stability maps, lumped models
+    and rigs alike), naming the lead angle that usually causes it."""
+    M = np.asarray(model.M, dtype=float)
+    condition = float(np.linalg.cond(M)) if np.all(np.isfinite(M)) else math.inf
+    require(
+        condition < MAX_MASS_CONDITION,
+        "mass matrix",
+        f"cond = {condition:.2g}",
+        "",
+        f"the mass matrix of the '{model.name}' model is singular to working precision; "
+        f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)",
     )
 
 

@@ -15,7 +15,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
+import unicodedata
 from dataclasses import asdict, dataclass, field, replace
 from importlib import resources
 from itertools import pairwise
@@ -68,10 +70,11 @@ def quantity(
     minimum: float | None = 0.0,
     strict: bool = True,
     maximum: float | None = None,
+    why: str = "",
 ) -> float:
     """``value`` (a number in SI or a ``"VALUE UNIT"`` string of ``kind``) in SI units; raises
     `InputError` naming ``origin.key`` unless it is finite and above ``minimum`` (``strict``: >,
-    else >=) and at most ``maximum``."""
+    else >=) and at most ``maximum``; ``why`` (the reason of the range) ends the message."""
     units = UNITS[kind]
     si_unit = next(iter(units))
     name = f"{origin}.{key}" if origin else key
@@ -84,10 +87,15 @@ def quantity(
             except ValueError:
                 number = None
         if number is None or match is None or match.group(2) not in units:
+            named = ", ".join(u for u in units if u)
             raise InputError(
-                f"{name} = {value!r} is invalid: expected a number in {si_unit or '1'}"
-                f" or a string 'VALUE UNIT' with UNIT one of "
-                f"{', '.join(u for u in units if u)}"
+                f"{name} = {value!r} is invalid: "
+                + (
+                    f"expected a number in {si_unit or '1'} or a string 'VALUE UNIT' with UNIT "
+                    f"one of {named}"
+                    if named
+                    else "expected a plain number (this key takes no unit)"
+                )
             )
         result = number * units[match.group(2)]
     elif isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -98,15 +106,101 @@ def quantity(
             + (f" or 'VALUE UNIT' ({', '.join(u for u in units if u)})" if len(units) > 1 else "")
         )
     shown = f"{name} = {value!r}"
+    reason = f" ({why})" if why else ""
     if not math.isfinite(result):
         raise InputError(f"{shown} is invalid: must be finite")
-    if minimum is not None and (result <= minimum if strict else result < minimum):
-        raise InputError(
-            f"{shown} is invalid: must be {'>' if strict else '>='} {minimum:g} {si_unit}".rstrip()
-        )
-    if maximum is not None and result > maximum:
-        raise InputError(f"{shown} is invalid: must be <= {maximum:g} {si_unit}".rstrip())
+    below = minimum is not None and (result <= minimum if strict else result < minimum)
+    if below or (maximum is not None and result > maximum):
+        parts = [] if minimum is None else [f"{'>' if strict else '>='} {minimum:g} {si_unit}"]
+        parts += [] if maximum is None else [f"<= {maximum:g} {si_unit}"]
+        if not below:  # the bound that the value breaks comes first
+            parts.reverse()
+        rule = " and ".join(part.rstrip() for part in parts)
+        raise InputError(f"{shown} is invalid: must be {rule}{reason}")
     return result
+
+
+@dataclass(frozen=True)
+class Range:
+    """The physical range of a rig file's quantity: ``low`` .. ``high`` in SI units (``open_low``:
+    ``low`` excluded) and why (ends the message of a value outside)."""
+
+    low: float
+    high: float
+    why: str
+    open_low: bool = True
+
+    def of(self, origin: str, key: str, value: Any, kind: str) -> float:
+        """`quantity` of ``value`` checked against this range."""
+        return quantity(
+            origin,
+            key,
+            value,
+            kind,
+            minimum=self.low,
+            strict=self.open_low,
+            maximum=self.high,
+            why=self.why,
+        )
+
+
+#: deepest measured depth of a rig's string and survey [m]: about 8 times the deepest borehole
+#: drilled (Kola SG-3, 12.26 km)
+MAX_DEPTH = 1e5
+#: the physical ranges of a rig file's quantities (docs/rigs.md §1): values outside them
+#: describe no drill string and would overflow the model's arithmetic (e.g. od^4)
+RANGES: dict[str, Range] = {
+    "length": Range(
+        0.01, MAX_DEPTH, "from a 1 cm spacer to about 8 x the deepest borehole, 12.26 km", False
+    ),
+    "od": Range(0.01, 2.0, "from 1 cm to the widest hole", open_low=False),
+    "hole": Range(0.025, 2.0, "bits from 1 in slim-hole coring bits to ~2 x the largest, 36 in"),
+    "modulus": Range(
+        1e9,
+        1e12,
+        "elastic moduli of solid tubulars: composites ~1e10 Pa to diamond 1.2e12 Pa",
+        open_low=False,
+    ),
+    "density": Range(
+        1e3,
+        2e4,
+        "tubular materials from composites ~1.5e3 to tungsten 1.93e4 kg/m^3",
+        open_low=False,
+    ),
+    "mud": Range(0.0, 3e3, "drilling fluids from air to the heaviest muds, ~2.6 sg (22 ppg)"),
+    "g": Range(1.0, 30.0, "gravity from the Moon's 1.62 to Jupiter's 24.8 m/s^2", open_low=False),
+    "rpm": Range(
+        RPM, 1000.0 * RPM, "drilling turns the bit at 1 to about 1000 rpm (mud motors)", False
+    ),
+    "force": Range(0.0, 1e8, "hook loads and weights on bit of rigs stay below ~1e7 N (1000 t)"),
+    "stress": Range(
+        1e6,
+        1e10,
+        "rock strengths and specific energies from 1 MPa to ~10 x the hardest rock's",
+        open_low=False,
+    ),
+    "coefficient": Range(0.0, 10.0, "the bit law's dimensionless numbers are of order 1"),
+    "mass": Range(0.0, 1e5, "a lumped body heavier than 100 t is heavier than a whole BHA"),
+    "inertia": Range(0.0, 1e4, "100 t at a radius of 0.3 m"),
+    "tool_mass": Range(1.0, 1e5, "each body of the AST is a piece of steel tubular", False),
+    "tool_inertia": Range(1e-3, 1e4, "each body of the AST is a piece of steel tubular", False),
+    "stiffness": Range(0.0, 1e10, "AST springs are ~1e5-1e7 N/m"),
+    "damping": Range(0.0, 1e9, "far above any string's or tool's damping", open_low=False),
+    "torsional_damping": Range(0.0, 1e7, "far above any bit's damping", open_low=False),
+    "mud_axial": Range(0.0, 1e6, "mud damping per metre of string is ~1 N s/m^2", open_low=False),
+    "mud_torsional": Range(0.0, 1e4, "mud damping per metre is ~1e-4 N s", open_low=False),
+    "retardation": Range(0.0, 1.0, "Kelvin-Voigt retardation times of steel are ~1 ms", False),
+    "stroke": Range(0.0, 10.0, "AST strokes are centimetres"),
+    "spline": Range(0.01, 1.0, "the spline lies in the tool's tubular body", open_low=False),
+    "lead_angle": Range(
+        0.1,
+        89.999,
+        "a spline's helix: below 0.1 deg its coupling 1 / alpha overwhelms the tool's masses",
+        open_low=False,
+    ),
+}
+#: most blades of a bit (PDC bits have 3 to ~12)
+MAX_BLADES = 32
 
 
 def _table(origin: str, value: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
@@ -331,7 +425,7 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
             f"{origin}.type = {kind!r} is invalid: expected one of "
             f"{', '.join(TUBULARS + (POINTS if bha else ()))}"
         )
-    od = quantity(origin, "od", _need(origin, table, "od"), "length")
+    od = RANGES["od"].of(origin, "od", _need(origin, table, "od"), "length")
     id_ = quantity(origin, "id", table.get("id", 0.0), "length", strict=False)
     if id_ >= od:
         raise InputError(
@@ -341,23 +435,31 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
     if not isinstance(rigid, bool):
         raise InputError(f"{origin}.rigid = {rigid!r} is invalid: expected true or false")
     joint = quantity(
-        origin, "tool_joint_od", table.get("tool_joint_od", 0.0), "length", strict=False
+        origin,
+        "tool_joint_od",
+        table.get("tool_joint_od", 0.0),
+        "length",
+        strict=False,
+        maximum=RANGES["hole"].high,
+        why="no tubular is wider than the widest hole",
     )
     if joint and joint < od:
         raise InputError(
             f"{origin}.tool_joint_od = {table['tool_joint_od']!r} is invalid: "
             f"must be at least od = {od:g} m"
         )
-    E = quantity(origin, "E", table.get("E", STEEL["E"]), "modulus")
-    G = quantity(origin, "G", table.get("G", STEEL["G"]), "modulus")
+    E = RANGES["modulus"].of(origin, "E", table.get("E", STEEL["E"]), "modulus")
+    G = RANGES["modulus"].of(origin, "G", table.get("G", STEEL["G"]), "modulus")
     return Section(
         kind=kind,
-        length=quantity(origin, "length", _need(origin, table, "length"), "length"),
+        length=RANGES["length"].of(origin, "length", _need(origin, table, "length"), "length"),
         od=od,
         id=id_,
         E=E,
         G=G,
-        density=quantity(origin, "density", table.get("density", STEEL["density"]), "density"),
+        density=RANGES["density"].of(
+            origin, "density", table.get("density", STEEL["density"]), "density"
+        ),
         tool_joint_od=joint,
         tool_joint_spacing=quantity(
             origin,
@@ -365,6 +467,7 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
             table.get("tool_joint_spacing", 0.0),
             "length",
             strict=False,
+            maximum=MAX_DEPTH,
         ),
         friction=quantity(
             origin, "friction", table.get("friction", 0.25), "ratio", strict=False, maximum=2.0
@@ -374,39 +477,57 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
     )
 
 
+def _body(origin: str, key: str, value: Any, kind: str) -> float:
+    """An optional lumped mass [kg] or inertia [kg m^2] (``kind``): >= 0 and in `RANGES`."""
+    limit = RANGES[kind]
+    return quantity(origin, key, value, kind, strict=False, maximum=limit.high, why=limit.why)
+
+
 def _stabilizer(origin: str, t: dict[str, Any]) -> Stabilizer:
     return Stabilizer(
         position=quantity(origin, "position", _need(origin, t, "position"), "length", strict=False),
-        blade_diameter=quantity(
+        blade_diameter=RANGES["od"].of(
             origin, "blade_diameter", _need(origin, t, "blade_diameter"), "length"
         ),
         friction=quantity(
             origin, "friction", t.get("friction", 0.3), "ratio", strict=False, maximum=2.0
         ),
-        mass=quantity(origin, "mass", t.get("mass", 0.0), "mass", strict=False),
-        inertia=quantity(origin, "inertia", t.get("inertia", 0.0), "inertia", strict=False),
+        mass=_body(origin, "mass", t.get("mass", 0.0), "mass"),
+        inertia=_body(origin, "inertia", t.get("inertia", 0.0), "inertia"),
     )
 
 
 def _ast(origin: str, t: dict[str, Any]) -> AntiStallTool:
-    def q(key: str, kind: str, default: Any = None, **kw: Any) -> float:
+    def q(key: str, kind: str, default: Any = None, limit: str = "", **kw: Any) -> float:
         if default is not None and key not in t:
             return float(default)
+        if limit:
+            kw.update(maximum=RANGES[limit].high, why=RANGES[limit].why)
         return quantity(origin, key, _need(origin, t, key), kind, **kw)
 
     tool = AntiStallTool(
         position=q("position", "length", strict=False),
-        lead_angle=q("lead_angle", "angle", maximum=89.999),
-        r_spline=q("r_spline", "length"),
-        K_b=q("spring_stiffness", "stiffness"),
-        D_b=q("damping", "damping", 0.0, strict=False),
-        upper_mass=q("upper_mass", "mass"),
-        lower_mass=q("lower_mass", "mass"),
-        upper_inertia=q("upper_inertia", "inertia"),
-        lower_inertia=q("lower_inertia", "inertia"),
-        stroke_closed=q("stroke_closed", "length", math.inf),
-        stroke_open=q("stroke_open", "length", math.inf),
-        preload=q("preload", "force", 0.0, strict=False),
+        lead_angle=RANGES["lead_angle"].of(
+            origin, "lead_angle", _need(origin, t, "lead_angle"), "angle"
+        ),
+        r_spline=RANGES["spline"].of(origin, "r_spline", _need(origin, t, "r_spline"), "length"),
+        K_b=q("spring_stiffness", "stiffness", limit="stiffness"),
+        D_b=q("damping", "damping", 0.0, limit="damping", strict=False),
+        upper_mass=RANGES["tool_mass"].of(
+            origin, "upper_mass", _need(origin, t, "upper_mass"), "mass"
+        ),
+        lower_mass=RANGES["tool_mass"].of(
+            origin, "lower_mass", _need(origin, t, "lower_mass"), "mass"
+        ),
+        upper_inertia=RANGES["tool_inertia"].of(
+            origin, "upper_inertia", _need(origin, t, "upper_inertia"), "inertia"
+        ),
+        lower_inertia=RANGES["tool_inertia"].of(
+            origin, "lower_inertia", _need(origin, t, "lower_inertia"), "inertia"
+        ),
+        stroke_closed=q("stroke_closed", "length", math.inf, limit="stroke"),
+        stroke_open=q("stroke_open", "length", math.inf, limit="stroke"),
+        preload=q("preload", "force", 0.0, limit="force", strict=False),
         restitution=q("restitution", "ratio", 0.0, strict=False, maximum=1.0),
     )
     if tool.preload > 0.0 and not math.isfinite(tool.stroke_closed):
@@ -415,6 +536,17 @@ def _ast(origin: str, t: dict[str, Any]) -> AntiStallTool:
             "it pushes the tool against; give stroke_closed (a finite travel > 0 m)"
         )
     return tool
+
+
+def _inclination(origin: str, value: Any) -> float:
+    """A station's inclination [deg] in [0, 180): 0 is vertical, 90 horizontal."""
+    inclination = quantity(origin, "inclination", value, "angle", strict=False)
+    if inclination >= 180.0:
+        raise InputError(
+            f"{origin}.inclination = {value!r} is invalid: must lie in [0, 180) deg (0 is "
+            "vertical, 90 horizontal; 180 would point the well straight up)"
+        )
+    return inclination
 
 
 def _survey(origin: str, t: dict[str, Any]) -> Survey:
@@ -435,26 +567,53 @@ def _survey(origin: str, t: dict[str, Any]) -> Survey:
             "[md, inclination_deg, azimuth_deg] triples"
         )
     rows = []
+    scale = UNITS["length"][unit]
     for k, station in enumerate(stations):
+        where = f"{origin}.stations[{k}]"
+        depth = station[0]
         rows.append(
             [
-                quantity(f"{origin}.stations[{k}]", name, value, "ratio", minimum=None)
-                for name, value in zip(("md", "inclination", "azimuth"), station, strict=True)
+                quantity(where, "md", depth, "length", strict=False, maximum=MAX_DEPTH)
+                if isinstance(depth, str)
+                else quantity(
+                    where,
+                    "md",
+                    depth,
+                    "ratio",
+                    strict=False,
+                    maximum=MAX_DEPTH / scale,
+                    why=f"in {unit}: {RANGES['length'].why}",
+                )
+                * scale,
+                _inclination(where, station[1]),
+                quantity(where, "azimuth", station[2], "angle", minimum=None),
             ]
         )
     data = np.array(rows)
-    md = data[:, 0] * UNITS["length"][unit]
+    md = data[:, 0]
     if md[0] != 0.0 or np.any(np.diff(md) <= 0):
         raise InputError(
             f"{origin}.stations is invalid: measured depths must start at 0 and "
             f"increase strictly, got {data[:, 0].tolist()}"
         )
-    if np.any(data[:, 1] < 0) or np.any(data[:, 1] > 180):
-        raise InputError(
-            f"{origin}.stations is invalid: inclinations must lie in [0, 180] deg, "
-            f"got {data[:, 1].tolist()}"
-        )
     return Survey(md=md, inclination=data[:, 1], azimuth=np.mod(data[:, 2], 360.0))
+
+
+#: longest name of a rig or of one of its components [characters]
+MAX_NAME = 200
+
+
+def _name(key: str, value: Any) -> str:
+    """A name: a string of at most `MAX_NAME` printable characters (no line breaks or other
+    control characters, which would split the one-line messages that quote it)."""
+    if not isinstance(value, str) or not value.strip():
+        raise InputError(f"{key} = {value!r} is invalid: expected a name (a non-empty string)")
+    if len(value) > MAX_NAME or any(unicodedata.category(c)[0] == "C" for c in value):
+        raise InputError(
+            f"{key} = {value!r} is invalid: a name is at most {MAX_NAME} printable characters "
+            "(no line breaks, tabs or other control characters)"
+        )
+    return value
 
 
 def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
@@ -470,6 +629,9 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         _section(f"string[{k}]", _table(f"string[{k}]", s, _SECTION_KEYS), False)
         for k, s in enumerate(strings)
     ]
+    for k, s in enumerate(strings):
+        if "name" in s:
+            _name(f"string[{k}].name", s["name"])
     if sections[0].rigid:
         raise InputError(
             "string[0].rigid = true is invalid: the top section must be elastic "
@@ -493,50 +655,69 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
             tool = _ast(where, _table(where, item, _AST_KEYS))
         else:
             sections.append(_section(where, _table(where, item, _SECTION_KEYS), True))
+        if "name" in item:
+            _name(f"{where}.name", item["name"])
     bit_t = _table("bit", _need(origin, document, "bit"), _BIT_KEYS)
     if ("radius" in bit_t) == ("diameter" in bit_t):
         raise InputError("bit: give exactly one of 'radius' and 'diameter'")
+    hole = RANGES["hole"]
     radius = (
-        quantity("bit", "radius", bit_t["radius"], "length")
+        Range(0.5 * hole.low, 0.5 * hole.high, hole.why).of(
+            "bit", "radius", bit_t["radius"], "length"
+        )
         if "radius" in bit_t
-        else 0.5 * quantity("bit", "diameter", bit_t["diameter"], "length")
+        else 0.5 * hole.of("bit", "diameter", bit_t["diameter"], "length")
     )
     blades = _need("bit", bit_t, "blades")
-    if not isinstance(blades, int) or isinstance(blades, bool) or blades < 1:
-        raise InputError(f"bit.blades = {blades!r} is invalid: expected an integer >= 1")
+    if not isinstance(blades, int) or isinstance(blades, bool) or not 1 <= blades <= MAX_BLADES:
+        raise InputError(
+            f"bit.blades = {blades!r} is invalid: expected an integer from 1 to {MAX_BLADES} "
+            "(PDC bits have 3 to about 12 blades)"
+        )
+
+    def law(key: str, kind: str, limit: str) -> float:
+        return RANGES[limit].of("bit", key, _need("bit", bit_t, key), kind)
+
     bit = Bit(
         radius=radius,
         blades=blades,
-        epsilon=quantity("bit", "epsilon", _need("bit", bit_t, "epsilon"), "modulus"),
-        zeta=quantity("bit", "zeta", _need("bit", bit_t, "zeta"), "ratio"),
-        sigma=quantity("bit", "sigma", _need("bit", bit_t, "sigma"), "modulus"),
-        l=quantity("bit", "l", _need("bit", bit_t, "l"), "length"),
-        mu=quantity("bit", "mu", _need("bit", bit_t, "mu"), "ratio"),
-        xi=quantity("bit", "xi", _need("bit", bit_t, "xi"), "ratio"),
-        mass=quantity("bit", "mass", bit_t.get("mass", 0.0), "mass", strict=False),
-        inertia=quantity("bit", "inertia", bit_t.get("inertia", 0.0), "inertia", strict=False),
-        axial_damping=quantity(
-            "bit", "axial_damping", bit_t.get("axial_damping", 0.0), "damping", strict=False
+        epsilon=law("epsilon", "modulus", "stress"),
+        zeta=law("zeta", "ratio", "coefficient"),
+        sigma=law("sigma", "modulus", "stress"),
+        l=Range(0.0, radius, "a wearflat is shorter than the bit's radius").of(
+            "bit", "l", _need("bit", bit_t, "l"), "length"
         ),
-        torsional_damping=quantity(
-            "bit",
-            "torsional_damping",
-            bit_t.get("torsional_damping", 0.0),
-            "torsional_damping",
-            strict=False,
+        mu=law("mu", "ratio", "coefficient"),
+        xi=law("xi", "ratio", "coefficient"),
+        mass=_body("bit", "mass", bit_t.get("mass", 0.0), "mass"),
+        inertia=_body("bit", "inertia", bit_t.get("inertia", 0.0), "inertia"),
+        axial_damping=RANGES["damping"].of(
+            "bit", "axial_damping", bit_t.get("axial_damping", 0.0), "damping"
+        ),
+        torsional_damping=RANGES["torsional_damping"].of(
+            "bit", "torsional_damping", bit_t.get("torsional_damping", 0.0), "torsional_damping"
         ),
     )
     mud = _table("mud", _need(origin, document, "mud"), ("density",))
-    mud_density = quantity("mud", "density", _need("mud", mud, "density"), "density")
+    mud_density = RANGES["mud"].of("mud", "density", _need("mud", mud, "density"), "density")
     top = _table("top_drive", _need(origin, document, "top_drive"), ("rpm", "wob", "hook_load"))
-    Omega0 = quantity("top_drive", "rpm", _need("top_drive", top, "rpm"), "speed")
-    if isinstance(top["rpm"], (int, float)):
-        Omega0 *= RPM  # a bare number is in RPM, as typed at a rig
+    speed = RANGES["rpm"]
+    Omega0 = (
+        Range(speed.low / RPM, speed.high / RPM, speed.why, False).of(
+            "top_drive", "rpm", top["rpm"], "ratio"
+        )
+        * RPM
+        if isinstance(_need("top_drive", top, "rpm"), (int, float))  # a bare number is RPM
+        else speed.of("top_drive", "rpm", top["rpm"], "speed")
+    )
     if ("wob" in top) == ("hook_load" in top):
         raise InputError("top_drive: give exactly one of 'wob' (W0 [N]) and 'hook_load' (H0 [N])")
-    W0 = quantity("top_drive", "wob", top["wob"], "force") if "wob" in top else None
+    force = RANGES["force"]
+    W0 = force.of("top_drive", "wob", top["wob"], "force") if "wob" in top else None
     hook = (
-        quantity("top_drive", "hook_load", top["hook_load"], "force", strict=False)
+        Range(0.0, force.high, force.why, open_low=False).of(
+            "top_drive", "hook_load", top["hook_load"], "force"
+        )
         if "hook_load" in top
         else None
     )
@@ -562,9 +743,9 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         if "element_length" in disc
         else None
     )
-    name = meta.get("name", origin)
+    name = _name("meta.name", meta["name"]) if "name" in meta else origin
     rig = Rig(
-        name=str(name),
+        name=name,
         sections=tuple(sections),
         stabilizers=tuple(stabilizers),
         ast=tool,
@@ -574,23 +755,18 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         W0=W0,
         hook_load=hook,
         survey=_survey("survey", _need(origin, document, "survey")),
-        axial_damping=quantity(
-            "damping", "axial", damping.get("axial", 0.0), "axial_damping_per_length", strict=False
+        axial_damping=RANGES["mud_axial"].of(
+            "damping", "axial", damping.get("axial", 0.0), "axial_damping_per_length"
         ),
-        torsional_damping=quantity(
-            "damping",
-            "torsional",
-            damping.get("torsional", 0.0),
-            "torsional_damping_per_length",
-            strict=False,
+        torsional_damping=RANGES["mud_torsional"].of(
+            "damping", "torsional", damping.get("torsional", 0.0), "torsional_damping_per_length"
         ),
-        g=quantity("well", "g", well.get("g", 9.81), "acceleration"),
-        stiffness_damping=quantity(
+        g=RANGES["g"].of("well", "g", well.get("g", 9.81), "acceleration"),
+        stiffness_damping=RANGES["retardation"].of(
             "damping",
             "stiffness_proportional",
             damping.get("stiffness_proportional", 0.0),
             "time",
-            strict=False,
         ),
         element_length=element_length,
         elements_per_section=per_section,
@@ -598,7 +774,66 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         source=origin,
     )
     _check_geometry(rig)
+    tables = [(f"string[{k}]", t) for k, t in enumerate(strings)]
+    ordered = [(f"bha[{k}]", t) for k, t in enumerate(bha)]
+    tables += [(k, t) for k, t in ordered if t.get("type") not in POINTS]
+    tables += [(k, t) for k, t in ordered if t.get("type") == "stabilizer"]
+    tables += [(k, t) for k, t in ordered if t.get("type") == "ast"]
+    _check_hole(rig, tables)
+    if rig.length > MAX_DEPTH:
+        raise InputError(
+            f"{origin}: the string is {rig.length:g} m long: at most {MAX_DEPTH:g} m "
+            f"({RANGES['length'].why})"
+        )
+    _check_weight(rig, document)
     return rig
+
+
+def _check_hole(rig: Rig, tables: list[tuple[str, dict[str, Any]]]) -> None:
+    """`InputError` naming the key unless every body fits the hole that the bit drills (its
+    diameter 2a along the whole well: no casing is modelled): each tubular's outer diameter and
+    tool joints below it, each stabilizer's blades at most equal to it (full gauge), the AST's
+    spline diameter 2 r_spline below it. ``tables``: (key, table) of each tubular, stabilizer and
+    the AST as in the file, in the order of ``rig.sections``, ``rig.stabilizers``, ``rig.ast``."""
+    hole = 2.0 * rig.bit.radius
+    bodies: list[tuple[str, float, bool]] = []  # (key, diameter [m], may equal the hole)
+    for section in rig.sections:
+        bodies += [("od", section.od, False), ("tool_joint_od", section.tool_joint_od, False)]
+    bodies += [("blade_diameter", s.blade_diameter, True) for s in rig.stabilizers]
+    if rig.ast is not None:
+        bodies.append(("r_spline", 2.0 * rig.ast.r_spline, False))
+    rows = [(key, table) for key, table in tables for _ in range(2 if "od" in table else 1)]
+    for (where, table), (key, diameter, gauge) in zip(rows, bodies, strict=True):
+        if diameter > hole + 1e-12 or (not gauge and diameter >= hole):
+            what = "the spline's diameter 2 r_spline" if key == "r_spline" else "it"
+            raise InputError(
+                f"{where}.{key} = {table.get(key)!r} is invalid: the body must fit the hole: "
+                f"{what} must be {'at most' if gauge else 'below'} the bit diameter {hole:g} m"
+            )
+
+
+def _check_weight(rig: Rig, document: dict[str, Any]) -> None:
+    """`InputError` naming the survey or the top drive's key unless the string's buoyed weight
+    along the well W_s [N] is > 0 (the string hangs downhole: the models need the weight that
+    the top drive holds back, W0 = W_s - H0, eq. 53) and a hook load H0 lies in [0, W_s) (W0 >
+    0). A weight on bit above W_s is allowed: the top drive then pushes (H0 < 0)."""
+    from drillstring.physics import string_model as sm  # (it imports this module)
+
+    structure = sm.discretise(rig, sm.Discretisation(elements_per_section=1))
+    W_s = sm.buoyed_weight(structure)
+    if not W_s > 0.0:
+        raise InputError(
+            f"survey.stations is invalid for rig '{rig.name}': the string's buoyed weight along "
+            f"the well is W_s = {W_s / 1e3:.6g} kN; it must be > 0 (the weight must point "
+            "downhole: inclinations beyond 90 deg turn it upward)"
+        )
+    if rig.hook_load is not None and not rig.hook_load < W_s:
+        given = document["top_drive"]["hook_load"]
+        raise InputError(
+            f"top_drive.hook_load = {given!r} is invalid for rig '{rig.name}': the hook load"
+            " must be below the string's buoyed weight along the well W_s = "
+            f"{W_s / 1e3:.6g} kN (the weight on bit W0 = W_s - H0 must be > 0)"
+        )
 
 
 def _check_geometry(rig: Rig) -> None:
@@ -619,13 +854,6 @@ def _check_geometry(rig: Rig) -> None:
         raise InputError(
             f"bha: point components must sit at distinct positions, got {positions} m above the bit"
         )
-    for s in rig.stabilizers:
-        if s.blade_diameter > 2.0 * rig.bit.radius + 1e-12:
-            raise InputError(
-                f"stabilizer at {s.position:g} m: blade_diameter = "
-                f"{s.blade_diameter:g} m is invalid: must not exceed the bit "
-                f"diameter {2 * rig.bit.radius:g} m"
-            )
     for k, section in enumerate(rig.sections):
         if section.density <= rig.mud_density:
             raise InputError(
@@ -768,10 +996,27 @@ def check_discretisation(
             )
 
 
+def example_name(value: str | Path, option: str = "rig") -> str | None:
+    """The built-in example (`EXAMPLES`) that ``value`` names, or None for a path: a str equal
+    to an example's name names it, a `Path` or any other str is a file. `InputError` for a bare
+    name that names both an example and a file in the current folder (write ``./NAME`` for the
+    file), naming ``option``."""
+    if not isinstance(value, str) or value not in EXAMPLES:
+        return None
+    if os.path.lexists(value):
+        raise InputError(
+            f"{option} = {value!r} is ambiguous: it names the built-in example '{value}' and the "
+            f"file '{os.path.abspath(value)}'; write ./{value} for the file, or rename the file "
+            "to use the example"
+        )
+    return value
+
+
 def load_rig(path: str | Path) -> Rig:
-    """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`)."""
+    """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`; see
+    `example_name`: a `Path` is always a file)."""
     origin = str(path)
-    if origin in EXAMPLES:
+    if example_name(path) is not None:
         document = parse_toml(
             resources.files("drillstring.physics").joinpath(f"data/rigs/{origin}.toml").read_bytes()
         )

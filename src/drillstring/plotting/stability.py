@@ -33,12 +33,23 @@ def overlay_points(
     sweep dataset (`drillstring.studies.sweep`: variables ``<variable>_vs_W0`` / ``_vs_Omega0``
     at the fixed other coordinate, or any variable over both W0 and Omega0) at the map's
     inclination and model/Delta case."""
+    attrs = stability.attrs
+    return overlay_values(
+        sweep, variable, str(attrs["model"]), float(attrs["Delta"]), float(attrs["inclination_deg"])
+    )
+
+
+def overlay_values(
+    sweep: xr.Dataset, variable: str, model: str, Delta: float, inclination: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`overlay_points` of a map of ``model`` at ``Delta`` [-] and ``inclination`` [deg], known
+    before the map is computed (so that the command checks ``--overlay`` before any work);
+    `InputError` if the sweep has no such points, or a variable outside `OVERLAYS`."""
     if variable not in OVERLAYS:
         raise InputError(
             f"overlay variable = {variable!r} is invalid: choose from {', '.join(OVERLAYS)}"
         )
-    case = _case_name(stability.attrs["model"], float(stability.attrs["Delta"]))
-    inclination = float(stability.attrs["inclination_deg"])
+    case = _case_name(model, Delta)
     W0s, Omega0s, values = [], [], []
     for key, data in sweep.data_vars.items():
         name = str(key)

@@ -115,7 +115,7 @@ def as_rig_setup(value: object, option: str = "model") -> RigSetup | None:
         isinstance(value, str)
         and (value in EXAMPLES or value.endswith(".toml") or os.path.lexists(value))
     ):
-        path = value if str(value) in EXAMPLES else Path(value)
+        path = value if isinstance(value, str) and value in EXAMPLES else Path(value)
         if isinstance(path, Path) and path.is_dir():
             raise InputError(f"{option} = '{path}' is invalid: a directory, not a rig file")
         return RigSetup(load_rig(path))

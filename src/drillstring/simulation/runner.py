@@ -29,7 +29,7 @@ from drillstring.numerics.integrator import (
     stability_limit,
 )
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
-from drillstring.physics.models import MODELS, Model, stiffest_frequency
+from drillstring.physics.models import MODELS, Model, require_regular_mass, stiffest_frequency
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
@@ -408,15 +408,7 @@ def solve(
     rig = problem.build_rig() if isinstance(problem.model, RigSetup) else None
     model = rig.model if rig is not None else problem.build()
     stop = problem.stop
-    condition = np.linalg.cond(model.M)
-    require(
-        condition < 1e12,
-        "mass matrix",
-        f"cond = {condition:.2g}",
-        "",
-        f"the mass matrix of the '{model.name}' model is singular to working precision; "
-        f"check the masses, inertias and the lead angle (now {model.params.lead_angle} deg)",
-    )
+    require_regular_mass(model)
     longest = stop.longest
     accuracy = stop.accuracy
     coarse_step = False

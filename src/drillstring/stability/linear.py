@@ -39,7 +39,7 @@ from scipy.optimize import brentq, least_squares
 from drillstring.errors import InputError, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
-from drillstring.physics.models import Model
+from drillstring.physics.models import Model, require_regular_mass
 from drillstring.physics.nominal import (
     NominalSolution,
     nominal_solution,
@@ -436,6 +436,7 @@ def stability_study(case: StabilityCase, W0: Sequence[float], Omega0: Sequence[f
         params = case.params if case.params is not None else load_parameters()
     require_drilling(params, float(W0s.min()))
     model = replace(case, params=params).build(float(W0s[0]), float(Omega0s[0]))  # validates
+    require_regular_mass(model)
     grid = Grid(
         (("W0", tuple(W0s.tolist())), ("Omega0", tuple(Omega0s.tolist()))),
         Point(

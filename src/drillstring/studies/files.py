@@ -12,7 +12,7 @@ from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import EXAMPLES, check_discretisation
+from drillstring.physics.rig import EXAMPLES, check_discretisation, quantity
 from drillstring.physics.string_model import Discretisation
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
@@ -46,7 +46,7 @@ COMMON_OPTIONS = {
     "max_duration": "number",
     "params": "path",
     "rig": "path",
-    "element_length": "number",
+    "element_length": "length",
     "elements_per_section": "integer",
 }
 #: the options of a rig's discretisation (`drillstring.physics.string_model.Discretisation`)
@@ -58,6 +58,7 @@ EXPECTED = {
     "cases": "a comma list or a list of case names",
     "path": "a file path",
     "integer": "an integer",
+    "length": "a number [m] or a string 'VALUE UNIT' (m, mm, cm, km, in, ft)",
 }
 
 
@@ -127,6 +128,8 @@ def _discretised(rig: RigSetup | None, options: dict[str, Any]) -> RigSetup | No
             "elements (give a rig)"
         )
     length, count = given.get("element_length"), given.get("elements_per_section")
+    if isinstance(length, str):  # "50 m", "150 ft": the units of a rig file
+        length = quantity("", "element_length", length, "length")
     check_discretisation(rig.rig, length, count)
     return replace(
         rig,
@@ -181,7 +184,8 @@ def study_from_options(
         params = load_parameters(Path(o["params"]))
     if "rig" in o and rig is None:
         require(isinstance(o["rig"], (str, Path)), "rig", o["rig"], "", f"write {EXPECTED['path']}")
-        rig = as_rig_setup(Path(o["rig"]), "rig")
+        named = o["rig"]
+        rig = as_rig_setup(named if named in EXAMPLES else Path(named), "rig")
     rig = _discretised(rig, o)
     max_duration = _number(o, "max_duration", "s") if "max_duration" in o else STUDY_MAX_DURATION
     require(max_duration > 0, "max_duration", max_duration, "s", "must be a finite number > 0")

@@ -88,6 +88,13 @@ COLUMNS = {
     ),
     "claims": ("key", "owner", "host", "pid", "expires"),
 }
+#: the schema objects of a store (type, name): its tables and their primary keys' indexes; a
+#: store holding anything else (a trigger that deletes rows, a view, another index) is refused
+OBJECTS = frozenset(
+    [("table", name) for name in TABLES] + [("index", f"sqlite_autoindex_{n}_1") for n in TABLES]
+)
+#: longest reason quoted from SQLite in a damaged store's message [characters]
+MAX_REASON = 200
 
 
 def default_store_path(output: str | Path) -> Path:
@@ -145,9 +152,13 @@ class Store:
             ) from None
 
     def damaged(self, reason: str) -> InputError:
-        """The error for a store that cannot be trusted: its path, why and what to do."""
+        """The error for a store that cannot be trusted: its path, why (the first problem, at
+        most `MAX_REASON` characters) and what to do."""
+        first = " ".join(reason.strip().splitlines()[0].split()) if reason.strip() else "?"
+        if len(first) > MAX_REASON:
+            first = first[: MAX_REASON - 3].rstrip() + "..."
         return InputError(
-            f"store '{self.path}' is damaged ({' '.join(reason.split())}): move "
+            f"store '{self.path}' is damaged ({first}): move "
             f"it away or delete it to recompute its points"
         )
 
@@ -190,7 +201,7 @@ class Store:
     def _check_or_create(self) -> None:
         check = [row[0] for row in self._db.execute("PRAGMA quick_check")]
         if check != ["ok"]:
-            raise self.damaged("; ".join(check[:3]))
+            raise self.damaged(str(check[0]) if check else "quick_check returned nothing")
         with self._transaction() as db:
             tables = {
                 name: sql
@@ -212,6 +223,15 @@ class Store:
                 name: tuple(row[1] for row in db.execute(f"PRAGMA table_info({name})"))
                 for name in tables
             }
+            objects = set(db.execute("SELECT type, name FROM sqlite_master"))
+            unknown = sorted(f"{kind} '{name}'" for kind, name in objects - OBJECTS)
+            if unknown:
+                raise InputError(
+                    f"store '{self.path}' has a foreign schema: it holds {unknown[0]}"
+                    + (f" and {len(unknown) - 1} more object(s)" if len(unknown) > 1 else "")
+                    + ", which a drillstring store never has: move it away or delete it to "
+                    "recompute, or name another file with --store"
+                )
             if identity != (APPLICATION_ID, FORMAT) or columns != COLUMNS:
                 raise InputError(
                     f"store '{self.path}' has a foreign schema (application id {identity[0]}, "
