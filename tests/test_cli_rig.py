@@ -358,12 +358,20 @@ def _rig_file(tmp_path, name: str, table: str = "", length: float | None = None)
 
 @pytest.fixture
 def no_work(monkeypatch):
-    """Any discretisation of a rig fails the test: a refusal must come before any work."""
+    """Any discretisation of a rig fails the test, but the one-element-per-section structure
+    that the loader's plausibility check of the string's weight reads (a few elements whatever
+    the file asks): a refusal must come before any work at the asked resolution."""
+    discretise = sm.discretise
+
+    def coarse_only(rig, discretisation=None, *args, **kwargs):
+        if discretisation == sm.Discretisation(elements_per_section=1):
+            return discretise(rig, discretisation, *args, **kwargs)
+        raise AssertionError("the rig was discretised before the refusal")
 
     def refuse(*args, **kwargs):
         raise AssertionError("the rig was discretised before the refusal")
 
-    monkeypatch.setattr(sm, "discretise", refuse)
+    monkeypatch.setattr(sm, "discretise", coarse_only)
     monkeypatch.setattr(sm, "build", refuse)
 
 
@@ -390,10 +398,10 @@ CAPPED_RIGS = [
     ),
     (
         "",
-        1e6,
+        6e4,  # (a 60 km string: below the 100 km of `physics.rig.MAX_DEPTH`)
         r"the default element length \(no \[discretisation\] in '[^']*capped\.toml'\) = 50\.0 m is "
-        r"invalid for rig 'deviated_ast': it cuts its 1\.00027e\+06 m of elastic string into "
-        r"2e\+04 elements; at most 1000 are allowed: give at least 1007 m",
+        r"invalid for rig 'deviated_ast': it cuts its 60270 m of elastic string into "
+        r"1\.21e\+03 elements; at most 1000 are allowed: give at least 60\.69 m",
     ),
 ]
 
@@ -404,7 +412,7 @@ def test_a_rig_file_s_own_discretisation_is_capped_before_any_work(
     capsys, tmp_path, monkeypatch, no_work, command, table, length, message
 ) -> None:
     """The rig file's [discretisation] table (one key out of range, or both keys) and the
-    default element length on a 1000 km string are refused with exit 2, naming the file and the
+    default element length on a 60 km string are refused with exit 2, naming the file and the
     key (or the default), the value and the range, before any discretisation, no file written."""
     rig = _rig_file(tmp_path, "capped.toml", table, length)
     out = tmp_path / "out"
@@ -451,7 +459,7 @@ def test_a_rig_file_s_own_discretisation_is_capped_before_any_work(
             'rig = "long.toml"\n',
             r"study file '[^']*study\.toml': rig = '[^']*long\.toml' is invalid: the default "
             r"element length \(no \[discretisation\]\) = 50\.0 m is invalid for rig "
-            r"'deviated_ast': it cuts its 1\.00027e\+06 m of elastic string into 2e\+04 elements",
+            r"'deviated_ast': it cuts its 60270 m of elastic string into 1\.21e\+03 elements",
         ),
     ],
 )
@@ -461,7 +469,7 @@ def test_a_study_file_s_discretisation_is_capped_before_any_work(
     """A study file's own options, and the rig file it names, go through the same cap: exit 2
     naming the study file, the key (and the rig file), the value and the range; nothing made."""
     _rig_file(tmp_path, "capped.toml", "elements_per_section = 1000000\n")
-    _rig_file(tmp_path, "long.toml", length=1e6)
+    _rig_file(tmp_path, "long.toml", length=6e4)
     study = tmp_path / "study.toml"
     study.write_text('kind = "sweep"\nwob = [190]\nrpm = [80]\n' + lines)
     out = tmp_path / "out"

@@ -774,6 +774,8 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         source=origin,
     )
     _check_geometry(rig)
+    if element_length is not None or per_section is not None:  # the table's own values
+        check_discretisation(rig, element_length, per_section, FILE_DISCRETISATION)
     tables = [(f"string[{k}]", t) for k, t in enumerate(strings)]
     ordered = [(f"bha[{k}]", t) for k, t in enumerate(bha)]
     tables += [(k, t) for k, t in ordered if t.get("type") not in POINTS]
@@ -786,8 +788,6 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
             f"({RANGES['length'].why})"
         )
     _check_weight(rig, document)
-    if element_length is not None or per_section is not None:  # the table's own values
-        check_discretisation(rig, element_length, per_section, FILE_DISCRETISATION)
     return rig
 
 
