@@ -1,5 +1,6 @@
 # Documentation site: `mkdocs build --strict` (CI) or `mkdocs serve` (local preview).
-# The hooks generate the API reference (one page per public module), the gallery (executes
+# The hooks generate the API reference (the user API, api/) and the developer reference (every
+# public module, dev/), the gallery (executes
 # docs/gallery/*.py) and check that every public name has a docstring; mkdocs-jupyter executes
 # the tutorials (docs/tutorials/*.py, jupytext percent format; DRILLSTRING_DOCS_EXECUTE=false skips
 # running them, for a quick preview). DRILLSTRING_DOCS_QUICK=1 selects
@@ -37,7 +38,8 @@ nav:
   - Theory: theory.md
   - Reproduction of the paper: reproduction.md
   - Performance: performance.md
-  # hooks/site.py adds "API reference" (one page per public module) here
+  # hooks/site.py adds "API reference" (the user API) and "Developer reference" (every public
+  # module) here
   - Changelog: changelog.md
   - Contributing: contributing.md
 
@@ -69,6 +71,9 @@ markdown_extensions:
       base_path: ["."]
       check_paths: true
 
+extra_css:
+  - stylesheets/extra.css
+
 extra_javascript:
   - javascripts/mathjax.js
   - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
@@ -87,13 +92,18 @@ plugins:
         python:
           paths: [src]
           options:
-            docstring_style: null
+            docstring_style: numpy  # "Parameters", "Returns", "Raises" sections as tables
+            docstring_section_style: table
             show_if_no_docstring: false
             filters: ["!^_"]
             members_order: source
             show_root_heading: true
             show_source: false
             show_signature_annotations: true
-            separate_signature: true
+            separate_signature: true  # formatted by ruff (the docs extra) at line_length
+            line_length: 80
+            signature_crossrefs: true
+            show_symbol_type_heading: true
+            show_symbol_type_toc: true
             merge_init_into_class: true
             heading_level: 2

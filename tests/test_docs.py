@@ -41,12 +41,8 @@ def _hooks() -> ModuleType:
 
 
 def _generated() -> set[Path]:
-    """Pages the site's hooks generate at build time: the gallery and the API reference."""
-    hooks = _hooks()
-    return {
-        DOCS / "gallery" / "index.md",
-        *(DOCS / hooks._api_page(module) for module in hooks.public_modules()),
-    }
+    """Pages the site's hooks generate at build time: the gallery and the two references."""
+    return {DOCS / "gallery" / "index.md", *(DOCS / page for page in _hooks().reference_paths())}
 
 
 def _slug(heading: str) -> str:
@@ -154,16 +150,103 @@ def test_every_public_name_has_a_docstring() -> None:
     assert _hooks().undocumented() == []
 
 
-def test_api_reference_covers_every_public_module() -> None:
-    """Every module of the package is in the API reference unless it is private, the command
-    line or the compiled kernel; new modules join without a change to the docs."""
+def test_developer_reference_covers_every_public_module() -> None:
+    """Every module of the package is in the developer reference unless it is private, the
+    command line or the compiled kernel; new modules join without a change to the docs."""
     hooks = _hooks()
     modules = hooks.public_modules()
     assert "drillstring" in modules and "drillstring.simulation.runner" in modules
     assert not [m for m in modules if "._" in m or m.startswith(hooks.NOT_API)]
-    page = hooks.api_page("drillstring")
+    pages = hooks.reference_pages()
+    assert all(hooks._dev_page(m) in pages for m in modules)
+    page = pages[hooks._dev_page("drillstring.studies")]
+    studies = importlib.import_module("drillstring.studies")
+    assert all(f"[`{name}`]" in page for name in studies.__all__)
+
+
+#: the user API reference: exactly these modules, in this order
+USER_MODULES = [
+    "drillstring",
+    "drillstring.studies",
+    "drillstring.stability.linear",
+    "drillstring.physics.rig",
+    "drillstring.plotting.responses",
+    "drillstring.plotting.studies",
+    "drillstring.plotting.stability",
+    "drillstring.plotting.rigs",
+]
+#: what a user reads first: the names these import or call must be on a user page
+USER_TEXTS = [ROOT / "README.md", DOCS / "getting-started.md", *DOCS.glob("tutorials/*.py")]
+
+
+def _user_page_names(hooks: ModuleType) -> dict[str, set[str]]:
+    """Module -> the names its user page documents (its `::: module.name` lines)."""
+    found = {}
+    for module in hooks.USER_API:
+        page = hooks.user_page(module)
+        found[module] = {
+            path.rpartition(".")[2]
+            for path in re.findall(rf"^::: ({re.escape(module)}\.[\w.]+)$", page, re.MULTILINE)
+        }
+        assert found[module], f"the user page of {module} documents its names"
+    return found
+
+
+def test_user_api_reference_lists_exactly_the_user_modules() -> None:
+    """The "API reference" section of the navigation has the user modules and nothing else;
+    the internals are in the "Developer reference" section."""
+    hooks = _hooks()
+    config = hooks.on_config({"nav": [{"User guide": []}, {"Changelog": "changelog.md"}]})
+    nav = {key: value for entry in config["nav"] for key, value in entry.items()}
+    user = [next(iter(entry)) for entry in nav["API reference"]]
+    assert user == USER_MODULES
+    assert nav["API reference"][0]["drillstring"] == "api/index.md"
+    developer = []
+    for entry in nav["Developer reference"]:
+        ((name, value),) = entry.items()
+        developer += [next(iter(e)) for e in value] if isinstance(value, list) else [name]
+    assert sorted(developer) == sorted(hooks.public_modules())
+    assert len(nav["Developer reference"]) < 15, "the developer reference is grouped by package"
+    assert "drillstring.studies.keys" in developer and "drillstring.studies.keys" not in user
+
+
+def test_every_public_name_of_drillstring_is_on_a_user_page() -> None:
+    hooks = _hooks()
     root = importlib.import_module("drillstring")
-    assert all(f"[`{name}`]" in page for name in root.__all__)
+    names = _user_page_names(hooks)["drillstring"]
+    assert names == {n for n in root.__all__ if not n.startswith("_")}
+    page = hooks.user_page("drillstring")
+    assert all(f"drillstring.{n}" in page for n in root.__all__ if n.startswith("_"))
+
+
+def test_every_name_the_readme_and_tutorials_use_is_on_a_user_page() -> None:
+    """`from drillstring.X import Y` and `ds.Y` in README.md, getting-started and the
+    tutorials name only what the API reference documents (the rule of `USER_API`), and every
+    name on a user page is documented in exactly one place (the developer page links it)."""
+    hooks = _hooks()
+    names = _user_page_names(hooks)
+    used = set()
+    for path in USER_TEXTS:
+        text = path.read_text()
+        for module, imported in FROM_IMPORT.findall(text):
+            for name in (n.strip() for n in imported.split(",") if n.strip()):
+                if module == "drillstring" and name in hooks.USER_API:
+                    continue
+                if f"{module}.{name}" in hooks.USER_API:  # a module, e.g. drillstring.studies
+                    continue
+                used.add((module, name))
+        used |= {("drillstring", n) for n in re.findall(r"\bds\.([A-Za-z_]\w*)", text)}
+    missing = sorted(f"{m}.{n}" for m, n in used if n not in names.get(m, set()))
+    assert not missing, f"used by README/tutorials but not on a user page: {missing}"
+    pages = hooks.reference_pages()
+    for module in hooks.public_modules():
+        page = pages[hooks._dev_page(module)]
+        listed = re.search(r"^      members: \[(.*)\]$", page, re.MULTILINE)
+        members = {m.strip() for m in listed.group(1).split(",")} if listed else set()
+        for where, user in hooks._user_objects().items():
+            if where.rpartition(".")[0] == module:
+                assert where.rpartition(".")[2] not in members, f"{where} documented twice"
+                assert f"[{user}]" in page or hasattr(importlib.import_module(module), "__path__")
 
 
 def test_citation_names_this_version_and_the_paper() -> None:

@@ -1,19 +1,34 @@
 """MkDocs hooks of the documentation site (mkdocs.yml `hooks:`).
 
 * `on_config`: fails the build when a public name has no docstring (`undocumented`), adds the
-  API reference to the navigation (one page per module of `public_modules`) and the rigs page
-  when docs/rigs.md exists.
-* `on_files`: generates the API pages (mkdocstrings `::: module`) and the gallery: every script
-  docs/gallery/*.py is executed in one namespace (later scripts may use the results of earlier
-  ones), its figure `fig` is written as PNG, and docs/gallery/index.md shows each figure with the
-  code that made it.
+  two reference sections to the navigation and the rigs page when docs/rigs.md exists.
+* `on_files`: generates the reference pages (mkdocstrings `::: module`) and the gallery: every
+  script docs/gallery/*.py is executed in one namespace (later scripts may use the results of
+  earlier ones), its figure `fig` is written as PNG, and docs/gallery/index.md shows each figure
+  with the code that made it.
 
-`public_modules` and `undocumented` are also used by tests/test_docs.py.
+Two reference sections, every object documented once:
+
+* **API reference** (pages api/*.md, `user_page`): the names a user's code calls. The rule: a
+  name is user API if README.md, docs/getting-started.md, a tutorial or the user guide imports
+  or calls it, or if a user API function takes or returns it (`Problem` for `solve`, the result
+  classes); that is every name of `drillstring.__all__`, the study entry points of
+  `drillstring.studies`, the stability map of `drillstring.stability.linear`, the rig loading
+  functions of `drillstring.physics.rig` and the figure functions of `drillstring.plotting.*`.
+  `USER_API` lists them by module; tests/test_docs.py checks that every name those pages import
+  is on a user page.
+* **Developer reference** (pages dev/*.md, `developer_page`): every module of `public_modules`
+  with its remaining public members (internals: kernels' drivers, keys, store, analysis...); a
+  member on a user page is linked there, not repeated.
+
+`public_modules`, `USER_API`, `user_names` and `undocumented` are also used by
+tests/test_docs.py.
 """
 
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import inspect
 import io
@@ -31,10 +46,84 @@ GALLERY = DOCS / "gallery"
 NOT_API = ("drillstring.cli", "drillstring.numerics.kernel")
 
 
+#: the user API reference: module -> the names its page documents, in this order (the order of
+#: a user's work: run, inputs, results, then the lesser names); see the module docstring for
+#: the rule. `drillstring` lists its whole `__all__` (tests/test_docs.py checks it).
+USER_API: dict[str, tuple[str, ...]] = {
+    "drillstring": (
+        "simulate",
+        "solve",
+        "Problem",
+        "Scenario",
+        "OperatingConditions",
+        "StoppingRule",
+        "SimulationResult",
+        "Status",
+        "build_model",
+        "Model",
+        "MODELS",
+        "Parameters",
+        "load_parameters",
+        "resolve_parameters",
+        "SolverSettings",
+        "METHODS",
+        "Method",
+        "RPM",
+        "SCENARIO_FIELDS",
+        "InputError",
+    ),
+    "drillstring.studies": (
+        "sweep_study",
+        "design_study",
+        "headline_study",
+        "run_study",
+        "run_studies",
+        "sweep",
+        "design",
+        "Study",
+        "Grid",
+        "StudyOutcome",
+        "Point",
+        "run_point",
+        "Simulation",
+        "RigSimulation",
+        "PointResult",
+        "best_designs",
+        "Design",
+        "robust_design",
+        "RobustDesign",
+        "save",
+        "load",
+        "SWEEP_DEFAULTS",
+        "DESIGN_DEFAULTS",
+    ),
+    "drillstring.stability.linear": (
+        "StabilityCase",
+        "stability_map",
+        "stability_study",
+        "Linearisation",
+        "check_against_simulation",
+        "SimulationCheck",
+    ),
+    "drillstring.physics.rig": ("load_rig", "parse_rig", "check_discretisation", "with_ast", "Rig"),
+    "drillstring.plotting.responses": ("time_response", "save"),
+    "drillstring.plotting.studies": (
+        "plot_dataset",
+        "sweep_figure",
+        "design_figure",
+        "time_response_figure",
+        "dataset_figures",
+    ),
+    "drillstring.plotting.stability": ("growth_rate_map",),
+    "drillstring.plotting.rigs": ("rig_profile",),
+}
+
+
+@functools.cache
 def public_modules() -> list[str]:
     """Every module of the package whose name has no part starting with "_", less `NOT_API`."""
     package = importlib.import_module("drillstring")
-    names = [
+    names: list[str] = [
         "drillstring",
         *sorted(info.name for info in pkgutil.walk_packages(package.__path__, "drillstring.")),
     ]
@@ -95,10 +184,65 @@ def undocumented() -> list[str]:
     return sorted(set(missing))
 
 
+def _page(section: str, module: str) -> str:
+    return f"{section}/{module.removeprefix('drillstring').strip('.') or 'index'}.md"
+
+
 def _api_page(module: str) -> str:
-    return f"api/{module.removeprefix('drillstring').strip('.') or 'index'}.md"
+    """Path of a module's page in the API reference (user)."""
+    return _page("api", module)
 
 
+def _dev_page(module: str) -> str:
+    """Path of a module's page in the developer reference."""
+    return _page("dev", module)
+
+
+def user_names(module: str) -> list[str]:
+    """The names documented on the user page of ``module`` (`USER_API`)."""
+    return list(USER_API[module])
+
+
+@functools.cache
+def _user_objects() -> dict[str, str]:
+    """Where each user API object is defined -> the user page's identifier of it:
+    "defining_module.name" -> "user_module.name"."""
+    found = {}
+    for module in USER_API:
+        package = importlib.import_module(module)
+        for name in user_names(module):
+            where = _defining_module(module, name, getattr(package, name))
+            found[f"{where}.{name}"] = _user_identifier(module, name)
+    return found
+
+
+def _user_identifier(module: str, name: str) -> str:
+    """The identifier a user page documents ``module.name`` under: that path, unless it is
+    also a submodule's name (`drillstring.studies.design`), then where it is defined."""
+    path = f"{module}.{name}"
+    if path not in public_modules():
+        return path
+    return (
+        f"{_defining_module(module, name, getattr(importlib.import_module(module), name))}.{name}"
+    )
+
+
+def _members(module: str) -> list[str]:
+    """The public members ``module`` defines, in source order: its top-level functions,
+    classes and assigned names (what mkdocstrings documents; imports left out)."""
+    tree = ast.parse(inspect.getsource(importlib.import_module(module)))
+    names = []
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.append(node.name)
+        elif isinstance(node, ast.Assign):
+            names += [t.id for t in node.targets if isinstance(t, ast.Name)]
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.append(node.target.id)
+    return [n for n in dict.fromkeys(names) if not n.startswith("_")]
+
+
+@functools.cache
 def _assigns(module: str, name: str) -> bool:
     """True if the source of ``module`` assigns ``name`` at its top level."""
     source = inspect.getsource(importlib.import_module(module))
@@ -130,41 +274,142 @@ def _defining_module(package: str, name: str, value: Any) -> str:
     )
 
 
-def api_page(module: str) -> str:
-    """Markdown of a module's API page. A package's page has its docstring and a table of the
-    names it re-exports, each linked to where it is documented (no duplicate entries); a
-    module's page documents its members."""
-    value = importlib.import_module(module)
-    if not hasattr(value, "__path__"):
-        return f"# `{module}`\n\n::: {module}\n"
+def _options(members: list[str], **more: object) -> list[str]:
+    """The mkdocstrings options block of a `::: module` line: exactly ``members``."""
     lines = [
-        f"# `{module}`\n",
-        f"::: {module}",
         "    options:",
-        "      members: false",
-        "      show_root_heading: false\n",
+        f"      members: [{', '.join(members)}]" if members else "      members: false",
     ]
-    names = list(getattr(value, "__all__", ()))
-    if names:
-        lines += ["| name | documented in |", "|---|---|"]
-        for name in names:
-            obj = getattr(value, name)
-            where = _defining_module(module, name, obj)
-            target = (
-                f"{where}.{name}"
-                if where != module
-                and (inspect.isfunction(inspect.unwrap(obj)) or inspect.isclass(obj))
-                else where
-            )
-            lines.append(f"| [`{name}`][{target}] | `{where}` |")
-    children = [
-        m
-        for m in public_modules()
-        if m.startswith(module + ".") and "." not in m[len(module) + 1 :]
-    ]
-    if children:
-        lines += ["", "Modules: " + ", ".join(f"[`{m}`][{m}]" for m in children) + "."]
+    lines += [f"      {k}: {str(v).lower() if isinstance(v, bool) else v}" for k, v in more.items()]
+    return lines
+
+
+def _link(source: str, target: str) -> str:
+    """Relative link from the generated page ``source`` to the page ``target``."""
+    return "../" * source.count("/") + target
+
+
+#: options of every name on a user page: its short name as heading, no value dumps of constants
+USER_MEMBER = {"heading_level": 2, "show_root_full_path": False, "show_attribute_values": False}
+
+
+def user_page(module: str) -> str:
+    """Markdown of a module's page in the API reference: its docstring (the page's title is
+    the module's heading), then each of its user names (`user_names`) in full, in order."""
+    page = _api_page(module)
+    lines = [f"::: {module}", *_options([], heading_level=1), ""]
+    for name in user_names(module):
+        lines += [f"::: {_user_identifier(module, name)}", *_options_only(USER_MEMBER), ""]
+    if module == "drillstring":
+        lines += [
+            "`drillstring.__version__` is the package version (a `str`, as "
+            "`drillstring --version` prints it).\n",
+            "The modules that define these names, with their internals, are in the "
+            f"[developer reference]({_link(page, _dev_page('drillstring'))}).",
+        ]
+    else:
+        lines.append(
+            f"The other public names of `{module}` are in the developer reference: "
+            f"[`{module}`]({_link(page, _dev_page(module))})."
+        )
     return "\n".join(lines) + "\n"
+
+
+def _options_only(options: dict[str, object]) -> list[str]:
+    return ["    options:", *(f"      {k}: {str(v).lower()}" for k, v in options.items())]
+
+
+def developer_page(module: str) -> str:
+    """Markdown of a module's page in the developer reference. A package's page has its
+    docstring and a table of the names it re-exports, each linked to where it is documented;
+    a module's page documents its public members less those on a user page, which are linked
+    there (every object is documented once)."""
+    value = importlib.import_module(module)
+    user = _user_objects()
+    page = _dev_page(module)
+    # a module with a user page has its heading (and its docstring) there
+    root: dict[str, object] = (
+        {"show_root_heading": False, "show_root_toc_entry": False}
+        if module in USER_API
+        else {"heading_level": 1}
+    )
+    lines = []
+    if module in USER_API:
+        lines.append(f"# `{module}`\n")
+        lines.append(
+            f"The user API of this module is on its [API reference page]"
+            f"({_link(page, _api_page(module))}).\n"
+        )
+    if hasattr(value, "__path__"):
+        lines += [f"::: {module}", *_options([], **root), ""]
+        names = [n for n in getattr(value, "__all__", ()) if not n.startswith("_")]
+        if names:
+            lines += ["| name | documented in |", "|---|---|"]
+            for name in names:
+                obj = getattr(value, name)
+                where = _defining_module(module, name, obj)
+                documented = user.get(f"{where}.{name}")
+                target = (
+                    documented
+                    if documented is not None
+                    else f"{where}.{name}"
+                    if where != module
+                    and (inspect.isfunction(inspect.unwrap(obj)) or inspect.isclass(obj))
+                    else where
+                )
+                section = "API reference" if documented is not None else f"`{where}`"
+                lines.append(f"| [`{name}`][{target}] | {section} |")
+        children = [
+            m
+            for m in public_modules()
+            if m.startswith(module + ".") and "." not in m[len(module) + 1 :]
+        ]
+        if children:
+            lines += [
+                "",
+                "Modules: "
+                + ", ".join(f"[`{m}`]({_link(page, _dev_page(m))})" for m in children)
+                + ".",
+            ]
+        return "\n".join(lines) + "\n"
+    members = _members(module)
+    elsewhere = [n for n in members if f"{module}.{n}" in user]
+    rest = [n for n in members if n not in elsewhere]
+    lines += [f"::: {module}", *_options(rest, **root), ""]
+    if elsewhere:
+        lines.append(
+            "Documented in the API reference: "
+            + ", ".join(f"[`{n}`][{user[f'{module}.{n}']}]" for n in elsewhere)
+            + "."
+        )
+    return "\n".join(lines) + "\n"
+
+
+def reference_paths() -> list[str]:
+    """The paths of the generated reference pages (user, then developer)."""
+    return [*map(_api_page, USER_API), *map(_dev_page, public_modules())]
+
+
+def reference_pages() -> dict[str, str]:
+    """Every generated reference page by path: the user pages, then the developer pages."""
+    pages = {_api_page(module): user_page(module) for module in USER_API}
+    pages.update({_dev_page(module): developer_page(module) for module in public_modules()})
+    return pages
+
+
+def developer_nav() -> list[dict[str, Any]]:
+    """The developer reference's navigation: the package, its base modules, then one
+    collapsed group per subpackage (the sidebar stays short)."""
+    modules = public_modules()
+    packages = [
+        m for m in modules if m.count(".") == 1 and hasattr(importlib.import_module(m), "__path__")
+    ]
+    nav: list[dict[str, Any]] = [{"drillstring": _dev_page("drillstring")}]
+    nav += [{m: _dev_page(m)} for m in modules if m.count(".") == 1 and m not in packages]
+    for package in packages:
+        members = [m for m in modules if m == package or m.startswith(package + ".")]
+        nav.append({package: [{m: _dev_page(m)} for m in members]})
+    return nav
 
 
 def on_config(config: Any) -> Any:
@@ -177,9 +422,9 @@ def on_config(config: Any) -> Any:
             "them): " + ", ".join(missing)
         )
     nav = config["nav"]
-    api = [{name: _api_page(name)} for name in public_modules()]
     at = next(i for i, entry in enumerate(nav) if "Changelog" in entry)
-    nav.insert(at, {"API reference": api})
+    nav.insert(at, {"API reference": [{name: _api_page(name)} for name in USER_API]})
+    nav.insert(at + 1, {"Developer reference": developer_nav()})
     if (DOCS / "rigs.md").exists():
         guide = next(entry for entry in nav if "User guide" in entry)["User guide"]
         guide.append({"Rigs": "rigs.md"})
@@ -234,8 +479,8 @@ def gallery() -> dict[str, str | bytes]:
 def on_files(files: Any, config: Any) -> Any:
     from mkdocs.structure.files import File
 
-    for module in public_modules():
-        files.append(File.generated(config, _api_page(module), content=api_page(module)))
+    for path, content in reference_pages().items():
+        files.append(File.generated(config, path, content=content))
     for path, content in gallery().items():
         files.append(File.generated(config, path, content=content))
     return files

@@ -1,10 +1,11 @@
 # %% [markdown]
 # # Is steady drilling stable here?
 #
-# Steady drilling, the bit turning at the top-drive speed and advancing at a constant rate, is a
-# solution of the model (the nominal solution, eq. 32 of the paper). Whether the string stays
-# there or vibrates into stick-slip is decided by the roots of its linearised delay equation
-# ([theory §9](../../theory/#9-linear-stability-of-steady-drilling)). This tutorial maps the
+# Steady drilling, the bit turning at the top-drive speed and advancing at a constant
+# rate, is a solution of the model (the nominal solution, eq. 32 of the paper). Whether
+# the string stays there or vibrates into stick-slip is decided by the roots of its
+# linearised delay equation ([theory
+# §9](../../theory/#9-linear-stability-of-steady-drilling)). This tutorial maps the
 # growth rate of the rightmost root over weight on bit and rotary speed, puts simulated
 # results on top of the map, and checks one point against a simulation.
 
@@ -27,8 +28,8 @@ Omega0_grid = np.linspace(30, 150, size) * ds.RPM
 # %% [markdown]
 # ## The map at the paper's parameters
 #
-# Red is unstable (small vibrations grow), blue stable; the black line, where present, is the
-# stability boundary Re s = 0. A map of 30 x 30 points takes about a second.
+# Red is unstable (small vibrations grow), blue stable; the black line, where present,
+# is the stability boundary Re s = 0. A map of 30 x 30 points takes about a second.
 
 # %%
 case = StabilityCase(model="benchmark", inclination=0.0)
@@ -38,12 +39,14 @@ print(
     f"{float(growth['growth_rate'].max()):.2f} 1/s"
 )
 fig = growth_rate_map(growth)
+fig.set_dpi(144)  # sharp at the page's width
 fig
 
 # %% [markdown]
-# Steady drilling is unstable over the paper's whole range: the axial mode grows within a
-# second, so every simulation ends in a limit cycle. The simulated stick fraction of a sweep,
-# drawn on top, shows how strongly the bit sticks in the limit cycle that follows.
+# Steady drilling is unstable over the paper's whole range: the axial mode grows within
+# a second, so every simulation ends in a limit cycle. The simulated stick fraction of a
+# sweep, drawn on top, shows how strongly the bit sticks in the limit cycle that
+# follows.
 
 # %%
 W0_axis = [170e3, 200e3] if QUICK else [165e3, 185e3, 205e3, 225e3]
@@ -64,12 +67,15 @@ fig
 # %% [markdown]
 # ## Where steady drilling is stable
 #
-# Much more damping along the string (D = 3 MN s/m, D_Φ = 200 N m s/rad) moves the boundary
-# into the map: at low speed and low weight on bit steady drilling becomes stable.
+# Much more damping along the string (D = 3 MN s/m, D_Φ = 200 N m s/rad) moves the
+# boundary into the map: at low speed and low weight on bit steady drilling becomes
+# stable.
 
 # %%
 damped = ds.load_parameters().with_values(D=3e6, D_Phi=200.0)
-damped_growth = stability_map(StabilityCase(model="benchmark", params=damped), W0_grid, Omega0_grid)
+damped_growth = stability_map(
+    StabilityCase(model="benchmark", params=damped), W0_grid, Omega0_grid
+)
 fig = growth_rate_map(damped_growth)
 fig
 
@@ -77,20 +83,25 @@ fig
 # ## Checked by a simulation
 #
 # At a stable point a simulation from the paper's initial perturbation returns to steady
-# drilling: the deviation of the bit speed from the top-drive speed decays at the predicted
-# rate.
+# drilling: the deviation of the bit speed from the top-drive speed decays at the
+# predicted rate.
 
 # %%
 W0, Omega0 = 192e3, 80 * ds.RPM
 point = damped_growth.sel(W0=W0, Omega0=Omega0, method="nearest")
 sigma = float(point["growth_rate"])
 run = ds.simulate(
-    "benchmark", W0=float(point["W0"]), Omega0=float(point["Omega0"]), params=damped, duration=20.0
+    "benchmark",
+    W0=float(point["W0"]),
+    Omega0=float(point["Omega0"]),
+    params=damped,
+    duration=20.0,
 )
 tr = run.trajectory
 deviation = np.abs(tr.bit_speed - float(point["Omega0"]))
 early, late = deviation[(tr.t > 9) & (tr.t < 11)].max(), deviation[tr.t > 18].max()
 print(
     f"predicted growth rate {sigma:.3f} 1/s: the deviation should shrink by about "
-    f"{np.exp(sigma * 8.5):.1e} from t = 10 s to t = 18.5 s; simulated {late / early:.1e}"
+    f"{np.exp(sigma * 8.5):.1e} from t = 10 s to t = 18.5 s; "
+    f"simulated {late / early:.1e}"
 )

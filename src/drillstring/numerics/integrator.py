@@ -68,22 +68,36 @@ STOP_GAP_SLACK = 1e-12
 class SolverSettings:
     """Numerical settings of the time-stepper.
 
-    dt: step size [s]; None chooses `default_dt` for the model and ``step_rtol``.
-    tol: stopping tolerance of the block Gauss-Seidel iteration between the exact blocks, in
-        each law's own units (`kernel.solve_laws`); the former 1e-10 of W_f dt was 1.4e-9 of the
-        torque impulse's own scale c W_f dt, which 1e-9 keeps for every law.
-    max_iter: most block Gauss-Seidel sweeps per step (counted when reached).
-    certificate_tol: a step is certified when the natural-map residual of every law, divided by
-        that law's own impulse scale, is at most this (`kernel.law_residual`); uncertified steps
-        give the status `nonconverged`.
-    work_integrals: accumulate the exact discrete work of each force term (docs/theory.md §4.2,
+    Every value is checked on creation (`InputError` names it and its valid range).
+
+    Parameters
+    ----------
+    dt
+        Step size [s], > 0; None chooses `default_dt` for the model and ``step_rtol``.
+    tol
+        Stopping tolerance of the block Gauss-Seidel iteration between the exact blocks, in
+        each law's own units (`kernel.solve_laws`) [-], in (0, 1); the former 1e-10 of W_f dt
+        was 1.4e-9 of the torque impulse's own scale c W_f dt, which 1e-9 keeps for every law.
+    max_iter
+        Most block Gauss-Seidel sweeps per step (counted when reached), an integer >= 1.
+    certificate_tol
+        A step is certified when the natural-map residual of every law, divided by that law's
+        own impulse scale, is at most this (`kernel.law_residual`) [-], in (0, 1); uncertified
+        steps give the status `nonconverged`.
+    work_integrals
+        Accumulate the exact discrete work of each force term (docs/theory.md §4.2,
         `Channels.cum_work`; zero when off, which saves a few ns per step).
-    record_interval: spacing of the stored time series [s] (averages use exact running integrals,
-        so this only affects plots, the cycle markers and min/max speeds).
-    stick_speed: |Phi_b'| below which the bit counts as stuck [rad/s].
-    backward_speed: Phi_b' below minus this counts as backward rotation [rad/s].
-    step_rtol: accuracy target of the default step: ROP and efficiency within this relative
-        error of their converged values (`default_dt`; unused when ``dt`` is given).
+    record_interval
+        Spacing of the stored time series [s], > 0 (averages use exact running integrals, so
+        this only affects plots, the cycle markers and min/max speeds).
+    stick_speed
+        |Phi_b'| below which the bit counts as stuck [rad/s], > 0.
+    backward_speed
+        Phi_b' below minus this counts as backward rotation [rad/s], > 0.
+    step_rtol
+        Accuracy target of the default step [-], in [1e-6, 0.1]: ROP and efficiency within
+        this relative error of their converged values (`default_dt`; unused when ``dt`` is
+        given).
     """
 
     dt: float | None = None

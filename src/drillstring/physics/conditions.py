@@ -16,7 +16,8 @@ from typing import Any
 
 from drillstring.errors import InputError, as_float, closest_key_hint, require
 
-RPM = 2.0 * math.pi / 60.0  #: rad/s per revolution per minute
+RPM = 2.0 * math.pi / 60.0
+"""One revolution per minute in rad/s (2 pi / 60): ``80 * RPM`` is 80 RPM in SI units."""
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,6 @@ def _shown(value: object, number: float) -> object:
     return value if type(value) in (int, float) else number
 
 
-#: every scenario field, in the order of `Scenario`
 SCENARIO_FIELDS: tuple[Field, ...] = (
     Field(
         "W0",
@@ -168,6 +168,10 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
         open_low=True,
     ),
 )
+"""Every scenario field, in the order of `Scenario`: W0 [N] (> 0), Omega0 [rad/s] (> 0),
+inclination Theta [deg] (0-90), Delta [-] (0-1), lead_angle beta [deg] (0-90, open) and K_b
+[N/m] (> 0), each with its field unit (kN, RPM, deg, -, deg, kN/m), command-line option, help
+text, default and valid range (`Field`)."""
 #: name -> field
 SCENARIO: dict[str, Field] = {f.name: f for f in SCENARIO_FIELDS}
 #: the fields that are parameters of the tool (None in a scenario: the parameter set's value)
@@ -189,10 +193,19 @@ def _validate(instance: Any) -> None:
 class OperatingConditions:
     """Scenario inputs of both models that are not parameters of the tool.
 
-    W0: nominal weight on bit W0 = W_s (+ W_bs) - H0 [N] (eq. 53).
-    Omega0: rotary speed imposed by the top drive [rad/s].
-    inclination: borehole inclination Theta [deg], 0 = vertical.
-    Delta: share of the stabilizer normal force acting above the AST, eqs. (22)-(23) [-].
+    Every value is checked on creation (`InputError` names the field, its value and range).
+
+    Parameters
+    ----------
+    W0
+        Nominal weight on bit W0 = W_s (+ W_bs) - H0 [N] (eq. 53), > 0 (default 192 kN).
+    Omega0
+        Rotary speed imposed by the top drive [rad/s], > 0 (default 80 RPM, ``80 * RPM``).
+    inclination
+        Borehole inclination Theta [deg], in [0, 90]; 0 is vertical (default).
+    Delta
+        Share of the stabilizer normal force acting above the AST [-], in [0, 1], eqs.
+        (22)-(23) (default 1: all above).
     """
 
     # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
@@ -226,7 +239,27 @@ class OperatingConditions:
 @dataclass(frozen=True)
 class Scenario:
     """Every scenario field (`SCENARIO_FIELDS`, SI units): the operating conditions and the AST
-    design inputs lead_angle [deg] and K_b [N/m] (None: the parameter set's value)."""
+    design inputs.
+
+    Every value is checked on creation (`InputError` names the field, its value and range);
+    `from_field_units` takes the units typed at a rig (kN, RPM, deg, kN/m).
+
+    Parameters
+    ----------
+    W0
+        Nominal weight on bit W0 = W_s (+ W_bs) - H0 [N] (eq. 53), > 0 (default 192 kN).
+    Omega0
+        Rotary speed imposed by the top drive [rad/s], > 0 (default 80 RPM, ``80 * RPM``).
+    inclination
+        Borehole inclination Theta [deg], in [0, 90]; 0 is vertical (default).
+    Delta
+        Share of the stabilizer normal force acting above the AST [-], in [0, 1], eqs.
+        (22)-(23) (default 1).
+    lead_angle
+        AST lead angle beta [deg], in (0, 90); None: the parameter set's value.
+    K_b
+        AST spring stiffness [N/m], > 0; None: the parameter set's value.
+    """
 
     # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
     # default of the design inputs, which take the parameter set's values)

@@ -41,7 +41,42 @@ class StopLaw:
 
 @dataclass(frozen=True)
 class Model:
-    """A linear drilling model with set-valued laws (all SI)."""
+    """A linear drilling model with set-valued laws (all SI), of the form of eq. (2) with the
+    linear smooth part h(t, q, q') = f0 + K v_d t - K q - C q' - w_a W^c - w_t T^c and the
+    force laws along the columns of W (wearflat, stabilizer Coulomb discs, the AST's stop).
+    Built by `build_model` or `MODELS`.
+
+    Attributes
+    ----------
+    name
+        "benchmark" or "ast".
+    dof_names
+        Names of the generalized coordinates q.
+    M
+        Mass matrix [kg, kg m, kg m^2], shape (n_dof, n_dof).
+    K
+        Stiffness matrix [N/m, N, N m/rad].
+    C
+        Viscous damping matrix [N s/m, N s, N m s/rad].
+    f0
+        Constant generalized force (weight minus hook-load) [N, N m].
+    drive_velocity
+        v_d: velocity imposed through the pipe spring (K v_d t in the forces) [m/s, rad/s].
+    axial_pattern
+        Rigid axial translation (K p = 0), unit bit displacement [-].
+    W
+        Generalized force directions of the laws, shape (n_dof, n_laws).
+    law_names
+        Names of the force laws (the columns of W).
+    disc_bounds
+        Radius of each Coulomb disc [N].
+    params
+        The parameter set.
+    conditions
+        The operating conditions.
+    stop
+        The AST's stop law (last column of W); None for none.
+    """
 
     name: str
     dof_names: tuple[str, ...]  #: generalized coordinates q
@@ -182,6 +217,8 @@ MODELS: dict[str, Callable[[Parameters, OperatingConditions], Model]] = {
     "benchmark": benchmark,
     "ast": ast,
 }
+"""The two lumped models by name: "benchmark" (the conventional BHA) and "ast" (with the
+anti-stall tool); each builds a `Model` from a `Parameters` and the `OperatingConditions`."""
 
 
 def stiffest_frequency(model: Model) -> float:

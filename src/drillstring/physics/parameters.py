@@ -30,33 +30,91 @@ STUDIED_LEAD_ANGLES = (10.0, 70.0)
 
 @dataclass(frozen=True)
 class Parameters:
-    """Dimensional parameters of the drilling system, SI units (angles of the tool in degrees)."""
+    """Dimensional parameters of the drilling system, SI units (angles of the tool in degrees).
 
-    M_tot: float  #: lumped mass [kg]
-    I_tot: float  #: lumped inertia [kg m^2]
-    mass_ratio: float  #: m* = M_a / M_tot [-]
-    inertia_ratio: float  #: iota = I_a / I_tot [-]
-    C_p: float  #: torsional stiffness of the drill pipes [N m/rad]
-    D: float  #: axial damping [N s/m]
-    D_Phi: float  #: torsional damping above the tool [N m s/rad]
-    D_Phib: float  #: torsional damping below the tool [N m s/rad]
-    K_b: float  #: AST spring stiffness [N/m]
-    D_b: float  #: AST axial damping [N s/m]
-    r_spline: float  #: spline radius [m]
-    lead_angle: float  #: AST lead angle beta [deg]
-    a_eps_zeta: float  #: cutting force per unit depth and blade [N/m]
-    eps_a2: float  #: cutting torque coefficient eps a^2 [N]
-    W_f: float  #: full wearflat force [N]
-    wearflat_arm: float  #: c = a mu xi / 2 [m]
-    R: float  #: stabilizer radius [m]
-    n: int  #: number of blades [-]
-    mu_w: float  #: stabilizer-borehole friction coefficient [-]
-    M_BHA: float  #: BHA mass [kg]
-    rho: float  #: BHA density [kg/m^3]
-    rho_m: float  #: mud density [kg/m^3]
-    g: float  #: gravitational acceleration [m/s^2]
-    name: str = "wildemans2019"  #: name of the set (provenance)
-    units: tuple[tuple[str, str], ...] = ()  #: (symbol, unit) pairs as read from the file
+    The built-in set "wildemans2019" holds the paper's values (Table 1, with their sources);
+    `load_parameters` reads it and any TOML file overriding a subset. Every value is checked on
+    creation: `InputError` names the symbol, its value, unit and valid range.
+
+    Parameters
+    ----------
+    M_tot
+        Lumped mass [kg]; > 0.
+    I_tot
+        Lumped inertia [kg m^2]; > 0.
+    mass_ratio
+        m* = M_a / M_tot [-]; in (0, 1).
+    inertia_ratio
+        iota = I_a / I_tot [-]; in (0, 1).
+    C_p
+        Torsional stiffness of the drill pipes [N m/rad]; > 0.
+    D
+        Axial damping [N s/m]; >= 0.
+    D_Phi
+        Torsional damping above the tool [N m s/rad]; >= 0.
+    D_Phib
+        Torsional damping below the tool [N m s/rad]; >= 0.
+    K_b
+        AST spring stiffness [N/m]; > 0.
+    D_b
+        AST axial damping [N s/m]; >= 0.
+    r_spline
+        Spline radius [m]; > 0.
+    lead_angle
+        AST lead angle beta [deg]; in (0, 90) (a warning outside the 10-70 deg the paper studies).
+    a_eps_zeta
+        Cutting force per unit depth and blade [N/m]; > 0.
+    eps_a2
+        Cutting torque coefficient eps a^2 [N]; > 0.
+    W_f
+        Full wearflat force [N]; > 0.
+    wearflat_arm
+        Wearflat arm c = a mu xi / 2 [m]; > 0.
+    R
+        Stabilizer radius [m]; > 0.
+    n
+        Number of blades [-]; an integer >= 1.
+    mu_w
+        Stabilizer-borehole friction coefficient [-]; >= 0.
+    M_BHA
+        BHA mass [kg]; > 0.
+    rho
+        BHA density [kg/m^3]; > 0.
+    rho_m
+        Mud density [kg/m^3]; > 0 and < rho.
+    g
+        Gravitational acceleration [m/s^2]; > 0.
+    name
+        Name of the set (provenance).
+    units
+        (symbol, unit) pairs as read from the file.
+    """
+
+    M_tot: float
+    I_tot: float
+    mass_ratio: float
+    inertia_ratio: float
+    C_p: float
+    D: float
+    D_Phi: float
+    D_Phib: float
+    K_b: float
+    D_b: float
+    r_spline: float
+    lead_angle: float
+    a_eps_zeta: float
+    eps_a2: float
+    W_f: float
+    wearflat_arm: float
+    R: float
+    n: int
+    mu_w: float
+    M_BHA: float
+    rho: float
+    rho_m: float
+    g: float
+    name: str = "wildemans2019"
+    units: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         for name in PARAMETER_NAMES:  # NumPy scalars become Python numbers
@@ -276,8 +334,26 @@ def load_parameters(
     """Load the built-in set ``base``, then the values of the TOML file ``path`` (any subset),
     then keyword ``overrides``; validate and return a `Parameters`.
 
-    Raises `InputError` for a missing or malformed file, an unknown key (with the closest valid
-    key suggested), a wrong type or unit, or a value outside its valid range.
+    Parameters
+    ----------
+    path
+        A TOML parameter file overriding any subset of the built-in set (each entry a value
+        with its unit, as in the built-in file); None: none.
+    base
+        The built-in set to start from ("wildemans2019", the paper's Table 1).
+    **overrides
+        Symbol -> SI value, applied last (e.g. ``K_b=5e5`` [N/m], ``lead_angle=30.0`` [deg]).
+
+    Returns
+    -------
+    Parameters
+        The validated parameter set (its ``name`` records the base and the file).
+
+    Raises
+    ------
+    InputError
+        For a missing or malformed file, an unknown key (with the closest valid key
+        suggested), a wrong type or unit, or a value outside its valid range.
     """
     base_entries = _entries(_builtin_document(base), f"built-in set '{base}'")
     values = {k: e["value"] for k, e in base_entries.items()}
@@ -307,9 +383,25 @@ def load_parameters(
 
 
 def resolve_parameters(params: object) -> Parameters:
-    """The parameter set meant by ``params``: None (the built-in set), a `Parameters`, the path
-    (str or Path) of a TOML file overriding any subset of the built-in set, or a mapping of
-    overrides (symbol -> SI value). Anything else raises `InputError` naming ``params``."""
+    """The parameter set meant by ``params``.
+
+    Parameters
+    ----------
+    params
+        None (the built-in set), a `Parameters` (returned as it is), the path (str or Path) of
+        a TOML file overriding any subset of the built-in set, or a mapping of overrides
+        (symbol -> SI value).
+
+    Returns
+    -------
+    Parameters
+        The validated parameter set.
+
+    Raises
+    ------
+    InputError
+        Naming ``params`` for anything else, or as `load_parameters` for a bad file or value.
+    """
     if params is None:
         return load_parameters()
     if isinstance(params, Parameters):

@@ -769,7 +769,26 @@ def check_discretisation(
 
 
 def load_rig(path: str | Path) -> Rig:
-    """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`)."""
+    """Read and validate a rig file (TOML) or a built-in example.
+
+    Parameters
+    ----------
+    path
+        A rig file's path (docs/rigs.md describes the format; lengths in m, diameters in m or
+        in, masses in kg, ...) or the name of a built-in example of `EXAMPLES`
+        ("paper_equivalent", "vertical_3000m", "deviated_ast", "deviated_stroke").
+
+    Returns
+    -------
+    Rig
+        The validated rig: sections, stabilizers, AST, bit, survey and top drive in SI units.
+
+    Raises
+    ------
+    InputError
+        For a missing or malformed file, an unknown key, a wrong unit or an invalid value
+        (the message names the file and the key).
+    """
     origin = str(path)
     if origin in EXAMPLES:
         document = parse_toml(

@@ -94,7 +94,20 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     (`draw_envelope`: the range of each short run of samples shaded, its mean as a line) with
     the averaging window shaded, the last few cycles (`zoom_span`) on the right, where single
     cycles show (time counted from the end of each run, so that runs of different length
-    overlay). The legend sits above the panels, outside the data."""
+    overlay). The legend sits above the panels, outside the data.
+
+    Parameters
+    ----------
+    results
+        One or more results of `drillstring.simulate` or `drillstring.solve` (e.g. the
+        benchmark and the AST model at one operating point).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four rows (axial bit velocity [mm/s], bit speed [RPM], WOB [kN], TOB [kN m]) of two
+        panels (whole run, last cycles) against time [s]; write it with `save`.
+    """
     fig, axes = plt.subplots(
         len(CHANNELS),
         2,
@@ -138,7 +151,20 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
 
 
 def save(fig: Figure, path: str | Path) -> Path:
-    """Write ``fig`` as PNG to ``path`` (creating its folder), close it and return the path."""
+    """Write ``fig`` as PNG to ``path`` (creating its folder) and close it.
+
+    Parameters
+    ----------
+    fig
+        The figure.
+    path
+        The PNG file to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)

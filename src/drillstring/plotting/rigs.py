@@ -39,7 +39,18 @@ def rig_profile(built: RigModel) -> Figure:
     vertical depth [m]), the axial tension [kN] at the top of every element and the soft-string
     normal force per length [N/m] (docs/rigs.md, eqs. 18 and 25 of the paper), all at the nominal
     drilling state, against measured depth [m]; the stabilizers' and the AST's depths are
-    marked in every panel, and the legend sits below the panels, outside the data."""
+    marked in every panel, and the legend sits below the panels, outside the data.
+
+    Parameters
+    ----------
+    built
+        A built rig model (`drillstring.physics.string_model.build` of a `load_rig` rig).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels against measured depth [m].
+    """
     rig = built.structure.rig
     path = WellPath(rig.survey)
     c = built.contacts

@@ -81,7 +81,22 @@ def growth_rate_map(
 ) -> Figure:
     """Coloured map of the growth rate Re s [1/s] of the rightmost root over Omega0 [RPM] and
     W0 [kN] with the stability boundary Re s = 0; ``sweep`` adds the simulated ``overlay``
-    measure (stick fraction or ROP) as coloured markers at its points."""
+    measure (stick fraction or ROP) as coloured markers at its points.
+
+    Parameters
+    ----------
+    stability
+        A stability map (`drillstring.stability.linear.stability_map`).
+    sweep
+        A sweep dataset at the same inclination to overlay (None: none).
+    overlay
+        The measure of ``sweep`` to show: "stick_fraction" [-] or "rop" [m/h on the figure].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The map on a diverging colour scale centred on zero, with the labelled boundary.
+    """
     rpm = stability["Omega0"].values / RPM
     wob = stability["W0"].values / 1e3
     growth = stability["growth_rate"].values

@@ -142,7 +142,20 @@ def _line_panel(
 
 def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
     """Figs. 8-10: ROP against (a) W0 and (b) Omega0, drilling efficiency against (c) W0 and
-    (d) Omega0, for one inclination [deg] of a sweep dataset."""
+    (d) Omega0, for one inclination of a sweep dataset.
+
+    Parameters
+    ----------
+    dataset
+        A sweep dataset (`drillstring.studies.sweep`, or `run_study` of a `sweep_study`).
+    inclination
+        One of its inclinations Theta [deg].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four panels; ROP in m/h, W0 in kN, Omega0 in RPM.
+    """
     ds = dataset.sel(inclination=inclination)
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
     W0 = ds["W0"].values / 1e3
@@ -179,8 +192,21 @@ def sweep_figure(dataset: xr.Dataset, inclination: float) -> Figure:
 def design_figure(dataset: xr.Dataset, Omega0: float) -> Figure:
     """Figs. 12-13: drilling efficiency over the two design variables (lead angle x spring
     stiffness; a rig's AST position x one of them), one panel per inclination, at one rotary
-    speed [rad/s] of a design dataset; red dot: best ok design, white star: current design, grey
-    hatched cells: failed points."""
+    speed of a design dataset; red dot: best ok design, white star: current design, grey
+    hatched cells: failed points.
+
+    Parameters
+    ----------
+    dataset
+        A design dataset (`drillstring.studies.design`, or `run_study` of a `design_study`).
+    Omega0
+        One of its rotary speeds [rad/s].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per inclination: lead angle [deg] x spring stiffness [kN/m] (log axis).
+    """
     ds = dataset.sel(Omega0=Omega0)
     inclinations = ds["inclination"].values
     fig, axes = plt.subplots(
@@ -313,7 +339,18 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
     """Figs. 7 and 11: axial bit velocity against time, one row per case of a time-response
     dataset (see `drillstring.paper.figures.time_responses`): the whole run on one time axis
     shared by every case (left; averaging window shaded, limit-cycle arrival dashed) and the
-    last few cycles (right, `zoom_span`), each title with the case's status and kind of motion."""
+    last few cycles (right, `zoom_span`), each title with the case's status and kind of motion.
+
+    Parameters
+    ----------
+    dataset
+        A time-response dataset.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per case: axial bit velocity [m/s] against time [s].
+    """
     cases = dataset["case"].values
     t = dataset["t"].values
     fig, axes = plt.subplots(
@@ -363,7 +400,19 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
 def dataset_figures(dataset: xr.Dataset) -> list[tuple[str, Callable[[], Figure]]]:
     """The figures of a saved dataset as (name, function drawing it), dispatched on its
     ``study`` attribute: ``fig08`` ... for the paper's cases, else by inclination/speed; a
-    stability map is `drillstring.plotting.stability.growth_rate_map`."""
+    stability map is `drillstring.plotting.stability.growth_rate_map`.
+
+    Parameters
+    ----------
+    dataset
+        A study dataset.
+
+    Returns
+    -------
+    list of (str, callable)
+        (name, function drawing the figure) pairs; nothing is drawn until a function is
+        called.
+    """
     kind = dataset.attrs.get("study")
     figures: list[tuple[str, Callable[[], Figure]]] = []
     if kind == "sweep":
@@ -393,7 +442,22 @@ def dataset_figures(dataset: xr.Dataset) -> list[tuple[str, Callable[[], Figure]
 
 
 def plot_dataset(dataset: xr.Dataset, out_dir: str | Path, stem: str = "") -> list[Path]:
-    """Every figure of a saved study dataset as PNG files in ``out_dir``; returns their paths.
-    File names: ``<stem><name>.png`` with the names of `dataset_figures`."""
+    """Every figure of a saved study dataset as PNG files in ``out_dir``.
+
+    Parameters
+    ----------
+    dataset
+        A study dataset (sweep, design, time response or stability map), as returned by
+        `drillstring.studies.run_study` or read by `drillstring.studies.load`.
+    out_dir
+        The folder to write to (created if missing).
+    stem
+        Prefix of the file names: ``<stem><name>.png`` with the names of `dataset_figures`.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
     out_dir = Path(out_dir)
     return [save(draw(), out_dir / f"{stem}{name}.png") for name, draw in dataset_figures(dataset)]

@@ -31,9 +31,25 @@ Start = Callable[
 
 @dataclass(frozen=True)
 class Method:
-    """A solution method: its name, what it is, its accuracy against the default method, how it
-    starts a stepper, and the dataclass of its options as "module:name" (imported when used;
-    None: it takes none)."""
+    """A solution method of `METHODS`.
+
+    Attributes
+    ----------
+    name
+        Its name, the ``method`` argument of `solve` and `simulate`.
+    description
+        What it is.
+    accuracy
+        Its accuracy against the default method.
+    start
+        How it starts a stepper (a function of model, nominal solution, initial state,
+        settings, longest duration [s] and options).
+    options
+        The dataclass of its options as "module:name" (imported when used; None: it takes
+        none).
+    fixed_step
+        True if it steps by `SolverSettings.dt` (the explicit stability limit applies).
+    """
 
     name: str
     description: str
@@ -100,7 +116,6 @@ def _regularised(
     return RegularisedIntegrator(model, nominal, q0, u0, settings, stop.longest, options)
 
 
-#: name -> method; the first is the default
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
@@ -130,6 +145,10 @@ METHODS: dict[str, Method] = {
         ),
     )
 }
+"""The solution methods by name; the first, "moreau", is the default: "moreau" (Moreau
+midpoint time-stepping of the set-valued laws, compiled), "moreau-python" (the same kernel run
+by the Python interpreter, for checks) and "regularised" (smoothed laws integrated by a scipy
+ODE solver). Each `Method` says what it is and its accuracy against the default."""
 DEFAULT_METHOD = "moreau"
 
 

@@ -35,7 +35,27 @@ MAX_DURATION = 6000.0
 class StoppingRule:
     """When a run ends: after exactly ``duration`` [s] when given; otherwise as soon as the
     torsional limit cycle has settled (checked after `CHUNK` s and then at geometrically growing
-    intervals), after at most ``max_duration`` [s]."""
+    intervals), after at most ``max_duration`` [s].
+
+    Parameters
+    ----------
+    duration
+        Fixed simulated time [s], > 0: the run lasts exactly this long and is complete (its
+        intervals are reported where they exist). None (default): stop once the averages of
+        ROP and efficiency have settled to the tolerance of ``accuracy``.
+    max_duration
+        Longest simulated time of an automatic stop [s], > 0 (default `MAX_DURATION`, 6000 s);
+        a run that has not settled by then has the status ``unsettled``.
+    accuracy
+        Tolerance of the averages (relative 95 % half-width of ROP and efficiency) and the rule
+        for a user-given step (`drillstring.simulation.statistics.Accuracy`).
+
+    Raises
+    ------
+    InputError
+        If ``duration`` or ``max_duration`` is not a finite number > 0, or ``accuracy`` is not
+        an `Accuracy`.
+    """
 
     duration: float | None = None
     max_duration: float = MAX_DURATION
@@ -83,24 +103,44 @@ class StoppingRule:
 
 @dataclass(frozen=True)
 class Problem:
-    """One simulation problem (SI units).
+    """One simulation problem (SI units), solved by `drillstring.solve`.
 
-    model: "benchmark" or "ast" (`drillstring.physics.models.MODELS`), a built `Model`
-        (then ``scenario`` and ``params`` must be left out: the model holds them), or a rig
+    Every input is checked when the problem is created; a problem compares and hashes by value.
+
+    Parameters
+    ----------
+    model
+        "benchmark" or "ast" (`drillstring.physics.models.MODELS`), a built `Model` (then
+        ``scenario`` and ``params`` must be left out: the model holds them), or a rig
         (docs/rigs.md): a `Rig`, a `RigSetup` (discretisation, tool free or locked) or a rig
         file's path (a `Path`, a str ending in .toml or naming a file, or a built-in example);
-        it is kept as a `RigSetup`, and ``params`` must be left out (the rig sets them).
-    scenario: the operating conditions and AST design (`Scenario`, or `OperatingConditions`
-        for the four conditions alone). For a rig, None means its file's top drive; W0 and
-        Omega0 are the top drive's, lead_angle and K_b change its AST, and inclination and
-        Delta must keep their defaults (the survey and the contacts set them).
-    ast_position: a rig's AST position [m above the bit] (None: as in the rig file).
-    params: the parameter set: a `Parameters`, the path of a TOML file or a mapping of overrides
+        a rig is kept as a `RigSetup`, and ``params`` must be left out (the rig sets them).
+    scenario
+        The operating conditions and AST design (`Scenario`, or `OperatingConditions` for the
+        four conditions alone; None: the defaults, 192 kN and 80 RPM). For a rig, None means
+        its file's top drive; W0 [N] and Omega0 [rad/s] are the top drive's, lead_angle [deg]
+        and K_b [N/m] change its AST, and inclination and Delta must keep their defaults (the
+        survey and the contacts set them).
+    params
+        The parameter set: a `Parameters`, the path of a TOML file or a mapping of overrides
         (symbol -> SI value); None: the built-in set. Resolved to a `Parameters` on creation.
-    perturbation: initial axial offset of the bit in units of L* (section 2.4).
-    initial_state: (q0, u0) instead of the perturbed nominal state, or None (kept as tuples of
-        floats, so that problems compare and hash by value).
-    stop: the `StoppingRule`.
+    perturbation
+        Initial axial offset of the bit in units of the characteristic length L* [-] (section
+        2.4), any finite number (default: the paper's).
+    initial_state
+        (q0, u0), the positions [m, rad] and velocities [m/s, rad/s] of the model's degrees of
+        freedom, instead of the perturbed nominal state; None: the nominal state (kept as
+        tuples of floats, so that problems compare and hash by value).
+    stop
+        When the run ends (`StoppingRule`: a fixed duration or when the averages have settled).
+    ast_position
+        A rig's AST position [m above the bit], inside the rig's BHA (None: as in the rig file;
+        only for a rig).
+
+    Raises
+    ------
+    InputError
+        If an input is invalid (the message names it, its value and the valid range).
     """
 
     model: str | Model | Rig | RigSetup | Path = "benchmark"

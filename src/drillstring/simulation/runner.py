@@ -67,7 +67,49 @@ PAPER_HEADLINE = {
 
 @dataclass
 class SimulationResult:
-    """Time series, measures and status of one run (SI units)."""
+    """Time series, measures and status of one run (SI units), returned by `simulate` and
+    `solve`; only a result whose `status` is `Status.OK` is valid (`ok`).
+
+    Attributes
+    ----------
+    model
+        The model that was simulated (its parameters and operating conditions).
+    nominal
+        The nominal drilling solution of the model (steady ROP V0 [m/s], eq. 32).
+    settings
+        The solver settings used.
+    dt
+        Step size [s].
+    trajectory
+        The recorded time series (`Trajectory`: time [s], bit velocity [m/s], bit speed
+        [rad/s], WOB [N], TOB [N m], ...; spacing `SolverSettings.record_interval`).
+    measures
+        Averages over the settled window (`Measures`: ROP [m/s], efficiency [-], stick
+        fraction [-], bit speed range [rad/s], limit-cycle period [s], their 95 % intervals).
+    status
+        The outcome (`Status`); `Status.OK` is the only valid one.
+    counters
+        Step counters of the integrator (steps, stuck and bouncing steps, iterations, ...).
+    diverged_at
+        Simulated time at which the run diverged [s], or None.
+    duration
+        Simulated time [s].
+    wall_time
+        Wall-clock time of the run [s].
+    history_capacity
+        Delay-history samples held at the end [-].
+    duration_request
+        The requested fixed duration [s] (None: stop when settled).
+    method
+        Name of the method in `METHODS`.
+    options
+        The method's options (None: it takes none).
+    accuracy
+        Tolerance of the averages and the step rule used.
+    rig
+        The built rig when the problem's model is a rig (its extras enter `summary`), else
+        None.
+    """
 
     model: Model
     nominal: NominalSolution
@@ -223,7 +265,32 @@ def build_model(
     K_b: float | None = None,
 ) -> Model:
     """Model ``model`` ("benchmark" or "ast") for ``conditions`` and ``params`` with the AST
-    design inputs (lead angle [deg], spring stiffness [N/m]) overridden where given."""
+    design inputs overridden where given.
+
+    Parameters
+    ----------
+    model
+        "benchmark" (the conventional BHA) or "ast" (with the anti-stall tool).
+    conditions
+        W0 [N], Omega0 [rad/s], inclination [deg] and Delta [-]; None: the defaults (192 kN,
+        80 RPM, vertical, Delta = 1).
+    params
+        The parameter set; None: the built-in set (`load_parameters`).
+    lead_angle
+        AST lead angle beta [deg], in (0, 90); None: the parameter set's.
+    K_b
+        AST spring stiffness [N/m], > 0; None: the parameter set's.
+
+    Returns
+    -------
+    Model
+        The linear model with its set-valued laws (mass matrix, smooth forces, law directions).
+
+    Raises
+    ------
+    InputError
+        If a value is outside its valid range.
+    """
     conditions = conditions if conditions is not None else OperatingConditions()
     scenario = Scenario(**asdict(conditions), lead_angle=lead_angle, K_b=K_b)
     return Problem(model, scenario, params).build()
@@ -277,21 +344,73 @@ def simulate(
     method: str = DEFAULT_METHOD,
     **options: Any,
 ) -> SimulationResult:
-    """Simulate ``model`` ("benchmark" or "ast", or a rig: see `Problem`) from the paper's
-    initial condition.
+    """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
+    with an axial perturbation of the bit, section 2.4).
 
-    Scenario (`drillstring.physics.conditions.SCENARIO_FIELDS`): W0 [N], Omega0 [rad/s]
-    (None: the paper's 192 kN and 80 RPM, for a rig its file's top drive), inclination [deg],
-    Delta [-], lead_angle [deg], K_b [N/m] (for a rig: its AST's design; inclination and Delta
-    are its survey's and contacts' and must keep their defaults). ``params``: a `Parameters`, the
-    path of a TOML parameter file or a mapping of overrides (symbol -> SI value). Stopping
-    rule: with ``duration`` [s] the run lasts exactly that long; otherwise it stops as soon as
-    the averages have settled to the tolerance of ``accuracy`` (`Accuracy`: relative 95 %
-    half-width of ROP and efficiency; a ``dt`` coarser than `accurate_dt` is refused unless it
-    allows it), after at most ``max_duration`` [s]. Method:
-    ``method`` names an entry of `METHODS` with its ``options``; ``settings`` (a
-    `SolverSettings` or a mapping of its fields) and ``dt`` [s] set the step. This builds a
-    `Problem` and calls `solve`; bad input raises `InputError` before any work starts.
+    The short path from keywords: this builds a `Problem` and calls `solve`. The scenario
+    fields are those of `drillstring.physics.conditions.SCENARIO_FIELDS`.
+
+    Parameters
+    ----------
+    model
+        "benchmark" or "ast", or a rig (a `Rig`, a `RigSetup` or a rig file's path: see
+        `Problem`).
+    W0
+        Nominal weight on bit [N] (eq. 53), > 0. None: the paper's 192 kN (for a rig, its
+        file's top drive).
+    Omega0
+        Top-drive rotary speed [rad/s], > 0 (``80 * RPM`` for 80 RPM). None: the paper's 80 RPM
+        (for a rig, its file's top drive).
+    inclination
+        Borehole inclination Theta [deg], in [0, 90]; 0 is vertical (for a rig: its survey's,
+        keep the default).
+    Delta
+        Share of the stabilizer friction above the AST [-], in [0, 1], eqs. (22)-(23) (for a
+        rig: its contacts', keep the default).
+    lead_angle
+        AST lead angle beta [deg], in (0, 90); None: the parameter set's (for a rig: its
+        AST's).
+    K_b
+        AST spring stiffness [N/m], > 0; None: the parameter set's (for a rig: its AST's).
+    params
+        A `Parameters`, the path of a TOML parameter file or a mapping of overrides
+        (symbol -> SI value); None: the built-in set.
+    duration
+        Fixed simulated time [s], > 0: the run lasts exactly that long and is complete. None:
+        stop as soon as the averages have settled to the tolerance of ``accuracy``.
+    dt
+        Step size [s], > 0; None: `default_dt` for the model. A ``dt`` coarser than
+        `accurate_dt` is refused unless ``accuracy`` allows it.
+    max_duration
+        Longest simulated time of an automatic stop [s], > 0 (default 6000 s).
+    settings
+        A `SolverSettings` or a mapping of its fields; None: the defaults.
+    perturbation
+        Initial axial offset of the bit in units of L* [-] (section 2.4).
+    accuracy
+        Tolerance of the averages (`Accuracy`: relative 95 % half-width of ROP and efficiency)
+        and the rule for a user-given ``dt``; None: the defaults.
+    method
+        An entry of `METHODS`: "moreau" (default), "moreau-python" or "regularised".
+    **options
+        The method's options (see `METHODS`; "moreau" takes none).
+
+    Returns
+    -------
+    SimulationResult
+        Trajectory, measures (ROP [m/s], efficiency [-], ...) and `Status`; check
+        ``result.ok`` before using the measures.
+
+    Raises
+    ------
+    InputError
+        If an input is invalid, before any work starts.
+
+    Examples
+    --------
+    >>> import drillstring as ds
+    >>> result = ds.simulate("ast", W0=192e3, Omega0=80 * ds.RPM, duration=40.0)
+    >>> result.ok, result.rop * 3600  # ROP [m/h]
     """
     rig = None if isinstance(model, str) and model in MODELS else as_rig_setup(model)
     if rig is not None and (W0 is None or Omega0 is None):
@@ -411,9 +530,34 @@ def solve(
     settings: SolverSettings | Mapping[str, Any] | None = None,
     **options: Any,
 ) -> SimulationResult:
-    """Solve ``problem`` with the method called ``method`` (an entry of `METHODS`; its
-    ``options`` as keywords) and the solver ``settings``; every method returns the same
-    `SimulationResult`. Bad input raises `InputError` before any work starts."""
+    """Solve ``problem`` with the method called ``method`` and the solver ``settings``; every
+    method returns the same `SimulationResult`.
+
+    Parameters
+    ----------
+    problem
+        What is to be solved: model, scenario, parameters, initial state, stopping rule.
+    method
+        An entry of `METHODS`: "moreau" (default, the event-free Moreau time-stepping of the
+        set-valued laws), "moreau-python" (the same in Python, for checks) or "regularised"
+        (smoothed laws, an ODE solver).
+    settings
+        A `SolverSettings` or a mapping of its fields (step size [s], tolerances, record
+        interval [s], ...); None: the defaults.
+    **options
+        The method's options as keywords (see `METHODS`).
+
+    Returns
+    -------
+    SimulationResult
+        Trajectory, measures and `Status` of the run.
+
+    Raises
+    ------
+    InputError
+        If the problem, the method, its options or the settings are invalid, before any work
+        starts.
+    """
     if not isinstance(problem, Problem):
         raise InputError(f"problem = {problem!r} is invalid: give a drillstring.Problem")
     entry = get_method(method)

@@ -13,9 +13,19 @@ from enum import StrEnum
 
 
 class Status(StrEnum):
-    """Outcome of a run; only `OK` results are valid. Each member carries ``triggers`` (the
-    counters or flags of `status_of` that select it; none for statuses set elsewhere),
-    ``message`` (what happened) and ``hint`` (what to do)."""
+    """Outcome of a run; only `OK` results are valid (a `str` enumeration: ``Status.OK ==
+    "ok"``).
+
+    Attributes
+    ----------
+    triggers
+        The counters or flags of `status_of` that select the member (none for statuses set
+        elsewhere).
+    message
+        What happened.
+    hint
+        What to do ("" for none).
+    """
 
     triggers: tuple[str, ...]
     message: str

@@ -303,11 +303,31 @@ def rightmost_root(system: LinearSystem, N: int | None = None) -> Root:
 
 @dataclass(frozen=True)
 class StabilityCase:
-    """Everything of a map except the (W0, Omega0) grid: model, inclination [deg], Delta [-],
-    AST lead angle [deg] and spring stiffness [N/m] (None: parameter set), parameters and
-    collocation intervals; with a ``rig`` (a `RigSetup`, docs/rigs.md) its multi-element model,
-    the AST locked (model "benchmark") or free ("ast"), the parameters its lumped reduction
-    (inclination and Delta keep their defaults: its survey and contacts set them)."""
+    """Everything of a stability map except the (W0, Omega0) grid.
+
+    With a ``rig`` (a `RigSetup`, docs/rigs.md) its multi-element model, the AST locked (model
+    "benchmark") or free ("ast"), the parameters its lumped reduction (inclination and Delta
+    keep their defaults: its survey and contacts set them).
+
+    Parameters
+    ----------
+    model
+        "benchmark" or "ast".
+    inclination
+        Borehole inclination Theta [deg], in [0, 90].
+    Delta
+        Share of the stabilizer friction above the AST [-], in [0, 1], eqs. (22)-(23).
+    lead_angle
+        AST lead angle beta [deg], in (0, 90); None: the parameter set's.
+    K_b
+        AST spring stiffness [N/m], > 0; None: the parameter set's.
+    params
+        The parameter set; None: the built-in set.
+    nodes
+        Collocation intervals N of the delay equation, an integer >= 1; None: automatic.
+    rig
+        A rig instead of the lumped models.
+    """
 
     model: str = "benchmark"
     inclination: float = 0.0
@@ -528,12 +548,37 @@ def stability_map(
     on_point: OnPoint | None = None,
     on_start: Callable[[int, int], None] | None = None,
 ) -> xr.Dataset:
-    """Growth rate of the rightmost root on the grid W0 [N] x Omega0 [rad/s] as an
-    `xarray.Dataset` (dims W0, Omega0; variables `POINT_FIELDS` and status) with units and
-    provenance attributes. The points run through `drillstring.studies.run_studies`: in this
-    process by default (``jobs = 1``; the points are fast), or on ``jobs`` local processes or a
-    Dask ``scheduler``; with a ``store`` finished points are kept and reused on a rerun. Write
-    the map with `drillstring.studies.save` (NetCDF, h5netcdf engine)."""
+    """Growth rate of the rightmost root of the linearised delay equations about steady
+    drilling on the grid W0 x Omega0.
+
+    The points run through `drillstring.studies.run_studies`: in this process by default
+    (``jobs = 1``; the points are fast), or on ``jobs`` local processes or a Dask
+    ``scheduler``; with a ``store`` finished points are kept and reused on a rerun. Write the
+    map with `drillstring.studies.save` (NetCDF, h5netcdf engine).
+
+    Parameters
+    ----------
+    case
+        Model, inclination, Delta, AST design, parameters and collocation intervals.
+    W0
+        Weights on bit of the grid [N], each > 0.
+    Omega0
+        Rotary speeds of the grid [rad/s], each > 0.
+    store
+        A `Store` or its SQLite file's path; None: nothing kept.
+    jobs
+        Local processes, >= 1 (default 1: in this process).
+    scheduler
+        Address of a Dask distributed scheduler to run on instead.
+    on_point, on_start
+        Progress callbacks, as for `drillstring.studies.run_studies`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims W0, Omega0; variables `POINT_FIELDS` (growth rate Re s [1/s], frequency Im s
+        [rad/s], ...) and status, with units and provenance attributes.
+    """
     outcome = run_studies(
         [stability_study(case, W0, Omega0)],
         store=store,

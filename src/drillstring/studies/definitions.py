@@ -31,7 +31,6 @@ from drillstring.studies.points import (
     Simulation,
 )
 
-#: defaults of the paper (section 3.3 and 4) at the default resolution (points per axis)
 SWEEP_DEFAULTS: dict[str, Any] = {
     "W0": (155e3, 225e3, 8),
     "Omega0": (30 * RPM, 150 * RPM, 7),
@@ -40,6 +39,9 @@ SWEEP_DEFAULTS: dict[str, Any] = {
     "inclinations": (0.0, 45.0, 90.0),
     "cases": tuple(CASES),
 }
+"""Defaults of `sweep_study`, the paper's (section 3.3 and 4) at the default resolution: W0
+155-225 kN (8 points) [N], Omega0 30-150 RPM (7 points) [rad/s], fixed W0 184 kN and Omega0 80
+RPM, inclinations 0, 45 and 90 deg, every case of `CASES`; axes as (start, stop, points)."""
 DESIGN_DEFAULTS: dict[str, Any] = {
     "lead_angle": (10.0, 70.0, 13),
     "K_b": (50e3, 11133e3, 5),
@@ -48,6 +50,9 @@ DESIGN_DEFAULTS: dict[str, Any] = {
     "W0": 201e3,
     "Delta": 1.0,
 }
+"""Defaults of `design_study` (the paper's section 4): lead angle 10-70 deg (13 points), spring
+stiffness 50-11133 kN/m (5 points, logarithmic) [N/m], rotary speeds 50 and 120 RPM [rad/s],
+inclinations 0, 45 and 90 deg, W0 201 kN [N], Delta 1."""
 
 
 # ------------------------------------------------------------------------------------------
@@ -225,14 +230,49 @@ def sweep_study(
     max_duration: float = STUDY_MAX_DURATION,
     rig: RigSetup | None = None,
 ) -> Study:
-    """Operating-condition study (Figs. 8-10): ROP and efficiency against W0 [N] at
-    ``Omega0_fixed`` [rad/s] and against Omega0 [rad/s] at ``W0_fixed`` [N], per inclination
-    [deg] and case (see `CASES`). Defaults: the paper's ranges at `SWEEP_DEFAULTS` resolution.
+    """Operating-condition study (Figs. 8-10): ROP and efficiency against W0 at
+    ``Omega0_fixed`` and against Omega0 at ``W0_fixed``, per inclination and case.
 
     With a ``rig`` (docs/rigs.md) the points are the rig's multi-element model (`RigSimulation`):
     the cases are `RIG_CASES` (default both, the AST locked and free; ``benchmark`` alone
     without an AST), the fixed W0 and Omega0 default to its top drive, its survey sets the
-    inclination (``inclinations`` and ``params`` are refused)."""
+    inclination (``inclinations`` and ``params`` are refused).
+
+    Parameters
+    ----------
+    W0
+        Weights on bit of the W0 axis [N], each > 0 (`axis_values` makes an even axis);
+        None: 155-225 kN, 8 points (`SWEEP_DEFAULTS`).
+    Omega0
+        Rotary speeds of the Omega0 axis [rad/s], each > 0; None: 30-150 RPM, 7 points.
+    W0_fixed
+        W0 of the Omega0 axis [N], > 0; None: 184 kN (a rig: its top drive's).
+    Omega0_fixed
+        Omega0 of the W0 axis [rad/s], > 0; None: 80 RPM (a rig: its top drive's).
+    inclinations
+        Borehole inclinations Theta [deg], each in [0, 90]; None: 0, 45 and 90.
+    cases
+        Names of `CASES` ("benchmark", "ast_delta0", "ast_delta1"; a rig: `RIG_CASES`);
+        None: all.
+    params
+        The parameter set; None: the built-in set.
+    settings
+        Solver settings of every point; None: the defaults.
+    max_duration
+        Longest simulated time of a point [s], > 0 (default 6000 s).
+    rig
+        A rig (`RigSetup`) instead of the lumped models.
+
+    Returns
+    -------
+    Study
+        The study definition; run it with `run_study` (or `sweep`, which does both).
+
+    Raises
+    ------
+    InputError
+        If an axis value, case or option is invalid.
+    """
     W0 = tuple(W0) if W0 is not None else axis_values(*SWEEP_DEFAULTS["W0"])
     Omega0 = tuple(Omega0) if Omega0 is not None else axis_values(*SWEEP_DEFAULTS["Omega0"])
     function: PointFunction
@@ -284,16 +324,52 @@ def design_study(
     ast_position: Sequence[float] | None = None,
 ) -> Study:
     """AST design study (Figs. 12-13): the AST model over two design variables per rotary
-    speed [rad/s] and inclination [deg], by default lead angle [deg] x spring stiffness [N/m]
-    (W0 [N] default `DESIGN_DEFAULTS`). The current design is always added to the axes so that
-    it is a grid point.
+    speed and inclination, by default lead angle x spring stiffness. The current design is
+    always added to the axes so that it is a grid point.
 
     With a ``rig`` (docs/rigs.md): its AST in its multi-element model (`RigSimulation`), W0 by
     default its top drive's, its survey the inclination (``inclinations``, ``params`` refused).
-    ``ast_position`` [m above the bit], a rig's only, makes the AST's position a design variable:
-    position x lead angle (the spring at its current stiffness), or position x spring stiffness
-    when ``K_b`` is given and ``lead_angle`` is not; every position must lie in the BHA, away
-    from the stabilizers (`drillstring.physics.rig.with_ast`)."""
+    ``ast_position``, a rig's only, makes the AST's position a design variable: position x lead
+    angle (the spring at its current stiffness), or position x spring stiffness when ``K_b`` is
+    given and ``lead_angle`` is not; every position must lie in the BHA, away from the
+    stabilizers (`drillstring.physics.rig.with_ast`).
+
+    Parameters
+    ----------
+    lead_angle
+        AST lead angles beta [deg], each in (0, 90); None: 10-70 deg, 13 points
+        (`DESIGN_DEFAULTS`).
+    K_b
+        AST spring stiffnesses [N/m], each > 0; None: 50-11133 kN/m, 5 points.
+    Omega0s
+        Rotary speeds [rad/s], each > 0, one panel set per speed (default 50 and 120 RPM).
+    inclinations
+        Borehole inclinations Theta [deg], each in [0, 90]; None: 0, 45 and 90.
+    W0
+        Weight on bit [N], > 0; None: 201 kN (a rig: its top drive's).
+    Delta
+        Share of the stabilizer friction above the AST [-], in [0, 1] (default 1).
+    params
+        The parameter set; None: the built-in set.
+    settings
+        Solver settings of every point; None: the defaults.
+    max_duration
+        Longest simulated time of a point [s], > 0 (default 6000 s).
+    rig
+        A rig (`RigSetup`) instead of the lumped AST model.
+    ast_position
+        AST positions [m above the bit] (a rig's only), each inside its BHA.
+
+    Returns
+    -------
+    Study
+        The study definition; run it with `run_study` (or `design`, which does both).
+
+    Raises
+    ------
+    InputError
+        If an axis value or option is invalid.
+    """
     function: PointFunction
     attrs: tuple[tuple[str, Any], ...] = ()
     if rig is None:
@@ -370,7 +446,22 @@ def headline_study(
     settings: SolverSettings | None = None,
     max_duration: float = STUDY_MAX_DURATION,
 ) -> Study:
-    """The paper's headline case (W0 = 192 kN, 80 RPM, Theta = 0) for both models."""
+    """The paper's headline case (W0 = 192 kN, 80 RPM, Theta = 0) for both models.
+
+    Parameters
+    ----------
+    params
+        The parameter set; None: the built-in set.
+    settings
+        Solver settings; None: the defaults.
+    max_duration
+        Longest simulated time of a point [s], > 0 (default 6000 s).
+
+    Returns
+    -------
+    Study
+        Two points: "benchmark" and "ast_delta1".
+    """
     params = params if params is not None else load_parameters()
     grid = Grid((("case", ("benchmark", "ast_delta1")),), Point(W0=192e3, Omega0=80 * RPM))
     return Study("headline", (grid,), params, Simulation(solver_settings(settings), max_duration))

@@ -378,14 +378,39 @@ def run_studies(
 ) -> StudyOutcome:
     """Run ``studies`` together (one pool for all their points) and assemble their datasets.
 
-    ``store``: a `Store` or the path of its SQLite file (None: no store, nothing is kept).
-    ``jobs``: local worker processes (default: all cores); ``scheduler``: address of a Dask
-    distributed scheduler to run on instead, which must answer within ``scheduler_timeout``
-    [s]. ``on_start(total, reused)`` is called once the work is known, ``on_point`` after every
-    point. Invalid inputs (also a malformed or unreachable scheduler, a damaged store) raise
-    `InputError` before any point runs. An interruption raises
-    `drillstring.interrupt.Interrupted` (see the module docstring) with ``kept``, the study's
-    points in the store, and ``store``, its path."""
+    Parameters
+    ----------
+    studies
+        The studies (`sweep_study`, `design_study`, a stability study, ...).
+    store
+        A `Store` or the path of its SQLite file: finished points are kept and reused on a
+        rerun; None: no store, nothing is kept.
+    jobs
+        Local worker processes, >= 1; None: all cores.
+    scheduler
+        Address of a Dask distributed scheduler to run on instead (``tcp://HOST:8786``).
+    on_point
+        Called after every point.
+    on_start
+        ``on_start(total, reused)``, called once the work is known.
+    scheduler_timeout
+        How long the scheduler may take to answer [s] (default 5 s).
+
+    Returns
+    -------
+    StudyOutcome
+        The datasets (one `xarray.Dataset` per study, in order) and the counts of points
+        computed and reused.
+
+    Raises
+    ------
+    InputError
+        For invalid inputs (also a malformed or unreachable scheduler, a damaged store), before
+        any point runs.
+    drillstring.interrupt.Interrupted
+        On an interruption (see the module docstring), with ``kept``, the study's points in
+        the store, and ``store``, its path.
+    """
     jobs = default_jobs() if jobs is None else jobs
     require(isinstance(jobs, int) and jobs >= 1, "jobs", jobs, "", "must be an integer >= 1")
     require(
@@ -504,7 +529,22 @@ def parallel_map(
 
 
 def run_study(study: Study, **kwargs: Any) -> xr.Dataset:
-    """Run one study (keyword arguments of `run_studies`) and return its dataset."""
+    """Run one study and return its dataset.
+
+    Parameters
+    ----------
+    study
+        The study (`sweep_study`, `design_study`, ...).
+    **kwargs
+        The keyword arguments of `run_studies`: ``store``, ``jobs``, ``scheduler``,
+        ``on_point``, ``on_start``, ``scheduler_timeout``.
+
+    Returns
+    -------
+    xarray.Dataset
+        One variable per measure (ROP [m/s], efficiency [-], ... with their 95 % intervals)
+        and a status, over the study's grid dimensions, with units and provenance attributes.
+    """
     return run_studies([study], **kwargs).datasets[0]
 
 
@@ -516,7 +556,21 @@ def sweep(
     on_point: OnPoint | None = None,
     **study: Any,
 ) -> xr.Dataset:
-    """Run an operating-condition study (keyword arguments of `sweep_study`)."""
+    """Define and run an operating-condition study: `sweep_study` then `run_study`.
+
+    Parameters
+    ----------
+    store, jobs, scheduler, on_point
+        As for `run_studies`.
+    **study
+        The keyword arguments of `sweep_study` (W0 [N], Omega0 [rad/s], inclinations [deg],
+        ...).
+
+    Returns
+    -------
+    xarray.Dataset
+        The sweep dataset (as `run_study`).
+    """
     return run_study(
         sweep_study(**study), store=store, jobs=jobs, scheduler=scheduler, on_point=on_point
     )
@@ -530,7 +584,21 @@ def design(
     on_point: OnPoint | None = None,
     **study: Any,
 ) -> xr.Dataset:
-    """Run an AST design study (keyword arguments of `design_study`)."""
+    """Define and run an AST design study: `design_study` then `run_study`.
+
+    Parameters
+    ----------
+    store, jobs, scheduler, on_point
+        As for `run_studies`.
+    **study
+        The keyword arguments of `design_study` (lead_angle [deg], K_b [N/m], Omega0s
+        [rad/s], ...).
+
+    Returns
+    -------
+    xarray.Dataset
+        The design dataset (as `run_study`).
+    """
     return run_study(
         design_study(**study), store=store, jobs=jobs, scheduler=scheduler, on_point=on_point
     )
