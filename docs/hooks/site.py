@@ -228,21 +228,24 @@ def _user_identifier(module: str, name: str) -> str:
 
 
 def _members(module: str) -> list[str]:
-    """The public members ``module`` defines, in source order: its top-level functions,
-    classes and assigned names (what mkdocstrings documents; imports left out)."""
-    tree = ast.parse(inspect.getsource(importlib.import_module(module)))
+    """The documented public members ``module`` defines, in source order: its top-level
+    functions and classes with a docstring and its assigned names followed by one (what
+    mkdocstrings shows; imports and undocumented constants left out)."""
+    body = ast.parse(inspect.getsource(importlib.import_module(module))).body
     names = []
-    for node in tree.body:
+    for node, after in zip(body, [*body[1:], None], strict=True):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-            names.append(node.name)
-        elif isinstance(node, ast.Assign):
+            if ast.get_docstring(node):
+                names.append(node.name)
+            continue
+        documented = isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+        if isinstance(node, ast.Assign) and documented:
             names += [t.id for t in node.targets if isinstance(t, ast.Name)]
-        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and documented:
             names.append(node.target.id)
     return [n for n in dict.fromkeys(names) if not n.startswith("_")]
 
 
-@functools.cache
 def _assigns(module: str, name: str) -> bool:
     """True if the source of ``module`` assigns ``name`` at its top level."""
     source = inspect.getsource(importlib.import_module(module))

@@ -25,7 +25,8 @@ from drillstring.studies import design_study, run_study, sweep_study
 
 QUICK = os.environ.get("DRILLSTRING_DOCS_QUICK") == "1"
 INCLINATION = 45.0  # deg
-W0_AXIS = [160e3, 185e3, 210e3] if QUICK else [150e3, 165e3, 180e3, 195e3, 210e3]  # N
+# weights on bit [N]
+W0_AXIS = [160e3, 185e3, 210e3] if QUICK else [150e3, 165e3, 180e3, 195e3, 210e3]
 RPM_AXIS = [60.0, 100.0] if QUICK else [50.0, 70.0, 90.0, 120.0]  # RPM
 out = tempfile.mkdtemp()
 
@@ -108,7 +109,8 @@ valid = eta.where(
 )
 best = valid.where(valid == valid.max(), drop=True)
 beta, K_b = float(best["lead_angle"][0]), float(best["K_b"][0])
-current = float(valid.sel(lead_angle=45.0, K_b=1522.5e3))  # NaN if that point is not ok
+# the current design (NaN if that point is not ok)
+current = float(valid.sel(lead_angle=45.0, K_b=1522.5e3))
 top = float(valid.max())
 print(
     f"best: lead angle {beta:g} deg, K_b = {K_b / 1e3:g} kN/m, efficiency {top:.3f}"

@@ -49,7 +49,8 @@ for result in (benchmark, ast):
     rop, eta = paper[result.model.name]
     print(
         f"{result.model.name:9s}  ROP {result.measures.rop / rop - 1:+.1%} "
-        f"against the paper, efficiency {result.measures.efficiency:.3f} (paper {eta})"
+        f"against the paper, efficiency {result.measures.efficiency:.3f} "
+        f"(paper {eta})"
     )
 rop_gain = ast.measures.rop / benchmark.measures.rop - 1
 eta_gain = ast.measures.efficiency / benchmark.measures.efficiency - 1
