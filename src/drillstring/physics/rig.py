@@ -1029,8 +1029,28 @@ def example_name(value: str | Path, option: str = "rig") -> str | None:
 
 
 def load_rig(path: str | Path) -> Rig:
-    """Read and validate a rig file (TOML) or a built-in example name (`EXAMPLES`; see
-    `example_name`: a `Path` is always a file)."""
+    """Read and validate a rig file (TOML) or a built-in example.
+
+    Parameters
+    ----------
+    path
+        A rig file's path (docs/rigs.md describes the format; lengths in m, diameters in m or
+        in, masses in kg, ...) or the name of a built-in example of `EXAMPLES`
+        ("paper_equivalent", "vertical_3000m", "deviated_ast", "deviated_stroke"; see
+        `example_name`: a `Path` is always a file, and a bare name that is also a local file is
+        refused as ambiguous).
+
+    Returns
+    -------
+    Rig
+        The validated rig: sections, stabilizers, AST, bit, survey and top drive in SI units.
+
+    Raises
+    ------
+    InputError
+        For a missing or malformed file, an unknown key, a wrong unit or an invalid value
+        (the message names the file and the key).
+    """
     origin = str(path)
     if example_name(path) is not None:
         document = parse_toml(
