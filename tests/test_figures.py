@@ -180,9 +180,8 @@ def test_time_response_figure_shares_the_axis_and_marks_window_and_arrival():
         assert ax.get_ylabel() == "$\\dot U_b$ [mm/s]"
         dashed = [line for line in ax.lines if line.get_linestyle() == "--"]
         assert len(dashed) == 1 and dashed[0].get_xdata()[0] == arrival
-        assert any(
-            text.get_text().startswith(ARRIVAL_LABEL) for text in ax.get_legend().get_texts()
-        )
+        assert f"{ARRIVAL_LABEL} at {arrival} s" in ax.get_title(loc="left")
+        assert ax.get_legend() is None  # the legend is the figure's, outside the panels
         (span,) = ax.patches
         assert (span.get_x(), span.get_x() + span.get_width()) == window
     for ax, end in zip(zoom, (150.0, 199.99), strict=True):
@@ -191,6 +190,7 @@ def test_time_response_figure_shares_the_axis_and_marks_window_and_arrival():
         assert x.max() == pytest.approx(end, abs=0.01)
         assert x.max() - x.min() == pytest.approx(ZOOM_CYCLES * 2.5, abs=0.02)
     assert fig.axes[-2].get_xlabel().startswith("time t [s]")
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["averaging window", ARRIVAL_LABEL]
 
 
 def test_simulate_plot_names_the_design_and_zooms_on_the_last_cycles(headline):

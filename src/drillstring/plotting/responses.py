@@ -44,7 +44,7 @@ def zoom_span(t_end: float, period: float) -> float:
 #: bands of a whole-run panel: its samples cut into this many runs, each drawn as its range
 ENVELOPE_BANDS = 400
 #: opacity of the band between a run's minimum and maximum
-BAND_ALPHA = 0.25
+BAND_ALPHA = 0.2
 
 
 def band(

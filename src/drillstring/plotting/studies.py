@@ -416,7 +416,8 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
     """Figs. 7 and 11: axial bit velocity against time, one row per case of a time-response
     dataset (see `drillstring.paper.figures.time_responses`): the whole run on one time axis
     shared by every case (left; averaging window shaded, limit-cycle arrival dashed) and the
-    last few cycles (right, `zoom_span`), each title with the case's status and kind of motion.
+    last few cycles (right, `zoom_span`), each title with the case's status, kind of motion and
+    limit-cycle arrival; the legend below the panels, outside the data.
 
     Parameters
     ----------
@@ -451,15 +452,16 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
             full.axvspan(start, end, color=colour, alpha=0.1, lw=0, label=WINDOW_LABEL)
         arrival = float(one["arrival"])
         if np.isfinite(arrival):
-            full.axvline(arrival, label=f"{ARRIVAL_LABEL} ({arrival:.0f} s)", **ARRIVAL_STYLE)
+            full.axvline(arrival, label=ARRIVAL_LABEL, **ARRIVAL_STYLE)
         t_end = float(t[keep][-1])
         span = zoom_span(t_end, float(one["period"]))
         last = keep & (t >= t_end - span)
         zoom.plot(t[last], v[last] * 1e3, lw=1.0, color=colour)
         full.set_xlim(0.0, float(t[-1]))
+        reached = f", {ARRIVAL_LABEL} at {arrival:.0f} s" if np.isfinite(arrival) else ""
         full.set_title(
             f"({letter}) {one['label'].values}: status {one['status'].values}, "
-            f"{one['motion'].values} motion",
+            f"{one['motion'].values} motion{reached}",
             loc="left",
             fontsize=9,
         )
@@ -467,7 +469,12 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
         for ax in (full, zoom):
             ax.set_ylabel("$\\dot U_b$ [mm/s]")
             ax.grid(alpha=0.3)
-        full.legend(loc="upper right", fontsize=7)
+    handles: dict[str, Artist] = {}
+    for ax in axes[:, 0]:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)  # one entry per kind, the first row's colour
+    if handles:
+        fig.legend(handles.values(), handles.keys(), loc="outside lower left", ncols=2, fontsize=8)
     axes[-1, 0].set_xlabel("time t [s]  (whole run, same axis for every case)")
     axes[-1, 1].set_xlabel("time t [s]  (last cycles)")
     fig.suptitle(dataset.attrs.get("title", "axial bit velocity"))
