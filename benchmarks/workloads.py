@@ -318,7 +318,11 @@ def rig_setup(rig: str, elements_per_section: int) -> dict[str, Any]:
         "integrator_setup_process_s": step_times["process_s"],
         "integrator_setup_traced_peak_MB": step_traced / 1e6,
         "peak_rss_above_base_MB": (step_rss - before) / 1e6,
-        "model_matrices_MB": sum(a.nbytes for a in (model.M, model.K, model.C, model.W)) / 1e6,
+        "model_matrices_MB": sum(
+            a.data.nbytes + a.indices.nbytes + a.indptr.nbytes if hasattr(a, "indptr") else a.nbytes
+            for a in (model.M, model.K, model.C, model.W)
+        )
+        / 1e6,
     }
 
 

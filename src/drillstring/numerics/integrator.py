@@ -14,16 +14,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
-from scipy.sparse import csc_matrix, csr_matrix, diags, tril, triu
+from scipy.sparse import coo_array, csc_array, csc_matrix, csr_array, csr_matrix, diags, tril, triu
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.sparse.linalg import splu
 
 from drillstring import interrupt
 from drillstring.errors import require, require_number
 from drillstring.numerics import kernel
+from drillstring.physics.matrices import Matrix
 from drillstring.physics.models import Model, stiffest_frequency
 from drillstring.physics.nominal import NominalSolution
 
@@ -202,7 +203,12 @@ def bit_disc(model: Model) -> tuple[int, float, float]:
     Such a disc makes the Delassus matrix singular while the bit sticks; the kernel solves it
     together with the wearflat in one exact block (`kernel.solve_bit`)."""
     W = model.W
+    # only a disc whose columns share entries with the wearflat's can be parallel to them
+    magnitude = abs(_canonical(W))
+    shared = [magnitude.T @ abs(W[:, k]) > 0.0 for k in (0, 1)]
     for d in range(len(model.disc_bounds)):
+        if not (shared[0][2 + 2 * d] and shared[1][3 + 2 * d]):
+            continue
         ratios = []
         for wearflat, column in ((W[:, 0], W[:, 2 + 2 * d]), (W[:, 1], W[:, 3 + 2 * d])):
             ratio = float(column @ wearflat / (wearflat @ wearflat))
@@ -228,18 +234,21 @@ class SparseRows:
     values: np.ndarray  #: float, one (or one row of several) per entry
 
     @classmethod
-    def of(cls, *matrices: np.ndarray, keep_zeros: bool = False) -> SparseRows:
-        """The union of the nonzero patterns of ``matrices`` (one shape); ``keep_zeros`` keeps
-        every entry (the dense pattern: the kernel's sums then run over every column, as a
-        dense product does)."""
+    def of(cls, *matrices: Matrix, keep_zeros: bool = False) -> SparseRows:
+        """The union of the nonzero patterns of ``matrices`` (one shape; dense or sparse: the
+        entries are picked, not computed); ``keep_zeros`` keeps every entry (the dense pattern:
+        the kernel's sums then run over every column, as a dense product does; rows x columns
+        memory, for the small models of the tests)."""
         shape = matrices[0].shape
-        pattern = np.full(shape, keep_zeros)
-        for matrix in matrices:
-            pattern |= matrix != 0.0
-        rows, columns = np.nonzero(pattern)  # row by row, columns ascending
+        canonical = [_canonical(matrix) for matrix in matrices]
+        if keep_zeros:
+            rows, columns = np.divmod(np.arange(shape[0] * shape[1]), shape[1])
+        else:  # row by row, columns ascending
+            keys = np.unique(np.concatenate([_keys(matrix) for matrix in canonical]))
+            rows, columns = np.divmod(keys, shape[1])
         start = np.zeros(shape[0] + 1, dtype=np.uint64)
         start[1:] = np.cumsum(np.bincount(rows, minlength=shape[0]))
-        values = [np.ascontiguousarray(matrix[rows, columns], dtype=float) for matrix in matrices]
+        values = [_entries(matrix, rows, columns) for matrix in canonical]
         return cls(
             start,
             columns.astype(np.uint64),
@@ -256,6 +265,44 @@ class SparseRows:
     @property
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.start, self.index, self.values
+
+
+def _canonical(matrix: Matrix) -> csr_array:
+    """``matrix`` (dense or sparse) in canonical CSR form: sorted indices, no duplicates, no
+    stored zeros (its values picked, not computed)."""
+    out = csr_array(matrix, dtype=float)
+    out.sum_duplicates()
+    out.eliminate_zeros()
+    return out
+
+
+def _keys(matrix: csr_array) -> np.ndarray:
+    """row x columns + column of each stored entry of the canonical ``matrix`` (ascending)."""
+    rows = np.repeat(np.arange(matrix.shape[0]), np.diff(matrix.indptr))
+    keys: np.ndarray = rows * matrix.shape[1] + matrix.indices.astype(np.int64)
+    return keys
+
+
+def _entries(matrix: csr_array, rows: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """The entries (``rows``, ``columns``) of the canonical ``matrix`` (0 where none is
+    stored), without a dense array: O(entries log entries)."""
+    keys = _keys(matrix)
+    wanted = rows.astype(np.int64) * matrix.shape[1] + columns.astype(np.int64)
+    at = np.minimum(np.searchsorted(keys, wanted), max(keys.size - 1, 0))
+    found = keys[at] == wanted if keys.size else np.zeros(wanted.size, dtype=bool)
+    return np.ascontiguousarray(np.where(found, matrix.data[at] if keys.size else 0.0, 0.0))
+
+
+def _dense_block(matrix: Matrix, rows: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """The dense block ``matrix[rows][:, columns]`` (of a dense or a sparse ``matrix``)."""
+    block = matrix[np.ix_(rows, columns)]
+    return block.toarray() if hasattr(block, "toarray") else np.asarray(block, dtype=float)
+
+
+def _row_columns(matrix: csr_array, rows: np.ndarray) -> np.ndarray:
+    """The columns (ascending) where the canonical ``matrix`` has an entry in ``rows``."""
+    parts = [matrix.indices[matrix.indptr[r] : matrix.indptr[r + 1]] for r in rows]
+    return np.unique(np.concatenate(parts)).astype(np.int64) if parts else np.zeros(0, np.int64)
 
 
 @dataclass(frozen=True)
@@ -301,17 +348,18 @@ class LaneFactor:
     @classmethod
     def of(
         cls,
-        B: np.ndarray,
-        X: np.ndarray,
-        dtK: np.ndarray,
+        B: Matrix,
+        X: Matrix,
+        dtK: Matrix,
         forces: np.ndarray,
         last: np.ndarray | None = None,
     ) -> LaneFactor:
         """The factor of the symmetric positive definite ``B`` and the stencil of X and dt K
-        (dense arrays, sparse pattern: entries outside B's go with the couplings), ``forces``
-        n x 4 (dt f0, dt f1, dt w_a, dt w_t); ``last``: DOFs to order last (the `tail`), None
-        for none."""
+        (dense or sparse; entries outside B's pattern go with the couplings), ``forces`` n x 4
+        (dt f0, dt f1, dt w_a, dt w_t); ``last``: DOFs to order last (the `tail`), None for
+        none. Memory and time O(n): no n x n array."""
         n = B.shape[0]
+        B, X, dtK = _canonical(B), _canonical(X), _canonical(dtK)
         pattern = csr_matrix(B != 0.0)
         tail = np.sort(last) if last is not None else np.zeros(0, dtype=np.int64)
         separators, chains = _chains(pattern, tail)
@@ -327,7 +375,7 @@ class LaneFactor:
         index[separators] = lanes_end + np.arange(separators.size)
         order = np.argsort(index)  # the DOFs in the kernel's order (the elimination order)
         lu = splu(
-            csc_matrix(B[np.ix_(order, order)]),
+            csc_matrix(B[order][:, order]),
             permc_spec="NATURAL",
             diag_pivot_thresh=0.0,
             options={"SymmetricMode": True},
@@ -372,9 +420,13 @@ class LaneFactor:
             separators.size,
         )
         # the right-hand side's stencil and couplings
-        entries = csr_matrix((X != 0.0) | (dtK != 0.0)).tocoo()
-        rows, columns = index[entries.row], index[entries.col]
-        values = np.stack((X[entries.row, entries.col], dtK[entries.row, entries.col]), axis=1)
+        keys = np.unique(np.concatenate([_keys(X), _keys(dtK)]))  # (row by row, as CSR)
+        entry_rows, entry_columns = np.divmod(keys, n)
+        rows, columns = index[entry_rows], index[entry_columns]
+        values = np.stack(
+            (_entries(X, entry_rows, entry_columns), _entries(dtK, entry_rows, entry_columns)),
+            axis=1,
+        )
         offset = columns - rows
         # down the lanes (B's pattern; an entry of X or dt K elsewhere goes with the couplings)
         lane_entry = (rows < lanes_end) & (columns < lanes_end) & np.isin(offset, (-2, 0, 2))
@@ -413,6 +465,15 @@ class LaneFactor:
         """The per-DOF values of a vector in the kernel's order."""
         out: np.ndarray = vector[self.index.astype(np.int64)]
         return out
+
+    def matrix_to_kernel(self, matrix: Matrix, columns: bool = False) -> csr_array:
+        """``matrix``'s rows (and with ``columns`` its columns too) in the kernel's order, zero
+        padding, as a sparse matrix (its entries moved, not computed: no dense array)."""
+        entries = _canonical(matrix).tocoo()
+        index = self.index.astype(np.int64)
+        width = self.size if columns else matrix.shape[1]
+        column = index[entries.col] if columns else entries.col
+        return csr_array((entries.data, (index[entries.row], column)), shape=(self.size, width))
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """B^-1 b for the columns of ``b`` (n or n x k) by the kernel's substitutions."""
@@ -574,59 +635,75 @@ def step_operators(
     (the dense pattern: the kernel then computes what its dense products did, the check of the
     sparse one in tests/test_solver.py). ``factorise``: the path, by default the structural rule:
     factorised when B's largest connected component has more than FACTOR_MIN_BLOCK DOFs."""
-    M, C, K, W = model.M, model.C, np.ascontiguousarray(model.K), np.ascontiguousarray(model.W)
+    M, C, K, W = model.M, model.C, model.K, model.W
     n, m = W.shape
-    B = M + 0.5 * dt * C
-    X = M - 0.5 * dt * C
-    n_blocks, block = connected_components(csr_matrix(B != 0.0), directed=False)
+    B = cast(Matrix, M + 0.5 * dt * C)  # (dense for the lumped models, sparse for rigs)
+    X = cast(Matrix, M - 0.5 * dt * C)
+    dtK = cast(Matrix, dt * K)
+    n_blocks, block = connected_components(csr_matrix(_canonical(B) != 0.0), directed=False)
     if factorise is None:
         factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
     forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
-    touched = np.flatnonzero(np.any(W != 0.0, axis=1))  # G = W^T B^-1 W over the rows of W
+    W_rows = _canonical(W)
+    touched = np.flatnonzero(np.diff(W_rows.indptr))  # G = W^T B^-1 W over the rows of W
     if factorise:
         factor = LaneFactor.of(
             B,
             X,
-            dt * K,
+            dtK,
             dt * np.column_stack(forces),
             touched if touched.size <= FACTOR_TAIL else None,
         )
-        AW = factor.solve(W)  # (by the kernel's own substitutions)
-        G = np.ascontiguousarray(W[touched].T @ AW[touched])
+        G = _delassus(factor, W)
         scale = np.sqrt(np.abs(np.diag(G)))
-        G[np.abs(G) <= G_DROP * np.outer(scale, scale)] = 0.0
+        for j in range(m):  # (column by column: no m x m temporaries)
+            column = G[:, j]
+            column[np.abs(column) <= G_DROP * (scale * scale[j])] = 0.0
         return StepOperators(
             step_rows=SparseRows.empty(n, 2),
             free_forces=np.zeros((n, 4)),
-            W_columns=SparseRows.of(
-                np.ascontiguousarray(factor.to_kernel(W).T), keep_zeros=keep_zeros
-            ),
+            W_columns=SparseRows.of(factor.matrix_to_kernel(W).T, keep_zeros=keep_zeros),
             AW_rows=SparseRows.empty(n),
             G=G,
-            C_rows=SparseRows.of(
-                factor.to_kernel(factor.to_kernel(np.asarray(C, float)).T).T,
-                keep_zeros=keep_zeros,
-            ),
+            C_rows=SparseRows.of(factor.matrix_to_kernel(C, columns=True), keep_zeros=keep_zeros),
             factor=factor,
         )
-    W_columns = SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros)
-    C_rows = SparseRows.of(np.asarray(C, dtype=float), keep_zeros=keep_zeros)
-    A_u = np.zeros((n, n))
-    A_fK = np.zeros((n, n))
-    AW = np.zeros((n, m))
+    W_columns = SparseRows.of(W.T, keep_zeros=keep_zeros)
+    C_rows = SparseRows.of(C, keep_zeros=keep_zeros)
+    X_rows, K_rows = _canonical(X), _canonical(K)
+    # the products of each block's B^-1 with the block's rows, on the columns where those rows
+    # have entries (all of them for the built-in models: the very products of a dense
+    # computation), as (row, column, value) entries: O(n) memory for blocks of bounded size
+    parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {
+        "A_u": [],
+        "A_fK": [],
+        "AW": [],
+    }
     free_forces = np.zeros((n, 4))
+    G = np.zeros((m, m))
     order = np.argsort(block, kind="stable")
     bounds = np.searchsorted(block[order], np.arange(n_blocks + 1))
     for b in range(n_blocks):
         rows = order[bounds[b] : bounds[b + 1]]  # ascending
-        B_inv = np.linalg.inv(B[np.ix_(rows, rows)])
+        B_inv = np.linalg.inv(_dense_block(B, rows, rows))
         A_f = dt * B_inv
-        A_u[rows] = B_inv @ X[rows]
-        A_fK[rows] = A_f @ K[rows]
-        AW[rows] = B_inv @ W[rows]
+        for name, matrix, rows_of, factor_of in (
+            ("A_u", X, X_rows, B_inv),
+            ("A_fK", K, K_rows, A_f),
+            ("AW", W, W_rows, B_inv),
+        ):
+            columns = _row_columns(rows_of, rows)
+            if columns.size == 0:
+                continue
+            product = factor_of @ _dense_block(matrix, rows, columns)
+            parts[name].append((rows, columns, product))
+            if name == "AW":  # G = W^T B^-1 W: the block's rows of W^T times its AW rows
+                G[np.ix_(columns, columns)] += _dense_block(W, rows, columns).T @ product
         for c, force in enumerate(forces):
             free_forces[rows, c] = A_f @ force[rows]
-    G = np.ascontiguousarray(W[touched].T @ AW[touched])
+    A_u, A_fK, AW = (
+        _assembled(parts[name], (n, width)) for name, width in (("A_u", n), ("A_fK", n), ("AW", m))
+    )
     return StepOperators(
         step_rows=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
         free_forces=free_forces,
@@ -635,6 +712,35 @@ def step_operators(
         G=G,
         C_rows=C_rows,
     )
+
+
+def _assembled(
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]], shape: tuple[int, int]
+) -> csr_array:
+    """The sparse matrix of ``shape`` with the dense blocks (rows, columns, values) of
+    ``parts`` (disjoint)."""
+    if not parts:
+        return csr_array(shape)
+    rows = np.concatenate([np.repeat(r, c.size) for r, c, _ in parts])
+    columns = np.concatenate([np.tile(c, r.size) for r, c, _ in parts])
+    values = np.concatenate([v.ravel() for _, _, v in parts])
+    return _canonical(coo_array((values, (rows, columns)), shape=shape))
+
+
+def _delassus(factor: LaneFactor, W: Matrix) -> np.ndarray:
+    """G = W^T B^-1 W (m x m, dense as the kernel takes it) column by column: B^-1 w_j by the
+    factor's substitutions (`LaneFactor.solve`), then W^T of it (W sparse): memory O(n + m^2),
+    no n x m or n x n array."""
+    n, m = W.shape
+    columns = csc_array(W, dtype=float)
+    transpose = csr_array(columns.T)
+    G = np.zeros((m, m))
+    for j in range(m):
+        column = np.zeros(n)
+        entries = slice(columns.indptr[j], columns.indptr[j + 1])
+        column[columns.indices[entries]] = columns.data[entries]
+        G[:, j] = transpose @ factor.solve(column)
+    return G
 
 
 @dataclass
@@ -724,7 +830,7 @@ class Integrator:
         self.f0 = model.f0.astype(float)
         self.f1 = model.f1.astype(float)
         self.drive_velocity = model.drive_velocity.astype(float)
-        self.W = np.ascontiguousarray(model.W)
+        self.W = model.W  # (dense for the lumped models, sparse for rigs)
         self.disc_bounds = model.disc_bounds.astype(float)
         disc, ratio_a, ratio_t = bit_disc(model)
         values = np.zeros(kernel.N_SETTINGS)

@@ -30,6 +30,7 @@ from scipy import integrate
 
 from drillstring.errors import InputError, as_float, require
 from drillstring.numerics.integrator import Channels, SolverSettings
+from drillstring.physics.matrices import dense
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import NominalSolution
 
@@ -149,7 +150,7 @@ class RegularisedModel:
             )
         self.model = model
         self.n, self.m = model.n_dof, model.n_laws
-        self.M_inv = np.linalg.inv(model.M)
+        self.M_inv = np.linalg.inv(dense(model.M))  # (dense: the reference method)
         self.K, self.C, self.W = model.K, model.C, model.W
         self.f0, self.f1 = model.f0, model.f1
         self.w_a, self.w_t = model.W[:, 0], model.W[:, 1]

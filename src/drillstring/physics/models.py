@@ -20,8 +20,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_array
 
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.matrices import Matrix, largest_eigenvalue, quadratic_form
 from drillstring.physics.parameters import Parameters
 
 
@@ -41,17 +43,20 @@ class StopLaw:
 
 @dataclass(frozen=True)
 class Model:
-    """A linear drilling model with set-valued laws (all SI)."""
+    """A linear drilling model with set-valued laws (all SI). M, K, C and W are a
+    `drillstring.physics.matrices.Matrix`: dense arrays for the paper's lumped models, sparse
+    (`drillstring.physics.matrices.SparseMatrix`, O(n) entries) for the rigs' multi-element ones;
+    the code treats both alike (`drillstring.physics.matrices`)."""
 
     name: str
     dof_names: tuple[str, ...]  #: generalized coordinates q
-    M: np.ndarray  #: mass matrix [kg, kg m, kg m^2]
-    K: np.ndarray  #: stiffness matrix
-    C: np.ndarray  #: viscous damping matrix
+    M: Matrix  #: mass matrix [kg, kg m, kg m^2]
+    K: Matrix  #: stiffness matrix [N/m, N, N m/rad]
+    C: Matrix  #: viscous damping matrix [N s/m, N s, N m s/rad]
     f0: np.ndarray  #: constant generalized force (weight minus hook-load) [N, N m]
     drive_velocity: np.ndarray  #: v_d: velocity imposed through the pipe spring, K v_d t in h
     axial_pattern: np.ndarray  #: rigid axial translation (K p = 0), unit bit displacement
-    W: np.ndarray  #: generalized force directions of the laws, shape (n_dof, n_laws)
+    W: Matrix  #: generalized force directions of the laws, shape (n_dof, n_laws)
     law_names: tuple[str, ...]
     disc_bounds: np.ndarray  #: radius of each Coulomb disc [N]
     params: Parameters
@@ -87,12 +92,12 @@ class Model:
     def elastic_energy(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Energy of the pipe spring (and AST spring) [J]: 1/2 (q - v_d t)^T K (q - v_d t)."""
         x = q - np.multiply.outer(t, self.drive_velocity)
-        energy: np.ndarray = 0.5 * np.einsum("...i,ij,...j->...", x, self.K, x)
+        energy: np.ndarray = 0.5 * quadratic_form(self.K, x, x)
         return energy
 
     def kinetic_energy(self, u: np.ndarray) -> np.ndarray:
         """Kinetic energy u^T M u / 2 [J] of velocities ``u`` (any leading shape)."""
-        energy: np.ndarray = 0.5 * np.einsum("...i,ij,...j->...", u, self.M, u)
+        energy: np.ndarray = 0.5 * quadratic_form(self.M, u, u)
         return energy
 
     def drive_power(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -186,10 +191,12 @@ MODELS: dict[str, Callable[[Parameters, OperatingConditions], Model]] = {
 
 def stiffest_frequency(model: Model) -> float:
     """Highest undamped natural frequency [rad/s] of the model with the cutting stiffness
-    n a eps zeta on the bit axial coordinate (and its torque coupling) included."""
+    n a eps zeta on the bit axial coordinate (and its torque coupling) included: the square root
+    of the largest |lambda| of M^-1 (K + k_cut w_a w_a^T + k_torque w_t w_a^T)
+    (`drillstring.physics.matrices.largest_eigenvalue`: dense up to its `DENSE_LIMIT` DOFs, an
+    Arnoldi iteration on the sparse matrices above, equal to round-off)."""
     p = model.params
-    K = model.K.copy()
     w_a, w_t = model.W[:, 0], model.W[:, 1]
-    K += p.k_cut * np.outer(w_a, w_a) + p.k_torque * np.outer(w_t, w_a)
-    eigenvalues = np.linalg.eigvals(np.linalg.solve(model.M, K))
-    return float(math.sqrt(np.max(np.abs(eigenvalues))))
+    a, t = csr_array(w_a[:, None]), csr_array(w_t[:, None])  # (the bit's few entries)
+    K = model.K + (p.k_cut * (a @ a.T) + p.k_torque * (t @ a.T))
+    return math.sqrt(largest_eigenvalue(K, model.M))

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from drillstring.errors import InputError
+from drillstring.physics.matrices import singular_solve
 from drillstring.physics.models import Model
 from drillstring.physics.parameters import Parameters
 
@@ -113,7 +114,7 @@ def nominal_solution(model: Model) -> NominalSolution:
     V0 = brentq(balance, 0.0, upper, xtol=1e-18, rtol=1e-15, maxiter=500)
     rhs, velocity, W_c, T_c, lam = _residual(model, V0)
     # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
-    q_offset = np.linalg.lstsq(model.K, rhs, rcond=None)[0]
+    q_offset = singular_solve(model.K, axial, rhs)
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
     if model.stop is not None:
         q_offset, lam[-1] = _stop_offset(model, q_offset)
@@ -141,7 +142,7 @@ def _stop_offset(model: Model, q_offset: np.ndarray) -> tuple[np.ndarray, float]
     limit = min(max(travel, model.stop.closed), model.stop.open)
     if limit == travel:
         return q_offset, 0.0
-    response = np.linalg.lstsq(model.K, w_s, rcond=None)[0]
+    response = singular_solve(model.K, model.axial_pattern, w_s)
     force = (limit - travel) / float(w_s @ response)
     shifted = q_offset + force * response
     axial = model.axial_pattern

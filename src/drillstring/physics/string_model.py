@@ -28,9 +28,11 @@ from dataclasses import dataclass, replace
 from itertools import pairwise
 
 import numpy as np
+from scipy.sparse import coo_array, diags_array
 
 from drillstring.errors import InputError, require
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.matrices import SparseMatrix, lowest_modes, sparse
 from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig import (
@@ -353,12 +355,13 @@ def contacts(structure: Structure) -> Contacts:
 # Matrices ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Assembly:
-    """Physical-coordinate matrices (x = [U_1..U_n, Phi_1..Phi_n]) and the reduction x = T q."""
+    """Physical-coordinate matrices (x = [U_1..U_n, Phi_1..Phi_n]) and the reduction x = T q,
+    sparse (`drillstring.physics.matrices.SparseMatrix`: O(n) entries, docs/rigs.md §6)."""
 
-    M: np.ndarray
-    K: np.ndarray
-    C: np.ndarray  #: mud, bit and AST damping plus beta K_e (`stiffness_damping`)
-    T: np.ndarray
+    M: SparseMatrix  #: diagonal: masses [kg] and inertias [kg m^2]
+    K: SparseMatrix  #: tridiagonal per axis (plus the AST's spring) [N/m, N m/rad]
+    C: SparseMatrix  #: mud, bit and AST damping plus beta K_e (`stiffness_damping`)
+    T: SparseMatrix  #: the spline reduction (the identity but for the AST's upper angle)
     q_names: tuple[str, ...]
     n: int  #: physical nodes (node 1 .. n of the structure)
 
@@ -380,16 +383,25 @@ def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
     def tw(k: int) -> int:  # index of Phi_k in x
         return n + k - 1
 
-    M = np.diag(np.concatenate([mass[1:], inertia[1:]]))
-    C = np.diag(np.concatenate([ca[1:], ct[1:]]))
-    K = np.zeros((2 * n, 2 * n))
+    size = 2 * n
+    M = sparse(diags_array(np.concatenate([mass[1:], inertia[1:]])))
+    # K by its diagonal and its off-diagonal entries, summed in the order of the pieces (the
+    # numbers of a dense assembly); a spring adds 4 entries: O(n) memory and time
+    diagonal = np.zeros(size)
+    off: dict[tuple[int, int], float] = {}
 
     def spring(i: int | None, j: int, k: float) -> None:
-        K[j, j] += k
+        diagonal[j] += k
         if i is not None:
-            K[i, i] += k
-            K[i, j] -= k
-            K[j, i] -= k
+            diagonal[i] += k
+            off[i, j] = off.get((i, j), 0.0) - k
+            off[j, i] = off.get((j, i), 0.0) - k
+
+    def matrix() -> SparseMatrix:
+        rows = np.concatenate([np.arange(size), np.array([i for i, _ in off], dtype=np.int64)])
+        columns = np.concatenate([np.arange(size), np.array([j for _, j in off], dtype=np.int64)])
+        values = np.concatenate([diagonal, np.array(list(off.values()), dtype=float)])
+        return sparse(coo_array((values, (rows, columns)), shape=(size, size)))
 
     for piece in structure.pieces:
         if piece.top == piece.bottom:
@@ -403,37 +415,60 @@ def assemble(structure: Structure, axial_top: str = "free") -> Assembly:
             continue
         spring(ax(piece.top), ax(piece.bottom), s.E * s.area / h)
         spring(tw(piece.top), tw(piece.bottom), s.G * s.polar_moment / h)
-    C += stiffness_damping(structure.rig, K)  # the tubulars' springs only: before the AST's
-    T = np.eye(2 * n)
+    # the tubulars' springs only: before the AST's
+    C = sparse(
+        diags_array(np.concatenate([ca[1:], ct[1:]])) + stiffness_damping(structure.rig, matrix())
+    )
+    keep = np.arange(size)
+    reduction: list[tuple[int, int, float]] = []  # T's entries (row, column of x) off identity
     names = [f"U_{k}" for k in range(1, n + 1)] + [f"Phi_{k}" for k in range(1, n + 1)]
     tool = structure.rig.ast
     if structure.ast is not None and tool is not None:  # an AST link only with the rig's tool
         upper, lower = structure.ast
         spring(ax(upper), ax(lower), tool.K_b)
-        C[ax(upper), ax(upper)] += tool.D_b
-        C[ax(lower), ax(lower)] += tool.D_b
-        C[ax(upper), ax(lower)] -= tool.D_b
-        C[ax(lower), ax(upper)] -= tool.D_b
+        u, v = ax(upper), ax(lower)
+        damper = coo_array(
+            ([tool.D_b, tool.D_b, -tool.D_b, -tool.D_b], ([u, v, u, v], [u, v, v, u])),
+            shape=(size, size),
+        )
+        C = sparse(C + damper)
         alpha = tool.alpha
-        T[tw(upper), :] = 0.0  # Phi_u = Phi_l + (U_u - U_l) / alpha, eq. (4)
-        T[tw(upper), tw(lower)] = 1.0
-        T[tw(upper), ax(upper)] = 1.0 / alpha
-        T[tw(upper), ax(lower)] = -1.0 / alpha
-        keep = [k for k in range(2 * n) if k != tw(upper)]
-        T = T[:, keep]
+        # Phi_u = Phi_l + (U_u - U_l) / alpha, eq. (4)
+        reduction = [
+            (tw(upper), tw(lower), 1.0),
+            (tw(upper), ax(upper), 1.0 / alpha),
+            (tw(upper), ax(lower), -1.0 / alpha),
+        ]
+        keep = keep[keep != tw(upper)]
         names = [names[k] for k in keep]
+    K = matrix()
+    # T: the identity's columns ``keep`` and the spline's row of Phi_u (not among them)
+    entries = [(int(k), int(k), 1.0) for k in keep] + reduction
+    column_of = np.full(size, -1, dtype=np.int64)
+    column_of[keep] = np.arange(keep.size)
+    T = sparse(
+        coo_array(
+            (
+                np.array([v for _, _, v in entries]),
+                (
+                    np.array([r for r, _, _ in entries], dtype=np.int64),
+                    column_of[np.array([c for _, c, _ in entries], dtype=np.int64)],
+                ),
+            ),
+            shape=(size, keep.size),
+        )
+    )
     return Assembly(M=M, K=K, C=C, T=T, q_names=tuple(names), n=n)
 
 
-def stiffness_damping(rig: Rig, K_e: np.ndarray) -> np.ndarray:
+def stiffness_damping(rig: Rig, K_e: SparseMatrix) -> SparseMatrix:
     """Kelvin-Voigt damping beta K_e of the tubulars (docs/rigs.md §2): each element's axial
     force E A/h (Delta U + beta Delta U') and torque G J/h (Delta Phi + beta Delta Phi'), beta =
     ``rig.stiffness_damping`` [s], K_e the elements' stiffness in physical coordinates. Its
     modal damping ratio beta omega/2 grows with the frequency: the string's slow modes keep the
     mud's light damping, the element-scale ones (omega ~ 2 c/h) are damped. Zero for beta = 0
     (the paper's lumped models have none)."""
-    damping: np.ndarray = rig.stiffness_damping * K_e
-    return damping
+    return sparse(rig.stiffness_damping * K_e)
 
 
 def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Parameters:
@@ -519,14 +554,6 @@ class RigModel:
     discretisation: Discretisation
 
 
-def _unit(size: int, index: int, value: float = 1.0) -> np.ndarray:
-    """The vector of ``size`` zeros with ``value`` at ``index`` (``value`` times a row of the
-    identity, without the identity)."""
-    vector = np.zeros(size)
-    vector[index] = value
-    return vector
-
-
 def build(
     rig: Rig,
     disc: Discretisation = Discretisation(),
@@ -559,23 +586,23 @@ def build(
     rotation = np.concatenate([np.zeros(n), np.full(n, rig.Omega0)])
     f_phys += stiffness_damping(rig, assembly.K) @ rotation
     bit = structure.bit
-    # the laws' columns in physical coordinates, each a vector of 2n entries (memory 16 n bytes a
-    # column; a row of np.eye(2 n) would keep the whole 2n x 2n identity alive)
-    columns = [_unit(2 * n, bit - 1), _unit(2 * n, n + bit - 1)]
+    # the laws' columns in physical coordinates as (row, column, value) entries: O(1) memory a
+    # column (a dense column of 2n entries each would make W 2n x m, n^2 with the contacts)
+    entries: list[tuple[int, int, float]] = [(bit - 1, 0, 1.0), (n + bit - 1, 1, 1.0)]
     names = ["lambda_ba", "lambda_bt"]
     for k, (node, radius) in enumerate(zip(found.node, found.radius, strict=True)):
-        columns.append(_unit(2 * n, node - 1))
-        columns.append(_unit(2 * n, n + node - 1, radius))
+        entries += [(int(node) - 1, 2 + 2 * k, 1.0), (n + int(node) - 1, 3 + 2 * k, float(radius))]
         names += [f"lambda_T{k}a", f"lambda_T{k}t"]
     stop = None
     if structure.ast is not None and rig.ast is not None:
         tool_law = rig.ast
         upper, lower = structure.ast
-        travel = _unit(2 * n, upper - 1) - _unit(2 * n, lower - 1)  # x = U_u - U_l
         if tool_law.preload > 0.0:  # spring force F_p + K_b x, towards the closed stop
-            f_phys -= tool_law.preload * travel
+            f_phys[upper - 1] -= tool_law.preload  # x = U_u - U_l
+            f_phys[lower - 1] += tool_law.preload
         if math.isfinite(tool_law.stroke_closed) or math.isfinite(tool_law.stroke_open):
-            columns.append(travel)  # the stop law, last column: Lambda_s > 0 opens x
+            column = len(names)  # the stop law, last column: Lambda_s > 0 opens x
+            entries += [(upper - 1, column, 1.0), (lower - 1, column, -1.0)]
             names.append("lambda_s")
             stop = StopLaw(
                 closed=-tool_law.stroke_closed,
@@ -583,7 +610,9 @@ def build(
                 restitution=tool_law.restitution,
                 preload=tool_law.preload,
             )
-    W = T.T @ np.array(columns).T
+    rows, columns, values = zip(*entries, strict=True)
+    W_phys = coo_array((values, (rows, columns)), shape=(2 * n, len(names)))
+    W = sparse(T.T @ W_phys)
     n_q = T.shape[1]
     is_angle = np.array([name.startswith("Phi") for name in assembly.q_names])
     inclination = float(WellPath(rig.survey).inclination_at(np.array([rig.length]))[0])
@@ -595,9 +624,9 @@ def build(
         name=f"rig:{rig.name}:{'ast' if structure.ast else 'locked' if rig.ast else 'string'}"
         f":{n_q}dof:{digest}",
         dof_names=assembly.q_names,
-        M=T.T @ assembly.M @ T,
-        K=T.T @ assembly.K @ T,
-        C=T.T @ assembly.C @ T,
+        M=sparse(T.T @ assembly.M @ T),
+        K=sparse(T.T @ assembly.K @ T),
+        C=sparse(T.T @ assembly.C @ T),
         f0=T.T @ f_phys,
         drive_velocity=np.where(is_angle, rig.Omega0, 0.0),
         axial_pattern=np.where(is_angle, 0.0, 1.0),
@@ -627,16 +656,21 @@ def natural_frequencies(
     a = assemble(structure, axial_top)
     M = a.T.T @ a.M @ a.T
     K = a.T.T @ a.K @ a.T
-    L = np.linalg.cholesky(M)
-    Li = np.linalg.inv(L)
-    values, vectors = np.linalg.eigh(Li @ K @ Li.T)
-    modes = a.T @ (Li.T @ vectors)
-    energy = np.einsum("ik,ij,jk->k", modes, a.M, modes)
-    axial_energy = np.einsum("ik,ij,jk->k", modes[: a.n], a.M[: a.n, : a.n], modes[: a.n])
-    omega = np.sqrt(np.clip(values, 0.0, None))
-    axial = axial_energy / energy > 0.5
-    keep = omega > 1e-6 * max(omega.max(), 1.0)  # drop the rigid axial mode of a free top
-    return {"axial": omega[axial & keep][:count], "torsional": omega[~axial & keep][:count]}
+
+    def split(values: np.ndarray, shapes: np.ndarray) -> dict[str, np.ndarray]:
+        modes = a.T @ shapes
+        inertia = a.M @ modes  # (M is diagonal in x: no axial-torsional entries)
+        energy = np.sum(modes * inertia, axis=0)
+        axial_energy = np.sum(modes[: a.n] * inertia[: a.n], axis=0)
+        omega = np.sqrt(np.clip(values, 0.0, None))
+        axial = axial_energy / energy > 0.5
+        keep = omega > 1e-6 * max(omega.max(), 1.0)  # drop the rigid axial mode of a free top
+        return {"axial": omega[axial & keep][:count], "torsional": omega[~axial & keep][:count]}
+
+    def enough(values: np.ndarray, shapes: np.ndarray) -> bool:
+        return all(v.size >= count for v in split(values, shapes).values())
+
+    return split(*lowest_modes(K, M, enough, start=2 * count + 2))
 
 
 def node_velocities(built: RigModel, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

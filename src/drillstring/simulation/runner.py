@@ -29,6 +29,7 @@ from drillstring.numerics.integrator import (
     stability_limit,
 )
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
+from drillstring.physics.matrices import condition_number
 from drillstring.physics.models import MODELS, Model, stiffest_frequency
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
@@ -422,7 +423,7 @@ def solve(
     rig = problem.build_rig() if isinstance(problem.model, RigSetup) else None
     model = rig.model if rig is not None else problem.build()
     stop = problem.stop
-    condition = np.linalg.cond(model.M)
+    condition = condition_number(model.M)
     require(
         condition < 1e12,
         "mass matrix",

@@ -39,6 +39,7 @@ from scipy.optimize import brentq, least_squares
 from drillstring.errors import InputError, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
+from drillstring.physics.matrices import dense
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import (
     NominalSolution,
@@ -153,20 +154,25 @@ def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSys
     w_a, w_t = model.W[:, 0], model.W[:, 1]
     b = p.k_cut * w_a + p.k_torque * w_t  # d(W^c w_a + T^c w_t)/d d_n
     e = w_a - (nominal.V0 / Omega0) * w_t  # d^ = e^T (x - x_tau), eqs. (36)-(37)
-    C_disc = np.zeros_like(model.C)
+    # the linear system is dense (n x n: the collocation matrix of `collocation_matrix` is a
+    # dense 2 n + N eigenvalue problem, docs/rigs.md §6); each disc adds to its DOFs' entries
+    M, C, K = (np.array(matrix, dtype=float) for matrix in (model.M, model.C, model.K))
+    C_disc = np.zeros(C.shape)
     gamma0 = model.W.T @ nominal.velocity
     for d, bound in enumerate(model.disc_bounds):
         if bound <= 0.0:
             continue
-        Wd = model.W[:, 2 + 2 * d : 4 + 2 * d]
+        Wd = dense(model.W[:, 2 + 2 * d : 4 + 2 * d])
+        rows = np.flatnonzero(np.any(Wd != 0.0, axis=1))
+        Wd = Wd[rows]
         g0 = gamma0[2 + 2 * d : 4 + 2 * d]
         norm = float(np.linalg.norm(g0))
         g = g0 / norm
-        C_disc += (bound / norm) * Wd @ (np.eye(2) - np.outer(g, g)) @ Wd.T
+        C_disc[np.ix_(rows, rows)] += (bound / norm) * Wd @ (np.eye(2) - np.outer(g, g)) @ Wd.T
     return LinearSystem(
-        M=model.M.copy(),
-        C=model.C + C_disc,
-        K=model.K + np.outer(b, e),
+        M=M,
+        C=C + C_disc,
+        K=K + np.outer(b, e),
         b=b,
         e=e,
         delay=nominal.delay,
