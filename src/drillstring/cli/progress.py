@@ -280,7 +280,9 @@ def run_with_progress(run: Any, quiet: bool, verbose: bool, **kwargs: Any) -> An
         if verbose and not reused:
             console.print(escape(point_text(point, result)))
 
-    with progress:
+    # a disabled bar is not entered: rich before 14 ends even a disabled live display with a
+    # newline on stderr, which would stand before a command's one-line message
+    with progress if not progress.disable else nullcontext():
         return run(on_point=on_point, on_start=on_start, **kwargs)
 
 
