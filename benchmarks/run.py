@@ -139,11 +139,12 @@ JOBS = 2
 DESIGN_STUDY = ("design", "--jobs", str(JOBS), "--no-plot", "--quiet")
 #: the command-line studies of the side-by-side sections (``--studies`` picks some)
 STUDIES = ("design", "reproduce")
-REPRODUCE_ALL = ("reproduce", "--figure", "all", "--jobs", str(JOBS), "--quiet")
-DESIGN_STAND_IN = ("design", "--lead-angle", "30,45,70", "--spring-stiffness", "1522.5,11133",
+REPRODUCE_ALL = ("reproduce", "--figures", "all", "--jobs", str(JOBS), "--quiet")
+DESIGN_STAND_IN = ("design", "--lead-angle-axis", "30,45,70", "--spring-stiffness-axis",
+                   "1522.5,11133",
                    "--rpms", "50", "--inclinations", "0", "--jobs", str(JOBS), "--no-plot",
                    "--quiet")
-REPRODUCE_STAND_IN = ("reproduce", "--figure", "7", "--jobs", str(JOBS), "--quiet")
+REPRODUCE_STAND_IN = ("reproduce", "--figures", "7", "--jobs", str(JOBS), "--quiet")
 #: cases of the regularised baseline (the issue's headline case and design-study point)
 REGULARISED_CASES = ("benchmark headline", "AST lead 10 deg")
 #: design-study sample for stop-when-settled vs fixed duration: (lead angle, K_b, RPM)

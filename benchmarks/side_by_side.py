@@ -136,6 +136,36 @@ def workload(side: Side, name: str, **arguments: Any) -> dict[str, Any]:
     return {**data, **timing}
 
 
+#: the option spellings of drillstring 0.2.0 and those of the versions before it, for a side
+#: whose command line predates the renames (`spelt_for`)
+OLD_SPELLINGS = {
+    "--figures": "--figure",
+    "--lead-angle-axis": "--lead-angle",
+    "--spring-stiffness-axis": "--spring-stiffness",
+    "--wob-axis": "--wob",
+    "--rpm-axis": "--rpm",
+}
+
+
+def spelt_for(side: Side, arguments: Sequence[str]) -> list[str]:
+    """``arguments`` (in 0.2.0's spellings) as ``side``'s command line spells them: the old
+    spellings where its ``--help`` of the command does not know the new ones (a revision before
+    the renames); ``--overwrite`` only where it exists."""
+    done = subprocess.run(
+        [sys.executable, "-m", "drillstring.cli.main", arguments[0], "--help"],
+        env=side.env(),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    known = done.stdout
+    return [
+        OLD_SPELLINGS[a] if a in OLD_SPELLINGS and a not in known else a
+        for a in arguments
+        if a != "--overwrite" or a in known
+    ]
+
+
 def study(side: Side, arguments: Sequence[str]) -> dict[str, Any]:
     """A command-line study (``drillstring design ...`` or ``reproduce ...``) with a fresh store
     and output folder: wall and process time (workers included), and what its store holds
@@ -145,7 +175,15 @@ def study(side: Side, arguments: Sequence[str]) -> dict[str, Any]:
         out = ["--out", str(Path(folder) / ("out.nc" if arguments[0] == "design" else "out"))]
         timing, _ = _run(
             side,
-            [sys.executable, "-m", "drillstring.cli.main", *arguments, *out, "--store", str(store)],
+            [
+                sys.executable,
+                "-m",
+                "drillstring.cli.main",
+                *spelt_for(side, arguments),
+                *out,
+                "--store",
+                str(store),
+            ],
             " ".join(arguments),
         )
         with sqlite3.connect(store) as db:

@@ -116,7 +116,8 @@ def test_the_readme_rig_commands_exit_0_with_their_measures(capsys, command) -> 
     and their intervals; the locked tool turns steadily (79.998-80.002 RPM) and is steady."""
     code, out, err = run(capsys, *command, "--json")
     assert code == 0, err
-    summaries = [strict_json(line) for line in out.splitlines()]
+    document = strict_json(out)  # one document: an array for both models, else an object
+    summaries = document if isinstance(document, list) else [document]
     for summary in summaries:
         assert summary["status"] == "ok" and summary["rop_m_per_s"] > 0
         assert 0 < summary["efficiency"] < 1
@@ -144,7 +145,14 @@ def test_the_benchmark_at_150_rpm_and_160_kn_is_marginal(capsys, tmp_path) -> No
     root = rightmost_root(linearise(StabilityCase("benchmark").build(160e3, 150 * RPM)))
     assert -2e-4 < root.growth_rate < 0 and root.stability == "marginal"
     code, out, err = run(
-        capsys, "stability", "--wob", "160", "--rpm", "150", "--out", str(tmp_path / "s.nc")
+        capsys,
+        "stability",
+        "--wob-axis",
+        "160",
+        "--rpm-axis",
+        "150",
+        "--out",
+        str(tmp_path / "s.nc"),
     )
     assert code == 0, err
     summary = " ".join(out.split())

@@ -26,8 +26,8 @@ SUBCOMMANDS = ("rig show", "rig simulate")
 def test_simulate_json_has_the_documented_keys(capsys) -> None:
     code, out, err = run(capsys, "simulate", "--json")
     assert code == 0, err
-    objects = [strict_json(line) for line in out.splitlines()]
-    assert [o["model"] for o in objects] == ["benchmark", "ast"]
+    objects = strict_json(out)  # one document: an array of one object per model
+    assert isinstance(objects, list) and [o["model"] for o in objects] == ["benchmark", "ast"]
     for o in objects:
         for key in (
             "rop_m_per_s",
@@ -59,7 +59,7 @@ def test_json_of_a_run_without_cycles_is_strict_with_null_for_missing_numbers(ca
     "args, message",
     [
         (["simulate", "--json", "--rpm", "-3"], "rpm = -3.0 RPM is invalid"),
-        (["simulate", "--json", "--wob", "heavy"], "Invalid value for '--wob'"),
+        (["simulate", "--json", "--wob", "heavy"], "--wob = 'heavy' is invalid: expected a number"),
         (["simulate", "--json", "--plot", "out.txt"], "--plot = 'out.txt' is invalid"),
     ],
 )
@@ -91,8 +91,11 @@ def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> 
         ),
         (["simulate", "--delta", "1.5"], "Delta = 1.5 is invalid"),
         (["simulate", "--lead-angle", "0"], "lead_angle = 0.0 deg is invalid"),
-        (["simulate", "--model", "rigid"], "Invalid value for '--model'"),
-        (["simulate", "--bogus"], "No such option: --bogus"),
+        (
+            ["simulate", "--model", "rigid"],
+            "--model = 'rigid' is invalid: choose from benchmark, ast, both",
+        ),
+        (["simulate", "--bogus"], "--bogus is invalid: drillstring simulate has no such option"),
         (
             ["simulate", "--dt", "0.5"],
             "dt = 0.5 s is invalid: must be below the explicit stability",
@@ -101,26 +104,38 @@ def test_simulate_table_shows_paper_values_and_writes_plot(capsys, tmp_path) -> 
             ["simulate", "--params", "/nonexistent/rig.toml"],
             "--params = '/nonexistent/rig.toml' is invalid: no such file",
         ),
-        (["stability", "--model", "both"], "Invalid value for '--model'"),
+        (
+            ["stability", "--model", "both"],
+            "--model = 'both' is invalid: choose from benchmark, ast",
+        ),
         (
             ["sweep", "--scheduler", "not a url"],
             ("--scheduler = 'not a url' is invalid: expected an address tcp://HOST:PORT"),
         ),
-        (["sweep", "--jobs", "0"], "Invalid value for '--jobs'"),
-        (["reproduce", "--figure", "14"], "figure = '14' is invalid"),
+        (["sweep", "--jobs", "0"], "--jobs = '0' is invalid: expected an integer >= 1"),
+        (["reproduce", "--figures", "14"], "figure = '14' is invalid"),
         (
-            ["stability", "--wob", "160:225:999999999999"],
-            "wob points = 999999999999 is invalid: at most 100000 points per axis",
+            ["stability", "--wob-axis", "160:225:999999999999"],
+            "--wob-axis points = 999999999999 is invalid: at most 100000 points per axis",
         ),
         (
-            ["stability", "--wob", "160:225:2000", "--rpm", "30:150:2000"],
+            ["stability", "--wob-axis", "160:225:2000", "--rpm-axis", "30:150:2000"],
             "grid = '4000000 points' is invalid: at most 1000000 points per command",
         ),
         (
-            ["design", "--lead-angle", "10:70:2000", "--spring-stiffness", "50:11133:1000"],
+            [
+                "design",
+                "--lead-angle-axis",
+                "10:70:2000",
+                "--spring-stiffness-axis",
+                "50:11133:1000",
+            ],
             "grid = '12018006 points' is invalid",
         ),
-        (["stability", "--nodes", "100000"], "Invalid value for '--nodes'"),
+        (
+            ["stability", "--nodes", "100000"],
+            "--nodes = '100000' is invalid: expected an integer >= 2 and <= 500",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, args, message) -> None:
@@ -137,7 +152,7 @@ def test_a_request_too_large_for_the_memory_is_bad_input(capsys, monkeypatch) ->
         raise MemoryError("Unable to allocate 7.28 TiB")
 
     monkeypatch.setattr(studies, "parse_axis", huge)
-    code, _, err = run(capsys, "stability", "--wob", "160:225:3")
+    code, _, err = run(capsys, "stability", "--wob-axis", "160:225:3")
     assert code == 2
     assert err == (
         "drillstring: error: out of memory (Unable to allocate 7.28 TiB): ask for "
@@ -154,9 +169,9 @@ def test_unreachable_scheduler_is_bad_input_before_any_point(capsys, tmp_path) -
     code, _, err = run(
         capsys,
         "sweep",
-        "--wob",
+        "--wob-axis",
         "190",
-        "--rpm",
+        "--rpm-axis",
         "80",
         "--out",
         str(tmp_path / "s.nc"),
@@ -178,9 +193,9 @@ def test_a_server_that_is_no_dask_scheduler_is_refused(capsys, tmp_path, monkeyp
         code, _, err = run(
             capsys,
             "sweep",
-            "--wob",
+            "--wob-axis",
             "190",
-            "--rpm",
+            "--rpm-axis",
             "80",
             "--out",
             str(tmp_path / "s.nc"),
@@ -209,8 +224,8 @@ def test_a_dask_scheduler_passes_the_address_check() -> None:
 
 
 def _sweep_on(capsys, tmp_path: Path, workers: int) -> tuple[int, str, str]:
-    """(status, scheduler address, stderr) of a two-point sweep on a local Dask cluster with
-    ``workers`` workers."""
+    """(status, scheduler address, stdout and stderr) of a two-point sweep on a local Dask
+    cluster with ``workers`` workers."""
     from distributed import LocalCluster
 
     with LocalCluster(
@@ -221,13 +236,13 @@ def _sweep_on(capsys, tmp_path: Path, workers: int) -> tuple[int, str, str]:
         host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:
-        code, _, err = run(
+        code, out, err = run(
             capsys,
-            *("sweep", "--wob", "190", "--rpm", "80", "--inclinations", "0"),
+            *("sweep", "--wob-axis", "190", "--rpm-axis", "80", "--inclinations", "0"),
             *("--cases", "benchmark", "--max-duration", "2", "--no-plot"),
             *("--out", str(tmp_path / "s.nc"), "--scheduler", cluster.scheduler_address),
         )
-        return code, cluster.scheduler_address, err
+        return code, cluster.scheduler_address, out + err
 
 
 def test_sweep_runs_on_a_dask_scheduler(capsys, tmp_path) -> None:
@@ -305,9 +320,9 @@ def test_bad_toml_names_the_file_and_the_line(capsys, tmp_path) -> None:
     code, _, err = run(capsys, "params", "--params", str(params))
     assert code == 2 and "byte 0xff at line 2 is not UTF-8 text" in err
     study = tmp_path / "study.toml"
-    study.write_text('kind = "sweep"\n\nwob = "abc"\n')
+    study.write_text('kind = "sweep"\n\nwob_axis = "abc"\n')
     code, _, err = run(capsys, "sweep", "--study", str(study), "--out", str(tmp_path / "s.nc"))
-    assert code == 2 and f"'{study}'" in err and "wob = 'abc'" in err and "line 3" in err
+    assert code == 2 and f"'{study}'" in err and "wob_axis = 'abc'" in err and "line 3" in err
 
 
 # Help -----------------------------------------------------------------------------------------
@@ -382,7 +397,8 @@ def test_rig_subcommand_help_is_complete(capsys, command) -> None:
         "built-in example name (paper_equivalent, vertical_3000m, deviated_ast, "
         "deviated_stroke)" in text
     )
-    for flag in ("--element-length", "--elements-per-section", "--locked", "--plot", "--json"):
+    own = ("--locked",) if command == "rig show" else ("--model", "--wob", "--max-duration")
+    for flag in ("--element-length", "--elements-per-section", "--plot", "--json", *own):
         assert flag in text, flag
 
 
@@ -405,12 +421,15 @@ def test_simulate_rig_runs_both_variants_of_the_rig(capsys, tmp_path) -> None:
     code, out, err = run(
         capsys, "simulate", "--rig", "paper_equivalent", "--duration", "5", "--json"
     )
-    locked, free = (strict_json(line) for line in out.splitlines())
+    locked, free = strict_json(out)  # one document: an array of one object per model
     assert code in (0, 1), err
     assert (locked["variant"], free["variant"]) == ("locked", "ast")
+    assert (locked["model"], free["model"]) == ("benchmark", "ast")  # as --model names them
     assert all(math.isfinite(s["rop_m_per_s"]) and s["rop_m_per_s"] > 0 for s in (locked, free))
     _, out, _ = run(
-        capsys, "rig", "simulate", "paper_equivalent", "--duration", "5", "--json", "--locked"
+        capsys,
+        *("rig", "simulate", "paper_equivalent", "--duration", "5", "--json"),
+        *("--model", "benchmark"),
     )
     assert strict_json(out)["rop_m_per_s"] == locked["rop_m_per_s"]
     code, _, err = run(capsys, "simulate", "--rig", "paper_equivalent", "--inclination", "30")
@@ -424,7 +443,7 @@ def test_simulate_rig_runs_both_variants_of_the_rig(capsys, tmp_path) -> None:
 
 def test_default_outputs_go_into_one_folder_per_command(capsys, tmp_path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
-    code, _, err = run(capsys, "stability", "--wob", "180,200", "--rpm", "80", "--quiet")
+    code, _, err = run(capsys, "stability", "--wob-axis", "180,200", "--rpm-axis", "80", "--quiet")
     assert code == 0, err
     assert sorted(p.name for p in (tmp_path / "drillstring-output" / "stability").iterdir()) == [
         "drillstring-store.sqlite",
@@ -568,9 +587,9 @@ def test_interrupted_study_says_what_it_kept(capsys, monkeypatch, tmp_path, sign
     status, _out, err = run(
         capsys,
         "sweep",
-        "--wob",
+        "--wob-axis",
         "190",
-        "--rpm",
+        "--rpm-axis",
         "80",
         "--out",
         str(tmp_path / "s.nc"),

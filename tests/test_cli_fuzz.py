@@ -73,22 +73,26 @@ def _file_commands(folder: Path) -> list[tuple[str, str, list[str]]]:
     return [
         ("params", "--params", []),
         ("simulate", "--params", ["--json", "--lead-angle", "0"]),
-        ("stability", "--params", ["--wob", "190", "--rpm", "80", *out]),
-        ("sweep", "--params", ["--wob", "190", "--rpm", "80", *out]),
+        ("stability", "--params", ["--wob-axis", "190", "--rpm-axis", "80", *out]),
+        ("sweep", "--params", ["--wob-axis", "190", "--rpm-axis", "80", *out]),
         (
             "reproduce",
             "--params",
-            ["--figure", "7", "--out", str(folder / "new"), "--scheduler", NOWHERE],
+            ["--figures", "7", "--out", str(folder / "new"), "--scheduler", NOWHERE],
         ),
         ("sweep", "--study", out),
         ("design", "--study", out),
-        ("stability", "--overlay", ["--wob", "190", "--rpm", "80", *out]),
+        ("stability", "--overlay", ["--wob-axis", "190", "--rpm-axis", "80", *out]),
         ("plot", "", ["--out", str(folder / "new")]),
         ("rig show", "", ["--json", "--plot", str(folder / "new" / "r.png")]),
         ("rig simulate", "", ["--duration", "1"]),
         ("simulate", "--rig", ["--json", "--duration", "1"]),
-        ("sweep", "--rig", ["--element-length", "100", "--wob", "190", "--rpm", "80", *out]),
-        ("stability", "--rig", ["--elements-per-section", "1", "--wob", "190", *out]),
+        (
+            "sweep",
+            "--rig",
+            ["--element-length", "100", "--wob-axis", "190", "--rpm-axis", "80", *out],
+        ),
+        ("stability", "--rig", ["--elements-per-section", "1", "--wob-axis", "190", *out]),
     ]
 
 
@@ -244,13 +248,23 @@ PATHS = [
 #: folder, "" any file name)
 OUTPUTS = [
     ("simulate", "--plot", ["--lead-angle", "0"], ".png"),
-    ("stability", "--out", ["--wob", "190", "--rpm", "80", "--scheduler", NOWHERE], ".nc"),
-    ("stability", "--plot", ["--wob", "190", "--rpm", "80", "--scheduler", NOWHERE], ".png"),
-    ("stability", "--store", ["--wob", "190", "--rpm", "80", "--scheduler", NOWHERE], ""),
-    ("sweep", "--out", ["--wob", "190", "--rpm", "80", "--scheduler", NOWHERE], ".nc"),
-    ("sweep", "--store", ["--wob", "190", "--scheduler", NOWHERE], ""),
+    (
+        "stability",
+        "--out",
+        ["--wob-axis", "190", "--rpm-axis", "80", "--scheduler", NOWHERE],
+        ".nc",
+    ),
+    (
+        "stability",
+        "--plot",
+        ["--wob-axis", "190", "--rpm-axis", "80", "--scheduler", NOWHERE],
+        ".png",
+    ),
+    ("stability", "--store", ["--wob-axis", "190", "--rpm-axis", "80", "--scheduler", NOWHERE], ""),
+    ("sweep", "--out", ["--wob-axis", "190", "--rpm-axis", "80", "--scheduler", NOWHERE], ".nc"),
+    ("sweep", "--store", ["--wob-axis", "190", "--scheduler", NOWHERE], ""),
     ("design", "--out", ["--scheduler", NOWHERE], ".nc"),
-    ("reproduce", "--out", ["--figure", "7", "--scheduler", NOWHERE], "/"),
+    ("reproduce", "--out", ["--figures", "7", "--scheduler", NOWHERE], "/"),
     ("plot", "--out", ["missing.nc"], "/"),
 ]
 
@@ -325,8 +339,8 @@ OPTIONS = {
     ],
     "sweep": [
         "--study",
-        "--wob",
-        "--rpm",
+        "--wob-axis",
+        "--rpm-axis",
         "--fixed-wob",
         "--fixed-rpm",
         "--inclinations",
@@ -342,13 +356,13 @@ OPTIONS = {
     ],
     "design": [
         "--study",
-        "--lead-angle",
-        "--spring-stiffness",
+        "--lead-angle-axis",
+        "--spring-stiffness-axis",
         "--rpms",
         "--inclinations",
         "--wob",
         "--delta",
-        "--ast-position",
+        "--ast-position-axis",
         "--max-duration",
         "--params",
         "--rig",
@@ -358,7 +372,7 @@ OPTIONS = {
         "--store",
         "--jobs",
     ],
-    "reproduce": ["--figure", "--out", "--max-duration", "--params", "--store", "--jobs"],
+    "reproduce": ["--figures", "--out", "--max-duration", "--params", "--store", "--jobs"],
     "plot": ["--out"],
 }
 #: what stops each command before its work whatever the fuzzed options are

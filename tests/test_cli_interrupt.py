@@ -86,9 +86,9 @@ def test_sigint_stops_a_study_and_says_what_it_kept(tmp_path: Path, jobs) -> Non
     status, _, err = _interrupt(
         [
             "sweep",
-            "--wob",
+            "--wob-axis",
             "160:225:27",
-            "--rpm",
+            "--rpm-axis",
             "30:150:25",
             "--inclinations",
             "0",

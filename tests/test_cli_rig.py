@@ -26,7 +26,9 @@ NOWHERE = "tcp://127.0.0.1:1"
 
 
 def _runs(out: str) -> list[dict]:
-    return [strict_json(line) for line in out.splitlines()]
+    """The runs of one JSON document: an array for several models, an object for one."""
+    document = strict_json(out)
+    return document if isinstance(document, list) else [document]
 
 
 # The AST design and the step target with --rig ----------------------------------------------------
@@ -168,7 +170,7 @@ def test_element_options_set_the_rig_s_discretisation(capsys) -> None:
         ("--element-length", "-1", r"--element-length = -1\.0 m is invalid: .* finite number > 0"),
         ("--element-length", "nan", r"--element-length = nan m is invalid: .*at least 3\.02\d* m"),
         ("--element-length", "inf", r"--element-length = inf m is invalid"),
-        ("--element-length", "abc", r"Invalid value for '--element-length'"),
+        ("--element-length", "abc", r"--element-length = 'abc' is invalid: expected a number"),
         (
             "--element-length",
             "1e-300",
@@ -183,7 +185,11 @@ def test_element_options_set_the_rig_s_discretisation(capsys) -> None:
             r"1 to 332 \(its 3 elastic sections, at most 1000 elements in all\)",
         ),
         ("--elements-per-section", "1000000", r"--elements-per-section = 1000000 is invalid"),
-        ("--elements-per-section", "1.5", r"Invalid value for '--elements-per-section'"),
+        (
+            "--elements-per-section",
+            "1.5",
+            r"--elements-per-section = '1\.5' is invalid: expected an integer",
+        ),
     ],
 )
 def test_element_options_are_validated_before_any_work(
@@ -238,15 +244,15 @@ def test_store_keys_follow_the_discretisation(capsys, tmp_path) -> None:
     assert key(sm.Discretisation(elements_per_section=1)) != key(sm.Discretisation())
 
     def sweep(*option: str) -> str:
-        code, _, err = run(
+        code, out, err = run(
             capsys,
             "sweep",
             "--rig",
             "paper_equivalent",
             *option,
-            "--wob",
+            "--wob-axis",
             "190",
-            "--rpm",
+            "--rpm-axis",
             "80",
             "--cases",
             "benchmark",
@@ -259,9 +265,10 @@ def test_store_keys_follow_the_discretisation(capsys, tmp_path) -> None:
             "--out",
             str(tmp_path / "sweep.nc"),
             "--no-plot",
+            "--overwrite",
         )
         assert code == 0, err
-        return " ".join(err.split())
+        return " ".join(out.split())
 
     assert "2 points computed, 0 reused" in sweep()
     assert "2 points computed, 0 reused" in sweep("--elements-per-section", "2")
@@ -280,8 +287,8 @@ def test_study_files_take_the_discretisation_and_the_command_line_overrides_it(
     from drillstring.studies import load_study_file
 
     study = tmp_path / "study.toml"
-    lines = 'kind = "sweep"\nrig = "paper_equivalent"\ncases = "benchmark"\nwob = [190]\n'
-    study.write_text(lines + "rpm = [80]\nmax_duration = 1\nelement_length = 500\n")
+    lines = 'kind = "sweep"\nrig = "paper_equivalent"\ncases = "benchmark"\nwob_axis = [190]\n'
+    study.write_text(lines + "rpm_axis = [80]\nmax_duration = 1\nelement_length = 500\n")
 
     def sweep(*option: str) -> dict:
         out = tmp_path / "sweep.nc"
@@ -463,7 +470,7 @@ def test_a_study_file_s_discretisation_is_capped_before_any_work(
     _rig_file(tmp_path, "capped.toml", "elements_per_section = 1000000\n")
     _rig_file(tmp_path, "long.toml", length=1e6)
     study = tmp_path / "study.toml"
-    study.write_text('kind = "sweep"\nwob = [190]\nrpm = [80]\n' + lines)
+    study.write_text('kind = "sweep"\nwob_axis = [190]\nrpm_axis = [80]\n' + lines)
     out = tmp_path / "out"
     argv = ["sweep", "--study", str(study), "--out", str(out / "a.nc"), "--scheduler", NOWHERE]
     code, _, err = run(capsys, *argv)

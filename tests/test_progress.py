@@ -63,7 +63,7 @@ def test_a_study_in_a_log_shows_its_points_and_is_silent_with_quiet(
 ) -> None:
     """Under capsys stderr is not a terminal: the plain progress lines appear there (the last
     one always), none on stdout, and none with -q."""
-    args = ("sweep", "--wob", "180:200:2", "--rpm", "80", "--inclinations", "0")
+    args = ("sweep", "--wob-axis", "180:200:2", "--rpm-axis", "80", "--inclinations", "0")
     args += ("--cases", "benchmark")
     code, out, err = run(capsys, *args, "--out", str(tmp_path / "a.nc"))
     assert code == 0, err

@@ -31,7 +31,7 @@ def _is_full_study(words: list[str]) -> bool:
     """A study at its default grid (no axis option given: minutes on 2 cores)."""
     return (
         words[0] in STUDIES
-        and not any(w.startswith(("--wob", "--rpm", "--figure=")) for w in words)
+        and not any(w.startswith(("--wob-axis", "--rpm-axis", "--figures=")) for w in words)
         and (words[0] != "reproduce" or "all" in words)
     )
 

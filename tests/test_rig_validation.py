@@ -342,7 +342,7 @@ def test_stability_checks_the_overlay_before_computing(capsys: Any, tmp_path: Pa
     overlay = _dataset(tmp_path / "b.nc", rop=[1.0, 2.0])
     out, plot = tmp_path / "a.nc", tmp_path / "a.png"
     code, _, err = run(
-        capsys, "stability", "--wob", "190", "--rpm", "80", "--out", str(out),
+        capsys, "stability", "--wob-axis", "190", "--rpm-axis", "80", "--out", str(out),
         "--plot", str(plot), "--overlay", str(overlay), "--store", str(tmp_path / "s.sqlite"),
     )  # fmt: skip
     assert code == 2
@@ -478,7 +478,9 @@ def test_unsupported_scheduler_protocols_are_refused_before_any_file(
     """Item 10: tls:// and ucx:// passed the check and ended in an internal error; these and
     ws:// left an empty store file behind."""
     code, _, err = run(
-        capsys, "sweep", "--scheduler", f"{scheme}://127.0.0.1:1", "--wob", "190", "--rpm", "80",
+        capsys,
+        *("sweep", "--scheduler", f"{scheme}://127.0.0.1:1"),
+        *("--wob-axis", "190", "--rpm-axis", "80"),
         "--out", str(tmp_path / "w.nc"),
     )  # fmt: skip
     assert code == 2
@@ -538,7 +540,7 @@ def test_a_study_file_takes_an_element_length_with_a_unit(tmp_path: Path) -> Non
 
     study = tmp_path / "study.toml"
     study.write_text(
-        'kind = "sweep"\nrig = "paper_equivalent"\nwob = [190]\nrpm = [80]\n'
+        'kind = "sweep"\nrig = "paper_equivalent"\nwob_axis = [190]\nrpm_axis = [80]\n'
         'element_length = "150 ft"\n',
         encoding="utf-8",
     )

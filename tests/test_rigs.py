@@ -662,14 +662,14 @@ def test_sweep_with_a_rig_end_to_end(capsys, paper_rig, tmp_path) -> None:
 
     def sweep(rig, name):
         out = tmp_path / f"{name}.nc"
-        code, _, err = cli(
+        code, stdout, err = cli(
             capsys,
             "sweep",
             "--rig",
             str(rig),
-            "--wob",
+            "--wob-axis",
             "190",
-            "--rpm",
+            "--rpm-axis",
             "80",
             "--max-duration",
             "20",
@@ -683,7 +683,7 @@ def test_sweep_with_a_rig_end_to_end(capsys, paper_rig, tmp_path) -> None:
         )
         assert code == 0, err
         with xr.open_dataset(out, engine="h5netcdf") as dataset:
-            return dataset.load(), err
+            return dataset.load(), stdout
 
     first, err = sweep(paper_rig, "first")
     assert "4 points computed, 0 reused" in err
@@ -733,9 +733,9 @@ def test_design_over_the_ast_position(capsys, paper_rig, tmp_path) -> None:
         "design",
         "--rig",
         str(paper_rig),
-        "--ast-position",
+        "--ast-position-axis",
         "25,75",
-        "--lead-angle",
+        "--lead-angle-axis",
         "45",
         "--rpms",
         "80",
@@ -779,17 +779,25 @@ def test_design_over_the_ast_position(capsys, paper_rig, tmp_path) -> None:
     "argv, message",
     [
         (
-            ["design", "--ast-position", "50"],
+            ["design", "--ast-position-axis", "50"],
             r"ast_position = 50\.0 m is invalid: a stabilizer sits there; the AST sits in the "
             r"BHA of rig 'paper_equivalent': \[0, 101\.675\] m above the bit, not at a "
             r"stabilizer \(50 m\)",
         ),
         (
-            ["design", "--ast-position", "-5,10"],
+            ["design", "--ast-position-axis", "-5,10"],
             r"ast_position = -5\.0 m is invalid: .*\[0, 101\.675\] m above the bit",
         ),
         (
-            ["design", "--ast-position", "10", "--lead-angle", "30", "--spring-stiffness", "100"],
+            [
+                "design",
+                "--ast-position-axis",
+                "10",
+                "--lead-angle-axis",
+                "30",
+                "--spring-stiffness-axis",
+                "100",
+            ],
             r"two design variables",
         ),
         (
@@ -804,7 +812,7 @@ def test_design_over_the_ast_position(capsys, paper_rig, tmp_path) -> None:
         (["sweep", "--cases", "ast_delta0"], r"case = 'ast_delta0' is invalid: choose from "),
         (["sweep", "--params", "x.toml"], r"--params = 'x\.toml' is invalid with --rig"),
         (
-            ["stability", "--inclination", "30", "--wob", "190", "--rpm", "80"],
+            ["stability", "--inclination", "30", "--wob-axis", "190", "--rpm-axis", "80"],
             r"--inclination = 30\.0 is invalid with --rig",
         ),
         (["sweep", "--element-length", "0"], r"--element-length = 0\.0 m is invalid"),
@@ -814,12 +822,12 @@ def test_design_over_the_ast_position(capsys, paper_rig, tmp_path) -> None:
             r"integer from 1 to \d+",
         ),
         (
-            ["stability", "--element-length", "nan", "--wob", "190", "--rpm", "80"],
+            ["stability", "--element-length", "nan", "--wob-axis", "190", "--rpm-axis", "80"],
             r"--element-length = nan m is invalid: the target element length must be a finite "
             r"number > 0 m",
         ),
         (
-            ["stability", "--lead-angle", "90", "--wob", "190", "--rpm", "80"],
+            ["stability", "--lead-angle", "90", "--wob-axis", "190", "--rpm-axis", "80"],
             r"lead_angle = 90\.0 deg is invalid: must lie strictly between 0 and 90 deg",
         ),
     ],
@@ -847,7 +855,7 @@ def test_ast_position_without_a_rig_or_without_an_ast(capsys, tmp_path) -> None:
     from cli_support import run as cli
 
     out = ["--out", str(tmp_path / "o.nc"), "--scheduler", "tcp://127.0.0.1:1"]
-    code, _, err = cli(capsys, "design", "--ast-position", "10", *out)
+    code, _, err = cli(capsys, "design", "--ast-position-axis", "10", *out)
     assert code == 2 and "the AST's position is a design variable of a rig only" in err
     code, _, err = cli(capsys, "design", "--rig", "vertical_3000m", *out)
     assert code == 2 and "it has no AST" in err
@@ -898,9 +906,9 @@ def test_stability_of_the_one_element_rig_is_the_ast_model_s(capsys, tmp_path) -
         "paper_equivalent",
         "--model",
         "ast",
-        "--wob",
+        "--wob-axis",
         "190",
-        "--rpm",
+        "--rpm-axis",
         "60,80",
         "--out",
         str(out),
@@ -923,7 +931,8 @@ def test_study_file_names_the_rig(paper_rig, tmp_path) -> None:
 
     study_file = tmp_path / "study.toml"
     study_file.write_text(
-        'kind = "design"\nrig = "paper.toml"\nast_position = [25.0]\nlead_angle = [30.0]\n'
+        'kind = "design"\nrig = "paper.toml"\n'
+        "ast_position_axis = [25.0]\nlead_angle_axis = [30.0]\n"
     )
     kind, document = load_study_file(study_file)
     study = study_from_options(kind, document)
@@ -934,6 +943,6 @@ def test_study_file_names_the_rig(paper_rig, tmp_path) -> None:
         "ast_position",
         "lead_angle",
     ]
-    study_file.write_text('kind = "design"\nrig = "paper.toml"\nast_position = [200.0]\n')
+    study_file.write_text('kind = "design"\nrig = "paper.toml"\nast_position_axis = [200.0]\n')
     with pytest.raises(InputError, match=r"ast_position = 200\.0 m is invalid"):
         load_study_file(study_file)

@@ -42,7 +42,17 @@ ENDS_WITHIN = 60.0
 #: seconds given to a command's process group (its workers) to be gone after it ended
 GROUP_GONE = 15.0
 
-SWEEP = ["sweep", "--wob", "170:210:3", "--rpm", "60,90", "--inclinations", "0", "--jobs", "2"]
+SWEEP = [
+    "sweep",
+    "--wob-axis",
+    "170:210:3",
+    "--rpm-axis",
+    "60,90",
+    "--inclinations",
+    "0",
+    "--jobs",
+    "2",
+]
 #: command -> (arguments, longest delay [s] of the signal after the handlers are installed:
 #: about its duration on an idle machine, so that some signals come after the result)
 COMMANDS: dict[str, tuple[list[str], float]] = {
@@ -157,10 +167,12 @@ def _complete(outcome: Outcome) -> bool:
         return len(documents) == 1 and {"contacts", "default_dt_s"} <= set(documents[0])
     if outcome.command == "simulate":
         lines = out.rstrip().splitlines()
-        table = bool(lines) and lines[-1].startswith("└") and "status" in out
+        table = (
+            bool(lines) and "steady performance" in lines[0] and lines[-1].split()[0] == "status"
+        )
         return table and (outcome.status == 0 or "run failed: status" in err)
     dataset = outcome.folder / "sweep.nc"
-    if not dataset.exists() or "points computed" not in err:
+    if not dataset.exists() or "points computed" not in out:
         return False
     with xr.open_dataset(dataset, engine="h5netcdf") as data:
         return bool(data.sizes) and (outcome.folder / "sweep.png").exists()
@@ -233,7 +245,7 @@ def test_sigterm_to_the_process_group_keeps_the_store(tmp_path: Path) -> None:
     two workers: the workers ignore it, the parent stops them, keeps the store intact and says
     how many points it kept; a rerun computes only the others."""
     store = tmp_path / "drillstring-store.sqlite"
-    args = [*SWEEP, "--wob", "160:225:14", "--cases", "benchmark", "--quiet"]
+    args = [*SWEEP, "--wob-axis", "160:225:14", "--cases", "benchmark", "--quiet"]
     args += ["--out", str(tmp_path / "sweep.nc")]
     process = _start(args, tmp_path)
     deadline = time.monotonic() + 240

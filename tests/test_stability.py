@@ -232,9 +232,9 @@ def test_cli_stability_map_plot_and_overlay(tmp_path, capsys):
     code = main(
         [
             "stability",
-            "--wob",
+            "--wob-axis",
             "170:200:3",
-            "--rpm",
+            "--rpm-axis",
             "60:160:4",
             "--out",
             str(out),
@@ -248,7 +248,7 @@ def test_cli_stability_map_plot_and_overlay(tmp_path, capsys):
     assert load(out)["growth_rate"].shape == (3, 4)
     assert png.stat().st_size > 10_000
     assert "stable at" in capsys.readouterr().out
-    assert main(["stability", "--wob", "150:200:3", "--out", str(out)]) == 2
+    assert main(["stability", "--wob-axis", "150:200:3", "--out", str(out)]) == 2
     assert main(["stability", "--model", "both", "--out", str(out)]) == 2
     assert "wearflat" in capsys.readouterr().err
 
@@ -259,9 +259,9 @@ def test_cli_single_point_lists_the_rightmost_roots(tmp_path, capsys):
             "stability",
             "--model",
             "ast",
-            "--wob",
+            "--wob-axis",
             "192",
-            "--rpm",
+            "--rpm-axis",
             "80",
             "--out",
             str(tmp_path / "point.nc"),

@@ -128,9 +128,9 @@ def test_damaged_page_is_reported_with_the_path(tmp_path):
         main(
             [
                 "sweep",
-                "--wob",
+                "--wob-axis",
                 "170",
-                "--rpm",
+                "--rpm-axis",
                 "80",
                 "--inclinations",
                 "0",

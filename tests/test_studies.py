@@ -83,7 +83,7 @@ def test_invalid_study_input_fails_before_any_work(tmp_path):
 def test_study_file_and_command_line_options(tmp_path):
     path = tmp_path / "study.toml"
     path.write_text(
-        'kind = "design"\nlead_angle = "20:40:3"\nspring_stiffness = [100, 1000]\n'
+        'kind = "design"\nlead_angle_axis = "20:40:3"\nspring_stiffness_axis = [100, 1000]\n'
         "rpms = [50]\ninclinations = [0, 90]\nwob = 171\nmax_duration = 200\n"
     )
     kind, options = studies.load_study_file(path)
@@ -96,7 +96,7 @@ def test_study_file_and_command_line_options(tmp_path):
     path.write_text('kind = "design"\nlead_angles = [30]\n')
     with pytest.raises(InputError, match=r"unknown design option 'lead_angles'.*lead_angle"):
         studies.study_from_options(*studies.load_study_file(path))
-    assert main(["sweep", "--wob", "155:225:x", "--out", str(tmp_path / "x.nc")]) == 2
+    assert main(["sweep", "--wob-axis", "155:225:x", "--out", str(tmp_path / "x.nc")]) == 2
     assert main(["design", "--study", str(path), "--out", str(tmp_path / "x.nc")]) == 2
 
 
@@ -106,10 +106,16 @@ def test_study_file_and_command_line_options(tmp_path):
         (bytes(range(128, 256)), "byte 0x80 at line 1 is not UTF-8 text"),
         (b'kind = "sweep"\nwob = = 3\n', "is invalid: malformed TOML.*at line 2"),
         (b'kind = "sweep"\x00\n', "is invalid: malformed TOML.*at line 1"),
-        (b'kind = "sweep"\nwob = "abc"\n', "wob = 'abc' is invalid: write a comma list of numbers"),
+        (
+            b'kind = "sweep"\nwob_axis = "abc"\n',
+            "wob_axis = 'abc' is invalid: write a comma list of numbers",
+        ),
         (b'kind = "sweep"\ncases = 5\n', "cases = 5 is invalid: write a comma list or a list of"),
-        (b'kind = "sweep"\n[wob]\nstart = 1\n', "wob = {'start': 1} is invalid: write START:STOP"),
-        (b'kind = "sweep"\nwob = ["a", 2]\n', "wob = \\['a', 2\\] kN is invalid"),
+        (
+            b'kind = "sweep"\n[wob_axis]\nstart = 1\n',
+            "wob_axis = {'start': 1} is invalid: write START:STOP",
+        ),
+        (b'kind = "sweep"\nwob_axis = ["a", 2]\n', "wob_axis = \\['a', 2\\] kN is invalid"),
         (b'kind = "design"\nwob = true\n', "wob = True kN is invalid: must be a finite number"),
         (b'kind = "sweep"\n[other]\nx = 1\n', "unknown sweep option 'other'"),
         (b'kind = "sweep"\nparams = 3\n', "params = 3 is invalid: write a file path"),
@@ -179,9 +185,9 @@ def test_w0_trends_of_the_paper_and_netcdf(tmp_path):
 def _sweep_args(out: Path) -> list[str]:
     return [
         "sweep",
-        "--wob",
+        "--wob-axis",
         "165:215:6",
-        "--rpm",
+        "--rpm-axis",
         "80",
         "--inclinations",
         "0",
@@ -353,7 +359,7 @@ def test_design_study_best_lead_angle_every_inclination(tmp_path, rpm, lowest, h
 
 def test_reproduce_figure_7_writes_figures_data_and_report(tmp_path):
     out = tmp_path / "repro"
-    assert main(["reproduce", "--figure", "7", "--out", str(out), "--jobs", "1", "--quiet"]) == 0
+    assert main(["reproduce", "--figures", "7", "--out", str(out), "--jobs", "1", "--quiet"]) == 0
     for name in (
         "fig07.png",
         "fig07.nc",
@@ -373,7 +379,7 @@ def test_reproduce_figure_7_writes_figures_data_and_report(tmp_path):
     assert np.all(np.nanmin(responses["bit_axial_speed"].values, axis=1) <= 1e-9)
     assert main(["plot", str(out / "fig07.nc"), "--out", str(tmp_path / "plots")]) == 0
     assert (tmp_path / "plots" / "fig07.png").is_file()
-    assert main(["reproduce", "--figure", "14", "--out", str(out)]) == 2
+    assert main(["reproduce", "--figures", "14", "--out", str(out)]) == 2
 
 
 def test_dask_worker_process_reuses_the_compiled_kernel(tmp_path):

@@ -17,9 +17,13 @@ the standard library are imported before a command runs, so ``--help`` is fast.
 
 from __future__ import annotations
 
+import difflib
+import re
 import threading
 import traceback
-from typing import Annotated
+import typing
+from enum import Enum
+from typing import Annotated, Any
 
 import click
 import typer
@@ -29,6 +33,7 @@ from drillstring._version import __version__
 from drillstring.cli import rig, simulate, stability, studies
 from drillstring.cli.files import json_text
 from drillstring.cli.main import report_interrupted
+from drillstring.cli.options import RENAMED
 from drillstring.errors import InputError
 
 try:  # typer >= 0.22 ships its own copy of click
@@ -138,7 +143,7 @@ def run(args: list[str], as_json: bool, debug: bool) -> int:
         if stop is not None:  # an error after a signal: the signal's consequence
             report_interrupted(stop, as_json)
             return 1
-        return _report_error(error, as_json, debug)
+        return _report_error(error, as_json, debug, args)
 
 
 def _settle() -> None:
@@ -148,7 +153,9 @@ def _settle() -> None:
         threading.Event().wait()
 
 
-def _report_error(error: BaseException, as_json: bool, debug: bool) -> int:
+def _report_error(
+    error: BaseException, as_json: bool, debug: bool, args: list[str] | None = None
+) -> int:
     """Report an error in one line; its exit status."""
     if isinstance(error, CLICK_ERRORS) and type(error).__name__ == "NoArgsIsHelpError":
         typer.echo(error.format_message())  # bare `drillstring`: the help text
@@ -159,7 +166,7 @@ def _report_error(error: BaseException, as_json: bool, debug: bool) -> int:
         _report("input_error", " ".join(str(error).split()), as_json)
         return 2
     if isinstance(error, CLICK_ERRORS):
-        _report("input_error", " ".join(error.format_message().split()), as_json)
+        _report("input_error", click_message(error, args or []), as_json)
         return 2
     if isinstance(error, MemoryError):  # a request too large for this machine, e.g. a huge grid
         _report(
@@ -176,3 +183,130 @@ def _report_error(error: BaseException, as_json: bool, debug: bool) -> int:
         label="internal error: ",
     )
     return 1
+
+
+# ------------------------------------------------------------------------------------------
+# Click's usage errors in the project's one-line form: ``OPTION = VALUE is invalid: WHY``,
+# built from the error's attributes and the command's own annotations (not from click's or
+# typer's wording, which changes between their versions)
+
+
+def _command_path(error: Any) -> str:
+    """The command of a click error without the program name: "sweep", "rig simulate", ""."""
+    ctx = getattr(error, "ctx", None)
+    path = ctx.command_path if ctx is not None else ""
+    return path.removeprefix("drillstring").strip()
+
+
+def _typed_value(option: str, args: list[str]) -> str | None:
+    """The value typed after ``option`` in ``args`` (``--opt VALUE`` or ``--opt=VALUE``)."""
+    for k, word in enumerate(args):
+        if word == option and k + 1 < len(args):
+            return args[k + 1]
+        if word.startswith(option + "="):
+            return word[len(option) + 1 :]
+    return None
+
+
+def _annotation(error: Any) -> tuple[Any, Any]:
+    """The base type and the typer `OptionInfo`/`ArgumentInfo` of the parameter of a click
+    error, read from the command function's annotations (None, None where not found)."""
+    ctx, param = getattr(error, "ctx", None), getattr(error, "param", None)
+    callback = getattr(getattr(ctx, "command", None), "callback", None)
+    name = getattr(param, "name", None)
+    if callback is None or name is None:
+        return None, None
+    try:
+        hints = typing.get_type_hints(callback, include_extras=True)
+    except Exception:  # pragma: no cover - an annotation that does not evaluate
+        return None, None
+    hint = hints.get(name)
+    if hint is None:
+        return None, None
+    info = None
+    if typing.get_origin(hint) is Annotated:
+        hint, *extras = typing.get_args(hint)
+        info = extras[0] if extras else None
+    if typing.get_origin(hint) in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))
+    return hint, info
+
+
+def _why(error: Any, value: str | None) -> str:
+    """Why the value of a click BadParameter is invalid, from the parameter's type and bounds."""
+    hint, info = _annotation(error)
+    if isinstance(hint, type) and issubclass(hint, Enum):
+        return f"choose from {', '.join(m.value for m in hint)}"
+    bounds = []
+    low, high = getattr(info, "min", None), getattr(info, "max", None)
+    if low is not None:
+        bounds.append(f">= {low}")
+    if high is not None:
+        bounds.append(f"<= {high}")
+    kind = {int: "an integer", float: "a number"}.get(hint)
+    if kind is not None:
+        if value is not None and bounds:
+            try:
+                hint(value)
+            except ValueError:
+                return f"expected {kind}"
+            return f"expected {kind} {' and '.join(bounds)}"
+        return f"expected {kind}" + (f" {' and '.join(bounds)}" if bounds else "")
+    text = " ".join(error.format_message().split())
+    return re.sub(r"^Invalid value for [^:]*: (Value error, )?", "", text)
+
+
+def _hint(option: str, known: list[str]) -> str:
+    match = difflib.get_close_matches(option, known, n=1, cutoff=0.6)
+    return f"did you mean {match[0]}?; " if match else ""
+
+
+def click_message(error: Any, args: list[str]) -> str:
+    """A click usage error as one line ``OPTION = VALUE is invalid: WHY`` (an old spelling of a
+    renamed option, `drillstring.cli.options.RENAMED`, with the new one)."""
+    name = type(error).__name__
+    command = _command_path(error)
+    program = f"drillstring {command}".strip()
+    ctx = getattr(error, "ctx", None)
+    if name == "NoSuchOption":
+        option = str(error.option_name)
+        value = _typed_value(option, args)
+        shown = f"{option} = {value!r}" if value is not None else option
+        renamed = RENAMED.get(command, {}).get(option)
+        if renamed is not None:
+            return f"{shown} is invalid: {program} has no {option}: {renamed}"
+        known: list[str] = []
+        if ctx is not None:
+            for param in ctx.command.params:
+                known += [o for o in getattr(param, "opts", []) if o.startswith("--")]
+        return (
+            f"{option} is invalid: {program} has no such option "
+            f"({_hint(option, known)}see {program} --help)"
+        )
+    if name == "BadOptionUsage":
+        option = str(getattr(error, "option_name", "") or "the option")
+        return f"{option} is invalid: it needs a value (see {program} --help)"
+    param = getattr(error, "param", None)
+    if name == "MissingParameter" and param is not None:
+        label = (getattr(param, "metavar", None) or str(param.name)).upper()
+        return f"{label} is missing: {program} needs it (see {program} --help)"
+    if name == "BadParameter" and param is not None:
+        opts = [o for o in getattr(param, "opts", []) if o.startswith("--")]
+        option = opts[0] if opts else str(param.name).upper()
+        value = _typed_value(option, args) if opts else None
+        shown = f"{option} = {value!r}" if value is not None else option
+        return f"{shown} is invalid: {_why(error, value)}"
+    message = " ".join(error.format_message().split())
+    group = getattr(ctx, "command", None)
+    if isinstance(group, click.Group) or hasattr(group, "list_commands"):
+        commands = group.list_commands(ctx)  # type: ignore[union-attr, arg-type]
+        unknown = re.search(r"'([^']*)'", message)
+        if unknown is not None and unknown[1] not in commands:
+            return (
+                f"{unknown[1]!r} is invalid: {program} has no such command (choose from "
+                f"{', '.join(commands)})"
+            )
+    extra = re.search(r"argument\S*\s*\((.*)\)", message)
+    if extra is not None:
+        return f"{extra[1]!r} is invalid: {program} takes no such argument (see {program} --help)"
+    return message

@@ -130,6 +130,35 @@ def output_file(value: str | None, option: str, suffixes: tuple[str, ...] | None
     return path
 
 
+def keep_existing(paths: list[Path], option: str, overwrite: bool) -> None:
+    """No silent overwrite: unless ``overwrite`` (``--overwrite``), `InputError` naming the
+    first of ``paths`` (the outputs a command is about to write, ``option`` the flag that
+    chooses them) that exists, before any work; the file is left as it is."""
+    if overwrite:
+        return
+    for path in paths:
+        if os.path.lexists(path):
+            raise InputError(
+                f"{option} = '{path}' is invalid: the file exists and is kept: give --overwrite "
+                f"to replace it, or another {option}"
+            )
+
+
+def existing_files(folder: Path, skipped: tuple[Path, ...] = ()) -> list[Path]:
+    """The files in ``folder`` and below (hidden ones and ``skipped`` left out), sorted: what
+    an output folder already holds."""
+    if not folder.is_dir():
+        return []
+    names = {str(p) for p in skipped}
+    return [
+        path
+        for path in sorted(folder.rglob("*"))
+        if path.is_file()
+        and str(path) not in names
+        and not any(part.startswith(".") for part in path.relative_to(folder).parts)
+    ]
+
+
 def output_folder(value: str | None, option: str) -> Path:
     """Check an output folder before any work: a folder or creatable as one."""
     path = _path(value, option)
@@ -255,8 +284,17 @@ def _finite(value: Any) -> Any:
 
 
 def json_text(value: Any) -> str:
-    """``value`` as strict JSON on one line: NaN and infinities become ``null``."""
-    return json.dumps(_finite(value), allow_nan=False)
+    """``value`` as strict JSON on one line: NaN and infinities become ``null``; paths and
+    other values JSON has no type for are written as text."""
+    return json.dumps(_finite(value), allow_nan=False, default=_as_json)
+
+
+def _as_json(value: Any) -> Any:
+    """A value JSON has no type for: a NumPy scalar as its number, anything else (a path) as
+    text."""
+    if hasattr(value, "item"):
+        return _finite(value.item())
+    return str(value)
 
 
 _ADDRESS = re.compile(

@@ -1,9 +1,17 @@
 """Option definitions shared by the commands: one flag name and one help text per concept.
 
 Flags: ``--model``, ``--params``, ``--out``, ``--store``, ``--jobs``, ``--scheduler``,
-``--quiet``, ``--json`` mean the same in every command that has them. Paths are taken as text
-and checked by `drillstring.cli.files` before any work starts (an empty string is an error, not
-the current folder). Default outputs go into one folder per command under `OUTPUT_ROOT`.
+``--quiet``, ``--json``, ``--overwrite``, ``--max-duration`` mean the same in every command that
+has them. One scheme for quantities (`RENAMED` lists the old spellings, refused with the new
+one): the singular is one value (``--wob``, ``--rpm``, ``--inclination``, ``--lead-angle``,
+``--spring-stiffness``), the plural a comma list (``--inclinations``, ``--rpms``, ``--cases``,
+``--figures``), ``-axis`` an axis ``START:STOP:POINTS`` or a comma list (``--wob-axis``,
+``--rpm-axis``, ``--lead-angle-axis``, ``--spring-stiffness-axis``, ``--ast-position-axis``).
+Field units at the command line (kN, RPM, deg, kN/m, m), stated in every help text.
+
+Paths are taken as text and checked by `drillstring.cli.files` before any work starts (an empty
+string is an error, not the current folder). Default outputs go into one folder per command
+under `OUTPUT_ROOT`.
 
 Imports only typer and the standard library, so that ``drillstring --help`` stays fast.
 """
@@ -37,12 +45,60 @@ MAX_ELEMENTS_TEXT = "1000"
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)
 MAX_POINTS = 1_000_000
 
-#: appended to every command's help
+#: appended to the help of a command that runs simulations
 EPILOG = (
     "Exit status: 0 success, 1 a run failed (its status is printed) or was interrupted by "
     "SIGINT/SIGTERM (what was kept is printed), 2 bad input (one line naming the option, the "
     "value and what is expected). --debug shows the traceback of an error."
 )
+#: appended to the help of a command that runs no simulation (params, rig show, plot)
+EPILOG_NO_RUN = (
+    "Exit status: 0 success, 1 interrupted by SIGINT/SIGTERM (what was kept is printed), 2 bad "
+    "input (one line naming the option, the value and what is expected). --debug shows the "
+    "traceback of an error."
+)
+#: appended to the help of ``stability`` (no simulation: linearisations)
+EPILOG_MAP = (
+    "Exit status: 0 success, 1 interrupted by SIGINT/SIGTERM (the points kept in the store are "
+    "printed), 2 bad input (one line naming the option, the value and what is expected). "
+    "--debug shows the traceback of an error."
+)
+
+#: the old spellings of renamed options, per command (the command's path after
+#: ``drillstring``): old flag -> what to type now. An old spelling is refused with this text
+#: (`drillstring.cli.commands`), never accepted with another meaning.
+_WOB_AXIS = "the W0 axis is --wob-axis (START:STOP:POINTS or a comma list [kN])"
+_RPM_AXIS = "the Omega0 axis is --rpm-axis (START:STOP:POINTS or a comma list [RPM])"
+RENAMED: dict[str, dict[str, str]] = {
+    "sweep": {
+        "--wob": _WOB_AXIS + "; the one W0 of the Omega0 sweep is --fixed-wob",
+        "--rpm": _RPM_AXIS + "; the one Omega0 of the W0 sweep is --fixed-rpm",
+        "--inclination": "the inclinations are --inclinations (a comma list [deg])",
+    },
+    "stability": {"--wob": _WOB_AXIS, "--rpm": _RPM_AXIS},
+    "design": {
+        "--lead-angle": "the lead-angle axis is --lead-angle-axis (START:STOP:POINTS or a comma "
+        "list [deg])",
+        "--spring-stiffness": "the spring-stiffness axis is --spring-stiffness-axis "
+        "(START:STOP:POINTS, log-spaced, or a comma list [kN/m])",
+        "--ast-position": "the AST-position axis is --ast-position-axis (START:STOP:POINTS or a "
+        "comma list [m above the bit])",
+        "--rpm": "the rotary speeds are --rpms (a comma list [RPM])",
+        "--inclination": "the inclinations are --inclinations (a comma list [deg])",
+    },
+    "reproduce": {"--figure": "the figures are --figures (a comma list or all)"},
+    "simulate": {
+        "--inclinations": "one inclination is --inclination [deg]; several: drillstring sweep "
+        "--inclinations",
+        "--wob-axis": "one W0 is --wob [kN]; an axis: drillstring sweep or drillstring stability",
+        "--rpm-axis": "one Omega0 is --rpm [RPM]; an axis: drillstring sweep or drillstring "
+        "stability",
+    },
+    "rig simulate": {
+        "--locked": "rig simulate runs what simulate --rig runs: --model benchmark for the AST "
+        "locked, ast for it free, both (default)"
+    },
+}
 
 
 def require_points(count: int) -> None:
@@ -128,6 +184,39 @@ class MapModel(StrEnum):
     ast = "ast"
 
 
+RunModel = Annotated[
+    Model,
+    typer.Option(
+        "--model",
+        help="model to simulate: benchmark, ast or both; with a rig: ast = its AST free, "
+        "benchmark = the same rig with the AST locked (rigid)",
+    ),
+]
+RunWob = Annotated[
+    float,
+    typer.Option(
+        "--wob",
+        help="nominal weight on bit W0 [kN] (default 192 kN, the paper's headline case; with a "
+        "rig: its top drive's)",
+    ),
+]
+RunRpm = Annotated[
+    float,
+    typer.Option(
+        "--rpm",
+        help="top-drive rotary speed Omega0 [RPM] (default 80 RPM, the paper's headline case; "
+        "with a rig: its top drive's)",
+    ),
+]
+ResponsePlot = Annotated[
+    str | None,
+    typer.Option(
+        "--plot",
+        metavar="FILE",
+        help="figure of the time responses (axial bit velocity, bit speed, WOB, TOB) to "
+        "write: .png, .pdf, .svg, ...; an existing one is kept unless --overwrite",
+    ),
+]
 Params = Annotated[
     str | None,
     typer.Option(
@@ -151,8 +240,17 @@ Jobs = Annotated[
         "--jobs",
         "-j",
         min=1,
-        help="local worker processes (default: all cores; 1 for a stability "
-        "map, whose points take ~1-2 ms)",
+        help="local worker processes, >= 1 (default: all cores)",
+    ),
+]
+MapJobs = Annotated[
+    int | None,
+    typer.Option(
+        "--jobs",
+        "-j",
+        min=1,
+        help="local worker processes, >= 1 (default 1: a map point takes ~1-2 ms, less than "
+        "starting a worker)",
     ),
 ]
 Scheduler = Annotated[
@@ -172,8 +270,16 @@ Json = Annotated[
     bool,
     typer.Option(
         "--json",
-        help="print one strict JSON object per model instead of the table (also for "
-        'bad input: status "input_error")',
+        help="print the result as one strict JSON document on stdout instead of text (also "
+        'for bad input: {"status": "input_error", ...}); progress stays on stderr',
+    ),
+]
+Overwrite = Annotated[
+    bool,
+    typer.Option(
+        "--overwrite",
+        help="replace existing outputs; without it an existing output is kept and the command "
+        "refuses before any work (exit 2)",
     ),
 ]
 StudyFile = Annotated[
@@ -202,25 +308,31 @@ RunMaxDuration = Annotated[
         f"{MAX_DURATION_TEXT}); a run that has not settled by then fails with status unsettled",
     ),
 ]
-Inclination = Annotated[float, typer.Option(help="borehole inclination Theta [deg], 0-90")]
+Inclination = Annotated[
+    float, typer.Option("--inclination", help="borehole inclination Theta [deg], 0-90")
+]
 Inclinations = Annotated[
     str | None,
     typer.Option(
         "--inclinations", help="well inclinations Theta [deg], comma list (default 0,45,90)"
     ),
 ]
-Delta = Annotated[float, typer.Option(help="share Delta of stabilizer friction above the AST, 0-1")]
+Delta = Annotated[
+    float, typer.Option("--delta", help="share Delta of stabilizer friction above the AST, 0-1")
+]
 LeadAngle = Annotated[
     float | None,
     typer.Option(
-        help="AST lead angle beta [deg], 0-90 (default: parameter set, 45; with --rig: its AST's)"
+        "--lead-angle",
+        help="AST lead angle beta [deg], 0-90 (default: parameter set, 45; with a rig: its AST's)",
     ),
 ]
 SpringStiffness = Annotated[
     float | None,
     typer.Option(
-        help="AST spring stiffness K_b [kN/m], > 0 (default: parameter set, 1522.5; with --rig: "
-        "its AST's)"
+        "--spring-stiffness",
+        help="AST spring stiffness K_b [kN/m], > 0 (default: parameter set, 1522.5; with a rig: "
+        "its AST's)",
     ),
 ]
 ElementLength = Annotated[
@@ -242,9 +354,11 @@ ElementsPerSection = Annotated[
 ]
 Duration = Annotated[
     float | None,
-    typer.Option(help="simulated time [s]; default: stop once the limit cycle has settled"),
+    typer.Option(
+        "--duration", help="simulated time [s]; default: stop once the limit cycle has settled"
+    ),
 ]
-Dt = Annotated[float | None, typer.Option(help="time step [s]; default: automatic")]
+Dt = Annotated[float | None, typer.Option("--dt", help="time step [s]; default: automatic")]
 StepRtol = Annotated[
     float | None,
     typer.Option(
@@ -264,10 +378,16 @@ AllowCoarseStep = Annotated[
 Tolerance = Annotated[
     float | None,
     typer.Option(
+        "--tolerance",
         help="relative 95 % half-width of ROP and efficiency at which the run stops "
-        "[default: 0.005]"
+        "[default: 0.005]",
     ),
 ]
+
+
+#: the width that the result tables fit in without wrapping (a terminal's default; rich's
+#: width where stdout is not a terminal)
+TABLE_WIDTH = 80
 
 
 def rendered(*renderables: Any) -> str:

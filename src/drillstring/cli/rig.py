@@ -1,6 +1,8 @@
 """The ``drillstring rig`` command group: ``rig show`` and ``rig simulate`` (docs/rigs.md), and
-the rig runs of ``drillstring simulate --rig`` (`simulate_rig`, the one code path of both: a
-`drillstring.Problem` on the rig solved by `drillstring.solve`).
+the rig runs of ``drillstring simulate --rig`` (`simulate_rig`: a `drillstring.Problem` on the
+rig solved by `drillstring.solve`). ``rig simulate FILE`` is the same command as ``simulate
+--rig FILE`` (both call `drillstring.cli.simulate._simulate_rig`: the same options, defaults
+and output).
 
 A FILE is a rig TOML file or the name of a built-in example (``paper_equivalent``,
 ``vertical_3000m``, ``deviated_ast``, ``deviated_stroke``). Heavy modules (numpy, numba,
@@ -18,7 +20,7 @@ import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG, rendered
+from drillstring.cli.options import EPILOG, EPILOG_NO_RUN, rendered
 from drillstring.errors import InputError
 
 #: the built-in example rigs (`drillstring.physics.rig.EXAMPLES`; a test checks that they agree,
@@ -38,21 +40,19 @@ RigFile = Annotated[
 ]
 Locked = Annotated[
     bool,
-    typer.Option("--locked", help="lock the AST (a rigid tool: the benchmark variant of the rig)"),
+    typer.Option(
+        "--locked",
+        help="show the rig with its AST locked (a rigid tool: the benchmark model of the rig)",
+    ),
 ]
 Wob = Annotated[
     float | None,
-    typer.Option(help="nominal weight on bit W0 [kN] (default: the rig file's top drive)"),
+    typer.Option("--wob", help="nominal weight on bit W0 [kN] (default: the rig file's top drive)"),
 ]
 Rpm = Annotated[
     float | None,
-    typer.Option(help="top-drive rotary speed Omega0 [RPM] (default: the rig file's top drive)"),
-]
-JsonOut = Annotated[
-    bool,
     typer.Option(
-        "--json",
-        help='print strict JSON instead of tables (also for bad input: status "input_error")',
+        "--rpm", help="top-drive rotary speed Omega0 [RPM] (default: the rig file's top drive)"
     ),
 ]
 
@@ -148,34 +148,39 @@ def scenario(
     return replace(rig_setup.scenario(), **changes, **(tool or {}))
 
 
-#: rows of the table of a rig run (keys of `SimulationResult.summary` with a rig)
-SIMULATE_ROWS = (
-    "variant",
-    "status",
-    "rop_m_per_h",
-    "efficiency",
-    "stick_fraction",
-    "bit_speed_min_rpm",
-    "bit_speed_max_rpm",
-    "bha_top_speed_min_rpm",
-    "bha_top_speed_max_rpm",
-    "tool_stroke_rate_rms_m_per_s",
-    "tool_twist_rate_rms_rad_per_s",
-    "ast_position_m",
-    "lead_angle_deg",
-    "spring_stiffness_kN_per_m",
-    "mean_wob_kN",
-    "mean_tob_kN_m",
-    "motion",
-    "settled",
-    "cycles",
-    "period_s",
-    "duration_s",
-    "dt_s",
-    "n_dof",
-    "contact_discs",
-    "wall_time_s",
-)
+#: rows of the table of a rig run: summary key -> (label in field units, format; None: the
+#: value as text); keys of `SimulationResult.summary` with a rig
+SIMULATE_ROWS: dict[str, tuple[str, str | None]] = {
+    "status": ("status", None),
+    "rop_m_per_h": ("ROP [m/h]", ".4g"),
+    "efficiency": ("efficiency η", ".4f"),
+    "stick_fraction": ("stick fraction", ".3f"),
+    "bit_speed_min_rpm": ("bit speed min [RPM]", ".1f"),
+    "bit_speed_max_rpm": ("bit speed max [RPM]", ".1f"),
+    "bha_top_speed_min_rpm": ("BHA top speed min [RPM]", ".1f"),
+    "bha_top_speed_max_rpm": ("BHA top speed max [RPM]", ".1f"),
+    "tool_stroke_rate_rms_m_per_s": ("AST stroke rate rms [mm/s]", ".4g"),
+    "tool_twist_rate_rms_rad_per_s": ("AST twist rate rms [RPM]", ".4g"),
+    "ast_position_m": ("AST position [m above bit]", ".5g"),
+    "lead_angle_deg": ("lead angle β [deg]", ".5g"),
+    "spring_stiffness_kN_per_m": ("K_b [kN/m]", ".5g"),
+    "mean_wob_kN": ("mean WOB [kN]", ".5g"),
+    "mean_tob_kN_m": ("mean TOB [kN m]", ".5g"),
+    "motion": ("motion", None),
+    "settled": ("settled", None),
+    "cycles": ("cycles averaged", "g"),
+    "period_s": ("period [s]", ".4g"),
+    "duration_s": ("simulated time [s]", ".5g"),
+    "dt_s": ("step dt [s]", ".3g"),
+    "n_dof": ("degrees of freedom", "g"),
+    "contact_discs": ("contact discs", "g"),
+    "wall_time_s": ("wall time [s]", ".3g"),
+}
+#: the factor from a summary's SI value to the unit of its row (rates shown in field units)
+ROW_FACTORS = {
+    "tool_stroke_rate_rms_m_per_s": 1e3,
+    "tool_twist_rate_rms_rad_per_s": 60.0 / (2.0 * 3.141592653589793),
+}
 
 
 #: rows of the AST's design, shown for the free tool only (a locked tool has no spring or spline)
@@ -199,12 +204,15 @@ def simulate_rig(
     tolerance: float | None = None,
     figure: Path | None = None,
     json_output: bool = False,
+    as_array: bool = True,
 ) -> None:
     """Solve the `drillstring.Problem` of every rig setup (`drillstring.simulation.rigs.
     RigSetup`, the rig's variants) at ``wob`` [kN] and ``rpm`` [RPM] (None: its top drive) with
     the AST design ``tool`` (`design`; ignored by a locked tool), the step ``dt`` [s] or the
     default step for the accuracy target ``step_rtol`` (`SolverSettings`), and print one strict
-    JSON object per variant (`SimulationResult.summary`, with the rig's extras) or one table;
+    JSON document (`SimulationResult.summary` with the rig's extras and ``model``, benchmark
+    for the AST locked, ast for it free: an array if ``as_array``, else the one object) or
+    one table;
     write the time responses to ``figure`` (checked by the caller); exit 1 if a run failed. The
     code path of ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
     from drillstring.cli.progress import compile_kernel, live_line
@@ -229,20 +237,22 @@ def simulate_rig(
         with live_line(label, stop.longest, quiet=json_output):
             results.append(solve(problem, settings=settings))
         interrupt.check()
-    summaries = [r.summary() for r in results]
+    summaries = [{**r.summary()} for r in results]
+    for summary in summaries:
+        summary["model"] = "ast" if summary["variant"] == "ast" else "benchmark"
     if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.responses import time_response
 
         _write_figure(figure, lambda: time_response(results))
     text = (
-        "\n".join(files.json_text(summary) for summary in summaries)
+        files.json_text(summaries if as_array or len(summaries) > 1 else summaries[0])
         if json_output
         else _simulate_table(summaries)
     )
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"time responses written to {figure}")
+        typer.echo(f"wrote {figure}")
     from drillstring.simulation.runner import STATUS_HINTS
 
     for s in summaries:
@@ -252,7 +262,7 @@ def simulate_rig(
     for s in failed:
         hint = STATUS_HINTS.get(s["status"])
         typer.echo(
-            f"drillstring: rig {s['rig']} ({s['variant']}) run failed: status "
+            f"drillstring: rig {s['rig']} ({s['model']}) run failed: status "
             f"{s['status']}: {s['status_message']}" + (f"; {hint}" if hint else ""),
             err=True,
         )
@@ -268,44 +278,57 @@ def _write_figure(path: Path, draw: Any) -> None:
 
 
 def _simulate_table(summaries: list[dict[str, Any]]) -> str:
-    """The table of a rig run, rendered."""
+    """The table of a rig run, rendered: one column per model (benchmark: the AST locked, ast:
+    free), rows labelled in field units."""
+    from rich import box
     from rich.markup import escape
     from rich.table import Table
+
+    from drillstring.paper.report import format_value
 
     first = summaries[0]
     table = Table(
         title=escape(
-            f"drillstring rig simulate: {first['rig']} ({first['n_dof']} DOF, "
-            f"{first['contact_discs']} contact discs)"
-        )
+            f"drillstring simulate --rig {first['rig']}: {first['n_dof']} DOF, "
+            f"{first['contact_discs']} contact discs (± 95 % half-width)"
+        ),
+        box=box.SIMPLE_HEAD,
     )
     table.add_column("quantity")
     for summary in summaries:
-        table.add_column(escape(summary["variant"]), justify="right")
-    for key in SIMULATE_ROWS:
-        if any(key in s for s in summaries):
-            cells = [
-                None if key in TOOL_ROWS and s["variant"] != "ast" else s.get(key)
-                for s in summaries
-            ]
+        table.add_column(escape(summary["model"]), justify="right")
+    for key, (label, spec) in SIMULATE_ROWS.items():
+        if not any(key in s for s in summaries):
+            continue
+        cells = [
+            None if key in TOOL_ROWS and s["variant"] != "ast" else s.get(key) for s in summaries
+        ]
+        factor = ROW_FACTORS.get(key, 1.0)
+        texts = [
+            "-"
+            if v is None
+            else escape(str(v))
+            if spec is None or isinstance(v, bool)
+            else format_value(v * factor, spec)
+            for v in cells
+        ]
+        if key in INTERVAL_ROWS:
+            ci, ci_factor = INTERVAL_ROWS[key]
             texts = [
-                "-" if v is None else f"{v:.5g}" if isinstance(v, float) else escape(str(v))
-                for v in cells
+                text if text == "-" else _plus_minus(text, s.get(ci), ci_factor)
+                for text, s in zip(texts, summaries, strict=True)
             ]
-            if key in INTERVAL_ROWS:
-                ci, factor = INTERVAL_ROWS[key]
-                texts = [
-                    text if text == "-" else _plus_minus(text, s.get(ci), factor)
-                    for text, s in zip(texts, summaries, strict=True)
-                ]
-            table.add_row(key, *texts)
+        table.add_row(escape(label), *texts)
     return rendered(table)
 
 
 def _plus_minus(text: str, half_width: float | None, factor: float) -> str:
     """``text`` (a value) with its 95 % half-width ``half_width`` times ``factor``, or
     "± n/a" where it is not available (None)."""
-    return f"{text} ± " + ("n/a" if half_width is None else f"{half_width * factor:.2g}")
+    from drillstring.paper.report import format_value
+
+    shown = "n/a" if half_width is None else format_value(half_width * factor, ".2g")
+    return f"{text} ± {shown}"
 
 
 def show(
@@ -320,10 +343,11 @@ def show(
             metavar="FILE",
             help="figure of the well path with the nodes and "
             "contacts, the tension and the normal-force profile "
-            "to write: .png, .pdf, .svg, ...",
+            "to write: .png, .pdf, .svg, ...; an existing one is kept unless --overwrite",
         ),
     ] = None,
-    json_output: JsonOut = False,
+    overwrite: options.Overwrite = False,
+    json_output: options.Json = False,
 ) -> None:
     """Weights, the lumped reduction (M_tot, I_tot, C_p, the paper's Table 1), natural
     frequencies with the top drive held and the soft-string normal force at every contact.
@@ -331,6 +355,7 @@ def show(
     All values in SI units in --json (keys end in the unit); the tables show kN and Hz."""
     rig = load(file, "FILE")
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
+    files.keep_existing([figure] if figure is not None else [], "--plot", overwrite)
     from drillstring.numerics.integrator import default_dt, stability_limit
     from drillstring.physics import string_model as sm
 
@@ -343,11 +368,15 @@ def show(
         from drillstring.plotting.rigs import rig_profile
 
         _write_figure(figure, lambda: rig_profile(built))
-    text = files.json_text(data) if json_output else _show_tables(data)
+    text = (
+        files.json_text({"command": "rig show", "status": "ok", **data})
+        if json_output
+        else _show_tables(data)
+    )
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"rig profile written to {figure}")
+        typer.echo(f"wrote {figure}")
 
 
 def _show_tables(data: dict[str, Any]) -> str:
@@ -420,7 +449,9 @@ def _show_tables(data: dict[str, Any]) -> str:
 
 
 def simulate(
+    ctx: typer.Context,
     file: RigFile,
+    model: options.RunModel = options.Model.both,
     wob: Wob = None,
     rpm: Rpm = None,
     duration: options.Duration = None,
@@ -433,38 +464,33 @@ def simulate(
     spring_stiffness: options.SpringStiffness = None,
     element_length: options.ElementLength = None,
     elements_per_section: options.ElementsPerSection = None,
-    locked: Locked = False,
-    plot: Annotated[
-        str | None,
-        typer.Option(
-            "--plot",
-            metavar="FILE",
-            help="figure of the time responses at the bit to write: .png, .pdf, .svg, ...",
-        ),
-    ] = None,
-    json_output: JsonOut = False,
+    plot: options.ResponsePlot = None,
+    overwrite: options.Overwrite = False,
+    json_output: options.Json = False,
 ) -> None:
-    """Simulate the rig's multi-element model from the paper's initial condition; report ROP,
-    efficiency, status and the stick-slip severity at the top of the BHA and at the bit.
+    """The same command as `drillstring simulate` given the rig FILE (one code path, the same
+    options and output): the rig's multi-element model from the paper's initial condition, one
+    column per model (benchmark: its AST locked, ast: free); ROP, efficiency, status and the
+    stick-slip severity at the top of the BHA and at the bit.
 
-    --lead-angle and --spring-stiffness change the rig's AST (ignored with --locked). `drillstring
-    simulate --rig FILE` runs the same code with both variants (AST free and locked)."""
-    rig = load(file, "FILE")
-    tool = design(rig, lead_angle, spring_stiffness)
-    rig_setup = setup(rig, element_length, elements_per_section, not locked)
-    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
-    simulate_rig(
-        [rig_setup],
-        wob=wob,
-        rpm=rpm,
+    --lead-angle and --spring-stiffness change the rig's AST (not the locked one's)."""
+    from drillstring.cli.simulate import _figure, _simulate_rig
+
+    _simulate_rig(
+        ctx,
+        file,
+        model,
+        0.0 if wob is None else wob,
+        0.0 if rpm is None else rpm,
+        _figure(plot, overwrite),
+        (element_length, elements_per_section),
+        (lead_angle, spring_stiffness),
         duration=duration,
-        dt=dt,
-        tool=tool,
-        step_rtol=step_rtol,
         max_duration=max_duration,
+        dt=dt,
+        step_rtol=step_rtol,
         allow_coarse_step=allow_coarse_step,
         tolerance=tolerance,
-        figure=figure,
         json_output=json_output,
     )
 
@@ -473,11 +499,11 @@ def register(parent: typer.Typer) -> None:
     """Add the ``rig`` group (``rig show``, ``rig simulate``) to the ``drillstring`` app."""
     app.command(
         short_help="Weights, lumped reduction, Table 1, natural frequencies and contacts of a rig.",
-        epilog=EPILOG,
+        epilog=EPILOG_NO_RUN,
     )(show)
     app.command(
-        short_help="Simulate a rig's multi-element string: ROP, efficiency, stick-slip "
-        "along the string.",
+        short_help="The same as `drillstring simulate` of a rig FILE: its multi-element "
+        "string, AST locked and free.",
         epilog=EPILOG,
     )(simulate)
     parent.add_typer(

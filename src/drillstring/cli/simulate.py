@@ -12,7 +12,7 @@ import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG, rendered
+from drillstring.cli.options import EPILOG, EPILOG_NO_RUN, rendered
 from drillstring.errors import InputError
 
 if TYPE_CHECKING:
@@ -28,19 +28,6 @@ def _is_headline(result: Any, paper_parameters: Any) -> bool:
         and c.inclination == 0
         and result.model.params == paper_parameters
     )
-
-
-def _with_interval(value: float | None, interval: float | None, spec: str) -> str:
-    """``value`` with its 95 % half-width ``interval``, "± n/a" where that is not available
-    (None: too few effective samples, `drillstring.simulation.statistics.available`)."""
-    from drillstring.paper.report import format_value
-
-    text = format_value(value, spec)
-    if text == "-":
-        return text
-    if interval is None:
-        return f"{text} ± n/a"
-    return f"{text} ± {format_value(interval, '.2g')}"
 
 
 def _failure(result: SimulationResult) -> str:
@@ -63,7 +50,50 @@ def _failure(result: SimulationResult) -> str:
     )
 
 
+#: rows of the table of `drillstring simulate`: (label, summary key, format, key of its 95 %
+#: half-width shown on the next row, or None); format None: the value as text
+RESULT_ROWS: tuple[tuple[str, str, str | None, str | None], ...] = (
+    ("ROP [m/s]", "rop_m_per_s", ".3e", "rop_ci_m_per_s"),
+    ("ROP [m/h]", "rop_m_per_h", ".2f", None),
+    ("efficiency η (exact T^f)", "efficiency", ".3f", "efficiency_ci"),
+    ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f", None),
+    ("stick fraction", "stick_fraction", ".3f", None),
+    ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f", None),
+    ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f", None),
+    ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e", None),
+    ("motion", "motion", None, None),
+    ("cycles averaged", "cycles", "d", None),
+    ("period kind", "period_kind", None, None),
+    ("settled", "settled", None, None),
+    ("period [s]", "period_s", ".3f", None),
+    ("super-period [s]", "super_period_s", ".3f", None),
+    ("simulated time [s]", "duration_s", ".0f", None),
+    ("step dt [s]", "dt_s", ".3g", None),
+    ("status", "status", None, None),
+)
+#: the inputs shown first: (label, summary key, format)
+INPUT_ROWS = (
+    ("W0 [kN]", "wob_kN", ".4g"),
+    ("Omega0 [RPM]", "rpm", ".4g"),
+    ("inclination Θ [deg]", "inclination_deg", "g"),
+    ("Delta", "delta", "g"),
+    ("lead angle β [deg]", "lead_angle_deg", "g"),
+    ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g"),
+)
+#: the paper's values (`drillstring.simulation.runner.PAPER_HEADLINE`) shown per row
+PAPER_ROWS = {
+    "rop_m_per_s": lambda v: f"{v['rop']:.3e}",
+    "rop_m_per_h": lambda v: f"{v['rop'] * 3600:.2f}",
+    "efficiency": lambda v: f"{v['efficiency']:.2f}",
+    "efficiency_paper": lambda v: f"{v['efficiency']:.2f}",
+}
+
+
 def _results_table(results: list[Any]) -> Any:
+    """The table of the runs: one column per model (and the paper's values beside the headline
+    case), the 95 % half-widths on their own rows, so that two models with the paper's columns
+    fit in `drillstring.cli.options.TABLE_WIDTH` columns."""
+    from rich import box
     from rich.markup import escape
     from rich.table import Table
 
@@ -72,7 +102,9 @@ def _results_table(results: list[Any]) -> Any:
     from drillstring.simulation.runner import PAPER_HEADLINE
 
     paper_parameters = load_parameters()  # the paper's values are shown only next to these
-    table = Table(title="drillstring simulate: steady performance (± 95 % interval)")
+    table = Table(
+        title="drillstring simulate: steady performance (± 95 % half-width)", box=box.SIMPLE_HEAD
+    )
     table.add_column("quantity")
     headline = [_is_headline(r, paper_parameters) for r in results]
     for result, paper in zip(results, headline, strict=True):
@@ -80,34 +112,7 @@ def _results_table(results: list[Any]) -> Any:
         if paper:
             table.add_column("paper", justify="right", style="dim")
     summaries = [r.summary() for r in results]
-    inputs = [
-        ("W0 [kN]", "wob_kN", ".4g"),
-        ("Omega0 [RPM]", "rpm", ".4g"),
-        ("inclination Theta [deg]", "inclination_deg", "g"),
-        ("Delta", "delta", "g"),
-        ("lead angle beta [deg]", "lead_angle_deg", "g"),
-        ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g"),
-    ]
-    rows: list[tuple[str, str, str | None, str | None]] = [
-        ("ROP [m/s]", "rop_m_per_s", ".3e", "rop_ci_m_per_s"),
-        ("ROP [m/h]", "rop_m_per_h", ".2f", None),
-        ("drilling efficiency η (exact T^f)", "efficiency", ".3f", "efficiency_ci"),
-        ("η with T^f ≈ c W^f (paper)", "efficiency_paper", ".3f", None),
-        ("stick fraction", "stick_fraction", ".3f", None),
-        ("bit speed min [RPM]", "bit_speed_min_rpm", ".1f", None),
-        ("bit speed max [RPM]", "bit_speed_max_rpm", ".1f", None),
-        ("nominal ROP V0 [m/s]", "nominal_rop_m_per_s", ".3e", None),
-        ("motion", "motion", None, None),
-        ("cycles averaged", "cycles", "d", None),
-        ("period kind", "period_kind", None, None),
-        ("settled", "settled", None, None),
-        ("period [s]", "period_s", ".3f", None),
-        ("super-period [s]", "super_period_s", ".3f", None),
-        ("simulated time [s]", "duration_s", ".0f", None),
-        ("step dt [s]", "dt_s", ".3g", None),
-        ("status", "status", None, None),
-    ]
-    for label, key, spec in inputs:
+    for label, key, spec in INPUT_ROWS:
         cells = [escape(label)]
         for result, summary, paper in zip(results, summaries, headline, strict=True):
             unused = result.model.name == "benchmark" and key in (
@@ -117,29 +122,23 @@ def _results_table(results: list[Any]) -> Any:
             )  # no AST, no Delta
             cells += ["-" if unused else format_value(summary[key], spec)] + ([""] if paper else [])
         table.add_row(*cells)
-    for label, key, value_spec, interval in rows:
+    for label, key, value_spec, interval in RESULT_ROWS:
         cells = [escape(label)]
+        spread = ["  ± 95 %"]
         for result, summary, paper in zip(results, summaries, headline, strict=True):
             value = summary[key]
-            cells.append(
-                str(value)
-                if value_spec is None
-                else _with_interval(value, summary[interval], value_spec)
-                if interval
-                else format_value(value, value_spec)
-            )
-            if not paper:
-                continue
-            values = PAPER_HEADLINE[result.model.name]
-            cells.append(
-                {
-                    "rop_m_per_s": f"{values['rop']:.3e}",
-                    "rop_m_per_h": f"{values['rop'] * 3600:.2f}",
-                    "efficiency": f"{values['efficiency']:.2f}",
-                    "efficiency_paper": f"{values['efficiency']:.2f}",
-                }.get(key, "")
-            )
+            cells.append(str(value) if value_spec is None else format_value(value, value_spec))
+            if interval is not None:
+                half = summary[interval]
+                shown = format_value(half, ".2g")
+                spread.append("n/a" if half is None or shown == "-" else f"± {shown}")
+            if paper:
+                text = PAPER_ROWS.get(key)
+                cells.append(text(PAPER_HEADLINE[result.model.name]) if text else "")
+                spread.append("")
         table.add_row(*cells)
+        if interval is not None:
+            table.add_row(*spread)
     return table
 
 
@@ -158,7 +157,8 @@ def _simulate_rig(
     from drillstring.cli import rig
 
     options.refuse_with_rig(options.typed(ctx))
-    loaded = rig.load(value, "--rig")
+    option = "FILE" if "file" in ctx.params else "--rig"  # (`rig simulate FILE`)
+    loaded = rig.load(value, option)
     tool = rig.design(loaded, *design)
     tools = {
         options.Model.benchmark: [False],
@@ -168,7 +168,7 @@ def _simulate_rig(
     if loaded.ast is None:
         if model == options.Model.ast:
             raise InputError(
-                f"--model = 'ast' is invalid with --rig = {value!r}: the rig has "
+                f"--model = 'ast' is invalid with {option} = {value!r}: the rig has "
                 "no AST (expected benchmark or both)"
             )
         tools = [False]  # without an AST both variants are the same string
@@ -178,21 +178,16 @@ def _simulate_rig(
         rpm=rpm if options.given(ctx, "rpm") else None,
         figure=figure,
         tool=tool,
+        as_array=model == options.Model.both,
         **run,
     )
 
 
 def simulate(
     ctx: typer.Context,
-    model: Annotated[
-        options.Model,
-        typer.Option(
-            help="model to simulate; with --rig: ast = the rig's AST free, benchmark = the same "
-            "rig with the AST locked (rigid)"
-        ),
-    ] = options.Model.both,
-    wob: Annotated[float, typer.Option(help="nominal weight on bit W0 [kN]")] = 192.0,
-    rpm: Annotated[float, typer.Option(help="top-drive rotary speed Omega0 [RPM]")] = 80.0,
+    model: options.RunModel = options.Model.both,
+    wob: options.RunWob = 192.0,
+    rpm: options.RunRpm = 80.0,
     inclination: options.Inclination = 0.0,
     delta: options.Delta = 1.0,
     lead_angle: options.LeadAngle = None,
@@ -206,40 +201,31 @@ def simulate(
     params: options.Params = None,
     element_length: options.ElementLength = None,
     elements_per_section: options.ElementsPerSection = None,
-    plot: Annotated[
-        str | None,
-        typer.Option(
-            "--plot",
-            metavar="FILE",
-            help="figure of the time responses (axial bit velocity, bit "
-            "speed, WOB, TOB) to write: .png, .pdf, .svg, ...",
-        ),
-    ] = None,
+    plot: options.ResponsePlot = None,
+    overwrite: options.Overwrite = False,
     rig: Annotated[
         str | None,
         typer.Option(
             "--rig",
             metavar="FILE",
-            help="simulate this rig file's (or built-in example's) "
-            "multi-element string instead of the paper's lumped "
-            "model, as `drillstring rig simulate` does; --wob and "
-            "--rpm default to its top drive, --lead-angle and "
-            "--spring-stiffness change its AST, --element-length or "
-            "--elements-per-section its discretisation; --inclination, "
-            "--delta and --params are refused (the file sets them)",
+            help="simulate this rig file's (or built-in example's) multi-element string instead "
+            "of the paper's lumped models (`drillstring rig simulate FILE` is the same command); "
+            "--model benchmark locks its AST, ast frees it; --wob and --rpm default to its top "
+            "drive, --lead-angle and --spring-stiffness change its AST, --element-length or "
+            "--elements-per-section its discretisation; --inclination, --delta and --params are "
+            "refused (the file sets them)",
         ),
     ] = None,
     json_output: options.Json = False,
 ) -> None:
     """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
 
-    Defaults are the paper's headline case: W0 = 192 kN, 80 RPM, vertical well (Theta = 0).
-    With --rig FILE: a rig's multi-element string (docs/rigs.md), the output of `drillstring
-    rig simulate` with one column (one JSON object) per variant."""
+    Defaults are the paper's headline case (section 3.3): W0 = 192 kN, 80 RPM, vertical well
+    (Theta = 0). With --rig FILE: a rig's multi-element string (docs/rigs.md), one column per
+    model (benchmark: its AST locked, ast: free). --json prints one JSON object for one model,
+    an array of one object per model for --model both."""
+    figure = _figure(plot, overwrite)
     if rig is not None:
-        figure = (
-            files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
-        )
         _simulate_rig(
             ctx,
             rig,
@@ -268,7 +254,6 @@ def simulate(
 
     parameters = files.parameters(params)
     conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
-    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
     accuracy = Accuracy(
@@ -305,15 +290,16 @@ def simulate(
         from drillstring.plotting.responses import save, time_response
 
         files.write_atomic(figure, lambda path: save(time_response(results), path))
+    summaries = [result.summary() for result in results]
     text = (
-        "\n".join(files.json_text(result.summary()) for result in results)
+        files.json_text(summaries if model == options.Model.both else summaries[0])
         if json_output
         else rendered(_results_table(results))
     )
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"time responses written to {figure}")
+        typer.echo(f"wrote {figure}")
     for r in results:
         if r.note is not None and not json_output:
             typer.echo(f"drillstring: {r.model.name}: {r.note}", err=True)
@@ -324,13 +310,39 @@ def simulate(
         raise typer.Exit(1)
 
 
-def params(params: options.Params = None) -> None:
-    """Print the parameter set and the paper's Table 1 recomputed from it."""
+def _figure(plot: str | None, overwrite: bool) -> Any:
+    """The checked path of ``--plot`` (None without it); an existing one is kept unless
+    ``overwrite``."""
+    if plot is None:
+        return None
+    figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES)
+    files.keep_existing([figure], "--plot", overwrite)
+    return figure
+
+
+def params(params: options.Params = None, json_output: options.Json = False) -> None:
+    """Print the parameter set (SI units) and the paper's Table 1 recomputed from it."""
     from rich.table import Table
 
     from drillstring.physics.parameters import parameter_table, table1
 
     parameters = files.parameters(params)
+    wall_force = parameters.mu_w * parameters.normal_force(90)  # mu_w F_N [N] at 90 deg
+    if json_output:
+        text = files.json_text(
+            {
+                "command": "params",
+                "status": "ok",
+                "name": parameters.name,
+                "parameters": list(parameter_table(parameters)),
+                "table1": list(table1(parameters)),
+                "alpha_m_per_rad": parameters.alpha,
+                "wall_friction_force_90deg_N": wall_force,
+            }
+        )
+        interrupt.complete()
+        typer.echo(text)
+        return
     table = Table(title=f"parameter set '{parameters.name}' (SI units)")
     for column in ("symbol", "value", "unit", "meaning", "source"):
         table.add_column(column, overflow="fold")
@@ -342,7 +354,6 @@ def params(params: options.Params = None) -> None:
     for group in table1(parameters):  # text cells, and the match flag
         cells = [str(group[key]) for key in ("symbol", "definition", "value", "rounded", "printed")]
         groups.add_row(*cells, "yes" if group["match"] else "NO")
-    wall_force = parameters.mu_w * parameters.normal_force(90)  # mu_w F_N [N] at 90 deg
     text = rendered(
         table,
         groups,
@@ -361,5 +372,5 @@ def register(app: typer.Typer) -> None:
     )(simulate)
     app.command(
         short_help="Print the parameter set and the paper's Table 1 recomputed from it.",
-        epilog=EPILOG,
+        epilog=EPILOG_NO_RUN,
     )(params)

@@ -13,19 +13,21 @@ import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG, rendered
+from drillstring.cli.options import EPILOG_MAP, rendered
 
 
 def stability(
     ctx: typer.Context,
     model: Annotated[
-        options.MapModel, typer.Option(help="model of the map")
+        options.MapModel, typer.Option("--model", help="model of the map: benchmark or ast")
     ] = options.MapModel.benchmark,
-    wob: Annotated[
-        str, typer.Option(help="W0 axis [kN]: START:STOP:POINTS or a comma list")
+    wob_axis: Annotated[
+        str,
+        typer.Option("--wob-axis", help="W0 axis [kN]: START:STOP:POINTS or a comma list"),
     ] = "160:225:30",
-    rpm: Annotated[
-        str, typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or a comma list")
+    rpm_axis: Annotated[
+        str,
+        typer.Option("--rpm-axis", help="Omega0 axis [RPM]: START:STOP:POINTS or a comma list"),
     ] = "30:150:30",
     inclination: options.Inclination = 0.0,
     delta: options.Delta = 1.0,
@@ -70,27 +72,34 @@ def stability(
     overlay: Annotated[
         str | None,
         typer.Option(
+            "--overlay",
             metavar="FILE",
             help="sweep dataset (NetCDF of `drillstring sweep`) whose simulated "
             "measure is drawn on the map",
         ),
     ] = None,
     overlay_variable: Annotated[
-        str, typer.Option(help="measure of the overlay: stick_fraction or rop")
+        str,
+        typer.Option("--overlay-variable", help="measure of the overlay: stick_fraction or rop"),
     ] = "stick_fraction",
+    overwrite: options.Overwrite = False,
     store: options.Store = None,
-    jobs: options.Jobs = None,
+    jobs: options.MapJobs = None,
     scheduler: options.Scheduler = None,
     quiet: options.Quiet = False,
+    json_output: options.Json = False,
 ) -> None:
     """Linear stability of steady drilling over a (W0, Omega0) grid: growth rate of the
     rightmost characteristic root, its zero contour (the stability boundary), NetCDF output.
 
-    Finished points are kept in the store and reused on a rerun, like the study commands."""
+    One inclination (--inclination) and Delta (--delta) per map; a one-point map (one value in
+    each axis) also prints the rightmost roots. Finished points are kept in the store and
+    reused on a rerun; an existing map (--out) or figure (--plot) is kept unless --overwrite."""
     from rich.table import Table
 
     from drillstring.cli.progress import run_with_progress
     from drillstring.errors import InputError, require
+    from drillstring.paper.report import format_value
     from drillstring.physics.conditions import RPM, OperatingConditions
     from drillstring.stability.linear import (
         MARGINAL_RTOL,
@@ -104,8 +113,8 @@ def stability(
     )
     from drillstring.studies import default_store_path, parse_axis, save
 
-    W0 = [w * 1e3 for w in parse_axis(wob, "wob", "kN")]
-    Omega0 = [r * RPM for r in parse_axis(rpm, "rpm", "RPM")]
+    W0 = [w * 1e3 for w in parse_axis(wob_axis, "--wob-axis", "kN")]
+    Omega0 = [r * RPM for r in parse_axis(rpm_axis, "--rpm-axis", "RPM")]
     options.require_points(len(W0) * len(Omega0))
     given = options.typed(ctx)
     rig_setup = None
@@ -137,6 +146,8 @@ def stability(
         else options.default_output("stability", "stability.nc")
     )
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
+    files.keep_existing([output], "--out", overwrite)
+    files.keep_existing([figure] if figure is not None else [], "--plot", overwrite)
     require(
         overlay_variable in ("stick_fraction", "rop"),
         "--overlay-variable",
@@ -175,30 +186,9 @@ def stability(
     files.write_atomic(output, lambda path: save(dataset, path))
     growth = dataset["growth_rate"].values
     counts = class_counts(map_classes(dataset))
-    shown: list[Any] = []
-    if not quiet:
-        shown.append(
-            f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
-            f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
-            f"computed, {dataset.attrs['reused']} reused from {store_path}); growth rate "
-            f"{growth.min():.4g} to {growth.max():.4g} 1/s; steady drilling stable at "
-            f"{counts['stable']}, marginal at {counts['marginal']} (|Re s| <= "
-            f"{MARGINAL_RTOL:g} |s|) and unstable at {counts['unstable']} of {growth.size} "
-            f"points; written to {output}"
-        )
-    if growth.size == 1 and not quiet:
-        table = Table(title="rightmost characteristic roots s (Im s >= 0)")
-        for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton", "class"):
-            table.add_column(column, justify="right")
-        for root in rightmost_roots(linearise(case.build(W0[0], Omega0[0])), nodes):
-            table.add_row(
-                f"{root.growth_rate:.6g}",
-                f"{root.frequency:.6g}",
-                f"{root.frequency / (2 * math.pi):.4g}",
-                "converged" if root.refined else "not converged",
-                root.stability,
-            )
-        shown.append(table)
+    roots = (
+        rightmost_roots(linearise(case.build(W0[0], Omega0[0])), nodes) if growth.size == 1 else []
+    )
     if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.responses import save as save_figure
         from drillstring.plotting.stability import growth_rate_map
@@ -207,9 +197,65 @@ def stability(
             figure,
             lambda path: save_figure(growth_rate_map(dataset, sweep, overlay_variable), path),
         )
-        if not quiet:
-            shown.append(f"map written to {figure}")
-    text = rendered(*shown) if shown else None
+    text: str | None = None
+    if json_output:
+        text = files.json_text(
+            {
+                "command": "stability",
+                "status": "ok",
+                "model": model.value,
+                "dataset": str(output),
+                "figure": None if figure is None else str(figure),
+                "store": str(store_path),
+                "wob_points": growth.shape[0],
+                "rpm_points": growth.shape[1],
+                "growth_rate_min_per_s": float(growth.min()),
+                "growth_rate_max_per_s": float(growth.max()),
+                "marginal_rtol": MARGINAL_RTOL,
+                "points": {**{k: int(v) for k, v in counts.items()}, "total": int(growth.size)},
+                "computed": dataset.attrs["computed"],
+                "reused": dataset.attrs["reused"],
+                "wall_time_s": dataset.attrs["wall_time_s"],
+                "roots": [
+                    {
+                        "growth_rate_per_s": root.growth_rate,
+                        "frequency_rad_per_s": root.frequency,
+                        "frequency_hz": root.frequency / (2 * math.pi),
+                        "converged": bool(root.refined),
+                        "class": root.stability,
+                    }
+                    for root in roots
+                ],
+            }
+        )
+    elif not quiet:
+        shown: list[Any] = [
+            f"{model.value}: {growth.shape[0]} x {growth.shape[1]} stability map in "
+            f"{dataset.attrs['wall_time_s']:.2f} s ({dataset.attrs['computed']} points "
+            f"computed, {dataset.attrs['reused']} reused from {store_path}); growth rate "
+            f"{format_value(float(growth.min()), '.4g')} to "
+            f"{format_value(float(growth.max()), '.4g')} 1/s; steady drilling stable at "
+            f"{counts['stable']}, marginal at {counts['marginal']} (|Re s| <= "
+            f"{MARGINAL_RTOL:g} |s|) and unstable at {counts['unstable']} of {growth.size} "
+            f"points"
+        ]
+        if roots:
+            table = Table(title="rightmost characteristic roots s (Im s >= 0)")
+            for column in ("Re s [1/s]", "Im s [rad/s]", "frequency [Hz]", "Newton", "class"):
+                table.add_column(column, justify="right")
+            for root in roots:
+                table.add_row(
+                    format_value(root.growth_rate, ".6g"),
+                    format_value(root.frequency, ".6g"),
+                    format_value(root.frequency / (2 * math.pi), ".4g"),
+                    "converged" if root.refined else "not converged",
+                    root.stability,
+                )
+            shown.append(rendered(table))
+        shown.append(f"wrote {output}")
+        if figure is not None:
+            shown.append(f"wrote {figure}")
+        text = "\n".join(shown)
     interrupt.complete()
     if text is not None:
         typer.echo(text)
@@ -219,5 +265,5 @@ def register(app: typer.Typer) -> None:
     """Add ``stability`` to ``app``."""
     app.command(
         short_help="Linear-stability map over (W0, Omega0) with its stability boundary.",
-        epilog=EPILOG,
+        epilog=EPILOG_MAP,
     )(stability)

@@ -19,7 +19,7 @@ import typer
 
 from drillstring import interrupt
 from drillstring.cli import files, options
-from drillstring.cli.options import EPILOG
+from drillstring.cli.options import EPILOG, EPILOG_NO_RUN
 from drillstring.errors import InputError, require
 
 Out = Annotated[
@@ -149,6 +149,15 @@ def _from_file(path: Path, call: Any, *args: Any) -> Any:
         raise InputError(f"--study = '{path}' is invalid{where}: {text}") from error
 
 
+def _figure_outputs(folder: Path, stem: str) -> list[Path]:
+    """The figures `write_figures` may write for a dataset ``stem`` in ``folder`` that exist
+    already (``<stem>.png``, ``<stem>_*.png``): checked before a study runs, whose figures'
+    names depend on its axes."""
+    return sorted(
+        p for p in folder.glob(f"{stem}*.png") if p.stem == stem or p.stem.startswith(f"{stem}_")
+    )
+
+
 def _run_study(
     study: Any,
     command: str,
@@ -159,13 +168,15 @@ def _run_study(
     quiet: bool,
     verbose: bool,
     plot: bool,
-    result: Callable[[Any], str] | None = None,
+    overwrite: bool,
+    json_output: bool,
+    result: Callable[[Any], tuple[Any, dict[str, Any]]] | None = None,
 ) -> Any:
-    """Run ``study`` with the options of ``command``, write its dataset and figures, then
-    print the summary on stderr and ``result(outcome)`` (a text, computed before the command
-    is complete: `drillstring.interrupt.complete`) on stdout unless ``quiet``."""
-    from rich.console import Console
-
+    """Run ``study`` with the options of ``command``, write its dataset and figures (an
+    existing output is kept unless ``overwrite``: refused before any work; the store is no
+    output, a rerun after an interruption reuses its points), then print the summary and
+    ``result(outcome)`` (renderables and JSON fields, computed before the command is complete:
+    `drillstring.interrupt.complete`) on stdout: text unless ``quiet``, or one JSON object."""
     from drillstring.cli.progress import compile_kernel, run_with_progress
     from drillstring.studies import default_store_path, run_studies, save
 
@@ -174,6 +185,9 @@ def _run_study(
         files.output_file(out, "--out", files.DATASET_SUFFIXES)
         if out is not None
         else options.default_output(command, f"{command}.nc")
+    )
+    files.keep_existing(
+        [output, *(_figure_outputs(output.parent, output.stem) if plot else [])], "--out", overwrite
     )
     store_path = (
         files.output_file(store, "--store", None)
@@ -191,47 +205,89 @@ def _run_study(
     written = [files.write_atomic(output, lambda path: save(dataset, path))]
     if plot:
         written += write_figures(dataset, output.parent, output.stem)
-    text = result(outcome) if result is not None and not quiet else None
+    statuses = [v for v in dataset.data_vars if str(v).startswith("status")]
+    failed = int(sum((dataset[v] != "ok").sum() for v in statuses))
+    points = int(sum(dataset[v].size for v in statuses))
+    shown, fields = result(outcome) if result is not None else ([], {})
+    summary = (
+        f"{outcome.computed} points computed, {outcome.reused} reused from "
+        f"{store_path}; {failed} of {points} grid points failed (stored with their status); "
+        f"{outcome.wall_time:.1f} s"
+    )
+    if json_output:
+        text: str | None = files.json_text(
+            {
+                "command": command,
+                "status": "ok",
+                "dataset": str(output),
+                "figures": [str(p) for p in written[1:]],
+                "store": str(store_path),
+                "grid_points": points,
+                "failed_points": failed,
+                "computed": outcome.computed,
+                "reused": outcome.reused,
+                "wall_time_s": outcome.wall_time,
+                **fields,
+            }
+        )
+    elif quiet:
+        text = None
+    else:  # (the lines unwrapped: paths stay whole for a reader and a script)
+        text = "\n".join(
+            ([options.rendered(*shown)] if shown else [])
+            + [summary, *(f"wrote {path}" for path in written)]
+        )
     interrupt.complete()
-    if not quiet:
-        failed = int(
-            sum((dataset[v] != "ok").sum() for v in dataset.data_vars if v.startswith("status"))
-        )
-        console = Console(stderr=True)
-        console.print(
-            f"{outcome.computed} points computed, {outcome.reused} reused from "
-            f"{store_path}; {failed} grid points failed (stored with their status); "
-            f"{outcome.wall_time:.1f} s"
-        )
-        for path in written:
-            console.print(f"wrote {path}")
     if text is not None:
         typer.echo(text)
     return outcome
 
 
+FixedWob = Annotated[
+    float | None,
+    typer.Option(
+        "--fixed-wob",
+        help="the one W0 of the Omega0 sweep [kN] (default 184 kN, the paper's Figs. 8-10; "
+        "with --rig: its top drive's)",
+    ),
+]
+FixedRpm = Annotated[
+    float | None,
+    typer.Option(
+        "--fixed-rpm",
+        help="the one Omega0 of the W0 sweep [RPM] (default 80 RPM, the paper's Figs. 8-10; "
+        "with --rig: its top drive's)",
+    ),
+]
+
+
 def sweep(
     study_file: options.StudyFile = None,
-    wob: Annotated[
+    wob_axis: Annotated[
         str | None,
-        typer.Option(help="W0 axis [kN]: START:STOP:POINTS or comma list (default 155:225:8)"),
+        typer.Option(
+            "--wob-axis",
+            help="W0 axis [kN]: START:STOP:POINTS or a comma list (default 155:225:8, the "
+            "paper's Figs. 8-10)",
+        ),
     ] = None,
-    rpm: Annotated[
+    rpm_axis: Annotated[
         str | None,
-        typer.Option(help="Omega0 axis [RPM]: START:STOP:POINTS or comma list (default 30:150:7)"),
+        typer.Option(
+            "--rpm-axis",
+            help="Omega0 axis [RPM]: START:STOP:POINTS or a comma list (default 30:150:7, the "
+            "paper's Figs. 8-10)",
+        ),
     ] = None,
-    fixed_wob: Annotated[
-        float | None, typer.Option(help="W0 of the Omega0 sweep [kN] (default 184)")
-    ] = None,
-    fixed_rpm: Annotated[
-        float | None, typer.Option(help="Omega0 of the W0 sweep [RPM] (default 80)")
-    ] = None,
+    fixed_wob: FixedWob = None,
+    fixed_rpm: FixedRpm = None,
     inclinations: options.Inclinations = None,
     cases: Annotated[
         str | None,
         typer.Option(
+            "--cases",
             help="comma list of benchmark, ast_delta0, ast_delta1 (default all); with --rig: "
-            "benchmark (AST locked), ast (default both)"
+            "benchmark (AST locked), ast (default both)",
         ),
     ] = None,
     max_duration: options.MaxDuration = None,
@@ -240,19 +296,22 @@ def sweep(
     element_length: options.ElementLength = None,
     elements_per_section: options.ElementsPerSection = None,
     out: Out = None,
+    overwrite: options.Overwrite = False,
     store: options.Store = None,
     jobs: options.Jobs = None,
     scheduler: options.Scheduler = None,
     quiet: options.Quiet = False,
     verbose: options.Verbose = False,
     no_plot: options.NoPlot = False,
+    json_output: options.Json = False,
 ) -> None:
     """Operating-condition study of Figs. 8-10: ROP and efficiency against W0 and Omega0.
 
-    Per inclination, for the benchmark and the AST with Delta = 0 and 1. Writes the dataset
-    (NetCDF) and its figures; finished points are kept in the store and reused on a rerun.
-    With --rig FILE: the rig's string with its AST locked (benchmark) and free (ast), the fixed
-    W0 and Omega0 defaulting to its top drive."""
+    Per inclination, for the benchmark and the AST with Delta = 0 and 1: W0 along --wob-axis at
+    --fixed-rpm, Omega0 along --rpm-axis at --fixed-wob. Writes the dataset (NetCDF) and its
+    figures; finished points are kept in the store and reused on a rerun. With --rig FILE: the
+    rig's string with its AST locked (benchmark) and free (ast), the fixed W0 and Omega0
+    defaulting to its top drive."""
     rig_setup = _rig(
         rig,
         study_file,
@@ -266,8 +325,8 @@ def sweep(
         study_file,
         params,
         {
-            "wob": wob,
-            "rpm": rpm,
+            "wob_axis": wob_axis,
+            "rpm_axis": rpm_axis,
             "fixed_wob": fixed_wob,
             "fixed_rpm": fixed_rpm,
             "inclinations": inclinations,
@@ -278,44 +337,70 @@ def sweep(
         },
         rig_setup,
     )
-    _run_study(study, "sweep", out, store, jobs, scheduler, quiet, verbose, not no_plot)
+    _run_study(
+        study,
+        "sweep",
+        out,
+        store,
+        jobs,
+        scheduler,
+        quiet,
+        verbose,
+        not no_plot,
+        overwrite,
+        json_output,
+    )
 
 
 def design(
     study_file: options.StudyFile = None,
-    lead_angle: Annotated[
+    lead_angle_axis: Annotated[
         str | None,
         typer.Option(
-            help="lead-angle axis beta [deg]: START:STOP:POINTS or comma list (default 10:70:13)"
+            "--lead-angle-axis",
+            help="lead-angle axis beta [deg]: START:STOP:POINTS or a comma list (default "
+            "10:70:13, the paper's Figs. 12-13)",
         ),
     ] = None,
-    spring_stiffness: Annotated[
+    spring_stiffness_axis: Annotated[
         str | None,
         typer.Option(
-            help="spring-stiffness axis K_b [kN/m], log-spaced START:STOP:POINTS or comma list "
-            "(default 50:11133:5)"
+            "--spring-stiffness-axis",
+            help="spring-stiffness axis K_b [kN/m]: log-spaced START:STOP:POINTS or a comma "
+            "list (default 50:11133:5, the paper's Figs. 12-13)",
         ),
     ] = None,
     rpms: Annotated[
-        str | None, typer.Option(help="rotary speeds Omega0 [RPM], comma list (default 50,120)")
+        str | None,
+        typer.Option(
+            "--rpms",
+            help="rotary speeds Omega0 [RPM], a comma list, one panel each (default 50,120, the "
+            "paper's Figs. 12-13)",
+        ),
     ] = None,
     inclinations: options.Inclinations = None,
     wob: Annotated[
         float | None,
         typer.Option(
-            help="nominal WOB W0 [kN] (default 201, the figure captions; the paper's text says 171)"
+            "--wob",
+            help="nominal WOB W0 [kN] (default 201 kN, the paper's Figs. 12-13 captions; its "
+            "text says 171; with --rig: its top drive's)",
         ),
     ] = None,
     delta: Annotated[
         float | None,
-        typer.Option(help="share Delta of stabilizer friction above the AST (default 1)"),
+        typer.Option(
+            "--delta", help="share Delta of stabilizer friction above the AST, 0-1 (default 1)"
+        ),
     ] = None,
-    ast_position: Annotated[
+    ast_position_axis: Annotated[
         str | None,
         typer.Option(
-            help="AST positions [m above the bit] with --rig: START:STOP:POINTS or comma list; "
-            "a design over position x lead angle (position x spring stiffness with "
-            "--spring-stiffness and no --lead-angle); each within the BHA, not at a stabilizer"
+            "--ast-position-axis",
+            help="AST-position axis [m above the bit] with --rig: START:STOP:POINTS or a comma "
+            "list; a design over position x lead angle (position x spring stiffness with "
+            "--spring-stiffness-axis and no --lead-angle-axis); each within the BHA, not at a "
+            "stabilizer",
         ),
     ] = None,
     max_duration: options.MaxDuration = None,
@@ -324,19 +409,22 @@ def design(
     element_length: options.ElementLength = None,
     elements_per_section: options.ElementsPerSection = None,
     out: Out = None,
+    overwrite: options.Overwrite = False,
     store: options.Store = None,
     jobs: options.Jobs = None,
     scheduler: options.Scheduler = None,
     quiet: options.Quiet = False,
     verbose: options.Verbose = False,
     no_plot: options.NoPlot = False,
+    json_output: options.Json = False,
 ) -> None:
     """AST design study of Figs. 12-13: efficiency over lead angle x spring stiffness.
 
+    One panel per rotary speed (--rpms) and inclination (--inclinations) at one W0 (--wob).
     Prints the best design per panel, its gain over the current design (45 deg, 1522.5 kN/m)
     and a robust choice across all panels; failed points are ignored and counted. With --rig
-    FILE: the rig's AST in its string, W0 defaulting to its top drive; --ast-position makes the
-    tool's position a design variable."""
+    FILE: the rig's AST in its string, W0 defaulting to its top drive; --ast-position-axis
+    makes the tool's position a design variable."""
     rig_setup = _rig(
         rig,
         study_file,
@@ -351,13 +439,13 @@ def design(
         study_file,
         params,
         {
-            "lead_angle": lead_angle,
-            "spring_stiffness": spring_stiffness,
+            "lead_angle_axis": lead_angle_axis,
+            "spring_stiffness_axis": spring_stiffness_axis,
             "rpms": rpms,
             "inclinations": inclinations,
             "wob": wob,
             "delta": delta,
-            "ast_position": ast_position,
+            "ast_position_axis": ast_position_axis,
             "max_duration": max_duration,
             "element_length": element_length,
             "elements_per_section": elements_per_section,
@@ -365,12 +453,24 @@ def design(
         rig_setup,
     )
     _run_study(
-        study, "design", out, store, jobs, scheduler, quiet, verbose, not no_plot, _best_designs
+        study,
+        "design",
+        out,
+        store,
+        jobs,
+        scheduler,
+        quiet,
+        verbose,
+        not no_plot,
+        overwrite,
+        json_output,
+        _best_designs,
     )
 
 
-def _best_designs(outcome: Any) -> str:
-    """The best design per panel and the robust design of a design study, rendered."""
+def _best_designs(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
+    """The best design per panel and the robust design of a design study: renderables and the
+    fields of ``--json`` (field units: deg, kN/m, RPM, m, m/h)."""
     from rich.table import Table
 
     from drillstring.physics.conditions import RPM
@@ -394,7 +494,8 @@ def _best_designs(outcome: Any) -> str:
         "ignored",
     ):
         table.add_column(column, justify="right")
-    for d in best_designs(ds):
+    best = best_designs(ds)
+    for d in best:
         position = "-" if d.ast_position is None else f"{d.ast_position:g}"
         table.add_row(
             f"{d.Omega0 / RPM:g}",
@@ -422,19 +523,52 @@ def _best_designs(outcome: Any) -> str:
             f" % of every panel's best efficiency ({robust.ignored} designs failing "
             f"in some panel ignored)"
         )
-    return options.rendered(table, line)
+    fields = {
+        "best_designs": [
+            {
+                "rpm": d.Omega0 / RPM,
+                "inclination_deg": d.inclination,
+                "ast_position_m": d.ast_position,
+                "lead_angle_deg": d.lead_angle,
+                "spring_stiffness_kN_per_m": None if d.K_b is None else d.K_b / 1e3,
+                "efficiency": d.efficiency,
+                "efficiency_ci": d.efficiency_ci,
+                "rop_m_per_h": d.rop * 3600.0,
+                "current_efficiency": d.current_efficiency,
+                "gain": d.gain,
+                "ignored": d.ignored,
+            }
+            for d in best
+        ],
+        "robust_design": {
+            "ast_position_m": robust.ast_position,
+            "lead_angle_deg": robust.lead_angle,
+            "spring_stiffness_kN_per_m": None if robust.K_b is None else robust.K_b / 1e3,
+            "worst_relative_efficiency": robust.worst_relative,
+            "ignored": robust.ignored,
+        },
+    }
+    return [table, line], fields
 
 
 def reproduce(
-    figure: Annotated[
-        str, typer.Option(help="figure of the paper: 7, 8, 9, 10, 11, 12, 13, a comma list, or all")
+    figures: Annotated[
+        str,
+        typer.Option(
+            "--figures",
+            help="figures of the paper: a comma list of 7, 8, 9, 10, 11, 12, 13, or all",
+        ),
     ] = "all",
     out: Annotated[
         str | None,
         typer.Option(
-            "--out", metavar="FOLDER", help="output folder (default: drillstring-output/reproduce)"
+            "--out",
+            metavar="FOLDER",
+            help="output folder (default: drillstring-output/reproduce); files already in it "
+            "are kept unless --overwrite",
         ),
     ] = None,
+    overwrite: options.Overwrite = False,
     max_duration: options.MaxDuration = None,
     params: options.Params = None,
     store: options.Store = None,
@@ -442,11 +576,14 @@ def reproduce(
     scheduler: options.Scheduler = None,
     quiet: options.Quiet = False,
     verbose: options.Verbose = False,
+    json_output: options.Json = False,
 ) -> None:
     """Reproduce the paper's Figs. 7-13 with data and a report (report.md, report.html).
 
     Each figure is set beside the paper's statements, the trends measured here and the
-    headline table (simulated vs paper)."""
+    headline table (simulated vs paper), at the paper's own conditions of each figure. An
+    output folder that already holds files (other than the store) is refused without
+    --overwrite; the points of an interrupted run are in the store and reused."""
     from rich.console import Console
 
     from drillstring.cli.progress import compile_kernel, run_with_progress
@@ -455,7 +592,7 @@ def reproduce(
     from drillstring.paper.report import reproduce as run_reproduce
     from drillstring.studies import STUDY_MAX_DURATION, default_store_path
 
-    figures = parse_figures(figure)
+    numbers = parse_figures(figures)
     parameters = files.parameters(params)
     if max_duration is not None:
         require(
@@ -475,6 +612,8 @@ def reproduce(
         if store is not None
         else default_store_path(folder)
     )
+    companions = tuple(Path(str(store_path) + s) for s in ("", "-journal", "-wal", "-shm"))
+    files.keep_existing(files.existing_files(folder, companions)[:1], "--out", overwrite)
     address = files.scheduler_address(scheduler)
     if address is None:
         compile_kernel(quiet)
@@ -484,7 +623,7 @@ def reproduce(
         run_reproduce,
         quiet,
         verbose,
-        figures=figures,
+        figures=numbers,
         out=folder,
         params=parameters,
         max_duration=max_duration if max_duration is not None else STUDY_MAX_DURATION,
@@ -493,13 +632,33 @@ def reproduce(
         scheduler=address,
         on_stage=None if quiet else (lambda text: console.print(text)),
     )
-    interrupt.complete()
-    if not quiet:
-        console.print(
-            f"{outcome.computed} points computed, {outcome.reused} reused; "
-            f"{outcome.wall_time:.1f} s; report: {outcome.report_md}, "
-            f"{outcome.report_html}"
+    if json_output:
+        text: str | None = files.json_text(
+            {
+                "command": "reproduce",
+                "status": "ok",
+                "figures": list(numbers),
+                "out": str(folder),
+                "report_md": str(outcome.report_md),
+                "report_html": str(outcome.report_html),
+                "files": [str(p) for p in outcome.files],
+                "store": str(store_path),
+                "computed": outcome.computed,
+                "reused": outcome.reused,
+                "wall_time_s": outcome.wall_time,
+            }
         )
+    elif quiet:
+        text = None
+    else:
+        text = (
+            f"{outcome.computed} points computed, {outcome.reused} reused from {store_path}; "
+            f"{outcome.wall_time:.1f} s; {len(outcome.files)} files in {folder}; report: "
+            f"{outcome.report_md}, {outcome.report_html}"
+        )
+    interrupt.complete()
+    if text is not None:
+        typer.echo(text)
 
 
 def _files_in(folder: Path) -> dict[str, tuple[int, int, int]]:
@@ -540,12 +699,17 @@ def plot(
         typer.Option(
             "--out",
             metavar="FOLDER",
-            help="folder of the figures (default: drillstring-output/plot)",
+            help="folder of the figures (default: drillstring-output/plot); a figure already "
+            "there is kept unless --overwrite",
         ),
     ] = None,
+    overwrite: options.Overwrite = False,
+    json_output: options.Json = False,
 ) -> None:
     """Redraw every figure of a saved dataset: NAME.png for one figure, NAME_fig08.png ... for
     several (a sweep over inclinations, a design study over speeds)."""
+    from drillstring.plotting.studies import dataset_figures
+
     folder = (
         files.output_folder(out, "--out") if out is not None else options.default_output("plot")
     )
@@ -558,13 +722,30 @@ def plot(
         "",
         f"its axis '{empty[0] if empty else ''}' has no points: nothing to draw",
     )
+    stem = Path(dataset).stem
+    names = [name for name, _ in files.read_with("DATASET", Path(dataset), dataset_figures, data)]
+    files.keep_existing(
+        [folder / (f"{stem}.png" if len(names) == 1 else f"{stem}_{name}.png") for name in names],
+        "--out",
+        overwrite,
+    )
     # a file that lacks what its kind holds is bad input, as is one that is no dataset at all
-    written = files.read_with(
-        "DATASET", Path(dataset), write_figures, data, folder, Path(dataset).stem
+    written = files.read_with("DATASET", Path(dataset), write_figures, data, folder, stem)
+    text = (
+        files.json_text(
+            {
+                "command": "plot",
+                "status": "ok",
+                "dataset": dataset,
+                "figures": [str(p) for p in written],
+            }
+        )
+        if json_output
+        else "\n".join(f"wrote {path}" for path in written)
     )
     interrupt.complete()
-    if written:
-        typer.echo("\n".join(f"wrote {path}" for path in written))
+    if text:
+        typer.echo(text)
 
 
 def register(app: typer.Typer) -> None:
@@ -576,4 +757,4 @@ def register(app: typer.Typer) -> None:
         plot: "Redraw every figure of a saved dataset (sweep, design, time response, stability).",
     }
     for command, text in short.items():
-        app.command(short_help=text, epilog=EPILOG)(command)
+        app.command(short_help=text, epilog=EPILOG_NO_RUN if command is plot else EPILOG)(command)

@@ -143,8 +143,14 @@ def _monotone(values: np.ndarray, increasing: bool) -> bool:
 
 
 def format_value(value: float | None, spec: str) -> str:
-    """``value`` formatted with ``spec``; "-" for a missing or non-finite value."""
-    return "-" if value is None or not math.isfinite(value) else format(value, spec)
+    """``value`` formatted with ``spec``; "-" for a missing or non-finite value. No negative
+    zero: a value that rounds to zero prints without a sign ("0.0", not "-0.0")."""
+    if value is None or not math.isfinite(value):
+        return "-"
+    text = format(value, spec)
+    if text.startswith("-") and not any(c in "123456789" for c in text.split("e")[0]):
+        return text[1:]
+    return text
 
 
 def _sweep_findings(ds: xr.Dataset, inclination: float) -> list[str]:

@@ -26,21 +26,31 @@ from drillstring.tomlfile import read_toml
 #: list, a list of numbers or one number), "number", "cases" (comma list or list of names) or
 #: "path"
 SWEEP_OPTIONS = {
-    "wob": "axis",
-    "rpm": "axis",
+    "wob_axis": "axis",
+    "rpm_axis": "axis",
     "fixed_wob": "number",
     "fixed_rpm": "number",
     "inclinations": "axis",
     "cases": "cases",
 }
 DESIGN_OPTIONS = {
-    "lead_angle": "axis",
-    "spring_stiffness": "axis",
+    "lead_angle_axis": "axis",
+    "spring_stiffness_axis": "axis",
     "rpms": "axis",
     "inclinations": "axis",
     "wob": "number",
     "delta": "number",
-    "ast_position": "axis",
+    "ast_position_axis": "axis",
+}
+#: old keys of each kind whose meaning moved to a new key (version 0.2.0), refused with it:
+#: the singular is one value, ``_axis`` an axis, as on the command line
+RENAMED_OPTIONS = {
+    "sweep": {"wob": "wob_axis", "rpm": "rpm_axis"},
+    "design": {
+        "lead_angle": "lead_angle_axis",
+        "spring_stiffness": "spring_stiffness_axis",
+        "ast_position": "ast_position_axis",
+    },
 }
 COMMON_OPTIONS = {
     "max_duration": "number",
@@ -174,6 +184,12 @@ def study_from_options(
     require(kind in KINDS, "kind", kind, "", "must be 'sweep' or 'design'")
     valid = (SWEEP_OPTIONS if kind == "sweep" else DESIGN_OPTIONS) | COMMON_OPTIONS
     for key in options:
+        renamed = RENAMED_OPTIONS[kind].get(key)
+        if renamed is not None:
+            raise InputError(
+                f"{kind} option {key} = {options[key]!r} is invalid: the axis is {renamed} "
+                "now (START:STOP:POINTS, a comma list or a list of numbers)"
+            )
         if key not in valid:
             raise InputError(
                 f"unknown {kind} option '{key}'"
@@ -205,10 +221,10 @@ def study_from_options(
     )
     if kind == "sweep":
         kw: dict[str, Any] = {}
-        if "wob" in o:
-            kw["W0"] = tuple(v * 1e3 for v in parse_axis(o["wob"], "wob", "kN"))
-        if "rpm" in o:
-            kw["Omega0"] = tuple(v * RPM for v in parse_axis(o["rpm"], "rpm", "RPM"))
+        if "wob_axis" in o:
+            kw["W0"] = tuple(v * 1e3 for v in parse_axis(o["wob_axis"], "wob_axis", "kN"))
+        if "rpm_axis" in o:
+            kw["Omega0"] = tuple(v * RPM for v in parse_axis(o["rpm_axis"], "rpm_axis", "RPM"))
         if "fixed_wob" in o:
             kw["W0_fixed"] = _number(o, "fixed_wob", "kN") * 1e3
         if "fixed_rpm" in o:
@@ -219,11 +235,14 @@ def study_from_options(
             kw["cases"] = _cases(o["cases"])
         return sweep_study(**kw, **common)
     kw = {}
-    if "lead_angle" in o:
-        kw["lead_angle"] = parse_axis(o["lead_angle"], "lead_angle", "deg")
-    if "spring_stiffness" in o:
+    if "lead_angle_axis" in o:
+        kw["lead_angle"] = parse_axis(o["lead_angle_axis"], "lead_angle_axis", "deg")
+    if "spring_stiffness_axis" in o:
         kw["K_b"] = tuple(
-            v * 1e3 for v in parse_axis(o["spring_stiffness"], "spring_stiffness", "kN/m", log=True)
+            v * 1e3
+            for v in parse_axis(
+                o["spring_stiffness_axis"], "spring_stiffness_axis", "kN/m", log=True
+            )
         )
     if "rpms" in o:
         kw["Omega0s"] = tuple(v * RPM for v in parse_axis(o["rpms"], "rpms", "RPM"))
@@ -233,8 +252,8 @@ def study_from_options(
         kw["W0"] = _number(o, "wob", "kN") * 1e3
     if "delta" in o:
         kw["Delta"] = _number(o, "delta", "")
-    if "ast_position" in o:
-        kw["ast_position"] = parse_axis(o["ast_position"], "ast_position", "m")
+    if "ast_position_axis" in o:
+        kw["ast_position"] = parse_axis(o["ast_position_axis"], "ast_position_axis", "m")
     return design_study(**kw, **common)
 
 
