@@ -54,7 +54,9 @@ def test_simulate_rig_takes_the_ast_design_and_the_step_target(capsys) -> None:
     direct = ds.simulate(
         "paper_equivalent", lead_angle=30.0, K_b=1e6, duration=2.0, settings={"step_rtol": 0.01}
     ).summary()
-    code, out, _ = run(capsys, "rig", "simulate", "paper_equivalent", *design, *options)
+    code, out, _ = run(
+        capsys, "rig", "simulate", "paper_equivalent", "--model", "ast", *design, *options
+    )
     (shown,) = _runs(out)
     for key in ("rop_m_per_s", "efficiency", "status", "dt_s", "input_hash"):
         assert direct[key] == free[key] == shown[key], key
@@ -63,10 +65,11 @@ def test_simulate_rig_takes_the_ast_design_and_the_step_target(capsys) -> None:
     assert file_design["lead_angle_deg"] == 45.0
     assert file_design["rop_m_per_s"] != free["rop_m_per_s"]
     _, table, _ = run(capsys, "simulate", "--rig", "paper_equivalent", *design, "--duration", "1")
-    cells = [line.split("│") for line in table.splitlines() if line.count("│") == 4]
-    rows = {row[1].strip(): row[2:4] for row in cells}
-    assert [cell.strip() for cell in rows["lead_angle_deg"]] == ["-", "30"]  # locked: unused
-    assert [cell.strip() for cell in rows["spring_stiffness_kN_per_m"]] == ["-", "1000"]
+    cells = [re.split(r"\s{2,}", line.strip()) for line in table.splitlines()]
+    rows = {row[0]: row[1:] for row in cells if len(row) == 3}
+    assert rows["quantity"] == ["benchmark", "ast"]  # the columns as --model names them
+    assert rows["lead angle β [deg]"] == ["-", "30"]  # locked: unused
+    assert rows["K_b [kN/m]"] == ["-", "1000"]
 
 
 @pytest.mark.parametrize(
@@ -293,7 +296,9 @@ def test_study_files_take_the_discretisation_and_the_command_line_overrides_it(
     def sweep(*option: str) -> dict:
         out = tmp_path / "sweep.nc"
         code, _, err = run(
-            capsys, "sweep", "--study", str(study), *option, "--out", str(out), "--no-plot"
+            capsys,
+            *("sweep", "--study", str(study), *option, "--out", str(out), "--no-plot"),
+            "--overwrite",  # (one dataset, rewritten by each run)
         )
         assert code == 0, err
         with xr.open_dataset(out, engine="h5netcdf") as dataset:

@@ -206,7 +206,8 @@ def _time_findings(ds: xr.Dataset) -> list[str]:
             f"motion, first axial stick at {onset}, limit cycle reached at "
             f"{format_value(float(c['arrival']), '.1f')} s, averaging window "
             f"{float(c['window_start']):.1f}-{float(c['window_end']):.1f} s, axial bit "
-            f"velocity in the window {low * 1e3:.2f} to {high * 1e3:.2f} mm/s, ROP "
+            f"velocity in the window {format_value(low * 1e3, '.2f')} to "
+            f"{format_value(high * 1e3, '.2f')} mm/s, ROP "
             f"{_plus_minus(float(c['rop']), float(c['rop_ci']), '.4e')} m/s, η "
             f"{_plus_minus(float(c['efficiency']), float(c['efficiency_ci']), '.4f')}"
         )
