@@ -61,8 +61,11 @@ def test_the_periodic_headline_benchmark_has_no_interval_in_json_and_table(headl
     console = Console(record=True, width=200)
     console.print(_results_table([bench, headline["ast"]]))
     text = console.export_text()
-    rop_row = next(line for line in text.splitlines() if "ROP [m/s]" in line)
-    assert "± n/a" in rop_row and rop_row.count("±") == 2  # n/a for one, a number for the other
+    lines = text.splitlines()
+    at = next(k for k, line in enumerate(lines) if "ROP [m/s]" in line)
+    spread = lines[at + 1]  # the half-widths: the row below the value's
+    assert spread.split()[:3] == ["±", "95", "%"]
+    assert " n/a " in f"{spread} " and spread.count("±") == 2  # n/a for one, a number for the other
 
 
 def test_super_period_cycles_and_time_are_both_null_or_both_given(headline) -> None:
@@ -122,12 +125,12 @@ def test_the_readme_rig_commands_exit_0_with_their_measures(capsys, command) -> 
         assert summary["status"] == "ok" and summary["rop_m_per_s"] > 0
         assert 0 < summary["efficiency"] < 1
     locked = [s for s in summaries if s["variant"] == "locked"]
-    assert len(locked) == (1 if command[0] == "simulate" else 0)
+    assert len(locked) == 1  # `rig simulate` is `simulate --rig`: both models
     for summary in locked:
         assert summary["motion"] == "steady" and summary["settled"] is True
         assert summary["rop_ci_m_per_s"] is not None and summary["cycles"] == 0
     code, out, err = run(capsys, *command)
-    assert code == 0 and "rop_m_per_h" in out and "±" in out and "run failed" not in err
+    assert code == 0 and "ROP [m/h]" in out and "±" in out and "run failed" not in err
 
 
 def test_growth_rates_within_the_tolerance_of_zero_are_marginal() -> None:

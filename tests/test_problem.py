@@ -414,8 +414,9 @@ def test_study_point_and_stability_case_are_scenarios() -> None:
 
 
 #: how each command takes each scenario field: "value" (one number, the spec's flag), "axis"
-#: (START:STOP:POINTS or a list, the spec's flag), "list" (comma list, the flag + "s"),
-#: "cases" (through --cases) or None (not offered: the parameter set's value)
+#: (START:STOP:POINTS or a list, the flag + "-axis"), "list" (comma list, the flag + "s"),
+#: "cases" (through --cases) or None (not offered: the parameter set's value); the one
+#: scheme of the command line (issue 24): the flag alone is always one value
 CLI_SCENARIO = {
     "simulate": {f.name: "value" for f in SCENARIO_FIELDS},
     "stability": {
@@ -466,9 +467,12 @@ def test_cli_options_follow_the_scenario_spec(command) -> None:
         spec = SCENARIO[name]
         if way is None:
             continue
-        flag = {"value": spec.flag, "axis": spec.flag, "list": spec.flag + "s", "cases": "--cases"}[
-            way
-        ]
+        flag = {
+            "value": spec.flag,
+            "axis": spec.flag + "-axis",
+            "list": spec.flag + "s",
+            "cases": "--cases",
+        }[way]
         assert flag in options, f"{command} lacks {flag} for {name}"
         help_text = options[flag].help or ""
         if way != "cases" and spec.field_unit not in ("", "1"):

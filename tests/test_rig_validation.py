@@ -279,8 +279,8 @@ def _simulate_outcome(capsys: Any, folder: Path, changes: Any) -> None:
     assert "Traceback" not in err and "internal error" not in err, err
     assert code in (0, 1, 2), (code, err[-2000:])
     if code in (0, 1):
-        for line in out.strip().splitlines():
-            result = strict_json(line)
+        document = strict_json(out)  # one document: an array of the rig's models
+        for result in document if isinstance(document, list) else [document]:
             assert result["status"] in PHYSICAL_STATUSES, (result["status"], changes)
             if result["status"] in ("ok", "unsettled"):
                 assert math.isfinite(result["rop_m_per_s"])
@@ -423,7 +423,7 @@ def test_od_1e300_is_refused_by_every_command(capsys: Any, tmp_path: Path) -> No
     document = example_document()
     document["string"][0]["od"] = 1e300
     path = str(write_rig(tmp_path, document))
-    grid = ["--rig", path, "--wob", "190", "--rpm", "80", "--out"]
+    grid = ["--rig", path, "--wob-axis", "190", "--rpm-axis", "80", "--out"]
     commands = (
         ["rig", "show", path],
         ["simulate", "--rig", path, "--duration", "0.05"],

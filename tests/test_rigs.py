@@ -391,7 +391,9 @@ def test_rig_simulate_paper_rig_matches_the_ast_model(capsys) -> None:
 
     from drillstring.cli.main import main
 
-    code = main(["rig", "simulate", "paper_equivalent", "--duration", "10", "--json"])
+    code = main(
+        ["rig", "simulate", "paper_equivalent", "--model", "ast", "--duration", "10", "--json"]
+    )
     data = json.loads(capsys.readouterr().out)
     reference = run(ast(load_parameters(), OperatingConditions()), SolverSettings(), duration=10.0)
     assert code == (0 if reference.ok else 1)

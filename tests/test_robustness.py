@@ -60,8 +60,9 @@ def test_cli_never_shows_a_traceback(capsys, option, value, model) -> None:
             "status": "input_error",
             "message": lines[-1][len("drillstring: error: ") :],
         }
-    if code in (0, 1) and model != "xyz":
-        assert all("status" in strict_json(line) for line in captured.out.splitlines())
+    if code in (0, 1) and model != "xyz":  # one document: an array for both models
+        document = strict_json(captured.out)
+        assert all("status" in run for run in (document if model == "both" else [document]))
 
 
 @settings(max_examples=80, deadline=None)

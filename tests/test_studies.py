@@ -248,7 +248,11 @@ def test_store_survives_sigkill(tmp_path):
             studies.study_from_options(
                 "sweep",
                 dict(
-                    wob="165:215:6", rpm="80", inclinations="0", cases="benchmark", max_duration=150
+                    wob_axis="165:215:6",
+                    rpm_axis="80",
+                    inclinations="0",
+                    cases="benchmark",
+                    max_duration=150,
                 ),
             )
         ],
