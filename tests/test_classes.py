@@ -61,8 +61,11 @@ def test_the_periodic_headline_benchmark_has_no_interval_in_json_and_table(headl
     console = Console(record=True, width=200)
     console.print(_results_table([bench, headline["ast"]]))
     text = console.export_text()
-    rop_row = next(line for line in text.splitlines() if "ROP [m/s]" in line)
-    assert "± n/a" in rop_row and rop_row.count("±") == 2  # n/a for one, a number for the other
+    lines = text.splitlines()
+    at = next(k for k, line in enumerate(lines) if "ROP [m/s]" in line)
+    spread = lines[at + 1]  # the half-widths: the row below the value's
+    assert spread.split()[:3] == ["±", "95", "%"]
+    assert " n/a " in f"{spread} " and spread.count("±") == 2  # n/a for one, a number for the other
 
 
 def test_super_period_cycles_and_time_are_both_null_or_both_given(headline) -> None:
@@ -116,17 +119,18 @@ def test_the_readme_rig_commands_exit_0_with_their_measures(capsys, command) -> 
     and their intervals; the locked tool turns steadily (79.998-80.002 RPM) and is steady."""
     code, out, err = run(capsys, *command, "--json")
     assert code == 0, err
-    summaries = [strict_json(line) for line in out.splitlines()]
+    document = strict_json(out)  # one document: an array for both models, else an object
+    summaries = document if isinstance(document, list) else [document]
     for summary in summaries:
         assert summary["status"] == "ok" and summary["rop_m_per_s"] > 0
         assert 0 < summary["efficiency"] < 1
     locked = [s for s in summaries if s["variant"] == "locked"]
-    assert len(locked) == (1 if command[0] == "simulate" else 0)
+    assert len(locked) == 1  # `rig simulate` is `simulate --rig`: both models
     for summary in locked:
         assert summary["motion"] == "steady" and summary["settled"] is True
         assert summary["rop_ci_m_per_s"] is not None and summary["cycles"] == 0
     code, out, err = run(capsys, *command)
-    assert code == 0 and "rop_m_per_h" in out and "±" in out and "run failed" not in err
+    assert code == 0 and "ROP [m/h]" in out and "±" in out and "run failed" not in err
 
 
 def test_growth_rates_within_the_tolerance_of_zero_are_marginal() -> None:
@@ -144,7 +148,14 @@ def test_the_benchmark_at_150_rpm_and_160_kn_is_marginal(capsys, tmp_path) -> No
     root = rightmost_root(linearise(StabilityCase("benchmark").build(160e3, 150 * RPM)))
     assert -2e-4 < root.growth_rate < 0 and root.stability == "marginal"
     code, out, err = run(
-        capsys, "stability", "--wob", "160", "--rpm", "150", "--out", str(tmp_path / "s.nc")
+        capsys,
+        "stability",
+        "--wob-axis",
+        "160",
+        "--rpm-axis",
+        "150",
+        "--out",
+        str(tmp_path / "s.nc"),
     )
     assert code == 0, err
     summary = " ".join(out.split())

@@ -26,7 +26,9 @@ NOWHERE = "tcp://127.0.0.1:1"
 
 
 def _runs(out: str) -> list[dict]:
-    return [strict_json(line) for line in out.splitlines()]
+    """The runs of one JSON document: an array for several models, an object for one."""
+    document = strict_json(out)
+    return document if isinstance(document, list) else [document]
 
 
 # The AST design and the step target with --rig ----------------------------------------------------
@@ -52,7 +54,9 @@ def test_simulate_rig_takes_the_ast_design_and_the_step_target(capsys) -> None:
     direct = ds.simulate(
         "paper_equivalent", lead_angle=30.0, K_b=1e6, duration=2.0, settings={"step_rtol": 0.01}
     ).summary()
-    code, out, _ = run(capsys, "rig", "simulate", "paper_equivalent", *design, *options)
+    code, out, _ = run(
+        capsys, "rig", "simulate", "paper_equivalent", "--model", "ast", *design, *options
+    )
     (shown,) = _runs(out)
     for key in ("rop_m_per_s", "efficiency", "status", "dt_s", "input_hash"):
         assert direct[key] == free[key] == shown[key], key
@@ -61,10 +65,11 @@ def test_simulate_rig_takes_the_ast_design_and_the_step_target(capsys) -> None:
     assert file_design["lead_angle_deg"] == 45.0
     assert file_design["rop_m_per_s"] != free["rop_m_per_s"]
     _, table, _ = run(capsys, "simulate", "--rig", "paper_equivalent", *design, "--duration", "1")
-    cells = [line.split("│") for line in table.splitlines() if line.count("│") == 4]
-    rows = {row[1].strip(): row[2:4] for row in cells}
-    assert [cell.strip() for cell in rows["lead_angle_deg"]] == ["-", "30"]  # locked: unused
-    assert [cell.strip() for cell in rows["spring_stiffness_kN_per_m"]] == ["-", "1000"]
+    cells = [re.split(r"\s{2,}", line.strip()) for line in table.splitlines()]
+    rows = {row[0]: row[1:] for row in cells if len(row) == 3}
+    assert rows["quantity"] == ["benchmark", "ast"]  # the columns as --model names them
+    assert rows["lead angle β [deg]"] == ["-", "30"]  # locked: unused
+    assert rows["K_b [kN/m]"] == ["-", "1000"]
 
 
 @pytest.mark.parametrize(
@@ -168,7 +173,7 @@ def test_element_options_set_the_rig_s_discretisation(capsys) -> None:
         ("--element-length", "-1", r"--element-length = -1\.0 m is invalid: .* finite number > 0"),
         ("--element-length", "nan", r"--element-length = nan m is invalid: .*at least 3\.02\d* m"),
         ("--element-length", "inf", r"--element-length = inf m is invalid"),
-        ("--element-length", "abc", r"Invalid value for '--element-length'"),
+        ("--element-length", "abc", r"--element-length = 'abc' is invalid: expected a number"),
         (
             "--element-length",
             "1e-300",
@@ -183,7 +188,11 @@ def test_element_options_set_the_rig_s_discretisation(capsys) -> None:
             r"1 to 332 \(its 3 elastic sections, at most 1000 elements in all\)",
         ),
         ("--elements-per-section", "1000000", r"--elements-per-section = 1000000 is invalid"),
-        ("--elements-per-section", "1.5", r"Invalid value for '--elements-per-section'"),
+        (
+            "--elements-per-section",
+            "1.5",
+            r"--elements-per-section = '1\.5' is invalid: expected an integer",
+        ),
     ],
 )
 def test_element_options_are_validated_before_any_work(
@@ -238,15 +247,15 @@ def test_store_keys_follow_the_discretisation(capsys, tmp_path) -> None:
     assert key(sm.Discretisation(elements_per_section=1)) != key(sm.Discretisation())
 
     def sweep(*option: str) -> str:
-        code, _, err = run(
+        code, out, err = run(
             capsys,
             "sweep",
             "--rig",
             "paper_equivalent",
             *option,
-            "--wob",
+            "--wob-axis",
             "190",
-            "--rpm",
+            "--rpm-axis",
             "80",
             "--cases",
             "benchmark",
@@ -259,9 +268,10 @@ def test_store_keys_follow_the_discretisation(capsys, tmp_path) -> None:
             "--out",
             str(tmp_path / "sweep.nc"),
             "--no-plot",
+            "--overwrite",
         )
         assert code == 0, err
-        return " ".join(err.split())
+        return " ".join(out.split())
 
     assert "2 points computed, 0 reused" in sweep()
     assert "2 points computed, 0 reused" in sweep("--elements-per-section", "2")
@@ -280,13 +290,15 @@ def test_study_files_take_the_discretisation_and_the_command_line_overrides_it(
     from drillstring.studies import load_study_file
 
     study = tmp_path / "study.toml"
-    lines = 'kind = "sweep"\nrig = "paper_equivalent"\ncases = "benchmark"\nwob = [190]\n'
-    study.write_text(lines + "rpm = [80]\nmax_duration = 1\nelement_length = 500\n")
+    lines = 'kind = "sweep"\nrig = "paper_equivalent"\ncases = "benchmark"\nwob_axis = [190]\n'
+    study.write_text(lines + "rpm_axis = [80]\nmax_duration = 1\nelement_length = 500\n")
 
     def sweep(*option: str) -> dict:
         out = tmp_path / "sweep.nc"
         code, _, err = run(
-            capsys, "sweep", "--study", str(study), *option, "--out", str(out), "--no-plot"
+            capsys,
+            *("sweep", "--study", str(study), *option, "--out", str(out), "--no-plot"),
+            "--overwrite",  # (one dataset, rewritten by each run)
         )
         assert code == 0, err
         with xr.open_dataset(out, engine="h5netcdf") as dataset:
@@ -471,7 +483,7 @@ def test_a_study_file_s_discretisation_is_capped_before_any_work(
     _rig_file(tmp_path, "capped.toml", "elements_per_section = 1000000\n")
     _rig_file(tmp_path, "long.toml", length=6e4)
     study = tmp_path / "study.toml"
-    study.write_text('kind = "sweep"\nwob = [190]\nrpm = [80]\n' + lines)
+    study.write_text('kind = "sweep"\nwob_axis = [190]\nrpm_axis = [80]\n' + lines)
     out = tmp_path / "out"
     argv = ["sweep", "--study", str(study), "--out", str(out / "a.nc"), "--scheduler", NOWHERE]
     code, _, err = run(capsys, *argv)

@@ -143,8 +143,14 @@ def _monotone(values: np.ndarray, increasing: bool) -> bool:
 
 
 def format_value(value: float | None, spec: str) -> str:
-    """``value`` formatted with ``spec``; "-" for a missing or non-finite value."""
-    return "-" if value is None or not math.isfinite(value) else format(value, spec)
+    """``value`` formatted with ``spec``; "-" for a missing or non-finite value. No negative
+    zero: a value that rounds to zero prints without a sign ("0.0", not "-0.0")."""
+    if value is None or not math.isfinite(value):
+        return "-"
+    text = format(value, spec)
+    if text.startswith("-") and not any(c in "123456789" for c in text.split("e")[0]):
+        return text[1:]
+    return text
 
 
 def _sweep_findings(ds: xr.Dataset, inclination: float) -> list[str]:
@@ -200,7 +206,8 @@ def _time_findings(ds: xr.Dataset) -> list[str]:
             f"motion, first axial stick at {onset}, limit cycle reached at "
             f"{format_value(float(c['arrival']), '.1f')} s, averaging window "
             f"{float(c['window_start']):.1f}-{float(c['window_end']):.1f} s, axial bit "
-            f"velocity in the window {low * 1e3:.2f} to {high * 1e3:.2f} mm/s, ROP "
+            f"velocity in the window {format_value(low * 1e3, '.2f')} to "
+            f"{format_value(high * 1e3, '.2f')} mm/s, ROP "
             f"{_plus_minus(float(c['rop']), float(c['rop_ci']), '.4e')} m/s, η "
             f"{_plus_minus(float(c['efficiency']), float(c['efficiency_ci']), '.4f')}"
         )
