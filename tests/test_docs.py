@@ -258,21 +258,25 @@ def test_citation_names_this_version_and_the_paper() -> None:
 
 
 def test_package_pyproject_and_changelog_name_one_version() -> None:
-    """`drillstring.__version__`, pyproject.toml and the CHANGELOG's newest heading agree: a
-    development version X.Y.Z.devN heads the CHANGELOG as "X.Y.Z (unreleased)", a release
-    X.Y.Z as "X.Y.Z" (the version a user's `drillstring --version` prints is the one the
-    changes are listed under)."""
+    """`drillstring.__version__`, pyproject.toml and the CHANGELOG agree: a development version
+    X.Y.Z.devN heads the CHANGELOG as "X.Y.Z (unreleased)"; a release X.Y.Z is the first
+    numbered heading, "X.Y.Z (YYYY-MM-DD)", below at most an "Unreleased" section for the
+    changes after it (the version a user's `drillstring --version` prints is the one the changes
+    are listed under)."""
     from drillstring import __version__
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert __version__ == project["version"]
-    heading = re.search(r"^## (\S+)(.*)$", (ROOT / "CHANGELOG.md").read_text(), re.MULTILINE)
-    assert heading is not None
+    headings = re.findall(r"^## (.*)$", (ROOT / "CHANGELOG.md").read_text(), re.MULTILINE)
     version = re.fullmatch(r"(\d+\.\d+\.\d+)(\.dev\d+)?", __version__)
     assert version is not None
     release, dev = version.groups()
-    assert heading.group(1) == release
-    assert (heading.group(2).strip() == "(unreleased)") == (dev is not None)
+    if dev is not None:
+        assert headings[0] == f"{release} (unreleased)"
+    else:
+        numbered = [h for h in headings if h != "Unreleased"]
+        assert headings.index(numbered[0]) <= 1 and "Unreleased" not in headings[1:]
+        assert re.fullmatch(rf"{re.escape(release)} \(\d{{4}}-\d{{2}}-\d{{2}}\)", numbered[0])
 
 
 def test_gallery_shows_every_figure_type() -> None:

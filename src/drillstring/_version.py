@@ -1,3 +1,3 @@
 """Version of drillstring (the lowest layer: every module may import it)."""
 
-__version__ = "0.2.0.dev0"
+__version__ = "0.2.0"

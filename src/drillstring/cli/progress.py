@@ -24,7 +24,9 @@ from typing import Any
 
 from drillstring import interrupt
 
-COMPILE_MESSAGE = "compiling the kernel once (20-60 s); later runs start at once"
+#: measured: the first `drillstring simulate` takes 19 s with an empty numba cache, 2.4 s with
+#: it (`python benchmarks/run.py --only newcomer`, idle 2-core machine)
+COMPILE_MESSAGE = "compiling the kernel once (about 20 s); later runs start at once"
 
 #: seconds between two plain progress lines (stderr not a terminal)
 PLAIN_INTERVAL = 5.0
