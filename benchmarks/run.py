@@ -21,7 +21,7 @@ threads that ran) is described in the JSON.
 
 Side by side (``--against REV``): the workloads of `benchmarks.workloads` (one settled
 operating point per case with its accuracy, the kernel per step, the per-step solver sweeps)
-and the command-line studies (the default design study, ``reproduce --figure all``; with
+and the command-line studies (the default design study, ``reproduce --figures all``; with
 ``--quick`` small stand-ins, labelled so) run in fresh processes for the current code and for
 a temporary ``git worktree`` of REV (PYTHONPATH pointing at its ``src``), interleaved, so that
 both see the same machine state; the report gives current / REV ratios with both sides'

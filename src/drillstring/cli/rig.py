@@ -190,6 +190,12 @@ TOOL_ROWS = ("lead_angle_deg", "spring_stiffness_kN_per_m")
 INTERVAL_ROWS = {"rop_m_per_h": ("rop_ci_m_per_s", 3600.0), "efficiency": ("efficiency_ci", 1.0)}
 
 
+def _model_of(variant: str) -> str:
+    """The `--model` name of a rig's variant (`RigSetup.variant`): ``ast`` for the tool free,
+    ``benchmark`` for the tool locked or a rig without one."""
+    return "ast" if variant == "ast" else "benchmark"
+
+
 def simulate_rig(
     setups: list[Any],
     *,
@@ -233,13 +239,13 @@ def simulate_rig(
     compile_kernel(quiet=json_output)
     results = []
     for problem, setup in zip(problems, setups, strict=True):
-        label = f"rig {setup.rig.name} ({setup.variant}) run"
+        label = f"rig {setup.rig.name} ({_model_of(setup.variant)}) run"
         with live_line(label, stop.longest, quiet=json_output):
             results.append(solve(problem, settings=settings))
         interrupt.check()
     summaries = [{**r.summary()} for r in results]
     for summary in summaries:
-        summary["model"] = "ast" if summary["variant"] == "ast" else "benchmark"
+        summary["model"] = _model_of(summary["variant"])
     if figure is not None:  # the files first, the result printed last (drillstring.interrupt)
         from drillstring.plotting.responses import time_response
 
@@ -257,7 +263,7 @@ def simulate_rig(
 
     for s in summaries:
         if s["note"] is not None and not json_output:
-            typer.echo(f"drillstring: rig {s['rig']} ({s['variant']}): {s['note']}", err=True)
+            typer.echo(f"drillstring: rig {s['rig']} ({s['model']}): {s['note']}", err=True)
     failed = [s for s in summaries if s["status"] != "ok"]
     for s in failed:
         hint = STATUS_HINTS.get(s["status"])

@@ -94,7 +94,7 @@ def singular_solve(K: Matrix, null: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     null space is spanned by ``null`` (a model's rigid axial translation): q = K^+ rhs, i.e.
     K q = P rhs with P the projection orthogonal to ``null``, and q orthogonal to ``null``.
     Dense (`numpy.linalg.lstsq`) up to `DENSE_LIMIT` DOFs; above, the bordered system
-    [[K, p], [p^T, 0]] [q, mu] = [rhs, 0] by a sparse LU (mu p takes rhs's part along p)."""
+    ``[[K, p], [p^T, 0]] [q, mu] = [rhs, 0]`` by a sparse LU (mu p takes rhs's part along p)."""
     if is_small(K):
         solution: np.ndarray = np.linalg.lstsq(dense(K), rhs, rcond=None)[0]
         return solution
