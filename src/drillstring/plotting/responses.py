@@ -79,6 +79,14 @@ def draw_envelope(
     ax.plot(t_mid, mean, lw=0.8, color=colour, label=label, zorder=3)
 
 
+def draw_window(ax: Axes, start: float, end: float, colour: str | None, label: str | None) -> None:
+    """The averaging window [start, end] [s] on a whole-run panel: hatched in the run's colour,
+    so that it stands apart from the shaded envelope band (`draw_envelope`)."""
+    ax.axvspan(
+        start, end, facecolor="none", edgecolor=colour, hatch="///", alpha=0.45, lw=0, label=label
+    )
+
+
 #: the four channels: (trajectory attribute, scale, axis label)
 CHANNELS = (
     ("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
@@ -128,13 +136,8 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
             draw_envelope(axes[row, 0], t, y, colour, label_of(result) if row == 0 else None)
             axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
             if math.isfinite(m.t_start):
-                axes[row, 0].axvspan(
-                    m.t_start,
-                    m.t_end,
-                    color=colour,
-                    alpha=0.08,
-                    lw=0,
-                    label=WINDOW_LABEL if row == 0 else None,
+                draw_window(
+                    axes[row, 0], m.t_start, m.t_end, colour, WINDOW_LABEL if row == 0 else None
                 )
     for row, (_, _, label) in enumerate(CHANNELS):
         axes[row, 0].set_ylabel(label)

@@ -35,6 +35,7 @@ from drillstring.plotting.responses import (
     MODEL_COLOURS,
     WINDOW_LABEL,
     draw_envelope,
+    draw_window,
     save,
     zoom_span,
 )
@@ -449,7 +450,7 @@ def time_response_figure(dataset: xr.Dataset) -> Figure:
         draw_envelope(full, t[keep], v[keep] * 1e3, colour, None)
         start, end = float(one["window_start"]), float(one["window_end"])
         if np.isfinite(start):
-            full.axvspan(start, end, color=colour, alpha=0.1, lw=0, label=WINDOW_LABEL)
+            draw_window(full, start, end, colour, WINDOW_LABEL)
         arrival = float(one["arrival"])
         if np.isfinite(arrival):
             full.axvline(arrival, label=ARRIVAL_LABEL, **ARRIVAL_STYLE)
