@@ -80,8 +80,8 @@ def draw_envelope(
 
 
 def draw_window(ax: Axes, start: float, end: float, colour: str | None, label: str | None) -> None:
-    """The averaging window [start, end] [s] on a whole-run panel: hatched in the run's colour,
-    so that it stands apart from the shaded envelope band (`draw_envelope`)."""
+    """The averaging window from ``start`` to ``end`` (s) on a whole-run panel: hatched in the
+    run's colour, so that it stands apart from the shaded envelope band (`draw_envelope`)."""
     ax.axvspan(
         start, end, facecolor="none", edgecolor=colour, hatch="///", alpha=0.45, lw=0, label=label
     )
