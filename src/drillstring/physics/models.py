@@ -252,7 +252,8 @@ def require_regular_mass(model: Model) -> None:
     """`InputError` unless the mass matrix of ``model`` is finite and its condition number below
     `MAX_MASS_CONDITION` (the one check of the simulations and the stability maps, lumped models
     and rigs alike), naming the lead angle that usually causes it."""
-    entries = model.M.data if issparse(model.M) else model.M  # (a sparse matrix's stored ones)
+    M = model.M
+    entries = csr_array(M).data if issparse(M) else np.asarray(M)  # (a sparse one's stored ones)
     finite = bool(np.all(np.isfinite(entries)))
     condition = condition_number(model.M) if finite else math.inf
     require(

@@ -259,10 +259,11 @@ class RunRecords:
             for key, values in self.analysed.items():
                 self.analysed[key] = np.empty(capacity)
                 self.analysed[key][: self.size] = values[: self.size]
-            for key, pair in self.extremes.items():
-                self.extremes[key] = tuple(  # type: ignore[assignment]
-                    np.concatenate((block[: self.blocks], np.empty(capacity // EXTREMES_BLOCK)))
-                    for block in pair
+            blocks = capacity // EXTREMES_BLOCK
+            for key, (low, high) in self.extremes.items():
+                self.extremes[key] = (
+                    np.concatenate((low[: self.blocks], np.empty(blocks))),
+                    np.concatenate((high[: self.blocks], np.empty(blocks))),
                 )
         return self.data[self.size :]
 
