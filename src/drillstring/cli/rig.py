@@ -190,6 +190,15 @@ TOOL_ROWS = ("lead_angle_deg", "spring_stiffness_kN_per_m")
 INTERVAL_ROWS = {"rop_m_per_h": ("rop_ci_m_per_s", 3600.0), "efficiency": ("efficiency_ci", 1.0)}
 
 
+def _print_result(text: str, figure: Path | None, json_output: bool) -> None:
+    """Print a rig command's result, once its files are written (`drillstring.interrupt`: a
+    signal after this changes nothing), and name its figure (not with ``json_output``)."""
+    interrupt.complete()
+    typer.echo(text)
+    if figure is not None and not json_output:
+        typer.echo(f"wrote {figure}")
+
+
 def _model_of(variant: str) -> str:
     """The `--model` name of a rig's variant (`RigSetup.variant`): ``ast`` for the tool free,
     ``benchmark`` for the tool locked or a rig without one."""
@@ -255,10 +264,7 @@ def simulate_rig(
         if json_output
         else _simulate_table(summaries)
     )
-    interrupt.complete()
-    typer.echo(text)
-    if figure is not None and not json_output:
-        typer.echo(f"wrote {figure}")
+    _print_result(text, figure, json_output)
     from drillstring.simulation.runner import STATUS_HINTS
 
     for s in summaries:
@@ -379,10 +385,7 @@ def show(
         if json_output
         else _show_tables(data)
     )
-    interrupt.complete()
-    typer.echo(text)
-    if figure is not None and not json_output:
-        typer.echo(f"wrote {figure}")
+    _print_result(text, figure, json_output)
 
 
 def _show_tables(data: dict[str, Any]) -> str:
