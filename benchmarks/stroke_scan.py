@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 import drillstring as ds
-from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM
+from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.rig import load_rig
 from drillstring.simulation.rigs import RigSetup
 
@@ -45,7 +45,7 @@ def main(argv: list[str]) -> int:
     rows = {}
     for name, change in VARIANTS.items():
         rig = dataclasses.replace(base, ast=dataclasses.replace(base.ast, **change))
-        setup = RigSetup(rig, sm.Discretisation(element_length=element))
+        setup = RigSetup(rig, Discretisation(element_length=element))
         start = time.perf_counter()
         result = ds.solve(ds.Problem(setup, stop=ds.StoppingRule(max_duration=MAX_DURATION)))
         m, c = result.measures, result.counters

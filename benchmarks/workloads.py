@@ -211,9 +211,9 @@ def rig_cost(
     from drillstring import Problem
     from drillstring.numerics import integrator as integrator_module
     from drillstring.numerics.integrator import Integrator
+    from drillstring.physics.discretisation import Discretisation
     from drillstring.physics.nominal import initial_state, nominal_solution
     from drillstring.physics.rig import load_rig
-    from drillstring.physics.string_model import Discretisation
     from drillstring.simulation.rigs import RigSetup
 
     rows = []
@@ -280,8 +280,8 @@ def rig_setup(rig: str, elements_per_section: int) -> dict[str, Any]:
     import tracemalloc
 
     from drillstring.numerics.integrator import default_dt, step_operators
+    from drillstring.physics.discretisation import Discretisation
     from drillstring.physics.rig import load_rig
-    from drillstring.physics.string_model import Discretisation
     from drillstring.simulation.rigs import RigSetup
 
     setup = RigSetup(load_rig(rig), Discretisation(elements_per_section=elements_per_section))

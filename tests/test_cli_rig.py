@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 
 import pytest
 
@@ -18,6 +19,8 @@ from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.numerics.integrator import default_dt
 from drillstring.physics import string_model as sm
+from drillstring.physics.discretisation import Discretisation, discretise
+from drillstring.physics.frequencies import natural_frequencies
 from drillstring.physics.rig import load_rig
 from drillstring.simulation.rigs import RigSetup
 
@@ -148,8 +151,8 @@ def test_element_options_set_the_rig_s_discretisation(capsys) -> None:
     --rig``, ``rig simulate`` and ``rig show``."""
     rig = load_rig("vertical_3000m")
     for option, disc in (
-        (["--element-length", "1000"], sm.Discretisation(element_length=1000.0)),
-        (["--elements-per-section", "2"], sm.Discretisation(elements_per_section=2)),
+        (["--element-length", "1000"], Discretisation(element_length=1000.0)),
+        (["--elements-per-section", "2"], Discretisation(elements_per_section=2)),
     ):
         n_dof = sm.build(rig, disc).model.n_dof
         code, out, err = run(
@@ -160,7 +163,7 @@ def test_element_options_set_the_rig_s_discretisation(capsys) -> None:
         assert summary["n_dof"] == n_dof
         _, out, _ = run(capsys, "rig", "show", "vertical_3000m", *option, "--json")
         assert strict_json(out)["discretisation"]["n_dof"] == n_dof
-    assert sm.build(rig, sm.Discretisation(element_length=1000.0)).model.n_dof != n_dof
+    assert sm.build(rig, Discretisation(element_length=1000.0)).model.n_dof != n_dof
 
 
 @pytest.mark.parametrize(
@@ -238,13 +241,13 @@ def test_store_keys_follow_the_discretisation(capsys, tmp_path) -> None:
 
     rig = load_rig("vertical_3000m")
 
-    def key(disc: sm.Discretisation) -> str:
+    def key(disc: Discretisation) -> str:
         study = sweep_study(rig=RigSetup(rig, disc), W0=[190e3], Omega0=[8.0])
         return study.key(study.grids[0].points()[0])
 
-    assert key(sm.Discretisation()) == key(sm.Discretisation(element_length=50.0))
-    assert len({key(sm.Discretisation(element_length=h)) for h in (50.0, 100.0, 500.0)}) == 3
-    assert key(sm.Discretisation(elements_per_section=1)) != key(sm.Discretisation())
+    assert key(Discretisation()) == key(Discretisation(element_length=50.0))
+    assert len({key(Discretisation(element_length=h)) for h in (50.0, 100.0, 500.0)}) == 3
+    assert key(Discretisation(elements_per_section=1)) != key(Discretisation())
 
     def sweep(*option: str) -> str:
         code, out, err = run(
@@ -373,17 +376,22 @@ def no_work(monkeypatch):
     """Any discretisation of a rig fails the test, but the one-element-per-section structure
     that the loader's plausibility check of the string's weight reads (a few elements whatever
     the file asks): a refusal must come before any work at the asked resolution."""
-    discretise = sm.discretise
 
     def coarse_only(rig, discretisation=None, *args, **kwargs):
-        if discretisation == sm.Discretisation(elements_per_section=1):
+        if discretisation == Discretisation(elements_per_section=1):
             return discretise(rig, discretisation, *args, **kwargs)
         raise AssertionError("the rig was discretised before the refusal")
 
     def refuse(*args, **kwargs):
         raise AssertionError("the rig was discretised before the refusal")
 
-    monkeypatch.setattr(sm, "discretise", coarse_only)
+    # every module that binds the function (imported by name) gets the guard
+    for module in list(sys.modules.values()):
+        if (
+            module.__name__.startswith("drillstring.")
+            and vars(module).get("discretise") is discretise
+        ):
+            monkeypatch.setattr(module, "discretise", coarse_only)
     monkeypatch.setattr(sm, "build", refuse)
 
 
@@ -496,9 +504,9 @@ def test_the_python_api_caps_every_discretisation() -> None:
     """`build` and `natural_frequencies` check an explicit `Discretisation` and a rig's own one
     against the cap before discretising (fast: no 1e6-element string is built)."""
     rig = load_rig("deviated_ast")
-    for call in (sm.build, sm.natural_frequencies, sm.discretise):
+    for call in (sm.build, natural_frequencies, discretise):
         with pytest.raises(InputError, match=r"^elements_per_section = 1000000 is invalid for"):
-            call(rig, sm.Discretisation(elements_per_section=1_000_000))
+            call(rig, Discretisation(elements_per_section=1_000_000))
     import dataclasses
 
     long = dataclasses.replace(rig, element_length=1e-3)

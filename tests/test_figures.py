@@ -281,12 +281,13 @@ def test_rig_profile_marks_the_stabilizers_the_ast_and_the_contact_nodes() -> No
     such, apart from the string's other nodes; the legend lies outside the panels."""
     import matplotlib.pyplot as plt
 
-    from drillstring.physics import string_model as sm
+    from drillstring.physics.discretisation import Discretisation
     from drillstring.physics.rig import load_rig
+    from drillstring.physics.string_model import build
     from drillstring.plotting.rigs import AST_LABEL, STABILIZER_LABEL, rig_profile
 
     rig = load_rig("deviated_ast")
-    built = sm.build(rig, sm.Discretisation())
+    built = build(rig, Discretisation())
     fig = rig_profile(built)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert f"{STABILIZER_LABEL} ({len(rig.stabilizers)})" in labels and AST_LABEL in labels

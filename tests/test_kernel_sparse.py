@@ -24,6 +24,7 @@ from drillstring.numerics.integrator import (
 )
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM
+from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.physics.rig import load_rig
@@ -38,7 +39,7 @@ def _rig_model(name: str, elements: int, beta: float | None = None, **tool: floa
     if tool:
         assert rig.ast is not None
         rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool))
-    return sm.build(rig, sm.Discretisation(elements_per_section=elements)).model
+    return sm.build(rig, Discretisation(elements_per_section=elements)).model
 
 
 def _dense(rows: SparseRows, columns: int) -> np.ndarray:

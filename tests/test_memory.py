@@ -23,6 +23,8 @@ import pytest
 from drillstring.numerics.integrator import default_dt, step_operators
 from drillstring.physics import matrices
 from drillstring.physics import string_model as sm
+from drillstring.physics.discretisation import Discretisation
+from drillstring.physics.frequencies import natural_frequencies
 from drillstring.physics.models import stiffest_frequency
 from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.rig import load_rig
@@ -98,11 +100,11 @@ def test_build_and_step_operators_form_no_dense_n_by_n_array() -> None:
     (m x m, dense as the kernel takes it): 3.6 MB, where one dense n x n array is 26 MB (the
     dense assembly traced 22 of them)."""
     rig = load_rig("deviated_ast")
-    small = sm.build(rig, sm.Discretisation(elements_per_section=20)).model
+    small = sm.build(rig, Discretisation(elements_per_section=20)).model
     step_operators(small, default_dt(small))  # (the kernel's substitutions loaded)
     tracemalloc.start()
     try:
-        model = sm.build(rig, sm.Discretisation(elements_per_section=300)).model
+        model = sm.build(rig, Discretisation(elements_per_section=300)).model
         dt = default_dt(model)
         operators = step_operators(model, dt)
         peak = tracemalloc.get_traced_memory()[1]
@@ -135,10 +137,10 @@ def test_sparse_natural_frequencies_equal_the_dense_ones(dense_and_sparse: Both)
     """The natural frequencies of deviated_ast at 3 elements per section (27 DOF), top drive
     held and free, by ARPACK's shift-invert iteration equal the dense eigh's to 1e-10."""
     rig = load_rig("deviated_ast")
-    disc = sm.Discretisation(elements_per_section=3)
+    disc = Discretisation(elements_per_section=3)
     for top in ("held", "free"):
         dense, sparse = dense_and_sparse(
-            lambda top=top: sm.natural_frequencies(rig, disc, axial_top=top)
+            lambda top=top: natural_frequencies(rig, disc, axial_top=top)
         )
         for kind in ("axial", "torsional"):
             assert dense[kind].size == sparse[kind].size == 3
@@ -151,7 +153,7 @@ def test_sparse_stiffest_frequency_and_nominal_solution_equal_the_dense_ones(
     """The stiffest frequency (the default step) by Arnoldi on the sparse matrices, the static
     offsets by the bordered sparse LU and the condition number of M equal the dense ones on
     deviated_ast at 3 elements per section."""
-    model = sm.build(load_rig("deviated_ast"), sm.Discretisation(elements_per_section=3)).model
+    model = sm.build(load_rig("deviated_ast"), Discretisation(elements_per_section=3)).model
     dense, sparse = dense_and_sparse(lambda: stiffest_frequency(model))
     assert sparse == pytest.approx(dense, rel=1e-13)
     dense, sparse = dense_and_sparse(lambda: nominal_solution(model).q_offset)

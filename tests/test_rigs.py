@@ -16,10 +16,14 @@ from drillstring.errors import InputError
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.contacts import contacts
+from drillstring.physics.discretisation import Discretisation, discretise
+from drillstring.physics.frequencies import natural_frequencies
+from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import ast, benchmark
 from drillstring.physics.nominal import nominal_residual, nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
-from drillstring.physics.rig import EXAMPLES, load_rig, parse_rig, quantity
+from drillstring.physics.rig import DEFAULT_ELEMENT_LENGTH, EXAMPLES, load_rig, parse_rig, quantity
 from drillstring.physics.well import WellPath, johancsik_normal_force
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import run, simulate
@@ -137,8 +141,8 @@ def test_minimum_curvature_follows_a_circular_arc() -> None:
 
 def _contacts(document, element_length):
     rig = parse_rig(document)
-    structure = sm.discretise(rig, sm.Discretisation(element_length=element_length))
-    return rig, sm.contacts(structure)
+    structure = discretise(rig, Discretisation(element_length=element_length))
+    return rig, contacts(structure)
 
 
 def test_soft_string_vertical_and_straight_inclined() -> None:
@@ -264,7 +268,7 @@ def model_discs(built: sm.RigModel) -> int:
 
 # Reduction to the paper's lumped models ----------------------------------------------------------
 def test_paper_rig_reduces_to_the_builtin_parameter_set() -> None:
-    derived = sm.equivalent_parameters(load_rig("paper_equivalent"))
+    derived = equivalent_parameters(load_rig("paper_equivalent"))
     base = load_parameters()
     for name in PARAMETER_NAMES:
         assert getattr(derived, name) == pytest.approx(getattr(base, name), rel=1e-14, abs=0), name
@@ -333,12 +337,11 @@ def test_natural_frequencies_of_pipe_with_lumped_bha_match_the_wave_equation() -
         * math.sqrt(pipe.E / pipe.density)
         / L,
     }
-    default = sm.natural_frequencies(rig)
+    default = natural_frequencies(rig)
     errors = {
         n: {
             k: np.abs(
-                sm.natural_frequencies(rig, sm.Discretisation(elements_per_section=n))[k] / exact[k]
-                - 1
+                natural_frequencies(rig, Discretisation(elements_per_section=n))[k] / exact[k] - 1
             )
             for k in exact
         }
@@ -356,7 +359,7 @@ def test_deviated_rig_nominal_solution_and_short_run() -> None:
     """The deviated example (AST, contacts along the build and tangent) runs through
     nominal_solution, the integrator and the analysis without changes."""
     rig = load_rig("deviated_ast")
-    built = sm.build(rig, sm.Discretisation(element_length=300.0))
+    built = sm.build(rig, Discretisation(element_length=300.0))
     model = built.model
     nominal = nominal_solution(model)
     assert np.max(np.abs(nominal_residual(model, nominal, 5.0))) < 1e-9 * rig.W0
@@ -376,7 +379,7 @@ def test_rig_show_json_is_strict_and_matches_the_model(capsys) -> None:
 
     assert main(["rig", "show", "deviated_ast", "--json", "--element-length", "100"]) == 0
     data = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(c))
-    built = sm.build(load_rig("deviated_ast"), sm.Discretisation(element_length=100.0))
+    built = sm.build(load_rig("deviated_ast"), Discretisation(element_length=100.0))
     assert data["discretisation"]["n_dof"] == built.model.n_dof
     assert [c["normal_force_N"] for c in data["contacts"]] == pytest.approx(
         built.contacts.normal_force.tolist(), rel=1e-12
@@ -421,7 +424,7 @@ def test_kelvin_voigt_damping_grows_with_the_frequency() -> None:
     change with beta."""
     rig = dataclasses.replace(load_rig("vertical_3000m"), axial_damping=0.0, torsional_damping=0.0)
     assert rig.stiffness_damping == pytest.approx(1e-3)
-    model = sm.build(rig, sm.Discretisation(element_length=300.0)).model
+    model = sm.build(rig, Discretisation(element_length=300.0)).model
     n = model.n_dof
     state = np.block(
         [
@@ -435,7 +438,7 @@ def test_kelvin_voigt_damping_grows_with_the_frequency() -> None:
     beta = rig.stiffness_damping
     assert roots.real == pytest.approx(-0.5 * beta * np.abs(roots) ** 2, rel=1e-9, abs=1e-12)
     undamped = sm.build(
-        dataclasses.replace(rig, stiffness_damping=0.0), sm.Discretisation(element_length=300.0)
+        dataclasses.replace(rig, stiffness_damping=0.0), Discretisation(element_length=300.0)
     ).model
     assert np.abs(undamped.C).max() == 0.0
     offset, reference = nominal_solution(model).q_offset, nominal_solution(undamped).q_offset
@@ -444,7 +447,7 @@ def test_kelvin_voigt_damping_grows_with_the_frequency() -> None:
 
 def _settled(element_length: float):
     """The vertical example at its file's operating point, stopped once settled."""
-    setup = RigSetup(load_rig("vertical_3000m"), sm.Discretisation(element_length=element_length))
+    setup = RigSetup(load_rig("vertical_3000m"), Discretisation(element_length=element_length))
     return simulate(setup)
 
 
@@ -452,7 +455,7 @@ def test_vertical_example_settles_at_its_default_discretisation() -> None:
     """The vertical example at its defaults (50 m elements, 192 kN, 80 RPM) settles to a status
     ok with 95 % intervals of ROP and efficiency within the 0.5 % tolerance (docs/rigs.md §9:
     a first-mode torsional oscillation without stick phases, settled after about 390 s)."""
-    result = _settled(sm.DEFAULT_ELEMENT_LENGTH)
+    result = _settled(DEFAULT_ELEMENT_LENGTH)
     m = result.measures
     assert result.status == "ok"
     assert m.rop_ci <= 5e-3 * m.rop and m.efficiency_ci <= 5e-3 * m.efficiency
@@ -465,7 +468,7 @@ def test_vertical_example_converges_in_the_element_length() -> None:
     0.5 %) change by less than 1 % from the default 50 m elements (N) to 25 m (2N)
     (docs/rigs.md §9; measured: ROP 2.9703 / 2.9519 mm/s, efficiency 0.31705 / 0.31521,
     -0.62 % and -0.58 %; without the Kelvin-Voigt damping -16 % in efficiency)."""
-    default, fine = (_settled(h) for h in (sm.DEFAULT_ELEMENT_LENGTH, 25.0))
+    default, fine = (_settled(h) for h in (DEFAULT_ELEMENT_LENGTH, 25.0))
     for result in (default, fine):
         assert result.status == "ok"
     for measure in ("rop", "efficiency"):
@@ -482,7 +485,7 @@ def test_ast_design_for_the_deviated_example() -> None:
     25 deg, makes the bit bounce (docs/rigs.md §8.2: the window ends there)."""
     rig = load_rig("deviated_ast")
     assert rig.ast is not None and rig.ast.lead_angle == 20.0 and rig.stiffness_damping == 1e-3
-    coarse = sm.Discretisation(element_length=100.0)
+    coarse = Discretisation(element_length=100.0)
 
     def settled(lead_angle: float | None, tool: bool = True):
         return simulate(RigSetup(rig, coarse, tool=tool), lead_angle=lead_angle, max_duration=600.0)
@@ -510,7 +513,7 @@ def test_deviated_stroke_example_hits_its_open_stop_in_operation() -> None:
     rig = load_rig("deviated_stroke")
     tool = rig.ast
     assert tool is not None and tool.preload > 0 and math.isfinite(tool.stroke_open)
-    setup = RigSetup(rig, sm.Discretisation(elements_per_section=1))
+    setup = RigSetup(rig, Discretisation(elements_per_section=1))
     model = setup.build(setup.scenario()).model
     assert model.stop is not None
     nominal = nominal_solution(model)
@@ -533,7 +536,7 @@ def test_work_energy_balance_of_the_deviated_rig_model() -> None:
     the AST and a dozen contact discs (measured: -0.13 %, with the tool locked 1.4e-5)."""
     from test_simulation import _energy_balance
 
-    model = sm.build(load_rig("deviated_ast"), sm.Discretisation(element_length=300.0)).model
+    model = sm.build(load_rig("deviated_ast"), Discretisation(element_length=300.0)).model
     assert model.disc_bounds.size > 10
     work_in, spent = _energy_balance(model, 1.0, 0.5)
     assert work_in > 0

@@ -24,6 +24,7 @@ from drillstring.numerics.integrator import (
 )
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM
+from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.rig import load_rig
 from drillstring.simulation.runner import check_step
 from drillstring.simulation.statistics import Accuracy
@@ -115,7 +116,7 @@ def test_default_step_meets_the_target_at_every_corner(model, scenario) -> None:
 
 
 def _rig_model() -> ds.Model:
-    return sm.build(load_rig("vertical_3000m"), sm.Discretisation(element_length=300.0)).model
+    return sm.build(load_rig("vertical_3000m"), Discretisation(element_length=300.0)).model
 
 
 @pytest.mark.parametrize("step_rtol", [1e-6, STEP_RTOL, 0.1])

@@ -18,6 +18,7 @@ from drillstring.numerics.integrator import Integrator, SolverSettings
 from drillstring.numerics.reference import interpreted
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.nominal import (
     NominalSolution,
@@ -41,7 +42,7 @@ def _rig_model(elements: int = 2, **tool: float) -> Model:
     assert rig.ast is not None
     tool = {"lead_angle": 45.0, **tool}
     rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool), stiffness_damping=0.0)
-    return sm.build(rig, sm.Discretisation(elements_per_section=elements)).model
+    return sm.build(rig, Discretisation(elements_per_section=elements)).model
 
 
 def _integrator(model: Model, settings: SolverSettings | None = None) -> Integrator:

@@ -36,7 +36,7 @@ OUTPUT_ROOT = Path("drillstring-output")
 MAX_DURATION_TEXT = "6000"
 
 #: target element length [m] of a rig without a rig file's or an option's
-#: (`drillstring.physics.string_model.DEFAULT_ELEMENT_LENGTH`, checked by a test)
+#: (`drillstring.physics.rig.DEFAULT_ELEMENT_LENGTH`, checked by a test)
 DEFAULT_ELEMENT_LENGTH_TEXT = "50"
 
 #: most elements of a rig's string (`drillstring.physics.rig.MAX_ELEMENTS`, checked by a test)

@@ -86,16 +86,16 @@ def load(value: str, option: str) -> Any:
 
 
 def discretisation(rig: Any, element_length: float | None, per_section: int | None) -> Any:
-    """The `drillstring.physics.string_model.Discretisation` of ``--element-length`` [m] or
+    """The `drillstring.physics.discretisation.Discretisation` of ``--element-length`` [m] or
     ``--elements-per-section`` for ``rig`` (None, None: the file's), checked before any work by
     `drillstring.physics.rig.check_discretisation` (messages name the options)."""
-    from drillstring.physics import string_model as sm
+    from drillstring.physics.discretisation import Discretisation
     from drillstring.physics.rig import check_discretisation
 
     check_discretisation(
         rig, element_length, per_section, ("--element-length", "--elements-per-section")
     )
-    return sm.Discretisation(element_length, per_section)
+    return Discretisation(element_length, per_section)
 
 
 def setup(
@@ -368,12 +368,12 @@ def show(
     rig = load(file, "FILE")
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES) if plot is not None else None
     files.keep_existing([figure] if figure is not None else [], "--plot", overwrite)
+    from drillstring.cli.rig_summary import describe
     from drillstring.numerics.integrator import default_dt, stability_limit
-    from drillstring.physics import string_model as sm
 
     rig_setup = setup(rig, element_length, elements_per_section, not locked)
     built = rig_setup.build(rig_setup.scenario())
-    data = sm.describe(built)
+    data = describe(built)
     data["default_dt_s"] = default_dt(built.model)
     data["stability_limit_s"] = stability_limit(built.model)
     if figure is not None:  # the files first, the result printed last (drillstring.interrupt)

@@ -624,7 +624,7 @@ class StepOperators:
 
     Sparse because the models are: M and C are diagonal in a rig's physical coordinates but for
     the AST's D_b and its spline reduction x = T q, which couple only U_u, U_l and Phi_l, and the
-    Kelvin-Voigt damping beta K (`string_model`), tridiagonal per chain like K. Without the
+    Kelvin-Voigt damping beta K (`stiffness_damping`), tridiagonal per chain like K. Without the
     latter B is block diagonal after a permutation: its diagonal blocks are the connected
     components of its pattern (a 3 x 3 block and single entries for a rig with an AST; the
     built-in models: 2 single entries for the benchmark, one 3 x 3 block for the AST). Each block

@@ -819,10 +819,12 @@ def _check_weight(rig: Rig, document: dict[str, Any]) -> None:
     along the well W_s [N] is > 0 (the string hangs downhole: the models need the weight that
     the top drive holds back, W0 = W_s - H0, eq. 53) and a hook load H0 lies in [0, W_s) (W0 >
     0). A weight on bit above W_s is allowed: the top drive then pushes (H0 < 0)."""
-    from drillstring.physics import string_model as sm  # (it imports this module)
+    # (they import this module)
+    from drillstring.physics.contacts import buoyed_weight
+    from drillstring.physics.discretisation import Discretisation, discretise
 
-    structure = sm.discretise(rig, sm.Discretisation(elements_per_section=1))
-    W_s = sm.buoyed_weight(structure)
+    structure = discretise(rig, Discretisation(elements_per_section=1))
+    W_s = buoyed_weight(structure)
     if not W_s > 0.0:
         raise InputError(
             f"survey.stations is invalid for rig '{rig.name}': the string's buoyed weight along "

@@ -17,6 +17,8 @@ import numpy as np
 from drillstring.errors import InputError
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM, Scenario
+from drillstring.physics.contacts import buoyed_weight, nominal_wob
+from drillstring.physics.discretisation import Discretisation, discretise
 from drillstring.physics.rig import EXAMPLES, Rig, load_rig, rig_hash, with_ast
 
 #: the rig's entries of a result: name -> (unit, long name); the speeds over the averaging
@@ -38,22 +40,22 @@ RIG_MEASURES: dict[str, tuple[str, str]] = {
 @dataclass(frozen=True)
 class RigSetup:
     """A rig as a model: the `Rig` (its ``source`` path dropped, so that equal content compares
-    and hashes equal), the discretisation (`drillstring.physics.string_model.Discretisation`;
+    and hashes equal), the discretisation (`drillstring.physics.discretisation.Discretisation`;
     None: the file's, else the default) and ``tool`` (False: the AST locked, the rig's benchmark
     variant; a rig without an AST is the same either way)."""
 
     rig: Rig
-    discretisation: sm.Discretisation = field(default_factory=sm.Discretisation)
+    discretisation: Discretisation = field(default_factory=Discretisation)
     tool: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.rig, Rig):
             raise InputError(f"rig = {self.rig!r} is invalid: give a drillstring.physics.rig.Rig")
         object.__setattr__(self, "rig", replace(self.rig, source=""))
-        if not isinstance(self.discretisation, sm.Discretisation):
+        if not isinstance(self.discretisation, Discretisation):
             raise InputError(
                 f"discretisation = {self.discretisation!r} is invalid: give a "
-                "drillstring.physics.string_model.Discretisation"
+                "drillstring.physics.discretisation.Discretisation"
             )
 
     @cached_property
@@ -70,8 +72,8 @@ class RigSetup:
         """The rig file's (W0 [N], Omega0 [rad/s]); W0 = W_s - H0 (eq. 53) for a hook load."""
         if self.rig.W0 is not None:
             return self.rig.W0, self.rig.Omega0
-        structure = sm.discretise(self.rig, sm.Discretisation(elements_per_section=1), self.tool)
-        return sm.nominal_wob(self.rig, sm.buoyed_weight(structure)), self.rig.Omega0
+        structure = discretise(self.rig, Discretisation(elements_per_section=1), self.tool)
+        return nominal_wob(self.rig, buoyed_weight(structure)), self.rig.Omega0
 
     def scenario(self) -> Scenario:
         """The rig file's operating point as a `Scenario` (its tool's design left as is)."""

@@ -39,6 +39,7 @@ from scipy.optimize import brentq, least_squares
 from drillstring.errors import InputError, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
+from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.matrices import dense
 from drillstring.physics.models import Model, require_regular_mass
 from drillstring.physics.nominal import (
@@ -49,7 +50,6 @@ from drillstring.physics.nominal import (
 )
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig import rig_hash
-from drillstring.physics.string_model import equivalent_parameters
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import build_model, simulate
 from drillstring.studies import Grid, OnPoint, Point, PointResult, Study, run_studies

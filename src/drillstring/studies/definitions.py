@@ -15,9 +15,9 @@ import numpy as np
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
+from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig import with_ast
-from drillstring.physics.string_model import equivalent_parameters
 from drillstring.physics.well import WellPath
 from drillstring.simulation.rigs import RigSetup
 from drillstring.studies.keys import context_key, function_rig, point_key

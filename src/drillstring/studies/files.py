@@ -11,9 +11,9 @@ from typing import Any
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
+from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig import EXAMPLES, check_discretisation, quantity
-from drillstring.physics.string_model import Discretisation
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
 from drillstring.studies.points import STUDY_MAX_DURATION
@@ -59,7 +59,7 @@ COMMON_OPTIONS = {
     "element_length": "length",
     "elements_per_section": "integer",
 }
-#: the options of a rig's discretisation (`drillstring.physics.string_model.Discretisation`)
+#: the options of a rig's discretisation (`drillstring.physics.discretisation.Discretisation`)
 DISCRETISATION_OPTIONS = ("element_length", "elements_per_section")
 KINDS = ("sweep", "design")
 EXPECTED = {
