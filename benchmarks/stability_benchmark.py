@@ -24,7 +24,7 @@ from benchmarks.profile_kernel import _best as best_of  # noqa: E402
 from drillstring import simulate  # noqa: E402
 from drillstring.physics.parameters import load_parameters  # noqa: E402
 from drillstring.physics.conditions import RPM  # noqa: E402
-from drillstring.stability.linear import StabilityCase, stability_map, stability_point  # noqa: E402
+from drillstring.stability.maps import StabilityCase, stability_map, stability_point  # noqa: E402
 
 CASES = (("benchmark", 0.0, 1.0), ("benchmark", 90.0, 1.0), ("ast", 0.0, 1.0),
          ("ast", 90.0, 0.0))

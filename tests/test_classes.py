@@ -19,13 +19,9 @@ from drillstring.physics.conditions import RPM
 from drillstring.simulation import analysis
 from drillstring.simulation.analysis import STEADY_FRACTION, Measures
 from drillstring.simulation.statistics import MIN_INTERVAL_SAMPLES, available
-from drillstring.stability.linear import (
-    MARGINAL_RTOL,
-    StabilityCase,
-    linearise,
-    rightmost_root,
-    stability_classes,
-)
+from drillstring.stability.linearise import linearise
+from drillstring.stability.maps import StabilityCase
+from drillstring.stability.spectrum import MARGINAL_RTOL, rightmost_root, stability_classes
 
 #: a strongly damped benchmark whose perturbation dies out (tests/test_stability.py)
 DAMPED = {"D": 3e6, "D_Phi": 200.0}

@@ -461,7 +461,7 @@ def test_default_outputs_go_into_one_folder_per_command(capsys, tmp_path, monkey
 def datasets(tmp_path_factory):
     """One small dataset of every kind the package writes."""
     from drillstring.paper.figures import time_responses
-    from drillstring.stability.linear import StabilityCase, stability_map
+    from drillstring.stability.maps import StabilityCase, stability_map
     from drillstring.studies import design_study, run_studies, save, sweep_study
 
     folder = tmp_path_factory.mktemp("datasets")

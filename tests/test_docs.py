@@ -168,7 +168,8 @@ def test_developer_reference_covers_every_public_module() -> None:
 USER_MODULES = [
     "drillstring",
     "drillstring.studies",
-    "drillstring.stability.linear",
+    "drillstring.stability.maps",
+    "drillstring.stability.simulation_check",
     "drillstring.physics.rig",
     "drillstring.plotting.responses",
     "drillstring.plotting.studies",

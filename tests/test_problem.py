@@ -397,7 +397,7 @@ def test_each_field_refuses_values_outside_its_range(spec) -> None:
 
 
 def test_study_point_and_stability_case_are_scenarios() -> None:
-    from drillstring.stability.linear import StabilityCase
+    from drillstring.stability.maps import StabilityCase
     from drillstring.studies import Point
 
     assert issubclass(Point, ds.Scenario)

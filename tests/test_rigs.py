@@ -508,7 +508,8 @@ def test_deviated_stroke_example_hits_its_open_stop_in_operation() -> None:
     import drillstring as ds
     from drillstring.numerics.integrator import Channels
     from drillstring.simulation.rigs import RigSetup
-    from drillstring.stability.linear import linearise, rightmost_root
+    from drillstring.stability.linearise import linearise
+    from drillstring.stability.spectrum import rightmost_root
 
     rig = load_rig("deviated_stroke")
     tool = rig.ast
@@ -896,7 +897,7 @@ def test_stability_of_the_one_element_rig_is_the_ast_model_s(capsys, tmp_path) -
 
     from cli_support import run as cli
     from drillstring.simulation.rigs import RigSetup
-    from drillstring.stability.linear import StabilityCase, stability_point
+    from drillstring.stability.maps import StabilityCase, stability_point
 
     rig = RigSetup(load_rig("paper_equivalent"))
     lumped = stability_point(StabilityCase(model="ast"), 190e3, 80 * 2 * math.pi / 60)

@@ -14,22 +14,23 @@ from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
 from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.parameters import load_parameters
-from drillstring.stability.linear import (
+from drillstring.stability.linearise import linearise
+from drillstring.stability.maps import (
     POINT_FIELDS,
     StabilityCase,
-    check_against_simulation,
-    collocation_roots,
-    fit_oscillation,
-    linearise,
-    newton_root,
-    nonlinear_force,
-    rightmost_root,
-    rightmost_roots,
     stability_map,
     stability_point,
     stability_study,
 )
+from drillstring.stability.simulation_check import check_against_simulation, fit_oscillation
+from drillstring.stability.spectrum import (
+    collocation_roots,
+    newton_root,
+    rightmost_root,
+    rightmost_roots,
+)
 from drillstring.studies import load, save
+from stability_support import nonlinear_force
 
 HEADLINE = (192e3, 80 * RPM)
 

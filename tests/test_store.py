@@ -186,8 +186,8 @@ def test_key_covers_code_measures_and_settings(tmp_path, monkeypatch):
     ):
         assert f"drillstring.{module}" in simulation, module
     assert not set(simulation) & keys.ORCHESTRATION
-    stability, _ = keys.code_modules("drillstring.stability.linear")
-    assert "drillstring.stability.linear" in stability
+    stability, _ = keys.code_modules("drillstring.stability.maps")
+    assert "drillstring.stability.maps" in stability
     assert not set(stability) & keys.ORCHESTRATION  # the study machinery is not in its key
     # the source of a module deep in the point function's import graph changes: recompute
     original = keys._module_source

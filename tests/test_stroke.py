@@ -293,7 +293,7 @@ def test_linear_stability_refuses_a_tool_resting_on_its_stop_and_takes_an_open_o
     """On its stop at the nominal state the AST is a unilateral constraint the linearisation does
     not cover (refused, naming the stop force); open at the nominal state, away from its stops,
     it linearises like the tool without stops."""
-    from drillstring.stability.linear import linearise
+    from drillstring.stability.linearise import linearise
 
     with pytest.raises(InputError, match=r"rests on a stop at the nominal state"):
         linearise(_rig_model(stroke_closed=CLOSED, preload=1.5e6))

@@ -7,7 +7,7 @@ damped string, so that the boundary lies inside the map."""
 
 from drillstring import RPM, load_parameters
 from drillstring.plotting.stability import growth_rate_map
-from drillstring.stability.linear import StabilityCase, stability_map
+from drillstring.stability.maps import StabilityCase, stability_map
 
 damped = load_parameters().with_values(D=3e6, D_Phi=200.0)
 case = StabilityCase(model="benchmark", params=damped)

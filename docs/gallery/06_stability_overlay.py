@@ -6,7 +6,7 @@ map of the same model and inclination (the parameter set of the paper: unstable 
 
 from drillstring import RPM
 from drillstring.plotting.stability import growth_rate_map
-from drillstring.stability.linear import StabilityCase, stability_map
+from drillstring.stability.maps import StabilityCase, stability_map
 
 case = StabilityCase(model="benchmark", inclination=0.0)
 grid_W0 = [165e3 + 5e3 * i for i in range(11)]

@@ -13,7 +13,7 @@ Two reference sections, every object documented once:
   name is user API if README.md, docs/getting-started.md, a tutorial or the user guide imports
   or calls it, or if a user API function takes or returns it (`Problem` for `solve`, the result
   classes); that is every name of `drillstring.__all__`, the study entry points of
-  `drillstring.studies`, the stability map of `drillstring.stability.linear`, the rig loading
+  `drillstring.studies`, the stability map of `drillstring.stability.maps`, the rig loading
   functions of `drillstring.physics.rig` and the figure functions of `drillstring.plotting.*`.
   `USER_API` lists them by module; tests/test_docs.py checks that every name those pages import
   is on a user page.
@@ -97,14 +97,13 @@ USER_API: dict[str, tuple[str, ...]] = {
         "SWEEP_DEFAULTS",
         "DESIGN_DEFAULTS",
     ),
-    "drillstring.stability.linear": (
+    "drillstring.stability.maps": (
         "StabilityCase",
         "stability_map",
         "stability_study",
         "Linearisation",
-        "check_against_simulation",
-        "SimulationCheck",
     ),
+    "drillstring.stability.simulation_check": ("check_against_simulation", "SimulationCheck"),
     "drillstring.physics.rig": ("load_rig", "parse_rig", "check_discretisation", "with_ast", "Rig"),
     "drillstring.plotting.responses": ("time_response", "save"),
     "drillstring.plotting.studies": (

@@ -17,7 +17,7 @@ import numpy as np
 
 import drillstring as ds
 from drillstring.plotting.stability import growth_rate_map
-from drillstring.stability.linear import StabilityCase, stability_map
+from drillstring.stability.maps import StabilityCase, stability_map
 from drillstring.studies import run_study, sweep_study
 
 QUICK = os.environ.get("DRILLSTRING_DOCS_QUICK") == "1"

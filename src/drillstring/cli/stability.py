@@ -101,16 +101,14 @@ def stability(
     from drillstring.errors import InputError, require
     from drillstring.paper.report import format_value
     from drillstring.physics.conditions import RPM, OperatingConditions
-    from drillstring.stability.linear import (
-        MARGINAL_RTOL,
+    from drillstring.stability.linearise import linearise
+    from drillstring.stability.maps import (
         StabilityCase,
-        class_counts,
-        linearise,
         map_classes,
-        rightmost_roots,
         stability_map,
         stability_study,
     )
+    from drillstring.stability.spectrum import MARGINAL_RTOL, class_counts, rightmost_roots
     from drillstring.studies import default_store_path, parse_axis, save
 
     W0 = [w * 1e3 for w in parse_axis(wob_axis, "--wob-axis", "kN")]

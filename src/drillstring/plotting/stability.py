@@ -15,12 +15,8 @@ from matplotlib.patches import Patch
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
 from drillstring.plotting.responses import plt
-from drillstring.stability.linear import (
-    MARGINAL_RTOL,
-    STABILITY_CLASSES,
-    class_counts,
-    map_classes,
-)
+from drillstring.stability.maps import map_classes
+from drillstring.stability.spectrum import MARGINAL_RTOL, STABILITY_CLASSES, class_counts
 from drillstring.studies import CASES
 
 #: legend text of the marginal class
@@ -108,7 +104,7 @@ def growth_rate_map(
     Parameters
     ----------
     stability
-        A stability map (`drillstring.stability.linear.stability_map`).
+        A stability map (`drillstring.stability.maps.stability_map`).
     sweep
         A sweep dataset at the same inclination to overlay (None: none).
     overlay
