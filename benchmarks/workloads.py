@@ -279,7 +279,8 @@ def rig_setup(rig: str, elements_per_section: int) -> dict[str, Any]:
     import resource
     import tracemalloc
 
-    from drillstring.numerics.integrator import default_dt, step_operators
+    from drillstring.numerics.integrator import default_dt
+    from drillstring.numerics.operators import step_operators
     from drillstring.physics.discretisation import Discretisation
     from drillstring.physics.rig import load_rig
     from drillstring.simulation.rigs import RigSetup

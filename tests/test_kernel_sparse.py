@@ -1,4 +1,4 @@
-"""The kernel's sparse step (`drillstring.numerics.integrator.StepOperators`, docs/theory.md §4):
+"""The kernel's sparse step (`drillstring.numerics.operators.StepOperators`, docs/theory.md §4):
 the step's products run over the stored entries only, in the order of a dense product, so the
 records equal those of the dense computation, and the stored entries grow linearly with the
 string's elements."""
@@ -12,16 +12,10 @@ import pytest
 
 import drillstring as ds
 from drillstring.numerics import kernel
-from drillstring.numerics.integrator import (
-    G_DROP,
-    Integrator,
-    LaneFactor,
-    SolverSettings,
-    SparseRows,
-    bit_disc,
-    default_dt,
-    step_operators,
-)
+from drillstring.numerics.factor import LaneFactor
+from drillstring.numerics.integrator import Integrator, SolverSettings, bit_disc, default_dt
+from drillstring.numerics.operators import G_DROP, step_operators
+from drillstring.numerics.sparse_rows import SparseRows
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM
 from drillstring.physics.discretisation import Discretisation

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from drillstring.numerics.integrator import default_dt, step_operators
+from drillstring.numerics.integrator import default_dt
+from drillstring.numerics.operators import step_operators
 from drillstring.physics import matrices
 from drillstring.physics import string_model as sm
 from drillstring.physics.discretisation import Discretisation

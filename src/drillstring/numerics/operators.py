@@ -1,0 +1,198 @@
+"""The step's operators in compressed sparse rows for the kernel (docs/theory.md §4 "sparse step"):
+B^-1 by blocks or by its factor (`drillstring.numerics.factor`), W, G = W^T B^-1 W, C.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, cast
+
+import numpy as np
+from scipy.sparse import coo_array, csc_array, csr_array, csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from drillstring.numerics.factor import FACTOR_TAIL, LaneFactor
+from drillstring.numerics.sparse_rows import SparseRows, _canonical, _dense_block, _row_columns
+from drillstring.physics.matrices import Matrix
+from drillstring.physics.models import Model
+
+#: B = M + dt/2 C is factorised (`LaneFactor`) instead of inverted block by block when its largest
+#: connected component has more DOFs than this: a block of b DOFs costs b entries per row of the
+#: step's products, the factor about 3 per row whatever the block (`step_operators`)
+FACTOR_MIN_BLOCK = 8
+
+
+#: on the factorised path G's entries with |G_ij| <= G_DROP sqrt(G_ii G_jj) are dropped (below
+#: the round-off of the coupling's own bound, docs/theory.md §4 "sparse step")
+G_DROP = 2.0**-53
+
+
+@dataclass(frozen=True)
+class StepOperators:
+    """The matrices of one step of the scheme (docs/theory.md §4) with B = M + dt/2 C and
+    X = M - dt/2 C, on one of two paths (`step_operators`).
+
+    Block path (``factor`` None): step_rows: A_u = B^-1 X and A_f K (A_f = dt B^-1) on their
+    union pattern, the values (A_u, A_f K) per entry, for u_free = A_u u_k + A_f (... - K q_M)
+    (`kernel.advance`); free_forces: the columns A_f f0, A_f f1, A_f w_a, A_f w_t (n x 4; w_a,
+    w_t = W's columns 0 and 1, the directions of W^c and T^c); AW_rows: B^-1 W by rows.
+
+    Factorised path (``factor`` a `LaneFactor` of B): the kernel works in the factor's order
+    of the DOFs (`to_kernel`, `from_kernel`; W_columns, C_rows and the force vectors given to
+    the kernel are in that order too): the right-hand side from the factor's stencil of X and
+    dt K and its forces dt f0, dt f1, dt w_a, dt w_t, substituted through the factor (u_free =
+    B^-1 rhs); step_rows, free_forces and AW_rows are empty (zero): B^-1 W Lambda is a second
+    substitution of W Lambda, or with the factor's tail only its tail's.
+
+    Both: W_columns: W by columns; G = W^T B^-1 W (dense, m x m, the Delassus matrix of
+    `kernel.solve_laws`; on the factorised path without its entries below G_DROP sqrt(G_ii
+    G_jj)); C_rows: C by rows (work of the damping).
+
+    Sparse because the models are: M and C are diagonal in a rig's physical coordinates but for
+    the AST's D_b and its spline reduction x = T q, which couple only U_u, U_l and Phi_l, and the
+    Kelvin-Voigt damping beta K (`stiffness_damping`), tridiagonal per chain like K. Without the
+    latter B is block diagonal after a permutation: its diagonal blocks are the connected
+    components of its pattern (a 3 x 3 block and single entries for a rig with an AST; the
+    built-in models: 2 single entries for the benchmark, one 3 x 3 block for the AST). Each block
+    is inverted on its own, and the rows of every product with B^-1 are those of the block times
+    the same rows of the other factor, so that the preparation costs O(n) products of block size,
+    and a model of one block (the AST) gets the very products of a dense computation. With it, B
+    is one banded block whose inverse is dense, and B is factorised instead."""
+
+    step_rows: SparseRows
+    free_forces: np.ndarray
+    W_columns: SparseRows
+    AW_rows: SparseRows
+    G: np.ndarray
+    C_rows: SparseRows
+    factor: LaneFactor | None = None
+
+    @property
+    def factor_arrays(self) -> tuple[Any, ...] | None:
+        """The factor as `kernel.advance` takes it (None on the block path)."""
+        return None if self.factor is None else self.factor.arrays
+
+    def to_kernel(self, vector: np.ndarray) -> np.ndarray:
+        """A per-DOF vector in the kernel's order (a copy; the DOF order on the block path)."""
+        if self.factor is None:
+            return np.array(vector, dtype=float)
+        return self.factor.to_kernel(np.asarray(vector, dtype=float))
+
+    def from_kernel(self, vector: np.ndarray) -> np.ndarray:
+        """The per-DOF values of a vector in the kernel's order."""
+        return vector.copy() if self.factor is None else self.factor.from_kernel(vector)
+
+
+def step_operators(
+    model: Model, dt: float, keep_zeros: bool = False, factorise: bool | None = None
+) -> StepOperators:
+    """`StepOperators` of ``model`` at the step ``dt`` [s]; ``keep_zeros`` stores every entry
+    (the dense pattern: the kernel then computes what its dense products did, the check of the
+    sparse one in tests/test_solver.py). ``factorise``: the path, by default the structural rule:
+    factorised when B's largest connected component has more than FACTOR_MIN_BLOCK DOFs."""
+    M, C, K, W = model.M, model.C, model.K, model.W
+    n, m = W.shape
+    B = cast(Matrix, M + 0.5 * dt * C)  # (dense for the lumped models, sparse for rigs)
+    X = cast(Matrix, M - 0.5 * dt * C)
+    dtK = cast(Matrix, dt * K)
+    n_blocks, block = connected_components(csr_matrix(_canonical(B) != 0.0), directed=False)
+    if factorise is None:
+        factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
+    forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
+    W_rows = _canonical(W)
+    touched = np.flatnonzero(np.diff(W_rows.indptr))  # G = W^T B^-1 W over the rows of W
+    if factorise:
+        factor = LaneFactor.of(
+            B,
+            X,
+            dtK,
+            dt * np.column_stack(forces),
+            touched if touched.size <= FACTOR_TAIL else None,
+        )
+        G = _delassus(factor, W)
+        scale = np.sqrt(np.abs(np.diag(G)))
+        for j in range(m):  # (column by column: no m x m temporaries)
+            column = G[:, j]
+            column[np.abs(column) <= G_DROP * (scale * scale[j])] = 0.0
+        return StepOperators(
+            step_rows=SparseRows.empty(n, 2),
+            free_forces=np.zeros((n, 4)),
+            W_columns=SparseRows.of(factor.matrix_to_kernel(W).T, keep_zeros=keep_zeros),
+            AW_rows=SparseRows.empty(n),
+            G=G,
+            C_rows=SparseRows.of(factor.matrix_to_kernel(C, columns=True), keep_zeros=keep_zeros),
+            factor=factor,
+        )
+    W_columns = SparseRows.of(W.T, keep_zeros=keep_zeros)
+    C_rows = SparseRows.of(C, keep_zeros=keep_zeros)
+    X_rows, K_rows = _canonical(X), _canonical(K)
+    # the products of each block's B^-1 with the block's rows, on the columns where those rows
+    # have entries (all of them for the built-in models: the very products of a dense
+    # computation), as (row, column, value) entries: O(n) memory for blocks of bounded size
+    parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {
+        "A_u": [],
+        "A_fK": [],
+        "AW": [],
+    }
+    free_forces = np.zeros((n, 4))
+    G = np.zeros((m, m))
+    order = np.argsort(block, kind="stable")
+    bounds = np.searchsorted(block[order], np.arange(n_blocks + 1))
+    for b in range(n_blocks):
+        rows = order[bounds[b] : bounds[b + 1]]  # ascending
+        B_inv = np.linalg.inv(_dense_block(B, rows, rows))
+        A_f = dt * B_inv
+        for name, matrix, rows_of, factor_of in (
+            ("A_u", X, X_rows, B_inv),
+            ("A_fK", K, K_rows, A_f),
+            ("AW", W, W_rows, B_inv),
+        ):
+            columns = _row_columns(rows_of, rows)
+            if columns.size == 0:
+                continue
+            product = factor_of @ _dense_block(matrix, rows, columns)
+            parts[name].append((rows, columns, product))
+            if name == "AW":  # G = W^T B^-1 W: the block's rows of W^T times its AW rows
+                G[np.ix_(columns, columns)] += _dense_block(W, rows, columns).T @ product
+        for c, force in enumerate(forces):
+            free_forces[rows, c] = A_f @ force[rows]
+    A_u, A_fK, AW = (
+        _assembled(parts[name], (n, width)) for name, width in (("A_u", n), ("A_fK", n), ("AW", m))
+    )
+    return StepOperators(
+        step_rows=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
+        free_forces=free_forces,
+        W_columns=W_columns,
+        AW_rows=SparseRows.of(AW, keep_zeros=keep_zeros),
+        G=G,
+        C_rows=C_rows,
+    )
+
+
+def _assembled(
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]], shape: tuple[int, int]
+) -> csr_array:
+    """The sparse matrix of ``shape`` with the dense blocks (rows, columns, values) of
+    ``parts`` (disjoint)."""
+    if not parts:
+        return csr_array(shape)
+    rows = np.concatenate([np.repeat(r, c.size) for r, c, _ in parts])
+    columns = np.concatenate([np.tile(c, r.size) for r, c, _ in parts])
+    values = np.concatenate([v.ravel() for _, _, v in parts])
+    return _canonical(coo_array((values, (rows, columns)), shape=shape))
+
+
+def _delassus(factor: LaneFactor, W: Matrix) -> np.ndarray:
+    """G = W^T B^-1 W (m x m, dense as the kernel takes it) column by column: B^-1 w_j by the
+    factor's substitutions (`LaneFactor.solve`), then W^T of it (W sparse): memory O(n + m^2),
+    no n x m or n x n array."""
+    n, m = W.shape
+    columns = csc_array(W, dtype=float)
+    transpose = csr_array(columns.T)
+    G = np.zeros((m, m))
+    for j in range(m):
+        column = np.zeros(n)
+        entries = slice(columns.indptr[j], columns.indptr[j + 1])
+        column[columns.indices[entries]] = columns.data[entries]
+        G[:, j] = transpose @ factor.solve(column)
+    return G
