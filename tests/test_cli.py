@@ -380,7 +380,8 @@ def test_help_default_of_max_duration_is_the_package_constant() -> None:
 
 def test_help_defaults_of_the_rig_commands_are_the_package_constants() -> None:
     from drillstring.cli import options, rig
-    from drillstring.physics.rig import DEFAULT_ELEMENT_LENGTH, EXAMPLES, MAX_ELEMENTS
+    from drillstring.physics.rig import EXAMPLES
+    from drillstring.physics.rig_data import DEFAULT_ELEMENT_LENGTH, MAX_ELEMENTS
 
     assert rig.EXAMPLES == EXAMPLES
     assert float(options.DEFAULT_ELEMENT_LENGTH_TEXT) == DEFAULT_ELEMENT_LENGTH

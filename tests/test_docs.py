@@ -171,6 +171,8 @@ USER_MODULES = [
     "drillstring.stability.maps",
     "drillstring.stability.simulation_check",
     "drillstring.physics.rig",
+    "drillstring.physics.rig_parser",
+    "drillstring.physics.rig_data",
     "drillstring.plotting.responses",
     "drillstring.plotting.studies",
     "drillstring.plotting.stability",

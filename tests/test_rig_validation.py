@@ -27,7 +27,9 @@ import drillstring as ds
 from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.physics.models import NEGLIGIBLE_BOUND, negligible_bounds
-from drillstring.physics.rig import MAX_DEPTH, RANGES, load_rig, parse_rig
+from drillstring.physics.rig import load_rig
+from drillstring.physics.rig_parser import parse_rig
+from drillstring.physics.rig_values import MAX_DEPTH, RANGES
 
 # ------------------------------------------------------------------------------------------
 # Rig files written from documents

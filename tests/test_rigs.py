@@ -23,7 +23,10 @@ from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import ast, benchmark
 from drillstring.physics.nominal import nominal_residual, nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
-from drillstring.physics.rig import DEFAULT_ELEMENT_LENGTH, EXAMPLES, load_rig, parse_rig, quantity
+from drillstring.physics.rig import EXAMPLES, load_rig
+from drillstring.physics.rig_data import DEFAULT_ELEMENT_LENGTH
+from drillstring.physics.rig_parser import parse_rig
+from drillstring.physics.rig_values import quantity
 from drillstring.physics.well import WellPath, johancsik_normal_force
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import run, simulate
@@ -640,7 +643,7 @@ def test_problem_refuses_what_a_rig_sets_itself(paper_rig, tmp_path) -> None:
 
 
 def test_rig_hash_covers_content_not_path(paper_rig, tmp_path) -> None:
-    from drillstring.physics.rig import rig_hash
+    from drillstring.physics.rig_data import rig_hash
 
     copy = tmp_path / "elsewhere.toml"
     copy.write_text(paper_rig.read_text())
@@ -662,7 +665,7 @@ def test_sweep_with_a_rig_end_to_end(capsys, paper_rig, tmp_path) -> None:
 
     import drillstring as ds
     from cli_support import run as cli
-    from drillstring.physics.rig import rig_hash
+    from drillstring.physics.rig_data import rig_hash
 
     store = tmp_path / "store.sqlite"
 
@@ -932,7 +935,7 @@ def test_stability_of_the_one_element_rig_is_the_ast_model_s(capsys, tmp_path) -
 def test_study_file_names_the_rig(paper_rig, tmp_path) -> None:
     """A study file's ``rig`` (relative to the file) and ``ast_position`` keys make the same
     study as the options."""
-    from drillstring.physics.rig import rig_hash
+    from drillstring.physics.rig_data import rig_hash
     from drillstring.studies import load_study_file, study_from_options
 
     study_file = tmp_path / "study.toml"

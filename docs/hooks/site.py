@@ -104,7 +104,9 @@ USER_API: dict[str, tuple[str, ...]] = {
         "Linearisation",
     ),
     "drillstring.stability.simulation_check": ("check_against_simulation", "SimulationCheck"),
-    "drillstring.physics.rig": ("load_rig", "parse_rig", "check_discretisation", "with_ast", "Rig"),
+    "drillstring.physics.rig": ("load_rig", "with_ast"),
+    "drillstring.physics.rig_parser": ("parse_rig",),
+    "drillstring.physics.rig_data": ("check_discretisation", "Rig"),
     "drillstring.plotting.responses": ("time_response", "save"),
     "drillstring.plotting.studies": (
         "plot_dataset",

@@ -36,10 +36,10 @@ OUTPUT_ROOT = Path("drillstring-output")
 MAX_DURATION_TEXT = "6000"
 
 #: target element length [m] of a rig without a rig file's or an option's
-#: (`drillstring.physics.rig.DEFAULT_ELEMENT_LENGTH`, checked by a test)
+#: (`drillstring.physics.rig_data.DEFAULT_ELEMENT_LENGTH`, checked by a test)
 DEFAULT_ELEMENT_LENGTH_TEXT = "50"
 
-#: most elements of a rig's string (`drillstring.physics.rig.MAX_ELEMENTS`, checked by a test)
+#: most elements of a rig's string (`drillstring.physics.rig_data.MAX_ELEMENTS`, checked by a test)
 MAX_ELEMENTS_TEXT = "1000"
 
 #: most points one command runs (a study point takes seconds, a stability point milliseconds)

@@ -88,9 +88,9 @@ def load(value: str, option: str) -> Any:
 def discretisation(rig: Any, element_length: float | None, per_section: int | None) -> Any:
     """The `drillstring.physics.discretisation.Discretisation` of ``--element-length`` [m] or
     ``--elements-per-section`` for ``rig`` (None, None: the file's), checked before any work by
-    `drillstring.physics.rig.check_discretisation` (messages name the options)."""
+    `drillstring.physics.rig_data.check_discretisation` (messages name the options)."""
     from drillstring.physics.discretisation import Discretisation
-    from drillstring.physics.rig import check_discretisation
+    from drillstring.physics.rig_data import check_discretisation
 
     check_discretisation(
         rig, element_length, per_section, ("--element-length", "--elements-per-section")

@@ -16,7 +16,7 @@ from scipy.sparse import coo_array, diags_array
 
 from drillstring.physics.discretisation import Structure
 from drillstring.physics.matrices import SparseMatrix, sparse
-from drillstring.physics.rig import Rig
+from drillstring.physics.rig_data import Rig
 
 
 # Matrices ----------------------------------------------------------------------------------------

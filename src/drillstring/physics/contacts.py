@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drillstring.physics.discretisation import Structure, _buoyancy
-from drillstring.physics.rig import Rig
+from drillstring.physics.rig_data import Rig
 from drillstring.physics.well import SoftString, WellPath, soft_string
 
 #: a contact is active when its normal force exceeds this share of the buoyed string weight

@@ -18,7 +18,7 @@ from itertools import pairwise
 import numpy as np
 
 from drillstring.errors import InputError, require
-from drillstring.physics.rig import (
+from drillstring.physics.rig_data import (
     DEFAULT_ELEMENT_LENGTH,
     AntiStallTool,
     Rig,
@@ -59,7 +59,7 @@ class Discretisation:
 
     def resolved(self, rig: Rig) -> Discretisation:
         """This discretisation, or where it gives neither value the rig file's, else the
-        default; checked against `drillstring.physics.rig.MAX_ELEMENTS` for ``rig`` first
+        default; checked against `drillstring.physics.rig_data.MAX_ELEMENTS` for ``rig`` first
         (`InputError` naming the source, before any work)."""
         check_discretisation(rig, self.element_length, self.elements_per_section)
         if self.element_length is not None or self.elements_per_section is not None:

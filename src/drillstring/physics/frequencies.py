@@ -7,7 +7,7 @@ import numpy as np
 from drillstring.physics.assembly import assemble
 from drillstring.physics.discretisation import Discretisation, discretise
 from drillstring.physics.matrices import lowest_modes
-from drillstring.physics.rig import Rig
+from drillstring.physics.rig_data import Rig
 
 
 def natural_frequencies(

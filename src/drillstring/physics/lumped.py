@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from drillstring.physics.discretisation import Discretisation, Structure, discretise
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import Rig
+from drillstring.physics.rig_data import Rig
 
 
 def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Parameters:

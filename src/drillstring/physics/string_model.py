@@ -36,7 +36,7 @@ from drillstring.physics.discretisation import Discretisation, Structure, discre
 from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.matrices import sparse
 from drillstring.physics.models import Model, StopLaw
-from drillstring.physics.rig import Rig
+from drillstring.physics.rig_data import Rig
 from drillstring.physics.well import WellPath
 
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drillstring.physics.rig import Survey
+from drillstring.physics.rig_data import Survey
 
 
 def tangent(inclination_deg: np.ndarray, azimuth_deg: np.ndarray) -> np.ndarray:

@@ -19,7 +19,8 @@ from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.contacts import buoyed_weight, nominal_wob
 from drillstring.physics.discretisation import Discretisation, discretise
-from drillstring.physics.rig import EXAMPLES, Rig, load_rig, rig_hash, with_ast
+from drillstring.physics.rig import EXAMPLES, load_rig, with_ast
+from drillstring.physics.rig_data import Rig, rig_hash
 
 #: the rig's entries of a result: name -> (unit, long name); the speeds over the averaging
 #: window (the whole record when the run found none)
@@ -50,7 +51,9 @@ class RigSetup:
 
     def __post_init__(self) -> None:
         if not isinstance(self.rig, Rig):
-            raise InputError(f"rig = {self.rig!r} is invalid: give a drillstring.physics.rig.Rig")
+            raise InputError(
+                f"rig = {self.rig!r} is invalid: give a drillstring.physics.rig_data.Rig"
+            )
         object.__setattr__(self, "rig", replace(self.rig, source=""))
         if not isinstance(self.discretisation, Discretisation):
             raise InputError(
@@ -60,7 +63,7 @@ class RigSetup:
 
     @cached_property
     def digest(self) -> str:
-        """`drillstring.physics.rig.rig_hash` of the rig."""
+        """`drillstring.physics.rig_data.rig_hash` of the rig."""
         return rig_hash(self.rig)
 
     @property

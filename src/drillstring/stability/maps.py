@@ -21,7 +21,7 @@ from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import Model, require_regular_mass
 from drillstring.physics.nominal import nominal_solution, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import rig_hash
+from drillstring.physics.rig_data import rig_hash
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import build_model
 from drillstring.stability.linearise import linearise

@@ -13,7 +13,9 @@ from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig import EXAMPLES, check_discretisation, quantity
+from drillstring.physics.rig import EXAMPLES
+from drillstring.physics.rig_data import check_discretisation
+from drillstring.physics.rig_values import quantity
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import Study, axis_values, design_study, sweep_study
 from drillstring.studies.points import STUDY_MAX_DURATION
@@ -128,7 +130,7 @@ def _number(options: dict[str, Any], name: str, unit: str) -> float:
 def _discretised(rig: RigSetup | None, options: dict[str, Any]) -> RigSetup | None:
     """``rig`` with the discretisation of the options ``element_length`` [m] or
     ``elements_per_section`` where given (else its own), checked against the element cap
-    (`drillstring.physics.rig.check_discretisation`); `InputError` for them without a rig."""
+    (`drillstring.physics.rig_data.check_discretisation`); `InputError` for them without a rig."""
     given = {k: options[k] for k in DISCRETISATION_OPTIONS if k in options}
     if not given:
         if rig is not None:  # the rig's own discretisation (its file's, else the default)
@@ -180,7 +182,7 @@ def study_from_options(
     keys take the paper's defaults. Axes accept ``START:STOP:POINTS``, ``A,B,C`` or a list.
     ``rig`` (or the ``rig`` option, a rig file's path): the study of a rig (docs/rigs.md), with
     the options ``element_length`` [m] or ``elements_per_section`` its discretisation (checked by
-    `drillstring.physics.rig.check_discretisation`; without them the rig's own)."""
+    `drillstring.physics.rig_data.check_discretisation`; without them the rig's own)."""
     require(kind in KINDS, "kind", kind, "", "must be 'sweep' or 'design'")
     valid = (SWEEP_OPTIONS if kind == "sweep" else DESIGN_OPTIONS) | COMMON_OPTIONS
     for key in options:

@@ -180,7 +180,7 @@ def context_key(params: Parameters, function: PointFunction) -> str:
     """SHA-256 of what the points of a study share: every parameter value, the point
     function's name, settings and stored measures, the package version, the source of the
     code the function runs (`code_fingerprint` of its module) and, for a rig's points, the hash
-    of the parsed rig (`drillstring.physics.rig.rig_hash`: its content, not its path) and its
+    of the parsed rig (`drillstring.physics.rig_data.rig_hash`: its content, not its path) and its
     discretisation as resolved for it (`Discretisation.resolved`: the element length or count
     that builds the model, whether the rig file or an option chose it)."""
     rig = function_rig(function)
