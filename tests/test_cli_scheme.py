@@ -385,7 +385,7 @@ def test_the_two_model_table_fits_80_columns_without_negative_zero(
 
 
 def test_format_value_prints_no_negative_zero() -> None:
-    from drillstring.paper.report import format_value
+    from drillstring.paper.findings import format_value
 
     assert format_value(-0.0, ".1f") == "0.0"
     assert format_value(-0.00001, ".1f") == "0.0"

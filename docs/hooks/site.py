@@ -75,7 +75,6 @@ USER_API: dict[str, tuple[str, ...]] = {
     "drillstring.studies": (
         "sweep_study",
         "design_study",
-        "headline_study",
         "run_study",
         "run_studies",
         "sweep",

@@ -296,7 +296,7 @@ def _simulate_table(summaries: list[dict[str, Any]]) -> str:
     from rich.markup import escape
     from rich.table import Table
 
-    from drillstring.paper.report import format_value
+    from drillstring.paper.findings import format_value
 
     first = summaries[0]
     table = Table(
@@ -337,7 +337,7 @@ def _simulate_table(summaries: list[dict[str, Any]]) -> str:
 def _plus_minus(text: str, half_width: float | None, factor: float) -> str:
     """``text`` (a value) with its 95 % half-width ``half_width`` times ``factor``, or
     "± n/a" where it is not available (None)."""
-    from drillstring.paper.report import format_value
+    from drillstring.paper.findings import format_value
 
     shown = "n/a" if half_width is None else format_value(half_width * factor, ".2g")
     return f"{text} ± {shown}"

@@ -80,13 +80,6 @@ INPUT_ROWS = (
     ("lead angle β [deg]", "lead_angle_deg", "g"),
     ("K_b [kN/m]", "spring_stiffness_kN_per_m", ".5g"),
 )
-#: the paper's values (`drillstring.simulation.runner.PAPER_HEADLINE`) shown per row
-PAPER_ROWS = {
-    "rop_m_per_s": lambda v: f"{v['rop']:.3e}",
-    "rop_m_per_h": lambda v: f"{v['rop'] * 3600:.2f}",
-    "efficiency": lambda v: f"{v['efficiency']:.2f}",
-    "efficiency_paper": lambda v: f"{v['efficiency']:.2f}",
-}
 
 
 def _results_table(results: list[Any]) -> Any:
@@ -97,7 +90,7 @@ def _results_table(results: list[Any]) -> Any:
     from rich.markup import escape
     from rich.table import Table
 
-    from drillstring.paper.report import format_value
+    from drillstring.paper.findings import PAPER_ROWS, format_value
     from drillstring.physics.parameters import load_parameters
     from drillstring.simulation.runner import PAPER_HEADLINE
 

@@ -99,7 +99,7 @@ def stability(
 
     from drillstring.cli.progress import run_with_progress
     from drillstring.errors import InputError, require
-    from drillstring.paper.report import format_value
+    from drillstring.paper.findings import format_value
     from drillstring.physics.conditions import RPM, OperatingConditions
     from drillstring.stability.linearise import linearise
     from drillstring.stability.maps import (

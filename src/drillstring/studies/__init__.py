@@ -12,7 +12,6 @@ from drillstring.studies.definitions import (
     Study,
     axis_values,
     design_study,
-    headline_study,
     sweep_study,
 )
 from drillstring.studies.design import (
@@ -87,7 +86,6 @@ __all__ = [
     "design",
     "design_dims",
     "design_study",
-    "headline_study",
     "interruption",
     "load",
     "load_study_file",

@@ -449,29 +449,3 @@ def design_study(
             *((f"requested_{name}", requested[name]) for name, _ in design),
         ),
     )
-
-
-def headline_study(
-    params: Parameters | None = None,
-    settings: SolverSettings | None = None,
-    max_duration: float = STUDY_MAX_DURATION,
-) -> Study:
-    """The paper's headline case (W0 = 192 kN, 80 RPM, Theta = 0) for both models.
-
-    Parameters
-    ----------
-    params
-        The parameter set; None: the built-in set.
-    settings
-        Solver settings; None: the defaults.
-    max_duration
-        Longest simulated time of a point [s], > 0 (default 6000 s).
-
-    Returns
-    -------
-    Study
-        Two points: "benchmark" and "ast_delta1".
-    """
-    params = params if params is not None else load_parameters()
-    grid = Grid((("case", ("benchmark", "ast_delta1")),), Point(W0=192e3, Omega0=80 * RPM))
-    return Study("headline", (grid,), params, Simulation(solver_settings(settings), max_duration))
