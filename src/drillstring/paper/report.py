@@ -41,6 +41,7 @@ from drillstring.plotting.studies import DESIGN_FIGURES, SWEEP_FIGURES, plot_dat
 from drillstring.studies import (
     STUDY_MAX_DURATION,
     OnPoint,
+    Study,
     design_study,
     robust_design,
     run_studies,
@@ -111,14 +112,7 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     store = store if store is not None else default_store_path(out)
     params = params if params is not None else load_parameters()
-    common: dict[str, Any] = dict(params=params, max_duration=max_duration)
-    inclinations = [i for i, n in SWEEP_FIGURES.items() if n in figures]
-    speeds = [rpm * RPM for rpm, n in DESIGN_FIGURES.items() if n in figures]
-    studies = [headline_study(**common)]
-    if inclinations:
-        studies.append(sweep_study(inclinations=inclinations, **common))
-    if speeds:
-        studies.append(design_study(Omega0s=speeds, **common))
+    studies = _studies(figures, params, max_duration)
     stage = on_stage or (lambda text: None)
     stage(f"studies: {', '.join(s.kind for s in studies)}")
     outcome = run_studies(
@@ -137,77 +131,24 @@ def reproduce(
     ]
     # the time responses and the sensitivity runs go to worker processes, longest first (Fig.
     # 11's AST case), while this process draws the study figures
-    responding = [n for n in (11, 7) if n in figures]
-    cases = {
-        n: time_response_cases(n, params=params, max_duration=max_duration) for n in responding
-    }
-    sensitive = with_sensitivity and bool({11, 13} & set(figures))
-    sensitivity_runs = sensitivity_cases(params, max_duration) if sensitive else []
-    tasks: list[tuple[Any, ...]] = [(time_response, *case) for n in responding for case in cases[n]]
-    tasks += [(sensitivity_run, *case) for case in sensitivity_runs]
-    work = [f"time responses of Fig. {n}" for n in responding]
-    if sensitive:
-        work.append("sensitivity to the parameters the paper does not print")
-    if work:
-        stage("on the workers: " + ", ".join(work))
+    work = _WorkerTasks.of(figures, params, max_duration, with_sensitivity)
+    if work.stages:
+        stage("on the workers: " + ", ".join(work.stages))
     by_number: dict[int, Section] = {}
-    with background_map(_apply, tasks, jobs) as results:
+    with background_map(_apply, work.tasks, jobs) as results:
         for number in FIGURES:
             if number not in figures or number in TIME_RESPONSES:
                 continue
             interrupt.check()  # (the workers' tasks are waited for only after the figures)
-            section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
-            if number in SWEEP_FIGURES.values():
-                inclination = next(i for i, n in SWEEP_FIGURES.items() if n == number)
-                sweep_ds = by_kind["sweep"].sel(inclination=[inclination])
-                section.images = plot_dataset(sweep_ds, out)
-                section.findings = _sweep_findings(by_kind["sweep"], inclination)
-            else:
-                rpm = next(r for r, n in DESIGN_FIGURES.items() if n == number)
-                design_ds = by_kind["design"].sel(Omega0=[rpm * RPM])
-                section.images = plot_dataset(design_ds, out)
-                section.table = _design_table(by_kind["design"], rpm * RPM)
-            by_number[number] = section
+            by_number[number] = _study_figure(number, by_kind, out)
         # the time responses (the first tasks) while the sensitivity runs go on
-        responses: dict[int, xr.Dataset] = {}
-        first = 0
-        for number in responding:
-            count = len(cases[number])
-            ds = time_response_dataset(number, cases[number], results(first, first + count))
-            first += count
-            responses[number] = ds
-            files.append(save(ds, out / f"fig{number:02d}.nc"))
-            section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
-            section.images = plot_dataset(ds, out)
-            section.findings = _time_findings(ds)
-            by_number[number] = section
+        responses, first = _time_responses(work, results, out, by_number, files)
         done = results(first)
     for number in sorted(by_number):
         files.extend(by_number[number].images)
         sections.append(by_number[number])
     if "design" in by_kind:
-        robust = robust_design(by_kind["design"])
-        text = (
-            "no design is ok in every panel"
-            if robust.lead_angle is None or robust.K_b is None
-            else f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
-            f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency"
-        )
-        leads = sorted({lead for lead, _ in robust.plateau})
-        plateau = (
-            f"; as robust within the 95 % intervals: {len(robust.plateau)} designs, "
-            f"β = {', '.join(f'{v:g}' for v in leads)}°"
-            if robust.plateau
-            else ""
-        )
-        sections.append(
-            Section(
-                "Robust design across the design panels",
-                findings=[
-                    f"{text} ({robust.ignored} designs failing in some panel ignored){plateau}"
-                ],
-            )
-        )
+        sections.append(_robust_section(by_kind["design"]))
     sections.insert(
         1,
         Section(
@@ -215,24 +156,151 @@ def reproduce(
             table=_claims(by_kind["headline"], responses, by_kind.get("design")),
         ),
     )
-    if sensitive:
-        sections.append(_sensitivity_section(sensitivity_rows(sensitivity_runs, done)))
+    if work.sensitive:
+        sections.append(_sensitivity_section(sensitivity_rows(work.sensitivity_runs, done)))
     wall = wallclock.perf_counter() - start
+    meta = _meta(params, figures, studies, max_duration, outcome.computed, outcome.reused, wall)
+    md, page = _write_reports(out, sections, meta)
+    files += [md, page]
+    return ReproduceOutcome(files, md, page, outcome.computed, outcome.reused, wall, sections)
+
+
+def _studies(figures: Sequence[int], params: Parameters, max_duration: float) -> list[Study]:
+    """The studies of ``figures``: the headline case, and the sweep and the design study of the
+    figures' inclinations and speeds (if any)."""
+    common: dict[str, Any] = dict(params=params, max_duration=max_duration)
+    inclinations = [i for i, n in SWEEP_FIGURES.items() if n in figures]
+    speeds = [rpm * RPM for rpm, n in DESIGN_FIGURES.items() if n in figures]
+    studies = [headline_study(**common)]
+    if inclinations:
+        studies.append(sweep_study(inclinations=inclinations, **common))
+    if speeds:
+        studies.append(design_study(Omega0s=speeds, **common))
+    return studies
+
+
+@dataclass(frozen=True)
+class _WorkerTasks:
+    """What `reproduce` hands to the worker processes: the time responses of the figures that
+    have one (longest first), then the sensitivity runs."""
+
+    responding: list[int]  #: figures with time responses, in the order of their tasks
+    cases: dict[int, list[Any]]  #: their runs (`drillstring.paper.figures.time_response_cases`)
+    sensitive: bool  #: the sensitivity runs are part of the report
+    sensitivity_runs: list[Any]
+    tasks: list[tuple[Any, ...]]  #: (function, arguments...) for `_apply`
+    stages: list[str]  #: the work in words
+
+    @classmethod
+    def of(
+        cls,
+        figures: Sequence[int],
+        params: Parameters,
+        max_duration: float,
+        with_sensitivity: bool,
+    ) -> _WorkerTasks:
+        responding = [n for n in (11, 7) if n in figures]
+        cases = {
+            n: time_response_cases(n, params=params, max_duration=max_duration) for n in responding
+        }
+        sensitive = with_sensitivity and bool({11, 13} & set(figures))
+        sensitivity_runs = sensitivity_cases(params, max_duration) if sensitive else []
+        tasks: list[tuple[Any, ...]] = [
+            (time_response, *case) for n in responding for case in cases[n]
+        ]
+        tasks += [(sensitivity_run, *case) for case in sensitivity_runs]
+        stages = [f"time responses of Fig. {n}" for n in responding]
+        if sensitive:
+            stages.append("sensitivity to the parameters the paper does not print")
+        return cls(responding, cases, sensitive, sensitivity_runs, tasks, stages)
+
+
+def _study_figure(number: int, by_kind: dict[str, xr.Dataset], out: Path) -> Section:
+    """The section of a sweep or design figure: its images drawn into ``out`` and its findings
+    (sweep) or table (design)."""
+    section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
+    if number in SWEEP_FIGURES.values():
+        inclination = next(i for i, n in SWEEP_FIGURES.items() if n == number)
+        sweep_ds = by_kind["sweep"].sel(inclination=[inclination])
+        section.images = plot_dataset(sweep_ds, out)
+        section.findings = _sweep_findings(by_kind["sweep"], inclination)
+    else:
+        rpm = next(r for r, n in DESIGN_FIGURES.items() if n == number)
+        design_ds = by_kind["design"].sel(Omega0=[rpm * RPM])
+        section.images = plot_dataset(design_ds, out)
+        section.table = _design_table(by_kind["design"], rpm * RPM)
+    return section
+
+
+def _time_responses(
+    work: _WorkerTasks,
+    results: Callable[..., list[Any]],
+    out: Path,
+    by_number: dict[int, Section],
+    files: list[Path],
+) -> tuple[dict[int, xr.Dataset], int]:
+    """The time-response figures from the workers' first results: each dataset saved (its file
+    appended to ``files``) and its section put in ``by_number``. Returns the datasets by figure
+    and the index of the first task after them."""
+    responses: dict[int, xr.Dataset] = {}
+    first = 0
+    for number in work.responding:
+        count = len(work.cases[number])
+        ds = time_response_dataset(number, work.cases[number], results(first, first + count))
+        first += count
+        responses[number] = ds
+        files.append(save(ds, out / f"fig{number:02d}.nc"))
+        section = Section(f"Fig. {number}", statements=PAPER_STATEMENTS[number])
+        section.images = plot_dataset(ds, out)
+        section.findings = _time_findings(ds)
+        by_number[number] = section
+    return responses, first
+
+
+def _robust_section(design: xr.Dataset) -> Section:
+    """The robust design across the design panels (`drillstring.studies.robust_design`)."""
+    robust = robust_design(design)
+    text = (
+        "no design is ok in every panel"
+        if robust.lead_angle is None or robust.K_b is None
+        else f"β = {robust.lead_angle:g}°, K_b = {robust.K_b / 1e3:.4g} kN/m keeps at least "
+        f"{100 * robust.worst_relative:.2f} % of each panel's best efficiency"
+    )
+    leads = sorted({lead for lead, _ in robust.plateau})
+    plateau = (
+        f"; as robust within the 95 % intervals: {len(robust.plateau)} designs, "
+        f"β = {', '.join(f'{v:g}' for v in leads)}°"
+        if robust.plateau
+        else ""
+    )
+    return Section(
+        "Robust design across the design panels",
+        findings=[f"{text} ({robust.ignored} designs failing in some panel ignored){plateau}"],
+    )
+
+
+def _meta(
+    params: Parameters,
+    figures: Sequence[int],
+    studies: list[Study],
+    max_duration: float,
+    computed: int,
+    reused: int,
+    wall: float,
+) -> str:
+    """The report's line on how it was made: version, parameters, figures, resolution, work."""
     resolution = "; ".join(
         f"{s.kind}: "
         + ", ".join(dict.fromkeys(f"{len(v)} {name}" for g in s.grids for name, v in g.dims))
         for s in studies[1:]
     )
-    meta = (
+    return (
         f"drillstring {__version__}, parameter set '{params.name}', figures "
         f"{', '.join(map(str, figures))}; resolution (points per axis) {resolution or '-'};"
         f" unsettled points stop at {max_duration:g} s simulated; "
-        f"{outcome.computed} points computed, "
-        f"{outcome.reused} reused from the store; wall time {wall:.0f} s"
+        f"{computed} points computed, "
+        f"{reused} reused from the store; wall time {wall:.0f} s"
     )
-    md, page = _write_reports(out, sections, meta)
-    files += [md, page]
-    return ReproduceOutcome(files, md, page, outcome.computed, outcome.reused, wall, sections)
 
 
 def _write_reports(out: Path, sections: list[Section], meta: str) -> tuple[Path, Path]:
