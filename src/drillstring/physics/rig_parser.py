@@ -291,129 +291,17 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
     """Validate a rig document (the parsed TOML) and return a `Rig`."""
     _table(origin, document, _TOP)
     meta = _table("meta", document.get("meta", {}), ("name", "description", "reference"))
-    strings = document.get("string", [])
-    if not isinstance(strings, list) or not strings:
-        raise InputError(
-            f"{origin}: missing [[string]] sections (at least one drill-pipe section from the top)"
-        )
-    sections = [
-        _section(f"string[{k}]", _table(f"string[{k}]", s, _SECTION_KEYS), False)
-        for k, s in enumerate(strings)
-    ]
-    for k, s in enumerate(strings):
-        if "name" in s:
-            _name(f"string[{k}].name", s["name"])
-    if sections[0].rigid:
-        raise InputError(
-            "string[0].rigid = true is invalid: the top section must be elastic "
-            "(it is the pipe spring of the top drive)"
-        )
-    stabilizers: list[Stabilizer] = []
-    tool: AntiStallTool | None = None
-    bha = document.get("bha", [])
-    if not isinstance(bha, list):
-        raise InputError(f"bha = {bha!r} is invalid: expected [[bha]] tables")
-    for k, item in enumerate(bha):
-        where = f"bha[{k}]"
-        if not isinstance(item, dict):
-            raise InputError(f"{where} = {item!r} is invalid: expected a table")
-        kind = item.get("type")
-        if kind == "stabilizer":
-            stabilizers.append(_stabilizer(where, _table(where, item, _STAB_KEYS)))
-        elif kind == "ast":
-            if tool is not None:
-                raise InputError(f"{where}.type = 'ast' is invalid: one AST per rig")
-            tool = _ast(where, _table(where, item, _AST_KEYS))
-        else:
-            sections.append(_section(where, _table(where, item, _SECTION_KEYS), True))
-        if "name" in item:
-            _name(f"{where}.name", item["name"])
-    bit_t = _table("bit", _need(origin, document, "bit"), _BIT_KEYS)
-    if ("radius" in bit_t) == ("diameter" in bit_t):
-        raise InputError("bit: give exactly one of 'radius' and 'diameter'")
-    hole = RANGES["hole"]
-    radius = (
-        Range(0.5 * hole.low, 0.5 * hole.high, hole.why).of(
-            "bit", "radius", bit_t["radius"], "length"
-        )
-        if "radius" in bit_t
-        else 0.5 * hole.of("bit", "diameter", bit_t["diameter"], "length")
-    )
-    blades = _need("bit", bit_t, "blades")
-    if not isinstance(blades, int) or isinstance(blades, bool) or not 1 <= blades <= MAX_BLADES:
-        raise InputError(
-            f"bit.blades = {blades!r} is invalid: expected an integer from 1 to {MAX_BLADES} "
-            "(PDC bits have 3 to about 12 blades)"
-        )
-
-    def law(key: str, kind: str, limit: str) -> float:
-        return RANGES[limit].of("bit", key, _need("bit", bit_t, key), kind)
-
-    bit = Bit(
-        radius=radius,
-        blades=blades,
-        epsilon=law("epsilon", "modulus", "stress"),
-        zeta=law("zeta", "ratio", "coefficient"),
-        sigma=law("sigma", "modulus", "stress"),
-        l=Range(0.0, radius, "a wearflat is shorter than the bit's radius").of(
-            "bit", "l", _need("bit", bit_t, "l"), "length"
-        ),
-        mu=law("mu", "ratio", "coefficient"),
-        xi=law("xi", "ratio", "coefficient"),
-        mass=_body("bit", "mass", bit_t.get("mass", 0.0), "mass"),
-        inertia=_body("bit", "inertia", bit_t.get("inertia", 0.0), "inertia"),
-        axial_damping=RANGES["damping"].of(
-            "bit", "axial_damping", bit_t.get("axial_damping", 0.0), "damping"
-        ),
-        torsional_damping=RANGES["torsional_damping"].of(
-            "bit", "torsional_damping", bit_t.get("torsional_damping", 0.0), "torsional_damping"
-        ),
-    )
+    strings, sections = _string(origin, document)
+    bha, stabilizers, tool = _bha(document, sections)
+    bit = _bit(origin, document)
     mud = _table("mud", _need(origin, document, "mud"), ("density",))
     mud_density = RANGES["mud"].of("mud", "density", _need("mud", mud, "density"), "density")
-    top = _table("top_drive", _need(origin, document, "top_drive"), ("rpm", "wob", "hook_load"))
-    speed = RANGES["rpm"]
-    Omega0 = (
-        Range(speed.low / RPM, speed.high / RPM, speed.why, False).of(
-            "top_drive", "rpm", top["rpm"], "ratio"
-        )
-        * RPM
-        if isinstance(_need("top_drive", top, "rpm"), (int, float))  # a bare number is RPM
-        else speed.of("top_drive", "rpm", top["rpm"], "speed")
-    )
-    if ("wob" in top) == ("hook_load" in top):
-        raise InputError("top_drive: give exactly one of 'wob' (W0 [N]) and 'hook_load' (H0 [N])")
-    force = RANGES["force"]
-    W0 = force.of("top_drive", "wob", top["wob"], "force") if "wob" in top else None
-    hook = (
-        Range(0.0, force.high, force.why, open_low=False).of(
-            "top_drive", "hook_load", top["hook_load"], "force"
-        )
-        if "hook_load" in top
-        else None
-    )
+    Omega0, W0, hook = _top_drive(origin, document)
     damping = _table(
         "damping", document.get("damping", {}), ("axial", "torsional", "stiffness_proportional")
     )
     well = _table("well", document.get("well", {}), ("g",))
-    disc = _table(
-        "discretisation",
-        document.get("discretisation", {}),
-        ("element_length", "elements_per_section"),
-    )
-    per_section = disc.get("elements_per_section")
-    if per_section is not None and (
-        not isinstance(per_section, int) or per_section < 1 or isinstance(per_section, bool)
-    ):
-        raise InputError(
-            f"discretisation.elements_per_section = {per_section!r} is invalid: "
-            "expected an integer >= 1"
-        )
-    element_length = (
-        quantity("discretisation", "element_length", disc["element_length"], "length")
-        if "element_length" in disc
-        else None
-    )
+    element_length, per_section = _discretisation(document)
     name = _name("meta.name", meta["name"]) if "name" in meta else origin
     rig = Rig(
         name=name,
@@ -460,6 +348,151 @@ def parse_rig(document: dict[str, Any], origin: str = "rig") -> Rig:
         )
     _check_weight(rig, document)
     return rig
+
+
+def _string(origin: str, document: dict[str, Any]) -> tuple[list[Any], list[Section]]:
+    """The [[string]] tables and their sections, top down (the top one elastic)."""
+    strings = document.get("string", [])
+    if not isinstance(strings, list) or not strings:
+        raise InputError(
+            f"{origin}: missing [[string]] sections (at least one drill-pipe section from the top)"
+        )
+    sections = [
+        _section(f"string[{k}]", _table(f"string[{k}]", s, _SECTION_KEYS), False)
+        for k, s in enumerate(strings)
+    ]
+    for k, s in enumerate(strings):
+        if "name" in s:
+            _name(f"string[{k}].name", s["name"])
+    if sections[0].rigid:
+        raise InputError(
+            "string[0].rigid = true is invalid: the top section must be elastic "
+            "(it is the pipe spring of the top drive)"
+        )
+    return strings, sections
+
+
+def _bha(
+    document: dict[str, Any], sections: list[Section]
+) -> tuple[list[Any], list[Stabilizer], AntiStallTool | None]:
+    """The [[bha]] tables, its stabilizers and its AST; its tubulars are appended to
+    ``sections``."""
+    stabilizers: list[Stabilizer] = []
+    tool: AntiStallTool | None = None
+    bha = document.get("bha", [])
+    if not isinstance(bha, list):
+        raise InputError(f"bha = {bha!r} is invalid: expected [[bha]] tables")
+    for k, item in enumerate(bha):
+        where = f"bha[{k}]"
+        if not isinstance(item, dict):
+            raise InputError(f"{where} = {item!r} is invalid: expected a table")
+        kind = item.get("type")
+        if kind == "stabilizer":
+            stabilizers.append(_stabilizer(where, _table(where, item, _STAB_KEYS)))
+        elif kind == "ast":
+            if tool is not None:
+                raise InputError(f"{where}.type = 'ast' is invalid: one AST per rig")
+            tool = _ast(where, _table(where, item, _AST_KEYS))
+        else:
+            sections.append(_section(where, _table(where, item, _SECTION_KEYS), True))
+        if "name" in item:
+            _name(f"{where}.name", item["name"])
+    return bha, stabilizers, tool
+
+
+def _bit(origin: str, document: dict[str, Any]) -> Bit:
+    """The [bit] table's `Bit`."""
+    bit_t = _table("bit", _need(origin, document, "bit"), _BIT_KEYS)
+    if ("radius" in bit_t) == ("diameter" in bit_t):
+        raise InputError("bit: give exactly one of 'radius' and 'diameter'")
+    hole = RANGES["hole"]
+    radius = (
+        Range(0.5 * hole.low, 0.5 * hole.high, hole.why).of(
+            "bit", "radius", bit_t["radius"], "length"
+        )
+        if "radius" in bit_t
+        else 0.5 * hole.of("bit", "diameter", bit_t["diameter"], "length")
+    )
+    blades = _need("bit", bit_t, "blades")
+    if not isinstance(blades, int) or isinstance(blades, bool) or not 1 <= blades <= MAX_BLADES:
+        raise InputError(
+            f"bit.blades = {blades!r} is invalid: expected an integer from 1 to {MAX_BLADES} "
+            "(PDC bits have 3 to about 12 blades)"
+        )
+
+    def law(key: str, kind: str, limit: str) -> float:
+        return RANGES[limit].of("bit", key, _need("bit", bit_t, key), kind)
+
+    return Bit(
+        radius=radius,
+        blades=blades,
+        epsilon=law("epsilon", "modulus", "stress"),
+        zeta=law("zeta", "ratio", "coefficient"),
+        sigma=law("sigma", "modulus", "stress"),
+        l=Range(0.0, radius, "a wearflat is shorter than the bit's radius").of(
+            "bit", "l", _need("bit", bit_t, "l"), "length"
+        ),
+        mu=law("mu", "ratio", "coefficient"),
+        xi=law("xi", "ratio", "coefficient"),
+        mass=_body("bit", "mass", bit_t.get("mass", 0.0), "mass"),
+        inertia=_body("bit", "inertia", bit_t.get("inertia", 0.0), "inertia"),
+        axial_damping=RANGES["damping"].of(
+            "bit", "axial_damping", bit_t.get("axial_damping", 0.0), "damping"
+        ),
+        torsional_damping=RANGES["torsional_damping"].of(
+            "bit", "torsional_damping", bit_t.get("torsional_damping", 0.0), "torsional_damping"
+        ),
+    )
+
+
+def _top_drive(origin: str, document: dict[str, Any]) -> tuple[float, float | None, float | None]:
+    """The [top_drive] table's (Omega0 [rad/s], W0 [N] or None, hook load H0 [N] or None)."""
+    top = _table("top_drive", _need(origin, document, "top_drive"), ("rpm", "wob", "hook_load"))
+    speed = RANGES["rpm"]
+    Omega0 = (
+        Range(speed.low / RPM, speed.high / RPM, speed.why, False).of(
+            "top_drive", "rpm", top["rpm"], "ratio"
+        )
+        * RPM
+        if isinstance(_need("top_drive", top, "rpm"), (int, float))  # a bare number is RPM
+        else speed.of("top_drive", "rpm", top["rpm"], "speed")
+    )
+    if ("wob" in top) == ("hook_load" in top):
+        raise InputError("top_drive: give exactly one of 'wob' (W0 [N]) and 'hook_load' (H0 [N])")
+    force = RANGES["force"]
+    W0 = force.of("top_drive", "wob", top["wob"], "force") if "wob" in top else None
+    hook = (
+        Range(0.0, force.high, force.why, open_low=False).of(
+            "top_drive", "hook_load", top["hook_load"], "force"
+        )
+        if "hook_load" in top
+        else None
+    )
+    return Omega0, W0, hook
+
+
+def _discretisation(document: dict[str, Any]) -> tuple[float | None, int | None]:
+    """The [discretisation] table's (element length [m], elements per section), None where not
+    given."""
+    table = _table(
+        "discretisation",
+        document.get("discretisation", {}),
+        ("element_length", "elements_per_section"),
+    )
+    per_section = table.get("elements_per_section")
+    if per_section is not None and (
+        not isinstance(per_section, int) or per_section < 1 or isinstance(per_section, bool)
+    ):
+        raise InputError(
+            f"discretisation.elements_per_section = {per_section!r} is invalid: "
+            "expected an integer >= 1"
+        )
+    element_length = (
+        quantity("discretisation", "element_length", table["element_length"], "length")
+        if "element_length" in table
+        else None
+    )
+    return element_length, per_section
 
 
 def _check_hole(rig: Rig, tables: list[tuple[str, dict[str, Any]]]) -> None:
