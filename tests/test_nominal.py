@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import drillstring as ds
-from drillstring.physics.nominal import initial_state, nominal_residual, nominal_solution
+from drillstring.physics.nominal import initial_state, nominal_solution
+from physics_support import nominal_residual
 
 
 @pytest.mark.parametrize("name", ["benchmark", "ast"])

@@ -21,15 +21,16 @@ from drillstring.physics.discretisation import Discretisation, discretise
 from drillstring.physics.frequencies import natural_frequencies
 from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import ast, benchmark
-from drillstring.physics.nominal import nominal_residual, nominal_solution
+from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 from drillstring.physics.rig import EXAMPLES, load_rig
 from drillstring.physics.rig_data import DEFAULT_ELEMENT_LENGTH
 from drillstring.physics.rig_parser import parse_rig
 from drillstring.physics.rig_values import quantity
-from drillstring.physics.well import WellPath, johancsik_normal_force
+from drillstring.physics.well import WellPath
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import run, simulate
+from physics_support import johancsik_normal_force, nominal_residual
 
 BIT = {
     "diameter": "12.25 in",

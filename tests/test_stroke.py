@@ -20,14 +20,10 @@ from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.models import Model, StopLaw
-from drillstring.physics.nominal import (
-    NominalSolution,
-    initial_state,
-    nominal_residual,
-    nominal_solution,
-)
+from drillstring.physics.nominal import NominalSolution, initial_state, nominal_solution
 from drillstring.physics.parameters import load_parameters
 from drillstring.physics.rig import load_rig
+from physics_support import nominal_residual
 
 #: the stroke limits of these tests [m]: the tool's free nominal travel is about 0.38 m
 CLOSED = 0.01

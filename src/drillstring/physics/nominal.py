@@ -150,15 +150,6 @@ def _stop_offset(model: Model, q_offset: np.ndarray) -> tuple[np.ndarray, float]
     return shifted, force
 
 
-def nominal_residual(model: Model, nominal: NominalSolution, t: float = 0.0) -> np.ndarray:
-    """h(t, q0, q0') + W lambda0 along the nominal motion; zero for a correct nominal solution."""
-    q = nominal.position(t)
-    cut = model.W[:, 0] * nominal.W_c + model.W[:, 1] * nominal.T_c
-    h = model.f0 + model.f1 * t - model.K @ q - model.C @ nominal.velocity - cut
-    residual: np.ndarray = h + model.W @ nominal.lam
-    return residual
-
-
 def initial_state(
     model: Model, nominal: NominalSolution, perturbation: float = PAPER_PERTURBATION
 ) -> tuple[np.ndarray, np.ndarray]:

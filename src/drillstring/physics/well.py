@@ -23,7 +23,6 @@ the lower end). The vector form needs no azimuth in vertical parts (kick-off poi
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,15 +151,4 @@ def soft_string(
         tension_bottom=tension_bottom,
         normal_force=np.linalg.norm(vector, axis=-1),
         normal_vector=vector,
-    )
-
-
-def johancsik_normal_force(
-    T: float, w: float, ds: float, theta_upper: float, theta_lower: float, dphi: float = 0.0
-) -> float:
-    """Johancsik et al. (1984) element side force [N] (angles in rad), Delta_theta =
-    theta_lower - theta_upper; for hand checks."""
-    bar = 0.5 * (theta_upper + theta_lower)
-    return math.hypot(
-        T * dphi * math.sin(bar), T * (theta_lower - theta_upper) - w * ds * math.sin(bar)
     )
