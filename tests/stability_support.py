@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -13,6 +14,7 @@ from scipy.optimize import brentq
 from drillstring.errors import require
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import sliding_law_forces
+from drillstring.stability.linearise import LinearSystem
 
 
 def nonlinear_force(
@@ -53,3 +55,9 @@ def nonlinear_force(
     )
     force: np.ndarray = h + model.W @ lam
     return force
+
+
+def without_disc_damping(system: LinearSystem) -> LinearSystem:
+    """The same system with the disc linearisation dropped (discs kept only in the nominal
+    solution): isolates the damping effect of spatial friction."""
+    return replace(system, C=system.C - system.C_disc, C_disc=np.zeros_like(system.C_disc))

@@ -30,7 +30,7 @@ from drillstring.stability.spectrum import (
     rightmost_roots,
 )
 from drillstring.studies import load, save
-from stability_support import nonlinear_force
+from stability_support import nonlinear_force, without_disc_damping
 
 HEADLINE = (192e3, 80 * RPM)
 
@@ -182,7 +182,7 @@ def test_spatial_friction_reduces_the_growth_rate():
         system = linearise(
             StabilityCase("benchmark", inclination=inclination).build(171e3, 80 * RPM)
         )
-        return rightmost_root(system if disc_damping else system.without_disc_damping()).growth_rate
+        return rightmost_root(system if disc_damping else without_disc_damping(system)).growth_rate
 
     vertical, inclined = growth(0.0), growth(90.0)
     assert 0 < inclined < vertical

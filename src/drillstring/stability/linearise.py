@@ -16,7 +16,7 @@ with (derivation in docs/stability.md)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -64,11 +64,6 @@ class LinearSystem:
     def default_nodes(self) -> int:
         """N resolving every mode up to the stiffest one over the delay interval."""
         return max(MIN_NODES, math.ceil(NODES_PER_RADIAN * self.stiffest_frequency * self.delay))
-
-    def without_disc_damping(self) -> LinearSystem:
-        """The same system with the disc linearisation dropped (discs kept only in the nominal
-        solution): isolates the damping effect of spatial friction."""
-        return replace(self, C=self.C - self.C_disc, C_disc=np.zeros_like(self.C_disc))
 
     def force(self, x: np.ndarray, xdot: np.ndarray, x_delayed: np.ndarray) -> np.ndarray:
         """Linear generalized force -(C x' + K x + B x(t - tau0)) = M x''."""
