@@ -107,3 +107,165 @@ def test_the_package_root_declares_exactly_its_lazy_names():
     }
     assert declared == lazy
     assert all(getattr(drillstring, name) is not None for name in lazy)
+
+
+# Size: one job per module, functions short enough to read ---------------------------------------
+
+#: most lines of a module (a module's one job fits in it)
+MAX_MODULE_LINES = 600
+#: most lines of a function, its nested functions included (from its ``def`` to its last line)
+MAX_FUNCTION_LINES = 150
+#: exempt from both size rules, by a part of their path: the numba kernel (one module now, maybe
+#: a package ``numerics/kernel/`` later), whose staging is its own piece of work
+SIZE_EXEMPT = ("kernel",)
+#: modules over MAX_MODULE_LINES for now, each with its reason (relative to the package)
+LONG_MODULES: dict[str, str] = {
+    "simulation/runner.py": "being reshaped by its owner (PAPER_HEADLINE, runner.run); split after",
+    "simulation/analysis.py": "not yet split (cycle detection, records, measures): next step",
+    "cli/studies.py": "not yet split by command: next step",
+    "studies/execution.py": "not yet split (runners, run_studies, the background map): next step",
+}
+#: functions over MAX_FUNCTION_LINES for now ("module:function"), each with its reason
+LONG_FUNCTIONS: dict[str, str] = {
+    "cli/stability.py:stability": "not yet cut into steps: next step",
+    "plotting/studies.py:design_figure": "not yet cut into steps: next step",
+}
+
+
+def _sources() -> dict[str, str]:
+    """Source of every module of the package by its path relative to the package."""
+    return {
+        path.relative_to(PACKAGE).as_posix(): path.read_text()
+        for path in sorted(PACKAGE.rglob("*.py"))
+    }
+
+
+def _exempt(module: str) -> bool:
+    return any(part in module for part in SIZE_EXEMPT)
+
+
+def _long_modules(sources: dict[str, str]) -> dict[str, int]:
+    """Modules over MAX_MODULE_LINES (not exempt): their line counts."""
+    counts = {module: len(text.splitlines()) for module, text in sources.items()}
+    return {m: n for m, n in counts.items() if n > MAX_MODULE_LINES and not _exempt(m)}
+
+
+def _long_functions(sources: dict[str, str]) -> dict[str, int]:
+    """Functions and methods over MAX_FUNCTION_LINES ("module:qualified name"): their lengths."""
+    found = {}
+    for module, text in sources.items():
+        if _exempt(module):
+            continue
+
+        def visit(node: ast.AST, prefix: str, module: str = module) -> None:
+            for child in ast.iter_child_nodes(node):
+                if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                    name = f"{prefix}{child.name}"
+                    length = (child.end_lineno or child.lineno) - child.lineno + 1
+                    if not isinstance(child, ast.ClassDef) and length > MAX_FUNCTION_LINES:
+                        found[f"{module}:{name}"] = length
+                    visit(child, f"{name}.")
+
+        visit(ast.parse(text), "")
+    return found
+
+
+def test_no_module_is_over_the_size_limit():
+    long = _long_modules(_sources())
+    assert set(long) <= set(LONG_MODULES), {m: n for m, n in long.items() if m not in LONG_MODULES}
+
+
+def test_no_function_is_over_the_size_limit():
+    long = _long_functions(_sources())
+    assert set(long) <= set(LONG_FUNCTIONS), {
+        f: n for f, n in long.items() if f not in LONG_FUNCTIONS
+    }
+
+
+def test_the_size_exceptions_are_still_needed():
+    """An exception that no longer applies is removed, not kept as a licence."""
+    sources = _sources()
+    assert set(LONG_MODULES) <= set(_long_modules(sources))
+    assert set(LONG_FUNCTIONS) <= set(_long_functions(sources))
+
+
+def test_the_size_rules_catch_a_long_module_and_a_long_function():
+    body = "\n".join(f"    x{k} = {k}" for k in range(MAX_FUNCTION_LINES))
+    function = f"def long():\n{body}\n"
+    module = "\n" * MAX_MODULE_LINES + "x = 1\n"
+    sources = {"physics/_probe.py": function, "studies/_probe.py": module}
+    assert _long_functions(sources) == {"physics/_probe.py:long": MAX_FUNCTION_LINES + 1}
+    assert _long_modules(sources) == {"studies/_probe.py": MAX_MODULE_LINES + 1}
+    # the kernel is exempt, as a module or as a package
+    assert not _long_modules({"numerics/kernel/stages.py": module})
+    assert not _long_functions({"numerics/kernel.py": function})
+
+
+# The paper's content: in `drillstring.paper` only ------------------------------------------------
+
+#: names of the paper's constants, cases and studies: defined (assigned, or a function or class)
+#: only in `drillstring.paper`; and any module-level name starting with PAPER_ outside it is one
+PAPER_NAMES = ("PAPER_HEADLINE", "PAPER_STATEMENTS", "headline_study")
+#: the paper's published headline numbers (ROP [m/s] of the benchmark and of the AST): no literal
+#: of them outside `drillstring.paper`
+PAPER_NUMBERS = (3.94e-3, 6.08e-3)
+#: the paper's names outside `drillstring.paper` for now ("module:name"), each with its reason
+PAPER_EXCEPTIONS: dict[str, str] = {
+    # a default of the simulation's initial state, data of the physics layer with its source
+    "physics/nominal.py:PAPER_PERTURBATION": "the models' default initial perturbation",
+    # moved to drillstring.paper by the engineer who owns simulation/runner.py
+    "simulation/runner.py:PAPER_HEADLINE": "being moved by the owner of simulation/runner.py",
+    "simulation/runner.py:0.00394": "PAPER_HEADLINE's values",
+    "simulation/runner.py:0.00608": "PAPER_HEADLINE's values",
+}
+
+
+def _defined(tree: ast.Module) -> list[str]:
+    names = []
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.append(node.name)
+        elif isinstance(node, ast.Assign):
+            names += [t.id for t in node.targets if isinstance(t, ast.Name)]
+        elif isinstance(node, (ast.AnnAssign, ast.AugAssign)) and isinstance(node.target, ast.Name):
+            names.append(node.target.id)
+    return names
+
+
+def _paper_content(sources: dict[str, str]) -> list[str]:
+    """The paper's names and numbers found outside `drillstring.paper` ("module:name" or
+    "module:number")."""
+    found = []
+    for module, text in sources.items():
+        if module.startswith("paper/"):
+            continue
+        tree = ast.parse(text)
+        found += [
+            f"{module}:{name}"
+            for name in _defined(tree)
+            if name in PAPER_NAMES or name.startswith("PAPER_")
+        ]
+        found += [
+            f"{module}:{node.value!r}"
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Constant)
+            and isinstance(node.value, float)
+            and node.value in PAPER_NUMBERS
+        ]
+    return found
+
+
+def test_the_paper_s_content_is_in_the_paper_package_only():
+    found = _paper_content(_sources())
+    assert set(found) <= set(PAPER_EXCEPTIONS), [f for f in found if f not in PAPER_EXCEPTIONS]
+    assert set(PAPER_EXCEPTIONS) <= set(found), "an exception no longer needed"
+
+
+def test_the_paper_rule_catches_a_paper_constant_in_a_lower_layer():
+    probe = "PAPER_ROP = 1.0\nHEADLINE = {'rop': 3.94e-3}\ndef headline_study(): pass\n"
+    found = _paper_content({"simulation/_probe.py": probe, "paper/_probe.py": probe})
+    assert sorted(found) == [
+        "simulation/_probe.py:0.00394",
+        "simulation/_probe.py:PAPER_ROP",
+        "simulation/_probe.py:headline_study",
+    ]
