@@ -1,4 +1,4 @@
-"""Honest classes and intervals (issue 24 item 7) and fixed durations as complete runs: steady
+"""Honest classes and intervals and fixed durations as complete runs: steady
 motion by the relative bit-speed range, no interval from too few effective samples, a
 consistent super-period, marginal stability within the growth rate's tolerance of zero."""
 

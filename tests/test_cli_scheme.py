@@ -1,4 +1,4 @@
-"""One command line (issue 24, items 2 and 4): one JSON document per command, no silent
+"""One command line: one JSON document per command, no silent
 overwrite, old spellings refused naming the new ones, help texts of their own command, click's
 errors in the project's one-line form, tables that fit 80 columns."""
 

@@ -1,4 +1,4 @@
-"""Interrupting a study (issue 10, item 2): SIGINT and SIGTERM stop it promptly with exit
+"""Interrupting a study: SIGINT and SIGTERM stop it promptly with exit
 status 1, no interrupted point is stored, a rerun completes it with the results of an
 uninterrupted run, and no worker process outlives its parent, however that dies."""
 
@@ -92,7 +92,7 @@ SLOW = pytest.mark.slow  # ~10 s each: the default run keeps one case of each fe
 @pytest.mark.parametrize(
     "jobs, mode, signum",
     [
-        (1, "default", signal.SIGINT),  # Ctrl-C inside the kernel: issue 10's poisoned point
+        (1, "default", signal.SIGINT),  # Ctrl-C inside the kernel: the poisoned point
         (2, "handled", signal.SIGTERM),
         pytest.param(1, "handled", signal.SIGINT, marks=SLOW),
         pytest.param(2, "handled", signal.SIGINT, marks=SLOW),

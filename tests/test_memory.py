@@ -1,4 +1,4 @@
-"""Memory of building and describing a rig (issue 25): linear in the string's size. Peak
+"""Memory of building and describing a rig: linear in the string's size. Peak
 resident memory of `drillstring rig show` measured in a child process (its VmHWM after the
 command) less the base, its resident memory after a one-element-per-section run in the same
 process (Python, numpy, numba, the CLI), the peak reset in between. The model's matrices are

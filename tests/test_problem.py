@@ -416,7 +416,7 @@ def test_study_point_and_stability_case_are_scenarios() -> None:
 #: how each command takes each scenario field: "value" (one number, the spec's flag), "axis"
 #: (START:STOP:POINTS or a list, the flag + "-axis"), "list" (comma list, the flag + "s"),
 #: "cases" (through --cases) or None (not offered: the parameter set's value); the one
-#: scheme of the command line (issue 24): the flag alone is always one value
+#: scheme of the command line: the flag alone is always one value
 CLI_SCENARIO = {
     "simulate": {f.name: "value" for f in SCENARIO_FIELDS},
     "stability": {

@@ -1,4 +1,4 @@
-"""Validation of rigs and extreme values (issue 25, items 6-11 and the minor ones): unphysical
+"""Validation of rigs and extreme values: unphysical
 rigs are refused naming the file's key, tiny and huge values run correctly or are refused with
 the valid range, and no value the validation lets through ends in an internal error.
 
@@ -313,7 +313,7 @@ def test_short_rig_simulation_of_extreme_fields_many_examples(
 
 
 # ------------------------------------------------------------------------------------------
-# One test per observed case of issue 25
+# One test per observed case
 
 
 def _error(err: str) -> str:

@@ -1,4 +1,4 @@
-"""Signals at any moment of a command (issue 25): SIGINT or SIGTERM, to the command or to its
+"""Signals at any moment of a command: SIGINT or SIGTERM, to the command or to its
 whole process group, at random moments from start-up to shutdown, end it either with its
 complete result (the signal came after the result: exit 0, or 1 for a failed run, and no
 "interrupted") or with exit status 1, one line on stderr saying what was kept and at most one

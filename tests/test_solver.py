@@ -1,6 +1,6 @@
 """The per-step solver on singular problems, its certificate and counters, end to end
-(docs/theory.md §4.1): issue 15's failing points, scans of the sweep and design domains, the
-iteration cap, and trajectories independent of how they are cut into kernel calls."""
+(docs/theory.md §4.1): the failing points of an earlier solver, scans of the sweep and design
+domains, the iteration cap, and trajectories independent of how they are cut into kernel calls."""
 
 from __future__ import annotations
 
@@ -237,7 +237,7 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
 
 
 # End to end ------------------------------------------------------------------------------------
-#: the points of issue 15 that reached the old solver's sweep cap
+#: the points that reached the old solver's sweep cap
 ISSUE_15_POINTS = [
     ("benchmark", 205e3, 80, 45.0, 1.0),
     ("benchmark", 210e3, 80, 45.0, 1.0),

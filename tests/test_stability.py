@@ -1,4 +1,4 @@
-"""Linear stability of steady drilling (issue 6): linearisation against finite differences of the
+"""Linear stability of steady drilling: linearisation against finite differences of the
 nonlinear forces, convergence of the characteristic roots, agreement with the simulator, maps."""
 
 from __future__ import annotations

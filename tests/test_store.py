@@ -1,4 +1,4 @@
-"""The results store is verifiable and shared safely (issue 10, item 3): damage of any kind is
+"""The results store is verifiable and shared safely: damage of any kind is
 reported with the store's path and never reused, the key covers the code and the measures, and
 claims with leases let two studies share a store without computing a point twice."""
 

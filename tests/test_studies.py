@@ -387,7 +387,7 @@ def test_reproduce_figure_7_writes_figures_data_and_report(tmp_path):
 
 
 def test_dask_worker_process_reuses_the_compiled_kernel(tmp_path):
-    """Issue 3: a worker process loads the compiled kernel once, from numba's on-disk cache,
+    """A worker process loads the compiled kernel once, from numba's on-disk cache,
     and compiles nothing for any later point."""
     from dask.distributed import Client, LocalCluster
 
