@@ -213,7 +213,7 @@ def test_incremental_analysis_equals_analysis_from_scratch() -> None:
     records = np.array(result.trajectory.records)  # a plain row-major copy
     plain = Trajectory(result.model, records)
     assert result.measures.motion == "irregular" and result.measures.settled
-    assert plain.steady_measures(rtol=result.accuracy.rtol) == result.measures
+    assert plain.steady_measures(interval_rtol=result.accuracy.interval_rtol) == result.measures
     grown = RunRecords(result.model, records[:1], 100)  # too small: it must grow
     for piece in np.array_split(records[1:], [7, 500, 4321, 4322]):
         grown.room(len(piece))[: len(piece)] = piece

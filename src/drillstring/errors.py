@@ -6,7 +6,18 @@ parameter, the value given and the valid range, so that the CLI can print it as 
 
 from __future__ import annotations
 
+import functools
 import numbers
+import warnings
+
+# not typing's: the console entry point imports this module before it installs its signal
+# handlers (see drillstring/__init__.py)
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from typing import Any, TypeVar
+
+    T = TypeVar("T")
 
 
 class InputError(ValueError):
@@ -44,3 +55,56 @@ def as_float(name: str, value: object, unit: str = "") -> float:
     they hash, print and serialise like the numbers they stand for)."""
     require_number(name, value, unit)
     return float(value)  # type: ignore[arg-type]  # a real number: require_number checked it
+
+
+def renamed(
+    new_names: dict[str, str], moved: dict[str, str] | None = None
+) -> Callable[[type[T]], type[T]]:
+    """Class decorator keeping the former keyword spellings of a dataclass's fields working:
+    ``new_names`` maps a former keyword to its field (it warns with `DeprecationWarning`
+    naming the new spelling and is passed on; giving both is an `InputError`), ``moved`` a
+    former keyword to the place it moved to (an `InputError` naming that place). The maps are
+    kept as ``renamed_fields`` and ``moved_fields`` on the class."""
+    moved = dict(moved or {})
+
+    def decorate(cls: type[T]) -> type[T]:
+        init = cls.__init__
+
+        @functools.wraps(init)
+        def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+            for old, place in moved.items():
+                if old in kwargs:
+                    raise InputError(
+                        f"{cls.__name__}({old}=...) is invalid: {old} moved to {place}"
+                    )
+            for old, new in new_names.items():
+                if old in kwargs:
+                    if new in kwargs:
+                        raise InputError(
+                            f"{cls.__name__}: {old} and {new} are the same setting ({old} is "
+                            f"its former name); give {new} only"
+                        )
+                    warnings.warn(
+                        f"{cls.__name__}({old}=...) is deprecated: use {new}",
+                        DeprecationWarning,
+                        stacklevel=2,
+                    )
+                    kwargs[new] = kwargs.pop(old)
+            init(self, *args, **kwargs)
+
+        setattr(cls, "__init__", __init__)  # noqa: B010  # (mypy: a method assigned on purpose)
+        setattr(cls, "renamed_fields", dict(new_names))  # noqa: B010
+        setattr(cls, "moved_fields", moved)  # noqa: B010
+        return cls
+
+    return decorate
+
+
+def renamed_key(owner: type, key: str) -> str | None:
+    """The message for a former keyword ``key`` of the class ``owner`` (decorated by
+    `renamed`), or None when ``key`` is no former keyword of it."""
+    new = getattr(owner, "renamed_fields", {}).get(key)
+    if new is not None:
+        return f"{key} was renamed {new}"
+    place = getattr(owner, "moved_fields", {}).get(key)
+    return f"{key} moved to {place}" if place is not None else None

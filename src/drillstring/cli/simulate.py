@@ -39,8 +39,8 @@ def _failure(result: SimulationResult) -> str:
     window, run = result.window_counters, result.counters
     counts = (
         f"; bouncing steps {window['bouncing_steps']} in the window "
-        f"({run['bouncing_steps']} in the run), backward steps "
-        f"{window['backward_steps']} ({run['backward_steps']})"
+        f"({run.bouncing_steps} in the run), backward steps "
+        f"{window['backward_steps']} ({run.backward_steps})"
         if status in (Status.BIT_BOUNCING, Status.BACKWARD_ROTATION)
         else ""
     )
@@ -245,21 +245,23 @@ def simulate(
         )
         return
     options.refuse_without_rig(options.typed(ctx))
-    from drillstring.numerics.integrator import STEP_RTOL, SolverSettings
-    from drillstring.physics.conditions import OperatingConditions
+    from drillstring.numerics.integrator import STEP_ERROR_RTOL, SolverSettings
+    from drillstring.physics.conditions import Scenario
     from drillstring.simulation.problem import MAX_DURATION, StoppingRule
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
-    from drillstring.simulation.statistics import RTOL, Accuracy
+    from drillstring.simulation.statistics import INTERVAL_RTOL, Accuracy
 
     parameters = files.parameters(params)
-    conditions = OperatingConditions.from_field_units(wob, rpm, inclination, delta)
+    conditions = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
-    accuracy = Accuracy(
-        rtol=RTOL if tolerance is None else tolerance, allow_coarse_step=allow_coarse_step
+    accuracy = Accuracy(interval_rtol=INTERVAL_RTOL if tolerance is None else tolerance)
+    settings = SolverSettings(
+        dt=dt,
+        step_error_rtol=STEP_ERROR_RTOL if step_rtol is None else step_rtol,
+        allow_coarse_step=allow_coarse_step,
     )
-    settings = SolverSettings(dt=dt, step_rtol=STEP_RTOL if step_rtol is None else step_rtol)
     longest = MAX_DURATION if max_duration is None else max_duration
     StoppingRule(duration=duration, max_duration=longest)  # checked before any work
     for name in names:  # every model is valid before the first one runs

@@ -22,8 +22,9 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.sparse.linalg import splu
 
 from drillstring import interrupt, reporting
-from drillstring.errors import require, require_number
+from drillstring.errors import renamed, require, require_number
 from drillstring.numerics import kernel
+from drillstring.numerics.counters import Counters
 from drillstring.physics.matrices import Matrix
 from drillstring.physics.models import Model, stiffest_frequency
 from drillstring.physics.nominal import NominalSolution
@@ -32,9 +33,9 @@ from drillstring.physics.nominal import NominalSolution
 #: and the time between two blades) with at least this many steps (`accurate_dt`, docs/theory.md
 #: §8: a coarser user step is refused unless allowed)
 MIN_STEPS_PER_PERIOD = 20
-#: default accuracy target of the step: ROP and efficiency within this relative error of their
-#: converged values (`default_dt`)
-STEP_RTOL = 1e-3
+#: default bound on the step error: ROP and efficiency within this relative error of their
+#: converged values (`default_dt`, `SolverSettings.step_error_rtol`)
+STEP_ERROR_RTOL = 1e-3
 #: order p of the step error of ROP and efficiency: the midpoint rule's 2, observed 1.5-2.6 at
 #: the periodic corners of the design range (benchmarks/step_accuracy.py, docs/theory.md §4)
 STEP_ORDER = 2
@@ -42,7 +43,7 @@ STEP_ORDER = 2
 #: measured over the table of benchmarks/step_accuracy.py (2.30, efficiency at the AST corner
 #: 70 deg, 50 kN/m, Theta 0, 150 RPM) rounded up
 STEP_ERROR_CONSTANT = 2.5
-#: safety factor on the predicted error: the default step aims at step_rtol / STEP_SAFETY
+#: safety factor on the predicted error: the default step aims at step_error_rtol / STEP_SAFETY
 STEP_SAFETY = 2.0
 #: the default step stays below this fraction of the explicit stability limit
 STABILITY_MARGIN = 0.5
@@ -80,26 +81,32 @@ MIN_HISTORY = 1 << 10
 STOP_GAP_SLACK = 1e-12
 
 
+@renamed(
+    {"tol": "sweep_change_tol", "step_rtol": "step_error_rtol"},
+)
 @dataclass(frozen=True)
 class SolverSettings:
-    """Numerical settings of the time-stepper.
+    """Numerical settings of the time-stepper, each tolerance named by what it bounds.
 
-    Every value is checked on creation (`InputError` names it and its valid range).
+    Every value is checked on creation (`InputError` names it and its valid range). The former
+    keywords ``tol`` and ``step_rtol`` still work with a `DeprecationWarning` naming the new
+    ones.
 
     Parameters
     ----------
     dt
-        Step size [s], > 0; None chooses `default_dt` for the model and ``step_rtol``.
-    tol
-        Stopping tolerance of the block Gauss-Seidel iteration between the exact blocks, in
-        each law's own units (`kernel.solve_laws`) [-], in (0, 1); the former 1e-10 of W_f dt
-        was 1.4e-9 of the torque impulse's own scale c W_f dt, which 1e-9 keeps for every law.
+        Step size [s], > 0; None chooses `default_dt` for the model and ``step_error_rtol``.
+    sweep_change_tol
+        Bound on the change of a block's impulses between successive block solves, in each
+        law's own units, that stops the block Gauss-Seidel iteration between the exact blocks
+        (`kernel.solve_laws`) [-], in (0, 1); formerly ``tol``. The former 1e-10 of W_f dt was
+        1.4e-9 of the torque impulse's own scale c W_f dt, which 1e-9 keeps for every law.
     max_iter
         Most block Gauss-Seidel sweeps per step (counted when reached), an integer >= 1.
     certificate_tol
-        A step is certified when the natural-map residual of every law, divided by that law's
-        own impulse scale, is at most this (`kernel.law_residual`) [-], in (0, 1); uncertified
-        steps give the status `nonconverged`.
+        Bound on the natural-map residual of every law, divided by that law's own impulse
+        scale, below which a step is certified (`kernel.law_residual`) [-], in (0, 1);
+        uncertified steps give the status `nonconverged`.
     work_integrals
         Accumulate the exact discrete work of each force term (docs/theory.md §4.2,
         `Channels.cum_work`; zero when off, which saves a few ns per step).
@@ -110,24 +117,35 @@ class SolverSettings:
         |Phi_b'| below which the bit counts as stuck [rad/s], > 0.
     backward_speed
         Phi_b' below minus this counts as backward rotation [rad/s], > 0.
-    step_rtol
-        Accuracy target of the default step [-], in [1e-6, 0.1]: ROP and efficiency within
-        this relative error of their converged values (`default_dt`; unused when ``dt`` is
-        given).
+    step_error_rtol
+        Bound on the relative step error of ROP and efficiency that the default step aims at
+        [-], in [1e-6, 0.1] (`default_dt`; unused when ``dt`` is given); formerly
+        ``step_rtol``.
+    allow_coarse_step
+        Accept a user-given ``dt`` coarser than `accurate_dt`; the run then has the status
+        "coarse_step" (never "ok"). Formerly a field of the stopping rule's
+        ``Accuracy``.
     """
 
     dt: float | None = None
-    tol: float = 1e-9
+    sweep_change_tol: float = 1e-9
     max_iter: int = 5000
     certificate_tol: float = 1e-8
     work_integrals: bool = False
     record_interval: float = 5e-3
     stick_speed: float = 1e-4
     backward_speed: float = 1e-4
-    step_rtol: float = STEP_RTOL
+    step_error_rtol: float = STEP_ERROR_RTOL
+    allow_coarse_step: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("tol", "certificate_tol", "record_interval", "stick_speed", "backward_speed"):
+        for name in (
+            "sweep_change_tol",
+            "certificate_tol",
+            "record_interval",
+            "stick_speed",
+            "backward_speed",
+        ):
             require_number(name, getattr(self, name))
         if self.dt is not None:
             require_number("dt", self.dt, "s")
@@ -138,24 +156,20 @@ class SolverSettings:
                 "s",
                 "the step size must be a finite number > 0",
             )
-        require_number("step_rtol", self.step_rtol)
+        require_number("step_error_rtol", self.step_error_rtol)
         require(
-            math.isfinite(self.step_rtol) and 1e-6 <= self.step_rtol <= 0.1,
-            "step_rtol",
-            self.step_rtol,
+            math.isfinite(self.step_error_rtol) and 1e-6 <= self.step_error_rtol <= 0.1,
+            "step_error_rtol",
+            self.step_error_rtol,
             "",
             "the accuracy target of the default step must lie in [1e-6, 0.1]",
         )
-        for name in ("tol", "certificate_tol"):
+        for name in ("sweep_change_tol", "certificate_tol"):
             value = getattr(self, name)
             require(math.isfinite(value) and 0 < value < 1, name, value, "", "must lie in (0, 1)")
-        require(
-            isinstance(self.work_integrals, bool),
-            "work_integrals",
-            self.work_integrals,
-            "",
-            "must be True or False",
-        )
+        for name in ("work_integrals", "allow_coarse_step"):
+            value = getattr(self, name)
+            require(isinstance(value, bool), name, value, "", "must be True or False")
         require(
             isinstance(self.max_iter, int)
             and not isinstance(self.max_iter, bool)
@@ -198,20 +212,20 @@ def accurate_dt(model: Model, omega_max: float | None = None) -> float:
     return natural_time_scale(model, omega_max) / MIN_STEPS_PER_PERIOD
 
 
-def default_dt(model: Model, step_rtol: float = STEP_RTOL) -> float:
-    """Default step [s] for the accuracy target ``step_rtol`` (docs/theory.md §4): the step
+def default_dt(model: Model, step_error_rtol: float = STEP_ERROR_RTOL) -> float:
+    """Default step [s] for the step-error bound ``step_error_rtol`` (docs/theory.md §4): the step
     error of ROP and efficiency is C (dt/tau)^p with the measured order p = STEP_ORDER and the
     worst constant C = STEP_ERROR_CONSTANT of the corners of the design range, tau =
-    `natural_time_scale`; the step aims at step_rtol / STEP_SAFETY,
+    `natural_time_scale`; the step aims at step_error_rtol / STEP_SAFETY,
 
-        dt = tau (step_rtol / (STEP_SAFETY C))^(1/p),
+        dt = tau (step_error_rtol / (STEP_SAFETY C))^(1/p),
 
     bounded by `accurate_dt` (MIN_STEPS_PER_PERIOD steps per tau) and by STABILITY_MARGIN
     times the explicit stability limit (`stability_limit`). The model's `stiffest_frequency`
     (an n x n eigenvalue problem) is computed once for all three."""
     omega_max = stiffest_frequency(model)
     tau = natural_time_scale(model, omega_max)
-    target = tau * math.pow(step_rtol / (STEP_SAFETY * STEP_ERROR_CONSTANT), 1.0 / STEP_ORDER)
+    target = tau * math.pow(step_error_rtol / (STEP_SAFETY * STEP_ERROR_CONSTANT), 1.0 / STEP_ORDER)
     return min(
         target,
         accurate_dt(model, omega_max),
@@ -838,7 +852,12 @@ class Channels:
 
 class Integrator:
     """Moreau midpoint time-stepping of ``model`` from the state (q0, u0) at t = 0, with the
-    nominal motion as the history before t = 0 (eq. 8)."""
+    nominal motion as the history before t = 0 (eq. 8).
+
+    The stepper of the method "moreau" (and, run uncompiled, of its debugging backend
+    "moreau-python"): it implements `drillstring.simulation.stepper.Stepper`, which
+    `drillstring.solve` drives; a run goes through `drillstring.solve`, not through this class.
+    """
 
     def __init__(
         self,
@@ -851,7 +870,9 @@ class Integrator:
         self.model = model
         self._nominal = nominal
         self.settings = settings
-        self.dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_rtol)
+        self.dt = (
+            settings.dt if settings.dt is not None else default_dt(model, settings.step_error_rtol)
+        )
         dt = self.dt
         p = model.params
         self.operators = step_operators(model, dt)
@@ -869,7 +890,7 @@ class Integrator:
         values[kernel.S_K_CUT] = p.k_cut
         values[kernel.S_K_TORQUE] = p.k_torque
         values[kernel.S_BLADE_ANGLE] = 2.0 * math.pi / p.n
-        values[kernel.S_TOL] = settings.tol
+        values[kernel.S_TOL] = settings.sweep_change_tol
         values[kernel.S_MAX_ITER] = settings.max_iter
         values[kernel.S_STICK_SPEED] = settings.stick_speed
         values[kernel.S_BACKWARD_SPEED] = settings.backward_speed
@@ -941,59 +962,47 @@ class Integrator:
 
     @property
     def t(self) -> float:
+        """Simulated time reached [s]."""
         return float(self.time[0])
 
     @property
-    def counters(self) -> dict[str, int | float]:
-        """Event counters and solver statistics of the run so far.
-
-        uncertified_steps: steps whose certificate (`kernel.law_residual`) exceeded
-        ``certificate_tol``; nonconverged_steps is the same number under the name the status
-        uses. max_residual: the largest certificate residual [-]. solver_iterations_mean / _max:
-        block Gauss-Seidel sweeps per step (1 when the exact bit block is the whole problem).
-        sweep_cap_steps: steps that used all ``max_iter`` sweeps; newton_cap_hits: disc solves
-        that used all `kernel.DISC_NEWTON_CAP` Newton iterations. bouncing_steps,
-        backward_steps: steps with a negative depth of cut, with Phi_b' < -backward_speed.
-        history_misses: delay lookups whose target lay before the kept history (cutting then
-        uses the oldest kept sample). stop_steps: steps with a nonzero impulse of the AST's
-        stop (the tool on its closed or open stop, docs/rigs.md §2); stop_contacts: the
-        contacts with a stop, i.e. the runs of consecutive steps with a nonzero stop impulse,
-        each counted in its first step (an impact, or the tool coming to rest on the stop); a
-        run that continues from the impulse the integrator starts with (the nominal state's,
-        nonzero where the tool rests on a stop) is not counted; 0 without stops."""
+    def counters(self) -> Counters:
+        """Event counters and solver statistics of the run so far (`Counters`; every field but
+        ``rhs_calls`` and ``wall_limit_hit`` is counted)."""
         s = self.int_state
         steps = int(s[kernel.I_STEPS])
-        return {
-            "steps": steps,
-            "nonconverged_steps": int(s[kernel.I_UNCERTIFIED]),
-            "uncertified_steps": int(s[kernel.I_UNCERTIFIED]),
-            "max_residual": float(self.real_state[kernel.R_MAX_RESIDUAL]),
-            "solver_iterations_mean": int(s[kernel.I_ITER_SUM]) / max(steps, 1),
-            "solver_iterations_max": int(s[kernel.I_ITER_MAX]),
-            "sweep_cap_steps": int(s[kernel.I_SWEEP_CAP]),
-            "newton_cap_hits": int(s[kernel.I_NEWTON_CAP]),
-            "bouncing_steps": int(s[kernel.I_BOUNCE]),
-            "backward_steps": int(s[kernel.I_BACKWARD]),
-            "history_misses": int(s[kernel.I_HISTORY_MISS]),
-            "stop_steps": int(s[kernel.I_STOP_STEPS]),
-            "stop_contacts": int(s[kernel.I_STOP_CONTACTS]),
-        }
+        return Counters(
+            steps=steps,
+            uncertified_steps=int(s[kernel.I_UNCERTIFIED]),
+            max_residual=float(self.real_state[kernel.R_MAX_RESIDUAL]),
+            solver_iterations_mean=int(s[kernel.I_ITER_SUM]) / max(steps, 1),
+            solver_iterations_max=int(s[kernel.I_ITER_MAX]),
+            sweep_cap_steps=int(s[kernel.I_SWEEP_CAP]),
+            newton_cap_hits=int(s[kernel.I_NEWTON_CAP]),
+            bouncing_steps=int(s[kernel.I_BOUNCE]),
+            backward_steps=int(s[kernel.I_BACKWARD]),
+            history_misses=int(s[kernel.I_HISTORY_MISS]),
+            stop_steps=int(s[kernel.I_STOP_STEPS]),
+            stop_contacts=int(s[kernel.I_STOP_CONTACTS]),
+        )
 
     @property
     def history_capacity(self) -> int:
+        """Delay-history samples held [-]."""
         return int(self.hist_phi.shape[0])
 
     def initial_record(self) -> np.ndarray:
+        """The record of the initial state, one row of the kernel's layout."""
         return self._initial_row[None, :]
 
-    def records_needed(self, duration: float, record_every: int | None = None) -> int:
+    def records_needed(self, duration: float, *, record_every: int | None = None) -> int:
         """Rows that `advance` may write for ``duration`` (records fall on global step numbers
         that are multiples of the record spacing, plus one row for a diverging step)."""
         every = self.record_every if record_every is None else record_every
         return round(duration / self.dt) // every + 2
 
     def advance(
-        self, duration: float, record_every: int | None = None, out: np.ndarray | None = None
+        self, duration: float, out: np.ndarray | None = None, *, record_every: int | None = None
     ) -> np.ndarray:
         """Advance by ``duration`` seconds (rounded to whole steps); return the new records,
         one after every step whose number is a multiple of ``record_every`` (default: the
@@ -1005,7 +1014,7 @@ class Integrator:
         if self.diverged_at is not None or n_steps <= 0:
             return np.empty((0, self.channels.width))
         if out is None:
-            out = np.empty((self.records_needed(duration, every), self.channels.width))
+            out = np.empty((self.records_needed(duration, record_every=every), self.channels.width))
         written = 0
         left = n_steps
         ops = self.operators

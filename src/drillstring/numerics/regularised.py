@@ -15,7 +15,8 @@ needs during it, so `RegularisedIntegrator` drives solve_ivp's own `OdeSolver` s
 solve_ivp does inside) and keeps each accepted step's interpolant. Running integrals of W^c, T^c
 and lambda are extra ODE states, and the records come in the kernel's layout at the settings'
 record interval, so the measures and the stopping rule are drillstring's own, exactly as for the
-kernel. It offers the interface of `drillstring.numerics.integrator.Integrator`.
+kernel. `RegularisedIntegrator` implements `drillstring.simulation.stepper.Stepper`, as
+`drillstring.numerics.integrator.Integrator` does.
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate
 
-from drillstring.errors import InputError, as_float, require
+from drillstring.errors import InputError, as_float, renamed, require
+from drillstring.numerics.counters import Counters
 from drillstring.numerics.integrator import Channels, SolverSettings
 from drillstring.physics.matrices import dense
 from drillstring.physics.models import Model
@@ -43,20 +45,34 @@ SOLVERS = {
 }
 
 
+@renamed({"rtol": "local_error_rtol"})
 @dataclass(frozen=True)
 class Regularisation:
-    """Options of the ``regularised`` method: smoothing ``eps`` relative to the velocity scales
-    (V0, Omega0, R Omega0); ``rtol`` of the solver (atol = rtol times each state's scale); the
-    scipy ``solver``; ``wall_limit`` [s] of wall time after which the run stops (status
-    "timed_out"). The defaults agree with the set-valued measures within 1 % (tested)."""
+    """Options of the ``regularised`` method. The defaults agree with the set-valued measures
+    within 1 % (tested).
+
+    Parameters
+    ----------
+    eps
+        Smoothing of the set-valued laws relative to the velocity scales (V0, Omega0,
+        R Omega0) [-], in (0, 1).
+    local_error_rtol
+        Bound on the ODE solver's local error estimate per step, relative to each state
+        (atol = local_error_rtol times each state's scale) [-], in (0, 1); formerly ``rtol``
+        (which still works with a `DeprecationWarning`).
+    solver
+        The scipy solver (`SOLVERS`).
+    wall_limit
+        Wall time after which the run stops [s], > 0 (status "timed_out").
+    """
 
     eps: float = 1e-2
-    rtol: float = 1e-6
+    local_error_rtol: float = 1e-6
     solver: str = "LSODA"
     wall_limit: float = math.inf
 
     def __post_init__(self) -> None:
-        for name in ("eps", "rtol"):
+        for name in ("eps", "local_error_rtol"):
             value = as_float(name, getattr(self, name))
             require(0 < value < 1, name, value, "", "must lie in (0, 1)")
             object.__setattr__(self, name, value)
@@ -210,9 +226,8 @@ class RegularisedModel:
 
 class RegularisedIntegrator:
     """The regularised ``model`` from the state (q0, u0) at t = 0, stepped by scipy's solver
-    up to ``t_end`` [s], with the interface of `drillstring.numerics.integrator.Integrator`
-    (records in the kernel's layout every ``settings.record_interval``; columns the analysis
-    does not use are NaN)."""
+    up to ``t_end`` [s], a `drillstring.simulation.stepper.Stepper` (records in the kernel's
+    layout every ``settings.record_interval``; columns the analysis does not use are NaN)."""
 
     def __init__(
         self,
@@ -245,7 +260,12 @@ class RegularisedIntegrator:
             return self.ode.rhs(t, y)
 
         self.solver = SOLVERS[options.solver](
-            fun, 0.0, y0, t_end, rtol=options.rtol, atol=options.rtol * scale
+            fun,
+            0.0,
+            y0,
+            t_end,
+            rtol=options.local_error_rtol,
+            atol=options.local_error_rtol * scale,
         )
         self.channels = Channels(n, m)
         self.interval = settings.record_interval
@@ -258,6 +278,7 @@ class RegularisedIntegrator:
 
     @property
     def t(self) -> float:
+        """Simulated time of the last record written [s]."""
         return self.records_written * self.interval
 
     @property
@@ -266,24 +287,29 @@ class RegularisedIntegrator:
         return self.solver.t / self.steps if self.steps else math.nan
 
     @property
-    def counters(self) -> dict[str, int]:
-        return {
-            "steps": self.steps,
-            "rhs_calls": self.rhs_calls,
-            "nonconverged_steps": 0,
-            "bouncing_steps": self.ode.bouncing,
-            "backward_steps": self.ode.backward,
-            "wall_limit_hit": int(self.timed_out),
-        }
+    def counters(self) -> Counters:
+        """Accepted steps, right-hand-side calls, evaluations with the bit off bottom or
+        turning backwards and whether the wall-time limit ended the run (`Counters`; no
+        certificate, so no ``uncertified_steps``)."""
+        return Counters(
+            steps=self.steps,
+            rhs_calls=self.rhs_calls,
+            bouncing_steps=self.ode.bouncing,
+            backward_steps=self.ode.backward,
+            wall_limit_hit=self.timed_out,
+        )
 
     @property
     def history_capacity(self) -> int:
+        """Accepted steps held in the delay history [-]."""
         return len(self.history.t_end)
 
     def initial_record(self) -> np.ndarray:
+        """The record of the initial state, one row of the kernel's layout."""
         return self._initial
 
     def records_needed(self, duration: float) -> int:
+        """Rows that `advance` may write for ``duration`` [s]."""
         return math.floor(duration / self.interval + 1e-9) + 1
 
     def advance(self, duration: float, out: np.ndarray | None = None) -> np.ndarray:

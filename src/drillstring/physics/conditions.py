@@ -2,16 +2,24 @@
 friction split and the two AST design inputs.
 
 `SCENARIO_FIELDS` lists every scenario field with its SI unit, the unit typed at a rig, its CLI
-flag, its help text and its valid range; `Scenario` (all six fields) and `OperatingConditions`
-(the four that are not parameters of the tool) validate against it, and the study point, the
-stability case and the command line are checked against it by the tests
-(tests/test_problem.py). SI units inside (N, rad/s, N/m; angles in degrees).
+flag, its help text and its valid range; `Scenario` (the one conditions class: all six fields)
+validates against it, and the study point, the stability case and the command line are checked
+against it by the tests (tests/test_problem.py). SI units inside (N, rad/s, N/m; angles in
+degrees). ``OperatingConditions``, the former class of the four operating conditions alone, is
+a deprecated alias of `Scenario` (it warns).
+
+Where the AST design inputs come from (`design_parameters`): lead_angle and K_b are parameters
+of the tool, held by the parameter set; a scenario that gives one (not None) replaces the
+parameter set's value, None keeps it. A parameter set that itself changes one of them from its
+built-in base (a TOML file or an override) together with a scenario that gives a different
+value is an `InputError` naming both: each is set in one place.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+import warnings
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from drillstring.errors import InputError, as_float, closest_key_hint, require
@@ -190,59 +198,19 @@ def _validate(instance: Any) -> None:
 
 
 @dataclass(frozen=True)
-class OperatingConditions:
-    """Scenario inputs of both models that are not parameters of the tool.
-
-    Every value is checked on creation (`InputError` names the field, its value and range).
-
-    Parameters
-    ----------
-    W0
-        Nominal weight on bit W0 = W_s (+ W_bs) - H0 [N] (eq. 53), > 0 (default 192 kN).
-    Omega0
-        Rotary speed imposed by the top drive [rad/s], > 0 (default 80 RPM, ``80 * RPM``).
-    inclination
-        Borehole inclination Theta [deg], in [0, 90]; 0 is vertical (default).
-    Delta
-        Share of the stabilizer normal force acting above the AST [-], in [0, 1], eqs.
-        (22)-(23) (default 1: all above).
-    """
-
-    # (ignores: the SCENARIO defaults of these four fields are numbers; None is only the
-    # default of the design inputs, which take the parameter set's values)
-    W0: float = SCENARIO["W0"].default  # type: ignore[assignment]
-    Omega0: float = SCENARIO["Omega0"].default  # type: ignore[assignment]
-    inclination: float = SCENARIO["inclination"].default  # type: ignore[assignment]
-    Delta: float = SCENARIO["Delta"].default  # type: ignore[assignment]
-
-    def __post_init__(self) -> None:
-        _validate(self)
-
-    @classmethod
-    def from_field_units(
-        cls,
-        wob_kN: float = 192.0,
-        rpm: float = 80.0,
-        inclination_deg: float = 0.0,
-        Delta: float = 1.0,
-    ) -> OperatingConditions:
-        return Scenario.from_field_units(
-            W0=wob_kN, Omega0=rpm, inclination=inclination_deg, Delta=Delta
-        ).conditions
-
-    @property
-    def rpm(self) -> float:
-        """Rotary speed Omega0 in RPM."""
-        return self.Omega0 / RPM
-
-
-@dataclass(frozen=True)
 class Scenario:
     """Every scenario field (`SCENARIO_FIELDS`, SI units): the operating conditions and the AST
-    design inputs.
+    design inputs; the one conditions class of drillstring (``OperatingConditions`` is its
+    deprecated alias).
 
     Every value is checked on creation (`InputError` names the field, its value and range);
-    `from_field_units` takes the units typed at a rig (kN, RPM, deg, kN/m).
+    `from_field_units` takes the units typed at a rig (kN, RPM, deg, kN/m). The four
+    operating conditions come first, in the order of the former ``OperatingConditions``.
+
+    Precedence of the AST design inputs: ``lead_angle`` and ``K_b`` given here replace the
+    parameter set's values; None (default) keeps the parameter set's. Giving one both here and
+    in a parameter set that changes it from its built-in base, with different values, is an
+    `InputError` naming both (`design_parameters`).
 
     Parameters
     ----------
@@ -288,14 +256,59 @@ class Scenario:
         )
 
     @property
-    def conditions(self) -> OperatingConditions:
-        """The operating conditions of this scenario: W0 [N], Omega0 [rad/s], inclination
-        Theta [deg] and Delta [-] (the AST design fields left out)."""
-        return OperatingConditions(
-            W0=self.W0, Omega0=self.Omega0, inclination=self.inclination, Delta=self.Delta
-        )
+    def conditions(self) -> Scenario:
+        """The operating conditions of this scenario alone: W0 [N], Omega0 [rad/s],
+        inclination Theta [deg] and Delta [-], the AST design fields left out (None: a built
+        `Model` holds them in its parameter set)."""
+        if self.lead_angle is None and self.K_b is None:
+            return self
+        return replace(self, lead_angle=None, K_b=None)
+
+    @property
+    def rpm(self) -> float:
+        """Rotary speed Omega0 in RPM."""
+        return self.Omega0 / RPM
 
     @property
     def design(self) -> dict[str, float]:
         """The AST design inputs that override the parameter set."""
         return {k: getattr(self, k) for k in DESIGN_FIELDS if getattr(self, k) is not None}
+
+
+def design_parameters(
+    scenario: Scenario, values: dict[str, float], builtin: dict[str, float], source: str
+) -> dict[str, float]:
+    """The AST design inputs of ``scenario`` that replace those of a parameter set (the
+    precedence rule of `Scenario`): ``values`` are the parameter set's lead_angle [deg] and K_b
+    [N/m], ``builtin`` those of its built-in base, ``source`` its name for messages.
+
+    Raises
+    ------
+    InputError
+        If the parameter set changes a design input from its built-in base and the scenario
+        gives a different value: the message names both.
+    """
+    design = scenario.design
+    for name, value in design.items():
+        own = values[name]
+        if own != builtin[name] and own != value:
+            unit = SCENARIO[name].unit
+            raise InputError(
+                f"{name} is given twice: the parameter set '{source}' sets {name} = {own!r} "
+                f"{unit} and the scenario {name} = {value!r} {unit}; give it in one place (the "
+                f"scenario's {name} replaces the parameter set's; leave it out of the scenario "
+                "to use the parameter set's)"
+            )
+    return design
+
+
+def __getattr__(name: str) -> Any:
+    if name == "OperatingConditions":
+        warnings.warn(
+            "OperatingConditions is deprecated: use Scenario (one class for the operating "
+            "conditions and the AST design; the same four first fields)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return Scenario
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.sparse import csr_array, issparse
 
 from drillstring.errors import require
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.matrices import (
     Matrix,
     condition_number,
@@ -100,7 +100,7 @@ class Model:
     law_names: tuple[str, ...]
     disc_bounds: np.ndarray  #: radius of each Coulomb disc [N]
     params: Parameters
-    conditions: OperatingConditions
+    conditions: Scenario
     stop: StopLaw | None = None  #: the AST's stop law (last column of W), None for none
 
     def __post_init__(self) -> None:
@@ -167,12 +167,12 @@ def negligible_bounds(bounds: np.ndarray, f0: np.ndarray) -> np.ndarray:
     return kept
 
 
-def _disc_bound(params: Parameters, conditions: OperatingConditions) -> float:
+def _disc_bound(params: Parameters, conditions: Scenario) -> float:
     """mu_w F_N, the full stabilizer friction, eqs. (18)-(19)."""
     return params.mu_w * params.normal_force(conditions.inclination)
 
 
-def benchmark(params: Parameters, conditions: OperatingConditions) -> Model:
+def benchmark(params: Parameters, conditions: Scenario) -> Model:
     """The 2-DOF benchmark model, q = [U_b, Phi_b], eq. (3)."""
     M = np.diag([params.M_tot, params.I_tot])
     K = np.diag([0.0, params.C_p])
@@ -195,7 +195,7 @@ def benchmark(params: Parameters, conditions: OperatingConditions) -> Model:
     )
 
 
-def ast(params: Parameters, conditions: OperatingConditions) -> Model:
+def ast(params: Parameters, conditions: Scenario) -> Model:
     """The 3-DOF model with the anti-stall tool, q = [U, U_b, Phi_b], eq. (5).
 
     The spline constraint (4) U - U_b = alpha (Phi - Phi_b) is eliminated (Appendix A): the angle
@@ -266,12 +266,12 @@ def require_regular_mass(model: Model) -> None:
     )
 
 
-MODELS: dict[str, Callable[[Parameters, OperatingConditions], Model]] = {
+MODELS: dict[str, Callable[[Parameters, Scenario], Model]] = {
     "benchmark": benchmark,
     "ast": ast,
 }
 """The two lumped models by name: "benchmark" (the conventional BHA) and "ast" (with the
-anti-stall tool); each builds a `Model` from a `Parameters` and the `OperatingConditions`."""
+anti-stall tool); each builds a `Model` from a `Parameters` and the `Scenario`."""
 
 
 def stiffest_frequency(model: Model) -> float:

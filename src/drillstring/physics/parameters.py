@@ -10,6 +10,7 @@ individual bit constants of the paper.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import warnings
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from drillstring.errors import InputError, as_float, closest_key_hint, require
-from drillstring.physics.conditions import SCENARIO
+from drillstring.physics.conditions import DESIGN_FIELDS, SCENARIO, Scenario, design_parameters
 from drillstring.tomlfile import parse_toml, read_toml
 
 BUILTIN_SETS = ("wildemans2019",)
@@ -417,6 +418,33 @@ def resolve_parameters(params: object) -> Parameters:
         f"params = {params!r} is invalid: give a Parameters, the path of a TOML "
         f"parameter file or a mapping of overrides (symbol -> SI value)"
     )
+
+
+def with_design(params: Parameters, scenario: Scenario) -> Parameters:
+    """``params`` with the AST design inputs (lead_angle [deg], K_b [N/m]) that ``scenario``
+    gives, by the precedence rule of `Scenario`: the scenario's value replaces the parameter
+    set's; None keeps it.
+
+    Raises
+    ------
+    InputError
+        If ``params`` changes a design input from its built-in base (the set its ``name``
+        starts with, else the paper's) and ``scenario`` gives a different value: the message
+        names both (`drillstring.physics.conditions.design_parameters`).
+    """
+    if not scenario.design:
+        return params
+    base = params.name.split("+")[0]
+    builtin = _builtin_design(base if base in BUILTIN_SETS else BUILTIN_SETS[0])
+    values = {k: getattr(params, k) for k in DESIGN_FIELDS}
+    return params.with_values(**design_parameters(scenario, values, builtin, params.name))
+
+
+@functools.cache
+def _builtin_design(base: str) -> dict[str, float]:
+    """lead_angle [deg] and K_b [N/m] of the built-in set ``base``."""
+    document = _builtin_document(base)["parameters"]
+    return {k: document[k]["value"] for k in DESIGN_FIELDS}
 
 
 def parameter_table(params: Parameters, path: str | Path | None = None) -> list[dict[str, str]]:

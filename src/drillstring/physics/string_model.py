@@ -31,7 +31,7 @@ import numpy as np
 from scipy.sparse import coo_array, diags_array
 
 from drillstring.errors import InputError, require
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.matrices import SparseMatrix, lowest_modes, sparse
 from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.parameters import Parameters, load_parameters
@@ -616,7 +616,7 @@ def build(
     n_q = T.shape[1]
     is_angle = np.array([name.startswith("Phi") for name in assembly.q_names])
     inclination = float(WellPath(rig.survey).inclination_at(np.array([rig.length]))[0])
-    conditions = OperatingConditions(
+    conditions = Scenario(
         W0=found.W0, Omega0=rig.Omega0, inclination=min(max(inclination, 0.0), 90.0)
     )
     digest = hashlib.sha256(repr((rig, disc, tool)).encode()).hexdigest()[:12]

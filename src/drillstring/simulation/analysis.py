@@ -69,10 +69,10 @@ import numpy as np
 from drillstring.numerics.integrator import Channels
 from drillstring.physics.models import Model
 from drillstring.simulation.statistics import (
+    INTERVAL_RTOL,
     MIN_EFFECTIVE_SAMPLES,
     MIN_EFFECTIVE_SAMPLES_AT_CAP,
     PERIODIC_RTOL,
-    RTOL,
     available,
     batch_means_interval,
     block_half_width,
@@ -624,13 +624,13 @@ class Trajectory:
     def steady_measures(
         self,
         fixed_duration: bool = False,
-        rtol: float = RTOL,
+        interval_rtol: float = INTERVAL_RTOL,
         at_cap: bool = False,
         decision_only: bool = False,
     ) -> Measures:
         """Measures over the steady window with their intervals (see the module notes);
-        ``rtol``: relative 95 % half-width of ROP and efficiency required to settle;
-        ``at_cap``: the run reached its time cap (see `runner.run`): irregular motion is then
+        ``interval_rtol``: relative 95 % half-width of ROP and efficiency required to settle;
+        ``at_cap``: the run reached its time cap (`runner.solve`): irregular motion is then
         judged without the amplitude-growth test and with MIN_EFFECTIVE_SAMPLES_AT_CAP;
         ``decision_only``: only whether the window settled is wanted (the check after a chunk
         that is not the run's last): an irregular window that fails a test needing no interval
@@ -656,8 +656,10 @@ class Trajectory:
             values = self._per_cycle_rows(cycles)
             period = super_period(values)
             if period:
-                return _reported(self._periodic(starts, values, period, fixed_duration, rtol))
-        return _reported(self._irregular(starts, rtol, at_cap, cycles, decision_only))
+                return _reported(
+                    self._periodic(starts, values, period, fixed_duration, interval_rtol)
+                )
+        return _reported(self._irregular(starts, interval_rtol, at_cap, cycles, decision_only))
 
     def _nearly_steady(self, tail: int, speed_range: float) -> bool:
         """The bit speed over the records from ``tail`` (the second half of the run) varies by

@@ -1,10 +1,10 @@
 """The registry of solution methods: each turns a built model, its nominal solution, an initial
-state, the solver settings and the stopping rule into a stepper with the interface of
-`drillstring.numerics.integrator.Integrator` (``t``, ``dt``, ``advance``, ``records_needed``,
-``initial_record``, ``counters``, ``diverged_at``, ``history_capacity``), which
+state, the solver settings, the stopping rule and its options (a frozen dataclass per method,
+`Method.options`) into a `drillstring.simulation.stepper.Stepper`, which
 `drillstring.simulation.runner.solve` drives to the same `SimulationResult`.
 
-Adding a method is one `Method` entry in `METHODS`.
+Adding a method is one `Method` entry in `METHODS` (tests/test_stepper_protocol.py checks its
+stepper).
 """
 
 from __future__ import annotations
@@ -17,15 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from drillstring.errors import InputError, closest_key_hint
+from drillstring.errors import InputError, closest_key_hint, renamed_key
 from drillstring.numerics.integrator import Integrator, SolverSettings
 from drillstring.physics.models import Model
 from drillstring.physics.nominal import NominalSolution
 from drillstring.simulation.problem import StoppingRule
+from drillstring.simulation.stepper import Stepper
 
 #: (model, nominal, q0, u0, settings, stopping rule, options) -> stepper
 Start = Callable[
-    [Model, NominalSolution, np.ndarray, np.ndarray, SolverSettings, StoppingRule, Any], Any
+    [Model, NominalSolution, np.ndarray, np.ndarray, SolverSettings, StoppingRule, Any], Stepper
 ]
 
 
@@ -45,8 +46,8 @@ class Method:
         How it starts a stepper (a function of model, nominal solution, initial state,
         settings, longest duration [s] and options).
     options
-        The dataclass of its options as "module:name" (imported when used; None: it takes
-        none).
+        The frozen dataclass of its options as "module:name" (imported when used,
+        `options_class`; None: it takes none).
     fixed_step
         True if it steps by `SolverSettings.dt` (the explicit stability limit applies).
     """
@@ -58,22 +59,75 @@ class Method:
     options: str | None = None
     fixed_step: bool = True  #: steps of SolverSettings.dt (the explicit stability limit applies)
 
-    def check_options(self, options: Mapping[str, Any]) -> Any:
-        """The options object of this method from keyword ``options`` (`InputError` for an
-        unknown one, naming the valid ones)."""
-        kind = None
-        if self.options is not None:
-            module, name = self.options.split(":")
-            kind = getattr(importlib.import_module(module), name)
-        valid = [f.name for f in dataclasses.fields(kind)] if kind is not None else []
-        for key in options:
-            if key not in valid:
-                accepted = f"its options are {', '.join(valid)}" if valid else "it takes none"
+    @property
+    def options_class(self) -> type | None:
+        """The frozen dataclass of this method's options (None: it takes none)."""
+        if self.options is None:
+            return None
+        module, name = self.options.split(":")
+        kind: type = getattr(importlib.import_module(module), name)
+        return kind
+
+    @property
+    def option_names(self) -> list[str]:
+        """The fields of this method's options (none: an empty list)."""
+        kind = self.options_class
+        return [f.name for f in dataclasses.fields(kind)] if kind is not None else []
+
+    def resolve_options(
+        self,
+        options: object,
+        keywords: Mapping[str, Any],
+        caller: str = "solve",
+        arguments: tuple[str, ...] = (),
+    ) -> Any:
+        """The options object of this method: ``options`` (an instance of `options_class`, or
+        None) or, as a shortcut, its fields as ``keywords`` (not both).
+
+        Raises
+        ------
+        InputError
+            For options of another type, both forms at once, or a keyword that is neither an
+            option of this method nor an argument of ``caller`` (``arguments``): the message
+            names the keyword and the closest valid one (or the option's new spelling).
+        """
+        kind = self.options_class
+        valid = self.option_names
+        for key in keywords:
+            if key in valid:
+                continue
+            moved = renamed_key(kind, key) if kind is not None else None
+            if moved is not None:
+                continue  # the options class warns and passes it on (or names the new place)
+            elsewhere = [m.name for m in METHODS.values() if key in m.option_names]
+            accepted = (
+                f"the options of method '{self.name}' are {', '.join(valid)}"
+                if valid
+                else f"method '{self.name}' takes no options"
+            )
+            where = (
+                f"; it is an option of method '{elsewhere[0]}' (method='{elsewhere[0]}')"
+                if elsewhere
+                else ""
+            )
+            raise InputError(
+                f"'{key}' is not a known argument of {caller}"
+                + closest_key_hint(key, [*arguments, *valid])
+                + f"{where}; {accepted}"
+            )
+        if options is not None:
+            if kind is None or not isinstance(options, kind):
+                wanted = f"a {kind.__name__}" if kind is not None else "None (it takes none)"
                 raise InputError(
-                    f"option '{key}' is invalid for method '{self.name}': "
-                    f"{accepted}" + closest_key_hint(key, valid)
+                    f"options = {options!r} is invalid for method '{self.name}': give {wanted}"
                 )
-        return kind(**options) if kind is not None else None
+            if keywords:
+                raise InputError(
+                    f"options of method '{self.name}' given twice: as options = {options!r} "
+                    f"and as keywords {', '.join(keywords)}; give one of them"
+                )
+            return options
+        return kind(**keywords) if kind is not None else None
 
 
 def _moreau(
@@ -84,7 +138,7 @@ def _moreau(
     settings: SolverSettings,
     stop: StoppingRule,
     options: None,
-) -> Integrator:
+) -> Stepper:
     return Integrator(model, nominal, q0, u0, settings)
 
 
@@ -96,10 +150,11 @@ def _moreau_python(
     settings: SolverSettings,
     stop: StoppingRule,
     options: None,
-) -> Any:
+) -> Stepper:
     from drillstring.numerics.reference import interpreted
 
-    return interpreted().Integrator(model, nominal, q0, u0, settings)
+    stepper: Stepper = interpreted().Integrator(model, nominal, q0, u0, settings)
+    return stepper
 
 
 def _regularised(
@@ -110,7 +165,7 @@ def _regularised(
     settings: SolverSettings,
     stop: StoppingRule,
     options: Any,
-) -> Any:
+) -> Stepper:
     from drillstring.numerics.regularised import RegularisedIntegrator
 
     return RegularisedIntegrator(model, nominal, q0, u0, settings, stop.longest, options)
@@ -123,13 +178,14 @@ METHODS: dict[str, Method] = {
             "moreau",
             "Moreau midpoint time-stepping of the set-valued laws, compiled "
             "(drillstring.numerics.kernel)",
-            "the reference: converged in dt (docs/theory.md §4)",
+            "the default: converged in dt (docs/theory.md §4)",
             _moreau,
         ),
         Method(
             "moreau-python",
-            "the kernel's own source run by the Python interpreter, uncompiled "
-            "(drillstring.numerics.reference), several hundred times slower",
+            "a debugging backend of 'moreau', not an independent method: the compiled kernel's "
+            "own source run by the Python interpreter (drillstring.numerics.reference), several "
+            "hundred times slower; a disagreement with 'moreau' points at the compiler",
             "equal to 'moreau' to round-off (bit for bit where the compiler keeps the order of "
             "operations)",
             _moreau_python,
@@ -138,7 +194,8 @@ METHODS: dict[str, Method] = {
             "regularised",
             "smoothed laws integrated by a scipy solve_ivp solver "
             "(drillstring.numerics.regularised)",
-            "ROP and efficiency within 1-2 % of 'moreau' at the default eps = 1e-2, rtol = 1e-6",
+            "ROP and efficiency within 1-2 % of 'moreau' at the default eps = 1e-2, "
+            "local_error_rtol = 1e-6",
             _regularised,
             options="drillstring.numerics.regularised:Regularisation",
             fixed_step=False,
@@ -146,9 +203,10 @@ METHODS: dict[str, Method] = {
     )
 }
 """The solution methods by name; the first, "moreau", is the default: "moreau" (Moreau
-midpoint time-stepping of the set-valued laws, compiled), "moreau-python" (the same kernel run
-by the Python interpreter, for checks) and "regularised" (smoothed laws integrated by a scipy
-ODE solver). Each `Method` says what it is and its accuracy against the default."""
+midpoint time-stepping of the set-valued laws, compiled), "moreau-python" (its debugging
+backend: the same kernel source run by the Python interpreter) and "regularised" (smoothed laws
+integrated by a scipy ODE solver, an independent method). Each `Method` says what it is and its
+accuracy against the default."""
 DEFAULT_METHOD = "moreau"
 
 

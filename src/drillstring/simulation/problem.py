@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 
 from drillstring.errors import InputError, as_float, require
-from drillstring.physics.conditions import OperatingConditions, Scenario
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.models import MODELS, Model
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
-from drillstring.physics.parameters import Parameters, resolve_parameters
+from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
@@ -116,14 +116,16 @@ class Problem:
         file's path (a `Path`, a str ending in .toml or naming a file, or a built-in example);
         a rig is kept as a `RigSetup`, and ``params`` must be left out (the rig sets them).
     scenario
-        The operating conditions and AST design (`Scenario`, or `OperatingConditions` for the
-        four conditions alone; None: the defaults, 192 kN and 80 RPM). For a rig, None means
-        its file's top drive; W0 [N] and Omega0 [rad/s] are the top drive's, lead_angle [deg]
-        and K_b [N/m] change its AST, and inclination and Delta must keep their defaults (the
-        survey and the contacts set them).
+        The operating conditions and AST design (`Scenario`; None: the defaults, 192 kN and 80
+        RPM). For a rig, None means its file's top drive; W0 [N] and Omega0 [rad/s] are the
+        top drive's, lead_angle [deg] and K_b [N/m] change its AST, and inclination and Delta
+        must keep their defaults (the survey and the contacts set them).
     params
         The parameter set: a `Parameters`, the path of a TOML file or a mapping of overrides
         (symbol -> SI value); None: the built-in set. Resolved to a `Parameters` on creation.
+        The AST design inputs lead_angle and K_b are set in one place: the scenario's (when not
+        None) replace the parameter set's; a parameter set that changes one from its built-in
+        base together with a scenario giving a different value is an `InputError` naming both.
     perturbation
         Initial axial offset of the bit in units of the characteristic length L* [-] (section
         2.4), any finite number (default: the paper's).
@@ -144,7 +146,7 @@ class Problem:
     """
 
     model: str | Model | Rig | RigSetup | Path = "benchmark"
-    scenario: Scenario | OperatingConditions | None = None
+    scenario: Scenario | None = None
     params: Parameters | str | Path | Mapping[str, Any] | None = None
     perturbation: float = PAPER_PERTURBATION
     initial_state: tuple[Any, Any] | None = None
@@ -181,17 +183,15 @@ class Problem:
                 "a rig file's path)"
             )
         scenario = self.scenario if self.scenario is not None else Scenario()
-        if isinstance(scenario, OperatingConditions):
-            scenario = Scenario(**scenario.__dict__)
         if not isinstance(scenario, Scenario):
-            raise InputError(
-                f"scenario = {scenario!r} is invalid: give a Scenario or OperatingConditions"
-            )
+            raise InputError(f"scenario = {scenario!r} is invalid: give a Scenario")
         object.__setattr__(self, "scenario", scenario)
         if rig is not None:
             rig.check(scenario, self.ast_position)  # every input checked now
         elif not isinstance(self.model, Model):
-            object.__setattr__(self, "params", resolve_parameters(self.params))
+            params = resolve_parameters(self.params)
+            with_design(params, scenario)  # the design inputs given once (InputError)
+            object.__setattr__(self, "params", params)
         number = as_float("perturbation", self.perturbation)
         require(math.isfinite(number), "perturbation", self.perturbation, "", "must be finite")
         object.__setattr__(self, "perturbation", number)
@@ -216,8 +216,7 @@ class Problem:
         scenario = self.scenario
         assert isinstance(scenario, Scenario) and isinstance(self.params, Parameters)
         assert isinstance(self.model, str), "a name of MODELS: checked on creation"
-        params = self.params.with_values(**scenario.design) if scenario.design else self.params
-        return MODELS[self.model](params, scenario.conditions)
+        return MODELS[self.model](with_design(self.params, scenario), scenario.conditions)
 
     def build_rig(self) -> RigModel:
         """The rig's built multi-element model (structure, assembly, contacts and `Model`);

@@ -1,13 +1,16 @@
 """One simulation: `solve` takes a `Problem` (model, scenario, parameters, initial state,
 stopping rule) and a method of `METHODS`, steps it until the limit cycle has settled (or for a
 fixed duration) and returns a `SimulationResult` (trajectory, measures, `Status`, counters).
-`simulate` is the short path: keywords in, `Problem` built, `solve` called. The methods
-are listed in `drillstring.simulation.methods.METHODS`."""
+`solve` is the one way to run; `simulate` is its documented shortcut (keywords in, `Problem`
+built, `solve` called), and `build_model` only builds a model (to inspect it, or to solve it
+as ``solve(Problem(model))``). The methods are listed in
+`drillstring.simulation.methods.METHODS`."""
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
+import inspect
 import json
 import math
 import numbers
@@ -21,7 +24,8 @@ import numpy as np
 
 from drillstring import reporting
 from drillstring._version import __version__
-from drillstring.errors import InputError, closest_key_hint, require
+from drillstring.errors import InputError, closest_key_hint, renamed_key, require
+from drillstring.numerics.counters import Counters
 from drillstring.numerics.integrator import (
     MIN_STEPS_PER_PERIOD,
     SolverSettings,
@@ -29,7 +33,7 @@ from drillstring.numerics.integrator import (
     default_dt,
     stability_limit,
 )
-from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
+from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.models import MODELS, Model, require_regular_mass, stiffest_frequency
 from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
@@ -90,7 +94,8 @@ class SimulationResult:
     status
         The outcome (`Status`); `Status.OK` is the only valid one.
     counters
-        Step counters of the integrator (steps, stuck and bouncing steps, iterations, ...).
+        Step counters of the method's stepper over the whole run (`Counters`: steps,
+        uncertified, bouncing and backward steps, iterations, ...).
     diverged_at
         Simulated time at which the run diverged [s], or None.
     duration
@@ -119,7 +124,7 @@ class SimulationResult:
     trajectory: Trajectory
     measures: Measures
     status: Status
-    counters: dict[str, int | float]  #: see `Integrator.counters`
+    counters: Counters  #: the stepper's, over the whole run
     diverged_at: float | None
     duration: float
     wall_time: float
@@ -194,7 +199,7 @@ class SimulationResult:
             "efficiency_ci": self.measures.efficiency_ci,
             "effective_samples": self.measures.effective_samples,
             "settled": self.measures.settled,
-            "rtol": self.accuracy.rtol,
+            "rtol": self.accuracy.interval_rtol,
             "window_s": [self.measures.t_start, self.measures.t_end],
             "dt_s": self.dt,
             "duration_s": self.duration,
@@ -204,7 +209,7 @@ class SimulationResult:
             "delta": c.Delta,
             "lead_angle_deg": p.lead_angle,
             "spring_stiffness_kN_per_m": p.K_b / 1e3,
-            "counters": self.counters,
+            "counters": self.counters.as_dict(),
             "window_counters": self.window_counters,
             "diverged_at_s": self.diverged_at,
             "settings": asdict(self.settings),
@@ -260,27 +265,31 @@ def input_hash(
 
 def build_model(
     model: str = "benchmark",
-    conditions: OperatingConditions | None = None,
+    scenario: Scenario | None = None,
     params: Parameters | None = None,
     lead_angle: float | None = None,
     K_b: float | None = None,
 ) -> Model:
-    """Model ``model`` ("benchmark" or "ast") for ``conditions`` and ``params`` with the AST
-    design inputs overridden where given.
+    """Model ``model`` ("benchmark" or "ast") for ``scenario`` and ``params``: a helper that
+    builds a model to inspect it (matrices, laws, nominal solution). It does not run: a run is
+    ``drillstring.solve(Problem(...))`` (or `simulate`), and a built model is solved as
+    ``solve(Problem(model))``.
 
     Parameters
     ----------
     model
         "benchmark" (the conventional BHA) or "ast" (with the anti-stall tool).
-    conditions
-        W0 [N], Omega0 [rad/s], inclination [deg] and Delta [-]; None: the defaults (192 kN,
-        80 RPM, vertical, Delta = 1).
+    scenario
+        The `Scenario` (W0 [N], Omega0 [rad/s], inclination [deg], Delta [-] and the AST
+        design); None: the defaults (192 kN, 80 RPM, vertical, Delta = 1).
     params
         The parameter set; None: the built-in set (`load_parameters`).
     lead_angle
-        AST lead angle beta [deg], in (0, 90); None: the parameter set's.
+        AST lead angle beta [deg], in (0, 90), a shortcut for the scenario's; None: the
+        scenario's, else the parameter set's.
     K_b
-        AST spring stiffness [N/m], > 0; None: the parameter set's.
+        AST spring stiffness [N/m], > 0, a shortcut for the scenario's; None: the
+        scenario's, else the parameter set's.
 
     Returns
     -------
@@ -290,10 +299,20 @@ def build_model(
     Raises
     ------
     InputError
-        If a value is outside its valid range.
+        If a value is outside its valid range, or a design input is given twice with
+        different values (here and in the scenario, or in the scenario and a parameter set
+        that changes it: see `Scenario`).
     """
-    conditions = conditions if conditions is not None else OperatingConditions()
-    scenario = Scenario(**asdict(conditions), lead_angle=lead_angle, K_b=K_b)
+    scenario = scenario if scenario is not None else Scenario()
+    shortcut = {k: v for k, v in (("lead_angle", lead_angle), ("K_b", K_b)) if v is not None}
+    for name, value in shortcut.items():
+        given = getattr(scenario, name)
+        if given is not None and given != value:
+            raise InputError(
+                f"{name} is given twice: {name} = {value!r} and the scenario's {name} = "
+                f"{given!r}; give it in one place"
+            )
+    scenario = replace(scenario, **shortcut) if shortcut else scenario
     return Problem(model, scenario, params).build()
 
 
@@ -305,7 +324,7 @@ def resolve_settings(settings: object, dt: object = None) -> SolverSettings:
     elif isinstance(settings, Mapping):
         valid = [f.name for f in dataclasses.fields(SolverSettings)]
         for key in settings:
-            if key not in valid:
+            if key not in valid and renamed_key(SolverSettings, str(key)) is None:
                 raise InputError(
                     f"settings key {key!r} is invalid: choose from "
                     f"{', '.join(valid)}" + closest_key_hint(str(key), valid)
@@ -314,7 +333,7 @@ def resolve_settings(settings: object, dt: object = None) -> SolverSettings:
     elif not isinstance(settings, SolverSettings):
         raise InputError(
             f"settings = {settings!r} is invalid: give a SolverSettings or a "
-            "mapping of its fields (dt, tol, max_iter, record_interval, ...)"
+            "mapping of its fields (dt, sweep_change_tol, max_iter, record_interval, ...)"
         )
     return replace(settings, dt=_python_number(dt)) if dt is not None else settings
 
@@ -343,13 +362,15 @@ def simulate(
     perturbation: float = PAPER_PERTURBATION,
     accuracy: Accuracy | None = None,
     method: str = DEFAULT_METHOD,
-    **options: Any,
+    options: Any = None,
+    **option_keywords: Any,
 ) -> SimulationResult:
     """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
     with an axial perturbation of the bit, section 2.4).
 
-    The short path from keywords: this builds a `Problem` and calls `solve`. The scenario
-    fields are those of `drillstring.physics.conditions.SCENARIO_FIELDS`.
+    A documented shortcut to `solve`, nothing more: the keywords build a `Scenario`, a
+    `StoppingRule` and a `Problem`, and ``solve(problem, method, settings=..., options=...)``
+    runs it. The scenario fields are those of `drillstring.physics.conditions.SCENARIO_FIELDS`.
 
     Parameters
     ----------
@@ -373,6 +394,9 @@ def simulate(
         AST's).
     K_b
         AST spring stiffness [N/m], > 0; None: the parameter set's (for a rig: its AST's).
+        Given here, it replaces the parameter set's; a ``params`` that itself changes K_b (or
+        lead_angle) from the built-in value together with a different value here is an
+        `InputError` naming both (the precedence rule of `Scenario`).
     params
         A `Parameters`, the path of a TOML parameter file or a mapping of overrides
         (symbol -> SI value); None: the built-in set.
@@ -381,7 +405,7 @@ def simulate(
         stop as soon as the averages have settled to the tolerance of ``accuracy``.
     dt
         Step size [s], > 0; None: `default_dt` for the model. A ``dt`` coarser than
-        `accurate_dt` is refused unless ``accuracy`` allows it.
+        `accurate_dt` is refused unless ``settings`` allow it (``allow_coarse_step``).
     max_duration
         Longest simulated time of an automatic stop [s], > 0 (default 6000 s).
     settings
@@ -389,12 +413,18 @@ def simulate(
     perturbation
         Initial axial offset of the bit in units of L* [-] (section 2.4).
     accuracy
-        Tolerance of the averages (`Accuracy`: relative 95 % half-width of ROP and efficiency)
-        and the rule for a user-given ``dt``; None: the defaults.
+        Tolerance of the averages (`Accuracy`: ``interval_rtol``, the relative 95 % half-width
+        of ROP and efficiency); None: the defaults.
     method
-        An entry of `METHODS`: "moreau" (default), "moreau-python" or "regularised".
-    **options
-        The method's options (see `METHODS`; "moreau" takes none).
+        An entry of `METHODS`: "moreau" (default), "moreau-python" (its debugging backend) or
+        "regularised".
+    options
+        The method's options object (`Method.options_class`, e.g. a
+        `drillstring.numerics.regularised.Regularisation`); None: its defaults.
+    **option_keywords
+        The method's option fields as keywords instead of ``options`` (e.g. ``eps=1e-3`` for
+        "regularised"; "moreau" takes none). Any other keyword is an `InputError` naming it and
+        the closest argument or option.
 
     Returns
     -------
@@ -413,6 +443,8 @@ def simulate(
     >>> result = ds.simulate("ast", W0=192e3, Omega0=80 * ds.RPM, duration=40.0)
     >>> result.ok, result.rop * 3600  # ROP [m/h]
     """
+    entry = get_method(method)
+    chosen = entry.resolve_options(options, option_keywords, "simulate", SIMULATE_ARGUMENTS)
     rig = None if isinstance(model, str) and model in MODELS else as_rig_setup(model)
     if rig is not None and (W0 is None or Omega0 is None):
         top = rig.top_drive()
@@ -435,38 +467,20 @@ def simulate(
             accuracy=accuracy if accuracy is not None else Accuracy(),
         ),
     )
-    return solve(problem, method, settings=resolve_settings(settings, dt), **options)
+    return solve(problem, method, settings=resolve_settings(settings, dt), options=chosen)
 
 
-def run(
-    model: Model,
-    settings: SolverSettings | Mapping[str, Any] | None = None,
-    duration: float | None = None,
-    max_duration: float = MAX_DURATION,
-    perturbation: float = PAPER_PERTURBATION,
-    accuracy: Accuracy | None = None,
-    method: str = DEFAULT_METHOD,
-    **options: Any,
-) -> SimulationResult:
-    """Simulate a built `Model` (e.g. a rig's multi-element model) from its perturbed nominal
-    state: `solve` of the `Problem` on it, with the stopping rule of `simulate`."""
-    problem = Problem(
-        model,
-        perturbation=perturbation,
-        stop=StoppingRule(
-            duration=duration,
-            max_duration=max_duration,
-            accuracy=accuracy if accuracy is not None else Accuracy(),
-        ),
-    )
-    return solve(problem, method, settings=settings, **options)
+#: the arguments of `simulate` and `solve` (candidates of the hint for an unknown keyword)
+SIMULATE_ARGUMENTS = tuple(
+    name for name in inspect.signature(simulate).parameters if name != "option_keywords"
+)
 
 
 def _analyse(
     model: Model,
     records: RunRecords | np.ndarray,
     fixed_duration: bool,
-    rtol: float,
+    interval_rtol: float,
     decision_only: bool = False,
 ) -> tuple[Trajectory, Measures]:
     """Trajectory of the finite records so far and its steady measures; ``records``: the run's
@@ -483,7 +497,9 @@ def _analyse(
     if len(trajectory.records) < 4:
         return trajectory, Measures.invalid()
     return trajectory, trajectory.steady_measures(
-        fixed_duration=fixed_duration, rtol=rtol, decision_only=decision_only
+        fixed_duration=fixed_duration,
+        interval_rtol=interval_rtol,
+        decision_only=decision_only,
     )
 
 
@@ -507,9 +523,10 @@ def is_stalled(model: Model, measures: Measures, V0: float) -> bool:
     )
 
 
-def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
+def check_step(model: Model, dt: float, allow_coarse_step: bool = False) -> bool:
     """Whether a user-given step ``dt`` [s] is coarser than `accurate_dt` (then refused unless
-    ``accuracy.allow_coarse_step``); it must lie below the stability limit in any case."""
+    ``allow_coarse_step``, `SolverSettings.allow_coarse_step`); it must lie below the stability
+    limit in any case."""
     limit = stability_limit(model)
     require(
         dt < limit,
@@ -524,7 +541,7 @@ def check_step(model: Model, dt: float, accuracy: Accuracy) -> bool:
     largest = accurate_dt(model)
     coarse = dt > largest
     require(
-        not coarse or accuracy.allow_coarse_step,
+        not coarse or allow_coarse_step,
         "dt",
         dt,
         "s",
@@ -541,10 +558,12 @@ def solve(
     method: str = DEFAULT_METHOD,
     *,
     settings: SolverSettings | Mapping[str, Any] | None = None,
-    **options: Any,
+    options: Any = None,
+    **option_keywords: Any,
 ) -> SimulationResult:
-    """Solve ``problem`` with the method called ``method`` and the solver ``settings``; every
-    method returns the same `SimulationResult`.
+    """Solve ``problem`` with the method called ``method`` and the solver ``settings``: the one
+    way to run (`simulate` is its shortcut from keywords). Every method returns the same
+    `SimulationResult`, stepping through a `drillstring.simulation.stepper.Stepper`.
 
     Parameters
     ----------
@@ -552,13 +571,16 @@ def solve(
         What is to be solved: model, scenario, parameters, initial state, stopping rule.
     method
         An entry of `METHODS`: "moreau" (default, the event-free Moreau time-stepping of the
-        set-valued laws), "moreau-python" (the same in Python, for checks) or "regularised"
-        (smoothed laws, an ODE solver).
+        set-valued laws), "moreau-python" (its debugging backend: the same kernel source run
+        by the interpreter) or "regularised" (smoothed laws, an ODE solver).
     settings
         A `SolverSettings` or a mapping of its fields (step size [s], tolerances, record
-        interval [s], ...); None: the defaults.
-    **options
-        The method's options as keywords (see `METHODS`).
+        interval [s], allow_coarse_step, ...); None: the defaults.
+    options
+        The method's options object (`Method.options_class`); None: its defaults.
+    **option_keywords
+        The method's option fields as keywords instead of ``options``; any other keyword is an
+        `InputError` naming it and the closest valid one.
 
     Returns
     -------
@@ -574,7 +596,7 @@ def solve(
     if not isinstance(problem, Problem):
         raise InputError(f"problem = {problem!r} is invalid: give a drillstring.Problem")
     entry = get_method(method)
-    chosen = entry.check_options(options)
+    chosen = entry.resolve_options(options, option_keywords, "solve", SOLVE_ARGUMENTS)
     settings = resolve_settings(settings)
     rig = problem.build_rig() if isinstance(problem.model, RigSetup) else None
     model = rig.model if rig is not None else problem.build()
@@ -584,8 +606,10 @@ def solve(
     accuracy = stop.accuracy
     coarse_step = False
     if entry.fixed_step:
-        coarse_step = settings.dt is not None and check_step(model, settings.dt, accuracy)
-        dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_rtol)
+        coarse_step = settings.dt is not None and check_step(
+            model, settings.dt, settings.allow_coarse_step
+        )
+        dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_error_rtol)
         require(
             longest / dt <= MAX_STEPS,
             "duration",
@@ -629,7 +653,7 @@ def solve(
         )
         # before the last chunk only a settled window ends the run: its measures are kept
         trajectory, measures = _analyse(
-            model, buffer, stop.fixed, accuracy.rtol, decision_only=not last
+            model, buffer, stop.fixed, accuracy.interval_rtol, decision_only=not last
         )
         if last or measures.settled:
             break
@@ -641,20 +665,20 @@ def solve(
         and len(buffer.records) >= 4
     ):
         # at the time cap: judge the averages alone (docs/theory.md §5, irregular motion)
-        measures = trajectory.steady_measures(rtol=accuracy.rtol, at_cap=True)
+        measures = trajectory.steady_measures(interval_rtol=accuracy.interval_rtol, at_cap=True)
     counters = stepper.counters
     # bouncing and backward rotation count inside the averaging window; the rest over the run
-    judged = {
-        **counters,
-        "bouncing_steps": measures.window_bouncing_steps,
-        "backward_steps": measures.window_backward_steps,
-    }
+    judged = replace(
+        counters,
+        bouncing_steps=measures.window_bouncing_steps,
+        backward_steps=measures.window_backward_steps,
+    )
     # a fixed duration is a complete request: its averages are the result, settled or not
     # (`SimulationResult.note` says so); only the automatic rule fails at its cap
     status = status_of(
         judged,
-        stepper.diverged_at is not None,
-        measures.settled or stop.fixed,
+        diverged=stepper.diverged_at is not None,
+        settled=measures.settled or stop.fixed,
         coarse_step=coarse_step,
         stalled=is_stalled(model, measures, nominal.V0),
         too_short=stop.fixed and not math.isfinite(measures.rop),
@@ -678,3 +702,6 @@ def solve(
         accuracy=accuracy,
         rig=rig,
     )
+
+
+SOLVE_ARGUMENTS = ("problem", "method", "settings", "options")  #: see `SIMULATE_ARGUMENTS`

@@ -16,12 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
-from drillstring.errors import require, require_number
+from drillstring.errors import renamed, require, require_number
 
 #: two-sided confidence level of every interval
 CONFIDENCE = 0.95
-#: default relative 95 % half-width of ROP and efficiency at which a run stops
-RTOL = 5e-3
+#: default bound on the relative 95 % half-width of ROP and efficiency at which a run stops
+#: (`Accuracy.interval_rtol`)
+INTERVAL_RTOL = 5e-3
 #: batches of a window for its interval (batch means: a deterministic pattern within a few
 #: cycles, such as a near super-period, averages out inside each batch)
 BATCHES = 20
@@ -46,35 +47,35 @@ REPEATS = 2
 PERIODIC_RTOL = 2e-3
 
 
+@renamed(
+    {"rtol": "interval_rtol"},
+    moved={"allow_coarse_step": "SolverSettings(allow_coarse_step=...) (settings=...)"},
+)
 @dataclass(frozen=True)
 class Accuracy:
-    """How accurate a run must be.
+    """How accurate the averages of a run must be (the stopping rule's tolerance).
 
-    rtol: relative 95 % half-width of ROP and efficiency below which irregular motion counts as
-        settled (periodic motion: the spread between the averages of successive super-periods).
-    allow_coarse_step: accept a user-given dt coarser than
-        `drillstring.numerics.integrator.accurate_dt`; the run then has status
-        "coarse_step" (never "ok").
+    Parameters
+    ----------
+    interval_rtol
+        Bound on the relative 95 % half-width of ROP and efficiency below which irregular
+        motion counts as settled (periodic motion: the spread between the averages of
+        successive super-periods) [-], in [1e-6, 0.5]; formerly ``rtol`` (which still works
+        with a `DeprecationWarning`). ``allow_coarse_step``, formerly here, is a field of
+        `drillstring.numerics.integrator.SolverSettings` (the old keyword is an `InputError`
+        naming it).
     """
 
-    rtol: float = RTOL
-    allow_coarse_step: bool = False
+    interval_rtol: float = INTERVAL_RTOL
 
     def __post_init__(self) -> None:
-        require_number("rtol", self.rtol)
+        require_number("interval_rtol", self.interval_rtol)
         require(
-            math.isfinite(self.rtol) and 1e-6 <= self.rtol <= 0.5,
-            "rtol",
-            self.rtol,
+            math.isfinite(self.interval_rtol) and 1e-6 <= self.interval_rtol <= 0.5,
+            "interval_rtol",
+            self.interval_rtol,
             "",
             "the relative tolerance of the averages must lie in [1e-6, 0.5]",
-        )
-        require(
-            isinstance(self.allow_coarse_step, bool),
-            "allow_coarse_step",
-            self.allow_coarse_step,
-            "",
-            "must be True or False",
         )
 
 

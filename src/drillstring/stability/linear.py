@@ -38,7 +38,7 @@ from scipy.optimize import brentq, least_squares
 
 from drillstring.errors import InputError, require
 from drillstring.numerics.integrator import SolverSettings
-from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
+from drillstring.physics.conditions import SCENARIO, Scenario
 from drillstring.physics.matrices import dense
 from drillstring.physics.models import Model, require_regular_mass
 from drillstring.physics.nominal import (
@@ -368,9 +368,7 @@ class StabilityCase:
                 K_b=self.K_b,
             )
             return replace(self.rig, tool=self.model == "ast").build(scenario).model
-        conditions = OperatingConditions(
-            W0=W0, Omega0=Omega0, inclination=self.inclination, Delta=self.Delta
-        )
+        conditions = Scenario(W0=W0, Omega0=Omega0, inclination=self.inclination, Delta=self.Delta)
         return build_model(self.model, conditions, self.params, self.lead_angle, self.K_b)
 
 
@@ -763,8 +761,8 @@ def check_against_simulation(
     c = result.counters
     smooth = (
         result.status != "diverged"
-        and c["bouncing_steps"] == 0
-        and c["backward_steps"] == 0
+        and c.bouncing_steps == 0
+        and c.backward_steps == 0
         and bool(np.all(tr.bit_axial_speed > 0))
         and bool(np.all(tr.bit_speed > 0))
         and bool(np.all(tr.depth_of_cut[1:] > 0))

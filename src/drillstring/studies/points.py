@@ -251,7 +251,7 @@ def run_point(
     values.update(duration=float(result.duration), wall_time=result.wall_time)
     if result.rig is not None:
         values.update(speed_ranges(result.rig, result.trajectory, m))
-    return PointResult(result.status, values, dict(result.counters))
+    return PointResult(result.status, values, result.counters.as_dict())
 
 
 class PointFunction(Protocol):
