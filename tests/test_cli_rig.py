@@ -46,13 +46,17 @@ def test_simulate_rig_takes_the_ast_design_and_the_step_target(capsys) -> None:
     assert free["lead_angle_deg"] == 30.0 and free["spring_stiffness_kN_per_m"] == 1000.0
     assert locked["lead_angle_deg"] == 45.0  # the file's: a locked tool has no spline
     for summary, tool in ((locked, False), (free, True)):
-        assert summary["settings"]["step_rtol"] == 0.01
+        assert summary["settings"]["step_error_rtol"] == 0.01
         built = RigSetup(load_rig("paper_equivalent"), tool=tool).build(
             ds.Scenario(W0=192e3, Omega0=80 * 2 * math.pi / 60, lead_angle=30.0, K_b=1e6)
         )
         assert summary["dt_s"] == default_dt(built.model, 0.01)
     direct = ds.simulate(
-        "paper_equivalent", lead_angle=30.0, K_b=1e6, duration=2.0, settings={"step_rtol": 0.01}
+        "paper_equivalent",
+        lead_angle=30.0,
+        K_b=1e6,
+        duration=2.0,
+        settings={"step_error_rtol": 0.01},
     ).summary()
     code, out, _ = run(
         capsys, "rig", "simulate", "paper_equivalent", "--model", "ast", *design, *options

@@ -331,10 +331,10 @@ def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, ta
         scale = np.max(np.abs(want[:, columns]))
         difference = np.max(np.abs(got[:, columns] - want[:, columns]))
         assert difference <= bound * scale, f"{quantity}: {difference:.3g} {unit}"
-    assert factorised.counters["uncertified_steps"] == 0
-    assert factorised.counters == block.counters | {
-        "max_residual": factorised.counters["max_residual"]
-    }
+    assert factorised.counters.uncertified_steps == 0
+    assert factorised.counters == dataclasses.replace(
+        block.counters, max_residual=factorised.counters.max_residual
+    )
 
 
 def _spd_of_pattern(n: int, edges: list[tuple[int, int]], seed: int) -> np.ndarray:

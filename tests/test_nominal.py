@@ -16,7 +16,7 @@ from drillstring.physics.nominal import initial_state, nominal_residual, nominal
     "W0, rpm, inclination, Delta", [(192e3, 80, 0, 1), (171e3, 50, 45, 0), (225e3, 150, 90, 0.3)]
 )
 def test_nominal_solution_has_zero_residual(name, W0, rpm, inclination, Delta) -> None:
-    model = ds.build_model(name, ds.OperatingConditions(W0, rpm * ds.RPM, inclination, Delta))
+    model = ds.build_model(name, ds.Scenario(W0, rpm * ds.RPM, inclination, Delta))
     nominal = nominal_solution(model)
     for t in (0.0, 7.3, 1000.0):
         residual = nominal_residual(model, nominal, t)
@@ -26,7 +26,7 @@ def test_nominal_solution_has_zero_residual(name, W0, rpm, inclination, Delta) -
 @pytest.mark.parametrize("inclination", [0.0, 90.0])
 def test_corrected_eq32_for_V0(inclination) -> None:
     p = ds.load_parameters()
-    conditions = ds.OperatingConditions(W0=200e3, Omega0=60 * ds.RPM, inclination=inclination)
+    conditions = ds.Scenario(W0=200e3, Omega0=60 * ds.RPM, inclination=inclination)
     V0s = [nominal_solution(ds.build_model(name, conditions)).V0 for name in ("benchmark", "ast")]
     V0 = V0s[0]
     x = V0 / (conditions.Omega0 * p.R)
@@ -42,7 +42,7 @@ def test_corrected_eq32_for_V0(inclination) -> None:
 
 def test_nominal_forces_and_offsets() -> None:
     p = ds.load_parameters()
-    model = ds.build_model("ast", ds.OperatingConditions(inclination=90.0, Delta=0.25))
+    model = ds.build_model("ast", ds.Scenario(inclination=90.0, Delta=0.25))
     nominal = nominal_solution(model)
     assert nominal.lam[0] == -p.W_f
     assert nominal.lam[1] == pytest.approx(-p.wearflat_arm * p.W_f)

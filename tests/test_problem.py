@@ -21,6 +21,7 @@ import typer
 
 import drillstring as ds
 from drillstring.numerics import kernel
+from drillstring.numerics.counters import Counters
 from drillstring.numerics.integrator import Integrator
 from drillstring.numerics.reference import interpreted
 from drillstring.numerics.regularised import DelayHistory, RegularisedModel
@@ -98,7 +99,7 @@ def test_regularised_method_agrees_with_the_set_valued_measures() -> None:
     reference = ds.solve(problem)
     result = ds.solve(problem, method="regularised")
     assert result.method == "regularised" and result.options.eps == 1e-2
-    assert result.counters["steps"] > 0 and result.counters["rhs_calls"] >= result.counters["steps"]
+    assert result.counters.steps > 0 and result.counters.rhs_calls >= result.counters.steps
     assert result.duration == pytest.approx(20.0)
     assert result.measures.rop == pytest.approx(reference.measures.rop, rel=0.01)
     assert result.measures.efficiency == pytest.approx(reference.measures.efficiency, rel=0.01)
@@ -114,7 +115,7 @@ def test_regularised_wall_limit_stops_with_its_status() -> None:
 def test_regularised_model_balances_the_nominal_motion() -> None:
     """On the nominal motion the regularised laws (eps -> 0) give the set-valued nominal forces,
     so the accelerations vanish and the delayed depth of cut is d0."""
-    model = ds.build_model("ast", ds.OperatingConditions(inclination=90.0))
+    model = ds.build_model("ast", ds.Scenario(inclination=90.0))
     nominal = nominal_solution(model)
     ode = RegularisedModel(model, nominal, eps=1e-4)
     t = 0.5 * nominal.delay  # the delayed instant lies before t = 0: the nominal history
@@ -151,15 +152,27 @@ def test_unknown_method_and_options_are_refused_naming_the_valid_ones() -> None:
     ):
         ds.solve(ds.Problem(), method="moreua")
     with pytest.raises(
-        ds.InputError, match="option 'eps' is invalid for method 'moreau': it takes none"
+        ds.InputError,
+        match=r"^'eps' is not a known argument of simulate; it is an option of method "
+        r"'regularised' \(method='regularised'\); method 'moreau' takes no options$",
     ):
         ds.simulate("benchmark", eps=0.1)
     with pytest.raises(
         ds.InputError,
-        match="option 'rtl' is invalid for method 'regularised': "
-        "its options are eps, rtol, solver, wall_limit",
+        match=r"^'rtl' is not a known argument of simulate; the options of method "
+        r"'regularised' are eps, local_error_rtol, solver, wall_limit$",
     ):
         ds.simulate("benchmark", method="regularised", rtl=1e-6)
+    with pytest.raises(
+        ds.InputError,
+        match=r"^'lead_angel' is not a known argument of simulate \(did you mean "
+        r"'lead_angle'\?\); method 'moreau' takes no options$",
+    ):
+        ds.simulate("ast", lead_angel=30)
+    with pytest.raises(
+        ds.InputError, match=r"^'setings' is not a known argument of solve \(did you mean "
+    ):
+        ds.solve(ds.Problem(), setings={})
     with pytest.raises(ds.InputError, match=r"eps = 2\.0 is invalid: must lie in"):
         ds.simulate("benchmark", method="regularised", eps=2.0)
     with pytest.raises(ds.InputError, match="problem = 'ast' is invalid"):
@@ -248,24 +261,42 @@ def test_statuses_of_the_theory_table_are_members() -> None:
 
 
 def test_status_precedence_follows_the_member_order() -> None:
-    clean = {"nonconverged_steps": 0, "bouncing_steps": 0, "backward_steps": 0}
-    assert status_of(clean, False, True) is ds.Status.OK
-    assert status_of(clean, False, False) is ds.Status.UNSETTLED
+    clean = Counters(steps=10, uncertified_steps=0)
+    assert status_of(clean) is ds.Status.OK
+    assert status_of(clean, settled=False) is ds.Status.UNSETTLED
     assert (
-        status_of({**clean, "bouncing_steps": 2, "backward_steps": 1}, False, False)
+        status_of(dataclasses.replace(clean, bouncing_steps=2, backward_steps=1), settled=False)
         is ds.Status.BIT_BOUNCING
     )
-    assert status_of({**clean, "nonconverged_steps": 1}, True, True) is ds.Status.DIVERGED
-    assert status_of(clean, False, True, wall_limit_hit=True) is ds.Status.TIMED_OUT
-    assert status_of({**clean, "history_misses": 1}, False, True) is ds.Status.BACKWARD_ROTATION
+    assert (
+        status_of(dataclasses.replace(clean, uncertified_steps=1), diverged=True)
+        is ds.Status.DIVERGED
+    )
+    assert status_of(dataclasses.replace(clean, wall_limit_hit=True)) is ds.Status.TIMED_OUT
+    assert status_of(dataclasses.replace(clean, history_misses=1)) is ds.Status.BACKWARD_ROTATION
+    assert status_of(Counters(steps=10)) is ds.Status.OK  # None: not counted, not a failure
+
+    # each status from one typed field or flag, in the order of the members
+    causes = {
+        ds.Status.DIVERGED: ({}, {"diverged": True}),
+        ds.Status.NONCONVERGED: ({"uncertified_steps": 1}, {}),
+        ds.Status.TIMED_OUT: ({"wall_limit_hit": True}, {}),
+        ds.Status.COARSE_STEP: ({}, {"coarse_step": True}),
+        ds.Status.STALLED: ({}, {"stalled": True}),
+        ds.Status.BIT_BOUNCING: ({"bouncing_steps": 1}, {}),
+        ds.Status.BACKWARD_ROTATION: ({"backward_steps": 1}, {}),
+        ds.Status.TOO_SHORT: ({}, {"too_short": True}),
+        ds.Status.UNSETTLED: ({}, {"settled": False}),
+    }
+    assert [*causes, ds.Status.OK] == list(SIMULATION_STATUSES)
+    assert list(SIMULATION_STATUSES) == [s for s in ds.Status if s in SIMULATION_STATUSES]
 
     def status_with(*statuses: ds.Status) -> ds.Status:
-        triggers = {s.triggers[-1] for s in statuses}
-        counters = {**clean, **{t: 1 for t in triggers - {"diverged", "unsettled"}}}
-        return status_of(counters, "diverged" in triggers, "unsettled" not in triggers)
+        fields = {k: v for s in statuses for k, v in causes[s][0].items()}
+        flags = {k: v for s in statuses for k, v in causes[s][1].items()}
+        return status_of(dataclasses.dataclasses.replace(clean, **fields), **flags)
 
-    triggered = [s for s in SIMULATION_STATUSES if s.triggers]
-    for earlier, later in itertools.pairwise(triggered):
+    for earlier, later in itertools.pairwise(causes):
         assert status_with(earlier) is earlier
         assert status_with(earlier, later) is earlier
 
@@ -323,8 +354,11 @@ def test_settings_accepts_solver_settings_or_a_mapping() -> None:
     "settings, message",
     [
         ("fast", "settings = 'fast' is invalid: give a SolverSettings or a mapping"),
-        ({"tolerance": 1e-8}, "settings key 'tolerance' is invalid: choose from dt, tol"),
-        ({"tol": "small"}, "tol = 'small' is invalid: must be a number"),
+        (
+            {"tolerance": 1e-8},
+            "settings key 'tolerance' is invalid: choose from dt, sweep_change_tol",
+        ),
+        ({"sweep_change_tol": "small"}, "sweep_change_tol = 'small' is invalid: must be a number"),
     ],
 )
 def test_bad_settings_name_the_argument(settings, message) -> None:
@@ -366,8 +400,8 @@ def test_numpy_scalars_are_numbers() -> None:
 # The scenario, defined once --------------------------------------------------------------------
 def test_scenario_dataclass_holds_the_spec_fields_in_order() -> None:
     assert [f.name for f in dataclasses.fields(ds.Scenario)] == [f.name for f in SCENARIO_FIELDS]
-    conditions = {f.name for f in dataclasses.fields(ds.OperatingConditions)}
-    assert conditions == set(SCENARIO) - set(DESIGN_FIELDS)
+    conditions = {k for k, v in dataclasses.asdict(ds.Scenario(K_b=1e6).conditions).items() if v}
+    assert conditions == set(SCENARIO) - set(DESIGN_FIELDS) - {"inclination"}
     for spec in SCENARIO_FIELDS:
         assert getattr(ds.Scenario(), spec.name) == spec.default
 

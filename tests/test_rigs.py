@@ -15,14 +15,15 @@ from scipy.optimize import brentq
 from drillstring.errors import InputError
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics import string_model as sm
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.models import ast, benchmark
 from drillstring.physics.nominal import nominal_residual, nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 from drillstring.physics.rig import EXAMPLES, load_rig, parse_rig, quantity
 from drillstring.physics.well import WellPath, johancsik_normal_force
+from drillstring.simulation.problem import Problem, StoppingRule
 from drillstring.simulation.rigs import RigSetup
-from drillstring.simulation.runner import run, simulate
+from drillstring.simulation.runner import simulate, solve
 
 BIT = {
     "diameter": "12.25 in",
@@ -280,7 +281,7 @@ def test_one_element_rig_reproduces_the_lumped_model(tool) -> None:
     if not tool:
         rig = dataclasses.replace(rig, bit=dataclasses.replace(rig.bit, torsional_damping=0.0))
     model = sm.build(rig, tool=tool).model
-    reference = (ast if tool else benchmark)(load_parameters(), OperatingConditions())
+    reference = (ast if tool else benchmark)(load_parameters(), Scenario())
     for name in ("M", "K", "C", "f1"):
         assert np.allclose(
             getattr(model, name),
@@ -291,8 +292,8 @@ def test_one_element_rig_reproduces_the_lumped_model(tool) -> None:
     # vertical well: no contact, the reference's discs have zero bounds
     assert model.disc_bounds.size == 0 and np.all(reference.disc_bounds == 0.0)
     assert np.array_equal(model.W, reference.W[:, :2])
-    a = run(model, SolverSettings(), duration=20.0)
-    b = run(reference, SolverSettings(), duration=20.0)
+    a = solve(Problem(model, stop=StoppingRule(duration=20.0)), settings=SolverSettings())
+    b = solve(Problem(reference, stop=StoppingRule(duration=20.0)), settings=SolverSettings())
     da = a.trajectory.q - a.nominal.position(a.trajectory.t)
     db = b.trajectory.q - b.nominal.position(b.trajectory.t)
     scale = np.abs(db).max(axis=0)
@@ -360,8 +361,8 @@ def test_deviated_rig_nominal_solution_and_short_run() -> None:
     model = built.model
     nominal = nominal_solution(model)
     assert np.max(np.abs(nominal_residual(model, nominal, 5.0))) < 1e-9 * rig.W0
-    result = run(model, SolverSettings(), duration=2.0)
-    assert result.counters["nonconverged_steps"] == 0
+    result = solve(Problem(model, stop=StoppingRule(duration=2.0)), settings=SolverSettings())
+    assert result.counters.uncertified_steps == 0
     assert np.all(np.isfinite(result.trajectory.q))
     # the discs slide at nominal: each carries exactly its bound mu F_N
     discs = nominal.lam[2:].reshape(-1, 2)
@@ -395,7 +396,10 @@ def test_rig_simulate_paper_rig_matches_the_ast_model(capsys) -> None:
         ["rig", "simulate", "paper_equivalent", "--model", "ast", "--duration", "10", "--json"]
     )
     data = json.loads(capsys.readouterr().out)
-    reference = run(ast(load_parameters(), OperatingConditions()), SolverSettings(), duration=10.0)
+    reference = solve(
+        Problem(ast(load_parameters(), Scenario()), stop=StoppingRule(duration=10.0)),
+        settings=SolverSettings(),
+    )
     assert code == (0 if reference.ok else 1)
     assert data["rop_m_per_s"] == pytest.approx(reference.rop, rel=1e-9)
     assert data["status"] == reference.status
@@ -489,7 +493,7 @@ def test_ast_design_for_the_deviated_example() -> None:
 
     designed, locked = settled(None), settled(None, tool=False)
     assert designed.status == locked.status == "ok"
-    assert designed.counters["bouncing_steps"] == 0
+    assert designed.counters.bouncing_steps == 0
     assert designed.rop > 1.4 * locked.rop
     assert designed.efficiency > 1.4 * locked.efficiency
     assert settled(30.0).status == "bit_bouncing"
@@ -524,7 +528,7 @@ def test_deviated_stroke_example_hits_its_open_stop_in_operation() -> None:
     assert x.max() == pytest.approx(model.stop.open, abs=1e-6)
     assert records[-1, channels.cum_lam + model.n_laws - 1] < 0.0  # the open stop pushed
     assert np.count_nonzero(records[:, channels.lam + model.n_laws - 1]) > 0
-    assert result.counters["bouncing_steps"] == 0
+    assert result.counters.bouncing_steps == 0
 
 
 def test_work_energy_balance_of_the_deviated_rig_model() -> None:

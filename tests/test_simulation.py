@@ -12,11 +12,12 @@ from scipy.optimize import brentq
 import drillstring as ds
 from drillstring.numerics import integrator as integrator_module
 from drillstring.numerics import kernel
+from drillstring.numerics.counters import Counters
 from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt
 from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.simulation.analysis import Trajectory
-from drillstring.simulation.runner import status_of
 from drillstring.simulation.statistics import MIN_INTERVAL_SAMPLES
+from drillstring.simulation.status import status_of
 
 
 # Published numbers (paper sections 3.3 and 4) -----------------------------------------
@@ -104,7 +105,7 @@ def _energy_balance(model: ds.Model, warmup: float, window: float) -> tuple[floa
     ],
 )
 def test_work_energy_balance(name: str, inclination: float, Delta: float, warmup: float) -> None:
-    model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
+    model = ds.build_model(name, ds.Scenario(inclination=inclination, Delta=Delta))
     work_in, spent = _energy_balance(model, warmup, 10.0)
     assert work_in > 0
     assert spent == pytest.approx(work_in, rel=5e-3)
@@ -133,7 +134,7 @@ def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delt
     """The kernel's exact discrete work of weight, top drive, damping, cutting and the
     set-valued laws equals the change of the scheme's discrete energy to 1e-9 of the work put
     in (measured: below 1e-10), through stick-slip, bouncing-free contact and sliding discs."""
-    model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
+    model = ds.build_model(name, ds.Scenario(inclination=inclination, Delta=Delta))
     nominal = nominal_solution(model)
     integrator = Integrator(
         model, nominal, *initial_state(model, nominal), SolverSettings(work_integrals=True)
@@ -174,7 +175,7 @@ def test_delay_history_grows_through_sticks_without_changing_results(
     large, initial_large, records_large = run()
     assert large.history_capacity == initial_large == 4 * grown.history_capacity
     assert np.array_equal(records, records_large)
-    assert grown.counters == large.counters and grown.counters["history_misses"] == 0
+    assert grown.counters == large.counters and grown.counters.history_misses == 0
 
 
 # Step size -------------------------------------------------------------------------------------
@@ -226,7 +227,7 @@ def test_default_dt_resolves_the_stiffest_mode(name, lead_angle, K_b) -> None:
     error (omega dt)^2 / 24 of the stiffest frequency (within 2 %), at most that of
     2 pi / omega_max / dt = 1 / sqrt(step_rtol / (STEP_SAFETY C)) = 70.7 steps per shortest
     period (`default_dt`, docs/theory.md §4), growing 16-fold for 4 dt (second order)."""
-    from drillstring.numerics.integrator import STEP_ERROR_CONSTANT, STEP_RTOL, STEP_SAFETY
+    from drillstring.numerics.integrator import STEP_ERROR_CONSTANT, STEP_ERROR_RTOL, STEP_SAFETY
     from drillstring.physics.models import stiffest_frequency
 
     model = ds.build_model(name, lead_angle=lead_angle, K_b=K_b)
@@ -234,7 +235,7 @@ def test_default_dt_resolves_the_stiffest_mode(name, lead_angle, K_b) -> None:
     integrator = Integrator(model, nominal, *initial_state(model, nominal))
     dt = default_dt(model)
     error = _frequency_error(integrator, dt)
-    fewest = (STEP_SAFETY * STEP_ERROR_CONSTANT / STEP_RTOL) ** 0.5
+    fewest = (STEP_SAFETY * STEP_ERROR_CONSTANT / STEP_ERROR_RTOL) ** 0.5
     assert error <= (2 * np.pi / fewest) ** 2 / 24 * 1.02
     assert error == pytest.approx((stiffest_frequency(model) * dt) ** 2 / 24, rel=0.02)
     assert _frequency_error(integrator, 4 * dt) / error == pytest.approx(16.0, rel=0.02)
@@ -313,7 +314,7 @@ def test_bit_bouncing_is_detected_and_physical() -> None:
     result = ds.simulate("benchmark", perturbation=-5.0, duration=10.0)
     tr = result.trajectory
     assert result.status != "ok"  # judged on the averaging window (after the landing)
-    assert result.counters["bouncing_steps"] > result.window_counters["bouncing_steps"]
+    assert result.counters.bouncing_steps > result.window_counters.bouncing_steps
     assert np.all(np.isfinite(tr.records))
     assert np.all(tr.W_c >= 0) and np.all(tr.T_c >= 0)
     off = tr.depth_of_cut[1:] < 0  # step records (the first row is the initial state)
@@ -330,11 +331,11 @@ def test_backward_rotation_is_detected_and_cuts_nothing() -> None:
     q0, u0 = initial_state(model, unwound, 0.0)
     integrator = Integrator(model, unwound, q0, u0)
     tr = Trajectory(model, integrator.advance(10.0, record_every=1))
-    assert integrator.counters["backward_steps"] > 0
+    assert integrator.counters.backward_steps > 0
     backward = (tr.bit_speed[1:] < -1e-4) & (tr.bit_speed[:-1] < -1e-4)
     assert backward.sum() > 1000
     assert np.all(tr.T_c[1:][backward] == 0) and np.all(tr.W_c[1:][backward] == 0)
-    assert status_of(integrator.counters, False, True) in ("bit_bouncing", "backward_rotation")
+    assert status_of(integrator.counters) in ("bit_bouncing", "backward_rotation")
 
 
 def test_non_finite_state_stops_with_diverged_status() -> None:
@@ -345,20 +346,20 @@ def test_non_finite_state_stops_with_diverged_status() -> None:
     integrator = Integrator(model, nominal, q0, u0)
     records = integrator.advance(1.0)
     assert integrator.diverged_at == pytest.approx(integrator.dt)
-    assert records.shape[0] == 1 and integrator.counters["steps"] == 1
+    assert records.shape[0] == 1 and integrator.counters.steps == 1
 
 
 def test_status_precedence() -> None:
-    clean = {"nonconverged_steps": 0, "bouncing_steps": 0, "backward_steps": 0}
-    assert status_of(clean, False, True) == "ok"
-    assert status_of(clean, False, False) == "unsettled"
-    assert status_of(clean, True, True) == "diverged"
-    assert status_of({**clean, "bouncing_steps": 3}, False, True) == "bit_bouncing"
+    clean = Counters(uncertified_steps=0)
+    assert status_of(clean) == "ok"
+    assert status_of(clean, settled=False) == "unsettled"
+    assert status_of(clean, diverged=True) == "diverged"
+    assert status_of(dataclasses.replace(clean, bouncing_steps=3)) == "bit_bouncing"
     assert (
-        status_of({**clean, "nonconverged_steps": 1, "bouncing_steps": 3}, False, True)
+        status_of(dataclasses.replace(clean, uncertified_steps=1, bouncing_steps=3))
         == "nonconverged"
     )
-    assert status_of({**clean, "history_misses": 2}, False, True) == "backward_rotation"
+    assert status_of(dataclasses.replace(clean, history_misses=2)) == "backward_rotation"
 
 
 def test_step_above_stability_limit_is_refused() -> None:

@@ -120,7 +120,7 @@ def test_model_delassus_problems_are_certified(name, lead_angle, K_b) -> None:
     the former 1/400-period step 377, 110 and 60; runs average 2-3 sweeps per step)."""
     max_iter = SolverSettings().max_iter
     model = ds.build_model(
-        name, ds.OperatingConditions(inclination=90.0, Delta=0.5), lead_angle=lead_angle, K_b=K_b
+        name, ds.Scenario(inclination=90.0, Delta=0.5), lead_angle=lead_angle, K_b=K_b
     )
     nominal = nominal_solution(model)
     integ = Integrator(model, nominal, *initial_state(model, nominal))
@@ -174,7 +174,7 @@ def test_stuck_bit_split_is_wearflat_first() -> None:
 
 
 def test_bit_disc_is_found_where_it_acts_on_the_bit() -> None:
-    conditions = ds.OperatingConditions(inclination=90.0, Delta=0.5)
+    conditions = ds.Scenario(inclination=90.0, Delta=0.5)
     assert bit_disc(ds.build_model("benchmark", conditions))[0] == 0
     index, ratio_a, ratio_t = bit_disc(ds.build_model("ast", conditions))
     assert index == 1 and ratio_a == 1.0 and ratio_t == pytest.approx(ds.load_parameters().R)
@@ -191,7 +191,7 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
     wearflat (AST headline), `kernel.solve_laws` given the same free velocities, warm start and
     active state returns the same impulses and velocities (to round-off of the rebuilt gamma_free)
     in one sweep."""
-    model = ds.build_model(name, ds.OperatingConditions(inclination=inclination, Delta=Delta))
+    model = ds.build_model(name, ds.Scenario(inclination=inclination, Delta=Delta))
     nominal = nominal_solution(model)
     integ = Integrator(model, nominal, *initial_state(model, nominal))
     integ.advance(3.0)
@@ -253,9 +253,9 @@ def test_points_that_failed_are_certified(name, W0, rpm, inclination, Delta) -> 
     result = ds.simulate(name, W0=W0, Omega0=rpm * ds.RPM, inclination=inclination, Delta=Delta)
     c = result.counters
     assert result.status != "nonconverged"
-    assert c["uncertified_steps"] == 0 and c["max_residual"] <= 1e-12
-    assert c["solver_iterations_max"] == 1  # the exact bit block is the whole problem
-    assert c["sweep_cap_steps"] == 0 and c["newton_cap_hits"] == 0
+    assert c.uncertified_steps == 0 and c.max_residual <= 1e-12
+    assert c.solver_iterations_max == 1  # the exact bit block is the whole problem
+    assert c.sweep_cap_steps == 0 and c.newton_cap_hits == 0
 
 
 def _scan(cases, duration: float) -> list[tuple]:
@@ -263,7 +263,7 @@ def _scan(cases, duration: float) -> list[tuple]:
     failed = []
     for kwargs in cases:
         c = ds.simulate(duration=duration, **kwargs).counters
-        if c["uncertified_steps"] or c["sweep_cap_steps"] or c["newton_cap_hits"]:
+        if c.uncertified_steps or c.sweep_cap_steps or c.newton_cap_hits:
             failed.append((kwargs, c))
     return failed
 
@@ -331,15 +331,15 @@ def test_iteration_cap_end_to_end_gives_nonconverged() -> None:
     )
     c = result.counters
     assert result.status == "nonconverged"
-    assert c["sweep_cap_steps"] > 0 and c["uncertified_steps"] > 0
-    assert c["nonconverged_steps"] == c["uncertified_steps"]
-    assert c["max_residual"] > CERTIFICATE_TOL and c["solver_iterations_max"] == 1
+    assert c.sweep_cap_steps > 0 and c.uncertified_steps > 0
+    assert result.summary()["counters"]["uncertified_steps"] == c.uncertified_steps
+    assert c.max_residual > CERTIFICATE_TOL and c.solver_iterations_max == 1
     clean = ds.simulate("ast", inclination=90.0, Delta=0.5, duration=20.0).counters
-    assert clean["uncertified_steps"] == 0 and clean["solver_iterations_max"] > 1
+    assert clean.uncertified_steps == 0 and clean.solver_iterations_max > 1
 
 
 def _integrator(name: str, **conditions: float) -> Integrator:
-    model = ds.build_model(name, ds.OperatingConditions(**conditions))
+    model = ds.build_model(name, ds.Scenario(**conditions))
     nominal = nominal_solution(model)
     return Integrator(model, nominal, *initial_state(model, nominal))
 
@@ -360,7 +360,7 @@ def test_trajectory_does_not_depend_on_chunking() -> None:
     assert chunked.shape == records.shape and np.array_equal(chunked, records)
     assert np.array_equal(pieces.q, whole.q) and np.array_equal(pieces.u, whole.u)
     assert pieces.counters == whole.counters
-    assert whole.counters["solver_iterations_max"] > 1  # the warm-started iteration was used
+    assert whole.counters.solver_iterations_max > 1  # the warm-started iteration was used
 
 
 def test_interrupt_stops_between_kernel_pieces_without_changing_results() -> None:
@@ -377,7 +377,7 @@ def test_interrupt_stops_between_kernel_pieces_without_changing_results() -> Non
             stopped.advance(steps * stopped.dt)
     finally:
         interrupt.clear()
-    assert stopped.counters["steps"] == integrator_module.MAX_KERNEL_STEPS
+    assert stopped.counters.steps == integrator_module.MAX_KERNEL_STEPS
     rest = stopped.advance((steps - integrator_module.MAX_KERNEL_STEPS) * stopped.dt)
     assert np.array_equal(rest, expected[-rest.shape[0] :])
     assert np.array_equal(stopped.q, reference.q) and np.array_equal(stopped.u, reference.u)

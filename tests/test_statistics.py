@@ -132,8 +132,8 @@ def test_mser_cuts_a_slow_drift_not_a_stationary_series() -> None:
 
 
 def test_accuracy_options_are_validated() -> None:
-    with pytest.raises(ds.InputError, match=r"rtol = 0.0 is invalid: .* \[1e-6, 0.5\]"):
-        Accuracy(rtol=0.0)
+    with pytest.raises(ds.InputError, match=r"interval_rtol = 0.0 is invalid: .* \[1e-6, 0.5\]"):
+        Accuracy(interval_rtol=0.0)
 
 
 # The paper's operating points ------------------------------------------------------------------
@@ -174,9 +174,7 @@ def test_coarse_step_is_refused_or_not_ok() -> None:
         r"accurate step is 0.00625 s",
     ):
         ds.simulate("benchmark", dt=0.059)
-    result = ds.simulate(
-        "benchmark", dt=0.059, duration=30.0, accuracy=Accuracy(allow_coarse_step=True)
-    )
+    result = ds.simulate("benchmark", dt=0.059, duration=30.0, settings={"allow_coarse_step": True})
     assert result.status == "coarse_step"
 
 

@@ -15,7 +15,7 @@ from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.numerics.integrator import (
     STABILITY_MARGIN,
-    STEP_RTOL,
+    STEP_ERROR_RTOL,
     SolverSettings,
     accurate_dt,
     default_dt,
@@ -26,7 +26,6 @@ from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM
 from drillstring.physics.rig import load_rig
 from drillstring.simulation.runner import check_step
-from drillstring.simulation.statistics import Accuracy
 
 #: fixed simulated time of both runs of a corner [s]: identical settings and initial state, so
 #: that the averages cover the same time and differ only by the step (and, for irregular
@@ -94,7 +93,7 @@ def test_default_step_meets_the_target_at_periodic_corners(model, scenario) -> N
         assert result.measures.motion == "periodic"
     for key in ("rop", "efficiency"):
         a, b = getattr(default.measures, key), getattr(fine.measures, key)
-        assert abs(a / b - 1.0) <= STEP_RTOL, key
+        assert abs(a / b - 1.0) <= STEP_ERROR_RTOL, key
 
 
 @pytest.mark.slow
@@ -111,14 +110,14 @@ def test_default_step_meets_the_target_at_every_corner(model, scenario) -> None:
         interval = math.hypot(
             getattr(default.measures, f"{key}_ci") / a, getattr(fine.measures, f"{key}_ci") / b
         )
-        assert abs(a / b - 1.0) <= STEP_RTOL + interval, key
+        assert abs(a / b - 1.0) <= STEP_ERROR_RTOL + interval, key
 
 
 def _rig_model() -> ds.Model:
     return sm.build(load_rig("vertical_3000m"), sm.Discretisation(element_length=300.0)).model
 
 
-@pytest.mark.parametrize("step_rtol", [1e-6, STEP_RTOL, 0.1])
+@pytest.mark.parametrize("step_rtol", [1e-6, STEP_ERROR_RTOL, 0.1])
 def test_default_step_respects_the_stability_limit_and_the_accurate_step(step_rtol) -> None:
     """Over a fine grid of Omega0 for both models (AST at both ends of the lead-angle range)
     and a multi-element rig: the default step lies below STABILITY_MARGIN times the explicit
@@ -134,7 +133,7 @@ def test_default_step_respects_the_stability_limit_and_the_accurate_step(step_rt
         dt = default_dt(model, step_rtol)
         assert 0.0 < dt <= accurate_dt(model)
         assert dt < STABILITY_MARGIN * stability_limit(model) * (1 + 1e-12)
-        assert not check_step(model, dt, Accuracy())
+        assert not check_step(model, dt)
         assert dt <= natural_time_scale(model) / 20
         strict = default_dt(model, step_rtol / 4)
         assert dt / 2 * (1 - 1e-12) <= strict <= dt
@@ -145,8 +144,8 @@ def test_default_step_respects_the_stability_limit_and_the_accurate_step(step_rt
 @pytest.mark.parametrize("value", [0.0, -1e-3, 1e-7, 0.5, math.nan, math.inf, "abc", True])
 def test_bad_step_rtol_is_refused(value) -> None:
     """The error names the parameter, the value and the valid range before any work starts."""
-    with pytest.raises(InputError, match="step_rtol") as error:
-        SolverSettings(step_rtol=value)
+    with pytest.raises(InputError, match="step_error_rtol") as error:
+        SolverSettings(step_error_rtol=value)
     if isinstance(value, float) and math.isfinite(value):
         assert str(value) in str(error.value) and "[1e-6, 0.1]" in str(error.value)
 
@@ -155,10 +154,10 @@ def test_step_rtol_sets_the_default_step_of_a_run() -> None:
     """End to end: the run's step is `default_dt` of its model and step_rtol; a given dt wins."""
     problem = ds.Problem(model="benchmark", stop=ds.StoppingRule(duration=2.0))
     model = problem.build()
-    loose = ds.solve(problem, settings={"step_rtol": 1e-2})
+    loose = ds.solve(problem, settings={"step_error_rtol": 1e-2})
     assert loose.dt == default_dt(model, 1e-2)
     assert ds.solve(problem).dt == default_dt(model) < loose.dt
-    assert ds.solve(problem, settings={"step_rtol": 1e-2, "dt": 1e-3}).dt == 1e-3
+    assert ds.solve(problem, settings={"step_error_rtol": 1e-2, "dt": 1e-3}).dt == 1e-3
 
 
 def test_study_keys_cover_the_step_target() -> None:
@@ -172,8 +171,8 @@ def test_study_keys_cover_the_step_target() -> None:
 
     params = load_parameters()
     keys = {
-        context_key(params, Simulation(SolverSettings(step_rtol=value)))
-        for value in (STEP_RTOL, 1e-2, 1e-4)
+        context_key(params, Simulation(SolverSettings(step_error_rtol=value)))
+        for value in (STEP_ERROR_RTOL, 1e-2, 1e-4)
     }
     assert len(keys) == 3
 

@@ -12,12 +12,13 @@ from importlib import resources
 import numpy as np
 import pytest
 
+import drillstring as ds
 from drillstring.errors import InputError
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings
 from drillstring.numerics.reference import interpreted
 from drillstring.physics import string_model as sm
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.nominal import (
     NominalSolution,
@@ -66,7 +67,7 @@ def _two_bodies(restitution: float) -> tuple[Model, NominalSolution]:
     (closed stop at -CLOSED) and nothing else: no springs, damping or weight, and the bit off
     bottom (the delay history lies 1 m below it), so neither cutting nor wearflat acts."""
     params = load_parameters()
-    conditions = OperatingConditions()
+    conditions = Scenario()
     W = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
     model = Model(
         name="two-bodies",
@@ -120,7 +121,7 @@ def test_impact_loses_one_minus_e_squared_of_the_relative_kinetic_energy(restitu
     }
     assert work["laws"] == pytest.approx(-lost, rel=1e-12, abs=1e-12)
     assert all(value == 0.0 for key, value in work.items() if key != "laws")
-    assert integrator.counters["uncertified_steps"] == 0
+    assert integrator.counters.uncertified_steps == 0
     # the common motion is untouched: momentum is conserved by the internal impulse
     assert model.M[0, 0] * integrator.u[0] + model.M[1, 1] * integrator.u[1] == pytest.approx(
         300.0 * 0.3 + 500.0 * 1.1, rel=1e-14
@@ -146,7 +147,7 @@ def test_preloaded_tool_stays_closed_and_its_stop_carries_the_load_difference() 
         records = integrator.advance(8.0, record_every=2)
         travel = _travel(model, integrator, records)
         assert np.abs(travel + CLOSED).max() <= 1e-14
-        assert integrator.counters["uncertified_steps"] == 0
+        assert integrator.counters.uncertified_steps == 0
         runs.append((integrator, records))
     (a, first), (b, second) = runs
     assert first[-1, a.channels.cum_stick] > 0.05  # the run holds sticks [s]
@@ -214,8 +215,8 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     assert counted == {"stop_contacts": impacts + first, "stop_steps": np.count_nonzero(stop)}
     travel = _travel(model, integrator, records)
     assert travel.max() <= 0.1 + 1e-3  # Moreau's velocity-level law: a drift of O(dt)
-    assert integrator.counters["uncertified_steps"] == 0
-    assert integrator.counters["max_residual"] <= 1e-12
+    assert integrator.counters.uncertified_steps == 0
+    assert integrator.counters.max_residual <= 1e-12
     assert records[-1, ch.cum_stick] - acc[kernel.A_STICK] > 0.1  # sticks [s]
 
 
@@ -281,11 +282,10 @@ def test_bad_stroke_preload_restitution_give_input_error_and_exit_2(
 
 
 def test_regularised_method_refuses_stroke_limits() -> None:
-    from drillstring.simulation.runner import run
-
     model = _rig_model(elements=1, stroke_closed=CLOSED)
+    problem = ds.Problem(model, stop=ds.StoppingRule(duration=0.01))
     with pytest.raises(InputError, match="the regularised method has no impact law"):
-        run(model, SolverSettings(), duration=0.01, method="regularised")
+        ds.solve(problem, "regularised", settings=SolverSettings())
 
 
 def test_linear_stability_refuses_a_tool_resting_on_its_stop_and_takes_an_open_one() -> None:

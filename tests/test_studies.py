@@ -179,7 +179,10 @@ def test_w0_trends_of_the_paper_and_netcdf(tmp_path):
     xr.testing.assert_identical(loaded, dataset)
     assert loaded["rop_vs_W0"].attrs["units"] == "m/s" and loaded["W0"].attrs["units"] == "N"
     assert loaded.attrs["drillstring_version"] == ds.__version__
-    assert "K_b" in loaded.attrs["parameters"] and "tol" in loaded.attrs["solver_settings"]
+    assert (
+        "K_b" in loaded.attrs["parameters"]
+        and "sweep_change_tol" in loaded.attrs["solver_settings"]
+    )
 
 
 def _sweep_args(out: Path) -> list[str]:

@@ -55,7 +55,6 @@ USER_API: dict[str, tuple[str, ...]] = {
         "solve",
         "Problem",
         "Scenario",
-        "OperatingConditions",
         "StoppingRule",
         "SimulationResult",
         "Status",

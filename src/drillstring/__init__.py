@@ -6,10 +6,12 @@ Reference: Wildemans, Aribowo, Detournay & van de Wouw, Nonlinear Dynamics 98 (2
 Layers, each importing only the ones before it: `errors`, `interrupt` (base) -> `physics`
 (parameters, conditions, models, nominal solution) -> `numerics` (force laws, compiled kernel,
 integrator) -> `simulation` (problem, analysis, result) -> `studies` -> `stability` ->
-`plotting` -> `paper` -> `cli`. A `Problem` is solved by ``solve(problem, method=...)`` with a
-method of `METHODS` ("moreau", the default, "moreau-python", "regularised"); `simulate` is the
-short path from keywords. The public names below are imported lazily (PEP 562), so that
+`plotting` -> `paper` -> `cli`. One door: a `Problem` is solved by ``solve(problem,
+method=...)`` with a method of `METHODS` ("moreau", the default, its debugging backend
+"moreau-python", "regularised"); `simulate` is its documented shortcut from keywords, and
+`build_model` only builds a model. The public names below are imported lazily (PEP 562), so that
 ``import drillstring`` and ``drillstring --help`` do not load numba, scipy or xarray.
+``OperatingConditions`` is a deprecated alias of `Scenario` (it warns).
 """
 
 from __future__ import annotations
@@ -29,7 +31,6 @@ _PUBLIC = {
     "load_parameters": "drillstring.physics.parameters",
     "resolve_parameters": "drillstring.physics.parameters",
     "RPM": "drillstring.physics.conditions",
-    "OperatingConditions": "drillstring.physics.conditions",
     "Scenario": "drillstring.physics.conditions",
     "SCENARIO_FIELDS": "drillstring.physics.conditions",
     "MODELS": "drillstring.physics.models",
@@ -54,7 +55,6 @@ __all__ = [
     "InputError",
     "Method",
     "Model",
-    "OperatingConditions",
     "Parameters",
     "Problem",
     "Scenario",
@@ -77,7 +77,6 @@ if TYPE_CHECKING:
     from drillstring.numerics.integrator import SolverSettings as SolverSettings
     from drillstring.physics.conditions import RPM as RPM
     from drillstring.physics.conditions import SCENARIO_FIELDS as SCENARIO_FIELDS
-    from drillstring.physics.conditions import OperatingConditions as OperatingConditions
     from drillstring.physics.conditions import Scenario as Scenario
     from drillstring.physics.models import MODELS as MODELS
     from drillstring.physics.models import Model as Model
@@ -95,7 +94,22 @@ if TYPE_CHECKING:
     from drillstring.simulation.status import Status as Status
 
 
+#: former public name -> (module, its new name): it warns (`DeprecationWarning`)
+_DEPRECATED = {"OperatingConditions": ("drillstring.physics.conditions", "Scenario")}
+
+
 def __getattr__(name: str) -> Any:
+    if name in _DEPRECATED:
+        import warnings
+
+        module_name, new = _DEPRECATED[name]
+        warnings.warn(
+            f"drillstring.{name} is deprecated: use drillstring.{new} (one class for the "
+            "operating conditions and the AST design)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(module_name), new)
     module = _PUBLIC.get(name)
     if module is None:
         raise AttributeError(f"module 'drillstring' has no attribute {name!r}")

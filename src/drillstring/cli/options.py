@@ -400,3 +400,27 @@ def rendered(*renderables: Any) -> str:
         for renderable in renderables:
             console.print(renderable)
     return captured.get().removesuffix("\n")
+
+
+def run_settings(
+    dt: float | None, step_rtol: float | None, allow_coarse_step: bool, tolerance: float | None
+) -> tuple[Any, Any]:
+    """The `SolverSettings` and `Accuracy` of ``--dt``, ``--step-rtol``,
+    ``--allow-coarse-step`` and ``--tolerance`` (the option's defaults where None); a bad value
+    is an `InputError` naming the option as typed (``step_rtol``, ``tolerance``)."""
+    from drillstring.numerics.integrator import STEP_ERROR_RTOL, SolverSettings
+    from drillstring.simulation.statistics import INTERVAL_RTOL, Accuracy
+
+    try:
+        accuracy = Accuracy(interval_rtol=INTERVAL_RTOL if tolerance is None else tolerance)
+        settings = SolverSettings(
+            dt=dt,
+            step_error_rtol=STEP_ERROR_RTOL if step_rtol is None else step_rtol,
+            allow_coarse_step=allow_coarse_step,
+        )
+    except InputError as error:  # the Python names of the two tolerances -> the options'
+        text = str(error)
+        for name, option in (("step_error_rtol", "step_rtol"), ("interval_rtol", "rtol")):
+            text = text.replace(f"{name} = ", f"{option} = ", 1)
+        raise InputError(text) from None
+    return settings, accuracy

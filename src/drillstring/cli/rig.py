@@ -231,19 +231,12 @@ def simulate_rig(
     write the time responses to ``figure`` (checked by the caller); exit 1 if a run failed. The
     code path of ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
     from drillstring.cli.progress import compile_kernel, live_line
-    from drillstring.numerics.integrator import STEP_ERROR_RTOL, SolverSettings
     from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
     from drillstring.simulation.runner import solve
-    from drillstring.simulation.statistics import INTERVAL_RTOL, Accuracy
 
-    accuracy = Accuracy(interval_rtol=INTERVAL_RTOL if tolerance is None else tolerance)
+    settings, accuracy = options.run_settings(dt, step_rtol, allow_coarse_step, tolerance)
     longest = MAX_DURATION if max_duration is None else max_duration
     stop = StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)
-    settings = SolverSettings(
-        dt=dt,
-        step_error_rtol=STEP_ERROR_RTOL if step_rtol is None else step_rtol,
-        allow_coarse_step=allow_coarse_step,
-    )
     problems = [Problem(s, scenario(s, wob, rpm, tool), stop=stop) for s in setups]  # checked
     for problem in problems:
         problem.build_rig()  # every variant builds before the first one runs

@@ -245,23 +245,16 @@ def simulate(
         )
         return
     options.refuse_without_rig(options.typed(ctx))
-    from drillstring.numerics.integrator import STEP_ERROR_RTOL, SolverSettings
     from drillstring.physics.conditions import Scenario
     from drillstring.simulation.problem import MAX_DURATION, StoppingRule
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
-    from drillstring.simulation.statistics import INTERVAL_RTOL, Accuracy
 
     parameters = files.parameters(params)
     conditions = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
-    accuracy = Accuracy(interval_rtol=INTERVAL_RTOL if tolerance is None else tolerance)
-    settings = SolverSettings(
-        dt=dt,
-        step_error_rtol=STEP_ERROR_RTOL if step_rtol is None else step_rtol,
-        allow_coarse_step=allow_coarse_step,
-    )
+    settings, accuracy = options.run_settings(dt, step_rtol, allow_coarse_step, tolerance)
     longest = MAX_DURATION if max_duration is None else max_duration
     StoppingRule(duration=duration, max_duration=longest)  # checked before any work
     for name in names:  # every model is valid before the first one runs
