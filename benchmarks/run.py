@@ -218,12 +218,12 @@ def kernel_and_plain(sizes: Sizes) -> dict[str, Any]:
         duration = sizes.plain_steps * integrator.dt
         reference = case.simulate(duration=duration)
         plain = case.simulate(duration=duration, method="moreau-python")
-        plain_ns = plain.wall_time / plain.counters["steps"] * 1e9
+        plain_ns = plain.wall_time / plain.counters.steps * 1e9
         rows, kernel_rows = plain.trajectory.records, reference.trajectory.records
         scale = np.max(np.abs(kernel_rows), axis=0)
         error = np.abs(rows - kernel_rows) / np.where(scale > 0, scale, 1.0)
         out[name] = {**parts, "dt_s": integrator.dt, "plain_ns_per_step": plain_ns,
-                     "plain_steps": plain.counters["steps"],
+                     "plain_steps": plain.counters.steps,
                      "plain_over_kernel": plain_ns / parts["kernel_ns_per_step"],
                      "plain_max_relative_deviation": float(np.nanmax(error))}
     return out
@@ -257,12 +257,12 @@ def operating_points(sizes: Sizes) -> dict[str, Any]:
             m = best.measures
             out[name] = {"wall_s": wall, "process_s_with_setup": process,
                          "status": best.status, "simulated_s": best.duration,
-                         "steps": best.counters["steps"], "cycles": m.cycles,
+                         "steps": best.counters.steps, "cycles": m.cycles,
                          "period_s": m.period, "rop": m.rop, "efficiency": m.efficiency,
                          "kernel_s": kernel_s, "kernel_ns_per_step_in_run":
-                             kernel_s / best.counters["steps"] * 1e9,
+                             kernel_s / best.counters.steps * 1e9,
                          "outside_kernel_share": 1.0 - kernel_s / wall,
-                         **{key: best.counters[key] for key in (
+                         **{key: getattr(best.counters, key) for key in (
                              "uncertified_steps", "max_residual", "solver_iterations_mean",
                              "solver_iterations_max")}}
     finally:
@@ -292,7 +292,8 @@ def match_accuracy(case: Case, reference: Measures, duration: float, budget: flo
         left = budget - (time.perf_counter() - start)
         if left <= 0.0:
             break
-        result = case.simulate(duration=duration, method="regularised", eps=eps, rtol=rtol,
+        result = case.simulate(duration=duration, method="regularised", eps=eps,
+                               local_error_rtol=rtol,
                                wall_limit=left)
         errors = relative_errors(result.measures, reference)
         timed_out = result.status == "timed_out"
@@ -301,8 +302,8 @@ def match_accuracy(case: Case, reference: Measures, duration: float, budget: flo
                          "rop_error": errors["rop"], "efficiency_error": errors["efficiency"],
                          "settled": result.measures.settled, "timed_out": timed_out,
                          "duration_s": result.duration, "wall_s": result.wall_time,
-                         "steps": result.counters["steps"],
-                         "rhs_calls": result.counters["rhs_calls"], "matched": matched})
+                         "steps": result.counters.steps,
+                         "rhs_calls": result.counters.rhs_calls, "matched": matched})
         if matched:
             return result, attempts
     return None, attempts
@@ -326,14 +327,15 @@ def regularised(sizes: Sizes) -> dict[str, Any]:
                  "matched": matched is not None, "search_wall_s": spent}
         if matched is not None:
             options = matched.options
-            entry.update(eps=options.eps, rtol=options.rtol, method=options.solver,
+            entry.update(eps=options.eps, rtol=options.local_error_rtol, method=options.solver,
                          regularised_wall_s=matched.wall_time,
                          speedup=matched.wall_time / reference.wall_time)
             # as a user runs a point: both stop when settled (the same test)
             log(f"regularised baseline, stop when settled: {name}")
             default = min((case.simulate() for _ in range(sizes.repeats)),
                           key=lambda r: r.wall_time)
-            settled = case.simulate(method="regularised", eps=options.eps, rtol=options.rtol,
+            settled = case.simulate(method="regularised", eps=options.eps,
+                                    local_error_rtol=options.local_error_rtol,
                                     wall_limit=0.5 * sizes.regularised_budget)
             entry["stop_when_settled"] = {
                 "drillstring_wall_s": default.wall_time, "drillstring_duration_s": default.duration,
@@ -367,7 +369,7 @@ def analysis_cost(sizes: Sizes) -> dict[str, Any]:
     start = time.perf_counter()
     for end in ends:
         simulation._analyse(result.model, records[:end], fixed_duration=False,
-                             rtol=result.accuracy.rtol)
+                             interval_rtol=result.accuracy.interval_rtol)
     spent = time.perf_counter() - start
     return {"duration_s": duration, "chunks": len(ends), "analysis_s": spent,
             "fixed_run_wall_s": result.wall_time,

@@ -58,9 +58,9 @@ def main(argv: list[str]) -> int:
             "bit_speed_rpm": [m.bit_speed_min / RPM, m.bit_speed_max / RPM],
             "simulated_s": result.duration,
             "wall_s": time.perf_counter() - start,
-            "stop_contacts": c["stop_contacts"],
-            "stop_steps": c["stop_steps"],
-            "steps": c["steps"],
+            "stop_contacts": c.stop_contacts,
+            "stop_steps": c.stop_steps,
+            "steps": c.steps,
         }
         print(json.dumps({name: rows[name]}), flush=True)
     out = Path(__file__).resolve().parent / "out" / f"stroke_scan_{element:g}m.json"

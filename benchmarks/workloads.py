@@ -125,6 +125,11 @@ def _problem(
     return Problem(model, Scenario(**inputs), stop=StoppingRule(duration=duration, **cap))
 
 
+def _counted(counters: Any) -> dict[str, Any]:
+    """The counters by name: a `Counters` (its ``as_dict``) or, before it, a dict."""
+    return counters.as_dict() if hasattr(counters, "as_dict") else dict(counters)
+
+
 def _iterations(counters: dict[str, Any]) -> dict[str, Any]:
     """Per-step solver work from the result's counters (mean and max sweeps per step, and the
     certificate), under whatever names this code version has."""
@@ -145,7 +150,7 @@ def point(
     solve(_problem(model, inputs, duration=1.0))  # load the compiled kernel
     times, result = best(lambda: solve(_problem(model, inputs, None, max_duration)), repeats)
     m = result.measures
-    steps = result.counters.get("steps", result.duration / result.dt)
+    steps = _counted(result.counters).get("steps", result.duration / result.dt)
     return {
         **times,
         "status": str(result.status),
@@ -158,7 +163,7 @@ def point(
         "efficiency": float(m.efficiency),
         "efficiency_ci": float(getattr(m, "efficiency_ci", math.nan)),
         "motion": str(getattr(m, "motion", "")),
-        "solver": _iterations(dict(result.counters)),
+        "solver": _iterations(_counted(result.counters)),
     }
 
 
@@ -182,12 +187,12 @@ def kernel(
     steps = round(seconds / integrator.dt)
     runs = []
     for _ in range(max(1, repeats)):
-        before = integrator.counters.get("steps", 0)
+        before = _counted(integrator.counters).get("steps", 0)
         times, _ = timed(lambda: integrator.advance(seconds))
-        taken = integrator.counters.get("steps", 0) - before or steps
+        taken = _counted(integrator.counters).get("steps", 0) - before or steps
         runs.append((times, taken))
     times, taken = min(runs, key=lambda run: run[0]["wall_s"] / run[1])
-    counters = dict(integrator.counters)
+    counters = _counted(integrator.counters)
     return {
         "via": "integrator",
         "dt_s": float(integrator.dt),
@@ -256,7 +261,7 @@ def rig_cost(
                 "steps_timed": steps,
                 "ns_per_step": times["wall_s"] / steps * 1e9,
                 "process_ns_per_step": times["process_s"] / steps * 1e9,
-                "solver": _iterations(dict(integrator.counters)),
+                "solver": _iterations(_counted(integrator.counters)),
             }
         )
     return {"rig": rig, "rows": rows}
@@ -333,7 +338,7 @@ def _kernel_via_solve(
 
     solve(_problem(model, inputs, duration=1.0))
     times, result = best(lambda: solve(_problem(model, inputs, duration=warmup + seconds)), repeats)
-    steps = result.counters["steps"]
+    steps = _counted(result.counters)["steps"]
     return {
         "via": "solve",
         "why": why,
@@ -341,7 +346,7 @@ def _kernel_via_solve(
         "steps_timed": int(steps),
         "ns_per_step": times["wall_s"] / steps * 1e9,
         "process_ns_per_step": times["process_s"] / steps * 1e9,
-        "solver": _iterations(dict(result.counters)),
+        "solver": _iterations(_counted(result.counters)),
     }
 
 
@@ -353,7 +358,7 @@ def plain(model: str, inputs: dict[str, float], steps: int) -> dict[str, Any]:
     probe = solve(_problem(model, inputs, duration=1e-3))
     problem = _problem(model, inputs, duration=steps * probe.dt)
     times, result = timed(lambda: solve(problem, "moreau-python"))
-    taken = result.counters.get("steps", steps)
+    taken = _counted(result.counters).get("steps", steps)
     return {
         **times,
         "steps": int(taken),

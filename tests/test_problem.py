@@ -294,7 +294,7 @@ def test_status_precedence_follows_the_member_order() -> None:
     def status_with(*statuses: ds.Status) -> ds.Status:
         fields = {k: v for s in statuses for k, v in causes[s][0].items()}
         flags = {k: v for s in statuses for k, v in causes[s][1].items()}
-        return status_of(dataclasses.dataclasses.replace(clean, **fields), **flags)
+        return status_of(dataclasses.replace(clean, **fields), **flags)
 
     for earlier, later in itertools.pairwise(causes):
         assert status_with(earlier) is earlier

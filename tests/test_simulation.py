@@ -314,7 +314,7 @@ def test_bit_bouncing_is_detected_and_physical() -> None:
     result = ds.simulate("benchmark", perturbation=-5.0, duration=10.0)
     tr = result.trajectory
     assert result.status != "ok"  # judged on the averaging window (after the landing)
-    assert result.counters.bouncing_steps > result.window_counters.bouncing_steps
+    assert result.counters.bouncing_steps > result.window_counters["bouncing_steps"]
     assert np.all(np.isfinite(tr.records))
     assert np.all(tr.W_c >= 0) and np.all(tr.T_c >= 0)
     off = tr.depth_of_cut[1:] < 0  # step records (the first row is the initial state)

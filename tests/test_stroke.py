@@ -195,7 +195,7 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     integrator.advance(2.0)
     before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     acc = integrator.acc.copy()
-    counters = {key: integrator.counters[key] for key in ("stop_contacts", "stop_steps")}
+    counters = {key: getattr(integrator.counters, key) for key in ("stop_contacts", "stop_steps")}
     before_stop = integrator.lam[-1]
     records = integrator.advance(6.0, record_every=1)
     after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
@@ -210,7 +210,7 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     impacts = np.count_nonzero((stop[1:] != 0.0) & (stop[:-1] == 0.0))
     assert impacts >= 3  # the tool hits its open stop again and again
     # the kernel's stop counters over these steps: the records' contacts and steps on a stop
-    counted = {key: integrator.counters[key] - counters[key] for key in counters}
+    counted = {key: getattr(integrator.counters, key) - counters[key] for key in counters}
     first = int(stop[0] != 0.0 and before_stop == 0.0)
     assert counted == {"stop_contacts": impacts + first, "stop_steps": np.count_nonzero(stop)}
     travel = _travel(model, integrator, records)

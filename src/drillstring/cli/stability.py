@@ -100,7 +100,7 @@ def stability(
     from drillstring.cli.progress import run_with_progress
     from drillstring.errors import InputError, require
     from drillstring.paper.report import format_value
-    from drillstring.physics.conditions import RPM, OperatingConditions
+    from drillstring.physics.conditions import RPM, Scenario
     from drillstring.stability.linear import (
         MARGINAL_RTOL,
         StabilityCase,
@@ -128,7 +128,7 @@ def stability(
     else:
         options.refuse_without_rig(given)
     for w, r in ((min(W0), min(Omega0)), (max(W0), max(Omega0))):
-        OperatingConditions(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
+        Scenario(W0=w, Omega0=r, inclination=inclination, Delta=delta)  # validate
     case = StabilityCase(
         model=model.value,
         inclination=inclination,

@@ -1,12 +1,14 @@
-"""The ``moreau-python`` method: the compiled kernel's own source, run by the Python interpreter.
+"""The ``moreau-python`` method, a debugging backend of ``moreau`` (not an independent reference):
+the compiled kernel's own source, run by the Python interpreter.
 
 `interpreted` executes a fresh copy of `drillstring.numerics.kernel` from its source with numba's
 ``njit`` replaced by the identity, and a fresh copy of `drillstring.numerics.integrator` whose
 ``kernel`` is that copy. The scheme, its laws, solver, counters and record layout are therefore
-the kernel's, line for line, whatever the kernel becomes: this is the plain-Python
-transliteration that the compiled kernel is measured against (benchmarks/run.py), and it agrees
-with the kernel to round-off (tests/test_problem.py). Nothing of it is compiled: a step takes
-about 50-300 us instead of 50-250 ns.
+the kernel's, line for line, whatever the kernel becomes: the plain-Python transliteration that
+the compiled kernel's speed is measured against (benchmarks/run.py); it agrees with the kernel to
+round-off (tests/test_problem.py), which catches miscompilation only, not an error of the scheme
+(the independent check of the scheme is the method ``regularised``). Nothing of it is
+compiled: a step takes about 50-300 us instead of 50-250 ns.
 """
 
 from __future__ import annotations

@@ -166,7 +166,7 @@ class RegularisedModel:
             )
         self.model = model
         self.n, self.m = model.n_dof, model.n_laws
-        self.M_inv = np.linalg.inv(dense(model.M))  # (dense: the reference method)
+        self.M_inv = np.linalg.inv(dense(model.M))  # (dense: an independent check, not fast)
         self.K, self.C, self.W = model.K, model.C, model.W
         self.f0, self.f1 = model.f0, model.f1
         self.w_a, self.w_t = model.W[:, 0], model.W[:, 1]

@@ -18,7 +18,7 @@ from typing import Any
 
 from drillstring._version import __version__
 from drillstring.errors import InputError
-from drillstring.physics.conditions import OperatingConditions, Scenario
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import build_model
@@ -241,7 +241,7 @@ def point_key(point: Point, params: Parameters, context: str, rig: RigSetup | No
     return _sha256({"point": inputs, "context": context})
 
 
-def _conditions(point: Point) -> OperatingConditions:
-    return OperatingConditions(
+def _conditions(point: Point) -> Scenario:
+    return Scenario(
         W0=point.W0, Omega0=point.Omega0, inclination=point.inclination, Delta=point.Delta
     )
