@@ -143,6 +143,33 @@ def test_regularised_method_approaches_the_ast_headline() -> None:
         )
 
 
+@pytest.mark.parametrize(
+    "keywords, message",
+    [
+        (
+            {"eps": 0.1},
+            r"^'eps' is not a known argument of simulate; it is an option of method "
+            r"'regularised' \(method='regularised'\); method 'moreau' takes no options$",
+        ),
+        (
+            {"method": "regularised", "rtl": 1e-6},
+            r"^'rtl' is not a known argument of simulate; the options of method "
+            r"'regularised' are eps, local_error_rtol, solver, wall_limit$",
+        ),
+        (
+            {"lead_angel": 30},
+            r"^'lead_angel' is not a known argument of simulate \(did you mean "
+            r"'lead_angle'\?\); method 'moreau' takes no options$",
+        ),
+    ],
+)
+def test_unknown_keywords_name_the_closest_argument_or_option(keywords, message) -> None:
+    with pytest.raises(ds.InputError, match=message):
+        ds.simulate("ast", **keywords)
+    with pytest.raises(ds.InputError, match=r"^'setings' is not a known argument of solve \("):
+        ds.solve(ds.Problem(), setings={})
+
+
 def test_unknown_method_and_options_are_refused_naming_the_valid_ones() -> None:
     with pytest.raises(
         ds.InputError,
@@ -151,28 +178,6 @@ def test_unknown_method_and_options_are_refused_naming_the_valid_ones() -> None:
         r"'moreau'\?\)",
     ):
         ds.solve(ds.Problem(), method="moreua")
-    with pytest.raises(
-        ds.InputError,
-        match=r"^'eps' is not a known argument of simulate; it is an option of method "
-        r"'regularised' \(method='regularised'\); method 'moreau' takes no options$",
-    ):
-        ds.simulate("benchmark", eps=0.1)
-    with pytest.raises(
-        ds.InputError,
-        match=r"^'rtl' is not a known argument of simulate; the options of method "
-        r"'regularised' are eps, local_error_rtol, solver, wall_limit$",
-    ):
-        ds.simulate("benchmark", method="regularised", rtl=1e-6)
-    with pytest.raises(
-        ds.InputError,
-        match=r"^'lead_angel' is not a known argument of simulate \(did you mean "
-        r"'lead_angle'\?\); method 'moreau' takes no options$",
-    ):
-        ds.simulate("ast", lead_angel=30)
-    with pytest.raises(
-        ds.InputError, match=r"^'setings' is not a known argument of solve \(did you mean "
-    ):
-        ds.solve(ds.Problem(), setings={})
     with pytest.raises(ds.InputError, match=r"eps = 2\.0 is invalid: must lie in"):
         ds.simulate("benchmark", method="regularised", eps=2.0)
     with pytest.raises(ds.InputError, match="problem = 'ast' is invalid"):
