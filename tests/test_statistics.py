@@ -132,8 +132,8 @@ def test_mser_cuts_a_slow_drift_not_a_stationary_series() -> None:
 
 
 def test_accuracy_options_are_validated() -> None:
-    with pytest.raises(ds.InputError, match=r"rtol = 0.0 is invalid: .* \[1e-6, 0.5\]"):
-        Accuracy(rtol=0.0)
+    with pytest.raises(ds.InputError, match=r"interval_rtol = 0.0 is invalid: .* \[1e-6, 0.5\]"):
+        Accuracy(interval_rtol=0.0)
 
 
 # The paper's operating points ------------------------------------------------------------------
@@ -174,9 +174,7 @@ def test_coarse_step_is_refused_or_not_ok() -> None:
         r"accurate step is 0.00625 s",
     ):
         ds.simulate("benchmark", dt=0.059)
-    result = ds.simulate(
-        "benchmark", dt=0.059, duration=30.0, accuracy=Accuracy(allow_coarse_step=True)
-    )
+    result = ds.simulate("benchmark", dt=0.059, duration=30.0, settings={"allow_coarse_step": True})
     assert result.status == "coarse_step"
 
 
@@ -213,7 +211,7 @@ def test_incremental_analysis_equals_analysis_from_scratch() -> None:
     records = np.array(result.trajectory.records)  # a plain row-major copy
     plain = Trajectory(result.model, records)
     assert result.measures.motion == "irregular" and result.measures.settled
-    assert plain.steady_measures(rtol=result.accuracy.rtol) == result.measures
+    assert plain.steady_measures(interval_rtol=result.accuracy.interval_rtol) == result.measures
     grown = RunRecords(result.model, records[:1], 100)  # too small: it must grow
     for piece in np.array_split(records[1:], [7, 500, 4321, 4322]):
         grown.room(len(piece))[: len(piece)] = piece

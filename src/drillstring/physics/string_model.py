@@ -30,7 +30,7 @@ import numpy as np
 from scipy.sparse import coo_array
 
 from drillstring.physics.assembly import Assembly, assemble, stiffness_damping
-from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.conditions import Scenario
 from drillstring.physics.contacts import Contacts, contacts
 from drillstring.physics.discretisation import Discretisation, Structure, discretise
 from drillstring.physics.lumped import equivalent_parameters
@@ -114,7 +114,7 @@ def build(
     n_q = T.shape[1]
     is_angle = np.array([name.startswith("Phi") for name in assembly.q_names])
     inclination = float(WellPath(rig.survey).inclination_at(np.array([rig.length]))[0])
-    conditions = OperatingConditions(
+    conditions = Scenario(
         W0=found.W0, Omega0=rig.Omega0, inclination=min(max(inclination, 0.0), 90.0)
     )
     digest = hashlib.sha256(repr((rig, disc, tool)).encode()).hexdigest()[:12]

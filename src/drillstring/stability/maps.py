@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from drillstring.errors import require
-from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
+from drillstring.physics.conditions import SCENARIO, Scenario
 from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import Model, require_regular_mass
 from drillstring.physics.nominal import nominal_solution, require_drilling
@@ -92,9 +92,7 @@ class StabilityCase:
                 K_b=self.K_b,
             )
             return replace(self.rig, tool=self.model == "ast").build(scenario).model
-        conditions = OperatingConditions(
-            W0=W0, Omega0=Omega0, inclination=self.inclination, Delta=self.Delta
-        )
+        conditions = Scenario(W0=W0, Omega0=Omega0, inclination=self.inclination, Delta=self.Delta)
         return build_model(self.model, conditions, self.params, self.lead_angle, self.K_b)
 
 

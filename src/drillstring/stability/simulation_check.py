@@ -135,8 +135,8 @@ def check_against_simulation(
     c = result.counters
     smooth = (
         result.status != "diverged"
-        and c["bouncing_steps"] == 0
-        and c["backward_steps"] == 0
+        and c.bouncing_steps == 0
+        and c.backward_steps == 0
         and bool(np.all(tr.bit_axial_speed > 0))
         and bool(np.all(tr.bit_speed > 0))
         and bool(np.all(tr.depth_of_cut[1:] > 0))
