@@ -23,6 +23,8 @@ from scipy.sparse.linalg import splu
 
 from drillstring import interrupt, reporting
 from drillstring.errors import require, require_number
+from drillstring.laws.cutting import RING_HEAD, RING_SIZE
+from drillstring.laws.wearflat import AXIAL_FULL, TORQUE_SLIP_FORWARD
 from drillstring.numerics import kernel
 from drillstring.physics.matrices import Matrix
 from drillstring.physics.models import Model, stiffest_frequency
@@ -856,65 +858,95 @@ class Integrator:
         p = model.params
         self.operators = step_operators(model, dt)
         self.G = self.operators.G
-        self.f0 = model.f0.astype(float)
-        self.f1 = model.f1.astype(float)
-        self.drive_velocity = model.drive_velocity.astype(float)
-        self.W = model.W  # (dense for the lumped models, sparse for rigs)
-        self.disc_bounds = model.disc_bounds.astype(float)
         disc, ratio_a, ratio_t = bit_disc(model)
-        values = np.zeros(kernel.N_SETTINGS)
-        values[kernel.S_DT] = dt
-        values[kernel.S_W_F] = p.W_f
-        values[kernel.S_ARM] = p.wearflat_arm
-        values[kernel.S_K_CUT] = p.k_cut
-        values[kernel.S_K_TORQUE] = p.k_torque
-        values[kernel.S_BLADE_ANGLE] = 2.0 * math.pi / p.n
-        values[kernel.S_TOL] = settings.tol
-        values[kernel.S_MAX_ITER] = settings.max_iter
-        values[kernel.S_STICK_SPEED] = settings.stick_speed
-        values[kernel.S_BACKWARD_SPEED] = settings.backward_speed
-        values[kernel.S_CERTIFICATE_TOL] = settings.certificate_tol
-        values[kernel.S_BIT_DISC] = disc
-        values[kernel.S_RATIO_A] = ratio_a
-        values[kernel.S_RATIO_T] = ratio_t
-        values[kernel.S_WORK_INTEGRALS] = float(settings.work_integrals)
-        self.values = values
-        self.stop_data: np.ndarray | None = None  # no stop law: the kernel prunes its branches
+        kinetic = model.disc_bounds.astype(float)
+        static = model.static_bounds.astype(float)
+        self.settings_kernel = kernel.Settings(
+            dt=float(dt),
+            W_f=float(p.W_f),
+            arm=float(p.wearflat_arm),
+            k_cut=float(p.k_cut),
+            k_torque=float(p.k_torque),
+            blade_angle=2.0 * math.pi / p.n,
+            sweep_tol=float(settings.tol),
+            max_sweeps=int(settings.max_iter),
+            stick_speed=float(settings.stick_speed),
+            backward_speed=float(settings.backward_speed),
+            certificate_tol=float(settings.certificate_tol),
+            bit_disc=int(disc),
+            ratio_a=float(ratio_a),
+            ratio_t=float(ratio_t),
+            work_integrals=bool(settings.work_integrals),
+            stiction=bool(np.any(static != kinetic)),
+        )
+        self.laws = kernel.Laws(*kernel.compress_delassus(self.G, disc), kinetic, static)
+        ops = self.operators
+        times, winding = model.drive.winding()
+        coefficients = np.zeros((times.size, 2, 3))
+        coefficients[:, 0, 0] = 1.0  # the constant forces f0: amplitude 1
+        coefficients[:, 1, :] = winding  # the drive's winding s(t) of f1 = K v_d
+        self.forcing = kernel.Forcing(
+            roles=np.array([kernel.APPLIED, kernel.DRIVE], dtype=np.int64),
+            vectors=np.array([ops.to_kernel(model.f0), ops.to_kernel(model.f1)]),
+            drive_velocity=ops.to_kernel(model.drive_velocity),
+            times=np.ascontiguousarray(times, dtype=float),
+            coefficients=coefficients,
+        )
+        self.operator_group = kernel.Operators(
+            ops.step_rows.arrays,
+            ops.free_forces,
+            ops.W_columns.arrays,
+            ops.AW_rows.arrays,
+            ops.C_rows.arrays,
+        )
+        self.stop: Any = None  # no stop law: the kernel prunes its branches
         if model.stop is not None:  # the stop law is the last column of W
-            stop_data = np.zeros(kernel.N_STOP_DATA)
-            stop_data[kernel.STOP_COLUMN] = model.n_laws - 1
-            stop_data[kernel.STOP_LOWER] = model.stop.closed + STOP_GAP_SLACK
-            stop_data[kernel.STOP_UPPER] = model.stop.open - STOP_GAP_SLACK
-            stop_data[kernel.STOP_RESTITUTION] = model.stop.restitution
-            # its own impulse scale: the larger of the preload and the wearflat force, per step
-            stop_data[kernel.STOP_SCALE] = max(model.stop.preload, p.W_f) * dt
-            self.stop_data = stop_data
+            self.stop = kernel.Stop(
+                column=model.n_laws - 1,
+                lower=model.stop.closed + STOP_GAP_SLACK,
+                upper=model.stop.open - STOP_GAP_SLACK,
+                restitution=float(model.stop.restitution),
+                # its own impulse scale: the larger of the preload and the wearflat force, per step
+                scale=max(model.stop.preload, p.W_f) * dt,
+            )
         self.channels = Channels(model.n_dof, model.n_laws)
-        self.time = np.zeros(1)
-        self.q = np.array(q0, dtype=float)
-        self.u = np.array(u0, dtype=float)
-        self.lam = nominal.lam.astype(float).copy()
-        self.int_state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
-        self.int_state[kernel.I_AXIAL] = kernel.AXIAL_FULL
-        self.int_state[kernel.I_TORQUE] = kernel.TORQUE_SLIP_FORWARD
-        self.real_state = np.zeros(kernel.real_state_size(len(self.disc_bounds), model.n_laws))
-        gamma = kernel.R_SHIFTS + len(self.disc_bounds)  # the slots of W^T u_k
+        n_discs = len(kinetic)
+        lam = nominal.lam.astype(float).copy()
+        counters = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
+        counters[kernel.I_AXIAL] = AXIAL_FULL
+        counters[kernel.I_TORQUE] = TORQUE_SLIP_FORWARD
         with np.errstate(invalid="ignore", over="ignore"):  # (a non-finite u0 diverges at once)
-            self.real_state[gamma : gamma + model.n_laws] = self.W.T @ self.u
+            gamma_prev = np.asarray(model.W.T @ np.asarray(u0, dtype=float), dtype=float)
+        warm_history = np.zeros(kernel.warm_history_size(n_discs, model.n_laws))
         # Lambda_{k-1}, Lambda_{k-2} of the kernel's extrapolated warm start: the initial impulses
-        self.real_state[gamma + model.n_laws : gamma + 3 * model.n_laws] = np.tile(self.lam * dt, 2)
-        self.acc = np.zeros(self.channels.width - self.channels.cum)
+        warm_history[: 2 * model.n_laws] = np.tile(lam * dt, 2)
+        self.state = kernel.State(
+            time=np.zeros(1),
+            q=ops.to_kernel(np.asarray(q0, dtype=float)),
+            u=ops.to_kernel(np.asarray(u0, dtype=float)),
+            lam=lam,
+            counters=counters,
+            max_residual=np.zeros(1),
+            shifts=np.zeros(n_discs),
+            gamma_prev=gamma_prev.copy(),
+            warm_history=warm_history,
+            integrals=np.zeros(self.channels.width - self.channels.cum),
+            # the nominal state slides: every stiction disc starts with its kinetic bound
+            stuck=np.zeros(n_discs, dtype=np.int64),
+        )
         # history: nominal motion over 1.5 nominal delays before t = 0, then the initial state
         n_past = math.ceil(1.5 * nominal.delay / dt) + 2
         capacity = max(MIN_HISTORY, 1 << math.ceil(math.log2(4 * n_past)))
-        self.hist_phi = np.empty(capacity)
-        self.hist_ub = np.empty(capacity)
+        hist_phi = np.empty(capacity)
+        hist_ub = np.empty(capacity)
         past = nominal.position(-dt * np.arange(n_past, 0, -1))
-        self.hist_phi[:n_past] = model.bit_angle(past)
-        self.hist_ub[:n_past] = model.bit_axial(past)
-        self.hist_phi[n_past] = model.bit_angle(self.q)
-        self.hist_ub[n_past] = model.bit_axial(self.q)
-        self.int_state[kernel.I_HEAD] = n_past + 1
+        hist_phi[:n_past] = model.bit_angle(past)
+        hist_ub[:n_past] = model.bit_axial(past)
+        hist_phi[n_past] = model.bit_angle(np.asarray(q0, dtype=float))
+        hist_ub[n_past] = model.bit_axial(np.asarray(q0, dtype=float))
+        ring = np.zeros(RING_SIZE, dtype=np.int64)
+        ring[RING_HEAD] = n_past + 1
+        self.history = kernel.History(hist_phi, hist_ub, ring)
         self.diverged_at: float | None = None
         self.record_every = max(1, round(settings.record_interval / dt))
         self._initial_row = self._row_now()
@@ -922,18 +954,18 @@ class Integrator:
     def _row_now(self) -> np.ndarray:
         ch = self.channels
         row = np.full(ch.width, np.nan)
-        row[0] = self.time[0]
+        row[0] = self.state.time[0]
         row[ch.q : ch.q + self.model.n_dof] = self.q
         row[ch.u : ch.u + self.model.n_dof] = self.u
-        row[ch.lam : ch.lam + self.model.n_laws] = self.lam
-        row[ch.cum :] = self.acc
+        row[ch.lam : ch.lam + self.model.n_laws] = self.state.lam
+        row[ch.cum :] = self.state.integrals
         # cutting at t = 0 from the nominal history: the previous blade passed Phi_b(0) - 2 pi/n
         p = self.model.params
         past = (
             self.model.bit_angle(self.q)
             - 2.0 * math.pi / p.n
             - self.model.bit_angle(self._nominal.q_offset)
-        ) / self.model.conditions.Omega0
+        ) / self.model.drive.speed(0.0)
         depth = self.model.bit_axial(self.q) - self.model.bit_axial(self._nominal.position(past))
         cut = max(depth, 0.0)
         row[ch.W_c : ch.W_c + 3] = (p.k_cut * cut, p.k_torque * cut, depth)
@@ -941,7 +973,22 @@ class Integrator:
 
     @property
     def t(self) -> float:
-        return float(self.time[0])
+        return float(self.state.time[0])
+
+    @property
+    def q(self) -> np.ndarray:
+        """The coordinates q [m, rad] now (per DOF; a copy)."""
+        return self.operators.from_kernel(self.state.q)
+
+    @property
+    def u(self) -> np.ndarray:
+        """The velocities q' [m/s, rad/s] now (per DOF; a copy)."""
+        return self.operators.from_kernel(self.state.u)
+
+    @property
+    def lam(self) -> np.ndarray:
+        """The law forces lambda of the last step [N, N m] (the kernel's array)."""
+        return self.state.lam
 
     @property
     def counters(self) -> dict[str, int | float]:
@@ -961,13 +1008,13 @@ class Integrator:
         each counted in its first step (an impact, or the tool coming to rest on the stop); a
         run that continues from the impulse the integrator starts with (the nominal state's,
         nonzero where the tool rests on a stop) is not counted; 0 without stops."""
-        s = self.int_state
+        s = self.state.counters
         steps = int(s[kernel.I_STEPS])
         return {
             "steps": steps,
             "nonconverged_steps": int(s[kernel.I_UNCERTIFIED]),
             "uncertified_steps": int(s[kernel.I_UNCERTIFIED]),
-            "max_residual": float(self.real_state[kernel.R_MAX_RESIDUAL]),
+            "max_residual": float(self.state.max_residual[0]),
             "solver_iterations_mean": int(s[kernel.I_ITER_SUM]) / max(steps, 1),
             "solver_iterations_max": int(s[kernel.I_ITER_MAX]),
             "sweep_cap_steps": int(s[kernel.I_SWEEP_CAP]),
@@ -981,7 +1028,7 @@ class Integrator:
 
     @property
     def history_capacity(self) -> int:
-        return int(self.hist_phi.shape[0])
+        return int(self.history.phi.shape[0])
 
     def initial_record(self) -> np.ndarray:
         return self._initial_row[None, :]
@@ -1008,45 +1055,26 @@ class Integrator:
             out = np.empty((self.records_needed(duration, every), self.channels.width))
         written = 0
         left = n_steps
-        ops = self.operators
-        # the state and the force vectors in the kernel's order (`StepOperators.to_kernel`)
-        q, u, f0, f1, drive_velocity = (
-            ops.to_kernel(v) for v in (self.q, self.u, self.f0, self.f1, self.drive_velocity)
-        )
         longest = kernel_piece(self.model.n_dof, self.model.n_laws)
+        factor = self.operators.factor_arrays
         while left > 0:
             piece = min(left, longest)
-            status, n_records, taken, self.hist_phi, self.hist_ub = kernel.advance(
+            status, n_records, taken, hist_phi, hist_ub = kernel.advance(
                 piece,
                 every,
-                self.time,
-                q,
-                u,
-                self.lam,
-                self.int_state,
-                self.real_state,
-                self.acc,
-                self.hist_phi,
-                self.hist_ub,
-                ops.step_rows.arrays,
-                ops.free_forces,
-                ops.W_columns.arrays,
-                ops.AW_rows.arrays,
-                ops.G,
-                ops.C_rows.arrays,
-                f0,
-                f1,
-                drive_velocity,
-                self.disc_bounds,
-                self.values,
+                self.state,
+                self.history,
+                self.operator_group,
+                self.laws,
+                self.forcing,
+                self.settings_kernel,
                 out[written:],
-                self.stop_data,
-                ops.factor_arrays,
+                self.stop,
+                factor,
             )
+            self.history = self.history._replace(phi=hist_phi, ub=hist_ub)
             written += n_records
             left -= taken
-            self.q[:] = ops.from_kernel(q)
-            self.u[:] = ops.from_kernel(u)
             if status == kernel.RUN_DIVERGED:
                 self.diverged_at = self.t
                 break

@@ -1,12 +1,15 @@
 """The ``moreau-python`` method: the compiled kernel's own source, run by the Python interpreter.
 
-`interpreted` executes a fresh copy of `drillstring.numerics.kernel` from its source with numba's
-``njit`` replaced by the identity, and a fresh copy of `drillstring.numerics.integrator` whose
-``kernel`` is that copy. The scheme, its laws, solver, counters and record layout are therefore
-the kernel's, line for line, whatever the kernel becomes: this is the plain-Python
-transliteration that the compiled kernel is measured against (benchmarks/run.py), and it agrees
-with the kernel to round-off (tests/test_problem.py). Nothing of it is compiled: a step takes
-about 50-300 us instead of 50-250 ns.
+`interpreted` executes fresh copies of the compiled law modules (`drillstring.laws`) and of
+`drillstring.numerics.kernel` from their source with numba's ``njit`` replaced by the identity,
+each copy's compiled functions rebound to the other copies', and a fresh copy of
+`drillstring.numerics.integrator` whose ``kernel`` is that copy. The scheme, its laws, solver,
+counters and record layout are therefore the kernel's, line for line, whatever the kernel
+becomes: a debugging backend (a breakpoint or a print inside the step loop works), and the
+plain-Python reference of the benchmark's speed ratios (benchmarks/run.py); it agrees with the
+kernel to round-off (tests/test_problem.py). It is not an independent check of the method: that
+is the regularised method as its smoothing goes to zero (tests/test_regularised_convergence.py).
+Nothing of it is compiled: a step takes about 50-300 us instead of 50-250 ns.
 """
 
 from __future__ import annotations
@@ -17,7 +20,12 @@ import sys
 import types
 from typing import Any
 
+from drillstring.laws import bit, coulomb, cutting, projections, stiction, stop, wearflat
 from drillstring.numerics import integrator, kernel  # the compiled ones are imported first
+
+#: the compiled modules, in the order of their imports (each copy's compiled globals are rebound
+#: to the copies made before it)
+COMPILED = (projections, wearflat, coulomb, bit, stop, cutting, stiction, kernel)
 
 
 def _identity(*args: Any, **kwargs: Any) -> Any:
@@ -48,9 +56,23 @@ def _copy(module: types.ModuleType, name: str, **bindings: Any) -> types.ModuleT
     return copy
 
 
+def _rebound(copy: types.ModuleType, copies: dict[str, types.ModuleType]) -> None:
+    """Replace each compiled function (a numba dispatcher, ``py_func``) that ``copy`` imported
+    by the function of the same name in the interpreted copy of its module."""
+    for name, value in list(vars(copy).items()):
+        function = getattr(value, "py_func", None)
+        if function is not None and function.__module__ in copies:
+            setattr(copy, name, getattr(copies[function.__module__], function.__name__))
+
+
 @functools.cache
 def interpreted() -> types.ModuleType:
     """The integrator module driving the uncompiled kernel (built once per process); its
     `Integrator` has the interface and state layout of the compiled one."""
-    python_kernel = _copy(kernel, "drillstring.numerics._kernel_interpreted")
+    copies: dict[str, types.ModuleType] = {}
+    for module in COMPILED:
+        copy = _copy(module, f"{module.__name__}_interpreted")
+        _rebound(copy, copies)
+        copies[module.__name__] = copy
+    python_kernel = copies[kernel.__name__]
     return _copy(integrator, "drillstring.numerics._integrator_interpreted", kernel=python_kernel)

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_array, issparse
 
-from drillstring.errors import require
+from drillstring.errors import InputError, require
 from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.drive import Drive, IdealDrive, check_drive
 from drillstring.physics.matrices import (
     Matrix,
     condition_number,
@@ -45,6 +46,26 @@ class StopLaw:
     open: float  #: x at the open stop, stroke_open [m]
     restitution: float  #: Newton's coefficient e [-]
     preload: float  #: spring preload F_p [N]
+
+
+@dataclass(frozen=True)
+class LawInstance:
+    """One force law of a model: its kind (a key of `drillstring.laws.LAW_KINDS`), its columns
+    of W (``first`` .. ``first + columns - 1``), their names, and for a disc its kinetic and
+    static bounds [N] and its index among the discs."""
+
+    kind: str
+    first: int
+    columns: int
+    names: tuple[str, ...]
+    kinetic: float = 0.0
+    static: float = 0.0
+    disc: int = -1
+
+    @property
+    def span(self) -> slice:
+        """Its columns of W."""
+        return slice(self.first, self.first + self.columns)
 
 
 @dataclass(frozen=True)
@@ -86,6 +107,13 @@ class Model:
         The operating conditions.
     stop
         The AST's stop law (last column of W); None for none.
+    static_bounds
+        Static friction bound of each disc [N] (``mu_s F_n``, the stiction law of
+        `drillstring.laws.stiction`), at least its kinetic bound ``disc_bounds``; None: equal to
+        it (Coulomb discs).
+    drive
+        The top drive (`drillstring.physics.drive`); None: the ideal drive at
+        ``conditions.Omega0``. It must start at ``conditions.Omega0``.
     """
 
     name: str
@@ -102,11 +130,33 @@ class Model:
     params: Parameters
     conditions: OperatingConditions
     stop: StopLaw | None = None  #: the AST's stop law (last column of W), None for none
+    static_bounds: np.ndarray | None = None  #: static bound of each disc [N] (None: kinetic)
+    drive: Drive | None = None  #: the top drive (None: ideal at conditions.Omega0)
 
     def __post_init__(self) -> None:
-        """Drop negligible Coulomb discs (`negligible_bounds`)."""
+        """Drop negligible Coulomb discs (`negligible_bounds`); the static bounds and the drive
+        resolved and checked."""
         bounds = np.asarray(self.disc_bounds, dtype=float)
-        object.__setattr__(self, "disc_bounds", negligible_bounds(bounds, self.f0))
+        kept = negligible_bounds(bounds, self.f0)
+        object.__setattr__(self, "disc_bounds", kept)
+        static = kept.copy() if self.static_bounds is None else np.asarray(self.static_bounds, float)
+        if static.shape != kept.shape or not np.all(np.isfinite(static)):
+            raise InputError(
+                f"static_bounds {static.tolist()} N are invalid: one finite bound per disc "
+                f"({kept.size}) is needed"
+            )
+        static = np.where(kept > 0.0, static, 0.0)  # (a dropped disc carries no force at all)
+        low = static < kept
+        if np.any(low):
+            d = int(np.flatnonzero(low)[0])
+            raise InputError(
+                f"static_bounds[{d}] = {static[d]:.6g} N is below the disc's kinetic bound "
+                f"{kept[d]:.6g} N; the static friction must be at least the kinetic one"
+            )
+        object.__setattr__(self, "static_bounds", static)
+        drive = IdealDrive(self.conditions.Omega0) if self.drive is None else self.drive
+        check_drive(drive, self.conditions.Omega0)
+        object.__setattr__(self, "drive", drive)
 
     @property
     def n_dof(self) -> int:
@@ -119,8 +169,35 @@ class Model:
         return int(self.W.shape[1])
 
     @property
+    def top_drive(self) -> Drive:
+        """The top drive (resolved: never None)."""
+        assert self.drive is not None  # (set by __post_init__)
+        return self.drive
+
+    @property
+    def laws(self) -> tuple[LawInstance, ...]:
+        """The model's force laws with their columns of W (`LawInstance`; the kinds of
+        `drillstring.laws.LAW_KINDS`): the cutting and wearflat laws on columns 0, 1, one disc
+        per pair of columns after them (``stiction`` where its static bound exceeds the kinetic
+        one, else ``coulomb``), and the stop, last, where the model has one."""
+        assert self.static_bounds is not None  # (set by __post_init__)
+        laws = [
+            LawInstance("cutting", 0, 2, self.law_names[0:2]),
+            LawInstance("wearflat", 0, 2, self.law_names[0:2]),
+        ]
+        for d, (kinetic, static) in enumerate(zip(self.disc_bounds, self.static_bounds, strict=True)):
+            kind = "stiction" if static > kinetic else "coulomb"
+            first = 2 + 2 * d
+            names = self.law_names[first : first + 2]
+            laws.append(LawInstance(kind, first, 2, names, float(kinetic), float(static), d))
+        if self.stop is not None:
+            laws.append(LawInstance("stop", self.n_laws - 1, 1, self.law_names[-1:]))
+        return tuple(laws)
+
+    @property
     def f1(self) -> np.ndarray:
-        """Coefficient of t in h: the top drive winds the pipe spring at Omega0."""
+        """Force of the drive's winding per unit of s(t) (`drillstring.physics.drive`): the top
+        drive winds the pipe spring by v_d s(t), K v_d s(t) in h (s(t) = t for the ideal drive)."""
         f1: np.ndarray = self.K @ self.drive_velocity
         return f1
 
@@ -135,8 +212,9 @@ class Model:
         return Phi_b
 
     def elastic_energy(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Energy of the pipe spring (and AST spring) [J]: 1/2 (q - v_d t)^T K (q - v_d t)."""
-        x = q - np.multiply.outer(t, self.drive_velocity)
+        """Energy of the pipe spring (and AST spring) [J]: 1/2 (q - v_d s)^T K (q - v_d s), s =
+        the drive's winding s(t) (t for the ideal drive)."""
+        x = q - np.multiply.outer(self.top_drive.winding_at(t), self.drive_velocity)
         energy: np.ndarray = 0.5 * quadratic_form(self.K, x, x)
         return energy
 
@@ -146,9 +224,10 @@ class Model:
         return energy
 
     def drive_power(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Power of the top drive [W]: v_d . K (v_d t - q)."""
-        x = np.multiply.outer(t, self.drive_velocity) - q
-        power: np.ndarray = x @ (self.K @ self.drive_velocity)
+        """Power of the top drive [W]: s' v_d . K (v_d s - q), s = the drive's winding s(t)."""
+        drive = self.top_drive
+        x = np.multiply.outer(drive.winding_at(t), self.drive_velocity) - q
+        power: np.ndarray = drive.winding_rate(t) * (x @ (self.K @ self.drive_velocity))
         return power
 
 
