@@ -171,7 +171,7 @@ def kernel(
     (``"via": "solve"``, which includes the analysis)."""
     try:
         from drillstring.numerics.integrator import Integrator
-        from drillstring.physics.nominal import initial_state, nominal_solution
+        from drillstring.numerics.nominal import initial_state, nominal_solution
 
         built = _problem(model, inputs).build()
         nominal = nominal_solution(built)
@@ -211,7 +211,7 @@ def rig_cost(
     from drillstring import Problem
     from drillstring.numerics import integrator as integrator_module
     from drillstring.numerics.integrator import Integrator
-    from drillstring.physics.nominal import initial_state, nominal_solution
+    from drillstring.numerics.nominal import initial_state, nominal_solution
     from drillstring.physics.rig import load_rig
     from drillstring.physics.string_model import Discretisation
     from drillstring.simulation.rigs import RigSetup

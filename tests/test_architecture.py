@@ -18,6 +18,7 @@ RANKS = {
     "reporting": 0,
     "tomlfile": 0,
     "physics": 1,
+    "laws": 1.5,
     "numerics": 2,
     "simulation": 3,
     "studies": 4,

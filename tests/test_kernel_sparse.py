@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import drillstring as ds
-from drillstring.numerics import kernel
+import kernel_support
 from drillstring.numerics.integrator import (
     G_DROP,
     Integrator,
@@ -22,10 +22,10 @@ from drillstring.numerics.integrator import (
     default_dt,
     step_operators,
 )
+from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import RPM
 from drillstring.physics.models import Model
-from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.physics.rig import load_rig
 
 
@@ -75,10 +75,14 @@ def test_sparse_step_gives_the_records_of_the_dense_step(name: str) -> None:
     model = MODELS[name]()
     nominal = nominal_solution(model)
     settings = SolverSettings(work_integrals=True)
-    sparse, dense = (
-        Integrator(model, nominal, *initial_state(model, nominal), settings) for _ in range(2)
+    sparse = Integrator(model, nominal, *initial_state(model, nominal), settings)
+    dense = Integrator(
+        model,
+        nominal,
+        *initial_state(model, nominal),
+        settings,
+        step_operators(model, sparse.dt, keep_zeros=True),
     )
-    dense.operators = step_operators(model, dense.dt, keep_zeros=True)
     n, m = model.n_dof, model.n_laws
     if sparse.operators.factor is None:  # (the factorised path's band is dense either way)
         assert dense.operators.step_rows.index.size == n * n
@@ -136,10 +140,12 @@ def test_stored_entries_grow_linearly_with_the_elements(name: str) -> None:
 
 
 def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
-    """The block Gauss-Seidel and the end-of-step local velocities sum over G's nonzero entries
-    (`kernel.laws_problem`); with the pattern made full (every column of every row: the dense
-    sums) they give the same impulses and velocities, bit for bit, on the steps of the deviated
-    rig, whose contact discs along the well slide (a G with few nonzeros per row)."""
+    """The block Gauss-Seidel and the end-of-step local velocities sum over G's stored entries
+    (`kernel.compress_delassus`: per pair of rows the columns where either row is nonzero); with
+    every entry stored (the dense sums: a G without zeros that differs from the real one by
+    exact zeros added as 0.0 entries, i.e. the pattern made full) they give the same impulses
+    and velocities, bit for bit, on the steps of the deviated rig, whose contact discs along the
+    well slide (a G with few nonzeros per row)."""
     model = _rig_model("deviated_ast", 3, 0.0)
     nominal = nominal_solution(model)
     integrator = Integrator(model, nominal, *initial_state(model, nominal))
@@ -149,27 +155,41 @@ def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
     ch, G = integrator.channels, integrator.G
     impulses = records[:, ch.lam : ch.lam + m] * dt
     gamma_free = records[:, ch.u : ch.u + model.n_dof] @ model.W - impulses @ G.T
-    sparse = kernel.laws_problem(G)
+    sparse = integrator.laws
     assert np.count_nonzero(G) < m * m / 4
-    dense = sparse.copy()
-    dense[kernel.P_G + m : kernel.P_G + 2 * m] = np.arange(m)  # every column, ascending
-    dense[kernel.P_G + 2 * m] = m
+    assert sparse.G_column.size == np.count_nonzero(
+        (G[0::2] != 0.0) | (np.vstack([G[1::2], np.zeros((m % 2, m))]) != 0.0)
+    )  # each pair's union pattern, nothing more
+    starts = np.arange(0, m * ((m + 1) // 2) + 1, m)
+    columns = np.tile(np.arange(m), (m + 1) // 2)
+    values = np.zeros((columns.size, 2))
+    for k in range((m + 1) // 2):  # every column of both rows of each pair: the dense sums
+        values[k * m : (k + 1) * m, 0] = G[2 * k]
+        if 2 * k + 1 < m:
+            values[k * m : (k + 1) * m, 1] = G[2 * k + 1]
+    dense = sparse._replace(G_start=starts, G_column=columns, G_values=values)
     disc, ratio_a, ratio_t = bit_disc(model)
     scale = model.params.W_f * dt
-    # the rest of `kernel.solve_laws`'s arguments: in contact, from a forward-slipping bit
-    laws = (scale, scale, model.params.wearflat_arm, disc, ratio_a, ratio_t, 1e-9, 5000, 0, 0)
     sliding = 0
     for k in range(1, records.shape[0]):
-        out = []
-        for problem in (sparse, dense):
-            problem[kernel.P_FREE] = gamma_free[k]
-            problem[kernel.P_LAMBDA] = impulses[k - 1]
-            problem[kernel.P_DISCS, 2 : 2 + 2 * model.disc_bounds.size : 2] = model.disc_bounds * dt
-            result = kernel.solve_laws(problem, *laws)
-            gamma = np.empty(m)
-            kernel.local_velocities(problem, gamma)
-            out.append((result, problem[kernel.P_LAMBDA].copy(), gamma))
-        (result_s, lam_s, gamma_s), (result_d, lam_d, gamma_d) = out
+        out = [
+            kernel_support.solve_laws(
+                G,
+                gamma_free[k],
+                scale,
+                scale,
+                model.params.wearflat_arm,
+                model.disc_bounds * dt,
+                disc,
+                (ratio_a, ratio_t),
+                lam=impulses[k - 1],
+                tol=1e-9,
+                max_iter=5000,
+                laws=laws,
+            )
+            for laws in (sparse, dense)
+        ]
+        (result_s, lam_s, gamma_s, _), (result_d, lam_d, gamma_d, _) = out
         assert result_s == result_d
         assert np.array_equal(lam_s, lam_d) and np.array_equal(gamma_s, gamma_d)
         sliding += result_s[0] > 1
@@ -313,10 +333,14 @@ def test_factorised_step_gives_the_trajectory_of_the_block_inverse(name: str, ta
     model = _rig_model(name, 10 if tail else 4)
     nominal = nominal_solution(model)
     settings = SolverSettings(work_integrals=True)
-    factorised, block = (
-        Integrator(model, nominal, *initial_state(model, nominal), settings) for _ in range(2)
+    factorised = Integrator(model, nominal, *initial_state(model, nominal), settings)
+    block = Integrator(
+        model,
+        nominal,
+        *initial_state(model, nominal),
+        settings,
+        step_operators(model, factorised.dt, factorise=False),
     )
-    block.operators = step_operators(model, block.dt, factorise=False)
     assert factorised.operators.factor is not None and block.operators.factor is None
     assert factorised.operators.factor.tail == tail
     ch = factorised.channels

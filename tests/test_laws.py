@@ -9,6 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import kernel_support
+from drillstring.laws import coulomb, projections
 from drillstring.numerics import kernel
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
@@ -17,9 +19,9 @@ finite = st.floats(-1e6, 1e6, allow_nan=False)
 @given(x=finite, a=finite, width=st.floats(0, 1e6), y=st.floats(0, 1))
 def test_prox_interval_is_the_projection(x: float, a: float, width: float, y: float) -> None:
     lower, upper = a, a + width
-    p = kernel.prox_interval(x, lower, upper)
+    p = projections.prox_interval(x, lower, upper)
     assert lower <= p <= upper
-    assert kernel.prox_interval(p, lower, upper) == p  # idempotent
+    assert projections.prox_interval(p, lower, upper) == p  # idempotent
     z = lower + y * width  # any point of the set: variational inequality of the projection
     assert (x - p) * (z - p) <= 1e-9 * (1 + abs(x) + abs(z)) ** 2
 
@@ -34,9 +36,9 @@ def test_prox_interval_is_the_projection(x: float, a: float, width: float, y: fl
 def test_prox_disc_is_the_projection(
     x: float, y: float, bound: float, angle: float, radius: float
 ) -> None:
-    px, py = kernel.prox_disc(x, y, bound)
+    px, py = projections.prox_disc(x, y, bound)
     assert math.hypot(px, py) <= bound * (1 + 1e-12) + 1e-300
-    qx, qy = kernel.prox_disc(px, py, bound)
+    qx, qy = projections.prox_disc(px, py, bound)
     assert math.isclose(qx, px, rel_tol=1e-12, abs_tol=1e-9)
     assert math.isclose(qy, py, rel_tol=1e-12, abs_tol=1e-9)
     zx, zy = bound * radius * math.cos(angle), bound * radius * math.sin(angle)
@@ -45,8 +47,8 @@ def test_prox_disc_is_the_projection(
 
 @given(x1=finite, y1=finite, x2=finite, y2=finite, bound=st.floats(0, 1e6))
 def test_prox_disc_is_nonexpansive(x1, y1, x2, y2, bound) -> None:
-    a = kernel.prox_disc(x1, y1, bound)
-    b = kernel.prox_disc(x2, y2, bound)
+    a = projections.prox_disc(x1, y1, bound)
+    b = projections.prox_disc(x2, y2, bound)
     assert math.dist(a, b) <= math.dist((x1, y1), (x2, y2)) * (1 + 1e-12) + 1e-9
 
 
@@ -113,26 +115,16 @@ def solve(
     """One call of the kernel's per-step solver from a cold start of the bit block's state;
     returns (lam, gamma, sweeps, capped, certificate residual, int_state with the bit block's
     state and the Newton-cap count)."""
-    m = G.shape[0]
-    problem = kernel.laws_problem(G)
-    problem[kernel.P_FREE] = gamma_free
-    if lam is not None:
-        problem[kernel.P_LAMBDA] = lam
-    problem[kernel.P_DISCS, 2::2] = bounds
-    state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
-    sweeps, capped, state_a, state_t, caps = kernel.solve_laws(
-        problem, B, scale, arm, bit_disc, ratios[0], ratios[1], 1e-10, max_iter, 0, 0
+    (sweeps, capped, state_a, state_t, caps), lam, gamma, _ = kernel_support.solve_laws(
+        G, gamma_free, B, scale, arm, bounds, bit_disc, ratios, lam, max_iter=max_iter
     )
+    state = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
     state[kernel.I_AXIAL], state[kernel.I_TORQUE], state[kernel.I_NEWTON_CAP] = (
         state_a,
         state_t,
         caps,
     )
-    lam = problem[kernel.P_LAMBDA].copy()
-    gamma = np.empty(m)
-    kernel.local_velocities(problem, gamma)
-    r, inv_scale = kernel.residual_factors(G, scale, arm, bounds)
-    residual = kernel.law_residual(lam, gamma, r, inv_scale, B, arm, bounds)
+    residual = kernel_support.certificate(G, lam, gamma, B, scale, arm, bounds)
     return lam, gamma, sweeps, capped, residual, state
 
 
@@ -190,7 +182,7 @@ def test_disc_slip_force_opposes_velocity_exactly() -> None:
     G = np.array([[2.0, 0.3], [0.3, 1.0]])
     g = np.array([5.0, -2.0])
     for warm_start in (0.0, 0.1, 50.0):  # cold, from the left and from far right of the root
-        lx, ly, shift, capped = kernel.solve_disc(
+        lx, ly, shift, capped = coulomb.solve_disc(
             g[0], g[1], G[0, 0], G[0, 1], G[1, 0], G[1, 1], 0.5, warm_start
         )
         assert not capped

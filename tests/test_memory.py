@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 
 from drillstring.numerics.integrator import default_dt, step_operators
+from drillstring.numerics.nominal import nominal_solution
 from drillstring.physics import matrices
 from drillstring.physics import string_model as sm
 from drillstring.physics.models import stiffest_frequency
-from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.rig import load_rig
 
 #: the child: ``drillstring rig show deviated_ast --elements-per-section 1`` first (imports,

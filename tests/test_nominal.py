@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import drillstring as ds
-from drillstring.physics.nominal import initial_state, nominal_residual, nominal_solution
+from drillstring.numerics.nominal import initial_state, nominal_residual, nominal_solution
 
 
 @pytest.mark.parametrize("name", ["benchmark", "ast"])

@@ -22,10 +22,10 @@ import typer
 import drillstring as ds
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator
+from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.numerics.reference import interpreted
 from drillstring.numerics.regularised import DelayHistory, RegularisedModel
 from drillstring.physics.conditions import DESIGN_FIELDS, SCENARIO, SCENARIO_FIELDS
-from drillstring.physics.nominal import initial_state, nominal_solution
 from drillstring.simulation.status import SIMULATION_STATUSES, status_of
 
 ROOT = Path(__file__).resolve().parents[1]

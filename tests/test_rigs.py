@@ -14,10 +14,10 @@ from scipy.optimize import brentq
 
 from drillstring.errors import InputError
 from drillstring.numerics.integrator import SolverSettings
+from drillstring.numerics.nominal import nominal_residual, nominal_solution
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import OperatingConditions
 from drillstring.physics.models import ast, benchmark
-from drillstring.physics.nominal import nominal_residual, nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 from drillstring.physics.rig import EXAMPLES, load_rig, parse_rig, quantity
 from drillstring.physics.well import WellPath, johancsik_normal_force

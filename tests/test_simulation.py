@@ -10,10 +10,10 @@ import pytest
 from scipy.optimize import brentq
 
 import drillstring as ds
+from drillstring.laws import cutting
 from drillstring.numerics import integrator as integrator_module
-from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt
-from drillstring.physics.nominal import initial_state, nominal_solution
+from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.runner import status_of
 from drillstring.simulation.statistics import MIN_INTERVAL_SAMPLES
@@ -140,12 +140,13 @@ def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delt
     )
     integrator.advance(warmup)
     before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
-    acc = integrator.acc.copy()
+    acc = integrator.state.integrals.copy()
     integrator.advance(10.0)
     after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     ch = integrator.channels
     work = {
-        key: integrator.acc[col - ch.cum] - acc[col - ch.cum] for key, col in ch.cum_work.items()
+        key: integrator.state.integrals[col - ch.cum] - acc[col - ch.cum]
+        for key, col in ch.cum_work.items()
     }
     work_in = work["weight"] + work["drive"]
     assert work_in > 0 and work["viscous"] < 0 and work["cutting"] < 0 and work["laws"] < 0
@@ -293,11 +294,11 @@ def test_delay_lookup_is_second_order_exact() -> None:
         hist_ub = np.zeros(capacity)
         hist_phi[: times.size] = phi(times)
         hist_ub[: times.size] = ub(times)
-        state = np.zeros(kernel.N_INT_STATE, dtype=np.int64)
-        state[kernel.I_HEAD] = times.size
+        ring = np.zeros(cutting.RING_SIZE, dtype=np.int64)
+        ring[cutting.RING_HEAD] = times.size
         worst = 0.0
         for target in np.linspace(1.0, 20.0, 50):
-            value, found = kernel._delayed_bit_position(target, hist_phi, hist_ub, state)
+            value, found = cutting.delayed_bit_position(target, hist_phi, hist_ub, ring)
             assert found
             s = brentq(lambda x, target=target: phi(x) - target, 0.0, 3.0, xtol=1e-14)
             worst = max(worst, abs(value - ub(s)))

@@ -12,11 +12,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import drillstring as ds
+import kernel_support
 from drillstring import interrupt
+from drillstring.laws import wearflat
 from drillstring.numerics import integrator as integrator_module
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings, bit_disc
-from drillstring.physics.nominal import initial_state, nominal_solution
+from drillstring.numerics.nominal import initial_state, nominal_solution
 from test_laws import CERTIFICATE_TOL, check_inclusions, solve
 
 
@@ -161,8 +163,8 @@ def test_stuck_bit_split_is_wearflat_first() -> None:
         assert sweeps == 1
         assert residual <= 1e-12
         assert (state[kernel.I_AXIAL], state[kernel.I_TORQUE]) == (
-            kernel.AXIAL_STICK,
-            kernel.TORQUE_STICK,
+            wearflat.AXIAL_STICK,
+            wearflat.TORQUE_STICK,
         )
         np.testing.assert_allclose(W @ lam, P, atol=1e-12)
         np.testing.assert_allclose(gamma, 0.0, atol=1e-12)
@@ -195,43 +197,38 @@ def test_step_loop_bit_block_agrees_with_solve_laws(name, inclination, Delta, di
     nominal = nominal_solution(model)
     integ = Integrator(model, nominal, *initial_state(model, nominal))
     integ.advance(3.0)
-    state = integ.int_state.copy()
-    shifts = integ.real_state[kernel.R_SHIFTS : kernel.R_SHIFTS + len(model.disc_bounds)].copy()
+    state = integ.state.counters.copy()
+    shifts = integ.state.shifts.copy()
     warm = integ.lam * integ.dt
     records = integ.advance(0.5, record_every=1)
-    ch, dt, G, W = integ.channels, integ.dt, integ.G, integ.W
+    ch, dt, G, W = integ.channels, integ.dt, integ.G, model.W
     impulses = records[:, ch.lam : ch.lam + model.n_laws] * dt
     gammas = records[:, ch.u : ch.u + model.n_dof] @ W
     disc, ratio_a, ratio_t = bit_disc(model)
-    problem = kernel.laws_problem(G)
-    problem[kernel.P_DISCS, 2::2] = model.disc_bounds * dt
-    problem[kernel.P_DISCS, 3::2] = shifts
     assert not any(b > 0 for d, b in enumerate(model.disc_bounds) if d != disc)
     assert (disc >= 0 and model.disc_bounds[disc] > 0) == disc_on_bit
     scale = model.params.W_f * dt
     for k in range(records.shape[0]):
         bound = 0.0 if records[k, ch.depth] < 0.0 else scale
-        problem[kernel.P_FREE] = gammas[k] - G @ impulses[k]
-        problem[kernel.P_LAMBDA] = warm
-        sweeps, capped, sa, st, _ = kernel.solve_laws(
-            problem,
+        (sweeps, capped, sa, st, _), lam, gamma, shifts = kernel_support.solve_laws(
+            G,
+            gammas[k] - G @ impulses[k],
             bound,
             scale,
             model.params.wearflat_arm,
+            model.disc_bounds * dt,
             disc,
-            ratio_a,
-            ratio_t,
-            1e-9,
-            5000,
-            state[kernel.I_AXIAL],
-            state[kernel.I_TORQUE],
+            (ratio_a, ratio_t),
+            lam=warm,
+            shifts=shifts,
+            tol=1e-9,
+            max_iter=5000,
+            state=(state[kernel.I_AXIAL], state[kernel.I_TORQUE]),
+            laws=integ.laws,
         )
         state[kernel.I_AXIAL], state[kernel.I_TORQUE] = sa, st
         assert sweeps == 1 and not capped
-        lam = problem[kernel.P_LAMBDA]
         np.testing.assert_allclose(lam, impulses[k], rtol=0.0, atol=1e-9 * scale)
-        gamma = np.empty(model.n_laws)
-        kernel.local_velocities(problem, gamma)
         np.testing.assert_allclose(gamma, gammas[k], rtol=1e-9, atol=1e-12)
         warm = lam.copy()
 

@@ -11,8 +11,8 @@ import pytest
 from drillstring._version import __version__
 from drillstring.cli.main import main
 from drillstring.errors import InputError
+from drillstring.numerics.nominal import nominal_solution
 from drillstring.physics.conditions import RPM
-from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.parameters import load_parameters
 from drillstring.stability.linear import (
     POINT_FIELDS,

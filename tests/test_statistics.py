@@ -184,7 +184,7 @@ def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
     """Periodic motion (benchmark headline): the same averages to interpolation accuracy with
     another record interval and when the run is advanced in other chunks."""
     from drillstring.numerics.integrator import Integrator, SolverSettings
-    from drillstring.physics.nominal import initial_state, nominal_solution
+    from drillstring.numerics.nominal import initial_state, nominal_solution
     from drillstring.simulation.analysis import Trajectory
 
     base = ds.simulate("benchmark", duration=150.0)

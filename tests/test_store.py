@@ -180,7 +180,10 @@ def test_key_covers_code_measures_and_settings(tmp_path, monkeypatch):
         "simulation.runner",
         "simulation.analysis",
         "physics.models",
-        "physics.nominal",
+        "numerics.nominal",
+        "laws.bit",
+        "laws.coulomb",
+        "physics.drive",
         "physics.parameters",
         "physics.conditions",
     ):

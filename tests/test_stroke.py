@@ -15,16 +15,16 @@ import pytest
 from drillstring.errors import InputError
 from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings
-from drillstring.numerics.reference import interpreted
-from drillstring.physics import string_model as sm
-from drillstring.physics.conditions import OperatingConditions
-from drillstring.physics.models import Model, StopLaw
-from drillstring.physics.nominal import (
+from drillstring.numerics.nominal import (
     NominalSolution,
     initial_state,
     nominal_residual,
     nominal_solution,
 )
+from drillstring.numerics.reference import interpreted
+from drillstring.physics import string_model as sm
+from drillstring.physics.conditions import OperatingConditions
+from drillstring.physics.models import Model, StopLaw
 from drillstring.physics.parameters import load_parameters
 from drillstring.physics.rig import load_rig
 
@@ -115,7 +115,7 @@ def test_impact_loses_one_minus_e_squared_of_the_relative_kinetic_energy(restitu
     assert lost == pytest.approx((1.0 - restitution**2) * relative, rel=1e-12, abs=1e-12)
     # the law's exact discrete work is that loss; nothing else did work
     work = {
-        key: integrator.acc[col - integrator.channels.cum]
+        key: integrator.state.integrals[col - integrator.channels.cum]
         for key, col in integrator.channels.cum_work.items()
     }
     assert work["laws"] == pytest.approx(-lost, rel=1e-12, abs=1e-12)
@@ -193,14 +193,15 @@ def test_work_energy_balance_and_certificate_with_impacts_and_stick_slip() -> No
     integrator = _integrator(model, SolverSettings(work_integrals=True))
     integrator.advance(2.0)
     before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
-    acc = integrator.acc.copy()
+    acc = integrator.state.integrals.copy()
     counters = {key: integrator.counters[key] for key in ("stop_contacts", "stop_steps")}
     before_stop = integrator.lam[-1]
     records = integrator.advance(6.0, record_every=1)
     after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
     ch = integrator.channels
     work = {
-        key: integrator.acc[col - ch.cum] - acc[col - ch.cum] for key, col in ch.cum_work.items()
+        key: integrator.state.integrals[col - ch.cum] - acc[col - ch.cum]
+        for key, col in ch.cum_work.items()
     }
     work_in = work["weight"] + work["drive"]
     assert work_in > 0 and work["laws"] < 0

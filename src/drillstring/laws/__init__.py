@@ -13,7 +13,9 @@ force law").
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
+from types import ModuleType
 
 
 @dataclass(frozen=True)
@@ -83,3 +85,12 @@ LAW_KINDS: dict[str, LawKind] = {
         ),
     )
 }
+
+
+def law_module(kind: str) -> ModuleType:
+    """The module of the law kind ``kind`` (`LAW_KINDS`), imported when first used. Each module of
+    a kind with columns has the uniform interface ``sliding(law, gamma, params)`` (its force while
+    everything slides at the local velocities gamma: the steady state), ``smoothed(law, gamma,
+    params, scales, contact)`` (the regularised method) and ``damping(law, gamma, params)`` (its
+    linearisation about sliding, a 2 x 2 damping matrix in its local coordinates, or None)."""
+    return importlib.import_module(LAW_KINDS[kind].module)

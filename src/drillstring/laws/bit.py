@@ -11,22 +11,20 @@ block Gauss-Seidel alike."""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 from numba import njit
 
 from drillstring.laws.coulomb import solve_disc
 from drillstring.laws.projections import vector_norm
 from drillstring.laws.wearflat import (
-    solve_wearflat,
     AXIAL_FREE,
     AXIAL_FULL,
     AXIAL_STICK,
     TORQUE_SLIP_BACKWARD,
     TORQUE_SLIP_FORWARD,
     TORQUE_STICK,
+    solve_wearflat,
 )
+
 
 @njit(cache=True, error_model="numpy")
 def _nearest_on_segment(px, py, ax, ay, bx, by):

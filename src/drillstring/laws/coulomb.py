@@ -20,6 +20,9 @@ import numpy as np
 from numba import njit
 
 from drillstring.laws.projections import prox_disc
+from drillstring.laws.scales import Scales
+from drillstring.physics.models import LawInstance
+from drillstring.physics.parameters import Parameters
 
 #: Newton iterations of one disc solve before it counts as capped (quadratic convergence needs < 10)
 DISC_NEWTON_CAP = 60
@@ -111,3 +114,24 @@ def sliding_damping(bound: float, gamma: np.ndarray) -> np.ndarray:
     g = gamma / norm
     damping: np.ndarray = (bound / norm) * (np.eye(2) - np.outer(g, g))
     return damping
+
+
+# The law's uniform interface (`drillstring.laws.law_module`): a `LawInstance` of this kind, its
+# local velocities gamma = W^T q' [m/s] on its columns, the parameter set
+
+
+def sliding(law: LawInstance, gamma: np.ndarray, params: Parameters) -> np.ndarray:
+    """Its force while sliding at ``gamma`` (`sliding_force` with its bound)."""
+    return sliding_force(law.kinetic, gamma)
+
+
+def smoothed(
+    law: LawInstance, gamma: np.ndarray, params: Parameters, scales: Scales, contact: bool
+) -> np.ndarray:
+    """Its smoothed force over the velocity scales.disc (`smoothed_force`)."""
+    return smoothed_force(law.kinetic, gamma, scales.disc)
+
+
+def damping(law: LawInstance, gamma: np.ndarray, params: Parameters) -> np.ndarray:
+    """Its linearisation about sliding at ``gamma`` (`sliding_damping`)."""
+    return sliding_damping(law.kinetic, gamma)

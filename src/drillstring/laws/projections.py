@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
+
 
 @njit(cache=True, error_model="numpy")
 def prox_interval(x, lower, upper):

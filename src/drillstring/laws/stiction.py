@@ -32,6 +32,9 @@ import numpy as np
 from numba import njit
 
 from drillstring.laws import coulomb
+from drillstring.laws.scales import Scales
+from drillstring.physics.models import LawInstance
+from drillstring.physics.parameters import Parameters
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -61,3 +64,23 @@ def sliding_damping(kinetic: float, gamma: np.ndarray) -> np.ndarray:
     """The linearisation about sliding at ``gamma`` [m/s]: the Coulomb disc's with the kinetic
     bound (`drillstring.laws.coulomb.sliding_damping`)."""
     return coulomb.sliding_damping(kinetic, gamma)
+
+
+# The law's uniform interface (`drillstring.laws.law_module`)
+
+
+def sliding(law: LawInstance, gamma: np.ndarray, params: Parameters) -> np.ndarray:
+    """Its force while sliding at ``gamma``: the kinetic one (`sliding_force`)."""
+    return sliding_force(law.kinetic, gamma)
+
+
+def smoothed(
+    law: LawInstance, gamma: np.ndarray, params: Parameters, scales: Scales, contact: bool
+) -> np.ndarray:
+    """Its smoothed force over the velocity scales.disc (`smoothed_force`)."""
+    return smoothed_force(law.static, law.kinetic, gamma, scales.disc)
+
+
+def damping(law: LawInstance, gamma: np.ndarray, params: Parameters) -> np.ndarray:
+    """Its linearisation about sliding at ``gamma`` (`sliding_damping`)."""
+    return sliding_damping(law.kinetic, gamma)

@@ -13,10 +13,14 @@ and refuses models with stops; the linearisation covers a stop only while it is 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
+
+from drillstring.errors import InputError
+from drillstring.laws.scales import Scales
+from drillstring.physics.models import LawInstance
+from drillstring.physics.parameters import Parameters
+
 
 @njit(cache=True, error_model="numpy")
 def solve_stop(g, G_ss, side, target):
@@ -35,3 +39,28 @@ def stop_residual(lam, gamma, r, inv, side, target):
     exactly when the impact law of `solve_stop` holds (an inactive stop carries Lambda = 0 and
     is not evaluated)."""
     return abs(lam - side * max(0.0, side * (lam - r * (gamma + target)))) * inv
+
+
+# The law's uniform interface (`drillstring.laws.law_module`)
+
+
+def sliding(law: LawInstance, gamma: np.ndarray, params: Parameters) -> np.ndarray:
+    """No force while the tool is off its stops; the steady state puts a tool whose free travel
+    lies beyond a stop on it and sets its force there (`drillstring.numerics.nominal`)."""
+    return np.zeros(1)
+
+
+def smoothed(
+    law: LawInstance, gamma: np.ndarray, params: Parameters, scales: Scales, contact: bool
+) -> np.ndarray:
+    """The regularised method has no impact law: it refuses models with stops."""
+    raise InputError(
+        "a model with the AST's stroke limits has no regularised form (no impact law); use the "
+        "method 'moreau'"
+    )
+
+
+def damping(law: LawInstance, gamma: np.ndarray, params: Parameters) -> None:
+    """An inactive stop has no linear term (a tool resting on a stop is refused by the
+    linearisation)."""
+    return None

@@ -23,8 +23,11 @@ import numpy as np
 from numba import njit
 
 from drillstring.laws.projections import prox_interval
+from drillstring.laws.scales import Scales
+from drillstring.physics.models import LawInstance
+from drillstring.physics.parameters import Parameters
 
-# Active states of the wearflat pair (= velocity states of the bit block) ---------------------------
+# Active states of the wearflat pair (= velocity states of the bit block) -------------------------
 AXIAL_FULL, AXIAL_FREE, AXIAL_STICK = 0, 1, 2  # lambda_ba = -W_f | 0 | interior (U_b' = 0)
 TORQUE_SLIP_FORWARD, TORQUE_SLIP_BACKWARD, TORQUE_STICK = 0, 1, 2  # eq. (12)
 
@@ -139,3 +142,29 @@ def smoothed_forces(
     sqrt(Phi_b'^2 + eps_t^2)."""
     lam_a = -0.5 * W_f * (1.0 + axial / math.hypot(axial, eps_axial))
     return lam_a, arm * lam_a * bit_speed / math.hypot(bit_speed, eps_torsion)
+
+
+# The law's uniform interface (`drillstring.laws.law_module`)
+
+
+def sliding(law: LawInstance, gamma: np.ndarray, params: Parameters) -> np.ndarray:
+    """Its forces while the bit drills steadily (`sliding_forces`)."""
+    return np.array(sliding_forces(params.W_f, params.wearflat_arm))
+
+
+def smoothed(
+    law: LawInstance, gamma: np.ndarray, params: Parameters, scales: Scales, contact: bool
+) -> np.ndarray:
+    """Its smoothed forces (`smoothed_forces`; zero off bottom, ``contact`` False)."""
+    if not contact:
+        return np.zeros(2)
+    return np.array(
+        smoothed_forces(
+            params.W_f, params.wearflat_arm, gamma[0], gamma[1], scales.axial, scales.torsion
+        )
+    )
+
+
+def damping(law: LawInstance, gamma: np.ndarray, params: Parameters) -> None:
+    """Sliding at its bounds the pair is a constant force: no linear term."""
+    return None

@@ -1,5 +1,5 @@
-"""Numerics: the set-valued force laws and their proximal operators, the compiled time-stepping
-kernel (`kernel`, the only numba module) and the integrator that drives it.
+"""Numerics: the steady state (`nominal`), the compiled time-stepping kernel (`kernel`, with the
+force laws' compiled solves of `drillstring.laws`) and the integrators that drive it.
 
-May import `drillstring.physics` and the base modules (`errors`, `_version`).
+May import `drillstring.laws`, `drillstring.physics` and the base modules (`errors`, `_version`).
 """

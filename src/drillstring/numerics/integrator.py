@@ -26,9 +26,9 @@ from drillstring.errors import require, require_number
 from drillstring.laws.cutting import RING_HEAD, RING_SIZE
 from drillstring.laws.wearflat import AXIAL_FULL, TORQUE_SLIP_FORWARD
 from drillstring.numerics import kernel
+from drillstring.numerics.nominal import NominalSolution
 from drillstring.physics.matrices import Matrix
 from drillstring.physics.models import Model, stiffest_frequency
-from drillstring.physics.nominal import NominalSolution
 
 #: a step must resolve the natural time scale (`natural_time_scale`: the shortest natural period
 #: and the time between two blades) with at least this many steps (`accurate_dt`, docs/theory.md
@@ -191,7 +191,7 @@ def natural_time_scale(model: Model, omega_max: float | None = None) -> float:
     the time between two blades 2 pi/(n Omega0), the nominal delay of the depth of cut, eq. (8),
     that the history lookup interpolates."""
     period = 2.0 * math.pi / (stiffest_frequency(model) if omega_max is None else omega_max)
-    return min(period, model.params.blade_delay(model.conditions.Omega0))
+    return min(period, model.params.blade_delay(model.top_drive.speed(0.0)))
 
 
 def accurate_dt(model: Model, omega_max: float | None = None) -> float:
@@ -849,6 +849,7 @@ class Integrator:
         q0: np.ndarray,
         u0: np.ndarray,
         settings: SolverSettings = SolverSettings(),
+        operators: StepOperators | None = None,
     ) -> None:
         self.model = model
         self._nominal = nominal
@@ -856,10 +857,14 @@ class Integrator:
         self.dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_rtol)
         dt = self.dt
         p = model.params
-        self.operators = step_operators(model, dt)
+        # the step's matrices (``operators``: prepared by the caller at this step, e.g. on the
+        # other path or with every entry stored, for the checks of tests/test_kernel_sparse.py)
+        self.operators = step_operators(model, dt) if operators is None else operators
         self.G = self.operators.G
+        self.W = model.W  # (dense for the lumped models, sparse for rigs)
         disc, ratio_a, ratio_t = bit_disc(model)
         kinetic = model.disc_bounds.astype(float)
+        assert model.static_bounds is not None  # (resolved by the model)
         static = model.static_bounds.astype(float)
         self.settings_kernel = kernel.Settings(
             dt=float(dt),
@@ -879,9 +884,10 @@ class Integrator:
             work_integrals=bool(settings.work_integrals),
             stiction=bool(np.any(static != kinetic)),
         )
-        self.laws = kernel.Laws(*kernel.compress_delassus(self.G, disc), kinetic, static)
+        G_start, G_column, G_values, G_diag, G_bit = kernel.compress_delassus(self.G, disc)
+        self.laws = kernel.Laws(G_start, G_column, G_values, G_diag, G_bit, kinetic, static)
         ops = self.operators
-        times, winding = model.drive.winding()
+        times, winding = model.top_drive.winding()
         coefficients = np.zeros((times.size, 2, 3))
         coefficients[:, 0, 0] = 1.0  # the constant forces f0: amplitude 1
         coefficients[:, 1, :] = winding  # the drive's winding s(t) of f1 = K v_d
@@ -965,7 +971,7 @@ class Integrator:
             self.model.bit_angle(self.q)
             - 2.0 * math.pi / p.n
             - self.model.bit_angle(self._nominal.q_offset)
-        ) / self.model.drive.speed(0.0)
+        ) / self.model.top_drive.speed(0.0)
         depth = self.model.bit_axial(self.q) - self.model.bit_axial(self._nominal.position(past))
         cut = max(depth, 0.0)
         row[ch.W_c : ch.W_c + 3] = (p.k_cut * cut, p.k_torque * cut, depth)
@@ -978,17 +984,17 @@ class Integrator:
     @property
     def q(self) -> np.ndarray:
         """The coordinates q [m, rad] now (per DOF; a copy)."""
-        return self.operators.from_kernel(self.state.q)
+        return np.asarray(self.operators.from_kernel(self.state.q))
 
     @property
     def u(self) -> np.ndarray:
         """The velocities q' [m/s, rad/s] now (per DOF; a copy)."""
-        return self.operators.from_kernel(self.state.u)
+        return np.asarray(self.operators.from_kernel(self.state.u))
 
     @property
     def lam(self) -> np.ndarray:
         """The law forces lambda of the last step [N, N m] (the kernel's array)."""
-        return self.state.lam
+        return np.asarray(self.state.lam)
 
     @property
     def counters(self) -> dict[str, int | float]:

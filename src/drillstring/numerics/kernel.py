@@ -2,7 +2,7 @@
 
 The kernel advances a *linear* mechanical model with set-valued laws and delayed cutting,
 
-    M q'' = sum_c a_c(t) f_c - K q - C q' - w_a W^c - w_t T^c + W lambda   (eq. 2, docs/theory.md §1)
+    M q'' = sum_c a_c(t) f_c - K q - C q' - w_a W^c - w_t T^c + W lambda  (eq. 2, theory.md §1)
 
 by a Moreau midpoint scheme with impulses Lambda = lambda dt (docs/theory.md §4):
 
@@ -380,12 +380,12 @@ def pair_sum(laws, i, impulse, g, g_pair, skip, skip_other, skip_zero):
     """(g + (G Lambda)_i, g_pair + (G Lambda)_{i+1}): rows i, i + 1 of G Lambda added to (g,
     g_pair) over G's stored entries of the pair, in ascending column order (the order of the
     dense sums), leaving out the columns of the two blocks that start at columns ``skip`` and
-    ``skip_other`` (each a pair of columns; NO_BLOCK for none) and, with ``skip_zero``, zero impulses.
-    For a single row (the stop's) g_pair gets exact zeros."""
+    ``skip_other`` (each a pair of columns; NO_BLOCK for none) and, with ``skip_zero``, zero
+    impulses. For a single row (the stop's) g_pair gets exact zeros."""
     k = i // 2
     for p in range(laws.G_start[k], laws.G_start[k + 1]):
         j = laws.G_column[p]
-        if j == skip or j == skip + 1 or j == skip_other or j == skip_other + 1:
+        if j in (skip, skip + 1, skip_other, skip_other + 1):
             continue
         if skip_zero and impulse[j] == 0.0:
             continue
@@ -402,7 +402,14 @@ def local_velocities(laws, gamma_free, impulse, gamma):
     for i in range(0, m, 2):
         pair = i + 1 < m
         g, g_pair = pair_sum(
-            laws, i, impulse, gamma_free[i], gamma_free[i + 1] if pair else 0.0, NO_BLOCK, NO_BLOCK, True
+            laws,
+            i,
+            impulse,
+            gamma_free[i],
+            gamma_free[i + 1] if pair else 0.0,
+            NO_BLOCK,
+            NO_BLOCK,
+            True,
         )
         gamma[i] = g
         if pair:
@@ -470,7 +477,6 @@ def solve_laws(
     after ``settings.max_sweeps`` sweeps. Whether the result solves the laws is judged afterwards
     by the certificate (`law_residual`), not by this stopping rule. (state_a, state_t) is the bit
     block's previous active state. Returns (sweeps, capped, state_a, state_t, newton caps)."""
-    m = impulse.shape[0]
     n_discs = bounds.shape[0]
     bit_disc = settings.bit_disc
     tol = settings.sweep_tol
@@ -548,7 +554,9 @@ def solve_laws(
             if bound <= 0.0 or d == bit_disc:
                 continue
             i = 2 + 2 * d
-            gx, gy = pair_sum(laws, i, impulse, gamma_free[i], gamma_free[i + 1], i, NO_BLOCK, False)
+            gx, gy = pair_sum(
+                laws, i, impulse, gamma_free[i], gamma_free[i + 1], i, NO_BLOCK, False
+            )
             bx, by, shifts[d], cap = solve_disc(
                 gx,
                 gy,
@@ -937,8 +945,21 @@ def factor_correction(factor, W_columns, impulse, correction, work, u_free):
 
 @njit(cache=True, error_model="numpy")
 def add_work(
-    integrals, dt, t_mid, q_mid, u_prev, u, forcing_data, amplitude, rate, C_rows, impulse,
-    gamma_prev, gamma, w_cut, t_cut,
+    integrals,
+    dt,
+    t_mid,
+    q_mid,
+    u_prev,
+    u,
+    forcing_data,
+    amplitude,
+    rate,
+    C_rows,
+    impulse,
+    gamma_prev,
+    gamma,
+    w_cut,
+    t_cut,
 ):
     """Add the exact discrete work of each force term over one step to the running integrals,
     with u_bar = (u_k + u_{k+1})/2, q_bar = (q_k + q_{k+1})/2 = q_M + dt/4 (u_{k+1} - u_k) and
@@ -1046,8 +1067,17 @@ def write_record(row, t, state, n_dof, dof_index, factored, w_cut, t_cut, depth,
 
 @njit(cache=True, error_model="numpy")
 def advance(
-    n_steps, record_every, state, history, operators, laws, forcing_data, settings, out,
-    stop=None, factor=None,
+    n_steps,
+    record_every,
+    state,
+    history,
+    operators,
+    laws,
+    forcing_data,
+    settings,
+    out,
+    stop=None,
+    factor=None,
 ):
     """Advance ``state`` (`State`, updated in place) ``n_steps`` steps, writing one record row to
     ``out`` after every step whose global number (counters[I_STEPS]) is a multiple of
@@ -1177,13 +1207,30 @@ def advance(
                 )
                 if stop is None:
                     sweeps, capped, sa, st, caps = solve_laws(
-                        laws, gamma_free, impulse, bounds, shifts, settings, wearflat_bound,
-                        counters[I_AXIAL], counters[I_TORQUE],
+                        laws,
+                        gamma_free,
+                        impulse,
+                        bounds,
+                        shifts,
+                        settings,
+                        wearflat_bound,
+                        counters[I_AXIAL],
+                        counters[I_TORQUE],
                     )
                 else:
                     sweeps, capped, sa, st, caps = solve_laws(
-                        laws, gamma_free, impulse, bounds, shifts, settings, wearflat_bound,
-                        counters[I_AXIAL], counters[I_TORQUE], stop, side, target,
+                        laws,
+                        gamma_free,
+                        impulse,
+                        bounds,
+                        shifts,
+                        settings,
+                        wearflat_bound,
+                        counters[I_AXIAL],
+                        counters[I_TORQUE],
+                        stop,
+                        side,
+                        target,
                     )
                 found = True  # (the last consistent state of the bit block)
                 if bit_disc >= 0:
@@ -1208,7 +1255,11 @@ def advance(
                     residual = max(
                         residual,
                         stop_residual(
-                            impulse[stop.column], gamma[stop.column], r_stop, inv_stop, side,
+                            impulse[stop.column],
+                            gamma[stop.column],
+                            r_stop,
+                            inv_stop,
+                            side,
                             target,
                         ),
                     )
@@ -1230,24 +1281,43 @@ def advance(
             accumulate(integrals, impulse, gamma, w_cut, t_cut, settings)
             if settings.work_integrals:
                 add_work(
-                    integrals, dt, t_mid, q_mid, u_prev, u, forcing_data, amplitude, rate,
-                    operators.C_rows, impulse, state.gamma_prev, gamma, w_cut, t_cut,
+                    integrals,
+                    dt,
+                    t_mid,
+                    q_mid,
+                    u_prev,
+                    u,
+                    forcing_data,
+                    amplitude,
+                    rate,
+                    operators.C_rows,
+                    impulse,
+                    state.gamma_prev,
+                    gamma,
+                    w_cut,
+                    t_cut,
                 )
             push_history(q, operators.W_columns, hist_phi, hist_ub, ring, mask)
             to_record -= 1
             if to_record == 0 or not finite:
                 to_record = record_every
                 write_record(
-                    out[n_records], t, state, n_dof, dof_index, factored, w_cut, t_cut, depth,
+                    out[n_records],
+                    t,
+                    state,
+                    n_dof,
+                    dof_index,
+                    factored,
+                    w_cut,
+                    t_cut,
+                    depth,
                     offsets,
                 )
                 n_records += 1
             if not finite:
                 taken = step + 1
                 break
-            if ring[RING_HEAD] - ring[RING_OLDEST] == capacity and not trim_history(
-                ring, capacity
-            ):
+            if ring[RING_HEAD] - ring[RING_OLDEST] == capacity and not trim_history(ring, capacity):
                 grow = True  # full of needed samples: the ring grows between passes
                 break
         if not grow:

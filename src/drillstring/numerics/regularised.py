@@ -29,10 +29,12 @@ import numpy as np
 from scipy import integrate
 
 from drillstring.errors import InputError, as_float, require
+from drillstring.laws import law_module
+from drillstring.laws.scales import Scales
 from drillstring.numerics.integrator import Channels, SolverSettings
+from drillstring.numerics.nominal import NominalSolution
 from drillstring.physics.matrices import dense
 from drillstring.physics.models import Model
-from drillstring.physics.nominal import NominalSolution
 
 SOLVERS = {
     "LSODA": integrate.LSODA,
@@ -157,11 +159,12 @@ class RegularisedModel:
         self.W_f, self.arm = p.W_f, p.wearflat_arm
         self.k_cut, self.k_torque = p.n * p.a_eps_zeta, 0.5 * p.n * p.eps_a2
         self.blade_angle = 2.0 * math.pi / p.n
-        omega0 = model.conditions.Omega0
-        self.eps_axial = eps * nominal.V0
-        self.eps_torsion = eps * omega0
-        self.eps_disc = eps * p.R * omega0
-        self.disc_bounds = model.disc_bounds
+        omega0 = model.top_drive.speed(0.0)
+        self.scales = Scales(axial=eps * nominal.V0, torsion=eps * omega0, disc=eps * p.R * omega0)
+        # the laws with columns, but discs of radius 0 (no force at any velocity)
+        self.set_valued = [
+            law for law in model.laws if law.columns and not (law.disc >= 0 and law.kinetic <= 0.0)
+        ]
         self.backward_speed = backward_speed
         self.history: DelayHistory | None = None
         self.bouncing = 0  #: evaluations with the bit off bottom
@@ -179,15 +182,11 @@ class RegularisedModel:
         self.bouncing += bool(not contact)
         self.backward += bool(bit_speed < -self.backward_speed)
         lam = np.zeros(self.m)
-        if contact:
-            axial = self.w_a @ u
-            lam[0] = -0.5 * self.W_f * (1.0 + axial / math.hypot(axial, self.eps_axial))
-            lam[1] = self.arm * lam[0] * bit_speed / math.hypot(bit_speed, self.eps_torsion)
-        for d, bound in enumerate(self.disc_bounds):
-            if bound > 0.0:
-                cols = slice(2 + 2 * d, 4 + 2 * d)
-                gamma = self.W[:, cols].T @ u
-                lam[cols] = -bound * gamma / math.sqrt(gamma @ gamma + self.eps_disc**2)
+        for law in self.set_valued:  # each law's smoothed force (`drillstring.laws`)
+            gamma = self.W[:, law.span].T @ u
+            lam[law.span] = law_module(law.kind).smoothed(
+                law, gamma, self.model.params, self.scales, contact
+            )
         w_cut = self.k_cut * depth if cutting else 0.0
         t_cut = self.k_torque * depth if cutting else 0.0
         return w_cut, t_cut, lam
@@ -198,7 +197,7 @@ class RegularisedModel:
         w_cut, t_cut, lam = self.laws(t, y)
         force = (
             self.f0
-            + self.f1 * t
+            + self.f1 * self.model.top_drive.winding_at(t)
             - self.K @ q
             - self.C @ u
             - self.w_a * w_cut

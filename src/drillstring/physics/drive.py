@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -36,7 +36,10 @@ from drillstring.errors import InputError
 class Drive(Protocol):
     """The top boundary of a string (module docstring)."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """Its kind ("ideal", "schedule", ...)."""
+        ...
 
     def speed(self, t: float) -> float:
         """The top's speed at ``t`` [s] (rad/s)."""
@@ -46,7 +49,7 @@ class Drive(Protocol):
         """The top's angle turned since t = 0 at times ``t`` [s] (rad)."""
         ...
 
-    def winding_at(self, t: np.ndarray) -> np.ndarray:
+    def winding_at(self, t: Any) -> Any:
         """s(t) = angle(t) / speed(0) [s] at times ``t`` [s]."""
         ...
 
@@ -76,7 +79,7 @@ class IdealDrive:
         angle: np.ndarray = self.Omega0 * t
         return angle
 
-    def winding_at(self, t: np.ndarray) -> np.ndarray:
+    def winding_at(self, t: Any) -> Any:
         return t
 
     def winding_rate(self, t: np.ndarray) -> np.ndarray:
@@ -143,7 +146,7 @@ class SpeedSchedule:
         k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, None)
         return t - times[k], coefficients[k]
 
-    def winding_at(self, t: np.ndarray) -> np.ndarray:
+    def winding_at(self, t: Any) -> Any:
         x, c = self._segment(t)
         s: np.ndarray = c[..., 0] + x * (c[..., 1] + 0.5 * c[..., 2] * x)
         return s

@@ -139,7 +139,9 @@ class Model:
         bounds = np.asarray(self.disc_bounds, dtype=float)
         kept = negligible_bounds(bounds, self.f0)
         object.__setattr__(self, "disc_bounds", kept)
-        static = kept.copy() if self.static_bounds is None else np.asarray(self.static_bounds, float)
+        static = (
+            kept.copy() if self.static_bounds is None else np.asarray(self.static_bounds, float)
+        )
         if static.shape != kept.shape or not np.all(np.isfinite(static)):
             raise InputError(
                 f"static_bounds {static.tolist()} N are invalid: one finite bound per disc "
@@ -182,10 +184,12 @@ class Model:
         one, else ``coulomb``), and the stop, last, where the model has one."""
         assert self.static_bounds is not None  # (set by __post_init__)
         laws = [
-            LawInstance("cutting", 0, 2, self.law_names[0:2]),
+            LawInstance("cutting", 0, 0, ()),  # (along the wearflat's columns, none of its own)
             LawInstance("wearflat", 0, 2, self.law_names[0:2]),
         ]
-        for d, (kinetic, static) in enumerate(zip(self.disc_bounds, self.static_bounds, strict=True)):
+        for d, (kinetic, static) in enumerate(
+            zip(self.disc_bounds, self.static_bounds, strict=True)
+        ):
             kind = "stiction" if static > kinetic else "coulomb"
             first = 2 + 2 * d
             names = self.law_names[first : first + 2]
@@ -271,6 +275,7 @@ def benchmark(params: Parameters, conditions: OperatingConditions) -> Model:
         disc_bounds=np.array([_disc_bound(params, conditions)]),
         params=params,
         conditions=conditions,
+        static_bounds=np.array([_disc_bound(params, conditions)]) * params.static_friction_ratio,
     )
 
 
@@ -319,6 +324,8 @@ def ast(params: Parameters, conditions: OperatingConditions) -> Model:
         disc_bounds=np.array([conditions.Delta * bound, (1.0 - conditions.Delta) * bound]),
         params=params,
         conditions=conditions,
+        static_bounds=np.array([conditions.Delta * bound, (1.0 - conditions.Delta) * bound])
+        * params.static_friction_ratio,
     )
 
 

@@ -75,7 +75,10 @@ class Parameters:
     n
         Number of blades [-]; an integer >= 1.
     mu_w
-        Stabilizer-borehole friction coefficient [-]; >= 0.
+        Stabilizer-borehole friction coefficient [-] (the kinetic one, while sliding); >= 0.
+    static_friction_ratio
+        Static over kinetic stabilizer friction mu_s / mu_w [-] (the stiction law,
+        docs/theory.md §4.3); >= 1, 1 for Coulomb friction (the paper's).
     M_BHA
         BHA mass [kg]; > 0.
     rho
@@ -109,6 +112,7 @@ class Parameters:
     R: float
     n: int
     mu_w: float
+    static_friction_ratio: float
     M_BHA: float
     rho: float
     rho_m: float
@@ -155,6 +159,13 @@ class Parameters:
                 self.unit(name),
                 "must be a finite number >= 0",
             )
+        require(
+            math.isfinite(self.static_friction_ratio) and self.static_friction_ratio >= 1.0,
+            "static_friction_ratio",
+            self.static_friction_ratio,
+            "",
+            "the static friction is at least the kinetic one: must be a finite number >= 1",
+        )
         require(
             self.rho > self.rho_m,
             "rho_m",

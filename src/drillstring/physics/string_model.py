@@ -534,6 +534,7 @@ def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Param
         R=0.5 * lowest.blade_diameter if lowest else bit.radius,
         n=bit.blades,
         mu_w=lowest.friction if lowest else base.mu_w,
+        static_friction_ratio=base.static_friction_ratio,
         M_BHA=bha_mass if bha_mass > 0 else M_tot,
         rho=bottom.density,
         rho_m=rig.mud_density,

@@ -455,8 +455,9 @@ class Trajectory:
 
     @cached_property
     def detrended_angle(self) -> np.ndarray:
-        """Phi_b - Omega0 t [rad]: the bit angle behind the nominal rotation."""
-        y: np.ndarray = self.bit_angle - self.model.conditions.Omega0 * self.t
+        """Phi_b - angle of the top [rad] (`drillstring.physics.drive`; Omega0 t for the ideal
+        drive): the bit angle behind the top's rotation."""
+        y: np.ndarray = self.bit_angle - self.model.top_drive.angle(self.t)
         return y
 
     def _span(self, t_start: float, t_end: float) -> slice:

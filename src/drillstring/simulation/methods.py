@@ -19,8 +19,8 @@ import numpy as np
 
 from drillstring.errors import InputError, closest_key_hint
 from drillstring.numerics.integrator import Integrator, SolverSettings
+from drillstring.numerics.nominal import NominalSolution
 from drillstring.physics.models import Model
-from drillstring.physics.nominal import NominalSolution
 from drillstring.simulation.problem import StoppingRule
 
 #: (model, nominal, q0, u0, settings, stopping rule, options) -> stepper

@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 
 from drillstring.errors import InputError, as_float, require
+from drillstring.numerics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
 from drillstring.physics.conditions import OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model
-from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, initial_state
 from drillstring.physics.parameters import Parameters, resolve_parameters
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel

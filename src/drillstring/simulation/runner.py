@@ -29,9 +29,9 @@ from drillstring.numerics.integrator import (
     default_dt,
     stability_limit,
 )
+from drillstring.numerics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.conditions import RPM, OperatingConditions, Scenario
 from drillstring.physics.models import MODELS, Model, require_regular_mass, stiffest_frequency
-from drillstring.physics.nominal import PAPER_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel

@@ -1,6 +1,6 @@
 """Linear stability of steady drilling: linearisation, characteristic roots and stability maps.
 
-About the nominal motion q0(t) = q_off + q0' t (`drillstring.physics.nominal`, docs/theory.md §3)
+About the nominal motion q0(t) = q_off + q0' t (`drillstring.numerics.nominal`, docs/theory.md §3)
 the perturbation x = q - q0 obeys, to first order, the linear delay equation with constant delay
 
     M x''(t) + C_eff x'(t) + K_eff x(t) + B x(t - tau0) = 0,      tau0 = 2 pi / (n Omega0),
@@ -37,16 +37,18 @@ import xarray as xr
 from scipy.optimize import brentq, least_squares
 
 from drillstring.errors import InputError, require
+from drillstring.laws import law_module
+from drillstring.laws.cutting import linear_directions
 from drillstring.numerics.integrator import SolverSettings
-from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
-from drillstring.physics.matrices import dense
-from drillstring.physics.models import Model, require_regular_mass
-from drillstring.physics.nominal import (
+from drillstring.numerics.nominal import (
     NominalSolution,
     nominal_solution,
     require_drilling,
     sliding_law_forces,
 )
+from drillstring.physics.conditions import SCENARIO, OperatingConditions, Scenario
+from drillstring.physics.matrices import dense
+from drillstring.physics.models import Model, require_regular_mass
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig import rig_hash
 from drillstring.physics.string_model import equivalent_parameters
@@ -150,25 +152,24 @@ def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSys
             "constraint the linearisation does not cover; simulate it instead"
         )
     p = model.params
-    Omega0 = model.conditions.Omega0
+    Omega0 = model.top_drive.speed(0.0)
     w_a, w_t = model.W[:, 0], model.W[:, 1]
-    b = p.k_cut * w_a + p.k_torque * w_t  # d(W^c w_a + T^c w_t)/d d_n
-    e = w_a - (nominal.V0 / Omega0) * w_t  # d^ = e^T (x - x_tau), eqs. (36)-(37)
+    b, e = linear_directions(w_a, w_t, p.k_cut, p.k_torque, nominal.V0, Omega0)  # eqs. 36-37
     # the linear system is dense (n x n: the collocation matrix of `collocation_matrix` is a
     # dense 2 n + N eigenvalue problem, docs/rigs.md §6); each disc adds to its DOFs' entries
     M, C, K = (np.array(matrix, dtype=float) for matrix in (model.M, model.C, model.K))
     C_disc = np.zeros(C.shape)
     gamma0 = model.W.T @ nominal.velocity
-    for d, bound in enumerate(model.disc_bounds):
-        if bound <= 0.0:
+    for law in model.laws:  # each law linearised about sliding (`drillstring.laws`)
+        if not law.columns or (law.disc >= 0 and law.kinetic <= 0.0):
             continue
-        Wd = dense(model.W[:, 2 + 2 * d : 4 + 2 * d])
+        local = law_module(law.kind).damping(law, gamma0[law.span], model.params)
+        if local is None:
+            continue
+        Wd = dense(model.W[:, law.span])
         rows = np.flatnonzero(np.any(Wd != 0.0, axis=1))
         Wd = Wd[rows]
-        g0 = gamma0[2 + 2 * d : 4 + 2 * d]
-        norm = float(np.linalg.norm(g0))
-        g = g0 / norm
-        C_disc[np.ix_(rows, rows)] += (bound / norm) * Wd @ (np.eye(2) - np.outer(g, g)) @ Wd.T
+        C_disc[np.ix_(rows, rows)] += Wd @ local @ Wd.T
     return LinearSystem(
         M=M,
         C=C + C_disc,
@@ -739,7 +740,7 @@ def check_against_simulation(
     record_interval: float = 2.5e-4,
 ) -> SimulationCheck:
     """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
-    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and
+    perturbation, `drillstring.numerics.nominal.initial_state`) up to the end of ``window`` [s] and
     fit a growing (or decaying) sinusoid to the bit velocities over ``window``."""
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")

@@ -14,8 +14,8 @@ from typing import Any, ClassVar, Protocol
 from drillstring.errors import InputError, as_float, require
 from drillstring.interrupt import Interrupted, requested
 from drillstring.numerics.integrator import SolverSettings
+from drillstring.numerics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.conditions import Scenario
-from drillstring.physics.nominal import PAPER_PERTURBATION, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges

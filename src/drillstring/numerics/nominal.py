@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from drillstring.errors import InputError
+from drillstring.laws import law_module
 from drillstring.physics.matrices import singular_solve
 from drillstring.physics.models import Model
 from drillstring.physics.parameters import Parameters
@@ -63,16 +64,14 @@ def require_drilling(params: Parameters, W0: float) -> None:
 
 
 def sliding_law_forces(model: Model, velocity: np.ndarray) -> np.ndarray:
-    """Forces of the laws while everything slides at ``velocity``: the wearflat laws at their
-    bounds (eqs. 9-12), each disc opposing its sliding velocity W^T q' (eq. 25)."""
-    p = model.params
+    """Forces of the laws while everything slides at ``velocity``, each law's `sliding`
+    (`drillstring.laws.law_module`): the wearflat laws at their bounds (eqs. 9-12), each disc
+    opposing its sliding velocity W^T q' (eq. 25), a stop without force."""
     lam = np.zeros(model.n_laws)
-    lam[0] = -p.W_f
-    lam[1] = -p.wearflat_arm * p.W_f
     gamma = model.W.T @ velocity
-    for d, bound in enumerate(model.disc_bounds):
-        g = gamma[2 + 2 * d : 4 + 2 * d]
-        lam[2 + 2 * d : 4 + 2 * d] = -bound * g / np.linalg.norm(g)
+    for law in model.laws:
+        if law.columns:
+            lam[law.span] = law_module(law.kind).sliding(law, gamma[law.span], model.params)
     return lam
 
 
@@ -80,7 +79,7 @@ def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, f
     """Constant part of h + W lambda0 along the nominal motion (its K q_off part excluded)."""
     p = model.params
     velocity = V0 * model.axial_pattern + model.drive_velocity
-    depth = V0 * p.blade_delay(model.conditions.Omega0)  # d0 = V0 t_n0, eq. (33)
+    depth = V0 * p.blade_delay(model.top_drive.speed(0.0))  # d0 = V0 t_n0, eq. (33)
     W_c = p.k_cut * depth
     T_c = p.k_torque * depth
     lam = sliding_law_forces(model, velocity)
@@ -103,7 +102,7 @@ def nominal_solution(model: Model) -> NominalSolution:
     upper = (
         2.0
         * (W0 - p.W_f)
-        / (axial @ model.C @ axial + 2.0 * math.pi * p.a_eps_zeta / model.conditions.Omega0)
+        / (axial @ model.C @ axial + 2.0 * math.pi * p.a_eps_zeta / model.top_drive.speed(0.0))
     )
     # balance(0) = W0 - W_f > 0 and balance(upper) < 0: a bracket for every valid input
     if not math.isfinite(upper) or not math.isfinite(balance(upper)):
@@ -118,7 +117,7 @@ def nominal_solution(model: Model) -> NominalSolution:
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
     if model.stop is not None:
         q_offset, lam[-1] = _stop_offset(model, q_offset)
-    delay = p.blade_delay(model.conditions.Omega0)
+    delay = p.blade_delay(model.top_drive.speed(0.0))
     return NominalSolution(
         V0=V0,
         depth_of_cut=V0 * delay,
@@ -164,6 +163,6 @@ def initial_state(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(q(0), q'(0)): nominal state plus the paper's perturbation u_b = phi_b (= u) = 1e-4 in the
     dimensionless coordinates (28), i.e. 1e-4 L* on axial coordinates and 1e-4 rad on Phi_b."""
-    rotation = model.drive_velocity / model.conditions.Omega0
+    rotation = model.drive_velocity / model.top_drive.speed(0.0)
     q0 = nominal.q_offset + perturbation * (model.params.L_star * model.axial_pattern + rotation)
     return q0, nominal.velocity.copy()

@@ -1,0 +1,196 @@
+"""The seams for new laws and drives: the stiction law from one table entry (its inclusion per
+step, exactly, and the discrete work-energy balance with it), the law table itself, and the drive
+as a component (the ideal drive and a constant schedule give the same trajectory bit for bit, a
+varying set-point runs through the same kernel entry point)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+
+import numpy as np
+import pytest
+
+import drillstring as ds
+from drillstring.errors import InputError
+from drillstring.laws import LAW_KINDS, law_module
+from drillstring.numerics.integrator import Integrator, SolverSettings
+from drillstring.numerics.nominal import initial_state, nominal_solution
+from drillstring.physics.drive import IdealDrive, SpeedSchedule
+from test_simulation import _discrete_energy
+
+#: static over kinetic friction of the stiction runs
+RATIO = 1.6
+
+
+def _stiction_model(name: str = "ast", Delta: float = 0.5) -> ds.Model:
+    params = ds.resolve_parameters({"static_friction_ratio": RATIO})
+    return ds.build_model(name, ds.OperatingConditions(inclination=90.0, Delta=Delta), params)
+
+
+def test_every_law_kind_has_its_module_and_interface() -> None:
+    """The table names a module for every kind; each kind with columns has the uniform
+    interface the steady state, the regularised method and the linearisation call."""
+    for kind in LAW_KINDS.values():
+        module = importlib.import_module(kind.module)
+        if kind.columns:
+            for function in ("sliding", "smoothed", "damping"):
+                assert callable(getattr(module, function)), (kind.name, function)
+    model = _stiction_model()
+    kinds = [law.kind for law in model.laws]
+    assert kinds == ["cutting", "wearflat", "stiction", "stiction"]
+    assert all(law.kind in LAW_KINDS for law in model.laws)
+    covered = sorted(c for law in model.laws for c in range(law.first, law.first + law.columns))
+    assert covered == list(range(model.n_laws))  # every column of W belongs to one law
+
+
+@pytest.mark.parametrize("name", ["benchmark", "ast"])
+def test_stiction_bound_per_step_holds_exactly(name: str) -> None:
+    """Step by step from rest (90 deg, the stabilizers with mu_s = 1.6 mu_k, stuck at t = 0, the
+    top drive winding the string up until they break away): each disc's impulse lies in the
+    disc of the bound the rule picks from the state at the start of the step (static after a
+    stuck step, kinetic after a sliding one) and, where it slides at the end of the step, lies on
+    that circle against its velocity, to round-off. Both bounds are really used: stuck steps
+    carry more than the kinetic bound before a breakaway, sliding ones exactly their bound."""
+    model = _stiction_model(name)
+    nominal = nominal_solution(model)
+    integrator = Integrator(model, nominal, nominal.q_offset.copy(), np.zeros(model.n_dof))
+    integrator.state.stuck[:] = 1  # at rest: every disc sticks
+    dt = integrator.dt
+    kinetic, static = model.disc_bounds * dt, model.static_bounds * dt
+    above_kinetic = breakaway = sliding = 0
+    for _ in range(12000):
+        stuck = integrator.state.stuck.copy()
+        integrator.advance(dt, record_every=1)
+        impulse = integrator.lam * dt
+        gamma = model.W.T @ integrator.u
+        for d in range(model.disc_bounds.size):
+            bound = static[d] if stuck[d] else kinetic[d]
+            lam_d = impulse[2 + 2 * d : 4 + 2 * d]
+            g = gamma[2 + 2 * d : 4 + 2 * d]
+            assert np.linalg.norm(lam_d) <= bound * (1.0 + 1e-12)
+            speed = np.linalg.norm(g)
+            if speed > 1e-9:  # sliding: on the circle, against the velocity
+                assert np.linalg.norm(lam_d) == pytest.approx(bound, rel=1e-9)
+                np.testing.assert_allclose(lam_d, -bound * g / speed, rtol=0, atol=1e-9 * bound)
+                sliding += 1
+                breakaway += bool(stuck[d])
+            elif np.linalg.norm(lam_d) > kinetic[d] * (1.0 + 1e-9):
+                above_kinetic += 1
+    assert above_kinetic > 0 and sliding > 0 and breakaway > 0
+    assert integrator.counters["uncertified_steps"] == 0
+
+
+def test_work_energy_balance_closes_with_stiction() -> None:
+    """The exact discrete work of every force term, stiction included, equals the change of the
+    scheme's discrete energy to 1e-9 of the work put in, through stick-slip."""
+    model = _stiction_model()
+    nominal = nominal_solution(model)
+    integrator = Integrator(
+        model, nominal, *initial_state(model, nominal), SolverSettings(work_integrals=True)
+    )
+    integrator.advance(3.0)
+    before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
+    integrals = integrator.state.integrals.copy()
+    integrator.advance(10.0)
+    after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
+    ch = integrator.channels
+    work = {
+        key: integrator.state.integrals[col - ch.cum] - integrals[col - ch.cum]
+        for key, col in ch.cum_work.items()
+    }
+    work_in = work["weight"] + work["drive"]
+    assert work["laws"] < 0 and work_in > 0
+    assert abs(after - before - sum(work.values())) <= 1e-9 * work_in
+
+
+def test_static_bound_changes_the_motion_and_ratio_one_is_coulomb() -> None:
+    """mu_s = mu_k is the Coulomb disc bit for bit; mu_s > mu_k changes a start from rest (the
+    stabilizers hold until mu_s F_n). (From the sliding nominal state the discs of these cases
+    never stick, and a contact that never sticks feels mu_k only: the same run.)"""
+    base = ds.build_model("ast", ds.OperatingConditions(inclination=90.0, Delta=0.5))
+    ones = dataclasses.replace(base, static_bounds=base.disc_bounds.copy())
+    records = []
+    for model in (base, ones, _stiction_model()):
+        nominal = nominal_solution(model)
+        integrator = Integrator(model, nominal, nominal.q_offset.copy(), np.zeros(model.n_dof))
+        integrator.state.stuck[:] = 1
+        records.append(integrator.advance(8.0))
+    assert np.array_equal(records[0], records[1])
+    assert not np.array_equal(records[0], records[2])
+    with pytest.raises(InputError, match="static_bounds"):
+        dataclasses.replace(base, static_bounds=0.5 * base.disc_bounds)
+    with pytest.raises(InputError, match="static_friction_ratio"):
+        ds.resolve_parameters({"static_friction_ratio": 0.9})
+
+
+def test_stiction_smoothed_and_sliding_forces() -> None:
+    """The stiction module's smoothed force tends to the kinetic law away from rest and reaches
+    the static bound at rest; its sliding force and linearisation are the kinetic ones."""
+    law = _stiction_model().laws[2]
+    module = law_module("stiction")
+    gamma = np.array([0.3, -0.4])
+    np.testing.assert_allclose(
+        module.sliding(law, gamma, None), -law.kinetic * gamma / 0.5, rtol=1e-15
+    )
+    from drillstring.laws.scales import Scales
+
+    fine = module.smoothed(law, gamma, None, Scales(1.0, 1.0, 1e-6), True)
+    np.testing.assert_allclose(fine, -law.kinetic * gamma / 0.5, rtol=1e-9)
+    tiny = 1e-3 * np.array([1.0, 0.0])
+    near_rest = module.smoothed(law, tiny, None, Scales(1.0, 1.0, 1.0), True)
+    assert np.linalg.norm(near_rest) < law.static * 1e-2  # smooth through zero
+    at_breakaway = module.smoothed(law, np.array([1e-9, 0.0]), None, Scales(1.0, 1.0, 1e-9), True)
+    assert np.linalg.norm(at_breakaway) == pytest.approx(
+        (law.kinetic + (law.static - law.kinetic) * np.exp(-1.0)) / np.sqrt(2.0), rel=1e-12
+    )
+
+
+# The drive as a component -----------------------------------------------------------------------
+
+
+def _run(model: ds.Model, seconds: float) -> np.ndarray:
+    nominal = nominal_solution(model)
+    integrator = Integrator(model, nominal, *initial_state(model, nominal))
+    return integrator.advance(seconds)
+
+
+@pytest.mark.parametrize("name", ["benchmark", "ast"])
+def test_ideal_drive_and_constant_schedule_give_one_trajectory(name: str) -> None:
+    """The default drive is the ideal one; a one-entry schedule at the same speed is the same
+    run bit for bit (its winding s(t) = t is exact)."""
+    model = ds.build_model(name)
+    assert model.top_drive == IdealDrive(model.conditions.Omega0)
+    constant = dataclasses.replace(model, drive=SpeedSchedule((0.0,), (model.conditions.Omega0,)))
+    assert np.array_equal(_run(model, 10.0), _run(constant, 10.0))
+
+
+def test_speed_schedule_runs_through_the_same_kernel() -> None:
+    """A ramp of the set-point from 80 to 120 RPM over 4 s: the top's angle is the integral of
+    the set-point (exact at the breakpoints), and after the ramp the bit turns on average at
+    the new speed (the string's wind-up stays bounded)."""
+    model = ds.build_model("benchmark")
+    Omega0 = model.conditions.Omega0
+    drive = SpeedSchedule((0.0, 2.0, 6.0), (Omega0, Omega0, 1.5 * Omega0))
+    angle = drive.angle(np.array([2.0, 6.0, 10.0]))
+    np.testing.assert_allclose(
+        angle, [2.0 * Omega0, 7.0 * Omega0, 7.0 * Omega0 + 4.0 * 1.5 * Omega0], rtol=1e-14
+    )
+    records = _run(dataclasses.replace(model, drive=drive), 40.0)
+    t, phi = records[:, 0], records[:, 2]
+    late = t >= 20.0
+    mean_speed = (phi[late][-1] - phi[late][0]) / (t[late][-1] - t[late][0])
+    assert mean_speed == pytest.approx(1.5 * Omega0, rel=2e-2)
+    early = t <= 2.0
+    mean_early = (phi[early][-1] - phi[early][0]) / (t[early][-1] - t[early][0])
+    assert mean_early == pytest.approx(Omega0, rel=5e-2)
+
+
+def test_drive_input_is_checked() -> None:
+    with pytest.raises(InputError, match="start at 0"):
+        SpeedSchedule((1.0, 2.0), (8.0, 9.0))
+    with pytest.raises(InputError, match="positive"):
+        SpeedSchedule((0.0, 2.0), (8.0, -1.0))
+    model = ds.build_model("benchmark")
+    with pytest.raises(InputError, match="Omega0"):
+        dataclasses.replace(model, drive=IdealDrive(2.0 * model.conditions.Omega0))
