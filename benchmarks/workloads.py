@@ -176,7 +176,7 @@ def kernel(
     (``"via": "solve"``, which includes the analysis)."""
     try:
         from drillstring.numerics.integrator import Integrator
-        from drillstring.physics.nominal import initial_state, nominal_solution
+        from drillstring.numerics.nominal import initial_state, nominal_solution
 
         built = _problem(model, inputs).build()
         nominal = nominal_solution(built)
@@ -217,7 +217,7 @@ def rig_cost(
     from drillstring.numerics import integrator as integrator_module
     from drillstring.numerics.integrator import Integrator
     from drillstring.physics.discretisation import Discretisation
-    from drillstring.physics.nominal import initial_state, nominal_solution
+    from drillstring.numerics.nominal import initial_state, nominal_solution
     from drillstring.physics.rig import load_rig
     from drillstring.simulation.rigs import RigSetup
 

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
+from drillstring.numerics.nominal import NominalSolution
 from drillstring.physics.models import Model
-from drillstring.physics.nominal import NominalSolution
 
 
 def nominal_residual(model: Model, nominal: NominalSolution, t: float = 0.0) -> np.ndarray:

@@ -12,8 +12,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from drillstring.errors import require
+from drillstring.numerics.nominal import sliding_law_forces
 from drillstring.physics.models import Model
-from drillstring.physics.nominal import sliding_law_forces
 from drillstring.stability.linearise import LinearSystem
 
 

@@ -18,6 +18,7 @@ RANKS = {
     "reporting": 0,
     "tomlfile": 0,
     "physics": 1,
+    "laws": 1.5,
     "numerics": 2,
     "simulation": 3,
     "studies": 4,
@@ -212,7 +213,7 @@ PAPER_NUMBERS = (3.94e-3, 6.08e-3)
 #: the paper's names outside `drillstring.paper` for now ("module:name"), each with its reason
 PAPER_EXCEPTIONS: dict[str, str] = {
     # a default of the simulation's initial state, data of the physics layer with its source
-    "physics/nominal.py:PAPER_PERTURBATION": "the models' default initial perturbation",
+    "numerics/nominal.py:PAPER_PERTURBATION": "the models' default initial perturbation",
     # moved to drillstring.paper by the engineer who owns simulation/runner.py
     "simulation/runner.py:PAPER_HEADLINE": "being moved by the owner of simulation/runner.py",
     "simulation/runner.py:0.00394": "PAPER_HEADLINE's values",

@@ -21,13 +21,13 @@ import numpy as np
 import pytest
 
 from drillstring.numerics.integrator import default_dt
+from drillstring.numerics.nominal import nominal_solution
 from drillstring.numerics.operators import step_operators
 from drillstring.physics import matrices
 from drillstring.physics import string_model as sm
 from drillstring.physics.discretisation import Discretisation
 from drillstring.physics.frequencies import natural_frequencies
 from drillstring.physics.models import stiffest_frequency
-from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.rig import load_rig
 
 #: the child: ``drillstring rig show deviated_ast --elements-per-section 1`` first (imports,

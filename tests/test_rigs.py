@@ -14,6 +14,7 @@ from scipy.optimize import brentq
 
 from drillstring.errors import InputError
 from drillstring.numerics.integrator import SolverSettings
+from drillstring.numerics.nominal import nominal_solution
 from drillstring.physics import string_model as sm
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.contacts import contacts
@@ -21,15 +22,14 @@ from drillstring.physics.discretisation import Discretisation, discretise
 from drillstring.physics.frequencies import natural_frequencies
 from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import ast, benchmark
-from drillstring.physics.nominal import nominal_solution
 from drillstring.physics.parameters import PARAMETER_NAMES, load_parameters
 from drillstring.physics.rig import EXAMPLES, load_rig
 from drillstring.physics.rig_data import DEFAULT_ELEMENT_LENGTH
 from drillstring.physics.rig_parser import parse_rig
 from drillstring.physics.rig_values import quantity
 from drillstring.physics.well import WellPath
-from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.problem import Problem, StoppingRule
+from drillstring.simulation.rigs import RigSetup
 from drillstring.simulation.runner import simulate, solve
 from physics_support import johancsik_normal_force, nominal_residual
 

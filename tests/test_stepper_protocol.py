@@ -11,7 +11,7 @@ import pytest
 
 import drillstring as ds
 from drillstring.numerics.counters import Counters
-from drillstring.physics.nominal import initial_state, nominal_solution
+from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.simulation.methods import METHODS
 from drillstring.simulation.stepper import Stepper
 

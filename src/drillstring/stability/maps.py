@@ -16,10 +16,10 @@ import numpy as np
 import xarray as xr
 
 from drillstring.errors import require
+from drillstring.numerics.nominal import nominal_solution, require_drilling
 from drillstring.physics.conditions import SCENARIO, Scenario
 from drillstring.physics.lumped import equivalent_parameters
 from drillstring.physics.models import Model, require_regular_mass
-from drillstring.physics.nominal import nominal_solution, require_drilling
 from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.physics.rig_data import rig_hash
 from drillstring.simulation.rigs import RigSetup

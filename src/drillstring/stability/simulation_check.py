@@ -111,7 +111,7 @@ def check_against_simulation(
     record_interval: float = 2.5e-4,
 ) -> SimulationCheck:
     """Simulate from the nominal state plus ``perturbation`` (the paper's dimensionless initial
-    perturbation, `drillstring.physics.nominal.initial_state`) up to the end of ``window`` [s] and
+    perturbation, `drillstring.numerics.nominal.initial_state`) up to the end of ``window`` [s] and
     fit a growing (or decaying) sinusoid to the bit velocities over ``window``."""
     start, end = window
     require(0.0 <= start < end, "window", window, "s", "needs 0 <= start < end")
