@@ -25,7 +25,7 @@ RATIO = 1.6
 
 def _stiction_model(name: str = "ast", Delta: float = 0.5) -> ds.Model:
     params = ds.resolve_parameters({"static_friction_ratio": RATIO})
-    return ds.build_model(name, ds.OperatingConditions(inclination=90.0, Delta=Delta), params)
+    return ds.build_model(name, ds.Scenario(inclination=90.0, Delta=Delta), params)
 
 
 def test_every_law_kind_has_its_module_and_interface() -> None:
@@ -78,7 +78,7 @@ def test_stiction_bound_per_step_holds_exactly(name: str) -> None:
             elif np.linalg.norm(lam_d) > kinetic[d] * (1.0 + 1e-9):
                 above_kinetic += 1
     assert above_kinetic > 0 and sliding > 0 and breakaway > 0
-    assert integrator.counters["uncertified_steps"] == 0
+    assert integrator.counters.uncertified_steps == 0
 
 
 def test_work_energy_balance_closes_with_stiction() -> None:
@@ -108,7 +108,7 @@ def test_static_bound_changes_the_motion_and_ratio_one_is_coulomb() -> None:
     """mu_s = mu_k is the Coulomb disc bit for bit; mu_s > mu_k changes a start from rest (the
     stabilizers hold until mu_s F_n). (From the sliding nominal state the discs of these cases
     never stick, and a contact that never sticks feels mu_k only: the same run.)"""
-    base = ds.build_model("ast", ds.OperatingConditions(inclination=90.0, Delta=0.5))
+    base = ds.build_model("ast", ds.Scenario(inclination=90.0, Delta=0.5))
     ones = dataclasses.replace(base, static_bounds=base.disc_bounds.copy())
     records = []
     for model in (base, ones, _stiction_model()):

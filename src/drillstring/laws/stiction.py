@@ -1,5 +1,5 @@
 """Coulomb friction with distinct static and kinetic coefficients (stiction) at a disc contact: a
-stabilizer of the lumped models or any contact of a rig (docs/theory.md §4.3).
+stabilizer of the lumped models or any contact of a rig (docs/theory.md §4.4).
 
 The friction impulse of the contact lies in a disc |Lambda| <= b dt and opposes the sliding
 velocity, as for `drillstring.laws.coulomb`, but its bound depends on the contact's state:

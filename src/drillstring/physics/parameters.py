@@ -79,7 +79,7 @@ class Parameters:
         Stabilizer-borehole friction coefficient [-] (the kinetic one, while sliding); >= 0.
     static_friction_ratio
         Static over kinetic stabilizer friction mu_s / mu_w [-] (the stiction law,
-        docs/theory.md §4.3); >= 1, 1 for Coulomb friction (the paper's).
+        docs/theory.md §4.4); >= 1, 1 for Coulomb friction (the paper's).
     M_BHA
         BHA mass [kg]; > 0.
     rho
