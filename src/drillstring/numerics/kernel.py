@@ -376,21 +376,21 @@ NO_BLOCK = -2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def pair_sum(laws, i, impulse, g, g_pair, skip, skip_other, skip_zero):
+def pair_sum(G_start, G_column, G_values, i, impulse, g, g_pair, skip, skip_other, skip_zero):
     """(g + (G Lambda)_i, g_pair + (G Lambda)_{i+1}): rows i, i + 1 of G Lambda added to (g,
     g_pair) over G's stored entries of the pair, in ascending column order (the order of the
     dense sums), leaving out the columns of the two blocks that start at columns ``skip`` and
     ``skip_other`` (each a pair of columns; NO_BLOCK for none) and, with ``skip_zero``, zero
     impulses. For a single row (the stop's) g_pair gets exact zeros."""
     k = i // 2
-    for p in range(laws.G_start[k], laws.G_start[k + 1]):
-        j = laws.G_column[p]
+    for p in range(G_start[k], G_start[k + 1]):
+        j = G_column[p]
         if j in (skip, skip + 1, skip_other, skip_other + 1):
             continue
         if skip_zero and impulse[j] == 0.0:
             continue
-        g += laws.G_values[p, 0] * impulse[j]
-        g_pair += laws.G_values[p, 1] * impulse[j]
+        g += G_values[p, 0] * impulse[j]
+        g_pair += G_values[p, 1] * impulse[j]
     return g, g_pair
 
 
@@ -399,10 +399,13 @@ def local_velocities(laws, gamma_free, impulse, gamma):
     """gamma = gamma_free + G Lambda over G's stored entries (zero impulses skipped: no work for
     the laws that carry none)."""
     m = gamma.shape[0]
+    G_start, G_column, G_values = laws.G_start, laws.G_column, laws.G_values
     for i in range(0, m, 2):
         pair = i + 1 < m
         g, g_pair = pair_sum(
-            laws,
+            G_start,
+            G_column,
+            G_values,
             i,
             impulse,
             gamma_free[i],
@@ -478,6 +481,7 @@ def solve_laws(
     by the certificate (`law_residual`), not by this stopping rule. (state_a, state_t) is the bit
     block's previous active state. Returns (sweeps, capped, state_a, state_t, newton caps)."""
     n_discs = bounds.shape[0]
+    G_start, G_column, G_values, G_diag = laws.G_start, laws.G_column, laws.G_values, laws.G_diag
     bit_disc = settings.bit_disc
     tol = settings.sweep_tol
     wearflat_scale = settings.W_f * settings.dt
@@ -511,14 +515,25 @@ def solve_laws(
         ga = gamma_free[0]
         gt = gamma_free[1]
         if others > 0:
-            ga, gt = pair_sum(laws, 0, impulse, ga, gt, 0, bi if bit_disc >= 0 else NO_BLOCK, False)
+            ga, gt = pair_sum(
+                G_start,
+                G_column,
+                G_values,
+                0,
+                impulse,
+                ga,
+                gt,
+                0,
+                bi if bit_disc >= 0 else NO_BLOCK,
+                False,
+            )
         x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
             ga,
             gt,
-            laws.G_diag[0, 0],
-            laws.G_diag[0, 1],
-            laws.G_diag[1, 0],
-            laws.G_diag[1, 1],
+            G_diag[0, 0],
+            G_diag[0, 1],
+            G_diag[1, 0],
+            G_diag[1, 1],
             wearflat_bound,
             settings.arm,
             bit_bound,
@@ -555,15 +570,24 @@ def solve_laws(
                 continue
             i = 2 + 2 * d
             gx, gy = pair_sum(
-                laws, i, impulse, gamma_free[i], gamma_free[i + 1], i, NO_BLOCK, False
+                G_start,
+                G_column,
+                G_values,
+                i,
+                impulse,
+                gamma_free[i],
+                gamma_free[i + 1],
+                i,
+                NO_BLOCK,
+                False,
             )
             bx, by, shifts[d], cap = solve_disc(
                 gx,
                 gy,
-                laws.G_diag[i, 0],
-                laws.G_diag[i, 1],
-                laws.G_diag[i + 1, 0],
-                laws.G_diag[i + 1, 1],
+                G_diag[i, 0],
+                G_diag[i, 1],
+                G_diag[i + 1, 0],
+                G_diag[i + 1, 1],
                 bound,
                 shifts[d],
             )
@@ -580,8 +604,10 @@ def solve_laws(
         if stop is not None:  # noqa: SIM102 (a branch of its own: numba prunes it without a stop)
             if side != 0.0:  # the stop block, exact for the others' current impulses
                 c = stop.column
-                g, _ = pair_sum(laws, c, impulse, gamma_free[c], 0.0, c, NO_BLOCK, False)
-                value = solve_stop(g, laws.G_diag[c, 0], side, target)
+                g, _ = pair_sum(
+                    G_start, G_column, G_values, c, impulse, gamma_free[c], 0.0, c, NO_BLOCK, False
+                )
+                value = solve_stop(g, G_diag[c, 0], side, target)
                 change = abs(value - impulse[c]) / stop.scale
                 impulse[c] = value
                 unchanged = unchanged + 1 if change <= tol else 1
@@ -690,10 +716,9 @@ def substitute(factor, x, work):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def midpoint(q, u, q_mid, u_prev, dt, W_columns):
+def midpoint(q, u, q_mid, u_prev, dt, w_start, w_index, w_values):
     """q_M = q_k + dt/2 u_k (and u_prev = u_k); returns the bit's U_b, Phi_b at the midpoint and
     its speed Phi_b'(t_k) (W's columns 0 and 1)."""
-    w_start, w_index, w_values = W_columns
     for i in range(q.shape[0]):
         q_mid[i] = q[i] + 0.5 * dt * u[i]
         u_prev[i] = u[i]
@@ -753,10 +778,10 @@ def forcing(times, coefficients, segment, t_mid, amplitude, rate):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def free_velocity_block(operators, amplitude, u, q_mid, w_cut, t_cut, u_free):
+def free_velocity_block(
+    step_start, step_index, step_values, forces, amplitude, u, q_mid, w_cut, t_cut, u_free
+):
     """u_free = A_u u_k + A_f (sum_c a_c f_c - K q_M - w_a W^c - w_t T^c) on the block path."""
-    step_start, step_index, step_values = operators.step_rows
-    forces = operators.free_forces
     channels = amplitude.shape[0]
     for i in range(u.shape[0]):
         acc_u = forces[i, 0] * amplitude[0]
@@ -770,11 +795,24 @@ def free_velocity_block(operators, amplitude, u, q_mid, w_cut, t_cut, u_free):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def free_velocity_factor(factor, amplitude, u, q_mid, w_cut, t_cut, rhs, work, u_free):
+def free_velocity_factor(
+    lanes_end,
+    tail,
+    lower_part,
+    upper_part,
+    rhs_part,
+    amplitude,
+    u,
+    q_mid,
+    w_cut,
+    t_cut,
+    rhs,
+    work,
+    u_free,
+):
     """u_free = B^-1 (X u_k - dt K q_M + dt (sum_c a_c f_c - w_a W^c - w_t T^c)) on the
     factorised path: the right-hand side by the factor's stencil, then the substitutions (with
     a tail only W's rows, the factor's last ones, of u_free)."""
-    _, lanes_end, tail, lower_part, upper_part, rhs_part = factor
     step_forces, stencil, coupling_row, coupling_column, coupling_values = rhs_part
     n = u.shape[0]
     channels = amplitude.shape[0]
@@ -801,9 +839,8 @@ def free_velocity_factor(factor, amplitude, u, q_mid, w_cut, t_cut, rhs, work, u
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def local_free(W_columns, u_free, lam, dt, gamma_free, impulse):
+def local_free(w_start, w_index, w_values, u_free, lam, dt, gamma_free, impulse):
     """gamma_free = W^T u_free, and the warm start Lambda = lambda_k dt."""
-    w_start, w_index, w_values = W_columns
     for k in range(gamma_free.shape[0]):
         acc_g = 0.0
         for p in range(w_start[k], w_start[k + 1]):
@@ -813,11 +850,10 @@ def local_free(W_columns, u_free, lam, dt, gamma_free, impulse):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def stop_side(stop, W_columns, q_mid, u_prev, impulse):
+def stop_side(stop, w_start, w_index, w_values, q_mid, u_prev, impulse):
     """The stop active in this step: +1 on the closed side (travel x_M = w_s^T q_M at or below
     it), -1 on the open side, 0 none (its impulse is then 0); and the impact target e gamma_k
     (gamma_k = w_s^T u_k). Returns (side, target)."""
-    w_start, w_index, w_values = W_columns
     travel = 0.0
     travel_rate = 0.0
     for p in range(w_start[stop.column], w_start[stop.column + 1]):
@@ -834,7 +870,9 @@ def stop_side(stop, W_columns, q_mid, u_prev, impulse):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def solve_bit_step(laws, gamma_free, impulse, gamma, settings, bound, bit_bound, state, slacks):
+def solve_bit_step(
+    G_diag, G_bit, gamma_free, impulse, gamma, settings, bound, bit_bound, state, slacks
+):
     """The step's laws where the bit block is the whole problem: its exact solve
     (`solve_bit_block`) and gamma = gamma_free + G Lambda from the bit block's columns of G
     (G_bit). ``state``: (state_a, state_t, shift) of the last step; ``slacks``: (velocity,
@@ -843,10 +881,10 @@ def solve_bit_step(laws, gamma_free, impulse, gamma, settings, bound, bit_bound,
     x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
         gamma_free[0],
         gamma_free[1],
-        laws.G_diag[0, 0],
-        laws.G_diag[0, 1],
-        laws.G_diag[1, 0],
-        laws.G_diag[1, 1],
+        G_diag[0, 0],
+        G_diag[0, 1],
+        G_diag[1, 0],
+        G_diag[1, 1],
         bound,
         settings.arm,
         bit_bound,
@@ -864,7 +902,6 @@ def solve_bit_step(laws, gamma_free, impulse, gamma, settings, bound, bit_bound,
         if bit_bound > 0.0:
             impulse[bi] = xi
             impulse[bi + 1] = eta
-    G_bit = laws.G_bit
     for i in range(gamma.shape[0]):
         acc_g = gamma_free[i] + G_bit[i, 0] * impulse[0] + G_bit[i, 1] * impulse[1]
         if bit_bound > 0.0:
@@ -885,21 +922,20 @@ def count_solve(counters, sweeps, capped, caps):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def certificate(residual, state, settings):
+def certificate(residual, max_residual, counters, integrals, settings):
     """Record one step's certificate residual (`law_residual`, with the active stop's): the
     largest seen, and the step counted as uncertified above the tolerance (a NaN too)."""
-    if residual > state.max_residual[0]:
-        state.max_residual[0] = residual
+    if residual > max_residual[0]:
+        max_residual[0] = residual
     if not residual <= settings.certificate_tol:
-        state.counters[I_UNCERTIFIED] += 1
-        state.integrals[A_UNCERTIFIED] += 1.0
+        counters[I_UNCERTIFIED] += 1
+        integrals[A_UNCERTIFIED] += 1.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def commit(q, u, q_mid, u_free, correction, factored, AW_rows, impulse, dt):
+def commit(q, u, q_mid, u_free, correction, factored, aw_start, aw_index, aw_values, impulse, dt):
     """u_{k+1} = u_free + B^-1 W Lambda (``correction`` on the factorised path, AW_rows on the
     block path), q_{k+1} = q_M + dt/2 u_{k+1}. Returns whether the state is finite."""
-    aw_start, aw_index, aw_values = AW_rows
     finite = True
     for i in range(q.shape[0]):
         acc_u = u_free[i]
@@ -917,12 +953,22 @@ def commit(q, u, q_mid, u_free, correction, factored, AW_rows, impulse, dt):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def factor_correction(factor, W_columns, impulse, correction, work, u_free):
+def factor_correction(
+    lanes_end,
+    tail,
+    lower_part,
+    upper_part,
+    w_start,
+    w_index,
+    w_values,
+    impulse,
+    correction,
+    work,
+    u_free,
+):
     """B^-1 W Lambda into ``correction`` by W's columns and the factor's substitutions; with a
     tail (W acts on the factor's last rows only), L^-1 W Lambda is added to the forward result and
     one back substitution turns u_free into u_{k+1} itself (``correction`` stays 0)."""
-    _, lanes_end, tail, lower_part, upper_part, _ = factor
-    w_start, w_index, w_values = W_columns
     n = correction.shape[0]
     if tail == 0:
         for i in range(n):
@@ -951,7 +997,9 @@ def add_work(
     q_mid,
     u_prev,
     u,
-    forcing_data,
+    roles,
+    vectors,
+    drive_velocity,
     amplitude,
     rate,
     C_rows,
@@ -968,9 +1016,6 @@ def add_work(
     the step, always for the ideal drive; second order otherwise), the damping, the cutting and
     the laws; then gamma_k <- gamma_{k+1}."""
     c_start, c_index, c_values = C_rows
-    roles = forcing_data.roles
-    vectors = forcing_data.vectors
-    drive_velocity = forcing_data.drive_velocity
     n = u.shape[0]
     m = impulse.shape[0]
     work_weight = 0.0
@@ -1022,9 +1067,8 @@ def accumulate(integrals, impulse, gamma, w_cut, t_cut, settings):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def push_history(q, W_columns, hist_phi, hist_ub, ring, mask):
+def push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring, mask):
     """The end-of-step (Phi_b, U_b) into the delay's ring (which always has room here)."""
-    w_start, w_index, w_values = W_columns
     ub_end = 0.0
     for p in range(w_start[0], w_start[1]):
         ub_end += w_values[p] * q[w_index[p]]
@@ -1038,12 +1082,12 @@ def push_history(q, W_columns, hist_phi, hist_ub, ring, mask):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def write_record(row, t, state, n_dof, dof_index, factored, w_cut, t_cut, depth, offsets):
+def write_record(
+    row, t, q, u, lam, integrals, n_dof, dof_index, factored, w_cut, t_cut, depth, offsets
+):
     """One record row: t, q, u (per DOF: from the factor's order where it has one), W^c, T^c,
     d_n, lambda and the running integrals (`channel_offsets`)."""
     oq, ou, owc, olam, ocum = offsets
-    q = state.q
-    u = state.u
     row[0] = t
     for i in range(n_dof):
         if factored:
@@ -1055,10 +1099,10 @@ def write_record(row, t, state, n_dof, dof_index, factored, w_cut, t_cut, depth,
     row[owc] = w_cut
     row[owc + 1] = t_cut
     row[owc + 2] = depth
-    for k in range(state.lam.shape[0]):
-        row[olam + k] = state.lam[k]
-    for k in range(state.integrals.shape[0]):
-        row[ocum + k] = state.integrals[k]
+    for k in range(lam.shape[0]):
+        row[olam + k] = lam[k]
+    for k in range(integrals.shape[0]):
+        row[ocum + k] = integrals[k]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1089,12 +1133,29 @@ def advance(
 
     Returns (status, records written, steps taken, hist_phi, hist_ub); status is RUN_DIVERGED as
     soon as the state stops being finite (the step that produced it is the last one taken)."""
+    # every array unpacked once: a group's field read inside the loop costs reference counting
     q = state.q
     u = state.u
     lam = state.lam
     counters = state.counters
     integrals = state.integrals
     shifts = state.shifts
+    max_residual = state.max_residual
+    gamma_prev = state.gamma_prev
+    warm_history = state.warm_history
+    stuck = state.stuck
+    w_start, w_index, w_values = operators.W_columns
+    step_start, step_index, step_values = operators.step_rows
+    free_forces = operators.free_forces
+    aw_start, aw_index, aw_values = operators.AW_rows
+    C_rows = operators.C_rows
+    G_diag = laws.G_diag
+    G_bit = laws.G_bit
+    roles = forcing_data.roles
+    vectors = forcing_data.vectors
+    drive_velocity = forcing_data.drive_velocity
+    times = forcing_data.times
+    coefficients = forcing_data.coefficients
     n = q.shape[0]  # the kernel's vectors (with the factor: its order, padding included)
     m = lam.shape[0]
     n_discs = shifts.shape[0]
@@ -1103,8 +1164,10 @@ def advance(
     factored = factor is not None
     n_dof = n
     dof_index = np.zeros(1, dtype=np.uint64)  # (each DOF's index in the factor's order)
+    lanes_end = 0
+    tail = 0
     if factor is not None:
-        dof_index = factor[0]
+        dof_index, lanes_end, tail, lower_part, upper_part, rhs_part = factor
         n_dof = dof_index.shape[0]
     oq, ou, owc, olam, ocum, _width = channel_offsets(n_dof, m)
     offsets = (oq, ou, owc, olam, ocum)
@@ -1121,7 +1184,7 @@ def advance(
     gamma_free = np.empty(m)
     gamma = np.empty(m)
     impulse = np.empty(m)
-    channels = forcing_data.roles.shape[0]
+    channels = roles.shape[0]
     amplitude = np.empty(channels)
     rate = np.empty(channels)
     segment = 0
@@ -1139,11 +1202,11 @@ def advance(
             others += 1
     wearflat_scale = settings.W_f * dt
     inv_dt = 1.0 / dt
-    r, inv_scale = residual_factors(laws.G_diag, wearflat_scale, settings.arm, kinetic_dt)
+    r, inv_scale = residual_factors(G_diag, wearflat_scale, settings.arm, kinetic_dt)
     r_stop = 0.0
     inv_stop = 0.0
     if stop is not None:
-        r_stop = 1.0 / laws.G_diag[stop.column, 0]
+        r_stop = 1.0 / G_diag[stop.column, 0]
         inv_stop = 1.0 / stop.scale
     slack_f_contact = force_slack(wearflat_scale, static_dt)
     slack_f_bounce = force_slack(0.0, static_dt)
@@ -1162,34 +1225,60 @@ def advance(
         mask = capacity - 1
         for step in range(start, n_steps):
             t_mid = t + 0.5 * dt
-            ub_mid, phi_mid, bit_speed = midpoint(q, u, q_mid, u_prev, dt, operators.W_columns)
+            ub_mid, phi_mid, bit_speed = midpoint(
+                q, u, q_mid, u_prev, dt, w_start, w_index, w_values
+            )
             depth, w_cut, t_cut, contact = cutting(
                 ub_mid, phi_mid, bit_speed, hist_phi, hist_ub, ring, counters, integrals, settings
             )
-            segment = forcing(
-                forcing_data.times, forcing_data.coefficients, segment, t_mid, amplitude, rate
-            )
+            segment = forcing(times, coefficients, segment, t_mid, amplitude, rate)
             if factor is None:
-                free_velocity_block(operators, amplitude, u, q_mid, w_cut, t_cut, u_free)
+                free_velocity_block(
+                    step_start,
+                    step_index,
+                    step_values,
+                    free_forces,
+                    amplitude,
+                    u,
+                    q_mid,
+                    w_cut,
+                    t_cut,
+                    u_free,
+                )
             else:
-                free_velocity_factor(factor, amplitude, u, q_mid, w_cut, t_cut, rhs, work, u_free)
-            local_free(operators.W_columns, u_free, lam, dt, gamma_free, impulse)
+                free_velocity_factor(
+                    lanes_end,
+                    tail,
+                    lower_part,
+                    upper_part,
+                    rhs_part,
+                    amplitude,
+                    u,
+                    q_mid,
+                    w_cut,
+                    t_cut,
+                    rhs,
+                    work,
+                    u_free,
+                )
+            local_free(w_start, w_index, w_values, u_free, lam, dt, gamma_free, impulse)
             if settings.stiction:  # each disc's bound from its state (`stiction.step_bound`)
                 for d in range(n_discs):
-                    bounds[d] = step_bound(static_dt[d], kinetic_dt[d], state.stuck[d])
+                    bounds[d] = step_bound(static_dt[d], kinetic_dt[d], stuck[d])
             bit_bound = bounds[bit_disc] if bit_disc >= 0 else 0.0
             wearflat_bound = wearflat_scale * contact
             side = 0.0
             target = 0.0
             if stop is not None:
-                side, target = stop_side(stop, operators.W_columns, q_mid, u_prev, impulse)
+                side, target = stop_side(stop, w_start, w_index, w_values, q_mid, u_prev, impulse)
             if others == 0 and side == 0.0:  # the exact bit block is the whole problem
                 slacks = (
                     velocity_slack(gamma_free[0], gamma_free[1]),
                     slack_f_contact if contact > 0.0 else slack_f_bounce,
                 )
                 sa, st, shift, caps, found = solve_bit_step(
-                    laws,
+                    G_diag,
+                    G_bit,
                     gamma_free,
                     impulse,
                     gamma,
@@ -1202,9 +1291,7 @@ def advance(
                 sweeps = 1
                 capped = False
             else:
-                extrapolate_warm_start(
-                    impulse, shifts, state.warm_history, kinetic_dt, bit_disc, shift
-                )
+                extrapolate_warm_start(impulse, shifts, warm_history, kinetic_dt, bit_disc, shift)
                 if stop is None:
                     sweeps, capped, sa, st, caps = solve_laws(
                         laws,
@@ -1243,10 +1330,10 @@ def advance(
             if settings.stiction:  # the discs' states for the next step's bounds
                 for d in range(n_discs):
                     if d == bit_disc:
-                        stuck = sa == AXIAL_STICK and st == TORQUE_STICK
+                        at_rest = sa == AXIAL_STICK and st == TORQUE_STICK
                     else:
-                        stuck = shifts[d] == 0.0
-                    state.stuck[d] = 1 if stuck else 0
+                        at_rest = shifts[d] == 0.0
+                    stuck[d] = 1 if at_rest else 0
             residual = law_residual(
                 impulse, gamma, r, inv_scale, wearflat_bound, settings.arm, bounds
             )
@@ -1263,11 +1350,33 @@ def advance(
                             target,
                         ),
                     )
-            certificate(residual, state, settings)
+            certificate(residual, max_residual, counters, integrals, settings)
             if factor is not None:
-                factor_correction(factor, operators.W_columns, impulse, correction, work, u_free)
+                factor_correction(
+                    lanes_end,
+                    tail,
+                    lower_part,
+                    upper_part,
+                    w_start,
+                    w_index,
+                    w_values,
+                    impulse,
+                    correction,
+                    work,
+                    u_free,
+                )
             finite = commit(
-                q, u, q_mid, u_free, correction, factored, operators.AW_rows, impulse, dt
+                q,
+                u,
+                q_mid,
+                u_free,
+                correction,
+                factored,
+                aw_start,
+                aw_index,
+                aw_values,
+                impulse,
+                dt,
             )
             if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
                 if impulse[stop.column] != 0.0:  # on a stop; a contact begins off one
@@ -1287,24 +1396,29 @@ def advance(
                     q_mid,
                     u_prev,
                     u,
-                    forcing_data,
+                    roles,
+                    vectors,
+                    drive_velocity,
                     amplitude,
                     rate,
-                    operators.C_rows,
+                    C_rows,
                     impulse,
-                    state.gamma_prev,
+                    gamma_prev,
                     gamma,
                     w_cut,
                     t_cut,
                 )
-            push_history(q, operators.W_columns, hist_phi, hist_ub, ring, mask)
+            push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring, mask)
             to_record -= 1
             if to_record == 0 or not finite:
                 to_record = record_every
                 write_record(
                     out[n_records],
                     t,
-                    state,
+                    q,
+                    u,
+                    lam,
+                    integrals,
                     n_dof,
                     dof_index,
                     factored,
