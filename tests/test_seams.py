@@ -194,3 +194,42 @@ def test_drive_input_is_checked() -> None:
     model = ds.build_model("benchmark")
     with pytest.raises(InputError, match="Omega0"):
         dataclasses.replace(model, drive=IdealDrive(2.0 * model.conditions.Omega0))
+
+
+def test_an_edited_law_module_flushes_the_compiled_caches(tmp_path, monkeypatch) -> None:
+    """numba checks only a cached function's own source file; the kernel keeps a digest of every
+    compiled module beside its cache and flushes all their caches when any source changed."""
+    import sys
+    import types
+
+    from drillstring.numerics import kernel
+
+    flushed: list[str] = []
+
+    class Cache:
+        cache_path = str(tmp_path)
+
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+        def flush(self) -> None:
+            flushed.append(self.name)
+
+    def dispatcher(module: str, name: str) -> types.SimpleNamespace:
+        return types.SimpleNamespace(__module__=module, _cache=Cache(name))
+
+    law = types.ModuleType("fake_law")
+    law.__file__ = str(tmp_path / "fake_law.py")
+    (tmp_path / "fake_law.py").write_text("x = 1\n")
+    law.solve = dispatcher("fake_law", "solve")
+    law.imported = dispatcher("elsewhere", "imported")  # (flushed by its own module)
+    monkeypatch.setitem(sys.modules, "fake_law", law)
+    monkeypatch.setattr(kernel, "COMPILED_MODULES", ("fake_law",))
+    monkeypatch.setattr(kernel, "advance", dispatcher("fake_law", "advance"))
+    kernel.refresh_stale_caches()  # no digest yet: flush, then record it
+    assert flushed == ["solve"] and (tmp_path / kernel.DIGEST_FILE).is_file()
+    kernel.refresh_stale_caches()  # unchanged sources: nothing to do
+    assert flushed == ["solve"]
+    (tmp_path / "fake_law.py").write_text("x = 2\n")  # an edited law module
+    kernel.refresh_stale_caches()
+    assert flushed == ["solve", "solve"]

@@ -73,15 +73,22 @@ is counted as uncertified, whatever the iteration did.
 Speed notes: no allocation inside the step loop, unsigned indices in the sparse products (a
 signed index costs numba's wraparound test), and few per-step calls of non-inlined functions with
 array arguments (numba counts a reference to every array argument of such a call, two atomic
-updates each): the stages are inlined (``inline="always"``); `solve_laws` is called only where
-blocks must iterate; the loop never rebinds an array (the delay ring grows between passes of the
+updates each): the stages are inlined (``inline="always"``), take arrays and scalars (never a
+whole group: its fields are unpacked once before the loop) and store their counts without
+branches (a stage that stores into an array under a condition keeps numba's reference counting
+of its array arguments in the loop: 60 ns a step for the certificate alone); `solve_laws` is
+called only where blocks must iterate; the loop never rebinds an array (the delay ring grows between passes of the
 loop, `grow_history`). The delay lookup walks a pointer through the ring (amortised O(1)).
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import math
+import sys
 from collections import namedtuple
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -734,30 +741,42 @@ def midpoint(q, u, q_mid, u_prev, dt, w_start, w_index, w_values):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def cutting(ub_mid, phi_mid, bit_speed, hist_phi, hist_ub, ring, counters, integrals, settings):
+def cutting(
+    ub_mid,
+    phi_mid,
+    bit_speed,
+    hist_phi,
+    hist_ub,
+    ring,
+    counters,
+    integrals,
+    blade_angle,
+    backward_speed,
+    k_cut,
+    k_torque,
+):
     """The depth of cut from the previous blade (eqs. 7-8) and the cutting force and torque
     (eq. 6), with the bit's events counted: off bottom (d_n < 0: no cutting and no wearflat
     contact), turning backwards (no cutting), a delay target before the kept history. Returns
     (d_n, W^c, T^c, contact: 1 on bottom, 0 off)."""
-    target = phi_mid - settings.blade_angle
+    target = phi_mid - blade_angle
     ub_past, in_history = delayed_bit_position(target, hist_phi, hist_ub, ring)
     depth = ub_mid - ub_past
-    if not in_history:  # the target lies before the kept history (after backward rotation)
-        counters[I_HISTORY_MISS] += 1
-        integrals[A_HISTORY_MISS] += 1.0
-    cuts = True
-    contact = 1.0
-    if depth < 0.0:  # bit bouncing: off bottom, no cutting and no wearflat contact
-        counters[I_BOUNCE] += 1
-        integrals[A_BOUNCE] += 1.0
-        cuts = False
-        contact = 0.0
-    if bit_speed < -settings.backward_speed:  # backward rotation: cutter faces leave the rock
-        counters[I_BACKWARD] += 1
-        integrals[A_BACKWARD] += 1.0
-        cuts = False
-    w_cut = settings.k_cut * depth if cuts else 0.0  # eq. (6)
-    t_cut = settings.k_torque * depth if cuts else 0.0
+    miss = not in_history  # the target lies before the kept history (after backward rotation)
+    bouncing = depth < 0.0  # bit bouncing: off bottom, no cutting and no wearflat contact
+    backward = bit_speed < -backward_speed  # backward rotation: cutter faces leave the rock
+    # (counted without branches: a stage that stores into an array under a condition costs
+    # numba's reference counting of its array arguments on every step)
+    counters[I_HISTORY_MISS] += 1 if miss else 0
+    integrals[A_HISTORY_MISS] += 1.0 if miss else 0.0
+    counters[I_BOUNCE] += 1 if bouncing else 0
+    integrals[A_BOUNCE] += 1.0 if bouncing else 0.0
+    counters[I_BACKWARD] += 1 if backward else 0
+    integrals[A_BACKWARD] += 1.0 if backward else 0.0
+    cuts = not (bouncing or backward)
+    contact = 0.0 if bouncing else 1.0
+    w_cut = k_cut * depth if cuts else 0.0  # eq. (6)
+    t_cut = k_torque * depth if cuts else 0.0
     return depth, w_cut, t_cut, contact
 
 
@@ -871,13 +890,25 @@ def stop_side(stop, w_start, w_index, w_values, q_mid, u_prev, impulse):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def solve_bit_step(
-    G_diag, G_bit, gamma_free, impulse, gamma, settings, bound, bit_bound, state, slacks
+    G_diag,
+    G_bit,
+    gamma_free,
+    impulse,
+    gamma,
+    bit_disc,
+    arm,
+    ratio_a,
+    ratio_t,
+    bound,
+    bit_bound,
+    state,
+    slacks,
 ):
     """The step's laws where the bit block is the whole problem: its exact solve
     (`solve_bit_block`) and gamma = gamma_free + G Lambda from the bit block's columns of G
     (G_bit). ``state``: (state_a, state_t, shift) of the last step; ``slacks``: (velocity,
     impulse). Returns (state_a, state_t, shift, newton caps, found)."""
-    bi = 2 + 2 * settings.bit_disc
+    bi = 2 + 2 * bit_disc
     x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
         gamma_free[0],
         gamma_free[1],
@@ -886,22 +917,22 @@ def solve_bit_step(
         G_diag[1, 0],
         G_diag[1, 1],
         bound,
-        settings.arm,
+        arm,
         bit_bound,
-        settings.ratio_a,
-        settings.ratio_t,
+        ratio_a,
+        ratio_t,
         state[0],
         state[1],
         state[2],
         slacks[0],
         slacks[1],
     )
-    if found:
-        impulse[0] = x
-        impulse[1] = y
-        if bit_bound > 0.0:
-            impulse[bi] = xi
-            impulse[bi + 1] = eta
+    # (stored without branches, see `cutting`; not found: the warm start stays)
+    impulse[0] = x if found else impulse[0]
+    impulse[1] = y if found else impulse[1]
+    disc = found and bit_bound > 0.0
+    impulse[bi] = xi if disc else impulse[bi]
+    impulse[bi + 1] = eta if disc else impulse[bi + 1]
     for i in range(gamma.shape[0]):
         acc_g = gamma_free[i] + G_bit[i, 0] * impulse[0] + G_bit[i, 1] * impulse[1]
         if bit_bound > 0.0:
@@ -915,21 +946,20 @@ def count_solve(counters, sweeps, capped, caps):
     """The solver's statistics of one step (`State.counters`)."""
     counters[I_NEWTON_CAP] += caps
     counters[I_ITER_SUM] += sweeps
-    if sweeps > counters[I_ITER_MAX]:
-        counters[I_ITER_MAX] = sweeps
-    if capped:
-        counters[I_SWEEP_CAP] += 1
+    most = counters[I_ITER_MAX]
+    counters[I_ITER_MAX] = sweeps if sweeps > most else most
+    counters[I_SWEEP_CAP] += 1 if capped else 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def certificate(residual, max_residual, counters, integrals, settings):
+def certificate(residual, max_residual, counters, integrals, certificate_tol):
     """Record one step's certificate residual (`law_residual`, with the active stop's): the
     largest seen, and the step counted as uncertified above the tolerance (a NaN too)."""
-    if residual > max_residual[0]:
-        max_residual[0] = residual
-    if not residual <= settings.certificate_tol:
-        counters[I_UNCERTIFIED] += 1
-        integrals[A_UNCERTIFIED] += 1.0
+    largest = max_residual[0]
+    max_residual[0] = residual if residual > largest else largest
+    uncertified = not residual <= certificate_tol
+    counters[I_UNCERTIFIED] += 1 if uncertified else 0
+    integrals[A_UNCERTIFIED] += 1.0 if uncertified else 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1055,15 +1085,13 @@ def add_work(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def accumulate(integrals, impulse, gamma, w_cut, t_cut, settings):
+def accumulate(integrals, impulse, gamma, w_cut, t_cut, dt, stick_speed):
     """The running integrals of a step: W^c dt, T^c dt, the impulses, the stick time."""
-    dt = settings.dt
     integrals[A_WC] += w_cut * dt
     integrals[A_TC] += t_cut * dt
     for k in range(impulse.shape[0]):
         integrals[A_LAM + k] += impulse[k]
-    if abs(gamma[1]) <= settings.stick_speed:
-        integrals[A_STICK] += dt
+    integrals[A_STICK] += dt if abs(gamma[1]) <= stick_speed else 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1159,8 +1187,20 @@ def advance(
     n = q.shape[0]  # the kernel's vectors (with the factor: its order, padding included)
     m = lam.shape[0]
     n_discs = shifts.shape[0]
+    # the settings as scalars: a stage given the whole group copies it on every step
     dt = settings.dt
     bit_disc = settings.bit_disc
+    arm = settings.arm
+    ratio_a = settings.ratio_a
+    ratio_t = settings.ratio_t
+    blade_angle = settings.blade_angle
+    backward_speed = settings.backward_speed
+    k_cut = settings.k_cut
+    k_torque = settings.k_torque
+    certificate_tol = settings.certificate_tol
+    stick_speed = settings.stick_speed
+    stiction = settings.stiction
+    work_integrals = settings.work_integrals
     factored = factor is not None
     n_dof = n
     dof_index = np.zeros(1, dtype=np.uint64)  # (each DOF's index in the factor's order)
@@ -1202,7 +1242,7 @@ def advance(
             others += 1
     wearflat_scale = settings.W_f * dt
     inv_dt = 1.0 / dt
-    r, inv_scale = residual_factors(G_diag, wearflat_scale, settings.arm, kinetic_dt)
+    r, inv_scale = residual_factors(G_diag, wearflat_scale, arm, kinetic_dt)
     r_stop = 0.0
     inv_stop = 0.0
     if stop is not None:
@@ -1229,7 +1269,18 @@ def advance(
                 q, u, q_mid, u_prev, dt, w_start, w_index, w_values
             )
             depth, w_cut, t_cut, contact = cutting(
-                ub_mid, phi_mid, bit_speed, hist_phi, hist_ub, ring, counters, integrals, settings
+                ub_mid,
+                phi_mid,
+                bit_speed,
+                hist_phi,
+                hist_ub,
+                ring,
+                counters,
+                integrals,
+                blade_angle,
+                backward_speed,
+                k_cut,
+                k_torque,
             )
             segment = forcing(times, coefficients, segment, t_mid, amplitude, rate)
             if factor is None:
@@ -1262,7 +1313,7 @@ def advance(
                     u_free,
                 )
             local_free(w_start, w_index, w_values, u_free, lam, dt, gamma_free, impulse)
-            if settings.stiction:  # each disc's bound from its state (`stiction.step_bound`)
+            if stiction:  # each disc's bound from its state (`stiction.step_bound`)
                 for d in range(n_discs):
                     bounds[d] = step_bound(static_dt[d], kinetic_dt[d], stuck[d])
             bit_bound = bounds[bit_disc] if bit_disc >= 0 else 0.0
@@ -1282,7 +1333,10 @@ def advance(
                     gamma_free,
                     impulse,
                     gamma,
-                    settings,
+                    bit_disc,
+                    arm,
+                    ratio_a,
+                    ratio_t,
                     wearflat_bound,
                     bit_bound,
                     (counters[I_AXIAL], counters[I_TORQUE], shift),
@@ -1327,16 +1381,14 @@ def advance(
                 counters[I_AXIAL] = sa
                 counters[I_TORQUE] = st
             count_solve(counters, sweeps, capped, caps)
-            if settings.stiction:  # the discs' states for the next step's bounds
+            if stiction:  # the discs' states for the next step's bounds
                 for d in range(n_discs):
                     if d == bit_disc:
                         at_rest = sa == AXIAL_STICK and st == TORQUE_STICK
                     else:
                         at_rest = shifts[d] == 0.0
                     stuck[d] = 1 if at_rest else 0
-            residual = law_residual(
-                impulse, gamma, r, inv_scale, wearflat_bound, settings.arm, bounds
-            )
+            residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds)
             if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
                 if side != 0.0:
                     residual = max(
@@ -1350,7 +1402,7 @@ def advance(
                             target,
                         ),
                     )
-            certificate(residual, max_residual, counters, integrals, settings)
+            certificate(residual, max_residual, counters, integrals, certificate_tol)
             if factor is not None:
                 factor_correction(
                     lanes_end,
@@ -1387,8 +1439,8 @@ def advance(
                 lam[k] = impulse[k] * inv_dt
             t = t_mid + 0.5 * dt
             counters[I_STEPS] += 1
-            accumulate(integrals, impulse, gamma, w_cut, t_cut, settings)
-            if settings.work_integrals:
+            accumulate(integrals, impulse, gamma, w_cut, t_cut, dt, stick_speed)
+            if work_integrals:
                 add_work(
                     integrals,
                     dt,
@@ -1442,3 +1494,50 @@ def advance(
     if bit_disc >= 0:
         shifts[bit_disc] = shift
     return RUN_OK if finite else RUN_DIVERGED, n_records, taken, hist_phi, hist_ub
+
+
+# ---------------------------------------------------------------------------------------------
+# numba's on-disk cache across the compiled modules
+
+#: the modules whose compiled functions call each other (the law modules' solves, the kernel)
+COMPILED_MODULES = (
+    "drillstring.laws.projections",
+    "drillstring.laws.wearflat",
+    "drillstring.laws.coulomb",
+    "drillstring.laws.bit",
+    "drillstring.laws.stop",
+    "drillstring.laws.cutting",
+    "drillstring.laws.stiction",
+    "drillstring.numerics.kernel",
+)
+#: the file beside numba's cache of `advance` that holds the digest of `COMPILED_MODULES`
+DIGEST_FILE = "drillstring-compiled.sha256"
+
+
+def refresh_stale_caches() -> None:
+    """Flush numba's cache of every compiled function of `COMPILED_MODULES` when any of their
+    sources changed since the cache was written. numba checks only the source file of the
+    function it loads, so a cached `advance` would otherwise keep the machine code of a law
+    solve from an edited law module (numba's caching does not follow calls into other files).
+    The digest (SHA-256 of the modules' sources) is kept beside the cache; a cache folder that
+    cannot be written keeps nothing (numba then compiles in memory anyway)."""
+    path = getattr(getattr(advance, "_cache", None), "cache_path", None)
+    if path is None:  # (caching off, or the interpreted copy of `numerics.reference`)
+        return
+    modules = [sys.modules[name] for name in COMPILED_MODULES]
+    digest = hashlib.sha256(
+        b"".join(Path(str(m.__file__)).read_bytes() for m in modules)
+    ).hexdigest()
+    stamp = Path(path) / DIGEST_FILE
+    with contextlib.suppress(OSError):
+        if stamp.read_text() == digest:
+            return
+    for module in modules:
+        for value in vars(module).values():
+            if getattr(value, "__module__", None) == module.__name__ and hasattr(value, "_cache"):
+                value._cache.flush()
+    with contextlib.suppress(OSError):
+        stamp.write_text(digest)
+
+
+refresh_stale_caches()
