@@ -77,8 +77,9 @@ updates each): the stages are inlined (``inline="always"``), take arrays and sca
 whole group: its fields are unpacked once before the loop) and store their counts without
 branches (a stage that stores into an array under a condition keeps numba's reference counting
 of its array arguments in the loop: 60 ns a step for the certificate alone); `solve_laws` is
-called only where blocks must iterate; the loop never rebinds an array (the delay ring grows between passes of the
-loop, `grow_history`). The delay lookup walks a pointer through the ring (amortised O(1)).
+called only where blocks must iterate; the loop never rebinds an array (the delay ring grows
+between passes of the loop, `grow_history`). The delay lookup walks a pointer through the ring
+(amortised O(1)).
 """
 
 from __future__ import annotations
