@@ -17,7 +17,7 @@ from drillstring.laws import LAW_KINDS, law_module
 from drillstring.numerics.integrator import Integrator, SolverSettings
 from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.physics.drive import IdealDrive, SpeedSchedule
-from test_simulation import _discrete_energy
+from test_simulation import energy_balance
 
 #: static over kinetic friction of the stiction runs
 RATIO = 1.6
@@ -83,25 +83,22 @@ def test_stiction_bound_per_step_holds_exactly(name: str) -> None:
 
 def test_work_energy_balance_closes_with_stiction() -> None:
     """The exact discrete work of every force term, stiction included, equals the change of the
-    scheme's discrete energy to 1e-9 of the work put in, through stick-slip."""
+    scheme's discrete energy to 1e-9 of the work put in, from rest through the stabilizers'
+    static hold, their breakaway and the stick-slip that follows."""
     model = _stiction_model()
     nominal = nominal_solution(model)
     integrator = Integrator(
-        model, nominal, *initial_state(model, nominal), SolverSettings(work_integrals=True)
+        model,
+        nominal,
+        nominal.q_offset.copy(),
+        np.zeros(model.n_dof),
+        SolverSettings(work_integrals=True),
     )
-    integrator.advance(3.0)
-    before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
-    integrals = integrator.state.integrals.copy()
-    integrator.advance(10.0)
-    after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
-    ch = integrator.channels
-    work = {
-        key: integrator.state.integrals[col - ch.cum] - integrals[col - ch.cum]
-        for key, col in ch.cum_work.items()
-    }
+    integrator.state.stuck[:] = 1  # at rest: every disc sticks
+    imbalance, work = energy_balance(integrator, 10.0)
     work_in = work["weight"] + work["drive"]
     assert work["laws"] < 0 and work_in > 0
-    assert abs(after - before - sum(work.values())) <= 1e-9 * work_in
+    assert abs(imbalance) <= 1e-9 * work_in
 
 
 def test_static_bound_changes_the_motion_and_ratio_one_is_coulomb() -> None:

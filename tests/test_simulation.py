@@ -95,6 +95,23 @@ def _energy_balance(model: ds.Model, warmup: float, window: float) -> tuple[floa
     return work_in, viscous + cutting + laws + energy[-1] - energy[0]
 
 
+def energy_balance(integrator: Integrator, seconds: float) -> tuple[float, dict[str, float]]:
+    """Advance a run with the work integrals on by ``seconds``: (the change of the scheme's
+    discrete energy minus the sum of the kernel's discrete work over it [J], that work by force
+    term [J])."""
+    model, dt = integrator.model, integrator.dt
+    before = _discrete_energy(model, dt, integrator.t, integrator.q, integrator.u)
+    start = integrator.state.integrals.copy()
+    integrator.advance(seconds)
+    after = _discrete_energy(model, dt, integrator.t, integrator.q, integrator.u)
+    ch = integrator.channels
+    work = {
+        key: float(integrator.state.integrals[col - ch.cum] - start[col - ch.cum])
+        for key, col in ch.cum_work.items()
+    }
+    return after - before - sum(work.values()), work
+
+
 @pytest.mark.parametrize(
     "name, inclination, Delta, warmup",
     [
@@ -140,18 +157,10 @@ def test_discrete_work_energy_balance_closes_to_roundoff(name, inclination, Delt
         model, nominal, *initial_state(model, nominal), SolverSettings(work_integrals=True)
     )
     integrator.advance(warmup)
-    before = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
-    acc = integrator.state.integrals.copy()
-    integrator.advance(10.0)
-    after = _discrete_energy(model, integrator.dt, integrator.t, integrator.q, integrator.u)
-    ch = integrator.channels
-    work = {
-        key: integrator.state.integrals[col - ch.cum] - acc[col - ch.cum]
-        for key, col in ch.cum_work.items()
-    }
+    imbalance, work = energy_balance(integrator, 10.0)
     work_in = work["weight"] + work["drive"]
     assert work_in > 0 and work["viscous"] < 0 and work["cutting"] < 0 and work["laws"] < 0
-    assert abs(after - before - sum(work.values())) <= 1e-9 * work_in
+    assert abs(imbalance) <= 1e-9 * work_in
 
 
 @pytest.mark.parametrize("name, rpm", [("benchmark", 80), ("benchmark", 50)])

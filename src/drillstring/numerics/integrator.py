@@ -25,7 +25,7 @@ from drillstring.laws.wearflat import AXIAL_FULL, TORQUE_SLIP_FORWARD
 from drillstring.numerics import kernel
 from drillstring.numerics.counters import Counters
 from drillstring.numerics.nominal import NominalSolution
-from drillstring.numerics.operators import StepOperators, step_operators
+from drillstring.numerics.operators import StepOperators, force_channels, step_operators
 from drillstring.numerics.sparse_rows import _canonical
 from drillstring.physics.models import Model, stiffest_frequency
 
@@ -381,7 +381,7 @@ class Integrator:
         coefficients[:, 1, :] = winding  # the drive's winding s(t) of f1 = K v_d
         self.forcing = kernel.Forcing(
             roles=np.array([kernel.APPLIED, kernel.DRIVE], dtype=np.int64),
-            vectors=np.array([ops.to_kernel(model.f0), ops.to_kernel(model.f1)]),
+            vectors=np.array([ops.to_kernel(f) for f in force_channels(model)]),
             drive_velocity=ops.to_kernel(model.drive_velocity),
             times=np.ascontiguousarray(times, dtype=float),
             coefficients=coefficients,

@@ -83,6 +83,13 @@ class StepOperators:
         return vector.copy() if self.factor is None else self.factor.from_kernel(vector)
 
 
+def force_channels(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """The per-DOF force vectors of the kernel's force channels (`kernel.Forcing`), in their
+    order: the constant forces f0 (applied, amplitude 1) and the drive's winding force f1 = K v_d
+    (amplitude s(t)); the columns of ``free_forces`` before those of W^c and T^c."""
+    return model.f0, model.f1
+
+
 def step_operators(
     model: Model, dt: float, keep_zeros: bool = False, factorise: bool | None = None
 ) -> StepOperators:
@@ -98,7 +105,9 @@ def step_operators(
     n_blocks, block = connected_components(csr_matrix(_canonical(B) != 0.0), directed=False)
     if factorise is None:
         factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
-    forces = [np.ascontiguousarray(v, dtype=float) for v in (model.f0, model.f1, W[:, 0], W[:, 1])]
+    forces = [
+        np.ascontiguousarray(v, dtype=float) for v in (*force_channels(model), W[:, 0], W[:, 1])
+    ]
     W_rows = _canonical(W)
     touched = np.flatnonzero(np.diff(W_rows.indptr))  # G = W^T B^-1 W over the rows of W
     if factorise:

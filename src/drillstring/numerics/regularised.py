@@ -177,10 +177,7 @@ class RegularisedModel:
         self.blade_angle = 2.0 * math.pi / p.n
         omega0 = model.top_drive.speed(0.0)
         self.scales = Scales(axial=eps * nominal.V0, torsion=eps * omega0, disc=eps * p.R * omega0)
-        # the laws with columns, but discs of radius 0 (no force at any velocity)
-        self.set_valued = [
-            law for law in model.laws if law.columns and not (law.disc >= 0 and law.kinetic <= 0.0)
-        ]
+        self.set_valued = [law for law in model.laws if law.carries_force]
         self.backward_speed = backward_speed
         self.history: DelayHistory | None = None
         self.bouncing = 0  #: evaluations with the bit off bottom

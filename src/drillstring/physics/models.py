@@ -67,6 +67,12 @@ class LawInstance:
         """Its columns of W."""
         return slice(self.first, self.first + self.columns)
 
+    @property
+    def carries_force(self) -> bool:
+        """Whether it has columns of its own and can carry a force (a disc of radius 0 carries
+        none at any velocity)."""
+        return self.columns > 0 and not (self.disc >= 0 and self.kinetic <= 0.0)
+
 
 @dataclass(frozen=True)
 class Model:

@@ -109,7 +109,7 @@ def linearise(model: Model, nominal: NominalSolution | None = None) -> LinearSys
     C_disc = np.zeros(C.shape)
     gamma0 = model.W.T @ nominal.velocity
     for law in model.laws:  # each law linearised about sliding (`drillstring.laws`)
-        if not law.columns or (law.disc >= 0 and law.kinetic <= 0.0):
+        if not law.carries_force:
             continue
         local = law_module(law.kind).damping(law, gamma0[law.span], model.params)
         if local is None:
