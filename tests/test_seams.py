@@ -230,3 +230,34 @@ def test_an_edited_law_module_flushes_the_compiled_caches(tmp_path, monkeypatch)
     (tmp_path / "fake_law.py").write_text("x = 2\n")  # an edited law module
     kernel.refresh_stale_caches()
     assert flushed == ["solve", "solve"]
+
+
+def test_rig_contacts_take_a_static_friction() -> None:
+    """A rig file's static_friction reaches every contact's static bound (mu_s F_N, the kinetic
+    bound mu F_N unchanged) and is refused below the kinetic one; without it the rig's discs are
+    Coulomb discs (static bound = kinetic, bit for bit)."""
+    import tomllib
+    from importlib import resources
+
+    from drillstring.physics import string_model as sm
+    from drillstring.physics.rig_parser import parse_rig
+    from drillstring.physics.rig_values import TUBULARS
+
+    example = resources.files("drillstring.physics").joinpath("data/rigs/deviated_ast.toml")
+    document = tomllib.loads(example.read_text())
+    plain = sm.build(parse_rig(document)).model
+    np.testing.assert_array_equal(plain.static_bounds, plain.disc_bounds)
+    for table in (*document["string"], *document["bha"]):
+        kind = table.get("type", "collar")
+        if kind == "stabilizer" or kind in TUBULARS:
+            table["static_friction"] = 1.5 * table.get(
+                "friction", 0.3 if kind == "stabilizer" else 0.25
+            )
+    sticky = sm.build(parse_rig(document)).model
+    np.testing.assert_array_equal(sticky.disc_bounds, plain.disc_bounds)
+    np.testing.assert_allclose(sticky.static_bounds, 1.5 * plain.disc_bounds, rtol=1e-12)
+    assert [law.kind for law in sticky.laws].count("stiction") == sticky.disc_bounds.size
+    stabilizer = next(t for t in document["bha"] if t.get("type") == "stabilizer")
+    stabilizer["static_friction"] = 0.1
+    with pytest.raises(InputError, match=r"static_friction = 0\.1 is below friction = 0\.3"):
+        parse_rig(document)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drillstring.physics.discretisation import Structure, _buoyancy
-from drillstring.physics.rig_data import Rig
+from drillstring.physics.rig_data import Rig, Section, Stabilizer
 from drillstring.physics.well import SoftString, WellPath, soft_string
 
 #: a contact is active when its normal force exceeds this share of the buoyed string weight
@@ -30,7 +30,8 @@ class Contacts:
     buoyed_weight: float  #: W_s, axial buoyed weight of the whole string [N]
     node: np.ndarray  #: contact node of each active contact (node 0 merged into node 1)
     normal_force: np.ndarray  #: F_N [N]
-    friction: np.ndarray  #: effective mu [-]
+    friction: np.ndarray  #: effective mu [-] (kinetic)
+    static_friction: np.ndarray  #: effective static mu_s [-] (the stiction law)
     radius: np.ndarray  #: effective contact radius [m]
     md: np.ndarray  #: depth of each contact [m]
 
@@ -38,6 +39,13 @@ class Contacts:
     def bounds(self) -> np.ndarray:
         """Disc radii mu F_N [N] (eq. 18)."""
         bounds: np.ndarray = self.friction * self.normal_force
+        return bounds
+
+    @property
+    def static_bounds(self) -> np.ndarray:
+        """Static disc radii mu_s F_N [N] (the stiction law; equal to `bounds` where the rig
+        gives no static friction)."""
+        bounds: np.ndarray = self.static_friction * self.normal_force
         return bounds
 
 
@@ -81,19 +89,21 @@ def contacts(structure: Structure) -> Contacts:
     n = structure.n_nodes
     F = np.zeros(n)
     muF = np.zeros(n)
+    muF_static = np.zeros(n)
     muFr = np.zeros(n)
     stab_md = np.array([structure.md[k] for k in structure.stabilizer_nodes])
     top_down = sorted(rig.stabilizers, key=lambda s: -s.position)  # the order they were placed
     stabs = dict(zip(structure.stabilizer_nodes, top_down, strict=True))
 
-    def add(node: int, force: float, mu: float, r: float) -> None:
+    def add(node: int, force: float, body: Section | Stabilizer, r: float) -> None:
         F[node] += force
-        muF[node] += mu * force
-        muFr[node] += mu * force * r
+        muF[node] += body.friction * force
+        muF_static[node] += body.static * force
+        muFr[node] += body.friction * force * r
 
     def to_stabilizer(depth: float, force: float) -> None:
         node = structure.stabilizer_nodes[int(np.argmin(np.abs(stab_md - depth)))]
-        add(node, force, stabs[node].friction, 0.5 * stabs[node].blade_diameter)
+        add(node, force, stabs[node], 0.5 * stabs[node].blade_diameter)
 
     # below the top stabilizer the BHA rests on its stabilizers; above it, on its nodes
     top_stabilizer = stab_md.min() if stab_md.size else math.inf
@@ -102,10 +112,10 @@ def contacts(structure: Structure) -> Contacts:
         if mid > top_stabilizer:
             to_stabilizer(mid, force)
         elif piece.top == piece.bottom:
-            add(piece.top, force, piece.section.friction, piece.section.contact_radius)
+            add(piece.top, force, piece.section, piece.section.contact_radius)
         else:
             for node in (piece.top, piece.bottom):
-                add(node, 0.5 * force, piece.section.friction, piece.section.contact_radius)
+                add(node, 0.5 * force, piece.section, piece.section.contact_radius)
     for k, (node, depth, weight) in enumerate(structure.point_loads):
         tangent = path.tangent_at(np.array([depth]))[0]
         force = weight * float(np.linalg.norm(tangent[:2]))  # m g B_F sin(theta)
@@ -113,8 +123,8 @@ def contacts(structure: Structure) -> Contacts:
             to_stabilizer(depth, force)
         else:
             section = pieces[holder[k]].section
-            add(node, force, section.friction, section.contact_radius)
-    for a in (F, muF, muFr):  # the top drive's node counts as node 1
+            add(node, force, section, section.contact_radius)
+    for a in (F, muF, muF_static, muFr):  # the top drive's node counts as node 1
         a[1] += a[0]
         a[0] = 0.0
     active = np.flatnonzero(F > ACTIVE_CONTACT * max(abs(W_s), 1.0))
@@ -127,6 +137,7 @@ def contacts(structure: Structure) -> Contacts:
         node=active,
         normal_force=F[active],
         friction=mu,
+        static_friction=muF_static[active] / F[active],
         radius=radius,
         md=np.array(structure.md)[active],
     )

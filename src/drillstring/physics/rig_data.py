@@ -29,9 +29,16 @@ class Section:
     density: float = STEEL["density"]  #: steel density [kg/m^3]
     tool_joint_od: float = 0.0  #: tool-joint outer diameter [m] (0: none, contact at od)
     tool_joint_spacing: float = 0.0  #: [m] (documentation of the contact points; 0: none)
-    friction: float = 0.25  #: wall friction coefficient of this tubular [-]
+    friction: float = 0.25  #: wall friction coefficient of this tubular [-] (kinetic)
     rigid: bool = False  #: treat as one rigid body (no elements)
     bha: bool = False  #: listed in [[bha]]
+    #: static wall friction coefficient [-] (the stiction law, docs/theory.md §4.4); None: friction
+    static_friction: float | None = None
+
+    @property
+    def static(self) -> float:
+        """The static friction coefficient mu_s [-] (``friction`` unless given)."""
+        return self.friction if self.static_friction is None else self.static_friction
 
     @property
     def area(self) -> float:
@@ -56,9 +63,16 @@ class Stabilizer:
 
     position: float  #: distance above the bit [m]
     blade_diameter: float  #: [m]
-    friction: float = 0.3  #: mu_w [-]
+    friction: float = 0.3  #: mu_w [-] (kinetic)
     mass: float = 0.0  #: extra lumped mass [kg]
     inertia: float = 0.0  #: extra lumped inertia [kg m^2]
+    #: static wall friction coefficient [-] (the stiction law, docs/theory.md §4.4); None: friction
+    static_friction: float | None = None
+
+    @property
+    def static(self) -> float:
+        """The static friction coefficient mu_s [-] (``friction`` unless given)."""
+        return self.friction if self.static_friction is None else self.static_friction
 
 
 @dataclass(frozen=True)

@@ -48,12 +48,22 @@ _SECTION_KEYS = (
     "tool_joint_od",
     "tool_joint_spacing",
     "friction",
+    "static_friction",
     "rigid",
     "name",
 )
 
 
-_STAB_KEYS = ("type", "position", "blade_diameter", "friction", "mass", "inertia", "name")
+_STAB_KEYS = (
+    "type",
+    "position",
+    "blade_diameter",
+    "friction",
+    "static_friction",
+    "mass",
+    "inertia",
+    "name",
+)
 
 
 _AST_KEYS = (
@@ -115,6 +125,9 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
         )
     od = RANGES["od"].of(origin, "od", _need(origin, table, "od"), "length")
     id_ = quantity(origin, "id", table.get("id", 0.0), "length", strict=False)
+    friction = quantity(
+        origin, "friction", table.get("friction", 0.25), "ratio", strict=False, maximum=2.0
+    )
     if id_ >= od:
         raise InputError(
             f"{origin}.id = {table.get('id')!r} is invalid: must be below od = {od:g} m"
@@ -157,12 +170,27 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
             strict=False,
             maximum=MAX_DEPTH,
         ),
-        friction=quantity(
-            origin, "friction", table.get("friction", 0.25), "ratio", strict=False, maximum=2.0
-        ),
+        friction=friction,
+        static_friction=_static_friction(origin, table, friction),
         rigid=rigid,
         bha=bha,
     )
+
+
+def _static_friction(origin: str, table: dict[str, Any], friction: float) -> float | None:
+    """The optional static wall friction coefficient (the stiction law): a ratio in [friction,
+    2]; None where the table gives none (then the static friction is ``friction``)."""
+    if "static_friction" not in table:
+        return None
+    value = quantity(
+        origin, "static_friction", table["static_friction"], "ratio", strict=False, maximum=2.0
+    )
+    if value < friction:
+        raise InputError(
+            f"{origin}: static_friction = {value:g} is below friction = {friction:g}; the "
+            "static friction coefficient must be at least the kinetic one"
+        )
+    return value
 
 
 def _body(origin: str, key: str, value: Any, kind: str) -> float:
@@ -172,14 +200,16 @@ def _body(origin: str, key: str, value: Any, kind: str) -> float:
 
 
 def _stabilizer(origin: str, t: dict[str, Any]) -> Stabilizer:
+    friction = quantity(
+        origin, "friction", t.get("friction", 0.3), "ratio", strict=False, maximum=2.0
+    )
     return Stabilizer(
         position=quantity(origin, "position", _need(origin, t, "position"), "length", strict=False),
         blade_diameter=RANGES["od"].of(
             origin, "blade_diameter", _need(origin, t, "blade_diameter"), "length"
         ),
-        friction=quantity(
-            origin, "friction", t.get("friction", 0.3), "ratio", strict=False, maximum=2.0
-        ),
+        friction=friction,
+        static_friction=_static_friction(origin, t, friction),
         mass=_body(origin, "mass", t.get("mass", 0.0), "mass"),
         inertia=_body(origin, "inertia", t.get("inertia", 0.0), "inertia"),
     )

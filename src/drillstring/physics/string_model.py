@@ -131,6 +131,7 @@ def build(
         W=W,
         law_names=tuple(names),
         disc_bounds=found.bounds,
+        static_bounds=found.static_bounds,
         params=params,
         conditions=conditions,
         stop=stop,
