@@ -43,7 +43,7 @@ def test_bit_motion_approaches_the_set_valued_trajectory_at_first_order() -> Non
     errors = []
     for eps in (2.5e-3, 6.25e-4):
         smoothed = ds.simulate(
-            "benchmark", duration=duration, method="regularised", eps=eps, rtol=RTOL
+            "benchmark", duration=duration, method="regularised", eps=eps, local_error_rtol=RTOL
         ).trajectory
         np.testing.assert_allclose(smoothed.t, fine.t, rtol=0, atol=1e-9)
         errors.append(float(np.max(np.abs(smoothed.bit_speed - fine.bit_speed))))
@@ -79,7 +79,7 @@ def test_measures_converge_to_the_set_valued_ones_as_the_smoothing_vanishes(case
     errors: dict[str, list[float]] = {"rop": [], "efficiency": []}
     for k in range(halvings + 1):
         result = ds.simulate(
-            case, duration=duration, method="regularised", eps=eps0 / 2**k, rtol=RTOL
+            case, duration=duration, method="regularised", eps=eps0 / 2**k, local_error_rtol=RTOL
         )
         assert result.status == ds.Status.OK
         for key, values in errors.items():
