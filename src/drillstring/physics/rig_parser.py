@@ -35,6 +35,7 @@ from drillstring.physics.rig_values import (
     _need,
     _table,
     quantity,
+    static_friction,
 )
 
 _SECTION_KEYS = (
@@ -171,26 +172,10 @@ def _section(origin: str, table: dict[str, Any], bha: bool) -> Section:
             maximum=MAX_DEPTH,
         ),
         friction=friction,
-        static_friction=_static_friction(origin, table, friction),
+        static_friction=static_friction(origin, table, friction),
         rigid=rigid,
         bha=bha,
     )
-
-
-def _static_friction(origin: str, table: dict[str, Any], friction: float) -> float | None:
-    """The optional static wall friction coefficient (the stiction law): a ratio in [friction,
-    2]; None where the table gives none (then the static friction is ``friction``)."""
-    if "static_friction" not in table:
-        return None
-    value = quantity(
-        origin, "static_friction", table["static_friction"], "ratio", strict=False, maximum=2.0
-    )
-    if value < friction:
-        raise InputError(
-            f"{origin}: static_friction = {value:g} is below friction = {friction:g}; the "
-            "static friction coefficient must be at least the kinetic one"
-        )
-    return value
 
 
 def _body(origin: str, key: str, value: Any, kind: str) -> float:
@@ -209,7 +194,7 @@ def _stabilizer(origin: str, t: dict[str, Any]) -> Stabilizer:
             origin, "blade_diameter", _need(origin, t, "blade_diameter"), "length"
         ),
         friction=friction,
-        static_friction=_static_friction(origin, t, friction),
+        static_friction=static_friction(origin, t, friction),
         mass=_body(origin, "mass", t.get("mass", 0.0), "mass"),
         inertia=_body(origin, "inertia", t.get("inertia", 0.0), "inertia"),
     )

@@ -232,3 +232,19 @@ def _name(key: str, value: Any) -> str:
             "(no line breaks, tabs or other control characters)"
         )
     return value
+
+
+def static_friction(origin: str, table: dict[str, Any], friction: float) -> float | None:
+    """The optional static wall friction coefficient (the stiction law): a ratio in [friction,
+    2]; None where the table gives none (then the static friction is ``friction``)."""
+    if "static_friction" not in table:
+        return None
+    value = quantity(
+        origin, "static_friction", table["static_friction"], "ratio", strict=False, maximum=2.0
+    )
+    if value < friction:
+        raise InputError(
+            f"{origin}: static_friction = {value:g} is below friction = {friction:g}; the "
+            "static friction coefficient must be at least the kinetic one"
+        )
+    return value
