@@ -91,8 +91,10 @@ the AST's stabilizers) skipped in the step's local velocities, impulses and B^-1
 within a call (the loop stops at the next breakpoint and the caller calls again) and the number
 of channels a constant of the compiled code (``Forcing.roles`` a tuple), so that the amplitudes
 cost a few multiplications (a segment looked up in the loop cost 5 ns). `solve_laws` is called
-only where blocks must iterate. The delay lookup walks a pointer through the ring (amortised
-O(1)).
+only where blocks must iterate, and it and `local_velocities` are inlined into `advance` like
+every stage: called, each took its groups' arrays (``laws``) with reference counts, 25-30 % of a
+step of the AST where its discs slide (about 100 ns of 390). The delay lookup walks a pointer
+through the ring (amortised O(1)).
 """
 
 from __future__ import annotations
@@ -503,7 +505,7 @@ def pair_sum(G_start, G_column, G_values, i, impulse, g, g_pair, skip, skip_othe
     return g, g_pair
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def local_velocities(laws, gamma_free, impulse, gamma):
     """gamma = gamma_free + G Lambda over G's stored entries (zero impulses skipped: no work for
     the laws that carry none)."""
@@ -559,7 +561,7 @@ def extrapolate_warm_start(impulse, shifts, warm_history, bounds, bit_disc, bit_
             warm_history[2 * m + d] = s_k
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve_laws(
     laws,
     gamma_free,
