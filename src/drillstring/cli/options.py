@@ -287,6 +287,17 @@ Scheduler = Annotated[
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="print nothing but errors")]
 Verbose = Annotated[bool, typer.Option("--verbose", "-v", help="print every finished point")]
 NoPlot = Annotated[bool, typer.Option("--no-plot", help="write the dataset only")]
+ScheduleFile = Annotated[
+    str | None,
+    typer.Option(
+        "--schedule",
+        metavar="FILE",
+        help="run the operation of this schedule file (docs/schedules.md): the top drive's speed "
+        "set-point, one axial set-point and formation layers over time, in field units; it "
+        "replaces a rig file's own [schedule] and [[formation]] part by part; --wob and --rpm "
+        "default to its values at 0 s",
+    ),
+]
 Json = Annotated[
     bool,
     typer.Option(

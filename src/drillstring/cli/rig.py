@@ -140,20 +140,27 @@ def design(rig: Any, lead_angle: float | None, spring_stiffness: float | None) -
 
 
 def scenario(
-    rig_setup: Any, wob: float | None, rpm: float | None, tool: dict[str, float] | None = None
+    rig_setup: Any,
+    wob: float | None,
+    rpm: float | None,
+    tool: dict[str, float] | None = None,
+    schedule: Any = None,
 ) -> Any:
-    """The rig's top drive with ``wob`` [kN] and ``rpm`` [RPM] where given and the AST design
+    """The rig's top drive (at the set-points at 0 s of ``schedule`` over the rig file's own,
+    where it sets them) with ``wob`` [kN] and ``rpm`` [RPM] where given and the AST design
     ``tool`` (`design`), as a `Scenario` (validated)."""
     from dataclasses import replace
 
     from drillstring.physics.conditions import SCENARIO
+    from drillstring.simulation.problem import resolve_schedule, starting_point
 
     changes = {
         name: SCENARIO[name].from_field_units(value)
         for name, value in (("W0", wob), ("Omega0", rpm))
         if value is not None
     }
-    return replace(rig_setup.scenario(), **changes, **(tool or {}))
+    start = starting_point(rig_setup.scenario(), resolve_schedule(schedule, rig_setup))
+    return replace(start, **changes, **(tool or {}))
 
 
 #: rows of the table of a rig run: summary key -> (label in field units, format; None: the
@@ -250,6 +257,7 @@ def simulate_rig(
     drive: Any = None,
     off_bottom: bool = False,
     from_rest: bool = False,
+    schedule: str | None = None,
 ) -> None:
     """Solve the `drillstring.Problem` of every rig setup (`drillstring.simulation.rigs.
     RigSetup`, the rig's variants) at ``wob`` [kN] and ``rpm`` [RPM] (None: its top drive) with
@@ -258,23 +266,28 @@ def simulate_rig(
     JSON document (`SimulationResult.summary` with the rig's extras and ``model``, benchmark
     for the AST locked, ast for it free: an array if ``as_array``, else the one object) or
     one table;
-    write the time responses to ``figure`` (checked by the caller); exit 1 if a run failed. The
-    code path of ``drillstring rig simulate`` and ``drillstring simulate --rig``."""
+    write the time responses to ``figure`` (checked by the caller); exit 1 if a run failed;
+    ``schedule``: a schedule file's path (over the rig file's own, its values at 0 s the
+    defaults of ``wob`` and ``rpm``). The code path of ``drillstring rig simulate`` and
+    ``drillstring simulate --rig``."""
     from drillstring.cli.progress import compile_kernel, live_line
+    from drillstring.physics.schedule_file import load_schedule
     from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
     from drillstring.simulation.runner import solve
 
     settings, accuracy = options.run_settings(dt, step_rtol, allow_coarse_step, tolerance)
     longest = MAX_DURATION if max_duration is None else max_duration
     stop = StoppingRule(duration=duration, max_duration=longest, accuracy=accuracy)
+    plan = load_schedule(schedule) if schedule is not None else None
     problems = [  # every input checked
         Problem(
             s,
-            scenario(s, wob, rpm, tool),
+            scenario(s, wob, rpm, tool, plan),
             stop=stop,
             drive=drive,
             off_bottom=off_bottom,
             from_rest=from_rest,
+            schedule=plan,
         )
         for s in setups
     ]

@@ -238,6 +238,7 @@ def simulate(
     torque_limit: drive_options.TorqueLimit = None,
     off_bottom: drive_options.OffBottom = False,
     from_rest: drive_options.FromRest = False,
+    schedule: options.ScheduleFile = None,
 ) -> None:
     """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
 
@@ -267,22 +268,40 @@ def simulate(
             drive=top_drive,
             off_bottom=off_bottom,
             from_rest=from_rest,
+            schedule=schedule,
         )
         return
     options.refuse_without_rig(options.typed(ctx))
+    from dataclasses import replace
+
     from drillstring.physics.conditions import Scenario
-    from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
+    from drillstring.simulation.problem import (
+        MAX_DURATION,
+        Problem,
+        StoppingRule,
+        resolve_schedule,
+        schedule_start,
+    )
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
 
     parameters = files.parameters(params)
-    conditions = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
+    plan = resolve_schedule(schedule)
+    conditions = replace(
+        Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta),
+        **_schedule_start(ctx, schedule_start(plan)),
+    )
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
     settings, accuracy = options.run_settings(dt, step_rtol, allow_coarse_step, tolerance)
     longest = MAX_DURATION if max_duration is None else max_duration
     stop = StoppingRule(duration=duration, max_duration=longest)  # checked before any work
-    operation = {"drive": top_drive, "off_bottom": off_bottom, "from_rest": from_rest}
+    operation = {
+        "drive": top_drive,
+        "off_bottom": off_bottom,
+        "from_rest": from_rest,
+        "schedule": plan,
+    }
     for name in names:  # every model is valid before the first one runs (with its drive)
         build_model(name, conditions, parameters, lead_angle, K_b)
         Problem(name, conditions, parameters, stop=stop, **operation).build()
@@ -331,6 +350,13 @@ def simulate(
         typer.echo(f"drillstring: {_failure(r)}", err=True)
     if failed:
         raise typer.Exit(1)
+
+
+def _schedule_start(ctx: typer.Context, start: dict[str, float]) -> dict[str, float]:
+    """The scenario fields that a schedule sets at 0 s (``start``: W0, Omega0) but for those
+    typed (--wob, --rpm): those must agree with the schedule (`drillstring.Problem` checks)."""
+    flags = {"W0": "wob", "Omega0": "rpm"}
+    return {k: v for k, v in start.items() if not options.given(ctx, flags[k])}
 
 
 def _figure(plot: str | None, overwrite: bool) -> Any:

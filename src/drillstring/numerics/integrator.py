@@ -196,10 +196,11 @@ class SolverSettings:
 def natural_time_scale(model: Model, omega_max: float | None = None) -> float:
     """Natural time scale tau [s] of the step error: the smaller of the shortest natural period
     2 pi/omega_max (`stiffest_frequency`, or ``omega_max`` [rad/s] where the caller has it) and
-    the time between two blades 2 pi/(n Omega0), the nominal delay of the depth of cut, eq. (8),
-    that the history lookup interpolates."""
+    the time between two blades 2 pi/(n Omega), the nominal delay of the depth of cut, eq. (8),
+    that the history lookup interpolates, at the fastest speed Omega of the top drive's set-point
+    (Omega0 but for a speed schedule that turns faster later)."""
     period = 2.0 * math.pi / (stiffest_frequency(model) if omega_max is None else omega_max)
-    return min(period, model.params.blade_delay(model.top_drive.speed(0.0)))
+    return min(period, model.params.blade_delay(model.top_drive.max_speed))
 
 
 def accurate_dt(model: Model, omega_max: float | None = None) -> float:
@@ -324,6 +325,65 @@ class Channels:
         }
 
 
+@dataclass
+class Rocks:
+    """The formations of a run (`drillstring.physics.formations`, docs/theory.md §4.8): each
+    layer's kernel settings and law data (its bit-law constants W_f, arm, k_cut, k_torque and
+    the certificate's scales), the interfaces as the bit's axial coordinate U_b [m] (depth(t) =
+    bit_depth + U_b(t) - U_b(0)), the layer now and the crossings so far."""
+
+    settings: list[Any]  #: per layer, `kernel.Settings`
+    laws: list[Any]  #: per layer, `kernel.Laws`
+    interfaces: np.ndarray  #: U_b at each layer's top (-inf for the first) [m]
+    depth_offset: float  #: bit_depth - U_b(0) [m]
+    layer: int  #: the layer that holds the bit now
+    #: (t [s], bit depth [m], layer left, layer entered) of every crossing, in order
+    crossings: list[tuple[float, float, int, int]] = field(default_factory=list)
+
+    @classmethod
+    def of(cls, model: Model, settings: Any, laws: Any, q0: np.ndarray) -> Rocks | None:
+        """The rocks of ``model`` starting from the kernel's ``settings`` and ``laws`` (those of
+        ``model.params``, the layer at the start) and the bit at ``q0``; None without formations."""
+        formations = model.formations
+        if formations is None:
+            return None
+        offset = formations.bit_depth - float(model.bit_axial(np.asarray(q0, dtype=float)))
+        per_settings, per_laws = [], []
+        for p in formations.parameters:
+            per_settings.append(
+                settings._replace(
+                    W_f=float(p.W_f),
+                    arm=float(p.wearflat_arm),
+                    k_cut=float(p.k_cut),
+                    k_torque=float(p.k_torque),
+                )
+            )
+            r, inv_scale = kernel.residual_factors(
+                laws.G_diag, float(p.W_f) * settings.dt, float(p.wearflat_arm), laws.kinetic
+            )
+            per_laws.append(laws._replace(r=r, inv_scale=inv_scale))
+        start = formations.start
+        per_settings[start], per_laws[start] = settings, laws  # (the very start: bit for bit)
+        interfaces = np.array(formations.tops) - offset
+        return cls(per_settings, per_laws, interfaces, offset, start)
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """The U_b interval [low, high) of the layer now (the kernel stops outside it)."""
+        k = self.layer
+        high = self.interfaces[k + 1] if k + 1 < self.interfaces.size else math.inf
+        return float(self.interfaces[k]), float(high)
+
+    def follow(self, t: float, U_b: float) -> tuple[Any, Any]:
+        """The kernel settings and laws of the layer that holds the bit at U_b [m] at time t [s]
+        (the end of the kernel's last step), recording a crossing."""
+        layer = int(np.searchsorted(self.interfaces, U_b, side="right")) - 1
+        if layer != self.layer:
+            self.crossings.append((t, U_b + self.depth_offset, self.layer, layer))
+            self.layer = layer
+        return self.settings[layer], self.laws[layer]
+
+
 class Integrator:
     """Moreau midpoint time-stepping of ``model`` from the state (q0, u0) at t = 0, with the
     nominal motion as the history before t = 0 (eq. 8).
@@ -427,6 +487,7 @@ class Integrator:
                 scale=max(model.stop.preload, p.W_f) * dt,
             )
         self.motor = motor_group(model, ops, dt)  # (None without a limit: the kernel prunes it)
+        self.rocks = Rocks.of(model, self.settings_kernel, self.laws, q0)
         self.channels = Channels(model.n_dof, model.n_laws)
         n_discs = len(kinetic)
         lam = nominal.lam.astype(float).copy()
@@ -533,6 +594,12 @@ class Integrator:
         )
 
     @property
+    def crossings(self) -> list[tuple[float, float, int, int]]:
+        """The bit's crossings of formation interfaces so far (`Rocks.crossings`: t [s], bit
+        depth [m], layer left, layer entered); none without formations."""
+        return [] if self.rocks is None else list(self.rocks.crossings)
+
+    @property
     def history_capacity(self) -> int:
         """Delay-history samples held [-]."""
         return int(self.history.phi.shape[0])
@@ -581,7 +648,12 @@ class Integrator:
                 self.stop,
                 factor,
                 self.motor,
+                self.rocks.bounds if self.rocks is not None else None,
             )
+            if self.rocks is not None and status != kernel.RUN_DIVERGED:  # crossed a layer?
+                ring = self.history.ring  # (the kernel's own U_b at the end of its last step)
+                U_b = float(self.history.ub[(ring[RING_HEAD] - 1) % self.history_capacity])
+                self.settings_kernel, self.laws = self.rocks.follow(self.t, U_b)
             if status == kernel.RUN_HISTORY_FULL:  # (the compiled loop allocates nothing)
                 phi, ub = grow_history(self.history.phi, self.history.ub, self.history.ring)
                 self.history = self.history._replace(phi=phi, ub=ub)

@@ -1233,7 +1233,8 @@ def accumulate(integrals, impulse, gamma, w_cut, t_cut, dt, stick_speed, local):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring):
-    """The end-of-step (Phi_b, U_b) into the delay's ring (which always has room here)."""
+    """The end-of-step (Phi_b, U_b) into the delay's ring (which always has room here); returns
+    U_b."""
     ub_end = 0.0
     for p in range(w_start[0], w_start[1]):
         ub_end += w_values[p] * q[w_index[p]]
@@ -1245,6 +1246,7 @@ def push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring):
     hist_phi[slot] = phi_end
     hist_ub[slot] = ub_end
     ring[RING_HEAD] = head + 1
+    return ub_end
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1291,13 +1293,16 @@ def advance(
     stop=None,
     factor=None,
     motor=None,
+    layer=None,
 ):
     """Advance ``state`` (`State`, updated in place) ``n_steps`` steps, writing one record row to
     ``out`` after every step whose global number (counters[I_STEPS]) is a multiple of
     ``record_every``. ``history`` (`History`): the delay's ring; ``operators`` (`Operators`),
     ``laws`` (`Laws`), ``forcing_data`` (`Forcing`), ``settings`` (`Settings`), ``scratch``
     (`Scratch`); ``stop`` (`Stop`), ``factor`` (the arrays of `integrator.LaneFactor`) and
-    ``motor`` (`Motor`) None where the model has none. With a factor q, u and every per-DOF
+    ``motor`` (`Motor`) None where the model has none; ``layer`` (low, high): the bit's axial
+    coordinates [m] of the interfaces around the formation it drills (None: one rock). With a
+    factor q, u and every per-DOF
     vector are in its order
     (`integrator.StepOperators.to_kernel`); the records are per DOF. Compiled without numba's
     reference counting (``_nrt=False``): it only reads and writes the arrays it is given.
@@ -1306,7 +1311,9 @@ def advance(
     stops being finite (the step that produced it is the last one taken) and RUN_HISTORY_FULL
     after a step that filled the delay ring with needed samples (the caller grows it,
     `grow_history`, and calls again for the steps left). Fewer steps than ``n_steps`` with
-    RUN_OK: the next step begins a new segment of the forcing's schedule (call again)."""
+    RUN_OK: the next step begins a new segment of the forcing's schedule or, with ``layer``, the
+    last step ended with the bit's U_b outside [low, high) (the caller swaps the rock: call
+    again)."""
     # every group unpacked once, before the loop
     q = state.q
     u = state.u
@@ -1612,7 +1619,7 @@ def advance(
                 w_cut,
                 t_cut,
             )
-        push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring)
+        ub_end = push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring)
         to_record -= 1
         if to_record == 0 or not finite:
             to_record = record_every
@@ -1637,6 +1644,10 @@ def advance(
             taken = step + 1  # full of needed samples: the caller grows the ring
             status = RUN_HISTORY_FULL
             break
+        if layer is not None:  # noqa: SIM102 (pruned by numba without formations)
+            if ub_end < layer[0] or ub_end >= layer[1]:  # the bit crossed an interface
+                taken = step + 1
+                break
     state.time[0] = t
     if bit_disc >= 0:
         shifts[bit_disc] = shift

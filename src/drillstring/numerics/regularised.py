@@ -166,6 +166,11 @@ class RegularisedModel:
                 f"model {model.name!r} has the AST's stroke limits: the regularised method has "
                 "no impact law; use the method 'moreau'"
             )
+        if model.formations is not None:
+            raise InputError(
+                f"model {model.name!r} drills through formations: the regularised method does "
+                "not switch the rock at an interface; use the method 'moreau'"
+            )
         self.model = model
         self.n, self.m = model.n_dof, model.n_laws
         self.M_inv = np.linalg.inv(dense(model.M))  # (dense: an independent check, not fast)

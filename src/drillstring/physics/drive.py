@@ -14,7 +14,8 @@ Drives:
 - `IdealDrive`: the speed imposed exactly and constant (an infinitely stiff drive, the paper's
   boundary condition): s(t) = t.
 - `SpeedSchedule`: the speed imposed exactly but following a piecewise-linear set-point table
-  (times [s], speeds [rad/s]): s(t) is then piecewise quadratic, exact at every step's midpoint.
+  (times [s], speeds [rad/s]; a time given twice is a step of the speed): s(t) is then
+  piecewise quadratic, exact at every step's midpoint.
 
 A drive with its own states (a top-drive inertia and a speed controller's integrator) adds its
 degrees of freedom to the model and a motor torque channel evaluated at the step's midpoint; the
@@ -39,6 +40,12 @@ class Drive(Protocol):
     @property
     def name(self) -> str:
         """Its kind ("ideal", "schedule", ...)."""
+        ...
+
+    @property
+    def max_speed(self) -> float:
+        """The fastest the top turns at any time [rad/s] (the shortest time between two
+        blades, which the step must resolve)."""
         ...
 
     def speed(self, t: float) -> float:
@@ -72,6 +79,10 @@ class IdealDrive:
     Omega0: float
     name: str = "ideal"
 
+    @property
+    def max_speed(self) -> float:
+        return self.Omega0
+
     def speed(self, t: float) -> float:
         return self.Omega0
 
@@ -92,10 +103,13 @@ class IdealDrive:
 @dataclass(frozen=True)
 class SpeedSchedule:
     """The speed imposed exactly along a piecewise-linear set-point: ``speeds`` [rad/s] at
-    ``times`` [s] (ascending, from 0), linear in between and constant after the last time.
+    ``times`` [s] (ascending, from 0), linear in between and constant after the last time; a
+    time after 0 given twice is a step from the first speed to the second (the speed is
+    right-continuous: the second holds from that time on).
 
-    Raises `InputError` for times that do not start at 0 or do not increase, for a speed that
-    is not positive and finite, or for tables of different lengths."""
+    Raises `InputError` for times that do not start at 0 or do not increase (a time repeated
+    more than once, or at 0), for a speed that is not positive and finite, or for tables of
+    different lengths."""
 
     times: tuple[float, ...]
     speeds: tuple[float, ...]
@@ -110,10 +124,18 @@ class SpeedSchedule:
                 f"speed schedule times {list(self.times)} and speeds {list(self.speeds)} must be "
                 "two lists of the same length, at least one entry"
             )
-        if times[0] != 0.0 or not np.all(np.diff(times) > 0.0) or not np.all(np.isfinite(times)):
+        gaps = np.diff(times)
+        steps = gaps == 0.0  # (a step: its time twice, once at most and not at 0)
+        if (
+            times[0] != 0.0
+            or not np.all(gaps >= 0.0)
+            or not np.all(np.isfinite(times))
+            or bool(steps[:1].any())
+            or bool(np.any(steps[1:] & steps[:-1]))
+        ):
             raise InputError(
                 f"speed schedule times {times.tolist()} s are invalid: they must start at 0 and "
-                "increase strictly"
+                "increase strictly, a time after 0 given twice at most (a step of the speed)"
             )
         bad = ~(np.isfinite(speeds) & (speeds > 0.0))
         if np.any(bad):
@@ -122,7 +144,8 @@ class SpeedSchedule:
                 "be positive and finite"
             )
         reference = speeds[0]
-        rates = np.append(np.diff(speeds) / np.diff(times), 0.0)  # d speed / dt per segment
+        spans = np.where(steps, 1.0, gaps)  # (a step's segment has no length: its rate unused)
+        rates = np.append(np.where(steps, 0.0, np.diff(speeds) / spans), 0.0)  # per segment
         coefficients = np.zeros((times.size, 3))
         for k in range(times.size):
             if k > 0:
@@ -133,8 +156,12 @@ class SpeedSchedule:
             coefficients[k, 2] = rates[k] / reference
         object.__setattr__(self, "_winding", (times, coefficients))
 
+    @property
+    def max_speed(self) -> float:
+        return float(max(self.speeds))
+
     def speed(self, t: float) -> float:
-        return float(np.interp(t, self.times, self.speeds))
+        return float(self.speeds[0] * self.winding_rate(np.asarray(t, dtype=float)))
 
     def angle(self, t: np.ndarray) -> np.ndarray:
         angle: np.ndarray = self.speeds[0] * self.winding_at(t)

@@ -4,7 +4,19 @@ from __future__ import annotations
 
 from drillstring.physics.discretisation import Discretisation, Structure, discretise
 from drillstring.physics.parameters import Parameters, load_parameters
-from drillstring.physics.rig_data import Rig
+from drillstring.physics.rig_data import Bit, Rig
+
+
+def bit_law(bit: Bit) -> dict[str, float]:
+    """The combinations of the bit's constants that enter the dynamics (eqs. 6-13; the parameter
+    set's names): a eps zeta [N/m], eps a^2 [N], W_f = n a sigma l_n [N] and the wearflat arm
+    c = a mu xi / 2 [m]."""
+    return {
+        "a_eps_zeta": bit.radius * bit.epsilon * bit.zeta,
+        "eps_a2": bit.epsilon * bit.radius**2,
+        "W_f": bit.blades * bit.radius * bit.sigma * bit.l,
+        "wearflat_arm": 0.5 * bit.radius * bit.mu * bit.xi,
+    }
 
 
 def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Parameters:
@@ -63,10 +75,7 @@ def equivalent_parameters(rig: Rig, structure: Structure | None = None) -> Param
         bha_mass += tool.upper_mass + tool.lower_mass
     bottom = rig.sections[-1]
     values.update(
-        a_eps_zeta=bit.radius * bit.epsilon * bit.zeta,
-        eps_a2=bit.epsilon * bit.radius**2,
-        W_f=bit.blades * bit.radius * bit.sigma * bit.l,
-        wearflat_arm=0.5 * bit.radius * bit.mu * bit.xi,
+        **bit_law(bit),
         R=0.5 * lowest.blade_diameter if lowest else bit.radius,
         n=bit.blades,
         mu_w=lowest.friction if lowest else base.mu_w,

@@ -27,6 +27,7 @@ from drillstring.errors import InputError, require
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import PIDrive
 from drillstring.physics.drive import Drive, IdealDrive, check_drive
+from drillstring.physics.formations import Formations
 from drillstring.physics.matrices import (
     Matrix,
     condition_number,
@@ -136,6 +137,10 @@ class Model:
     on_bottom
         False for the bit lifted off bottom: no bit-rock interaction at all (the cutting and
         wearflat laws are replaced by the ``lifted`` law, which carries no force).
+    formations
+        The rock by depth (`drillstring.physics.formations.Formations`): the bit law's constants
+        of ``params`` are those of the layer that holds the bit at t = 0, and the time-stepper
+        switches them where the bit crosses an interface; None: one rock, ``params``'.
     """
 
     name: str
@@ -158,6 +163,7 @@ class Model:
     top_damping: np.ndarray | None = None  #: c, the top dampers' force per top speed
     f_rate: np.ndarray | None = None  #: the drive's damping force per unit of s'(t)
     on_bottom: bool = True  #: False: the bit lifted off bottom
+    formations: Formations | None = None  #: the rock by depth (None: one rock, ``params``')
 
     def __post_init__(self) -> None:
         """Drop negligible Coulomb discs (`negligible_bounds`); the static bounds and the drive
@@ -428,9 +434,13 @@ def _stiffest_frequency(model: Model) -> float:
     n a eps zeta on the bit axial coordinate (and its torque coupling) included: the square root
     of the largest |lambda| of M^-1 (K + k_cut w_a w_a^T + k_torque w_t w_a^T)
     (`drillstring.physics.matrices.largest_eigenvalue`: dense up to its `DENSE_LIMIT` DOFs, an
-    Arnoldi iteration on the sparse matrices above, equal to round-off)."""
-    p = model.params
+    Arnoldi iteration on the sparse matrices above, equal to round-off); with formations the
+    highest over their layers (the step must resolve the stiffest rock)."""
     w_a, w_t = model.W[:, 0], model.W[:, 1]
     a, t = csr_array(w_a[:, None]), csr_array(w_t[:, None])  # (the bit's few entries)
-    K = model.K + (p.k_cut * (a @ a.T) + p.k_torque * (t @ a.T))
-    return math.sqrt(largest_eigenvalue(K, model.M))
+    layers = (model.params,) if model.formations is None else model.formations.parameters
+    rocks = sorted({(p.k_cut, p.k_torque) for p in layers})
+    return max(
+        math.sqrt(largest_eigenvalue(model.K + (k_cut * (a @ a.T) + k_torque * (t @ a.T)), model.M))
+        for k_cut, k_torque in rocks
+    )

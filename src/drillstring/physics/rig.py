@@ -8,6 +8,8 @@ unless given as a string ``"VALUE UNIT"`` with one of the units of its kind (`UN
 The string is listed from the top (``[[string]]``, tubular sections) and continues with the BHA
 (``[[bha]]``): tubulars (``collar``, ``hwdp``, ``sub``) stacked in the listed order down to the bit,
 and point components (``stabilizer``, ``ast``) at a ``position`` measured upward from the bit.
+A rig file may also hold an operation, the ``[schedule]`` and ``[[formation]]`` tables of a
+schedule file (`drillstring.physics.schedule_file`, docs/schedules.md): `Rig.schedule`.
 """
 
 from __future__ import annotations
@@ -16,11 +18,13 @@ import os
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from drillstring.errors import InputError
 from drillstring.physics.rig_data import Rig, bha_length
 from drillstring.physics.rig_parser import parse_rig
 from drillstring.physics.rig_values import RANGES, quantity
+from drillstring.physics.schedule_file import parse_schedule
 from drillstring.tomlfile import parse_toml, read_toml
 
 
@@ -128,7 +132,11 @@ def load_rig(path: str | Path) -> Rig:
                 f"rig file not found: tried '{path}' (built-in examples: {', '.join(EXAMPLES)})"
             )
         document = read_toml(path, "rig file")
-    return parse_rig(document, origin)
+    operation: dict[str, Any] = {
+        k: document.pop(k) for k in ("schedule", "formation") if k in document
+    }
+    rig = parse_rig(document, origin)
+    return replace(rig, schedule=parse_schedule(operation)) if operation else rig
 
 
 #: built-in example rigs (src/drillstring/physics/data/rigs/NAME.toml)

@@ -8,13 +8,16 @@ import hashlib
 import json
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drillstring.errors import InputError
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed
 from drillstring.physics.rig_values import STEEL
+
+if TYPE_CHECKING:  # (the schedule's formations read a rig's Bit: no import at run time)
+    from drillstring.physics.schedule import Schedule
 
 
 @dataclass(frozen=True)
@@ -157,6 +160,9 @@ class Rig:
     stiffness_damping: float = 0.0
     #: the top drive's control (`drillstring.physics.controllers`); None: the ideal drive
     drive: PIDrive | SoftSpeed | ImpedanceDrive | None = None
+    #: the operation of its [schedule] and [[formation]] tables (`drillstring.physics.schedule.
+    #: Schedule`); None: one operating point in one rock
+    schedule: Schedule | None = None
     element_length: float | None = None  #: discretisation default (target length) [m]
     elements_per_section: int | None = None
     description: str = ""
@@ -179,8 +185,10 @@ def rig_hash(rig: Rig) -> str:
             return repr(value)
         return value
 
-    content = {  # (an ideal drive left out: the hashes of rigs from before drives stay)
-        k: v for k, v in asdict(rig).items() if k != "source" and not (k == "drive" and v is None)
+    content = {  # (an ideal drive and no schedule left out: the hashes of rigs before them stay)
+        k: v
+        for k, v in asdict(rig).items()
+        if k != "source" and not (k in ("drive", "schedule") and v is None)
     }
     text = json.dumps(content, sort_keys=True, default=plain)
     return hashlib.sha256(text.encode()).hexdigest()

@@ -47,6 +47,14 @@ UNITS: dict[str, dict[str, float]] = {
     "torsional_damping_per_length": {"N s": 1.0, "N m s/rad/m": 1.0},
     "acceleration": {"m/s^2": 1.0, "m/s2": 1.0},
     "time": {"s": 1.0, "ms": 1e-3},
+    "duration": {"s": 1.0, "min": 60.0, "h": 3600.0},
+    "block_speed": {
+        "m/s": 1.0,
+        "m/h": 1.0 / 3600.0,
+        "ft/h": 0.3048 / 3600.0,
+        "m/min": 1.0 / 60.0,
+        "ft/min": 0.3048 / 60.0,
+    },
     "ratio": {"": 1.0},
 }
 

@@ -19,11 +19,14 @@ from drillstring.numerics.nominal import (
     initial_state,
     rest_state,
 )
-from drillstring.physics.conditions import Scenario
+from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
+from drillstring.physics.formations import resolve_formations
 from drillstring.physics.models import MODELS, Model, lifted
 from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
+from drillstring.physics.schedule import Schedule
+from drillstring.physics.schedule_file import load_schedule
 from drillstring.physics.string_model import RigModel
 from drillstring.physics.top_drive import attach, lumped_context, resolve, rig_context
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
@@ -157,6 +160,13 @@ class Problem:
         True: start from rest (`drillstring.numerics.nominal.rest_state`: the string hanging in
         static equilibrium, no twist, nothing turning) instead of the perturbed steady state;
         only with the bit off bottom and without ``initial_state``.
+    schedule
+        The operation (docs/schedules.md): a `drillstring.physics.schedule.Schedule` (the top
+        drive's speed set-point, an axial set-point, formation layers) or a schedule file's path;
+        for a rig it replaces the rig file's own [schedule] and [[formation]] part by part
+        (`Schedule.over`). None: a rig file's, else none (one operating point, one rock). Its
+        speed at t = 0 is the scenario's Omega0 (and a weight on bit at t = 0 its W0) where the
+        scenario is left out; a scenario given must start there.
 
     Raises
     ------
@@ -174,10 +184,18 @@ class Problem:
     drive: TopDrive | Literal["ideal"] | None = None
     off_bottom: bool = False
     from_rest: bool = False
+    schedule: Schedule | str | Path | None = None
 
     def __post_init__(self) -> None:
         named = isinstance(self.model, str) and self.model in MODELS
         rig = None if named or isinstance(self.model, Model) else as_rig_setup(self.model)
+        if isinstance(self.model, Model) and self.schedule is not None:
+            raise InputError(
+                "schedule: a built Model carries its drive and its rock; give schedule only with "
+                "a model name or a rig"
+            )
+        schedule = resolve_schedule(self.schedule, rig)
+        object.__setattr__(self, "schedule", schedule)
         if rig is not None:
             if self.params is not None:
                 raise InputError(
@@ -186,7 +204,7 @@ class Problem:
                 )
             object.__setattr__(self, "model", rig)
             if self.scenario is None:
-                object.__setattr__(self, "scenario", rig.scenario())
+                object.__setattr__(self, "scenario", starting_point(rig.scenario(), schedule))
         elif self.ast_position is not None:
             raise InputError(
                 f"ast_position = {self.ast_position!r} is invalid: only a rig's AST has a "
@@ -204,9 +222,12 @@ class Problem:
                 f"{', '.join(MODELS)}, give a built Model, or a rig (a Rig, a RigSetup or "
                 "a rig file's path)"
             )
-        scenario = self.scenario if self.scenario is not None else Scenario()
+        scenario = (
+            self.scenario if self.scenario is not None else starting_point(Scenario(), schedule)
+        )
         if not isinstance(scenario, Scenario):
             raise InputError(f"scenario = {scenario!r} is invalid: give a Scenario")
+        check_start(scenario, schedule)
         object.__setattr__(self, "scenario", scenario)
         if rig is not None:
             rig.check(scenario, self.ast_position)  # every input checked now
@@ -254,6 +275,13 @@ class Problem:
                 "drive and off_bottom only with a model name or a rig"
             )
 
+    @property
+    def resolved_schedule(self) -> Schedule | None:
+        """The schedule as run (``schedule`` resolved on creation: a file read, a rig file's
+        own parts under it); None: one operating point in one rock."""
+        assert not isinstance(self.schedule, (str, Path)), "resolved on creation"
+        return self.schedule
+
     def build(self) -> Model:
         """The model of this problem."""
         if isinstance(self.model, RigSetup):
@@ -268,7 +296,7 @@ class Problem:
             model = lifted(model)
         if isinstance(self.drive, CONTROLLED):
             model = attach(model, resolve(self.drive, lumped_context(model)))
-        return model
+        return operated(model, self.resolved_schedule)
 
     def build_rig(self) -> RigModel:
         """The rig's built multi-element model (structure, assembly, contacts and `Model`),
@@ -279,10 +307,12 @@ class Problem:
         setup = self.model
         built = setup.build(self.scenario, self.ast_position, on_bottom=not self.off_bottom)
         drive = self.drive if self.drive is not None else setup.rig.drive
-        if not isinstance(drive, CONTROLLED):  # (None or IDEAL)
-            return built
-        context = rig_context(built.structure.rig, built.discretisation, setup.tool)
-        return replace(built, model=attach(built.model, resolve(drive, context)))
+        model = built.model
+        if isinstance(drive, CONTROLLED):  # (not None or IDEAL)
+            context = rig_context(built.structure.rig, built.discretisation, setup.tool)
+            model = attach(model, resolve(drive, context))
+        model = operated(model, self.resolved_schedule, built.structure.rig)
+        return built if model is built.model else replace(built, model=model)
 
     def start(self, model: Model, nominal: NominalSolution) -> tuple[np.ndarray, np.ndarray]:
         """The initial state (q0, u0) of ``model``."""
@@ -300,3 +330,67 @@ class Problem:
                 f"must be {model.n_dof} finite numbers ({', '.join(model.dof_names)})",
             )
         return q0, u0
+
+
+def resolve_schedule(value: object, rig: RigSetup | None = None) -> Schedule | None:
+    """The `Schedule` meant by ``value`` (a `Schedule`, a schedule file's path or None) over
+    the rig file's own (`Schedule.over`); None where neither sets anything."""
+    if isinstance(value, (str, Path)):
+        value = load_schedule(value)
+    elif value is not None and not isinstance(value, Schedule):
+        raise InputError(
+            f"schedule = {value!r} is invalid: give a drillstring.physics.schedule.Schedule or "
+            "a schedule file's path"
+        )
+    base = rig.rig.schedule if rig is not None else None
+    schedule = value.over(base) if value is not None else base
+    return None if schedule is None or schedule.empty else schedule
+
+
+def schedule_start(schedule: Schedule | None) -> dict[str, float]:
+    """The scenario fields that the schedule sets at t = 0: its speed's Omega0 [rad/s] and a
+    weight on bit's W0 [N] (where > 0)."""
+    start: dict[str, float] = {}
+    if schedule is not None and schedule.speed is not None:
+        start["Omega0"] = schedule.speed.speeds[0]
+    axial = schedule.axial if schedule is not None else None
+    if axial is not None and axial.quantity == "weight_on_bit" and axial.values[0] > 0.0:
+        start["W0"] = axial.values[0]
+    return start
+
+
+def starting_point(scenario: Scenario, schedule: Schedule | None) -> Scenario:
+    """``scenario`` at the schedule's set-points at t = 0 (`schedule_start`)."""
+    start = schedule_start(schedule)
+    return replace(scenario, **start) if start else scenario
+
+
+def check_start(scenario: Scenario, schedule: Schedule | None) -> None:
+    """`InputError` unless the schedule's speed starts at the scenario's Omega0 (the nominal
+    state and the drive pattern are built at it)."""
+    speed = None if schedule is None else schedule.speed
+    if speed is not None and not math.isclose(speed.speeds[0], scenario.Omega0, rel_tol=1e-12):
+        raise InputError(
+            f"schedule: its speed starts at {speed.speeds[0] / RPM:.6g} rpm but Omega0 is "
+            f"{scenario.Omega0 / RPM:.6g} rpm; leave Omega0 (--rpm) out or start the schedule "
+            "there"
+        )
+
+
+def operated(model: Model, schedule: Schedule | None, rig: Rig | None = None) -> Model:
+    """``model`` under ``schedule``: the speed set-point as its drive, the formations (the bit
+    law's constants of the layer at the bit's start, `drillstring.physics.formations`; a rig's
+    bit at its string's length unless the schedule says where)."""
+    if schedule is None:
+        return model
+    if schedule.speed is not None:
+        model = replace(model, drive=schedule.speed)
+    if schedule.formations:
+        depth = schedule.bit_depth
+        if depth is None:
+            depth = rig.length if rig is not None else 0.0
+        layers = resolve_formations(
+            schedule.formations, model.params, depth, rig.bit if rig is not None else None
+        )
+        model = replace(model, params=layers.parameters[layers.start], formations=layers)
+    return model

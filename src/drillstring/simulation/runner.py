@@ -36,17 +36,26 @@ from drillstring.numerics.integrator import (
 from drillstring.numerics.nominal import INITIAL_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.controllers import TopDrive
+from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.models import MODELS, Model, require_regular_mass, stiffest_frequency
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
+from drillstring.physics.schedule import Schedule
 from drillstring.physics.string_model import RigModel
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.drive import drive_measures
 from drillstring.simulation.measures import Measures
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
+from drillstring.simulation.operation import Operation, operation_of, schedule_summary
 from drillstring.simulation.problem import CHUNK as CHUNK  # read by benchmarks/run.py
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
-from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
+from drillstring.simulation.problem import (
+    MAX_DURATION,
+    Problem,
+    StoppingRule,
+    resolve_schedule,
+    schedule_start,
+)
 from drillstring.simulation.records import RunRecords
 from drillstring.simulation.rigs import RigSetup, as_rig_setup, rig_extras
 from drillstring.simulation.statistics import Accuracy
@@ -111,6 +120,13 @@ class SimulationResult:
     rig
         The built rig when the problem's model is a rig (its extras enter `summary`), else
         None.
+    schedule
+        The operation that was run (`drillstring.physics.schedule.Schedule`: the set-points
+        and the formations; None: one operating point in one rock).
+    operation
+        The phases of the run (`drillstring.simulation.operation.Operation`: the set-point
+        phases from the schedule's breakpoints, the formation phases and the crossing times and
+        depths); None for a diverged run without records.
     """
 
     model: Model
@@ -132,6 +148,17 @@ class SimulationResult:
     accuracy: Accuracy = field(default_factory=Accuracy)
     #: the built rig when the problem's model is a rig (its extras enter `summary`)
     rig: RigModel | None = None
+    schedule: Schedule | None = None  #: the operation run (None: one point, one rock)
+    operation: Operation | None = None  #: its phases and formation crossings
+
+    @property
+    def bit_depth(self) -> np.ndarray:
+        """The bit's measured depth at the trajectory's times [m]: its depth at t = 0
+        (`Operation.bit_depth`) advanced by its own axial displacement U_b(t) - U_b(0)."""
+        U_b = self.model.bit_axial(self.trajectory.q)
+        start = self.operation.bit_depth if self.operation is not None else 0.0
+        depth: np.ndarray = start + (U_b - U_b[0])
+        return depth
 
     @property
     def window_counters(self) -> dict[str, int]:
@@ -222,6 +249,9 @@ class SimulationResult:
             "wall_time_s": self.wall_time,
         }
         values.update(drive_measures(self.model, self.trajectory, self.measures, self.dt))
+        if self.schedule is not None:  # (runs without one keep their summary)
+            values["schedule"] = schedule_summary(self.schedule)
+            values["operation"] = self.operation.as_dict() if self.operation else None
         if self.rig is not None:  # docs/rigs.md: stick-slip along the string, the tool
             values.update(rig_extras(self.rig, self))
         return {
@@ -255,6 +285,11 @@ def input_hash(
         payload["drive"] = {"name": model.controller.name, **asdict(model.controller)}
     if not model.on_bottom:
         payload["off_bottom"] = True
+    if isinstance(model.top_drive, SpeedSchedule):
+        drive = model.top_drive
+        payload["drive_schedule"] = {"times": drive.times, "speeds": drive.speeds}
+    if model.formations is not None:
+        payload["formations"] = asdict(model.formations)
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
         payload["method"] = {
             "name": method,
@@ -367,6 +402,7 @@ def simulate(
     drive: TopDrive | Literal["ideal"] | None = None,
     off_bottom: bool = False,
     from_rest: bool = False,
+    schedule: Schedule | str | Path | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
@@ -432,6 +468,9 @@ def simulate(
         True: the bit lifted off bottom (needs ``duration``; `Problem`).
     from_rest
         True: start from rest (with ``off_bottom``; `Problem`).
+    schedule
+        The operation: a `drillstring.physics.schedule.Schedule` or a schedule file's path
+        (docs/schedules.md; `Problem`); W0 and Omega0 left out start at its set-points.
     **option_keywords
         The method's option fields as keywords instead of ``options`` (e.g. ``eps=1e-3`` for
         "regularised"; "moreau" takes none). Any other keyword is an `InputError` naming it and
@@ -457,6 +496,10 @@ def simulate(
     entry = get_method(method)
     chosen = entry.resolve_options(options, option_keywords, "simulate", SIMULATE_ARGUMENTS)
     rig = None if isinstance(model, str) and model in MODELS else as_rig_setup(model)
+    operation = resolve_schedule(schedule, rig)
+    opening = schedule_start(operation)  # (W0 and Omega0 where the schedule sets them at 0)
+    W0 = opening.get("W0") if W0 is None else W0
+    Omega0 = opening.get("Omega0") if Omega0 is None else Omega0
     if rig is not None and (W0 is None or Omega0 is None):
         top = rig.top_drive()
         W0, Omega0 = top[0] if W0 is None else W0, top[1] if Omega0 is None else Omega0
@@ -475,6 +518,7 @@ def simulate(
         drive=drive,
         off_bottom=off_bottom,
         from_rest=from_rest,
+        schedule=operation,
         stop=StoppingRule(
             duration=duration,
             max_duration=max_duration,
@@ -631,37 +675,7 @@ def solve(
     require_regular_mass(model)
     longest = stop.longest
     accuracy = stop.accuracy
-    coarse_step = False
-    if entry.fixed_step:
-        coarse_step = settings.dt is not None and check_step(
-            model, settings.dt, settings.allow_coarse_step
-        )
-        dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_error_rtol)
-        require(
-            longest / dt <= MAX_STEPS,
-            "duration",
-            longest,
-            "s",
-            f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} "
-            f"steps are allowed (shorten the run or enlarge dt)",
-        )
-        delay = model.params.blade_delay(model.conditions.Omega0)
-        require(
-            delay / dt <= MAX_RECORDS,
-            "Omega0",
-            model.conditions.Omega0,
-            "rad/s",
-            f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
-            f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed",
-        )
-    require(
-        longest / settings.record_interval <= MAX_RECORDS,
-        "duration",
-        longest,
-        "s",
-        f"would store {longest / settings.record_interval:.3g} records; at most "
-        f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)",
-    )
+    coarse_step = _check_size(model, settings, entry.fixed_step, longest)
     nominal = nominal_solution(model)
     start = wallclock.perf_counter()
     q0, u0 = problem.start(model, nominal)
@@ -723,7 +737,52 @@ def solve(
         options=chosen,
         accuracy=accuracy,
         rig=rig,
+        schedule=problem.resolved_schedule,
+        operation=operation_of(
+            model,
+            problem.resolved_schedule,
+            getattr(stepper, "crossings", []),
+            stepper.t,
+            rig.structure.rig.length if rig is not None else 0.0,
+        ),
     )
+
+
+def _check_size(model: Model, settings: SolverSettings, fixed_step: bool, longest: float) -> bool:
+    """`InputError` for a run of ``longest`` [s] that needs too many steps, history samples or
+    records (`MAX_STEPS`, `MAX_RECORDS`); whether a user-given step is coarse (`check_step`)."""
+    coarse_step = False
+    if fixed_step:
+        coarse_step = settings.dt is not None and check_step(
+            model, settings.dt, settings.allow_coarse_step
+        )
+        dt = settings.dt if settings.dt is not None else default_dt(model, settings.step_error_rtol)
+        require(
+            longest / dt <= MAX_STEPS,
+            "duration",
+            longest,
+            "s",
+            f"needs {longest / dt:.3g} steps of dt = {dt:.3g} s; at most {MAX_STEPS:.0e} "
+            f"steps are allowed (shorten the run or enlarge dt)",
+        )
+        delay = model.params.blade_delay(model.conditions.Omega0)
+        require(
+            delay / dt <= MAX_RECORDS,
+            "Omega0",
+            model.conditions.Omega0,
+            "rad/s",
+            f"the time between two blades, 2 pi/(n Omega0) = {delay:.3g} s, would need "
+            f"{delay / dt:.3g} history steps; at most {MAX_RECORDS:.0e} are allowed",
+        )
+    require(
+        longest / settings.record_interval <= MAX_RECORDS,
+        "duration",
+        longest,
+        "s",
+        f"would store {longest / settings.record_interval:.3g} records; at most "
+        f"{MAX_RECORDS:.0e} are allowed (shorten the run or enlarge record_interval)",
+    )
+    return coarse_step
 
 
 SOLVE_ARGUMENTS = ("problem", "method", "settings", "options")  #: see `SIMULATE_ARGUMENTS`
