@@ -34,6 +34,7 @@ nav:
       - Models and force laws: guide/models.md
       - Studies, the store and Dask: studies.md
       - Stability maps: stability.md
+      - "Operations: schedules and formations": schedules.md
       # hooks/site.py adds "Rigs: rigs.md" here when docs/rigs.md exists
   - Gallery: gallery/index.md
   - Theory: theory.md

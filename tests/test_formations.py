@@ -1,0 +1,146 @@
+"""Formation layers (docs/theory.md §4.8, docs/schedules.md): the rock switches where the bit's
+own penetration crosses an interface; each layer drills as a run in that rock alone; the layers'
+input is checked."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import drillstring as ds
+from drillstring.errors import InputError
+from drillstring.numerics.integrator import SolverSettings, default_dt
+from drillstring.physics.formations import Formation, resolve_formations
+from drillstring.physics.models import stiffest_frequency
+from drillstring.physics.parameters import load_parameters
+from drillstring.physics.schedule import Schedule
+
+BASE = load_parameters()
+#: a rock 1.6 times as hard as the paper's (its intrinsic specific energy epsilon, hence both
+#: cutting constants) with a wearflat stress 1.3 times the paper's
+HARD = {
+    "a_eps_zeta": 1.6 * BASE.a_eps_zeta,
+    "eps_a2": 1.6 * BASE.eps_a2,
+    "W_f": 1.3 * BASE.W_f,
+}
+
+
+def _two_rocks(top: float) -> Schedule:
+    return Schedule(formations=(Formation(name="soft"), Formation(name="hard", top=top, **HARD)))
+
+
+def _window(result: ds.SimulationResult, t_start: float, t_end: float) -> tuple[float, float]:
+    measures = result.trajectory.window_measures(t_start, t_end, 0, True, 0.0)
+    return measures.rop, measures.efficiency
+
+
+def test_each_formation_drills_as_a_run_in_that_rock_alone() -> None:
+    """Soft rock then a hard one: over a stretch as long as each single-rock run's settled
+    window (whole cycles of its limit cycle), before the crossing and at the end, ROP and
+    efficiency agree with that run's within its 95 % intervals."""
+    soft = ds.simulate("benchmark")
+    hard = ds.simulate("benchmark", params=HARD)
+    assert soft.ok and hard.ok and soft.measures.settled and hard.measures.settled
+    assert hard.rop < 0.9 * soft.rop  # (a rock that makes a difference)
+    s, h = soft.measures, hard.measures
+    top = soft.rop * (s.t_end + 10.0)  # reached once the soft rock's limit cycle has settled
+    duration = s.t_end + 20.0 + h.t_end
+    result = ds.simulate("benchmark", schedule=_two_rocks(top), duration=duration)
+    assert result.ok, result.status
+    operation = result.operation
+    assert operation is not None
+    (crossing,) = operation.crossings
+    assert (crossing.left, crossing.entered) == ("soft", "hard")
+    assert s.t_end <= crossing.t <= result.duration - h.t_end
+    rop, efficiency = _window(result, crossing.t - (s.t_end - s.t_start), crossing.t)
+    assert abs(rop - s.rop) <= s.rop_ci and abs(efficiency - s.efficiency) <= s.efficiency_ci
+    rop, efficiency = _window(result, result.duration - (h.t_end - h.t_start), result.duration)
+    assert abs(rop - h.rop) <= h.rop_ci and abs(efficiency - h.efficiency) <= h.efficiency_ci
+    phases = operation.of_kind("formation")
+    assert [(p.label, p.t_start, p.t_end) for p in phases] == [
+        ("soft", 0.0, crossing.t),
+        ("hard", crossing.t, result.duration),
+    ]
+
+
+def test_the_bit_crosses_at_its_own_penetration_and_the_rock_switches_there() -> None:
+    """Recording every step: the depth at the crossing is the start depth plus the integral of
+    the bit's axial speed (the trapezoidal rule of the midpoint scheme, exact to round-off), it
+    lies past the interface while the step before did not, and the cutting force per depth of
+    cut is the soft rock's n a eps zeta up to the crossing and the hard one's after it."""
+    top = 0.02
+    schedule = Schedule(formations=_two_rocks(top).formations, bit_depth=100.0)
+    dt = default_dt(ds.Problem("benchmark", schedule=schedule).build())
+    result = ds.simulate(
+        "benchmark", schedule=schedule, duration=15.0, settings=SolverSettings(record_interval=dt)
+    )
+    assert result.ok, result.status
+    trajectory = result.trajectory
+    t = trajectory.t
+    assert np.allclose(np.diff(t), result.dt, rtol=1e-6)  # one record per step
+    assert result.operation is not None
+    (crossing,) = result.operation.crossings
+    k = int(np.flatnonzero(t == crossing.t)[0])
+    speed = trajectory.bit_axial_speed
+    integral = float(np.sum(0.5 * (speed[1 : k + 1] + speed[:k]) * np.diff(t[: k + 1])))
+    assert crossing.depth == pytest.approx(100.0 + integral, rel=0.0, abs=1e-12 * 100.0)
+    depth = result.bit_depth
+    assert depth[k] == crossing.depth and depth[k] >= 100.0 + top > depth[k - 1]
+    assert 0.0 <= depth[0] - 100.0 < 1e-15
+    cut = trajectory.records[:, trajectory.channels.W_c]
+    d_n = trajectory.depth_of_cut
+    cutting = d_n > 1e-7
+    ratio = cut[cutting] / d_n[cutting]
+    rows = np.flatnonzero(cutting)
+    soft_k, hard_k = BASE.n * BASE.a_eps_zeta, BASE.n * HARD["a_eps_zeta"]
+    np.testing.assert_allclose(ratio[rows <= k], soft_k, rtol=1e-12)  # the steps up to it
+    np.testing.assert_allclose(ratio[rows > k], hard_k, rtol=1e-12)  # the steps after it
+
+
+def test_formations_are_resolved_and_checked() -> None:
+    """A lumped model takes the parameter set's constants; a rig its [bit] keys with the bit's
+    geometry (`bit_law`); bad layers are refused naming them."""
+    layers = resolve_formations(
+        (Formation(name="a", top=-5.0), Formation(name="b", top=1.0, W_f=2e5)), BASE, 0.0
+    )
+    assert layers.tops == (-math.inf, 1.0) and layers.start == 0
+    assert layers.parameters[1].W_f == 2e5 and layers.parameters[1].a_eps_zeta == BASE.a_eps_zeta
+    assert layers.parameters[0] == BASE
+    rig = ds.Problem(
+        "vertical_3000m",
+        schedule=Schedule(
+            formations=(Formation(name="shale"), Formation(name="sand", top=3000.1, epsilon=4e8))
+        ),
+    ).build_rig()
+    formations = rig.model.formations
+    bit = rig.structure.rig.bit
+    assert formations is not None and formations.bit_depth == rig.structure.rig.length
+    assert formations.parameters[1].a_eps_zeta == pytest.approx(bit.radius * 4e8 * bit.zeta)
+    assert formations.parameters[1].eps_a2 == pytest.approx(4e8 * bit.radius**2)
+    assert formations.parameters[1].W_f == formations.parameters[0].W_f
+    for layers, message in [
+        ((Formation(), Formation(top=2.0), Formation(top=1.0)), r"formation\[2\]\.top = 1 m"),
+        ((Formation(), Formation()), r"formation\[1\]: missing its top"),
+        ((Formation(top=3.0),), r"formation\[0\]\.top = 3 m is invalid: the bit starts at 0 m"),
+        ((Formation(), Formation(top=1.0, epsilon=3e8)), r"formation\[1\]\.epsilon is invalid"),
+    ]:
+        with pytest.raises(InputError, match=message):
+            resolve_formations(layers, BASE, 0.0)
+    with pytest.raises(InputError, match="not both"):
+        Formation(epsilon=3e8, W_f=1e5)
+    with pytest.raises(InputError, match=r"formation 'x'\.sigma = 1\.0 Pa is invalid"):
+        Formation(name="x", sigma=1.0)
+    with pytest.raises(InputError, match=r"formation\.W_f = -1"):
+        Formation(W_f=-1.0)
+
+
+def test_the_step_resolves_the_stiffest_rock_and_the_regularised_method_refuses() -> None:
+    """The default step of a run through a soft and a hard rock is the hard rock's."""
+    model = ds.Problem("benchmark", schedule=_two_rocks(0.1)).build()
+    hard = ds.build_model("benchmark", params=BASE.with_values(**HARD))
+    assert stiffest_frequency(model) == stiffest_frequency(hard)
+    assert stiffest_frequency(model) > stiffest_frequency(ds.build_model("benchmark"))
+    with pytest.raises(InputError, match="regularised method does not switch the rock"):
+        ds.simulate("benchmark", schedule=_two_rocks(0.1), duration=1.0, method="regularised")
