@@ -272,36 +272,19 @@ def simulate(
         )
         return
     options.refuse_without_rig(options.typed(ctx))
-    from dataclasses import replace
-
-    from drillstring.physics.conditions import Scenario
-    from drillstring.simulation.problem import (
-        MAX_DURATION,
-        Problem,
-        StoppingRule,
-        resolve_schedule,
-        schedule_start,
-    )
+    from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
 
     parameters = files.parameters(params)
-    plan = resolve_schedule(schedule)
-    conditions = replace(
-        Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta),
-        **_schedule_start(ctx, schedule_start(plan)),
-    )
+    conditions, plan = _lumped_start(ctx, (wob, rpm, inclination, delta), schedule)
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
     settings, accuracy = options.run_settings(dt, step_rtol, allow_coarse_step, tolerance)
     longest = MAX_DURATION if max_duration is None else max_duration
     stop = StoppingRule(duration=duration, max_duration=longest)  # checked before any work
-    operation = {
-        "drive": top_drive,
-        "off_bottom": off_bottom,
-        "from_rest": from_rest,
-        "schedule": plan,
-    }
+    operation = {"drive": top_drive, "off_bottom": off_bottom, "from_rest": from_rest}
+    operation["schedule"] = plan
     for name in names:  # every model is valid before the first one runs (with its drive)
         build_model(name, conditions, parameters, lead_angle, K_b)
         Problem(name, conditions, parameters, stop=stop, **operation).build()
@@ -352,11 +335,24 @@ def simulate(
         raise typer.Exit(1)
 
 
-def _schedule_start(ctx: typer.Context, start: dict[str, float]) -> dict[str, float]:
-    """The scenario fields that a schedule sets at 0 s (``start``: W0, Omega0) but for those
-    typed (--wob, --rpm): those must agree with the schedule (`drillstring.Problem` checks)."""
+def _lumped_start(
+    ctx: typer.Context, point: tuple[float, float, float, float], schedule: str | None
+) -> tuple[Any, Any]:
+    """The scenario of a lumped run from ``point`` (--wob [kN], --rpm, --inclination [deg],
+    --delta) and the schedule file's `Schedule` (None without one): W0 and Omega0 at the
+    schedule's values at 0 s where it sets them and --wob, --rpm were not typed (typed, they
+    must agree with it: `drillstring.Problem` checks)."""
+    from dataclasses import replace
+
+    from drillstring.physics.conditions import Scenario
+    from drillstring.simulation.problem import resolve_schedule, schedule_start
+
+    wob, rpm, inclination, delta = point
+    plan = resolve_schedule(schedule)
     flags = {"W0": "wob", "Omega0": "rpm"}
-    return {k: v for k, v in start.items() if not options.given(ctx, flags[k])}
+    start = {k: v for k, v in schedule_start(plan).items() if not options.given(ctx, flags[k])}
+    scenario = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
+    return replace(scenario, **start), plan
 
 
 def _figure(plot: str | None, overwrite: bool) -> Any:

@@ -27,11 +27,12 @@ from drillstring.numerics.counters import Counters
 from drillstring.numerics.nominal import NominalSolution, nominal_along
 from drillstring.numerics.operators import (
     StepOperators,
+    bit_disc,
     force_channels,
     motor_group,
     step_operators,
 )
-from drillstring.numerics.sparse_rows import _canonical
+from drillstring.numerics.rocks import Rocks
 from drillstring.physics.models import Model, stiffest_frequency
 
 #: a step must resolve the natural time scale (`natural_time_scale`: the shortest natural period
@@ -236,31 +237,6 @@ def stability_limit(model: Model, omega_max: float | None = None) -> float:
     return 2.0 / (stiffest_frequency(model) if omega_max is None else omega_max)
 
 
-def bit_disc(model: Model) -> tuple[int, float, float]:
-    """The disc acting along the wearflat's directions, if any: (index, ratio_a, ratio_t) with the
-    disc's columns equal to ratio_a > 0 and ratio_t > 0 times the wearflat's, else (-1, 1, 1).
-
-    Such a disc makes the Delassus matrix singular while the bit sticks; the kernel solves it
-    together with the wearflat in one exact block (`kernel.solve_bit`)."""
-    W = model.W
-    # only a disc whose columns share entries with the wearflat's can be parallel to them
-    magnitude = abs(_canonical(W))
-    shared = [magnitude.T @ abs(W[:, k]) > 0.0 for k in (0, 1)]
-    for d in range(len(model.disc_bounds)):
-        if not (shared[0][2 + 2 * d] and shared[1][3 + 2 * d]):
-            continue
-        ratios = []
-        for wearflat, column in ((W[:, 0], W[:, 2 + 2 * d]), (W[:, 1], W[:, 3 + 2 * d])):
-            ratio = float(column @ wearflat / (wearflat @ wearflat))
-            parallel = np.allclose(
-                column, ratio * wearflat, rtol=0.0, atol=1e-14 * float(np.max(np.abs(column)))
-            )
-            ratios.append(ratio if parallel and ratio > 0.0 else math.nan)
-        if all(math.isfinite(r) for r in ratios):
-            return d, ratios[0], ratios[1]
-    return -1, 1.0, 1.0
-
-
 @dataclass
 class Channels:
     """Column layout of the record array (defined by `kernel.channel_offsets` and the kernel's
@@ -323,65 +299,6 @@ class Channels:
             "cutting": self.cum + kernel.A_WORK_CUTTING,
             "laws": self.cum + kernel.A_WORK_LAWS,
         }
-
-
-@dataclass
-class Rocks:
-    """The formations of a run (`drillstring.physics.formations`, docs/theory.md §4.8): each
-    layer's kernel settings and law data (its bit-law constants W_f, arm, k_cut, k_torque and
-    the certificate's scales), the interfaces as the bit's axial coordinate U_b [m] (depth(t) =
-    bit_depth + U_b(t) - U_b(0)), the layer now and the crossings so far."""
-
-    settings: list[Any]  #: per layer, `kernel.Settings`
-    laws: list[Any]  #: per layer, `kernel.Laws`
-    interfaces: np.ndarray  #: U_b at each layer's top (-inf for the first) [m]
-    depth_offset: float  #: bit_depth - U_b(0) [m]
-    layer: int  #: the layer that holds the bit now
-    #: (t [s], bit depth [m], layer left, layer entered) of every crossing, in order
-    crossings: list[tuple[float, float, int, int]] = field(default_factory=list)
-
-    @classmethod
-    def of(cls, model: Model, settings: Any, laws: Any, q0: np.ndarray) -> Rocks | None:
-        """The rocks of ``model`` starting from the kernel's ``settings`` and ``laws`` (those of
-        ``model.params``, the layer at the start) and the bit at ``q0``; None without formations."""
-        formations = model.formations
-        if formations is None:
-            return None
-        offset = formations.bit_depth - float(model.bit_axial(np.asarray(q0, dtype=float)))
-        per_settings, per_laws = [], []
-        for p in formations.parameters:
-            per_settings.append(
-                settings._replace(
-                    W_f=float(p.W_f),
-                    arm=float(p.wearflat_arm),
-                    k_cut=float(p.k_cut),
-                    k_torque=float(p.k_torque),
-                )
-            )
-            r, inv_scale = kernel.residual_factors(
-                laws.G_diag, float(p.W_f) * settings.dt, float(p.wearflat_arm), laws.kinetic
-            )
-            per_laws.append(laws._replace(r=r, inv_scale=inv_scale))
-        start = formations.start
-        per_settings[start], per_laws[start] = settings, laws  # (the very start: bit for bit)
-        interfaces = np.array(formations.tops) - offset
-        return cls(per_settings, per_laws, interfaces, offset, start)
-
-    @property
-    def bounds(self) -> tuple[float, float]:
-        """The U_b interval [low, high) of the layer now (the kernel stops outside it)."""
-        k = self.layer
-        high = self.interfaces[k + 1] if k + 1 < self.interfaces.size else math.inf
-        return float(self.interfaces[k]), float(high)
-
-    def follow(self, t: float, U_b: float) -> tuple[Any, Any]:
-        """The kernel settings and laws of the layer that holds the bit at U_b [m] at time t [s]
-        (the end of the kernel's last step), recording a crossing."""
-        layer = int(np.searchsorted(self.interfaces, U_b, side="right")) - 1
-        if layer != self.layer:
-            self.crossings.append((t, U_b + self.depth_offset, self.layer, layer))
-            self.layer = layer
-        return self.settings[layer], self.laws[layer]
 
 
 class Integrator:
@@ -488,6 +405,7 @@ class Integrator:
             )
         self.motor = motor_group(model, ops, dt)  # (None without a limit: the kernel prunes it)
         self.rocks = Rocks.of(model, self.settings_kernel, self.laws, q0)
+        self.crossings = self.rocks.crossings  #: formation crossings so far (`Rocks.crossings`)
         self.channels = Channels(model.n_dof, model.n_laws)
         n_discs = len(kinetic)
         lam = nominal.lam.astype(float).copy()
@@ -594,12 +512,6 @@ class Integrator:
         )
 
     @property
-    def crossings(self) -> list[tuple[float, float, int, int]]:
-        """The bit's crossings of formation interfaces so far (`Rocks.crossings`: t [s], bit
-        depth [m], layer left, layer entered); none without formations."""
-        return [] if self.rocks is None else list(self.rocks.crossings)
-
-    @property
     def history_capacity(self) -> int:
         """Delay-history samples held [-]."""
         return int(self.history.phi.shape[0])
@@ -648,12 +560,10 @@ class Integrator:
                 self.stop,
                 factor,
                 self.motor,
-                self.rocks.bounds if self.rocks is not None else None,
+                self.rocks.bounds,
             )
-            if self.rocks is not None and status != kernel.RUN_DIVERGED:  # crossed a layer?
-                ring = self.history.ring  # (the kernel's own U_b at the end of its last step)
-                U_b = float(self.history.ub[(ring[RING_HEAD] - 1) % self.history_capacity])
-                self.settings_kernel, self.laws = self.rocks.follow(self.t, U_b)
+            if self.rocks.bounds is not None:  # the bit may have crossed into another rock
+                self.settings_kernel, self.laws = self.rocks.follow(self.t, self.history)
             if status == kernel.RUN_HISTORY_FULL:  # (the compiled loop allocates nothing)
                 phi, ub = grow_history(self.history.phi, self.history.ub, self.history.ring)
                 self.history = self.history._replace(phi=phi, ub=ub)

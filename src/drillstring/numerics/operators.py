@@ -4,6 +4,7 @@ B^-1 by blocks or by its factor (`drillstring.numerics.factor`), W, G = W^T B^-1
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -101,6 +102,31 @@ def force_channels(model: Model) -> tuple[np.ndarray, ...]:
     offset = np.zeros(model.n_dof)  # the motor limit's integrator offset on Phi_td
     offset[-1] = 1.0
     return model.f0, model.f1, model.f_rate, offset
+
+
+def bit_disc(model: Model) -> tuple[int, float, float]:
+    """The disc acting along the wearflat's directions, if any: (index, ratio_a, ratio_t) with the
+    disc's columns equal to ratio_a > 0 and ratio_t > 0 times the wearflat's, else (-1, 1, 1).
+
+    Such a disc makes the Delassus matrix singular while the bit sticks; the kernel solves it
+    together with the wearflat in one exact block (`kernel.solve_bit`)."""
+    W = model.W
+    # only a disc whose columns share entries with the wearflat's can be parallel to them
+    magnitude = abs(_canonical(W))
+    shared = [magnitude.T @ abs(W[:, k]) > 0.0 for k in (0, 1)]
+    for d in range(len(model.disc_bounds)):
+        if not (shared[0][2 + 2 * d] and shared[1][3 + 2 * d]):
+            continue
+        ratios = []
+        for wearflat, column in ((W[:, 0], W[:, 2 + 2 * d]), (W[:, 1], W[:, 3 + 2 * d])):
+            ratio = float(column @ wearflat / (wearflat @ wearflat))
+            parallel = np.allclose(
+                column, ratio * wearflat, rtol=0.0, atol=1e-14 * float(np.max(np.abs(column)))
+            )
+            ratios.append(ratio if parallel and ratio > 0.0 else math.nan)
+        if all(math.isfinite(r) for r in ratios):
+            return d, ratios[0], ratios[1]
+    return -1, 1.0, 1.0
 
 
 def motor_group(model: Model, operators: StepOperators, dt: float) -> Any:

@@ -741,7 +741,7 @@ def solve(
         operation=operation_of(
             model,
             problem.resolved_schedule,
-            getattr(stepper, "crossings", []),
+            getattr(stepper, "crossings", []),  # (formations: the Moreau stepper)
             stepper.t,
             rig.structure.rig.length if rig is not None else 0.0,
         ),
