@@ -119,7 +119,7 @@ def nominal_solution(model: Model) -> NominalSolution:
     V0 = brentq(balance, 0.0, upper, xtol=1e-18, rtol=1e-15, maxiter=500)
     rhs, velocity, W_c, T_c, lam = _residual(model, V0)
     # K q_off = rhs; K is singular along the rigid axial translation: fix U_b(0) = 0.
-    q_offset = singular_solve(model.K, axial, rhs)
+    q_offset = singular_solve(model.K_string, axial, rhs)
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
     if model.stop is not None:
         q_offset, lam[-1] = _stop_offset(model, q_offset)
@@ -157,7 +157,7 @@ def _lifted_solution(model: Model) -> NominalSolution:
     Omega0] and hold the string's wind-up; the delay is the blade delay at that speed."""
     rhs, velocity, W_c, T_c, lam = _residual(model, 0.0)
     axial = model.axial_pattern
-    q_offset = singular_solve(model.K, axial, rhs)
+    q_offset = singular_solve(model.K_string, axial, rhs)
     q_offset -= (model.W[:, 0] @ q_offset) / (model.W[:, 0] @ axial) * axial
     if model.stop is not None:
         q_offset, lam[-1] = _stop_offset(model, q_offset)
@@ -185,7 +185,7 @@ def _stop_offset(model: Model, q_offset: np.ndarray) -> tuple[np.ndarray, float]
     limit = min(max(travel, model.stop.closed), model.stop.open)
     if limit == travel:
         return q_offset, 0.0
-    response = singular_solve(model.K, model.axial_pattern, w_s)
+    response = singular_solve(model.K_string, model.axial_pattern, w_s)
     force = (limit - travel) / float(w_s @ response)
     shifted = q_offset + force * response
     axial = model.axial_pattern
@@ -220,7 +220,7 @@ def rest_state(model: Model) -> tuple[np.ndarray, np.ndarray]:
         )
     load = np.where(model.drive_velocity != 0.0, 0.0, model.f0)  # (no torque at rest)
     axial = model.axial_pattern
-    q0 = singular_solve(model.K, axial, load)
+    q0 = singular_solve(model.K_string, axial, load)
     q0 -= (model.W[:, 0] @ q0) / (model.W[:, 0] @ axial) * axial
     if model.stop is not None:
         q0, _ = _stop_offset(model, q0)

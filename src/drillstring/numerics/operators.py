@@ -93,14 +93,16 @@ def force_channels(model: Model) -> tuple[np.ndarray, ...]:
     (amplitude s(t)) and, for a controlled drive, its damping to the set-point f_rate (amplitude
     s'(t)) and, with a motor limit, a unit force on Phi_td (amplitude: the integrator's offset,
     set by the kernel, `drillstring.laws.motor`); the columns of ``free_forces`` before those of
-    W^c and T^c."""
+    W^c and T^c; last, where the model has an axial set-point, its channel (applied, amplitude
+    a(t) of `drillstring.physics.hoisting.AxialLoad`)."""
+    axial = () if model.axial is None else (model.axial.vector,)
     if model.f_rate is None:
-        return model.f0, model.f1
+        return model.f0, model.f1, *axial
     if model.controller is None or not model.controller.limited:
-        return model.f0, model.f1, model.f_rate
+        return model.f0, model.f1, model.f_rate, *axial
     offset = np.zeros(model.n_dof)  # the motor limit's integrator offset on Phi_td
     offset[-1] = 1.0
-    return model.f0, model.f1, model.f_rate, offset
+    return model.f0, model.f1, model.f_rate, offset, *axial
 
 
 def motor_group(model: Model, operators: StepOperators, dt: float) -> Any:

@@ -166,6 +166,11 @@ class RegularisedModel:
                 f"model {model.name!r} has the AST's stroke limits: the regularised method has "
                 "no impact law; use the method 'moreau'"
             )
+        if model.axial is not None and model.axial.k_line > 0.0:
+            raise InputError(
+                f"model {model.name!r} hangs from a drill line (a block_speed schedule): the "
+                "regularised method has none; use the method 'moreau'"
+            )
         self.model = model
         self.n, self.m = model.n_dof, model.n_laws
         self.M_inv = np.linalg.inv(dense(model.M))  # (dense: an independent check, not fast)
@@ -204,6 +209,11 @@ class RegularisedModel:
         t_cut = self.k_torque * depth if cutting else 0.0
         return w_cut, t_cut, lam
 
+    def axial_force(self, t: float) -> np.ndarray | float:
+        """The axial set-point's force a(t) f_a (`drillstring.physics.hoisting.AxialLoad`)."""
+        axial = self.model.axial
+        return 0.0 if axial is None else axial.vector * float(axial.amplitude(t))
+
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         n = self.n
         q, u = y[:n], y[n : 2 * n]
@@ -211,6 +221,7 @@ class RegularisedModel:
         force = (
             self.f0
             + self.f1 * self.model.top_drive.winding_at(t)
+            + self.axial_force(t)
             - self.K @ q
             - self.C @ u
             - self.w_a * w_cut

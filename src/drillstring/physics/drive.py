@@ -121,17 +121,9 @@ class SpeedSchedule:
                 f"speed schedule speed {speeds[bad][0]:.6g} rad/s is invalid: every speed must "
                 "be positive and finite"
             )
-        reference = speeds[0]
-        rates = np.append(np.diff(speeds) / np.diff(times), 0.0)  # d speed / dt per segment
-        coefficients = np.zeros((times.size, 3))
-        for k in range(times.size):
-            if k > 0:
-                x = times[k] - times[k - 1]
-                s0, s1, s2 = coefficients[k - 1]
-                coefficients[k, 0] = s0 + x * (s1 + 0.5 * s2 * x)
-            coefficients[k, 1] = speeds[k] / reference
-            coefficients[k, 2] = rates[k] / reference
-        object.__setattr__(self, "_winding", (times, coefficients))
+        object.__setattr__(
+            self, "_winding", (times, integral_coefficients(times, speeds, speeds[0]))
+        )
 
     def speed(self, t: float) -> float:
         return float(np.interp(t, self.times, self.speeds))
@@ -140,24 +132,52 @@ class SpeedSchedule:
         angle: np.ndarray = self.speeds[0] * self.winding_at(t)
         return angle
 
-    def _segment(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        times, coefficients = self._winding
-        t = np.asarray(t, dtype=float)
-        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, None)
-        return t - times[k], coefficients[k]
-
     def winding_at(self, t: Any) -> Any:
-        x, c = self._segment(t)
-        s: np.ndarray = c[..., 0] + x * (c[..., 1] + 0.5 * c[..., 2] * x)
-        return s
+        return piecewise_quadratic(*self._winding, t)[0]
 
     def winding_rate(self, t: np.ndarray) -> np.ndarray:
-        x, c = self._segment(t)
-        rate: np.ndarray = c[..., 1] + c[..., 2] * x
+        rate: np.ndarray = piecewise_quadratic(*self._winding, t)[1]
         return rate
 
     def winding(self) -> tuple[np.ndarray, np.ndarray]:
         return self._winding
+
+
+def integral_coefficients(times: np.ndarray, values: np.ndarray, scale: float) -> np.ndarray:
+    """The schedule (`Drive.winding`'s form: per segment (a, a', a'') at its start) of the
+    integral from 0 of the piecewise-linear table ``values`` at ``times`` (ascending, from 0;
+    constant after the last), divided by ``scale``: a(t) = int_0^t v dt / scale."""
+    rates = np.append(np.diff(values) / np.diff(times), 0.0)  # d value / dt per segment
+    coefficients = np.zeros((times.size, 3))
+    for k in range(times.size):
+        if k > 0:
+            x = times[k] - times[k - 1]
+            a0, a1, a2 = coefficients[k - 1]
+            coefficients[k, 0] = a0 + x * (a1 + 0.5 * a2 * x)
+        coefficients[k, 1] = values[k] / scale
+        coefficients[k, 2] = rates[k] / scale
+    return coefficients
+
+
+def linear_coefficients(times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The schedule (per segment (a, a', a'') at its start) of the piecewise-linear table
+    ``values`` at ``times`` itself (ascending, from 0; constant after the last)."""
+    coefficients = np.zeros((times.size, 3))
+    coefficients[:, 0] = values
+    coefficients[:-1, 1] = np.diff(values) / np.diff(times)
+    return coefficients
+
+
+def piecewise_quadratic(times: np.ndarray, coefficients: np.ndarray, t: Any) -> tuple[Any, Any]:
+    """(a(t), a'(t)) of a schedule (``times``, per segment (a, a', a'') at its start: a(t) =
+    a_k + x (a'_k + x a''_k / 2), x = t - times[k], the first segment also before times[0])
+    at times ``t`` [s]."""
+    t = np.asarray(t, dtype=float)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, None)
+    x, c = t - times[k], coefficients[k]
+    value = c[..., 0] + x * (c[..., 1] + 0.5 * c[..., 2] * x)
+    rate = c[..., 1] + c[..., 2] * x
+    return value, rate
 
 
 def check_drive(drive: Drive, Omega0: float) -> None:

@@ -27,11 +27,14 @@ from drillstring.errors import InputError, require
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import PIDrive
 from drillstring.physics.drive import Drive, IdealDrive, check_drive
+from drillstring.physics.hoisting import AxialLoad
 from drillstring.physics.matrices import (
     Matrix,
     condition_number,
+    dense,
     largest_eigenvalue,
     quadratic_form,
+    sparse,
 )
 from drillstring.physics.parameters import Parameters
 
@@ -136,6 +139,13 @@ class Model:
     on_bottom
         False for the bit lifted off bottom: no bit-rock interaction at all (the cutting and
         wearflat laws are replaced by the ``lifted`` law, which carries no force).
+    axial
+        The axial set-point's force channel (`drillstring.physics.hoisting.AxialLoad`, attached
+        by `drillstring.physics.axial.attach_axial`): a weight on bit, hook load or block speed
+        over time; None: f0's constant weight (today's single operating point).
+    buoyed_weight
+        W_s, the string's buoyed weight along the well [N] (a rig's: eq. 53, its hook load is
+        H0 = W_s - W0 on bottom, W_s off bottom); None for the lumped models (no string weight).
     """
 
     name: str
@@ -158,6 +168,8 @@ class Model:
     top_damping: np.ndarray | None = None  #: c, the top dampers' force per top speed
     f_rate: np.ndarray | None = None  #: the drive's damping force per unit of s'(t)
     on_bottom: bool = True  #: False: the bit lifted off bottom
+    axial: AxialLoad | None = None  #: the axial set-point's channel (None: f0's weight alone)
+    buoyed_weight: float | None = None  #: W_s [N] of a rig (None: a lumped model)
 
     def __post_init__(self) -> None:
         """Drop negligible Coulomb discs (`negligible_bounds`); the static bounds and the drive
@@ -241,6 +253,24 @@ class Model:
         return tuple(laws)
 
     @property
+    def K_string(self) -> Matrix:
+        """K without a drill line's spring (`drillstring.physics.hoisting.AxialLoad`): the
+        string's own stiffness, singular along the rigid axial translation ``axial_pattern``
+        (the static and steady states are solved with it: the line carries H0 there)."""
+        line = self.axial
+        if line is None or line.k_line == 0.0:
+            return self.K
+        return line_stiffness(self.K, line.top, -line.k_line)
+
+    @property
+    def hook_load(self) -> float | None:
+        """H0 [N], the hook load of f0 (a rig's W_s - W0 on bottom, W_s off bottom); None for
+        a lumped model."""
+        if self.buoyed_weight is None:
+            return None
+        return self.buoyed_weight - (self.conditions.W0 if self.on_bottom else 0.0)
+
+    @property
     def motor_limit(self) -> LawInstance | None:
         """The law of the drive's motor torque limit (`drillstring.laws.motor`), None without
         one."""
@@ -281,6 +311,14 @@ class Model:
         x = np.multiply.outer(drive.winding_at(t), self.drive_velocity) - q
         power: np.ndarray = drive.winding_rate(t) * (x @ (self.K @ self.drive_velocity))
         return power
+
+
+def line_stiffness(K: Matrix, top: int, k_line: float) -> Matrix:
+    """K with a spring ``k_line`` [N/m] from DOF ``top`` to the ground added (dense or sparse
+    as K)."""
+    n = K.shape[0]
+    line = csr_array(([k_line], ([top], [top])), shape=(n, n))
+    return sparse(K + line) if issparse(K) else dense(K + line.toarray())
 
 
 #: a Coulomb disc whose bound is below this fraction of the model's largest constant force is

@@ -146,6 +146,7 @@ def build(
         stop=stop,
         top_damping=T.T @ top_force / rig.Omega0 if rig.stiffness_damping > 0.0 else None,
         on_bottom=on_bottom,
+        buoyed_weight=found.buoyed_weight,
     )
     return RigModel(
         model=model, structure=structure, assembly=assembly, contacts=found, discretisation=disc

@@ -19,8 +19,10 @@ from drillstring.numerics.nominal import (
     initial_state,
     rest_state,
 )
+from drillstring.physics.axial import attach_axial
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
+from drillstring.physics.hoisting import AxialSchedule
 from drillstring.physics.models import MODELS, Model, lifted
 from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
@@ -157,6 +159,14 @@ class Problem:
         True: start from rest (`drillstring.numerics.nominal.rest_state`: the string hanging in
         static equilibrium, no twist, nothing turning) instead of the perturbed steady state;
         only with the bit off bottom and without ``initial_state``.
+    axial
+        The axial set-point over time (`drillstring.physics.hoisting.AxialSchedule`: a weight
+        on bit, a rig's hook load or its block speed; docs/theory.md §4.8), attached to the model
+        by `drillstring.physics.axial.attach_axial`; None: the scenario's constant W0. On bottom
+        a weight-on-bit schedule's first value is the run's W0 and a hook-load schedule's first
+        value H(0) sets it to W_s - H(0) (they replace the scenario's: the run starts from the
+        steady state there); off bottom they must start at no weight on bit (the hook carries
+        the string).
 
     Raises
     ------
@@ -174,6 +184,7 @@ class Problem:
     drive: TopDrive | Literal["ideal"] | None = None
     off_bottom: bool = False
     from_rest: bool = False
+    axial: AxialSchedule | None = None
 
     def __post_init__(self) -> None:
         named = isinstance(self.model, str) and self.model in MODELS
@@ -207,6 +218,7 @@ class Problem:
         scenario = self.scenario if self.scenario is not None else Scenario()
         if not isinstance(scenario, Scenario):
             raise InputError(f"scenario = {scenario!r} is invalid: give a Scenario")
+        scenario = self._axial_start(scenario, rig)
         object.__setattr__(self, "scenario", scenario)
         if rig is not None:
             rig.check(scenario, self.ast_position)  # every input checked now
@@ -254,6 +266,38 @@ class Problem:
                 "drive and off_bottom only with a model name or a rig"
             )
 
+    def _axial_start(self, scenario: Scenario, rig: RigSetup | None) -> Scenario:
+        """The scenario at the axial schedule's start (on bottom: its W0 from the schedule's
+        first weight on bit or hook load, module docstring); `InputError` for a schedule that is
+        not an `AxialSchedule` or a built `Model` given with one."""
+        axial = self.axial
+        if axial is None:
+            return scenario
+        if not isinstance(axial, AxialSchedule):
+            raise InputError(
+                f"axial = {axial!r} is invalid: give a drillstring.physics.hoisting.AxialSchedule "
+                "or None"
+            )
+        if isinstance(self.model, Model):
+            raise InputError(
+                "axial: a built Model carries its own forces; attach the schedule with "
+                "drillstring.physics.axial.attach_axial, or give a model name or a rig"
+            )
+        if self.off_bottom or axial.quantity == "block_speed":
+            return scenario
+        first = axial.values[0]
+        if axial.quantity == "hook_load":
+            if rig is None:
+                return scenario  # (refused by attach_axial, naming the lumped model)
+            first = rig.W_s - first
+        if first <= 0.0:
+            raise InputError(
+                f"axial schedule of {axial.quantity}, entry 1: value {axial.values[0]:.6g} N is "
+                f"invalid on bottom: the weight on bit it gives, {first:.6g} N, must be > 0 "
+                "(start off bottom, off_bottom, for a run that tags bottom)"
+            )
+        return replace(scenario, W0=first)
+
     def build(self) -> Model:
         """The model of this problem."""
         if isinstance(self.model, RigSetup):
@@ -268,7 +312,7 @@ class Problem:
             model = lifted(model)
         if isinstance(self.drive, CONTROLLED):
             model = attach(model, resolve(self.drive, lumped_context(model)))
-        return model
+        return model if self.axial is None else attach_axial(model, self.axial)
 
     def build_rig(self) -> RigModel:
         """The rig's built multi-element model (structure, assembly, contacts and `Model`),
@@ -279,10 +323,12 @@ class Problem:
         setup = self.model
         built = setup.build(self.scenario, self.ast_position, on_bottom=not self.off_bottom)
         drive = self.drive if self.drive is not None else setup.rig.drive
-        if not isinstance(drive, CONTROLLED):  # (None or IDEAL)
+        if isinstance(drive, CONTROLLED):  # (not None or IDEAL)
+            context = rig_context(built.structure.rig, built.discretisation, setup.tool)
+            built = replace(built, model=attach(built.model, resolve(drive, context)))
+        if self.axial is None:
             return built
-        context = rig_context(built.structure.rig, built.discretisation, setup.tool)
-        return replace(built, model=attach(built.model, resolve(drive, context)))
+        return replace(built, model=attach_axial(built.model, self.axial))
 
     def start(self, model: Model, nominal: NominalSolution) -> tuple[np.ndarray, np.ndarray]:
         """The initial state (q0, u0) of ``model``."""

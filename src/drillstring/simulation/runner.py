@@ -36,6 +36,7 @@ from drillstring.numerics.integrator import (
 from drillstring.numerics.nominal import INITIAL_PERTURBATION, NominalSolution, nominal_solution
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.controllers import TopDrive
+from drillstring.physics.hoisting import AxialSchedule
 from drillstring.physics.models import MODELS, Model, require_regular_mass, stiffest_frequency
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
@@ -255,6 +256,8 @@ def input_hash(
         payload["drive"] = {"name": model.controller.name, **asdict(model.controller)}
     if not model.on_bottom:
         payload["off_bottom"] = True
+    if model.axial is not None:  # (a constant schedule attaches none: the hash stays)
+        payload["axial"] = asdict(model.axial.schedule)
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
         payload["method"] = {
             "name": method,
@@ -367,6 +370,7 @@ def simulate(
     drive: TopDrive | Literal["ideal"] | None = None,
     off_bottom: bool = False,
     from_rest: bool = False,
+    axial: AxialSchedule | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
@@ -432,6 +436,9 @@ def simulate(
         True: the bit lifted off bottom (needs ``duration``; `Problem`).
     from_rest
         True: start from rest (with ``off_bottom``; `Problem`).
+    axial
+        The axial set-point over time (`drillstring.physics.hoisting.AxialSchedule`: weight on
+        bit, hook load or block speed; `Problem`); None: the constant W0.
     **option_keywords
         The method's option fields as keywords instead of ``options`` (e.g. ``eps=1e-3`` for
         "regularised"; "moreau" takes none). Any other keyword is an `InputError` naming it and
@@ -475,6 +482,7 @@ def simulate(
         drive=drive,
         off_bottom=off_bottom,
         from_rest=from_rest,
+        axial=axial,
         stop=StoppingRule(
             duration=duration,
             max_duration=max_duration,
