@@ -3,6 +3,8 @@ built from a dense Delassus matrix, for the tests of the laws and of the solver.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from drillstring.numerics import kernel
@@ -45,6 +47,7 @@ def kernel_settings(
         work_integrals=False,
         stiction=False,
         on_bottom=True,
+        rock_top=-math.inf,
     )
 
 

@@ -324,6 +324,15 @@ class Channels:
         }
 
 
+def rock_top(model: Model, q0: np.ndarray) -> float:
+    """The uncut rock's top [m] (`kernel.Settings.rock_top`): ``model.tag_height`` below the
+    bit's position in ``q0`` for a run that tags bottom, -inf otherwise (the rock below the bit
+    is the previous blade's cut alone)."""
+    if model.tag_height is None:
+        return -math.inf
+    return float(model.bit_axial(np.asarray(q0, dtype=float))) + model.tag_height
+
+
 def channel_schedule(
     model: Model, q0: np.ndarray
 ) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
@@ -419,6 +428,7 @@ class Integrator:
             work_integrals=bool(settings.work_integrals),
             stiction=bool(np.any(static != kinetic)),
             on_bottom=bool(model.on_bottom),
+            rock_top=rock_top(model, q0),
         )
         self.laws = kernel.law_data(
             self.G,

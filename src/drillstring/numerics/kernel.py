@@ -239,7 +239,8 @@ Forcing = namedtuple("Forcing", ["roles", "vectors", "drive_velocity", "times", 
 #: stick_speed [rad/s], backward_speed [rad/s], certificate_tol, bit_disc (the disc in the bit
 #: block, -1 none), ratio_a, ratio_t (its columns over the wearflat's), work_integrals (bool),
 #: stiction (bool: some disc has a static bound above its kinetic one), on_bottom (bool: False
-#: for the bit lifted off bottom, no bit-rock interaction at all).
+#: for the bit lifted off bottom, no bit-rock interaction at all), rock_top [m] (the uncut rock's
+#: top, the floor of the cut rock below the bit: `cutting`; -inf for none).
 Settings = namedtuple(
     "Settings",
     [
@@ -260,6 +261,7 @@ Settings = namedtuple(
         "work_integrals",
         "stiction",
         "on_bottom",
+        "rock_top",
     ],
 )
 #: The AST's stop law (`drillstring.laws.stop`): its column of W, the travel limits [m] (x >= lower,
@@ -873,17 +875,24 @@ def cutting(
     k_cut,
     k_torque,
     on_bottom,
+    rock_top,
 ):
     """The depth of cut from the previous blade (eqs. 7-8) and the cutting force and torque
-    (eq. 6), with the bit's events counted: off bottom (d_n < 0: no cutting and no wearflat
-    contact), turning backwards (no cutting), a delay target before the kept history. With the
-    bit lifted (``on_bottom`` False) nothing cuts or touches and no bounce is counted. Returns
-    (d_n, W^c, T^c, contact: 1 on bottom, 0 off)."""
+    (eq. 6), with the bit's events counted: off the rock (d_n < 0: no cutting and no wearflat
+    contact; a bounce where a blade has cut the rock below), turning backwards (no cutting), a
+    delay target before the kept history (where it matters: below the cut rock). The rock below
+    the bit is the previous blade's cut floored by the uncut rock top ``rock_top`` [m] (tagging
+    bottom, docs/theory.md §4.8; -inf: none, today's law exactly). With the bit lifted
+    (``on_bottom`` False) nothing cuts or touches and no bounce is counted. Returns (d_n, W^c,
+    T^c, contact: 1 on the rock, 0 off)."""
     target = phi_mid - blade_angle
     ub_past, in_history = delayed_bit_position(target, hist_phi, hist_ub, ring)
-    depth = ub_mid - ub_past
-    miss = not in_history  # the target lies before the kept history (after backward rotation)
-    bouncing = depth < 0.0 and on_bottom  # bit bouncing: no cutting, no wearflat contact
+    uncut = ub_past < rock_top  # no blade has cut below the rock top here yet
+    depth = ub_mid - (rock_top if uncut else ub_past)
+    # the target lies before the kept history (after backward rotation) where a blade has cut
+    miss = not (in_history or uncut)
+    off_rock = depth < 0.0  # no cutting, no wearflat contact
+    bouncing = off_rock and on_bottom and not uncut  # bit bouncing off the rock it has cut
     backward = bit_speed < -backward_speed  # backward rotation: cutter faces leave the rock
     if miss:
         counters[I_HISTORY_MISS] += 1
@@ -894,8 +903,8 @@ def cutting(
     if backward:
         counters[I_BACKWARD] += 1
         integrals[A_BACKWARD] += 1.0
-    cuts = on_bottom and not (bouncing or backward)
-    contact = 1.0 if on_bottom and not bouncing else 0.0
+    cuts = on_bottom and not (off_rock or backward)
+    contact = 1.0 if on_bottom and not off_rock else 0.0
     w_cut = k_cut * depth if cuts else 0.0  # eq. (6)
     t_cut = k_torque * depth if cuts else 0.0
     return depth, w_cut, t_cut, contact
@@ -1353,6 +1362,7 @@ def advance(
     stick_speed = settings.stick_speed
     stiction = settings.stiction
     on_bottom = settings.on_bottom
+    rock_top = settings.rock_top
     work_integrals = settings.work_integrals
     factored = factor is not None
     lanes_end = 0
@@ -1425,6 +1435,7 @@ def advance(
             k_cut,
             k_torque,
             on_bottom,
+            rock_top,
         )
         forcing(coefficients, segment, t_mid - segment_start, amplitude, rate, channels)
         motor_a = 0.0

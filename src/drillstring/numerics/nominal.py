@@ -94,8 +94,8 @@ def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, f
 def nominal_solution(model: Model) -> NominalSolution:
     """Solve the corrected eq. (32) for V0 and the static offsets. Raises `InputError` when
     W0 <= W_f (the bit does not drill)."""
-    if not model.on_bottom:
-        return _lifted_solution(model)
+    if not model.hanging.on_bottom:  # (lifted, or before tagging bottom)
+        return _lifted_solution(model.hanging)
     p = model.params
     W0 = model.conditions.W0
     require_drilling(p, W0)
@@ -212,8 +212,10 @@ def rest_state(model: Model) -> tuple[np.ndarray, np.ndarray]:
     AST the angles are all zero: no twist.
 
     Raises `InputError` for a model on bottom: there the rock carries W0 and the state at rest
-    depends on the wearflat's history, which this start does not describe."""
-    if model.on_bottom:
+    depends on the wearflat's history, which this start does not describe (a model that tags
+    bottom, `drillstring.physics.models.tagging`, starts above the rock: its lifted model's)."""
+    model = model.hanging
+    if model.hanging.on_bottom:
         raise InputError(
             f"rest_state: the '{model.name}' model has the bit on bottom; a start from rest "
             "needs the bit off bottom (Problem(off_bottom=True))"

@@ -57,8 +57,7 @@ def attach_axial(model: Model, schedule: AxialSchedule) -> Model:
         )
     if quantity == "block_speed":
         return _attach_line(model, schedule)
-    held = model.conditions.W0 if model.on_bottom else 0.0  # f0's weight on bit
-    start = held if quantity == "weight_on_bit" else model.hook_load
+    start = model.held_wob if quantity == "weight_on_bit" else model.hook_load
     assert start is not None  # (a rig for a hook load: checked above)
     _require_start(model, schedule, start)
     for k, value in enumerate(schedule.values):
@@ -111,3 +110,27 @@ def _attach_line(model: Model, schedule: AxialSchedule) -> Model:
         schedule, vector, times, integral_coefficients(times, values, 1.0), top=0, k_line=k_line
     )
     return replace(model, K=line_stiffness(model.K, 0, k_line), axial=load)
+
+
+def axial_series(model: Model, t: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
+    """The axial set-point's time series at record times ``t`` [s] with coordinates ``q`` (rows;
+    ``q[0]`` the state at t = 0): ``wob_set_point`` W(t) [N] (the weight on bit that f0 and a
+    force schedule impose: the model's W0 when constant, absent with a drill line),
+    ``hook_load`` H(t) [N] (rigs: W_s - W(t) under a force schedule; with a drill line its force
+    H0 + k_line (U_top - U_top(0) - z_b)) and, with a drill line, ``block_position`` z_b(t) [m]
+    (positive down, from 0)."""
+    axial = model.axial
+    H0 = model.hook_load
+    series: dict[str, np.ndarray] = {}
+    applied = np.zeros_like(t) if axial is None else np.asarray(axial.amplitude(t), dtype=float)
+    if axial is not None and axial.k_line > 0.0:
+        stretch = q[:, axial.top] - q[0, axial.top] - applied
+        assert H0 is not None  # (a drill line only on a rig)
+        series["hook_load"] = H0 + axial.k_line * stretch
+        series["block_position"] = applied
+        return series
+    wob = model.held_wob + applied  # (a hook load's amplitude is H(0) - H(t): W(t) - W(0) too)
+    series["wob_set_point"] = wob
+    if model.buoyed_weight is not None:
+        series["hook_load"] = model.buoyed_weight - wob
+    return series

@@ -143,6 +143,11 @@ class Model:
         The axial set-point's force channel (`drillstring.physics.hoisting.AxialLoad`, attached
         by `drillstring.physics.axial.attach_axial`): a weight on bit, hook load or block speed
         over time; None: f0's constant weight (today's single operating point).
+    tag_height
+        The bit's height above the uncut rock at t = 0 [m] of a run that tags bottom
+        (`tagging`: on bottom, the bit-rock laws over a rock whose top lies that far below the
+        bit's start, f0 and the steady state the lifted model's); None: the bit on the rock (or
+        lifted, ``on_bottom`` False).
     buoyed_weight
         W_s, the string's buoyed weight along the well [N] (a rig's: eq. 53, its hook load is
         H0 = W_s - W0 on bottom, W_s off bottom); None for the lumped models (no string weight).
@@ -170,6 +175,7 @@ class Model:
     on_bottom: bool = True  #: False: the bit lifted off bottom
     axial: AxialLoad | None = None  #: the axial set-point's channel (None: f0's weight alone)
     buoyed_weight: float | None = None  #: W_s [N] of a rig (None: a lumped model)
+    tag_height: float | None = None  #: the bit's start above the rock [m] (None: on it)
 
     def __post_init__(self) -> None:
         """Drop negligible Coulomb discs (`negligible_bounds`); the static bounds and the drive
@@ -268,7 +274,19 @@ class Model:
         a lumped model."""
         if self.buoyed_weight is None:
             return None
-        return self.buoyed_weight - (self.conditions.W0 if self.on_bottom else 0.0)
+        return self.buoyed_weight - self.held_wob
+
+    @property
+    def held_wob(self) -> float:
+        """The weight on bit that f0 holds [N]: W0 on bottom, 0 lifted or before tagging bottom
+        (the hook carries the whole string)."""
+        return self.conditions.W0 if self.on_bottom and self.tag_height is None else 0.0
+
+    @property
+    def hanging(self) -> Model:
+        """The lifted model of a model that tags bottom (its steady state and state at rest:
+        the bit above the rock), else the model itself."""
+        return self if self.tag_height is None else replace(self, on_bottom=False, tag_height=None)
 
     @property
     def motor_limit(self) -> LawInstance | None:
@@ -423,6 +441,25 @@ def lifted(model: Model) -> Model:
     f0 = np.array(model.f0, dtype=float)
     f0[0] -= model.conditions.W0  # (the lumped models' W0 acts on their first, axial DOF)
     return replace(model, f0=f0, on_bottom=False)
+
+
+def tagging(model: Model, height: float) -> Model:
+    """A lifted model (`lifted`, or a rig built off bottom) whose bit starts ``height`` [m, >= 0,
+    finite] above the rock and drills once it reaches it (docs/theory.md §4.8): on bottom for
+    the bit-rock laws, over a rock whose uncut top lies that far below the bit's start
+    (`Model.tag_height`); f0 (the hook carries the string) and the steady state stay the
+    lifted model's. `InputError` for a height that is not finite and >= 0 or a model on bottom."""
+    if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+        raise InputError(
+            f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
+            "finite number >= 0"
+        )
+    if model.on_bottom:
+        raise InputError(
+            f"tag_height: the '{model.name}' model has the bit on bottom; a run that tags bottom "
+            "starts from the lifted model"
+        )
+    return replace(model, on_bottom=True, tag_height=float(height))
 
 
 #: largest condition number of a model's mass matrix: beyond it the matrix is singular to working

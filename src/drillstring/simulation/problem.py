@@ -23,7 +23,7 @@ from drillstring.physics.axial import attach_axial
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
 from drillstring.physics.hoisting import AxialSchedule
-from drillstring.physics.models import MODELS, Model, lifted
+from drillstring.physics.models import MODELS, Model, lifted, tagging
 from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
@@ -165,8 +165,16 @@ class Problem:
         by `drillstring.physics.axial.attach_axial`; None: the scenario's constant W0. On bottom
         a weight-on-bit schedule's first value is the run's W0 and a hook-load schedule's first
         value H(0) sets it to W_s - H(0) (they replace the scenario's: the run starts from the
-        steady state there); off bottom they must start at no weight on bit (the hook carries
-        the string).
+        steady state there); off bottom, or before tagging bottom, they must start at no weight
+        on bit (the hook carries the string), and a run that tags bottom drills at the weight
+        on bit schedule's last value (its W0).
+    tag_height
+        The bit starts this far above the rock [m] (>= 0) and drills once it reaches it
+        (docs/theory.md §4.8: `drillstring.physics.models.tagging`): the hook carries the string
+        at t = 0 (the lifted model's steady state, or with ``from_rest`` its state at rest), and
+        an ``axial`` schedule (a weight on bit released from 0, or a rig's block lowered) takes
+        the bit down. None: the bit on the rock (or lifted, ``off_bottom``). Needs a fixed
+        duration.
 
     Raises
     ------
@@ -185,6 +193,7 @@ class Problem:
     off_bottom: bool = False
     from_rest: bool = False
     axial: AxialSchedule | None = None
+    tag_height: float | None = None
 
     def __post_init__(self) -> None:
         named = isinstance(self.model, str) and self.model in MODELS
@@ -255,16 +264,53 @@ class Problem:
                 "--duration): the automatic stop settles the averages of ROP and efficiency, "
                 "which the bit does not have off bottom"
             )
-        if self.from_rest and (not self.off_bottom or self.initial_state is not None):
+        above = self.off_bottom or self.tag_height is not None  # (the bit off the rock)
+        if self.from_rest and (not above or self.initial_state is not None):
             raise InputError(
-                "from_rest: a start from rest needs the bit off bottom (off_bottom, --off-bottom) "
-                "and no initial_state of its own"
+                "from_rest: a start from rest needs the bit off bottom (off_bottom, --off-bottom, "
+                "or tag_height) and no initial_state of its own"
             )
+        if self.tag_height is not None:
+            self._check_tagging()
         if isinstance(self.model, Model) and (self.drive is not None or self.off_bottom):
             raise InputError(
                 "model: a built Model carries its drive and whether the bit is on bottom; give "
                 "drive and off_bottom only with a model name or a rig"
             )
+
+    def _check_tagging(self) -> None:
+        """`InputError` for a run that tags bottom with the bit lifted for good, an automatic
+        stop, a built model or a height that is not finite and >= 0."""
+        height = self.tag_height
+        if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+            raise InputError(
+                f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
+                "finite number >= 0"
+            )
+        if self.off_bottom:
+            raise InputError(
+                "tag_height: a run that tags bottom has a rock below the bit; off_bottom lifts "
+                "the bit with no rock at all: give one of them"
+            )
+        if not self.stop.fixed:
+            raise InputError(
+                "tag_height: a run that tags bottom needs a fixed duration (duration, "
+                "--duration): the automatic stop settles from the steady state on bottom"
+            )
+        if isinstance(self.model, Model):
+            raise InputError(
+                "tag_height: a built Model carries whether the bit is on bottom; give a model "
+                "name or a rig (or build it with drillstring.physics.models.tagging)"
+            )
+        if self.axial is not None and self.axial.quantity == "block_speed":
+            negative = [k for k, v in enumerate(self.axial.values) if v < 0.0]
+            if negative:
+                k = negative[0]
+                raise InputError(
+                    f"axial schedule of block_speed, entry {k + 1}: value "
+                    f"{self.axial.values[k]:.6g} m/s is invalid for a run that tags bottom: the "
+                    "block must be lowered (a speed >= 0) to take the bit to the rock"
+                )
 
     def _axial_start(self, scenario: Scenario, rig: RigSetup | None) -> Scenario:
         """The scenario at the axial schedule's start (on bottom: its W0 from the schedule's
@@ -285,6 +331,13 @@ class Problem:
             )
         if self.off_bottom or axial.quantity == "block_speed":
             return scenario
+        if self.tag_height is not None:  # it drills at the schedule's last weight on bit
+            last = axial.values[-1]
+            return (
+                scenario
+                if axial.quantity == "hook_load" or last <= 0.0
+                else replace(scenario, W0=last)
+            )
         first = axial.values[0]
         if axial.quantity == "hook_load":
             if rig is None:
@@ -308,8 +361,10 @@ class Problem:
         assert isinstance(scenario, Scenario) and isinstance(self.params, Parameters)
         assert isinstance(self.model, str), "a name of MODELS: checked on creation"
         model = MODELS[self.model](with_design(self.params, scenario), scenario.conditions)
-        if self.off_bottom:
+        if self.off_bottom or self.tag_height is not None:
             model = lifted(model)
+        if self.tag_height is not None:
+            model = tagging(model, self.tag_height)
         if isinstance(self.drive, CONTROLLED):
             model = attach(model, resolve(self.drive, lumped_context(model)))
         return model if self.axial is None else attach_axial(model, self.axial)
@@ -321,7 +376,10 @@ class Problem:
             raise InputError(f"model = {self.model!r} is invalid here: give a rig")
         assert isinstance(self.scenario, Scenario), "normalised on creation"
         setup = self.model
-        built = setup.build(self.scenario, self.ast_position, on_bottom=not self.off_bottom)
+        above = self.off_bottom or self.tag_height is not None
+        built = setup.build(self.scenario, self.ast_position, on_bottom=not above)
+        if self.tag_height is not None:
+            built = replace(built, model=tagging(built.model, self.tag_height))
         drive = self.drive if self.drive is not None else setup.rig.drive
         if isinstance(drive, CONTROLLED):  # (not None or IDEAL)
             context = rig_context(built.structure.rig, built.discretisation, setup.tool)

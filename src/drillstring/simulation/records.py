@@ -23,6 +23,7 @@ from typing import Any, Self
 import numpy as np
 
 from drillstring.numerics.integrator import Channels
+from drillstring.physics.axial import axial_series
 from drillstring.physics.models import Model
 from drillstring.simulation.measures import Measures, period_kind
 
@@ -283,6 +284,13 @@ class RecordViews:
         """Weight on bit W = W^c + W^f [N]."""
         W: np.ndarray = self.W_c - self.lam[:, 0]
         return W
+
+    @cached_property
+    def axial(self) -> dict[str, np.ndarray]:
+        """The axial set-point's series (`drillstring.physics.axial.axial_series`):
+        ``wob_set_point`` [N], ``hook_load`` [N] (rigs), ``block_position`` [m] (a drill
+        line)."""
+        return axial_series(self.model, self.t, self.q)
 
     @property
     def tob(self) -> np.ndarray:
