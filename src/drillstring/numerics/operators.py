@@ -4,6 +4,7 @@ B^-1 by blocks or by its factor (`drillstring.numerics.factor`), W, G = W^T B^-1
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -103,6 +104,57 @@ def force_channels(model: Model) -> tuple[np.ndarray, ...]:
     offset = np.zeros(model.n_dof)  # the motor limit's integrator offset on Phi_td
     offset[-1] = 1.0
     return model.f0, model.f1, model.f_rate, offset, *axial
+
+
+def rock_top(model: Model, q0: np.ndarray) -> float:
+    """The uncut rock's top [m] (`kernel.Settings.rock_top`): ``model.tag_height`` below the
+    bit's position in ``q0`` for a run that tags bottom, -inf otherwise (the rock below the bit
+    is the previous blade's cut alone)."""
+    if model.tag_height is None:
+        return -math.inf
+    return float(model.bit_axial(np.asarray(q0, dtype=float))) + model.tag_height
+
+
+def channel_schedule(
+    model: Model, q0: np.ndarray
+) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
+    """The roles of the kernel's force channels (`force_channels`) and their amplitudes'
+    schedule (`kernel.Forcing`: breakpoints, segments x channels x (a, a', a'')): f0 amplitude
+    1, the drive's winding s(t), a controlled drive's s'(t) and motor offset (set by the
+    kernel), then an axial set-point's a(t) (its block's start from ``q0``). The breakpoints
+    are the drive's and the set-point's together, each channel's polynomial re-based at every
+    one (at its own, its very coefficients)."""
+    times, winding = model.top_drive.winding()
+    roles = [kernel.APPLIED, kernel.DRIVE]
+    if model.f_rate is not None:  # the controlled drive's damping to its set-point: s'(t)
+        roles.append(kernel.DRIVE_RATE)
+        if model.controller is not None and model.controller.limited:
+            roles.append(kernel.DRIVE_RATE)  # its motor limit's offset (set by the kernel)
+    channels = [(1, times, winding)]  # (f0 and the motor's offset hold their constants)
+    if model.axial is not None:
+        channels.append((len(roles), model.axial.times, model.axial.with_start(q0)))
+        roles.append(kernel.APPLIED)
+        times = np.union1d(times, model.axial.times)
+    coefficients = np.zeros((times.size, len(roles), 3))
+    coefficients[:, 0, 0] = 1.0  # the constant forces f0: amplitude 1
+    for c, own, polynomial in channels:
+        coefficients[:, c, :] = rebased(own, polynomial, times)
+    if model.f_rate is not None:
+        coefficients[:, 2, :2] = coefficients[:, 1, 1:]  # s'(t): the winding's rate
+    return tuple(roles), times, coefficients
+
+
+def rebased(times: np.ndarray, coefficients: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """A schedule's (a, a', a'') (``times``, ``coefficients``: `kernel.Forcing`'s form) at the
+    breakpoints ``at`` (a superset of ``times``): at one of its own its very coefficients."""
+    k = np.clip(np.searchsorted(times, at, side="right") - 1, 0, None)
+    own = times[k] == at
+    x = at - times[k]
+    c = coefficients[k]
+    out = np.array(c)
+    out[:, 0] = np.where(own, c[:, 0], c[:, 0] + x * (c[:, 1] + 0.5 * c[:, 2] * x))
+    out[:, 1] = np.where(own, c[:, 1], c[:, 1] + c[:, 2] * x)
+    return out
 
 
 def motor_group(model: Model, operators: StepOperators, dt: float) -> Any:
