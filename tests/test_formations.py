@@ -1,4 +1,4 @@
-"""Formation layers (docs/theory.md §4.8, docs/schedules.md): the rock switches where the bit's
+"""Formation layers (docs/theory.md §4.9, docs/schedules.md): the rock switches where the bit's
 own penetration crosses an interface; each layer drills as a run in that rock alone; the layers'
 input is checked."""
 

@@ -28,8 +28,10 @@ from drillstring.numerics.nominal import NominalSolution, nominal_along
 from drillstring.numerics.operators import (
     StepOperators,
     bit_disc,
+    channel_schedule,
     force_channels,
     motor_group,
+    rock_top,
     step_operators,
 )
 from drillstring.numerics.rocks import Rocks
@@ -354,6 +356,7 @@ class Integrator:
             work_integrals=bool(settings.work_integrals),
             stiction=bool(np.any(static != kinetic)),
             on_bottom=bool(model.on_bottom),
+            rock_top=rock_top(model, q0),
         )
         self.laws = kernel.law_data(
             self.G,
@@ -366,20 +369,10 @@ class Integrator:
             all_laws=bool(settings.work_integrals),
         )
         ops = self.operators
-        times, winding = model.top_drive.winding()
-        vectors = force_channels(model)
-        coefficients = np.zeros((times.size, len(vectors), 3))
-        coefficients[:, 0, 0] = 1.0  # the constant forces f0: amplitude 1
-        coefficients[:, 1, :] = winding  # the drive's winding s(t) of f1 = K v_d
-        roles = [kernel.APPLIED, kernel.DRIVE]
-        if len(vectors) > 2:  # the controlled drive's damping to its set-point: s'(t)
-            coefficients[:, 2, :2] = winding[:, 1:]
-            roles.append(kernel.DRIVE_RATE)
-        if len(vectors) > 3:  # its motor limit's offset (amplitude set by the kernel)
-            roles.append(kernel.DRIVE_RATE)
+        roles, times, coefficients = channel_schedule(model, q0)
         self.forcing = kernel.Forcing(
-            roles=tuple(roles),  # (a tuple: the channels' count a compile-time constant)
-            vectors=np.array([ops.to_kernel(f) for f in vectors]),
+            roles=roles,  # (a tuple: the channels' count a compile-time constant)
+            vectors=np.array([ops.to_kernel(f) for f in force_channels(model)]),
             drive_velocity=ops.to_kernel(model.drive_velocity),
             times=np.ascontiguousarray(times, dtype=float),
             coefficients=coefficients,

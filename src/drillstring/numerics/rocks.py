@@ -1,4 +1,4 @@
-"""The formations of a run in the time-stepper (docs/theory.md §4.8): `Rocks`, each layer's
+"""The formations of a run in the time-stepper (docs/theory.md §4.9): `Rocks`, each layer's
 kernel settings and law data, and the swap where the bit crosses an interface."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from drillstring.physics.models import Model
 
 @dataclass
 class Rocks:
-    """The formations of a run (`drillstring.physics.formations`, docs/theory.md §4.8): each
+    """The formations of a run (`drillstring.physics.formations`, docs/theory.md §4.9): each
     layer's kernel settings and law data (its bit-law constants W_f, arm, k_cut, k_torque and
     the certificate's scales), the interfaces as the bit's axial coordinate U_b [m] (depth(t) =
     bit_depth + U_b(t) - U_b(0)), the layer now and the crossings so far."""

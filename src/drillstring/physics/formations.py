@@ -1,4 +1,4 @@
-"""Formation layers: the rock the bit drills, by depth (docs/theory.md §4.8).
+"""Formation layers: the rock the bit drills, by depth (docs/theory.md §4.9).
 
 A `Formation` is one layer of rock from the measured depth of its top [m] down to the next
 layer's top (the last one without end); its rock is given in one of two vocabularies, each key

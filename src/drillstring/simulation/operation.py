@@ -81,12 +81,13 @@ Table = tuple[tuple[float, ...], tuple[float, ...]]
 
 
 def _tables(model: Model, schedule: Schedule | None) -> dict[str, Table]:
-    """The run's set-point tables by name: the speed and, on bottom or where the schedule has
-    one, the axial set-point; the scenario's constant ones where the schedule has none."""
+    """The run's set-point tables by name: the speed (the schedule's) and, on bottom or where
+    the model has one (`Model.axial`), the axial set-point; the scenario's constant ones where
+    there is none."""
     c = model.conditions
     speed = schedule.speed if schedule is not None else None
     tables = {"speed": (speed.times, speed.speeds) if speed is not None else ((0.0,), (c.Omega0,))}
-    axial = schedule.axial if schedule is not None else None
+    axial = model.axial.schedule if model.axial is not None else None  # (`attach_axial`)
     if axial is not None:
         tables[axial.quantity] = (axial.times, axial.values)
     elif model.on_bottom:

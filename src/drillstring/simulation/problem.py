@@ -19,10 +19,12 @@ from drillstring.numerics.nominal import (
     initial_state,
     rest_state,
 )
+from drillstring.physics.axial import attach_axial
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
 from drillstring.physics.formations import resolve_formations
-from drillstring.physics.models import MODELS, Model, lifted
+from drillstring.physics.hoisting import AxialSchedule
+from drillstring.physics.models import MODELS, Model, lifted, tagging
 from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
 from drillstring.physics.schedule import Schedule
@@ -160,13 +162,30 @@ class Problem:
         True: start from rest (`drillstring.numerics.nominal.rest_state`: the string hanging in
         static equilibrium, no twist, nothing turning) instead of the perturbed steady state;
         only with the bit off bottom and without ``initial_state``.
+    axial
+        The axial set-point over time (`drillstring.physics.hoisting.AxialSchedule`: a weight
+        on bit, a rig's hook load or its block speed; docs/theory.md §4.8), attached to the model
+        by `drillstring.physics.axial.attach_axial`; None: the scenario's constant W0. On bottom
+        a weight-on-bit schedule's first value is the run's W0 and a hook-load schedule's first
+        value H(0) sets it to W_s - H(0) (they replace the scenario's: the run starts from the
+        steady state there); off bottom, or before tagging bottom, they must start at no weight
+        on bit (the hook carries the string), and a run that tags bottom drills at the weight
+        on bit schedule's last value (its W0).
+    tag_height
+        The bit starts this far above the rock [m] (>= 0) and drills once it reaches it
+        (docs/theory.md §4.8: `drillstring.physics.models.tagging`): the hook carries the string
+        at t = 0 (the lifted model's steady state, or with ``from_rest`` its state at rest), and
+        an ``axial`` schedule (a weight on bit released from 0, or a rig's block lowered) takes
+        the bit down. None: the bit on the rock (or lifted, ``off_bottom``). Needs a fixed
+        duration.
     schedule
         The operation (docs/schedules.md): a `drillstring.physics.schedule.Schedule` (the top
         drive's speed set-point, an axial set-point, formation layers) or a schedule file's path;
         for a rig it replaces the rig file's own [schedule] and [[formation]] part by part
         (`Schedule.over`). None: a rig file's, else none (one operating point, one rock). Its
         speed at t = 0 is the scenario's Omega0 (and a weight on bit at t = 0 its W0) where the
-        scenario is left out; a scenario given must start there.
+        scenario is left out; a scenario given must start there. Its axial set-point is the
+        problem's ``axial`` (give it in one place).
 
     Raises
     ------
@@ -184,6 +203,8 @@ class Problem:
     drive: TopDrive | Literal["ideal"] | None = None
     off_bottom: bool = False
     from_rest: bool = False
+    axial: AxialSchedule | None = None
+    tag_height: float | None = None
     schedule: Schedule | str | Path | None = None
 
     def __post_init__(self) -> None:
@@ -196,6 +217,13 @@ class Problem:
             )
         schedule = resolve_schedule(self.schedule, rig)
         object.__setattr__(self, "schedule", schedule)
+        if schedule is not None and schedule.axial is not None:
+            if self.axial is not None and self.axial != schedule.axial:
+                raise InputError(
+                    "axial is given twice: as axial and in the schedule; give the axial "
+                    "set-point in one place"
+                )
+            object.__setattr__(self, "axial", schedule.axial)
         if rig is not None:
             if self.params is not None:
                 raise InputError(
@@ -228,6 +256,7 @@ class Problem:
         if not isinstance(scenario, Scenario):
             raise InputError(f"scenario = {scenario!r} is invalid: give a Scenario")
         check_start(scenario, schedule)
+        scenario = self._axial_start(scenario, rig)
         object.__setattr__(self, "scenario", scenario)
         if rig is not None:
             rig.check(scenario, self.ast_position)  # every input checked now
@@ -264,11 +293,14 @@ class Problem:
                 "--duration): the automatic stop settles the averages of ROP and efficiency, "
                 "which the bit does not have off bottom"
             )
-        if self.from_rest and (not self.off_bottom or self.initial_state is not None):
+        above = self.off_bottom or self.tag_height is not None  # (the bit off the rock)
+        if self.from_rest and (not above or self.initial_state is not None):
             raise InputError(
-                "from_rest: a start from rest needs the bit off bottom (off_bottom, --off-bottom) "
-                "and no initial_state of its own"
+                "from_rest: a start from rest needs the bit off bottom (off_bottom, --off-bottom, "
+                "or tag_height) and no initial_state of its own"
             )
+        if self.tag_height is not None:
+            self._check_tagging()
         if isinstance(self.model, Model) and (self.drive is not None or self.off_bottom):
             raise InputError(
                 "model: a built Model carries its drive and whether the bit is on bottom; give "
@@ -282,6 +314,79 @@ class Problem:
         assert not isinstance(self.schedule, (str, Path)), "resolved on creation"
         return self.schedule
 
+    def _check_tagging(self) -> None:
+        """`InputError` for a run that tags bottom with the bit lifted for good, an automatic
+        stop, a built model or a height that is not finite and >= 0."""
+        height = self.tag_height
+        if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+            raise InputError(
+                f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
+                "finite number >= 0"
+            )
+        if self.off_bottom:
+            raise InputError(
+                "tag_height: a run that tags bottom has a rock below the bit; off_bottom lifts "
+                "the bit with no rock at all: give one of them"
+            )
+        if not self.stop.fixed:
+            raise InputError(
+                "tag_height: a run that tags bottom needs a fixed duration (duration, "
+                "--duration): the automatic stop settles from the steady state on bottom"
+            )
+        if isinstance(self.model, Model):
+            raise InputError(
+                "tag_height: a built Model carries whether the bit is on bottom; give a model "
+                "name or a rig (or build it with drillstring.physics.models.tagging)"
+            )
+        if self.axial is not None and self.axial.quantity == "block_speed":
+            negative = [k for k, v in enumerate(self.axial.values) if v < 0.0]
+            if negative:
+                k = negative[0]
+                raise InputError(
+                    f"axial schedule of block_speed, entry {k + 1}: value "
+                    f"{self.axial.values[k]:.6g} m/s is invalid for a run that tags bottom: the "
+                    "block must be lowered (a speed >= 0) to take the bit to the rock"
+                )
+
+    def _axial_start(self, scenario: Scenario, rig: RigSetup | None) -> Scenario:
+        """The scenario at the axial schedule's start (on bottom: its W0 from the schedule's
+        first weight on bit or hook load, module docstring); `InputError` for a schedule that is
+        not an `AxialSchedule` or a built `Model` given with one."""
+        axial = self.axial
+        if axial is None:
+            return scenario
+        if not isinstance(axial, AxialSchedule):
+            raise InputError(
+                f"axial = {axial!r} is invalid: give a drillstring.physics.hoisting.AxialSchedule "
+                "or None"
+            )
+        if isinstance(self.model, Model):
+            raise InputError(
+                "axial: a built Model carries its own forces; attach the schedule with "
+                "drillstring.physics.axial.attach_axial, or give a model name or a rig"
+            )
+        if self.off_bottom or axial.quantity == "block_speed":
+            return scenario
+        if self.tag_height is not None:  # it drills at the schedule's last weight on bit
+            last = axial.values[-1]
+            return (
+                scenario
+                if axial.quantity == "hook_load" or last <= 0.0
+                else replace(scenario, W0=last)
+            )
+        first = axial.values[0]
+        if axial.quantity == "hook_load":
+            if rig is None:
+                return scenario  # (refused by attach_axial, naming the lumped model)
+            first = rig.W_s - first
+        if first <= 0.0:
+            raise InputError(
+                f"axial schedule of {axial.quantity}, entry 1: value {axial.values[0]:.6g} N is "
+                f"invalid on bottom: the weight on bit it gives, {first:.6g} N, must be > 0 "
+                "(start off bottom, off_bottom, for a run that tags bottom)"
+            )
+        return replace(scenario, W0=first)
+
     def build(self) -> Model:
         """The model of this problem."""
         if isinstance(self.model, RigSetup):
@@ -292,11 +397,14 @@ class Problem:
         assert isinstance(scenario, Scenario) and isinstance(self.params, Parameters)
         assert isinstance(self.model, str), "a name of MODELS: checked on creation"
         model = MODELS[self.model](with_design(self.params, scenario), scenario.conditions)
-        if self.off_bottom:
+        if self.off_bottom or self.tag_height is not None:
             model = lifted(model)
+        if self.tag_height is not None:
+            model = tagging(model, self.tag_height)
         if isinstance(self.drive, CONTROLLED):
             model = attach(model, resolve(self.drive, lumped_context(model)))
-        return operated(model, self.resolved_schedule)
+        model = operated(model, self.resolved_schedule)
+        return model if self.axial is None else attach_axial(model, self.axial)
 
     def build_rig(self) -> RigModel:
         """The rig's built multi-element model (structure, assembly, contacts and `Model`),
@@ -305,13 +413,18 @@ class Problem:
             raise InputError(f"model = {self.model!r} is invalid here: give a rig")
         assert isinstance(self.scenario, Scenario), "normalised on creation"
         setup = self.model
-        built = setup.build(self.scenario, self.ast_position, on_bottom=not self.off_bottom)
+        above = self.off_bottom or self.tag_height is not None
+        built = setup.build(self.scenario, self.ast_position, on_bottom=not above)
+        if self.tag_height is not None:
+            built = replace(built, model=tagging(built.model, self.tag_height))
         drive = self.drive if self.drive is not None else setup.rig.drive
         model = built.model
         if isinstance(drive, CONTROLLED):  # (not None or IDEAL)
             context = rig_context(built.structure.rig, built.discretisation, setup.tool)
             model = attach(model, resolve(drive, context))
         model = operated(model, self.resolved_schedule, built.structure.rig)
+        if self.axial is not None:
+            model = attach_axial(model, self.axial)
         return built if model is built.model else replace(built, model=model)
 
     def start(self, model: Model, nominal: NominalSolution) -> tuple[np.ndarray, np.ndarray]:
@@ -348,15 +461,11 @@ def resolve_schedule(value: object, rig: RigSetup | None = None) -> Schedule | N
 
 
 def schedule_start(schedule: Schedule | None) -> dict[str, float]:
-    """The scenario fields that the schedule sets at t = 0: its speed's Omega0 [rad/s] and a
-    weight on bit's W0 [N] (where > 0)."""
-    start: dict[str, float] = {}
-    if schedule is not None and schedule.speed is not None:
-        start["Omega0"] = schedule.speed.speeds[0]
-    axial = schedule.axial if schedule is not None else None
-    if axial is not None and axial.quantity == "weight_on_bit" and axial.values[0] > 0.0:
-        start["W0"] = axial.values[0]
-    return start
+    """The scenario fields that the schedule sets at t = 0: its speed's Omega0 [rad/s] (an
+    axial set-point sets W0 through the problem's ``axial``, `Problem`)."""
+    if schedule is None or schedule.speed is None:
+        return {}
+    return {"Omega0": schedule.speed.speeds[0]}
 
 
 def starting_point(scenario: Scenario, schedule: Schedule | None) -> Scenario:

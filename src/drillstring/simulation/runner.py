@@ -37,6 +37,7 @@ from drillstring.numerics.nominal import INITIAL_PERTURBATION, NominalSolution, 
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.controllers import TopDrive
 from drillstring.physics.drive import SpeedSchedule
+from drillstring.physics.hoisting import AxialSchedule
 from drillstring.physics.models import MODELS, Model, require_regular_mass, stiffest_frequency
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
@@ -290,6 +291,8 @@ def input_hash(
         payload["drive_schedule"] = {"times": drive.times, "speeds": drive.speeds}
     if model.formations is not None:
         payload["formations"] = asdict(model.formations)
+    if model.axial is not None:  # (a constant schedule attaches none: the hash stays)
+        payload["axial"] = asdict(model.axial.schedule)
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
         payload["method"] = {
             "name": method,
@@ -403,6 +406,7 @@ def simulate(
     off_bottom: bool = False,
     from_rest: bool = False,
     schedule: Schedule | str | Path | None = None,
+    axial: AxialSchedule | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
@@ -471,6 +475,9 @@ def simulate(
     schedule
         The operation: a `drillstring.physics.schedule.Schedule` or a schedule file's path
         (docs/schedules.md; `Problem`); W0 and Omega0 left out start at its set-points.
+    axial
+        The axial set-point over time (`drillstring.physics.hoisting.AxialSchedule`: weight on
+        bit, hook load or block speed; `Problem`); None: the constant W0.
     **option_keywords
         The method's option fields as keywords instead of ``options`` (e.g. ``eps=1e-3`` for
         "regularised"; "moreau" takes none). Any other keyword is an `InputError` naming it and
@@ -519,6 +526,7 @@ def simulate(
         off_bottom=off_bottom,
         from_rest=from_rest,
         schedule=operation,
+        axial=axial,
         stop=StoppingRule(
             duration=duration,
             max_duration=max_duration,
