@@ -294,8 +294,8 @@ ScheduleFile = Annotated[
         metavar="FILE",
         help="run the operation of this schedule file (docs/schedules.md): the top drive's speed "
         "set-point, one axial set-point and formation layers over time, in field units; it "
-        "replaces a rig file's own [schedule] and [[formation]] part by part; --wob and --rpm "
-        "default to its values at 0 s",
+        "replaces a rig file's own [schedule] and [[formation]] part by part; --rpm defaults "
+        "to its speed at 0 s, and an axial table's first value sets W0",
     ),
 ]
 Json = Annotated[

@@ -339,9 +339,9 @@ def _lumped_start(
     ctx: typer.Context, point: tuple[float, float, float, float], schedule: str | None
 ) -> tuple[Any, Any]:
     """The scenario of a lumped run from ``point`` (--wob [kN], --rpm, --inclination [deg],
-    --delta) and the schedule file's `Schedule` (None without one): W0 and Omega0 at the
-    schedule's values at 0 s where it sets them and --wob, --rpm were not typed (typed, they
-    must agree with it: `drillstring.Problem` checks)."""
+    --delta) and the schedule file's `Schedule` (None without one): Omega0 at the schedule's
+    speed at 0 s where it has one and --rpm was not typed (typed, it must agree with it:
+    `drillstring.Problem` checks; an axial set-point sets W0 there)."""
     from dataclasses import replace
 
     from drillstring.physics.conditions import Scenario
@@ -349,8 +349,7 @@ def _lumped_start(
 
     wob, rpm, inclination, delta = point
     plan = resolve_schedule(schedule)
-    flags = {"W0": "wob", "Omega0": "rpm"}
-    start = {k: v for k, v in schedule_start(plan).items() if not options.given(ctx, flags[k])}
+    start = schedule_start(plan) if not options.given(ctx, "rpm") else {}
     scenario = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
     return replace(scenario, **start), plan
 

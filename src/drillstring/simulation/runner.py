@@ -504,9 +504,8 @@ def simulate(
     chosen = entry.resolve_options(options, option_keywords, "simulate", SIMULATE_ARGUMENTS)
     rig = None if isinstance(model, str) and model in MODELS else as_rig_setup(model)
     operation = resolve_schedule(schedule, rig)
-    opening = schedule_start(operation)  # (W0 and Omega0 where the schedule sets them at 0)
-    W0 = opening.get("W0") if W0 is None else W0
-    Omega0 = opening.get("Omega0") if Omega0 is None else Omega0
+    if Omega0 is None:  # (the schedule's speed at 0 where it has one)
+        Omega0 = schedule_start(operation).get("Omega0")
     if rig is not None and (W0 is None or Omega0 is None):
         top = rig.top_drive()
         W0, Omega0 = top[0] if W0 is None else W0, top[1] if Omega0 is None else Omega0
