@@ -5,6 +5,7 @@ input is checked."""
 from __future__ import annotations
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from drillstring.physics.formations import Formation, resolve_formations
 from drillstring.physics.models import stiffest_frequency
 from drillstring.physics.parameters import load_parameters
 from drillstring.physics.schedule import Schedule
+from drillstring.physics.schedule_file import parse_schedule
 
 BASE = load_parameters()
 #: a rock 1.6 times as hard as the paper's (its intrinsic specific energy epsilon, hence both
@@ -144,3 +146,29 @@ def test_the_step_resolves_the_stiffest_rock_and_the_regularised_method_refuses(
     assert stiffest_frequency(model) > stiffest_frequency(ds.build_model("benchmark"))
     with pytest.raises(InputError, match="regularised method does not switch the rock"):
         ds.simulate("benchmark", schedule=_two_rocks(0.1), duration=1.0, method="regularised")
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[[formation]]\nW_f = -1", r"formation\[0\]\.W_f = -1 is invalid: must be > 0 N"),
+        ('[[formation]]\nepsilon = "1 kPa"', r"formation\[0\]\.epsilon = '1 kPa' is invalid"),
+        ("[[formation]]\nepsilon = 3e8\nW_f = 1e5", r"formation\[0\]: give its rock either"),
+        ("[[formation]]\nthickness = 1", r"formation\[0\]\.thickness needs the layer's top"),
+        (
+            "[[formation]]\ntop = 0\nthickness = 1\n[[formation]]\ntop = 3",
+            r"formation\[1\]: its top is given twice",
+        ),
+        ("[[formation]]\ntopp = 1", r"formation\[0\]: unknown key 'topp' \(did you mean 'top'"),
+    ],
+)
+def test_bad_formation_tables_are_refused_naming_the_layer(text: str, message: str) -> None:
+    with pytest.raises(InputError, match=message):
+        parse_schedule(tomllib.loads(text))
+
+
+def test_a_thickness_sets_the_next_top() -> None:
+    schedule = parse_schedule(
+        tomllib.loads('[[formation]]\ntop = "10 ft"\nthickness = "0.5 m"\n[[formation]]\nW_f = 1e5')
+    )
+    assert [layer.top for layer in schedule.formations] == pytest.approx([3.048, 3.548])

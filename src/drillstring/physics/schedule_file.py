@@ -27,6 +27,7 @@ from drillstring.physics.rig_values import (
     RANGES,
     RPM,
     Range,
+    _name,
     _need,
     _table,
     quantity,
@@ -248,17 +249,23 @@ def _layers(given: Any) -> tuple[Formation, ...]:
             if top is None:
                 raise InputError(f"{where}.thickness needs the layer's top (give 'top')")
             below = top + quantity(where, "thickness", entries["thickness"], "length")
-        rock = {
-            key: quantity(where, key, entries[key], LAYER_KINDS[key], minimum=None)
-            for key in LAYER_KINDS
-            if key in entries
-        }
-        name = str(entries.get("name", ""))
-        try:
-            layers.append(Formation(top=top, name=name, **rock))
-        except InputError as error:  # (name the table)
-            raise InputError(f"{where}: {error}") from None
+        rock = {key: _rock(where, key, entries[key]) for key in LAYER_KINDS if key in entries}
+        if set(rock) & set(ROCK_KEYS) and set(rock) & set(LAW_KEYS):
+            raise InputError(
+                f"{where}: give its rock either as {', '.join(ROCK_KEYS)} (a rig's [bit] keys) "
+                f"or as {', '.join(LAW_KEYS)} (a parameter set's), not both"
+            )
+        name = _name(f"{where}.name", entries["name"]) if "name" in entries else ""
+        layers.append(Formation(top=top, name=name, **rock))
     return tuple(layers)
+
+
+def _rock(where: str, key: str, value: Any) -> float:
+    """A rock key of a [[formation]] table [SI]: a [bit] key in a rig file's range, a parameter
+    set's constant > 0."""
+    if key in ROCK_KEYS:
+        return RANGES[ROCK_KEYS[key]].of(where, key, value, LAYER_KINDS[key])
+    return quantity(where, key, value, LAYER_KINDS[key])
 
 
 def load_schedule(path: str | Path) -> Schedule:
