@@ -12,54 +12,60 @@ import pytest
 
 import drillstring as ds
 from drillstring.errors import InputError
-from drillstring.numerics.integrator import SolverSettings, default_dt
+from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt
+from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.physics.formations import Formation, resolve_formations
 from drillstring.physics.models import stiffest_frequency
 from drillstring.physics.parameters import load_parameters
 from drillstring.physics.schedule import Schedule
 from drillstring.physics.schedule_file import parse_schedule
+from test_schedule import settled_after
 
 BASE = load_parameters()
-#: a rock 1.6 times as hard as the paper's (its intrinsic specific energy epsilon, hence both
-#: cutting constants) with a wearflat stress 1.3 times the paper's
-HARD = {
-    "a_eps_zeta": 1.6 * BASE.a_eps_zeta,
-    "eps_a2": 1.6 * BASE.eps_a2,
-    "W_f": 1.3 * BASE.W_f,
-}
+#: two rocks of 1.5 and 2 times the paper's intrinsic specific energy epsilon (both cutting
+#: constants), the second with a 5 % higher wearflat contact stress
+SOFT = {"a_eps_zeta": 1.5 * BASE.a_eps_zeta, "eps_a2": 1.5 * BASE.eps_a2}
+HARD = {"a_eps_zeta": 2.0 * BASE.a_eps_zeta, "eps_a2": 2.0 * BASE.eps_a2}
+#: the speed of the runs through both rocks: periodic stick-slip in each, reached within about
+#: 70 s and kept (a 600 s run gives the averages of the automatic stop within its intervals)
+OMEGA0 = 100 * ds.RPM
 
 
 def _two_rocks(top: float) -> Schedule:
-    return Schedule(formations=(Formation(name="soft"), Formation(name="hard", top=top, **HARD)))
-
-
-def _window(result: ds.SimulationResult, t_start: float, t_end: float) -> tuple[float, float]:
-    measures = result.trajectory.window_measures(t_start, t_end, 0, True, 0.0)
-    return measures.rop, measures.efficiency
+    return Schedule(
+        formations=(Formation(name="soft", **SOFT), Formation(name="hard", top=top, **HARD))
+    )
 
 
 def test_each_formation_drills_as_a_run_in_that_rock_alone() -> None:
-    """Soft rock then a hard one: over a stretch as long as each single-rock run's settled
-    window (whole cycles of its limit cycle), before the crossing and at the end, ROP and
-    efficiency agree with that run's within its 95 % intervals."""
-    soft = ds.simulate("benchmark")
-    hard = ds.simulate("benchmark", params=HARD)
+    """Soft rock then a hard one at 100 RPM: each stretch, analysed like a run of its own (up
+    to the crossing, and from it to the end), gives the ROP and efficiency of the run in that
+    rock alone within its 95 % intervals."""
+    dt = default_dt(
+        ds.Problem("benchmark", ds.Scenario(Omega0=OMEGA0), schedule=_two_rocks(1.0)).build()
+    )
+    soft = ds.simulate("benchmark", Omega0=OMEGA0, params=SOFT, dt=dt)  # (the same step)
+    hard = ds.simulate("benchmark", Omega0=OMEGA0, params=HARD, dt=dt)
     assert soft.ok and hard.ok and soft.measures.settled and hard.measures.settled
-    assert hard.rop < 0.9 * soft.rop  # (a rock that makes a difference)
+    assert hard.rop < 0.85 * soft.rop  # (a rock that makes a difference)
     s, h = soft.measures, hard.measures
-    top = soft.rop * (s.t_end + 10.0)  # reached once the soft rock's limit cycle has settled
-    duration = s.t_end + 20.0 + h.t_end
-    result = ds.simulate("benchmark", schedule=_two_rocks(top), duration=duration)
+    reach = 2.0 * s.t_end + 10.0  # the crossing's time: its window settled before it
+    top = soft.rop * reach
+    duration = 2.0 * (reach + h.t_end + 10.0)
+    result = ds.simulate("benchmark", Omega0=OMEGA0, schedule=_two_rocks(top), duration=duration)
     assert result.ok, result.status
+    assert result.dt == dt
     operation = result.operation
     assert operation is not None
     (crossing,) = operation.crossings
     assert (crossing.left, crossing.entered) == ("soft", "hard")
-    assert s.t_end <= crossing.t <= result.duration - h.t_end
-    rop, efficiency = _window(result, crossing.t - (s.t_end - s.t_start), crossing.t)
-    assert abs(rop - s.rop) <= s.rop_ci and abs(efficiency - s.efficiency) <= s.efficiency_ci
-    rop, efficiency = _window(result, result.duration - (h.t_end - h.t_start), result.duration)
-    assert abs(rop - h.rop) <= h.rop_ci and abs(efficiency - h.efficiency) <= h.efficiency_ci
+    assert crossing.depth >= top and 0.9 * reach < crossing.t < 1.1 * reach
+    before = settled_after(result, 0.0, crossing.t)
+    after = settled_after(result, crossing.t, result.duration)
+    assert before.settled and after.settled and after.t_start > crossing.t + h.t_start
+    for measured, alone in ((before, s), (after, h)):
+        assert abs(measured.rop - alone.rop) <= alone.rop_ci
+        assert abs(measured.efficiency - alone.efficiency) <= alone.efficiency_ci
     phases = operation.of_kind("formation")
     assert [(p.label, p.t_start, p.t_end) for p in phases] == [
         ("soft", 0.0, crossing.t),
@@ -73,7 +79,7 @@ def test_the_bit_crosses_at_its_own_penetration_and_the_rock_switches_there() ->
     lies past the interface while the step before did not, and the cutting force per depth of
     cut is the soft rock's n a eps zeta up to the crossing and the hard one's after it."""
     top = 0.02
-    schedule = Schedule(formations=_two_rocks(top).formations, bit_depth=100.0)
+    schedule = Schedule(formations=_two_rocks(100.0 + top).formations, bit_depth=100.0)
     dt = default_dt(ds.Problem("benchmark", schedule=schedule).build())
     result = ds.simulate(
         "benchmark", schedule=schedule, duration=15.0, settings=SolverSettings(record_interval=dt)
@@ -96,7 +102,7 @@ def test_the_bit_crosses_at_its_own_penetration_and_the_rock_switches_there() ->
     cutting = d_n > 1e-7
     ratio = cut[cutting] / d_n[cutting]
     rows = np.flatnonzero(cutting)
-    soft_k, hard_k = BASE.n * BASE.a_eps_zeta, BASE.n * HARD["a_eps_zeta"]
+    soft_k, hard_k = BASE.n * SOFT["a_eps_zeta"], BASE.n * HARD["a_eps_zeta"]
     np.testing.assert_allclose(ratio[rows <= k], soft_k, rtol=1e-12)  # the steps up to it
     np.testing.assert_allclose(ratio[rows > k], hard_k, rtol=1e-12)  # the steps after it
 
@@ -143,7 +149,22 @@ def test_the_step_resolves_the_stiffest_rock_and_the_regularised_method_refuses(
     model = ds.Problem("benchmark", schedule=_two_rocks(0.1)).build()
     hard = ds.build_model("benchmark", params=BASE.with_values(**HARD))
     assert stiffest_frequency(model) == stiffest_frequency(hard)
-    assert stiffest_frequency(model) > stiffest_frequency(ds.build_model("benchmark"))
+    soft = ds.build_model("benchmark", params=BASE.with_values(**SOFT))
+    assert stiffest_frequency(model) > stiffest_frequency(soft)
+    assert model.params == soft.params  # (the layer at the start)
+    dt = 1e-3
+    integrator = Integrator(
+        model,
+        nominal_solution(model),
+        *initial_state(model, nominal_solution(model)),
+        SolverSettings(dt=dt),
+    )
+    rocks = integrator.rocks
+    for layer, p in enumerate((soft.params, hard.params)):
+        assert rocks.settings[layer].k_cut == p.k_cut and rocks.settings[layer].W_f == p.W_f
+        assert rocks.settings[layer].k_torque == p.k_torque
+        assert rocks.laws[layer].inv_scale[0] == 1.0 / (p.W_f * dt)
+    assert rocks.bounds is not None and rocks.bounds[1] - rocks.bounds[0] == math.inf
     with pytest.raises(InputError, match="regularised method does not switch the rock"):
         ds.simulate("benchmark", schedule=_two_rocks(0.1), duration=1.0, method="regularised")
 

@@ -3,6 +3,7 @@ command line, a constant schedule bit for bit, a speed step with the ideal and a
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
 from pathlib import Path
@@ -20,6 +21,8 @@ from drillstring.physics.rig import load_rig
 from drillstring.physics.schedule import Schedule
 from drillstring.physics.schedule_file import load_schedule, parse_schedule
 from drillstring.physics.top_drive import drive_series
+from drillstring.simulation.analysis import Trajectory
+from drillstring.simulation.measures import Measures
 from drillstring.simulation.operation import setpoint_phases
 
 RPM = ds.RPM
@@ -226,30 +229,33 @@ def test_a_constant_schedule_gives_today_s_run_bit_for_bit(name: str, tmp_path: 
     assert scheduled.operation is not None and scheduled.operation.crossings == ()
 
 
-def _window(result: ds.SimulationResult, t_start: float, t_end: float) -> tuple[float, float]:
-    """ROP [m/s] and efficiency [-] averaged over [t_start, t_end] (the exact running
-    integrals)."""
-    measures = result.trajectory.window_measures(t_start, t_end, 0, True, 0.0)
-    return measures.rop, measures.efficiency
+def settled_after(result: ds.SimulationResult, t_start: float, t_end: float) -> Measures:
+    """The measures of ``result``'s records from ``t_start`` to ``t_end`` [s], analysed as a
+    fixed-duration run (its own cycles and window, in the second half of [0, t_end])."""
+    t = result.trajectory.t
+    records = result.trajectory.records[(t >= t_start) & (t <= t_end)]
+    return Trajectory(result.model, records).steady_measures(fixed_duration=True)
 
 
 def test_a_speed_step_settles_to_the_fixed_speed_run_at_the_new_speed() -> None:
-    """Ideal drive, a step from 60 to 80 RPM at 30 s: over the last stretch of as many seconds
-    as the settled window of the fixed run at 80 RPM (whole cycles of its limit cycle), ROP and
-    efficiency agree with that run's within its 95 % intervals."""
-    fixed = ds.simulate("benchmark", Omega0=80 * RPM)
+    """Ideal drive, a step from 80 to 110 RPM at 30 s: analysed from the step on like a run of
+    its own, ROP and efficiency agree with the fixed run at 110 RPM within its 95 % intervals
+    (periodic stick-slip there, reached within about 100 s and kept)."""
+    fixed = ds.simulate("benchmark", Omega0=110 * RPM)
     assert fixed.ok and fixed.measures.settled
     m = fixed.measures
-    length = m.t_end - m.t_start
+    assert math.isfinite(m.rop_ci) and math.isfinite(m.efficiency_ci)
     step_at = 30.0
-    w = 60 * RPM
-    schedule = Schedule(speed=SpeedSchedule((0.0, step_at, step_at), (w, w, 80 * RPM)))
-    end = step_at + m.t_end + length
-    stepped = ds.simulate("benchmark", schedule=schedule, duration=end)
-    assert stepped.model.conditions.Omega0 == w
-    rop, efficiency = _window(stepped, stepped.duration - length, stepped.duration)
-    assert abs(rop - m.rop) <= m.rop_ci
-    assert abs(efficiency - m.efficiency) <= m.efficiency_ci
+    w = 80 * RPM
+    schedule = Schedule(speed=SpeedSchedule((0.0, step_at, step_at), (w, w, 110 * RPM)))
+    duration = 2.0 * (step_at + m.t_end)  # (its window: the second half, past the settling)
+    stepped = ds.simulate("benchmark", schedule=schedule, duration=duration)
+    assert stepped.ok and stepped.model.conditions.Omega0 == w and stepped.dt == fixed.dt
+    after = settled_after(stepped, step_at, stepped.duration)
+    assert after.settled and after.t_start > step_at + m.t_start
+    assert abs(after.rop - m.rop) <= m.rop_ci
+    assert abs(after.efficiency - m.efficiency) <= m.efficiency_ci
+    assert abs(after.rop - ds.simulate("benchmark").rop) > 10 * m.rop_ci  # (the step matters)
 
 
 def test_a_pi_drive_follows_a_speed_step() -> None:
