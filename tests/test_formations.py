@@ -12,6 +12,8 @@ import pytest
 
 import drillstring as ds
 from drillstring.errors import InputError
+from drillstring.laws.cutting import RING_HEAD, RING_SIZE
+from drillstring.numerics import kernel
 from drillstring.numerics.integrator import Integrator, SolverSettings, default_dt
 from drillstring.numerics.nominal import initial_state, nominal_solution
 from drillstring.physics.formations import Formation, resolve_formations
@@ -145,7 +147,9 @@ def test_formations_are_resolved_and_checked() -> None:
 
 
 def test_the_step_resolves_the_stiffest_rock_and_the_regularised_method_refuses() -> None:
-    """The default step of a run through a soft and a hard rock is the hard rock's."""
+    """The default step of a run through a soft and a hard rock is the hard rock's; the
+    stepper holds each layer's constants and switches once the bit reaches the interface, and
+    not back when it lifts above it (the rock at the hole's bottom)."""
     model = ds.Problem("benchmark", schedule=_two_rocks(0.1)).build()
     hard = ds.build_model("benchmark", params=BASE.with_values(**HARD))
     assert stiffest_frequency(model) == stiffest_frequency(hard)
@@ -164,7 +168,13 @@ def test_the_step_resolves_the_stiffest_rock_and_the_regularised_method_refuses(
         assert rocks.settings[layer].k_cut == p.k_cut and rocks.settings[layer].W_f == p.W_f
         assert rocks.settings[layer].k_torque == p.k_torque
         assert rocks.laws[layer].inv_scale[0] == 1.0 / (p.W_f * dt)
-    assert rocks.bounds is not None and rocks.bounds[1] - rocks.bounds[0] == math.inf
+    assert rocks.bounds == (-math.inf, rocks.interfaces[1])
+    for U_b, layer in ((rocks.interfaces[1] - 1e-9, 0), (rocks.interfaces[1], 1), (0.0, 1)):
+        ring = np.zeros(RING_SIZE, dtype=np.int64)
+        ring[RING_HEAD] = 1  # (the newest sample: U_b)
+        history = kernel.History(np.zeros(4), np.array([U_b, 0.0, 0.0, 0.0]), ring)
+        assert rocks.follow(1.0, history)[0] is rocks.settings[layer]  # (lifted back: kept)
+    assert len(rocks.crossings) == 1 and rocks.bounds == (-math.inf, math.inf)
     with pytest.raises(InputError, match="regularised method does not switch the rock"):
         ds.simulate("benchmark", schedule=_two_rocks(0.1), duration=1.0, method="regularised")
 

@@ -59,23 +59,25 @@ class Rocks:
 
     @property
     def bounds(self) -> tuple[float, float] | None:
-        """The U_b interval [low, high) of the layer now (the kernel stops outside it); None
-        for one rock (the kernel prunes the test)."""
+        """The U_b interval [-inf, next interface) of the layer now (the kernel stops once the
+        bit reaches the next interface); None for one rock or in the last layer (the kernel
+        prunes the test or never stops)."""
         if self.interfaces.size == 1:
             return None
         k = self.layer
         high = self.interfaces[k + 1] if k + 1 < self.interfaces.size else math.inf
-        return float(self.interfaces[k]), float(high)
+        return -math.inf, float(high)
 
     def follow(self, t: float, history: Any) -> tuple[Any, Any]:
-        """The kernel settings and laws of the layer that holds the bit at time t [s], the end
-        of the kernel's last step, whose U_b is the newest sample of the delay ``history``
-        (`kernel.History`: the kernel's own value), recording a crossing; a non-finite U_b (a
-        diverged run) changes nothing."""
+        """The kernel settings and laws of the layer at the bottom of the hole at time t [s],
+        the end of the kernel's last step: the deepest layer the bit has reached (its U_b, the
+        newest sample of the delay ``history``, `kernel.History`: the kernel's own value),
+        recording a crossing; the bit lifting back above an interface changes nothing (the
+        rock below it is the new one), nor does a non-finite U_b (a diverged run)."""
         ring = history.ring
         U_b = float(history.ub[(ring[RING_HEAD] - 1) % history.ub.shape[0]])
         layer = int(np.searchsorted(self.interfaces, U_b, side="right")) - 1
-        if math.isfinite(U_b) and layer != self.layer:
+        if math.isfinite(U_b) and layer > self.layer:
             self.crossings.append((t, U_b + self.depth_offset, self.layer, layer))
             self.layer = layer
         return self.settings[self.layer], self.laws[self.layer]

@@ -16,8 +16,8 @@ left out taking the model's own value:
 `resolve_formations` turns the layers into a model's `Formations`: the interfaces, each layer's
 `Parameters` and the bit's measured depth at t = 0. The bit's depth then advances by its own
 penetration, depth(t) = depth(0) + U_b(t) - U_b(0); the time-stepper computes every step with the
-rock of the layer that holds the bit at the step's start and switches at the end of the step that
-crosses an interface (`drillstring.numerics.integrator`).
+rock at the bottom of the hole (the deepest layer the bit has reached by the step's start) and
+switches at the end of the step that first reaches an interface (`drillstring.numerics.rocks`).
 """
 
 from __future__ import annotations
