@@ -143,7 +143,8 @@ def operation_of(
 ) -> Operation:
     """The `Operation` of a run of ``model`` under ``schedule`` that lasted ``duration`` [s]
     with the stepper's formation ``crossings`` (t [s], depth [m], layer left, layer entered);
-    ``bit_depth``: the bit's measured depth at t = 0 [m] where the model has no formations."""
+    ``bit_depth``: the bit's measured depth at t = 0 [m] (a rig's string length) where neither
+    the model's formations nor the schedule say."""
     phases = list(setpoint_phases(model, schedule, duration))
     formations = model.formations
     found: list[Crossing] = []
@@ -157,6 +158,8 @@ def operation_of(
             Phase(a, b, "formation", name) for a, b, name in zip(starts, ends, layers, strict=True)
         ]
     depth = formations.bit_depth if formations is not None else bit_depth
+    if formations is None and schedule is not None and schedule.bit_depth is not None:
+        depth = schedule.bit_depth
     phases.sort(key=lambda p: (p.t_start, p.kind == "formation"))
     return Operation(tuple(phases), tuple(found), depth)
 
