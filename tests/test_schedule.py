@@ -14,7 +14,7 @@ import pytest
 import drillstring as ds
 from cli_support import run, strict_json
 from drillstring.errors import InputError
-from drillstring.physics.controllers import PIDrive
+from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed
 from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.formations import Formation
 from drillstring.physics.rig import load_rig
@@ -258,20 +258,28 @@ def test_a_speed_step_settles_to_the_fixed_speed_run_at_the_new_speed() -> None:
     assert abs(after.rop - ds.simulate("benchmark").rop) > 10 * m.rop_ci  # (the step matters)
 
 
-def test_a_pi_drive_follows_a_speed_step() -> None:
-    """A PI drive on the benchmark: the top drive turns at 80 RPM on average before a step of
-    its set-point to 100 RPM and at 100 RPM after it (the controller's integral action holds
-    the mean speed at the set-point)."""
+@pytest.mark.parametrize(
+    "drive",
+    [
+        PIDrive(J_td=500.0, k_p=2000.0, k_i=1e4),
+        SoftSpeed(J_td=500.0, zeta=2000.0),
+        ImpedanceDrive(zeta=2000.0),
+    ],
+    ids=["pi", "soft_speed", "impedance"],
+)
+def test_a_controlled_drive_follows_a_speed_step(drive: object) -> None:
+    """Each controlled drive on the benchmark: the top drive turns at 80 RPM on average before
+    a step of its set-point to 100 RPM and at 100 RPM after it (the controller's integral
+    action holds the mean speed at the set-point)."""
     w = 80 * RPM
-    schedule = Schedule(speed=SpeedSchedule((0.0, 20.0, 20.0), (w, w, 100 * RPM)))
-    drive = PIDrive(J_td=500.0, k_p=2000.0, k_i=1e4)
-    result = ds.simulate("benchmark", drive=drive, schedule=schedule, duration=60.0)
+    schedule = Schedule(speed=SpeedSchedule((0.0, 30.0, 30.0), (w, w, 100 * RPM)))
+    result = ds.simulate("benchmark", drive=drive, schedule=schedule, duration=150.0)  # type: ignore[arg-type]
     assert result.ok, result.status
     trajectory = result.trajectory
     series = drive_series(result.model, trajectory.t, trajectory.q, trajectory.u)
     speed = series["top_drive_speed"]
     t = trajectory.t
-    for start, end, target in ((10.0, 20.0, 80.0), (40.0, 60.0, 100.0)):
+    for start, end, target in ((10.0, 30.0, 80.0), (90.0, 150.0, 100.0)):
         inside = (t >= start) & (t <= end)
         mean = np.trapezoid(speed[inside], t[inside]) / (t[inside][-1] - t[inside][0])
         assert mean / RPM == pytest.approx(target, rel=5e-3)
