@@ -97,6 +97,22 @@ def test_a_wob_step_settles_to_the_run_at_the_new_weight() -> None:
     assert series[0] == W0 and series[-1] == 230e3
 
 
+def test_a_hook_load_schedule_is_the_weight_on_bit_it_leaves() -> None:
+    """On a rig H(t) = W_s - W(t): a hook-load schedule gives the run of the weight-on-bit
+    schedule it leaves on the bit (to round-off: its amplitude is H(0) - H(t)), its series say
+    so, and the run differs from the constant one."""
+    W_s = as_rig_setup(RIG).W_s
+    wob = AxialSchedule("weight_on_bit", (0.0, 2.0, 3.0), (W0, W0, 230e3))
+    hook = AxialSchedule("hook_load", wob.times, tuple(W_s - w for w in wob.values))
+    by_wob, by_hook, held = (_solve(RIG, 6.0, axial=a) for a in (wob, hook, None))
+    assert by_hook.model.conditions.W0 == pytest.approx(W0, rel=1e-12)
+    np.testing.assert_allclose(by_hook.trajectory.q, by_wob.trajectory.q, rtol=1e-9, atol=1e-12)
+    series = by_hook.trajectory.axial
+    np.testing.assert_allclose(series["hook_load"], W_s - series["wob_set_point"], rtol=1e-12)
+    assert series["wob_set_point"][-1] == pytest.approx(230e3, rel=1e-12)
+    assert np.max(np.abs(by_hook.trajectory.q - held.trajectory.q)) > 1e-6
+
+
 # Tagging bottom ----------------------------------------------------------------------------------
 def test_released_from_rest_the_bit_tags_bottom_and_drills_at_the_scheduled_weight() -> None:
     """The benchmark from rest 1 mm above the rock, the weight released from 0 to 192 kN over
