@@ -166,6 +166,11 @@ class RegularisedModel:
                 f"model {model.name!r} has the AST's stroke limits: the regularised method has "
                 "no impact law; use the method 'moreau'"
             )
+        if model.tag_height is not None:
+            raise InputError(
+                f"model {model.name!r} tags bottom (tag_height): the regularised method has no "
+                "uncut rock top; use the method 'moreau'"
+            )
         if model.axial is not None and model.axial.k_line > 0.0:
             raise InputError(
                 f"model {model.name!r} hangs from a drill line (a block_speed schedule): the "

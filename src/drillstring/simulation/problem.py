@@ -166,8 +166,8 @@ class Problem:
         a weight-on-bit schedule's first value is the run's W0 and a hook-load schedule's first
         value H(0) sets it to W_s - H(0) (they replace the scenario's: the run starts from the
         steady state there); off bottom, or before tagging bottom, they must start at no weight
-        on bit (the hook carries the string), and a run that tags bottom drills at the weight
-        on bit schedule's last value (its W0).
+        on bit (the hook carries the string), and a run that tags bottom drills at the
+        schedule's last weight on bit (W_s - H for a hook load): its W0.
     tag_height
         The bit starts this far above the rock [m] (>= 0) and drills once it reaches it
         (docs/theory.md §4.8: `drillstring.physics.models.tagging`): the hook carries the string
@@ -331,18 +331,13 @@ class Problem:
             )
         if self.off_bottom or axial.quantity == "block_speed":
             return scenario
-        if self.tag_height is not None:  # it drills at the schedule's last weight on bit
-            last = axial.values[-1]
-            return (
-                scenario
-                if axial.quantity == "hook_load" or last <= 0.0
-                else replace(scenario, W0=last)
-            )
-        first = axial.values[0]
+        first = axial.values[-1 if self.tag_height is not None else 0]
         if axial.quantity == "hook_load":
             if rig is None:
                 return scenario  # (refused by attach_axial, naming the lumped model)
             first = rig.W_s - first
+        if self.tag_height is not None:  # it drills at the schedule's last weight on bit
+            return scenario if first <= 0.0 else replace(scenario, W0=first)
         if first <= 0.0:
             raise InputError(
                 f"axial schedule of {axial.quantity}, entry 1: value {axial.values[0]:.6g} N is "

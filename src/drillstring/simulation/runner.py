@@ -258,6 +258,8 @@ def input_hash(
         payload["off_bottom"] = True
     if model.axial is not None:  # (a constant schedule attaches none: the hash stays)
         payload["axial"] = asdict(model.axial.schedule)
+    if model.tag_height is not None:
+        payload["tag_height"] = model.tag_height
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
         payload["method"] = {
             "name": method,
@@ -371,6 +373,7 @@ def simulate(
     off_bottom: bool = False,
     from_rest: bool = False,
     axial: AxialSchedule | None = None,
+    tag_height: float | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
@@ -439,6 +442,9 @@ def simulate(
     axial
         The axial set-point over time (`drillstring.physics.hoisting.AxialSchedule`: weight on
         bit, hook load or block speed; `Problem`); None: the constant W0.
+    tag_height
+        The bit starts this far above the rock [m] and drills once it reaches it (needs
+        ``duration``; `Problem`); None: on the rock.
     **option_keywords
         The method's option fields as keywords instead of ``options`` (e.g. ``eps=1e-3`` for
         "regularised"; "moreau" takes none). Any other keyword is an `InputError` naming it and
@@ -483,6 +489,7 @@ def simulate(
         off_bottom=off_bottom,
         from_rest=from_rest,
         axial=axial,
+        tag_height=tag_height,
         stop=StoppingRule(
             duration=duration,
             max_duration=max_duration,
