@@ -443,17 +443,23 @@ def lifted(model: Model) -> Model:
     return replace(model, f0=f0, on_bottom=False)
 
 
+def require_tag_height(height: object) -> None:
+    """`InputError` unless ``height`` (the bit's height above the rock, `tagging`) is a finite
+    number >= 0 [m]."""
+    if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+        raise InputError(
+            f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
+            "finite number >= 0"
+        )
+
+
 def tagging(model: Model, height: float) -> Model:
     """A lifted model (`lifted`, or a rig built off bottom) whose bit starts ``height`` [m, >= 0,
     finite] above the rock and drills once it reaches it (docs/theory.md §4.8): on bottom for
     the bit-rock laws, over a rock whose uncut top lies that far below the bit's start
     (`Model.tag_height`); f0 (the hook carries the string) and the steady state stay the
     lifted model's. `InputError` for a height that is not finite and >= 0 or a model on bottom."""
-    if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
-        raise InputError(
-            f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
-            "finite number >= 0"
-        )
+    require_tag_height(height)
     if model.on_bottom:
         raise InputError(
             f"tag_height: the '{model.name}' model has the bit on bottom; a run that tags bottom "

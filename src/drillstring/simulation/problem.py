@@ -23,7 +23,7 @@ from drillstring.physics.axial import attach_axial
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
 from drillstring.physics.hoisting import AxialSchedule
-from drillstring.physics.models import MODELS, Model, lifted, tagging
+from drillstring.physics.models import MODELS, Model, lifted, require_tag_height, tagging
 from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
@@ -281,12 +281,7 @@ class Problem:
     def _check_tagging(self) -> None:
         """`InputError` for a run that tags bottom with the bit lifted for good, an automatic
         stop, a built model or a height that is not finite and >= 0."""
-        height = self.tag_height
-        if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
-            raise InputError(
-                f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
-                "finite number >= 0"
-            )
+        require_tag_height(self.tag_height)
         if self.off_bottom:
             raise InputError(
                 "tag_height: a run that tags bottom has a rock below the bit; off_bottom lifts "
