@@ -25,7 +25,9 @@ from drillstring.errors import InputError
 from drillstring.numerics.integrator import Integrator, SolverSettings
 from drillstring.numerics.nominal import initial_state, nominal_solution, rest_state
 from drillstring.physics.axial import attach_axial
+from drillstring.physics.controllers import PIDrive
 from drillstring.physics.hoisting import AxialSchedule
+from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.rigs import as_rig_setup
 from test_simulation import energy_balance
@@ -132,6 +134,45 @@ def test_released_from_rest_the_bit_tags_bottom_and_drills_at_the_scheduled_weig
     for run in (tagged, steady):  # the steady state's balance, to round-off
         assert _axial_balance(run) == pytest.approx(W0, rel=1e-9)
     _agrees(tagged, steady)
+
+
+def test_from_rest_on_a_pi_drive_the_bit_tags_bottom_the_drive_reaches_its_set_point() -> None:
+    """The benchmark at rest 1 mm above the rock on a PI drive, the weight released over 2 s:
+    the drive spins up and holds its set-point (its lag behind the set-point's angle bounded:
+    the mean speed over the run's second half within 1 % through the stick-slip),
+    the bit drills, every step is certified, and the discrete work balance closes to 1e-9 of the
+    work put in over the start-up, the tagging and the drilling (docs/theory.md §4.2)."""
+    release = AxialSchedule("weight_on_bit", (0.0, 2.0), (0.0, W0))
+    drive = PIDrive(J_td=500.0, k_p=2000.0, k_i=1e4)
+    problem = ds.Problem(
+        "benchmark",
+        axial=release,
+        tag_height=1e-3,
+        from_rest=True,
+        drive=drive,
+        stop=ds.StoppingRule(duration=60.0),
+    )
+    result = ds.solve(problem)
+    assert result.counters.uncertified_steps == 0 and result.rop > 0.0
+    tr = result.trajectory
+    speed = drive_series(result.model, tr.t, tr.q, tr.u)["top_drive_speed"]
+    assert speed[0] == 0.0
+    Omega0 = result.model.conditions.Omega0
+    window = tr.t >= 30.0  # the run's second half
+    lag = Omega0 * tr.t[window] - tr.q[window, -1]  # behind the set-point's angle [rad]
+    T = tr.t[window][-1] - tr.t[window][0]
+    mean_speed = Omega0 - (lag[-1] - lag[0]) / T
+    # the integral action holds the lag within the stick-slip's swing (k_i^-1 of the torque's):
+    # the mean speed is the set-point's to within that swing over T
+    assert abs(mean_speed - Omega0) <= (lag.max() - lag.min()) / T < 0.01 * Omega0
+    model = problem.build()
+    integrator = Integrator(
+        model, nominal_solution(model), *rest_state(model), SolverSettings(work_integrals=True)
+    )
+    imbalance, work = energy_balance(integrator, 20.0)
+    work_in = work["weight"] + work["drive"]
+    assert work_in > 0.0 and work["cutting"] < 0.0
+    assert abs(imbalance) <= 1e-9 * work_in
 
 
 def test_a_rig_lowered_by_its_block_tags_bottom_and_drills_at_the_block_speed() -> None:
