@@ -231,6 +231,14 @@ def test_bad_axial_schedules_are_refused_naming_the_entry() -> None:
             "axial schedule of weight_on_bit, entry 2: value",
         ),
         (
+            dict(model=RIG, axial=AxialSchedule("weight_on_bit", (0.0,), (2 * W_s,))),
+            "axial schedule of weight_on_bit, entry 1: value",
+        ),
+        (
+            dict(model=RIG, axial=AxialSchedule("hook_load", (0.0, 1.0), (W_s - W0, 2 * W_s))),
+            "axial schedule of hook_load, entry 2: value",
+        ),
+        (
             dict(
                 model="benchmark",
                 tag_height=1e-3,

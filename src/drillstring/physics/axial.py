@@ -60,22 +60,8 @@ def attach_axial(model: Model, schedule: AxialSchedule) -> Model:
     start = model.held_wob if quantity == "weight_on_bit" else model.hook_load
     assert start is not None  # (a rig for a hook load: checked above)
     _require_start(model, schedule, start)
-    for k, value in enumerate(schedule.values):
-        wob = value if quantity == "weight_on_bit" else (W_s - value if W_s is not None else 0.0)
-        if W_s is not None and wob > W_s:
-            raise InputError(
-                f"axial schedule of weight_on_bit, entry {k + 1}: value {value / 1e3:.6g} kN is "
-                f"invalid for the '{model.name}' model: it lies above the string's buoyed "
-                f"weight along the well W_s = {W_s / 1e3:.6g} kN (the hook load would be "
-                "negative: the top drive would push the string down)"
-            )
-        if wob < 0.0:
-            raise InputError(
-                f"axial schedule of hook_load, entry {k + 1}: value {value / 1e3:.6g} kN is "
-                f"invalid for the '{model.name}' model: it lies above the string's buoyed "
-                f"weight along the well W_s = {(W_s or 0.0) / 1e3:.6g} kN (the weight on bit "
-                "would be negative: the hook would lift the bit off bottom)"
-            )
+    if W_s is not None:
+        require_within_weight(schedule, W_s, model.name)
     if schedule.constant:
         return model  # (today's single operating point: no channel)
     times = schedule.breakpoints
@@ -85,6 +71,27 @@ def attach_axial(model: Model, schedule: AxialSchedule) -> Model:
     vector[0] = 1.0  # (the axial DOF where f0's weight on bit acts: a rig's top node U_1)
     load = AxialLoad(schedule, vector, times, linear_coefficients(times, amplitude))
     return replace(model, axial=load)
+
+
+def require_within_weight(schedule: AxialSchedule, W_s: float, name: str) -> None:
+    """`InputError`, naming the entry, for a weight on bit above the buoyed weight ``W_s`` [N]
+    of the string of the model ``name`` (a negative hook load) or a hook load above it (a
+    negative weight on bit); a block speed passes."""
+    if schedule.quantity == "block_speed":
+        return
+    for k, value in enumerate(schedule.values):
+        if value <= W_s:
+            continue
+        what = (
+            "the hook load would be negative: the top drive would push the string down"
+            if schedule.quantity == "weight_on_bit"
+            else "the weight on bit would be negative: the hook would lift the bit off bottom"
+        )
+        raise InputError(
+            f"axial schedule of {schedule.quantity}, entry {k + 1}: value {value / 1e3:.6g} kN "
+            f"is invalid for the '{name}' model: it lies above the string's buoyed weight along "
+            f"the well W_s = {W_s / 1e3:.6g} kN ({what})"
+        )
 
 
 def _require_start(model: Model, schedule: AxialSchedule, start: float) -> None:

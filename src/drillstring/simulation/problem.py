@@ -19,7 +19,7 @@ from drillstring.numerics.nominal import (
     initial_state,
     rest_state,
 )
-from drillstring.physics.axial import attach_axial
+from drillstring.physics.axial import attach_axial, require_within_weight
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
 from drillstring.physics.hoisting import AxialSchedule
@@ -324,6 +324,8 @@ class Problem:
                 "axial: a built Model carries its own forces; attach the schedule with "
                 "drillstring.physics.axial.attach_axial, or give a model name or a rig"
             )
+        if rig is not None:  # (entry by entry, before W0 is set from one)
+            require_within_weight(axial, rig.W_s, f"rig:{rig.rig.name}")
         if self.off_bottom or axial.quantity == "block_speed":
             return scenario
         first = axial.values[-1 if self.tag_height is not None else 0]
