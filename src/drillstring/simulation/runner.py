@@ -293,6 +293,8 @@ def input_hash(
         payload["formations"] = asdict(model.formations)
     if model.axial is not None:  # (a constant schedule attaches none: the hash stays)
         payload["axial"] = asdict(model.axial.schedule)
+    if model.tag_height is not None:
+        payload["tag_height"] = model.tag_height
     if method != DEFAULT_METHOD:  # hashes of the default method's results stay as they were
         payload["method"] = {
             "name": method,
@@ -407,6 +409,7 @@ def simulate(
     from_rest: bool = False,
     schedule: Schedule | str | Path | None = None,
     axial: AxialSchedule | None = None,
+    tag_height: float | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Simulate ``model`` from the paper's initial condition (the nominal solution of eq. (32)
@@ -478,6 +481,9 @@ def simulate(
     axial
         The axial set-point over time (`drillstring.physics.hoisting.AxialSchedule`: weight on
         bit, hook load or block speed; `Problem`); None: the constant W0.
+    tag_height
+        The bit starts this far above the rock [m] and drills once it reaches it (needs
+        ``duration``; `Problem`); None: on the rock.
     **option_keywords
         The method's option fields as keywords instead of ``options`` (e.g. ``eps=1e-3`` for
         "regularised"; "moreau" takes none). Any other keyword is an `InputError` naming it and
@@ -526,6 +532,7 @@ def simulate(
         from_rest=from_rest,
         schedule=operation,
         axial=axial,
+        tag_height=tag_height,
         stop=StoppingRule(
             duration=duration,
             max_duration=max_duration,
