@@ -518,13 +518,7 @@ def simulate(
     point = {k: v for k, v in (("W0", W0), ("Omega0", Omega0)) if v is not None}
     problem = Problem(
         rig if rig is not None else model,
-        Scenario(
-            **point,
-            inclination=inclination,
-            Delta=Delta,
-            lead_angle=lead_angle,
-            K_b=K_b,
-        ),
+        Scenario(**point, inclination=inclination, Delta=Delta, lead_angle=lead_angle, K_b=K_b),
         params,
         perturbation=perturbation,
         drive=drive,
