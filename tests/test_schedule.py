@@ -17,6 +17,7 @@ from drillstring.errors import InputError
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed
 from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.formations import Formation
+from drillstring.physics.hoisting import AxialSchedule
 from drillstring.physics.rig import load_rig
 from drillstring.physics.schedule import Schedule
 from drillstring.physics.schedule_file import load_schedule, parse_schedule
@@ -298,3 +299,34 @@ def test_schedule_api_input_is_checked() -> None:
     assert ds.Problem("benchmark", schedule=schedule).build().conditions.Omega0 == 100 * RPM
     with pytest.raises(InputError, match="its speed starts at 100 rpm but Omega0 is 80 rpm"):
         ds.Problem("benchmark", ds.Scenario(Omega0=80 * RPM), schedule=schedule)
+
+
+def test_a_schedule_s_axial_table_is_the_problem_s_axial_set_point(tmp_path: Path) -> None:
+    """A weight-on-bit table in a schedule file reaches `attach_axial` (the run starts at its
+    first value, its ramp is a phase) and the axial set-point is given in one place only."""
+    path = tmp_path / "wob.toml"
+    path.write_text(
+        '[schedule.weight_on_bit]\nstart = "200 kN"\n'
+        'changes = [{at = 1, to = "230 kN", ramp = 2}]\n'
+    )
+    result = ds.simulate("benchmark", schedule=path, duration=4.0)
+    assert result.ok, result.status
+    assert result.model.conditions.W0 == 200e3
+    assert result.model.axial is not None and result.model.axial.schedule.values == (
+        200e3,
+        200e3,
+        230e3,
+    )
+    assert result.operation is not None
+    assert [(p.t_start, p.kind) for p in result.operation.phases] == [
+        (0.0, "constant"),
+        (1.0, "ramp"),
+        (3.0, "constant"),
+    ]
+    assert result.operation.phases[1].label == "speed 80 rpm, weight on bit 200 -> 230 kN"
+    with pytest.raises(InputError, match="axial is given twice"):
+        ds.Problem(
+            "benchmark",
+            schedule=path,
+            axial=AxialSchedule("weight_on_bit", (0.0,), (200e3,)),
+        )
