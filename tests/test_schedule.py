@@ -139,6 +139,31 @@ def test_a_rig_file_holds_the_same_tables(tmp_path: Path) -> None:
         load_rig(tmp_path / "bad.toml")
 
 
+def test_a_schedule_replaces_the_rig_file_s_own_part_by_part(tmp_path: Path) -> None:
+    """A rig file's speed table and formations; a schedule with a speed table only replaces
+    the speed and keeps the formations (`Schedule.over`), and the run starts at its speed."""
+    source = Path(ds.__file__).parent / "physics" / "data" / "rigs" / "vertical_3000m.toml"
+    rig = tmp_path / "rig.toml"
+    rig.write_text(
+        source.read_text() + "\n[schedule.speed]\nstart = 80\nchanges = [{at = 10, to = 100}]\n"
+        '[[formation]]\nname = "shale"\n[[formation]]\nname = "stringer"\ntop = 3000.2\n'
+        'epsilon = "400 MPa"\n'
+    )
+    own = ds.Problem(rig).resolved_schedule
+    assert own is not None and own.speed is not None and own.speed.times == (0.0, 10.0, 10.0)
+    path = tmp_path / "speed.toml"
+    path.write_text("[schedule.speed]\nstart = 90\nchanges = [{at = 5, to = 70}]\n")
+    problem = ds.Problem(rig, schedule=path)
+    schedule = problem.resolved_schedule
+    assert schedule is not None and schedule.speed is not None
+    assert schedule.speed.times == (0.0, 5.0, 5.0)
+    assert [f.name for f in schedule.formations] == ["shale", "stringer"]
+    assert problem.scenario is not None and problem.scenario.Omega0 == pytest.approx(90 * RPM)
+    model = problem.build_rig().model
+    assert model.formations is not None and model.formations.tops[1] == 3000.2
+    assert model.top_drive == schedule.speed
+
+
 def test_phases_follow_the_breakpoints() -> None:
     """The set-point phases tile the run: constant, ramp and, after a step, constant again."""
     model = ds.build_model("benchmark")
