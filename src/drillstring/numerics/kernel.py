@@ -241,7 +241,8 @@ Forcing = namedtuple("Forcing", ["roles", "vectors", "drive_velocity", "times", 
 #: stick_speed [rad/s], backward_speed [rad/s], certificate_tol, bit_disc (the disc in the bit
 #: block, -1 none), ratio_a, ratio_t (its columns over the wearflat's), work_integrals (bool),
 #: stiction (bool: some disc has a static bound above its kinetic one), on_bottom (bool: False
-#: for the bit lifted off bottom, no bit-rock interaction at all).
+#: for the bit lifted off bottom, no bit-rock interaction at all), rock_top [m] (the uncut rock's
+#: top, the floor of the cut rock below the bit: `cutting`; -inf for none).
 Settings = namedtuple(
     "Settings",
     [
@@ -262,6 +263,7 @@ Settings = namedtuple(
         "work_integrals",
         "stiction",
         "on_bottom",
+        "rock_top",
     ],
 )
 #: The AST's stop law (`drillstring.laws.stop`): its column of W, the travel limits [m] (x >= lower,
@@ -875,17 +877,24 @@ def cutting(
     k_cut,
     k_torque,
     on_bottom,
+    rock_top,
 ):
     """The depth of cut from the previous blade (eqs. 7-8) and the cutting force and torque
-    (eq. 6), with the bit's events counted: off bottom (d_n < 0: no cutting and no wearflat
-    contact), turning backwards (no cutting), a delay target before the kept history. With the
-    bit lifted (``on_bottom`` False) nothing cuts or touches and no bounce is counted. Returns
-    (d_n, W^c, T^c, contact: 1 on bottom, 0 off)."""
+    (eq. 6), with the bit's events counted: off the rock (d_n < 0: no cutting and no wearflat
+    contact; a bounce where a blade has cut the rock below), turning backwards (no cutting), a
+    delay target before the kept history (where it matters: below the cut rock). The rock below
+    the bit is the previous blade's cut floored by the uncut rock top ``rock_top`` [m] (tagging
+    bottom, docs/theory.md §4.8; -inf: none, today's law exactly). With the bit lifted
+    (``on_bottom`` False) nothing cuts or touches and no bounce is counted. Returns (d_n, W^c,
+    T^c, contact: 1 on the rock, 0 off)."""
     target = phi_mid - blade_angle
     ub_past, in_history = delayed_bit_position(target, hist_phi, hist_ub, ring)
-    depth = ub_mid - ub_past
-    miss = not in_history  # the target lies before the kept history (after backward rotation)
-    bouncing = depth < 0.0 and on_bottom  # bit bouncing: no cutting, no wearflat contact
+    uncut = ub_past < rock_top  # no blade has cut below the rock top here yet
+    depth = ub_mid - (rock_top if uncut else ub_past)
+    # the target lies before the kept history (after backward rotation) where a blade has cut
+    miss = not (in_history or uncut)
+    off_rock = depth < 0.0  # no cutting, no wearflat contact
+    bouncing = off_rock and on_bottom and not uncut  # bit bouncing off the rock it has cut
     backward = bit_speed < -backward_speed  # backward rotation: cutter faces leave the rock
     if miss:
         counters[I_HISTORY_MISS] += 1
@@ -896,8 +905,8 @@ def cutting(
     if backward:
         counters[I_BACKWARD] += 1
         integrals[A_BACKWARD] += 1.0
-    cuts = on_bottom and not (bouncing or backward)
-    contact = 1.0 if on_bottom and not bouncing else 0.0
+    cuts = on_bottom and not (off_rock or backward)
+    contact = 1.0 if on_bottom and not off_rock else 0.0
     w_cut = k_cut * depth if cuts else 0.0  # eq. (6)
     t_cut = k_torque * depth if cuts else 0.0
     return depth, w_cut, t_cut, contact
@@ -1235,7 +1244,8 @@ def accumulate(integrals, impulse, gamma, w_cut, t_cut, dt, stick_speed, local):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring):
-    """The end-of-step (Phi_b, U_b) into the delay's ring (which always has room here)."""
+    """The end-of-step (Phi_b, U_b) into the delay's ring (which always has room here); returns
+    U_b."""
     ub_end = 0.0
     for p in range(w_start[0], w_start[1]):
         ub_end += w_values[p] * q[w_index[p]]
@@ -1247,6 +1257,7 @@ def push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring):
     hist_phi[slot] = phi_end
     hist_ub[slot] = ub_end
     ring[RING_HEAD] = head + 1
+    return ub_end
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1293,13 +1304,16 @@ def advance(
     stop=None,
     factor=None,
     motor=None,
+    layer=None,
 ):
     """Advance ``state`` (`State`, updated in place) ``n_steps`` steps, writing one record row to
     ``out`` after every step whose global number (counters[I_STEPS]) is a multiple of
     ``record_every``. ``history`` (`History`): the delay's ring; ``operators`` (`Operators`),
     ``laws`` (`Laws`), ``forcing_data`` (`Forcing`), ``settings`` (`Settings`), ``scratch``
     (`Scratch`); ``stop`` (`Stop`), ``factor`` (the arrays of `integrator.LaneFactor`) and
-    ``motor`` (`Motor`) None where the model has none. With a factor q, u and every per-DOF
+    ``motor`` (`Motor`) None where the model has none; ``layer`` (low, high): the bit's axial
+    coordinates [m] of the interfaces around the formation it drills (None: one rock). With a
+    factor q, u and every per-DOF
     vector are in its order
     (`integrator.StepOperators.to_kernel`); the records are per DOF. Compiled without numba's
     reference counting (``_nrt=False``): it only reads and writes the arrays it is given.
@@ -1308,7 +1322,9 @@ def advance(
     stops being finite (the step that produced it is the last one taken) and RUN_HISTORY_FULL
     after a step that filled the delay ring with needed samples (the caller grows it,
     `grow_history`, and calls again for the steps left). Fewer steps than ``n_steps`` with
-    RUN_OK: the next step begins a new segment of the forcing's schedule (call again)."""
+    RUN_OK: the next step begins a new segment of the forcing's schedule or, with ``layer``, the
+    last step ended with the bit's U_b outside [low, high) (the caller swaps the rock: call
+    again)."""
     # every group unpacked once, before the loop
     q = state.q
     u = state.u
@@ -1355,6 +1371,7 @@ def advance(
     stick_speed = settings.stick_speed
     stiction = settings.stiction
     on_bottom = settings.on_bottom
+    rock_top = settings.rock_top
     work_integrals = settings.work_integrals
     factored = factor is not None
     lanes_end = 0
@@ -1427,6 +1444,7 @@ def advance(
             k_cut,
             k_torque,
             on_bottom,
+            rock_top,
         )
         forcing(coefficients, segment, t_mid - segment_start, amplitude, rate, channels)
         motor_a = 0.0
@@ -1614,7 +1632,7 @@ def advance(
                 w_cut,
                 t_cut,
             )
-        push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring)
+        ub_end = push_history(q, w_start, w_index, w_values, hist_phi, hist_ub, ring)
         to_record -= 1
         if to_record == 0 or not finite:
             to_record = record_every
@@ -1639,6 +1657,10 @@ def advance(
             taken = step + 1  # full of needed samples: the caller grows the ring
             status = RUN_HISTORY_FULL
             break
+        if layer is not None:  # noqa: SIM102 (pruned by numba without formations)
+            if ub_end < layer[0] or ub_end >= layer[1]:  # the bit crossed an interface
+                taken = step + 1
+                break
     state.time[0] = t
     if bit_disc >= 0:
         shifts[bit_disc] = shift

@@ -27,11 +27,15 @@ from drillstring.errors import InputError, require
 from drillstring.physics.conditions import Scenario
 from drillstring.physics.controllers import PIDrive
 from drillstring.physics.drive import Drive, IdealDrive, check_drive
+from drillstring.physics.formations import Formations
+from drillstring.physics.hoisting import AxialLoad
 from drillstring.physics.matrices import (
     Matrix,
     condition_number,
+    dense,
     largest_eigenvalue,
     quadratic_form,
+    sparse,
 )
 from drillstring.physics.parameters import Parameters
 
@@ -136,6 +140,22 @@ class Model:
     on_bottom
         False for the bit lifted off bottom: no bit-rock interaction at all (the cutting and
         wearflat laws are replaced by the ``lifted`` law, which carries no force).
+    formations
+        The rock by depth (`drillstring.physics.formations.Formations`): the bit law's constants
+        of ``params`` are those of the layer that holds the bit at t = 0, and the time-stepper
+        switches them where the bit crosses an interface; None: one rock, ``params``'.
+    axial
+        The axial set-point's force channel (`drillstring.physics.hoisting.AxialLoad`, attached
+        by `drillstring.physics.axial.attach_axial`): a weight on bit, hook load or block speed
+        over time; None: f0's constant weight (today's single operating point).
+    tag_height
+        The bit's height above the uncut rock at t = 0 [m] of a run that tags bottom
+        (`tagging`: on bottom, the bit-rock laws over a rock whose top lies that far below the
+        bit's start, f0 and the steady state the lifted model's); None: the bit on the rock (or
+        lifted, ``on_bottom`` False).
+    buoyed_weight
+        W_s, the string's buoyed weight along the well [N] (a rig's: eq. 53, its hook load is
+        H0 = W_s - W0 on bottom, W_s off bottom); None for the lumped models (no string weight).
     """
 
     name: str
@@ -158,6 +178,10 @@ class Model:
     top_damping: np.ndarray | None = None  #: c, the top dampers' force per top speed
     f_rate: np.ndarray | None = None  #: the drive's damping force per unit of s'(t)
     on_bottom: bool = True  #: False: the bit lifted off bottom
+    formations: Formations | None = None  #: the rock by depth (None: one rock, ``params``')
+    axial: AxialLoad | None = None  #: the axial set-point's channel (None: f0's weight alone)
+    buoyed_weight: float | None = None  #: W_s [N] of a rig (None: a lumped model)
+    tag_height: float | None = None  #: the bit's start above the rock [m] (None: on it)
 
     def __post_init__(self) -> None:
         """Drop negligible Coulomb discs (`negligible_bounds`); the static bounds and the drive
@@ -241,6 +265,36 @@ class Model:
         return tuple(laws)
 
     @property
+    def K_string(self) -> Matrix:
+        """K without a drill line's spring (`drillstring.physics.hoisting.AxialLoad`): the
+        string's own stiffness, singular along the rigid axial translation ``axial_pattern``
+        (the static and steady states are solved with it: the line carries H0 there)."""
+        line = self.axial
+        if line is None or line.k_line == 0.0:
+            return self.K
+        return line_stiffness(self.K, line.top, -line.k_line)
+
+    @property
+    def hook_load(self) -> float | None:
+        """H0 [N], the hook load of f0 (a rig's W_s - W0 on bottom, W_s off bottom); None for
+        a lumped model."""
+        if self.buoyed_weight is None:
+            return None
+        return self.buoyed_weight - self.held_wob
+
+    @property
+    def held_wob(self) -> float:
+        """The weight on bit that f0 holds [N]: W0 on bottom, 0 lifted or before tagging bottom
+        (the hook carries the whole string)."""
+        return self.conditions.W0 if self.on_bottom and self.tag_height is None else 0.0
+
+    @property
+    def hanging(self) -> Model:
+        """The lifted model of a model that tags bottom (its steady state and state at rest:
+        the bit above the rock), else the model itself."""
+        return self if self.tag_height is None else replace(self, on_bottom=False, tag_height=None)
+
+    @property
     def motor_limit(self) -> LawInstance | None:
         """The law of the drive's motor torque limit (`drillstring.laws.motor`), None without
         one."""
@@ -281,6 +335,14 @@ class Model:
         x = np.multiply.outer(drive.winding_at(t), self.drive_velocity) - q
         power: np.ndarray = drive.winding_rate(t) * (x @ (self.K @ self.drive_velocity))
         return power
+
+
+def line_stiffness(K: Matrix, top: int, k_line: float) -> Matrix:
+    """K with a spring ``k_line`` [N/m] from DOF ``top`` to the ground added (dense or sparse
+    as K)."""
+    n = K.shape[0]
+    line = csr_array(([k_line], ([top], [top])), shape=(n, n))
+    return sparse(K + line) if issparse(K) else dense(K + line.toarray())
 
 
 #: a Coulomb disc whose bound is below this fraction of the model's largest constant force is
@@ -387,6 +449,31 @@ def lifted(model: Model) -> Model:
     return replace(model, f0=f0, on_bottom=False)
 
 
+def require_tag_height(height: object) -> None:
+    """`InputError` unless ``height`` (the bit's height above the rock, `tagging`) is a finite
+    number >= 0 [m]."""
+    if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
+        raise InputError(
+            f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
+            "finite number >= 0"
+        )
+
+
+def tagging(model: Model, height: float) -> Model:
+    """A lifted model (`lifted`, or a rig built off bottom) whose bit starts ``height`` [m, >= 0,
+    finite] above the rock and drills once it reaches it (docs/theory.md §4.8): on bottom for
+    the bit-rock laws, over a rock whose uncut top lies that far below the bit's start
+    (`Model.tag_height`); f0 (the hook carries the string) and the steady state stay the
+    lifted model's. `InputError` for a height that is not finite and >= 0 or a model on bottom."""
+    require_tag_height(height)
+    if model.on_bottom:
+        raise InputError(
+            f"tag_height: the '{model.name}' model has the bit on bottom; a run that tags bottom "
+            "starts from the lifted model"
+        )
+    return replace(model, on_bottom=True, tag_height=float(height))
+
+
 #: largest condition number of a model's mass matrix: beyond it the matrix is singular to working
 #: precision (a lead angle near 0 makes the AST's coupling I_a / alpha^2 overwhelm the masses)
 MAX_MASS_CONDITION = 1e12
@@ -428,9 +515,13 @@ def _stiffest_frequency(model: Model) -> float:
     n a eps zeta on the bit axial coordinate (and its torque coupling) included: the square root
     of the largest |lambda| of M^-1 (K + k_cut w_a w_a^T + k_torque w_t w_a^T)
     (`drillstring.physics.matrices.largest_eigenvalue`: dense up to its `DENSE_LIMIT` DOFs, an
-    Arnoldi iteration on the sparse matrices above, equal to round-off)."""
-    p = model.params
+    Arnoldi iteration on the sparse matrices above, equal to round-off); with formations the
+    highest over their layers (the step must resolve the stiffest rock)."""
     w_a, w_t = model.W[:, 0], model.W[:, 1]
     a, t = csr_array(w_a[:, None]), csr_array(w_t[:, None])  # (the bit's few entries)
-    K = model.K + (p.k_cut * (a @ a.T) + p.k_torque * (t @ a.T))
-    return math.sqrt(largest_eigenvalue(K, model.M))
+    layers = (model.params,) if model.formations is None else model.formations.parameters
+    rocks = sorted({(p.k_cut, p.k_torque) for p in layers})
+    return max(
+        math.sqrt(largest_eigenvalue(model.K + (k_cut * (a @ a.T) + k_torque * (t @ a.T)), model.M))
+        for k_cut, k_torque in rocks
+    )
