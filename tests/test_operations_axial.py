@@ -175,12 +175,16 @@ def test_from_rest_on_a_pi_drive_the_bit_tags_bottom_the_drive_reaches_its_set_p
     assert abs(imbalance) <= 1e-9 * work_in
 
 
-def test_a_rig_lowered_by_its_block_tags_bottom_and_drills_at_the_block_speed() -> None:
-    """The rig hanging from its drill line turning off bottom 5 mm above the rock, the block
-    lowered at the benchmark's steady ROP: the weight on bit builds up until the bit drills at
-    the block's speed (the line's stretch stays bounded), the hook load falls by that weight."""
+@pytest.mark.parametrize("c_line", [0.0, 5e4])
+def test_a_rig_lowered_by_its_block_tags_bottom_and_drills_at_the_block_speed(
+    c_line: float,
+) -> None:
+    """The rig hanging from its drill line (with and without the line's dashpot) turning off
+    bottom 5 mm above the rock, the block lowered at the rig's steady ROP: the weight on bit
+    builds up until the bit drills at the block's speed (the line's stretch stays bounded), the
+    hook load falls by that weight."""
     V = _solve(RIG, 1.0).nominal.V0  # (its steady ROP at its W0)
-    lower = AxialSchedule("block_speed", (0.0, 1.0), (0.0, V))
+    lower = AxialSchedule("block_speed", (0.0, 1.0), (0.0, V), c_line=c_line)
     result = _solve(RIG, 200.0, axial=lower, tag_height=5e-3)
     assert result.counters.uncertified_steps == 0
     assert result.rop == pytest.approx(V, rel=0.02)
@@ -198,12 +202,13 @@ def test_a_rig_lowered_by_its_block_tags_bottom_and_drills_at_the_block_speed() 
 def test_discrete_work_balance_closes_with_a_time_varying_axial_force(model: str) -> None:
     """The kernel's work of the applied channel a(t_M) f_a . u_bar dt is the scheme's: the work
     balance of docs/theory.md §4.2 closes to 1e-9 of the work put in through a ramp of the weight
-    on bit (the benchmark) and through a drill line lowered at a varying speed (the rig)."""
+    on bit (the benchmark) and through a drill line, spring and dashpot, lowered at a varying
+    speed (the rig)."""
     if model == "benchmark":
         schedule = AxialSchedule("weight_on_bit", (0.0, 3.0, 6.0), (W0, 120e3, 230e3))
         built = ds.Problem(model, axial=schedule).build()
     else:
-        schedule = AxialSchedule("block_speed", (0.0, 3.0, 6.0), (0.0, 4e-3, 1e-3))
+        schedule = AxialSchedule("block_speed", (0.0, 3.0, 6.0), (0.0, 4e-3, 1e-3), c_line=5e4)
         built = ds.Problem(model, axial=schedule).build_rig().model
     nominal = nominal_solution(built)
     integrator = Integrator(
@@ -259,6 +264,8 @@ def test_bad_axial_schedules_are_refused_naming_the_entry() -> None:
         with pytest.raises(InputError, match=re.escape(message)):
             problem = ds.Problem(stop=ds.StoppingRule(duration=1.0), **keywords)  # type: ignore[arg-type]
             problem.build_rig() if keywords["model"] == RIG else problem.build()
+    with pytest.raises(InputError, match=re.escape("c_line = -1.0 N s/m is invalid")):
+        AxialSchedule("block_speed", (0.0,), (0.0,), c_line=-1.0)
     with pytest.raises(InputError, match=re.escape("entry 2: value -1 N is invalid")):
         AxialSchedule("weight_on_bit", (0.0, 1.0), (W0, -1.0))
     with pytest.raises(InputError, match=re.escape("tag_height = -0.001 m is invalid")):

@@ -85,7 +85,13 @@ def _residual(model: Model, V0: float) -> tuple[np.ndarray, np.ndarray, float, f
     W_c = p.k_cut * depth
     T_c = p.k_torque * depth
     lam = sliding_law_forces(model, velocity)
-    rhs = model.f0 - model.C @ velocity - model.W[:, 0] * W_c - model.W[:, 1] * T_c + model.W @ lam
+    rhs = (
+        model.f0
+        - model.C_string @ velocity
+        - model.W[:, 0] * W_c
+        - model.W[:, 1] * T_c
+        + model.W @ lam
+    )
     if model.f_rate is not None:  # the controlled drive's damping to its set-point, s' = 1
         rhs = rhs + model.f_rate
     return rhs, velocity, W_c, T_c, lam
@@ -108,7 +114,10 @@ def nominal_solution(model: Model) -> NominalSolution:
     upper = (
         2.0
         * (W0 - p.W_f)
-        / (axial @ model.C @ axial + 2.0 * math.pi * p.a_eps_zeta / model.top_drive.speed(0.0))
+        / (
+            axial @ model.C_string @ axial
+            + 2.0 * math.pi * p.a_eps_zeta / model.top_drive.speed(0.0)
+        )
     )
     # balance(0) = W0 - W_f > 0 and balance(upper) < 0: a bracket for every valid input
     if not math.isfinite(upper) or not math.isfinite(balance(upper)):

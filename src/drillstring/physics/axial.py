@@ -28,7 +28,11 @@ from dataclasses import replace
 import numpy as np
 
 from drillstring.errors import InputError
-from drillstring.physics.drive import integral_coefficients, linear_coefficients
+from drillstring.physics.drive import (
+    integral_coefficients,
+    linear_coefficients,
+    piecewise_quadratic,
+)
 from drillstring.physics.hoisting import AxialLoad, AxialSchedule
 from drillstring.physics.models import Model, line_stiffness
 
@@ -107,35 +111,50 @@ def _require_start(model: Model, schedule: AxialSchedule, start: float) -> None:
 
 
 def _attach_line(model: Model, schedule: AxialSchedule) -> Model:
-    """A rig lowered by its block at the schedule's speed V(t) through the drill line."""
-    k_line = schedule.k_line
+    """A rig lowered by its block at the schedule's speed V(t) through the drill line (its
+    spring in K, its dashpot in C: `AxialLoad`)."""
+    k_line, c_line = schedule.k_line, schedule.c_line
     times = schedule.breakpoints
-    values = np.asarray(schedule.values, dtype=float)
     vector = np.zeros(model.n_dof)
     vector[0] = k_line  # (the line pulls the top node U_1)
-    load = AxialLoad(
-        schedule, vector, times, integral_coefficients(times, values, 1.0), top=0, k_line=k_line
-    )
-    return replace(model, K=line_stiffness(model.K, 0, k_line), axial=load)
+    block, speed = _block_motion(schedule)
+    coefficients = block + (c_line / k_line) * speed  # z_b + (c_line / k_line) V
+    load = AxialLoad(schedule, vector, times, coefficients, 0, k_line, c_line)
+    C = model.C if c_line == 0.0 else line_stiffness(model.C, 0, c_line)
+    return replace(model, K=line_stiffness(model.K, 0, k_line), C=C, axial=load)
 
 
-def axial_series(model: Model, t: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
-    """The axial set-point's time series at record times ``t`` [s] with coordinates ``q`` (rows;
-    ``q[0]`` the state at t = 0): ``wob_set_point`` W(t) [N] (the weight on bit that f0 and a
-    force schedule impose: the model's W0 when constant, absent with a drill line),
-    ``hook_load`` H(t) [N] (rigs: W_s - W(t) under a force schedule; with a drill line its force
-    H0 + k_line (U_top - U_top(0) - z_b)) and, with a drill line, ``block_position`` z_b(t) [m]
-    (positive down, from 0)."""
+def _block_motion(schedule: AxialSchedule) -> tuple[np.ndarray, np.ndarray]:
+    """The schedules (per segment (a, a', a'') on the schedule's breakpoints) of the block's
+    position z_b(t) [m] and speed V(t) [m/s]."""
+    times = schedule.breakpoints
+    values = np.asarray(schedule.values, dtype=float)
+    return integral_coefficients(times, values, 1.0), linear_coefficients(times, values)
+
+
+def axial_series(
+    model: Model, t: np.ndarray, q: np.ndarray, u: np.ndarray
+) -> dict[str, np.ndarray]:
+    """The axial set-point's time series at record times ``t`` [s] with coordinates ``q`` and
+    velocities ``u`` (rows; ``q[0]`` the state at t = 0): ``wob_set_point`` W(t) [N] (the
+    weight on bit that f0 and a force schedule impose: the model's W0 when constant, absent with
+    a drill line), ``hook_load`` H(t) [N] (rigs: W_s - W(t) under a force schedule; with a drill
+    line its force H0 + k_line (U_top - U_top(0) - z_b) + c_line (U_top' - V)) and, with a drill
+    line, ``block_position`` z_b(t) [m] (positive down, from 0)."""
     axial = model.axial
     H0 = model.hook_load
     series: dict[str, np.ndarray] = {}
-    applied = np.zeros_like(t) if axial is None else np.asarray(axial.amplitude(t), dtype=float)
     if axial is not None and axial.k_line > 0.0:
-        stretch = q[:, axial.top] - q[0, axial.top] - applied
+        block, speed = (
+            np.asarray(piecewise_quadratic(axial.times, c, t)[0], dtype=float)
+            for c in _block_motion(axial.schedule)
+        )
+        stretch = q[:, axial.top] - q[0, axial.top] - block
         assert H0 is not None  # (a drill line only on a rig)
-        series["hook_load"] = H0 + axial.k_line * stretch
-        series["block_position"] = applied
+        series["hook_load"] = H0 + axial.k_line * stretch + axial.c_line * (u[:, axial.top] - speed)
+        series["block_position"] = block
         return series
+    applied = np.zeros_like(t) if axial is None else np.asarray(axial.amplitude(t), dtype=float)
     wob = model.held_wob + applied  # (a hook load's amplitude is H(0) - H(t): W(t) - W(0) too)
     series["wob_set_point"] = wob
     if model.buoyed_weight is not None:

@@ -50,12 +50,14 @@ class AxialSchedule:
     or empty, times that do not start at 0 or do not increase strictly, or a value that is not
     finite (a weight on bit or hook load must also be non-negative), or a drill line's
     stiffness ``k_line`` [N/m] (of a block-speed schedule: the line between the block and the
-    top of the string, docs/theory.md §4.8) that is not finite and > 0."""
+    top of the string, docs/theory.md §4.8) that is not finite and > 0, or its damping
+    ``c_line`` [N s/m] (a dashpot beside the line's spring; default none) not finite and >= 0."""
 
     quantity: str
     times: tuple[float, ...]
     values: tuple[float, ...]
     k_line: float = K_LINE
+    c_line: float = 0.0
 
     def __post_init__(self) -> None:
         if self.quantity not in AXIAL_QUANTITIES:
@@ -95,6 +97,11 @@ class AxialSchedule:
                 f"axial schedule of {self.quantity}: k_line = {self.k_line!r} N/m is invalid: "
                 "the drill line's stiffness must be a finite number > 0"
             )
+        if not (math.isfinite(self.c_line) and self.c_line >= 0.0):
+            raise InputError(
+                f"axial schedule of {self.quantity}: c_line = {self.c_line!r} N s/m is invalid: "
+                "the drill line's damping must be a finite number >= 0"
+            )
 
     def value(self, t: float) -> float:
         """The set-point at time ``t`` [s] (SI)."""
@@ -126,11 +133,12 @@ class AxialLoad:
     - weight on bit / hook load: f_a the unit axial force on the top axial DOF (a rig's U_1, the
       lumped models' first DOF, where W0 acts), a(t) = W(t) - W(0) [N] (for a hook load
       H(0) - H(t)): the applied force W(t) - W(0) added to f0's weight;
-    - block speed: the drill line, a spring ``k_line`` [N/m] between the travelling block and
-      the top axial DOF (in the model's K), f_a = k_line e_top and a(t) = U_top(0) + z_b(t) [m],
-      z_b(t) the integral of the block speed (the top's initial position U_top(0) is added by
-      the stepper, `with_start`), so that the line carries f0's hook load H0 at t = 0 and H(t) =
-      H0 + k_line (U_top(t) - U_top(0) - z_b(t)) after.
+    - block speed: the drill line, a spring ``k_line`` [N/m] (in the model's K) and a dashpot
+      ``c_line`` [N s/m] (in its C) between the travelling block and the top axial DOF, f_a =
+      k_line e_top and a(t) = U_top(0) + z_b(t) + (c_line / k_line) V(t) [m], z_b(t) the
+      integral of the block speed V (the top's initial position U_top(0) is added by the
+      stepper, `with_start`), so that the line carries f0's hook load H0 at t = 0 and H(t) = H0
+      + k_line (U_top(t) - U_top(0) - z_b(t)) + c_line (U_top'(t) - V(t)) after.
 
     ``top``: the index of that DOF in q."""
 
@@ -140,6 +148,7 @@ class AxialLoad:
     coefficients: np.ndarray
     top: int = 0
     k_line: float = 0.0
+    c_line: float = 0.0
 
     def amplitude(self, t: Any) -> Any:
         """a(t) at times ``t`` [s] (without the block's start U_top(0))."""

@@ -275,6 +275,15 @@ class Model:
         return line_stiffness(self.K, line.top, -line.k_line)
 
     @property
+    def C_string(self) -> Matrix:
+        """C without a drill line's dashpot (`K_string`): in the steady state the block moves
+        with the string and the dashpot carries nothing."""
+        line = self.axial
+        if line is None or line.c_line == 0.0:
+            return self.C
+        return line_stiffness(self.C, line.top, -line.c_line)
+
+    @property
     def hook_load(self) -> float | None:
         """H0 [N], the hook load of f0 (a rig's W_s - W0 on bottom, W_s off bottom); None for
         a lumped model."""
@@ -339,7 +348,7 @@ class Model:
 
 def line_stiffness(K: Matrix, top: int, k_line: float) -> Matrix:
     """K with a spring ``k_line`` [N/m] from DOF ``top`` to the ground added (dense or sparse
-    as K)."""
+    as K; a damping matrix C with a dashpot [N s/m] alike)."""
     n = K.shape[0]
     line = csr_array(([k_line], ([top], [top])), shape=(n, n))
     return sparse(K + line) if issparse(K) else dense(K + line.toarray())

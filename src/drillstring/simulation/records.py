@@ -290,7 +290,7 @@ class RecordViews:
         """The axial set-point's series (`drillstring.physics.axial.axial_series`):
         ``wob_set_point`` [N], ``hook_load`` [N] (rigs), ``block_position`` [m] (a drill
         line)."""
-        return axial_series(self.model, self.t, self.q)
+        return axial_series(self.model, self.t, self.q, self.u)
 
     @property
     def tob(self) -> np.ndarray:
