@@ -231,3 +231,106 @@ def available(half_width: float, effective_samples: float) -> float:
     if not effective_samples >= MIN_INTERVAL_SAMPLES:  # NaN counts as too few
         return math.nan
     return half_width
+
+
+#: replicas whose ROP and efficiency differ by more than this many combined 95 % half-widths
+#: (sqrt(h_a^2 + h_b^2)) belong to different motions (`coexisting_motions`)
+SEPARATION = 3.0
+#: level of the one-sided F tests of `ensemble_interval` (replicas that spread more, or less,
+#: than their own noise says)
+SPREAD_TEST = 0.05
+
+
+@dataclass(frozen=True)
+class EnsembleInterval:
+    """The mean of an ensemble of replicas (docs/theory.md §5, "Ensembles of replicas") with
+    its 95 % half-width, the effective samples behind it and the estimated correlation of the
+    replicas' means."""
+
+    mean: float
+    half_width: float
+    effective_samples: float
+    correlation: float
+
+
+def ensemble_interval(
+    means: np.ndarray,
+    half_widths: np.ndarray,
+    effective_samples: np.ndarray,
+    weights: np.ndarray,
+) -> EnsembleInterval:
+    """Combined estimate of R replicas' time averages ``means`` (each over a window of weight
+    ``weights``, its length [s]) with the 95 % half-widths ``half_widths`` of their time
+    statistics on ``effective_samples`` (nan: not available); docs/theory.md §5.
+
+    x = sum w_r x_r / sum w_r. Within: s_w^2 = sum w_r^2 se_r^2 / (sum w_r)^2 with se_r = h_r /
+    t(n_r - 1), the variance of x if the replicas were independent, on nu_w = sum (n_r - 1)
+    degrees of freedom. Between: s_b^2 = R / (R - 1) sum w_r^2 (x_r - x)^2 / (sum w_r)^2, the
+    same variance from the replicas' spread, on R - 1. Their ratio F = s_b^2 / s_w^2 decides
+    (F test, one-sided at `SPREAD_TEST`): above its upper quantile the replicas spread more than
+    their own noise says (a modulation slower than a replica) and s_b^2 governs on R - 1 degrees
+    of freedom; below its lower quantile they stay in phase (correlated), and s_w^2 is inflated
+    by the design effect 1 + (R - 1) rho, rho = 1 - F; in between both estimate one variance
+    and are pooled on nu_w + R - 1 degrees of freedom. Without every replica's interval the
+    spread alone counts (R - 1)."""
+    x = np.asarray(means, dtype=float)
+    h = np.asarray(half_widths, dtype=float)
+    n = np.asarray(effective_samples, dtype=float)
+    w = np.asarray(weights, dtype=float) / np.sum(weights)
+    size = x.size
+    mean = float(np.sum(w * x))
+    if size < 2:
+        return EnsembleInterval(mean, math.nan, math.nan, math.nan)
+    between = size / (size - 1) * float(np.sum(w**2 * (x - mean) ** 2))
+    nu_b = size - 1.0
+    rho = 0.0
+    if not bool(np.all(np.isfinite(h) & (n > 1.0))):
+        variance, degrees = between, nu_b
+    else:
+        se = h / np.array([t_quantile(k - 1.0) for k in n])
+        within = float(np.sum(w**2 * se**2))
+        nu_w = float(np.sum(n - 1.0))
+        ratio = between / within if within > 0.0 else math.inf
+        if ratio > special.fdtri(nu_b, nu_w, 1.0 - SPREAD_TEST):
+            variance, degrees = between, nu_b
+        elif ratio < special.fdtri(nu_b, nu_w, SPREAD_TEST):
+            rho = 1.0 - ratio
+            effect = 1.0 + nu_b * rho
+            variance, degrees = within * effect, float(np.sum(n)) / effect - 1.0
+        else:
+            degrees = nu_w + nu_b
+            variance = (nu_w * within + nu_b * between) / degrees
+    half_width = t_quantile(max(degrees, 1.0)) * math.sqrt(variance)
+    return EnsembleInterval(mean, half_width, degrees + 1.0, rho)
+
+
+def coexisting_motions(
+    values: np.ndarray, half_widths: np.ndarray, kinds: np.ndarray
+) -> np.ndarray:
+    """Labels 0, 1, ... of the motions the replicas settled on (single linkage): replicas a and
+    b share a motion when they are of one kind (``kinds``, e.g. the index of `MOTIONS`) and every
+    column of ``values`` (R x k: ROP, efficiency) differs by at most SEPARATION combined
+    half-widths sqrt(h_a^2 + h_b^2) (``half_widths``, R x k; a half-width not available counts
+    as 0, so only the other replica's noise separates them). Label 0 is the first replica's."""
+    x = np.atleast_2d(np.asarray(values, dtype=float))
+    h = np.nan_to_num(np.atleast_2d(np.asarray(half_widths, dtype=float)), nan=0.0)
+    kinds = np.asarray(kinds)
+    size = x.shape[0]
+    close = np.all(
+        np.abs(x[:, None, :] - x[None, :, :])
+        <= SEPARATION * np.sqrt(h[:, None, :] ** 2 + h[None, :, :] ** 2),
+        axis=2,
+    ) & (kinds[:, None] == kinds[None, :])
+    labels = np.full(size, -1)
+    label = 0
+    for seed in range(size):
+        if labels[seed] >= 0:
+            continue
+        front = [seed]
+        labels[seed] = label
+        while front:
+            linked = np.flatnonzero(close[front].any(axis=0) & (labels < 0))
+            labels[linked] = label
+            front = linked.tolist()
+        label += 1
+    return labels

@@ -33,7 +33,8 @@ from drillstring.interrupt import Interrupted
 from drillstring.studies.cluster import SCHEDULER_TIMEOUT, DaskCluster, check_scheduler
 from drillstring.studies.datasets import assemble
 from drillstring.studies.definitions import Study, design_study, sweep_study
-from drillstring.studies.points import Point, PointResult
+from drillstring.studies.ensemble import Combined, Ensemble, Segment, advance
+from drillstring.studies.points import Point, PointResult, ensemble_result
 from drillstring.studies.runners import (
     POLL,
     Chunk,
@@ -68,7 +69,7 @@ def _chunks(keys: Sequence[str], tasks: Tasks, slots: int) -> list[Chunk]:
     by_study: dict[int, list[str]] = {}
     for key in keys:
         by_study.setdefault(id(tasks[key][1]), []).append(key)
-    chunks = []
+    chunks: list[Chunk] = []
     for part_keys in by_study.values():
         study = tasks[part_keys[0]][1]
         size = max(1, min(study.function.chunk, math.ceil(len(part_keys) / slots)))
@@ -103,6 +104,10 @@ class _Run:
     ) -> None:
         self.tasks, self.results, self.db, self.on_point = tasks, results, db, on_point
         self.computed = 0
+        #: points going on as ensembles: key -> (the ensemble, its round's segments so far)
+        self.ensembles: dict[str, tuple[Ensemble, list[Segment | None]]] = {}
+        #: the futures of replicas: future -> (key, replica)
+        self.replicas: dict[Any, tuple[str, int]] = {}
 
     def _take(self, keys: list[str]) -> None:
         """Results another study stored meanwhile."""
@@ -140,6 +145,57 @@ class _Run:
             if self.on_point is not None:
                 self.on_point(self.tasks[key][0], result, False)
 
+    def _finished(
+        self, runner: Runner, pending: dict[Any, list[str]], future: Any, keys: list[str]
+    ) -> None:
+        """Commit the points of a finished task, or spread those going on as ensembles into
+        replica tasks (`_spread`); a finished replica joins its round (`_joined`)."""
+        if future in self.replicas:
+            key, index = self.replicas.pop(future)
+            self._joined(runner, pending, key, index, future.result()[0])
+            return
+        done = []
+        for key, outcome in zip(keys, future.result(), strict=True):
+            if isinstance(outcome, Ensemble):
+                self._spread(runner, pending, key, outcome)
+            else:
+                done.append((key, outcome))
+        if done:
+            self._commit(done)
+
+    def _spread(
+        self, runner: Runner, pending: dict[Any, list[str]], key: str, ensemble: Ensemble
+    ) -> None:
+        """Submit the next round of ``ensemble`` (the point ``key``), one task per replica."""
+        point, study = self.tasks[key]
+        self.ensembles[key] = (ensemble, [None] * len(ensemble.next_round))
+        for index, replica in enumerate(ensemble.next_round):
+            name = f"{key}-replica-{len(ensemble.chains)}-{index}"
+            future = runner.submit(([name], replica, study.params, [point]))
+            pending[future] = [name]
+            self.replicas[future] = (key, index)
+
+    def _joined(
+        self,
+        runner: Runner,
+        pending: dict[Any, list[str]],
+        key: str,
+        index: int,
+        segment: Segment,
+    ) -> None:
+        """A replica's ``segment`` in its round; with the round complete, the next round or
+        the point's result (committed)."""
+        ensemble, segments = self.ensembles[key]
+        segments[index] = segment
+        if any(s is None for s in segments):
+            return
+        del self.ensembles[key]
+        outcome = advance(ensemble, [s for s in segments if s is not None])
+        if isinstance(outcome, Combined):
+            self._commit([(key, ensemble_result(outcome))])
+        else:
+            self._spread(runner, pending, key, outcome)
+
     def _note(self) -> None:
         """Note the study's points in the store (`drillstring.interrupt.note_points`)."""
         if self.db is not None:
@@ -171,8 +227,7 @@ class _Run:
                             pending[runner.submit(chunk)] = claimed
                     if pending:
                         for future in runner.wait(pending, POLL):
-                            keys = pending.pop(future)
-                            self._commit(list(zip(keys, future.result(), strict=True)))
+                            self._finished(runner, pending, future, pending.pop(future))
                     elif waiting:
                         wallclock.sleep(POLL)
                         claimed, waiting = self._claim(waiting)
@@ -290,11 +345,13 @@ def run_studies(
 
 
 def _local_runner(missing: list[str], tasks: Tasks, jobs: int) -> Runner:
-    """This process for one job or one task, else a pool of at most ``jobs`` local workers."""
+    """This process for one job or one task, else a pool of at most ``jobs`` local workers (all
+    of them for a study whose points can spread into ensembles of replicas)."""
     tasks_needed = len(_chunks(missing, tasks, jobs))
-    if jobs == 1 or tasks_needed == 1:
+    spreads = any(getattr(study.function, "spread", False) for _, study in tasks.values())
+    if jobs == 1 or (tasks_needed == 1 and not spreads):
         return InProcess()
-    return LocalPool(min(jobs, tasks_needed))
+    return LocalPool(jobs if spreads else min(jobs, tasks_needed))
 
 
 def run_study(study: Study, **kwargs: Any) -> xr.Dataset:

@@ -14,6 +14,7 @@ from drillstring.errors import InputError, as_float, require
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed, TopDrive
 from drillstring.physics.top_drive import rig_context
 from drillstring.simulation.rigs import RigSetup
+from drillstring.studies.ensemble import Ensemble
 from drillstring.studies.points import Point, PointResult, RigSimulation, run_point
 
 #: top-drive inertia J_td of the controlled strategies [kg m^2]: a mid-size top drive's rotor
@@ -86,7 +87,7 @@ class MitigationSimulation(RigSimulation):
         drive: TopDrive | None = drives[point.drive]
         return drive
 
-    def __call__(self, point: Point, params: Any) -> PointResult:
+    def __call__(self, point: Point, params: Any) -> PointResult | Ensemble:
         return run_point(
             point,
             params,

@@ -22,6 +22,7 @@ from drillstring.simulation.drive import DRIVE_MEASURES, drive_measures
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
 from drillstring.simulation.runner import STATUSES, solve
+from drillstring.studies.ensemble import ENSEMBLE_MEASURES, Combined, Ensemble, solve_or_spread
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]: that
 #: of a single run (`drillstring.simulation.problem.MAX_DURATION`)
@@ -246,11 +247,15 @@ def run_point(
     *,
     drive: TopDrive | None = None,
     duration: float | None = None,
-) -> PointResult:
+    spread: bool = False,
+) -> PointResult | Ensemble:
     """The study point function: simulate ``point`` (`point_problem`: with a ``rig``, the rig's
     model, ``params`` its lumped reduction, on the top ``drive``) until its limit cycle has
     settled (at most ``max_duration`` [s]; exactly ``duration`` [s] when given) and return its
-    measures and status (with a rig also `RIG_POINT_MEASURES`).
+    measures and status (with a rig also `RIG_POINT_MEASURES`); with ``spread``, a point whose
+    irregular motion has not settled after `drillstring.studies.ensemble.ENSEMBLE_AFTER` s
+    returns the `Ensemble` it goes on as (`solve_or_spread`; its replicas run as tasks of their
+    own, `ensemble_result` gives the point's result).
     It never raises for a failing point: W0 <= W_f gives status "no_drilling", an unexpected
     exception status "error". An interruption (see `interruption`) is no failure of the point:
     it raises `Interrupted`."""
@@ -265,7 +270,11 @@ def run_point(
         problem = point_problem(
             point, params, max_duration, perturbation, rig, drive=drive, duration=duration
         )
-        result = solve(problem, settings=settings)
+        result = (
+            solve_or_spread(problem, settings if settings is not None else SolverSettings())
+            if spread
+            else solve(problem, settings=settings)
+        )
     except Exception as error:  # a failing point is data, never the end of a study
         stop = interruption(error)
         if stop is not None:
@@ -275,6 +284,8 @@ def run_point(
             _nan_measures(extra, wall_time=wallclock.perf_counter() - start),
             message="".join(traceback.format_exception_only(error)).strip(),
         )
+    if isinstance(result, Ensemble):
+        return result
     m = result.measures
     values = {
         name: float(getattr(m, name)) for name in MEASURES if hasattr(m, name) and name != "motion"
@@ -284,14 +295,24 @@ def run_point(
     if result.rig is not None:
         values.update(speed_ranges(result.rig, result.trajectory, m))
         values.update(drive_measures(result.model, result.trajectory, m, result.dt))
+    if spread:
+        values.update(replicas=0.0, motions=1.0, motion_share=1.0)  # (a single run)
     return PointResult(result.status, values, result.counters.as_dict())
+
+
+def ensemble_result(combined: Combined) -> PointResult:
+    """The `PointResult` of a finished ensemble (`MEASURES` and `ENSEMBLE_MEASURES`)."""
+    names = (*MEASURES, *ENSEMBLE_MEASURES)
+    values = {name: float(combined.measures.get(name, math.nan)) for name in names}
+    return PointResult(combined.status, values, combined.counters, combined.message)
 
 
 class PointFunction(Protocol):
     """A study's point function: a frozen dataclass whose fields are its settings (they enter
     every point's key), importable at module level (workers unpickle it by name). Calling it
-    maps (point, parameters) to a `PointResult` and never raises for a failing point (but
-    lets an interruption through, see `interruption`). The source of its module and of every
+    maps (point, parameters) to a `PointResult` (or to the `Ensemble` the point goes on as,
+    whose replicas the study runs as tasks of their own) and never raises for a failing point
+    (but lets an interruption through, see `interruption`). The source of its module and of every
     module that one imports enters the key (`drillstring.studies.keys.code_modules`)."""
 
     name: ClassVar[str]  #: enters the key: results of different functions never collide
@@ -300,7 +321,7 @@ class PointFunction(Protocol):
     chunk: ClassVar[int]  #: points per worker task (> 1 for points much faster than a task)
     __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  #: a dataclass (its fields: `asdict`)
 
-    def __call__(self, point: Point, params: Parameters) -> PointResult: ...
+    def __call__(self, point: Point, params: Parameters) -> PointResult | Ensemble: ...
 
     def provenance(self) -> dict[str, Any]:
         """Dataset attributes describing the settings."""
@@ -310,25 +331,36 @@ class PointFunction(Protocol):
 @dataclass(frozen=True)
 class Simulation:
     """The simulation point function `run_point` with its solver settings, stopping rule
-    ``max_duration`` [s] and initial perturbation."""
+    ``max_duration`` [s] and initial perturbation; ``spread``: a point whose irregular motion
+    has not settled after `drillstring.studies.ensemble.ENSEMBLE_AFTER` s goes on as an
+    ensemble of replicas on the study's workers (docs/theory.md §5)."""
 
     settings: SolverSettings = field(default_factory=SolverSettings)
     max_duration: float = STUDY_MAX_DURATION
     perturbation: float = INITIAL_PERTURBATION
+    spread: bool = True
 
     name: ClassVar[str] = "simulation"
-    measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES
+    measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES | ENSEMBLE_MEASURES
     statuses: ClassVar[tuple[str, ...]] = POINT_STATUSES
     chunk: ClassVar[int] = 1  # 0.2-15 s a point: one task each balances the load
 
-    def __call__(self, point: Point, params: Parameters) -> PointResult:
-        return run_point(point, params, self.settings, self.max_duration, self.perturbation)
+    def __call__(self, point: Point, params: Parameters) -> PointResult | Ensemble:
+        return run_point(
+            point,
+            params,
+            self.settings,
+            self.max_duration,
+            self.perturbation,
+            spread=self.spread,
+        )
 
     def provenance(self) -> dict[str, Any]:
         return {
             "solver_settings": json.dumps(asdict(self.settings), sort_keys=True),
             "max_duration_s": self.max_duration,
             "perturbation": self.perturbation,
+            "ensemble": int(self.spread),
         }
 
 
@@ -340,6 +372,7 @@ class RigSimulation(Simulation):
     the top drive's measures (`RIG_POINT_MEASURES`) stored beside the measures."""
 
     rig: RigSetup | None = None
+    spread: bool = False  # (a rig's points run as single runs)
 
     name: ClassVar[str] = "rig_simulation"
     measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES | RIG_POINT_MEASURES
@@ -348,7 +381,7 @@ class RigSimulation(Simulation):
         if not isinstance(self.rig, RigSetup):
             raise InputError(f"rig = {self.rig!r} is invalid: give a RigSetup")
 
-    def __call__(self, point: Point, params: Parameters) -> PointResult:
+    def __call__(self, point: Point, params: Parameters) -> PointResult | Ensemble:
         return run_point(
             point, params, self.settings, self.max_duration, self.perturbation, self.rig
         )

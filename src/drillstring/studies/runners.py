@@ -31,6 +31,7 @@ from drillstring.errors import require
 from drillstring.interrupt import Interrupted
 from drillstring.physics.parameters import Parameters
 from drillstring.simulation.runner import simulate
+from drillstring.studies.ensemble import Ensemble, Replica, Segment
 from drillstring.studies.points import Point, PointFunction, PointResult
 
 #: seconds between checks for an interruption while points run, and between looks at points
@@ -48,8 +49,12 @@ PREFETCH = 1
 
 #: what the function of `parallel_map` returns
 Result = TypeVar("Result")
-#: a worker task: keys, point function, parameters and points
-Chunk = tuple[list[str], PointFunction, Parameters, list[Point]]
+#: what a worker task gives for each of its points: a point's result, the `Ensemble` it goes on
+#: as, or an ensemble's replica's `Segment`
+Outcome = PointResult | Ensemble | Segment
+#: a worker task: keys, point function (or an ensemble's replica,
+#: `drillstring.studies.ensemble.Replica`), parameters and points
+Chunk = tuple[list[str], PointFunction | Replica, Parameters, list[Point]]
 
 
 def default_jobs() -> int:
@@ -61,9 +66,10 @@ def default_jobs() -> int:
 
 
 def run_chunk(
-    function: PointFunction, params: Parameters, points: Sequence[Point]
-) -> list[PointResult]:
-    """One worker task: ``function`` at each of ``points``."""
+    function: PointFunction | Replica, params: Parameters, points: Sequence[Point]
+) -> list[Outcome]:
+    """One worker task: ``function`` at each of ``points`` (a point's result, the `Ensemble` it
+    goes on as, or a replica's `Segment`)."""
     return [function(point, params) for point in points]
 
 
@@ -133,8 +139,8 @@ class InProcess:
     slots = 1
     prefetch = 0  # a task runs when submitted
 
-    def submit(self, chunk: Chunk) -> Future[list[PointResult]]:
-        future: Future[list[PointResult]] = Future()
+    def submit(self, chunk: Chunk) -> Future[list[Outcome]]:
+        future: Future[list[Outcome]] = Future()
         future.set_result(run_chunk(*chunk[1:]))
         return future
 
@@ -163,7 +169,7 @@ class LocalPool:
         )
         self.pool.submit(int).result()  # fork the workers now, before any thread of ours starts
 
-    def submit(self, chunk: Chunk) -> Future[list[PointResult]]:
+    def submit(self, chunk: Chunk) -> Future[list[Outcome]]:
         return self.pool.submit(run_chunk, *chunk[1:])
 
     def wait(self, futures: Collection[Any], timeout: float) -> set[Any]:
