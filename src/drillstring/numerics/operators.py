@@ -138,12 +138,18 @@ def step_operators(
     B = cast(Matrix, M + 0.5 * dt * C)  # (dense for the lumped models, sparse for rigs)
     X = cast(Matrix, M - 0.5 * dt * C)
     dtK = cast(Matrix, dt * K)
-    n_blocks, block = connected_components(csr_matrix(_canonical(B) != 0.0), directed=False)
-    if factorise is None:
-        factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
     forces = [
         np.ascontiguousarray(v, dtype=float) for v in (*force_channels(model), W[:, 0], W[:, 1])
     ]
+    dense_model = all(isinstance(a, np.ndarray) for a in (M, C, K, W))
+    if dense_model:
+        n_blocks, block = _components(cast(np.ndarray, B))
+    else:
+        n_blocks, block = connected_components(csr_matrix(_canonical(B) != 0.0), directed=False)
+    if factorise is None:
+        factorise = int(np.max(np.bincount(block))) > FACTOR_MIN_BLOCK
+    if dense_model and not factorise:
+        return _dense_operators(model, dt, n_blocks, block, forces, keep_zeros)
     W_rows = _canonical(W)
     touched = np.flatnonzero(np.diff(W_rows.indptr))  # G = W^T B^-1 W over the rows of W
     if factorise:
@@ -207,6 +213,67 @@ def step_operators(
         AW_rows=SparseRows.of(AW, keep_zeros=keep_zeros),
         G=_block_delassus(delassus, m, sparse_output=not isinstance(W, np.ndarray)),
         C_rows=C_rows,
+    )
+
+
+def _components(B: np.ndarray) -> tuple[int, np.ndarray]:
+    """The connected components of the pattern of the dense ``B`` (undirected), labelled in the
+    order of their smallest DOF, as scipy's ``connected_components`` labels them."""
+    linked = (B != 0.0) | (B != 0.0).T
+    label = np.full(B.shape[0], -1)
+    count = 0
+    for seed in range(B.shape[0]):
+        if label[seed] >= 0:
+            continue
+        label[seed] = count
+        front = np.array([seed])
+        while front.size:
+            front = np.flatnonzero(linked[front].any(axis=0) & (label < 0))
+            label[front] = count
+        count += 1
+    return count, label
+
+
+def _dense_operators(
+    model: Model,
+    dt: float,
+    n_blocks: int,
+    block: np.ndarray,
+    forces: list[np.ndarray],
+    keep_zeros: bool,
+) -> StepOperators:
+    """The block path of `step_operators` for a model of dense matrices (the lumped models) in
+    plain NumPy: the same products of each block's B^-1 with the block's rows on the columns
+    where those rows have entries, G accumulated block by block from 0.0, the same entries
+    kept (the nonzero ones), without the sparse bookkeeping (milliseconds at 2 or 3 DOFs)."""
+    M, C, K, W = (cast(np.ndarray, a) for a in (model.M, model.C, model.K, model.W))
+    n, m = W.shape
+    B = M + 0.5 * dt * C
+    X = M - 0.5 * dt * C
+    A_u, A_fK, AW = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, m))
+    G = np.zeros((m, m))
+    free_forces = np.zeros((n, len(forces)))
+    for b in range(n_blocks):
+        rows = np.flatnonzero(block == b)
+        B_inv = np.linalg.inv(B[np.ix_(rows, rows)])
+        A_f = dt * B_inv
+        for out, matrix, factor_of in ((A_u, X, B_inv), (A_fK, K, A_f), (AW, W, B_inv)):
+            columns = np.flatnonzero((matrix[rows] != 0.0).any(axis=0))
+            if columns.size == 0:
+                continue
+            product = factor_of @ matrix[np.ix_(rows, columns)]
+            out[np.ix_(rows, columns)] = product
+            if out is AW:  # G = W^T B^-1 W: the block's rows of W^T times its AW rows
+                G[np.ix_(columns, columns)] += W[np.ix_(rows, columns)].T @ product
+        for c, force in enumerate(forces):
+            free_forces[rows, c] = A_f @ force[rows]
+    return StepOperators(
+        step_rows=SparseRows.of(A_u, A_fK, keep_zeros=keep_zeros),
+        free_forces=free_forces,
+        W_columns=SparseRows.of(np.ascontiguousarray(W.T), keep_zeros=keep_zeros),
+        AW_rows=SparseRows.of(AW, keep_zeros=keep_zeros),
+        G=G + 0.0,  # (-0.0 entries as the sparse path's: none stored)
+        C_rows=SparseRows.of(C, keep_zeros=keep_zeros),
     )
 
 

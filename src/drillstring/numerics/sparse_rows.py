@@ -29,6 +29,10 @@ class SparseRows:
         the kernel's sums then run over every column, as a dense product does; rows x columns
         memory, for the small models of the tests)."""
         shape = matrices[0].shape
+        if all(isinstance(matrix, np.ndarray) for matrix in matrices):
+            return cls._of_dense(
+                [np.asarray(matrix, dtype=float) for matrix in matrices], keep_zeros
+            )
         canonical = [_canonical(matrix) for matrix in matrices]
         if keep_zeros:
             rows, columns = np.divmod(np.arange(shape[0] * shape[1]), shape[1])
@@ -38,6 +42,26 @@ class SparseRows:
         start = np.zeros(shape[0] + 1, dtype=np.uint64)
         start[1:] = np.cumsum(np.bincount(rows, minlength=shape[0]))
         values = [_entries(matrix, rows, columns) for matrix in canonical]
+        return cls(
+            start,
+            columns.astype(np.uint64),
+            values[0] if len(values) == 1 else np.ascontiguousarray(np.stack(values, axis=1)),
+        )
+
+    @classmethod
+    def _of_dense(cls, matrices: list[np.ndarray], keep_zeros: bool) -> SparseRows:
+        """`of` for dense arrays in plain NumPy: the same entries (the union of the nonzero
+        patterns, row by row, columns ascending) and values."""
+        rows_count, width = matrices[0].shape
+        if keep_zeros:
+            keys = np.arange(rows_count * width)
+        else:
+            keys = np.flatnonzero(np.any([matrix.ravel() != 0.0 for matrix in matrices], axis=0))
+        rows, columns = np.divmod(keys, width)
+        start = np.zeros(rows_count + 1, dtype=np.uint64)
+        start[1:] = np.cumsum(np.bincount(rows, minlength=rows_count))
+        # (+ 0.0: a -0.0 entry as the sparse path gives it, not stored, hence +0.0)
+        values = [np.ascontiguousarray(matrix.ravel()[keys] + 0.0) for matrix in matrices]
         return cls(
             start,
             columns.astype(np.uint64),

@@ -105,12 +105,22 @@ class Segment:
 
 
 def shifted_state(result: SimulationResult, index: int) -> tuple[np.ndarray, np.ndarray]:
-    """The state of record ``index`` of ``result`` moved to t = 0: the nominal motion's drift
-    q0'(t) t taken off the positions (the models are invariant under it: the drive's angle, the
-    axial gauge and the cutting depth see only differences)."""
+    """The state of record ``index`` of ``result`` moved to t = 0, where the run's successor
+    starts with the nominal motion as its delay history (eq. 8): the nominal drift q0'(t) t off
+    the positions (the drive's angle then is the run's), and the axial translation (a gauge:
+    the weight on bit is a force) set so that the depth of cut against that history is the
+    run's at that record (the drift alone would leave (ROP - V0) t of it)."""
     trajectory = result.trajectory
+    model, nominal = result.model, result.nominal
     t = float(trajectory.t[index])
-    q = trajectory.q[index] - result.nominal.velocity * t
+    q = trajectory.q[index] - nominal.velocity * t
+    past = (
+        float(model.bit_angle(q))
+        - 2.0 * math.pi / model.params.n
+        - float(model.bit_angle(nominal.q_offset))
+    ) / model.top_drive.speed(0.0)
+    depth = float(model.bit_axial(q)) - float(model.bit_axial(nominal.position(past)))
+    q = q + (float(trajectory.depth_of_cut[index]) - depth) * model.axial_pattern
     return q, trajectory.u[index].copy()
 
 
@@ -357,9 +367,11 @@ def solve_or_spread(problem: Problem, settings: SolverSettings) -> SimulationRes
     """``problem`` solved as a single run, or the `Ensemble` it goes on as: a run that stops
     when settled is first run to `ENSEMBLE_AFTER` s (a check time of the stopping rule, so it
     is the single run's to there); settled by then, or stopped for another reason, it is the
-    single run's result; irregular and unsettled, it goes on as an ensemble within the
-    problem's ``max_duration``; else (a limit cycle still settling, an invalid window) it runs
-    again as the single run does."""
+    single run's result; irregular and unsettled only for the width of its interval (past its
+    transient, not growing, with enough cycles: the tests of
+    `drillstring.simulation.analysis.Trajectory.steady_measures` that need no interval), it
+    goes on as an ensemble within the problem's ``max_duration``; else (a motion still
+    growing or drifting, a limit cycle still settling) it runs again as the single run does."""
     stop = problem.stop
     if stop.fixed or stop.max_duration <= ENSEMBLE_AFTER:
         return solve(problem, settings=settings)
@@ -373,6 +385,7 @@ def solve_or_spread(problem: Problem, settings: SolverSettings) -> SimulationRes
     )
     if decision.settled:  # settled at the check: the single run stops there too
         return first
-    if first.measures.motion == "irregular" and str(first.status) in ("ok", "unsettled"):
-        return start(problem, first, settings, stop.max_duration)
+    # irregular, past its transient, not growing, enough cycles: only its interval is too wide
+    if decision.motion == "irregular" and str(first.status) in ("ok", "unsettled"):
+        return start(problem, replace(first, measures=decision), settings, stop.max_duration)
     return solve(problem, settings=settings)
