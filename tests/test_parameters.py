@@ -157,3 +157,38 @@ def test_any_bytes_give_parameters_or_an_input_error_naming_the_file(
         assert str(path) in str(error)
     else:
         assert isinstance(params, ds.Parameters)
+
+
+READ_ONCE = """
+import drillstring.tomlfile as tomlfile
+parse = tomlfile.parse_toml
+calls = []
+def counted(data):
+    calls.append(len(data))
+    return parse(data)
+tomlfile.parse_toml = counted
+import drillstring as ds
+from drillstring.physics.parameters import load_parameters
+load_parameters(); load_parameters(); load_parameters(K_b=5e5)
+ds.simulate("benchmark", duration=0.05)
+ds.simulate("ast", duration=0.05, lead_angle=30.0, K_b=1e5)
+ds.Problem("ast", ds.Scenario(lead_angle=20.0)).build()
+print(len(calls))
+"""
+
+
+def test_the_builtin_parameter_file_is_parsed_once_per_process() -> None:
+    """A fresh process that imports the package, loads the built-in set with and without
+    overrides and builds and runs both models (with design inputs) parses the built-in
+    parameter file exactly once (counted by wrapping the TOML reader before the import)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = str(Path(ds.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    out = subprocess.run(
+        [sys.executable, "-c", READ_ONCE], capture_output=True, text=True, env=env, check=True
+    )
+    assert out.stdout.split()[-1] == "1"

@@ -327,7 +327,10 @@ def _entries(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]
     return entries
 
 
+@functools.cache
 def _builtin_document(name: str) -> dict[str, Any]:
+    """The parsed built-in file ``name``: read and parsed once per process (every caller only
+    reads it)."""
     if name not in BUILTIN_SETS:
         raise InputError(
             f"unknown parameter set '{name}'; built-in sets: {', '.join(BUILTIN_SETS)}"
