@@ -46,7 +46,7 @@ def test_independent_replicas_cover_the_true_mean_and_agree_with_one_long_run() 
     seeds, covered, agree, ratios = 300, 0, 0, []
     for _ in range(seeds):
         replicas = [2.0 + 0.2 * _ar1(rng, 300, 0.8) for _ in range(8)]
-        mean, half, rho = _estimate(replicas)
+        mean, half, _ = _estimate(replicas)
         long = 2.0 + 0.2 * _ar1(rng, 2400, 0.8)
         long_mean, long_half, _ = _replica(long)
         covered += abs(mean - 2.0) <= half
@@ -97,24 +97,30 @@ def test_two_coexisting_attractors_are_two_motions_with_their_shares() -> None:
     order = rng.permutation(8)
     values = np.array([centres[i] for i in order]) * (1 + 0.002 * rng.standard_normal((8, 2)))
     widths = np.abs(values) * 0.004
-    labels = coexisting_motions(values, widths, np.full(8, 2.0))
+    labels = coexisting_motions(values, widths)
     assert labels[0] == 0 and set(labels) == {0, 1}
     shares = {label: float(np.mean(labels == label)) for label in (0, 1)}
     first = 5 / 8 if order[0] < 5 else 3 / 8
     assert shares[0] == first and shares[1] == 1 - first
     for label in (0, 1):
         members = labels == label
-        e = ensemble_interval(values[members, 0], widths[members, 0], np.full(8, 20.0)[members],
-                              np.ones(int(members.sum())))
+        e = ensemble_interval(
+            values[members, 0],
+            widths[members, 0],
+            np.full(8, 20.0)[members],
+            np.ones(int(members.sum())),
+        )
         truth = 4.0e-3 if (order[members] < 5).all() else 5.2e-3
         assert abs(e.mean - truth) <= e.half_width
 
 
-def test_one_attractor_is_one_motion_and_kinds_separate() -> None:
+def test_one_attractor_is_one_motion() -> None:
     """Replicas within SEPARATION combined half-widths of each other are one motion (single
-    linkage: a chain of close replicas too); the same numbers of a different kind of motion
-    are not."""
-    values = np.array([[1.0, 0.3], [1.0 + 0.5 * SEPARATION * 0.01, 0.3], [1.02, 0.3]])
-    widths = np.full((3, 2), 0.01 / math.sqrt(2))
-    assert coexisting_motions(values, widths, np.array([2, 2, 2])).tolist() == [0, 0, 0]
-    assert coexisting_motions(values, widths, np.array([2, 1, 2])).tolist() == [0, 1, 0]
+    linkage: a chain of close replicas too, though its ends lie further apart); one beyond
+    that from all of them is a motion of its own."""
+    widths = np.full((4, 2), 0.01 / math.sqrt(2))  # combined: 0.01
+    step = 0.9 * SEPARATION * 0.01
+    values = np.array([[1.0, 0.3], [1.0 + step, 0.3], [1.0 + 2 * step, 0.3], [1.2, 0.3]])
+    assert coexisting_motions(values, widths).tolist() == [0, 0, 0, 1]
+    values[3] = [1.0 + 2 * step, 0.3 + 1.1 * SEPARATION * 0.01]
+    assert coexisting_motions(values, widths).tolist() == [0, 0, 0, 1]

@@ -15,7 +15,7 @@ import json
 import math
 import numbers
 import time as wallclock
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -586,6 +586,7 @@ def solve(
     *,
     settings: SolverSettings | Mapping[str, Any] | None = None,
     options: Any = None,
+    hand_over: Callable[[float, Measures], bool] | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Solve ``problem`` with the method called ``method`` and the solver ``settings``: the one
@@ -605,6 +606,13 @@ def solve(
         interval [s], allow_coarse_step, ...); None: the defaults.
     options
         The method's options object (`Method.options_class`); None: its defaults.
+    hand_over
+        ``hand_over(t, measures)``, asked after each check of a run that stops when settled
+        and has not settled (``t`` [s], the check's `Measures`: those of a window that failed
+        a test needing no interval are `Measures.invalid()`): True ends the run there, its
+        measures those of the check and its status ``unsettled`` (how a study's point goes on
+        as an ensemble, `drillstring.studies.ensemble`); None (default): never. It only reads:
+        a run it never ends is the run without it.
     **option_keywords
         The method's option fields as keywords instead of ``options``; any other keyword is an
         `InputError` naming it and the closest valid one.
@@ -684,9 +692,12 @@ def solve(
         )
         if last or measures.settled:
             break
+        if hand_over is not None and hand_over(stepper.t, measures):
+            break
         reporting.report(stepper.t, _relative_half_width(measures))
     if (
-        not stop.fixed
+        last
+        and not stop.fixed
         and not measures.settled
         and stepper.diverged_at is None
         and len(buffer.records) >= 4
@@ -726,4 +737,10 @@ def solve(
     )
 
 
-SOLVE_ARGUMENTS = ("problem", "method", "settings", "options")  #: see `SIMULATE_ARGUMENTS`
+SOLVE_ARGUMENTS = (
+    "problem",
+    "method",
+    "settings",
+    "options",
+    "hand_over",
+)  #: see `SIMULATE_ARGUMENTS`

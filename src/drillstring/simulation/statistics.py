@@ -304,23 +304,22 @@ def ensemble_interval(
     return EnsembleInterval(mean, half_width, degrees + 1.0, rho)
 
 
-def coexisting_motions(
-    values: np.ndarray, half_widths: np.ndarray, kinds: np.ndarray
-) -> np.ndarray:
+def coexisting_motions(values: np.ndarray, half_widths: np.ndarray) -> np.ndarray:
     """Labels 0, 1, ... of the motions the replicas settled on (single linkage): replicas a and
-    b share a motion when they are of one kind (``kinds``, e.g. the index of `MOTIONS`) and every
-    column of ``values`` (R x k: ROP, efficiency) differs by at most SEPARATION combined
-    half-widths sqrt(h_a^2 + h_b^2) (``half_widths``, R x k; a half-width not available counts
-    as 0, so only the other replica's noise separates them). Label 0 is the first replica's."""
+    b share a motion when every column of ``values`` (R x k: ROP, efficiency) differs by at
+    most SEPARATION combined half-widths sqrt(h_a^2 + h_b^2) (``half_widths``, R x k; a
+    half-width not available counts as 0, so that only the other replica's noise separates
+    them). The kind of motion of a replica's window does not enter: a finite window of one
+    attractor may be called periodic in one replica and irregular in the next. Label 0 is the
+    first replica's, the others in the order of their first replica."""
     x = np.atleast_2d(np.asarray(values, dtype=float))
     h = np.nan_to_num(np.atleast_2d(np.asarray(half_widths, dtype=float)), nan=0.0)
-    kinds = np.asarray(kinds)
     size = x.shape[0]
     close = np.all(
         np.abs(x[:, None, :] - x[None, :, :])
         <= SEPARATION * np.sqrt(h[:, None, :] ** 2 + h[None, :, :] ** 2),
         axis=2,
-    ) & (kinds[:, None] == kinds[None, :])
+    )
     labels = np.full(size, -1)
     label = 0
     for seed in range(size):

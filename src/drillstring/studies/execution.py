@@ -170,7 +170,7 @@ class _Run:
         point, study = self.tasks[key]
         self.ensembles[key] = (ensemble, [None] * len(ensemble.next_round))
         for index, replica in enumerate(ensemble.next_round):
-            name = f"{key}-replica-{len(ensemble.chains)}-{index}"
+            name = f"{key}-replica-{len(ensemble.members) + index}"
             future = runner.submit(([name], replica, study.params, [point]))
             pending[future] = [name]
             self.replicas[future] = (key, index)
@@ -348,7 +348,9 @@ def _local_runner(missing: list[str], tasks: Tasks, jobs: int) -> Runner:
     """This process for one job or one task, else a pool of at most ``jobs`` local workers (all
     of them for a study whose points can spread into ensembles of replicas)."""
     tasks_needed = len(_chunks(missing, tasks, jobs))
-    spreads = any(getattr(study.function, "spread", False) for _, study in tasks.values())
+    spreads = any(
+        math.isfinite(getattr(study.function, "ensemble", math.inf)) for _, study in tasks.values()
+    )
     if jobs == 1 or (tasks_needed == 1 and not spreads):
         return InProcess()
     return LocalPool(jobs if spreads else min(jobs, tasks_needed))

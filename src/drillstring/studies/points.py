@@ -22,7 +22,13 @@ from drillstring.simulation.drive import DRIVE_MEASURES, drive_measures
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
 from drillstring.simulation.runner import STATUSES, solve
-from drillstring.studies.ensemble import ENSEMBLE_MEASURES, Combined, Ensemble, solve_or_spread
+from drillstring.studies.ensemble import (
+    ENSEMBLE_GAIN,
+    ENSEMBLE_MEASURES,
+    Combined,
+    Ensemble,
+    solve_or_spread,
+)
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]: that
 #: of a single run (`drillstring.simulation.problem.MAX_DURATION`)
@@ -247,14 +253,14 @@ def run_point(
     *,
     drive: TopDrive | None = None,
     duration: float | None = None,
-    spread: bool = False,
+    ensemble: float = math.inf,
 ) -> PointResult | Ensemble:
     """The study point function: simulate ``point`` (`point_problem`: with a ``rig``, the rig's
     model, ``params`` its lumped reduction, on the top ``drive``) until its limit cycle has
     settled (at most ``max_duration`` [s]; exactly ``duration`` [s] when given) and return its
-    measures and status (with a rig also `RIG_POINT_MEASURES`); with ``spread``, a point whose
-    irregular motion has not settled after `drillstring.studies.ensemble.ENSEMBLE_AFTER` s
-    returns the `Ensemble` it goes on as (`solve_or_spread`; its replicas run as tasks of their
+    measures and status (with a rig also `RIG_POINT_MEASURES`); with a finite ``ensemble`` (the
+    gain of `drillstring.studies.ensemble.solve_or_spread`; inf: a single run), an irregular
+    point handed over returns the `Ensemble` it goes on as (its replicas run as tasks of their
     own, `ensemble_result` gives the point's result).
     It never raises for a failing point: W0 <= W_f gives status "no_drilling", an unexpected
     exception status "error". An interruption (see `interruption`) is no failure of the point:
@@ -271,8 +277,10 @@ def run_point(
             point, params, max_duration, perturbation, rig, drive=drive, duration=duration
         )
         result = (
-            solve_or_spread(problem, settings if settings is not None else SolverSettings())
-            if spread
+            solve_or_spread(
+                problem, settings if settings is not None else SolverSettings(), ensemble
+            )
+            if math.isfinite(ensemble)
             else solve(problem, settings=settings)
         )
     except Exception as error:  # a failing point is data, never the end of a study
@@ -295,7 +303,7 @@ def run_point(
     if result.rig is not None:
         values.update(speed_ranges(result.rig, result.trajectory, m))
         values.update(drive_measures(result.model, result.trajectory, m, result.dt))
-    if spread:
+    if math.isfinite(ensemble):
         values.update(replicas=0.0, motions=1.0, motion_share=1.0)  # (a single run)
     return PointResult(result.status, values, result.counters.as_dict())
 
@@ -331,14 +339,15 @@ class PointFunction(Protocol):
 @dataclass(frozen=True)
 class Simulation:
     """The simulation point function `run_point` with its solver settings, stopping rule
-    ``max_duration`` [s] and initial perturbation; ``spread``: a point whose irregular motion
-    has not settled after `drillstring.studies.ensemble.ENSEMBLE_AFTER` s goes on as an
-    ensemble of replicas on the study's workers (docs/theory.md §5)."""
+    ``max_duration`` [s] and initial perturbation; ``ensemble``: an irregular point whose
+    single run is predicted to need at least this many times the simulated time of an ensemble
+    of replicas goes on as one, on the study's workers (`drillstring.studies.ensemble`,
+    docs/theory.md §5; inf: never)."""
 
     settings: SolverSettings = field(default_factory=SolverSettings)
     max_duration: float = STUDY_MAX_DURATION
     perturbation: float = INITIAL_PERTURBATION
-    spread: bool = True
+    ensemble: float = ENSEMBLE_GAIN
 
     name: ClassVar[str] = "simulation"
     measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES | ENSEMBLE_MEASURES
@@ -352,7 +361,7 @@ class Simulation:
             self.settings,
             self.max_duration,
             self.perturbation,
-            spread=self.spread,
+            ensemble=self.ensemble,
         )
 
     def provenance(self) -> dict[str, Any]:
@@ -360,7 +369,7 @@ class Simulation:
             "solver_settings": json.dumps(asdict(self.settings), sort_keys=True),
             "max_duration_s": self.max_duration,
             "perturbation": self.perturbation,
-            "ensemble": int(self.spread),
+            "ensemble_gain": str(self.ensemble),
         }
 
 
@@ -372,7 +381,7 @@ class RigSimulation(Simulation):
     the top drive's measures (`RIG_POINT_MEASURES`) stored beside the measures."""
 
     rig: RigSetup | None = None
-    spread: bool = False  # (a rig's points run as single runs)
+    ensemble: float = math.inf  # (a rig's points run as single runs)
 
     name: ClassVar[str] = "rig_simulation"
     measures: ClassVar[dict[str, tuple[str, str]]] = MEASURES | RIG_POINT_MEASURES
