@@ -133,6 +133,13 @@ SIDE_POINTS = {**CASES, "Fig. 11 AST (171 kN, 80 RPM, vertical)": Case(
 SLOWEST_DESIGN_POINT = {"slowest design point (60 deg, 193 kN/m, 50 RPM, 90 deg)": Case(
     "ast", {**DESIGN_POINT, "inclination": 90.0, "lead_angle": 60.0,
             "K_b": 50e3 * (11133e3 / 50e3) ** 0.25})}
+#: side by side: the ensemble of the studies (docs/theory.md §5, "Ensembles of replicas") on
+#: two workers, every eligible point handed over (gain 0) against the single run, on the slowest
+#: design point (not eligible: its motion still grows) and on a noise-limited one
+ENSEMBLE_POINTS = {**SLOWEST_DESIGN_POINT, "noise-limited design point (45 deg, 50 kN/m, 50 RPM, "
+                   "0 deg)": Case("ast", {**DESIGN_POINT, "inclination": 0.0, "K_b": 50e3})}
+#: side by side: the fixed cost of a point (solve less its kernel time)
+FIXED_COST_CASES = {k: CASES[k] for k in ("benchmark headline", "AST headline")}
 KERNEL_CASES = {**CASES, "AST lead 10 deg, both discs (Delta 0.5, 90 deg)": Case(
     "ast", {**DESIGN_POINT, "lead_angle": 10.0, "Delta": 0.5, "inclination": 90.0})}
 #: worker processes of the side-by-side studies
@@ -642,7 +649,12 @@ def side_by_side(sizes: Sizes, sides: list[Side], workloads_too: bool = True,
                                             "seconds": sizes.kernel_seconds,
                                             "repeats": sizes.kernel_repeats}, sizes.rounds),
         ("plain", {"benchmark headline": CASES["benchmark headline"]}, "plain",
-         {"steps": sizes.plain_steps}, sizes.rounds)]
+         {"steps": sizes.plain_steps}, sizes.rounds),
+        ("fixed_cost", FIXED_COST_CASES, "fixed_cost", {"repeats": 20}, sizes.rounds),
+        ("ensemble", ENSEMBLE_POINTS if sizes.slowest_point else {}, "ensemble_point",
+         {"jobs": JOBS, "gain": 0.0}, 1),
+        ("ensemble_single_run", ENSEMBLE_POINTS if sizes.slowest_point else {},
+         "ensemble_point", {"jobs": JOBS, "gain": None}, 1)]
     for group, cases, name, arguments, n_rounds in groups:
         if not workloads_too:
             out.setdefault(group, {})
@@ -975,6 +987,23 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
         r = [e["runs"][side]["result"] for side in sides]
         add(f"moreau-python {label} [us/step]", " vs ".join(
             f"{x['ns_per_step'] / 1e3:.1f}" for x in r))
+    for label, e in sbs.get("fixed_cost", {}).items():
+        r = [e["runs"][side] for side in sides]
+        add(f"fixed cost {label} [ms]", "; ".join(
+            f"{1e3 * x['result']['wall_s']:.2f} (process {1e3 * x['result']['process_s']:.2f}) = "
+            f"{x['calibrated']['over_python_iteration']:.0f} interpreted ref. iterations"
+            for x in r) + (f"; ratio {e['ratio']['wall_s']:.2f}, c.r. "
+                           f"{e['calibrated_ratio']:.2f}" if two else ""))
+    for label, e in sbs.get("ensemble", {}).items():
+        single = sbs.get("ensemble_single_run", {}).get(label)
+        for side in sides:
+            x = e["runs"][side]["result"]
+            y = single["runs"][side]["result"] if single else None
+            add(f"ensemble {label}, {side}", f"{x['wall_s']:.2f} s wall, {x['process_s']:.2f} "
+                f"s process, {x['replicas']:.0f} replicas, {x['duration']:.0f} s simulated"
+                + (f"; single run {y['wall_s']:.2f} s wall, {y['process_s']:.2f} s process: "
+                   f"gain {y['wall_s'] / x['wall_s']:.2f} wall, "
+                   f"{y['process_s'] / x['process_s']:.2f} process" if y else ""))
     for label, e in sbs["studies"].items():
         tag = " (STAND-IN, not the full study)" if e["stand_in"] else ""
         add(f"{label}{tag}", e["command"])

@@ -392,7 +392,90 @@ def warmup() -> dict[str, Any]:
     return times
 
 
+def fixed_cost(model: str, inputs: dict[str, float], repeats: int = 20) -> dict[str, Any]:
+    """The fixed cost of one stop-when-settled `drillstring.solve` at the operating point: its
+    wall (and process) time less the time spent in the compiled kernel's ``advance`` (timed by
+    wrapping it: building the model, the step's operators, the nominal solution, the analysis
+    of each chunk, the records), the best of ``repeats`` after a warm-up."""
+    from drillstring import solve
+    from drillstring.numerics import kernel as compiled
+
+    inside = {"wall_s": 0.0, "process_s": 0.0}
+    advance = compiled.advance
+
+    def timed_advance(*args: Any, **kwargs: Any) -> Any:
+        times, out = timed(lambda: advance(*args, **kwargs))
+        inside["wall_s"] += times["wall_s"]
+        inside["process_s"] += times["process_s"]
+        return out
+
+    solve(_problem(model, inputs))  # load the compiled kernel, build the caches
+    compiled.advance = timed_advance
+    try:
+        runs = []
+        for _ in range(max(1, repeats)):
+            inside.update(wall_s=0.0, process_s=0.0)
+            times, result = timed(lambda: solve(_problem(model, inputs)))
+            runs.append({k: times[k] - inside[k] for k in times} | {"kernel_s": inside["wall_s"]})
+    finally:
+        compiled.advance = advance
+    best_run = min(runs, key=lambda run: run["wall_s"])
+    return {**best_run, "simulated_s": float(result.duration), "status": str(result.status)}
+
+
+def ensemble_point(
+    model: str, inputs: dict[str, float], jobs: int, gain: float | None
+) -> dict[str, Any]:
+    """One design point as a study on ``jobs`` local workers (no store): with ``gain`` (the
+    point function's ``ensemble``, `drillstring.studies.ensemble`; 0: an ensemble wherever the
+    point is eligible) where the code has ensembles, else the single run. Wall and process
+    time (this process and its workers), the measures and the replicas used."""
+    import resource
+    from dataclasses import fields, replace
+
+    from drillstring import studies
+    from drillstring.physics.parameters import load_parameters
+    from drillstring.studies.points import Simulation
+
+    design = {k: inputs[k] for k in ("lead_angle", "K_b") if k in inputs}
+    study = studies.sweep_study(
+        W0=(inputs["W0"],),
+        Omega0=(inputs["Omega0"],),
+        W0_fixed=inputs["W0"],
+        Omega0_fixed=inputs["Omega0"],
+        inclinations=(inputs.get("inclination", 0.0),),
+        cases=("ast_delta1" if model == "ast" else "benchmark",),
+        params=load_parameters(**design),
+    )
+    has_ensemble = "ensemble" in {f.name for f in fields(Simulation)}
+    if has_ensemble and gain is not None:
+        study = replace(study, function=Simulation(ensemble=gain))
+
+    def used() -> float:
+        own = resource.getrusage(resource.RUSAGE_SELF)
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+    before = used()
+    times, outcome = timed(lambda: studies.run_studies([study], jobs=jobs))
+    data = outcome.datasets[0]
+
+    def value(name: str) -> float:
+        variable = f"{name}_vs_W0"
+        return float(data[variable].values.ravel()[0]) if variable in data else math.nan
+
+    return {
+        "wall_s": times["wall_s"],
+        "process_s": used() - before,
+        "ensemble": has_ensemble and gain is not None,
+        **{n: value(n) for n in ("rop", "rop_ci", "efficiency", "efficiency_ci", "duration")},
+        "replicas": value("replicas"),
+    }
+
+
 WORKLOADS: dict[str, Callable[..., dict[str, Any]]] = {
+    "fixed_cost": fixed_cost,
+    "ensemble_point": ensemble_point,
     "point": point,
     "kernel": kernel,
     "plain": plain,

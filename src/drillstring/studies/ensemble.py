@@ -43,7 +43,7 @@ ENSEMBLE_AFTER = 10 * CHUNK
 ENSEMBLE_GAIN = 1.0
 #: replicas of an ensemble (fixed, so that a point's result never depends on the workers)
 REPLICAS = 8
-#: shortest replica segment [s] (its own transient, cut by its MSER truncation, plus cycles)
+#: shortest window planned for a replica [s] (beyond the transient it repeats)
 MIN_SEGMENT = 100.0
 #: a round of replicas is planned for this share of the tolerance (the estimate of the
 #: spread needed is itself noisy)
@@ -52,7 +52,11 @@ PLAN_SHARE = 0.8
 ENSEMBLE_MEASURES: dict[str, tuple[str, str]] = {
     "replicas": ("1", "replicas of the ensemble that averaged the point (0: a single run)"),
     "motions": ("1", "coexisting motions the replicas settled on (1: one motion)"),
-    "motion_share": ("1", "share of the replicas on the reported motion (the first run's)"),
+    "motion_share": (
+        "1",
+        "share of the ensemble's members (its first run and the replicas) on the reported "
+        "motion, the first run's",
+    ),
 }
 
 
@@ -168,18 +172,7 @@ def start(
     first round replicas as long as the run plus the planned window of each."""
     parent = Segment.of(result)
     ensemble = Ensemble(problem, settings, parent, problem.stop.accuracy.interval_rtol, budget)
-    width = _relative_width([parent])
-    return ensemble.round(_segment_length(ensemble, width, parent.window))
-
-
-def _relative_width(segments: list[Segment]) -> float:
-    """The larger relative half-width of ROP and efficiency of ``segments`` (nan: none)."""
-    widths = [
-        abs(s.measures[f"{name}_ci"] / s.measures[name])
-        for s in segments
-        for name in ("rop", "efficiency")
-    ]
-    return max(widths) if widths and all(math.isfinite(w) for w in widths) else math.nan
+    return ensemble.round(_segment_length(ensemble, _width(result.measures), parent.window))
 
 
 def _planned(width: float, window: float, rtol: float) -> float:
