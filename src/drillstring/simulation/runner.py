@@ -607,12 +607,8 @@ def solve(
     options
         The method's options object (`Method.options_class`); None: its defaults.
     hand_over
-        ``hand_over(t, measures)``, asked after each check of a run that stops when settled
-        and has not settled (``t`` [s], the check's `Measures`: those of a window that failed
-        a test needing no interval are `Measures.invalid()`): True ends the run there, its
-        measures those of the check and its status ``unsettled`` (how a study's point goes on
-        as an ensemble, `drillstring.studies.ensemble`); None (default): never. It only reads:
-        a run it never ends is the run without it.
+        ``hand_over(t, measures)`` after each unsettled check of an automatic stop: True ends
+        the run there, status ``unsettled`` (`drillstring.studies.ensemble`); it only reads.
     **option_keywords
         The method's option fields as keywords instead of ``options``; any other keyword is an
         `InputError` naming it and the closest valid one.
@@ -690,9 +686,7 @@ def solve(
         trajectory, measures = _analyse(
             model, buffer, stop.fixed, accuracy.interval_rtol, decision_only=not last
         )
-        if last or measures.settled:
-            break
-        if hand_over is not None and hand_over(stepper.t, measures):
+        if last or measures.settled or (hand_over and hand_over(stepper.t, measures)):
             break
         reporting.report(stepper.t, _relative_half_width(measures))
     if (
