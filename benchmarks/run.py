@@ -135,9 +135,13 @@ SLOWEST_DESIGN_POINT = {"slowest design point (60 deg, 193 kN/m, 50 RPM, 90 deg)
             "K_b": 50e3 * (11133e3 / 50e3) ** 0.25})}
 #: side by side: the ensemble of the studies (docs/theory.md §5, "Ensembles of replicas") on
 #: two workers, every eligible point handed over (gain 0) against the single run, on the slowest
-#: design point (not eligible: its motion still grows) and on a noise-limited one
-ENSEMBLE_POINTS = {**SLOWEST_DESIGN_POINT, "noise-limited design point (45 deg, 50 kN/m, 50 RPM, "
-                   "0 deg)": Case("ast", {**DESIGN_POINT, "inclination": 0.0, "K_b": 50e3})}
+#: point of today's default design study (6000 s; never eligible: its motion still changes) and
+#: on a noise-limited one (handed over at 220 s)
+ENSEMBLE_POINTS = {
+    "slowest design point (60 deg, 1522.5 kN/m, 50 RPM, 90 deg)": Case(
+        "ast", {**DESIGN_POINT, "inclination": 90.0, "lead_angle": 60.0}),
+    "noise-limited design point (45 deg, 50 kN/m, 50 RPM, 0 deg)": Case(
+        "ast", {**DESIGN_POINT, "inclination": 0.0, "K_b": 50e3})}
 #: side by side: the fixed cost of a point (solve less its kernel time)
 FIXED_COST_CASES = {k: CASES[k] for k in ("benchmark headline", "AST headline")}
 KERNEL_CASES = {**CASES, "AST lead 10 deg, both discs (Delta 0.5, 90 deg)": Case(
