@@ -15,7 +15,7 @@ import json
 import math
 import numbers
 import time as wallclock
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -638,6 +638,7 @@ def solve(
     *,
     settings: SolverSettings | Mapping[str, Any] | None = None,
     options: Any = None,
+    hand_over: Callable[[float, Measures], bool] | None = None,
     **option_keywords: Any,
 ) -> SimulationResult:
     """Solve ``problem`` with the method called ``method`` and the solver ``settings``: the one
@@ -657,6 +658,9 @@ def solve(
         interval [s], allow_coarse_step, ...); None: the defaults.
     options
         The method's options object (`Method.options_class`); None: its defaults.
+    hand_over
+        ``hand_over(t, measures)`` after each unsettled check of an automatic stop: True ends
+        the run there, status ``unsettled`` (`drillstring.studies.ensemble`); it only reads.
     **option_keywords
         The method's option fields as keywords instead of ``options``; any other keyword is an
         `InputError` naming it and the closest valid one.
@@ -704,11 +708,12 @@ def solve(
         trajectory, measures = _analyse(
             model, buffer, stop.fixed, accuracy.interval_rtol, decision_only=not last
         )
-        if last or measures.settled:
+        if last or measures.settled or (hand_over and hand_over(stepper.t, measures)):
             break
         reporting.report(stepper.t, _relative_half_width(measures))
     if (
-        not stop.fixed
+        last
+        and not stop.fixed
         and not measures.settled
         and stepper.diverged_at is None
         and len(buffer.records) >= 4
@@ -793,4 +798,10 @@ def _check_size(model: Model, settings: SolverSettings, fixed_step: bool, longes
     return coarse_step
 
 
-SOLVE_ARGUMENTS = ("problem", "method", "settings", "options")  #: see `SIMULATE_ARGUMENTS`
+SOLVE_ARGUMENTS = (
+    "problem",
+    "method",
+    "settings",
+    "options",
+    "hand_over",
+)  #: see `SIMULATE_ARGUMENTS`
