@@ -355,3 +355,76 @@ def test_a_schedule_s_axial_table_is_the_problem_s_axial_set_point(tmp_path: Pat
             schedule=path,
             axial=AxialSchedule("weight_on_bit", (0.0,), (200e3,)),
         )
+
+
+# Tagging bottom and the drill line from the file ----------------------------------------------
+def test_the_file_s_tag_height_and_drill_line_reach_the_problem() -> None:
+    """``[schedule] tag_height`` becomes the problem's tag height (a different one given beside
+    it is refused); a block-speed table's ``line_stiffness`` / ``line_damping`` become the
+    drill line's k_line, c_line in SI."""
+    schedule = _parse(
+        """
+        [schedule]
+        tag_height = "2 mm"
+        [schedule.weight_on_bit]
+        points = [[0, 0], [2, "192 kN"]]
+        """
+    )
+    assert schedule.tag_height == pytest.approx(2e-3, rel=1e-12)
+    stop = ds.StoppingRule(duration=1.0)
+    assert ds.Problem("benchmark", schedule=schedule, stop=stop).tag_height == schedule.tag_height
+    with pytest.raises(InputError, match=r"tag_height is given twice: 0\.001 m and 0\.002 m"):
+        ds.Problem("benchmark", schedule=schedule, tag_height=1e-3, stop=stop)
+    lowered = _parse(
+        """
+        [schedule.block_speed]
+        start = "10 m/h"
+        line_stiffness = "20 MN/m"
+        line_damping = "5 kN s/m"
+        """
+    )
+    assert lowered.axial is not None
+    assert (lowered.axial.k_line, lowered.axial.c_line) == pytest.approx((2e7, 5e3), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[schedule]\ntag_height = -1", r"schedule\.tag_height = -1 is invalid"),
+        ("[schedule]\ntag_height = '500 m'", r"schedule\.tag_height = '500 m' is invalid"),
+        ("[schedule]\ntag_height = 'abc'", r"schedule\.tag_height = 'abc' is invalid"),
+        (
+            "[schedule.weight_on_bit]\nstart = 1e5\nline_stiffness = 1e7",
+            r"schedule\.weight_on_bit\.line_stiffness is invalid: the drill line is a part of a "
+            r"block_speed schedule only",
+        ),
+        (
+            "[schedule.block_speed]\nstart = 0.001\nline_stiffness = 0",
+            r"schedule\.block_speed\.line_stiffness = 0 is invalid",
+        ),
+    ],
+)
+def test_bad_tag_heights_and_drill_lines_are_refused(text: str, message: str) -> None:
+    with pytest.raises(InputError, match=message):
+        _parse(text)
+
+
+def test_the_command_line_tags_bottom_from_a_schedule_file(capsys, tmp_path) -> None:
+    """A schedule file that starts the benchmark 1 mm above the rock from rest and releases the
+    weight: the run tags bottom and drills (over its 60 s, the settled ROP of the steady run within
+    2 %), and --json (strict) names the tag height."""
+    path = tmp_path / "tag.toml"
+    path.write_text(
+        '[schedule]\ntag_height = "1 mm"\n[schedule.weight_on_bit]\n'
+        'points = [[0, 0], [2, "192 kN"]]\n'
+    )
+    code, out, err = run(
+        capsys, "simulate", "--schedule", str(path), "--model", "benchmark", "--from-rest",
+        "--duration", "60", "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    summary = strict_json(out)
+    assert summary["schedule"]["tag_height_m"] == pytest.approx(1e-3, rel=1e-12)
+    steady = ds.simulate("benchmark", W0=192e3)  # (stop when settled)
+    assert steady.status.value == "ok"
+    assert summary["rop_m_per_s"] == pytest.approx(steady.measures.rop, rel=0.02)

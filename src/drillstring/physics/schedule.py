@@ -45,6 +45,9 @@ class Schedule:
         The bit's measured depth at t = 0 [m], >= 0; None: a rig's string length, else 0.
     name
         A label (the file's ``[schedule] name``); "" for none.
+    tag_height
+        The bit's start above the rock [m], > 0, for a run that tags bottom
+        (`drillstring.simulation.problem.Problem` ``tag_height``); None: on bottom.
 
     Raises
     ------
@@ -57,6 +60,7 @@ class Schedule:
     formations: tuple[Formation, ...] = ()
     bit_depth: float | None = None
     name: str = ""
+    tag_height: float | None = None
 
     def __post_init__(self) -> None:
         for key, kind in (("speed", SpeedSchedule), ("axial", AxialSchedule)):
@@ -89,9 +93,15 @@ class Schedule:
             formations=self.formations or base.formations,
             bit_depth=self.bit_depth if self.bit_depth is not None else base.bit_depth,
             name=self.name or base.name,
+            tag_height=self.tag_height if self.tag_height is not None else base.tag_height,
         )
 
     @property
     def empty(self) -> bool:
         """True when it sets nothing (today's single operating point in one rock)."""
-        return self.speed is None and self.axial is None and not self.formations
+        return (
+            self.speed is None
+            and self.axial is None
+            and not self.formations
+            and self.tag_height is None
+        )

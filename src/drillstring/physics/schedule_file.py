@@ -51,8 +51,12 @@ VALUES: dict[str, tuple[str, Range, str]] = {
         "m/s",
     ),
 }
-SCHEDULE_KEYS = ("name", "bit_depth", *VALUES)
+SCHEDULE_KEYS = ("name", "bit_depth", "tag_height", *VALUES)
 TABLE_KEYS = ("start", "points", "changes")
+#: the drill line's keys of a [schedule.block_speed] table (`AxialSchedule` k_line, c_line)
+LINE_KEYS = {"line_stiffness": ("k_line", "stiffness"), "line_damping": ("c_line", "damping")}
+#: highest start above the rock of a run that tags bottom [m]
+MAX_TAG_HEIGHT = 100.0
 CHANGE_KEYS = ("at", "to", "rate", "ramp")
 #: the keys of a [[formation]] table
 LAYER_KEYS = ("name", "top", "thickness", *ROCK_KEYS, *LAW_KEYS)
@@ -209,11 +213,14 @@ def parse_schedule(document: dict[str, Any], origin: str = "schedule file") -> S
         speed = SpeedSchedule(tuple(t for t, _ in points), tuple(v for _, v in points))
     axial_schedule = None
     if axial:
-        points = _points(axial[0], entries[axial[0]])
+        table = dict(entries[axial[0]]) if isinstance(entries[axial[0]], dict) else {}
+        line = _line(axial[0], table)
+        points = _points(axial[0], table if table else entries[axial[0]])
         axial_schedule = AxialSchedule(
-            axial[0], tuple(t for t, _ in points), tuple(v for _, v in points)
+            axial[0], tuple(t for t, _ in points), tuple(v for _, v in points), **line
         )
     depth = entries.get("bit_depth")
+    height = entries.get("tag_height")
     return Schedule(
         speed=speed,
         axial=axial_schedule,
@@ -222,7 +229,37 @@ def parse_schedule(document: dict[str, Any], origin: str = "schedule file") -> S
         if depth is None
         else quantity("schedule", "bit_depth", depth, "length", strict=False, maximum=MAX_DEPTH),
         name=str(entries.get("name", "")),
+        tag_height=None
+        if height is None
+        else quantity(
+            "schedule",
+            "tag_height",
+            height,
+            "length",
+            maximum=MAX_TAG_HEIGHT,
+            why="the bit starts above the rock by a few metres at most",
+        ),
     )
+
+
+def _line(quantity_name: str, table: dict[str, Any]) -> dict[str, float]:
+    """The drill line's `AxialSchedule` keywords (k_line, c_line) of a [schedule.block_speed]
+    table's ``line_stiffness`` / ``line_damping``, taken out of ``table``; refused in the other
+    axial tables (their set-point is a force: no line)."""
+    where = f"schedule.{quantity_name}"
+    line: dict[str, float] = {}
+    for key, (keyword, kind) in LINE_KEYS.items():
+        if key not in table:
+            continue
+        if quantity_name != "block_speed":
+            raise InputError(
+                f"{where}.{key} is invalid: the drill line is a part of a block_speed schedule "
+                "only (a force set-point needs no line)"
+            )
+        line[keyword] = quantity(
+            where, key, table.pop(key), kind, strict=keyword == "k_line", maximum=1e12
+        )
+    return line
 
 
 def _layers(given: Any) -> tuple[Formation, ...]:

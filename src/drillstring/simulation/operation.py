@@ -167,7 +167,8 @@ def operation_of(
 def schedule_summary(schedule: Schedule) -> dict[str, Any]:
     """A JSON-ready dict of ``schedule`` (SI, a speed also in RPM): ``name``, ``speed``
     (times_s, rad_per_s, rpm), ``axial`` (quantity, times_s, values in SI), ``formations``
-    (each layer's given keys) and ``bit_depth_m``; None for a part it leaves out."""
+    (each layer's given keys), ``bit_depth_m`` and ``tag_height_m``; None for a part it leaves
+    out (a block speed's drill line: ``line_stiffness_N_per_m``, ``line_damping_N_s_per_m``)."""
     speed = schedule.speed
     axial = schedule.axial
     return {
@@ -185,10 +186,16 @@ def schedule_summary(schedule: Schedule) -> dict[str, Any]:
             "quantity": axial.quantity,
             "times_s": list(axial.times),
             "values": list(axial.values),
+            **(
+                {"line_stiffness_N_per_m": axial.k_line, "line_damping_N_s_per_m": axial.c_line}
+                if axial.quantity == "block_speed"
+                else {}
+            ),
         },
         "formations": [
             {k: v for k, v in asdict(layer).items() if v is not None and v != ""}
             for layer in schedule.formations
         ],
         "bit_depth_m": schedule.bit_depth,
+        "tag_height_m": schedule.tag_height,
     }

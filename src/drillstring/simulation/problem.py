@@ -224,6 +224,13 @@ class Problem:
                     "set-point in one place"
                 )
             object.__setattr__(self, "axial", schedule.axial)
+        if schedule is not None and schedule.tag_height is not None:
+            if self.tag_height is not None and self.tag_height != schedule.tag_height:
+                raise InputError(
+                    f"tag_height is given twice: {self.tag_height!r} m and "
+                    f"{schedule.tag_height!r} m in the schedule; give it in one place"
+                )
+            object.__setattr__(self, "tag_height", schedule.tag_height)
         if rig is not None:
             if self.params is not None:
                 raise InputError(
