@@ -94,6 +94,7 @@ def _results_table(results: list[Any]) -> Any:
     from rich.markup import escape
     from rich.table import Table
 
+    from drillstring.cli.operation import operation_rows
     from drillstring.cli.rig import DRIVE_ROWS, ROW_FACTORS, SIMULATE_ROWS
     from drillstring.paper.findings import PAPER_ROWS, format_value
     from drillstring.paper.statements import PAPER_HEADLINE
@@ -137,6 +138,12 @@ def _results_table(results: list[Any]) -> Any:
         table.add_row(*cells)
         if interval is not None:
             table.add_row(*spread)
+        if key == "super_period_s":  # the whole run's (docs/theory.md §5.1)
+            for row_label, values in operation_rows(summaries):
+                cells = [escape(row_label)]
+                for value, paper in zip(values, headline, strict=True):
+                    cells += [value] + ([""] if paper else [])
+                table.add_row(*cells)
         if key == "bit_speed_max_rpm":
             for drive_key in DRIVE_ROWS:
                 drive_label, drive_spec = SIMULATE_ROWS[drive_key]
@@ -313,11 +320,13 @@ def simulate(
         from drillstring.plotting.responses import save, time_response
 
         files.write_atomic(figure, lambda path: save(time_response(results), path))
+    from drillstring.cli.operation import phases_tables
+
     summaries = [result.summary() for result in results]
     text = (
         files.json_text(summaries if model == options.Model.both else summaries[0])
         if json_output
-        else rendered(_results_table(results))
+        else rendered(_results_table(results), *phases_tables(results))
     )
     interrupt.complete()
     typer.echo(text)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -18,6 +19,7 @@ from drillstring import interrupt
 from drillstring.physics.conditions import RPM
 from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.drive import motor_offset
+from drillstring.simulation.phases import Phase
 from drillstring.simulation.runner import SimulationResult
 
 #: colours per model, shared by every plot of the package
@@ -98,6 +100,60 @@ def draw_window(ax: Axes, start: float, end: float, colour: str | None, label: s
     )
 
 
+#: the phases of an operation (`drillstring.simulation.phases`) on the whole-run panels:
+#: alternate constant phases shaded grey, ramps hatched, formation changes as brown lines and
+#: the stalls as bars at zero speed on the bit-speed panel
+PHASE_SHADE: dict[str, Any] = {"facecolor": "0.5", "alpha": 0.12, "lw": 0}
+RAMP_SHADE: dict[str, Any] = {
+    "facecolor": "none",
+    "edgecolor": "0.55",
+    "hatch": "..",
+    "alpha": 0.5,
+    "lw": 0,
+}
+FORMATION_LINE: dict[str, Any] = {"color": "saddlebrown", "ls": "--", "lw": 1.1}
+STALL_BAR: dict[str, Any] = {"lw": 5, "solid_capstyle": "butt", "alpha": 0.8}
+
+
+def draw_phases(ax: Axes, phases: Sequence[Phase], named: bool) -> None:
+    """The ``phases`` on a whole-run panel: every other constant (or formation) phase shaded,
+    every ramp hatched, a dashed line at each formation change; ``named``: each phase's label
+    written at the top of the panel and the legend entries given."""
+    shaded = False
+    for k, phase in enumerate(phases):
+        if phase.kind == "ramp":
+            ax.axvspan(phase.t_start, phase.t_end, **RAMP_SHADE, label="ramp" if named else None)
+        elif k % 2:
+            ax.axvspan(phase.t_start, phase.t_end, **PHASE_SHADE)
+            shaded = True
+        if phase.kind == "formation" and phase.t_start > phases[0].t_start:
+            ax.axvline(phase.t_start, **FORMATION_LINE, label="formation change" if named else None)
+        if named and phase.kind != "ramp":
+            ax.text(
+                0.5 * (phase.t_start + phase.t_end),
+                0.97,
+                phase.label,
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="top",
+                fontsize=7,
+                color="0.25",
+                clip_on=True,
+            )
+    if named and shaded:
+        ax.axvspan(0, 0, **PHASE_SHADE, label="phases (every other shaded)")
+
+
+def draw_stalls(
+    ax: Axes, stalls: Sequence[tuple[float, float]], colour: str | None, label: str | None
+) -> None:
+    """The ``stalls`` (start, end) [s] as bars at zero on a bit-speed panel."""
+    for k, (start, end) in enumerate(stalls):
+        ax.plot(
+            [start, end], [0.0, 0.0], color=colour, **STALL_BAR, label=label if k == 0 else None
+        )
+
+
 #: the bit's channels: (trajectory attribute, scale, axis label)
 CHANNELS = (
     ("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
@@ -142,7 +198,10 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     (`draw_envelope`: the range of each short run of samples shaded, its mean as a line) with
     the averaging window shaded, the last few cycles (`zoom_span`) on the right, where single
     cycles show (time counted from the end of each run, so that runs of different length
-    overlay). The legend sits above the panels, outside the data.
+    overlay). The stalls of each run (`drillstring.simulation.phases`) are bars at zero on the
+    bit-speed panel and, for an operation of several phases, the whole-run panels shade its
+    phases and mark its formation changes (`draw_phases`). The legend sits above the panels,
+    outside the data.
 
     Parameters
     ----------
@@ -182,6 +241,20 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
                 draw_window(
                     axes[row, 0], m.t_start, m.t_end, colour, WINDOW_LABEL if row == 0 else None
                 )
+        stall_row = [name for name, _, _ in channels].index("bit_speed")
+        operation = result.operation
+        rule = operation.rules
+        draw_stalls(
+            axes[stall_row, 0],
+            operation.stalls,
+            colour,
+            f"{result.model.name}: stalls (bit < {rule.stall_speed / RPM:g} RPM for "
+            f"> {rule.stall_time:g} s)",
+        )
+    phases = [p.phase for p in results[0].operation.phases]
+    if len(phases) > 1:  # an operation: the phases of the first run (one schedule for all)
+        for row in range(len(channels)):
+            draw_phases(axes[row, 0], phases, named=row == 0)
     for row, (_, _, label) in enumerate(channels):
         axes[row, 0].set_ylabel(label)
         for ax in axes[row]:
@@ -190,7 +263,12 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     axes[-1, 1].set_xlabel("time before the end of each run, t − t_end [s]")
     axes[0, 0].set_title("whole run", loc="left", fontsize=10)
     axes[0, 1].set_title("last cycles", loc="left", fontsize=10)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles, labels = [], []  # the legend entries of every whole-run panel, each once
+    for ax in axes[:, 0]:
+        for handle, text in zip(*ax.get_legend_handles_labels(), strict=True):
+            if text not in labels:
+                handles.append(handle)
+                labels.append(text)
     wide = max(len(text) for text in labels) > LEGEND_COLUMN_CHARACTERS
     fig.legend(handles, labels, loc="outside upper left", fontsize=7.5, ncols=1 if wide else 2)
     return fig

@@ -126,7 +126,7 @@ class Trajectory(RecordViews):
         the second half of the run (at least MIN_CYCLES, a whole number of super-periods)."""
         omega0 = self.model.conditions.Omega0
         t = self.t
-        half_time = 0.5 * t[-1]
+        half_time = 0.5 * (t[0] + t[-1])  # (records of a phase start later than t = 0)
         tail = int(np.searchsorted(t, half_time, "left"))
         low, high = (
             self.extremes("bit_speed").range(tail, t.size) if t.size - tail > 1 else (0, math.inf)
@@ -155,7 +155,9 @@ class Trajectory(RecordViews):
         if tail < 2 or t.size - tail < 2:
             return False
         y = self.detrended_angle
-        mean = self.model.conditions.Omega0 + (y[-1] - y[tail]) / (t[-1] - t[tail])
+        # (the drive's speed at the end: Omega0 for the ideal drive, a schedule's after its
+        # last change when the records are a phase of it)
+        mean = self.model.top_drive.speed(float(t[-1])) + (y[-1] - y[tail]) / (t[-1] - t[tail])
         if not speed_range < STEADY_FRACTION * mean:
             return False
         low, high = self.extremes("bit_speed").range(0, tail)
@@ -186,7 +188,7 @@ class Trajectory(RecordViews):
     ) -> Measures:
         """Window of whole super-periods; interval from the spread of their averages."""
         whole = starts.size - 1
-        late = int(np.count_nonzero(starts[:-1] >= 0.5 * self.t[-1]))
+        late = int(np.count_nonzero(starts[:-1] >= 0.5 * (self.t[0] + self.t[-1])))
         wanted = max(MIN_CYCLES, late) if fixed_duration else MIN_CYCLES
         cycles = min(period * -(-wanted // period), period * (whole // period))
         window = values[-cycles:]

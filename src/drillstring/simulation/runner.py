@@ -17,6 +17,7 @@ import numbers
 import time as wallclock
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -44,6 +45,7 @@ from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.drive import drive_measures
 from drillstring.simulation.measures import Measures
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
+from drillstring.simulation.phases import OperationMeasures, operation_measures
 from drillstring.simulation.problem import CHUNK as CHUNK  # read by benchmarks/run.py
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
@@ -132,6 +134,13 @@ class SimulationResult:
     accuracy: Accuracy = field(default_factory=Accuracy)
     #: the built rig when the problem's model is a rig (its extras enter `summary`)
     rig: RigModel | None = None
+
+    @cached_property
+    def operation(self) -> OperationMeasures:
+        """The measures of the run's phases and of the whole run (`drillstring.simulation.
+        phases`: peak surface torque and weight on bit, stalls, settle times) with the default
+        rules; other rules or phases: `operation_measures`."""
+        return operation_measures(self.trajectory, self.dt)
 
     @property
     def window_counters(self) -> dict[str, int]:
@@ -222,6 +231,7 @@ class SimulationResult:
             "wall_time_s": self.wall_time,
         }
         values.update(drive_measures(self.model, self.trajectory, self.measures, self.dt))
+        values.update(self.operation.as_dict())  # docs/theory.md §5.1
         if self.rig is not None:  # docs/rigs.md: stick-slip along the string, the tool
             values.update(rig_extras(self.rig, self))
         return {
