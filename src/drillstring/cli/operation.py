@@ -16,12 +16,15 @@ def operation_rows(summaries: list[dict[str, Any]]) -> list[tuple[str, list[str]
     rules = summaries[0]["operation_rules"]
     stall = f"stalls (bit < {rules['stall_speed_rpm']:g} RPM for > {rules['stall_time_s']:g} s)"
     rows = (
-        ("peak surface torque [kN m]", "peak_surface_torque_kN_m", ".4g"),
-        ("peak weight on bit [kN]", "peak_wob_kN", ".4g"),
-        (stall, "stall_count", "d"),
-        ("stall time [s]", "stall_time_s", ".3g"),
+        ("peak surface torque [kN m]", "peak_surface_torque_N_m", ".4g", 1e-3),
+        ("peak weight on bit [kN]", "peak_wob_N", ".4g", 1e-3),
+        (stall, "stall_count", "d", 1),
+        ("stall time [s]", "stall_time_s", ".3g", 1.0),
     )
-    return [(label, [format_value(s[key], spec) for s in summaries]) for label, key, spec in rows]
+    return [
+        (label, [format_value(_scaled(s[key], factor), spec) for s in summaries])
+        for label, key, spec, factor in rows
+    ]
 
 
 def _interval(value: float | None, half: float | None, spec: str, scale: float = 1.0) -> str:

@@ -121,11 +121,13 @@ def schedule_phases(drive: Drive, duration: float) -> tuple[Phase, ...]:
         start, end = times[k], min(times[k + 1], duration)
         if start >= duration:
             break
+        if end <= start:  # a step of the speed (its time given twice)
+            continue
         low, high = speeds[k] / RPM, speeds[k + 1] / RPM
         constant = low == high
         label = f"{low:.4g} RPM" if constant else f"{low:.4g} → {high:.4g} RPM"
-        if constant and phases and phases[-1].kind == "constant" and speeds[k - 1] == speeds[k]:
-            phases[-1] = Phase(phases[-1].t_start, end, "constant", label)  # one hold
+        if constant and phases and phases[-1].label == label:  # the same hold continued
+            phases[-1] = Phase(phases[-1].t_start, end, "constant", label)
             continue
         phases.append(Phase(start, end, "constant" if constant else "ramp", label))
     return tuple(phases)
@@ -257,8 +259,8 @@ PHASE_MEASURES: dict[str, tuple[str, str, Callable[[Measures], Any]]] = {
 }
 #: the measures of the whole run: name -> (unit, long name)
 OPERATION_MEASURES: dict[str, tuple[str, str]] = {
-    "peak_surface_torque_kN_m": ("kN m", "largest surface torque over the run (at the records)"),
-    "peak_wob_kN": ("kN", "largest weight on bit W^c + W^f over the run (at the records)"),
+    "peak_surface_torque_N_m": ("N m", "largest surface torque over the run (at the records)"),
+    "peak_wob_N": ("N", "largest weight on bit W^c + W^f over the run (at the records)"),
     "stall_count": ("1", "stalls: the bit slower than stall_speed for longer than stall_time"),
     "stall_time_s": ("s", "total length of the stalls"),
 }
@@ -309,15 +311,21 @@ class OperationMeasures:
         """Total length of the stalls [s]."""
         return float(sum(end - start for start, end in self.stalls))
 
+    def values(self) -> dict[str, float]:
+        """The whole run's entries of `OPERATION_MEASURES` (SI)."""
+        return {
+            "peak_surface_torque_N_m": self.peak_surface_torque,
+            "peak_wob_N": self.peak_wob,
+            "stall_count": len(self.stalls),
+            "stall_time_s": self.stall_time,
+        }
+
     def as_dict(self) -> dict[str, Any]:
         """The whole run's entries (`OPERATION_MEASURES`), the stalls, the rules and the phases
         (`PhaseMeasures.as_dict`), JSON-ready."""
         return finite(
             {
-                "peak_surface_torque_kN_m": self.peak_surface_torque / 1e3,
-                "peak_wob_kN": self.peak_wob / 1e3,
-                "stall_count": len(self.stalls),
-                "stall_time_s": self.stall_time,
+                **self.values(),
                 "stalls_s": [list(s) for s in self.stalls],
                 "operation_rules": {
                     "stall_speed_rpm": self.rules.stall_speed / RPM,

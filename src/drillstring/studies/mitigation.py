@@ -19,6 +19,7 @@ import xarray as xr
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
+from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.rig_data import Rig
 from drillstring.simulation.problem import Problem
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
@@ -36,6 +37,8 @@ from drillstring.studies.mitigation_point import (
     DRIVE_INERTIA,
     MITIGATION_DURATION,
     MitigationSimulation,
+    relative_schedule,
+    scheduled_problem,
     strategy_drives,
 )
 from drillstring.studies.points import STRATEGIES, Point, point_problem
@@ -106,6 +109,7 @@ def mitigation_study(
     duration: float = MITIGATION_DURATION,
     drive_inertia: float = DRIVE_INERTIA,
     settings: SolverSettings | None = None,
+    schedule: SpeedSchedule | None = None,
 ) -> Study:
     """The mitigation study of ``rig`` (module docstring): every strategy at every point of the
     grid W0 x Omega0, each a run of exactly ``duration`` [s] from the perturbed steady state.
@@ -130,6 +134,12 @@ def mitigation_study(
         Top-drive inertia J_td of the controlled drives [kg m^2], in (0, 1e6] (default 2000).
     settings
         Solver settings of every point; None: the defaults.
+    schedule
+        The operation every strategy goes through: the top drive's speed set-point
+        (`SpeedSchedule`, rad/s), scaled at each point to start at its Omega0 (the schedule's
+        speeds relative to its first); None: a constant speed. The whole run's measures of the
+        operation (peak surface torque and weight on bit, stalls: docs/theory.md §5.1) are
+        stored beside the others either way.
 
     Returns
     -------
@@ -152,6 +162,7 @@ def mitigation_study(
         rig=rig,
         duration=duration,
         drives=strategy_drives(rig, drive_inertia),
+        speed_schedule=relative_schedule(schedule),
     )
     grid = Grid(
         (("strategy", names), ("W0", W0s), ("Omega0", Omega0s)),
@@ -186,13 +197,14 @@ def strategy_problem(
     W0, Omega0
         The operating point; None: the rig file's top drive.
     **study
-        ``duration`` [s], ``drive_inertia`` [kg m^2] and ``settings``, as for
+        ``duration`` [s], ``drive_inertia`` [kg m^2], ``settings`` and ``schedule``, as for
         `mitigation_study`.
 
     Returns
     -------
     Problem
-        The rig (its AST locked or free) on the strategy's top drive, for the study's duration.
+        The rig (its AST locked or free) on the strategy's top drive, for the study's duration;
+        with a ``schedule``, the built rig's model on it (`scheduled_problem`).
     """
     setup = _setup(rig)
     top = setup.top_drive()
@@ -206,7 +218,7 @@ def strategy_problem(
     (point,) = chosen.grids[0].points()
     function = chosen.function
     assert isinstance(function, MitigationSimulation), "the study's point function"
-    return point_problem(
+    problem = point_problem(
         chosen.canonical(point),
         chosen.params,
         function.max_duration,
@@ -215,6 +227,8 @@ def strategy_problem(
         drive=function.drive_of(point),
         duration=function.duration,
     )
+    schedule = function.schedule_of(chosen.canonical(point))
+    return problem if schedule is None else scheduled_problem(problem, schedule)[0]
 
 
 def mitigation(
@@ -268,6 +282,11 @@ class StrategySummary:
     torque_range: float  #: mean surface-torque range, max - min [N m]
     torque_peak: float  #: largest surface torque [N m]
     best: int  #: points where its severity is the lowest of the strategies' (ties to each)
+    #: over each whole run (docs/theory.md §5.1; nan in a dataset without them): the largest
+    #: surface torque [N m], the mean number of stalls and their mean total length [s]
+    run_torque_peak: float = math.nan
+    stalls: float = math.nan
+    stall_time: float = math.nan
 
 
 def surface_torque_range(dataset: xr.Dataset) -> xr.DataArray:
@@ -306,6 +325,14 @@ def strategy_summaries(dataset: xr.Dataset) -> list[StrategySummary]:
                 mean(torque.sel(one)),
                 largest(dataset["surface_torque_max_N_m"].sel(one).where(here)),
                 int((severity.sel(one) <= lowest).sum()),
+                *(
+                    reduce(dataset[key].sel(one).where(here)) if key in dataset else math.nan
+                    for key, reduce in (
+                        ("peak_surface_torque_N_m", largest),
+                        ("stall_count", mean),
+                        ("stall_time_s", mean),
+                    )
+                ),
             )
         )
     return found

@@ -8,13 +8,27 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass, replace
+from functools import partial
 from typing import Any, ClassVar
 
 from drillstring.errors import InputError, as_float, require
+from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed, TopDrive
+from drillstring.physics.drive import SpeedSchedule
+from drillstring.physics.string_model import RigModel
 from drillstring.physics.top_drive import rig_context
+from drillstring.simulation.phases import OPERATION_MEASURES
+from drillstring.simulation.problem import Problem
 from drillstring.simulation.rigs import RigSetup
-from drillstring.studies.points import Point, PointResult, RigSimulation, run_point
+from drillstring.simulation.runner import SimulationResult, solve
+from drillstring.studies.points import (
+    MEASURES,
+    RIG_POINT_MEASURES,
+    Point,
+    PointResult,
+    RigSimulation,
+    run_point,
+)
 
 #: top-drive inertia J_td of the controlled strategies [kg m^2]: a mid-size top drive's rotor
 #: and gearbox referred to the string
@@ -44,6 +58,51 @@ def strategy_drives(rig: RigSetup, J_td: float = DRIVE_INERTIA) -> tuple[tuple[s
     return (("ideal", None), ("stiff_pi", stiff), ("soft_speed", soft), ("impedance", impedance))
 
 
+def relative_schedule(schedule: SpeedSchedule | None) -> tuple[tuple[float, float], ...]:
+    """A speed schedule as (time [s], speed / its first speed) pairs, the operation's shape that
+    every point of a study follows from its own Omega0 (`scaled_schedule`); () for None."""
+    if schedule is None:
+        return ()
+    if not isinstance(schedule, SpeedSchedule):
+        raise InputError(
+            f"schedule = {schedule!r} is invalid: give a drillstring.physics.drive.SpeedSchedule"
+        )
+    first = schedule.speeds[0]
+    return tuple(
+        (float(t), float(w / first)) for t, w in zip(schedule.times, schedule.speeds, strict=True)
+    )
+
+
+def scaled_schedule(shape: tuple[tuple[float, float], ...], Omega0: float) -> SpeedSchedule:
+    """The `SpeedSchedule` of ``shape`` (`relative_schedule`) starting at ``Omega0`` [rad/s]."""
+    return SpeedSchedule(tuple(t for t, _ in shape), tuple(Omega0 * f for _, f in shape))
+
+
+def scheduled_problem(problem: Problem, schedule: SpeedSchedule) -> tuple[Problem, RigModel]:
+    """A rig's ``problem`` with its top drive's set-point following ``schedule``: the problem of
+    the built rig's model on it (docs/theory.md §4.5) and that built rig."""
+    built = problem.build_rig()
+    built = replace(built, model=replace(built.model, drive=schedule))
+    return Problem(built.model, perturbation=problem.perturbation, stop=problem.stop), built
+
+
+def solve_on_schedule(
+    problem: Problem, schedule: SpeedSchedule, settings: SolverSettings | None = None
+) -> SimulationResult:
+    """`solve` a rig's ``problem`` on ``schedule`` (`scheduled_problem`), the built rig kept on
+    the result (its measures along the string)."""
+    scheduled, built = scheduled_problem(problem, schedule)
+    result = solve(scheduled, settings=settings)
+    result.rig = built
+    return result
+
+
+def operation_values(result: SimulationResult) -> dict[str, float]:
+    """The whole run's measures of an operation (`OPERATION_MEASURES`: peak surface torque and
+    weight on bit, stalls)."""
+    return result.operation.values()
+
+
 def describe(drive: TopDrive | None) -> dict[str, Any] | None:
     """A drive as JSON-ready data: its control's name and constants (SI); None: the ideal."""
     return None if drive is None else {"control": drive.name, **asdict(drive)}
@@ -52,13 +111,21 @@ def describe(drive: TopDrive | None) -> dict[str, Any] | None:
 @dataclass(frozen=True)
 class MitigationSimulation(RigSimulation):
     """`RigSimulation` of a point on the top drive that the point names (``point.drive``, a
-    name of ``drives``), for exactly ``duration`` [s] of simulated time. The rig's own
-    ``[top_drive]`` control is dropped: each strategy's drive replaces it (the ideal one too)."""
+    name of ``drives``), for exactly ``duration`` [s] of simulated time, its set-point
+    following ``speed_schedule`` from the point's Omega0 (`relative_schedule`; () for a
+    constant speed). The rig's own ``[top_drive]`` control is dropped: each strategy's drive
+    replaces it (the ideal one too). Beside the rig's measures it stores the whole run's of an
+    operation (`OPERATION_MEASURES`: peak surface torque and weight on bit, stalls)."""
 
     duration: float = MITIGATION_DURATION
     drives: tuple[tuple[str, Any], ...] = ()  #: (name, drive or None for the ideal one)
+    #: (time [s], speed / first speed) of the set-point (`relative_schedule`); (): constant
+    speed_schedule: tuple[tuple[float, float], ...] = ()
 
     name: ClassVar[str] = "mitigation"
+    measures: ClassVar[dict[str, tuple[str, str]]] = (
+        MEASURES | RIG_POINT_MEASURES | OPERATION_MEASURES
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -73,6 +140,10 @@ class MitigationSimulation(RigSimulation):
             "must be a finite number > 0",
         )
         object.__setattr__(self, "duration", number)
+        shape = tuple((float(t), float(f)) for t, f in self.speed_schedule)
+        if shape:
+            scaled_schedule(shape, 1.0)  # (InputError for a bad table)
+        object.__setattr__(self, "speed_schedule", shape)
 
     def drive_of(self, point: Point) -> TopDrive | None:
         """The top drive that ``point`` names (None: the ideal one); `InputError` for a name
@@ -86,7 +157,15 @@ class MitigationSimulation(RigSimulation):
         drive: TopDrive | None = drives[point.drive]
         return drive
 
+    def schedule_of(self, point: Point) -> SpeedSchedule | None:
+        """The set-point schedule of ``point`` (None: constant at its Omega0)."""
+        if not self.speed_schedule:
+            return None
+        assert point.Omega0 is not None, "a mitigation point has its speed"
+        return scaled_schedule(self.speed_schedule, point.Omega0)
+
     def __call__(self, point: Point, params: Any) -> PointResult:
+        schedule = self.schedule_of(point)
         return run_point(
             point,
             params,
@@ -96,6 +175,8 @@ class MitigationSimulation(RigSimulation):
             self.rig,
             drive=self.drive_of(point),
             duration=self.duration,
+            solver=solve if schedule is None else partial(solve_on_schedule, schedule=schedule),
+            more_measures=operation_values,
         )
 
     def provenance(self) -> dict[str, Any]:
@@ -103,4 +184,5 @@ class MitigationSimulation(RigSimulation):
             **super().provenance(),
             "duration_s": self.duration,
             "drives": json.dumps({k: describe(v) for k, v in self.drives}, sort_keys=True),
+            "speed_schedule": json.dumps([list(row) for row in self.speed_schedule]),
         }

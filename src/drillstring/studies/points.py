@@ -8,6 +8,7 @@ import math
 import signal
 import time as wallclock
 import traceback
+from collections.abc import Callable
 from dataclasses import Field, asdict, dataclass, field, replace
 from typing import Any, ClassVar, Protocol
 
@@ -21,7 +22,7 @@ from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.simulation.drive import DRIVE_MEASURES, drive_measures
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
-from drillstring.simulation.runner import STATUSES, solve
+from drillstring.simulation.runner import STATUSES, SimulationResult, solve
 
 #: simulated time after which a study point that has not settled stops as "unsettled" [s]: that
 #: of a single run (`drillstring.simulation.problem.MAX_DURATION`)
@@ -246,11 +247,15 @@ def run_point(
     *,
     drive: TopDrive | None = None,
     duration: float | None = None,
+    solver: Callable[..., SimulationResult] = solve,
+    more_measures: Callable[[SimulationResult], dict[str, float]] | None = None,
 ) -> PointResult:
     """The study point function: simulate ``point`` (`point_problem`: with a ``rig``, the rig's
     model, ``params`` its lumped reduction, on the top ``drive``) until its limit cycle has
     settled (at most ``max_duration`` [s]; exactly ``duration`` [s] when given) and return its
-    measures and status (with a rig also `RIG_POINT_MEASURES`).
+    measures and status (with a rig also `RIG_POINT_MEASURES`, and those ``more_measures``
+    finds in the result when given); ``solver`` solves the problem (`solve`, or a point
+    function's variant taking the same arguments).
     It never raises for a failing point: W0 <= W_f gives status "no_drilling", an unexpected
     exception status "error". An interruption (see `interruption`) is no failure of the point:
     it raises `Interrupted`."""
@@ -265,7 +270,7 @@ def run_point(
         problem = point_problem(
             point, params, max_duration, perturbation, rig, drive=drive, duration=duration
         )
-        result = solve(problem, settings=settings)
+        result = solver(problem, settings=settings)
     except Exception as error:  # a failing point is data, never the end of a study
         stop = interruption(error)
         if stop is not None:
@@ -284,6 +289,8 @@ def run_point(
     if result.rig is not None:
         values.update(speed_ranges(result.rig, result.trajectory, m))
         values.update(drive_measures(result.model, result.trajectory, m, result.dt))
+    if more_measures is not None:
+        values.update(more_measures(result))
     return PointResult(result.status, values, result.counters.as_dict())
 
 
