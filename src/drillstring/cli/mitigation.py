@@ -4,6 +4,7 @@ studies (`drillstring.cli.study_runs`). Heavy modules are imported inside the co
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 import typer
@@ -127,10 +128,12 @@ def _strategy_table(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
         f"({dataset.attrs['duration_s']:g} s each)",
         box=box.SIMPLE_HEAD,
     )
-    for column in ("strategy", "ok", "ROP", "η", "SSI", "max", "ΔT", "T max", "best"):
+    summaries = strategy_summaries(dataset)
+    operation = any(math.isfinite(s.stalls) for s in summaries)  # (stored by newer studies)
+    columns = ("strategy", "ok", "ROP", "η", "SSI", "max", "ΔT", "T max", "best")
+    for column in columns + (("T run", "stalls", "stalled") if operation else ()):
         first = column == "strategy"
         table.add_column(column, justify="left" if first else "right", no_wrap=first)
-    summaries = strategy_summaries(dataset)
     for s in summaries:
         table.add_row(
             s.strategy,
@@ -142,11 +145,22 @@ def _strategy_table(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
             f"{s.torque_range / 1e3:.2f}",
             f"{s.torque_peak / 1e3:.1f}",
             f"{s.best}",
+            *(
+                (f"{s.run_torque_peak / 1e3:.1f}", f"{s.stalls:.2f}", f"{s.stall_time:.3g}")
+                if operation
+                else ()
+            ),
         )
     legend = (
         "ROP [m/h]; SSI: stick-slip severity (ω_max − ω_min) / (2 ω_mean) of the bit speed, "
         "its mean and max; ΔT: the surface torque's range (max − min) [kN m], T max its peak "
-        "[kN m]; best: points where the strategy's SSI is the lowest; "
+        "[kN m] (over the averaging window); best: points where the strategy's SSI is the lowest; "
+        + (
+            "T run: the surface torque's peak over the whole run [kN m], stalls: the mean number "
+            "of stalls per point (docs/theory.md §5.1), stalled: their mean total length [s]; "
+            if operation
+            else ""
+        )
         + "; ".join(f"{s.strategy}: {STRATEGY_LABELS[s.strategy]}" for s in summaries)
     )
     fields = {
@@ -162,6 +176,9 @@ def _strategy_table(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
                 "surface_torque_range_kN_m": s.torque_range / 1e3,
                 "surface_torque_peak_kN_m": s.torque_peak / 1e3,
                 "lowest_severity_points": s.best,
+                "surface_torque_run_peak_kN_m": s.run_torque_peak / 1e3,
+                "stall_count_mean": s.stalls,
+                "stall_time_mean_s": s.stall_time,
             }
             for s in summaries
         ]
