@@ -6,12 +6,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
-from cli_support import run, strict_json
 
 import drillstring as ds
+from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM
 from drillstring.physics.drive import SpeedSchedule
@@ -80,11 +81,11 @@ def test_a_drifting_speed_does_not_settle_and_a_short_record_is_too_short() -> N
 def test_phases_and_rules_refuse_bad_values_naming_them() -> None:
     with pytest.raises(InputError, match="kind = 'hold'"):
         Phase(0.0, 1.0, "hold")
-    with pytest.raises(InputError, match="t_end = 1.0 s is invalid"):
+    with pytest.raises(InputError, match=re.escape("t_end = 1.0 s is invalid")):
         Phase(2.0, 1.0)
-    with pytest.raises(InputError, match="stall_speed = -1.0 rad/s"):
+    with pytest.raises(InputError, match=re.escape("stall_speed = -1.0 rad/s")):
         OperationRules(stall_speed=-1.0)
-    with pytest.raises(InputError, match="settle_rtol = 1.5"):
+    with pytest.raises(InputError, match=re.escape("settle_rtol = 1.5")):
         OperationRules(settle_rtol=1.5)
     with pytest.raises(InputError, match=r"phases = \[\]"):
         as_phases([])
@@ -107,3 +108,166 @@ def test_a_speed_schedule_is_cut_into_its_constant_and_ramp_segments() -> None:
     assert schedule_phases(ds.build_model("benchmark").top_drive, 7.0) == (
         Phase(0.0, 7.0, "constant", "constant speed"),
     )
+
+
+# ------------------------------------------------------------------------------------------
+# A speed step on the benchmark model with the ideal drive
+
+W80, W100, W120 = 80 * RPM, 100 * RPM, 120 * RPM
+STEP_AT = 40.0  #: the first ramp [s] (0.5 s long, to 100 RPM for 2 s, then to 120 RPM)
+DURATION = 200.0
+
+
+@pytest.fixture(scope="module")
+def speed_step() -> ds.SimulationResult:
+    """80 RPM, then 0.5 s ramps to 100 RPM (held 2 s) and 120 RPM (held to the end)."""
+    schedule = SpeedSchedule(
+        (0.0, STEP_AT, STEP_AT + 0.5, STEP_AT + 2.5, STEP_AT + 3.0), (W80, W80, W100, W100, W120)
+    )
+    model = dataclasses.replace(ds.build_model("benchmark"), drive=schedule)
+    return ds.solve(ds.Problem(model, stop=ds.StoppingRule(duration=DURATION)))
+
+
+def test_the_step_is_cut_into_its_phases(speed_step: ds.SimulationResult) -> None:
+    phases = [p.phase for p in speed_step.operation.phases]
+    assert [(p.t_start, p.t_end, p.kind) for p in phases] == [
+        (0.0, STEP_AT, "constant"),
+        (STEP_AT, STEP_AT + 0.5, "ramp"),
+        (STEP_AT + 0.5, STEP_AT + 2.5, "constant"),
+        (STEP_AT + 2.5, STEP_AT + 3.0, "ramp"),
+        (STEP_AT + 3.0, DURATION, "constant"),
+    ]
+
+
+def test_after_a_speed_step_rop_and_efficiency_agree_with_a_fixed_speed_run(
+    speed_step: ds.SimulationResult,
+) -> None:
+    """The phase at 120 RPM settles after the step and its averages lie within the 95 %
+    interval of a run at a constant 120 RPM (stopped once settled)."""
+    fixed = ds.simulate("benchmark", Omega0=W120)
+    after = speed_step.operation.phases[-1]
+    assert fixed.ok and after.settle_time is not None and after.reason is None
+    m, f = after.measures, fixed.measures
+    assert math.isfinite(f.rop_ci) and math.isfinite(f.efficiency_ci)
+    assert abs(m.rop - f.rop) <= f.rop_ci
+    assert abs(m.efficiency - f.efficiency) <= f.efficiency_ci
+    assert m.t_start >= after.phase.t_start + after.settle_time  # averaged once settled
+
+
+def test_a_phase_too_short_to_settle_and_a_ramp_say_so(speed_step: ds.SimulationResult) -> None:
+    ramp, short = speed_step.operation.phases[1:3]
+    for phase, reason in ((ramp, RAMP), (short, TOO_SHORT)):
+        entry = phase.as_dict()
+        assert entry["reason"] == reason and entry["settled"] is False
+        assert entry["settle_time_s"] is None and entry["rop_ci_m_per_s"] is None
+        assert entry["window_s"] == pytest.approx(
+            [phase.phase.t_start, phase.phase.t_end], abs=5e-3
+        )
+        assert entry["rop_m_per_s"] > 0  # the averages over the whole phase
+
+
+def test_the_operation_is_in_strict_json_and_in_the_tables(
+    speed_step: ds.SimulationResult, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from rich.console import Console
+
+    from drillstring.cli import files
+    from drillstring.cli.operation import phases_tables
+    from drillstring.cli.simulate import _results_table
+
+    summary = strict_json(files.json_text(speed_step.summary()))
+    assert len(summary["phases"]) == 5 and summary["phases"][2]["rop_ci_m_per_s"] is None
+    peak = max(p["surface_torque_max_N_m"] for p in summary["phases"])
+    assert summary["peak_surface_torque_N_m"] >= peak > 0
+    assert summary["stall_count"] == len(summary["stalls_s"])
+    assert summary["stall_time_s"] == pytest.approx(sum(b - a for a, b in summary["stalls_s"]))
+    console = Console(record=True, width=200)
+    console.print(_results_table([speed_step]), *phases_tables([speed_step]))
+    text = console.export_text()
+    assert "peak surface torque [kN m]" in text and "stalls (bit < 1 RPM for > 1 s)" in text
+    assert TOO_SHORT in text and "80 → 100 RPM (ramp)" in text
+    # the command line's --json, strictly parsed
+    code, out, _ = run(capsys, "simulate", "--model", "benchmark", "--duration", "20", "--json")
+    plain = strict_json(out)
+    assert code == 0 and len(plain["phases"]) == 1 and plain["phases"][0]["kind"] == "constant"
+    assert isinstance(plain["stall_count"], int) and plain["peak_wob_N"] > 0
+
+
+def test_custom_rules_change_the_stalls_of_the_same_records(
+    speed_step: ds.SimulationResult,
+) -> None:
+    """The stalls of the stick-slip at 80 RPM: a longer minimum time finds fewer of them, a
+    lower threshold shorter ones; the defaults are those of result.operation."""
+    tr, dt = speed_step.trajectory, speed_step.dt
+    default = operation_measures(tr, dt)
+    assert default.stalls == speed_step.operation.stalls
+    longer = operation_measures(tr, dt, rules=OperationRules(stall_time=2.0))
+    assert len(longer.stalls) <= len(default.stalls)
+    assert all(b - a > 2.0 for a, b in longer.stalls)
+    lower = operation_measures(tr, dt, rules=OperationRules(stall_speed=0.1 * RPM))
+    assert lower.stall_time <= default.stall_time
+
+
+def test_the_figures_draw_the_phases_stalls_and_measures(speed_step: ds.SimulationResult) -> None:
+    """The time response: one bar at zero speed per stall on the bit-speed panel and the ramps
+    hatched on every whole-run panel; the measures figure: one point per phase on each panel,
+    with a vertical interval bar where the phase has one."""
+    from matplotlib.patches import Polygon, Rectangle
+
+    from drillstring.plotting.phases import PANELS, phase_measures
+    from drillstring.plotting.responses import STALL_BAR, plt, time_response
+
+    operation = speed_step.operation
+    fig = time_response([speed_step])
+    speed_panel = fig.axes[2]  # (rows of two panels: the bit speed is the second row)
+    assert "bit speed" in speed_panel.get_ylabel()
+    bars = [line for line in speed_panel.lines if line.get_linewidth() == STALL_BAR["lw"]]
+    assert len(bars) == len(operation.stalls) > 0
+    for line, (start, end) in zip(bars, operation.stalls, strict=True):
+        assert list(line.get_xdata()) == [start, end] and list(line.get_ydata()) == [0.0, 0.0]
+    for ax in fig.axes[::2]:
+        hatched = [p for p in ax.patches if isinstance(p, Polygon | Rectangle) and p.get_hatch()]
+        assert len(hatched) >= 2  # the two ramps (and the averaging window)
+    plt.close(fig)
+    fig = phase_measures([speed_step])
+    assert len(fig.axes) == len(PANELS)
+    rop = fig.axes[0]
+    assert len(rop.containers) == len(operation.phases)
+    with_interval = [c for c in rop.containers if c.has_yerr]
+    assert len(with_interval) == sum(p.reason is None for p in operation.phases)
+    plt.close(fig)
+    with pytest.raises(InputError, match="axis = 'width'"):
+        phase_measures([speed_step], axis="width")
+
+
+# ------------------------------------------------------------------------------------------
+# The mitigation study over an operation (docs/studies.md)
+
+
+def test_mitigation_strategies_go_through_the_same_speed_schedule(tmp_path) -> None:
+    """Every strategy follows the schedule scaled to its point's Omega0: a point is the run of
+    its `strategy_problem` (peak torque and stalls to the last digit), its set-point is the
+    schedule's, and the summaries carry the operation's measures."""
+    from drillstring import studies
+    from drillstring.simulation.rigs import as_rig_setup
+
+    rig = as_rig_setup("paper_equivalent")
+    shape = SpeedSchedule((0.0, 10.0, 11.0), (W80, W80, W120))
+    options = dict(strategies=("ideal", "soft_speed"), duration=25.0, schedule=shape)
+    dataset = studies.mitigation(
+        rig, W0=(192e3,), Omega0=(W80, W100), store=tmp_path / "s.sqlite", jobs=1, **options
+    )
+    for strategy in ("ideal", "soft_speed"):
+        problem = studies.strategy_problem(rig, strategy, 192e3, W100, **options)
+        drive = problem.build().top_drive
+        assert drive.speeds == pytest.approx((W100, W100, 1.5 * W100), rel=1e-15)  # scaled
+        run = ds.solve(problem).operation
+        point = dataset.sel(strategy=strategy, W0=192e3, Omega0=W100)
+        assert float(point["peak_surface_torque_N_m"]) == run.peak_surface_torque, strategy
+        assert float(point["stall_count"]) == len(run.stalls), strategy
+        assert float(point["stall_time_s"]) == run.stall_time, strategy
+    summaries = studies.strategy_summaries(dataset)
+    assert all(math.isfinite(s.stalls) and s.run_torque_peak >= s.torque_peak for s in summaries)
+    assert "speed_schedule" in dataset.attrs
+    with pytest.raises(InputError, match="schedule = 'fast' is invalid"):
+        studies.mitigation_study(rig, schedule="fast")

@@ -173,6 +173,10 @@ SIMULATE_ROWS: dict[str, tuple[str, str | None]] = {
     "surface_torque_max_N_m": ("surface torque max [kN m]", ".2f"),
     "top_drive_speed_min_rpm": ("top-drive speed min [RPM]", ".1f"),
     "top_drive_speed_max_rpm": ("top-drive speed max [RPM]", ".1f"),
+    "peak_surface_torque_N_m": ("peak surface torque, whole run [kN m]", ".4g"),
+    "peak_wob_N": ("peak WOB, whole run [kN]", ".4g"),
+    "stall_count": ("stalls (docs/theory.md §5.1)", "g"),
+    "stall_time_s": ("stall time [s]", ".3g"),
     "tool_stroke_rate_rms_m_per_s": ("AST stroke rate rms [mm/s]", ".4g"),
     "tool_twist_rate_rms_rad_per_s": ("AST twist rate rms [RPM]", ".4g"),
     "ast_position_m": ("AST position [m above bit]", ".5g"),
@@ -197,6 +201,8 @@ ROW_FACTORS = {
     "surface_torque_mean_N_m": 1e-3,
     "surface_torque_min_N_m": 1e-3,
     "surface_torque_max_N_m": 1e-3,
+    "peak_surface_torque_N_m": 1e-3,
+    "peak_wob_N": 1e-3,
 }
 #: the top drive's rows (`drillstring.simulation.drive.DRIVE_MEASURES`), in the tables of a rig
 #: run and of a lumped one (`drillstring.cli.simulate`)

@@ -41,7 +41,7 @@ from drillstring.physics.models import Model
 from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.cycles import cycle_starts
-from drillstring.simulation.drive import drive_measures, motor_offset
+from drillstring.simulation.drive import DRIVE_MEASURES, drive_measures, motor_offset
 from drillstring.simulation.measures import Measures
 from drillstring.simulation.statistics import MIN_INTERVAL_SAMPLES
 
@@ -361,7 +361,11 @@ def phase_measures(
     inside = _records(trajectory, phase.t_start, phase.t_end)
     t, speed = trajectory.t[inside], trajectory.bit_speed[inside]
     settle = None
-    if phase.kind != "ramp" and t.size >= 4:
+    if t.size < 2:  # (a phase between two records)
+        return PhaseMeasures(
+            phase, Measures.invalid(), dict.fromkeys(DRIVE_MEASURES, math.nan), None, TOO_SHORT
+        )
+    if phase.kind != "ramp":
         window = envelope_window(trajectory, phase.t_start, phase.t_end)
         settle = settle_time(t, speed, window, rules.settle_rtol)
     if settle is None:
@@ -393,7 +397,10 @@ def operation_measures(
     model = trajectory.model
     t = trajectory.t
     end = float(t[-1])
-    chosen = phases if phases is not None else schedule_phases(model.top_drive, end)
+    if end <= t[0]:  # (no time at all: a run that diverged at once)
+        chosen: Sequence[Phase] = ()
+    else:
+        chosen = phases if phases is not None else schedule_phases(model.top_drive, end)
     kept = [Phase(p.t_start, min(p.t_end, end), p.kind, p.label) for p in chosen if p.t_start < end]
     offset = motor_offset(model, trajectory, dt)
     torque = drive_series(model, t, trajectory.q, trajectory.u, offset)["surface_torque"]
