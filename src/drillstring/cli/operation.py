@@ -12,7 +12,8 @@ from drillstring.paper.findings import format_value
 
 def operation_rows(summaries: list[dict[str, Any]]) -> list[tuple[str, list[str]]]:
     """(label, one cell per run) of the whole run's measures: peak surface torque and weight on
-    bit, the stalls (their rule in the label) and their total length."""
+    bit, the stalls (their rule in the label), their total length and the time the first phase
+    took to settle after the start (the others': `phases_tables`)."""
     rules = summaries[0]["operation_rules"]
     stall = f"stalls (bit < {rules['stall_speed_rpm']:g} RPM for > {rules['stall_time_s']:g} s)"
     rows = (
@@ -21,10 +22,11 @@ def operation_rows(summaries: list[dict[str, Any]]) -> list[tuple[str, list[str]
         (stall, "stall_count", "d", 1),
         ("stall time [s]", "stall_time_s", ".3g", 1.0),
     )
+    settle = [s["phases"][0]["settle_time_s"] if s["phases"] else None for s in summaries]
     return [
         (label, [format_value(_scaled(s[key], factor), spec) for s in summaries])
         for label, key, spec, factor in rows
-    ]
+    ] + [("settle time after the start [s]", [format_value(v, ".3g") for v in settle])]
 
 
 def _interval(value: float | None, half: float | None, spec: str, scale: float = 1.0) -> str:

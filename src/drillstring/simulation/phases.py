@@ -321,12 +321,16 @@ class OperationMeasures:
         }
 
     def as_dict(self) -> dict[str, Any]:
-        """The whole run's entries (`OPERATION_MEASURES`), the stalls, the rules and the phases
-        (`PhaseMeasures.as_dict`), JSON-ready."""
+        """The whole run's entries (`OPERATION_MEASURES`), the stalls, the settle time after
+        each change ([start of the phase, settle time or None] of each phase but the ramps),
+        the rules and the phases (`PhaseMeasures.as_dict`), JSON-ready."""
         return finite(
             {
                 **self.values(),
                 "stalls_s": [list(s) for s in self.stalls],
+                "settle_times_s": [
+                    [p.phase.t_start, p.settle_time] for p in self.phases if p.phase.kind != "ramp"
+                ],
                 "operation_rules": {
                     "stall_speed_rpm": self.rules.stall_speed / RPM,
                     "stall_time_s": self.rules.stall_time,
