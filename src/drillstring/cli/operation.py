@@ -58,8 +58,17 @@ def phases_tables(results: list[Any]) -> list[Any]:
             f"within {100 * rules.settle_rtol:g} % of its band)",
             box=box.SIMPLE_HEAD,
         )
-        for column in ("phase", "t [s]", "settle [s]", "ROP [m/h]", "η", "stick", "SSI", "T_s max"):
-            table.add_column(column, justify="left" if column == "phase" else "right")
+        for column in (
+            "phase",
+            "t [s]",
+            "settle [s]",
+            "ROP [m/h]",
+            "η",
+            "stick",
+            "SSI",
+            "T_s max [kN m]",
+        ):
+            table.add_column(escape(column), justify="left" if column == "phase" else "right")
         table.add_column("note", overflow="fold")
         for p in phases:
             table.add_row(

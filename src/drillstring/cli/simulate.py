@@ -30,6 +30,7 @@ def _is_headline(result: Any, paper_parameters: Any) -> bool:
         and abs(c.rpm - HEADLINE_OMEGA0 / RPM) < 1e-9
         and c.inclination == 0
         and result.model.params == paper_parameters
+        and result.model.top_drive.name == "ideal"  # (not a schedule of the speed)
     )
 
 

@@ -20,7 +20,7 @@ PANELS = (
     ("efficiency η", "efficiency", "efficiency_ci", 1.0),
     ("stick fraction", "stick_fraction", None, 1.0),
     ("stick-slip severity", "stick_slip_severity", None, 1.0),
-    ("settle time after the phase's start [s]", "settle_time", None, 1.0),
+    ("settle time [s]", "settle_time", None, 1.0),
 )
 #: the x axes of `phase_measures`
 AXES = {"time": "time t [s]", "depth": "bit depth drilled U_b − U_b(0) [m]"}
