@@ -5,6 +5,7 @@ a speed step against fixed-speed runs, and the strict JSON of the command line."
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 import re
 
@@ -14,7 +15,7 @@ import pytest
 import drillstring as ds
 from cli_support import run, strict_json
 from drillstring.errors import InputError
-from drillstring.physics.conditions import RPM
+from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.drive import SpeedSchedule
 from drillstring.simulation.phases import (
     RAMP,
@@ -113,38 +114,56 @@ def test_a_speed_schedule_is_cut_into_its_constant_and_ramp_segments() -> None:
 # ------------------------------------------------------------------------------------------
 # A speed step on the benchmark model with the ideal drive
 
-W80, W100, W120 = 80 * RPM, 100 * RPM, 120 * RPM
-STEP_AT = 40.0  #: the first ramp [s] (0.5 s long, to 100 RPM for 2 s, then to 120 RPM)
-DURATION = 200.0
+W80, W70, W60 = 80 * RPM, 70 * RPM, 60 * RPM
+STEP_AT = 40.0  #: the first ramp [s] (0.5 s long, to 70 RPM for 2 s, then to 60 RPM)
+#: long enough that the error of the phase's own averages is small beside the interval of the
+#: fixed-speed run (which stops once settled, after 290 s)
+DURATION = 600.0
 
 
 @pytest.fixture(scope="module")
 def speed_step() -> ds.SimulationResult:
-    """80 RPM, then 0.5 s ramps to 100 RPM (held 2 s) and 120 RPM (held to the end)."""
+    """80 RPM, then 0.5 s ramps to 70 RPM (held 2 s) and 60 RPM (held to the end)."""
     schedule = SpeedSchedule(
-        (0.0, STEP_AT, STEP_AT + 0.5, STEP_AT + 2.5, STEP_AT + 3.0), (W80, W80, W100, W100, W120)
+        (0.0, STEP_AT, STEP_AT + 0.5, STEP_AT + 2.5, STEP_AT + 3.0), (W80, W80, W70, W70, W60)
     )
     model = dataclasses.replace(ds.build_model("benchmark"), drive=schedule)
     return ds.solve(ds.Problem(model, stop=ds.StoppingRule(duration=DURATION)))
 
 
+@pytest.fixture(scope="module")
+def slowed() -> ds.SimulationResult:
+    """60 RPM for 30 s, then down to 4 RPM within 1 s: the bit sticks for longer than a second
+    each cycle (its sticks at 60 RPM last less than 0.5 s)."""
+    schedule = SpeedSchedule((0.0, 30.0, 31.0), (W60, W60, 4 * RPM))
+    model = dataclasses.replace(ds.build_model("benchmark", Scenario(Omega0=W60)), drive=schedule)
+    return ds.solve(ds.Problem(model, stop=ds.StoppingRule(duration=90.0)))
+
+
 def test_the_step_is_cut_into_its_phases(speed_step: ds.SimulationResult) -> None:
+    """The schedule's segments, the last one cut at the last record (within one record
+    interval of the end of the run)."""
     phases = [p.phase for p in speed_step.operation.phases]
-    assert [(p.t_start, p.t_end, p.kind) for p in phases] == [
+    assert [(p.t_start, p.t_end, p.kind) for p in phases[:-1]] == [
         (0.0, STEP_AT, "constant"),
         (STEP_AT, STEP_AT + 0.5, "ramp"),
         (STEP_AT + 0.5, STEP_AT + 2.5, "constant"),
         (STEP_AT + 2.5, STEP_AT + 3.0, "ramp"),
-        (STEP_AT + 3.0, DURATION, "constant"),
     ]
+    last = phases[-1]
+    assert (last.t_start, last.kind, last.label) == (STEP_AT + 3.0, "constant", "60 RPM")
+    assert last.t_end == speed_step.trajectory.t[-1]
+    assert abs(last.t_end - DURATION) <= speed_step.settings.record_interval
 
 
 def test_after_a_speed_step_rop_and_efficiency_agree_with_a_fixed_speed_run(
     speed_step: ds.SimulationResult,
 ) -> None:
-    """The phase at 120 RPM settles after the step and its averages lie within the 95 %
-    interval of a run at a constant 120 RPM (stopped once settled)."""
-    fixed = ds.simulate("benchmark", Omega0=W120)
+    """The phase at 60 RPM settles after the step and its averages lie within the 95 %
+    interval of a run at a constant 60 RPM (stopped once settled); the phase before the step
+    (40 s at 80 RPM, its oscillation still growing out of the initial perturbation) has not
+    settled."""
+    fixed = ds.simulate("benchmark", Omega0=W60)
     after = speed_step.operation.phases[-1]
     assert fixed.ok and after.settle_time is not None and after.reason is None
     m, f = after.measures, fixed.measures
@@ -152,6 +171,9 @@ def test_after_a_speed_step_rop_and_efficiency_agree_with_a_fixed_speed_run(
     assert abs(m.rop - f.rop) <= f.rop_ci
     assert abs(m.efficiency - f.efficiency) <= f.efficiency_ci
     assert m.t_start >= after.phase.t_start + after.settle_time  # averaged once settled
+    assert m.motion == f.motion == "irregular"
+    first = speed_step.operation.phases[0]
+    assert first.settle_time is None and first.reason == TOO_SHORT
 
 
 def test_a_phase_too_short_to_settle_and_a_ramp_say_so(speed_step: ds.SimulationResult) -> None:
@@ -181,11 +203,11 @@ def test_the_operation_is_in_strict_json_and_in_the_tables(
     assert summary["peak_surface_torque_N_m"] >= peak > 0
     assert summary["stall_count"] == len(summary["stalls_s"])
     assert summary["stall_time_s"] == pytest.approx(sum(b - a for a, b in summary["stalls_s"]))
-    console = Console(record=True, width=200)
+    console = Console(record=True, width=200, file=io.StringIO())
     console.print(_results_table([speed_step]), *phases_tables([speed_step]))
     text = console.export_text()
     assert "peak surface torque [kN m]" in text and "stalls (bit < 1 RPM for > 1 s)" in text
-    assert TOO_SHORT in text and "80 → 100 RPM (ramp)" in text
+    assert TOO_SHORT in text and "80 → 70 RPM (ramp)" in text
     # the command line's --json, strictly parsed
     code, out, _ = run(capsys, "simulate", "--model", "benchmark", "--duration", "20", "--json")
     plain = strict_json(out)
@@ -193,22 +215,29 @@ def test_the_operation_is_in_strict_json_and_in_the_tables(
     assert isinstance(plain["stall_count"], int) and plain["peak_wob_N"] > 0
 
 
-def test_custom_rules_change_the_stalls_of_the_same_records(
-    speed_step: ds.SimulationResult,
+def test_a_slow_phase_stalls_and_custom_rules_change_the_stalls(
+    slowed: ds.SimulationResult,
 ) -> None:
-    """The stalls of the stick-slip at 80 RPM: a longer minimum time finds fewer of them, a
-    lower threshold shorter ones; the defaults are those of result.operation."""
-    tr, dt = speed_step.trajectory, speed_step.dt
-    default = operation_measures(tr, dt)
-    assert default.stalls == speed_step.operation.stalls
-    longer = operation_measures(tr, dt, rules=OperationRules(stall_time=2.0))
-    assert len(longer.stalls) <= len(default.stalls)
-    assert all(b - a > 2.0 for a, b in longer.stalls)
+    """Every stall of the slowed run starts after its 60 RPM phase (in the ramp down or at
+    4 RPM) and lasts longer than a second; a longer minimum time finds fewer of the same
+    records' stalls, a lower threshold shorter ones, a shorter minimum more of them."""
+    operation = slowed.operation
+    fast = operation.phases[0].phase
+    assert len(operation.stalls) >= 10
+    assert all(fast.t_end <= a and b - a > 1.0 for a, b in operation.stalls)
+    tr, dt = slowed.trajectory, slowed.dt
+    assert operation_measures(tr, dt).stalls == operation.stalls  # the default rules
+    longer = operation_measures(tr, dt, rules=OperationRules(stall_time=1.5)).stalls
+    assert 0 < len(longer) < len(operation.stalls) and all(b - a > 1.5 for a, b in longer)
     lower = operation_measures(tr, dt, rules=OperationRules(stall_speed=0.1 * RPM))
-    assert lower.stall_time <= default.stall_time
+    assert lower.stall_time < operation.stall_time
+    short = operation_measures(tr, dt, rules=OperationRules(stall_time=0.5)).stalls
+    assert len(short) > len(operation.stalls)  # (the sticks of 0.5-1 s at 4 RPM too)
 
 
-def test_the_figures_draw_the_phases_stalls_and_measures(speed_step: ds.SimulationResult) -> None:
+def test_the_figures_draw_the_phases_stalls_and_measures(
+    speed_step: ds.SimulationResult, slowed: ds.SimulationResult
+) -> None:
     """The time response: one bar at zero speed per stall on the bit-speed panel and the ramps
     hatched on every whole-run panel; the measures figure: one point per phase on each panel,
     with a vertical interval bar where the phase has one."""
@@ -217,18 +246,21 @@ def test_the_figures_draw_the_phases_stalls_and_measures(speed_step: ds.Simulati
     from drillstring.plotting.phases import PANELS, phase_measures
     from drillstring.plotting.responses import STALL_BAR, plt, time_response
 
-    operation = speed_step.operation
-    fig = time_response([speed_step])
+    operation = slowed.operation
+    fig = time_response([slowed])
     speed_panel = fig.axes[2]  # (rows of two panels: the bit speed is the second row)
     assert "bit speed" in speed_panel.get_ylabel()
     bars = [line for line in speed_panel.lines if line.get_linewidth() == STALL_BAR["lw"]]
     assert len(bars) == len(operation.stalls) > 0
     for line, (start, end) in zip(bars, operation.stalls, strict=True):
         assert list(line.get_xdata()) == [start, end] and list(line.get_ydata()) == [0.0, 0.0]
+    plt.close(fig)
+    fig = time_response([speed_step])
     for ax in fig.axes[::2]:
         hatched = [p for p in ax.patches if isinstance(p, Polygon | Rectangle) and p.get_hatch()]
-        assert len(hatched) >= 2  # the two ramps (and the averaging window)
+        assert len(hatched) == 3  # the two ramps and the averaging window
     plt.close(fig)
+    operation = speed_step.operation
     fig = phase_measures([speed_step])
     assert len(fig.axes) == len(PANELS)
     rop = fig.axes[0]
@@ -252,17 +284,23 @@ def test_mitigation_strategies_go_through_the_same_speed_schedule(tmp_path) -> N
     from drillstring.simulation.rigs import as_rig_setup
 
     rig = as_rig_setup("paper_equivalent")
-    shape = SpeedSchedule((0.0, 10.0, 11.0), (W80, W80, W120))
-    options = dict(strategies=("ideal", "soft_speed"), duration=25.0, schedule=shape)
+    shape = SpeedSchedule((0.0, 10.0, 11.0), (W80, W80, 1.5 * W80))
+    options = dict(duration=25.0, schedule=shape)
     dataset = studies.mitigation(
-        rig, W0=(192e3,), Omega0=(W80, W100), store=tmp_path / "s.sqlite", jobs=1, **options
+        rig,
+        W0=(192e3,),
+        Omega0=(W80, W60),
+        strategies=("ideal", "soft_speed"),
+        store=tmp_path / "s.sqlite",
+        jobs=1,
+        **options,
     )
     for strategy in ("ideal", "soft_speed"):
-        problem = studies.strategy_problem(rig, strategy, 192e3, W100, **options)
+        problem = studies.strategy_problem(rig, strategy, 192e3, W60, **options)
         drive = problem.build().top_drive
-        assert drive.speeds == pytest.approx((W100, W100, 1.5 * W100), rel=1e-15)  # scaled
+        assert drive.speeds == pytest.approx((W60, W60, 1.5 * W60), rel=1e-15)  # scaled
         run = ds.solve(problem).operation
-        point = dataset.sel(strategy=strategy, W0=192e3, Omega0=W100)
+        point = dataset.sel(strategy=strategy, W0=192e3, Omega0=W60)
         assert float(point["peak_surface_torque_N_m"]) == run.peak_surface_torque, strategy
         assert float(point["stall_count"]) == len(run.stalls), strategy
         assert float(point["stall_time_s"]) == run.stall_time, strategy

@@ -214,24 +214,26 @@ def settle_time(
     t: np.ndarray, speed: np.ndarray, window: float, settle_rtol: float = SETTLE_RTOL
 ) -> float | None:
     """Time [s] from t[0] to the first record after which the running envelope of ``speed``
-    (its minimum and maximum over [t, t + ``window``]) stays within settle_rtol of the largest
-    speed of the settled band (the range of ``speed`` over the last REFERENCE_SHARE of the
-    records) of the band's minimum and maximum, to the last full window; None when that time
-    is not in the first half of the record (not settled), or the record is shorter than
+    (its minimum and its maximum over [t, t + ``window``]) stays inside its settled band, to the
+    last full window: the range each of the two takes over the last REFERENCE_SHARE of the
+    records, widened by settle_rtol times the largest speed there. None when that time is not
+    in the first half of the record (not settled), or the record is shorter than
     MIN_PHASE_WINDOWS windows (too short). The records are equally spaced."""
     span = float(t[-1] - t[0])
     if span < MIN_PHASE_WINDOWS * window or t.size < 2 * MIN_PHASE_WINDOWS:
         return None
-    reference = speed[t >= t[-1] - REFERENCE_SHARE * span]
-    low, high = float(np.min(reference)), float(np.max(reference))
-    tolerance = settle_rtol * max(abs(low), abs(high))
+    reference = t >= t[-1] - REFERENCE_SHARE * span
+    tolerance = settle_rtol * float(np.max(np.abs(speed[reference])))
     width = max(round(window / (span / (t.size - 1))), 1)
     full = t.size - width + 1  # records with a whole window ahead
     origin = -(width // 2)  # the window [i, i + width - 1]
-    top = maximum_filter1d(speed, width, origin=origin)[:full]
-    bottom = minimum_filter1d(speed, width, origin=origin)[:full]
-    outside = np.flatnonzero((np.abs(top - high) > tolerance) | (np.abs(bottom - low) > tolerance))
-    settled = 0 if outside.size == 0 else int(outside[-1]) + 1
+    outside = np.zeros(full, dtype=bool)
+    for envelope in (maximum_filter1d, minimum_filter1d):
+        values = envelope(speed, width, origin=origin)[:full]
+        band = values[reference[:full]]  # the envelope's range over the reference part
+        outside |= (values < band.min() - tolerance) | (values > band.max() + tolerance)
+    last = np.flatnonzero(outside)
+    settled = 0 if last.size == 0 else int(last[-1]) + 1
     if settled >= full or t[settled] - t[0] > 0.5 * span:
         return None
     return float(t[settled] - t[0])
