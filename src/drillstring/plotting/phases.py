@@ -4,13 +4,14 @@ each phase against time or the bit's depth."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from drillstring.errors import InputError
-from drillstring.plotting.responses import MODEL_COLOURS, plt
+from drillstring.plotting.responses import LABELLED_SHARE, MODEL_COLOURS, plt
 from drillstring.simulation.phases import PhaseMeasures
 from drillstring.simulation.runner import SimulationResult
 
@@ -34,6 +35,13 @@ def _value(phase: PhaseMeasures, name: str) -> float:
     if name == "stick_slip_severity":
         return phase.drive.get(name, np.nan)
     return float(getattr(phase.measures, name))
+
+
+def _drilled(result: SimulationResult) -> np.ndarray:
+    """The depth the bit drilled since the start of the run [m] at its records."""
+    position = result.trajectory.bit_position
+    drilled: np.ndarray = position - position[0]
+    return drilled
 
 
 def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> Figure:
@@ -65,7 +73,7 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
     for result in results:
         colour = MODEL_COLOURS.get(result.model.name)
         tr = result.trajectory
-        drilled = tr.bit_position - tr.bit_position[0]
+        drilled = _drilled(result)
 
         def where(t: float) -> float:
             return float(np.interp(t, tr.t, drilled)) if axis == "depth" else t  # noqa: B023
@@ -73,9 +81,15 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
         phases = result.operation.phases
         for p in phases:
             m = p.measures
-            a, b = where(m.t_start), where(m.t_end)
             settled = p.settle_time is not None
             for ax, (_, name, half, scale) in zip(axes, PANELS, strict=True):
+                # the settle time spans the phase's start to its end; the others the window
+                ends = (
+                    (p.phase.t_start, p.phase.t_start + _value(p, name))
+                    if name == "settle_time"
+                    else (m.t_start, m.t_end)
+                )
+                a, b = where(ends[0]), where(ends[1]) if math.isfinite(ends[1]) else math.nan
                 y = _value(p, name) * scale
                 error = _value(p, half) * scale if half is not None else np.nan
                 ax.errorbar(
@@ -93,11 +107,44 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
         for ax in axes:
             for p in phases[1:]:
                 ax.axvline(where(p.phase.t_start), color="0.6", ls=":", lw=0.9)
-        axes[0].plot([], [], "o", color=colour, label=f"{result.model.name}: settled")
-        axes[0].plot([], [], "o", color=colour, mfc="white", label="not settled (whole phase)")
-    for ax, (title, _, _, _) in zip(axes, PANELS, strict=True):
+        axes[0].plot([], [], "o", color=colour, label=f"{result.model.name} (filled: settled)")
+        unsettled = [
+            where(p.phase.t_start)
+            for p in phases
+            if p.settle_time is None and p.phase.kind != "ramp"
+        ]
+        axes[-1].plot(unsettled, np.zeros(len(unsettled)), "x", color=colour, clip_on=False)
+    axes[0].plot([], [], "o", color="0.4", mfc="white", label="ramp or not settled: whole phase")
+    axes[-1].plot([], [], "x", color="0.4", label="did not settle (at its start)")
+    for ax, (title, name, _, _) in zip(axes, PANELS, strict=True):
         ax.set_ylabel(title, fontsize=8.5)
         ax.grid(alpha=0.3)
+        if name == "stick_fraction":
+            ax.set_ylim(bottom=0.0)
+        if name == "settle_time":  # (at least 1 s: a phase settled at once is a point at 0)
+            ax.set_ylim(0.0, max(1.0, ax.get_ylim()[1]))
+    first = results[0]
+    named = [p.phase for p in first.operation.phases]
+    span = named[-1].t_end - named[0].t_start if named else 0.0
+    for phase in named:  # the names of the phases (long enough to write) above the top panel
+        if phase.kind != "ramp" and phase.t_end - phase.t_start >= LABELLED_SHARE * span:
+            ax = axes[0]
+            middle = 0.5 * (phase.t_start + phase.t_end)
+            x = (
+                float(np.interp(middle, first.trajectory.t, _drilled(first)))
+                if axis == "depth"
+                else middle
+            )
+            ax.text(
+                x,
+                1.02,
+                phase.label,
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="bottom",
+                fontsize=7.5,
+                color="0.3",
+            )
     axes[-1].set_xlabel(AXES[axis])
     fig.legend(loc="outside upper left", ncols=2, fontsize=8)
     return fig

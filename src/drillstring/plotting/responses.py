@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from drillstring import interrupt
 from drillstring.physics.conditions import RPM
+from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.drive import motor_offset
 from drillstring.simulation.phases import Phase
@@ -34,9 +35,18 @@ LEGEND_COLUMN_CHARACTERS = 100
 
 
 def label_of(result: SimulationResult) -> str:
-    """Legend text: model, operating point and, for the AST, the design (lead angle, K_b)."""
+    """Legend text: model, operating point (a speed schedule's speeds) and, for the AST, the
+    design (lead angle, K_b)."""
     c = result.model.conditions
-    text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {c.rpm:.0f} RPM, Θ = {c.inclination:g}°"
+    setpoint = result.model.top_drive
+    speed = (
+        "speed schedule "
+        + " → ".join(f"{w / RPM:.4g}" for w in _distinct(setpoint.speeds))
+        + " RPM"
+        if isinstance(setpoint, SpeedSchedule)
+        else f"{c.rpm:.0f} RPM"
+    )
+    text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {speed}, Θ = {c.inclination:g}°"
     if result.model.name == "ast":
         p = result.model.params
         text += f", Δ = {c.Delta:g}, β = {p.lead_angle:g}°, K_b = {p.K_b / 1e3:.6g} kN/m"
@@ -47,6 +57,11 @@ def label_of(result: SimulationResult) -> str:
             f"k_i = {drive.k_i / 1e3:.4g} kN m/rad"
         )
     return text + f" [{result.status}, {result.measures.motion}]"
+
+
+def _distinct(values: Sequence[float]) -> list[float]:
+    """``values`` without consecutive repeats."""
+    return [v for k, v in enumerate(values) if k == 0 or v != values[k - 1]]
 
 
 def zoom_span(t_end: float, period: float) -> float:
@@ -112,23 +127,30 @@ RAMP_SHADE: dict[str, Any] = {
     "lw": 0,
 }
 FORMATION_LINE: dict[str, Any] = {"color": "saddlebrown", "ls": "--", "lw": 1.1}
+#: shortest phase whose label is written, as a share of the run (shorter ones would overlap)
+LABELLED_SHARE = 0.08
 STALL_BAR: dict[str, Any] = {"lw": 5, "solid_capstyle": "butt", "alpha": 0.8}
 
 
 def draw_phases(ax: Axes, phases: Sequence[Phase], named: bool) -> None:
     """The ``phases`` on a whole-run panel: every other constant (or formation) phase shaded,
-    every ramp hatched, a dashed line at each formation change; ``named``: each phase's label
-    written at the top of the panel and the legend entries given."""
+    every ramp hatched, a dashed line at each formation change; ``named``: the label of each
+    phase of at least LABELLED_SHARE of the run written at the top of the panel and the legend
+    entries given."""
     shaded = False
-    for k, phase in enumerate(phases):
+    held = 0  # the constant (and formation) phases so far
+    span = phases[-1].t_end - phases[0].t_start
+    for phase in phases:
         if phase.kind == "ramp":
             ax.axvspan(phase.t_start, phase.t_end, **RAMP_SHADE, label="ramp" if named else None)
-        elif k % 2:
-            ax.axvspan(phase.t_start, phase.t_end, **PHASE_SHADE)
-            shaded = True
+        else:
+            if held % 2:
+                ax.axvspan(phase.t_start, phase.t_end, **PHASE_SHADE)
+                shaded = True
+            held += 1
         if phase.kind == "formation" and phase.t_start > phases[0].t_start:
             ax.axvline(phase.t_start, **FORMATION_LINE, label="formation change" if named else None)
-        if named and phase.kind != "ramp":
+        if named and phase.kind != "ramp" and phase.t_end - phase.t_start >= LABELLED_SHARE * span:
             ax.text(
                 0.5 * (phase.t_start + phase.t_end),
                 0.97,
@@ -152,6 +174,16 @@ def draw_stalls(
         ax.plot(
             [start, end], [0.0, 0.0], color=colour, **STALL_BAR, label=label if k == 0 else None
         )
+
+
+def averaging_windows(result: SimulationResult) -> list[tuple[float, float]]:
+    """The averaging windows [s] of a result: its run's, or for an operation of several phases
+    those of the phases that settled (the run's own window spans phases and means little)."""
+    phases = result.operation.phases
+    if len(phases) > 1:
+        return [(p.measures.t_start, p.measures.t_end) for p in phases if p.settle_time is not None]
+    m = result.measures
+    return [(m.t_start, m.t_end)] if math.isfinite(m.t_start) else []
 
 
 #: the bit's channels: (trajectory attribute, scale, axis label)
@@ -200,7 +232,8 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     cycles show (time counted from the end of each run, so that runs of different length
     overlay). The stalls of each run (`drillstring.simulation.phases`) are bars at zero on the
     bit-speed panel and, for an operation of several phases, the whole-run panels shade its
-    phases and mark its formation changes (`draw_phases`). The legend sits above the panels,
+    phases and mark its formation changes (`draw_phases`) and hatch the averaging windows of
+    the phases that settled (`averaging_windows`). The legend sits above the panels,
     outside the data.
 
     Parameters
@@ -231,18 +264,16 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         t = tr.t
         last = t >= t[-1] - zoom
         colour = MODEL_COLOURS.get(result.model.name)
-        m = result.measures
+        operation = result.operation
         series = response_series(result)
         for row, (name, scale, _) in enumerate(channels):
             y = series[name] * scale
             draw_envelope(axes[row, 0], t, y, colour, label_of(result) if row == 0 else None)
             axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
-            if math.isfinite(m.t_start):
-                draw_window(
-                    axes[row, 0], m.t_start, m.t_end, colour, WINDOW_LABEL if row == 0 else None
-                )
+            for k, (start, end) in enumerate(averaging_windows(result)):
+                label = WINDOW_LABEL if row == 0 and k == 0 else None
+                draw_window(axes[row, 0], start, end, colour, label)
         stall_row = [name for name, _, _ in channels].index("bit_speed")
-        operation = result.operation
         rule = operation.rules
         draw_stalls(
             axes[stall_row, 0],
