@@ -238,7 +238,7 @@ def test_a_slow_phase_stalls_and_custom_rules_change_the_stalls(
 def test_the_figures_draw_the_phases_stalls_and_measures(
     speed_step: ds.SimulationResult, slowed: ds.SimulationResult
 ) -> None:
-    """The time response: one bar at zero speed per stall on the bit-speed panel and the ramps
+    """The time response: one bar per stall on the bit-speed panel and the ramps
     hatched on every whole-run panel; the measures figure: one point per phase on each panel,
     with a vertical interval bar where the phase has one."""
     from matplotlib.patches import Polygon, Rectangle
@@ -253,7 +253,7 @@ def test_the_figures_draw_the_phases_stalls_and_measures(
     bars = [line for line in speed_panel.lines if line.get_linewidth() == STALL_BAR["lw"]]
     assert len(bars) == len(operation.stalls) > 0
     for line, (start, end) in zip(bars, operation.stalls, strict=True):
-        assert list(line.get_xdata()) == [start, end] and list(line.get_ydata()) == [0.0, 0.0]
+        assert list(line.get_xdata()) == [start, end]
     plt.close(fig)
     fig = time_response([speed_step])
     for ax in fig.axes[::2]:

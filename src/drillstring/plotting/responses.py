@@ -117,7 +117,7 @@ def draw_window(ax: Axes, start: float, end: float, colour: str | None, label: s
 
 #: the phases of an operation (`drillstring.simulation.phases`) on the whole-run panels:
 #: alternate constant phases shaded grey, ramps hatched, formation changes as brown lines and
-#: the stalls as bars at zero speed on the bit-speed panel
+#: the stalls as bars along the bottom of the bit-speed panel
 PHASE_SHADE: dict[str, Any] = {"facecolor": "0.5", "alpha": 0.12, "lw": 0}
 RAMP_SHADE: dict[str, Any] = {
     "facecolor": "none",
@@ -129,6 +129,8 @@ RAMP_SHADE: dict[str, Any] = {
 FORMATION_LINE: dict[str, Any] = {"color": "saddlebrown", "ls": "--", "lw": 1.1}
 #: shortest phase whose label is written, as a share of the run (shorter ones would overlap)
 LABELLED_SHARE = 0.08
+#: height of the stall bars of successive runs, in fractions of the bit-speed panel's height
+STALL_ROWS = 0.035
 STALL_BAR: dict[str, Any] = {"lw": 5, "solid_capstyle": "butt", "alpha": 0.8}
 
 
@@ -167,12 +169,23 @@ def draw_phases(ax: Axes, phases: Sequence[Phase], named: bool) -> None:
 
 
 def draw_stalls(
-    ax: Axes, stalls: Sequence[tuple[float, float]], colour: str | None, label: str | None
+    ax: Axes,
+    stalls: Sequence[tuple[float, float]],
+    colour: str | None,
+    label: str | None,
+    row: int = 0,
 ) -> None:
-    """The ``stalls`` (start, end) [s] as bars at zero on a bit-speed panel."""
+    """The ``stalls`` (start, end) [s] as bars along the bottom of a bit-speed panel, those of
+    the ``row``-th run of a figure above those of the ones before (STALL_ROWS apart)."""
+    height = STALL_ROWS * (row + 1)
     for k, (start, end) in enumerate(stalls):
         ax.plot(
-            [start, end], [0.0, 0.0], color=colour, **STALL_BAR, label=label if k == 0 else None
+            [start, end],
+            [height, height],
+            color=colour,
+            transform=ax.get_xaxis_transform(),  # (x in seconds, y in axes fractions)
+            **STALL_BAR,
+            label=label if k == 0 else None,
         )
 
 
@@ -230,11 +243,11 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     (`draw_envelope`: the range of each short run of samples shaded, its mean as a line) with
     the averaging window shaded, the last few cycles (`zoom_span`) on the right, where single
     cycles show (time counted from the end of each run, so that runs of different length
-    overlay). The stalls of each run (`drillstring.simulation.phases`) are bars at zero on the
-    bit-speed panel and, for an operation of several phases, the whole-run panels shade its
-    phases and mark its formation changes (`draw_phases`) and hatch the averaging windows of
-    the phases that settled (`averaging_windows`). The legend sits above the panels,
-    outside the data.
+    overlay). The stalls of each run (`drillstring.simulation.phases`) are bars along the
+    bottom of the bit-speed panel and, for an operation of several phases, the whole-run panels
+    shade its phases and mark its formation changes (`draw_phases`) and hatch the averaging
+    windows of the phases that settled (`averaging_windows`). The legend sits above the
+    panels, outside the data.
 
     Parameters
     ----------
@@ -259,7 +272,7 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         constrained_layout=True,
     )
     zoom = max(zoom_span(float(r.trajectory.t[-1]), r.measures.period) for r in results)
-    for result in results:
+    for index, result in enumerate(results):
         tr = result.trajectory
         t = tr.t
         last = t >= t[-1] - zoom
@@ -281,6 +294,7 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
             colour,
             f"{result.model.name}: stalls (bit < {rule.stall_speed / RPM:g} RPM for "
             f"> {rule.stall_time:g} s)",
+            row=index,
         )
     phases = [p.phase for p in results[0].operation.phases]
     if len(phases) > 1:  # an operation: the phases of the first run (one schedule for all)
