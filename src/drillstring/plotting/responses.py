@@ -308,8 +308,8 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     axes[-1, 1].set_xlabel("time before the end of each run, t − t_end [s]")
     axes[0, 0].set_title("whole run", loc="left", fontsize=10)
     axes[0, 1].set_title("last cycles", loc="left", fontsize=10)
-    handles, labels = [], []  # the legend entries of every whole-run panel, each once
-    for ax in axes[:, 0]:
+    handles, labels = axes[0, 0].get_legend_handles_labels()  # (one window per run)
+    for ax in axes[1:, 0]:  # and the other panels' entries (the stalls), each once
         for handle, text in zip(*ax.get_legend_handles_labels(), strict=True):
             if text not in labels:
                 handles.append(handle)
