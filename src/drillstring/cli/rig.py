@@ -303,7 +303,7 @@ def simulate_rig(
     text = (
         files.json_text(summaries if as_array or len(summaries) > 1 else summaries[0])
         if json_output
-        else _simulate_table(summaries)
+        else _simulate_table(summaries, results)
     )
     _print_result(text, figure, json_output)
     for s in summaries:
@@ -327,13 +327,15 @@ def _write_figure(path: Path, draw: Any) -> None:
     files.write_atomic(path, lambda temporary: save(draw(), temporary))
 
 
-def _simulate_table(summaries: list[dict[str, Any]]) -> str:
+def _simulate_table(summaries: list[dict[str, Any]], results: list[Any]) -> str:
     """The table of a rig run, rendered: one column per model (benchmark: the AST locked, ast:
-    free), rows labelled in field units."""
+    free), rows labelled in field units; a table of the phases of each of the ``results`` with
+    more than one below it (`drillstring.cli.operation.phases_tables`)."""
     from rich import box
     from rich.markup import escape
     from rich.table import Table
 
+    from drillstring.cli.operation import phases_tables
     from drillstring.paper.findings import format_value
 
     first = summaries[0]
@@ -369,7 +371,7 @@ def _simulate_table(summaries: list[dict[str, Any]]) -> str:
                 for text, s in zip(texts, summaries, strict=True)
             ]
         table.add_row(escape(label), *texts)
-    return rendered(table)
+    return rendered(table, *phases_tables(results))
 
 
 def _plus_minus(text: str, half_width: float | None, factor: float) -> str:
