@@ -143,7 +143,7 @@ def slowed() -> ds.SimulationResult:
 def test_the_step_is_cut_into_its_phases(speed_step: ds.SimulationResult) -> None:
     """The schedule's segments, the last one cut at the last record (within one record
     interval of the end of the run)."""
-    phases = [p.phase for p in speed_step.operation.phases]
+    phases = [p.phase for p in speed_step.operation_measures.phases]
     assert [(p.t_start, p.t_end, p.kind) for p in phases[:-1]] == [
         (0.0, STEP_AT, "constant"),
         (STEP_AT, STEP_AT + 0.5, "ramp"),
@@ -164,7 +164,7 @@ def test_after_a_speed_step_rop_and_efficiency_agree_with_a_fixed_speed_run(
     (40 s at 80 RPM, its oscillation still growing out of the initial perturbation) has not
     settled."""
     fixed = ds.simulate("benchmark", Omega0=W60)
-    after = speed_step.operation.phases[-1]
+    after = speed_step.operation_measures.phases[-1]
     assert fixed.ok and after.settle_time is not None and after.reason is None
     m, f = after.measures, fixed.measures
     assert math.isfinite(f.rop_ci) and math.isfinite(f.efficiency_ci)
@@ -172,12 +172,12 @@ def test_after_a_speed_step_rop_and_efficiency_agree_with_a_fixed_speed_run(
     assert abs(m.efficiency - f.efficiency) <= f.efficiency_ci
     assert m.t_start >= after.phase.t_start + after.settle_time  # averaged once settled
     assert m.motion == f.motion == "irregular"
-    first = speed_step.operation.phases[0]
+    first = speed_step.operation_measures.phases[0]
     assert first.settle_time is None and first.reason == TOO_SHORT
 
 
 def test_a_phase_too_short_to_settle_and_a_ramp_say_so(speed_step: ds.SimulationResult) -> None:
-    ramp, short = speed_step.operation.phases[1:3]
+    ramp, short = speed_step.operation_measures.phases[1:3]
     for phase, reason in ((ramp, RAMP), (short, TOO_SHORT)):
         entry = phase.as_dict()
         assert entry["reason"] == reason and entry["settled"] is False
@@ -194,7 +194,7 @@ def test_the_operation_is_in_strict_json_and_in_the_tables(
     from rich.console import Console
 
     from drillstring.cli import files
-    from drillstring.cli.operation import phases_tables
+    from drillstring.cli.phases import phases_tables
     from drillstring.cli.simulate import _results_table
 
     summary = strict_json(files.json_text(speed_step.summary()))
@@ -221,7 +221,7 @@ def test_a_slow_phase_stalls_and_custom_rules_change_the_stalls(
     """Every stall of the slowed run starts after its 60 RPM phase (in the ramp down or at
     4 RPM) and lasts longer than a second; a longer minimum time finds fewer of the same
     records' stalls, a lower threshold shorter ones, a shorter minimum more of them."""
-    operation = slowed.operation
+    operation = slowed.operation_measures
     fast = operation.phases[0].phase
     assert len(operation.stalls) >= 10
     assert all(fast.t_end <= a and b - a > 1.0 for a, b in operation.stalls)
@@ -246,7 +246,7 @@ def test_the_figures_draw_the_phases_stalls_and_measures(
     from drillstring.plotting.phases import PANELS, phase_measures
     from drillstring.plotting.responses import STALL_BAR, plt, time_response
 
-    operation = slowed.operation
+    operation = slowed.operation_measures
     fig = time_response([slowed])
     speed_panel = fig.axes[2]  # (rows of two panels: the bit speed is the second row)
     assert "bit speed" in speed_panel.get_ylabel()
@@ -260,7 +260,7 @@ def test_the_figures_draw_the_phases_stalls_and_measures(
         hatched = [p for p in ax.patches if isinstance(p, Polygon | Rectangle) and p.get_hatch()]
         assert len(hatched) == 3  # the two ramps and the averaging window
     plt.close(fig)
-    operation = speed_step.operation
+    operation = speed_step.operation_measures
     fig = phase_measures([speed_step])
     assert len(fig.axes) == len(PANELS)
     rop = fig.axes[0]
@@ -299,7 +299,7 @@ def test_mitigation_strategies_go_through_the_same_speed_schedule(tmp_path) -> N
         problem = studies.strategy_problem(rig, strategy, 192e3, W60, **options)
         drive = problem.build().top_drive
         assert drive.speeds == pytest.approx((W60, W60, 1.5 * W60), rel=1e-15)  # scaled
-        run = ds.solve(problem).operation
+        run = ds.solve(problem).operation_measures
         point = dataset.sel(strategy=strategy, W0=192e3, Omega0=W60)
         assert float(point["peak_surface_torque_N_m"]) == run.peak_surface_torque, strategy
         assert float(point["stall_count"]) == len(run.stalls), strategy

@@ -2,7 +2,7 @@
 
 A speed schedule (`drillstring.physics.drive.SpeedSchedule`, docs/theory.md §4.5) on the
 benchmark model with the ideal drive: 80 RPM for 40 s, down to 60 RPM within 1 s, held for 99 s,
-then down to 5 RPM. The time response shades the run's phases (`result.operation`,
+then down to 5 RPM. The time response shades the run's phases (`result.operation_measures`,
 docs/theory.md §5.1: every other constant phase grey, ramps dotted) and marks its stalls, the
 bit slower than 1 RPM for longer than 1 s, as bars along the bottom of the bit-speed panel: at 60 RPM
 the bit sticks for less than half a second each cycle, at 5 RPM for more than a second."""

@@ -330,12 +330,12 @@ def _write_figure(path: Path, draw: Any) -> None:
 def _simulate_table(summaries: list[dict[str, Any]], results: list[Any]) -> str:
     """The table of a rig run, rendered: one column per model (benchmark: the AST locked, ast:
     free), rows labelled in field units; a table of the phases of each of the ``results`` with
-    more than one below it (`drillstring.cli.operation.phases_tables`)."""
+    more than one below it (`drillstring.cli.phases.phases_tables`)."""
     from rich import box
     from rich.markup import escape
     from rich.table import Table
 
-    from drillstring.cli.operation import phases_tables
+    from drillstring.cli.phases import phases_tables
     from drillstring.paper.findings import format_value
 
     first = summaries[0]

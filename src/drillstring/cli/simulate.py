@@ -95,7 +95,7 @@ def _results_table(results: list[Any]) -> Any:
     from rich.markup import escape
     from rich.table import Table
 
-    from drillstring.cli.operation import operation_rows
+    from drillstring.cli.phases import operation_rows
     from drillstring.cli.rig import DRIVE_ROWS, ROW_FACTORS, SIMULATE_ROWS
     from drillstring.paper.findings import PAPER_ROWS, format_value
     from drillstring.paper.statements import PAPER_HEADLINE
@@ -321,7 +321,7 @@ def simulate(
         from drillstring.plotting.responses import save, time_response
 
         files.write_atomic(figure, lambda path: save(time_response(results), path))
-    from drillstring.cli.operation import phases_tables
+    from drillstring.cli.phases import phases_tables
 
     summaries = [result.summary() for result in results]
     text = (

@@ -45,12 +45,13 @@ def _drilled(result: SimulationResult) -> np.ndarray:
 
 
 def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> Figure:
-    """The measures of each phase of each result (`SimulationResult.operation`) against time
-    or the bit's depth drilled (``axis``: "time" or "depth"): a point at the middle of the
-    phase's averaging window with its 95 % interval as a vertical bar (where there is one) and
-    the window as a horizontal bar; filled for a phase that settled, open for one that did not
-    (a ramp or too short, averaged over the whole phase), each phase's boundaries as dotted
-    lines.
+    """The measures of each phase of each result (`SimulationResult.operation_measures`)
+    against time or the bit's depth drilled (``axis``: "time" or "depth"): a point at the
+    middle of the phase's averaging window with its 95 % interval as a vertical bar (where there
+    is one) and the window as a horizontal bar; filled for a phase that settled, open for one
+    that did not (a ramp or too short, averaged over the whole phase), each phase's boundaries
+    as dotted lines; the settle time spans the phase's start to the time it settled, a cross at
+    its start where it did not.
 
     Parameters
     ----------
@@ -78,7 +79,7 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
         def where(t: float) -> float:
             return float(np.interp(t, tr.t, drilled)) if axis == "depth" else t  # noqa: B023
 
-        phases = result.operation.phases
+        phases = result.operation_measures.phases
         for p in phases:
             m = p.measures
             settled = p.settle_time is not None
@@ -124,7 +125,7 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
         if name == "settle_time":  # (at least 1 s: a phase settled at once is a point at 0)
             ax.set_ylim(0.0, max(1.0, ax.get_ylim()[1]))
     first = results[0]
-    named = [p.phase for p in first.operation.phases]
+    named = [p.phase for p in first.operation_measures.phases]
     span = named[-1].t_end - named[0].t_start if named else 0.0
     for phase in named:  # the names of the phases (long enough to write) above the top panel
         if phase.kind != "ramp" and phase.t_end - phase.t_start >= LABELLED_SHARE * span:

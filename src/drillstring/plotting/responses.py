@@ -192,7 +192,7 @@ def draw_stalls(
 def averaging_windows(result: SimulationResult) -> list[tuple[float, float]]:
     """The averaging windows [s] of a result: its run's, or for an operation of several phases
     those of the phases that settled (the run's own window spans phases and means little)."""
-    phases = result.operation.phases
+    phases = result.operation_measures.phases
     if len(phases) > 1:
         return [(p.measures.t_start, p.measures.t_end) for p in phases if p.settle_time is not None]
     m = result.measures
@@ -277,7 +277,7 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         t = tr.t
         last = t >= t[-1] - zoom
         colour = MODEL_COLOURS.get(result.model.name)
-        operation = result.operation
+        operation = result.operation_measures
         series = response_series(result)
         for row, (name, scale, _) in enumerate(channels):
             y = series[name] * scale
@@ -296,7 +296,7 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
             f"> {rule.stall_time:g} s)",
             row=index,
         )
-    phases = [p.phase for p in results[0].operation.phases]
+    phases = [p.phase for p in results[0].operation_measures.phases]
     if len(phases) > 1:  # an operation: the phases of the first run (one schedule for all)
         for row in range(len(channels)):
             draw_phases(axes[row, 0], phases, named=row == 0)

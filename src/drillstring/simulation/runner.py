@@ -41,11 +41,11 @@ from drillstring.physics.models import MODELS, Model, require_regular_mass, stif
 from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
 from drillstring.physics.string_model import RigModel
+from drillstring.simulation import phases
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.drive import drive_measures
 from drillstring.simulation.measures import Measures
 from drillstring.simulation.methods import DEFAULT_METHOD, get_method
-from drillstring.simulation.phases import OperationMeasures, operation_measures
 from drillstring.simulation.problem import CHUNK as CHUNK  # read by benchmarks/run.py
 from drillstring.simulation.problem import CHUNK_GROWTH as CHUNK_GROWTH  # read by benchmarks/run.py
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
@@ -136,11 +136,11 @@ class SimulationResult:
     rig: RigModel | None = None
 
     @cached_property
-    def operation(self) -> OperationMeasures:
+    def operation_measures(self) -> phases.OperationMeasures:
         """The measures of the run's phases and of the whole run (`drillstring.simulation.
         phases`: peak surface torque and weight on bit, stalls, settle times) with the default
-        rules; other rules or phases: `operation_measures`."""
-        return operation_measures(self.trajectory, self.dt)
+        rules; other rules or phases: `drillstring.simulation.phases.operation_measures`."""
+        return phases.operation_measures(self.trajectory, self.dt)
 
     @property
     def window_counters(self) -> dict[str, int]:
@@ -231,7 +231,7 @@ class SimulationResult:
             "wall_time_s": self.wall_time,
         }
         values.update(drive_measures(self.model, self.trajectory, self.measures, self.dt))
-        values.update(self.operation.as_dict())  # docs/theory.md §5.1
+        values.update(self.operation_measures.as_dict())  # docs/theory.md §5.1
         if self.rig is not None:  # docs/rigs.md: stick-slip along the string, the tool
             values.update(rig_extras(self.rig, self))
         return {

@@ -100,7 +100,7 @@ def solve_on_schedule(
 def operation_values(result: SimulationResult) -> dict[str, float]:
     """The whole run's measures of an operation (`OPERATION_MEASURES`: peak surface torque and
     weight on bit, stalls)."""
-    return result.operation.values()
+    return result.operation_measures.values()
 
 
 def describe(drive: TopDrive | None) -> dict[str, Any] | None:

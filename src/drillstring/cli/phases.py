@@ -48,7 +48,7 @@ def phases_tables(results: list[Any]) -> list[Any]:
 
     tables = []
     for result in results:
-        operation = result.operation
+        operation = result.operation_measures
         if len(operation.phases) < 2:
             continue
         phases = operation.as_dict()["phases"]
