@@ -17,14 +17,12 @@ from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.drive import SpeedSchedule
+from drillstring.simulation.operation import Phase, setpoint_phases
 from drillstring.simulation.phases import (
     RAMP,
     TOO_SHORT,
     OperationRules,
-    Phase,
-    as_phases,
     operation_measures,
-    schedule_phases,
     settle_time,
     stalls,
 )
@@ -79,36 +77,27 @@ def test_a_drifting_speed_does_not_settle_and_a_short_record_is_too_short() -> N
     assert settle_time(t, steady, window=10.5) is None  # shorter than 4 windows
 
 
-def test_phases_and_rules_refuse_bad_values_naming_them() -> None:
-    with pytest.raises(InputError, match="kind = 'hold'"):
-        Phase(0.0, 1.0, "hold")
-    with pytest.raises(InputError, match=re.escape("t_end = 1.0 s is invalid")):
-        Phase(2.0, 1.0)
+def test_rules_refuse_bad_values_naming_them() -> None:
     with pytest.raises(InputError, match=re.escape("stall_speed = -1.0 rad/s")):
         OperationRules(stall_speed=-1.0)
+    with pytest.raises(InputError, match=re.escape("stall_time = -2.0 s")):
+        OperationRules(stall_time=-2.0)
     with pytest.raises(InputError, match=re.escape("settle_rtol = 1.5")):
         OperationRules(settle_rtol=1.5)
-    with pytest.raises(InputError, match=r"phases = \[\]"):
-        as_phases([])
-    # a schedule's phases as rows of (t_start, t_end, kind, label)
-    assert as_phases([(0, 5, "formation", "shale")]) == (Phase(0.0, 5.0, "formation", "shale"),)
 
 
-def test_a_speed_schedule_is_cut_into_its_constant_and_ramp_segments() -> None:
+def test_a_speed_schedule_given_to_a_built_model_cuts_its_phases() -> None:
+    """The set-point phases follow the model's drive, also a `SpeedSchedule` given to a built
+    model (docs/theory.md §4.5) without a `Schedule`."""
     w = 80 * RPM
-    schedule = SpeedSchedule((0.0, 10.0, 12.0, 30.0), (w, w, 1.5 * w, 1.5 * w))
-    phases = schedule_phases(schedule, 25.0)
+    schedule = SpeedSchedule((0.0, 10.0, 12.0), (w, w, 1.5 * w))
+    model = dataclasses.replace(ds.build_model("benchmark"), drive=schedule)
+    phases = setpoint_phases(model, None, 25.0)
     assert [(p.t_start, p.t_end, p.kind) for p in phases] == [
         (0.0, 10.0, "constant"),
         (10.0, 12.0, "ramp"),
         (12.0, 25.0, "constant"),
     ]
-    assert phases[1].label == "80 → 120 RPM"
-    # the hold after the last breakpoint continues the last constant segment
-    assert [(p.t_start, p.t_end) for p in schedule_phases(schedule, 40.0)][-1] == (12.0, 40.0)
-    assert schedule_phases(ds.build_model("benchmark").top_drive, 7.0) == (
-        Phase(0.0, 7.0, "constant", "constant speed"),
-    )
 
 
 # ------------------------------------------------------------------------------------------
@@ -151,7 +140,8 @@ def test_the_step_is_cut_into_its_phases(speed_step: ds.SimulationResult) -> Non
         (STEP_AT + 2.5, STEP_AT + 3.0, "ramp"),
     ]
     last = phases[-1]
-    assert (last.t_start, last.kind, last.label) == (STEP_AT + 3.0, "constant", "60 RPM")
+    assert (last.t_start, last.kind) == (STEP_AT + 3.0, "constant")
+    assert last.label == "speed 60 rpm, weight on bit 192 kN"
     assert last.t_end == speed_step.trajectory.t[-1]
     assert abs(last.t_end - DURATION) <= speed_step.settings.record_interval
 
@@ -207,7 +197,7 @@ def test_the_operation_is_in_strict_json_and_in_the_tables(
     console.print(_results_table([speed_step]), *phases_tables([speed_step]))
     text = console.export_text()
     assert "peak surface torque [kN m]" in text and "stalls (bit < 1 RPM for > 1 s)" in text
-    assert TOO_SHORT in text and "80 → 70 RPM (ramp)" in text
+    assert TOO_SHORT in text and "speed 80 -> 70 rpm, weight on bit 192 kN (ramp)" in text
     # the command line's --json, strictly parsed
     code, out, _ = run(capsys, "simulate", "--model", "benchmark", "--duration", "20", "--json")
     plain = strict_json(out)
@@ -231,6 +221,8 @@ def test_a_slow_phase_stalls_and_custom_rules_change_the_stalls(
     assert 0 < len(longer) < len(operation.stalls) and all(b - a > 1.5 for a, b in longer)
     lower = operation_measures(tr, dt, rules=OperationRules(stall_speed=0.1 * RPM))
     assert lower.stall_time < operation.stall_time
+    with pytest.raises(InputError, match="a phase must end after its start"):
+        operation_measures(tr, dt, phases=[Phase(5.0, 5.0, "constant", "")])
     short = operation_measures(tr, dt, rules=OperationRules(stall_time=0.5)).stalls
     assert len(short) > len(operation.stalls)  # (the sticks of 0.5-1 s at 4 RPM too)
 

@@ -246,6 +246,7 @@ def simulate(
     torque_limit: drive_options.TorqueLimit = None,
     off_bottom: drive_options.OffBottom = False,
     from_rest: drive_options.FromRest = False,
+    schedule: options.ScheduleFile = None,
 ) -> None:
     """Simulate the benchmark and/or AST model and report ROP, drilling efficiency and status.
 
@@ -275,22 +276,23 @@ def simulate(
             drive=top_drive,
             off_bottom=off_bottom,
             from_rest=from_rest,
+            schedule=schedule,
         )
         return
     options.refuse_without_rig(options.typed(ctx))
-    from drillstring.physics.conditions import Scenario
     from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
     from drillstring.simulation.runner import build_model
     from drillstring.simulation.runner import simulate as run_simulation
 
     parameters = files.parameters(params)
-    conditions = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
+    conditions, plan = _lumped_start(ctx, (wob, rpm, inclination, delta), schedule)
     names = ["benchmark", "ast"] if model == options.Model.both else [model.value]
     K_b = None if spring_stiffness is None else spring_stiffness * 1e3
     settings, accuracy = options.run_settings(dt, step_rtol, allow_coarse_step, tolerance)
     longest = MAX_DURATION if max_duration is None else max_duration
     stop = StoppingRule(duration=duration, max_duration=longest)  # checked before any work
     operation = {"drive": top_drive, "off_bottom": off_bottom, "from_rest": from_rest}
+    operation["schedule"] = plan
     for name in names:  # every model is valid before the first one runs (with its drive)
         build_model(name, conditions, parameters, lead_angle, K_b)
         Problem(name, conditions, parameters, stop=stop, **operation).build()
@@ -341,6 +343,25 @@ def simulate(
         typer.echo(f"drillstring: {_failure(r)}", err=True)
     if failed:
         raise typer.Exit(1)
+
+
+def _lumped_start(
+    ctx: typer.Context, point: tuple[float, float, float, float], schedule: str | None
+) -> tuple[Any, Any]:
+    """The scenario of a lumped run from ``point`` (--wob [kN], --rpm, --inclination [deg],
+    --delta) and the schedule file's `Schedule` (None without one): Omega0 at the schedule's
+    speed at 0 s where it has one and --rpm was not typed (typed, it must agree with it:
+    `drillstring.Problem` checks; an axial set-point sets W0 there)."""
+    from dataclasses import replace
+
+    from drillstring.physics.conditions import Scenario
+    from drillstring.simulation.problem import resolve_schedule, schedule_start
+
+    wob, rpm, inclination, delta = point
+    plan = resolve_schedule(schedule)
+    start = schedule_start(plan) if not options.given(ctx, "rpm") else {}
+    scenario = Scenario.from_field_units(W0=wob, Omega0=rpm, inclination=inclination, Delta=delta)
+    return replace(scenario, **start), plan
 
 
 def _figure(plot: str | None, overwrite: bool) -> Any:

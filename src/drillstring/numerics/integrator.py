@@ -27,11 +27,14 @@ from drillstring.numerics.counters import Counters
 from drillstring.numerics.nominal import NominalSolution, nominal_along
 from drillstring.numerics.operators import (
     StepOperators,
+    bit_disc,
+    channel_schedule,
     force_channels,
     motor_group,
+    rock_top,
     step_operators,
 )
-from drillstring.numerics.sparse_rows import _canonical
+from drillstring.numerics.rocks import Rocks
 from drillstring.physics.models import Model, stiffest_frequency
 
 #: a step must resolve the natural time scale (`natural_time_scale`: the shortest natural period
@@ -196,10 +199,11 @@ class SolverSettings:
 def natural_time_scale(model: Model, omega_max: float | None = None) -> float:
     """Natural time scale tau [s] of the step error: the smaller of the shortest natural period
     2 pi/omega_max (`stiffest_frequency`, or ``omega_max`` [rad/s] where the caller has it) and
-    the time between two blades 2 pi/(n Omega0), the nominal delay of the depth of cut, eq. (8),
-    that the history lookup interpolates."""
+    the time between two blades 2 pi/(n Omega), the nominal delay of the depth of cut, eq. (8),
+    that the history lookup interpolates, at the fastest speed Omega of the top drive's set-point
+    (Omega0 but for a speed schedule that turns faster later)."""
     period = 2.0 * math.pi / (stiffest_frequency(model) if omega_max is None else omega_max)
-    return min(period, model.params.blade_delay(model.top_drive.speed(0.0)))
+    return min(period, model.params.blade_delay(model.top_drive.max_speed))
 
 
 def accurate_dt(model: Model, omega_max: float | None = None) -> float:
@@ -233,31 +237,6 @@ def stability_limit(model: Model, omega_max: float | None = None) -> float:
     """Explicit stability limit 2 / omega_max of the midpoint scheme [s] (``omega_max``: the
     model's `stiffest_frequency` [rad/s] where the caller has it)."""
     return 2.0 / (stiffest_frequency(model) if omega_max is None else omega_max)
-
-
-def bit_disc(model: Model) -> tuple[int, float, float]:
-    """The disc acting along the wearflat's directions, if any: (index, ratio_a, ratio_t) with the
-    disc's columns equal to ratio_a > 0 and ratio_t > 0 times the wearflat's, else (-1, 1, 1).
-
-    Such a disc makes the Delassus matrix singular while the bit sticks; the kernel solves it
-    together with the wearflat in one exact block (`kernel.solve_bit`)."""
-    W = model.W
-    # only a disc whose columns share entries with the wearflat's can be parallel to them
-    magnitude = abs(_canonical(W))
-    shared = [magnitude.T @ abs(W[:, k]) > 0.0 for k in (0, 1)]
-    for d in range(len(model.disc_bounds)):
-        if not (shared[0][2 + 2 * d] and shared[1][3 + 2 * d]):
-            continue
-        ratios = []
-        for wearflat, column in ((W[:, 0], W[:, 2 + 2 * d]), (W[:, 1], W[:, 3 + 2 * d])):
-            ratio = float(column @ wearflat / (wearflat @ wearflat))
-            parallel = np.allclose(
-                column, ratio * wearflat, rtol=0.0, atol=1e-14 * float(np.max(np.abs(column)))
-            )
-            ratios.append(ratio if parallel and ratio > 0.0 else math.nan)
-        if all(math.isfinite(r) for r in ratios):
-            return d, ratios[0], ratios[1]
-    return -1, 1.0, 1.0
 
 
 @dataclass
@@ -377,6 +356,7 @@ class Integrator:
             work_integrals=bool(settings.work_integrals),
             stiction=bool(np.any(static != kinetic)),
             on_bottom=bool(model.on_bottom),
+            rock_top=rock_top(model, q0),
         )
         self.laws = kernel.law_data(
             self.G,
@@ -389,20 +369,10 @@ class Integrator:
             all_laws=bool(settings.work_integrals),
         )
         ops = self.operators
-        times, winding = model.top_drive.winding()
-        vectors = force_channels(model)
-        coefficients = np.zeros((times.size, len(vectors), 3))
-        coefficients[:, 0, 0] = 1.0  # the constant forces f0: amplitude 1
-        coefficients[:, 1, :] = winding  # the drive's winding s(t) of f1 = K v_d
-        roles = [kernel.APPLIED, kernel.DRIVE]
-        if len(vectors) > 2:  # the controlled drive's damping to its set-point: s'(t)
-            coefficients[:, 2, :2] = winding[:, 1:]
-            roles.append(kernel.DRIVE_RATE)
-        if len(vectors) > 3:  # its motor limit's offset (amplitude set by the kernel)
-            roles.append(kernel.DRIVE_RATE)
+        roles, times, coefficients = channel_schedule(model, q0)
         self.forcing = kernel.Forcing(
-            roles=tuple(roles),  # (a tuple: the channels' count a compile-time constant)
-            vectors=np.array([ops.to_kernel(f) for f in vectors]),
+            roles=roles,  # (a tuple: the channels' count a compile-time constant)
+            vectors=np.array([ops.to_kernel(f) for f in force_channels(model)]),
             drive_velocity=ops.to_kernel(model.drive_velocity),
             times=np.ascontiguousarray(times, dtype=float),
             coefficients=coefficients,
@@ -427,6 +397,8 @@ class Integrator:
                 scale=max(model.stop.preload, p.W_f) * dt,
             )
         self.motor = motor_group(model, ops, dt)  # (None without a limit: the kernel prunes it)
+        self.rocks = Rocks.of(model, self.settings_kernel, self.laws, q0)
+        self.crossings = self.rocks.crossings  #: formation crossings so far (`Rocks.crossings`)
         self.channels = Channels(model.n_dof, model.n_laws)
         n_discs = len(kinetic)
         lam = nominal.lam.astype(float).copy()
@@ -581,7 +553,10 @@ class Integrator:
                 self.stop,
                 factor,
                 self.motor,
+                self.rocks.bounds,
             )
+            if self.rocks.bounds is not None:  # the bit may have crossed into another rock
+                self.settings_kernel, self.laws = self.rocks.follow(self.t, self.history)
             if status == kernel.RUN_HISTORY_FULL:  # (the compiled loop allocates nothing)
                 phi, ub = grow_history(self.history.phi, self.history.ub, self.history.ring)
                 self.history = self.history._replace(phi=phi, ub=ub)

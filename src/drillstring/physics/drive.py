@@ -14,7 +14,8 @@ Drives:
 - `IdealDrive`: the speed imposed exactly and constant (an infinitely stiff drive, the paper's
   boundary condition): s(t) = t.
 - `SpeedSchedule`: the speed imposed exactly but following a piecewise-linear set-point table
-  (times [s], speeds [rad/s]): s(t) is then piecewise quadratic, exact at every step's midpoint.
+  (times [s], speeds [rad/s]; a time given twice is a step of the speed): s(t) is then
+  piecewise quadratic, exact at every step's midpoint.
 
 A drive with its own states (a top-drive inertia and a speed controller's integrator) adds its
 degrees of freedom to the model and a motor torque channel evaluated at the step's midpoint; the
@@ -39,6 +40,12 @@ class Drive(Protocol):
     @property
     def name(self) -> str:
         """Its kind ("ideal", "schedule", ...)."""
+        ...
+
+    @property
+    def max_speed(self) -> float:
+        """The fastest the top turns at any time [rad/s] (the shortest time between two
+        blades, which the step must resolve)."""
         ...
 
     def speed(self, t: float) -> float:
@@ -72,6 +79,10 @@ class IdealDrive:
     Omega0: float
     name: str = "ideal"
 
+    @property
+    def max_speed(self) -> float:
+        return self.Omega0
+
     def speed(self, t: float) -> float:
         return self.Omega0
 
@@ -92,10 +103,13 @@ class IdealDrive:
 @dataclass(frozen=True)
 class SpeedSchedule:
     """The speed imposed exactly along a piecewise-linear set-point: ``speeds`` [rad/s] at
-    ``times`` [s] (ascending, from 0), linear in between and constant after the last time.
+    ``times`` [s] (ascending, from 0), linear in between and constant after the last time; a
+    time after 0 given twice is a step from the first speed to the second (the speed is
+    right-continuous: the second holds from that time on).
 
-    Raises `InputError` for times that do not start at 0 or do not increase, for a speed that
-    is not positive and finite, or for tables of different lengths."""
+    Raises `InputError` for times that do not start at 0 or do not increase (a time repeated
+    more than once, or at 0), for a speed that is not positive and finite, or for tables of
+    different lengths."""
 
     times: tuple[float, ...]
     speeds: tuple[float, ...]
@@ -110,10 +124,18 @@ class SpeedSchedule:
                 f"speed schedule times {list(self.times)} and speeds {list(self.speeds)} must be "
                 "two lists of the same length, at least one entry"
             )
-        if times[0] != 0.0 or not np.all(np.diff(times) > 0.0) or not np.all(np.isfinite(times)):
+        gaps = np.diff(times)
+        steps = gaps == 0.0  # (a step: its time twice, once at most and not at 0)
+        if (
+            times[0] != 0.0
+            or not np.all(gaps >= 0.0)
+            or not np.all(np.isfinite(times))
+            or bool(steps[:1].any())
+            or bool(np.any(steps[1:] & steps[:-1]))
+        ):
             raise InputError(
                 f"speed schedule times {times.tolist()} s are invalid: they must start at 0 and "
-                "increase strictly"
+                "increase strictly, a time after 0 given twice at most (a step of the speed)"
             )
         bad = ~(np.isfinite(speeds) & (speeds > 0.0))
         if np.any(bad):
@@ -121,43 +143,69 @@ class SpeedSchedule:
                 f"speed schedule speed {speeds[bad][0]:.6g} rad/s is invalid: every speed must "
                 "be positive and finite"
             )
-        reference = speeds[0]
-        rates = np.append(np.diff(speeds) / np.diff(times), 0.0)  # d speed / dt per segment
-        coefficients = np.zeros((times.size, 3))
-        for k in range(times.size):
-            if k > 0:
-                x = times[k] - times[k - 1]
-                s0, s1, s2 = coefficients[k - 1]
-                coefficients[k, 0] = s0 + x * (s1 + 0.5 * s2 * x)
-            coefficients[k, 1] = speeds[k] / reference
-            coefficients[k, 2] = rates[k] / reference
-        object.__setattr__(self, "_winding", (times, coefficients))
+        object.__setattr__(
+            self, "_winding", (times, integral_coefficients(times, speeds, speeds[0]))
+        )
+
+    @property
+    def max_speed(self) -> float:
+        return float(max(self.speeds))
 
     def speed(self, t: float) -> float:
-        return float(np.interp(t, self.times, self.speeds))
+        return float(self.speeds[0] * self.winding_rate(np.asarray(t, dtype=float)))
 
     def angle(self, t: np.ndarray) -> np.ndarray:
         angle: np.ndarray = self.speeds[0] * self.winding_at(t)
         return angle
 
-    def _segment(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        times, coefficients = self._winding
-        t = np.asarray(t, dtype=float)
-        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, None)
-        return t - times[k], coefficients[k]
-
     def winding_at(self, t: Any) -> Any:
-        x, c = self._segment(t)
-        s: np.ndarray = c[..., 0] + x * (c[..., 1] + 0.5 * c[..., 2] * x)
-        return s
+        return piecewise_quadratic(*self._winding, t)[0]
 
     def winding_rate(self, t: np.ndarray) -> np.ndarray:
-        x, c = self._segment(t)
-        rate: np.ndarray = c[..., 1] + c[..., 2] * x
+        rate: np.ndarray = piecewise_quadratic(*self._winding, t)[1]
         return rate
 
     def winding(self) -> tuple[np.ndarray, np.ndarray]:
         return self._winding
+
+
+def integral_coefficients(times: np.ndarray, values: np.ndarray, scale: float) -> np.ndarray:
+    """The schedule (`Drive.winding`'s form: per segment (a, a', a'') at its start) of the
+    integral from 0 of the piecewise-linear table ``values`` at ``times`` (ascending, from 0;
+    constant after the last), divided by ``scale``: a(t) = int_0^t v dt / scale."""
+    gaps = np.diff(times)
+    steps = gaps == 0.0  # (a step: a segment of no length, its rate unused)
+    rates = np.append(np.where(steps, 0.0, np.diff(values) / np.where(steps, 1.0, gaps)), 0.0)
+    coefficients = np.zeros((times.size, 3))
+    for k in range(times.size):
+        if k > 0:
+            x = times[k] - times[k - 1]
+            a0, a1, a2 = coefficients[k - 1]
+            coefficients[k, 0] = a0 + x * (a1 + 0.5 * a2 * x)
+        coefficients[k, 1] = values[k] / scale
+        coefficients[k, 2] = rates[k] / scale
+    return coefficients
+
+
+def linear_coefficients(times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The schedule (per segment (a, a', a'') at its start) of the piecewise-linear table
+    ``values`` at ``times`` itself (ascending, from 0; constant after the last)."""
+    coefficients = np.zeros((times.size, 3))
+    coefficients[:, 0] = values
+    coefficients[:-1, 1] = np.diff(values) / np.diff(times)
+    return coefficients
+
+
+def piecewise_quadratic(times: np.ndarray, coefficients: np.ndarray, t: Any) -> tuple[Any, Any]:
+    """(a(t), a'(t)) of a schedule (``times``, per segment (a, a', a'') at its start: a(t) =
+    a_k + x (a'_k + x a''_k / 2), x = t - times[k], the first segment also before times[0])
+    at times ``t`` [s]."""
+    t = np.asarray(t, dtype=float)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, None)
+    x, c = t - times[k], coefficients[k]
+    value = c[..., 0] + x * (c[..., 1] + 0.5 * c[..., 2] * x)
+    rate = c[..., 1] + c[..., 2] * x
+    return value, rate
 
 
 def check_drive(drive: Drive, Omega0: float) -> None:

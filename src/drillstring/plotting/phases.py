@@ -49,9 +49,10 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
     against time or the bit's depth drilled (``axis``: "time" or "depth"): a point at the
     middle of the phase's averaging window with its 95 % interval as a vertical bar (where there
     is one) and the window as a horizontal bar; filled for a phase that settled, open for one
-    that did not (a ramp or too short, averaged over the whole phase), each phase's boundaries
-    as dotted lines; the settle time spans the phase's start to the time it settled, a cross at
-    its start where it did not.
+    that did not (a ramp or too short, averaged over the whole phase); circles for the
+    set-point phases, squares for the formations; each phase's boundaries as dotted lines; the
+    settle time spans the phase's start to the time it settled, a cross at its start where it
+    did not.
 
     Parameters
     ----------
@@ -98,7 +99,7 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
                     y,
                     xerr=0.5 * (b - a),
                     yerr=error if np.isfinite(error) else None,
-                    fmt="o",
+                    fmt="s" if p.phase.kind == "formation" else "o",
                     ms=5,
                     color=colour,
                     mfc=colour if settled else "white",
@@ -117,6 +118,8 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
         axes[-1].plot(unsettled, np.zeros(len(unsettled)), "x", color=colour, clip_on=False)
     axes[0].plot([], [], "o", color="0.4", mfc="white", label="ramp or not settled: whole phase")
     axes[-1].plot([], [], "x", color="0.4", label="did not settle (at its start)")
+    if any(p.phase.kind == "formation" for r in results for p in r.operation_measures.phases):
+        axes[0].plot([], [], "s", color="0.4", label="a formation (squares)")
     for ax, (title, name, _, _) in zip(axes, PANELS, strict=True):
         ax.set_ylabel(title, fontsize=8.5)
         ax.grid(alpha=0.3)
@@ -138,13 +141,13 @@ def phase_measures(results: Sequence[SimulationResult], axis: str = "time") -> F
             )
             ax.text(
                 x,
-                1.02,
+                1.09 if phase.kind == "formation" else 1.02,
                 phase.label,
                 transform=ax.get_xaxis_transform(),
                 ha="center",
                 va="bottom",
                 fontsize=7.5,
-                color="0.3",
+                color="saddlebrown" if phase.kind == "formation" else "0.3",
             )
     axes[-1].set_xlabel(AXES[axis])
     fig.legend(loc="outside upper left", ncols=2, fontsize=8)

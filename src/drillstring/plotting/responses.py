@@ -20,7 +20,7 @@ from drillstring.physics.conditions import RPM
 from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.drive import motor_offset
-from drillstring.simulation.phases import Phase
+from drillstring.simulation.operation import Phase
 from drillstring.simulation.runner import SimulationResult
 
 #: colours per model, shared by every plot of the package
@@ -135,33 +135,39 @@ STALL_BAR: dict[str, Any] = {"lw": 5, "solid_capstyle": "butt", "alpha": 0.8}
 
 
 def draw_phases(ax: Axes, phases: Sequence[Phase], named: bool) -> None:
-    """The ``phases`` on a whole-run panel: every other constant (or formation) phase shaded,
-    every ramp hatched, a dashed line at each formation change; ``named``: the label of each
-    phase of at least LABELLED_SHARE of the run written at the top of the panel and the legend
-    entries given."""
+    """The ``phases`` on a whole-run panel: of the set-point phases every other constant one
+    shaded and every ramp hatched; of the formation phases a dashed line at each change of
+    formation. ``named``: the label of each phase of at least LABELLED_SHARE of the run written
+    at the top of the panel (a set-point phase's) or at its bottom (a formation's), and the
+    legend entries given."""
     shaded = False
-    held = 0  # the constant (and formation) phases so far
-    span = phases[-1].t_end - phases[0].t_start
+    held = 0  # the constant set-point phases so far
+    span = max(p.t_end for p in phases) - min(p.t_start for p in phases)
+    start = min(p.t_start for p in phases)
+    changed = False
     for phase in phases:
         if phase.kind == "ramp":
             ax.axvspan(phase.t_start, phase.t_end, **RAMP_SHADE, label="ramp" if named else None)
-        else:
+        elif phase.kind == "constant":
             if held % 2:
                 ax.axvspan(phase.t_start, phase.t_end, **PHASE_SHADE)
                 shaded = True
             held += 1
-        if phase.kind == "formation" and phase.t_start > phases[0].t_start:
-            ax.axvline(phase.t_start, **FORMATION_LINE, label="formation change" if named else None)
+        elif phase.t_start > start:  # a formation entered
+            label = "formation change" if named and not changed else None
+            ax.axvline(phase.t_start, **FORMATION_LINE, label=label)
+            changed = True
         if named and phase.kind != "ramp" and phase.t_end - phase.t_start >= LABELLED_SHARE * span:
+            formation = phase.kind == "formation"
             ax.text(
                 0.5 * (phase.t_start + phase.t_end),
-                0.97,
+                0.03 if formation else 0.97,
                 phase.label,
                 transform=ax.get_xaxis_transform(),
                 ha="center",
-                va="top",
+                va="bottom" if formation else "top",
                 fontsize=7,
-                color="0.25",
+                color=FORMATION_LINE["color"] if formation else "0.25",
                 clip_on=True,
             )
     if named and shaded:

@@ -1,20 +1,20 @@
-"""Measures of a drilling operation over time (docs/theory.md §5.1): a run cut into phases
-(`Phase`: each constant or ramp segment of its set-points, each formation), the measures of each
-phase (`PhaseMeasures`: those of `drillstring.simulation.measures.Measures` with their 95 %
-intervals once the phase has settled after its start, else the reason why not), and those of
-the whole run (`OperationMeasures`: peak surface torque, peak weight on bit, the stalls of the
-bit, the time to settle after each change). `PHASE_MEASURES` and `OPERATION_MEASURES` are their
-registries: name -> (unit, long name).
+"""Measures of a drilling operation over time (docs/theory.md §5.1): the measures of each phase
+of a run (`drillstring.simulation.operation.Phase`: each constant or ramp segment of its
+set-points, each formation; `PhaseMeasures`: those of `drillstring.simulation.measures.Measures`
+with their 95 % intervals once the phase has settled after its start, else the reason why not),
+and those of the whole run (`OperationMeasures`: peak surface torque, peak weight on bit, the
+stalls of the bit, the time to settle after each change). `PHASE_MEASURES` and
+`OPERATION_MEASURES` are their registries.
 
 The rules (`OperationRules`, defaults stated at their constants):
 
 - a stall: the bit speed below ``stall_speed`` for longer than ``stall_time`` (`stalls`: the
   crossing times interpolated between records; a stall at either end of the run runs to it);
 - the time to settle after a change (`settle_time`): from the start of the phase to the first
-  time after which the bit speed's running envelope (its minimum and maximum over a window of
-  one oscillation period ahead, `envelope_window`) stays within ``settle_rtol`` of the largest
-  speed of the phase's settled band (the range of the bit speed over the phase's last
-  REFERENCE_SHARE), at both ends of the band, to the end of the phase; the phase has settled
+  time after which the bit speed's running envelope (its minimum and its maximum over a window
+  of about one and a half oscillation periods ahead, `envelope_window`) stays inside its
+  settled band (the range each takes over the phase's last REFERENCE_SHARE, widened by
+  ``settle_rtol`` times the largest speed there) to the end of the phase; the phase has settled
   when that time lies in its first half, and is too short to settle when it is shorter than
   MIN_PHASE_WINDOWS envelope windows;
 - the measures of a settled phase: the analysis of a run of fixed duration
@@ -27,26 +27,24 @@ answers (tests/test_phases.py)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
-from drillstring.errors import InputError, as_float, require
+from drillstring.errors import as_float, require
 from drillstring.physics.conditions import RPM
-from drillstring.physics.drive import Drive, SpeedSchedule
 from drillstring.physics.models import Model
 from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.cycles import cycle_starts
 from drillstring.simulation.drive import DRIVE_MEASURES, drive_measures, motor_offset
 from drillstring.simulation.measures import Measures
+from drillstring.simulation.operation import Phase
 from drillstring.simulation.statistics import MIN_INTERVAL_SAMPLES
 
-#: kinds of phase: a segment of constant set-points, a ramp between two, a formation crossed
-PHASE_KINDS = ("constant", "ramp", "formation")
 #: default stall rule: the bit slower than 1 RPM for longer than 1 s (the stick phases of
 #: torsional stick-slip longer than that count, each one a stall)
 STALL_SPEED = 1.0 * RPM
@@ -65,72 +63,6 @@ MIN_PHASE_WINDOWS = 4
 TOO_SHORT = "too short to settle"
 RAMP = "ramp: the set-point changes throughout the phase"
 FEW_SAMPLES = f"interval not available: fewer than {MIN_INTERVAL_SAMPLES} effective samples"
-
-
-@dataclass(frozen=True)
-class Phase:
-    """A phase of an operation: from ``t_start`` to ``t_end`` [s], of ``kind`` (one of
-    `PHASE_KINDS`), named ``label``. `InputError` for an unknown kind or times that are not
-    finite and increasing."""
-
-    t_start: float
-    t_end: float
-    kind: str = "constant"
-    label: str = ""
-
-    def __post_init__(self) -> None:
-        start, end = as_float("t_start", self.t_start, "s"), as_float("t_end", self.t_end, "s")
-        require(
-            self.kind in PHASE_KINDS,
-            "kind",
-            self.kind,
-            "",
-            f"choose one of {', '.join(PHASE_KINDS)}",
-        )
-        require(
-            math.isfinite(start) and math.isfinite(end) and end > start,
-            "t_end",
-            self.t_end,
-            "s",
-            f"a phase must end after its start t_start = {start!r} s (both finite)",
-        )
-        object.__setattr__(self, "t_start", start)
-        object.__setattr__(self, "t_end", end)
-        object.__setattr__(self, "label", str(self.label))
-
-
-def as_phases(items: Iterable[Phase | Sequence[Any]]) -> tuple[Phase, ...]:
-    """Phases from `Phase` objects or (t_start, t_end, kind, label) rows (a schedule's phases)."""
-    phases = tuple(item if isinstance(item, Phase) else Phase(*item) for item in items)
-    if not phases:
-        raise InputError("phases = [] is invalid: give at least one phase")
-    return phases
-
-
-def schedule_phases(drive: Drive, duration: float) -> tuple[Phase, ...]:
-    """The phases of a run of ``duration`` [s] on ``drive``: for a `SpeedSchedule` each segment
-    between its breakpoints (constant where its speeds are equal, else a ramp) and the constant
-    segment after its last one, cut at the end of the run; one constant phase for any other
-    drive."""
-    if not isinstance(drive, SpeedSchedule):
-        return (Phase(0.0, duration, "constant", "constant speed"),)
-    times = (*drive.times, math.inf)
-    speeds = (*drive.speeds, drive.speeds[-1])
-    phases: list[Phase] = []
-    for k in range(len(drive.times)):
-        start, end = times[k], min(times[k + 1], duration)
-        if start >= duration:
-            break
-        if end <= start:  # a step of the speed (its time given twice)
-            continue
-        low, high = speeds[k] / RPM, speeds[k + 1] / RPM
-        constant = low == high
-        label = f"{low:.4g} RPM" if constant else f"{low:.4g} → {high:.4g} RPM"
-        if constant and phases and phases[-1].label == label:  # the same hold continued
-            phases[-1] = Phase(phases[-1].t_start, end, "constant", label)
-            continue
-        phases.append(Phase(start, end, "constant" if constant else "ramp", label))
-    return tuple(phases)
 
 
 @dataclass(frozen=True)
@@ -397,8 +329,10 @@ def operation_measures(
     rules: OperationRules | None = None,
 ) -> OperationMeasures:
     """`OperationMeasures` of the records ``trajectory`` of a run (step ``dt`` [s]) cut into
-    ``phases`` (None: those of its drive, `schedule_phases`); each phase is cut at the end of
-    the records and one that starts after it is left out."""
+    ``phases`` (`drillstring.simulation.operation.Phase`: the run's, `SimulationResult.
+    operation`; None: one constant phase, the whole run); each phase is cut at the end of the
+    records and one that starts after it is left out. `InputError` for a phase that does not
+    end after its start."""
     rules = rules if rules is not None else OperationRules()
     model = trajectory.model
     t = trajectory.t
@@ -406,7 +340,15 @@ def operation_measures(
     if end <= t[0]:  # (no time at all: a run that diverged at once)
         chosen: Sequence[Phase] = ()
     else:
-        chosen = phases if phases is not None else schedule_phases(model.top_drive, end)
+        chosen = phases if phases is not None else (Phase(float(t[0]), end, "constant", ""),)
+    for phase in chosen:
+        require(
+            phase.t_end > phase.t_start,
+            "phase",
+            phase,
+            "",
+            "a phase must end after its start (t_end > t_start)",
+        )
     kept = [Phase(p.t_start, min(p.t_end, end), p.kind, p.label) for p in chosen if p.t_start < end]
     offset = motor_offset(model, trajectory, dt)
     torque = drive_series(model, t, trajectory.q, trajectory.u, offset)["surface_torque"]

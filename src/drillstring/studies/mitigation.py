@@ -204,7 +204,7 @@ def strategy_problem(
     -------
     Problem
         The rig (its AST locked or free) on the strategy's top drive, for the study's duration;
-        with a ``schedule``, the built rig's model on it (`scheduled_problem`).
+        with a ``schedule``, on it (`scheduled_problem`).
     """
     setup = _setup(rig)
     top = setup.top_drive()
@@ -228,7 +228,7 @@ def strategy_problem(
         duration=function.duration,
     )
     schedule = function.schedule_of(chosen.canonical(point))
-    return problem if schedule is None else scheduled_problem(problem, schedule)[0]
+    return problem if schedule is None else scheduled_problem(problem, schedule)
 
 
 def mitigation(

@@ -15,7 +15,7 @@ from drillstring.errors import InputError, as_float, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed, TopDrive
 from drillstring.physics.drive import SpeedSchedule
-from drillstring.physics.string_model import RigModel
+from drillstring.physics.schedule import Schedule
 from drillstring.physics.top_drive import rig_context
 from drillstring.simulation.phases import OPERATION_MEASURES
 from drillstring.simulation.problem import Problem
@@ -78,23 +78,17 @@ def scaled_schedule(shape: tuple[tuple[float, float], ...], Omega0: float) -> Sp
     return SpeedSchedule(tuple(t for t, _ in shape), tuple(Omega0 * f for _, f in shape))
 
 
-def scheduled_problem(problem: Problem, schedule: SpeedSchedule) -> tuple[Problem, RigModel]:
-    """A rig's ``problem`` with its top drive's set-point following ``schedule``: the problem of
-    the built rig's model on it (docs/theory.md §4.5) and that built rig."""
-    built = problem.build_rig()
-    built = replace(built, model=replace(built.model, drive=schedule))
-    return Problem(built.model, perturbation=problem.perturbation, stop=problem.stop), built
+def scheduled_problem(problem: Problem, schedule: SpeedSchedule) -> Problem:
+    """``problem`` with its top drive's set-point following ``schedule`` (a `Schedule` of that
+    speed, docs/schedules.md)."""
+    return replace(problem, schedule=Schedule(speed=schedule))
 
 
 def solve_on_schedule(
     problem: Problem, schedule: SpeedSchedule, settings: SolverSettings | None = None
 ) -> SimulationResult:
-    """`solve` a rig's ``problem`` on ``schedule`` (`scheduled_problem`), the built rig kept on
-    the result (its measures along the string)."""
-    scheduled, built = scheduled_problem(problem, schedule)
-    result = solve(scheduled, settings=settings)
-    result.rig = built
-    return result
+    """`solve` ``problem`` on ``schedule`` (`scheduled_problem`)."""
+    return solve(scheduled_problem(problem, schedule), settings=settings)
 
 
 def operation_values(result: SimulationResult) -> dict[str, float]:
