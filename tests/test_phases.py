@@ -197,7 +197,12 @@ def test_the_operation_is_in_strict_json_and_in_the_tables(
     console.print(_results_table([speed_step]), *phases_tables([speed_step]))
     text = console.export_text()
     assert "peak surface torque [kN m]" in text and "stalls (bit < 1 RPM for > 1 s)" in text
-    assert TOO_SHORT in text and "speed 80 -> 70 rpm, weight on bit 192 kN (ramp)" in text
+    assert (
+        "too short to settle" in text and "speed 80 -> 70 rpm, weight on bit 192 kN (ramp)" in text
+    )
+    rows = [line.split() for line in text.splitlines()]
+    notes = [row[-1] for row in rows if row and row[0] in {"1", "2", "3", "4", "5"}]
+    assert notes[:4] == ["short", "ramp", "short", "ramp"]  # (the fifth settled: no note)
     # the command line's --json, strictly parsed
     code, out, _ = run(capsys, "simulate", "--model", "benchmark", "--duration", "20", "--json")
     plain = strict_json(out)

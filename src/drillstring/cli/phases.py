@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from drillstring.paper.findings import format_value
+from drillstring.simulation.phases import FEW_SAMPLES, RAMP, TOO_SHORT
 
 
 def operation_rows(summaries: list[dict[str, Any]]) -> list[tuple[str, list[str]]]:
@@ -29,24 +30,31 @@ def operation_rows(summaries: list[dict[str, Any]]) -> list[tuple[str, list[str]
     ] + [("settle time after the start [s]", [format_value(v, ".3g") for v in settle])]
 
 
-def _interval(value: float | None, half: float | None, spec: str, scale: float = 1.0) -> str:
-    """``value ± half`` (scaled), the value alone when the half-width is missing."""
-    if value is None:
-        return "-"
-    text = format_value(value * scale, spec)
-    return text if half is None else f"{text} ± {format_value(half * scale, '.2g')}"
+#: the short notes of the phases table: reason (`drillstring.simulation.phases`) -> (note, its
+#: meaning in the legend)
+NOTES = {
+    TOO_SHORT: ("short", "too short to settle (averaged over the whole phase)"),
+    RAMP: ("ramp", "the set-point changes throughout (averaged over the whole phase)"),
+    FEW_SAMPLES: ("n/a", "no interval (fewer than 5 effective samples)"),
+}
+
+
+def _half(half: float | None, scale: float) -> str:
+    """``± half`` (scaled) for the row below a value; "" without one."""
+    return "" if half is None else f"± {format_value(half * scale, '.2g')}"
 
 
 def phases_tables(results: list[Any]) -> list[Any]:
-    """A rich table of the phases of each run in ``results`` with more than one phase: times,
-    settle time, ROP [m/h] and efficiency with their 95 % half-widths, stick fraction,
-    stick-slip severity, peak surface torque of the phase's window and why intervals are
-    missing."""
+    """For each run in ``results`` with more than one phase, a rich table of its phases (one
+    numbered row each, their 95 % half-widths on the row below: times, settle time, ROP [m/h],
+    efficiency, stick fraction, stick-slip severity, the peak surface torque of the phase's
+    window [kN m], a short note why intervals are missing) and its legend (each phase's label
+    and kind, the notes), narrow enough for an 80-column terminal."""
     from rich import box
     from rich.markup import escape
     from rich.table import Table
 
-    tables = []
+    shown: list[Any] = []
     for result in results:
         operation = result.operation_measures
         if len(operation.phases) < 2:
@@ -54,36 +62,40 @@ def phases_tables(results: list[Any]) -> list[Any]:
         phases = operation.as_dict()["phases"]
         rules = operation.rules
         table = Table(
-            title=f"{result.model.name}: measures per phase (settled: the bit speed's envelope "
-            f"within {100 * rules.settle_rtol:g} % of its band)",
+            title=f"{result.model.name}: measures per phase (± 95 % half-width)",
             box=box.SIMPLE_HEAD,
         )
-        for column in (
-            "phase",
-            "t [s]",
-            "settle [s]",
-            "ROP [m/h]",
-            "η",
-            "stick",
-            "SSI",
-            "T_s max [kN m]",
-        ):
-            table.add_column(escape(column), justify="left" if column == "phase" else "right")
-        table.add_column("note", overflow="fold")
-        for p in phases:
+        columns = ("#", "t [s]", "settle [s]", "ROP [m/h]", "η", "stick", "SSI", "T_s max", "note")
+        for column in columns:
+            table.add_column(escape(column), justify="left" if column == "note" else "right")
+        for k, p in enumerate(phases, 1):
             table.add_row(
-                escape(f"{p['label'] or p['kind']} ({p['kind']})"),
-                f"{p['t_start_s']:.4g}–{p['t_end_s']:.4g}",
+                str(k),
+                f"{p['t_start_s']:.3g}–{p['t_end_s']:.3g}",
                 format_value(p["settle_time_s"], ".3g"),
-                _interval(p["rop_m_per_s"], p["rop_ci_m_per_s"], ".3g", 3600.0),
-                _interval(p["efficiency"], p["efficiency_ci"], ".3f"),
+                format_value(_scaled(p["rop_m_per_s"], 3600.0), ".3g"),
+                format_value(p["efficiency"], ".3f"),
                 format_value(p["stick_fraction"], ".3f"),
                 format_value(p["stick_slip_severity"], ".3f"),
                 format_value(_scaled(p["surface_torque_max_N_m"], 1e-3), ".4g"),
-                escape(p["reason"] or ""),
+                NOTES[p["reason"]][0] if p["reason"] in NOTES else (p["reason"] or ""),
             )
-        tables.append(table)
-    return tables
+            if p["rop_ci_m_per_s"] is not None or p["efficiency_ci"] is not None:
+                spread = (_half(p["rop_ci_m_per_s"], 3600.0), _half(p["efficiency_ci"], 1.0))
+                table.add_row("", "", "", *spread, "", "", "", "")
+        legend = "; ".join(
+            f"{k}: {p['label'] or '-'} ({p['kind']})" for k, p in enumerate(phases, 1)
+        )
+        notes = "; ".join(f"{note}: {meaning}" for note, meaning in NOTES.values())
+        shown += [
+            table,
+            escape(
+                f"{legend}. settle: the time after its start until the bit speed's envelope stays "
+                f"within {100 * rules.settle_rtol:g} % of its band; T_s max: the surface torque's "
+                f"peak over the phase's window [kN m]; {notes}"
+            ),
+        ]
+    return shown
 
 
 def _scaled(value: float | None, factor: float) -> float | None:
