@@ -17,6 +17,8 @@ from cli_support import run, strict_json
 from drillstring.errors import InputError
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.drive import SpeedSchedule
+from drillstring.physics.hoisting import AxialSchedule
+from drillstring.physics.schedule import Schedule
 from drillstring.simulation.operation import Phase, setpoint_phases
 from drillstring.simulation.phases import (
     RAMP,
@@ -304,5 +306,33 @@ def test_mitigation_strategies_go_through_the_same_speed_schedule(tmp_path) -> N
     summaries = studies.strategy_summaries(dataset)
     assert all(math.isfinite(s.stalls) and s.run_torque_peak >= s.torque_peak for s in summaries)
     assert "speed_schedule" in dataset.attrs
-    with pytest.raises(InputError, match="schedule = 'fast' is invalid"):
-        studies.mitigation_study(rig, schedule="fast")
+    with pytest.raises(InputError, match="schedule = 42 is invalid"):
+        studies.mitigation_study(rig, schedule=42)
+    axial = Schedule(axial=AxialSchedule("weight_on_bit", (0.0, 5.0), (192e3, 200e3)))
+    with pytest.raises(InputError, match=re.escape("axial set-point (weight_on_bit) is invalid")):
+        studies.mitigation_study(rig, schedule=axial)
+
+
+def test_mitigate_command_takes_a_schedule_file(tmp_path, capsys) -> None:
+    """``drillstring mitigate --schedule FILE``: the strategies over the file's speed schedule,
+    their stalls and peak torque in --json; a missing file exits 2 naming the option."""
+    plan = tmp_path / "step.toml"
+    plan.write_text("[schedule.speed]\nstart = 80\nchanges = [{ at = 8, to = 40, ramp = 1 }]\n")
+    out = tmp_path / "m.nc"
+    code, text, err = run(
+        capsys,
+        *("mitigate", "--rig", "paper_equivalent", "--wob-axis", "192", "--rpm-axis", "80"),
+        *("--strategies", "ideal,soft_speed", "--duration", "20", "--schedule", str(plan)),
+        *("--out", str(out), "--no-plot", "--json"),
+    )
+    assert code == 0, err
+    reply = strict_json(text)
+    ideal = reply["strategies"][0]
+    assert ideal["strategy"] == "ideal" and isinstance(ideal["stall_count_mean"], float)
+    assert ideal["surface_torque_run_peak_kN_m"] >= ideal["surface_torque_peak_kN_m"]
+    from drillstring import studies
+
+    dataset = studies.load(out)
+    assert dataset.attrs["speed_schedule"] == "[[0.0, 1.0], [8.0, 1.0], [9.0, 0.5]]"
+    code, _, err = run(capsys, "mitigate", "--rig", "paper_equivalent", "--schedule", "none.toml")
+    assert code == 2 and "--schedule = 'none.toml' is invalid" in err

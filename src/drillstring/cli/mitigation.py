@@ -9,7 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
-from drillstring.cli import options
+from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
 from drillstring.cli.study_runs import Out, run_study
 
@@ -57,6 +57,16 @@ def mitigate(
             help="top-drive inertia J_td of the controlled drives [kg m^2] (default 2000)",
         ),
     ] = None,
+    schedule: Annotated[
+        str | None,
+        typer.Option(
+            "--schedule",
+            metavar="FILE",
+            help="the operation every strategy goes through (a schedule file, docs/schedules.md): "
+            "its speed set-point scaled to start at each point's Omega0, and its formations; an "
+            "axial set-point is refused (W0 is the study's axis)",
+        ),
+    ] = None,
     element_length: options.ElementLength = None,
     elements_per_section: options.ElementsPerSection = None,
     out: Out = None,
@@ -89,6 +99,8 @@ def mitigate(
         given["Omega0"] = tuple(v * RPM for v in parse_axis(rpm_axis, "--rpm-axis", "RPM"))
     if strategies is not None:
         given["strategies"] = tuple(s.strip() for s in strategies.split(","))
+    if schedule is not None:
+        given["schedule"] = files.toml_file(schedule, "--schedule")
     study = mitigation_study(
         setup,
         duration=MITIGATION_DEFAULTS["duration"] if duration is None else duration,

@@ -21,6 +21,7 @@ from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
 from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.rig_data import Rig
+from drillstring.physics.schedule import Schedule
 from drillstring.simulation.problem import Problem
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import (
@@ -37,9 +38,9 @@ from drillstring.studies.mitigation_point import (
     DRIVE_INERTIA,
     MITIGATION_DURATION,
     MitigationSimulation,
-    relative_schedule,
     scheduled_problem,
     strategy_drives,
+    study_schedule,
 )
 from drillstring.studies.points import STRATEGIES, Point, point_problem
 from drillstring.studies.store import Store
@@ -109,7 +110,7 @@ def mitigation_study(
     duration: float = MITIGATION_DURATION,
     drive_inertia: float = DRIVE_INERTIA,
     settings: SolverSettings | None = None,
-    schedule: SpeedSchedule | None = None,
+    schedule: Schedule | SpeedSchedule | str | Path | None = None,
 ) -> Study:
     """The mitigation study of ``rig`` (module docstring): every strategy at every point of the
     grid W0 x Omega0, each a run of exactly ``duration`` [s] from the perturbed steady state.
@@ -135,11 +136,12 @@ def mitigation_study(
     settings
         Solver settings of every point; None: the defaults.
     schedule
-        The operation every strategy goes through: the top drive's speed set-point
-        (`SpeedSchedule`, rad/s), scaled at each point to start at its Omega0 (the schedule's
-        speeds relative to its first); None: a constant speed. The whole run's measures of the
-        operation (peak surface torque and weight on bit, stalls: docs/theory.md §5.1) are
-        stored beside the others either way.
+        The operation every strategy goes through (a `Schedule`, a schedule file's path or a
+        `SpeedSchedule`; docs/schedules.md): its speed set-point scaled at each point to start
+        at the point's Omega0 (the schedule's speeds relative to its first) and its formations;
+        an axial set-point is refused (W0 is the study's axis). None: a constant speed in the
+        rig's rock. The whole run's measures of the operation (peak surface torque and weight
+        on bit, stalls: docs/theory.md §5.1) are stored beside the others either way.
 
     Returns
     -------
@@ -157,12 +159,15 @@ def mitigation_study(
     names = _strategies(strategies, rig)
     W0s = tuple(W0) if W0 is not None else axis_values(*MITIGATION_DEFAULTS["W0"])
     Omega0s = tuple(Omega0) if Omega0 is not None else axis_values(*MITIGATION_DEFAULTS["Omega0"])
+    shape, formations, bit_depth = study_schedule(schedule)
     function = MitigationSimulation(
         solver_settings(settings),
         rig=rig,
         duration=duration,
         drives=strategy_drives(rig, drive_inertia),
-        speed_schedule=relative_schedule(schedule),
+        speed_schedule=shape,
+        formations=formations,
+        bit_depth=bit_depth,
     )
     grid = Grid(
         (("strategy", names), ("W0", W0s), ("Omega0", Omega0s)),

@@ -9,13 +9,16 @@ import json
 import math
 from dataclasses import asdict, dataclass, replace
 from functools import partial
+from pathlib import Path
 from typing import Any, ClassVar
 
 from drillstring.errors import InputError, as_float, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed, TopDrive
 from drillstring.physics.drive import SpeedSchedule
+from drillstring.physics.formations import Formation
 from drillstring.physics.schedule import Schedule
+from drillstring.physics.schedule_file import load_schedule
 from drillstring.physics.top_drive import rig_context
 from drillstring.simulation.phases import OPERATION_MEASURES
 from drillstring.simulation.problem import Problem
@@ -58,34 +61,54 @@ def strategy_drives(rig: RigSetup, J_td: float = DRIVE_INERTIA) -> tuple[tuple[s
     return (("ideal", None), ("stiff_pi", stiff), ("soft_speed", soft), ("impedance", impedance))
 
 
-def relative_schedule(schedule: SpeedSchedule | None) -> tuple[tuple[float, float], ...]:
-    """A speed schedule as (time [s], speed / its first speed) pairs, the operation's shape that
-    every point of a study follows from its own Omega0 (`scaled_schedule`); () for None."""
+def study_schedule(
+    schedule: Schedule | SpeedSchedule | str | Path | None,
+) -> tuple[tuple[tuple[float, float], ...], tuple[Formation, ...], float | None]:
+    """The operation of a mitigation study from ``schedule`` (a `Schedule`, its file's path, a
+    `SpeedSchedule` or None): its speed as (time [s], speed / its first speed) pairs, the shape
+    every point follows from its own Omega0 (`scaled_schedule`; () for a constant speed), its
+    formations and the bit's depth at t = 0 [m] (None: the rig's). `InputError` for anything
+    else and for an axial set-point (the study's W0 is its axis)."""
+    if isinstance(schedule, str | Path):
+        schedule = load_schedule(schedule)
+    if isinstance(schedule, SpeedSchedule):
+        schedule = Schedule(speed=schedule)
     if schedule is None:
-        return ()
-    if not isinstance(schedule, SpeedSchedule):
+        return (), (), None
+    if not isinstance(schedule, Schedule):
         raise InputError(
-            f"schedule = {schedule!r} is invalid: give a drillstring.physics.drive.SpeedSchedule"
+            f"schedule = {schedule!r} is invalid: give a drillstring.physics.schedule.Schedule, "
+            "a schedule file's path or a drillstring.physics.drive.SpeedSchedule"
         )
-    first = schedule.speeds[0]
-    return tuple(
-        (float(t), float(w / first)) for t, w in zip(schedule.times, schedule.speeds, strict=True)
+    if schedule.axial is not None:
+        raise InputError(
+            f"schedule: its axial set-point ({schedule.axial.quantity}) is invalid in a "
+            "mitigation study: its W0 is the study's axis; give the speed and the formations"
+        )
+    speed = schedule.speed
+    shape = (
+        ()
+        if speed is None
+        else tuple(
+            (float(t), float(w / speed.speeds[0]))
+            for t, w in zip(speed.times, speed.speeds, strict=True)
+        )
     )
+    return shape, schedule.formations, schedule.bit_depth
 
 
 def scaled_schedule(shape: tuple[tuple[float, float], ...], Omega0: float) -> SpeedSchedule:
-    """The `SpeedSchedule` of ``shape`` (`relative_schedule`) starting at ``Omega0`` [rad/s]."""
+    """The `SpeedSchedule` of ``shape`` (`study_schedule`) starting at ``Omega0`` [rad/s]."""
     return SpeedSchedule(tuple(t for t, _ in shape), tuple(Omega0 * f for _, f in shape))
 
 
-def scheduled_problem(problem: Problem, schedule: SpeedSchedule) -> Problem:
-    """``problem`` with its top drive's set-point following ``schedule`` (a `Schedule` of that
-    speed, docs/schedules.md)."""
-    return replace(problem, schedule=Schedule(speed=schedule))
+def scheduled_problem(problem: Problem, schedule: Schedule) -> Problem:
+    """``problem`` going through the operation ``schedule`` (docs/schedules.md)."""
+    return replace(problem, schedule=schedule)
 
 
 def solve_on_schedule(
-    problem: Problem, schedule: SpeedSchedule, settings: SolverSettings | None = None
+    problem: Problem, schedule: Schedule, settings: SolverSettings | None = None
 ) -> SimulationResult:
     """`solve` ``problem`` on ``schedule`` (`scheduled_problem`)."""
     return solve(scheduled_problem(problem, schedule), settings=settings)
@@ -106,15 +129,18 @@ def describe(drive: TopDrive | None) -> dict[str, Any] | None:
 class MitigationSimulation(RigSimulation):
     """`RigSimulation` of a point on the top drive that the point names (``point.drive``, a
     name of ``drives``), for exactly ``duration`` [s] of simulated time, its set-point
-    following ``speed_schedule`` from the point's Omega0 (`relative_schedule`; () for a
-    constant speed). The rig's own ``[top_drive]`` control is dropped: each strategy's drive
-    replaces it (the ideal one too). Beside the rig's measures it stores the whole run's of an
-    operation (`OPERATION_MEASURES`: peak surface torque and weight on bit, stalls)."""
+    following ``speed_schedule`` from the point's Omega0 (`study_schedule`; () for a constant
+    speed) through the ``formations`` (from ``bit_depth``; () for the rig's rock). The rig's
+    own ``[top_drive]`` control is dropped: each strategy's drive replaces it (the ideal one
+    too). Beside the rig's measures it stores the whole run's of an operation
+    (`OPERATION_MEASURES`: peak surface torque and weight on bit, stalls)."""
 
     duration: float = MITIGATION_DURATION
     drives: tuple[tuple[str, Any], ...] = ()  #: (name, drive or None for the ideal one)
-    #: (time [s], speed / first speed) of the set-point (`relative_schedule`); (): constant
+    #: (time [s], speed / first speed) of the set-point (`study_schedule`); (): constant
     speed_schedule: tuple[tuple[float, float], ...] = ()
+    formations: tuple[Formation, ...] = ()  #: the rock by depth (): the rig's
+    bit_depth: float | None = None  #: the bit's depth at t = 0 [m] (None: the rig's)
 
     name: ClassVar[str] = "mitigation"
     measures: ClassVar[dict[str, tuple[str, str]]] = (
@@ -151,12 +177,14 @@ class MitigationSimulation(RigSimulation):
         drive: TopDrive | None = drives[point.drive]
         return drive
 
-    def schedule_of(self, point: Point) -> SpeedSchedule | None:
-        """The set-point schedule of ``point`` (None: constant at its Omega0)."""
-        if not self.speed_schedule:
+    def schedule_of(self, point: Point) -> Schedule | None:
+        """The operation of ``point``: the speed schedule from its Omega0, the formations
+        (None: a constant speed in the rig's rock)."""
+        if not self.speed_schedule and not self.formations:
             return None
         assert point.Omega0 is not None, "a mitigation point has its speed"
-        return scaled_schedule(self.speed_schedule, point.Omega0)
+        speed = scaled_schedule(self.speed_schedule, point.Omega0) if self.speed_schedule else None
+        return Schedule(speed=speed, formations=self.formations, bit_depth=self.bit_depth)
 
     def __call__(self, point: Point, params: Any) -> PointResult:
         schedule = self.schedule_of(point)
@@ -179,4 +207,5 @@ class MitigationSimulation(RigSimulation):
             "duration_s": self.duration,
             "drives": json.dumps({k: describe(v) for k, v in self.drives}, sort_keys=True),
             "speed_schedule": json.dumps([list(row) for row in self.speed_schedule]),
+            "formations": json.dumps([asdict(f) for f in self.formations], sort_keys=True),
         }
