@@ -306,6 +306,13 @@ def test_mitigation_strategies_go_through_the_same_speed_schedule(tmp_path) -> N
     summaries = studies.strategy_summaries(dataset)
     assert all(math.isfinite(s.stalls) and s.run_torque_peak >= s.torque_peak for s in summaries)
     assert "speed_schedule" in dataset.attrs
+    from drillstring.plotting.mitigation import strategy_bars
+    from drillstring.plotting.responses import plt
+
+    bars = strategy_bars(dataset)  # over an operation: its two panels beside the four
+    assert len(bars.axes) == 6
+    assert [p.get_width() for p in bars.axes[-1].patches] == [s.stalls for s in summaries]
+    plt.close(bars)
     with pytest.raises(InputError, match="schedule = 42 is invalid"):
         studies.mitigation_study(rig, schedule=42)
     axial = Schedule(axial=AxialSchedule("weight_on_bit", (0.0, 5.0), (192e3, 200e3)))

@@ -104,10 +104,18 @@ def severity_maps(dataset: xr.Dataset) -> Figure:
     return fig
 
 
+def has_operation(dataset: xr.Dataset) -> bool:
+    """Whether a mitigation dataset's strategies went through an operation (a speed schedule or
+    formations, `drillstring.studies.mitigation_study`)."""
+    return any(dataset.attrs.get(key, "[]") != "[]" for key in ("speed_schedule", "formations"))
+
+
 def strategy_bars(dataset: xr.Dataset) -> Figure:
     """The strategies side by side (`drillstring.studies.strategy_summaries`, means over each
     strategy's ok points): ROP [m/h], efficiency, stick-slip severity (the bar its mean, the
-    line its largest value) and surface-torque range [kN m].
+    line its largest value) and surface-torque range [kN m]; for a study over an operation
+    (`has_operation`) also the largest surface torque over the runs [kN m] and the mean number
+    of stalls (the line: their mean total length [s]).
 
     Parameters
     ----------
@@ -117,12 +125,12 @@ def strategy_bars(dataset: xr.Dataset) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        Four bar panels, one bar per strategy.
+        Four (over an operation six) bar panels, one bar per strategy.
     """
     summaries = strategy_summaries(dataset)
     labels = [STRATEGY_LABELS.get(s.strategy, s.strategy) for s in summaries]
     y = np.arange(len(summaries))
-    panels = (
+    panels: tuple[tuple[str, list[float], list[float] | None], ...] = (
         ("mean ROP [m/h]", [3600 * s.rop for s in summaries], None),
         ("mean efficiency η", [s.efficiency for s in summaries], None),
         (
@@ -132,8 +140,26 @@ def strategy_bars(dataset: xr.Dataset) -> Figure:
         ),
         ("mean surface-torque range [kN m]", [s.torque_range / 1e3 for s in summaries], None),
     )
+    operation = has_operation(dataset)
+    if operation:  # the whole run's measures of the operation (theory §5.1)
+        panels += (
+            (
+                "largest surface torque over the run [kN m]",
+                [s.run_torque_peak / 1e3 for s in summaries],
+                None,
+            ),
+            (
+                "mean stalls per point (their mean length in all)",
+                [s.stalls for s in summaries],
+                None,
+            ),
+        )
     fig, axes = plt.subplots(
-        1, len(panels), figsize=(15, 0.5 * len(summaries) + 2.2), sharey=True, layout="constrained"
+        1,
+        len(panels),
+        figsize=(3.75 * len(panels), 0.5 * len(summaries) + 2.2),
+        sharey=True,
+        layout="constrained",
     )
     colours = plt.get_cmap("tab10")(np.arange(len(summaries)) % 10)
     for ax, (title, values, largest) in zip(axes, panels, strict=True):
@@ -142,7 +168,19 @@ def strategy_bars(dataset: xr.Dataset) -> Figure:
             ax.scatter(largest, y, marker="|", s=200, color="black", zorder=3)
         ax.set_title(title, fontsize=10)
         ax.grid(axis="x", alpha=0.3)
+    if operation:  # each strategy's stalled time beside its bar
+        most = max((s.stalls for s in summaries if math.isfinite(s.stalls)), default=0.0)
+        axes[-1].set_xlim(0.0, 1.4 * most if most > 0 else 1.0)  # (room for the text)
+        for k, summary in enumerate(summaries):
+            axes[-1].annotate(
+                f" {summary.stall_time:.3g} s",
+                (summary.stalls, k),
+                va="center",
+                fontsize=8,
+                annotation_clip=False,
+            )
     axes[0].set_yticks(y, labels)
     axes[0].invert_yaxis()
-    fig.suptitle(f"Strategies over the grid: {_title(dataset)}", fontsize=11)
+    through = " through the same operation" if operation else ""
+    fig.suptitle(f"Strategies over the grid{through}: {_title(dataset)}", fontsize=11)
     return fig
