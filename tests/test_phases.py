@@ -343,3 +343,23 @@ def test_mitigate_command_takes_a_schedule_file(tmp_path, capsys) -> None:
     assert dataset.attrs["speed_schedule"] == "[[0.0, 1.0], [8.0, 1.0], [9.0, 0.5]]"
     code, _, err = run(capsys, "mitigate", "--rig", "paper_equivalent", "--schedule", "none.toml")
     assert code == 2 and "--schedule = 'none.toml' is invalid" in err
+
+
+def test_simulate_with_a_schedule_writes_the_measures_per_phase_beside_the_plot(
+    tmp_path, capsys
+) -> None:
+    """``simulate --schedule FILE --plot X.png`` writes the time responses and, beside them,
+    X_phases.png; the table has the phases, and an existing X_phases.png is kept without
+    --overwrite (exit 2 before any work)."""
+    plan = tmp_path / "step.toml"
+    plan.write_text("[schedule.speed]\nstart = 80\nchanges = [{ at = 10, to = 60, ramp = 1 }]\n")
+    figure = tmp_path / "run.png"
+    args = ("simulate", "--model", "benchmark", "--schedule", str(plan), "--duration", "30")
+    code, out, err = run(capsys, *args, "--plot", str(figure))
+    assert code == 0, err
+    beside = tmp_path / "run_phases.png"
+    assert figure.exists() and beside.exists() and f"wrote {figure} and {beside}" in out
+    assert "measures per phase" in out and "speed 80 -> 60 rpm" in out
+    figure.unlink()
+    code, _, err = run(capsys, *args, "--plot", str(figure))
+    assert code == 2 and "run_phases.png" in err and not figure.exists()

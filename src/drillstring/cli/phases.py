@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from drillstring.paper.findings import format_value
@@ -100,3 +101,24 @@ def phases_tables(results: list[Any]) -> list[Any]:
 
 def _scaled(value: float | None, factor: float) -> float | None:
     return None if value is None else value * factor
+
+
+def phases_figure(figure: Path) -> Path:
+    """The file of the measures per phase beside the time responses ``figure`` (``--plot``):
+    ``<stem>_phases<suffix>``."""
+    return figure.with_name(f"{figure.stem}_phases{figure.suffix}")
+
+
+def write_phases_figure(figure: Path | None, results: list[Any]) -> Path | None:
+    """Write the measures per phase of ``results`` (`drillstring.plotting.phases.
+    phase_measures`) beside ``figure`` (`phases_figure`) when a run has more than one phase;
+    the path written, else None."""
+    if figure is None or all(len(r.operation_measures.phases) < 2 for r in results):
+        return None
+    from drillstring.cli import files
+    from drillstring.plotting.phases import phase_measures
+    from drillstring.plotting.responses import save
+
+    path = phases_figure(figure)
+    files.write_atomic(path, lambda part: save(phase_measures(results), part))
+    return path

@@ -230,13 +230,16 @@ TOOL_ROWS = ("lead_angle_deg", "spring_stiffness_kN_per_m")
 INTERVAL_ROWS = {"rop_m_per_h": ("rop_ci_m_per_s", 3600.0), "efficiency": ("efficiency_ci", 1.0)}
 
 
-def _print_result(text: str, figure: Path | None, json_output: bool) -> None:
+def _print_result(
+    text: str, figure: Path | None, json_output: bool, beside: Path | None = None
+) -> None:
     """Print a rig command's result, once its files are written (`drillstring.interrupt`: a
-    signal after this changes nothing), and name its figure (not with ``json_output``)."""
+    signal after this changes nothing), and name its figure and the one ``beside`` it (not with
+    ``json_output``)."""
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"wrote {figure}")
+        typer.echo(f"wrote {figure}" + (f" and {beside}" if beside is not None else ""))
 
 
 def _model_of(variant: str) -> str:
@@ -313,12 +316,15 @@ def simulate_rig(
         from drillstring.plotting.responses import time_response
 
         _write_figure(figure, lambda: time_response(results))
+    from drillstring.cli.phases import write_phases_figure
+
+    measured = write_phases_figure(figure, results) if schedule is not None else None
     text = (
         files.json_text(summaries if as_array or len(summaries) > 1 else summaries[0])
         if json_output
         else _simulate_table(summaries, results)
     )
-    _print_result(text, figure, json_output)
+    _print_result(text, figure, json_output, measured)
     for s in summaries:
         if s["note"] is not None and not json_output:
             typer.echo(f"drillstring: rig {s['rig']} ({s['model']}): {s['note']}", err=True)

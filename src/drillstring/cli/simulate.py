@@ -254,7 +254,7 @@ def simulate(
     (Theta = 0). With --rig FILE: a rig's multi-element string (docs/rigs.md), one column per
     model (benchmark: its AST locked, ast: free). --json prints one JSON object for one model,
     an array of one object per model for --model both."""
-    figure = _figure(plot, overwrite)
+    figure = _figure(plot, overwrite, schedule)
     top_drive = drive_options.from_params(ctx.params)
     if rig is not None:
         _simulate_rig(
@@ -323,7 +323,9 @@ def simulate(
         from drillstring.plotting.responses import save, time_response
 
         files.write_atomic(figure, lambda path: save(time_response(results), path))
-    from drillstring.cli.phases import phases_tables
+    from drillstring.cli.phases import phases_tables, write_phases_figure
+
+    measured = write_phases_figure(figure, results) if schedule is not None else None
 
     summaries = [result.summary() for result in results]
     text = (
@@ -334,7 +336,7 @@ def simulate(
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"wrote {figure}")
+        typer.echo(f"wrote {figure}" + (f" and {measured}" if measured is not None else ""))
     for r in results:
         if r.note is not None and not json_output:
             typer.echo(f"drillstring: {r.model.name}: {r.note}", err=True)
@@ -364,13 +366,17 @@ def _lumped_start(
     return replace(scenario, **start), plan
 
 
-def _figure(plot: str | None, overwrite: bool) -> Any:
+def _figure(plot: str | None, overwrite: bool, schedule: str | None = None) -> Any:
     """The checked path of ``--plot`` (None without it); an existing one is kept unless
-    ``overwrite``."""
+    ``overwrite``. With a ``schedule`` the measures per phase go beside it
+    (`drillstring.cli.phases.phases_figure`), checked alike."""
     if plot is None:
         return None
+    from drillstring.cli.phases import phases_figure
+
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES)
-    files.keep_existing([figure], "--plot", overwrite)
+    beside = [phases_figure(figure)] if schedule is not None else []
+    files.keep_existing([figure, *beside], "--plot", overwrite)
     return figure
 
 
