@@ -17,6 +17,7 @@ from drillstring.errors import InputError
 from drillstring.physics.controllers import ImpedanceDrive, PIDrive, SoftSpeed
 from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.formations import Formation
+from drillstring.physics.hoisting import AxialSchedule
 from drillstring.physics.rig import load_rig
 from drillstring.physics.schedule import Schedule
 from drillstring.physics.schedule_file import load_schedule, parse_schedule
@@ -136,6 +137,31 @@ def test_a_rig_file_holds_the_same_tables(tmp_path: Path) -> None:
     (tmp_path / "bad.toml").write_text(text + "\n[schedule.speed]\nstart = 5000\n")
     with pytest.raises(InputError, match=r"schedule\.speed\.start = 5000 is invalid"):
         load_rig(tmp_path / "bad.toml")
+
+
+def test_a_schedule_replaces_the_rig_file_s_own_part_by_part(tmp_path: Path) -> None:
+    """A rig file's speed table and formations; a schedule with a speed table only replaces
+    the speed and keeps the formations (`Schedule.over`), and the run starts at its speed."""
+    source = Path(ds.__file__).parent / "physics" / "data" / "rigs" / "vertical_3000m.toml"
+    rig = tmp_path / "rig.toml"
+    rig.write_text(
+        source.read_text() + "\n[schedule.speed]\nstart = 80\nchanges = [{at = 10, to = 100}]\n"
+        '[[formation]]\nname = "shale"\n[[formation]]\nname = "stringer"\ntop = 3000.2\n'
+        'epsilon = "400 MPa"\n'
+    )
+    own = ds.Problem(rig).resolved_schedule
+    assert own is not None and own.speed is not None and own.speed.times == (0.0, 10.0, 10.0)
+    path = tmp_path / "speed.toml"
+    path.write_text("[schedule.speed]\nstart = 90\nchanges = [{at = 5, to = 70}]\n")
+    problem = ds.Problem(rig, schedule=path)
+    schedule = problem.resolved_schedule
+    assert schedule is not None and schedule.speed is not None
+    assert schedule.speed.times == (0.0, 5.0, 5.0)
+    assert [f.name for f in schedule.formations] == ["shale", "stringer"]
+    assert problem.scenario is not None and problem.scenario.Omega0 == pytest.approx(90 * RPM)
+    model = problem.build_rig().model
+    assert model.formations is not None and model.formations.tops[1] == 3000.2
+    assert model.top_drive == schedule.speed
 
 
 def test_phases_follow_the_breakpoints() -> None:
@@ -298,3 +324,34 @@ def test_schedule_api_input_is_checked() -> None:
     assert ds.Problem("benchmark", schedule=schedule).build().conditions.Omega0 == 100 * RPM
     with pytest.raises(InputError, match="its speed starts at 100 rpm but Omega0 is 80 rpm"):
         ds.Problem("benchmark", ds.Scenario(Omega0=80 * RPM), schedule=schedule)
+
+
+def test_a_schedule_s_axial_table_is_the_problem_s_axial_set_point(tmp_path: Path) -> None:
+    """A weight-on-bit table in a schedule file reaches `attach_axial` (the run starts at its
+    first value, its ramp is a phase) and the axial set-point is given in one place only."""
+    path = tmp_path / "wob.toml"
+    path.write_text(
+        '[schedule.weight_on_bit]\nstart = "200 kN"\n'
+        'changes = [{at = 1, to = "230 kN", ramp = 2}]\n'
+    )
+    result = ds.simulate("benchmark", schedule=path, duration=4.0)
+    assert result.ok, result.status
+    assert result.model.conditions.W0 == 200e3
+    assert result.model.axial is not None and result.model.axial.schedule.values == (
+        200e3,
+        200e3,
+        230e3,
+    )
+    assert result.operation is not None
+    assert [(p.t_start, p.kind) for p in result.operation.phases] == [
+        (0.0, "constant"),
+        (1.0, "ramp"),
+        (3.0, "constant"),
+    ]
+    assert result.operation.phases[1].label == "speed 80 rpm, weight on bit 200 -> 230 kN"
+    with pytest.raises(InputError, match="axial is given twice"):
+        ds.Problem(
+            "benchmark",
+            schedule=path,
+            axial=AxialSchedule("weight_on_bit", (0.0,), (200e3,)),
+        )

@@ -19,12 +19,12 @@ from drillstring.numerics.nominal import (
     initial_state,
     rest_state,
 )
-from drillstring.physics.axial import attach_axial
+from drillstring.physics.axial import attach_axial, require_within_weight
 from drillstring.physics.conditions import RPM, Scenario
 from drillstring.physics.controllers import CONTROLLED, IDEAL, TopDrive
 from drillstring.physics.formations import resolve_formations
 from drillstring.physics.hoisting import AxialSchedule
-from drillstring.physics.models import MODELS, Model, lifted, tagging
+from drillstring.physics.models import MODELS, Model, lifted, require_tag_height, tagging
 from drillstring.physics.parameters import Parameters, resolve_parameters, with_design
 from drillstring.physics.rig import Rig
 from drillstring.physics.schedule import Schedule
@@ -169,8 +169,8 @@ class Problem:
         a weight-on-bit schedule's first value is the run's W0 and a hook-load schedule's first
         value H(0) sets it to W_s - H(0) (they replace the scenario's: the run starts from the
         steady state there); off bottom, or before tagging bottom, they must start at no weight
-        on bit (the hook carries the string), and a run that tags bottom drills at the weight
-        on bit schedule's last value (its W0).
+        on bit (the hook carries the string), and a run that tags bottom drills at the
+        schedule's last weight on bit (W_s - H for a hook load): its W0.
     tag_height
         The bit starts this far above the rock [m] (>= 0) and drills once it reaches it
         (docs/theory.md §4.8: `drillstring.physics.models.tagging`): the hook carries the string
@@ -317,12 +317,7 @@ class Problem:
     def _check_tagging(self) -> None:
         """`InputError` for a run that tags bottom with the bit lifted for good, an automatic
         stop, a built model or a height that is not finite and >= 0."""
-        height = self.tag_height
-        if not (isinstance(height, (int, float)) and math.isfinite(height) and height >= 0.0):
-            raise InputError(
-                f"tag_height = {height!r} m is invalid: the bit's height above the rock must be a "
-                "finite number >= 0"
-            )
+        require_tag_height(self.tag_height)
         if self.off_bottom:
             raise InputError(
                 "tag_height: a run that tags bottom has a rock below the bit; off_bottom lifts "
@@ -365,20 +360,17 @@ class Problem:
                 "axial: a built Model carries its own forces; attach the schedule with "
                 "drillstring.physics.axial.attach_axial, or give a model name or a rig"
             )
+        if rig is not None:  # (entry by entry, before W0 is set from one)
+            require_within_weight(axial, rig.W_s, f"rig:{rig.rig.name}")
         if self.off_bottom or axial.quantity == "block_speed":
             return scenario
-        if self.tag_height is not None:  # it drills at the schedule's last weight on bit
-            last = axial.values[-1]
-            return (
-                scenario
-                if axial.quantity == "hook_load" or last <= 0.0
-                else replace(scenario, W0=last)
-            )
-        first = axial.values[0]
+        first = axial.values[-1 if self.tag_height is not None else 0]
         if axial.quantity == "hook_load":
             if rig is None:
                 return scenario  # (refused by attach_axial, naming the lumped model)
             first = rig.W_s - first
+        if self.tag_height is not None:  # it drills at the schedule's last weight on bit
+            return scenario if first <= 0.0 else replace(scenario, W0=first)
         if first <= 0.0:
             raise InputError(
                 f"axial schedule of {axial.quantity}, entry 1: value {axial.values[0]:.6g} N is "
