@@ -4,11 +4,12 @@ studies (`drillstring.cli.study_runs`). Heavy modules are imported inside the co
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 import typer
 
-from drillstring.cli import options
+from drillstring.cli import files, options
 from drillstring.cli.options import EPILOG
 from drillstring.cli.study_runs import Out, run_study
 
@@ -56,6 +57,16 @@ def mitigate(
             help="top-drive inertia J_td of the controlled drives [kg m^2] (default 2000)",
         ),
     ] = None,
+    schedule: Annotated[
+        str | None,
+        typer.Option(
+            "--schedule",
+            metavar="FILE",
+            help="the operation every strategy goes through (a schedule file, docs/schedules.md): "
+            "its speed set-point scaled to start at each point's Omega0, and its formations; an "
+            "axial set-point is refused (W0 is the study's axis)",
+        ),
+    ] = None,
     element_length: options.ElementLength = None,
     elements_per_section: options.ElementsPerSection = None,
     out: Out = None,
@@ -88,6 +99,8 @@ def mitigate(
         given["Omega0"] = tuple(v * RPM for v in parse_axis(rpm_axis, "--rpm-axis", "RPM"))
     if strategies is not None:
         given["strategies"] = tuple(s.strip() for s in strategies.split(","))
+    if schedule is not None:
+        given["schedule"] = files.toml_file(schedule, "--schedule")
     study = mitigation_study(
         setup,
         duration=MITIGATION_DEFAULTS["duration"] if duration is None else duration,
@@ -127,10 +140,12 @@ def _strategy_table(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
         f"({dataset.attrs['duration_s']:g} s each)",
         box=box.SIMPLE_HEAD,
     )
-    for column in ("strategy", "ok", "ROP", "η", "SSI", "max", "ΔT", "T max", "best"):
+    summaries = strategy_summaries(dataset)
+    operation = any(math.isfinite(s.stalls) for s in summaries)  # (stored by newer studies)
+    columns = ("strategy", "ok", "ROP", "η", "SSI", "max", "ΔT", "T max", "best")
+    for column in columns + (("T run", "stalls", "stalled") if operation else ()):
         first = column == "strategy"
         table.add_column(column, justify="left" if first else "right", no_wrap=first)
-    summaries = strategy_summaries(dataset)
     for s in summaries:
         table.add_row(
             s.strategy,
@@ -142,11 +157,22 @@ def _strategy_table(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
             f"{s.torque_range / 1e3:.2f}",
             f"{s.torque_peak / 1e3:.1f}",
             f"{s.best}",
+            *(
+                (f"{s.run_torque_peak / 1e3:.1f}", f"{s.stalls:.2f}", f"{s.stall_time:.3g}")
+                if operation
+                else ()
+            ),
         )
     legend = (
         "ROP [m/h]; SSI: stick-slip severity (ω_max − ω_min) / (2 ω_mean) of the bit speed, "
         "its mean and max; ΔT: the surface torque's range (max − min) [kN m], T max its peak "
-        "[kN m]; best: points where the strategy's SSI is the lowest; "
+        "[kN m] (over the averaging window); best: points where the strategy's SSI is the lowest; "
+        + (
+            "T run: the surface torque's peak over the whole run [kN m], stalls: the mean number "
+            "of stalls per point (docs/theory.md §5.1), stalled: their mean total length [s]; "
+            if operation
+            else ""
+        )
         + "; ".join(f"{s.strategy}: {STRATEGY_LABELS[s.strategy]}" for s in summaries)
     )
     fields = {
@@ -162,6 +188,9 @@ def _strategy_table(outcome: Any) -> tuple[list[Any], dict[str, Any]]:
                 "surface_torque_range_kN_m": s.torque_range / 1e3,
                 "surface_torque_peak_kN_m": s.torque_peak / 1e3,
                 "lowest_severity_points": s.best,
+                "surface_torque_run_peak_kN_m": s.run_torque_peak / 1e3,
+                "stall_count_mean": s.stalls,
+                "stall_time_mean_s": s.stall_time,
             }
             for s in summaries
         ]

@@ -180,6 +180,10 @@ SIMULATE_ROWS: dict[str, tuple[str, str | None]] = {
     "surface_torque_max_N_m": ("surface torque max [kN m]", ".2f"),
     "top_drive_speed_min_rpm": ("top-drive speed min [RPM]", ".1f"),
     "top_drive_speed_max_rpm": ("top-drive speed max [RPM]", ".1f"),
+    "peak_surface_torque_N_m": ("peak surface torque, whole run [kN m]", ".4g"),
+    "peak_wob_N": ("peak WOB, whole run [kN]", ".4g"),
+    "stall_count": ("stalls (docs/theory.md §5.1)", "g"),
+    "stall_time_s": ("stall time [s]", ".3g"),
     "tool_stroke_rate_rms_m_per_s": ("AST stroke rate rms [mm/s]", ".4g"),
     "tool_twist_rate_rms_rad_per_s": ("AST twist rate rms [RPM]", ".4g"),
     "ast_position_m": ("AST position [m above bit]", ".5g"),
@@ -204,6 +208,8 @@ ROW_FACTORS = {
     "surface_torque_mean_N_m": 1e-3,
     "surface_torque_min_N_m": 1e-3,
     "surface_torque_max_N_m": 1e-3,
+    "peak_surface_torque_N_m": 1e-3,
+    "peak_wob_N": 1e-3,
 }
 #: the top drive's rows (`drillstring.simulation.drive.DRIVE_MEASURES`), in the tables of a rig
 #: run and of a lumped one (`drillstring.cli.simulate`)
@@ -224,13 +230,16 @@ TOOL_ROWS = ("lead_angle_deg", "spring_stiffness_kN_per_m")
 INTERVAL_ROWS = {"rop_m_per_h": ("rop_ci_m_per_s", 3600.0), "efficiency": ("efficiency_ci", 1.0)}
 
 
-def _print_result(text: str, figure: Path | None, json_output: bool) -> None:
+def _print_result(
+    text: str, figure: Path | None, json_output: bool, beside: Path | None = None
+) -> None:
     """Print a rig command's result, once its files are written (`drillstring.interrupt`: a
-    signal after this changes nothing), and name its figure (not with ``json_output``)."""
+    signal after this changes nothing), and name its figure and the one ``beside`` it (not with
+    ``json_output``)."""
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"wrote {figure}")
+        typer.echo(f"wrote {figure}" + (f" and {beside}" if beside is not None else ""))
 
 
 def _model_of(variant: str) -> str:
@@ -307,12 +316,15 @@ def simulate_rig(
         from drillstring.plotting.responses import time_response
 
         _write_figure(figure, lambda: time_response(results))
+    from drillstring.cli.phases import write_phases_figure
+
+    measured = write_phases_figure(figure, results) if schedule is not None else None
     text = (
         files.json_text(summaries if as_array or len(summaries) > 1 else summaries[0])
         if json_output
-        else _simulate_table(summaries)
+        else _simulate_table(summaries, results)
     )
-    _print_result(text, figure, json_output)
+    _print_result(text, figure, json_output, measured)
     for s in summaries:
         if s["note"] is not None and not json_output:
             typer.echo(f"drillstring: rig {s['rig']} ({s['model']}): {s['note']}", err=True)
@@ -334,13 +346,15 @@ def _write_figure(path: Path, draw: Any) -> None:
     files.write_atomic(path, lambda temporary: save(draw(), temporary))
 
 
-def _simulate_table(summaries: list[dict[str, Any]]) -> str:
+def _simulate_table(summaries: list[dict[str, Any]], results: list[Any]) -> str:
     """The table of a rig run, rendered: one column per model (benchmark: the AST locked, ast:
-    free), rows labelled in field units."""
+    free), rows labelled in field units; a table of the phases of each of the ``results`` with
+    more than one below it (`drillstring.cli.phases.phases_tables`)."""
     from rich import box
     from rich.markup import escape
     from rich.table import Table
 
+    from drillstring.cli.phases import phases_tables
     from drillstring.paper.findings import format_value
 
     first = summaries[0]
@@ -376,7 +390,7 @@ def _simulate_table(summaries: list[dict[str, Any]]) -> str:
                 for text, s in zip(texts, summaries, strict=True)
             ]
         table.add_row(escape(label), *texts)
-    return rendered(table)
+    return rendered(table, *phases_tables(results))
 
 
 def _plus_minus(text: str, half_width: float | None, factor: float) -> str:

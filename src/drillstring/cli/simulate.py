@@ -30,6 +30,7 @@ def _is_headline(result: Any, paper_parameters: Any) -> bool:
         and abs(c.rpm - HEADLINE_OMEGA0 / RPM) < 1e-9
         and c.inclination == 0
         and result.model.params == paper_parameters
+        and result.model.top_drive.name == "ideal"  # (not a schedule of the speed)
     )
 
 
@@ -94,6 +95,7 @@ def _results_table(results: list[Any]) -> Any:
     from rich.markup import escape
     from rich.table import Table
 
+    from drillstring.cli.phases import operation_rows
     from drillstring.cli.rig import DRIVE_ROWS, ROW_FACTORS, SIMULATE_ROWS
     from drillstring.paper.findings import PAPER_ROWS, format_value
     from drillstring.paper.statements import PAPER_HEADLINE
@@ -137,6 +139,12 @@ def _results_table(results: list[Any]) -> Any:
         table.add_row(*cells)
         if interval is not None:
             table.add_row(*spread)
+        if key == "super_period_s":  # the whole run's (docs/theory.md §5.1)
+            for row_label, values in operation_rows(summaries):
+                cells = [escape(row_label)]
+                for value, paper in zip(values, headline, strict=True):
+                    cells += [value] + ([""] if paper else [])
+                table.add_row(*cells)
         if key == "bit_speed_max_rpm":
             for drive_key in DRIVE_ROWS:
                 drive_label, drive_spec = SIMULATE_ROWS[drive_key]
@@ -246,7 +254,7 @@ def simulate(
     (Theta = 0). With --rig FILE: a rig's multi-element string (docs/rigs.md), one column per
     model (benchmark: its AST locked, ast: free). --json prints one JSON object for one model,
     an array of one object per model for --model both."""
-    figure = _figure(plot, overwrite)
+    figure = _figure(plot, overwrite, schedule)
     top_drive = drive_options.from_params(ctx.params)
     if rig is not None:
         _simulate_rig(
@@ -315,16 +323,20 @@ def simulate(
         from drillstring.plotting.responses import save, time_response
 
         files.write_atomic(figure, lambda path: save(time_response(results), path))
+    from drillstring.cli.phases import phases_tables, write_phases_figure
+
+    measured = write_phases_figure(figure, results) if schedule is not None else None
+
     summaries = [result.summary() for result in results]
     text = (
         files.json_text(summaries if model == options.Model.both else summaries[0])
         if json_output
-        else rendered(_results_table(results))
+        else rendered(_results_table(results), *phases_tables(results))
     )
     interrupt.complete()
     typer.echo(text)
     if figure is not None and not json_output:
-        typer.echo(f"wrote {figure}")
+        typer.echo(f"wrote {figure}" + (f" and {measured}" if measured is not None else ""))
     for r in results:
         if r.note is not None and not json_output:
             typer.echo(f"drillstring: {r.model.name}: {r.note}", err=True)
@@ -354,13 +366,17 @@ def _lumped_start(
     return replace(scenario, **start), plan
 
 
-def _figure(plot: str | None, overwrite: bool) -> Any:
+def _figure(plot: str | None, overwrite: bool, schedule: str | None = None) -> Any:
     """The checked path of ``--plot`` (None without it); an existing one is kept unless
-    ``overwrite``."""
+    ``overwrite``. With a ``schedule`` the measures per phase go beside it
+    (`drillstring.cli.phases.phases_figure`), checked alike."""
     if plot is None:
         return None
+    from drillstring.cli.phases import phases_figure
+
     figure = files.output_file(plot, "--plot", files.FIGURE_SUFFIXES)
-    files.keep_existing([figure], "--plot", overwrite)
+    beside = [phases_figure(figure)] if schedule is not None else []
+    files.keep_existing([figure, *beside], "--plot", overwrite)
     return figure
 
 

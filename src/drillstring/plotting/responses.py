@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -16,8 +17,10 @@ from matplotlib.figure import Figure
 
 from drillstring import interrupt
 from drillstring.physics.conditions import RPM
+from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.top_drive import drive_series
 from drillstring.simulation.drive import motor_offset
+from drillstring.simulation.operation import Phase
 from drillstring.simulation.runner import SimulationResult
 
 #: colours per model, shared by every plot of the package
@@ -32,9 +35,18 @@ LEGEND_COLUMN_CHARACTERS = 100
 
 
 def label_of(result: SimulationResult) -> str:
-    """Legend text: model, operating point and, for the AST, the design (lead angle, K_b)."""
+    """Legend text: model, operating point (a speed schedule's speeds) and, for the AST, the
+    design (lead angle, K_b)."""
     c = result.model.conditions
-    text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {c.rpm:.0f} RPM, Θ = {c.inclination:g}°"
+    setpoint = result.model.top_drive
+    speed = (
+        "speed schedule "
+        + " → ".join(f"{w / RPM:.4g}" for w in _distinct(setpoint.speeds))
+        + " RPM"
+        if isinstance(setpoint, SpeedSchedule)
+        else f"{c.rpm:.0f} RPM"
+    )
+    text = f"{result.model.name}, W0 = {c.W0 / 1e3:.0f} kN, {speed}, Θ = {c.inclination:g}°"
     if result.model.name == "ast":
         p = result.model.params
         text += f", Δ = {c.Delta:g}, β = {p.lead_angle:g}°, K_b = {p.K_b / 1e3:.6g} kN/m"
@@ -45,6 +57,11 @@ def label_of(result: SimulationResult) -> str:
             f"k_i = {drive.k_i / 1e3:.4g} kN m/rad"
         )
     return text + f" [{result.status}, {result.measures.motion}]"
+
+
+def _distinct(values: Sequence[float]) -> list[float]:
+    """``values`` without consecutive repeats."""
+    return [v for k, v in enumerate(values) if k == 0 or v != values[k - 1]]
 
 
 def zoom_span(t_end: float, period: float) -> float:
@@ -98,6 +115,96 @@ def draw_window(ax: Axes, start: float, end: float, colour: str | None, label: s
     )
 
 
+#: the phases of an operation (`drillstring.simulation.phases`) on the whole-run panels:
+#: alternate constant phases shaded grey, ramps hatched, formation changes as brown lines and
+#: the stalls as bars along the bottom of the bit-speed panel
+PHASE_SHADE: dict[str, Any] = {"facecolor": "0.5", "alpha": 0.12, "lw": 0}
+RAMP_SHADE: dict[str, Any] = {
+    "facecolor": "none",
+    "edgecolor": "0.55",
+    "hatch": "..",
+    "alpha": 0.5,
+    "lw": 0,
+}
+FORMATION_LINE: dict[str, Any] = {"color": "saddlebrown", "ls": "--", "lw": 1.1}
+#: shortest phase whose label is written, as a share of the run (shorter ones would overlap)
+LABELLED_SHARE = 0.08
+#: height of the stall bars of successive runs, in fractions of the bit-speed panel's height
+STALL_ROWS = 0.035
+STALL_BAR: dict[str, Any] = {"lw": 5, "solid_capstyle": "butt", "alpha": 0.8}
+
+
+def draw_phases(ax: Axes, phases: Sequence[Phase], named: bool) -> None:
+    """The ``phases`` on a whole-run panel: of the set-point phases every other constant one
+    shaded and every ramp hatched; of the formation phases a dashed line at each change of
+    formation. ``named``: the label of each phase of at least LABELLED_SHARE of the run written
+    at the top of the panel (a set-point phase's) or at its bottom (a formation's), and the
+    legend entries given."""
+    shaded = False
+    held = 0  # the constant set-point phases so far
+    span = max(p.t_end for p in phases) - min(p.t_start for p in phases)
+    start = min(p.t_start for p in phases)
+    changed = False
+    for phase in phases:
+        if phase.kind == "ramp":
+            ax.axvspan(phase.t_start, phase.t_end, **RAMP_SHADE, label="ramp" if named else None)
+        elif phase.kind == "constant":
+            if held % 2:
+                ax.axvspan(phase.t_start, phase.t_end, **PHASE_SHADE)
+                shaded = True
+            held += 1
+        elif phase.t_start > start:  # a formation entered
+            label = "formation change" if named and not changed else None
+            ax.axvline(phase.t_start, **FORMATION_LINE, label=label)
+            changed = True
+        if named and phase.kind != "ramp" and phase.t_end - phase.t_start >= LABELLED_SHARE * span:
+            formation = phase.kind == "formation"
+            ax.text(
+                0.5 * (phase.t_start + phase.t_end),
+                0.03 if formation else 0.97,
+                phase.label,
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="bottom" if formation else "top",
+                fontsize=7,
+                color=FORMATION_LINE["color"] if formation else "0.25",
+                clip_on=True,
+            )
+    if named and shaded:
+        ax.axvspan(0, 0, **PHASE_SHADE, label="phases (every other shaded)")
+
+
+def draw_stalls(
+    ax: Axes,
+    stalls: Sequence[tuple[float, float]],
+    colour: str | None,
+    label: str | None,
+    row: int = 0,
+) -> None:
+    """The ``stalls`` (start, end) [s] as bars along the bottom of a bit-speed panel, those of
+    the ``row``-th run of a figure above those of the ones before (STALL_ROWS apart)."""
+    height = STALL_ROWS * (row + 1)
+    for k, (start, end) in enumerate(stalls):
+        ax.plot(
+            [start, end],
+            [height, height],
+            color=colour,
+            transform=ax.get_xaxis_transform(),  # (x in seconds, y in axes fractions)
+            **STALL_BAR,
+            label=label if k == 0 else None,
+        )
+
+
+def averaging_windows(result: SimulationResult) -> list[tuple[float, float]]:
+    """The averaging windows [s] of a result: its run's, or for an operation of several phases
+    those of the phases that settled (the run's own window spans phases and means little)."""
+    phases = result.operation_measures.phases
+    if len(phases) > 1:
+        return [(p.measures.t_start, p.measures.t_end) for p in phases if p.settle_time is not None]
+    m = result.measures
+    return [(m.t_start, m.t_end)] if math.isfinite(m.t_start) else []
+
+
 #: the bit's channels: (trajectory attribute, scale, axis label)
 CHANNELS = (
     ("bit_axial_speed", 1e3, "axial bit velocity\n$\\dot U_b$ [mm/s]"),
@@ -142,7 +249,11 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     (`draw_envelope`: the range of each short run of samples shaded, its mean as a line) with
     the averaging window shaded, the last few cycles (`zoom_span`) on the right, where single
     cycles show (time counted from the end of each run, so that runs of different length
-    overlay). The legend sits above the panels, outside the data.
+    overlay). The stalls of each run (`drillstring.simulation.phases`) are bars along the
+    bottom of the bit-speed panel and, for an operation of several phases, the whole-run panels
+    shade its phases and mark its formation changes (`draw_phases`) and hatch the averaging
+    windows of the phases that settled (`averaging_windows`). The legend sits above the
+    panels, outside the data.
 
     Parameters
     ----------
@@ -167,21 +278,34 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
         constrained_layout=True,
     )
     zoom = max(zoom_span(float(r.trajectory.t[-1]), r.measures.period) for r in results)
-    for result in results:
+    for index, result in enumerate(results):
         tr = result.trajectory
         t = tr.t
         last = t >= t[-1] - zoom
         colour = MODEL_COLOURS.get(result.model.name)
-        m = result.measures
+        operation = result.operation_measures
         series = response_series(result)
         for row, (name, scale, _) in enumerate(channels):
             y = series[name] * scale
             draw_envelope(axes[row, 0], t, y, colour, label_of(result) if row == 0 else None)
             axes[row, 1].plot(t[last] - t[-1], y[last], lw=0.9, color=colour)
-            if math.isfinite(m.t_start):
-                draw_window(
-                    axes[row, 0], m.t_start, m.t_end, colour, WINDOW_LABEL if row == 0 else None
-                )
+            for k, (start, end) in enumerate(averaging_windows(result)):
+                label = WINDOW_LABEL if row == 0 and k == 0 else None
+                draw_window(axes[row, 0], start, end, colour, label)
+        stall_row = [name for name, _, _ in channels].index("bit_speed")
+        rule = operation.rules
+        draw_stalls(
+            axes[stall_row, 0],
+            operation.stalls,
+            colour,
+            f"{result.model.name}: stalls (bit < {rule.stall_speed / RPM:g} RPM for "
+            f"> {rule.stall_time:g} s)",
+            row=index,
+        )
+    phases = [p.phase for p in results[0].operation_measures.phases]
+    if len(phases) > 1:  # an operation: the phases of the first run (one schedule for all)
+        for row in range(len(channels)):
+            draw_phases(axes[row, 0], phases, named=row == 0)
     for row, (_, _, label) in enumerate(channels):
         axes[row, 0].set_ylabel(label)
         for ax in axes[row]:
@@ -190,7 +314,12 @@ def time_response(results: Sequence[SimulationResult]) -> Figure:
     axes[-1, 1].set_xlabel("time before the end of each run, t − t_end [s]")
     axes[0, 0].set_title("whole run", loc="left", fontsize=10)
     axes[0, 1].set_title("last cycles", loc="left", fontsize=10)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles, labels = axes[0, 0].get_legend_handles_labels()  # (one window per run)
+    for ax in axes[1:, 0]:  # and the other panels' entries (the stalls), each once
+        for handle, text in zip(*ax.get_legend_handles_labels(), strict=True):
+            if text not in labels:
+                handles.append(handle)
+                labels.append(text)
     wide = max(len(text) for text in labels) > LEGEND_COLUMN_CHARACTERS
     fig.legend(handles, labels, loc="outside upper left", fontsize=7.5, ncols=1 if wide else 2)
     return fig

@@ -18,6 +18,7 @@ from itertools import pairwise
 from typing import Any
 
 from drillstring.physics.conditions import RPM
+from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.models import Model
 from drillstring.physics.schedule import Schedule
 
@@ -81,11 +82,14 @@ Table = tuple[tuple[float, ...], tuple[float, ...]]
 
 
 def _tables(model: Model, schedule: Schedule | None) -> dict[str, Table]:
-    """The run's set-point tables by name: the speed (the schedule's) and, on bottom or where
+    """The run's set-point tables by name: the speed (the schedule's, else a `SpeedSchedule`
+    given to a built model as its drive) and, on bottom or where
     the model has one (`Model.axial`), the axial set-point; the scenario's constant ones where
     there is none."""
     c = model.conditions
     speed = schedule.speed if schedule is not None else None
+    if speed is None and isinstance(model.top_drive, SpeedSchedule):  # (given to a built model)
+        speed = model.top_drive
     tables = {"speed": (speed.times, speed.speeds) if speed is not None else ((0.0,), (c.Omega0,))}
     axial = model.axial.schedule if model.axial is not None else None  # (`attach_axial`)
     if axial is not None:

@@ -17,6 +17,7 @@ import numbers
 import time as wallclock
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -43,6 +44,7 @@ from drillstring.physics.parameters import Parameters
 from drillstring.physics.rig import Rig
 from drillstring.physics.schedule import Schedule
 from drillstring.physics.string_model import RigModel
+from drillstring.simulation import phases
 from drillstring.simulation.analysis import Trajectory
 from drillstring.simulation.drive import drive_measures
 from drillstring.simulation.measures import Measures
@@ -161,6 +163,14 @@ class SimulationResult:
         depth: np.ndarray = start + (U_b - U_b[0])
         return depth
 
+    @cached_property
+    def operation_measures(self) -> phases.OperationMeasures:
+        """The measures of the run's phases and of the whole run (`drillstring.simulation.
+        phases`: peak surface torque and weight on bit, stalls, settle times) with the default
+        rules; other rules or phases: `drillstring.simulation.phases.operation_measures`."""
+        cut = self.operation.phases if self.operation is not None else None
+        return phases.operation_measures(self.trajectory, self.dt, cut)
+
     @property
     def window_counters(self) -> dict[str, int]:
         """Bouncing and backward-rotation steps inside the averaging window (`counters`: the
@@ -253,6 +263,7 @@ class SimulationResult:
         if self.schedule is not None:  # (runs without one keep their summary)
             values["schedule"] = schedule_summary(self.schedule)
             values["operation"] = self.operation.as_dict() if self.operation else None
+        values.update(self.operation_measures.as_dict())  # docs/theory.md §5.1
         if self.rig is not None:  # docs/rigs.md: stick-slip along the string, the tool
             values.update(rig_extras(self.rig, self))
         return {

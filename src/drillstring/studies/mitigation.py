@@ -19,7 +19,9 @@ import xarray as xr
 from drillstring.errors import InputError, closest_key_hint, require
 from drillstring.numerics.integrator import SolverSettings
 from drillstring.physics.conditions import RPM
+from drillstring.physics.drive import SpeedSchedule
 from drillstring.physics.rig_data import Rig
+from drillstring.physics.schedule import Schedule
 from drillstring.simulation.problem import Problem
 from drillstring.simulation.rigs import RigSetup, as_rig_setup
 from drillstring.studies.definitions import (
@@ -36,7 +38,9 @@ from drillstring.studies.mitigation_point import (
     DRIVE_INERTIA,
     MITIGATION_DURATION,
     MitigationSimulation,
+    scheduled_problem,
     strategy_drives,
+    study_schedule,
 )
 from drillstring.studies.points import STRATEGIES, Point, point_problem
 from drillstring.studies.store import Store
@@ -106,6 +110,7 @@ def mitigation_study(
     duration: float = MITIGATION_DURATION,
     drive_inertia: float = DRIVE_INERTIA,
     settings: SolverSettings | None = None,
+    schedule: Schedule | SpeedSchedule | str | Path | None = None,
 ) -> Study:
     """The mitigation study of ``rig`` (module docstring): every strategy at every point of the
     grid W0 x Omega0, each a run of exactly ``duration`` [s] from the perturbed steady state.
@@ -130,6 +135,13 @@ def mitigation_study(
         Top-drive inertia J_td of the controlled drives [kg m^2], in (0, 1e6] (default 2000).
     settings
         Solver settings of every point; None: the defaults.
+    schedule
+        The operation every strategy goes through (a `Schedule`, a schedule file's path or a
+        `SpeedSchedule`; docs/schedules.md): its speed set-point scaled at each point to start
+        at the point's Omega0 (the schedule's speeds relative to its first) and its formations;
+        an axial set-point is refused (W0 is the study's axis). None: a constant speed in the
+        rig's rock. The whole run's measures of the operation (peak surface torque and weight
+        on bit, stalls: docs/theory.md §5.1) are stored beside the others either way.
 
     Returns
     -------
@@ -147,11 +159,15 @@ def mitigation_study(
     names = _strategies(strategies, rig)
     W0s = tuple(W0) if W0 is not None else axis_values(*MITIGATION_DEFAULTS["W0"])
     Omega0s = tuple(Omega0) if Omega0 is not None else axis_values(*MITIGATION_DEFAULTS["Omega0"])
+    shape, formations, bit_depth = study_schedule(schedule)
     function = MitigationSimulation(
         solver_settings(settings),
         rig=rig,
         duration=duration,
         drives=strategy_drives(rig, drive_inertia),
+        speed_schedule=shape,
+        formations=formations,
+        bit_depth=bit_depth,
     )
     grid = Grid(
         (("strategy", names), ("W0", W0s), ("Omega0", Omega0s)),
@@ -186,13 +202,14 @@ def strategy_problem(
     W0, Omega0
         The operating point; None: the rig file's top drive.
     **study
-        ``duration`` [s], ``drive_inertia`` [kg m^2] and ``settings``, as for
+        ``duration`` [s], ``drive_inertia`` [kg m^2], ``settings`` and ``schedule``, as for
         `mitigation_study`.
 
     Returns
     -------
     Problem
-        The rig (its AST locked or free) on the strategy's top drive, for the study's duration.
+        The rig (its AST locked or free) on the strategy's top drive, for the study's duration;
+        with a ``schedule``, on it (`scheduled_problem`).
     """
     setup = _setup(rig)
     top = setup.top_drive()
@@ -206,7 +223,7 @@ def strategy_problem(
     (point,) = chosen.grids[0].points()
     function = chosen.function
     assert isinstance(function, MitigationSimulation), "the study's point function"
-    return point_problem(
+    problem = point_problem(
         chosen.canonical(point),
         chosen.params,
         function.max_duration,
@@ -215,6 +232,8 @@ def strategy_problem(
         drive=function.drive_of(point),
         duration=function.duration,
     )
+    schedule = function.schedule_of(chosen.canonical(point))
+    return problem if schedule is None else scheduled_problem(problem, schedule)
 
 
 def mitigation(
@@ -268,6 +287,11 @@ class StrategySummary:
     torque_range: float  #: mean surface-torque range, max - min [N m]
     torque_peak: float  #: largest surface torque [N m]
     best: int  #: points where its severity is the lowest of the strategies' (ties to each)
+    #: over each whole run (docs/theory.md §5.1; nan in a dataset without them): the largest
+    #: surface torque [N m], the mean number of stalls and their mean total length [s]
+    run_torque_peak: float = math.nan
+    stalls: float = math.nan
+    stall_time: float = math.nan
 
 
 def surface_torque_range(dataset: xr.Dataset) -> xr.DataArray:
@@ -306,6 +330,14 @@ def strategy_summaries(dataset: xr.Dataset) -> list[StrategySummary]:
                 mean(torque.sel(one)),
                 largest(dataset["surface_torque_max_N_m"].sel(one).where(here)),
                 int((severity.sel(one) <= lowest).sum()),
+                *(
+                    reduce(dataset[key].sel(one).where(here)) if key in dataset else math.nan
+                    for key, reduce in (
+                        ("peak_surface_torque_N_m", largest),
+                        ("stall_count", mean),
+                        ("stall_time_s", mean),
+                    )
+                ),
             )
         )
     return found

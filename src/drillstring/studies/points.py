@@ -8,6 +8,7 @@ import math
 import signal
 import time as wallclock
 import traceback
+from collections.abc import Callable
 from dataclasses import Field, asdict, dataclass, field, replace
 from typing import Any, ClassVar, Protocol
 
@@ -21,7 +22,7 @@ from drillstring.physics.parameters import Parameters, load_parameters
 from drillstring.simulation.drive import DRIVE_MEASURES, drive_measures
 from drillstring.simulation.problem import MAX_DURATION, Problem, StoppingRule
 from drillstring.simulation.rigs import RIG_MEASURES, RigSetup, speed_ranges
-from drillstring.simulation.runner import STATUSES, solve
+from drillstring.simulation.runner import STATUSES, SimulationResult, solve
 from drillstring.studies.ensemble import (
     ENSEMBLE_GAIN,
     ENSEMBLE_MEASURES,
@@ -254,14 +255,18 @@ def run_point(
     drive: TopDrive | None = None,
     duration: float | None = None,
     ensemble: float = math.inf,
+    solver: Callable[..., SimulationResult] = solve,
+    more_measures: Callable[[SimulationResult], dict[str, float]] | None = None,
 ) -> PointResult | Ensemble:
     """The study point function: simulate ``point`` (`point_problem`: with a ``rig``, the rig's
     model, ``params`` its lumped reduction, on the top ``drive``) until its limit cycle has
     settled (at most ``max_duration`` [s]; exactly ``duration`` [s] when given) and return its
-    measures and status (with a rig also `RIG_POINT_MEASURES`); with a finite ``ensemble`` (the
-    gain of `drillstring.studies.ensemble.solve_or_spread`; inf: a single run), an irregular
-    point handed over returns the `Ensemble` it goes on as (its replicas run as tasks of their
-    own, `ensemble_result` gives the point's result).
+    measures and status (with a rig also `RIG_POINT_MEASURES`, and those ``more_measures``
+    finds in the result when given); ``solver`` solves the problem (`solve`, or a point
+    function's variant taking the same arguments). With a finite ``ensemble`` (the gain of
+    `drillstring.studies.ensemble.solve_or_spread`; inf: a single run by ``solver``), an
+    irregular point handed over returns the `Ensemble` it goes on as (its replicas run as tasks
+    of their own, `ensemble_result` gives the point's result).
     It never raises for a failing point: W0 <= W_f gives status "no_drilling", an unexpected
     exception status "error". An interruption (see `interruption`) is no failure of the point:
     it raises `Interrupted`."""
@@ -281,7 +286,7 @@ def run_point(
                 problem, settings if settings is not None else SolverSettings(), ensemble
             )
             if math.isfinite(ensemble)
-            else solve(problem, settings=settings)
+            else solver(problem, settings=settings)
         )
     except Exception as error:  # a failing point is data, never the end of a study
         stop = interruption(error)
@@ -305,6 +310,8 @@ def run_point(
         values.update(drive_measures(result.model, result.trajectory, m, result.dt))
     if math.isfinite(ensemble):
         values.update(replicas=0.0, motions=1.0, motion_share=1.0)  # (a single run)
+    if more_measures is not None:
+        values.update(more_measures(result))
     return PointResult(result.status, values, result.counters.as_dict())
 
 
