@@ -47,6 +47,7 @@ def replay_solver(gamma_free, warm, bounds, laws, settings, disc_bounds):
     gamma = np.empty(m)
     impulse = np.empty(m)
     free = np.empty(m)
+    flags = np.zeros((m + 1) // 2)
     shifts = np.zeros(n_discs)
     scale = settings.W_f * settings.dt
     r, inv_scale = kernel.residual_factors(laws.G_diag, scale, settings.arm, disc_bounds)
@@ -69,30 +70,45 @@ def replay_solver(gamma_free, warm, bounds, laws, settings, disc_bounds):
         if others == 0:
             slacks = (velocity_slack(free[0], free[1]), kernel.force_slack(bounds[k], disc_bounds))
             sa, st, shift, _, found = kernel.solve_bit_step(
-                laws,
+                laws.G_diag,
+                laws.G_bit,
                 free,
                 impulse,
                 gamma,
-                settings,
+                bit_disc,
+                settings.arm,
+                settings.ratio_a,
+                settings.ratio_t,
                 bounds[k],
                 bit_bound,
                 (state_a, state_t, shift),
                 slacks,
+                laws.local,
             )
             if found:
                 state_a, state_t = sa, st
             iterations = 1
         else:
             kernel.extrapolate_warm_start(impulse, shifts, history, disc_bounds, bit_disc, shift)
-            iterations, _, state_a, state_t, _ = kernel.solve_laws(
-                laws, free, impulse, disc_bounds, shifts, settings, bounds[k], state_a, state_t
+            iterations, _, state_a, state_t, _, res = kernel.solve_laws(
+                laws,
+                free,
+                impulse,
+                gamma,
+                flags,
+                disc_bounds,
+                shifts,
+                settings,
+                bounds[k],
+                state_a,
+                state_t,
             )
             if bit_disc >= 0:
                 shift = shifts[bit_disc]
-            kernel.local_velocities(laws, free, impulse, gamma)
-        res = kernel.law_residual(
-            impulse, gamma, r, inv_scale, bounds[k], settings.arm, disc_bounds
-        )
+        if others == 0:
+            res = kernel.law_residual(
+                impulse, gamma, r, inv_scale, bounds[k], settings.arm, disc_bounds
+            )
         residual = max(residual, res)
         sweeps += iterations
     return sweeps, residual

@@ -25,6 +25,7 @@ def kernel_settings(
     ratios: tuple[float, float] = (1.0, 1.0),
     tol: float = 1e-10,
     max_iter: int = 500,
+    jacobi_first: bool = False,
 ) -> kernel.Settings:
     """`kernel.Settings` for a law solve in impulse units: dt = 1, W_f = ``scale`` (W_f dt)."""
     return kernel.Settings(
@@ -45,6 +46,7 @@ def kernel_settings(
         work_integrals=False,
         stiction=False,
         on_bottom=True,
+        jacobi_first=jacobi_first,
     )
 
 
@@ -65,17 +67,21 @@ def solve_laws(
     laws: kernel.Laws | None = None,
 ) -> tuple[tuple, np.ndarray, np.ndarray, np.ndarray]:
     """`kernel.solve_laws` for the free velocities ``gamma_free``, the disc bounds ``bounds``
-    [N s] and the warm start ``lam`` (impulses) and ``shifts``; returns (its result, the
-    impulses, gamma = gamma_free + G Lambda by `kernel.local_velocities`, the shifts)."""
+    [N s] and the warm start ``lam`` (impulses) and ``shifts``; returns (its result but the
+    residual: sweeps, capped, state_a, state_t, Newton caps; the impulses, gamma = gamma_free +
+    G Lambda, the shifts)."""
     m = G.shape[0]
     laws = kernel_laws(G, bit_disc, len(bounds)) if laws is None else laws
     impulse = np.zeros(m) if lam is None else np.array(lam, dtype=float)
     shifts = np.zeros(len(bounds)) if shifts is None else np.array(shifts, dtype=float)
     free = np.array(gamma_free, dtype=float)
+    gamma = np.empty(m)
     result = kernel.solve_laws(
         laws,
         free,
         impulse,
+        gamma,
+        np.zeros((m + 1) // 2),
         np.array(bounds, dtype=float),
         shifts,
         kernel_settings(scale, arm, bit_disc, ratios, tol, max_iter),
@@ -83,9 +89,7 @@ def solve_laws(
         state[0],
         state[1],
     )
-    gamma = np.empty(m)
-    kernel.local_velocities(laws, free, impulse, gamma)
-    return result, impulse, gamma, shifts
+    return result[:5], impulse, gamma, shifts
 
 
 def certificate(

@@ -182,8 +182,8 @@ def test_law_sums_over_the_pattern_of_G_equal_the_dense_sums() -> None:
     assert sparse.G_column.size == np.count_nonzero(
         (G[0::2] != 0.0) | (np.vstack([G[1::2], np.zeros((m % 2, m))]) != 0.0)
     )  # each pair's union pattern, nothing more
-    starts = np.arange(0, m * ((m + 1) // 2) + 1, m)
-    columns = np.tile(np.arange(m), (m + 1) // 2)
+    starts = np.arange(0, m * ((m + 1) // 2) + 1, m, dtype=np.uint64)  # (`compress_delassus`)
+    columns = np.tile(np.arange(m, dtype=np.uint64), (m + 1) // 2)
     values = np.zeros((columns.size, 2))
     for k in range((m + 1) // 2):  # every column of both rows of each pair: the dense sums
         values[k * m : (k + 1) * m, 0] = G[2 * k]

@@ -239,7 +239,8 @@ Forcing = namedtuple("Forcing", ["roles", "vectors", "drive_velocity", "times", 
 #: stick_speed [rad/s], backward_speed [rad/s], certificate_tol, bit_disc (the disc in the bit
 #: block, -1 none), ratio_a, ratio_t (its columns over the wearflat's), work_integrals (bool),
 #: stiction (bool: some disc has a static bound above its kinetic one), on_bottom (bool: False
-#: for the bit lifted off bottom, no bit-rock interaction at all).
+#: for the bit lifted off bottom, no bit-rock interaction at all), jacobi_first (bool: the first
+#: sweep over the blocks off the bit is a Jacobi sweep, `solve_laws`; the rigs).
 Settings = namedtuple(
     "Settings",
     [
@@ -260,6 +261,7 @@ Settings = namedtuple(
         "work_integrals",
         "stiction",
         "on_bottom",
+        "jacobi_first",
     ],
 )
 #: The AST's stop law (`drillstring.laws.stop`): its column of W, the travel limits [m] (x >= lower,
@@ -277,7 +279,8 @@ Motor = namedtuple(
 #: allocates nothing): q_M, u_k, u_free, B^-1 W Lambda on the factorised path (``correction``,
 #: 0 with a tail), the substitutions' scratch (``work``), the factorised path's right-hand side
 #: (``rhs``), gamma_free, gamma, Lambda (``impulse``), the channels' amplitudes and rates, the
-#: discs' bounds of the step [N s] (``bounds``). Nothing in them is read before it is written in
+#: discs' bounds of the step [N s] (``bounds``), one flag per pair of G's rows (``flags``,
+#: `solve_changed`). Nothing in them is read before it is written in
 #: the same step, but for the zeros of the factor's padding (u_free, rhs) and ``correction``.
 Scratch = namedtuple(
     "Scratch",
@@ -294,6 +297,7 @@ Scratch = namedtuple(
         "amplitude",
         "rate",
         "bounds",
+        "flags",
     ],
 )
 
@@ -306,7 +310,7 @@ def warm_history_size(n_discs: int, n_laws: int) -> int:
 def scratch(n: int, n_laws: int, n_channels: int, n_discs: int) -> Scratch:
     """`Scratch` for vectors of length n (the kernel's order), n_laws laws, n_channels force
     channels and n_discs discs, all zero."""
-    sizes = 6 * [n] + 3 * [n_laws] + 2 * [n_channels] + [n_discs]
+    sizes = 6 * [n] + 3 * [n_laws] + 2 * [n_channels] + [n_discs, (n_laws + 1) // 2]
     return Scratch._make(np.zeros(size) for size in sizes)
 
 
@@ -366,7 +370,7 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
     rows = csr_array(G)
     m = rows.shape[0]
     n_pairs = (m + 1) // 2
-    starts = np.zeros(n_pairs + 1, dtype=np.int64)
+    starts = np.zeros(n_pairs + 1, dtype=np.uint64)  # (unsigned: `local_velocities`)
     columns: list[np.ndarray] = []
     values: list[np.ndarray] = []
     diag = np.zeros((m, 2))
@@ -379,7 +383,7 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
         block[:, 0] = pair[0, where]
         if last != first:
             block[:, 1] = pair[1, where]
-        columns.append(where.astype(np.int64))
+        columns.append(where.astype(np.uint64))
         values.append(block)
         starts[k + 1] = starts[k] + where.size
         own = [first, min(first + 1, m - 1)]
@@ -391,7 +395,7 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
     bit[:, : len(picked)] = rows[:, picked].toarray()
     return (
         starts,
-        np.concatenate(columns) if columns else np.zeros(0, dtype=np.int64),
+        np.concatenate(columns) if columns else np.zeros(0, dtype=np.uint64),
         np.concatenate(values) if values else np.zeros((0, 2)),
         diag,
         bit,
@@ -493,7 +497,7 @@ def pair_sum(G_start, G_column, G_values, i, impulse, g, g_pair, skip, skip_othe
     impulses. For a single row (the stop's) g_pair gets exact zeros."""
     k = i // 2
     for p in range(G_start[k], G_start[k + 1]):
-        j = G_column[p]
+        j = np.int64(G_column[p])  # (signed: compared with NO_BLOCK)
         if j in (skip, skip + 1, skip_other, skip_other + 1):
             continue
         if skip_zero and impulse[j] == 0.0:
@@ -503,29 +507,51 @@ def pair_sum(G_start, G_column, G_values, i, impulse, g, g_pair, skip, skip_othe
     return g, g_pair
 
 
-@njit(cache=True, error_model="numpy")
-def local_velocities(laws, gamma_free, impulse, gamma):
-    """gamma = gamma_free + G Lambda over G's stored entries (zero impulses skipped: no work for
-    the laws that carry none)."""
+@njit(cache=True, error_model="numpy", inline="always")
+def local_velocities(G_start, G_column, G_values, gamma_free, impulse, gamma):
+    """gamma = gamma_free + G Lambda over G's stored entries, pair by pair in ascending column
+    order (the order of the dense sums; a zero impulse adds an exact zero, gamma_free being
+    never -0: the sums of the dense computation to the last bit), one tight loop without the
+    skip tests of `pair_sum` and with unsigned indices (`compress_delassus`: 1.1 -> 0.64 us for
+    the 864 entries of `deviated_ast`)."""
     m = gamma.shape[0]
-    G_start, G_column, G_values = laws.G_start, laws.G_column, laws.G_values
-    for i in range(0, m, 2):
+    for k in range(G_start.shape[0] - 1):
+        i = 2 * k
         pair = i + 1 < m
-        g, g_pair = pair_sum(
-            G_start,
-            G_column,
-            G_values,
-            i,
-            impulse,
-            gamma_free[i],
-            gamma_free[i + 1] if pair else 0.0,
-            NO_BLOCK,
-            NO_BLOCK,
-            True,
-        )
+        g = gamma_free[i]
+        g_pair = gamma_free[i + 1] if pair else 0.0
+        for p in range(G_start[k], G_start[k + 1]):
+            value = impulse[G_column[p]]
+            g += G_values[p, 0] * value
+            g_pair += G_values[p, 1] * value
         gamma[i] = g
         if pair:
             gamma[i + 1] = g_pair
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def step_residual(
+    laws, impulse, gamma, wearflat_bound, arm, bounds, stop, side, target, motor, motor_a
+):
+    """The certificate's residual of a step solved by `solve_laws`: `law_residual` and, where
+    they take part, the active stop's (`stop_residual`) and the motor limit's
+    (`motor_residual`), each in its own units."""
+    residual = law_residual(impulse, gamma, laws.r, laws.inv_scale, wearflat_bound, arm, bounds)
+    if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
+        if side != 0.0:
+            c = stop.column
+            residual = max(
+                residual,
+                stop_residual(
+                    impulse[c], gamma[c], 1.0 / laws.G_diag[c, 0], 1.0 / stop.scale, side, target
+                ),
+            )
+    if motor is not None:
+        c = motor.column
+        residual = max(
+            residual, motor_residual(impulse[c], motor_a, motor.beta, gamma[c], motor.limit)
+        )
+    return residual
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -559,11 +585,352 @@ def extrapolate_warm_start(impulse, shifts, warm_history, bounds, bit_disc, bit_
             warm_history[2 * m + d] = s_k
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def mark_neighbours(G_start, G_column, k, bit_pair, flags, pending):
+    """Flag for a new solve every block coupled to block k through G (pair k's row: the pairs of
+    its columns; the bit disc's pair ``bit_pair`` is the bit block's, pair 0), but block k
+    itself, which is exact for the others' current impulses (`solve_changed`). Returns the
+    count of flagged blocks."""
+    bit = np.uint64(bit_pair)  # (unsigned, as G's columns)
+    own = np.uint64(0) if k == bit_pair else np.uint64(k)
+    for p in range(G_start[k], G_start[k + 1]):
+        q = G_column[p] >> np.uint64(1)  # the pair of column j: j // 2
+        if q == bit:
+            q = np.uint64(0)
+        if q != own and flags[q] == 0.0:
+            flags[q] = 1.0
+            pending += 1
+    return pending
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def bit_block(
+    laws, gamma_free, impulse, others, bit_disc, wearflat_bound, bit_bound, settings, state, slacks
+):
+    """The bit block solved exactly for the velocities the other blocks leave (its own columns:
+    the wearflat pair's and the bit disc's; `solve_bit_block`). ``state``: (state_a, state_t,
+    the bit disc's Newton shift) of the last solve; ``slacks``: (velocity, impulse). Returns
+    (its change in its own units, state_a, state_t, shift, Newton caps, found); not found: no
+    consistent state for the others' impulses, the impulses are left as they were."""
+    wearflat_scale = settings.W_f * settings.dt
+    bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
+    ga = gamma_free[0]
+    gt = gamma_free[1]
+    if others > 0:
+        ga, gt = pair_sum(
+            laws.G_start,
+            laws.G_column,
+            laws.G_values,
+            0,
+            impulse,
+            ga,
+            gt,
+            0,
+            bi if bit_disc >= 0 else NO_BLOCK,
+            False,
+        )
+    G_diag = laws.G_diag
+    x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
+        ga,
+        gt,
+        G_diag[0, 0],
+        G_diag[0, 1],
+        G_diag[1, 0],
+        G_diag[1, 1],
+        wearflat_bound,
+        settings.arm,
+        bit_bound,
+        settings.ratio_a,
+        settings.ratio_t,
+        state[0],
+        state[1],
+        state[2],
+        slacks[0],
+        slacks[1],
+    )
+    if not found:
+        return 0.0, state[0], state[1], shift, caps, False
+    # (the units of `residual_factors`)
+    change = max(
+        abs(x - impulse[0]) * (1.0 / wearflat_scale),
+        abs(y - impulse[1]) * (1.0 / (settings.arm * wearflat_scale)),
+    )
+    impulse[0] = x
+    impulse[1] = y
+    if bit_bound > 0.0:
+        inv = 1.0 / bit_bound
+        change = max(change, abs(xi - impulse[bi]) * inv, abs(eta - impulse[bi + 1]) * inv)
+        impulse[bi] = xi
+        impulse[bi + 1] = eta
+    return change, sa, st, shift, caps, True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def disc_block(laws, gamma_free, impulse, bounds, shifts, d):
+    """Disc d solved exactly for the others' current impulses (`solve_disc`). Returns (its
+    change in units of its bound, Newton capped)."""
+    i = 2 + 2 * d
+    G_diag = laws.G_diag
+    gx, gy = pair_sum(
+        laws.G_start,
+        laws.G_column,
+        laws.G_values,
+        i,
+        impulse,
+        gamma_free[i],
+        gamma_free[i + 1],
+        i,
+        NO_BLOCK,
+        False,
+    )
+    bound = bounds[d]
+    bx, by, shifts[d], cap = solve_disc(
+        gx,
+        gy,
+        G_diag[i, 0],
+        G_diag[i, 1],
+        G_diag[i + 1, 0],
+        G_diag[i + 1, 1],
+        bound,
+        shifts[d],
+    )
+    change = max(abs(bx - impulse[i]), abs(by - impulse[i + 1])) * (1.0 / bound)
+    impulse[i] = bx
+    impulse[i + 1] = by
+    return change, cap
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def stop_block(laws, gamma_free, impulse, stop, side, target):
+    """The active stop solved exactly for the others' current impulses (`solve_stop`). Returns
+    its change in units of its impulse scale."""
+    c = stop.column
+    g, _ = pair_sum(
+        laws.G_start,
+        laws.G_column,
+        laws.G_values,
+        c,
+        impulse,
+        gamma_free[c],
+        0.0,
+        c,
+        NO_BLOCK,
+        False,
+    )
+    value = solve_stop(g, laws.G_diag[c, 0], side, target)
+    change = abs(value - impulse[c]) / stop.scale
+    impulse[c] = value
+    return change
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def motor_block(laws, gamma_free, impulse, motor, motor_a):
+    """The motor's limit solved exactly for the others' current impulses (`solve_motor`).
+    Returns its change in units of the limit."""
+    c = motor.column
+    g, _ = pair_sum(
+        laws.G_start,
+        laws.G_column,
+        laws.G_values,
+        c,
+        impulse,
+        gamma_free[c],
+        0.0,
+        c,
+        NO_BLOCK,
+        False,
+    )
+    value = solve_motor(motor_a, motor.beta, g, laws.G_diag[c, 0], motor.limit)
+    change = abs(value - impulse[c]) / motor.limit
+    impulse[c] = value
+    return change
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def jacobi_sweep(
+    laws,
+    gamma_free,
+    impulse,
+    gamma,
+    flags,
+    bounds,
+    shifts,
+    bit_disc,
+    tol,
+    stop,
+    side,
+    target,
+    motor,
+    motor_a,
+):
+    """The Jacobi sweep of `solve_changed` over the blocks off the bit (the discs with a positive
+    bound, the active stop, the motor's limit): gamma = gamma_free + G Lambda of the current
+    impulses (`local_velocities`), then every block solved exactly for the others' impulses
+    there, its free velocity g_i = gamma_i - G_ii Lambda_i (G_ii its own pair's block). The
+    blocks do not wait for one another as they do in a Gauss-Seidel sweep (each solve there
+    needs the one before it: a chain of divisions and square roots), so the processor overlaps
+    their solves. Every block that changed by more than ``tol`` flags its neighbours
+    (`mark_neighbours`). Returns (the flagged blocks, the Newton caps)."""
+    G_start, G_column, G_diag = laws.G_start, laws.G_column, laws.G_diag
+    local_velocities(G_start, G_column, laws.G_values, gamma_free, impulse, gamma)
+    bit_pair = 1 + bit_disc
+    pending = 0
+    newton_caps = 0
+    for d in range(bounds.shape[0]):
+        bound = bounds[d]
+        if bound <= 0.0 or d == bit_disc:
+            continue
+        i = 2 + 2 * d
+        lx = impulse[i]
+        ly = impulse[i + 1]
+        bx, by, shifts[d], cap = solve_disc(
+            gamma[i] - (G_diag[i, 0] * lx + G_diag[i, 1] * ly),
+            gamma[i + 1] - (G_diag[i + 1, 0] * lx + G_diag[i + 1, 1] * ly),
+            G_diag[i, 0],
+            G_diag[i, 1],
+            G_diag[i + 1, 0],
+            G_diag[i + 1, 1],
+            bound,
+            shifts[d],
+        )
+        newton_caps += cap
+        impulse[i] = bx
+        impulse[i + 1] = by
+        if max(abs(bx - lx), abs(by - ly)) > tol * bound:
+            pending = mark_neighbours(G_start, G_column, 1 + d, bit_pair, flags, pending)
+    if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
+        if side != 0.0:  # (the stop's row is G's last, alone)
+            c = stop.column
+            value = solve_stop(gamma[c] - G_diag[c, 0] * impulse[c], G_diag[c, 0], side, target)
+            if abs(value - impulse[c]) > tol * stop.scale:
+                pending = mark_neighbours(G_start, G_column, c // 2, bit_pair, flags, pending)
+            impulse[c] = value
+    if motor is not None:
+        c = motor.column
+        g = gamma[c] - (G_diag[c, 0] * impulse[c] + G_diag[c, 1] * impulse[c + 1])
+        value = solve_motor(motor_a, motor.beta, g, G_diag[c, 0], motor.limit)
+        if abs(value - impulse[c]) > tol * motor.limit:
+            pending = mark_neighbours(G_start, G_column, c // 2, bit_pair, flags, pending)
+        impulse[c] = value
+    return pending, newton_caps
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def solve_changed(
+    laws,
+    gamma_free,
+    impulse,
+    gamma,
+    flags,
+    bounds,
+    shifts,
+    settings,
+    wearflat_bound,
+    bit_bound,
+    others,
+    bit_state,
+    slacks,
+    stop,
+    side,
+    target,
+    motor,
+    motor_a,
+):
+    """The blocks off the bit of `solve_laws` with ``settings.jacobi_first``, after the first
+    exact solve of the bit block: a Jacobi sweep (`jacobi_sweep`), then Gauss-Seidel sweeps over
+    the flagged blocks only, those coupled through G to a block that changed by more than
+    sweep_tol since their last solve (`mark_neighbours`), in the order of `solve_laws`, until
+    none is flagged: every block is then exact for the others' current impulses to within their
+    last changes, the stopping rule of `solve_laws`. A change at the bit (or anywhere) flags its
+    neighbours only, and the change it causes there decays along the string with G's entries, so
+    a sweep costs the blocks it reaches, not all of them (docs/theory.md §4.1). ``bit_state``:
+    (state_a, state_t, shift) after the bit block's solve. Returns (sweeps after the first,
+    capped, state_a, state_t, shift, Newton caps)."""
+    tol = settings.sweep_tol
+    bit_disc = settings.bit_disc
+    bit_pair = 1 + bit_disc
+    n_discs = bounds.shape[0]
+    state_a, state_t, shift = bit_state
+    for k in range(flags.shape[0]):
+        flags[k] = 0.0
+    pending, newton_caps = jacobi_sweep(
+        laws,
+        gamma_free,
+        impulse,
+        gamma,
+        flags,
+        bounds,
+        shifts,
+        bit_disc,
+        tol,
+        stop,
+        side,
+        target,
+        motor,
+        motor_a,
+    )
+    sweeps = 0
+    G_start, G_column = laws.G_start, laws.G_column
+    while pending > 0:
+        if sweeps + 1 >= settings.max_sweeps:
+            return sweeps, True, state_a, state_t, shift, newton_caps
+        sweeps += 1
+        for k in range(flags.shape[0]):
+            if flags[k] == 0.0:
+                continue
+            flags[k] = 0.0
+            pending -= 1
+            if k == 0:
+                change, sa, st, shift, caps, found = bit_block(
+                    laws,
+                    gamma_free,
+                    impulse,
+                    others,
+                    bit_disc,
+                    wearflat_bound,
+                    bit_bound,
+                    settings,
+                    (state_a, state_t, shift),
+                    slacks,
+                )
+                newton_caps += caps
+                if not found:  # no consistent state: the certificate says so
+                    return sweeps, False, state_a, state_t, shift, newton_caps
+                state_a = sa
+                state_t = st
+                if change > tol:
+                    pending = mark_neighbours(G_start, G_column, 0, bit_pair, flags, pending)
+                    if bit_disc >= 0:
+                        pending = mark_neighbours(
+                            G_start, G_column, bit_pair, bit_pair, flags, pending
+                        )
+            elif k <= n_discs:
+                if bounds[k - 1] <= 0.0:
+                    continue
+                change, cap = disc_block(laws, gamma_free, impulse, bounds, shifts, k - 1)
+                newton_caps += cap
+                if change > tol:
+                    pending = mark_neighbours(G_start, G_column, k, bit_pair, flags, pending)
+            else:
+                change = 0.0
+                if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
+                    if side != 0.0 and k == stop.column // 2:
+                        change = stop_block(laws, gamma_free, impulse, stop, side, target)
+                if motor is not None:  # noqa: SIM102 (pruned by numba without a motor)
+                    if k == motor.column // 2:
+                        change = motor_block(laws, gamma_free, impulse, motor, motor_a)
+                if change > tol:
+                    pending = mark_neighbours(G_start, G_column, k, bit_pair, flags, pending)
+    return sweeps, False, state_a, state_t, shift, newton_caps
+
+
 @njit(cache=True, error_model="numpy")
 def solve_laws(
     laws,
     gamma_free,
     impulse,
+    gamma,
+    flags,
     bounds,
     shifts,
     settings,
@@ -579,9 +946,11 @@ def solve_laws(
     """Solve all set-valued laws of one step together: find Lambda with gamma = gamma_free +
     G Lambda satisfying (9), (12) and (25) for every disc, the impact law of the stop and the
     motor's limit (docs/theory.md §4.1, §4.6), by block Gauss-Seidel over exact blocks: the bit
-    block (`solve_bit_block`), every other disc with a positive bound (`solve_disc`), the stop
-    while it is active (``side`` nonzero; `solve_stop`, ``target`` = e gamma_k) and the motor's
-    limit (`solve_motor`, ``motor_a`` the step's controller impulse at zero end speed).
+    block (`bit_block`), every other disc with a positive bound (`disc_block`), the stop while
+    it is active (``side`` nonzero; `stop_block`, ``target`` = e gamma_k) and the motor's limit
+    (`motor_block`, ``motor_a`` the step's controller impulse at zero end speed); then the local
+    velocities ``gamma`` of the result (`local_velocities`) and its certificate residual
+    (`step_residual`).
 
     ``impulse`` is the warm start in (extrapolated by the caller, `extrapolate_warm_start`) and
     the solution out; ``bounds`` are the discs' bounds of this step [N s] and ``shifts`` their
@@ -589,20 +958,16 @@ def solve_laws(
     since the last change larger than ``settings.sweep_tol`` in that block's own units (wearflat
     axial impulse / W_f dt, torque impulse / (arm W_f dt), disc impulse / its bound, stop impulse /
     its scale), without changing (every block is then exact for the others' current impulses), or
-    after ``settings.max_sweeps`` sweeps. Whether the result solves the laws is judged afterwards
-    by the certificate (`law_residual`), not by this stopping rule. (state_a, state_t) is the bit
-    block's previous active state. Returns (sweeps, capped, state_a, state_t, newton caps)."""
+    after ``settings.max_sweeps`` sweeps. With ``settings.jacobi_first`` (the rigs) the blocks off
+    the bit are solved by `solve_changed` instead, to the same stopping rule, with ``flags``
+    (one per pair of G's rows) its scratch. Whether the result solves the laws is judged by the
+    certificate, not by the stopping rule. (state_a, state_t) is the bit block's previous active
+    state. Returns (sweeps, capped, state_a, state_t, newton caps, residual)."""
     n_discs = bounds.shape[0]
-    G_start, G_column, G_values, G_diag = laws.G_start, laws.G_column, laws.G_values, laws.G_diag
     bit_disc = settings.bit_disc
     tol = settings.sweep_tol
-    wearflat_scale = settings.W_f * settings.dt
-    slack_v = velocity_slack(gamma_free[0], gamma_free[1])
-    slack_f = force_slack(wearflat_bound, bounds)
-    inv_a = 1.0 / wearflat_scale  # the units of `residual_factors`
-    inv_t = 1.0 / (settings.arm * wearflat_scale)
+    slacks = (velocity_slack(gamma_free[0], gamma_free[1]), force_slack(wearflat_bound, bounds))
     bit_bound = bounds[bit_disc] if bit_disc >= 0 else 0.0
-    bi = 2 + 2 * bit_disc  # the bit disc's first column (when there is one)
     others = 0
     for d in range(n_discs):
         if bounds[d] <= 0.0:
@@ -624,91 +989,58 @@ def solve_laws(
     unchanged = 0  # consecutive block solves that changed their impulses by at most tol
     while True:
         sweeps += 1
-        # bit block, exact, for the velocities the other blocks leave (its own columns: the
-        # wearflat pair's and the bit disc's)
-        ga = gamma_free[0]
-        gt = gamma_free[1]
-        if others > 0:
-            ga, gt = pair_sum(
-                G_start,
-                G_column,
-                G_values,
-                0,
-                impulse,
-                ga,
-                gt,
-                0,
-                bi if bit_disc >= 0 else NO_BLOCK,
-                False,
-            )
-        x, y, xi, eta, sa, st, shift, caps, found = solve_bit_block(
-            ga,
-            gt,
-            G_diag[0, 0],
-            G_diag[0, 1],
-            G_diag[1, 0],
-            G_diag[1, 1],
+        change, sa, st, shift, caps, found = bit_block(
+            laws,
+            gamma_free,
+            impulse,
+            others,
+            bit_disc,
             wearflat_bound,
-            settings.arm,
             bit_bound,
-            settings.ratio_a,
-            settings.ratio_t,
-            state_a,
-            state_t,
-            shift,
-            slack_v,
-            slack_f,
+            settings,
+            (state_a, state_t, shift),
+            slacks,
         )
         newton_caps += caps
         if not found:
             break  # no consistent state for the others' impulses: the certificate says so
         state_a = sa
         state_t = st
-        change = max(abs(x - impulse[0]) * inv_a, abs(y - impulse[1]) * inv_t)
-        impulse[0] = x
-        impulse[1] = y
-        if bit_bound > 0.0:
-            inv = 1.0 / bit_bound
-            change = max(change, abs(xi - impulse[bi]) * inv, abs(eta - impulse[bi + 1]) * inv)
-            impulse[bi] = xi
-            impulse[bi + 1] = eta
         if others == 0:
             break  # the exact bit block was the whole problem
+        if settings.jacobi_first:
+            more, capped, state_a, state_t, shift, caps = solve_changed(
+                laws,
+                gamma_free,
+                impulse,
+                gamma,
+                flags,
+                bounds,
+                shifts,
+                settings,
+                wearflat_bound,
+                bit_bound,
+                others,
+                (state_a, state_t, shift),
+                slacks,
+                stop,
+                side,
+                target,
+                motor,
+                motor_a,
+            )
+            sweeps += more
+            newton_caps += caps
+            break
         unchanged = unchanged + 1 if change <= tol else 1
         if unchanged > others:  # every block is exact for the current others
             break
         done = False
         for d in range(n_discs):
-            bound = bounds[d]
-            if bound <= 0.0 or d == bit_disc:
+            if bounds[d] <= 0.0 or d == bit_disc:
                 continue
-            i = 2 + 2 * d
-            gx, gy = pair_sum(
-                G_start,
-                G_column,
-                G_values,
-                i,
-                impulse,
-                gamma_free[i],
-                gamma_free[i + 1],
-                i,
-                NO_BLOCK,
-                False,
-            )
-            bx, by, shifts[d], cap = solve_disc(
-                gx,
-                gy,
-                G_diag[i, 0],
-                G_diag[i, 1],
-                G_diag[i + 1, 0],
-                G_diag[i + 1, 1],
-                bound,
-                shifts[d],
-            )
+            change, cap = disc_block(laws, gamma_free, impulse, bounds, shifts, d)
             newton_caps += cap
-            change = max(abs(bx - impulse[i]), abs(by - impulse[i + 1])) * (1.0 / bound)
-            impulse[i] = bx
-            impulse[i + 1] = by
             unchanged = unchanged + 1 if change <= tol else 1
             if unchanged > others:
                 done = True
@@ -717,24 +1049,12 @@ def solve_laws(
             break
         if stop is not None:  # noqa: SIM102 (a branch of its own: numba prunes it without a stop)
             if side != 0.0:  # the stop block, exact for the others' current impulses
-                c = stop.column
-                g, _ = pair_sum(
-                    G_start, G_column, G_values, c, impulse, gamma_free[c], 0.0, c, NO_BLOCK, False
-                )
-                value = solve_stop(g, G_diag[c, 0], side, target)
-                change = abs(value - impulse[c]) / stop.scale
-                impulse[c] = value
+                change = stop_block(laws, gamma_free, impulse, stop, side, target)
                 unchanged = unchanged + 1 if change <= tol else 1
                 if unchanged > others:
                     break
         if motor is not None:  # the motor's limit, exact for the others' current impulses
-            c = motor.column
-            g, _ = pair_sum(
-                G_start, G_column, G_values, c, impulse, gamma_free[c], 0.0, c, NO_BLOCK, False
-            )
-            value = solve_motor(motor_a, motor.beta, g, G_diag[c, 0], motor.limit)
-            change = abs(value - impulse[c]) / motor.limit
-            impulse[c] = value
+            change = motor_block(laws, gamma_free, impulse, motor, motor_a)
             unchanged = unchanged + 1 if change <= tol else 1
             if unchanged > others:
                 break
@@ -743,7 +1063,21 @@ def solve_laws(
             break
     if bit_disc >= 0:
         shifts[bit_disc] = shift
-    return sweeps, capped, state_a, state_t, newton_caps
+    local_velocities(laws.G_start, laws.G_column, laws.G_values, gamma_free, impulse, gamma)
+    residual = step_residual(
+        laws,
+        impulse,
+        gamma,
+        wearflat_bound,
+        settings.arm,
+        bounds,
+        stop,
+        side,
+        target,
+        motor,
+        motor_a,
+    )
+    return sweeps, capped, state_a, state_t, newton_caps, residual
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1391,11 +1725,6 @@ def advance(
             others += 1
     wearflat_scale = settings.W_f * dt
     inv_dt = 1.0 / dt
-    r_stop = 0.0
-    inv_stop = 0.0
-    if stop is not None:
-        r_stop = 1.0 / G_diag[stop.column, 0]
-        inv_stop = 1.0 / stop.scale
     slack_f_contact = force_slack(wearflat_scale, static_dt)
     slack_f_bounce = force_slack(0.0, static_dt)
     shift = shifts[bit_disc] if bit_disc >= 0 else 0.0  # the bit disc's Newton warm start
@@ -1500,12 +1829,15 @@ def advance(
             )
             sweeps = 1
             capped = False
+            residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds)
         else:
             extrapolate_warm_start(impulse, shifts, warm_history, kinetic_dt, bit_disc, shift)
-            sweeps, capped, sa, st, caps = solve_laws(
+            sweeps, capped, sa, st, caps, residual = solve_laws(
                 laws,
                 gamma_free,
                 impulse,
+                gamma,
+                scratch.flags,
                 bounds,
                 shifts,
                 settings,
@@ -1521,7 +1853,6 @@ def advance(
             found = True  # (the last consistent state of the bit block)
             if bit_disc >= 0:
                 shift = shifts[bit_disc]
-            local_velocities(laws, gamma_free, impulse, gamma)
         if found:
             counters[I_AXIAL] = sa
             counters[I_TORQUE] = st
@@ -1533,27 +1864,6 @@ def advance(
                 else:
                     at_rest = shifts[d] == 0.0
                 stuck[d] = 1 if at_rest else 0
-        residual = law_residual(impulse, gamma, r, inv_scale, wearflat_bound, arm, bounds)
-        if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
-            if side != 0.0:
-                residual = max(
-                    residual,
-                    stop_residual(
-                        impulse[stop.column],
-                        gamma[stop.column],
-                        r_stop,
-                        inv_stop,
-                        side,
-                        target,
-                    ),
-                )
-        if motor is not None:
-            residual = max(
-                residual,
-                motor_residual(
-                    impulse[motor.column], motor_a, motor.beta, gamma[motor.column], motor.limit
-                ),
-            )
         certificate(residual, max_residual, counters, integrals, certificate_tol)
         if factor is not None:
             factor_correction(
