@@ -9,7 +9,8 @@ kernel step; peak memory against simulated duration; stop-when-settled against l
 fixed-duration runs; the default AST design study; the cost of the first simulation in a fresh
 process with a warm and a cold compilation cache; the kernel's cost per step of the vertical and the
 deviated rig examples against their elements per section N (``--only rig_cost``; side by side
-with ``--against``); the memory and set-up time of building the deviated rig's model at about
+with ``--against``) and of the deviated rig against its contacts, about 10, 50 and 200
+(``--only contact_cost``; side by side with ``--against``); the memory and set-up time of building the deviated rig's model at about
 10, 100 and 1000 elements (``--only rig_setup``); the mitigation study of a shipped rig at its
 default mesh, 5 x 5 grid and six strategies (``--only mitigation``, not in the default run).
 Ratios are the result; absolute times are for
@@ -468,47 +469,103 @@ def _rig_cost_rows(run: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def _fastest_side_by_side(sides: list[Side], rounds: int, run: Any, key: str) -> dict[str, Any]:
+    """``run(side)`` (one fresh process: its calibrated rows) ``rounds`` times per side, the
+    sides alternating; the fastest process per row (wall time) counts, as interference only
+    slows a run down; every run is kept (by ``key`` of its rows), and the ratios current /
+    revision are of these fastest rows. Returns the section's entry."""
+    runs: dict[str, list[dict[str, Any]]] = {side.label: [] for side in sides}
+    for _ in range(rounds):
+        for side in sides:
+            runs[side.label].append(run(side))
+    size = len(runs[sides[0].label][0]["rows"])
+    best = {name: [min((r["rows"][k] for r in side_runs), key=lambda row: row["ns_per_step"])
+                   for k in range(size)]
+            for name, side_runs in runs.items()}
+    first = runs[sides[0].label][0]
+    entry: dict[str, Any] = {"rows": best[sides[0].label], "calibration": first["calibration"],
+                             "load_average": first["load_average"], "threads": first["threads"]}
+    if len(sides) > 1:
+        revision = best[sides[1].label]
+        entry["against"] = {"side": sides[1].label, "rows": revision, "ratios": [
+            {key: mine[key], "wall": mine["ns_per_step"] / theirs["ns_per_step"],
+             "process": mine["process_ns_per_step"] / theirs["process_ns_per_step"]}
+            for mine, theirs in zip(best[sides[0].label], revision, strict=True)]}
+        entry["runs"] = {name: [[{key: row[key], "ns_per_step": row["ns_per_step"],
+                                  "process_ns_per_step": row["process_ns_per_step"]}
+                                 for row in r["rows"]] for r in side_runs]
+                         for name, side_runs in runs.items()}
+    return entry
+
+
 def rig_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     """Kernel cost per step of the examples against the elements per section N
     (`workloads.rig_cost` in a fresh process per example and side: best of 3 x ``repeats``
     chunks of a few thousand steps, past a 0.2 s transient; `_rig_cost_rows`). With a second
-    side (``--against``) each example runs RIG_COST_ROUNDS times per side, the sides
-    alternating; the fastest process per N (wall time) counts, as interference only slows a
-    run down; every run is kept, and the ratios current / revision are of these fastest rows.
-    (Process time can exceed wall time in a row: BLAS threads left spinning by the set-up's
-    eigenvalue problem count as the process's.)"""
+    side (``--against``) each example runs RIG_COST_ROUNDS times per side
+    (`_fastest_side_by_side`). (Process time can exceed wall time in a row: BLAS threads left
+    spinning by the set-up's eigenvalue problem count as the process's.)"""
     out: dict[str, Any] = {"rigs": {}}
     rounds = RIG_COST_ROUNDS if len(sides) > 1 else 1
+
+    def run(rig: str, side: Side) -> dict[str, Any]:
+        log(f"rig cost per step against N ({rig}, {side.label})")
+        done = workload(side, "rig_cost", rig=rig, elements=list(RIG_COST_ELEMENTS),
+                        warmup=0.2, steps=5000 if sizes is FULL else 2000,
+                        repeats=3 * sizes.repeats)
+        return {**done, "rows": _rig_cost_rows(done)}
+
     for rig in RIG_COST_RIGS:
-        runs: dict[str, list[dict[str, Any]]] = {side.label: [] for side in sides}
-        for turn in range(rounds):
-            for side in sides:
-                log(f"rig cost per step against N ({rig}, {side.label}, round {turn + 1})")
-                run = workload(side, "rig_cost", rig=rig, elements=list(RIG_COST_ELEMENTS),
-                               warmup=0.2, steps=5000 if sizes is FULL else 2000,
-                               repeats=3 * sizes.repeats)
-                runs[side.label].append({**run, "rows": _rig_cost_rows(run)})
-        best = {name: [min((r["rows"][k] for r in side_runs), key=lambda row: row["ns_per_step"])
-                       for k in range(len(RIG_COST_ELEMENTS))]
-                for name, side_runs in runs.items()}
-        first = runs[sides[0].label][0]
-        entry: dict[str, Any] = {"rows": best[sides[0].label], "calibration": first["calibration"],
-                                 "load_average": first["load_average"],
-                                 "threads": first["threads"]}
-        if len(sides) > 1:
-            revision = best[sides[1].label]
-            entry["against"] = {"side": sides[1].label, "rows": revision, "ratios": [
-                {"elements_per_section": mine["elements_per_section"],
-                 "wall": mine["ns_per_step"] / theirs["ns_per_step"],
-                 "process": mine["process_ns_per_step"] / theirs["process_ns_per_step"]}
-                for mine, theirs in zip(best[sides[0].label], revision, strict=True)]}
-            entry["runs"] = {name: [[{"elements_per_section": row["elements_per_section"],
-                                      "ns_per_step": row["ns_per_step"],
-                                      "process_ns_per_step": row["process_ns_per_step"]}
-                                     for row in r["rows"]] for r in side_runs]
-                             for name, side_runs in runs.items()}
-        out["rigs"][rig] = entry
+        out["rigs"][rig] = _fastest_side_by_side(
+            sides, rounds, lambda side, r=rig: run(r, side), "elements_per_section")
     return out
+
+
+#: rig cost per step against the contacts: deviated_ast meshed with elements of these lengths
+#: [m], one contact disc per node along the deviated well (10, 47 at the default 50 m, 51 and
+#: 200 discs)
+CONTACT_COST_RIG = "deviated_ast"
+CONTACT_COST_LENGTHS = (400.0, 50.0, 46.0, 11.0)
+#: the transient before timing [s]: past the contacts breaking loose (the first second) into
+#: the bit's axial stick-slip of the long runs, in which every step's bit block changes
+CONTACT_COST_WARMUP = 1.5
+
+
+def _contact_cost_rows(run: dict[str, Any]) -> list[dict[str, Any]]:
+    """The rows of one `workloads.contact_cost` process, each also as multiples of the
+    calibration loop measured in that process, per contact, and its growth over the row before
+    against the growth of the contacts (1: linear in them)."""
+    rows, previous = run["result"]["rows"], None
+    for row in rows:
+        row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
+        row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
+                                               run["calibration"], "process_ns_per_iteration")
+        row["ns_per_step_per_contact"] = row["ns_per_step"] / row["contacts"]
+        if previous is not None:
+            row["growth_over_contact_growth"] = ((row["process_ns_per_step"]
+                                                  / previous["process_ns_per_step"])
+                                                 / (row["contacts"] / previous["contacts"]))
+        previous = row
+    return rows
+
+
+def contact_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
+    """Kernel cost per step of CONTACT_COST_RIG against its contacts (10, 47, 51, 200:
+    `workloads.contact_cost` in a fresh process per side, best of 3 x ``repeats`` chunks of a
+    few thousand steps past CONTACT_COST_WARMUP; `_contact_cost_rows`), side by side with
+    ``--against`` as `rig_cost` (`_fastest_side_by_side`)."""
+    rounds = RIG_COST_ROUNDS if len(sides) > 1 else 1
+
+    def run(side: Side) -> dict[str, Any]:
+        log(f"rig cost per step against the contacts ({CONTACT_COST_RIG}, {side.label})")
+        done = workload(side, "contact_cost", rig=CONTACT_COST_RIG,
+                        element_lengths=list(CONTACT_COST_LENGTHS),
+                        warmup=CONTACT_COST_WARMUP, steps=5000 if sizes is FULL else 2000,
+                        repeats=3 * sizes.repeats)
+        return {**done, "rows": _contact_cost_rows(done)}
+
+    return {"rig": CONTACT_COST_RIG, "warmup_s": CONTACT_COST_WARMUP,
+            **_fastest_side_by_side(sides, rounds, run, "contacts")}
 
 
 #: rig set-up cost: deviated_ast at these elements per section (12, 99 and 997 elements)
@@ -882,6 +939,27 @@ def table(results: dict[str, Any]) -> str:
                     f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
                     f"ratio current / it {rc_ratio['wall']:.3f} wall, "
                     f"{rc_ratio['process']:.3f} process")
+    cc = results.get("contact_cost")
+    if cc:
+        lines.append(f"Rig cost per step against the contacts ({cc['rig']}, kernel, fresh "
+                     f"process, past {cc['warmup_s']:g} s; target <= 2 us at the default mesh, "
+                     "linear in the contacts)")
+        for r in cc["rows"]:
+            growth = r.get("growth_over_contact_growth")
+            add(f"{r['contacts']} contacts (elements {r['element_length_m']:g} m, n {r['n_dof']}"
+                f", sweeps {r['solver'].get('solver_iterations_mean', math.nan):.2f})",
+                f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process = "
+                f"{r['calibrated']['over_compiled_iteration']:.0f} / "
+                f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations, "
+                f"{r['ns_per_step_per_contact']:.0f} ns per contact"
+                + ("" if growth is None else f", growth / contact growth {growth:.2f}"))
+        if "against" in cc:
+            against = cc["against"]
+            for r, cc_ratio in zip(against["rows"], against["ratios"], strict=True):
+                add(f"  {against['side']}, {r['contacts']} contacts",
+                    f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
+                    f"ratio current / it {cc_ratio['wall']:.3f} wall, "
+                    f"{cc_ratio['process']:.3f} process")
     setup_rows = results.get("rig_setup", {}).get("rows", [])
     if setup_rows:
         lines.append(f"Rig set-up ({results['rig_setup']['rig']}, fresh process per size: "
@@ -999,7 +1077,7 @@ def side_by_side_table(results: dict[str, Any], add: Any, lines: list[str]) -> N
 #: the sections of a run, in order; "side_by_side" runs against ``--against`` when given
 SECTIONS = ("calibration", "compile_cache", "side_by_side", "studies", "kernel",
             "operating_points", "analysis_cost", "memory", "settled_vs_fixed", "regularised",
-            "rig_cost", "rig_setup", "newcomer", "mitigation")
+            "rig_cost", "contact_cost", "rig_setup", "newcomer", "mitigation")
 #: "studies" is the studies of "side_by_side" alone (their rows without the workloads);
 #: "mitigation" (about 10 minutes) runs when named
 DEFAULT_SECTIONS = tuple(name for name in SECTIONS if name not in ("studies", "mitigation"))
@@ -1078,6 +1156,7 @@ def main(argv: list[str] | None = None) -> int:
                 "settled_vs_fixed": lambda: settled_vs_fixed(sizes),
                 "regularised": lambda: regularised(sizes),
                 "rig_cost": lambda: with_revision(lambda sides: rig_cost(sizes, sides)),
+                "contact_cost": lambda: with_revision(lambda sides: contact_cost(sizes, sides)),
                 "rig_setup": lambda: rig_setup(sizes),
                 "newcomer": lambda: newcomer(sizes),
                 "mitigation": lambda: mitigation(sizes)}

@@ -204,67 +204,84 @@ def kernel(
     }
 
 
+def _rig_row(setup: Any, warmup: float, steps: int, repeats: int) -> dict[str, Any]:
+    """Kernel time per step of the rig ``setup`` (a `RigSetup`) at its file's operating point
+    with the default step: past a ``warmup`` [s] transient, the best of ``repeats`` chunks of
+    ``steps`` steps of `Integrator.advance` (wall and process time), with the model's size
+    (n_dof, n_laws, its contact discs), the time to build the model, to make the integrator
+    (default step included) and, where the code has them, to prepare the step's matrices
+    (`step_operators`)."""
+    from drillstring import Problem
+    from drillstring.numerics import integrator as integrator_module
+    from drillstring.numerics.integrator import Integrator
+    from drillstring.numerics.nominal import initial_state, nominal_solution
+
+    built, model = timed(lambda s=setup: Problem(s).build())
+    nominal = nominal_solution(model)
+    start = initial_state(model, nominal)
+    prepared, integrator = timed(lambda m=model, n=nominal, s=start: Integrator(m, n, *s))
+    operators = getattr(integrator_module, "step_operators", None)  # the step's matrices
+    operators_s = (
+        timed(lambda f=operators, m=model, dt=integrator.dt: f(m, dt))[0]["wall_s"]
+        if operators is not None
+        else math.nan
+    )
+    integrator.advance(warmup)
+    time.sleep(BLAS_REST_S)  # (the set-up's BLAS threads stop spinning: process time)
+    chunk = steps * integrator.dt
+    runs = [timed(lambda i=integrator, d=chunk: i.advance(d)) for _ in range(repeats)]
+    times = min((run[0] for run in runs), key=lambda t: t["wall_s"])
+    factor = getattr(integrator.operators, "factor", None)
+    return {
+        "n_dof": int(model.n_dof),
+        "n_laws": int(model.n_laws),
+        "contacts": int((model.disc_bounds > 0.0).sum()),
+        "dt_s": float(integrator.dt),
+        "build_s": built["wall_s"],
+        "integrator_s": prepared["wall_s"],
+        "step_operators_s": operators_s,
+        # the step's linear algebra (`StepOperators`: block path or factorised path)
+        "path": "factorised" if factor else "block",
+        "factor_entries": factor.entries if factor else 0,
+        "G_entries": int((integrator.G != 0.0).sum()),
+        "steps_timed": steps,
+        "ns_per_step": times["wall_s"] / steps * 1e9,
+        "process_ns_per_step": times["process_s"] / steps * 1e9,
+        "solver": _iterations(_counted(integrator.counters)),
+    }
+
+
 def rig_cost(
     rig: str, elements: list[int], warmup: float, steps: int, repeats: int
 ) -> dict[str, Any]:
     """Kernel time per step of the built-in example ``rig`` against the elements per section N
-    (each of ``elements``), at the rig file's operating point with the default step: past a
-    ``warmup`` [s] transient, the best of ``repeats`` chunks of ``steps`` steps of
-    `Integrator.advance` (wall and process time), with the model's size (n_dof, n_laws), the
-    time to build the model, to make the integrator (default step included) and, where the code
-    has them, to prepare the step's matrices (`step_operators`). Needs a code version with rigs
+    (each of ``elements``; `_rig_row`). Needs a code version with rigs
     (`drillstring.simulation.rigs`)."""
-    from drillstring import Problem
-    from drillstring.numerics import integrator as integrator_module
-    from drillstring.numerics.integrator import Integrator
     from drillstring.physics.discretisation import Discretisation
-    from drillstring.numerics.nominal import initial_state, nominal_solution
     from drillstring.physics.rig import load_rig
     from drillstring.simulation.rigs import RigSetup
 
     rows = []
     for n_elements in elements:
         setup = RigSetup(load_rig(rig), Discretisation(elements_per_section=n_elements))
-        built, model = timed(lambda s=setup: Problem(s).build())
-        nominal = nominal_solution(model)
-        start = initial_state(model, nominal)
-        prepared, integrator = timed(lambda m=model, n=nominal, s=start: Integrator(m, n, *s))
-        operators = getattr(integrator_module, "step_operators", None)  # the step's matrices
-        operators_s = (
-            timed(lambda f=operators, m=model, dt=integrator.dt: f(m, dt))[0]["wall_s"]
-            if operators is not None
-            else math.nan
-        )
-        integrator.advance(warmup)
-        time.sleep(BLAS_REST_S)  # (the set-up's BLAS threads stop spinning: process time)
-        chunk = steps * integrator.dt
-        runs = [timed(lambda i=integrator, d=chunk: i.advance(d)) for _ in range(repeats)]
-        times = min((run[0] for run in runs), key=lambda t: t["wall_s"])
-        rows.append(
-            {
-                "elements_per_section": n_elements,
-                "n_dof": int(model.n_dof),
-                "n_laws": int(model.n_laws),
-                "dt_s": float(integrator.dt),
-                "build_s": built["wall_s"],
-                "integrator_s": prepared["wall_s"],
-                "step_operators_s": operators_s,
-                # the step's linear algebra (`StepOperators`: block path or factorised path)
-                "path": (
-                    "factorised" if getattr(integrator.operators, "factor", None) else "block"
-                ),
-                "factor_entries": (
-                    integrator.operators.factor.entries
-                    if getattr(integrator.operators, "factor", None)
-                    else 0
-                ),
-                "G_entries": int((integrator.G != 0.0).sum()),
-                "steps_timed": steps,
-                "ns_per_step": times["wall_s"] / steps * 1e9,
-                "process_ns_per_step": times["process_s"] / steps * 1e9,
-                "solver": _iterations(_counted(integrator.counters)),
-            }
-        )
+        rows.append({"elements_per_section": n_elements, **_rig_row(setup, warmup, steps, repeats)})
+    return {"rig": rig, "rows": rows}
+
+
+def contact_cost(
+    rig: str, element_lengths: list[float], warmup: float, steps: int, repeats: int
+) -> dict[str, Any]:
+    """Kernel time per step of the built-in example ``rig`` meshed with elements of each of
+    ``element_lengths`` [m] (one contact disc per node along the deviated well: their number
+    set by the length; `_rig_row`)."""
+    from drillstring.physics.discretisation import Discretisation
+    from drillstring.physics.rig import load_rig
+    from drillstring.simulation.rigs import RigSetup
+
+    rows = []
+    for length in element_lengths:
+        setup = RigSetup(load_rig(rig), Discretisation(element_length=length))
+        rows.append({"element_length_m": length, **_rig_row(setup, warmup, steps, repeats)})
     return {"rig": rig, "rows": rows}
 
 
@@ -397,6 +414,7 @@ WORKLOADS: dict[str, Callable[..., dict[str, Any]]] = {
     "kernel": kernel,
     "plain": plain,
     "rig_cost": rig_cost,
+    "contact_cost": contact_cost,
     "rig_setup": rig_setup,
     "warmup": warmup,
 }

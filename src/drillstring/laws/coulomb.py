@@ -38,7 +38,7 @@ def disc_residual(lam_x, lam_y, gamma_x, gamma_y, r, inv, bound):
     return math.sqrt(dx * dx + dy * dy) * inv
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def solve_disc(gx, gy, Gxx, Gxy, Gyx, Gyy, bound, shift):
     """Exact solution of an isotropic Coulomb disc (25) for v = g + G Lambda, |Lambda| <= bound.
 
