@@ -377,8 +377,7 @@ class Integrator:
             work_integrals=bool(settings.work_integrals),
             stiction=bool(np.any(static != kinetic)),
             on_bottom=bool(model.on_bottom),
-            # the string's contacts (a rig: sparse W) start with a Jacobi sweep; the lumped models
-            # (at most three blocks) keep their Gauss-Seidel sweeps, bit for bit
+            # a rig's contacts (sparse W): `kernel.solve_changed`; the lumped models as before
             jacobi_first=not isinstance(model.W, np.ndarray),
         )
         self.laws = kernel.law_data(
