@@ -531,6 +531,18 @@ CONTACT_COST_LENGTHS = (400.0, 50.0, 46.0, 11.0)
 CONTACT_COST_WARMUP = 1.5
 
 
+def _against_rows(add: Any, entry: dict[str, Any], label: Any) -> None:
+    """The table's rows of a revision side by side (`_fastest_side_by_side`), each named by
+    ``label(row)``, with the ratios current / revision."""
+    if "against" not in entry:
+        return
+    against = entry["against"]
+    for r, r_ratio in zip(against["rows"], against["ratios"], strict=True):
+        add(f"  {against['side']}, {label(r)}",
+            f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
+            f"ratio current / it {r_ratio['wall']:.3f} wall, {r_ratio['process']:.3f} process")
+
+
 def _contact_cost_rows(run: dict[str, Any]) -> list[dict[str, Any]]:
     """The rows of one `workloads.contact_cost` process, each also as multiples of the
     calibration loop measured in that process, per contact, and its growth over the row before
@@ -932,13 +944,7 @@ def table(results: dict[str, Any]) -> str:
                 f"{r['ns_per_step_per_dof']:.1f} ns per DOF, set-up "
                 f"{r['integrator_s']:.2f} s"
                 + ("" if growth is None else f", growth / n growth {growth:.2f}"))
-        if "against" in rc:
-            against = rc["against"]
-            for r, rc_ratio in zip(against["rows"], against["ratios"], strict=True):
-                add(f"  {against['side']}, N = {r['elements_per_section']}",
-                    f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
-                    f"ratio current / it {rc_ratio['wall']:.3f} wall, "
-                    f"{rc_ratio['process']:.3f} process")
+        _against_rows(add, rc, lambda r: f"N = {r['elements_per_section']}")
     cc = results.get("contact_cost")
     if cc:
         lines.append(f"Rig cost per step against the contacts ({cc['rig']}, kernel, fresh "
@@ -953,13 +959,7 @@ def table(results: dict[str, Any]) -> str:
                 f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations, "
                 f"{r['ns_per_step_per_contact']:.0f} ns per contact"
                 + ("" if growth is None else f", growth / contact growth {growth:.2f}"))
-        if "against" in cc:
-            against = cc["against"]
-            for r, cc_ratio in zip(against["rows"], against["ratios"], strict=True):
-                add(f"  {against['side']}, {r['contacts']} contacts",
-                    f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process; "
-                    f"ratio current / it {cc_ratio['wall']:.3f} wall, "
-                    f"{cc_ratio['process']:.3f} process")
+        _against_rows(add, cc, lambda r: f"{r['contacts']} contacts")
     setup_rows = results.get("rig_setup", {}).get("rows", [])
     if setup_rows:
         lines.append(f"Rig set-up ({results['rig_setup']['rig']}, fresh process per size: "

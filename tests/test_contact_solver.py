@@ -1,5 +1,5 @@
 """The rigs' contact solve (`kernel.solve_laws` with ``jacobi_first``: a Jacobi sweep, then
-Gauss-Seidel sweeps over the changed blocks only, `kernel.solve_changed`; docs/theory.md §4.1)
+Gauss-Seidel sweeps over the changed blocks only, `kernel.flagged_sweep`; docs/theory.md §4.1)
 against the plain block Gauss-Seidel of the lumped models: the same solutions, to the
 certificate's tolerance, on random contact sets of 10, 50 and 200 contacts with regular and
 singular Delassus matrices, in a number of sweeps that the coupling of the contacts bounds,

@@ -377,7 +377,7 @@ class Integrator:
             work_integrals=bool(settings.work_integrals),
             stiction=bool(np.any(static != kinetic)),
             on_bottom=bool(model.on_bottom),
-            # a rig's contacts (sparse W): `kernel.solve_changed`; the lumped models as before
+            # a rig's contacts (sparse W): `kernel.flagged_sweep`; the lumped models as before
             jacobi_first=not isinstance(model.W, np.ndarray),
         )
         self.laws = kernel.law_data(

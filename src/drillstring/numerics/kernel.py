@@ -61,12 +61,24 @@ the bit block (`drillstring.laws.bit`: the wearflat pair and, where the model ha
 whose columns are parallel to the wearflat's), every other disc (`drillstring.laws.coulomb`) and
 the active stop (`drillstring.laws.stop`). Blocks are coupled by block Gauss-Seidel
 (`solve_laws`), warm-started from the last step's impulses (extrapolated while discs slide,
-`extrapolate_warm_start`). G is stored by pairs of rows (a law's two rows; the stop's row alone):
+`extrapolate_warm_start`); a rig's contacts (``Settings.jacobi_first``) by a Jacobi sweep, then
+Gauss-Seidel over the blocks that a change reached only (`flagged_sweep`, docs/theory.md §4.1),
+to the same stopping rule. G is stored by pairs of rows (a law's two rows; the stop's row alone):
 for each pair the columns where either row is nonzero, ascending, with both rows' values, so a
 sweep costs O(m) for m laws along a well and the memory is O(nonzeros) (`compress_delassus`).
 With no other block (the headline cases) the step solves the bit block alone (`solve_bit_step`)
 and computes gamma from the bit block's columns of G only. A disc of the stiction law takes its
 bound of the step from its state (`drillstring.laws.stiction.step_bound`).
+
+The rigs' contacts, measured per step of `deviated_ast` (47 discs): a Gauss-Seidel sweep cost
+about 97 ns a disc, its pair sum (`pair_sum`, 18 entries with their skip tests) 30 ns and the
+exact solve (`solve_disc`: five divisions, two square roots) 50 ns, each waiting for the solve
+before it, and a step took two sweeps wherever the bit's state changed (its axial stick-slip of
+long runs: the change reaches the discs near the bit). The Jacobi sweep (`jacobi_sweep`: one
+product with G, then independent solves that the processor overlaps) and the flagged
+Gauss-Seidel sweeps that re-solve only the blocks the change reached (on average 16 of the 48
+pairs in that stick-slip) replace them; G's compressed pairs take unsigned indices and the local
+velocities one tight loop (`local_velocities`: 1.1 -> 0.64 us).
 
 Certificate: after every solve the kernel evaluates the natural-map residual of every law in that
 law's own units (`law_residual`); a step whose largest residual exceeds the certificate tolerance
@@ -280,7 +292,7 @@ Motor = namedtuple(
 #: 0 with a tail), the substitutions' scratch (``work``), the factorised path's right-hand side
 #: (``rhs``), gamma_free, gamma, Lambda (``impulse``), the channels' amplitudes and rates, the
 #: discs' bounds of the step [N s] (``bounds``), one flag per pair of G's rows (``flags``,
-#: `solve_changed`). Nothing in them is read before it is written in
+#: `solve_laws`). Nothing in them is read before it is written in
 #: the same step, but for the zeros of the factor's padding (u_free, rhs) and ``correction``.
 Scratch = namedtuple(
     "Scratch",
@@ -589,7 +601,7 @@ def extrapolate_warm_start(impulse, shifts, warm_history, bounds, bit_disc, bit_
 def mark_neighbours(G_start, G_column, k, bit_pair, flags, pending):
     """Flag for a new solve every block coupled to block k through G (pair k's row: the pairs of
     its columns; the bit disc's pair ``bit_pair`` is the bit block's, pair 0), but block k
-    itself, which is exact for the others' current impulses (`solve_changed`). Returns the
+    itself, which is exact for the others' current impulses (`solve_laws`). Returns the
     count of flagged blocks."""
     bit = np.uint64(bit_pair)  # (unsigned, as G's columns)
     own = np.uint64(0) if k == bit_pair else np.uint64(k)
@@ -763,14 +775,15 @@ def jacobi_sweep(
     motor,
     motor_a,
 ):
-    """The Jacobi sweep of `solve_changed` over the blocks off the bit (the discs with a positive
-    bound, the active stop, the motor's limit): gamma = gamma_free + G Lambda of the current
-    impulses (`local_velocities`), then every block solved exactly for the others' impulses
-    there, its free velocity g_i = gamma_i - G_ii Lambda_i (G_ii its own pair's block). The
-    blocks do not wait for one another as they do in a Gauss-Seidel sweep (each solve there
-    needs the one before it: a chain of divisions and square roots), so the processor overlaps
-    their solves. Every block that changed by more than ``tol`` flags its neighbours
-    (`mark_neighbours`). Returns (the flagged blocks, the Newton caps)."""
+    """The first sweep of `solve_laws` with ``settings.jacobi_first``, a Jacobi sweep over the
+    blocks off the bit (the discs with a positive bound, the active stop, the motor's limit):
+    gamma = gamma_free + G Lambda of the current impulses (`local_velocities`), then every block
+    solved exactly for the others' impulses there, its free velocity g_i = gamma_i -
+    G_ii Lambda_i (G_ii its own pair's block). The blocks do not wait for one another as they do
+    in a Gauss-Seidel sweep (each solve there needs the one before it: a chain of divisions and
+    square roots), so the processor overlaps their solves. Every block that changed by more
+    than ``tol`` flags its neighbours (`mark_neighbours`). Returns (the flagged blocks, the
+    Newton caps)."""
     G_start, G_column, G_diag = laws.G_start, laws.G_column, laws.G_diag
     local_velocities(G_start, G_column, laws.G_values, gamma_free, impulse, gamma)
     bit_pair = 1 + bit_disc
@@ -816,112 +829,50 @@ def jacobi_sweep(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def solve_changed(
+def flagged_sweep(
     laws,
     gamma_free,
     impulse,
-    gamma,
     flags,
     bounds,
     shifts,
-    settings,
-    wearflat_bound,
-    bit_bound,
-    others,
-    bit_state,
-    slacks,
+    tol,
+    bit_pair,
     stop,
     side,
     target,
     motor,
     motor_a,
+    pending,
 ):
-    """The blocks off the bit of `solve_laws` with ``settings.jacobi_first``, after the first
-    exact solve of the bit block: a Jacobi sweep (`jacobi_sweep`), then Gauss-Seidel sweeps over
-    the flagged blocks only, those coupled through G to a block that changed by more than
-    sweep_tol since their last solve (`mark_neighbours`), in the order of `solve_laws`, until
-    none is flagged: every block is then exact for the others' current impulses to within their
-    last changes, the stopping rule of `solve_laws`. A change at the bit (or anywhere) flags its
-    neighbours only, and the change it causes there decays along the string with G's entries, so
-    a sweep costs the blocks it reaches, not all of them (docs/theory.md §4.1). ``bit_state``:
-    (state_a, state_t, shift) after the bit block's solve. Returns (sweeps after the first,
-    capped, state_a, state_t, shift, Newton caps)."""
-    tol = settings.sweep_tol
-    bit_disc = settings.bit_disc
-    bit_pair = 1 + bit_disc
+    """A Gauss-Seidel sweep of `solve_laws` with ``settings.jacobi_first`` over the flagged
+    blocks off the bit only (those coupled through G to a block that changed by more than
+    ``tol`` since their last solve: `mark_neighbours`), in the order of `solve_laws`, each exact
+    for the others' current impulses and flagging its own neighbours when it changes by more.
+    Returns (the flagged blocks left, the Newton caps)."""
     n_discs = bounds.shape[0]
-    state_a, state_t, shift = bit_state
-    for k in range(flags.shape[0]):
-        flags[k] = 0.0
-    pending, newton_caps = jacobi_sweep(
-        laws,
-        gamma_free,
-        impulse,
-        gamma,
-        flags,
-        bounds,
-        shifts,
-        bit_disc,
-        tol,
-        stop,
-        side,
-        target,
-        motor,
-        motor_a,
-    )
-    sweeps = 0
     G_start, G_column = laws.G_start, laws.G_column
-    while pending > 0:
-        if sweeps + 1 >= settings.max_sweeps:
-            return sweeps, True, state_a, state_t, shift, newton_caps
-        sweeps += 1
-        for k in range(flags.shape[0]):
-            if flags[k] == 0.0:
-                continue
-            flags[k] = 0.0
-            pending -= 1
-            if k == 0:
-                change, sa, st, shift, caps, found = bit_block(
-                    laws,
-                    gamma_free,
-                    impulse,
-                    others,
-                    bit_disc,
-                    wearflat_bound,
-                    bit_bound,
-                    settings,
-                    (state_a, state_t, shift),
-                    slacks,
-                )
-                newton_caps += caps
-                if not found:  # no consistent state: the certificate says so
-                    return sweeps, False, state_a, state_t, shift, newton_caps
-                state_a = sa
-                state_t = st
-                if change > tol:
-                    pending = mark_neighbours(G_start, G_column, 0, bit_pair, flags, pending)
-                    if bit_disc >= 0:
-                        pending = mark_neighbours(
-                            G_start, G_column, bit_pair, bit_pair, flags, pending
-                        )
-            elif k <= n_discs:
-                if bounds[k - 1] <= 0.0:
-                    continue
+    newton_caps = 0
+    for k in range(1, flags.shape[0]):
+        if flags[k] == 0.0:
+            continue
+        flags[k] = 0.0
+        pending -= 1
+        change = 0.0
+        if k <= n_discs:
+            if bounds[k - 1] > 0.0:
                 change, cap = disc_block(laws, gamma_free, impulse, bounds, shifts, k - 1)
                 newton_caps += cap
-                if change > tol:
-                    pending = mark_neighbours(G_start, G_column, k, bit_pair, flags, pending)
-            else:
-                change = 0.0
-                if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
-                    if side != 0.0 and k == stop.column // 2:
-                        change = stop_block(laws, gamma_free, impulse, stop, side, target)
-                if motor is not None:  # noqa: SIM102 (pruned by numba without a motor)
-                    if k == motor.column // 2:
-                        change = motor_block(laws, gamma_free, impulse, motor, motor_a)
-                if change > tol:
-                    pending = mark_neighbours(G_start, G_column, k, bit_pair, flags, pending)
-    return sweeps, False, state_a, state_t, shift, newton_caps
+        else:
+            if stop is not None:  # noqa: SIM102 (pruned by numba without a stop)
+                if side != 0.0 and k == stop.column // 2:
+                    change = stop_block(laws, gamma_free, impulse, stop, side, target)
+            if motor is not None:  # noqa: SIM102 (pruned by numba without a motor)
+                if k == motor.column // 2:
+                    change = motor_block(laws, gamma_free, impulse, motor, motor_a)
+        if change > tol:
+            pending = mark_neighbours(G_start, G_column, k, bit_pair, flags, pending)
+    return pending, newton_caps
 
 
 @njit(cache=True, error_model="numpy")
@@ -958,14 +909,24 @@ def solve_laws(
     since the last change larger than ``settings.sweep_tol`` in that block's own units (wearflat
     axial impulse / W_f dt, torque impulse / (arm W_f dt), disc impulse / its bound, stop impulse /
     its scale), without changing (every block is then exact for the others' current impulses), or
-    after ``settings.max_sweeps`` sweeps. With ``settings.jacobi_first`` (the rigs) the blocks off
-    the bit are solved by `solve_changed` instead, to the same stopping rule, with ``flags``
-    (one per pair of G's rows) its scratch. Whether the result solves the laws is judged by the
-    certificate, not by the stopping rule. (state_a, state_t) is the bit block's previous active
-    state. Returns (sweeps, capped, state_a, state_t, newton caps, residual)."""
+    after ``settings.max_sweeps`` sweeps.
+
+    With ``settings.jacobi_first`` (a rig's contacts, docs/theory.md §4.1) the first sweep solves
+    the blocks off the bit by a Jacobi sweep (`jacobi_sweep`), and every later sweep re-solves
+    only the flagged blocks (`flagged_sweep`, the bit block first where it is flagged): those
+    coupled through G to a block that changed by more than sweep_tol since their own last solve
+    (`mark_neighbours`, ``flags`` one per pair of G's rows), until none is flagged, the same
+    stopping rule: every block exact for the others' current impulses to within their last
+    changes. A change flags the blocks it reaches, and the change it causes there decays along
+    the string with G's entries, so a sweep costs those blocks, not all of them.
+
+    Whether the result solves the laws is judged by the certificate, not by the stopping rule.
+    (state_a, state_t) is the bit block's previous active state. Returns (sweeps, capped,
+    state_a, state_t, newton caps, residual)."""
     n_discs = bounds.shape[0]
     bit_disc = settings.bit_disc
     tol = settings.sweep_tol
+    G_start, G_column = laws.G_start, laws.G_column
     slacks = (velocity_slack(gamma_free[0], gamma_free[1]), force_slack(wearflat_bound, bounds))
     bit_bound = bounds[bit_disc] if bit_disc >= 0 else 0.0
     others = 0
@@ -987,51 +948,84 @@ def solve_laws(
     sweeps = 0
     capped = False
     unchanged = 0  # consecutive block solves that changed their impulses by at most tol
+    jacobi = settings.jacobi_first
+    bit_pair = 1 + bit_disc  # (the bit disc's pair of G's rows: the bit block's flag is pair 0's)
+    pending = 0  # the flagged blocks (``jacobi``)
+    if jacobi:
+        for k in range(flags.shape[0]):
+            flags[k] = 0.0
+    change = 0.0
     while True:
         sweeps += 1
-        change, sa, st, shift, caps, found = bit_block(
-            laws,
-            gamma_free,
-            impulse,
-            others,
-            bit_disc,
-            wearflat_bound,
-            bit_bound,
-            settings,
-            (state_a, state_t, shift),
-            slacks,
-        )
-        newton_caps += caps
-        if not found:
-            break  # no consistent state for the others' impulses: the certificate says so
-        state_a = sa
-        state_t = st
-        if others == 0:
-            break  # the exact bit block was the whole problem
-        if settings.jacobi_first:
-            more, capped, state_a, state_t, shift, caps = solve_changed(
+        if not jacobi or sweeps == 1 or flags[0] != 0.0:  # (a rig's later sweeps: if flagged)
+            if jacobi and flags[0] != 0.0:
+                flags[0] = 0.0
+                pending -= 1
+            change, sa, st, shift, caps, found = bit_block(
                 laws,
                 gamma_free,
                 impulse,
-                gamma,
-                flags,
-                bounds,
-                shifts,
-                settings,
+                others,
+                bit_disc,
                 wearflat_bound,
                 bit_bound,
-                others,
+                settings,
                 (state_a, state_t, shift),
                 slacks,
-                stop,
-                side,
-                target,
-                motor,
-                motor_a,
             )
-            sweeps += more
             newton_caps += caps
-            break
+            if not found:
+                break  # no consistent state for the others' impulses: the certificate says so
+            state_a = sa
+            state_t = st
+            if others == 0:
+                break  # the exact bit block was the whole problem
+            if jacobi and sweeps > 1 and change > tol:
+                pending = mark_neighbours(G_start, G_column, 0, bit_pair, flags, pending)
+                if bit_disc >= 0:
+                    pending = mark_neighbours(G_start, G_column, bit_pair, bit_pair, flags, pending)
+        if jacobi:
+            if sweeps == 1:
+                pending, caps = jacobi_sweep(
+                    laws,
+                    gamma_free,
+                    impulse,
+                    gamma,
+                    flags,
+                    bounds,
+                    shifts,
+                    bit_disc,
+                    tol,
+                    stop,
+                    side,
+                    target,
+                    motor,
+                    motor_a,
+                )
+            else:
+                pending, caps = flagged_sweep(
+                    laws,
+                    gamma_free,
+                    impulse,
+                    flags,
+                    bounds,
+                    shifts,
+                    tol,
+                    bit_pair,
+                    stop,
+                    side,
+                    target,
+                    motor,
+                    motor_a,
+                    pending,
+                )
+            newton_caps += caps
+            if pending == 0:
+                break  # every block exact for the others' current impulses to within changes
+            if sweeps >= settings.max_sweeps:
+                capped = True
+                break
+            continue
         unchanged = unchanged + 1 if change <= tol else 1
         if unchanged > others:  # every block is exact for the current others
             break
