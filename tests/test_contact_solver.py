@@ -7,6 +7,7 @@ whatever their number; and the same trajectories of a rig with 10, 50 and 200 co
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -241,3 +242,24 @@ def test_rig_trajectory_equals_block_gauss_seidel(contacts: int) -> None:
         assert integrator.counters.sweep_cap_steps == 0
     assert rig.counters.solver_iterations_max <= plain.counters.solver_iterations_max
     assert rig.counters.solver_iterations_mean <= plain.counters.solver_iterations_mean
+
+
+def test_a_rig_without_contacts_solves_as_before() -> None:
+    """A rig without contact discs (the vertical paper-equivalent string, its AST given stroke
+    limits so that the stop law takes part in the steps' solves) takes block Gauss-Seidel:
+    the very records with the rigs' contact solve as without it."""
+    rig = load_rig("paper_equivalent")
+    assert rig.ast is not None
+    tool = dict(stroke_closed=1e-3, stroke_open=1e-3, restitution=0.5)  # (on a stop throughout)
+    rig = dataclasses.replace(rig, ast=dataclasses.replace(rig.ast, **tool))
+    model = sm.build(rig, Discretisation(elements_per_section=2)).model
+    assert model.stop is not None and not np.any(model.disc_bounds > 0.0)
+    nominal = nominal_solution(model)
+    records = []
+    for jacobi_first in (True, False):
+        integrator = Integrator(model, nominal, *initial_state(model, nominal))
+        assert integrator.settings_kernel.jacobi_first
+        integrator.settings_kernel = integrator.settings_kernel._replace(jacobi_first=jacobi_first)
+        records.append(integrator.advance(1.0, record_every=1))
+        assert integrator.counters.stop_steps > 0
+    assert np.array_equal(records[0], records[1])

@@ -911,14 +911,15 @@ def solve_laws(
     its scale), without changing (every block is then exact for the others' current impulses), or
     after ``settings.max_sweeps`` sweeps.
 
-    With ``settings.jacobi_first`` (a rig's contacts, docs/theory.md §4.1) the first sweep solves
-    the blocks off the bit by a Jacobi sweep (`jacobi_sweep`), and every later sweep re-solves
-    only the flagged blocks (`flagged_sweep`, the bit block first where it is flagged): those
-    coupled through G to a block that changed by more than sweep_tol since their own last solve
-    (`mark_neighbours`, ``flags`` one per pair of G's rows), until none is flagged, the same
-    stopping rule: every block exact for the others' current impulses to within their last
-    changes. A change flags the blocks it reaches, and the change it causes there decays along
-    the string with G's entries, so a sweep costs those blocks, not all of them.
+    With ``settings.jacobi_first`` and a disc off the bit (a rig's contacts, docs/theory.md §4.1;
+    a rig without them solves as the lumped models) the first sweep solves the blocks off the bit
+    by a Jacobi sweep (`jacobi_sweep`), and every later sweep re-solves only the flagged blocks
+    (`flagged_sweep`, the bit block first where it is flagged): those coupled through G to a
+    block that changed by more than sweep_tol since their own last solve (`mark_neighbours`,
+    ``flags`` one per pair of G's rows), until none is flagged, the same stopping rule: every
+    block exact for the others' current impulses to within their last changes. A change flags
+    the blocks it reaches, and the change it causes there decays along the string with G's
+    entries, so a sweep costs those blocks, not all of them.
 
     Whether the result solves the laws is judged by the certificate, not by the stopping rule.
     (state_a, state_t) is the bit block's previous active state. Returns (sweeps, capped,
@@ -936,6 +937,7 @@ def solve_laws(
             impulse[3 + 2 * d] = 0.0
         elif d != bit_disc:
             others += 1
+    contacts = others  # the discs off the bit with a bound
     if stop is not None:
         if side != 0.0:
             others += 1
@@ -948,7 +950,7 @@ def solve_laws(
     sweeps = 0
     capped = False
     unchanged = 0  # consecutive block solves that changed their impulses by at most tol
-    jacobi = settings.jacobi_first
+    jacobi = settings.jacobi_first and contacts > 0  # (a rig without contacts: as before)
     bit_pair = 1 + bit_disc  # (the bit disc's pair of G's rows: the bit block's flag is pair 0's)
     pending = 0  # the flagged blocks (``jacobi``)
     if jacobi:
