@@ -451,20 +451,21 @@ RIG_COST_ELEMENTS = (1, 10, 50, 200)
 RIG_COST_ROUNDS = 3
 
 
-def _rig_cost_rows(run: dict[str, Any]) -> list[dict[str, Any]]:
-    """The rows of one `workloads.rig_cost` process, each also as multiples of the calibration
-    loop measured in that process, per degree of freedom, and its growth over the row before
-    against the growth of n (1: linear in N)."""
+def _calibrated_rows(run: dict[str, Any], size: str, per: str, growth: str
+                     ) -> list[dict[str, Any]]:
+    """The rows of one `workloads.rig_cost` or `workloads.contact_cost` process, each also as
+    multiples of the calibration loop measured in that process, per unit of the row's ``size``
+    (its key ``per``), and its growth over the row before against the growth of the size (its
+    key ``growth``; 1: linear in the size)."""
     rows, previous = run["result"]["rows"], None
     for row in rows:
         row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
         row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
                                                run["calibration"], "process_ns_per_iteration")
-        row["ns_per_step_per_dof"] = row["ns_per_step"] / row["n_dof"]
+        row[per] = row["ns_per_step"] / row[size]
         if previous is not None:
-            row["growth_over_dof_growth"] = ((row["process_ns_per_step"]
-                                              / previous["process_ns_per_step"])
-                                             / (row["n_dof"] / previous["n_dof"]))
+            row[growth] = ((row["process_ns_per_step"] / previous["process_ns_per_step"])
+                           / (row[size] / previous[size]))
         previous = row
     return rows
 
@@ -501,7 +502,7 @@ def _fastest_side_by_side(sides: list[Side], rounds: int, run: Any, key: str) ->
 def rig_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     """Kernel cost per step of the examples against the elements per section N
     (`workloads.rig_cost` in a fresh process per example and side: best of 3 x ``repeats``
-    chunks of a few thousand steps, past a 0.2 s transient; `_rig_cost_rows`). With a second
+    chunks of a few thousand steps, past a 0.2 s transient; `_calibrated_rows`). With a second
     side (``--against``) each example runs RIG_COST_ROUNDS times per side
     (`_fastest_side_by_side`). (Process time can exceed wall time in a row: BLAS threads left
     spinning by the set-up's eigenvalue problem count as the process's.)"""
@@ -513,7 +514,8 @@ def rig_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
         done = workload(side, "rig_cost", rig=rig, elements=list(RIG_COST_ELEMENTS),
                         warmup=0.2, steps=5000 if sizes is FULL else 2000,
                         repeats=3 * sizes.repeats)
-        return {**done, "rows": _rig_cost_rows(done)}
+        return {**done, "rows": _calibrated_rows(done, "n_dof", "ns_per_step_per_dof",
+                                                 "growth_over_dof_growth")}
 
     for rig in RIG_COST_RIGS:
         out["rigs"][rig] = _fastest_side_by_side(
@@ -543,28 +545,10 @@ def _against_rows(add: Any, entry: dict[str, Any], label: Any) -> None:
             f"ratio current / it {r_ratio['wall']:.3f} wall, {r_ratio['process']:.3f} process")
 
 
-def _contact_cost_rows(run: dict[str, Any]) -> list[dict[str, Any]]:
-    """The rows of one `workloads.contact_cost` process, each also as multiples of the
-    calibration loop measured in that process, per contact, and its growth over the row before
-    against the growth of the contacts (1: linear in them)."""
-    rows, previous = run["result"]["rows"], None
-    for row in rows:
-        row["calibrated"] = calibrated(row["ns_per_step"] * 1e-9, run["calibration"])
-        row["calibrated_process"] = calibrated(row["process_ns_per_step"] * 1e-9,
-                                               run["calibration"], "process_ns_per_iteration")
-        row["ns_per_step_per_contact"] = row["ns_per_step"] / row["contacts"]
-        if previous is not None:
-            row["growth_over_contact_growth"] = ((row["process_ns_per_step"]
-                                                  / previous["process_ns_per_step"])
-                                                 / (row["contacts"] / previous["contacts"]))
-        previous = row
-    return rows
-
-
 def contact_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
     """Kernel cost per step of CONTACT_COST_RIG against its contacts (10, 47, 51, 200:
     `workloads.contact_cost` in a fresh process per side, best of 3 x ``repeats`` chunks of a
-    few thousand steps past CONTACT_COST_WARMUP; `_contact_cost_rows`), side by side with
+    few thousand steps past CONTACT_COST_WARMUP; `_calibrated_rows`), side by side with
     ``--against`` as `rig_cost` (`_fastest_side_by_side`)."""
     rounds = RIG_COST_ROUNDS if len(sides) > 1 else 1
 
@@ -574,7 +558,8 @@ def contact_cost(sizes: Sizes, sides: list[Side]) -> dict[str, Any]:
                         element_lengths=list(CONTACT_COST_LENGTHS),
                         warmup=CONTACT_COST_WARMUP, steps=5000 if sizes is FULL else 2000,
                         repeats=3 * sizes.repeats)
-        return {**done, "rows": _contact_cost_rows(done)}
+        return {**done, "rows": _calibrated_rows(done, "contacts", "ns_per_step_per_contact",
+                                                 "growth_over_contact_growth")}
 
     return {"rig": CONTACT_COST_RIG, "warmup_s": CONTACT_COST_WARMUP,
             **_fastest_side_by_side(sides, rounds, run, "contacts")}
