@@ -357,6 +357,8 @@ class Integrator:
             stiction=bool(np.any(static != kinetic)),
             on_bottom=bool(model.on_bottom),
             rock_top=rock_top(model, q0),
+            # a rig's contacts (sparse W): `kernel.flagged_sweep`; the lumped models as before
+            jacobi_first=not isinstance(model.W, np.ndarray),
         )
         self.laws = kernel.law_data(
             self.G,
