@@ -21,7 +21,7 @@ from drillstring import RPM, studies
 from drillstring.interrupt import Interrupted
 
 OPTIONS = dict(
-    W0=tuple(165e3 + 5e3 * i for i in range(8)),
+    W0=tuple(165e3 + 2.5e3 * i for i in range(32)),
     Omega0=(80 * RPM,),
     inclinations=(0.0,),
     cases=("benchmark",),
@@ -48,7 +48,7 @@ SCRIPT = textwrap.dedent(f"""
               flush=True)
         sys.exit(stop.exit_code)
 """)
-TOTAL = 9  # 8 W0 points + 1 Omega0 point
+TOTAL = 33  # 32 W0 points + 1 Omega0 point (~15 ms each: the study outlasts the signal)
 
 
 def _rows(store: Path) -> list[tuple[str, str, int]]:
@@ -103,7 +103,7 @@ SLOW = pytest.mark.slow  # ~10 s each: the default run keeps one case of each fe
 def test_signal_stops_a_study_and_the_rerun_completes_it(tmp_path, reference, jobs, mode, signum):
     store = tmp_path / "s.sqlite"
     process = _start(store, jobs, mode)
-    time.sleep(0.05)  # well inside a point (~0.2 s each)
+    time.sleep(0.01)  # inside a point (each ~15 ms, of which ~5 in the kernel)
     process.send_signal(signum)
     out, err = process.communicate(timeout=120)
     assert process.returncode == 1, err

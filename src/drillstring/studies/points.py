@@ -255,14 +255,14 @@ def run_point(
     drive: TopDrive | None = None,
     duration: float | None = None,
     ensemble: float = math.inf,
-    solver: Callable[..., SimulationResult] = solve,
+    solver: Callable[..., SimulationResult] | None = None,
     more_measures: Callable[[SimulationResult], dict[str, float]] | None = None,
 ) -> PointResult | Ensemble:
     """The study point function: simulate ``point`` (`point_problem`: with a ``rig``, the rig's
     model, ``params`` its lumped reduction, on the top ``drive``) until its limit cycle has
     settled (at most ``max_duration`` [s]; exactly ``duration`` [s] when given) and return its
     measures and status (with a rig also `RIG_POINT_MEASURES`, and those ``more_measures``
-    finds in the result when given); ``solver`` solves the problem (`solve`, or a point
+    finds in the result when given); ``solver`` solves the problem (None: `solve`; or a point
     function's variant taking the same arguments). With a finite ``ensemble`` (the gain of
     `drillstring.studies.ensemble.solve_or_spread`; inf: a single run by ``solver``), an
     irregular point handed over returns the `Ensemble` it goes on as (its replicas run as tasks
@@ -286,7 +286,7 @@ def run_point(
                 problem, settings if settings is not None else SolverSettings(), ensemble
             )
             if math.isfinite(ensemble)
-            else solver(problem, settings=settings)
+            else (solver or solve)(problem, settings=settings)
         )
     except Exception as error:  # a failing point is data, never the end of a study
         stop = interruption(error)
