@@ -39,6 +39,7 @@ def _two_rocks(top: float) -> Schedule:
     )
 
 
+@pytest.mark.slow  # (~25 s, mostly compiling; the fast tests of the feature stay)
 def test_each_formation_drills_as_a_run_in_that_rock_alone() -> None:
     """Soft rock then a hard one at 100 RPM: each stretch, analysed like a run of its own (up
     to the crossing, and from it to the end), gives the ROP and efficiency of the run in that

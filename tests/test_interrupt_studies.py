@@ -60,6 +60,13 @@ def _rows(store: Path) -> list[tuple[str, str, int]]:
         return []
 
 
+def _default_signals() -> None:
+    """In the child before exec: SIGINT and SIGTERM at their default dispositions, whatever
+    the test process has set (a study's worker initializer ignores them)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _start(store: Path, jobs: int, mode: str) -> subprocess.Popen[str]:
     """The study in a subprocess, returned once it has stored two points (kernel loaded,
     points running)."""
@@ -68,6 +75,9 @@ def _start(store: Path, jobs: int, mode: str) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # the signals' default dispositions, as a shell gives them: an ignored SIGINT is
+        # inherited across exec, and Python then installs no KeyboardInterrupt handler
+        preexec_fn=_default_signals,
     )
     deadline = time.monotonic() + 240
     while len(_rows(store)) < 2 and process.poll() is None and time.monotonic() < deadline:

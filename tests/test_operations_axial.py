@@ -136,6 +136,7 @@ def test_released_from_rest_the_bit_tags_bottom_and_drills_at_the_scheduled_weig
     _agrees(tagged, steady)
 
 
+@pytest.mark.slow  # (~25 s, mostly compiling; the fast tests of the feature stay)
 def test_from_rest_on_a_pi_drive_the_bit_tags_bottom_the_drive_reaches_its_set_point() -> None:
     """The benchmark at rest 1 mm above the rock on a PI drive, the weight released over 2 s:
     the drive spins up and holds its set-point (its lag behind the set-point's angle bounded:
