@@ -110,6 +110,17 @@ def test_the_bit_crosses_at_its_own_penetration_and_the_rock_switches_there() ->
     np.testing.assert_allclose(ratio[rows > k], hard_k, rtol=1e-12)  # the steps after it
 
 
+def test_formations_use_the_kernel_compiled_for_one_rock() -> None:
+    """A run through two rocks adds no compiled specialisation of the kernel to that of the
+    same model in one rock (the layer's bounds are always a pair of floats): a fresh machine
+    compiles the kernel once for both."""
+    ds.simulate("benchmark", duration=0.5)
+    compiled = len(kernel.advance.signatures)
+    result = ds.simulate("benchmark", schedule=_two_rocks(1e-4), duration=0.5)
+    assert result.operation is not None and len(result.operation.crossings) == 1
+    assert len(kernel.advance.signatures) == compiled
+
+
 def test_formations_are_resolved_and_checked() -> None:
     """A lumped model takes the parameter set's constants; a rig its [bit] keys with the bit's
     geometry (`bit_law`); bad layers are refused naming them."""

@@ -557,7 +557,7 @@ class Integrator:
                 self.motor,
                 self.rocks.bounds,
             )
-            if self.rocks.bounds is not None:  # the bit may have crossed into another rock
+            if self.rocks.layered:  # the bit may have crossed into another rock
                 self.settings_kernel, self.laws = self.rocks.follow(self.t, self.history)
             if status == kernel.RUN_HISTORY_FULL:  # (the compiled loop allocates nothing)
                 phi, ub = grow_history(self.history.phi, self.history.ub, self.history.ring)

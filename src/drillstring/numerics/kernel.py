@@ -1634,7 +1634,7 @@ def advance(
     stop=None,
     factor=None,
     motor=None,
-    layer=None,
+    layer=(-math.inf, math.inf),
 ):
     """Advance ``state`` (`State`, updated in place) ``n_steps`` steps, writing one record row to
     ``out`` after every step whose global number (counters[I_STEPS]) is a multiple of
@@ -1642,19 +1642,18 @@ def advance(
     ``laws`` (`Laws`), ``forcing_data`` (`Forcing`), ``settings`` (`Settings`), ``scratch``
     (`Scratch`); ``stop`` (`Stop`), ``factor`` (the arrays of `integrator.LaneFactor`) and
     ``motor`` (`Motor`) None where the model has none; ``layer`` (low, high): the bit's axial
-    coordinates [m] of the interfaces around the formation it drills (None: one rock). With a
-    factor q, u and every per-DOF
-    vector are in its order
-    (`integrator.StepOperators.to_kernel`); the records are per DOF. Compiled without numba's
+    coordinates [m] of the interfaces around the formation it drills ((-inf, inf): one rock;
+    always a tuple, so that one compiled kernel serves runs with and without formations). With a
+    factor q, u and every per-DOF vector are in its order (`integrator.StepOperators.to_kernel`);
+    the records are per DOF. Compiled without numba's
     reference counting (``_nrt=False``): it only reads and writes the arrays it is given.
 
     Returns (status, records written, steps taken); status is RUN_DIVERGED as soon as the state
     stops being finite (the step that produced it is the last one taken) and RUN_HISTORY_FULL
     after a step that filled the delay ring with needed samples (the caller grows it,
     `grow_history`, and calls again for the steps left). Fewer steps than ``n_steps`` with
-    RUN_OK: the next step begins a new segment of the forcing's schedule or, with ``layer``, the
-    last step ended with the bit's U_b outside [low, high) (the caller swaps the rock: call
-    again)."""
+    RUN_OK: the next step begins a new segment of the forcing's schedule or the last step ended
+    with the bit's U_b outside [low, high) (the caller swaps the rock: call again)."""
     # every group unpacked once, before the loop
     q = state.q
     u = state.u
@@ -1963,10 +1962,9 @@ def advance(
             taken = step + 1  # full of needed samples: the caller grows the ring
             status = RUN_HISTORY_FULL
             break
-        if layer is not None:  # noqa: SIM102 (pruned by numba without formations)
-            if ub_end < layer[0] or ub_end >= layer[1]:  # the bit crossed an interface
-                taken = step + 1
-                break
+        if ub_end < layer[0] or ub_end >= layer[1]:  # the bit crossed an interface
+            taken = step + 1
+            break
     state.time[0] = t
     if bit_disc >= 0:
         shifts[bit_disc] = shift

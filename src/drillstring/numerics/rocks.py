@@ -58,12 +58,15 @@ class Rocks:
         return cls(per_settings, per_laws, interfaces, offset, start)
 
     @property
-    def bounds(self) -> tuple[float, float] | None:
+    def layered(self) -> bool:
+        """Whether the run crosses formations (more than one layer)."""
+        return self.interfaces.size > 1
+
+    @property
+    def bounds(self) -> tuple[float, float]:
         """The U_b interval [-inf, next interface) of the layer now (the kernel stops once the
-        bit reaches the next interface); None for one rock or in the last layer (the kernel
-        prunes the test or never stops)."""
-        if self.interfaces.size == 1:
-            return None
+        bit reaches the next interface); (-inf, inf) for one rock or in the last layer (the
+        kernel never stops: one compiled kernel with and without formations)."""
         k = self.layer
         high = self.interfaces[k + 1] if k + 1 < self.interfaces.size else math.inf
         return -math.inf, float(high)
