@@ -544,6 +544,13 @@ CONTACT_COST_LENGTHS = (400.0, 50.0, 46.0, 11.0)
 CONTACT_COST_WARMUP = 1.5
 
 
+def _step_cost(r: dict[str, Any]) -> str:
+    """A row's cost per step: wall and process ns and both in calibration-loop iterations."""
+    return (f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process = "
+            f"{r['calibrated']['over_compiled_iteration']:.0f} / "
+            f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations")
+
+
 def _against_rows(add: Any, entry: dict[str, Any], label: Any) -> None:
     """The table's rows of a revision side by side (`_fastest_side_by_side`), each named by
     ``label(row)``, with the ratios current / revision."""
@@ -801,6 +808,8 @@ NEWCOMER_COMMANDS = {
     "drillstring simulate (kernel cached)": (["-m", "drillstring.cli", "simulate"], False),
     "drillstring stability (30 x 30 map)": (["-m", "drillstring.cli", "stability"], False),
     "python -m pytest -q (the default suite, kernel cached)": (["-m", "pytest", "-q"], False),
+    "python -m pytest -q (the default suite, empty numba cache: a fresh clone, as in CI)":
+        (["-m", "pytest", "-q"], True),
 }
 
 
@@ -939,10 +948,7 @@ def table(results: dict[str, Any]) -> str:
             growth = r.get("growth_over_dof_growth")
             add(f"N = {r['elements_per_section']} (n {r['n_dof']}, m {r['n_laws']}, dt "
                 f"{r['dt_s']:.3g} s, {r.get('path', '?')})",
-                f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process = "
-                f"{r['calibrated']['over_compiled_iteration']:.0f} / "
-                f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations, "
-                f"{r['ns_per_step_per_dof']:.1f} ns per DOF, set-up "
+                f"{_step_cost(r)}, {r['ns_per_step_per_dof']:.1f} ns per DOF, set-up "
                 f"{r['integrator_s']:.2f} s"
                 + ("" if growth is None else f", growth / n growth {growth:.2f}"))
         _against_rows(add, rc, lambda r: f"N = {r['elements_per_section']}")
@@ -955,10 +961,7 @@ def table(results: dict[str, Any]) -> str:
             growth = r.get("growth_over_contact_growth")
             add(f"{r['contacts']} contacts (elements {r['element_length_m']:g} m, n {r['n_dof']}"
                 f", sweeps {r['solver'].get('solver_iterations_mean', math.nan):.2f})",
-                f"{r['ns_per_step']:.0f} ns wall, {r['process_ns_per_step']:.0f} ns process = "
-                f"{r['calibrated']['over_compiled_iteration']:.0f} / "
-                f"{r['calibrated_process']['over_compiled_iteration']:.0f} ref. iterations, "
-                f"{r['ns_per_step_per_contact']:.0f} ns per contact"
+                f"{_step_cost(r)}, {r['ns_per_step_per_contact']:.0f} ns per contact"
                 + ("" if growth is None else f", growth / contact growth {growth:.2f}"))
         _against_rows(add, cc, lambda r: f"{r['contacts']} contacts")
     setup_rows = results.get("rig_setup", {}).get("rows", [])
