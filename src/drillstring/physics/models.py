@@ -526,11 +526,21 @@ def _stiffest_frequency(model: Model) -> float:
     (`drillstring.physics.matrices.largest_eigenvalue`: dense up to its `DENSE_LIMIT` DOFs, an
     Arnoldi iteration on the sparse matrices above, equal to round-off); with formations the
     highest over their layers (the step must resolve the stiffest rock)."""
-    w_a, w_t = model.W[:, 0], model.W[:, 1]
-    a, t = csr_array(w_a[:, None]), csr_array(w_t[:, None])  # (the bit's few entries)
     layers = (model.params,) if model.formations is None else model.formations.parameters
     rocks = sorted({(p.k_cut, p.k_torque) for p in layers})
     return max(
-        math.sqrt(largest_eigenvalue(model.K + (k_cut * (a @ a.T) + k_torque * (t @ a.T)), model.M))
+        math.sqrt(largest_eigenvalue(cutting_stiffness(model, k_cut, k_torque), model.M))
         for k_cut, k_torque in rocks
     )
+
+
+def cutting_stiffness(model: Model, k_cut: float, k_torque: float) -> Matrix:
+    """K + k_cut w_a w_a^T + k_torque w_t w_a^T (the rock's stiffness [N/m] and its torque
+    coupling [N] on the bit's axial coordinate): dense outer products for a dense K, sparse
+    ones (the bit's few entries) for a rig's. Either gives every entry the same floats: a
+    product w_i w_j (one term) times k, the two terms' sum, then K's entry plus it."""
+    w_a, w_t = model.W[:, 0], model.W[:, 1]
+    if not issparse(model.K):
+        return model.K + (k_cut * np.outer(w_a, w_a) + k_torque * np.outer(w_t, w_a))
+    a, t = csr_array(w_a[:, None]), csr_array(w_t[:, None])
+    return model.K + (k_cut * (a @ a.T) + k_torque * (t @ a.T))
