@@ -117,6 +117,7 @@ import math
 import sys
 from collections import namedtuple
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -380,10 +381,11 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
     dense or scipy sparse): for each pair of rows (the wearflat pair 0, 1; disc d's 2 + 2 d,
     3 + 2 d; the stop's row alone) the columns in ascending order where either row is nonzero,
     with both rows' values (the other row's zeros there add exact zeros: the sums of the dense
-    computation), so that the block solves sum over the nonzero entries only."""
+    computation), so that the block solves sum over the nonzero entries only. A dense G is read
+    as it is, its zeros made +0.0 (what a sparse one's unstored entries give)."""
     from scipy.sparse import csr_array  # (plain Python: the integrator calls it once per run)
 
-    rows = csr_array(G)
+    rows: Any = G + 0.0 if isinstance(G, np.ndarray) else csr_array(G)
     m = rows.shape[0]
     n_pairs = (m + 1) // 2
     starts = np.zeros(n_pairs + 1, dtype=np.uint64)  # (unsigned: `local_velocities`)
@@ -393,7 +395,7 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
     for k in range(n_pairs):
         first = 2 * k
         last = min(first + 1, m - 1)
-        pair = rows[[first, last]].toarray()
+        pair = _dense_part(rows[[first, last]])
         where = np.flatnonzero((pair[0] != 0.0) | (pair[1] != 0.0))
         block = np.zeros((where.size, 2))
         block[:, 0] = pair[0, where]
@@ -408,7 +410,7 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
             diag[last] = pair[1, own]
     bit = np.zeros((m, 4))
     picked = [0, 1] + ([2 + 2 * bit_disc, 3 + 2 * bit_disc] if bit_disc >= 0 else [])
-    bit[:, : len(picked)] = rows[:, picked].toarray()
+    bit[:, : len(picked)] = _dense_part(rows[:, picked])
     return (
         starts,
         np.concatenate(columns) if columns else np.zeros(0, dtype=np.uint64),
@@ -416,6 +418,11 @@ def compress_delassus(G: np.ndarray, bit_disc: int) -> tuple[np.ndarray, ...]:
         diag,
         bit,
     )
+
+
+def _dense_part(part: Any) -> np.ndarray:
+    """The rows or columns ``part`` of `compress_delassus`'s G as a dense array."""
+    return part if isinstance(part, np.ndarray) else part.toarray()
 
 
 # ---------------------------------------------------------------------------------------------

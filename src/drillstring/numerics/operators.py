@@ -164,8 +164,9 @@ def bit_disc(model: Model) -> tuple[int, float, float]:
     Such a disc makes the Delassus matrix singular while the bit sticks; the kernel solves it
     together with the wearflat in one exact block (`kernel.solve_bit`)."""
     W = model.W
-    # only a disc whose columns share entries with the wearflat's can be parallel to them
-    magnitude = abs(_canonical(W))
+    # only a disc whose columns share entries with the wearflat's can be parallel to them (the
+    # same sums of the same products for a dense W and a sparse one's stored entries)
+    magnitude = np.abs(W) if isinstance(W, np.ndarray) else abs(_canonical(W))
     shared = [magnitude.T @ abs(W[:, k]) > 0.0 for k in (0, 1)]
     for d in range(len(model.disc_bounds)):
         if not (shared[0][2 + 2 * d] and shared[1][3 + 2 * d]):
