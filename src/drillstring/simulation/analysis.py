@@ -222,6 +222,16 @@ class Trajectory(RecordViews):
         )
         return replace(measures, settled=settled)
 
+    def _rising(self, t_start: float, t_end: float) -> bool:
+        """Whether the torsional amplitude over AMPLITUDE_SEGMENTS equal segments of [t_start,
+        t_end] rises from each segment to the next and by more than AMPLITUDE_STEADY_RTOL in
+        all (an oscillation still growing)."""
+        segments = self._amplitude(np.linspace(t_start, t_end, AMPLITUDE_SEGMENTS + 1))
+        return bool(
+            np.all(np.diff(segments) > 0.0)
+            and segments[-1] > (1.0 + AMPLITUDE_STEADY_RTOL) * segments[0]
+        )
+
     def _irregular(
         self,
         starts: np.ndarray,
@@ -254,7 +264,7 @@ class Trajectory(RecordViews):
             if at_cap
             else (batches["rop"], batches["efficiency"], amplitude)
         )
-        first = max(mser_truncation(x) for x in series)
+        first = mser_truncation(*series)
         tail = amplitude[first:]
         half = tail.size // 2
         # growth only: a decaying oscillation moves ROP and efficiency (if at all) within the
@@ -264,18 +274,17 @@ class Trajectory(RecordViews):
             / max(abs(tail[:half].mean()), np.finfo(float).tiny)
         )
         t_start, t_end = float(edges[first]), float(edges[-1])
-        segments = self._amplitude(np.linspace(t_start, t_end, AMPLITUDE_SEGMENTS + 1))
-        rising = bool(
-            np.all(np.diff(segments) > 0.0)
-            and segments[-1] > (1.0 + AMPLITUDE_STEADY_RTOL) * segments[0]
-        )
         inside = starts[(starts >= t_start) & (starts <= t_end)]
         cycles = max(inside.size - 1, 0)
         period = float((inside[-1] - inside[0]) / cycles) if cycles else math.nan
         enough = cycles >= MIN_IRREGULAR_CYCLES or cycles == 0
-        growing = not at_cap and (change > AMPLITUDE_TREND_RTOL or rising)
-        # the tests that need no interval
-        passing = first < (edges.size - 1) // 2 and not growing and enough
+        # the tests that need no interval: a short transient, enough cycles and (before the
+        # cap) no growth, the amplitude's segments looked at only where the rest pass
+        passing = (
+            first < (edges.size - 1) // 2
+            and enough
+            and (at_cap or not (change > AMPLITUDE_TREND_RTOL or self._rising(t_start, t_end)))
+        )
         if decision_only and not passing:
             return Measures.invalid()
         span = batches["span"][first:]

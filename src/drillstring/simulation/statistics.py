@@ -94,18 +94,20 @@ def super_period(values: np.ndarray) -> int:
     return 0
 
 
-def mser_truncation(series: np.ndarray) -> int:
+def mser_truncation(*series: np.ndarray) -> int:
     """MSER truncation point of a batch series (White 1997): the d <= n/2 that minimises the
-    squared standard error of the mean of series[d:], sum (y - mean)^2 / (n - d)^2. The rule
-    needs no periodicity: a slow drift keeps the error of the early part large."""
-    y = np.asarray(series, dtype=float)
-    n = y.size
-    d = np.arange(n // 2 + 1)
-    tail_n = n - d
-    s1 = np.cumsum(y[::-1])[::-1]  # sum of y[d:]
-    s2 = np.cumsum((y * y)[::-1])[::-1]
-    sse = np.maximum(s2[d] - s1[d] ** 2 / tail_n, 0.0)
-    return int(np.argmin(sse / tail_n.astype(float) ** 2))
+    squared standard error of the mean of series[d:], sum (y - mean)^2 / (n - d)^2; of several
+    series of one length, the latest of theirs (each row's sums run in its own order: the very
+    point of that series alone). The rule needs no periodicity: a slow drift keeps the error of
+    the early part large."""
+    reversed_y = np.array(series, dtype=float, ndmin=2)[:, ::-1]  # (one row per series)
+    n = reversed_y.shape[1]
+    k = n // 2 + 1  # (d = 0 .. k - 1)
+    tail_n = np.arange(n, n - k, -1)  # n - d
+    s1 = np.cumsum(reversed_y, axis=1)[:, : -k - 1 : -1]  # sum of y[d:]
+    s2 = np.cumsum(reversed_y * reversed_y, axis=1)[:, : -k - 1 : -1]
+    sse = np.maximum(s2 - s1**2 / tail_n, 0.0)
+    return int(np.max(np.argmin(sse / tail_n.astype(float) ** 2, axis=1)))
 
 
 def integrated_autocorrelation(x: np.ndarray) -> float:
