@@ -201,3 +201,38 @@ def test_sparse_stiffest_frequency_and_nominal_solution_equal_the_dense_ones(
     np.testing.assert_allclose(sparse, dense, rtol=0.0, atol=1e-9 * np.max(np.abs(dense)))
     dense, sparse = dense_and_sparse(lambda: matrices.condition_number(model.M))
     assert sparse == pytest.approx(dense, rel=1e-5)
+
+
+def test_dense_and_sparse_set_up_give_the_same_bits() -> None:
+    """The set-up's dense paths (a lumped model's arrays) and its sparse ones (a rig's) give the
+    same floats on one small model in both forms, the AST and deviated_ast at 3 elements per
+    section: the cutting stiffness and omega_max (the default step), the bit disc and the
+    compressed Delassus matrix (with a -0.0 entry, which a sparse G does not store)."""
+    from dataclasses import replace
+
+    from drillstring import Problem
+    from drillstring.numerics.kernel import compress_delassus
+    from drillstring.numerics.operators import bit_disc
+    from drillstring.physics.models import cutting_stiffness
+
+    rig = sm.build(load_rig("deviated_ast"), Discretisation(elements_per_section=3)).model
+    for model in (Problem("ast").build(), rig):
+        forms = [
+            replace(model, **{k: convert(getattr(model, k)) for k in ("M", "K", "C", "W")})
+            for convert in (matrices.dense, matrices.sparse)
+        ]
+        p = model.params
+        dense, sparse = (cutting_stiffness(m, p.k_cut, p.k_torque) for m in forms)
+        assert isinstance(dense, np.ndarray) and isinstance(sparse, matrices.SparseMatrix)
+        assert np.array_equal(dense, matrices.dense(sparse))
+        assert forms[0].omega_max == forms[1].omega_max
+        assert bit_disc(forms[0]) == bit_disc(forms[1])
+        G = step_operators(forms[0], default_dt(forms[0])).G
+        G = np.array(matrices.dense(G))
+        G[-1, 0] = -0.0  # (read into the bit columns)
+        disc = bit_disc(forms[0])[0]
+        for a, b in zip(
+            compress_delassus(G, disc), compress_delassus(matrices.sparse(G), disc), strict=True
+        ):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+            assert np.array_equal(np.signbit(a), np.signbit(b))
