@@ -541,6 +541,10 @@ def cutting_stiffness(model: Model, k_cut: float, k_torque: float) -> Matrix:
     product w_i w_j (one term) times k, the two terms' sum, then K's entry plus it."""
     w_a, w_t = model.W[:, 0], model.W[:, 1]
     if not issparse(model.K):
-        return model.K + (k_cut * np.outer(w_a, w_a) + k_torque * np.outer(w_t, w_a))
+        dense_sum: np.ndarray = model.K + (
+            k_cut * np.outer(w_a, w_a) + k_torque * np.outer(w_t, w_a)
+        )
+        return dense_sum
     a, t = csr_array(w_a[:, None]), csr_array(w_t[:, None])
-    return model.K + (k_cut * (a @ a.T) + k_torque * (t @ a.T))
+    sparse_sum: Matrix = model.K + (k_cut * (a @ a.T) + k_torque * (t @ a.T))
+    return sparse_sum
