@@ -39,6 +39,7 @@ tracked benchmarks/results.json is written only when named, and never by ``--qui
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 import os
@@ -388,10 +389,13 @@ def analysis_cost(sizes: Sizes) -> dict[str, Any]:
     while now < duration - 1e-9:
         now += min(max(simulation.CHUNK, growth * now), duration - now)
         ends.append(int(np.searchsorted(t, now - 1e-9)) + 1)
+    # (revisions before 0.2.0's periodic window took whether the duration was fixed)
+    older = {"fixed_duration": False} if "fixed_duration" in inspect.signature(
+        simulation._analyse).parameters else {}
     start = time.perf_counter()
     for end in ends:
-        simulation._analyse(result.model, records[:end], fixed_duration=False,
-                             interval_rtol=result.accuracy.interval_rtol)
+        simulation._analyse(result.model, records[:end],
+                             interval_rtol=result.accuracy.interval_rtol, **older)
     spent = time.perf_counter() - start
     return {"duration_s": duration, "chunks": len(ends), "analysis_s": spent,
             "fixed_run_wall_s": result.wall_time,

@@ -40,12 +40,14 @@ def test_an_interval_from_too_few_effective_samples_is_not_available() -> None:
 
 
 def test_the_periodic_headline_benchmark_has_no_interval_in_json_and_table(headline) -> None:
-    """Its window holds 2 super-periods: the interval is null in JSON and n/a in the table, the
-    values are there; the AST's irregular window keeps its interval."""
+    """Its window holds 4 super-periods (the second half of its 100 s run), about 3.4
+    effective samples: the interval is null in JSON and n/a in the table, the values are there;
+    the AST's irregular window keeps its interval."""
     from drillstring.cli.simulate import _results_table
 
     bench = headline["benchmark"]
-    assert bench.measures.effective_samples == 2.0 < MIN_INTERVAL_SAMPLES
+    assert bench.measures.cycles // bench.measures.super_period == 4
+    assert bench.measures.effective_samples < MIN_INTERVAL_SAMPLES
     summary = json.loads(files.json_text(bench.summary()))
     assert summary["rop_ci_m_per_s"] is None and summary["efficiency_ci"] is None
     assert summary["rop_m_per_s"] > 0 and summary["status"] == "ok"

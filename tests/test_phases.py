@@ -122,6 +122,22 @@ def speed_step() -> ds.SimulationResult:
     return ds.solve(ds.Problem(model, stop=ds.StoppingRule(duration=DURATION)))
 
 
+def test_a_step_to_120_rpm_agrees_with_a_constant_run() -> None:
+    """At 120 RPM the benchmark's cycle approaches its motion slowly and then modulates it in a
+    slow sawtooth (docs/theory.md §5): the phase after a step from 80 RPM, averaged over its
+    second half, lies within the interval of a constant run stopped once settled (which the
+    former periodic window of the last 10 cycles placed 6 of its half-widths too high)."""
+    schedule = SpeedSchedule((0.0, STEP_AT, STEP_AT + 0.5), (W80, W80, 120 * RPM))
+    model = dataclasses.replace(ds.build_model("benchmark"), drive=schedule)
+    step = ds.solve(ds.Problem(model, stop=ds.StoppingRule(duration=1000.0)))
+    after = step.operation_measures.phases[-1]
+    fixed = ds.simulate("benchmark", Omega0=120 * RPM)
+    m, f = after.measures, fixed.measures
+    assert fixed.ok and after.settle_time is not None and m.motion == f.motion == "periodic"
+    assert abs(m.rop - f.rop) <= f.rop_ci
+    assert abs(m.efficiency - f.efficiency) <= f.efficiency_ci
+
+
 @pytest.fixture(scope="module")
 def slowed() -> ds.SimulationResult:
     """60 RPM for 30 s, then down to 4 RPM within 1 s: the bit sticks for longer than a second

@@ -260,7 +260,7 @@ def settled_after(result: ds.SimulationResult, t_start: float, t_end: float) -> 
     fixed-duration run (its own cycles and window, in the second half of [0, t_end])."""
     t = result.trajectory.t
     records = result.trajectory.records[(t >= t_start) & (t <= t_end)]
-    return Trajectory(result.model, records).steady_measures(fixed_duration=True)
+    return Trajectory(result.model, records).steady_measures()
 
 
 def test_a_speed_step_settles_to_the_fixed_speed_run_at_the_new_speed() -> None:

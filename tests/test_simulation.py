@@ -37,7 +37,9 @@ def test_headline_case_reproduced(headline, name: str, rop: float, efficiency: f
 #: the scheme, the solver or the analysis that moves them is seen; a deliberate change updates
 #: them in the same commit and says why in CHANGELOG.md
 OWN_HEADLINE = {
-    "benchmark": (3.992776089366759e-3, 0.27737622806280765, "periodic"),
+    # (0.2.0: the periodic window holds every super-period of the run's second half, 4 of them
+    # here, not the last 2: 3.992776e-3 and 0.2773762 before)
+    "benchmark": (3.993014613009309e-3, 0.27737284689674224, "periodic"),
     "ast": (6.176887210337591e-3, 0.3760601756720208, "irregular"),
 }
 
@@ -50,7 +52,8 @@ def test_own_headline_numbers_are_pinned(headline, name: str) -> None:
     assert m.efficiency == pytest.approx(efficiency, rel=1e-6)
     assert m.motion == motion
     # the pins lie inside the package's own 95 % interval of the paper comparison above; the
-    # benchmark's periodic window holds 2 super-periods, too few for an interval (n/a)
+    # benchmark's periodic window holds 4 super-periods, too few effective samples for an
+    # interval (n/a)
     if m.effective_samples >= MIN_INTERVAL_SAMPLES:
         assert m.rop_ci < 5e-3 * m.rop and m.efficiency_ci < 5e-3 * m.efficiency
     else:

@@ -10,11 +10,11 @@ import pytest
 
 import drillstring as ds
 from drillstring.simulation.statistics import (
+    MIN_INTERVAL_SAMPLES,
     SEPARATION,
     Accuracy,
     batch_means_interval,
     batch_sums,
-    block_half_width,
     coexisting_motions,
     ensemble_interval,
     mean_half_width,
@@ -116,11 +116,38 @@ def test_drift_between_halves_widens_the_interval() -> None:
     assert widened >= 0.005  # the halves differ by 0.01 against noise of about 0.001
 
 
-def test_periodic_blocks_have_zero_spread() -> None:
-    assert block_half_width(np.full(4, 0.277)) == pytest.approx(0.0, abs=1e-15)
-    assert block_half_width(np.array([1.0, 1.2, 0.8, 1.0])) == pytest.approx(
-        3.182446 * 0.163299 / 2, rel=1e-5
-    )
+def test_identical_super_periods_have_a_zero_interval() -> None:
+    """The blocks of an exactly periodic window (equal super-periods, equal spans) have a zero
+    half-width; a drift over them is added to it."""
+    spans = np.full(12, 2.5)
+    exact = batch_means_interval(0.277 * spans, spans)
+    assert exact.half_width == pytest.approx(0.0, abs=1e-15)
+    drifting = batch_means_interval((0.277 + 1e-3 * np.arange(12)) * spans, spans)
+    assert drifting.half_width >= 0.5 * 6e-3  # the halves' means lie 6e-3 apart
+
+
+RPM = math.pi / 30
+
+
+@pytest.mark.parametrize(
+    "model, point",
+    [
+        ("benchmark", {"Omega0": 120 * RPM}),
+        ("ast", {"W0": 201e3, "Omega0": 50 * RPM, "lead_angle": 60.0, "K_b": 11133e3}),
+    ],
+)
+def test_a_periodic_points_interval_covers_a_run_four_times_as_long(model, point) -> None:
+    """Two points that the former periodic rule (the last 10 cycles, their super-periods taken as
+    independent blocks) stopped early with intervals 6 and 100 half-widths too narrow: the
+    benchmark at 120 RPM (a slow approach, then a slow sawtooth of the cycle) and the AST at
+    50 RPM, lead 60 deg (rare odd cycles). Their automatic stop's intervals cover the value of a
+    fixed run four times as long (its window: every super-period of its second half)."""
+    short = ds.simulate(model, **point)
+    assert short.status == "ok" and short.measures.motion == "periodic"
+    long = ds.simulate(model, duration=4.0 * short.duration, **point).measures
+    m = short.measures
+    assert abs(m.rop - long.rop) <= m.rop_ci
+    assert abs(m.efficiency - long.efficiency) <= m.efficiency_ci
 
 
 # Transient -------------------------------------------------------------------------------------
@@ -156,8 +183,9 @@ def test_headline_intervals(headline) -> None:
     bench, ast = headline["benchmark"].measures, headline["ast"].measures
     assert bench.motion == "periodic" and bench.super_period == 5
     assert bench.period_kind == "torsional stick-slip"
-    # periodic: 2 super-periods in the window, too few for an interval (not available)
-    assert bench.effective_samples == 2 and math.isnan(bench.rop_ci)
+    # periodic: 4 super-periods in the window, too few effective samples for an interval
+    assert bench.cycles == 20 and bench.effective_samples < MIN_INTERVAL_SAMPLES
+    assert math.isnan(bench.rop_ci)
     assert ast.rop_ci <= 5e-3 * ast.rop
     summary = headline["ast"].summary()
     assert summary["motion"] == ast.motion and summary["rop_ci_m_per_s"] == ast.rop_ci
@@ -199,7 +227,7 @@ def test_measures_do_not_depend_on_record_interval_or_chunks() -> None:
     rows = [integrator.initial_record()]
     for chunk in (7.3, 50.0, 92.7):
         rows.append(integrator.advance(chunk))
-    chunked = Trajectory(model, np.concatenate(rows)).steady_measures(fixed_duration=True)
+    chunked = Trajectory(model, np.concatenate(rows)).steady_measures()
     assert chunked.rop == base.measures.rop and chunked.efficiency == base.measures.efficiency
 
 

@@ -16,10 +16,14 @@ Three kinds of motion (`measures.MOTIONS`):
   second half of the run; the half-widths are the drift of the averages between its halves (0
   for a motion that no longer varies).
 - periodic: the per-cycle (period, ROP, efficiency, torsional amplitude) repeat with a
-  super-period of p <= MAX_SUPER_PERIOD cycles (`statistics.super_period`). The window is a whole
-  number of super-periods (at least MIN_CYCLES cycles); its interval is the spread of the averages
-  of its successive super-periods, and it is settled when its first and last super-periods agree
-  within PERIODIC_RTOL (which catches slow growth) and the interval is within the tolerance.
+  super-period of p <= MAX_SUPER_PERIOD cycles (`statistics.super_period`). The window holds the
+  whole super-periods that start in the second half of the run (at least MIN_CYCLES cycles); its
+  interval comes from the averages of its successive super-periods as batch means
+  (`statistics.batch_means_interval`: their correlation and a drift between the window's halves
+  widen it), and it is settled when its first and last super-periods agree within PERIODIC_RTOL
+  (which catches a cycle still growing or converging; not at the time cap) and the interval is
+  within the tolerance. (The last MIN_CYCLES cycles with their super-periods as independent
+  blocks missed slow transients and modulations of the cycle: docs/theory.md §5.)
 - irregular: anything else (quasi-periodic, beating, chaotic, slowly modulated). The run is cut
   into batches: its torsional cycles (when there are more than MIN_IRREGULAR_CYCLES and they
   last to the end of the run), else RUN_BATCHES equal batches. The transient ends at the latest
@@ -63,7 +67,6 @@ from drillstring.simulation.statistics import (
     MIN_EFFECTIVE_SAMPLES_AT_CAP,
     PERIODIC_RTOL,
     batch_means_interval,
-    block_half_width,
     mser_truncation,
     super_period,
 )
@@ -107,7 +110,6 @@ class Trajectory(RecordViews):
 
     def steady_measures(
         self,
-        fixed_duration: bool = False,
         interval_rtol: float = INTERVAL_RTOL,
         at_cap: bool = False,
         decision_only: bool = False,
@@ -115,15 +117,17 @@ class Trajectory(RecordViews):
         """Measures over the steady window with their intervals (see the module notes);
         ``interval_rtol``: relative 95 % half-width of ROP and efficiency required to settle;
         ``at_cap``: the run reached its time cap (`runner.solve`): irregular motion is then
-        judged without the amplitude-growth test and with MIN_EFFECTIVE_SAMPLES_AT_CAP;
+        judged without the amplitude-growth test and with MIN_EFFECTIVE_SAMPLES_AT_CAP, periodic
+        motion without the comparison of its first and last super-periods;
         ``decision_only``: only whether the window settled is wanted (the check after a chunk
         that is not the run's last): an irregular window that fails a test needing no interval
         (transient, growth, too few cycles) gives `Measures.invalid()` (not settled) without
         its intervals, the costliest part of the analysis. Settled windows, and every window
         without ``decision_only``, get their measures in full.
 
-        For a fixed-duration run of periodic motion the window holds every cycle that starts in
-        the second half of the run (at least MIN_CYCLES, a whole number of super-periods)."""
+        The window of periodic motion holds every cycle that starts in the second half of the
+        run (at least MIN_CYCLES, a whole number of super-periods), whether the run stops when
+        settled or at a fixed duration."""
         omega0 = self.model.conditions.Omega0
         t = self.t
         half_time = 0.5 * (t[0] + t[-1])  # (records of a phase start later than t = 0)
@@ -140,9 +144,7 @@ class Trajectory(RecordViews):
             values = self._per_cycle_rows(cycles)
             period = super_period(values)
             if period:
-                return reported(
-                    self._periodic(starts, values, period, fixed_duration, interval_rtol)
-                )
+                return reported(self._periodic(starts, values, period, interval_rtol, at_cap))
         return reported(self._irregular(starts, interval_rtol, at_cap, cycles, decision_only))
 
     def _nearly_steady(self, tail: int, speed_range: float) -> bool:
@@ -184,12 +186,17 @@ class Trajectory(RecordViews):
         )
 
     def _periodic(
-        self, starts: np.ndarray, values: np.ndarray, period: int, fixed_duration: bool, rtol: float
+        self, starts: np.ndarray, values: np.ndarray, period: int, rtol: float, at_cap: bool
     ) -> Measures:
-        """Window of whole super-periods; interval from the spread of their averages."""
+        """Window of the whole super-periods that start in the second half of the run (at least
+        MIN_CYCLES cycles); interval from the batch means of the super-periods' averages
+        (`batch_means_interval`: their correlation and any drift between the window's halves
+        widen it). Settled when the first and last super-periods agree within PERIODIC_RTOL
+        (a cycle still growing or converging) and both half-widths are within ``rtol``; at the
+        time cap (``at_cap``) on the half-widths alone, as irregular motion is judged there."""
         whole = starts.size - 1
         late = int(np.count_nonzero(starts[:-1] >= 0.5 * (self.t[0] + self.t[-1])))
-        wanted = max(MIN_CYCLES, late) if fixed_duration else MIN_CYCLES
+        wanted = max(MIN_CYCLES, late)
         cycles = min(period * -(-wanted // period), period * (whole // period))
         window = values[-cycles:]
         # a slowly growing (or decaying) cycle repeats within the tolerance from one cycle to
@@ -201,8 +208,10 @@ class Trajectory(RecordViews):
             )
         )
         blocks = self._averages(starts[-cycles - 1 :: period], ("rop", "efficiency"))
-        rop_ci = block_half_width(blocks["rop"])
-        efficiency_ci = block_half_width(blocks["efficiency"])
+        span = blocks["span"]
+        T_c = span * blocks["T_c"]
+        rop = batch_means_interval(span * blocks["rop"], span)
+        efficiency = batch_means_interval(T_c, T_c + span * blocks["T_f"])
         measures = self.window_measures(
             float(starts[-cycles - 1]),
             float(starts[-1]),
@@ -210,15 +219,15 @@ class Trajectory(RecordViews):
             settled=False,
             change=change,
             motion="periodic",
-            rop_ci=rop_ci,
-            efficiency_ci=efficiency_ci,
-            effective_samples=float(cycles // period),
+            rop_ci=rop.half_width,
+            efficiency_ci=efficiency.half_width,
+            effective_samples=min(rop.effective_samples, efficiency.effective_samples),
             super_period=period,
         )
         settled = (
-            change <= PERIODIC_RTOL
-            and rop_ci <= rtol * abs(measures.rop)
-            and efficiency_ci <= rtol * abs(measures.efficiency)
+            (at_cap or change <= PERIODIC_RTOL)
+            and measures.rop_ci <= rtol * abs(measures.rop)
+            and measures.efficiency_ci <= rtol * abs(measures.efficiency)
         )
         return replace(measures, settled=settled)
 

@@ -314,7 +314,7 @@ def phase_measures(
     else:
         start = float(t[0]) + settle
         part = Trajectory(model, trajectory.records[_records(trajectory, start, phase.t_end)])
-        measures = part.steady_measures(fixed_duration=True)
+        measures = part.steady_measures()
         missing = not (math.isfinite(measures.rop_ci) and math.isfinite(measures.efficiency_ci))
         reason = FEW_SAMPLES if missing and model.on_bottom else None
     return PhaseMeasures(

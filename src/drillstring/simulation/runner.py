@@ -556,7 +556,6 @@ SIMULATE_ARGUMENTS = tuple(
 def _analyse(
     model: Model,
     records: RunRecords | np.ndarray,
-    fixed_duration: bool,
     interval_rtol: float,
     decision_only: bool = False,
 ) -> tuple[Trajectory, Measures]:
@@ -574,7 +573,6 @@ def _analyse(
     if len(trajectory.records) < 4:
         return trajectory, Measures.invalid()
     return trajectory, trajectory.steady_measures(
-        fixed_duration=fixed_duration,
         interval_rtol=interval_rtol,
         decision_only=decision_only,
     )
@@ -717,7 +715,7 @@ def solve(
         )
         # before the last chunk only a settled window ends the run: its measures are kept
         trajectory, measures = _analyse(
-            model, buffer, stop.fixed, accuracy.interval_rtol, decision_only=not last
+            model, buffer, accuracy.interval_rtol, decision_only=not last
         )
         if last or measures.settled or (hand_over and hand_over(stepper.t, measures)):
             break

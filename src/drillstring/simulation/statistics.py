@@ -59,8 +59,8 @@ class Accuracy:
     ----------
     interval_rtol
         Bound on the relative 95 % half-width of ROP and efficiency below which irregular
-        motion counts as settled (periodic motion: the spread between the averages of
-        successive super-periods) [-], in [1e-6, 0.5]; formerly ``rtol`` (which still works
+        motion counts as settled (periodic motion: the batch means of its successive
+        super-periods) [-], in [1e-6, 0.5]; formerly ``rtol`` (which still works
         with a `DeprecationWarning`). ``allow_coarse_step``, formerly here, is a field of
         `drillstring.numerics.integrator.SolverSettings` (the old keyword is an `InputError`
         naming it).
@@ -214,17 +214,6 @@ def batch_means_interval(
     sums of the series (batch means with an effective-size correction for any correlation left
     between the batches)."""
     return window_interval(batch_sums(numerator, batches), batch_sums(denominator, batches))
-
-
-def block_half_width(x: np.ndarray) -> float:
-    """95 % half-width from the spread of the means ``x`` of successive whole super-periods of a
-    periodic motion (independent blocks: Student t, no correlation correction); 0 for a single
-    block."""
-    x = np.asarray(x, dtype=float)
-    if x.size < 2:
-        return 0.0
-    quantile = t_quantile(x.size - 1)
-    return float(quantile * np.std(x, ddof=1) / math.sqrt(x.size))
 
 
 def available(half_width: float, effective_samples: float) -> float:
